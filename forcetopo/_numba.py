@@ -1,0 +1,21 @@
+"""The one place that sets Numba's JIT options for forcetopo.
+
+Every kernel is compiled with ``cache=True`` (compiled code is stored next to the source in
+``__pycache__``; set ``NUMBA_CACHE_DIR`` to move it) and without ``fastmath``: DEM runs must be
+bit-reproducible so that a resumed run equals an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import numba
+
+__all__ = ["jit", "jit_parallel"]
+
+#: Serial kernel decorator (no fastmath, cached).
+jit = numba.njit(cache=True, fastmath=False, nogil=True)
+
+
+def jit_parallel(func):
+    """Decorate a kernel that may use ``numba.prange`` (only where results do not depend on
+    the thread count)."""
+    return numba.njit(cache=True, fastmath=False, nogil=True, parallel=True)(func)

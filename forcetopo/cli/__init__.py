@@ -1,0 +1,52 @@
+"""Command-line interface: ``forcetopo <command> ...`` (also ``python -m forcetopo``).
+
+The CLI is a thin shell over the public Python API. Each command lives in its own module
+``forcetopo/cli/<name>.py`` with two functions:
+
+``add_parser(subparsers) -> argparse.ArgumentParser``
+    Declare the command and its options (no heavy imports at module level).
+``run(args) -> int``
+    Do the work through the public API and return the exit code.
+
+Errors: :class:`forcetopo.errors.InputError` becomes ``Error: ...`` on stderr and exit code 2;
+any other :class:`forcetopo.errors.ForcetopoError` exit code 1; ``--debug`` shows tracebacks.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from ._parser import build_parser
+
+__all__ = ["main", "build_parser"]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the forcetopo command line and return its exit code."""
+    from ..errors import ForcetopoError, InputError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "command", None):
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        code = args.run(args)
+    except KeyboardInterrupt:
+        print("Interrupted.", file=sys.stderr)
+        return 130
+    except InputError as exc:
+        if args.debug:
+            raise
+        print(f"Error: {exc}", file=sys.stderr)
+        return 2
+    except ForcetopoError as exc:
+        if args.debug:
+            raise
+        print(f"Error: {exc}", file=sys.stderr)
+        return 1
+    return int(code or 0)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,203 @@
+"""Betti numbers of binary images and Betti curves of grey images (closed-pixel convention).
+
+See ``docs/homology.md`` for the convention, the algorithm and the ``min_hole_area`` default.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..errors import InputError
+from . import _kernels
+from ._validation import as_binary, as_image, as_min_hole_area, as_thresholds
+
+__all__ = ["DEFAULT_MIN_HOLE_AREA", "BettiCurve", "betti", "betti_curve"]
+
+#: Default ``min_hole_area`` of :func:`betti_curve` [pixels]: holes of fewer background
+#: pixels are not counted in ``b1``.  Chosen for force images at about 10 pixels per d_ave:
+#: the pore between three touching disks covers at most 6 pixels there, the pore between
+#: four touching disks at least 14 (see docs/homology.md for the measurement).
+DEFAULT_MIN_HOLE_AREA: int = 8
+
+_MAX_PIXELS = 2**31 - 2  # int32 union-find indices, plus the outside node
+
+
+class BettiCurve(NamedTuple):
+    """Betti numbers of the superlevel sets ``image > t`` of a grey image, one per threshold.
+
+    Attributes
+    ----------
+    thresholds : (T,) ndarray of float64
+        The thresholds, in the order given [image units].
+    b0 : (T,) ndarray of int64
+        Number of 8-connected foreground components at each threshold.
+    b1 : (T,) ndarray of int64
+        Number of holes of at least ``min_hole_area`` pixels at each threshold.
+    b1_raw : (T,) ndarray of int64
+        Number of all holes (4-connected background components not reaching the outside).
+    foreground : (T,) ndarray of int64
+        Number of foreground pixels (value strictly greater than the threshold) [pixels].
+    min_hole_area : int
+        Holes with fewer background pixels than this are left out of ``b1`` [pixels].
+    """
+
+    thresholds: np.ndarray
+    b0: np.ndarray
+    b1: np.ndarray
+    b1_raw: np.ndarray
+    foreground: np.ndarray
+    min_hole_area: int
+
+
+def _level_dtype(n_thresholds: int) -> type:
+    if n_thresholds <= np.iinfo(np.uint8).max:
+        return np.uint8
+    if n_thresholds <= np.iinfo(np.uint16).max:
+        return np.uint16
+    return np.int32
+
+
+def _check_size(shape: tuple[int, int], name: str) -> None:
+    if shape[0] * shape[1] > _MAX_PIXELS:
+        raise InputError(f"{name} has {shape[0] * shape[1]} pixels, more than the "
+                         f"{_MAX_PIXELS} supported; split it into tiles")
+
+
+def _betti_from_levels(levels: np.ndarray, shape: tuple[int, int], n_levels: int,
+                       min_hole_area: int):
+    """(b0, b1, b1_raw, foreground) at threshold indices ``0..n_levels-1``."""
+    height, width = shape
+    n = height * width
+    order = np.empty(n, dtype=np.int32)
+    starts = np.empty(n_levels + 2, dtype=np.int64)
+    _kernels.bucket_order(levels, n_levels, order, starts)
+    hist = np.empty(n_levels + 1, dtype=np.int64)
+    _kernels.euler_histograms(levels, height, width, n_levels, hist)
+    # Euler characteristic at threshold index k: cells whose entry level exceeds k
+    euler = np.cumsum(hist[::-1])[::-1][1:]
+    parent = np.empty(n + 1, dtype=np.int32)
+    b1_raw = np.empty(n_levels, dtype=np.int64)
+    b1 = np.empty(n_levels, dtype=np.int64)
+    _kernels.background_holes_by_level(levels, height, width, n_levels, order, starts,
+                                       min_hole_area, parent, b1_raw, b1)
+    b0 = euler + b1_raw
+    foreground = n - starts[1:n_levels + 1]
+    return b0, b1, b1_raw, foreground
+
+
+def betti(binary: ArrayLike, *, min_hole_area: int = 0) -> tuple[int, int]:
+    """Betti numbers ``(b0, b1)`` of a binary image, pixels being closed unit squares.
+
+    Parameters
+    ----------
+    binary : (H, W) array_like of bool
+        Foreground mask. Numeric arrays are accepted if they hold only 0 and 1.
+    min_hole_area : int, optional
+        Holes with fewer background pixels than this are not counted [pixels]. Default 0:
+        every hole counts.
+
+    Returns
+    -------
+    b0 : int
+        Number of foreground components, 8-connected (pixels touching at a corner connect).
+    b1 : int
+        Number of holes: 4-connected background components that do not reach the outside of
+        the image (the image is padded with background).
+
+    Raises
+    ------
+    InputError
+        If ``binary`` is not 2-D, is empty, or holds values other than 0/1.
+
+    Notes
+    -----
+    ``b0 - b1`` is the Euler number of the union of the closed foreground pixels, as
+    ``skimage.measure.euler_number(binary, connectivity=2)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from forcetopo.homology import betti
+    >>> betti(np.array([[1, 1, 1], [1, 0, 1], [1, 1, 1]], dtype=bool))
+    (1, 1)
+    >>> betti(np.eye(2, dtype=bool))  # two pixels touching at a corner
+    (1, 0)
+    """
+    mask = as_binary(binary)
+    min_area = as_min_hole_area(min_hole_area)
+    shape = mask.shape
+    levels = mask.ravel()
+    _check_size(shape, "binary")
+    b0, b1, _, _ = _betti_from_levels(levels, shape, 1, min_area)
+    return int(b0[0]), int(b1[0])
+
+
+def betti_curve(image: ArrayLike, thresholds: ArrayLike, *,
+                min_hole_area: int = DEFAULT_MIN_HOLE_AREA) -> BettiCurve:
+    """Betti numbers of ``image > t`` for every threshold ``t``, in one pass over the image.
+
+    Parameters
+    ----------
+    image : (H, W) array_like of float, int or bool
+        Grey image, e.g. a force image of ``F/<F>`` [image units].
+    thresholds : (T,) array_like of float
+        Thresholds [image units], finite, any order, repeats allowed; results follow the
+        given order.
+    min_hole_area : int, optional
+        Holes with fewer background pixels than this are left out of ``b1`` (``b1_raw``
+        keeps them) [pixels]. Default :data:`DEFAULT_MIN_HOLE_AREA`, chosen for about 10
+        pixels per d_ave so that the pores between three touching disks are not counted.
+
+    Returns
+    -------
+    BettiCurve
+        ``thresholds``, ``b0``, ``b1``, ``b1_raw``, ``foreground`` (each ``(T,)``) and
+        ``min_hole_area``.
+
+    Raises
+    ------
+    InputError
+        If ``image`` is not 2-D, is empty or holds NaN/inf, if ``thresholds`` is empty,
+        not 1-D or not finite, or if ``min_hole_area`` is negative (an
+        :class:`~forcetopo.homology.InputTypeError`, also a ``TypeError``, for arrays of the
+        wrong kind and a non-integer ``min_hole_area``).
+
+    Notes
+    -----
+    Foreground at threshold ``t`` is the set of pixels with value strictly greater than
+    ``t``, compared in float64 (``image > np.float64(t)``, also for float32 images); pixels are closed unit squares, so foreground is 8-connected and holes are
+    4-connected background components not reaching the outside. ``b1`` comes from a
+    union-find over background pixels in increasing threshold order (with a node for the
+    outside, which also gives the hole areas), ``b0`` from the Euler characteristic of the
+    closed-pixel complex: ``b0 = V - E + F + b1_raw``. Time O(HW log T), memory about
+    9 bytes per pixel beyond the image.
+
+    References
+    ----------
+    L. Kondic et al., "Topology of force networks in compressed granular media",
+    EPL 97, 54001 (2012).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from forcetopo.homology import betti_curve
+    >>> img = np.array([[2, 2, 2], [2, 1, 2], [2, 2, 2]], dtype=float)
+    >>> curve = betti_curve(img, [0.5, 1.5, 2.5], min_hole_area=0)
+    >>> curve.b0.tolist(), curve.b1.tolist()
+    ([1, 1, 0], [0, 1, 0])
+    """
+    img = as_image(image)
+    thr = as_thresholds(thresholds)
+    min_area = as_min_hole_area(min_hole_area)
+    _check_size(img.shape, "image")
+    unique, inverse = np.unique(thr, return_inverse=True)
+    n_levels = unique.size
+    levels = np.empty(img.size, dtype=_level_dtype(n_levels))
+    _kernels.image_levels(img.ravel(), unique, levels)
+    b0, b1, b1_raw, foreground = _betti_from_levels(levels, img.shape, n_levels, min_area)
+    inverse = inverse.ravel()
+    return BettiCurve(thresholds=thr, b0=b0[inverse], b1=b1[inverse], b1_raw=b1_raw[inverse],
+                      foreground=foreground[inverse].astype(np.int64), min_hole_area=min_area)

@@ -1,0 +1,224 @@
+"""betti_curve(): against GUDHI and a per-threshold scipy labelling, ties, order, validation."""
+
+import gudhi
+import numpy as np
+import pytest
+from reference.homology_images import disks_image, probe_thresholds, random_image
+from reference.homology_naive import betti_curve_naive
+
+from forcetopo.errors import InputError
+from forcetopo.homology import (
+    DEFAULT_MIN_HOLE_AREA,
+    BettiCurve,
+    InputTypeError,
+    betti,
+    betti_curve,
+)
+
+
+def gudhi_betti(image, thresholds):
+    """(b0, b1) of ``image > t`` from GUDHI's cubical persistence of ``-image``.
+
+    GUDHI filters by sublevel sets ``-image <= s``, lower cells at the min of their cofaces
+    (closed pixels). A GUDHI pair (b, d) is alive in ``{-image <= s}`` for ``b <= s < d``;
+    ``image > t`` is ``-image < -t``, i.e. the sublevel set just below ``s = -t``: the pair
+    is alive there when ``b < -t <= d``.
+    """
+    cc = gudhi.CubicalComplex(top_dimensional_cells=-np.asarray(image, dtype=float))
+    pairs = cc.persistence()
+    out = np.zeros((2, len(thresholds)), dtype=np.int64)
+    for dim, (b, d) in pairs:
+        if dim < 2:
+            out[dim] += (b < -thresholds) & (-thresholds <= d)
+    return out
+
+
+def test_hand_ring_with_levels():
+    img = np.array([[2, 2, 2], [2, 1, 2], [2, 2, 2]], dtype=float)
+    curve = betti_curve(img, [0.0, 1.0, 1.5, 2.0], min_hole_area=0)
+    assert curve.b0.tolist() == [1, 1, 1, 0]
+    assert curve.b1.tolist() == [0, 1, 1, 0]
+    assert curve.foreground.tolist() == [9, 8, 8, 0]
+
+
+def test_random_images_against_gudhi_and_naive():
+    """Thousands of small images of every family, all distinct values and gaps probed."""
+    rng = np.random.default_rng(20261213)
+    n_checked = 0
+    for _ in range(2500):
+        img = random_image(rng, max_side=32)
+        thr = probe_thresholds(img)
+        curve = betti_curve(img, thr, min_hole_area=0)
+        expected = gudhi_betti(img, thr)
+        np.testing.assert_array_equal(curve.b0, expected[0])
+        np.testing.assert_array_equal(curve.b1_raw, expected[1])
+        np.testing.assert_array_equal(curve.b1, expected[1])
+        # naive twin on a subsample of the thresholds (it labels once per threshold)
+        sub = thr if thr.size <= 12 else rng.choice(thr, 12, replace=False)
+        min_area = int(rng.integers(0, 6))
+        curve = betti_curve(img, sub, min_hole_area=min_area)
+        naive = betti_curve_naive(img, sub, min_area)
+        np.testing.assert_array_equal(
+            np.stack([curve.b0, curve.b1, curve.b1_raw, curve.foreground]), naive)
+        n_checked += thr.size
+    assert n_checked > 50_000
+
+
+def test_larger_images_against_gudhi():
+    rng = np.random.default_rng(5)
+    for _ in range(60):
+        img = random_image(rng, max_side=64)
+        thr = probe_thresholds(img)
+        if thr.size > 300:
+            thr = np.sort(rng.choice(thr, 300, replace=False))
+        curve = betti_curve(img, thr, min_hole_area=0)
+        np.testing.assert_array_equal(np.stack([curve.b0, curve.b1]), gudhi_betti(img, thr))
+
+
+def test_curve_equals_betti_of_each_threshold():
+    rng = np.random.default_rng(11)
+    for _ in range(300):
+        img = random_image(rng, max_side=20)
+        thr = probe_thresholds(img)
+        min_area = int(rng.integers(0, 5))
+        curve = betti_curve(img, thr, min_hole_area=min_area)
+        for i, t in enumerate(thr):
+            assert (curve.b0[i], curve.b1[i]) == betti(img > t, min_hole_area=min_area)
+            assert (curve.b0[i], curve.b1_raw[i]) == betti(img > t)
+
+
+def test_thresholds_equal_to_pixel_values_are_strict():
+    img = np.array([[1.0, 2.0, 3.0]])
+    curve = betti_curve(img, [1.0, 2.0, 3.0])
+    assert curve.foreground.tolist() == [2, 1, 0]
+    assert curve.b0.tolist() == [1, 1, 0]
+
+
+def test_many_ties_in_a_force_like_image():
+    rng = np.random.default_rng(3)
+    img = disks_image(rng, (64, 64), 60, radius_range=(2, 5), n_values=3)
+    thr = np.array([-1, 0, 0.5, 1, 1.5, 2, 2.5, 3, 4.0])
+    curve = betti_curve(img, thr, min_hole_area=0)
+    np.testing.assert_array_equal(np.stack([curve.b0, curve.b1]), gudhi_betti(img, thr))
+    np.testing.assert_array_equal(curve.b0[-2:], [0, 0])
+
+
+def test_unsorted_and_repeated_thresholds_follow_given_order():
+    rng = np.random.default_rng(8)
+    img = disks_image(rng, (40, 30), 40)
+    thr = np.array([2.0, 0.1, 1.0, 0.1, 2.5, -1.0])
+    curve = betti_curve(img, thr)
+    order = np.argsort(thr)
+    ref = betti_curve(img, thr[order])
+    for field in ("b0", "b1", "b1_raw", "foreground"):
+        np.testing.assert_array_equal(getattr(curve, field)[order], getattr(ref, field))
+    np.testing.assert_array_equal(curve.thresholds, thr)
+    assert curve.b0[1] == curve.b0[3]
+
+
+def test_scalar_threshold():
+    img = np.array([[0.0, 1.0], [1.0, 0.0]])
+    curve = betti_curve(img, 0.5)
+    assert curve.b0.tolist() == [1]
+
+
+def test_result_type_and_dtypes():
+    img = np.random.default_rng(0).random((9, 7))
+    curve = betti_curve(img, np.linspace(0, 1, 5))
+    assert isinstance(curve, BettiCurve)
+    assert curve.min_hole_area == DEFAULT_MIN_HOLE_AREA
+    assert curve.thresholds.dtype == np.float64
+    for field in ("b0", "b1", "b1_raw", "foreground"):
+        assert getattr(curve, field).dtype == np.int64
+        assert getattr(curve, field).shape == (5,)
+
+
+@pytest.mark.parametrize("dtype", [bool, np.uint8, np.int8, np.uint16, np.int32, np.int64,
+                                   np.uint64, np.float16, np.float32, np.float64])
+def test_image_dtypes_agree(dtype):
+    rng = np.random.default_rng(4)
+    hi = 2 if dtype is bool else 5
+    base = rng.integers(0, hi, size=(30, 31))
+    thr = np.array([-0.5, 0.5, 1.5, 2.5, 3.5, 4.5, 0.0, 1.0, 3.0])
+    curve = betti_curve(base.astype(dtype), thr, min_hole_area=2)
+    ref = betti_curve_naive(base, thr, 2)
+    np.testing.assert_array_equal(
+        np.stack([curve.b0, curve.b1, curve.b1_raw, curve.foreground]), ref)
+
+
+def test_float32_compared_exactly_with_float64_thresholds():
+    img = np.array([[0.1, 0.2]], dtype=np.float32)
+    # values are compared in float64: float32(0.1) > 0.1, so both pixels are foreground at
+    # t = 0.1, as in ``img > np.float64(0.1)`` (not ``img > 0.1``, which NumPy 2 evaluates
+    # in float32)
+    curve = betti_curve(img, [0.1, float(np.float32(0.1))])
+    assert curve.foreground.tolist() == [int((img > np.float64(0.1)).sum()), 1] == [2, 1]
+
+
+def test_more_than_255_and_65535_thresholds():
+    rng = np.random.default_rng(9)
+    img = rng.random((20, 20))
+    for n in (300, 70_000):
+        thr = np.linspace(-0.01, 1.01, n)
+        curve = betti_curve(img, thr, min_hole_area=0)
+        pick = rng.choice(n, 30, replace=False)
+        np.testing.assert_array_equal(np.stack([curve.b0[pick], curve.b1[pick]]),
+                                      gudhi_betti(img, thr[pick]))
+
+
+@pytest.mark.parametrize("image, thresholds, error, match", [
+    (np.ones(5), [0.5], InputError, "must be 2-D"),
+    (np.ones((2, 2, 3)), [0.5], InputError, "must be 2-D"),
+    (np.ones((3, 0)), [0.5], InputError, "is empty"),
+    (np.array([[1.0, np.nan]]), [0.5], InputError, "contains NaN"),
+    (np.array([[1.0, np.inf]]), [0.5], InputError, "contains infinite"),
+    (np.array([["x"]]), [0.5], InputTypeError, "real numbers or booleans"),
+    (np.array([[1j]]), [0.5], InputTypeError, "real numbers or booleans"),
+    (np.ones((2, 2)), [], InputError, "thresholds is empty"),
+    (np.ones((2, 2)), [[0.5, 1.0]], InputError, "thresholds must be 1-D"),
+    (np.ones((2, 2)), [0.5, np.nan], InputError, "must be finite"),
+    (np.ones((2, 2)), [-np.inf], InputError, "must be finite"),
+    (np.ones((2, 2)), ["a"], InputTypeError, "thresholds must be real numbers"),
+])
+def test_validation(image, thresholds, error, match):
+    with pytest.raises(error, match=match):
+        betti_curve(image, thresholds)
+
+
+def test_min_hole_area_validation():
+    with pytest.raises(InputError, match=">= 0"):
+        betti_curve(np.ones((2, 2)), [0.5], min_hole_area=-3)
+    with pytest.raises(InputTypeError, match="integer number of pixels"):
+        betti_curve(np.ones((2, 2)), [0.5], min_hole_area=1.0)
+
+
+def test_min_hole_area_in_curve_tracks_growing_holes():
+    """A hole whose area grows as the threshold rises: 1, 3, then 9 pixels."""
+    img = np.full((7, 7), 9.0)
+    img[2:5, 2:5] = 3.0
+    img[3, 2:5] = 2.0
+    img[3, 3] = 1.0
+    thr = np.array([0.5, 1.5, 2.5, 3.5, 9.5])
+    curve = betti_curve(img, thr, min_hole_area=3)
+    assert curve.b1_raw.tolist() == [0, 1, 1, 1, 0]
+    assert curve.b1.tolist() == [0, 0, 1, 1, 0]
+    assert betti_curve(img, thr, min_hole_area=4).b1.tolist() == [0, 0, 0, 1, 0]
+    assert betti_curve(img, thr, min_hole_area=10).b1.tolist() == [0, 0, 0, 0, 0]
+
+
+@pytest.mark.slow
+def test_many_larger_images_against_gudhi_and_naive():
+    rng = np.random.default_rng(424242)
+    for _ in range(1500):
+        img = random_image(rng, max_side=64)
+        thr = probe_thresholds(img)
+        if thr.size > 400:
+            thr = np.sort(rng.choice(thr, 400, replace=False))
+        curve = betti_curve(img, thr, min_hole_area=0)
+        np.testing.assert_array_equal(np.stack([curve.b0, curve.b1]), gudhi_betti(img, thr))
+        sub = thr if thr.size <= 20 else rng.choice(thr, 20, replace=False)
+        min_area = int(rng.integers(0, 10))
+        curve = betti_curve(img, sub, min_hole_area=min_area)
+        np.testing.assert_array_equal(
+            np.stack([curve.b0, curve.b1, curve.b1_raw, curve.foreground]),
+            betti_curve_naive(img, sub, min_area))

@@ -1,0 +1,153 @@
+"""Numba kernels of the raster package (wrapped by :mod:`forcetopo.raster.disks` and
+:mod:`forcetopo.raster.photo`; no validation, no defaults here).
+
+Continuous pixel coordinates: pixel ``(row, col)`` is the closed square
+``[col, col + 1] x [row, row + 1]`` in ``(u, v) = (column, row)`` coordinates, so its centre is
+``(col + 0.5, row + 0.5)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._numba import jit
+
+
+@jit
+def _paint_disks(image, mask, u, v, radii, values, shrink):
+    """Paint disks ``(u, v, radii)`` [pixels] into ``image`` (max rule) and ``mask``.
+
+    A disk covers the pixels whose centre lies within ``radius - shrink`` of its centre, plus
+    the pixel that contains its centre (so no disk is ever lost). Pixels outside the image are
+    clipped.
+    """
+    height, width = image.shape
+    for k in range(u.shape[0]):
+        cu = u[k]
+        cv = v[k]
+        reach = radii[k] - shrink
+        value = values[k]
+        if reach > 0.0:
+            reach2 = reach * reach
+            r0 = max(int(math.floor(cv - reach - 0.5)), 0)
+            r1 = min(int(math.ceil(cv + reach - 0.5)), height - 1)
+            for row in range(r0, r1 + 1):
+                dv = row + 0.5 - cv
+                rest = reach2 - dv * dv
+                if rest < 0.0:
+                    continue
+                half = math.sqrt(rest)
+                c0 = max(int(math.ceil(cu - half - 0.5)), 0)
+                c1 = min(int(math.floor(cu + half - 0.5)), width - 1)
+                for col in range(c0, c1 + 1):
+                    du = col + 0.5 - cu
+                    if du * du + dv * dv <= reach2:
+                        mask[row, col] = True
+                        if value > image[row, col]:
+                            image[row, col] = value
+        row = int(math.floor(cv))
+        col = int(math.floor(cu))
+        if 0 <= row < height and 0 <= col < width:
+            mask[row, col] = True
+            if value > image[row, col]:
+                image[row, col] = value
+
+
+@jit
+def _paint_bridges(image, mask, u, v, pairs, values):
+    """Paint a one-pixel-wide 8-connected digital line along the segment between the centres
+    of each pair ``(i, j)``, with value ``min(values[i], values[j])`` (max rule).
+
+    The line steps one pixel at a time along its dominant axis; at each step it takes the pixel
+    whose centre is nearest the line along the other axis (within half a pixel), so consecutive
+    pixels are 8-neighbours and the end pixels are 4-neighbours of (or equal to) the pixels that
+    contain the two centres. Pixels outside the image are clipped.
+    """
+    height, width = image.shape
+    for k in range(pairs.shape[0]):
+        i = pairs[k, 0]
+        j = pairs[k, 1]
+        value = min(values[i], values[j])
+        du = u[j] - u[i]
+        dv = v[j] - v[i]
+        if abs(du) >= abs(dv):
+            a0 = int(math.floor(u[i]))
+            a1 = int(math.floor(u[j]))
+            slope = dv / du if du != 0.0 else 0.0
+            step = 1 if a1 >= a0 else -1
+            for a in range(a0, a1 + step, step):
+                col = a
+                row = int(math.floor(v[i] + (a + 0.5 - u[i]) * slope))
+                if 0 <= row < height and 0 <= col < width:
+                    mask[row, col] = True
+                    if value > image[row, col]:
+                        image[row, col] = value
+        else:
+            a0 = int(math.floor(v[i]))
+            a1 = int(math.floor(v[j]))
+            slope = du / dv
+            step = 1 if a1 >= a0 else -1
+            for a in range(a0, a1 + step, step):
+                row = a
+                col = int(math.floor(u[i] + (a + 0.5 - v[i]) * slope))
+                if 0 <= row < height and 0 <= col < width:
+                    mask[row, col] = True
+                    if value > image[row, col]:
+                        image[row, col] = value
+
+
+@jit
+def _disk_means(values, u, v, radii, out, counts):
+    """Mean of ``values`` over the pixels whose centre lies within ``radii`` of each centre
+    ``(u, v)`` [pixels], clipped to the image. Disks without any pixel get NaN."""
+    height, width = values.shape
+    for k in range(u.shape[0]):
+        cu = u[k]
+        cv = v[k]
+        reach = radii[k]
+        reach2 = reach * reach
+        total = 0.0
+        count = 0
+        r0 = max(int(math.floor(cv - reach - 0.5)), 0)
+        r1 = min(int(math.ceil(cv + reach - 0.5)), height - 1)
+        for row in range(r0, r1 + 1):
+            dv = row + 0.5 - cv
+            for col in range(max(int(math.floor(cu - reach - 0.5)), 0),
+                             min(int(math.ceil(cu + reach - 0.5)), width - 1) + 1):
+                du = col + 0.5 - cu
+                if du * du + dv * dv <= reach2:
+                    total += values[row, col]
+                    count += 1
+        counts[k] = count
+        out[k] = total / count if count > 0 else np.nan
+
+
+@jit
+def _paint_necks(image, mask, u, v, radii, pairs, values, width):
+    """Fill the neck of each contact ``(i, j)`` with value ``min(values[i], values[j])`` (max
+    rule): the pixels whose centre ``q`` has ``dist(q, disk i) + dist(q, disk j) <= width``
+    [pixels]. This convex region holds the lens of the overlap and the narrow cusps on both
+    sides of the contact, which would otherwise trap one-pixel pockets of background."""
+    height, width_px = image.shape
+    for k in range(pairs.shape[0]):
+        i = pairs[k, 0]
+        j = pairs[k, 1]
+        value = min(values[i], values[j])
+        ri = radii[i] + width
+        rj = radii[j] + width
+        c0 = max(int(math.floor(max(u[i] - ri, u[j] - rj) - 0.5)), 0)
+        c1 = min(int(math.ceil(min(u[i] + ri, u[j] + rj) - 0.5)), width_px - 1)
+        r0 = max(int(math.floor(max(v[i] - ri, v[j] - rj) - 0.5)), 0)
+        r1 = min(int(math.ceil(min(v[i] + ri, v[j] + rj) - 0.5)), height - 1)
+        for row in range(r0, r1 + 1):
+            for col in range(c0, c1 + 1):
+                qu = col + 0.5
+                qv = row + 0.5
+                di = max(math.sqrt((qu - u[i]) ** 2 + (qv - v[i]) ** 2) - radii[i], 0.0)
+                dj = max(math.sqrt((qu - u[j]) ** 2 + (qv - v[j]) ** 2) - radii[j], 0.0)
+                if di + dj <= width:
+                    mask[row, col] = True
+                    if value > image[row, col]:
+                        image[row, col] = value

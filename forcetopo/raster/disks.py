@@ -1,0 +1,450 @@
+"""Paint disk packings into force images: each disk carries its (normalized) force.
+
+Conventions (see ``docs/raster.md``):
+
+- Images are indexed ``(row, col)``. For snapshots, ``x`` grows with ``col`` and ``y`` grows
+  *up*, so ``row`` grows as ``y`` decreases: the image looks like the packing seen from above
+  with ``y`` up, as in the paper's Fig. 1. Pixel ``(row, col)`` is the closed square
+  ``[x0 + col h, x0 + (col + 1) h] x [y0 - (row + 1) h, y0 - row h]`` with ``h = 1 / resolution``
+  [d_ave] and ``(x0, y0)`` = :attr:`ForceImage.origin`, the top-left corner of the image.
+- In pixel units (photos), a pixel's centre is at integer ``(row, col)``, as in OpenCV and
+  scikit-image.
+- A disk covers the pixels whose centre lies within ``r - DISK_SHRINK`` pixels of its centre,
+  plus the pixel containing its centre. Every contact (centre distance <= ``r_i + r_j``) gets
+  a one-pixel-wide 8-connected line between the two centres and a filled neck around the
+  contact point (:data:`CONTACT_NECK`), both carrying ``min(F_i, F_j)``.
+- Overlaps: a pixel covered by several disks or lines takes the **largest** value. Hence the
+  foreground ``image > t`` is exactly the painting of the disks with ``F > t`` and the
+  contacts between them: touching disks above the threshold are always 8-connected, at any
+  resolution, and disks whose gap is wider than one pixel never are (for disk radii of at
+  least one pixel). Background is 0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from . import _kernels
+
+__all__ = [
+    "DEFAULT_RESOLUTION",
+    "DEFAULT_MAX_PIXELS",
+    "DISK_SHRINK",
+    "CONTACT_NECK",
+    "ForceImage",
+    "contact_pairs",
+    "paint_disks",
+    "force_image",
+    "snapshot_image",
+    "wall_disks",
+]
+
+#: Default resolution of force images [pixels per d_ave]: a mean disk is 10 pixels across.
+DEFAULT_RESOLUTION = 10.0
+
+#: Largest image (in pixels) built or read without being asked; a float64 image this big takes
+#: 400 MB, and homology needs a few times that. Raise it with ``max_pixels=``
+#: (``--max-pixels`` on the command line).
+DEFAULT_MAX_PIXELS = 50_000_000
+
+#: Disks are shrunk by this many pixels before their pixels are chosen, so that two disks with
+#: a gap wider than one pixel are never 8-connected: pixel centres of 8-neighbours are at most
+#: sqrt(2) pixels apart, and sqrt(2) - 2 * 0.21 < 1.
+DISK_SHRINK = 0.21
+
+#: Width of the neck filled around each contact [pixels]: pixels whose centre is within a
+#: combined distance of ``CONTACT_NECK`` of the two touching disks are painted with the
+#: contact's value, so the narrow cusps beside a contact do not trap pockets of background.
+CONTACT_NECK = 1.5
+
+
+@dataclass(frozen=True)
+class ForceImage:
+    """A painted force image and the geometry needed to map it back to the packing.
+
+    Attributes
+    ----------
+    image : (H, W) ndarray of float64
+        Painted values (``F / <F>`` by default); 0 on the background.
+    mask : (H, W) ndarray of bool
+        Pixels covered by a disk or a contact line (the "particle pixels").
+    resolution : float
+        Pixels per unit length [pixels / d_ave] (1 for images in pixel units).
+    origin : tuple of float
+        ``(x0, y0)``: the top-left corner of pixel ``(0, 0)`` [d_ave].
+    normalization : float
+        The value the forces were divided by (``<F>``, or 1 for ``normalize="none"``).
+    values : (N,) ndarray of float64
+        The painted per-disk values, in input order.
+    contacts : (M, 2) ndarray of int64
+        The disk pairs joined by a contact line.
+    """
+
+    image: np.ndarray
+    mask: np.ndarray
+    resolution: float
+    origin: tuple
+    normalization: float
+    values: np.ndarray
+    contacts: np.ndarray
+
+    @property
+    def pixel_size(self) -> float:
+        """Side of one pixel [d_ave]."""
+        return 1.0 / self.resolution
+
+    def to_pixel(self, x, y):
+        """Continuous ``(row, col)`` of points ``(x, y)`` [d_ave]; pixel centres are integers."""
+        h = self.pixel_size
+        x0, y0 = self.origin
+        return (y0 - np.asarray(y, float)) / h - 0.5, (np.asarray(x, float) - x0) / h - 0.5
+
+    def to_xy(self, row, col):
+        """Position ``(x, y)`` [d_ave] of the centre of pixel ``(row, col)``."""
+        h = self.pixel_size
+        x0, y0 = self.origin
+        return x0 + (np.asarray(col, float) + 0.5) * h, y0 - (np.asarray(row, float) + 0.5) * h
+
+    @property
+    def extent(self) -> tuple:
+        """``(left, right, bottom, top)`` [d_ave], for ``matplotlib.pyplot.imshow``."""
+        h = self.pixel_size
+        x0, y0 = self.origin
+        height, width = self.image.shape
+        return (x0, x0 + width * h, y0 - height * h, y0)
+
+
+def _as_float_array(name, value, shape_desc, ndim, last=None):
+    arr = np.asarray(value)
+    if arr.dtype.kind not in "biuf":
+        raise TypeError(f"{name} must be a real numeric array, got dtype {arr.dtype}")
+    arr = np.ascontiguousarray(arr, dtype=np.float64)
+    if arr.ndim != ndim or (last is not None and arr.shape[-1] != last):
+        raise ValueError(f"{name} must have shape {shape_desc}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite; found NaN or infinity")
+    return arr
+
+
+def _validate_disks(positions, radii, values):
+    positions = _as_float_array("positions", positions, "(N, 2)", 2, 2)
+    n = positions.shape[0]
+    radii = _as_float_array("radii", radii, "(N,)", 1)
+    values = _as_float_array("force", values, "(N,)", 1)
+    if radii.shape[0] != n or values.shape[0] != n:
+        raise ValueError(
+            f"positions, radii and force must have the same length N, got "
+            f"{n}, {radii.shape[0]} and {values.shape[0]}"
+        )
+    if np.any(radii <= 0):
+        raise ValueError(f"radii must be > 0, got minimum {radii.min()}")
+    return positions, radii, values
+
+
+def contact_pairs(positions, radii, *, tolerance: float = 0.0) -> np.ndarray:
+    """Pairs of disks in contact: centre distance <= ``r_i + r_j + tolerance``.
+
+    Parameters
+    ----------
+    positions : (N, 2) array_like of float
+        Disk centres [any length unit].
+    radii : (N,) array_like of float
+        Disk radii [same unit].
+    tolerance : float, optional
+        Extra distance allowed between the disk edges [same unit]; 0 means touching or
+        overlapping only.
+
+    Returns
+    -------
+    pairs : (M, 2) ndarray of int64
+        ``i < j``, sorted.
+
+    Examples
+    --------
+    >>> contact_pairs([[0, 0], [1, 0], [3, 0]], [0.5, 0.5, 0.5]).tolist()
+    [[0, 1]]
+    """
+    from scipy.spatial import cKDTree
+
+    positions = _as_float_array("positions", positions, "(N, 2)", 2, 2)
+    radii = _as_float_array("radii", radii, "(N,)", 1)
+    if radii.shape[0] != positions.shape[0]:
+        raise ValueError(
+            f"positions and radii must have the same length, got {positions.shape[0]} "
+            f"and {radii.shape[0]}"
+        )
+    if not (math.isfinite(tolerance) and tolerance >= 0):
+        raise ValueError(f"tolerance must be a finite number >= 0, got {tolerance}")
+    if positions.shape[0] < 2:
+        return np.zeros((0, 2), dtype=np.int64)
+    reach = 2.0 * float(radii.max()) + tolerance
+    pairs = cKDTree(positions).query_pairs(reach, output_type="ndarray").astype(np.int64)
+    if pairs.size == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    d = np.hypot(*(positions[pairs[:, 0]] - positions[pairs[:, 1]]).T)
+    keep = d <= radii[pairs[:, 0]] + radii[pairs[:, 1]] + tolerance
+    pairs = np.sort(pairs[keep], axis=1)
+    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+    return np.ascontiguousarray(pairs[order])
+
+
+def _check_pairs(pairs, n):
+    pairs = np.asarray(pairs)
+    if pairs.size == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    if pairs.dtype.kind not in "iu":
+        raise TypeError(f"contacts must be an integer array, got dtype {pairs.dtype}")
+    pairs = np.ascontiguousarray(pairs, dtype=np.int64)
+    if pairs.ndim != 2 or pairs.shape[1] != 2:
+        raise ValueError(f"contacts must have shape (M, 2), got {pairs.shape}")
+    if pairs.min() < 0 or pairs.max() >= n:
+        raise ValueError(f"contacts must index disks 0..{n - 1}")
+    return pairs
+
+
+def paint_disks(shape, centers, radii, values, *, contacts=None,
+                shrink: float = DISK_SHRINK, neck: float = CONTACT_NECK):
+    """Paint disks given in pixel units into a new image (the kernel behind every force image).
+
+    Parameters
+    ----------
+    shape : tuple of int
+        ``(H, W)`` of the image [pixels].
+    centers : (N, 2) array_like of float
+        Disk centres as continuous ``(row, col)``; pixel centres are at integers [pixels].
+    radii : (N,) array_like of float
+        Disk radii [pixels].
+    values : (N,) array_like of float
+        Value painted on each disk (use values >= 0: the background is 0).
+    contacts : (M, 2) array_like of int, optional
+        Disk pairs joined by a one-pixel-wide line of value ``min(v_i, v_j)``. Default: every
+        pair with centre distance <= ``r_i + r_j`` (:func:`contact_pairs`).
+    shrink : float, optional
+        A disk covers the pixels whose centre is within ``r - shrink`` of its centre (and the
+        pixel containing its centre) [pixels]; default :data:`DISK_SHRINK`.
+    neck : float, optional
+        Around each contact, the pixels whose centre has a summed distance to the two disks
+        of at most ``neck`` also get ``min(v_i, v_j)`` [pixels]; default :data:`CONTACT_NECK`.
+
+    Returns
+    -------
+    image : (H, W) ndarray of float64
+        Largest value covering each pixel; 0 where no disk or line does.
+    mask : (H, W) ndarray of bool
+        Pixels covered by some disk or line.
+    contacts : (M, 2) ndarray of int64
+        The pairs that were joined.
+
+    Notes
+    -----
+    Disks partly outside the image are clipped. Thresholding ``image > t`` gives the painting of
+    the disks with ``v > t`` and of the contacts between two of them.
+
+    Examples
+    --------
+    >>> image, mask, pairs = paint_disks((5, 9), [[2, 2], [2, 6]], [2, 2], [1.0, 2.0])
+    >>> pairs.tolist(), float(image[2, 4]), float(image[2, 5])
+    ([[0, 1]], 1.0, 2.0)
+    """
+    try:
+        height, width = (int(s) for s in shape)
+    except (TypeError, ValueError):
+        raise ValueError(f"shape must be (H, W), got {shape!r}") from None
+    if height < 1 or width < 1:
+        raise ValueError(f"shape must be positive, got {(height, width)}")
+    centers, radii, values = _validate_disks(centers, radii, values)
+    if contacts is None:
+        contacts = contact_pairs(centers, radii)
+    contacts = _check_pairs(contacts, centers.shape[0])
+    image = np.zeros((height, width), dtype=np.float64)
+    mask = np.zeros((height, width), dtype=np.bool_)
+    u = np.ascontiguousarray(centers[:, 1] + 0.5)
+    v = np.ascontiguousarray(centers[:, 0] + 0.5)
+    _kernels._paint_disks(image, mask, u, v, radii, values, float(shrink))
+    _kernels._paint_bridges(image, mask, u, v, contacts, values)
+    _kernels._paint_necks(image, mask, u, v, radii, contacts, values, float(neck))
+    return image, mask, contacts
+
+
+def _normalize(force, normalize):
+    if normalize == "mean":
+        mean = float(np.mean(force)) if force.size else 0.0
+        if mean <= 0.0:
+            return np.zeros_like(force), 0.0
+        return force / mean, mean
+    if normalize == "none":
+        return force.copy(), 1.0
+    raise ValueError(f"normalize must be 'mean' or 'none', got {normalize!r}")
+
+
+def force_image(positions, radii, force, *, resolution: float = DEFAULT_RESOLUTION,
+                normalize: str = "mean", bounds=None, contacts=None,
+                max_pixels: int = DEFAULT_MAX_PIXELS) -> ForceImage:
+    """Paint each disk with ``F / <F>``: the force image of one snapshot.
+
+    Parameters
+    ----------
+    positions : (N, 2) array_like of float
+        Disk centres ``(x, y)`` [d_ave].
+    radii : (N,) array_like of float
+        Disk radii [d_ave].
+    force : (N,) array_like of float
+        Per-particle force (>= 0) [average-disk mass * d_ave / tau_c**2].
+    resolution : float, optional
+        Pixels per d_ave (default :data:`DEFAULT_RESOLUTION` = 10).
+    normalize : {"mean", "none"}, optional
+        ``"mean"`` divides by the mean force over the N disks (all zeros if that mean is 0),
+        ``"none"`` paints ``F`` itself.
+    bounds : (xmin, xmax, ymin, ymax), optional
+        Region to image [d_ave]; default: the disks' bounding box plus one pixel of background.
+    contacts : (M, 2) array_like of int, optional
+        Pairs to join; default: every pair with centre distance <= ``r_i + r_j``.
+    max_pixels : int, optional
+        Refuse (:class:`~forcetopo.errors.InputError`) images larger than this.
+
+    Returns
+    -------
+    ForceImage
+
+    Notes
+    -----
+    Row 0 is the top of the packing (largest ``y``); see the module docstring for the mapping,
+    the overlap rule (largest value) and the connectivity guarantees.
+
+    References
+    ----------
+    L. Kondic et al., EPL 97, 54001 (2012), Fig. 1.
+
+    Examples
+    --------
+    >>> fi = force_image([[0, 0], [1, 0]], [0.5, 0.5], [1.0, 3.0])
+    >>> fi.image.shape, fi.normalization, fi.values.tolist()
+    ((12, 22), 2.0, [0.5, 1.5])
+    """
+    positions, radii, force = _validate_disks(positions, radii, force)
+    if not (isinstance(resolution, (int, float, np.number)) and math.isfinite(resolution)
+            and resolution > 0):
+        raise ValueError(f"resolution must be a finite number > 0 [pixels per d_ave], "
+                         f"got {resolution!r}")
+    resolution = float(resolution)
+    values, norm = _normalize(force, normalize)
+    h = 1.0 / resolution
+    if bounds is None:
+        if positions.shape[0] == 0:
+            raise ValueError("no disks to paint and no bounds given")
+        xmin = float(np.min(positions[:, 0] - radii)) - h
+        xmax = float(np.max(positions[:, 0] + radii)) + h
+        ymin = float(np.min(positions[:, 1] - radii)) - h
+        ymax = float(np.max(positions[:, 1] + radii)) + h
+    else:
+        xmin, xmax, ymin, ymax = (float(b) for b in bounds)
+        if not (xmax > xmin and ymax > ymin):
+            raise ValueError(f"bounds must be (xmin, xmax, ymin, ymax) with xmax > xmin and "
+                             f"ymax > ymin, got {bounds}")
+    width = max(int(math.ceil((xmax - xmin) * resolution - 1e-9)), 1)
+    height = max(int(math.ceil((ymax - ymin) * resolution - 1e-9)), 1)
+    if height * width > max_pixels:
+        raise InputError(
+            f"a force image of {height} x {width} pixels is above the limit of {max_pixels} "
+            f"pixels; lower the resolution or raise max_pixels (--max-pixels)"
+        )
+    rows = (ymax - positions[:, 1]) * resolution - 0.5
+    cols = (positions[:, 0] - xmin) * resolution - 0.5
+    if contacts is None:
+        contacts = contact_pairs(positions, radii)
+    image, mask, contacts = paint_disks(
+        (height, width), np.column_stack([rows, cols]), radii * resolution, values,
+        contacts=contacts,
+    )
+    return ForceImage(image=image, mask=mask, resolution=resolution, origin=(xmin, ymax),
+                      normalization=norm, values=values, contacts=contacts)
+
+
+def wall_disks(wall_positions, *, diameter: float = 1.0):
+    """Centres and radii of the four rough walls' disks (touching rows of unit disks).
+
+    Parameters
+    ----------
+    wall_positions : (4,) array_like of float
+        Centre lines ``x_left, x_right, y_bottom, y_top`` [d_ave].
+    diameter : float, optional
+        Wall-disk diameter and spacing [d_ave].
+
+    Returns
+    -------
+    positions : (K, 2) ndarray of float64
+    radii : (K,) ndarray of float64
+
+    Notes
+    -----
+    Each row runs between the other two walls' centre lines, starting at a corner. The
+    snapshot does not record the walls' phase along their length, so this is the envelope the
+    bulk sees up to a shift of less than one wall disk.
+    """
+    xl, xr, yb, yt = (float(w) for w in np.asarray(wall_positions, dtype=float))
+    if not all(math.isfinite(w) for w in (xl, xr, yb, yt)):
+        raise ValueError("wall_positions must be finite (this run has no walls?)")
+    nx = int(math.floor((xr - xl) / diameter)) + 1
+    ny = int(math.floor((yt - yb) / diameter)) + 1
+    xs = xl + diameter * np.arange(nx)
+    ys = yb + diameter * np.arange(ny)
+    pos = np.concatenate([
+        np.column_stack([xs, np.full(nx, yb)]),
+        np.column_stack([xs, np.full(nx, yt)]),
+        np.column_stack([np.full(ny, xl), ys]),
+        np.column_stack([np.full(ny, xr), ys]),
+    ])
+    return pos, np.full(pos.shape[0], diameter / 2.0)
+
+
+def snapshot_image(snapshot, *, resolution: float = DEFAULT_RESOLUTION,
+                   normalize: str = "mean", include_walls: bool = False,
+                   wall_value: float | None = None,
+                   max_pixels: int = DEFAULT_MAX_PIXELS) -> ForceImage:
+    """Force image of a :class:`forcetopo.io.Snapshot` (bulk disks, ``F / <F>``).
+
+    Parameters
+    ----------
+    snapshot : forcetopo.io.Snapshot
+    resolution : float, optional
+        Pixels per d_ave (default 10).
+    normalize : {"mean", "none"}, optional
+        As in :func:`force_image`; ``<F>`` is always the mean over the bulk disks.
+    include_walls : bool, optional
+        Also paint the wall disks (:func:`wall_disks`); default False (the paper's images
+        show only bulk disks).
+    wall_value : float, optional
+        Value painted on wall disks (their force is not recorded); default: the largest bulk
+        value, so walls are present at every threshold at which some bulk disk is.
+    max_pixels : int, optional
+        As in :func:`force_image`.
+
+    Returns
+    -------
+    ForceImage
+        With ``values`` and ``contacts`` referring to the bulk disks first, then wall disks.
+    """
+    positions = np.asarray(snapshot.positions, dtype=float)
+    radii = np.asarray(snapshot.radii, dtype=float)
+    force = np.asarray(snapshot.force, dtype=float)
+    if not include_walls:
+        return force_image(positions, radii, force, resolution=resolution,
+                           normalize=normalize, max_pixels=max_pixels)
+    positions, radii, force = _validate_disks(positions, radii, force)
+    values, norm = _normalize(force, normalize)
+    wpos, wrad = wall_disks(snapshot.wall_positions)
+    if wall_value is None:
+        wall_value = float(values.max()) if values.size else 0.0
+    allpos = np.concatenate([positions, wpos])
+    allrad = np.concatenate([radii, wrad])
+    allval = np.concatenate([values, np.full(wrad.shape[0], float(wall_value))])
+    # Neighbouring wall disks touch, so each wall is painted as one connected rigid row.
+    fi = force_image(allpos, allrad, allval, resolution=resolution, normalize="none",
+                     max_pixels=max_pixels)
+    return ForceImage(image=fi.image, mask=fi.mask, resolution=fi.resolution,
+                      origin=fi.origin, normalization=norm, values=fi.values,
+                      contacts=fi.contacts)

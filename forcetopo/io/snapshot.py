@@ -5,7 +5,8 @@ The on-disk layout (HDF5) is specified in ``docs/file-format.md``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -50,6 +51,13 @@ class Snapshot:
     wall_positions : (4,) ndarray of float64
         Centre lines of the wall-disk rows: x_left, x_right, y_bottom, y_top [d_ave]
         (NaN where the run has no walls).
+    exposure_steps : int
+        Number of steps ``force`` was averaged over (0 if unknown).
+    kind : str
+        Why the snapshot was taken: ``"rho"`` (packing-fraction target), ``"every"`` (every K
+        steps), ``"end"`` (end of a fixed-length run), or ``""`` if unknown.
+    rho_target : float
+        The packing-fraction target of a ``"rho"`` snapshot (NaN otherwise).
     """
 
     rho: float
@@ -65,6 +73,9 @@ class Snapshot:
     contact_normal_force: np.ndarray
     contact_tangential_force: np.ndarray
     wall_positions: np.ndarray
+    exposure_steps: int = 0
+    kind: str = ""
+    rho_target: float = field(default=math.nan)
 
     @property
     def n(self) -> int:

@@ -1,0 +1,427 @@
+"""The HDF5 file of a simulation run: writer (crash-safe) and reader.
+
+The layout is specified in ``docs/file-format.md``. In short: root attributes ``format``,
+``format_version`` (``"major.minor"``), ``forcetopo_version``, ``config`` (JSON) and a few run
+attributes; one group per snapshot ``/snapshots/00000, 00001, ...``; an optional
+``/checkpoint`` group holding the state a run resumes from.
+
+Crash safety: a file is never modified in place. Every change (new snapshot, checkpoint,
+status) is made on a copy under a temporary name in the same directory, flushed, ``fsync``-ed
+and renamed over the original (``os.replace`` is atomic on POSIX and Windows). A crash or
+``SIGKILL`` at any moment leaves either the old or the new file, never a corrupt one; at worst
+a stale ``.NAME.tmp-PID`` file remains next to it. Space freed by a replaced checkpoint is
+reused (HDF5 persistent free-space tracking), so the file does not grow with checkpoints.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator, Mapping
+
+import numpy as np
+
+from ..errors import FormatError, FormatVersionError, InputError
+from .snapshot import Snapshot
+
+__all__ = [
+    "FORMAT_NAME",
+    "FORMAT_VERSION",
+    "RunData",
+    "Checkpoint",
+    "create_run_file",
+    "update_run_file",
+    "read_run",
+    "read_snapshot",
+    "iter_snapshots",
+    "snapshot_count",
+    "snapshot_table",
+    "read_checkpoint",
+    "read_run_attrs",
+]
+
+#: Value of the root attribute ``format``.
+FORMAT_NAME = "forcetopo-simulation"
+#: Format version this module writes, ``(major, minor)``; it reads any ``1.x``.
+FORMAT_VERSION = (1, 0)
+
+#: Snapshot datasets: name -> (dtype, trailing shape); the leading dimension is N or M.
+SNAPSHOT_DATASETS: dict[str, tuple[str, tuple[int, ...]]] = {
+    "positions": ("float64", (2,)),
+    "radii": ("float64", ()),
+    "velocities": ("float64", (2,)),
+    "angular_velocities": ("float64", ()),
+    "force": ("float64", ()),
+    "force_instant": ("float64", ()),
+    "contacts": ("int64", (2,)),
+    "contact_normal_force": ("float64", ()),
+    "contact_tangential_force": ("float64", ()),
+    "wall_positions": ("float64", ()),
+}
+
+
+@dataclass
+class Checkpoint:
+    """The state a run resumes from.
+
+    Attributes
+    ----------
+    attrs : dict
+        Driver bookkeeping (``step``, ``snapshot_count``, ...).
+    state : dict of str to ndarray
+        The engine state (:meth:`forcetopo.simulate.Engine.get_state`), arrays as stored.
+    """
+
+    attrs: dict[str, Any]
+    state: dict[str, np.ndarray]
+
+
+@dataclass
+class RunData:
+    """A whole run file in memory.
+
+    Attributes
+    ----------
+    path : str
+    config : dict
+        The run parameters (root attribute ``config``).
+    attrs : dict
+        The other root attributes (``format_version``, ``status``, ``rho_start``, ...).
+    snapshots : list of Snapshot
+    """
+
+    path: str
+    config: dict[str, Any]
+    attrs: dict[str, Any]
+    snapshots: list[Snapshot] = field(default_factory=list)
+
+    @property
+    def status(self) -> str:
+        """``"running"``, ``"complete"``, ``"interrupted"`` or ``"failed"``."""
+        return str(self.attrs.get("status", ""))
+
+
+def _h5py():
+    import h5py
+
+    return h5py
+
+
+# ----------------------------------------------------------------------------- writing
+
+
+def _fsync(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _fsync_dir(path: Path) -> None:
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:  # pragma: no cover - platforms without directory fds
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover
+        pass
+    finally:
+        os.close(fd)
+
+
+def _temp_name(path: Path) -> Path:
+    return path.with_name(f".{path.name}.tmp-{os.getpid()}")
+
+
+def _replace_atomically(tmp: Path, path: Path) -> None:
+    _fsync(tmp)
+    os.replace(tmp, path)
+    _fsync_dir(path.parent)
+
+
+def _set_attr(obj, name: str, value: Any) -> None:
+    if isinstance(value, str):
+        obj.attrs[name] = value
+    elif isinstance(value, (bool, np.bool_)):
+        obj.attrs[name] = np.bool_(value)
+    elif isinstance(value, (int, np.integer)):
+        obj.attrs[name] = np.int64(value)
+    elif isinstance(value, (float, np.floating)):
+        obj.attrs[name] = np.float64(value)
+    else:
+        obj.attrs[name] = np.asarray(value)
+
+
+def create_run_file(
+    path: str | Path,
+    *,
+    config: Mapping[str, Any],
+    attrs: Mapping[str, Any] | None = None,
+    forcetopo_version: str | None = None,
+) -> Path:
+    """Create a run file with no snapshots, atomically (an existing file is replaced).
+
+    Parameters
+    ----------
+    path : str or Path
+    config : mapping
+        Run parameters, stored as JSON in the root attribute ``config``.
+    attrs : mapping, optional
+        Further root attributes (str, int, float or arrays), e.g. ``status``, ``rho_start``.
+    """
+    h5py = _h5py()
+    if forcetopo_version is None:
+        from .. import __version__ as forcetopo_version
+    path = Path(path)
+    tmp = _temp_name(path)
+    try:
+        with h5py.File(tmp, "w", libver=("v110", "latest"), fs_strategy="fsm", fs_persist=True) as f:
+            f.attrs["format"] = FORMAT_NAME
+            f.attrs["format_version"] = f"{FORMAT_VERSION[0]}.{FORMAT_VERSION[1]}"
+            f.attrs["forcetopo_version"] = str(forcetopo_version)
+            f.attrs["config"] = json.dumps(dict(config))
+            for name, value in (attrs or {}).items():
+                _set_attr(f, name, value)
+            f.create_group("snapshots")
+        _replace_atomically(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _write_snapshot(group, snap: Snapshot) -> None:
+    for name in ("rho", "time", "rho_target"):
+        group.attrs[name] = np.float64(getattr(snap, name))
+    group.attrs["step"] = np.int64(snap.step)
+    group.attrs["exposure_steps"] = np.int64(snap.exposure_steps)
+    group.attrs["kind"] = str(snap.kind)
+    for name, (dtype, trailing) in SNAPSHOT_DATASETS.items():
+        data = np.ascontiguousarray(getattr(snap, name), dtype=dtype)
+        if name == "wall_positions":
+            data = data.reshape(4)
+        elif trailing and data.size == 0:
+            data = data.reshape((0,) + trailing)
+        group.create_dataset(name, data=data)
+
+
+def _write_checkpoint(f, checkpoint: Checkpoint) -> None:
+    if "checkpoint" in f:
+        del f["checkpoint"]
+    g = f.create_group("checkpoint")
+    for name, value in checkpoint.attrs.items():
+        _set_attr(g, name, value)
+    eng = g.create_group("engine")
+    for name, value in checkpoint.state.items():
+        eng.create_dataset(name, data=np.asarray(value))
+
+
+def update_run_file(
+    path: str | Path,
+    *,
+    snapshot: Snapshot | None = None,
+    checkpoint: Checkpoint | None = None,
+    attrs: Mapping[str, Any] | None = None,
+) -> int:
+    """Append a snapshot and/or replace the checkpoint and/or set root attributes, atomically.
+
+    Works on a copy under a temporary name and renames it over ``path`` only once everything
+    is written and flushed, so ``path`` is always a complete file.
+
+    Returns
+    -------
+    int
+        The number of snapshots in the file afterwards.
+    """
+    h5py = _h5py()
+    path = Path(path)
+    tmp = _temp_name(path)
+    try:
+        shutil.copyfile(path, tmp)
+        with h5py.File(tmp, "r+") as f:
+            snaps = f["snapshots"]
+            if snapshot is not None:
+                _write_snapshot(snaps.create_group(f"{len(snaps):05d}"), snapshot)
+            if checkpoint is not None:
+                _write_checkpoint(f, checkpoint)
+            for name, value in (attrs or {}).items():
+                _set_attr(f, name, value)
+            count = len(snaps)
+            f.flush()
+        _replace_atomically(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return count
+
+
+# ----------------------------------------------------------------------------- reading
+
+
+def _parse_version(text: str) -> tuple[int, int] | None:
+    try:
+        major, minor = str(text).split(".")
+        return int(major), int(minor)
+    except ValueError:
+        return None
+
+
+@contextmanager
+def _open(path: str | Path) -> Iterator[Any]:
+    """Open a run file for reading, checking its format name and version."""
+    h5py = _h5py()
+    path = str(path)
+    if not os.path.exists(path):
+        raise InputError(f"run file {path!r} not found; check the path")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise FormatError(f"{path!r} is not a readable HDF5 file ({exc})") from None
+    try:
+        name = f.attrs.get("format")
+        if isinstance(name, bytes):
+            name = name.decode()
+        version = f.attrs.get("format_version")
+        if isinstance(version, bytes):
+            version = version.decode()
+        supported = f"{FORMAT_NAME!r} version {FORMAT_VERSION[0]}.x"
+        if name != FORMAT_NAME:
+            raise FormatVersionError(
+                f"{path!r} is not a forcetopo simulation file (format {name!r}); this forcetopo "
+                f"reads {supported}"
+            )
+        parsed = _parse_version(version)
+        if parsed is None:
+            raise FormatVersionError(
+                f"{path!r} has an unreadable format version {version!r}; this forcetopo reads "
+                f"{supported}"
+            )
+        if parsed[0] != FORMAT_VERSION[0]:
+            raise FormatVersionError(
+                f"{path!r} has format version {version}, which this forcetopo does not read "
+                f"(it reads {supported}); "
+                + ("upgrade forcetopo" if parsed[0] > FORMAT_VERSION[0] else "migrate the file")
+            )
+        if "snapshots" not in f or "config" not in f.attrs:
+            raise FormatError(f"{path!r} lacks the 'snapshots' group or 'config' attribute")
+        yield f
+    finally:
+        f.close()
+
+
+def _decode(value: Any) -> Any:
+    if isinstance(value, bytes):
+        return value.decode()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def _root_attrs(f, path: str) -> tuple[dict[str, Any], dict[str, Any]]:
+    attrs = {k: _decode(v) for k, v in f.attrs.items() if k != "config"}
+    try:
+        config = json.loads(_decode(f.attrs["config"]))
+    except (TypeError, ValueError):
+        raise FormatError(f"{path!r}: the 'config' attribute is not valid JSON") from None
+    return config, attrs
+
+
+def _snapshot_names(f) -> list[str]:
+    return sorted(f["snapshots"].keys())
+
+
+def _read_snapshot_group(group, path: str) -> Snapshot:
+    values: dict[str, Any] = {}
+    for name, (dtype, trailing) in SNAPSHOT_DATASETS.items():
+        if name not in group:
+            raise FormatError(f"{path!r}: snapshot {group.name} lacks dataset {name!r}")
+        values[name] = np.asarray(group[name][()], dtype=dtype)
+    for name in ("rho", "step", "time"):
+        if name not in group.attrs:
+            raise FormatError(f"{path!r}: snapshot {group.name} lacks attribute {name!r}")
+    return Snapshot(
+        rho=float(group.attrs["rho"]),
+        step=int(group.attrs["step"]),
+        time=float(group.attrs["time"]),
+        exposure_steps=int(group.attrs.get("exposure_steps", 0)),
+        kind=str(_decode(group.attrs.get("kind", ""))),
+        rho_target=float(group.attrs.get("rho_target", math.nan)),
+        **values,
+    )
+
+
+def read_run_attrs(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The ``config`` dict and the other root attributes of a run file, without snapshots."""
+    with _open(path) as f:
+        return _root_attrs(f, str(path))
+
+
+def snapshot_count(path: str | Path) -> int:
+    """Number of snapshots in a run file."""
+    with _open(path) as f:
+        return len(f["snapshots"])
+
+
+def snapshot_table(path: str | Path) -> list[dict[str, Any]]:
+    """The attributes (``rho``, ``step``, ``time``, ...) of every snapshot, without the data."""
+    with _open(path) as f:
+        snaps = f["snapshots"]
+        return [{k: _decode(v) for k, v in snaps[n].attrs.items()} for n in _snapshot_names(f)]
+
+
+def read_snapshot(path: str | Path, index: int = -1) -> Snapshot:
+    """Read snapshot ``index`` (negative counts from the end) of a run file.
+
+    Raises
+    ------
+    InputError
+        If the file is missing or the index out of range.
+    FormatError, FormatVersionError
+        If the file is not a readable forcetopo run file of format 1.x.
+    """
+    with _open(path) as f:
+        names = _snapshot_names(f)
+        if not -len(names) <= index < len(names):
+            raise InputError(
+                f"{str(path)!r} holds {len(names)} snapshots; index {index} is out of range"
+            )
+        return _read_snapshot_group(f["snapshots"][names[index]], str(path))
+
+
+def iter_snapshots(path: str | Path) -> Iterator[Snapshot]:
+    """Yield the snapshots of a run file one at a time (the file stays open meanwhile)."""
+    with _open(path) as f:
+        for name in _snapshot_names(f):
+            yield _read_snapshot_group(f["snapshots"][name], str(path))
+
+
+def read_run(path: str | Path) -> RunData:
+    """Read a whole run file: parameters, root attributes and every snapshot.
+
+    Examples
+    --------
+    >>> run = read_run("run.h5")  # doctest: +SKIP
+    >>> run.config["n"], len(run.snapshots), run.snapshots[-1].rho  # doctest: +SKIP
+    """
+    with _open(path) as f:
+        config, attrs = _root_attrs(f, str(path))
+        snaps = [_read_snapshot_group(f["snapshots"][n], str(path)) for n in _snapshot_names(f)]
+    return RunData(str(path), config, attrs, snaps)
+
+
+def read_checkpoint(path: str | Path) -> Checkpoint | None:
+    """The checkpoint of a run file, or None if it has none."""
+    with _open(path) as f:
+        if "checkpoint" not in f:
+            return None
+        g = f["checkpoint"]
+        attrs = {k: _decode(v) for k, v in g.attrs.items()}
+        state = {k: np.asarray(ds[()]) for k, ds in g["engine"].items()} if "engine" in g else {}
+    return Checkpoint(attrs, state)

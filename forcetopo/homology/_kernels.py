@@ -11,8 +11,11 @@ Conventions shared by every kernel:
   foreground at threshold index ``k`` exactly when ``levels[p] > k`` and background when
   ``levels[p] <= k``.
 * Union-find forests store ``parent[x] >= 0`` for a child and ``parent[root] = -size`` for a
-  root (union by size, path halving).  Background forests have one extra node, index
-  ``H * W``, standing for the outside of the image (the one-pixel background frame).
+  root (union by size, path halving).  Background forests have one extra node, after the
+  pixels or runs, standing for the outside of the image (the one-pixel background frame).
+* Betti curves work on *runs*, maximal horizontal segments of pixels of equal level: force
+  images are made of plateaus (one value per disk), so there are several times fewer runs
+  than pixels.
 """
 
 from __future__ import annotations
@@ -22,9 +25,9 @@ import numpy as np
 from .._numba import jit
 
 __all__ = [
-    "image_levels",
+    "scan_levels",
+    "build_runs",
     "bucket_order",
-    "euler_histograms",
     "background_holes_by_level",
     "component_pairs",
     "hole_pairs",
@@ -32,42 +35,150 @@ __all__ = [
 
 
 @jit
-def image_levels(values, thresholds, levels):
-    """Write into ``levels`` the number of ``thresholds`` strictly below each value.
-
-    ``values`` is a 1-D array (any real dtype), ``thresholds`` a strictly increasing 1-D
-    float64 array with at least one element, ``levels`` a 1-D integer array as long as
-    ``values``.  Equal to ``np.searchsorted(thresholds, values, side="left")`` without the
-    int64 temporary.
-    """
+def _level_of(value, thresholds):
+    """Number of ``thresholds`` (sorted, strictly increasing) strictly below ``value``."""
     n_thr = thresholds.shape[0]
-    lo_t = thresholds[0]
-    hi_t = thresholds[n_thr - 1]
-    for i in range(values.shape[0]):
-        v = values[i]
-        if v <= lo_t:
-            levels[i] = 0
-        elif v > hi_t:
-            levels[i] = n_thr
+    if value <= thresholds[0]:
+        return 0
+    if value > thresholds[n_thr - 1]:
+        return n_thr
+    # invariant: thresholds[lo] < value <= thresholds[hi]
+    lo = 0
+    hi = n_thr - 1
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if thresholds[mid] < value:
+            lo = mid
         else:
-            # invariant: thresholds[lo] < v <= thresholds[hi]
-            lo = 0
-            hi = n_thr - 1
-            while hi - lo > 1:
-                mid = (lo + hi) >> 1
-                if thresholds[mid] < v:
-                    lo = mid
-                else:
-                    hi = mid
-            levels[i] = hi
+            hi = mid
+    return hi
+
+
+@jit
+def _euler_row(row, width, hist_e, hist_f):
+    """Vertical edges and pixels of one image row (``row`` holds its levels)."""
+    hist_e[row[0]] += 1
+    for j in range(1, width):
+        hist_e[max(row[j - 1], row[j])] += 1
+    hist_e[row[width - 1]] += 1
+    for j in range(width):
+        hist_f[row[j]] += 1
+
+
+@jit
+def _euler_boundary(up, down, width, hist_v, hist_e):
+    """Vertices and horizontal edges on the line between two rows of levels (a row of
+    zeros stands for the outside)."""
+    prev = max(up[0], down[0])
+    hist_e[prev] += 1
+    hist_v[prev] += 1
+    for j in range(1, width):
+        col = max(up[j], down[j])
+        hist_e[col] += 1
+        hist_v[max(prev, col)] += 1
+        prev = col
+    hist_v[prev] += 1
+
+
+@jit
+def scan_levels(values, thresholds, height, width, levels, hist_v, hist_e, hist_f):
+    """Levels of every pixel, cell histograms of the closed-pixel complex, number of runs.
+
+    ``values`` (any real dtype, ``height * width``) are compared with the strictly
+    increasing float64 ``thresholds``; ``levels`` receives, per pixel, the number of
+    thresholds strictly below its value (``np.searchsorted(..., side="left")``).  A cell
+    (vertex, edge, pixel) is present at threshold index ``k`` when the largest level of its
+    adjacent pixels exceeds ``k``; ``hist_v``, ``hist_e``, ``hist_f`` (int64,
+    ``len(thresholds) + 1``) receive the numbers of vertices, edges and pixels per entry
+    level, so the Euler characteristic at threshold index ``k`` is
+    ``(hist_v - hist_e + hist_f)[k + 1:].sum()``.  Returns the number of runs (maximal
+    horizontal segments of equal level).
+    """
+    for l in range(hist_v.shape[0]):
+        hist_v[l] = 0
+        hist_e[l] = 0
+        hist_f[l] = 0
+    outside = np.zeros(width, dtype=levels.dtype)
+    last_value = values[0]
+    last_level = _level_of(last_value, thresholds)
+    n_runs = 0
+    for i in range(height):
+        base = i * width
+        for j in range(width):
+            v = values[base + j]
+            if v != last_value:  # plateaus: most pixels repeat their neighbour's value
+                last_value = v
+                last_level = _level_of(v, thresholds)
+            levels[base + j] = last_level
+        row = levels[base:base + width]
+        n_runs += 1
+        for j in range(1, width):
+            if row[j] != row[j - 1]:
+                n_runs += 1
+        _euler_row(row, width, hist_e, hist_f)
+        if i == 0:
+            _euler_boundary(outside, row, width, hist_v, hist_e)
+        else:
+            _euler_boundary(levels[base - width:base], row, width, hist_v, hist_e)
+    _euler_boundary(levels[(height - 1) * width:height * width], outside, width, hist_v,
+                    hist_e)
+    return n_runs
+
+
+@jit
+def build_runs(levels, height, width, run_start, run_level, row_first, up_first, down_first):
+    """Split every row into runs (maximal segments of equal level) and link adjacent rows.
+
+    Run ``u`` covers pixels ``run_start[u]:run_start[u + 1]`` (``run_start`` has one extra
+    element, ``height * width``) and has level ``run_level[u]``; the runs of row ``i`` are
+    ``row_first[i]:row_first[i + 1]``.  ``up_first[u]`` (``down_first[u]``) is the first run
+    of the row above (below) that ends at or after the column where ``u`` starts, -1 on the
+    first (last) row; the runs 4-adjacent to ``u`` in that row follow it while they start at
+    or before the column where ``u`` ends.
+    """
+    u = 0
+    for i in range(height):
+        base = i * width
+        row_first[i] = u
+        run_start[u] = base
+        run_level[u] = levels[base]
+        u += 1
+        for j in range(1, width):
+            if levels[base + j] != levels[base + j - 1]:
+                run_start[u] = base + j
+                run_level[u] = levels[base + j]
+                u += 1
+    row_first[height] = u
+    run_start[u] = height * width
+    for u in range(row_first[1] if height > 0 else 0):
+        up_first[u] = -1
+    for u in range(row_first[height - 1], row_first[height]):
+        down_first[u] = -1
+    for i in range(1, height):
+        above = (i - 1) * width
+        here = i * width
+        # runs of row i against row i - 1
+        v = row_first[i - 1]
+        for u in range(row_first[i], row_first[i + 1]):
+            start_col = run_start[u] - here
+            while run_start[v + 1] - 1 - above < start_col:
+                v += 1
+            up_first[u] = v
+        # runs of row i - 1 against row i
+        u = row_first[i]
+        for v in range(row_first[i - 1], row_first[i]):
+            start_col = run_start[v] - above
+            while run_start[u + 1] - 1 - here < start_col:
+                u += 1
+            down_first[v] = u
 
 
 @jit
 def bucket_order(levels, n_levels, order, starts):
-    """Counting sort of pixel indices by level, stable (raster order inside a level).
+    """Counting sort of indices by level, stable (increasing index inside a level).
 
-    ``order`` (int32, one per pixel) receives the pixel indices sorted by level, ``starts``
-    (int64, ``n_levels + 2``) the bucket boundaries: pixels of level ``l`` are
+    ``order`` (int32, as long as ``levels``) receives the indices sorted by level, ``starts``
+    (int64, ``n_levels + 2``) the bucket boundaries: indices of level ``l`` are
     ``order[starts[l]:starts[l + 1]]``.
     """
     for l in range(n_levels + 2):
@@ -81,44 +192,6 @@ def bucket_order(levels, n_levels, order, starts):
         l = levels[i]
         order[fill[l]] = i
         fill[l] += 1
-
-
-@jit
-def euler_histograms(levels, height, width, n_levels, hist):
-    """Histogram the entry levels of the cells of the closed-pixel cubical complex.
-
-    A cell (vertex, edge, pixel) is present at threshold index ``k`` when the largest level
-    of its adjacent pixels exceeds ``k``.  ``hist`` (int64, ``n_levels + 1``) receives
-    ``#vertices - #edges + #pixels`` per entry level, so the Euler characteristic at threshold
-    index ``k`` is ``hist[k + 1:].sum()``.
-    """
-    for l in range(n_levels + 1):
-        hist[l] = 0
-    for i in range(height + 1):
-        for j in range(width + 1):
-            # the four pixels around vertex (i, j): (i-1, j-1), (i-1, j), (i, j-1), (i, j)
-            up_left = 0
-            up = 0
-            left = 0
-            here = 0
-            if i > 0:
-                if j > 0:
-                    up_left = levels[(i - 1) * width + j - 1]
-                if j < width:
-                    up = levels[(i - 1) * width + j]
-            if i < height:
-                if j > 0:
-                    left = levels[i * width + j - 1]
-                if j < width:
-                    here = levels[i * width + j]
-            vertex = max(max(up_left, up), max(left, here))
-            hist[vertex] += 1
-            if j < width:  # horizontal edge between (i-1, j) and (i, j)
-                hist[max(up, here)] -= 1
-            if i < height:  # vertical edge between (i, j-1) and (i, j)
-                hist[max(left, here)] -= 1
-            if i < height and j < width:
-                hist[here] += 1
 
 
 @jit
@@ -162,51 +235,72 @@ def _merge_background(parent, a, b, outside, min_area):
 
 
 @jit
-def background_holes_by_level(levels, height, width, n_levels, order, starts, min_area,
-                              parent, holes_raw, holes_counted):
-    """Holes at every threshold index by union-find over background pixels.
+def background_holes_by_level(height, width, n_levels, run_start, run_level, row_first,
+                              up_first, down_first, order, starts, min_area, parent,
+                              holes_raw, holes_counted):
+    """Holes at every threshold index by union-find over background runs.
 
-    Background pixels are added in increasing level (threshold index ``k`` from 0 up, raster
-    order inside a level) and joined to their already-added 4-neighbours; border pixels are
-    joined to the outside node.  After level ``k``: ``holes_raw[k]`` is the number of
-    background components not joined to the outside, ``holes_counted[k]`` those with at least
-    ``min_area`` pixels.  ``parent`` is int32 scratch of length ``height * width + 1``.
+    Runs (see :func:`build_runs`) enter the background in increasing level (threshold index
+    ``k`` from 0 up, raster order inside a level, ``order``/``starts`` from
+    :func:`bucket_order` on ``run_level``) and are joined to the already-added runs they are
+    4-adjacent to; runs on the border are joined to the outside node.  After level ``k``:
+    ``holes_raw[k]`` is the number of background components not joined to the outside,
+    ``holes_counted[k]`` those with at least ``min_area`` pixels.  ``parent`` is int32
+    scratch with one element per run plus one for the outside.
     """
-    outside = height * width
+    n_runs = run_level.shape[0]
+    outside = n_runs
     parent[outside] = -1
     n_holes = 0
     n_counted = 0
     for k in range(n_levels):
         for s in range(starts[k], starts[k + 1]):
-            p = order[s]
-            row = p // width
-            col = p - row * width
-            parent[p] = -1
+            u = order[s]
+            first = run_start[u]
+            length = run_start[u + 1] - first
+            row = first // width
+            base = row * width
+            first_col = first - base
+            last_col = first_col + length - 1
+            parent[u] = -length
             n_holes += 1
-            if min_area <= 1:
+            if length >= min_area:
                 n_counted += 1
-            if row == 0 or col == 0 or row == height - 1 or col == width - 1:
-                lost, lost_counted = _merge_background(parent, p, outside, outside, min_area)
+            if row == 0 or row == height - 1 or first_col == 0 or last_col == width - 1:
+                lost, lost_counted = _merge_background(parent, u, outside, outside, min_area)
                 n_holes -= lost
                 n_counted -= lost_counted
-            # neighbours before p in raster order are already added when their level <= k;
-            # neighbours after p only when their level < k
-            if row > 0 and levels[p - width] <= k:
-                lost, lost_counted = _merge_background(parent, p, p - width, outside, min_area)
+            # runs next to u in its row have another level (runs are maximal)
+            if first_col > 0 and run_level[u - 1] < k:
+                lost, lost_counted = _merge_background(parent, u, u - 1, outside, min_area)
                 n_holes -= lost
                 n_counted -= lost_counted
-            if col > 0 and levels[p - 1] <= k:
-                lost, lost_counted = _merge_background(parent, p, p - 1, outside, min_area)
+            if last_col < width - 1 and run_level[u + 1] < k:
+                lost, lost_counted = _merge_background(parent, u, u + 1, outside, min_area)
                 n_holes -= lost
                 n_counted -= lost_counted
-            if col < width - 1 and levels[p + 1] < k:
-                lost, lost_counted = _merge_background(parent, p, p + 1, outside, min_area)
-                n_holes -= lost
-                n_counted -= lost_counted
-            if row < height - 1 and levels[p + width] < k:
-                lost, lost_counted = _merge_background(parent, p, p + width, outside, min_area)
-                n_holes -= lost
-                n_counted -= lost_counted
+            # runs of the row above come earlier: added when their level is <= k
+            if row > 0:
+                above = base - width
+                v = up_first[u]
+                while v < row_first[row] and run_start[v] - above <= last_col:
+                    if run_level[v] <= k:
+                        lost, lost_counted = _merge_background(parent, u, v, outside,
+                                                               min_area)
+                        n_holes -= lost
+                        n_counted -= lost_counted
+                    v += 1
+            # runs of the row below come later: added when their level is < k
+            if row < height - 1:
+                below = base + width
+                v = down_first[u]
+                while v < row_first[row + 2] and run_start[v] - below <= last_col:
+                    if run_level[v] < k:
+                        lost, lost_counted = _merge_background(parent, u, v, outside,
+                                                               min_area)
+                        n_holes -= lost
+                        n_counted -= lost_counted
+                    v += 1
         holes_raw[k] = n_holes
         holes_counted[k] = n_counted
 

@@ -66,26 +66,41 @@ def _check_size(shape: tuple[int, int], name: str) -> None:
                          f"{_MAX_PIXELS} supported; split it into tiles")
 
 
-def _betti_from_levels(levels: np.ndarray, shape: tuple[int, int], n_levels: int,
-                       min_hole_area: int):
-    """(b0, b1, b1_raw, foreground) at threshold indices ``0..n_levels-1``."""
+def _betti_by_threshold(values: np.ndarray, shape: tuple[int, int], thresholds: np.ndarray,
+                        min_hole_area: int):
+    """(b0, b1, b1_raw, foreground) at each of the strictly increasing ``thresholds``."""
     height, width = shape
-    n = height * width
-    order = np.empty(n, dtype=np.int32)
-    starts = np.empty(n_levels + 2, dtype=np.int64)
-    _kernels.bucket_order(levels, n_levels, order, starts)
-    hist = np.empty(n_levels + 1, dtype=np.int64)
-    _kernels.euler_histograms(levels, height, width, n_levels, hist)
+    n_levels = thresholds.size
+    level_dtype = _level_dtype(n_levels)
+    levels = np.empty(height * width, dtype=level_dtype)
+    hist_v, hist_e, hist_f = (np.empty(n_levels + 1, dtype=np.int64) for _ in range(3))
+    n_runs = _kernels.scan_levels(values, thresholds, height, width, levels, hist_v, hist_e,
+                                  hist_f)
     # Euler characteristic at threshold index k: cells whose entry level exceeds k
-    euler = np.cumsum(hist[::-1])[::-1][1:]
-    parent = np.empty(n + 1, dtype=np.int32)
+    euler = np.cumsum((hist_v - hist_e + hist_f)[::-1])[::-1][1:]
+    foreground = np.cumsum(hist_f[::-1])[::-1][1:]
+    run_start = np.empty(n_runs + 1, dtype=np.int32)
+    run_level = np.empty(n_runs, dtype=level_dtype)
+    row_first = np.empty(height + 1, dtype=np.int32)
+    up_first = np.empty(n_runs, dtype=np.int32)
+    down_first = np.empty(n_runs, dtype=np.int32)
+    _kernels.build_runs(levels, height, width, run_start, run_level, row_first, up_first,
+                        down_first)
+    del levels
+    order = np.empty(n_runs, dtype=np.int32)
+    starts = np.empty(n_levels + 2, dtype=np.int64)
+    _kernels.bucket_order(run_level, n_levels, order, starts)
+    parent = np.empty(n_runs + 1, dtype=np.int32)
     b1_raw = np.empty(n_levels, dtype=np.int64)
     b1 = np.empty(n_levels, dtype=np.int64)
-    _kernels.background_holes_by_level(levels, height, width, n_levels, order, starts,
+    _kernels.background_holes_by_level(height, width, n_levels, run_start, run_level,
+                                       row_first, up_first, down_first, order, starts,
                                        min_hole_area, parent, b1_raw, b1)
     b0 = euler + b1_raw
-    foreground = n - starts[1:n_levels + 1]
     return b0, b1, b1_raw, foreground
+
+
+_HALF = np.array([0.5])
 
 
 def betti(binary: ArrayLike, *, min_hole_area: int = 0) -> tuple[int, int]:
@@ -129,9 +144,8 @@ def betti(binary: ArrayLike, *, min_hole_area: int = 0) -> tuple[int, int]:
     mask = as_binary(binary)
     min_area = as_min_hole_area(min_hole_area)
     shape = mask.shape
-    levels = mask.ravel()
     _check_size(shape, "binary")
-    b0, b1, _, _ = _betti_from_levels(levels, shape, 1, min_area)
+    b0, b1, _, _ = _betti_by_threshold(mask.ravel(), shape, _HALF, min_area)
     return int(b0[0]), int(b1[0])
 
 
@@ -168,12 +182,15 @@ def betti_curve(image: ArrayLike, thresholds: ArrayLike, *,
     Notes
     -----
     Foreground at threshold ``t`` is the set of pixels with value strictly greater than
-    ``t``, compared in float64 (``image > np.float64(t)``, also for float32 images); pixels are closed unit squares, so foreground is 8-connected and holes are
+    ``t``, compared in float64 (``image > np.float64(t)``, also for float32 images); pixels
+    are closed unit squares, so foreground is 8-connected and holes are
     4-connected background components not reaching the outside. ``b1`` comes from a
     union-find over background pixels in increasing threshold order (with a node for the
     outside, which also gives the hole areas), ``b0`` from the Euler characteristic of the
-    closed-pixel complex: ``b0 = V - E + F + b1_raw``. Time O(HW log T), memory about
-    9 bytes per pixel beyond the image.
+    closed-pixel complex: ``b0 = V - E + F + b1_raw``. The union-find works on runs (maximal
+    horizontal segments of equal threshold level), several times fewer than pixels in force
+    images. Time O(HW log T); memory beyond the image: 1 byte per pixel (2 for more than
+    255 thresholds) plus 21 bytes per run, at most 22 bytes per pixel.
 
     References
     ----------
@@ -194,10 +211,7 @@ def betti_curve(image: ArrayLike, thresholds: ArrayLike, *,
     min_area = as_min_hole_area(min_hole_area)
     _check_size(img.shape, "image")
     unique, inverse = np.unique(thr, return_inverse=True)
-    n_levels = unique.size
-    levels = np.empty(img.size, dtype=_level_dtype(n_levels))
-    _kernels.image_levels(img.ravel(), unique, levels)
-    b0, b1, b1_raw, foreground = _betti_from_levels(levels, img.shape, n_levels, min_area)
+    b0, b1, b1_raw, foreground = _betti_by_threshold(img.ravel(), img.shape, unique, min_area)
     inverse = inverse.ravel()
     return BettiCurve(thresholds=thr, b0=b0[inverse], b1=b1[inverse], b1_raw=b1_raw[inverse],
                       foreground=foreground[inverse].astype(np.int64), min_hole_area=min_area)

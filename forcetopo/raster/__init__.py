@@ -1,8 +1,23 @@
 """Force images: paint simulated snapshots, read photoelastic photos, export images.
 
-Public names are re-exported from the modules of this package; see ``docs/raster.md``.
+- :mod:`.disks` — paint disk packings (``F/<F>`` per disk) with contact connectivity kept.
+- :mod:`.photo` — read photos, pick a channel, force proxies (intensity, ``G^2``, per-disk
+  ``G^2``).
+- :mod:`.detect` — disks from a centres CSV or OpenCV's Hough transform; matching.
+- :mod:`.export` — 16-bit PNG / float TIFF with the scale recorded; Fig. 1-like rendering.
+
+See ``docs/raster.md``.
 """
 
+from .detect import (
+    DEFAULT_DETECT_BLUR,
+    DEFAULT_EDGE_THRESHOLD,
+    DEFAULT_SENSITIVITY,
+    DiskMatch,
+    detect_disks,
+    match_disks,
+    read_centers,
+)
 from .disks import (
     CONTACT_NECK,
     DEFAULT_MAX_PIXELS,
@@ -15,8 +30,33 @@ from .disks import (
     snapshot_image,
     wall_disks,
 )
+from .export import (
+    DEFAULT_PNG_SCALE,
+    atomic_write,
+    read_png16,
+    read_tiff_float,
+    render_force_image,
+    write_png16,
+    write_tiff_float,
+)
+from .photo import (
+    CHANNELS,
+    DEFAULT_CONTACT_TOLERANCE,
+    DEFAULT_INTERIOR,
+    DEFAULT_SMOOTH,
+    PROXIES,
+    PhotoForceImage,
+    disk_g2,
+    disk_means,
+    gradient_squared,
+    image_header,
+    photo_force_image,
+    read_image,
+    select_channel,
+)
 
 __all__ = [
+    # disks
     "CONTACT_NECK",
     "DEFAULT_MAX_PIXELS",
     "DEFAULT_RESOLUTION",
@@ -27,4 +67,34 @@ __all__ = [
     "paint_disks",
     "snapshot_image",
     "wall_disks",
+    # photo
+    "CHANNELS",
+    "DEFAULT_CONTACT_TOLERANCE",
+    "DEFAULT_INTERIOR",
+    "DEFAULT_SMOOTH",
+    "PROXIES",
+    "PhotoForceImage",
+    "disk_g2",
+    "disk_means",
+    "gradient_squared",
+    "image_header",
+    "photo_force_image",
+    "read_image",
+    "select_channel",
+    # detect
+    "DEFAULT_DETECT_BLUR",
+    "DEFAULT_EDGE_THRESHOLD",
+    "DEFAULT_SENSITIVITY",
+    "DiskMatch",
+    "detect_disks",
+    "match_disks",
+    "read_centers",
+    # export
+    "DEFAULT_PNG_SCALE",
+    "atomic_write",
+    "read_png16",
+    "read_tiff_float",
+    "render_force_image",
+    "write_png16",
+    "write_tiff_float",
 ]

@@ -1,0 +1,100 @@
+"""Centres CSV, Hough detection on synthetic photos, matching."""
+
+import cv2
+import numpy as np
+import pytest
+
+from forcetopo.errors import InputError
+from forcetopo.raster import detect_disks, match_disks, read_centers
+
+
+def test_read_centers_one_based_and_header(tmp_path):
+    path = tmp_path / "c.txt"
+    path.write_text("114.5,197.25,51,-1\n270,729,52,0\n")
+    centers, radii = read_centers(path)
+    np.testing.assert_allclose(centers, [[196.25, 113.5], [728.0, 269.0]])  # (row, col)
+    np.testing.assert_allclose(radii, [51, 52])
+    zero, _ = read_centers(path, index_base=0)
+    np.testing.assert_allclose(zero, centers + 1)
+    (tmp_path / "h.csv").write_text("r,y,x\n5,10,20\n\n6,30,40\n")
+    centers, radii = read_centers(tmp_path / "h.csv", index_base=0, shape=(50, 50))
+    np.testing.assert_allclose(centers, [[10, 20], [30, 40]])
+    np.testing.assert_allclose(radii, [5, 6])
+
+
+@pytest.mark.parametrize("text, message", [
+    ("1,2\n", "line 1: expected columns x,y,r"),
+    ("x,y\n1,2\n", "line 1: header lacks column.s. r"),
+    ("1,2,3\n4,5,abc\n", "line 2: x, y, r must be numbers"),
+    ("1,2,3\n4,5,0\n", "line 2: radius must be > 0"),
+    ("1,2,3\n4,5,-2\n", "line 2: radius must be > 0"),
+    ("1,2,3\n\n400,5,2\n", "line 3: centre x=400.0, y=5.0 is outside the 100 x 80 image"),
+    ("1,2,nan\n", "line 1: x, y, r must be finite"),
+    ("", "no disks"),
+])
+def test_read_centers_errors_name_file_and_row(tmp_path, text, message):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(InputError, match=f"bad.csv: {message}"):
+        read_centers(path, shape=(80, 100))
+
+
+def test_read_centers_missing_file(tmp_path):
+    with pytest.raises(InputError, match="no such centres file"):
+        read_centers(tmp_path / "none.csv")
+
+
+def _synthetic_photo(rng, n=25, shape=(400, 500)):
+    """Bright filled disks (r 18-30 px) on a dark background, not overlapping, plus noise."""
+    centers, radii = [], []
+    while len(centers) < n:
+        r = rng.uniform(18, 30)
+        c = rng.uniform([r, r], [shape[0] - r, shape[1] - r])
+        if all(np.hypot(*(c - c2)) > r + r2 + 3 for c2, r2 in zip(centers, radii)):
+            centers.append(c)
+            radii.append(r)
+    image = np.zeros(shape, np.uint8)
+    for (row, col), r in zip(centers, radii):
+        cv2.circle(image, (int(round(col * 16)), int(round(row * 16))), int(round(r * 16)),
+                   180, -1, lineType=cv2.LINE_AA, shift=4)
+    noisy = image + rng.normal(0, 8, size=shape)
+    return np.clip(noisy, 0, 255) / 255.0, np.array(centers), np.array(radii)
+
+
+def test_hough_finds_synthetic_disks():
+    rng = np.random.default_rng(0)
+    image, centers, radii = _synthetic_photo(rng)
+    found, found_r = detect_disks(image, radius_range=(15, 33))
+    match = match_disks(found, centers, radii, tolerance=0.2)
+    assert match.n_matched >= 24 and match.precision >= 0.9
+    pairs = match.pairs
+    assert np.all(np.abs(found_r[pairs[:, 0]] - radii[pairs[:, 1]]) < 0.2 * radii[pairs[:, 1]])
+
+
+def test_hough_sensitivity_and_empty():
+    rng = np.random.default_rng(1)
+    image, centers, radii = _synthetic_photo(rng)
+    low = detect_disks(image, radius_range=(15, 33), sensitivity=0.3)[0]
+    high = detect_disks(image, radius_range=(15, 33), sensitivity=0.85)[0]
+    assert len(low) <= len(high)
+    none, none_r = detect_disks(np.zeros((50, 50)), radius_range=(5, 10))
+    assert none.shape == (0, 2) and none_r.shape == (0,)
+
+
+def test_detect_errors():
+    with pytest.raises(ValueError, match="radius_range"):
+        detect_disks(np.zeros((5, 5)), radius_range=(10, 5))
+    with pytest.raises(ValueError, match="sensitivity"):
+        detect_disks(np.zeros((5, 5)), radius_range=(1, 5), sensitivity=1.5)
+
+
+def test_match_disks_one_to_one():
+    ref = np.array([[10.0, 10.0], [10.0, 30.0]])
+    rad = np.array([10.0, 10.0])
+    found = np.array([[10.5, 10.0], [11.0, 10.5], [10.0, 33.0], [50.0, 50.0]])
+    m = match_disks(found, ref, rad, tolerance=0.2)
+    assert m.pairs.tolist() == [[0, 0]]  # (10, 33) is 3 px = 0.3 r away
+    assert (m.n_found, m.n_reference, m.n_matched) == (4, 2, 1)
+    assert m.recall == 0.5 and m.precision == 0.25
+    assert match_disks(found, ref, rad, tolerance=0.35).n_matched == 2
+    assert match_disks(np.zeros((0, 2)), ref, rad).n_matched == 0

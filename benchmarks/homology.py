@@ -9,9 +9,11 @@ Peak memory is measured two ways:
 
 * ``tracemalloc``: peak of the memory NumPy allocates during the call (in-process; for
   betti_curve every large array is allocated by NumPy, the kernels allocate none);
-* ``maxrss``: growth of the peak resident set size (``ru_maxrss``) of a fresh subprocess
-  across one call, after the image is built and the code is warmed up (covers C++ allocations
-  of GUDHI and cripser that tracemalloc cannot see).
+* ``maxrss``: in a fresh subprocess, after the image is built and the code is warmed up,
+  the peak resident set size is reset (``echo 5 > /proc/self/clear_refs``, Linux) and the
+  peak reached during one call (``VmHWM``, equal to ``ru_maxrss``) minus the resident size
+  before it (``VmRSS``) is reported. This covers the C++ allocations of GUDHI and cripser
+  that tracemalloc cannot see.
 
 cripser is GPL: it is imported here only, never by the package.
 
@@ -148,14 +150,24 @@ def measure_tracemalloc(name, img, thr):
     return peak
 
 
+def _status_kib(field):
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith(field + ":"):
+                return int(line.split()[1])
+    raise RuntimeError(f"{field} not in /proc/self/status")
+
+
 def _maxrss_child(name, side, seed):
     img = disk_image(side, seed)
     thr = thresholds_for(img)
     _warm_up(name)
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    with open("/proc/self/clear_refs", "w") as fh:  # reset the peak RSS (VmHWM, ru_maxrss)
+        fh.write("5")
+    before = _status_kib("VmRSS")
     METHODS[name](img, thr)
-    after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    print(json.dumps({"delta_bytes": (after - before) * 1024}))
+    peak = max(_status_kib("VmHWM"), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+    print(json.dumps({"delta_bytes": (peak - before) * 1024}))
 
 
 def measure_maxrss(name, side, seed):

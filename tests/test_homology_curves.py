@@ -75,6 +75,18 @@ def test_larger_images_against_gudhi():
         np.testing.assert_array_equal(np.stack([curve.b0, curve.b1]), gudhi_betti(img, thr))
 
 
+@pytest.mark.parametrize("shape", [(2, 300), (300, 2), (3, 257), (1, 500), (500, 1)])
+def test_long_thin_images_against_gudhi(shape):
+    rng = np.random.default_rng(shape[0] * 1000 + shape[1])
+    for img in (rng.integers(0, 3, size=shape).astype(float), rng.random(shape),
+                disks_image(rng, shape, 40, radius_range=(0.5, 3.0))):
+        thr = probe_thresholds(img)
+        if thr.size > 200:
+            thr = np.sort(rng.choice(thr, 200, replace=False))
+        curve = betti_curve(img, thr, min_hole_area=0)
+        np.testing.assert_array_equal(np.stack([curve.b0, curve.b1]), gudhi_betti(img, thr))
+
+
 def test_curve_equals_betti_of_each_threshold():
     rng = np.random.default_rng(11)
     for _ in range(300):

@@ -25,10 +25,12 @@ import numpy as np
 from .._numba import jit
 
 __all__ = [
-    "scan_levels",
-    "build_runs",
+    "find_runs",
+    "sweep_lines",
+    "label_regions",
+    "fill_edges",
     "bucket_order",
-    "background_holes_by_level",
+    "holes_by_level",
     "component_pairs",
     "hole_pairs",
 ]
@@ -55,122 +57,229 @@ def _level_of(value, thresholds):
 
 
 @jit
-def _euler_row(row, width, hist_e, hist_f):
-    """Vertical edges and pixels of one image row (``row`` holds its levels)."""
-    hist_e[row[0]] += 1
-    for j in range(1, width):
-        hist_e[max(row[j - 1], row[j])] += 1
-    hist_e[row[width - 1]] += 1
-    for j in range(width):
-        hist_f[row[j]] += 1
+def find_runs(values, thresholds, height, width, run_start, run_level, row_first):
+    """Split every image row into runs: maximal segments of pixels of equal level.
 
-
-@jit
-def _euler_boundary(up, down, width, hist_v, hist_e):
-    """Vertices and horizontal edges on the line between two rows of levels (a row of
-    zeros stands for the outside)."""
-    prev = max(up[0], down[0])
-    hist_e[prev] += 1
-    hist_v[prev] += 1
-    for j in range(1, width):
-        col = max(up[j], down[j])
-        hist_e[col] += 1
-        hist_v[max(prev, col)] += 1
-        prev = col
-    hist_v[prev] += 1
-
-
-@jit
-def scan_levels(values, thresholds, height, width, levels, hist_v, hist_e, hist_f):
-    """Levels of every pixel, cell histograms of the closed-pixel complex, number of runs.
-
-    ``values`` (any real dtype, ``height * width``) are compared with the strictly
-    increasing float64 ``thresholds``; ``levels`` receives, per pixel, the number of
-    thresholds strictly below its value (``np.searchsorted(..., side="left")``).  A cell
-    (vertex, edge, pixel) is present at threshold index ``k`` when the largest level of its
-    adjacent pixels exceeds ``k``; ``hist_v``, ``hist_e``, ``hist_f`` (int64,
-    ``len(thresholds) + 1``) receive the numbers of vertices, edges and pixels per entry
-    level, so the Euler characteristic at threshold index ``k`` is
-    ``(hist_v - hist_e + hist_f)[k + 1:].sum()``.  Returns the number of runs (maximal
-    horizontal segments of equal level).
+    The level of a value is the number of ``thresholds`` (strictly increasing float64)
+    strictly below it (``np.searchsorted(..., side="left")``).  Run ``u`` covers pixels
+    ``run_start[u]:run_start[u + 1]`` and has level ``run_level[u]``; the runs of row ``i``
+    are ``row_first[i]:row_first[i + 1]``.  ``run_start`` and ``run_level`` must hold
+    ``height * width + 1`` elements (the worst case); returns the number of runs ``R``, after
+    which ``run_start[R] == height * width``.
     """
-    for l in range(hist_v.shape[0]):
-        hist_v[l] = 0
-        hist_e[l] = 0
-        hist_f[l] = 0
-    outside = np.zeros(width, dtype=levels.dtype)
     last_value = values[0]
     last_level = _level_of(last_value, thresholds)
-    n_runs = 0
-    for i in range(height):
-        base = i * width
-        for j in range(width):
-            v = values[base + j]
-            if v != last_value:  # plateaus: most pixels repeat their neighbour's value
-                last_value = v
-                last_level = _level_of(v, thresholds)
-            levels[base + j] = last_level
-        row = levels[base:base + width]
-        n_runs += 1
-        for j in range(1, width):
-            if row[j] != row[j - 1]:
-                n_runs += 1
-        _euler_row(row, width, hist_e, hist_f)
-        if i == 0:
-            _euler_boundary(outside, row, width, hist_v, hist_e)
-        else:
-            _euler_boundary(levels[base - width:base], row, width, hist_v, hist_e)
-    _euler_boundary(levels[(height - 1) * width:height * width], outside, width, hist_v,
-                    hist_e)
-    return n_runs
-
-
-@jit
-def build_runs(levels, height, width, run_start, run_level, row_first, up_first, down_first):
-    """Split every row into runs (maximal segments of equal level) and link adjacent rows.
-
-    Run ``u`` covers pixels ``run_start[u]:run_start[u + 1]`` (``run_start`` has one extra
-    element, ``height * width``) and has level ``run_level[u]``; the runs of row ``i`` are
-    ``row_first[i]:row_first[i + 1]``.  ``up_first[u]`` (``down_first[u]``) is the first run
-    of the row above (below) that ends at or after the column where ``u`` starts, -1 on the
-    first (last) row; the runs 4-adjacent to ``u`` in that row follow it while they start at
-    or before the column where ``u`` ends.
-    """
     u = 0
     for i in range(height):
         base = i * width
         row_first[i] = u
+        v = values[base]
+        if v != last_value:
+            last_value = v
+            last_level = _level_of(v, thresholds)
         run_start[u] = base
-        run_level[u] = levels[base]
+        run_level[u] = last_level
+        current = last_level
         u += 1
         for j in range(1, width):
-            if levels[base + j] != levels[base + j - 1]:
-                run_start[u] = base + j
-                run_level[u] = levels[base + j]
-                u += 1
+            v = values[base + j]
+            if v != last_value:  # plateaus: most pixels repeat their neighbour's value
+                last_value = v
+                last_level = _level_of(v, thresholds)
+                if last_level != current:
+                    run_start[u] = base + j
+                    run_level[u] = last_level
+                    current = last_level
+                    u += 1
     row_first[height] = u
     run_start[u] = height * width
-    for u in range(row_first[1] if height > 0 else 0):
-        up_first[u] = -1
-    for u in range(row_first[height - 1], row_first[height]):
-        down_first[u] = -1
+    return u
+
+
+@jit
+def _row_cells(run_start, run_level, first, stop, hist_e, hist_f):
+    """Pixels and vertical edges of one row of runs ``first:stop``."""
+    hist_e[run_level[first]] += 1  # left edge of the row
+    for u in range(first, stop):
+        length = run_start[u + 1] - run_start[u]
+        level = run_level[u]
+        hist_f[level] += length
+        hist_e[level] += length - 1
+        if u > first:
+            hist_e[max(level, run_level[u - 1])] += 1
+    hist_e[run_level[stop - 1]] += 1  # right edge of the row
+
+
+@jit
+def _outer_line(run_start, run_level, first, stop, hist_v, hist_e):
+    """Vertices and horizontal edges on the top or bottom line of the image (the other
+    side is outside, level 0)."""
+    prev = 0
+    for u in range(first, stop):
+        length = run_start[u + 1] - run_start[u]
+        level = run_level[u]
+        hist_e[level] += length
+        hist_v[level] += length - 1
+        hist_v[max(prev, level) if u > first else level] += 1
+        prev = level
+    hist_v[prev] += 1
+
+
+@jit
+def _find_label(label, x):
+    while label[x] != x:
+        label[x] = label[label[x]]
+        x = label[x]
+    return x
+
+
+@jit
+def sweep_lines(height, width, run_start, run_level, row_first, n_levels, label, hist_v,
+                hist_e, hist_f, edge_count):
+    """One pass over the rows of runs: Euler histograms, plateaus, counts of region edges.
+
+    * Cells of the closed-pixel complex: a vertex, edge or pixel is present at threshold
+      index ``k`` when the largest level of its adjacent pixels exceeds ``k``; ``hist_v``,
+      ``hist_e``, ``hist_f`` (int64, ``n_levels + 1``) receive the numbers of vertices,
+      edges and pixels per entry level.
+    * Plateaus: ``label`` (int32, one per run) becomes a union-find forest joining runs of
+      equal level that overlap in consecutive rows (4-adjacent), every parent index below
+      its child's.
+    * ``edge_count[w]`` (int64, ``n_levels``) counts the adjacencies between runs of
+      different levels whose larger level is ``w`` (those with ``w == n_levels`` never
+      join background and are left out).
+    """
+    n_runs = run_level.shape[0]
+    for l in range(n_levels + 1):
+        hist_v[l] = 0
+        hist_e[l] = 0
+        hist_f[l] = 0
+    for l in range(n_levels):
+        edge_count[l] = 0
+    for u in range(n_runs):
+        label[u] = u
+    for i in range(height):
+        first = row_first[i]
+        stop = row_first[i + 1]
+        _row_cells(run_start, run_level, first, stop, hist_e, hist_f)
+        for u in range(first + 1, stop):  # neighbours in the row: always different levels
+            w = max(run_level[u - 1], run_level[u])
+            if w < n_levels:
+                edge_count[w] += 1
+    _outer_line(run_start, run_level, row_first[0], row_first[1], hist_v, hist_e)
+    _outer_line(run_start, run_level, row_first[height - 1], row_first[height], hist_v,
+                hist_e)
     for i in range(1, height):
         above = (i - 1) * width
         here = i * width
-        # runs of row i against row i - 1
         v = row_first[i - 1]
-        for u in range(row_first[i], row_first[i + 1]):
-            start_col = run_start[u] - here
-            while run_start[v + 1] - 1 - above < start_col:
-                v += 1
-            up_first[u] = v
-        # runs of row i - 1 against row i
         u = row_first[i]
-        for v in range(row_first[i - 1], row_first[i]):
-            start_col = run_start[v] - above
-            while run_start[u + 1] - 1 - here < start_col:
+        x0 = 0
+        prev = 0
+        while True:
+            end_v = run_start[v + 1] - above
+            end_u = run_start[u + 1] - here
+            x1 = min(end_v, end_u)
+            lv = run_level[v]
+            lu = run_level[u]
+            level = max(lv, lu)
+            hist_e[level] += x1 - x0
+            hist_v[level] += x1 - x0 - 1
+            hist_v[max(prev, level) if x0 > 0 else level] += 1
+            prev = level
+            if lv == lu:
+                ra = _find_label(label, u)
+                rb = _find_label(label, v)
+                if ra < rb:
+                    label[rb] = ra
+                elif rb < ra:
+                    label[ra] = rb
+            elif level < n_levels:
+                edge_count[level] += 1
+            if x1 == width:
+                break
+            if end_v == x1:
+                v += 1
+            if end_u == x1:
                 u += 1
-            down_first[v] = u
+            x0 = x1
+        hist_v[prev] += 1
+
+
+@jit
+def label_regions(height, width, run_start, run_level, label, region_size, region_level,
+                  region_border):
+    """Number the plateau regions and measure them.
+
+    Turns the forest ``label`` of :func:`sweep_lines` into region numbers ``0..G-1`` in
+    place (in raster order of their first run) and fills ``region_size`` [pixels],
+    ``region_level`` and ``region_border`` (touches the image border) for each region.
+    The region arrays need one element per run; returns ``G``.
+    """
+    n_regions = 0
+    last_row = (height - 1) * width
+    for u in range(run_level.shape[0]):
+        parent = label[u]
+        if parent == u:
+            g = n_regions
+            n_regions += 1
+            region_size[g] = 0
+            region_level[g] = run_level[u]
+            region_border[g] = False
+        else:
+            g = label[parent]  # parent < u already holds its region number
+        label[u] = g
+        first = run_start[u]
+        stop = run_start[u + 1]
+        region_size[g] += stop - first
+        row_base = (first // width) * width
+        if (first < width or first >= last_row or first == row_base
+                or stop == row_base + width):
+            region_border[g] = True
+    return n_regions
+
+
+@jit
+def fill_edges(height, width, run_start, run_level, row_first, n_levels, region, edge_next,
+               edge_a, edge_b):
+    """Write the region adjacencies counted by :func:`sweep_lines`, bucketed by weight.
+
+    ``edge_next[w]`` (int64, ``n_levels``) is the first free slot of bucket ``w`` (the
+    exclusive prefix sum of ``edge_count``) and is advanced; ``edge_a``/``edge_b`` (int32)
+    receive the two region numbers of each adjacency.
+    """
+    for i in range(height):
+        for u in range(row_first[i] + 1, row_first[i + 1]):
+            w = max(run_level[u - 1], run_level[u])
+            if w < n_levels:
+                slot = edge_next[w]
+                edge_a[slot] = region[u - 1]
+                edge_b[slot] = region[u]
+                edge_next[w] = slot + 1
+    for i in range(1, height):
+        above = (i - 1) * width
+        here = i * width
+        v = row_first[i - 1]
+        u = row_first[i]
+        while True:
+            end_v = run_start[v + 1] - above
+            end_u = run_start[u + 1] - here
+            x1 = min(end_v, end_u)
+            lv = run_level[v]
+            lu = run_level[u]
+            if lv != lu:
+                w = max(lv, lu)
+                if w < n_levels:
+                    slot = edge_next[w]
+                    edge_a[slot] = region[v]
+                    edge_b[slot] = region[u]
+                    edge_next[w] = slot + 1
+            if x1 == width:
+                break
+            if end_v == x1:
+                v += 1
+            if end_u == x1:
+                u += 1
 
 
 @jit
@@ -235,72 +344,40 @@ def _merge_background(parent, a, b, outside, min_area):
 
 
 @jit
-def background_holes_by_level(height, width, n_levels, run_start, run_level, row_first,
-                              up_first, down_first, order, starts, min_area, parent,
-                              holes_raw, holes_counted):
-    """Holes at every threshold index by union-find over background runs.
+def holes_by_level(n_levels, region_size, region_border, region_order, region_starts,
+                   edge_a, edge_b, edge_starts, min_area, parent, holes_raw, holes_counted):
+    """Holes at every threshold index by union-find over background plateau regions.
 
-    Runs (see :func:`build_runs`) enter the background in increasing level (threshold index
-    ``k`` from 0 up, raster order inside a level, ``order``/``starts`` from
-    :func:`bucket_order` on ``run_level``) and are joined to the already-added runs they are
-    4-adjacent to; runs on the border are joined to the outside node.  After level ``k``:
-    ``holes_raw[k]`` is the number of background components not joined to the outside,
-    ``holes_counted[k]`` those with at least ``min_area`` pixels.  ``parent`` is int32
-    scratch with one element per run plus one for the outside.
+    For threshold index ``k`` from 0 up, the regions of level ``k`` join the background
+    (``region_order[region_starts[k]:region_starts[k + 1]]``; those on the border are joined
+    to the outside node), then the adjacencies of weight ``k`` are merged
+    (``edge_starts[k]:edge_starts[k + 1]`` of ``edge_a``/``edge_b``): Kruskal's algorithm
+    with the levels as weights.  After level ``k``: ``holes_raw[k]`` is the number of
+    background components not joined to the outside, ``holes_counted[k]`` those with at
+    least ``min_area`` pixels.  ``parent`` is int32 scratch with one element per region plus
+    one for the outside.
     """
-    n_runs = run_level.shape[0]
-    outside = n_runs
+    outside = parent.shape[0] - 1
     parent[outside] = -1
     n_holes = 0
     n_counted = 0
     for k in range(n_levels):
-        for s in range(starts[k], starts[k + 1]):
-            u = order[s]
-            first = run_start[u]
-            length = run_start[u + 1] - first
-            row = first // width
-            base = row * width
-            first_col = first - base
-            last_col = first_col + length - 1
-            parent[u] = -length
+        for s in range(region_starts[k], region_starts[k + 1]):
+            g = region_order[s]
+            size = region_size[g]
+            parent[g] = -size
             n_holes += 1
-            if length >= min_area:
+            if size >= min_area:
                 n_counted += 1
-            if row == 0 or row == height - 1 or first_col == 0 or last_col == width - 1:
-                lost, lost_counted = _merge_background(parent, u, outside, outside, min_area)
+            if region_border[g]:
+                lost, lost_counted = _merge_background(parent, g, outside, outside, min_area)
                 n_holes -= lost
                 n_counted -= lost_counted
-            # runs next to u in its row have another level (runs are maximal)
-            if first_col > 0 and run_level[u - 1] < k:
-                lost, lost_counted = _merge_background(parent, u, u - 1, outside, min_area)
-                n_holes -= lost
-                n_counted -= lost_counted
-            if last_col < width - 1 and run_level[u + 1] < k:
-                lost, lost_counted = _merge_background(parent, u, u + 1, outside, min_area)
-                n_holes -= lost
-                n_counted -= lost_counted
-            # runs of the row above come earlier: added when their level is <= k
-            if row > 0:
-                above = base - width
-                v = up_first[u]
-                while v < row_first[row] and run_start[v] - above <= last_col:
-                    if run_level[v] <= k:
-                        lost, lost_counted = _merge_background(parent, u, v, outside,
-                                                               min_area)
-                        n_holes -= lost
-                        n_counted -= lost_counted
-                    v += 1
-            # runs of the row below come later: added when their level is < k
-            if row < height - 1:
-                below = base + width
-                v = down_first[u]
-                while v < row_first[row + 2] and run_start[v] - below <= last_col:
-                    if run_level[v] < k:
-                        lost, lost_counted = _merge_background(parent, u, v, outside,
-                                                               min_area)
-                        n_holes -= lost
-                        n_counted -= lost_counted
-                    v += 1
+        for e in range(edge_starts[k], edge_starts[k + 1]):
+            lost, lost_counted = _merge_background(parent, edge_a[e], edge_b[e], outside,
+                                                   min_area)
+            n_holes -= lost
+            n_counted -= lost_counted
         holes_raw[k] = n_holes
         holes_counted[k] = n_counted
 

@@ -72,30 +72,47 @@ def _betti_by_threshold(values: np.ndarray, shape: tuple[int, int], thresholds: 
     height, width = shape
     n_levels = thresholds.size
     level_dtype = _level_dtype(n_levels)
-    levels = np.empty(height * width, dtype=level_dtype)
+    # runs: maximal horizontal segments of equal level (worst case one per pixel)
+    run_start = np.empty(height * width + 1, dtype=np.int32)
+    run_level = np.empty(height * width + 1, dtype=level_dtype)
+    row_first = np.empty(height + 1, dtype=np.int32)
+    n_runs = _kernels.find_runs(values, thresholds, height, width, run_start, run_level,
+                                row_first)
+    run_start = run_start[:n_runs + 1].copy()
+    run_level = run_level[:n_runs].copy()
+    # Euler histograms, plateau regions and the adjacencies between them
     hist_v, hist_e, hist_f = (np.empty(n_levels + 1, dtype=np.int64) for _ in range(3))
-    n_runs = _kernels.scan_levels(values, thresholds, height, width, levels, hist_v, hist_e,
-                                  hist_f)
+    edge_count = np.empty(n_levels, dtype=np.int64)
+    region = np.empty(n_runs, dtype=np.int32)
+    _kernels.sweep_lines(height, width, run_start, run_level, row_first, n_levels, region,
+                         hist_v, hist_e, hist_f, edge_count)
+    region_size = np.empty(n_runs, dtype=np.int32)
+    region_level = np.empty(n_runs, dtype=level_dtype)
+    region_border = np.empty(n_runs, dtype=np.bool_)
+    n_regions = _kernels.label_regions(height, width, run_start, run_level, region,
+                                       region_size, region_level, region_border)
+    edge_starts = np.zeros(n_levels + 1, dtype=np.int64)
+    np.cumsum(edge_count, out=edge_starts[1:])
+    n_edges = int(edge_starts[-1])
+    edge_a = np.empty(n_edges, dtype=np.int32)
+    edge_b = np.empty(n_edges, dtype=np.int32)
+    _kernels.fill_edges(height, width, run_start, run_level, row_first, n_levels, region,
+                        edge_starts[:-1].copy(), edge_a, edge_b)
+    del run_start, run_level, region
+    region_size = region_size[:n_regions]
+    region_border = region_border[:n_regions]
+    region_order = np.empty(n_regions, dtype=np.int32)
+    region_starts = np.empty(n_levels + 2, dtype=np.int64)
+    _kernels.bucket_order(region_level[:n_regions], n_levels, region_order, region_starts)
+    parent = np.empty(n_regions + 1, dtype=np.int32)
+    b1_raw = np.empty(n_levels, dtype=np.int64)
+    b1 = np.empty(n_levels, dtype=np.int64)
+    _kernels.holes_by_level(n_levels, region_size, region_border, region_order,
+                            region_starts, edge_a, edge_b, edge_starts, min_hole_area,
+                            parent, b1_raw, b1)
     # Euler characteristic at threshold index k: cells whose entry level exceeds k
     euler = np.cumsum((hist_v - hist_e + hist_f)[::-1])[::-1][1:]
     foreground = np.cumsum(hist_f[::-1])[::-1][1:]
-    run_start = np.empty(n_runs + 1, dtype=np.int32)
-    run_level = np.empty(n_runs, dtype=level_dtype)
-    row_first = np.empty(height + 1, dtype=np.int32)
-    up_first = np.empty(n_runs, dtype=np.int32)
-    down_first = np.empty(n_runs, dtype=np.int32)
-    _kernels.build_runs(levels, height, width, run_start, run_level, row_first, up_first,
-                        down_first)
-    del levels
-    order = np.empty(n_runs, dtype=np.int32)
-    starts = np.empty(n_levels + 2, dtype=np.int64)
-    _kernels.bucket_order(run_level, n_levels, order, starts)
-    parent = np.empty(n_runs + 1, dtype=np.int32)
-    b1_raw = np.empty(n_levels, dtype=np.int64)
-    b1 = np.empty(n_levels, dtype=np.int64)
-    _kernels.background_holes_by_level(height, width, n_levels, run_start, run_level,
-                                       row_first, up_first, down_first, order, starts,
-                                       min_hole_area, parent, b1_raw, b1)
     b0 = euler + b1_raw
     return b0, b1, b1_raw, foreground
 

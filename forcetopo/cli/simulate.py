@@ -1,0 +1,151 @@
+"""``forcetopo simulate``: run a compression and write its HDF5 snapshots."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+#: Help for each SimulationConfig field exposed as ``--name`` (underscores become dashes).
+FIELD_HELP = {
+    "n": "number of bulk disks (default 2000)",
+    "rp": "polydispersity in [0, 1): radii uniform in r_ave(1 +- rp/2) (default 0.2)",
+    "kn": "normal spring constant [avg-disk mass / tau_c^2] (default pi^2/2)",
+    "kt": "tangential spring constant; 0 = kinetic friction (static presets: 0.8 kn)",
+    "mu": "Coulomb friction coefficient (default 0.5)",
+    "e_n": "normal restitution coefficient in (0, 1] (default 0.5)",
+    "dt": "time step [tau_c] (default 0.02)",
+    "vc": "inward wall speed [d_ave / tau_c] (default 2.5e-5)",
+    "rho0": "packing fraction of the initial lattice (default 0.60)",
+    "rho_min": "first packing fraction of the snapshot schedule (default 0.62)",
+    "rho_max": "last packing fraction of the snapshot schedule (default 0.90)",
+    "rho_step": "packing-fraction step of the schedule (default 0.005)",
+    "exposure": "steps the force is averaged over before each snapshot (default 450)",
+    "seed": "random seed of radii and initial velocities (default 0)",
+    "v_init": "std of the initial velocity components [d_ave / tau_c] (default 1e-3)",
+    "every_steps": "also take a snapshot every K steps (default 0 = off)",
+    "steps": "run length in steps where no rho target applies (open box, vc=0); stops early "
+    "otherwise (default 0)",
+    "checkpoint_every": "steps between checkpoints (default 500000)",
+    "check_every": "steps between health checks (default 1000)",
+}
+
+_INT_FIELDS = {"n", "exposure", "seed", "every_steps", "steps", "checkpoint_every", "check_every"}
+
+
+def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
+    """Declare ``forcetopo simulate`` and its options."""
+    p = subparsers.add_parser(
+        "simulate",
+        parents=list(parents),
+        help="run a DEM compression and write HDF5 snapshots",
+        description=(
+            "Compress 2D disks between four rough walls (Kondic et al. 2012) and write force "
+            "snapshots at packing fractions rho_min..rho_max to an HDF5 file "
+            "(docs/file-format.md). Precedence: defaults < --preset < --config file < flags."
+        ),
+    )
+    p.add_argument("--out", "-o", metavar="FILE.h5", help="output file (required unless --resume)")
+    p.add_argument("--preset", metavar="NAME",
+                   help="poly-kinetic, poly-static, mono-static or mono-kinetic")
+    p.add_argument("--config", metavar="FILE.toml", help="TOML file of parameters (name = value)")
+    p.add_argument("--resume", metavar="FILE.h5",
+                   help="continue an interrupted run from its checkpoint (its own parameters)")
+    p.add_argument("--init", metavar="FILE",
+                   help="start from a configuration: CSV x,y,r[,vx,vy,omega] or an HDF5 run "
+                   "file (FILE.h5 or FILE.h5:K for snapshot K; default the last)")
+    p.add_argument("--walls", choices=("none", "box", "snapshot"),
+                   help="none = open box; box = walls at --box (default for the lattice); "
+                   "snapshot = the walls of the HDF5 init snapshot")
+    p.add_argument("--box", metavar="XL,XR,YB,YT",
+                   help="wall-disk centre lines x_left,x_right,y_bottom,y_top [d_ave]")
+    p.add_argument("--allow-overlap", action="store_true",
+                   help="accept initial overlaps up to 40%% of the smaller diameter")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    fields = p.add_argument_group("parameters (see docs/simulate.md)")
+    for name, text in FIELD_HELP.items():
+        fields.add_argument(
+            "--" + name.replace("_", "-"), dest=name, type=int if name in _INT_FIELDS else float,
+            default=None, metavar="K" if name in _INT_FIELDS else "X", help=text,
+        )
+    return p
+
+
+def parse_box(text: str):
+    """``"x_left,x_right,y_bottom,y_top"`` -> 4 floats, or InputError."""
+    from ..errors import InputError
+
+    parts = [s.strip() for s in text.split(",")]
+    try:
+        values = [float(s) for s in parts]
+    except ValueError:
+        values = []
+    if len(values) != 4:
+        raise InputError(
+            f"--box {text!r} is malformed; give four numbers x_left,x_right,y_bottom,y_top "
+            "(e.g. --box -0.5,20.5,-0.5,20.5)"
+        )
+    return values
+
+
+def overrides_from_args(args) -> dict:
+    """The parameter flags that were given, as SimulationConfig fields."""
+    return {name: getattr(args, name) for name in FIELD_HELP if getattr(args, name) is not None}
+
+
+def run(args) -> int:
+    """Run ``forcetopo simulate``."""
+    from ..errors import InputError
+    from ..simulate.config import build_config
+    from ..simulate.run import resume_run, simulate
+
+    overrides = overrides_from_args(args)
+    progress = False if args.quiet else None
+    if args.resume:
+        extra = [f"--{k.replace('_', '-')}" for k in overrides]
+        for flag, value in (("--out", args.out), ("--preset", args.preset),
+                            ("--config", args.config), ("--init", args.init),
+                            ("--walls", args.walls), ("--box", args.box)):
+            if value is not None:
+                extra.append(flag)
+        if extra:
+            raise InputError(
+                f"--resume continues with the parameters stored in {args.resume!r}; drop "
+                + ", ".join(extra)
+            )
+        summary = resume_run(args.resume, progress=progress)
+    else:
+        if not args.out:
+            raise InputError("give the output file with --out FILE.h5 (or --resume FILE.h5)")
+        config = build_config(preset=args.preset, toml=args.config, overrides=overrides)
+        box = parse_box(args.box) if args.box is not None else None
+        summary = simulate(
+            config, args.out, init=args.init, walls=args.walls, box=box,
+            allow_overlap=args.allow_overlap, overwrite=args.overwrite, progress=progress,
+        )
+    if summary.status == "interrupted":
+        print(
+            f"Interrupted by {summary.signal} at step {summary.step:,} of {summary.end_step:,} "
+            f"({summary.snapshots} snapshots written); checkpoint saved. Continue with: "
+            f"forcetopo simulate --resume {summary.path}",
+            file=sys.stderr,
+        )
+        return 143 if summary.signal == "SIGTERM" else 130
+    print(describe_run(summary.path))
+    return 0
+
+
+def describe_run(path) -> str:
+    """A short summary of a run file: N, snapshots, rho range, steps, status."""
+    from ..io.hdf5 import read_run_attrs, snapshot_table
+
+    config, attrs = read_run_attrs(path)
+    table = snapshot_table(path)
+    rhos = [float(row["rho"]) for row in table]
+    last_step = int(table[-1]["step"]) if table else 0
+    text = (f"{path}: {attrs.get('status', '?')} run of N={config['n']} disks "
+            f"(preset {config.get('preset') or 'none'}), {len(rhos)} snapshots")
+    if rhos and all(r == r for r in rhos):
+        text += f" at rho {min(rhos):.4f}..{max(rhos):.4f}"
+    text += f", {last_step:,} steps of dt={config['dt']:g}"
+    return text

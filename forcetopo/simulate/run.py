@@ -1,0 +1,495 @@
+"""The run driver: compress a packing and write force snapshots to an HDF5 file.
+
+:func:`simulate` builds the initial state, the engine and the snapshot schedule, then steps the
+engine in chunks between events (the start of each force-averaging window, each snapshot,
+health checks, checkpoints). :func:`resume_run` continues an interrupted run from its checkpoint;
+the result is bit for bit that of an uninterrupted run, because every chunk boundary only reads
+the state and the engine's :meth:`~forcetopo.simulate.engine.Engine.get_state` captures it all.
+
+Ctrl-C and SIGTERM are caught between chunks: the driver writes a checkpoint, marks the file
+``interrupted`` and returns. Numerical blow-up (non-finite values, an overlap beyond 40 % of the
+smaller diameter, runaway kinetic energy) marks the file ``failed`` and raises
+:class:`~forcetopo.errors.SimulationError`; the snapshots written so far stay in the file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import signal
+import threading
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Iterator, Sequence
+
+import numpy as np
+
+from .._progress import ProgressBar
+from ..errors import FormatError, InputError, SimulationError
+from ..io.hdf5 import (
+    Checkpoint,
+    create_run_file,
+    read_checkpoint,
+    read_run_attrs,
+    snapshot_count,
+    update_run_file,
+)
+from ..io.snapshot import Snapshot
+from .config import SimulationConfig
+from .initial import InitialState, check_overlaps, load_initial, square_lattice
+from .schedule import Event, build_events, disk_area
+
+__all__ = ["RunSummary", "simulate", "resume_run", "Start", "prepare_initial", "make_engine", "take_snapshot"]
+
+#: Walls modes of :func:`simulate`.
+WALL_MODES = ("box", "none", "snapshot")
+
+#: Kinetic energy beyond this many times (initial KE + an elastic-energy scale) is a blow-up.
+KE_RUNAWAY_FACTOR = 10.0
+
+
+@dataclass
+class RunSummary:
+    """What a call of :func:`simulate` or :func:`resume_run` did.
+
+    Attributes
+    ----------
+    path : Path
+        The run file.
+    status : str
+        ``"complete"`` or ``"interrupted"`` (a failed run raises instead).
+    step : int
+        Step the run stopped at.
+    end_step : int
+        Step at which the run is complete.
+    snapshots : int
+        Number of snapshots in the file.
+    signal : str
+        Name of the signal that interrupted the run ("" if none).
+    """
+
+    path: Path
+    status: str
+    step: int
+    end_step: int
+    snapshots: int
+    signal: str = ""
+
+    @property
+    def complete(self) -> bool:
+        return self.status == "complete"
+
+
+# --------------------------------------------------------------------------- set-up
+
+
+def _parse_walls(walls: Sequence[float] | np.ndarray) -> np.ndarray:
+    arr = np.asarray(walls, dtype=np.float64).reshape(-1)
+    if arr.shape != (4,) or not np.all(np.isfinite(arr)):
+        raise InputError(
+            f"box must be 4 finite numbers x_left,x_right,y_bottom,y_top, got {list(arr)}"
+        )
+    if not (arr[1] - arr[0] > 1.0 and arr[3] - arr[2] > 1.0):
+        raise InputError(
+            f"box {list(arr)}: need x_right - x_left > 1 and y_top - y_bottom > 1 (the values "
+            "are wall-disk centre lines; the box inside is one wall-disk diameter smaller)"
+        )
+    return arr
+
+
+def prepare_initial(
+    config: SimulationConfig,
+    *,
+    init: str | Path | InitialState | None = None,
+    walls: str | None = None,
+    box: Sequence[float] | None = None,
+    allow_overlap: bool = False,
+) -> "Start":
+    """The initial state of a run, its walls, and the config with ``n`` set to its size.
+
+    Parameters
+    ----------
+    config : SimulationConfig
+    init : path, InitialState or None
+        None: the paper's square lattice from ``config``. A path: CSV or forcetopo HDF5 (see
+        :func:`~forcetopo.simulate.initial.load_initial`).
+    walls : {"box", "none", "snapshot"} or None
+        ``"none"``: open box. ``"box"``: walls at ``box`` (or the lattice's own box).
+        ``"snapshot"``: the walls stored with an HDF5 init snapshot. None picks ``"box"`` for
+        the lattice or when ``box`` is given, else ``"snapshot"`` if the init file has walls.
+    box : 4 floats, optional
+        Wall centre lines ``x_left, x_right, y_bottom, y_top`` [d_ave].
+    allow_overlap : bool
+        Accept initial overlaps up to 40 % of the smaller diameter (HDF5 snapshots of a
+        compressed packing always are).
+
+    Returns
+    -------
+    Start
+        ``state.walls`` is None for an open box; ``rho_start`` NaN then.
+    """
+    if walls is not None and walls not in WALL_MODES:
+        raise InputError(f"walls={walls!r} is not one of {', '.join(WALL_MODES)}")
+    box_arr = _parse_walls(box) if box is not None else None
+    if init is None:
+        if walls == "snapshot":
+            raise InputError("--walls snapshot needs --init FILE.h5 (a snapshot with walls)")
+        state, rho_start = square_lattice(
+            config.n, rp=config.rp, rho0=config.rho0, v_init=config.v_init, rng=config.seed
+        )
+        if walls == "none":
+            state.walls = None
+        elif box_arr is not None:
+            state.walls = box_arr
+        walls = walls or "box"
+        from_snapshot = False
+    else:
+        state = dataclasses.replace(init) if isinstance(init, InitialState) else load_initial(init)
+        from_snapshot = state.walls is not None
+        if walls is None:
+            walls = "box" if box_arr is not None else ("snapshot" if from_snapshot else None)
+            if walls is None:
+                raise InputError(
+                    f"init file {state.source!r} has no walls: give --box x_left,x_right,"
+                    "y_bottom,y_top or --walls none (open box)"
+                )
+        if walls == "none":
+            state.walls = None
+        elif walls == "box":
+            if box_arr is None:
+                raise InputError("--walls box with --init needs --box x_left,x_right,y_bottom,y_top")
+            state.walls = box_arr
+        elif state.walls is None:
+            raise InputError(
+                f"--walls snapshot: init file {state.source!r} stores no walls; give --box or "
+                "--walls none"
+            )
+        if state.n != config.n:
+            config = config.replace(n=state.n)
+    max_fraction = 0.4 if (allow_overlap or from_snapshot) else 0.0
+    check_overlaps(
+        state.positions, state.radii, state.walls, max_fraction=max_fraction,
+        source=f"initial configuration ({state.source})",
+    )
+    if state.walls is None:
+        rho_start = math.nan
+    else:
+        lx, ly = state.walls[1] - state.walls[0] - 1.0, state.walls[3] - state.walls[2] - 1.0
+        rho_start = disk_area(state.radii) / (lx * ly)
+    return Start(config, state, rho_start, walls)
+
+
+@dataclass
+class Start:
+    """Everything :func:`prepare_initial` decides about the start of a run.
+
+    Attributes
+    ----------
+    config : SimulationConfig
+        With ``n`` equal to the number of disks.
+    state : InitialState
+    rho_start : float
+        Packing fraction at step 0 (NaN for an open box).
+    walls : str
+        The walls mode used: ``"box"``, ``"none"`` or ``"snapshot"``.
+    """
+
+    config: SimulationConfig
+    state: InitialState
+    rho_start: float
+    walls: str
+
+
+def make_engine(config: SimulationConfig, state: InitialState):
+    """An :class:`~forcetopo.simulate.engine.Engine` for ``state`` with the parameters of ``config``."""
+    from .engine import Engine
+
+    return Engine(
+        state.positions,
+        state.radii,
+        velocities=state.velocities,
+        angular_velocities=state.angular_velocities,
+        kn=config.kn,
+        kt=config.kt,
+        e_n=config.e_n,
+        mu=config.mu,
+        dt=config.dt,
+        walls=state.walls,
+        wall_speed=config.vc if state.walls is not None else 0.0,
+    )
+
+
+def take_snapshot(engine, event: Event | None = None) -> Snapshot:
+    """The engine's current state as a :class:`~forcetopo.io.Snapshot`.
+
+    ``force`` is the engine's averaged force if steps were accumulated, else the instant force.
+    """
+    pairs, fn, ft = engine.contacts()
+    instant = engine.instant_force()
+    averaged = engine.averaged_force() if engine.accumulated_steps > 0 else instant.copy()
+    return Snapshot(
+        rho=float(engine.packing_fraction()),
+        step=int(engine.step),
+        time=float(engine.time),
+        positions=engine.positions,
+        radii=engine.radii,
+        velocities=engine.velocities,
+        angular_velocities=engine.angular_velocities,
+        force=averaged,
+        force_instant=instant,
+        contacts=pairs,
+        contact_normal_force=fn,
+        contact_tangential_force=ft,
+        wall_positions=np.asarray(engine.wall_positions, dtype=np.float64),
+        exposure_steps=int(engine.accumulated_steps),
+        kind=event.kind if event is not None else "",
+        rho_target=event.rho_target if event is not None else math.nan,
+    )
+
+
+def _ke_limit(config: SimulationConfig, ke0: float) -> float:
+    """Kinetic energy beyond which the run has blown up.
+
+    Compression stores elastic energy of order ``kn x**2 / 2`` per contact with overlaps ``x``
+    of a few percent of a diameter; even releasing all of it at overlaps of 10 % on every disk
+    gives ``0.5 kn 0.01 N``. Ten times that plus the initial kinetic energy cannot be reached
+    by the physics, while a numerical instability grows exponentially past it.
+    """
+    return KE_RUNAWAY_FACTOR * (ke0 + 0.5 * config.kn * 0.1**2 * config.n)
+
+
+# --------------------------------------------------------------------------- signals
+
+
+class _StopFlag:
+    def __init__(self) -> None:
+        self.signal = ""
+
+
+@contextmanager
+def _catch_signals() -> Iterator[_StopFlag]:
+    """Turn SIGINT/SIGTERM into a flag checked between chunks (a second signal raises)."""
+    flag = _StopFlag()
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+
+    def handler(signum, frame):
+        if flag.signal:
+            raise KeyboardInterrupt
+        flag.signal = signal.Signals(signum).name
+
+    previous = {}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        previous[sig] = signal.signal(sig, handler)
+    try:
+        yield flag
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
+# --------------------------------------------------------------------------- the loop
+
+
+def _checkpoint(engine, snapshots: int, ke_limit: float) -> Checkpoint:
+    return Checkpoint(
+        attrs={"step": int(engine.step), "snapshot_count": int(snapshots), "ke_limit": ke_limit},
+        state=engine.get_state(),
+    )
+
+
+def _drive(
+    engine,
+    config: SimulationConfig,
+    events: list[Event],
+    path: Path,
+    *,
+    snapshots: int,
+    ke_limit: float,
+    progress: bool | None,
+) -> RunSummary:
+    end_step = events[-1].step
+    index = next((i for i, ev in enumerate(events) if ev.step > engine.step), len(events))
+    bar = ProgressBar(end_step, start=engine.step, enabled=None if progress else False)
+    hint = (f"(dt={config.dt:g}, kn={config.kn:g}, vc={config.vc:g}); use a smaller dt or vc, "
+            "or a larger kn")
+
+    def fail(message: str):
+        bar.close()
+        update_run_file(path, attrs={"status": "failed", "status_message": message})
+        raise SimulationError(message + f"; the {snapshots} snapshots written so far are in {path}")
+
+    with _catch_signals() as stop:
+        try:
+            while index < len(events):
+                ev = events[index]
+                step = engine.step
+                accumulate = step >= ev.window_start
+                if step == ev.window_start:
+                    engine.reset_accumulator()
+                target = ev.step if accumulate else ev.window_start
+                limits = [target]
+                for every in (config.check_every, config.checkpoint_every):
+                    if every > 0:
+                        limits.append((step // every + 1) * every)
+                engine.run(min(limits) - step, accumulate=accumulate)
+                step = engine.step
+                if step % config.check_every == 0 or step == ev.step:
+                    try:
+                        engine.check_health()
+                    except SimulationError as exc:
+                        fail(str(exc))
+                    ke = engine.kinetic_energy()
+                    if not ke <= ke_limit:
+                        fail(f"kinetic energy {ke:.4g} at step {step} exceeds {ke_limit:.4g}, "
+                             f"growing without bound {hint}")
+                if step == ev.step:
+                    snap = take_snapshot(engine, ev)
+                    snapshots = update_run_file(
+                        path, snapshot=snap, checkpoint=_checkpoint(engine, snapshots + 1, ke_limit)
+                    )
+                    index += 1
+                elif config.checkpoint_every > 0 and step % config.checkpoint_every == 0:
+                    update_run_file(path, checkpoint=_checkpoint(engine, snapshots, ke_limit))
+                if stop.signal and index < len(events):
+                    bar.close()
+                    update_run_file(
+                        path,
+                        checkpoint=_checkpoint(engine, snapshots, ke_limit),
+                        attrs={"status": "interrupted",
+                               "status_message": f"stopped by {stop.signal} at step {step}"},
+                    )
+                    return RunSummary(path, "interrupted", step, end_step, snapshots, stop.signal)
+                if bar.due():
+                    bar.update(step, rho=float(engine.packing_fraction()),
+                               Z=float(engine.coordination()))
+        finally:
+            bar.close()
+    update_run_file(path, attrs={"status": "complete", "status_message": ""})
+    return RunSummary(path, "complete", engine.step, end_step, snapshots, "")
+
+
+def simulate(
+    config: SimulationConfig,
+    out: str | Path,
+    *,
+    init: str | Path | InitialState | None = None,
+    walls: str | None = None,
+    box: Sequence[float] | None = None,
+    allow_overlap: bool = False,
+    overwrite: bool = False,
+    progress: bool | None = True,
+    resume: bool = False,
+) -> RunSummary:
+    """Run a compression (or a fixed-length run) and write its snapshots to ``out``.
+
+    Parameters
+    ----------
+    config : SimulationConfig
+        Run parameters (``n`` is replaced by the size of an ``init`` configuration).
+    out : str or Path
+        HDF5 file to write (``docs/file-format.md``); refused if it exists unless ``overwrite``.
+    init, walls, box, allow_overlap
+        Initial configuration and walls, see :func:`prepare_initial`.
+    overwrite : bool
+        Replace an existing ``out``.
+    progress : bool or None
+        Draw a progress bar on stderr when it is a terminal (False: never).
+    resume : bool
+        Continue the run already in ``out`` instead (``config`` and the other arguments are
+        then ignored: the file's own parameters are used). Same as :func:`resume_run`.
+
+    Returns
+    -------
+    RunSummary
+
+    Raises
+    ------
+    InputError
+        Bad parameters, init file or walls; ``out`` exists.
+    SimulationError
+        Numerical blow-up; the file keeps the snapshots written so far, marked ``failed``.
+    """
+    out = Path(out)
+    if resume:
+        return resume_run(out, progress=progress)
+    if out.exists() and not overwrite:
+        raise InputError(
+            f"output file {str(out)!r} exists; continue it with --resume, or pass --overwrite"
+        )
+    if out.parent and not out.parent.exists():
+        raise InputError(f"output directory {str(out.parent)!r} does not exist; create it first")
+    start = prepare_initial(config, init=init, walls=walls, box=box, allow_overlap=allow_overlap)
+    config, state, rho_start = start.config, start.state, start.rho_start
+    area = disk_area(state.radii)
+    walls0 = state.walls
+    moving = walls0 is not None and config.vc > 0.0
+    events = build_events(config, walls0=walls0, area=area, moving=moving)
+    engine = make_engine(config, state)
+    ke_limit = _ke_limit(config, engine.kinetic_energy())
+    create_run_file(
+        out,
+        config=config.to_dict(),
+        attrs={
+            "status": "running",
+            "status_message": "",
+            "init": state.source,
+            "walls": start.walls,
+            "initial_wall_positions": walls0 if walls0 is not None else np.full(4, np.nan),
+            "rho_start": rho_start,
+            "disk_area": area,
+            "end_step": events[-1].step,
+        },
+    )
+    update_run_file(out, checkpoint=_checkpoint(engine, 0, ke_limit))
+    return _drive(engine, config, events, out, snapshots=0, ke_limit=ke_limit, progress=progress)
+
+
+def resume_run(path: str | Path, *, progress: bool | None = True) -> RunSummary:
+    """Continue an interrupted run from the checkpoint in its file.
+
+    The parameters, walls and schedule are those stored in the file; the continuation is bit
+    for bit what the uninterrupted run would have produced.
+
+    Raises
+    ------
+    InputError
+        If the file is missing, not a run file, has no checkpoint, or the run failed.
+    """
+    from .engine import Engine
+
+    path = Path(path)
+    config_dict, attrs = read_run_attrs(path)
+    status = attrs.get("status", "")
+    count = snapshot_count(path)
+    if status == "complete":
+        step = int(attrs.get("end_step", 0))
+        return RunSummary(path, "complete", step, step, count, "")
+    if status == "failed":
+        raise InputError(
+            f"run {str(path)!r} failed ({attrs.get('status_message', '')}); resuming would fail "
+            "again: start a new run with a smaller dt or vc"
+        )
+    checkpoint = read_checkpoint(path)
+    if checkpoint is None:
+        raise FormatError(f"run file {str(path)!r} has no checkpoint to resume from")
+    config = SimulationConfig.from_dict(config_dict, source=f"{str(path)!r}")
+    walls0 = np.asarray(attrs["initial_wall_positions"], dtype=np.float64)
+    walls0 = walls0 if np.all(np.isfinite(walls0)) else None
+    moving = walls0 is not None and config.vc > 0.0
+    events = build_events(config, walls0=walls0, area=float(attrs["disk_area"]), moving=moving)
+    engine = Engine.from_state(checkpoint.state)
+    done = int(checkpoint.attrs["snapshot_count"])
+    expected = sum(1 for ev in events if ev.step <= engine.step)
+    if done != expected or count != done:
+        raise FormatError(
+            f"run file {str(path)!r}: checkpoint at step {engine.step} records {done} snapshots, "
+            f"the schedule {expected} and the file {count}; the file is inconsistent"
+        )
+    update_run_file(path, attrs={"status": "running", "status_message": ""})
+    return _drive(
+        engine, config, events, path, snapshots=done,
+        ke_limit=float(checkpoint.attrs["ke_limit"]), progress=progress,
+    )

@@ -1,0 +1,47 @@
+"""The stderr progress bar: quiet off a terminal, draws on demand, sane rate and ETA."""
+
+import io
+
+from forcetopo._progress import ProgressBar, format_duration
+
+
+class FakeClock:
+    def __init__(self):
+        self.t = 100.0
+
+    def __call__(self):
+        return self.t
+
+
+def test_quiet_when_not_a_terminal():
+    stream = io.StringIO()
+    bar = ProgressBar(1000, stream=stream)  # StringIO is not a TTY
+    bar.update(500, force=True, rho=0.7)
+    bar.close()
+    assert stream.getvalue() == "" and not bar.due()
+
+
+def test_rate_eta_and_fields():
+    clock = FakeClock()
+    stream = io.StringIO()
+    bar = ProgressBar(10_000, start=2_000, enabled=True, stream=stream, clock=clock, interval=1.0)
+    clock.t += 4.0
+    assert bar.rate(4_000) == 500.0
+    line = bar.line(4_000, {"rho": 0.71234, "Z": 3.5})
+    assert "40.0%" in line and "rho=0.7123" in line and "Z=3.5" in line
+    assert "500 steps/s" in line and "ETA 12s" in line  # 6000 steps left at 500/s
+    bar.update(4_000, rho=0.7)
+    assert stream.getvalue().startswith("\r[") and not bar.due()
+    clock.t += 0.5
+    bar.update(4_100, rho=0.8)  # too soon: not redrawn
+    assert "rho=0.8" not in stream.getvalue()
+    clock.t += 1.0
+    bar.update(4_200, rho=0.8)
+    assert "rho=0.8" in stream.getvalue()
+    bar.close()
+    assert stream.getvalue().endswith("\n")
+
+
+def test_format_duration():
+    assert [format_duration(s) for s in (5, 75, 3725, float("nan"), -1)] == [
+        "5s", "1m15s", "1h02m", "?", "?"]

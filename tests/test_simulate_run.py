@@ -1,0 +1,289 @@
+"""The run driver: schedule, exposure averaging, determinism, resume, health checks, bad input.
+
+Small systems with fast walls keep this to a few seconds (the Numba kernels are cached).
+"""
+
+import math
+import signal
+
+import h5py
+import numpy as np
+import pytest
+
+from forcetopo.errors import FormatError, InputError, SimulationError
+from forcetopo.io import read_checkpoint, read_run, read_snapshot
+from forcetopo.simulate import run as run_module
+from forcetopo.simulate.config import SimulationConfig
+from forcetopo.simulate.initial import InitialState
+from forcetopo.simulate.run import make_engine, prepare_initial, resume_run, simulate
+from forcetopo.simulate.schedule import build_events, disk_area, packing_fraction_at
+
+FIELDS = ("positions", "radii", "velocities", "angular_velocities", "force", "force_instant",
+          "contacts", "contact_normal_force", "contact_tangential_force", "wall_positions")
+
+SMALL = SimulationConfig(n=49, vc=4e-3, rho_max=0.70, rho_step=0.01, exposure=120, seed=2,
+                         v_init=0.05, check_every=250)
+
+
+def _assert_runs_identical(a, b):
+    assert len(a.snapshots) == len(b.snapshots)
+    for x, y in zip(a.snapshots, b.snapshots):
+        for name in ("rho", "step", "time", "exposure_steps", "kind"):
+            assert getattr(x, name) == getattr(y, name), name
+        for name in FIELDS:
+            u, v = getattr(x, name), getattr(y, name)
+            assert u.dtype == v.dtype and u.shape == v.shape, name
+            assert np.array_equal(u, v), f"{name} differs at step {x.step}"
+
+
+def test_walls_move_at_vc_and_rho_follows_the_schedule(tmp_path):
+    cfg = SMALL.replace(every_steps=700)
+    summary = simulate(cfg, tmp_path / "run.h5", progress=False)
+    assert summary.complete
+    run = read_run(tmp_path / "run.h5")
+    walls0 = np.asarray(run.attrs["initial_wall_positions"])
+    area = run.attrs["disk_area"]
+    assert area == pytest.approx(np.sum(np.pi * run.snapshots[0].radii ** 2), rel=1e-14)
+    kinds = {s.kind for s in run.snapshots}
+    assert kinds == {"rho", "every"}
+    sign = np.array([1.0, -1.0, 1.0, -1.0])
+    for s in run.snapshots:
+        expected = walls0 + sign * cfg.vc * cfg.dt * s.step
+        assert np.allclose(s.wall_positions, expected, rtol=0, atol=1e-12)
+        kw = dict(walls0=walls0, area=area, vc=cfg.vc, dt=cfg.dt)
+        assert s.rho == pytest.approx(packing_fraction_at(s.step, **kw), rel=1e-12)
+        assert s.time == pytest.approx(s.step * cfg.dt, rel=1e-15)
+        if s.kind == "rho":
+            # the first step at or above the target: within one step of it
+            assert s.rho >= s.rho_target - 1e-12
+            assert packing_fraction_at(s.step - 1, **kw) < s.rho_target
+        if s.kind == "every":
+            assert s.step % 700 == 0
+    targets = [s.rho_target for s in run.snapshots if s.kind == "rho"]
+    assert targets == pytest.approx([0.62, 0.63, 0.64, 0.65, 0.66, 0.67, 0.68, 0.69, 0.70])
+    assert run.attrs["rho_start"] == pytest.approx(0.6, rel=1e-12)
+
+
+def test_averaged_force_is_the_mean_of_instant_forces_over_the_window(tmp_path):
+    cfg = SMALL.replace(rho_max=0.66)
+    simulate(cfg, tmp_path / "run.h5", progress=False)
+    run = read_run(tmp_path / "run.h5")
+    # the same run stepped by hand, one step at a time
+    start = prepare_initial(cfg)
+    cfg2, state = start.config, start.state
+    engine = make_engine(cfg2, state)
+    events = build_events(cfg2, walls0=state.walls, area=disk_area(state.radii), moving=True)
+    checked = 0
+    for ev, snap in zip(events, run.snapshots):
+        engine.run(ev.window_start - engine.step)
+        instant = []
+        for _ in range(ev.exposure_steps):
+            engine.run(1)
+            instant.append(engine.instant_force())
+        assert engine.step == snap.step
+        assert snap.exposure_steps == ev.exposure_steps == len(instant)
+        mean = np.mean(instant, axis=0)
+        assert np.allclose(snap.force, mean, rtol=1e-12, atol=1e-15)
+        assert np.array_equal(snap.force_instant, instant[-1])
+        # chunked and step-by-step integration agree bit for bit
+        assert np.array_equal(snap.positions, engine.positions)
+        checked += np.count_nonzero(mean)
+    assert checked > 0  # some disks carried force: the comparison was not 0 == 0
+    # a snapshot's force differs from its instant force when contacts fluctuate
+    last = run.snapshots[-1]
+    assert not np.array_equal(last.force, last.force_instant)
+
+
+def test_determinism_for_a_seed(tmp_path):
+    simulate(SMALL, tmp_path / "a.h5", progress=False)
+    simulate(SMALL, tmp_path / "b.h5", progress=False)
+    _assert_runs_identical(read_run(tmp_path / "a.h5"), read_run(tmp_path / "b.h5"))
+    simulate(SMALL.replace(seed=3), tmp_path / "c.h5", progress=False)
+    assert not np.array_equal(read_snapshot(tmp_path / "a.h5", 0).radii,
+                              read_snapshot(tmp_path / "c.h5", 0).radii)
+
+
+def _interrupt_on_checkpoint(monkeypatch, nth):
+    """Send SIGTERM to this process right after the nth checkpoint-only write."""
+    original = run_module.update_run_file
+    calls = {"n": 0}
+
+    def wrapper(path, *, snapshot=None, checkpoint=None, attrs=None):
+        out = original(path, snapshot=snapshot, checkpoint=checkpoint, attrs=attrs)
+        if checkpoint is not None and snapshot is None and attrs is None:
+            calls["n"] += 1
+            if calls["n"] == nth:
+                signal.raise_signal(signal.SIGTERM)
+        return out
+
+    monkeypatch.setattr(run_module, "update_run_file", wrapper)
+
+
+@pytest.mark.parametrize("where", ["inside", "outside"])
+def test_resume_is_bit_identical_to_an_uninterrupted_run(tmp_path, monkeypatch, where):
+    """Interrupt at a checkpoint inside / outside an exposure window, resume, compare bits."""
+    every = 97
+    cfg = SMALL.replace(checkpoint_every=every, kt=0.8 * SMALL.kn)  # springs in the state too
+    simulate(cfg, tmp_path / "full.h5", progress=False)
+    full = read_run(tmp_path / "full.h5")
+    events = build_events(cfg, walls0=np.asarray(full.attrs["initial_wall_positions"]),
+                          area=full.attrs["disk_area"], moving=True)
+    event_steps = {e.step for e in events}
+
+    def inside(step):
+        return any(e.window_start < step < e.step for e in events)
+
+    # checkpoint-only writes happen at step 0 and every multiple of 97 that is no event step
+    ckpt_steps = [0] + [s for s in range(every, events[-1].step, every) if s not in event_steps]
+    candidates = [k for k, s in enumerate(ckpt_steps)
+                  if k > 2 and inside(s) == (where == "inside")]
+    nth = candidates[len(candidates) // 2] + 1
+    _interrupt_on_checkpoint(monkeypatch, nth)
+    summary = simulate(cfg, tmp_path / "part.h5", progress=False)
+    monkeypatch.undo()
+    assert summary.status == "interrupted" and summary.signal == "SIGTERM"
+    stop = summary.step
+    assert stop == ckpt_steps[nth - 1] and inside(stop) == (where == "inside")
+    part = read_run(tmp_path / "part.h5")
+    assert part.status == "interrupted" and "SIGTERM" in part.attrs["status_message"]
+    assert read_checkpoint(tmp_path / "part.h5").attrs["step"] == stop
+    assert 0 < len(part.snapshots) == sum(e.step <= stop for e in events) < len(events)
+    resumed = resume_run(tmp_path / "part.h5", progress=False)
+    assert resumed.complete and resumed.snapshots == len(events)
+    _assert_runs_identical(full, read_run(tmp_path / "part.h5"))
+    # resuming a complete run does nothing
+    again = resume_run(tmp_path / "part.h5", progress=False)
+    assert again.complete and again.snapshots == len(events)
+
+
+def _two_disks(speed, gap=1.0):
+    return InitialState(
+        positions=np.array([[0.0, 0.0], [1.0 + gap, 0.0]]),
+        radii=np.array([0.5, 0.5]),
+        velocities=np.array([[speed, 0.0], [-speed, 0.0]]),
+        angular_velocities=np.zeros(2),
+        walls=None,
+        source="two disks",
+    )
+
+
+def test_head_on_collision_through_the_driver_gives_e_n(tmp_path):
+    csv = tmp_path / "two.csv"
+    csv.write_text("x,y,r,vx,vy,omega\n0,0,0.5,0.1,0,0\n1.2,0,0.5,-0.1,0,0\n")
+    cfg = SimulationConfig(n=2, steps=300, e_n=0.5)
+    simulate(cfg, tmp_path / "two.h5", init=csv, walls="none", progress=False)
+    run = read_run(tmp_path / "two.h5")
+    assert run.config["n"] == 2 and run.attrs["walls"] == "none"
+    assert math.isnan(run.attrs["rho_start"])
+    (snap,) = run.snapshots
+    assert snap.kind == "end" and snap.step == 300 and np.all(np.isnan(snap.wall_positions))
+    # the driver passes the CSV velocities to the engine: same bits as stepping it directly
+    start = prepare_initial(cfg, init=csv, walls="none")
+    engine = make_engine(start.config, start.state)
+    engine.run(300)
+    assert np.array_equal(snap.velocities, engine.velocities)
+    # and the collision is the damped one of e_n (the engine's own tests hold the tolerance)
+    assert snap.velocities[1, 0] / 0.1 == pytest.approx(0.5, rel=3e-2)
+    assert snap.velocities[0, 0] / -0.1 == pytest.approx(0.5, rel=3e-2)
+
+
+def test_fixed_walls_with_steps(tmp_path):
+    cfg = SMALL.replace(vc=0.0, steps=500, every_steps=200)
+    simulate(cfg, tmp_path / "run.h5", progress=False)
+    run = read_run(tmp_path / "run.h5")
+    assert [(s.step, s.kind) for s in run.snapshots] == [(200, "every"), (400, "every"),
+                                                         (500, "end")]
+    for s in run.snapshots:
+        assert np.array_equal(s.wall_positions, run.attrs["initial_wall_positions"])
+
+
+def test_init_from_a_snapshot_continues_with_its_walls(tmp_path):
+    simulate(SMALL.replace(rho_max=0.65), tmp_path / "a.h5", progress=False)
+    last = read_snapshot(tmp_path / "a.h5")
+    simulate(SMALL.replace(rho_min=0.66, rho_max=0.68), tmp_path / "b.h5",
+             init=tmp_path / "a.h5", progress=False)
+    b = read_run(tmp_path / "b.h5")
+    assert b.attrs["walls"] == "snapshot"
+    assert np.array_equal(b.attrs["initial_wall_positions"], last.wall_positions)
+    assert b.attrs["rho_start"] == pytest.approx(last.rho, rel=1e-12)
+    assert [s.rho_target for s in b.snapshots] == pytest.approx([0.66, 0.67, 0.68])
+
+
+def test_blow_up_stops_with_a_clear_message_and_keeps_snapshots(tmp_path):
+    # head-on at 6 d_ave/tau_c: the disks would pass through each other
+    cfg = SimulationConfig(n=2, steps=400, every_steps=4, check_every=1)
+    path = tmp_path / "boom.h5"
+    with pytest.raises(SimulationError, match=r"overlap of \d+% .*dt=0.02, kn=4.9348, vc=.*snapshots written so far"):
+        simulate(cfg, path, init=_two_disks(3.0), walls="none", progress=False)
+    run = read_run(path)
+    assert run.status == "failed" and "overlap" in run.attrs["status_message"]
+    assert len(run.snapshots) >= 1 and all(s.step % 4 == 0 for s in run.snapshots)
+    with pytest.raises(InputError, match=r"failed .*start a new run with a smaller dt"):
+        resume_run(path, progress=False)
+
+
+def test_runaway_kinetic_energy_stops_the_run(tmp_path, monkeypatch):
+    monkeypatch.setattr(run_module, "_ke_limit", lambda config, ke0: 1e-3 * ke0)
+    with pytest.raises(SimulationError, match=r"kinetic energy .* growing without bound \(dt=0.02, kn=4.9348, vc=0.004\)"):
+        simulate(SMALL, tmp_path / "ke.h5", progress=False)
+    assert read_run(tmp_path / "ke.h5").status == "failed"
+
+
+def test_kinetic_energy_limit_is_far_above_a_normal_run(tmp_path):
+    cfg = SMALL.replace(rho_max=0.78)
+    simulate(cfg, tmp_path / "run.h5", progress=False)  # would raise if the limit were hit
+    run = read_run(tmp_path / "run.h5")
+    ke = max(0.5 * np.sum((2 * s.radii) ** 2 * np.sum(s.velocities**2, axis=1))
+             for s in run.snapshots)
+    assert ke < run_module._ke_limit(cfg, 0.0) / 100
+
+
+def test_bad_input_paths(tmp_path):
+    out = tmp_path / "x.h5"
+    simulate(SMALL.replace(rho_max=0.62), out, progress=False)
+    with pytest.raises(InputError, match=r"x.h5' exists; continue it with --resume, or pass --overwrite"):
+        simulate(SMALL, out, progress=False)
+    simulate(SMALL.replace(rho_max=0.62), out, overwrite=True, progress=False)
+    with pytest.raises(InputError, match=r"output directory .* does not exist"):
+        simulate(SMALL, tmp_path / "no" / "x.h5", progress=False)
+    with pytest.raises(InputError, match=r"--walls snapshot needs --init"):
+        simulate(SMALL, tmp_path / "y.h5", walls="snapshot", progress=False)
+    with pytest.raises(InputError, match=r"walls='round' is not one of box, none, snapshot"):
+        simulate(SMALL, tmp_path / "y.h5", walls="round", progress=False)
+    csv = tmp_path / "disks.csv"
+    csv.write_text("1,1,0.5\n2.5,1,0.5\n")
+    with pytest.raises(InputError, match=r"has no walls: give --box .* or --walls none"):
+        simulate(SMALL, tmp_path / "y.h5", init=csv, progress=False)
+    with pytest.raises(InputError, match=r"--walls box with --init needs --box"):
+        simulate(SMALL, tmp_path / "y.h5", init=csv, walls="box", progress=False)
+    with pytest.raises(InputError, match=r"box must be 4 finite numbers"):
+        simulate(SMALL, tmp_path / "y.h5", init=csv, box=[0, 1, 2], progress=False)
+    with pytest.raises(InputError, match=r"need x_right - x_left > 1"):
+        simulate(SMALL, tmp_path / "y.h5", init=csv, box=[5, 0, 0, 5], progress=False)
+    with pytest.raises(InputError, match=r"disk 1 reaches .* past the right wall"):
+        simulate(SMALL, tmp_path / "y.h5", init=csv, box=[-0.5, 3.0, -0.5, 3.0], progress=False)
+    with pytest.raises(InputError, match=r"open box \(--walls none\) has no packing-fraction"):
+        simulate(SMALL, tmp_path / "y.h5", init=csv, walls="none", progress=False)
+    overlapping = tmp_path / "overlap.csv"
+    overlapping.write_text("1,1,0.5\n1.8,1,0.5\n")
+    with pytest.raises(InputError, match=r"disks 0 and 1 overlap by 0.2 d_ave"):
+        simulate(SMALL, tmp_path / "y.h5", init=overlapping, walls="none", progress=False)
+    with pytest.raises(InputError, match=r"already reached at the start"):
+        simulate(SMALL.replace(rho0=0.7, rho_min=0.62, rho_max=0.65), tmp_path / "y.h5",
+                 progress=False)
+    with pytest.raises(InputError, match=r"init file .*missing.csv' not found"):
+        simulate(SMALL, tmp_path / "y.h5", init=tmp_path / "missing.csv", progress=False)
+    assert not (tmp_path / "y.h5").exists()  # nothing written for refused runs
+    with pytest.raises(InputError, match=r"run file .*nothing.h5' not found"):
+        resume_run(tmp_path / "nothing.h5")
+
+
+def test_resume_needs_a_checkpoint(tmp_path):
+    path = tmp_path / "run.h5"
+    _interrupt = simulate(SMALL.replace(rho_max=0.63), path, progress=False)
+    assert _interrupt.complete
+    with h5py.File(path, "r+") as f:
+        f.attrs["status"] = "interrupted"
+        del f["checkpoint"]
+    with pytest.raises(FormatError, match=r"has no checkpoint to resume from"):
+        resume_run(path, progress=False)

@@ -1,0 +1,462 @@
+"""``forcetopo analyze``: Betti numbers B0 and B1 of force images at every threshold.
+
+Inputs are photos (PNG, JPEG, TIFF: a force proxy is computed, see ``--mode``) or simulation
+run files (HDF5: every snapshot is painted as a force image ``F/<F>``). Outputs, all written
+atomically into ``--out``: ``betti.csv`` (tidy: one row per file, snapshot and threshold),
+``plots/<name>.png`` (B0 and B1 against the threshold, one per input) and ``overlay.png``
+(all inputs). A file that cannot be analysed gets one ``Error: FILE: ...`` line on stderr, the
+others are still analysed, and the exit code is 2. See ``docs/analyze.md``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+
+DEFAULT_THRESHOLDS = "0:3:0.05"
+MODES = ("intensity", "g2", "g2-disks")
+CHANNELS = ("luminance", "red", "green", "blue")
+CSV_COLUMNS = (
+    "file", "kind", "mode", "snapshot", "rho", "threshold", "b0", "b1", "b1_raw",
+    "foreground_pixels", "normalize", "normalization", "min_hole_area", "n_disks",
+    "resolution",
+)
+_HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+
+
+def add_parser(subparsers, parents=()):
+    """Declare ``forcetopo analyze`` and its options."""
+    p = subparsers.add_parser(
+        "analyze",
+        parents=list(parents),
+        help="Betti numbers B0, B1 of force images (photos or simulation HDF5) vs threshold",
+        description=(
+            "Compute B0 (connected components) and B1 (holes) of the force image of every "
+            "input at every threshold (foreground = value > threshold, 8-connected). Photos: "
+            "PNG, JPEG or TIFF, 8- or 16-bit, grey or colour. Simulation run files (.h5): "
+            "every snapshot, keyed by its packing fraction rho."
+        ),
+        epilog="Example: forcetopo analyze images/*.png --mode g2-disks --centers "
+               "'particles/{stem}_centers.txt' --channel green --out results/",
+    )
+    p.add_argument("inputs", nargs="+", metavar="FILE", help="photos and/or HDF5 run files")
+    p.add_argument("--out", default="results", metavar="DIR",
+                   help="output directory (created if needed; default: %(default)s)")
+    p.add_argument("--thresholds", default=DEFAULT_THRESHOLDS, metavar="SPEC",
+                   help="START:STOP:STEP (STOP included) or a comma list, in units of the "
+                        "normalized force F/<F> (default: %(default)s)")
+    p.add_argument("--mode", choices=MODES, default="g2",
+                   help="force proxy for photos: raw intensity, squared gradient G^2, or G^2 "
+                        "averaged per disk and painted like a simulation (default: %(default)s)")
+    p.add_argument("--normalize", choices=("mean", "none"), default="mean",
+                   help="divide by the mean over particle pixels / disks (default: "
+                        "%(default)s) or not")
+    p.add_argument("--channel", choices=CHANNELS, default="luminance",
+                   help="photo channel carrying the photoelastic signal (default: %(default)s)")
+    p.add_argument("--centers", metavar="CSV",
+                   help="disks as CSV x,y,r [pixels] (x = column, y = row); '{stem}' is "
+                        "replaced by each photo's file name without extension")
+    p.add_argument("--centers-index-base", type=int, choices=(0, 1), default=1,
+                   help="1 if the first pixel's centre is (1, 1) as in MATLAB/PeGS files "
+                        "(default), 0 if it is (0, 0)")
+    p.add_argument("--radius-range", metavar="MIN:MAX",
+                   help="detect disks with the Hough transform, radii MIN..MAX pixels "
+                        "(needed for g2-disks without --centers)")
+    p.add_argument("--sensitivity", type=float, default=0.8,
+                   help="Hough sensitivity in (0, 1); higher finds more circles "
+                        "(default: %(default)s)")
+    p.add_argument("--detect-channel", choices=CHANNELS,
+                   help="channel for disk detection (default: --channel; PeGS photos: red)")
+    p.add_argument("--contact-tolerance", type=float, default=0.15,
+                   help="g2-disks: disks closer than this fraction of the mean radius touch "
+                        "(default: %(default)s)")
+    p.add_argument("--statistic", choices=("mean", "sum"), default="mean",
+                   help="g2-disks: per-disk mean or sum of G^2 (default: %(default)s)")
+    p.add_argument("--resolution", type=float, default=10.0,
+                   help="simulation files: pixels per mean diameter d_ave (default: "
+                        "%(default)s)")
+    p.add_argument("--include-walls", action="store_true",
+                   help="simulation files: also paint the wall disks")
+    p.add_argument("--min-hole-area", type=int, default=None, metavar="PIXELS",
+                   help="holes smaller than this are left out of b1 (b1_raw counts all). "
+                        "Default: 8 pixels at 10 pixels per disk diameter, scaled with the "
+                        "square of the resolution for painted images (simulations, g2-disks); "
+                        "8 for intensity and g2")
+    p.add_argument("--max-pixels", type=float, default=50e6,
+                   help="refuse images larger than this many pixels (default: %(default).0f; "
+                        "about 40 bytes per pixel are needed)")
+    p.add_argument("--no-plots", action="store_true", help="write the CSV only")
+    return p
+
+
+# ----------------------------------------------------------------------------- options
+
+
+def parse_thresholds(spec: str):
+    """``START:STOP:STEP`` (STOP included when it falls on the grid) or ``a,b,c``."""
+    import numpy as np
+
+    from ..errors import InputError
+
+    text = str(spec).strip()
+    hint = "use START:STOP:STEP (e.g. 0:3:0.05) or a comma list (e.g. 0.5,1,1.5)"
+    try:
+        parts = [float(v) for v in text.split(":" if ":" in text else ",")]
+    except ValueError:
+        raise InputError(f"--thresholds {spec!r} is not valid; {hint}") from None
+    if not all(math.isfinite(v) for v in parts):
+        raise InputError(f"--thresholds {spec!r}: thresholds must be finite; {hint}")
+    if ":" in text:
+        if len(parts) != 3:
+            raise InputError(f"--thresholds {spec!r}: expected 3 numbers START:STOP:STEP; "
+                             f"{hint}")
+        start, stop, step = parts
+        if step <= 0 or stop < start:
+            raise InputError(f"--thresholds {spec!r}: need STEP > 0 and STOP >= START; {hint}")
+        count = int(math.floor((stop - start) / step + 1e-9)) + 1
+        if count > 100_000:
+            raise InputError(f"--thresholds {spec!r}: {count} thresholds is too many "
+                             "(at most 100000)")
+        values = start + step * np.arange(count)
+    else:
+        values = np.array(parts)
+    return np.round(values, 12)
+
+
+def _parse_range(spec):
+    from ..errors import InputError
+
+    try:
+        lo, hi = (float(v) for v in str(spec).split(":"))
+    except ValueError:
+        raise InputError(f"--radius-range {spec!r} is not valid; use MIN:MAX in pixels, "
+                         "e.g. 45:80") from None
+    if not (0 < lo <= hi and math.isfinite(hi)):
+        raise InputError(f"--radius-range {spec!r}: need 0 < MIN <= MAX [pixels]")
+    return lo, hi
+
+
+def _check_options(args):
+    from ..errors import InputError
+
+    if not (math.isfinite(args.resolution) and args.resolution > 0):
+        raise InputError(f"--resolution must be > 0 pixels per d_ave, got {args.resolution}")
+    if args.min_hole_area is not None and args.min_hole_area < 0:
+        raise InputError(f"--min-hole-area must be >= 0 pixels, got {args.min_hole_area}")
+    if not (0 < args.sensitivity < 1):
+        raise InputError(f"--sensitivity must be in (0, 1), got {args.sensitivity}")
+    if not (math.isfinite(args.contact_tolerance) and args.contact_tolerance >= 0):
+        raise InputError(f"--contact-tolerance must be >= 0, got {args.contact_tolerance}")
+    if not (args.max_pixels >= 1):
+        raise InputError(f"--max-pixels must be >= 1, got {args.max_pixels}")
+    if os.path.exists(args.out) and not os.path.isdir(args.out):
+        raise InputError(f"--out {args.out!r} exists and is not a directory")
+
+
+# ----------------------------------------------------------------------------- per file
+
+
+def _file_kind(path):
+    """``"hdf5"``, ``"image"``, or raise InputError/FormatError naming the file."""
+    from ..errors import FormatError, InputError
+
+    if os.path.isdir(path):
+        raise InputError(f"{path}: is a directory, not a file")
+    if not os.path.exists(path):
+        raise InputError(f"{path}: no such file")
+    with open(path, "rb") as f:
+        head = f.read(16)
+    if not head:
+        raise FormatError(f"{path}: empty file")
+    if head.startswith(_HDF5_SIGNATURE):
+        return "hdf5"
+    if head.startswith((b"\x89PNG\r\n\x1a\n", b"\xff\xd8\xff", b"II*\x00", b"MM\x00*")):
+        return "image"
+    raise FormatError(f"{path}: unsupported file (expected a PNG, JPEG or TIFF photo or a "
+                      "forcetopo HDF5 run file)")
+
+
+def _auto_hole_area(args, pixels_per_diameter):
+    from ..homology import DEFAULT_MIN_HOLE_AREA
+
+    if args.min_hole_area is not None:
+        return int(args.min_hole_area)
+    if pixels_per_diameter is None:
+        return int(DEFAULT_MIN_HOLE_AREA)
+    return max(1, int(round(DEFAULT_MIN_HOLE_AREA * (pixels_per_diameter / 10.0) ** 2)))
+
+
+def _rows(path, kind, mode, snapshot, rho, curve, normalize, normalization, n_disks,
+          resolution):
+    for k in range(len(curve.thresholds)):
+        yield {
+            "file": path, "kind": kind, "mode": mode, "snapshot": snapshot, "rho": rho,
+            "threshold": float(curve.thresholds[k]), "b0": int(curve.b0[k]),
+            "b1": int(curve.b1[k]), "b1_raw": int(curve.b1_raw[k]),
+            "foreground_pixels": int(curve.foreground[k]), "normalize": normalize,
+            "normalization": normalization, "min_hole_area": int(curve.min_hole_area),
+            "n_disks": n_disks, "resolution": resolution,
+        }
+
+
+def _analyze_photo(path, args, thresholds):
+    import numpy as np
+
+    from ..errors import InputError
+    from ..homology import betti_curve
+    from ..raster import (
+        detect_disks,
+        photo_force_image,
+        read_centers,
+        read_image,
+        select_channel,
+    )
+
+    raw = read_image(path, max_pixels=int(args.max_pixels))
+    intensity = select_channel(raw, args.channel)
+    centers = radii = None
+    if args.centers:
+        stem = os.path.splitext(os.path.basename(path))[0]
+        centers, radii = read_centers(args.centers.replace("{stem}", stem),
+                                      index_base=args.centers_index_base,
+                                      shape=intensity.shape)
+    elif args.radius_range:
+        detect = (select_channel(raw, args.detect_channel) if args.detect_channel
+                  else intensity)
+        centers, radii = detect_disks(detect, radius_range=_parse_range(args.radius_range),
+                                      sensitivity=args.sensitivity)
+        if radii.size == 0:
+            raise InputError(f"{path}: no disks detected; widen --radius-range, raise "
+                             "--sensitivity or give --centers")
+    elif args.mode == "g2-disks":
+        raise InputError(f"{path}: --mode g2-disks needs disks: give --centers CSV or "
+                         "--radius-range MIN:MAX for Hough detection")
+    pfi = photo_force_image(intensity, mode=args.mode, centers=centers, radii=radii,
+                            normalize=args.normalize,
+                            contact_tolerance=args.contact_tolerance,
+                            statistic=args.statistic)
+    diameter = 2.0 * float(np.mean(radii)) if (args.mode == "g2-disks") else None
+    curve = betti_curve(pfi.image, thresholds, min_hole_area=_auto_hole_area(args, diameter))
+    n_disks = int(radii.size) if radii is not None else ""
+    rows = list(_rows(path, "image", args.mode, "", "", curve, args.normalize,
+                      pfi.normalization, n_disks, ""))
+    return rows, [("", curve, n_disks)]
+
+
+def _analyze_run(path, args, thresholds):
+    from ..errors import FormatError
+    from ..homology import betti_curve
+    from ..io import iter_snapshots
+    from ..raster import snapshot_image
+
+    rows, curves = [], []
+    min_hole_area = _auto_hole_area(args, args.resolution)
+    for index, snap in enumerate(iter_snapshots(path)):
+        fi = snapshot_image(snap, resolution=args.resolution, normalize=args.normalize,
+                            include_walls=args.include_walls,
+                            max_pixels=int(args.max_pixels))
+        curve = betti_curve(fi.image, thresholds, min_hole_area=min_hole_area)
+        rows.extend(_rows(path, "simulation", "force", index, float(snap.rho), curve,
+                          args.normalize, fi.normalization, snap.n, args.resolution))
+        curves.append((float(snap.rho), curve, snap.n))
+    if not curves:
+        raise FormatError(f"{path}: the run file holds no snapshots")
+    return rows, curves
+
+
+# ----------------------------------------------------------------------------- output
+
+
+class _Progress:
+    """A progress bar over files on stderr (one line per file when stderr is not a TTY)."""
+
+    def __init__(self, total, stream=None):
+        self.total = total
+        self.stream = stream or sys.stderr
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.done = 0
+        self._open = False
+
+    def step(self, name):
+        self.done += 1
+        width = 24
+        filled = int(round(width * self.done / self.total))
+        bar = "#" * filled + "-" * (width - filled)
+        text = f"analyze [{bar}] {self.done}/{self.total} {os.path.basename(name)}"
+        if self.tty:
+            self.stream.write("\r\x1b[K" + text)
+            self._open = True
+        else:
+            self.stream.write(text + "\n")
+        self.stream.flush()
+
+    def message(self, text):
+        self.close()
+        self.stream.write(text + "\n")
+        self.stream.flush()
+
+    def close(self):
+        if self._open:
+            self.stream.write("\n")
+            self._open = False
+
+
+def _write_csv(path, rows):
+    import csv
+    import io
+
+    from ..raster import atomic_write
+
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=CSV_COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        out = dict(row)
+        for key in ("rho", "normalization"):
+            if isinstance(out[key], float):
+                out[key] = repr(out[key])
+        writer.writerow(out)
+    with atomic_write(path, "w") as f:
+        f.write(buffer.getvalue())
+
+
+def _plot_names(paths):
+    names, seen = {}, {}
+    for path in paths:
+        stem = os.path.splitext(os.path.basename(path))[0] or "input"
+        count = seen.get(stem, 0) + 1
+        seen[stem] = count
+        names[path] = stem if count == 1 else f"{stem}-{count}"
+    return names
+
+
+def _save(fig, path):
+    from ..raster import atomic_write
+
+    with atomic_write(path) as f:
+        fig.savefig(f, format="png", dpi=120)
+
+
+def _plot_file(path, kind, curves, out_path):
+    import matplotlib
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9, 3.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax0, ax1 = fig.subplots(1, 2, sharex=True)
+    if kind == "simulation":
+        rhos = [c[0] for c in curves]
+        lo, hi = min(rhos), max(rhos)
+        cmap = matplotlib.colormaps["viridis"]
+        norm = matplotlib.colors.Normalize(lo, hi if hi > lo else lo + 1e-9)
+        for rho, curve, n in curves:
+            colour = cmap(norm(rho))
+            ax0.plot(curve.thresholds, curve.b0 / max(n, 1), color=colour, lw=1)
+            ax1.plot(curve.thresholds, curve.b1 / max(n, 1), color=colour, lw=1)
+        ax0.set_ylabel("$B_0/N$")
+        ax1.set_ylabel("$B_1/N$")
+        fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax1,
+                     label=r"$\rho$")
+    else:
+        (_, curve, _), = curves
+        ax0.plot(curve.thresholds, curve.b0, "-", color="C0")
+        ax1.plot(curve.thresholds, curve.b1, "-", color="C1",
+                 label=f"holes >= {curve.min_hole_area} px")
+        ax1.plot(curve.thresholds, curve.b1_raw, ":", color="C1", label="all holes")
+        ax1.legend(fontsize="small")
+        ax0.set_ylabel("$B_0$")
+        ax1.set_ylabel("$B_1$")
+    for ax in (ax0, ax1):
+        ax.set_xlabel(r"threshold $\bar F$")
+    fig.suptitle(os.path.basename(path), fontsize="medium")
+    _save(fig, out_path)
+
+
+def _plot_overlay(results, out_path):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9, 3.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax0, ax1 = fig.subplots(1, 2, sharex=True)
+    for path, kind, curves in results:
+        label = os.path.basename(path)
+        if kind == "simulation":
+            rho, curve, _ = max(curves, key=lambda c: c[0])
+            label += f" (rho={rho:.3f})"
+        else:
+            _, curve, _ = curves[0]
+        line, = ax0.plot(curve.thresholds, curve.b0, lw=1, label=label)
+        ax1.plot(curve.thresholds, curve.b1, lw=1, color=line.get_color())
+    ax0.set_ylabel("$B_0$")
+    ax1.set_ylabel("$B_1$")
+    for ax in (ax0, ax1):
+        ax.set_xlabel(r"threshold $\bar F$")
+    if len(results) <= 12:
+        ax0.legend(fontsize="x-small")
+    _save(fig, out_path)
+
+
+# ----------------------------------------------------------------------------- command
+
+
+def run(args) -> int:
+    """Analyse every input; return 0, or 2 if some file failed."""
+    from ..errors import ForcetopoError
+
+    thresholds = parse_thresholds(args.thresholds)
+    _check_options(args)
+    if args.radius_range:
+        _parse_range(args.radius_range)
+    inputs = list(dict.fromkeys(args.inputs))
+    progress = _Progress(len(inputs))
+    rows, results, failed = [], [], []
+    for path in inputs:
+        try:
+            kind = _file_kind(path)
+            if kind == "hdf5":
+                file_rows, curves = _analyze_run(path, args, thresholds)
+                results.append((path, "simulation", curves))
+            else:
+                file_rows, curves = _analyze_photo(path, args, thresholds)
+                results.append((path, "image", curves))
+            rows.extend(file_rows)
+        except (ForcetopoError, ValueError, OSError) as exc:
+            if args.debug:
+                raise
+            failed.append(path)
+            text = " ".join(str(exc).split())
+            if path not in text:
+                text = f"{path}: {text}"
+            progress.message(f"Error: {text}")
+        except Exception as exc:  # noqa: BLE001 - one bad file must not stop the others
+            if args.debug:
+                raise
+            failed.append(path)
+            text = " ".join(str(exc).split())
+            progress.message(f"Error: {path}: {type(exc).__name__}: {text}")
+        progress.step(path)
+    progress.close()
+    if results:
+        os.makedirs(args.out, exist_ok=True)
+        csv_path = os.path.join(args.out, "betti.csv")
+        _write_csv(csv_path, rows)
+        print(f"wrote {csv_path} ({len(rows)} rows, {len(results)} input(s))")
+        if not args.no_plots:
+            plot_dir = os.path.join(args.out, "plots")
+            os.makedirs(plot_dir, exist_ok=True)
+            names = _plot_names([r[0] for r in results])
+            for path, kind, curves in results:
+                _plot_file(path, kind, curves, os.path.join(plot_dir, names[path] + ".png"))
+            overlay = os.path.join(args.out, "overlay.png")
+            _plot_overlay(results, overlay)
+            print(f"wrote {plot_dir}/ ({len(results)} plot(s)) and {overlay}")
+    if failed:
+        print(f"Error: {len(failed)} of {len(inputs)} input(s) failed", file=sys.stderr)
+        return 2
+    return 0
+
+
+__all__ = ["add_parser", "run", "parse_thresholds"]

@@ -1,0 +1,227 @@
+"""``forcetopo analyze`` as a subprocess: photos, simulation HDF5 files, and failure paths."""
+
+import csv
+import math
+import subprocess
+import sys
+
+import cv2
+import numpy as np
+import pytest
+
+from forcetopo.io import Snapshot, create_run_file, update_run_file
+
+
+def _run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "forcetopo", "analyze", *map(str, args)],
+                          capture_output=True, text=True, timeout=300, cwd=cwd)
+
+
+def _read_csv(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _snapshot(positions, force, rho, n_step):
+    n = len(force)
+    return Snapshot(
+        rho=rho, step=n_step, time=0.02 * n_step, positions=np.asarray(positions, float),
+        radii=np.full(n, 0.5), velocities=np.zeros((n, 2)), angular_velocities=np.zeros(n),
+        force=np.asarray(force, float), force_instant=np.asarray(force, float),
+        contacts=np.zeros((0, 2), np.int64), contact_normal_force=np.zeros(0),
+        contact_tangential_force=np.zeros(0), wall_positions=np.full(4, np.nan),
+    )
+
+
+@pytest.fixture
+def run_file(tmp_path):
+    """Two snapshots: a ring of 12 equal disks (rho 0.70), then a chain of 9 disks with
+    alternating forces 3, 1, 3, ... (rho 0.75)."""
+    path = tmp_path / "run.h5"
+    create_run_file(path, config={"n": 12}, attrs={"status": "complete"})
+    big = (0.5 - 1e-9) / math.sin(math.pi / 12)
+    angles = 2 * np.pi * np.arange(12) / 12
+    ring = big * np.column_stack([np.cos(angles), np.sin(angles)])
+    update_run_file(path, snapshot=_snapshot(ring, np.ones(12), 0.70, 100))
+    chain = np.column_stack([np.arange(9) * (1 - 1e-9), np.zeros(9)])
+    force = np.where(np.arange(9) % 2 == 0, 3.0, 1.0)
+    update_run_file(path, snapshot=_snapshot(chain, force, 0.75, 200))
+    return path
+
+
+def _fringe_photo(path, n=3):
+    """Dark-field-like disks (r = 30 px, 70 px apart) whose fringes get denser disk by disk;
+    returns the 1-based centres CSV text."""
+    shape = (80, 40 + 70 * n)
+    rows, cols = np.mgrid[0:shape[0], 0:shape[1]].astype(float)
+    image = np.zeros(shape)
+    lines = []
+    for k in range(n):
+        c = (40.0, 35.0 + 70.0 * k)
+        d = np.hypot(rows - c[0], cols - c[1])
+        inside = d <= 30
+        image[inside] = (0.3 + 0.3 * np.cos((0.1 + 0.15 * k) * d))[inside]
+        lines.append(f"{c[1] + 1},{c[0] + 1},30,0")
+    cv2.imwrite(str(path), np.rint(image * 255).astype(np.uint8))
+    return "\n".join(lines) + "\n"
+
+
+def test_simulation_file_b0_b1_by_snapshot_and_rho(tmp_path, run_file):
+    out = tmp_path / "out"
+    res = _run(run_file, "--thresholds", "0:3.5:0.5", "--out", out)
+    assert res.returncode == 0, res.stderr
+    assert "Traceback" not in res.stderr and "1/1" in res.stderr
+    rows = _read_csv(out / "betti.csv")
+    assert len(rows) == 2 * 8
+    got = {(int(r["snapshot"]), float(r["threshold"])): (int(r["b0"]), int(r["b1"]))
+           for r in rows}
+    rhos = {int(r["snapshot"]): float(r["rho"]) for r in rows}
+    assert rhos == {0: 0.70, 1: 0.75}
+    # ring: F/<F> = 1 everywhere: one component with one hole below 1, nothing above
+    assert got[(0, 0.0)] == (1, 1) and got[(0, 0.5)] == (1, 1) and got[(0, 1.0)] == (0, 0)
+    # chain: <F> = 19/9, strong disks at 27/19 = 1.42, weak at 9/19 = 0.47
+    assert got[(1, 0.0)] == (1, 0) and got[(1, 0.5)] == (5, 0) and got[(1, 1.5)] == (0, 0)
+    first = rows[0]
+    assert first["kind"] == "simulation" and first["normalize"] == "mean"
+    assert float(first["normalization"]) == 1.0 and first["n_disks"] == "12"
+    assert first["resolution"] == "10.0" and first["min_hole_area"] == "8"
+    assert (out / "plots" / "run.png").stat().st_size > 0
+    assert (out / "overlay.png").stat().st_size > 0
+    # Resolution and min-hole-area scale: 20 px per d_ave gives 32 pixels by default.
+    res = _run(run_file, "--resolution", "20", "--thresholds", "0", "--out", out,
+               "--no-plots")
+    assert res.returncode == 0
+    assert {r["min_hole_area"] for r in _read_csv(out / "betti.csv")} == {"32"}
+
+
+def test_photo_g2_disks_with_centres(tmp_path):
+    photo = tmp_path / "disks.png"
+    (tmp_path / "disks_centers.txt").write_text(_fringe_photo(photo))
+    out = tmp_path / "out"
+    res = _run(photo, "--mode", "g2-disks", "--centers", tmp_path / "{stem}_centers.txt",
+               "--thresholds", "0,0.5,5", "--out", out)
+    assert res.returncode == 0, res.stderr
+    rows = _read_csv(out / "betti.csv")
+    assert [int(r["b0"]) for r in rows] == [3, 2, 0]  # the sparsest-fringed disk drops first
+    assert {r["mode"] for r in rows} == {"g2-disks"} and rows[0]["n_disks"] == "3"
+    assert float(rows[0]["normalization"]) > 0
+    # the same photo without disks: whole-image G^2, normalized to mean 1
+    res = _run(photo, "--mode", "g2", "--thresholds", "0", "--out", out, "--normalize", "none")
+    assert res.returncode == 0, res.stderr
+    assert _read_csv(out / "betti.csv")[0]["normalization"] == "1.0"
+
+
+def test_failed_files_do_not_stop_the_others(tmp_path, run_file):
+    good = tmp_path / "good.png"
+    cv2.imwrite(str(good), (np.random.default_rng(0).uniform(size=(30, 40)) * 255)
+                .astype(np.uint8))
+    cut = tmp_path / "cut.png"
+    cut.write_bytes(good.read_bytes()[:70])
+    empty = tmp_path / "empty.jpg"
+    empty.write_bytes(b"")
+    text = tmp_path / "notes.txt"
+    text.write_text("not an image")
+    h5cut = tmp_path / "cut.h5"
+    h5cut.write_bytes(run_file.read_bytes()[:300])
+    import h5py
+
+    with h5py.File(tmp_path / "other.h5", "w") as f:
+        f["x"] = 1
+    missing = tmp_path / "missing.png"
+    out = tmp_path / "out"
+    bad = [cut, empty, text, h5cut, tmp_path / "other.h5", missing]
+    res = _run(cut, empty, good, text, h5cut, run_file, tmp_path / "other.h5", missing,
+               "--thresholds", "0:1:0.5", "--out", out)
+    assert res.returncode == 2
+    assert "Traceback" not in res.stderr
+    errors = [line for line in res.stderr.splitlines() if line.startswith("Error:")]
+    for path in bad:
+        assert sum(str(path) in line for line in errors) == 1, (path, errors)
+    assert errors[-1] == "Error: 6 of 8 input(s) failed"
+    files = {r["file"] for r in _read_csv(out / "betti.csv")}
+    assert files == {str(good), str(run_file)}
+
+
+def test_all_failed_keeps_previous_results(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "betti.csv").write_text("previous results\n")
+    res = _run(tmp_path / "missing.png", "--out", out)
+    assert res.returncode == 2
+    assert (out / "betti.csv").read_text() == "previous results\n"
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temp files left
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--thresholds", "0:3"], "--thresholds '0:3': expected 3 numbers"),
+    (["--thresholds", "x"], "--thresholds 'x' is not valid"),
+    (["--thresholds", "2:1:0.1"], "need STEP > 0 and STOP >= START"),
+    (["--radius-range", "9"], "--radius-range '9' is not valid"),
+    (["--resolution", "0"], "--resolution must be > 0"),
+    (["--min-hole-area", "-1"], "--min-hole-area must be >= 0"),
+])
+def test_bad_options_are_one_line_errors(tmp_path, args, message):
+    res = _run(tmp_path / "a.png", *args, "--out", tmp_path / "out")
+    assert res.returncode == 2
+    assert res.stderr.startswith("Error: ") and message in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()
+
+
+def test_bad_centres_csv_names_file_and_row(tmp_path):
+    photo = tmp_path / "p.png"
+    _fringe_photo(photo)
+    other = tmp_path / "q.png"
+    (tmp_path / "q_c.csv").write_text(_fringe_photo(other))
+    (tmp_path / "p_c.csv").write_text("10,10,5\n20,20,-3\n")
+    res = _run(photo, other, "--mode", "g2-disks", "--centers", tmp_path / "{stem}_c.csv",
+               "--out", tmp_path / "out", "--thresholds", "0")
+    assert res.returncode == 2
+    assert f"Error: {photo}: {tmp_path / 'p_c.csv'}: line 2: radius must be > 0" in res.stderr
+    assert {r["file"] for r in _read_csv(tmp_path / "out" / "betti.csv")} == {str(other)}
+    (tmp_path / "p_c.csv").write_text("1000,10,5\n")
+    res = _run(photo, "--mode", "g2-disks", "--centers", tmp_path / "p_c.csv",
+               "--out", tmp_path / "out")
+    assert res.returncode == 2 and "line 1: centre x=1000.0" in res.stderr
+    res = _run(photo, "--mode", "g2-disks", "--out", tmp_path / "out")
+    assert res.returncode == 2 and "needs disks" in res.stderr
+
+
+def test_pixel_limit_is_stated(tmp_path, run_file):
+    photo = tmp_path / "p.png"
+    _fringe_photo(photo)
+    res = _run(photo, run_file, "--max-pixels", "1000", "--out", tmp_path / "out")
+    assert res.returncode == 2
+    lines = [line for line in res.stderr.splitlines() if line.startswith("Error:")]
+    assert len(lines) == 3  # the photo, the run file's snapshot images, the summary
+    assert all("--max-pixels" in line for line in lines[:2])
+
+
+def test_hough_detection_from_the_command_line(tmp_path):
+    photo = tmp_path / "p.png"
+    shape = (120, 300)
+    image = np.zeros(shape, np.uint8)
+    for k in range(3):
+        cv2.circle(image, (50 + 95 * k, 60), 35, 200, -1)
+    cv2.imwrite(str(photo), image)
+    res = _run(photo, "--mode", "g2-disks", "--radius-range", "28:42", "--out",
+               tmp_path / "out", "--thresholds", "0")
+    assert res.returncode == 0, res.stderr
+    assert _read_csv(tmp_path / "out" / "betti.csv")[0]["n_disks"] == "3"
+    blank = tmp_path / "blank.png"
+    cv2.imwrite(str(blank), np.zeros(shape, np.uint8))
+    res = _run(blank, "--mode", "g2-disks", "--radius-range", "28:42", "--out",
+               tmp_path / "out")
+    assert res.returncode == 2 and "no disks detected" in res.stderr
+
+
+def test_duplicate_stems_get_distinct_plots(tmp_path):
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    for d in ("a", "b"):
+        cv2.imwrite(str(tmp_path / d / "x.png"), np.full((20, 20), 100, np.uint8))
+    res = _run(tmp_path / "a" / "x.png", tmp_path / "b" / "x.png", "--out", tmp_path / "out",
+               "--thresholds", "0")
+    assert res.returncode == 0, res.stderr
+    assert sorted(p.name for p in (tmp_path / "out" / "plots").iterdir()) == ["x-2.png",
+                                                                             "x.png"]

@@ -9,7 +9,7 @@ See ``docs/homology.md``.
 from __future__ import annotations
 
 from ._validation import InputTypeError
-from .curves import DEFAULT_MIN_HOLE_AREA, BettiCurve, betti, betti_curve
+from .curves import DEFAULT_MIN_HOLE_AREA, BettiCurve, betti, betti_curve, min_hole_area_for
 from .persistence import PersistencePairs, persistence_pairs
 
 __all__ = [
@@ -19,5 +19,6 @@ __all__ = [
     "PersistencePairs",
     "betti",
     "betti_curve",
+    "min_hole_area_for",
     "persistence_pairs",
 ]

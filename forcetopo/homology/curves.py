@@ -14,13 +14,51 @@ from ..errors import InputError
 from . import _kernels
 from ._validation import as_binary, as_image, as_min_hole_area, as_thresholds
 
-__all__ = ["DEFAULT_MIN_HOLE_AREA", "BettiCurve", "betti", "betti_curve"]
+__all__ = ["DEFAULT_MIN_HOLE_AREA", "BettiCurve", "betti", "betti_curve", "min_hole_area_for"]
+
+#: Pore-size rule behind :func:`min_hole_area_for`: holes smaller than this fraction of a
+#: d_ave**2 are ignored (the pore between three equal touching disks has area 0.040 d_ave**2,
+#: the one inside a square of four 0.215 d_ave**2).
+PORE_AREA_FRACTION = 0.05
+
+
+def min_hole_area_for(resolution: float) -> int:
+    """Smallest hole area worth counting at a resolution, ``ceil(0.05 * resolution**2)``.
+
+    Parameters
+    ----------
+    resolution : float
+        Pixels per d_ave [pixels / d_ave].
+
+    Returns
+    -------
+    int
+        A ``min_hole_area`` [pixels] that drops the pores between three touching disks and
+        keeps those inside four, as painted by :func:`forcetopo.raster.force_image`
+        (measured by ``benchmarks/homology_pores.py``, see ``docs/homology.md``).
+
+    Examples
+    --------
+    >>> from forcetopo.homology import min_hole_area_for
+    >>> min_hole_area_for(10), min_hole_area_for(20)
+    (5, 20)
+    """
+    try:
+        res = float(resolution)
+    except (TypeError, ValueError):
+        raise InputError(f"resolution must be a number of pixels per d_ave, got "
+                         f"{resolution!r}") from None
+    if not (np.isfinite(res) and res > 0):
+        raise InputError(f"resolution must be finite and > 0 pixels per d_ave, got {res}")
+    return int(np.ceil(PORE_AREA_FRACTION * res * res - 1e-9))
+
 
 #: Default ``min_hole_area`` of :func:`betti_curve` [pixels]: holes of fewer background
-#: pixels are not counted in ``b1``.  Chosen for force images at about 10 pixels per d_ave:
-#: the pore between three touching disks covers at most 6 pixels there, the pore between
-#: four touching disks at least 14 (see docs/homology.md for the measurement).
-DEFAULT_MIN_HOLE_AREA: int = 8
+#: pixels are not counted in ``b1`` (``b1_raw`` counts them).  It is
+#: ``min_hole_area_for(10)``, for force images at the default 10 pixels per d_ave: there
+#: the pore between three touching disks is at most 1 pixel (2 % of the time a hole at all),
+#: the pore inside a square of four at least 9 pixels (docs/homology.md).
+DEFAULT_MIN_HOLE_AREA: int = 5
 
 _MAX_PIXELS = 2**31 - 2  # int32 union-find indices, plus the outside node
 

@@ -183,6 +183,7 @@ def test_sigkill_leaves_a_readable_file_that_resumes(tmp_path, reference):
     resumed = _cli("simulate", "--resume", str(path), "--quiet")
     assert resumed.returncode == 0, resumed.stderr
     _assert_runs_identical(reference, read_run(path))
+    assert not list(tmp_path.glob(".crash.h5.tmp-*"))  # a killed rewrite's copy is cleaned up
 
 
 def test_demo_small(tmp_path):

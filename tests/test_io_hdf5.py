@@ -3,6 +3,7 @@
 import json
 import os
 import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -186,3 +187,15 @@ def test_sample_of_format_1_0_reads(tmp_path):
         assert s.rho_target == pytest.approx(0.62 + 0.005 * k)
     ck = read_checkpoint(path)
     assert ck.attrs["snapshot_count"] == 2 and ck.state["g"].tolist() == [[0, 1, 2], [3, 4, 5]]
+
+
+def test_stale_temporary_files_of_dead_processes_are_removed(tmp_path):
+    path = _new(tmp_path)
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    stale = tmp_path / f".run.h5.tmp-{dead.pid}"
+    live = tmp_path / f".run.h5.tmp-{os.getppid()}"
+    stale.write_bytes(b"partial")
+    live.write_bytes(b"in progress")
+    assert hdf5_module.remove_stale_temp_files(path) == [stale]
+    assert live.exists() and not stale.exists()

@@ -43,6 +43,7 @@ __all__ = [
     "snapshot_table",
     "read_checkpoint",
     "read_run_attrs",
+    "remove_stale_temp_files",
 ]
 
 #: Value of the root attribute ``format``.
@@ -138,6 +139,31 @@ def _fsync_dir(path: Path) -> None:
 
 def _temp_name(path: Path) -> Path:
     return path.with_name(f".{path.name}.tmp-{os.getpid()}")
+
+
+def remove_stale_temp_files(path: str | Path) -> list[Path]:
+    """Delete ``.NAME.tmp-PID`` files next to ``path`` left by processes no longer running.
+
+    Returns the paths deleted. Temporary files of live processes are kept.
+    """
+    path = Path(path)
+    removed = []
+    for tmp in path.parent.glob(f".{path.name}.tmp-*"):
+        pid_text = tmp.name.rsplit("-", 1)[-1]
+        if not pid_text.isdigit():
+            continue
+        pid = int(pid_text)
+        if pid != os.getpid():
+            try:
+                os.kill(pid, 0)
+                continue  # alive (or not ours to signal): leave it
+            except ProcessLookupError:
+                pass
+            except PermissionError:
+                continue
+        tmp.unlink(missing_ok=True)
+        removed.append(tmp)
+    return removed
 
 
 def _replace_atomically(tmp: Path, path: Path) -> None:

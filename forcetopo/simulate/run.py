@@ -32,6 +32,7 @@ from ..io.hdf5 import (
     create_run_file,
     read_checkpoint,
     read_run_attrs,
+    remove_stale_temp_files,
     snapshot_count,
     update_run_file,
 )
@@ -488,6 +489,7 @@ def resume_run(path: str | Path, *, progress: bool | None = True) -> RunSummary:
             f"run file {str(path)!r}: checkpoint at step {engine.step} records {done} snapshots, "
             f"the schedule {expected} and the file {count}; the file is inconsistent"
         )
+    remove_stale_temp_files(path)
     update_run_file(path, attrs={"status": "running", "status_message": ""})
     return _drive(
         engine, config, events, path, snapshots=done,

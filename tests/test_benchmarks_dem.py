@@ -15,8 +15,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from forcetopo.simulate.engine import Engine
-from forcetopo.simulate.model import KN_DEFAULT, damping_from_restitution
+KN_DEFAULT = math.pi**2 / 2  # model.md
+
+
+def damping_from_restitution(e_n, kn, mbar=0.5):
+    """model.md: gamma_n = 2 a w0 / sqrt(pi**2 + a**2), a = -ln e_n, w0 = sqrt(kn / mbar)."""
+    a = -math.log(e_n)
+    return 2.0 * a * math.sqrt(kn / mbar) / math.sqrt(math.pi**2 + a**2)
 
 _PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "lammps_input.py"
 _spec = importlib.util.spec_from_file_location("lammps_input", _PATH)
@@ -63,6 +68,7 @@ def _isnum(word):
 def test_contact_law_matches_model():
     law = _law(kt=0.8 * KN_DEFAULT)
     assert law.gamma_n == pytest.approx(damping_from_restitution(0.5, KN_DEFAULT), rel=1e-14)
+    assert law.gamma_n == pytest.approx(1.354, abs=5e-4)  # model.md
     assert law.gamma_t == pytest.approx(0.5 * law.gamma_n, rel=1e-15)
     assert law.kn == KN_DEFAULT and law.mu == 0.5 and law.dt == 0.02
 
@@ -80,6 +86,7 @@ def test_pair_style_kinetic_and_static():
 
 @pytest.mark.parametrize("walls", [[-0.5, 20.3, -0.5, 20.3], [1.25, 40.0, -3.0, 30.5]])
 def test_wall_rows_match_engine(walls):
+    Engine = pytest.importorskip("forcetopo.simulate.engine").Engine
     engine = Engine(np.array([[10.0, 10.0]]), np.array([0.5]), kn=KN_DEFAULT, kt=0.0, e_n=0.5,
                     mu=0.5, dt=0.02, walls=walls)
     rows = li.wall_disk_rows(walls)

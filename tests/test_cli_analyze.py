@@ -225,3 +225,20 @@ def test_duplicate_stems_get_distinct_plots(tmp_path):
     assert res.returncode == 0, res.stderr
     assert sorted(p.name for p in (tmp_path / "out" / "plots").iterdir()) == ["x-2.png",
                                                                              "x.png"]
+
+
+def test_save_images_round_trip(tmp_path, run_file):
+    from forcetopo.io import read_snapshot
+    from forcetopo.raster import read_png16, snapshot_image
+
+    out = tmp_path / "out"
+    res = _run(run_file, "--save-images", "--no-plots", "--thresholds", "0", "--out", out)
+    assert res.returncode == 0, res.stderr
+    names = sorted(p.name for p in (out / "images").iterdir())
+    assert names == ["run-s00000-color.png", "run-s00000.png", "run-s00001-color.png",
+                     "run-s00001.png"]
+    image, meta = read_png16(out / "images" / "run-s00001.png")
+    expected = snapshot_image(read_snapshot(run_file, 1), resolution=10)
+    assert meta["rho"] == 0.75 and meta["resolution"] == 10.0
+    assert meta["origin"] == list(expected.origin)
+    assert np.max(np.abs(image - expected.image)) <= meta["scale"] / 2 + 1e-12

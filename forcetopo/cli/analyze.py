@@ -87,6 +87,11 @@ def add_parser(subparsers, parents=()):
                    help="refuse images larger than this many pixels (default: %(default).0f; "
                         "about 40 bytes per pixel are needed)")
     p.add_argument("--no-plots", action="store_true", help="write the CSV only")
+    p.add_argument("--save-images", action="store_true",
+                   help="also write each force image to DIR/images/: NAME.png (16-bit, value "
+                        "= grey * scale, scale and geometry in its 'forcetopo' text chunk) "
+                        "and NAME-color.png (colour map with a colour bar, like the paper's "
+                        "Fig. 1); simulation files get one pair per snapshot")
     return p
 
 
@@ -239,6 +244,11 @@ def _analyze_photo(path, args, thresholds):
     diameter = 2.0 * float(np.mean(radii)) if (args.mode == "g2-disks") else None
     curve = betti_curve(pfi.image, thresholds, min_hole_area=_auto_hole_area(args, diameter))
     n_disks = int(radii.size) if radii is not None else ""
+    if args.save_images:
+        _save_image(args, path, "", pfi.image, pfi.mask, None,
+                    {"source": path, "mode": args.mode, "channel": args.channel,
+                     "normalize": args.normalize, "normalization": pfi.normalization,
+                     "units": "pixels"})
     rows = list(_rows(path, "image", args.mode, "", "", curve, args.normalize,
                       pfi.normalization, n_disks, ""))
     return rows, [("", curve, n_disks)]
@@ -257,6 +267,13 @@ def _analyze_run(path, args, thresholds):
                             include_walls=args.include_walls,
                             max_pixels=int(args.max_pixels))
         curve = betti_curve(fi.image, thresholds, min_hole_area=min_hole_area)
+        if args.save_images:
+            _save_image(args, path, f"-s{index:05d}", fi.image, fi.mask, fi.extent,
+                        {"source": path, "snapshot": index, "rho": float(snap.rho),
+                         "resolution": fi.resolution, "origin": list(fi.origin),
+                         "normalize": args.normalize, "normalization": fi.normalization,
+                         "units": "d_ave; row 0 is the largest y"},
+                        title=f"rho = {snap.rho:.4f}")
         rows.extend(_rows(path, "simulation", "force", index, float(snap.rho), curve,
                           args.normalize, fi.normalization, snap.n, args.resolution))
         curves.append((float(snap.rho), curve, snap.n))
@@ -266,6 +283,17 @@ def _analyze_run(path, args, thresholds):
 
 
 # ----------------------------------------------------------------------------- output
+
+
+def _save_image(args, path, suffix, image, mask, extent, metadata, title=None):
+    from ..raster import render_force_image, write_png16
+
+    directory = os.path.join(args.out, "images")
+    os.makedirs(directory, exist_ok=True)
+    name = args._image_names[path] + suffix
+    write_png16(os.path.join(directory, name + ".png"), image, metadata=metadata)
+    render_force_image(image, mask=mask, extent=extent, title=title or os.path.basename(path),
+                       path=os.path.join(directory, name + "-color.png"))
 
 
 class _Progress:
@@ -411,6 +439,7 @@ def run(args) -> int:
     if args.radius_range:
         _parse_range(args.radius_range)
     inputs = list(dict.fromkeys(args.inputs))
+    args._image_names = _plot_names(inputs)
     progress = _Progress(len(inputs))
     rows, results, failed = [], [], []
     for path in inputs:
@@ -447,7 +476,7 @@ def run(args) -> int:
         if not args.no_plots:
             plot_dir = os.path.join(args.out, "plots")
             os.makedirs(plot_dir, exist_ok=True)
-            names = _plot_names([r[0] for r in results])
+            names = args._image_names
             for path, kind, curves in results:
                 _plot_file(path, kind, curves, os.path.join(plot_dir, names[path] + ".png"))
             overlay = os.path.join(args.out, "overlay.png")

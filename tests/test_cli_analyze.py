@@ -84,14 +84,14 @@ def test_simulation_file_b0_b1_by_snapshot_and_rho(tmp_path, run_file):
     first = rows[0]
     assert first["kind"] == "simulation" and first["normalize"] == "mean"
     assert float(first["normalization"]) == 1.0 and first["n_disks"] == "12"
-    assert first["resolution"] == "10.0" and first["min_hole_area"] == "8"
+    assert first["resolution"] == "10.0" and first["min_hole_area"] == "5"
     assert (out / "plots" / "run.png").stat().st_size > 0
     assert (out / "overlay.png").stat().st_size > 0
-    # Resolution and min-hole-area scale: 20 px per d_ave gives 32 pixels by default.
+    # Resolution and min-hole-area scale: 20 px per d_ave gives ceil(0.05 * 20**2) = 20.
     res = _run(run_file, "--resolution", "20", "--thresholds", "0", "--out", out,
                "--no-plots")
     assert res.returncode == 0
-    assert {r["min_hole_area"] for r in _read_csv(out / "betti.csv")} == {"32"}
+    assert {r["min_hole_area"] for r in _read_csv(out / "betti.csv")} == {"20"}
 
 
 def test_photo_g2_disks_with_centres(tmp_path):

@@ -80,9 +80,10 @@ def add_parser(subparsers, parents=()):
                    help="simulation files: also paint the wall disks")
     p.add_argument("--min-hole-area", type=int, default=None, metavar="PIXELS",
                    help="holes smaller than this are left out of b1 (b1_raw counts all). "
-                        "Default: 8 pixels at 10 pixels per disk diameter, scaled with the "
-                        "square of the resolution for painted images (simulations, g2-disks); "
-                        "8 for intensity and g2")
+                        "Default for painted images (simulations, g2-disks): "
+                        "ceil(0.05 * D**2) with D pixels per disk diameter (5 at D = 10), "
+                        "which drops the pores between three touching disks; for intensity "
+                        "and g2: forcetopo.homology.DEFAULT_MIN_HOLE_AREA")
     p.add_argument("--max-pixels", type=float, default=50e6,
                    help="refuse images larger than this many pixels (default: %(default).0f; "
                         "about 40 bytes per pixel are needed)")
@@ -183,13 +184,15 @@ def _file_kind(path):
 
 
 def _auto_hole_area(args, pixels_per_diameter):
-    from ..homology import DEFAULT_MIN_HOLE_AREA
+    """``--min-hole-area``, or by default :func:`forcetopo.homology.min_hole_area_for` of the
+    painted image's pixels per disk diameter (the homology default when there is none)."""
+    from ..homology import DEFAULT_MIN_HOLE_AREA, min_hole_area_for
 
     if args.min_hole_area is not None:
         return int(args.min_hole_area)
     if pixels_per_diameter is None:
         return int(DEFAULT_MIN_HOLE_AREA)
-    return max(1, int(round(DEFAULT_MIN_HOLE_AREA * (pixels_per_diameter / 10.0) ** 2)))
+    return int(min_hole_area_for(pixels_per_diameter))
 
 
 def _rows(path, kind, mode, snapshot, rho, curve, normalize, normalization, n_disks,

@@ -289,8 +289,8 @@ def full_compression_seconds(rates_by_rho: dict[float, float], *, n: int = 2000,
 
 
 def full_compression_run(friction: str, *, n: int, rp: float, seed: int, workdir: Path,
-                         marks=(0.85, 0.90)) -> dict:
-    """Run the paper's compression 0.60 -> 0.90 at ``VC_PAPER`` with forcetopo, timed.
+                         vc: float = VC_PAPER, marks=(0.85, 0.90)) -> dict:
+    """Run the paper's compression 0.60 -> 0.90 at ``vc`` with forcetopo, timed.
 
     Returns the wall-clock time and, at each packing fraction of ``marks``, the overlap
     statistics (the states are saved in ``workdir``).
@@ -300,14 +300,14 @@ def full_compression_run(friction: str, *, n: int, rp: float, seed: int, workdir
     engine = Engine(
         lattice.positions, lattice.radii, velocities=lattice.velocities,
         angular_velocities=lattice.angular_velocities, kn=KN_DEFAULT, kt=kt, e_n=E_N, mu=MU,
-        dt=DT, walls=lattice.walls, wall_speed=VC_PAPER,
+        dt=DT, walls=lattice.walls, wall_speed=vc,
     )
     area = float(np.sum(np.pi * lattice.radii**2))
-    out = {"friction": friction, "n": n, "marks": {}}
+    out = {"code": "forcetopo", "friction": friction, "n": n, "vc": vc, "marks": {}}
     engine.run(10)  # compile outside the timing
     t0 = time.perf_counter()
     for rho in sorted(marks):
-        total = steps_to_reach(rho, area=area, walls=lattice.walls, vc=VC_PAPER, dt=DT)
+        total = steps_to_reach(rho, area=area, walls=lattice.walls, vc=vc, dt=DT)
         while engine.step < total:
             engine.run(min(100_000, total - engine.step))
             engine.check_health()
@@ -320,9 +320,50 @@ def full_compression_run(friction: str, *, n: int, rp: float, seed: int, workdir
                      seconds=time.perf_counter() - t0, Z_engine=engine.coordination(),
                      kinetic_energy=engine.kinetic_energy())
         out["marks"][rho] = stats
-        np.savez(workdir / f"full_{friction}_n{n}_rho{rho:.3f}.npz", **snapshot_of(engine))
+        np.savez(workdir / f"full_{friction}_n{n}_vc{vc:g}_rho{rho:.3f}.npz", **snapshot_of(engine))
     out["steps"] = engine.step
     out["seconds"] = time.perf_counter() - t0
+    return out
+
+
+def lammps_compression_run(friction: str, *, n: int, rp: float, seed: int, workdir: Path,
+                           lmp: str, vc: float = VC_PAPER, marks=(0.85, 0.90),
+                           skin: float = 0.3) -> dict:
+    """The same compression in LAMMPS, from the same lattice, walls and velocities.
+
+    Its stepping loops are timed by LAMMPS itself (sum of the ``Loop time`` lines).
+    """
+    kt = FRICTION_KT[friction]
+    lattice, _ = square_lattice(n, rp=rp, rho0=0.60, v_init=1e-3, rng=seed)
+    area = float(np.sum(np.pi * lattice.radii**2))
+    tag = f"lmpfull_{friction}_n{n}_vc{vc:g}"
+    ids = li.write_data_file(
+        workdir / f"{tag}.data", lattice.positions, lattice.radii,
+        velocities=lattice.velocities, angular_velocities=lattice.angular_velocities,
+        wall_rows=li.wall_disk_rows(lattice.walls),
+    )
+    marks = sorted(marks)
+    totals = [steps_to_reach(rho, area=area, walls=lattice.walls, vc=vc, dt=DT) for rho in marks]
+    segments = [(b - a, f"{tag}_rho{rho:.3f}.dump")
+                for a, b, rho in zip([0] + totals[:-1], totals, marks)]
+    law = li.ContactLaw.from_restitution(kn=KN_DEFAULT, kt=kt, e_n=E_N, mu=MU, dt=DT)
+    li.write_input_script(workdir / f"{tag}.in", data_file=f"{tag}.data", law=law, runs=segments,
+                          id_ranges=ids, wall_speed=vc, skin=skin)
+    log(f"  LAMMPS compression ({friction}) N={n} at vc={vc:g}: {totals[-1]} steps ...")
+    runs = li.run_lammps(f"{tag}.in", log_file=f"{tag}.log", lmp=lmp, cwd=workdir)
+    out = {"code": "lammps", "friction": friction, "n": n, "vc": vc, "marks": {},
+           "steps": sum(r.steps for r in runs), "seconds": sum(r.loop_time for r in runs)}
+    elapsed = 0.0
+    for rho, total, run, (_, dump_name) in zip(marks, totals, runs, segments):
+        elapsed += run.loop_time
+        dump = li.read_dump(workdir / dump_name)
+        bulk = dump["type"] == li.BULK_TYPE
+        pos = np.column_stack([dump["x"][bulk], dump["y"][bulk]])
+        walls = np.column_stack([dump["x"][~bulk], dump["y"][~bulk]])
+        stats = overlap_stats(pos, dump["radius"][bulk], walls)
+        side = inner_side(lattice.walls) - 2.0 * vc * DT * total
+        stats.update(rho=area / side**2, step=total, seconds=elapsed)
+        out["marks"][rho] = stats
     return out
 
 
@@ -407,8 +448,12 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--no-reuse", action="store_true", help="re-prepare cached states")
     p.add_argument("--json", type=Path, default=None, help="also write all figures as JSON")
     p.add_argument("--full-compression", nargs="+", choices=sorted(FRICTION_KT), default=None,
-                   help="instead of the benchmark, time the paper's full N=2000 compression "
-                        "0.60 -> 0.90 at vc=2.5e-5 (minutes per friction model)")
+                   help="instead of the benchmark, time a full N=2000 compression "
+                        "0.60 -> 0.90 (default at the paper's vc=2.5e-5: minutes per model)")
+    p.add_argument("--compression-vc", type=float, default=VC_PAPER,
+                   help="wall speed of --full-compression [d_ave/tau_c]")
+    p.add_argument("--codes", nargs="+", choices=["forcetopo", "lammps"], default=["forcetopo"],
+                   help="which codes run --full-compression")
     return p.parse_args(argv)
 
 
@@ -418,17 +463,24 @@ def main(argv=None) -> int:
     if args.full_compression:
         results = []
         for friction in args.full_compression:
-            res = full_compression_run(friction, n=2000, rp=args.rp, seed=args.seed,
-                                       workdir=args.workdir)
-            results.append(res)
-            print(f"full compression N=2000 0.60->0.90 at vc={VC_PAPER:g} ({friction}): "
-                  f"{res['steps']} steps in {res['seconds'] / 60:.2f} min "
-                  f"({2000 * res['steps'] / res['seconds']:.3e} particle-steps/s; target <= 8 min)")
-            for rho, st in res["marks"].items():
-                print(f"  at rho={st['rho']:.4f}: overlap mean {st['mean_pct']:.2f}% p99 "
-                      f"{st['p99_pct']:.2f}% max {st['max_pct']:.2f}% of d_ave, Z={st['Z']:.3f}")
-        if args.json:
-            args.json.write_text(json.dumps(results, indent=1, default=float))
+            for code in args.codes:
+                if code == "forcetopo":
+                    res = full_compression_run(friction, n=2000, rp=args.rp, seed=args.seed,
+                                               workdir=args.workdir, vc=args.compression_vc)
+                else:
+                    res = lammps_compression_run(friction, n=2000, rp=args.rp, seed=args.seed,
+                                                 workdir=args.workdir, lmp=args.lmp,
+                                                 vc=args.compression_vc, skin=args.lammps_skin)
+                results.append(res)
+                print(f"{code}: compression N=2000 0.60->0.90 at vc={res['vc']:g} ({friction}): "
+                      f"{res['steps']} steps in {res['seconds'] / 60:.2f} min "
+                      f"({2000 * res['steps'] / res['seconds']:.3e} particle-steps/s)", flush=True)
+                for rho, st in res["marks"].items():
+                    print(f"  at rho={st['rho']:.4f}: overlap mean {st['mean_pct']:.2f}% p99 "
+                          f"{st['p99_pct']:.2f}% max {st['max_pct']:.2f}% of d_ave, "
+                          f"Z={st['Z']:.3f}", flush=True)
+                if args.json:
+                    args.json.write_text(json.dumps(results, indent=1, default=float))
         return 0
     have_lammps = not args.skip_lammps and shutil.which(args.lmp) is not None
     if not args.skip_lammps and not have_lammps:

@@ -195,3 +195,31 @@ def test_demo_small(tmp_path):
     assert run.config["n"] == 50 and run.snapshots[-1].rho == pytest.approx(0.9, abs=1e-3)
     assert json.loads(json.dumps(run.config)) == run.config
     assert os.path.getsize(tmp_path / "d" / "demo.h5") > 0
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs a pseudo-terminal")
+def test_progress_bar_on_a_terminal_only(tmp_path):
+    import pty
+
+    pid, fd = pty.fork()
+    if pid == 0:  # child: stdout/stderr are the terminal
+        os.execvp(sys.executable, [sys.executable, "-m", "forcetopo", "simulate", "--n", "60",
+                                   "--vc", "2e-3", "--out", str(tmp_path / "tty.h5")])
+    chunks = []
+    while True:
+        try:
+            data = os.read(fd, 4096)
+        except OSError:
+            break
+        if not data:
+            break
+        chunks.append(data)
+    _, status = os.waitpid(pid, 0)
+    text = b"".join(chunks).decode(errors="replace")
+    assert os.WEXITSTATUS(status) == 0, text
+    assert "\r[" in text and "rho=0.6" in text and "Z=" in text and "steps/s" in text
+    assert "ETA" in text
+    # and with --quiet (or without a terminal, see the other tests) nothing is drawn
+    quiet = _cli("simulate", "--n", "60", "--vc", "2e-3", "--quiet", "--out",
+                 str(tmp_path / "q.h5"))
+    assert "\r" not in quiet.stderr

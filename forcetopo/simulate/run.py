@@ -313,7 +313,7 @@ def _drive(
 ) -> RunSummary:
     end_step = events[-1].step
     index = next((i for i, ev in enumerate(events) if ev.step > engine.step), len(events))
-    bar = ProgressBar(end_step, start=engine.step, enabled=None if progress else False)
+    bar = ProgressBar(end_step, start=engine.step, enabled=None if progress is not False else False)
     hint = (f"(dt={config.dt:g}, kn={config.kn:g}, vc={config.vc:g}); use a smaller dt or vc, "
             "or a larger kn")
 

@@ -65,33 +65,43 @@ def test_walls_move_at_vc_and_rho_follows_the_schedule(tmp_path):
 
 
 def test_averaged_force_is_the_mean_of_instant_forces_over_the_window(tmp_path):
-    cfg = SMALL.replace(rho_max=0.66)
+    # every-K snapshots (some inside packing-fraction windows) share the accumulator
+    cfg = SMALL.replace(rho_max=0.66, every_steps=150)
     simulate(cfg, tmp_path / "run.h5", progress=False)
     run = read_run(tmp_path / "run.h5")
-    # the same run stepped by hand, one step at a time
+    # the same run stepped by hand, one step at a time, keeping every instant force
     start = prepare_initial(cfg)
     cfg2, state = start.config, start.state
     engine = make_engine(cfg2, state)
     events = build_events(cfg2, walls0=state.walls, area=disk_area(state.radii), moving=True)
+    assert {e.kind for e in events} == {"rho", "every"}
+    shared = [e for e in events if e.kind == "every" and e.exposure_steps < cfg.exposure
+              and any(r.window_start == e.window_start for r in events if r.kind == "rho")]
+    assert shared  # the case of a shared window is exercised
+    instant = [None]
+    positions = {}
+    for step in range(1, events[-1].step + 1):
+        engine.run(1)
+        instant.append(engine.instant_force())
+        positions[step] = engine.positions
+    assert len(run.snapshots) == len(events)
     checked = 0
     for ev, snap in zip(events, run.snapshots):
-        engine.run(ev.window_start - engine.step)
-        instant = []
-        for _ in range(ev.exposure_steps):
-            engine.run(1)
-            instant.append(engine.instant_force())
-        assert engine.step == snap.step
-        assert snap.exposure_steps == ev.exposure_steps == len(instant)
-        mean = np.mean(instant, axis=0)
+        assert snap.step == ev.step and snap.exposure_steps == ev.exposure_steps
+        window = np.array(instant[ev.window_start + 1 : ev.step + 1])
+        assert len(window) == ev.exposure_steps
+        mean = window.mean(axis=0)
         assert np.allclose(snap.force, mean, rtol=1e-12, atol=1e-15)
-        assert np.array_equal(snap.force_instant, instant[-1])
+        assert np.array_equal(snap.force_instant, instant[ev.step])
         # chunked and step-by-step integration agree bit for bit
-        assert np.array_equal(snap.positions, engine.positions)
+        assert np.array_equal(snap.positions, positions[ev.step])
         checked += np.count_nonzero(mean)
     assert checked > 0  # some disks carried force: the comparison was not 0 == 0
     # a snapshot's force differs from its instant force when contacts fluctuate
     last = run.snapshots[-1]
     assert not np.array_equal(last.force, last.force_instant)
+    rho_exposures = [s.exposure_steps for s in run.snapshots if s.kind == "rho"]
+    assert rho_exposures[0] == cfg.exposure
 
 
 def test_determinism_for_a_seed(tmp_path):
@@ -123,7 +133,8 @@ def _interrupt_on_checkpoint(monkeypatch, nth):
 def test_resume_is_bit_identical_to_an_uninterrupted_run(tmp_path, monkeypatch, where):
     """Interrupt at a checkpoint inside / outside an exposure window, resume, compare bits."""
     every = 97
-    cfg = SMALL.replace(checkpoint_every=every, kt=0.8 * SMALL.kn)  # springs in the state too
+    # springs in the state too (kt > 0), and every-K snapshots sharing exposure windows
+    cfg = SMALL.replace(checkpoint_every=every, kt=0.8 * SMALL.kn, every_steps=150)
     simulate(cfg, tmp_path / "full.h5", progress=False)
     full = read_run(tmp_path / "full.h5")
     events = build_events(cfg, walls0=np.asarray(full.attrs["initial_wall_positions"]),

@@ -54,11 +54,31 @@ def test_events_windows_and_merging():
     assert events[-1].kind == "rho" and events[-1].rho_target == 0.64
     every = [e.step for e in events if e.kind == "every"]
     assert all(s % 1000 == 0 for s in every) and every
+    # windows of packing-fraction snapshots are cut only by the previous such snapshot
     previous = 0
-    for e in events:
+    for e in rho_events:
         assert e.window_start == max(previous, e.step - 450)
-        assert 0 < e.exposure_steps <= 450
         previous = e.step
+    for i, e in enumerate(events):
+        assert 0 < e.exposure_steps <= 450
+        if e.kind != "rho":
+            inside = [r for r in rho_events if r.window_start < e.step < r.step]
+            if inside:  # shares the packing-fraction window's accumulator
+                assert e.window_start == inside[0].window_start
+            else:
+                prev = events[i - 1].step if i else 0
+                assert e.window_start == max(prev, e.step - 450)
+
+
+def test_frequent_extra_snapshots_do_not_shorten_rho_exposures():
+    cfg = SimulationConfig(vc=1e-4, rho_max=0.63, exposure=450, every_steps=100)
+    walls0 = np.array([-0.5, 30.5, -0.5, 30.5])
+    events = build_events(cfg, walls0=walls0, area=0.6 * 900, moving=True)
+    rho_events = [e for e in events if e.kind == "rho"]
+    assert [e.exposure_steps for e in rho_events] == [450, 450, 450]
+    # consecutive windows either share a start or do not overlap: one accumulator suffices
+    for a, b in zip(events, events[1:]):
+        assert b.window_start == a.window_start or b.window_start >= a.step
 
 
 def test_fixed_length_runs_end_with_a_snapshot():

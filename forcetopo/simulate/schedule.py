@@ -123,8 +123,11 @@ def build_events(
     list of Event
         Sorted by step. Packing-fraction targets already reached at step 0 are skipped. The run
         ends at ``config.steps`` if given (with an ``"end"`` snapshot there unless another
-        falls on it), else at the last packing-fraction target. A window never reaches back
-        before the previous snapshot, so close snapshots get shorter exposures.
+        falls on it), else at the last packing-fraction target. A packing-fraction window never
+        reaches back before the previous packing-fraction snapshot; an every-K or end window
+        never before the previous snapshot of any kind, and one that falls inside a
+        packing-fraction window shares that window's start (one accumulator serves both), so
+        extra snapshots never shorten the exposure of the packing-fraction ones.
 
     Raises
     ------
@@ -155,11 +158,24 @@ def build_events(
         for step in range(config.every_steps, end + 1, config.every_steps):
             by_step.setdefault(step, ("every", math.nan))
     by_step.setdefault(end, ("end", math.nan))
+    steps = sorted(by_step)
+    # packing-fraction windows first: cut only by the previous packing-fraction snapshot
+    rho_windows = []
+    previous = 0
+    for step in steps:
+        if by_step[step][0] == "rho":
+            rho_windows.append((max(previous, step - config.exposure), step))
+            previous = step
     events = []
     previous = 0
-    for step in sorted(by_step):
+    for step in steps:
         kind, rho = by_step[step]
-        start = max(previous, step - config.exposure)
+        if kind == "rho":
+            start = next(ws for ws, stop in rho_windows if stop == step)
+        else:
+            start = max(previous, step - config.exposure)
+            # inside a packing-fraction window: share its start (the accumulator is not reset)
+            start = next((ws for ws, stop in rho_windows if ws < step < stop), start)
         events.append(Event(step=step, kind=kind, rho_target=rho, window_start=start))
         previous = step
     return events

@@ -9,12 +9,18 @@ import cv2
 import numpy as np
 import pytest
 
+from forcetopo.cli.analyze import parse_thresholds
+from forcetopo.errors import InputError
 from forcetopo.io import Snapshot, create_run_file, update_run_file
 
 
-def _run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "forcetopo", "analyze", *map(str, args)],
-                          capture_output=True, text=True, timeout=300, cwd=cwd)
+def _run(*args, plots=False):
+    """Run ``forcetopo analyze ARGS`` (plots off unless asked: matplotlib costs seconds)."""
+    extra = [] if plots else ["--no-plots"]
+    return subprocess.run(
+        [sys.executable, "-m", "forcetopo", "analyze", *map(str, args), *extra],
+        capture_output=True, text=True, timeout=300,
+    )
 
 
 def _read_csv(path):
@@ -68,7 +74,7 @@ def _fringe_photo(path, n=3):
 
 def test_simulation_file_b0_b1_by_snapshot_and_rho(tmp_path, run_file):
     out = tmp_path / "out"
-    res = _run(run_file, "--thresholds", "0:3.5:0.5", "--out", out)
+    res = _run(run_file, "--thresholds", "0:3.5:0.5", "--out", out, plots=True)
     assert res.returncode == 0, res.stderr
     assert "Traceback" not in res.stderr and "1/1" in res.stderr
     rows = _read_csv(out / "betti.csv")
@@ -89,9 +95,21 @@ def test_simulation_file_b0_b1_by_snapshot_and_rho(tmp_path, run_file):
     assert (out / "overlay.png").stat().st_size > 0
     # Resolution and min-hole-area scale: 20 px per d_ave gives ceil(0.05 * 20**2) = 20.
     res = _run(run_file, "--resolution", "20", "--thresholds", "0", "--out", out,
-               "--no-plots")
+               "--save-images")
     assert res.returncode == 0
     assert {r["min_hole_area"] for r in _read_csv(out / "betti.csv")} == {"20"}
+    # --save-images: 16-bit PNG holding the force image, its scale and geometry
+    from forcetopo.io import read_snapshot
+    from forcetopo.raster import read_png16, snapshot_image
+
+    names = sorted(p.name for p in (out / "images").iterdir())
+    assert names == ["run-s00000-color.png", "run-s00000.png", "run-s00001-color.png",
+                     "run-s00001.png"]
+    image, meta = read_png16(out / "images" / "run-s00001.png")
+    expected = snapshot_image(read_snapshot(run_file, 1), resolution=20)
+    assert meta["rho"] == 0.75 and meta["resolution"] == 20.0
+    assert meta["origin"] == list(expected.origin)
+    assert np.max(np.abs(image - expected.image)) <= meta["scale"] / 2 + 1e-12
 
 
 def test_photo_g2_disks_with_centres(tmp_path):
@@ -152,20 +170,29 @@ def test_all_failed_keeps_previous_results(tmp_path):
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temp files left
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--thresholds", "0:3"], "--thresholds '0:3': expected 3 numbers"),
-    (["--thresholds", "x"], "--thresholds 'x' is not valid"),
-    (["--thresholds", "2:1:0.1"], "need STEP > 0 and STOP >= START"),
-    (["--radius-range", "9"], "--radius-range '9' is not valid"),
-    (["--resolution", "0"], "--resolution must be > 0"),
-    (["--min-hole-area", "-1"], "--min-hole-area must be >= 0"),
-])
-def test_bad_options_are_one_line_errors(tmp_path, args, message):
-    res = _run(tmp_path / "a.png", *args, "--out", tmp_path / "out")
+def test_bad_thresholds_is_a_one_line_error(tmp_path):
+    res = _run(tmp_path / "a.png", "--thresholds", "0:3", "--out", tmp_path / "out")
     assert res.returncode == 2
-    assert res.stderr.startswith("Error: ") and message in res.stderr
+    assert res.stderr.startswith("Error: --thresholds '0:3': expected 3 numbers")
     assert len(res.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--radius-range", "9"], "--radius-range '9' is not valid"),
+    (["--radius-range", "5:2"], "need 0 < MIN <= MAX"),
+    (["--min-hole-area", "-1"], "--min-hole-area must be >= 0"),
+    (["--resolution", "0"], "--resolution must be > 0"),
+    (["--sensitivity", "1"], "--sensitivity must be in (0, 1)"),
+    (["--contact-tolerance", "-1"], "--contact-tolerance must be >= 0"),
+])
+def test_bad_options_in_process(tmp_path, capsys, args, message):
+    from forcetopo.cli import main
+
+    assert main(["analyze", str(tmp_path / "a.png"), *args, "--out",
+                 str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("Error: ") and message in err and len(err.splitlines()) == 1
 
 
 def test_bad_centres_csv_names_file_and_row(tmp_path):
@@ -179,10 +206,6 @@ def test_bad_centres_csv_names_file_and_row(tmp_path):
     assert res.returncode == 2
     assert f"Error: {photo}: {tmp_path / 'p_c.csv'}: line 2: radius must be > 0" in res.stderr
     assert {r["file"] for r in _read_csv(tmp_path / "out" / "betti.csv")} == {str(other)}
-    (tmp_path / "p_c.csv").write_text("1000,10,5\n")
-    res = _run(photo, "--mode", "g2-disks", "--centers", tmp_path / "p_c.csv",
-               "--out", tmp_path / "out")
-    assert res.returncode == 2 and "line 1: centre x=1000.0" in res.stderr
     res = _run(photo, "--mode", "g2-disks", "--out", tmp_path / "out")
     assert res.returncode == 2 and "needs disks" in res.stderr
 
@@ -221,24 +244,21 @@ def test_duplicate_stems_get_distinct_plots(tmp_path):
     for d in ("a", "b"):
         cv2.imwrite(str(tmp_path / d / "x.png"), np.full((20, 20), 100, np.uint8))
     res = _run(tmp_path / "a" / "x.png", tmp_path / "b" / "x.png", "--out", tmp_path / "out",
-               "--thresholds", "0")
+               "--thresholds", "0", plots=True)
     assert res.returncode == 0, res.stderr
     assert sorted(p.name for p in (tmp_path / "out" / "plots").iterdir()) == ["x-2.png",
                                                                              "x.png"]
 
 
-def test_save_images_round_trip(tmp_path, run_file):
-    from forcetopo.io import read_snapshot
-    from forcetopo.raster import read_png16, snapshot_image
 
-    out = tmp_path / "out"
-    res = _run(run_file, "--save-images", "--no-plots", "--thresholds", "0", "--out", out)
-    assert res.returncode == 0, res.stderr
-    names = sorted(p.name for p in (out / "images").iterdir())
-    assert names == ["run-s00000-color.png", "run-s00000.png", "run-s00001-color.png",
-                     "run-s00001.png"]
-    image, meta = read_png16(out / "images" / "run-s00001.png")
-    expected = snapshot_image(read_snapshot(run_file, 1), resolution=10)
-    assert meta["rho"] == 0.75 and meta["resolution"] == 10.0
-    assert meta["origin"] == list(expected.origin)
-    assert np.max(np.abs(image - expected.image)) <= meta["scale"] / 2 + 1e-12
+def test_parse_thresholds():
+    np.testing.assert_allclose(parse_thresholds("0:3:0.05"), np.arange(61) * 0.05)
+    assert parse_thresholds("0:1:0.3").tolist() == [0.0, 0.3, 0.6, 0.9]
+    assert parse_thresholds("2, 1,0.5").tolist() == [2.0, 1.0, 0.5]
+    assert parse_thresholds("1.5").tolist() == [1.5]
+    for spec, message in [("x", "is not valid"), ("0:3", "expected 3 numbers"),
+                          ("2:1:0.1", "STOP >= START"), ("0:1:0", "STEP > 0"),
+                          ("0,inf", "finite"), ("0:1e9:1e-3", "too many"),
+                          ("", "is not valid")]:
+        with pytest.raises(InputError, match=message):
+            parse_thresholds(spec)

@@ -223,3 +223,15 @@ def test_progress_bar_on_a_terminal_only(tmp_path):
     quiet = _cli("simulate", "--n", "60", "--vc", "2e-3", "--quiet", "--out",
                  str(tmp_path / "q.h5"))
     assert "\r" not in quiet.stderr
+
+
+@pytest.mark.slow
+def test_default_demo(tmp_path):
+    """The README's `forcetopo demo` (N=400; about a minute here, compile included)."""
+    out = _cli("demo", "--quiet", cwd=tmp_path, timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert "Output: " in out.stdout and "57 snapshots" in out.stdout
+    run = read_run(tmp_path / "forcetopo-demo" / "demo.h5")
+    assert run.config["n"] == 400 and run.status == "complete"
+    last = run.snapshots[-1]
+    assert last.rho == pytest.approx(0.90, abs=1e-3) and last.contacts.shape[0] > 400

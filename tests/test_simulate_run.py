@@ -113,8 +113,8 @@ def test_determinism_for_a_seed(tmp_path):
                               read_snapshot(tmp_path / "c.h5", 0).radii)
 
 
-def _interrupt_on_checkpoint(monkeypatch, nth):
-    """Send SIGTERM to this process right after the nth checkpoint-only write."""
+def _interrupt_on_checkpoint(monkeypatch, nth, *, repeat=False):
+    """Send SIGTERM to this process right after the nth (every nth) checkpoint-only write."""
     original = run_module.update_run_file
     calls = {"n": 0}
 
@@ -122,7 +122,7 @@ def _interrupt_on_checkpoint(monkeypatch, nth):
         out = original(path, snapshot=snapshot, checkpoint=checkpoint, attrs=attrs)
         if checkpoint is not None and snapshot is None and attrs is None:
             calls["n"] += 1
-            if calls["n"] == nth:
+            if calls["n"] == nth or (repeat and calls["n"] % nth == 0):
                 signal.raise_signal(signal.SIGTERM)
         return out
 
@@ -298,3 +298,24 @@ def test_resume_needs_a_checkpoint(tmp_path):
         del f["checkpoint"]
     with pytest.raises(FormatError, match=r"has no checkpoint to resume from"):
         resume_run(path, progress=False)
+
+
+@pytest.mark.slow
+def test_resume_after_several_interruptions_at_larger_n(tmp_path, monkeypatch):
+    """N=400 static friction, interrupted three times, equals the uninterrupted run."""
+    cfg = SimulationConfig(n=400, vc=5e-4, kt=0.8 * SimulationConfig().kn, seed=11,
+                           checkpoint_every=20_000, every_steps=7_000)
+    simulate(cfg, tmp_path / "full.h5", progress=False)
+    path = tmp_path / "part.h5"
+    _interrupt_on_checkpoint(monkeypatch, 2, repeat=True)
+    summary = simulate(cfg, path, progress=False)
+    steps = []
+    for _ in range(3):
+        steps.append(summary.step)
+        assert summary.status == "interrupted"
+        summary = resume_run(path, progress=False)
+    monkeypatch.undo()
+    assert steps == sorted(set(steps))
+    summary = resume_run(path, progress=False)
+    assert summary.complete
+    _assert_runs_identical(read_run(tmp_path / "full.h5"), read_run(path))

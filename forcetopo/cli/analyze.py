@@ -86,7 +86,7 @@ def add_parser(subparsers, parents=()):
                         "and g2: forcetopo.homology.DEFAULT_MIN_HOLE_AREA")
     p.add_argument("--max-pixels", type=float, default=50e6,
                    help="refuse images larger than this many pixels (default: %(default).0f; "
-                        "about 40 bytes per pixel are needed)")
+                        "analysis peaks at about 45 bytes per pixel)")
     p.add_argument("--no-plots", action="store_true", help="write the CSV only")
     p.add_argument("--save-images", action="store_true",
                    help="also write each force image to DIR/images/: NAME.png (16-bit, value "

@@ -46,8 +46,9 @@ __all__ = [
 #: Default resolution of force images [pixels per d_ave]: a mean disk is 10 pixels across.
 DEFAULT_RESOLUTION = 10.0
 
-#: Largest image (in pixels) built or read without being asked; a float64 image this big takes
-#: 400 MB, and homology needs a few times that. Raise it with ``max_pixels=``
+#: Largest image (in pixels) built or read without being asked. ``forcetopo analyze`` peaks at
+#: about 45 bytes per pixel (measured: 0.94 GB for the 21-megapixel PeGS2 ``test.jpg`` in
+#: g2-disks mode), so this bound is about 2.3 GB. Raise it with ``max_pixels=``
 #: (``--max-pixels`` on the command line).
 DEFAULT_MAX_PIXELS = 50_000_000
 

@@ -201,7 +201,7 @@ def read_image(path, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
         raise InputError(
             f"{path}: {height} x {width} = {height * width} pixels is above the limit of "
             f"{max_pixels}; raise it with max_pixels (--max-pixels) if memory allows "
-            f"(about 40 bytes per pixel are needed)"
+            f"(analysis peaks at about 45 bytes per pixel)"
         )
     image = cv2.imread(path, cv2.IMREAD_UNCHANGED)
     if image is None or image.size == 0:
@@ -291,13 +291,22 @@ def gradient_squared(intensity, *, smooth: float = DEFAULT_SMOOTH) -> np.ndarray
     if not (math.isfinite(smooth) and smooth >= 0):
         raise ValueError(f"smooth must be a finite number >= 0 [pixels], got {smooth}")
     p = np.pad(image, 1, mode="edge")
-    east = p[1:-1, 2:] - p[1:-1, :-2]
-    south = p[2:, 1:-1] - p[:-2, 1:-1]
-    diag1 = p[2:, 2:] - p[:-2, :-2]
-    diag2 = p[2:, :-2] - p[:-2, 2:]
-    g2 = 0.5 * ((east**2 + south**2) / 4.0 + (diag1**2 + diag2**2) / 8.0)
+    # Accumulate the four squared differences with one scratch array (memory: see docs).
+    g2 = np.zeros(image.shape)
+    tmp = np.empty(image.shape)
+    for (a, b), weight in (
+        (((slice(1, -1), slice(2, None)), (slice(1, -1), slice(None, -2))), 0.125),  # E - W
+        (((slice(2, None), slice(1, -1)), (slice(None, -2), slice(1, -1))), 0.125),  # S - N
+        (((slice(2, None), slice(2, None)), (slice(None, -2), slice(None, -2))), 0.0625),
+        (((slice(2, None), slice(None, -2)), (slice(None, -2), slice(2, None))), 0.0625),
+    ):
+        np.subtract(p[a], p[b], out=tmp)
+        np.multiply(tmp, tmp, out=tmp)
+        tmp *= weight
+        g2 += tmp
+    del p, tmp
     if smooth > 0:
-        g2 = ndimage.gaussian_filter(g2, smooth, mode="nearest")
+        ndimage.gaussian_filter(g2, smooth, mode="nearest", output=g2)
     return g2
 
 
@@ -473,8 +482,9 @@ def photo_force_image(intensity, *, mode: str = "g2", centers=None, radii=None,
             raise ValueError(f"contact_tolerance must be >= 0, got {contact_tolerance}")
         tol = contact_tolerance * float(radii.mean()) if radii.size else 0.0
         pairs = contact_pairs(centers, radii, tolerance=tol)
-        _, disk_mask, _ = paint_disks(shape, centers, radii, np.ones(radii.shape[0]),
-                                      contacts=pairs)
+        if mode != "g2-disks":
+            _, disk_mask, _ = paint_disks(shape, centers, radii, np.ones(radii.shape[0]),
+                                          contacts=pairs)
     if mode == "g2-disks":
         if centers is None:
             raise ValueError("mode 'g2-disks' needs disks: give centers and radii")

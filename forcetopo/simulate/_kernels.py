@@ -1,0 +1,529 @@
+"""Numba kernels of the DEM engine (serial path). Wrapped by :mod:`forcetopo.simulate.engine`.
+
+Internal data layout (all C-contiguous float64 unless noted; ``N`` bulk disks, ``Nw`` wall
+disks, ``Nt = N + Nw``):
+
+``g`` : (3, 5, Nt)
+    Gear values, scaled: ``g[d, k, i] = dt**k / k! * d^k q_d / dt^k`` for the coordinates
+    ``q = (x, y, theta)``. Bulk disks occupy ``[0, N)`` in the *internal* (cell-sorted) order,
+    wall disks ``[N, Nt)`` in a fixed order (wall 0 = left, 1 = right, 2 = bottom, 3 = top, each
+    row from low to high coordinate). For wall disks only ``g[0:2, 0:2]`` is used.
+``frc`` : (3, Nt)
+    Force x, y and torque of the last evaluation.
+``rad`` : (Nt,), ``inv_m`` : (Nt,) (0 for wall disks), ``inv_i`` : (N,)
+``order`` : (N,) int64
+    ``order[i]`` is the original index of internal disk ``i``.
+``nstart`` : (N+1,) int64, ``nj`` : (cap,) int64
+    Half neighbour list: the partners of internal disk ``i`` are ``nj[nstart[i]:nstart[i+1]]``,
+    bulk partners ``j > i`` and wall disks ``j >= N``.
+``xi`` : (2, cap)
+    Tangential spring of every list entry, oriented as ``i`` relative to ``j`` [d_ave].
+``rec`` : (3, cap)
+    Overlap, signed normal force and ``|F_t|`` of every entry, recorded at the last step of a
+    run (overlap <= 0: no contact).
+``par`` : (NPAR,) parameters, see the ``P_*`` indices.
+
+Floating-point sums are always formed in the same order (no fastmath, no threads), so the
+results are bit-reproducible.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._numba import jit
+
+# indices into the parameter vector
+P_KN = 0
+P_KT = 1
+P_GN_DT = 2  # gamma_n / dt
+P_GT_DT = 3  # gamma_t / dt
+P_MU = 4
+P_DT = 5
+P_VC = 6
+P_SKIN = 7
+NPAR = 8
+
+# Gear corrector coefficients for second-order equations, 5 values (Allen & Tildesley)
+C0 = 19.0 / 120.0
+C1 = 3.0 / 4.0
+C3 = 1.0 / 2.0
+C4 = 1.0 / 12.0
+
+
+@jit
+def wall_lines(wall0, vc, t):
+    """Centre lines (x_left, x_right, y_bottom, y_top) of the walls at time ``t``."""
+    out = np.empty(4)
+    out[0] = wall0[0] + vc * t
+    out[1] = wall0[1] - vc * t
+    out[2] = wall0[2] + vc * t
+    out[3] = wall0[3] - vc * t
+    return out
+
+
+@jit
+def set_walls(N, g, wall0, wlo, woff, vc, dt, t):
+    """Place the wall disks at time ``t`` and give them their (scaled) velocity."""
+    lines = wall_lines(wall0, vc, t)
+    vs = vc * dt
+    for w in range(4):
+        for k in range(woff[w + 1] - woff[w]):
+            j = N + woff[w] + k
+            along = wlo[w] + k
+            if w < 2:
+                g[0, 0, j] = lines[w]
+                g[1, 0, j] = along
+                g[0, 1, j] = vs if w == 0 else -vs
+                g[1, 1, j] = 0.0
+            else:
+                g[0, 0, j] = along
+                g[1, 0, j] = lines[w]
+                g[0, 1, j] = 0.0
+                g[1, 1, j] = vs if w == 2 else -vs
+            g[2, 1, j] = 0.0
+
+
+@jit
+def predict(N, g, ref):
+    """Gear predictor for the bulk disks; returns the largest squared displacement from ``ref``."""
+    dmax = 0.0
+    for d in range(3):
+        for i in range(N):
+            r0 = g[d, 0, i]
+            r1 = g[d, 1, i]
+            r2 = g[d, 2, i]
+            r3 = g[d, 3, i]
+            r4 = g[d, 4, i]
+            g[d, 0, i] = r0 + r1 + r2 + r3 + r4
+            g[d, 1, i] = r1 + 2.0 * r2 + 3.0 * r3 + 4.0 * r4
+            g[d, 2, i] = r2 + 3.0 * r3 + 6.0 * r4
+            g[d, 3, i] = r3 + 4.0 * r4
+    for i in range(N):
+        dx = g[0, 0, i] - ref[0, i]
+        dy = g[1, 0, i] - ref[1, i]
+        d2 = dx * dx + dy * dy
+        if d2 > dmax:
+            dmax = d2
+    return dmax
+
+
+@jit
+def correct(N, g, frc, inv_m, inv_i, half_dt2):
+    """Gear corrector for the bulk disks from the forces in ``frc``."""
+    for d in range(3):
+        for i in range(N):
+            if d < 2:
+                acc = frc[d, i] * inv_m[i]
+            else:
+                acc = frc[2, i] * inv_i[i]
+            corr = half_dt2 * acc - g[d, 2, i]
+            g[d, 0, i] += C0 * corr
+            g[d, 1, i] += C1 * corr
+            g[d, 2, i] += corr
+            g[d, 3, i] += C3 * corr
+            g[d, 4, i] += C4 * corr
+
+
+@jit
+def forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, rec, fn_sum, par,
+           spring_on, want_fn, record):
+    """Contact forces and torques of all list entries, updating the tangential springs.
+
+    ``spring_on`` = 0.0 evaluates without advancing the springs (initial state).
+    """
+    kn = par[P_KN]
+    kt = par[P_KT]
+    gn = par[P_GN_DT]
+    gt = par[P_GT_DT]
+    mu = par[P_MU]
+    for d in range(3):
+        for i in range(Nt):
+            frc[d, i] = 0.0
+    if want_fn:
+        for i in range(Nt):
+            fn_sum[i] = 0.0
+    for i in range(N):
+        xi_ = g[0, 0, i]
+        yi_ = g[1, 0, i]
+        vxi = g[0, 1, i]
+        vyi = g[1, 1, i]
+        wi = g[2, 1, i]
+        ri = rad[i]
+        imi = inv_m[i]
+        fxi = 0.0
+        fyi = 0.0
+        tqi = 0.0
+        fni = 0.0
+        for k in range(nstart[i], nstart[i + 1]):
+            j = nj[k]
+            dx = xi_ - g[0, 0, j]
+            dy = yi_ - g[1, 0, j]
+            rs = ri + rad[j]
+            r2 = dx * dx + dy * dy
+            if r2 >= rs * rs:
+                if xi[0, k] != 0.0 or xi[1, k] != 0.0:
+                    xi[0, k] = 0.0
+                    xi[1, k] = 0.0
+                if record:
+                    rec[0, k] = 0.0
+                    rec[1, k] = 0.0
+                    rec[2, k] = 0.0
+                continue
+            dist = math.sqrt(r2)
+            nx = dx / dist
+            ny = dy / dist
+            ov = rs - dist
+            ai = ri - 0.5 * ov
+            aj = rad[j] - 0.5 * ov
+            mbar = 1.0 / (imi + inv_m[j])
+            # scaled relative velocity of the contact points (dt * v_ij)
+            wa = wi * ai + g[2, 1, j] * aj
+            dvx = vxi - g[0, 1, j] + wa * ny
+            dvy = vyi - g[1, 1, j] - wa * nx
+            dvn = dvx * nx + dvy * ny
+            fn = kn * ov - gn * mbar * dvn
+            dtx = dvx - dvn * nx
+            dty = dvy - dvn * ny
+            fmax = mu * abs(fn)
+            if kt > 0.0:
+                sx = xi[0, k] + spring_on * dtx
+                sy = xi[1, k] + spring_on * dty
+                sn = sx * nx + sy * ny
+                sx = sx - sn * nx
+                sy = sy - sn * ny
+                ftx = -kt * sx - gt * mbar * dtx
+                fty = -kt * sy - gt * mbar * dty
+                ft2 = ftx * ftx + fty * fty
+                if ft2 > fmax * fmax:
+                    s = fmax / math.sqrt(ft2)
+                    ftx = ftx * s
+                    fty = fty * s
+                    sx = -(ftx + gt * mbar * dtx) / kt
+                    sy = -(fty + gt * mbar * dty) / kt
+                xi[0, k] = sx
+                xi[1, k] = sy
+            else:
+                ftx = -gt * mbar * dtx
+                fty = -gt * mbar * dty
+                ft2 = ftx * ftx + fty * fty
+                if ft2 > fmax * fmax:
+                    s = fmax / math.sqrt(ft2)
+                    ftx = ftx * s
+                    fty = fty * s
+            fx = fn * nx + ftx
+            fy = fn * ny + fty
+            cr = nx * fty - ny * ftx  # (n x F_t)_z
+            fxi += fx
+            fyi += fy
+            tqi -= ai * cr
+            frc[0, j] -= fx
+            frc[1, j] -= fy
+            frc[2, j] -= aj * cr
+            if want_fn:
+                afn = abs(fn)
+                fni += afn
+                fn_sum[j] += afn
+            if record:
+                rec[0, k] = ov
+                rec[1, k] = fn
+                rec[2, k] = math.sqrt(ftx * ftx + fty * fty)
+        frc[0, i] += fxi
+        frc[1, i] += fyi
+        frc[2, i] += tqi
+        if want_fn:
+            fn_sum[i] += fni
+
+
+@jit
+def _collect_springs(N, order, nstart, nj, xi):
+    """Non-zero springs as a CSR table over the lower stable id of each pair.
+
+    Stable ids: original index for bulk disks, internal index (>= N) for wall disks.
+    Springs are stored oriented as (lower id) relative to (higher id).
+    """
+    start = np.zeros(N + 1, dtype=np.int64)
+    for i in range(N):
+        for k in range(nstart[i], nstart[i + 1]):
+            if xi[0, k] != 0.0 or xi[1, k] != 0.0:
+                j = nj[k]
+                ida = order[i]
+                idb = order[j] if j < N else j
+                a = ida if ida < idb else idb
+                start[a + 1] += 1
+    for a in range(N):
+        start[a + 1] += start[a]
+    m = start[N]
+    partner = np.empty(m, dtype=np.int64)
+    sxy = np.empty((2, m))
+    fill = start[:N].copy()
+    for i in range(N):
+        for k in range(nstart[i], nstart[i + 1]):
+            if xi[0, k] != 0.0 or xi[1, k] != 0.0:
+                j = nj[k]
+                ida = order[i]
+                idb = order[j] if j < N else j
+                if ida < idb:
+                    a = ida
+                    b = idb
+                    sgn = 1.0
+                else:
+                    a = idb
+                    b = ida
+                    sgn = -1.0
+                p = fill[a]
+                fill[a] += 1
+                partner[p] = b
+                sxy[0, p] = sgn * xi[0, k]
+                sxy[1, p] = sgn * xi[1, k]
+    return start, partner, sxy
+
+
+@jit
+def _restore_springs(N, order, nstart, nj, xi, start, partner, sxy):
+    """Give every new list entry the spring its pair had before the rebuild (else zero)."""
+    for i in range(N):
+        for k in range(nstart[i], nstart[i + 1]):
+            xi[0, k] = 0.0
+            xi[1, k] = 0.0
+    if start[N] == 0:
+        return
+    for i in range(N):
+        for k in range(nstart[i], nstart[i + 1]):
+            j = nj[k]
+            ida = order[i]
+            idb = order[j] if j < N else j
+            if ida < idb:
+                a = ida
+                b = idb
+                sgn = 1.0
+            else:
+                a = idb
+                b = ida
+                sgn = -1.0
+            for p in range(start[a], start[a + 1]):
+                if partner[p] == b:
+                    xi[0, k] = sgn * sxy[0, p]
+                    xi[1, k] = sgn * sxy[1, p]
+                    break
+
+
+@jit
+def _sort_by_cell(N, g, rad, inv_m, inv_i, order, accum, cs):
+    """Counting-sort the bulk disks by cell (row-major, rows alternating in direction).
+
+    Returns the cell geometry (x0, y0, cs, ncx, ncy) and the cell start table of the sorted
+    disks.
+    """
+    xmin = np.inf
+    xmax = -np.inf
+    ymin = np.inf
+    ymax = -np.inf
+    for i in range(N):
+        x = g[0, 0, i]
+        y = g[1, 0, i]
+        if x < xmin:
+            xmin = x
+        if x > xmax:
+            xmax = x
+        if y < ymin:
+            ymin = y
+        if y > ymax:
+            ymax = y
+    # keep the grid O(N) even if disks fly apart (open box)
+    area = (xmax - xmin + cs) * (ymax - ymin + cs)
+    maxcells = 4 * N + 16
+    if area / (cs * cs) > maxcells:
+        cs = math.sqrt(area / maxcells) * 1.0001
+    ncx = int((xmax - xmin) / cs) + 1
+    ncy = int((ymax - ymin) / cs) + 1
+    ncell = ncx * ncy
+    cell = np.empty(N, dtype=np.int64)
+    cstart = np.zeros(ncell + 1, dtype=np.int64)
+    for i in range(N):
+        cx = int((g[0, 0, i] - xmin) / cs)
+        cy = int((g[1, 0, i] - ymin) / cs)
+        if cx >= ncx:
+            cx = ncx - 1
+        if cy >= ncy:
+            cy = ncy - 1
+        if cy % 2 == 1:
+            cx = ncx - 1 - cx  # serpentine order: neighbouring rows stay close in memory
+        c = cy * ncx + cx
+        cell[i] = c
+        cstart[c + 1] += 1
+    for c in range(ncell):
+        cstart[c + 1] += cstart[c]
+    perm = np.empty(N, dtype=np.int64)  # perm[new] = old
+    fill = cstart[:ncell].copy()
+    for i in range(N):
+        c = cell[i]
+        perm[fill[c]] = i
+        fill[c] += 1
+    tmp = np.empty(N)
+    for d in range(3):
+        for q in range(5):
+            for i in range(N):
+                tmp[i] = g[d, q, perm[i]]
+            for i in range(N):
+                g[d, q, i] = tmp[i]
+    for arr in (rad, inv_m, inv_i, accum):
+        for i in range(N):
+            tmp[i] = arr[perm[i]]
+        for i in range(N):
+            arr[i] = tmp[i]
+    itmp = np.empty(N, dtype=np.int64)
+    for i in range(N):
+        itmp[i] = order[perm[i]]
+    for i in range(N):
+        order[i] = itmp[i]
+    return xmin, ymin, cs, ncx, ncy, cstart
+
+
+@jit
+def _build_list(N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart,
+                lines, wlo, woff, nstart, nj):
+    """Half neighbour list of the cell-sorted bulk disks (plus wall disks); may grow ``nj``."""
+    cap = nj.shape[0]
+    p = 0
+    for i in range(N):
+        nstart[i] = p
+        x = g[0, 0, i]
+        y = g[1, 0, i]
+        ri = rad[i]
+        cx = int((x - xmin) / cs)
+        cy = int((y - ymin) / cs)
+        if cx >= ncx:
+            cx = ncx - 1
+        if cy >= ncy:
+            cy = ncy - 1
+        for cyy in range(max(cy - 1, 0), min(cy + 2, ncy)):
+            for cxx in range(max(cx - 1, 0), min(cx + 2, ncx)):
+                sx = cxx if cyy % 2 == 0 else ncx - 1 - cxx
+                c = cyy * ncx + sx
+                for j in range(max(cstart[c], i + 1), cstart[c + 1]):
+                    dx = x - g[0, 0, j]
+                    dy = y - g[1, 0, j]
+                    rc = ri + rad[j] + skin
+                    if dx * dx + dy * dy < rc * rc:
+                        if p == cap:
+                            cap = 2 * cap
+                            new = np.empty(cap, dtype=np.int64)
+                            new[:p] = nj[:p]
+                            nj = new
+                        nj[p] = j
+                        p += 1
+        if woff[4] > 0:
+            rc = ri + 0.5 + skin
+            for w in range(4):
+                if w < 2:
+                    dn = x - lines[w]
+                    al = y
+                else:
+                    dn = y - lines[w]
+                    al = x
+                if abs(dn) >= rc:
+                    continue
+                nk = woff[w + 1] - woff[w]
+                k0 = int(math.ceil(al - rc - wlo[w]))
+                k1 = int(math.floor(al + rc - wlo[w]))
+                if k0 < 0:
+                    k0 = 0
+                if k1 > nk - 1:
+                    k1 = nk - 1
+                for kk in range(k0, k1 + 1):
+                    j = N + woff[w] + kk
+                    dx = x - g[0, 0, j]
+                    dy = y - g[1, 0, j]
+                    if dx * dx + dy * dy < rc * rc:
+                        if p == cap:
+                            cap = 2 * cap
+                            new = np.empty(cap, dtype=np.int64)
+                            new[:p] = nj[:p]
+                            nj = new
+                        nj[p] = j
+                        p += 1
+    nstart[N] = p
+    return nj
+
+
+@jit
+def rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj, xi, rec, ref, par,
+            lines, wlo, woff, rmax, kt_on):
+    """Re-sort the bulk disks by cell, rebuild the neighbour list, carry the springs over.
+
+    Returns the (possibly reallocated) per-entry arrays ``nj, xi, rec``.
+    """
+    skin = par[P_SKIN]
+    if kt_on:
+        start, partner, sxy = _collect_springs(N, order, nstart, nj, xi)
+    else:
+        start = np.zeros(N + 1, dtype=np.int64)
+        partner = np.empty(0, dtype=np.int64)
+        sxy = np.empty((2, 0))
+    cs = max(2.0 * rmax, rmax + 0.5) + skin
+    xmin, ymin, cs, ncx, ncy, cstart = _sort_by_cell(N, g, rad, inv_m, inv_i, order, accum, cs)
+    nj = _build_list(N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart, lines, wlo, woff,
+                     nstart, nj)
+    cap = nj.shape[0]
+    if xi.shape[1] != cap:
+        xi = np.zeros((2, cap))
+        rec = np.zeros((3, cap))
+    if kt_on:
+        _restore_springs(N, order, nstart, nj, xi, start, partner, sxy)
+    else:
+        for k in range(nstart[N]):
+            xi[0, k] = 0.0
+            xi[1, k] = 0.0
+    for k in range(nstart[N]):
+        rec[0, k] = 0.0
+        rec[1, k] = 0.0
+        rec[2, k] = 0.0
+    for i in range(N):
+        ref[0, i] = g[0, 0, i]
+        ref[1, i] = g[1, 0, i]
+    return nj, xi, rec
+
+
+@jit
+def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, accum,
+              fn_sum, nstart, nj, xi, rec, ref, tref, par, wall0, wlo, woff, rmax):
+    """Advance ``nsteps`` Gear steps. Records contacts at the last step.
+
+    ``tref[0]`` is the time of the last rebuild (for the wall displacement). Returns
+    ``(nj, xi, rec, n_rebuilds)``.
+    """
+    Nt = g.shape[2]
+    dt = par[P_DT]
+    vc = par[P_VC]
+    skin = par[P_SKIN]
+    half_dt2 = 0.5 * dt * dt
+    half_skin = 0.5 * skin
+    kt_on = par[P_KT] > 0.0
+    has_walls = woff[4] > 0
+    nreb = 0
+    for s in range(nsteps):
+        t = (step0 + s + 1) * dt
+        d2 = predict(N, g, ref)
+        dmax = math.sqrt(d2)
+        if has_walls:
+            set_walls(N, g, wall0, wlo, woff, vc, dt, t)
+            dw = vc * (t - tref[0])
+            if dw > dmax:
+                dmax = dw
+        if dmax > half_skin:
+            lines = wall_lines(wall0, vc, t)
+            nj, xi, rec = rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj, xi, rec,
+                                  ref, par, lines, wlo, woff, rmax, kt_on)
+            tref[0] = t
+            nreb += 1
+        last = s == nsteps - 1
+        forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, rec, fn_sum, par, 1.0,
+               accumulate or last, last)
+        correct(N, g, frc, inv_m, inv_i, half_dt2)
+        if accumulate:
+            for i in range(N):
+                accum[i] += fn_sum[i]
+    return nj, xi, rec, nreb

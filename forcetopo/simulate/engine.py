@@ -1,0 +1,450 @@
+"""The DEM engine: 2D frictional disks between four moving rough walls (``shared/spec/model.md``).
+
+:class:`Engine` holds the state of one run and advances it with the Numba kernels of
+:mod:`forcetopo.simulate._kernels`; Python is entered only once per :meth:`Engine.run` call.
+
+Model choices the spec leaves open, fixed here:
+
+- The tangential spring is projected onto the current tangent line every step *without*
+  rescaling it to its old length.
+- A spring is created (zero) when two disks start to overlap and is dropped as soon as they
+  stop overlapping; with ``kt = 0`` no spring is kept at all.
+- Wall ``w`` (0 left, 1 right, 2 bottom, 3 top) is a row of disks of diameter 1 at centre
+  spacing 1, centred on the midpoint of the initial box side and reaching one disk beyond it
+  at both ends: disk ``k`` of the left wall sits at ``(x_left(t), y_mid - M + k)``,
+  ``M = ceil((y_top - y_bottom) / 2) + 1``, ``k = 0 .. 2M``; likewise for the other walls.
+- Wall centre lines at step ``s`` are computed as ``initial +- vc * (s * dt)`` (not summed),
+  so they are exact for any resume point.
+- Contacts and the instantaneous per-particle force refer to the last force evaluation (at
+  the predicted positions of the last step taken).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import SimulationError
+from . import _kernels as K
+from .model import damping_from_restitution, mass, moment_of_inertia
+
+__all__ = ["Engine"]
+
+_STATE_VERSION = 1
+
+_ARRAY_KEYS = (
+    "g", "frc", "rad", "inv_m", "inv_i", "order", "accum", "fn_sum", "nstart", "nj", "xi",
+    "rec", "ref", "tref", "par", "wall0", "wlo", "woff",
+)
+
+
+class Engine:
+    """State and time integration of one DEM run.
+
+    Parameters
+    ----------
+    positions : (N, 2) array_like of float
+        Disk centres [d_ave].
+    radii : (N,) array_like of float
+        Disk radii [d_ave].
+    velocities : (N, 2) array_like of float, optional
+        Initial velocities [d_ave / tau_c]; zero by default.
+    angular_velocities : (N,) array_like of float, optional
+        Initial angular velocities [1 / tau_c]; zero by default.
+    kn, kt : float
+        Normal and tangential spring constants [average-disk mass / tau_c**2]; ``kt = 0`` is
+        the kinetic-only friction model.
+    e_n : float
+        Normal restitution of a binary collision of two average disks; fixes ``gamma_n``
+        (``gamma_t = gamma_n / 2``).
+    mu : float
+        Coulomb friction coefficient.
+    dt : float
+        Time step [tau_c].
+    walls : (4,) array_like of float or None
+        Wall-disk centre lines ``x_left, x_right, y_bottom, y_top`` [d_ave]; None: open box.
+    wall_speed : float
+        Inward speed ``vc`` of every wall [d_ave / tau_c].
+    skin : float
+        Verlet skin of the neighbour list [d_ave]; affects speed only (and the bits of the
+        result, through the summation order, never the physics).
+
+    Notes
+    -----
+    Internally the disks are re-sorted by cell at every neighbour-list rebuild; every public
+    array is returned in the original order. Results are bit-reproducible: the same inputs
+    give the same bits, and :meth:`get_state` / :meth:`from_state` continue a run bit for bit.
+    """
+
+    def __init__(self, positions, radii, *, velocities=None, angular_velocities=None,
+                 kn: float, kt: float, e_n: float, mu: float, dt: float,
+                 walls=None, wall_speed: float = 0.0, skin: float = 0.3):
+        pos = np.ascontiguousarray(positions, dtype=np.float64)
+        rad = np.ascontiguousarray(radii, dtype=np.float64)
+        n = rad.shape[0]
+        if pos.shape != (n, 2):
+            raise ValueError(f"positions must have shape ({n}, 2), got {pos.shape}")
+        vel = (np.zeros((n, 2)) if velocities is None
+               else np.ascontiguousarray(velocities, dtype=np.float64))
+        om = (np.zeros(n) if angular_velocities is None
+              else np.ascontiguousarray(angular_velocities, dtype=np.float64))
+        if vel.shape != (n, 2) or om.shape != (n,):
+            raise ValueError("velocities must be (N, 2) and angular_velocities (N,)")
+        gamma_n = damping_from_restitution(e_n, kn)
+        gamma_t = 0.5 * gamma_n
+
+        # walls
+        wall0 = np.full(4, np.nan)
+        wlo = np.zeros(4)
+        woff = np.zeros(5, dtype=np.int64)
+        if walls is not None:
+            wall0 = np.asarray(walls, dtype=np.float64).reshape(4).copy()
+            for w in range(4):
+                lo, hi = (wall0[2], wall0[3]) if w < 2 else (wall0[0], wall0[1])
+                m = math.ceil((hi - lo) / 2.0) + 1
+                wlo[w] = 0.5 * (lo + hi) - m
+                woff[w + 1] = woff[w] + 2 * m + 1
+        nw = int(woff[4])
+        nt = n + nw
+
+        st: dict = {}
+        g = np.zeros((3, 5, nt))
+        g[0, 0, :n] = pos[:, 0]
+        g[1, 0, :n] = pos[:, 1]
+        g[0, 1, :n] = vel[:, 0] * dt
+        g[1, 1, :n] = vel[:, 1] * dt
+        g[2, 1, :n] = om * dt
+        st["g"] = g
+        st["frc"] = np.zeros((3, nt))
+        r_all = np.full(nt, 0.5)
+        r_all[:n] = rad
+        st["rad"] = r_all
+        inv_m = np.zeros(nt)
+        inv_m[:n] = 1.0 / mass(rad)
+        st["inv_m"] = inv_m
+        st["inv_i"] = 1.0 / moment_of_inertia(rad)
+        st["order"] = np.arange(n, dtype=np.int64)
+        st["accum"] = np.zeros(n)
+        st["fn_sum"] = np.zeros(nt)
+        st["nstart"] = np.zeros(n + 1, dtype=np.int64)
+        cap = 8 * n + 16
+        st["nj"] = np.zeros(cap, dtype=np.int64)
+        st["xi"] = np.zeros((2, cap))
+        st["rec"] = np.zeros((3, cap))
+        st["ref"] = np.zeros((2, n))
+        st["tref"] = np.zeros(1)
+        par = np.zeros(K.NPAR)
+        par[K.P_KN] = kn
+        par[K.P_KT] = kt
+        par[K.P_GN_DT] = gamma_n / dt
+        par[K.P_GT_DT] = gamma_t / dt
+        par[K.P_MU] = mu
+        par[K.P_DT] = dt
+        par[K.P_VC] = wall_speed
+        par[K.P_SKIN] = skin
+        st["par"] = par
+        st["wall0"] = wall0
+        st["wlo"] = wlo
+        st["woff"] = woff
+        self._set_state(st, n=n, step=0, accumulated_steps=0, e_n=float(e_n),
+                        gamma_n=gamma_n)
+        # place walls, build the list, evaluate the initial forces (springs not advanced)
+        if nw:
+            K.set_walls(n, g, wall0, wlo, woff, wall_speed, dt, 0.0)
+        lines = K.wall_lines(wall0, wall_speed, 0.0)
+        self.nj, self.xi, self.rec = K.rebuild(
+            n, g, self.rad_all, self.inv_m, self.inv_i, self.order, self.accum, self.nstart,
+            self.nj, self.xi, self.rec, self.ref, par, lines, wlo, woff, self._rmax,
+            kt > 0.0)
+        K.forces(n, nt, g, self.frc, self.rad_all, self.inv_m, self.nstart, self.nj, self.xi,
+                 self.rec, self.fn_sum, par, 0.0, True, True)
+        half = 0.5 * dt * dt
+        g[0, 2, :n] = half * self.frc[0, :n] * self.inv_m[:n]
+        g[1, 2, :n] = half * self.frc[1, :n] * self.inv_m[:n]
+        g[2, 2, :n] = half * self.frc[2, :n] * self.inv_i
+        self.n_rebuilds = 1
+
+    # ------------------------------------------------------------------ state plumbing
+    def _set_state(self, st, *, n, step, accumulated_steps, e_n, gamma_n):
+        self.g = st["g"]
+        self.frc = st["frc"]
+        self.rad_all = st["rad"]
+        self.inv_m = st["inv_m"]
+        self.inv_i = st["inv_i"]
+        self.order = st["order"]
+        self.accum = st["accum"]
+        self.fn_sum = st["fn_sum"]
+        self.nstart = st["nstart"]
+        self.nj = st["nj"]
+        self.xi = st["xi"]
+        self.rec = st["rec"]
+        self.ref = st["ref"]
+        self.tref = st["tref"]
+        self.par = st["par"]
+        self.wall0 = st["wall0"]
+        self.wlo = st["wlo"]
+        self.woff = st["woff"]
+        self.n = int(n)
+        self.step = int(step)
+        self.accumulated_steps = int(accumulated_steps)
+        self.e_n = float(e_n)
+        self.gamma_n = float(gamma_n)
+        self._rmax = float(self.rad_all[: self.n].max()) if self.n else 0.5
+
+    def get_state(self) -> dict:
+        """Everything needed to continue the run bit for bit, as numeric numpy arrays."""
+        st = {k: np.array(getattr(self, _attr(k)), copy=True) for k in _ARRAY_KEYS}
+        st["n"] = np.array(self.n, dtype=np.int64)
+        st["step"] = np.array(self.step, dtype=np.int64)
+        st["accumulated_steps"] = np.array(self.accumulated_steps, dtype=np.int64)
+        st["e_n"] = np.array(self.e_n)
+        st["gamma_n"] = np.array(self.gamma_n)
+        st["n_rebuilds"] = np.array(self.n_rebuilds, dtype=np.int64)
+        st["state_version"] = np.array(_STATE_VERSION, dtype=np.int64)
+        return st
+
+    @classmethod
+    def from_state(cls, state: dict) -> "Engine":
+        """Rebuild an engine from :meth:`get_state` output (arrays are copied)."""
+        version = int(np.asarray(state["state_version"]))
+        if version != _STATE_VERSION:
+            raise ValueError(f"engine state version {version} is not supported "
+                             f"(this forcetopo reads version {_STATE_VERSION})")
+        self = cls.__new__(cls)
+        st = {}
+        for k in _ARRAY_KEYS:
+            a = np.asarray(state[k])
+            dtype = np.int64 if k in ("order", "nstart", "nj", "woff") else np.float64
+            st[k] = np.array(a, dtype=dtype, order="C", copy=True)
+        self._set_state(st, n=int(np.asarray(state["n"])), step=int(np.asarray(state["step"])),
+                        accumulated_steps=int(np.asarray(state["accumulated_steps"])),
+                        e_n=float(np.asarray(state["e_n"])),
+                        gamma_n=float(np.asarray(state["gamma_n"])))
+        self.n_rebuilds = int(np.asarray(state["n_rebuilds"]))
+        return self
+
+    # ------------------------------------------------------------------ parameters
+    @property
+    def kn(self) -> float:
+        return float(self.par[K.P_KN])
+
+    @property
+    def kt(self) -> float:
+        return float(self.par[K.P_KT])
+
+    @property
+    def mu(self) -> float:
+        return float(self.par[K.P_MU])
+
+    @property
+    def dt(self) -> float:
+        return float(self.par[K.P_DT])
+
+    @property
+    def wall_speed(self) -> float:
+        return float(self.par[K.P_VC])
+
+    @property
+    def skin(self) -> float:
+        return float(self.par[K.P_SKIN])
+
+    @property
+    def has_walls(self) -> bool:
+        return bool(self.woff[4] > 0)
+
+    # ------------------------------------------------------------------ time stepping
+    @property
+    def time(self) -> float:
+        """Simulated time ``step * dt`` [tau_c]."""
+        return self.step * self.dt
+
+    def run(self, nsteps: int, *, accumulate: bool = False) -> None:
+        """Advance ``nsteps`` Gear steps.
+
+        With ``accumulate=True``, every particle's sum of ``|F_n|`` over its contacts (wall
+        contacts included) is added to the accumulator after each step.
+        """
+        nsteps = int(nsteps)
+        if nsteps <= 0:
+            return
+        self.nj, self.xi, self.rec, nreb = K.run_steps(
+            nsteps, self.step, bool(accumulate), self.n, self.g, self.frc, self.rad_all,
+            self.inv_m, self.inv_i, self.order, self.accum, self.fn_sum, self.nstart, self.nj,
+            self.xi, self.rec, self.ref, self.tref, self.par, self.wall0, self.wlo, self.woff,
+            self._rmax)
+        self.step += nsteps
+        self.n_rebuilds += int(nreb)
+        if accumulate:
+            self.accumulated_steps += nsteps
+
+    def reset_accumulator(self) -> None:
+        """Zero the exposure accumulator."""
+        self.accum[:] = 0.0
+        self.accumulated_steps = 0
+
+    def averaged_force(self) -> np.ndarray:
+        """(N,) per-particle sum of contact ``|F_n|``, averaged over the accumulated steps."""
+        if self.accumulated_steps == 0:
+            raise RuntimeError("no steps accumulated: call run(..., accumulate=True) first")
+        return self._to_original(self.accum / self.accumulated_steps)
+
+    def instant_force(self) -> np.ndarray:
+        """(N,) per-particle sum of contact ``|F_n|`` at the last force evaluation."""
+        return self._to_original(self.fn_sum[: self.n])
+
+    # ------------------------------------------------------------------ observables
+    def _to_original(self, a):
+        out = np.empty_like(a)
+        out[self.order] = a
+        return out
+
+    @property
+    def positions(self) -> np.ndarray:
+        """(N, 2) disk centres in the original order [d_ave]."""
+        return self._to_original(self.g[0:2, 0, : self.n].T.copy())
+
+    @property
+    def velocities(self) -> np.ndarray:
+        """(N, 2) velocities [d_ave / tau_c]."""
+        return self._to_original(self.g[0:2, 1, : self.n].T / self.dt)
+
+    @property
+    def angular_velocities(self) -> np.ndarray:
+        """(N,) angular velocities [1 / tau_c]."""
+        return self._to_original(self.g[2, 1, : self.n] / self.dt)
+
+    @property
+    def angles(self) -> np.ndarray:
+        """(N,) rotation angles since the start [rad]."""
+        return self._to_original(self.g[2, 0, : self.n].copy())
+
+    @property
+    def radii(self) -> np.ndarray:
+        """(N,) radii [d_ave]."""
+        return self._to_original(self.rad_all[: self.n].copy())
+
+    @property
+    def wall_positions(self) -> np.ndarray:
+        """(4,) current wall centre lines x_left, x_right, y_bottom, y_top (NaN: no walls)."""
+        if not self.has_walls:
+            return np.full(4, np.nan)
+        return K.wall_lines(self.wall0, self.wall_speed, self.time)
+
+    def set_wall_speed(self, wall_speed: float) -> None:
+        """Change the inward wall speed from now on, keeping the walls where they are.
+
+        Parameters
+        ----------
+        wall_speed : float
+            New inward speed of every wall [d_ave / tau_c].
+        """
+        if not self.has_walls:
+            self.par[K.P_VC] = wall_speed
+            return
+        t = self.time
+        lines = self.wall_positions
+        sign = np.array([1.0, -1.0, 1.0, -1.0])
+        self.wall0[:] = lines - sign * wall_speed * t
+        self.par[K.P_VC] = wall_speed
+        K.set_walls(self.n, self.g, self.wall0, self.wlo, self.woff, wall_speed, self.dt, t)
+        # force a neighbour-list rebuild at the next step (walls moved since the last one)
+        if self.n:
+            self.ref[0, 0] = np.inf
+
+    def wall_disks(self) -> np.ndarray:
+        """(Nw, 2) current centres of all wall disks [d_ave] (empty without walls)."""
+        return self.g[0:2, 0, self.n:].T.copy()
+
+    def forces(self) -> tuple[np.ndarray, np.ndarray]:
+        """Force (N, 2) and torque (N,) on each disk at the last evaluation."""
+        f = self._to_original(self.frc[0:2, : self.n].T.copy())
+        return f, self._to_original(self.frc[2, : self.n].copy())
+
+    def _entry_pairs(self):
+        n = self.n
+        m = int(self.nstart[n])
+        owner = np.repeat(np.arange(n), np.diff(self.nstart))
+        j = self.nj[:m]
+        return owner, j, m
+
+    def contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Contacts of the last force evaluation.
+
+        Returns
+        -------
+        pairs : (M, 2) ndarray of int64
+            Original particle indices; wall disks are -1 left, -2 right, -3 bottom, -4 top.
+            Bulk pairs have ``pairs[:, 0] < pairs[:, 1]``, wall contacts the wall id second;
+            rows sorted.
+        normal_force : (M,) ndarray of float64
+            Signed normal force, positive repulsive [average-disk mass d_ave / tau_c**2].
+        tangential_force : (M,) ndarray of float64
+            ``|F_t|`` [same unit].
+        """
+        n = self.n
+        owner, j, m = self._entry_pairs()
+        on = self.rec[0, :m] > 0.0
+        owner = owner[on]
+        j = j[on]
+        a = self.order[owner]
+        wall = j >= n
+        b = np.empty_like(j)
+        b[~wall] = self.order[j[~wall]]
+        wid = np.searchsorted(self.woff, j[wall] - n, side="right") - 1
+        b[wall] = -(wid + 1)
+        lo = np.where(wall, a, np.minimum(a, b))
+        hi = np.where(wall, b, np.maximum(a, b))
+        pairs = np.stack([lo, hi], axis=1).astype(np.int64)
+        key = np.lexsort((pairs[:, 1], pairs[:, 0]))
+        return pairs[key], self.rec[1, :m][on][key].copy(), self.rec[2, :m][on][key].copy()
+
+    def packing_fraction(self) -> float:
+        """``sum(pi r**2) / ((x_right - x_left - 1) (y_top - y_bottom - 1))``; NaN without walls."""
+        if not self.has_walls:
+            return float("nan")
+        xl, xr, yb, yt = self.wall_positions
+        r = self.rad_all[: self.n]
+        return float(np.pi * np.sum(r * r) / ((xr - xl - 1.0) * (yt - yb - 1.0)))
+
+    def coordination(self) -> float:
+        """Contacts per bulk disk: bulk-bulk contacts counted twice, wall contacts once, / N."""
+        pairs, _, _ = self.contacts()
+        wall = pairs[:, 1] < 0
+        return float((2 * np.count_nonzero(~wall) + np.count_nonzero(wall)) / self.n)
+
+    def kinetic_energy(self) -> float:
+        """Translational plus rotational kinetic energy [average-disk mass d_ave**2 / tau_c**2]."""
+        n = self.n
+        dt = self.dt
+        m = 1.0 / self.inv_m[:n]
+        v2 = (self.g[0, 1, :n] ** 2 + self.g[1, 1, :n] ** 2) / dt**2
+        w2 = self.g[2, 1, :n] ** 2 / dt**2
+        return float(0.5 * np.sum(m * v2) + 0.5 * np.sum(w2 / self.inv_i))
+
+    def max_overlap_fraction(self) -> float:
+        """Largest contact overlap divided by the smaller diameter (0 without contacts)."""
+        owner, j, m = self._entry_pairs()
+        ov = self.rec[0, :m]
+        on = ov > 0.0
+        if not np.any(on):
+            return 0.0
+        dmin = 2.0 * np.minimum(self.rad_all[owner[on]], self.rad_all[j[on]])
+        return float(np.max(ov[on] / dmin))
+
+    def check_health(self) -> None:
+        """Raise :class:`~forcetopo.errors.SimulationError` if the run has become unstable."""
+        n = self.n
+        hint = (f"(dt={self.dt:g}, kn={self.kn:g}, vc={self.wall_speed:g}); "
+                "use a smaller dt or vc, or a larger kn")
+        if not (np.all(np.isfinite(self.g[:, :, :n])) and np.all(np.isfinite(self.frc[:, :n]))):
+            raise SimulationError(f"non-finite positions, velocities or forces at step "
+                                  f"{self.step} {hint}")
+        ov = self.max_overlap_fraction()
+        if ov > 0.4:
+            raise SimulationError(f"overlap of {100 * ov:.0f}% of a diameter at step "
+                                  f"{self.step} (limit 40%) {hint}")
+
+
+def _attr(key: str) -> str:
+    return "rad_all" if key == "rad" else key

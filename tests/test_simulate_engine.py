@@ -1,0 +1,353 @@
+"""The DEM engine's machinery: naive twin, neighbour list and springs, bookkeeping, state."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from forcetopo.errors import SimulationError
+from forcetopo.simulate.engine import Engine
+from forcetopo.simulate.model import KN_DEFAULT
+
+_spec = importlib.util.spec_from_file_location(
+    "dem_naive", Path(__file__).parent / "reference" / "dem_naive.py")
+dem_naive = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(dem_naive)
+
+KT = 0.8 * KN_DEFAULT
+
+
+def random_gas(n, side, rng, *, gap=0.1, rp=0.2, vscale=0.3, wscale=0.5):
+    """n disks at random without overlap in [0, side]^2 (inner tangent lines of the walls)."""
+    r = 0.5 * (1 + rp * (rng.random(n) - 0.5))
+    pos = []
+    while len(pos) < n:
+        i = len(pos)
+        p = rng.uniform(r[i], side - r[i], 2)
+        if all(math.hypot(*(p - q)) > r[i] + r[k] + gap for k, q in enumerate(pos)):
+            pos.append(p)
+    vel = rng.normal(scale=vscale, size=(n, 2))
+    om = rng.normal(scale=wscale, size=n)
+    walls = np.array([-0.5, side + 0.5, -0.5, side + 0.5])
+    return np.array(pos), r, vel, om, walls
+
+
+def lattice_packing(n_side, rho0, rng, *, rp=0.2, vscale=0.05):
+    n = n_side * n_side
+    r = 0.5 * (1 + rp * (rng.random(n) - 0.5))
+    side = math.sqrt(np.pi * np.sum(r * r) / rho0)
+    a = side / n_side
+    k = np.arange(n)
+    pos = np.stack([(k % n_side + 0.5) * a, (k // n_side + 0.5) * a], axis=1)
+    vel = rng.normal(scale=vscale, size=(n, 2))
+    walls = np.array([-0.5, side + 0.5, -0.5, side + 0.5])
+    return pos, r, vel, walls
+
+
+def params(**kw):
+    p = dict(kn=KN_DEFAULT, kt=KT, e_n=0.5, mu=0.5, dt=0.02)
+    p.update(kw)
+    return p
+
+
+# ----------------------------------------------------------------------------- naive twin
+@pytest.mark.parametrize("kt", [KT, 0.0])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_trajectory_matches_naive_twin(kt, seed):
+    """Forces, torques, springs, walls and the Gear integrator against an O(N^2) Python twin,
+    with a tiny skin so that the list is rebuilt and the disks re-sorted many times."""
+    rng = np.random.default_rng(seed)
+    pos, r, vel, om, walls = random_gas(14, 6.0, rng)
+    kw = params(kt=kt, walls=walls, wall_speed=0.01, velocities=vel, angular_velocities=om)
+    eng = Engine(pos, r, skin=0.03, **kw)
+    ref = dem_naive.NaiveDEM(pos, r, **kw)
+    wall_contacts = 0
+    bulk_contacts = 0
+    for _ in range(8):
+        eng.run(25)
+        ref.run(25)
+        wall_contacts += sum(j >= 14 for _, j in ref.springs)
+        bulk_contacts += sum(j < 14 for _, j in ref.springs)
+        np.testing.assert_allclose(eng.positions, ref.positions, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(eng.velocities, ref.velocities, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(eng.angular_velocities, ref.angular_velocities, rtol=0,
+                                   atol=1e-10)
+        np.testing.assert_allclose(eng.instant_force(), ref.fn_sum, rtol=0, atol=1e-10)
+    assert wall_contacts > 0 and bulk_contacts > 0  # both kinds of contact were exercised
+    assert eng.n_rebuilds > 50
+    assert np.any(eng.order != np.arange(14))  # the engine really re-sorted
+
+
+def test_forces_match_naive_on_dense_random_configuration():
+    """One evaluation on overlapping random disks (walls included): per-disk forces, torques
+    and per-contact forces."""
+    rng = np.random.default_rng(7)
+    n = 40
+    side = 5.0
+    pos = rng.uniform(0.3, side - 0.3, (n, 2))
+    r = rng.uniform(0.4, 0.6, n)
+    vel = rng.normal(scale=0.5, size=(n, 2))
+    om = rng.normal(scale=1.0, size=n)
+    walls = [-0.3, side + 0.3, -0.3, side + 0.3]
+    kw = params(walls=walls, wall_speed=0.001, velocities=vel, angular_velocities=om)
+    eng = Engine(pos, r, **kw)
+    ref = dem_naive.NaiveDEM(pos, r, **kw)
+    f, t = eng.forces()
+    np.testing.assert_allclose(f, ref.force[:, :2], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(t, ref.force[:, 2], rtol=1e-12, atol=1e-12)
+    pairs, fn, ft = eng.contacts()
+    bulk = pairs[:, 1] >= 0
+    expected = {k: v for k, v in ref.contact_forces.items() if k[1] < n}
+    got = {tuple(p): (a, b) for p, a, b in zip(pairs[bulk], fn[bulk], ft[bulk])}
+    assert set(got) == set(expected)
+    for k, (a, b) in got.items():
+        assert a == pytest.approx(expected[k][0], abs=1e-12)
+        assert b == pytest.approx(expected[k][1], abs=1e-12)
+    assert np.count_nonzero(~bulk) == sum(k[1] >= n for k in ref.contact_forces)
+    # and after some steps, with springs loaded
+    eng.run(5)
+    ref.run(5)
+    f, t = eng.forces()
+    np.testing.assert_allclose(f, ref.force[:, :2], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(t, ref.force[:, 2], rtol=0, atol=1e-9)
+
+
+# ----------------------------------------------------------------------- springs and list
+def _compressed_packing(kt, skin, seed=3, steps=3000):
+    rng = np.random.default_rng(seed)
+    pos, r, vel, walls = lattice_packing(8, 0.80, rng)
+    eng = Engine(pos, r, velocities=vel, walls=walls, wall_speed=2e-3, skin=skin,
+                 **params(kt=kt))
+    return eng
+
+
+def test_springs_survive_rebuilds_and_resorting():
+    """A compressed packing with long-lived contacts, once with a skin so small that the list
+    is rebuilt (and the disks re-sorted) almost every step, once with a skin so large that it
+    is never rebuilt: same trajectory. Dropping or mis-assigning springs at a rebuild would
+    change the tangential forces at once."""
+    often = _compressed_packing(KT, 1e-4)
+    never = _compressed_packing(KT, 3.0)
+    often.run(1500)
+    never.run(1500)
+    assert never.n_rebuilds == 1
+    assert often.n_rebuilds > 1000
+    pairs, fn, ft = often.contacts()
+    assert len(pairs) > 60 and np.count_nonzero(ft > 1e-3) > 30  # loaded springs exist
+    np.testing.assert_allclose(often.positions, never.positions, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(often.angular_velocities, never.angular_velocities, rtol=0,
+                               atol=1e-8)
+    p2, fn2, ft2 = never.contacts()
+    np.testing.assert_array_equal(pairs, p2)
+    np.testing.assert_allclose(ft, ft2, rtol=0, atol=1e-8)
+
+
+def test_dropping_springs_would_be_detected():
+    """The comparison above can fail: a run whose springs are zeroed at one moment leaves the
+    never-rebuilt trajectory."""
+    a = _compressed_packing(KT, 3.0)
+    b = _compressed_packing(KT, 3.0)
+    a.run(700)
+    b.run(700)
+    b.xi[:] = 0.0
+    a.run(800)
+    b.run(800)
+    assert np.abs(a.positions - b.positions).max() > 1e-6
+
+
+def test_sustained_contact_keeps_its_spring():
+    """Two disks squeezed side by side between the left and right walls and sheared against
+    each other keep one loaded contact, while fast disks elsewhere force many rebuilds: the
+    contact's tangential force history equals that of a run that never rebuilds."""
+    # wall disks sit at integer y (see the layout in engine.py): the pair sits in a valley
+    # between two of them on each side
+    pair = [[0.34, 3.5], [1.31, 3.5]]
+    gas_rng = np.random.default_rng(11)
+    gas = [[0.5 + 0.9 * (k % 2), 7.0 + 1.3 * k] for k in range(5)]
+    pos = np.array(pair + gas)
+    r = np.full(len(pos), 0.5)
+    r[2:] = 0.42
+    vel = np.zeros((len(pos), 2))
+    vel[0, 1], vel[1, 1] = 0.1, -0.1
+    vel[2:] = gas_rng.normal(scale=1.0, size=(5, 2))
+    walls = [-0.5, 2.15, -0.5, 14.5]
+    hist = {}
+    for skin in (0.005, 5.0):
+        eng = Engine(pos, r, velocities=vel, walls=walls, skin=skin, **params())
+        ft_hist = []
+        for _ in range(60):
+            eng.run(10)
+            pairs, fn, ft = eng.contacts()
+            rows = [k for k, p in enumerate(pairs) if tuple(p) == (0, 1)]
+            assert len(rows) == 1  # the contact never opens
+            ft_hist.append(ft[rows[0]])
+        hist[skin] = (eng, np.array(ft_hist))
+    assert hist[0.005][0].n_rebuilds > 100 and hist[5.0][0].n_rebuilds == 1
+    assert np.all(hist[5.0][1][5:] > 1e-4)  # the spring is loaded
+    np.testing.assert_allclose(hist[0.005][1], hist[5.0][1], rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(hist[0.005][0].positions, hist[5.0][0].positions, atol=1e-10)
+
+
+# ----------------------------------------------------------------------------- bookkeeping
+def test_walls_move_at_vc():
+    rng = np.random.default_rng(0)
+    pos, r, vel, om, walls = random_gas(6, 6.0, rng)
+    vc = 0.01
+    eng = Engine(pos, r, walls=walls, wall_speed=vc, **params())
+    d0 = eng.wall_disks()
+    eng.run(1000)
+    t = 1000 * 0.02
+    np.testing.assert_allclose(eng.wall_positions,
+                               walls + np.array([1, -1, 1, -1]) * vc * t, rtol=0, atol=1e-12)
+    d1 = eng.wall_disks()
+    nw = len(d0) // 4
+    shift = d1 - d0
+    np.testing.assert_allclose(shift[:nw], [[vc * t, 0]] * nw, atol=1e-12)  # left
+    np.testing.assert_allclose(shift[-nw:], [[0, -vc * t]] * nw, atol=1e-12)  # top
+    # rows of touching unit disks spanning the box
+    left = d0[:nw]
+    np.testing.assert_allclose(np.diff(left[:, 1]), 1.0)
+    assert left[0, 1] < walls[2] and left[-1, 1] > walls[3]
+
+
+def test_set_wall_speed_keeps_walls_in_place():
+    rng = np.random.default_rng(0)
+    pos, r, vel, om, walls = random_gas(6, 6.0, rng)
+    eng = Engine(pos, r, walls=walls, wall_speed=0.01, **params())
+    eng.run(100)
+    w = eng.wall_positions
+    eng.set_wall_speed(0.002)
+    np.testing.assert_allclose(eng.wall_positions, w, atol=1e-14)
+    eng.run(100)
+    np.testing.assert_allclose(eng.wall_positions, w + np.array([1, -1, 1, -1]) * 0.002 * 2.0,
+                               atol=1e-12)
+
+
+def test_packing_fraction_by_hand():
+    # 3 x 2 disks of diameter 1 between walls whose inner tangent lines bound a 4 x 3 box
+    pos = [[0.5 + i, 0.5 + j] for i in range(3) for j in range(2)]
+    r = [0.5, 0.4, 0.5, 0.45, 0.5, 0.3]
+    walls = [-0.5, 4.5, -0.5, 3.5]
+    eng = Engine(pos, r, walls=walls, wall_speed=0.01, **params())
+    area = math.pi * (3 * 0.25 + 0.16 + 0.2025 + 0.09)
+    assert eng.packing_fraction() == pytest.approx(area / (4 * 3), rel=1e-14)
+    eng.run(100)  # each wall moved 0.02 inward
+    assert eng.packing_fraction() == pytest.approx(area / (3.96 * 2.96), rel=1e-12)
+    assert math.isnan(Engine(pos, r, **params()).packing_fraction())
+
+
+def test_contacts_in_original_order_with_wall_ids():
+    # disk 0 touches the top wall, 1 the right wall, 2 and 4 touch each other,
+    # 3 sits in the bottom-left corner touching both walls; 5 is free.
+    # (wall disks sit at integer coordinates along the walls for this box)
+    pos = [[3.0, 5.52], [5.52, 3.0], [2.0, 2.0], [0.38, 0.38], [2.95, 2.0], [4.0, 4.0]]
+    r = [0.5, 0.5, 0.5, 0.5, 0.48, 0.4]
+    walls = [-0.5, 6.5, -0.5, 6.5]
+    eng = Engine(pos, r, walls=walls, **params())
+    pairs, fn, ft = eng.contacts()
+    got = {tuple(p) for p in pairs}
+    assert got == {(0, -4), (1, -2), (2, 4), (3, -1), (3, -3)}
+    assert np.all(fn > 0)
+    assert pairs.dtype == np.int64
+    # the overlap of 2 and 4: 0.98 - 0.95
+    k = [tuple(p) for p in pairs].index((2, 4))
+    assert fn[k] == pytest.approx(KN_DEFAULT * 0.03, rel=1e-12)
+    f = eng.instant_force()
+    assert f[5] == 0 and f[2] == pytest.approx(fn[k]) and f[3] > 0
+    assert eng.coordination() == pytest.approx((2 * 1 + 4) / 6)
+    assert eng.max_overlap_fraction() == pytest.approx(1 - math.hypot(0.88, 0.38))
+    assert fn[[tuple(p) for p in pairs].index((0, -4))] == pytest.approx(KN_DEFAULT * 0.02)
+
+
+def test_accumulator_is_the_time_average():
+    rng = np.random.default_rng(2)
+    eng = _compressed_packing(KT, 0.3, seed=2)
+    eng.run(500)
+    total = np.zeros(eng.n)
+    for _ in range(20):
+        eng.run(1, accumulate=True)
+        total += eng.instant_force()
+    assert eng.accumulated_steps == 20
+    np.testing.assert_allclose(eng.averaged_force(), total / 20, rtol=1e-13)
+    eng.reset_accumulator()
+    eng.run(7, accumulate=True)
+    assert eng.accumulated_steps == 7
+    assert np.all(np.isfinite(eng.averaged_force()))
+    del rng
+
+
+def test_arrays_in_original_order():
+    rng = np.random.default_rng(4)
+    pos, r, vel, om, walls = random_gas(30, 9.0, rng)
+    eng = Engine(pos, r, velocities=vel, angular_velocities=om, walls=walls, **params())
+    assert np.any(eng.order != np.arange(30))  # sorted internally from the start
+    np.testing.assert_array_equal(eng.positions, pos)
+    np.testing.assert_array_equal(eng.radii, r)
+    np.testing.assert_allclose(eng.velocities, vel, rtol=1e-15)
+    np.testing.assert_allclose(eng.angular_velocities, om, rtol=1e-15)
+
+
+def test_kinetic_energy():
+    v = np.array([[0.3, -0.1], [0.0, 0.2]])
+    w = np.array([1.0, -2.0])
+    r = np.array([0.5, 0.4])
+    eng = Engine([[0, 0], [3, 0]], r, velocities=v, angular_velocities=w, **params())
+    m = (2 * r) ** 2
+    expected = 0.5 * np.sum(m * np.sum(v * v, axis=1)) + 0.5 * np.sum(0.5 * m * r**2 * w**2)
+    assert eng.kinetic_energy() == pytest.approx(expected, rel=1e-14)
+
+
+def test_check_health():
+    eng = Engine([[0, 0], [0.5, 0]], [0.5, 0.5], **params())  # 50% overlap
+    with pytest.raises(SimulationError, match="dt=0.02.*kn=4.93.*vc=0"):
+        eng.check_health()
+    eng = Engine([[0, 0], [0.9, 0]], [0.5, 0.5], **params())
+    eng.check_health()
+    eng.g[0, 1, 0] = np.nan
+    with pytest.raises(SimulationError, match="non-finite"):
+        eng.check_health()
+
+
+# ------------------------------------------------------------------ determinism and state
+def _run_dense(eng, steps):
+    for k in range(steps // 100):
+        eng.run(100, accumulate=(k % 2 == 1))
+    return eng
+
+
+def _snapshot(eng):
+    pairs, fn, ft = eng.contacts()
+    return [eng.positions, eng.velocities, eng.angular_velocities, eng.instant_force(),
+            eng.averaged_force(), pairs, fn, ft, eng.wall_positions,
+            np.array([eng.step, eng.accumulated_steps, eng.time])]
+
+
+@pytest.mark.parametrize("kt", [KT, 0.0])
+def test_determinism(kt):
+    a = _run_dense(_compressed_packing(kt, 0.1), 1200)
+    b = _run_dense(_compressed_packing(kt, 0.1), 1200)
+    for x, y in zip(_snapshot(a), _snapshot(b)):
+        np.testing.assert_array_equal(x, y)
+
+
+@pytest.mark.parametrize("kt", [KT, 0.0])
+def test_state_roundtrip_is_bit_identical(kt, tmp_path):
+    full = _run_dense(_compressed_packing(kt, 0.1), 1200)
+    half = _run_dense(_compressed_packing(kt, 0.1), 500)
+    half.run(100, accumulate=True)
+    state = half.get_state()
+    assert all(isinstance(v, np.ndarray) and v.dtype.kind in "fiu" for v in state.values())
+    np.savez(tmp_path / "s.npz", **state)
+    with np.load(tmp_path / "s.npz", allow_pickle=False) as f:
+        resumed = Engine.from_state(dict(f))
+    # the original keeps running too: the state is a copy
+    half.run(50)
+    for k in range(6, 12):
+        resumed.run(100, accumulate=(k % 2 == 1))
+    assert resumed.step == full.step
+    for x, y in zip(_snapshot(full), _snapshot(resumed)):
+        np.testing.assert_array_equal(x, y)

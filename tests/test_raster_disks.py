@@ -17,6 +17,7 @@ from forcetopo.raster import (
     snapshot_image,
     wall_disks,
 )
+from forcetopo.homology import betti
 from reference.raster_betti import betti_oracle, components
 from reference.raster_paint import paint_disks_naive
 
@@ -49,6 +50,8 @@ def test_touching_pairs_connected_at_any_resolution():
         b0, b1 = betti_oracle(fi.image > low * 0.999)
         assert b0 == 1, (trial, pos.tolist(), rad.tolist(), res)
         assert b1 == 0, (trial, pos.tolist(), rad.tolist(), res)
+        if trial % 10 == 0:  # the package's own homology agrees
+            assert betti(fi.image > low * 0.999, min_hole_area=0) == (1, 0)
         # Between the two values only the stronger disk is left, as one component.
         if abs(fi.values[0] - fi.values[1]) > 1e-9:
             assert betti_oracle(fi.image > low)[0] == 1
@@ -65,6 +68,8 @@ def test_gap_wider_than_a_pixel_never_connected():
         assert fi.contacts.size == 0
         _, n = components(fi.image > 0.5)
         assert n == 2, (trial, pos.tolist(), rad.tolist(), res)
+        if trial % 10 == 0:
+            assert betti(fi.image > 0.5, min_hole_area=0)[0] == 2
 
 
 def test_random_packings_image_components_equal_contact_graph():

@@ -238,17 +238,11 @@ def test_hough_detection_from_the_command_line(tmp_path):
     assert res.returncode == 2 and "no disks detected" in res.stderr
 
 
-def test_duplicate_stems_get_distinct_plots(tmp_path):
-    (tmp_path / "a").mkdir()
-    (tmp_path / "b").mkdir()
-    for d in ("a", "b"):
-        cv2.imwrite(str(tmp_path / d / "x.png"), np.full((20, 20), 100, np.uint8))
-    res = _run(tmp_path / "a" / "x.png", tmp_path / "b" / "x.png", "--out", tmp_path / "out",
-               "--thresholds", "0", plots=True)
-    assert res.returncode == 0, res.stderr
-    assert sorted(p.name for p in (tmp_path / "out" / "plots").iterdir()) == ["x-2.png",
-                                                                             "x.png"]
+def test_duplicate_stems_get_distinct_names():
+    from forcetopo.cli.analyze import _plot_names
 
+    names = _plot_names(["a/x.png", "b/x.png", "c/x.h5", "y.jpg"])
+    assert names == {"a/x.png": "x", "b/x.png": "x-2", "c/x.h5": "x-3", "y.jpg": "y"}
 
 
 def test_parse_thresholds():

@@ -93,7 +93,15 @@ def _analyze(*args):
                           capture_output=True, text=True, timeout=300)
 
 
-def test_analyze_step09_green_with_centres_and_light_field_with_hough(tmp_path):
+def test_light_field_photo_hough_and_g2_disks():
+    image = select_channel(read_image(LIGHT_FIELD), "luminance")
+    centers, radii = detect_disks(image, radius_range=(28, 42))
+    assert 38 <= len(radii) <= 46  # 42 disks in the photo; measured 42 found, 39 matched
+    pfi = photo_force_image(image, mode="g2-disks", centers=centers, radii=radii)
+    assert np.isclose(pfi.disk_values.mean(), 1.0) and pfi.contacts.shape[0] > 30
+
+
+def test_analyze_step09_green_with_centres(tmp_path):
     out = tmp_path / "out"
     res = _analyze(STEP09, "--mode", "g2-disks", "--channel", "green", "--centers",
                    STEP09_CENTERS, "--thresholds", "0:3:0.05", "--out", out)
@@ -102,9 +110,3 @@ def test_analyze_step09_green_with_centres_and_light_field_with_hough(tmp_path):
         rows = list(csv.DictReader(f))
     assert len(rows) == 61 and rows[0]["b0"] == "1" and rows[0]["b1_raw"] == "24"
     assert rows[-1]["b0"] == "0"
-    res = _analyze(LIGHT_FIELD, "--mode", "g2-disks", "--radius-range", "28:42",
-                   "--thresholds", "0:3:0.5", "--out", out)
-    assert res.returncode == 0, res.stderr
-    with open(out / "betti.csv", newline="") as f:
-        rows = list(csv.DictReader(f))
-    assert 38 <= int(rows[0]["n_disks"]) <= 46  # 42 disks in the photo

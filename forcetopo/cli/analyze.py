@@ -63,17 +63,17 @@ def add_parser(subparsers, parents=()):
     p.add_argument("--radius-range", metavar="MIN:MAX",
                    help="detect disks with the Hough transform, radii MIN..MAX pixels "
                         "(needed for g2-disks without --centers)")
-    p.add_argument("--sensitivity", type=float, default=0.8,
+    p.add_argument("--sensitivity", type=float, default=0.8, metavar="S",
                    help="Hough sensitivity in (0, 1); higher finds more circles "
                         "(default: %(default)s)")
-    p.add_argument("--detect-channel", choices=CHANNELS,
+    p.add_argument("--detect-channel", choices=CHANNELS, metavar="CHANNEL",
                    help="channel for disk detection (default: --channel; PeGS photos: red)")
-    p.add_argument("--contact-tolerance", type=float, default=0.15,
+    p.add_argument("--contact-tolerance", type=float, default=0.15, metavar="T",
                    help="g2-disks: disks closer than this fraction of the mean radius touch "
                         "(default: %(default)s)")
     p.add_argument("--statistic", choices=("mean", "sum"), default="mean",
                    help="g2-disks: per-disk mean or sum of G^2 (default: %(default)s)")
-    p.add_argument("--resolution", type=float, default=10.0,
+    p.add_argument("--resolution", type=float, default=10.0, metavar="R",
                    help="simulation files: pixels per mean diameter d_ave (default: "
                         "%(default)s)")
     p.add_argument("--include-walls", action="store_true",
@@ -84,7 +84,7 @@ def add_parser(subparsers, parents=()):
                         "ceil(0.05 * D**2) with D pixels per disk diameter (5 at D = 10), "
                         "which drops the pores between three touching disks; for intensity "
                         "and g2: forcetopo.homology.DEFAULT_MIN_HOLE_AREA")
-    p.add_argument("--max-pixels", type=float, default=50e6,
+    p.add_argument("--max-pixels", type=float, default=50e6, metavar="N",
                    help="refuse images larger than this many pixels (default: %(default).0f; "
                         "analysis peaks at about 45 bytes per pixel)")
     p.add_argument("--no-plots", action="store_true", help="write the CSV only")

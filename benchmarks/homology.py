@@ -11,7 +11,7 @@ Peak memory is measured two ways:
   betti_curve every large array is allocated by NumPy, the kernels allocate none);
 * ``maxrss``: in a fresh subprocess, after the image is built and the code is warmed up,
   the peak resident set size is reset (``echo 5 > /proc/self/clear_refs``, Linux) and the
-  peak reached during one call (``VmHWM``, equal to ``ru_maxrss``) minus the resident size
+  peak reached during one call (``VmHWM`` in ``/proc/self/status``) minus the resident size
   before it (``VmRSS``) is reported. This covers the C++ allocations of GUDHI and cripser
   that tracemalloc cannot see.
 
@@ -28,7 +28,6 @@ from __future__ import annotations
 import argparse
 import json
 import platform
-import resource
 import subprocess
 import sys
 import time
@@ -70,6 +69,14 @@ def disk_image(side: int, seed: int = 0, diameter: float = 10.0) -> np.ndarray:
     img = np.zeros((side, side))
     _paint_disks(img, centers, radii, values)
     return img
+
+
+def noise_image(side: int, seed: int = 0) -> np.ndarray:
+    """Uniform noise in [0, 1): every pixel its own plateau, the worst case for forcetopo."""
+    return np.random.default_rng(seed).random((side, side))
+
+
+IMAGES = {"disks": disk_image, "noise": noise_image}
 
 
 def thresholds_for(img: np.ndarray) -> np.ndarray:
@@ -158,20 +165,22 @@ def _status_kib(field):
     raise RuntimeError(f"{field} not in /proc/self/status")
 
 
-def _maxrss_child(name, side, seed):
-    img = disk_image(side, seed)
+def _maxrss_child(name, kind, side, seed):
+    img = IMAGES[kind](side, seed)
     thr = thresholds_for(img)
     _warm_up(name)
     with open("/proc/self/clear_refs", "w") as fh:  # reset the peak RSS (VmHWM, ru_maxrss)
         fh.write("5")
     before = _status_kib("VmRSS")
     METHODS[name](img, thr)
-    peak = max(_status_kib("VmHWM"), resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+    # VmHWM is the address space's high-water mark, reset above; ru_maxrss also folds in the
+    # peak recorded when earlier threads exited, which clear_refs does not reset
+    peak = _status_kib("VmHWM")
     print(json.dumps({"delta_bytes": (peak - before) * 1024}))
 
 
-def measure_maxrss(name, side, seed):
-    out = subprocess.run([sys.executable, __file__, "--maxrss-child", name, str(side),
+def measure_maxrss(name, kind, side, seed):
+    out = subprocess.run([sys.executable, __file__, "--maxrss-child", name, kind, str(side),
                           str(seed)], capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])["delta_bytes"]
 
@@ -184,12 +193,14 @@ def main(argv=None):
                         help="repeats of GUDHI and cripser (1 at 4096^2)")
     parser.add_argument("--no-gudhi", action="store_true", help="skip GUDHI (slow)")
     parser.add_argument("--no-memory", action="store_true", help="skip memory measurements")
+    parser.add_argument("--image", choices=sorted(IMAGES), default="disks",
+                        help="random overlapping disks (default) or uniform noise")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--maxrss-child", nargs=3, help=argparse.SUPPRESS)
+    parser.add_argument("--maxrss-child", nargs=4, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.maxrss_child:
-        name, side, seed = args.maxrss_child
-        _maxrss_child(name, int(side), int(seed))
+        name, kind, side, seed = args.maxrss_child
+        _maxrss_child(name, kind, int(side), int(seed))
         return 0
 
     names = ["forcetopo", "cripser"] + ([] if args.no_gudhi else ["gudhi"])
@@ -199,10 +210,10 @@ def main(argv=None):
     for name in names:
         _warm_up(name)
     for side in args.sizes:
-        img = disk_image(side, args.seed)
+        img = IMAGES[args.image](side, args.seed)
         thr = thresholds_for(img)
         image_mb = img.nbytes / 2**20
-        print(f"\n## {side}x{side} float64 image ({image_mb:.0f} MiB), "
+        print(f"\n## {args.image} {side}x{side} float64 image ({image_mb:.0f} MiB), "
               f"{np.unique(img).size} distinct values")
         rows = {}
         results = {}
@@ -212,19 +223,24 @@ def main(argv=None):
             seconds, results[name] = measure_time(name, img, thr, repeats)
             row = {"seconds": seconds, "repeats": repeats}
             if not args.no_memory:
-                row["tracemalloc"] = measure_tracemalloc(name, img, thr) / 2**20
-                row["maxrss"] = measure_maxrss(name, side, args.seed) / 2**20
+                # tracemalloc sees NumPy allocations only, so it is run for forcetopo alone
+                if name == "forcetopo":
+                    row["tracemalloc"] = measure_tracemalloc(name, img, thr) / 2**20
+                row["maxrss"] = measure_maxrss(name, args.image, side, args.seed) / 2**20
             rows[name] = row
         for name in names:
             same = np.array_equal(results[name], results["forcetopo"])
             row = rows[name]
             ratio = row["seconds"] / rows["forcetopo"]["seconds"]
             mem = ""
-            if "tracemalloc" in row:
-                mem = (f"  tracemalloc peak {row['tracemalloc']:8.1f} MiB "
-                       f"({row['tracemalloc'] / image_mb:4.2f}x image)"
-                       f"  maxrss delta {row['maxrss']:8.1f} MiB "
-                       f"({row['maxrss'] / image_mb:4.2f}x image)")
+            if "maxrss" in row:
+                if "tracemalloc" in row:
+                    mem = (f"  tracemalloc peak {row['tracemalloc']:7.1f} MiB "
+                           f"({row['tracemalloc'] / image_mb:4.2f}x image)")
+                else:
+                    mem = f"  tracemalloc peak {'n/a':>7s}                 "
+                mem += (f"  RSS peak {row['maxrss']:7.1f} MiB "
+                        f"({row['maxrss'] / image_mb:5.2f}x image)")
             print(f"{name:10s} {row['seconds']:8.3f} s (median of {row['repeats']})  "
                   f"{ratio:7.1f}x forcetopo time{mem}  curves identical: {same}")
         if not all(np.array_equal(results[n], results["forcetopo"]) for n in names):

@@ -6,16 +6,15 @@ Kernels take C-contiguous arrays and scalars only; :mod:`forcetopo.homology.curv
 Conventions shared by every kernel:
 
 * An image of shape ``(H, W)`` is handled flattened, pixel ``p = row * W + col``.
-* A *level* array ``levels`` holds, for each pixel, the number of thresholds strictly below the
-  pixel's value (``np.searchsorted(thresholds, value, side="left")``), so the pixel is
-  foreground at threshold index ``k`` exactly when ``levels[p] > k`` and background when
-  ``levels[p] <= k``.
-* Union-find forests store ``parent[x] >= 0`` for a child and ``parent[root] = -size`` for a
-  root (union by size, path halving).  Background forests have one extra node, after the
-  pixels or runs, standing for the outside of the image (the one-pixel background frame).
-* Betti curves work on *runs*, maximal horizontal segments of pixels of equal level: force
-  images are made of plateaus (one value per disk), so there are several times fewer runs
-  than pixels.
+* The *level* of a value is the number of thresholds strictly below it
+  (``np.searchsorted(thresholds, value, side="left")``), so a pixel is foreground at
+  threshold index ``k`` exactly when its level is ``> k`` and background when ``<= k``.
+* Betti curves work on *runs*, maximal horizontal segments of pixels of equal level, and on
+  *regions*, 4-connected unions of runs of equal level (plateaus): force images carry one
+  value per disk, so there are several times fewer runs than pixels and far fewer regions.
+* Union-find forests over the background store ``parent[x] >= 0`` for a child and
+  ``parent[root] = -size`` for a root (union by size, path halving), with one extra node, the
+  last, standing for the outside of the image (the one-pixel background frame).
 """
 
 from __future__ import annotations

@@ -11,6 +11,7 @@ from forcetopo.io import Snapshot
 from forcetopo.raster import (
     CONTACT_NECK,
     DISK_SHRINK,
+    JOIN_GAP,
     contact_pairs,
     force_image,
     paint_disks,
@@ -57,6 +58,17 @@ def test_touching_pairs_connected_at_any_resolution():
             assert betti_oracle(fi.image > low)[0] == 1
 
 
+def test_gap_below_a_pixel_joined_without_pockets():
+    """Gaps the image cannot resolve (up to JOIN_GAP = 1 pixel) are joined like contacts, with
+    no spurious hole between the two disks."""
+    rng = np.random.default_rng(6)
+    for trial in range(2000):
+        pos, rad, res = _pair(rng, lambda res: rng.uniform(0, JOIN_GAP) / res)
+        fi = force_image(pos, rad, [1.0, 2.0], resolution=res)
+        assert fi.contacts.tolist() == [[0, 1]]
+        assert betti_oracle(fi.image > 0.1) == (1, 0), (trial, pos.tolist(), rad.tolist(), res)
+
+
 def test_gap_wider_than_a_pixel_never_connected():
     rng = np.random.default_rng(2)
     for trial in range(3000):
@@ -73,9 +85,9 @@ def test_gap_wider_than_a_pixel_never_connected():
 
 
 def test_random_packings_image_components_equal_contact_graph():
-    """At every threshold, image components = components of the contact graph restricted to
-    the disks above the threshold (packings whose non-contact gaps exceed 1.75 pixels: the
-    bound near a contact's line and neck, see docs/raster.md)."""
+    """At every threshold, image components = components of the graph of joined pairs (gap at
+    most one pixel) restricted to the disks above the threshold (packings with no gap between
+    1 and 1.75 pixels: the bound near a join's line and neck, see docs/raster.md)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
@@ -90,14 +102,14 @@ def test_random_packings_image_components_equal_contact_graph():
         d = np.hypot(*(pos[:, None, :] - pos[None, :, :]).transpose(2, 0, 1))
         gaps = d - rad[:, None] - rad[None, :]
         np.fill_diagonal(gaps, np.inf)
-        if np.any((gaps > 0) & (gaps <= 1.75 / res)):
+        if np.any((gaps > JOIN_GAP / res) & (gaps <= 1.75 / res)):
             continue
         checked += 1
         force = rng.exponential(1.0, size=n)
         fi = force_image(pos, rad, force, resolution=res)
         for t in np.quantile(fi.values, [0.0, 0.3, 0.6, 0.9]) - 1e-9:
             keep = fi.values > t
-            i, j = np.nonzero(np.triu(gaps <= 0))
+            i, j = np.nonzero(np.triu(gaps <= JOIN_GAP / res))
             sel = keep[i] & keep[j]
             graph = coo_matrix((np.ones(sel.sum()), (i[sel], j[sel])), shape=(n, n))
             ncomp, labels = connected_components(graph, directed=False)

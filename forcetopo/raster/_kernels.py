@@ -127,16 +127,20 @@ def _disk_means(values, u, v, radii, out, counts):
 @jit
 def _paint_necks(image, mask, u, v, radii, pairs, values, width):
     """Fill the neck of each contact ``(i, j)`` with value ``min(values[i], values[j])`` (max
-    rule): the pixels whose centre ``q`` has ``dist(q, disk i) + dist(q, disk j) <= width``
-    [pixels]. This convex region holds the lens of the overlap and the narrow cusps on both
+    rule): the pixels whose centre ``q`` has ``dist(q, disk i) + dist(q, disk j) <= width +
+    max(gap, 0)`` [pixels], ``gap`` being the distance between the two disks' edges. This convex region holds the lens of the overlap and the narrow cusps on both
     sides of the contact, which would otherwise trap one-pixel pockets of background."""
     height, width_px = image.shape
     for k in range(pairs.shape[0]):
         i = pairs[k, 0]
         j = pairs[k, 1]
         value = min(values[i], values[j])
-        ri = radii[i] + width
-        rj = radii[j] + width
+        # A pair with a gap g > 0 gets a neck of width + g: the same margin over its gap as a
+        # touching pair has.
+        gap = math.sqrt((u[i] - u[j]) ** 2 + (v[i] - v[j]) ** 2) - radii[i] - radii[j]
+        reach = width + 2.0 * max(gap, 0.0)
+        ri = radii[i] + reach
+        rj = radii[j] + reach
         c0 = max(int(math.floor(max(u[i] - ri, u[j] - rj) - 0.5)), 0)
         c1 = min(int(math.ceil(min(u[i] + ri, u[j] + rj) - 0.5)), width_px - 1)
         r0 = max(int(math.floor(max(v[i] - ri, v[j] - rj) - 0.5)), 0)
@@ -147,7 +151,7 @@ def _paint_necks(image, mask, u, v, radii, pairs, values, width):
                 qv = row + 0.5
                 di = max(math.sqrt((qu - u[i]) ** 2 + (qv - v[i]) ** 2) - radii[i], 0.0)
                 dj = max(math.sqrt((qu - u[j]) ** 2 + (qv - v[j]) ** 2) - radii[j], 0.0)
-                if di + dj <= width:
+                if di + dj <= reach:
                     mask[row, col] = True
                     if value > image[row, col]:
                         image[row, col] = value

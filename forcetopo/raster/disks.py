@@ -10,14 +10,16 @@ Conventions (see ``docs/raster.md``):
 - In pixel units (photos), a pixel's centre is at integer ``(row, col)``, as in OpenCV and
   scikit-image.
 - A disk covers the pixels whose centre lies within ``r - DISK_SHRINK`` pixels of its centre,
-  plus the pixel containing its centre. Every contact (centre distance <= ``r_i + r_j``) gets
-  a one-pixel-wide 8-connected line between the two centres and a filled neck around the
+  plus the pixel containing its centre. Every contact (centre distance <= ``r_i + r_j``), and
+  every pair whose gap is at most :data:`JOIN_GAP` (one pixel, which the image cannot resolve),
+  gets a one-pixel-wide 8-connected line between the two centres and a filled neck around the
   contact point (:data:`CONTACT_NECK`), both carrying ``min(F_i, F_j)``.
 - Overlaps: a pixel covered by several disks or lines takes the **largest** value. Hence the
   foreground ``image > t`` is exactly the painting of the disks with ``F > t`` and the
   contacts between them: touching disks above the threshold are always 8-connected, at any
   resolution, and disks whose gap is wider than one pixel never are (for disk radii of at
-  least one pixel). Background is 0.
+  least one pixel): two disks are connected exactly when their gap is at most one pixel.
+  Background is 0.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ __all__ = [
     "DEFAULT_MAX_PIXELS",
     "DISK_SHRINK",
     "CONTACT_NECK",
+    "JOIN_GAP",
     "ForceImage",
     "contact_pairs",
     "paint_disks",
@@ -58,9 +61,16 @@ DEFAULT_MAX_PIXELS = 50_000_000
 DISK_SHRINK = 0.21
 
 #: Width of the neck filled around each contact [pixels]: pixels whose centre is within a
-#: combined distance of ``CONTACT_NECK`` of the two touching disks are painted with the
-#: contact's value, so the narrow cusps beside a contact do not trap pockets of background.
+#: combined distance of ``CONTACT_NECK`` of the two touching disks (plus twice the gap for a
+#: pair joined across a gap) are painted with the contact's value, so the narrow cusps beside
+#: a contact do not trap pockets of background.
 CONTACT_NECK = 1.5
+
+#: Pairs whose gap is at most this many pixels are joined like contacts (line and neck). Such a
+#: gap is below the image's resolution: painted without a join, the two disks would touch
+#: diagonally or not depending on where the pixel grid falls, and when they touch they can
+#: trap a one-pixel pocket of background, a spurious hole.
+JOIN_GAP = 1.0
 
 
 @dataclass(frozen=True)
@@ -82,7 +92,8 @@ class ForceImage:
     values : (N,) ndarray of float64
         The painted per-disk values, in input order.
     contacts : (M, 2) ndarray of int64
-        The disk pairs joined by a contact line.
+        The disk pairs joined by a contact line and neck (contacts, and pairs closer than
+        :data:`JOIN_GAP` pixels).
     """
 
     image: np.ndarray
@@ -222,8 +233,9 @@ def paint_disks(shape, centers, radii, values, *, contacts=None,
     values : (N,) array_like of float
         Value painted on each disk (use values >= 0: the background is 0).
     contacts : (M, 2) array_like of int, optional
-        Disk pairs joined by a one-pixel-wide line of value ``min(v_i, v_j)``. Default: every
-        pair with centre distance <= ``r_i + r_j`` (:func:`contact_pairs`).
+        Disk pairs joined by a line and a neck of value ``min(v_i, v_j)``. Default: every pair
+        whose gap is at most :data:`JOIN_GAP` pixels (:func:`contact_pairs`), which includes
+        every contact.
     shrink : float, optional
         A disk covers the pixels whose centre is within ``r - shrink`` of its centre (and the
         pixel containing its centre) [pixels]; default :data:`DISK_SHRINK`.
@@ -259,7 +271,7 @@ def paint_disks(shape, centers, radii, values, *, contacts=None,
         raise ValueError(f"shape must be positive, got {(height, width)}")
     centers, radii, values = _validate_disks(centers, radii, values)
     if contacts is None:
-        contacts = contact_pairs(centers, radii)
+        contacts = contact_pairs(centers, radii, tolerance=JOIN_GAP)
     contacts = _check_pairs(contacts, centers.shape[0])
     image = np.zeros((height, width), dtype=np.float64)
     mask = np.zeros((height, width), dtype=np.bool_)
@@ -303,7 +315,8 @@ def force_image(positions, radii, force, *, resolution: float = DEFAULT_RESOLUTI
     bounds : (xmin, xmax, ymin, ymax), optional
         Region to image [d_ave]; default: the disks' bounding box plus one pixel of background.
     contacts : (M, 2) array_like of int, optional
-        Pairs to join; default: every pair with centre distance <= ``r_i + r_j``.
+        Pairs to join; default: every pair with centre distance <= ``r_i + r_j`` plus
+        :data:`JOIN_GAP` pixels (contacts, and gaps the image cannot resolve).
     max_pixels : int, optional
         Refuse (:class:`~forcetopo.errors.InputError`) images larger than this.
 
@@ -356,7 +369,7 @@ def force_image(positions, radii, force, *, resolution: float = DEFAULT_RESOLUTI
     rows = (ymax - positions[:, 1]) * resolution - 0.5
     cols = (positions[:, 0] - xmin) * resolution - 0.5
     if contacts is None:
-        contacts = contact_pairs(positions, radii)
+        contacts = contact_pairs(positions, radii, tolerance=JOIN_GAP / resolution)
     image, mask, contacts = paint_disks(
         (height, width), np.column_stack([rows, cols]), radii * resolution, values,
         contacts=contacts,

@@ -37,10 +37,11 @@ def paint_disks_naive(shape, centers, radii, values, pairs, shrink, neck):
             for a in range(min(a0, a1), max(a0, a1) + 1):
                 put(a, math.floor(ci + 0.5 + (a - ri) * slope), value)
     for i, j in pairs:
+        gap = math.dist(centers[i], centers[j]) - radii[i] - radii[j]
         for row in range(height):
             for col in range(width):
                 di = max(math.hypot(row - centers[i][0], col - centers[i][1]) - radii[i], 0.0)
                 dj = max(math.hypot(row - centers[j][0], col - centers[j][1]) - radii[j], 0.0)
-                if di + dj <= neck:
+                if di + dj <= neck + max(gap, 0.0):
                     put(row, col, min(values[i], values[j]))
     return image, mask

@@ -5,10 +5,15 @@ media", EPL 97, 54001 (2012): a DEM of slowly compressed 2D disks (:mod:`forceto
 force images from snapshots and photoelastic photos (:mod:`forcetopo.raster`), and cubical
 homology of those images (:mod:`forcetopo.homology`).
 
-Importing forcetopo does not load matplotlib or Dask.
+The public API is importable from here (``forcetopo.SimulationConfig``, ``forcetopo.betti_curve``,
+...; the simulation driver is ``forcetopo.simulate.simulate``, as ``forcetopo.simulate`` is its package);
+names are resolved lazily, so ``import forcetopo`` is quick and loads neither Numba, h5py,
+OpenCV, matplotlib nor Dask until a name that needs them is used.
 """
 
 from __future__ import annotations
+
+import importlib
 
 __version__ = "0.1.0"
 
@@ -21,6 +26,46 @@ from .errors import (  # noqa: E402
     SimulationError,
 )
 
+#: Public name -> module that defines it (resolved on first access).
+_LAZY = {
+    # simulation
+    "Engine": "forcetopo.simulate",
+    "SimulationConfig": "forcetopo.simulate",
+    "PRESETS": "forcetopo.simulate",
+    "build_config": "forcetopo.simulate",
+    "load_toml": "forcetopo.simulate",
+    "square_lattice": "forcetopo.simulate",
+    "load_initial": "forcetopo.simulate",
+    "resume_run": "forcetopo.simulate",
+    "RunSummary": "forcetopo.simulate",
+    # files
+    "Snapshot": "forcetopo.io",
+    "RunData": "forcetopo.io",
+    "read_run": "forcetopo.io",
+    "read_snapshot": "forcetopo.io",
+    "iter_snapshots": "forcetopo.io",
+    # force images
+    "ForceImage": "forcetopo.raster",
+    "force_image": "forcetopo.raster",
+    "snapshot_image": "forcetopo.raster",
+    "paint_disks": "forcetopo.raster",
+    "PhotoForceImage": "forcetopo.raster",
+    "photo_force_image": "forcetopo.raster",
+    "read_image": "forcetopo.raster",
+    "gradient_squared": "forcetopo.raster",
+    "disk_g2": "forcetopo.raster",
+    "detect_disks": "forcetopo.raster",
+    "read_centers": "forcetopo.raster",
+    "render_force_image": "forcetopo.raster",
+    # homology
+    "BettiCurve": "forcetopo.homology",
+    "betti": "forcetopo.homology",
+    "betti_curve": "forcetopo.homology",
+    "PersistencePairs": "forcetopo.homology",
+    "persistence_pairs": "forcetopo.homology",
+    "DEFAULT_MIN_HOLE_AREA": "forcetopo.homology",
+}
+
 __all__ = [
     "__version__",
     "errors",
@@ -29,4 +74,18 @@ __all__ = [
     "FormatVersionError",
     "InputError",
     "SimulationError",
+    *_LAZY,
 ]
+
+
+def __getattr__(name: str):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'forcetopo' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))

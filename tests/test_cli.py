@@ -33,3 +33,14 @@ def test_import_does_not_load_matplotlib_or_dask():
     code = "import sys, forcetopo; print('matplotlib' in sys.modules, 'dask' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.stdout.split() == ["False", "False"]
+
+
+def test_every_public_name_resolves():
+    for name in forcetopo.__all__:
+        assert getattr(forcetopo, name) is not None, name
+    import importlib
+
+    homology = importlib.import_module("forcetopo.homology")
+    simulate = importlib.import_module("forcetopo.simulate")
+    assert forcetopo.betti_curve is homology.betti_curve
+    assert forcetopo.resume_run is simulate.resume_run

@@ -189,13 +189,20 @@ def test_overlap_takes_largest_value_and_area_is_right():
 
 def test_kernel_equals_naive_twin():
     rng = np.random.default_rng(4)
-    for _ in range(60):
+    for trial in range(80):
         shape = tuple(int(s) for s in rng.integers(1, 30, size=2))
         n = int(rng.integers(0, 8))
         centers = rng.uniform(-5, 35, size=(n, 2))
         radii = rng.uniform(0.1, 8, size=n)
         values = rng.uniform(0, 3, size=n)
-        image, mask, pairs = paint_disks(shape, centers, radii, values)
+        contacts = None
+        if n >= 2 and trial % 2:
+            # a pair across a gap of 0-3 pixels, joined as a photo's contact tolerance would
+            theta = rng.uniform(0, 2 * np.pi)
+            centers[1] = centers[0] + (radii[0] + radii[1] + rng.uniform(0, 3)) * np.array(
+                [np.cos(theta), np.sin(theta)])
+            contacts = contact_pairs(centers, radii, tolerance=3.0)
+        image, mask, pairs = paint_disks(shape, centers, radii, values, contacts=contacts)
         naive_image, naive_mask = paint_disks_naive(shape, centers, radii, values, pairs,
                                                     DISK_SHRINK, CONTACT_NECK)
         np.testing.assert_array_equal(mask, naive_mask)

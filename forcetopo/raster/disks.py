@@ -61,9 +61,9 @@ DEFAULT_MAX_PIXELS = 50_000_000
 DISK_SHRINK = 0.21
 
 #: Width of the neck filled around each contact [pixels]: pixels whose centre is within a
-#: combined distance of ``CONTACT_NECK`` of the two touching disks (plus twice the gap for a
-#: pair joined across a gap) are painted with the contact's value, so the narrow cusps beside
-#: a contact do not trap pockets of background.
+#: combined distance of ``CONTACT_NECK`` of the two touching disks (plus twice the gap, at most
+#: ``2 * JOIN_GAP``, for a pair joined across a gap) are painted with the contact's value, so
+#: the narrow cusps beside a contact do not trap pockets of background.
 CONTACT_NECK = 1.5
 
 #: Pairs whose gap is at most this many pixels are joined like contacts (line and neck). Such a
@@ -242,6 +242,7 @@ def paint_disks(shape, centers, radii, values, *, contacts=None,
     neck : float, optional
         Around each contact, the pixels whose centre has a summed distance to the two disks
         of at most ``neck`` also get ``min(v_i, v_j)`` [pixels]; default :data:`CONTACT_NECK`.
+        A pair joined across a gap ``g > 0`` gets ``neck + min(2 g, 2 JOIN_GAP)``.
 
     Returns
     -------
@@ -279,7 +280,8 @@ def paint_disks(shape, centers, radii, values, *, contacts=None,
     v = np.ascontiguousarray(centers[:, 0] + 0.5)
     _kernels._paint_disks(image, mask, u, v, radii, values, float(shrink))
     _kernels._paint_bridges(image, mask, u, v, contacts, values)
-    _kernels._paint_necks(image, mask, u, v, radii, contacts, values, float(neck))
+    _kernels._paint_necks(image, mask, u, v, radii, contacts, values, float(neck),
+                          2.0 * JOIN_GAP)
     return image, mask, contacts
 
 

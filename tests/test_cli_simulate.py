@@ -20,7 +20,7 @@ FIELDS = ("positions", "radii", "velocities", "angular_velocities", "force", "fo
 
 #: A run long enough (a few seconds) to be interrupted by a signal mid-way.
 LONG = ["--n", "200", "--vc", "8e-4", "--seed", "4", "--exposure", "200",
-        "--checkpoint-every", "3000", "--preset", "poly-static"]
+        "--checkpoint-every", "3000", "--preset", "poly-static", "--flush-seconds", "0"]
 
 
 def _cli(*args, cwd=None, timeout=300):
@@ -50,6 +50,7 @@ def reference(tmp_path_factory):
     """The LONG run, uninterrupted, through the API."""
     path = tmp_path_factory.mktemp("ref") / "ref.h5"
     flags = dict(zip(LONG[::2], LONG[1::2]))
+    flags.pop("--flush-seconds")
     config = build_config(preset=flags.pop("--preset"), overrides={
         "n": int(flags["--n"]), "vc": float(flags["--vc"]), "seed": int(flags["--seed"]),
         "exposure": int(flags["--exposure"]), "checkpoint_every": int(flags["--checkpoint-every"])})
@@ -160,7 +161,7 @@ def test_sigterm_checkpoints_and_resume_is_bit_identical(tmp_path, reference):
     part = read_run(path)
     assert part.status == "interrupted"
     assert 3 <= len(part.snapshots) < len(reference.snapshots)
-    resumed = _cli("simulate", "--resume", str(path), "--quiet")
+    resumed = _cli("simulate", "--resume", str(path), "--quiet", "--flush-seconds", "5")
     assert resumed.returncode == 0, resumed.stderr
     assert "complete run of N=200" in resumed.stdout
     _assert_runs_identical(reference, read_run(path))

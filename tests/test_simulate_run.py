@@ -104,6 +104,24 @@ def test_averaged_force_is_the_mean_of_instant_forces_over_the_window(tmp_path):
     assert rho_exposures[0] == cfg.exposure
 
 
+def test_batched_writes_give_the_same_file_with_fewer_rewrites(tmp_path, monkeypatch):
+    cfg = SMALL.replace(checkpoint_every=1000)
+    simulate(cfg, tmp_path / "each.h5", progress=False, flush_seconds=0)
+    calls = []
+    original = run_module.update_run_file
+
+    def counting(path, **kw):
+        calls.append(len(kw.get("snapshots", ())))
+        return original(path, **kw)
+
+    monkeypatch.setattr(run_module, "update_run_file", counting)
+    summary = simulate(cfg, tmp_path / "batched.h5", progress=False, flush_seconds=math.inf)
+    # initial checkpoint, one rewrite per 1000 steps, the final one
+    assert len(calls) == 1 + (summary.step - 1) // 1000 + 1
+    assert sum(calls) == summary.snapshots == len(read_run(tmp_path / "each.h5").snapshots)
+    _assert_runs_identical(read_run(tmp_path / "each.h5"), read_run(tmp_path / "batched.h5"))
+
+
 def test_determinism_for_a_seed(tmp_path):
     simulate(SMALL, tmp_path / "a.h5", progress=False)
     simulate(SMALL, tmp_path / "b.h5", progress=False)
@@ -118,9 +136,9 @@ def _interrupt_on_checkpoint(monkeypatch, nth, *, repeat=False):
     original = run_module.update_run_file
     calls = {"n": 0}
 
-    def wrapper(path, *, snapshot=None, checkpoint=None, attrs=None):
-        out = original(path, snapshot=snapshot, checkpoint=checkpoint, attrs=attrs)
-        if checkpoint is not None and snapshot is None and attrs is None:
+    def wrapper(path, **kw):
+        out = original(path, **kw)
+        if kw.get("checkpoint") is not None and kw.get("attrs") is None:
             calls["n"] += 1
             if calls["n"] == nth or (repeat and calls["n"] % nth == 0):
                 signal.raise_signal(signal.SIGTERM)
@@ -139,18 +157,18 @@ def test_resume_is_bit_identical_to_an_uninterrupted_run(tmp_path, monkeypatch, 
     full = read_run(tmp_path / "full.h5")
     events = build_events(cfg, walls0=np.asarray(full.attrs["initial_wall_positions"]),
                           area=full.attrs["disk_area"], moving=True)
-    event_steps = {e.step for e in events}
 
     def inside(step):
         return any(e.window_start < step < e.step for e in events)
 
-    # checkpoint-only writes happen at step 0 and every multiple of 97 that is no event step
-    ckpt_steps = [0] + [s for s in range(every, events[-1].step, every) if s not in event_steps]
+    # with flush_seconds=inf the file is rewritten (with the snapshots held back, and a
+    # checkpoint) only at step 0 and every multiple of 97
+    ckpt_steps = [0] + list(range(every, events[-1].step, every))
     candidates = [k for k, s in enumerate(ckpt_steps)
                   if k > 2 and inside(s) == (where == "inside")]
     nth = candidates[len(candidates) // 2] + 1
     _interrupt_on_checkpoint(monkeypatch, nth)
-    summary = simulate(cfg, tmp_path / "part.h5", progress=False)
+    summary = simulate(cfg, tmp_path / "part.h5", progress=False, flush_seconds=math.inf)
     monkeypatch.undo()
     assert summary.status == "interrupted" and summary.signal == "SIGTERM"
     stop = summary.step

@@ -62,6 +62,9 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                    help="accept initial overlaps up to 40%% of the smaller diameter")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    p.add_argument("--flush-seconds", type=float, default=30.0, metavar="S",
+                   help="least time between rewrites of the output file; a crash loses at "
+                   "most this much (default 30; 0 = write every snapshot at once)")
     fields = p.add_argument_group("parameters (see docs/simulate.md)")
     for name, text in FIELD_HELP.items():
         fields.add_argument(
@@ -113,7 +116,7 @@ def run(args) -> int:
                 f"--resume continues with the parameters stored in {args.resume!r}; drop "
                 + ", ".join(extra)
             )
-        summary = resume_run(args.resume, progress=progress)
+        summary = resume_run(args.resume, progress=progress, flush_seconds=args.flush_seconds)
     else:
         if not args.out:
             raise InputError("give the output file with --out FILE.h5 (or --resume FILE.h5)")
@@ -122,6 +125,7 @@ def run(args) -> int:
         summary = simulate(
             config, args.out, init=args.init, walls=args.walls, box=box,
             allow_overlap=args.allow_overlap, overwrite=args.overwrite, progress=progress,
+            flush_seconds=args.flush_seconds,
         )
     if summary.status == "interrupted":
         print(

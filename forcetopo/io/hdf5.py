@@ -22,7 +22,7 @@ import shutil
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator, Mapping
+from typing import Any, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -253,13 +253,16 @@ def update_run_file(
     path: str | Path,
     *,
     snapshot: Snapshot | None = None,
+    snapshots: Sequence[Snapshot] = (),
     checkpoint: Checkpoint | None = None,
     attrs: Mapping[str, Any] | None = None,
 ) -> int:
-    """Append a snapshot and/or replace the checkpoint and/or set root attributes, atomically.
+    """Append snapshots and/or replace the checkpoint and/or set root attributes, atomically.
 
     Works on a copy under a temporary name and renames it over ``path`` only once everything
-    is written and flushed, so ``path`` is always a complete file.
+    is written and flushed, so ``path`` is always a complete file. The cost is a copy of the
+    file, so callers batch snapshots (``snapshots=[...]``; ``snapshot`` appends just one,
+    before them).
 
     Returns
     -------
@@ -273,8 +276,8 @@ def update_run_file(
         shutil.copyfile(path, tmp)
         with h5py.File(tmp, "r+") as f:
             snaps = f["snapshots"]
-            if snapshot is not None:
-                _write_snapshot(snaps.create_group(f"{len(snaps):05d}"), snapshot)
+            for snap in ([snapshot] if snapshot is not None else []) + list(snapshots):
+                _write_snapshot(snaps.create_group(f"{len(snaps):05d}"), snap)
             if checkpoint is not None:
                 _write_checkpoint(f, checkpoint)
             for name, value in (attrs or {}).items():

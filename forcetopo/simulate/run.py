@@ -18,6 +18,7 @@ import dataclasses
 import math
 import signal
 import threading
+import time
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,6 +46,9 @@ __all__ = ["RunSummary", "simulate", "resume_run", "Start", "prepare_initial", "
 
 #: Walls modes of :func:`simulate`.
 WALL_MODES = ("box", "none", "snapshot")
+
+#: Default least time between rewrites of the run file [s] (see :func:`simulate`).
+FLUSH_SECONDS = 30.0
 
 #: Kinetic energy beyond this many times (initial KE + an elastic-energy scale) is a blow-up.
 KE_RUNAWAY_FACTOR = 10.0
@@ -310,16 +314,30 @@ def _drive(
     snapshots: int,
     ke_limit: float,
     progress: bool | None,
+    flush_seconds: float,
 ) -> RunSummary:
     end_step = events[-1].step
     index = next((i for i, ev in enumerate(events) if ev.step > engine.step), len(events))
     bar = ProgressBar(end_step, start=engine.step, enabled=None if progress is not False else False)
     hint = (f"(dt={config.dt:g}, kn={config.kn:g}, vc={config.vc:g}); use a smaller dt or vc, "
             "or a larger kn")
+    pending: list[Snapshot] = []
+    last_flush = time.monotonic()
+
+    def flush(*, checkpoint: bool = True, attrs: dict | None = None) -> None:
+        # pending snapshots, the checkpoint of the current state and the status in one rewrite
+        nonlocal snapshots, pending, last_flush
+        count = snapshots + len(pending)
+        snapshots = update_run_file(
+            path, snapshots=pending, attrs=attrs,
+            checkpoint=_checkpoint(engine, count, ke_limit) if checkpoint else None,
+        )
+        pending = []
+        last_flush = time.monotonic()
 
     def fail(message: str):
         bar.close()
-        update_run_file(path, attrs={"status": "failed", "status_message": message})
+        flush(checkpoint=False, attrs={"status": "failed", "status_message": message})
         raise SimulationError(message + f"; the {snapshots} snapshots written so far are in {path}")
 
     with _catch_signals() as stop:
@@ -347,28 +365,24 @@ def _drive(
                         fail(f"kinetic energy {ke:.4g} at step {step} exceeds {ke_limit:.4g}, "
                              f"growing without bound {hint}")
                 if step == ev.step:
-                    snap = take_snapshot(engine, ev)
-                    snapshots = update_run_file(
-                        path, snapshot=snap, checkpoint=_checkpoint(engine, snapshots + 1, ke_limit)
-                    )
+                    pending.append(take_snapshot(engine, ev))
                     index += 1
-                elif config.checkpoint_every > 0 and step % config.checkpoint_every == 0:
-                    update_run_file(path, checkpoint=_checkpoint(engine, snapshots, ke_limit))
-                if stop.signal and index < len(events):
+                if index == len(events):
+                    break
+                periodic = config.checkpoint_every > 0 and step % config.checkpoint_every == 0
+                if periodic or (pending and time.monotonic() - last_flush >= flush_seconds):
+                    flush()
+                if stop.signal:
                     bar.close()
-                    update_run_file(
-                        path,
-                        checkpoint=_checkpoint(engine, snapshots, ke_limit),
-                        attrs={"status": "interrupted",
-                               "status_message": f"stopped by {stop.signal} at step {step}"},
-                    )
+                    flush(attrs={"status": "interrupted",
+                                 "status_message": f"stopped by {stop.signal} at step {step}"})
                     return RunSummary(path, "interrupted", step, end_step, snapshots, stop.signal)
                 if bar.due():
                     bar.update(step, rho=float(engine.packing_fraction()),
                                Z=float(engine.coordination()))
         finally:
             bar.close()
-    update_run_file(path, attrs={"status": "complete", "status_message": ""})
+    flush(attrs={"status": "complete", "status_message": ""})
     return RunSummary(path, "complete", engine.step, end_step, snapshots, "")
 
 
@@ -382,6 +396,7 @@ def simulate(
     allow_overlap: bool = False,
     overwrite: bool = False,
     progress: bool | None = True,
+    flush_seconds: float = FLUSH_SECONDS,
     resume: bool = False,
 ) -> RunSummary:
     """Run a compression (or a fixed-length run) and write its snapshots to ``out``.
@@ -398,6 +413,11 @@ def simulate(
         Replace an existing ``out``.
     progress : bool or None
         Draw a progress bar on stderr when it is a terminal (False: never).
+    flush_seconds : float
+        Least wall-clock time between rewrites of the file [s]: snapshots are kept in memory
+        and written together with a checkpoint at most this often (0: at every snapshot), and
+        always at checkpoints, on Ctrl-C / SIGTERM, on failure and at the end. A crash
+        (``kill -9``, power loss) loses at most this much work; the file stays consistent.
     resume : bool
         Continue the run already in ``out`` instead (``config`` and the other arguments are
         then ignored: the file's own parameters are used). Same as :func:`resume_run`.
@@ -415,7 +435,7 @@ def simulate(
     """
     out = Path(out)
     if resume:
-        return resume_run(out, progress=progress)
+        return resume_run(out, progress=progress, flush_seconds=flush_seconds)
     if out.exists() and not overwrite:
         raise InputError(
             f"output file {str(out)!r} exists; continue it with --resume, or pass --overwrite"
@@ -445,10 +465,13 @@ def simulate(
         },
     )
     update_run_file(out, checkpoint=_checkpoint(engine, 0, ke_limit))
-    return _drive(engine, config, events, out, snapshots=0, ke_limit=ke_limit, progress=progress)
+    return _drive(engine, config, events, out, snapshots=0, ke_limit=ke_limit, progress=progress,
+                  flush_seconds=flush_seconds)
 
 
-def resume_run(path: str | Path, *, progress: bool | None = True) -> RunSummary:
+def resume_run(
+    path: str | Path, *, progress: bool | None = True, flush_seconds: float = FLUSH_SECONDS
+) -> RunSummary:
     """Continue an interrupted run from the checkpoint in its file.
 
     The parameters, walls and schedule are those stored in the file; the continuation is bit
@@ -494,4 +517,5 @@ def resume_run(path: str | Path, *, progress: bool | None = True) -> RunSummary:
     return _drive(
         engine, config, events, path, snapshots=done,
         ke_limit=float(checkpoint.attrs["ke_limit"]), progress=progress,
+        flush_seconds=flush_seconds,
     )

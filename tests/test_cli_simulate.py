@@ -104,6 +104,8 @@ def test_open_box_run_from_csv(tmp_path):
         (["--config", "bad.toml"], ["unknown parameter 'speed' in config file"]),
         (["--resume", "r.h5", "--n", "5"], ["--resume continues with the parameters", "--n"]),
         ([], ["give the output file with --out"]),
+        (["--init", "overlap.csv", "--n", "5"], ["--n does not apply with --init"]),
+        (["--walls", "snapshot"], ["--walls snapshot needs --init"]),
     ],
 )
 def test_bad_input_is_one_line_exit_2(tmp_path, monkeypatch, capsys, args, patterns):

@@ -120,6 +120,9 @@ def run(args) -> int:
     else:
         if not args.out:
             raise InputError("give the output file with --out FILE.h5 (or --resume FILE.h5)")
+        if args.init and "n" in overrides:
+            raise InputError("--n does not apply with --init: the number of disks comes from "
+                             f"{args.init!r}; drop --n")
         config = build_config(preset=args.preset, toml=args.config, overrides=overrides)
         box = parse_box(args.box) if args.box is not None else None
         summary = simulate(

@@ -351,3 +351,19 @@ def test_state_roundtrip_is_bit_identical(kt, tmp_path):
     assert resumed.step == full.step
     for x, y in zip(_snapshot(full), _snapshot(resumed)):
         np.testing.assert_array_equal(x, y)
+
+
+def test_threads_give_the_same_bits():
+    """The parallel path visits the same stripes in the same order: bit-identical."""
+    serial = _run_dense(_compressed_packing(KT, 0.1), 600)
+    rng = np.random.default_rng(3)
+    pos, r, vel, walls = lattice_packing(8, 0.80, rng)
+    par = Engine(pos, r, velocities=vel, walls=walls, wall_speed=2e-3, skin=0.1, threads=2,
+                 **params())
+    _run_dense(par, 300)
+    par = Engine.from_state(par.get_state(), threads=2)
+    for k in range(3, 6):
+        par.run(100, accumulate=(k % 2 == 1))
+    assert par.n_rebuilds > 3
+    for x, y in zip(_snapshot(serial), _snapshot(par)):
+        np.testing.assert_array_equal(x, y)

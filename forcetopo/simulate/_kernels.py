@@ -33,7 +33,9 @@ import math
 
 import numpy as np
 
-from .._numba import jit
+from numba import prange
+
+from .._numba import jit, jit_parallel
 
 # indices into the parameter vector
 P_KN = 0
@@ -128,24 +130,20 @@ def correct(N, g, frc, inv_m, inv_i, half_dt2):
 
 
 @jit
-def forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, rec, fn_sum, par,
-           spring_on, want_fn, record):
-    """Contact forces and torques of all list entries, updating the tangential springs.
+def _stripe_forces(lo, hi, N, g, frc, rad, inv_m, nstart, nj, xi, rec, fn_sum, par,
+                   spring_on, want_fn, record):
+    """Forces of the list entries owned by the internal disks ``lo .. hi-1`` (one stripe).
 
-    ``spring_on`` = 0.0 evaluates without advancing the springs (initial state).
+    Writes to the owners and to their bulk partners, which lie in the same or the next
+    stripe; wall disks get nothing written (infinite mass).
     """
     kn = par[P_KN]
     kt = par[P_KT]
     gn = par[P_GN_DT]
     gt = par[P_GT_DT]
     mu = par[P_MU]
-    for d in range(3):
-        for i in range(Nt):
-            frc[d, i] = 0.0
-    if want_fn:
-        for i in range(Nt):
-            fn_sum[i] = 0.0
-    for i in range(N):
+    ikt = 1.0 / kt if kt > 0.0 else 0.0
+    for i in range(lo, hi):
         xi_ = g[0, 0, i]
         yi_ = g[1, 0, i]
         vxi = g[0, 1, i]
@@ -173,8 +171,9 @@ def forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, rec, fn_sum, par,
                     rec[2, k] = 0.0
                 continue
             dist = math.sqrt(r2)
-            nx = dx / dist
-            ny = dy / dist
+            inv = 1.0 / dist
+            nx = dx * inv
+            ny = dy * inv
             ov = rs - dist
             ai = ri - 0.5 * ov
             aj = rad[j] - 0.5 * ov
@@ -201,8 +200,8 @@ def forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, rec, fn_sum, par,
                     s = fmax / math.sqrt(ft2)
                     ftx = ftx * s
                     fty = fty * s
-                    sx = -(ftx + gt * mbar * dtx) / kt
-                    sy = -(fty + gt * mbar * dty) / kt
+                    sx = -(ftx + gt * mbar * dtx) * ikt
+                    sy = -(fty + gt * mbar * dty) * ikt
                 xi[0, k] = sx
                 xi[1, k] = sy
             else:
@@ -219,13 +218,15 @@ def forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, rec, fn_sum, par,
             fxi += fx
             fyi += fy
             tqi -= ai * cr
-            frc[0, j] -= fx
-            frc[1, j] -= fy
-            frc[2, j] -= aj * cr
+            if j < N:
+                frc[0, j] -= fx
+                frc[1, j] -= fy
+                frc[2, j] -= aj * cr
             if want_fn:
                 afn = abs(fn)
                 fni += afn
-                fn_sum[j] += afn
+                if j < N:
+                    fn_sum[j] += afn
             if record:
                 rec[0, k] = ov
                 rec[1, k] = fn
@@ -235,6 +236,31 @@ def forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, rec, fn_sum, par,
         frc[2, i] += tqi
         if want_fn:
             fn_sum[i] += fni
+
+
+
+
+@jit
+def forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, rec, fn_sum, par, sstart,
+           spring_on, want_fn, record):
+    """Contact forces and torques of all list entries, updating the tangential springs.
+
+    The disks are visited stripe by stripe (a stripe is one row of cells), first the even
+    stripes, then the odd ones; :func:`forces_parallel` does the same with the stripes of a
+    phase in parallel, so both give the same bits. ``spring_on`` = 0.0 evaluates without
+    advancing the springs (initial state).
+    """
+    for d in range(3):
+        for i in range(Nt):
+            frc[d, i] = 0.0
+    if want_fn:
+        for i in range(Nt):
+            fn_sum[i] = 0.0
+    ns = sstart.shape[0] - 1
+    for phase in range(2):
+        for s in range(phase, ns, 2):
+            _stripe_forces(sstart[s], sstart[s + 1], N, g, frc, rad, inv_m, nstart, nj, xi,
+                           rec, fn_sum, par, spring_on, want_fn, record)
 
 
 @jit
@@ -383,6 +409,15 @@ def _sort_by_cell(N, g, rad, inv_m, inv_i, order, accum, cs):
 
 
 @jit
+def _stripes(ncx, ncy, cstart):
+    """Internal-index bounds of the stripes (one row of cells each)."""
+    sstart = np.empty(ncy + 1, dtype=np.int64)
+    for r in range(ncy + 1):
+        sstart[r] = cstart[r * ncx]
+    return sstart
+
+
+@jit
 def _build_list(N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart,
                 lines, wlo, woff, nstart, nj):
     """Half neighbour list of the cell-sorted bulk disks (plus wall disks); may grow ``nj``."""
@@ -399,7 +434,7 @@ def _build_list(N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart,
             cx = ncx - 1
         if cy >= ncy:
             cy = ncy - 1
-        for cyy in range(max(cy - 1, 0), min(cy + 2, ncy)):
+        for cyy in range(cy, min(cy + 2, ncy)):  # rows below hold only j < i
             for cxx in range(max(cx - 1, 0), min(cx + 2, ncx)):
                 sx = cxx if cyy % 2 == 0 else ncx - 1 - cxx
                 c = cyy * ncx + sx
@@ -454,7 +489,8 @@ def rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj, xi, rec, ref, par
             lines, wlo, woff, rmax, kt_on):
     """Re-sort the bulk disks by cell, rebuild the neighbour list, carry the springs over.
 
-    Returns the (possibly reallocated) per-entry arrays ``nj, xi, rec``.
+    Returns the (possibly reallocated) per-entry arrays ``nj, xi, rec`` and the stripe
+    bounds ``sstart``.
     """
     skin = par[P_SKIN]
     if kt_on:
@@ -484,46 +520,122 @@ def rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj, xi, rec, ref, par
     for i in range(N):
         ref[0, i] = g[0, 0, i]
         ref[1, i] = g[1, 0, i]
-    return nj, xi, rec
+    return nj, xi, rec, _stripes(ncx, ncy, cstart)
 
 
 @jit
 def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, accum,
-              fn_sum, nstart, nj, xi, rec, ref, tref, par, wall0, wlo, woff, rmax):
+              fn_sum, nstart, nj, xi, rec, ref, tref, sstart, par, wall0, wlo, woff, rmax):
     """Advance ``nsteps`` Gear steps. Records contacts at the last step.
 
     ``tref[0]`` is the time of the last rebuild (for the wall displacement). Returns
-    ``(nj, xi, rec, n_rebuilds)``.
+    ``(nj, xi, rec, sstart, n_rebuilds)``.
     """
     Nt = g.shape[2]
     dt = par[P_DT]
     vc = par[P_VC]
-    skin = par[P_SKIN]
     half_dt2 = 0.5 * dt * dt
-    half_skin = 0.5 * skin
+    half_skin = 0.5 * par[P_SKIN]
     kt_on = par[P_KT] > 0.0
     has_walls = woff[4] > 0
     nreb = 0
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
-        d2 = predict(N, g, ref)
-        dmax = math.sqrt(d2)
+        dmax = math.sqrt(predict(N, g, ref))
         if has_walls:
             set_walls(N, g, wall0, wlo, woff, vc, dt, t)
-            dw = vc * (t - tref[0])
-            if dw > dmax:
-                dmax = dw
+            dmax = max(dmax, vc * (t - tref[0]))
         if dmax > half_skin:
             lines = wall_lines(wall0, vc, t)
-            nj, xi, rec = rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj, xi, rec,
-                                  ref, par, lines, wlo, woff, rmax, kt_on)
+            nj, xi, rec, sstart = rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj,
+                                          xi, rec, ref, par, lines, wlo, woff, rmax, kt_on)
             tref[0] = t
             nreb += 1
         last = s == nsteps - 1
-        forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, rec, fn_sum, par, 1.0,
+        forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, rec, fn_sum, par, sstart, 1.0,
                accumulate or last, last)
         correct(N, g, frc, inv_m, inv_i, half_dt2)
         if accumulate:
             for i in range(N):
                 accum[i] += fn_sum[i]
-    return nj, xi, rec, nreb
+    return nj, xi, rec, sstart, nreb
+
+
+@jit_parallel
+def run_steps_parallel(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order,
+                       accum, fn_sum, nstart, nj, xi, rec, ref, tref, sstart, par, wall0, wlo,
+                       woff, rmax):
+    """:func:`run_steps` with the per-particle loops and the stripes of each force phase
+    spread over Numba's threads. Every value is computed by the same arithmetic in the same
+    order as in :func:`run_steps`, so the bits are the same for any thread count."""
+    Nt = g.shape[2]
+    dt = par[P_DT]
+    vc = par[P_VC]
+    half_dt2 = 0.5 * dt * dt
+    half_skin = 0.5 * par[P_SKIN]
+    kt_on = par[P_KT] > 0.0
+    has_walls = woff[4] > 0
+    nreb = 0
+    d2 = np.empty(N)
+    for s in range(nsteps):
+        t = (step0 + s + 1) * dt
+        # predictor (as in predict())
+        for i in prange(N):
+            for d in range(3):
+                r0 = g[d, 0, i]
+                r1 = g[d, 1, i]
+                r2 = g[d, 2, i]
+                r3 = g[d, 3, i]
+                r4 = g[d, 4, i]
+                g[d, 0, i] = r0 + r1 + r2 + r3 + r4
+                g[d, 1, i] = r1 + 2.0 * r2 + 3.0 * r3 + 4.0 * r4
+                g[d, 2, i] = r2 + 3.0 * r3 + 6.0 * r4
+                g[d, 3, i] = r3 + 4.0 * r4
+            dx = g[0, 0, i] - ref[0, i]
+            dy = g[1, 0, i] - ref[1, i]
+            d2[i] = dx * dx + dy * dy
+        dmax2 = 0.0
+        for i in range(N):
+            if d2[i] > dmax2:
+                dmax2 = d2[i]
+        dmax = math.sqrt(dmax2)
+        if has_walls:
+            set_walls(N, g, wall0, wlo, woff, vc, dt, t)
+            dmax = max(dmax, vc * (t - tref[0]))
+        if dmax > half_skin:
+            lines = wall_lines(wall0, vc, t)
+            nj, xi, rec, sstart = rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj,
+                                          xi, rec, ref, par, lines, wlo, woff, rmax, kt_on)
+            tref[0] = t
+            nreb += 1
+        last = s == nsteps - 1
+        want_fn = accumulate or last
+        # forces (as in forces())
+        for i in prange(Nt):
+            frc[0, i] = 0.0
+            frc[1, i] = 0.0
+            frc[2, i] = 0.0
+            if want_fn:
+                fn_sum[i] = 0.0
+        ns = sstart.shape[0] - 1
+        for phase in range(2):
+            for q in prange((ns - phase + 1) // 2):
+                st = phase + 2 * q
+                _stripe_forces(sstart[st], sstart[st + 1], N, g, frc, rad, inv_m, nstart, nj,
+                               xi, rec, fn_sum, par, 1.0, want_fn, last)
+        # corrector (as in correct())
+        for i in prange(N):
+            for d in range(3):
+                if d < 2:
+                    acc = frc[d, i] * inv_m[i]
+                else:
+                    acc = frc[2, i] * inv_i[i]
+                corr = half_dt2 * acc - g[d, 2, i]
+                g[d, 0, i] += C0 * corr
+                g[d, 1, i] += C1 * corr
+                g[d, 2, i] += corr
+                g[d, 3, i] += C3 * corr
+                g[d, 4, i] += C4 * corr
+            if accumulate:
+                accum[i] += fn_sum[i]
+    return nj, xi, rec, sstart, nreb

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from ..errors import SimulationError
@@ -35,7 +36,7 @@ _STATE_VERSION = 1
 
 _ARRAY_KEYS = (
     "g", "frc", "rad", "inv_m", "inv_i", "order", "accum", "fn_sum", "nstart", "nj", "xi",
-    "rec", "ref", "tref", "par", "wall0", "wlo", "woff",
+    "rec", "ref", "tref", "sstart", "par", "wall0", "wlo", "woff",
 )
 
 
@@ -69,6 +70,10 @@ class Engine:
     skin : float
         Verlet skin of the neighbour list [d_ave]; affects speed only (and the bits of the
         result, through the summation order, never the physics).
+    threads : int
+        Number of Numba threads for the per-step kernels; 1 runs serially. The result is
+        bit-identical for every thread count (the force loop visits fixed stripes of cells
+        in a fixed order); threads pay off only for large N (tens of thousands).
 
     Notes
     -----
@@ -79,7 +84,7 @@ class Engine:
 
     def __init__(self, positions, radii, *, velocities=None, angular_velocities=None,
                  kn: float, kt: float, e_n: float, mu: float, dt: float,
-                 walls=None, wall_speed: float = 0.0, skin: float = 0.3):
+                 walls=None, wall_speed: float = 0.0, skin: float = 0.3, threads: int = 1):
         pos = np.ascontiguousarray(positions, dtype=np.float64)
         rad = np.ascontiguousarray(radii, dtype=np.float64)
         n = rad.shape[0]
@@ -134,6 +139,7 @@ class Engine:
         st["rec"] = np.zeros((3, cap))
         st["ref"] = np.zeros((2, n))
         st["tref"] = np.zeros(1)
+        st["sstart"] = np.zeros(2, dtype=np.int64)
         par = np.zeros(K.NPAR)
         par[K.P_KN] = kn
         par[K.P_KT] = kt
@@ -149,16 +155,17 @@ class Engine:
         st["woff"] = woff
         self._set_state(st, n=n, step=0, accumulated_steps=0, e_n=float(e_n),
                         gamma_n=gamma_n)
+        self.threads = int(threads)
         # place walls, build the list, evaluate the initial forces (springs not advanced)
         if nw:
             K.set_walls(n, g, wall0, wlo, woff, wall_speed, dt, 0.0)
         lines = K.wall_lines(wall0, wall_speed, 0.0)
-        self.nj, self.xi, self.rec = K.rebuild(
+        self.nj, self.xi, self.rec, self.sstart = K.rebuild(
             n, g, self.rad_all, self.inv_m, self.inv_i, self.order, self.accum, self.nstart,
             self.nj, self.xi, self.rec, self.ref, par, lines, wlo, woff, self._rmax,
             kt > 0.0)
         K.forces(n, nt, g, self.frc, self.rad_all, self.inv_m, self.nstart, self.nj, self.xi,
-                 self.rec, self.fn_sum, par, 0.0, True, True)
+                 self.rec, self.fn_sum, par, self.sstart, 0.0, True, True)
         half = 0.5 * dt * dt
         g[0, 2, :n] = half * self.frc[0, :n] * self.inv_m[:n]
         g[1, 2, :n] = half * self.frc[1, :n] * self.inv_m[:n]
@@ -181,6 +188,7 @@ class Engine:
         self.rec = st["rec"]
         self.ref = st["ref"]
         self.tref = st["tref"]
+        self.sstart = st["sstart"]
         self.par = st["par"]
         self.wall0 = st["wall0"]
         self.wlo = st["wlo"]
@@ -205,8 +213,11 @@ class Engine:
         return st
 
     @classmethod
-    def from_state(cls, state: dict) -> "Engine":
-        """Rebuild an engine from :meth:`get_state` output (arrays are copied)."""
+    def from_state(cls, state: dict, *, threads: int = 1) -> "Engine":
+        """Rebuild an engine from :meth:`get_state` output (arrays are copied).
+
+        ``threads`` as in the constructor; it does not change the bits of the result.
+        """
         version = int(np.asarray(state["state_version"]))
         if version != _STATE_VERSION:
             raise ValueError(f"engine state version {version} is not supported "
@@ -215,13 +226,14 @@ class Engine:
         st = {}
         for k in _ARRAY_KEYS:
             a = np.asarray(state[k])
-            dtype = np.int64 if k in ("order", "nstart", "nj", "woff") else np.float64
+            dtype = np.int64 if k in ("order", "nstart", "nj", "woff", "sstart") else np.float64
             st[k] = np.array(a, dtype=dtype, order="C", copy=True)
         self._set_state(st, n=int(np.asarray(state["n"])), step=int(np.asarray(state["step"])),
                         accumulated_steps=int(np.asarray(state["accumulated_steps"])),
                         e_n=float(np.asarray(state["e_n"])),
                         gamma_n=float(np.asarray(state["gamma_n"])))
         self.n_rebuilds = int(np.asarray(state["n_rebuilds"]))
+        self.threads = int(threads)
         return self
 
     # ------------------------------------------------------------------ parameters
@@ -268,11 +280,15 @@ class Engine:
         nsteps = int(nsteps)
         if nsteps <= 0:
             return
-        self.nj, self.xi, self.rec, nreb = K.run_steps(
+        kernel = K.run_steps
+        if self.threads > 1:
+            numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
+            kernel = K.run_steps_parallel
+        self.nj, self.xi, self.rec, self.sstart, nreb = kernel(
             nsteps, self.step, bool(accumulate), self.n, self.g, self.frc, self.rad_all,
             self.inv_m, self.inv_i, self.order, self.accum, self.fn_sum, self.nstart, self.nj,
-            self.xi, self.rec, self.ref, self.tref, self.par, self.wall0, self.wlo, self.woff,
-            self._rmax)
+            self.xi, self.rec, self.ref, self.tref, self.sstart, self.par, self.wall0, self.wlo,
+            self.woff, self._rmax)
         self.step += nsteps
         self.n_rebuilds += int(nreb)
         if accumulate:

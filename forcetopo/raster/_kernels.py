@@ -125,21 +125,23 @@ def _disk_means(values, u, v, radii, out, counts):
 
 
 @jit
-def _paint_necks(image, mask, u, v, radii, pairs, values, width, max_extra):
+def _paint_necks(image, mask, u, v, radii, pairs, values, width, join_gap):
     """Fill the neck of each contact ``(i, j)`` with value ``min(values[i], values[j])`` (max
     rule): the pixels whose centre ``q`` has ``dist(q, disk i) + dist(q, disk j) <= width +
-    min(2 max(gap, 0), max_extra)`` [pixels], ``gap`` being the distance between the two
-    disks' edges. This convex region holds the lens of the overlap and the narrow cusps on both
+    g + min(g, join_gap)`` [pixels], ``g = max(gap, 0)`` and ``gap`` the distance between the
+    two disks' edges. This convex region holds the lens of the overlap and the narrow cusps on both
     sides of the contact, which would otherwise trap one-pixel pockets of background."""
     height, width_px = image.shape
     for k in range(pairs.shape[0]):
         i = pairs[k, 0]
         j = pairs[k, 1]
         value = min(values[i], values[j])
-        # A pair joined across a gap g > 0 gets a neck of width + 2 min(g, max_extra / 2): a
-        # margin over its gap like a touching pair's, capped for wide photo tolerances.
-        gap = math.sqrt((u[i] - u[j]) ** 2 + (v[i] - v[j]) ** 2) - radii[i] - radii[j]
-        reach = width + min(2.0 * max(gap, 0.0), max_extra)
+        # A pair joined across a gap g > 0 gets a neck of width + g + min(g, join_gap): the
+        # gap itself plus a margin over it that grows like a touching pair's cusp, capped for
+        # the wide contact tolerances of photos.
+        gap = max(math.sqrt((u[i] - u[j]) ** 2 + (v[i] - v[j]) ** 2) - radii[i] - radii[j],
+                  0.0)
+        reach = width + gap + min(gap, join_gap)
         ri = radii[i] + reach
         rj = radii[j] + reach
         c0 = max(int(math.floor(max(u[i] - ri, u[j] - rj) - 0.5)), 0)

@@ -61,8 +61,8 @@ DEFAULT_MAX_PIXELS = 50_000_000
 DISK_SHRINK = 0.21
 
 #: Width of the neck filled around each contact [pixels]: pixels whose centre is within a
-#: combined distance of ``CONTACT_NECK`` of the two touching disks (plus twice the gap, at most
-#: ``2 * JOIN_GAP``, for a pair joined across a gap) are painted with the contact's value, so
+#: combined distance of ``CONTACT_NECK`` of the two touching disks (for a pair joined across a
+#: gap ``g``: ``CONTACT_NECK + g + min(g, JOIN_GAP)``) are painted with the contact's value, so
 #: the narrow cusps beside a contact do not trap pockets of background.
 CONTACT_NECK = 1.5
 
@@ -242,7 +242,7 @@ def paint_disks(shape, centers, radii, values, *, contacts=None,
     neck : float, optional
         Around each contact, the pixels whose centre has a summed distance to the two disks
         of at most ``neck`` also get ``min(v_i, v_j)`` [pixels]; default :data:`CONTACT_NECK`.
-        A pair joined across a gap ``g > 0`` gets ``neck + min(2 g, 2 JOIN_GAP)``.
+        A pair joined across a gap ``g > 0`` gets ``neck + g + min(g, JOIN_GAP)``.
 
     Returns
     -------
@@ -281,7 +281,7 @@ def paint_disks(shape, centers, radii, values, *, contacts=None,
     _kernels._paint_disks(image, mask, u, v, radii, values, float(shrink))
     _kernels._paint_bridges(image, mask, u, v, contacts, values)
     _kernels._paint_necks(image, mask, u, v, radii, contacts, values, float(neck),
-                          2.0 * JOIN_GAP)
+                          JOIN_GAP)
     return image, mask, contacts
 
 

@@ -42,6 +42,7 @@ def paint_disks_naive(shape, centers, radii, values, pairs, shrink, neck):
             for col in range(width):
                 di = max(math.hypot(row - centers[i][0], col - centers[i][1]) - radii[i], 0.0)
                 dj = max(math.hypot(row - centers[j][0], col - centers[j][1]) - radii[j], 0.0)
-                if di + dj <= neck + min(2.0 * max(gap, 0.0), 2.0):  # 2 JOIN_GAP
+                g = max(gap, 0.0)
+                if di + dj <= neck + g + min(g, 1.0):  # JOIN_GAP = 1
                     put(row, col, min(values[i], values[j]))
     return image, mask

@@ -3,7 +3,8 @@
 Images of random overlapping disks (each painted with a random value, background 0, about
 10 pixels per diameter, like force images) at 1024^2, 2048^2 and 4096^2; Betti curves at 128
 thresholds, single thread, all three computed on the same image in the same run, and checked
-to give identical curves. Prints median seconds over repeats, peak memory and ratios.
+to give identical curves. Prints median and minimum seconds (runs of the three methods are
+interleaved, so they share the machine's load), ratios, and peak memory.
 
 Peak memory is measured two ways:
 
@@ -138,14 +139,19 @@ def _warm_up(name):
     METHODS[name](small, thresholds_for(small))
 
 
-def measure_time(name, img, thr, repeats):
-    times = []
-    result = None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        result = METHODS[name](img, thr)
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times)), result
+def measure_times(names, img, thr, rounds, repeats):
+    """Interleaved timing, so that every method sees the same load on a shared machine: in
+    each of ``rounds`` rounds forcetopo runs ``repeats`` times, then every peer once.
+    Returns {name: list of seconds} and {name: result}."""
+    times = {name: [] for name in names}
+    results = {}
+    for _ in range(rounds):
+        for name in names:
+            for _ in range(repeats if name == "forcetopo" else 1):
+                t0 = time.perf_counter()
+                results[name] = METHODS[name](img, thr)
+                times[name].append(time.perf_counter() - t0)
+    return times, results
 
 
 def measure_tracemalloc(name, img, thr):
@@ -188,9 +194,10 @@ def measure_maxrss(name, kind, side, seed):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[1024, 2048, 4096])
-    parser.add_argument("--repeats", type=int, default=5, help="repeats of forcetopo")
+    parser.add_argument("--repeats", type=int, default=5,
+                        help="forcetopo runs per round (default 5)")
     parser.add_argument("--peer-repeats", type=int, default=3,
-                        help="repeats of GUDHI and cripser (1 at 4096^2)")
+                        help="rounds, i.e. runs of GUDHI and cripser (default 3; 1 at 4096^2)")
     parser.add_argument("--no-gudhi", action="store_true", help="skip GUDHI (slow)")
     parser.add_argument("--no-memory", action="store_true", help="skip memory measurements")
     parser.add_argument("--image", choices=sorted(IMAGES), default="disks",
@@ -215,23 +222,22 @@ def main(argv=None):
         image_mb = img.nbytes / 2**20
         print(f"\n## {args.image} {side}x{side} float64 image ({image_mb:.0f} MiB), "
               f"{np.unique(img).size} distinct values")
+        rounds = 1 if side >= 4096 else args.peer_repeats
+        times, results = measure_times(names, img, thr, rounds, args.repeats)
         rows = {}
-        results = {}
         for name in names:
-            repeats = args.repeats if name == "forcetopo" else (
-                1 if side >= 4096 else args.peer_repeats)
-            seconds, results[name] = measure_time(name, img, thr, repeats)
-            row = {"seconds": seconds, "repeats": repeats}
+            row = {"median": float(np.median(times[name])), "min": float(np.min(times[name])),
+                   "n": len(times[name])}
             if not args.no_memory:
                 # tracemalloc sees NumPy allocations only, so it is run for forcetopo alone
                 if name == "forcetopo":
                     row["tracemalloc"] = measure_tracemalloc(name, img, thr) / 2**20
                 row["maxrss"] = measure_maxrss(name, args.image, side, args.seed) / 2**20
             rows[name] = row
+        ref = rows["forcetopo"]
         for name in names:
             same = np.array_equal(results[name], results["forcetopo"])
             row = rows[name]
-            ratio = row["seconds"] / rows["forcetopo"]["seconds"]
             mem = ""
             if "maxrss" in row:
                 if "tracemalloc" in row:
@@ -241,8 +247,10 @@ def main(argv=None):
                     mem = f"  tracemalloc peak {'n/a':>7s}                 "
                 mem += (f"  RSS peak {row['maxrss']:7.1f} MiB "
                         f"({row['maxrss'] / image_mb:5.2f}x image)")
-            print(f"{name:10s} {row['seconds']:8.3f} s (median of {row['repeats']})  "
-                  f"{ratio:7.1f}x forcetopo time{mem}  curves identical: {same}")
+            print(f"{name:10s} median {row['median']:8.3f} s  min {row['min']:8.3f} s "
+                  f"(n={row['n']:2d})  ratio to forcetopo: median "
+                  f"{row['median'] / ref['median']:6.1f}x  min {row['min'] / ref['min']:6.1f}x"
+                  f"{mem}  curves identical: {same}")
         if not all(np.array_equal(results[n], results["forcetopo"]) for n in names):
             print("MISMATCH between methods", file=sys.stderr)
             return 1

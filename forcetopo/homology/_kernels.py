@@ -36,60 +36,72 @@ __all__ = [
 
 
 @jit
-def _level_of(value, thresholds):
-    """Number of ``thresholds`` (sorted, strictly increasing) strictly below ``value``."""
+def _level_of(value, thresholds, lut, cells_per_unit):
+    """Number of ``thresholds`` (sorted, strictly increasing) strictly below ``value``.
+
+    ``lut[c]`` is that number for the start of cell ``c`` of a uniform grid of
+    ``lut.shape[0]`` cells from ``thresholds[0]`` (``cells_per_unit`` cells per unit of
+    value); the two loops correct it whatever the rounding, so the result is exact.
+    """
     n_thr = thresholds.shape[0]
     if value <= thresholds[0]:
         return 0
     if value > thresholds[n_thr - 1]:
         return n_thr
-    # invariant: thresholds[lo] < value <= thresholds[hi]
-    lo = 0
-    hi = n_thr - 1
-    while hi - lo > 1:
-        mid = (lo + hi) >> 1
-        if thresholds[mid] < value:
-            lo = mid
-        else:
-            hi = mid
-    return hi
+    cell = int((value - thresholds[0]) * cells_per_unit)
+    if cell >= lut.shape[0]:
+        cell = lut.shape[0] - 1
+    level = lut[cell]
+    while level > 0 and thresholds[level - 1] >= value:
+        level -= 1
+    while level < n_thr and thresholds[level] < value:
+        level += 1
+    return level
 
 
 @jit
-def find_runs(values, thresholds, height, width, run_start, run_level, row_first):
+def find_runs(keys, values, thresholds, lut, cells_per_unit, height, width, run_start,
+              run_level, row_first):
     """Split every image row into runs: maximal segments of pixels of equal level.
 
-    The level of a value is the number of ``thresholds`` (strictly increasing float64)
-    strictly below it (``np.searchsorted(..., side="left")``).  Run ``u`` covers pixels
-    ``run_start[u]:run_start[u + 1]`` and has level ``run_level[u]``; the runs of row ``i``
-    are ``row_first[i]:row_first[i + 1]``.  ``run_start`` and ``run_level`` must hold
-    ``height * width + 1`` elements (the worst case); returns the number of runs ``R``, after
-    which ``run_start[R] == height * width``.
+    ``values`` (any real dtype, ``height * width``) are compared with the strictly increasing
+    float64 ``thresholds`` (level: number of thresholds strictly below, see
+    :func:`_level_of` for ``lut``/``cells_per_unit``); ``keys`` are integers equal wherever
+    consecutive values are equal (the bits of the values: integer compares keep the first
+    loop branch-free). Run ``u`` covers pixels ``run_start[u]:run_start[u + 1]`` and has
+    level ``run_level[u]``; the runs of row ``i`` are ``row_first[i]:row_first[i + 1]``.
+    ``run_start`` and ``run_level`` must hold ``height * width + 1`` elements (the worst
+    case); returns the number of runs ``R``, after which ``run_start[R] == height * width``.
     """
-    last_value = values[0]
-    last_level = _level_of(last_value, thresholds)
-    u = 0
+    # pass 1: candidate run starts, wherever the value changes or a row begins
+    n_cand = 0
     for i in range(height):
         base = i * width
-        row_first[i] = u
-        v = values[base]
-        if v != last_value:
-            last_value = v
-            last_level = _level_of(v, thresholds)
-        run_start[u] = base
-        run_level[u] = last_level
-        current = last_level
-        u += 1
+        run_start[n_cand] = base
+        n_cand += 1
+        prev = keys[base]
         for j in range(1, width):
-            v = values[base + j]
-            if v != last_value:  # plateaus: most pixels repeat their neighbour's value
-                last_value = v
-                last_level = _level_of(v, thresholds)
-                if last_level != current:
-                    run_start[u] = base + j
-                    run_level[u] = last_level
-                    current = last_level
-                    u += 1
+            key = keys[base + j]
+            run_start[n_cand] = base + j
+            n_cand += 1 if key != prev else 0
+            prev = key
+    # pass 2: keep the candidates whose level differs from the previous run's in the row
+    u = 0
+    row = 0
+    next_row = 0
+    current = -1
+    for c in range(n_cand):
+        p = run_start[c]
+        level = _level_of(values[p], thresholds, lut, cells_per_unit)
+        if p == next_row:
+            row_first[row] = u
+            row += 1
+            next_row += width
+            current = -1
+        run_start[u] = p
+        run_level[u] = level
+        u += 1 if level != current else 0
+        current = level
     row_first[height] = u
     run_start[u] = height * width
     return u

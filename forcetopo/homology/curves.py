@@ -104,6 +104,27 @@ def _check_size(shape: tuple[int, int], name: str) -> None:
                          f"{_MAX_PIXELS} supported; split it into tiles")
 
 
+def _keys(values: np.ndarray) -> np.ndarray:
+    """Integers equal where the values are equal (bit patterns of floats; -0.0 and 0.0
+    differ, which only costs one extra level lookup)."""
+    if values.dtype == np.float64:
+        return values.view(np.int64)
+    if values.dtype == np.float32:
+        return values.view(np.int32)
+    return values
+
+
+def _level_table(thresholds: np.ndarray) -> tuple[np.ndarray, float]:
+    """Lookup table of threshold counts on a uniform grid, 16 cells per threshold."""
+    span = float(thresholds[-1] - thresholds[0])
+    n_cells = min(16 * thresholds.size, 1 << 20)
+    if not (span > 0 and np.isfinite(n_cells / span)):
+        return np.zeros(1, dtype=np.int64), 0.0
+    cells_per_unit = n_cells / span
+    grid = thresholds[0] + np.arange(n_cells) / cells_per_unit
+    return np.searchsorted(thresholds, grid, side="left").astype(np.int64), cells_per_unit
+
+
 def _betti_by_threshold(values: np.ndarray, shape: tuple[int, int], thresholds: np.ndarray,
                         min_hole_area: int):
     """(b0, b1, b1_raw, foreground) at each of the strictly increasing ``thresholds``."""
@@ -114,8 +135,9 @@ def _betti_by_threshold(values: np.ndarray, shape: tuple[int, int], thresholds: 
     run_start = np.empty(height * width + 1, dtype=np.int32)
     run_level = np.empty(height * width + 1, dtype=level_dtype)
     row_first = np.empty(height + 1, dtype=np.int32)
-    n_runs = _kernels.find_runs(values, thresholds, height, width, run_start, run_level,
-                                row_first)
+    lut, cells_per_unit = _level_table(thresholds)
+    n_runs = _kernels.find_runs(_keys(values), values, thresholds, lut, cells_per_unit, height,
+                                width, run_start, run_level, row_first)
     run_start = run_start[:n_runs + 1].copy()
     run_level = run_level[:n_runs].copy()
     # Euler histograms, plateau regions and the adjacencies between them

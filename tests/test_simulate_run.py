@@ -337,3 +337,16 @@ def test_resume_after_several_interruptions_at_larger_n(tmp_path, monkeypatch):
     summary = resume_run(path, progress=False)
     assert summary.complete
     _assert_runs_identical(read_run(tmp_path / "full.h5"), read_run(path))
+
+
+def test_initial_state_objects_are_checked_strictly(tmp_path):
+    state = InitialState(
+        positions=np.array([[1.0, 1.0], [1.9, 1.0]]), radii=np.full(2, 0.5),
+        velocities=np.zeros((2, 2)), angular_velocities=np.zeros(2),
+        walls=np.array([-0.5, 4.5, -0.5, 4.5]), source="api",
+    )
+    with pytest.raises(InputError, match=r"disks 0 and 1 overlap by 0.1 d_ave"):
+        prepare_initial(SMALL, init=state)
+    start = prepare_initial(SMALL, init=state, allow_overlap=True)
+    assert start.walls == "snapshot" and start.config.n == 2
+    assert np.array_equal(start.state.walls, state.walls)

@@ -150,10 +150,12 @@ def prepare_initial(
         walls = walls or "box"
         from_snapshot = False
     else:
-        state = dataclasses.replace(init) if isinstance(init, InitialState) else load_initial(init)
-        from_snapshot = state.walls is not None
+        given = isinstance(init, InitialState)
+        state = dataclasses.replace(init) if given else load_initial(init)
+        from_snapshot = not given and state.walls is not None  # only HDF5 files carry walls
         if walls is None:
-            walls = "box" if box_arr is not None else ("snapshot" if from_snapshot else None)
+            has_walls = state.walls is not None
+            walls = "box" if box_arr is not None else ("snapshot" if has_walls else None)
             if walls is None:
                 raise InputError(
                     f"init file {state.source!r} has no walls: give --box x_left,x_right,"

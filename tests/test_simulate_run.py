@@ -350,3 +350,12 @@ def test_initial_state_objects_are_checked_strictly(tmp_path):
     start = prepare_initial(SMALL, init=state, allow_overlap=True)
     assert start.walls == "snapshot" and start.config.n == 2
     assert np.array_equal(start.state.walls, state.walls)
+
+
+def test_threads_do_not_change_the_result(tmp_path):
+    cfg = SMALL.replace(rho_max=0.66)
+    simulate(cfg, tmp_path / "one.h5", progress=False)
+    simulate(cfg, tmp_path / "two.h5", progress=False, threads=2)
+    _assert_runs_identical(read_run(tmp_path / "one.h5"), read_run(tmp_path / "two.h5"))
+    with pytest.raises(InputError, match=r"threads=0 is invalid"):
+        simulate(cfg, tmp_path / "three.h5", progress=False, threads=0)

@@ -65,6 +65,9 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     p.add_argument("--flush-seconds", type=float, default=30.0, metavar="S",
                    help="least time between rewrites of the output file; a crash loses at "
                    "most this much (default 30; 0 = write every snapshot at once)")
+    p.add_argument("--threads", type=int, default=1, metavar="K",
+                   help="Numba threads for the engine (same results; for N of tens of "
+                   "thousands; default 1)")
     fields = p.add_argument_group("parameters (see docs/simulate.md)")
     for name, text in FIELD_HELP.items():
         fields.add_argument(
@@ -116,7 +119,8 @@ def run(args) -> int:
                 f"--resume continues with the parameters stored in {args.resume!r}; drop "
                 + ", ".join(extra)
             )
-        summary = resume_run(args.resume, progress=progress, flush_seconds=args.flush_seconds)
+        summary = resume_run(args.resume, progress=progress, flush_seconds=args.flush_seconds,
+                             threads=args.threads)
     else:
         if not args.out:
             raise InputError("give the output file with --out FILE.h5 (or --resume FILE.h5)")
@@ -128,7 +132,7 @@ def run(args) -> int:
         summary = simulate(
             config, args.out, init=args.init, walls=args.walls, box=box,
             allow_overlap=args.allow_overlap, overwrite=args.overwrite, progress=progress,
-            flush_seconds=args.flush_seconds,
+            flush_seconds=args.flush_seconds, threads=args.threads,
         )
     if summary.status == "interrupted":
         print(

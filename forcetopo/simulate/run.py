@@ -208,8 +208,11 @@ class Start:
     walls: str
 
 
-def make_engine(config: SimulationConfig, state: InitialState):
-    """An :class:`~forcetopo.simulate.engine.Engine` for ``state`` with the parameters of ``config``."""
+def make_engine(config: SimulationConfig, state: InitialState, *, threads: int = 1):
+    """An :class:`~forcetopo.simulate.engine.Engine` for ``state`` with the parameters of ``config``.
+
+    ``threads`` > 1 runs the engine's kernels on that many Numba threads (same bits).
+    """
     from .engine import Engine
 
     return Engine(
@@ -224,6 +227,7 @@ def make_engine(config: SimulationConfig, state: InitialState):
         dt=config.dt,
         walls=state.walls,
         wall_speed=config.vc if state.walls is not None else 0.0,
+        threads=threads,
     )
 
 
@@ -399,6 +403,7 @@ def simulate(
     overwrite: bool = False,
     progress: bool | None = True,
     flush_seconds: float = FLUSH_SECONDS,
+    threads: int = 1,
     resume: bool = False,
 ) -> RunSummary:
     """Run a compression (or a fixed-length run) and write its snapshots to ``out``.
@@ -420,6 +425,9 @@ def simulate(
         and written together with a checkpoint at most this often (0: at every snapshot), and
         always at checkpoints, on Ctrl-C / SIGTERM, on failure and at the end. A crash
         (``kill -9``, power loss) loses at most this much work; the file stays consistent.
+    threads : int
+        Numba threads for the engine (results are bit-identical for any count; pays off only
+        for tens of thousands of disks).
     resume : bool
         Continue the run already in ``out`` instead (``config`` and the other arguments are
         then ignored: the file's own parameters are used). Same as :func:`resume_run`.
@@ -437,7 +445,7 @@ def simulate(
     """
     out = Path(out)
     if resume:
-        return resume_run(out, progress=progress, flush_seconds=flush_seconds)
+        return resume_run(out, progress=progress, flush_seconds=flush_seconds, threads=threads)
     if out.exists() and not overwrite:
         raise InputError(
             f"output file {str(out)!r} exists; continue it with --resume, or pass --overwrite"
@@ -450,7 +458,9 @@ def simulate(
     walls0 = state.walls
     moving = walls0 is not None and config.vc > 0.0
     events = build_events(config, walls0=walls0, area=area, moving=moving)
-    engine = make_engine(config, state)
+    if not (isinstance(threads, int) and threads >= 1):
+        raise InputError(f"threads={threads!r} is invalid: give a positive integer (1 = serial)")
+    engine = make_engine(config, state, threads=threads)
     ke_limit = _ke_limit(config, engine.kinetic_energy())
     create_run_file(
         out,
@@ -472,7 +482,11 @@ def simulate(
 
 
 def resume_run(
-    path: str | Path, *, progress: bool | None = True, flush_seconds: float = FLUSH_SECONDS
+    path: str | Path,
+    *,
+    progress: bool | None = True,
+    flush_seconds: float = FLUSH_SECONDS,
+    threads: int = 1,
 ) -> RunSummary:
     """Continue an interrupted run from the checkpoint in its file.
 
@@ -506,7 +520,9 @@ def resume_run(
     walls0 = walls0 if np.all(np.isfinite(walls0)) else None
     moving = walls0 is not None and config.vc > 0.0
     events = build_events(config, walls0=walls0, area=float(attrs["disk_area"]), moving=moving)
-    engine = Engine.from_state(checkpoint.state)
+    if not (isinstance(threads, int) and threads >= 1):
+        raise InputError(f"threads={threads!r} is invalid: give a positive integer (1 = serial)")
+    engine = Engine.from_state(checkpoint.state, threads=threads)
     done = int(checkpoint.attrs["snapshot_count"])
     expected = sum(1 for ev in events if ev.step <= engine.step)
     if done != expected or count != done:

@@ -42,6 +42,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import lammps_input as li  # noqa: E402
 
+from forcetopo.errors import SimulationError  # noqa: E402
 from forcetopo.simulate.engine import Engine  # noqa: E402
 from forcetopo.simulate.initial import square_lattice  # noqa: E402
 from forcetopo.simulate.model import KN_DEFAULT, collision_time, damping_from_restitution  # noqa: E402
@@ -61,6 +62,21 @@ def log(msg: str) -> None:
 
 
 # ---------------------------------------------------------------------------- states
+def check_finite(engine: Engine, what: str) -> None:
+    """Stop on non-finite values; only warn about overlaps beyond the driver's 40% limit.
+
+    With static friction a disk wedged in a corner pocket between two wall rows is crushed as
+    the walls advance (the same happens in LAMMPS); the driver stops such a run, but the
+    states are still fine for timing.
+    """
+    try:
+        engine.check_health()
+    except SimulationError as exc:
+        if "non-finite" in str(exc):
+            raise
+        log(f"  warning ({what}): {exc}")
+
+
 def inner_side(walls) -> float:
     """Side of the inner box (between the walls' inner tangent lines) [d_ave]; square box."""
     return float(walls[1] - walls[0] - 1.0)
@@ -124,7 +140,7 @@ def prepare_states(n: int, rhos, *, kt: float, rp: float, seed: int, prep_vc: fl
         while engine.step < total:
             chunk = min(50_000, total - engine.step)
             engine.run(chunk)
-            engine.check_health()
+            check_finite(engine, f"preparing N={n}")
             rate = n * engine.step / (time.perf_counter() - t0)
             log(f"  prepare N={n}: step {engine.step}/{total} rho={engine.packing_fraction():.4f} "
                 f"({rate:.3g} particle-steps/s)")
@@ -165,7 +181,10 @@ def contact_overlaps(positions, radii, wall_disks) -> tuple[np.ndarray, np.ndarr
 
 
 def overlap_stats(positions, radii, wall_disks) -> dict[str, float]:
-    """Mean, 99th percentile and max contact overlap [% of d_ave] and coordination Z."""
+    """Mean, 99th percentile and max contact overlap [% of d_ave] and coordination Z.
+
+    The maximum is also given separately over bulk-bulk and bulk-wall contacts.
+    """
     bulk, wall = contact_overlaps(positions, radii, wall_disks)
     allov = np.concatenate([bulk, wall])
     n = len(radii)
@@ -173,6 +192,8 @@ def overlap_stats(positions, radii, wall_disks) -> dict[str, float]:
         "mean_pct": 100 * float(allov.mean()) if allov.size else 0.0,
         "p99_pct": 100 * float(np.percentile(allov, 99)) if allov.size else 0.0,
         "max_pct": 100 * float(allov.max()) if allov.size else 0.0,
+        "max_bulk_pct": 100 * float(bulk.max()) if bulk.size else 0.0,
+        "max_wall_pct": 100 * float(wall.max()) if wall.size else 0.0,
         "Z": (2 * bulk.size + wall.size) / n,
         "contacts": int(allov.size),
     }
@@ -184,7 +205,7 @@ def time_forcetopo(state: dict, *, kt: float, nsteps: int, skin: float | None) -
     t0 = time.perf_counter()
     engine.run(nsteps)
     elapsed = time.perf_counter() - t0
-    engine.check_health()
+    check_finite(engine, "timed run")
     return elapsed, engine
 
 
@@ -310,7 +331,17 @@ def full_compression_run(friction: str, *, n: int, rp: float, seed: int, workdir
         total = steps_to_reach(rho, area=area, walls=lattice.walls, vc=vc, dt=DT)
         while engine.step < total:
             engine.run(min(100_000, total - engine.step))
-            engine.check_health()
+            try:
+                engine.check_health()  # as the driver does
+            except SimulationError as exc:
+                out["failed"] = {"step": engine.step, "rho": engine.packing_fraction(),
+                                 "message": str(exc),
+                                 **overlap_stats(engine.positions, engine.radii,
+                                                 engine.wall_disks())}
+                out["steps"] = engine.step
+                out["seconds"] = time.perf_counter() - t0
+                log(f"  full compression ({friction}) stopped: {exc}")
+                return out
             elapsed = time.perf_counter() - t0
             log(f"  full compression ({friction}) N={n}: step {engine.step}/{total} "
                 f"rho={engine.packing_fraction():.4f} {elapsed:.0f} s "
@@ -477,8 +508,14 @@ def main(argv=None) -> int:
                       f"({2000 * res['steps'] / res['seconds']:.3e} particle-steps/s)", flush=True)
                 for rho, st in res["marks"].items():
                     print(f"  at rho={st['rho']:.4f}: overlap mean {st['mean_pct']:.2f}% p99 "
-                          f"{st['p99_pct']:.2f}% max {st['max_pct']:.2f}% of d_ave, "
+                          f"{st['p99_pct']:.2f}% max {st['max_pct']:.2f}% of d_ave (bulk-bulk "
+                          f"{st['max_bulk_pct']:.2f}%, bulk-wall {st['max_wall_pct']:.2f}%), "
                           f"Z={st['Z']:.3f}", flush=True)
+                if "failed" in res:
+                    st = res["failed"]
+                    print(f"  STOPPED at step {st['step']} rho={st['rho']:.4f}: {st['message']}; "
+                          f"overlap mean {st['mean_pct']:.2f}% p99 {st['p99_pct']:.2f}% max "
+                          f"{st['max_pct']:.2f}%", flush=True)
                 if args.json:
                     args.json.write_text(json.dumps(results, indent=1, default=float))
         return 0
@@ -575,7 +612,7 @@ def main(argv=None) -> int:
         print("cross-check after the same steps from the same state "
               "(overlaps in % of d_ave over all contacts, wall contacts included):")
         print(f"{'N':>6} {'rho':>6} {'friction':>8} | {'code':>9} {'mean':>6} {'p99':>6} "
-              f"{'max':>6} {'Z':>6} | mean/max |dx| between codes")
+              f"{'max':>6} {'maxbb':>6} {'maxbw':>6} {'Z':>6} | mean/max |dx| between codes")
         for c in report["crosscheck"]:
             for code in ("forcetopo", "lammps"):
                 s = c[code]
@@ -583,7 +620,7 @@ def main(argv=None) -> int:
                         if code == "lammps" else f"| engine Z={c['forcetopo_Z_engine']:.3f}")
                 print(f"{c['n']:>6} {c['rho']:>6.3f} {c['friction']:>8} | {code:>9} "
                       f"{s['mean_pct']:>6.2f} {s['p99_pct']:>6.2f} {s['max_pct']:>6.2f} "
-                      f"{s['Z']:>6.3f} {tail}")
+                      f"{s['max_bulk_pct']:>6.2f} {s['max_wall_pct']:>6.2f} {s['Z']:>6.3f} {tail}")
 
     # full compression estimate from the N = 2000 rates (kinetic friction: the paper's default)
     for friction in args.friction:

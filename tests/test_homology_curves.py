@@ -221,7 +221,7 @@ def test_min_hole_area_in_curve_tracks_growing_holes():
 @pytest.mark.slow
 def test_many_larger_images_against_gudhi_and_naive():
     rng = np.random.default_rng(424242)
-    for _ in range(1500):
+    for _ in range(5000):
         img = random_image(rng, max_side=64)
         thr = probe_thresholds(img)
         if thr.size > 400:

@@ -90,7 +90,7 @@ def test_validation(image, match):
 @pytest.mark.slow
 def test_diagrams_match_gudhi_on_larger_images():
     rng = np.random.default_rng(99)
-    for _ in range(1000):
+    for _ in range(4000):
         img = random_image(rng, max_side=64)
         pairs = persistence_pairs(img)
         dgm0, dgm1 = gudhi_diagrams(img)

@@ -112,6 +112,15 @@ def test_simulation_file_b0_b1_by_snapshot_and_rho(tmp_path, run_file):
     assert np.max(np.abs(image - expected.image)) <= meta["scale"] / 2 + 1e-12
 
 
+def test_coarse_resolution_warns_in_one_line(tmp_path, run_file):
+    res = _run(run_file, "--resolution", "1", "--thresholds", "0", "--out", tmp_path / "out")
+    assert res.returncode == 0, res.stderr
+    warnings = [line for line in res.stderr.splitlines() if "Warning" in line]
+    assert warnings == [f"Warning: {run_file}: the smallest disk is 0.50 pixels in radius "
+                        "(below 1): contacts stay connected, but disks up to ~1.5 pixels "
+                        "apart may merge; use a resolution of at least 2 pixels per d_ave"]
+
+
 def test_photo_g2_disks_with_centres(tmp_path):
     photo = tmp_path / "disks.png"
     (tmp_path / "disks_centers.txt").write_text(_fringe_photo(photo))

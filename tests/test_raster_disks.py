@@ -2,6 +2,7 @@
 (touching disks connected at any resolution; gaps wider than a pixel never connected)."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -45,7 +46,9 @@ def test_touching_pairs_connected_at_any_resolution():
         r_min_px = 0.05 if trial % 2 else 1.0
         pos, rad, res = _pair(rng, gap, r_min_px)
         force = rng.uniform(0.1, 3.0, size=2)
-        fi = force_image(pos, rad, force, resolution=res)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # sub-pixel disks warn; contacts must still hold
+            fi = force_image(pos, rad, force, resolution=res)
         assert fi.contacts.tolist() == [[0, 1]]
         low = min(fi.values)
         b0, b1 = betti_oracle(fi.image > low * 0.999)
@@ -258,6 +261,11 @@ def test_snapshot_image_walls_only_when_asked():
     assert np.allclose(walls.values[30:], bulk.values.max())
     b0, b1 = betti_oracle(walls.image > 0)
     assert b0 == 1  # walls touch the bulk and each other
+
+
+def test_sub_pixel_disks_warn():
+    with pytest.warns(UserWarning, match="below 1"):
+        force_image([[0, 0], [1, 0]], [0.5, 0.5], [1.0, 1.0], resolution=1.5)
 
 
 def test_validation_errors():

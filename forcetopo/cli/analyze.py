@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+import warnings
 
 DEFAULT_THRESHOLDS = "0:3:0.05"
 MODES = ("intensity", "g2", "g2-disks")
@@ -447,13 +448,16 @@ def run(args) -> int:
     rows, results, failed = [], [], []
     for path in inputs:
         try:
-            kind = _file_kind(path)
-            if kind == "hdf5":
-                file_rows, curves = _analyze_run(path, args, thresholds)
-                results.append((path, "simulation", curves))
-            else:
-                file_rows, curves = _analyze_photo(path, args, thresholds)
-                results.append((path, "image", curves))
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                kind = _file_kind(path)
+                if kind == "hdf5":
+                    file_rows, curves = _analyze_run(path, args, thresholds)
+                else:
+                    file_rows, curves = _analyze_photo(path, args, thresholds)
+            for message in dict.fromkeys(str(w.message) for w in caught):
+                progress.message(f"Warning: {path}: {message}")
+            results.append((path, "simulation" if kind == "hdf5" else "image", curves))
             rows.extend(file_rows)
         except (ForcetopoError, ValueError, OSError) as exc:
             if args.debug:

@@ -25,6 +25,7 @@ Conventions (see ``docs/raster.md``):
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -310,7 +311,10 @@ def force_image(positions, radii, force, *, resolution: float = DEFAULT_RESOLUTI
     force : (N,) array_like of float
         Per-particle force (>= 0) [average-disk mass * d_ave / tau_c**2].
     resolution : float, optional
-        Pixels per d_ave (default :data:`DEFAULT_RESOLUTION` = 10).
+        Pixels per d_ave (default :data:`DEFAULT_RESOLUTION` = 10). Supported: every disk at
+        least one pixel in radius (``resolution >= 1 / min(radii)``; 2.2 for ``rp = 0.2``);
+        below that a warning is issued (contacts still connect, but the one-pixel gap
+        guarantee no longer holds).
     normalize : {"mean", "none"}, optional
         ``"mean"`` divides by the mean force over the N disks (all zeros if that mean is 0),
         ``"none"`` paints ``F`` itself.
@@ -370,6 +374,13 @@ def force_image(positions, radii, force, *, resolution: float = DEFAULT_RESOLUTI
         )
     rows = (ymax - positions[:, 1]) * resolution - 0.5
     cols = (positions[:, 0] - xmin) * resolution - 0.5
+    if radii.size and float(radii.min()) * resolution < 1.0:
+        warnings.warn(
+            f"the smallest disk is {radii.min() * resolution:.2f} pixels in radius (below 1): "
+            "contacts stay connected, but disks up to ~1.5 pixels apart may merge; use a "
+            f"resolution of at least {1.0 / radii.min():.3g} pixels per d_ave",
+            stacklevel=2,
+        )
     if contacts is None:
         contacts = contact_pairs(positions, radii, tolerance=JOIN_GAP / resolution)
     image, mask, contacts = paint_disks(

@@ -310,7 +310,7 @@ def gradient_squared(intensity, *, smooth: float = DEFAULT_SMOOTH) -> np.ndarray
     return g2
 
 
-def _validate_pixel_disks(centers, radii, shape):
+def _validate_pixel_disks(centers, radii):
     centers = np.asarray(centers, dtype=np.float64)
     radii = np.asarray(radii, dtype=np.float64)
     if centers.ndim != 2 or centers.shape[1] != 2:
@@ -352,7 +352,7 @@ def disk_means(values, centers, radii, *, interior: float = DEFAULT_INTERIOR,
         raise ValueError(f"values must have shape (H, W), got {values.shape}")
     if not (0 < interior <= 1):
         raise ValueError(f"interior must be in (0, 1], got {interior}")
-    centers, radii = _validate_pixel_disks(centers, radii, values.shape)
+    centers, radii = _validate_pixel_disks(centers, radii)
     out = np.empty(centers.shape[0])
     counts = np.empty(centers.shape[0], dtype=np.int64)
     _kernels._disk_means(values, np.ascontiguousarray(centers[:, 1] + 0.5),
@@ -477,7 +477,7 @@ def photo_force_image(intensity, *, mode: str = "g2", centers=None, radii=None,
     disk_mask = None
     pairs = None
     if centers is not None:
-        centers, radii = _validate_pixel_disks(centers, radii, shape)
+        centers, radii = _validate_pixel_disks(centers, radii)
         if not (math.isfinite(contact_tolerance) and contact_tolerance >= 0):
             raise ValueError(f"contact_tolerance must be >= 0, got {contact_tolerance}")
         tol = contact_tolerance * float(radii.mean()) if radii.size else 0.0

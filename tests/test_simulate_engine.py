@@ -367,3 +367,14 @@ def test_threads_give_the_same_bits():
     assert par.n_rebuilds > 3
     for x, y in zip(_snapshot(serial), _snapshot(par)):
         np.testing.assert_array_equal(x, y)
+
+
+def test_state_without_derived_reduced_masses():
+    """States written before the per-entry reduced masses were stored still resume exactly."""
+    a = _run_dense(_compressed_packing(KT, 0.1), 300)
+    state = a.get_state()
+    del state["mb"]
+    b = Engine.from_state(state)
+    a.run(200)
+    b.run(200)
+    np.testing.assert_array_equal(a.positions, b.positions)

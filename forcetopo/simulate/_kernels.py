@@ -18,6 +18,8 @@ disks, ``Nt = N + Nw``):
     bulk partners ``j > i`` and wall disks ``j >= N``.
 ``xi`` : (2, cap)
     Tangential spring of every list entry, oriented as ``i`` relative to ``j`` [d_ave].
+``mb`` : (cap,)
+    Reduced mass of every entry (computed at the rebuild).
 ``rec`` : (3, cap)
     Overlap, signed normal force and ``|F_t|`` of every entry, recorded at the last step of a
     run (overlap <= 0: no contact).
@@ -130,7 +132,7 @@ def correct(N, g, frc, inv_m, inv_i, half_dt2):
 
 
 @jit
-def _stripe_forces(lo, hi, N, g, frc, rad, inv_m, nstart, nj, xi, rec, fn_sum, par,
+def _stripe_forces(lo, hi, N, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_sum, par,
                    spring_on, want_fn, record):
     """Forces of the list entries owned by the internal disks ``lo .. hi-1`` (one stripe).
 
@@ -177,7 +179,7 @@ def _stripe_forces(lo, hi, N, g, frc, rad, inv_m, nstart, nj, xi, rec, fn_sum, p
             ov = rs - dist
             ai = ri - 0.5 * ov
             aj = rad[j] - 0.5 * ov
-            mbar = 1.0 / (imi + inv_m[j])
+            mbar = mb[k]
             # scaled relative velocity of the contact points (dt * v_ij)
             wa = wi * ai + g[2, 1, j] * aj
             dvx = vxi - g[0, 1, j] + wa * ny
@@ -241,7 +243,7 @@ def _stripe_forces(lo, hi, N, g, frc, rad, inv_m, nstart, nj, xi, rec, fn_sum, p
 
 
 @jit
-def forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, rec, fn_sum, par, sstart,
+def forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_sum, par, sstart,
            spring_on, want_fn, record):
     """Contact forces and torques of all list entries, updating the tangential springs.
 
@@ -260,7 +262,7 @@ def forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, rec, fn_sum, par, sstart,
     for phase in range(2):
         for s in range(phase, ns, 2):
             _stripe_forces(sstart[s], sstart[s + 1], N, g, frc, rad, inv_m, nstart, nj, xi,
-                           rec, fn_sum, par, spring_on, want_fn, record)
+                           mb, rec, fn_sum, par, spring_on, want_fn, record)
 
 
 @jit
@@ -485,11 +487,11 @@ def _build_list(N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart,
 
 
 @jit
-def rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj, xi, rec, ref, par,
+def rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj, xi, mb, rec, ref, par,
             lines, wlo, woff, rmax, kt_on):
     """Re-sort the bulk disks by cell, rebuild the neighbour list, carry the springs over.
 
-    Returns the (possibly reallocated) per-entry arrays ``nj, xi, rec`` and the stripe
+    Returns the (possibly reallocated) per-entry arrays ``nj, xi, mb, rec`` and the stripe
     bounds ``sstart``.
     """
     skin = par[P_SKIN]
@@ -507,6 +509,10 @@ def rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj, xi, rec, ref, par
     if xi.shape[1] != cap:
         xi = np.zeros((2, cap))
         rec = np.zeros((3, cap))
+        mb = np.zeros(cap)
+    for i in range(N):
+        for k in range(nstart[i], nstart[i + 1]):
+            mb[k] = 1.0 / (inv_m[i] + inv_m[nj[k]])
     if kt_on:
         _restore_springs(N, order, nstart, nj, xi, start, partner, sxy)
     else:
@@ -520,16 +526,16 @@ def rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj, xi, rec, ref, par
     for i in range(N):
         ref[0, i] = g[0, 0, i]
         ref[1, i] = g[1, 0, i]
-    return nj, xi, rec, _stripes(ncx, ncy, cstart)
+    return nj, xi, mb, rec, _stripes(ncx, ncy, cstart)
 
 
 @jit
 def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, accum,
-              fn_sum, nstart, nj, xi, rec, ref, tref, sstart, par, wall0, wlo, woff, rmax):
+              fn_sum, nstart, nj, xi, mb, rec, ref, tref, sstart, par, wall0, wlo, woff, rmax):
     """Advance ``nsteps`` Gear steps. Records contacts at the last step.
 
     ``tref[0]`` is the time of the last rebuild (for the wall displacement). Returns
-    ``(nj, xi, rec, sstart, n_rebuilds)``.
+    ``(nj, xi, mb, rec, sstart, n_rebuilds)``.
     """
     Nt = g.shape[2]
     dt = par[P_DT]
@@ -547,24 +553,25 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
             dmax = max(dmax, vc * (t - tref[0]))
         if dmax > half_skin:
             lines = wall_lines(wall0, vc, t)
-            nj, xi, rec, sstart = rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj,
-                                          xi, rec, ref, par, lines, wlo, woff, rmax, kt_on)
+            nj, xi, mb, rec, sstart = rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart,
+                                              nj, xi, mb, rec, ref, par, lines, wlo, woff,
+                                              rmax, kt_on)
             tref[0] = t
             nreb += 1
         last = s == nsteps - 1
-        forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, rec, fn_sum, par, sstart, 1.0,
+        forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_sum, par, sstart, 1.0,
                accumulate or last, last)
         correct(N, g, frc, inv_m, inv_i, half_dt2)
         if accumulate:
             for i in range(N):
                 accum[i] += fn_sum[i]
-    return nj, xi, rec, sstart, nreb
+    return nj, xi, mb, rec, sstart, nreb
 
 
 @jit_parallel
 def run_steps_parallel(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order,
-                       accum, fn_sum, nstart, nj, xi, rec, ref, tref, sstart, par, wall0, wlo,
-                       woff, rmax):
+                       accum, fn_sum, nstart, nj, xi, mb, rec, ref, tref, sstart, par, wall0,
+                       wlo, woff, rmax):
     """:func:`run_steps` with the per-particle loops and the stripes of each force phase
     spread over Numba's threads. Every value is computed by the same arithmetic in the same
     order as in :func:`run_steps`, so the bits are the same for any thread count."""
@@ -604,8 +611,9 @@ def run_steps_parallel(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, 
             dmax = max(dmax, vc * (t - tref[0]))
         if dmax > half_skin:
             lines = wall_lines(wall0, vc, t)
-            nj, xi, rec, sstart = rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj,
-                                          xi, rec, ref, par, lines, wlo, woff, rmax, kt_on)
+            nj, xi, mb, rec, sstart = rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart,
+                                              nj, xi, mb, rec, ref, par, lines, wlo, woff,
+                                              rmax, kt_on)
             tref[0] = t
             nreb += 1
         last = s == nsteps - 1
@@ -622,7 +630,7 @@ def run_steps_parallel(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, 
             for q in prange((ns - phase + 1) // 2):
                 st = phase + 2 * q
                 _stripe_forces(sstart[st], sstart[st + 1], N, g, frc, rad, inv_m, nstart, nj,
-                               xi, rec, fn_sum, par, 1.0, want_fn, last)
+                               xi, mb, rec, fn_sum, par, 1.0, want_fn, last)
         # corrector (as in correct())
         for i in prange(N):
             for d in range(3):
@@ -638,4 +646,4 @@ def run_steps_parallel(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, 
                 g[d, 4, i] += C4 * corr
             if accumulate:
                 accum[i] += fn_sum[i]
-    return nj, xi, rec, sstart, nreb
+    return nj, xi, mb, rec, sstart, nreb

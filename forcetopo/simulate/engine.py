@@ -35,7 +35,7 @@ __all__ = ["Engine"]
 _STATE_VERSION = 1
 
 _ARRAY_KEYS = (
-    "g", "frc", "rad", "inv_m", "inv_i", "order", "accum", "fn_sum", "nstart", "nj", "xi",
+    "g", "frc", "rad", "inv_m", "inv_i", "order", "accum", "fn_sum", "nstart", "nj", "xi", "mb",
     "rec", "ref", "tref", "sstart", "par", "wall0", "wlo", "woff",
 )
 
@@ -84,7 +84,7 @@ class Engine:
 
     def __init__(self, positions, radii, *, velocities=None, angular_velocities=None,
                  kn: float, kt: float, e_n: float, mu: float, dt: float,
-                 walls=None, wall_speed: float = 0.0, skin: float = 0.3, threads: int = 1):
+                 walls=None, wall_speed: float = 0.0, skin: float = 0.2, threads: int = 1):
         pos = np.ascontiguousarray(positions, dtype=np.float64)
         rad = np.ascontiguousarray(radii, dtype=np.float64)
         n = rad.shape[0]
@@ -136,6 +136,7 @@ class Engine:
         cap = 8 * n + 16
         st["nj"] = np.zeros(cap, dtype=np.int64)
         st["xi"] = np.zeros((2, cap))
+        st["mb"] = np.zeros(cap)
         st["rec"] = np.zeros((3, cap))
         st["ref"] = np.zeros((2, n))
         st["tref"] = np.zeros(1)
@@ -160,12 +161,12 @@ class Engine:
         if nw:
             K.set_walls(n, g, wall0, wlo, woff, wall_speed, dt, 0.0)
         lines = K.wall_lines(wall0, wall_speed, 0.0)
-        self.nj, self.xi, self.rec, self.sstart = K.rebuild(
+        self.nj, self.xi, self.mb, self.rec, self.sstart = K.rebuild(
             n, g, self.rad_all, self.inv_m, self.inv_i, self.order, self.accum, self.nstart,
-            self.nj, self.xi, self.rec, self.ref, par, lines, wlo, woff, self._rmax,
+            self.nj, self.xi, self.mb, self.rec, self.ref, par, lines, wlo, woff, self._rmax,
             kt > 0.0)
         K.forces(n, nt, g, self.frc, self.rad_all, self.inv_m, self.nstart, self.nj, self.xi,
-                 self.rec, self.fn_sum, par, self.sstart, 0.0, True, True)
+                 self.mb, self.rec, self.fn_sum, par, self.sstart, 0.0, True, True)
         half = 0.5 * dt * dt
         g[0, 2, :n] = half * self.frc[0, :n] * self.inv_m[:n]
         g[1, 2, :n] = half * self.frc[1, :n] * self.inv_m[:n]
@@ -185,6 +186,7 @@ class Engine:
         self.nstart = st["nstart"]
         self.nj = st["nj"]
         self.xi = st["xi"]
+        self.mb = st["mb"]
         self.rec = st["rec"]
         self.ref = st["ref"]
         self.tref = st["tref"]
@@ -225,9 +227,17 @@ class Engine:
         self = cls.__new__(cls)
         st = {}
         for k in _ARRAY_KEYS:
+            if k == "mb" and k not in state:
+                continue  # derived from the list; recomputed below (states written before it)
             a = np.asarray(state[k])
             dtype = np.int64 if k in ("order", "nstart", "nj", "woff", "sstart") else np.float64
             st[k] = np.array(a, dtype=dtype, order="C", copy=True)
+        if "mb" not in st:
+            n = int(np.asarray(state["n"]))
+            owner = np.repeat(np.arange(n), np.diff(st["nstart"]))
+            m = int(st["nstart"][n])
+            st["mb"] = np.zeros(st["nj"].shape[0])
+            st["mb"][:m] = 1.0 / (st["inv_m"][owner] + st["inv_m"][st["nj"][:m]])
         self._set_state(st, n=int(np.asarray(state["n"])), step=int(np.asarray(state["step"])),
                         accumulated_steps=int(np.asarray(state["accumulated_steps"])),
                         e_n=float(np.asarray(state["e_n"])),
@@ -284,10 +294,10 @@ class Engine:
         if self.threads > 1:
             numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
             kernel = K.run_steps_parallel
-        self.nj, self.xi, self.rec, self.sstart, nreb = kernel(
+        self.nj, self.xi, self.mb, self.rec, self.sstart, nreb = kernel(
             nsteps, self.step, bool(accumulate), self.n, self.g, self.frc, self.rad_all,
             self.inv_m, self.inv_i, self.order, self.accum, self.fn_sum, self.nstart, self.nj,
-            self.xi, self.rec, self.ref, self.tref, self.sstart, self.par, self.wall0, self.wlo,
+            self.xi, self.mb, self.rec, self.ref, self.tref, self.sstart, self.par, self.wall0, self.wlo,
             self.woff, self._rmax)
         self.step += nsteps
         self.n_rebuilds += int(nreb)

@@ -359,3 +359,15 @@ def test_threads_do_not_change_the_result(tmp_path):
     _assert_runs_identical(read_run(tmp_path / "one.h5"), read_run(tmp_path / "two.h5"))
     with pytest.raises(InputError, match=r"threads=0 is invalid"):
         simulate(cfg, tmp_path / "three.h5", progress=False, threads=0)
+
+
+def test_resume_by_another_version_warns(tmp_path, monkeypatch):
+    path = tmp_path / "run.h5"
+    _interrupt_on_checkpoint(monkeypatch, 3)
+    summary = simulate(SMALL.replace(checkpoint_every=200), path, progress=False)
+    monkeypatch.undo()
+    assert summary.status == "interrupted"
+    with h5py.File(path, "r+") as f:
+        f.attrs["forcetopo_version"] = "0.0.1"
+    with pytest.warns(UserWarning, match=r"started by forcetopo 0.0.1, this is .*bit-identical"):
+        assert resume_run(path, progress=False).complete

@@ -19,6 +19,7 @@ import math
 import signal
 import threading
 import time
+import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -515,6 +516,15 @@ def resume_run(
     checkpoint = read_checkpoint(path)
     if checkpoint is None:
         raise FormatError(f"run file {str(path)!r} has no checkpoint to resume from")
+    from .. import __version__
+
+    written_by = attrs.get("forcetopo_version", "")
+    if written_by != __version__:
+        warnings.warn(
+            f"{str(path)!r} was started by forcetopo {written_by}, this is {__version__}: the "
+            "continuation is valid physics but need not be bit-identical to an uninterrupted run",
+            stacklevel=2,
+        )
     config = SimulationConfig.from_dict(config_dict, source=f"{str(path)!r}")
     walls0 = np.asarray(attrs["initial_wall_positions"], dtype=np.float64)
     walls0 = walls0 if np.all(np.isfinite(walls0)) else None

@@ -131,8 +131,9 @@ def test_determinism_for_a_seed(tmp_path):
                               read_snapshot(tmp_path / "c.h5", 0).radii)
 
 
-def _interrupt_on_checkpoint(monkeypatch, nth, *, repeat=False):
-    """Send SIGTERM to this process right after the nth (every nth) checkpoint-only write."""
+def _interrupt_on_checkpoint(monkeypatch, nth, *, repeat=False, sig=signal.SIGTERM, times=1):
+    """Send ``sig`` (``times`` times) to this process right after the nth (every nth) rewrite
+    with a checkpoint and no status change."""
     original = run_module.update_run_file
     calls = {"n": 0}
 
@@ -141,7 +142,8 @@ def _interrupt_on_checkpoint(monkeypatch, nth, *, repeat=False):
         if kw.get("checkpoint") is not None and kw.get("attrs") is None:
             calls["n"] += 1
             if calls["n"] == nth or (repeat and calls["n"] % nth == 0):
-                signal.raise_signal(signal.SIGTERM)
+                for _ in range(times):
+                    signal.raise_signal(sig)
         return out
 
     monkeypatch.setattr(run_module, "update_run_file", wrapper)
@@ -371,3 +373,23 @@ def test_resume_by_another_version_warns(tmp_path, monkeypatch):
         f.attrs["forcetopo_version"] = "0.0.1"
     with pytest.warns(UserWarning, match=r"started by forcetopo 0.0.1, this is .*bit-identical"):
         assert resume_run(path, progress=False).complete
+
+
+def test_ctrl_c_once_stops_cleanly_twice_at_once(tmp_path, monkeypatch):
+    cfg = SMALL.replace(checkpoint_every=300)
+    simulate(cfg, tmp_path / "full.h5", progress=False)
+    # once: a clean stop with a checkpoint
+    _interrupt_on_checkpoint(monkeypatch, 3, sig=signal.SIGINT)
+    summary = simulate(cfg, tmp_path / "once.h5", progress=False, flush_seconds=math.inf)
+    monkeypatch.undo()
+    assert summary.status == "interrupted" and summary.signal == "SIGINT" and summary.step == 600
+    # twice: KeyboardInterrupt at once; the file is as of the last rewrite and resumes
+    _interrupt_on_checkpoint(monkeypatch, 3, sig=signal.SIGINT, times=2)
+    with pytest.raises(KeyboardInterrupt):
+        simulate(cfg, tmp_path / "twice.h5", progress=False, flush_seconds=math.inf)
+    monkeypatch.undo()
+    assert read_run(tmp_path / "twice.h5").status == "running"
+    assert read_checkpoint(tmp_path / "twice.h5").attrs["step"] == 600
+    for name in ("once.h5", "twice.h5"):
+        assert resume_run(tmp_path / name, progress=False).complete
+        _assert_runs_identical(read_run(tmp_path / "full.h5"), read_run(tmp_path / name))

@@ -1,5 +1,10 @@
 """The DEM engine: 2D frictional disks between four moving rough walls (``shared/spec/model.md``).
 
+Contract note (engine <-> driver, /tmp/ft/contract-engine.md): nothing in the contract changed;
+added are the keywords ``skin`` and ``threads`` of ``Engine(...)``, ``threads`` of
+``Engine.from_state``, and ``set_wall_speed``, ``forces``, ``wall_disks``, ``angles``,
+``n_rebuilds``.
+
 :class:`Engine` holds the state of one run and advances it with the Numba kernels of
 :mod:`forcetopo.simulate._kernels`; Python is entered only once per :meth:`Engine.run` call.
 
@@ -17,6 +22,12 @@ Model choices the spec leaves open, fixed here:
   so they are exact for any resume point.
 - Contacts and the instantaneous per-particle force refer to the last force evaluation (at
   the predicted positions of the last step taken).
+
+Accuracy: a head-on collision of two average disks lasts the analytic time to 1e-4 at
+``dt = 0.02``; its restitution is exact to 1e-4 at ``dt = 0.002`` but at ``dt = 0.02``
+it is off by -2% ... +0.6% (``e_n = 0.5``) depending on where in a step the contact starts:
+the dashpot force switches on and off discontinuously, which a Gear scheme resolves only to
+O(dt).
 """
 
 from __future__ import annotations

@@ -154,6 +154,36 @@ def measure_times(names, img, thr, rounds, repeats):
     return times, results
 
 
+def profile_kernels(img, thr, repeats):
+    """Median seconds per kernel of forcetopo.homology over ``repeats`` betti_curve calls."""
+    import types
+
+    from forcetopo.homology import _kernels, curves
+
+    spent = {name: [] for name in _kernels.__all__}
+    timed = types.SimpleNamespace()
+    for name in _kernels.__all__:
+        def wrapper(*args, _kernel=getattr(_kernels, name), _name=name):
+            t0 = time.perf_counter()
+            out = _kernel(*args)
+            spent[_name][-1] += time.perf_counter() - t0
+            return out
+        setattr(timed, name, wrapper)
+    totals = []
+    curves._kernels = timed
+    try:
+        for _ in range(repeats):
+            for name in spent:
+                spent[name].append(0.0)
+            t0 = time.perf_counter()
+            betti_curve(img, thr, min_hole_area=0)
+            totals.append(time.perf_counter() - t0)
+    finally:
+        curves._kernels = _kernels
+    return float(np.median(totals)), {n: float(np.median(v)) for n, v in spent.items()
+                                      if any(v)}
+
+
 def measure_tracemalloc(name, img, thr):
     tracemalloc.start()
     tracemalloc.reset_peak()
@@ -203,6 +233,8 @@ def main(argv=None):
     parser.add_argument("--image", choices=sorted(IMAGES), default="disks",
                         help="random overlapping disks (default) or uniform noise")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--profile", action="store_true",
+                        help="only print forcetopo's time per kernel at each size")
     parser.add_argument("--maxrss-child", nargs=4, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.maxrss_child:
@@ -210,6 +242,15 @@ def main(argv=None):
         _maxrss_child(name, kind, int(side), int(seed))
         return 0
 
+    if args.profile:
+        _warm_up("forcetopo")
+        for side in args.sizes:
+            img = IMAGES[args.image](side, args.seed)
+            total, per_kernel = profile_kernels(img, thresholds_for(img), max(args.repeats, 7))
+            print(f"{args.image} {side}x{side}: betti_curve median {total:.3f} s")
+            for name, sec in per_kernel.items():
+                print(f"  {name:16s} {sec:.4f} s  {sec / total:5.1%}")
+        return 0
     names = ["forcetopo", "cripser"] + ([] if args.no_gudhi else ["gudhi"])
     print(f"# machine: {platform.processor() or platform.machine()}, "
           f"{platform.python_implementation()} {platform.python_version()}, "

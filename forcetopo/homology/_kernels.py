@@ -41,16 +41,27 @@ def _level_of(value, thresholds, lut, cells_per_unit):
 
     ``lut[c]`` is that number for the start of cell ``c`` of a uniform grid of
     ``lut.shape[0]`` cells from ``thresholds[0]`` (``cells_per_unit`` cells per unit of
-    value); the two loops correct it whatever the rounding, so the result is exact.
+    value); the two loops correct it whatever the rounding, so the result is exact.  With
+    ``cells_per_unit == 0`` (no usable grid) a binary search is used instead.
     """
     n_thr = thresholds.shape[0]
     if value <= thresholds[0]:
         return 0
     if value > thresholds[n_thr - 1]:
         return n_thr
-    cell = int((value - thresholds[0]) * cells_per_unit)
-    if cell >= lut.shape[0]:
-        cell = lut.shape[0] - 1
+    if cells_per_unit == 0.0:
+        lo = 0  # invariant: thresholds[lo] < value <= thresholds[hi]
+        hi = n_thr - 1
+        while hi - lo > 1:
+            mid = (lo + hi) >> 1
+            if thresholds[mid] < value:
+                lo = mid
+            else:
+                hi = mid
+        return hi
+    x = (value - thresholds[0]) * cells_per_unit
+    n_cells = lut.shape[0]
+    cell = int(x) if x < n_cells else n_cells - 1
     level = lut[cell]
     while level > 0 and thresholds[level - 1] >= value:
         level -= 1

@@ -116,11 +116,12 @@ def _keys(values: np.ndarray) -> np.ndarray:
 
 def _level_table(thresholds: np.ndarray) -> tuple[np.ndarray, float]:
     """Lookup table of threshold counts on a uniform grid, 16 cells per threshold."""
-    span = float(thresholds[-1] - thresholds[0])
     n_cells = min(16 * thresholds.size, 1 << 20)
-    if not (span > 0 and np.isfinite(n_cells / span)):
-        return np.zeros(1, dtype=np.int64), 0.0
-    cells_per_unit = n_cells / span
+    with np.errstate(over="ignore"):
+        span = float(thresholds[-1] - thresholds[0])
+    cells_per_unit = n_cells / span if span > 0 else 0.0
+    if thresholds.size < 2 or not (np.isfinite(span) and 0 < cells_per_unit < np.inf):
+        return np.zeros(1, dtype=np.int64), 0.0  # binary search instead
     grid = thresholds[0] + np.arange(n_cells) / cells_per_unit
     return np.searchsorted(thresholds, grid, side="left").astype(np.int64), cells_per_unit
 

@@ -155,16 +155,23 @@ def test_failed_files_do_not_stop_the_others(tmp_path, run_file):
     with h5py.File(tmp_path / "other.h5", "w") as f:
         f["x"] = 1
     missing = tmp_path / "missing.png"
+    jcut = tmp_path / "cut.jpg"  # cut inside the image data: libjpeg alone would decode it
+    ok, jpeg = cv2.imencode(".jpg", (np.random.default_rng(1).uniform(size=(60, 80)) * 255)
+                            .astype(np.uint8))
+    jcut.write_bytes(jpeg.tobytes()[: jpeg.size * 2 // 3])
     out = tmp_path / "out"
-    bad = [cut, empty, text, h5cut, tmp_path / "other.h5", missing]
-    res = _run(cut, empty, good, text, h5cut, run_file, tmp_path / "other.h5", missing,
-               "--thresholds", "0:1:0.5", "--out", out)
+    bad = [cut, empty, text, h5cut, tmp_path / "other.h5", missing, jcut, tmp_path]
+    res = _run(cut, empty, good, text, h5cut, run_file, tmp_path / "other.h5", missing, jcut,
+               tmp_path, "--thresholds", "0:1:0.5", "--out", out)
     assert res.returncode == 2
-    assert "Traceback" not in res.stderr
+    # every stderr line is a progress line or a one-line error: no decoder chatter
+    assert all(line.startswith(("Error: ", "analyze ")) for line in res.stderr.splitlines()), \
+        res.stderr
     errors = [line for line in res.stderr.splitlines() if line.startswith("Error:")]
     for path in bad:
-        assert sum(str(path) in line for line in errors) == 1, (path, errors)
-    assert errors[-1] == "Error: 6 of 8 input(s) failed"
+        named = sum(line.startswith((f"Error: {path}:", f"Error: '{path}'")) for line in errors)
+        assert named == 1, (path, errors)
+    assert errors[-1] == "Error: 8 of 10 input(s) failed"
     files = {r["file"] for r in _read_csv(out / "betti.csv")}
     assert files == {str(good), str(run_file)}
 

@@ -80,7 +80,7 @@ def test_read_errors(tmp_path):
     with pytest.raises(FormatError, match="cut.png"):
         read_image(tmp_path / "cut.png")
     (tmp_path / "hdr.png").write_bytes(data[:12])
-    with pytest.raises(FormatError, match="corrupt PNG header"):
+    with pytest.raises(FormatError, match="corrupt or truncated PNG header"):
         read_image(tmp_path / "hdr.png")
     cv2.imwrite(str(tmp_path / "ok.jpg"), np.zeros((50, 50), np.uint8))
     (tmp_path / "cut.jpg").write_bytes((tmp_path / "ok.jpg").read_bytes()[:40])
@@ -90,6 +90,42 @@ def test_read_errors(tmp_path):
         read_image(tmp_path / "ok.png", max_pixels=2000)
     with pytest.raises(InputError, match="is a directory"):
         read_image(tmp_path)
+
+
+def _noise_jpeg(shape=(200, 300)):
+    image = (np.random.default_rng(3).uniform(size=shape) * 255).astype(np.uint8)
+    ok, buf = cv2.imencode(".jpg", image)
+    return buf.tobytes()
+
+
+def test_truncated_jpeg_is_refused_and_decoders_stay_quiet(tmp_path, capfd):
+    data = _noise_jpeg()
+    # libjpeg decodes a file cut inside its image data without failing (grey rows)
+    (tmp_path / "cut.jpg").write_bytes(data[: len(data) * 2 // 3])
+    with pytest.raises(FormatError, match="cut.jpg: truncated JPEG file"):
+        read_image(tmp_path / "cut.jpg")
+    # an Exif thumbnail (a complete JPEG, end marker included) inside APP1 does not hide it
+    thumb = _noise_jpeg((8, 8))
+    app1 = b"Exif\x00\x00" + thumb
+    exif = data[:2] + b"\xff\xe1" + (len(app1) + 2).to_bytes(2, "big") + app1
+    (tmp_path / "thumb.jpg").write_bytes(exif + data[2:])
+    assert read_image(tmp_path / "thumb.jpg").shape == (200, 300)
+    (tmp_path / "thumbcut.jpg").write_bytes(exif + data[2: len(data) * 2 // 3])
+    with pytest.raises(FormatError, match="truncated JPEG"):
+        read_image(tmp_path / "thumbcut.jpg")
+    # PNG cut short: libpng's complaint goes into the one-line error, not on stderr
+    ok, png = cv2.imencode(".png", cv2.imdecode(np.frombuffer(data, np.uint8), 0))
+    (tmp_path / "cut.png").write_bytes(png.tobytes()[: png.size * 2 // 3])
+    with pytest.raises(FormatError, match="cut.png: could not decode this PNG file .libpng"):
+        read_image(tmp_path / "cut.png")
+    # damaged scan data: decoded, with the decoder's message as one warning
+    bad = bytearray(data)
+    bad[len(data) // 2: len(data) // 2 + 4] = b"\xff\xd3\x00\x00"
+    (tmp_path / "bad.jpg").write_bytes(bytes(bad))
+    with pytest.warns(UserWarning, match="JPEG decoder reports: Corrupt JPEG data"):
+        read_image(tmp_path / "bad.jpg")
+    out, err = capfd.readouterr()
+    assert err == ""
 
 
 def test_select_channel_errors():

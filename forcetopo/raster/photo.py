@@ -16,9 +16,13 @@ as ``F / <F>`` is for simulations, so that a threshold means the same thing for 
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import struct
+import sys
+import tempfile
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -139,6 +143,69 @@ def _tiff_shape(f):
     return dims[257], dims[256]
 
 
+def _jpeg_scan_start(data: bytes) -> int:
+    """Offset of the first scan (SOS) of the main image, walking the segments from the start
+    (so a thumbnail inside an APP1/Exif segment is skipped); -1 if there is none."""
+    pos = 2
+    while pos + 4 <= len(data):
+        if data[pos] != 0xFF:
+            return -1
+        marker = data[pos + 1]
+        if marker == 0xFF:  # fill byte
+            pos += 1
+            continue
+        if marker in (0x01, 0xD8) or 0xD0 <= marker <= 0xD7:
+            pos += 2
+            continue
+        if marker == 0xDA:
+            return pos
+        pos += 2 + struct.unpack(">H", data[pos + 2:pos + 4])[0]
+    return -1
+
+
+def _jpeg_truncated(data: bytes) -> bool:
+    """True unless the end-of-image marker follows the main image's first scan.
+
+    libjpeg decodes a truncated file without failing (it fills the missing rows with grey
+    and prints a warning), so truncation is checked here. Entropy-coded data stuffs every
+    0xFF byte, so ``FF D9`` after the scan start is the real end marker.
+    """
+    start = _jpeg_scan_start(data)
+    return start < 0 or data.rfind(b"\xff\xd9") < start
+
+
+@contextlib.contextmanager
+def _decoder_output():
+    """Silence OpenCV's log and collect what the C decoders (libjpeg, libpng, libtiff) print
+    on file descriptor 2 while decoding; yields a list that receives the text afterwards."""
+    import cv2
+
+    collected: list[str] = []
+    level = cv2.utils.logging.getLogLevel()
+    cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_SILENT)
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):  # no file descriptor 2 (or no real stderr): just decode
+        saved = None
+    try:
+        if saved is None:
+            yield collected
+            return
+        with tempfile.TemporaryFile() as sink:
+            os.dup2(sink.fileno(), 2)
+            try:
+                yield collected
+            finally:
+                os.dup2(saved, 2)
+                os.close(saved)
+                sink.seek(0)
+                text = sink.read().decode("utf-8", "replace")
+                collected.extend(line.strip() for line in text.splitlines() if line.strip())
+    finally:
+        cv2.utils.logging.setLogLevel(level)
+
+
 def image_header(path) -> tuple[str, tuple[int, int]]:
     """Format and ``(height, width)`` of a PNG, JPEG or TIFF file, from its header only.
 
@@ -159,7 +226,8 @@ def image_header(path) -> tuple[str, tuple[int, int]]:
             try:
                 shape = {"png": _png_shape, "jpeg": _jpeg_shape, "tiff": _tiff_shape}[fmt](f)
             except (ValueError, struct.error) as exc:
-                raise FormatError(f"{path}: corrupt {fmt.upper()} header ({exc})") from None
+                raise FormatError(f"{path}: corrupt or truncated {fmt.upper()} header "
+                                  f"({exc}); the file is damaged") from None
     except FileNotFoundError:
         raise InputError(f"{path}: no such file") from None
     except IsADirectoryError:
@@ -191,7 +259,14 @@ def read_image(path, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
     InputError
         Missing file, or more pixels than ``max_pixels``.
     FormatError
-        Empty, corrupt or unsupported file.
+        Empty, truncated, corrupt or unsupported file.
+
+    Warns
+    -----
+    UserWarning
+        When the decoder reports a problem but still returns an image (e.g. libjpeg's
+        "Corrupt JPEG data"); its messages, which the C libraries would print on stderr, are
+        collected into the warning.
     """
     import cv2
 
@@ -203,9 +278,24 @@ def read_image(path, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
             f"{max_pixels}; raise it with max_pixels (--max-pixels) if memory allows "
             f"(analysis peaks at about 45 bytes per pixel)"
         )
-    image = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    try:
+        with open(path, "rb") as f:
+            data = f.read()
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read ({exc.strerror})") from None
+    if fmt == "jpeg" and _jpeg_truncated(data):
+        raise FormatError(f"{path}: truncated JPEG file (no end-of-image marker after the "
+                          "image data); copy it again")
+    with _decoder_output() as messages:
+        image = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
+    del data
     if image is None or image.size == 0:
-        raise FormatError(f"{path}: could not decode this {fmt.upper()} file (corrupt?)")
+        reason = f" ({messages[0]})" if messages else ""
+        raise FormatError(f"{path}: could not decode this {fmt.upper()} file{reason}; "
+                          "the file is corrupt or truncated")
+    if messages:
+        warnings.warn(f"the {fmt.upper()} decoder reports: {'; '.join(messages)}",
+                      stacklevel=2)
     if image.ndim == 3:
         if image.shape[2] == 4:
             image = image[:, :, :3]

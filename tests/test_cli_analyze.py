@@ -272,3 +272,23 @@ def test_parse_thresholds():
                           ("", "is not valid")]:
         with pytest.raises(InputError, match=message):
             parse_thresholds(spec)
+
+
+def test_unwritable_out_is_a_one_line_error(tmp_path, capsys, monkeypatch, run_file):
+    from forcetopo.cli import analyze, main
+
+    (tmp_path / "file.txt").write_text("x")
+    assert main(["analyze", str(run_file), "--out", str(tmp_path / "file.txt" / "sub")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("Error: --out ") and "choose a writable directory" in err
+    assert len(err.splitlines()) == 1
+
+    def refuse(path, rows):
+        raise PermissionError(13, "Permission denied", path)
+
+    monkeypatch.setattr(analyze, "_write_csv", refuse)
+    assert main(["analyze", str(run_file), "--thresholds", "0", "--no-plots",
+                 "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1].startswith("Error: --out ") and "Permission denied" in err[-1]
+    assert "Traceback" not in "".join(err)

@@ -159,6 +159,12 @@ def _check_options(args):
         raise InputError(f"--max-pixels must be >= 1, got {args.max_pixels}")
     if os.path.exists(args.out) and not os.path.isdir(args.out):
         raise InputError(f"--out {args.out!r} exists and is not a directory")
+    existing = os.path.abspath(args.out)
+    while not os.path.exists(existing):
+        existing = os.path.dirname(existing)
+    if not os.path.isdir(existing) or not os.access(existing, os.W_OK | os.X_OK):
+        raise InputError(f"--out {args.out!r}: cannot create or write files in {existing!r}; "
+                         "choose a writable directory")
 
 
 # ----------------------------------------------------------------------------- per file
@@ -436,7 +442,7 @@ def _plot_overlay(results, out_path):
 
 def run(args) -> int:
     """Analyse every input; return 0, or 2 if some file failed."""
-    from ..errors import ForcetopoError
+    from ..errors import ForcetopoError, InputError
 
     thresholds = parse_thresholds(args.thresholds)
     _check_options(args)
@@ -476,23 +482,35 @@ def run(args) -> int:
         progress.step(path)
     progress.close()
     if results:
-        os.makedirs(args.out, exist_ok=True)
-        csv_path = os.path.join(args.out, "betti.csv")
-        _write_csv(csv_path, rows)
-        print(f"wrote {csv_path} ({len(rows)} rows, {len(results)} input(s))")
-        if not args.no_plots:
-            plot_dir = os.path.join(args.out, "plots")
-            os.makedirs(plot_dir, exist_ok=True)
-            names = args._image_names
-            for path, kind, curves in results:
-                _plot_file(path, kind, curves, os.path.join(plot_dir, names[path] + ".png"))
-            overlay = os.path.join(args.out, "overlay.png")
-            _plot_overlay(results, overlay)
-            print(f"wrote {plot_dir}/ ({len(results)} plot(s)) and {overlay}")
+        try:
+            _write_results(args, rows, results)
+        except OSError as exc:
+            if args.debug:
+                raise
+            raise InputError(f"--out {args.out!r}: cannot write results ({exc.strerror or exc}"
+                             f"{': ' + str(exc.filename) if exc.filename else ''}); choose a "
+                             "writable directory") from None
     if failed:
         print(f"Error: {len(failed)} of {len(inputs)} input(s) failed", file=sys.stderr)
         return 2
     return 0
+
+
+def _write_results(args, rows, results):
+    """Write ``betti.csv``, the per-input plots and the overlay into ``args.out``."""
+    os.makedirs(args.out, exist_ok=True)
+    csv_path = os.path.join(args.out, "betti.csv")
+    _write_csv(csv_path, rows)
+    print(f"wrote {csv_path} ({len(rows)} rows, {len(results)} input(s))")
+    if not args.no_plots:
+        plot_dir = os.path.join(args.out, "plots")
+        os.makedirs(plot_dir, exist_ok=True)
+        names = args._image_names
+        for path, kind, curves in results:
+            _plot_file(path, kind, curves, os.path.join(plot_dir, names[path] + ".png"))
+        overlay = os.path.join(args.out, "overlay.png")
+        _plot_overlay(results, overlay)
+        print(f"wrote {plot_dir}/ ({len(results)} plot(s)) and {overlay}")
 
 
 __all__ = ["add_parser", "run", "parse_thresholds"]

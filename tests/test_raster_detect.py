@@ -20,6 +20,13 @@ def test_read_centers_one_based_and_header(tmp_path):
     centers, radii = read_centers(tmp_path / "h.csv", index_base=0, shape=(50, 50))
     np.testing.assert_allclose(centers, [[10, 20], [30, 40]])
     np.testing.assert_allclose(radii, [5, 6])
+    # numpy.savetxt's spaces, semicolons, quoted fields: the same disks
+    for text in ("20 10 5\n40\t30  6\n", "20;10;5\n40;30;6\n",
+                 '"x","y","r"\n"20","10","5"\n40,30,6\n'):
+        (tmp_path / "s.txt").write_text(text)
+        centers, radii = read_centers(tmp_path / "s.txt", index_base=0)
+        np.testing.assert_allclose(centers, [[10, 20], [30, 40]])
+        np.testing.assert_allclose(radii, [5, 6])
 
 
 @pytest.mark.parametrize("text, message", [
@@ -31,6 +38,7 @@ def test_read_centers_one_based_and_header(tmp_path):
     ("1,2,3\n\n400,5,2\n", "line 3: centre x=400.0, y=5.0 is outside the 100 x 80 image"),
     ("1,2,nan\n", "line 1: x, y, r must be finite"),
     ("", "no disks"),
+    ("a,b,c\n1,2,3\n", "line 1: expected numbers x,y,r .pixels. .separated by commas"),
 ])
 def test_read_centers_errors_name_file_and_row(tmp_path, text, message):
     path = tmp_path / "bad.csv"
@@ -42,6 +50,11 @@ def test_read_centers_errors_name_file_and_row(tmp_path, text, message):
 def test_read_centers_missing_file(tmp_path):
     with pytest.raises(InputError, match="no such centres file"):
         read_centers(tmp_path / "none.csv")
+    with pytest.raises(InputError, match="is a directory, not a centres file"):
+        read_centers(tmp_path)
+    (tmp_path / "bin.csv").write_bytes(b"\xff\xfe\x00\x01")
+    with pytest.raises(InputError, match="cannot read centres file .* expected text rows"):
+        read_centers(tmp_path / "bin.csv")
 
 
 def _synthetic_photo(rng, n=25, shape=(400, 500)):

@@ -7,7 +7,6 @@ integers (0-based, as in NumPy, OpenCV and scikit-image).
 
 from __future__ import annotations
 
-import csv
 import math
 import os
 from dataclasses import dataclass
@@ -37,14 +36,23 @@ DEFAULT_EDGE_THRESHOLD = 60.0
 DEFAULT_DETECT_BLUR = 2.0
 
 
+def _split_fields(line: str) -> list[str]:
+    """Fields of one row: separated by commas, else semicolons, else white space."""
+    for sep in (",", ";"):
+        if sep in line:
+            return [field.strip().strip("\"'") for field in line.split(sep)]
+    return [field.strip("\"'") for field in line.split()]
+
+
 def read_centers(path, *, index_base: int = 1, shape=None):
     """Read disks from a CSV of ``x, y, r`` [pixels] (more columns are ignored).
 
     Parameters
     ----------
     path : str or path-like
-        Comma-separated; an optional header row naming ``x``, ``y`` and ``r`` (in any order)
-        is used to find the columns, otherwise they are the first three.
+        Text rows of numbers separated by commas (CSV), semicolons or white space (as
+        ``numpy.savetxt`` writes them); an optional header row naming ``x``, ``y`` and ``r``
+        (in any order) is used to find the columns, otherwise they are the first three.
     index_base : {1, 0}, optional
         1 (default) for MATLAB/PeGS files, where the first pixel's centre is ``(1, 1)``; 0 when
         it is ``(0, 0)`` (OpenCV, NumPy). ``x`` is the column and ``y`` the row.
@@ -69,20 +77,30 @@ def read_centers(path, *, index_base: int = 1, shape=None):
         raise ValueError(f"index_base must be 0 or 1, got {index_base}")
     try:
         with open(path, newline="") as f:
-            rows = list(csv.reader(f))
+            text = f.read()
     except FileNotFoundError:
         raise InputError(f"{path}: no such centres file") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: is a directory, not a centres file") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read centres file ({exc})") from None
+        raise InputError(f"{path}: cannot read centres file ({exc}); expected text rows "
+                         "x,y,r [pixels]") from None
     columns = (0, 1, 2)
     start = 0
-    lines = [(n, row) for n, row in enumerate(rows, 1) if row and any(c.strip() for c in row)]
+    lines = [(n, _split_fields(line)) for n, line in enumerate(text.splitlines(), 1)
+             if line.strip()]
     if lines:
-        first = [c.strip().lower() for c in lines[0][1]]
+        first = [c.lower() for c in lines[0][1]]
         try:
             float(first[0])
         except (ValueError, IndexError):
             missing = [name for name in ("x", "y", "r") if name not in first]
+            if len(missing) == 3:
+                raise InputError(
+                    f"{path}: line {lines[0][0]}: expected numbers x,y,r [pixels] (separated "
+                    f"by commas, semicolons or spaces) or a header naming x, y, r; got "
+                    f"{text.splitlines()[lines[0][0] - 1].strip()[:60]!r}"
+                ) from None
             if missing:
                 raise InputError(
                     f"{path}: line {lines[0][0]}: header lacks column(s) "

@@ -203,6 +203,10 @@ def test_photo_force_image_modes_normalize():
         assert whole.mask.all() and np.isclose(whole.image.mean(), 1.0)
         disks = photo_force_image(image, mode=mode, centers=centers, radii=radii)
         assert np.isclose(disks.image[disks.mask].mean(), 1.0)
+        assert not disks.mask.all() and np.all(disks.image[~disks.mask] == 0)  # background
+        np.testing.assert_allclose(disks.image[disks.mask] * disks.normalization,
+                                   (image if mode == "intensity"
+                                    else gradient_squared(image))[disks.mask])
         assert disks.disk_values.shape == (4,)
         raw = photo_force_image(image, mode=mode, normalize="none")
         assert raw.normalization == 1.0

@@ -489,7 +489,8 @@ class PhotoForceImage:
     Attributes
     ----------
     image : (H, W) ndarray of float64
-        The proxy divided by ``normalization``; for ``g2-disks`` 0 off the disks.
+        The proxy divided by ``normalization``; 0 off the disks when disks are known (always
+        for ``g2-disks``).
     mask : (H, W) ndarray of bool
         Particle pixels: the painted disks if disks are known, else every pixel.
     mode : str
@@ -544,7 +545,8 @@ def photo_force_image(intensity, *, mode: str = "g2", centers=None, radii=None,
         [pixels]
     normalize : {"mean", "none"}
         ``mean`` divides by the mean over particle pixels (the painted disks if given, else
-        the whole image), or for ``g2-disks`` by the mean over the disks.
+        the whole image), or for ``g2-disks`` by the mean over the disks. With disks given,
+        the pixels off the particles are set to 0 (background) in every mode.
     smooth, interior : float
         See :func:`gradient_squared` and :func:`disk_means`.
     contact_tolerance : float
@@ -595,6 +597,8 @@ def photo_force_image(intensity, *, mode: str = "g2", centers=None, radii=None,
     proxy = intensity.copy() if mode == "intensity" else gradient_squared(intensity,
                                                                           smooth=smooth)
     mask = disk_mask if disk_mask is not None else np.ones(shape, dtype=bool)
+    if disk_mask is not None:
+        proxy[~disk_mask] = 0.0  # off the particles is background, as in a painted image
     image, norm = _divide(proxy, mask, normalize)
     per_disk = None
     if centers is not None:

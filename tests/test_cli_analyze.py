@@ -292,3 +292,19 @@ def test_unwritable_out_is_a_one_line_error(tmp_path, capsys, monkeypatch, run_f
     err = capsys.readouterr().err.splitlines()
     assert err[-1].startswith("Error: --out ") and "Permission denied" in err[-1]
     assert "Traceback" not in "".join(err)
+
+
+def test_axis_quantity_names_the_proxy():
+    from argparse import Namespace
+
+    from forcetopo.cli.analyze import _quantity
+
+    def q(kind, mode="g2", normalize="mean", statistic="mean"):
+        return _quantity(Namespace(mode=mode, normalize=normalize, statistic=statistic), kind)
+
+    assert q("simulation") == r"$\bar F = F/\langle F\rangle$"
+    assert "tau_c" in q("simulation", normalize="none")
+    assert q("image") == q("image", mode="g2-disks") == r"$G^2/\langle G^2\rangle$"
+    assert q("image", mode="intensity") == r"$I/\langle I\rangle$"
+    assert "pixel" in q("image", normalize="none")
+    assert "pixel" not in q("image", mode="g2-disks", normalize="none", statistic="sum")

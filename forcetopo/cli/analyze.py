@@ -283,7 +283,7 @@ def _analyze_run(path, args, thresholds):
                          "resolution": fi.resolution, "origin": list(fi.origin),
                          "normalize": args.normalize, "normalization": fi.normalization,
                          "units": "d_ave; row 0 is the largest y"},
-                        title=f"rho = {snap.rho:.4f}")
+                        title=fr"{os.path.basename(path)}, $\rho$ = {snap.rho:.4f}")
         rows.extend(_rows(path, "simulation", "force", index, float(snap.rho), curve,
                           args.normalize, fi.normalization, snap.n, args.resolution))
         curves.append((float(snap.rho), curve, snap.n))
@@ -295,6 +295,21 @@ def _analyze_run(path, args, thresholds):
 # ----------------------------------------------------------------------------- output
 
 
+def _quantity(args, kind):
+    """Axis label of the analysed value: ``F/<F>`` for run files, the photo proxy otherwise."""
+    if kind == "simulation":
+        if args.normalize == "mean":
+            return r"$\bar F = F/\langle F\rangle$"
+        return r"$F$ [$m\,d_{ave}/\tau_c^2$]"
+    if args.mode == "intensity":
+        return r"$I/\langle I\rangle$" if args.normalize == "mean" else r"intensity $I$ (0-1)"
+    if args.normalize == "mean":
+        return r"$G^2/\langle G^2\rangle$"
+    if args.mode == "g2-disks" and args.statistic == "sum":
+        return r"$\sum_{disk} G^2$ [intensity$^2$]"
+    return r"$G^2$ [intensity$^2$/pixel$^2$]"
+
+
 def _save_image(args, path, suffix, image, mask, extent, metadata, title=None):
     from ..raster import render_force_image, write_png16
 
@@ -302,7 +317,9 @@ def _save_image(args, path, suffix, image, mask, extent, metadata, title=None):
     os.makedirs(directory, exist_ok=True)
     name = args._image_names[path] + suffix
     write_png16(os.path.join(directory, name + ".png"), image, metadata=metadata)
+    kind = "image" if extent is None else "simulation"
     render_force_image(image, mask=mask, extent=extent, title=title or os.path.basename(path),
+                       label=_quantity(args, kind),
                        path=os.path.join(directory, name + "-color.png"))
 
 
@@ -376,7 +393,7 @@ def _save(fig, path):
         fig.savefig(f, format="png", dpi=120)
 
 
-def _plot_file(path, kind, curves, out_path):
+def _plot_file(path, kind, curves, out_path, quantity):
     import matplotlib
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -406,14 +423,17 @@ def _plot_file(path, kind, curves, out_path):
         ax1.legend(fontsize="small")
         ax0.set_ylabel("$B_0$")
         ax1.set_ylabel("$B_1$")
+        for ax in (ax0, ax1):
+            ax.yaxis.set_major_locator(matplotlib.ticker.MaxNLocator(integer=True))
     for ax in (ax0, ax1):
-        ax.set_xlabel(r"threshold $\bar F$")
+        ax.set_xlabel(f"threshold on {quantity}")
     fig.suptitle(os.path.basename(path), fontsize="medium")
     _save(fig, out_path)
 
 
-def _plot_overlay(results, out_path):
+def _plot_overlay(results, out_path, quantities):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.ticker import MaxNLocator
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(9, 3.6), layout="constrained")
@@ -430,8 +450,12 @@ def _plot_overlay(results, out_path):
         ax1.plot(curve.thresholds, curve.b1, lw=1, color=line.get_color())
     ax0.set_ylabel("$B_0$")
     ax1.set_ylabel("$B_1$")
+    quantity = (f"threshold on {quantities[0]}" if len(set(quantities)) == 1
+                else r"threshold (on $\bar F$ for run files, on the proxy for photos)")
     for ax in (ax0, ax1):
-        ax.set_xlabel(r"threshold $\bar F$")
+        ax.set_xlabel(quantity)
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    fig.suptitle("all inputs", fontsize="medium")
     if len(results) <= 12:
         ax0.legend(fontsize="x-small")
     _save(fig, out_path)
@@ -507,9 +531,10 @@ def _write_results(args, rows, results):
         os.makedirs(plot_dir, exist_ok=True)
         names = args._image_names
         for path, kind, curves in results:
-            _plot_file(path, kind, curves, os.path.join(plot_dir, names[path] + ".png"))
+            _plot_file(path, kind, curves, os.path.join(plot_dir, names[path] + ".png"),
+                       _quantity(args, kind))
         overlay = os.path.join(args.out, "overlay.png")
-        _plot_overlay(results, overlay)
+        _plot_overlay(results, overlay, [_quantity(args, kind) for _, kind, _ in results])
         print(f"wrote {plot_dir}/ ({len(results)} plot(s)) and {overlay}")
 
 

@@ -7,6 +7,7 @@ from reference.homology_images import probe_thresholds, random_image
 
 from forcetopo.errors import InputError
 from forcetopo.homology import PersistencePairs, betti_curve, persistence_pairs
+from forcetopo.homology.persistence import _persistence_pairs
 
 
 def gudhi_diagrams(image):
@@ -37,14 +38,22 @@ def test_small_examples():
     assert const.holes.shape == (0, 2)
 
 
-def test_diagrams_match_gudhi_on_random_images():
-    rng = np.random.default_rng(31415)
-    for _ in range(2500):
-        img = random_image(rng, max_side=32)
-        pairs = persistence_pairs(img)
-        dgm0, dgm1 = gudhi_diagrams(img)
+def _check_against_gudhi(img):
+    dgm0, dgm1 = gudhi_diagrams(img)
+    public = persistence_pairs(img)
+    for method in ("regions", "pixels"):
+        pairs = _persistence_pairs(np.ascontiguousarray(img), method=method)
         np.testing.assert_array_equal(_sorted(pairs.components), dgm0)
         np.testing.assert_array_equal(_sorted(pairs.holes), dgm1)
+        np.testing.assert_array_equal(pairs.components, public.components)
+        np.testing.assert_array_equal(pairs.holes, public.holes)
+
+
+def test_diagrams_match_gudhi_on_random_images():
+    """Both algorithms (plateau regions, pixels) on every image."""
+    rng = np.random.default_rng(31415)
+    for _ in range(2500):
+        _check_against_gudhi(random_image(rng, max_side=32))
 
 
 def test_pairs_count_to_the_betti_curve():
@@ -91,8 +100,4 @@ def test_validation(image, match):
 def test_diagrams_match_gudhi_on_larger_images():
     rng = np.random.default_rng(99)
     for _ in range(4000):
-        img = random_image(rng, max_side=64)
-        pairs = persistence_pairs(img)
-        dgm0, dgm1 = gudhi_diagrams(img)
-        np.testing.assert_array_equal(_sorted(pairs.components), dgm0)
-        np.testing.assert_array_equal(_sorted(pairs.holes), dgm1)
+        _check_against_gudhi(random_image(rng, max_side=64))

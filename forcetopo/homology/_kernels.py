@@ -30,8 +30,13 @@ __all__ = [
     "fill_edges",
     "bucket_order",
     "holes_by_level",
+    "value_runs",
+    "value_plateaus",
+    "region_adjacency",
     "component_pairs",
     "hole_pairs",
+    "pixel_component_pairs",
+    "pixel_hole_pairs",
 ]
 
 
@@ -405,8 +410,217 @@ def holes_by_level(n_levels, region_size, region_border, region_order, region_st
 
 
 @jit
-def component_pairs(values, height, width, order, births, deaths):
-    """Persistence pairs of 8-connected foreground components of the superlevel filtration.
+def value_runs(keys, height, width, run_start, row_first):
+    """Runs of equal value: ``run_start`` (``height * width + 1`` elements, the worst case)
+    receives the first pixel of every maximal segment of equal ``keys`` in a row, and
+    ``run_start[R] = height * width``; ``row_first`` as in :func:`find_runs`. Returns R."""
+    n_runs = 0
+    for i in range(height):
+        base = i * width
+        row_first[i] = n_runs
+        run_start[n_runs] = base
+        n_runs += 1
+        prev = keys[base]
+        for j in range(1, width):
+            key = keys[base + j]
+            run_start[n_runs] = base + j
+            n_runs += 1 if key != prev else 0
+            prev = key
+    row_first[height] = n_runs
+    run_start[n_runs] = height * width
+    return n_runs
+
+
+@jit
+def value_plateaus(height, width, run_start, run_key, row_first, label):
+    """Union-find forest ``label`` (every parent index below its child's) joining runs of
+    equal key that overlap in consecutive rows (4-adjacent): the plateaus of the image."""
+    for u in range(run_key.shape[0]):
+        label[u] = u
+    for i in range(1, height):
+        above = (i - 1) * width
+        here = i * width
+        v = row_first[i - 1]
+        u = row_first[i]
+        while True:
+            end_v = run_start[v + 1] - above
+            end_u = run_start[u + 1] - here
+            x1 = min(end_v, end_u)
+            if run_key[v] == run_key[u]:
+                ra = _find_label(label, u)
+                rb = _find_label(label, v)
+                if ra < rb:
+                    label[rb] = ra
+                elif rb < ra:
+                    label[ra] = rb
+            if x1 == width:
+                break
+            if end_v == x1:
+                v += 1
+            if end_u == x1:
+                u += 1
+
+
+@jit
+def region_adjacency(height, width, run_start, row_first, region, eight, fill, edge_a,
+                     edge_b):
+    """Pairs of different regions that touch: in a row, across rows with overlapping columns
+    (4-adjacent) and, if ``eight``, also across rows at a shared corner (8-adjacent).
+
+    Returns the number of pairs (duplicates included); with ``fill`` also writes them to
+    ``edge_a``/``edge_b`` (call once without ``fill`` to size them).
+    """
+    n_edges = 0
+    for i in range(height):
+        for u in range(row_first[i] + 1, row_first[i + 1]):
+            a = region[u - 1]
+            b = region[u]
+            if a != b:
+                if fill:
+                    edge_a[n_edges] = a
+                    edge_b[n_edges] = b
+                n_edges += 1
+    for i in range(1, height):
+        above = (i - 1) * width
+        here = i * width
+        v = row_first[i - 1]
+        u = row_first[i]
+        while True:
+            end_v = run_start[v + 1] - above
+            end_u = run_start[u + 1] - here
+            x1 = min(end_v, end_u)
+            a = region[v]
+            b = region[u]
+            if a != b:
+                if fill:
+                    edge_a[n_edges] = a
+                    edge_b[n_edges] = b
+                n_edges += 1
+            if x1 == width:
+                break
+            if eight and end_v == x1 and end_u == x1:
+                # both rows change run at column x1: the two diagonal corner contacts
+                for a, b in ((region[v], region[u + 1]), (region[v + 1], region[u])):
+                    if a != b:
+                        if fill:
+                            edge_a[n_edges] = a
+                            edge_b[n_edges] = b
+                        n_edges += 1
+            if end_v == x1:
+                v += 1
+            if end_u == x1:
+                u += 1
+    return n_edges
+
+
+@jit
+def _find64(parent, x):
+    while parent[x] >= 0:
+        up = parent[x]
+        if parent[up] >= 0:
+            parent[x] = parent[up]
+        x = parent[x]
+    return x
+
+
+@jit
+def component_pairs(region_value, edge_a, edge_b, order, starts, rank_values, births,
+                    deaths):
+    """Persistence pairs of 8-connected foreground components, over plateau regions.
+
+    ``edge_a``/``edge_b`` are the 8-adjacent region pairs, grouped by the rank of their
+    weight ``min(value_a, value_b)`` (``order[starts[r]:starts[r + 1]]``, ``rank_values[r]``
+    the weight of rank ``r``). Edges are merged by decreasing weight; of two merging
+    components the one with the lower birth (its highest value) dies at the weight (elder
+    rule). Zero-length pairs are skipped; the last component is essential (death ``-inf``).
+    Writes to ``births``/``deaths`` (one per region at least); returns the number of pairs.
+    """
+    n_regions = region_value.shape[0]
+    parent = np.full(n_regions, -1, dtype=np.int64)
+    best = region_value.copy()  # at a root: the component's birth
+    n_pairs = 0
+    for r in range(rank_values.shape[0] - 1, -1, -1):
+        weight = rank_values[r]
+        for s in range(starts[r], starts[r + 1]):
+            e = order[s]
+            ra = _find64(parent, edge_a[e])
+            rb = _find64(parent, edge_b[e])
+            if ra == rb:
+                continue
+            if best[ra] < best[rb]:
+                young = ra
+                old = rb
+            else:
+                young = rb
+                old = ra
+            if best[young] > weight:
+                births[n_pairs] = best[young]
+                deaths[n_pairs] = weight
+                n_pairs += 1
+            keep = best[old]
+            size = parent[ra] + parent[rb]
+            if parent[ra] > parent[rb]:  # ra is the smaller tree
+                ra, rb = rb, ra
+            parent[rb] = ra
+            parent[ra] = size
+            best[ra] = keep
+    births[n_pairs] = region_value.max()
+    deaths[n_pairs] = -np.inf
+    return n_pairs + 1
+
+
+@jit
+def hole_pairs(region_value, edge_a, edge_b, order, starts, rank_values, births, deaths):
+    """Persistence pairs of holes, over plateau regions, by duality.
+
+    ``edge_a``/``edge_b`` are the 4-adjacent region pairs plus, for every region on the
+    border, a pair with the outside node ``len(region_value)``, grouped by the rank of
+    their weight ``max(value_a, value_b)`` (a border pair weighs its region's value).
+    Edges are merged by increasing weight: the background grows; the outside is older than
+    every component. When two background components join at weight ``w``, the younger one
+    (the higher lowest value ``m``) is a hole born at ``w`` and dying at ``m``. Zero-length
+    pairs are skipped. Returns the number of pairs written to ``births``/``deaths``.
+    """
+    n_regions = region_value.shape[0]
+    outside = n_regions
+    parent = np.full(n_regions + 1, -1, dtype=np.int64)
+    parent[outside] = -(2 * n_regions + 2)  # heavier than any tree: stays the root
+    lowest = np.empty(n_regions + 1, dtype=np.float64)  # at a root: lowest value
+    lowest[:n_regions] = region_value
+    lowest[outside] = -np.inf
+    n_pairs = 0
+    for r in range(rank_values.shape[0]):
+        weight = rank_values[r]
+        for s in range(starts[r], starts[r + 1]):
+            e = order[s]
+            ra = _find64(parent, edge_a[e])
+            rb = _find64(parent, edge_b[e])
+            if ra == rb:
+                continue
+            if lowest[ra] > lowest[rb]:
+                young = ra
+                old = rb
+            else:
+                young = rb
+                old = ra
+            if lowest[young] < weight:
+                births[n_pairs] = weight
+                deaths[n_pairs] = lowest[young]
+                n_pairs += 1
+            keep = lowest[old]
+            size = parent[ra] + parent[rb]
+            if parent[ra] > parent[rb]:
+                ra, rb = rb, ra
+            parent[rb] = ra
+            parent[ra] = size
+            lowest[ra] = keep
+    return n_pairs
+
+
+@jit
+def pixel_component_pairs(values, height, width, order, births, deaths):
+    """Persistence pairs of 8-connected foreground components, pixel by pixel (for images
+    with few plateaus, e.g. noise, where :func:`component_pairs` over regions is slower).
 
     ``order`` lists the pixels by decreasing value.  Components are born at their highest
     pixel and die (elder rule: the one with the lower birth) when merging into another, at the
@@ -469,8 +683,8 @@ def component_pairs(values, height, width, order, births, deaths):
 
 
 @jit
-def hole_pairs(values, height, width, order, births, deaths):
-    """Persistence pairs of holes of the superlevel filtration, by duality.
+def pixel_hole_pairs(values, height, width, order, births, deaths):
+    """Persistence pairs of holes, pixel by pixel (see :func:`pixel_component_pairs`).
 
     ``order`` lists the pixels by increasing value.  Background pixels (value <= t) are added
     and joined to their 4-neighbours and, on the border, to the outside node, which is older

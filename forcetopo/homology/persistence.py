@@ -9,7 +9,7 @@ from numpy.typing import ArrayLike
 
 from . import _kernels
 from ._validation import as_image, as_thresholds
-from .curves import _check_size
+from .curves import _check_size, _keys
 
 __all__ = ["PersistencePairs", "persistence_pairs"]
 
@@ -93,9 +93,12 @@ def persistence_pairs(image: ArrayLike) -> PersistencePairs:
     convention of :func:`~forcetopo.homology.betti_curve`, whose ``b0`` and ``b1_raw`` are
     the numbers of pairs with ``death <= t < birth``. The diagram equals GUDHI's
     ``CubicalComplex(top_dimensional_cells=-image)`` persistence with signs flipped.
-    Components come from a union-find over pixels in decreasing value, holes from one over
-    background pixels in increasing value with a node for the outside (Alexander duality).
-    Time O(HW log HW) (a full sort of the pixel values).
+    The image is first cut into plateaus (4-connected regions of equal value); components
+    come from a union-find over 8-adjacent plateaus in decreasing value, holes from one over
+    4-adjacent plateaus in increasing value with a node for the outside (Alexander duality).
+    Time O(HW + G log G) for G plateaus. Images with few plateaus (runs of equal value
+    shorter than two pixels on average, e.g. noise) are done pixel by pixel instead, after a
+    full sort: O(HW log HW).
 
     Examples
     --------
@@ -109,15 +112,80 @@ def persistence_pairs(image: ArrayLike) -> PersistencePairs:
     """
     img = as_image(image)
     _check_size(img.shape, "image")
-    height, width = img.shape
-    values = img.ravel().astype(np.float64)
+    return _persistence_pairs(img, method="auto")
+
+
+def _by_pixels(values: np.ndarray, height: int, width: int) -> PersistencePairs:
+    """Union-finds over pixels in sorted order: for images with few plateaus (noise)."""
     n = values.size
     increasing = np.argsort(values, kind="stable").astype(np.int32)
     births = np.empty(n + 1, dtype=np.float64)
     deaths = np.empty(n + 1, dtype=np.float64)
-    n_holes = _kernels.hole_pairs(values, height, width, increasing, births, deaths)
+    n_holes = _kernels.pixel_hole_pairs(values, height, width, increasing, births, deaths)
     holes = _sorted_pairs(births, deaths, n_holes)
     decreasing = increasing[::-1].copy()
-    n_comp = _kernels.component_pairs(values, height, width, decreasing, births, deaths)
+    n_comp = _kernels.pixel_component_pairs(values, height, width, decreasing, births, deaths)
+    components = _sorted_pairs(births, deaths, n_comp)
+    return PersistencePairs(components=components, holes=holes)
+
+
+def _persistence_pairs(img: np.ndarray, *, method: str) -> PersistencePairs:
+    """``method``: "regions", "pixels", or "auto" (pixels when runs of equal value average
+    under two pixels, where the region graph is as big as the image and slower)."""
+    height, width = img.shape
+    flat = img.ravel()
+    values = np.asarray(flat, dtype=np.float64)
+    keys = _keys(flat)
+    # plateaus: 4-connected regions of equal value, found run by run
+    run_start = np.empty(flat.size + 1, dtype=np.int32)
+    row_first = np.empty(height + 1, dtype=np.int32)
+    n_runs = _kernels.value_runs(keys, height, width, run_start, row_first)
+    if method == "pixels" or (method == "auto" and 2 * n_runs > flat.size):
+        del run_start
+        return _by_pixels(values, height, width)
+    run_start = run_start[:n_runs + 1].copy()
+    region = np.empty(n_runs, dtype=np.int32)
+    _kernels.value_plateaus(height, width, run_start, keys[run_start[:-1]], row_first, region)
+    region_size = np.empty(n_runs, dtype=np.int32)
+    region_value = np.empty(n_runs, dtype=np.float64)
+    region_border = np.empty(n_runs, dtype=np.bool_)
+    n_regions = _kernels.label_regions(height, width, run_start, values[run_start[:-1]],
+                                       region, region_size, region_value, region_border)
+    region_value = region_value[:n_regions].copy()
+    border = np.flatnonzero(region_border[:n_regions]).astype(np.int32)
+    rank_values, rank = np.unique(region_value, return_inverse=True)
+    rank = rank.ravel()
+    births = np.empty(n_regions + 1, dtype=np.float64)
+    deaths = np.empty(n_regions + 1, dtype=np.float64)
+
+    def adjacency(eight: bool):
+        none = np.empty(0, dtype=np.int32)
+        n_edges = _kernels.region_adjacency(height, width, run_start, row_first, region,
+                                            eight, False, none, none)
+        edge_a = np.empty(n_edges, dtype=np.int32)
+        edge_b = np.empty(n_edges, dtype=np.int32)
+        _kernels.region_adjacency(height, width, run_start, row_first, region, eight, True,
+                                  edge_a, edge_b)
+        return edge_a, edge_b
+
+    def by_rank(weight_rank):
+        order = np.empty(weight_rank.size, dtype=np.int32)
+        starts = np.empty(rank_values.size + 2, dtype=np.int64)
+        _kernels.bucket_order(weight_rank, rank_values.size, order, starts)
+        return order, starts
+
+    # holes: 4-adjacent regions merge at the larger value, border regions with the outside
+    edge_a, edge_b = adjacency(eight=False)
+    weight = np.concatenate([np.maximum(rank[edge_a], rank[edge_b]), rank[border]])
+    edge_a = np.concatenate([edge_a, border])
+    edge_b = np.concatenate([edge_b, np.full(border.size, n_regions, dtype=np.int32)])
+    n_holes = _kernels.hole_pairs(region_value, edge_a, edge_b, *by_rank(weight), rank_values,
+                                  births, deaths)
+    holes = _sorted_pairs(births, deaths, n_holes)
+    # components: 8-adjacent regions merge at the smaller value
+    edge_a, edge_b = adjacency(eight=True)
+    weight = np.minimum(rank[edge_a], rank[edge_b])
+    n_comp = _kernels.component_pairs(region_value, edge_a, edge_b, *by_rank(weight),
+                                      rank_values, births, deaths)
     components = _sorted_pairs(births, deaths, n_comp)
     return PersistencePairs(components=components, holes=holes)

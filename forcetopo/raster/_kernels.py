@@ -16,6 +16,22 @@ from .._numba import jit
 
 
 @jit
+def _put(image, mask, row, col, value):
+    """Mark pixel ``(row, col)`` (inside the image) in ``mask`` and raise ``image`` there to
+    ``value``: the max rule."""
+    mask[row, col] = True
+    if value > image[row, col]:
+        image[row, col] = value
+
+
+@jit
+def _put_clipped(image, mask, row, col, value):
+    """:func:`_put`, ignoring pixels outside the image."""
+    if 0 <= row < image.shape[0] and 0 <= col < image.shape[1]:
+        _put(image, mask, row, col, value)
+
+
+@jit
 def _paint_disks(image, mask, u, v, radii, values, shrink):
     """Paint disks ``(u, v, radii)`` [pixels] into ``image`` (max rule) and ``mask``.
 
@@ -44,15 +60,8 @@ def _paint_disks(image, mask, u, v, radii, values, shrink):
                 for col in range(c0, c1 + 1):
                     du = col + 0.5 - cu
                     if du * du + dv * dv <= reach2:
-                        mask[row, col] = True
-                        if value > image[row, col]:
-                            image[row, col] = value
-        row = int(math.floor(cv))
-        col = int(math.floor(cu))
-        if 0 <= row < height and 0 <= col < width:
-            mask[row, col] = True
-            if value > image[row, col]:
-                image[row, col] = value
+                        _put(image, mask, row, col, value)
+        _put_clipped(image, mask, int(math.floor(cv)), int(math.floor(cu)), value)
 
 
 @jit
@@ -65,7 +74,6 @@ def _paint_bridges(image, mask, u, v, pairs, values):
     pixels are 8-neighbours and the end pixels are 4-neighbours of (or equal to) the pixels that
     contain the two centres. Pixels outside the image are clipped.
     """
-    height, width = image.shape
     for k in range(pairs.shape[0]):
         i = pairs[k, 0]
         j = pairs[k, 1]
@@ -78,24 +86,16 @@ def _paint_bridges(image, mask, u, v, pairs, values):
             slope = dv / du if du != 0.0 else 0.0
             step = 1 if a1 >= a0 else -1
             for a in range(a0, a1 + step, step):
-                col = a
-                row = int(math.floor(v[i] + (a + 0.5 - u[i]) * slope))
-                if 0 <= row < height and 0 <= col < width:
-                    mask[row, col] = True
-                    if value > image[row, col]:
-                        image[row, col] = value
+                _put_clipped(image, mask, int(math.floor(v[i] + (a + 0.5 - u[i]) * slope)), a,
+                             value)
         else:
             a0 = int(math.floor(v[i]))
             a1 = int(math.floor(v[j]))
             slope = du / dv
             step = 1 if a1 >= a0 else -1
             for a in range(a0, a1 + step, step):
-                row = a
-                col = int(math.floor(u[i] + (a + 0.5 - v[i]) * slope))
-                if 0 <= row < height and 0 <= col < width:
-                    mask[row, col] = True
-                    if value > image[row, col]:
-                        image[row, col] = value
+                _put_clipped(image, mask, a, int(math.floor(u[i] + (a + 0.5 - v[i]) * slope)),
+                             value)
 
 
 @jit
@@ -155,6 +155,4 @@ def _paint_necks(image, mask, u, v, radii, pairs, values, width, join_gap):
                 di = max(math.sqrt((qu - u[i]) ** 2 + (qv - v[i]) ** 2) - radii[i], 0.0)
                 dj = max(math.sqrt((qu - u[j]) ** 2 + (qv - v[j]) ** 2) - radii[j], 0.0)
                 if di + dj <= reach:
-                    mask[row, col] = True
-                    if value > image[row, col]:
-                        image[row, col] = value
+                    _put(image, mask, row, col, value)

@@ -286,14 +286,18 @@ def paint_disks(shape, centers, radii, values, *, contacts=None,
     return image, mask, contacts
 
 
-def _normalize(force, normalize):
+def _normalize(values, normalize, *, over=None):
+    """``(values / mean, mean)`` for ``normalize="mean"`` (the mean over the entries selected
+    by the boolean array ``over``, default all; all zeros and 0 if that mean is not > 0), or
+    ``(copy, 1.0)`` for ``"none"``. The one normalization rule of simulations and photos."""
     if normalize == "mean":
-        mean = float(np.mean(force)) if force.size else 0.0
-        if mean <= 0.0:
-            return np.zeros_like(force), 0.0
-        return force / mean, mean
+        selected = values if over is None else values[over]
+        mean = float(np.mean(selected)) if selected.size else 0.0
+        if not mean > 0.0:
+            return np.zeros_like(values), 0.0
+        return values / mean, mean
     if normalize == "none":
-        return force.copy(), 1.0
+        return values.copy(), 1.0
     raise ValueError(f"normalize must be 'mean' or 'none', got {normalize!r}")
 
 

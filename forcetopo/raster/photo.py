@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import FormatError, InputError
 from . import _kernels
-from .disks import DEFAULT_MAX_PIXELS, contact_pairs, paint_disks
+from .disks import DEFAULT_MAX_PIXELS, _normalize, contact_pairs, paint_disks
 
 __all__ = [
     "CHANNELS",
@@ -515,17 +515,6 @@ class PhotoForceImage:
     contacts: np.ndarray | None = None
 
 
-def _divide(image, mask, normalize):
-    if normalize == "none":
-        return image, 1.0
-    if normalize != "mean":
-        raise ValueError(f"normalize must be 'mean' or 'none', got {normalize!r}")
-    mean = float(image[mask].mean()) if mask.any() else 0.0
-    if mean <= 0:
-        return np.zeros_like(image), 0.0
-    return image / mean, mean
-
-
 def photo_force_image(intensity, *, mode: str = "g2", centers=None, radii=None,
                       normalize: str = "mean", smooth: float = DEFAULT_SMOOTH,
                       interior: float = DEFAULT_INTERIOR,
@@ -583,13 +572,7 @@ def photo_force_image(intensity, *, mode: str = "g2", centers=None, radii=None,
         raw = disk_g2(intensity, centers, radii, interior=interior, smooth=smooth,
                       statistic=statistic)
         raw = np.where(np.isfinite(raw), raw, 0.0)
-        if normalize == "mean":
-            norm = float(raw.mean()) if raw.size else 0.0
-            values = raw / norm if norm > 0 else np.zeros_like(raw)
-        elif normalize == "none":
-            norm, values = 1.0, raw
-        else:
-            raise ValueError(f"normalize must be 'mean' or 'none', got {normalize!r}")
+        values, norm = _normalize(raw, normalize)
         image, mask, pairs = paint_disks(shape, centers, radii, values, contacts=pairs)
         return PhotoForceImage(image=image, mask=mask, mode=mode, normalization=norm,
                                centers=centers, radii=radii, disk_values=values,
@@ -599,7 +582,7 @@ def photo_force_image(intensity, *, mode: str = "g2", centers=None, radii=None,
     mask = disk_mask if disk_mask is not None else np.ones(shape, dtype=bool)
     if disk_mask is not None:
         proxy[~disk_mask] = 0.0  # off the particles is background, as in a painted image
-    image, norm = _divide(proxy, mask, normalize)
+    image, norm = _normalize(proxy, normalize, over=mask)
     per_disk = None
     if centers is not None:
         per_disk = disk_means(image, centers, radii, interior=interior)

@@ -308,3 +308,45 @@ def test_axis_quantity_names_the_proxy():
     assert q("image", mode="intensity") == r"$I/\langle I\rangle$"
     assert "pixel" in q("image", normalize="none")
     assert "pixel" not in q("image", mode="g2-disks", normalize="none", statistic="sum")
+
+
+def test_channel_index_base_and_min_hole_area_options(tmp_path, capsys):
+    """--channel picks the fringe channel, --centers-index-base 0 takes the CSV as is,
+    --min-hole-area is used as given (in process: the options' plumbing)."""
+    from forcetopo.cli import main
+    from forcetopo.raster import disk_g2
+
+    grey = tmp_path / "grey.png"
+    text = _fringe_photo(grey)  # 1-based centres
+    fringes = cv2.imread(str(grey), cv2.IMREAD_GRAYSCALE)
+    colour = np.stack([np.zeros_like(fringes), fringes, 255 - fringes], axis=-1)  # B, G, R
+    photo = tmp_path / "colour.png"
+    cv2.imwrite(str(photo), colour)
+    rows = [[float(v) for v in line.split(",")] for line in text.split()]
+    (tmp_path / "c0.csv").write_text("".join(f"{x - 1},{y - 1},{r}\n" for x, y, r, _ in rows))
+    out = tmp_path / "out"
+    assert main(["analyze", str(photo), "--mode", "g2-disks", "--channel", "green",
+                 "--centers", str(tmp_path / "c0.csv"), "--centers-index-base", "0",
+                 "--min-hole-area", "7", "--thresholds", "0,0.5,5", "--no-plots",
+                 "--out", str(out)]) == 0
+    got = _read_csv(out / "betti.csv")
+    assert [int(r["b0"]) for r in got] == [3, 2, 0] and {r["min_hole_area"] for r in got} == {"7"}
+    centers = np.array([[y - 1, x - 1] for x, y, _, _ in rows])
+    expected = disk_g2(fringes / 255.0, centers, np.full(3, 30.0)).mean()
+    assert np.isclose(float(got[0]["normalization"]), expected, rtol=1e-12)
+    capsys.readouterr()
+
+
+def test_parser_defaults_are_the_library_defaults():
+    """The parser repeats the library's defaults (it must import without numpy): keep them
+    equal."""
+    from forcetopo import raster
+    from forcetopo.cli import analyze
+    from forcetopo.cli._parser import build_parser
+
+    args = build_parser().parse_args(["analyze", "x.png"])
+    assert args.sensitivity == raster.DEFAULT_SENSITIVITY
+    assert args.contact_tolerance == raster.DEFAULT_CONTACT_TOLERANCE
+    assert args.resolution == raster.DEFAULT_RESOLUTION
+    assert args.max_pixels == raster.DEFAULT_MAX_PIXELS
+    assert analyze.CHANNELS == raster.CHANNELS and analyze.MODES == raster.PROXIES

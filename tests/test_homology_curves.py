@@ -158,6 +158,13 @@ def test_image_dtypes_agree(dtype):
         np.stack([curve.b0, curve.b1, curve.b1_raw, curve.foreground]), ref)
 
 
+def test_uint64_beyond_int64_range():
+    img = np.array([[2**63 + 2**12, 5, 2**64 - 2**12]], dtype=np.uint64)
+    curve = betti_curve(img, [10.0, float(2**63)], min_hole_area=0)
+    assert curve.foreground.tolist() == [2, 2]
+    assert curve.b0.tolist() == [2, 2]
+
+
 def test_float32_compared_exactly_with_float64_thresholds():
     img = np.array([[0.1, 0.2]], dtype=np.float32)
     # values are compared in float64: float32(0.1) > 0.1, so both pixels are foreground at

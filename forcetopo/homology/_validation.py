@@ -10,7 +10,8 @@ from ..errors import InputError
 
 __all__ = ["InputTypeError", "as_image", "as_binary", "as_thresholds", "as_min_hole_area"]
 
-#: dtypes the level kernel takes as they are; other integer dtypes are widened to int64.
+#: dtypes the kernels take as they are; other integer dtypes are widened to int64 (uint64 to
+#: float64), other floats to float64, bool is viewed as uint8.
 _NATIVE_DTYPES = (np.float64, np.float32, np.uint8, np.uint16, np.int32, np.int64)
 
 
@@ -44,6 +45,8 @@ def as_image(image, name: str = "image") -> np.ndarray:
         arr = arr.view(np.uint8)
     elif arr.dtype.kind == "f" and arr.dtype not in (np.float32, np.float64):
         arr = arr.astype(np.float64)
+    elif arr.dtype == np.uint64:
+        arr = arr.astype(np.float64)  # int64 would wrap values >= 2**63; order is kept
     elif arr.dtype.kind in "iu" and arr.dtype not in _NATIVE_DTYPES:
         arr = arr.astype(np.int64)
     if arr.dtype.kind == "f":

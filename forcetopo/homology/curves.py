@@ -57,7 +57,7 @@ def min_hole_area_for(resolution: float) -> int:
 #: pixels are not counted in ``b1`` (``b1_raw`` counts them).  It is
 #: ``min_hole_area_for(10)``, for force images at the default 10 pixels per d_ave: there
 #: the pore between three touching disks is at most 1 pixel (2 % of the time a hole at all),
-#: the pore inside a square of four at least 9 pixels (docs/homology.md).
+#: the pore inside a square of four at least 10 pixels (docs/homology.md).
 DEFAULT_MIN_HOLE_AREA: int = 5
 
 _MAX_PIXELS = 2**31 - 2  # int32 union-find indices, plus the outside node

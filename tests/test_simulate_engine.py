@@ -378,3 +378,12 @@ def test_state_without_derived_reduced_masses():
     a.run(200)
     b.run(200)
     np.testing.assert_array_equal(a.positions, b.positions)
+
+
+def test_engine_refuses_bad_skin_and_threads():
+    with pytest.raises(ValueError, match="skin must be positive"):
+        Engine([[0, 0]], [0.5], skin=0.0, **params())
+    with pytest.raises(ValueError, match="threads must be at least 1"):
+        Engine([[0, 0]], [0.5], threads=0, **params())
+    with pytest.raises(ValueError, match="positions must have shape"):
+        Engine([[0, 0, 0]], [0.5], **params())

@@ -107,6 +107,10 @@ class Engine:
               else np.ascontiguousarray(angular_velocities, dtype=np.float64))
         if vel.shape != (n, 2) or om.shape != (n,):
             raise ValueError("velocities must be (N, 2) and angular_velocities (N,)")
+        if not skin > 0.0:
+            raise ValueError(f"skin must be positive, got {skin!r}")
+        if int(threads) < 1:
+            raise ValueError(f"threads must be at least 1, got {threads!r}")
         gamma_n = damping_from_restitution(e_n, kn)
         gamma_t = 0.5 * gamma_n
 

@@ -12,6 +12,7 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 
@@ -44,7 +45,8 @@ def _split_fields(line: str) -> list[str]:
     return [field.strip("\"'") for field in line.split()]
 
 
-def read_centers(path, *, index_base: int = 1, shape=None):
+def read_centers(path: str | os.PathLike, *, index_base: int = 1,
+                 shape: tuple[int, int] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Read disks from a CSV of ``x, y, r`` [pixels] (more columns are ignored).
 
     Parameters
@@ -137,9 +139,11 @@ def read_centers(path, *, index_base: int = 1, shape=None):
     return np.ascontiguousarray(arr[:, :2]), np.ascontiguousarray(arr[:, 2])
 
 
-def detect_disks(intensity, *, radius_range, sensitivity: float = DEFAULT_SENSITIVITY,
+def detect_disks(intensity: ArrayLike, *, radius_range: tuple[float, float],
+                 sensitivity: float = DEFAULT_SENSITIVITY,
                  edge_threshold: float = DEFAULT_EDGE_THRESHOLD,
-                 blur: float = DEFAULT_DETECT_BLUR, min_distance: float | None = None):
+                 blur: float = DEFAULT_DETECT_BLUR,
+                 min_distance: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Find disks with OpenCV's Hough gradient transform (``cv2.HoughCircles``).
 
     Parameters
@@ -225,12 +229,28 @@ class DiskMatch:
         return self.n_matched / self.n_found if self.n_found else float("nan")
 
 
-def match_disks(found_centers, reference_centers, reference_radii, *,
+def match_disks(found_centers: ArrayLike, reference_centers: ArrayLike,
+                reference_radii: ArrayLike, *,
                 tolerance: float = 0.2) -> DiskMatch:
     """Match found disks to reference disks, one to one, minimizing total centre distance.
 
-    A found disk matches a reference disk if their centres are within
-    ``tolerance * r_reference`` [pixels].
+    Parameters
+    ----------
+    found_centers : (N, 2) array_like of float
+        ``(row, col)`` of the found disks [pixels].
+    reference_centers : (M, 2) array_like of float
+        ``(row, col)`` of the reference disks [pixels].
+    reference_radii : (M,) array_like of float
+        [pixels]
+    tolerance : float, optional
+        A found disk matches a reference disk if their centres are within
+        ``tolerance * r_reference`` (a fraction of the reference radius).
+
+    Returns
+    -------
+    DiskMatch
+        The matched pairs (minimum total distance, ``scipy.optimize.linear_sum_assignment``),
+        counts, recall and precision.
     """
     from scipy.optimize import linear_sum_assignment
 

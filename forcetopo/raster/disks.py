@@ -27,11 +27,16 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InputError
 from . import _kernels
+
+if TYPE_CHECKING:
+    from ..io import Snapshot
 
 __all__ = [
     "DEFAULT_RESOLUTION",
@@ -158,7 +163,8 @@ def _validate_disks(positions, radii, values):
     return positions, radii, values
 
 
-def contact_pairs(positions, radii, *, tolerance: float = 0.0) -> np.ndarray:
+def contact_pairs(positions: ArrayLike, radii: ArrayLike, *,
+                  tolerance: float = 0.0) -> np.ndarray:
     """Pairs of disks in contact: centre distance <= ``r_i + r_j + tolerance``.
 
     Parameters
@@ -219,8 +225,10 @@ def _check_pairs(pairs, n):
     return pairs
 
 
-def paint_disks(shape, centers, radii, values, *, contacts=None,
-                shrink: float = DISK_SHRINK, neck: float = CONTACT_NECK):
+def paint_disks(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
+                values: ArrayLike, *, contacts: ArrayLike | None = None,
+                shrink: float = DISK_SHRINK,
+                neck: float = CONTACT_NECK) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Paint disks given in pixel units into a new image (the kernel behind every force image).
 
     Parameters
@@ -301,8 +309,10 @@ def _normalize(values, normalize, *, over=None):
     raise ValueError(f"normalize must be 'mean' or 'none', got {normalize!r}")
 
 
-def force_image(positions, radii, force, *, resolution: float = DEFAULT_RESOLUTION,
-                normalize: str = "mean", bounds=None, contacts=None,
+def force_image(positions: ArrayLike, radii: ArrayLike, force: ArrayLike, *,
+                resolution: float = DEFAULT_RESOLUTION, normalize: str = "mean",
+                bounds: tuple[float, float, float, float] | None = None,
+                contacts: ArrayLike | None = None,
                 max_pixels: int = DEFAULT_MAX_PIXELS) -> ForceImage:
     """Paint each disk with ``F / <F>``: the force image of one snapshot.
 
@@ -395,7 +405,8 @@ def force_image(positions, radii, force, *, resolution: float = DEFAULT_RESOLUTI
                       normalization=norm, values=values, contacts=contacts)
 
 
-def wall_disks(wall_positions, *, diameter: float = 1.0):
+def wall_disks(wall_positions: ArrayLike, *,
+               diameter: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """Centres and radii of the four rough walls' disks (touching rows of unit disks).
 
     Parameters
@@ -408,7 +419,9 @@ def wall_disks(wall_positions, *, diameter: float = 1.0):
     Returns
     -------
     positions : (K, 2) ndarray of float64
+        Wall-disk centres ``(x, y)`` [d_ave]: bottom row, top row, left row, right row.
     radii : (K,) ndarray of float64
+        ``diameter / 2`` each [d_ave].
 
     Notes
     -----
@@ -432,7 +445,7 @@ def wall_disks(wall_positions, *, diameter: float = 1.0):
     return pos, np.full(pos.shape[0], diameter / 2.0)
 
 
-def snapshot_image(snapshot, *, resolution: float = DEFAULT_RESOLUTION,
+def snapshot_image(snapshot: Snapshot, *, resolution: float = DEFAULT_RESOLUTION,
                    normalize: str = "mean", include_walls: bool = False,
                    wall_value: float | None = None,
                    max_pixels: int = DEFAULT_MAX_PIXELS) -> ForceImage:
@@ -441,6 +454,9 @@ def snapshot_image(snapshot, *, resolution: float = DEFAULT_RESOLUTION,
     Parameters
     ----------
     snapshot : forcetopo.io.Snapshot
+        Uses ``positions`` [d_ave], ``radii`` [d_ave], ``force`` (the exposure-averaged
+        per-particle normal force [average-disk mass * d_ave / tau_c**2]) and, for walls,
+        ``wall_positions`` [d_ave].
     resolution : float, optional
         Pixels per d_ave (default 10).
     normalize : {"mean", "none"}, optional

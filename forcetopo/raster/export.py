@@ -14,8 +14,10 @@ import os
 import struct
 import tempfile
 import zlib
+from typing import IO, Iterator
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import FormatError
 
@@ -35,7 +37,7 @@ DEFAULT_PNG_SCALE = 1e-3
 
 
 @contextlib.contextmanager
-def atomic_write(path, mode: str = "wb"):
+def atomic_write(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO]:
     """Open a temporary file next to ``path``; on success flush, fsync and rename it to
     ``path``; on error remove it (``path`` is untouched)."""
     path = os.fspath(path)
@@ -84,7 +86,8 @@ def _png_chunk(kind: bytes, data: bytes) -> bytes:
             + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
 
 
-def write_png16(path, image, *, scale: float | None = None, metadata: dict | None = None):
+def write_png16(path: str | os.PathLike, image: ArrayLike, *, scale: float | None = None,
+                metadata: dict | None = None) -> float:
     """Write a non-negative image as a 16-bit grey PNG; value = grey level * scale.
 
     Parameters
@@ -130,8 +133,12 @@ def write_png16(path, image, *, scale: float | None = None, metadata: dict | Non
     return scale
 
 
-def read_png16(path):
+def read_png16(path: str | os.PathLike) -> tuple[np.ndarray, dict]:
     """Read a PNG written by :func:`write_png16`.
+
+    Parameters
+    ----------
+    path : str or path-like
 
     Returns
     -------
@@ -164,7 +171,8 @@ def read_png16(path):
     return grey.astype(np.float64) * float(meta["scale"]), meta
 
 
-def write_tiff_float(path, image, *, metadata: dict | None = None):
+def write_tiff_float(path: str | os.PathLike, image: ArrayLike, *,
+                     metadata: dict | None = None) -> None:
     """Write an image as a single-strip float32 grey TIFF (values as they are: scale 1).
 
     The metadata (JSON, with ``"scale": 1.0``) goes in the ImageDescription tag; OpenCV,
@@ -205,7 +213,7 @@ def write_tiff_float(path, image, *, metadata: dict | None = None):
         f.write(header + ifd + desc + pad + pixels)
 
 
-def read_tiff_float(path):
+def read_tiff_float(path: str | os.PathLike) -> tuple[np.ndarray, dict]:
     """Read a float TIFF written by :func:`write_tiff_float`: ``(image, metadata)``."""
     import cv2
 
@@ -229,7 +237,9 @@ def read_tiff_float(path):
     return image.astype(np.float64), meta
 
 
-def render_force_image(image, *, mask=None, extent=None, path=None, vmax: float | None = None,
+def render_force_image(image: ArrayLike, *, mask: ArrayLike | None = None,
+                       extent: tuple[float, float, float, float] | None = None,
+                       path: str | os.PathLike | None = None, vmax: float | None = None,
                        cmap: str = "jet", title: str | None = None,
                        label: str = r"$\bar F = F/\langle F\rangle$", dpi: int = 150):
     """Colour rendering of a force image with a colour bar, like the paper's Fig. 1.
@@ -237,6 +247,7 @@ def render_force_image(image, *, mask=None, extent=None, path=None, vmax: float 
     Parameters
     ----------
     image : (H, W) array_like of float
+        Force image, e.g. :attr:`ForceImage.image` (``F/<F>``) or a photo proxy.
     mask : (H, W) array_like of bool, optional
         Particle pixels; the others are drawn white. Default: pixels with value > 0.
     extent : (left, right, bottom, top), optional

@@ -26,6 +26,7 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import FormatError, InputError
 from . import _kernels
@@ -206,7 +207,7 @@ def _decoder_output():
         cv2.utils.logging.setLogLevel(level)
 
 
-def image_header(path) -> tuple[str, tuple[int, int]]:
+def image_header(path: str | os.PathLike) -> tuple[str, tuple[int, int]]:
     """Format and ``(height, width)`` of a PNG, JPEG or TIFF file, from its header only.
 
     Raises
@@ -237,7 +238,7 @@ def image_header(path) -> tuple[str, tuple[int, int]]:
     return fmt, shape
 
 
-def read_image(path, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
+def read_image(path: str | os.PathLike, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
     """Read a PNG, TIFF or JPEG photo, 8- or 16-bit (or float TIFF), grey or colour.
 
     Parameters
@@ -311,7 +312,7 @@ def read_image(path, *, max_pixels: int = DEFAULT_MAX_PIXELS) -> np.ndarray:
     return np.ascontiguousarray(image)
 
 
-def select_channel(image, channel: str = "luminance") -> np.ndarray:
+def select_channel(image: ArrayLike, channel: str = "luminance") -> np.ndarray:
     """One channel of a photo as float64 intensity in ``[0, 1]``.
 
     Parameters
@@ -348,7 +349,7 @@ def select_channel(image, channel: str = "luminance") -> np.ndarray:
     return np.ascontiguousarray(out / scale)
 
 
-def gradient_squared(intensity, *, smooth: float = DEFAULT_SMOOTH) -> np.ndarray:
+def gradient_squared(intensity: ArrayLike, *, smooth: float = DEFAULT_SMOOTH) -> np.ndarray:
     """``G^2``: the squared intensity gradient from neighbour differences, smoothed.
 
     Parameters
@@ -414,13 +415,15 @@ def _validate_pixel_disks(centers, radii):
     return np.ascontiguousarray(centers), np.ascontiguousarray(radii)
 
 
-def disk_means(values, centers, radii, *, interior: float = DEFAULT_INTERIOR,
+def disk_means(values: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
+               interior: float = DEFAULT_INTERIOR,
                statistic: str = "mean") -> np.ndarray:
     """Mean (or sum) of an image over the interior of each disk.
 
     Parameters
     ----------
     values : (H, W) array_like of float
+        Image averaged [any unit; the result has the same].
     centers : (N, 2) array_like of float
         ``(row, col)``; pixel centres are at integers [pixels].
     radii : (N,) array_like of float
@@ -453,7 +456,8 @@ def disk_means(values, centers, radii, *, interior: float = DEFAULT_INTERIOR,
     return out
 
 
-def disk_g2(intensity, centers, radii, *, interior: float = DEFAULT_INTERIOR,
+def disk_g2(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
+            interior: float = DEFAULT_INTERIOR,
             smooth: float = DEFAULT_SMOOTH, statistic: str = "mean") -> np.ndarray:
     """Per-disk ``G^2`` force proxy: :func:`gradient_squared` averaged over each disk interior.
 
@@ -515,7 +519,8 @@ class PhotoForceImage:
     contacts: np.ndarray | None = None
 
 
-def photo_force_image(intensity, *, mode: str = "g2", centers=None, radii=None,
+def photo_force_image(intensity: ArrayLike, *, mode: str = "g2",
+                      centers: ArrayLike | None = None, radii: ArrayLike | None = None,
                       normalize: str = "mean", smooth: float = DEFAULT_SMOOTH,
                       interior: float = DEFAULT_INTERIOR,
                       contact_tolerance: float = DEFAULT_CONTACT_TOLERANCE,

@@ -13,6 +13,7 @@ from forcetopo.homology import (
     InputTypeError,
     betti,
     betti_curve,
+    persistence_pairs,
 )
 
 
@@ -260,3 +261,23 @@ def test_extreme_threshold_spacings(thresholds):
     np.testing.assert_array_equal(
         np.stack([curve.b0, curve.b1, curve.b1_raw, curve.foreground]),
         betti_curve_naive(img, thr, 0))
+
+
+def test_raster_force_images_against_gudhi():
+    """Realistic input: disk packings painted by forcetopo.raster (plateaus, contact necks)."""
+    from forcetopo.raster import force_image
+
+    rng = np.random.default_rng(2012)
+    for _ in range(20):
+        n = int(rng.integers(5, 40))
+        side = np.sqrt(n) * 0.9
+        pos = rng.uniform(0, side, size=(n, 2))
+        rad = rng.uniform(0.45, 0.55, size=n)
+        img = force_image(pos, rad, rng.exponential(1.0, size=n),
+                          resolution=float(rng.choice([6, 10, 14]))).image
+        thr = probe_thresholds(img)
+        curve = betti_curve(img, thr, min_hole_area=0)
+        np.testing.assert_array_equal(np.stack([curve.b0, curve.b1]), gudhi_betti(img, thr))
+        pairs = persistence_pairs(img)
+        np.testing.assert_array_equal(np.stack(pairs.betti(thr)), np.stack([curve.b0,
+                                                                            curve.b1_raw]))

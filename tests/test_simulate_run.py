@@ -4,13 +4,14 @@ Small systems with fast walls keep this to a few seconds (the Numba kernels are 
 """
 
 import math
+import os
 import signal
 
 import h5py
 import numpy as np
 import pytest
 
-from forcetopo.errors import FormatError, InputError, SimulationError
+from forcetopo.errors import ForcetopoError, FormatError, InputError, SimulationError
 from forcetopo.io import read_checkpoint, read_run, read_snapshot
 from forcetopo.simulate import run as run_module
 from forcetopo.simulate.config import SimulationConfig
@@ -393,3 +394,37 @@ def test_ctrl_c_once_stops_cleanly_twice_at_once(tmp_path, monkeypatch):
     for name in ("once.h5", "twice.h5"):
         assert resume_run(tmp_path / name, progress=False).complete
         _assert_runs_identical(read_run(tmp_path / "full.h5"), read_run(tmp_path / name))
+
+
+def test_unusable_output_paths_are_refused_before_the_run(tmp_path):
+    with pytest.raises(InputError, match=r"is a directory; give a file name"):
+        simulate(SMALL, tmp_path, overwrite=True, progress=False)
+    (tmp_path / "file").write_text("")
+    with pytest.raises(InputError, match=r"output directory .*file' does not exist"):
+        simulate(SMALL, tmp_path / "file" / "x.h5", progress=False)
+    if os.path.isdir("/proc/self"):  # a directory no one can create files in
+        with pytest.raises(InputError, match=r"cannot write to directory '/proc'"):
+            simulate(SMALL, "/proc/x.h5", progress=False)
+
+
+def test_a_failed_write_mid_run_is_one_message_and_the_file_resumes(tmp_path, monkeypatch):
+    cfg = SMALL.replace(checkpoint_every=300)
+    simulate(cfg, tmp_path / "full.h5", progress=False)
+    original = run_module.update_run_file
+    calls = {"n": 0}
+
+    def disk_full(path, **kw):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise OSError(28, "No space left on device")
+        return original(path, **kw)
+
+    monkeypatch.setattr(run_module, "update_run_file", disk_full)
+    path = tmp_path / "part.h5"
+    with pytest.raises(ForcetopoError, match=r"cannot write .*part.h5' at step 600 \(No space "
+                       r"left on device\); the file is intact .*--resume"):
+        simulate(cfg, path, progress=False, flush_seconds=math.inf)
+    monkeypatch.undo()
+    assert read_checkpoint(path).attrs["step"] == 300
+    assert resume_run(path, progress=False).complete
+    _assert_runs_identical(read_run(tmp_path / "full.h5"), read_run(path))

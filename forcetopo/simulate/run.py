@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import signal
 import threading
 import time
@@ -28,7 +29,7 @@ from typing import Iterator, Sequence
 import numpy as np
 
 from .._progress import ProgressBar
-from ..errors import FormatError, InputError, SimulationError
+from ..errors import ForcetopoError, FormatError, InputError, SimulationError
 from ..io.hdf5 import (
     Checkpoint,
     create_run_file,
@@ -209,6 +210,29 @@ class Start:
     walls: str
 
 
+def _check_output(out: Path, *, overwrite: bool) -> None:
+    """Refuse an output path that cannot take a new run file (before anything is computed)."""
+    if out.is_dir():
+        raise InputError(
+            f"output {str(out)!r} is a directory; give a file name, e.g. --out {out / 'run.h5'}"
+        )
+    if out.exists() and not overwrite:
+        raise InputError(
+            f"output file {str(out)!r} exists; continue it with --resume, or pass --overwrite"
+        )
+    if not out.parent.is_dir():
+        raise InputError(f"output directory {str(out.parent)!r} does not exist; create it first")
+    probe = out.with_name(f".{out.name}.probe-{os.getpid()}")
+    try:
+        probe.open("xb").close()
+        probe.unlink()
+    except OSError as exc:
+        raise InputError(
+            f"cannot write to directory {str(out.parent)!r} ({exc.strerror or exc}); choose a "
+            "writable one"
+        ) from None
+
+
 def make_engine(config: SimulationConfig, state: InitialState, *, threads: int = 1):
     """An :class:`~forcetopo.simulate.engine.Engine` for ``state`` with the parameters of ``config``.
 
@@ -335,10 +359,18 @@ def _drive(
         # pending snapshots, the checkpoint of the current state and the status in one rewrite
         nonlocal snapshots, pending, last_flush
         count = snapshots + len(pending)
-        snapshots = update_run_file(
-            path, snapshots=pending, attrs=attrs,
-            checkpoint=_checkpoint(engine, count, ke_limit) if checkpoint else None,
-        )
+        try:
+            snapshots = update_run_file(
+                path, snapshots=pending, attrs=attrs,
+                checkpoint=_checkpoint(engine, count, ke_limit) if checkpoint else None,
+            )
+        except OSError as exc:
+            bar.close()
+            raise ForcetopoError(
+                f"cannot write {str(path)!r} at step {engine.step} ({exc.strerror or exc}); the "
+                f"file is intact as of its last checkpoint: free space and continue with "
+                f"--resume {path}"
+            ) from None
         pending = []
         last_flush = time.monotonic()
 
@@ -447,12 +479,7 @@ def simulate(
     out = Path(out)
     if resume:
         return resume_run(out, progress=progress, flush_seconds=flush_seconds, threads=threads)
-    if out.exists() and not overwrite:
-        raise InputError(
-            f"output file {str(out)!r} exists; continue it with --resume, or pass --overwrite"
-        )
-    if out.parent and not out.parent.exists():
-        raise InputError(f"output directory {str(out.parent)!r} does not exist; create it first")
+    _check_output(out, overwrite=overwrite)
     start = prepare_initial(config, init=init, walls=walls, box=box, allow_overlap=allow_overlap)
     config, state, rho_start = start.config, start.state, start.rho_start
     area = disk_area(state.radii)
@@ -463,20 +490,26 @@ def simulate(
         raise InputError(f"threads={threads!r} is invalid: give a positive integer (1 = serial)")
     engine = make_engine(config, state, threads=threads)
     ke_limit = _ke_limit(config, engine.kinetic_energy())
-    create_run_file(
-        out,
-        config=config.to_dict(),
-        attrs={
-            "status": "running",
-            "status_message": "",
-            "init": state.source,
-            "walls": start.walls,
-            "initial_wall_positions": walls0 if walls0 is not None else np.full(4, np.nan),
-            "rho_start": rho_start,
-            "disk_area": area,
-            "end_step": events[-1].step,
-        },
-    )
+    try:
+        create_run_file(
+            out,
+            config=config.to_dict(),
+            attrs={
+                "status": "running",
+                "status_message": "",
+                "init": state.source,
+                "walls": start.walls,
+                "initial_wall_positions": walls0 if walls0 is not None else np.full(4, np.nan),
+                "rho_start": rho_start,
+                "disk_area": area,
+                "end_step": events[-1].step,
+            },
+        )
+    except OSError as exc:
+        raise InputError(
+            f"cannot create output file {str(out)!r} ({exc.strerror or exc}); choose a writable "
+            "directory"
+        ) from None
     update_run_file(out, checkpoint=_checkpoint(engine, 0, ke_limit))
     return _drive(engine, config, events, out, snapshots=0, ke_limit=ke_limit, progress=progress,
                   flush_seconds=flush_seconds)

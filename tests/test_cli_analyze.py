@@ -201,6 +201,7 @@ def test_bad_thresholds_is_a_one_line_error(tmp_path):
     (["--resolution", "0"], "--resolution must be > 0"),
     (["--sensitivity", "1"], "--sensitivity must be in (0, 1)"),
     (["--contact-tolerance", "-1"], "--contact-tolerance must be >= 0"),
+    (["--centers", "c.csv", "--radius-range", "5:9"], "not both"),
 ])
 def test_bad_options_in_process(tmp_path, capsys, args, message):
     from forcetopo.cli import main

@@ -155,6 +155,9 @@ def _check_options(args):
         raise InputError(f"--sensitivity must be in (0, 1), got {args.sensitivity}")
     if not (math.isfinite(args.contact_tolerance) and args.contact_tolerance >= 0):
         raise InputError(f"--contact-tolerance must be >= 0, got {args.contact_tolerance}")
+    if args.centers and args.radius_range:
+        raise InputError("give --centers (disks from a CSV) or --radius-range (Hough "
+                         "detection), not both")
     if not (args.max_pixels >= 1):
         raise InputError(f"--max-pixels must be >= 1, got {args.max_pixels}")
     if os.path.exists(args.out) and not os.path.isdir(args.out):

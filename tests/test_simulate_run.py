@@ -288,10 +288,14 @@ def test_bad_input_paths(tmp_path):
         simulate(SMALL, tmp_path / "y.h5", init=csv, progress=False)
     with pytest.raises(InputError, match=r"--walls box with --init needs --box"):
         simulate(SMALL, tmp_path / "y.h5", init=csv, walls="box", progress=False)
-    with pytest.raises(InputError, match=r"box must be 4 finite numbers"):
+    with pytest.raises(InputError, match=r"box must be 4 finite numbers .*, got 0,1,2$"):
         simulate(SMALL, tmp_path / "y.h5", init=csv, box=[0, 1, 2], progress=False)
-    with pytest.raises(InputError, match=r"need x_right - x_left > 1"):
+    with pytest.raises(InputError, match=r"box 5,0,0,5: need x_right - x_left > 1"):
         simulate(SMALL, tmp_path / "y.h5", init=csv, box=[5, 0, 0, 5], progress=False)
+    for mode in ("none", "snapshot"):  # a --box that would be ignored is refused
+        with pytest.raises(InputError, match=rf"--box contradicts --walls {mode}: drop --box"):
+            simulate(SMALL, tmp_path / "y.h5", init=csv, walls=mode, box=[-1, 5, -1, 5],
+                     progress=False)
     with pytest.raises(InputError, match=r"disk 1 reaches .* past the right wall"):
         simulate(SMALL, tmp_path / "y.h5", init=csv, box=[-0.5, 3.0, -0.5, 3.0], progress=False)
     with pytest.raises(InputError, match=r"open box \(--walls none\) has no packing-fraction"):

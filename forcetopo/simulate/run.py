@@ -93,13 +93,14 @@ class RunSummary:
 
 def _parse_walls(walls: Sequence[float] | np.ndarray) -> np.ndarray:
     arr = np.asarray(walls, dtype=np.float64).reshape(-1)
+    text = ",".join(f"{v:g}" for v in arr)
     if arr.shape != (4,) or not np.all(np.isfinite(arr)):
         raise InputError(
-            f"box must be 4 finite numbers x_left,x_right,y_bottom,y_top, got {list(arr)}"
+            f"box must be 4 finite numbers x_left,x_right,y_bottom,y_top, got {text}"
         )
     if not (arr[1] - arr[0] > 1.0 and arr[3] - arr[2] > 1.0):
         raise InputError(
-            f"box {list(arr)}: need x_right - x_left > 1 and y_top - y_bottom > 1 (the values "
+            f"box {text}: need x_right - x_left > 1 and y_top - y_bottom > 1 (the values "
             "are wall-disk centre lines; the box inside is one wall-disk diameter smaller)"
         )
     return arr
@@ -139,6 +140,8 @@ def prepare_initial(
     if walls is not None and walls not in WALL_MODES:
         raise InputError(f"walls={walls!r} is not one of {', '.join(WALL_MODES)}")
     box_arr = _parse_walls(box) if box is not None else None
+    if box_arr is not None and walls in ("none", "snapshot"):
+        raise InputError(f"--box contradicts --walls {walls}: drop --box, or use --walls box")
     if init is None:
         if walls == "snapshot":
             raise InputError("--walls snapshot needs --init FILE.h5 (a snapshot with walls)")

@@ -74,10 +74,29 @@ def test_simulate_writes_a_run_and_says_what_it_wrote(tmp_path):
 
 
 def test_every_config_field_has_a_flag():
-    from forcetopo.cli.simulate import FIELD_HELP
-    from forcetopo.simulate.config import FIELD_NAMES
+    from forcetopo.cli import simulate as cli_simulate
+    from forcetopo.simulate import config
 
-    assert set(FIELD_HELP) == set(FIELD_NAMES) - {"preset"}
+    assert set(cli_simulate.FIELD_HELP) == set(config.FIELD_NAMES) - {"preset"}
+    assert cli_simulate._INT_FIELDS == config._INT_FIELDS
+
+
+@pytest.mark.parametrize(
+    "args, pattern",
+    [
+        (["simulate", "--n", "abc"], "argument --n: invalid int value: 'abc'"),
+        (["simulate", "--seed", "2.5"], "argument --seed: invalid int value: '2.5'"),
+        (["simulate", "--vc", "fast"], "argument --vc: invalid float value: 'fast'"),
+        (["simulate", "--walls", "round"], "argument --walls: invalid choice: 'round'"),
+        (["demo", "--n", "x"], "argument --n: invalid int value: 'x'"),
+    ],
+)
+def test_unparsable_option_values_are_one_line_exit_2(capsys, args, pattern):
+    with pytest.raises(SystemExit) as info:
+        main([*args, "--out", "never.h5"])
+    err = capsys.readouterr().err
+    _assert_one_line_error(subprocess.CompletedProcess([], info.value.code, "", err), pattern,
+                           f"see forcetopo {args[0]} --help")
 
 
 def test_open_box_run_from_csv(tmp_path):

@@ -29,6 +29,8 @@ FIELD_HELP = {
     "check_every": "steps between health checks (default 1000)",
 }
 
+#: Fields parsed as integers (the same set as in ``forcetopo.simulate.config``, which this
+#: module does not import so that ``--help`` stays light; a test keeps them equal).
 _INT_FIELDS = {"n", "exposure", "seed", "every_steps", "steps", "checkpoint_every", "check_every"}
 
 
@@ -68,6 +70,7 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=1, metavar="K",
                    help="Numba threads for the engine (same results; for N of tens of "
                    "thousands; default 1)")
+    one_line_errors(p)
     fields = p.add_argument_group("parameters (see docs/simulate.md)")
     for name, text in FIELD_HELP.items():
         fields.add_argument(
@@ -77,7 +80,17 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     return p
 
 
-def parse_box(text: str):
+def one_line_errors(parser: argparse.ArgumentParser) -> None:
+    """Make ``parser`` report a bad option (``--n abc``) as one ``Error:`` line, exit code 2,
+    like every other bad input, instead of the usage block."""
+
+    def error(message: str):
+        parser.exit(2, f"Error: {parser.prog}: {message}; see {parser.prog} --help\n")
+
+    parser.error = error  # type: ignore[method-assign]
+
+
+def parse_box(text: str) -> list[float]:
     """``"x_left,x_right,y_bottom,y_top"`` -> 4 floats, or InputError."""
     from ..errors import InputError
 

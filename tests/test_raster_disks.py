@@ -283,6 +283,8 @@ def test_validation_errors():
         force_image([[0, 0]], [0.5], [1.0], resolution=0)
     with pytest.raises(ValueError, match="normalize"):
         force_image([[0, 0]], [0.5], [1.0], normalize="max")
+    with pytest.raises(ValueError, match="force must be finite and >= 0"):
+        force_image([[0, 0], [1, 0]], [0.5, 0.5], [1.0, -2.0])
     with pytest.raises(ValueError, match="bounds"):
         force_image([[0, 0]], [0.5], [1.0], bounds=(1, 0, 0, 1))
     with pytest.raises(InputError, match="max-pixels"):

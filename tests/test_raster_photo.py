@@ -90,6 +90,15 @@ def test_read_errors(tmp_path):
         read_image(tmp_path / "ok.png", max_pixels=2000)
     with pytest.raises(InputError, match="is a directory"):
         read_image(tmp_path)
+    # float TIFFs: a NaN or a negative intensity would silently zero the normalized image
+    nan = np.ones((6, 6), np.float32)
+    nan[2, 3] = np.nan
+    cv2.imwrite(str(tmp_path / "nan.tif"), nan)
+    with pytest.raises(FormatError, match="nan.tif: 1 pixel.s. are NaN or infinite"):
+        read_image(tmp_path / "nan.tif")
+    cv2.imwrite(str(tmp_path / "neg.tif"), np.full((6, 6), -0.5, np.float32))
+    with pytest.raises(FormatError, match="neg.tif: float pixels must be >= 0"):
+        read_image(tmp_path / "neg.tif")
 
 
 def _noise_jpeg(shape=(200, 300)):
@@ -236,6 +245,8 @@ def test_photo_force_image_errors():
         photo_force_image(image, centers=[[1, 1]], radii=[0])
     with pytest.raises(ValueError, match="normalize"):
         photo_force_image(image, normalize="max")
+    with pytest.raises(ValueError, match="intensity proxy must be finite and >= 0"):
+        photo_force_image(image - 1, mode="intensity")
     with pytest.raises(ValueError, match="smooth"):
         gradient_squared(image, smooth=-1)
     with pytest.raises(ValueError, match="statistic"):

@@ -294,19 +294,23 @@ def paint_disks(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
     return image, mask, contacts
 
 
-def _normalize(values, normalize, *, over=None):
+def _normalize(values, normalize, *, over=None, name="force"):
     """``(values / mean, mean)`` for ``normalize="mean"`` (the mean over the entries selected
-    by the boolean array ``over``, default all; all zeros and 0 if that mean is not > 0), or
-    ``(copy, 1.0)`` for ``"none"``. The one normalization rule of simulations and photos."""
+    by the boolean array ``over``, default all; all zeros and 0 if that mean is 0), or
+    ``(copy, 1.0)`` for ``"none"``. The one normalization rule of simulations and photos.
+
+    ``values`` must be >= 0 (forces and force proxies are; the background is 0)."""
+    if normalize not in ("mean", "none"):
+        raise ValueError(f"normalize must be 'mean' or 'none', got {normalize!r}")
+    if values.size and not float(values.min()) >= 0.0:
+        raise ValueError(f"{name} must be finite and >= 0, got minimum {values.min()}")
     if normalize == "mean":
         selected = values if over is None else values[over]
         mean = float(np.mean(selected)) if selected.size else 0.0
         if not mean > 0.0:
             return np.zeros_like(values), 0.0
         return values / mean, mean
-    if normalize == "none":
-        return values.copy(), 1.0
-    raise ValueError(f"normalize must be 'mean' or 'none', got {normalize!r}")
+    return values.copy(), 1.0
 
 
 def force_image(positions: ArrayLike, radii: ArrayLike, force: ArrayLike, *,

@@ -309,6 +309,14 @@ def read_image(path: str | os.PathLike, *, max_pixels: int = DEFAULT_MAX_PIXELS)
     if image.dtype not in (np.uint8, np.uint16, np.float32, np.float64):
         raise FormatError(f"{path}: pixel type {image.dtype} is not supported "
                           "(8- or 16-bit integers, or float)")
+    if image.dtype.kind == "f":
+        bad = int(np.count_nonzero(~np.isfinite(image)))
+        if bad:
+            raise FormatError(f"{path}: {bad} pixel(s) are NaN or infinite; replace them "
+                              "(e.g. by 0) before analysing")
+        if float(image.min()) < 0:
+            raise FormatError(f"{path}: float pixels must be >= 0 (intensity), got minimum "
+                              f"{float(image.min()):.4g}")
     return np.ascontiguousarray(image)
 
 
@@ -577,7 +585,7 @@ def photo_force_image(intensity: ArrayLike, *, mode: str = "g2",
         raw = disk_g2(intensity, centers, radii, interior=interior, smooth=smooth,
                       statistic=statistic)
         raw = np.where(np.isfinite(raw), raw, 0.0)
-        values, norm = _normalize(raw, normalize)
+        values, norm = _normalize(raw, normalize, name="per-disk G^2")
         image, mask, pairs = paint_disks(shape, centers, radii, values, contacts=pairs)
         return PhotoForceImage(image=image, mask=mask, mode=mode, normalization=norm,
                                centers=centers, radii=radii, disk_values=values,
@@ -587,7 +595,7 @@ def photo_force_image(intensity: ArrayLike, *, mode: str = "g2",
     mask = disk_mask if disk_mask is not None else np.ones(shape, dtype=bool)
     if disk_mask is not None:
         proxy[~disk_mask] = 0.0  # off the particles is background, as in a painted image
-    image, norm = _normalize(proxy, normalize, over=mask)
+    image, norm = _normalize(proxy, normalize, over=mask, name=f"the {mode} proxy")
     per_disk = None
     if centers is not None:
         per_disk = disk_means(image, centers, radii, interior=interior)

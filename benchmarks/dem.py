@@ -399,36 +399,46 @@ def lammps_compression_run(friction: str, *, n: int, rp: float, seed: int, workd
 
 
 # ---------------------------------------------------------------------------- threads
-def threads_speedup(nthreads: int, *, n: int, nsteps: int, rp: float, seed: int) -> dict | None:
-    """Speed-up of ``nthreads`` over one thread on the rho0 = 0.60 lattice at ``n``, if the
-    engine runs parallel kernels (decided from Engine's signature or numba's thread count)."""
-    params = inspect.signature(Engine.__init__).parameters
-    lattice, _ = square_lattice(n, rp=rp, rho0=0.60, v_init=1e-3, rng=seed)
-    state = {"positions": lattice.positions, "radii": lattice.radii,
-             "velocities": lattice.velocities, "angular_velocities": lattice.angular_velocities,
-             "walls": lattice.walls}
-    import numba
+def threads_speedup(nthreads: int, *, n: int, nsteps: int, repeats: int, rp: float, seed: int,
+                    rho: float, prep_vc: float, workdir: Path, reuse: bool) -> list[dict] | None:
+    """Speed-up of ``nthreads`` over one thread (kinetic friction) at ``n`` disks.
 
-    def rate(threads: int) -> float:
-        kwargs = {}
-        if "threads" in params:
-            kwargs["threads"] = threads
-        numba.set_num_threads(threads)
+    Measured on the rho0 = 0.60 lattice and on a state compressed to ``rho`` at ``prep_vc``;
+    1-thread and k-thread runs alternate, medians are reported. None if the Engine has no
+    ``threads`` option.
+    """
+    if "threads" not in inspect.signature(Engine.__init__).parameters:
+        return None
+    lattice, _ = square_lattice(n, rp=rp, rho0=0.60, v_init=1e-3, rng=seed)
+    states = {0.60: {"positions": lattice.positions, "radii": lattice.radii,
+                     "velocities": lattice.velocities,
+                     "angular_velocities": lattice.angular_velocities, "walls": lattice.walls,
+                     "rho": np.float64(0.60)}}
+    states.update(prepare_states(n, [rho], kt=0.0, rp=rp, seed=seed, prep_vc=prep_vc,
+                                 workdir=workdir, reuse=reuse))
+
+    def rate(state, threads: int) -> float:
         engine = Engine(state["positions"], state["radii"], velocities=state["velocities"],
-                        kn=KN_DEFAULT, kt=0.0, e_n=E_N, mu=MU, dt=DT, walls=state["walls"],
-                        wall_speed=VC_PAPER, **kwargs)
-        engine.run(10)
+                        angular_velocities=state["angular_velocities"], kn=KN_DEFAULT, kt=0.0,
+                        e_n=E_N, mu=MU, dt=DT, walls=state["walls"], wall_speed=VC_PAPER,
+                        threads=threads)
+        engine.run(5)  # compile the parallel kernels outside the timing
         t0 = time.perf_counter()
         engine.run(nsteps)
         return n * nsteps / (time.perf_counter() - t0)
 
-    if "threads" not in params:
-        return None
-    one = [rate(1) for _ in range(2)]
-    many = [rate(nthreads) for _ in range(2)]
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    return {"n": n, "steps": nsteps, "rate_1": max(one), "rate_k": max(many),
-            "speedup": max(many) / max(one)}
+    out = []
+    for key, state in states.items():
+        one, many = [], []
+        for _ in range(repeats):
+            one.append(rate(state, 1))
+            many.append(rate(state, nthreads))
+        out.append({"n": n, "rho": float(state["rho"]), "steps": nsteps, "threads": nthreads,
+                    "rate_1": statistics.median(one), "rate_k": statistics.median(many),
+                    "speedup": statistics.median(m / o for m, o in zip(many, one))})
+        log(f"  threads N={n} rho={float(state['rho']):.3f}: 1 thread {one}, "
+            f"{nthreads} threads {many}")
+    return out
 
 
 # ---------------------------------------------------------------------------- main
@@ -474,7 +484,11 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--skip-lammps", action="store_true")
     p.add_argument("--threads", type=int, default=2, help="threads for the speed-up figure")
     p.add_argument("--threads-n", type=int, default=40_000)
-    p.add_argument("--threads-steps", type=int, default=1000)
+    p.add_argument("--threads-steps", type=int, default=2000)
+    p.add_argument("--threads-rho", type=float, default=0.85,
+                   help="packing fraction of the dense N=--threads-n state")
+    p.add_argument("--threads-prep-vc", type=float, default=1e-2,
+                   help="wall speed used to prepare that state [d_ave/tau_c]")
     p.add_argument("--workdir", type=Path, default=Path("/tmp/forcetopo-bench-dem"))
     p.add_argument("--no-reuse", action="store_true", help="re-prepare cached states")
     p.add_argument("--json", type=Path, default=None, help="also write all figures as JSON")
@@ -636,14 +650,17 @@ def main(argv=None) -> int:
 
     if args.threads > 1 and args.threads_n > 0:
         sp = threads_speedup(args.threads, n=args.threads_n, nsteps=args.threads_steps,
-                             rp=args.rp, seed=args.seed)
+                             repeats=args.repeats, rp=args.rp, seed=args.seed,
+                             rho=args.threads_rho, prep_vc=args.threads_prep_vc,
+                             workdir=args.workdir, reuse=not args.no_reuse)
         report["threads"] = sp
         if sp is None:
             print(f"threads: Engine has no 'threads' option; no {args.threads}-thread figure")
         else:
-            print(f"threads: N={sp['n']} lattice (rho 0.60), {sp['steps']} steps: "
-                  f"1 thread {sp['rate_1']:.3e} ps/s, {args.threads} threads "
-                  f"{sp['rate_k']:.3e} ps/s, speed-up {sp['speedup']:.2f}")
+            for t in sp:
+                print(f"threads: N={t['n']} rho={t['rho']:.3f} kinetic, {t['steps']} steps: "
+                      f"1 thread {t['rate_1']:.3e} ps/s, {t['threads']} threads "
+                      f"{t['rate_k']:.3e} ps/s, speed-up {t['speedup']:.2f} (median)")
     if args.json:
         args.json.write_text(json.dumps(report, indent=1, default=float))
     return 0

@@ -12,6 +12,7 @@ from forcetopo.simulate.config import (
     build_config,
     load_toml,
     min_collision_steps,
+    min_tangential_steps,
 )
 
 
@@ -100,6 +101,8 @@ def test_collision_steps_match_the_damped_oscillator_of_the_smallest_disks():
         ({"check_every": 0}, r"check_every=0"),
         ({"dt": math.nan}, r"dt must be finite"),
         ({"preset": "poly"}, r"unknown preset 'poly'; choose one of poly-kinetic"),
+        ({"kt": 2000.0, "mu": 10.0}, r"kt=2000 with dt=0.02: the tangential spring .* only 1.29 "
+         r"steps per half period .*use kt <= 33.4\d or dt <= 0.0025\d"),
     ],
 )
 def test_bad_values_give_one_line_errors(changes, match):
@@ -148,3 +151,38 @@ def test_toml_errors(tmp_path):
     bad_preset.write_text('preset = "sand"\n')
     with pytest.raises(InputError, match=r"unknown preset 'sand'"):
         build_config(toml=bad_preset)
+
+
+def test_tangential_limit_allows_static_friction_and_refuses_what_the_engine_cannot_resolve():
+    c = SimulationConfig(kt=0.8 * model.KN_DEFAULT)
+    assert 25 < min_tangential_steps(c) < 35  # ~30 steps: well resolved at the paper's dt
+    assert min_tangential_steps(SimulationConfig(kt=0.0)) == math.inf
+    SimulationConfig(kt=33.0)
+    with pytest.raises(InputError, match=r"kt=34 with dt=0.02"):
+        SimulationConfig(kt=34.0)
+
+
+def test_tangential_half_period_matches_a_sticking_contact_in_the_engine():
+    """Two disks sliding past each other while pressed lightly together (soft kn, no damping,
+    mu large: the contact sticks): their spin oscillates with the half period of
+    min_tangential_steps."""
+    import numpy as np
+
+    from forcetopo.simulate.engine import Engine
+
+    kn, kt, dt = 0.05, 5.0, 0.002
+    engine = Engine(np.array([[0.0, 0.0], [0.99, 0.0]]), np.array([0.5, 0.5]),
+                    velocities=np.array([[0.0, 0.01], [0.0, -0.01]]), kn=kn, kt=kt, e_n=1.0,
+                    mu=100.0, dt=dt)
+    spin = []
+    while True:
+        engine.run(1)
+        if engine.contacts()[0].shape[0] == 0:
+            break
+        spin.append(engine.angular_velocities[0])
+    spin = np.array(spin) - np.mean(spin)
+    crossings = np.flatnonzero(np.sign(spin[1:]) != np.sign(spin[:-1]))
+    assert len(crossings) >= 6  # several oscillations during the contact
+    half = np.median(np.diff(crossings)) * dt
+    c = SimulationConfig(rp=0.0, kn=kn, kt=kt, e_n=1.0, dt=dt)
+    assert half == pytest.approx(min_tangential_steps(c) * dt, rel=0.03)

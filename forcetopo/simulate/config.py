@@ -24,6 +24,7 @@ __all__ = [
     "build_config",
     "load_toml",
     "min_collision_steps",
+    "min_tangential_steps",
 ]
 
 
@@ -162,6 +163,26 @@ def min_collision_steps(config: SimulationConfig) -> float:
     return math.pi / math.sqrt(w2) / config.dt
 
 
+def min_tangential_steps(config: SimulationConfig) -> float:
+    """Steps per half period of the tangential spring at a contact of the two smallest disks.
+
+    A sticking contact is a spring ``kt`` acting on the tangential displacement of the contact
+    point; with rotation (moment of inertia ``m r**2 / 2``, lever arm ``r``) each disk adds
+    ``1/m + r**2/I = 3/m`` to the inverse effective mass, so the displacement obeys
+    ``x'' = -(3 kt / mbar) x - 3 gamma_t x'`` with ``gamma_t = gamma_n / 2``. Its half period
+    is ``pi / sqrt(3 kt / mbar - (3 gamma_t / 2)**2)``; infinite for ``kt = 0``.
+    """
+    if config.kt <= 0.0:
+        return math.inf
+    d_min = 1.0 - config.rp / 2.0
+    mbar = d_min**2 / 2.0
+    gamma_t = damping_from_restitution(config.e_n, config.kn) / 2.0
+    w2 = 3.0 * config.kt / mbar - (1.5 * gamma_t) ** 2
+    if w2 <= 0.0:
+        return math.inf
+    return math.pi / math.sqrt(w2) / config.dt
+
+
 def _check_keys(values: Mapping[str, Any], source: str) -> None:
     unknown = sorted(set(values) - set(FIELD_NAMES))
     if unknown:
@@ -216,6 +237,18 @@ def _coerce_and_validate(cfg: SimulationConfig) -> None:
             f"dt={cfg.dt!r} resolves a collision of the smallest disks (diameter {d_min:.3g}, "
             f"duration {tc:.4g} tau_c with kn={cfg.kn:.6g}) in only {steps:.3g} steps; use "
             f"dt <= {tc / MIN_STEPS_PER_COLLISION:.4g} or a smaller kn"
+        )
+    steps = min_tangential_steps(cfg)
+    if steps < MIN_STEPS_PER_COLLISION:
+        mbar = (1.0 - cfg.rp / 2.0) ** 2 / 2.0
+        gamma_t = damping_from_restitution(cfg.e_n, cfg.kn) / 2.0
+        w = math.pi / (MIN_STEPS_PER_COLLISION * cfg.dt)
+        kt_max = mbar * (w**2 + (1.5 * gamma_t) ** 2) / 3.0
+        raise InputError(
+            f"kt={cfg.kt:.6g} with dt={cfg.dt!r}: the tangential spring of the smallest disks "
+            f"oscillates in only {steps:.3g} steps per half period (at least "
+            f"{MIN_STEPS_PER_COLLISION} needed); use kt <= {kt_max:.4g} or "
+            f"dt <= {cfg.dt * steps / MIN_STEPS_PER_COLLISION:.4g} (static friction: kt = 0.8 kn)"
         )
     if cfg.vc < 0.0:
         raise bad("vc", "the wall speed must be >= 0 (walls move inward; paper: 2.5e-5)")

@@ -65,6 +65,10 @@ def test_render_writes_png_with_colour_bar(tmp_path, fimage):
     assert fig.axes[1].get_ylabel().startswith("$\\bar F")
     rendered = cv2.imread(str(tmp_path / "fig1.png"))
     assert rendered is not None and rendered.shape[0] > 100
+    assert fig.axes[0].images[0].colorbar.extend == "neither"
+    capped = render_force_image(fimage.image, vmax=0.5 * fimage.image.max())
+    assert capped.axes[0].images[0].get_clim() == (0.0, 0.5 * fimage.image.max())
+    assert capped.axes[0].images[0].colorbar.extend == "max"  # values above: an arrow
 
 
 def test_atomic_write_keeps_old_file_on_error(tmp_path):

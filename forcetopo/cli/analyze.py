@@ -314,6 +314,8 @@ def _quantity(args, kind):
 
 
 def _save_image(args, path, suffix, image, mask, extent, metadata, title=None):
+    import numpy as np
+
     from ..raster import render_force_image, write_png16
 
     directory = os.path.join(args.out, "images")
@@ -321,8 +323,13 @@ def _save_image(args, path, suffix, image, mask, extent, metadata, title=None):
     name = args._image_names[path] + suffix
     write_png16(os.path.join(directory, name + ".png"), image, metadata=metadata)
     kind = "image" if extent is None else "simulation"
+    vmax = None
+    if kind == "image" and args.mode != "g2-disks" and mask.any():
+        # pixel proxies have rare huge values (rims, noise): scale the colours to the 99.5th
+        # percentile of the particle pixels
+        vmax = float(np.percentile(image[mask], 99.5)) or None
     render_force_image(image, mask=mask, extent=extent, title=title or os.path.basename(path),
-                       label=_quantity(args, kind),
+                       label=_quantity(args, kind), vmax=vmax,
                        path=os.path.join(directory, name + "-color.png"))
 
 

@@ -255,7 +255,8 @@ def render_force_image(image: ArrayLike, *, mask: ArrayLike | None = None,
     path : str or path-like, optional
         Also save the figure there (PNG, atomically).
     vmax : float, optional
-        Top of the colour scale; default the image maximum.
+        Top of the colour scale; default the image maximum. Larger values take the top
+        colour, and the colour bar gets an arrow.
     cmap, title, label, dpi
         Colour map, axes title, colour-bar label, resolution of the saved figure.
 
@@ -290,7 +291,7 @@ def render_force_image(image: ArrayLike, *, mask: ArrayLike | None = None,
         ax.set_ylabel("row [pixels]")
     if title:
         ax.set_title(title)
-    fig.colorbar(art, ax=ax, label=label)
+    fig.colorbar(art, ax=ax, label=label, extend="max" if image.max() > top else "neither")
     if path is not None:
         with atomic_write(path) as f:
             fig.savefig(f, format="png", dpi=dpi)

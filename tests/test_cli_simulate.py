@@ -241,6 +241,7 @@ def test_progress_bar_on_a_terminal_only(tmp_path):
     assert os.WEXITSTATUS(status) == 0, text
     assert "\r[" in text and "rho=0.6" in text and "Z=" in text and "steps/s" in text
     assert "ETA" in text
+    assert "100.0% rho=0.9" in text  # the bar ends full
     # and with --quiet (or without a terminal, see the other tests) nothing is drawn
     quiet = _cli("simulate", "--n", "60", "--vc", "2e-3", "--quiet", "--out",
                  str(tmp_path / "q.h5"))

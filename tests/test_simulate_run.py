@@ -366,6 +366,12 @@ def test_threads_do_not_change_the_result(tmp_path):
     _assert_runs_identical(read_run(tmp_path / "one.h5"), read_run(tmp_path / "two.h5"))
     with pytest.raises(InputError, match=r"threads=0 is invalid"):
         simulate(cfg, tmp_path / "three.h5", progress=False, threads=0)
+    with pytest.raises(InputError, match=r"threads=0 is invalid"):  # even with nothing to do
+        resume_run(tmp_path / "one.h5", progress=False, threads=0)
+    for bad in (-1.0, math.nan):
+        with pytest.raises(InputError, match=r"flush_seconds=.* is invalid: give seconds >= 0"):
+            simulate(cfg, tmp_path / "three.h5", progress=False, flush_seconds=bad)
+    assert not (tmp_path / "three.h5").exists()
 
 
 def test_resume_by_another_version_warns(tmp_path, monkeypatch):

@@ -42,7 +42,7 @@ from ..io.hdf5 import (
 from ..io.snapshot import Snapshot
 from .config import SimulationConfig
 from .initial import InitialState, check_overlaps, load_initial, square_lattice
-from .schedule import Event, build_events, disk_area
+from .schedule import Event, build_events, disk_area, inner_size
 
 __all__ = ["RunSummary", "simulate", "resume_run", "Start", "prepare_initial", "make_engine", "take_snapshot"]
 
@@ -187,7 +187,7 @@ def prepare_initial(
     if state.walls is None:
         rho_start = math.nan
     else:
-        lx, ly = state.walls[1] - state.walls[0] - 1.0, state.walls[3] - state.walls[2] - 1.0
+        lx, ly = inner_size(state.walls)
         rho_start = disk_area(state.radii) / (lx * ly)
     return Start(config, state, rho_start, walls)
 
@@ -285,6 +285,22 @@ def take_snapshot(engine, event: Event | None = None) -> Snapshot:
         kind=event.kind if event is not None else "",
         rho_target=event.rho_target if event is not None else math.nan,
     )
+
+
+def _check_run_options(*, threads: int, flush_seconds: float) -> None:
+    if isinstance(threads, bool) or not (isinstance(threads, int) and threads >= 1):
+        raise InputError(f"threads={threads!r} is invalid: give a positive integer (1 = serial)")
+    if not flush_seconds >= 0.0:  # NaN too
+        raise InputError(
+            f"flush_seconds={flush_seconds!r} is invalid: give seconds >= 0 (0 = write every "
+            "snapshot at once; default 30)"
+        )
+
+
+def _schedule(config: SimulationConfig, walls0: np.ndarray | None, area: float) -> list[Event]:
+    """The run's snapshots; packing-fraction targets apply only to walls that move."""
+    moving = walls0 is not None and config.vc > 0.0
+    return build_events(config, walls0=walls0, area=area, moving=moving)
 
 
 def _ke_limit(config: SimulationConfig, ke0: float) -> float:
@@ -410,6 +426,8 @@ def _drive(
                     pending.append(take_snapshot(engine, ev))
                     index += 1
                 if index == len(events):
+                    bar.update(step, force=True, rho=float(engine.packing_fraction()),
+                               Z=float(engine.coordination()))
                     break
                 periodic = config.checkpoint_every > 0 and step % config.checkpoint_every == 0
                 if periodic or (pending and time.monotonic() - last_flush >= flush_seconds):
@@ -482,15 +500,13 @@ def simulate(
     out = Path(out)
     if resume:
         return resume_run(out, progress=progress, flush_seconds=flush_seconds, threads=threads)
+    _check_run_options(threads=threads, flush_seconds=flush_seconds)
     _check_output(out, overwrite=overwrite)
     start = prepare_initial(config, init=init, walls=walls, box=box, allow_overlap=allow_overlap)
     config, state, rho_start = start.config, start.state, start.rho_start
     area = disk_area(state.radii)
     walls0 = state.walls
-    moving = walls0 is not None and config.vc > 0.0
-    events = build_events(config, walls0=walls0, area=area, moving=moving)
-    if not (isinstance(threads, int) and threads >= 1):
-        raise InputError(f"threads={threads!r} is invalid: give a positive integer (1 = serial)")
+    events = _schedule(config, walls0, area)
     engine = make_engine(config, state, threads=threads)
     ke_limit = _ke_limit(config, engine.kinetic_energy())
     try:
@@ -537,6 +553,7 @@ def resume_run(
     """
     from .engine import Engine
 
+    _check_run_options(threads=threads, flush_seconds=flush_seconds)
     path = Path(path)
     config_dict, attrs = read_run_attrs(path)
     status = attrs.get("status", "")
@@ -564,10 +581,7 @@ def resume_run(
     config = SimulationConfig.from_dict(config_dict, source=f"{str(path)!r}")
     walls0 = np.asarray(attrs["initial_wall_positions"], dtype=np.float64)
     walls0 = walls0 if np.all(np.isfinite(walls0)) else None
-    moving = walls0 is not None and config.vc > 0.0
-    events = build_events(config, walls0=walls0, area=float(attrs["disk_area"]), moving=moving)
-    if not (isinstance(threads, int) and threads >= 1):
-        raise InputError(f"threads={threads!r} is invalid: give a positive integer (1 = serial)")
+    events = _schedule(config, walls0, float(attrs["disk_area"]))
     engine = Engine.from_state(checkpoint.state, threads=threads)
     done = int(checkpoint.attrs["snapshot_count"])
     expected = sum(1 for ev in events if ev.step <= engine.step)

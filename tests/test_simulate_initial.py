@@ -93,7 +93,7 @@ def test_csv_with_and_without_header(tmp_path):
     s = load_csv(full)
     assert s.velocities.tolist() == [[1, 2], [-1, -2]] and s.angular_velocities.tolist() == [3, -3]
     header = tmp_path / "header.csv"
-    header.write_text("r, vx, x, y\n0.5, 0.25, 1, 2\n")
+    header.write_bytes(b"\xef\xbb\xbfr, vx, x, y\r\n0.5, 0.25, 1, 2\r\n")  # BOM, CRLF
     s = load_csv(header)
     assert s.positions.tolist() == [[1, 2]] and s.velocities.tolist() == [[0.25, 0]]
     assert load_initial(header).radii.tolist() == [0.5]
@@ -127,6 +127,10 @@ def test_unreadable_init_files(tmp_path):
     binary.write_bytes(b"\xff\xfe\x00\x81garbage")
     with pytest.raises(InputError, match=r"cannot read init file"):
         load_initial(binary)
+    text = tmp_path / "text.h5"
+    text.write_text("0,0,0.5\n")
+    with pytest.raises(InputError, match=r"text.h5' is not an HDF5 file"):
+        load_initial(text)
     fake = tmp_path / "fake.h5"
     fake.write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 100)
     with pytest.raises(InputError, match=r"cannot use .*fake.h5' as init file"):
@@ -170,6 +174,7 @@ def test_hdf5_init_carries_walls_and_velocities(tmp_path):
     snap.positions = snap.positions + 0.25
     update_run_file(path, snapshot=snap)
     s = load_initial(path)
+    assert s.source == f"{path}:1"  # the snapshot used, not "the last"
     assert s.positions.tolist() == (snap.positions).tolist()
     assert s.walls.tolist() == [-0.5, 5.5, -0.5, 5.5]
     assert s.angular_velocities.tolist() == [0, 1, 2]

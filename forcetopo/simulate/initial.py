@@ -135,7 +135,7 @@ def load_csv(path: str | Path) -> InitialState:
     path = Path(path)
     hint = "expected a CSV table with columns x,y,r[,vx,vy,omega]"
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8-sig")  # spreadsheets may write a BOM
     except FileNotFoundError:
         raise InputError(f"init file {str(path)!r} not found; check the path") from None
     except (OSError, UnicodeDecodeError) as exc:
@@ -198,10 +198,11 @@ def load_initial(spec: str | Path) -> InitialState:
     if sep and _is_int(tail) and not Path(spec).exists():
         path, index = head, int(tail)
     if _is_hdf5(path):
-        from ..io.hdf5 import read_snapshot
+        from ..io.hdf5 import read_snapshot, snapshot_count
 
         try:
             snap = read_snapshot(path, index)
+            index %= snapshot_count(path)  # record which snapshot, not "the last"
         except FormatError as exc:
             raise InputError(f"cannot use {path!r} as init file: {exc}") from None
         walls = np.asarray(snap.wall_positions, dtype=np.float64)
@@ -215,6 +216,11 @@ def load_initial(spec: str | Path) -> InitialState:
         )
         _check_values(state, path)
         return state
+    if Path(path).suffix.lower() in (".h5", ".hdf5", ".hdf") and Path(path).is_file():
+        raise InputError(
+            f"init file {path!r} is not an HDF5 file (no HDF5 signature); give a forcetopo run "
+            "file or a CSV table with columns x,y,r[,vx,vy,omega]"
+        )
     return load_csv(path)
 
 

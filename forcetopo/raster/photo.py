@@ -22,6 +22,7 @@ import os
 import struct
 import sys
 import tempfile
+import threading
 import warnings
 from dataclasses import dataclass
 
@@ -175,10 +176,24 @@ def _jpeg_truncated(data: bytes) -> bool:
     return start < 0 or data.rfind(b"\xff\xd9") < start
 
 
+#: File descriptor 2 is process-wide: decodes that redirect it take turns.
+_DECODE_LOCK = threading.Lock()
+
+
 @contextlib.contextmanager
 def _decoder_output():
     """Silence OpenCV's log and collect what the C decoders (libjpeg, libpng, libtiff) print
-    on file descriptor 2 while decoding; yields a list that receives the text afterwards."""
+    on file descriptor 2 while decoding; yields a list that receives the text afterwards.
+    One thread at a time (:data:`_DECODE_LOCK`), so that concurrent reads cannot leave fd 2
+    pointing at another read's temporary file."""
+    with _DECODE_LOCK:
+        with _captured_fd2() as collected:
+            yield collected
+
+
+@contextlib.contextmanager
+def _captured_fd2():
+    """The body of :func:`_decoder_output` (call that, which holds the lock)."""
     import cv2
 
     collected: list[str] = []
@@ -187,7 +202,7 @@ def _decoder_output():
     try:
         sys.stderr.flush()
         saved = os.dup(2)
-    except (OSError, ValueError):  # no file descriptor 2 (or no real stderr): just decode
+    except (OSError, ValueError, AttributeError):  # no fd 2 or no sys.stderr: just decode
         saved = None
     try:
         if saved is None:

@@ -122,6 +122,8 @@ def test_open_box_run_from_csv(tmp_path):
         (["--init", "overlap.csv", "--walls", "none"], ["disks 0 and 1 overlap by 0.5 d_ave"]),
         (["--config", "bad.toml"], ["unknown parameter 'speed' in config file"]),
         (["--resume", "r.h5", "--n", "5"], ["--resume continues with the parameters", "--n"]),
+        (["--resume", "r.h5", "--overwrite", "--allow-overlap"],
+         ["drop --allow-overlap, --overwrite"]),
         ([], ["give the output file with --out"]),
         (["--init", "overlap.csv", "--n", "5"], ["--n does not apply with --init"]),
         (["--walls", "snapshot"], ["--walls snapshot needs --init"]),
@@ -217,6 +219,7 @@ def test_demo_small(tmp_path):
     assert run.config["n"] == 50 and run.snapshots[-1].rho == pytest.approx(0.9, abs=1e-3)
     assert json.loads(json.dumps(run.config)) == run.config
     assert os.path.getsize(tmp_path / "d" / "demo.h5") > 0
+    assert "replaced" not in out.stdout
 
 
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="needs a pseudo-terminal")

@@ -20,7 +20,8 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
         help="run a small compression (about a minute) and describe its output",
         description=(
             f"Compress {DEMO_N} poly-kinetic disks from rho=0.60 to 0.90 with walls at "
-            f"vc={DEMO_VC:g} (the paper: 2.5e-5) and write force snapshots to DIR/demo.h5."
+            f"vc={DEMO_VC:g} (the paper: 2.5e-5) and write force snapshots to DIR/demo.h5 "
+            "(replacing the file of an earlier demo there)."
         ),
     )
     p.add_argument("--out", default="forcetopo-demo", metavar="DIR",
@@ -51,6 +52,7 @@ def run(args) -> int:
                           overrides={"n": args.n, "vc": args.vc, "seed": args.seed})
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / "demo.h5"
+    replaced = path.exists()
     print(f"forcetopo demo: compressing {config.n} poly-kinetic disks (rp={config.rp}, kt=0, "
           f"mu={config.mu}, e_n={config.e_n}) at vc={config.vc:g}; the first run also compiles "
           "the kernels (cached afterwards)...", file=sys.stderr)
@@ -60,7 +62,7 @@ def run(args) -> int:
     if summary.status != "complete":
         print(f"Interrupted at step {summary.step:,}; the snapshots so far are in {path} "
               f"(continue with: forcetopo simulate --resume {path})", file=sys.stderr)
-        return 130
+        return 143 if summary.signal == "SIGTERM" else 130
     _, attrs = read_run_attrs(path)
     table = snapshot_table(path)
     last = read_snapshot(path, -1)
@@ -76,7 +78,8 @@ def run(args) -> int:
     lines = [
         f"Ran {summary.step:,} steps (dt={config.dt:g} tau_c) in {wall:.0f} s, "
         f"rho {attrs['rho_start']:.3f} -> {rhos[-1]:.3f}.",
-        f"Output: {path.resolve()} ({size_mb:.1f} MB, HDF5; layout in docs/file-format.md)",
+        f"Output: {path.resolve()} ({size_mb:.1f} MB, HDF5; layout in docs/file-format.md"
+        + ("; replaced the earlier demo's file)" if replaced else ")"),
         f"  {len(table)} snapshots /snapshots/00000../{len(table) - 1:05d} at rho = "
         f"{rhos[0]:.3f}, {rhos[1]:.3f}, ..., {rhos[-1]:.3f}, each with positions, radii, "
         "velocities, angular_velocities, force (per-disk sum of |F_n|, averaged over "

@@ -127,6 +127,8 @@ def run(args) -> int:
                             ("--walls", args.walls), ("--box", args.box)):
             if value is not None:
                 extra.append(flag)
+        extra += [flag for flag, on in (("--allow-overlap", args.allow_overlap),
+                                        ("--overwrite", args.overwrite)) if on]
         if extra:
             raise InputError(
                 f"--resume continues with the parameters stored in {args.resume!r}; drop "

@@ -23,6 +23,7 @@ from .errors import (  # noqa: E402
     FormatError,
     FormatVersionError,
     InputError,
+    InputTypeError,
     SimulationError,
 )
 
@@ -73,6 +74,7 @@ __all__ = [
     "FormatError",
     "FormatVersionError",
     "InputError",
+    "InputTypeError",
     "SimulationError",
     *_LAZY,
 ]

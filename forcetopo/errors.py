@@ -9,6 +9,7 @@ from __future__ import annotations
 __all__ = [
     "ForcetopoError",
     "InputError",
+    "InputTypeError",
     "FormatError",
     "FormatVersionError",
     "SimulationError",
@@ -21,6 +22,11 @@ class ForcetopoError(Exception):
 
 class InputError(ForcetopoError, ValueError):
     """Bad user input: a parameter, option or input file. The message says what and how to fix."""
+
+
+class InputTypeError(InputError, TypeError):
+    """Input of the wrong kind (e.g. not an array of real numbers). Also an :class:`InputError`,
+    so the CLI reports it in one line, and a :class:`TypeError`."""
 
 
 class FormatError(InputError):

@@ -6,18 +6,13 @@ import numbers
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, InputTypeError
 
 __all__ = ["InputTypeError", "as_image", "as_binary", "as_thresholds", "as_min_hole_area"]
 
 #: dtypes the kernels take as they are; other integer dtypes are widened to int64 (uint64 to
 #: float64), other floats to float64, bool is viewed as uint8.
 _NATIVE_DTYPES = (np.float64, np.float32, np.uint8, np.uint16, np.int32, np.int64)
-
-
-class InputTypeError(InputError, TypeError):
-    """Input of the wrong kind (not an array of real numbers). Also an :class:`InputError`, so
-    the CLI reports it in one line."""
 
 
 def _as_2d_array(image, name: str) -> np.ndarray:

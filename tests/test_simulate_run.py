@@ -438,3 +438,13 @@ def test_a_failed_write_mid_run_is_one_message_and_the_file_resumes(tmp_path, mo
     assert read_checkpoint(path).attrs["step"] == 300
     assert resume_run(path, progress=False).complete
     _assert_runs_identical(read_run(tmp_path / "full.h5"), read_run(path))
+
+
+def test_a_run_larger_than_memory_is_refused(tmp_path, monkeypatch):
+    monkeypatch.setattr(run_module, "_available_memory", lambda: 10**9)
+    with pytest.raises(InputError, match=r"n=1,000,000 needs about 1.2 GB of memory and 1 GB "
+                       r"are available; use at most n=833,333"):
+        simulate(SMALL.replace(n=1_000_000), tmp_path / "big.h5", progress=False)
+    monkeypatch.undo()
+    available = run_module._available_memory()
+    assert available is None or available > 0

@@ -52,6 +52,10 @@ WALL_MODES = ("box", "none", "snapshot")
 #: Default least time between rewrites of the run file [s] (see :func:`simulate`).
 FLUSH_SECONDS = 30.0
 
+#: Peak memory of a run per disk [bytes]: engine state, neighbour list, snapshot copies
+#: (measured: 1.15 kB per disk between N = 20,000 and 200,000).
+BYTES_PER_DISK = 1200
+
 #: Kinetic energy beyond this many times (initial KE + an elastic-energy scale) is a blow-up.
 KE_RUNAWAY_FACTOR = 10.0
 
@@ -140,6 +144,8 @@ def prepare_initial(
     if walls is not None and walls not in WALL_MODES:
         raise InputError(f"walls={walls!r} is not one of {', '.join(WALL_MODES)}")
     box_arr = _parse_walls(box) if box is not None else None
+    if init is None:
+        _check_memory(config.n)
     if box_arr is not None and walls in ("none", "snapshot"):
         raise InputError(f"--box contradicts --walls {walls}: drop --box, or use --walls box")
     if init is None:
@@ -294,6 +300,29 @@ def _check_run_options(*, threads: int, flush_seconds: float) -> None:
         raise InputError(
             f"flush_seconds={flush_seconds!r} is invalid: give seconds >= 0 (0 = write every "
             "snapshot at once; default 30)"
+        )
+
+
+def _available_memory() -> int | None:
+    """Bytes of memory available to new allocations (Linux ``MemAvailable``), or None."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def _check_memory(n: int) -> None:
+    """Refuse a run that cannot fit in memory (instead of being killed by the OS)."""
+    need = n * BYTES_PER_DISK
+    available = _available_memory()
+    if available is not None and need > available:
+        raise InputError(
+            f"n={n:,} needs about {need / 1e9:.3g} GB of memory and {available / 1e9:.3g} GB "
+            f"are available; use at most n={available // BYTES_PER_DISK:,}"
         )
 
 

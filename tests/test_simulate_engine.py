@@ -387,3 +387,22 @@ def test_engine_refuses_bad_skin_and_threads():
         Engine([[0, 0]], [0.5], threads=0, **params())
     with pytest.raises(ValueError, match="positions must have shape"):
         Engine([[0, 0, 0]], [0.5], **params())
+
+
+@pytest.mark.slow
+def test_long_compression_matches_naive_twin():
+    """A longer run against the naive twin: 30 disks compressed by the walls to contact
+    with static friction, 3000 steps, frequent rebuilds."""
+    rng = np.random.default_rng(21)
+    pos, r, vel, walls = lattice_packing(5, 0.55, rng, vscale=0.2)
+    kw = params(walls=walls, wall_speed=2e-3, velocities=vel)
+    eng = Engine(pos, r, skin=0.02, **kw)
+    ref = dem_naive.NaiveDEM(pos, r, **kw)
+    seen = 0
+    for _ in range(30):
+        eng.run(100)
+        ref.run(100)
+        seen += len(ref.springs)
+        np.testing.assert_allclose(eng.positions, ref.positions, rtol=0, atol=1e-8)
+        np.testing.assert_allclose(eng.instant_force(), ref.fn_sum, rtol=0, atol=1e-8)
+    assert seen > 100 and eng.n_rebuilds > 100

@@ -32,6 +32,26 @@ def _put_clipped(image, mask, row, col, value):
 
 
 @jit
+def _disk_rows(cv, reach, height):
+    """First and last row whose pixel centre may lie within ``reach`` of height ``cv``."""
+    return (max(int(math.floor(cv - reach - 0.5)), 0),
+            min(int(math.ceil(cv + reach - 0.5)), height - 1))
+
+
+@jit
+def _disk_cols(cu, cv, reach2, row, width):
+    """First and last column of ``row`` whose pixel centre may lie within ``sqrt(reach2)`` of
+    ``(cu, cv)``: the chord, one pixel wider on each side against rounding (callers test each
+    pixel exactly); an empty range when the row misses the disk."""
+    rest = reach2 - (row + 0.5 - cv) ** 2
+    if rest < 0.0:
+        return 0, -1
+    half = math.sqrt(rest)
+    return (max(int(math.ceil(cu - half - 0.5)) - 1, 0),
+            min(int(math.floor(cu + half - 0.5)) + 1, width - 1))
+
+
+@jit
 def _paint_disks(image, mask, u, v, radii, values, shrink):
     """Paint disks ``(u, v, radii)`` [pixels] into ``image`` (max rule) and ``mask``.
 
@@ -47,16 +67,10 @@ def _paint_disks(image, mask, u, v, radii, values, shrink):
         value = values[k]
         if reach > 0.0:
             reach2 = reach * reach
-            r0 = max(int(math.floor(cv - reach - 0.5)), 0)
-            r1 = min(int(math.ceil(cv + reach - 0.5)), height - 1)
+            r0, r1 = _disk_rows(cv, reach, height)
             for row in range(r0, r1 + 1):
                 dv = row + 0.5 - cv
-                rest = reach2 - dv * dv
-                if rest < 0.0:
-                    continue
-                half = math.sqrt(rest)
-                c0 = max(int(math.ceil(cu - half - 0.5)), 0)
-                c1 = min(int(math.floor(cu + half - 0.5)), width - 1)
+                c0, c1 = _disk_cols(cu, cv, reach2, row, width)
                 for col in range(c0, c1 + 1):
                     du = col + 0.5 - cu
                     if du * du + dv * dv <= reach2:
@@ -110,12 +124,11 @@ def _disk_means(values, u, v, radii, out, counts):
         reach2 = reach * reach
         total = 0.0
         count = 0
-        r0 = max(int(math.floor(cv - reach - 0.5)), 0)
-        r1 = min(int(math.ceil(cv + reach - 0.5)), height - 1)
+        r0, r1 = _disk_rows(cv, reach, height)
         for row in range(r0, r1 + 1):
             dv = row + 0.5 - cv
-            for col in range(max(int(math.floor(cu - reach - 0.5)), 0),
-                             min(int(math.ceil(cu + reach - 0.5)), width - 1) + 1):
+            c0, c1 = _disk_cols(cu, cv, reach2, row, width)
+            for col in range(c0, c1 + 1):
                 du = col + 0.5 - cu
                 if du * du + dv * dv <= reach2:
                     total += values[row, col]

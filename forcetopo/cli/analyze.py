@@ -176,6 +176,7 @@ def _check_options(args):
 def _file_kind(path):
     """``"hdf5"``, ``"image"``, or raise InputError/FormatError naming the file."""
     from ..errors import FormatError, InputError
+    from ..raster.photo import _format_of
 
     if os.path.isdir(path):
         raise InputError(f"{path}: is a directory, not a file")
@@ -187,7 +188,7 @@ def _file_kind(path):
         raise FormatError(f"{path}: empty file")
     if head.startswith(_HDF5_SIGNATURE):
         return "hdf5"
-    if head.startswith((b"\x89PNG\r\n\x1a\n", b"\xff\xd8\xff", b"II*\x00", b"MM\x00*")):
+    if _format_of(head) is not None:  # the photo signatures forcetopo.raster reads
         return "image"
     raise FormatError(f"{path}: unsupported file (expected a PNG, JPEG or TIFF photo or a "
                       "forcetopo HDF5 run file)")

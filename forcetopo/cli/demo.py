@@ -36,7 +36,7 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     return p
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     """Run ``forcetopo demo``."""
     import numpy as np
 

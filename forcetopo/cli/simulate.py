@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 #: Help for each SimulationConfig field exposed as ``--name`` (underscores become dashes).
 FIELD_HELP = {
@@ -107,12 +108,12 @@ def parse_box(text: str) -> list[float]:
     return values
 
 
-def overrides_from_args(args) -> dict:
+def overrides_from_args(args: argparse.Namespace) -> dict:
     """The parameter flags that were given, as SimulationConfig fields."""
     return {name: getattr(args, name) for name in FIELD_HELP if getattr(args, name) is not None}
 
 
-def run(args) -> int:
+def run(args: argparse.Namespace) -> int:
     """Run ``forcetopo simulate``."""
     from ..errors import InputError
     from ..simulate.config import build_config
@@ -161,7 +162,7 @@ def run(args) -> int:
     return 0
 
 
-def describe_run(path) -> str:
+def describe_run(path: str | Path) -> str:
     """A short summary of a run file: N, snapshots, rho range, steps, status."""
     from ..io.hdf5 import read_run_attrs, snapshot_table
 

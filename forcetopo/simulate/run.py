@@ -24,7 +24,7 @@ import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator, Sequence
+from typing import TYPE_CHECKING, Iterator, Sequence
 
 import numpy as np
 
@@ -43,6 +43,9 @@ from ..io.snapshot import Snapshot
 from .config import SimulationConfig
 from .initial import InitialState, check_overlaps, load_initial, square_lattice
 from .schedule import Event, build_events, disk_area, inner_size
+
+if TYPE_CHECKING:
+    from .engine import Engine
 
 __all__ = ["RunSummary", "simulate", "resume_run", "Start", "prepare_initial", "make_engine", "take_snapshot"]
 
@@ -89,6 +92,7 @@ class RunSummary:
 
     @property
     def complete(self) -> bool:
+        """Whether the run reached its end."""
         return self.status == "complete"
 
 
@@ -242,7 +246,7 @@ def _check_output(out: Path, *, overwrite: bool) -> None:
         ) from None
 
 
-def make_engine(config: SimulationConfig, state: InitialState, *, threads: int = 1):
+def make_engine(config: SimulationConfig, state: InitialState, *, threads: int = 1) -> "Engine":
     """An :class:`~forcetopo.simulate.engine.Engine` for ``state`` with the parameters of ``config``.
 
     ``threads`` > 1 runs the engine's kernels on that many Numba threads (same bits).
@@ -265,7 +269,7 @@ def make_engine(config: SimulationConfig, state: InitialState, *, threads: int =
     )
 
 
-def take_snapshot(engine, event: Event | None = None) -> Snapshot:
+def take_snapshot(engine: "Engine", event: Event | None = None) -> Snapshot:
     """The engine's current state as a :class:`~forcetopo.io.Snapshot`.
 
     ``force`` is the engine's averaged force if steps were accumulated, else the instant force.
@@ -377,7 +381,7 @@ def _catch_signals() -> Iterator[_StopFlag]:
 # --------------------------------------------------------------------------- the loop
 
 
-def _checkpoint(engine, snapshots: int, ke_limit: float) -> Checkpoint:
+def _checkpoint(engine: "Engine", snapshots: int, ke_limit: float) -> Checkpoint:
     return Checkpoint(
         attrs={"step": int(engine.step), "snapshot_count": int(snapshots), "ke_limit": ke_limit},
         state=engine.get_state(),
@@ -385,7 +389,7 @@ def _checkpoint(engine, snapshots: int, ke_limit: float) -> Checkpoint:
 
 
 def _drive(
-    engine,
+    engine: "Engine",
     config: SimulationConfig,
     events: list[Event],
     path: Path,

@@ -276,7 +276,7 @@ def render_force_image(image: ArrayLike, *, mask: ArrayLike | None = None,
     shown = np.ma.masked_array(image, mask=~mask)
     height, width = image.shape
     aspect = height / width
-    fig = Figure(figsize=(6.0, max(2.0, 5.0 * aspect)))
+    fig = Figure(figsize=(6.0, max(2.0, 5.0 * aspect)), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     colours = matplotlib.colormaps[cmap].with_extremes(bad="white")

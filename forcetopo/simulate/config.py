@@ -147,6 +147,19 @@ _INT_FIELDS = {"n", "exposure", "seed", "every_steps", "steps", "checkpoint_ever
 _STR_FIELDS = {"preset"}
 
 
+def _half_period_steps(stiffness: float, damping: float, dt: float) -> float:
+    """Steps in half a period of ``x'' = -stiffness x - damping x'`` (inf if not oscillating)."""
+    w2 = stiffness - (damping / 2.0) ** 2
+    return math.pi / math.sqrt(w2) / dt if w2 > 0.0 else math.inf
+
+
+def _smallest_pair(config: SimulationConfig) -> tuple[float, float]:
+    """Reduced mass of two of the smallest disks (diameter ``1 - rp/2``, mass ``d**2``) and
+    the damping rate ``gamma_n`` [1 / tau_c]; that pair has the fastest oscillations."""
+    mbar = (1.0 - config.rp / 2.0) ** 2 / 2.0
+    return mbar, damping_from_restitution(config.e_n, config.kn)
+
+
 def min_collision_steps(config: SimulationConfig) -> float:
     """Steps taken by a head-on collision of the two smallest disks of ``config``.
 
@@ -154,13 +167,8 @@ def min_collision_steps(config: SimulationConfig) -> float:
     disks (diameter ``1 - rp/2``, mass ``d**2``) have the smallest reduced mass and the shortest
     collision. ``gamma_n`` is a rate (the force is ``gamma_n mbar v_n``), the same for all pairs.
     """
-    d_min = 1.0 - config.rp / 2.0
-    mbar = d_min**2 / 2.0
-    gamma = damping_from_restitution(config.e_n, config.kn)
-    w2 = config.kn / mbar - (gamma / 2.0) ** 2
-    if w2 <= 0.0:
-        return math.inf
-    return math.pi / math.sqrt(w2) / config.dt
+    mbar, gamma_n = _smallest_pair(config)
+    return _half_period_steps(config.kn / mbar, gamma_n, config.dt)
 
 
 def min_tangential_steps(config: SimulationConfig) -> float:
@@ -174,13 +182,8 @@ def min_tangential_steps(config: SimulationConfig) -> float:
     """
     if config.kt <= 0.0:
         return math.inf
-    d_min = 1.0 - config.rp / 2.0
-    mbar = d_min**2 / 2.0
-    gamma_t = damping_from_restitution(config.e_n, config.kn) / 2.0
-    w2 = 3.0 * config.kt / mbar - (1.5 * gamma_t) ** 2
-    if w2 <= 0.0:
-        return math.inf
-    return math.pi / math.sqrt(w2) / config.dt
+    mbar, gamma_n = _smallest_pair(config)
+    return _half_period_steps(3.0 * config.kt / mbar, 1.5 * gamma_n, config.dt)
 
 
 def _check_keys(values: Mapping[str, Any], source: str) -> None:
@@ -240,10 +243,9 @@ def _coerce_and_validate(cfg: SimulationConfig) -> None:
         )
     steps = min_tangential_steps(cfg)
     if steps < MIN_STEPS_PER_COLLISION:
-        mbar = (1.0 - cfg.rp / 2.0) ** 2 / 2.0
-        gamma_t = damping_from_restitution(cfg.e_n, cfg.kn) / 2.0
+        mbar, gamma_n = _smallest_pair(cfg)
         w = math.pi / (MIN_STEPS_PER_COLLISION * cfg.dt)
-        kt_max = mbar * (w**2 + (1.5 * gamma_t) ** 2) / 3.0
+        kt_max = mbar * (w**2 + (0.75 * gamma_n) ** 2) / 3.0
         raise InputError(
             f"kt={cfg.kt:.6g} with dt={cfg.dt!r}: the tangential spring of the smallest disks "
             f"oscillates in only {steps:.3g} steps per half period (at least "

@@ -351,3 +351,30 @@ def test_parser_defaults_are_the_library_defaults():
     assert args.resolution == raster.DEFAULT_RESOLUTION
     assert args.max_pixels == raster.DEFAULT_MAX_PIXELS
     assert analyze.CHANNELS == raster.CHANNELS and analyze.MODES == raster.PROXIES
+
+
+def test_progress_bar_over_files():
+    import io
+
+    from forcetopo.cli.analyze import _Progress
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    tty = Tty()
+    bar = _Progress(4, stream=tty)
+    bar.step("a/x.png")
+    bar.message("Error: y.png: empty file")  # ends the bar's line first
+    bar.step("b/y.png")
+    bar.close()
+    assert tty.getvalue() == ("\r\x1b[Kanalyze [######------------------] 1/4 x.png\n"
+                              "Error: y.png: empty file\n"
+                              "\r\x1b[Kanalyze [############------------] 2/4 y.png\n")
+    plain = io.StringIO()  # not a terminal: one line per file
+    bar = _Progress(2, stream=plain)
+    bar.step("x.png")
+    bar.step("y.png")
+    bar.close()
+    assert plain.getvalue().splitlines() == ["analyze [############------------] 1/2 x.png",
+                                             "analyze [########################] 2/2 y.png"]

@@ -398,6 +398,38 @@ def lammps_compression_run(friction: str, *, n: int, rp: float, seed: int, workd
     return out
 
 
+def compare_from_state(state: dict, *, friction: str, nsteps: int, segments: int,
+                       workdir: Path, lmp: str, skin: float) -> list[dict]:
+    """Run forcetopo and LAMMPS from ``state`` (walls at the paper's vc) and compare the
+    overlap statistics after each of ``segments`` equal segments of ``nsteps`` steps."""
+    kt = FRICTION_KT[friction]
+    seg = max(1, nsteps // segments)
+    engine = engine_from(state, kt=kt, wall_speed=VC_PAPER)
+    out = []
+    tag = f"compare_{friction}"
+    data = workdir / f"{tag}.data"
+    ids = li.write_data_file(data, state["positions"], state["radii"],
+                             velocities=state["velocities"],
+                             angular_velocities=state["angular_velocities"],
+                             wall_rows=li.wall_disk_rows(state["walls"]))
+    law = li.ContactLaw.from_restitution(kn=KN_DEFAULT, kt=kt, e_n=E_N, mu=MU, dt=DT)
+    runs = [(seg, f"{tag}_{k}.dump") for k in range(segments)]
+    li.write_input_script(workdir / f"{tag}.in", data_file=data.name, law=law, runs=runs,
+                          id_ranges=ids, wall_speed=VC_PAPER, skin=skin)
+    li.run_lammps(f"{tag}.in", log_file=f"{tag}.log", lmp=lmp, cwd=workdir)
+    for k in range(segments):
+        engine.run(seg)
+        s_f = overlap_stats(engine.positions, engine.radii, engine.wall_disks())
+        dump = li.read_dump(workdir / runs[k][1])
+        bulk = dump["type"] == li.BULK_TYPE
+        s_l = overlap_stats(np.column_stack([dump["x"][bulk], dump["y"][bulk]]),
+                            dump["radius"][bulk],
+                            np.column_stack([dump["x"][~bulk], dump["y"][~bulk]]))
+        out.append({"step": (k + 1) * seg, "rho": engine.packing_fraction(),
+                    "forcetopo": s_f, "lammps": s_l})
+    return out
+
+
 # ---------------------------------------------------------------------------- threads
 def threads_speedup(nthreads: int, *, n: int, nsteps: int, repeats: int, rp: float, seed: int,
                     rho: float, prep_vc: float, workdir: Path, reuse: bool) -> list[dict] | None:
@@ -497,6 +529,11 @@ def parse_args(argv=None) -> argparse.Namespace:
                         "0.60 -> 0.90 (default at the paper's vc=2.5e-5: minutes per model)")
     p.add_argument("--compression-vc", type=float, default=VC_PAPER,
                    help="wall speed of --full-compression [d_ave/tau_c]")
+    p.add_argument("--compare-from", type=Path, default=None,
+                   help="instead of the benchmark, run both codes from this state (.npz written "
+                        "by this script) for --steps steps in --segments segments and compare "
+                        "overlaps after each (first --friction model)")
+    p.add_argument("--segments", type=int, default=5)
     p.add_argument("--codes", nargs="+", choices=["forcetopo", "lammps"], default=["forcetopo"],
                    help="which codes run --full-compression")
     return p.parse_args(argv)
@@ -505,6 +542,24 @@ def parse_args(argv=None) -> argparse.Namespace:
 def main(argv=None) -> int:
     args = parse_args(argv)
     args.workdir.mkdir(parents=True, exist_ok=True)
+    if args.compare_from is not None:
+        with np.load(args.compare_from, allow_pickle=False) as z:
+            state = {k: z[k] for k in z.files}
+        friction = args.friction[0]
+        rows = compare_from_state(state, friction=friction, nsteps=args.steps,
+                                  segments=args.segments, workdir=args.workdir, lmp=args.lmp,
+                                  skin=args.lammps_skin)
+        print(f"from {args.compare_from.name} ({friction}), walls at vc={VC_PAPER:g}; "
+              "overlaps in % of d_ave (max split bulk-bulk / bulk-wall):")
+        for r in rows:
+            for code in ("forcetopo", "lammps"):
+                st = r[code]
+                print(f"  step {r['step']:>8} rho={r['rho']:.4f} {code:>9}: mean "
+                      f"{st['mean_pct']:.3f} p99 {st['p99_pct']:.3f} max {st['max_pct']:.3f} "
+                      f"({st['max_bulk_pct']:.3f} / {st['max_wall_pct']:.3f}) Z={st['Z']:.3f}")
+        if args.json:
+            args.json.write_text(json.dumps(rows, indent=1, default=float))
+        return 0
     if args.full_compression:
         results = []
         for friction in args.full_compression:

@@ -234,6 +234,9 @@ def _analyze_photo(path, args, thresholds):
 
     raw = read_image(path, max_pixels=int(args.max_pixels))
     intensity = select_channel(raw, args.channel)
+    detect = (select_channel(raw, args.detect_channel)
+              if args.radius_range and args.detect_channel else intensity)
+    del raw  # the decoded photo is not needed any more (memory: see docs/analyze.md)
     centers = radii = None
     if args.centers:
         stem = os.path.splitext(os.path.basename(path))[0]
@@ -241,8 +244,6 @@ def _analyze_photo(path, args, thresholds):
                                       index_base=args.centers_index_base,
                                       shape=intensity.shape)
     elif args.radius_range:
-        detect = (select_channel(raw, args.detect_channel) if args.detect_channel
-                  else intensity)
         centers, radii = detect_disks(detect, radius_range=_parse_range(args.radius_range),
                                       sensitivity=args.sensitivity)
         if radii.size == 0:
@@ -251,6 +252,7 @@ def _analyze_photo(path, args, thresholds):
     elif args.mode == "g2-disks":
         raise InputError(f"{path}: --mode g2-disks needs disks: give --centers CSV or "
                          "--radius-range MIN:MAX for Hough detection")
+    del detect
     pfi = photo_force_image(intensity, mode=args.mode, centers=centers, radii=radii,
                             normalize=args.normalize,
                             contact_tolerance=args.contact_tolerance,

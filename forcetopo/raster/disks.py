@@ -56,7 +56,7 @@ __all__ = [
 DEFAULT_RESOLUTION = 10.0
 
 #: Largest image (in pixels) built or read without being asked. ``forcetopo analyze`` peaks at
-#: about 45 bytes per pixel (measured: 0.94 GB for the 21-megapixel PeGS2 ``test.jpg`` in
+#: about 45 bytes per pixel (measured: 0.88 GB for the 21-megapixel PeGS2 ``test.jpg`` in
 #: g2-disks mode), so this bound is about 2.3 GB. Raise it with ``max_pixels=``
 #: (``--max-pixels`` on the command line).
 DEFAULT_MAX_PIXELS = 50_000_000

@@ -99,6 +99,14 @@ def test_checkpoint_round_trip_keeps_dtypes_and_scalars(tmp_path):
         assert np.array_equal(ck.state[k], v)
 
 
+def test_a_run_file_can_be_created_with_its_checkpoint(tmp_path):
+    path = tmp_path / "run.h5"
+    create_run_file(path, config={"n": 1}, checkpoint=Checkpoint({"step": 0}, {"g": np.ones(3)}))
+    ck = read_checkpoint(path)
+    assert ck.attrs == {"step": 0} and ck.state["g"].tolist() == [1, 1, 1]
+    assert snapshot_count(path) == 0
+
+
 def test_replacing_checkpoints_does_not_grow_the_file(tmp_path):
     path = _new(tmp_path)
     big = {"g": np.zeros(200_000)}

@@ -117,8 +117,8 @@ def test_batched_writes_give_the_same_file_with_fewer_rewrites(tmp_path, monkeyp
 
     monkeypatch.setattr(run_module, "update_run_file", counting)
     summary = simulate(cfg, tmp_path / "batched.h5", progress=False, flush_seconds=math.inf)
-    # initial checkpoint, one rewrite per 1000 steps, the final one
-    assert len(calls) == 1 + (summary.step - 1) // 1000 + 1
+    # one rewrite per 1000 steps and the final one (the file is created with its checkpoint)
+    assert len(calls) == (summary.step - 1) // 1000 + 1
     assert sum(calls) == summary.snapshots == len(read_run(tmp_path / "each.h5").snapshots)
     _assert_runs_identical(read_run(tmp_path / "each.h5"), read_run(tmp_path / "batched.h5"))
 
@@ -165,10 +165,10 @@ def test_resume_is_bit_identical_to_an_uninterrupted_run(tmp_path, monkeypatch, 
         return any(e.window_start < step < e.step for e in events)
 
     # with flush_seconds=inf the file is rewritten (with the snapshots held back, and a
-    # checkpoint) only at step 0 and every multiple of 97
-    ckpt_steps = [0] + list(range(every, events[-1].step, every))
+    # checkpoint) only at every multiple of 97
+    ckpt_steps = list(range(every, events[-1].step, every))
     candidates = [k for k, s in enumerate(ckpt_steps)
-                  if k > 2 and inside(s) == (where == "inside")]
+                  if k > 1 and inside(s) == (where == "inside")]
     nth = candidates[len(candidates) // 2] + 1
     _interrupt_on_checkpoint(monkeypatch, nth)
     summary = simulate(cfg, tmp_path / "part.h5", progress=False, flush_seconds=math.inf)
@@ -390,12 +390,12 @@ def test_ctrl_c_once_stops_cleanly_twice_at_once(tmp_path, monkeypatch):
     cfg = SMALL.replace(checkpoint_every=300)
     simulate(cfg, tmp_path / "full.h5", progress=False)
     # once: a clean stop with a checkpoint
-    _interrupt_on_checkpoint(monkeypatch, 3, sig=signal.SIGINT)
+    _interrupt_on_checkpoint(monkeypatch, 2, sig=signal.SIGINT)
     summary = simulate(cfg, tmp_path / "once.h5", progress=False, flush_seconds=math.inf)
     monkeypatch.undo()
     assert summary.status == "interrupted" and summary.signal == "SIGINT" and summary.step == 600
     # twice: KeyboardInterrupt at once; the file is as of the last rewrite and resumes
-    _interrupt_on_checkpoint(monkeypatch, 3, sig=signal.SIGINT, times=2)
+    _interrupt_on_checkpoint(monkeypatch, 2, sig=signal.SIGINT, times=2)
     with pytest.raises(KeyboardInterrupt):
         simulate(cfg, tmp_path / "twice.h5", progress=False, flush_seconds=math.inf)
     monkeypatch.undo()
@@ -425,7 +425,7 @@ def test_a_failed_write_mid_run_is_one_message_and_the_file_resumes(tmp_path, mo
 
     def disk_full(path, **kw):
         calls["n"] += 1
-        if calls["n"] == 3:
+        if calls["n"] == 2:
             raise OSError(28, "No space left on device")
         return original(path, **kw)
 

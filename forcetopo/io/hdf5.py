@@ -190,6 +190,7 @@ def create_run_file(
     *,
     config: Mapping[str, Any],
     attrs: Mapping[str, Any] | None = None,
+    checkpoint: Checkpoint | None = None,
     forcetopo_version: str | None = None,
 ) -> Path:
     """Create a run file with no snapshots, atomically (an existing file is replaced).
@@ -201,6 +202,11 @@ def create_run_file(
         Run parameters, stored as JSON in the root attribute ``config``.
     attrs : mapping, optional
         Further root attributes (str, int, float or arrays), e.g. ``status``, ``rho_start``.
+    checkpoint : Checkpoint, optional
+        The state to resume from, written in the same atomic step (so that no file of a run
+        ever lacks one).
+    forcetopo_version : str, optional
+        Recorded as ``forcetopo_version``; default the running version.
     """
     h5py = _h5py()
     if forcetopo_version is None:
@@ -216,6 +222,8 @@ def create_run_file(
             for name, value in (attrs or {}).items():
                 _set_attr(f, name, value)
             f.create_group("snapshots")
+            if checkpoint is not None:
+                _write_checkpoint(f, checkpoint)
         _replace_atomically(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)

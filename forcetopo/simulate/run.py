@@ -556,13 +556,13 @@ def simulate(
                 "disk_area": area,
                 "end_step": events[-1].step,
             },
+            checkpoint=_checkpoint(engine, 0, ke_limit),
         )
     except OSError as exc:
         raise InputError(
             f"cannot create output file {str(out)!r} ({exc.strerror or exc}); choose a writable "
             "directory"
         ) from None
-    update_run_file(out, checkpoint=_checkpoint(engine, 0, ke_limit))
     return _drive(engine, config, events, out, snapshots=0, ke_limit=ke_limit, progress=progress,
                   flush_seconds=flush_seconds)
 

@@ -110,3 +110,15 @@ def test_analyze_step09_green_with_centres(tmp_path):
         rows = list(csv.DictReader(f))
     assert len(rows) == 61 and rows[0]["b0"] == "1" and rows[0]["b1_raw"] == "24"
     assert rows[-1]["b0"] == "0"
+
+
+def test_truncated_camera_jpeg_is_refused(tmp_path):
+    """A real camera JPEG (Nikon, Exif with a thumbnail) cut short: libjpeg alone would
+    decode it with grey rows; read_image refuses it."""
+    from forcetopo.errors import FormatError
+
+    data = (DATA / "PEGS" / "Step09-0001.jpg").read_bytes()
+    assert data.find(b"\xff\xd8\xff", 2) > 0  # the Exif thumbnail: a JPEG inside the JPEG
+    (tmp_path / "cut.jpg").write_bytes(data[: len(data) * 7 // 10])
+    with pytest.raises(FormatError, match="truncated JPEG"):
+        read_image(tmp_path / "cut.jpg")

@@ -148,16 +148,20 @@ def _as_float_array(name, value, shape_desc, ndim, last=None):
     return arr
 
 
-def _validate_disks(positions, radii, values):
-    positions = _as_float_array("positions", positions, "(N, 2)", 2, 2)
+def _validate_disks(positions, radii, values=None, *, names=("positions", "force")):
+    """C-contiguous float64 ``(N, 2)`` centres, ``(N,)`` radii > 0 and ``(N,)`` values (or
+    None), all finite; ``names`` are those of the centres and values in the messages."""
+    where, what = names
+    positions = _as_float_array(where, positions, "(N, 2)", 2, 2)
     n = positions.shape[0]
     radii = _as_float_array("radii", radii, "(N,)", 1)
-    values = _as_float_array("force", values, "(N,)", 1)
-    if radii.shape[0] != n or values.shape[0] != n:
-        raise ValueError(
-            f"positions, radii and force must have the same length N, got "
-            f"{n}, {radii.shape[0]} and {values.shape[0]}"
-        )
+    if values is not None:
+        values = _as_float_array(what, values, "(N,)", 1)
+    if radii.shape[0] != n or (values is not None and values.shape[0] != n):
+        given = [n, radii.shape[0]] + ([] if values is None else [values.shape[0]])
+        names = f"{where} and radii" if values is None else f"{where}, radii and {what}"
+        raise ValueError(f"{names} must have the same length N, got "
+                         f"{', '.join(map(str, given))}")
     if np.any(radii <= 0):
         raise ValueError(f"radii must be > 0, got minimum {radii.min()}")
     return positions, radii, values

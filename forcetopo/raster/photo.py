@@ -31,7 +31,13 @@ from numpy.typing import ArrayLike
 
 from ..errors import FormatError, InputError
 from . import _kernels
-from .disks import DEFAULT_MAX_PIXELS, _normalize, contact_pairs, paint_disks
+from .disks import (
+    DEFAULT_MAX_PIXELS,
+    _normalize,
+    _validate_disks,
+    contact_pairs,
+    paint_disks,
+)
 
 __all__ = [
     "CHANNELS",
@@ -425,17 +431,8 @@ def gradient_squared(intensity: ArrayLike, *, smooth: float = DEFAULT_SMOOTH) ->
 
 
 def _validate_pixel_disks(centers, radii):
-    centers = np.asarray(centers, dtype=np.float64)
-    radii = np.asarray(radii, dtype=np.float64)
-    if centers.ndim != 2 or centers.shape[1] != 2:
-        raise ValueError(f"centers must have shape (N, 2) as (row, col), got {centers.shape}")
-    if radii.shape != (centers.shape[0],):
-        raise ValueError(f"radii must have shape ({centers.shape[0]},), got {radii.shape}")
-    if not (np.all(np.isfinite(centers)) and np.all(np.isfinite(radii))):
-        raise ValueError("centers and radii must be finite")
-    if np.any(radii <= 0):
-        raise ValueError("radii must be > 0 [pixels]")
-    return np.ascontiguousarray(centers), np.ascontiguousarray(radii)
+    centers, radii, _ = _validate_disks(centers, radii, names=("centers (row, col)", ""))
+    return centers, radii
 
 
 def disk_means(values: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,

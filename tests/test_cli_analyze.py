@@ -169,8 +169,7 @@ def test_failed_files_do_not_stop_the_others(tmp_path, run_file):
         res.stderr
     errors = [line for line in res.stderr.splitlines() if line.startswith("Error:")]
     for path in bad:
-        named = sum(line.startswith((f"Error: {path}:", f"Error: '{path}'")) for line in errors)
-        assert named == 1, (path, errors)
+        assert sum(line.startswith(f"Error: {path}: ") for line in errors) == 1, (path, errors)
     assert errors[-1] == "Error: 8 of 10 input(s) failed"
     files = {r["file"] for r in _read_csv(out / "betti.csv")}
     assert files == {str(good), str(run_file)}
@@ -265,7 +264,7 @@ def test_duplicate_stems_get_distinct_names():
 def test_parse_thresholds():
     np.testing.assert_allclose(parse_thresholds("0:3:0.05"), np.arange(61) * 0.05)
     assert parse_thresholds("0:1:0.3").tolist() == [0.0, 0.3, 0.6, 0.9]
-    assert parse_thresholds("2, 1,0.5").tolist() == [2.0, 1.0, 0.5]
+    assert parse_thresholds("2, 1,0.5,1").tolist() == [0.5, 1.0, 2.0]
     assert parse_thresholds("1.5").tolist() == [1.5]
     for spec, message in [("x", "is not valid"), ("0:3", "expected 3 numbers"),
                           ("2:1:0.1", "STOP >= START"), ("0:1:0", "STEP > 0"),

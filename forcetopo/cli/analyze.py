@@ -101,7 +101,8 @@ def add_parser(subparsers, parents=()):
 
 
 def parse_thresholds(spec: str):
-    """``START:STOP:STEP`` (STOP included when it falls on the grid) or ``a,b,c``."""
+    """``START:STOP:STEP`` (STOP included when it falls on the grid) or ``a,b,c`` (sorted,
+    repeats dropped)."""
     import numpy as np
 
     from ..errors import InputError
@@ -127,7 +128,7 @@ def parse_thresholds(spec: str):
                              "(at most 100000)")
         values = start + step * np.arange(count)
     else:
-        values = np.array(parts)
+        values = np.unique(parts)  # sorted: the CSV rows and the plotted curves in order
     return np.round(values, 12)
 
 
@@ -192,6 +193,15 @@ def _file_kind(path):
         return "image"
     raise FormatError(f"{path}: unsupported file (expected a PNG, JPEG or TIFF photo or a "
                       "forcetopo HDF5 run file)")
+
+
+def _error_text(path, exc):
+    """``FILE: reason`` on one line, whether or not the message already names the file."""
+    text = " ".join(str(exc).split())
+    for named in (f"{path}: ", f"{path!r} ", f"'{path}' "):
+        if text.startswith(named):
+            return f"{path}: {text[len(named):]}"
+    return text if path in text else f"{path}: {text}"
 
 
 def _auto_hole_area(args, pixels_per_diameter):
@@ -506,10 +516,7 @@ def run(args) -> int:
             if args.debug:
                 raise
             failed.append(path)
-            text = " ".join(str(exc).split())
-            if path not in text:
-                text = f"{path}: {text}"
-            progress.message(f"Error: {text}")
+            progress.message(f"Error: {_error_text(path, exc)}")
         except Exception as exc:  # noqa: BLE001 - one bad file must not stop the others
             if args.debug:
                 raise

@@ -218,6 +218,8 @@ def _auto_hole_area(args, pixels_per_diameter):
 
 def _rows(path, kind, mode, snapshot, rho, curve, normalize, normalization, n_disks,
           resolution):
+    """The CSV rows of one curve, made when written (a dict per row for every snapshot and
+    threshold held at once would take ~1 kB a row: 0.87 GB for 855 000 rows)."""
     for k in range(len(curve.thresholds)):
         yield {
             "file": path, "kind": kind, "mode": mode, "snapshot": snapshot, "rho": rho,
@@ -275,9 +277,9 @@ def _analyze_photo(path, args, thresholds):
                     {"source": path, "mode": args.mode, "channel": args.channel,
                      "normalize": args.normalize, "normalization": pfi.normalization,
                      "units": "pixels"})
-    rows = list(_rows(path, "image", args.mode, "", "", curve, args.normalize,
-                      pfi.normalization, n_disks, ""))
-    return rows, [("", curve, n_disks)]
+    groups = [(path, "image", args.mode, "", "", curve, args.normalize, pfi.normalization,
+               n_disks, "")]
+    return groups, [("", curve, n_disks)]
 
 
 def _analyze_run(path, args, thresholds):
@@ -286,7 +288,7 @@ def _analyze_run(path, args, thresholds):
     from ..io import iter_snapshots
     from ..raster import snapshot_image
 
-    rows, curves = [], []
+    groups, curves = [], []
     min_hole_area = _auto_hole_area(args, args.resolution)
     for index, snap in enumerate(iter_snapshots(path)):
         fi = snapshot_image(snap, resolution=args.resolution, normalize=args.normalize,
@@ -300,12 +302,12 @@ def _analyze_run(path, args, thresholds):
                          "normalize": args.normalize, "normalization": fi.normalization,
                          "units": "d_ave; row 0 is the largest y"},
                         title=fr"{os.path.basename(path)}, $\rho$ = {snap.rho:.4f}")
-        rows.extend(_rows(path, "simulation", "force", index, float(snap.rho), curve,
-                          args.normalize, fi.normalization, snap.n, args.resolution))
+        groups.append((path, "simulation", "force", index, float(snap.rho), curve,
+                       args.normalize, fi.normalization, snap.n, args.resolution))
         curves.append((float(snap.rho), curve, snap.n))
     if not curves:
         raise FormatError(f"{path}: the run file holds no snapshots")
-    return rows, curves
+    return groups, curves
 
 
 # ----------------------------------------------------------------------------- output
@@ -381,22 +383,19 @@ class _Progress:
 
 
 def _write_csv(path, rows):
+    """Stream ``rows`` (dicts) into ``path``, atomically."""
     import csv
-    import io
 
     from ..raster import atomic_write
 
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=CSV_COLUMNS, lineterminator="\n")
-    writer.writeheader()
-    for row in rows:
-        out = dict(row)
-        for key in ("rho", "normalization"):
-            if isinstance(out[key], float):
-                out[key] = repr(out[key])
-        writer.writerow(out)
     with atomic_write(path, "w") as f:
-        f.write(buffer.getvalue())
+        writer = csv.DictWriter(f, fieldnames=CSV_COLUMNS, lineterminator="\n")
+        writer.writeheader()
+        for row in rows:
+            for key in ("rho", "normalization"):
+                if isinstance(row[key], float):
+                    row[key] = repr(row[key])
+            writer.writerow(row)
 
 
 def _plot_names(paths):
@@ -498,20 +497,20 @@ def run(args) -> int:
     inputs = list(dict.fromkeys(args.inputs))
     args._image_names = _plot_names(inputs)
     progress = _Progress(len(inputs))
-    rows, results, failed = [], [], []
+    groups, results, failed = [], [], []
     for path in inputs:
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 kind = _file_kind(path)
                 if kind == "hdf5":
-                    file_rows, curves = _analyze_run(path, args, thresholds)
+                    file_groups, curves = _analyze_run(path, args, thresholds)
                 else:
-                    file_rows, curves = _analyze_photo(path, args, thresholds)
+                    file_groups, curves = _analyze_photo(path, args, thresholds)
             for message in dict.fromkeys(str(w.message) for w in caught):
                 progress.message(f"Warning: {path}: {message}")
             results.append((path, "simulation" if kind == "hdf5" else "image", curves))
-            rows.extend(file_rows)
+            groups.extend(file_groups)
         except (ForcetopoError, ValueError, OSError) as exc:
             if args.debug:
                 raise
@@ -527,7 +526,7 @@ def run(args) -> int:
     progress.close()
     if results:
         try:
-            _write_results(args, rows, results)
+            _write_results(args, groups, results)
         except OSError as exc:
             if args.debug:
                 raise
@@ -540,12 +539,14 @@ def run(args) -> int:
     return 0
 
 
-def _write_results(args, rows, results):
-    """Write ``betti.csv``, the per-input plots and the overlay into ``args.out``."""
+def _write_results(args, groups, results):
+    """Write ``betti.csv`` (the rows of every ``_rows`` argument tuple in ``groups``), the
+    per-input plots and the overlay into ``args.out``."""
     os.makedirs(args.out, exist_ok=True)
     csv_path = os.path.join(args.out, "betti.csv")
-    _write_csv(csv_path, rows)
-    print(f"wrote {csv_path} ({len(rows)} rows, {len(results)} input(s))")
+    _write_csv(csv_path, (row for group in groups for row in _rows(*group)))
+    count = sum(len(group[5].thresholds) for group in groups)
+    print(f"wrote {csv_path} ({count} rows, {len(results)} input(s))")
     if not args.no_plots:
         plot_dir = os.path.join(args.out, "plots")
         os.makedirs(plot_dir, exist_ok=True)

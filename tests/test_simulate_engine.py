@@ -406,3 +406,25 @@ def test_long_compression_matches_naive_twin():
         np.testing.assert_allclose(eng.positions, ref.positions, rtol=0, atol=1e-8)
         np.testing.assert_allclose(eng.instant_force(), ref.fn_sum, rtol=0, atol=1e-8)
     assert seen > 100 and eng.n_rebuilds > 100
+
+
+@pytest.mark.parametrize("kt", [KT, 0.0])
+def test_three_pass_force_kernel_gives_the_same_bits(kt):
+    """The SIMD-friendly three-pass force evaluation (used for all but the last step of a
+    run) equals the recording one-pass kernel bit for bit, springs included."""
+    from forcetopo.simulate import _kernels as K
+
+    eng = _run_dense(_compressed_packing(kt, 0.1), 600)
+    n, nt = eng.n, eng.g.shape[2]
+    a = [eng.frc.copy(), eng.xi.copy(), eng.fn_sum.copy()]
+    b = [eng.frc.copy(), eng.xi.copy(), eng.fn_sum.copy()]
+    K.forces(n, nt, eng.g, a[0], eng.rad_all, eng.inv_m, eng.nstart, eng.nj, a[1], eng.mb,
+             eng.rec.copy(), a[2], eng.par, eng.sstart, 1.0, True, False)
+    cap = eng.nj.shape[0]
+    K.forces_fast(n, nt, eng.g, b[0], eng.rad_all, eng.nstart, eng.nj, b[1], eng.mb, b[2],
+                  eng.par, eng.sstart, np.empty((K.NSCRATCH, cap)),
+                  np.empty(cap, dtype=np.int64), np.empty(n, dtype=np.int64),
+                  np.empty(n, dtype=np.int64), True)
+    assert np.count_nonzero(a[0][:, :n]) > n
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x, y)

@@ -265,6 +265,208 @@ def forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_sum, par, ssta
                            mb, rec, fn_sum, par, spring_on, want_fn, record)
 
 
+# --------------------------------------------------------------------------------------
+# The same force evaluation in three passes, for speed: (1) find the list entries in contact
+# and gather their pair data into contiguous rows (resetting the springs of the others);
+# (2) do the pair arithmetic in a branch-free loop that LLVM turns into SIMD code (np.sqrt /
+# np.divide: no Python zero-division check to break the vector loop); (3) scatter forces and
+# springs back, owner by owner in the stripe order of forces(). The arithmetic of every value
+# and the order of every sum are those of _stripe_forces, so the results are the same bits
+# (tested).
+# Rows of the scratch T (one column per contact):
+#   in:  dx, dy, dvx, dvy, w_i, w_j, r_i, r_j, xi_x, xi_y, mbar
+#   out: F_x, F_y, a_i (n x F_t), a_j (n x F_t), |F_n|, xi_x, xi_y (rows 0-4, 8-9)
+NSCRATCH = 11
+
+
+@jit
+def _gather(lo, hi, g, rad, nstart, nj, xi, mb, T, idx, cbeg, cend):
+    """Contacts of owners lo..hi-1 into T[:, c] from c = nstart[lo]; returns the end."""
+    c = nstart[lo]
+    for i in range(lo, hi):
+        xi_ = g[0, 0, i]
+        yi_ = g[1, 0, i]
+        ri = rad[i]
+        cbeg[i] = c
+        for k in range(nstart[i], nstart[i + 1]):
+            j = nj[k]
+            dx = xi_ - g[0, 0, j]
+            dy = yi_ - g[1, 0, j]
+            rj = rad[j]
+            rs = ri + rj
+            r2 = dx * dx + dy * dy
+            if r2 >= rs * rs:
+                if xi[0, k] != 0.0 or xi[1, k] != 0.0:
+                    xi[0, k] = 0.0
+                    xi[1, k] = 0.0
+                continue
+            idx[c] = k
+            T[0, c] = dx
+            T[1, c] = dy
+            T[2, c] = g[0, 1, i] - g[0, 1, j]
+            T[3, c] = g[1, 1, i] - g[1, 1, j]
+            T[4, c] = g[2, 1, i]
+            T[5, c] = g[2, 1, j]
+            T[6, c] = ri
+            T[7, c] = rj
+            T[8, c] = xi[0, k]
+            T[9, c] = xi[1, k]
+            T[10, c] = mb[k]
+            c += 1
+        cend[i] = c
+    return c
+
+
+@jit
+def _pair_math(c0, c1, T, par):
+    kn = par[P_KN]
+    kt = par[P_KT]
+    gn = par[P_GN_DT]
+    gt = par[P_GT_DT]
+    mu = par[P_MU]
+    ikt = 1.0 / kt if kt > 0.0 else 0.0
+    if kt > 0.0:
+        for c in range(c0, c1):
+            dx = T[0, c]
+            dy = T[1, c]
+            ri = T[6, c]
+            rj = T[7, c]
+            rs = ri + rj
+            dist = np.sqrt(dx * dx + dy * dy)
+            inv = np.divide(1.0, dist)
+            nx = dx * inv
+            ny = dy * inv
+            ov = rs - dist
+            ai = ri - 0.5 * ov
+            aj = rj - 0.5 * ov
+            mbar = T[10, c]
+            wa = T[4, c] * ai + T[5, c] * aj
+            dvx = T[2, c] + wa * ny
+            dvy = T[3, c] - wa * nx
+            dvn = dvx * nx + dvy * ny
+            fn = kn * ov - gn * mbar * dvn
+            dtx = dvx - dvn * nx
+            dty = dvy - dvn * ny
+            fmax = mu * abs(fn)
+            sx = T[8, c] + dtx
+            sy = T[9, c] + dty
+            sn = sx * nx + sy * ny
+            sx = sx - sn * nx
+            sy = sy - sn * ny
+            ftx = -kt * sx - gt * mbar * dtx
+            fty = -kt * sy - gt * mbar * dty
+            ft2 = ftx * ftx + fty * fty
+            capped = ft2 > fmax * fmax
+            s = np.divide(fmax, np.sqrt(ft2))
+            ftxc = ftx * s
+            ftyc = fty * s
+            sxc = -(ftxc + gt * mbar * dtx) * ikt
+            syc = -(ftyc + gt * mbar * dty) * ikt
+            ftx = ftxc if capped else ftx
+            fty = ftyc if capped else fty
+            T[8, c] = sxc if capped else sx
+            T[9, c] = syc if capped else sy
+            cr = nx * fty - ny * ftx
+            T[0, c] = fn * nx + ftx
+            T[1, c] = fn * ny + fty
+            T[2, c] = ai * cr
+            T[3, c] = aj * cr
+            T[4, c] = abs(fn)
+    else:
+        for c in range(c0, c1):
+            dx = T[0, c]
+            dy = T[1, c]
+            ri = T[6, c]
+            rj = T[7, c]
+            rs = ri + rj
+            dist = np.sqrt(dx * dx + dy * dy)
+            inv = np.divide(1.0, dist)
+            nx = dx * inv
+            ny = dy * inv
+            ov = rs - dist
+            ai = ri - 0.5 * ov
+            aj = rj - 0.5 * ov
+            mbar = T[10, c]
+            wa = T[4, c] * ai + T[5, c] * aj
+            dvx = T[2, c] + wa * ny
+            dvy = T[3, c] - wa * nx
+            dvn = dvx * nx + dvy * ny
+            fn = kn * ov - gn * mbar * dvn
+            dtx = dvx - dvn * nx
+            dty = dvy - dvn * ny
+            fmax = mu * abs(fn)
+            ftx = -gt * mbar * dtx
+            fty = -gt * mbar * dty
+            ft2 = ftx * ftx + fty * fty
+            capped = ft2 > fmax * fmax
+            s = np.divide(fmax, np.sqrt(ft2))
+            ftx = ftx * s if capped else ftx
+            fty = fty * s if capped else fty
+            cr = nx * fty - ny * ftx
+            T[0, c] = fn * nx + ftx
+            T[1, c] = fn * ny + fty
+            T[2, c] = ai * cr
+            T[3, c] = aj * cr
+            T[4, c] = abs(fn)
+
+
+@jit
+def _scatter(lo, hi, N, nj, xi, T, idx, cbeg, cend, frc, fn_sum, want_fn, kt_on):
+    for i in range(lo, hi):
+        fxi = 0.0
+        fyi = 0.0
+        tqi = 0.0
+        fni = 0.0
+        for c in range(cbeg[i], cend[i]):
+            k = idx[c]
+            j = nj[k]
+            if kt_on:
+                xi[0, k] = T[8, c]
+                xi[1, k] = T[9, c]
+            fx = T[0, c]
+            fy = T[1, c]
+            fxi += fx
+            fyi += fy
+            tqi -= T[2, c]
+            if j < N:
+                frc[0, j] -= fx
+                frc[1, j] -= fy
+                frc[2, j] -= T[3, c]
+            if want_fn:
+                afn = T[4, c]
+                fni += afn
+                if j < N:
+                    fn_sum[j] += afn
+        frc[0, i] += fxi
+        frc[1, i] += fyi
+        frc[2, i] += tqi
+        if want_fn:
+            fn_sum[i] += fni
+
+
+@jit
+def forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, idx, cbeg,
+                cend, want_fn):
+    """:func:`forces` (springs advanced, nothing recorded) in three passes; same bits.
+
+    Scratch: ``T`` (NSCRATCH, cap), ``idx`` (cap,) int64, ``cbeg``, ``cend`` (N,) int64.
+    """
+    nc = _gather(0, N, g, rad, nstart, nj, xi, mb, T, idx, cbeg, cend)
+    _pair_math(0, nc, T, par)
+    for d in range(3):
+        for i in range(Nt):
+            frc[d, i] = 0.0
+    if want_fn:
+        for i in range(Nt):
+            fn_sum[i] = 0.0
+    kt_on = par[P_KT] > 0.0
+    ns = sstart.shape[0] - 1
+    for phase in range(2):
+        for s in range(phase, ns, 2):
+            _scatter(sstart[s], sstart[s + 1], N, nj, xi, T, idx, cbeg, cend, frc, fn_sum,
+                     want_fn, kt_on)
+
+
 @jit
 def _collect_springs(N, order, nstart, nj, xi):
     """Non-zero springs as a CSR table over the lower stable id of each pair.
@@ -545,6 +747,10 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
     kt_on = par[P_KT] > 0.0
     has_walls = woff[4] > 0
     nreb = 0
+    T = np.empty((NSCRATCH, nj.shape[0]))
+    idx = np.empty(nj.shape[0], dtype=np.int64)
+    cbeg = np.empty(N, dtype=np.int64)
+    cend = np.empty(N, dtype=np.int64)
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
         dmax = math.sqrt(predict(N, g, ref))
@@ -559,8 +765,15 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
             tref[0] = t
             nreb += 1
         last = s == nsteps - 1
-        forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_sum, par, sstart, 1.0,
-               accumulate or last, last)
+        if last:  # the scalar kernel records the contacts
+            forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_sum, par, sstart,
+                   1.0, True, True)
+        else:
+            if T.shape[1] != nj.shape[0]:
+                T = np.empty((NSCRATCH, nj.shape[0]))
+                idx = np.empty(nj.shape[0], dtype=np.int64)
+            forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, idx,
+                        cbeg, cend, accumulate)
         correct(N, g, frc, inv_m, inv_i, half_dt2)
         if accumulate:
             for i in range(N):
@@ -584,6 +797,10 @@ def run_steps_parallel(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, 
     has_walls = woff[4] > 0
     nreb = 0
     d2 = np.empty(N)
+    T = np.empty((NSCRATCH, nj.shape[0]))
+    idx = np.empty(nj.shape[0], dtype=np.int64)
+    cbeg = np.empty(N, dtype=np.int64)
+    cend = np.empty(N, dtype=np.int64)
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
         # predictor (as in predict())
@@ -626,11 +843,25 @@ def run_steps_parallel(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, 
             if want_fn:
                 fn_sum[i] = 0.0
         ns = sstart.shape[0] - 1
-        for phase in range(2):
-            for q in prange((ns - phase + 1) // 2):
-                st = phase + 2 * q
-                _stripe_forces(sstart[st], sstart[st + 1], N, g, frc, rad, inv_m, nstart, nj,
-                               xi, mb, rec, fn_sum, par, 1.0, want_fn, last)
+        if last:  # the scalar kernel records the contacts
+            for phase in range(2):
+                for q in prange((ns - phase + 1) // 2):
+                    st = phase + 2 * q
+                    _stripe_forces(sstart[st], sstart[st + 1], N, g, frc, rad, inv_m, nstart,
+                                   nj, xi, mb, rec, fn_sum, par, 1.0, want_fn, last)
+        else:
+            if T.shape[1] != nj.shape[0]:
+                T = np.empty((NSCRATCH, nj.shape[0]))
+                idx = np.empty(nj.shape[0], dtype=np.int64)
+            for st in prange(ns):
+                c1 = _gather(sstart[st], sstart[st + 1], g, rad, nstart, nj, xi, mb, T, idx,
+                             cbeg, cend)
+                _pair_math(nstart[sstart[st]], c1, T, par)
+            for phase in range(2):
+                for q in prange((ns - phase + 1) // 2):
+                    st = phase + 2 * q
+                    _scatter(sstart[st], sstart[st + 1], N, nj, xi, T, idx, cbeg, cend, frc,
+                             fn_sum, want_fn, kt_on)
         # corrector (as in correct())
         for i in prange(N):
             for d in range(3):

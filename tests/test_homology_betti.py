@@ -150,3 +150,10 @@ def test_type_errors_are_input_errors_and_type_errors():
         betti(np.array([["a"]]))
     with pytest.raises(InputError):
         betti(np.array([["a"]]))
+
+
+def test_min_hole_area_beyond_int64_counts_no_hole():
+    """Regression: 10**30 reached the kernel as a Python object (a Numba TypingError)."""
+    ring = parse("###/#.#/###")
+    for huge in (2**31, 2**63, 10**30, np.uint64(2**64 - 1)):
+        assert betti(ring, min_hole_area=huge) == (1, 0)

@@ -281,3 +281,10 @@ def test_raster_force_images_against_gudhi():
         pairs = persistence_pairs(img)
         np.testing.assert_array_equal(np.stack(pairs.betti(thr)), np.stack([curve.b0,
                                                                             curve.b1_raw]))
+
+
+def test_min_hole_area_beyond_int64_keeps_raw_holes():
+    ring = np.array([[2, 2, 2], [2, 1, 2], [2, 2, 2]], dtype=float)
+    curve = betti_curve(ring, [1.5], min_hole_area=10**30)
+    assert (curve.b1.tolist(), curve.b1_raw.tolist()) == ([0], [1])
+    assert curve.min_hole_area == 10**30

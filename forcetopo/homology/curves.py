@@ -131,6 +131,8 @@ def _betti_by_threshold(values: np.ndarray, shape: tuple[int, int], thresholds: 
     """(b0, b1, b1_raw, foreground) at each of the strictly increasing ``thresholds``."""
     height, width = shape
     n_levels = thresholds.size
+    # no hole has more pixels than the image: larger values (even beyond int64) mean the same
+    min_hole_area = min(min_hole_area, height * width + 1)
     level_dtype = _level_dtype(n_levels)
     # runs: maximal horizontal segments of equal level (worst case one per pixel)
     run_start = np.empty(height * width + 1, dtype=np.int32)

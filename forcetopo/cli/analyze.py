@@ -180,13 +180,14 @@ def _file_kind(path):
     from ..raster.photo import _format_of
 
     if os.path.isdir(path):
-        raise InputError(f"{path}: is a directory, not a file")
+        raise InputError(f"{path}: is a directory, not a file; give the files in it "
+                         "(e.g. DIR/*.png)")
     if not os.path.exists(path):
-        raise InputError(f"{path}: no such file")
+        raise InputError(f"{path}: no such file; check the path")
     with open(path, "rb") as f:
         head = f.read(16)
     if not head:
-        raise FormatError(f"{path}: empty file")
+        raise FormatError(f"{path}: empty file (0 bytes); copy it again")
     if head.startswith(_HDF5_SIGNATURE):
         return "hdf5"
     if _format_of(head) is not None:  # the photo signatures forcetopo.raster reads

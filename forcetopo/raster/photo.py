@@ -241,7 +241,7 @@ def image_header(path: str | os.PathLike) -> tuple[str, tuple[int, int]]:
         with open(path, "rb") as f:
             head = f.read(16)
             if not head:
-                raise FormatError(f"{path}: empty file")
+                raise FormatError(f"{path}: empty file (0 bytes); copy it again")
             fmt = _format_of(head)
             if fmt is None:
                 raise FormatError(f"{path}: not a PNG, JPEG or TIFF image")
@@ -249,11 +249,12 @@ def image_header(path: str | os.PathLike) -> tuple[str, tuple[int, int]]:
                 shape = {"png": _png_shape, "jpeg": _jpeg_shape, "tiff": _tiff_shape}[fmt](f)
             except (ValueError, struct.error) as exc:
                 raise FormatError(f"{path}: corrupt or truncated {fmt.upper()} header "
-                                  f"({exc}); the file is damaged") from None
+                                  f"({exc}); the file is damaged, copy it again") from None
     except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
+        raise InputError(f"{path}: no such file; check the path") from None
     except IsADirectoryError:
-        raise InputError(f"{path}: is a directory, not an image") from None
+        raise InputError(f"{path}: is a directory, not an image; give the images in it "
+                         "(e.g. DIR/*.png)") from None
     except PermissionError:
         raise InputError(f"{path}: permission denied") from None
     return fmt, shape
@@ -314,7 +315,7 @@ def read_image(path: str | os.PathLike, *, max_pixels: int = DEFAULT_MAX_PIXELS)
     if image is None or image.size == 0:
         reason = f" ({messages[0]})" if messages else ""
         raise FormatError(f"{path}: could not decode this {fmt.upper()} file{reason}; "
-                          "the file is corrupt or truncated")
+                          "the file is corrupt or truncated, copy it again")
     if messages:
         warnings.warn(f"the {fmt.upper()} decoder reports: {'; '.join(messages)}",
                       stacklevel=2)

@@ -127,6 +127,10 @@ def test_unreadable_init_files(tmp_path):
     binary.write_bytes(b"\xff\xfe\x00\x81garbage")
     with pytest.raises(InputError, match=r"cannot read init file"):
         load_initial(binary)
+    csv = tmp_path / "disks.csv"
+    csv.write_text("0,0,0.5\n")
+    with pytest.raises(InputError, match=r"disks.csv' is not HDF5, so ':2' .* does not apply"):
+        load_initial(f"{csv}:2")
     text = tmp_path / "text.h5"
     text.write_text("0,0,0.5\n")
     with pytest.raises(InputError, match=r"text.h5' is not an HDF5 file"):

@@ -193,10 +193,10 @@ def load_initial(spec: str | Path) -> InitialState:
     (negative counts from the end; default the last). The HDF5 state carries its walls.
     """
     spec = str(spec)
-    path, index = spec, -1
+    path, index, indexed = spec, -1, False
     head, sep, tail = spec.rpartition(":")
     if sep and _is_int(tail) and not Path(spec).exists():
-        path, index = head, int(tail)
+        path, index, indexed = head, int(tail), True
     if _is_hdf5(path):
         from ..io.hdf5 import read_snapshot, snapshot_count
 
@@ -216,6 +216,11 @@ def load_initial(spec: str | Path) -> InitialState:
         )
         _check_values(state, path)
         return state
+    if indexed and Path(path).is_file():
+        raise InputError(
+            f"init file {path!r} is not HDF5, so ':{tail}' (a snapshot index) does not apply; "
+            f"give just {path!r}"
+        )
     if Path(path).suffix.lower() in (".h5", ".hdf5", ".hdf") and Path(path).is_file():
         raise InputError(
             f"init file {path!r} is not an HDF5 file (no HDF5 signature); give a forcetopo run "

@@ -526,9 +526,14 @@ def simulate(
     Raises
     ------
     InputError
-        Bad parameters, init file or walls; ``out`` exists.
+        Bad parameters, init file or walls; ``out`` exists (without ``overwrite``), is a
+        directory or cannot be created; the run would not fit in memory. Raised before
+        anything is written.
     SimulationError
         Numerical blow-up; the file keeps the snapshots written so far, marked ``failed``.
+    ForcetopoError
+        Writing the file failed mid-run (disk full, ...); the file is intact as of its last
+        rewrite and can be resumed.
     """
     out = Path(out)
     if resume:
@@ -582,7 +587,10 @@ def resume_run(
     Raises
     ------
     InputError
-        If the file is missing, not a run file, has no checkpoint, or the run failed.
+        If the file is missing, not a run file, has no checkpoint or an inconsistent one
+        (:class:`~forcetopo.errors.FormatError`), or the run failed.
+    SimulationError, ForcetopoError
+        As for :func:`simulate`.
     """
     from .engine import Engine
 

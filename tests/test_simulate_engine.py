@@ -264,7 +264,6 @@ def test_contacts_in_original_order_with_wall_ids():
 
 
 def test_accumulator_is_the_time_average():
-    rng = np.random.default_rng(2)
     eng = _compressed_packing(KT, 0.3, seed=2)
     eng.run(500)
     total = np.zeros(eng.n)
@@ -277,7 +276,6 @@ def test_accumulator_is_the_time_average():
     eng.run(7, accumulate=True)
     assert eng.accumulated_steps == 7
     assert np.all(np.isfinite(eng.averaged_force()))
-    del rng
 
 
 def test_arrays_in_original_order():

@@ -312,8 +312,8 @@ class Engine:
         self.nj, self.xi, self.mb, self.rec, self.sstart, nreb = kernel(
             nsteps, self.step, bool(accumulate), self.n, self.g, self.frc, self.rad_all,
             self.inv_m, self.inv_i, self.order, self.accum, self.fn_sum, self.nstart, self.nj,
-            self.xi, self.mb, self.rec, self.ref, self.tref, self.sstart, self.par, self.wall0, self.wlo,
-            self.woff, self._rmax)
+            self.xi, self.mb, self.rec, self.ref, self.tref, self.sstart, self.par, self.wall0,
+            self.wlo, self.woff, self._rmax)
         self.step += nsteps
         self.n_rebuilds += int(nreb)
         if accumulate:

@@ -448,3 +448,22 @@ def test_a_run_larger_than_memory_is_refused(tmp_path, monkeypatch):
     monkeypatch.undo()
     available = run_module._available_memory()
     assert available is None or available > 0
+
+
+def test_refused_runs_leave_an_existing_file_untouched_even_with_overwrite(tmp_path):
+    out = tmp_path / "keep.h5"
+    simulate(SMALL.replace(rho_max=0.62), out, progress=False)
+    before = out.read_bytes()
+    bad_csv = tmp_path / "bad.csv"
+    bad_csv.write_text("0,0,0.5\n0.5,0,0.5\n")
+    refused = [
+        dict(init=bad_csv, walls="none"),  # overlapping disks
+        dict(init=tmp_path / "missing.csv", walls="none"),
+        dict(walls="none"),  # no --steps
+        dict(box=[5, 0, 0, 5]),
+    ]
+    for kwargs in refused:
+        with pytest.raises(InputError):
+            simulate(SMALL, out, overwrite=True, progress=False, **kwargs)
+        assert out.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.csv", "keep.h5"]

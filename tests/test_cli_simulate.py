@@ -88,6 +88,7 @@ def test_every_config_field_has_a_flag():
         (["simulate", "--seed", "2.5"], "argument --seed: invalid int value: '2.5'"),
         (["simulate", "--vc", "fast"], "argument --vc: invalid float value: 'fast'"),
         (["simulate", "--walls", "round"], "argument --walls: invalid choice: 'round'"),
+        (["simulate", "--box", "-0.5,3,-0.5,3"], "as --box=-0.5,20.5,-0.5,20.5"),
         (["demo", "--n", "x"], "argument --n: invalid int value: 'x'"),
     ],
 )
@@ -97,6 +98,16 @@ def test_unparsable_option_values_are_one_line_exit_2(capsys, args, pattern):
     err = capsys.readouterr().err
     _assert_one_line_error(subprocess.CompletedProcess([], info.value.code, "", err), pattern,
                            f"see forcetopo {args[0]} --help")
+
+
+def test_box_with_negative_values(tmp_path):
+    csv = tmp_path / "one.csv"
+    csv.write_text("1,1,0.5\n")
+    out = _cli("simulate", "--init", str(csv), "--box=-0.5,2.5,-0.5,2.5", "--vc", "0",
+               "--steps", "5", "--out", str(tmp_path / "b.h5"))
+    assert out.returncode == 0, out.stderr
+    assert read_run(tmp_path / "b.h5").attrs["initial_wall_positions"].tolist() == [
+        -0.5, 2.5, -0.5, 2.5]
 
 
 def test_open_box_run_from_csv(tmp_path):

@@ -60,7 +60,8 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                    help="none = open box; box = walls at --box (default for the lattice); "
                    "snapshot = the walls of the HDF5 init snapshot")
     p.add_argument("--box", metavar="XL,XR,YB,YT",
-                   help="wall-disk centre lines x_left,x_right,y_bottom,y_top [d_ave]")
+                   help="wall-disk centre lines x_left,x_right,y_bottom,y_top [d_ave]; with "
+                   "a negative first value write --box=-0.5,20.5,-0.5,20.5")
     p.add_argument("--allow-overlap", action="store_true",
                    help="accept initial overlaps up to 40%% of the smaller diameter")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
@@ -86,6 +87,8 @@ def one_line_errors(parser: argparse.ArgumentParser) -> None:
     like every other bad input, instead of the usage block."""
 
     def error(message: str):
+        if message.endswith("expected one argument"):  # e.g. --box -0.5,...: looks like a flag
+            message += " (write a value that starts with '-' as --box=-0.5,20.5,-0.5,20.5)"
         parser.exit(2, f"Error: {parser.prog}: {message}; see {parser.prog} --help\n")
 
     parser.error = error  # type: ignore[method-assign]
@@ -103,7 +106,7 @@ def parse_box(text: str) -> list[float]:
     if len(values) != 4:
         raise InputError(
             f"--box {text!r} is malformed; give four numbers x_left,x_right,y_bottom,y_top "
-            "(e.g. --box -0.5,20.5,-0.5,20.5)"
+            "(e.g. --box=-0.5,20.5,-0.5,20.5)"
         )
     return values
 

@@ -174,7 +174,8 @@ def describe_run(path: str | Path) -> str:
     rhos = [float(row["rho"]) for row in table]
     last_step = int(table[-1]["step"]) if table else 0
     text = (f"{path}: {attrs.get('status', '?')} run of N={config['n']} disks "
-            f"(preset {config.get('preset') or 'none'}), {len(rhos)} snapshots")
+            f"(preset {config.get('preset') or 'none'}), {len(rhos)} snapshot"
+            + ("" if len(rhos) == 1 else "s"))
     if rhos and all(r == r for r in rhos):
         text += f" at rho {min(rhos):.4f}..{max(rhos):.4f}"
     text += f", {last_step:,} steps of dt={config['dt']:g}"

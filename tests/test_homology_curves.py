@@ -250,13 +250,15 @@ def test_many_larger_images_against_gudhi_and_naive():
     [0.5],                                # one threshold
     np.r_[np.linspace(0, 1, 50), np.linspace(1e6, 1e6 + 1, 50)],  # two far clusters
     np.geomspace(1e-6, 1e6, 200),         # very non-uniform
+    np.r_[0.0, 1e6, 0.5 + np.arange(3000) * 1e-13],  # 3000 thresholds in one lookup cell
 ])
 def test_extreme_threshold_spacings(thresholds):
     rng = np.random.default_rng(13)
-    img = np.where(rng.random((25, 25)) < 0.5, rng.random((25, 25)),
-                   rng.choice(np.asarray(thresholds, float), size=(25, 25)))
-    img[0, :3] = [-1e308, 1e308, 0.0]
     thr = np.asarray(thresholds, float)
+    near = np.r_[thr, np.nextafter(thr, np.inf), np.nextafter(thr, -np.inf)]
+    img = np.where(rng.random((25, 25)) < 0.5, rng.random((25, 25)),
+                   rng.choice(near, size=(25, 25)))
+    img[0, :3] = [-1e308, 1e308, 0.0]
     curve = betti_curve(img, thr, min_hole_area=0)
     np.testing.assert_array_equal(
         np.stack([curve.b0, curve.b1, curve.b1_raw, curve.foreground]),

@@ -45,34 +45,36 @@ def _level_of(value, thresholds, lut, cells_per_unit):
     """Number of ``thresholds`` (sorted, strictly increasing) strictly below ``value``.
 
     ``lut[c]`` is that number for the start of cell ``c`` of a uniform grid of
-    ``lut.shape[0]`` cells from ``thresholds[0]`` (``cells_per_unit`` cells per unit of
-    value); the two loops correct it whatever the rounding, so the result is exact.  With
-    ``cells_per_unit == 0`` (no usable grid) a binary search is used instead.
+    ``lut.shape[0] - 1`` cells from ``thresholds[0]`` (``cells_per_unit`` cells per unit of
+    value; ``lut[-1]`` is the number of thresholds), so the answer for a value in cell ``c``
+    lies in ``lut[c]..lut[c + 1]`` and a binary search there finds it, in O(log T) however
+    the thresholds cluster.  If rounding put the value in a neighbouring cell, or with
+    ``cells_per_unit == 0`` (no usable grid), the search covers all thresholds: the result
+    is exact either way.
     """
     n_thr = thresholds.shape[0]
     if value <= thresholds[0]:
         return 0
     if value > thresholds[n_thr - 1]:
         return n_thr
-    if cells_per_unit == 0.0:
-        lo = 0  # invariant: thresholds[lo] < value <= thresholds[hi]
-        hi = n_thr - 1
-        while hi - lo > 1:
-            mid = (lo + hi) >> 1
-            if thresholds[mid] < value:
-                lo = mid
-            else:
-                hi = mid
-        return hi
-    x = (value - thresholds[0]) * cells_per_unit
-    n_cells = lut.shape[0]
-    cell = int(x) if x < n_cells else n_cells - 1
-    level = lut[cell]
-    while level > 0 and thresholds[level - 1] >= value:
-        level -= 1
-    while level < n_thr and thresholds[level] < value:
-        level += 1
-    return level
+    lo = 0
+    hi = n_thr
+    if cells_per_unit != 0.0:
+        x = (value - thresholds[0]) * cells_per_unit
+        n_cells = lut.shape[0] - 1
+        cell = int(x) if x < n_cells else n_cells - 1
+        lo = lut[cell]
+        hi = lut[cell + 1]
+        if (lo > 0 and thresholds[lo - 1] >= value) or (hi < n_thr and thresholds[hi] < value):
+            lo = 0
+            hi = n_thr
+    while lo < hi:  # first index in lo..hi whose threshold is >= value
+        mid = (lo + hi) >> 1
+        if thresholds[mid] < value:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
 
 
 @jit

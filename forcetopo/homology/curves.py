@@ -115,15 +115,19 @@ def _keys(values: np.ndarray) -> np.ndarray:
 
 
 def _level_table(thresholds: np.ndarray) -> tuple[np.ndarray, float]:
-    """Lookup table of threshold counts on a uniform grid, 16 cells per threshold."""
+    """Lookup table of threshold counts on a uniform grid, 16 cells per threshold (see
+    ``_kernels._level_of``): ``n_cells + 1`` counts and the cells per unit of value."""
     n_cells = min(16 * thresholds.size, 1 << 20)
     with np.errstate(over="ignore"):
         span = float(thresholds[-1] - thresholds[0])
     cells_per_unit = n_cells / span if span > 0 else 0.0
     if thresholds.size < 2 or not (np.isfinite(span) and 0 < cells_per_unit < np.inf):
-        return np.zeros(1, dtype=np.int64), 0.0  # binary search instead
+        return np.zeros(2, dtype=np.int64), 0.0  # binary search instead
     grid = thresholds[0] + np.arange(n_cells) / cells_per_unit
-    return np.searchsorted(thresholds, grid, side="left").astype(np.int64), cells_per_unit
+    lut = np.empty(n_cells + 1, dtype=np.int64)
+    lut[:-1] = np.searchsorted(thresholds, grid, side="left")
+    lut[-1] = thresholds.size
+    return lut, cells_per_unit
 
 
 def _betti_by_threshold(values: np.ndarray, shape: tuple[int, int], thresholds: np.ndarray,

@@ -90,6 +90,8 @@ def test_every_config_field_has_a_flag():
         (["simulate", "--walls", "round"], "argument --walls: invalid choice: 'round'"),
         (["simulate", "--box", "-0.5,3,-0.5,3"], "as --box=-0.5,20.5,-0.5,20.5"),
         (["demo", "--n", "x"], "argument --n: invalid int value: 'x'"),
+        (["simulate", "--speed", "3"], "unrecognized arguments: --speed 3"),
+        (["demo", "--fast"], "unrecognized arguments: --fast"),
     ],
 )
 def test_unparsable_option_values_are_one_line_exit_2(capsys, args, pattern):

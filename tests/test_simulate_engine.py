@@ -426,3 +426,21 @@ def test_three_pass_force_kernel_gives_the_same_bits(kt):
     assert np.count_nonzero(a[0][:, :n]) > n
     for x, y in zip(a, b):
         np.testing.assert_array_equal(x, y)
+
+
+@pytest.mark.parametrize("kt", [KT, 0.0])
+def test_dense_three_pass_variant_gives_the_same_bits(kt):
+    from forcetopo.simulate import _kernels as K
+
+    eng = _run_dense(_compressed_packing(kt, 0.1), 600)
+    n, nt = eng.n, eng.g.shape[2]
+    a = [eng.frc.copy(), eng.xi.copy(), eng.fn_sum.copy()]
+    b = [eng.frc.copy(), eng.xi.copy(), eng.fn_sum.copy()]
+    K.forces(n, nt, eng.g, a[0], eng.rad_all, eng.inv_m, eng.nstart, eng.nj, a[1], eng.mb,
+             eng.rec.copy(), a[2], eng.par, eng.sstart, 1.0, True, False)
+    nc = K.forces_dense(n, nt, eng.g, b[0], eng.rad_all, eng.nstart, eng.nj, b[1], eng.mb,
+                        b[2], eng.par, eng.sstart, np.empty((K.NSCRATCH, eng.nj.shape[0])),
+                        True)
+    assert 0 < nc < eng.nstart[n]  # both contacts and non-contact entries were present
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x, y)

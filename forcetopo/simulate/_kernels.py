@@ -450,6 +450,7 @@ def forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, 
     """:func:`forces` (springs advanced, nothing recorded) in three passes; same bits.
 
     Scratch: ``T`` (NSCRATCH, cap), ``idx`` (cap,) int64, ``cbeg``, ``cend`` (N,) int64.
+    Returns the number of contacts.
     """
     nc = _gather(0, N, g, rad, nstart, nj, xi, mb, T, idx, cbeg, cend)
     _pair_math(0, nc, T, par)
@@ -465,6 +466,188 @@ def forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, 
         for s in range(phase, ns, 2):
             _scatter(sstart[s], sstart[s + 1], N, nj, xi, T, idx, cbeg, cend, frc, fn_sum,
                      want_fn, kt_on)
+    return nc
+
+
+# The dense variant of the three passes, for packings where most list entries are contacts:
+# no compaction (the contact test of the gather pass would be a poorly predicted branch);
+# the pair arithmetic runs on every entry and a non-contact contributes exact zeros, which
+# leave every sum unchanged (x + 0.0 == x, and the sums start at +0.0), so again the bits
+# are those of forces(). Rows of T: dx, dy, dvx, dvy, w_i, w_j, r_i, r_j, then results
+# F_x, F_y, a_i (n x F_t), a_j (n x F_t), |F_n| in rows 0-4.
+
+
+@jit
+def _gather_all(lo, hi, g, rad, nstart, nj, T):
+    for i in range(lo, hi):
+        xi_ = g[0, 0, i]
+        yi_ = g[1, 0, i]
+        vxi = g[0, 1, i]
+        vyi = g[1, 1, i]
+        wi = g[2, 1, i]
+        ri = rad[i]
+        for k in range(nstart[i], nstart[i + 1]):
+            j = nj[k]
+            T[0, k] = xi_ - g[0, 0, j]
+            T[1, k] = yi_ - g[1, 0, j]
+            T[2, k] = vxi - g[0, 1, j]
+            T[3, k] = vyi - g[1, 1, j]
+            T[4, k] = wi
+            T[5, k] = g[2, 1, j]
+            T[6, k] = ri
+            T[7, k] = rad[j]
+
+
+@jit
+def _pair_math_all(k0, k1, T, xi, mb, par):
+    """Pair arithmetic of every entry; returns the number of contacts."""
+    kn = par[P_KN]
+    kt = par[P_KT]
+    gn = par[P_GN_DT]
+    gt = par[P_GT_DT]
+    mu = par[P_MU]
+    ikt = 1.0 / kt if kt > 0.0 else 0.0
+    nc = 0
+    if kt > 0.0:
+        for k in range(k0, k1):
+            dx = T[0, k]
+            dy = T[1, k]
+            ri = T[6, k]
+            rj = T[7, k]
+            rs = ri + rj
+            r2 = dx * dx + dy * dy
+            contact = r2 < rs * rs
+            nc += 1 if contact else 0
+            dist = np.sqrt(r2)
+            inv = np.divide(1.0, dist)
+            nx = dx * inv
+            ny = dy * inv
+            ov = rs - dist
+            ai = ri - 0.5 * ov
+            aj = rj - 0.5 * ov
+            mbar = mb[k]
+            wa = T[4, k] * ai + T[5, k] * aj
+            dvx = T[2, k] + wa * ny
+            dvy = T[3, k] - wa * nx
+            dvn = dvx * nx + dvy * ny
+            fn = kn * ov - gn * mbar * dvn
+            dtx = dvx - dvn * nx
+            dty = dvy - dvn * ny
+            fmax = mu * abs(fn)
+            sx = xi[0, k] + dtx
+            sy = xi[1, k] + dty
+            sn = sx * nx + sy * ny
+            sx = sx - sn * nx
+            sy = sy - sn * ny
+            ftx = -kt * sx - gt * mbar * dtx
+            fty = -kt * sy - gt * mbar * dty
+            ft2 = ftx * ftx + fty * fty
+            capped = ft2 > fmax * fmax
+            s = np.divide(fmax, np.sqrt(ft2))
+            ftxc = ftx * s
+            ftyc = fty * s
+            sxc = -(ftxc + gt * mbar * dtx) * ikt
+            syc = -(ftyc + gt * mbar * dty) * ikt
+            ftx = ftxc if capped else ftx
+            fty = ftyc if capped else fty
+            sx = sxc if capped else sx
+            sy = syc if capped else sy
+            xi[0, k] = sx if contact else 0.0
+            xi[1, k] = sy if contact else 0.0
+            cr = nx * fty - ny * ftx
+            T[0, k] = fn * nx + ftx if contact else 0.0
+            T[1, k] = fn * ny + fty if contact else 0.0
+            T[2, k] = ai * cr if contact else 0.0
+            T[3, k] = aj * cr if contact else 0.0
+            T[4, k] = abs(fn) if contact else 0.0
+    else:
+        for k in range(k0, k1):
+            dx = T[0, k]
+            dy = T[1, k]
+            ri = T[6, k]
+            rj = T[7, k]
+            rs = ri + rj
+            r2 = dx * dx + dy * dy
+            contact = r2 < rs * rs
+            nc += 1 if contact else 0
+            dist = np.sqrt(r2)
+            inv = np.divide(1.0, dist)
+            nx = dx * inv
+            ny = dy * inv
+            ov = rs - dist
+            ai = ri - 0.5 * ov
+            aj = rj - 0.5 * ov
+            mbar = mb[k]
+            wa = T[4, k] * ai + T[5, k] * aj
+            dvx = T[2, k] + wa * ny
+            dvy = T[3, k] - wa * nx
+            dvn = dvx * nx + dvy * ny
+            fn = kn * ov - gn * mbar * dvn
+            dtx = dvx - dvn * nx
+            dty = dvy - dvn * ny
+            fmax = mu * abs(fn)
+            ftx = -gt * mbar * dtx
+            fty = -gt * mbar * dty
+            ft2 = ftx * ftx + fty * fty
+            capped = ft2 > fmax * fmax
+            s = np.divide(fmax, np.sqrt(ft2))
+            ftx = ftx * s if capped else ftx
+            fty = fty * s if capped else fty
+            cr = nx * fty - ny * ftx
+            T[0, k] = fn * nx + ftx if contact else 0.0
+            T[1, k] = fn * ny + fty if contact else 0.0
+            T[2, k] = ai * cr if contact else 0.0
+            T[3, k] = aj * cr if contact else 0.0
+            T[4, k] = abs(fn) if contact else 0.0
+    return nc
+
+
+@jit
+def _scatter_all(lo, hi, N, nstart, nj, T, frc, fn_sum, want_fn):
+    for i in range(lo, hi):
+        fxi = 0.0
+        fyi = 0.0
+        tqi = 0.0
+        fni = 0.0
+        for k in range(nstart[i], nstart[i + 1]):
+            j = nj[k]
+            fx = T[0, k]
+            fy = T[1, k]
+            fxi += fx
+            fyi += fy
+            tqi -= T[2, k]
+            if j < N:
+                frc[0, j] -= fx
+                frc[1, j] -= fy
+                frc[2, j] -= T[3, k]
+            if want_fn:
+                afn = T[4, k]
+                fni += afn
+                if j < N:
+                    fn_sum[j] += afn
+        frc[0, i] += fxi
+        frc[1, i] += fyi
+        frc[2, i] += tqi
+        if want_fn:
+            fn_sum[i] += fni
+
+
+@jit
+def forces_dense(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, want_fn):
+    """:func:`forces_fast` without compaction (same bits); returns the number of contacts."""
+    _gather_all(0, N, g, rad, nstart, nj, T)
+    nc = _pair_math_all(0, nstart[N], T, xi, mb, par)
+    for d in range(3):
+        for i in range(Nt):
+            frc[d, i] = 0.0
+    if want_fn:
+        for i in range(Nt):
+            fn_sum[i] = 0.0
+    ns = sstart.shape[0] - 1
+    for phase in range(2):
+        for s in range(phase, ns, 2):
+            _scatter_all(sstart[s], sstart[s + 1], N, nstart, nj, T, frc, fn_sum, want_fn)
+    return nc
 
 
 @jit
@@ -751,6 +934,7 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
     idx = np.empty(nj.shape[0], dtype=np.int64)
     cbeg = np.empty(N, dtype=np.int64)
     cend = np.empty(N, dtype=np.int64)
+    nc = 0
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
         dmax = math.sqrt(predict(N, g, ref))
@@ -772,8 +956,14 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
             if T.shape[1] != nj.shape[0]:
                 T = np.empty((NSCRATCH, nj.shape[0]))
                 idx = np.empty(nj.shape[0], dtype=np.int64)
-            forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, idx,
-                        cbeg, cend, accumulate)
+            # both variants give the same bits: choose by the contact fraction of the last
+            # step (dense packings: no compaction)
+            if 5 * nc > 3 * nstart[N]:
+                nc = forces_dense(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart,
+                                  T, accumulate)
+            else:
+                nc = forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart,
+                                 T, idx, cbeg, cend, accumulate)
         correct(N, g, frc, inv_m, inv_i, half_dt2)
         if accumulate:
             for i in range(N):

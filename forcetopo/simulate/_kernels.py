@@ -1,4 +1,4 @@
-"""Numba kernels of the DEM engine (serial and threaded). Wrapped by :mod:`forcetopo.simulate.engine`.
+"""Numba kernels (serial and threaded) of the DEM engine, wrapped by :mod:`.engine`.
 
 Internal data layout (all C-contiguous float64 unless noted; ``N`` bulk disks, ``Nw`` wall
 disks, ``Nt = N + Nw``):

@@ -92,17 +92,7 @@ def find_runs(keys, values, thresholds, lut, cells_per_unit, height, width, run_
     case); returns the number of runs ``R``, after which ``run_start[R] == height * width``.
     """
     # pass 1: candidate run starts, wherever the value changes or a row begins
-    n_cand = 0
-    for i in range(height):
-        base = i * width
-        run_start[n_cand] = base
-        n_cand += 1
-        prev = keys[base]
-        for j in range(1, width):
-            key = keys[base + j]
-            run_start[n_cand] = base + j
-            n_cand += 1 if key != prev else 0
-            prev = key
+    n_cand = value_runs(keys, height, width, run_start, row_first)
     # pass 2: keep the candidates whose level differs from the previous run's in the row
     u = 0
     row = 0
@@ -334,12 +324,25 @@ def bucket_order(levels, n_levels, order, starts):
 
 @jit
 def _find(parent, x):
+    """Root of ``x`` in a forest with ``parent[root] = -size`` (path halving)."""
     while parent[x] >= 0:
         up = parent[x]
         if parent[up] >= 0:
             parent[x] = parent[up]
         x = parent[x]
     return x
+
+
+@jit
+def _union(parent, ra, rb):
+    """Join the trees of the distinct roots ``ra`` and ``rb`` by size; returns the new
+    root (a root made heavier than any possible tree, like the outside node, stays root)."""
+    size = parent[ra] + parent[rb]
+    if parent[ra] > parent[rb]:  # ra is the smaller tree
+        ra, rb = rb, ra
+    parent[rb] = ra
+    parent[ra] = size
+    return ra
 
 
 @jit
@@ -516,16 +519,6 @@ def region_adjacency(height, width, run_start, row_first, region, eight, fill, e
 
 
 @jit
-def _find64(parent, x):
-    while parent[x] >= 0:
-        up = parent[x]
-        if parent[up] >= 0:
-            parent[x] = parent[up]
-        x = parent[x]
-    return x
-
-
-@jit
 def component_pairs(region_value, edge_a, edge_b, order, starts, rank_values, births,
                     deaths):
     """Persistence pairs of 8-connected foreground components, over plateau regions.
@@ -545,8 +538,8 @@ def component_pairs(region_value, edge_a, edge_b, order, starts, rank_values, bi
         weight = rank_values[r]
         for s in range(starts[r], starts[r + 1]):
             e = order[s]
-            ra = _find64(parent, edge_a[e])
-            rb = _find64(parent, edge_b[e])
+            ra = _find(parent, edge_a[e])
+            rb = _find(parent, edge_b[e])
             if ra == rb:
                 continue
             if best[ra] < best[rb]:
@@ -560,12 +553,7 @@ def component_pairs(region_value, edge_a, edge_b, order, starts, rank_values, bi
                 deaths[n_pairs] = weight
                 n_pairs += 1
             keep = best[old]
-            size = parent[ra] + parent[rb]
-            if parent[ra] > parent[rb]:  # ra is the smaller tree
-                ra, rb = rb, ra
-            parent[rb] = ra
-            parent[ra] = size
-            best[ra] = keep
+            best[_union(parent, ra, rb)] = keep
     births[n_pairs] = region_value.max()
     deaths[n_pairs] = -np.inf
     return n_pairs + 1
@@ -595,8 +583,8 @@ def hole_pairs(region_value, edge_a, edge_b, order, starts, rank_values, births,
         weight = rank_values[r]
         for s in range(starts[r], starts[r + 1]):
             e = order[s]
-            ra = _find64(parent, edge_a[e])
-            rb = _find64(parent, edge_b[e])
+            ra = _find(parent, edge_a[e])
+            rb = _find(parent, edge_b[e])
             if ra == rb:
                 continue
             if lowest[ra] > lowest[rb]:
@@ -610,12 +598,7 @@ def hole_pairs(region_value, edge_a, edge_b, order, starts, rank_values, births,
                 deaths[n_pairs] = lowest[young]
                 n_pairs += 1
             keep = lowest[old]
-            size = parent[ra] + parent[rb]
-            if parent[ra] > parent[rb]:
-                ra, rb = rb, ra
-            parent[rb] = ra
-            parent[ra] = size
-            lowest[ra] = keep
+            lowest[_union(parent, ra, rb)] = keep
     return n_pairs
 
 
@@ -671,12 +654,7 @@ def pixel_component_pairs(values, height, width, order, births, deaths):
                     deaths[n_pairs] = v
                     n_pairs += 1
                 keep = oldest[old]
-                size = parent[ra] + parent[rb]
-                if parent[ra] > parent[rb]:  # ra smaller
-                    ra, rb = rb, ra
-                parent[rb] = ra
-                parent[ra] = size
-                oldest[ra] = keep
+                oldest[_union(parent, ra, rb)] = keep
     # the single remaining component
     births[n_pairs] = values[order[0]]
     deaths[n_pairs] = -np.inf
@@ -751,14 +729,5 @@ def pixel_hole_pairs(values, height, width, order, births, deaths):
                 deaths[n_pairs] = death
                 n_pairs += 1
             keep = lowest[old]
-            size = parent[ra] + parent[rb]
-            if old == outside:
-                parent[young] = outside
-                parent[outside] = size
-            else:
-                if parent[ra] > parent[rb]:
-                    ra, rb = rb, ra
-                parent[rb] = ra
-                parent[ra] = size
-                lowest[ra] = keep
+            lowest[_union(parent, ra, rb)] = keep
     return n_pairs

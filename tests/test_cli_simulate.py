@@ -88,7 +88,7 @@ def test_every_config_field_has_a_flag():
         (["simulate", "--seed", "2.5"], "argument --seed: invalid int value: '2.5'"),
         (["simulate", "--vc", "fast"], "argument --vc: invalid float value: 'fast'"),
         (["simulate", "--walls", "round"], "argument --walls: invalid choice: 'round'"),
-        (["simulate", "--box", "-0.5,3,-0.5,3"], "as --box=-0.5,20.5,-0.5,20.5"),
+        (["simulate", "--box", "-0.5,3,-0.5,3"], "write it as --box=-0.5"),
         (["demo", "--n", "x"], "argument --n: invalid int value: 'x'"),
         (["simulate", "--speed", "3"], "unrecognized arguments: --speed 3"),
         (["demo", "--fast"], "unrecognized arguments: --fast"),

@@ -26,7 +26,9 @@ def main(argv: list[str] | None = None) -> int:
     from ..errors import ForcetopoError, InputError
 
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extras = parser.parse_known_args(argv)
+    if extras:  # reported by the subcommand's parser, which names the command
+        getattr(args, "parser", parser).error(f"unrecognized arguments: {' '.join(extras)}")
     if not getattr(args, "command", None):
         parser.print_help(sys.stderr)
         return 2

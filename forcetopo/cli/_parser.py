@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 
 #: Subcommands in the order ``forcetopo --help`` lists them: (name, module).
 COMMANDS = (
@@ -11,6 +12,18 @@ COMMANDS = (
     ("analyze", "forcetopo.cli.analyze"),
     ("demo", "forcetopo.cli.demo"),
 )
+
+
+class OneLineErrorParser(argparse.ArgumentParser):
+    """An ArgumentParser that reports a bad or unknown option (``--n abc``, ``--speed 3``) as
+    one ``Error:`` line with exit code 2, like every other bad input, instead of the usage
+    block. Subcommand parsers inherit the class."""
+
+    def error(self, message: str):  # type: ignore[override]
+        option = re.match(r"argument (--[\w-]+)", message)
+        if option and message.endswith("expected one argument"):  # --box -0.5,...: a flag?
+            message += f" (if the value starts with '-', write it as {option[1]}=-0.5,...)"
+        self.exit(2, f"Error: {self.prog}: {message}; see {self.prog} --help\n")
 
 
 def _version() -> str:
@@ -21,7 +34,7 @@ def _version() -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the ``forcetopo`` parser with every available subcommand registered."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineErrorParser(
         prog="forcetopo",
         description="Topological measures of force networks in granular packings.",
     )
@@ -39,5 +52,5 @@ def build_parser() -> argparse.ArgumentParser:
                 raise
             continue
         cmd = module.add_parser(sub, parents=[common])
-        cmd.set_defaults(run=module.run)
+        cmd.set_defaults(run=module.run, parser=cmd)
     return parser

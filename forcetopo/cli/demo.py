@@ -30,9 +30,7 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     p.add_argument("--vc", type=float, default=DEMO_VC, help=f"wall speed (default {DEMO_VC:g})")
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
-    from .simulate import one_line_errors
 
-    one_line_errors(p)
     return p
 
 

@@ -72,7 +72,6 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=1, metavar="K",
                    help="Numba threads for the engine (same results; for N of tens of "
                    "thousands; default 1)")
-    one_line_errors(p)
     fields = p.add_argument_group("parameters (see docs/simulate.md)")
     for name, text in FIELD_HELP.items():
         fields.add_argument(
@@ -80,28 +79,6 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
             default=None, metavar="K" if name in _INT_FIELDS else "X", help=text,
         )
     return p
-
-
-def one_line_errors(parser: argparse.ArgumentParser) -> None:
-    """Make ``parser`` report a bad or unknown option (``--n abc``, ``--speed 3``) as one
-    ``Error:`` line, exit code 2, like every other bad input, instead of the usage block."""
-
-    def error(message: str):
-        if message.endswith("expected one argument"):  # e.g. --box -0.5,...: looks like a flag
-            message += " (write a value that starts with '-' as --box=-0.5,20.5,-0.5,20.5)"
-        parser.exit(2, f"Error: {parser.prog}: {message}; see {parser.prog} --help\n")
-
-    parse_known = parser.parse_known_args
-
-    def parse_known_args(args=None, namespace=None):
-        # unknown options would otherwise reach the top-level parser's usage message
-        namespace, extras = parse_known(args, namespace)
-        if extras:
-            error(f"unrecognized arguments: {' '.join(extras)}")
-        return namespace, extras
-
-    parser.error = error  # type: ignore[method-assign]
-    parser.parse_known_args = parse_known_args  # type: ignore[method-assign]
 
 
 def parse_box(text: str) -> list[float]:

@@ -7,6 +7,7 @@ from reference.homology_images import probe_thresholds, random_image
 
 from forcetopo.errors import InputError
 from forcetopo.homology import PersistencePairs, betti_curve, persistence_pairs
+from forcetopo.homology._validation import as_image
 from forcetopo.homology.persistence import _persistence_pairs
 
 
@@ -42,7 +43,7 @@ def _check_against_gudhi(img):
     dgm0, dgm1 = gudhi_diagrams(img)
     public = persistence_pairs(img)
     for method in ("regions", "pixels"):
-        pairs = _persistence_pairs(np.ascontiguousarray(img), method=method)
+        pairs = _persistence_pairs(as_image(img), method=method)
         np.testing.assert_array_equal(_sorted(pairs.components), dgm0)
         np.testing.assert_array_equal(_sorted(pairs.holes), dgm1)
         np.testing.assert_array_equal(pairs.components, public.components)

@@ -35,9 +35,17 @@ def disks_image(rng, shape, n_disks, radius_range=(0.5, 6.0), n_values=None):
 
 def random_image(rng, max_side=64):
     """One image of a random family: uniform noise, integer noise (ties), binary noise at a
-    random density, overlapping disks (distinct or tied values), constant."""
+    random density, overlapping disks (distinct or tied values), constant, float32 values
+    that are not float64 round numbers, signed zeros with negatives, signed integers."""
     shape = random_shape(rng, max_side)
-    family = rng.integers(6)
+    family = rng.integers(9)
+    if family == 6:  # float32(0.1 k) != 0.1 k: compared with float64 thresholds
+        return (rng.integers(0, 6, size=shape) * np.float32(0.1)).astype(np.float32)
+    if family == 7:  # -0.0 and 0.0 have different bits but are the same level
+        return rng.choice(np.array([-0.0, 0.0, -1.5, 2.0]), size=shape)
+    if family == 8:
+        dtype = (np.int8, np.int16, np.int32, np.int64)[int(rng.integers(4))]
+        return rng.integers(-3, 3, size=shape).astype(dtype)
     if family == 0:
         return rng.random(shape)
     if family == 1:
@@ -56,6 +64,6 @@ def random_image(rng, max_side=64):
 def probe_thresholds(image):
     """Thresholds hitting every distinct value exactly (ties), every gap between consecutive
     values, and both sides of the range."""
-    values = np.unique(image)
+    values = np.unique(np.asarray(image, dtype=np.float64))
     mids = (values[1:] + values[:-1]) / 2
     return np.concatenate([[values[0] - 1.0], values, mids, [values[-1] + 1.0]])

@@ -32,11 +32,12 @@ def betti_naive(binary, min_hole_area=0):
 
 
 def betti_curve_naive(image, thresholds, min_hole_area=0):
-    """(b0, b1, b1_raw, foreground) arrays: ``betti_naive(image > t)`` for each threshold."""
+    """(b0, b1, b1_raw, foreground) arrays: ``betti_naive(image > t)`` for each threshold,
+    compared in float64 (NumPy 2 compares a float32 image with a Python float in float32)."""
     image = np.asarray(image)
     out = np.zeros((4, len(thresholds)), dtype=np.int64)
     for i, t in enumerate(thresholds):
-        fg = image > t
+        fg = image > np.float64(t)
         b0, b1 = betti_naive(fg, min_hole_area)
         out[:, i] = b0, b1, betti_naive(fg)[1], fg.sum()
     return out

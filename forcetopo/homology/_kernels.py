@@ -336,7 +336,7 @@ def _find(parent, x):
 @jit
 def _union(parent, ra, rb):
     """Join the trees of the distinct roots ``ra`` and ``rb`` by size; returns the new
-    root (a root made heavier than any possible tree, like the outside node, stays root)."""
+    root."""
     size = parent[ra] + parent[rb]
     if parent[ra] > parent[rb]:  # ra is the smaller tree
         ra, rb = rb, ra
@@ -574,7 +574,6 @@ def hole_pairs(region_value, edge_a, edge_b, order, starts, rank_values, births,
     n_regions = region_value.shape[0]
     outside = n_regions
     parent = np.full(n_regions + 1, -1, dtype=np.int64)
-    parent[outside] = -(2 * n_regions + 2)  # heavier than any tree: stays the root
     lowest = np.empty(n_regions + 1, dtype=np.float64)  # at a root: lowest value
     lowest[:n_regions] = region_value
     lowest[outside] = -np.inf
@@ -678,7 +677,7 @@ def pixel_hole_pairs(values, height, width, order, births, deaths):
     parent = np.empty(n + 1, dtype=np.int32)
     lowest = np.empty(n + 1, dtype=np.float64)  # at a root: lowest value of the component
     added = np.zeros(n, dtype=np.bool_)
-    parent[outside] = -(n + 1)
+    parent[outside] = -1  # a node like the others (a larger weight overflowed int32 sizes)
     lowest[outside] = -np.inf
     n_pairs = 0
     for s in range(n):

@@ -290,3 +290,10 @@ def test_min_hole_area_beyond_int64_keeps_raw_holes():
     curve = betti_curve(ring, [1.5], min_hole_area=10**30)
     assert (curve.b1.tolist(), curve.b1_raw.tolist()) == ([0], [1])
     assert curve.min_hole_area == 10**30
+
+
+def test_int64_beyond_2_53_compared_in_float64_like_numpy():
+    img = np.array([[2**62 + 1, 2**62, 2**62 + 2**11]], dtype=np.int64)
+    thr = np.array([float(2**62), float(2**62 + 2**10)])
+    curve = betti_curve(img, thr, min_hole_area=0)
+    assert curve.foreground.tolist() == [int((img > t).sum()) for t in thr] == [1, 1]

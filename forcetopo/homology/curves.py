@@ -266,15 +266,18 @@ def betti_curve(image: ArrayLike, thresholds: ArrayLike, *,
     Notes
     -----
     Foreground at threshold ``t`` is the set of pixels with value strictly greater than
-    ``t``, compared in float64 (``image > np.float64(t)``, also for float32 images); pixels
+    ``t``, compared in float64 (``image > np.float64(t)``, also for float32 images, and
+    integers beyond 2**53 after rounding, as NumPy compares them); pixels
     are closed unit squares, so foreground is 8-connected and holes are
     4-connected background components not reaching the outside. ``b1`` comes from a
     union-find over background pixels in increasing threshold order (with a node for the
     outside, which also gives the hole areas), ``b0`` from the Euler characteristic of the
     closed-pixel complex: ``b0 = V - E + F + b1_raw``. The union-find works on runs (maximal
     horizontal segments of equal threshold level), several times fewer than pixels in force
-    images. Time O(HW log T); memory beyond the image: 1 byte per pixel (2 for more than
-    255 thresholds) plus 21 bytes per run, at most 22 bytes per pixel.
+    images. Time O(HW log T). Memory beyond the image: 5 bytes per pixel (6 with more than
+    255 thresholds, 8 with more than 65535) plus about 30 bytes per run, so about 0.7x a
+    float64 force image and at most ~31 bytes per pixel (noise, one run per pixel), plus a
+    threshold lookup table of at most 24 MiB (16 cells per threshold, up to 2**20).
 
     References
     ----------

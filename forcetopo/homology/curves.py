@@ -123,9 +123,10 @@ def _level_table(thresholds: np.ndarray) -> tuple[np.ndarray, float]:
     cells_per_unit = n_cells / span if span > 0 else 0.0
     if thresholds.size < 2 or not (np.isfinite(span) and 0 < cells_per_unit < np.inf):
         return np.zeros(2, dtype=np.int64), 0.0  # binary search instead
-    grid = thresholds[0] + np.arange(n_cells) / cells_per_unit
-    lut = np.empty(n_cells + 1, dtype=np.int64)
-    lut[:-1] = np.searchsorted(thresholds, grid, side="left")
+    grid = np.arange(n_cells + 1, dtype=np.float64)
+    grid /= cells_per_unit
+    grid += thresholds[0]
+    lut = np.searchsorted(thresholds, grid, side="left")
     lut[-1] = thresholds.size
     return lut, cells_per_unit
 
@@ -277,7 +278,7 @@ def betti_curve(image: ArrayLike, thresholds: ArrayLike, *,
     images. Time O(HW log T). Memory beyond the image: 5 bytes per pixel (6 with more than
     255 thresholds, 8 with more than 65535) plus about 30 bytes per run, so about 0.7x a
     float64 force image and at most ~31 bytes per pixel (noise, one run per pixel), plus a
-    threshold lookup table of at most 24 MiB (16 cells per threshold, up to 2**20).
+    threshold lookup table of at most 16 MiB (16 cells per threshold, up to 2**20).
 
     References
     ----------

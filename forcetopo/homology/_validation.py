@@ -75,7 +75,8 @@ def as_thresholds(thresholds) -> np.ndarray:
         raise InputTypeError(f"thresholds must be a 1-D array of numbers; could not convert "
                              f"them ({exc})") from None
     if arr.dtype.kind not in "biuf":
-        raise InputTypeError(f"thresholds must be real numbers, got dtype {arr.dtype}")
+        raise InputTypeError(f"thresholds must be real numbers, got dtype {arr.dtype}; pass "
+                             f"floats, e.g. np.linspace(0, 3, 61)")
     if arr.ndim == 0:
         arr = arr.reshape(1)
     if arr.ndim != 1:
@@ -96,7 +97,7 @@ def as_min_hole_area(min_hole_area) -> int:
     if isinstance(min_hole_area, (bool, np.bool_)) or not isinstance(min_hole_area,
                                                                       numbers.Integral):
         raise InputTypeError(f"min_hole_area must be an integer number of pixels, got "
-                             f"{min_hole_area!r}")
+                             f"{min_hole_area!r}; pass an int, e.g. min_hole_area=5")
     value = int(min_hole_area)
     if value < 0:
         raise InputError(f"min_hole_area must be >= 0 pixels, got {value}; use 0 to count "

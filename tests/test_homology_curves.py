@@ -297,3 +297,17 @@ def test_int64_beyond_2_53_compared_in_float64_like_numpy():
     thr = np.array([float(2**62), float(2**62 + 2**10)])
     curve = betti_curve(img, thr, min_hole_area=0)
     assert curve.foreground.tolist() == [int((img > t).sum()) for t in thr] == [1, 1]
+
+
+@pytest.mark.parametrize("dtype", [">u8", ">i8", ">i2", ">f4", ">f8", "<u8"])
+def test_byte_order_does_not_matter(dtype):
+    """Regression: a big-endian uint64 image was widened to int64, so 2**63 wrapped negative."""
+    values = [[2**63, 0, 2**63 + 2**12], [7, 2**62, 1]] if "u" in dtype else [[9, 0, 5], [7, 3, -1]]
+    img = np.array(values).astype(dtype) if "u" not in dtype else np.array(values, dtype=dtype)
+    thr = np.array([-2.0, 0.5, 6.0, 2.0**62])
+    native = img.astype(img.dtype.newbyteorder("="))
+    curve = betti_curve(img, thr, min_hole_area=0)
+    assert curve.foreground.tolist() == [int((native > t).sum()) for t in thr]
+    np.testing.assert_array_equal(np.stack([curve.b0, curve.b1]), gudhi_betti(native, thr))
+    pairs = persistence_pairs(img)
+    np.testing.assert_array_equal(pairs.components, persistence_pairs(native).components)

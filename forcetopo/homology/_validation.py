@@ -36,6 +36,8 @@ def _as_2d_array(image, name: str) -> np.ndarray:
 def as_image(image, name: str = "image") -> np.ndarray:
     """A C-contiguous 2-D real array without NaN or infinities, in a dtype the kernels take."""
     arr = _as_2d_array(image, name)
+    if not arr.dtype.isnative:  # big-endian data (FITS, some TIFF/HDF5): compare as native
+        arr = arr.astype(arr.dtype.newbyteorder("="))
     if arr.dtype == np.bool_:
         arr = arr.view(np.uint8)
     elif arr.dtype.kind == "f" and arr.dtype not in (np.float32, np.float64):

@@ -42,26 +42,37 @@ def test_hand_ring_with_levels():
     assert curve.foreground.tolist() == [9, 8, 8, 0]
 
 
-def test_random_images_against_gudhi_and_naive():
-    """Thousands of small images of every family, all distinct values and gaps probed."""
-    rng = np.random.default_rng(20261213)
+def _check_random_images(rng, n_images, max_side, max_thresholds, n_naive, max_area):
+    """betti_curve of ``n_images`` random images against GUDHI at every probe threshold (at
+    most ``max_thresholds``) and against the naive twin at ``n_naive`` of them, with a random
+    ``min_hole_area`` below ``max_area``; returns the number of thresholds checked."""
     n_checked = 0
-    for _ in range(2500):
-        img = random_image(rng, max_side=32)
+    for _ in range(n_images):
+        img = random_image(rng, max_side=max_side)
         thr = probe_thresholds(img)
+        if thr.size > max_thresholds:
+            thr = np.sort(rng.choice(thr, max_thresholds, replace=False))
         curve = betti_curve(img, thr, min_hole_area=0)
         expected = gudhi_betti(img, thr)
         np.testing.assert_array_equal(curve.b0, expected[0])
         np.testing.assert_array_equal(curve.b1_raw, expected[1])
         np.testing.assert_array_equal(curve.b1, expected[1])
         # naive twin on a subsample of the thresholds (it labels once per threshold)
-        sub = thr if thr.size <= 12 else rng.choice(thr, 12, replace=False)
-        min_area = int(rng.integers(0, 6))
+        sub = thr if thr.size <= n_naive else rng.choice(thr, n_naive, replace=False)
+        min_area = int(rng.integers(0, max_area))
         curve = betti_curve(img, sub, min_hole_area=min_area)
-        naive = betti_curve_naive(img, sub, min_area)
         np.testing.assert_array_equal(
-            np.stack([curve.b0, curve.b1, curve.b1_raw, curve.foreground]), naive)
+            np.stack([curve.b0, curve.b1, curve.b1_raw, curve.foreground]),
+            betti_curve_naive(img, sub, min_area))
         n_checked += thr.size
+    return n_checked
+
+
+def test_random_images_against_gudhi_and_naive():
+    """Thousands of small images of every family, all distinct values and gaps probed."""
+    rng = np.random.default_rng(20261213)
+    n_checked = _check_random_images(rng, 2500, max_side=32, max_thresholds=10**9, n_naive=12,
+                                     max_area=6)
     assert n_checked > 50_000
 
 
@@ -228,20 +239,8 @@ def test_min_hole_area_in_curve_tracks_growing_holes():
 
 @pytest.mark.slow
 def test_many_larger_images_against_gudhi_and_naive():
-    rng = np.random.default_rng(424242)
-    for _ in range(5000):
-        img = random_image(rng, max_side=64)
-        thr = probe_thresholds(img)
-        if thr.size > 400:
-            thr = np.sort(rng.choice(thr, 400, replace=False))
-        curve = betti_curve(img, thr, min_hole_area=0)
-        np.testing.assert_array_equal(np.stack([curve.b0, curve.b1]), gudhi_betti(img, thr))
-        sub = thr if thr.size <= 20 else rng.choice(thr, 20, replace=False)
-        min_area = int(rng.integers(0, 10))
-        curve = betti_curve(img, sub, min_hole_area=min_area)
-        np.testing.assert_array_equal(
-            np.stack([curve.b0, curve.b1, curve.b1_raw, curve.foreground]),
-            betti_curve_naive(img, sub, min_area))
+    _check_random_images(np.random.default_rng(424242), 5000, max_side=64, max_thresholds=400,
+                         n_naive=20, max_area=10)
 
 
 @pytest.mark.parametrize("thresholds", [

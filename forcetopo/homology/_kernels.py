@@ -312,7 +312,7 @@ def bucket_order(levels, n_levels, order, starts):
     for l in range(n_levels + 2):
         starts[l] = 0
     for i in range(levels.shape[0]):
-        starts[levels[i] + 1] += 1
+        starts[int(levels[i]) + 1] += 1  # int(): uint8 255 + 1 wraps without the JIT
     for l in range(1, n_levels + 2):
         starts[l] += starts[l - 1]
     fill = starts[:-1].copy()

@@ -70,8 +70,8 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                    help="least time between rewrites of the output file; a crash loses at "
                    "most this much (default 30; 0 = write every snapshot at once)")
     p.add_argument("--threads", type=int, default=1, metavar="K",
-                   help="Numba threads for the engine (same results; for N of tens of "
-                   "thousands; default 1)")
+                   help="Numba threads for the engine (same results; measured slower than 1 "
+                   "on 2-core machines, see docs/benchmarks.md; default 1)")
     fields = p.add_argument_group("parameters (see docs/simulate.md)")
     for name, text in FIELD_HELP.items():
         fields.add_argument(

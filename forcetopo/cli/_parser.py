@@ -10,6 +10,7 @@ import re
 COMMANDS = (
     ("simulate", "forcetopo.cli.simulate"),
     ("analyze", "forcetopo.cli.analyze"),
+    ("ensemble", "forcetopo.cli.ensemble"),
     ("demo", "forcetopo.cli.demo"),
 )
 

@@ -1,0 +1,174 @@
+"""``forcetopo ensemble``: run N realizations (local pool or Dask) and reduce them."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+
+from .simulate import _INT_FIELDS, FIELD_HELP, overrides_from_args
+
+#: Parameter flags of ``simulate`` that an ensemble takes too (``--seed`` is the root seed).
+ENSEMBLE_FIELDS = {k: v for k, v in FIELD_HELP.items() if k != "seed"}
+
+
+def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
+    """Declare ``forcetopo ensemble`` and its options."""
+    p = subparsers.add_parser(
+        "ensemble",
+        parents=list(parents),
+        help="run N realizations (local processes or a Dask cluster) and reduce them",
+        description=(
+            "Run independent realizations of a compression (seeds derived from --seed), "
+            "measure every snapshot, and write ensemble means and standard deviations on a "
+            "common (rho, F) grid to OUT/summary.h5 and OUT/summary.csv (docs/ensemble.md). "
+            "Rerunning the same command skips finished realizations and resumes interrupted "
+            "ones."
+        ),
+    )
+    p.add_argument("--out", "-o", metavar="DIR", required=True,
+                   help="ensemble directory (created; one run file per realization)")
+    p.add_argument("--preset", metavar="NAME",
+                   help="poly-kinetic, poly-static, mono-static or mono-kinetic")
+    p.add_argument("--config", metavar="FILE.toml", help="TOML file of parameters (name = value)")
+    p.add_argument("--realizations", "-r", type=int, default=20, metavar="K",
+                   help="number of realizations (default 20, as in the paper)")
+    p.add_argument("--seed", type=int, default=0, metavar="K",
+                   help="root seed; realization seeds are spawned from it (default 0)")
+    p.add_argument("--workers", "-j", type=int, default=None, metavar="K",
+                   help="local worker processes (default: the usable cores)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run on this Dask scheduler's workers instead (they must see --out; "
+                   "pip install 'forcetopo[cluster]')")
+    p.add_argument("--retries", type=int, default=2, metavar="K",
+                   help="further attempts after a realization fails (default 2)")
+    p.add_argument("--sweep", metavar="KEY=V1,V2,...",
+                   help="one ensemble per value of a parameter, in OUT/KEY=V/ (e.g. rp=0.1,0.2)")
+    p.add_argument("--thresholds", metavar="START:STOP:STEP|T1,T2,...",
+                   help="force thresholds F (default 0:4:0.02)")
+    p.add_argument("--resolution", type=float, default=10.0, metavar="X",
+                   help="force-image resolution [pixels per d_ave] (default 10)")
+    p.add_argument("--min-hole-area", type=int, default=None, metavar="K",
+                   help="smallest hole counted in B1 [pixels] (default: for the resolution)")
+    p.add_argument("--flush-seconds", type=float, default=30.0, metavar="S",
+                   help="least time between rewrites of each run file; a killed worker loses "
+                   "at most this much (default 30)")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    fields = p.add_argument_group("parameters of every realization (see docs/simulate.md)")
+    for name, text in ENSEMBLE_FIELDS.items():
+        fields.add_argument(
+            "--" + name.replace("_", "-"), dest=name, type=int if name in _INT_FIELDS else float,
+            default=None, metavar="K" if name in _INT_FIELDS else "X", help=text,
+        )
+    return p
+
+
+def parse_thresholds(text: str):
+    """``"0:4:0.02"`` (inclusive) or ``"0,0.5,1"`` -> 1-D float64 array, or InputError."""
+    import numpy as np
+
+    from ..errors import InputError
+
+    hint = "give START:STOP:STEP (e.g. 0:4:0.02) or a list T1,T2,..."
+    try:
+        if ":" in text:
+            start, stop, step = (float(s) for s in text.split(":"))
+            if not (step > 0 and stop >= start):
+                raise ValueError
+            count = int(np.floor((stop - start) / step + 1e-9)) + 1
+            if count > 100_000:
+                raise InputError(f"--thresholds {text!r} gives {count:,} thresholds; use a "
+                                 "coarser STEP")
+            return np.round(start + step * np.arange(count), 10)
+        return np.array([float(s) for s in text.split(",")], dtype=np.float64)
+    except ValueError:
+        raise InputError(f"--thresholds {text!r} is malformed; {hint}") from None
+
+
+def parse_sweep(text: str) -> tuple[str, list]:
+    """``"rp=0.1,0.2"`` -> ``("rp", [0.1, 0.2])`` (ints for integer fields), or InputError."""
+    from ..errors import InputError
+
+    key, sep, values = text.partition("=")
+    key = key.strip().replace("-", "_")
+    if not sep or not key or not values.strip():
+        raise InputError(f"--sweep {text!r} is malformed; give KEY=V1,V2,... (e.g. rp=0.1,0.2)")
+    kind = int if key in _INT_FIELDS else float
+    try:
+        parsed = [kind(v) for v in values.split(",")]
+    except ValueError:
+        raise InputError(f"--sweep {text!r}: the values of {key} must be "
+                         + ("integers" if kind is int else "numbers")) from None
+    return key, parsed
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``forcetopo ensemble``."""
+    from ..ensemble.run import run_ensemble, run_sweep, sweep_configs
+    from ..errors import InputError
+    from ..simulate.config import build_config
+
+    overrides = overrides_from_args(args)
+    overrides.pop("seed", None)
+    thresholds = parse_thresholds(args.thresholds) if args.thresholds is not None else None
+    client = None
+    if args.scheduler:
+        if args.workers is not None:
+            raise InputError("--workers applies to the local pool; with --scheduler the "
+                             "cluster's workers run the realizations: drop --workers")
+        from ..ensemble.distributed import connect
+
+        client = connect(args.scheduler)
+    common = dict(realizations=args.realizations, seed=args.seed, workers=args.workers,
+                  client=client, retries=args.retries, thresholds=thresholds,
+                  resolution=args.resolution, min_hole_area=args.min_hole_area,
+                  flush_seconds=args.flush_seconds, progress=False if args.quiet else None)
+    try:
+        if args.sweep:
+            key, values = parse_sweep(args.sweep)
+            configs = sweep_configs(key, values, preset=args.preset, toml=args.config,
+                                    overrides=overrides)
+            result = run_sweep(configs, args.out, key=key, **common)
+            members = result.members
+        else:
+            config = build_config(preset=args.preset, toml=args.config, overrides=overrides)
+            members = [run_ensemble(config, args.out, **common)]
+    finally:
+        if client is not None:
+            client.close()
+    return _report(members, args)
+
+
+def _report(members, args) -> int:
+    """Print one line per ensemble (stdout); problems on stderr; the exit code."""
+    command = "forcetopo ensemble " + " ".join(shlex.quote(a) for a in sys.argv[2:]) \
+        if len(sys.argv) > 2 and sys.argv[1] == "ensemble" else "the same command"
+    nan = float("nan")
+    stopped = next((m.interrupted for m in members if m.interrupted), "")
+    for m in members:
+        line = (f"{m.out}: {len(m.done)}/{m.realizations} realizations done "
+                f"({len(m.skipped)} before this run)")
+        if m.summary is not None:
+            line += (f"; {m.summary}: rho_c(B0)={_fmt(m.rho_c.get('b0', nan))}, "
+                     f"rho_c(Z)={_fmt(m.rho_c.get('z', nan))}")
+        print(line)
+    if stopped:
+        done = sum(len(m.done) for m in members)
+        total = sum(m.realizations for m in members)
+        print(f"Interrupted by {stopped}: {done} of {total} realizations done, the running ones "
+              f"checkpointed; continue with: {command}", file=sys.stderr)
+        return 143 if stopped == "SIGTERM" else 130
+    failed = [(m, i, msg) for m in members for i, msg in sorted(m.failed.items())]
+    if failed:
+        m0, i0, msg0 = failed[0]
+        which = ", ".join(f"{m.out.name}/r{i:04d}" if len(members) > 1 else str(i)
+                          for m, i, _ in failed)
+        print(f"Error: {len(failed)} realization{'s' if len(failed) > 1 else ''} failed ({which}"
+              f"; first: {msg0}); the summary uses the others, the manifest records the "
+              f"failures; fix the cause and rerun {command}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _fmt(value: float) -> str:
+    return "nan" if value != value else f"{value:.4f}"

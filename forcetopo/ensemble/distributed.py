@@ -1,0 +1,170 @@
+"""The Dask backend: the same realizations submitted to a ``dask.distributed`` cluster.
+
+Dask is optional (``pip install 'forcetopo[cluster]'``) and imported only here, only when a
+scheduler address or a client is given; ``import forcetopo`` never loads it. The library does
+not build clusters: the caller passes a :class:`distributed.Client` (the CLI makes one from
+``--scheduler tcp://HOST:PORT``).
+
+Workers write the run and measures files themselves, so every worker must see the ensemble
+directory at the same path (a shared filesystem). Start workers with ``--nthreads 1`` (one
+realization per process; each simulation is single-threaded) and as many processes as cores.
+A worker that dies mid-realization is replaced by Dask, which runs the task again elsewhere:
+the realization resumes from the checkpoint in its run file. A task Dask gives up on
+(``KilledWorker``) counts as a failed attempt and is resubmitted up to the ``retries`` limit.
+"""
+
+from __future__ import annotations
+
+import time
+import uuid
+from typing import TYPE_CHECKING, Any, Iterable
+
+from ..errors import InputError
+from .local import WorkerLost
+
+if TYPE_CHECKING:
+    from .task import RealizationResult, RealizationTask
+
+__all__ = ["connect", "DaskBackend"]
+
+#: Seconds to wait for a scheduler before giving up.
+CONNECT_TIMEOUT = 10.0
+
+
+def _client_class():
+    try:
+        from distributed import Client
+    except ImportError:
+        raise InputError(
+            "--scheduler needs Dask's distributed scheduler, which is not installed: "
+            "pip install 'forcetopo[cluster]'"
+        ) from None
+    return Client
+
+
+def connect(address: str, *, timeout: float = CONNECT_TIMEOUT) -> Any:
+    """A :class:`distributed.Client` connected to the scheduler at ``address``.
+
+    Parameters
+    ----------
+    address : str
+        ``tcp://HOST:PORT`` (any Dask comm scheme: ``tls://``, ``ucx://``, ...).
+    timeout : float
+        Seconds to wait for the scheduler [s].
+
+    Raises
+    ------
+    InputError
+        Dask is not installed, the address is malformed, or no scheduler answers there.
+    """
+    Client = _client_class()
+    if "://" not in address or not address.split("://", 1)[1]:
+        raise InputError(
+            f"--scheduler {address!r} is not a scheduler address; give tcp://HOST:PORT "
+            "(printed by `dask scheduler`)"
+        )
+    _probe(address, timeout)
+    try:
+        return Client(address, timeout=f"{timeout}s", set_as_default=False)
+    except (OSError, TimeoutError) as exc:
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise InputError(
+            f"cannot reach a Dask scheduler at {address} ({reason}); start one with "
+            f"`dask scheduler` and workers with `dask worker {address} --nthreads 1` "
+            "(docs/ensemble.md), or check the address"
+        ) from None
+
+
+def _probe(address: str, timeout: float) -> None:
+    """Fail at once on a refused TCP connection (Dask itself retries until its timeout)."""
+    import socket
+
+    scheme, _, rest = address.partition("://")
+    host, sep, port = rest.rpartition(":")
+    if scheme != "tcp" or not sep or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
+    except OSError as exc:
+        raise InputError(
+            f"cannot reach a Dask scheduler at {address} ({exc.strerror or exc}); start one "
+            f"with `dask scheduler` and workers with `dask worker {address} --nthreads 1` "
+            "(docs/ensemble.md), or check the address"
+        ) from None
+
+
+class DaskBackend:
+    """Run realizations as tasks on a Dask cluster.
+
+    Parameters
+    ----------
+    client : distributed.Client
+        Connected to the cluster (not closed by this backend unless ``own_client``).
+    own_client : bool
+        Close ``client`` in :meth:`close`.
+    """
+
+    def __init__(self, client: Any, *, own_client: bool = False) -> None:
+        if not (hasattr(client, "submit") and hasattr(client, "scheduler_info")):
+            raise InputError(f"client={client!r} is not a dask.distributed Client")
+        self.client = client
+        self.own_client = own_client
+        self._live: set[Any] = set()
+
+    @property
+    def capacity(self) -> int:
+        """All realizations are submitted at once: the scheduler places them."""
+        return 1 << 30
+
+    def describe(self) -> str:
+        try:
+            workers = self.client.scheduler_info().get("workers", {})
+            threads = sum(int(w.get("nthreads", 1)) for w in workers.values())
+            where = f"{len(workers)} workers, {threads} threads"
+        except Exception:  # noqa: BLE001 - only for a message
+            where = "?"
+        return f"Dask scheduler {self.client.scheduler.address} ({where})"
+
+    def submit(self, task: "RealizationTask") -> Any:
+        from .task import run_realization
+
+        key = f"forcetopo-r{task.index:04d}-{uuid.uuid4().hex[:12]}"
+        future = self.client.submit(run_realization, task, key=key, pure=False, retries=0)
+        self._live.add(future)
+        return future
+
+    def wait(self, handles: Iterable[Any], timeout: float) -> set[Any]:
+        handles = list(handles)
+        deadline = time.monotonic() + timeout
+        while True:
+            done = {h for h in handles if h.done()}
+            if done or time.monotonic() >= deadline:
+                return done
+            time.sleep(0.05)
+
+    def outcome(self, handle: Any) -> "RealizationResult":
+        from concurrent.futures import CancelledError
+
+        from distributed import KilledWorker
+
+        try:
+            return handle.result()
+        except KilledWorker as exc:
+            raise WorkerLost(f"Dask gave up on it: {exc}", culprit=True) from None
+        except CancelledError:
+            raise WorkerLost("its Dask task was cancelled", culprit=False) from None
+        finally:
+            self._live.discard(handle)
+            handle.release()
+
+    def interrupt(self) -> None:
+        """Cancel the submitted tasks. Dask cannot stop a task already running in a worker
+        thread: it finishes and writes its files, which a rerun then skips."""
+        if self._live:
+            self.client.cancel(list(self._live))
+
+    def close(self, *, cancel: bool = False) -> None:
+        if cancel:
+            self.interrupt()
+        if self.own_client:
+            self.client.close()

@@ -1,0 +1,350 @@
+"""The directory of an ensemble: file names, and the manifest that records how it was made.
+
+One ensemble directory holds::
+
+    manifest.json          parameters, root seed, per-realization seeds, forcetopo version, status
+    r0000.h5               realization 0: the simulation run file (docs/file-format.md)
+    r0000.measures.h5      realization 0: the measures of each of its snapshots
+    ...
+    summary.h5, summary.csv   the ensemble reduction (written last)
+
+A parameter sweep (``--sweep rp=0.1,0.2``) is a directory with ``sweep.json`` and one ensemble
+directory per value, named ``rp=0.1``, ``rp=0.2``, ...
+
+The manifest's ``parameters`` are the identity of the ensemble: running a command whose
+parameters differ on the same directory is refused with a message naming the first difference.
+The number of realizations is not part of it: seeds are derived per index
+(:func:`~forcetopo.ensemble.seeds.realization_seeds`), so an ensemble can be extended (or a
+summary made of its first realizations) by changing ``--realizations`` alone.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..errors import FormatError, FormatVersionError, InputError
+
+__all__ = [
+    "MANIFEST_FORMAT",
+    "MANIFEST_VERSION",
+    "EnsembleLayout",
+    "SweepLayout",
+    "member_name",
+    "parameter_flag",
+    "first_difference",
+    "read_json",
+    "write_json_atomically",
+    "open_ensemble",
+    "open_sweep",
+]
+
+#: ``format`` of ``manifest.json`` and its ``major.minor`` version.
+MANIFEST_FORMAT = "forcetopo-ensemble"
+MANIFEST_VERSION = (1, 0)
+#: ``format`` of ``sweep.json``.
+SWEEP_FORMAT = "forcetopo-ensemble-sweep"
+
+MANIFEST_NAME = "manifest.json"
+SWEEP_NAME = "sweep.json"
+SUMMARY_H5 = "summary.h5"
+SUMMARY_CSV = "summary.csv"
+
+#: Parameters of an ensemble that are not SimulationConfig fields -> their command-line flag.
+_FLAGS = {
+    "root_seed": "--seed",
+    "thresholds": "--thresholds",
+    "resolution": "--resolution",
+    "min_hole_area": "--min-hole-area",
+    "force_bins": "force_bins (Python API)",
+    "r_bins": "r_bins (Python API)",
+    "sweep": "--sweep",
+}
+
+
+@dataclass(frozen=True)
+class EnsembleLayout:
+    """File names inside one ensemble directory.
+
+    Attributes
+    ----------
+    root : Path
+        The ensemble directory.
+    """
+
+    root: Path
+
+    @property
+    def manifest(self) -> Path:
+        """``manifest.json``."""
+        return self.root / MANIFEST_NAME
+
+    @property
+    def summary(self) -> Path:
+        """``summary.h5``, the ensemble reduction."""
+        return self.root / SUMMARY_H5
+
+    @property
+    def summary_csv(self) -> Path:
+        """``summary.csv``, the same reduction as a tidy table."""
+        return self.root / SUMMARY_CSV
+
+    def stem(self, index: int) -> str:
+        """``r0003`` for realization 3 (at least four digits)."""
+        return f"r{index:04d}"
+
+    def run_path(self, index: int) -> Path:
+        """The simulation run file of realization ``index``."""
+        return self.root / f"{self.stem(index)}.h5"
+
+    def measures_path(self, index: int) -> Path:
+        """The per-snapshot measures of realization ``index``."""
+        return self.root / f"{self.stem(index)}.measures.h5"
+
+    def worker_path(self, index: int) -> Path:
+        """Hidden note of the process working on realization ``index`` (its pid)."""
+        return self.root / f".{self.stem(index)}.worker"
+
+
+@dataclass(frozen=True)
+class SweepLayout:
+    """A sweep directory: ``sweep.json`` plus one ensemble directory per swept value."""
+
+    root: Path
+
+    @property
+    def manifest(self) -> Path:
+        """``sweep.json``."""
+        return self.root / SWEEP_NAME
+
+    @property
+    def summary_csv(self) -> Path:
+        """``sweep.csv``: rho_c and the other per-ensemble numbers against the swept value."""
+        return self.root / "sweep.csv"
+
+    def member(self, key: str, value: Any) -> EnsembleLayout:
+        """The ensemble directory of ``key=value``."""
+        return EnsembleLayout(self.root / member_name(key, value))
+
+
+def member_name(key: str, value: Any) -> str:
+    """Directory name of a sweep member: ``rp=0.1``, ``n=2000`` (floats in shortest repr)."""
+    if isinstance(value, (bool, np.bool_)):
+        raise InputError(f"sweep value {value!r} of {key} must be a number")
+    if isinstance(value, (int, np.integer)):
+        return f"{key}={int(value)}"
+    return f"{key}={float(value)!r}"
+
+
+def parameter_flag(name: str) -> str:
+    """The command-line flag of an ensemble parameter (``rho_max`` -> ``--rho-max``)."""
+    return _FLAGS.get(name, "--" + name.replace("_", "-"))
+
+
+def _short(value: Any) -> str:
+    if isinstance(value, list) and len(value) > 4:
+        nums = [v for v in value if isinstance(v, (int, float))]
+        if len(nums) == len(value):
+            return f"[{len(value)} values {value[0]:g}..{value[-1]:g}]"
+        return f"[{len(value)} values]"
+    if isinstance(value, dict):
+        return ",".join(f"{k}={v}" for k, v in value.items())
+    return "none" if value is None else str(value)
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
+        return float(a) == float(b)
+    return a == b
+
+
+def first_difference(stored: Mapping[str, Any], requested: Mapping[str, Any]) -> str | None:
+    """Name of the first parameter (flattened: ``config`` fields first) that differs, or None."""
+    def flat(params: Mapping[str, Any]) -> dict[str, Any]:
+        out = dict(params.get("config", {}))
+        out.update({k: v for k, v in params.items() if k != "config"})
+        return out
+
+    a, b = flat(stored), flat(requested)
+    for name in list(a) + [k for k in b if k not in a]:
+        if not _same(a.get(name), b.get(name)):
+            return name
+    return None
+
+
+def _flat_value(params: Mapping[str, Any], name: str) -> Any:
+    config = params.get("config", {})
+    return config[name] if name in config else params.get(name)
+
+
+def difference_message(where: Path, stored: Mapping[str, Any], requested: Mapping[str, Any],
+                       name: str) -> str:
+    """One line: which parameter differs, its two values, and the fix."""
+    flag = parameter_flag(name)
+    old, new = _short(_flat_value(stored, name)), _short(_flat_value(requested, name))
+    return (f"{str(where)!r} holds an ensemble made with {name}={old}, this command has "
+            f"{name}={new}; rerun with {flag} {old} to continue that ensemble, or choose another "
+            f"--out")
+
+
+# ----------------------------------------------------------------------------- JSON files
+
+
+def read_json(path: Path, *, kind: str) -> dict[str, Any]:
+    """Read a manifest-like JSON object, or raise a one-line FormatError."""
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise InputError(f"cannot read {str(path)!r} ({exc.strerror or exc})") from None
+    try:
+        data = json.loads(text)
+    except ValueError:
+        raise FormatError(f"{str(path)!r} is not valid JSON; it is not a forcetopo {kind}") from None
+    if not isinstance(data, dict):
+        raise FormatError(f"{str(path)!r} is not a forcetopo {kind} (not a JSON object)")
+    return data
+
+
+def write_json_atomically(path: Path, data: Mapping[str, Any]) -> None:
+    """Write ``data`` as JSON under a temporary name, fsync it and rename it over ``path``."""
+    from ..io.hdf5 import _replace_atomically, _temp_name
+
+    tmp = _temp_name(path)
+    try:
+        with open(tmp, "w") as fh:
+            json.dump(data, fh, indent=1, allow_nan=True)
+            fh.write("\n")
+            fh.flush()
+        _replace_atomically(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _check_format(data: Mapping[str, Any], path: Path, name: str) -> None:
+    if data.get("format") != name:
+        raise FormatError(f"{str(path)!r} is not a {name} file (format {data.get('format')!r})")
+    try:
+        major = int(str(data.get("format_version", "")).split(".")[0])
+    except ValueError:
+        major = -1
+    if major != MANIFEST_VERSION[0]:
+        raise FormatVersionError(
+            f"{str(path)!r} has format version {data.get('format_version')!r}; this forcetopo "
+            f"reads {name} {MANIFEST_VERSION[0]}.x" + ("; upgrade forcetopo" if major > 1 else "")
+        )
+
+
+def _prepare_directory(root: Path, *, marker: str, other: str, other_hint: str) -> bool:
+    """Create ``root`` if needed; True if it already holds ``marker``. Refuse foreign content."""
+    if root.exists() and not root.is_dir():
+        raise InputError(f"--out {str(root)!r} is a file; give a directory for the ensemble")
+    if (root / other).exists():
+        raise InputError(f"--out {str(root)!r} holds {other_hint}; choose another --out")
+    if (root / marker).exists():
+        return True
+    if root.exists():
+        visible = [p.name for p in root.iterdir() if not p.name.startswith(".")]
+        if visible:
+            raise InputError(
+                f"--out {str(root)!r} is not empty and is not an ensemble directory (no {marker}); "
+                "choose a new or empty directory"
+            )
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        probe = root / f".probe-{os.getpid()}"
+        probe.open("xb").close()
+        probe.unlink()
+    except OSError as exc:
+        raise InputError(
+            f"cannot write to {str(root)!r} ({exc.strerror or exc}); choose a writable --out"
+        ) from None
+    return False
+
+
+def open_ensemble(layout: EnsembleLayout, parameters: Mapping[str, Any], *,
+                  realizations: int, seeds: list[int], forcetopo_version: str) -> dict[str, Any]:
+    """Create the ensemble directory and its manifest, or check an existing one.
+
+    Returns the manifest (a dict, already written) with ``realizations`` and ``seeds`` set to
+    the requested count.
+
+    Raises
+    ------
+    InputError
+        The directory belongs to a different ensemble (the message names the first differing
+        parameter), holds a sweep or unrelated files, or cannot be written.
+    """
+    exists = _prepare_directory(layout.root, marker=MANIFEST_NAME, other=SWEEP_NAME,
+                                other_hint="a parameter sweep (sweep.json): add the same --sweep")
+    if exists:
+        manifest = read_json(layout.manifest, kind="ensemble manifest")
+        _check_format(manifest, layout.manifest, MANIFEST_FORMAT)
+        stored = manifest.get("parameters", {})
+        name = first_difference(stored, parameters)
+        if name is not None:
+            raise InputError(difference_message(layout.root, stored, parameters, name))
+        old_seeds = manifest.get("seeds", [])
+        common = min(len(old_seeds), len(seeds))
+        if old_seeds[:common] != seeds[:common]:  # cannot happen unless the file was edited
+            raise FormatError(f"{str(layout.manifest)!r}: the recorded seeds do not follow from "
+                              "the root seed; the manifest was edited")
+        versions = list(manifest.get("forcetopo_versions", [manifest.get("forcetopo_version")]))
+        if forcetopo_version not in versions:
+            versions.append(forcetopo_version)
+        manifest["forcetopo_versions"] = versions
+        if len(old_seeds) > len(seeds):
+            seeds = old_seeds[: len(seeds)]
+    else:
+        manifest = {
+            "format": MANIFEST_FORMAT,
+            "format_version": f"{MANIFEST_VERSION[0]}.{MANIFEST_VERSION[1]}",
+            "forcetopo_version": forcetopo_version,
+            "forcetopo_versions": [forcetopo_version],
+            "parameters": dict(parameters),
+            "status": {},
+        }
+    manifest["realizations"] = int(realizations)
+    manifest["seeds"] = list(seeds)
+    write_json_atomically(layout.manifest, manifest)
+    return manifest
+
+
+def open_sweep(layout: SweepLayout, key: str, values: list[Any]) -> dict[str, Any]:
+    """Create or check a sweep directory's ``sweep.json`` (the swept key must not change)."""
+    exists = _prepare_directory(layout.root, marker=SWEEP_NAME, other=MANIFEST_NAME,
+                                other_hint="a single ensemble (manifest.json), not a sweep: "
+                                "drop --sweep")
+    names = [member_name(key, v) for v in values]
+    if exists:
+        data = read_json(layout.manifest, kind="sweep manifest")
+        _check_format(data, layout.manifest, SWEEP_FORMAT)
+        if data.get("key") != key:
+            raise InputError(
+                f"{str(layout.root)!r} holds a sweep over {data.get('key')}, this command sweeps "
+                f"{key}; rerun with --sweep {data.get('key')}=... or choose another --out"
+            )
+        members = list(data.get("members", []))
+        members += [n for n in names if n not in members]
+        data["members"] = members
+    else:
+        data = {
+            "format": SWEEP_FORMAT,
+            "format_version": f"{MANIFEST_VERSION[0]}.{MANIFEST_VERSION[1]}",
+            "key": key,
+            "members": names,
+        }
+    write_json_atomically(layout.manifest, data)
+    return data

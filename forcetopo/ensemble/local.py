@@ -1,0 +1,163 @@
+"""The default backend: a pool of local worker processes, one realization per process at a time.
+
+Processes are started with the ``spawn`` method (a fresh interpreter: forking a process that
+has Numba's threading layer or h5py loaded is fragile), each in its own process group so that
+a terminal's Ctrl-C reaches only the coordinator, which forwards exactly one SIGINT (a second
+one would abort the simulations' checkpointing). Each simulation is single-threaded.
+
+A process that dies (killed, out of memory) breaks a :class:`~concurrent.futures.ProcessPoolExecutor`
+as a whole: the pool terminates the others (SIGTERM, after which each writes a checkpoint and
+exits) and fails every running future with ``BrokenProcessPool``. :class:`LocalPool` then
+starts a new pool, and every realization that was running resumes from its checkpoint; only
+the realization whose process died (found from the pid it noted and that process's exit
+status) is charged an attempt.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import signal
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
+from concurrent.futures import wait as wait_futures
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+from typing import TYPE_CHECKING, Iterable
+
+if TYPE_CHECKING:
+    from .task import RealizationResult, RealizationTask
+
+__all__ = ["WorkerLost", "LocalPool", "usable_cores", "pool_initializer"]
+
+
+class WorkerLost(Exception):
+    """The process running a realization died; ``culprit`` if it was that realization's own
+    process that died (rather than one torn down with a broken pool)."""
+
+    def __init__(self, message: str, *, culprit: bool = True) -> None:
+        super().__init__(message)
+        self.culprit = culprit
+
+
+def usable_cores() -> int:
+    """Cores this process may run on (``os.sched_getaffinity``; ``os.cpu_count`` elsewhere)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - macOS, Windows
+        return max(1, os.cpu_count() or 1)
+
+
+def pool_initializer() -> None:
+    """Set up a pool process (runs before any task, before NumPy or Numba are imported):
+    one BLAS/OpenMP/Numba thread, its own process group, default signal handlers."""
+    for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+                 "NUMBA_NUM_THREADS"):
+        os.environ[name] = "1"
+    try:
+        os.setpgid(0, 0)
+    except OSError:  # pragma: no cover
+        pass
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+#: Exit statuses of pool processes that were torn down (not the cause of a broken pool):
+#: SIGTERM by the pool, or the exit after a SIGTERM checkpoint.
+_TORN_DOWN = {-signal.SIGTERM, 128 + signal.SIGTERM}
+
+
+class LocalPool:
+    """Run realizations in ``workers`` local processes.
+
+    Parameters
+    ----------
+    workers : int
+        Number of processes (default elsewhere: :func:`usable_cores`).
+    """
+
+    def __init__(self, workers: int) -> None:
+        self.workers = int(workers)
+        self._executor: ProcessPoolExecutor | None = None
+        self._processes: dict[int, object] = {}
+        self._tasks: dict[Future, "RealizationTask"] = {}
+
+    @property
+    def capacity(self) -> int:
+        """Realizations to keep in flight (one per process: all of them are running)."""
+        return self.workers
+
+    def describe(self) -> str:
+        return f"{self.workers} local process" + ("" if self.workers == 1 else "es")
+
+    def _pool(self) -> ProcessPoolExecutor:
+        if self._executor is None:
+            import multiprocessing
+
+            self._executor = ProcessPoolExecutor(
+                max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
+                initializer=pool_initializer,
+            )
+        return self._executor
+
+    def submit(self, task: "RealizationTask") -> Future:
+        """Start ``task`` (it waits if every process is busy)."""
+        from .task import run_realization
+
+        pool = self._pool()
+        future = pool.submit(run_realization, dataclasses.replace(task, in_pool=True))
+        self._tasks[future] = task
+        self._processes.update(getattr(pool, "_processes", None) or {})
+        return future
+
+    def wait(self, handles: Iterable[Future], timeout: float) -> set[Future]:
+        """The handles that finished within ``timeout`` seconds."""
+        handles = list(handles)
+        if not handles:
+            return set()
+        return set(wait_futures(handles, timeout=timeout, return_when=FIRST_COMPLETED).done)
+
+    def outcome(self, handle: Future) -> "RealizationResult":
+        """The result of a finished handle, or :class:`WorkerLost` if its process died."""
+        task = self._tasks.pop(handle)
+        try:
+            return handle.result()
+        except BrokenProcessPool:
+            self._discard_pool()
+            raise self._lost(task) from None
+
+    def _lost(self, task: "RealizationTask") -> WorkerLost:
+        code = None
+        try:
+            host_pid = Path(task.worker_path).read_text().split()
+            pid = int(host_pid[1])
+            proc = self._processes.get(pid)
+            if proc is not None:
+                proc.join(timeout=5)
+                code = proc.exitcode
+        except (OSError, ValueError, IndexError):
+            pass
+        culprit = code not in _TORN_DOWN
+        why = (f"its worker process died (exit status {code})" if code is not None
+               else "a worker process died")
+        return WorkerLost(f"realization {task.index}: {why}", culprit=culprit)
+
+    def _discard_pool(self) -> None:
+        if self._executor is not None:
+            self._executor.shutdown(wait=True, cancel_futures=True)
+            self._executor = None
+
+    def interrupt(self) -> None:
+        """Forward one SIGINT to every pool process: each checkpoints and stops."""
+        for pid, proc in list(self._processes.items()):
+            if getattr(proc, "exitcode", 0) is None:
+                try:
+                    os.kill(pid, signal.SIGINT)
+                except OSError:
+                    pass
+
+    def close(self, *, cancel: bool = False) -> None:
+        """Shut the pool down (wait for its processes to exit)."""
+        if self._executor is not None:
+            self._executor.shutdown(wait=True, cancel_futures=cancel)
+            self._executor = None
+        self._processes.clear()

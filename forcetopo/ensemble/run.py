@@ -1,0 +1,624 @@
+"""Run an ensemble (or a parameter sweep of ensembles) and reduce it: the coordinator.
+
+:func:`run_ensemble` prepares the directory and manifest (:mod:`.layout`), derives the seeds
+(:mod:`.seeds`), hands one :class:`~.task.RealizationTask` per unfinished realization to a
+backend (a local process pool, :mod:`.local`, or a Dask cluster, :mod:`.distributed`), retries
+failures a bounded number of times, keeps the manifest's per-realization status current, and
+finally reduces the finished realizations (:mod:`.reduce`) into ``summary.h5`` and
+``summary.csv`` (:mod:`.summary`). :func:`run_sweep` does the same for several ensembles that
+differ in one parameter, sharing one pool and one progress bar.
+
+Ctrl-C / SIGTERM: the coordinator stops handing out work, tells the workers to checkpoint
+(local pool: one forwarded SIGINT), records their state in the manifest and returns with
+``interrupted`` set; running the same command again continues. A second signal aborts at once
+(the files stay consistent; work since the last checkpoint is lost).
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import threading
+import time
+from collections import deque
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator, Mapping, Sequence
+
+import numpy as np
+
+from .._progress import ProgressBar, format_duration
+from ..errors import InputError
+from .layout import EnsembleLayout, SweepLayout, member_name, open_ensemble, open_sweep
+from .layout import write_json_atomically
+from .local import LocalPool, WorkerLost, usable_cores
+from .seeds import realization_seeds
+from .task import (
+    RealizationResult,
+    RealizationTask,
+    measures_file_matches,
+    read_realization_measures,
+)
+
+__all__ = ["EnsembleResult", "SweepResult", "run_ensemble", "run_sweep", "sweep_configs",
+           "measure_parameters"]
+
+#: Default number of further attempts after a realization fails.
+RETRIES = 2
+
+#: Times a realization may be torn down with a broken pool (not its own fault) before that
+#: too counts as a failure; guards against endless loops.
+MAX_LOST = 20
+
+
+@dataclass
+class EnsembleResult:
+    """What :func:`run_ensemble` did to one ensemble directory.
+
+    Attributes
+    ----------
+    out : Path
+        The ensemble directory.
+    realizations : int
+    done : list of int
+        Realizations finished (now or before).
+    failed : dict of int to str
+        Realizations that failed for good, with the reason.
+    skipped : list of int
+        Realizations that were already finished before this call.
+    interrupted : str
+        Name of the signal that stopped the run ("" if none).
+    summary : Path or None
+        ``summary.h5``, if written (not for an interrupted run).
+    attempts : dict of int to int
+        Failed attempts charged to each realization in this call.
+    results : list of RealizationResult
+        Every attempt of this call, in the order they ended.
+    reduce_seconds : float
+        Wall time of reading the measures and writing the summary [s].
+    rho_c : dict of str to float
+        ``{"b0": ..., "z": ..., "z_no_rattlers": ...}`` from the summary (empty without one).
+    sweep : dict or None
+        ``{"key": ..., "value": ...}`` for a sweep member.
+    """
+
+    out: Path
+    realizations: int
+    done: list[int] = field(default_factory=list)
+    failed: dict[int, str] = field(default_factory=dict)
+    skipped: list[int] = field(default_factory=list)
+    interrupted: str = ""
+    summary: Path | None = None
+    attempts: dict[int, int] = field(default_factory=dict)
+    results: list[RealizationResult] = field(default_factory=list)
+    reduce_seconds: float = 0.0
+    rho_c: dict[str, float] = field(default_factory=dict)
+    sweep: dict | None = None
+
+    @property
+    def complete(self) -> bool:
+        """Every realization finished and the summary is written."""
+        return (not self.failed and not self.interrupted and self.summary is not None
+                and len(self.done) == self.realizations)
+
+    @property
+    def sim_seconds(self) -> float:
+        """Wall time of the simulations run in this call, summed over realizations [s]."""
+        return sum(r.sim_seconds for r in self.results)
+
+    @property
+    def measures_seconds(self) -> float:
+        """Wall time of the per-snapshot measures of this call, summed [s]."""
+        return sum(r.measures_seconds for r in self.results)
+
+
+@dataclass
+class SweepResult:
+    """What :func:`run_sweep` did: one :class:`EnsembleResult` per swept value."""
+
+    out: Path
+    key: str
+    members: list[EnsembleResult]
+    table: Path | None = None
+
+    @property
+    def complete(self) -> bool:
+        return all(m.complete for m in self.members)
+
+    @property
+    def interrupted(self) -> str:
+        return next((m.interrupted for m in self.members if m.interrupted), "")
+
+    @property
+    def failed(self) -> dict[str, dict[int, str]]:
+        return {str(m.out): m.failed for m in self.members if m.failed}
+
+
+# ----------------------------------------------------------------------------- parameters
+
+
+def _float_list(name: str, values: Any, *, min_len: int) -> list[float]:
+    arr = np.asarray(values, dtype=np.float64) if values is not None else None
+    if arr is None or arr.ndim != 1 or len(arr) < min_len or not np.all(np.isfinite(arr)):
+        raise InputError(f"{name} must be a 1-D list of at least {min_len} finite numbers")
+    if np.any(np.diff(arr) <= 0):
+        raise InputError(f"{name} must be strictly increasing")
+    return [float(v) for v in arr]
+
+
+def measure_parameters(
+    *,
+    thresholds: Sequence[float] | np.ndarray | None = None,
+    resolution: float = 10.0,
+    min_hole_area: int | None = None,
+    force_bins: Sequence[float] | np.ndarray | None = None,
+    r_bins: Sequence[float] | np.ndarray | None = None,
+) -> dict[str, Any]:
+    """The measures' parameters as stored in the manifest (defaults from forcetopo.measures).
+
+    Parameters
+    ----------
+    thresholds : 1-D array, optional
+        F̄ thresholds [mean particle force]; default ``forcetopo.measures.DEFAULT_THRESHOLDS``.
+    resolution : float
+        Image resolution [pixels per d_ave].
+    min_hole_area : int or None
+        Smallest hole counted in B1 [pixels]; None: the homology default for ``resolution``.
+    force_bins, r_bins : 1-D arrays, optional
+        Bin edges of P(F̄) [mean particle force] and g(r) [d_ave].
+    """
+    from ..measures import DEFAULT_FORCE_BINS, DEFAULT_R_BINS, DEFAULT_THRESHOLDS
+
+    if isinstance(resolution, bool) or not isinstance(resolution, (int, float, np.number)) \
+            or not (math.isfinite(resolution) and resolution > 0):
+        raise InputError(f"resolution={resolution!r} is invalid: give pixels per d_ave > 0 "
+                         "(default 10)")
+    if min_hole_area is not None and (isinstance(min_hole_area, bool) or not isinstance(
+            min_hole_area, (int, np.integer)) or min_hole_area < 0):
+        raise InputError(f"min_hole_area={min_hole_area!r} is invalid: give pixels >= 0 or None")
+    return {
+        "thresholds": _float_list("thresholds", DEFAULT_THRESHOLDS if thresholds is None
+                                  else thresholds, min_len=1),
+        "resolution": float(resolution),
+        "min_hole_area": None if min_hole_area is None else int(min_hole_area),
+        "force_bins": _float_list("force_bins", DEFAULT_FORCE_BINS if force_bins is None
+                                  else force_bins, min_len=2),
+        "r_bins": _float_list("r_bins", DEFAULT_R_BINS if r_bins is None else r_bins,
+                              min_len=2),
+    }
+
+
+def _check_count(name: str, value: Any, *, minimum: int, fix: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise InputError(f"{name}={value!r} is invalid: {fix}")
+    return int(value)
+
+
+# ----------------------------------------------------------------------------- members
+
+
+@dataclass
+class _Job:
+    member: "_Member"
+    index: int
+    task: RealizationTask
+    state: str = "pending"          # pending | running | done | failed | interrupted
+    attempts: int = 0               # failed attempts charged
+    lost: int = 0                   # times torn down with a broken pool, not charged
+    error: str = ""
+    last: RealizationResult | None = None
+
+
+@dataclass
+class _Member:
+    layout: EnsembleLayout
+    manifest: dict[str, Any]
+    seeds: list[int]
+    result: EnsembleResult
+    jobs: list[_Job] = field(default_factory=list)
+
+    def save(self) -> None:
+        status = self.manifest.setdefault("status", {})
+        for job in self.jobs:
+            entry = {"status": job.state, "attempts": job.attempts, "error": job.error}
+            if job.last is not None:
+                entry.update(worker=job.last.worker, resumed_from_step=job.last.resumed_from_step,
+                             sim_seconds=job.last.sim_seconds,
+                             measures_seconds=job.last.measures_seconds)
+            status[str(job.index)] = entry
+        write_json_atomically(self.layout.manifest, self.manifest)
+
+
+def _prepare_member(config, layout: EnsembleLayout, *, realizations: int, seed: int,
+                    measure_params: dict, sweep: dict | None, flush_seconds: float) -> _Member:
+    from .. import __version__
+
+    base = config.to_dict()
+    base.pop("seed")
+    parameters = {"config": base, "root_seed": int(seed), **measure_params, "sweep": sweep}
+    seeds = realization_seeds(seed, realizations)
+    manifest = open_ensemble(layout, parameters, realizations=realizations, seeds=seeds,
+                             forcetopo_version=__version__)
+    member = _Member(layout, manifest, seeds, EnsembleResult(layout.root, realizations,
+                                                             sweep=sweep))
+    for i, s in enumerate(seeds):
+        task = RealizationTask(
+            index=i, config=config.replace(seed=s).to_dict(),
+            run_path=str(layout.run_path(i)), measures_path=str(layout.measures_path(i)),
+            worker_path=str(layout.worker_path(i)), measure_params=measure_params,
+            flush_seconds=float(flush_seconds),
+        )
+        job = _Job(member, i, task)
+        if measures_file_matches(task):
+            job.state = "done"
+            member.result.skipped.append(i)
+        member.jobs.append(job)
+    member.save()
+    return member
+
+
+# ----------------------------------------------------------------------------- progress
+
+
+class EnsembleProgress(ProgressBar):
+    """One bar for the whole ensemble: realizations done of all, running, failed, ETA."""
+
+    def line(self, step: int, fields: dict[str, Any] | None = None) -> str:
+        fields = dict(fields or {})
+        frac = min(max(step / self.total, 0.0), 1.0)
+        filled = int(round(frac * self.width))
+        bar = "#" * filled + "." * (self.width - filled)
+        parts = [f"[{bar}] {step}/{self.total} realizations"]
+        parts += [f"{v} {k}" for k, v in fields.items() if v]
+        rate = self.rate(step)
+        eta = (self.total - step) / rate if rate and rate > 0 else float("nan")
+        parts.append(f"ETA {format_duration(eta)}")
+        return " ".join(parts)
+
+
+# ----------------------------------------------------------------------------- the loop
+
+
+class _StopFlag:
+    def __init__(self) -> None:
+        self.signal = ""
+
+
+@contextmanager
+def _catch_signals() -> Iterator[_StopFlag]:
+    """SIGINT/SIGTERM set a flag (a second one raises KeyboardInterrupt)."""
+    flag = _StopFlag()
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+
+    def handler(signum, frame):
+        if flag.signal:
+            raise KeyboardInterrupt
+        flag.signal = signal.Signals(signum).name
+
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield flag
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
+def _settle(job: _Job, result: RealizationResult, queue: deque, *, retries: int,
+            stopping: bool) -> None:
+    """Record one attempt's result and decide: done, retry, failed for good, or interrupted."""
+    job.last = result
+    job.member.result.results.append(result)
+    if result.status == "done":
+        job.state, job.error = "done", ""
+        return
+    if result.status == "interrupted" or stopping:
+        job.state, job.error = "interrupted", result.error
+        return
+    job.attempts += 1
+    job.member.result.attempts[job.index] = job.attempts
+    job.error = result.error
+    if result.retryable and job.attempts <= retries:
+        job.state = "pending"
+        queue.append(job)
+    else:
+        job.state = "failed"
+
+
+def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) -> str:
+    queue = deque(j for j in jobs if j.state != "done")
+    inflight: dict[Any, _Job] = {}
+    done_count = sum(j.state == "done" for j in jobs)
+    interrupted_sent = False
+    with _catch_signals() as stop:
+        try:
+            while (queue and not stop.signal) or inflight:
+                while queue and not stop.signal and len(inflight) < backend.capacity:
+                    job = queue.popleft()
+                    job.state = "running"
+                    inflight[backend.submit(job.task)] = job
+                for handle in backend.wait(list(inflight), timeout=0.25):
+                    job = inflight.pop(handle)
+                    try:
+                        result = backend.outcome(handle)
+                    except WorkerLost as exc:
+                        if not exc.culprit and not stop.signal and job.lost < MAX_LOST:
+                            job.lost += 1
+                            job.state = "pending"
+                            queue.appendleft(job)  # torn down with the pool: not its fault
+                            continue
+                        result = RealizationResult(job.index, "failed", retryable=True,
+                                                   error=str(exc))
+                    except KeyboardInterrupt:
+                        result = RealizationResult(job.index, "interrupted",
+                                                   error="stopped by SIGINT")
+                    except Exception as exc:  # noqa: BLE001 - e.g. a result lost in transport
+                        result = RealizationResult(job.index, "failed", retryable=True,
+                                                   error=f"{type(exc).__name__}: {exc}")
+                    _settle(job, result, queue, retries=retries, stopping=bool(stop.signal))
+                    job.member.save()
+                    done_count += job.state == "done"
+                if stop.signal and not interrupted_sent:
+                    backend.interrupt()
+                    interrupted_sent = True
+                running = len(inflight)
+                failed = sum(j.state == "failed" for j in jobs)
+                bar.update(done_count, running=running, failed=failed,
+                           stopping="(stopping)" if stop.signal else "")
+        finally:
+            bar.close()
+    for job in queue:  # never started because of the stop
+        job.state = "pending"
+    return stop.signal
+
+
+# ----------------------------------------------------------------------------- reduce
+
+
+def _reduce_member(member: _Member) -> None:
+    from .reduce import reduce_ensemble
+    from .summary import write_summary
+
+    t0 = time.perf_counter()
+    result = member.result
+    params = member.manifest["parameters"]
+    records = {}
+    for job in member.jobs:
+        if job.state != "done":
+            continue
+        record = read_realization_measures(member.layout.measures_path(job.index))
+        if record.index != job.index or record.seed != member.seeds[job.index]:
+            raise InputError(f"{str(member.layout.measures_path(job.index))!r} belongs to "
+                             f"realization {record.index} (seed {record.seed}); move it away")
+        records[job.index] = record
+    result.done = sorted(records)
+    result.failed = {j.index: j.error for j in member.jobs if j.state == "failed"}
+    if not records or result.interrupted:
+        return
+    reduction = reduce_ensemble(records, thresholds=np.asarray(params["thresholds"]),
+                                force_bins=np.asarray(params["force_bins"]),
+                                r_bins=np.asarray(params["r_bins"]))
+    result.summary = write_summary(
+        member.layout.summary, reduction, parameters=params,
+        realizations=result.realizations, seeds=member.seeds, failed=result.failed,
+        csv_path=member.layout.summary_csv,
+    )
+    result.reduce_seconds = time.perf_counter() - t0
+    result.rho_c = {"b0": reduction.rho_c_b0, "z": reduction.rho_c_z,
+                    "z_no_rattlers": reduction.rho_c_z_no_rattlers}
+    member.manifest["summary"] = {
+        "file": member.layout.summary.name, "used": result.done,
+        "failed": sorted(result.failed), "rho_c_b0": reduction.rho_c_b0,
+        "rho_c_z": reduction.rho_c_z, "rho_c_z_no_rattlers": reduction.rho_c_z_no_rattlers,
+    }
+    member.save()
+
+
+# ----------------------------------------------------------------------------- public
+
+
+def _run_members(members: list[_Member], *, workers: int | None, client: Any, retries: int,
+                 progress: bool | None) -> None:
+    jobs = [job for m in members for job in m.jobs]
+    todo = sum(j.state != "done" for j in jobs)
+    if todo:
+        if client is not None:
+            from .distributed import DaskBackend
+
+            backend = DaskBackend(client)
+        else:
+            cores = usable_cores() if workers is None else workers
+            backend = LocalPool(max(1, min(cores, todo)))
+        bar = EnsembleProgress(len(jobs), start=len(jobs) - todo,
+                               enabled=None if progress is not False else False)
+        try:
+            stopped = _drive(jobs, backend, retries=retries, bar=bar)
+        finally:
+            backend.close(cancel=True)
+        for m in members:
+            m.result.interrupted = stopped
+            m.save()
+    for m in members:
+        _reduce_member(m)
+
+
+def _common_checks(realizations, seed, workers, retries, flush_seconds, client) -> None:
+    _check_count("realizations", realizations, minimum=1,
+                 fix="give the number of realizations, at least 1 (paper: 20)")
+    _check_count("seed", seed, minimum=0, fix="give a non-negative root seed")
+    _check_count("retries", retries, minimum=0, fix="give the further attempts per "
+                 "realization, >= 0 (default 2)")
+    if workers is not None:
+        _check_count("workers", workers, minimum=1, fix="give a positive number of processes")
+        if client is not None:
+            raise InputError("workers applies to the local pool; with a Dask client the "
+                             "cluster's workers are used: drop workers (--workers)")
+    if not (isinstance(flush_seconds, (int, float)) and flush_seconds >= 0):
+        raise InputError(f"flush_seconds={flush_seconds!r} is invalid: give seconds >= 0")
+
+
+def run_ensemble(
+    config,
+    out: str | Path,
+    *,
+    realizations: int,
+    seed: int = 0,
+    workers: int | None = None,
+    client: Any = None,
+    retries: int = RETRIES,
+    thresholds: Sequence[float] | np.ndarray | None = None,
+    resolution: float = 10.0,
+    min_hole_area: int | None = None,
+    force_bins: Sequence[float] | np.ndarray | None = None,
+    r_bins: Sequence[float] | np.ndarray | None = None,
+    flush_seconds: float = 30.0,
+    progress: bool | None = True,
+) -> EnsembleResult:
+    """Run ``realizations`` independent compressions of ``config`` and reduce them.
+
+    Parameters
+    ----------
+    config : SimulationConfig
+        Parameters of every realization; its ``seed`` is replaced by the realization's own
+        (derived from ``seed``).
+    out : str or Path
+        Ensemble directory (created; see :mod:`forcetopo.ensemble.layout`). Running again on
+        it skips finished realizations and resumes interrupted ones; different parameters are
+        refused.
+    realizations : int
+        Number of realizations (may change between calls: seeds are derived per index).
+    seed : int
+        Root seed (:func:`~forcetopo.ensemble.seeds.realization_seeds`).
+    workers : int, optional
+        Local processes (default: the usable cores, at most one per unfinished realization).
+    client : distributed.Client, optional
+        Run on this Dask cluster instead (its workers must see ``out`` at the same path).
+    retries : int
+        Further attempts after a failed one (a numerical blow-up is not retried: it would
+        fail the same way).
+    thresholds, resolution, min_hole_area, force_bins, r_bins
+        Measure parameters, see :func:`measure_parameters`.
+    flush_seconds : float
+        Least time between rewrites of each run file [s]; a killed worker loses at most this
+        much of its realization.
+    progress : bool or None
+        One progress bar on stderr when it is a terminal (False: never).
+
+    Returns
+    -------
+    EnsembleResult
+        Check ``complete``, ``failed`` and ``interrupted``.
+
+    Raises
+    ------
+    InputError
+        Bad parameters, or ``out`` holds a different ensemble (the message names the first
+        differing parameter).
+    """
+    _common_checks(realizations, seed, workers, retries, flush_seconds, client)
+    params = measure_parameters(thresholds=thresholds, resolution=resolution,
+                                min_hole_area=min_hole_area, force_bins=force_bins,
+                                r_bins=r_bins)
+    member = _prepare_member(config, EnsembleLayout(Path(out)), realizations=realizations,
+                             seed=seed, measure_params=params, sweep=None,
+                             flush_seconds=flush_seconds)
+    _run_members([member], workers=workers, client=client, retries=retries, progress=progress)
+    return member.result
+
+
+def sweep_configs(key: str, values: Sequence[Any], *, preset: str | None = None,
+                  toml: str | Path | None = None,
+                  overrides: Mapping[str, Any] | None = None) -> list:
+    """One :class:`SimulationConfig` per swept value, each assembled by ``build_config`` (so a
+    static preset's ``kt = 0.8 kn`` follows a swept ``kn``)."""
+    from ..simulate.config import FIELD_NAMES, build_config
+
+    if key not in FIELD_NAMES or key in ("seed", "preset"):
+        allowed = ", ".join(n for n in FIELD_NAMES if n not in ("seed", "preset"))
+        raise InputError(f"cannot sweep {key!r}; sweep one of {allowed}")
+    overrides = dict(overrides or {})
+    if key in overrides:
+        flag = "--" + key.replace("_", "-")
+        raise InputError(f"{key} is both swept and set ({flag}); drop {flag}")
+    if not values:
+        raise InputError(f"--sweep {key}= needs at least one value")
+    names = [member_name(key, v) for v in values]
+    if len(set(names)) != len(names):
+        raise InputError(f"--sweep {key}: a value is repeated")
+    return [build_config(preset=preset, toml=toml, overrides={**overrides, key: v})
+            for v in values]
+
+
+def run_sweep(
+    configs: Sequence[Any],
+    out: str | Path,
+    *,
+    key: str,
+    realizations: int,
+    seed: int = 0,
+    workers: int | None = None,
+    client: Any = None,
+    retries: int = RETRIES,
+    thresholds: Sequence[float] | np.ndarray | None = None,
+    resolution: float = 10.0,
+    min_hole_area: int | None = None,
+    force_bins: Sequence[float] | np.ndarray | None = None,
+    r_bins: Sequence[float] | np.ndarray | None = None,
+    flush_seconds: float = 30.0,
+    progress: bool | None = True,
+) -> SweepResult:
+    """Run one ensemble per config (each a value of ``key``) under ``out/KEY=VALUE/``.
+
+    All realizations of all values share one pool (or cluster) and one progress bar; each
+    value's directory is an ordinary ensemble with its own manifest and summary, and
+    ``out/sweep.csv`` lists ρ_c against the swept value. The realizations of every value use
+    the same seeds (common random numbers: differences between values are not seed noise).
+    Other parameters as for :func:`run_ensemble`.
+    """
+    _common_checks(realizations, seed, workers, retries, flush_seconds, client)
+    if not configs:
+        raise InputError(f"--sweep {key}= needs at least one value")
+    params = measure_parameters(thresholds=thresholds, resolution=resolution,
+                                min_hole_area=min_hole_area, force_bins=force_bins,
+                                r_bins=r_bins)
+    values = [getattr(c, key) for c in configs]
+    layout = SweepLayout(Path(out))
+    open_sweep(layout, key, values)
+    members = [
+        _prepare_member(c, layout.member(key, v), realizations=realizations, seed=seed,
+                        measure_params=params, sweep={"key": key, "value": v},
+                        flush_seconds=flush_seconds)
+        for c, v in zip(configs, values)
+    ]
+    _run_members(members, workers=workers, client=client, retries=retries, progress=progress)
+    result = SweepResult(layout.root, key, [m.result for m in members])
+    if not result.interrupted:
+        result.table = _write_sweep_table(layout, key, members)
+    return result
+
+
+def _write_sweep_table(layout: SweepLayout, key: str, members: list[_Member]) -> Path:
+    from ..io.hdf5 import _replace_atomically, _temp_name
+
+    lines = [f"{key},directory,used,failed,rho_c_b0,rho_c_z,rho_c_z_no_rattlers"]
+    for m in members:
+        s = m.manifest.get("summary", {})
+
+        def num(name: str) -> str:
+            v = s.get(name)
+            return "" if v is None or not math.isfinite(v) else repr(float(v))
+
+        lines.append(f"{m.result.sweep['value']},{m.layout.root.name},{len(m.result.done)},"
+                     f"{len(m.result.failed)},{num('rho_c_b0')},{num('rho_c_z')},"
+                     f"{num('rho_c_z_no_rattlers')}")
+    path = layout.summary_csv
+    tmp = _temp_name(path)
+    try:
+        tmp.write_text("\n".join(lines) + "\n")
+        _replace_atomically(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path

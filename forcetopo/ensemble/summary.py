@@ -1,0 +1,279 @@
+"""The ensemble summary: one small HDF5 file and the same numbers as a tidy CSV table.
+
+``summary.h5`` (format ``forcetopo-ensemble-summary`` 1.0; see ``docs/ensemble.md``)::
+
+    /                 attrs: format, format_version, forcetopo_version, parameters (JSON),
+                      realizations, rho_c_b0, rho_c_z, rho_c_z_no_rattlers, notes (JSON)
+    /grid/            rho_target (P,), thresholds (T,), force_bins (B+1,), r_bins (G+1,)
+    /mean/KEY, /std/KEY, /count/KEY     one per measure (attr ``axis``)
+    /derived/         span_fraction (P, T), percolation_threshold (P,), fm (P,), b0_at_fm (P,)
+    /realizations/    used (R,) indices, seeds (R,) of those, failed (F,) indices,
+                      failed_messages (F,), missing (M,) indices not finished
+
+``summary.csv`` has one row per grid point: ``quantity, rho_target, axis, x, mean, std, count``
+(``x`` is the threshold or the bin centre; empty for scalars), then rows for the derived
+curves and the three ρ_c values. Both files are written under a temporary name and renamed.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..errors import FormatError, FormatVersionError, InputError
+from .reduce import EnsembleReduction
+
+__all__ = ["SUMMARY_FORMAT", "SUMMARY_VERSION", "EnsembleSummary", "write_summary",
+           "read_summary", "summary_rows"]
+
+SUMMARY_FORMAT = "forcetopo-ensemble-summary"
+SUMMARY_VERSION = (1, 0)
+
+#: HDF5 dataset options: lossless compression (the summary's curves compress 3-5x).
+_COMPRESS = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
+
+_CSV_FIELDS = ("quantity", "rho_target", "axis", "x", "mean", "std", "count")
+
+
+@dataclass
+class EnsembleSummary:
+    """A summary file read back (:func:`read_summary`): the reduction plus its bookkeeping.
+
+    Attributes
+    ----------
+    reduction : EnsembleReduction
+    parameters : dict
+        The ensemble's parameters (as in its manifest).
+    realizations : int
+        Realizations requested.
+    seeds : (R,) ndarray of int64
+        Seeds of the realizations used (``reduction.indices``).
+    failed : dict of int to str
+        Realizations that failed after their retries, with the reason.
+    missing : list of int
+        Realizations neither finished nor failed (an interrupted ensemble).
+    forcetopo_version : str
+    """
+
+    reduction: EnsembleReduction
+    parameters: dict[str, Any]
+    realizations: int
+    seeds: np.ndarray
+    failed: dict[int, str] = field(default_factory=dict)
+    missing: list[int] = field(default_factory=list)
+    forcetopo_version: str = ""
+
+    def __getattr__(self, name: str):
+        # summary.mean, summary.rho_c_b0, ... read through to the reduction
+        if name == "reduction":
+            raise AttributeError(name)
+        return getattr(self.reduction, name)
+
+
+def _centres(edges: np.ndarray) -> np.ndarray:
+    return 0.5 * (edges[1:] + edges[:-1])
+
+
+def _fmt(value: float) -> str:
+    # 12 significant digits keep the table readable; summary.h5 holds the exact values
+    return "" if not math.isfinite(value) else f"{float(value):.12g}"
+
+
+def summary_rows(reduction: EnsembleReduction) -> list[dict[str, Any]]:
+    """The tidy rows of ``summary.csv`` (values as Python floats / ints)."""
+    axis_values = {
+        "scalar": None,
+        "threshold": reduction.thresholds,
+        "force_bin": _centres(reduction.force_bins),
+        "r_bin": _centres(reduction.r_bins),
+    }
+    rows = []
+    nan = math.nan
+    for key, axis in reduction.axes.items():
+        mean, std, count = reduction.mean[key], reduction.std[key], reduction.count[key]
+        xs = axis_values[axis]
+        for p, rho in enumerate(reduction.rho_target):
+            if xs is None:
+                rows.append(dict(quantity=key, rho_target=rho, axis=axis, x=nan,
+                                 mean=mean[p], std=std[p], count=int(count[p])))
+                continue
+            for k, x in enumerate(xs):
+                rows.append(dict(quantity=key, rho_target=rho, axis=axis, x=x,
+                                 mean=mean[p, k], std=std[p, k], count=int(count[p, k])))
+    n_used = len(reduction.indices)
+    for name in ("percolation_threshold", "fm", "b0_at_fm"):
+        for rho, value in zip(reduction.rho_target, getattr(reduction, name)):
+            rows.append(dict(quantity=name, rho_target=rho, axis="derived", x=nan, mean=value,
+                             std=nan, count=n_used))
+    for name in ("rho_c_b0", "rho_c_z", "rho_c_z_no_rattlers"):
+        rows.append(dict(quantity=name, rho_target=nan, axis="derived", x=nan,
+                         mean=getattr(reduction, name), std=nan, count=n_used))
+    return rows
+
+
+def _csv_text(reduction: EnsembleReduction) -> str:
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(_CSV_FIELDS)
+    for row in summary_rows(reduction):
+        writer.writerow([row["quantity"], _fmt(row["rho_target"]), row["axis"], _fmt(row["x"]),
+                         _fmt(row["mean"]), _fmt(row["std"]), row["count"]])
+    return buf.getvalue()
+
+
+def write_summary(
+    path: str | Path,
+    reduction: EnsembleReduction,
+    *,
+    parameters: Mapping[str, Any],
+    realizations: int,
+    seeds: list[int],
+    failed: Mapping[int, str] | None = None,
+    csv_path: str | Path | None = None,
+) -> Path:
+    """Write ``summary.h5`` (and ``summary.csv`` if ``csv_path``), each atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+    reduction : EnsembleReduction
+    parameters : mapping
+        The ensemble's parameters (stored as JSON).
+    realizations : int
+        Realizations requested (used, failed and missing ones together).
+    seeds : list of int
+        Seeds of realizations ``0 .. realizations - 1``.
+    failed : mapping of int to str, optional
+        Realizations that failed for good, with their reasons.
+    csv_path : str or Path, optional
+    """
+    import h5py
+
+    from .. import __version__
+    from ..io.hdf5 import _replace_atomically, _temp_name
+
+    path = Path(path)
+    failed = dict(sorted((failed or {}).items()))
+    used = [int(i) for i in reduction.indices]
+    missing = [i for i in range(realizations) if i not in set(used) and i not in failed]
+    tmp = _temp_name(path)
+    try:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["format"] = SUMMARY_FORMAT
+            f.attrs["format_version"] = f"{SUMMARY_VERSION[0]}.{SUMMARY_VERSION[1]}"
+            f.attrs["forcetopo_version"] = __version__
+            f.attrs["parameters"] = json.dumps(dict(parameters), sort_keys=True)
+            f.attrs["realizations"] = np.int64(realizations)
+            for name in ("rho_c_b0", "rho_c_z", "rho_c_z_no_rattlers"):
+                f.attrs[name] = np.float64(getattr(reduction, name))
+            f.attrs["notes"] = json.dumps(reduction.notes, sort_keys=True)
+            g = f.create_group("grid")
+            for name in ("rho_target", "thresholds", "force_bins", "r_bins"):
+                g.create_dataset(name, data=np.asarray(getattr(reduction, name), np.float64))
+            for group, table in (("mean", reduction.mean), ("std", reduction.std),
+                                 ("count", reduction.count)):
+                grp = f.create_group(group)
+                for key, value in table.items():
+                    grp.create_dataset(key, data=value, **_COMPRESS).attrs["axis"] = \
+                        reduction.axes[key]
+            d = f.create_group("derived")
+            for name in ("span_fraction", "percolation_threshold", "fm", "b0_at_fm"):
+                d.create_dataset(name, data=np.asarray(getattr(reduction, name), np.float64))
+            r = f.create_group("realizations")
+            r.create_dataset("used", data=np.asarray(used, dtype=np.int64))
+            r.create_dataset("seeds", data=np.asarray([seeds[i] for i in used], dtype=np.int64))
+            r.create_dataset("failed", data=np.asarray(list(failed), dtype=np.int64))
+            r.create_dataset("failed_messages", data=[m.encode() for m in failed.values()],
+                             dtype=h5py.string_dtype())
+            r.create_dataset("missing", data=np.asarray(missing, dtype=np.int64))
+            f.flush()
+        _replace_atomically(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    if csv_path is not None:
+        csv_path = Path(csv_path)
+        tmp = _temp_name(csv_path)
+        try:
+            with open(tmp, "w", newline="") as fh:
+                fh.write(_csv_text(reduction))
+                fh.flush()
+            _replace_atomically(tmp, csv_path)
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
+    return path
+
+
+def _text(value: Any) -> Any:
+    return value.decode() if isinstance(value, bytes) else value
+
+
+def read_summary(path: str | Path) -> EnsembleSummary:
+    """Read ``summary.h5`` (a file path, or an ensemble directory holding one).
+
+    Raises
+    ------
+    InputError
+        Missing file.
+    FormatError, FormatVersionError
+        Not a summary file, or a newer major version.
+
+    Examples
+    --------
+    >>> s = read_summary("runs/poly-kinetic")                      # doctest: +SKIP
+    >>> s.rho_c_b0, s.mean["z"], s.reduction.rho_target             # doctest: +SKIP
+    """
+    import h5py
+
+    path = Path(path)
+    if path.is_dir():
+        path = path / "summary.h5"
+    if not path.exists():
+        raise InputError(f"summary file {str(path)!r} not found; run forcetopo ensemble first")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise FormatError(f"{str(path)!r} is not a readable HDF5 file ({exc})") from None
+    with f:
+        if _text(f.attrs.get("format")) != SUMMARY_FORMAT:
+            raise FormatError(f"{str(path)!r} is not a forcetopo ensemble summary")
+        version = str(_text(f.attrs.get("format_version", "")))
+        if version.split(".")[0] != str(SUMMARY_VERSION[0]):
+            raise FormatVersionError(
+                f"{str(path)!r} has format version {version}; this forcetopo reads "
+                f"{SUMMARY_FORMAT} {SUMMARY_VERSION[0]}.x"
+            )
+        grid = {k: f["grid"][k][()] for k in f["grid"]}
+        mean = {k: ds[()] for k, ds in f["mean"].items()}
+        axes = {k: str(_text(ds.attrs["axis"])) for k, ds in f["mean"].items()}
+        std = {k: ds[()] for k, ds in f["std"].items()}
+        count = {k: ds[()] for k, ds in f["count"].items()}
+        derived = {k: ds[()] for k, ds in f["derived"].items()}
+        r = f["realizations"]
+        used = r["used"][()]
+        reduction = EnsembleReduction(
+            rho_target=grid["rho_target"], thresholds=grid["thresholds"],
+            force_bins=grid["force_bins"], r_bins=grid["r_bins"], axes=axes, mean=mean,
+            std=std, count=count, span_fraction=derived["span_fraction"],
+            percolation_threshold=derived["percolation_threshold"], fm=derived["fm"],
+            b0_at_fm=derived["b0_at_fm"], rho_c_b0=float(f.attrs["rho_c_b0"]),
+            rho_c_z=float(f.attrs["rho_c_z"]),
+            rho_c_z_no_rattlers=float(f.attrs["rho_c_z_no_rattlers"]),
+            indices=used, notes=json.loads(_text(f.attrs.get("notes", "{}"))),
+        )
+        failed = {int(i): str(_text(m)) for i, m in zip(r["failed"][()],
+                                                        r["failed_messages"][()])}
+        return EnsembleSummary(
+            reduction=reduction, parameters=json.loads(_text(f.attrs["parameters"])),
+            realizations=int(f.attrs["realizations"]), seeds=r["seeds"][()], failed=failed,
+            missing=[int(i) for i in r["missing"][()]],
+            forcetopo_version=str(_text(f.attrs.get("forcetopo_version", ""))),
+        )

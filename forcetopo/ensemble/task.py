@@ -1,0 +1,408 @@
+"""One realization of an ensemble: simulate (or resume, or skip), then measure every snapshot.
+
+:func:`run_realization` is what a pool process or a Dask worker executes. It takes a
+:class:`RealizationTask` (plain data, cheap to send) and returns a :class:`RealizationResult`;
+the measures themselves go to a small HDF5 file next to the run file, which the reduction
+reads, so nothing large travels back to the coordinator.
+
+What it does, in order:
+
+1. If the measures file exists and was made from the same parameters, nothing (``skipped``).
+2. If the run file exists: complete -> use it; interrupted or killed mid-run -> resume it from
+   its checkpoint (bit-identical to an uninterrupted run); failed -> report. Otherwise simulate.
+3. Compute :func:`forcetopo.measures.snapshot_measures` for each packing-fraction snapshot and
+   write them, atomically, to the measures file.
+
+Ordinary errors are returned as a failed result (``retryable`` says whether another attempt
+could help) rather than raised, so a pool or cluster only ever loses a realization when its
+process dies.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..errors import InputError, SimulationError
+
+__all__ = [
+    "MEASURES_FORMAT",
+    "MEASURES_VERSION",
+    "RealizationTask",
+    "RealizationResult",
+    "run_realization",
+    "measures_file_matches",
+    "read_realization_measures",
+    "RealizationMeasures",
+]
+
+#: ``format`` root attribute of a per-realization measures file, and its version.
+MEASURES_FORMAT = "forcetopo-realization-measures"
+MEASURES_VERSION = (1, 0)
+
+#: Exit status of a pool process stopped by SIGTERM after it checkpointed its run.
+SIGTERM_EXIT = 128 + 15
+
+
+@dataclass(frozen=True)
+class RealizationTask:
+    """Everything a worker needs for one realization (picklable plain data).
+
+    Attributes
+    ----------
+    index : int
+        Realization number in its ensemble.
+    config : dict
+        :meth:`SimulationConfig.to_dict` of this realization (its own seed included).
+    run_path, measures_path, worker_path : str
+        Files of this realization (see :class:`~forcetopo.ensemble.layout.EnsembleLayout`).
+    measure_params : dict
+        ``thresholds``, ``resolution``, ``min_hole_area``, ``force_bins``, ``r_bins`` (lists
+        and numbers) for :func:`forcetopo.measures.snapshot_measures`.
+    flush_seconds : float
+        Least time between rewrites of the run file [s] (a crash loses at most this much).
+    in_pool : bool
+        Running in a local pool process: exit the process after a SIGTERM checkpoint (the pool
+        is being torn down) instead of returning.
+    """
+
+    index: int
+    config: dict
+    run_path: str
+    measures_path: str
+    worker_path: str
+    measure_params: dict
+    flush_seconds: float = 30.0
+    in_pool: bool = False
+
+
+@dataclass
+class RealizationResult:
+    """What one attempt at a realization did.
+
+    Attributes
+    ----------
+    index : int
+    status : str
+        ``"done"`` (measures file written or already there), ``"failed"`` or ``"interrupted"``
+        (stopped by a signal; resumes next time).
+    retryable : bool
+        For a failure: whether another attempt could succeed (False for a numerical blow-up
+        or inconsistent files, which fail the same way again).
+    error : str
+        One line describing the failure ("" otherwise).
+    skipped : bool
+        The measures file was already complete: nothing was computed.
+    resumed_from_step : int
+        Step of the checkpoint the simulation continued from (0: started afresh; -1: no
+        simulation ran in this attempt).
+    sim_seconds, measures_seconds : float
+        Wall time spent simulating and measuring in this attempt [s].
+    cpu_seconds : float
+        CPU time of this attempt's thread [s].
+    snapshots : int
+        Packing-fraction snapshots measured.
+    worker : str
+        ``host:pid`` that ran it.
+    """
+
+    index: int
+    status: str
+    retryable: bool = False
+    error: str = ""
+    skipped: bool = False
+    resumed_from_step: int = -1
+    sim_seconds: float = 0.0
+    measures_seconds: float = 0.0
+    cpu_seconds: float = 0.0
+    snapshots: int = 0
+    worker: str = ""
+
+
+@dataclass
+class RealizationMeasures:
+    """The per-snapshot measures of one realization, read back from its measures file.
+
+    Attributes
+    ----------
+    index : int
+    seed : int
+    rho_target : (S,) ndarray of float64
+        Packing-fraction target of each measured snapshot.
+    values : dict of str to ndarray
+        For each :data:`forcetopo.measures.MEASURE_KEYS` entry, the stack over snapshots:
+        shape ``(S,)`` for scalars, ``(S, T)`` over thresholds, ``(S, bins)`` over bins.
+    attrs : dict
+        Root attributes (timings, worker, ...).
+    """
+
+    index: int
+    seed: int
+    rho_target: np.ndarray
+    values: dict[str, np.ndarray]
+    attrs: dict[str, Any] = field(default_factory=dict)
+
+
+def _params_json(params: Mapping[str, Any]) -> str:
+    return json.dumps(dict(params), sort_keys=True)
+
+
+def _config_json(config: Mapping[str, Any]) -> str:
+    return json.dumps(dict(config), sort_keys=True)
+
+
+def measures_file_matches(task: RealizationTask) -> bool:
+    """Whether the task's measures file is complete and made from the task's parameters."""
+    path = Path(task.measures_path)
+    if not path.exists():
+        return False
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            attrs = f.attrs
+            return (
+                _text(attrs.get("format")) == MEASURES_FORMAT
+                and _text(attrs.get("config")) == _config_json(task.config)
+                and _text(attrs.get("measure_params")) == _params_json(task.measure_params)
+            )
+    except OSError:
+        return False
+
+
+def _text(value: Any) -> Any:
+    return value.decode() if isinstance(value, bytes) else value
+
+
+def _limit_threads() -> None:
+    """One Numba thread for this thread (an ensemble is parallel over realizations)."""
+    try:
+        import numba
+
+        numba.set_num_threads(1)
+    except Exception:  # pragma: no cover - a Numba without a threading layer
+        pass
+
+
+def _worker_name() -> str:
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def _note_worker(task: RealizationTask) -> None:
+    """Leave ``host pid`` in the worker file, so a coordinator can tell who died."""
+    try:
+        Path(task.worker_path).write_text(f"{socket.gethostname()} {os.getpid()}\n")
+    except OSError:
+        pass
+
+
+def _simulate(task: RealizationTask, result: RealizationResult) -> str:
+    """Bring the run file to completion; returns the run's final status."""
+    from ..io.hdf5 import read_checkpoint, read_run_attrs
+    from ..simulate.config import SimulationConfig
+    from ..simulate.run import resume_run, simulate
+
+    run_path = Path(task.run_path)
+    t0 = time.perf_counter()
+    if run_path.exists():
+        config, attrs = read_run_attrs(run_path)
+        if _config_json(config) != _config_json(task.config):
+            differing = sorted(k for k in set(config) | set(task.config)
+                               if config.get(k) != task.config.get(k))
+            raise InputError(
+                f"{str(run_path)!r} was made with other parameters ({', '.join(differing)}) "
+                "than this ensemble's manifest; move it away to recompute it"
+            )
+        status = attrs.get("status", "")
+        if status == "complete":
+            return "complete"
+        checkpoint = read_checkpoint(run_path)
+        result.resumed_from_step = int(checkpoint.attrs.get("step", 0)) if checkpoint else 0
+        summary = resume_run(run_path, progress=False, flush_seconds=task.flush_seconds)
+    else:
+        config = SimulationConfig.from_dict(task.config, source="ensemble manifest")
+        result.resumed_from_step = 0
+        summary = simulate(config, run_path, progress=False, flush_seconds=task.flush_seconds)
+    result.sim_seconds += time.perf_counter() - t0
+    if summary.status == "interrupted":
+        if task.in_pool and summary.signal == "SIGTERM":
+            # the pool is being torn down: the checkpoint is on disk, leave now
+            os._exit(SIGTERM_EXIT)
+        result.status = "interrupted"
+        result.error = f"stopped by {summary.signal} at step {summary.step:,}"
+    return summary.status
+
+
+def _measure(task: RealizationTask, result: RealizationResult) -> None:
+    """Measure every packing-fraction snapshot of the run and write the measures file."""
+    from ..io.hdf5 import iter_snapshots, read_run_attrs
+    from ..measures import MEASURE_KEYS, friction_of, snapshot_measures
+
+    t0 = time.perf_counter()
+    params = task.measure_params
+    friction = friction_of(task.config)
+    kwargs = dict(
+        friction=friction,
+        thresholds=np.asarray(params["thresholds"], dtype=np.float64),
+        resolution=float(params["resolution"]),
+        min_hole_area=params["min_hole_area"],
+        force_bins=np.asarray(params["force_bins"], dtype=np.float64),
+        r_bins=np.asarray(params["r_bins"], dtype=np.float64),
+    )
+    rows: dict[str, list[np.ndarray]] = {key: [] for key in MEASURE_KEYS}
+    targets, steps, rhos = [], [], []
+    for snap in iter_snapshots(task.run_path):
+        if snap.kind != "rho":
+            continue
+        values = snapshot_measures(snap, **kwargs)
+        missing = set(MEASURE_KEYS) - set(values)
+        if missing:
+            raise RuntimeError(f"snapshot_measures returned no {sorted(missing)}")
+        for key in MEASURE_KEYS:
+            rows[key].append(np.asarray(values[key]))
+        targets.append(snap.rho_target)
+        steps.append(snap.step)
+        rhos.append(snap.rho)
+    if not targets:
+        raise InputError(f"{task.run_path!r} has no packing-fraction snapshots to measure")
+    stacks = {key: np.stack(rows[key]) for key in MEASURE_KEYS}
+    _, run_attrs = read_run_attrs(task.run_path)
+    result.measures_seconds += time.perf_counter() - t0
+    result.snapshots = len(targets)
+    _write_measures(task, stacks, np.asarray(targets, dtype=np.float64),
+                    np.asarray(steps, dtype=np.int64), np.asarray(rhos, dtype=np.float64),
+                    friction=friction, run_version=str(run_attrs.get("forcetopo_version", "")),
+                    result=result)
+
+
+def _write_measures(task: RealizationTask, stacks: dict[str, np.ndarray], targets: np.ndarray,
+                    steps: np.ndarray, rhos: np.ndarray, *, friction: str, run_version: str,
+                    result: RealizationResult) -> None:
+    import h5py
+
+    from .. import __version__
+    from ..io.hdf5 import _replace_atomically, _temp_name, remove_stale_temp_files
+
+    path = Path(task.measures_path)
+    remove_stale_temp_files(path)
+    tmp = _temp_name(path)
+    try:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["format"] = MEASURES_FORMAT
+            f.attrs["format_version"] = f"{MEASURES_VERSION[0]}.{MEASURES_VERSION[1]}"
+            f.attrs["forcetopo_version"] = __version__
+            f.attrs["run_forcetopo_version"] = run_version
+            f.attrs["index"] = np.int64(task.index)
+            f.attrs["seed"] = np.int64(task.config["seed"])
+            f.attrs["config"] = _config_json(task.config)
+            f.attrs["measure_params"] = _params_json(task.measure_params)
+            f.attrs["friction"] = friction
+            f.attrs["run_file"] = Path(task.run_path).name
+            f.attrs["resumed_from_step"] = np.int64(result.resumed_from_step)
+            f.attrs["sim_seconds"] = np.float64(result.sim_seconds)
+            f.attrs["measures_seconds"] = np.float64(result.measures_seconds)
+            f.attrs["worker"] = result.worker
+            f.create_dataset("rho_target", data=targets)
+            f.create_dataset("rho", data=rhos)
+            f.create_dataset("step", data=steps)
+            g = f.create_group("measures")
+            for key, value in stacks.items():
+                if value.dtype == np.bool_:
+                    value = value.astype(np.uint8)  # portable; read back as bool
+                    g.create_dataset(key, data=value).attrs["bool"] = np.bool_(True)
+                else:
+                    g.create_dataset(key, data=value)
+            f.flush()
+        _replace_atomically(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def read_realization_measures(path: str | Path) -> RealizationMeasures:
+    """Read a per-realization measures file (written by :func:`run_realization`).
+
+    Raises
+    ------
+    FormatError, FormatVersionError
+        Not such a file, or a newer major format version.
+    """
+    import h5py
+
+    from ..errors import FormatError, FormatVersionError
+
+    path = Path(path)
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise FormatError(f"{str(path)!r} is not a readable HDF5 file ({exc})") from None
+    with f:
+        if _text(f.attrs.get("format")) != MEASURES_FORMAT:
+            raise FormatError(f"{str(path)!r} is not a forcetopo realization measures file")
+        version = str(_text(f.attrs.get("format_version", "")))
+        if version.split(".")[0] != str(MEASURES_VERSION[0]):
+            raise FormatVersionError(
+                f"{str(path)!r} has format version {version}; this forcetopo reads "
+                f"{MEASURES_FORMAT} {MEASURES_VERSION[0]}.x"
+            )
+        values = {}
+        for key, ds in f["measures"].items():
+            data = ds[()]
+            values[key] = data.astype(np.bool_) if ds.attrs.get("bool", False) else data
+        attrs = {k: _text(v.item() if isinstance(v, np.generic) else v) for k, v in f.attrs.items()}
+        return RealizationMeasures(
+            index=int(f.attrs["index"]), seed=int(f.attrs["seed"]),
+            rho_target=np.asarray(f["rho_target"][()], dtype=np.float64),
+            values=values, attrs=attrs,
+        )
+
+
+def run_realization(task: RealizationTask) -> RealizationResult:
+    """Simulate (or resume) one realization and measure its snapshots.
+
+    Parameters
+    ----------
+    task : RealizationTask
+
+    Returns
+    -------
+    RealizationResult
+        Never raises for an ordinary error: the failure is described in the result. A
+        ``KeyboardInterrupt`` (a second Ctrl-C during a simulation) propagates.
+    """
+    result = RealizationResult(index=task.index, status="done", worker=_worker_name())
+    cpu0 = time.thread_time()
+    try:
+        if measures_file_matches(task):
+            result.skipped = True
+            return result
+        _limit_threads()
+        _note_worker(task)
+        status = _simulate(task, result)
+        if status == "complete":
+            _measure(task, result)
+    except SimulationError as exc:  # deterministic: another attempt blows up the same way
+        result.status, result.retryable, result.error = "failed", False, str(exc)
+    except InputError as exc:  # inconsistent files or parameters: same again
+        result.status, result.retryable, result.error = "failed", False, str(exc)
+    except Exception as exc:  # noqa: BLE001 - I/O trouble, a bug: worth another attempt
+        where = traceback.extract_tb(exc.__traceback__)[-1]
+        result.status, result.retryable = "failed", True
+        result.error = (f"{type(exc).__name__}: {exc} (at {Path(where.filename).name}:"
+                        f"{where.lineno})")
+    finally:
+        result.cpu_seconds = time.thread_time() - cpu0
+        try:
+            os.unlink(task.worker_path)
+        except OSError:
+            pass
+    return result
+

@@ -81,7 +81,7 @@ class EnsembleReduction:
     indices : (R,) ndarray of int64
         Realizations used, in order.
     notes : dict of str to str
-        Why a derived number is NaN, if it is.
+        How ρ_c was found (``inflection``) and why a derived number is NaN, if it is.
     """
 
     rho_target: np.ndarray
@@ -201,9 +201,10 @@ def _safe(fn, *args, note_key: str, notes: dict[str, str], **kwargs) -> float:
 
 
 def _per_rho(fn, thresholds: np.ndarray, curves: np.ndarray) -> np.ndarray:
+    """``fn(thresholds, curve)`` for each ρ row with no missing value (NaN otherwise)."""
     out = np.full(curves.shape[0], np.nan)
     for p, curve in enumerate(curves):
-        if np.any(np.isfinite(curve)):
+        if np.all(np.isfinite(curve)):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
                 out[p] = fn(thresholds, curve)
@@ -231,6 +232,7 @@ def reduce_ensemble(
     EnsembleReduction
     """
     from ..measures import (
+        DEFAULT_BANDWIDTH_FRACTION,
         MEASURE_KEYS,
         inflection_point,
         maximizing_threshold,
@@ -248,7 +250,10 @@ def reduce_ensemble(
     mean, std, count = {}, {}, {}
     for key in axes:
         mean[key], std[key], count[key] = ensemble_statistics(stacks[key])
-    notes: dict[str, str] = {}
+    notes: dict[str, str] = {
+        "inflection": "forcetopo.measures.inflection_point, method local-quadratic, bandwidth "
+                      f"{DEFAULT_BANDWIDTH_FRACTION:g} of the rho range",
+    }
     span_fraction = mean["spans"]
     perc = _per_rho(percolation_threshold, thresholds, span_fraction)
     fm = _per_rho(maximizing_threshold, thresholds, mean["b0"])

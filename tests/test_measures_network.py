@@ -144,3 +144,19 @@ def test_validation():
         network_curve([1.0], [], [])
     with pytest.raises(InputError, match="real numbers"):
         network_curve(["a"], [], [0.0])
+
+
+@pytest.mark.parametrize("resolution", [5.0, 10.0])
+def test_image_b0_is_network_b0_of_pairs_within_one_pixel(resolution):
+    """Any gaps: the image joins exactly the pairs whose gap is at most one pixel."""
+    from forcetopo.raster import JOIN_GAP, contact_pairs
+
+    rng = np.random.default_rng(7)
+    pos, radii, _ = random_cluster_packing(rng, 150, box=16.0, min_gap=0.0)
+    force = rng.exponential(1.0, len(radii))
+    snap = make_snapshot(pos, radii, force)
+    thresholds = np.round(np.arange(0, 3.0001, 0.1), 10)
+    pairs = contact_pairs(pos, radii, tolerance=JOIN_GAP / resolution)
+    net = network_curve(snap.normalized_force, pairs, thresholds).b0
+    image = snapshot_image(snap, resolution=resolution)
+    assert betti_curve(image.image, thresholds).b0.tolist() == net.tolist()

@@ -115,7 +115,7 @@ def wall_contacts(snapshot: Snapshot, *, repulsive_only: bool = True) -> np.ndar
         4 bottom, 8 top.
     """
     pairs = _positive(snapshot, repulsive_only)
-    wall_rows = pairs[(pairs < 0).any(axis=1)]
+    wall_rows = pairs[(pairs < 0).sum(axis=1) == 1]  # one disk, one wall
     disk = wall_rows.max(axis=1)
     wall = wall_rows.min(axis=1)
     bits = np.zeros(snapshot.n, dtype=np.uint8)

@@ -140,7 +140,7 @@ def _interrupt_on_checkpoint(monkeypatch, nth, *, repeat=False, sig=signal.SIGTE
 
     def wrapper(path, **kw):
         out = original(path, **kw)
-        if kw.get("checkpoint") is not None and kw.get("attrs") is None:
+        if kw.get("checkpoint") is not None and "status" not in (kw.get("attrs") or {}):
             calls["n"] += 1
             if calls["n"] == nth or (repeat and calls["n"] % nth == 0):
                 for _ in range(times):

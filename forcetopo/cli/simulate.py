@@ -28,7 +28,12 @@ FIELD_HELP = {
     "otherwise (default 0)",
     "checkpoint_every": "steps between checkpoints (default 500000)",
     "check_every": "steps between health checks (default 1000)",
+    "wall_rows": "wall model: rigid = model.md's rigid rows (default); affine = rows contract "
+    "with the box, no static-friction corner crush (docs/model.md)",
 }
+
+#: String fields and their choices (the values of ``forcetopo.simulate.config.WALL_ROWS``).
+_CHOICE_FIELDS = {"wall_rows": ("rigid", "affine")}
 
 #: Fields parsed as integers (the same set as in ``forcetopo.simulate.config``, which this
 #: module does not import so that ``--help`` stays light; a test keeps them equal).
@@ -74,6 +79,10 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                    "on 2-core machines, see docs/benchmarks.md; default 1)")
     fields = p.add_argument_group("parameters (see docs/simulate.md)")
     for name, text in FIELD_HELP.items():
+        if name in _CHOICE_FIELDS:
+            fields.add_argument("--" + name.replace("_", "-"), dest=name,
+                                choices=_CHOICE_FIELDS[name], default=None, help=text)
+            continue
         fields.add_argument(
             "--" + name.replace("_", "-"), dest=name, type=int if name in _INT_FIELDS else float,
             default=None, metavar="K" if name in _INT_FIELDS else "X", help=text,

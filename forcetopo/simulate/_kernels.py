@@ -48,7 +48,14 @@ P_MU = 4
 P_DT = 5
 P_VC = 6
 P_SKIN = 7
-NPAR = 8
+P_ROWS = 8  # wall rows: ROWS_RIGID (model.md) or ROWS_AFFINE (rows contract with the box)
+P_LREF_Y = 9  # affine rows: y span of the centre lines at which the left/right rows touch
+P_LREF_X = 10  # affine rows: x span at which the bottom/top rows touch
+P_WALL_VFAC = 11  # fastest wall disk / vc (1 for rigid rows): bound of the wall displacement
+NPAR = 12
+
+ROWS_RIGID = 0.0
+ROWS_AFFINE = 1.0
 
 # Gear corrector coefficients for second-order equations, 5 values (Allen & Tildesley)
 C0 = 19.0 / 120.0
@@ -69,23 +76,53 @@ def wall_lines(wall0, vc, t):
 
 
 @jit
-def set_walls(N, g, wall0, wlo, woff, vc, dt, t):
-    """Place the wall disks at time ``t`` and give them their (scaled) velocity."""
+def _row_scale(w, lines, par):
+    """Spacing of the disks of affine row ``w`` [d_ave]: current span / reference span of the
+    perpendicular walls' centre lines (1 at the reference)."""
+    if w < 2:
+        return (lines[3] - lines[2]) / par[P_LREF_Y]
+    return (lines[1] - lines[0]) / par[P_LREF_X]
+
+
+@jit
+def set_walls(N, g, wall0, wlo, woff, vc, dt, t, par):
+    """Place the wall disks at time ``t`` and give them their (scaled) velocity.
+
+    Rigid rows (model.md): disk ``k`` of row ``w`` sits at the along-wall coordinate
+    ``wlo[w] + k`` and moves only inward. Affine rows: the row of ``2 m + 1`` disks keeps its
+    centre ``c = wlo[w] + m`` and contracts with the perpendicular side, disk ``k`` at
+    ``c + (k - m) s(t)`` with ``s = L(t) / L_ref`` (``L`` the distance between the
+    perpendicular walls' centre lines), so its along-wall velocity is ``-(k - m) 2 vc / L_ref``.
+    """
     lines = wall_lines(wall0, vc, t)
     vs = vc * dt
+    affine = par[P_ROWS] == ROWS_AFFINE
     for w in range(4):
-        for k in range(woff[w + 1] - woff[w]):
+        nk = woff[w + 1] - woff[w]
+        half = 0.5 * (nk - 1)
+        centre = wlo[w] + half
+        scale = 1.0
+        rate = 0.0
+        if affine:
+            scale = _row_scale(w, lines, par)
+            rate = -2.0 * vs / (par[P_LREF_Y] if w < 2 else par[P_LREF_X])
+        for k in range(nk):
             j = N + woff[w] + k
-            along = wlo[w] + k
+            if affine:
+                along = centre + (k - half) * scale
+                va = (k - half) * rate
+            else:
+                along = wlo[w] + k
+                va = 0.0
             if w < 2:
                 g[0, 0, j] = lines[w]
                 g[1, 0, j] = along
                 g[0, 1, j] = vs if w == 0 else -vs
-                g[1, 1, j] = 0.0
+                g[1, 1, j] = va
             else:
                 g[0, 0, j] = along
                 g[1, 0, j] = lines[w]
-                g[0, 1, j] = 0.0
+                g[0, 1, j] = va
                 g[1, 1, j] = vs if w == 2 else -vs
             g[2, 1, j] = 0.0
 
@@ -806,7 +843,7 @@ def _stripes(ncx, ncy, cstart):
 
 @jit
 def _build_list(N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart,
-                lines, wlo, woff, nstart, nj):
+                lines, wlo, woff, nstart, nj, par):
     """Half neighbour list of the cell-sorted bulk disks (plus wall disks); may grow ``nj``."""
     cap = nj.shape[0]
     p = 0
@@ -849,8 +886,16 @@ def _build_list(N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart,
                 if abs(dn) >= rc:
                     continue
                 nk = woff[w + 1] - woff[w]
-                k0 = int(math.ceil(al - rc - wlo[w]))
-                k1 = int(math.floor(al + rc - wlo[w]))
+                if par[P_ROWS] == ROWS_AFFINE:
+                    # disks within rc along the row: |c + (k - m) s - al| < rc
+                    half = 0.5 * (nk - 1)
+                    sc = _row_scale(w, lines, par)
+                    u = (al - wlo[w] - half) / sc + half
+                    k0 = int(math.ceil(u - rc / sc))
+                    k1 = int(math.floor(u + rc / sc))
+                else:
+                    k0 = int(math.ceil(al - rc - wlo[w]))
+                    k1 = int(math.floor(al + rc - wlo[w]))
                 if k0 < 0:
                     k0 = 0
                 if k1 > nk - 1:
@@ -889,7 +934,7 @@ def rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj, xi, mb, rec, ref,
     cs = max(2.0 * rmax, rmax + 0.5) + skin
     xmin, ymin, cs, ncx, ncy, cstart = _sort_by_cell(N, g, rad, inv_m, inv_i, order, accum, cs)
     nj = _build_list(N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart, lines, wlo, woff,
-                     nstart, nj)
+                     nstart, nj, par)
     cap = nj.shape[0]
     if xi.shape[1] != cap:
         xi = np.zeros((2, cap))
@@ -929,6 +974,7 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
     half_skin = 0.5 * par[P_SKIN]
     kt_on = par[P_KT] > 0.0
     has_walls = woff[4] > 0
+    vfac = par[P_WALL_VFAC]  # no wall disk moves faster than vfac * vc
     nreb = 0
     T = np.empty((NSCRATCH, nj.shape[0]))
     idx = np.empty(nj.shape[0], dtype=np.int64)
@@ -939,8 +985,8 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
         t = (step0 + s + 1) * dt
         dmax = math.sqrt(predict(N, g, ref))
         if has_walls:
-            set_walls(N, g, wall0, wlo, woff, vc, dt, t)
-            dmax = max(dmax, vc * (t - tref[0]))
+            set_walls(N, g, wall0, wlo, woff, vc, dt, t, par)
+            dmax = max(dmax, vfac * vc * (t - tref[0]))
         if dmax > half_skin:
             lines = wall_lines(wall0, vc, t)
             nj, xi, mb, rec, sstart = rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart,
@@ -985,6 +1031,7 @@ def run_steps_parallel(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, 
     half_skin = 0.5 * par[P_SKIN]
     kt_on = par[P_KT] > 0.0
     has_walls = woff[4] > 0
+    vfac = par[P_WALL_VFAC]  # no wall disk moves faster than vfac * vc
     nreb = 0
     d2 = np.empty(N)
     T = np.empty((NSCRATCH, nj.shape[0]))
@@ -1014,8 +1061,8 @@ def run_steps_parallel(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, 
                 dmax2 = d2[i]
         dmax = math.sqrt(dmax2)
         if has_walls:
-            set_walls(N, g, wall0, wlo, woff, vc, dt, t)
-            dmax = max(dmax, vc * (t - tref[0]))
+            set_walls(N, g, wall0, wlo, woff, vc, dt, t, par)
+            dmax = max(dmax, vfac * vc * (t - tref[0]))
         if dmax > half_skin:
             lines = wall_lines(wall0, vc, t)
             nj, xi, mb, rec, sstart = rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart,

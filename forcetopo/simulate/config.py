@@ -88,6 +88,12 @@ class SimulationConfig:
         Ctrl-C / SIGTERM).
     check_every : int
         Steps between health checks (non-finite values, overlaps, runaway kinetic energy).
+    wall_rows : {"rigid", "affine"}
+        Wall model. ``"rigid"`` (default): model.md's rigid rows of touching disks, which
+        reach past the corners and slide through each other there. ``"affine"``: each row
+        contracts with the perpendicular side of the box, keeping the corners self-similar;
+        a deliberate deviation from model.md that removes the static-friction corner crush
+        (``docs/model.md``, "Walls").
     preset : str
         Name of the preset the configuration started from ("" if none); informational.
     """
@@ -111,6 +117,7 @@ class SimulationConfig:
     steps: int = 0
     checkpoint_every: int = 500_000
     check_every: int = 1000
+    wall_rows: str = "rigid"
     preset: str = ""
 
     def __post_init__(self) -> None:
@@ -144,7 +151,10 @@ class SimulationConfig:
 
 FIELD_NAMES = tuple(f.name for f in fields(SimulationConfig))
 _INT_FIELDS = {"n", "exposure", "seed", "every_steps", "steps", "checkpoint_every", "check_every"}
-_STR_FIELDS = {"preset"}
+_STR_FIELDS = {"preset", "wall_rows"}
+
+#: Values of ``wall_rows`` (the same as ``forcetopo.simulate.engine.WALL_ROWS``).
+WALL_ROWS = ("rigid", "affine")
 
 
 def _half_period_steps(stiffness: float, damping: float, dt: float) -> float:
@@ -273,6 +283,11 @@ def _coerce_and_validate(cfg: SimulationConfig) -> None:
             raise bad(name, "must be >= 0 (0 = off)")
     if cfg.check_every < 1:
         raise bad("check_every", "health checks need an interval of at least 1 step")
+    if cfg.wall_rows not in WALL_ROWS:
+        raise InputError(
+            f"wall_rows={cfg.wall_rows!r} is invalid: choose rigid (model.md's walls, the "
+            "default) or affine (rows contract with the box; docs/model.md)"
+        )
     if cfg.preset and cfg.preset not in PRESETS:
         raise InputError(f"unknown preset {cfg.preset!r}; choose one of {', '.join(PRESETS)}")
 

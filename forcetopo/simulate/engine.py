@@ -18,6 +18,11 @@ Model choices the spec leaves open, fixed here:
   spacing 1, centred on the midpoint of the initial box side and reaching one disk beyond it
   at both ends: disk ``k`` of the left wall sits at ``(x_left(t), y_mid - M + k)``,
   ``M = ceil((y_top - y_bottom) / 2) + 1``, ``k = 0 .. 2M``; likewise for the other walls.
+  With ``wall_rows="affine"`` (a named deviation from model.md, ``docs/model.md``) the row
+  contracts about its centre with the perpendicular side: disk ``k`` at
+  ``y_mid + (k - M) L(t) / L(0)``, ``L`` the distance between the bottom and top centre
+  lines, moving along the wall at ``-(k - M) 2 vc / L(0)``; this velocity enters the contact
+  forces like any other, and the Verlet rebuild bound uses the fastest wall disk's speed.
 - Wall centre lines at step ``s`` are computed as ``initial +- vc * (s * dt)`` (not summed),
   so they are exact for any resume point.
 - Contacts and the instantaneous per-particle force refer to the last force evaluation (at
@@ -33,17 +38,22 @@ O(dt).
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
 from ..errors import SimulationError
 from . import _kernels as K
-from .model import damping_from_restitution, mass, moment_of_inertia
+from .config import WALL_ROWS
+from .model import MAX_OVERLAP_FRACTION, damping_from_restitution, mass, moment_of_inertia
 
-__all__ = ["Engine"]
+__all__ = ["Engine", "OverlapFractions", "WALL_ROWS", "MAX_OVERLAP_FRACTION"]
 
-_STATE_VERSION = 1
+#: Version of :meth:`Engine.get_state`. 2 added the wall-row parameters to ``par`` (version 1
+#: states, all rigid rows, are read and upgraded).
+_STATE_VERSION = 2
+
 
 _ARRAY_KEYS = (
     "g", "frc", "rad", "inv_m", "inv_i", "order", "accum", "fn_sum", "nstart", "nj", "xi", "mb",
@@ -95,7 +105,8 @@ class Engine:
 
     def __init__(self, positions, radii, *, velocities=None, angular_velocities=None,
                  kn: float, kt: float, e_n: float, mu: float, dt: float,
-                 walls=None, wall_speed: float = 0.0, skin: float = 0.2, threads: int = 1):
+                 walls=None, wall_speed: float = 0.0, skin: float = 0.2, threads: int = 1,
+                 wall_rows: str = "rigid"):
         pos = np.ascontiguousarray(positions, dtype=np.float64)
         rad = np.ascontiguousarray(radii, dtype=np.float64)
         n = rad.shape[0]
@@ -111,6 +122,8 @@ class Engine:
             raise ValueError(f"skin must be positive, got {skin!r}")
         if int(threads) < 1:
             raise ValueError(f"threads must be at least 1, got {threads!r}")
+        if wall_rows not in WALL_ROWS:
+            raise ValueError(f"wall_rows must be one of {', '.join(WALL_ROWS)}, got {wall_rows!r}")
         gamma_n = damping_from_restitution(e_n, kn)
         gamma_t = 0.5 * gamma_n
 
@@ -165,6 +178,13 @@ class Engine:
         par[K.P_DT] = dt
         par[K.P_VC] = wall_speed
         par[K.P_SKIN] = skin
+        par[K.P_ROWS] = K.ROWS_AFFINE if wall_rows == "affine" else K.ROWS_RIGID
+        par[K.P_WALL_VFAC] = 1.0
+        if walls is not None:
+            par[K.P_LREF_Y] = wall0[3] - wall0[2]
+            par[K.P_LREF_X] = wall0[1] - wall0[0]
+            if wall_rows == "affine":
+                par[K.P_WALL_VFAC] = _affine_speed_factor(woff, par)
         st["par"] = par
         st["wall0"] = wall0
         st["wlo"] = wlo
@@ -174,7 +194,7 @@ class Engine:
         self.threads = int(threads)
         # place walls, build the list, evaluate the initial forces (springs not advanced)
         if nw:
-            K.set_walls(n, g, wall0, wlo, woff, wall_speed, dt, 0.0)
+            K.set_walls(n, g, wall0, wlo, woff, wall_speed, dt, 0.0, par)
         lines = K.wall_lines(wall0, wall_speed, 0.0)
         self.nj, self.xi, self.mb, self.rec, self.sstart = K.rebuild(
             n, g, self.rad_all, self.inv_m, self.inv_i, self.order, self.accum, self.nstart,
@@ -236,9 +256,9 @@ class Engine:
         ``threads`` as in the constructor; it does not change the bits of the result.
         """
         version = int(np.asarray(state["state_version"]))
-        if version != _STATE_VERSION:
+        if version not in (1, _STATE_VERSION):
             raise ValueError(f"engine state version {version} is not supported "
-                             f"(this forcetopo reads version {_STATE_VERSION})")
+                             f"(this forcetopo reads versions 1 to {_STATE_VERSION})")
         self = cls.__new__(cls)
         st = {}
         for k in _ARRAY_KEYS:
@@ -247,6 +267,8 @@ class Engine:
             a = np.asarray(state[k])
             dtype = np.int64 if k in ("order", "nstart", "nj", "woff", "sstart") else np.float64
             st[k] = np.array(a, dtype=dtype, order="C", copy=True)
+        if version == 1:  # before the wall-row parameters: rigid rows, the same bits
+            st["par"] = _upgrade_par_v1(st["par"], st["wall0"])
         if "mb" not in st:
             n = int(np.asarray(state["n"]))
             owner = np.repeat(np.arange(n), np.diff(st["nstart"]))
@@ -285,6 +307,11 @@ class Engine:
     @property
     def skin(self) -> float:
         return float(self.par[K.P_SKIN])
+
+    @property
+    def wall_rows(self) -> str:
+        """Wall-row model: ``"rigid"`` (model.md) or ``"affine"``."""
+        return "affine" if self.par[K.P_ROWS] == K.ROWS_AFFINE else "rigid"
 
     @property
     def has_walls(self) -> bool:
@@ -388,14 +415,22 @@ class Engine:
         sign = np.array([1.0, -1.0, 1.0, -1.0])
         self.wall0[:] = lines - sign * wall_speed * t
         self.par[K.P_VC] = wall_speed
-        K.set_walls(self.n, self.g, self.wall0, self.wlo, self.woff, wall_speed, self.dt, t)
+        K.set_walls(self.n, self.g, self.wall0, self.wlo, self.woff, wall_speed, self.dt, t,
+                    self.par)
         # force a neighbour-list rebuild at the next step (walls moved since the last one)
         if self.n:
             self.ref[0, 0] = np.inf
 
     def wall_disks(self) -> np.ndarray:
-        """(Nw, 2) current centres of all wall disks [d_ave] (empty without walls)."""
+        """(Nw, 2) current centres of all wall disks [d_ave] (empty without walls).
+
+        Rows in the order left, right, bottom, top, each from low to high coordinate.
+        """
         return self.g[0:2, 0, self.n:].T.copy()
+
+    def wall_disk_velocities(self) -> np.ndarray:
+        """(Nw, 2) current velocities of the wall disks [d_ave / tau_c], as :meth:`wall_disks`."""
+        return self.g[0:2, 1, self.n:].T / self.dt
 
     def forces(self) -> tuple[np.ndarray, np.ndarray]:
         """Force (N, 2) and torque (N,) on each disk at the last evaluation."""
@@ -465,26 +500,117 @@ class Engine:
 
     def max_overlap_fraction(self) -> float:
         """Largest contact overlap divided by the smaller diameter (0 without contacts)."""
+        return max(self.overlap_fractions())
+
+    def overlap_fractions(self) -> "OverlapFractions":
+        """Largest contact overlaps of the last step by kind, as fractions of the smaller diameter.
+
+        Returns
+        -------
+        OverlapFractions
+            ``bulk``: between bulk disks; ``wall``: between a bulk disk and a wall disk, for
+            bulk disks touching one wall; ``corner``: the wall contacts of bulk disks that touch
+            the disks of two walls at once (wedged in a corner pocket). 0 where there is none.
+
+        Notes
+        -----
+        With rigid rows (model.md) and static friction a disk in a corner pocket cannot slip
+        while the two rows slide past each other, so its overlap grows with the compression
+        (``docs/model.md``, "Walls"); ``corner`` is that overlap.
+        """
+        n = self.n
         owner, j, m = self._entry_pairs()
         ov = self.rec[0, :m]
         on = ov > 0.0
-        if not np.any(on):
-            return 0.0
-        dmin = 2.0 * np.minimum(self.rad_all[owner[on]], self.rad_all[j[on]])
-        return float(np.max(ov[on] / dmin))
+        owner = owner[on]
+        j = j[on]
+        frac = ov[on] / (2.0 * np.minimum(self.rad_all[owner], self.rad_all[j]))
+        wall = j >= n
+        touches = np.zeros((n, 4), dtype=bool)
+        wid = np.searchsorted(self.woff, j[wall] - n, side="right") - 1
+        touches[owner[wall], wid] = True
+        in_pocket = np.count_nonzero(touches, axis=1) >= 2
+        corner = wall & in_pocket[owner]
 
-    def check_health(self) -> None:
-        """Raise :class:`~forcetopo.errors.SimulationError` if the run has become unstable."""
+        def top(mask):
+            return float(frac[mask].max()) if np.any(mask) else 0.0
+
+        return OverlapFractions(top(~wall), top(wall & ~corner), top(corner))
+
+    def escaped(self) -> np.ndarray:
+        """Original indices of bulk disks whose centre lies beyond a wall's centre line."""
+        if not self.has_walls:
+            return np.empty(0, dtype=np.int64)
+        xl, xr, yb, yt = self.wall_positions
+        x = self.g[0, 0, : self.n]
+        y = self.g[1, 0, : self.n]
+        out = (x <= xl) | (x >= xr) | (y <= yb) | (y >= yt)
+        return np.sort(self.order[out])
+
+    def check_health(self) -> "OverlapFractions":
+        """Raise :class:`~forcetopo.errors.SimulationError` if the run has become unstable.
+
+        Returns the :meth:`overlap_fractions` of the last step otherwise.
+
+        Checked: non-finite positions, velocities or forces; bulk disks that escaped through a
+        wall; overlaps beyond :data:`MAX_OVERLAP_FRACTION` (40 %) of the smaller diameter,
+        except at the wall contacts of a disk wedged in a corner pocket (touching two walls),
+        whose overlap grows with the compression by the rigid rows' geometry
+        (:meth:`overlap_fractions`), not by a numerical fault.
+        """
         n = self.n
-        hint = (f"(dt={self.dt:g}, kn={self.kn:g}, vc={self.wall_speed:g}); "
-                "use a smaller dt or vc, or a larger kn")
+        where = f"at step {self.step} (dt={self.dt:g}, kn={self.kn:g}, vc={self.wall_speed:g})"
+        hint = "use a smaller dt or vc, or a larger kn"
         if not (np.all(np.isfinite(self.g[:, :, :n])) and np.all(np.isfinite(self.frc[:, :n]))):
-            raise SimulationError(f"non-finite positions, velocities or forces at step "
-                                  f"{self.step} {hint}")
-        ov = self.max_overlap_fraction()
-        if ov > 0.4:
-            raise SimulationError(f"overlap of {100 * ov:.0f}% of a diameter at step "
-                                  f"{self.step} (limit 40%) {hint}")
+            raise SimulationError(f"non-finite positions, velocities or forces {where}; {hint}")
+        out = self.escaped()
+        if out.size:
+            raise SimulationError(f"{out.size} disk(s) (first: {out[0]}) escaped through a wall "
+                                  f"{where}; use a smaller vc or dt, or a larger kn")
+        ov = self.overlap_fractions()
+        kind, worst = max((("between bulk disks", ov.bulk), ("with a wall disk", ov.wall)),
+                          key=lambda kv: kv[1])
+        if worst > MAX_OVERLAP_FRACTION:
+            if self.mu > 1.0:
+                # sliding is what relaxes a compressed packing; dt and vc do not help here
+                hint = (f"with mu={self.mu:g} contacts barely slide, so the compression goes "
+                        "into overlaps: use a smaller mu (paper: 0.5) or a lower rho_max")
+            raise SimulationError(
+                f"overlap of {100 * worst:.0f}% of a diameter {kind} {where} (limit "
+                f"{100 * MAX_OVERLAP_FRACTION:.0f}%); {hint}")
+        return ov
+
+
+class OverlapFractions(NamedTuple):
+    """Largest overlaps by kind, as fractions of the smaller diameter (see
+    :meth:`Engine.overlap_fractions`)."""
+
+    bulk: float
+    wall: float
+    corner: float
+
+
+def _affine_speed_factor(woff, par) -> float:
+    """Largest wall-disk speed of affine rows over ``vc``: ``sqrt(1 + (2 m / L_ref)**2)`` for
+    the end disk of a row of ``2 m + 1`` disks (inward ``vc``, along ``m 2 vc / L_ref``)."""
+    fac = 1.0
+    for w in range(4):
+        m = 0.5 * (int(woff[w + 1] - woff[w]) - 1)
+        lref = par[K.P_LREF_Y] if w < 2 else par[K.P_LREF_X]
+        fac = max(fac, math.sqrt(1.0 + (2.0 * m / lref) ** 2))
+    return fac
+
+
+def _upgrade_par_v1(par, wall0):
+    """Parameter vector of a version-1 state (8 entries, rigid rows) in the current layout."""
+    new = np.zeros(K.NPAR)
+    new[: par.shape[0]] = par
+    new[K.P_ROWS] = K.ROWS_RIGID
+    new[K.P_WALL_VFAC] = 1.0
+    if np.all(np.isfinite(wall0)):
+        new[K.P_LREF_Y] = wall0[3] - wall0[2]
+        new[K.P_LREF_X] = wall0[1] - wall0[0]
+    return new
 
 
 def _attr(key: str) -> str:

@@ -14,6 +14,7 @@ __all__ = [
     "KN_DEFAULT",
     "MU_DEFAULT",
     "WALL_DISK_DIAMETER",
+    "MAX_OVERLAP_FRACTION",
     "mass",
     "moment_of_inertia",
     "damping_from_restitution",
@@ -30,6 +31,12 @@ MU_DEFAULT: float = 0.5
 
 #: Diameter of the wall disks and their centre spacing along a wall [d_ave].
 WALL_DISK_DIAMETER: float = 1.0
+
+#: Largest contact overlap of a healthy run, as a fraction of the smaller diameter. The wall
+#: contacts of a disk wedged in a corner pocket (touching two walls) are exempt: with rigid
+#: rows and static friction their overlap grows with the compression by geometry
+#: (``docs/model.md``, "Walls").
+MAX_OVERLAP_FRACTION: float = 0.4
 
 
 def mass(radii) -> np.ndarray:

@@ -8,8 +8,12 @@ the state and the engine's :meth:`~forcetopo.simulate.engine.Engine.get_state` c
 
 Ctrl-C and SIGTERM are caught between chunks: the driver writes a checkpoint, marks the file
 ``interrupted`` and returns. Numerical blow-up (non-finite values, an overlap beyond 40 % of the
-smaller diameter, runaway kinetic energy) marks the file ``failed`` and raises
-:class:`~forcetopo.errors.SimulationError`; the snapshots written so far stay in the file.
+smaller diameter, disks escaping through a wall, runaway kinetic energy) marks the file
+``failed`` and raises :class:`~forcetopo.errors.SimulationError`; the snapshots written so far
+stay in the file. The overlap of a disk wedged in a corner pocket is exempt from the limit (with
+rigid rows and static friction it grows with the compression by geometry, ``docs/model.md``):
+the largest bulk-wall overlap is kept in the root attribute ``max_wall_overlap`` and a warning
+names the remedy (``wall_rows = "affine"``) once it passes the limit.
 """
 
 from __future__ import annotations
@@ -42,12 +46,14 @@ from ..io.hdf5 import (
 from ..io.snapshot import Snapshot
 from .config import SimulationConfig
 from .initial import InitialState, check_overlaps, load_initial, square_lattice
+from .model import MAX_OVERLAP_FRACTION
 from .schedule import Event, build_events, disk_area, inner_size
 
 if TYPE_CHECKING:
     from .engine import Engine
 
-__all__ = ["RunSummary", "simulate", "resume_run", "Start", "prepare_initial", "make_engine", "take_snapshot"]
+__all__ = ["RunSummary", "simulate", "resume_run", "Start", "prepare_initial", "make_engine",
+           "take_snapshot", "CornerCrushWarning"]
 
 #: Walls modes of :func:`simulate`.
 WALL_MODES = ("box", "none", "snapshot")
@@ -61,6 +67,11 @@ BYTES_PER_DISK = 1200
 
 #: Kinetic energy beyond this many times (initial KE + an elastic-energy scale) is a blow-up.
 KE_RUNAWAY_FACTOR = 10.0
+
+
+class CornerCrushWarning(UserWarning):
+    """A disk wedged in a corner pocket overlaps a wall disk beyond the overlap limit (rigid
+    rows with static friction, ``docs/model.md`` "Walls"); the run continues."""
 
 
 @dataclass
@@ -266,6 +277,7 @@ def make_engine(config: SimulationConfig, state: InitialState, *, threads: int =
         walls=state.walls,
         wall_speed=config.vc if state.walls is not None else 0.0,
         threads=threads,
+        wall_rows=config.wall_rows,
     )
 
 
@@ -398,6 +410,7 @@ def _drive(
     ke_limit: float,
     progress: bool | None,
     flush_seconds: float,
+    max_wall_overlap: float = 0.0,
 ) -> RunSummary:
     end_step = events[-1].step
     index = next((i for i, ev in enumerate(events) if ev.step > engine.step), len(events))
@@ -406,11 +419,13 @@ def _drive(
             "or a larger kn")
     pending: list[Snapshot] = []
     last_flush = time.monotonic()
+    worst_wall = float(max_wall_overlap)  # largest bulk-wall overlap seen at a health check
 
     def flush(*, checkpoint: bool = True, attrs: dict | None = None) -> None:
         # pending snapshots, the checkpoint of the current state and the status in one rewrite
         nonlocal snapshots, pending, last_flush
         count = snapshots + len(pending)
+        attrs = {**(attrs or {}), "max_wall_overlap": worst_wall}
         try:
             snapshots = update_run_file(
                 path, snapshots=pending, attrs=attrs,
@@ -448,9 +463,14 @@ def _drive(
                 step = engine.step
                 if step % config.check_every == 0 or step == ev.step:
                     try:
-                        engine.check_health()
+                        ov = engine.check_health()
                     except SimulationError as exc:
                         fail(str(exc))
+                    wall_ov = max(ov.wall, ov.corner)
+                    if ov.corner > MAX_OVERLAP_FRACTION >= worst_wall:
+                        warnings.warn(_corner_crush_message(engine, ov.corner),
+                                      CornerCrushWarning, stacklevel=3)
+                    worst_wall = max(worst_wall, wall_ov)
                     ke = engine.kinetic_energy()
                     if not ke <= ke_limit:
                         fail(f"kinetic energy {ke:.4g} at step {step} exceeds {ke_limit:.4g}, "
@@ -477,6 +497,17 @@ def _drive(
             bar.close()
     flush(attrs={"status": "complete", "status_message": ""})
     return RunSummary(path, "complete", engine.step, end_step, snapshots, "")
+
+
+def _corner_crush_message(engine: "Engine", overlap: float) -> str:
+    return (
+        f"a disk wedged in a corner pocket overlaps a wall disk by {100 * overlap:.0f}% of its "
+        f"diameter at rho={engine.packing_fraction():.3f} (step {engine.step}): with rigid wall "
+        "rows the rows slide through each other at the corners and a disk held there by static "
+        "friction is crushed (docs/model.md, 'Walls'). The run continues (the file's "
+        "max_wall_overlap records the worst); to avoid it use --wall-rows affine "
+        "(wall_rows = \"affine\")"
+    )
 
 
 def simulate(
@@ -560,6 +591,7 @@ def simulate(
                 "rho_start": rho_start,
                 "disk_area": area,
                 "end_step": events[-1].step,
+                "max_wall_overlap": 0.0,
             },
             checkpoint=_checkpoint(engine, 0, ke_limit),
         )
@@ -636,5 +668,5 @@ def resume_run(
     return _drive(
         engine, config, events, path, snapshots=done,
         ke_limit=float(checkpoint.attrs["ke_limit"]), progress=progress,
-        flush_seconds=flush_seconds,
+        flush_seconds=flush_seconds, max_wall_overlap=float(attrs.get("max_wall_overlap", 0.0)),
     )

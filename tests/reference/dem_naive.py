@@ -20,7 +20,7 @@ def gamma_from_e(e_n, kn, mbar=0.5):
 
 
 def wall_layout(walls):
-    """List of (wall id, along-wall coordinate) for every wall disk."""
+    """List of (wall id, along-wall coordinate at t = 0) for every wall disk."""
     out = []
     xl, xr, yb, yt = walls
     for w in range(4):
@@ -31,8 +31,13 @@ def wall_layout(walls):
     return out
 
 
-def wall_disk_state(walls0, vc, t, layout):
-    """Centres and velocities of the wall disks at time t."""
+def wall_disk_state(walls0, vc, t, layout, rows="rigid"):
+    """Centres and velocities of the wall disks at time t.
+
+    ``rows="affine"``: each row contracts about the midpoint of its side in proportion to the
+    perpendicular side, ``a(t) = mid + (a0 - mid) L(t) / L(0)``, so its along-wall velocity is
+    ``(a0 - mid) dL/dt / L(0)`` with ``dL/dt = -2 vc``.
+    """
     xl = walls0[0] + vc * t
     xr = walls0[1] - vc * t
     yb = walls0[2] + vc * t
@@ -40,13 +45,24 @@ def wall_disk_state(walls0, vc, t, layout):
     lines = (xl, xr, yb, yt)
     pos = []
     vel = []
-    for w, along in layout:
+    for w, a0 in layout:
+        if w < 2:
+            mid = 0.5 * (walls0[2] + walls0[3])
+            span0, span = walls0[3] - walls0[2], yt - yb
+        else:
+            mid = 0.5 * (walls0[0] + walls0[1])
+            span0, span = walls0[1] - walls0[0], xr - xl
+        if rows == "affine":
+            along = mid + (a0 - mid) * span / span0
+            va = -(a0 - mid) * 2.0 * vc / span0
+        else:
+            along, va = a0, 0.0
         if w < 2:
             pos.append((lines[w], along))
-            vel.append((vc if w == 0 else -vc, 0.0))
+            vel.append((vc if w == 0 else -vc, va))
         else:
             pos.append((along, lines[w]))
-            vel.append((0.0, vc if w == 2 else -vc))
+            vel.append((va, vc if w == 2 else -vc))
     return np.array(pos).reshape(-1, 2), np.array(vel).reshape(-1, 2)
 
 
@@ -92,7 +108,7 @@ class NaiveDEM:
     """Direct O(N^2) DEM with the same model and integrator as the engine."""
 
     def __init__(self, positions, radii, *, velocities=None, angular_velocities=None, kn, kt,
-                 e_n, mu, dt, walls=None, wall_speed=0.0):
+                 e_n, mu, dt, walls=None, wall_speed=0.0, wall_rows="rigid"):
         self.r = np.array(radii, float)
         n = len(self.r)
         self.n = n
@@ -102,6 +118,7 @@ class NaiveDEM:
         self.gn = gamma_from_e(e_n, kn)
         self.gt = self.gn / 2
         self.vc = wall_speed
+        self.rows = wall_rows
         self.walls0 = None if walls is None else np.array(walls, float)
         self.layout = [] if walls is None else wall_layout(self.walls0)
         # derivatives q[k] = d^k q / dt^k for q = (x, y, theta)
@@ -119,7 +136,7 @@ class NaiveDEM:
     def wall_state(self, t):
         if not self.layout:
             return np.zeros((0, 2)), np.zeros((0, 2))
-        return wall_disk_state(self.walls0, self.vc, t, self.layout)
+        return wall_disk_state(self.walls0, self.vc, t, self.layout, self.rows)
 
     def accelerations(self, t, *, advance):
         n = self.n

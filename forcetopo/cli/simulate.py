@@ -175,4 +175,11 @@ def describe_run(path: str | Path) -> str:
     if rhos and all(r == r for r in rhos):
         text += f" at rho {min(rhos):.4f}..{max(rhos):.4f}"
     text += f", {last_step:,} steps of dt={config['dt']:g}"
+    if config.get("wall_rows", "rigid") != "rigid":
+        text += f", {config['wall_rows']} wall rows"
+    worst = float(attrs.get("max_wall_overlap", 0.0))
+    if worst > 0.0:
+        text += f"; largest bulk-wall overlap {100 * worst:.0f}% of a diameter"
+        if worst > 0.4:
+            text += " (corner crush of rigid rows: --wall-rows affine avoids it)"
     return text

@@ -8,7 +8,7 @@ the exposure window and writes the run file (``docs/file-format.md``, ``docs/sim
 from .config import KN_DEFAULT, PRESETS, SimulationConfig, build_config, load_toml
 from .engine import Engine
 from .initial import InitialState, check_overlaps, load_csv, load_initial, square_lattice
-from .run import RunSummary, resume_run, simulate, take_snapshot
+from .run import CornerCrushWarning, RunSummary, resume_run, simulate, take_snapshot
 from .schedule import build_events, rho_targets, step_reaching
 
 __all__ = [
@@ -26,6 +26,7 @@ __all__ = [
     "simulate",
     "resume_run",
     "RunSummary",
+    "CornerCrushWarning",
     "take_snapshot",
     "rho_targets",
     "step_reaching",

@@ -95,6 +95,11 @@ class Engine:
         Number of Numba threads for the per-step kernels; 1 runs serially. The result is
         bit-identical for every thread count (the force loop visits fixed stripes of cells
         in a fixed order); threads pay off only for large N (tens of thousands).
+    wall_rows : {"rigid", "affine"}
+        ``"rigid"``: model.md's rows of touching disks (spacing 1) that move only inward.
+        ``"affine"``: each row contracts about its centre with the perpendicular side of the
+        box (spacing ``L(t) / L(0)``), a deliberate deviation from model.md that removes the
+        static-friction corner crush (``docs/model.md``, "Walls").
 
     Notes
     -----

@@ -13,6 +13,7 @@ from forcetopo.raster import (
     gradient_squared,
     image_header,
     paint_disks,
+    photo_field,
     photo_force_image,
     read_image,
     select_channel,
@@ -183,24 +184,38 @@ def test_disk_means_equal_masked_means():
     assert np.isnan(disk_means(values, [[-50.0, -50.0]], [3.0])[0])
 
 
-def _fringe_photo(forces, shape=(120, 360)):
-    """Dark-field-like disks whose ring fringes get denser with the force."""
-    image = np.zeros(shape)
+def _fringe_photo(forces, shape=(120, 360), *, field="dark", texture=0.0, seed=0):
+    """Disks under diametral load (contacts at top and bottom) in a dark- or light-field
+    polariscope: fringe order ``N = f * r / (distance to the nearer contact + r / 4)``,
+    ``I = 0.8 sin^2(pi N)`` (dark field, black background) or ``0.8 cos^2(pi N) + 0.1``
+    (light field, background 0.95), plus uniform surface texture of amplitude ``texture``."""
+    rng = np.random.default_rng(seed)
+    image = np.full(shape, 0.0 if field == "dark" else 0.95)
     rows, cols = np.mgrid[0:shape[0], 0:shape[1]].astype(float)
     centers, radii = [], []
+    r = 40.0
     for k, f in enumerate(forces):
         c = (60.0, 45.0 + 90.0 * k)
-        d = np.hypot(rows - c[0], cols - c[1])
-        inside = d <= 40
-        image[inside] = (0.5 + 0.5 * np.cos(f * d))[inside] * 0.5 + 0.2
+        inside = np.hypot(rows - c[0], cols - c[1]) <= r
+        near = np.minimum(np.hypot(rows - (c[0] - r), cols - c[1]),
+                          np.hypot(rows - (c[0] + r), cols - c[1]))
+        order = f * r / (near + r / 4)
+        level = (0.8 * np.sin(np.pi * order) ** 2 if field == "dark"
+                 else 0.8 * np.cos(np.pi * order) ** 2 + 0.1)
+        image[inside] = level[inside]
         centers.append(c)
-        radii.append(40.0)
-    return image, np.array(centers), np.array(radii)
+        radii.append(r)
+    if texture:
+        image += texture * rng.uniform(-1, 1, size=shape)
+    return np.clip(image, 0, 1), np.array(centers), np.array(radii)
 
 
-def test_disk_g2_grows_with_fringe_density():
-    forces = [0.05, 0.2, 0.4, 0.1]
-    image, centers, radii = _fringe_photo(forces)
+@pytest.mark.parametrize("field", ["dark", "light"])
+def test_disk_g2_grows_with_force(field):
+    forces = [0.05, 0.2, 0.4, 0.1, 0.0]
+    image, centers, radii = _fringe_photo(forces, shape=(120, 450), field=field,
+                                          texture=0.02)
+    assert photo_field(image, centers, radii) == field
     g2 = disk_g2(image, centers, radii)
     assert np.argsort(g2).tolist() == np.argsort(forces).tolist()
 

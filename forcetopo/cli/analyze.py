@@ -3,8 +3,8 @@
 Inputs are photos (PNG, JPEG, TIFF: a force proxy is computed, see ``--mode``) or simulation
 run files (HDF5: every snapshot is painted as a force image ``F/<F>``). Outputs, all written
 atomically into ``--out``: ``betti.csv`` (tidy: one row per file, snapshot and threshold),
-``plots/<name>.png`` (B0 and B1 against the threshold, one per input) and ``overlay.png``
-(all inputs). A file that cannot be analysed gets one ``Error: FILE: ...`` line on stderr, the
+``disks.csv`` (``--mode g2-disks``: one row per disk per photo), ``plots/<name>.png`` (B0 and
+B1 against the threshold, one per input) and ``overlay.png`` (all inputs). A file that cannot be analysed gets one ``Error: FILE: ...`` line on stderr, the
 others are still analysed, and the exit code is 2. See ``docs/analyze.md``.
 """
 
@@ -23,6 +23,10 @@ CSV_COLUMNS = (
     "foreground_pixels", "normalize", "normalization", "min_hole_area", "n_disks",
     "resolution",
 )
+DISK_COLUMNS = ("file", "disk", "x", "y", "r", "g2", "f_bar")
+FIELDS = ("auto", "dark", "light")
+DEFAULT_G2_BLUR = 2.0
+DEFAULT_G2_CLIP = 0.5
 _HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
@@ -73,7 +77,20 @@ def add_parser(subparsers, parents=()):
                    help="g2-disks: disks closer than this fraction of the mean radius touch "
                         "(default: %(default)s)")
     p.add_argument("--statistic", choices=("mean", "sum"), default="mean",
-                   help="g2-disks: per-disk mean or sum of G^2 (default: %(default)s)")
+                   help="g2-disks: per-disk mean (G^2 per unit area) or sum of G^2 "
+                        "(default: %(default)s)")
+    p.add_argument("--field", choices=FIELDS, default="auto",
+                   help="g2-disks: dark field (black background, fringes bright), light "
+                        "field (bright background, fringes dark), or auto: light if the "
+                        "background around the disks is brighter than the disks "
+                        "(default: %(default)s)")
+    p.add_argument("--g2-blur", type=float, default=DEFAULT_G2_BLUR, metavar="SIGMA",
+                   help="g2-disks: Gaussian blur of the photo before the gradient [pixels]; "
+                        "0 for none (default: %(default)s)")
+    p.add_argument("--g2-clip", type=float, default=DEFAULT_G2_CLIP, metavar="Q",
+                   help="g2-disks: clip the intensity at this quantile of the disk "
+                        "interiors, on the unloaded side (light field from above, dark "
+                        "field from below); 1 for no clipping (default: %(default)s)")
     p.add_argument("--resolution", type=float, default=10.0, metavar="R",
                    help="simulation files: pixels per mean diameter d_ave (default: "
                         "%(default)s)")
@@ -154,6 +171,11 @@ def _check_options(args):
         raise InputError(f"--min-hole-area must be >= 0 pixels, got {args.min_hole_area}")
     if not (0 < args.sensitivity < 1):
         raise InputError(f"--sensitivity must be in (0, 1), got {args.sensitivity}")
+    if not (math.isfinite(args.g2_blur) and args.g2_blur >= 0):
+        raise InputError(f"--g2-blur must be >= 0 pixels, got {args.g2_blur}")
+    if not (0 < args.g2_clip <= 1):
+        raise InputError(f"--g2-clip must be a quantile in (0, 1] (1: no clipping), got "
+                         f"{args.g2_clip}")
     if not (math.isfinite(args.contact_tolerance) and args.contact_tolerance >= 0):
         raise InputError(f"--contact-tolerance must be >= 0, got {args.contact_tolerance}")
     if args.centers and args.radius_range:
@@ -269,7 +291,8 @@ def _analyze_photo(path, args, thresholds):
     pfi = photo_force_image(intensity, mode=args.mode, centers=centers, radii=radii,
                             normalize=args.normalize,
                             contact_tolerance=args.contact_tolerance,
-                            statistic=args.statistic)
+                            statistic=args.statistic, blur=args.g2_blur,
+                            clip=args.g2_clip, field=args.field)
     diameter = 2.0 * float(np.mean(radii)) if (args.mode == "g2-disks") else None
     curve = betti_curve(pfi.image, thresholds, min_hole_area=_auto_hole_area(args, diameter))
     n_disks = int(radii.size) if radii is not None else ""
@@ -278,6 +301,9 @@ def _analyze_photo(path, args, thresholds):
                     {"source": path, "mode": args.mode, "channel": args.channel,
                      "normalize": args.normalize, "normalization": pfi.normalization,
                      "units": "pixels"})
+    if args.mode == "g2-disks":
+        args._disk_rows.append((path, pfi.centers, pfi.radii, pfi.raw_disk_values,
+                                pfi.disk_values))
     groups = [(path, "image", args.mode, "", "", curve, args.normalize, pfi.normalization,
                n_disks, "")]
     return groups, [("", curve, n_disks)]
@@ -399,6 +425,30 @@ def _write_csv(path, rows):
             writer.writerow(row)
 
 
+def _write_disks_csv(path, photos, index_base):
+    """``disks.csv``: one row per disk per photo, ``file, disk, x, y, r, g2, f_bar``, with
+    ``x`` = column and ``y`` = row in pixels in the ``--centers-index-base`` convention (so
+    the file can be given back as ``--centers``), ``disk`` 0-based in the order of the
+    centres file or of the Hough detection, ``g2`` the per-disk G^2 before normalization
+    and ``f_bar`` the value painted (``g2`` divided as the force image is). Atomic."""
+    import csv
+
+    from ..raster import atomic_write
+
+    count = 0
+    with atomic_write(path, "w") as f:
+        writer = csv.writer(f, lineterminator="\n")
+        writer.writerow(DISK_COLUMNS)
+        for name, centers, radii, raw, values in photos:
+            for k in range(radii.shape[0]):
+                writer.writerow([name, k, repr(float(centers[k, 1]) + index_base),
+                                 repr(float(centers[k, 0]) + index_base),
+                                 repr(float(radii[k])), repr(float(raw[k])),
+                                 repr(float(values[k]))])
+                count += 1
+    return count
+
+
 def _plot_names(paths):
     names, seen = {}, {}
     for path in paths:
@@ -497,6 +547,7 @@ def run(args) -> int:
         _parse_range(args.radius_range)
     inputs = list(dict.fromkeys(args.inputs))
     args._image_names = _plot_names(inputs)
+    args._disk_rows = []
     progress = _Progress(len(inputs))
     groups, results, failed = [], [], []
     for path in inputs:
@@ -548,6 +599,10 @@ def _write_results(args, groups, results):
     _write_csv(csv_path, (row for group in groups for row in _rows(*group)))
     count = sum(len(group[5].thresholds) for group in groups)
     print(f"wrote {csv_path} ({count} rows, {len(results)} input(s))")
+    if getattr(args, "_disk_rows", None):
+        disks_path = os.path.join(args.out, "disks.csv")
+        n_disks = _write_disks_csv(disks_path, args._disk_rows, args.centers_index_base)
+        print(f"wrote {disks_path} ({n_disks} disks, {len(args._disk_rows)} photo(s))")
     if not args.no_plots:
         plot_dir = os.path.join(args.out, "plots")
         os.makedirs(plot_dir, exist_ok=True)

@@ -3,6 +3,8 @@
 - :mod:`.disks` — paint disk packings (``F/<F>`` per disk) with contact connectivity kept.
 - :mod:`.photo` — read photos, pick a channel, force proxies (intensity, ``G^2``, per-disk
   ``G^2``).
+- :mod:`.g2` — the per-disk ``G^2`` force proxy (blur, clip at the unloaded level, rim mask;
+  ``docs/photoelastic.md``).
 - :mod:`.detect` — disks from a centres CSV or OpenCV's Hough transform; matching.
 - :mod:`.export` — 16-bit PNG / float TIFF with the scale recorded; Fig. 1-like rendering.
 
@@ -40,6 +42,17 @@ from .export import (
     write_png16,
     write_tiff_float,
 )
+from .g2 import (
+    DEFAULT_G2_BLUR,
+    DEFAULT_G2_CLIP,
+    FIELDS,
+    RIM_BLUR_REACH,
+    averaging_radii,
+    clip_unloaded,
+    disk_g2,
+    disk_interior_mask,
+    photo_field,
+)
 from .photo import (
     CHANNELS,
     DEFAULT_CONTACT_TOLERANCE,
@@ -47,7 +60,6 @@ from .photo import (
     DEFAULT_SMOOTH,
     PROXIES,
     PhotoForceImage,
-    disk_g2,
     disk_means,
     gradient_squared,
     image_header,
@@ -83,6 +95,15 @@ __all__ = [
     "photo_force_image",
     "read_image",
     "select_channel",
+    # g2
+    "DEFAULT_G2_BLUR",
+    "DEFAULT_G2_CLIP",
+    "FIELDS",
+    "RIM_BLUR_REACH",
+    "averaging_radii",
+    "clip_unloaded",
+    "disk_interior_mask",
+    "photo_field",
     # detect
     "DEFAULT_DETECT_BLUR",
     "DEFAULT_EDGE_THRESHOLD",

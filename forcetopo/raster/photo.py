@@ -6,9 +6,10 @@ Force proxies (``docs/raster.md``):
 - ``g2`` — the squared intensity gradient ``G^2`` [intensity**2 / pixel**2], from neighbour
   differences in four directions, smoothed with a Gaussian. It grows with the local fringe
   density, hence with the force on a disk, in light field as in dark field.
-- ``g2-disks`` — ``G^2`` averaged over the interior of each disk (disks from a centres CSV or
-  from :func:`forcetopo.raster.detect_disks`), then painted like a simulated snapshot
-  (:func:`forcetopo.raster.paint_disks`).
+- ``g2-disks`` — the per-disk ``G^2`` of :func:`forcetopo.raster.disk_g2` (blurred, clipped at
+  the unloaded level, averaged over the disk interior; ``docs/photoelastic.md``), disks from a
+  centres CSV or from :func:`forcetopo.raster.detect_disks`, then painted like a simulated
+  snapshot (:func:`forcetopo.raster.paint_disks`).
 
 All are normalized by their mean over the particle pixels (over the disks for ``g2-disks``),
 as ``F / <F>`` is for simulations, so that a threshold means the same thing for both.
@@ -51,7 +52,6 @@ __all__ = [
     "select_channel",
     "gradient_squared",
     "disk_means",
-    "disk_g2",
     "photo_force_image",
 ]
 
@@ -477,36 +477,6 @@ def disk_means(values: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
     return out
 
 
-def disk_g2(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
-            interior: float = DEFAULT_INTERIOR,
-            smooth: float = DEFAULT_SMOOTH, statistic: str = "mean") -> np.ndarray:
-    """Per-disk ``G^2`` force proxy: :func:`gradient_squared` averaged over each disk interior.
-
-    Parameters
-    ----------
-    intensity : (H, W) array_like of float
-        Photoelastic channel [intensity].
-    centers : (N, 2) array_like of float
-        ``(row, col)`` [pixels].
-    radii : (N,) array_like of float
-        [pixels]
-    interior, smooth : float, optional
-        See :func:`disk_means` and :func:`gradient_squared`.
-    statistic : {"mean", "sum"}, optional
-        ``mean`` (default) is a fringe density, independent of disk size; ``sum`` is the
-        total over the disk interior, like PeGS's ``particle.g2`` (Spearman 0.94 against it
-        on PeGS2 Step09-0001 with the green channel).
-
-    Returns
-    -------
-    (N,) ndarray of float64
-        Mean [intensity**2 / pixel**2] or sum [intensity**2] of ``G^2`` over each disk, not
-        normalized.
-    """
-    return disk_means(gradient_squared(intensity, smooth=smooth), centers, radii,
-                      interior=interior, statistic=statistic)
-
-
 @dataclass(frozen=True)
 class PhotoForceImage:
     """A force-proxy image of a photo.
@@ -525,9 +495,16 @@ class PhotoForceImage:
     centers, radii : ndarray or None
         Disks used, ``(row, col)`` and radius [pixels].
     disk_values : (N,) ndarray of float64 or None
-        Normalized per-disk value (``g2-disks``) or mean of the proxy over each disk.
+        Normalized per-disk value (``g2-disks``: ``f_bar``, the value painted) or mean of the
+        proxy over each disk.
     contacts : (M, 2) ndarray of int64 or None
         Disk pairs joined in a ``g2-disks`` image.
+    raw_disk_values : (N,) ndarray of float64 or None
+        ``g2-disks``: the per-disk ``G^2`` before normalization (:func:`disk_g2`: mean
+        [intensity**2 / pixel**2] or sum [intensity**2]; 0 for a disk with no pixel in the
+        image), so ``disk_values = raw_disk_values / normalization``.
+    field : str or None
+        ``g2-disks``: ``"dark"`` or ``"light"``, the illumination used for clipping.
     """
 
     image: np.ndarray
@@ -538,6 +515,8 @@ class PhotoForceImage:
     radii: np.ndarray | None = None
     disk_values: np.ndarray | None = None
     contacts: np.ndarray | None = None
+    raw_disk_values: np.ndarray | None = None
+    field: str | None = None
 
 
 def photo_force_image(intensity: ArrayLike, *, mode: str = "g2",
@@ -545,7 +524,8 @@ def photo_force_image(intensity: ArrayLike, *, mode: str = "g2",
                       normalize: str = "mean", smooth: float = DEFAULT_SMOOTH,
                       interior: float = DEFAULT_INTERIOR,
                       contact_tolerance: float = DEFAULT_CONTACT_TOLERANCE,
-                      statistic: str = "mean") -> PhotoForceImage:
+                      statistic: str = "mean", blur: float | None = None,
+                      clip: float | None = None, field: str = "auto") -> PhotoForceImage:
     """Force-proxy image of a photoelastic photo.
 
     Parameters
@@ -562,12 +542,20 @@ def photo_force_image(intensity: ArrayLike, *, mode: str = "g2",
         ``mean`` divides by the mean over particle pixels (the painted disks if given, else
         the whole image), or for ``g2-disks`` by the mean over the disks. With disks given,
         the pixels off the particles are set to 0 (background) in every mode.
-    smooth, interior : float
-        See :func:`gradient_squared` and :func:`disk_means`.
+    smooth : float
+        ``g2``: see :func:`gradient_squared` (not used by ``g2-disks``, whose per-disk mean
+        needs no smoothing after differencing).
+    interior : float
+        See :func:`disk_means`.
     contact_tolerance : float
         ``g2-disks``: disks whose edges are within ``contact_tolerance * mean radius`` touch.
     statistic : {"mean", "sum"}
         ``g2-disks``: per-disk mean or sum of ``G^2`` (:func:`disk_g2`).
+    blur, clip : float, optional
+        ``g2-disks``: see :func:`disk_g2` (defaults :data:`DEFAULT_G2_BLUR`,
+        :data:`DEFAULT_G2_CLIP`).
+    field : {"auto", "dark", "light"}
+        ``g2-disks``: the photo's illumination (:func:`photo_field` for ``auto``).
 
     Returns
     -------
@@ -595,14 +583,22 @@ def photo_force_image(intensity: ArrayLike, *, mode: str = "g2",
     if mode == "g2-disks":
         if centers is None:
             raise ValueError("mode 'g2-disks' needs disks: give centers and radii")
-        raw = disk_g2(intensity, centers, radii, interior=interior, smooth=smooth,
-                      statistic=statistic)
+        from .g2 import DEFAULT_G2_BLUR, DEFAULT_G2_CLIP, FIELDS, disk_g2, photo_field
+
+        if field not in FIELDS:
+            raise ValueError(f"field must be one of {', '.join(FIELDS)}; got {field!r}")
+        blur = DEFAULT_G2_BLUR if blur is None else blur
+        clip = DEFAULT_G2_CLIP if clip is None else clip
+        if field == "auto":
+            field = photo_field(intensity, centers, radii)
+        raw = disk_g2(intensity, centers, radii, interior=interior, blur=blur, clip=clip,
+                      field=field, statistic=statistic)
         raw = np.where(np.isfinite(raw), raw, 0.0)
         values, norm = _normalize(raw, normalize, name="per-disk G^2")
         image, mask, pairs = paint_disks(shape, centers, radii, values, contacts=pairs)
         return PhotoForceImage(image=image, mask=mask, mode=mode, normalization=norm,
                                centers=centers, radii=radii, disk_values=values,
-                               contacts=pairs)
+                               contacts=pairs, raw_disk_values=raw, field=field)
     proxy = intensity.copy() if mode == "intensity" else gradient_squared(intensity,
                                                                           smooth=smooth)
     mask = disk_mask if disk_mask is not None else np.ones(shape, dtype=bool)

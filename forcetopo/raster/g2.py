@@ -1,0 +1,270 @@
+"""Per-disk ``G^2`` force proxy of photoelastic photos (``docs/photoelastic.md``).
+
+For each disk, ``G^2`` is the squared intensity gradient from neighbour differences
+(:func:`forcetopo.raster.gradient_squared`) averaged over the disk interior, after three steps
+that remove what is not force:
+
+1. a Gaussian blur of the intensity before differencing (``blur``), which takes out the pixel
+   noise and JPEG block texture whose gradient would otherwise add to every disk;
+2. clipping on the unloaded side (``clip``): stress moves the photoelastic intensity away from
+   its unloaded level, darker in a light-field photo (``I = I_0 cos^2(delta/2)``, background
+   bright) and brighter in a dark-field one (``I = I_0 sin^2(delta/2)``, background dark).
+   Intensity on the other side of the unloaded level is surface texture and uneven lighting,
+   so it is clipped at the level, estimated as a quantile (default the median) of all
+   disk-interior pixels;
+3. a rim mask (``interior``): only the pixels within ``interior * r`` of the centre count, as
+   the disk's edge against the background has a gradient that says nothing about force; and
+   never closer to the edge than ``3 * blur`` (:func:`averaging_radii`), so that the blur
+   does not carry the edge's gradient into the averaged interior.
+
+Disk coordinates are pixels, centres continuous ``(row, col)``, pixel centres at integers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .photo import DEFAULT_INTERIOR, _validate_pixel_disks, disk_means, gradient_squared
+
+__all__ = [
+    "FIELDS",
+    "DEFAULT_G2_BLUR",
+    "DEFAULT_G2_CLIP",
+    "RIM_BLUR_REACH",
+    "averaging_radii",
+    "disk_interior_mask",
+    "photo_field",
+    "clip_unloaded",
+    "disk_g2",
+]
+
+#: Illumination of a photo: ``dark`` field (crossed polarizers: background and unloaded disks
+#: dark, fringes bright; PeGS), ``light`` field (parallel polarizers: background bright,
+#: fringes dark; Gsq_Method), or ``auto`` (:func:`photo_field` decides).
+FIELDS = ("auto", "dark", "light")
+
+#: Standard deviation of the Gaussian blur of the intensity before differencing [pixels].
+DEFAULT_G2_BLUR = 2.0
+
+#: Quantile of the disk-interior intensity taken as the unloaded level (``1`` for no
+#: clipping): light field clips above the ``clip`` quantile, dark field below the
+#: ``1 - clip`` quantile.
+DEFAULT_G2_CLIP = 0.5
+
+#: The averaged interior stays this many blur standard deviations inside the disk edge (the
+#: blurred edge's gradient has decayed to ``exp(-9/2) = 1 %`` there).
+RIM_BLUR_REACH = 3.0
+
+#: The background ring of :func:`photo_field` reaches out to this multiple of each radius.
+_RING = 1.3
+
+
+def _disks(centers, radii):
+    return _validate_pixel_disks(centers, radii)
+
+
+def _fill_disks(mask, centers, radii, value):
+    """Set the pixels whose centre lies within ``radii`` of ``centers`` to ``value``."""
+    height, width = mask.shape
+    for (cr, cc), r in zip(centers, radii):
+        r0, r1 = max(int(math.ceil(cr - r)), 0), min(int(math.floor(cr + r)), height - 1)
+        c0, c1 = max(int(math.ceil(cc - r)), 0), min(int(math.floor(cc + r)), width - 1)
+        if r0 > r1 or c0 > c1:
+            continue
+        rows = np.arange(r0, r1 + 1)[:, None] - cr
+        cols = np.arange(c0, c1 + 1)[None, :] - cc
+        inside = rows * rows + cols * cols <= r * r
+        mask[r0:r1 + 1, c0:c1 + 1][inside] = value
+    return mask
+
+
+def averaging_radii(radii: ArrayLike, *, interior: float = DEFAULT_INTERIOR,
+                    blur: float = DEFAULT_G2_BLUR) -> np.ndarray:
+    """Radii over which :func:`disk_g2` averages: ``min(interior * r, r - 3 blur)``, but at
+    least ``interior * r / 2`` (a blur too wide for the disks cannot empty them).
+
+    Parameters
+    ----------
+    radii : (N,) array_like of float
+        [pixels]
+    interior : float, optional
+        In ``(0, 1]``.
+    blur : float, optional
+        Gaussian blur before differencing [pixels].
+
+    Returns
+    -------
+    (N,) ndarray of float64
+        [pixels]
+    """
+    if not (0 < interior <= 1):
+        raise ValueError(f"interior must be in (0, 1], got {interior}")
+    radii = np.asarray(radii, dtype=np.float64)
+    inner = np.minimum(interior * radii, radii - RIM_BLUR_REACH * blur)
+    return np.maximum(inner, 0.5 * interior * radii)
+
+
+def disk_interior_mask(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike, *,
+                       interior: float = DEFAULT_INTERIOR) -> np.ndarray:
+    """Pixels whose centre lies within ``interior * r`` of some disk's centre.
+
+    Parameters
+    ----------
+    shape : (H, W)
+    centers : (N, 2) array_like of float
+        ``(row, col)`` [pixels].
+    radii : (N,) array_like of float
+        [pixels]
+    interior : float, optional
+        In ``(0, 1]``.
+
+    Returns
+    -------
+    (H, W) ndarray of bool
+    """
+    if not (0 < interior <= 1):
+        raise ValueError(f"interior must be in (0, 1], got {interior}")
+    centers, radii = _disks(centers, radii)
+    return _fill_disks(np.zeros(shape, dtype=bool), centers, radii * interior, True)
+
+
+def photo_field(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike) -> str:
+    """``"light"`` if the background between the disks is brighter than the disks, else
+    ``"dark"``.
+
+    The background is the pixels in rings from ``r`` to ``1.3 r`` around the disks that lie
+    in no disk; the disks are their interiors (``0.9 r``). Medians are compared. Between
+    polarizers the background is bright in light field and black in dark field, whatever the
+    load, so the comparison does not depend on the forces. With no background pixels (disks
+    filling the frame) the answer is ``"dark"``.
+
+    Parameters
+    ----------
+    intensity : (H, W) array_like of float
+    centers : (N, 2) array_like of float
+        ``(row, col)`` [pixels].
+    radii : (N,) array_like of float
+        [pixels]
+
+    Returns
+    -------
+    {"dark", "light"}
+    """
+    image = np.asarray(intensity, dtype=np.float64)
+    if image.ndim != 2:
+        raise ValueError(f"intensity must have shape (H, W), got {image.shape}")
+    centers, radii = _disks(centers, radii)
+    ring = _fill_disks(np.zeros(image.shape, dtype=bool), centers, radii * _RING, True)
+    ring = _fill_disks(ring, centers, radii, False)
+    inside = disk_interior_mask(image.shape, centers, radii)
+    if not ring.any() or not inside.any():
+        return "dark"
+    return "light" if np.median(image[ring]) > np.median(image[inside]) else "dark"
+
+
+def clip_unloaded(intensity: ArrayLike, mask: ArrayLike, *, field: str,
+                  clip: float = DEFAULT_G2_CLIP) -> tuple[np.ndarray, float]:
+    """Clip the intensity at its unloaded level, on the side stress never reaches.
+
+    Parameters
+    ----------
+    intensity : (H, W) array_like of float
+        [intensity]
+    mask : (H, W) array_like of bool
+        Pixels whose intensity distribution gives the level (the disk interiors).
+    field : {"dark", "light"}
+        Light field clips from above at the ``clip`` quantile; dark field from below at the
+        ``1 - clip`` quantile.
+    clip : float, optional
+        In ``(0, 1]``; 1 leaves the image as it is.
+
+    Returns
+    -------
+    clipped : (H, W) ndarray of float64
+    level : float
+        The intensity clipped at (NaN when nothing is clipped).
+    """
+    if field not in ("dark", "light"):
+        raise ValueError(f"field must be 'dark' or 'light', got {field!r}")
+    if not (0 < clip <= 1):
+        raise ValueError(f"clip must be a quantile in (0, 1], got {clip}")
+    image = np.asarray(intensity, dtype=np.float64)
+    mask = np.asarray(mask, dtype=bool)
+    if mask.shape != image.shape:
+        raise ValueError(f"mask shape {mask.shape} differs from the image's {image.shape}")
+    if clip == 1 or not mask.any():
+        return image.copy(), float("nan")
+    if field == "light":
+        level = float(np.quantile(image[mask], clip))
+        return np.minimum(image, level), level
+    level = float(np.quantile(image[mask], 1.0 - clip))
+    return np.maximum(image, level), level
+
+
+def disk_g2(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
+            interior: float = DEFAULT_INTERIOR, blur: float = DEFAULT_G2_BLUR,
+            clip: float = DEFAULT_G2_CLIP, field: str = "auto",
+            statistic: str = "mean") -> np.ndarray:
+    """Per-disk ``G^2`` force proxy.
+
+    Parameters
+    ----------
+    intensity : (H, W) array_like of float
+        Photoelastic channel (:func:`forcetopo.raster.select_channel`) [intensity, 0-1].
+    centers : (N, 2) array_like of float
+        ``(row, col)`` [pixels].
+    radii : (N,) array_like of float
+        [pixels]
+    interior : float, optional
+        Average over the pixels within ``interior * r`` of each centre (rim masked), and at
+        least ``3 blur`` inside the edge (:func:`averaging_radii`).
+    blur : float, optional
+        Gaussian blur of the intensity before differencing [pixels]; 0 for none.
+    clip : float, optional
+        Quantile of the disk-interior intensity taken as the unloaded level
+        (:func:`clip_unloaded`); 1 for no clipping.
+    field : {"auto", "dark", "light"}, optional
+        Which side is unloaded; ``auto`` asks :func:`photo_field`.
+    statistic : {"mean", "sum"}, optional
+        ``mean`` (default): ``G^2`` per unit area [intensity**2 / pixel**2], a fringe density
+        independent of disk size. ``sum``: the total over the interior [intensity**2], like
+        PeGS's ``particle.g2``.
+
+    Returns
+    -------
+    (N,) ndarray of float64
+        Not normalized; NaN for a disk with no pixel inside the image.
+
+    Notes
+    -----
+    ``G^2`` per pixel is :func:`forcetopo.raster.gradient_squared` with ``smooth=0``: the
+    squared centred differences along both axes and both diagonals, each orthogonal pair an
+    estimate of ``|grad I|^2``, averaged (Howell, Behringer and Veje, PRL 82, 5241 (1999);
+    Daniels, Kollmer and Puckett, Rev. Sci. Instrum. 88, 051808 (2017)). For a linear or
+    quadratic intensity it equals ``|grad I|^2`` exactly.
+    """
+    from scipy import ndimage
+
+    if field not in FIELDS:
+        raise ValueError(f"field must be one of {', '.join(FIELDS)}; got {field!r}")
+    if not (math.isfinite(blur) and blur >= 0):
+        raise ValueError(f"blur must be a finite number >= 0 [pixels], got {blur}")
+    if not (0 < clip <= 1):
+        raise ValueError(f"clip must be a quantile in (0, 1], got {clip}")
+    image = np.asarray(intensity, dtype=np.float64)
+    if image.ndim != 2:
+        raise ValueError(f"intensity must have shape (H, W), got {image.shape}")
+    centers, radii = _disks(centers, radii)
+    inner = averaging_radii(radii, interior=interior, blur=blur)
+    if field == "auto" and clip < 1:
+        field = photo_field(image, centers, radii)
+    if blur > 0:
+        image = ndimage.gaussian_filter(image, blur, mode="nearest")
+    if clip < 1:
+        mask = disk_interior_mask(image.shape, centers, inner, interior=1.0)
+        image, _ = clip_unloaded(image, mask, field=field, clip=clip)
+    return disk_means(gradient_squared(image, smooth=0.0), centers, inner, interior=1.0,
+                      statistic=statistic)

@@ -74,7 +74,7 @@ def test_bins_beyond_the_box_are_nan():
 
 def test_snapshot_box_and_rdf():
     pos = np.random.default_rng(1).uniform(1, 9, (100, 2))
-    snap = make_snapshot(pos, wall_positions=(0.0, 10.0, 0.0, 10.0))
+    snap = make_snapshot(pos, wall_positions=(0.5, 9.5, 0.5, 9.5))
     assert snapshot_box(snap) == pytest.approx((1.0, 9.0, 1.0, 9.0))
     g = snapshot_rdf(snap, np.linspace(0, 4, 9))
     assert g == pytest.approx(radial_distribution(pos, box=(1, 9, 1, 9),

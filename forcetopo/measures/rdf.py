@@ -99,11 +99,11 @@ def radial_distribution(positions: np.ndarray, *, box: tuple[float, float, float
 
 
 def snapshot_box(snapshot: Snapshot) -> tuple[float, float, float, float]:
-    """The rectangle the bulk disk centres can occupy [d_ave].
+    """The rectangle the bulk disks fill [d_ave]: between the walls' inner tangent lines.
 
-    Between the wall-disk centre lines, inset by a wall-disk radius (0.5) plus the mean bulk
-    radius: where the centre of an average disk touching a flat wall would be. Without
-    walls (NaN ``wall_positions``), the bounding box of the centres.
+    The wall-disk centre lines inset by a wall-disk radius (0.5 d_ave): the area
+    ``L_in**2`` the packing fraction is defined with, so the number density is ``N / L_in**2``.
+    Without walls (NaN ``wall_positions``), the bounding box of the centres.
 
     Parameters
     ----------
@@ -112,13 +112,20 @@ def snapshot_box(snapshot: Snapshot) -> tuple[float, float, float, float]:
     Returns
     -------
     (xmin, xmax, ymin, ymax) : tuple of float
+
+    Notes
+    -----
+    Centres cannot come closer to a wall than about their radius, so no choice of rectangle
+    makes a packing exactly "uniform in the box". Measured on a poly-kinetic N = 2000 run
+    (``docs/measures.md``), the mean of g over 10-20 d_ave is 0.94-1.00 with this rectangle,
+    0.92-0.98 with the bounding box of the centres and 0.91-0.97 with the rectangle inset by
+    a further mean radius; this one is closest to 1.
     """
     walls = np.asarray(snapshot.wall_positions, dtype=np.float64)
-    if walls.shape == (4,) and np.all(np.isfinite(walls)) and snapshot.n:
-        inset = 0.5 + float(np.mean(snapshot.radii))
+    if walls.shape == (4,) and np.all(np.isfinite(walls)):
         xl, xr, yb, yt = walls
-        if xr - xl > 2 * inset and yt - yb > 2 * inset:
-            return (xl + inset, xr - inset, yb + inset, yt - inset)
+        if xr - xl > 1.0 and yt - yb > 1.0:
+            return (float(xl + 0.5), float(xr - 0.5), float(yb + 0.5), float(yt - 0.5))
     pos = np.asarray(snapshot.positions, dtype=np.float64)
     if pos.shape[0] < 2:
         return (0.0, 1.0, 0.0, 1.0)

@@ -20,7 +20,6 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from ..errors import InputError
-from . import _kernels
 from ._validation import as_pairs, as_thresholds, as_values
 from .contacts import bulk_contacts, wall_contacts
 
@@ -111,6 +110,8 @@ def network_curve(values: np.ndarray, pairs: np.ndarray, thresholds: np.ndarray,
     ei = np.ascontiguousarray(pairs[order, 0])
     ej = np.ascontiguousarray(pairs[order, 1])
     ew = np.ascontiguousarray(ew[order])
+    from . import _kernels  # Numba is loaded on first use, not on import
+
     union_w = np.empty(ew.size, dtype=np.float64)
     count, crit_x, crit_y = _kernels.kruskal_descending(n, ei, ej, ew, values, bits, union_w)
     merged = np.sort(union_w[:count])

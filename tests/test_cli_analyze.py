@@ -131,11 +131,27 @@ def test_photo_g2_disks_with_centres(tmp_path):
     rows = _read_csv(out / "betti.csv")
     assert [int(r["b0"]) for r in rows] == [3, 2, 0]  # the sparsest-fringed disk drops first
     assert {r["mode"] for r in rows} == {"g2-disks"} and rows[0]["n_disks"] == "3"
-    assert float(rows[0]["normalization"]) > 0
-    # the same photo without disks: whole-image G^2, normalized to mean 1
-    res = _run(photo, "--mode", "g2", "--thresholds", "0", "--out", out, "--normalize", "none")
+    norm = float(rows[0]["normalization"])
+    assert norm > 0
+    # disks.csv: one row per disk, centres as given (1-based), g2 raw, f_bar = g2 / norm
+    disks = _read_csv(out / "disks.csv")
+    assert list(disks[0]) == ["file", "disk", "x", "y", "r", "g2", "f_bar"]
+    assert [(d["file"], d["disk"]) for d in disks] == [(str(photo), str(k)) for k in range(3)]
+    given = [[float(v) for v in line.split(",")[:3]]
+             for line in (tmp_path / "disks_centers.txt").read_text().split()]
+    np.testing.assert_allclose([[float(d[k]) for k in "xyr"] for d in disks], given)
+    g2 = np.array([float(d["g2"]) for d in disks])
+    f_bar = np.array([float(d["f_bar"]) for d in disks])
+    np.testing.assert_allclose(f_bar, g2 / norm, rtol=1e-12)
+    assert f_bar.mean() == pytest.approx(1.0) and np.all(np.diff(g2) > 0)
+    assert "disks.csv (3 disks, 1 photo(s))" in res.stdout
+    # the same photo without disks: whole-image G^2, normalized to mean 1; no disks.csv
+    out2 = tmp_path / "out2"
+    res = _run(photo, "--mode", "g2", "--thresholds", "0", "--out", out2, "--normalize",
+               "none")
     assert res.returncode == 0, res.stderr
-    assert _read_csv(out / "betti.csv")[0]["normalization"] == "1.0"
+    assert _read_csv(out2 / "betti.csv")[0]["normalization"] == "1.0"
+    assert not (out2 / "disks.csv").exists()
 
 
 def test_failed_files_do_not_stop_the_others(tmp_path, run_file):
@@ -200,6 +216,10 @@ def test_bad_thresholds_is_a_one_line_error(tmp_path):
     (["--resolution", "0"], "--resolution must be > 0"),
     (["--sensitivity", "1"], "--sensitivity must be in (0, 1)"),
     (["--contact-tolerance", "-1"], "--contact-tolerance must be >= 0"),
+    (["--g2-blur", "-1"], "--g2-blur must be >= 0 pixels"),
+    (["--g2-blur", "nan"], "--g2-blur must be >= 0 pixels"),
+    (["--g2-clip", "0"], "--g2-clip must be a quantile in (0, 1]"),
+    (["--g2-clip", "1.5"], "--g2-clip must be a quantile in (0, 1]"),
     (["--centers", "c.csv", "--radius-range", "5:9"], "not both"),
 ])
 def test_bad_options_in_process(tmp_path, capsys, args, message):
@@ -222,8 +242,37 @@ def test_bad_centres_csv_names_file_and_row(tmp_path):
     assert res.returncode == 2
     assert f"Error: {photo}: {tmp_path / 'p_c.csv'}: line 2: radius must be > 0" in res.stderr
     assert {r["file"] for r in _read_csv(tmp_path / "out" / "betti.csv")} == {str(other)}
+    assert {r["file"] for r in _read_csv(tmp_path / "out" / "disks.csv")} == {str(other)}
     res = _run(photo, "--mode", "g2-disks", "--out", tmp_path / "out")
     assert res.returncode == 2 and "needs disks" in res.stderr
+
+
+@pytest.mark.parametrize("text, message", [
+    ("36,41,30\n106,41\n", "line 2: expected columns x,y,r, got 2 value(s)"),
+    ("x,y\n36,41\n", "line 1: header lacks column(s) r; expected x,y,r [pixels]"),
+    ("36,41,30\n106,41,0\n", "line 2: radius must be > 0, got 0.0"),
+    ("36,41,30\n\n900,41,30\n", "line 3: centre x=900.0, y=41.0 is outside the 250 x 80 "
+                                "image (index base 1)"),
+])
+def test_bad_centres_rows_one_line_errors(tmp_path, capsys, text, message):
+    """In process (fast): each bad centres file gives one ``Error: PHOTO: CSV: line N: ...``
+    line, and the results already in --out stay as they were."""
+    from forcetopo.cli import main
+
+    photo = tmp_path / "p.png"
+    _fringe_photo(photo)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "betti.csv").write_text("earlier results\n")
+    centres = tmp_path / "bad.csv"
+    centres.write_text(text)
+    assert main(["analyze", str(photo), "--mode", "g2-disks", "--centers", str(centres),
+                 "--no-plots", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == f"Error: {photo}: {centres}: {message}"
+    assert err[-1] == "Error: 1 of 1 input(s) failed" and len(err) == 3  # and the progress
+    assert (out / "betti.csv").read_text() == "earlier results\n"
+    assert not (out / "disks.csv").exists()
 
 
 def test_pixel_limit_is_stated(tmp_path, run_file):
@@ -349,6 +398,8 @@ def test_parser_defaults_are_the_library_defaults():
     assert args.contact_tolerance == raster.DEFAULT_CONTACT_TOLERANCE
     assert args.resolution == raster.DEFAULT_RESOLUTION
     assert args.max_pixels == raster.DEFAULT_MAX_PIXELS
+    assert args.g2_blur == raster.DEFAULT_G2_BLUR and args.g2_clip == raster.DEFAULT_G2_CLIP
+    assert analyze.FIELDS == raster.FIELDS and args.field == "auto"
     assert analyze.CHANNELS == raster.CHANNELS and analyze.MODES == raster.PROXIES
 
 

@@ -103,3 +103,21 @@ def test_validation():
     snap = make_snapshot(np.zeros((2, 2)), contacts=[[0, 1]], normal_force=[1.0, 2.0])
     with pytest.raises(InputError, match="must match"):
         bulk_contacts(snap)
+
+
+@pytest.mark.parametrize("pairs, error, match", [
+    (np.array([[0.0, 1.0]]), "InputTypeError", "integer array"),
+    (np.array([[0, 1, 2]]), "InputError", r"shape \(M, 2\)"),
+    ([[0, 1], [2]], "InputTypeError", "could not convert"),
+    (np.array([["a", "b"]]), "InputTypeError", "real numbers"),
+])
+def test_pair_validation(pairs, error, match):
+    from forcetopo import errors
+
+    with pytest.raises(getattr(errors, error), match=match):
+        contact_counts(3, pairs)
+
+
+def test_no_disks():
+    c = coordination(0, np.zeros((0, 2), np.int64), friction="static")
+    assert np.isnan(c.z) and np.isnan(c.z_no_rattlers) and c.n_rattlers == 0

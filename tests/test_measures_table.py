@@ -68,6 +68,13 @@ def test_values_agree_with_each_measure():
     curve = betti_curve(snapshot_image(snap, resolution=12.0).image, t,
                         min_hole_area=min_hole_area_for(12.0))
     assert m["b0"].tolist() == curve.b0.tolist() and m["b1"].tolist() == curve.b1.tolist()
+    raw = snapshot_measures(snap, friction="static", thresholds=t, resolution=12.0,
+                            min_hole_area=0)
+    assert raw["b1"].tolist() == curve.b1_raw.tolist()
+    assert raw["b1"].sum() > 0  # the lattice's square pores
+    huge = snapshot_measures(snap, friction="static", thresholds=t, resolution=12.0,
+                             min_hole_area=10**6)
+    assert not huge["b1"].any()
     # every gap in the lattice is 0 (overlap): the image B0 equals the network B0 here
     assert m["b0"].tolist() == m["b0_network"].tolist()
     assert m["pdf"] == pytest.approx(force_pdf(snap.normalized_force, np.linspace(0, 5, 11)))

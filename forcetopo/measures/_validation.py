@@ -25,16 +25,14 @@ def _real_array(value, name: str) -> np.ndarray:
     return arr
 
 
-def as_values(value, name: str = "values", *, nonnegative: bool = False) -> np.ndarray:
-    """A C-contiguous 1-D float64 array of finite numbers (``>= 0`` if asked)."""
+def as_values(value, name: str = "values") -> np.ndarray:
+    """A C-contiguous 1-D float64 array of finite numbers."""
     arr = _real_array(value, name)
     if arr.ndim != 1:
         raise InputError(f"{name} must be 1-D, got shape {arr.shape}")
     arr = np.ascontiguousarray(arr, dtype=np.float64)
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name} must be finite; found NaN or infinity")
-    if nonnegative and arr.size and arr.min() < 0:
-        raise InputError(f"{name} must be >= 0, got minimum {arr.min()}")
     return arr
 
 

@@ -90,6 +90,23 @@ def spearman(a, b):
     return float(spearmanr(a, b)[0])
 
 
+def paired_bootstrap(a, b, target, *, n=2000, seed=0):
+    """95 % interval of ``spearman(a, target) - spearman(b, target)`` over disks resampled
+    with replacement (the same resample for both)."""
+    from scipy.stats import rankdata
+
+    rng = np.random.default_rng(seed)
+    diffs = []
+    for _ in range(n):
+        k = rng.integers(0, len(target), len(target))
+        t = rankdata(target[k])
+        if np.ptp(t) == 0:
+            continue
+        ra, rb = rankdata(a[k]), rankdata(b[k])
+        diffs.append(np.corrcoef(ra, t)[0, 1] - np.corrcoef(rb, t)[0, 1])
+    return tuple(np.quantile(diffs, [0.025, 0.975]))
+
+
 def hough_table(include_hopper):
     from forcetopo.raster import detect_disks, match_disks, read_centers, read_image, \
         select_channel
@@ -171,6 +188,9 @@ def validation(plots):
             fd, fa = g["force_dlm"][sel], g["force_all"][sel]
             print(f"{name:24s} {label:44s} {len(values):3d} {spearman(values, fd):6.3f} "
                   f"{spearman(values, fa):6.3f}")
+        lo, hi = paired_bootstrap(ours, g["stored_g2"], g["force_dlm"])
+        print(f"{name:24s} rho(ours) - rho(stored) vs F_dlm, 95 % paired bootstrap: "
+              f"[{lo:+.3f}, {hi:+.3f}]")
         results[name] = (g, ours)
     s = load_step09()
     ours_sum = proxy(s["image"], s["centers"], s["radii"], channel="green", statistic="sum")
@@ -183,8 +203,31 @@ def validation(plots):
     print(f"   forcetopo mean vs stored g2 / (pi (r-1)^2):     "
           f"{spearman(ours_mean, s['stored_g2'] / area):.3f}")
     print(f"   forcetopo sum, no blur, no clip vs stored g2:   {spearman(plain, s['stored_g2']):.3f}")
+    holdout()
     if plots:
         scatter(results, s, ours_sum, plots)
+
+
+def holdout():
+    """Gsq_Method static_verification/IMG_0765: not used to choose anything. Its stored g2 is
+    all 0 (not computed) and only about half the disks were detected, so the per-disk force
+    sums miss the contacts with undetected neighbours."""
+    from forcetopo.raster import read_image
+
+    base = DATA / "Gsq_Method" / "static_verification"
+    if not base.is_dir():
+        return
+    particles = _loadmat(base / "IMG_0765_preprocessing.mat", "particle")
+    force = np.loadtxt(base / "IMG_0765_solved.mat-joAdjacencyAbs.dlm", delimiter=",").sum(1)
+    centers = np.array([[p.y - 1.0, p.x - 1.0] for p in particles])
+    radii = np.array([float(p.r) for p in particles])
+    image = read_image(base / "IMG_0765.jpg")
+    print(f"\n   Hold-out: Gsq static_verification/IMG_0765 ({len(radii)} disks, r "
+          f"{radii.min():g}-{radii.max():g} px; stored g2 all zero), Spearman with F_dlm:")
+    for label, kw in (("forcetopo defaults (mean)", {}), ("sum", {"statistic": "sum"}),
+                      ("no clip", {"clip": 1.0}), ("no blur, no clip",
+                                                   {"clip": 1.0, "blur": 0.0})):
+        print(f"   {label:28s} {spearman(proxy(image, centers, radii, **kw), force):.3f}")
 
 
 def sensitivity():

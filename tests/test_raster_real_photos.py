@@ -97,6 +97,36 @@ def test_gsq_g2_ranks_disks_by_solved_force_at_least_as_well_as_stored(name, sto
     assert _spearman(plain, g["force_dlm"]) < stored_dlm  # measured 0.44, 0.43
 
 
+@pytest.mark.parametrize("path", [GSQ["fixed_condition"][0] / "image_preprocessing.mat",
+                                  STEP09_CONTACTS])
+def test_stored_g2_is_the_gradient_sum_of_force_image_within_r_minus_1(path):
+    """What the stored g2 is (docs/photoelastic.md): MATLAB ``gradient`` (centred
+    differences) of the stored ``forceImage`` (the disk cut out and masked; for Gsq_Method a
+    complemented, contrast-stretched green channel), squared, summed over the pixels within
+    ``r - 1`` of the crop centre."""
+    for p in _loadmat(path, "particle"):
+        crop = np.asarray(p.forceImage, dtype=float)
+        gy, gx = np.gradient(crop)
+        h, w = crop.shape
+        rows, cols = np.mgrid[0:h, 0:w]
+        inside = np.hypot(rows - (h - 1) / 2, cols - (w - 1) / 2) <= p.r - 1
+        assert (gx ** 2 + gy ** 2)[inside].sum() == pytest.approx(p.g2, rel=1e-9)
+
+
+def test_gsq_hold_out_photo():
+    """static_verification/IMG_0765 was not used to choose the defaults (its stored g2 is
+    all zero; only about half its disks were detected, so the force sums are partial)."""
+    base = DATA / "Gsq_Method" / "static_verification"
+    particles = _loadmat(base / "IMG_0765_preprocessing.mat", "particle")
+    force = np.loadtxt(base / "IMG_0765_solved.mat-joAdjacencyAbs.dlm", delimiter=",").sum(1)
+    centers = np.array([[p.y - 1.0, p.x - 1.0] for p in particles])
+    radii = np.array([float(p.r) for p in particles])
+    lum = select_channel(read_image(base / "IMG_0765.jpg"), "luminance")
+    ours = _spearman(disk_g2(lum, centers, radii), force)
+    plain = _spearman(disk_g2(lum, centers, radii, blur=0.0, clip=1.0), force)
+    assert ours > 0.5 and ours > plain + 0.1  # measured 0.566 and 0.368
+
+
 @pytest.mark.parametrize("name", list(GSQ))
 def test_gsq_g2_on_hough_disks(name):
     g = _gsq(name)

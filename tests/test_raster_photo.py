@@ -381,3 +381,31 @@ def test_disk_g2_errors():
         photo_force_image(image, mode="g2-disks", centers=[[5.0, 5.0]], radii=[3.0],
                           field="bright")
     assert np.isnan(disk_g2(image, [[-50.0, -50.0]], [3.0])[0])  # no pixel in the image
+
+
+def test_disk_g2_on_crops_equals_the_whole_image_computation():
+    """disk_g2 differences each disk on a crop; the numbers are those of G^2 over the whole
+    (blurred, clipped) image, also for disks cut by the image edge."""
+    from scipy import ndimage
+
+    rng = np.random.default_rng(5)
+    image = rng.uniform(size=(70, 90))
+    centers = np.array([[0.0, 0.0], [69.0, 89.0], [35.0, -3.0], [30.2, 44.7], [-30.0, 5.0]])
+    radii = np.array([5.0, 12.0, 9.0, 20.0, 4.0])
+    for field, clip, blur, statistic in [("dark", 0.5, 2.0, "mean"), ("light", 0.3, 0.0, "sum"),
+                                         ("light", 1.0, 1.0, "mean")]:
+        inner = averaging_radii(radii, blur=blur)
+        ref = ndimage.gaussian_filter(image, blur, mode="nearest") if blur else image.copy()
+        if clip < 1:
+            ref, _ = clip_unloaded(ref, disk_interior_mask(ref.shape, centers, inner,
+                                                           interior=1.0),
+                                   field=field, clip=clip)
+        expected = disk_means(gradient_squared(ref, smooth=0), centers, inner, interior=1.0,
+                              statistic=statistic)
+        got = disk_g2(image, centers, radii, blur=blur, clip=clip, field=field,
+                      statistic=statistic)
+        np.testing.assert_allclose(got, expected, rtol=1e-12)
+        assert np.isnan(got[-1])
+    before = image.copy()
+    disk_g2(image, centers, radii, blur=0.0)  # clipping works on a copy
+    np.testing.assert_array_equal(image, before)

@@ -195,13 +195,21 @@ def clip_unloaded(intensity: ArrayLike, mask: ArrayLike, *, field: str,
     mask = np.asarray(mask, dtype=bool)
     if mask.shape != image.shape:
         raise ValueError(f"mask shape {mask.shape} differs from the image's {image.shape}")
+    out = image.copy()
+    return out, _clip_in_place(out, mask, field, clip)
+
+
+def _clip_in_place(image, mask, field, clip):
+    """The body of :func:`clip_unloaded`, overwriting ``image``; returns the level."""
     if clip == 1 or not mask.any():
-        return image.copy(), float("nan")
+        return float("nan")
     if field == "light":
         level = float(np.quantile(image[mask], clip))
-        return np.minimum(image, level), level
-    level = float(np.quantile(image[mask], 1.0 - clip))
-    return np.maximum(image, level), level
+        np.minimum(image, level, out=image)
+    else:
+        level = float(np.quantile(image[mask], 1.0 - clip))
+        np.maximum(image, level, out=image)
+    return level
 
 
 def disk_g2(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
@@ -262,9 +270,32 @@ def disk_g2(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
     if field == "auto" and clip < 1:
         field = photo_field(image, centers, radii)
     if blur > 0:
-        image = ndimage.gaussian_filter(image, blur, mode="nearest")
+        image = ndimage.gaussian_filter(image, blur, mode="nearest")  # a new array
     if clip < 1:
         mask = disk_interior_mask(image.shape, centers, inner, interior=1.0)
-        image, _ = clip_unloaded(image, mask, field=field, clip=clip)
-    return disk_means(gradient_squared(image, smooth=0.0), centers, inner, interior=1.0,
-                      statistic=statistic)
+        if blur == 0:
+            image = image.copy()  # the caller's array is not ours to clip
+        _clip_in_place(image, mask, field, clip)
+        del mask
+    return _crop_means(image, centers, inner, statistic)
+
+
+def _crop_means(image, centers, inner, statistic):
+    """:func:`disk_means` of ``gradient_squared(image, smooth=0)`` over ``inner``, computed
+    disk by disk on a crop with a one-pixel margin (the same numbers as on the whole image,
+    whose edge pixels are the crops' edges too, without a full-size G^2 and its scratch
+    arrays: about 500 MB less on a 21-megapixel photo)."""
+    if statistic not in ("mean", "sum"):
+        raise ValueError(f"statistic must be 'mean' or 'sum', got {statistic!r}")
+    height, width = image.shape
+    out = np.full(inner.shape[0], np.nan)
+    for k in range(inner.shape[0]):
+        (cr, cc), a = centers[k], inner[k]
+        r0, r1 = max(int(math.floor(cr - a)) - 1, 0), min(int(math.ceil(cr + a)) + 2, height)
+        c0, c1 = max(int(math.floor(cc - a)) - 1, 0), min(int(math.ceil(cc + a)) + 2, width)
+        if r0 >= r1 or c0 >= c1:
+            continue  # no pixel in the image: NaN
+        g2 = gradient_squared(image[r0:r1, c0:c1], smooth=0.0)
+        out[k] = disk_means(g2, [[cr - r0, cc - c0]], [a], interior=1.0,
+                            statistic=statistic)[0]
+    return out

@@ -79,7 +79,7 @@ class LocalPool:
         self.workers = int(workers)
         self._executor: ProcessPoolExecutor | None = None
         self._processes: dict[int, object] = {}
-        self._tasks: dict[Future, "RealizationTask"] = {}
+        self._tasks: dict[Future, tuple["RealizationTask", ProcessPoolExecutor]] = {}
 
     @property
     def capacity(self) -> int:
@@ -103,9 +103,15 @@ class LocalPool:
         """Start ``task`` (it waits if every process is busy)."""
         from .task import run_realization
 
+        task = dataclasses.replace(task, in_pool=True)
         pool = self._pool()
-        future = pool.submit(run_realization, dataclasses.replace(task, in_pool=True))
-        self._tasks[future] = task
+        try:
+            future = pool.submit(run_realization, task)
+        except BrokenProcessPool:  # broke since the last submit; its futures report it
+            self._discard_pool(pool)
+            pool = self._pool()
+            future = pool.submit(run_realization, task)
+        self._tasks[future] = (task, pool)
         self._processes.update(getattr(pool, "_processes", None) or {})
         return future
 
@@ -118,11 +124,11 @@ class LocalPool:
 
     def outcome(self, handle: Future) -> "RealizationResult":
         """The result of a finished handle, or :class:`WorkerLost` if its process died."""
-        task = self._tasks.pop(handle)
+        task, pool = self._tasks.pop(handle)
         try:
             return handle.result()
         except BrokenProcessPool:
-            self._discard_pool()
+            self._discard_pool(pool)
             raise self._lost(task) from None
 
     def _lost(self, task: "RealizationTask") -> WorkerLost:
@@ -141,9 +147,10 @@ class LocalPool:
                else "a worker process died")
         return WorkerLost(f"realization {task.index}: {why}", culprit=culprit)
 
-    def _discard_pool(self) -> None:
-        if self._executor is not None:
-            self._executor.shutdown(wait=True, cancel_futures=True)
+    def _discard_pool(self, pool: ProcessPoolExecutor) -> None:
+        """Shut a broken pool down; the next submit starts a new one."""
+        pool.shutdown(wait=True, cancel_futures=True)
+        if self._executor is pool:
             self._executor = None
 
     def interrupt(self) -> None:

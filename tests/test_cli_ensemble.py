@@ -1,0 +1,170 @@
+"""``forcetopo ensemble`` as a user runs it (subprocesses): a run, a rerun, Ctrl-C and restart,
+a sweep, and one-line errors for bad input."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from forcetopo.cli import main
+from forcetopo.ensemble.distributed import connect
+from forcetopo.ensemble.reduce import reduce_ensemble
+from forcetopo.ensemble.summary import read_summary, write_summary
+from forcetopo.ensemble.task import read_realization_measures
+from forcetopo.errors import InputError
+
+from ensemble_cases import (  # noqa: F401 - fixtures
+    SLOW_FLAGS,
+    TINY_FLAGS,
+    assert_measures_equal,
+    assert_summaries_equal,
+    cli_flags,
+    slow_serial,
+    tiny_reference,
+    wait_for_running_realization,
+)
+
+TINY_ARGS = ["--preset", "poly-kinetic", *cli_flags(TINY_FLAGS), "--thresholds", "0:3:0.1"]
+SLOW_ARGS = ["--preset", "poly-kinetic", *cli_flags(SLOW_FLAGS), "--thresholds", "0:3:0.1",
+             "--flush-seconds", "0"]
+
+
+def _cli(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "forcetopo", "ensemble", *args],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def _main(capsys, *args):
+    """Run the CLI in this process; (exit code, stderr)."""
+    code = main(["ensemble", *args])
+    return code, capsys.readouterr().err
+
+
+def _assert_one_line_error(out, *patterns, code=2):
+    assert out.returncode == code, out.stderr
+    assert "Traceback" not in out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("Error: "), out.stderr
+    for p in patterns:
+        assert p in lines[0], (p, lines[0])
+
+
+def test_run_rerun_and_a_different_command(tiny_reference, tmp_path, capsys):
+    out = tmp_path / "ens"
+    first = _cli(*TINY_ARGS, "--realizations", "3", "--workers", "2", "--out", str(out))
+    assert first.returncode == 0, first.stderr
+    assert first.stderr == ""  # no bar off a terminal
+    assert "3/3 realizations done (0 before this run)" in first.stdout
+    assert "rho_c(B0)=" in first.stdout
+    assert_summaries_equal(out / "summary.h5", tiny_reference.summary)
+    assert main(["ensemble", *TINY_ARGS, "--realizations", "3", "--out", str(out), "-q"]) == 0
+    assert "(3 before this run)" in capsys.readouterr().out
+    code, err = _main(capsys, *TINY_ARGS, "--realizations", "3", "--out", str(out), "--rp", "0.3")
+    _assert_one_line_error(subprocess.CompletedProcess([], code, "", err), "made with rp=0.2",
+                           "this command has rp=0.3", "rerun with --rp 0.2")
+    code, err = _main(capsys, *TINY_ARGS, "--realizations", "3", "--out", str(out), "--seed", "9")
+    _assert_one_line_error(subprocess.CompletedProcess([], code, "", err), "root_seed=0",
+                           "--seed 0")
+
+
+def test_sigint_then_restart_gives_the_uninterrupted_result(tmp_path, slow_serial):
+    out = tmp_path / "ens"
+    args = [*SLOW_ARGS, "--realizations", "2", "--workers", "2", "--out", str(out)]
+    proc = subprocess.Popen([sys.executable, "-m", "forcetopo", "ensemble", *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        index = wait_for_running_realization(out, snapshots=2, timeout=120)
+        assert index is not None
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, stderr
+    assert "Interrupted by SIGINT" in stderr and "continue with: forcetopo ensemble" in stderr
+    assert "Traceback" not in stderr
+    manifest = json.loads((out / "manifest.json").read_text())
+    states = {v["status"] for v in manifest["status"].values()}
+    assert "interrupted" in states and not (out / "summary.h5").exists()
+    assert not [p for p in out.iterdir() if ".tmp-" in p.name]
+    done = _cli(*args)
+    assert done.returncode == 0, done.stderr
+    assert "2/2 realizations done" in done.stdout
+    # the same numbers as realizations computed without interruption
+    records = {}
+    for i in range(2):
+        assert_measures_equal(out / f"r{i:04d}.measures.h5", slow_serial(i))
+        records[i] = read_realization_measures(slow_serial(i))
+    params = read_summary(out).parameters
+    reference = reduce_ensemble(records, thresholds=np.asarray(params["thresholds"]),
+                                force_bins=np.asarray(params["force_bins"]),
+                                r_bins=np.asarray(params["r_bins"]))
+    write_summary(tmp_path / "reference.h5", reference, parameters=params, realizations=2,
+                  seeds=list(read_summary(out).seeds))
+    assert_summaries_equal(out / "summary.h5", tmp_path / "reference.h5")
+
+
+def test_sweep_makes_one_ensemble_per_value(tmp_path):
+    out = tmp_path / "sweep"
+    result = _cli(*TINY_ARGS, "--realizations", "1", "--sweep", "rp=0.1,0.3", "--out", str(out))
+    assert result.returncode == 0, result.stderr
+    assert (out / "rp=0.1" / "summary.h5").exists() and (out / "rp=0.3" / "summary.h5").exists()
+    table = (out / "sweep.csv").read_text().splitlines()
+    assert table[0].startswith("rp,directory,used,failed,rho_c_b0") and len(table) == 3
+    m = json.loads((out / "rp=0.3" / "manifest.json").read_text())
+    assert m["parameters"]["config"]["rp"] == 0.3
+    assert m["parameters"]["sweep"] == {"key": "rp", "value": 0.3}
+    single = _cli(*TINY_ARGS, "--realizations", "1", "--out", str(out))
+    _assert_one_line_error(single, "parameter sweep")
+
+
+@pytest.mark.parametrize("args,patterns", [
+    (["--sweep", "rp"], ["--sweep 'rp' is malformed", "KEY=V1,V2"]),
+    (["--sweep", "speed=1,2"], ["cannot sweep 'speed'"]),
+    (["--sweep", "rp=0.1,x"], ["values of rp must be numbers"]),
+    (["--sweep", "rp=0.1,0.1"], ["a value is repeated"]),
+    (["--sweep", "rp=0.1,0.2", "--rp", "0.3"], ["both swept and set", "drop --rp"]),
+    (["--thresholds", "0:4"], ["--thresholds '0:4' is malformed", "START:STOP:STEP"]),
+    (["--thresholds", "1,0.5"], ["thresholds must be strictly increasing"]),
+    (["--realizations", "0"], ["realizations=0 is invalid"]),
+    (["--workers", "0"], ["workers=0 is invalid"]),
+    (["--retries", "-1"], ["retries=-1 is invalid"]),
+    (["--resolution", "0"], ["resolution=0.0 is invalid"]),
+    (["--rp", "1.5"], ["rp=1.5 is invalid"]),
+    (["--scheduler", "127.0.0.1:8786"], ["not a scheduler address", "tcp://HOST:PORT"]),
+    (["--scheduler", "tcp://127.0.0.1:9"], ["cannot reach a Dask scheduler", "dask scheduler"]),
+    (["--scheduler", "tcp://127.0.0.1:9", "--workers", "2"], ["drop --workers"]),
+])
+def test_bad_input_is_one_line(tmp_path, capsys, args, patterns):
+    out = tmp_path / "ens"
+    code, err = _main(capsys, *TINY_ARGS, "--realizations", "2", "--out", str(out), *args)
+    _assert_one_line_error(subprocess.CompletedProcess([], code, "", err), *patterns)
+    assert not out.exists() or not any(p.suffix == ".h5" for p in out.iterdir())
+
+
+def test_bad_input_as_a_subprocess(tmp_path):
+    (tmp_path / "notes.txt").write_text("mine")
+    _assert_one_line_error(_cli(*TINY_ARGS, "--out", str(tmp_path)), "not an ensemble directory")
+    _assert_one_line_error(_cli(*TINY_ARGS, "--out", str(tmp_path / "notes.txt")), "is a file")
+    _assert_one_line_error(_cli(*TINY_ARGS, "--out", str(tmp_path / "e"), "--realizations", "x"),
+                           "invalid int value: 'x'")
+
+
+def test_missing_dask_is_a_one_line_hint(monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import fails
+    with pytest.raises(InputError, match=r"pip install 'forcetopo\[cluster\]'"):
+        connect("tcp://127.0.0.1:8786")
+
+
+def test_import_does_not_load_dask_and_help_is_light():
+    code = ("import sys, forcetopo, forcetopo.ensemble, forcetopo.cli\n"
+            "forcetopo.cli.build_parser()\n"
+            "heavy = [m for m in ('dask', 'distributed', 'numba', 'h5py') if m in sys.modules]\n"
+            "assert not heavy, heavy\n")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
+    helped = _cli("--help")
+    assert helped.returncode == 0 and "--scheduler" in helped.stdout and "--sweep" in helped.stdout

@@ -1,0 +1,123 @@
+"""The local process pool end to end on tiny ensembles: same numbers as serial runs, reruns
+skip, growth, a worker killed mid-realization, failures retried then reported."""
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from forcetopo.ensemble.run import run_ensemble
+from forcetopo.ensemble.summary import read_summary
+from forcetopo.ensemble.task import read_realization_measures, run_realization
+from forcetopo.io import read_run
+
+from ensemble_cases import (  # noqa: F401 - fixtures
+    SLOW,
+    THRESHOLDS,
+    TINY,
+    Killer,
+    assert_measures_equal,
+    assert_summaries_equal,
+    serial_task,
+    slow_serial,
+    tiny_reference,
+)
+
+
+def test_pool_realizations_equal_serial_ones(tiny_reference, tmp_path):
+    out = tiny_reference.out
+    assert tiny_reference.done == [0, 1, 2] and not tiny_reference.failed
+    for index in (0, 2):
+        task = serial_task(TINY, tmp_path, index)
+        assert run_realization(task).status == "done"
+        assert_measures_equal(task.measures_path, out / f"r{index:04d}.measures.h5")
+        a, b = read_run(task.run_path), read_run(out / f"r{index:04d}.h5")
+        assert a.config == b.config and len(a.snapshots) == len(b.snapshots)
+        assert np.array_equal(a.snapshots[-1].force, b.snapshots[-1].force)
+    summary = read_summary(out)
+    assert list(summary.reduction.indices) == [0, 1, 2] and summary.failed == {}
+    assert np.all(summary.count["z"] == 3)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["seeds"] == list(summary.seeds)
+    assert manifest["parameters"]["thresholds"] == THRESHOLDS.tolist()
+    assert {v["status"] for v in manifest["status"].values()} == {"done"}
+    assert not list(out.glob(".*"))  # no temp files or worker notes left
+
+
+def test_rerun_skips_everything(tiny_reference, tmp_path):
+    out = tmp_path / "copy"
+    shutil.copytree(tiny_reference.out, out)
+    result = run_ensemble(TINY, out, realizations=3, thresholds=THRESHOLDS, progress=False)
+    assert result.complete and result.skipped == [0, 1, 2] and result.results == []
+    assert_summaries_equal(out / "summary.h5", tiny_reference.summary)
+
+
+def test_fewer_and_more_realizations(tiny_reference, tmp_path):
+    out = tmp_path / "copy"
+    shutil.copytree(tiny_reference.out, out)
+    two = run_ensemble(TINY, out, realizations=2, thresholds=THRESHOLDS, progress=False)
+    assert two.complete and list(read_summary(out).reduction.indices) == [0, 1]
+    before = {p.name: p.stat().st_mtime_ns for p in out.glob("r000[0-2]*.h5")}
+    four = run_ensemble(TINY, out, realizations=4, workers=1, thresholds=THRESHOLDS,
+                        progress=False)
+    assert four.complete and four.skipped == [0, 1, 2] and [r.index for r in four.results] == [3]
+    assert before == {p.name: p.stat().st_mtime_ns for p in out.glob("r000[0-2]*.h5")}
+    summary = read_summary(out)
+    assert list(summary.reduction.indices) == [0, 1, 2, 3] and np.all(summary.count["z"] == 4)
+
+
+def test_worker_killed_mid_realization_is_resumed(tmp_path, slow_serial):
+    out = tmp_path / "ens"
+    killer = Killer(out)
+    killer.start()
+    try:
+        result = run_ensemble(SLOW, out, realizations=2, workers=2, thresholds=THRESHOLDS,
+                              flush_seconds=0.0, progress=False)
+    finally:
+        killer.stop.set()
+        killer.join()
+    assert killer.victim is not None, "no realization was caught mid-run"
+    assert result.complete and result.done == [0, 1], (result.failed, result.results)
+    # only the killed realization is charged; it continued from a checkpoint
+    assert result.attempts == {killer.victim: 1}
+    last = [r for r in result.results if r.index == killer.victim][-1]
+    assert last.status == "done" and last.resumed_from_step > 0
+    assert_measures_equal(out / f"r{killer.victim:04d}.measures.h5", slow_serial(killer.victim))
+    summary = read_summary(out)
+    assert list(summary.reduction.indices) == [0, 1] and np.all(summary.count["z"] == 2)
+
+
+def test_failing_realization_is_retried_then_reported(tiny_reference, tmp_path):
+    out = tmp_path / "copy"
+    shutil.copytree(tiny_reference.out, out)
+    (out / "r0001.measures.h5").unlink()
+    (out / "r0001.measures.h5").mkdir()  # the measures file cannot be written there
+    result = run_ensemble(TINY, out, realizations=3, retries=1, thresholds=THRESHOLDS,
+                          progress=False)
+    assert not result.complete and list(result.failed) == [1] and result.attempts == {1: 2}
+    assert "IsADirectoryError" in result.failed[1]
+    summary = read_summary(out)
+    assert list(summary.reduction.indices) == [0, 2] and list(summary.failed) == [1]
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"]["1"]["status"] == "failed" and manifest["status"]["1"]["attempts"] == 2
+    assert manifest["summary"]["failed"] == [1]
+
+
+def test_numerical_blow_up_is_not_retried(tmp_path, monkeypatch):
+    from forcetopo.simulate import run as run_module
+
+    monkeypatch.setattr(run_module, "_ke_limit", lambda config, ke0: 1e-3 * ke0)
+    task = serial_task(TINY, tmp_path, 0)
+    result = run_realization(task)
+    assert result.status == "failed" and not result.retryable
+    assert "kinetic energy" in result.error and "snapshots written so far" in result.error
+    again = run_realization(task)  # the run file says failed: refused, not recomputed
+    assert again.status == "failed" and not again.retryable and "failed" in again.error
+
+
+def test_measures_file_reads_back(tiny_reference):
+    rec = read_realization_measures(tiny_reference.out / "r0001.measures.h5")
+    assert rec.index == 1 and rec.values["b0"].shape == (len(rec.rho_target), len(THRESHOLDS))
+    assert rec.values["spans_x"].dtype == np.bool_
+    assert rec.attrs["friction"] == "kinetic" and rec.attrs["sim_seconds"] > 0

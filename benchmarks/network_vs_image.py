@@ -1,10 +1,11 @@
 """How the image B0 approaches the contact-network B0 as the pixels get finer.
 
-The force image joins two disks when their gap is at most one pixel (``JOIN_GAP``), the
-contact network when they overlap. So at ``resolution`` pixels per d_ave the image also joins
-every pair closer than ``1 / resolution`` d_ave, and the image B0 can only be at or below the
-network B0 built from *all* overlapping pairs; the two agree once one pixel is smaller than
-every gap between two above-threshold disks that do not touch. The measure
+The force image joins two disks when their gap is at most one pixel (``JOIN_GAP``; its
+contact necks can reach a third disk up to ~2.5 pixels away), the contact network when they
+overlap. So at ``resolution`` pixels per d_ave the image also joins every pair closer than
+``1 / resolution`` d_ave, and the image B0 can only be at or below the network B0 built from
+*all* overlapping pairs; the two agree once a few pixels are smaller than every gap between
+two above-threshold disks that do not touch. The measure
 (``b0_network``) counts only contacts with a positive normal force; overlapping pairs whose
 dashpot pulls at the snapshot step are also shown (``overlap`` column).
 
@@ -102,15 +103,21 @@ def main(argv=None):
             print(" ".join(row))
         pulling = int(np.count_nonzero((snap.contacts >= 0).all(axis=1)) - len(bulk_contacts(snap)))
         print(f"    rho={snap.rho:.3f}: {pulling} overlapping disk pairs with F_n <= 0")
-    print("\ntwin check: image B0 == B0 of the network of pairs with gap <= 1 pixel, at every "
-          "F = 0..3 (step 0.05) of every snapshot:")
+    print("\ntwin check, every F = 0..3 (step 0.05) of every snapshot: image B0 equal to the "
+          "B0 of the network of pairs with gap <= 1 pixel; and between it and the network of "
+          "pairs within 2.5 pixels (the contact necks reach that far):")
     for r in res:
-        same = 0
+        same = between = 0
         for snap in snaps:
             img = betti_curve(snapshot_image(snap, resolution=r).image, fine_t).b0
-            pairs = contact_pairs(snap.positions, snap.radii, tolerance=JOIN_GAP / r)
-            same += np.array_equal(img, network_curve(snap.normalized_force, pairs, fine_t).b0)
-        print(f"    {r:g} px/d_ave: {same} of {len(snaps)} snapshots identical")
+            f = snap.normalized_force
+            within = [network_curve(f, contact_pairs(snap.positions, snap.radii,
+                                                     tolerance=g / r), fine_t).b0
+                      for g in (JOIN_GAP, 2.5)]
+            same += np.array_equal(img, within[0])
+            between += bool(np.all(within[1] <= img) and np.all(img <= within[0]))
+        print(f"    {r:g} px/d_ave: equal in {same}, between in {between} of {len(snaps)} "
+              f"snapshots")
     print("\nmean |image - overlap network| / overlap network over F = 0..3 (where > 0):")
     print(" ".join(f"{h:>8}" for h in ("rho", *[f"{r:g}" for r in res])))
     errors = []

@@ -146,17 +146,62 @@ def test_validation():
         network_curve(["a"], [], [0.0])
 
 
-@pytest.mark.parametrize("resolution", [5.0, 10.0])
-def test_image_b0_is_network_b0_of_pairs_within_one_pixel(resolution):
-    """Any gaps: the image joins exactly the pairs whose gap is at most one pixel."""
-    from forcetopo.raster import JOIN_GAP, contact_pairs
+def _image_and_networks(seed, resolution, n=150, box=16.0):
+    """(image B0, image B0 painted without necks, network B0 of pairs within 1 px, within
+    2.5 px) of a random packing with arbitrary gaps, on a grid of thresholds."""
+    from forcetopo.raster import contact_pairs, force_image, paint_disks
 
-    rng = np.random.default_rng(7)
-    pos, radii, _ = random_cluster_packing(rng, 150, box=16.0, min_gap=0.0)
+    rng = np.random.default_rng(seed)
+    pos, radii, _ = random_cluster_packing(rng, n, box=box, min_gap=0.0)
     force = rng.exponential(1.0, len(radii))
-    snap = make_snapshot(pos, radii, force)
-    thresholds = np.round(np.arange(0, 3.0001, 0.1), 10)
-    pairs = contact_pairs(pos, radii, tolerance=JOIN_GAP / resolution)
-    net = network_curve(snap.normalized_force, pairs, thresholds).b0
-    image = snapshot_image(snap, resolution=resolution)
-    assert betti_curve(image.image, thresholds).b0.tolist() == net.tolist()
+    fbar = make_snapshot(pos, radii, force).normalized_force
+    t = np.round(np.arange(0, 3.0001, 0.05), 10)
+    fi = force_image(pos, radii, force, resolution=resolution)
+    rows, cols = fi.to_pixel(pos[:, 0], pos[:, 1])
+    no_neck, _, _ = paint_disks(fi.image.shape, np.column_stack([rows, cols]),
+                                radii * resolution, fi.values, contacts=fi.contacts, neck=0.0)
+    nets = [network_curve(fbar, contact_pairs(pos, radii, tolerance=g / resolution), t).b0
+            for g in (1.0, 2.5)]
+    return betti_curve(fi.image, t).b0, betti_curve(no_neck, t).b0, nets[0], nets[1]
+
+
+@pytest.mark.parametrize("resolution", [5.0, 10.0])
+def test_image_b0_between_networks_of_pairs_within_one_and_two_and_a_half_pixels(resolution):
+    """Arbitrary gaps: the image joins every pair within one pixel (JOIN_GAP), and its
+    contact necks (CONTACT_NECK = 1.5 px) can also reach a third disk up to ~2.5 px away.
+    Painted without necks it is exactly the network of pairs within one pixel."""
+    for seed in (7, 8, 9):
+        image, no_neck, within_1, within_2_5 = _image_and_networks(seed, resolution)
+        assert np.all(within_2_5 <= image) and np.all(image <= within_1)
+        assert no_neck.tolist() == within_1.tolist()
+
+
+def _random_case(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 200))
+    pairs = rng.integers(0, n, size=(int(rng.integers(0, 4 * n)), 2))
+    values = np.round(rng.exponential(1.0, n), int(rng.integers(0, 3)))  # ties
+    walls = rng.choice([0, 1, 2, 4, 8, 3, 12, 15], size=n,
+                       p=[.7, .08, .08, .06, .05, .01, .01, .01])
+    thresholds = np.concatenate([rng.uniform(-0.5, 4, 20), values[:10]])
+    return values, pairs, walls, thresholds
+
+
+@pytest.mark.slow
+def test_against_naive_fuzz():
+    for seed in range(1000, 1600):
+        values, pairs, walls, thresholds = _random_case(seed)
+        c = network_curve(values, pairs, thresholds, walls=walls)
+        for k, t in enumerate(thresholds):
+            assert (c.b0[k], c.spans_x[k], c.spans_y[k]) == network_naive(values, pairs, t,
+                                                                         walls)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("resolution", [4.0, 7.0, 15.0, 30.0])
+def test_image_twin_fuzz(resolution):
+    for seed in range(500, 520):
+        image, no_neck, within_1, within_2_5 = _image_and_networks(seed, resolution, n=200,
+                                                                   box=20.0)
+        assert np.all(within_2_5 <= image) and np.all(image <= within_1), seed
+        assert no_neck.tolist() == within_1.tolist(), seed

@@ -262,14 +262,20 @@ def _prepare_member(config, layout: EnsembleLayout, *, realizations: int, seed: 
 
 
 class EnsembleProgress(ProgressBar):
-    """One bar for the whole ensemble: realizations done of all, running, failed, ETA."""
+    """One bar for the whole ensemble: realizations done of all, running, failed, ETA.
 
-    def line(self, step: int, fields: dict[str, Any] | None = None) -> str:
+    ``step`` is the work done in realizations, fractional: finished ones count 1, running
+    ones the fraction of their run's steps reached at its last checkpoint (so the ETA moves
+    before the first realization ends); ``done`` (a field) the whole ones.
+    """
+
+    def line(self, step: float, fields: dict[str, Any] | None = None) -> str:
         fields = dict(fields or {})
+        done = fields.pop("done", int(step))
         frac = min(max(step / self.total, 0.0), 1.0)
         filled = int(round(frac * self.width))
         bar = "#" * filled + "." * (self.width - filled)
-        parts = [f"[{bar}] {step}/{self.total} realizations"]
+        parts = [f"[{bar}] {done}/{self.total} realizations"]
         parts += [f"{v} {k}" for k, v in fields.items() if v]
         rate = self.rate(step)
         eta = (self.total - step) / rate if rate and rate > 0 else float("nan")
@@ -306,6 +312,23 @@ def _catch_signals() -> Iterator[_StopFlag]:
             signal.signal(sig, old)
 
 
+def _run_fraction(path: str) -> float:
+    """Fraction of a run's steps done at its last checkpoint (0 if unreadable)."""
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as f:
+            end = float(f.attrs.get("end_step", 0))
+            step = float(f["checkpoint"].attrs.get("step", 0)) if "checkpoint" in f else 0.0
+    except (OSError, KeyError, ValueError):
+        return 0.0
+    return min(step / end, 0.99) if end > 0 else 0.0
+
+
+#: Seconds between looks at the running realizations' checkpoints (for the progress bar).
+PARTIAL_EVERY = 10.0
+
+
 def _settle(job: _Job, result: RealizationResult, queue: deque, *, retries: int,
             stopping: bool) -> None:
     """Record one attempt's result and decide: done, retry, failed for good, or interrupted."""
@@ -332,6 +355,7 @@ def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) ->
     inflight: dict[Any, _Job] = {}
     done_count = sum(j.state == "done" for j in jobs)
     interrupted_sent = False
+    partial, partial_at = 0.0, -math.inf
     with _catch_signals() as stop:
         try:
             while (queue and not stop.signal) or inflight:
@@ -340,6 +364,7 @@ def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) ->
                     job.state = "running"
                     inflight[backend.submit(job.task)] = job
                 for handle in backend.wait(list(inflight), timeout=0.25):
+                    partial_at = -math.inf  # look again: this one's fraction is now whole
                     job = inflight.pop(handle)
                     try:
                         result = backend.outcome(handle)
@@ -363,10 +388,12 @@ def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) ->
                 if stop.signal and not interrupted_sent:
                     backend.interrupt()
                     interrupted_sent = True
-                running = len(inflight)
+                if bar.enabled and time.monotonic() - partial_at >= PARTIAL_EVERY:
+                    partial = sum(_run_fraction(j.task.run_path) for j in inflight.values())
+                    partial_at = time.monotonic()
                 failed = sum(j.state == "failed" for j in jobs)
-                bar.update(done_count, running=running, failed=failed,
-                           stopping="(stopping)" if stop.signal else "")
+                bar.update(done_count + partial, done=done_count, running=len(inflight),
+                           failed=failed, stopping="(stopping)" if stop.signal else "")
         finally:
             bar.close()
     for job in queue:  # never started because of the stop

@@ -133,6 +133,7 @@ class LocalPool:
 
     def _lost(self, task: "RealizationTask") -> WorkerLost:
         code = None
+        noted = Path(task.worker_path).exists()
         try:
             host_pid = Path(task.worker_path).read_text().split()
             pid = int(host_pid[1])
@@ -143,8 +144,13 @@ class LocalPool:
         except (OSError, ValueError, IndexError):
             pass
         culprit = code not in _TORN_DOWN
-        why = (f"its worker process died (exit status {code})" if code is not None
-               else "a worker process died")
+        if code is not None:
+            why = f"its worker process died (exit status {code})"
+        elif not noted:
+            why = ("a worker process died before starting it (in a script that calls "
+                   "run_ensemble, guard the top level with `if __name__ == \"__main__\":`)")
+        else:
+            why = "a worker process died"
         return WorkerLost(f"realization {task.index}: {why}", culprit=culprit)
 
     def _discard_pool(self, pool: ProcessPoolExecutor) -> None:

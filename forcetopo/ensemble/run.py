@@ -411,6 +411,10 @@ def _reduce_member(member: _Member) -> None:
     t0 = time.perf_counter()
     result = member.result
     params = member.manifest["parameters"]
+    result.failed = {j.index: j.error for j in member.jobs if j.state == "failed"}
+    if result.interrupted:
+        result.done = [j.index for j in member.jobs if j.state == "done"]
+        return
     records = {}
     for job in member.jobs:
         if job.state != "done":
@@ -421,8 +425,7 @@ def _reduce_member(member: _Member) -> None:
                              f"realization {record.index} (seed {record.seed}); move it away")
         records[job.index] = record
     result.done = sorted(records)
-    result.failed = {j.index: j.error for j in member.jobs if j.state == "failed"}
-    if not records or result.interrupted:
+    if not records:
         return
     reduction = reduce_ensemble(records, thresholds=np.asarray(params["thresholds"]),
                                 force_bins=np.asarray(params["force_bins"]),

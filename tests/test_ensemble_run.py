@@ -146,3 +146,29 @@ def test_sweep_configs_follow_the_preset():
         sweep_configs("seed", [1, 2])
     with pytest.raises(InputError, match="at least one value"):
         sweep_configs("rp", [])
+
+
+def test_manifest_from_before_a_field_existed_still_matches(tmp_path):
+    import json
+
+    from forcetopo.ensemble.layout import EnsembleLayout, open_ensemble
+    from forcetopo.ensemble.run import _normalize_parameters
+    from forcetopo.ensemble.task import canonical_config
+    from forcetopo.simulate.config import SimulationConfig
+
+    config = SimulationConfig(n=50).to_dict()
+    config.pop("seed")
+    params = {"config": config, "root_seed": 0}
+    layout = EnsembleLayout(tmp_path)
+    open_ensemble(layout, params, realizations=1, seeds=[1], forcetopo_version="0.1.0")
+    manifest = json.loads(layout.manifest.read_text())
+    del manifest["parameters"]["config"]["check_every"]  # as if written before it existed
+    layout.manifest.write_text(json.dumps(manifest))
+    open_ensemble(layout, params, realizations=1, seeds=[1], forcetopo_version="0.1.0",
+                  normalize=_normalize_parameters)
+    changed = {"config": {**config, "check_every": 7}, "root_seed": 0}
+    with pytest.raises(InputError, match="check_every"):
+        open_ensemble(layout, changed, realizations=1, seeds=[1], forcetopo_version="0.1.0",
+                      normalize=_normalize_parameters)
+    assert canonical_config({"n": 10})["check_every"] == SimulationConfig().check_every
+    assert canonical_config({"n": 10, "from_the_future": 1}) == {"n": 10, "from_the_future": 1}

@@ -25,7 +25,7 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 
@@ -275,11 +275,14 @@ def _prepare_directory(root: Path, *, marker: str, other: str, other_hint: str) 
 
 
 def open_ensemble(layout: EnsembleLayout, parameters: Mapping[str, Any], *,
-                  realizations: int, seeds: list[int], forcetopo_version: str) -> dict[str, Any]:
+                  realizations: int, seeds: list[int], forcetopo_version: str,
+                  normalize: Callable[[Mapping[str, Any]], Mapping[str, Any]] | None = None
+                  ) -> dict[str, Any]:
     """Create the ensemble directory and its manifest, or check an existing one.
 
     Returns the manifest (a dict, already written) with ``realizations`` and ``seeds`` set to
-    the requested count.
+    the requested count. ``normalize`` is applied to the stored parameters before they are
+    compared (e.g. to fill in defaults of fields added since the manifest was written).
 
     Raises
     ------
@@ -293,6 +296,8 @@ def open_ensemble(layout: EnsembleLayout, parameters: Mapping[str, Any], *,
         manifest = read_json(layout.manifest, kind="ensemble manifest")
         _check_format(manifest, layout.manifest, MANIFEST_FORMAT)
         stored = manifest.get("parameters", {})
+        if normalize is not None:
+            stored = dict(normalize(stored))
         name = first_difference(stored, parameters)
         if name is not None:
             raise InputError(difference_message(layout.root, stored, parameters, name))

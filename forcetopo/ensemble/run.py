@@ -230,6 +230,18 @@ class _Member:
         write_json_atomically(self.layout.manifest, self.manifest)
 
 
+def _normalize_parameters(params: Mapping[str, Any]) -> dict[str, Any]:
+    """Stored parameters with the config's missing fields at their defaults (a manifest
+    written before a SimulationConfig field was added still matches)."""
+    from .task import canonical_config
+
+    config = dict(params.get("config", {}))
+    full = canonical_config({**config, "seed": 0})
+    if "seed" not in config:
+        full.pop("seed", None)
+    return {**params, "config": full}
+
+
 def _prepare_member(config, layout: EnsembleLayout, *, realizations: int, seed: int,
                     measure_params: dict, sweep: dict | None, flush_seconds: float) -> _Member:
     from .. import __version__
@@ -239,7 +251,7 @@ def _prepare_member(config, layout: EnsembleLayout, *, realizations: int, seed: 
     parameters = {"config": base, "root_seed": int(seed), **measure_params, "sweep": sweep}
     seeds = realization_seeds(seed, realizations)
     manifest = open_ensemble(layout, parameters, realizations=realizations, seeds=seeds,
-                             forcetopo_version=__version__)
+                             forcetopo_version=__version__, normalize=_normalize_parameters)
     member = _Member(layout, manifest, seeds, EnsembleResult(layout.root, realizations,
                                                              sweep=sweep))
     for i, s in enumerate(seeds):

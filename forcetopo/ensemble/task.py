@@ -155,8 +155,21 @@ def _params_json(params: Mapping[str, Any]) -> str:
     return json.dumps(dict(params), sort_keys=True)
 
 
+def canonical_config(config: Mapping[str, Any]) -> dict[str, Any]:
+    """``config`` with every SimulationConfig field present (defaults filled in), so that a
+    file written before a field existed compares equal when that field has its default.
+    Unknown keys (a newer forcetopo) are left as they are."""
+    from ..errors import InputError
+    from ..simulate.config import SimulationConfig
+
+    try:
+        return SimulationConfig.from_dict(dict(config), source="config").to_dict()
+    except InputError:
+        return dict(config)
+
+
 def _config_json(config: Mapping[str, Any]) -> str:
-    return json.dumps(dict(config), sort_keys=True)
+    return json.dumps(canonical_config(config), sort_keys=True)
 
 
 def measures_file_matches(task: RealizationTask) -> bool:
@@ -171,10 +184,11 @@ def measures_file_matches(task: RealizationTask) -> bool:
             attrs = f.attrs
             return (
                 _text(attrs.get("format")) == MEASURES_FORMAT
-                and _text(attrs.get("config")) == _config_json(task.config)
+                and _config_json(json.loads(_text(attrs.get("config")))) ==
+                _config_json(task.config)
                 and _text(attrs.get("measure_params")) == _params_json(task.measure_params)
             )
-    except OSError:
+    except (OSError, TypeError, ValueError):
         return False
 
 
@@ -215,8 +229,9 @@ def _simulate(task: RealizationTask, result: RealizationResult) -> str:
     if run_path.exists():
         config, attrs = read_run_attrs(run_path)
         if _config_json(config) != _config_json(task.config):
-            differing = sorted(k for k in set(config) | set(task.config)
-                               if config.get(k) != task.config.get(k))
+            mine, theirs = canonical_config(task.config), canonical_config(config)
+            differing = sorted(k for k in set(mine) | set(theirs)
+                               if mine.get(k) != theirs.get(k))
             raise InputError(
                 f"{str(run_path)!r} was made with other parameters ({', '.join(differing)}) "
                 "than this ensemble's manifest; move it away to recompute it"

@@ -104,3 +104,10 @@ def test_member_names():
     assert member_name("vc", 2.5e-5) == "vc=2.5e-05"
     with pytest.raises(InputError, match="must be a number"):
         member_name("rp", True)
+
+
+def test_a_sweep_member_is_not_run_on_its_own(tmp_path):
+    member = {**PARAMS, "sweep": {"key": "rp", "value": 0.2}}
+    _open(tmp_path, member)
+    with pytest.raises(InputError, match=r"is the rp=0.2 member of a sweep; run the --sweep rp="):
+        _open(tmp_path, PARAMS)

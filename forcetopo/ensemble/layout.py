@@ -193,6 +193,12 @@ def difference_message(where: Path, stored: Mapping[str, Any], requested: Mappin
                        name: str) -> str:
     """One line: which parameter differs, its two values, and the fix."""
     flag = parameter_flag(name)
+    if name == "sweep":
+        sweep = stored.get("sweep") or {}
+        if sweep:
+            return (f"{str(where)!r} is the {sweep.get('key')}={sweep.get('value')} member of a "
+                    f"sweep; run the --sweep {sweep.get('key')}=... command on its parent "
+                    "directory, or choose another --out")
     old, new = _short(_flat_value(stored, name)), _short(_flat_value(requested, name))
     return (f"{str(where)!r} holds an ensemble made with {name}={old}, this command has "
             f"{name}={new}; rerun with {flag} {old} to continue that ensemble, or choose another "

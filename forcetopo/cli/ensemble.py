@@ -119,6 +119,10 @@ def run(args: argparse.Namespace) -> int:
         from ..ensemble.distributed import connect
 
         client = connect(args.scheduler)
+        if not client.scheduler_info().get("workers"):
+            print(f"Warning: the scheduler at {args.scheduler} has no workers yet; the "
+                  f"realizations wait until some connect (dask worker {args.scheduler} "
+                  "--nthreads 1)", file=sys.stderr)
     common = dict(realizations=args.realizations, seed=args.seed, workers=args.workers,
                   client=client, retries=args.retries, thresholds=thresholds,
                   resolution=args.resolution, min_hole_area=args.min_hole_area,

@@ -2,8 +2,9 @@
 
 Reproduces and extends Kondic et al., "Topology of force networks in compressed granular
 media", EPL 97, 54001 (2012): a DEM of slowly compressed 2D disks (:mod:`forcetopo.simulate`),
-force images from snapshots and photoelastic photos (:mod:`forcetopo.raster`), and cubical
-homology of those images (:mod:`forcetopo.homology`).
+force images from snapshots and photoelastic photos (:mod:`forcetopo.raster`), cubical
+homology of those images (:mod:`forcetopo.homology`), and the paper's measures
+(:mod:`forcetopo.measures`).
 
 The public API is importable from here (``forcetopo.SimulationConfig``, ``forcetopo.betti_curve``,
 ...; the simulation driver is ``forcetopo.simulate.simulate``, as ``forcetopo.simulate`` is its package);
@@ -65,6 +66,26 @@ _LAZY = {
     "PersistencePairs": "forcetopo.homology",
     "persistence_pairs": "forcetopo.homology",
     "DEFAULT_MIN_HOLE_AREA": "forcetopo.homology",
+    # measures
+    "snapshot_measures": "forcetopo.measures",
+    "MEASURE_KEYS": "forcetopo.measures",
+    "DEFAULT_THRESHOLDS": "forcetopo.measures",
+    "friction_of": "forcetopo.measures",
+    "coordination": "forcetopo.measures",
+    "snapshot_coordination": "forcetopo.measures",
+    "Coordination": "forcetopo.measures",
+    "force_pdf": "forcetopo.measures",
+    "count_above": "forcetopo.measures",
+    "network_curve": "forcetopo.measures",
+    "snapshot_network": "forcetopo.measures",
+    "NetworkCurve": "forcetopo.measures",
+    "cluster_ratios": "forcetopo.measures",
+    "radial_distribution": "forcetopo.measures",
+    "snapshot_rdf": "forcetopo.measures",
+    "spanning_fraction": "forcetopo.measures",
+    "percolation_threshold": "forcetopo.measures",
+    "maximizing_threshold": "forcetopo.measures",
+    "inflection_point": "forcetopo.measures",
 }
 
 __all__ = [

@@ -63,11 +63,12 @@ def log(msg: str) -> None:
 
 # ---------------------------------------------------------------------------- states
 def check_finite(engine: Engine, what: str) -> None:
-    """Stop on non-finite values; only warn about overlaps beyond the driver's 40% limit.
+    """Stop on non-finite values; only warn about other failures of the health check.
 
     With static friction a disk wedged in a corner pocket between two wall rows is crushed as
-    the walls advance (the same happens in LAMMPS); the driver stops such a run, but the
-    states are still fine for timing.
+    the walls advance (the same happens in LAMMPS); the health check exempts such disks'
+    wall contacts from its 40% overlap limit (``docs/model.md``, "Walls"), and any other
+    overlap warning here leaves the states fine for timing.
     """
     try:
         engine.check_health()

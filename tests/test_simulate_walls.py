@@ -217,6 +217,17 @@ def test_state_roundtrip_is_bit_identical(rows, tmp_path):
         assert np.array_equal(getattr(eng, name), getattr(again, name)), name
 
 
+def test_threads_give_the_same_bits_with_affine_rows():
+    rng = np.random.default_rng(6)
+    pos, r, vel, walls = lattice(6, 0.70, rng)
+    kw = dict(velocities=vel, walls=walls, wall_speed=5e-3, wall_rows="affine", **params())
+    serial = Engine(pos, r, **kw)
+    threaded = Engine(pos, r, threads=2, **kw)
+    for eng in (serial, threaded):
+        eng.run(1200, accumulate=True)
+    assert np.array_equal(serial.g, threaded.g) and np.array_equal(serial.accum, threaded.accum)
+
+
 def _fixture():
     with np.load(DATA / "engine_rigid_rows_v1.npz", allow_pickle=False) as f:
         return dict(f)

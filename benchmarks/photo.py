@@ -199,10 +199,12 @@ def validation(plots):
     plain = proxy(s["image"], s["centers"], s["radii"], channel="green", statistic="sum",
                   clip=1.0, blur=0.0)
     print("\n   PeGS2 Step09-0001 (dark field, green channel) against PeGS2's stored g2:")
-    print(f"   forcetopo sum vs stored g2:                     {spearman(ours_sum, s['stored_g2']):.3f}")
+    print(f"   forcetopo sum vs stored g2:                     "
+          f"{spearman(ours_sum, s['stored_g2']):.3f}")
     print(f"   forcetopo mean vs stored g2 / (pi (r-1)^2):     "
           f"{spearman(ours_mean, s['stored_g2'] / area):.3f}")
-    print(f"   forcetopo sum, no blur, no clip vs stored g2:   {spearman(plain, s['stored_g2']):.3f}")
+    print(f"   forcetopo sum, no blur, no clip vs stored g2:   "
+          f"{spearman(plain, s['stored_g2']):.3f}")
     holdout()
     if plots:
         scatter(results, s, ours_sum, plots)

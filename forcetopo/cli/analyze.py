@@ -4,8 +4,9 @@ Inputs are photos (PNG, JPEG, TIFF: a force proxy is computed, see ``--mode``) o
 run files (HDF5: every snapshot is painted as a force image ``F/<F>``). Outputs, all written
 atomically into ``--out``: ``betti.csv`` (tidy: one row per file, snapshot and threshold),
 ``disks.csv`` (``--mode g2-disks``: one row per disk per photo), ``plots/<name>.png`` (B0 and
-B1 against the threshold, one per input) and ``overlay.png`` (all inputs). A file that cannot be analysed gets one ``Error: FILE: ...`` line on stderr, the
-others are still analysed, and the exit code is 2. See ``docs/analyze.md``.
+B1 against the threshold, one per input) and ``overlay.png`` (all inputs). A file that cannot
+be analysed gets one ``Error: FILE: ...`` line on stderr, the others are still analysed, and
+the exit code is 2. See ``docs/analyze.md``.
 """
 
 from __future__ import annotations

@@ -6,7 +6,8 @@ import numpy as np
 
 from ..errors import InputError, InputTypeError
 
-__all__ = ["as_values", "as_pairs", "as_thresholds", "as_bins", "as_friction", "FRICTIONS"]
+__all__ = ["as_values", "as_pairs", "as_thresholds", "as_bins", "as_friction", "FRICTIONS",
+           "snapshot_contact_rows", "check_snapshot_arrays"]
 
 #: The two friction models of the paper: ``"static"`` (Cundall-Strack spring, ``kt > 0``) and
 #: ``"kinetic"`` (viscous tangential damping only, ``kt = 0``).
@@ -79,3 +80,55 @@ def as_friction(friction) -> str:
         raise InputError(f"friction must be 'static' or 'kinetic', got {friction!r}; use "
                          f"friction_of(config) to read it from a run's parameters")
     return friction
+
+
+def snapshot_contact_rows(snapshot) -> tuple[np.ndarray, np.ndarray]:
+    """``snapshot.contacts`` as (M, 2) int64 and ``snapshot.contact_normal_force`` as (M,)
+    float64, checked: indices in range, finite forces, no disk in contact with itself, no
+    row between two walls, no disk-disk pair listed twice (a disk-wall row may repeat: a
+    disk touching two disks of one rough wall)."""
+    n = snapshot.n
+    pairs = as_pairs(snapshot.contacts, n, "snapshot.contacts", walls=True)
+    fn = _real_array(snapshot.contact_normal_force, "snapshot.contact_normal_force")
+    fn = np.asarray(fn, dtype=np.float64).reshape(-1)
+    if fn.shape[0] != pairs.shape[0]:
+        raise InputError(f"snapshot.contact_normal_force has {fn.shape[0]} entries but "
+                         f"snapshot.contacts has {pairs.shape[0]} rows; they must match")
+    if not np.all(np.isfinite(fn)):
+        raise InputError("snapshot.contact_normal_force must be finite; found NaN or "
+                         "infinity (a corrupted or diverged snapshot)")
+    if pairs.shape[0]:
+        if np.any(pairs[:, 0] == pairs[:, 1]):
+            k = int(np.argmax(pairs[:, 0] == pairs[:, 1]))
+            raise InputError(f"snapshot.contacts row {k} pairs {pairs[k, 0]} with itself; "
+                             f"each row must name two different disks (or a disk and a wall)")
+        if np.any((pairs < 0).all(axis=1)):
+            k = int(np.argmax((pairs < 0).all(axis=1)))
+            raise InputError(f"snapshot.contacts row {k} is between two walls "
+                             f"({pairs[k, 0]}, {pairs[k, 1]}); walls do not touch each other")
+        bulk = np.sort(pairs[(pairs >= 0).all(axis=1)], axis=1)
+        if bulk.shape[0] != np.unique(bulk, axis=0).shape[0]:
+            raise InputError("snapshot.contacts lists a disk-disk pair twice (in either "
+                             "order); each contact must appear once")
+    return pairs, fn
+
+
+def check_snapshot_arrays(snapshot, fields=("positions", "radii", "force")) -> None:
+    """Positions (N, 2) finite, radii (N,) finite and > 0, force (N,) finite and >= 0 (the
+    ``fields`` named)."""
+    n = snapshot.n
+    shapes = {"positions": (n, 2), "radii": (n,), "force": (n,)}
+    for name in fields:
+        shape = shapes[name]
+        arr = _real_array(getattr(snapshot, name), f"snapshot.{name}")
+        if arr.shape != shape:
+            raise InputError(f"snapshot.{name} must have shape {shape}, got {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise InputError(f"snapshot.{name} must be finite; found NaN or infinity (a "
+                             f"corrupted or diverged snapshot)")
+    if n and "radii" in fields and not np.all(np.asarray(snapshot.radii) > 0):
+        raise InputError(f"snapshot.radii must be > 0 [d_ave], got minimum "
+                         f"{np.min(snapshot.radii)}")
+    if n and "force" in fields and not np.all(np.asarray(snapshot.force) >= 0):
+        raise InputError(f"snapshot.force must be >= 0 (a sum of |F_n|), got minimum "
+                         f"{np.min(snapshot.force)}")

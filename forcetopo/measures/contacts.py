@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 
 from ..errors import InputError
-from ._validation import as_friction, as_pairs
+from ._validation import as_friction, as_pairs, snapshot_contact_rows
 
 if TYPE_CHECKING:
     from ..io import Snapshot
@@ -72,12 +72,7 @@ class Coordination(NamedTuple):
 def _positive(snapshot: Snapshot, repulsive_only: bool = True) -> np.ndarray:
     """Rows of ``snapshot.contacts`` with a positive normal force (all recorded rows, i.e.
     every overlapping pair, with ``repulsive_only=False``), as (M, 2) int64."""
-    n = snapshot.n
-    pairs = as_pairs(snapshot.contacts, n, "snapshot.contacts", walls=True)
-    fn = np.asarray(snapshot.contact_normal_force, dtype=np.float64).reshape(-1)
-    if fn.shape[0] != pairs.shape[0]:
-        raise InputError(f"snapshot.contact_normal_force has {fn.shape[0]} entries but "
-                         f"snapshot.contacts has {pairs.shape[0]} rows; they must match")
+    pairs, fn = snapshot_contact_rows(snapshot)
     return pairs[fn > 0] if repulsive_only else pairs
 
 
@@ -251,13 +246,20 @@ def snapshot_coordination(snapshot: Snapshot, *, friction: str) -> Coordination:
 
 
 def friction_of(config: Mapping[str, Any] | Any) -> str:
-    """The friction model of a run: ``"static"`` if ``kt > 0`` else ``"kinetic"``.
+    """The friction model of a run, for the rattler rule: ``"static"`` if ``kt > 0`` and
+    ``mu > 0``, else ``"kinetic"``.
+
+    ``"kinetic"`` stands for "no tangential force at rest": with ``kt = 0`` the tangential
+    force is viscous only, and with ``mu = 0`` (the paper's mu sweep starts there) the
+    Coulomb cap ``mu |F_n|`` is zero whatever ``kt``, so the disks are frictionless and
+    need ``d + 1 = 3`` contacts either way.
 
     Parameters
     ----------
     config : Mapping or SimulationConfig
         A run's parameters (``RunData.config``, a ``SimulationConfig``, or a dict), read for
-        ``kt`` [average-disk mass / tau_c**2].
+        ``kt`` [average-disk mass / tau_c**2] and ``mu`` [1] (taken as positive when
+        absent).
 
     Returns
     -------
@@ -265,15 +267,25 @@ def friction_of(config: Mapping[str, Any] | Any) -> str:
 
     Examples
     --------
-    >>> friction_of({"kt": 3.95}), friction_of({"kt": 0.0})
-    ('static', 'kinetic')
+    >>> friction_of({"kt": 3.95}), friction_of({"kt": 0.0}), friction_of({"kt": 3.95, "mu": 0})
+    ('static', 'kinetic', 'kinetic')
     """
+    def get(name):
+        return config[name] if isinstance(config, Mapping) else getattr(config, name)
+
     try:
-        kt = config["kt"] if isinstance(config, Mapping) else config.kt
-        kt = float(kt)
+        kt = float(get("kt"))
     except (KeyError, AttributeError, TypeError, ValueError):
         raise InputError("config has no numeric 'kt' (tangential spring constant); pass the "
                          "run's parameters, e.g. read_run(path).config") from None
     if not np.isfinite(kt) or kt < 0:
         raise InputError(f"config 'kt' must be finite and >= 0, got {kt}")
-    return "static" if kt > 0 else "kinetic"
+    try:
+        mu = float(get("mu"))
+    except (KeyError, AttributeError):
+        mu = 1.0
+    except (TypeError, ValueError):
+        raise InputError("config 'mu' (friction coefficient) must be a number") from None
+    if not np.isfinite(mu) or mu < 0:
+        raise InputError(f"config 'mu' must be finite and >= 0, got {mu}")
+    return "static" if kt > 0 and mu > 0 else "kinetic"

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from ..errors import InputError
-from ._validation import as_pairs, as_thresholds, as_values
+from ._validation import as_pairs, as_thresholds, as_values, check_snapshot_arrays
 from .contacts import bulk_contacts, wall_contacts
 
 if TYPE_CHECKING:
@@ -168,6 +168,7 @@ def snapshot_network(snapshot: Snapshot, thresholds: np.ndarray, *,
     -------
     NetworkCurve
     """
+    check_snapshot_arrays(snapshot, fields=("force",))
     return network_curve(snapshot.normalized_force,
                          bulk_contacts(snapshot, repulsive_only=repulsive_only), thresholds,
                          walls=wall_contacts(snapshot, repulsive_only=repulsive_only))

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import InputError
-from ._validation import as_bins, as_friction, as_thresholds
+from ._validation import as_bins, as_friction, as_thresholds, check_snapshot_arrays
 from .contacts import snapshot_coordination
 from .forces import force_pdf
 from .network import cluster_ratios, snapshot_network
@@ -109,6 +109,9 @@ def snapshot_measures(snapshot: Snapshot, *, friction: str,
 
     friction = as_friction(friction)
     t = as_thresholds(thresholds)
+    if np.any(t < 0):
+        raise InputError(f"thresholds must be >= 0 (F̄ >= 0; below 0 the image background "
+                         f"would count as foreground), got minimum {t.min()}")
     fbins = as_bins(force_bins, "force_bins")
     rbins = as_bins(r_bins, "r_bins")
     if min_hole_area is None:
@@ -116,6 +119,7 @@ def snapshot_measures(snapshot: Snapshot, *, friction: str,
     n = snapshot.n
     if n == 0:
         raise InputError("snapshot has no disks; measures need at least one")
+    check_snapshot_arrays(snapshot)
     force = np.asarray(snapshot.force, dtype=np.float64)
     fbar = snapshot.normalized_force
     coord = snapshot_coordination(snapshot, friction=friction)

@@ -56,6 +56,8 @@ _LAZY = {
     "read_image": "forcetopo.raster",
     "gradient_squared": "forcetopo.raster",
     "disk_g2": "forcetopo.raster",
+    "photo_field": "forcetopo.raster",
+    "clip_unloaded": "forcetopo.raster",
     "detect_disks": "forcetopo.raster",
     "read_centers": "forcetopo.raster",
     "render_force_image": "forcetopo.raster",

@@ -86,3 +86,59 @@ def test_validation():
         local_quadratic(RHO, RHO, [0.7], bandwidth=0.0)
     with pytest.raises(InputError, match="shape"):
         maximizing_threshold([0, 1], [1, 2, 3])
+
+
+def _noisy(rng, y, frac):
+    return y + rng.normal(0, frac * np.ptp(y), y.size)
+
+
+def test_cubic_inflection_where_the_slope_is_steepest():
+    """y = u - 0.3 u^3, u = (ρ - x0)/0.1: y'' changes sign at x0, where |y'| is largest."""
+    errors = []
+    for seed in range(20):
+        rng = np.random.default_rng(seed)
+        x0 = rng.uniform(0.74, 0.84)
+        u = (RHO - x0) / 0.1
+        y = u - 0.3 * u**3
+        assert inflection_point(RHO, y) == pytest.approx(x0, abs=1e-3)
+        errors.append(abs(inflection_point(RHO, _noisy(rng, y, 0.01)) - x0))
+    assert max(errors) < 0.03  # a broad slope maximum: the error is a fraction of its width
+
+
+def test_cubic_with_the_slope_smallest_at_the_inflection_is_not_reported():
+    # y = u^3 + 0.2 u: an inflection at x0, but |y'| is *smallest* there; ρ_c is the
+    # steepest point ("the network evolves the fastest"), and here that is an end: NaN
+    u = (RHO - 0.79) / 0.1
+    assert np.isnan(inflection_point(RHO, u**3 + 0.2 * u))
+
+
+def test_uneven_spacing():
+    errors = []
+    for seed in range(30):
+        rng = np.random.default_rng(seed)
+        x = np.sort(rng.uniform(0.62, 0.90, 57))
+        x0 = rng.uniform(0.74, 0.84)
+        y = np.tanh((x - x0) / 0.02) + rng.normal(0, 0.04, x.size)  # 2 % of the step
+        errors.append(abs(inflection_point(x, y) - x0))
+    assert max(errors) < 0.01
+    # a gap in the data next to the step
+    x = np.concatenate([np.linspace(0.62, 0.76, 20), np.linspace(0.78, 0.90, 40)])
+    assert inflection_point(x, np.tanh((x - 0.8) / 0.02)) == pytest.approx(0.8, abs=1e-3)
+
+
+@pytest.mark.parametrize("name", ["constant", "line", "exp", "parabola", "step beyond range",
+                                  "step within a bandwidth of the end"])
+def test_noisy_curves_without_interior_inflection_are_nan(name):
+    """Noise 2 % of the curve's range: not a single spurious inflection in 20 curves (a
+    line's wiggles are the hardest case: the largest of 200 stands out by 6.3 standard
+    errors, SIGNIFICANCE is 7)."""
+    found = []
+    for seed in range(20):
+        rng = np.random.default_rng(seed)
+        y = {"constant": np.ones_like(RHO), "line": RHO, "exp": np.exp(10 * RHO),
+             "parabola": (RHO - 0.6) ** 2,
+             "step beyond range": np.tanh((RHO - rng.uniform(0.92, 1.0)) / 0.04),
+             "step within a bandwidth of the end": np.tanh((RHO - 0.89) / 0.02)}[name]
+        y = y + rng.normal(0, 0.02 * (np.ptp(y) or 1.0), y.size)
+        found.append(inflection_point(RHO, y))
+    assert np.isnan(found).all(), found

@@ -7,12 +7,16 @@ are noisy, so the inflection is found on an explicitly smoothed curve:
 ``method="local-quadratic"`` (default)
     Local quadratic regression with Gaussian weights ``exp(-(x_i - x)**2 / (2 h**2))``
     (a Savitzky-Golay filter for unevenly spaced data) gives the slope ``y'(x)`` on a fine
-    grid; the inflection point is where ``|y'|`` is largest (for a curve that is convex on
-    one side and concave on the other, the zero of ``y''``), refined by a parabola through
-    the three grid points around the maximum. Parameter: the bandwidth ``h`` in units of
+    grid; the inflection point is the highest *significant* interior maximum of ``|y'|``
+    (the point of steepest change, where ``y''`` changes sign), refined by a parabola
+    through the three grid points around it. Significant: its prominence (height above the
+    larger of the lowest ``|y'|`` on its left and on its right) exceeds
+    :data:`SIGNIFICANCE` standard errors of the smoothed slope, the noise being estimated
+    from the residuals of the same smoother. Parameter: the bandwidth ``h`` in units of
     ``x`` (default :data:`DEFAULT_BANDWIDTH_FRACTION` of the range of ``x``). The search
     skips one bandwidth at each end, where a local fit sees data on one side only and its
-    slope is noisiest.
+    slope is noisiest. An inflection where ``|y'|`` is *smallest* (``y = x**3 + x``) is not
+    a maximum of ``|y'|`` and is not reported.
 ``method="tanh"``
     Least-squares fit of ``y = c + a tanh((x - x0) / w)``; the inflection is ``x0``. No
     parameter; for curves that are sigmoidal over the whole range.
@@ -43,6 +47,11 @@ DEFAULT_BANDWIDTH_FRACTION = 0.05
 INFLECTION_METHODS = ("local-quadratic", "tanh")
 
 _FINE_POINTS = 601
+
+#: An interior maximum of the smoothed ``|y'|`` counts as an inflection only if it stands
+#: out by more than this many standard errors of the smoothed slope (see
+#: :func:`inflection_point`).
+SIGNIFICANCE = 7.0
 
 
 def maximizing_threshold(thresholds: np.ndarray, b0: np.ndarray) -> float | np.ndarray:
@@ -99,6 +108,25 @@ def _xy(x, y):
     return x[order], y[order]
 
 
+def _local_weights(x: np.ndarray, at: np.ndarray, h: float) -> np.ndarray:
+    """(m, 3, n) linear weights: ``weights @ y`` gives the local quadratic's coefficients
+    ``(c0, c1, c2)`` in the scaled variable ``u = (x - at) / h`` at each point of ``at``."""
+    dx = x[None, :] - at[:, None]  # (m, n)
+    w = np.exp(-0.5 * (dx / h) ** 2)
+    u = dx / h  # scaled for conditioning
+    wu = [w]
+    for _ in range(4):
+        wu.append(wu[-1] * u)  # w u**k, k = 0..4
+    s = np.stack([q.sum(axis=1) for q in wu], axis=1)  # (m, 5)
+    a = np.stack([s[:, 0:3], s[:, 1:4], s[:, 2:5]], axis=1)  # (m, 3, 3)
+    design = np.stack(wu[:3], axis=1)  # (m, 3, n): X^T W
+    try:
+        return np.linalg.solve(a, design)
+    except np.linalg.LinAlgError:
+        raise InputError(f"bandwidth {h} is too small for the spacing of x: fewer than three "
+                         f"points carry weight somewhere; use a larger bandwidth") from None
+
+
 def local_quadratic(x: np.ndarray, y: np.ndarray, at: np.ndarray, *,
                     bandwidth: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Gaussian-weighted local quadratic regression of ``y(x)``, evaluated at ``at``.
@@ -127,22 +155,17 @@ def local_quadratic(x: np.ndarray, y: np.ndarray, at: np.ndarray, *,
     [0.75, 3.0, 6.0]
     """
     x, y = _xy(x, y)
+    h = _bandwidth(bandwidth)
+    at = np.atleast_1d(np.asarray(at, dtype=np.float64))
+    coef = _local_weights(x, at, h) @ y
+    return coef[:, 0], coef[:, 1] / h, 2.0 * coef[:, 2] / h**2
+
+
+def _bandwidth(bandwidth) -> float:
     h = float(bandwidth)
     if not (np.isfinite(h) and h > 0):
         raise InputError(f"bandwidth must be a finite number > 0 [units of x], got {bandwidth}")
-    at = np.atleast_1d(np.asarray(at, dtype=np.float64))
-    dx = x[None, :] - at[:, None]  # (m, n)
-    w = np.exp(-0.5 * (dx / h) ** 2)
-    u = dx / h  # scaled for conditioning
-    s = np.stack([np.sum(w * u**k, axis=1) for k in range(5)], axis=1)  # (m, 5)
-    r = np.stack([np.sum(w * u**k * y[None, :], axis=1) for k in range(3)], axis=1)
-    a = np.stack([s[:, 0:3], s[:, 1:4], s[:, 2:5]], axis=1)  # (m, 3, 3)
-    try:
-        coef = np.linalg.solve(a, r[..., None])[..., 0]
-    except np.linalg.LinAlgError:
-        raise InputError(f"bandwidth {h} is too small for the spacing of x: fewer than three "
-                         f"points carry weight somewhere; use a larger bandwidth") from None
-    return coef[:, 0], coef[:, 1] / h, 2.0 * coef[:, 2] / h**2
+    return h
 
 
 def _tanh_fit(x, y, guess):
@@ -179,10 +202,13 @@ def inflection_point(x: np.ndarray, y: np.ndarray, *, method: str = "local-quadr
     Returns
     -------
     float
-        The ``x`` of steepest smoothed slope (``"local-quadratic"``; searched in
-        ``[min(x) + h, max(x) - h]``) or the fitted centre (``"tanh"``). NaN when the
-        steepest point is an end of that interval (no interior inflection), or when the tanh
-        fit fails or lands outside the range of ``x``.
+        ``"local-quadratic"``: the ``x`` of the highest significant interior maximum of the
+        smoothed ``|y'|`` (module docstring), searched in ``[min(x) + h, max(x) - h]``;
+        NaN when there is none: no inflection in range (``exp``, ``x**2``, a line or a
+        constant with noise, a step centred outside the range or within ``h`` of an
+        end), or one hidden by the noise. ``"tanh"``: the fitted centre, NaN when the fit
+        fails or the centre is outside the range of ``x``; the fit returns a centre for
+        any curve it can fit, inflection or not, so check it against the default.
 
     References
     ----------
@@ -210,17 +236,41 @@ def inflection_point(x: np.ndarray, y: np.ndarray, *, method: str = "local-quadr
                          f"below half the range of x ({0.5 * span})")
     if not lo < hi:
         lo, hi = x[0], x[-1]
-    fine = np.linspace(lo, hi, _FINE_POINTS)
-    _, slope, _ = local_quadratic(x, y, fine, bandwidth=bandwidth)
-    mag = np.abs(slope)
-    k = int(np.argmax(mag))
-    if k == 0 or k == fine.size - 1:
-        guess = float("nan")
-    else:
-        y0, y1, y2 = mag[k - 1], mag[k], mag[k + 1]
-        denom = y0 - 2.0 * y1 + y2
-        shift = 0.5 * (y0 - y2) / denom if denom < 0 else 0.0
-        guess = float(fine[k] + shift * (fine[1] - fine[0]))
+    guess = _steepest_interior(x, y, np.linspace(lo, hi, _FINE_POINTS), _bandwidth(bandwidth))
     if method == "local-quadratic":
         return guess
     return _tanh_fit(x, y, guess if np.isfinite(guess) else 0.5 * (x[0] + x[-1]))
+
+
+def _steepest_interior(x: np.ndarray, y: np.ndarray, fine: np.ndarray, h: float) -> float:
+    """The highest significant interior maximum of the smoothed ``|y'|`` on ``fine``
+    (parabola-refined), NaN if there is none.
+
+    A local maximum is *significant* when its prominence (its height above the larger of
+    the lowest ``|y'|`` to its left and to its right) exceeds :data:`SIGNIFICANCE` standard
+    errors of the smoothed slope there (noise from the residuals of the same smoother) and
+    ``1e-3`` of the largest ``|y'|`` (round-off of noise-free data)."""
+    weights = _local_weights(x, fine, h)
+    slope_w = weights[:, 1, :] / h  # (m, n)
+    mag = np.abs(slope_w @ y)
+    at_data = _local_weights(x, x, h)[:, 0, :]  # hat matrix of the smoothed values
+    dof = x.size - float(np.trace(at_data))
+    resid = y - at_data @ y
+    sigma = float(np.sqrt(np.sum(resid**2) / dof)) if dof > 0 else 0.0
+    se = sigma * np.sqrt(np.sum(slope_w**2, axis=1))
+    inner = np.arange(1, mag.size - 1)
+    peaks = inner[(mag[inner] > mag[inner - 1]) & (mag[inner] >= mag[inner + 1])]
+    if peaks.size == 0:
+        return float("nan")
+    left_min = np.minimum.accumulate(mag)
+    right_min = np.minimum.accumulate(mag[::-1])[::-1]
+    prominence = mag[peaks] - np.maximum(left_min[peaks], right_min[peaks])
+    ok = (prominence > SIGNIFICANCE * se[peaks]) & (prominence > 1e-3 * mag.max())
+    if not ok.any():
+        return float("nan")
+    peaks = peaks[ok]
+    k = int(peaks[np.argmax(mag[peaks])])
+    y0, y1, y2 = mag[k - 1], mag[k], mag[k + 1]
+    denom = y0 - 2.0 * y1 + y2
+    shift = 0.5 * (y0 - y2) / denom if denom < 0 else 0.0
+    return float(fine[k] + shift * (fine[1] - fine[0]))

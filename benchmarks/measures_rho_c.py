@@ -94,12 +94,14 @@ def main(argv=None):
                "Z": z}
     print("\nrho_c (ensemble-mean curve; single realizations: mean +- std)")
     print(f"{'curve':22s} {'local-quadratic':>16} {'tanh':>8} {'single (l-q)':>16}")
+    print("(a single realization without a significant inflection is left out and counted)")
     for name, y in curves.items():
         lq = inflection_point(rho, y)
         th = inflection_point(rho, y, method="tanh")
         one = np.array([inflection_point(rho, row) for row in singles[name]])
-        one = one[np.isfinite(one)]
-        print(f"{name:22s} {lq:16.4f} {th:8.4f} {one.mean():9.4f} +- {one.std():.4f}")
+        found = one[np.isfinite(one)]
+        print(f"{name:22s} {lq:16.4f} {th:8.4f} {found.mean():9.4f} +- {found.std():.4f} "
+              f"({found.size} of {one.size} with an inflection)")
 
     if args.plot:
         import matplotlib

@@ -37,7 +37,8 @@ def test_inflection_of_noisy_tanh(method, curves, tol_noise_2pct, tol_noise_5pct
     """Random tanh steps (centre 0.74-0.84, width 0.01-0.04) on the 57-point ρ grid,
     noise 2 % and 5 % of the step height: every recovered centre within the tolerance
     (measured over 200 curves each: max error 0.0046 / 0.016 local-quadratic,
-    0.0023 / 0.0052 tanh)."""
+    0.0023 / 0.0052 tanh). At 5 % noise local-quadratic finds no significant inflection
+    in 2 of 200 (wide steps, w near 0.04): NaN, never a wrong value."""
     for noise, tol in ((0.02, tol_noise_2pct), (0.05, tol_noise_5pct)):
         errors = []
         for seed in range(curves):
@@ -45,7 +46,10 @@ def test_inflection_of_noisy_tanh(method, curves, tol_noise_2pct, tol_noise_5pct
             x0, w = rng.uniform(0.74, 0.84), rng.uniform(0.01, 0.04)
             y = 0.5 + 0.5 * np.tanh((RHO - x0) / w) + rng.normal(0, noise, RHO.size)
             errors.append(abs(inflection_point(RHO, y, method=method) - x0))
-        assert max(errors) < tol
+        errors = np.array(errors)
+        missed = np.isnan(errors).sum()
+        assert missed <= (2 if noise == 0.05 and method == "local-quadratic" else 0)
+        assert np.nanmax(errors) < tol
 
 
 def test_inflection_of_noisy_logistic_and_falling_curves():
@@ -102,6 +106,7 @@ def test_cubic_inflection_where_the_slope_is_steepest():
         y = u - 0.3 * u**3
         assert inflection_point(RHO, y) == pytest.approx(x0, abs=1e-3)
         errors.append(abs(inflection_point(RHO, _noisy(rng, y, 0.01)) - x0))
+    assert not np.isnan(errors).any()
     assert max(errors) < 0.03  # a broad slope maximum: the error is a fraction of its width
 
 
@@ -120,7 +125,7 @@ def test_uneven_spacing():
         x0 = rng.uniform(0.74, 0.84)
         y = np.tanh((x - x0) / 0.02) + rng.normal(0, 0.04, x.size)  # 2 % of the step
         errors.append(abs(inflection_point(x, y) - x0))
-    assert max(errors) < 0.01
+    assert not np.isnan(errors).any() and max(errors) < 0.01
     # a gap in the data next to the step
     x = np.concatenate([np.linspace(0.62, 0.76, 20), np.linspace(0.78, 0.90, 40)])
     assert inflection_point(x, np.tanh((x - 0.8) / 0.02)) == pytest.approx(0.8, abs=1e-3)

@@ -6,12 +6,12 @@ Run by hand (never from the test suite)::
     python benchmarks/corner_speed.py --base /tmp/corner-base
 
 It prepares one dense packing (the paper's lattice of ``--n`` disks compressed to ``--rho``
-with static friction at ``--prep-vc``; cached in ``--workdir``), then times ``--steps`` steps
-from that packing with the walls at the paper's ``vc`` in fresh subprocesses, alternating
-the variants in every repeat: ``base`` (the tree given by ``--base``), ``rigid`` and
-``affine`` (this tree). It prints particle-steps per second (bulk disks x steps / seconds of
-the stepping loop), the medians over ``--repeats`` and the ratios to ``base``. The machine is
-shared and noisy: trust medians and ratios within one run, not single figures.
+with static friction at ``--prep-vc``; cached in ``--workdir``) and starts three engines on it,
+each in its own process, with the walls at the paper's ``vc``: ``base`` (the tree given by
+``--base``), ``rigid`` and ``affine`` (this tree). They then step ``--chunk`` steps in turn,
+``--rounds`` times, so that all three see the same load of the shared machine; it prints
+particle-steps per second (bulk disks x steps / seconds of the stepping loop) and the median
+over rounds of each engine's speed relative to ``base`` in the same round.
 """
 
 from __future__ import annotations
@@ -35,16 +35,19 @@ import numpy as np
 from forcetopo.simulate.engine import Engine
 from forcetopo.simulate.model import KN_DEFAULT
 a = np.load(sys.argv[1], allow_pickle=False)
-steps, rows = int(sys.argv[2]), sys.argv[3]
+rows = sys.argv[2]
 kw = {} if rows == "base" else {"wall_rows": rows}
 eng = Engine(a["positions"], a["radii"], velocities=a["velocities"],
              angular_velocities=a["angular_velocities"], kn=KN_DEFAULT, kt=0.8 * KN_DEFAULT,
              e_n=0.5, mu=0.5, dt=0.02, walls=a["walls"], wall_speed=2.5e-5, **kw)
 eng.run(500)  # compile / load the cache, settle the list
-t = time.perf_counter()
-eng.run(steps)
-dt = time.perf_counter() - t
-print(json.dumps({"rate": eng.n * steps / dt, "rebuilds": eng.n_rebuilds}))
+print("ready", flush=True)
+for line in sys.stdin:
+    steps = int(line)
+    t = time.perf_counter()
+    eng.run(steps)
+    print(json.dumps({"seconds": time.perf_counter() - t, "rebuilds": eng.n_rebuilds}),
+          flush=True)
 """
 
 
@@ -73,11 +76,19 @@ def prepare(n: int, rho: float, prep_vc: float, workdir: Path) -> Path:
     return path
 
 
-def time_variant(tree: Path, state: Path, steps: int, rows: str) -> dict:
+def start_child(tree: Path, state: Path, rows: str) -> subprocess.Popen:
     env = dict(os.environ, PYTHONPATH=str(tree))
-    out = subprocess.run([sys.executable, "-c", _CHILD, str(state), str(steps), rows],
-                         env=env, cwd=str(tree), capture_output=True, text=True, check=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    child = subprocess.Popen([sys.executable, "-c", _CHILD, str(state), rows], env=env,
+                             cwd=str(tree), stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                             text=True)
+    assert child.stdout.readline().strip() == "ready"
+    return child
+
+
+def step_child(child: subprocess.Popen, steps: int) -> float:
+    child.stdin.write(f"{steps}\n")
+    child.stdin.flush()
+    return json.loads(child.stdout.readline())["seconds"]
 
 
 def main(argv=None) -> int:
@@ -85,28 +96,34 @@ def main(argv=None) -> int:
     p.add_argument("--base", type=Path, required=True, help="work tree of the earlier engine")
     p.add_argument("--n", type=int, default=2000)
     p.add_argument("--rho", type=float, default=0.85)
-    p.add_argument("--steps", type=int, default=20_000)
-    p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--chunk", type=int, default=2000, help="steps per timed chunk")
+    p.add_argument("--rounds", type=int, default=40)
     p.add_argument("--prep-vc", type=float, default=1e-3)
     p.add_argument("--workdir", type=Path, default=Path("/tmp/forcetopo-bench-corner"))
     args = p.parse_args(argv)
     state = prepare(args.n, args.rho, args.prep_vc, args.workdir)
-    variants = (("base", args.base, "base"), ("rigid", HERE, "rigid"), ("affine", HERE, "affine"))
-    rates: dict[str, list[float]] = {name: [] for name, _, _ in variants}
-    for r in range(args.repeats):
-        order = variants if r % 2 == 0 else variants[::-1]
-        for name, tree, rows in order:
-            res = time_variant(tree, state, args.steps, rows)
-            rates[name].append(res["rate"])
-            print(f"repeat {r}: {name:6s} {res['rate']:.3e} particle-steps/s "
-                  f"({res['rebuilds']} rebuilds)", file=sys.stderr)
-    med = {name: statistics.median(v) for name, v in rates.items()}
-    print(f"N={args.n}, rho={args.rho}, static friction, {args.steps} steps, "
-          f"{args.repeats} repeats (medians):")
-    for name in rates:
-        print(f"  {name:6s} {med[name]:.4e} particle-steps/s  ratio to base "
-              f"{med[name] / med['base']:.3f}  (runs: "
-              + ", ".join(f"{x:.3e}" for x in rates[name]) + ")")
+    names = ("base", "rigid", "affine")
+    trees = {"base": args.base, "rigid": HERE, "affine": HERE}
+    children = {name: start_child(trees[name], state, name) for name in names}
+    seconds: dict[str, list[float]] = {name: [] for name in names}
+    try:
+        for r in range(args.rounds):
+            order = names[r % 3:] + names[:r % 3]
+            for name in order:
+                seconds[name].append(step_child(children[name], args.chunk))
+    finally:
+        for child in children.values():
+            child.stdin.close()
+            child.wait()
+    rate = {name: [args.n * args.chunk / t for t in v] for name, v in seconds.items()}
+    print(f"N={args.n}, rho={args.rho}, static friction, {args.rounds} rounds of {args.chunk} "
+          "steps, the three engines side by side in turn:")
+    for name in names:
+        ratios = [b / t for b, t in zip(seconds["base"], seconds[name])]
+        print(f"  {name:6s} median {statistics.median(rate[name]):.4e}, best "
+              f"{max(rate[name]):.4e} particle-steps/s; speed / base per round: median "
+              f"{statistics.median(ratios):.3f} (quartiles "
+              f"{statistics.quantiles(ratios, n=4)[0]:.3f}..{statistics.quantiles(ratios, n=4)[2]:.3f})")
     return 0
 
 

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from reference.measures_independent import (
     measures_reference,
+    network_reference,
     percolation_threshold_reference,
 )
 from reference.measures_snapshots import make_snapshot
@@ -20,6 +21,7 @@ from forcetopo.measures import (
     percolation_threshold,
     snapshot_measures,
 )
+from forcetopo.raster import contact_pairs
 from forcetopo.simulate import build_config, simulate
 
 EXACT = ("n", "n_rattlers", "b0_network", "np", "spans_x", "spans_y")
@@ -104,6 +106,14 @@ def test_every_snapshot_of_a_tiny_compression(tiny_run):
                                  DEFAULT_R_BINS)
         _compare(m, ref, f"snapshot {k} rho={snap.rho:.3f}")
         zs.append(float(m["z"]))
+        # the image B0 (10 px/d_ave) lies between the B0 of the networks of all pairs
+        # within 2.5 px and within 1 px (docs/measures.md), on every 10th threshold
+        fbar = snap.normalized_force
+        for g, cmp in ((1.0, np.less_equal), (2.5, np.greater_equal)):
+            rows = [tuple(r) for r in contact_pairs(snap.positions, snap.radii,
+                                                    tolerance=g / 10.0)]
+            bound = [network_reference(fbar, rows, t)[0] for t in DEFAULT_THRESHOLDS[::10]]
+            assert np.all(cmp(m["b0"][::10], bound)), (k, g)
     # the compression jams inside the run: Z starts below 1 and ends above 3
     assert zs[0] < 1.0 < 3.0 < zs[-1]
 

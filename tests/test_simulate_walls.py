@@ -98,6 +98,26 @@ def test_wall_disks_follow_the_formula(rows):
     assert bottom[0, 0] <= xl - s + 1e-12 and bottom[-1, 0] >= xr + s - 1e-12
 
 
+def test_affine_rows_follow_the_box_across_a_wall_speed_change():
+    """After set_wall_speed the rows stay where they were and keep spacing L(t) / L(0)."""
+    rng = np.random.default_rng(2)
+    pos, r, _, walls = random_gas(5, 6.0, rng)
+    eng = Engine(pos, r, walls=walls, wall_speed=0.01, wall_rows="affine", **params())
+    eng.run(500)
+    before = eng.wall_disks()
+    eng.set_wall_speed(0.003)
+    np.testing.assert_allclose(eng.wall_disks(), before, rtol=0, atol=1e-12)
+    eng.run(800)
+    xl, xr, yb, yt = eng.wall_positions
+    assert yt - yb == pytest.approx(walls[3] - walls[2] - 2 * (0.01 * 10 + 0.003 * 16), abs=1e-12)
+    nw = len(eng.wall_disks()) // 4
+    s = (yt - yb) / (walls[3] - walls[2])
+    np.testing.assert_allclose(np.diff(eng.wall_disks()[:nw, 1]), s, atol=1e-12)
+    v = eng.wall_disk_velocities()[:nw, 1]
+    k = np.arange(nw) - 0.5 * (nw - 1)
+    np.testing.assert_allclose(v, -k * 2 * 0.003 / (walls[3] - walls[2]), rtol=0, atol=1e-14)
+
+
 @pytest.mark.parametrize("kt", [KT, 0.0])
 def test_affine_trajectory_matches_naive_twin(kt):
     """Forces (with the rows' along-wall velocity in the relative contact velocity), springs

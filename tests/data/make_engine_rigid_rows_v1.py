@@ -1,4 +1,12 @@
-"""Made with forcetopo at a34e889 (before wall_rows): a rigid-row reference for the tests."""
+"""Writes engine_rigid_rows_v1.npz, the rigid-row reference of tests/test_simulate_walls.py.
+
+Run with forcetopo at commit a34e889 (before ``wall_rows``; engine state version 1), e.g. from
+``git worktree add --detach /tmp/base a34e889``: ``PYTHONPATH=/tmp/base python
+tests/data/make_engine_rigid_rows_v1.py``. The file holds, for a kinetic and a static run, a
+state after 3000 steps and the positions, velocities and averaged force 3000 steps later.
+"""
+from pathlib import Path
+
 import numpy as np
 from forcetopo.simulate import build_config
 from forcetopo.simulate.run import make_engine, prepare_initial
@@ -17,4 +25,4 @@ for name, preset in (("kinetic", "poly-kinetic"), ("static", "poly-static")):
     out[f"{name}/angular_velocities"] = eng.angular_velocities
     out[f"{name}/averaged_force"] = eng.averaged_force()
     print(name, eng.packing_fraction(), eng.coordination())
-np.savez_compressed("/work/main/tests/data/engine_rigid_rows_v1.npz", **out)
+np.savez_compressed(Path(__file__).with_name("engine_rigid_rows_v1.npz"), **out)

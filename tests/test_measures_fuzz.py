@@ -43,7 +43,7 @@ def random_snapshot(rng):
     """Random disks between walls, random contact rows (bulk pairs without repeats, wall rows
     possibly repeated: a disk touching two disks of one rough wall), some pulling (F_n <= 0),
     forces with ties and zeros."""
-    n = int(rng.choice([1, 2, 3, int(rng.integers(4, 60))]))
+    n = int(rng.choice([1, 2, 3, int(rng.integers(4, 60))], p=[0.1, 0.1, 0.1, 0.7]))
     side = float(rng.uniform(4, 12))
     pos = rng.uniform(0.5, side - 0.5, size=(n, 2))
     radii = rng.uniform(0.4, 0.6, n)

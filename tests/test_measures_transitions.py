@@ -136,7 +136,7 @@ def test_uneven_spacing():
 def test_noisy_curves_without_interior_inflection_are_nan(name):
     """Noise 2 % of the curve's range: not a single spurious inflection in 20 curves (a
     line's wiggles are the hardest case: the largest of 200 stands out by 6.3 standard
-    errors, SIGNIFICANCE is 7)."""
+    errors, INFLECTION_SIGNIFICANCE is 7)."""
     found = []
     for seed in range(20):
         rng = np.random.default_rng(seed)

@@ -53,6 +53,7 @@ from .table import (
 from .transitions import (
     DEFAULT_BANDWIDTH_FRACTION,
     INFLECTION_METHODS,
+    INFLECTION_SIGNIFICANCE,
     inflection_point,
     local_quadratic,
     maximizing_threshold,
@@ -66,6 +67,7 @@ __all__ = [
     "DEFAULT_THRESHOLDS",
     "FRICTIONS",
     "INFLECTION_METHODS",
+    "INFLECTION_SIGNIFICANCE",
     "MEASURE_KEYS",
     "RATTLER_MIN_CONTACTS",
     "WALL_BITS",

@@ -11,7 +11,7 @@ are noisy, so the inflection is found on an explicitly smoothed curve:
     (the point of steepest change, where ``y''`` changes sign), refined by a parabola
     through the three grid points around it. Significant: its prominence (height above the
     larger of the lowest ``|y'|`` on its left and on its right) exceeds
-    :data:`SIGNIFICANCE` standard errors of the smoothed slope, the noise being estimated
+    :data:`INFLECTION_SIGNIFICANCE` standard errors of the smoothed slope, the noise being estimated
     from the residuals of the same smoother. Parameter: the bandwidth ``h`` in units of
     ``x`` (default :data:`DEFAULT_BANDWIDTH_FRACTION` of the range of ``x``). The search
     skips one bandwidth at each end, where a local fit sees data on one side only and its
@@ -33,6 +33,7 @@ from ..errors import InputError
 __all__ = [
     "DEFAULT_BANDWIDTH_FRACTION",
     "INFLECTION_METHODS",
+    "INFLECTION_SIGNIFICANCE",
     "maximizing_threshold",
     "local_quadratic",
     "inflection_point",
@@ -51,7 +52,7 @@ _FINE_POINTS = 601
 #: An interior maximum of the smoothed ``|y'|`` counts as an inflection only if it stands
 #: out by more than this many standard errors of the smoothed slope (see
 #: :func:`inflection_point`).
-SIGNIFICANCE = 7.0
+INFLECTION_SIGNIFICANCE = 7.0
 
 
 def maximizing_threshold(thresholds: np.ndarray, b0: np.ndarray) -> float | np.ndarray:
@@ -247,7 +248,7 @@ def _steepest_interior(x: np.ndarray, y: np.ndarray, fine: np.ndarray, h: float)
     (parabola-refined), NaN if there is none.
 
     A local maximum is *significant* when its prominence (its height above the larger of
-    the lowest ``|y'|`` to its left and to its right) exceeds :data:`SIGNIFICANCE` standard
+    the lowest ``|y'|`` to its left and to its right) exceeds :data:`INFLECTION_SIGNIFICANCE` standard
     errors of the smoothed slope there (noise from the residuals of the same smoother) and
     ``1e-3`` of the largest ``|y'|`` (round-off of noise-free data)."""
     weights = _local_weights(x, fine, h)
@@ -265,7 +266,7 @@ def _steepest_interior(x: np.ndarray, y: np.ndarray, fine: np.ndarray, h: float)
     left_min = np.minimum.accumulate(mag)
     right_min = np.minimum.accumulate(mag[::-1])[::-1]
     prominence = mag[peaks] - np.maximum(left_min[peaks], right_min[peaks])
-    ok = (prominence > SIGNIFICANCE * se[peaks]) & (prominence > 1e-3 * mag.max())
+    ok = (prominence > INFLECTION_SIGNIFICANCE * se[peaks]) & (prominence > 1e-3 * mag.max())
     if not ok.any():
         return float("nan")
     peaks = peaks[ok]

@@ -129,3 +129,34 @@ def test_percolation_threshold_against_reference(seed):
     got = percolation_threshold(t, frac)
     want = percolation_threshold_reference(t, frac)
     assert (math.isnan(got) and math.isnan(want)) or got == want
+
+
+@pytest.mark.slow
+def test_many_hand_built_snapshots():
+    for seed in range(1000, 1600):
+        rng = np.random.default_rng(seed)
+        snap = random_snapshot(rng)
+        friction = ("kinetic", "static")[seed % 2]
+        t = np.unique(np.concatenate([[0.0], np.round(rng.uniform(0, 4, 25), 1),
+                                      snap.normalized_force[:5]]))
+        fb, rb = np.linspace(0, 5, 21), np.linspace(0, 3, 31)
+        m = snapshot_measures(snap, friction=friction, thresholds=t, force_bins=fb,
+                              r_bins=rb, resolution=4.0)
+        _compare(m, measures_reference(snap, friction, t, fb, rb), f"seed {seed}")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("preset", ["poly-static", "mono-static", "mono-kinetic"])
+def test_every_snapshot_of_other_presets(tmp_path, preset):
+    path = tmp_path / "run.h5"
+    cfg = build_config(preset=preset, overrides={"n": 100, "vc": 1e-3, "rho_max": 0.86,
+                                                 "seed": 12})
+    simulate(cfg, path, progress=False)
+    run = read_run(path)
+    friction = friction_of(run.config)
+    assert friction == ("static" if "static" in preset else "kinetic")
+    for k, snap in enumerate(run.snapshots):
+        m = snapshot_measures(snap, friction=friction)
+        ref = measures_reference(snap, friction, DEFAULT_THRESHOLDS, DEFAULT_FORCE_BINS,
+                                 DEFAULT_R_BINS)
+        _compare(m, ref, f"{preset} snapshot {k}")

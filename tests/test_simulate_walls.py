@@ -331,13 +331,25 @@ def test_init_from_an_affine_snapshot_starts_touching_rows_at_its_walls(tmp_path
     simulate(cfg, tmp_path / "a.h5", progress=False)
     last = read_run(tmp_path / "a.h5").snapshots[-1]
     more = cfg.replace(rho_min=0.74, rho_max=0.76)
-    start = prepare_initial(more, init=str(tmp_path / "a.h5"))
+    l0 = read_run(tmp_path / "a.h5").attrs["initial_wall_positions"]
+    side, side0 = np.diff(last.wall_positions)[0], np.diff(l0)[0]
+    with pytest.warns(UserWarning, match=r"affine wall rows, compressed there; .* move by up "
+                      r"to (\S+) d_ave at the start; to continue that run exactly use --resume") as w:
+        start = prepare_initial(more, init=str(tmp_path / "a.h5"))
+    jump = float(str(w[0].message).split("up to ")[1].split(" ")[0])
+    assert jump == pytest.approx((1 - side / side0) * side / 2, rel=0.05)
     eng = make_engine(start.config, start.state)
     np.testing.assert_array_equal(eng.wall_positions, last.wall_positions)
     nw = len(eng.wall_disks()) // 4
     np.testing.assert_allclose(np.diff(eng.wall_disks()[:nw, 1]), 1.0, atol=1e-12)
-    simulate(more, tmp_path / "b.h5", init=str(tmp_path / "a.h5"), progress=False)
+    with pytest.warns(UserWarning, match="affine wall rows"):
+        simulate(more, tmp_path / "b.h5", init=str(tmp_path / "a.h5"), progress=False)
     run = read_run(tmp_path / "b.h5")
+    simulate(cfg.replace(wall_rows="rigid"), tmp_path / "c.h5", progress=False)
+    with warnings.catch_warnings():  # a snapshot of a rigid-row run: rows continue, no warning
+        warnings.simplefilter("error")
+        start = prepare_initial(more, init=str(tmp_path / "c.h5"))
+        assert start.state.wall_reference is None
     assert run.status == "complete" and run.config["wall_rows"] == "affine"
     np.testing.assert_array_equal(run.attrs["initial_wall_positions"], last.wall_positions)
 

@@ -44,6 +44,9 @@ class InitialState:
         Wall centre lines x_left, x_right, y_bottom, y_top [d_ave], or None (no walls known).
     source : str
         Where the state came from ("lattice", a file name, ...); recorded in the output.
+    wall_reference : (4,) ndarray of float64 or None
+        For a snapshot of a run with affine wall rows: that run's initial walls, where its rows
+        touched (its rows at ``walls`` were denser); None otherwise.
     """
 
     positions: np.ndarray
@@ -52,6 +55,7 @@ class InitialState:
     angular_velocities: np.ndarray
     walls: np.ndarray | None = None
     source: str = ""
+    wall_reference: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -198,14 +202,19 @@ def load_initial(spec: str | Path) -> InitialState:
     if sep and _is_int(tail) and not Path(spec).exists():
         path, index, indexed = head, int(tail), True
     if _is_hdf5(path):
-        from ..io.hdf5 import read_snapshot, snapshot_count
+        from ..io.hdf5 import read_run_attrs, read_snapshot, snapshot_count
 
         try:
             snap = read_snapshot(path, index)
             index %= snapshot_count(path)  # record which snapshot, not "the last"
+            config, attrs = read_run_attrs(path)
         except FormatError as exc:
             raise InputError(f"cannot use {path!r} as init file: {exc}") from None
         walls = np.asarray(snap.wall_positions, dtype=np.float64)
+        reference = None
+        if config.get("wall_rows") == "affine":
+            reference = np.asarray(attrs.get("initial_wall_positions", np.full(4, np.nan)),
+                                   dtype=np.float64).reshape(4)
         state = InitialState(
             np.array(snap.positions, dtype=np.float64),
             np.array(snap.radii, dtype=np.float64),
@@ -213,6 +222,7 @@ def load_initial(spec: str | Path) -> InitialState:
             np.array(snap.angular_velocities, dtype=np.float64),
             walls if np.all(np.isfinite(walls)) else None,
             f"{path}:{index}",
+            reference if reference is not None and np.all(np.isfinite(reference)) else None,
         )
         _check_values(state, path)
         return state

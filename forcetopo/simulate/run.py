@@ -200,6 +200,8 @@ def prepare_initial(
             )
         if state.n != config.n:
             config = config.replace(n=state.n)
+    if walls == "snapshot" and state.wall_reference is not None:
+        _warn_affine_rows_restart(state)
     max_fraction = 0.4 if (allow_overlap or from_snapshot) else 0.0
     check_overlaps(
         state.positions, state.radii, state.walls, max_fraction=max_fraction,
@@ -211,6 +213,23 @@ def prepare_initial(
         lx, ly = inner_size(state.walls)
         rho_start = disk_area(state.radii) / (lx * ly)
     return Start(config, state, rho_start, walls)
+
+
+def _warn_affine_rows_restart(state: InitialState) -> None:
+    """A snapshot of an affine-row run starts with touching rows: say how far they jump."""
+    ref = state.wall_reference
+    lx, ly = state.walls[1] - state.walls[0], state.walls[3] - state.walls[2]
+    # the left/right rows had spacing ly / ly_ref, the bottom/top rows lx / lx_ref; their disks
+    # at the perpendicular walls (half a side out) move the most
+    jump = max((1.0 - ly / (ref[3] - ref[2])) * ly, (1.0 - lx / (ref[1] - ref[0])) * lx) / 2.0
+    if jump > 1e-9:
+        warnings.warn(
+            f"{state.source} comes from a run with affine wall rows, compressed there; this run "
+            f"starts its rows touching at the snapshot's walls, so wall disks near the corners "
+            f"move by up to {jump:.2g} d_ave at the start; to continue that run exactly use "
+            "--resume on its file",
+            stacklevel=3,
+        )
 
 
 @dataclass

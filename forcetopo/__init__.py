@@ -88,6 +88,7 @@ _LAZY = {
     "percolation_threshold": "forcetopo.measures",
     "maximizing_threshold": "forcetopo.measures",
     "inflection_point": "forcetopo.measures",
+    "INFLECTION_SIGNIFICANCE": "forcetopo.measures",
 }
 
 __all__ = [

@@ -40,6 +40,7 @@ _LAZY = {
     "load_initial": "forcetopo.simulate",
     "resume_run": "forcetopo.simulate",
     "RunSummary": "forcetopo.simulate",
+    "CornerCrushWarning": "forcetopo.simulate",
     # files
     "Snapshot": "forcetopo.io",
     "RunData": "forcetopo.io",

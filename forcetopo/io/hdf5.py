@@ -49,7 +49,7 @@ __all__ = [
 #: Value of the root attribute ``format``.
 FORMAT_NAME = "forcetopo-simulation"
 #: Format version this module writes, ``(major, minor)``; it reads any ``1.x``.
-FORMAT_VERSION = (1, 0)
+FORMAT_VERSION = (1, 1)
 
 #: Snapshot datasets: name -> (dtype, trailing shape); the leading dimension is N or M.
 SNAPSHOT_DATASETS: dict[str, tuple[str, tuple[int, ...]]] = {

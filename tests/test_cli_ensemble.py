@@ -168,3 +168,16 @@ def test_import_does_not_load_dask_and_help_is_light():
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
     helped = _cli("--help")
     assert helped.returncode == 0 and "--scheduler" in helped.stdout and "--sweep" in helped.stdout
+
+
+def test_string_parameters_are_choices_and_sweepable():
+    from forcetopo.cli import build_parser
+    from forcetopo.cli.ensemble import _CHOICE_FIELDS, parse_sweep
+
+    for name, choices in _CHOICE_FIELDS.items():
+        flag = "--" + name.replace("_", "-")
+        args = build_parser().parse_args(["ensemble", "--out", "x", flag, choices[-1]])
+        assert getattr(args, name) == choices[-1]
+        assert parse_sweep(f"{name}={','.join(choices)}") == (name, list(choices))
+        with pytest.raises(InputError, match="is not a value of"):
+            parse_sweep(f"{name}=nonsense")

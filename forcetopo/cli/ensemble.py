@@ -6,7 +6,11 @@ import argparse
 import shlex
 import sys
 
+from . import simulate as _simulate_cli
 from .simulate import _INT_FIELDS, FIELD_HELP, overrides_from_args
+
+#: String parameters and their choices (as ``forcetopo simulate`` declares them).
+_CHOICE_FIELDS = getattr(_simulate_cli, "_CHOICE_FIELDS", {})
 
 #: Parameter flags of ``simulate`` that an ensemble takes too (``--seed`` is the root seed).
 ENSEMBLE_FIELDS = {k: v for k, v in FIELD_HELP.items() if k != "seed"}
@@ -56,6 +60,10 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     fields = p.add_argument_group("parameters of every realization (see docs/simulate.md)")
     for name, text in ENSEMBLE_FIELDS.items():
+        if name in _CHOICE_FIELDS:
+            fields.add_argument("--" + name.replace("_", "-"), dest=name,
+                                choices=_CHOICE_FIELDS[name], default=None, help=text)
+            continue
         fields.add_argument(
             "--" + name.replace("_", "-"), dest=name, type=int if name in _INT_FIELDS else float,
             default=None, metavar="K" if name in _INT_FIELDS else "X", help=text,
@@ -93,6 +101,13 @@ def parse_sweep(text: str) -> tuple[str, list]:
     key = key.strip().replace("-", "_")
     if not sep or not key or not values.strip():
         raise InputError(f"--sweep {text!r} is malformed; give KEY=V1,V2,... (e.g. rp=0.1,0.2)")
+    if key in _CHOICE_FIELDS:
+        parsed = [v.strip() for v in values.split(",")]
+        bad = [v for v in parsed if v not in _CHOICE_FIELDS[key]]
+        if bad:
+            raise InputError(f"--sweep {text!r}: {bad[0]!r} is not a value of {key}; choose "
+                             f"from {', '.join(_CHOICE_FIELDS[key])}")
+        return key, parsed
     kind = int if key in _INT_FIELDS else float
     try:
         parsed = [kind(v) for v in values.split(",")]

@@ -134,9 +134,14 @@ class SweepLayout:
 
 
 def member_name(key: str, value: Any) -> str:
-    """Directory name of a sweep member: ``rp=0.1``, ``n=2000`` (floats in shortest repr)."""
+    """Directory name of a sweep member: ``rp=0.1``, ``n=2000`` (floats in shortest repr),
+    ``wall_rows=affine``."""
     if isinstance(value, (bool, np.bool_)):
         raise InputError(f"sweep value {value!r} of {key} must be a number")
+    if isinstance(value, str):
+        if not value or "/" in value or value.startswith("."):
+            raise InputError(f"sweep value {value!r} of {key} cannot name a directory")
+        return f"{key}={value}"
     if isinstance(value, (int, np.integer)):
         return f"{key}={int(value)}"
     return f"{key}={float(value)!r}"

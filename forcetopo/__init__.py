@@ -3,8 +3,8 @@
 Reproduces and extends Kondic et al., "Topology of force networks in compressed granular
 media", EPL 97, 54001 (2012): a DEM of slowly compressed 2D disks (:mod:`forcetopo.simulate`),
 force images from snapshots and photoelastic photos (:mod:`forcetopo.raster`), cubical
-homology of those images (:mod:`forcetopo.homology`), and the paper's measures
-(:mod:`forcetopo.measures`).
+homology of those images (:mod:`forcetopo.homology`), the paper's measures
+(:mod:`forcetopo.measures`) and ensembles of realizations (:mod:`forcetopo.ensemble`).
 
 The public API is importable from here (``forcetopo.SimulationConfig``, ``forcetopo.betti_curve``,
 ...; the simulation driver is ``forcetopo.simulate.simulate``, as ``forcetopo.simulate`` is its package);
@@ -69,6 +69,17 @@ _LAZY = {
     "PersistencePairs": "forcetopo.homology",
     "persistence_pairs": "forcetopo.homology",
     "DEFAULT_MIN_HOLE_AREA": "forcetopo.homology",
+    # ensembles
+    "run_ensemble": "forcetopo.ensemble",
+    "run_sweep": "forcetopo.ensemble",
+    "sweep_configs": "forcetopo.ensemble",
+    "read_summary": "forcetopo.ensemble",
+    "EnsembleResult": "forcetopo.ensemble",
+    "SweepResult": "forcetopo.ensemble",
+    "EnsembleSummary": "forcetopo.ensemble",
+    "EnsembleReduction": "forcetopo.ensemble",
+    "reduce_ensemble": "forcetopo.ensemble",
+    "realization_seeds": "forcetopo.ensemble",
     # measures
     "snapshot_measures": "forcetopo.measures",
     "MEASURE_KEYS": "forcetopo.measures",

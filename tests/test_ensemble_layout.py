@@ -111,3 +111,23 @@ def test_a_sweep_member_is_not_run_on_its_own(tmp_path):
     _open(tmp_path, member)
     with pytest.raises(InputError, match=r"is the rp=0.2 member of a sweep; run the --sweep rp="):
         _open(tmp_path, PARAMS)
+
+
+def test_existing_ensemble_on_read_only_media_is_one_line(tmp_path, monkeypatch):
+    import errno
+    import pathlib
+
+    _open(tmp_path)
+    real_open = pathlib.Path.open
+
+    def read_only(self, mode="r", *args, **kwargs):
+        if any(c in mode for c in "wxa+"):
+            raise OSError(errno.EROFS, "Read-only file system", str(self))
+        return real_open(self, mode, *args, **kwargs)
+
+    monkeypatch.setattr(pathlib.Path, "open", read_only)
+    monkeypatch.setattr("builtins.open", lambda f, mode="r", *a, **k: read_only(
+        pathlib.Path(f), mode, *a, **k))
+    with pytest.raises(InputError, match="Read-only file system.*copy it to a writable") as info:
+        _open(tmp_path)
+    assert "\n" not in str(info.value)

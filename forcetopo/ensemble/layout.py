@@ -240,7 +240,10 @@ def write_json_atomically(path: Path, data: Mapping[str, Any]) -> None:
             fh.flush()
         _replace_atomically(tmp, path)
     except BaseException:
-        tmp.unlink(missing_ok=True)
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:  # e.g. a read-only filesystem: the original error is the one to see
+            pass
         raise
 
 
@@ -264,9 +267,8 @@ def _prepare_directory(root: Path, *, marker: str, other: str, other_hint: str) 
         raise InputError(f"--out {str(root)!r} is a file; give a directory for the ensemble")
     if (root / other).exists():
         raise InputError(f"--out {str(root)!r} holds {other_hint}; choose another --out")
-    if (root / marker).exists():
-        return True
-    if root.exists():
+    exists = (root / marker).exists()
+    if root.exists() and not exists:
         visible = [p.name for p in root.iterdir() if not p.name.startswith(".")]
         if visible:
             raise InputError(
@@ -279,10 +281,16 @@ def _prepare_directory(root: Path, *, marker: str, other: str, other_hint: str) 
         probe.open("xb").close()
         probe.unlink()
     except OSError as exc:
+        if exists:  # e.g. a finished ensemble on read-only media: it can be read, not continued
+            raise InputError(
+                f"cannot write to {str(root)!r} ({exc.strerror or exc}); the ensemble there can "
+                "be read (forcetopo.ensemble.read_summary) but not continued: copy it to a "
+                "writable --out"
+            ) from None
         raise InputError(
             f"cannot write to {str(root)!r} ({exc.strerror or exc}); choose a writable --out"
         ) from None
-    return False
+    return exists
 
 
 def open_ensemble(layout: EnsembleLayout, parameters: Mapping[str, Any], *,

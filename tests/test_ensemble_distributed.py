@@ -75,3 +75,15 @@ def test_workers_option_is_refused_with_a_client(client, tmp_path):
 def test_not_a_client_is_refused(tmp_path):
     with pytest.raises(InputError, match="not a dask.distributed Client"):
         run_ensemble(TINY, tmp_path / "x", realizations=1, client=object(), progress=False)
+
+
+def test_relative_out_works_though_the_workers_have_another_directory(client, tmp_path,
+                                                                      monkeypatch):
+    # the cluster's worker processes were started in the test's original directory: a task
+    # carrying "rel/r0000.h5" would write there (or fail), not under the coordinator's cwd
+    monkeypatch.chdir(tmp_path)
+    result = run_ensemble(TINY, "rel", realizations=1, client=client, thresholds=THRESHOLDS,
+                          progress=False)
+    assert result.complete, (result.failed, result.results)
+    assert (tmp_path / "rel" / "r0000.measures.h5").exists()
+    assert (tmp_path / "rel" / "summary.h5").exists()

@@ -17,6 +17,7 @@ Ctrl-C / SIGTERM: the coordinator stops handing out work, tells the workers to c
 from __future__ import annotations
 
 import math
+import os
 import signal
 import threading
 import time
@@ -257,8 +258,10 @@ def _prepare_member(config, layout: EnsembleLayout, *, realizations: int, seed: 
     for i, s in enumerate(seeds):
         task = RealizationTask(
             index=i, config=config.replace(seed=s).to_dict(),
-            run_path=str(layout.run_path(i)), measures_path=str(layout.measures_path(i)),
-            worker_path=str(layout.worker_path(i)), measure_params=measure_params,
+            # absolute: a Dask worker's working directory is not the coordinator's
+            run_path=os.path.abspath(layout.run_path(i)),
+            measures_path=os.path.abspath(layout.measures_path(i)),
+            worker_path=os.path.abspath(layout.worker_path(i)), measure_params=measure_params,
             flush_seconds=float(flush_seconds),
         )
         job = _Job(member, i, task)

@@ -120,6 +120,12 @@ def test_sweep_makes_one_ensemble_per_value(tmp_path):
     assert m["parameters"]["sweep"] == {"key": "rp", "value": 0.3}
     single = _cli(*TINY_ARGS, "--realizations", "1", "--out", str(out))
     _assert_one_line_error(single, "parameter sweep")
+    # a value added later joins the table; the earlier values stay listed, in value order
+    more = _cli(*TINY_ARGS, "--realizations", "1", "--sweep", "rp=0.2", "--out", str(out))
+    assert more.returncode == 0, more.stderr
+    table = (out / "sweep.csv").read_text().splitlines()
+    assert [row.split(",")[:3] for row in table[1:]] == [
+        ["0.1", "rp=0.1", "1"], ["0.2", "rp=0.2", "1"], ["0.3", "rp=0.3", "1"]]
 
 
 @pytest.mark.parametrize("args,patterns", [

@@ -645,19 +645,40 @@ def run_sweep(
 
 
 def _write_sweep_table(layout: SweepLayout, key: str, members: list[_Member]) -> Path:
+    """``sweep.csv``: one row per value recorded in ``sweep.json`` (this call's and earlier
+    calls'), sorted by value, from each member's manifest."""
     from ..io.hdf5 import _replace_atomically, _temp_name
+    from .layout import MANIFEST_NAME, read_json
 
-    lines = [f"{key},directory,used,failed,rho_c_b0,rho_c_z,rho_c_z_no_rattlers"]
+    rows: dict[str, tuple[Any, dict, int, int]] = {}
     for m in members:
         s = m.manifest.get("summary", {})
+        rows[m.layout.root.name] = (m.result.sweep["value"], s, len(m.result.done),
+                                    len(m.result.failed))
+    recorded = read_json(layout.manifest, kind="sweep manifest").get("members", [])
+    for name in recorded:
+        path = layout.root / name / MANIFEST_NAME
+        if name in rows or not path.exists():
+            continue
+        manifest = read_json(path, kind="ensemble manifest")
+        s = manifest.get("summary", {})
+        value = (manifest.get("parameters", {}).get("sweep") or {}).get("value")
+        if value is None:
+            continue
+        rows[name] = (value, s, len(s.get("used", [])), len(s.get("failed", [])))
 
-        def num(name: str) -> str:
-            v = s.get(name)
-            return "" if v is None or not math.isfinite(v) else repr(float(v))
+    def num(s: dict, name: str) -> str:
+        v = s.get(name)
+        return "" if v is None or not math.isfinite(v) else repr(float(v))
 
-        lines.append(f"{m.result.sweep['value']},{m.layout.root.name},{len(m.result.done)},"
-                     f"{len(m.result.failed)},{num('rho_c_b0')},{num('rho_c_z')},"
-                     f"{num('rho_c_z_no_rattlers')}")
+    def order(item):
+        value = item[1][0]
+        return (0, float(value), "") if isinstance(value, (int, float)) else (1, 0.0, str(value))
+
+    lines = [f"{key},directory,used,failed,rho_c_b0,rho_c_z,rho_c_z_no_rattlers"]
+    for name, (value, s, used, failed) in sorted(rows.items(), key=order):
+        lines.append(f"{value},{name},{used},{failed},{num(s, 'rho_c_b0')},"
+                     f"{num(s, 'rho_c_z')},{num(s, 'rho_c_z_no_rattlers')}")
     path = layout.summary_csv
     tmp = _temp_name(path)
     try:

@@ -187,3 +187,25 @@ def test_string_parameters_are_choices_and_sweepable():
         assert parse_sweep(f"{name}={','.join(choices)}") == (name, list(choices))
         with pytest.raises(InputError, match="is not a value of"):
             parse_sweep(f"{name}=nonsense")
+
+
+def test_a_failed_realization_is_one_error_line_even_for_a_multi_line_reason(tmp_path):
+    out = tmp_path / "fails"
+    assert _cli(*TINY_ARGS, "--realizations", "1", "-q", "--out", str(out)).returncode == 0
+    (out / "r0001.h5").mkdir()  # unreadable: h5py's reason spans two lines
+    result = _cli(*TINY_ARGS, "--realizations", "2", "-q", "--out", str(out))
+    _assert_one_line_error(result, "1 realization failed (1;", "r0001.h5",
+                           "the summary uses the others", code=1)
+    assert list(read_summary(out).reduction.indices) == [0]
+    assert list(read_summary(out).failed) == [1]
+
+
+def test_no_realization_finished_says_there_is_no_summary(tmp_path):
+    out = tmp_path / "none"
+    assert _cli(*TINY_ARGS, "--realizations", "1", "-q", "--out", str(out)).returncode == 0
+    for name in ("r0000.h5", "r0000.measures.h5", "summary.h5", "summary.csv"):
+        (out / name).unlink()
+    (out / "r0000.h5").mkdir()
+    result = _cli(*TINY_ARGS, "--realizations", "1", "-q", "--out", str(out))
+    _assert_one_line_error(result, "no realization finished, so no summary was written", code=1)
+    assert not (out / "summary.h5").exists()

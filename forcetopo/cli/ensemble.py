@@ -180,11 +180,18 @@ def _report(members, args) -> int:
     failed = [(m, i, msg) for m in members for i, msg in sorted(m.failed.items())]
     if failed:
         m0, i0, msg0 = failed[0]
+        msg0 = " ".join(str(msg0).split())  # one line, whatever the exception's text holds
         which = ", ".join(f"{m.out.name}/r{i:04d}" if len(members) > 1 else str(i)
                           for m, i, _ in failed)
+        if all(m.summary is not None for m in members if m.failed):
+            uses = "the summary uses the others"
+        elif any(m.summary is not None for m in members):
+            uses = "ensembles with no finished realization have no summary"
+        else:
+            uses = "no realization finished, so no summary was written"
         print(f"Error: {len(failed)} realization{'s' if len(failed) > 1 else ''} failed ({which}"
-              f"; first: {msg0}); the summary uses the others, the manifest records the "
-              f"failures; fix the cause and rerun {command}", file=sys.stderr)
+              f"; first: {msg0}); {uses}, the manifest records the failures; fix the cause "
+              f"and rerun {command}", file=sys.stderr)
         return 1
     return 0
 

@@ -121,3 +121,15 @@ def test_measures_file_reads_back(tiny_reference):
     assert rec.index == 1 and rec.values["b0"].shape == (len(rec.rho_target), len(THRESHOLDS))
     assert rec.values["spans_x"].dtype == np.bool_
     assert rec.attrs["friction"] == "kinetic" and rec.attrs["sim_seconds"] > 0
+
+
+def test_manifest_is_strict_json_and_its_rho_c_match_the_summary(tiny_reference):
+    def no_nan(constant):
+        raise ValueError(f"manifest.json holds {constant}, which strict JSON readers refuse")
+
+    text = (tiny_reference.out / "manifest.json").read_text()
+    manifest = json.loads(text, parse_constant=no_nan)
+    summary = read_summary(tiny_reference.out)
+    for name in ("rho_c_b0", "rho_c_z", "rho_c_z_no_rattlers"):
+        stored, value = manifest["summary"][name], getattr(summary, name)
+        assert (stored is None and value != value) or stored == value, name

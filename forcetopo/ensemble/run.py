@@ -453,10 +453,14 @@ def _reduce_member(member: _Member) -> None:
     result.reduce_seconds = time.perf_counter() - t0
     result.rho_c = {"b0": reduction.rho_c_b0, "z": reduction.rho_c_z,
                     "z_no_rattlers": reduction.rho_c_z_no_rattlers}
+    def number(value: float) -> float | None:  # strict JSON has no NaN: null instead
+        return float(value) if math.isfinite(value) else None
+
     member.manifest["summary"] = {
         "file": member.layout.summary.name, "used": result.done,
-        "failed": sorted(result.failed), "rho_c_b0": reduction.rho_c_b0,
-        "rho_c_z": reduction.rho_c_z, "rho_c_z_no_rattlers": reduction.rho_c_z_no_rattlers,
+        "failed": sorted(result.failed), "rho_c_b0": number(reduction.rho_c_b0),
+        "rho_c_z": number(reduction.rho_c_z),
+        "rho_c_z_no_rattlers": number(reduction.rho_c_z_no_rattlers),
     }
     member.save()
 

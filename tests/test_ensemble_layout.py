@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from forcetopo.errors import FormatError, InputError
@@ -131,3 +132,23 @@ def test_existing_ensemble_on_read_only_media_is_one_line(tmp_path, monkeypatch)
     with pytest.raises(InputError, match="Read-only file system.*copy it to a writable") as info:
         _open(tmp_path)
     assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("stored,requested,hint", [
+    ({"thresholds": list(np.round(np.arange(201) * 0.02, 10))}, {"thresholds": [0.0, 1.0]},
+     "rerun with --thresholds 0:4:0.02 to continue"),
+    ({"thresholds": [0.0, 0.25, 1.0]}, {"thresholds": [0.0, 1.0]},
+     "rerun with --thresholds 0,0.25,1 to continue"),
+    ({"min_hole_area": None}, {"min_hole_area": 5}, "rerun without --min-hole-area to continue"),
+    ({"min_hole_area": 3}, {"min_hole_area": None}, "rerun with --min-hole-area 3 to continue"),
+])
+def test_the_suggested_flag_is_one_the_command_line_accepts(tmp_path, stored, requested, hint):
+    from forcetopo.cli.ensemble import parse_thresholds
+
+    _open(tmp_path, {**PARAMS, **stored})
+    with pytest.raises(InputError, match="holds an ensemble made with") as info:
+        _open(tmp_path, {**PARAMS, **requested})
+    assert hint in str(info.value)
+    if "--thresholds" in hint:  # the hint gives back exactly the stored grid
+        text = str(info.value).split("--thresholds ")[1].split()[0]
+        assert parse_thresholds(text).tolist() == stored["thresholds"]

@@ -204,10 +204,27 @@ def difference_message(where: Path, stored: Mapping[str, Any], requested: Mappin
             return (f"{str(where)!r} is the {sweep.get('key')}={sweep.get('value')} member of a "
                     f"sweep; run the --sweep {sweep.get('key')}=... command on its parent "
                     "directory, or choose another --out")
-    old, new = _short(_flat_value(stored, name)), _short(_flat_value(requested, name))
+    value = _flat_value(stored, name)
+    old, new = _short(value), _short(_flat_value(requested, name))
     return (f"{str(where)!r} holds an ensemble made with {name}={old}, this command has "
-            f"{name}={new}; rerun with {flag} {old} to continue that ensemble, or choose another "
-            f"--out")
+            f"{name}={new}; {_rerun_hint(flag, value)} to continue that ensemble, or choose "
+            "another --out")
+
+
+def _rerun_hint(flag: str, value: Any) -> str:
+    """``rerun with --rp 0.2`` in a form the command line accepts (a grid as START:STOP:STEP,
+    a default as no flag)."""
+    if value is None:
+        return f"rerun without {flag}"
+    if isinstance(value, list) and value and all(isinstance(v, (int, float)) for v in value):
+        if len(value) > 2:
+            steps = np.diff(np.asarray(value, dtype=np.float64))
+            if np.allclose(steps, steps[0], rtol=1e-9, atol=1e-12):
+                return f"rerun with {flag} {value[0]:g}:{value[-1]:g}:{steps[0]:.10g}"
+        if len(value) <= 20:
+            return f"rerun with {flag} " + ",".join(f"{v:.10g}" for v in value)
+        return f"rerun with {flag} and the {len(value)} values in manifest.json"
+    return f"rerun with {flag} {_short(value)}"
 
 
 # ----------------------------------------------------------------------------- JSON files

@@ -152,3 +152,11 @@ def test_the_suggested_flag_is_one_the_command_line_accepts(tmp_path, stored, re
     if "--thresholds" in hint:  # the hint gives back exactly the stored grid
         text = str(info.value).split("--thresholds ")[1].split()[0]
         assert parse_thresholds(text).tolist() == stored["thresholds"]
+
+
+def test_a_different_preset_is_named_before_the_fields_it_sets():
+    kinetic = {**PARAMS, "config": {"n": 100, "kt": 0.0, "preset": "poly-kinetic"}}
+    static = {**PARAMS, "config": {"n": 100, "kt": 3.9, "preset": "poly-static"}}
+    assert first_difference(kinetic, static) == "preset"
+    same_preset = {**PARAMS, "config": {"n": 100, "kt": 3.9, "preset": "poly-kinetic"}}
+    assert first_difference(kinetic, same_preset) == "kt"

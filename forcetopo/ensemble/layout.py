@@ -183,7 +183,9 @@ def first_difference(stored: Mapping[str, Any], requested: Mapping[str, Any]) ->
         return out
 
     a, b = flat(stored), flat(requested)
-    for name in list(a) + [k for k in b if k not in a]:
+    # the preset first: it sets several fields, so its flag is the fix when it differs
+    names = list(a) + [k for k in b if k not in a]
+    for name in sorted(names, key=lambda n: n != "preset"):
         if not _same(a.get(name), b.get(name)):
             return name
     return None

@@ -209,3 +209,18 @@ def test_no_realization_finished_says_there_is_no_summary(tmp_path):
     result = _cli(*TINY_ARGS, "--realizations", "1", "-q", "--out", str(out))
     _assert_one_line_error(result, "no realization finished, so no summary was written", code=1)
     assert not (out / "summary.h5").exists()
+
+
+@pytest.mark.parametrize("scheduler,says", [(None, "the running ones checkpointed"),
+                                            ("tcp://127.0.0.1:8786", "finish there")])
+def test_interruption_report_says_what_happens_to_running_realizations(tmp_path, capsys,
+                                                                        scheduler, says):
+    import argparse
+
+    from forcetopo.cli.ensemble import _report
+    from forcetopo.ensemble.run import EnsembleResult
+
+    member = EnsembleResult(tmp_path, 4, done=[0], interrupted="SIGINT")
+    code = _report([member], argparse.Namespace(scheduler=scheduler))
+    err = capsys.readouterr().err
+    assert code == 130 and says in err and "1 of 4 realizations done" in err

@@ -174,8 +174,10 @@ def _report(members, args) -> int:
     if stopped:
         done = sum(len(m.done) for m in members)
         total = sum(m.realizations for m in members)
-        print(f"Interrupted by {stopped}: {done} of {total} realizations done, the running ones "
-              f"checkpointed; continue with: {command}", file=sys.stderr)
+        running = ("the ones already running on the cluster finish there (Dask cannot stop "
+                   "them)" if args.scheduler else "the running ones checkpointed")
+        print(f"Interrupted by {stopped}: {done} of {total} realizations done, {running}; "
+              f"continue with: {command}", file=sys.stderr)
         return 143 if stopped == "SIGTERM" else 130
     failed = [(m, i, msg) for m in members for i, msg in sorted(m.failed.items())]
     if failed:

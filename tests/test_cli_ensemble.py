@@ -24,6 +24,7 @@ from ensemble_cases import (  # noqa: F401 - fixtures
     assert_measures_equal,
     assert_summaries_equal,
     cli_flags,
+    run_status,
     slow_serial,
     tiny_reference,
     wait_for_running_realization,
@@ -224,3 +225,42 @@ def test_interruption_report_says_what_happens_to_running_realizations(tmp_path,
     code = _report([member], argparse.Namespace(scheduler=scheduler))
     err = capsys.readouterr().err
     assert code == 130 and says in err and "1 of 4 realizations done" in err
+
+
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # a zombie (exited, not yet reaped by init) counts as gone
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def test_pool_processes_checkpoint_and_exit_when_the_coordinator_is_killed(tmp_path, slow_serial):
+    out = tmp_path / "ens"
+    args = [*SLOW_ARGS, "--realizations", "2", "--workers", "2", "--out", str(out)]
+    proc = subprocess.Popen([sys.executable, "-m", "forcetopo", "ensemble", *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        index = wait_for_running_realization(out, snapshots=2, timeout=120)
+        assert index is not None
+        pid = int((out / f".r{index:04d}.worker").read_text().split()[1])
+        proc.kill()  # SIGKILL: no chance to tell its workers
+        proc.communicate(timeout=60)
+        deadline = time.monotonic() + 60
+        while _alive(pid) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not _alive(pid), "the pool process outlived its coordinator"
+    finally:
+        proc.kill()
+    status = run_status(out / f"r{index:04d}.h5")
+    assert status is not None and status[0] == "interrupted"  # it wrote a checkpoint first
+    done = _cli(*args)
+    assert done.returncode == 0, done.stderr
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"][str(index)]["resumed_from_step"] > 0
+    assert_measures_equal(out / f"r{index:04d}.measures.h5", slow_serial(index))

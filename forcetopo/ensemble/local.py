@@ -59,6 +59,42 @@ def pool_initializer() -> None:
         pass
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    _exit_with_the_coordinator()
+
+
+#: Seconds between looks, after the coordinator died, at whether the running realization has
+#: written its checkpoint and returned.
+ORPHAN_POLL = 0.1
+
+
+def _exit_with_the_coordinator() -> None:
+    """Start a daemon thread that ends this pool process when the coordinator dies.
+
+    The process is in its own process group and holds the pool's queues itself, so a
+    coordinator killed with SIGKILL (or OOM) would leave it behind: finishing its realization
+    and then waiting forever. Instead: on the coordinator's death the thread sends this
+    process a SIGTERM (a running simulation checkpoints and stops, as on ``kill``; an idle
+    process exits), waits until the running realization has returned, and exits.
+    """
+    import multiprocessing
+    import threading
+
+    parent = multiprocessing.parent_process()
+    if parent is None or getattr(parent, "sentinel", None) is None:
+        return
+
+    def watch() -> None:
+        import time
+
+        parent.join()
+        from .task import realization_running
+
+        os.kill(os.getpid(), signal.SIGTERM)
+        while realization_running():
+            time.sleep(ORPHAN_POLL)
+        os._exit(128 + signal.SIGTERM)
+
+    threading.Thread(target=watch, name="forcetopo-orphan-watch", daemon=True).start()
 
 
 #: Exit statuses of pool processes that were torn down (not the cause of a broken pool):

@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import os
 import socket
+import threading
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -395,6 +396,7 @@ def run_realization(task: RealizationTask) -> RealizationResult:
     """
     result = RealizationResult(index=task.index, status="done", worker=_worker_name())
     cpu0 = time.thread_time()
+    _RUNNING.set()
     try:
         if measures_file_matches(task):
             result.skipped = True
@@ -419,5 +421,16 @@ def run_realization(task: RealizationTask) -> RealizationResult:
             os.unlink(task.worker_path)
         except OSError:
             pass
+        _RUNNING.clear()
     return result
+
+
+#: Set while :func:`run_realization` runs in this process (a pool process whose coordinator
+#: died waits for it to clear before exiting, :mod:`.local`).
+_RUNNING = threading.Event()
+
+
+def realization_running() -> bool:
+    """Whether :func:`run_realization` is running in this process."""
+    return _RUNNING.is_set()
 

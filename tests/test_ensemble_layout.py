@@ -82,8 +82,20 @@ def test_foreign_directories_are_refused(tmp_path):
 
 def test_manifest_that_is_not_json(tmp_path):
     (tmp_path / "manifest.json").write_text("{oops")
-    with pytest.raises(FormatError, match="not valid JSON"):
+    with pytest.raises(FormatError, match="not valid JSON.*choose another --out"):
         _open(tmp_path)
+    (tmp_path / "manifest.json").write_text("[1, 2]")
+    with pytest.raises(FormatError, match="not a JSON object.*choose another --out"):
+        _open(tmp_path)
+
+
+def test_rerun_hint_keeps_a_fine_grid_exact():
+    from forcetopo.ensemble.layout import _rerun_hint
+    from forcetopo.cli.ensemble import parse_thresholds
+
+    grid = list(np.round(0.123456789 + 0.05 * np.arange(30), 10))
+    text = _rerun_hint("--thresholds", grid).split("--thresholds ")[1]
+    assert np.allclose(parse_thresholds(text), grid, rtol=0, atol=1e-10)
 
 
 def test_sweeps_and_single_ensembles_do_not_mix(tmp_path):

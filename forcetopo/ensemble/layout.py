@@ -222,7 +222,7 @@ def _rerun_hint(flag: str, value: Any) -> str:
         if len(value) > 2:
             steps = np.diff(np.asarray(value, dtype=np.float64))
             if np.allclose(steps, steps[0], rtol=1e-9, atol=1e-12):
-                return f"rerun with {flag} {value[0]:g}:{value[-1]:g}:{steps[0]:.10g}"
+                return f"rerun with {flag} {value[0]:.10g}:{value[-1]:.10g}:{steps[0]:.10g}"
         if len(value) <= 20:
             return f"rerun with {flag} " + ",".join(f"{v:.10g}" for v in value)
         return f"rerun with {flag} and the {len(value)} values in manifest.json"
@@ -230,6 +230,11 @@ def _rerun_hint(flag: str, value: Any) -> str:
 
 
 # ----------------------------------------------------------------------------- JSON files
+
+
+#: The fix for a damaged manifest (every file is written atomically, so only an edit or a
+#: foreign file gets here).
+_FIX_JSON = "restore it, or move the directory away and choose another --out"
 
 
 def read_json(path: Path, *, kind: str) -> dict[str, Any]:
@@ -241,9 +246,11 @@ def read_json(path: Path, *, kind: str) -> dict[str, Any]:
     try:
         data = json.loads(text)
     except ValueError:
-        raise FormatError(f"{str(path)!r} is not valid JSON; it is not a forcetopo {kind}") from None
+        raise FormatError(f"{str(path)!r} is not valid JSON; it is not a forcetopo {kind}: "
+                          f"{_FIX_JSON}") from None
     if not isinstance(data, dict):
-        raise FormatError(f"{str(path)!r} is not a forcetopo {kind} (not a JSON object)")
+        raise FormatError(f"{str(path)!r} is not a forcetopo {kind} (not a JSON object): "
+                          f"{_FIX_JSON}")
     return data
 
 

@@ -300,3 +300,34 @@ def test_validation_errors():
         contact_pairs([[0, 0]], [1], tolerance=-1)
     with pytest.raises(ValueError, match="wall_positions"):
         wall_disks([np.nan] * 4)
+
+
+@pytest.mark.parametrize("field, message", [
+    ("positions", "positions must be finite"),
+    ("radii", "radii must be finite"),
+    ("zero_radius", "radii must be > 0"),
+    ("short_force", "must have the same length"),
+])
+def test_bad_disk_arrays_are_input_errors(field, message):
+    """Bad arrays are InputError (the CLI's one-line 'Error: ...'), still a ValueError."""
+    positions = np.array([[2.0, 2.0], [3.0, 2.0]])
+    radii = np.array([0.5, 0.5])
+    force = np.array([1.0, 2.0])
+    if field == "positions":
+        positions[1, 0] = np.nan
+    elif field == "radii":
+        radii[0] = np.inf
+    elif field == "zero_radius":
+        radii[1] = 0.0
+    else:
+        force = force[:1]
+    with pytest.raises(InputError, match=message) as info:
+        force_image(positions, radii, force, resolution=10)
+    assert isinstance(info.value, ValueError)
+
+
+def test_non_numeric_disk_array_is_an_input_type_error():
+    from forcetopo.errors import InputTypeError
+
+    with pytest.raises(InputTypeError, match="real numeric array"):
+        force_image(np.array([["a", "b"]]), np.array([0.5]), np.array([1.0]))

@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import InputError
+from ..errors import InputError, InputTypeError
 from . import _kernels
 
 if TYPE_CHECKING:
@@ -139,12 +139,12 @@ class ForceImage:
 def _as_float_array(name, value, shape_desc, ndim, last=None):
     arr = np.asarray(value)
     if arr.dtype.kind not in "biuf":
-        raise TypeError(f"{name} must be a real numeric array, got dtype {arr.dtype}")
+        raise InputTypeError(f"{name} must be a real numeric array, got dtype {arr.dtype}")
     arr = np.ascontiguousarray(arr, dtype=np.float64)
     if arr.ndim != ndim or (last is not None and arr.shape[-1] != last):
-        raise ValueError(f"{name} must have shape {shape_desc}, got {arr.shape}")
+        raise InputError(f"{name} must have shape {shape_desc}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite; found NaN or infinity")
+        raise InputError(f"{name} must be finite; found NaN or infinity")
     return arr
 
 
@@ -160,10 +160,10 @@ def _validate_disks(positions, radii, values=None, *, names=("positions", "force
     if radii.shape[0] != n or (values is not None and values.shape[0] != n):
         given = [n, radii.shape[0]] + ([] if values is None else [values.shape[0]])
         names = f"{where} and radii" if values is None else f"{where}, radii and {what}"
-        raise ValueError(f"{names} must have the same length N, got "
+        raise InputError(f"{names} must have the same length N, got "
                          f"{', '.join(map(str, given))}")
     if np.any(radii <= 0):
-        raise ValueError(f"radii must be > 0, got minimum {radii.min()}")
+        raise InputError(f"radii must be > 0, got minimum {radii.min()}")
     return positions, radii, values
 
 

@@ -6,11 +6,7 @@ import argparse
 import shlex
 import sys
 
-from . import simulate as _simulate_cli
-from .simulate import _INT_FIELDS, FIELD_HELP, overrides_from_args
-
-#: String parameters and their choices (as ``forcetopo simulate`` declares them).
-_CHOICE_FIELDS = getattr(_simulate_cli, "_CHOICE_FIELDS", {})
+from .simulate import _CHOICE_FIELDS, _INT_FIELDS, FIELD_HELP, add_field_flags, overrides_from_args
 
 #: Parameter flags of ``simulate`` that an ensemble takes too (``--seed`` is the root seed).
 ENSEMBLE_FIELDS = {k: v for k, v in FIELD_HELP.items() if k != "seed"}
@@ -58,16 +54,8 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                    help="least time between rewrites of each run file; a killed worker loses "
                    "at most this much (default 30)")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
-    fields = p.add_argument_group("parameters of every realization (see docs/simulate.md)")
-    for name, text in ENSEMBLE_FIELDS.items():
-        if name in _CHOICE_FIELDS:
-            fields.add_argument("--" + name.replace("_", "-"), dest=name,
-                                choices=_CHOICE_FIELDS[name], default=None, help=text)
-            continue
-        fields.add_argument(
-            "--" + name.replace("_", "-"), dest=name, type=int if name in _INT_FIELDS else float,
-            default=None, metavar="K" if name in _INT_FIELDS else "X", help=text,
-        )
+    add_field_flags(p.add_argument_group("parameters of every realization (see docs/simulate.md)"),
+                    ENSEMBLE_FIELDS)
     return p
 
 

@@ -77,17 +77,23 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=1, metavar="K",
                    help="Numba threads for the engine (same results; measured slower than 1 "
                    "on 2-core machines, see docs/benchmarks.md; default 1)")
-    fields = p.add_argument_group("parameters (see docs/simulate.md)")
-    for name, text in FIELD_HELP.items():
+    add_field_flags(p.add_argument_group("parameters (see docs/simulate.md)"), FIELD_HELP)
+    return p
+
+
+def add_field_flags(group, fields: dict[str, str]) -> None:
+    """Declare one ``--name`` flag (default None: not given) per SimulationConfig field in
+    ``fields`` (name -> help): choices for string fields, int or float for the others."""
+    for name, text in fields.items():
+        flag = "--" + name.replace("_", "-")
         if name in _CHOICE_FIELDS:
-            fields.add_argument("--" + name.replace("_", "-"), dest=name,
-                                choices=_CHOICE_FIELDS[name], default=None, help=text)
+            group.add_argument(flag, dest=name, choices=_CHOICE_FIELDS[name], default=None,
+                               help=text)
             continue
-        fields.add_argument(
-            "--" + name.replace("_", "-"), dest=name, type=int if name in _INT_FIELDS else float,
+        group.add_argument(
+            flag, dest=name, type=int if name in _INT_FIELDS else float,
             default=None, metavar="K" if name in _INT_FIELDS else "X", help=text,
         )
-    return p
 
 
 def parse_box(text: str) -> list[float]:

@@ -18,17 +18,15 @@ from __future__ import annotations
 
 import math
 import os
-import signal
-import threading
 import time
 from collections import deque
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .._signals import catch_signals
 from .._progress import ProgressBar, format_duration
 from ..errors import InputError
 from .layout import EnsembleLayout, SweepLayout, member_name, open_ensemble, open_sweep
@@ -301,32 +299,6 @@ class EnsembleProgress(ProgressBar):
 # ----------------------------------------------------------------------------- the loop
 
 
-class _StopFlag:
-    def __init__(self) -> None:
-        self.signal = ""
-
-
-@contextmanager
-def _catch_signals() -> Iterator[_StopFlag]:
-    """SIGINT/SIGTERM set a flag (a second one raises KeyboardInterrupt)."""
-    flag = _StopFlag()
-    if threading.current_thread() is not threading.main_thread():
-        yield flag
-        return
-
-    def handler(signum, frame):
-        if flag.signal:
-            raise KeyboardInterrupt
-        flag.signal = signal.Signals(signum).name
-
-    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield flag
-    finally:
-        for sig, old in previous.items():
-            signal.signal(sig, old)
-
-
 def _run_fraction(path: str) -> float:
     """Fraction of a run's steps done at its last checkpoint (0 if unreadable)."""
     import h5py
@@ -371,7 +343,7 @@ def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) ->
     done_count = sum(j.state == "done" for j in jobs)
     interrupted_sent = False
     partial, partial_at = 0.0, -math.inf
-    with _catch_signals() as stop:
+    with catch_signals() as stop:
         try:
             while (queue and not stop.signal) or inflight:
                 while queue and not stop.signal and len(inflight) < backend.capacity:

@@ -27,7 +27,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..errors import FormatError, FormatVersionError, InputError
+from ..errors import InputError
+from ._h5 import open_checked, text
 from .reduce import EnsembleReduction
 
 __all__ = ["SUMMARY_FORMAT", "SUMMARY_VERSION", "EnsembleSummary", "write_summary",
@@ -212,10 +213,6 @@ def write_summary(
     return path
 
 
-def _text(value: Any) -> Any:
-    return value.decode() if isinstance(value, bytes) else value
-
-
 def read_summary(path: str | Path) -> EnsembleSummary:
     """Read ``summary.h5`` (a file path, or an ensemble directory holding one).
 
@@ -231,29 +228,16 @@ def read_summary(path: str | Path) -> EnsembleSummary:
     >>> s = read_summary("runs/poly-kinetic")                      # doctest: +SKIP
     >>> s.rho_c_b0, s.mean["z"], s.reduction.rho_target             # doctest: +SKIP
     """
-    import h5py
-
     path = Path(path)
     if path.is_dir():
         path = path / "summary.h5"
     if not path.exists():
         raise InputError(f"summary file {str(path)!r} not found; run forcetopo ensemble first")
-    try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        raise FormatError(f"{str(path)!r} is not a readable HDF5 file ({exc})") from None
-    with f:
-        if _text(f.attrs.get("format")) != SUMMARY_FORMAT:
-            raise FormatError(f"{str(path)!r} is not a forcetopo ensemble summary")
-        version = str(_text(f.attrs.get("format_version", "")))
-        if version.split(".")[0] != str(SUMMARY_VERSION[0]):
-            raise FormatVersionError(
-                f"{str(path)!r} has format version {version}; this forcetopo reads "
-                f"{SUMMARY_FORMAT} {SUMMARY_VERSION[0]}.x"
-            )
+    with open_checked(path, format_name=SUMMARY_FORMAT, version=SUMMARY_VERSION,
+                      what="forcetopo ensemble summary") as f:
         grid = {k: f["grid"][k][()] for k in f["grid"]}
         mean = {k: ds[()] for k, ds in f["mean"].items()}
-        axes = {k: str(_text(ds.attrs["axis"])) for k, ds in f["mean"].items()}
+        axes = {k: str(text(ds.attrs["axis"])) for k, ds in f["mean"].items()}
         std = {k: ds[()] for k, ds in f["std"].items()}
         count = {k: ds[()] for k, ds in f["count"].items()}
         derived = {k: ds[()] for k, ds in f["derived"].items()}
@@ -267,13 +251,13 @@ def read_summary(path: str | Path) -> EnsembleSummary:
             b0_at_fm=derived["b0_at_fm"], rho_c_b0=float(f.attrs["rho_c_b0"]),
             rho_c_z=float(f.attrs["rho_c_z"]),
             rho_c_z_no_rattlers=float(f.attrs["rho_c_z_no_rattlers"]),
-            indices=used, notes=json.loads(_text(f.attrs.get("notes", "{}"))),
+            indices=used, notes=json.loads(text(f.attrs.get("notes", "{}"))),
         )
-        failed = {int(i): str(_text(m)) for i, m in zip(r["failed"][()],
+        failed = {int(i): str(text(m)) for i, m in zip(r["failed"][()],
                                                         r["failed_messages"][()])}
         return EnsembleSummary(
-            reduction=reduction, parameters=json.loads(_text(f.attrs["parameters"])),
+            reduction=reduction, parameters=json.loads(text(f.attrs["parameters"])),
             realizations=int(f.attrs["realizations"]), seeds=r["seeds"][()], failed=failed,
             missing=[int(i) for i in r["missing"][()]],
-            forcetopo_version=str(_text(f.attrs.get("forcetopo_version", ""))),
+            forcetopo_version=str(text(f.attrs.get("forcetopo_version", ""))),
         )

@@ -33,6 +33,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..errors import InputError, SimulationError
+from ._h5 import open_checked, text
 
 __all__ = [
     "MEASURES_FORMAT",
@@ -184,17 +185,13 @@ def measures_file_matches(task: RealizationTask) -> bool:
         with h5py.File(path, "r") as f:
             attrs = f.attrs
             return (
-                _text(attrs.get("format")) == MEASURES_FORMAT
-                and _config_json(json.loads(_text(attrs.get("config")))) ==
+                text(attrs.get("format")) == MEASURES_FORMAT
+                and _config_json(json.loads(text(attrs.get("config")))) ==
                 _config_json(task.config)
-                and _text(attrs.get("measure_params")) == _params_json(task.measure_params)
+                and text(attrs.get("measure_params")) == _params_json(task.measure_params)
             )
     except (OSError, TypeError, ValueError):
         return False
-
-
-def _text(value: Any) -> Any:
-    return value.decode() if isinstance(value, bytes) else value
 
 
 def _limit_threads() -> None:
@@ -351,29 +348,14 @@ def read_realization_measures(path: str | Path) -> RealizationMeasures:
     FormatError, FormatVersionError
         Not such a file, or a newer major format version.
     """
-    import h5py
-
-    from ..errors import FormatError, FormatVersionError
-
     path = Path(path)
-    try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        raise FormatError(f"{str(path)!r} is not a readable HDF5 file ({exc})") from None
-    with f:
-        if _text(f.attrs.get("format")) != MEASURES_FORMAT:
-            raise FormatError(f"{str(path)!r} is not a forcetopo realization measures file")
-        version = str(_text(f.attrs.get("format_version", "")))
-        if version.split(".")[0] != str(MEASURES_VERSION[0]):
-            raise FormatVersionError(
-                f"{str(path)!r} has format version {version}; this forcetopo reads "
-                f"{MEASURES_FORMAT} {MEASURES_VERSION[0]}.x"
-            )
+    with open_checked(path, format_name=MEASURES_FORMAT, version=MEASURES_VERSION,
+                      what="forcetopo realization measures file") as f:
         values = {}
         for key, ds in f["measures"].items():
             data = ds[()]
             values[key] = data.astype(np.bool_) if ds.attrs.get("bool", False) else data
-        attrs = {k: _text(v.item() if isinstance(v, np.generic) else v) for k, v in f.attrs.items()}
+        attrs = {k: text(v.item() if isinstance(v, np.generic) else v) for k, v in f.attrs.items()}
         return RealizationMeasures(
             index=int(f.attrs["index"]), seed=int(f.attrs["seed"]),
             rho_target=np.asarray(f["rho_target"][()], dtype=np.float64),

@@ -21,17 +21,15 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import signal
-import threading
 import time
 import warnings
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Iterator, Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
+from .._signals import catch_signals
 from .._progress import ProgressBar
 from ..errors import ForcetopoError, FormatError, InputError, SimulationError
 from ..io.hdf5 import (
@@ -378,37 +376,6 @@ def _ke_limit(config: SimulationConfig, ke0: float) -> float:
     return KE_RUNAWAY_FACTOR * (ke0 + 0.5 * config.kn * 0.1**2 * config.n)
 
 
-# --------------------------------------------------------------------------- signals
-
-
-class _StopFlag:
-    def __init__(self) -> None:
-        self.signal = ""
-
-
-@contextmanager
-def _catch_signals() -> Iterator[_StopFlag]:
-    """Turn SIGINT/SIGTERM into a flag checked between chunks (a second signal raises)."""
-    flag = _StopFlag()
-    if threading.current_thread() is not threading.main_thread():
-        yield flag
-        return
-
-    def handler(signum, frame):
-        if flag.signal:
-            raise KeyboardInterrupt
-        flag.signal = signal.Signals(signum).name
-
-    previous = {}
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        previous[sig] = signal.signal(sig, handler)
-    try:
-        yield flag
-    finally:
-        for sig, old in previous.items():
-            signal.signal(sig, old)
-
-
 # --------------------------------------------------------------------------- the loop
 
 
@@ -465,7 +432,7 @@ def _drive(
         flush(checkpoint=False, attrs={"status": "failed", "status_message": message})
         raise SimulationError(message + f"; the {snapshots} snapshots written so far are in {path}")
 
-    with _catch_signals() as stop:
+    with catch_signals() as stop:
         try:
             while index < len(events):
                 ev = events[index]

@@ -72,6 +72,8 @@ _LAZY = {
     # ensembles
     "run_ensemble": "forcetopo.ensemble",
     "run_sweep": "forcetopo.ensemble",
+    "run_ensembles": "forcetopo.ensemble",
+    "EnsembleRequest": "forcetopo.ensemble",
     "sweep_configs": "forcetopo.ensemble",
     "read_summary": "forcetopo.ensemble",
     "EnsembleResult": "forcetopo.ensemble",

@@ -19,6 +19,8 @@ import importlib
 _LAZY = {
     "run_ensemble": "forcetopo.ensemble.run",
     "run_sweep": "forcetopo.ensemble.run",
+    "run_ensembles": "forcetopo.ensemble.run",
+    "EnsembleRequest": "forcetopo.ensemble.run",
     "sweep_configs": "forcetopo.ensemble.run",
     "measure_parameters": "forcetopo.ensemble.run",
     "EnsembleResult": "forcetopo.ensemble.run",

@@ -40,8 +40,8 @@ from .task import (
     read_realization_measures,
 )
 
-__all__ = ["EnsembleResult", "SweepResult", "run_ensemble", "run_sweep", "sweep_configs",
-           "measure_parameters"]
+__all__ = ["EnsembleResult", "SweepResult", "EnsembleRequest", "run_ensemble", "run_sweep",
+           "run_ensembles", "sweep_configs", "measure_parameters"]
 
 #: Default number of further attempts after a realization fails.
 RETRIES = 2
@@ -440,9 +440,18 @@ def _reduce_member(member: _Member) -> None:
 # ----------------------------------------------------------------------------- public
 
 
+def _cost(job: _Job) -> float:
+    """Relative cost of a realization, for longest-first scheduling: N**1.5 / vc (the side,
+    and so the walls' travel, grows as sqrt(N))."""
+    config = job.task.config
+    return float(config["n"]) ** 1.5 / float(config["vc"])
+
+
 def _run_members(members: list[_Member], *, workers: int | None, client: Any, retries: int,
-                 progress: bool | None) -> None:
+                 progress: bool | None, longest_first: bool = False) -> None:
     jobs = [job for m in members for job in m.jobs]
+    if longest_first:  # stable: equal costs keep their order
+        jobs.sort(key=lambda j: -_cost(j))
     todo = sum(j.state != "done" for j in jobs)
     if todo:
         if client is not None:
@@ -598,26 +607,109 @@ def run_sweep(
     the same seeds (common random numbers: differences between values are not seed noise).
     Other parameters as for :func:`run_ensemble`.
     """
-    _common_checks(realizations, seed, workers, retries, flush_seconds, client)
     if not configs:
         raise InputError(f"--sweep {key}= needs at least one value")
+    request = EnsembleRequest(out, tuple(configs), realizations, sweep_key=key)
+    return run_ensembles([request], seed=seed, workers=workers, client=client, retries=retries,
+                         thresholds=thresholds, resolution=resolution,
+                         min_hole_area=min_hole_area, force_bins=force_bins, r_bins=r_bins,
+                         flush_seconds=flush_seconds, progress=progress)[0]
+
+
+@dataclass(frozen=True)
+class EnsembleRequest:
+    """One entry of a batch for :func:`run_ensembles`: an ensemble, or a sweep of ensembles.
+
+    Attributes
+    ----------
+    out : str or Path
+        The ensemble directory, or the sweep directory (members under ``out/KEY=VALUE/``).
+    configs : sequence of SimulationConfig
+        One config for an ensemble; one per swept value for a sweep.
+    realizations : int
+        Realizations of each ensemble.
+    sweep_key : str or None
+        The swept parameter (None: a plain ensemble, ``configs`` holds one config).
+    """
+
+    out: str | Path
+    configs: tuple
+    realizations: int
+    sweep_key: str | None = None
+
+
+def run_ensembles(
+    requests: Sequence[EnsembleRequest],
+    *,
+    seed: int = 0,
+    workers: int | None = None,
+    client: Any = None,
+    retries: int = RETRIES,
+    thresholds: Sequence[float] | np.ndarray | None = None,
+    resolution: float = 10.0,
+    min_hole_area: int | None = None,
+    force_bins: Sequence[float] | np.ndarray | None = None,
+    r_bins: Sequence[float] | np.ndarray | None = None,
+    flush_seconds: float = 30.0,
+    progress: bool | None = True,
+) -> list[EnsembleResult | SweepResult]:
+    """Run a batch of ensembles and sweeps on one pool (or cluster), longest realizations first.
+
+    Each request's directory is exactly what :func:`run_ensemble` (or :func:`run_sweep`) makes
+    of it, so either of them, or ``forcetopo ensemble``, continues or extends it; running the
+    same batch again skips what is finished. Sharing one pool keeps every core busy to the end
+    of the batch rather than of each ensemble. Other parameters as for :func:`run_ensemble`.
+
+    Returns
+    -------
+    list of EnsembleResult or SweepResult
+        One per request, in order.
+    """
+    if not requests:
+        raise InputError("run_ensembles needs at least one EnsembleRequest")
+    for req in requests:
+        _common_checks(req.realizations, seed, workers, retries, flush_seconds, client)
     params = measure_parameters(thresholds=thresholds, resolution=resolution,
                                 min_hole_area=min_hole_area, force_bins=force_bins,
                                 r_bins=r_bins)
-    values = [getattr(c, key) for c in configs]
-    layout = SweepLayout(Path(out))
-    open_sweep(layout, key, values)
-    members = [
-        _prepare_member(c, layout.member(key, v), realizations=realizations, seed=seed,
-                        measure_params=params, sweep={"key": key, "value": v},
-                        flush_seconds=flush_seconds)
-        for c, v in zip(configs, values)
-    ]
-    _run_members(members, workers=workers, client=client, retries=retries, progress=progress)
-    result = SweepResult(layout.root, key, [m.result for m in members])
-    if not result.interrupted:
-        result.table = _write_sweep_table(layout, key, members)
-    return result
+    groups: list[tuple[EnsembleRequest, list[_Member], SweepLayout | None]] = []
+    for req in requests:
+        configs = list(req.configs)
+        if req.sweep_key is None:
+            if len(configs) != 1:
+                raise InputError(f"{str(req.out)!r}: an ensemble takes one config, got "
+                                 f"{len(configs)}; give sweep_key for a sweep")
+            members = [_prepare_member(configs[0], EnsembleLayout(Path(req.out)),
+                                       realizations=req.realizations, seed=seed,
+                                       measure_params=params, sweep=None,
+                                       flush_seconds=flush_seconds)]
+            groups.append((req, members, None))
+            continue
+        if not configs:
+            raise InputError(f"--sweep {req.sweep_key}= needs at least one value")
+        values = [getattr(c, req.sweep_key) for c in configs]
+        layout = SweepLayout(Path(req.out))
+        open_sweep(layout, req.sweep_key, values)
+        members = [
+            _prepare_member(c, layout.member(req.sweep_key, v), realizations=req.realizations,
+                            seed=seed, measure_params=params,
+                            sweep={"key": req.sweep_key, "value": v},
+                            flush_seconds=flush_seconds)
+            for c, v in zip(configs, values)
+        ]
+        groups.append((req, members, layout))
+    _run_members([m for _, ms, _ in groups for m in ms], workers=workers, client=client,
+                 retries=retries, progress=progress, longest_first=True)
+    results: list[EnsembleResult | SweepResult] = []
+    for req, members, layout in groups:
+        if layout is None:
+            results.append(members[0].result)
+            continue
+        result = SweepResult(layout.root, req.sweep_key, [m.result for m in members])
+        if not result.interrupted:
+            result.table = _write_sweep_table(layout, req.sweep_key, members)
+        results.append(result)
+    return results
 
 
 def _write_sweep_table(layout: SweepLayout, key: str, members: list[_Member]) -> Path:

@@ -1,0 +1,152 @@
+"""What ``forcetopo reproduce`` runs at each budget: the ensembles behind the paper's figures.
+
+The paper (Kondic et al., EPL 97, 54001, 2012) uses four systems (rp = 0.2 or 0 with kinetic or
+static friction), a sweep of the friction coefficient mu = 0, 0.1, 0.2, 0.4 (static friction,
+rp = 0.2) and of the polydispersity rp = 0.1, 0.3, 0.4 (static friction, mu = 0.5) for the
+rho_c study, and a check that B0/N does not depend on N. A budget fixes N, the realizations
+and the wall speed vc of each; everything else is the preset's (``docs/model.md``).
+
+Layout under the output directory::
+
+    systems/poly-kinetic/  systems/poly-static/  systems/mono-static/  systems/mono-kinetic/
+    mu/mu=0.0/ ... mu/mu=0.4/        (a sweep; mu = 0.5 is systems/poly-static)
+    rp/rp=0.1/ ... rp/rp=0.4/        (a sweep; rp = 0.2 is systems/poly-static)
+    size/n=N2/                       (poly-kinetic at a second size; N1 is systems/poly-kinetic)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..errors import InputError
+
+__all__ = ["Budget", "BUDGETS", "PlannedEnsemble", "SYSTEMS", "MU_VALUES", "RP_VALUES",
+           "plan_ensembles", "budget_by_name"]
+
+#: The four systems of the paper's figures 2-6, as ``forcetopo simulate`` presets.
+SYSTEMS = ("poly-kinetic", "poly-static", "mono-static", "mono-kinetic")
+
+#: Friction coefficients of the rho_c study besides the default 0.5 (static friction, rp 0.2).
+MU_VALUES = (0.0, 0.1, 0.2, 0.4)
+
+#: Polydispersities of the rho_c study besides the default 0.2 (static friction, mu 0.5).
+RP_VALUES = (0.1, 0.3, 0.4)
+
+
+@dataclass(frozen=True)
+class Budget:
+    """Sizes of one reproduction.
+
+    Attributes
+    ----------
+    name : str
+    n : int
+        Disks in the four systems and the sweeps.
+    vc : float
+        Wall speed [d_ave / tau_c] (the paper: 2.5e-5).
+    realizations : int
+        Realizations of each of the four systems.
+    sweep_realizations : int
+        Realizations of each mu and rp value.
+    size_n : int
+        The second system size of the N check (poly-kinetic).
+    size_realizations : int
+        Realizations at ``size_n``.
+    description : str
+        What the budget is for, one line.
+    """
+
+    name: str
+    n: int
+    vc: float
+    realizations: int
+    sweep_realizations: int
+    size_n: int
+    size_realizations: int
+    description: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+#: The budgets. ``machine`` is sized for this project's 2-core machine: about 46 min of wall
+#: time when the machine is quiet (N=1000 at vc=1e-4 costs ~40 s per realization per core,
+#: N=2000 ~100 s; docs/reproduction.md has the measured figure), so it fits 90 min with room
+#: for a shared, noisy machine.
+BUDGETS: dict[str, Budget] = {
+    "quick": Budget("quick", n=150, vc=4e-4, realizations=2, sweep_realizations=2,
+                    size_n=300, size_realizations=2,
+                    description="a smoke run of every step, minutes on 2 cores; "
+                    "the numbers are not meant to be physics"),
+    "machine": Budget("machine", n=1000, vc=1e-4, realizations=12, sweep_realizations=10,
+                      size_n=2000, size_realizations=6,
+                      description="what a 2-core machine finishes in at most 90 min"),
+    "paper": Budget("paper", n=2000, vc=2.5e-5, realizations=20, sweep_realizations=20,
+                    size_n=40000, size_realizations=20,
+                    description="the paper's sizes (N = 2000 and 40,000, 20 realizations, "
+                    "vc = 2.5e-5); for a cluster (--scheduler)"),
+}
+
+
+def budget_by_name(name: str) -> Budget:
+    """The budget called ``name``; an InputError naming the choices otherwise."""
+    try:
+        return BUDGETS[name]
+    except KeyError:
+        raise InputError(f"unknown budget {name!r}; choose one of "
+                         f"{', '.join(BUDGETS)}") from None
+
+
+@dataclass(frozen=True)
+class PlannedEnsemble:
+    """One ensemble (or sweep) of a reproduction.
+
+    Attributes
+    ----------
+    role : str
+        ``"system"``, ``"mu"``, ``"rp"`` or ``"size"``.
+    out : Path
+        Its directory (a sweep directory for ``mu`` and ``rp``).
+    preset : str
+    overrides : dict
+        Config fields set on top of the preset (``n``, ``vc``, and the size check's ``n``).
+    realizations : int
+    sweep_key : str or None
+    sweep_values : tuple
+    """
+
+    role: str
+    out: Path
+    preset: str
+    overrides: dict = field(default_factory=dict)
+    realizations: int = 1
+    sweep_key: str | None = None
+    sweep_values: tuple = ()
+
+    def configs(self) -> tuple:
+        """The SimulationConfig of the ensemble, or one per swept value."""
+        from ..simulate.config import build_config
+
+        if self.sweep_key is None:
+            return (build_config(preset=self.preset, overrides=dict(self.overrides)),)
+        return tuple(build_config(preset=self.preset,
+                                  overrides={**self.overrides, self.sweep_key: v})
+                     for v in self.sweep_values)
+
+
+def plan_ensembles(budget: Budget, out: str | Path) -> list[PlannedEnsemble]:
+    """Every ensemble of a reproduction at ``budget`` under ``out``, in the order of the paper."""
+    out = Path(out)
+    base = {"n": budget.n, "vc": budget.vc}
+    plan = [PlannedEnsemble("system", out / "systems" / name, name, dict(base),
+                            budget.realizations) for name in SYSTEMS]
+    plan.append(PlannedEnsemble("mu", out / "mu", "poly-static", dict(base),
+                                budget.sweep_realizations, "mu", MU_VALUES))
+    plan.append(PlannedEnsemble("rp", out / "rp", "poly-static", dict(base),
+                                budget.sweep_realizations, "rp", RP_VALUES))
+    plan.append(PlannedEnsemble("size", out / "size" / f"n={budget.size_n}", "poly-kinetic",
+                                {"n": budget.size_n, "vc": budget.vc},
+                                budget.size_realizations))
+    return plan

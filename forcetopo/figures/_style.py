@@ -1,0 +1,144 @@
+"""Shared look of the figures: labels, colour maps, figure creation and atomic saving.
+
+matplotlib is imported inside the functions (``import forcetopo`` must not load it), and
+figures are built as :class:`matplotlib.figure.Figure` with an Agg canvas: no pyplot, no GUI.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any, Sequence
+
+__all__ = ["RHO", "FBAR", "B0_N", "B1_N", "B0_NP", "NP", "Z", "CLUSTER", "PDF", "R_DAVE",
+           "X_DAVE", "Y_DAVE", "FBAR_CMAP", "RHO_CMAP", "SYSTEM_COLORS", "FORMATS", "DPI",
+           "new_figure", "save_figure", "panel_label", "rho_colors", "std_note"]
+
+#: Axis labels (units: lengths in d_ave, forces as F̄ = F/<F>, ρ and counts dimensionless).
+RHO = r"$\rho$"
+FBAR = r"$\bar F = F/\langle F\rangle$"
+B0_N = r"$B_0/N$"
+B1_N = r"$B_1/N$"
+B0_NP = r"$B_0/N_p$"
+NP = r"$N_p$ (disks with $\bar F >$ threshold)"
+Z = r"$Z$ (contacts per disk)"
+CLUSTER = r"mean cluster size [disks]"
+PDF = r"$P(\bar F)$"
+R_DAVE = r"$r$ [$d_{ave}$]"
+X_DAVE = r"$x$ [$d_{ave}$]"
+Y_DAVE = r"$y$ [$d_{ave}$]"
+
+#: The one colour map for F̄ (disk fills, force maps); "jet" as in the paper and in
+#: ``forcetopo analyze`` renderings.
+FBAR_CMAP = "jet"
+#: Colour map for families of curves at several ρ (or several F̄).
+RHO_CMAP = "viridis"
+#: A fixed colour per system, so every figure shows a system in the same colour.
+SYSTEM_COLORS = {"poly-kinetic": "C0", "poly-static": "C1", "mono-kinetic": "C2",
+                 "mono-static": "C3"}
+
+FORMATS = ("png", "pdf")
+DPI = 150
+
+
+def new_figure(nrows: int = 1, ncols: int = 1, *, width: float | None = None,
+               height: float | None = None, squeeze: bool = False, **subplot_kw: Any):
+    """A :class:`~matplotlib.figure.Figure` (constrained layout, Agg canvas) and its axes.
+
+    Parameters
+    ----------
+    nrows, ncols : int
+        Panel grid.
+    width, height : float, optional
+        Figure size [inch]; default 3.4 per column and 2.9 per row.
+    squeeze : bool
+        As in :meth:`Figure.subplots`; default False (always a 2-D array of axes).
+    **subplot_kw
+        Passed to :meth:`Figure.subplots` (``sharex=``, ``gridspec_kw=``, ...).
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+    axes : ndarray of Axes (``nrows x ncols``), or one Axes if ``squeeze`` and 1 x 1
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    size = (width or 3.4 * ncols, height or 2.9 * nrows)
+    fig = Figure(figsize=size, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrows, ncols, squeeze=squeeze, **subplot_kw)
+    return fig, axes
+
+
+def panel_label(ax, letter: str, title: str | None = None) -> None:
+    """Write ``a)`` (and an optional title) in the top-left corner of ``ax``, as the paper."""
+    text = f"{letter})" + (f" {title}" if title else "")
+    ax.set_title(text, loc="left", fontsize="medium")
+
+
+def rho_colors(values: Sequence[float], cmap: str = RHO_CMAP) -> list:
+    """One colour per value (ρ or F̄), spread over ``cmap`` from its low to its high end."""
+    import matplotlib
+
+    colormap = matplotlib.colormaps[cmap]
+    count = len(values)
+    return [colormap(0.9 * k / (count - 1) if count > 1 else 0.0) for k in range(count)]
+
+
+def std_note(summary) -> str:
+    """Caption text for error bands: the realization std, and how to get the s.e."""
+    realizations = len(getattr(summary, "indices", ()))
+    return (f"bands: ±1 std over {realizations} realization(s); s.e. = std/sqrt(count)")
+
+
+def save_figure(fig, out_dir: str | os.PathLike, stem: str,
+                formats: Sequence[str] = FORMATS, *, dpi: int = DPI) -> list[Path]:
+    """Save ``fig`` as ``out_dir/stem.<format>`` for each format, each atomically.
+
+    Each file is written under a temporary name in ``out_dir`` and renamed (``os.replace``),
+    so an interrupted save never leaves a truncated figure nor removes an older one.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    out_dir : str or path-like
+        Created if missing.
+    stem : str
+        File name without extension, e.g. ``"fig1"``.
+    formats : sequence of str
+        matplotlib formats, e.g. ``("png", "pdf")``.
+    dpi : int
+        Resolution of raster formats.
+
+    Returns
+    -------
+    list of Path
+        The files written, in the order of ``formats``.
+    """
+    from ..errors import InputError
+    from ..raster.export import atomic_write
+
+    out_dir = Path(out_dir)
+    formats = [str(f).strip().lower().lstrip(".") for f in formats]
+    if fig.canvas is None or not hasattr(fig.canvas, "print_figure"):
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        FigureCanvasAgg(fig)
+    supported = fig.canvas.get_supported_filetypes()
+    for fmt in formats:
+        if fmt not in supported:
+            raise InputError(f"unknown figure format {fmt!r}; use one of "
+                             f"{', '.join(sorted(supported))}")
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create output directory {str(out_dir)!r} "
+                         f"({exc.strerror or exc}); choose a writable --out") from None
+    written = []
+    for fmt in formats:
+        path = out_dir / f"{stem}.{fmt}"
+        with atomic_write(path, "wb") as fh:
+            fig.savefig(fh, format=fmt, dpi=dpi)
+        written.append(path)
+    return written

@@ -12,7 +12,8 @@ from typing import Any, Sequence
 
 __all__ = ["RHO", "FBAR", "B0_N", "B1_N", "B0_NP", "NP", "Z", "CLUSTER", "PDF", "R_DAVE",
            "X_DAVE", "Y_DAVE", "FBAR_CMAP", "RHO_CMAP", "SYSTEM_COLORS", "FORMATS", "DPI",
-           "new_figure", "save_figure", "panel_label", "rho_colors", "std_note"]
+           "new_figure", "save_figure", "panel_label", "rho_colors", "std_note", "require_keys",
+           "nearest_index", "plot_band"]
 
 #: Axis labels (units: lengths in d_ave, forces as F̄ = F/<F>, ρ and counts dimensionless).
 RHO = r"$\rho$"
@@ -142,3 +143,36 @@ def save_figure(fig, out_dir: str | os.PathLike, stem: str,
             fig.savefig(fh, format=fmt, dpi=dpi)
         written.append(path)
     return written
+
+
+def require_keys(entry, keys: Sequence[str], figure: str) -> None:
+    """Raise :class:`~forcetopo.figures.sources.MissingData` if the summary of ``entry``
+    lacks a measure in ``keys`` (an exported summary may hold fewer quantities)."""
+    from .sources import MissingData
+
+    missing = [k for k in keys if k not in entry.summary.mean]
+    if missing:
+        raise MissingData(f"{figure}: the {entry.label} summary ({entry.path}) has no "
+                          f"{', '.join(missing)}")
+
+
+def nearest_index(grid, value: float) -> int:
+    """Index of the grid point nearest ``value`` (e.g. a threshold F̄ or a target ρ)."""
+    import numpy as np
+
+    grid = np.asarray(grid, dtype=float)
+    return int(np.nanargmin(np.abs(grid - float(value))))
+
+
+def plot_band(ax, x, mean, std, *, color=None, label=None, alpha: float = 0.25, **line_kw):
+    """A line at ``mean`` with a shaded ±1 ``std`` band (NaN points left out); returns the
+    Line2D."""
+    import numpy as np
+
+    x, mean, std = (np.asarray(a, dtype=float) for a in (x, mean, std))
+    (line,) = ax.plot(x, mean, color=color, label=label, **line_kw)
+    ok = np.isfinite(mean) & np.isfinite(std)
+    if ok.any():
+        ax.fill_between(x, np.where(ok, mean - std, np.nan), np.where(ok, mean + std, np.nan),
+                        color=line.get_color(), alpha=alpha, linewidth=0)
+    return line

@@ -24,7 +24,8 @@ from typing import Any, Sequence
 
 from ..errors import InputError
 
-__all__ = ["MissingData", "EnsembleEntry", "FigureSources", "load_sources", "BASE_SYSTEM"]
+__all__ = ["MissingData", "EnsembleEntry", "FigureSources", "load_sources", "nearest_snapshot",
+           "BASE_SYSTEM"]
 
 #: The system a sweep varies one parameter of (the paper's ρ_c study): poly-static, μ = 0.5,
 #: rp = 0.2. Its own value is added to :meth:`FigureSources.sweep`.
@@ -307,3 +308,35 @@ def _label_size_checks(entries: list[EnsembleEntry]) -> None:
     for e in entries:
         if e.sweep is None and e.n > smallest[e.preset]:
             e.label = f"n={e.n}"
+
+
+def nearest_snapshot(path: str | os.PathLike, rho: float):
+    """The snapshot of run file ``path`` whose packing fraction is nearest ``rho``.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A run file (``rNNNN.h5`` or an exported ``snapshots.h5``).
+    rho : float
+        Target packing fraction (dimensionless).
+
+    Returns
+    -------
+    index : int
+        Its index in the file.
+    snapshot : forcetopo.io.Snapshot
+
+    Raises
+    ------
+    MissingData
+        The file holds no snapshots.
+    """
+    from ..io import read_snapshot, snapshot_table
+
+    table = snapshot_table(path)
+    if not table:
+        raise MissingData(f"{path}: the run file holds no snapshots")
+    rhos = [float(row.get("rho", math.nan)) for row in table]
+    index = min(range(len(rhos)), key=lambda k: (abs(rhos[k] - float(rho))
+                                                  if math.isfinite(rhos[k]) else math.inf))
+    return index, read_snapshot(path, index)

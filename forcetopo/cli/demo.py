@@ -1,13 +1,14 @@
-"""``forcetopo demo``: a small compression run end to end, then a description of its output."""
+"""``forcetopo demo``: a small compression, its analysis and two figures, end to end."""
 
 from __future__ import annotations
 
 import argparse
+import math
+import shlex
 import sys
-import time
-from pathlib import Path
 
-#: The demo system: the paper's poly-kinetic disks, fewer of them, walls 4x faster.
+#: Defaults of the demo system (kept here too so ``--help`` needs no NumPy; the API's
+#: :data:`forcetopo.demo_run.DEMO_N` / ``DEMO_VC`` are the same numbers).
 DEMO_N = 400
 DEMO_VC = 1e-4
 
@@ -17,77 +18,102 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "demo",
         parents=list(parents),
-        help="run a small compression (about a minute) and describe its output",
+        help="run a small compression, analyse it and draw two figures (a few minutes)",
         description=(
             f"Compress {DEMO_N} poly-kinetic disks from rho=0.60 to 0.90 with walls at "
-            f"vc={DEMO_VC:g} (the paper: 2.5e-5) and write force snapshots to DIR/demo.h5 "
-            "(replacing the file of an earlier demo there)."
+            f"vc={DEMO_VC:g} (the paper: 2.5e-5), measure B0, B1, Z, ... at every snapshot, "
+            "and draw a Fig. 1-style snapshot (DIR/fig1.png) and a Fig. 2-style plot "
+            "(DIR/fig2.png) from the one-realization ensemble in DIR/ensemble/ "
+            "(docs/demo.md). A rerun replaces an earlier demo's outputs once it has finished; "
+            "after Ctrl-C the same command continues."
         ),
     )
     p.add_argument("--out", default="forcetopo-demo", metavar="DIR",
                    help="directory for the output (default ./forcetopo-demo; created)")
     p.add_argument("--n", type=int, default=DEMO_N, help=f"number of disks (default {DEMO_N})")
-    p.add_argument("--vc", type=float, default=DEMO_VC, help=f"wall speed (default {DEMO_VC:g})")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--vc", type=float, default=DEMO_VC,
+                   help=f"wall speed [d_ave/tau_c] (default {DEMO_VC:g})")
+    p.add_argument("--seed", type=int, default=0,
+                   help="root seed; the run's seed is derived from it (default 0)")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
-
     return p
+
+
+def _num(value: float, fmt: str = ".3f") -> str:
+    return format(value, fmt) if math.isfinite(value) else "nan"
+
+
+def _command(args: argparse.Namespace) -> str:
+    words = ["forcetopo", "demo", "--out", args.out]
+    if args.n != DEMO_N:
+        words += ["--n", str(args.n)]
+    if args.vc != DEMO_VC:
+        words += ["--vc", repr(args.vc)]
+    if args.seed:
+        words += ["--seed", str(args.seed)]
+    return " ".join(shlex.quote(w) for w in words)
+
+
+def _lines(result, args: argparse.Namespace) -> list[str]:
+    from ..demo_run import DEMO_FIGURES, FM_RHO
+
+    h = result.headline
+    lines = []
+    for stem, path in result.figures.items():
+        lines.append(f"{stem}: {path.resolve()} ({DEMO_FIGURES[stem][2]})")
+    for stem, reason in result.skipped.items():
+        lines.append(f"{stem}: not drawn ({reason})")
+    lines += [
+        f"summary: {result.summary.resolve()} (ensemble means over (rho, F/<F>): B0, B1, Z, "
+        "Np, P(F), g(r), ...; summary.csv beside it; docs/ensemble.md)",
+        f"run: {result.run_file.resolve()} ({h.snapshots} snapshots, {result.steps:,} steps; "
+        "HDF5, docs/file-format.md)",
+        f"rho: {_num(h.rho_first)} to {_num(h.rho_last)} ({h.snapshots} snapshots)",
+        f"B0 peak: {h.b0_peak:.0f} clusters, B0/N = {_num(h.b0_peak_per_n, '.4f')}, "
+        f"at rho = {_num(h.b0_peak_rho)}, F/<F> = {_num(h.b0_peak_fbar, '.2f')}",
+    ]
+    if math.isfinite(h.fm):
+        lines.append(f"Fm at rho = {h.fm_rho:.3f}: F/<F> = {h.fm:.2f} "
+                     f"(B0 = {h.b0_at_fm:.0f}, B0/N = {h.b0_at_fm / h.n:.4f})")
+    else:
+        lines.append(f"Fm at rho = {FM_RHO}: none (the run did not reach it)")
+    parts = []
+    for key, what in (("b0", "B0(rho; Fm)"), ("z", "Z(rho)")):
+        value = getattr(h, f"rho_c_{key}")
+        if math.isfinite(value):
+            parts.append(f"{value:.3f} from the inflection of {what}")
+        else:
+            why = h.rho_c_notes.get(key, "no inflection found")
+            parts.append(f"none from {what}: {why}")
+    lines.append("rho_c: " + "; ".join(parts)
+                 + " (one realization is noisy: forcetopo ensemble averages 20)")
+    return lines
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``forcetopo demo``."""
-    import numpy as np
+    from ..demo_run import DEMO_PRESET, demo_config, run_demo
 
-    from ..errors import InputError
-    from ..io.hdf5 import read_run_attrs, read_snapshot, snapshot_table
-    from ..simulate.config import build_config
-    from ..simulate.run import simulate
-
-    out_dir = Path(args.out)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise InputError(f"--out {str(out_dir)!r} is a file; give a directory")
-    config = build_config(preset="poly-kinetic",
-                          overrides={"n": args.n, "vc": args.vc, "seed": args.seed})
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / "demo.h5"
-    replaced = path.exists()
-    print(f"forcetopo demo: compressing {config.n} poly-kinetic disks (rp={config.rp}, kt=0, "
-          f"mu={config.mu}, e_n={config.e_n}) at vc={config.vc:g}; the first run also compiles "
+    config = demo_config(n=args.n, vc=args.vc)  # bad --n / --vc: one line, before any work
+    print(f"forcetopo demo: compressing {config.n} {DEMO_PRESET} disks (rp={config.rp}, "
+          f"kt=0, mu={config.mu}, e_n={config.e_n}) at vc={config.vc:g} to "
+          f"rho={config.rho_max}, then measuring and drawing; the first run also compiles "
           "the kernels (cached afterwards)...", file=sys.stderr)
-    t0 = time.perf_counter()
-    summary = simulate(config, path, overwrite=True, progress=False if args.quiet else None)
-    wall = time.perf_counter() - t0
-    if summary.status != "complete":
-        print(f"Interrupted at step {summary.step:,}; the snapshots so far are in {path} "
-              f"(continue with: forcetopo simulate --resume {path})", file=sys.stderr)
-        return 143 if summary.signal == "SIGTERM" else 130
-    _, attrs = read_run_attrs(path)
-    table = snapshot_table(path)
-    last = read_snapshot(path, -1)
-    rhos = [row["rho"] for row in table]
-    pairs = last.contacts
-    bulk = pairs[:, 1] >= 0
-    z = (2 * np.count_nonzero(bulk) + np.count_nonzero(~bulk)) / last.n
-    i, j = pairs[bulk, 0], pairs[bulk, 1]
-    gap = np.hypot(*(last.positions[i] - last.positions[j]).T)
-    overlap = last.radii[i] + last.radii[j] - gap
-    fbar = last.normalized_force
-    size_mb = path.stat().st_size / 1e6
-    lines = [
-        f"Ran {summary.step:,} steps (dt={config.dt:g} tau_c) in {wall:.0f} s, "
-        f"rho {attrs['rho_start']:.3f} -> {rhos[-1]:.3f}.",
-        f"Output: {path.resolve()} ({size_mb:.1f} MB, HDF5; layout in docs/file-format.md"
-        + ("; replaced the earlier demo's file)" if replaced else ")"),
-        f"  {len(table)} snapshots /snapshots/00000../{len(table) - 1:05d} at rho = "
-        f"{rhos[0]:.3f}, {rhos[1]:.3f}, ..., {rhos[-1]:.3f}, each with positions, radii, "
-        "velocities, angular_velocities, force (per-disk sum of |F_n|, averaged over "
-        f"{config.exposure} steps), force_instant, contacts, contact_normal_force, "
-        "contact_tangential_force, wall_positions; parameters in the root attribute 'config'.",
-        f"  Last snapshot (rho={last.rho:.3f}): {pairs.shape[0]} contacts, Z={z:.2f} per disk, "
-        f"<F>={last.force.mean():.3g}, max F/<F>={fbar.max():.2f}, mean overlap "
-        f"{100 * overlap.mean() if overlap.size else 0:.1f}% of d_ave "
-        f"(max {100 * overlap.max() if overlap.size else 0:.1f}%).",
-        f"Read it in Python: from forcetopo.io import read_run; run = read_run({str(path)!r})",
-    ]
-    print("\n".join(lines))
+    result = run_demo(args.out, n=args.n, vc=args.vc, seed=args.seed,
+                      progress=False if args.quiet else None)
+    if result.discarded:
+        print(f"(discarded {result.discarded} in {result.ensemble})", file=sys.stderr)
+    if result.status != "complete":
+        print(f"Interrupted ({result.signal}); the run is checkpointed in {result.ensemble} "
+              f"and earlier outputs in {args.out} are untouched. Continue with: "
+              f"{_command(args)}", file=sys.stderr)
+        return 143 if result.signal == "SIGTERM" else 130
+    note = "resumed an interrupted run; " if result.resumed else ""
+    note += "replaced the earlier demo's outputs; " if result.replaced else ""
+    print(f"Done in {result.total_seconds:.0f} s ({note}simulation {result.sim_seconds:.0f} s, "
+          f"measures {result.measures_seconds:.0f} s, figures {result.figure_seconds:.0f} s).",
+          file=sys.stderr)
+    for path in result.removed:
+        print(f"(removed {path}: this demo could not draw it)", file=sys.stderr)
+    print("\n".join(_lines(result, args)))
     return 0

@@ -12,6 +12,7 @@ COMMANDS = (
     ("analyze", "forcetopo.cli.analyze"),
     ("ensemble", "forcetopo.cli.ensemble"),
     ("demo", "forcetopo.cli.demo"),
+    ("figures", "forcetopo.cli.figures"),
 )
 
 

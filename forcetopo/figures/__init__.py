@@ -8,6 +8,20 @@ matplotlib; the figure modules import it when called.
 
 from __future__ import annotations
 
-from .sources import EnsembleEntry, FigureSources, MissingData, load_sources
+from .draw import FIGURES, DrawResult, draw_figures
+from .sources import EnsembleEntry, FigureSources, MissingData, load_sources, nearest_snapshot
 
-__all__ = ["EnsembleEntry", "FigureSources", "MissingData", "load_sources"]
+__all__ = ["EnsembleEntry", "FigureSources", "MissingData", "load_sources", "nearest_snapshot",
+           "FIGURES", "DrawResult", "draw_figures", "figure_1", "figure_2", "figure_3"]
+
+
+def __getattr__(name: str):
+    # figure_1 ... figure_3 (and F2's figures) load matplotlib, so import them on first use
+    from .draw import FIGURES as _figures
+
+    for module_name, function in _figures.values():
+        if function == name:
+            import importlib
+
+            return getattr(importlib.import_module(module_name), function)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

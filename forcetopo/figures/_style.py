@@ -139,8 +139,12 @@ def save_figure(fig, out_dir: str | os.PathLike, stem: str,
     written = []
     for fmt in formats:
         path = out_dir / f"{stem}.{fmt}"
-        with atomic_write(path, "wb") as fh:
-            fig.savefig(fh, format=fmt, dpi=dpi)
+        try:
+            with atomic_write(path, "wb") as fh:
+                fig.savefig(fh, format=fmt, dpi=dpi)
+        except OSError as exc:
+            raise InputError(f"cannot write {str(path)!r} ({exc.strerror or exc}); choose a "
+                             "writable --out") from None
         written.append(path)
     return written
 

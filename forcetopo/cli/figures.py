@@ -1,0 +1,57 @@
+"""``forcetopo figures``: draw the paper's figures from ensemble outputs (docs/figures.md)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
+    """Declare ``forcetopo figures`` and its options."""
+    p = subparsers.add_parser(
+        "figures",
+        parents=list(parents),
+        help="draw the paper's Figures 1-6 and the rho_c study from ensembles",
+        description=(
+            "Draw analogs of the paper's figures (PNG and PDF) from ensemble directories: "
+            "ensembles (holding summary.h5), sweeps, or a whole reproduction directory, "
+            "searched recursively. A figure whose data is absent is skipped with the reason "
+            "(docs/figures.md)."
+        ),
+    )
+    p.add_argument("inputs", nargs="+", metavar="DIR",
+                   help="ensemble, sweep or reproduction directories")
+    p.add_argument("--out", "-o", metavar="DIR", required=True,
+                   help="output directory (created); fig1.png, fig1.pdf, ..., rho_c.pdf")
+    p.add_argument("--format", default="png,pdf", metavar="FMT[,FMT]",
+                   help="figure formats (default png,pdf)")
+    p.add_argument("--only", metavar="NAME[,NAME]",
+                   help="figures to draw: 1,2,3,4,5,6,rho_c (default all)")
+    return p
+
+
+def run(args) -> int:
+    """Draw the figures; 0 if at least one was written, else an InputError (exit 2)."""
+    from ..errors import InputError
+    from ..figures.draw import draw_figures, parse_formats, parse_only
+
+    only = parse_only(args.only)          # bad options fail before any summary is read
+    formats = parse_formats(args.format)
+
+    def report(name, paths, reason):
+        if paths:
+            for path in paths:
+                print(f"wrote {path}")
+        else:
+            print(f"skipped {reason}")
+        sys.stdout.flush()
+
+    result = draw_figures(args.inputs, args.out, formats=formats, only=only, progress=report)
+    if not result.written:
+        reasons = "; ".join(result.skipped.values())
+        raise InputError(f"no figure drawn ({reasons}); give directories holding the "
+                         "ensembles these figures need")
+    return 0
+
+
+__all__ = ["add_parser", "run"]

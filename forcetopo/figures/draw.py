@@ -1,0 +1,169 @@
+"""Draw and save every figure: :func:`draw_figures` (what ``forcetopo figures`` runs).
+
+Each figure is a function ``figure_X(sources) -> Figure`` in its own module, listed in
+:data:`FIGURES` and imported only when drawn. A figure whose data is absent raises
+:class:`~forcetopo.figures.sources.MissingData` and is reported as skipped, with the reason;
+a figure module not installed yet is skipped the same way.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+from ..errors import InputError
+from .sources import FigureSources, MissingData, load_sources
+
+__all__ = ["FIGURES", "DrawResult", "draw_figures", "parse_only", "parse_formats"]
+
+#: Figure name -> (module, function). Output files are ``fig<name>.<format>`` (``rho_c.<fmt>``).
+FIGURES: dict[str, tuple[str, str]] = {
+    "1": ("forcetopo.figures.fig1", "figure_1"),
+    "2": ("forcetopo.figures.fig2", "figure_2"),
+    "3": ("forcetopo.figures.fig3", "figure_3"),
+    "4": ("forcetopo.figures.fig4", "figure_4"),
+    "5": ("forcetopo.figures.fig5", "figure_5"),
+    "6": ("forcetopo.figures.fig6", "figure_6"),
+    "rho_c": ("forcetopo.figures.rho_c", "figure_rho_c"),
+}
+
+
+@dataclass
+class DrawResult:
+    """What :func:`draw_figures` did.
+
+    Attributes
+    ----------
+    written : dict of str to list of Path
+        Figure name -> the files written (one per format).
+    skipped : dict of str to str
+        Figure name -> the reason, e.g. ``"fig4: no mono-static ensemble"``.
+    sources : FigureSources
+        The ensembles the figures were drawn from.
+    """
+
+    written: dict[str, list[Path]] = field(default_factory=dict)
+    skipped: dict[str, str] = field(default_factory=dict)
+    sources: FigureSources | None = None
+
+    @property
+    def files(self) -> list[Path]:
+        """Every file written, in drawing order."""
+        return [p for paths in self.written.values() for p in paths]
+
+
+def _stem(name: str) -> str:
+    return name if not name[0].isdigit() else f"fig{name}"
+
+
+def parse_only(text: str | Sequence[str] | None) -> list[str]:
+    """``"1,2,rho_c"`` (or a list) -> figure names in :data:`FIGURES` order; None -> all.
+
+    Raises
+    ------
+    InputError
+        An unknown figure name.
+    """
+    if text is None:
+        return list(FIGURES)
+    items = text.split(",") if isinstance(text, str) else list(text)
+    names = []
+    for item in items:
+        name = str(item).strip().lower()
+        if name.startswith("fig") and name[3:] in FIGURES:
+            name = name[3:]
+        if not name:
+            continue
+        if name not in FIGURES:
+            raise InputError(f"unknown figure {item!r}; choose from {', '.join(FIGURES)}")
+        names.append(name)
+    if not names:
+        raise InputError(f"no figure given; choose from {', '.join(FIGURES)}")
+    return [n for n in FIGURES if n in names]
+
+
+def parse_formats(text: str | Sequence[str]) -> tuple[str, ...]:
+    """``"png,pdf"`` (or a list) -> ``("png", "pdf")``; InputError for an unknown format."""
+    items = text.split(",") if isinstance(text, str) else list(text)
+    formats = tuple(dict.fromkeys(str(f).strip().lower().lstrip(".") for f in items
+                                  if str(f).strip()))
+    allowed = ("png", "pdf", "svg", "eps", "ps", "jpg", "jpeg", "tif", "tiff", "webp")
+    bad = [f for f in formats if f not in allowed]
+    if bad or not formats:
+        raise InputError(f"unknown figure format {', '.join(bad) or repr(text)}; use a "
+                         f"comma-separated list of {', '.join(allowed[:4])}, ...")
+    return formats
+
+
+def _load(name: str):
+    module_name, function = FIGURES[name]
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        if exc.name != module_name:
+            raise
+        return None
+    return getattr(module, function, None)
+
+
+def draw_figures(paths: Sequence[str | os.PathLike] | FigureSources,
+                 out: str | os.PathLike, *, formats: Sequence[str] = ("png", "pdf"),
+                 only: Sequence[str] | str | None = None, progress=None) -> DrawResult:
+    """Draw the figures from the ensembles under ``paths`` and save them into ``out``.
+
+    Parameters
+    ----------
+    paths : sequence of str or path-like, or FigureSources
+        Ensemble, sweep or reproduction directories (:func:`load_sources`), or sources
+        already loaded.
+    out : str or path-like
+        Output directory (created); files ``fig1.png``, ``fig1.pdf``, ..., ``rho_c.pdf``,
+        each written atomically (an existing file is replaced only by a complete one).
+    formats : sequence of str
+        matplotlib formats (default PNG and PDF).
+    only : sequence of str or str, optional
+        Figure names (keys of :data:`FIGURES`, or ``"1,2,rho_c"``); default all.
+    progress : callable, optional
+        Called with ``(name, paths_or_None, reason_or_None)`` after each figure.
+
+    Returns
+    -------
+    DrawResult
+        Files written per figure, and skipped figures with their reasons.
+
+    Raises
+    ------
+    InputError
+        Nothing found under ``paths``, an unreadable summary, an unknown figure or format,
+        or an output directory that cannot be written.
+    """
+    from ._style import save_figure
+
+    names = parse_only(only)
+    formats = parse_formats(formats)
+    sources = paths if isinstance(paths, FigureSources) else load_sources(paths)
+    result = DrawResult(sources=sources)
+    for name in names:
+        function = _load(name)
+        if function is None:
+            reason = f"{_stem(name)}: module {FIGURES[name][0]} not available yet"
+            result.skipped[name] = reason
+            if progress:
+                progress(name, None, reason)
+            continue
+        try:
+            fig = function(sources)
+        except MissingData as exc:
+            reason = str(exc) if str(exc).startswith(_stem(name)) else f"{_stem(name)}: {exc}"
+            result.skipped[name] = reason
+            if progress:
+                progress(name, None, reason)
+            continue
+        written = save_figure(fig, out, _stem(name), formats)
+        result.written[name] = written
+        if progress:
+            progress(name, written, None)
+    return result

@@ -11,6 +11,7 @@ COMMANDS = (
     ("simulate", "forcetopo.cli.simulate"),
     ("analyze", "forcetopo.cli.analyze"),
     ("ensemble", "forcetopo.cli.ensemble"),
+    ("compare", "forcetopo.cli.compare"),
     ("demo", "forcetopo.cli.demo"),
     ("figures", "forcetopo.cli.figures"),
 )

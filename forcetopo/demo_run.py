@@ -21,10 +21,12 @@ command again resumes the interrupted one (a different ``n``, ``vc`` or ``seed``
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import shutil
+import signal
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,7 +35,7 @@ from typing import Any
 from .errors import ForcetopoError, InputError
 
 __all__ = ["DEMO_N", "DEMO_VC", "DEMO_PRESET", "DEMO_FIGURES", "DemoHeadline", "DemoResult",
-           "demo_config", "demo_headline", "run_demo"]
+           "demo_config", "demo_headline", "demo_out_dir", "run_demo"]
 
 #: The demo system: the paper's poly-kinetic disks (rp = 0.2, kt = 0), fewer of them
 #: (the paper: N = 2000), walls 4x faster (the paper: vc = 2.5e-5).
@@ -162,18 +164,21 @@ class DemoResult:
     total_seconds: float = 0.0
 
 
-def demo_config(*, n: int = DEMO_N, vc: float = DEMO_VC):
+def demo_config(*, n: int = DEMO_N, vc: float = DEMO_VC, seed: int = 0):
     """The demo's :class:`~forcetopo.simulate.SimulationConfig`: the ``poly-kinetic`` preset
-    with ``n`` disks and wall speed ``vc`` [d_ave / tau_c].
+    with ``n`` disks and wall speed ``vc`` [d_ave / tau_c]; ``seed`` is the ensemble's root
+    seed (the realization's own seed is derived from it).
 
     Raises
     ------
     InputError
-        A bad ``n`` or ``vc`` (the message names it and the valid range).
+        A bad ``n``, ``vc`` or ``seed`` (the message names it and the valid range).
     """
     from .simulate.config import build_config
 
-    return build_config(preset=DEMO_PRESET, overrides={"n": n, "vc": vc})
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InputError(f"seed={seed!r} is invalid: give a non-negative integer")
+    return build_config(preset=DEMO_PRESET, overrides={"n": n, "vc": vc, "seed": seed})
 
 
 def _finite(value: Any) -> float:
@@ -226,7 +231,15 @@ def demo_headline(summary) -> DemoHeadline:
 # ----------------------------------------------------------------------------- steps
 
 
-def _check_out(out: Path) -> None:
+def demo_out_dir(out: str | Path) -> Path:
+    """Check and create the demo's output directory; returns it as a Path.
+
+    Raises
+    ------
+    InputError
+        ``out`` is a file, cannot be created, or is not writable.
+    """
+    out = Path(out)
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {str(out)!r} is a file; give a directory (it is created)")
     try:
@@ -236,6 +249,7 @@ def _check_out(out: Path) -> None:
                          "give a writable directory") from None
     if not os.access(out, os.W_OK | os.X_OK):
         raise InputError(f"--out {str(out)!r} is not writable; give a writable directory")
+    return out
 
 
 def _prepare_partial(partial: Path, wanted: dict[str, Any]) -> tuple[bool, str]:
@@ -317,6 +331,21 @@ def _install(out: Path, partial: Path, drawn: dict[str, Path],
     return figures, removed, replaced
 
 
+@contextlib.contextmanager
+def _signals_deferred():
+    """Hold SIGINT and SIGTERM back for the duration (delivered afterwards)."""
+    held = {signal.SIGINT, signal.SIGTERM}
+    try:
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    except (AttributeError, OSError, ValueError):  # pragma: no cover - no pthread_sigmask
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
 # ----------------------------------------------------------------------------- public
 
 
@@ -357,11 +386,8 @@ def run_demo(out: str | Path = "forcetopo-demo", *, n: int = DEMO_N, vc: float =
     from .ensemble.layout import EnsembleLayout
 
     t_start = time.perf_counter()
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise InputError(f"seed={seed!r} is invalid: give a non-negative integer")
-    config = demo_config(n=n, vc=vc)
-    out = Path(out)
-    _check_out(out)
+    config = demo_config(n=n, vc=vc, seed=seed)
+    out = demo_out_dir(out)
     partial = out / _PARTIAL
     wanted = {"preset": DEMO_PRESET, "n": config.n, "vc": config.vc, "seed": seed}
     resumed, discarded = _prepare_partial(partial, wanted)
@@ -382,7 +408,9 @@ def run_demo(out: str | Path = "forcetopo-demo", *, n: int = DEMO_N, vc: float =
     t0 = time.perf_counter()
     drawn, skipped = _draw(partial, partial)
     result.figure_seconds = time.perf_counter() - t0
-    result.figures, result.removed, result.replaced = _install(out, partial, drawn, skipped)
+    with _signals_deferred():  # a Ctrl-C here would leave half-moved outputs
+        result.figures, result.removed, result.replaced = _install(out, partial, drawn,
+                                                                   skipped)
     result.skipped = skipped
     final = EnsembleLayout(out / _FINAL)
     result.ensemble, result.run_file, result.summary = final.root, final.run_path(0), final.summary

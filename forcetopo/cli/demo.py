@@ -92,21 +92,27 @@ def _lines(result, args: argparse.Namespace) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``forcetopo demo``."""
-    from ..demo_run import DEMO_PRESET, demo_config, run_demo
+    from ..demo_run import DEMO_PRESET, demo_config, demo_out_dir, run_demo
 
-    config = demo_config(n=args.n, vc=args.vc)  # bad --n / --vc: one line, before any work
+    config = demo_config(n=args.n, vc=args.vc, seed=args.seed)  # bad input: one line, before any work
+    out = demo_out_dir(args.out)
+    earlier = (out / "ensemble").is_dir()
     print(f"forcetopo demo: compressing {config.n} {DEMO_PRESET} disks (rp={config.rp}, "
           f"kt=0, mu={config.mu}, e_n={config.e_n}) at vc={config.vc:g} to "
           f"rho={config.rho_max}, then measuring and drawing; the first run also compiles "
           "the kernels (cached afterwards)...", file=sys.stderr)
-    result = run_demo(args.out, n=args.n, vc=args.vc, seed=args.seed,
-                      progress=False if args.quiet else None)
+    kept = f"; the earlier demo's outputs in {out} are untouched" if earlier else ""
+    try:
+        result = run_demo(out, n=args.n, vc=args.vc, seed=args.seed,
+                          progress=False if args.quiet else None)
+    except KeyboardInterrupt:  # a second Ctrl-C, or one while drawing
+        print(f"Interrupted{kept}. Continue with: {_command(args)}", file=sys.stderr)
+        return 130
     if result.discarded:
         print(f"(discarded {result.discarded} in {result.ensemble})", file=sys.stderr)
     if result.status != "complete":
-        print(f"Interrupted ({result.signal}); the run is checkpointed in {result.ensemble} "
-              f"and earlier outputs in {args.out} are untouched. Continue with: "
-              f"{_command(args)}", file=sys.stderr)
+        print(f"Interrupted ({result.signal}); the run is checkpointed in {result.ensemble}"
+              f"{kept}. Continue with: {_command(args)}", file=sys.stderr)
         return 143 if result.signal == "SIGTERM" else 130
     note = "resumed an interrupted run; " if result.resumed else ""
     note += "replaced the earlier demo's outputs; " if result.replaced else ""

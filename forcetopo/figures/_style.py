@@ -8,7 +8,10 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["RHO", "FBAR", "B0_N", "B1_N", "B0_NP", "NP", "Z", "CLUSTER", "PDF", "R_DAVE",
            "X_DAVE", "Y_DAVE", "FBAR_CMAP", "RHO_CMAP", "SYSTEM_COLORS", "FORMATS", "DPI",
@@ -43,7 +46,8 @@ DPI = 150
 
 
 def new_figure(nrows: int = 1, ncols: int = 1, *, width: float | None = None,
-               height: float | None = None, squeeze: bool = False, **subplot_kw: Any):
+               height: float | None = None, squeeze: bool = False,
+               **subplot_kw: Any) -> tuple[Figure, Any]:
     """A :class:`~matplotlib.figure.Figure` (constrained layout, Agg canvas) and its axes.
 
     Parameters
@@ -93,7 +97,7 @@ def std_note(summary) -> str:
     return (f"bands: ±1 std over {realizations} realization(s); s.e. = std/sqrt(count)")
 
 
-def save_figure(fig, out_dir: str | os.PathLike, stem: str,
+def save_figure(fig: Figure, out_dir: str | os.PathLike, stem: str,
                 formats: Sequence[str] = FORMATS, *, dpi: int = DPI) -> list[Path]:
     """Save ``fig`` as ``out_dir/stem.<format>`` for each format, each atomically.
 

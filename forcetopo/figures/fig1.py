@@ -11,12 +11,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from . import _style
 from .sources import FigureSources, MissingData, nearest_snapshot
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.collections import PatchCollection
+    from matplotlib.figure import Figure
 
 __all__ = ["figure_1", "force_values", "draw_force_snapshot", "central_box", "ThresholdCrop",
            "threshold_crop"]
@@ -30,8 +35,8 @@ def force_values(snapshot) -> np.ndarray:
     return force / mean if mean > 0 else np.zeros_like(force)
 
 
-def draw_force_snapshot(ax, snapshot, *, norm=None, cmap: str = _style.FBAR_CMAP,
-                        include_walls: bool = False, edgecolor: str = "none"):
+def draw_force_snapshot(ax: Axes, snapshot, *, norm=None, cmap: str = _style.FBAR_CMAP,
+                        include_walls: bool = False, edgecolor: str = "none") -> PatchCollection:
     """Draw every disk of ``snapshot`` on ``ax`` as a circle of its radius, filled by F̄.
 
     Parameters
@@ -186,7 +191,7 @@ def threshold_crop(snapshot, threshold: float, box: tuple[float, float, float, f
 def figure_1(sources: FigureSources, *, preset: str = "poly-kinetic",
              rhos: Sequence[float] = (0.62, 0.75, 0.85, 0.90),
              thresholds: Sequence[float] = (1.0, 2.0), include_walls: bool = False,
-             crop_fraction: float = 0.5):
+             crop_fraction: float = 0.5) -> Figure:
     """The paper's Fig. 1 from realization 0 of one system.
 
     Parameters
@@ -217,6 +222,8 @@ def figure_1(sources: FigureSources, *, preset: str = "poly-kinetic",
     import matplotlib
     from matplotlib.patches import Rectangle
 
+    from ..raster import snapshot_image
+
     rhos, thresholds = list(rhos), list(thresholds)
     if len(rhos) != 4 or len(thresholds) != 2:
         raise ValueError("figure_1 needs four rhos and two thresholds")
@@ -244,12 +251,9 @@ def figure_1(sources: FigureSources, *, preset: str = "poly-kinetic",
     box = central_box(snaps[3], crop_fraction)
     panels[3].add_patch(Rectangle((box[0], box[2]), box[1] - box[0], box[3] - box[2],
                                   fill=False, edgecolor="black", linewidth=1.2))
-    fi = None
+    fi = snapshot_image(snaps[3], resolution=resolution)
     crops = []
     for k, (ax, t) in enumerate(zip(panels[4:], thresholds)):
-        from ..raster import snapshot_image
-
-        fi = fi or snapshot_image(snaps[3], resolution=resolution)
         crop = threshold_crop(snaps[3], t, box, resolution=resolution,
                               min_hole_area=min_hole_area, image=fi)
         crops.append(crop)

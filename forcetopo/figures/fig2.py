@@ -8,12 +8,15 @@ standard error of the mean is std/sqrt(count)).
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from . import _style
-from .sources import FigureSources
+from .sources import FigureSources, MissingData
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["figure_2", "FIG2_FBARS", "FIG2_RHOS"]
 
@@ -23,14 +26,14 @@ FIG2_FBARS = (0.0, 0.5, 1.0, 1.4, 2.0)
 FIG2_RHOS = (0.65, 0.75, 0.80, 0.85, 0.90)
 
 
-def _map_axes(ax, label: str = "") -> None:
+def _map_axes(ax) -> None:
     ax.set_xlabel(_style.FBAR)
     ax.set_ylabel(_style.RHO)
 
 
 def figure_2(sources: FigureSources, *, preset: str = "poly-kinetic",
              fbars: Sequence[float] = FIG2_FBARS, rhos: Sequence[float] = FIG2_RHOS,
-             fbar_max: float | None = 3.0):
+             fbar_max: float | None = 3.0) -> Figure:
     """The paper's Fig. 2 for one system.
 
     Parameters
@@ -52,7 +55,8 @@ def figure_2(sources: FigureSources, *, preset: str = "poly-kinetic",
     Raises
     ------
     MissingData
-        No ensemble of ``preset``, or its summary lacks ``b0_per_n`` or ``z``.
+        No ensemble of ``preset``, or its summary lacks ``b0_per_n`` or ``z`` (or has no
+        finite value of ``b0_per_n``).
     """
     import matplotlib
 
@@ -65,6 +69,8 @@ def figure_2(sources: FigureSources, *, preset: str = "poly-kinetic",
     mean = np.asarray(s.mean["b0_per_n"], dtype=float)
     std = np.asarray(s.std["b0_per_n"], dtype=float)
     surface = np.ma.masked_invalid(mean[:, keep])
+    if not surface.count():
+        raise MissingData(f"fig2: the {entry.label} summary ({entry.path}) has no finite B0/N")
 
     fig, axes = _style.new_figure(2, 2, width=10.0, height=7.6)
     (ax_a, ax_b), (ax_c, ax_d) = axes

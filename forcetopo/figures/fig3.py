@@ -10,12 +10,15 @@ realizations (s.e. = std/sqrt(count)).
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from . import _style
-from .sources import FigureSources
+from .sources import FigureSources, MissingData
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["figure_3", "FIG3_FBARS"]
 
@@ -24,7 +27,7 @@ FIG3_FBARS = (0.2, 0.5, 1.0, 1.5, 2.0, 3.0)
 
 
 def figure_3(sources: FigureSources, *, preset: str = "poly-kinetic",
-             fbars: Sequence[float] = FIG3_FBARS, fbar_max: float | None = 3.0):
+             fbars: Sequence[float] = FIG3_FBARS, fbar_max: float | None = 3.0) -> Figure:
     """The paper's Fig. 3 for one system.
 
     Parameters
@@ -63,6 +66,10 @@ def figure_3(sources: FigureSources, *, preset: str = "poly-kinetic",
     (ax_a, ax_b), (ax_c, ax_d) = axes
 
     bins = centres <= limit
+    for key in ("pdf", "mean_cluster_size"):
+        if not np.isfinite(np.asarray(s.mean[key], dtype=float)).any():
+            raise MissingData(f"fig3: the {entry.label} summary ({entry.path}) has no finite "
+                              f"{key}")
     pdf = np.ma.masked_invalid(np.asarray(s.mean["pdf"], dtype=float)[:, bins])
     top = float(np.percentile(pdf.compressed(), 99)) if pdf.count() else 1.0
     mesh = ax_a.pcolormesh(centres[bins], rho, pdf, shading="nearest", cmap="viridis",

@@ -1,0 +1,294 @@
+"""Betti curves of a photoelastic photo, on the simulation's ``F̄`` axis and raster.
+
+Two steps, both through the public raster and homology API:
+
+1. :func:`photo_disks` — the disks of a photo (a centres CSV, given arrays, or Hough
+   detection) and their force proxy ``f̄ = G²/<G²>`` (``forcetopo.raster.photo_force_image``
+   in ``g2-disks`` mode, the mean over the disks), plus the contact pairs, exactly as
+   ``forcetopo analyze --mode g2-disks`` makes them.
+2. :func:`disk_betti_curves` — paint those disks with ``f̄`` and count ``B0`` and ``B1`` at
+   every threshold. By default the disks are repainted at the simulation's resolution
+   (pixels per mean diameter ``d_ave = 2 <r>``) with the same painting kernel
+   (:func:`forcetopo.raster.paint_disks`) and the same ``min_hole_area``, so both sides of a
+   comparison are imaged by one rule; ``resolution=None`` keeps the photo's own pixels
+   (the image ``forcetopo analyze`` thresholds).
+
+See ``docs/compare.md``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+
+__all__ = ["PhotoDisks", "PhotoCurves", "photo_disks", "disk_betti_curves", "photo_curves"]
+
+#: Background pixels around the repainted disks [pixels].
+_MARGIN = 2
+
+
+@dataclass(frozen=True)
+class PhotoDisks:
+    """The disks of one photo and their normalized force proxy.
+
+    Attributes
+    ----------
+    path : str
+        The photo.
+    shape : tuple of int
+        ``(H, W)`` of the photo [pixels].
+    centers : (N, 2) ndarray of float64
+        ``(row, col)``, 0-based [pixels].
+    radii : (N,) ndarray of float64
+        [pixels]
+    g2 : (N,) ndarray of float64
+        Per-disk ``G²`` before normalization (``forcetopo.raster.disk_g2``)
+        [intensity² / pixel² for ``statistic="mean"``].
+    f_bar : (N,) ndarray of float64
+        ``g2 / <g2>`` over the disks: the normalized force proxy [1].
+    contacts : (M, 2) ndarray of int64
+        Disk pairs that touch (edges within the contact tolerance).
+    field : str
+        ``"dark"`` or ``"light"``: the illumination used.
+    """
+
+    path: str
+    shape: tuple
+    centers: np.ndarray
+    radii: np.ndarray
+    g2: np.ndarray
+    f_bar: np.ndarray
+    contacts: np.ndarray
+    field: str
+
+    @property
+    def n(self) -> int:
+        """Number of disks N."""
+        return int(self.radii.shape[0])
+
+    @property
+    def pixels_per_diameter(self) -> float:
+        """Mean disk diameter ``2 <r>`` [pixels]: the photo's pixels per d_ave."""
+        return 2.0 * float(np.mean(self.radii))
+
+
+@dataclass(frozen=True)
+class PhotoCurves:
+    """Betti numbers of a photo's force image at every threshold.
+
+    Attributes
+    ----------
+    path : str
+    thresholds : (T,) ndarray of float64
+        ``F̄ = G²/<G²>`` thresholds; the foreground is ``f̄ > t`` [1].
+    b0, b1 : (T,) ndarray of int64
+        Components; holes of at least ``min_hole_area`` pixels.
+    b1_raw : (T,) ndarray of int64
+        All holes.
+    n_disks : int
+        N, the number of disks the curves are divided by.
+    resolution : float
+        Pixels per d_ave of the image thresholded (the photo's own ``2 <r>`` when it was not
+        repainted).
+    repainted : bool
+        Whether the disks were repainted at ``resolution`` (else the photo's own pixels).
+    min_hole_area : int
+        [pixels of that image]
+    """
+
+    path: str
+    thresholds: np.ndarray
+    b0: np.ndarray
+    b1: np.ndarray
+    b1_raw: np.ndarray
+    n_disks: int
+    resolution: float
+    repainted: bool
+    min_hole_area: int
+
+    def per_disk(self, quantity: str) -> np.ndarray:
+        """``B0/N`` (``"b0"``) or ``B1/N`` (``"b1"``) [1]."""
+        if quantity not in ("b0", "b1"):
+            raise ValueError(f"quantity must be 'b0' or 'b1', got {quantity!r}")
+        return getattr(self, quantity) / float(self.n_disks)
+
+
+def photo_disks(path: str | os.PathLike, *, channel: str = "luminance",
+                centers: str | os.PathLike | None = None,
+                disks: tuple[np.ndarray, np.ndarray] | None = None,
+                radius_range: tuple[float, float] | None = None,
+                detect_channel: str | None = None, sensitivity: float | None = None,
+                index_base: int = 1, contact_tolerance: float | None = None,
+                statistic: str = "mean", blur: float | None = None,
+                clip: float | None = None, field: str = "auto",
+                max_pixels: int | None = None) -> PhotoDisks:
+    """Disks of a photo and their per-disk ``G²`` force proxy, normalized by its mean.
+
+    Parameters
+    ----------
+    path : str or path-like
+        PNG, JPEG or TIFF photo (``forcetopo.raster.read_image``).
+    channel : {"luminance", "red", "green", "blue"}
+        Channel with the photoelastic signal (PeGS photos: green).
+    centers : str or path-like, optional
+        Centres CSV ``x, y, r`` [pixels] (``forcetopo.raster.read_centers``).
+    disks : (centers, radii), optional
+        Disks as arrays: ``(N, 2)`` ``(row, col)`` 0-based and ``(N,)`` [pixels].
+    radius_range : (float, float), optional
+        Detect disks with the Hough transform, radii in this range [pixels].
+    detect_channel : str, optional
+        Channel for detection (default ``channel``; PeGS photos: red).
+    sensitivity : float, optional
+        Hough sensitivity (default ``forcetopo.raster.DEFAULT_SENSITIVITY``).
+    index_base : {1, 0}
+        Of the centres CSV (1: MATLAB/PeGS).
+    contact_tolerance : float, optional
+        Disks whose edges are within this fraction of the mean radius touch (default
+        ``forcetopo.raster.DEFAULT_CONTACT_TOLERANCE``).
+    statistic, blur, clip, field
+        Of the per-disk ``G²`` (``forcetopo.raster.disk_g2``; ``docs/photoelastic.md``).
+    max_pixels : int, optional
+        Refuse larger photos (default ``forcetopo.raster.DEFAULT_MAX_PIXELS``).
+
+    Returns
+    -------
+    PhotoDisks
+
+    Raises
+    ------
+    InputError
+        Exactly one of ``centers``, ``disks``, ``radius_range`` is needed; a photo that cannot
+        be read (``FormatError``), a bad centres file, no disk detected, or every disk with
+        ``G² = 0`` (nothing to normalize by).
+    """
+    from ..raster import (
+        DEFAULT_CONTACT_TOLERANCE,
+        DEFAULT_MAX_PIXELS,
+        DEFAULT_SENSITIVITY,
+        detect_disks,
+        photo_force_image,
+        read_centers,
+        read_image,
+        select_channel,
+    )
+
+    path = os.fspath(path)
+    given = sum(x is not None for x in (centers, disks, radius_range))
+    if given != 1:
+        raise InputError(f"{path}: give the disks one way: a centres CSV (--centers), "
+                         "arrays, or a Hough radius range (--radius-range MIN:MAX)")
+    raw = read_image(path, max_pixels=int(max_pixels or DEFAULT_MAX_PIXELS))
+    intensity = select_channel(raw, channel)
+    if centers is not None:
+        rc, radii = read_centers(centers, index_base=index_base, shape=intensity.shape)
+    elif disks is not None:
+        rc = np.asarray(disks[0], dtype=np.float64).reshape(-1, 2)
+        radii = np.asarray(disks[1], dtype=np.float64).reshape(-1)
+    else:
+        detect = select_channel(raw, detect_channel) if detect_channel else intensity
+        rc, radii = detect_disks(detect, radius_range=tuple(radius_range),
+                                 sensitivity=(DEFAULT_SENSITIVITY if sensitivity is None
+                                              else sensitivity))
+        del detect
+    del raw
+    if radii.size == 0:
+        how = ("widen --radius-range, raise --sensitivity or give --centers"
+               if radius_range is not None else "check the centres")
+        raise InputError(f"{path}: no disks {'detected' if radius_range else 'given'}; {how}")
+    tol = DEFAULT_CONTACT_TOLERANCE if contact_tolerance is None else contact_tolerance
+    pfi = photo_force_image(intensity, mode="g2-disks", centers=rc, radii=radii,
+                            normalize="mean", contact_tolerance=tol, statistic=statistic,
+                            blur=blur, clip=clip, field=field)
+    if not pfi.normalization > 0:
+        raise InputError(f"{path}: every disk has G^2 = 0, so G^2/<G^2> is undefined; check "
+                         "--channel (the one with the fringes) or use --g2-clip 1")
+    return PhotoDisks(path=path, shape=tuple(intensity.shape),
+                      centers=np.asarray(pfi.centers, dtype=np.float64),
+                      radii=np.asarray(pfi.radii, dtype=np.float64),
+                      g2=np.asarray(pfi.raw_disk_values, dtype=np.float64),
+                      f_bar=np.asarray(pfi.disk_values, dtype=np.float64),
+                      contacts=np.asarray(pfi.contacts, dtype=np.int64),
+                      field=str(pfi.field))
+
+
+def disk_betti_curves(disks: PhotoDisks, thresholds: np.ndarray, *,
+                      resolution: float | None = 10.0,
+                      min_hole_area: int | None = None) -> PhotoCurves:
+    """``B0`` and ``B1`` of a photo's disks painted with ``f̄``, at every threshold.
+
+    Parameters
+    ----------
+    disks : PhotoDisks
+    thresholds : (T,) array_like of float
+        ``F̄`` thresholds; the foreground is ``f̄ > t`` [1].
+    resolution : float or None, optional
+        Repaint the disks at this many pixels per mean diameter ``2 <r>`` (the simulation's
+        pixels per d_ave; default 10). ``None``: the photo's own pixels, as
+        ``forcetopo analyze`` paints it.
+    min_hole_area : int, optional
+        [pixels of the painted image]; default ``forcetopo.homology.min_hole_area_for`` of
+        the image's pixels per d_ave, i.e. 0.05 d_ave² on both sides.
+
+    Returns
+    -------
+    PhotoCurves
+
+    Notes
+    -----
+    The photo's contact pairs (``disks.contacts``, found at its own resolution with the
+    contact tolerance) are the pairs joined in the painting, at either resolution. A disk's
+    centre and radius are scaled by ``resolution / (2 <r>)`` about the disks' bounding box.
+    """
+    from ..homology import betti_curve, min_hole_area_for
+    from ..raster import paint_disks
+
+    t = np.asarray(thresholds, dtype=np.float64)
+    native = 2.0 * float(np.mean(disks.radii))
+    if resolution is None:
+        res, shape, centers, radii = native, disks.shape, disks.centers, disks.radii
+    else:
+        res = float(resolution)
+        if not (math.isfinite(res) and res > 0):
+            raise InputError(f"resolution must be > 0 pixels per d_ave, got {resolution}")
+        scale = res / native
+        low = np.min(disks.centers - disks.radii[:, None], axis=0)
+        high = np.max(disks.centers + disks.radii[:, None], axis=0)
+        centers = (disks.centers - low) * scale + _MARGIN
+        radii = disks.radii * scale
+        shape = tuple(int(math.ceil(v)) + 2 * _MARGIN + 1 for v in (high - low) * scale)
+    hole = int(min_hole_area_for(res)) if min_hole_area is None else int(min_hole_area)
+    image, _, _ = paint_disks(shape, centers, radii, disks.f_bar, contacts=disks.contacts)
+    curve = betti_curve(image, t, min_hole_area=hole)
+    return PhotoCurves(path=disks.path, thresholds=t, b0=curve.b0.astype(np.int64),
+                       b1=curve.b1.astype(np.int64), b1_raw=curve.b1_raw.astype(np.int64),
+                       n_disks=disks.n, resolution=res, repainted=resolution is not None,
+                       min_hole_area=hole)
+
+
+def photo_curves(path: str | os.PathLike, thresholds: np.ndarray, *,
+                 resolution: float | None = 10.0, min_hole_area: int | None = None,
+                 **disk_options) -> tuple[PhotoDisks, PhotoCurves]:
+    """:func:`photo_disks` then :func:`disk_betti_curves`: a photo's Betti curves.
+
+    Parameters
+    ----------
+    path : str or path-like
+    thresholds : (T,) array_like of float
+        [1]
+    resolution, min_hole_area
+        See :func:`disk_betti_curves`.
+    **disk_options
+        Keywords of :func:`photo_disks` (``channel``, ``centers``, ``radius_range``, ...).
+
+    Returns
+    -------
+    (PhotoDisks, PhotoCurves)
+    """
+    disks = photo_disks(path, **disk_options)
+    return disks, disk_betti_curves(disks, thresholds, resolution=resolution,
+                                    min_hole_area=min_hole_area)

@@ -1,0 +1,164 @@
+"""Outputs of a comparison: ``compare.csv``, ``compare-distances.csv``,
+``compare-curves.csv``, one PNG per photo, and the printed table. Every file is written
+atomically (``forcetopo.raster.atomic_write``)."""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+
+import numpy as np
+
+from .curves import QUANTITIES, SimulatedCurves
+
+__all__ = ["COMPARE_COLUMNS", "DISTANCE_COLUMNS", "CURVE_COLUMNS", "write_compare_csv",
+           "write_distances_csv", "write_curves_csv", "plot_comparison", "format_table",
+           "plot_names"]
+
+COMPARE_COLUMNS = (
+    "photo", "n_disks", "quantities", "fbar_max", "rho_best", "distance", "spread",
+    "distance_over_spread", "rho_low", "rho_high", "rho_second", "distance_second",
+    "field", "resolution", "repainted", "min_hole_area", "ensemble", "n_sim",
+)
+DISTANCE_COLUMNS = ("photo", "rho", "d", "d_b0", "d_b1", "spread")
+CURVE_COLUMNS = ("photo", "threshold", "b0", "b1", "b1_raw", "n_disks", "b0_per_n",
+                 "b1_per_n")
+
+#: Neighbouring ρ drawn next to the best one in the plots [1].
+_NEIGHBOUR_STEP = 0.05
+
+
+def _num(value) -> str:
+    value = float(value)
+    return "" if not math.isfinite(value) else repr(value)
+
+
+def _write_rows(path, columns, rows):
+    from ..raster import atomic_write
+
+    with atomic_write(path, "w") as f:
+        writer = csv.writer(f, lineterminator="\n")
+        writer.writerow(columns)
+        writer.writerows(rows)
+
+
+def write_compare_csv(path, comparisons, sim: SimulatedCurves) -> None:
+    """``compare.csv``: one row per photo (columns :data:`COMPARE_COLUMNS`)."""
+    rows = []
+    for c in comparisons:
+        m, cur = c.match, c.curves
+        ratio = m.distance / m.spread if m.spread > 0 else math.nan
+        i = int(np.argmin(np.abs(sim.rho - m.rho_best)))
+        rows.append([c.path, cur.n_disks, "+".join(c.profile.quantities),
+                     _num(c.profile.fbar_max), _num(m.rho_best), _num(m.distance),
+                     _num(m.spread), _num(ratio), _num(m.rho_low), _num(m.rho_high),
+                     _num(m.rho_second), _num(m.distance_second), c.disks.field,
+                     _num(cur.resolution), int(cur.repainted), cur.min_hole_area,
+                     sim.source, _num(sim.n[i])])
+    _write_rows(path, COMPARE_COLUMNS, rows)
+
+
+def write_distances_csv(path, comparisons) -> None:
+    """``compare-distances.csv``: the whole ``d(ρ)`` of every photo (one row per photo and ρ)."""
+    rows = []
+    for c in comparisons:
+        p = c.profile
+        for k, rho in enumerate(p.rho):
+            rows.append([c.path, _num(rho), _num(p.d[k]), _num(p.by_quantity["b0"][k]),
+                         _num(p.by_quantity["b1"][k]), _num(p.spread[k])])
+    _write_rows(path, DISTANCE_COLUMNS, rows)
+
+
+def write_curves_csv(path, comparisons) -> None:
+    """``compare-curves.csv``: every photo's Betti curves (one row per photo and threshold)."""
+    rows = []
+    for c in comparisons:
+        cur = c.curves
+        for k, t in enumerate(cur.thresholds):
+            rows.append([c.path, _num(t), int(cur.b0[k]), int(cur.b1[k]), int(cur.b1_raw[k]),
+                         cur.n_disks, _num(cur.b0[k] / cur.n_disks),
+                         _num(cur.b1[k] / cur.n_disks)])
+    _write_rows(path, CURVE_COLUMNS, rows)
+
+
+def plot_names(paths) -> dict:
+    """A unique PNG stem per photo: its file name without extension, ``-2``, ... on repeats."""
+    names, seen = {}, {}
+    for path in paths:
+        stem = os.path.splitext(os.path.basename(path))[0] or "photo"
+        seen[stem] = seen.get(stem, 0) + 1
+        names[path] = stem if seen[stem] == 1 else f"{stem}-{seen[stem]}"
+    return names
+
+
+def plot_comparison(path, comparison, sim: SimulatedCurves) -> None:
+    """One PNG: the photo's ``B0/N`` and ``B1/N`` over the ensemble's at the best ρ (band:
+    ± one standard deviation over realizations) and at ρ_best ± 0.05, and ``d(ρ)``."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    from ..raster import atomic_write
+
+    c, m = comparison, comparison.match
+    fig = Figure(figsize=(12, 3.8), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, 3)
+    t = sim.thresholds
+    ib = int(np.argmin(np.abs(sim.rho - m.rho_best)))
+    neighbours = []
+    for target in (m.rho_best - _NEIGHBOUR_STEP, m.rho_best + _NEIGHBOUR_STEP):
+        j = int(np.argmin(np.abs(sim.rho - target)))
+        if j != ib and abs(sim.rho[j] - target) < _NEIGHBOUR_STEP / 2 and j not in neighbours:
+            neighbours.append(j)
+    for ax, q, label in zip(axes[:2], QUANTITIES, ("$B_0/N$", "$B_1/N$")):
+        mean, std = sim.mean[q][ib], sim.std[q][ib]
+        ax.plot(t, mean, color="C0", lw=1.5, label=fr"simulation $\rho$ = {sim.rho[ib]:.3f}")
+        if np.any(np.isfinite(std)):
+            ax.fill_between(t, mean - std, mean + std, color="C0", alpha=0.25, lw=0)
+        for j, style in zip(neighbours, ("--", ":")):
+            ax.plot(t, sim.mean[q][j], style, color="C0", lw=1,
+                    label=fr"simulation $\rho$ = {sim.rho[j]:.3f}")
+        ax.step(c.curves.thresholds, c.curves.per_disk(q), where="post", color="k", lw=1.2,
+                label=f"photo (N = {c.curves.n_disks})")
+        ax.axvline(c.profile.fbar_max, color="0.6", lw=0.8, ls=":")
+        ax.set_xlim(0, min(float(t.max()), 1.2 * c.profile.fbar_max))
+        ax.set_xlabel(r"threshold $\bar F$ (simulation $F/\langle F\rangle$, photo "
+                      r"$G^2/\langle G^2\rangle$)", fontsize="small")
+        ax.set_ylabel(label)
+    axes[0].legend(fontsize="x-small")
+    ax = axes[2]
+    p = c.profile
+    ax.plot(p.rho, p.d, color="k", lw=1.2, label=f"d({'+'.join(p.quantities)})")
+    if math.isfinite(m.spread):
+        ax.axhline(m.distance + m.spread, color="C3", lw=0.8, ls="--",
+                   label="best + simulated spread")
+        ax.axvspan(m.rho_low - 0.0025, m.rho_high + 0.0025, color="C3", alpha=0.12, lw=0)
+    ax.plot([m.rho_best], [m.distance], "o", color="C3", label=fr"best $\rho$ = {m.rho_best:.3f}")
+    if math.isfinite(m.rho_second):
+        ax.plot([m.rho_second], [m.distance_second], "s", mfc="none", color="C3",
+                label=fr"second $\rho$ = {m.rho_second:.3f}")
+    ax.set_xlabel(r"packing fraction $\rho$")
+    ax.set_ylabel(r"distance $d(\rho)$ [B/N, rms over $\bar F$]")
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize="x-small")
+    fig.suptitle(f"{os.path.basename(c.path)} against {sim.source}", fontsize="medium")
+    with atomic_write(path) as f:
+        fig.savefig(f, format="png", dpi=110)
+
+
+def format_table(comparisons) -> str:
+    """The result table printed by ``forcetopo compare`` (one line per photo)."""
+    head = (f"{'photo':<24} {'N':>5} {'rho_best':>8} {'d':>8} {'spread':>8} "
+            f"{'rho range':>13} {'rho_2nd':>8} {'d_2nd':>8}")
+    lines = [head]
+    for c in comparisons:
+        m = c.match
+
+        def f(v, fmt):
+            return format(v, fmt) if math.isfinite(v) else "-"
+        lines.append(f"{os.path.basename(c.path)[:24]:<24} {c.curves.n_disks:>5} "
+                     f"{m.rho_best:>8.3f} {m.distance:>8.4f} {f(m.spread, '8.4f'):>8} "
+                     f"{m.rho_low:>6.3f}-{m.rho_high:<6.3f} {f(m.rho_second, '8.3f'):>8} "
+                     f"{f(m.distance_second, '8.4f'):>8}")
+    return "\n".join(lines)

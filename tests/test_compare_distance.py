@@ -1,0 +1,134 @@
+"""forcetopo.compare.distance: d(a, b), d(ρ), the best ρ, its range and the second minimum.
+
+Expectations are hand-computed on small curves and profiles."""
+
+import math
+
+import numpy as np
+import pytest
+
+from forcetopo.compare import (
+    DistanceProfile,
+    SimulatedCurves,
+    best_match,
+    curve_distance,
+    distance_profile,
+    threshold_window,
+)
+from forcetopo.errors import InputError
+
+
+def test_distance_hand_values():
+    assert curve_distance({"b0": [0, 1]}, {"b0": [0, 0]}) == pytest.approx(math.sqrt(0.5))
+    a = {"b0": [0.1, 0.2, 0.3], "b1": [1.0, 0.0, 0.0]}
+    b = {"b0": [0.1, 0.2, 0.0], "b1": [0.0, 0.0, 0.0]}
+    assert curve_distance(a, b, ["b0"]) == pytest.approx(math.sqrt(0.09 / 3))
+    assert curve_distance(a, b, ["b1"]) == pytest.approx(math.sqrt(1 / 3))
+    assert curve_distance(a, b, ["b0", "b1"]) == pytest.approx(math.sqrt(0.09 / 3 + 1 / 3))
+
+
+def test_distance_zero_symmetric_triangle():
+    rng = np.random.default_rng(5)
+    curves = [{"b0": rng.random(40), "b1": rng.random(40)} for _ in range(3)]
+    a, b, c = curves
+    for qs in (["b0"], ["b1"], ["b0", "b1"]):
+        assert curve_distance(a, a, qs) == 0.0
+        assert curve_distance(a, b, qs) == curve_distance(b, a, qs) > 0
+        assert curve_distance(a, c, qs) <= curve_distance(a, b, qs) + curve_distance(b, c, qs)
+
+
+def test_distance_grows_with_a_shift():
+    # a B0-like bump, shifted along F̄ by 0, 1, 2, ... grid steps: d grows every step
+    t = np.arange(0, 3.001, 0.02)
+    bump = np.exp(-((t - 1.2) / 0.3) ** 2) * 0.05
+    ds = [curve_distance({"b0": bump}, {"b0": np.roll(bump, k)}) for k in range(0, 30, 3)]
+    assert ds[0] == 0.0
+    assert all(x < y for x, y in zip(ds, ds[1:]))
+
+
+def test_distance_errors():
+    with pytest.raises(ValueError, match="same non-zero length"):
+        curve_distance({"b0": [1, 2]}, {"b0": [1]})
+    with pytest.raises(InputError, match="quantities"):
+        curve_distance({"b0": [1]}, {"b0": [1]}, ["b2"])
+    with pytest.raises(InputError, match="quantities"):
+        curve_distance({"b0": [1]}, {"b0": [1]}, [])
+
+
+def test_threshold_window():
+    t = np.arange(0, 4.001, 0.5)
+    assert threshold_window(t, 1.0).tolist() == [True] * 3 + [False] * 6
+    assert threshold_window(t, 4.0).all()
+    with pytest.raises(InputError, match="must be > 0"):
+        threshold_window(t, 0)
+    with pytest.raises(InputError, match="beyond the ensemble's thresholds"):
+        threshold_window(t, 4.5)
+    with pytest.raises(InputError, match="fewer than 2 thresholds"):
+        threshold_window(t, 0.2)
+
+
+def _sim(mean_b0, std=0.0, n=100.0, rho=None):
+    mean_b0 = np.asarray(mean_b0, dtype=float)
+    p, k = mean_b0.shape
+    rho = np.arange(p) * 0.1 + 0.6 if rho is None else np.asarray(rho)
+    zeros = np.zeros((p, k))
+    return SimulatedCurves(source="hand", rho=rho, thresholds=np.linspace(0, 3, k),
+                           mean={"b0": mean_b0, "b1": zeros},
+                           std={"b0": np.full((p, k), std), "b1": zeros},
+                           count=np.full(p, 2), n=np.full(p, n), resolution=10.0,
+                           min_hole_area=5)
+
+
+def test_profile_hand_values_and_spread_scaling():
+    sim = _sim([[0.0, 0.0, 0.0, 0.0], [0.1, 0.1, 0.1, 0.1], [0.3, 0.3, 0.3, 0.3]], std=0.02)
+    photo = {"b0": np.array([0.1, 0.1, 0.1, 0.1]), "b1": np.zeros(4)}
+    prof = distance_profile(photo, 25, sim, quantities=["b0"], fbar_max=3)
+    np.testing.assert_allclose(prof.d, [0.1, 0.0, 0.2])
+    # spread: rms std 0.02, times sqrt(N_sim / N_photo) = sqrt(100 / 25) = 2
+    np.testing.assert_allclose(prof.spread, 0.04)
+    assert prof.n_thresholds == 4
+    m = best_match(prof)
+    assert (m.rho_best, m.distance, m.spread) == (pytest.approx(0.7), 0.0, pytest.approx(0.04))
+    assert m.rho_low == m.rho_high == pytest.approx(0.7)
+    assert math.isnan(m.rho_second)
+    # the window: only t <= 1 (thresholds 0 and 1) counts
+    photo2 = {"b0": np.array([0.1, 0.1, 0.5, 0.5]), "b1": np.zeros(4)}
+    prof2 = distance_profile(photo2, 25, sim, quantities=["b0"], fbar_max=1.0)
+    np.testing.assert_allclose(prof2.d, [0.1, 0.0, 0.2])
+
+
+def test_profile_adds_quantities_in_quadrature():
+    sim = _sim([[0.0, 0.0], [0.2, 0.2]])
+    photo = {"b0": np.array([0.1, 0.1]), "b1": np.array([0.3, 0.3])}
+    prof = distance_profile(photo, 100, sim, quantities=["b0", "b1"], fbar_max=3)
+    np.testing.assert_allclose(prof.by_quantity["b0"], [0.1, 0.1])
+    np.testing.assert_allclose(prof.by_quantity["b1"], [0.3, 0.3])
+    np.testing.assert_allclose(prof.d, [math.hypot(0.1, 0.3)] * 2)
+
+
+def _profile(d, spread):
+    d = np.asarray(d, dtype=float)
+    return DistanceProfile(rho=np.round(0.6 + 0.01 * np.arange(d.size), 6), d=d,
+                           by_quantity={"b0": d}, spread=np.full(d.size, spread),
+                           quantities=("b0",), fbar_max=3.0, n_thresholds=10)
+
+
+def test_best_match_range_and_second_minimum():
+    #      0.60 0.61 0.62 0.63 0.64 0.65 0.66 0.67 0.68
+    d = [0.50, 0.30, 0.12, 0.10, 0.13, 0.40, 0.20, 0.35, 0.45]
+    m = best_match(_profile(d, 0.05))
+    assert m.rho_best == pytest.approx(0.63) and m.distance == pytest.approx(0.10)
+    assert (m.rho_low, m.rho_high) == (pytest.approx(0.62), pytest.approx(0.64))  # <= 0.15
+    assert m.rho_second == pytest.approx(0.66) and m.distance_second == pytest.approx(0.20)
+    # limit 0.35: 0.30 at 0.61 joins the range, the bump 0.40 at 0.65 still separates 0.66
+    m = best_match(_profile(d, 0.25))
+    assert (m.rho_low, m.rho_high) == (pytest.approx(0.61), pytest.approx(0.64))
+    assert m.rho_second == pytest.approx(0.66)
+    # limit 0.46: the range runs past the bump to the end, no minimum is left outside it
+    m = best_match(_profile(d, 0.36))
+    assert (m.rho_low, m.rho_high) == (pytest.approx(0.61), pytest.approx(0.68))
+    assert math.isnan(m.rho_second)
+    # unknown spread (one realization): the range is the best ρ alone
+    m = best_match(_profile(d, math.nan))
+    assert m.rho_low == m.rho_high == pytest.approx(0.63)
+    assert math.isnan(m.spread)

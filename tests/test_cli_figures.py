@@ -79,3 +79,19 @@ def test_subprocess_errors_and_help(tmp_path):
     run = subprocess.run([sys.executable, "-m", "forcetopo", "figures", "--help"],
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0 and "--only" in run.stdout and "rho_c" in run.stdout
+
+
+def test_a_broken_figure_is_one_error_line_and_exit_1(tiny_reproduction, tmp_path, capsys,
+                                                      monkeypatch):
+    import forcetopo.figures.fig3 as fig3_module
+
+    def broken(sources):
+        raise ValueError("bad\nvalue")
+
+    monkeypatch.setattr(fig3_module, "figure_3", broken)
+    out = tmp_path / "o"
+    code, stdout, err = _run(capsys, str(tiny_reproduction), "--out", str(out),
+                             "--only", "2,3", "--format", "png")
+    assert code == 1
+    assert stdout.splitlines() == [f"wrote {out / 'fig2.png'}"]
+    _one_line_error(err, "fig3: ValueError: bad value", "--debug")

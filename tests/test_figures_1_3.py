@@ -200,8 +200,9 @@ def test_missing_data_when_a_quantity_or_the_snapshots_are_absent(sources):
 def test_draw_figures_writes_and_skips(sources, tiny_reproduction, tmp_path):
     done = []
     result = draw_figures(sources, tmp_path, only="1,fig2,3",
-                          progress=lambda *a: done.append(a[0]))
-    assert list(result.written) == ["1", "2", "3"] and done == ["1", "2", "3"]
+                          progress=lambda name, status, detail: done.append((name, status)))
+    assert list(result.written) == ["1", "2", "3"]
+    assert done == [("1", "written"), ("2", "written"), ("3", "written")]
     for name in ("1", "2", "3"):
         _saved_ok(result.written[name])
     assert result.skipped == {}
@@ -228,3 +229,21 @@ def test_draw_figures_replaces_files_only_with_complete_ones(sources, tmp_path, 
         draw_figures(sources, tmp_path, formats=["png"], only="2")
     assert png.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fig2.png"]     # no temp files
+
+
+def test_keep_going_records_a_broken_figure_and_draws_the_others(sources, tmp_path,
+                                                                  monkeypatch):
+    import forcetopo.figures.fig2 as fig2_module
+
+    def broken(sources):
+        raise ZeroDivisionError("boom\nsecond line")
+
+    monkeypatch.setattr(fig2_module, "figure_2", broken)
+    with pytest.raises(ZeroDivisionError):
+        draw_figures(sources, tmp_path, formats=["png"], only="2")
+    events = []
+    result = draw_figures(sources, tmp_path, formats=["png"], only="1,2,3", keep_going=True,
+                          progress=lambda *a: events.append(a[:2]))
+    assert result.failed == {"2": "fig2: ZeroDivisionError: boom second line"}
+    assert list(result.written) == ["1", "3"]
+    assert events == [("1", "written"), ("2", "failed"), ("3", "written")]

@@ -31,22 +31,29 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    """Draw the figures; 0 if at least one was written, else an InputError (exit 2)."""
+    """Draw the figures. Exit 0 if at least one was written and none failed; 1 if a figure
+    failed unexpectedly (the others are still drawn; ``--debug`` raises instead); an
+    InputError (exit 2) if none could be drawn for lack of data."""
     from ..errors import InputError
     from ..figures.draw import draw_figures, parse_formats, parse_only
 
     only = parse_only(args.only)          # bad options fail before any summary is read
     formats = parse_formats(args.format)
 
-    def report(name, paths, reason):
-        if paths:
-            for path in paths:
+    def report(name, status, detail):
+        if status == "written":
+            for path in detail:
                 print(f"wrote {path}")
+        elif status == "skipped":
+            print(f"skipped {detail}")
         else:
-            print(f"skipped {reason}")
+            print(f"Error: {detail} (rerun with --debug for the traceback)", file=sys.stderr)
         sys.stdout.flush()
 
-    result = draw_figures(args.inputs, args.out, formats=formats, only=only, progress=report)
+    result = draw_figures(args.inputs, args.out, formats=formats, only=only, progress=report,
+                          keep_going=not getattr(args, "debug", False))
+    if result.failed:
+        return 1
     if not result.written:
         reasons = "; ".join(result.skipped.values())
         raise InputError(f"no figure drawn ({reasons}); give directories holding the "

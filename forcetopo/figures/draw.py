@@ -41,12 +41,16 @@ class DrawResult:
         Figure name -> the files written (one per format).
     skipped : dict of str to str
         Figure name -> the reason, e.g. ``"fig4: no mono-static ensemble"``.
+    failed : dict of str to str
+        Figure name -> the error, for figures that raised something else than
+        :class:`MissingData` (only with ``keep_going=True``).
     sources : FigureSources
         The ensembles the figures were drawn from.
     """
 
     written: dict[str, list[Path]] = field(default_factory=dict)
     skipped: dict[str, str] = field(default_factory=dict)
+    failed: dict[str, str] = field(default_factory=dict)
     sources: FigureSources | None = None
 
     @property
@@ -111,7 +115,8 @@ def _load(name: str):
 
 def draw_figures(paths: Sequence[str | os.PathLike] | FigureSources,
                  out: str | os.PathLike, *, formats: Sequence[str] = ("png", "pdf"),
-                 only: Sequence[str] | str | None = None, progress=None) -> DrawResult:
+                 only: Sequence[str] | str | None = None, progress=None,
+                 keep_going: bool = False) -> DrawResult:
     """Draw the figures from the ensembles under ``paths`` and save them into ``out``.
 
     Parameters
@@ -127,7 +132,13 @@ def draw_figures(paths: Sequence[str | os.PathLike] | FigureSources,
     only : sequence of str or str, optional
         Figure names (keys of :data:`FIGURES`, or ``"1,2,rho_c"``); default all.
     progress : callable, optional
-        Called with ``(name, paths_or_None, reason_or_None)`` after each figure.
+        Called after each figure with ``(name, status, detail)``: ``status`` is
+        ``"written"`` (``detail`` the list of paths), ``"skipped"`` or ``"failed"``
+        (``detail`` the reason).
+    keep_going : bool
+        If a figure function fails with another error than :class:`MissingData` (e.g. a
+        corrupt snapshot file), record it in ``failed`` and draw the others (default: raise
+        it). Errors saving a figure (e.g. an unwritable ``out``) always raise.
 
     Returns
     -------
@@ -152,7 +163,7 @@ def draw_figures(paths: Sequence[str | os.PathLike] | FigureSources,
             reason = f"{_stem(name)}: module {FIGURES[name][0]} not available yet"
             result.skipped[name] = reason
             if progress:
-                progress(name, None, reason)
+                progress(name, "skipped", reason)
             continue
         try:
             fig = function(sources)
@@ -160,10 +171,18 @@ def draw_figures(paths: Sequence[str | os.PathLike] | FigureSources,
             reason = str(exc) if str(exc).startswith(_stem(name)) else f"{_stem(name)}: {exc}"
             result.skipped[name] = reason
             if progress:
-                progress(name, None, reason)
+                progress(name, "skipped", reason)
             continue
-        written = save_figure(fig, out, _stem(name), formats)
+        except Exception as exc:  # noqa: BLE001 - one broken figure must not stop the others
+            if not keep_going:
+                raise
+            text = " ".join(str(exc).split())
+            result.failed[name] = f"{_stem(name)}: {type(exc).__name__}: {text}"
+            if progress:
+                progress(name, "failed", result.failed[name])
+            continue
+        written = save_figure(fig, out, _stem(name), formats)   # InputError if unwritable
         result.written[name] = written
         if progress:
-            progress(name, written, None)
+            progress(name, "written", written)
     return result

@@ -25,8 +25,8 @@ import numpy as np
 from ..errors import InputError
 from .curves import QUANTITIES, SimulatedCurves
 
-__all__ = ["SPREAD_WINDOW", "curve_distance", "threshold_window", "DistanceProfile", "distance_profile",
-           "Match", "best_match"]
+__all__ = ["SPREAD_WINDOW", "curve_distance", "threshold_window", "DistanceProfile",
+           "distance_profile", "Match", "best_match"]
 
 #: Half-width of the ρ window over which the ensemble's variance is pooled for the spread [1].
 SPREAD_WINDOW = 0.02

@@ -1,0 +1,145 @@
+"""``forcetopo compare``: a photo rendered from a snapshot of the ensemble, outputs, errors."""
+
+import csv
+import subprocess
+import sys
+
+import pytest
+
+from forcetopo.cli import main
+from test_compare_photos import PX, _snapshot, render_snapshot, write_ramp_photo
+
+
+@pytest.fixture(scope="module")
+def poly_static(tiny_reproduction):
+    return tiny_reproduction / "systems" / "poly-static"
+
+
+def _read(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def _centres_csv(path, centers, radii):
+    """x = column, y = row, 1-based (the PeGS convention, the CLI's default)."""
+    path.write_text("x,y,r\n" + "".join(f"{float(c) + 1!r},{float(r) + 1!r},{float(rad)!r}\n"
+                                        for (r, c), rad in zip(centers, radii)))
+    return path
+
+
+@pytest.fixture(scope="module")
+def snapshot_photo(poly_static, tmp_path_factory):
+    """A photo of realization 0 at ρ = 0.85 (per-disk G² = F̄) and its centres CSV."""
+    tmp = tmp_path_factory.mktemp("compare-photo")
+    snap = _snapshot(poly_static / "r0000.h5", 0.85)
+    centers, radii, _ = render_snapshot(snap, tmp / "snap085.png")
+    _centres_csv(tmp / "snap085_centers.txt", centers, radii)
+    # JOIN_GAP = 1 pixel at the ensemble's 10 px/d_ave is 0.1 d_ave = 0.1 PX photo pixels
+    tolerance = 0.1 * PX / radii.mean()
+    return tmp / "snap085.png", tolerance, snap.rho_target
+
+
+def test_compare_picks_the_snapshot_rho_and_writes_everything(poly_static, snapshot_photo,
+                                                              tmp_path):
+    photo, tolerance, rho = snapshot_photo
+    out = tmp_path / "out"
+    proc = subprocess.run(
+        [sys.executable, "-m", "forcetopo", "compare", str(poly_static), str(photo),
+         "--centers", str(photo.parent / "{stem}_centers.txt"), "--g2-clip", "1",
+         "--g2-blur", "0", "--contact-tolerance", repr(float(tolerance)), "--quantity", "b0",
+         "--out", str(out)],
+        capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    rows = _read(out / "compare.csv")
+    assert len(rows) == 1
+    row = rows[0]
+    assert row["photo"] == str(photo) and row["n_disks"] == "60" and row["quantities"] == "b0"
+    assert abs(float(row["rho_best"]) - rho) <= 0.005 + 1e-9
+    assert float(row["rho_low"]) <= rho <= float(row["rho_high"])
+    assert row["resolution"] == "10.0" and row["repainted"] == "1" and row["field"] in (
+        "dark", "light")
+    distances = _read(out / "compare-distances.csv")
+    assert len(distances) == 57  # every ρ target 0.62 .. 0.90
+    best = min(distances, key=lambda r: float(r["d"]))
+    assert float(best["rho"]) == float(row["rho_best"])
+    assert float(best["d"]) == pytest.approx(float(row["distance"]))
+    curves = _read(out / "compare-curves.csv")
+    assert len(curves) == 201 and curves[0]["threshold"] == "0.0"
+    assert (out / "plots" / "snap085.png").stat().st_size > 10_000
+    assert "rho_best" in proc.stdout and "snap085.png" in proc.stdout
+    assert proc.stderr.strip().splitlines() == [f"compared {photo}"]
+
+
+def test_a_bad_photo_is_one_line_and_the_others_are_written(poly_static, snapshot_photo,
+                                                            tmp_path, capsys):
+    photo, tolerance, _ = snapshot_photo
+    bad = tmp_path / "bad.jpg"
+    bad.write_bytes(b"\xff\xd8\xff" + b"\0" * 50)
+    out = tmp_path / "out"
+    code = main(["compare", str(poly_static), str(bad), str(photo), "--centers",
+                 str(photo.parent / "snap085_centers.txt"), "--out", str(out), "--no-plots"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert err[0].startswith(f"Error: {bad}: ") and len(err) == 3
+    assert err[-1] == "Error: 1 of 2 photo(s) failed"
+    assert [r["photo"] for r in _read(out / "compare.csv")] == [str(photo)]
+    assert not (out / "plots").exists()
+
+
+def test_no_disks_detected(poly_static, tmp_path, capsys):
+    blank = tmp_path / "blank.png"
+    write_ramp_photo(blank, (100, 100), [(50, 50)], [20.0], [0.0])  # uniform grey
+    code = main(["compare", str(poly_static), str(blank), "--radius-range", "10:30",
+                 "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert err[0] == f"Error: {blank}: no disks detected; widen --radius-range, raise " \
+                     "--sensitivity or give --centers"
+    assert not (tmp_path / "out").exists()  # every photo failed: nothing written
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--quantity", "b2"], "--quantity 'b2' is not valid; use b0, b1 or b0,b1"),
+    (["--fbar-max", "5"], "--fbar-max 5 is beyond the ensemble's thresholds (up to 4)"),
+    (["--fbar-max", "0"], "--fbar-max must be > 0"),
+    (["--resolution", "abc"], "--resolution 'abc' is not valid"),
+    (["--radius-range", "9"], "--radius-range '9' is not valid"),
+    ([], "--mode g2-disks needs disks: give --centers CSV or --radius-range MIN:MAX"),
+])
+def test_bad_options_are_one_line(poly_static, snapshot_photo, tmp_path, capsys, args,
+                                  message):
+    photo, _, _ = snapshot_photo
+    disks = [] if "--radius-range" in args or not args else [
+        "--centers", str(photo.parent / "snap085_centers.txt")]
+    code = main(["compare", str(poly_static), str(photo), *disks, *args,
+                 "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and err[0].startswith("Error: ")
+    assert message in err[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_ensemble_without_summary(snapshot_photo, tmp_path, capsys):
+    photo, _, _ = snapshot_photo
+    code = main(["compare", str(tmp_path), str(photo), "--centers",
+                 str(photo.parent / "snap085_centers.txt"), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert err == [f"Error: {tmp_path}: no summary.h5 in this directory; give an ensemble "
+                   "directory (forcetopo ensemble --out DIR), or run forcetopo ensemble on "
+                   "it to write the summary"]
+    assert not (tmp_path / "out").exists()
+
+
+def test_earlier_results_are_kept_when_every_photo_fails(poly_static, snapshot_photo,
+                                                         tmp_path, capsys):
+    photo, _, _ = snapshot_photo
+    out = tmp_path / "out"
+    centres = ["--centers", str(photo.parent / "snap085_centers.txt")]
+    assert main(["compare", str(poly_static), str(photo), *centres, "--out", str(out),
+                 "--no-plots"]) == 0
+    before = (out / "compare.csv").read_bytes()
+    assert main(["compare", str(poly_static), str(tmp_path / "missing.png"), *centres,
+                 "--out", str(out), "--no-plots"]) == 2
+    assert f"Error: {tmp_path / 'missing.png'}: no such file" in capsys.readouterr().err
+    assert (out / "compare.csv").read_bytes() == before

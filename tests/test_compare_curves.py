@@ -1,0 +1,53 @@
+"""forcetopo.compare.curves: an ensemble's B0/N and B1/N per ρ, read from summary.h5.
+
+Expectation: the mean and standard deviation over the realizations of b/n computed here from
+the per-realization measures files, independently of the reduction."""
+
+import shutil
+
+import numpy as np
+import pytest
+
+from forcetopo.compare import read_simulated_curves
+from forcetopo.errors import FormatError, InputError
+
+
+@pytest.fixture(scope="module")
+def poly_static(tiny_reproduction):
+    return tiny_reproduction / "systems" / "poly-static"
+
+
+def test_curves_are_the_mean_and_std_of_b_over_n(poly_static):
+    from forcetopo.ensemble import read_realization_measures
+
+    sim = read_simulated_curves(poly_static)
+    runs = [read_realization_measures(p) for p in sorted(poly_static.glob("r*.measures.h5"))]
+    assert len(runs) == 2
+    assert sim.thresholds[0] == 0 and sim.thresholds.size == runs[0].values["b0"].shape[1]
+    assert sim.resolution == 10.0 and sim.min_hole_area == 5
+    for p, rho in enumerate(sim.rho):
+        rows = [int(np.argmin(np.abs(r.rho_target - rho))) for r in runs]
+        for q in ("b0", "b1"):
+            per_n = np.array([r.values[q][k] / r.values["n"][k] for r, k in zip(runs, rows)])
+            np.testing.assert_allclose(sim.mean[q][p], per_n.mean(axis=0), atol=1e-12)
+            np.testing.assert_allclose(sim.std[q][p], per_n.std(axis=0, ddof=1), atol=1e-12)
+    np.testing.assert_allclose(sim.n, 60)
+    assert sim.rho.min() == pytest.approx(0.62) and sim.rho.max() == pytest.approx(0.9)
+    assert (sim.count == 2).all()
+
+
+def test_summary_file_itself_is_accepted(poly_static):
+    sim = read_simulated_curves(poly_static / "summary.h5")
+    assert sim.rho.size == read_simulated_curves(poly_static).rho.size
+
+
+def test_errors(poly_static, tmp_path):
+    with pytest.raises(InputError, match="no such ensemble directory"):
+        read_simulated_curves(tmp_path / "missing")
+    with pytest.raises(InputError, match="no summary.h5 in this directory"):
+        read_simulated_curves(tmp_path)
+    copy = tmp_path / "copy"
+    shutil.copytree(poly_static, copy, ignore=shutil.ignore_patterns("r*.h5"))
+    (copy / "summary.h5").write_bytes(b"not an HDF5 file")
+    with pytest.raises(FormatError):
+        read_simulated_curves(copy)

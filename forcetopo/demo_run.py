@@ -279,21 +279,14 @@ def _draw(ensemble: Path, where: Path) -> tuple[dict[str, Path], dict[str, str]]
     """Draw the demo figures from ``ensemble`` as PNGs into ``where``."""
     import importlib
 
+    from .figures._style import save_figure
+    from .figures.sources import MissingData, load_sources
+
     drawn: dict[str, Path] = {}
     skipped: dict[str, str] = {}
-    try:
-        from .figures._style import save_figure
-        from .figures.sources import MissingData, load_sources
-    except ImportError as exc:
-        reason = f"forcetopo.figures is not available ({exc})"
-        return drawn, {stem: reason for stem in DEMO_FIGURES}
     sources = load_sources([ensemble])
     for stem, (module_name, function, _) in DEMO_FIGURES.items():
-        try:
-            draw = getattr(importlib.import_module(module_name), function)
-        except (ImportError, AttributeError) as exc:
-            skipped[stem] = f"{module_name}.{function} is not available ({exc})"
-            continue
+        draw = getattr(importlib.import_module(module_name), function)
         try:
             fig = draw(sources, preset=DEMO_PRESET)
         except MissingData as exc:

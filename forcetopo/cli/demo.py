@@ -87,6 +87,10 @@ def _lines(result, args: argparse.Namespace) -> list[str]:
             parts.append(f"none from {what}: {why}")
     lines.append("rho_c: " + "; ".join(parts)
                  + " (one realization is noisy: forcetopo ensemble averages 20)")
+    figures = shlex.quote(str(result.ensemble.resolve()))
+    lines.append(f"next: forcetopo figures {figures} --out "
+                 f"{shlex.quote(str((result.out / 'figures').resolve()))} "
+                 "(PDFs too, and Fig. 3 from the same run; docs/figures.md)")
     return lines
 
 

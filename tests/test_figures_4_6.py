@@ -242,3 +242,34 @@ def test_a_summary_without_a_quantity_is_missing_data(sources):
         figure_5(trimmed)
     with pytest.raises(MissingData, match="fig6: the mono-static summary .* has no gr"):
         figure_6(trimmed)
+
+
+def test_fig4_map_without_finite_values_is_missing_data(sources):
+    entries = []
+    for e in sources.entries:
+        if e.preset == "mono-kinetic" and e.sweep is None:
+            mean = dict(e.summary.mean, b0_per_n=np.full_like(e.summary.mean["b0_per_n"],
+                                                             np.nan))
+            reduction = dataclasses.replace(e.summary.reduction, mean=mean)
+            e = dataclasses.replace(e, summary=dataclasses.replace(e.summary,
+                                                                   reduction=reduction))
+        entries.append(e)
+    with pytest.raises(MissingData, match="fig4: the mono-kinetic summary .* no finite B0/N"):
+        figure_4(FigureSources(entries))
+
+
+def test_fig6_needs_only_the_monodisperse_systems(sources):
+    fig = figure_6(_without(_without(sources, "poly-static"), "poly-kinetic"))
+    panels = _panels(fig)
+    assert [str(c.get_label()).split(" ")[0] for c in panels["c"].containers] == [
+        "mono-static", "mono-kinetic"]
+    drawn = [ln for ln in panels["d"].get_lines() if ln.get_gid() != "hexagonal-peak"
+             and ln.get_label().startswith("mono")]
+    assert len(drawn) == 2
+
+
+def test_fig5_without_thresholds_is_an_input_error(sources):
+    from forcetopo.errors import InputError
+
+    with pytest.raises(InputError, match="fig5: no thresholds"):
+        figure_5(sources, fbars=())

@@ -11,10 +11,15 @@ standard deviation over the realizations of B0/N at F̄m (s.e. = std/sqrt(count)
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from . import _style
-from .sources import FigureSources
+from .sources import FigureSources, MissingData
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["figure_4", "FIG4_MAP_SYSTEMS", "FIG4_SYSTEMS"]
 
@@ -24,19 +29,19 @@ FIG4_MAP_SYSTEMS = ("poly-static", "mono-static", "mono-kinetic")
 FIG4_SYSTEMS = ("poly-kinetic",) + FIG4_MAP_SYSTEMS
 
 
-def _b0_at_fm_std(summary, n: int) -> np.ndarray:
+def _b0_at_fm_std(summary) -> np.ndarray:
     """Realization std of B0/N at F̄m(ρ) [dimensionless] (NaN where unknown)."""
-    std = np.asarray(summary.std["b0"], dtype=float)
+    std = np.asarray(summary.std["b0_per_n"], dtype=float)
     thr = np.asarray(summary.thresholds, dtype=float)
     fm = np.asarray(summary.fm, dtype=float)
     out = np.full(fm.shape, np.nan)
     for p, f in enumerate(fm):
         if np.isfinite(f):
-            out[p] = std[p, _style.nearest_index(thr, f)] / n
+            out[p] = std[p, _style.nearest_index(thr, f)]
     return out
 
 
-def figure_4(sources: FigureSources, *, fbar_max: float | None = 3.0):
+def figure_4(sources: FigureSources, *, fbar_max: float | None = 3.0) -> Figure:
     """The paper's Fig. 4: B0/N of poly-static, mono-static and mono-kinetic, and B0/N at F̄m.
 
     Parameters
@@ -56,14 +61,13 @@ def figure_4(sources: FigureSources, *, fbar_max: float | None = 3.0):
     Raises
     ------
     MissingData
-        One of the three map systems is absent, or a summary lacks ``b0_per_n`` / ``b0``.
+        One of the three map systems is absent, or a summary lacks ``b0_per_n`` (or has no
+        finite value of it).
     """
     entries = [sources.require(preset, "fig4") for preset in FIG4_MAP_SYSTEMS]
-    for entry in entries:
-        _style.require_keys(entry, ["b0_per_n", "b0"], "fig4")
     extra = sources.system("poly-kinetic")
-    if extra is not None:
-        _style.require_keys(extra, ["b0"], "fig4")
+    for entry in entries + ([extra] if extra is not None else []):
+        _style.require_keys(entry, ["b0_per_n"], "fig4")
 
     surfaces = []
     for entry in entries:
@@ -71,19 +75,19 @@ def figure_4(sources: FigureSources, *, fbar_max: float | None = 3.0):
         thr = np.asarray(s.thresholds, dtype=float)
         keep = thr <= fbar_max + 1e-12 if fbar_max is not None else np.ones(thr.size, bool)
         surface = np.ma.masked_invalid(np.asarray(s.mean["b0_per_n"], dtype=float)[:, keep])
+        if not surface.count():
+            raise MissingData(f"fig4: the {entry.label} summary ({entry.path}) has no finite "
+                              "B0/N")
         surfaces.append((thr[keep], np.asarray(s.rho_target, dtype=float), surface))
-    vmax = max((float(z.max()) for _, _, z in surfaces if z.count()), default=0.0)
+    vmax = max(float(z.max()) for _, _, z in surfaces)
     levels = np.linspace(0.0, vmax if vmax > 0 else 1.0, 21)
 
     fig, axes = _style.new_figure(2, 2, width=10.0, height=7.6)
     map_axes = [axes[0, 0], axes[0, 1], axes[1, 0]]
     for ax, letter, entry, (thr, rho, surface) in zip(map_axes, "abc", entries, surfaces):
-        if surface.count():
-            filled = ax.contourf(thr, rho, surface, levels=levels, cmap="viridis")
-            # the same levels in every panel: one colour scale, repeated for readability
-            fig.colorbar(filled, ax=ax, label=_style.B0_N)
-        else:
-            ax.text(0.5, 0.5, "no finite B0/N", transform=ax.transAxes, ha="center")
+        filled = ax.contourf(thr, rho, surface, levels=levels, cmap="viridis")
+        # the same levels in every panel: one colour scale, repeated for readability
+        fig.colorbar(filled, ax=ax, label=_style.B0_N)
         ax.set_xlabel(_style.FBAR)
         ax.set_ylabel(_style.RHO)
         _style.panel_label(ax, letter, entry.description)
@@ -93,7 +97,7 @@ def figure_4(sources: FigureSources, *, fbar_max: float | None = 3.0):
         s = entry.summary
         n = max(int(entry.n), 1)
         _style.plot_band(ax_d, np.asarray(s.rho_target, dtype=float),
-                         np.asarray(s.b0_at_fm, dtype=float) / n, _b0_at_fm_std(s, n),
+                         np.asarray(s.b0_at_fm, dtype=float) / n, _b0_at_fm_std(s),
                          color=_style.SYSTEM_COLORS.get(entry.preset), label=entry.description)
     ax_d.set_xlabel(_style.RHO)
     ax_d.set_ylabel(r"$B_0(\rho;\ \bar F_m(\rho))/N$")

@@ -10,12 +10,15 @@ increasing F̄); poly-kinetic is the paper's Fig. 3 c), d). Values are ensemble 
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from . import _style
 from .sources import FigureSources
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["figure_5", "FIG5_SYSTEMS", "FIG5_FBARS"]
 
@@ -25,7 +28,7 @@ FIG5_SYSTEMS = ("poly-static", "mono-static", "mono-kinetic")
 FIG5_FBARS = (0.2, 0.5, 1.0, 1.5, 2.0, 3.0)
 
 
-def figure_5(sources: FigureSources, *, fbars: Sequence[float] = FIG5_FBARS):
+def figure_5(sources: FigureSources, *, fbars: Sequence[float] = FIG5_FBARS) -> Figure:
     """The paper's Fig. 5: Np and B0/Np against ρ for poly-static, mono-static, mono-kinetic.
 
     Parameters

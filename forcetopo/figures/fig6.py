@@ -14,11 +14,15 @@ touching unit disks, r = 1, √3, 2, where a crystallized monodisperse system ha
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import _style
 from .sources import FigureSources, MissingData, nearest_snapshot
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["figure_6", "HEXAGONAL_PEAKS", "FIG6_SYSTEMS"]
 
@@ -46,7 +50,7 @@ def _snapshot(entry, rho: float):
     return nearest_snapshot(entry.snapshots, rho)[1]
 
 
-def figure_6(sources: FigureSources, *, rho: float = 0.90, r_max: float = 4.0):
+def figure_6(sources: FigureSources, *, rho: float = 0.90, r_max: float = 4.0) -> Figure:
     """The paper's Fig. 6: monodisperse snapshots at ρ ≈ 0.90, Z(ρ), and g(r) at ρ ≈ 0.90.
 
     Parameters

@@ -13,11 +13,15 @@ determined (NaN) are left out and counted in each panel's note.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from . import _style
 from .sources import FigureSources, MissingData
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["figure_rho_c", "sweep_points", "PAPER_RHO_C_RANGES", "RHO_C_METHODS"]
 
@@ -93,7 +97,7 @@ def _panel(ax, entries, key: str) -> str:
     return f"{_NAME[other]} = {', '.join(fixed)}"
 
 
-def figure_rho_c(sources: FigureSources):
+def figure_rho_c(sources: FigureSources) -> Figure:
     """ρ_c against μ and against rp, from the B0 and the Z inflection, on one figure.
 
     Parameters

@@ -138,6 +138,7 @@ def write_summary(
     seeds: list[int],
     failed: Mapping[int, str] | None = None,
     csv_path: str | Path | None = None,
+    compact: bool = False,
 ) -> Path:
     """Write ``summary.h5`` (and ``summary.csv`` if ``csv_path``), each atomically.
 
@@ -154,6 +155,12 @@ def write_summary(
     failed : mapping of int to str, optional
         Realizations that failed for good, with their reasons.
     csv_path : str or Path, optional
+    compact : bool, optional
+        Store ``/mean``, ``/std`` and ``/derived`` as float32 and ``/count`` as the smallest
+        unsigned integer type that holds it, with the root attribute ``compact = "float32"``
+        (for exported data: about half the size; :func:`read_summary` returns float64 and
+        int64 either way). Only the quantities in ``reduction.mean`` are written, so a
+        reduction trimmed to a few keys gives a small file.
     """
     import h5py
 
@@ -166,7 +173,9 @@ def write_summary(
     missing = [i for i in range(realizations) if i not in set(used) and i not in failed]
     tmp = _temp_name(path)
     try:
-        with h5py.File(tmp, "w") as f:
+        # compact: one chunk per dataset and the newer, smaller object headers
+        # (HDF5 >= 1.10 reads them), so per-dataset overhead does not dominate a small file
+        with h5py.File(tmp, "w", **({"libver": ("v110", "latest")} if compact else {})) as f:
             f.attrs["format"] = SUMMARY_FORMAT
             f.attrs["format_version"] = f"{SUMMARY_VERSION[0]}.{SUMMARY_VERSION[1]}"
             f.attrs["forcetopo_version"] = __version__
@@ -175,6 +184,9 @@ def write_summary(
             for name in ("rho_c_b0", "rho_c_z", "rho_c_z_no_rattlers"):
                 f.attrs[name] = np.float64(getattr(reduction, name))
             f.attrs["notes"] = json.dumps(reduction.notes, sort_keys=True)
+            if compact:
+                f.attrs["compact"] = "float32"
+            values = np.float32 if compact else np.float64
             g = f.create_group("grid")
             for name in ("rho_target", "thresholds", "force_bins", "r_bins"):
                 g.create_dataset(name, data=np.asarray(getattr(reduction, name), np.float64))
@@ -182,11 +194,19 @@ def write_summary(
                                  ("count", reduction.count)):
                 grp = f.create_group(group)
                 for key, value in table.items():
-                    grp.create_dataset(key, data=value, **_COMPRESS).attrs["axis"] = \
+                    opts = dict(_COMPRESS)
+                    if compact:
+                        value = (_small_counts(value) if group == "count"
+                                 else np.asarray(value, dtype=np.float32))
+                        opts["chunks"] = value.shape if value.size else None
+                    grp.create_dataset(key, data=value, **opts).attrs["axis"] = \
                         reduction.axes[key]
             d = f.create_group("derived")
             for name in ("span_fraction", "percolation_threshold", "fm", "b0_at_fm"):
-                d.create_dataset(name, data=np.asarray(getattr(reduction, name), np.float64))
+                data = np.asarray(getattr(reduction, name), values)
+                d.create_dataset(name, data=data,
+                                 **({**_COMPRESS, "chunks": data.shape} if compact and data.size
+                                    else {}))
             r = f.create_group("realizations")
             r.create_dataset("used", data=np.asarray(used, dtype=np.int64))
             r.create_dataset("seeds", data=np.asarray([seeds[i] for i in used], dtype=np.int64))
@@ -213,6 +233,22 @@ def write_summary(
     return path
 
 
+def _small_counts(count: np.ndarray) -> np.ndarray:
+    count = np.asarray(count, dtype=np.int64)
+    top = int(count.max()) if count.size else 0
+    if count.size and int(count.min()) < 0:
+        return count
+    for dtype in (np.uint8, np.uint16, np.uint32):
+        if top <= np.iinfo(dtype).max:
+            return count.astype(dtype)
+    return count
+
+
+def _as(data: np.ndarray, dtype) -> np.ndarray:
+    # a compact file's float32 / uint8 arrays read as float64 / int64 like any other
+    return data if data.dtype == dtype else data.astype(dtype)
+
+
 def read_summary(path: str | Path) -> EnsembleSummary:
     """Read ``summary.h5`` (a file path, or an ensemble directory holding one).
 
@@ -236,11 +272,11 @@ def read_summary(path: str | Path) -> EnsembleSummary:
     with open_checked(path, format_name=SUMMARY_FORMAT, version=SUMMARY_VERSION,
                       what="forcetopo ensemble summary") as f:
         grid = {k: f["grid"][k][()] for k in f["grid"]}
-        mean = {k: ds[()] for k, ds in f["mean"].items()}
+        mean = {k: _as(ds[()], np.float64) for k, ds in f["mean"].items()}
         axes = {k: str(text(ds.attrs["axis"])) for k, ds in f["mean"].items()}
-        std = {k: ds[()] for k, ds in f["std"].items()}
-        count = {k: ds[()] for k, ds in f["count"].items()}
-        derived = {k: ds[()] for k, ds in f["derived"].items()}
+        std = {k: _as(ds[()], np.float64) for k, ds in f["std"].items()}
+        count = {k: _as(ds[()], np.int64) for k, ds in f["count"].items()}
+        derived = {k: _as(ds[()], np.float64) for k, ds in f["derived"].items()}
         r = f["realizations"]
         used = r["used"][()]
         reduction = EnsembleReduction(

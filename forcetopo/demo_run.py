@@ -35,7 +35,8 @@ from typing import Any
 from .errors import ForcetopoError, InputError
 
 __all__ = ["DEMO_N", "DEMO_VC", "DEMO_PRESET", "DEMO_FIGURES", "DemoHeadline", "DemoResult",
-           "demo_config", "demo_headline", "demo_out_dir", "run_demo"]
+           "check_replaceable", "demo_config", "demo_headline", "demo_out_dir",
+           "run_demo"]
 
 #: The demo system: the paper's poly-kinetic disks (rp = 0.2, kt = 0), fewer of them
 #: (the paper: N = 2000), walls 4x faster (the paper: vc = 2.5e-5).
@@ -252,17 +253,50 @@ def demo_out_dir(out: str | Path) -> Path:
     return out
 
 
+def _demo_parameters(ensemble: Path) -> dict[str, Any] | None:
+    """The demo parameters (preset, n, vc, seed) of a demo's ensemble directory, from its
+    manifest; None if it is not one (no readable manifest, or not one poly-kinetic
+    realization)."""
+    try:
+        manifest = json.loads((ensemble / "manifest.json").read_text())
+        params = manifest["parameters"]
+        found = {"preset": params["config"]["preset"], "n": params["config"]["n"],
+                 "vc": params["config"]["vc"], "seed": params["root_seed"]}
+        ok = manifest["realizations"] == 1 and found["preset"] == DEMO_PRESET
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return found if ok else None
+
+
+def check_replaceable(out: str | Path) -> None:
+    """Refuse to touch outputs in ``out`` that an earlier demo did not write.
+
+    Raises
+    ------
+    InputError
+        ``out/ensemble``, ``ensemble.partial`` or ``ensemble.old`` is not a demo's
+        ensemble (nor empty), or
+        ``out/fig1.png`` / ``fig2.png`` exist without a demo's ensemble beside them.
+    """
+    out = Path(out)
+    final = out / _FINAL
+    foreign = [p for p in (final, out / _PARTIAL, out / _OLD)
+               if p.exists() and not (p.is_dir() and (_demo_parameters(p) is not None
+                                                      or not any(p.iterdir())))]
+    if not final.exists():
+        foreign += [out / f"{stem}.png" for stem in DEMO_FIGURES
+                    if (out / f"{stem}.png").exists()]
+    if foreign:
+        raise InputError(f"{str(foreign[0])!r} is not the output of an earlier forcetopo demo "
+                         "and would be replaced; move it away or choose another --out")
+
+
 def _prepare_partial(partial: Path, wanted: dict[str, Any]) -> tuple[bool, str]:
     """Keep an interrupted run made with the same demo parameters (read from its ensemble
-    manifest); discard another. Returns (resumed, why discarded)."""
+    manifest); discard another demo's. Returns (resumed, why discarded)."""
     if not partial.exists():
         return False, ""
-    try:
-        params = json.loads((partial / "manifest.json").read_text())["parameters"]
-        found = {**{k: params["config"].get(k) for k in wanted if k != "seed"},
-                 "seed": params.get("root_seed")}
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
-        found = None
+    found = _demo_parameters(partial)
     if found == wanted:
         return True, ""
     if found is not None:
@@ -270,7 +304,7 @@ def _prepare_partial(partial: Path, wanted: dict[str, Any]) -> tuple[bool, str]:
                               if found.get(k) != wanted[k])
         why = f"an interrupted demo with {differing}"
     else:
-        why = "an unreadable interrupted demo"
+        why = "an empty interrupted demo"
     shutil.rmtree(partial)
     return False, why
 
@@ -381,6 +415,7 @@ def run_demo(out: str | Path = "forcetopo-demo", *, n: int = DEMO_N, vc: float =
     t_start = time.perf_counter()
     config = demo_config(n=n, vc=vc, seed=seed)
     out = demo_out_dir(out)
+    check_replaceable(out)
     partial = out / _PARTIAL
     wanted = {"preset": DEMO_PRESET, "n": config.n, "vc": config.vc, "seed": seed}
     resumed, discarded = _prepare_partial(partial, wanted)

@@ -228,3 +228,29 @@ def test_headline_without_rho_085():
     h = demo_headline(_summary([[1, 2], [3, 4]], [0.62, 0.80], [0.0, 1.0], [1.0, 1.0]))
     assert math.isnan(h.fm) and math.isnan(h.fm_rho)
     assert h.b0_peak == 4 and h.b0_peak_rho == 0.80
+
+
+def _foreign_ensemble(out, demo):
+    (out / "ensemble").mkdir()
+    (out / "ensemble" / "mine.txt").write_text("not a demo's")
+
+
+def _foreign_partial(out, demo):  # an ensemble directory without a manifest
+    shutil.copytree(demo.out / "ensemble", out / "ensemble.partial")
+    (out / "ensemble.partial" / "manifest.json").unlink()
+
+
+def _foreign_figure(out, demo):
+    (out / "fig1.png").write_bytes(b"my own figure")
+
+
+@pytest.mark.parametrize("make", [_foreign_ensemble, _foreign_partial, _foreign_figure])
+def test_foreign_files_are_not_replaced(demo, tmp_path, capsys, make):
+    out = tmp_path / "out"
+    out.mkdir()
+    make(out, demo)
+    before = sorted((p.relative_to(out), p.stat().st_size) for p in out.rglob("*"))
+    code, stdout, err = _main(capsys, *TINY, "--out", str(out))
+    assert code == 2 and stdout == ""
+    assert err.count("\n") == 1 and "is not the output of an earlier forcetopo demo" in err
+    assert sorted((p.relative_to(out), p.stat().st_size) for p in out.rglob("*")) == before

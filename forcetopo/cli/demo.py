@@ -96,10 +96,11 @@ def _lines(result, args: argparse.Namespace) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``forcetopo demo``."""
-    from ..demo_run import DEMO_PRESET, demo_config, demo_out_dir, run_demo
+    from ..demo_run import DEMO_PRESET, check_replaceable, demo_config, demo_out_dir, run_demo
 
     config = demo_config(n=args.n, vc=args.vc, seed=args.seed)  # bad input: one line, before any work
     out = demo_out_dir(args.out)
+    check_replaceable(out)
     earlier = (out / "ensemble").is_dir()
     print(f"forcetopo demo: compressing {config.n} {DEMO_PRESET} disks (rp={config.rp}, "
           f"kt=0, mu={config.mu}, e_n={config.e_n}) at vc={config.vc:g} to "

@@ -120,10 +120,10 @@ def test_best_match_range_and_second_minimum():
     assert m.rho_best == pytest.approx(0.63) and m.distance == pytest.approx(0.10)
     assert (m.rho_low, m.rho_high) == (pytest.approx(0.62), pytest.approx(0.64))  # <= 0.15
     assert m.rho_second == pytest.approx(0.66) and m.distance_second == pytest.approx(0.20)
-    # limit 0.35: 0.30 at 0.61 joins the range, the bump 0.40 at 0.65 still separates 0.66
+    # limit 0.35: 0.61 and, past the bump 0.40 at 0.65, 0.66 and 0.67 are within too
     m = best_match(_profile(d, 0.25))
-    assert (m.rho_low, m.rho_high) == (pytest.approx(0.61), pytest.approx(0.64))
-    assert m.rho_second == pytest.approx(0.66)
+    assert (m.rho_low, m.rho_high) == (pytest.approx(0.61), pytest.approx(0.67))
+    assert math.isnan(m.rho_second)
     # limit 0.46: the range runs past the bump to the end, no minimum is left outside it
     m = best_match(_profile(d, 0.36))
     assert (m.rho_low, m.rho_high) == (pytest.approx(0.61), pytest.approx(0.68))

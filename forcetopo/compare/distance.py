@@ -191,9 +191,9 @@ class Match:
     spread : float
         The ensemble's spread at ``rho_best``, scaled to the photo's N (NaN if unknown) [1].
     rho_low, rho_high : float
-        The contiguous range of ρ targets around ``rho_best`` with
-        ``d(ρ) <= distance + spread``: the ρ the photo cannot tell apart from ``rho_best``
-        given the simulated noise (both ``rho_best`` if ``spread`` is NaN) [1].
+        The smallest and largest ρ target with ``d(ρ) <= distance + spread``: the range of
+        ρ the photo cannot tell apart from ``rho_best`` given the simulated noise (both
+        ``rho_best`` if ``spread`` is NaN) [1].
     rho_second, distance_second : float
         The lowest local minimum of ``d(ρ)`` outside ``[rho_low, rho_high]`` (NaN if none):
         another ρ region that fits [1].
@@ -227,11 +227,8 @@ def best_match(profile: DistanceProfile) -> Match:
     s = float(profile.spread[i])
     lo = hi = i
     if math.isfinite(s):
-        limit = d[i] + s
-        while lo > 0 and d[lo - 1] <= limit:
-            lo -= 1
-        while hi < d.size - 1 and d[hi + 1] <= limit:
-            hi += 1
+        within = np.flatnonzero(d <= d[i] + s)
+        lo, hi = int(within.min()), int(within.max())
     minima = [k for k in range(d.size) if (k < lo or k > hi)
               and (k == 0 or d[k] <= d[k - 1]) and (k == d.size - 1 or d[k] <= d[k + 1])]
     if minima:

@@ -14,6 +14,7 @@ COMMANDS = (
     ("compare", "forcetopo.cli.compare"),
     ("demo", "forcetopo.cli.demo"),
     ("figures", "forcetopo.cli.figures"),
+    ("reproduce", "forcetopo.cli.reproduce"),
 )
 
 

@@ -23,7 +23,7 @@ from typing import Any
 from ..errors import InputError
 
 __all__ = ["Budget", "BUDGETS", "PlannedEnsemble", "SYSTEMS", "MU_VALUES", "RP_VALUES",
-           "plan_ensembles", "budget_by_name"]
+           "plan_ensembles", "budget_by_name", "expected_core_seconds", "budget_lines"]
 
 #: The four systems of the paper's figures 2-6, as ``forcetopo simulate`` presets.
 SYSTEMS = ("poly-kinetic", "poly-static", "mono-static", "mono-kinetic")
@@ -150,3 +150,60 @@ def plan_ensembles(budget: Budget, out: str | Path) -> list[PlannedEnsemble]:
                                 {"n": budget.size_n, "vc": budget.vc},
                                 budget.size_realizations))
     return plan
+
+
+#: Cost model of one realization (simulation + measures) [core seconds]:
+#: ``COST_N1000 * (n / 1000) ** 1.5 * (1e-4 / vc)``, doubled for static friction. Measured on
+#: this project's machine (``r*.measures.h5`` ``sim_seconds``): poly-kinetic N = 1000 at
+#: vc = 1e-4 takes 40-60 s, N = 2000 about 100 s, N = 150 at vc = 4e-4 about 1 s; static
+#: friction about twice as long. The exponent 1.5: N disks over a compression distance
+#: proportional to the box side sqrt(N) at a fixed wall speed.
+COST_N1000 = 40.0
+STATIC_FACTOR = 2.0
+
+
+def _realization_seconds(n: int, vc: float, static: bool) -> float:
+    return COST_N1000 * (n / 1000.0) ** 1.5 * (1e-4 / vc) * (STATIC_FACTOR if static else 1.0)
+
+
+def expected_core_seconds(budget: Budget) -> float:
+    """Rough total cost of a budget's realizations [core seconds] (see :data:`COST_N1000`).
+
+    Divide by the number of workers for the wall time of a pool that stays busy.
+    """
+    total = 0.0
+    for p in plan_ensembles(budget, Path(".")):
+        static = p.preset.endswith("-static")
+        count = len(p.sweep_values) if p.sweep_key else 1
+        total += count * p.realizations * _realization_seconds(
+            int(p.overrides.get("n", budget.n)), float(p.overrides.get("vc", budget.vc)), static)
+    return total
+
+
+def budget_lines(budget: Budget, workers: int) -> list[str]:
+    """What a budget runs, in a few lines (for ``forcetopo reproduce``'s start message)."""
+    plan = plan_ensembles(budget, Path("."))
+    count = sum((len(p.sweep_values) if p.sweep_key else 1) * p.realizations for p in plan)
+    ensembles = sum(len(p.sweep_values) if p.sweep_key else 1 for p in plan)
+    core = expected_core_seconds(budget)
+    wall = core / max(1, workers)
+    return [
+        f"budget {budget.name}: {budget.description}",
+        f"  N = {budget.n} (size check N = {budget.size_n}), vc = {budget.vc:g} d_ave/tau_c, "
+        f"realizations: {budget.realizations} per system, {budget.sweep_realizations} per "
+        f"mu/rp value, {budget.size_realizations} at N = {budget.size_n}",
+        f"  {ensembles} ensembles ({count} realizations): 4 systems, mu = "
+        f"{', '.join(f'{v:g}' for v in MU_VALUES)}, rp = {', '.join(f'{v:g}' for v in RP_VALUES)}"
+        f", N = {budget.size_n}",
+        f"  expected: about {_duration(core)} of simulation, {_duration(wall)} wall time on "
+        f"{workers} worker{'s' if workers != 1 else ''} (a rough model; finished "
+        "realizations are skipped)",
+    ]
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"

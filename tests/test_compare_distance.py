@@ -79,28 +79,27 @@ def _sim(mean_b0, std=0.0, n=100.0, rho=None):
                            min_hole_area=5)
 
 
-def test_profile_hand_values_and_spread_scaling():
+def test_profile_hand_values_and_spread():
     sim = _sim([[0.0, 0.0, 0.0, 0.0], [0.1, 0.1, 0.1, 0.1], [0.3, 0.3, 0.3, 0.3]], std=0.02)
     photo = {"b0": np.array([0.1, 0.1, 0.1, 0.1]), "b1": np.zeros(4)}
-    prof = distance_profile(photo, 25, sim, quantities=["b0"], fbar_max=3)
+    prof = distance_profile(photo, sim, quantities=["b0"], fbar_max=3)
     np.testing.assert_allclose(prof.d, [0.1, 0.0, 0.2])
-    # spread: rms std 0.02, times sqrt(N_sim / N_photo) = sqrt(100 / 25) = 2
-    np.testing.assert_allclose(prof.spread, 0.04)
+    np.testing.assert_allclose(prof.spread, 0.02)  # the rms std over the thresholds
     assert prof.n_thresholds == 4
     m = best_match(prof)
-    assert (m.rho_best, m.distance, m.spread) == (pytest.approx(0.7), 0.0, pytest.approx(0.04))
+    assert (m.rho_best, m.distance, m.spread) == (pytest.approx(0.7), 0.0, pytest.approx(0.02))
     assert m.rho_low == m.rho_high == pytest.approx(0.7)
     assert math.isnan(m.rho_second)
     # the window: only t <= 1 (thresholds 0 and 1) counts
     photo2 = {"b0": np.array([0.1, 0.1, 0.5, 0.5]), "b1": np.zeros(4)}
-    prof2 = distance_profile(photo2, 25, sim, quantities=["b0"], fbar_max=1.0)
+    prof2 = distance_profile(photo2, sim, quantities=["b0"], fbar_max=1.0)
     np.testing.assert_allclose(prof2.d, [0.1, 0.0, 0.2])
 
 
 def test_profile_adds_quantities_in_quadrature():
     sim = _sim([[0.0, 0.0], [0.2, 0.2]])
     photo = {"b0": np.array([0.1, 0.1]), "b1": np.array([0.3, 0.3])}
-    prof = distance_profile(photo, 100, sim, quantities=["b0", "b1"], fbar_max=3)
+    prof = distance_profile(photo, sim, quantities=["b0", "b1"], fbar_max=3)
     np.testing.assert_allclose(prof.by_quantity["b0"], [0.1, 0.1])
     np.testing.assert_allclose(prof.by_quantity["b1"], [0.3, 0.3])
     np.testing.assert_allclose(prof.d, [math.hypot(0.1, 0.3)] * 2)
@@ -132,3 +131,20 @@ def test_best_match_range_and_second_minimum():
     m = best_match(_profile(d, math.nan))
     assert m.rho_low == m.rho_high == pytest.approx(0.63)
     assert math.isnan(m.spread)
+
+
+def test_spread_pools_the_variance_over_nearby_rho():
+    # std 0.01 at every ρ but 0.03 at one: within ± 0.02 (rho step 0.01 -> 5 targets) the
+    # pooled variance is (4 * 0.01² + 0.03²) / 5 where that ρ is in the window
+    p, k = 9, 3
+    rho = np.round(0.70 + 0.01 * np.arange(p), 6)
+    std = np.full((p, k), 0.01)
+    std[4] = 0.03
+    sim = SimulatedCurves(source="hand", rho=rho, thresholds=np.linspace(0, 3, k),
+                          mean={"b0": np.zeros((p, k)), "b1": np.zeros((p, k))},
+                          std={"b0": std, "b1": np.zeros((p, k))}, count=np.full(p, 2),
+                          n=np.full(p, 100.0), resolution=10.0, min_hole_area=5)
+    prof = distance_profile({"b0": np.zeros(k), "b1": np.zeros(k)}, sim, fbar_max=3)
+    near = math.sqrt((4 * 0.01 ** 2 + 0.03 ** 2) / 5)
+    np.testing.assert_allclose(prof.spread[2:7], near)  # 0.72 .. 0.76 see 0.74
+    np.testing.assert_allclose(prof.spread[[0, 1, 7, 8]], 0.01)  # 0.71 sees 0.69 .. 0.73

@@ -7,12 +7,12 @@ For normalized curves ``b_q(t) = B_q(t)/N`` (``q`` in the chosen quantities, ``b
 
 the root-mean-square difference over the threshold grid (an L2 distance over ``F̄`` in
 ``[0, F̄max]``, in units of B/N), summed over the quantities. ``d(ρ)`` is the distance of a
-photo's curves to the ensemble mean at ρ. Its own noise is measured by the ensemble's spread
-``s(ρ) = sqrt( sum_q (1/K) sum_k std_q(ρ, t_k)**2 )`` (the typical distance of one
-realization from the mean), scaled to the photo's number of disks by ``sqrt(N_sim / N_photo)``
-(B/N fluctuates like 1/sqrt(N)); ``std_q**2`` is pooled over the ρ targets within
-:data:`SPREAD_WINDOW` of ρ, because a standard deviation from a few realizations is itself very
-noisy. See ``docs/compare.md``.
+photo's curves to the ensemble mean at ρ. Its noise is judged by the ensemble's own spread
+``s(ρ) = sqrt( sum_q (1/K) sum_k std_q(ρ, t_k)**2 )``, the typical distance of one simulated
+realization from the mean, with ``std_q**2`` pooled over the ρ targets within
+:data:`SPREAD_WINDOW` of ρ (a standard deviation from a few realizations is itself very noisy).
+It is not scaled to the photo's number of disks: the B1 spread, measured, does not shrink
+with N. See ``docs/compare.md``.
 """
 
 from __future__ import annotations
@@ -108,8 +108,7 @@ class DistanceProfile:
         Distance of each quantity alone (``b0``, ``b1``) [1].
     spread : (P,) ndarray of float64
         The ensemble's spread ``s(ρ)`` over the chosen quantities, its variance pooled over
-        ρ ± :data:`SPREAD_WINDOW`, scaled to the photo's N (NaN with fewer than two
-        realizations) [1].
+        ρ ± :data:`SPREAD_WINDOW` (NaN with fewer than two realizations) [1].
     quantities : tuple of str
     fbar_max : float
     n_thresholds : int
@@ -125,7 +124,7 @@ class DistanceProfile:
     n_thresholds: int
 
 
-def distance_profile(photo: dict, n_photo: int, sim: SimulatedCurves, *,
+def distance_profile(photo: dict, sim: SimulatedCurves, *,
                      quantities=("b0",), fbar_max: float = 3.0) -> DistanceProfile:
     """The distance from a photo's curves to the ensemble mean at every ρ target.
 
@@ -133,8 +132,6 @@ def distance_profile(photo: dict, n_photo: int, sim: SimulatedCurves, *,
     ----------
     photo : dict of str to (T,) array_like of float
         The photo's ``B_q/N`` on ``sim.thresholds`` (all of :data:`QUANTITIES` that are used).
-    n_photo : int
-        The photo's number of disks (scales the spread).
     sim : SimulatedCurves
     quantities : sequence of str
         Curves compared (default ``("b0",)``).
@@ -163,7 +160,7 @@ def distance_profile(photo: dict, n_photo: int, sim: SimulatedCurves, *,
     d = np.sqrt(sum(by_q[q] ** 2 for q in qs))
     for q in qs:
         spread2 = spread2 + np.mean(sim.std[q][:, mask] ** 2, axis=1)
-    spread = np.sqrt(_pooled(sim.rho, spread2, SPREAD_WINDOW) * sim.n / float(n_photo))
+    spread = np.sqrt(_pooled(sim.rho, spread2, SPREAD_WINDOW))
     return DistanceProfile(rho=sim.rho.copy(), d=d, by_quantity=by_q, spread=spread,
                            quantities=qs, fbar_max=float(fbar_max),
                            n_thresholds=int(mask.sum()))
@@ -189,7 +186,7 @@ class Match:
     rho_best, distance : float
         ``argmin d(ρ)`` and ``d`` there [1].
     spread : float
-        The ensemble's spread at ``rho_best``, scaled to the photo's N (NaN if unknown) [1].
+        The ensemble's spread at ``rho_best`` (NaN if unknown) [1].
     rho_low, rho_high : float
         The smallest and largest ρ target with ``d(ρ) <= distance + spread``: the range of
         ρ the photo cannot tell apart from ``rho_best`` given the simulated noise (both

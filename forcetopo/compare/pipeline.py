@@ -88,7 +88,6 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
     curves = disk_betti_curves(disks, sim.thresholds, resolution=resolution,
                                min_hole_area=min_hole_area)
     photo = {q: curves.per_disk(q) for q in QUANTITIES}
-    profile = distance_profile(photo, curves.n_disks, sim, quantities=quantities,
-                               fbar_max=fbar_max)
+    profile = distance_profile(photo, sim, quantities=quantities, fbar_max=fbar_max)
     return PhotoComparison(disks=disks, curves=curves, profile=profile,
                            match=best_match(profile))

@@ -17,7 +17,8 @@ from typing import Any, Callable
 from ..errors import InputError
 from .plan import Budget
 
-__all__ = ["ReproduceOutcome", "reproduce", "redraw", "draw_from_data"]
+__all__ = ["ReproduceOutcome", "reproduce", "redraw", "draw_from_data", "check_paths",
+           "default_data_dir"]
 
 
 @dataclass
@@ -88,6 +89,21 @@ def draw_from_data(data_dir: str | Path, figures_dir: str | Path, outcome: Repro
         say(f"figure {name} skipped: {reason}")
 
 
+def default_data_dir(budget: Budget) -> Path:
+    """``data/reproduction/<budget name>`` (relative to the current directory)."""
+    return Path("data/reproduction") / budget.name
+
+
+def check_paths(out: str | Path, data_dir: str | Path) -> None:
+    """InputError if the export directory lies inside the reproduction directory (the
+    figures and claims read every ``summary.h5`` under a directory: they would see both)."""
+    out, data_dir = Path(out).resolve(), Path(data_dir).resolve()
+    if data_dir == out or out in data_dir.parents:
+        raise InputError(f"--data-out {str(data_dir)!r} lies inside --out {str(out)!r}; "
+                         "choose a directory outside it (the figures read every summary.h5 "
+                         "under it)")
+
+
 def reproduce(budget: Budget, out: str | Path, *, data_out: str | Path | None = None,
               figures_out: str | Path | None = None, workers: int | None = None,
               client: Any = None, seed: int = 0, figures: bool = True,
@@ -128,12 +144,9 @@ def reproduce(budget: Budget, out: str | Path, *, data_out: str | Path | None = 
 
     t0 = time.perf_counter()
     out = Path(out)
-    data_dir = Path(data_out) if data_out is not None else Path("data/reproduction") / budget.name
+    data_dir = Path(data_out) if data_out is not None else default_data_dir(budget)
     figures_dir = Path(figures_out) if figures_out is not None else out / "figures"
-    if data_dir.resolve() == out.resolve() or out.resolve() in data_dir.resolve().parents:
-        raise InputError(f"--data-out {str(data_dir)!r} lies inside --out {str(out)!r}; "
-                         "choose a directory outside it (the figures read every summary.h5 "
-                         "under it)")
+    check_paths(out, data_dir)
     outcome = ReproduceOutcome(budget=budget, out=out, data_dir=data_dir,
                                figures_dir=figures_dir if figures else None)
     say(f"ensembles -> {out}")

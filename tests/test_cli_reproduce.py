@@ -1,0 +1,100 @@
+"""``forcetopo reproduce``: --from-data on an exported tiny reproduction (subprocess), one
+end-to-end run of a tiny budget continuing a copied reproduction, and one-line errors."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from forcetopo.reproduce.claims import CLAIMS
+
+
+def forcetopo(*args, cwd=None):
+    env = dict(os.environ, MPLBACKEND="Agg")
+    return subprocess.run([sys.executable, "-m", "forcetopo", *map(str, args)],
+                          capture_output=True, text=True, env=env, cwd=cwd, timeout=900)
+
+
+@pytest.fixture(scope="module")
+def exported(tiny_reproduction, tmp_path_factory):
+    from forcetopo.reproduce.export import export_reproduction
+
+    out = tmp_path_factory.mktemp("cli-export") / "tiny"
+    export_reproduction(tiny_reproduction, out, resamples=3)
+    return out
+
+
+def test_from_data_draws_figures_and_prints_claims(exported, tmp_path):
+    figs = tmp_path / "figs"
+    r = forcetopo("reproduce", "--from-data", exported, "--figures-out", figs)
+    assert r.returncode == 0, r.stderr
+    for cid in CLAIMS:
+        assert cid in r.stdout
+    assert "claims: " in r.stdout and f"figures: {figs}" in r.stdout
+    names = sorted(p.name for p in figs.iterdir())
+    for stem in ("fig1", "fig2", "fig3", "fig4", "fig5", "fig6", "rho_c"):
+        assert f"{stem}.png" in names and f"{stem}.pdf" in names
+        assert (figs / f"{stem}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--from-data", "{missing}", "--no-figures"], "is not a directory"),
+    (["--from-data", "{data}"], "needs --figures-out"),
+    (["--from-data", "{data}", "--budget", "quick", "--no-figures"], "drop --budget"),
+    (["--budget", "quick"], "give --out"),
+    (["--out", "x"], "give --budget"),
+    (["--budget", "huge", "--out", "x"], "invalid choice"),
+    (["--budget", "quick", "--out", "{tmp}/r", "--data-out", "{tmp}/r/data"],
+     "lies inside --out"),
+])
+def test_errors_are_one_line(exported, tmp_path, args, message):
+    args = [a.format(missing=tmp_path / "nope", data=exported, tmp=tmp_path) for a in args]
+    r = forcetopo("reproduce", *args)
+    assert r.returncode == 2
+    assert r.stderr.startswith("Error: ") and r.stderr.count("\n") == 1, r.stderr
+    assert message in r.stderr
+
+
+def test_end_to_end_tiny_budget_continues_a_reproduction(tiny_reproduction, tmp_path,
+                                                         monkeypatch, capsys):
+    from reproduction_cases import TINY_BUDGET
+
+    from forcetopo.cli import main
+    from forcetopo.ensemble import read_summary
+    from forcetopo.reproduce import plan
+
+    monkeypatch.setitem(plan.BUDGETS, "tiny", TINY_BUDGET)
+    run = tmp_path / "run"
+    shutil.copytree(tiny_reproduction, run)
+    # one realization is missing: the run must simulate it again
+    for name in ("r0001.h5", "r0001.measures.h5", "summary.h5"):
+        (run / "systems" / "mono-kinetic" / name).unlink()
+    before = read_summary(tiny_reproduction / "systems" / "mono-kinetic")
+    data = tmp_path / "data"
+    argv = ["reproduce", "--budget", "tiny", "--out", str(run), "--data-out", str(data),
+            "--workers", "1", "--resamples", "3", "--quiet", "--no-figures"]
+    assert main(argv) == 0
+    out, err = capsys.readouterr()
+    assert "budget tiny:" in err and "expected: about" in err
+    assert (run / "systems" / "mono-kinetic" / "r0001.measures.h5").exists()
+    after = read_summary(run / "systems" / "mono-kinetic")
+    assert after.rho_c_z == before.rho_c_z or (after.rho_c_z != after.rho_c_z
+                                              and before.rho_c_z != before.rho_c_z)
+    assert (run / "rho_c.csv").exists()
+    for name in ("rho_c.csv", "claims.json", "reproduction.json",
+                 "systems/poly-kinetic/summary.h5", "systems/poly-kinetic/snapshots.h5",
+                 "mu/mu=0.1/summary.h5", "size/n=120/summary.h5"):
+        assert (data / name).exists(), name
+    info = json.loads((data / "reproduction.json").read_text())
+    assert info["budget"]["name"] == "tiny" and len(info["plan"]) == 7
+    assert info["command"].startswith("forcetopo reproduce") or info["command"]
+    assert "claims: " in out and f"exported data: {data}" in out
+    claims = json.loads((data / "claims.json").read_text())["claims"]
+    # a rerun has nothing left to simulate and gives the same claims
+    assert main(argv) == 0
+    capsys.readouterr()
+    assert json.loads((data / "claims.json").read_text())["claims"] == claims

@@ -420,7 +420,7 @@ def run_demo(out: str | Path = "forcetopo-demo", *, n: int = DEMO_N, vc: float =
     wanted = {"preset": DEMO_PRESET, "n": config.n, "vc": config.vc, "seed": seed}
     resumed, discarded = _prepare_partial(partial, wanted)
     layout = EnsembleLayout(partial)
-    ens = run_ensemble(config, partial, realizations=1, seed=seed, workers=1, retries=0,
+    ens = run_ensemble(config, partial, realizations=1, seed=seed, workers=1,
                        flush_seconds=5.0, progress=progress)
     result = DemoResult(out=out, status="complete", ensemble=partial,
                         run_file=layout.run_path(0), summary=layout.summary,

@@ -54,7 +54,7 @@ def _command(args: argparse.Namespace) -> str:
     return " ".join(shlex.quote(w) for w in words)
 
 
-def _lines(result, args: argparse.Namespace) -> list[str]:
+def _lines(result) -> list[str]:
     from ..demo_run import DEMO_FIGURES, FM_RHO
 
     h = result.headline
@@ -98,7 +98,8 @@ def run(args: argparse.Namespace) -> int:
     """Run ``forcetopo demo``."""
     from ..demo_run import DEMO_PRESET, check_replaceable, demo_config, demo_out_dir, run_demo
 
-    config = demo_config(n=args.n, vc=args.vc, seed=args.seed)  # bad input: one line, before any work
+    # bad input is a one-line error before anything is written
+    config = demo_config(n=args.n, vc=args.vc, seed=args.seed)
     out = demo_out_dir(args.out)
     check_replaceable(out)
     earlier = (out / "ensemble").is_dir()
@@ -126,5 +127,5 @@ def run(args: argparse.Namespace) -> int:
           file=sys.stderr)
     for path in result.removed:
         print(f"(removed {path}: this demo could not draw it)", file=sys.stderr)
-    print("\n".join(_lines(result, args)))
+    print("\n".join(_lines(result)))
     return 0

@@ -391,6 +391,10 @@ def _rho_c_sweep(key: str, which: str, lo: float, hi: float, part: str):
                 claim.reason += f"; no inflection found at {name} = {', '.join(nan)}"
             else:
                 claim.reason += f" against the range {lo:g}–{hi:g}"
+                out = [f"{name} = {x:g} by {max(lo - v, v - hi):.3f}"
+                       for x, v in zip(xs, vals) if v < lo or v > hi]
+                if out:
+                    claim.reason += f"; outside: {', '.join(out)}"
         else:
             verdict, slope, slope_err = trend_verdict(xs, vals, errs, expect=-1)
             claim.value, claim.error = slope, slope_err
@@ -399,6 +403,8 @@ def _rho_c_sweep(key: str, which: str, lo: float, hi: float, part: str):
             claim.reason = f"ρ_c from {curve} against {name} ({listing})"
             claim.reason += (f"; no inflection found at {name} = {', '.join(nan)}" if nan else
                              f"; least-squares slope {_pm(slope, slope_err)}")
+            if not nan:
+                claim.reason += _wrong_steps(xs, vals, errs, name, expect=-1)
         if no_errors:
             claim.reason += " (no bootstrap error bars: rho_c.csv absent, errors taken as 0)"
         claim.reason += "."
@@ -407,6 +413,22 @@ def _rho_c_sweep(key: str, which: str, lo: float, hi: float, part: str):
                  else f"ρ_c is a monotonically decreasing function of {name} ({other})")
     return Claim(id=f"rho_c_{which}_{key}_{part}", figure="text, ρ_c study (p. 5)",
                  statement=statement + f"; ρ_c from {curve}"), evaluate
+
+
+def _wrong_steps(xs, vals, errs, name: str, *, expect: int) -> str:
+    """``"; but ρ_c rises from μ = 0.2 to 0.4 by 0.005 ± 0.002"`` for each step between
+    neighbours that goes the wrong way by more than SIGNIFICANCE errors (else "")."""
+    order = np.argsort(xs)
+    x = np.asarray(xs, dtype=float)[order]
+    v = np.asarray(vals, dtype=float)[order]
+    e = np.asarray([er if _finite(er) else 0.0 for er in errs], dtype=float)[order]
+    parts = []
+    for k in range(len(x) - 1):
+        step, err = v[k + 1] - v[k], math.hypot(e[k], e[k + 1])
+        if err > 0 and expect * step < -SIGNIFICANCE * err:
+            parts.append(f"{name} = {x[k]:g} to {x[k + 1]:g} by {abs(step):.3f} ± {err:.3f}")
+    word = "rises" if expect < 0 else "falls"
+    return f"; but ρ_c {word} from {'; from '.join(parts)}" if parts else ""
 
 
 def _inflections_coincide(ctx: _Context, claim: Claim) -> None:

@@ -51,3 +51,5 @@ def test_errors(poly_static, tmp_path):
     (copy / "summary.h5").write_bytes(b"not an HDF5 file")
     with pytest.raises(FormatError):
         read_simulated_curves(copy)
+    with pytest.raises(FormatError, match="give the ensemble directory"):
+        read_simulated_curves(poly_static / "r0000.h5")  # a run file, not the summary

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import FormatError, InputError
 
 __all__ = ["QUANTITIES", "SimulatedCurves", "read_simulated_curves"]
 
@@ -90,7 +90,13 @@ def read_simulated_curves(path: str | os.PathLike) -> SimulatedCurves:
         raise InputError(f"{path}: no summary.h5 in this directory; give an ensemble "
                          "directory (forcetopo ensemble --out DIR), or run forcetopo "
                          "ensemble on it to write the summary")
-    summary = read_summary(p)
+    try:
+        summary = read_summary(p)
+    except FormatError as exc:
+        if p.is_dir():
+            raise
+        raise type(exc)(f"{exc}; give the ensemble directory (forcetopo ensemble --out DIR) "
+                        "or its summary.h5") from None
     missing = [f"{q}_per_n" for q in QUANTITIES if f"{q}_per_n" not in summary.mean]
     if missing:
         raise InputError(f"{path}: the ensemble summary has no {', '.join(missing)}; "

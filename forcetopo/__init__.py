@@ -4,7 +4,9 @@ Reproduces and extends Kondic et al., "Topology of force networks in compressed 
 media", EPL 97, 54001 (2012): a DEM of slowly compressed 2D disks (:mod:`forcetopo.simulate`),
 force images from snapshots and photoelastic photos (:mod:`forcetopo.raster`), cubical
 homology of those images (:mod:`forcetopo.homology`), the paper's measures
-(:mod:`forcetopo.measures`) and ensembles of realizations (:mod:`forcetopo.ensemble`).
+(:mod:`forcetopo.measures`), ensembles of realizations (:mod:`forcetopo.ensemble`), the paper's
+figures (:mod:`forcetopo.figures`), the whole reproduction (:mod:`forcetopo.reproduce`) and the
+comparison of simulations with photoelastic photos (:mod:`forcetopo.compare`).
 
 The public API is importable from here (``forcetopo.SimulationConfig``, ``forcetopo.betti_curve``,
 ...; the simulation driver is ``forcetopo.simulate.simulate``, as ``forcetopo.simulate`` is its package);
@@ -103,6 +105,34 @@ _LAZY = {
     "maximizing_threshold": "forcetopo.measures",
     "inflection_point": "forcetopo.measures",
     "INFLECTION_SIGNIFICANCE": "forcetopo.measures",
+    # figures
+    "load_sources": "forcetopo.figures",
+    "FigureSources": "forcetopo.figures",
+    "EnsembleEntry": "forcetopo.figures",
+    "MissingData": "forcetopo.figures",
+    "draw_figures": "forcetopo.figures",
+    "DrawResult": "forcetopo.figures",
+    "figure_1": "forcetopo.figures",
+    "figure_2": "forcetopo.figures",
+    "figure_3": "forcetopo.figures",
+    "figure_4": "forcetopo.figures",
+    "figure_5": "forcetopo.figures",
+    "figure_6": "forcetopo.figures",
+    "figure_rho_c": "forcetopo.figures",
+    # simulation vs photos
+    "read_simulated_curves": "forcetopo.compare",
+    "SimulatedCurves": "forcetopo.compare",
+    "compare_photo": "forcetopo.compare",
+    "PhotoComparison": "forcetopo.compare",
+    "photo_disks": "forcetopo.compare",
+    "PhotoDisks": "forcetopo.compare",
+    "disk_betti_curves": "forcetopo.compare",
+    "PhotoCurves": "forcetopo.compare",
+    "curve_distance": "forcetopo.compare",
+    "distance_profile": "forcetopo.compare",
+    "DistanceProfile": "forcetopo.compare",
+    "best_match": "forcetopo.compare",
+    "Match": "forcetopo.compare",
 }
 
 __all__ = [

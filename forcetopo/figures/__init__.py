@@ -12,7 +12,8 @@ from .draw import FIGURES, DrawResult, draw_figures
 from .sources import EnsembleEntry, FigureSources, MissingData, load_sources, nearest_snapshot
 
 __all__ = ["EnsembleEntry", "FigureSources", "MissingData", "load_sources", "nearest_snapshot",
-           "FIGURES", "DrawResult", "draw_figures", "figure_1", "figure_2", "figure_3"]
+           "FIGURES", "DrawResult", "draw_figures", "figure_1", "figure_2", "figure_3",
+           "figure_4", "figure_5", "figure_6", "figure_rho_c"]
 
 
 def __getattr__(name: str):

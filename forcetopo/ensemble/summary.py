@@ -13,6 +13,11 @@
 ``summary.csv`` has one row per grid point: ``quantity, rho_target, axis, x, mean, std, count``
 (``x`` is the threshold or the bin centre; empty for scalars), then rows for the derived
 curves and the three ρ_c values. Both files are written under a temporary name and renamed.
+
+``write_summary(..., compact=True)`` (used by ``forcetopo.reproduce.export``) writes the same
+layout with float32 means, standard deviations and derived curves, small unsigned-integer
+counts, one chunk per dataset and the root attribute ``compact = "float32"``; ``read_summary``
+returns float64 / int64 arrays for both kinds of file.
 """
 
 from __future__ import annotations

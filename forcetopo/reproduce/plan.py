@@ -153,13 +153,15 @@ def plan_ensembles(budget: Budget, out: str | Path) -> list[PlannedEnsemble]:
 
 
 #: Cost model of one realization (simulation + measures) [core seconds]:
-#: ``COST_N1000 * (n / 1000) ** 1.5 * (1e-4 / vc)``, doubled for static friction. Measured on
-#: this project's machine (``r*.measures.h5`` ``sim_seconds``): poly-kinetic N = 1000 at
-#: vc = 1e-4 takes 40-60 s, N = 2000 about 100 s, N = 150 at vc = 4e-4 about 1 s; static
-#: friction about twice as long. The exponent 1.5: N disks over a compression distance
-#: proportional to the box side sqrt(N) at a fixed wall speed.
+#: ``COST_N1000 * (n / 1000) ** 1.5 * (1e-4 / vc)`` (times STATIC_FACTOR for static
+#: friction). Measured on this project's 2-core machine (``sim_seconds`` of the
+#: ``r*.measures.h5`` files of the machine-budget run): N = 1000 at vc = 1e-4 takes 37-50 s
+#: per realization with either friction law when the machine is otherwise quiet (up to 90 s
+#: when it is shared), N = 2000 about 100 s, N = 150 at vc = 4e-4 about 1 s; the machine
+#: budget summed 6500 s of simulation (1.8 core-hours). The exponent 1.5: N disks over a
+#: compression distance proportional to the box side sqrt(N) at a fixed wall speed.
 COST_N1000 = 40.0
-STATIC_FACTOR = 2.0
+STATIC_FACTOR = 1.0
 
 
 def _realization_seconds(n: int, vc: float, static: bool) -> float:

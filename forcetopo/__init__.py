@@ -119,6 +119,10 @@ _LAZY = {
     "figure_5": "forcetopo.figures",
     "figure_6": "forcetopo.figures",
     "figure_rho_c": "forcetopo.figures",
+    # demo
+    "run_demo": "forcetopo.demo_run",
+    "DemoResult": "forcetopo.demo_run",
+    "DemoHeadline": "forcetopo.demo_run",
     # simulation vs photos
     "read_simulated_curves": "forcetopo.compare",
     "SimulatedCurves": "forcetopo.compare",

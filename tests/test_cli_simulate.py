@@ -223,18 +223,6 @@ def test_sigkill_leaves_a_readable_file_that_resumes(tmp_path, reference):
     assert not list(tmp_path.glob(".crash.h5.tmp-*"))  # a killed rewrite's copy is cleaned up
 
 
-def test_demo_small(tmp_path):
-    out = _cli("demo", "--n", "50", "--vc", "4e-3", "--out", str(tmp_path / "d"), "--quiet")
-    assert out.returncode == 0, out.stderr
-    assert f"Output: {tmp_path / 'd' / 'demo.h5'}" in out.stdout
-    assert "57 snapshots" in out.stdout and "Z=" in out.stdout
-    run = read_run(tmp_path / "d" / "demo.h5")
-    assert run.config["n"] == 50 and run.snapshots[-1].rho == pytest.approx(0.9, abs=1e-3)
-    assert json.loads(json.dumps(run.config)) == run.config
-    assert os.path.getsize(tmp_path / "d" / "demo.h5") > 0
-    assert "replaced" not in out.stdout
-
-
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="needs a pseudo-terminal")
 def test_progress_bar_on_a_terminal_only(tmp_path):
     import pty

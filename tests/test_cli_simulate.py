@@ -1,6 +1,5 @@
 """``forcetopo simulate`` / ``forcetopo demo`` as a user runs them (subprocesses), incl. signals."""
 
-import json
 import os
 import signal
 import subprocess

@@ -98,3 +98,50 @@ def test_end_to_end_tiny_budget_continues_a_reproduction(tiny_reproduction, tmp_
     assert main(argv) == 0
     capsys.readouterr()
     assert json.loads((data / "claims.json").read_text())["claims"] == claims
+
+
+def _tree_state(root):
+    return sorted((p.relative_to(root).as_posix(), p.stat().st_size, p.stat().st_mtime_ns)
+                  for p in root.rglob("*"))
+
+
+@pytest.mark.parametrize("option", ["--data-out", "--figures-out"])
+def test_unwritable_output_refused_before_anything_runs(tmp_path, option):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a directory\n")
+    args = {"--data-out": tmp_path / "data", "--figures-out": tmp_path / "figs"}
+    args[option] = blocker / "sub"
+    r = forcetopo("reproduce", "--budget", "quick", "--out", tmp_path / "run", "--quiet",
+                  *(x for kv in args.items() for x in kv))
+    assert r.returncode == 2
+    assert r.stderr.startswith("Error: ") and r.stderr.count("\n") == 1, r.stderr
+    assert f"{option} " in r.stderr and "cannot be created" in r.stderr
+    assert not (tmp_path / "run").exists()  # no ensemble was started
+    assert blocker.read_text() == "not a directory\n"
+
+
+def test_out_of_another_budget_refused_with_a_fix_reproduce_has(tiny_reproduction, tmp_path):
+    before = _tree_state(tiny_reproduction)
+    r = forcetopo("reproduce", "--budget", "quick", "--out", tiny_reproduction,
+                  "--data-out", tmp_path / "data", "--quiet")
+    assert r.returncode == 2
+    assert r.stderr.startswith("Error: ") and r.stderr.count("\n") == 1, r.stderr
+    assert "n=60" in r.stderr and "budget quick's n=150" in r.stderr
+    assert "--n " not in r.stderr  # forcetopo reproduce has no --n option
+    assert "choose another --out" in r.stderr
+    assert _tree_state(tiny_reproduction) == before
+    assert not (tmp_path / "data").exists()
+
+
+def test_out_of_a_known_budget_names_it(tmp_path):
+    from forcetopo.reproduce.pipeline import check_budget
+    from forcetopo.reproduce.plan import BUDGETS
+    from forcetopo.errors import InputError
+
+    made = tmp_path / "run" / "systems" / "poly-kinetic"
+    made.mkdir(parents=True)
+    (made / "manifest.json").write_text(json.dumps(
+        {"parameters": {"config": {"n": 150, "vc": 4e-4}}}))
+    check_budget(BUDGETS["quick"], tmp_path / "run")  # the same sizes: nothing to say
+    with pytest.raises(InputError, match="rerun with --budget quick"):
+        check_budget(BUDGETS["machine"], tmp_path / "run")

@@ -84,12 +84,17 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--resamples must be >= 0, got {args.resamples}")
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be >= 1, got {args.workers}")
-    from ..reproduce.pipeline import check_paths, default_data_dir, reproduce
+    from pathlib import Path
+
+    from ..reproduce.pipeline import check_inputs, default_data_dir, reproduce
     from ..reproduce.plan import budget_by_name, budget_lines
 
     budget = budget_by_name(args.budget)
-    check_paths(args.out, args.data_out if args.data_out is not None else
-                default_data_dir(budget))
+    check_inputs(budget, args.out,
+                 args.data_out if args.data_out is not None else default_data_dir(budget),
+                 None if args.no_figures else
+                 (args.figures_out if args.figures_out is not None
+                  else Path(args.out) / "figures"))
     client = None
     if args.scheduler:
         if args.workers is not None:

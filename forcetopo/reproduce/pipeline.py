@@ -9,6 +9,8 @@ the committed ``data/reproduction/<budget>/`` provably redraws them.
 
 from __future__ import annotations
 
+import json
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,7 +20,7 @@ from ..errors import InputError
 from .plan import Budget
 
 __all__ = ["ReproduceOutcome", "reproduce", "redraw", "draw_from_data", "check_paths",
-           "default_data_dir"]
+           "check_writable", "check_budget", "check_inputs", "default_data_dir"]
 
 
 @dataclass
@@ -104,6 +106,86 @@ def check_paths(out: str | Path, data_dir: str | Path) -> None:
                          "under it)")
 
 
+def check_writable(path: str | Path, option: str) -> None:
+    """InputError unless ``path`` is, or can be created as, a writable directory.
+
+    Checked before anything runs, so that an export or figures directory that cannot be
+    written is not found out only after the ensembles (up to hours) and the bootstrap.
+    """
+    path = Path(path)
+    probe = path.absolute()
+    while not probe.exists() and probe.parent != probe:
+        probe = probe.parent
+    if not probe.is_dir():
+        raise InputError(f"{option} {str(path)!r} cannot be created: {str(probe)!r} is not a "
+                         "directory; choose another " + option)
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise InputError(f"{option} {str(path)!r} is not writable ({str(probe)!r} refuses "
+                         "writes); choose a writable " + option)
+
+
+def _stored_sizes(manifest: Path) -> tuple[object, object] | None:
+    """``(n, vc)`` of the ensemble whose manifest is ``manifest`` (None if unreadable)."""
+    try:
+        config = json.loads(manifest.read_text())["parameters"]["config"]
+        return config.get("n"), config.get("vc")
+    except (OSError, ValueError, KeyError, TypeError):
+        return None  # the ensemble layer reports a damaged manifest in its own words
+
+
+def check_budget(budget: Budget, out: str | Path) -> None:
+    """InputError if ``out`` holds ensembles of another size than ``budget`` plans.
+
+    The ensemble layer would refuse them too, but only ensemble by ensemble and with a fix
+    (``--n ...``) that ``forcetopo reproduce`` does not have; this names the budget the
+    directory was made with (when one matches) before anything runs.
+    """
+    from .plan import BUDGETS, plan_ensembles
+
+    for planned in plan_ensembles(budget, out):
+        if planned.sweep_key is None:
+            manifests = [planned.out / "manifest.json"]
+        else:
+            manifests = sorted(planned.out.glob("*/manifest.json"))
+        want = (planned.overrides.get("n"), planned.overrides.get("vc"))
+        for manifest in manifests:
+            stored = _stored_sizes(manifest) if manifest.exists() else None
+            if stored is None or (stored[0] == want[0] and _same(stored[1], want[1])):
+                continue
+            n, vc = stored
+            key = "size_n" if planned.role == "size" else "n"
+            match = [b.name for b in BUDGETS.values()
+                     if getattr(b, key) == n and _same(b.vc, vc)]
+            made = f"budget {match[0]}" if match else "no budget's sizes"
+            fix = (f"rerun with --budget {match[0]}" if match else
+                   "rerun with the budget it was made with")
+            raise InputError(
+                f"--out {str(Path(out))!r} holds a reproduction made with n={n}, vc={vc:g} "
+                f"({made}; {manifest.parent.relative_to(Path(out)).as_posix()}), not budget "
+                f"{budget.name}'s n={want[0]}, vc={want[1]:g}; {fix} to continue it, or "
+                "choose another --out")
+
+
+def check_inputs(budget: Budget, out: str | Path, data_dir: str | Path,
+                 figures_dir: str | Path | None) -> None:
+    """Every check :func:`reproduce` makes before it runs anything: :func:`check_paths`,
+    :func:`check_writable` of ``out``, ``data_dir`` and ``figures_dir`` (None: no figures)
+    and :func:`check_budget`; the first problem is an InputError."""
+    check_paths(out, data_dir)
+    check_writable(out, "--out")
+    check_writable(data_dir, "--data-out")
+    if figures_dir is not None:
+        check_writable(figures_dir, "--figures-out")
+    check_budget(budget, out)
+
+
+def _same(a: object, b: object) -> bool:
+    try:
+        return abs(float(a) - float(b)) <= 1e-12 * max(abs(float(a)), abs(float(b)), 1.0)
+    except (TypeError, ValueError):
+        return a == b
+
+
 def reproduce(budget: Budget, out: str | Path, *, data_out: str | Path | None = None,
               figures_out: str | Path | None = None, workers: int | None = None,
               client: Any = None, seed: int = 0, figures: bool = True,
@@ -137,6 +219,13 @@ def reproduce(budget: Budget, out: str | Path, *, data_out: str | Path | None = 
     -------
     ReproduceOutcome
         ``interrupted`` set (and nothing after the ensembles done) if a signal stopped them.
+
+    Raises
+    ------
+    InputError
+        Before anything runs: ``data_out`` inside ``out``; ``out``, ``data_out`` or
+        ``figures_out`` not creatable or not writable; ``out`` holding ensembles of another
+        budget's sizes.
     """
     from .export import export_reproduction
     from .run import run_reproduction_ensembles
@@ -146,7 +235,7 @@ def reproduce(budget: Budget, out: str | Path, *, data_out: str | Path | None = 
     out = Path(out)
     data_dir = Path(data_out) if data_out is not None else default_data_dir(budget)
     figures_dir = Path(figures_out) if figures_out is not None else out / "figures"
-    check_paths(out, data_dir)
+    check_inputs(budget, out, data_dir, figures_dir if figures else None)
     outcome = ReproduceOutcome(budget=budget, out=out, data_dir=data_dir,
                                figures_dir=figures_dir if figures else None)
     say(f"ensembles -> {out}")

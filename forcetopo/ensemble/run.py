@@ -547,15 +547,11 @@ def run_ensemble(
         Bad parameters, or ``out`` holds a different ensemble (the message names the first
         differing parameter).
     """
-    _common_checks(realizations, seed, workers, retries, flush_seconds, client)
-    params = measure_parameters(thresholds=thresholds, resolution=resolution,
-                                min_hole_area=min_hole_area, force_bins=force_bins,
-                                r_bins=r_bins)
-    member = _prepare_member(config, EnsembleLayout(Path(out)), realizations=realizations,
-                             seed=seed, measure_params=params, sweep=None,
-                             flush_seconds=flush_seconds)
-    _run_members([member], workers=workers, client=client, retries=retries, progress=progress)
-    return member.result
+    request = EnsembleRequest(out, (config,), realizations)
+    return run_ensembles([request], seed=seed, workers=workers, client=client, retries=retries,
+                         thresholds=thresholds, resolution=resolution,
+                         min_hole_area=min_hole_area, force_bins=force_bins, r_bins=r_bins,
+                         flush_seconds=flush_seconds, progress=progress)[0]
 
 
 def sweep_configs(key: str, values: Sequence[Any], *, preset: str | None = None,

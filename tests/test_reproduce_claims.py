@@ -256,3 +256,28 @@ def test_claims_module_main(tiny_reproduction, tmp_path, capsys):
     assert C.main([str(tmp_path / "nothing")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("Error: ") and err.count("\n") == 1
+
+
+def test_range_verdict_counts_the_resolution():
+    # 0.832 against <= 0.83 with a bootstrap error of 0.0007: 2.9 errors outside, but within
+    # half the 0.005 snapshot spacing in rho
+    assert C.range_verdict([0.80, 0.832], [0.0007, 0.0007], 0.79, 0.83) == "disagree"
+    assert C.range_verdict([0.80, 0.832], [0.0007, 0.0007], 0.79, 0.83,
+                           resolution=0.0025) == "agree"
+    assert C.range_verdict([0.80, 0.834], [0.0007, 0.0007], 0.79, 0.83,
+                           resolution=0.0025) == "not yet"  # 1.6 resolutions outside
+    assert C.range_verdict([0.80, 0.836], [0.0007, 0.0007], 0.79, 0.83,
+                           resolution=0.0025) == "disagree"  # 2.4 resolutions outside
+    assert C.range_verdict([0.80, 0.836], [0.004, 0.004], 0.79, 0.83,
+                           resolution=0.0025) == "not yet"  # a larger error wins
+
+
+def test_rho_c_range_claim_uses_half_the_rho_spacing():
+    src = sources_with([0.832, 0.82, 0.81, 0.80, 0.795])
+    for e in src.entries:
+        v = e.rho_c["b0"][0]
+        e.rho_c = {"b0": (v, v - 0.0007, v + 0.0007), "z": (v, v - 0.0007, v + 0.0007)}
+    c = by_id(C.evaluate_claims(src))["rho_c_b0_mu_range"]
+    assert c.details["resolution"] == pytest.approx(0.0025)  # RHO is spaced by 0.005
+    assert c.verdict == "agree", c.reason
+    assert "0.79 ≲ ρ_c ≲ 0.83" in c.reason

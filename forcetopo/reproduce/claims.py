@@ -139,16 +139,18 @@ def difference_verdict(diff: float, error: float, *, expect: int) -> str:
 
 
 def range_verdict(values: Sequence[float], errors: Sequence[float], lo: float,
-                  hi: float) -> str:
+                  hi: float, *, resolution: float = 0.0) -> str:
     """Verdict on "every value lies in [lo, hi]".
 
     ``not yet`` if a value is NaN or there is none; ``disagree`` if a value is outside the
     range by more than ``SIGNIFICANCE`` times its error; ``agree`` if every value is inside
-    within one error; ``not yet`` otherwise.
+    within one error; ``not yet`` otherwise. An error is taken as at least ``resolution``
+    (the accuracy of a value beyond its statistical error, e.g. of ρ_c read off a curve
+    sampled every 0.005 in ρ).
     """
     if not values or not all(_finite(v) for v in values):
         return NOT_YET
-    errs = [e if _finite(e) else 0.0 for e in errors]
+    errs = [max(e if _finite(e) else 0.0, resolution) for e in errors]
     outside = [max(lo - v, v - hi, 0.0) for v in values]
     if any(o > SIGNIFICANCE * e for o, e in zip(outside, errs) if o > 0):
         return DISAGREE
@@ -382,10 +384,14 @@ def _rho_c_sweep(key: str, which: str, lo: float, hi: float, part: str):
         no_errors = not any(_finite(e) and e > 0 for e in errs)
         if part == "range":
             finite = [v for v in vals if _finite(v)]
+            resolution = _rho_c_resolution(members)
             claim.value = min(finite) if finite else math.nan
-            claim.error = max((e for e in errs if _finite(e)), default=math.nan)
+            claim.error = max((max(e, resolution) for e in errs if _finite(e)),
+                              default=math.nan)
             claim.measured = (f"{min(finite):.3f}–{max(finite):.3f}" if finite else "n/a")
-            claim.verdict = range_verdict(list(vals), list(errs), lo, hi)
+            claim.verdict = range_verdict(list(vals), list(errs), lo, hi,
+                                          resolution=resolution)
+            claim.details["resolution"] = resolution
             claim.reason = f"ρ_c from {curve} against {name} ({listing})"
             if nan:
                 claim.reason += f"; no inflection found at {name} = {', '.join(nan)}"
@@ -395,6 +401,10 @@ def _rho_c_sweep(key: str, which: str, lo: float, hi: float, part: str):
                        for x, v in zip(xs, vals) if v < lo or v > hi]
                 if out:
                     claim.reason += f"; outside: {', '.join(out)}"
+                if resolution > 0:
+                    claim.reason += (f" (errors taken as at least {resolution:.4f}, half the "
+                                     "ρ spacing of the snapshots: the paper's range is "
+                                     f"approximate, {lo:g} ≲ ρ_c ≲ {hi:g})")
         else:
             verdict, slope, slope_err = trend_verdict(xs, vals, errs, expect=-1)
             claim.value, claim.error = slope, slope_err
@@ -413,6 +423,15 @@ def _rho_c_sweep(key: str, which: str, lo: float, hi: float, part: str):
                  else f"ρ_c is a monotonically decreasing function of {name} ({other})")
     return Claim(id=f"rho_c_{which}_{key}_{part}", figure="text, ρ_c study (p. 5)",
                  statement=statement + f"; ρ_c from {curve}"), evaluate
+
+
+def _rho_c_resolution(members) -> float:
+    """Half the median ρ spacing of the members' snapshots: the accuracy of a ρ_c compared
+    with the paper's values beyond its bootstrap error (the inflection moves by about this
+    much when the smoothing bandwidth changes from 3 % to 8 % of the ρ range)."""
+    spacings = [float(np.median(np.diff(np.asarray(m.summary.rho_target))))
+                for m in members if np.asarray(m.summary.rho_target).size > 1]
+    return 0.5 * float(np.median(spacings)) if spacings else 0.0
 
 
 def _wrong_steps(xs, vals, errs, name: str, *, expect: int) -> str:

@@ -36,10 +36,34 @@ def test_skips_are_reported_and_nothing_drawn_is_an_error(tiny_reproduction, tmp
     code, stdout, err = _run(capsys, str(tiny_reproduction / "systems" / "mono-static"),
                              "--out", str(tmp_path / "o"), "--only", "1,2")
     assert code == 2
-    assert stdout.splitlines() == ["skipped fig1: no poly-kinetic ensemble",
-                                   "skipped fig2: no poly-kinetic ensemble"]
+    hint = " (found mono-static; --system mono-static draws it)"
+    assert stdout.splitlines() == ["skipped fig1: no poly-kinetic ensemble" + hint,
+                                   "skipped fig2: no poly-kinetic ensemble" + hint]
     _one_line_error(err, "no figure drawn", "no poly-kinetic ensemble")
     assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
+
+
+def test_system_draws_figures_1_to_3_of_another_preset(tiny_reproduction, tmp_path, capsys):
+    # a user with one poly-static ensemble gets its Figs. 1-3, titled by that system
+    from forcetopo.figures import load_sources
+
+    ensemble = tiny_reproduction / "systems" / "poly-static"
+    out = tmp_path / "o"
+    code, stdout, err = _run(capsys, str(ensemble), "--out", str(out), "--only", "1,2,3,4",
+                             "--format", "png", "--system", "poly-static")
+    assert code == 0, err
+    assert stdout.splitlines() == [f"wrote {out / f'fig{k}.png'}" for k in (1, 2, 3)] + \
+        ["skipped fig4: no mono-static ensemble"]
+    from forcetopo.figures.fig2 import figure_2
+
+    entry = load_sources([ensemble]).system("poly-static")
+    fig = figure_2(load_sources([ensemble]), preset="poly-static")
+    assert fig._suptitle.get_text().startswith("poly-static (rp=0.2")
+    assert entry.preset == "poly-static"
+    # the default (poly-kinetic) is unchanged where it exists
+    code, stdout, _ = _run(capsys, str(tiny_reproduction), "--out", str(tmp_path / "p"),
+                           "--only", "2", "--format", "png")
+    assert code == 0 and stdout.splitlines() == [f"wrote {tmp_path / 'p' / 'fig2.png'}"]
 
 
 @pytest.mark.parametrize("args, patterns", [

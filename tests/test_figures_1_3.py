@@ -115,6 +115,20 @@ def test_fig1_printed_betti_numbers_match_an_independent_count(fig1):
     assert counted[0] != counted[1] and max(b for _, b in counted) > 0   # a non-trivial case
 
 
+def test_fig1_default_thresholds_are_1_and_1_5(sources):
+    # F̄ > 2 left the crop nearly empty (machine run: 6 of 260 disks; quick run: none);
+    # 1.5 is next to the peak of B0 (F̄ ≈ 1.4), where the network breaks into many clusters
+    fig = figure_1(sources, crop_fraction=0.8)
+    panels = _panels(fig)
+    assert [c.threshold for c in fig.crops] == [1.0, 1.5]
+    assert panels["e"].get_title(loc="left").endswith("> 1")
+    assert panels["f"].get_title(loc="left").endswith("> 1.5")
+    for letter, crop in zip("ef", fig.crops):
+        shown = panels[letter].get_images()[0].get_array()
+        assert (~np.ma.getmaskarray(shown)).sum() == crop.foreground.sum()
+        np.testing.assert_array_equal(crop.foreground, crop.image > crop.threshold)
+
+
 def test_fig1_crop_is_inside_the_square_marked_on_d(fig1):
     panels = _panels(fig1)
     (square,) = panels["d"].patches
@@ -209,8 +223,12 @@ def test_draw_figures_writes_and_skips(sources, tiny_reproduction, tmp_path):
     only_one = draw_figures([tiny_reproduction / "systems" / "mono-static"], tmp_path / "x",
                             only=["1", "2"])
     assert only_one.written == {}
-    assert only_one.skipped == {"1": "fig1: no poly-kinetic ensemble",
-                                "2": "fig2: no poly-kinetic ensemble"}
+    hint = " (found mono-static; --system mono-static draws it)"
+    assert only_one.skipped == {"1": "fig1: no poly-kinetic ensemble" + hint,
+                                "2": "fig2: no poly-kinetic ensemble" + hint}
+    other = draw_figures([tiny_reproduction / "systems" / "mono-static"], tmp_path / "y",
+                         only=["2"], formats=["png"], system="mono-static")
+    assert list(other.written) == ["2"] and other.skipped == {}
     assert set(FIGURES) >= {"1", "2", "3", "4", "5", "6", "rho_c"}
 
 

@@ -27,6 +27,9 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                    help="figure formats (default png,pdf)")
     p.add_argument("--only", metavar="NAME[,NAME]",
                    help="figures to draw: 1,2,3,4,5,6,rho_c (default all)")
+    p.add_argument("--system", metavar="PRESET",
+                   help="system of Figs. 1-3 (default poly-kinetic, the paper's; e.g. "
+                        "poly-static, mono-static, mono-kinetic)")
     return p
 
 
@@ -51,7 +54,8 @@ def run(args) -> int:
         sys.stdout.flush()
 
     result = draw_figures(args.inputs, args.out, formats=formats, only=only, progress=report,
-                          keep_going=not getattr(args, "debug", False))
+                          keep_going=not getattr(args, "debug", False),
+                          system=getattr(args, "system", None))
     if result.failed:
         return 1
     if not result.written:

@@ -17,7 +17,8 @@ from typing import Sequence
 from ..errors import InputError
 from .sources import FigureSources, MissingData, load_sources
 
-__all__ = ["FIGURES", "DrawResult", "draw_figures", "parse_only", "parse_formats"]
+__all__ = ["FIGURES", "SYSTEM_FIGURES", "DrawResult", "draw_figures", "parse_only",
+           "parse_formats"]
 
 #: Figure name -> (module, function). Output files are ``fig<name>.<format>`` (``rho_c.<fmt>``).
 FIGURES: dict[str, tuple[str, str]] = {
@@ -29,6 +30,8 @@ FIGURES: dict[str, tuple[str, str]] = {
     "6": ("forcetopo.figures.fig6", "figure_6"),
     "rho_c": ("forcetopo.figures.rho_c", "figure_rho_c"),
 }
+#: Figures of one system (their ``preset=`` argument; default poly-kinetic, the paper's).
+SYSTEM_FIGURES = ("1", "2", "3")
 
 
 @dataclass
@@ -102,6 +105,15 @@ def parse_formats(text: str | Sequence[str]) -> tuple[str, ...]:
     return formats
 
 
+def _system_hint(sources: FigureSources) -> str:
+    """`` (found X; --system X draws it)`` when the default system of figures 1-3 is absent
+    but another system is present, else ``""``."""
+    presets = sorted({e.preset for e in sources.entries if e.sweep is None and e.preset})
+    if not presets or "poly-kinetic" in presets:
+        return ""
+    return f" (found {', '.join(presets)}; --system {presets[0]} draws it)"
+
+
 def _load(name: str):
     module_name, function = FIGURES[name]
     try:
@@ -116,7 +128,7 @@ def _load(name: str):
 def draw_figures(paths: Sequence[str | os.PathLike] | FigureSources,
                  out: str | os.PathLike, *, formats: Sequence[str] = ("png", "pdf"),
                  only: Sequence[str] | str | None = None, progress=None,
-                 keep_going: bool = False) -> DrawResult:
+                 keep_going: bool = False, system: str | None = None) -> DrawResult:
     """Draw the figures from the ensembles under ``paths`` and save them into ``out``.
 
     Parameters
@@ -139,6 +151,9 @@ def draw_figures(paths: Sequence[str | os.PathLike] | FigureSources,
         If a figure function fails with another error than :class:`MissingData` (e.g. a
         corrupt snapshot file), record it in ``failed`` and draw the others (default: raise
         it). Errors saving a figure (e.g. an unwritable ``out``) always raise.
+    system : str, optional
+        Preset drawn in the one-system figures 1-3 (:data:`SYSTEM_FIGURES`), e.g.
+        ``"poly-static"``; default their own (poly-kinetic, the paper's).
 
     Returns
     -------
@@ -165,10 +180,13 @@ def draw_figures(paths: Sequence[str | os.PathLike] | FigureSources,
             if progress:
                 progress(name, "skipped", reason)
             continue
+        kwargs = {"preset": system} if system and name in SYSTEM_FIGURES else {}
         try:
-            fig = function(sources)
+            fig = function(sources, **kwargs)
         except MissingData as exc:
             reason = str(exc) if str(exc).startswith(_stem(name)) else f"{_stem(name)}: {exc}"
+            if name in SYSTEM_FIGURES and not system:
+                reason += _system_hint(sources)
             result.skipped[name] = reason
             if progress:
                 progress(name, "skipped", reason)

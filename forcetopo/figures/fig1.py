@@ -23,8 +23,15 @@ if TYPE_CHECKING:
     from matplotlib.collections import PatchCollection
     from matplotlib.figure import Figure
 
-__all__ = ["figure_1", "force_values", "draw_force_snapshot", "central_box", "ThresholdCrop",
-           "threshold_crop"]
+__all__ = ["figure_1", "FIG1_THRESHOLDS", "force_values", "draw_force_snapshot", "central_box",
+           "ThresholdCrop", "threshold_crop"]
+
+#: Default F̄ thresholds of panels e), f): the connected network with its holes at F̄ = 1, and
+#: the network broken into many clusters near the peak of B0 (F̄ ≈ 1.4, the paper's Fig. 2).
+#: At F̄ = 2 the crop is nearly empty: on the machine run (N = 1000, ρ = 0.90) 6 of its 260
+#: disks, 6 isolated components and no hole, against 35 disks in 21 components at F̄ = 1.5;
+#: on the quick run (N = 150) no disk at all.
+FIG1_THRESHOLDS = (1.0, 1.5)
 
 
 def force_values(snapshot) -> np.ndarray:
@@ -190,7 +197,7 @@ def threshold_crop(snapshot, threshold: float, box: tuple[float, float, float, f
 
 def figure_1(sources: FigureSources, *, preset: str = "poly-kinetic",
              rhos: Sequence[float] = (0.62, 0.75, 0.85, 0.90),
-             thresholds: Sequence[float] = (1.0, 2.0), include_walls: bool = False,
+             thresholds: Sequence[float] = FIG1_THRESHOLDS, include_walls: bool = False,
              crop_fraction: float = 0.5) -> Figure:
     """The paper's Fig. 1 from realization 0 of one system.
 
@@ -203,7 +210,8 @@ def figure_1(sources: FigureSources, *, preset: str = "poly-kinetic",
         Packing fractions of panels a)–d); the nearest snapshots are drawn (their ρ in the
         titles).
     thresholds : sequence of 2 float
-        F̄ thresholds of panels e)–f), applied to the central part of d).
+        F̄ thresholds of panels e)–f), applied to the central part of d); default
+        :data:`FIG1_THRESHOLDS` (1 and 1.5).
     include_walls : bool
         Draw the wall disks in a)–d) (grey).
     crop_fraction : float

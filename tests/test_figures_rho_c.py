@@ -1,7 +1,7 @@
 """The ρ_c figure on the tiny reproduction: its points are the sweeps' ρ_c as recorded by the
 ensemble command (sweep.csv, the base system's summary), NaN points are left out and counted,
 the 68 % intervals of an exported reproduction's rho_c.csv become the error bars, the paper's
-ranges are shaded, and a missing sweep is MissingData."""
+ranges are shaded, one sweep draws its panel alone, and no sweep is MissingData."""
 
 import csv
 import math
@@ -124,8 +124,21 @@ def test_rho_c_csv_intervals_become_error_bars(tiny_reproduction, tmp_path):
 
 
 @pytest.mark.parametrize("key", ["mu", "rp"])
-def test_missing_sweep_is_missing_data(sources, key):
+def test_one_sweep_draws_its_panel_alone(sources, tiny_reproduction, key):
+    # a user with the mu sweep only (forcetopo figures runs/mu/) gets the mu panel
+    other = {"mu": "rp", "rp": "mu"}[key]
     kept = FigureSources([e for e in sources.entries
-                          if not (e.sweep is not None and e.sweep["key"] == key)])
-    with pytest.raises(MissingData, match=f"rho_c: no {key} sweep"):
+                          if not (e.sweep is not None and e.sweep["key"] == other)])
+    fig = figure_rho_c(kept)
+    (ax,) = [a for a in fig.axes if re.match(r"a\)", a.get_title(loc="left"))]
+    assert not any(re.match(r"b\)", a.get_title(loc="left")) for a in fig.axes)
+    assert {"mu": "mu", "rp": "r_p"}[key] in ax.get_xlabel()
+    recorded = _recorded(tiny_reproduction, key)
+    expected = [(v, r[0]) for v, r in recorded.items() if math.isfinite(r[0])]
+    np.testing.assert_allclose(_line(ax, "rho_c-b0").get_xdata(), [v for v, _ in expected])
+
+
+def test_no_sweep_is_missing_data(sources):
+    kept = FigureSources([e for e in sources.entries if e.sweep is None])
+    with pytest.raises(MissingData, match="rho_c: no mu sweep and no rp sweep"):
         figure_rho_c(kept)

@@ -5,7 +5,7 @@ of the mean contact number Z(ρ) (``forcetopo.measures.inflection_point``; docs/
 paper (Kondic et al. 2012) finds both at the same ρ_c, decreasing in μ and rp, with
 0.79 ≤ ρ_c ≤ 0.83 across μ (rp = 0.2) and 0.785 ≤ ρ_c ≤ 0.81 across rp (μ = 0.5); those ranges
 are shaded. a) the μ sweep, b) the rp sweep (poly-static; each includes the base system
-μ = 0.5, rp = 0.2), sharing the ρ_c axis. Error bars are the 68 % bootstrap intervals over the
+μ = 0.5, rp = 0.2), sharing the ρ_c axis; with one sweep only, its panel alone. Error bars are the 68 % bootstrap intervals over the
 realizations where known (``rho_c.csv`` of an exported reproduction); points where ρ_c was not
 determined (NaN) are left out and counted in each panel's note.
 """
@@ -103,36 +103,37 @@ def figure_rho_c(sources: FigureSources) -> Figure:
     Parameters
     ----------
     sources : FigureSources
-        Needs the μ sweep and the rp sweep (:meth:`FigureSources.sweep`; the base
+        The μ sweep and/or the rp sweep (:meth:`FigureSources.sweep`; the base
         poly-static system is added to each when present).
 
     Returns
     -------
     matplotlib.figure.Figure
-        Two panels sharing the ρ_c axis; in each, the lines with ``gid`` ``"rho_c-b0"`` and
-        ``"rho_c-z"`` hold the finite ρ_c at their swept values.
+        One panel per sweep present (μ, then rp), sharing the ρ_c axis; in each, the lines
+        with ``gid`` ``"rho_c-b0"`` and ``"rho_c-z"`` hold the finite ρ_c at their swept
+        values.
 
     Raises
     ------
     MissingData
-        The μ or the rp sweep is absent.
+        Neither a μ nor an rp sweep.
     """
-    sweeps = {}
-    for key in ("mu", "rp"):
-        entries = sources.sweep(key)
-        if not entries:
-            raise MissingData(f"rho_c: no {key} sweep (run forcetopo ensemble --sweep "
-                              f"{key}=... or forcetopo reproduce)")
-        sweeps[key] = entries
+    sweeps = {key: sources.sweep(key) for key in ("mu", "rp")}
+    sweeps = {key: entries for key, entries in sweeps.items() if entries}
+    if not sweeps:
+        raise MissingData("rho_c: no mu sweep and no rp sweep (run forcetopo ensemble "
+                          "--sweep mu=... or forcetopo reproduce)")
 
-    fig, axes = _style.new_figure(1, 2, width=9.0, height=3.8, sharey=True)
-    for ax, letter, key in zip(axes[0], "ab", ("mu", "rp")):
+    fig, axes = _style.new_figure(1, len(sweeps), width=4.5 * len(sweeps), height=3.8,
+                                  sharey=True)
+    for ax, letter, key in zip(axes[0], "ab", sweeps):
         fixed = _panel(ax, sweeps[key], key)
         _style.panel_label(ax, letter, fr"$\rho_c$ against {_NAME[key]} ({fixed})")
     axes[0, 0].set_ylabel(r"$\rho_c$ (packing fraction)")
     realizations = sorted({len(getattr(e.summary, "indices", ())) for key in sweeps
                            for e in sweeps[key]})
-    fig.suptitle("poly-static sweeps; error bars: 68 % bootstrap interval where known; "
+    sep = "; " if len(sweeps) > 1 else "\n"        # one panel: too narrow for one line
+    fig.suptitle(f"poly-static sweeps{sep}error bars: 68 % bootstrap interval where known; "
                  f"realizations per value: {', '.join(map(str, realizations))}",
                  fontsize="small")
     return fig

@@ -14,7 +14,7 @@ from .curves import QUANTITIES, SimulatedCurves
 
 __all__ = ["COMPARE_COLUMNS", "DISTANCE_COLUMNS", "CURVE_COLUMNS", "write_compare_csv",
            "write_distances_csv", "write_curves_csv", "plot_comparison", "format_table",
-           "plot_names"]
+           "plot_names", "within_level_runs"]
 
 COMPARE_COLUMNS = (
     "photo", "n_disks", "quantities", "fbar_max", "rho_best", "distance", "spread",
@@ -92,6 +92,41 @@ def plot_names(paths) -> dict:
     return names
 
 
+def within_level_runs(rho, d, level: float) -> list[tuple[float, float]]:
+    """The ρ intervals where ``d(ρ) <= level``, each run of such ρ targets widened by half a
+    grid step on either side (a lone ρ gets a visible band).
+
+    Parameters
+    ----------
+    rho : (P,) array of float
+        ρ targets, increasing [1].
+    d : (P,) array of float
+        The distance at each [B/N].
+    level : float
+        ``distance + spread`` of the best match [B/N].
+
+    Returns
+    -------
+    list of (float, float)
+        ``(rho_from, rho_to)`` per run, in order; a bump of ``d`` above ``level`` between
+        two runs is not covered (the plot shades only the ρ within the level).
+    """
+    rho = np.asarray(rho, dtype=float)
+    inside = np.asarray(d, dtype=float) <= level
+    step = float(np.min(np.diff(rho))) if rho.size > 1 else 0.005
+    runs, k = [], 0
+    while k < rho.size:
+        if not inside[k]:
+            k += 1
+            continue
+        j = k
+        while j + 1 < rho.size and inside[j + 1]:
+            j += 1
+        runs.append((float(rho[k] - step / 2), float(rho[j] + step / 2)))
+        k = j + 1
+    return runs
+
+
 def plot_comparison(path, comparison, sim: SimulatedCurves) -> None:
     """One PNG: the photo's ``B0/N`` and ``B1/N`` over the ensemble's at the best ρ (band:
     ± one standard deviation over realizations) and at ρ_best ± 0.05, and ``d(ρ)``."""
@@ -133,7 +168,8 @@ def plot_comparison(path, comparison, sim: SimulatedCurves) -> None:
     if math.isfinite(m.spread):
         ax.axhline(m.distance + m.spread, color="C3", lw=0.8, ls="--",
                    label="best + simulated spread")
-        ax.axvspan(m.rho_low - 0.0025, m.rho_high + 0.0025, color="C3", alpha=0.12, lw=0)
+        for lo, hi in within_level_runs(p.rho, p.d, m.distance + m.spread):
+            ax.axvspan(lo, hi, color="C3", alpha=0.12, lw=0)
     ax.plot([m.rho_best], [m.distance], "o", color="C3", label=fr"best $\rho$ = {m.rho_best:.3f}")
     if math.isfinite(m.rho_second):
         ax.plot([m.rho_second], [m.distance_second], "s", mfc="none", color="C3",

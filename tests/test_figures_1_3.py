@@ -143,6 +143,23 @@ def _line(ax, label):
     return next(line for line in ax.get_lines() if line.get_label() == label)
 
 
+def test_fig2_isoline_labels_are_the_levels_and_round(fig2):
+    # the labels used to be the levels rounded to 2 decimals (0.0033 read "0.00", 0.0165
+    # "0.02"); now the levels are round steps and each label is its line's level
+    panels = _panels(fig2)
+    (iso,) = [c for c in panels["b"].collections if hasattr(c, "labelTexts")] or \
+        [c for c in panels["b"].get_children() if hasattr(c, "labelTexts")]
+    labels = [t.get_text() for t in iso.labelTexts]
+    assert labels
+    levels = list(iso.levels)
+    for text in labels:
+        assert any(float(text) == pytest.approx(v, abs=1e-15) for v in levels), (text, levels)
+    step = levels[1] - levels[0]
+    mantissa = step / 10 ** np.floor(np.log10(step))
+    assert min(abs(mantissa - m) for m in (1, 2, 2.5, 5, 10)) < 1e-9, step
+    np.testing.assert_allclose(np.diff(levels), step, rtol=1e-9)
+
+
 def test_fig2_labels_and_data(fig2, sources):
     s = sources.system("poly-kinetic").summary
     panels = _panels(fig2)

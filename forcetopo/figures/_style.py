@@ -16,7 +16,7 @@ if TYPE_CHECKING:
 __all__ = ["RHO", "FBAR", "B0_N", "B1_N", "B0_NP", "NP", "Z", "CLUSTER", "PDF", "R_DAVE",
            "X_DAVE", "Y_DAVE", "FBAR_CMAP", "RHO_CMAP", "SYSTEM_COLORS", "FORMATS", "DPI",
            "new_figure", "save_figure", "panel_label", "rho_colors", "std_note", "require_keys",
-           "nearest_index", "plot_band"]
+           "nearest_index", "plot_band", "contour_levels"]
 
 #: Axis labels (units: lengths in d_ave, forces as F̄ = F/<F>, ρ and counts dimensionless).
 RHO = r"$\rho$"
@@ -162,6 +162,34 @@ def require_keys(entry, keys: Sequence[str], figure: str) -> None:
     if missing:
         raise MissingData(f"{figure}: the {entry.label} summary ({entry.path}) has no "
                           f"{', '.join(missing)}")
+
+
+def contour_levels(vmax: float, count: int = 20):
+    """About ``count`` contour levels from 0 past ``vmax`` at round steps (1, 2, 2.5 or 5 ×
+    10^k), so the colour-bar ticks and the isoline labels read as the levels they are.
+
+    Parameters
+    ----------
+    vmax : float
+        Largest value drawn (e.g. the maximum of B0/N); <= 0 or NaN gives levels to 1.
+    count : int
+        Wanted number of intervals.
+
+    Returns
+    -------
+    (K,) ndarray of float64
+        Increasing, starting at 0, the last >= ``vmax``.
+    """
+    import numpy as np
+    from matplotlib.ticker import MaxNLocator
+
+    top = float(vmax) if np.isfinite(vmax) and vmax > 0 else 1.0
+    levels = MaxNLocator(nbins=count, steps=[1, 2, 2.5, 5, 10]).tick_values(0.0, top)
+    levels = levels[levels >= -1e-15]
+    if levels[-1] < top:
+        levels = np.append(levels, levels[-1] + (levels[1] - levels[0]))
+    # drop the float noise of the multiples (0.30000000000000004 -> 0.3)
+    return np.round(np.maximum(levels, 0.0), 12)
 
 
 def nearest_index(grid, value: float) -> int:

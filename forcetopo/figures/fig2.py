@@ -75,15 +75,15 @@ def figure_2(sources: FigureSources, *, preset: str = "poly-kinetic",
     fig, axes = _style.new_figure(2, 2, width=10.0, height=7.6)
     (ax_a, ax_b), (ax_c, ax_d) = axes
     vmax = float(np.nanmax(surface)) if surface.count() else 1.0
-    levels = np.linspace(0.0, vmax if vmax > 0 else 1.0, 21)
+    levels = _style.contour_levels(vmax)
     filled = ax_a.contourf(thr[keep], rho, surface, levels=levels, cmap="viridis")
     fig.colorbar(filled, ax=ax_a, label=_style.B0_N)
     _map_axes(ax_a)
     _style.panel_label(ax_a, "a", "contour plot")
 
-    iso = ax_b.contour(thr[keep], rho, surface, levels=levels[1::2], cmap="viridis",
+    iso = ax_b.contour(thr[keep], rho, surface, levels=levels[2::2], cmap="viridis",
                        linewidths=1.0)
-    ax_b.clabel(iso, iso.levels[::2], fontsize="x-small", fmt="%.2f")
+    ax_b.clabel(iso, iso.levels[::2], fontsize="x-small", fmt="%g")
     _map_axes(ax_b)
     _style.panel_label(ax_b, "b", r"isolines of $B_0/N$")
 

@@ -80,7 +80,7 @@ def figure_4(sources: FigureSources, *, fbar_max: float | None = 3.0) -> Figure:
                               "B0/N")
         surfaces.append((thr[keep], np.asarray(s.rho_target, dtype=float), surface))
     vmax = max(float(z.max()) for _, _, z in surfaces)
-    levels = np.linspace(0.0, vmax if vmax > 0 else 1.0, 21)
+    levels = _style.contour_levels(vmax)
 
     fig, axes = _style.new_figure(2, 2, width=10.0, height=7.6)
     map_axes = [axes[0, 0], axes[0, 1], axes[1, 0]]

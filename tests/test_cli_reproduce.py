@@ -145,3 +145,28 @@ def test_out_of_a_known_budget_names_it(tmp_path):
     check_budget(BUDGETS["quick"], tmp_path / "run")  # the same sizes: nothing to say
     with pytest.raises(InputError, match="rerun with --budget quick"):
         check_budget(BUDGETS["machine"], tmp_path / "run")
+
+
+def test_data_out_holding_another_run_refused(tiny_reproduction, tmp_path):
+    # --data-out pointing at a run directory would overwrite its summaries and rho_c.csv
+    before = _tree_state(tiny_reproduction)
+    r = forcetopo("reproduce", "--budget", "quick", "--out", tmp_path / "run",
+                  "--data-out", tiny_reproduction, "--quiet")
+    assert r.returncode == 2
+    assert r.stderr.startswith("Error: ") and r.stderr.count("\n") == 1, r.stderr
+    assert "holds ensembles of a run" in r.stderr
+    assert _tree_state(tiny_reproduction) == before
+    assert not (tmp_path / "run").exists()
+
+
+def test_export_api_refuses_a_run_directory_as_destination(tiny_reproduction, tmp_path):
+    from forcetopo.errors import InputError
+    from forcetopo.reproduce.export import export_reproduction
+
+    other = tmp_path / "other-run" / "systems" / "poly-kinetic"
+    other.mkdir(parents=True)
+    (other / "manifest.json").write_text("{}")
+    (other / "summary.h5").write_bytes(b"not replaced")
+    with pytest.raises(InputError, match="holds ensembles of a run"):
+        export_reproduction(tiny_reproduction, tmp_path / "other-run", resamples=0)
+    assert (other / "summary.h5").read_bytes() == b"not replaced"

@@ -42,7 +42,7 @@ from ..errors import InputError
 
 __all__ = ["EXPORT_KEYS", "SWEEP_KEYS", "SNAPSHOT_RHOS", "ExportResult", "export_reproduction",
            "export_summary", "export_snapshots", "machine_info", "reproduction_info",
-           "infer_budget"]
+           "infer_budget", "check_not_a_run_directory"]
 
 #: Quantities kept in the four systems' exported summaries (what Figures 1-6 and the claims
 #: read).
@@ -324,6 +324,26 @@ def reproduction_info(run_dir: str | Path, *, budget=None, command: str | None =
     }
 
 
+#: Files that mark a directory as a run (ensemble) directory, never an export.
+_RUN_MARKERS = ("manifest.json", "r[0-9][0-9][0-9][0-9].measures.h5")
+
+
+def check_not_a_run_directory(data_dir: str | Path) -> None:
+    """InputError if ``data_dir`` holds ensembles (a ``manifest.json`` or
+    ``rNNNN.measures.h5`` below it): exporting there would replace that run's summaries
+    and ``rho_c.csv`` with another run's."""
+    data_dir = Path(data_dir)
+    if not data_dir.is_dir():
+        return
+    for pattern in _RUN_MARKERS:
+        found = next(iter(data_dir.rglob(pattern)), None)
+        if found is not None:
+            raise InputError(f"--data-out {str(data_dir)!r} holds ensembles of a run "
+                             f"({found.relative_to(data_dir).as_posix()}); exporting there "
+                             "would replace its summaries: choose an export directory such "
+                             "as data/reproduction/BUDGET")
+
+
 def export_reproduction(run_dir: str | Path, data_dir: str | Path, *, budget=None,
                         command: str | None = None, wall_seconds: float | None = None,
                         resamples: int | None = None, seed: int = 0,
@@ -362,6 +382,7 @@ def export_reproduction(run_dir: str | Path, data_dir: str | Path, *, budget=Non
     if data_dir.resolve() == run_dir.resolve() or run_dir.resolve() in data_dir.resolve().parents:
         raise InputError(f"--data-out {str(data_dir)!r} lies inside the run directory "
                          f"{str(run_dir)!r}; choose a directory outside it")
+    check_not_a_run_directory(data_dir)
     say = progress or (lambda message: None)
     data_dir.mkdir(parents=True, exist_ok=True)
     result = ExportResult(data_dir)

@@ -169,9 +169,13 @@ def check_budget(budget: Budget, out: str | Path) -> None:
 def check_inputs(budget: Budget, out: str | Path, data_dir: str | Path,
                  figures_dir: str | Path | None) -> None:
     """Every check :func:`reproduce` makes before it runs anything: :func:`check_paths`,
+    :func:`forcetopo.reproduce.export.check_not_a_run_directory` of ``data_dir``,
     :func:`check_writable` of ``out``, ``data_dir`` and ``figures_dir`` (None: no figures)
     and :func:`check_budget`; the first problem is an InputError."""
+    from .export import check_not_a_run_directory
+
     check_paths(out, data_dir)
+    check_not_a_run_directory(data_dir)
     check_writable(out, "--out")
     check_writable(data_dir, "--data-out")
     if figures_dir is not None:
@@ -223,9 +227,9 @@ def reproduce(budget: Budget, out: str | Path, *, data_out: str | Path | None = 
     Raises
     ------
     InputError
-        Before anything runs: ``data_out`` inside ``out``; ``out``, ``data_out`` or
-        ``figures_out`` not creatable or not writable; ``out`` holding ensembles of another
-        budget's sizes.
+        Before anything runs: ``data_out`` inside ``out`` or holding ensembles of a run;
+        ``out``, ``data_out`` or ``figures_out`` not creatable or not writable; ``out``
+        holding ensembles of another budget's sizes.
     """
     from .export import export_reproduction
     from .run import run_reproduction_ensembles

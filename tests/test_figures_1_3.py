@@ -195,6 +195,8 @@ def test_fig3_labels_and_data(fig3, sources):
     assert {_style.PDF, _style.CLUSTER} <= labels
     perc = _line(panels["b"], "percolation threshold")
     np.testing.assert_allclose(perc.get_xdata(), s.percolation_threshold)
+    # every finite threshold is visible, also one between two NaN (a line draws no lone point)
+    assert perc.get_marker() not in (None, "", " ", "None", "none")
     np.testing.assert_allclose(perc.get_ydata(), s.rho_target)
     thr = list(np.round(s.thresholds, 6))
     for letter, key in (("c", "np"), ("d", "b0_per_np")):

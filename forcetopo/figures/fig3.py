@@ -96,7 +96,9 @@ def figure_3(sources: FigureSources, *, preset: str = "poly-kinetic",
     fig.colorbar(filled, ax=ax_b, label=_style.CLUSTER, ticks=[1, 10, 100, 1000, 10000][
         :int(np.log10(n)) + 1])
     threshold_line = np.asarray(s.percolation_threshold, dtype=float)
-    ax_b.plot(threshold_line, rho, color="tab:cyan", linewidth=2.5,
+    # markers too: a ρ whose neighbours do not percolate (NaN) is a lone point, which a line
+    # alone does not draw (the machine run's poly-kinetic at ρ = 0.76)
+    ax_b.plot(threshold_line, rho, color="tab:cyan", linewidth=2.5, marker="o", markersize=3,
               label="percolation threshold")
     ax_b.set_xlim(thr[keep][0], thr[keep][-1])
     ax_b.legend(fontsize="x-small", loc="lower right")

@@ -2,6 +2,9 @@
 
 import json
 import math
+import os
+import shutil
+import time
 
 import h5py
 import numpy as np
@@ -126,3 +129,25 @@ def test_export_refuses_a_destination_inside_the_run(tiny_reproduction, tmp_path
         export_reproduction(tiny_reproduction, tiny_reproduction / "data")
     with pytest.raises(InputError, match="no ensemble"):
         export_reproduction(tmp_path, tmp_path / "out")
+
+
+def test_reproduction_json_span_of_the_ensembles(tiny_reproduction, tmp_path):
+    # the realizations ended when their measures files were written: set those times by hand
+    from forcetopo.reproduce.export import reproduction_info
+
+    run = tmp_path / "run"
+    shutil.copytree(tiny_reproduction, run)
+    t0 = 1_800_000_000.0  # 2027-01-15T08:00:00Z
+    files = sorted(run.rglob("r[0-9][0-9][0-9][0-9].measures.h5"))
+    costs = []
+    for k, path in enumerate(files):
+        with h5py.File(path, "r") as f:
+            costs.append(float(f.attrs["sim_seconds"]) + float(f.attrs["measures_seconds"]))
+        os.utime(path, (t0 + 100.0 * k, t0 + 100.0 * k))
+    info = reproduction_info(run)
+    # first start: the first file's end (t0) minus its cost (each cost is well under 100 s)
+    assert max(costs) < 100.0
+    assert info["ensembles_span_seconds"] == pytest.approx(100.0 * (len(files) - 1) + costs[0])
+    assert info["ensembles_last_end"] == time.strftime(
+        "%Y-%m-%dT%H:%M:%SZ", time.gmtime(t0 + 100.0 * (len(files) - 1)))
+    assert info["simulation_seconds"] > 0

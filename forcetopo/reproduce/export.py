@@ -21,6 +21,15 @@ run file (``docs/file-format.md``) readable by :mod:`forcetopo.io`, without chec
 the velocities, contact forces and positions stored as float32 (the readers return float64)
 and the root attributes ``exported_from`` and ``exported_snapshots``. Every file is written
 under a temporary name and renamed.
+
+Times in ``reproduction.json``: ``wall_seconds`` is the wall time of the ensembles in the
+call that exported (a rerun that simulates nothing records seconds); ``ensembles_span_seconds``
+runs from the start of the first realization to the end of the last (``ensembles_first_start``,
+``ensembles_last_end``, UTC), each realization having ended when its ``rNNNN.measures.h5`` was
+written (mtime) and started its ``sim_seconds + measures_seconds`` earlier: the wall time of
+a reproduction made in one go (with the pauses of an interrupted one; files copied without their
+mtimes make it meaningless); ``simulation_seconds`` and ``measures_seconds`` are summed over
+the used realizations.
 """
 
 from __future__ import annotations
@@ -269,7 +278,11 @@ def infer_budget(run_dir: str | Path):
     return None
 
 
-def _sim_seconds(ensemble: Path, indices: Sequence[int]) -> tuple[float, float]:
+def _sim_seconds(ensemble: Path, indices: Sequence[int],
+                 span: list[float] | None = None) -> tuple[float, float]:
+    """Summed simulation and measure seconds of the used realizations; ``span`` (if given)
+    gets ``[earliest start, latest end]`` widened by each realization: it ended when its
+    measures file was last written (mtime) and started sim + measure seconds before."""
     import h5py
 
     sim = meas = 0.0
@@ -277,9 +290,18 @@ def _sim_seconds(ensemble: Path, indices: Sequence[int]) -> tuple[float, float]:
         path = ensemble / f"r{int(i):04d}.measures.h5"
         if path.exists():
             with h5py.File(path, "r") as f:
-                sim += float(f.attrs.get("sim_seconds", 0.0))
-                meas += float(f.attrs.get("measures_seconds", 0.0))
+                a = float(f.attrs.get("sim_seconds", 0.0))
+                b = float(f.attrs.get("measures_seconds", 0.0))
+            sim, meas = sim + a, meas + b
+            if span is not None:
+                end = path.stat().st_mtime
+                span[0] = min(span[0], end - a - b)
+                span[1] = max(span[1], end)
     return sim, meas
+
+
+def _utc(seconds: float) -> str:
+    return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(seconds))
 
 
 def reproduction_info(run_dir: str | Path, *, budget=None, command: str | None = None,
@@ -293,10 +315,11 @@ def reproduction_info(run_dir: str | Path, *, budget=None, command: str | None =
     if budget is None:
         budget = infer_budget(run_dir)
     ensembles, sim, meas, root_seeds = {}, 0.0, 0.0, set()
+    span = [math.inf, -math.inf]
     for d in _ensemble_dirs(run_dir):
         s = read_summary(d)
         used = [int(i) for i in s.indices]
-        a, b = _sim_seconds(d, used)
+        a, b = _sim_seconds(d, used, span)
         sim, meas = sim + a, meas + b
         root_seeds.add(s.parameters.get("root_seed"))
         ensembles[d.relative_to(run_dir).as_posix()] = {
@@ -318,6 +341,9 @@ def reproduction_info(run_dir: str | Path, *, budget=None, command: str | None =
         "plan": plan, "root_seed": seeds[0] if len(seeds) == 1 else seeds,
         "ensembles": ensembles, "forcetopo_version": __version__,
         "command": command, "wall_seconds": wall_seconds,
+        "ensembles_span_seconds": (span[1] - span[0]) if span[0] <= span[1] else None,
+        "ensembles_first_start": _utc(span[0]) if span[0] <= span[1] else None,
+        "ensembles_last_end": _utc(span[1]) if span[0] <= span[1] else None,
         "simulation_seconds": sim, "measures_seconds": meas,
         "machine": machine_info(),
         "exported_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),

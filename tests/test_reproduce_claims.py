@@ -281,3 +281,17 @@ def test_rho_c_range_claim_uses_half_the_rho_spacing():
     assert c.details["resolution"] == pytest.approx(0.0025)  # RHO is spaced by 0.005
     assert c.verdict == "agree", c.reason
     assert "0.79 ≲ ρ_c ≲ 0.83" in c.reason
+
+
+@pytest.mark.parametrize("rho_min, verdict", [(0.88, "agree"), (0.82, "agree"),
+                                               (0.885, "not yet"), (0.80, "not yet"),
+                                               (0.79, "disagree")])
+def test_b0_np_minimum_position_limits_are_inclusive(rho_min, verdict):
+    # 0.03 and 0.05 from 0.85 on the 0.005 grid: 0.88 and 0.82 are within 0.03 (the limit
+    # is inclusive), 0.885 and 0.80 between 0.03 and 0.05, 0.79 beyond 0.05
+    src = sources_with([0.83, 0.82, 0.81, 0.80, 0.795])
+    mk = src.system("mono-kinetic").summary
+    mk.mean["b0_per_np"] = np.tile((0.05 + 100 * (RHO - rho_min) ** 2)[:, None], (1, T.size))
+    c = by_id(C.evaluate_claims(src))["mono_kinetic_b0_np_minimum"]
+    assert c.value == pytest.approx(rho_min)
+    assert c.verdict == verdict, c.reason

@@ -71,6 +71,9 @@ CRYSTAL_PEAKS = (math.sqrt(3.0), 2.0)
 #: Half width of the r window a g(r) peak height is taken from [d_ave].
 CRYSTAL_WINDOW = 0.05
 
+#: Round-off allowed when a distance in ρ between grid values is compared with a limit.
+_RHO_EPS = 1e-9
+
 #: A snapshot counts as "at ρ" if its target is within this of ρ.
 RHO_TOLERANCE = 0.0026
 
@@ -686,8 +689,9 @@ def _mono_b0_np_minimum(ctx: _Context, claim: Claim) -> None:
         raise _Missing("B0/Np at F̄=1 is undetermined at ρ ≥ 0.75")
     x, y, err = g[sel], mean[sel, j], se[sel, j]
     verdict, xk, left, right = interior_extremum(x, y, err, kind="min")
-    if verdict == AGREE and abs(xk - 0.85) > 0.03:
-        verdict = DISAGREE if abs(xk - 0.85) > 0.05 else NOT_YET
+    off = abs(xk - 0.85)  # grid values: 0.88 - 0.85 is 0.030000000000000027 in floats
+    if verdict == AGREE and off > 0.03 + _RHO_EPS:
+        verdict = DISAGREE if off > 0.05 + _RHO_EPS else NOT_YET
     k = int(np.argmin(y))
     claim.ensembles = [ctx.name(e)]
     claim.value, claim.error = xk, float(np.min(np.diff(x))) if x.size > 1 else math.nan

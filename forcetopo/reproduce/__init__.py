@@ -38,6 +38,7 @@ _LAZY = {
     "ReproduceOutcome": "forcetopo.reproduce.pipeline",
     "reproduce": "forcetopo.reproduce.pipeline",
     "redraw": "forcetopo.reproduce.pipeline",
+    "check_inputs": "forcetopo.reproduce.pipeline",
 }
 
 __all__ = list(_LAZY)

@@ -53,3 +53,19 @@ def test_errors(poly_static, tmp_path):
         read_simulated_curves(copy)
     with pytest.raises(FormatError, match="give the ensemble directory"):
         read_simulated_curves(poly_static / "r0000.h5")  # a run file, not the summary
+
+
+def test_an_exported_summary_says_to_give_the_ensemble(poly_static, tmp_path):
+    # forcetopo reproduce exports summaries trimmed to what the figures need (no B1): the
+    # error must not tell the user to rerun forcetopo ensemble, but to use the ensemble
+    from forcetopo.reproduce.export import EXPORT_KEYS, export_summary
+
+    written = export_summary(poly_static, tmp_path / "poly-static" / "summary.h5")
+    dest = written.parent
+    assert "b1_per_n" not in EXPORT_KEYS
+    with pytest.raises(InputError, match="exported summary .* no b1_per_n; give the "
+                                         "ensemble's own directory") as info:
+        read_simulated_curves(dest)
+    assert "rerun" not in str(info.value)
+    with pytest.raises(InputError, match="exported summary"):
+        read_simulated_curves(dest / "summary.h5")

@@ -58,6 +58,18 @@ class SimulatedCurves:
     min_hole_area: int
 
 
+def _is_export(summary_file: Path) -> bool:
+    """Whether ``summary_file`` is a trimmed copy written by ``forcetopo.reproduce.export``
+    (root attribute ``compact``), which keeps fewer measures than the ensemble's own."""
+    import h5py
+
+    try:
+        with h5py.File(summary_file, "r") as f:
+            return "compact" in f.attrs
+    except OSError:
+        return False
+
+
 def read_simulated_curves(path: str | os.PathLike) -> SimulatedCurves:
     """Read an ensemble's ``B0/N`` and ``B1/N`` curves from its ``summary.h5``.
 
@@ -99,6 +111,10 @@ def read_simulated_curves(path: str | os.PathLike) -> SimulatedCurves:
                         "or its summary.h5") from None
     missing = [f"{q}_per_n" for q in QUANTITIES if f"{q}_per_n" not in summary.mean]
     if missing:
+        if _is_export(p / "summary.h5" if p.is_dir() else p):
+            raise InputError(f"{path}: this exported summary (forcetopo reproduce's "
+                             f"data/reproduction/) has no {', '.join(missing)}; give the "
+                             "ensemble's own directory (e.g. runs/machine/systems/poly-static)")
         raise InputError(f"{path}: the ensemble summary has no {', '.join(missing)}; "
                          "rerun forcetopo ensemble with this version to rewrite it")
     mean = {q: np.asarray(summary.mean[f"{q}_per_n"], dtype=np.float64) for q in QUANTITIES}

@@ -54,9 +54,9 @@ __all__ = ["EXPORT_KEYS", "SWEEP_KEYS", "SNAPSHOT_RHOS", "ExportResult", "export
            "infer_budget", "check_not_a_run_directory"]
 
 #: Quantities kept in the four systems' exported summaries (what Figures 1-6 and the claims
-#: read).
+#: read, and B1/N for ``forcetopo compare``).
 EXPORT_KEYS = ("rho", "n", "z", "z_no_rattlers", "mean_force", "b0", "b0_per_n", "b0_per_np",
-               "np", "mean_cluster_size", "spans", "pdf", "gr")
+               "b1_per_n", "np", "mean_cluster_size", "spans", "pdf", "gr")
 
 #: Quantities kept in the sweeps' and the size check's summaries (the ρ_c study, B0/N(N)).
 SWEEP_KEYS = ("rho", "n", "z", "b0", "b0_per_n")

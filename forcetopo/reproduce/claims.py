@@ -879,17 +879,9 @@ def _jsonable(value: Any) -> Any:
 
 
 def _atomic_write_text(path: Path, text: str) -> Path:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        with open(tmp, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    from .._atomic import write_text_atomically
+
+    return write_text_atomically(path, text)
 
 
 def write_claims_json(claims: Sequence[Claim], path: str | Path, *,

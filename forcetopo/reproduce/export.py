@@ -120,17 +120,9 @@ def _temp(path: Path) -> Path:
 
 
 def _atomic_text(path: Path, text: str) -> Path:
-    tmp = _temp(path)
-    try:
-        with open(tmp, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    from .._atomic import write_text_atomically
+
+    return write_text_atomically(path, text)
 
 
 def export_summary(ensemble: str | Path, dest: str | Path, *,

@@ -31,7 +31,6 @@ from __future__ import annotations
 import csv
 import io
 import math
-import os
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -355,18 +354,9 @@ def _csv_text(rows: Sequence[RhoCRow]) -> str:
 
 def write_rho_c_csv(rows: Sequence[RhoCRow], path: str | Path) -> Path:
     """Write ``rho_c.csv`` atomically (temporary file, then ``os.replace``)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        with open(tmp, "w", newline="") as fh:
-            fh.write(_csv_text(rows))
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    from .._atomic import write_text_atomically
+
+    return write_text_atomically(path, _csv_text(rows))
 
 
 def _float(text: str) -> float:

@@ -9,7 +9,8 @@ figures (:mod:`forcetopo.figures`), the whole reproduction (:mod:`forcetopo.repr
 comparison of simulations with photoelastic photos (:mod:`forcetopo.compare`).
 
 The public API is importable from here (``forcetopo.SimulationConfig``, ``forcetopo.betti_curve``,
-...; the simulation driver is ``forcetopo.simulate.simulate``, as ``forcetopo.simulate`` is its package);
+...; the simulation driver is ``forcetopo.simulate.simulate`` and the whole reproduction
+``forcetopo.reproduce.reproduce``, as ``forcetopo.simulate`` and ``forcetopo.reproduce`` are their packages);
 names are resolved lazily, so ``import forcetopo`` is quick and loads neither Numba, h5py,
 OpenCV, matplotlib nor Dask until a name that needs them is used.
 """
@@ -119,6 +120,20 @@ _LAZY = {
     "figure_5": "forcetopo.figures",
     "figure_6": "forcetopo.figures",
     "figure_rho_c": "forcetopo.figures",
+    # reproduction
+    "redraw": "forcetopo.reproduce",
+    "Budget": "forcetopo.reproduce",
+    "BUDGETS": "forcetopo.reproduce",
+    "plan_ensembles": "forcetopo.reproduce",
+    "run_reproduction_ensembles": "forcetopo.reproduce",
+    "export_reproduction": "forcetopo.reproduce",
+    "reproduction_rho_c": "forcetopo.reproduce",
+    "bootstrap_rho_c": "forcetopo.reproduce",
+    "read_rho_c_csv": "forcetopo.reproduce",
+    "evaluate_claims": "forcetopo.reproduce",
+    "claims_table": "forcetopo.reproduce",
+    "Claim": "forcetopo.reproduce",
+    "CLAIMS": "forcetopo.reproduce",
     # demo
     "run_demo": "forcetopo.demo_run",
     "DemoResult": "forcetopo.demo_run",

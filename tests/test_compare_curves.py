@@ -56,13 +56,18 @@ def test_errors(poly_static, tmp_path):
 
 
 def test_an_exported_summary_says_to_give_the_ensemble(poly_static, tmp_path):
-    # forcetopo reproduce exports summaries trimmed to what the figures need (no B1): the
-    # error must not tell the user to rerun forcetopo ensemble, but to use the ensemble
-    from forcetopo.reproduce.export import EXPORT_KEYS, export_summary
+    # forcetopo reproduce exports the sweeps' summaries trimmed to what the figures need (no
+    # B1): the error must not tell the user to rerun forcetopo ensemble, but to use the ensemble
+    from forcetopo.reproduce.export import EXPORT_KEYS, SWEEP_KEYS, export_summary
 
-    written = export_summary(poly_static, tmp_path / "poly-static" / "summary.h5")
+    written = export_summary(poly_static, tmp_path / "poly-static" / "summary.h5",
+                             keys=SWEEP_KEYS)
     dest = written.parent
-    assert "b1_per_n" not in EXPORT_KEYS
+    assert "b1_per_n" not in SWEEP_KEYS
+    # the four systems' exports keep B1/N, so compare reads them
+    kept = export_summary(poly_static, tmp_path / "kept" / "summary.h5")
+    assert "b1_per_n" in EXPORT_KEYS
+    assert read_simulated_curves(kept.parent).mean["b1"].shape[0] > 0
     with pytest.raises(InputError, match="exported summary .* no b1_per_n; give the "
                                          "ensemble's own directory") as info:
         read_simulated_curves(dest)

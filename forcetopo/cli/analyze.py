@@ -16,18 +16,23 @@ import os
 import sys
 import warnings
 
+from ._photo_flags import (  # noqa: F401 - CHANNELS, FIELDS, DEFAULT_G2_* are also analyze's
+    CHANNELS,
+    DEFAULT_G2_BLUR,
+    DEFAULT_G2_CLIP,
+    FIELDS,
+    add_photo_disk_flags,
+    parse_radius_range,
+)
+
 DEFAULT_THRESHOLDS = "0:3:0.05"
 MODES = ("intensity", "g2", "g2-disks")
-CHANNELS = ("luminance", "red", "green", "blue")
 CSV_COLUMNS = (
     "file", "kind", "mode", "snapshot", "rho", "threshold", "b0", "b1", "b1_raw",
     "foreground_pixels", "normalize", "normalization", "min_hole_area", "n_disks",
     "resolution",
 )
 DISK_COLUMNS = ("file", "disk", "x", "y", "r", "g2", "f_bar")
-FIELDS = ("auto", "dark", "light")
-DEFAULT_G2_BLUR = 2.0
-DEFAULT_G2_CLIP = 0.5
 _HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
@@ -58,40 +63,7 @@ def add_parser(subparsers, parents=()):
     p.add_argument("--normalize", choices=("mean", "none"), default="mean",
                    help="divide by the mean over particle pixels / disks (default: "
                         "%(default)s) or not")
-    p.add_argument("--channel", choices=CHANNELS, default="luminance",
-                   help="photo channel carrying the photoelastic signal (default: %(default)s)")
-    p.add_argument("--centers", metavar="CSV",
-                   help="disks as CSV x,y,r [pixels] (x = column, y = row); '{stem}' is "
-                        "replaced by each photo's file name without extension")
-    p.add_argument("--centers-index-base", type=int, choices=(0, 1), default=1,
-                   help="1 if the first pixel's centre is (1, 1) as in MATLAB/PeGS files "
-                        "(default), 0 if it is (0, 0)")
-    p.add_argument("--radius-range", metavar="MIN:MAX",
-                   help="detect disks with the Hough transform, radii MIN..MAX pixels "
-                        "(needed for g2-disks without --centers)")
-    p.add_argument("--sensitivity", type=float, default=0.8, metavar="S",
-                   help="Hough sensitivity in (0, 1); higher finds more circles "
-                        "(default: %(default)s)")
-    p.add_argument("--detect-channel", choices=CHANNELS, metavar="CHANNEL",
-                   help="channel for disk detection (default: --channel; PeGS photos: red)")
-    p.add_argument("--contact-tolerance", type=float, default=0.15, metavar="T",
-                   help="g2-disks: disks closer than this fraction of the mean radius touch "
-                        "(default: %(default)s)")
-    p.add_argument("--statistic", choices=("mean", "sum"), default="mean",
-                   help="g2-disks: per-disk mean (G^2 per unit area) or sum of G^2 "
-                        "(default: %(default)s)")
-    p.add_argument("--field", choices=FIELDS, default="auto",
-                   help="g2-disks: dark field (black background, fringes bright), light "
-                        "field (bright background, fringes dark), or auto: light if the "
-                        "background around the disks is brighter than the disks "
-                        "(default: %(default)s)")
-    p.add_argument("--g2-blur", type=float, default=DEFAULT_G2_BLUR, metavar="SIGMA",
-                   help="g2-disks: Gaussian blur of the photo before the gradient [pixels]; "
-                        "0 for none (default: %(default)s)")
-    p.add_argument("--g2-clip", type=float, default=DEFAULT_G2_CLIP, metavar="Q",
-                   help="g2-disks: clip the intensity at this quantile of the disk "
-                        "interiors, on the unloaded side (light field from above, dark "
-                        "field from below); 1 for no clipping (default: %(default)s)")
+    add_photo_disk_flags(p)
     p.add_argument("--resolution", type=float, default=10.0, metavar="R",
                    help="simulation files: pixels per mean diameter d_ave (default: "
                         "%(default)s)")
@@ -148,19 +120,6 @@ def parse_thresholds(spec: str):
     else:
         values = np.unique(parts)  # sorted: the CSV rows and the plotted curves in order
     return np.round(values, 12)
-
-
-def _parse_range(spec):
-    from ..errors import InputError
-
-    try:
-        lo, hi = (float(v) for v in str(spec).split(":"))
-    except ValueError:
-        raise InputError(f"--radius-range {spec!r} is not valid; use MIN:MAX in pixels, "
-                         "e.g. 45:80") from None
-    if not (0 < lo <= hi and math.isfinite(hi)):
-        raise InputError(f"--radius-range {spec!r}: need 0 < MIN <= MAX [pixels]")
-    return lo, hi
 
 
 def _check_options(args):
@@ -280,7 +239,8 @@ def _analyze_photo(path, args, thresholds):
                                       index_base=args.centers_index_base,
                                       shape=intensity.shape)
     elif args.radius_range:
-        centers, radii = detect_disks(detect, radius_range=_parse_range(args.radius_range),
+        centers, radii = detect_disks(detect,
+                                      radius_range=parse_radius_range(args.radius_range),
                                       sensitivity=args.sensitivity)
         if radii.size == 0:
             raise InputError(f"{path}: no disks detected; widen --radius-range, raise "
@@ -545,7 +505,7 @@ def run(args) -> int:
     thresholds = parse_thresholds(args.thresholds)
     _check_options(args)
     if args.radius_range:
-        _parse_range(args.radius_range)
+        parse_radius_range(args.radius_range)
     inputs = list(dict.fromkeys(args.inputs))
     args._image_names = _plot_names(inputs)
     args._disk_rows = []

@@ -15,9 +15,9 @@ import os
 import sys
 import warnings
 
+from ._photo_flags import add_photo_disk_flags, parse_radius_range
+
 MODES = ("g2-disks",)
-CHANNELS = ("luminance", "red", "green", "blue")
-FIELDS = ("auto", "dark", "light")
 
 
 def add_parser(subparsers, parents=()):
@@ -54,33 +54,7 @@ def add_parser(subparsers, parents=()):
                    help="holes smaller than this are not counted in the photo's B1 (default: "
                         "the ensemble's at its resolution, else ceil(0.05 D**2) with D "
                         "pixels per mean diameter)")
-    p.add_argument("--channel", choices=CHANNELS, default="luminance",
-                   help="photo channel with the photoelastic signal (PeGS: green; default: "
-                        "%(default)s)")
-    p.add_argument("--centers", metavar="CSV",
-                   help="disks as CSV x,y,r [pixels]; '{stem}' is replaced by each photo's "
-                        "file name without extension")
-    p.add_argument("--centers-index-base", type=int, choices=(0, 1), default=1,
-                   help="1 if the first pixel's centre is (1, 1) as in MATLAB/PeGS files "
-                        "(default), 0 if (0, 0)")
-    p.add_argument("--radius-range", metavar="MIN:MAX",
-                   help="detect disks with the Hough transform, radii MIN..MAX pixels")
-    p.add_argument("--sensitivity", type=float, default=0.8, metavar="S",
-                   help="Hough sensitivity in (0, 1) (default: %(default)s)")
-    p.add_argument("--detect-channel", choices=CHANNELS, metavar="CHANNEL",
-                   help="channel for disk detection (default: --channel; PeGS: red)")
-    p.add_argument("--contact-tolerance", type=float, default=0.15, metavar="T",
-                   help="disks whose edges are within T x mean radius touch "
-                        "(default: %(default)s)")
-    p.add_argument("--statistic", choices=("mean", "sum"), default="mean",
-                   help="per-disk mean or sum of G^2 (default: %(default)s)")
-    p.add_argument("--field", choices=FIELDS, default="auto",
-                   help="dark field, light field, or auto (default: %(default)s)")
-    p.add_argument("--g2-blur", type=float, default=2.0, metavar="SIGMA",
-                   help="Gaussian blur before the gradient [pixels] (default: %(default)s)")
-    p.add_argument("--g2-clip", type=float, default=0.5, metavar="Q",
-                   help="clip at this quantile of the disk interiors on the unloaded side; "
-                        "1 for none (default: %(default)s)")
+    add_photo_disk_flags(p)
     p.add_argument("--max-pixels", type=float, default=50e6, metavar="N",
                    help="refuse photos with more pixels (default: %(default).0f)")
     p.add_argument("--no-plots", action="store_true", help="write the CSV files only")
@@ -110,19 +84,6 @@ def _parse_resolution(spec):
         raise InputError(f"--resolution {spec!r} is not valid; use a number of pixels per "
                          "d_ave > 0, 'ensemble' or 'native'")
     return value
-
-
-def _parse_range(spec):
-    from ..errors import InputError
-
-    try:
-        lo, hi = (float(v) for v in str(spec).split(":"))
-    except ValueError:
-        raise InputError(f"--radius-range {spec!r} is not valid; use MIN:MAX in pixels, "
-                         "e.g. 45:80") from None
-    if not (0 < lo <= hi and math.isfinite(hi)):
-        raise InputError(f"--radius-range {spec!r}: need 0 < MIN <= MAX [pixels]")
-    return lo, hi
 
 
 def _check_options(args):
@@ -188,7 +149,7 @@ def _compare_one(sim, path, args, quantities, resolution):
         options.update(centers=args.centers.replace("{stem}", stem),
                        index_base=args.centers_index_base)
     else:
-        options.update(radius_range=_parse_range(args.radius_range),
+        options.update(radius_range=parse_radius_range(args.radius_range),
                        detect_channel=args.detect_channel, sensitivity=args.sensitivity)
     return compare_photo(sim, path, quantities=quantities, fbar_max=args.fbar_max,
                          resolution=None if resolution == "native" else resolution,
@@ -204,7 +165,7 @@ def run(args) -> int:
     quantities = _parse_quantities(args.quantity)
     resolution = _parse_resolution(args.resolution)
     if args.radius_range:
-        _parse_range(args.radius_range)
+        parse_radius_range(args.radius_range)
     _check_options(args)
     sim = read_simulated_curves(args.ensemble)
     threshold_window(sim.thresholds, args.fbar_max)

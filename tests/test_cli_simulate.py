@@ -256,8 +256,12 @@ def test_default_demo(tmp_path):
     """The README's `forcetopo demo` (N=400; about a minute here, compile included)."""
     out = _cli("demo", "--quiet", cwd=tmp_path, timeout=600)
     assert out.returncode == 0, out.stderr
-    assert "Output: " in out.stdout and "57 snapshots" in out.stdout
-    run = read_run(tmp_path / "forcetopo-demo" / "demo.h5")
+    demo = tmp_path / "forcetopo-demo"
+    assert "57 snapshots" in out.stdout
+    for name in ("fig1.png", "fig2.png"):
+        assert f"{demo / name}" in out.stdout
+        assert (demo / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    run = read_run(demo / "ensemble" / "r0000.h5")
     assert run.config["n"] == 400 and run.status == "complete"
     last = run.snapshots[-1]
     assert last.rho == pytest.approx(0.90, abs=1e-3) and last.contacts.shape[0] > 400

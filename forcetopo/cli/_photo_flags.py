@@ -63,3 +63,40 @@ def parse_radius_range(spec: str) -> tuple[float, float]:
     if not (0 < lo <= hi and math.isfinite(hi)):
         raise InputError(f"--radius-range {spec!r}: need 0 < MIN <= MAX [pixels]")
     return lo, hi
+
+
+def check_photo_disk_flags(args) -> None:
+    """InputError for a bad value of the options :func:`add_photo_disk_flags` declares (and
+    ``--max-pixels``), or for both ``--centers`` and ``--radius-range``."""
+    from ..errors import InputError
+
+    if not (0 < args.sensitivity < 1):
+        raise InputError(f"--sensitivity must be in (0, 1), got {args.sensitivity}")
+    if not (math.isfinite(args.g2_blur) and args.g2_blur >= 0):
+        raise InputError(f"--g2-blur must be >= 0 pixels, got {args.g2_blur}")
+    if not (0 < args.g2_clip <= 1):
+        raise InputError(f"--g2-clip must be a quantile in (0, 1] (1: no clipping), got "
+                         f"{args.g2_clip}")
+    if not (math.isfinite(args.contact_tolerance) and args.contact_tolerance >= 0):
+        raise InputError(f"--contact-tolerance must be >= 0, got {args.contact_tolerance}")
+    if args.centers and args.radius_range:
+        raise InputError("give --centers (disks from a CSV) or --radius-range (Hough "
+                         "detection), not both")
+    if not (args.max_pixels >= 1):
+        raise InputError(f"--max-pixels must be >= 1, got {args.max_pixels}")
+
+
+def check_out_dir(out: str) -> None:
+    """InputError unless ``--out`` is, or can be created as, a writable directory."""
+    import os
+
+    from ..errors import InputError
+
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise InputError(f"--out {out!r} exists and is not a directory")
+    existing = os.path.abspath(out)
+    while not os.path.exists(existing):
+        existing = os.path.dirname(existing)
+    if not os.path.isdir(existing) or not os.access(existing, os.W_OK | os.X_OK):
+        raise InputError(f"--out {out!r}: cannot create or write files in {existing!r}; "
+                         "choose a writable directory")

@@ -22,6 +22,8 @@ from ._photo_flags import (  # noqa: F401 - CHANNELS, FIELDS, DEFAULT_G2_* are a
     DEFAULT_G2_CLIP,
     FIELDS,
     add_photo_disk_flags,
+    check_out_dir,
+    check_photo_disk_flags,
     parse_radius_range,
 )
 
@@ -129,28 +131,8 @@ def _check_options(args):
         raise InputError(f"--resolution must be > 0 pixels per d_ave, got {args.resolution}")
     if args.min_hole_area is not None and args.min_hole_area < 0:
         raise InputError(f"--min-hole-area must be >= 0 pixels, got {args.min_hole_area}")
-    if not (0 < args.sensitivity < 1):
-        raise InputError(f"--sensitivity must be in (0, 1), got {args.sensitivity}")
-    if not (math.isfinite(args.g2_blur) and args.g2_blur >= 0):
-        raise InputError(f"--g2-blur must be >= 0 pixels, got {args.g2_blur}")
-    if not (0 < args.g2_clip <= 1):
-        raise InputError(f"--g2-clip must be a quantile in (0, 1] (1: no clipping), got "
-                         f"{args.g2_clip}")
-    if not (math.isfinite(args.contact_tolerance) and args.contact_tolerance >= 0):
-        raise InputError(f"--contact-tolerance must be >= 0, got {args.contact_tolerance}")
-    if args.centers and args.radius_range:
-        raise InputError("give --centers (disks from a CSV) or --radius-range (Hough "
-                         "detection), not both")
-    if not (args.max_pixels >= 1):
-        raise InputError(f"--max-pixels must be >= 1, got {args.max_pixels}")
-    if os.path.exists(args.out) and not os.path.isdir(args.out):
-        raise InputError(f"--out {args.out!r} exists and is not a directory")
-    existing = os.path.abspath(args.out)
-    while not os.path.exists(existing):
-        existing = os.path.dirname(existing)
-    if not os.path.isdir(existing) or not os.access(existing, os.W_OK | os.X_OK):
-        raise InputError(f"--out {args.out!r}: cannot create or write files in {existing!r}; "
-                         "choose a writable directory")
+    check_photo_disk_flags(args)
+    check_out_dir(args.out)
 
 
 # ----------------------------------------------------------------------------- per file

@@ -15,7 +15,12 @@ import os
 import sys
 import warnings
 
-from ._photo_flags import add_photo_disk_flags, parse_radius_range
+from ._photo_flags import (
+    add_photo_disk_flags,
+    check_out_dir,
+    check_photo_disk_flags,
+    parse_radius_range,
+)
 
 MODES = ("g2-disks",)
 
@@ -89,36 +94,16 @@ def _parse_resolution(spec):
 def _check_options(args):
     from ..errors import InputError
 
-    if args.centers and args.radius_range:
-        raise InputError("give --centers (disks from a CSV) or --radius-range (Hough "
-                         "detection), not both")
+    check_photo_disk_flags(args)
     if not (args.centers or args.radius_range):
         raise InputError("--mode g2-disks needs disks: give --centers CSV or --radius-range "
                          "MIN:MAX for Hough detection")
-    if not (0 < args.sensitivity < 1):
-        raise InputError(f"--sensitivity must be in (0, 1), got {args.sensitivity}")
-    if not (math.isfinite(args.g2_blur) and args.g2_blur >= 0):
-        raise InputError(f"--g2-blur must be >= 0 pixels, got {args.g2_blur}")
-    if not (0 < args.g2_clip <= 1):
-        raise InputError(f"--g2-clip must be a quantile in (0, 1] (1: no clipping), got "
-                         f"{args.g2_clip}")
-    if not (math.isfinite(args.contact_tolerance) and args.contact_tolerance >= 0):
-        raise InputError(f"--contact-tolerance must be >= 0, got {args.contact_tolerance}")
     if args.min_hole_area is not None and args.min_hole_area < 0:
         raise InputError(f"--min-hole-area must be >= 0 pixels, got {args.min_hole_area}")
-    if not (args.max_pixels >= 1):
-        raise InputError(f"--max-pixels must be >= 1, got {args.max_pixels}")
     if not (math.isfinite(args.fbar_max) and args.fbar_max > 0):
         raise InputError(f"--fbar-max must be > 0 (in units of the mean force), got "
                          f"{args.fbar_max}")
-    if os.path.exists(args.out) and not os.path.isdir(args.out):
-        raise InputError(f"--out {args.out!r} exists and is not a directory")
-    existing = os.path.abspath(args.out)
-    while not os.path.exists(existing):
-        existing = os.path.dirname(existing)
-    if not os.path.isdir(existing) or not os.access(existing, os.W_OK | os.X_OK):
-        raise InputError(f"--out {args.out!r}: cannot create or write files in {existing!r}; "
-                         "choose a writable directory")
+    check_out_dir(args.out)
 
 
 def _error_text(path, exc):

@@ -100,3 +100,12 @@ def check_out_dir(out: str) -> None:
     if not os.path.isdir(existing) or not os.access(existing, os.W_OK | os.X_OK):
         raise InputError(f"--out {out!r}: cannot create or write files in {existing!r}; "
                          "choose a writable directory")
+
+
+def out_write_error(out: str, exc: OSError):
+    """The one-line InputError for results that could not be written into ``--out``."""
+    from ..errors import InputError
+
+    where = f": {exc.filename}" if exc.filename else ""
+    return InputError(f"--out {out!r}: cannot write results ({exc.strerror or exc}{where}); "
+                      "choose a writable directory")

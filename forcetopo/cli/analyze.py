@@ -24,6 +24,7 @@ from ._photo_flags import (  # noqa: F401 - CHANNELS, FIELDS, DEFAULT_G2_* are a
     add_photo_disk_flags,
     check_out_dir,
     check_photo_disk_flags,
+    out_write_error,
     parse_radius_range,
 )
 
@@ -482,7 +483,7 @@ def _plot_overlay(results, out_path, quantities):
 
 def run(args) -> int:
     """Analyse every input; return 0, or 2 if some file failed."""
-    from ..errors import ForcetopoError, InputError
+    from ..errors import ForcetopoError
 
     thresholds = parse_thresholds(args.thresholds)
     _check_options(args)
@@ -525,9 +526,7 @@ def run(args) -> int:
         except OSError as exc:
             if args.debug:
                 raise
-            raise InputError(f"--out {args.out!r}: cannot write results ({exc.strerror or exc}"
-                             f"{': ' + str(exc.filename) if exc.filename else ''}); choose a "
-                             "writable directory") from None
+            raise out_write_error(args.out, exc) from None
     if failed:
         print(f"Error: {len(failed)} of {len(inputs)} input(s) failed", file=sys.stderr)
         return 2

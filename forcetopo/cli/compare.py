@@ -19,6 +19,7 @@ from ._photo_flags import (
     add_photo_disk_flags,
     check_out_dir,
     check_photo_disk_flags,
+    out_write_error,
     parse_radius_range,
 )
 
@@ -145,7 +146,7 @@ def run(args) -> int:
     """Compare every photo with the ensemble; return 0, or 2 if some photo failed."""
     from ..compare import read_simulated_curves, threshold_window
     from ..compare.report import format_table
-    from ..errors import ForcetopoError, InputError
+    from ..errors import ForcetopoError
 
     quantities = _parse_quantities(args.quantity)
     resolution = _parse_resolution(args.resolution)
@@ -175,9 +176,7 @@ def run(args) -> int:
         except OSError as exc:
             if args.debug:
                 raise
-            raise InputError(f"--out {args.out!r}: cannot write results ({exc.strerror or exc}"
-                             f"{': ' + str(exc.filename) if exc.filename else ''}); choose a "
-                             "writable directory") from None
+            raise out_write_error(args.out, exc) from None
         print(format_table(comparisons))
     if failed:
         print(f"Error: {len(failed)} of {len(photos)} photo(s) failed", file=sys.stderr)

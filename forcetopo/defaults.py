@@ -1,0 +1,179 @@
+"""Default values of forcetopo's commands and of the library functions behind them.
+
+Every default is declared once, here: the library modules take their constants from this
+module and the command line shows the same values in ``--help``. The module imports nothing
+but :mod:`math`, so ``forcetopo --help`` stays light (no NumPy).
+
+Threshold grids and ranges given as text (``"0:4:0.02"``, ``"0,0.5,1"``, ``"45:80"``) are
+parsed by :mod:`forcetopo.grids` (:func:`~forcetopo.grids.parse_grid`,
+:func:`~forcetopo.grids.parse_range`), which imports no NumPy either; the text defaults below
+(``*_THRESHOLDS``, ``*_BINS``) are in its syntax.
+
+Units: forces in the mean particle force ``<F>`` (``F/<F>``), lengths of simulations in
+``d_ave``, times in ``tau_c`` (``docs/model.md``), lengths in images in pixels.
+"""
+
+from __future__ import annotations
+
+import math
+
+# ----------------------------------------------------------------------------- simulate
+
+#: Defaults of :class:`forcetopo.simulate.SimulationConfig` (the paper's poly-kinetic system
+#: at N = 2000; ``docs/simulate.md``), field name -> value.
+SIMULATION: dict[str, object] = {
+    "n": 2000,
+    "rp": 0.2,
+    "kn": math.pi**2 / 2,       # [average-disk mass / tau_c**2]: a collision lasts tau_c
+    "kt": 0.0,
+    "mu": 0.5,
+    "e_n": 0.5,
+    "dt": 0.02,                 # [tau_c]
+    "vc": 2.5e-5,               # [d_ave / tau_c]
+    "rho0": 0.60,
+    "rho_min": 0.62,
+    "rho_max": 0.90,
+    "rho_step": 0.005,
+    "exposure": 450,            # [steps] = 9 tau_c, the paper's 1e-2 s camera exposure
+    "seed": 0,
+    "v_init": 1e-3,             # [d_ave / tau_c]
+    "every_steps": 0,
+    "steps": 0,
+    "checkpoint_every": 500_000,
+    "check_every": 1000,
+    "wall_rows": "rigid",
+    "preset": "",
+}
+
+#: Normal spring constant ``pi**2 / 2`` [average-disk mass / tau_c**2].
+KN: float = SIMULATION["kn"]  # type: ignore[assignment]
+
+#: Coulomb friction coefficient of the paper.
+MU: float = SIMULATION["mu"]  # type: ignore[assignment]
+
+#: Least time between rewrites of a run file [s] (``--flush-seconds``).
+FLUSH_SECONDS = 30.0
+
+#: Numba threads of the DEM engine (``--threads``; 1 measured fastest on 2 cores).
+THREADS = 1
+
+# ----------------------------------------------------------------------------- ensemble
+
+#: Realizations per ensemble, as in the paper (``--realizations``).
+REALIZATIONS = 20
+
+#: Root seed of ensembles, reproductions and the demo (``--seed``).
+SEED = 0
+
+#: Further attempts after a realization fails (``--retries``).
+RETRIES = 2
+
+#: Force thresholds ``F/<F>`` of the measures and ensembles: 0, 0.02, ..., 4 (201 values).
+THRESHOLDS = "0:4:0.02"
+
+#: Bin edges of ``P(F/<F>)``: 0, 0.05, ..., 6 (120 bins).
+FORCE_BINS = "0:6:0.05"
+
+#: Bin edges of ``g(r)`` [d_ave]: 0, 0.02, ..., 5 (250 bins).
+R_BINS = "0:5:0.02"
+
+# ----------------------------------------------------------------------------- images, homology
+
+#: Resolution of force images painted from simulations [pixels per d_ave].
+RESOLUTION = 10.0
+
+#: Holes smaller than this fraction of ``d_ave**2`` are not counted in ``B1`` of painted
+#: images (:func:`forcetopo.homology.min_hole_area_for`).
+PORE_AREA_FRACTION = 0.05
+
+#: ``min_hole_area`` of :func:`forcetopo.homology.betti_curve` [pixels]: the pore rule at the
+#: default 10 pixels per d_ave, ``ceil(0.05 * 10**2)``.
+MIN_HOLE_AREA = 5
+
+#: Largest image built or read without being asked [pixels] (``--max-pixels``).
+MAX_PIXELS = 50_000_000
+
+#: Value of one grey level of a 16-bit PNG force image (``value = grey * scale``).
+PNG_SCALE = 1e-3
+
+# ----------------------------------------------------------------------------- photos
+
+#: Photo channels; ``luminance`` is Rec. 601 luma ``0.299 R + 0.587 G + 0.114 B``.
+CHANNELS = ("luminance", "red", "green", "blue")
+CHANNEL = "luminance"
+
+#: Force proxies of photos: raw intensity, squared gradient ``G^2``, ``G^2`` per disk.
+PHOTO_MODES = ("intensity", "g2", "g2-disks")
+
+#: Proxy of ``forcetopo analyze`` (``--mode``).
+ANALYZE_MODE = "g2"
+
+#: Proxy of ``forcetopo compare`` (``--mode``).
+COMPARE_MODE = "g2-disks"
+
+#: Normalization of force images: divide by the mean over particle pixels / disks, or not.
+NORMALIZATIONS = ("mean", "none")
+NORMALIZE = "mean"
+
+#: Illumination: ``dark`` field (background dark, fringes bright), ``light`` field
+#: (background bright, fringes dark), or ``auto`` (decided from the photo).
+FIELDS = ("auto", "dark", "light")
+FIELD = "auto"
+
+#: Per-disk statistic of ``G^2``: mean (per unit area) or sum.
+STATISTICS = ("mean", "sum")
+STATISTIC = "mean"
+
+#: Standard deviation of the Gaussian blur of the intensity before the ``G^2`` gradient
+#: [pixels] (``--g2-blur``).
+G2_BLUR = 2.0
+
+#: Quantile of the disk-interior intensity taken as the unloaded level, ``1`` for no
+#: clipping (``--g2-clip``).
+G2_CLIP = 0.5
+
+#: Fraction of the radius over which ``G^2`` is averaged for a disk (the rim is left out).
+INTERIOR = 0.9
+
+#: Standard deviation of the Gaussian that smooths the ``g2`` proxy image [pixels].
+SMOOTH = 1.0
+
+#: Index of the first pixel's centre in centres files: 1 (MATLAB, PeGS) or 0 (OpenCV, NumPy).
+CENTERS_INDEX_BASE = 1
+
+#: Hough sensitivity in ``(0, 1)``: higher finds more (and weaker) circles.
+SENSITIVITY = 0.8
+
+#: Upper Canny threshold of the Hough edge detector [grey levels of an 8-bit image].
+EDGE_THRESHOLD = 60.0
+
+#: Standard deviation of the Gaussian blur before disk detection [pixels].
+DETECT_BLUR = 2.0
+
+#: Disks whose edges are closer than this fraction of the mean radius touch.
+CONTACT_TOLERANCE = 0.15
+
+# ----------------------------------------------------------------------------- commands
+
+#: ``forcetopo analyze``: thresholds ``F/<F>`` and output directory.
+ANALYZE_THRESHOLDS = "0:3:0.05"
+ANALYZE_OUT = "results"
+
+#: ``forcetopo compare``: output directory, compared curves, largest threshold ``F/<F>``.
+COMPARE_OUT = "compare"
+COMPARE_QUANTITY = "b0,b1"
+COMPARE_FBAR_MAX = 3.0
+
+#: ``forcetopo demo``: disks, wall speed [d_ave / tau_c] (the paper: 2.5e-5), preset and
+#: output directory.
+DEMO_N = 400
+DEMO_VC = 1e-4
+DEMO_PRESET = "poly-kinetic"
+DEMO_OUT = "forcetopo-demo"
+
+#: ``forcetopo figures``: formats, and the system of Figs. 1-3 (the paper's).
+FIGURE_FORMATS = "png,pdf"
+FIGURE_SYSTEM = "poly-kinetic"
+
+#: ``forcetopo reproduce``: bootstrap resamples of rho_c per ensemble.
+RESAMPLES = 400

@@ -73,6 +73,40 @@ def test_run_rerun_and_a_different_command(tiny_reference, tmp_path, capsys):
                            "--seed 0")
 
 
+def _thresholds_as_parsed_before(text):
+    """``forcetopo ensemble --thresholds`` as it was parsed before forcetopo.grids: ranges
+    ``numpy.round(START + STEP * arange(count), 10)``, lists in the order given (an unsorted
+    list was refused later, by the manifest's "strictly increasing" check)."""
+    if ":" in text:
+        start, stop, step = (float(s) for s in text.split(":"))
+        count = int(np.floor((stop - start) / step + 1e-9)) + 1
+        return np.round(start + step * np.arange(count), 10)
+    return np.array([float(s) for s in text.split(",")], dtype=np.float64)
+
+
+@pytest.mark.parametrize("spec", ["0:3:0.1", "0.05:2.95:0.15", "0,0.25,1.5"])
+def test_an_ensemble_written_before_the_shared_grid_parser_resumes(tmp_path, capsys, spec):
+    from forcetopo.ensemble.run import run_ensemble
+    from forcetopo.simulate.config import build_config
+
+    out = tmp_path / "ens"
+    flags = [a for a in TINY_ARGS if a not in ("--thresholds", "0:3:0.1")]
+    if spec == "0:3:0.1":  # one real ensemble, written with the thresholds of the old parser
+        config = build_config(preset="poly-kinetic", overrides=TINY_FLAGS)
+        run_ensemble(config, out, realizations=1, thresholds=_thresholds_as_parsed_before(spec),
+                     progress=False)
+        assert main(["ensemble", *flags, "--thresholds", spec, "--realizations", "1",
+                     "--out", str(out), "-q"]) == 0
+        assert "1/1 realizations done (1 before this run)" in capsys.readouterr().out
+    # every grid the old parser accepted gives the same values, so the manifest matches
+    from forcetopo.ensemble.layout import first_difference
+    from forcetopo.ensemble.run import measure_parameters
+    from forcetopo.grids import parse_grid
+
+    before = measure_parameters(thresholds=_thresholds_as_parsed_before(spec))
+    assert first_difference(before, measure_parameters(thresholds=parse_grid(spec))) is None
+
+
 def test_sigint_then_restart_gives_the_uninterrupted_result(tmp_path, slow_serial):
     out = tmp_path / "ens"
     args = [*SLOW_ARGS, "--realizations", "2", "--workers", "2", "--out", str(out)]
@@ -135,8 +169,10 @@ def test_sweep_makes_one_ensemble_per_value(tmp_path):
     (["--sweep", "rp=0.1,x"], ["values of rp must be numbers"]),
     (["--sweep", "rp=0.1,0.1"], ["a value is repeated"]),
     (["--sweep", "rp=0.1,0.2", "--rp", "0.3"], ["both swept and set", "drop --rp"]),
-    (["--thresholds", "0:4"], ["--thresholds '0:4' is malformed", "START:STOP:STEP"]),
-    (["--thresholds", "1,0.5"], ["thresholds must be strictly increasing"]),
+    (["--thresholds", "0:4"], ["--thresholds '0:4'", "expected 3 numbers START:STOP:STEP"]),
+    (["--thresholds", "nan,1"], ["--thresholds 'nan,1'", "must be finite"]),
+    (["--thresholds", "0:4:0"], ["--thresholds '0:4:0'", "need STEP > 0"]),
+    (["--thresholds", "0,x"], ["--thresholds '0,x' is not valid", "START:STOP:STEP"]),
     (["--realizations", "0"], ["realizations=0 is invalid"]),
     (["--workers", "0"], ["workers=0 is invalid"]),
     (["--retries", "-1"], ["retries=-1 is invalid"]),

@@ -6,6 +6,7 @@ import argparse
 import shlex
 import sys
 
+from .. import defaults
 from .simulate import _CHOICE_FIELDS, _INT_FIELDS, FIELD_HELP, add_field_flags, overrides_from_args
 
 #: Parameter flags of ``simulate`` that an ensemble takes too (``--seed`` is the root seed).
@@ -31,54 +32,35 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     p.add_argument("--preset", metavar="NAME",
                    help="poly-kinetic, poly-static, mono-static or mono-kinetic")
     p.add_argument("--config", metavar="FILE.toml", help="TOML file of parameters (name = value)")
-    p.add_argument("--realizations", "-r", type=int, default=20, metavar="K",
-                   help="number of realizations (default 20, as in the paper)")
-    p.add_argument("--seed", type=int, default=0, metavar="K",
-                   help="root seed; realization seeds are spawned from it (default 0)")
+    p.add_argument("--realizations", "-r", type=int, default=defaults.REALIZATIONS, metavar="K",
+                   help=f"number of realizations (default {defaults.REALIZATIONS}, as in the "
+                   "paper)")
+    p.add_argument("--seed", type=int, default=defaults.SEED, metavar="K",
+                   help="root seed; realization seeds are spawned from it (default "
+                   f"{defaults.SEED})")
     p.add_argument("--workers", "-j", type=int, default=None, metavar="K",
                    help="local worker processes (default: the usable cores)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                    help="run on this Dask scheduler's workers instead (they must see --out; "
                    "pip install 'forcetopo[cluster]')")
-    p.add_argument("--retries", type=int, default=2, metavar="K",
-                   help="further attempts after a realization fails (default 2)")
+    p.add_argument("--retries", type=int, default=defaults.RETRIES, metavar="K",
+                   help=f"further attempts after a realization fails (default {defaults.RETRIES})")
     p.add_argument("--sweep", metavar="KEY=V1,V2,...",
                    help="one ensemble per value of a parameter, in OUT/KEY=V/ (e.g. rp=0.1,0.2)")
     p.add_argument("--thresholds", metavar="START:STOP:STEP|T1,T2,...",
-                   help="force thresholds F (default 0:4:0.02)")
-    p.add_argument("--resolution", type=float, default=10.0, metavar="X",
-                   help="force-image resolution [pixels per d_ave] (default 10)")
+                   help=f"force thresholds F/<F>, a list is sorted (default {defaults.THRESHOLDS})")
+    p.add_argument("--resolution", type=float, default=defaults.RESOLUTION, metavar="X",
+                   help="force-image resolution [pixels per d_ave] (default "
+                   f"{defaults.RESOLUTION:g})")
     p.add_argument("--min-hole-area", type=int, default=None, metavar="K",
                    help="smallest hole counted in B1 [pixels] (default: for the resolution)")
-    p.add_argument("--flush-seconds", type=float, default=30.0, metavar="S",
+    p.add_argument("--flush-seconds", type=float, default=defaults.FLUSH_SECONDS, metavar="S",
                    help="least time between rewrites of each run file; a killed worker loses "
-                   "at most this much (default 30)")
+                   f"at most this much (default {defaults.FLUSH_SECONDS:g})")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     add_field_flags(p.add_argument_group("parameters of every realization (see docs/simulate.md)"),
                     ENSEMBLE_FIELDS)
     return p
-
-
-def parse_thresholds(text: str):
-    """``"0:4:0.02"`` (inclusive) or ``"0,0.5,1"`` -> 1-D float64 array, or InputError."""
-    import numpy as np
-
-    from ..errors import InputError
-
-    hint = "give START:STOP:STEP (e.g. 0:4:0.02) or a list T1,T2,..."
-    try:
-        if ":" in text:
-            start, stop, step = (float(s) for s in text.split(":"))
-            if not (step > 0 and stop >= start):
-                raise ValueError
-            count = int(np.floor((stop - start) / step + 1e-9)) + 1
-            if count > 100_000:
-                raise InputError(f"--thresholds {text!r} gives {count:,} thresholds; use a "
-                                 "coarser STEP")
-            return np.round(start + step * np.arange(count), 10)
-        return np.array([float(s) for s in text.split(",")], dtype=np.float64)
-    except ValueError:
-        raise InputError(f"--thresholds {text!r} is malformed; {hint}") from None
 
 
 def parse_sweep(text: str) -> tuple[str, list]:
@@ -109,11 +91,13 @@ def run(args: argparse.Namespace) -> int:
     """Run ``forcetopo ensemble``."""
     from ..ensemble.run import run_ensemble, run_sweep, sweep_configs
     from ..errors import InputError
+    from ..grids import parse_grid
     from ..simulate.config import build_config
 
     overrides = overrides_from_args(args)
     overrides.pop("seed", None)
-    thresholds = parse_thresholds(args.thresholds) if args.thresholds is not None else None
+    thresholds = (parse_grid(args.thresholds, name="--thresholds", example=defaults.THRESHOLDS)
+                  if args.thresholds is not None else None)
     client = None
     if args.scheduler:
         if args.workers is not None:

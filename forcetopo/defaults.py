@@ -19,14 +19,21 @@ import math
 
 # ----------------------------------------------------------------------------- simulate
 
+#: Normal spring constant ``pi**2 / 2`` [average-disk mass / tau_c**2]: the undamped
+#: collision of two average disks lasts ``tau_c``.
+KN = math.pi**2 / 2
+
+#: Coulomb friction coefficient of the paper.
+MU = 0.5
+
 #: Defaults of :class:`forcetopo.simulate.SimulationConfig` (the paper's poly-kinetic system
 #: at N = 2000; ``docs/simulate.md``), field name -> value.
 SIMULATION: dict[str, object] = {
     "n": 2000,
     "rp": 0.2,
-    "kn": math.pi**2 / 2,       # [average-disk mass / tau_c**2]: a collision lasts tau_c
+    "kn": KN,
     "kt": 0.0,
-    "mu": 0.5,
+    "mu": MU,
     "e_n": 0.5,
     "dt": 0.02,                 # [tau_c]
     "vc": 2.5e-5,               # [d_ave / tau_c]
@@ -44,12 +51,6 @@ SIMULATION: dict[str, object] = {
     "wall_rows": "rigid",
     "preset": "",
 }
-
-#: Normal spring constant ``pi**2 / 2`` [average-disk mass / tau_c**2].
-KN: float = SIMULATION["kn"]  # type: ignore[assignment]
-
-#: Coulomb friction coefficient of the paper.
-MU: float = SIMULATION["mu"]  # type: ignore[assignment]
 
 #: Least time between rewrites of a run file [s] (``--flush-seconds``).
 FLUSH_SECONDS = 30.0

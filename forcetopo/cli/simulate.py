@@ -6,30 +6,41 @@ import argparse
 import sys
 from pathlib import Path
 
+from .. import defaults
+
+
+def _default(name: str) -> str:
+    """The default of a SimulationConfig field as ``--help`` shows it (``2.5e-5``, ``0.6``)."""
+    return f"{defaults.SIMULATION[name]:g}".replace("e-0", "e-").replace("e+0", "e+")
+
+
 #: Help for each SimulationConfig field exposed as ``--name`` (underscores become dashes).
 FIELD_HELP = {
-    "n": "number of bulk disks (default 2000)",
-    "rp": "polydispersity in [0, 1): radii uniform in r_ave(1 +- rp/2) (default 0.2)",
+    "n": f"number of bulk disks (default {_default('n')})",
+    "rp": f"polydispersity in [0, 1): radii uniform in r_ave(1 +- rp/2) (default {_default('rp')})",
     "kn": "normal spring constant [avg-disk mass / tau_c^2] (default pi^2/2)",
     "kt": "tangential spring constant; 0 = kinetic friction (static presets: 0.8 kn)",
-    "mu": "Coulomb friction coefficient (default 0.5)",
-    "e_n": "normal restitution coefficient in (0, 1] (default 0.5)",
-    "dt": "time step [tau_c] (default 0.02)",
-    "vc": "inward wall speed [d_ave / tau_c] (default 2.5e-5)",
-    "rho0": "packing fraction of the initial lattice (default 0.60)",
-    "rho_min": "first packing fraction of the snapshot schedule (default 0.62)",
-    "rho_max": "last packing fraction of the snapshot schedule (default 0.90)",
-    "rho_step": "packing-fraction step of the schedule (default 0.005)",
-    "exposure": "steps the force is averaged over before each snapshot (default 450)",
-    "seed": "random seed of radii and initial velocities (default 0)",
-    "v_init": "std of the initial velocity components [d_ave / tau_c] (default 1e-3)",
-    "every_steps": "also take a snapshot every K steps (default 0 = off)",
+    "mu": f"Coulomb friction coefficient (default {_default('mu')})",
+    "e_n": f"normal restitution coefficient in (0, 1] (default {_default('e_n')})",
+    "dt": f"time step [tau_c] (default {_default('dt')})",
+    "vc": f"inward wall speed [d_ave / tau_c] (default {_default('vc')})",
+    "rho0": f"packing fraction of the initial lattice (default {_default('rho0')})",
+    "rho_min": f"first packing fraction of the snapshot schedule (default {_default('rho_min')})",
+    "rho_max": f"last packing fraction of the snapshot schedule (default {_default('rho_max')})",
+    "rho_step": f"packing-fraction step of the schedule (default {_default('rho_step')})",
+    "exposure": "steps the force is averaged over before each snapshot (default "
+    f"{_default('exposure')})",
+    "seed": f"random seed of radii and initial velocities (default {_default('seed')})",
+    "v_init": "std of the initial velocity components [d_ave / tau_c] (default "
+    f"{_default('v_init')})",
+    "every_steps": f"also take a snapshot every K steps (default {_default('every_steps')} = off)",
     "steps": "run length in steps where no rho target applies (open box, vc=0); stops early "
-    "otherwise (default 0)",
-    "checkpoint_every": "steps between checkpoints (default 500000)",
-    "check_every": "steps between health checks (default 1000)",
-    "wall_rows": "wall model: rigid = model.md's rigid rows (default); affine = rows contract "
-    "with the box, no static-friction corner crush (docs/model.md)",
+    f"otherwise (default {_default('steps')})",
+    "checkpoint_every": f"steps between checkpoints (default {defaults.SIMULATION['checkpoint_every']})",
+    "check_every": f"steps between health checks (default {_default('check_every')})",
+    "wall_rows": f"wall model: rigid = model.md's rigid rows (default "
+    f"{defaults.SIMULATION['wall_rows']}); affine = rows contract with the box, no "
+    "static-friction corner crush (docs/model.md)",
 }
 
 #: String fields and their choices (the values of ``forcetopo.simulate.config.WALL_ROWS``).
@@ -71,12 +82,13 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                    help="accept initial overlaps up to 40%% of the smaller diameter")
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
-    p.add_argument("--flush-seconds", type=float, default=30.0, metavar="S",
+    p.add_argument("--flush-seconds", type=float, default=defaults.FLUSH_SECONDS, metavar="S",
                    help="least time between rewrites of the output file; a crash loses at "
-                   "most this much (default 30; 0 = write every snapshot at once)")
-    p.add_argument("--threads", type=int, default=1, metavar="K",
+                   f"most this much (default {defaults.FLUSH_SECONDS:g}; 0 = write every "
+                   "snapshot at once)")
+    p.add_argument("--threads", type=int, default=defaults.THREADS, metavar="K",
                    help="Numba threads for the engine (same results; measured slower than 1 "
-                   "on 2-core machines, see docs/benchmarks.md; default 1)")
+                   f"on 2-core machines, see docs/benchmarks.md; default {defaults.THREADS})")
     add_field_flags(p.add_argument_group("parameters (see docs/simulate.md)"), FIELD_HELP)
     return p
 

@@ -10,6 +10,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import defaults
 from ..errors import InputError
 from . import _kernels
 from ._validation import as_binary, as_image, as_min_hole_area, as_thresholds
@@ -19,7 +20,7 @@ __all__ = ["DEFAULT_MIN_HOLE_AREA", "BettiCurve", "betti", "betti_curve", "min_h
 #: Pore-size rule behind :func:`min_hole_area_for`: holes smaller than this fraction of a
 #: d_ave**2 are ignored (the pore between three equal touching disks has area 0.040 d_ave**2,
 #: the one inside a square of four 0.215 d_ave**2).
-PORE_AREA_FRACTION = 0.05
+PORE_AREA_FRACTION = defaults.PORE_AREA_FRACTION
 
 
 def min_hole_area_for(resolution: float) -> int:
@@ -58,7 +59,7 @@ def min_hole_area_for(resolution: float) -> int:
 #: ``min_hole_area_for(10)``, for force images at the default 10 pixels per d_ave: there
 #: the pore between three touching disks is at most 1 pixel (2 % of the time a hole at all),
 #: the pore inside a square of four at least 10 pixels (docs/homology.md).
-DEFAULT_MIN_HOLE_AREA: int = 5
+DEFAULT_MIN_HOLE_AREA: int = defaults.MIN_HOLE_AREA
 
 _MAX_PIXELS = 2**31 - 2  # int32 union-find indices, plus the outside node
 

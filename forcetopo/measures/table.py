@@ -6,7 +6,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .. import defaults
 from ..errors import InputError
+from ..grids import parse_grid
 from ._validation import as_bins, as_friction, as_thresholds, check_snapshot_arrays
 from .contacts import snapshot_coordination
 from .forces import force_pdf
@@ -25,13 +27,13 @@ __all__ = [
 ]
 
 #: Common force-threshold grid F̄ = 0, 0.02, ..., 4 (201 values) [1].
-DEFAULT_THRESHOLDS = np.round(np.arange(0.0, 4.0 + 1e-9, 0.02), 10)
+DEFAULT_THRESHOLDS = np.asarray(parse_grid(defaults.THRESHOLDS))
 
 #: Bin edges of P(F̄): 0, 0.05, ..., 6 (120 bins) [1].
-DEFAULT_FORCE_BINS = np.round(np.arange(0.0, 6.0 + 1e-9, 0.05), 10)
+DEFAULT_FORCE_BINS = np.asarray(parse_grid(defaults.FORCE_BINS))
 
 #: Bin edges of g(r): 0, 0.02, ..., 5 (250 bins) [d_ave].
-DEFAULT_R_BINS = np.round(np.arange(0.0, 5.0 + 1e-9, 0.02), 10)
+DEFAULT_R_BINS = np.asarray(parse_grid(defaults.R_BINS))
 
 #: Each key of :func:`snapshot_measures` and the axis its array runs over: ``"scalar"``
 #: (0-d), ``"threshold"`` (T,), ``"force_bin"`` (len(force_bins) - 1,) or ``"r_bin"``

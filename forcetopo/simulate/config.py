@@ -14,6 +14,7 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Mapping
 
+from ..defaults import SIMULATION as _DEFAULTS
 from ..errors import InputError
 from .model import KN_DEFAULT, damping_from_restitution
 
@@ -43,7 +44,8 @@ PRESETS: dict[str, dict[str, float]] = {
 
 @dataclass(frozen=True)
 class SimulationConfig:
-    """Parameters of one compression run (defaults: the paper's poly-kinetic system).
+    """Parameters of one compression run (defaults: the paper's poly-kinetic system, from
+    :data:`forcetopo.defaults.SIMULATION`).
 
     Attributes
     ----------
@@ -98,27 +100,27 @@ class SimulationConfig:
         Name of the preset the configuration started from ("" if none); informational.
     """
 
-    n: int = 2000
-    rp: float = 0.2
-    kn: float = KN_DEFAULT
-    kt: float = 0.0
-    mu: float = 0.5
-    e_n: float = 0.5
-    dt: float = 0.02
-    vc: float = 2.5e-5
-    rho0: float = 0.60
-    rho_min: float = 0.62
-    rho_max: float = 0.90
-    rho_step: float = 0.005
-    exposure: int = 450
-    seed: int = 0
-    v_init: float = 1e-3
-    every_steps: int = 0
-    steps: int = 0
-    checkpoint_every: int = 500_000
-    check_every: int = 1000
-    wall_rows: str = "rigid"
-    preset: str = ""
+    n: int = _DEFAULTS["n"]
+    rp: float = _DEFAULTS["rp"]
+    kn: float = _DEFAULTS["kn"]
+    kt: float = _DEFAULTS["kt"]
+    mu: float = _DEFAULTS["mu"]
+    e_n: float = _DEFAULTS["e_n"]
+    dt: float = _DEFAULTS["dt"]
+    vc: float = _DEFAULTS["vc"]
+    rho0: float = _DEFAULTS["rho0"]
+    rho_min: float = _DEFAULTS["rho_min"]
+    rho_max: float = _DEFAULTS["rho_max"]
+    rho_step: float = _DEFAULTS["rho_step"]
+    exposure: int = _DEFAULTS["exposure"]
+    seed: int = _DEFAULTS["seed"]
+    v_init: float = _DEFAULTS["v_init"]
+    every_steps: int = _DEFAULTS["every_steps"]
+    steps: int = _DEFAULTS["steps"]
+    checkpoint_every: int = _DEFAULTS["checkpoint_every"]
+    check_every: int = _DEFAULTS["check_every"]
+    wall_rows: str = _DEFAULTS["wall_rows"]
+    preset: str = _DEFAULTS["preset"]
 
     def __post_init__(self) -> None:
         _coerce_and_validate(self)

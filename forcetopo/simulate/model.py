@@ -1,4 +1,4 @@
-"""Physical constants and closed-form relations of the DEM model (``shared/spec/model.md``).
+"""Physical constants and closed-form relations of the DEM model (``docs/model.md``).
 
 Units: length ``d_ave`` (mean diameter), mass of an average disk, time ``tau_c`` (binary
 collision time of two average disks).
@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from .. import defaults
 
 __all__ = [
     "KN_DEFAULT",
@@ -24,10 +26,10 @@ __all__ = [
 #: Normal spring constant in simulation units, ``pi**2 / 2`` [average-disk mass / tau_c**2].
 #: With it the collision of two average disks (reduced mass 1/2) lasts ``tau_c = 1`` when
 #: undamped.
-KN_DEFAULT: float = math.pi**2 / 2
+KN_DEFAULT: float = defaults.KN
 
 #: Coulomb friction coefficient of the paper.
-MU_DEFAULT: float = 0.5
+MU_DEFAULT: float = defaults.MU
 
 #: Diameter of the wall disks and their centre spacing along a wall [d_ave].
 WALL_DISK_DIAMETER: float = 1.0

@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
+from .. import defaults
 from .._signals import catch_signals
 from .._progress import ProgressBar
 from ..errors import ForcetopoError, FormatError, InputError, SimulationError
@@ -57,7 +58,7 @@ __all__ = ["RunSummary", "simulate", "resume_run", "Start", "prepare_initial", "
 WALL_MODES = ("box", "none", "snapshot")
 
 #: Default least time between rewrites of the run file [s] (see :func:`simulate`).
-FLUSH_SECONDS = 30.0
+FLUSH_SECONDS = defaults.FLUSH_SECONDS
 
 #: Peak memory of a run per disk [bytes]: engine state, neighbour list, snapshot copies
 #: (measured: 1.15 kB per disk between N = 20,000 and 200,000).

@@ -1,7 +1,11 @@
-"""A small one-line progress bar on stderr (no dependencies).
+"""The progress bars of forcetopo, on stderr (no dependencies).
 
-It draws only when enabled: by default when the stream is a terminal, so redirected output and
-``--quiet`` stay clean; tests pass ``enabled=True`` and a ``io.StringIO`` stream.
+- :class:`ProgressBar` — a run of steps (fraction, named fields, steps/s, ETA). It draws only
+  when enabled: by default when the stream is a terminal, so redirected output and
+  ``--quiet`` stay clean; tests pass ``enabled=True`` and a ``io.StringIO`` stream.
+- :class:`ItemProgress` — a list of items (files): ``NAME [###---] k/n ITEM``, redrawn in place
+  on a terminal and one line per item otherwise, with messages (warnings, errors) printed on
+  their own lines.
 """
 
 from __future__ import annotations
@@ -10,7 +14,7 @@ import sys
 import time
 from typing import Any, Callable, TextIO
 
-__all__ = ["ProgressBar", "format_duration"]
+__all__ = ["ItemProgress", "ProgressBar", "format_duration"]
 
 
 def format_duration(seconds: float) -> str:
@@ -23,6 +27,12 @@ def format_duration(seconds: float) -> str:
     if seconds < 3600:
         return f"{seconds // 60}m{seconds % 60:02d}s"
     return f"{seconds // 3600}h{(seconds % 3600) // 60:02d}m"
+
+
+def _bar(frac: float, width: int, empty: str) -> str:
+    """``width`` characters, the first ``frac`` of them ``#``, the rest ``empty``."""
+    filled = int(round(frac * width))
+    return "#" * filled + empty * (width - filled)
 
 
 class ProgressBar:
@@ -83,9 +93,7 @@ class ProgressBar:
     def line(self, step: int, fields: dict[str, Any] | None = None) -> str:
         """The text of the bar at ``step`` (without carriage return)."""
         frac = min(max(step / self.total, 0.0), 1.0)
-        filled = int(round(frac * self.width))
-        bar = "#" * filled + "." * (self.width - filled)
-        parts = [f"[{bar}] {100 * frac:5.1f}%"]
+        parts = [f"[{_bar(frac, self.width, '.')}] {100 * frac:5.1f}%"]
         for name, value in (fields or {}).items():
             parts.append(f"{name}={value:.4g}" if isinstance(value, float) else f"{name}={value}")
         rate = self.rate(step)
@@ -109,3 +117,55 @@ class ProgressBar:
             self.stream.write("\n")
             self.stream.flush()
             self._drawn = False
+
+
+class ItemProgress:
+    """Progress over ``total`` items (e.g. the files of ``forcetopo analyze``).
+
+    Parameters
+    ----------
+    total : int
+        Number of items.
+    name : str
+        Shown first on the line (the command).
+    stream : text stream
+        Where to draw (default ``sys.stderr``). On a terminal the line is redrawn in place,
+        otherwise each item gets its own line.
+    width : int
+        Characters of the bar itself.
+    """
+
+    def __init__(self, total: int, name: str = "", *, stream: TextIO | None = None,
+                 width: int = 24) -> None:
+        self.total = max(int(total), 1)
+        self.name = name
+        self.stream = stream if stream is not None else sys.stderr
+        isatty = getattr(self.stream, "isatty", None)
+        self.tty = bool(isatty and isatty())
+        self.width = width
+        self.done = 0
+        self._open = False
+
+    def step(self, item: str) -> None:
+        """One more item done; ``item`` is shown after the count."""
+        self.done += 1
+        bar = _bar(self.done / self.total, self.width, "-")
+        text = f"{self.name} [{bar}] {self.done}/{self.total} {item}".lstrip()
+        if self.tty:
+            self.stream.write("\r\x1b[K" + text)
+            self._open = True
+        else:
+            self.stream.write(text + "\n")
+        self.stream.flush()
+
+    def message(self, text: str) -> None:
+        """Print ``text`` on a line of its own (ending the bar's line first)."""
+        self.close()
+        self.stream.write(text + "\n")
+        self.stream.flush()
+
+    def close(self) -> None:
+        """End the bar's line (if one is open)."""
+        if self._open:
+            self.stream.write("\n")
+            self._open = False

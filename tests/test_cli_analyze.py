@@ -292,8 +292,14 @@ def test_hough_detection_from_the_command_line(tmp_path):
     for k in range(3):
         cv2.circle(image, (50 + 95 * k, 60), 35, 200, -1)
     cv2.imwrite(str(photo), image)
+    # uniform disks: G^2 = 0 on every disk once clipped at the unloaded level, refused
     res = _run(photo, "--mode", "g2-disks", "--radius-range", "28:42", "--out",
                tmp_path / "out", "--thresholds", "0")
+    assert res.returncode == 2
+    assert f"Error: {photo}: every disk has G^2 = 0" in res.stderr
+    assert "check --channel (the one with the fringes) or use --g2-clip 1" in res.stderr
+    res = _run(photo, "--mode", "g2-disks", "--radius-range", "28:42", "--g2-clip", "1",
+               "--out", tmp_path / "out", "--thresholds", "0")
     assert res.returncode == 0, res.stderr
     assert _read_csv(tmp_path / "out" / "betti.csv")[0]["n_disks"] == "3"
     blank = tmp_path / "blank.png"
@@ -304,9 +310,9 @@ def test_hough_detection_from_the_command_line(tmp_path):
 
 
 def test_duplicate_stems_get_distinct_names():
-    from forcetopo.cli.analyze import _plot_names
+    from forcetopo.analyze import output_names
 
-    names = _plot_names(["a/x.png", "b/x.png", "c/x.h5", "y.jpg"])
+    names = output_names(["a/x.png", "b/x.png", "c/x.h5", "y.jpg"])
     assert names == {"a/x.png": "x", "b/x.png": "x-2", "c/x.h5": "x-3", "y.jpg": "y"}
 
 
@@ -317,14 +323,15 @@ def test_parse_thresholds():
     assert parse_thresholds("1.5").tolist() == [1.5]
     for spec, message in [("x", "is not valid"), ("0:3", "expected 3 numbers"),
                           ("2:1:0.1", "STOP >= START"), ("0:1:0", "STEP > 0"),
-                          ("0,inf", "finite"), ("0:1e9:1e-3", "too many"),
+                          ("0,inf", "finite"), ("0:1e9:1e-3", "at most 100,000"),
                           ("", "is not valid")]:
         with pytest.raises(InputError, match=message):
             parse_thresholds(spec)
 
 
 def test_unwritable_out_is_a_one_line_error(tmp_path, capsys, monkeypatch, run_file):
-    from forcetopo.cli import analyze, main
+    from forcetopo.analyze import write
+    from forcetopo.cli import main
 
     (tmp_path / "file.txt").write_text("x")
     assert main(["analyze", str(run_file), "--out", str(tmp_path / "file.txt" / "sub")]) == 2
@@ -332,10 +339,10 @@ def test_unwritable_out_is_a_one_line_error(tmp_path, capsys, monkeypatch, run_f
     assert err.startswith("Error: --out ") and "choose a writable directory" in err
     assert len(err.splitlines()) == 1
 
-    def refuse(path, rows):
+    def refuse(path, analyses):
         raise PermissionError(13, "Permission denied", path)
 
-    monkeypatch.setattr(analyze, "_write_csv", refuse)
+    monkeypatch.setattr(write, "write_betti_csv", refuse)
     assert main(["analyze", str(run_file), "--thresholds", "0", "--no-plots",
                  "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.splitlines()
@@ -344,12 +351,10 @@ def test_unwritable_out_is_a_one_line_error(tmp_path, capsys, monkeypatch, run_f
 
 
 def test_axis_quantity_names_the_proxy():
-    from argparse import Namespace
-
-    from forcetopo.cli.analyze import _quantity
+    from forcetopo.analyze import axis_label
 
     def q(kind, mode="g2", normalize="mean", statistic="mean"):
-        return _quantity(Namespace(mode=mode, normalize=normalize, statistic=statistic), kind)
+        return axis_label(kind, mode, normalize, statistic)
 
     assert q("simulation") == r"$\bar F = F/\langle F\rangle$"
     assert "tau_c" in q("simulation", normalize="none")
@@ -363,7 +368,7 @@ def test_channel_index_base_and_min_hole_area_options(tmp_path, capsys):
     """--channel picks the fringe channel, --centers-index-base 0 takes the CSV as is,
     --min-hole-area is used as given (in process: the options' plumbing)."""
     from forcetopo.cli import main
-    from forcetopo.raster import disk_g2
+    from forcetopo.photo import disk_g2
 
     grey = tmp_path / "grey.png"
     text = _fringe_photo(grey)  # 1-based centres
@@ -387,44 +392,22 @@ def test_channel_index_base_and_min_hole_area_options(tmp_path, capsys):
 
 
 def test_parser_defaults_are_the_library_defaults():
-    """The parser repeats the library's defaults (it must import without numpy): keep them
-    equal."""
-    from forcetopo import raster
-    from forcetopo.cli import analyze
+    """The parser and the library take their defaults from forcetopo.defaults."""
+    from forcetopo import defaults, photo, raster
+    from forcetopo.analyze import AnalyzeOptions
     from forcetopo.cli._parser import build_parser
+    from forcetopo.photo import PhotoOptions
 
     args = build_parser().parse_args(["analyze", "x.png"])
-    assert args.sensitivity == raster.DEFAULT_SENSITIVITY
-    assert args.contact_tolerance == raster.DEFAULT_CONTACT_TOLERANCE
-    assert args.resolution == raster.DEFAULT_RESOLUTION
-    assert args.max_pixels == raster.DEFAULT_MAX_PIXELS
-    assert args.g2_blur == raster.DEFAULT_G2_BLUR and args.g2_clip == raster.DEFAULT_G2_CLIP
-    assert analyze.FIELDS == raster.FIELDS and args.field == "auto"
-    assert analyze.CHANNELS == raster.CHANNELS and analyze.MODES == raster.PROXIES
-
-
-def test_progress_bar_over_files():
-    import io
-
-    from forcetopo.cli.analyze import _Progress
-
-    class Tty(io.StringIO):
-        def isatty(self):
-            return True
-
-    tty = Tty()
-    bar = _Progress(4, stream=tty)
-    bar.step("a/x.png")
-    bar.message("Error: y.png: empty file")  # ends the bar's line first
-    bar.step("b/y.png")
-    bar.close()
-    assert tty.getvalue() == ("\r\x1b[Kanalyze [######------------------] 1/4 x.png\n"
-                              "Error: y.png: empty file\n"
-                              "\r\x1b[Kanalyze [############------------] 2/4 y.png\n")
-    plain = io.StringIO()  # not a terminal: one line per file
-    bar = _Progress(2, stream=plain)
-    bar.step("x.png")
-    bar.step("y.png")
-    bar.close()
-    assert plain.getvalue().splitlines() == ["analyze [############------------] 1/2 x.png",
-                                             "analyze [########################] 2/2 y.png"]
+    assert args.sensitivity == photo.DEFAULT_SENSITIVITY == defaults.SENSITIVITY
+    assert args.contact_tolerance == photo.DEFAULT_CONTACT_TOLERANCE
+    assert args.resolution == raster.DEFAULT_RESOLUTION == AnalyzeOptions().resolution
+    assert args.max_pixels == raster.DEFAULT_MAX_PIXELS == PhotoOptions().max_pixels
+    assert args.g2_blur == photo.DEFAULT_G2_BLUR and args.g2_clip == photo.DEFAULT_G2_CLIP
+    assert args.field == PhotoOptions().field == "auto" and photo.FIELDS == defaults.FIELDS
+    assert args.mode == PhotoOptions().mode and photo.PROXIES == defaults.PHOTO_MODES
+    assert args.channel == PhotoOptions().channel and photo.CHANNELS == defaults.CHANNELS
+    parser = args.parser
+    choices = {a.dest: a.choices for a in parser._actions if a.choices}
+    assert tuple(choices["channel"]) == photo.CHANNELS
+    assert tuple(choices["mode"]) == photo.PROXIES and tuple(choices["field"]) == photo.FIELDS

@@ -45,3 +45,30 @@ def test_rate_eta_and_fields():
 def test_format_duration():
     assert [format_duration(s) for s in (5, 75, 3725, float("nan"), -1)] == [
         "5s", "1m15s", "1h02m", "?", "?"]
+
+
+def test_item_progress_over_files():
+    import io
+
+    from forcetopo._progress import ItemProgress
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    tty = Tty()
+    bar = ItemProgress(4, "analyze", stream=tty)
+    bar.step("x.png")
+    bar.message("Error: y.png: empty file")  # ends the bar's line first
+    bar.step("y.png")
+    bar.close()
+    assert tty.getvalue() == ("\r\x1b[Kanalyze [######------------------] 1/4 x.png\n"
+                              "Error: y.png: empty file\n"
+                              "\r\x1b[Kanalyze [############------------] 2/4 y.png\n")
+    plain = io.StringIO()  # not a terminal: one line per file
+    bar = ItemProgress(2, "analyze", stream=plain)
+    bar.step("x.png")
+    bar.step("y.png")
+    bar.close()
+    assert plain.getvalue().splitlines() == ["analyze [############------------] 1/2 x.png",
+                                             "analyze [########################] 2/2 y.png"]

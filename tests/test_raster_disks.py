@@ -287,7 +287,7 @@ def test_validation_errors():
         force_image([[0, 0], [1, 0]], [0.5, 0.5], [1.0, -2.0])
     with pytest.raises(ValueError, match="bounds"):
         force_image([[0, 0]], [0.5], [1.0], bounds=(1, 0, 0, 1))
-    with pytest.raises(InputError, match="max-pixels"):
+    with pytest.raises(InputError, match="max_pixels="):
         force_image([[0, 0], [100, 100]], [0.5, 0.5], [1.0, 1.0], resolution=100,
                     max_pixels=10**6)
     with pytest.raises(ValueError, match="contacts must index"):

@@ -1,89 +1,101 @@
 """The photo options shared by ``forcetopo analyze`` and ``forcetopo compare``: channel, disks
-(a centres CSV or Hough detection) and the per-disk G² proxy (``docs/photoelastic.md``)."""
+(a centres CSV or Hough detection) and the per-disk G² proxy (``docs/photoelastic.md``).
+
+Defaults and choices come from :mod:`forcetopo.defaults`; the values are checked by
+:class:`forcetopo.photo.PhotoOptions`, whose messages name its fields, shown here as flags
+(:func:`forcetopo.errors.flags_in_messages`: ``g2_clip=`` is ``--g2-clip``)."""
 
 from __future__ import annotations
 
-import math
-
-CHANNELS = ("luminance", "red", "green", "blue")
-FIELDS = ("auto", "dark", "light")
-DEFAULT_G2_BLUR = 2.0
-DEFAULT_G2_CLIP = 0.5
+from .. import defaults
+from ..errors import flags_in_messages
 
 
 def add_photo_disk_flags(p) -> None:
     """Declare ``--channel``, ``--centers``, ``--centers-index-base``, ``--radius-range``,
     ``--sensitivity``, ``--detect-channel``, ``--contact-tolerance``, ``--statistic``,
     ``--field``, ``--g2-blur`` and ``--g2-clip`` on parser ``p``."""
-    p.add_argument("--channel", choices=CHANNELS, default="luminance",
+    p.add_argument("--channel", choices=defaults.CHANNELS, default=defaults.CHANNEL,
                    help="photo channel carrying the photoelastic signal (default: %(default)s)")
     p.add_argument("--centers", metavar="CSV",
                    help="disks as CSV x,y,r [pixels] (x = column, y = row); '{stem}' is "
                         "replaced by each photo's file name without extension")
-    p.add_argument("--centers-index-base", type=int, choices=(0, 1), default=1,
+    p.add_argument("--centers-index-base", type=int, choices=(0, 1),
+                   default=defaults.CENTERS_INDEX_BASE,
                    help="1 if the first pixel's centre is (1, 1) as in MATLAB/PeGS files "
                         "(default), 0 if it is (0, 0)")
     p.add_argument("--radius-range", metavar="MIN:MAX",
                    help="detect disks with the Hough transform, radii MIN..MAX pixels "
                         "(needed for g2-disks without --centers)")
-    p.add_argument("--sensitivity", type=float, default=0.8, metavar="S",
+    p.add_argument("--sensitivity", type=float, default=defaults.SENSITIVITY, metavar="S",
                    help="Hough sensitivity in (0, 1); higher finds more circles "
                         "(default: %(default)s)")
-    p.add_argument("--detect-channel", choices=CHANNELS, metavar="CHANNEL",
+    p.add_argument("--detect-channel", choices=defaults.CHANNELS, metavar="CHANNEL",
                    help="channel for disk detection (default: --channel; PeGS photos: red)")
-    p.add_argument("--contact-tolerance", type=float, default=0.15, metavar="T",
+    p.add_argument("--contact-tolerance", type=float, default=defaults.CONTACT_TOLERANCE,
+                   metavar="T",
                    help="g2-disks: disks closer than this fraction of the mean radius touch "
                         "(default: %(default)s)")
-    p.add_argument("--statistic", choices=("mean", "sum"), default="mean",
+    p.add_argument("--statistic", choices=defaults.STATISTICS, default=defaults.STATISTIC,
                    help="g2-disks: per-disk mean (G^2 per unit area) or sum of G^2 "
                         "(default: %(default)s)")
-    p.add_argument("--field", choices=FIELDS, default="auto",
+    p.add_argument("--field", choices=defaults.FIELDS, default=defaults.FIELD,
                    help="g2-disks: dark field (black background, fringes bright), light "
                         "field (bright background, fringes dark), or auto: light if the "
                         "background around the disks is brighter than the disks "
                         "(default: %(default)s)")
-    p.add_argument("--g2-blur", type=float, default=DEFAULT_G2_BLUR, metavar="SIGMA",
+    p.add_argument("--g2-blur", type=float, default=defaults.G2_BLUR, metavar="SIGMA",
                    help="g2-disks: Gaussian blur of the photo before the gradient [pixels]; "
                         "0 for none (default: %(default)s)")
-    p.add_argument("--g2-clip", type=float, default=DEFAULT_G2_CLIP, metavar="Q",
+    p.add_argument("--g2-clip", type=float, default=defaults.G2_CLIP, metavar="Q",
                    help="g2-disks: clip the intensity at this quantile of the disk "
                         "interiors, on the unloaded side (light field from above, dark "
                         "field from below); 1 for no clipping (default: %(default)s)")
 
 
+def add_max_pixels_flag(p, help: str) -> None:
+    """Declare ``--max-pixels`` on parser ``p`` (``help`` ends with the default)."""
+    p.add_argument("--max-pixels", type=float, default=float(defaults.MAX_PIXELS), metavar="N",
+                   help=help)
+
+
 def parse_radius_range(spec: str) -> tuple[float, float]:
     """``--radius-range MIN:MAX`` [pixels] as two floats; an InputError naming the fix."""
-    from ..errors import InputError
+    from ..grids import parse_range
 
-    try:
-        lo, hi = (float(v) for v in str(spec).split(":"))
-    except ValueError:
-        raise InputError(f"--radius-range {spec!r} is not valid; use MIN:MAX in pixels, "
-                         "e.g. 45:80") from None
-    if not (0 < lo <= hi and math.isfinite(hi)):
-        raise InputError(f"--radius-range {spec!r}: need 0 < MIN <= MAX [pixels]")
-    return lo, hi
+    return parse_range(spec, name="--radius-range", unit="pixels", example="45:80",
+                       positive=True)
 
 
-def check_photo_disk_flags(args) -> None:
-    """InputError for a bad value of the options :func:`add_photo_disk_flags` declares (and
-    ``--max-pixels``), or for both ``--centers`` and ``--radius-range``."""
-    from ..errors import InputError
+def photo_options(args, **fixed):
+    """The :class:`forcetopo.photo.PhotoOptions` of the flags :func:`add_photo_disk_flags`
+    declares (and ``--max-pixels``, ``--mode`` and ``--normalize`` where the command has
+    them), with ``fixed`` fields; an InputError in flags for a bad value, or for both
+    ``--centers`` and ``--radius-range``."""
+    import dataclasses
 
-    if not (0 < args.sensitivity < 1):
-        raise InputError(f"--sensitivity must be in (0, 1), got {args.sensitivity}")
-    if not (math.isfinite(args.g2_blur) and args.g2_blur >= 0):
-        raise InputError(f"--g2-blur must be >= 0 pixels, got {args.g2_blur}")
-    if not (0 < args.g2_clip <= 1):
-        raise InputError(f"--g2-clip must be a quantile in (0, 1] (1: no clipping), got "
-                         f"{args.g2_clip}")
-    if not (math.isfinite(args.contact_tolerance) and args.contact_tolerance >= 0):
-        raise InputError(f"--contact-tolerance must be >= 0, got {args.contact_tolerance}")
-    if args.centers and args.radius_range:
-        raise InputError("give --centers (disks from a CSV) or --radius-range (Hough "
-                         "detection), not both")
-    if not (args.max_pixels >= 1):
-        raise InputError(f"--max-pixels must be >= 1, got {args.max_pixels}")
+    from ..photo import PhotoOptions
+
+    given = vars(args)
+    with flags_in_messages(given):
+        radius_range = (parse_radius_range(args.radius_range) if args.radius_range
+                        else None)
+        fields = {f.name: given[f.name] for f in dataclasses.fields(PhotoOptions)
+                  if f.name in given}
+        fields.update(radius_range=radius_range, centers=args.centers or None)
+        fields.update(fixed)
+        return PhotoOptions(**fields)
+
+
+def file_error(path: str, exc: BaseException, flags) -> str:
+    """``FILE: reason`` on one line, in flags, whether or not the message names the file."""
+    from ..errors import flag_message
+
+    text = flag_message(" ".join(str(exc).split()), flags)
+    for named in (f"{path}: ", f"{path!r} ", f"'{path}' "):
+        if text.startswith(named):
+            return f"{path}: {text[len(named):]}"
+    return text if path in text else f"{path}: {text}"
 
 
 def check_out_dir(out: str) -> None:

@@ -15,15 +15,17 @@ import os
 import sys
 import warnings
 
+from .. import defaults
 from ._photo_flags import (
+    add_max_pixels_flag,
     add_photo_disk_flags,
     check_out_dir,
-    check_photo_disk_flags,
+    file_error,
     out_write_error,
-    parse_radius_range,
+    photo_options,
 )
 
-MODES = ("g2-disks",)
+MODES = (defaults.COMPARE_MODE,)
 
 
 def add_parser(subparsers, parents=()):
@@ -44,13 +46,13 @@ def add_parser(subparsers, parents=()):
     p.add_argument("ensemble", metavar="ENSEMBLE_DIR",
                    help="ensemble directory with summary.h5 (forcetopo ensemble --out DIR)")
     p.add_argument("photos", nargs="+", metavar="PHOTO", help="PNG, JPEG or TIFF photos")
-    p.add_argument("--mode", choices=MODES, default="g2-disks",
+    p.add_argument("--mode", choices=MODES, default=defaults.COMPARE_MODE,
                    help="photo force proxy: per-disk G^2 (default: %(default)s)")
-    p.add_argument("--out", default="compare", metavar="DIR",
+    p.add_argument("--out", default=defaults.COMPARE_OUT, metavar="DIR",
                    help="output directory (created if needed; default: %(default)s)")
-    p.add_argument("--quantity", default="b0,b1", metavar="Q[,Q]",
+    p.add_argument("--quantity", default=defaults.COMPARE_QUANTITY, metavar="Q[,Q]",
                    help="curves in the distance: b0, b1 or b0,b1 (default: %(default)s)")
-    p.add_argument("--fbar-max", type=float, default=3.0, metavar="F",
+    p.add_argument("--fbar-max", type=float, default=defaults.COMPARE_FBAR_MAX, metavar="F",
                    help="compare thresholds 0 <= F/<F> <= F (default: %(default)s)")
     p.add_argument("--resolution", default="ensemble", metavar="R|ensemble|native",
                    help="repaint the photo's disks at R pixels per mean diameter before "
@@ -61,8 +63,7 @@ def add_parser(subparsers, parents=()):
                         "the ensemble's at its resolution, else ceil(0.05 D**2) with D "
                         "pixels per mean diameter)")
     add_photo_disk_flags(p)
-    p.add_argument("--max-pixels", type=float, default=50e6, metavar="N",
-                   help="refuse photos with more pixels (default: %(default).0f)")
+    add_max_pixels_flag(p, "refuse photos with more pixels (default: %(default).0f)")
     p.add_argument("--no-plots", action="store_true", help="write the CSV files only")
     return p
 
@@ -93,9 +94,10 @@ def _parse_resolution(spec):
 
 
 def _check_options(args):
+    """The photo options of the flags, after checking the others (InputError in flags)."""
     from ..errors import InputError
 
-    check_photo_disk_flags(args)
+    options = photo_options(args, normalize="mean")
     if not (args.centers or args.radius_range):
         raise InputError("--mode g2-disks needs disks: give --centers CSV or --radius-range "
                          "MIN:MAX for Hough detection")
@@ -105,54 +107,18 @@ def _check_options(args):
         raise InputError(f"--fbar-max must be > 0 (in units of the mean force), got "
                          f"{args.fbar_max}")
     check_out_dir(args.out)
-
-
-def _error_text(path, exc):
-    text = " ".join(str(exc).split())
-    for named in (f"{path}: ", f"{path!r} ", f"'{path}' "):
-        if text.startswith(named):
-            text = text[len(named):]
-            break
-    else:
-        if path in text:
-            return text
-    return f"{path}: {text}"
-
-
-def _compare_one(sim, path, args, quantities, resolution):
-    from ..compare import compare_photo
-    from ..errors import InputError
-
-    if os.path.isdir(path):
-        raise InputError(f"{path}: is a directory, not a photo; give the files in it")
-    if not os.path.exists(path):
-        raise InputError(f"{path}: no such file; check the path")
-    options = dict(channel=args.channel, contact_tolerance=args.contact_tolerance,
-                   statistic=args.statistic, blur=args.g2_blur, clip=args.g2_clip,
-                   field=args.field, max_pixels=int(args.max_pixels))
-    if args.centers:
-        stem = os.path.splitext(os.path.basename(path))[0]
-        options.update(centers=args.centers.replace("{stem}", stem),
-                       index_base=args.centers_index_base)
-    else:
-        options.update(radius_range=parse_radius_range(args.radius_range),
-                       detect_channel=args.detect_channel, sensitivity=args.sensitivity)
-    return compare_photo(sim, path, quantities=quantities, fbar_max=args.fbar_max,
-                         resolution=None if resolution == "native" else resolution,
-                         min_hole_area=args.min_hole_area, **options)
+    return options
 
 
 def run(args) -> int:
     """Compare every photo with the ensemble; return 0, or 2 if some photo failed."""
-    from ..compare import read_simulated_curves, threshold_window
+    from ..compare import compare_photo, read_simulated_curves, threshold_window
     from ..compare.report import format_table
     from ..errors import ForcetopoError
 
     quantities = _parse_quantities(args.quantity)
     resolution = _parse_resolution(args.resolution)
-    if args.radius_range:
-        parse_radius_range(args.radius_range)
-    _check_options(args)
+    options = _check_options(args)
     sim = read_simulated_curves(args.ensemble)
     threshold_window(sim.thresholds, args.fbar_max)
     photos = list(dict.fromkeys(args.photos))
@@ -161,7 +127,10 @@ def run(args) -> int:
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
-                comparisons.append(_compare_one(sim, path, args, quantities, resolution))
+                comparisons.append(compare_photo(
+                    sim, path, quantities=quantities, fbar_max=args.fbar_max,
+                    resolution=None if resolution == "native" else resolution,
+                    min_hole_area=args.min_hole_area, options=options))
             for message in dict.fromkeys(str(w.message) for w in caught):
                 print(f"Warning: {path}: {' '.join(message.split())}", file=sys.stderr)
             print(f"compared {path}", file=sys.stderr)
@@ -169,7 +138,7 @@ def run(args) -> int:
             if args.debug:
                 raise
             failed.append(path)
-            print(f"Error: {_error_text(path, exc)}", file=sys.stderr)
+            print(f"Error: {file_error(path, exc, vars(args))}", file=sys.stderr)
     if comparisons:
         try:
             _write_results(args, sim, comparisons)

@@ -3,7 +3,7 @@
 Two steps, both through the public raster and homology API:
 
 1. :func:`photo_disks` — the disks of a photo (a centres CSV, given arrays, or Hough
-   detection) and their force proxy ``f̄ = G²/<G²>`` (``forcetopo.raster.photo_force_image``
+   detection) and their force proxy ``f̄ = G²/<G²>`` (``forcetopo.photo.photo_proxy``
    in ``g2-disks`` mode, the mean over the disks), plus the contact pairs, exactly as
    ``forcetopo analyze --mode g2-disks`` makes them.
 2. :func:`disk_betti_curves` — paint those disks with ``f̄`` and count ``B0`` and ``B1`` at
@@ -24,7 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import defaults
 from ..errors import InputError
+from ..photo import PhotoOptions
 
 __all__ = ["PhotoDisks", "PhotoCurves", "photo_disks", "disk_betti_curves", "photo_curves"]
 
@@ -47,7 +49,7 @@ class PhotoDisks:
     radii : (N,) ndarray of float64
         [pixels]
     g2 : (N,) ndarray of float64
-        Per-disk ``G²`` before normalization (``forcetopo.raster.disk_g2``)
+        Per-disk ``G²`` before normalization (``forcetopo.photo.disk_g2``)
         [intensity² / pixel² for ``statistic="mean"``].
     f_bar : (N,) ndarray of float64
         ``g2 / <g2>`` over the disks: the normalized force proxy [1].
@@ -114,29 +116,31 @@ class PhotoCurves:
     def per_disk(self, quantity: str) -> np.ndarray:
         """``B0/N`` (``"b0"``) or ``B1/N`` (``"b1"``) [1]."""
         if quantity not in ("b0", "b1"):
-            raise ValueError(f"quantity must be 'b0' or 'b1', got {quantity!r}")
+            raise InputError(f"quantity must be 'b0' or 'b1', got {quantity!r}")
         return getattr(self, quantity) / float(self.n_disks)
 
 
-def photo_disks(path: str | os.PathLike, *, channel: str = "luminance",
+def photo_disks(path: str | os.PathLike, *, channel: str = defaults.CHANNEL,
                 centers: str | os.PathLike | None = None,
                 disks: tuple[np.ndarray, np.ndarray] | None = None,
                 radius_range: tuple[float, float] | None = None,
                 detect_channel: str | None = None, sensitivity: float | None = None,
-                index_base: int = 1, contact_tolerance: float | None = None,
-                statistic: str = "mean", blur: float | None = None,
-                clip: float | None = None, field: str = "auto",
-                max_pixels: int | None = None) -> PhotoDisks:
+                index_base: int = defaults.CENTERS_INDEX_BASE,
+                contact_tolerance: float | None = None,
+                statistic: str = defaults.STATISTIC, blur: float | None = None,
+                clip: float | None = None, field: str = defaults.FIELD,
+                max_pixels: int | None = None,
+                options: PhotoOptions | None = None) -> PhotoDisks:
     """Disks of a photo and their per-disk ``G²`` force proxy, normalized by its mean.
 
     Parameters
     ----------
     path : str or path-like
-        PNG, JPEG or TIFF photo (``forcetopo.raster.read_image``).
+        PNG, JPEG or TIFF photo (``forcetopo.photo.read_image``).
     channel : {"luminance", "red", "green", "blue"}
         Channel with the photoelastic signal (PeGS photos: green).
     centers : str or path-like, optional
-        Centres CSV ``x, y, r`` [pixels] (``forcetopo.raster.read_centers``).
+        Centres CSV ``x, y, r`` [pixels] (``forcetopo.photo.read_centers``).
     disks : (centers, radii), optional
         Disks as arrays: ``(N, 2)`` ``(row, col)`` 0-based and ``(N,)`` [pixels].
     radius_range : (float, float), optional
@@ -144,16 +148,19 @@ def photo_disks(path: str | os.PathLike, *, channel: str = "luminance",
     detect_channel : str, optional
         Channel for detection (default ``channel``; PeGS photos: red).
     sensitivity : float, optional
-        Hough sensitivity (default ``forcetopo.raster.DEFAULT_SENSITIVITY``).
+        Hough sensitivity (default ``forcetopo.defaults.SENSITIVITY``).
     index_base : {1, 0}
         Of the centres CSV (1: MATLAB/PeGS).
     contact_tolerance : float, optional
         Disks whose edges are within this fraction of the mean radius touch (default
-        ``forcetopo.raster.DEFAULT_CONTACT_TOLERANCE``).
+        ``forcetopo.defaults.CONTACT_TOLERANCE``).
     statistic, blur, clip, field
-        Of the per-disk ``G²`` (``forcetopo.raster.disk_g2``; ``docs/photoelastic.md``).
+        Of the per-disk ``G²`` (``forcetopo.photo.disk_g2``; ``docs/photoelastic.md``).
     max_pixels : int, optional
-        Refuse larger photos (default ``forcetopo.raster.DEFAULT_MAX_PIXELS``).
+        Refuse larger photos (default ``forcetopo.defaults.MAX_PIXELS``).
+    options : forcetopo.photo.PhotoOptions, optional
+        All of the above at once (its ``mode`` and ``normalize`` are set to ``g2-disks`` and
+        ``mean``); then the other keywords are not used.
 
     Returns
     -------
@@ -166,48 +173,23 @@ def photo_disks(path: str | os.PathLike, *, channel: str = "luminance",
         be read (``FormatError``), a bad centres file, no disk detected, or every disk with
         ``G² = 0`` (nothing to normalize by).
     """
-    from ..raster import (
-        DEFAULT_CONTACT_TOLERANCE,
-        DEFAULT_MAX_PIXELS,
-        DEFAULT_SENSITIVITY,
-        detect_disks,
-        photo_force_image,
-        read_centers,
-        read_image,
-        select_channel,
-    )
+    from ..photo import photo_proxy
 
     path = os.fspath(path)
-    given = sum(x is not None for x in (centers, disks, radius_range))
-    if given != 1:
-        raise InputError(f"{path}: give the disks one way: a centres CSV (--centers), "
-                         "arrays, or a Hough radius range (--radius-range MIN:MAX)")
-    raw = read_image(path, max_pixels=int(max_pixels or DEFAULT_MAX_PIXELS))
-    intensity = select_channel(raw, channel)
-    if centers is not None:
-        rc, radii = read_centers(centers, index_base=index_base, shape=intensity.shape)
-    elif disks is not None:
-        rc = np.asarray(disks[0], dtype=np.float64).reshape(-1, 2)
-        radii = np.asarray(disks[1], dtype=np.float64).reshape(-1)
-    else:
-        detect = select_channel(raw, detect_channel) if detect_channel else intensity
-        rc, radii = detect_disks(detect, radius_range=tuple(radius_range),
-                                 sensitivity=(DEFAULT_SENSITIVITY if sensitivity is None
-                                              else sensitivity))
-        del detect
-    del raw
-    if radii.size == 0:
-        how = ("widen --radius-range, raise --sensitivity or give --centers"
-               if radius_range is not None else "check the centres")
-        raise InputError(f"{path}: no disks {'detected' if radius_range else 'given'}; {how}")
-    tol = DEFAULT_CONTACT_TOLERANCE if contact_tolerance is None else contact_tolerance
-    pfi = photo_force_image(intensity, mode="g2-disks", centers=rc, radii=radii,
-                            normalize="mean", contact_tolerance=tol, statistic=statistic,
-                            blur=blur, clip=clip, field=field)
-    if not pfi.normalization > 0:
-        raise InputError(f"{path}: every disk has G^2 = 0, so G^2/<G^2> is undefined; check "
-                         "--channel (the one with the fringes) or use --g2-clip 1")
-    return PhotoDisks(path=path, shape=tuple(intensity.shape),
+    if options is None:
+        chosen = {name: value for name, value in (
+            ("sensitivity", sensitivity), ("contact_tolerance", contact_tolerance),
+            ("g2_blur", blur), ("g2_clip", clip), ("max_pixels", max_pixels))
+            if value is not None}
+        options = PhotoOptions(channel=channel, centers=centers, centers_index_base=index_base,
+                               disks=disks, radius_range=radius_range,
+                               detect_channel=detect_channel, statistic=statistic,
+                               field=field, **chosen)
+    if sum(x is not None for x in (options.centers, options.disks, options.radius_range)) != 1:
+        raise InputError(f"{path}: give the disks one way: centers= (a centres CSV), disks= "
+                         "(arrays) or radius_range= (Hough detection)")
+    pfi = photo_proxy(path, options, mode="g2-disks", normalize="mean")
+    return PhotoDisks(path=path, shape=tuple(pfi.image.shape),
                       centers=np.asarray(pfi.centers, dtype=np.float64),
                       radii=np.asarray(pfi.radii, dtype=np.float64),
                       g2=np.asarray(pfi.raw_disk_values, dtype=np.float64),
@@ -217,7 +199,7 @@ def photo_disks(path: str | os.PathLike, *, channel: str = "luminance",
 
 
 def disk_betti_curves(disks: PhotoDisks, thresholds: np.ndarray, *,
-                      resolution: float | None = 10.0,
+                      resolution: float | None = defaults.RESOLUTION,
                       min_hole_area: int | None = None) -> PhotoCurves:
     """``B0`` and ``B1`` of a photo's disks painted with ``f̄``, at every threshold.
 
@@ -271,7 +253,7 @@ def disk_betti_curves(disks: PhotoDisks, thresholds: np.ndarray, *,
 
 
 def photo_curves(path: str | os.PathLike, thresholds: np.ndarray, *,
-                 resolution: float | None = 10.0, min_hole_area: int | None = None,
+                 resolution: float | None = defaults.RESOLUTION, min_hole_area: int | None = None,
                  **disk_options) -> tuple[PhotoDisks, PhotoCurves]:
     """:func:`photo_disks` then :func:`disk_betti_curves`: a photo's Betti curves.
 

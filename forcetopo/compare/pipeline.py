@@ -5,6 +5,8 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 
+from .. import defaults
+from ..errors import InputError
 from .curves import QUANTITIES, SimulatedCurves
 from .distance import DistanceProfile, Match, best_match, distance_profile
 from .photos import PhotoCurves, PhotoDisks, disk_betti_curves, photo_disks
@@ -40,7 +42,7 @@ class PhotoComparison:
 
 
 def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
-                  quantities=("b0", "b1"), fbar_max: float = 3.0,
+                  quantities=("b0", "b1"), fbar_max: float = defaults.COMPARE_FBAR_MAX,
                   resolution: float | None | str = "ensemble",
                   min_hole_area: int | None = None,
                   **disk_options) -> PhotoComparison:
@@ -79,7 +81,7 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
     """
     if isinstance(resolution, str):
         if resolution != "ensemble":
-            raise ValueError(f"resolution must be a number, None or 'ensemble', got "
+            raise InputError(f"resolution must be a number, None or 'ensemble', got "
                              f"{resolution!r}")
         resolution = sim.resolution
     if min_hole_area is None and resolution is not None and resolution == sim.resolution:

@@ -1,25 +1,16 @@
-"""Force images: paint simulated snapshots, read photoelastic photos, export images.
+"""Force images: paint disk packings (simulated snapshots, and a photo's disks once their
+values are known) and export images.
 
 - :mod:`.disks` — paint disk packings (``F/<F>`` per disk) with contact connectivity kept.
-- :mod:`.photo` — read photos, pick a channel, force proxies (intensity, ``G^2``, per-disk
-  ``G^2``).
-- :mod:`.g2` — the per-disk ``G^2`` force proxy (blur, clip at the unloaded level, rim mask;
-  ``docs/photoelastic.md``).
-- :mod:`.detect` — disks from a centres CSV or OpenCV's Hough transform; matching.
 - :mod:`.export` — 16-bit PNG / float TIFF with the scale recorded; Fig. 1-like rendering.
+
+Reading photos and their force proxies are in :mod:`forcetopo.photo`; their old names here
+(``forcetopo.raster.read_image``, ``disk_g2``, ...) still work but warn
+(:class:`DeprecationWarning`): import them from :mod:`forcetopo.photo` or :mod:`forcetopo`.
 
 See ``docs/raster.md``.
 """
 
-from .detect import (
-    DEFAULT_DETECT_BLUR,
-    DEFAULT_EDGE_THRESHOLD,
-    DEFAULT_SENSITIVITY,
-    DiskMatch,
-    detect_disks,
-    match_disks,
-    read_centers,
-)
 from .disks import (
     CONTACT_NECK,
     DEFAULT_MAX_PIXELS,
@@ -42,31 +33,6 @@ from .export import (
     write_png16,
     write_tiff_float,
 )
-from .g2 import (
-    DEFAULT_G2_BLUR,
-    DEFAULT_G2_CLIP,
-    FIELDS,
-    RIM_BLUR_REACH,
-    averaging_radii,
-    clip_unloaded,
-    disk_g2,
-    disk_interior_mask,
-    photo_field,
-)
-from .photo import (
-    CHANNELS,
-    DEFAULT_CONTACT_TOLERANCE,
-    DEFAULT_INTERIOR,
-    DEFAULT_SMOOTH,
-    PROXIES,
-    PhotoForceImage,
-    disk_means,
-    gradient_squared,
-    image_header,
-    photo_force_image,
-    read_image,
-    select_channel,
-)
 
 __all__ = [
     # disks
@@ -81,37 +47,6 @@ __all__ = [
     "paint_disks",
     "snapshot_image",
     "wall_disks",
-    # photo
-    "CHANNELS",
-    "DEFAULT_CONTACT_TOLERANCE",
-    "DEFAULT_INTERIOR",
-    "DEFAULT_SMOOTH",
-    "PROXIES",
-    "PhotoForceImage",
-    "disk_g2",
-    "disk_means",
-    "gradient_squared",
-    "image_header",
-    "photo_force_image",
-    "read_image",
-    "select_channel",
-    # g2
-    "DEFAULT_G2_BLUR",
-    "DEFAULT_G2_CLIP",
-    "FIELDS",
-    "RIM_BLUR_REACH",
-    "averaging_radii",
-    "clip_unloaded",
-    "disk_interior_mask",
-    "photo_field",
-    # detect
-    "DEFAULT_DETECT_BLUR",
-    "DEFAULT_EDGE_THRESHOLD",
-    "DEFAULT_SENSITIVITY",
-    "DiskMatch",
-    "detect_disks",
-    "match_disks",
-    "read_centers",
     # export
     "DEFAULT_PNG_SCALE",
     "atomic_write",
@@ -121,3 +56,52 @@ __all__ = [
     "write_png16",
     "write_tiff_float",
 ]
+
+
+#: Names that moved to :mod:`forcetopo.photo` (still importable from here, with a warning).
+_MOVED = {
+    "CHANNELS": "forcetopo.photo",
+    "DEFAULT_CONTACT_TOLERANCE": "forcetopo.photo",
+    "DEFAULT_INTERIOR": "forcetopo.photo",
+    "DEFAULT_SMOOTH": "forcetopo.photo",
+    "PROXIES": "forcetopo.photo",
+    "PhotoForceImage": "forcetopo.photo",
+    "disk_g2": "forcetopo.photo",
+    "disk_means": "forcetopo.photo",
+    "gradient_squared": "forcetopo.photo",
+    "image_header": "forcetopo.photo",
+    "photo_force_image": "forcetopo.photo",
+    "read_image": "forcetopo.photo",
+    "select_channel": "forcetopo.photo",
+    "DEFAULT_G2_BLUR": "forcetopo.photo",
+    "DEFAULT_G2_CLIP": "forcetopo.photo",
+    "FIELDS": "forcetopo.photo",
+    "RIM_BLUR_REACH": "forcetopo.photo",
+    "averaging_radii": "forcetopo.photo",
+    "clip_unloaded": "forcetopo.photo",
+    "disk_interior_mask": "forcetopo.photo",
+    "photo_field": "forcetopo.photo",
+    "DEFAULT_DETECT_BLUR": "forcetopo.photo",
+    "DEFAULT_EDGE_THRESHOLD": "forcetopo.photo",
+    "DEFAULT_SENSITIVITY": "forcetopo.photo",
+    "DiskMatch": "forcetopo.photo",
+    "detect_disks": "forcetopo.photo",
+    "match_disks": "forcetopo.photo",
+    "read_centers": "forcetopo.photo",
+}
+
+
+def __getattr__(name: str):
+    module = _MOVED.get(name)
+    if module is None:
+        raise AttributeError(f"module 'forcetopo.raster' has no attribute {name!r}")
+    import importlib
+    import warnings
+
+    warnings.warn(f"forcetopo.raster.{name} moved to {module}.{name}; import it from there "
+                  f"(or from forcetopo)", DeprecationWarning, stacklevel=2)
+    return getattr(importlib.import_module(module), name)
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_MOVED))

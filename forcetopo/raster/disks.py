@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import defaults
 from ..errors import InputError, InputTypeError
 from . import _kernels
 
@@ -53,13 +54,13 @@ __all__ = [
 ]
 
 #: Default resolution of force images [pixels per d_ave]: a mean disk is 10 pixels across.
-DEFAULT_RESOLUTION = 10.0
+DEFAULT_RESOLUTION = defaults.RESOLUTION
 
 #: Largest image (in pixels) built or read without being asked. ``forcetopo analyze`` peaks at
 #: about 45 bytes per pixel (measured: 0.88 GB for the 21-megapixel PeGS2 ``test.jpg`` in
 #: g2-disks mode), so this bound is about 2.3 GB. Raise it with ``max_pixels=``
 #: (``--max-pixels`` on the command line).
-DEFAULT_MAX_PIXELS = 50_000_000
+DEFAULT_MAX_PIXELS = defaults.MAX_PIXELS
 
 #: Disks are shrunk by this many pixels before their pixels are chosen, so that two disks with
 #: a gap wider than one pixel are never 8-connected: pixel centres of 8-neighbours are at most
@@ -196,12 +197,12 @@ def contact_pairs(positions: ArrayLike, radii: ArrayLike, *,
     positions = _as_float_array("positions", positions, "(N, 2)", 2, 2)
     radii = _as_float_array("radii", radii, "(N,)", 1)
     if radii.shape[0] != positions.shape[0]:
-        raise ValueError(
+        raise InputError(
             f"positions and radii must have the same length, got {positions.shape[0]} "
             f"and {radii.shape[0]}"
         )
     if not (math.isfinite(tolerance) and tolerance >= 0):
-        raise ValueError(f"tolerance must be a finite number >= 0, got {tolerance}")
+        raise InputError(f"tolerance must be a finite number >= 0, got {tolerance}")
     if positions.shape[0] < 2:
         return np.zeros((0, 2), dtype=np.int64)
     reach = 2.0 * float(radii.max()) + tolerance
@@ -220,12 +221,12 @@ def _check_pairs(pairs, n):
     if pairs.size == 0:
         return np.zeros((0, 2), dtype=np.int64)
     if pairs.dtype.kind not in "iu":
-        raise TypeError(f"contacts must be an integer array, got dtype {pairs.dtype}")
+        raise InputTypeError(f"contacts must be an integer array, got dtype {pairs.dtype}")
     pairs = np.ascontiguousarray(pairs, dtype=np.int64)
     if pairs.ndim != 2 or pairs.shape[1] != 2:
-        raise ValueError(f"contacts must have shape (M, 2), got {pairs.shape}")
+        raise InputError(f"contacts must have shape (M, 2), got {pairs.shape}")
     if pairs.min() < 0 or pairs.max() >= n:
-        raise ValueError(f"contacts must index disks 0..{n - 1}")
+        raise InputError(f"contacts must index disks 0..{n - 1}")
     return pairs
 
 
@@ -280,9 +281,9 @@ def paint_disks(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
     try:
         height, width = (int(s) for s in shape)
     except (TypeError, ValueError):
-        raise ValueError(f"shape must be (H, W), got {shape!r}") from None
+        raise InputError(f"shape must be (H, W), got {shape!r}") from None
     if height < 1 or width < 1:
-        raise ValueError(f"shape must be positive, got {(height, width)}")
+        raise InputError(f"shape must be positive, got {(height, width)}")
     centers, radii, values = _validate_disks(centers, radii, values)
     if contacts is None:
         contacts = contact_pairs(centers, radii, tolerance=JOIN_GAP)
@@ -305,9 +306,9 @@ def _normalize(values, normalize, *, over=None, name="force"):
 
     ``values`` must be >= 0 (forces and force proxies are; the background is 0)."""
     if normalize not in ("mean", "none"):
-        raise ValueError(f"normalize must be 'mean' or 'none', got {normalize!r}")
+        raise InputError(f"normalize must be 'mean' or 'none', got {normalize!r}")
     if values.size and not float(values.min()) >= 0.0:
-        raise ValueError(f"{name} must be finite and >= 0, got minimum {values.min()}")
+        raise InputError(f"{name} must be finite and >= 0, got minimum {values.min()}")
     if normalize == "mean":
         selected = values if over is None else values[over]
         mean = float(np.mean(selected)) if selected.size else 0.0
@@ -370,14 +371,14 @@ def force_image(positions: ArrayLike, radii: ArrayLike, force: ArrayLike, *,
     positions, radii, force = _validate_disks(positions, radii, force)
     if not (isinstance(resolution, (int, float, np.number)) and math.isfinite(resolution)
             and resolution > 0):
-        raise ValueError(f"resolution must be a finite number > 0 [pixels per d_ave], "
+        raise InputError(f"resolution must be a finite number > 0 [pixels per d_ave], "
                          f"got {resolution!r}")
     resolution = float(resolution)
     values, norm = _normalize(force, normalize)
     h = 1.0 / resolution
     if bounds is None:
         if positions.shape[0] == 0:
-            raise ValueError("no disks to paint and no bounds given")
+            raise InputError("no disks to paint and no bounds given")
         xmin = float(np.min(positions[:, 0] - radii)) - h
         xmax = float(np.max(positions[:, 0] + radii)) + h
         ymin = float(np.min(positions[:, 1] - radii)) - h
@@ -385,14 +386,14 @@ def force_image(positions: ArrayLike, radii: ArrayLike, force: ArrayLike, *,
     else:
         xmin, xmax, ymin, ymax = (float(b) for b in bounds)
         if not (xmax > xmin and ymax > ymin):
-            raise ValueError(f"bounds must be (xmin, xmax, ymin, ymax) with xmax > xmin and "
+            raise InputError(f"bounds must be (xmin, xmax, ymin, ymax) with xmax > xmin and "
                              f"ymax > ymin, got {bounds}")
     width = max(int(math.ceil((xmax - xmin) * resolution - 1e-9)), 1)
     height = max(int(math.ceil((ymax - ymin) * resolution - 1e-9)), 1)
     if height * width > max_pixels:
         raise InputError(
             f"a force image of {height} x {width} pixels is above the limit of {max_pixels} "
-            f"pixels; lower the resolution or raise max_pixels (--max-pixels)"
+            f"pixels; lower resolution= or raise max_pixels="
         )
     rows = (ymax - positions[:, 1]) * resolution - 0.5
     cols = (positions[:, 0] - xmin) * resolution - 0.5
@@ -439,7 +440,7 @@ def wall_disks(wall_positions: ArrayLike, *,
     """
     xl, xr, yb, yt = (float(w) for w in np.asarray(wall_positions, dtype=float))
     if not all(math.isfinite(w) for w in (xl, xr, yb, yt)):
-        raise ValueError("wall_positions must be finite (this run has no walls?)")
+        raise InputError("wall_positions must be finite (this run has no walls?)")
     nx = int(math.floor((xr - xl) / diameter)) + 1
     ny = int(math.floor((yt - yb) / diameter)) + 1
     xs = xl + diameter * np.arange(nx)

@@ -1,4 +1,4 @@
-"""The per-disk G^2 force proxy (forcetopo.raster.g2): analytic intensities, the blur, the
+"""The per-disk G^2 force proxy (forcetopo.photo.g2): analytic intensities, the blur, the
 clipping at the unloaded level, the field, the rim, and the crop computation."""
 
 import math
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from reference.photo_fringes import fringe_photo
 
-from forcetopo.raster import (
+from forcetopo.photo import (
     averaging_radii,
     clip_unloaded,
     disk_g2,

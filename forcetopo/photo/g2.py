@@ -1,7 +1,7 @@
 """Per-disk ``G^2`` force proxy of photoelastic photos (``docs/photoelastic.md``).
 
 For each disk, ``G^2`` is the squared intensity gradient from neighbour differences
-(:func:`forcetopo.raster.gradient_squared`) averaged over the disk interior, after three steps
+(:func:`forcetopo.photo.gradient_squared`) averaged over the disk interior, after three steps
 that remove what is not force:
 
 1. a Gaussian blur of the intensity before differencing (``blur``), which takes out the pixel
@@ -27,7 +27,9 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .photo import DEFAULT_INTERIOR, _validate_pixel_disks, disk_means, gradient_squared
+from .. import defaults
+from ..errors import InputError
+from .gradient import DEFAULT_INTERIOR, _validate_pixel_disks, disk_means, gradient_squared
 
 __all__ = [
     "FIELDS",
@@ -44,15 +46,15 @@ __all__ = [
 #: Illumination of a photo: ``dark`` field (crossed polarizers: background and unloaded disks
 #: dark, fringes bright; PeGS), ``light`` field (parallel polarizers: background bright,
 #: fringes dark; Gsq_Method), or ``auto`` (:func:`photo_field` decides).
-FIELDS = ("auto", "dark", "light")
+FIELDS = defaults.FIELDS
 
 #: Standard deviation of the Gaussian blur of the intensity before differencing [pixels].
-DEFAULT_G2_BLUR = 2.0
+DEFAULT_G2_BLUR = defaults.G2_BLUR
 
 #: Quantile of the disk-interior intensity taken as the unloaded level (``1`` for no
 #: clipping): light field clips above the ``clip`` quantile, dark field below the
 #: ``1 - clip`` quantile.
-DEFAULT_G2_CLIP = 0.5
+DEFAULT_G2_CLIP = defaults.G2_CLIP
 
 #: The averaged interior stays this many blur standard deviations inside the disk edge (the
 #: blurred edge's gradient has decayed to ``exp(-9/2) = 1 %`` there).
@@ -101,7 +103,7 @@ def averaging_radii(radii: ArrayLike, *, interior: float = DEFAULT_INTERIOR,
         [pixels]
     """
     if not (0 < interior <= 1):
-        raise ValueError(f"interior must be in (0, 1], got {interior}")
+        raise InputError(f"interior must be in (0, 1], got {interior}")
     radii = np.asarray(radii, dtype=np.float64)
     inner = np.minimum(interior * radii, radii - RIM_BLUR_REACH * blur)
     return np.maximum(inner, 0.5 * interior * radii)
@@ -126,7 +128,7 @@ def disk_interior_mask(shape: tuple[int, int], centers: ArrayLike, radii: ArrayL
     (H, W) ndarray of bool
     """
     if not (0 < interior <= 1):
-        raise ValueError(f"interior must be in (0, 1], got {interior}")
+        raise InputError(f"interior must be in (0, 1], got {interior}")
     centers, radii = _disks(centers, radii)
     return _fill_disks(np.zeros(shape, dtype=bool), centers, radii * interior, True)
 
@@ -155,7 +157,7 @@ def photo_field(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike) -> s
     """
     image = np.asarray(intensity, dtype=np.float64)
     if image.ndim != 2:
-        raise ValueError(f"intensity must have shape (H, W), got {image.shape}")
+        raise InputError(f"intensity must have shape (H, W), got {image.shape}")
     centers, radii = _disks(centers, radii)
     ring = _fill_disks(np.zeros(image.shape, dtype=bool), centers, radii * _RING, True)
     ring = _fill_disks(ring, centers, radii, False)
@@ -188,13 +190,13 @@ def clip_unloaded(intensity: ArrayLike, mask: ArrayLike, *, field: str,
         The intensity clipped at (NaN when nothing is clipped).
     """
     if field not in ("dark", "light"):
-        raise ValueError(f"field must be 'dark' or 'light', got {field!r}")
+        raise InputError(f"field must be 'dark' or 'light', got {field!r}")
     if not (0 < clip <= 1):
-        raise ValueError(f"clip must be a quantile in (0, 1], got {clip}")
+        raise InputError(f"clip must be a quantile in (0, 1], got {clip}")
     image = np.asarray(intensity, dtype=np.float64)
     mask = np.asarray(mask, dtype=bool)
     if mask.shape != image.shape:
-        raise ValueError(f"mask shape {mask.shape} differs from the image's {image.shape}")
+        raise InputError(f"mask shape {mask.shape} differs from the image's {image.shape}")
     out = image.copy()
     return out, _clip_in_place(out, mask, field, clip)
 
@@ -214,14 +216,14 @@ def _clip_in_place(image, mask, field, clip):
 
 def disk_g2(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
             interior: float = DEFAULT_INTERIOR, blur: float = DEFAULT_G2_BLUR,
-            clip: float = DEFAULT_G2_CLIP, field: str = "auto",
-            statistic: str = "mean") -> np.ndarray:
+            clip: float = DEFAULT_G2_CLIP, field: str = defaults.FIELD,
+            statistic: str = defaults.STATISTIC) -> np.ndarray:
     """Per-disk ``G^2`` force proxy.
 
     Parameters
     ----------
     intensity : (H, W) array_like of float
-        Photoelastic channel (:func:`forcetopo.raster.select_channel`) [intensity, 0-1].
+        Photoelastic channel (:func:`forcetopo.photo.select_channel`) [intensity, 0-1].
     centers : (N, 2) array_like of float
         ``(row, col)`` [pixels].
     radii : (N,) array_like of float
@@ -248,7 +250,7 @@ def disk_g2(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
 
     Notes
     -----
-    ``G^2`` per pixel is :func:`forcetopo.raster.gradient_squared` with ``smooth=0``: the
+    ``G^2`` per pixel is :func:`forcetopo.photo.gradient_squared` with ``smooth=0``: the
     squared centred differences along both axes and both diagonals, each orthogonal pair an
     estimate of ``|grad I|^2``, averaged (Howell, Behringer and Veje, PRL 82, 5241 (1999);
     Daniels, Kollmer and Puckett, Rev. Sci. Instrum. 88, 051808 (2017)). For a linear or
@@ -257,14 +259,14 @@ def disk_g2(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
     from scipy import ndimage
 
     if field not in FIELDS:
-        raise ValueError(f"field must be one of {', '.join(FIELDS)}; got {field!r}")
+        raise InputError(f"field must be one of {', '.join(FIELDS)}; got {field!r}")
     if not (math.isfinite(blur) and blur >= 0):
-        raise ValueError(f"blur must be a finite number >= 0 [pixels], got {blur}")
+        raise InputError(f"blur must be a finite number >= 0 [pixels], got {blur}")
     if not (0 < clip <= 1):
-        raise ValueError(f"clip must be a quantile in (0, 1], got {clip}")
+        raise InputError(f"clip must be a quantile in (0, 1], got {clip}")
     image = np.asarray(intensity, dtype=np.float64)
     if image.ndim != 2:
-        raise ValueError(f"intensity must have shape (H, W), got {image.shape}")
+        raise InputError(f"intensity must have shape (H, W), got {image.shape}")
     centers, radii = _disks(centers, radii)
     inner = averaging_radii(radii, interior=interior, blur=blur)
     if field == "auto" and clip < 1:
@@ -286,7 +288,7 @@ def _crop_means(image, centers, inner, statistic):
     whose edge pixels are the crops' edges too, without a full-size G^2 and its scratch
     arrays: about 500 MB less on a 21-megapixel photo)."""
     if statistic not in ("mean", "sum"):
-        raise ValueError(f"statistic must be 'mean' or 'sum', got {statistic!r}")
+        raise InputError(f"statistic must be 'mean' or 'sum', got {statistic!r}")
     height, width = image.shape
     out = np.full(inner.shape[0], np.nan)
     for k in range(inner.shape[0]):

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from forcetopo.errors import InputError
-from forcetopo.raster import detect_disks, match_disks, read_centers
+from forcetopo.photo import detect_disks, match_disks, read_centers
 
 
 def test_read_centers_one_based_and_header(tmp_path):

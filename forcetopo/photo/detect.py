@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import defaults
 from ..errors import InputError
 
 __all__ = [
@@ -28,13 +29,13 @@ __all__ = [
 
 #: Hough sensitivity in ``(0, 1)``: higher finds more (and weaker) circles. The accumulator
 #: threshold given to OpenCV is ``100 * (1 - sensitivity)`` votes.
-DEFAULT_SENSITIVITY = 0.8
+DEFAULT_SENSITIVITY = defaults.SENSITIVITY
 
 #: Upper Canny threshold of the Hough edge detector [grey levels of an 8-bit image].
-DEFAULT_EDGE_THRESHOLD = 60.0
+DEFAULT_EDGE_THRESHOLD = defaults.EDGE_THRESHOLD
 
 #: Standard deviation of the Gaussian blur applied before detection [pixels].
-DEFAULT_DETECT_BLUR = 2.0
+DEFAULT_DETECT_BLUR = defaults.DETECT_BLUR
 
 
 def _split_fields(line: str) -> list[str]:
@@ -45,7 +46,8 @@ def _split_fields(line: str) -> list[str]:
     return [field.strip("\"'") for field in line.split()]
 
 
-def read_centers(path: str | os.PathLike, *, index_base: int = 1,
+def read_centers(path: str | os.PathLike, *,
+                 index_base: int = defaults.CENTERS_INDEX_BASE,
                  shape: tuple[int, int] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Read disks from a CSV of ``x, y, r`` [pixels] (more columns are ignored).
 
@@ -76,7 +78,7 @@ def read_centers(path: str | os.PathLike, *, index_base: int = 1,
     """
     path = os.fspath(path)
     if index_base not in (0, 1):
-        raise ValueError(f"index_base must be 0 or 1, got {index_base}")
+        raise InputError(f"index_base must be 0 or 1, got {index_base}")
     try:
         with open(path, newline="") as f:
             text = f.read()
@@ -173,15 +175,15 @@ def detect_disks(intensity: ArrayLike, *, radius_range: tuple[float, float],
 
     image = np.asarray(intensity, dtype=np.float64)
     if image.ndim != 2:
-        raise ValueError(f"intensity must have shape (H, W), got {image.shape}")
+        raise InputError(f"intensity must have shape (H, W), got {image.shape}")
     try:
         rmin, rmax = (float(v) for v in radius_range)
     except (TypeError, ValueError):
-        raise ValueError(f"radius_range must be (min, max) [pixels], got {radius_range!r}")
+        raise InputError(f"radius_range must be (min, max) [pixels], got {radius_range!r}")
     if not (0 < rmin <= rmax and math.isfinite(rmax)):
-        raise ValueError(f"radius_range must satisfy 0 < min <= max, got {radius_range!r}")
+        raise InputError(f"radius_range must satisfy 0 < min <= max, got {radius_range!r}")
     if not (0 < sensitivity < 1):
-        raise ValueError(f"sensitivity must be in (0, 1), got {sensitivity}")
+        raise InputError(f"sensitivity must be in (0, 1), got {sensitivity}")
     gray = np.clip(np.rint(image * 255.0), 0, 255).astype(np.uint8)
     if blur > 0:
         gray = cv2.GaussianBlur(gray, (0, 0), blur)
@@ -258,7 +260,7 @@ def match_disks(found_centers: ArrayLike, reference_centers: ArrayLike,
     ref = np.asarray(reference_centers, dtype=float).reshape(-1, 2)
     rad = np.asarray(reference_radii, dtype=float).reshape(-1)
     if rad.shape[0] != ref.shape[0]:
-        raise ValueError("reference_centers and reference_radii differ in length")
+        raise InputError("reference_centers and reference_radii differ in length")
     if found.shape[0] == 0 or ref.shape[0] == 0:
         return DiskMatch(np.zeros((0, 2), np.int64), found.shape[0], ref.shape[0], tolerance)
     d = np.hypot(found[:, None, 0] - ref[None, :, 0], found[:, None, 1] - ref[None, :, 1])

@@ -14,8 +14,7 @@ import numpy as np
 import pytest
 
 from forcetopo.homology import betti
-from forcetopo.raster import (
-    contact_pairs,
+from forcetopo.photo import (
     detect_disks,
     disk_g2,
     match_disks,
@@ -25,6 +24,7 @@ from forcetopo.raster import (
     read_image,
     select_channel,
 )
+from forcetopo.raster import contact_pairs
 
 # The repository sits next to ``shared/`` (../shared/data/photoelastic from its root).
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "photoelastic"

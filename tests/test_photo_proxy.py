@@ -9,16 +9,16 @@ import pytest
 from reference.photo_fringes import fringe_photo
 
 from forcetopo.errors import FormatError, InputError
-from forcetopo.raster import (
+from forcetopo.photo import (
     disk_g2,
     disk_means,
     gradient_squared,
     image_header,
-    paint_disks,
     photo_force_image,
     read_image,
     select_channel,
 )
+from forcetopo.raster import paint_disks
 
 
 @pytest.fixture

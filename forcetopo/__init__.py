@@ -2,11 +2,12 @@
 
 Reproduces and extends Kondic et al., "Topology of force networks in compressed granular
 media", EPL 97, 54001 (2012): a DEM of slowly compressed 2D disks (:mod:`forcetopo.simulate`),
-force images from snapshots and photoelastic photos (:mod:`forcetopo.raster`), cubical
-homology of those images (:mod:`forcetopo.homology`), the paper's measures
-(:mod:`forcetopo.measures`), ensembles of realizations (:mod:`forcetopo.ensemble`), the paper's
-figures (:mod:`forcetopo.figures`), the whole reproduction (:mod:`forcetopo.reproduce`) and the
-comparison of simulations with photoelastic photos (:mod:`forcetopo.compare`).
+force images from snapshots (:mod:`forcetopo.raster`) and from photoelastic photos
+(:mod:`forcetopo.photo`), cubical homology of those images (:mod:`forcetopo.homology`), the
+paper's measures (:mod:`forcetopo.measures`), ensembles of realizations
+(:mod:`forcetopo.ensemble`), the paper's figures (:mod:`forcetopo.figures`), the whole
+reproduction (:mod:`forcetopo.reproduce`) and the comparison of simulations with photoelastic
+photos (:mod:`forcetopo.compare`).
 
 The public API is importable from here (``forcetopo.SimulationConfig``, ``forcetopo.betti_curve``,
 ...; the simulation driver is ``forcetopo.simulate.simulate`` and the whole reproduction
@@ -55,16 +56,21 @@ _LAZY = {
     "force_image": "forcetopo.raster",
     "snapshot_image": "forcetopo.raster",
     "paint_disks": "forcetopo.raster",
-    "PhotoForceImage": "forcetopo.raster",
-    "photo_force_image": "forcetopo.raster",
-    "read_image": "forcetopo.raster",
-    "gradient_squared": "forcetopo.raster",
-    "disk_g2": "forcetopo.raster",
-    "photo_field": "forcetopo.raster",
-    "clip_unloaded": "forcetopo.raster",
-    "detect_disks": "forcetopo.raster",
-    "read_centers": "forcetopo.raster",
     "render_force_image": "forcetopo.raster",
+    # photos
+    "PhotoForceImage": "forcetopo.photo",
+    "photo_force_image": "forcetopo.photo",
+    "PhotoOptions": "forcetopo.photo",
+    "photo_proxy": "forcetopo.photo",
+    "read_image": "forcetopo.photo",
+    "select_channel": "forcetopo.photo",
+    "gradient_squared": "forcetopo.photo",
+    "disk_g2": "forcetopo.photo",
+    "photo_field": "forcetopo.photo",
+    "clip_unloaded": "forcetopo.photo",
+    "detect_disks": "forcetopo.photo",
+    "read_centers": "forcetopo.photo",
+    "match_disks": "forcetopo.photo",
     # homology
     "BettiCurve": "forcetopo.homology",
     "betti": "forcetopo.homology",

@@ -19,7 +19,7 @@ from typing import IO, Iterator
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import FormatError
+from ..errors import FormatError, InputError, InputTypeError
 
 __all__ = [
     "DEFAULT_PNG_SCALE",
@@ -66,18 +66,18 @@ def _jsonable(value):
         return value.item()
     if isinstance(value, np.ndarray):
         return value.tolist()
-    raise TypeError(f"metadata value {value!r} is not JSON-serializable")
+    raise InputTypeError(f"metadata value {value!r} is not JSON-serializable")
 
 
 def _check_image(image):
     image = np.asarray(image)
     if image.ndim != 2 or image.size == 0:
-        raise ValueError(f"image must have shape (H, W) with H, W >= 1, got {image.shape}")
+        raise InputError(f"image must have shape (H, W) with H, W >= 1, got {image.shape}")
     if image.dtype.kind not in "biuf":
-        raise TypeError(f"image must be numeric, got dtype {image.dtype}")
+        raise InputTypeError(f"image must be numeric, got dtype {image.dtype}")
     image = image.astype(np.float64)
     if not np.all(np.isfinite(image)):
-        raise ValueError("image must be finite")
+        raise InputError("image must be finite")
     return image
 
 
@@ -109,14 +109,14 @@ def write_png16(path: str | os.PathLike, image: ArrayLike, *, scale: float | Non
     """
     image = _check_image(image)
     if image.min() < 0:
-        raise ValueError("write_png16 stores values >= 0; the image has negative values")
+        raise InputError("write_png16 stores values >= 0; the image has negative values")
     vmax = float(image.max())
     if scale is None:
         scale = DEFAULT_PNG_SCALE if vmax <= 65535 * DEFAULT_PNG_SCALE else vmax / 65535
     if not (math.isfinite(scale) and scale > 0):
-        raise ValueError(f"scale must be a finite number > 0, got {scale}")
+        raise InputError(f"scale must be a finite number > 0, got {scale}")
     if vmax / scale > 65535.5:
-        raise ValueError(f"the image maximum {vmax} does not fit 16 bits at scale {scale}")
+        raise InputError(f"the image maximum {vmax} does not fit 16 bits at scale {scale}")
     grey = np.clip(np.rint(image / scale), 0, 65535).astype(">u2")
     height, width = grey.shape
     raw = b"".join(b"\x00" + grey[row].tobytes() for row in range(height))
@@ -272,7 +272,7 @@ def render_force_image(image: ArrayLike, *, mask: ArrayLike | None = None,
     image = _check_image(image)
     mask = image > 0 if mask is None else np.asarray(mask, dtype=bool)
     if mask.shape != image.shape:
-        raise ValueError(f"mask shape {mask.shape} differs from image shape {image.shape}")
+        raise InputError(f"mask shape {mask.shape} differs from image shape {image.shape}")
     shown = np.ma.masked_array(image, mask=~mask)
     height, width = image.shape
     aspect = height / width

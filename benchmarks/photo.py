@@ -52,7 +52,7 @@ def _loadmat(path, key):
 
 def load_gsq(name):
     """Photo, reference disks (0-based (row, col), r), stored g2 and the two force targets."""
-    from forcetopo.raster import read_image
+    from forcetopo.photo import read_image
 
     folder, stem, radius_range = GSQ[name]
     base = DATA / folder
@@ -73,7 +73,7 @@ def load_gsq(name):
 
 
 def load_step09():
-    from forcetopo.raster import read_centers, read_image
+    from forcetopo.photo import read_centers, read_image
 
     image = read_image(DATA / "PeGS2" / "images" / "Step09-0001.jpg")
     centers, radii = read_centers(DATA / "PeGS2" / "particles" / "Step09-0001_centers.txt",
@@ -108,7 +108,7 @@ def paired_bootstrap(a, b, target, *, n=2000, seed=0):
 
 
 def hough_table(include_hopper):
-    from forcetopo.raster import detect_disks, match_disks, read_centers, read_image, \
+    from forcetopo.photo import detect_disks, match_disks, read_centers, read_image, \
         select_channel
 
     cases = [("PeGS2 Step09-0001", "PeGS2/images/Step09-0001.jpg",
@@ -143,7 +143,7 @@ def hough_table(include_hopper):
 
 
 def proxy(image, centers, radii, *, channel="luminance", **kw):
-    from forcetopo.raster import disk_g2, select_channel
+    from forcetopo.photo import disk_g2, select_channel
 
     return disk_g2(select_channel(image, channel), centers, radii, **kw)
 
@@ -151,7 +151,7 @@ def proxy(image, centers, radii, *, channel="luminance", **kw):
 def hough_disks(g):
     """Hough disks of a Gsq photo, matched to the reference (returns found disks and, for each
     reference disk, the index of its match or -1)."""
-    from forcetopo.raster import detect_disks, match_disks, select_channel
+    from forcetopo.photo import detect_disks, match_disks, select_channel
 
     found, fr = detect_disks(select_channel(g["image"], "luminance"),
                              radius_range=g["radius_range"])
@@ -214,7 +214,7 @@ def holdout():
     """Gsq_Method static_verification/IMG_0765: not used to choose anything. Its stored g2 is
     all 0 (not computed) and only about half the disks were detected, so the per-disk force
     sums miss the contacts with undetected neighbours."""
-    from forcetopo.raster import read_image
+    from forcetopo.photo import read_image
 
     base = DATA / "Gsq_Method" / "static_verification"
     if not base.is_dir():

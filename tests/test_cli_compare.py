@@ -98,6 +98,20 @@ def test_no_disks_detected(poly_static, tmp_path, capsys):
     assert not (tmp_path / "out").exists()  # every photo failed: nothing written
 
 
+def test_every_disk_at_g2_zero_is_refused(poly_static, tmp_path, capsys):
+    """The same rule and message as forcetopo analyze (forcetopo.photo.photo_proxy)."""
+    flat = tmp_path / "flat.png"
+    centers, radii = write_ramp_photo(flat, (100, 100), [(50, 50)], [20.0], [0.0])
+    centres = _centres_csv(tmp_path / "flat_centers.txt", centers, radii)
+    code = main(["compare", str(poly_static), str(flat), "--centers", str(centres),
+                 "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert err[0] == (f"Error: {flat}: every disk has G^2 = 0, so G^2/<G^2> is undefined; "
+                      "check --channel (the one with the fringes) or use --g2-clip 1")
+    assert not (tmp_path / "out").exists()
+
+
 @pytest.mark.parametrize("args, message", [
     (["--quantity", "b2"], "--quantity 'b2' is not valid; use b0, b1 or b0,b1"),
     (["--fbar-max", "5"], "--fbar-max 5 is beyond the ensemble's thresholds (up to 4)"),

@@ -112,7 +112,12 @@ def _check_options(args):
 
 def run(args) -> int:
     """Compare every photo with the ensemble; return 0, or 2 if some photo failed."""
-    from ..compare import compare_photo, read_simulated_curves, threshold_window
+    from ..compare import (
+        compare_photo,
+        read_simulated_curves,
+        threshold_window,
+        write_comparisons,
+    )
     from ..compare.report import format_table
     from ..errors import ForcetopoError
 
@@ -141,44 +146,18 @@ def run(args) -> int:
             print(f"Error: {file_error(path, exc, vars(args))}", file=sys.stderr)
     if comparisons:
         try:
-            _write_results(args, sim, comparisons)
+            written = write_comparisons(args.out, sim, comparisons, plots=not args.no_plots)
         except OSError as exc:
             if args.debug:
                 raise
             raise out_write_error(args.out, exc) from None
+        for line in written:
+            print(f"wrote {line}")
         print(format_table(comparisons))
     if failed:
         print(f"Error: {len(failed)} of {len(photos)} photo(s) failed", file=sys.stderr)
         return 2
     return 0
-
-
-def _write_results(args, sim, comparisons):
-    from ..compare.report import (
-        plot_comparison,
-        plot_names,
-        write_compare_csv,
-        write_curves_csv,
-        write_distances_csv,
-    )
-
-    os.makedirs(args.out, exist_ok=True)
-    files = {"compare.csv": write_compare_csv, "compare-distances.csv": write_distances_csv,
-             "compare-curves.csv": write_curves_csv}
-    for name, writer in files.items():
-        path = os.path.join(args.out, name)
-        if writer is write_compare_csv:
-            writer(path, comparisons, sim)
-        else:
-            writer(path, comparisons)
-        print(f"wrote {path}")
-    if not args.no_plots:
-        plot_dir = os.path.join(args.out, "plots")
-        os.makedirs(plot_dir, exist_ok=True)
-        names = plot_names([c.path for c in comparisons])
-        for c in comparisons:
-            plot_comparison(os.path.join(plot_dir, names[c.path] + ".png"), c, sim)
-        print(f"wrote {plot_dir}/ ({len(comparisons)} plot(s))")
 
 
 __all__ = ["add_parser", "run"]

@@ -3,7 +3,7 @@
 - :mod:`.curves` — an ensemble's ``B0/N``, ``B1/N`` against ``F̄`` per ρ (``summary.h5``).
 - :mod:`.photos` — a photo's disks, ``f̄ = G²/<G²>``, and its Betti curves on the same axes.
 - :mod:`.distance` — the distance ``d(ρ)`` between curves, the best ρ and how sharp it is.
-- :mod:`.pipeline` — one photo against one ensemble.
+- :mod:`.pipeline` — one photo against one ensemble; writing the results.
 - :mod:`.report` — CSV files, plots and the printed table.
 
 See ``docs/compare.md``. Importing this package loads neither matplotlib nor h5py.
@@ -20,7 +20,7 @@ from .distance import (
     threshold_window,
 )
 from .photos import PhotoCurves, PhotoDisks, disk_betti_curves, photo_curves, photo_disks
-from .pipeline import PhotoComparison, compare_photo
+from .pipeline import PhotoComparison, compare_photo, write_comparisons
 
 __all__ = [
     "QUANTITIES",
@@ -40,4 +40,5 @@ __all__ = [
     "photo_disks",
     "PhotoComparison",
     "compare_photo",
+    "write_comparisons",
 ]

@@ -137,16 +137,10 @@ def photo_disks(path: str | os.PathLike, *, channel: str = defaults.CHANNEL,
     ----------
     path : str or path-like
         PNG, JPEG or TIFF photo (``forcetopo.photo.read_image``).
-    channel : {"luminance", "red", "green", "blue"}
-        Channel with the photoelastic signal (PeGS photos: green).
-    centers : str or path-like, optional
-        Centres CSV ``x, y, r`` [pixels] (``forcetopo.photo.read_centers``).
-    disks : (centers, radii), optional
-        Disks as arrays: ``(N, 2)`` ``(row, col)`` 0-based and ``(N,)`` [pixels].
-    radius_range : (float, float), optional
-        Detect disks with the Hough transform, radii in this range [pixels].
-    detect_channel : str, optional
-        Channel for detection (default ``channel``; PeGS photos: red).
+    channel, centers, disks, radius_range, detect_channel
+        As in :class:`forcetopo.photo.PhotoOptions` (``{stem}`` in ``centers`` is the
+        photo's file name without extension); exactly one of ``centers``, ``disks``,
+        ``radius_range`` is needed.
     sensitivity : float, optional
         Hough sensitivity (default ``forcetopo.defaults.SENSITIVITY``).
     index_base : {1, 0}

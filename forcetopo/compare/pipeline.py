@@ -11,7 +11,7 @@ from .curves import QUANTITIES, SimulatedCurves
 from .distance import DistanceProfile, Match, best_match, distance_profile
 from .photos import PhotoCurves, PhotoDisks, disk_betti_curves, photo_disks
 
-__all__ = ["PhotoComparison", "compare_photo"]
+__all__ = ["PhotoComparison", "compare_photo", "write_comparisons"]
 
 
 @dataclass(frozen=True)
@@ -93,3 +93,43 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
     profile = distance_profile(photo, sim, quantities=quantities, fbar_max=fbar_max)
     return PhotoComparison(disks=disks, curves=curves, profile=profile,
                            match=best_match(profile))
+
+
+def write_comparisons(out: str | os.PathLike, sim: SimulatedCurves,
+                      comparisons: list[PhotoComparison], *, plots: bool = True) -> list[str]:
+    """Write ``compare.csv``, ``compare-distances.csv``, ``compare-curves.csv`` and, unless
+    ``plots`` is False, ``plots/PHOTO.png`` per photo into ``out`` (each atomically).
+
+    Returns
+    -------
+    list of str
+        What was written, one line each (a path, or the plot directory and its count).
+    """
+    from .report import (
+        plot_comparison,
+        plot_names,
+        write_compare_csv,
+        write_curves_csv,
+        write_distances_csv,
+    )
+
+    out = os.fspath(out)
+    os.makedirs(out, exist_ok=True)
+    written = []
+    for name, writer in (("compare.csv", write_compare_csv),
+                         ("compare-distances.csv", write_distances_csv),
+                         ("compare-curves.csv", write_curves_csv)):
+        path = os.path.join(out, name)
+        if writer is write_compare_csv:
+            writer(path, comparisons, sim)
+        else:
+            writer(path, comparisons)
+        written.append(path)
+    if plots:
+        plot_dir = os.path.join(out, "plots")
+        os.makedirs(plot_dir, exist_ok=True)
+        names = plot_names([c.path for c in comparisons])
+        for c in comparisons:
+            plot_comparison(os.path.join(plot_dir, names[c.path] + ".png"), c, sim)
+        written.append(f"{plot_dir}/ ({len(comparisons)} plot(s))")
+    return written

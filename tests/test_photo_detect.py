@@ -95,9 +95,9 @@ def test_hough_sensitivity_and_empty():
 
 
 def test_detect_errors():
-    with pytest.raises(ValueError, match="radius_range"):
+    with pytest.raises(InputError, match="radius_range"):
         detect_disks(np.zeros((5, 5)), radius_range=(10, 5))
-    with pytest.raises(ValueError, match="sensitivity"):
+    with pytest.raises(InputError, match="sensitivity"):
         detect_disks(np.zeros((5, 5)), radius_range=(1, 5), sensitivity=1.5)
 
 

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from reference.photo_fringes import fringe_photo
 
+from forcetopo.errors import InputError
 from forcetopo.photo import (
     averaging_radii,
     clip_unloaded,
@@ -79,9 +80,9 @@ def test_clip_unloaded_removes_the_unloaded_side_only():
     image[30:40, 30:40] = 0.95
     out, _ = clip_unloaded(image, mask, field="light")
     assert out[15, 15] == 0.2 and out[35, 35] <= np.median(image)
-    with pytest.raises(ValueError, match="field must be 'dark' or 'light'"):
+    with pytest.raises(InputError, match="field must be one of dark, light"):
         clip_unloaded(image, mask, field="auto")
-    with pytest.raises(ValueError, match="quantile in"):
+    with pytest.raises(InputError, match="quantile in"):
         clip_unloaded(image, mask, field="dark", clip=0)
 
 
@@ -128,11 +129,11 @@ def test_disk_g2_errors():
                             ({"clip": 1.5}, "quantile in"),
                             ({"interior": 0.0}, "interior must be"),
                             ({"statistic": "max"}, "statistic")]:
-        with pytest.raises(ValueError, match=message):
+        with pytest.raises(InputError, match=message):
             disk_g2(image, [[5.0, 5.0]], [3.0], **kwargs)
-    with pytest.raises(ValueError, match="radii must be > 0"):
+    with pytest.raises(InputError, match="radii must be > 0"):
         disk_g2(image, [[5.0, 5.0]], [-3.0])
-    with pytest.raises(ValueError, match="field must be one of"):
+    with pytest.raises(InputError, match="field must be one of"):
         photo_force_image(image, mode="g2-disks", centers=[[5.0, 5.0]], radii=[3.0],
                           field="bright")
     assert np.isnan(disk_g2(image, [[-50.0, -50.0]], [3.0])[0])  # no pixel in the image

@@ -8,7 +8,7 @@ import pytest
 
 from reference.photo_fringes import fringe_photo
 
-from forcetopo.errors import FormatError, InputError
+from forcetopo.errors import FormatError, InputError, InputTypeError
 from forcetopo.photo import (
     disk_g2,
     disk_means,
@@ -140,11 +140,11 @@ def test_truncated_jpeg_is_refused_and_decoders_stay_quiet(tmp_path, capfd):
 
 
 def test_select_channel_errors():
-    with pytest.raises(ValueError, match="channel must be one of"):
+    with pytest.raises(InputError, match="channel must be one of"):
         select_channel(np.zeros((2, 2), np.uint8), "alpha")
-    with pytest.raises(TypeError, match="uint8, uint16 or float"):
+    with pytest.raises(InputTypeError, match="uint8, uint16 or float"):
         select_channel(np.zeros((2, 2), np.int32))
-    with pytest.raises(ValueError, match="shape"):
+    with pytest.raises(InputError, match="shape"):
         select_channel(np.zeros((2, 2, 4), np.uint8))
 
 
@@ -215,20 +215,20 @@ def test_photo_force_image_modes_normalize():
 
 def test_photo_force_image_errors():
     image = np.zeros((10, 10))
-    with pytest.raises(ValueError, match="mode must be one of"):
+    with pytest.raises(InputError, match="mode must be one of"):
         photo_force_image(image, mode="fringes")
-    with pytest.raises(ValueError, match="needs disks"):
+    with pytest.raises(InputError, match="needs disks"):
         photo_force_image(image, mode="g2-disks")
-    with pytest.raises(ValueError, match="both centers and radii"):
+    with pytest.raises(InputError, match="both centers and radii"):
         photo_force_image(image, centers=[[1, 1]])
-    with pytest.raises(ValueError, match="radii must be > 0"):
+    with pytest.raises(InputError, match="radii must be > 0"):
         photo_force_image(image, centers=[[1, 1]], radii=[0])
-    with pytest.raises(ValueError, match="normalize"):
+    with pytest.raises(InputError, match="normalize"):
         photo_force_image(image, normalize="max")
-    with pytest.raises(ValueError, match="intensity proxy must be finite and >= 0"):
+    with pytest.raises(InputError, match="intensity proxy must be finite and >= 0"):
         photo_force_image(image - 1, mode="intensity")
-    with pytest.raises(ValueError, match="smooth"):
+    with pytest.raises(InputError, match="smooth"):
         gradient_squared(image, smooth=-1)
-    with pytest.raises(ValueError, match="statistic"):
+    with pytest.raises(InputError, match="statistic"):
         disk_means(image, [[1, 1]], [1], statistic="median")
     assert math.isfinite(photo_force_image(image).normalization)

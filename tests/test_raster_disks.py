@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 import pytest
 
-from forcetopo.errors import InputError
+from forcetopo.errors import InputError, InputTypeError
 from forcetopo.io import Snapshot
 from forcetopo.raster import (
     CONTACT_NECK,
@@ -269,36 +269,36 @@ def test_sub_pixel_disks_warn():
 
 
 def test_validation_errors():
-    with pytest.raises(ValueError, match="positions must have shape"):
+    with pytest.raises(InputError, match="positions must have shape"):
         force_image([1.0, 2.0], [0.5], [1.0])
-    with pytest.raises(ValueError, match="same length"):
+    with pytest.raises(InputError, match="same length"):
         force_image([[0, 0]], [0.5, 0.5], [1.0])
-    with pytest.raises(ValueError, match="radii must be > 0"):
+    with pytest.raises(InputError, match="radii must be > 0"):
         force_image([[0, 0]], [0.0], [1.0])
-    with pytest.raises(ValueError, match="finite"):
+    with pytest.raises(InputError, match="finite"):
         force_image([[0, np.nan]], [0.5], [1.0])
-    with pytest.raises(TypeError, match="real numeric"):
+    with pytest.raises(InputTypeError, match="real numeric"):
         force_image([["a", "b"]], [0.5], [1.0])
-    with pytest.raises(ValueError, match="resolution"):
+    with pytest.raises(InputError, match="resolution"):
         force_image([[0, 0]], [0.5], [1.0], resolution=0)
-    with pytest.raises(ValueError, match="normalize"):
+    with pytest.raises(InputError, match="normalize"):
         force_image([[0, 0]], [0.5], [1.0], normalize="max")
-    with pytest.raises(ValueError, match="force must be finite and >= 0"):
+    with pytest.raises(InputError, match="force must be finite and >= 0"):
         force_image([[0, 0], [1, 0]], [0.5, 0.5], [1.0, -2.0])
-    with pytest.raises(ValueError, match="bounds"):
+    with pytest.raises(InputError, match="bounds"):
         force_image([[0, 0]], [0.5], [1.0], bounds=(1, 0, 0, 1))
     with pytest.raises(InputError, match="max_pixels="):
         force_image([[0, 0], [100, 100]], [0.5, 0.5], [1.0, 1.0], resolution=100,
                     max_pixels=10**6)
-    with pytest.raises(ValueError, match="contacts must index"):
+    with pytest.raises(InputError, match="contacts must index"):
         paint_disks((5, 5), [[1, 1]], [1], [1], contacts=[[0, 1]])
-    with pytest.raises(TypeError, match="integer"):
+    with pytest.raises(InputTypeError, match="integer"):
         paint_disks((5, 5), [[1, 1], [2, 2]], [1, 1], [1, 1], contacts=[[0.0, 1.0]])
-    with pytest.raises(ValueError, match="shape"):
+    with pytest.raises(InputError, match="shape"):
         paint_disks((0, 5), [[1, 1]], [1], [1])
-    with pytest.raises(ValueError, match="tolerance"):
+    with pytest.raises(InputError, match="tolerance"):
         contact_pairs([[0, 0]], [1], tolerance=-1)
-    with pytest.raises(ValueError, match="wall_positions"):
+    with pytest.raises(InputError, match="wall_positions"):
         wall_disks([np.nan] * 4)
 
 

@@ -4,7 +4,7 @@ import cv2
 import numpy as np
 import pytest
 
-from forcetopo.errors import FormatError
+from forcetopo.errors import FormatError, InputError
 from forcetopo.raster import (
     atomic_write,
     force_image,
@@ -39,9 +39,9 @@ def test_png16_round_trip(tmp_path, fimage):
 
 
 def test_png16_errors(tmp_path):
-    with pytest.raises(ValueError, match="negative"):
+    with pytest.raises(InputError, match="negative"):
         write_png16(tmp_path / "n.png", -np.ones((2, 2)))
-    with pytest.raises(ValueError, match="does not fit"):
+    with pytest.raises(InputError, match="does not fit"):
         write_png16(tmp_path / "n.png", np.full((2, 2), 100.0), scale=1e-3)
     cv2.imwrite(str(tmp_path / "plain.png"), np.zeros((3, 3), np.uint16))
     with pytest.raises(FormatError, match="no forcetopo scale"):

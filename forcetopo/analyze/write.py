@@ -7,8 +7,6 @@ import csv
 import os
 from collections.abc import Iterable, Sequence
 
-import numpy as np
-
 from .._atomic import atomic_file
 from .files import FileAnalysis
 

@@ -11,7 +11,6 @@ written atomically: ``compare.csv``, ``compare-distances.csv``, ``compare-curves
 from __future__ import annotations
 
 import math
-import os
 import sys
 import warnings
 

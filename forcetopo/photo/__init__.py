@@ -5,7 +5,8 @@
 - :mod:`.gradient` — the squared intensity gradient ``G^2``; means over disks.
 - :mod:`.g2` — the per-disk ``G^2`` force proxy (blur, clip at the unloaded level, rim mask),
   light or dark field (``docs/photoelastic.md``).
-- :mod:`.detect` — disks from a centres CSV or OpenCV's Hough transform; matching.
+- :mod:`.centers` — disks from a centres CSV.
+- :mod:`.detect` — disks from OpenCV's Hough transform; matching found and reference disks.
 - :mod:`.proxy` — force-proxy images (``intensity``, ``g2``, ``g2-disks``).
 - :mod:`.pipeline` — a photo and its options into disks and proxy values (what ``analyze``
   and ``compare`` run).
@@ -14,6 +15,7 @@ Painting the disks once their values are known is :func:`forcetopo.raster.paint_
 ``docs/raster.md`` and ``docs/photoelastic.md``.
 """
 
+from .centers import read_centers
 from .channels import CHANNELS, select_channel
 from .detect import (
     DEFAULT_DETECT_BLUR,
@@ -22,7 +24,6 @@ from .detect import (
     DiskMatch,
     detect_disks,
     match_disks,
-    read_centers,
 )
 from .g2 import (
     DEFAULT_G2_BLUR,
@@ -71,6 +72,7 @@ __all__ = [
     "DiskMatch",
     "detect_disks",
     "match_disks",
+    # centers
     "read_centers",
     # proxy
     "DEFAULT_CONTACT_TOLERANCE",

@@ -7,6 +7,7 @@ from numpy.typing import ArrayLike
 
 from .. import defaults
 from ..errors import InputError, InputTypeError
+from ._validation import check_choice
 
 __all__ = ["CHANNELS", "select_channel"]
 
@@ -29,8 +30,7 @@ def select_channel(image: ArrayLike, channel: str = defaults.CHANNEL) -> np.ndar
     -------
     (H, W) ndarray of float64
     """
-    if channel not in CHANNELS:
-        raise InputError(f"channel must be one of {', '.join(CHANNELS)}; got {channel!r}")
+    check_choice("channel", channel, CHANNELS)
     image = np.asarray(image)
     if image.dtype == np.uint8:
         scale = 255.0

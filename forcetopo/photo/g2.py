@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike
 
 from .. import defaults
 from ..errors import InputError
+from ._validation import check_choice, check_fraction, check_pixels, image_2d
 from .gradient import DEFAULT_INTERIOR, _validate_pixel_disks, disk_means, gradient_squared
 
 __all__ = [
@@ -102,8 +103,7 @@ def averaging_radii(radii: ArrayLike, *, interior: float = DEFAULT_INTERIOR,
     (N,) ndarray of float64
         [pixels]
     """
-    if not (0 < interior <= 1):
-        raise InputError(f"interior must be in (0, 1], got {interior}")
+    check_fraction("interior", interior)
     radii = np.asarray(radii, dtype=np.float64)
     inner = np.minimum(interior * radii, radii - RIM_BLUR_REACH * blur)
     return np.maximum(inner, 0.5 * interior * radii)
@@ -127,8 +127,7 @@ def disk_interior_mask(shape: tuple[int, int], centers: ArrayLike, radii: ArrayL
     -------
     (H, W) ndarray of bool
     """
-    if not (0 < interior <= 1):
-        raise InputError(f"interior must be in (0, 1], got {interior}")
+    check_fraction("interior", interior)
     centers, radii = _disks(centers, radii)
     return _fill_disks(np.zeros(shape, dtype=bool), centers, radii * interior, True)
 
@@ -155,9 +154,7 @@ def photo_field(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike) -> s
     -------
     {"dark", "light"}
     """
-    image = np.asarray(intensity, dtype=np.float64)
-    if image.ndim != 2:
-        raise InputError(f"intensity must have shape (H, W), got {image.shape}")
+    image = image_2d("intensity", intensity)
     centers, radii = _disks(centers, radii)
     ring = _fill_disks(np.zeros(image.shape, dtype=bool), centers, radii * _RING, True)
     ring = _fill_disks(ring, centers, radii, False)
@@ -189,10 +186,8 @@ def clip_unloaded(intensity: ArrayLike, mask: ArrayLike, *, field: str,
     level : float
         The intensity clipped at (NaN when nothing is clipped).
     """
-    if field not in ("dark", "light"):
-        raise InputError(f"field must be 'dark' or 'light', got {field!r}")
-    if not (0 < clip <= 1):
-        raise InputError(f"clip must be a quantile in (0, 1], got {clip}")
+    check_choice("field", field, ("dark", "light"))
+    check_fraction("clip", clip, what="a quantile ")
     image = np.asarray(intensity, dtype=np.float64)
     mask = np.asarray(mask, dtype=bool)
     if mask.shape != image.shape:
@@ -258,15 +253,10 @@ def disk_g2(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
     """
     from scipy import ndimage
 
-    if field not in FIELDS:
-        raise InputError(f"field must be one of {', '.join(FIELDS)}; got {field!r}")
-    if not (math.isfinite(blur) and blur >= 0):
-        raise InputError(f"blur must be a finite number >= 0 [pixels], got {blur}")
-    if not (0 < clip <= 1):
-        raise InputError(f"clip must be a quantile in (0, 1], got {clip}")
-    image = np.asarray(intensity, dtype=np.float64)
-    if image.ndim != 2:
-        raise InputError(f"intensity must have shape (H, W), got {image.shape}")
+    check_choice("field", field, FIELDS)
+    check_pixels("blur", blur)
+    check_fraction("clip", clip, what="a quantile ")
+    image = image_2d("intensity", intensity)
     centers, radii = _disks(centers, radii)
     inner = averaging_radii(radii, interior=interior, blur=blur)
     if field == "auto" and clip < 1:
@@ -287,8 +277,7 @@ def _crop_means(image, centers, inner, statistic):
     disk by disk on a crop with a one-pixel margin (the same numbers as on the whole image,
     whose edge pixels are the crops' edges too, without a full-size G^2 and its scratch
     arrays: about 500 MB less on a 21-megapixel photo)."""
-    if statistic not in ("mean", "sum"):
-        raise InputError(f"statistic must be 'mean' or 'sum', got {statistic!r}")
+    check_choice("statistic", statistic, defaults.STATISTICS)
     height, width = image.shape
     out = np.full(inner.shape[0], np.nan)
     for k in range(inner.shape[0]):

@@ -5,15 +5,13 @@ Disk coordinates are pixels, centres continuous ``(row, col)``, pixel centres at
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import defaults
-from ..errors import InputError
 from ..raster import _kernels
 from ..raster.disks import _validate_disks
+from ._validation import check_choice, check_fraction, check_pixels, image_2d
 
 __all__ = ["DEFAULT_INTERIOR", "DEFAULT_SMOOTH", "gradient_squared", "disk_means"]
 
@@ -52,11 +50,8 @@ def gradient_squared(intensity: ArrayLike, *, smooth: float = DEFAULT_SMOOTH) ->
     """
     from scipy import ndimage
 
-    image = np.asarray(intensity, dtype=np.float64)
-    if image.ndim != 2:
-        raise InputError(f"intensity must have shape (H, W), got {image.shape}")
-    if not (math.isfinite(smooth) and smooth >= 0):
-        raise InputError(f"smooth must be a finite number >= 0 [pixels], got {smooth}")
+    image = image_2d("intensity", intensity)
+    check_pixels("smooth", smooth)
     p = np.pad(image, 1, mode="edge")
     # Accumulate the four squared differences with one scratch array (memory: see docs).
     g2 = np.zeros(image.shape)
@@ -105,13 +100,9 @@ def disk_means(values: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
     (N,) ndarray of float64
         NaN for a disk with no pixel inside the image.
     """
-    if statistic not in ("mean", "sum"):
-        raise InputError(f"statistic must be 'mean' or 'sum', got {statistic!r}")
-    values = np.ascontiguousarray(values, dtype=np.float64)
-    if values.ndim != 2:
-        raise InputError(f"values must have shape (H, W), got {values.shape}")
-    if not (0 < interior <= 1):
-        raise InputError(f"interior must be in (0, 1], got {interior}")
+    check_choice("statistic", statistic, defaults.STATISTICS)
+    values = np.ascontiguousarray(image_2d("values", values))
+    check_fraction("interior", interior)
     centers, radii = _validate_pixel_disks(centers, radii)
     out = np.empty(centers.shape[0])
     counts = np.empty(centers.shape[0], dtype=np.int64)

@@ -27,8 +27,9 @@ import numpy as np
 
 from .. import defaults
 from ..errors import InputError
+from .centers import read_centers
 from .channels import select_channel
-from .detect import detect_disks, read_centers
+from .detect import detect_disks
 from .proxy import PhotoForceImage, photo_force_image
 from .read import read_image
 

@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike
 
 from .. import defaults
 from ..errors import InputError
+from ._validation import check_choice, image_2d
 from ..raster.disks import _normalize, contact_pairs, paint_disks
 from .g2 import FIELDS, DEFAULT_G2_BLUR, DEFAULT_G2_CLIP, disk_g2, photo_field
 from .gradient import (
@@ -130,11 +131,8 @@ def photo_force_image(intensity: ArrayLike, *, mode: str = defaults.ANALYZE_MODE
     -------
     PhotoForceImage
     """
-    if mode not in PROXIES:
-        raise InputError(f"mode must be one of {', '.join(PROXIES)}; got {mode!r}")
-    intensity = np.asarray(intensity, dtype=np.float64)
-    if intensity.ndim != 2:
-        raise InputError(f"intensity must have shape (H, W), got {intensity.shape}")
+    check_choice("mode", mode, PROXIES)
+    intensity = image_2d("intensity", intensity)
     if (centers is None) != (radii is None):
         raise InputError("give both centers and radii, or neither")
     shape = intensity.shape
@@ -152,8 +150,7 @@ def photo_force_image(intensity: ArrayLike, *, mode: str = defaults.ANALYZE_MODE
     if mode == "g2-disks":
         if centers is None:
             raise InputError("mode 'g2-disks' needs disks: give centers and radii")
-        if field not in FIELDS:
-            raise InputError(f"field must be one of {', '.join(FIELDS)}; got {field!r}")
+        check_choice("field", field, FIELDS)
         blur = DEFAULT_G2_BLUR if blur is None else blur
         clip = DEFAULT_G2_CLIP if clip is None else clip
         if field == "auto":

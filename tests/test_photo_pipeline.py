@@ -161,3 +161,19 @@ def test_importing_forcetopo_name_does_not_warn():
     proc = subprocess.run([sys.executable, "-W", "error::DeprecationWarning", "-c", code],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
+
+
+def test_photo_and_raster_raise_input_errors_only():
+    """Bad input in forcetopo.photo and forcetopo.raster is an InputError (a one-line
+    ``Error:`` on the command line), never a plain ValueError or TypeError."""
+    import re
+    from pathlib import Path
+
+    import forcetopo
+
+    root = Path(forcetopo.__file__).parent
+    plain = re.compile(r"raise (ValueError|TypeError)\(")
+    found = [f"{path.relative_to(root)}:{n}" for package in ("photo", "raster")
+             for path in sorted((root / package).glob("*.py"))
+             for n, line in enumerate(path.read_text().splitlines(), 1) if plain.search(line)]
+    assert found == []

@@ -91,11 +91,11 @@ def test_manifest_that_is_not_json(tmp_path):
 
 def test_rerun_hint_keeps_a_fine_grid_exact():
     from forcetopo.ensemble.layout import _rerun_hint
-    from forcetopo.cli.ensemble import parse_thresholds
+    from forcetopo.grids import parse_grid
 
     grid = list(np.round(0.123456789 + 0.05 * np.arange(30), 10))
     text = _rerun_hint("--thresholds", grid).split("--thresholds ")[1]
-    assert np.allclose(parse_thresholds(text), grid, rtol=0, atol=1e-10)
+    assert list(parse_grid(text)) == grid  # the hint continues the ensemble: equal values
 
 
 def test_sweeps_and_single_ensembles_do_not_mix(tmp_path):
@@ -155,7 +155,7 @@ def test_existing_ensemble_on_read_only_media_is_one_line(tmp_path, monkeypatch)
     ({"min_hole_area": 3}, {"min_hole_area": None}, "rerun with --min-hole-area 3 to continue"),
 ])
 def test_the_suggested_flag_is_one_the_command_line_accepts(tmp_path, stored, requested, hint):
-    from forcetopo.cli.ensemble import parse_thresholds
+    from forcetopo.grids import parse_grid
 
     _open(tmp_path, {**PARAMS, **stored})
     with pytest.raises(InputError, match="holds an ensemble made with") as info:
@@ -163,7 +163,7 @@ def test_the_suggested_flag_is_one_the_command_line_accepts(tmp_path, stored, re
     assert hint in str(info.value)
     if "--thresholds" in hint:  # the hint gives back exactly the stored grid
         text = str(info.value).split("--thresholds ")[1].split()[0]
-        assert parse_thresholds(text).tolist() == stored["thresholds"]
+        assert list(parse_grid(text)) == stored["thresholds"]
 
 
 def test_a_different_preset_is_named_before_the_fields_it_sets():

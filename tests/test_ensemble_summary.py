@@ -77,12 +77,12 @@ def test_missing_and_foreign_files(tmp_path):
 def test_failed_write_leaves_the_old_summary(tmp_path, reduction, monkeypatch):
     path = write_summary(tmp_path / "summary.h5", reduction, parameters={"v": 1}, realizations=4,
                          seeds=[1, 2, 3, 4])
-    import forcetopo.io.hdf5 as hdf5
+    import forcetopo._atomic as atomic
 
     def boom(tmp, dest):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(hdf5, "_replace_atomically", boom)
+    monkeypatch.setattr(atomic, "replace_atomically", boom)
     with pytest.raises(OSError):
         write_summary(path, reduction, parameters={"v": 2}, realizations=4, seeds=[1, 2, 3, 4])
     assert read_summary(path).parameters == {"v": 1}

@@ -29,7 +29,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from ..errors import FormatError, FormatVersionError, InputError
+from ..errors import FormatError, InputError
 
 __all__ = [
     "MANIFEST_FORMAT",
@@ -255,36 +255,17 @@ def read_json(path: Path, *, kind: str) -> dict[str, Any]:
 
 
 def write_json_atomically(path: Path, data: Mapping[str, Any]) -> None:
-    """Write ``data`` as JSON under a temporary name, fsync it and rename it over ``path``."""
-    from ..io.hdf5 import _replace_atomically, _temp_name
+    """Write ``data`` as JSON atomically and durably (:mod:`forcetopo._atomic`)."""
+    from .._atomic import write_text_atomically
 
-    tmp = _temp_name(path)
-    try:
-        with open(tmp, "w") as fh:
-            json.dump(data, fh, indent=1, allow_nan=True)
-            fh.write("\n")
-            fh.flush()
-        _replace_atomically(tmp, path)
-    except BaseException:
-        try:
-            tmp.unlink(missing_ok=True)
-        except OSError:  # e.g. a read-only filesystem: the original error is the one to see
-            pass
-        raise
+    write_text_atomically(path, json.dumps(data, indent=1, allow_nan=True) + "\n")
 
 
 def _check_format(data: Mapping[str, Any], path: Path, name: str) -> None:
-    if data.get("format") != name:
-        raise FormatError(f"{str(path)!r} is not a {name} file (format {data.get('format')!r})")
-    try:
-        major = int(str(data.get("format_version", "")).split(".")[0])
-    except ValueError:
-        major = -1
-    if major != MANIFEST_VERSION[0]:
-        raise FormatVersionError(
-            f"{str(path)!r} has format version {data.get('format_version')!r}; this forcetopo "
-            f"reads {name} {MANIFEST_VERSION[0]}.x" + ("; upgrade forcetopo" if major > 1 else "")
-        )
+    from ..io._format import check_format
+
+    check_format(path, data.get("format"), data.get("format_version"), format_name=name,
+                 version=MANIFEST_VERSION, what=f"{name} file")
 
 
 def _prepare_directory(root: Path, *, marker: str, other: str, other_hint: str) -> bool:

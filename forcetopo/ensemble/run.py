@@ -711,7 +711,7 @@ def run_ensembles(
 def _write_sweep_table(layout: SweepLayout, key: str, members: list[_Member]) -> Path:
     """``sweep.csv``: one row per value recorded in ``sweep.json`` (this call's and earlier
     calls'), sorted by value, from each member's manifest."""
-    from ..io.hdf5 import _replace_atomically, _temp_name
+    from .._atomic import write_text_atomically
     from .layout import MANIFEST_NAME, read_json
 
     rows: dict[str, tuple[Any, dict, int, int]] = {}
@@ -743,12 +743,4 @@ def _write_sweep_table(layout: SweepLayout, key: str, members: list[_Member]) ->
     for name, (value, s, used, failed) in sorted(rows.items(), key=order):
         lines.append(f"{value},{name},{used},{failed},{num(s, 'rho_c_b0')},"
                      f"{num(s, 'rho_c_z')},{num(s, 'rho_c_z_no_rattlers')}")
-    path = layout.summary_csv
-    tmp = _temp_name(path)
-    try:
-        tmp.write_text("\n".join(lines) + "\n")
-        _replace_atomically(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    return write_text_atomically(layout.summary_csv, "\n".join(lines) + "\n")

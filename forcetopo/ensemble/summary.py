@@ -170,14 +170,13 @@ def write_summary(
     import h5py
 
     from .. import __version__
-    from ..io.hdf5 import _replace_atomically, _temp_name
+    from .._atomic import atomic_path, write_text_atomically
 
     path = Path(path)
     failed = dict(sorted((failed or {}).items()))
     used = [int(i) for i in reduction.indices]
     missing = [i for i in range(realizations) if i not in set(used) and i not in failed]
-    tmp = _temp_name(path)
-    try:
+    with atomic_path(path) as tmp:
         # compact: one chunk per dataset and the newer, smaller object headers
         # (HDF5 >= 1.10 reads them), so per-dataset overhead does not dominate a small file
         with h5py.File(tmp, "w", **({"libver": ("v110", "latest")} if compact else {})) as f:
@@ -220,21 +219,8 @@ def write_summary(
                              dtype=h5py.string_dtype())
             r.create_dataset("missing", data=np.asarray(missing, dtype=np.int64))
             f.flush()
-        _replace_atomically(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
     if csv_path is not None:
-        csv_path = Path(csv_path)
-        tmp = _temp_name(csv_path)
-        try:
-            with open(tmp, "w", newline="") as fh:
-                fh.write(_csv_text(reduction))
-                fh.flush()
-            _replace_atomically(tmp, csv_path)
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
+        write_text_atomically(csv_path, _csv_text(reduction))
     return path
 
 

@@ -302,7 +302,9 @@ def _write_measures(task: RealizationTask, stacks: dict[str, np.ndarray], target
     import h5py
 
     from .. import __version__
-    from ..io.hdf5 import _replace_atomically, _temp_name, remove_stale_temp_files
+    from .._atomic import remove_stale_temp_files
+    from .._atomic import replace_atomically as _replace_atomically
+    from .._atomic import temp_path as _temp_name
 
     path = Path(task.measures_path)
     remove_stale_temp_files(path)

@@ -10,6 +10,8 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Sequence
 
+from .. import defaults
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -41,7 +43,7 @@ RHO_CMAP = "viridis"
 SYSTEM_COLORS = {"poly-kinetic": "C0", "poly-static": "C1", "mono-kinetic": "C2",
                  "mono-static": "C3"}
 
-FORMATS = ("png", "pdf")
+FORMATS = tuple(defaults.FIGURE_FORMATS.split(","))
 DPI = 150
 
 
@@ -101,8 +103,9 @@ def save_figure(fig: Figure, out_dir: str | os.PathLike, stem: str,
                 formats: Sequence[str] = FORMATS, *, dpi: int = DPI) -> list[Path]:
     """Save ``fig`` as ``out_dir/stem.<format>`` for each format, each atomically.
 
-    Each file is written under a temporary name in ``out_dir`` and renamed (``os.replace``),
-    so an interrupted save never leaves a truncated figure nor removes an older one.
+    Each file is written atomically (:mod:`forcetopo._atomic`: a temporary name in ``out_dir``,
+    fsync, rename), so an interrupted save never leaves a truncated figure nor removes an
+    older one.
 
     Parameters
     ----------
@@ -122,7 +125,7 @@ def save_figure(fig: Figure, out_dir: str | os.PathLike, stem: str,
         The files written, in the order of ``formats``.
     """
     from ..errors import InputError
-    from ..raster.export import atomic_write
+    from .._atomic import atomic_file
 
     out_dir = Path(out_dir)
     formats = [str(f).strip().lower().lstrip(".") for f in formats]
@@ -144,7 +147,7 @@ def save_figure(fig: Figure, out_dir: str | os.PathLike, stem: str,
     for fmt in formats:
         path = out_dir / f"{stem}.{fmt}"
         try:
-            with atomic_write(path, "wb") as fh:
+            with atomic_file(path, "wb") as fh:
                 fig.savefig(fh, format=fmt, dpi=dpi)
         except OSError as exc:
             raise InputError(f"cannot write {str(path)!r} ({exc.strerror or exc}); choose a "

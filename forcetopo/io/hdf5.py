@@ -26,7 +26,9 @@ from typing import Any, Iterator, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import FormatError, FormatVersionError, InputError
+from .._atomic import atomic_path, remove_stale_temp_files
+from ..errors import FormatError, InputError
+from ._format import open_hdf5_checked
 from .snapshot import Snapshot
 
 __all__ = [
@@ -116,62 +118,6 @@ def _h5py():
 # ----------------------------------------------------------------------------- writing
 
 
-def _fsync(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def _fsync_dir(path: Path) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:  # pragma: no cover - platforms without directory fds
-        return
-    try:
-        os.fsync(fd)
-    except OSError:  # pragma: no cover
-        pass
-    finally:
-        os.close(fd)
-
-
-def _temp_name(path: Path) -> Path:
-    return path.with_name(f".{path.name}.tmp-{os.getpid()}")
-
-
-def remove_stale_temp_files(path: str | Path) -> list[Path]:
-    """Delete ``.NAME.tmp-PID`` files next to ``path`` left by processes no longer running.
-
-    Returns the paths deleted. Temporary files of live processes are kept.
-    """
-    path = Path(path)
-    removed = []
-    for tmp in path.parent.glob(f".{path.name}.tmp-*"):
-        pid_text = tmp.name.rsplit("-", 1)[-1]
-        if not pid_text.isdigit():
-            continue
-        pid = int(pid_text)
-        if pid != os.getpid():
-            try:
-                os.kill(pid, 0)
-                continue  # alive (or not ours to signal): leave it
-            except ProcessLookupError:
-                pass
-            except PermissionError:
-                continue
-        tmp.unlink(missing_ok=True)
-        removed.append(tmp)
-    return removed
-
-
-def _replace_atomically(tmp: Path, path: Path) -> None:
-    _fsync(tmp)
-    os.replace(tmp, path)
-    _fsync_dir(path.parent)
-
-
 def _set_attr(obj, name: str, value: Any) -> None:
     if isinstance(value, str):
         obj.attrs[name] = value
@@ -212,22 +158,17 @@ def create_run_file(
     if forcetopo_version is None:
         from .. import __version__ as forcetopo_version
     path = Path(path)
-    tmp = _temp_name(path)
-    try:
-        with h5py.File(tmp, "w", libver=("v110", "latest"), fs_strategy="fsm", fs_persist=True) as f:
-            f.attrs["format"] = FORMAT_NAME
-            f.attrs["format_version"] = f"{FORMAT_VERSION[0]}.{FORMAT_VERSION[1]}"
-            f.attrs["forcetopo_version"] = str(forcetopo_version)
-            f.attrs["config"] = json.dumps(dict(config))
-            for name, value in (attrs or {}).items():
-                _set_attr(f, name, value)
-            f.create_group("snapshots")
-            if checkpoint is not None:
-                _write_checkpoint(f, checkpoint)
-        _replace_atomically(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as tmp, h5py.File(tmp, "w", libver=("v110", "latest"),
+                                             fs_strategy="fsm", fs_persist=True) as f:
+        f.attrs["format"] = FORMAT_NAME
+        f.attrs["format_version"] = f"{FORMAT_VERSION[0]}.{FORMAT_VERSION[1]}"
+        f.attrs["forcetopo_version"] = str(forcetopo_version)
+        f.attrs["config"] = json.dumps(dict(config))
+        for name, value in (attrs or {}).items():
+            _set_attr(f, name, value)
+        f.create_group("snapshots")
+        if checkpoint is not None:
+            _write_checkpoint(f, checkpoint)
     return path
 
 
@@ -279,8 +220,7 @@ def update_run_file(
     """
     h5py = _h5py()
     path = Path(path)
-    tmp = _temp_name(path)
-    try:
+    with atomic_path(path) as tmp:
         shutil.copyfile(path, tmp)
         with h5py.File(tmp, "r+") as f:
             snaps = f["snapshots"]
@@ -292,60 +232,21 @@ def update_run_file(
                 _set_attr(f, name, value)
             count = len(snaps)
             f.flush()
-        _replace_atomically(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
     return count
 
 
 # ----------------------------------------------------------------------------- reading
 
 
-def _parse_version(text: str) -> tuple[int, int] | None:
-    try:
-        major, minor = str(text).split(".")
-        return int(major), int(minor)
-    except ValueError:
-        return None
-
-
 @contextmanager
 def _open(path: str | Path) -> Iterator[Any]:
     """Open a run file for reading, checking its format name and version."""
-    h5py = _h5py()
     path = str(path)
     if not os.path.exists(path):
         raise InputError(f"run file {path!r} not found; check the path")
+    f = open_hdf5_checked(path, format_name=FORMAT_NAME, version=FORMAT_VERSION,
+                          what="forcetopo simulation file")
     try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        raise FormatError(f"{path!r} is not a readable HDF5 file ({exc})") from None
-    try:
-        name = f.attrs.get("format")
-        if isinstance(name, bytes):
-            name = name.decode()
-        version = f.attrs.get("format_version")
-        if isinstance(version, bytes):
-            version = version.decode()
-        supported = f"{FORMAT_NAME!r} version {FORMAT_VERSION[0]}.x"
-        if name != FORMAT_NAME:
-            raise FormatVersionError(
-                f"{path!r} is not a forcetopo simulation file (format {name!r}); this forcetopo "
-                f"reads {supported}"
-            )
-        parsed = _parse_version(version)
-        if parsed is None:
-            raise FormatVersionError(
-                f"{path!r} has an unreadable format version {version!r}; this forcetopo reads "
-                f"{supported}"
-            )
-        if parsed[0] != FORMAT_VERSION[0]:
-            raise FormatVersionError(
-                f"{path!r} has format version {version}, which this forcetopo does not read "
-                f"(it reads {supported}); "
-                + ("upgrade forcetopo" if parsed[0] > FORMAT_VERSION[0] else "migrate the file")
-            )
         if "snapshots" not in f or "config" not in f.attrs:
             raise FormatError(f"{path!r} lacks the 'snapshots' group or 'config' attribute")
         yield f

@@ -19,7 +19,6 @@ from typing import IO, Iterator
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .. import defaults
 from ..errors import FormatError, InputError, InputTypeError
 
 __all__ = [
@@ -34,28 +33,16 @@ __all__ = [
 
 #: Default grey-level step of 16-bit PNGs: grey ``g`` means ``g * 0.001`` (``F/<F>`` up to
 #: 65.535); images with larger values get ``max / 65535`` instead.
-DEFAULT_PNG_SCALE = defaults.PNG_SCALE
+DEFAULT_PNG_SCALE = 1e-3
 
 
-@contextlib.contextmanager
-def atomic_write(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO]:
-    """Open a temporary file next to ``path``; on success flush, fsync and rename it to
-    ``path``; on error remove it (``path`` is untouched)."""
-    path = os.fspath(path)
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp",
-                               dir=directory)
-    try:
-        with os.fdopen(fd, mode) as f:
-            yield f
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+def atomic_write(path: str | os.PathLike,
+                 mode: str = "wb") -> contextlib.AbstractContextManager[IO]:
+    """A file open for writing (``mode`` ``"wb"`` or ``"w"``) that replaces ``path`` atomically
+    when the ``with`` block ends; :func:`forcetopo._atomic.atomic_file`."""
+    from .._atomic import atomic_file
+
+    return atomic_file(path, mode)
 
 
 def _metadata_text(metadata):

@@ -47,6 +47,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .._atomic import atomic_path, write_text_atomically
 from ..errors import InputError
 
 __all__ = ["EXPORT_KEYS", "SWEEP_KEYS", "SNAPSHOT_RHOS", "ExportResult", "export_reproduction",
@@ -113,16 +114,6 @@ def _round_mantissa(values: np.ndarray, bits: int) -> np.ndarray:
     out = u.view(np.float32).astype(np.float64)
     out[~finite] = a[~finite]
     return out
-
-
-def _temp(path: Path) -> Path:
-    return path.with_name(f".{path.name}.tmp-{os.getpid()}")
-
-
-def _atomic_text(path: Path, text: str) -> Path:
-    from .._atomic import write_text_atomically
-
-    return write_text_atomically(path, text)
 
 
 def export_summary(ensemble: str | Path, dest: str | Path, *,
@@ -194,8 +185,7 @@ def export_snapshots(run_file: str | Path, dest: str | Path, *,
 
     run_file, dest = Path(run_file), Path(dest)
     dest.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _temp(dest)
-    try:
+    with atomic_path(dest) as tmp:
         with _open(run_file) as src:
             names = _snapshot_names(src)
             if not names:
@@ -220,12 +210,6 @@ def export_snapshots(run_file: str | Path, dest: str | Path, *,
                             data = data.astype(np.float32)
                         opts = _COMPRESS if data.size > 16 else {}
                         g.create_dataset(name, data=data, **opts)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, dest)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
     return dest
 
 
@@ -416,12 +400,11 @@ def export_reproduction(run_dir: str | Path, data_dir: str | Path, *, budget=Non
     for sweep in sorted(run_dir.glob("*/sweep.json")):
         dest = data_dir / sweep.relative_to(run_dir)
         dest.parent.mkdir(parents=True, exist_ok=True)
-        result.files.append(_atomic_text(dest, sweep.read_text(encoding="utf-8")))
+        result.files.append(write_text_atomically(dest, sweep.read_text(encoding="utf-8")))
     rho_c = run_dir / "rho_c.csv"
     if rho_c.exists():
-        tmp = _temp(data_dir / "rho_c.csv")
-        shutil.copyfile(rho_c, tmp)
-        os.replace(tmp, data_dir / "rho_c.csv")
+        with atomic_path(data_dir / "rho_c.csv") as tmp:
+            shutil.copyfile(rho_c, tmp)
         result.files.append(data_dir / "rho_c.csv")
     else:
         say("rho_c bootstrap")
@@ -430,7 +413,7 @@ def export_reproduction(run_dir: str | Path, data_dir: str | Path, *, budget=Non
         result.files.append(write_rho_c_csv(rows, data_dir / "rho_c.csv"))
     info = reproduction_info(run_dir, budget=budget, command=command,
                              wall_seconds=wall_seconds)
-    result.files.append(_atomic_text(data_dir / "reproduction.json",
+    result.files.append(write_text_atomically(data_dir / "reproduction.json",
                                      json.dumps(_strict(info), indent=1) + "\n"))
     say("claims")
     result.claims = evaluate_claims([data_dir])

@@ -38,6 +38,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from .. import defaults
+from .._atomic import write_text_atomically
 from ..errors import FormatError, InputError
 
 __all__ = ["RhoCInterval", "RhoCUncertainty", "RhoCRow", "RHO_C_COLUMNS",
@@ -50,7 +52,7 @@ RHO_C_COLUMNS = ("ensemble", "role", "key", "value", "rho_c_b0", "rho_c_b0_lo", 
                  "finite_z", "resamples")
 
 #: Resamples of :func:`bootstrap_rho_c` by default.
-DEFAULT_RESAMPLES = 400
+DEFAULT_RESAMPLES = defaults.RESAMPLES
 
 #: Percentiles of the reported interval (a 68 % interval, ±1σ for a normal distribution).
 INTERVAL_PERCENTILES = (16.0, 84.0)
@@ -353,9 +355,7 @@ def _csv_text(rows: Sequence[RhoCRow]) -> str:
 
 
 def write_rho_c_csv(rows: Sequence[RhoCRow], path: str | Path) -> Path:
-    """Write ``rho_c.csv`` atomically (temporary file, then ``os.replace``)."""
-    from .._atomic import write_text_atomically
-
+    """Write ``rho_c.csv`` atomically (:mod:`forcetopo._atomic`)."""
     return write_text_atomically(path, _csv_text(rows))
 
 

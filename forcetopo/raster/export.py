@@ -19,6 +19,7 @@ from typing import IO, Iterator
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import defaults
 from ..errors import FormatError, InputError, InputTypeError
 
 __all__ = [
@@ -33,7 +34,7 @@ __all__ = [
 
 #: Default grey-level step of 16-bit PNGs: grey ``g`` means ``g * 0.001`` (``F/<F>`` up to
 #: 65.535); images with larger values get ``max / 65535`` instead.
-DEFAULT_PNG_SCALE = 1e-3
+DEFAULT_PNG_SCALE = defaults.PNG_SCALE
 
 
 def atomic_write(path: str | os.PathLike,

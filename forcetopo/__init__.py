@@ -18,11 +18,10 @@ OpenCV, matplotlib nor Dask until a name that needs them is used.
 
 from __future__ import annotations
 
-import importlib
-
 __version__ = "0.1.0"
 
 from . import errors  # noqa: E402
+from ._lazy import lazy_names  # noqa: E402
 from .errors import (  # noqa: E402
     ForcetopoError,
     FormatError,
@@ -173,14 +172,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'forcetopo' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_names(__name__, _LAZY, globals())

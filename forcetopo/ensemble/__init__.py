@@ -13,7 +13,7 @@ their thread limits) loads neither NumPy, h5py, Numba nor Dask.
 
 from __future__ import annotations
 
-import importlib
+from .._lazy import lazy_names
 
 #: Public name -> defining module.
 _LAZY = {
@@ -47,14 +47,4 @@ _LAZY = {
 __all__ = list(_LAZY)
 
 
-def __getattr__(name: str):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'forcetopo.ensemble' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_names(__name__, _LAZY, globals())

@@ -5,7 +5,7 @@ See ``docs/reproduction.md``.
 
 from __future__ import annotations
 
-import importlib
+from .._lazy import lazy_names
 
 #: Public name -> defining module.
 _LAZY = {
@@ -44,14 +44,4 @@ _LAZY = {
 __all__ = list(_LAZY)
 
 
-def __getattr__(name: str):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'forcetopo.reproduce' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_names(__name__, _LAZY, globals())

@@ -140,9 +140,9 @@ _LAZY = {
     "Claim": "forcetopo.reproduce",
     "CLAIMS": "forcetopo.reproduce",
     # demo
-    "run_demo": "forcetopo.demo_run",
-    "DemoResult": "forcetopo.demo_run",
-    "DemoHeadline": "forcetopo.demo_run",
+    "run_demo": "forcetopo.demo",
+    "DemoResult": "forcetopo.demo",
+    "DemoHeadline": "forcetopo.demo",
     # simulation vs photos
     "read_simulated_curves": "forcetopo.compare",
     "SimulatedCurves": "forcetopo.compare",

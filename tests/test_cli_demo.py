@@ -1,4 +1,4 @@
-"""``forcetopo demo`` (forcetopo/cli/demo.py over forcetopo/demo_run.py) at a tiny size."""
+"""``forcetopo demo`` (forcetopo/cli/demo.py over forcetopo/demo/) at a tiny size."""
 
 import json
 import math
@@ -211,7 +211,7 @@ def _summary(b0, targets, thresholds, fm, rho_c_b0=float("nan"), rho_c_z=0.8):
 
 
 def test_headline_by_hand():
-    from forcetopo.demo_run import demo_headline
+    from forcetopo.demo import demo_headline
 
     b0 = [[1, 2, 0], [3, 5, 5], [0, 4, 1]]  # peak 5 first at (row 1, col 1)
     h = demo_headline(_summary(b0, [0.80, 0.845, 0.90], [0.0, 1.5, 3.0], [1.5, 1.5, 1.5]))
@@ -223,7 +223,7 @@ def test_headline_by_hand():
 
 
 def test_headline_without_rho_085():
-    from forcetopo.demo_run import demo_headline
+    from forcetopo.demo import demo_headline
 
     h = demo_headline(_summary([[1, 2], [3, 4]], [0.62, 0.80], [0.0, 1.0], [1.0, 1.0]))
     assert math.isnan(h.fm) and math.isnan(h.fm_rho)

@@ -7,34 +7,32 @@ import math
 import shlex
 import sys
 
-#: Defaults of the demo system (kept here too so ``--help`` needs no NumPy; the API's
-#: :data:`forcetopo.demo_run.DEMO_N` / ``DEMO_VC`` are the same numbers).
-DEMO_N = 400
-DEMO_VC = 1e-4
+from .. import defaults
+from ..defaults import DEMO_N, DEMO_VC
+
+
+#: ``forcetopo demo --help``: the one-line summary and the description.
+HELP = "run a small compression, analyse it and draw two figures (a few minutes)"
+DESCRIPTION = (
+    f"Compress {DEMO_N} poly-kinetic disks from rho=0.60 to 0.90 with walls at "
+    f"vc={DEMO_VC:g} (the paper: 2.5e-5), measure B0, B1, Z, ... at every snapshot, "
+    "and draw a Fig. 1-style snapshot (DIR/fig1.png) and a Fig. 2-style plot "
+    "(DIR/fig2.png) from the one-realization ensemble in DIR/ensemble/ "
+    "(docs/demo.md). A rerun replaces an earlier demo's outputs once it has finished; "
+    "after Ctrl-C the same command continues."
+)
 
 
 def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     """Declare ``forcetopo demo``."""
-    p = subparsers.add_parser(
-        "demo",
-        parents=list(parents),
-        help="run a small compression, analyse it and draw two figures (a few minutes)",
-        description=(
-            f"Compress {DEMO_N} poly-kinetic disks from rho=0.60 to 0.90 with walls at "
-            f"vc={DEMO_VC:g} (the paper: 2.5e-5), measure B0, B1, Z, ... at every snapshot, "
-            "and draw a Fig. 1-style snapshot (DIR/fig1.png) and a Fig. 2-style plot "
-            "(DIR/fig2.png) from the one-realization ensemble in DIR/ensemble/ "
-            "(docs/demo.md). A rerun replaces an earlier demo's outputs once it has finished; "
-            "after Ctrl-C the same command continues."
-        ),
-    )
-    p.add_argument("--out", default="forcetopo-demo", metavar="DIR",
-                   help="directory for the output (default ./forcetopo-demo; created)")
+    p = subparsers.add_parser("demo", parents=list(parents), help=HELP, description=DESCRIPTION)
+    p.add_argument("--out", default=defaults.DEMO_OUT, metavar="DIR",
+                   help=f"directory for the output (default ./{defaults.DEMO_OUT}; created)")
     p.add_argument("--n", type=int, default=DEMO_N, help=f"number of disks (default {DEMO_N})")
     p.add_argument("--vc", type=float, default=DEMO_VC,
                    help=f"wall speed [d_ave/tau_c] (default {DEMO_VC:g})")
-    p.add_argument("--seed", type=int, default=0,
-                   help="root seed; the run's seed is derived from it (default 0)")
+    p.add_argument("--seed", type=int, default=defaults.SEED,
+                   help=f"root seed; the run's seed is derived from it (default {defaults.SEED})")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     return p
 
@@ -49,13 +47,13 @@ def _command(args: argparse.Namespace) -> str:
         words += ["--n", str(args.n)]
     if args.vc != DEMO_VC:
         words += ["--vc", repr(args.vc)]
-    if args.seed:
+    if args.seed != defaults.SEED:
         words += ["--seed", str(args.seed)]
     return " ".join(shlex.quote(w) for w in words)
 
 
 def _lines(result) -> list[str]:
-    from ..demo_run import DEMO_FIGURES, FM_RHO
+    from ..demo import DEMO_FIGURES, FM_RHO
 
     h = result.headline
     lines = []
@@ -96,7 +94,7 @@ def _lines(result) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``forcetopo demo``."""
-    from ..demo_run import DEMO_PRESET, check_replaceable, demo_config, demo_out_dir, run_demo
+    from ..demo import DEMO_PRESET, check_replaceable, demo_config, demo_out_dir, run_demo
 
     # bad input is a one-line error before anything is written
     config = demo_config(n=args.n, vc=args.vc, seed=args.seed)

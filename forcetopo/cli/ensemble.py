@@ -13,20 +13,20 @@ from .simulate import _CHOICE_FIELDS, _INT_FIELDS, FIELD_HELP, add_field_flags, 
 ENSEMBLE_FIELDS = {k: v for k, v in FIELD_HELP.items() if k != "seed"}
 
 
+#: ``forcetopo ensemble --help``: the one-line summary and the description.
+HELP = "run N realizations (local processes or a Dask cluster) and reduce them"
+DESCRIPTION = (
+    "Run independent realizations of a compression (seeds derived from --seed), "
+    "measure every snapshot, and write ensemble means and standard deviations on a "
+    "common (rho, F) grid to OUT/summary.h5 and OUT/summary.csv (docs/ensemble.md). "
+    "Rerunning the same command skips finished realizations and resumes interrupted "
+    "ones."
+)
+
+
 def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     """Declare ``forcetopo ensemble`` and its options."""
-    p = subparsers.add_parser(
-        "ensemble",
-        parents=list(parents),
-        help="run N realizations (local processes or a Dask cluster) and reduce them",
-        description=(
-            "Run independent realizations of a compression (seeds derived from --seed), "
-            "measure every snapshot, and write ensemble means and standard deviations on a "
-            "common (rho, F) grid to OUT/summary.h5 and OUT/summary.csv (docs/ensemble.md). "
-            "Rerunning the same command skips finished realizations and resumes interrupted "
-            "ones."
-        ),
-    )
+    p = subparsers.add_parser("ensemble", parents=list(parents), help=HELP, description=DESCRIPTION)
     p.add_argument("--out", "-o", metavar="DIR", required=True,
                    help="ensemble directory (created; one run file per realization)")
     p.add_argument("--preset", metavar="NAME",
@@ -90,26 +90,19 @@ def parse_sweep(text: str) -> tuple[str, list]:
 def run(args: argparse.Namespace) -> int:
     """Run ``forcetopo ensemble``."""
     from ..ensemble.run import run_ensemble, run_sweep, sweep_configs
-    from ..errors import InputError
     from ..grids import parse_grid
+    from ._cluster import connect_scheduler
     from ..simulate.config import build_config
 
     overrides = overrides_from_args(args)
     overrides.pop("seed", None)
     thresholds = (parse_grid(args.thresholds, name="--thresholds", example=defaults.THRESHOLDS)
                   if args.thresholds is not None else None)
-    client = None
-    if args.scheduler:
-        if args.workers is not None:
-            raise InputError("--workers applies to the local pool; with --scheduler the "
-                             "cluster's workers run the realizations: drop --workers")
-        from ..ensemble.distributed import connect
-
-        client = connect(args.scheduler)
-        if not client.scheduler_info().get("workers"):
-            print(f"Warning: the scheduler at {args.scheduler} has no workers yet; the "
-                  f"realizations wait until some connect (dask worker {args.scheduler} "
-                  "--nthreads 1)", file=sys.stderr)
+    client = connect_scheduler(args)
+    if client is not None and not client.scheduler_info().get("workers"):
+        print(f"Warning: the scheduler at {args.scheduler} has no workers yet; the "
+              f"realizations wait until some connect (dask worker {args.scheduler} "
+              "--nthreads 1)", file=sys.stderr)
     common = dict(realizations=args.realizations, seed=args.seed, workers=args.workers,
                   client=client, retries=args.retries, thresholds=thresholds,
                   resolution=args.resolution, min_hole_area=args.min_hole_area,

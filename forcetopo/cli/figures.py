@@ -5,30 +5,32 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .. import defaults
+
+
+#: ``forcetopo figures --help``: the one-line summary and the description.
+HELP = "draw the paper's Figures 1-6 and the rho_c study from ensembles"
+DESCRIPTION = (
+    "Draw analogs of the paper's figures (PNG and PDF) from ensemble directories: "
+    "ensembles (holding summary.h5), sweeps, or a whole reproduction directory, "
+    "searched recursively. A figure whose data is absent is skipped with the reason "
+    "(docs/figures.md)."
+)
+
 
 def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     """Declare ``forcetopo figures`` and its options."""
-    p = subparsers.add_parser(
-        "figures",
-        parents=list(parents),
-        help="draw the paper's Figures 1-6 and the rho_c study from ensembles",
-        description=(
-            "Draw analogs of the paper's figures (PNG and PDF) from ensemble directories: "
-            "ensembles (holding summary.h5), sweeps, or a whole reproduction directory, "
-            "searched recursively. A figure whose data is absent is skipped with the reason "
-            "(docs/figures.md)."
-        ),
-    )
+    p = subparsers.add_parser("figures", parents=list(parents), help=HELP, description=DESCRIPTION)
     p.add_argument("inputs", nargs="+", metavar="DIR",
                    help="ensemble, sweep or reproduction directories")
     p.add_argument("--out", "-o", metavar="DIR", required=True,
                    help="output directory (created); fig1.png, fig1.pdf, ..., rho_c.pdf")
-    p.add_argument("--format", default="png,pdf", metavar="FMT[,FMT]",
-                   help="figure formats (default png,pdf)")
+    p.add_argument("--format", default=defaults.FIGURE_FORMATS, metavar="FMT[,FMT]",
+                   help=f"figure formats (default {defaults.FIGURE_FORMATS})")
     p.add_argument("--only", metavar="NAME[,NAME]",
                    help="figures to draw: 1,2,3,4,5,6,rho_c (default all)")
     p.add_argument("--system", metavar="PRESET",
-                   help="system of Figs. 1-3 (default poly-kinetic, the paper's; e.g. "
+                   help=f"system of Figs. 1-3 (default {defaults.FIGURE_SYSTEM}, the paper's; e.g. "
                         "poly-static, mono-static, mono-kinetic)")
     return p
 

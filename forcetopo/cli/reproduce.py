@@ -7,23 +7,26 @@ import argparse
 import shlex
 import sys
 
+from .. import defaults
+
+
+#: ``forcetopo reproduce --help``: the one-line summary and the description.
+HELP = "reproduce the paper: ensembles, rho_c, exported data, figures, claims"
+DESCRIPTION = (
+    "Run every ensemble of a budget (the four systems, the mu and rp sweeps, the size "
+    "check; resumable: rerun the same command to continue), estimate rho_c with "
+    "bootstrap intervals, export the reduced data (a few MB) to --data-out, draw the "
+    "figures from that export and check the paper's claims (docs/reproduction.md). "
+    "With --from-data DIR: only the figures and claims, from exported data."
+)
+
 
 def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     """Declare ``forcetopo reproduce`` and its options."""
     from ..reproduce.plan import BUDGETS
 
-    p = subparsers.add_parser(
-        "reproduce",
-        parents=list(parents),
-        help="reproduce the paper: ensembles, rho_c, exported data, figures, claims",
-        description=(
-            "Run every ensemble of a budget (the four systems, the mu and rp sweeps, the size "
-            "check; resumable: rerun the same command to continue), estimate rho_c with "
-            "bootstrap intervals, export the reduced data (a few MB) to --data-out, draw the "
-            "figures from that export and check the paper's claims (docs/reproduction.md). "
-            "With --from-data DIR: only the figures and claims, from exported data."
-        ),
-    )
+    p = subparsers.add_parser("reproduce", parents=list(parents), help=HELP,
+                              description=DESCRIPTION)
     p.add_argument("--budget", choices=list(BUDGETS), metavar="{" + ",".join(BUDGETS) + "}",
                    help="size of the run: quick (minutes), machine (this 2-core machine, "
                    "<= 90 min), paper (the paper's sizes; for a cluster)")
@@ -40,10 +43,11 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                    help="local worker processes (default: the usable cores)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                    help="run on this Dask scheduler's workers instead (they must see --out)")
-    p.add_argument("--seed", type=int, default=0, metavar="K",
-                   help="root seed of every ensemble and of the bootstrap (default 0)")
-    p.add_argument("--resamples", type=int, default=400, metavar="K",
-                   help="bootstrap resamples of rho_c per ensemble (default 400)")
+    p.add_argument("--seed", type=int, default=defaults.SEED, metavar="K",
+                   help="root seed of every ensemble and of the bootstrap (default "
+                   f"{defaults.SEED})")
+    p.add_argument("--resamples", type=int, default=defaults.RESAMPLES, metavar="K",
+                   help=f"bootstrap resamples of rho_c per ensemble (default {defaults.RESAMPLES})")
     p.add_argument("--no-figures", action="store_true", help="do not draw the figures")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     return p
@@ -88,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ..reproduce.pipeline import check_inputs, default_data_dir, reproduce
     from ..reproduce.plan import budget_by_name, budget_lines
+    from ._cluster import connect_scheduler
 
     budget = budget_by_name(args.budget)
     check_inputs(budget, args.out,
@@ -95,14 +100,8 @@ def run(args: argparse.Namespace) -> int:
                  None if args.no_figures else
                  (args.figures_out if args.figures_out is not None
                   else Path(args.out) / "figures"))
-    client = None
-    if args.scheduler:
-        if args.workers is not None:
-            raise InputError("--workers applies to the local pool; with --scheduler the "
-                             "cluster's workers run the realizations: drop --workers")
-        from ..ensemble.distributed import connect
-
-        client = connect(args.scheduler)
+    client = connect_scheduler(args)
+    if client is not None:
         workers = max(1, len(client.scheduler_info().get("workers", {})))
     else:
         from ..ensemble.local import usable_cores

@@ -36,7 +36,8 @@ FIELD_HELP = {
     "every_steps": f"also take a snapshot every K steps (default {_default('every_steps')} = off)",
     "steps": "run length in steps where no rho target applies (open box, vc=0); stops early "
     f"otherwise (default {_default('steps')})",
-    "checkpoint_every": f"steps between checkpoints (default {defaults.SIMULATION['checkpoint_every']})",
+    "checkpoint_every": "steps between checkpoints (default "
+    f"{defaults.SIMULATION['checkpoint_every']})",
     "check_every": f"steps between health checks (default {_default('check_every')})",
     "wall_rows": f"wall model: rigid = model.md's rigid rows (default "
     f"{defaults.SIMULATION['wall_rows']}); affine = rows contract with the box, no "
@@ -51,18 +52,18 @@ _CHOICE_FIELDS = {"wall_rows": ("rigid", "affine")}
 _INT_FIELDS = {"n", "exposure", "seed", "every_steps", "steps", "checkpoint_every", "check_every"}
 
 
+#: ``forcetopo simulate --help``: the one-line summary and the description.
+HELP = "run a DEM compression and write HDF5 snapshots"
+DESCRIPTION = (
+    "Compress 2D disks between four rough walls (Kondic et al. 2012) and write force "
+    "snapshots at packing fractions rho_min..rho_max to an HDF5 file "
+    "(docs/file-format.md). Precedence: defaults < --preset < --config file < flags."
+)
+
+
 def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     """Declare ``forcetopo simulate`` and its options."""
-    p = subparsers.add_parser(
-        "simulate",
-        parents=list(parents),
-        help="run a DEM compression and write HDF5 snapshots",
-        description=(
-            "Compress 2D disks between four rough walls (Kondic et al. 2012) and write force "
-            "snapshots at packing fractions rho_min..rho_max to an HDF5 file "
-            "(docs/file-format.md). Precedence: defaults < --preset < --config file < flags."
-        ),
-    )
+    p = subparsers.add_parser("simulate", parents=list(parents), help=HELP, description=DESCRIPTION)
     p.add_argument("--out", "-o", metavar="FILE.h5", help="output file (required unless --resume)")
     p.add_argument("--preset", metavar="NAME",
                    help="poly-kinetic, poly-static, mono-static or mono-kinetic")

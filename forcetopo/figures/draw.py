@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Sequence
 
+from .. import defaults
 from ..errors import InputError
 from .sources import FigureSources, MissingData, load_sources
 
@@ -109,7 +110,7 @@ def _system_hint(sources: FigureSources) -> str:
     """`` (found X; --system X draws it)`` when the default system of figures 1-3 is absent
     but another system is present, else ``""``."""
     presets = sorted({e.preset for e in sources.entries if e.sweep is None and e.preset})
-    if not presets or "poly-kinetic" in presets:
+    if not presets or defaults.FIGURE_SYSTEM in presets:
         return ""
     return f" (found {', '.join(presets)}; --system {presets[0]} draws it)"
 

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
+from .. import defaults
 from . import _style
 from .sources import FigureSources, MissingData, nearest_snapshot
 
@@ -195,7 +196,7 @@ def threshold_crop(snapshot, threshold: float, box: tuple[float, float, float, f
                          min_hole_area=int(min_hole_area), resolution=float(fi.resolution))
 
 
-def figure_1(sources: FigureSources, *, preset: str = "poly-kinetic",
+def figure_1(sources: FigureSources, *, preset: str = defaults.FIGURE_SYSTEM,
              rhos: Sequence[float] = (0.62, 0.75, 0.85, 0.90),
              thresholds: Sequence[float] = FIG1_THRESHOLDS, include_walls: bool = False,
              crop_fraction: float = 0.5) -> Figure:

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
+from .. import defaults
 from . import _style
 from .sources import FigureSources, MissingData
 
@@ -31,7 +32,7 @@ def _map_axes(ax) -> None:
     ax.set_ylabel(_style.RHO)
 
 
-def figure_2(sources: FigureSources, *, preset: str = "poly-kinetic",
+def figure_2(sources: FigureSources, *, preset: str = defaults.FIGURE_SYSTEM,
              fbars: Sequence[float] = FIG2_FBARS, rhos: Sequence[float] = FIG2_RHOS,
              fbar_max: float | None = 3.0) -> Figure:
     """The paper's Fig. 2 for one system.

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
+from .. import defaults
 from . import _style
 from .sources import FigureSources, MissingData
 
@@ -26,7 +27,7 @@ __all__ = ["figure_3", "FIG3_FBARS"]
 FIG3_FBARS = (0.2, 0.5, 1.0, 1.5, 2.0, 3.0)
 
 
-def figure_3(sources: FigureSources, *, preset: str = "poly-kinetic",
+def figure_3(sources: FigureSources, *, preset: str = defaults.FIGURE_SYSTEM,
              fbars: Sequence[float] = FIG3_FBARS, fbar_max: float | None = 3.0) -> Figure:
     """The paper's Fig. 3 for one system.
 

@@ -38,6 +38,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from .._atomic import write_text_atomically
 from ..errors import InputError
 
 __all__ = ["Claim", "CLAIMS", "SIGNIFICANCE", "evaluate_claims", "claims_table",
@@ -614,18 +615,23 @@ def _mono_smaller_b0(ctx: _Context, claim: Claim) -> None:
     """max over F̄ of B0/N at the largest common ρ >= 0.85: mono-kinetic against each other
     system (difference_verdict, expect -1, combined s.e. at each maximum). agree/disagree if
     all three comparisons do; not yet otherwise."""
-    mk = ctx.system("mono-kinetic")
-    others = [ctx.system(p) for p in OTHERS]
-    rho = _large_rho(ctx, [mk, *others])
-
-    def peak(e):
+    def peak(e, rho):
         mean, se = _key(e.summary, "b0_per_n")
         p = _rho_index(e.summary, rho)
         k = int(np.nanargmax(mean[p])) if np.any(np.isfinite(mean[p])) else 0
         return float(mean[p, k]), float(se[p, k])
 
-    _compare_to_others(ctx, claim, mk, others, peak, expect=-1, rho=rho,
-                       what="max over F̄ of B0/N")
+    _mono_kinetic_against_others(ctx, claim, peak, expect=-1, what="max over F̄ of B0/N")
+
+
+def _mono_kinetic_against_others(ctx, claim, reading, *, expect, what, digits=4) -> None:
+    """:func:`_compare_to_others` of mono-kinetic against the three other systems at the
+    largest common ρ >= LARGE_RHO; ``reading(entry, rho)`` -> (value, s.e.)."""
+    mk = ctx.system("mono-kinetic")
+    others = [ctx.system(p) for p in OTHERS]
+    rho = _large_rho(ctx, [mk, *others])
+    _compare_to_others(ctx, claim, mk, others, lambda e: reading(e, rho), expect=expect,
+                       rho=rho, what=what, digits=digits)
 
 
 def _compare_to_others(ctx, claim, target, others, reading, *, expect, rho, what,
@@ -722,11 +728,7 @@ def _mono_higher_z(ctx: _Context, claim: Claim) -> None:
 def _crystalline_gr(ctx: _Context, claim: Claim) -> None:
     """g(r) peak heights at r = √3 and 2 (max over ±CRYSTAL_WINDOW) at the largest common
     ρ >= 0.85, the mean of the two: mono-kinetic against each other system (expect +1)."""
-    mk = ctx.system("mono-kinetic")
-    others = [ctx.system(p) for p in OTHERS]
-    rho = _large_rho(ctx, [mk, *others])
-
-    def heights(e):
+    def heights(e, rho):
         mean, se = _key(e.summary, "gr")
         p = _rho_index(e.summary, rho)
         edges = np.asarray(e.summary.r_bins)
@@ -741,8 +743,8 @@ def _crystalline_gr(ctx: _Context, claim: Claim) -> None:
             errs.append(float(se[p, k]) if np.isfinite(se[p, k]) else 0.0)
         return 0.5 * sum(vals), 0.5 * math.hypot(*errs)
 
-    _compare_to_others(ctx, claim, mk, others, heights, expect=+1, rho=rho,
-                       what="mean height of the g(r) peaks at r=√3 and r=2", digits=2)
+    _mono_kinetic_against_others(ctx, claim, heights, expect=+1, digits=2,
+                                 what="mean height of the g(r) peaks at r=√3 and r=2")
 
 
 def _static_clusters(key: str, expect: int, what: str):
@@ -878,12 +880,6 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
-def _atomic_write_text(path: Path, text: str) -> Path:
-    from .._atomic import write_text_atomically
-
-    return write_text_atomically(path, text)
-
-
 def write_claims_json(claims: Sequence[Claim], path: str | Path, *,
                       source: str = "") -> Path:
     """Write ``claims.json`` atomically (strict JSON: NaN becomes null)."""
@@ -891,7 +887,7 @@ def write_claims_json(claims: Sequence[Claim], path: str | Path, *,
            "significance": SIGNIFICANCE,
            "counts": {v: sum(c.verdict == v for c in claims) for v in (AGREE, DISAGREE, NOT_YET)},
            "claims": [_jsonable(asdict(c)) for c in claims]}
-    return _atomic_write_text(Path(path), json.dumps(doc, indent=1, ensure_ascii=False,
+    return write_text_atomically(Path(path), json.dumps(doc, indent=1, ensure_ascii=False,
                                                      allow_nan=False) + "\n")
 
 
@@ -954,7 +950,7 @@ def fill_markdown(path: str | Path, table: str) -> Path:
         raise InputError(f"{str(path)!r} has no '{MARK_START}' ... '{MARK_END}' section; add "
                          "the two markers where the table should go")
     new = text[:start + len(MARK_START)] + "\n" + table + text[end:]
-    return _atomic_write_text(path, new)
+    return write_text_atomically(path, new)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -8,7 +8,7 @@ contact tolerance and with the resolution the disks are painted at. With ``--plo
 writes ``compare-step09.png`` and ``compare-test.png`` (curves only: no photo pixels). Run by
 hand::
 
-    python benchmarks/compare.py /tmp/ft3q/systems/poly-static            # about 30 s
+    python benchmarks/compare.py runs/quick/systems/poly-static           # about 30 s
     python benchmarks/compare.py runs/machine/systems/poly-static --plots docs/
 
 Data: ``$FORCETOPO_PHOTO_DATA`` or ``../shared/data/photoelastic`` (never committed here).

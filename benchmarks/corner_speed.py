@@ -2,8 +2,8 @@
 
 Run by hand (never from the test suite)::
 
-    git worktree add --detach /tmp/corner-base a34e889    # the engine before wall_rows
-    python benchmarks/corner_speed.py --base /tmp/corner-base
+    git worktree add --detach ../corner-base a34e889    # the engine before wall_rows
+    python benchmarks/corner_speed.py --base ../corner-base
 
 It prepares one dense packing (the paper's lattice of ``--n`` disks compressed to ``--rho``
 with static friction at ``--prep-vc``; cached in ``--workdir``) and starts three engines on it,
@@ -22,6 +22,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -99,7 +100,8 @@ def main(argv=None) -> int:
     p.add_argument("--chunk", type=int, default=2000, help="steps per timed chunk")
     p.add_argument("--rounds", type=int, default=40)
     p.add_argument("--prep-vc", type=float, default=1e-3)
-    p.add_argument("--workdir", type=Path, default=Path("/tmp/forcetopo-bench-corner"))
+    p.add_argument("--workdir", type=Path,
+                   default=Path(tempfile.gettempdir()) / "forcetopo-bench-corner")
     args = p.parse_args(argv)
     state = prepare(args.n, args.rho, args.prep_vc, args.workdir)
     names = ("base", "rigid", "affine")

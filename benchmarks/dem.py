@@ -33,6 +33,7 @@ import shutil
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -522,7 +523,8 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help="packing fraction of the dense N=--threads-n state")
     p.add_argument("--threads-prep-vc", type=float, default=1e-2,
                    help="wall speed used to prepare that state [d_ave/tau_c]")
-    p.add_argument("--workdir", type=Path, default=Path("/tmp/forcetopo-bench-dem"))
+    p.add_argument("--workdir", type=Path,
+                   default=Path(tempfile.gettempdir()) / "forcetopo-bench-dem")
     p.add_argument("--no-reuse", action="store_true", help="re-prepare cached states")
     p.add_argument("--json", type=Path, default=None, help="also write all figures as JSON")
     p.add_argument("--full-compression", nargs="+", choices=sorted(FRICTION_KT), default=None,

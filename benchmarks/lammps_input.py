@@ -1,7 +1,7 @@
 """Write LAMMPS input scripts and data files for forcetopo's DEM model, run them, read results.
 
 LAMMPS is a benchmark-only peer (Debian package ``lammps``, binary ``lmp``); nothing in the
-``forcetopo`` package imports this module. The mapping of ``shared/spec/model.md`` onto
+``forcetopo`` package imports this module. The mapping of ``docs/model.md`` onto
 LAMMPS (version 29 Sep 2021, GRANULAR package) is:
 
 * ``units lj``, ``dimension 2``, ``atom_style sphere``, ``boundary f f p``; lengths in d_ave,

@@ -108,7 +108,7 @@ class Killer(threading.Thread):
 
 
 #: Results shared by every test module that imports the fixtures below (a fixture imported
-#: into several modules is set up once per module; this keeps the work to once per session).
+#: into several modules is set up once per module; this keeps the work to once per test run).
 _CACHE = {}
 
 

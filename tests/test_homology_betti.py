@@ -1,4 +1,4 @@
-"""betti(): hand cases of shared/spec/homology-cases.md, oracles, min_hole_area, validation."""
+"""betti(): the hand cases of docs/homology.md, oracles, min_hole_area, validation."""
 
 import numpy as np
 import pytest
@@ -14,7 +14,7 @@ def parse(text):
     return np.array([[ch == "#" for ch in row] for row in text.split("/")], dtype=bool)
 
 
-# (image, (b0, b1)) from shared/spec/homology-cases.md
+# (image, (b0, b1)) the hand cases listed in docs/homology.md
 HAND_CASES = [
     ("#../.../...", (1, 0)),
     ("###/#.#/###", (1, 1)),

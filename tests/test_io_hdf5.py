@@ -64,7 +64,7 @@ def test_round_trip_and_layout(tmp_path):
     assert [s.step for s in iter_snapshots(path)] == [1000, 2000, 3000]
     assert snapshot_count(path) == 3
     assert [row["rho"] for row in snapshot_table(path)] == [s.rho for s in snaps]
-    # the layout of issue 2, read with plain h5py
+    # the layout of docs/file-format.md, read with plain h5py
     with h5py.File(path, "r") as f:
         assert sorted(f["snapshots"]) == ["00000", "00001", "00002"]
         g = f["snapshots/00001"]

@@ -1,14 +1,9 @@
-"""The DEM engine: 2D frictional disks between four moving rough walls (``shared/spec/model.md``).
-
-Contract note (engine <-> driver, /tmp/ft/contract-engine.md): nothing in the contract changed;
-added are the keywords ``skin`` and ``threads`` of ``Engine(...)``, ``threads`` of
-``Engine.from_state``, and ``set_wall_speed``, ``forces``, ``wall_disks``, ``angles``,
-``n_rebuilds``.
+"""The DEM engine: 2D frictional disks between four moving rough walls (``docs/model.md``).
 
 :class:`Engine` holds the state of one run and advances it with the Numba kernels of
 :mod:`forcetopo.simulate._kernels`; Python is entered only once per :meth:`Engine.run` call.
 
-Model choices the spec leaves open, fixed here:
+Model choices ``docs/model.md`` leaves open, fixed here:
 
 - The tangential spring is projected onto the current tangent line every step *without*
   rescaling it to its old length.

@@ -1,7 +1,7 @@
 """Writes engine_rigid_rows_v1.npz, the rigid-row reference of tests/test_simulate_walls.py.
 
 Run with forcetopo at commit a34e889 (before ``wall_rows``; engine state version 1), e.g. from
-``git worktree add --detach /tmp/base a34e889``: ``PYTHONPATH=/tmp/base python
+``git worktree add --detach ../base a34e889``: ``PYTHONPATH=../base python
 tests/data/make_engine_rigid_rows_v1.py``. The file holds, for a kinetic and a static run, a
 state after 3000 steps and the positions, velocities and averaged force 3000 steps later.
 """

@@ -1,4 +1,4 @@
-"""A slow, obvious twin of the DEM engine (``shared/spec/model.md``), for tests only.
+"""A slow, obvious twin of the DEM engine (``docs/model.md``), for tests only.
 
 All pairs are checked every step (no neighbour list, no sorting); springs live in a dict keyed
 by the pair; the Gear predictor-corrector is written with unscaled derivatives. Wall disks

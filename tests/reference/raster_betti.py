@@ -1,5 +1,5 @@
 """B0 and B1 of binary images by plain labelling (scipy), the closed-pixel convention of
-shared/spec/model.md: 8-connected foreground, holes = 4-connected background components that
+docs/model.md: 8-connected foreground, holes = 4-connected background components that
 do not reach the outside (the image is padded with background)."""
 
 import numpy as np

@@ -5,7 +5,6 @@ MissingData when a system or its snapshots are absent."""
 
 import dataclasses
 import math
-import re
 
 import numpy as np
 import pytest
@@ -17,6 +16,8 @@ from forcetopo.figures.fig5 import figure_5
 from forcetopo.figures.fig6 import figure_6
 from forcetopo.figures.sources import FigureSources, MissingData, load_sources
 from forcetopo.io import read_snapshot, snapshot_table
+
+from test_figures_1_3 import _panels
 
 PNG = b"\x89PNG\r\n\x1a\n"
 SYSTEMS = ("poly-kinetic", "poly-static", "mono-static", "mono-kinetic")
@@ -48,13 +49,6 @@ def fig6(sources):
     return figure_6(sources)
 
 
-def _panels(fig):
-    found = {}
-    for ax in fig.axes:
-        m = re.match(r"([a-f])\)", ax.get_title(loc="left"))
-        if m:
-            found[m[1]] = ax
-    return found
 
 
 def _line(ax, label_start, *, exact=False):

@@ -131,26 +131,19 @@ def test_unknown_preset_and_keys():
 def test_toml_errors(tmp_path):
     with pytest.raises(InputError, match=r"config file .*missing.toml' not found"):
         load_toml(tmp_path / "missing.toml")
-    bad = tmp_path / "bad.toml"
-    bad.write_text("n = = 3\n")
-    with pytest.raises(InputError, match=r"bad.toml' is not valid TOML"):
-        load_toml(bad)
-    unknown = tmp_path / "unknown.toml"
-    unknown.write_text("n = 3\nwall_speed = 1e-4\n")
-    with pytest.raises(InputError, match=r"unknown parameter 'wall_speed' in config file"):
-        build_config(toml=unknown)
-    nested = tmp_path / "nested.toml"
-    nested.write_text("[run]\nn = 3\n")
-    with pytest.raises(InputError, match=r"table \[run\] not supported"):
-        load_toml(nested)
-    typed = tmp_path / "typed.toml"
-    typed.write_text('n = "lots"\n')
-    with pytest.raises(InputError, match=r"n must be an integer, got 'lots'"):
-        build_config(toml=typed)
-    bad_preset = tmp_path / "preset.toml"
-    bad_preset.write_text('preset = "sand"\n')
-    with pytest.raises(InputError, match=r"unknown preset 'sand'"):
-        build_config(toml=bad_preset)
+    cases = [  # (file text, function, expected message)
+        ("n = = 3\n", load_toml, r"bad.toml' is not valid TOML"),
+        ("n = 3\nwall_speed = 1e-4\n", build_config,
+         r"unknown parameter 'wall_speed' in config file"),
+        ("[run]\nn = 3\n", load_toml, r"table \[run\] not supported"),
+        ('n = "lots"\n', build_config, r"n must be an integer, got 'lots'"),
+        ('preset = "sand"\n', build_config, r"unknown preset 'sand'"),
+    ]
+    for text, function, match in cases:
+        path = tmp_path / "bad.toml"
+        path.write_text(text)
+        with pytest.raises(InputError, match=match):
+            function(path) if function is load_toml else function(toml=path)
 
 
 def test_tangential_limit_allows_static_friction_and_refuses_what_the_engine_cannot_resolve():

@@ -22,7 +22,8 @@ KT = 0.8 * KN_DEFAULT
 
 
 def random_gas(n, side, rng, *, gap=0.1, rp=0.2, vscale=0.3, wscale=0.5):
-    """n disks at random without overlap in [0, side]^2 (inner tangent lines of the walls)."""
+    """n disks at random without overlap in [0, side]^2 (inner tangent lines of the walls);
+    ``wscale=None``: no angular velocities (None, and no random numbers drawn for them)."""
     r = 0.5 * (1 + rp * (rng.random(n) - 0.5))
     pos = []
     while len(pos) < n:
@@ -31,7 +32,7 @@ def random_gas(n, side, rng, *, gap=0.1, rp=0.2, vscale=0.3, wscale=0.5):
         if all(math.hypot(*(p - q)) > r[i] + r[k] + gap for k, q in enumerate(pos)):
             pos.append(p)
     vel = rng.normal(scale=vscale, size=(n, 2))
-    om = rng.normal(scale=wscale, size=n)
+    om = None if wscale is None else rng.normal(scale=wscale, size=n)
     walls = np.array([-0.5, side + 0.5, -0.5, side + 0.5])
     return np.array(pos), r, vel, om, walls
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 import importlib.util
 import json
 import math
-import signal
 import subprocess
 import sys
 import warnings
@@ -24,11 +23,13 @@ import pytest
 from forcetopo.errors import InputError, SimulationError
 from forcetopo.io import read_run
 from forcetopo.simulate import _kernels as K
-from forcetopo.simulate import run as run_module
 from forcetopo.simulate.config import SimulationConfig, build_config
 from forcetopo.simulate.engine import Engine
 from forcetopo.simulate.model import KN_DEFAULT
 from forcetopo.simulate.run import CornerCrushWarning, make_engine, prepare_initial, resume_run, simulate
+
+from test_simulate_engine import random_gas as _random_gas
+from test_simulate_run import _interrupt_on_checkpoint
 
 _spec = importlib.util.spec_from_file_location(
     "dem_naive", Path(__file__).parent / "reference" / "dem_naive.py")
@@ -45,16 +46,10 @@ def params(**kw):
     return p
 
 
-def random_gas(n, side, rng, *, gap=0.1, rp=0.2, vscale=0.3):
-    r = 0.5 * (1 + rp * (rng.random(n) - 0.5))
-    pos = []
-    while len(pos) < n:
-        i = len(pos)
-        p = rng.uniform(r[i], side - r[i], 2)
-        if all(math.hypot(*(p - q)) > r[i] + r[k] + gap for k, q in enumerate(pos)):
-            pos.append(p)
-    vel = rng.normal(scale=vscale, size=(n, 2))
-    return np.array(pos), r, vel, np.array([-0.5, side + 0.5, -0.5, side + 0.5])
+def random_gas(n, side, rng, **kw):
+    """:func:`test_simulate_engine.random_gas` without angular velocities."""
+    pos, r, vel, _, walls = _random_gas(n, side, rng, wscale=None, **kw)
+    return pos, r, vel, walls
 
 
 def lattice(n_side, rho0, rng, *, rp=0.2, vscale=0.05):
@@ -298,18 +293,7 @@ def test_resume_with_affine_rows_is_bit_identical(tmp_path, monkeypatch):
     cfg = SimulationConfig(n=64, vc=4e-3, rho_max=0.80, rho_step=0.02, exposure=100, seed=4,
                            kt=KT, check_every=200, checkpoint_every=400, wall_rows="affine")
     simulate(cfg, tmp_path / "full.h5", progress=False)
-    original = run_module.update_run_file
-    calls = {"n": 0}
-
-    def interrupt_on_third_checkpoint(path, **kw):
-        out = original(path, **kw)
-        if kw.get("checkpoint") is not None and "status" not in (kw.get("attrs") or {}):
-            calls["n"] += 1
-            if calls["n"] == 3:
-                signal.raise_signal(signal.SIGTERM)
-        return out
-
-    monkeypatch.setattr(run_module, "update_run_file", interrupt_on_third_checkpoint)
+    _interrupt_on_checkpoint(monkeypatch, 3)  # SIGTERM after the third checkpoint
     part = simulate(cfg, tmp_path / "part.h5", progress=False, flush_seconds=math.inf)
     monkeypatch.undo()
     assert part.status == "interrupted"

@@ -28,6 +28,7 @@ from forcetopo.simulate.engine import Engine
 from forcetopo.simulate.model import KN_DEFAULT
 from forcetopo.simulate.run import CornerCrushWarning, make_engine, prepare_initial, resume_run, simulate
 
+from test_simulate_engine import lattice_packing as lattice
 from test_simulate_engine import random_gas as _random_gas
 from test_simulate_run import _interrupt_on_checkpoint
 
@@ -50,17 +51,6 @@ def random_gas(n, side, rng, **kw):
     """:func:`test_simulate_engine.random_gas` without angular velocities."""
     pos, r, vel, _, walls = _random_gas(n, side, rng, wscale=None, **kw)
     return pos, r, vel, walls
-
-
-def lattice(n_side, rho0, rng, *, rp=0.2, vscale=0.05):
-    n = n_side * n_side
-    r = 0.5 * (1 + rp * (rng.random(n) - 0.5))
-    side = math.sqrt(np.pi * np.sum(r * r) / rho0)
-    a = side / n_side
-    k = np.arange(n)
-    pos = np.stack([(k % n_side + 0.5) * a, (k // n_side + 0.5) * a], axis=1)
-    vel = rng.normal(scale=vscale, size=(n, 2))
-    return pos, r, vel, np.array([-0.5, side + 0.5, -0.5, side + 0.5])
 
 
 # ------------------------------------------------------------------ wall-disk kinematics

@@ -38,7 +38,8 @@ def test_library_constants_are_the_modules():
     assert DEFAULT_MIN_HOLE_AREA == defaults.MIN_HOLE_AREA == min_hole_area_for(
         defaults.RESOLUTION)
     for array, text in ((DEFAULT_THRESHOLDS, defaults.THRESHOLDS),
-                        (DEFAULT_FORCE_BINS, defaults.FORCE_BINS), (DEFAULT_R_BINS, defaults.R_BINS)):
+                        (DEFAULT_FORCE_BINS, defaults.FORCE_BINS),
+                        (DEFAULT_R_BINS, defaults.R_BINS)):
         assert np.array_equal(array, parse_grid(text))
 
 

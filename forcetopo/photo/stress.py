@@ -1,0 +1,258 @@
+"""Stress in a photoelastic disk under point contact forces, and its fringe intensity.
+
+The 2D (plane-stress) field of a disk of radius ``R`` loaded at contact points on its rim is the
+sum of one Flamant (point load on a half-plane) solution per contact. With the contact point
+``P_k = R n_k`` (``n_k = (cos a_k, sin a_k)`` the unit vector from the centre), the force ``F_k``
+acting on the disk there and ``r = x - P_k``::
+
+    sigma(x) = -(2/pi) sum_k (F_k . r) r r^T / |r|^4        [N/m: force per unit thickness]
+
+For balanced loads (zero net force and torque) this is the exact disk solution up to an
+isotropic term: the sum leaves a uniform compressive normal traction ``sum_k fn_k / (2 pi R)``
+(and no shear traction) on the rim, which the exact solution cancels by adding the uniform
+tension ``sum_k fn_k / (2 pi R)`` to ``sxx`` and ``syy``. That term changes neither
+``sigma_1 - sigma_2`` nor the fringes and is *not* added here (``tests/test_photo_stress.py``
+checks the rim traction).
+
+Conventions (``docs/render.md``): image coordinates, ``x`` along columns, ``y`` along rows (y
+down); lengths in metres; ``fn >= 0`` compressive; the force on the disk at contact ``k`` is
+``-fn n_k + ft t_k`` with ``t_k = (-n_y, n_x)``.
+
+Singular contact points: the field of contact ``k`` grows like ``1/|r|`` at ``P_k``. Within
+``core`` metres of ``P_k`` (default ``1e-6 R``) the distance in the denominator is held at
+``core``, keeping the direction of ``r`` (and taking the inward normal ``-n_k`` as the direction
+at ``P_k`` itself). The stress is therefore finite everywhere, bounded by
+``2 |F_k| / (pi core)`` per contact; points that close to a contact are far inside the region
+where fringes are denser than any pixel grid, so the value there is a convention, not physics.
+Points outside the disk get the same formula (the caller masks them).
+
+Cost: ``O(M K)`` for ``M`` points and ``K`` contacts, one compiled Numba loop (about 5 ns per
+point and contact on one core), no temporary arrays of size ``M K``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._numba import jit
+from ..errors import InputError
+
+__all__ = [
+    "DEFAULT_CORE",
+    "FIELDS",
+    "contact_forces",
+    "disk_stress",
+    "stress_difference",
+    "fringe_intensity",
+    "stress_basis",
+    "principal_difference",
+]
+
+#: Default regularisation length at a contact point, as a fraction of the radius.
+DEFAULT_CORE = 1e-6
+
+#: Polariscope fields: "dark" (crossed circular polarisers, sin^2) and "light" (cos^2).
+FIELDS = ("dark", "light")
+
+_TWO_OVER_PI = 2.0 / math.pi
+
+
+@jit
+def _stress_kernel(x, y, px, py, nx, ny, fx, fy, core, legacy_s2, sxx, syy, sxy):
+    """Sum of Flamant fields at the points (x, y) [m] of contacts at (px, py) with inward
+    direction -(nx, ny) and forces (fx, fy) on the disk; ``legacy_s2[k]`` is PeGS's pre-2023
+    extra radial term (zero for the correct physics). Writes into sxx, syy, sxy."""
+    for m in range(x.size):
+        a = 0.0
+        b = 0.0
+        c = 0.0
+        for k in range(px.size):
+            rx = x[m] - px[k]
+            ry = y[m] - py[k]
+            rho = math.sqrt(rx * rx + ry * ry)
+            if rho > 0.0:
+                ux = rx / rho
+                uy = ry / rho
+            else:
+                ux = -nx[k]
+                uy = -ny[k]
+            if rho < core:
+                rho = core
+            # radial stress s1 along u (Flamant): -(2/pi) (F . u) / rho
+            s1 = -_TWO_OVER_PI * (fx[k] * ux + fy[k] * uy) / rho
+            sr = s1 - legacy_s2[k]
+            a += sr * ux * ux
+            b += sr * uy * uy
+            c += s1 * ux * uy
+        sxx[m] = a
+        syy[m] = b
+        sxy[m] = c
+
+
+def _points(x, y) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+    try:
+        xa, ya = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+    except ValueError as exc:
+        raise InputError(f"x and y must have the same shape ({np.shape(x)} vs {np.shape(y)})") from exc
+    if not (np.isfinite(xa).all() and np.isfinite(ya).all()):
+        raise InputError("x and y must be finite (metres from the disk centre)")
+    shape = xa.shape
+    return np.ascontiguousarray(xa.ravel()), np.ascontiguousarray(ya.ravel()), shape
+
+
+def _contacts(radius, angles, fn, ft) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    radius = float(radius)
+    if not (math.isfinite(radius) and radius > 0):
+        raise InputError(f"radius must be a positive number of metres, got {radius}")
+    angles = np.atleast_1d(np.asarray(angles, dtype=float))
+    if angles.ndim != 1:
+        raise InputError("angles must be a 1-D array (one angle per contact, radians)")
+    try:
+        fn_a = np.broadcast_to(np.asarray(fn, dtype=float), angles.shape)
+        ft_a = np.broadcast_to(np.asarray(ft, dtype=float), angles.shape)
+    except ValueError as exc:
+        raise InputError(
+            f"fn and ft must have one value per contact ({angles.size} angles given)"
+        ) from exc
+    for name, arr in (("angles", angles), ("fn", fn_a), ("ft", ft_a)):
+        if not np.isfinite(arr).all():
+            raise InputError(f"{name} must be finite")
+    return radius, angles, fn_a, ft_a
+
+
+def contact_forces(angles, fn, ft) -> tuple[np.ndarray, np.ndarray]:
+    """Force vectors on the disk, ``-fn n + ft t`` [N], with ``n = (cos a, sin a)`` and
+    ``t = (-sin a, cos a)``: returns ``(fx, fy)``, each of shape ``(K,)``."""
+    angles = np.atleast_1d(np.asarray(angles, dtype=float))
+    fn = np.broadcast_to(np.asarray(fn, dtype=float), angles.shape)
+    ft = np.broadcast_to(np.asarray(ft, dtype=float), angles.shape)
+    c, s = np.cos(angles), np.sin(angles)
+    return -fn * c - ft * s, -fn * s + ft * c
+
+
+def disk_stress(
+    x,
+    y,
+    radius: float,
+    angles,
+    fn,
+    ft,
+    *,
+    core: float = DEFAULT_CORE,
+    legacy: bool = False,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Stress ``(sxx, syy, sxy)`` [N/m] at points of a disk under point contact forces.
+
+    Parameters
+    ----------
+    x, y : array_like
+        Points [m] relative to the disk centre, image coordinates (x = column direction, y =
+        row direction, y down); any shape, broadcast together.
+    radius : float
+        Disk radius [m].
+    angles : array_like, shape (K,)
+        Direction [rad] of each contact point seen from the centre: ``n = (cos a, sin a)``.
+    fn, ft : array_like, shape (K,) or scalar
+        Normal (``>= 0`` compressive) and tangential force [N] of each contact; the force on the
+        disk is ``-fn n + ft t``, ``t = (-n_y, n_x)``. The field is linear in them, so any sign
+        is accepted (solvers may step through negative values).
+    core : float
+        Regularisation length at a contact point, as a fraction of ``radius`` (module
+        docstring): closer points take the ``1/|r|`` magnitude at ``core * radius``.
+    legacy : bool
+        Reproduce PeGS's engine before its 2023 fix (jekollmer/PEGS pull request 4): for each
+        contact an extra radial stress ``f sin(alpha) / (pi R)`` is subtracted from the
+        diagonal components (but not the shear) along the contact's radial direction, which
+        is not isotropic and so changes the fringes of any force with a tangential part. Only
+        for matching images made with that engine; wrong physics.
+
+    Returns
+    -------
+    sxx, syy, sxy : ndarray
+        Stress components [N/m] with the broadcast shape of ``x`` and ``y``. Without contacts,
+        zeros.
+
+    Notes
+    -----
+    Cost ``O(M K)`` (module docstring). Tension is positive.
+    """
+    xs, ys, shape = _points(x, y)
+    radius, angles, fn_a, ft_a = _contacts(radius, angles, fn, ft)
+    core = float(core)
+    if not (math.isfinite(core) and core > 0):
+        raise InputError(f"core must be a positive fraction of the radius, got {core}")
+    nx, ny = np.cos(angles), np.sin(angles)
+    fx, fy = contact_forces(angles, fn_a, ft_a)
+    if legacy:
+        # PeGS: s2 = f sin(alpha) / (pi R), f sin(alpha) being the tangential part ft.
+        s2 = ft_a / (math.pi * radius)
+    else:
+        s2 = np.zeros_like(angles)
+    sxx = np.empty_like(xs)
+    syy = np.empty_like(xs)
+    sxy = np.empty_like(xs)
+    _stress_kernel(
+        xs, ys, radius * nx, radius * ny, nx, ny,
+        np.ascontiguousarray(fx), np.ascontiguousarray(fy), core * radius,
+        np.ascontiguousarray(s2), sxx, syy, sxy,
+    )
+    return sxx.reshape(shape), syy.reshape(shape), sxy.reshape(shape)
+
+
+def principal_difference(sxx, syy, sxy) -> np.ndarray:
+    """``sigma_1 - sigma_2 = sqrt((sxx - syy)^2 + 4 sxy^2)`` (>= 0, same units)."""
+    sxx, syy, sxy = (np.asarray(v, dtype=float) for v in (sxx, syy, sxy))
+    return np.hypot(sxx - syy, 2.0 * sxy)
+
+
+def stress_difference(
+    x, y, radius: float, angles, fn, ft, *, core: float = DEFAULT_CORE, legacy: bool = False
+) -> np.ndarray:
+    """Principal stress difference ``sigma_1 - sigma_2`` [N/m] (>= 0) at the points; arguments
+    as :func:`disk_stress`. Shape of the broadcast ``x``, ``y``."""
+    return principal_difference(*disk_stress(x, y, radius, angles, fn, ft, core=core, legacy=legacy))
+
+
+def fringe_intensity(delta_sigma, fsigma, field: str = "dark") -> np.ndarray:
+    """Polariscope intensity in [0, 1] of a principal stress difference.
+
+    ``sin^2(pi delta_sigma / fsigma)`` in a dark field (crossed circular polarisers: unloaded
+    material is black), ``cos^2`` in a light field.
+
+    Parameters
+    ----------
+    delta_sigma : array_like
+        ``sigma_1 - sigma_2`` [N/m].
+    fsigma : float or array_like
+        Stress-optic coefficient [N/m] (``lambda / C`` per unit thickness: one fringe order per
+        ``fsigma`` of stress difference); broadcast against ``delta_sigma`` (e.g. one per colour
+        channel on a trailing axis).
+    field : {"dark", "light"}
+    """
+    if field not in FIELDS:
+        raise InputError(f"field must be one of {', '.join(FIELDS)}, got {field!r}")
+    fs = np.asarray(fsigma, dtype=float)
+    if not (np.isfinite(fs).all() and (fs > 0).all()):
+        raise InputError(f"fsigma must be positive (N/m), got {fsigma}")
+    s = np.sin(np.pi * np.asarray(delta_sigma, dtype=float) / fs)
+    s *= s
+    return s if field == "dark" else 1.0 - s
+
+
+def stress_basis(x, y, radius: float, angles, *, core: float = DEFAULT_CORE) -> np.ndarray:
+    """Stress per unit force of each contact: array ``(K, 2, 3, M)`` with ``[k, 0]`` the
+    ``(sxx, syy, sxy)`` [1/m] of a unit normal force (``fn = 1``) at contact ``k`` and
+    ``[k, 1]`` that of a unit tangential force (``ft = 1``), at the ``M`` flattened points.
+
+    The stress is linear in the forces, so ``disk_stress == sum_k fn_k B[k,0] + ft_k B[k,1]``:
+    a solver can build its model (and Jacobian) from this once per disk. Cost ``O(M K)``.
+    """
+    xs, ys, _ = _points(x, y)
+    radius, angles, _, _ = _contacts(radius, angles, 0.0, 0.0)
+    out = np.empty((angles.size, 2, 3, xs.size))
+    for k, a in enumerate(angles):
+        for j, (fn, ft) in enumerate(((1.0, 0.0), (0.0, 1.0))):
+            out[k, j] = disk_stress(xs, ys, radius, [a], [fn], [ft], core=core)
+    return out

@@ -18,16 +18,17 @@ Conventions (``docs/render.md``): image coordinates, ``x`` along columns, ``y`` 
 down); lengths in metres; ``fn >= 0`` compressive; the force on the disk at contact ``k`` is
 ``-fn n_k + ft t_k`` with ``t_k = (-n_y, n_x)``.
 
-Singular contact points: the field of contact ``k`` grows like ``1/|r|`` at ``P_k``. Within
-``core`` metres of ``P_k`` (default ``1e-6 R``) the distance in the denominator is held at
-``core``, keeping the direction of ``r`` (and taking the inward normal ``-n_k`` as the direction
-at ``P_k`` itself). The stress is therefore finite everywhere, bounded by
-``2 |F_k| / (pi core)`` per contact; points that close to a contact are far inside the region
-where fringes are denser than any pixel grid, so the value there is a convention, not physics.
-Points outside the disk get the same formula (the caller masks them).
+Singular contact points: the field of contact ``k`` grows like ``1/|r|`` at ``P_k``. A point
+closer than ``core`` (default ``1e-6 R``) to ``P_k`` takes that contact's field at the point
+``P_k - core n_k`` (at distance ``core`` inward along the normal), so the stress is finite
+everywhere, at most ``2 |F_k| / (pi core)`` per contact, and does not depend on round-off in the
+direction of a vanishing ``r``. Points that close to a contact lie deep in the region where
+fringes are denser than any pixel grid, so the value there is a convention, not physics: a
+renderer should supersample or blur there. Points outside the disk get the same formula (the
+caller masks them).
 
-Cost: ``O(M K)`` for ``M`` points and ``K`` contacts, one compiled Numba loop (about 5 ns per
-point and contact on one core), no temporary arrays of size ``M K``.
+Cost: ``O(M K)`` for ``M`` points and ``K`` contacts, one compiled Numba loop (about 15 ns per
+point and contact on one core, ``benchmarks/render.py``), no temporary arrays of size ``M K``.
 """
 
 from __future__ import annotations
@@ -61,9 +62,14 @@ _TWO_OVER_PI = 2.0 / math.pi
 
 @jit
 def _stress_kernel(x, y, px, py, nx, ny, fx, fy, core, legacy_s2, sxx, syy, sxy):
-    """Sum of Flamant fields at the points (x, y) [m] of contacts at (px, py) with inward
-    direction -(nx, ny) and forces (fx, fy) on the disk; ``legacy_s2[k]`` is PeGS's pre-2023
-    extra radial term (zero for the correct physics). Writes into sxx, syy, sxy."""
+    """Sum of Flamant fields at the points (x, y) [m] of contacts at (px, py) with outward
+    normals (nx, ny) and forces (fx, fy) on the disk; ``legacy_s2[k]`` is PeGS's pre-2023
+    extra radial term (all zero for the correct physics). Writes into sxx, syy, sxy."""
+    core2 = core * core
+    legacy = False
+    for k in range(px.size):
+        if legacy_s2[k] != 0.0:
+            legacy = True
     for m in range(x.size):
         a = 0.0
         b = 0.0
@@ -71,21 +77,19 @@ def _stress_kernel(x, y, px, py, nx, ny, fx, fy, core, legacy_s2, sxx, syy, sxy)
         for k in range(px.size):
             rx = x[m] - px[k]
             ry = y[m] - py[k]
-            rho = math.sqrt(rx * rx + ry * ry)
-            if rho > 0.0:
-                ux = rx / rho
-                uy = ry / rho
-            else:
-                ux = -nx[k]
-                uy = -ny[k]
-            if rho < core:
-                rho = core
-            # radial stress s1 along u (Flamant): -(2/pi) (F . u) / rho
-            s1 = -_TWO_OVER_PI * (fx[k] * ux + fy[k] * uy) / rho
-            sr = s1 - legacy_s2[k]
-            a += sr * ux * ux
-            b += sr * uy * uy
-            c += s1 * ux * uy
+            r2 = rx * rx + ry * ry
+            if r2 < core2:  # the value at distance ``core`` inward along the normal
+                rx = -nx[k] * core
+                ry = -ny[k] * core
+                r2 = core2
+            # -(2/pi) (F . r) r r^T / |r|^4
+            w = -_TWO_OVER_PI * (fx[k] * rx + fy[k] * ry) / (r2 * r2)
+            a += w * rx * rx
+            b += w * ry * ry
+            c += w * rx * ry
+            if legacy:
+                a -= legacy_s2[k] * rx * rx / r2
+                b -= legacy_s2[k] * ry * ry / r2
         sxx[m] = a
         syy[m] = b
         sxy[m] = c
@@ -160,7 +164,7 @@ def disk_stress(
         is accepted (solvers may step through negative values).
     core : float
         Regularisation length at a contact point, as a fraction of ``radius`` (module
-        docstring): closer points take the ``1/|r|`` magnitude at ``core * radius``.
+        docstring): closer points take the value at ``core * radius`` inward of the contact.
     legacy : bool
         Reproduce PeGS's engine before its 2023 fix (jekollmer/PEGS pull request 4): for each
         contact an extra radial stress ``f sin(alpha) / (pi R)`` is subtracted from the

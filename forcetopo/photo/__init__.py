@@ -3,10 +3,22 @@ photos).
 
 - :mod:`.stress` — the stress of a disk under point contact forces (sum of Flamant solutions),
   ``sigma_1 - sigma_2`` and the polariscope intensity.
+- :mod:`.scene` — disks [pixels] and contact forces [N] to render; their CSV files.
+- :mod:`.render` — synthetic photos: optics, camera effects, supersampling.
 
 See ``docs/render.md``.
 """
 
+from .render import MAX_PIXELS, Optics, RenderedPhoto, render_photo
+from .scene import (
+    ContactForces,
+    DiskLoads,
+    Scene,
+    disk_loads,
+    read_contacts_csv,
+    write_contacts_csv,
+    write_disks_csv,
+)
 from .stress import (
     DEFAULT_CORE,
     contact_forces,
@@ -26,4 +38,16 @@ __all__ = [
     "principal_difference",
     "stress_basis",
     "stress_difference",
+    # forward model: scenes and synthetic photos
+    "ContactForces",
+    "DiskLoads",
+    "Scene",
+    "disk_loads",
+    "read_contacts_csv",
+    "write_contacts_csv",
+    "write_disks_csv",
+    "MAX_PIXELS",
+    "Optics",
+    "RenderedPhoto",
+    "render_photo",
 ]

@@ -61,38 +61,39 @@ _TWO_OVER_PI = 2.0 / math.pi
 
 
 @jit
-def _stress_kernel(x, y, px, py, nx, ny, fx, fy, core, legacy_s2, sxx, syy, sxy):
-    """Sum of Flamant fields at the points (x, y) [m] of contacts at (px, py) with outward
-    normals (nx, ny) and forces (fx, fy) on the disk; ``legacy_s2[k]`` is PeGS's pre-2023
-    extra radial term (all zero for the correct physics). Writes into sxx, syy, sxy."""
+def _flamant_sum(x, y, start, stop, px, py, nx, ny, fx, fy, core, legacy_s2):
+    """``(sxx, syy, sxy)`` at one point (x, y) [m] of contacts ``start:stop`` at (px, py) with
+    outward normals (nx, ny) and forces (fx, fy) on the disk; ``legacy_s2[k]`` is PeGS's
+    pre-2023 extra radial term (zero for the correct physics)."""
     core2 = core * core
-    legacy = False
-    for k in range(px.size):
+    a = 0.0
+    b = 0.0
+    c = 0.0
+    for k in range(start, stop):
+        rx = x - px[k]
+        ry = y - py[k]
+        r2 = rx * rx + ry * ry
+        if r2 < core2:  # the value at distance ``core`` inward along the normal
+            rx = -nx[k] * core
+            ry = -ny[k] * core
+            r2 = core2
+        # -(2/pi) (F . r) r r^T / |r|^4
+        w = -_TWO_OVER_PI * (fx[k] * rx + fy[k] * ry) / (r2 * r2)
+        a += w * rx * rx
+        b += w * ry * ry
+        c += w * rx * ry
         if legacy_s2[k] != 0.0:
-            legacy = True
+            a -= legacy_s2[k] * rx * rx / r2
+            b -= legacy_s2[k] * ry * ry / r2
+    return a, b, c
+
+
+@jit
+def _stress_kernel(x, y, px, py, nx, ny, fx, fy, core, legacy_s2, sxx, syy, sxy):
+    """:func:`_flamant_sum` at every point, written into sxx, syy, sxy."""
     for m in range(x.size):
-        a = 0.0
-        b = 0.0
-        c = 0.0
-        for k in range(px.size):
-            rx = x[m] - px[k]
-            ry = y[m] - py[k]
-            r2 = rx * rx + ry * ry
-            if r2 < core2:  # the value at distance ``core`` inward along the normal
-                rx = -nx[k] * core
-                ry = -ny[k] * core
-                r2 = core2
-            # -(2/pi) (F . r) r r^T / |r|^4
-            w = -_TWO_OVER_PI * (fx[k] * rx + fy[k] * ry) / (r2 * r2)
-            a += w * rx * rx
-            b += w * ry * ry
-            c += w * rx * ry
-            if legacy:
-                a -= legacy_s2[k] * rx * rx / r2
-                b -= legacy_s2[k] * ry * ry / r2
-        sxx[m] = a
-        syy[m] = b
-        sxy[m] = c
+        sxx[m], syy[m], sxy[m] = _flamant_sum(x[m], y[m], 0, px.size, px, py, nx, ny, fx, fy,
+                                              core, legacy_s2)
 
 
 def _points(x, y) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:

@@ -1,0 +1,250 @@
+"""A simulated snapshot as a scene to photograph: run lengths to pixels, model forces to newtons.
+
+Mapping (``docs/render.md``):
+
+- Lengths: the run's unit is the mean diameter ``d_ave``; ``px_per_diameter`` pixels per
+  ``d_ave`` and ``diameter_m`` metres per ``d_ave`` give the photo's scale ``m_per_px =
+  diameter_m / px_per_diameter``. The simulation's ``y`` points up and the image's down: pixel
+  ``(row, col) = ((y_max - y) P + m, (x - x_min) P + m)``, ``P = px_per_diameter``, ``m`` the
+  margin [pixels], over the bulk disks' bounding box. Wall disks are not drawn.
+- Forces: model unit [average-disk mass * d_ave / tau_c^2] times ``force_unit`` [N per model
+  unit]. :func:`auto_force_unit` picks it so that the mean positive contact normal force puts
+  ``mean_order`` fringe orders at the centre of a mean disk under that force diametrally
+  (``8 F / (pi D fsigma)``).
+- Normal forces: ``contact_normal_force`` (positive = repulsive); negative values (damping of
+  separating contacts) become 0 (counted in :class:`SnapshotScene`).
+- Disk-disk contacts act along the line of centres. Wall contacts (ids -1..-4) become boundary
+  contacts (``j = -1``) at the rim point facing the wall, normal to its centre line (the rough
+  walls' disk positions along the wall are not stored, so the true contact normal may be tilted).
+- Tangential forces: the file stores ``|F_t|`` only. ``tangential="balanced"`` (default) chooses
+  each sign to minimise the disks' summed squared net force and torque (over radius) by greedy
+  sign flips until none helps (deterministic, a local minimum); ``"none"`` drops them (normal
+  forces only); ``"positive"`` keeps ``+|F_t|``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .._numba import jit
+from ..errors import InputError
+from ..io.snapshot import WALL_IDS, Snapshot
+from .scene import ContactForces, Scene, contact_angles
+
+__all__ = [
+    "DEFAULT_PX_PER_DIAMETER",
+    "DEFAULT_DIAMETER_M",
+    "DEFAULT_MEAN_ORDER",
+    "TANGENTIAL_MODES",
+    "SnapshotScene",
+    "snapshot_scene",
+    "auto_force_unit",
+    "disk_imbalance",
+]
+
+#: Pixels per mean diameter.
+DEFAULT_PX_PER_DIAMETER = 80.0
+#: Physical mean diameter [m] (1 cm, the size of common photoelastic disks).
+DEFAULT_DIAMETER_M = 0.01
+#: Fringe order at the centre of a mean disk under the mean contact force, diametrally.
+DEFAULT_MEAN_ORDER = 1.0
+#: How the unsigned tangential forces of a run file get their signs.
+TANGENTIAL_MODES = ("balanced", "none", "positive")
+
+#: Direction (image coordinates, y down) from a disk's centre to the wall it touches.
+_WALL_ANGLE = {WALL_IDS["left"]: math.pi, WALL_IDS["right"]: 0.0,
+               WALL_IDS["bottom"]: math.pi / 2, WALL_IDS["top"]: -math.pi / 2}
+
+
+@dataclass(frozen=True)
+class SnapshotScene:
+    """A snapshot mapped to pixels and newtons.
+
+    Attributes
+    ----------
+    scene : Scene
+    m_per_px : float
+        Scale of the photo [m per pixel].
+    force_unit : float
+        Newtons per model force unit.
+    clipped_normal : int
+        Contacts whose negative normal force was set to 0.
+    imbalance : float
+        After the sign choice: median over disks with contacts of ``|net force| / sum |F|``
+        (with ``|net torque| / R`` added in quadrature).
+    """
+
+    scene: Scene
+    m_per_px: float
+    force_unit: float
+    clipped_normal: int
+    imbalance: float
+
+    def provenance(self) -> dict:
+        return {"m_per_px": self.m_per_px, "force_unit_N": self.force_unit,
+                "clipped_normal_forces": self.clipped_normal,
+                "median_disk_imbalance": self.imbalance}
+
+
+def auto_force_unit(snapshots, *, diameter_m: float, fsigma: float,
+                    mean_order: float = DEFAULT_MEAN_ORDER) -> float:
+    """Newtons per model force unit such that the mean positive contact normal force over
+    ``snapshots`` gives ``mean_order`` fringe orders at the centre of a diametrally loaded
+    disk of diameter ``diameter_m`` (``N0 = 8 F / (pi D fsigma)``). 1.0 if no force is
+    positive."""
+    forces = np.concatenate([np.asarray(s.contact_normal_force, float) for s in snapshots])
+    forces = forces[forces > 0]
+    if not forces.size:
+        return 1.0
+    if not (mean_order > 0 and math.isfinite(mean_order)):
+        raise InputError(f"mean fringe order must be > 0, got {mean_order}")
+    return mean_order * math.pi * diameter_m * fsigma / 8.0 / float(forces.mean())
+
+
+@jit
+def _choose_signs(i, j, mag, tx, ty, fx, fy, torque, sign):
+    """Greedy sign flips of the tangential magnitudes ``mag`` (contact k adds ``s mag t`` to
+    disk i's net force (fx, fy) and ``-s mag t`` to j's, and ``s mag`` to both torques over
+    radius, ``torque``) while some flip lowers the summed squared imbalance (at most 200
+    sweeps; each flip lowers it, so this ends)."""
+    for sweep in range(200):
+        changed = False
+        for k in range(i.size):
+            if mag[k] == 0.0:
+                continue
+            d = -2.0 * sign[k] * mag[k]  # change of s mag when flipping
+            a = i[k]
+            delta = ((fx[a] + d * tx[k]) ** 2 - fx[a] ** 2 + (fy[a] + d * ty[k]) ** 2
+                     - fy[a] ** 2 + (torque[a] + d) ** 2 - torque[a] ** 2)
+            b = j[k]
+            if b >= 0:
+                delta += ((fx[b] - d * tx[k]) ** 2 - fx[b] ** 2 + (fy[b] - d * ty[k]) ** 2
+                          - fy[b] ** 2 + (torque[b] + d) ** 2 - torque[b] ** 2)
+            if delta < -1e-12 * mag[k] * mag[k]:
+                sign[k] = -sign[k]
+                fx[a] += d * tx[k]
+                fy[a] += d * ty[k]
+                torque[a] += d
+                if b >= 0:
+                    fx[b] -= d * tx[k]
+                    fy[b] -= d * ty[k]
+                    torque[b] += d
+                changed = True
+        if not changed:
+            break
+
+
+def disk_imbalance(scene: Scene) -> np.ndarray:
+    """Per disk: ``sqrt(|sum F|^2 + (sum ft)^2) / sum |F|`` (net force and torque over radius
+    relative to the summed contact force magnitudes); NaN for disks without contacts."""
+    c = scene.contacts
+    n = scene.radii.size
+    angle = contact_angles(scene.centers, c)
+    nx, ny = np.cos(angle), np.sin(angle)
+    fx, fy = -c.fn * nx - c.ft * ny, -c.fn * ny + c.ft * nx
+    pair = c.j >= 0
+    net_x = np.bincount(c.i, fx, n) - np.bincount(c.j[pair], fx[pair], n)
+    net_y = np.bincount(c.i, fy, n) - np.bincount(c.j[pair], fy[pair], n)
+    net_t = np.bincount(c.i, c.ft, n) + np.bincount(c.j[pair], c.ft[pair], n)
+    mag = np.hypot(c.fn, c.ft)
+    total = np.bincount(c.i, mag, n) + np.bincount(c.j[pair], mag[pair], n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.sqrt(net_x ** 2 + net_y ** 2 + net_t ** 2) / total
+    out[total == 0] = np.nan
+    return out
+
+
+def snapshot_scene(snapshot: Snapshot, *, force_unit: float,
+                   px_per_diameter: float = DEFAULT_PX_PER_DIAMETER,
+                   diameter_m: float = DEFAULT_DIAMETER_M, margin: float = 4.0,
+                   tangential: str = "balanced") -> SnapshotScene:
+    """Map a snapshot to a :class:`Scene` in pixels and newtons (module docstring).
+
+    Parameters
+    ----------
+    snapshot : Snapshot
+    force_unit : float
+        Newtons per model force unit (:func:`auto_force_unit`).
+    px_per_diameter : float
+        Pixels per mean diameter ``d_ave``.
+    diameter_m : float
+        Metres per ``d_ave``.
+    margin : float
+        Background around the disks' bounding box [pixels].
+    tangential : {"balanced", "none", "positive"}
+        Signs of the stored tangential magnitudes.
+
+    Returns
+    -------
+    SnapshotScene
+    """
+    for name, value in (("px_per_diameter", px_per_diameter), ("diameter_m", diameter_m),
+                        ("force_unit", force_unit)):
+        if not (math.isfinite(value) and value > 0):
+            raise InputError(f"{name} must be a number > 0, got {value}")
+    if not (math.isfinite(margin) and margin >= 0):
+        raise InputError(f"margin must be >= 0 pixels, got {margin}")
+    if tangential not in TANGENTIAL_MODES:
+        raise InputError(f"tangential must be one of {', '.join(TANGENTIAL_MODES)}, got "
+                         f"{tangential!r}")
+    if snapshot.n == 0:
+        raise InputError("the snapshot has no disks")
+    pos = np.asarray(snapshot.positions, float)
+    radii = np.asarray(snapshot.radii, float)
+    p = float(px_per_diameter)
+    x_min = float(np.min(pos[:, 0] - radii))
+    y_max = float(np.max(pos[:, 1] + radii))
+    centers = np.column_stack([(y_max - pos[:, 1]) * p + margin, (pos[:, 0] - x_min) * p + margin])
+    radii_px = radii * p
+    shape = (int(math.ceil(float(np.max(centers[:, 0] + radii_px)) + margin)) + 1,
+             int(math.ceil(float(np.max(centers[:, 1] + radii_px)) + margin)) + 1)
+
+    pairs = np.asarray(snapshot.contacts, dtype=np.int64).reshape(-1, 2)
+    fn = np.asarray(snapshot.contact_normal_force, float) * force_unit
+    ft_mag = np.abs(np.asarray(snapshot.contact_tangential_force, float)) * force_unit
+    if pairs.size and pairs[:, 0].min() < 0:
+        raise InputError("snapshot contacts must list the bulk disk first")
+    unknown = ~np.isin(pairs[:, 1], list(_WALL_ANGLE)) & (pairs[:, 1] < 0)
+    if unknown.any():
+        raise InputError(f"snapshot contact with unknown wall id {pairs[unknown][0, 1]}")
+    clipped = int(np.count_nonzero(fn < 0))
+    fn = np.maximum(fn, 0.0)
+    wall = pairs[:, 1] < 0
+    angle = np.full(pairs.shape[0], np.nan)
+    angle[wall] = [_WALL_ANGLE[int(w)] for w in pairs[wall, 1]]
+    j = np.where(wall, -1, pairs[:, 1])
+    contacts = ContactForces.from_arrays(pairs[:, 0], j, fn, np.zeros_like(fn), angle)
+    scene = Scene.build(centers, radii_px, contacts, shape)
+    if tangential == "none":
+        ft = np.zeros_like(fn)
+    else:
+        ft = ft_mag.copy()
+        if tangential == "balanced" and ft.size:
+            ft = _balanced_signs(scene, ft_mag)
+    contacts = ContactForces.from_arrays(pairs[:, 0], j, fn, ft, angle)
+    scene = Scene.build(centers, radii_px, contacts, shape)
+    imbalance = disk_imbalance(scene)
+    imbalance = float(np.nanmedian(imbalance)) if np.isfinite(imbalance).any() else 0.0
+    return SnapshotScene(scene, float(diameter_m) / p, float(force_unit), clipped, imbalance)
+
+
+def _balanced_signs(scene: Scene, magnitude: np.ndarray) -> np.ndarray:
+    """Signed tangential forces: :func:`_choose_signs` from all ``+|F_t|``."""
+    c = scene.contacts
+    n = scene.radii.size
+    angle = contact_angles(scene.centers, c)
+    nx, ny = np.cos(angle), np.sin(angle)
+    tx, ty = -ny, nx
+    pair = c.j >= 0
+    # net force of the normal parts, and of +|F_t|
+    fx0, fy0 = -c.fn * nx + magnitude * tx, -c.fn * ny + magnitude * ty
+    fx = np.bincount(c.i, fx0, n) - np.bincount(c.j[pair], fx0[pair], n)
+    fy = np.bincount(c.i, fy0, n) - np.bincount(c.j[pair], fy0[pair], n)
+    torque = np.bincount(c.i, magnitude, n) + np.bincount(c.j[pair], magnitude[pair], n)
+    sign = np.ones_like(magnitude)
+    _choose_signs(c.i, c.j, magnitude, np.ascontiguousarray(tx), np.ascontiguousarray(ty),
+                  fx, fy, torque, sign)
+    return sign * magnitude

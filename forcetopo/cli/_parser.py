@@ -16,6 +16,7 @@ COMMANDS = (
     ("figures", "forcetopo.cli.figures"),
     ("reproduce", "forcetopo.cli.reproduce"),
     ("render", "forcetopo.cli.render"),
+    ("solve", "forcetopo.cli.solve"),
 )
 
 

@@ -570,7 +570,8 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         theta, converged, nfev = prob.fit(np.array([gain, offset]) if fit_gain else
                                           np.zeros(0), max_nfev)
         return prob.result(theta, angles, flag, converged, nfev)
-    s0 = _g2_scale(px, T, fsigma, field, gain, unit) if scale is None else scale / unit
+    coarse = pixels(None, 0.0, _COARSE_PIXELS)
+    s0 = _g2_scale(coarse, T, fsigma, field, gain, unit) if scale is None else scale / unit
     guess = np.full(z, 2.0 * s0 * unit * to_px)
     cprob = problem(pixels(guess, 0.0, _COARSE_PIXELS))
     prob = problem(pixels(guess, blur, max_pixels))
@@ -578,16 +579,16 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     order = cprob.score(trial)
     nfev = 0
     best = None
-    for q0 in trial[:, order[:max(1, int(starts))]].T:
-        q0 = cprob.scan(q0, s0)
+    for q0 in trial[:, order[:max(1, int(starts))]].T:  # coarse fits from the best few
+        q0 = cprob.scan(q0, s0, sweeps=1)
         theta0 = np.concatenate([q0, [gain, offset]]) if fit_gain else q0
-        theta0, _, n1 = cprob.fit(theta0, max_nfev)
-        theta1, ok, n2 = prob.fit(theta0, max_nfev)
-        nfev += n1 + n2
-        cost = prob.cost(theta1) / max(prob.px.obs.size, 1)
+        theta1, _, n1 = cprob.fit(theta0, max_nfev)
+        nfev += n1
+        cost = cprob.cost(theta1)
         if best is None or cost < best[0]:
-            best = (cost, theta1, ok)
-    _, theta, converged = best
+            best = (cost, theta1)
+    theta, converged, n2 = prob.fit(best[1], max_nfev)  # the best one on all pixels
+    nfev += n2
     # fitted loads larger than guessed: leave out the fringes they make too dense, refit
     p = prob.loads(theta)
     fitted = 1.25 * np.hypot(p[:z], p[z:]) * to_px

@@ -1,0 +1,178 @@
+"""Files of a solved photo: contacts and disks CSVs, residual images and a forcetopo run file
+of one snapshot, all written atomically (``docs/solve.md``).
+
+The run file (``docs/file-format.md``) makes a solved photo look like a simulated snapshot to
+``forcetopo analyze``, the measures and ``compare``: lengths in units of the mean disk
+diameter ``d_ave`` (in pixels: root attribute ``pixels_per_d_ave``), ``y`` up (the photo's
+row 0 at the top is the largest ``y``), forces in newtons; boundary contacts become wall
+contacts (``-1`` left, ``-2`` right, ``-3`` bottom, ``-4`` top, by the direction of the
+contact); ``rho`` is the disks' area over that of their bounding box.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from .._atomic import write_text_atomically
+from .solve import ForceSolution
+
+__all__ = [
+    "CONTACT_COLUMNS",
+    "DISK_COLUMNS",
+    "write_solution_contacts",
+    "write_solution_disks",
+    "solution_snapshot",
+    "write_solution_run",
+    "write_residual_images",
+]
+
+#: Columns of ``contacts.csv`` (the render's conventions plus standard errors).
+CONTACT_COLUMNS = ("i", "j", "angle", "fn", "ft", "fn_err", "ft_err")
+#: Columns of ``disks.csv``.
+DISK_COLUMNS = ("disk", "x", "y", "r", "z", "force_sum", "imbalance", "r2", "rms", "gain",
+                "offset", "flags")
+
+
+def _num(value: float) -> str:
+    value = float(value)
+    return "" if not math.isfinite(value) else repr(value)
+
+
+def write_solution_contacts(path: str | os.PathLike, solution: ForceSolution) -> Path:
+    """``i,j,angle,fn,ft,fn_err,ft_err``: 0-based disk rows (``j = -1`` boundary), angle
+    [rad] from the centre of ``i`` (image coordinates), forces and errors [N] (an empty
+    error: undetermined). Readable by :func:`forcetopo.photo.scene.read_contacts_csv`."""
+    c = solution.contacts
+    out = io.StringIO()
+    out.write(",".join(CONTACT_COLUMNS) + "\n")
+    for k in range(c.m):
+        out.write(f"{int(c.i[k])},{int(c.j[k])},{_num(c.angle[k])},{_num(solution.fn[k])},"
+                  f"{_num(solution.ft[k])},{_num(solution.fn_err[k])},"
+                  f"{_num(solution.ft_err[k])}\n")
+    return write_text_atomically(path, out.getvalue())
+
+
+def write_solution_disks(path: str | os.PathLike, solution: ForceSolution, centers, radii, *,
+                         index_base: int = 1) -> Path:
+    """One row per disk: ``x, y, r`` [pixels, x = column, in ``index_base``], contacts ``z``,
+    ``force_sum`` [N], ``imbalance`` (``|sum F| / sum |F|``), fit ``r2`` and ``rms``, the
+    intensity model's ``gain`` and ``offset``, and ``flags`` (``z0``, ``z1``, ``failed``,
+    ``nonconverged``, ``stopped``; ``;``-separated)."""
+    centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+    radii = np.asarray(radii, dtype=float).ravel()
+    s = solution
+    out = io.StringIO()
+    out.write(",".join(DISK_COLUMNS) + "\n")
+    for k in range(radii.size):
+        out.write(f"{k},{_num(centers[k, 1] + index_base)},{_num(centers[k, 0] + index_base)},"
+                  f"{_num(radii[k])},{int(s.z[k])},{_num(s.force_sum[k])},"
+                  f"{_num(s.imbalance[k])},{_num(s.r2[k])},{_num(s.rms[k])},"
+                  f"{_num(s.gain[k])},{_num(s.offset[k])},{s.flags[k]}\n")
+    return write_text_atomically(path, out.getvalue())
+
+
+def _wall_id(angle: float) -> int:
+    """Wall index of a boundary contact at image direction ``angle`` (y down)."""
+    c, s = math.cos(angle), math.sin(angle)
+    if abs(c) >= abs(s):
+        return -1 if c < 0 else -2
+    return -3 if s > 0 else -4
+
+
+def solution_snapshot(solution: ForceSolution, centers, radii, shape: tuple[int, int]):
+    """The solved photo as a :class:`forcetopo.io.Snapshot` (module docstring for units).
+
+    Returns
+    -------
+    snapshot : Snapshot
+    pixels_per_d_ave : float
+    """
+    from ..io import Snapshot
+
+    centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+    radii = np.asarray(radii, dtype=float).ravel()
+    d = 2.0 * float(np.mean(radii))
+    height = int(shape[0])
+    positions = np.column_stack([centers[:, 1] / d, (height - 1 - centers[:, 0]) / d])
+    r = radii / d
+    c = solution.contacts
+    second = np.array([j if j >= 0 else _wall_id(a) for j, a in zip(c.j, c.angle)],
+                      dtype=np.int64)
+    contacts = np.column_stack([c.i, second]).astype(np.int64).reshape(-1, 2)
+    force = np.zeros(radii.size)
+    np.add.at(force, c.i, np.abs(solution.fn))
+    pair = c.j >= 0
+    np.add.at(force, c.j[pair], np.abs(solution.fn[pair]))
+    lo = (positions - r[:, None]).min(axis=0)
+    hi = (positions + r[:, None]).max(axis=0)
+    rho = float(np.sum(math.pi * r * r) / np.prod(hi - lo))
+    n = radii.size
+    snap = Snapshot(
+        rho=rho, step=0, time=0.0, positions=positions, radii=r,
+        velocities=np.zeros((n, 2)), angular_velocities=np.zeros(n), force=force,
+        force_instant=force.copy(), contacts=contacts,
+        contact_normal_force=np.asarray(solution.fn, dtype=float),
+        contact_tangential_force=np.abs(np.asarray(solution.ft, dtype=float)),
+        wall_positions=np.full(4, np.nan), exposure_steps=0, kind="",
+    )
+    return snap, d
+
+
+def write_solution_run(path: str | os.PathLike, solution: ForceSolution, centers, radii,
+                       shape: tuple[int, int], *, source: str = "",
+                       status: str = "complete",
+                       provenance: Mapping[str, Any] | None = None) -> Path:
+    """Write a forcetopo run file (``docs/file-format.md``) holding the solved photo as one
+    snapshot; ``config`` records the solve's parameters and ``source``, the root attributes
+    ``pixels_per_d_ave``, ``status`` and ``init = "photo:SOURCE"``. Atomic."""
+    from ..io import create_run_file, update_run_file
+
+    snap, d = solution_snapshot(solution, centers, radii, shape)
+    config = {"source": str(source), "kind": "solved-photo", "n": int(snap.n),
+              "force_unit": "N", "length_unit": "d_ave", "pixels_per_d_ave": d,
+              **{k: v for k, v in solution.params.items()}, **dict(provenance or {})}
+    config = json.loads(json.dumps(config, default=float))
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.building-{os.getpid()}")
+    try:
+        create_run_file(tmp, config=config, attrs={
+            "status": status, "status_message": "", "init": f"photo:{source}",
+            "walls": "none", "initial_wall_positions": np.full(4, np.nan),
+            "rho_start": snap.rho, "disk_area": float(np.sum(math.pi * snap.radii ** 2)),
+            "end_step": 0, "pixels_per_d_ave": d})
+        update_run_file(tmp, snapshot=snap)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_residual_images(directory: str | os.PathLike, image, model, *,
+                          metadata: Mapping[str, Any] | None = None) -> list[Path]:
+    """``residual.tiff`` (float32: photo minus model inside the disks, 0 outside) and
+    ``residual.png`` (the same in a diverging colour map, -0.5..0.5, for looking), atomic."""
+    import cv2
+    import matplotlib
+
+    from ..raster import atomic_write, write_tiff_float
+
+    directory = Path(directory)
+    resid = np.where(np.isfinite(model), np.asarray(image, dtype=float) - model, 0.0)
+    tiff = directory / "residual.tiff"
+    write_tiff_float(tiff, resid, metadata={"what": "photo - model", **dict(metadata or {})})
+    rgba = matplotlib.colormaps["RdBu_r"](np.clip(resid + 0.5, 0, 1))
+    rgba[~np.isfinite(model)] = (0.5, 0.5, 0.5, 1.0)
+    bgr = np.ascontiguousarray((rgba[:, :, 2::-1] * 255).round().astype(np.uint8))
+    ok, buf = cv2.imencode(".png", bgr)
+    png = directory / "residual.png"
+    with atomic_write(png) as fh:
+        fh.write(buf.tobytes())
+    return [tiff, png]

@@ -17,8 +17,9 @@ Mapping (``docs/render.md``):
   contacts (``j = -1``) at the rim point facing the wall, normal to its centre line (the rough
   walls' disk positions along the wall are not stored, so the true contact normal may be tilted).
 - Tangential forces: the file stores ``|F_t|`` only. ``tangential="balanced"`` (default) chooses
-  each sign to minimise the disks' summed squared net force and torque (over radius) by greedy
-  sign flips until none helps (deterministic, a local minimum); ``"none"`` drops them (normal
+  each sign to minimise the disks' summed squared net force and torque (over radius) by a local
+  search (flips of one contact, then the best flip of any subset of one disk's contacts, until
+  neither helps; deterministic, a local minimum); ``"none"`` drops them (normal
   forces only); ``"positive"`` keeps ``+|F_t|``.
 """
 
@@ -55,6 +56,9 @@ DEFAULT_MEAN_ORDER = 1.0
 TANGENTIAL_MODES = ("balanced", "none", "positive")
 
 #: Direction (image coordinates, y down) from a disk's centre to the wall it touches.
+#: Disks with more contacts than this skip the subset moves of the sign search (2^z subsets).
+_MAX_SUBSET_CONTACTS = 12
+
 _WALL_ANGLE = {WALL_IDS["left"]: math.pi, WALL_IDS["right"]: 0.0,
                WALL_IDS["bottom"]: math.pi / 2, WALL_IDS["top"]: -math.pi / 2}
 
@@ -105,35 +109,80 @@ def auto_force_unit(snapshots, *, diameter_m: float, fsigma: float,
 
 
 @jit
-def _choose_signs(i, j, mag, tx, ty, fx, fy, torque, sign):
-    """Greedy sign flips of the tangential magnitudes ``mag`` (contact k adds ``s mag t`` to
-    disk i's net force (fx, fy) and ``-s mag t`` to j's, and ``s mag`` to both torques over
-    radius, ``torque``) while some flip lowers the summed squared imbalance (at most 200
-    sweeps; each flip lowers it, so this ends)."""
-    for sweep in range(200):
-        changed = False
-        for k in range(i.size):
-            if mag[k] == 0.0:
+def _flip_delta(k, i, j, mag, tx, ty, fx, fy, torque, sign):
+    """Change of the summed squared imbalance if the sign of contact ``k`` flips."""
+    d = -2.0 * sign[k] * mag[k]  # change of s mag
+    a = i[k]
+    delta = ((fx[a] + d * tx[k]) ** 2 - fx[a] ** 2 + (fy[a] + d * ty[k]) ** 2 - fy[a] ** 2
+             + (torque[a] + d) ** 2 - torque[a] ** 2)
+    b = j[k]
+    if b >= 0:
+        delta += ((fx[b] - d * tx[k]) ** 2 - fx[b] ** 2 + (fy[b] - d * ty[k]) ** 2
+                  - fy[b] ** 2 + (torque[b] + d) ** 2 - torque[b] ** 2)
+    return delta
+
+
+@jit
+def _flip(k, i, j, mag, tx, ty, fx, fy, torque, sign):
+    """Flip the sign of contact ``k`` and update the disks' net force and torque."""
+    d = -2.0 * sign[k] * mag[k]
+    sign[k] = -sign[k]
+    a = i[k]
+    fx[a] += d * tx[k]
+    fy[a] += d * ty[k]
+    torque[a] += d
+    b = j[k]
+    if b >= 0:
+        fx[b] -= d * tx[k]
+        fy[b] -= d * ty[k]
+        torque[b] += d
+
+
+@jit
+def _choose_signs(i, j, mag, tx, ty, fx, fy, torque, sign, start, members, tol):
+    """Local search over the signs of the tangential magnitudes ``mag`` (contact k adds
+    ``s mag t`` to disk i's net force (fx, fy) and ``-s mag t`` to j's, and ``s mag`` to both
+    torques over radius): single flips until none lowers the summed squared imbalance by more
+    than ``tol``, then, disk by disk, the best flip of any subset of its contacts
+    (``members[start[d]:start[d+1]]``, up to ``_MAX_SUBSET_CONTACTS`` of them), repeated until
+    neither helps (at most 100 rounds; every accepted move lowers the sum)."""
+    for _ in range(100):
+        improved = False
+        for _ in range(200):
+            changed = False
+            for k in range(i.size):
+                if mag[k] > 0.0 and _flip_delta(k, i, j, mag, tx, ty, fx, fy, torque,
+                                                sign) < -tol:
+                    _flip(k, i, j, mag, tx, ty, fx, fy, torque, sign)
+                    changed = True
+            if not changed:
+                break
+            improved = True
+        for d in range(start.size - 1):
+            z = start[d + 1] - start[d]
+            if z < 2 or z > _MAX_SUBSET_CONTACTS:
                 continue
-            d = -2.0 * sign[k] * mag[k]  # change of s mag when flipping
-            a = i[k]
-            delta = ((fx[a] + d * tx[k]) ** 2 - fx[a] ** 2 + (fy[a] + d * ty[k]) ** 2
-                     - fy[a] ** 2 + (torque[a] + d) ** 2 - torque[a] ** 2)
-            b = j[k]
-            if b >= 0:
-                delta += ((fx[b] - d * tx[k]) ** 2 - fx[b] ** 2 + (fy[b] - d * ty[k]) ** 2
-                          - fy[b] ** 2 + (torque[b] + d) ** 2 - torque[b] ** 2)
-            if delta < -1e-12 * mag[k] * mag[k]:
-                sign[k] = -sign[k]
-                fx[a] += d * tx[k]
-                fy[a] += d * ty[k]
-                torque[a] += d
-                if b >= 0:
-                    fx[b] -= d * tx[k]
-                    fy[b] -= d * ty[k]
-                    torque[b] += d
-                changed = True
-        if not changed:
+            best = -tol
+            best_mask = 0
+            for mask in range(1, 1 << z):
+                total = 0.0
+                for bit in range(z):
+                    if (mask >> bit) & 1:
+                        k = members[start[d] + bit]
+                        total += _flip_delta(k, i, j, mag, tx, ty, fx, fy, torque, sign)
+                        _flip(k, i, j, mag, tx, ty, fx, fy, torque, sign)
+                for bit in range(z):
+                    if (mask >> bit) & 1:
+                        _flip(members[start[d] + bit], i, j, mag, tx, ty, fx, fy, torque, sign)
+                if total < best:
+                    best = total
+                    best_mask = mask
+            if best_mask:
+                for bit in range(z):
+                    if (best_mask >> bit) & 1:
+                        _flip(members[start[d] + bit], i, j, mag, tx, ty, fx, fy, torque, sign)
+                improved = True
+        if not improved:
             break
 
 
@@ -245,6 +294,12 @@ def _balanced_signs(scene: Scene, magnitude: np.ndarray) -> np.ndarray:
     fy = np.bincount(c.i, fy0, n) - np.bincount(c.j[pair], fy0[pair], n)
     torque = np.bincount(c.i, magnitude, n) + np.bincount(c.j[pair], magnitude[pair], n)
     sign = np.ones_like(magnitude)
+    disk = np.concatenate([c.i, c.j[pair]])
+    contact = np.concatenate([np.arange(len(c)), np.flatnonzero(pair)])
+    order = np.argsort(disk, kind="stable")
+    start = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(disk, minlength=n), out=start[1:])
+    tol = 1e-12 * float(np.max(magnitude)) ** 2 if magnitude.size else 0.0
     _choose_signs(c.i, c.j, magnitude, np.ascontiguousarray(tx), np.ascontiguousarray(ty),
-                  fx, fy, torque, sign)
+                  fx, fy, torque, sign, start, np.ascontiguousarray(contact[order]), tol)
     return sign * magnitude

@@ -1,0 +1,137 @@
+"""forcetopo.photo.snapshot_scene: run lengths to pixels, model forces to newtons, the signs of
+stored tangential magnitudes recovered from balance."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from forcetopo.errors import InputError
+from forcetopo.io import read_snapshot
+from forcetopo.photo.scene import ContactForces, Scene, contact_angles
+from forcetopo.photo.snapshot_scene import (
+    _balanced_signs,
+    auto_force_unit,
+    disk_imbalance,
+    snapshot_scene,
+)
+
+RUN = Path(__file__).parent / "data" / "run-v1.0.h5"
+
+
+def balanced_network(seed):
+    """Three disks in a row, touching, each with three boundary contacts; forces from the null
+    space of the equilibrium equations with every fn >= 0.2 (a linear programme)."""
+    from scipy.linalg import null_space
+    from scipy.optimize import linprog
+
+    rng = np.random.default_rng(seed)
+    centers = np.array([[50.0, 30.0], [50.0, 60.0], [50.0, 90.0]]) + rng.normal(0, 0.5, (3, 2))
+    radii = np.hypot(*(centers[1] - centers[0])) / 2 * np.ones(3)
+    i = [0, 1]
+    j = [1, 2]
+    angle = [np.nan, np.nan]
+    for d in range(3):
+        for a in rng.uniform(-math.pi, math.pi, 3):
+            i.append(d)
+            j.append(-1)
+            angle.append(a)
+    m = len(i)
+    probe = ContactForces.from_arrays(i, j, np.ones(m), np.zeros(m), angle)
+    ang = contact_angles(centers, probe)
+    a = np.zeros((9, 2 * m))
+    for k in range(m):
+        n, t = np.array([math.cos(ang[k]), math.sin(ang[k])]), np.array([-math.sin(ang[k]),
+                                                                       math.cos(ang[k])])
+        for disk, sign in ((i[k], 1.0), (j[k], -1.0)):
+            if disk < 0:
+                continue
+            a[3 * disk:3 * disk + 2, k] += sign * -n
+            a[3 * disk:3 * disk + 2, m + k] += sign * t
+            a[3 * disk + 2, m + k] += 1.0  # torque / R: same sign on both disks
+    null = null_space(a)
+    # maximise s subject to fn >= s, |coefficients| <= 1
+    c = np.zeros(null.shape[1] + 1)
+    c[-1] = -1.0
+    a_ub = np.hstack([-null[:m], np.ones((m, 1))])
+    res = linprog(c, A_ub=a_ub, b_ub=np.zeros(m), bounds=[(-1, 1)] * null.shape[1] + [(0, 1)])
+    f = null @ (res.x[:-1] + 0.05 * rng.normal(size=null.shape[1]))
+    fn, ft = f[:m], f[m:]
+    assert fn.min() > 0
+    return Scene.build(centers, radii, ContactForces.from_arrays(i, j, fn, ft, angle))
+
+
+def _with_ft(scene, ft):
+    c = scene.contacts
+    return Scene.build(scene.centers, scene.radii,
+                       ContactForces.from_arrays(c.i, c.j, c.fn, ft, c.angle))
+
+
+def test_signs_of_tangential_magnitudes_are_recovered_from_balance():
+    """The search ends in a local minimum: on 20 random balanced networks it finds the true
+    signs (exact balance) at least 18 times, and never ends worse than its start."""
+    exact = 0
+    for seed in range(20):
+        scene = balanced_network(seed)
+        truth = scene.contacts.ft
+        assert np.nanmax(disk_imbalance(scene)) < 1e-9
+        signed = _balanced_signs(scene, np.abs(truth))
+        after = disk_imbalance(_with_ft(scene, signed))
+        before = disk_imbalance(_with_ft(scene, np.abs(truth)))
+        assert np.nansum(after ** 2) <= np.nansum(before ** 2)
+        if np.nanmax(after) < 1e-9:
+            np.testing.assert_allclose(signed, truth, atol=1e-12)
+            exact += 1
+    assert exact >= 18
+
+
+def test_all_positive_signs_are_not_balanced():
+    """The check above can fail: the start of the search is not a solution."""
+    scene = balanced_network(1)
+    assert np.nanmax(disk_imbalance(_with_ft(scene, np.abs(scene.contacts.ft)))) > 1e-3
+
+
+def test_lengths_and_forces_map_to_pixels_and_newtons():
+    snap = read_snapshot(RUN, -1)
+    mapped = snapshot_scene(snap, force_unit=2.0, px_per_diameter=50.0, diameter_m=0.02,
+                            margin=3.0, tangential="none")
+    assert mapped.m_per_px == pytest.approx(0.02 / 50.0)
+    scene = mapped.scene
+    np.testing.assert_allclose(scene.radii, snap.radii * 50.0)
+    # y up in the run, down in the image; x along columns
+    d_rows = scene.centers[:, 0] - scene.centers[0, 0]
+    d_cols = scene.centers[:, 1] - scene.centers[0, 1]
+    np.testing.assert_allclose(d_rows, -(snap.positions[:, 1] - snap.positions[0, 1]) * 50.0)
+    np.testing.assert_allclose(d_cols, (snap.positions[:, 0] - snap.positions[0, 0]) * 50.0)
+    assert scene.centers[:, 1].min() - scene.radii[scene.centers[:, 1].argmin()] == \
+        pytest.approx(3.0)
+    np.testing.assert_allclose(scene.contacts.fn, np.maximum(snap.contact_normal_force, 0) * 2.0)
+    assert not scene.contacts.ft.any()
+    wall = snap.contacts[:, 1] < 0
+    np.testing.assert_array_equal(scene.contacts.j[wall], -1)
+
+
+def test_wall_contacts_face_their_walls():
+    snap = read_snapshot(RUN, -1)
+    for wall, angle in ((-1, math.pi), (-2, 0.0), (-3, math.pi / 2), (-4, -math.pi / 2)):
+        snap.contacts = np.array([[0, wall]])
+        snap.contact_normal_force = np.array([1.0])
+        snap.contact_tangential_force = np.array([0.0])
+        mapped = snapshot_scene(snap, force_unit=1.0)
+        assert mapped.scene.contacts.angle[0] == pytest.approx(angle)
+
+
+def test_auto_force_unit_sets_the_centre_fringe_order():
+    snap = read_snapshot(RUN, -1)
+    unit = auto_force_unit([snap], diameter_m=0.01, fsigma=140.0, mean_order=2.0)
+    mean = snap.contact_normal_force[snap.contact_normal_force > 0].mean()
+    assert 8 * mean * unit / (math.pi * 0.01 * 140.0) == pytest.approx(2.0)
+
+
+def test_bad_mapping_is_an_input_error():
+    snap = read_snapshot(RUN, -1)
+    with pytest.raises(InputError, match="px_per_diameter"):
+        snapshot_scene(snap, force_unit=1.0, px_per_diameter=0.0)
+    with pytest.raises(InputError, match="tangential"):
+        snapshot_scene(snap, force_unit=1.0, tangential="random")

@@ -82,6 +82,9 @@ DEFAULT_MASK = 0.9
 DEFAULT_STARTS = 3
 #: Number of balanced candidate loads scored per disk before fitting.
 DEFAULT_CANDIDATES = 400
+#: Stiffness of the Coulomb cap's penalty rows, per unit of ``fsigma * R`` force and square
+#: root of the pixels.
+_CAP_WEIGHT = 1e3
 #: Pixels of the coarse grid on which candidate loads are scored and first fitted.
 _COARSE_PIXELS = 600
 #: Above this many interior pixels a disk is sampled on every ``s``-th row and column.
@@ -626,7 +629,7 @@ class _DiskProblem:
         fn, ft = p[:z], p[z:]
         over = np.abs(ft) - mu * fn
         act = over > 0
-        w = 10.0 * math.sqrt(self.px.obs.size) / self.unit
+        w = _CAP_WEIGHT * math.sqrt(self.px.obs.size) / self.unit
         res = np.where(act, over, 0.0) * w
         J = np.zeros((z, 2 * z))
         if with_jac:
@@ -1022,12 +1025,31 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
              (np.concatenate(b_rows) if b_rows else np.zeros(0, int),
               np.concatenate(b_cols) if b_cols else np.zeros(0, int))),
             shape=(n_bal, 2 * m))
+        mu = options.get("mu")
+        if mu is not None:  # Coulomb rows: w max(0, |ft| - mu fn) for every contact
+            cap_w = _CAP_WEIGHT * math.sqrt(max(obs.size, 1) / max(len(blocks), 1))
+            cap = sparse.csr_matrix((np.ones(2 * m), (np.repeat(np.arange(m), 2),
+                                                      np.column_stack([np.arange(m),
+                                                                       m + np.arange(m)])
+                                                      .ravel())), shape=(m, 2 * m))
+            bal = sparse.vstack([bal, cap]).tocsr()
+            bal.sort_indices()
+        n_cap = m if mu is not None else 0
+
+        def cap_rows(x):
+            over = np.abs(x[m:]) - mu * x[:m]
+            act = over > 0
+            res = np.where(act, over, 0.0) * cap_w
+            jac = np.column_stack([np.where(act, -mu * cap_w, 0.0),
+                                   np.where(act, np.sign(x[m:]) * cap_w, 0.0)]).ravel()
+            return res, jac
+
         pix_indptr = np.concatenate([[0], np.cumsum(np.repeat(widths, sizes))])
         pix_indices = np.concatenate([np.tile(c, s) for c, s in zip(cols_of, sizes)]) \
             if blocks else np.zeros(0, np.int64)
         indptr = np.concatenate([pix_indptr, pix_indptr[-1] + bal.indptr[1:]])
         indices = np.concatenate([pix_indices, bal.indices])
-        shape = (obs.size + n_bal, 2 * m)
+        shape = (obs.size + n_bal + n_cap, 2 * m)
 
         def loads_of(x, idx):
             return np.concatenate([x[idx], x[m + idx]]) * unit
@@ -1038,7 +1060,10 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
             out = [_model(px, loads_of(x, idx), fsigma, field, gains[k], offsets[k])[0]
                    for k, idx, _, px in blocks]
             pix = (np.concatenate(out) if out else np.zeros(0)) - obs
-            return np.concatenate([pix, bal @ x])
+            rest = bal @ x
+            if n_cap:
+                rest[n_bal:] = cap_rows(x)[0]
+            return np.concatenate([pix, rest])
 
         def jac(x):
             data = []
@@ -1046,7 +1071,12 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                 _, dp, _ = _model(px, loads_of(x, idx), fsigma, field, gains[k], offsets[k],
                                   jac=True)
                 data.append((dp * unit).ravel())
-            data.append(bal.data)
+            if n_cap:
+                tail = bal.data.copy()
+                tail[bal.indptr[n_bal]:] = cap_rows(x)[1]
+                data.append(tail)
+            else:
+                data.append(bal.data)
             return sparse.csr_matrix((np.concatenate(data), indices, indptr), shape=shape)
 
         x0 = np.concatenate([np.maximum(fn0, 0.0), ft0]) / unit

@@ -248,7 +248,7 @@ def render_run_file(spec: str, out_dir, optics_for_scale, *, px_per_diameter: fl
                             "mean_order": float(mean_order) if auto else None,
                             "tangential": tangential},
                 "optics": optics.as_dict(), "seed": _noise_seed(seed, k), "root_seed": seed,
-                "bits": bits, "selection": "all" if index is None else index,
+                "bits": bits, "selection": "all" if index is None else "this",
             }
             if _up_to_date(out_dir, name, request):
                 summary.skipped.append(out_dir / f"{name}.png")

@@ -214,7 +214,7 @@ def write_disks_csv(path, centers, radii, *, index_base: int = 1) -> None:
     out = io.StringIO()
     out.write("x,y,r\n")
     for (row, col), r in zip(np.asarray(centers, float), np.asarray(radii, float)):
-        out.write(f"{col + index_base!r},{row + index_base!r},{float(r)!r}\n")
+        out.write(f"{float(col) + index_base!r},{float(row) + index_base!r},{float(r)!r}\n")
     write_text_atomically(path, out.getvalue())
 
 

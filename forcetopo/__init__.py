@@ -152,6 +152,18 @@ _LAZY = {
     "DistanceProfile": "forcetopo.compare",
     "best_match": "forcetopo.compare",
     "Match": "forcetopo.compare",
+    # photoelastic forward model: stress, synthetic photos
+    "disk_stress": "forcetopo.photo",
+    "stress_difference": "forcetopo.photo",
+    "fringe_intensity": "forcetopo.photo",
+    "ContactForces": "forcetopo.photo",
+    "Scene": "forcetopo.photo",
+    "Optics": "forcetopo.photo",
+    "RenderedPhoto": "forcetopo.photo",
+    "render_photo": "forcetopo.photo",
+    "snapshot_scene": "forcetopo.photo",
+    "render_run_file": "forcetopo.photo",
+    "render_csv_files": "forcetopo.photo",
 }
 
 __all__ = [

@@ -5,11 +5,15 @@ photos).
   ``sigma_1 - sigma_2`` and the polariscope intensity.
 - :mod:`.scene` — disks [pixels] and contact forces [N] to render; their CSV files.
 - :mod:`.render` — synthetic photos: optics, camera effects, supersampling.
+- :mod:`.snapshot_scene` — a simulated snapshot as a scene (run lengths to pixels, model
+  forces to newtons, signs of the stored tangential magnitudes).
+- :mod:`.render_files` — photos written as PNG with provenance, from run files or CSVs.
 
 See ``docs/render.md``.
 """
 
 from .render import MAX_PIXELS, Optics, RenderedPhoto, render_photo
+from .render_files import RenderSummary, render_csv_files, render_run_file, write_photo_png
 from .scene import (
     ContactForces,
     DiskLoads,
@@ -19,6 +23,7 @@ from .scene import (
     write_contacts_csv,
     write_disks_csv,
 )
+from .snapshot_scene import SnapshotScene, auto_force_unit, disk_imbalance, snapshot_scene
 from .stress import (
     DEFAULT_CORE,
     contact_forces,
@@ -50,4 +55,12 @@ __all__ = [
     "Optics",
     "RenderedPhoto",
     "render_photo",
+    "SnapshotScene",
+    "auto_force_unit",
+    "disk_imbalance",
+    "snapshot_scene",
+    "RenderSummary",
+    "render_csv_files",
+    "render_run_file",
+    "write_photo_png",
 ]

@@ -20,7 +20,11 @@ Per disk (:func:`fit_disk`), ``z`` contacts at known angles:
   therefore exact by construction, and the compressive constraint ``fn >= 0`` is a box bound;
 - ``z = 2``: the only balanced load is a pair of equal and opposite forces along the chord of
   the two contact points (diametral when they are opposite): one unknown ``f >= 0``;
-- ``z = 1`` cannot be balanced: a single normal force is fitted and the disk is flagged;
+- ``z = 1`` cannot be balanced: a single force (``fn``, ``ft``) is fitted and the disk is
+  flagged;
+- loads whose fringes would be closer than two pixels at half a radius from the contact
+  (``F > pi R fsigma m_per_px R / 16``, ``R`` in pixels) cannot be told apart in a photo:
+  candidates stay below that load and fits below twice it;
 - the residual is the vector of per-pixel differences over the disk's interior (within
   ``mask * r`` of the centre), minimised by :func:`scipy.optimize.least_squares` (trust-region
   reflective, bounds, analytic Jacobian);
@@ -85,6 +89,8 @@ DEFAULT_CANDIDATES = 400
 #: Stiffness of the Coulomb cap's penalty rows, per unit of ``fsigma * R`` force and square
 #: root of the pixels.
 _CAP_WEIGHT = 1e3
+#: Largest exclusion around a contact point, as a fraction of the radius.
+_MAX_EXCLUSION = 0.5
 #: Pixels of the coarse grid on which candidate loads are scored and first fitted.
 _COARSE_PIXELS = 600
 #: Above this many interior pixels a disk is sampled on every ``s``-th row and column.
@@ -188,8 +194,8 @@ def balanced_basis(angles: ArrayLike) -> tuple[np.ndarray, np.ndarray, str]:
     -------
     T : (2z, k) ndarray
         Loads ``p = (fn_1..fn_z, ft_1..ft_z) = T q`` are balanced (zero force and torque) for
-        every ``q``; ``k = 2z - 3`` for ``z >= 3``, 1 for ``z = 2`` (chord load), 1 for
-        ``z = 1`` (a normal force, not balanced) and 0 for ``z = 0``.
+        every ``q``; ``k = 2z - 3`` for ``z >= 3``, 1 for ``z = 2`` (chord load), 2 for
+        ``z = 1`` (its ``fn`` and ``ft``, not balanced) and 0 for ``z = 0``.
     lower : (k,) ndarray
         Lower bounds of ``q`` (0 where ``q`` is a normal force or the chord load, ``-inf``
         for a free tangential force).
@@ -203,7 +209,7 @@ def balanced_basis(angles: ArrayLike) -> tuple[np.ndarray, np.ndarray, str]:
     n = np.stack([np.cos(a), np.sin(a)], axis=1)
     t = np.stack([-n[:, 1], n[:, 0]], axis=1)
     if z == 1:
-        return np.array([[1.0], [0.0]]), np.zeros(1), _FLAG_Z1
+        return np.eye(2), np.array([0.0, -np.inf]), _FLAG_Z1
     if z == 2:
         chord = n[1] - n[0]  # force on disk at contact 1 along P2 - P1
         length = float(np.hypot(*chord))
@@ -273,12 +279,14 @@ def _stride(radius, mask, max_pixels):
     return max(1, int(math.ceil(math.sqrt(interior / max_pixels))))
 
 
-def _exclusion(loads_px, stride, blur):
+def _exclusion(loads_px, stride, blur, radius):
     """Radius [pixels] around each contact point inside which fringes of a load of
     ``loads_px`` (force / (fsigma * m_per_px), i.e. pixels) are closer than two sampling
-    steps: the Flamant fringe period at distance ``d`` is ``pi d**2 / (2 F)``."""
+    steps: the Flamant fringe period at distance ``d`` is ``pi d**2 / (2 F)``; at most
+    half the disk radius."""
     h = max(float(stride), 1.5, 1.5 * float(blur))
-    return np.sqrt(4.0 * h * np.abs(np.asarray(loads_px, dtype=float)) / math.pi)
+    d = np.sqrt(4.0 * h * np.abs(np.asarray(loads_px, dtype=float)) / math.pi)
+    return np.minimum(d, _MAX_EXCLUSION * float(radius))
 
 
 def _disk_pixels(image, center, radius, angles, *, m_per_px, mask, blur, max_pixels,
@@ -450,6 +458,8 @@ def _check_params(fsigma, m_per_px, field, blur, mask):
 def _grad2(values, px):
     """Mean squared gradient of values at the fitted pixels, on the disk's crop grid (pairs
     of fitted neighbours along rows and columns)."""
+    if values.size < 2:
+        return 0.0
     rows = (px.rows - px.rows.min()) // px.stride
     cols = (px.cols - px.cols.min()) // px.stride
     grid = np.full((rows.max() + 2, cols.max() + 2), np.nan)
@@ -467,6 +477,8 @@ def _contact_weights(px, center, angles, radius):
     cols = px.cols.astype(float)
     cr, cc = float(center[0]), float(center[1])
     w = np.ones(len(angles))
+    if px.obs.size < 4:
+        return w
     grid_r = (px.rows - px.rows.min()) // px.stride
     grid_c = (px.cols - px.cols.min()) // px.stride
     grid = np.full((grid_r.max() + 1, grid_c.max() + 1), np.nan)
@@ -554,7 +566,7 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         raise InputError(f"image must have shape (H, W), got {img.shape}")
     def pixels(loads_px, blur_, max_px):
         stride = _stride(radius, mask, max_px)
-        ex = None if loads_px is None else _exclusion(loads_px, stride, blur_)
+        ex = None if loads_px is None else _exclusion(loads_px, stride, blur_, radius)
         return _disk_pixels(img, center, radius, angles, m_per_px=m_per_px, mask=mask,
                             blur=blur_, max_pixels=max_px, exclude=ex)
 
@@ -566,8 +578,10 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     T, lower, flag = balanced_basis(angles)
     unit = fsigma * radius * m_per_px  # a load of about one fringe [N]
     to_px = 1.0 / (fsigma * m_per_px)  # N -> the load's length scale [pixels]
+    s_max = math.pi * float(radius) / 16.0  # the resolvable load [unit] (module docstring)
+    upper = np.where(np.isfinite(lower), 2.0 * s_max, np.inf)
     problem = lambda p: _DiskProblem(p, T, lower, unit, fsigma, field, mu, fit_gain, gain,
-                                     offset)  # noqa: E731
+                                     offset, upper)  # noqa: E731
     if T.shape[1] == 0:
         prob = problem(px)
         theta, converged, nfev = prob.fit(np.array([gain, offset]) if fit_gain else
@@ -578,7 +592,9 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     guess = np.full(z, 2.0 * s0 * unit * to_px)
     cprob = problem(pixels(guess, 0.0, _COARSE_PIXELS))
     prob = problem(pixels(guess, blur, max_pixels))
-    trial = _candidates(T, lower, cprob.px, center, angles, radius, s0, candidates, seed)
+    s0 = min(s0, s_max / 2.0)
+    trial = _candidates(T, lower, cprob.px, center, angles, radius, s0, candidates, seed,
+                        s_max)
     order = cprob.score(trial)
     nfev = 0
     best = None
@@ -608,8 +624,10 @@ class _DiskProblem:
     """Residuals and Jacobian of one disk's pixels in the balanced parameters ``theta =
     (q..., [gain, offset])`` (loads ``T q * unit``)."""
 
-    def __init__(self, px, T, lower, unit, fsigma, field, mu, fit_gain, gain, offset):
+    def __init__(self, px, T, lower, unit, fsigma, field, mu, fit_gain, gain, offset,
+                 upper=None):
         self.px, self.T, self.lower, self.unit = px, T, lower, unit
+        self.upper = np.full(lower.size, np.inf) if upper is None else upper
         self.fsigma, self.field, self.mu = fsigma, field, mu
         self.fit_gain, self.gain, self.offset = fit_gain, gain, offset
         self.k = T.shape[1]
@@ -667,9 +685,12 @@ class _DiskProblem:
 
         if theta0.size == 0:
             return theta0, True, 0
-        lo = np.concatenate([self.lower, [-np.inf, -np.inf]]) if self.fit_gain else self.lower
+        extra = [-np.inf, -np.inf] if self.fit_gain else []
+        lo = np.concatenate([self.lower, extra])
+        hi = np.concatenate([self.upper, np.negative(extra)])
         theta0 = np.where(np.isfinite(lo), np.maximum(theta0, lo + 1e-9), theta0)
-        res = least_squares(self.fun, theta0, jac=self.jac, bounds=(lo, np.inf),
+        theta0 = np.where(np.isfinite(hi), np.minimum(theta0, hi * (1 - 1e-9)), theta0)
+        res = least_squares(self.fun, theta0, jac=self.jac, bounds=(lo, hi),
                             method="trf", max_nfev=max_nfev)
         return res.x, bool(res.status > 0), int(res.nfev)
 
@@ -679,7 +700,7 @@ class _DiskProblem:
         force), keeping the best; a cheap way across fringe orders."""
         q = np.array(q, dtype=float)
         z = self.z
-        nfn = z if z >= 3 else self.k
+        nfn = z if z >= 3 else 1
         for _ in range(sweeps):
             for j in range(self.k):
                 trial = np.repeat(q[:, None], points, axis=1)
@@ -734,20 +755,24 @@ class _DiskProblem:
                        converged=bool(converged), flag=flag, nfev=int(nfev))
 
 
-def _candidates(T, lower, px, center, angles, radius, s0, count, seed):
+def _candidates(T, lower, px, center, angles, radius, s0, count, seed, s_max=np.inf):
     """Balanced candidate loads ``q`` (columns): scales from ``s0 / 4`` to ``4 s0`` along
     equal, contact-``G^2``-weighted and random normal-force directions (tangential free
     parts zero or random up to 0.3 of the mean normal force)."""
     rng = np.random.default_rng(seed)
     z, k = T.shape[0] // 2, T.shape[1]
-    if z < 3:
-        return np.geomspace(s0 / 4, 4 * s0, max(count, 2))[None, :] * np.ones((k, 1))
+    top = min(4.0 * s0, s_max)
+    if z == 2:
+        return np.geomspace(s0 / 4, top, max(count, 2))[None, :]
+    if z == 1:
+        f = np.geomspace(s0 / 4, top, max(count // 3, 2))
+        return np.hstack([np.vstack([f, a * f]) for a in (0.0, -0.3, 0.3)])
     dirs = [np.ones(z), _contact_weights(px, center, angles, radius)]
     n_rand = max(count // 8 - 2, 0)
     for _ in range(n_rand):
         dirs.append(rng.gamma(2.0, 0.5, z))
     dirs = np.array(dirs)                              # (d, z), mean about 1
-    scales = np.geomspace(0.25, 4.0, 8)
+    scales = np.geomspace(0.25, top / s0, 8)
     fn = (dirs[:, None, :] * scales[None, :, None]).reshape(-1, z) * s0
     ft = np.zeros((fn.shape[0], k - z))
     if k > z:
@@ -998,7 +1023,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
             stride = _stride(radii[k], mask, max_pixels)
             px = _disk_pixels(img, centers[k], radii[k], ang, m_per_px=m_per_px, mask=mask,
                               blur=blur, max_pixels=max_pixels,
-                              exclude=_exclusion(loads, stride, blur))
+                              exclude=_exclusion(loads, stride, blur, radii[k]))
             if px.obs.size == 0:
                 continue
             blocks.append((k, idx, ang, px))

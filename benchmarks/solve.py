@@ -1,0 +1,419 @@
+"""The force solver (forcetopo.photo.solve): synthetic recovery, real photos against PeGS,
+frame-to-frame consistency and speed.
+
+Reads ``../shared/data/photoelastic`` (or ``$FORCETOPO_PHOTO_DATA``; see its README, never
+committed here) and the committed simulated packing
+``data/reproduction/machine/systems/mono-kinetic/snapshots.h5``. Sections (run by hand)::
+
+    OMP_NUM_THREADS=1 python benchmarks/solve.py synthetic   # recovery on real geometries
+    OMP_NUM_THREADS=1 python benchmarks/solve.py pegs        # Gsq_Method photos vs PeGS
+    OMP_NUM_THREADS=1 python benchmarks/solve.py step09      # Step09-0001 vs Step09-0004
+    OMP_NUM_THREADS=1 python benchmarks/solve.py hopper      # test.jpg, 188 disks, timed
+    OMP_NUM_THREADS=1 python benchmarks/solve.py all
+
+1. synthetic: each geometry (disk centres, radii and contacts of the Gsq_Method photos and of
+   PeGS2's Step09-0001 and test.jpg, and a window of a simulated jammed packing) gets random
+   balanced forces (gamma-distributed normal forces and normal tangential ones, projected on
+   the balanced set with fn >= 0.05 of the mean; contacts of disks left with one contact
+   dropped), is rendered by ``forcetopo.photo.render`` (the forward model of the render
+   command, independent of the solver's) with blur 1 px and noise sd 0.05, and solved back.
+   Error per contact: ``|F_fit - F_true| / mean |F_true|`` (force vectors).
+2. pegs: on each solved disk of ``Gsq_Method/*/*_solved.mat``, PeGS's own image of it
+   (``forceImage``) is fitted by forcetopo with the same contacts, fsigma and scale; the
+   residual ``sum (model - forceImage)^2`` over the pixels within 0.9 r of the centre is
+   compared with that of PeGS's stored ``synthImg`` (its fitted model) on the same pixels,
+   and with PeGS's stored forces put through forcetopo's (correct) forward model.
+3. step09: both frames solved with PeGS2's centres and contacts (green channel, fsigma 140
+   N/m, 4.375e-5 m/px, dark field); contacts matched by disk pairs whose centres moved less
+   than 1 px compared.
+4. hopper: test.jpg (red channel, dark field) solved whole with contacts from the geometry;
+   per-disk and joint timings.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))  # the forcetopo of this checkout
+DATA = Path(os.environ.get("FORCETOPO_PHOTO_DATA",
+                           HERE.parents[1] / "shared" / "data" / "photoelastic"))
+SIMULATED = HERE.parent / "data" / "reproduction" / "machine" / "systems" / "mono-kinetic" / \
+    "snapshots.h5"
+
+FSIGMA = 100.0
+M_PER_PX = 1e-4
+GSQ = {"fixed_condition": ("Gsq_Method/fixed_condition", "image"),
+       "multi-points-compress": ("Gsq_Method/multi-points-compress", "Image")}
+
+
+def _loadmat(path, key):
+    from scipy.io import loadmat
+
+    return loadmat(path, squeeze_me=True, struct_as_record=False)[key]
+
+
+def _contacts_from_lists(parts, id_of):
+    """ContactList from PeGS per-particle lists (``neighbours``: ids, negative = wall;
+    ``betas``: angles), the union over both disks of a pair."""
+    from forcetopo.photo.solve import contact_list
+
+    pairs, boundary = set(), []
+    for k, p in enumerate(parts):
+        nb = np.atleast_1d(p.neighbours).astype(int)
+        be = np.atleast_1d(p.betas).astype(float)
+        for j, b in zip(nb, be):
+            if j < 0:
+                boundary.append((k, float(b)))
+            elif j in id_of and id_of[j] != k:
+                pairs.add(tuple(sorted((k, id_of[j]))))
+    return sorted(pairs), boundary
+
+
+def geometry_pegs(parts):
+    from forcetopo.photo.solve import contact_list
+
+    centers = np.array([[p.y - 1.0, p.x - 1.0] for p in parts])
+    radii = np.array([float(p.r) for p in parts])
+    id_of = {int(p.id): k for k, p in enumerate(parts)}
+    pairs, boundary = _contacts_from_lists(parts, id_of)
+    contacts = contact_list(centers, radii, pairs=np.array(pairs, dtype=int).reshape(-1, 2),
+                            boundary=np.array(boundary, dtype=float).reshape(-1, 2))
+    return centers, radii, contacts
+
+
+def geometry_gsq(name):
+    folder, stem = GSQ[name]
+    return geometry_pegs(_loadmat(DATA / folder / f"{stem}_solved.mat", "pres"))
+
+
+def geometry_step09(frame="0001"):
+    return geometry_pegs(_loadmat(DATA / "PeGS2" / "contacts" / f"Step09-{frame}_contacts.mat",
+                                  "particle"))
+
+
+def geometry_hopper(tolerance=0.1):
+    from forcetopo.photo.solve import contact_list
+    from forcetopo.raster import read_centers
+
+    centers, radii = read_centers(DATA / "PeGS2" / "particles" / "test_centers.txt")
+    return centers, radii, contact_list(centers, radii, tolerance=tolerance)
+
+
+def geometry_simulated(window=10.0, px_per_d=50.0):
+    """Disks of the last snapshot of the simulated packing within a ``window`` x ``window``
+    (d_ave) square at its centre, in pixels (y flipped); contacts with disks outside the
+    window and with walls become boundary contacts. Returns also the DEM normal forces."""
+    from forcetopo.io import read_snapshot
+    from forcetopo.photo.solve import contact_list
+
+    snap = read_snapshot(SIMULATED, -1)
+    mid = np.median(snap.positions, axis=0)
+    inside = np.all(np.abs(snap.positions - mid) < window / 2, axis=1)
+    keep = np.flatnonzero(inside)
+    new = -np.ones(snap.n, dtype=int)
+    new[keep] = np.arange(keep.size)
+    pos = snap.positions[keep]
+    top = pos[:, 1].max() + 1.0
+    centers = np.column_stack([(top - pos[:, 1]) * px_per_d, (pos[:, 0] - pos[:, 0].min() + 1)
+                               * px_per_d])
+    radii = snap.radii[keep] * px_per_d
+    pairs, boundary, dem = [], [], []
+    for (a, b), f in zip(snap.contacts, snap.contact_normal_force):
+        if a >= 0 and b >= 0 and inside[a] and inside[b]:
+            pairs.append((new[a], new[b]))
+            dem.append(f)
+        elif a >= 0 and inside[a]:
+            other = snap.positions[b] if b >= 0 else None
+            if other is None:
+                continue  # wall contacts are outside any central window
+            d = other - snap.positions[a]
+            boundary.append((new[a], math.atan2(-d[1], d[0])))
+    contacts = contact_list(centers, radii, pairs=np.array(pairs).reshape(-1, 2),
+                            boundary=np.array(boundary, dtype=float).reshape(-1, 2))
+    return centers, radii, contacts
+
+
+def prune_single_contacts(contacts):
+    """Drop the contacts of disks with one contact until none is left (they cannot be
+    balanced); returns the smaller ContactList."""
+    from forcetopo.photo.solve import ContactList
+
+    keep = np.ones(contacts.m, dtype=bool)
+    while True:
+        disks = np.concatenate([contacts.i[keep], contacts.j[keep & (contacts.j >= 0)]])
+        count = np.bincount(disks, minlength=int(contacts.i.max()) + 1)
+        single = (count[contacts.i] == 1) | ((contacts.j >= 0) & (count[np.maximum(
+            contacts.j, 0)] == 1))
+        drop = keep & single
+        if not drop.any():
+            break
+        keep &= ~drop
+    return ContactList(contacts.i[keep], contacts.j[keep], contacts.angle[keep])
+
+
+def balanced_forces(radii, contacts, rng, mean):
+    """Random forces that balance every disk (docstring of the module, section 1); returns
+    (fn, ft, largest |imbalance| / mean)."""
+    from scipy import sparse
+    from scipy.optimize import lsq_linear
+
+    m, n = contacts.m, radii.size
+    rows, cols, vals = [], [], []
+    for k in range(n):
+        idx, ang = contacts.of_disk(k)
+        c, s = np.cos(ang), np.sin(ang)
+        for r, (cf, ct) in enumerate(((-c, -s), (-s, c), (0 * c, 1 + 0 * c))):
+            rows += [np.full(idx.size, 3 * k + r)] * 2
+            cols += [idx, m + idx]
+            vals += [cf, ct]
+    A = sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(3 * n, 2 * m))
+    p0 = np.concatenate([rng.gamma(3.0, mean / 3.0, m), rng.normal(0, 0.2 * mean, m)])
+    M = sparse.vstack([1e4 * A, sparse.identity(2 * m)]).tocsr()
+    b = np.concatenate([np.zeros(3 * n), p0])
+    lo = np.concatenate([np.full(m, 0.05 * mean), np.full(m, -np.inf)])
+    p = lsq_linear(M, b, bounds=(lo, np.inf), tol=1e-12, lsmr_tol="auto", max_iter=20000).x
+    return p[:m], p[m:], float(np.abs(A @ p).max() / mean)
+
+
+def synthetic_case(name, centers, radii, contacts, *, level=0.5, seed=0, blur=1.0,
+                   noise=0.05):
+    from forcetopo.photo.render import Optics, render_photo
+    from forcetopo.photo.scene import ContactForces, Scene
+    from forcetopo.photo.solve import fit_disks, solve_packing
+
+    rng = np.random.default_rng(seed)
+    contacts = prune_single_contacts(contacts)
+    mean = level * FSIGMA * float(np.mean(radii)) * M_PER_PX
+    fn, ft, imbalance = balanced_forces(radii, contacts, rng, mean)
+    scene = Scene.build(centers, radii, ContactForces.from_arrays(contacts.i, contacts.j, fn,
+                                                                  ft, contacts.angle),
+                        margin=5)
+    image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=blur,
+                                       noise=noise), seed=seed).image
+    t0 = time.perf_counter()
+    times = []
+
+    def tick(done, total):
+        times.append(time.perf_counter())
+
+    fits = fit_disks(image, centers, radii, contacts, fsigma=FSIGMA, m_per_px=M_PER_PX,
+                     blur=blur, progress=tick)
+    t1 = time.perf_counter()
+    merged = solve_packing(image, centers, radii, contacts, fsigma=FSIGMA, m_per_px=M_PER_PX,
+                           blur=blur, disk_fits=fits, joint=False)
+    joint = solve_packing(image, centers, radii, contacts, fsigma=FSIGMA, m_per_px=M_PER_PX,
+                          blur=blur, disk_fits=fits)
+    t2 = time.perf_counter()
+    scale = float(np.mean(np.hypot(fn, ft)))
+    per_disk_s = np.diff(np.concatenate([[t0], times]))
+    out = {"geometry": name, "disks": int(radii.size), "contacts": int(contacts.m),
+           "level": level, "truth_imbalance": imbalance,
+           "radius_px": float(np.median(radii))}
+    for key, sol in (("per_disk", merged), ("joint", joint)):
+        err = np.hypot(sol.fn - fn, sol.ft - ft) / scale
+        out[key] = {"median": float(np.median(err)), "p90": float(np.percentile(err, 90)),
+                    "max": float(err.max()),
+                    "imbalance_median": float(np.nanmedian(sol.imbalance))}
+    out["seconds_per_disk_median"] = float(np.median(per_disk_s))
+    out["seconds_joint"] = float(t2 - t1)
+    return out
+
+
+def section_synthetic(args):
+    cases = []
+    geoms = []
+    if DATA.is_dir():
+        for name in GSQ:
+            geoms.append((f"Gsq {name}", *geometry_gsq(name)))
+        geoms.append(("PeGS2 Step09-0001", *geometry_step09()))
+        if args.hopper:
+            geoms.append(("PeGS2 test.jpg (scaled to r=40 px)", *scaled(geometry_hopper(),
+                                                                        40.0)))
+    geoms.append(("simulated mono-kinetic (10x10 d window)", *geometry_simulated()))
+    for name, centers, radii, contacts in geoms:
+        for level in args.levels:
+            res = synthetic_case(name, centers, radii, contacts, level=level, seed=args.seed)
+            cases.append(res)
+            print(json.dumps(res), flush=True)
+    print("\n| geometry | disks | contacts | load (fringes) | per-disk median / p90 | joint "
+          "median / p90 | s per disk |")
+    print("|---|---|---|---|---|---|---|")
+    for c in cases:
+        print(f"| {c['geometry']} | {c['disks']} | {c['contacts']} | {c['level']} | "
+              f"{100 * c['per_disk']['median']:.2f} % / {100 * c['per_disk']['p90']:.2f} % | "
+              f"{100 * c['joint']['median']:.2f} % / {100 * c['joint']['p90']:.2f} % | "
+              f"{c['seconds_per_disk_median']:.3f} |")
+    return cases
+
+
+def scaled(geometry, radius):
+    """The same packing with its median radius scaled to ``radius`` pixels."""
+    from forcetopo.photo.solve import ContactList
+
+    centers, radii, contacts = geometry
+    f = radius / float(np.median(radii))
+    centers = (centers - centers.min(axis=0) + radii.max()) * f + 2
+    return centers, radii * f, ContactList(contacts.i, contacts.j, contacts.angle)
+
+
+def section_pegs(args):
+    from forcetopo.photo.stress import fringe_intensity, stress_difference
+    from forcetopo.photo.solve import fit_disk
+
+    rows = []
+    for name, (folder, stem) in GSQ.items():
+        parts = _loadmat(DATA / folder / f"{stem}_solved.mat", "pres")
+        wins = wins_model = count = 0
+        ratios = []
+        for p in parts:
+            z = int(p.z)
+            forces = np.atleast_1d(p.forces).astype(float)
+            if z < 1 or forces.size != z or np.size(p.synthImg) == 0:
+                continue
+            fi = np.asarray(p.forceImage, dtype=float)
+            r = float(p.r)
+            n = fi.shape[0]
+            c = (n - 1) / 2.0
+            yy, xx = np.mgrid[0:n, 0:n]
+            mask = (xx - c) ** 2 + (yy - c) ** 2 <= (0.9 * r) ** 2
+            betas = np.atleast_1d(p.betas).astype(float)
+            alphas = np.atleast_1d(p.alphas).astype(float)
+            m_per_px = float(p.rm) / r
+            fit = fit_disk(fi, (c, c), r, betas, fsigma=float(p.fsigma), m_per_px=m_per_px,
+                           field="dark", starts=args.starts, candidates=args.candidates)
+            x, y = (xx - c) * m_per_px, (yy - c) * m_per_px
+            ours = fringe_intensity(stress_difference(x, y, float(p.rm), betas, fit.fn,
+                                                      fit.ft), float(p.fsigma))
+            theirs = np.asarray(p.synthImg, dtype=float)[1:, 1:]
+            theirs_model = fringe_intensity(stress_difference(
+                x, y, float(p.rm), betas, forces * np.cos(alphas), forces * np.sin(alphas)),
+                float(p.fsigma))
+            ssr = float(np.sum((ours - fi)[mask] ** 2))
+            ssr_theirs = float(np.sum((theirs - fi)[mask] ** 2))
+            ssr_model = float(np.sum((theirs_model - fi)[mask] ** 2))
+            count += 1
+            wins += ssr < ssr_theirs
+            wins_model += ssr < ssr_model
+            ratios.append(ssr / ssr_theirs)
+        row = {"photo": name, "disks": count, "better_than_synthImg": wins,
+               "better_than_pegs_forces": wins_model,
+               "median_ssr_ratio": float(np.median(ratios))}
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    return rows
+
+
+def solve_step09(frame, **kw):
+    from forcetopo.photo.solve import solve_packing
+    from forcetopo.raster import read_image, select_channel
+
+    centers, radii, contacts = geometry_step09(frame)
+    image = select_channel(read_image(DATA / "PeGS2" / "images" / f"Step09-{frame}.jpg"),
+                           "green")
+    t0 = time.perf_counter()
+    sol = solve_packing(image, centers, radii, contacts, fsigma=140.0, m_per_px=4.375e-5,
+                        field="dark", fit_gain=True, **kw)
+    return centers, sol, time.perf_counter() - t0
+
+
+def section_step09(args):
+    c1, s1, t1 = solve_step09("0001")
+    c4, s4, t4 = solve_step09("0004")
+    # match disks by position, then contacts by matched pairs
+    from scipy.spatial import cKDTree
+
+    d, match = cKDTree(c4).query(c1)
+    still = d < 1.0
+    key4 = {}
+    for k in range(s4.contacts.m):
+        a, b = int(s4.contacts.i[k]), int(s4.contacts.j[k])
+        key4[(a, b)] = k
+        key4[(b, a)] = k
+    pairs = []
+    for k in range(s1.contacts.m):
+        a, b = int(s1.contacts.i[k]), int(s1.contacts.j[k])
+        if b < 0 or not (still[a] and still[b]):
+            continue
+        k4 = key4.get((int(match[a]), int(match[b])))
+        if k4 is not None:
+            pairs.append((k, k4))
+    f1 = np.array([np.hypot(s1.fn[a], s1.ft[a]) for a, _ in pairs])
+    f4 = np.array([np.hypot(s4.fn[b], s4.ft[b]) for _, b in pairs])
+    from scipy.stats import pearsonr, spearmanr
+
+    scale = 0.5 * (f1.mean() + f4.mean())
+    row = {"matched_contacts": len(pairs), "disks_still": int(still.sum()),
+           "median_rel_diff": float(np.median(np.abs(f1 - f4)) / scale),
+           "p90_rel_diff": float(np.percentile(np.abs(f1 - f4), 90) / scale),
+           "pearson": float(pearsonr(f1, f4)[0]), "spearman": float(spearmanr(f1, f4)[0]),
+           "median_r2_0001": float(np.nanmedian(s1.r2)),
+           "median_r2_0004": float(np.nanmedian(s4.r2)), "seconds": [t1, t4]}
+    print(json.dumps(row), flush=True)
+    return row
+
+
+def section_hopper(args):
+    from forcetopo.photo.solve import fit_disks, solve_packing
+    from forcetopo.raster import read_image, select_channel
+
+    centers, radii, contacts = geometry_hopper()
+    t0 = time.perf_counter()
+    image = select_channel(read_image(DATA / "PeGS2" / "images" / "test.jpg"), "red")
+    t_read = time.perf_counter() - t0
+    stamps = []
+    t1 = time.perf_counter()
+    fits = fit_disks(image, centers, radii, contacts, fsigma=140.0, m_per_px=4.375e-5,
+                     field="dark", fit_gain=True,
+                     progress=lambda d, t: stamps.append(time.perf_counter()))
+    t2 = time.perf_counter()
+    sol = solve_packing(image, centers, radii, contacts, fsigma=140.0, m_per_px=4.375e-5,
+                        field="dark", fit_gain=True, disk_fits=fits)
+    t3 = time.perf_counter()
+    per = np.diff(np.concatenate([[t1], stamps]))
+    row = {"disks": int(radii.size), "contacts": int(contacts.m), "read_s": t_read,
+           "per_disk_s_median": float(np.median(per)), "per_disk_total_s": t2 - t1,
+           "joint_s": t3 - t2, "total_s": t3 - t0, "converged": sol.converged,
+           "median_r2": float(np.nanmedian(sol.r2)),
+           "median_imbalance": float(np.nanmedian(sol.imbalance))}
+    print(json.dumps(row), flush=True)
+    return row
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("section", choices=("synthetic", "pegs", "step09", "hopper", "all"))
+    parser.add_argument("--levels", type=float, nargs="+", default=[0.5],
+                        help="mean force in units of fsigma * R (about the fringe order)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--starts", type=int, default=3, help="pegs: fit_disk starts")
+    parser.add_argument("--candidates", type=int, default=400,
+                        help="pegs: fit_disk candidates")
+    parser.add_argument("--hopper", action="store_true",
+                        help="synthetic: also the 188-disk test.jpg geometry")
+    parser.add_argument("--json", metavar="FILE", help="write the results as JSON")
+    args = parser.parse_args(argv)
+    results = {}
+    sections = {"synthetic": section_synthetic, "pegs": section_pegs,
+                "step09": section_step09, "hopper": section_hopper}
+    for name, fn in sections.items():
+        if args.section in (name, "all"):
+            if name != "synthetic" and not DATA.is_dir():
+                print(f"{name}: skipped (no {DATA})")
+                continue
+            results[name] = fn(args)
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -13,6 +13,7 @@ from forcetopo.photo.scene import ContactForces, Scene, contact_angles
 from forcetopo.photo.snapshot_scene import (
     _balanced_signs,
     auto_force_unit,
+    balance_forces,
     disk_imbalance,
     snapshot_scene,
 )
@@ -135,3 +136,31 @@ def test_bad_mapping_is_an_input_error():
         snapshot_scene(snap, force_unit=1.0, px_per_diameter=0.0)
     with pytest.raises(InputError, match="tangential"):
         snapshot_scene(snap, force_unit=1.0, tangential="random")
+
+
+def test_balance_forces_is_exact_and_keeps_balanced_forces():
+    scene = balanced_network(2)
+    same, info = balance_forces(scene)
+    assert info["converged"] and info["change"] < 1e-10
+    np.testing.assert_allclose(same.fn, scene.contacts.fn, atol=1e-10)
+    rng = np.random.default_rng(0)
+    c = scene.contacts
+    noisy = Scene.build(scene.centers, scene.radii, ContactForces.from_arrays(
+        c.i, c.j, c.fn * rng.uniform(0.5, 1.5, len(c)), c.ft + rng.normal(0, 0.2, len(c)),
+        c.angle))
+    assert np.nanmax(disk_imbalance(noisy)) > 0.01
+    fixed, info = balance_forces(noisy)
+    assert info["converged"] and 0 < info["change"] < 1
+    assert fixed.fn.min() >= 0
+    balanced = Scene.build(scene.centers, scene.radii, fixed)
+    assert np.nanmax(disk_imbalance(balanced)) < 1e-9
+
+
+def test_snapshot_with_balance_is_balanced():
+    """The tiny run's triangle: disks 1 and 2 have two non-collinear contacts each, so with
+    fn >= 0 the only balanced forces are zero."""
+    snap = read_snapshot(RUN, -1)
+    mapped = snapshot_scene(snap, force_unit=1.0, balance=True)
+    assert mapped.balance_change == pytest.approx(1.0)
+    np.testing.assert_allclose(mapped.scene.contacts.fn, 0.0, atol=1e-12)
+    np.testing.assert_allclose(mapped.scene.contacts.ft, 0.0, atol=1e-12)

@@ -61,6 +61,10 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     g.add_argument("--tangential", choices=("balanced", "none", "positive"), default="balanced",
                    help="signs of the stored tangential force magnitudes: chosen to balance "
                         "each disk (default), none (normal forces only), or all positive")
+    g.add_argument("--balance", action="store_true",
+                   help="replace the forces by the nearby ones in exact force and torque "
+                        "balance on every disk, fn >= 0 (a truth a balance-imposing solver can "
+                        "recover exactly)")
     g = p.add_argument_group("optics and camera")
     g.add_argument("--fsigma", default=DEFAULT_FSIGMA, metavar="F[,F2,F3]",
                    help="stress-optic coefficient [N/m]; three values make an RGB photo "
@@ -167,7 +171,8 @@ def run(args: argparse.Namespace) -> int:
             summary = render_run_file(
                 spec, args.out, optics, px_per_diameter=args.px_per_diameter,
                 diameter_m=args.diameter_m, force_unit=args.force_unit,
-                mean_order=args.mean_order, tangential=args.tangential, seed=args.seed,
+                mean_order=args.mean_order, tangential=args.tangential,
+                balance=args.balance, seed=args.seed,
                 bits=args.bits, index_base=args.centers_index_base,
                 progress=False if args.quiet else None)
         else:

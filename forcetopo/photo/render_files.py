@@ -186,7 +186,7 @@ def parse_run_spec(spec: str) -> tuple[str, int | None]:
 def render_run_file(spec: str, out_dir, optics_for_scale, *, px_per_diameter: float,
                     diameter_m: float, force_unit: float | None = None,
                     mean_order: float = 1.0, tangential: str = "balanced",
-                    seed: int | None = None, bits: int = 8, index_base: int = 1,
+                    balance: bool = False, seed: int | None = None, bits: int = 8, index_base: int = 1,
                     progress: bool | None = None) -> RenderSummary:
     """Render every snapshot of a run file (or snapshot ``K`` of ``FILE.h5:K``) and write the
     truth CSVs next to each photo (module docstring).
@@ -199,7 +199,7 @@ def render_run_file(spec: str, out_dir, optics_for_scale, *, px_per_diameter: fl
     optics_for_scale : callable
         ``m_per_px -> Optics``: the optics, given the scale the mapping implies
         (``diameter_m / px_per_diameter``).
-    px_per_diameter, diameter_m, tangential :
+    px_per_diameter, diameter_m, tangential, balance :
         :func:`.snapshot_scene.snapshot_scene`.
     force_unit : float, optional
         Newtons per model force unit; default :func:`.snapshot_scene.auto_force_unit` over the
@@ -246,7 +246,7 @@ def render_run_file(spec: str, out_dir, optics_for_scale, *, px_per_diameter: fl
                             "diameter_m": float(diameter_m),
                             "force_unit_N": "auto" if auto else float(force_unit),
                             "mean_order": float(mean_order) if auto else None,
-                            "tangential": tangential},
+                            "tangential": tangential, "balance": bool(balance)},
                 "optics": optics.as_dict(), "seed": _noise_seed(seed, k), "root_seed": seed,
                 "bits": bits, "selection": "all" if index is None else "this",
             }
@@ -256,7 +256,7 @@ def render_run_file(spec: str, out_dir, optics_for_scale, *, px_per_diameter: fl
                 continue
             mapped = snapshot_scene(read_snapshot(path, k), force_unit=force_unit,
                                     px_per_diameter=px_per_diameter, diameter_m=diameter_m,
-                                    tangential=tangential)
+                                    tangential=tangential, balance=balance)
             scene = mapped.scene
             # the truth first: a photo without its CSVs would be unsolvable
             write_disks_csv(out_dir / f"{name}.disks.csv", scene.centers, scene.radii,

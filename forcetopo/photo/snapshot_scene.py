@@ -21,6 +21,9 @@ Mapping (``docs/render.md``):
   search (flips of one contact, then the best flip of any subset of one disk's contacts, until
   neither helps; deterministic, a local minimum); ``"none"`` drops them (normal
   forces only); ``"positive"`` keeps ``+|F_t|``.
+- ``balance=True`` then replaces the forces by nearby ones in exact force and torque balance on
+  every disk with ``fn >= 0`` (:func:`balance_forces`): the truth a solver that imposes balance
+  can recover exactly. Disks with one contact (rattlers) then carry no force.
 """
 
 from __future__ import annotations
@@ -44,6 +47,7 @@ __all__ = [
     "snapshot_scene",
     "auto_force_unit",
     "disk_imbalance",
+    "balance_forces",
 ]
 
 #: Pixels per mean diameter.
@@ -77,8 +81,10 @@ class SnapshotScene:
     clipped_normal : int
         Contacts whose negative normal force was set to 0.
     imbalance : float
-        After the sign choice: median over disks with contacts of ``|net force| / sum |F|``
-        (with ``|net torque| / R`` added in quadrature).
+        Median over disks with contacts of ``|net force| / sum |F|`` (with ``|net torque| /
+        R`` added in quadrature), after the sign choice (and the balancing, if asked).
+    balance_change : float
+        With ``balance``: RMS change of the contact forces relative to their RMS (else 0).
     """
 
     scene: Scene
@@ -86,11 +92,13 @@ class SnapshotScene:
     force_unit: float
     clipped_normal: int
     imbalance: float
+    balance_change: float = 0.0
 
     def provenance(self) -> dict:
         return {"m_per_px": self.m_per_px, "force_unit_N": self.force_unit,
                 "clipped_normal_forces": self.clipped_normal,
-                "median_disk_imbalance": self.imbalance}
+                "median_disk_imbalance": self.imbalance,
+                "balance_change": self.balance_change}
 
 
 def auto_force_unit(snapshots, *, diameter_m: float, fsigma: float,
@@ -188,7 +196,8 @@ def _choose_signs(i, j, mag, tx, ty, fx, fy, torque, sign, start, members, tol):
 
 def disk_imbalance(scene: Scene) -> np.ndarray:
     """Per disk: ``sqrt(|sum F|^2 + (sum ft)^2) / sum |F|`` (net force and torque over radius
-    relative to the summed contact force magnitudes); NaN for disks without contacts."""
+    relative to the summed contact force magnitudes); NaN for disks without contacts or whose
+    forces are all below 1e-12 of the largest disk's."""
     c = scene.contacts
     n = scene.radii.size
     angle = contact_angles(scene.centers, c)
@@ -202,14 +211,94 @@ def disk_imbalance(scene: Scene) -> np.ndarray:
     total = np.bincount(c.i, mag, n) + np.bincount(c.j[pair], mag[pair], n)
     with np.errstate(invalid="ignore", divide="ignore"):
         out = np.sqrt(net_x ** 2 + net_y ** 2 + net_t ** 2) / total
-    out[total == 0] = np.nan
+    out[total <= 1e-12 * (float(total.max()) if total.size else 0.0)] = np.nan
     return out
+
+
+def balance_matrix(scene: Scene):
+    """Sparse ``(3 N, 2 M)`` matrix of the disks' net force (x, y) and torque over radius as a
+    function of ``(fn_1..fn_M, ft_1..ft_M)``."""
+    from scipy.sparse import coo_matrix
+
+    c = scene.contacts
+    n, m = scene.radii.size, len(c)
+    angle = contact_angles(scene.centers, c)
+    nx, ny = np.cos(angle), np.sin(angle)
+    k = np.arange(m)
+    rows, cols, vals = [], [], []
+
+    def add(disk, col, fx, fy, torque):
+        for comp, v in ((0, fx), (1, fy), (2, torque)):
+            rows.append(3 * disk + comp)
+            cols.append(col)
+            vals.append(v)
+
+    add(c.i, k, -nx, -ny, np.zeros(m))          # fn on i
+    add(c.i, m + k, -ny, nx, np.ones(m))        # ft on i: t = (-n_y, n_x)
+    pair = c.j >= 0
+    kp = k[pair]
+    add(c.j[pair], kp, nx[pair], ny[pair], np.zeros(kp.size))       # opposite on j
+    add(c.j[pair], m + kp, ny[pair], -nx[pair], np.ones(kp.size))   # same torque sign
+    return coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(3 * n, 2 * m)).tocsr()
+
+
+def balance_forces(scene: Scene, *, max_iter: int = 500) -> tuple[ContactForces, dict]:
+    """Forces near the scene's in exact balance on every disk and with ``fn >= 0``.
+
+    Alternating projections between the balanced forces (the null space of
+    :func:`balance_matrix`, by a minimum-norm correction through one sparse LU factorisation of
+    ``A A^T``) and ``fn >= 0``,
+    ending with a projection, so that balance is exact to round-off; the tiny negative ``fn``
+    left (if any) is set to 0.
+
+    Returns
+    -------
+    ContactForces, dict
+        The forces, and ``{"iterations", "converged", "change"}``: the iterations, whether
+        ``fn >= 0`` was met after the last projection (if not, after ``max_iter``, the final
+        clipping leaves a residual imbalance), and the RMS change of the contact forces
+        relative to their RMS.
+    """
+    from scipy.sparse import identity
+    from scipy.sparse.linalg import splu
+
+    c = scene.contacts
+    m = len(c)
+    if m == 0:
+        return c, {"iterations": 0, "converged": True, "change": 0.0}
+    a = balance_matrix(scene)
+    # minimum-norm correction A^T (A A^T + eps)^-1 A f, one sparse factorisation; eps only
+    # lifts the rank deficiency of disks with fewer than two contacts
+    normal = (a @ a.T).tocsc()
+    eps = 1e-12 * max(float(normal.diagonal().max()), 1e-300)
+    solve = splu((normal + eps * identity(normal.shape[0], format="csc")).tocsc()).solve
+
+    def project(f):
+        for _ in range(3):  # iterative refinement to round-off
+            f = f - a.T @ solve(a @ f)
+        return f
+
+    f0 = np.concatenate([c.fn, c.ft])
+    scale = float(np.sqrt(np.mean(f0 ** 2))) or 1.0
+    f = f0.copy()
+    iterations, converged = 0, False
+    for iterations in range(1, max_iter + 1):
+        f = project(f)
+        if f[:m].min() >= -1e-9 * scale:
+            converged = True
+            break
+        f[:m] = np.maximum(f[:m], 0.0)
+    f[:m] = np.maximum(f[:m], 0.0)
+    change = float(np.sqrt(np.mean((f - f0) ** 2))) / scale
+    return (ContactForces.from_arrays(c.i, c.j, f[:m], f[m:], c.angle),
+            {"iterations": iterations, "converged": converged, "change": change})
 
 
 def snapshot_scene(snapshot: Snapshot, *, force_unit: float,
                    px_per_diameter: float = DEFAULT_PX_PER_DIAMETER,
                    diameter_m: float = DEFAULT_DIAMETER_M, margin: float = 4.0,
-                   tangential: str = "balanced") -> SnapshotScene:
+                   tangential: str = "balanced", balance: bool = False) -> SnapshotScene:
     """Map a snapshot to a :class:`Scene` in pixels and newtons (module docstring).
 
     Parameters
@@ -225,6 +314,8 @@ def snapshot_scene(snapshot: Snapshot, *, force_unit: float,
         Background around the disks' bounding box [pixels].
     tangential : {"balanced", "none", "positive"}
         Signs of the stored tangential magnitudes.
+    balance : bool
+        Replace the forces by nearby exactly balanced ones (:func:`balance_forces`).
 
     Returns
     -------
@@ -275,9 +366,15 @@ def snapshot_scene(snapshot: Snapshot, *, force_unit: float,
             ft = _balanced_signs(scene, ft_mag)
     contacts = ContactForces.from_arrays(pairs[:, 0], j, fn, ft, angle)
     scene = Scene.build(centers, radii_px, contacts, shape)
+    balance_change = 0.0
+    if balance:
+        contacts, info = balance_forces(scene)
+        balance_change = info["change"]
+        scene = Scene.build(centers, radii_px, contacts, shape)
     imbalance = disk_imbalance(scene)
     imbalance = float(np.nanmedian(imbalance)) if np.isfinite(imbalance).any() else 0.0
-    return SnapshotScene(scene, float(diameter_m) / p, float(force_unit), clipped, imbalance)
+    return SnapshotScene(scene, float(diameter_m) / p, float(force_unit), clipped, imbalance,
+                         balance_change)
 
 
 def _balanced_signs(scene: Scene, magnitude: np.ndarray) -> np.ndarray:

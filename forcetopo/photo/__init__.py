@@ -23,7 +23,13 @@ from .scene import (
     write_contacts_csv,
     write_disks_csv,
 )
-from .snapshot_scene import SnapshotScene, auto_force_unit, disk_imbalance, snapshot_scene
+from .snapshot_scene import (
+    SnapshotScene,
+    auto_force_unit,
+    balance_forces,
+    disk_imbalance,
+    snapshot_scene,
+)
 from .stress import (
     DEFAULT_CORE,
     contact_forces,
@@ -57,6 +63,7 @@ __all__ = [
     "render_photo",
     "SnapshotScene",
     "auto_force_unit",
+    "balance_forces",
     "disk_imbalance",
     "snapshot_scene",
     "RenderSummary",

@@ -2,8 +2,6 @@
 truth CSVs that render back to the same photo, provenance, reruns, stops, bad input."""
 
 import json
-import math
-import shutil
 import subprocess
 import sys
 import zlib
@@ -18,7 +16,7 @@ from forcetopo.errors import InputError
 from forcetopo.photo import render_files
 from forcetopo.photo.render import Optics, render_photo
 from forcetopo.photo.render_files import render_run_file, write_photo_png
-from forcetopo.photo.scene import ContactForces, Scene, read_contacts_csv
+from forcetopo.photo.scene import Scene, read_contacts_csv
 from forcetopo.raster import read_centers
 
 RUN = Path(__file__).parent / "data" / "run-v1.0.h5"
@@ -27,6 +25,15 @@ RUN = Path(__file__).parent / "data" / "run-v1.0.h5"
 def _render(*args):
     return subprocess.run([sys.executable, "-m", "forcetopo", "render", *map(str, args)],
                           capture_output=True, text=True, timeout=300)
+
+
+def _render_here(capsys, *args):
+    """``forcetopo render ARGS`` in this process (fast: for the error paths)."""
+    from forcetopo.cli import main
+
+    code = main(["render", *map(str, args)])
+    out, err = capsys.readouterr()
+    return subprocess.CompletedProcess(args, code, out, err)
 
 
 def _png_text(path):
@@ -111,27 +118,30 @@ def test_csv_input_renders_colour_and_light_field(tmp_path):
     (["--contacts", "{dir}/c.csv", "--m-per-px", "1e-4", "--noise", "-1"], "noise"),
     (["--contacts", "{dir}/missing.csv", "--m-per-px", "1e-4"], "no such contacts file"),
 ])
-def test_bad_input_is_one_line_error(tmp_path, extra, message):
+def test_bad_input_is_one_line_error(tmp_path, capsys, extra, message):
     (tmp_path / "d.csv").write_text("x,y,r\n20,20,10\n")
     (tmp_path / "c.csv").write_text("i,j,fn,ft,angle\n0,-1,1,0,0\n0,-1,1,0,3.14159\n")
     (tmp_path / "bad.csv").write_text("i,j,fn,ft\n0,3,1,0\n")
-    res = _render(tmp_path / "d.csv", *[e.format(dir=tmp_path) for e in extra],
-                  "--out", tmp_path / "out")
+    res = _render_here(capsys, tmp_path / "d.csv", *[e.format(dir=tmp_path) for e in extra],
+                       "--out", tmp_path / "out")
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("Error:") and message in lines[0], res.stderr
     assert not list((tmp_path / "out").glob("*.png")) if (tmp_path / "out").exists() else True
 
 
-def test_bad_run_file_input(tmp_path):
-    res = _render(f"{RUN}:5", "--out", tmp_path / "out")
+def test_bad_run_file_input(tmp_path, capsys):
+    res = _render_here(capsys, f"{RUN}:5", "--out", tmp_path / "out")
     assert res.returncode == 2 and "out of range" in res.stderr
-    res = _render(RUN, "--m-per-px", "1e-4", "--out", tmp_path / "out")
+    res = _render_here(capsys, RUN, "--m-per-px", "1e-4", "--out", tmp_path / "out")
     assert res.returncode == 2 and "--diameter-m" in res.stderr
     not_h5 = tmp_path / "x.h5"
     not_h5.write_text("hello")
-    res = _render(not_h5, "--out", tmp_path / "out")
+    res = _render_here(capsys, not_h5, "--out", tmp_path / "out")
     assert res.returncode == 2 and res.stderr.startswith("Error:")
+    res = _render_here(capsys, RUN, "--out", not_h5)
+    assert res.returncode == 2 and "not a directory" in res.stderr
+    assert not_h5.read_text() == "hello"
 
 
 def test_signal_stops_between_photos(tmp_path, monkeypatch):

@@ -131,11 +131,9 @@ def _is_run_file(spec: str) -> bool:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``forcetopo render``."""
-    from pathlib import Path
-
     from ..errors import InputError
     from ..photo.render import Optics
-    from ..photo.render_files import RenderSummary, render_csv_files, render_run_file
+    from ._photo_flags import check_out_dir, out_write_error
 
     fsigma = _fsigma(args.fsigma)
     shape = _size(args.size)
@@ -165,6 +163,28 @@ def run(args: argparse.Namespace) -> int:
 
     if tables:
         optics(args.m_per_px)  # bad optics fail before anything is written
+    check_out_dir(args.out)
+    try:
+        total = _render_all(args, runs, shape, optics)
+    except OSError as exc:
+        raise out_write_error(args.out, exc) from None
+    message = f"{len(total.written)} photo(s) written to {args.out}"
+    if total.skipped:
+        message += f", {len(total.skipped)} already up to date"
+    print(message)
+    if total.signal:
+        print(f"Stopped by {total.signal}; rerun the same command to render the rest.",
+              file=sys.stderr)
+        return 143 if total.signal == "SIGTERM" else 130
+    return 0
+
+
+def _render_all(args, runs, shape, optics):
+    """Render every input in turn; stop after one that was stopped by a signal."""
+    from pathlib import Path
+
+    from ..photo.render_files import RenderSummary, render_csv_files, render_run_file
+
     total = RenderSummary()
     for spec in args.inputs:
         if spec in runs:
@@ -185,12 +205,4 @@ def run(args: argparse.Namespace) -> int:
         if summary.signal:
             total.signal = summary.signal
             break
-    message = f"{len(total.written)} photo(s) written to {args.out}"
-    if total.skipped:
-        message += f", {len(total.skipped)} already up to date"
-    print(message)
-    if total.signal:
-        print(f"Stopped by {total.signal}; rerun the same command to render the rest.",
-              file=sys.stderr)
-        return 143 if total.signal == "SIGTERM" else 130
-    return 0
+    return total

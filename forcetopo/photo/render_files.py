@@ -130,13 +130,13 @@ def _write_photo(out_dir: Path, name: str, scene: Scene, optics: Optics, seed, b
 
 
 def _check_out_dir(out_dir) -> Path:
+    """``out_dir`` as a Path, created if needed (InputError if it cannot be)."""
     out_dir = Path(out_dir)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise InputError(f"--out {out_dir} exists and is not a directory")
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise InputError(f"cannot create --out {out_dir} ({exc.strerror})") from None
+        raise InputError(f"cannot use {str(out_dir)!r} as output directory "
+                         f"({exc.strerror or exc})") from None
     return out_dir
 
 

@@ -10,10 +10,15 @@ outer disks also loaded by two boundary contacts. Prints medians over ``--repeat
   and contacts; the obvious pure-NumPy way), as the peer in the same run;
 - ``disk_stress`` alone: nanoseconds per point and contact.
 
+With ``--figure PATH`` it draws instead the figure of ``docs/render.md``: a disk under
+diametral load as rendered, its intensity along the loaded diameter against the closed form
+``sin^2(4 P R / (fsigma (R^2 - y^2)))``, and an RGB light-field render of part of the scene.
+
 Run by hand (about a minute)::
 
     python benchmarks/render.py                # 1000 disks, 80 px per disk
     python benchmarks/render.py --disks 200 --repeat 3
+    python benchmarks/render.py --figure docs/render-diametral.png
 """
 
 from __future__ import annotations
@@ -103,12 +108,65 @@ def median_time(fn, repeat):
     return float(np.median(times))
 
 
+def figure(path: str) -> None:
+    """Draw the diametral-compression check and an RGB render (``docs/render.md``)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from forcetopo.photo import fringe_intensity, stress_difference
+
+    radius, m_per_px, load, fsigma = 60.0, 1e-4, 1.2, 140.0
+    contacts = ContactForces.from_arrays([0, 0], [-1, -1], [load, load], [0.0, 0.0],
+                                         [math.pi / 2, -math.pi / 2])
+    disk = Scene.build([[radius + 2, radius + 2]], [radius], contacts)
+    photo = render_photo(disk, Optics(fsigma=fsigma, m_per_px=m_per_px, supersample=3))
+    y_px = np.arange(disk.shape[0]) - (radius + 2)
+    on = np.abs(y_px) <= radius
+    y_fine = np.linspace(-0.97, 0.97, 4000) * radius * m_per_px
+    r_m = radius * m_per_px
+    closed = np.sin(4 * load * r_m / (fsigma * (r_m ** 2 - y_fine ** 2))) ** 2
+    single = fringe_intensity(stress_difference(0 * y_px, y_px * m_per_px, r_m,
+                                                [math.pi / 2, -math.pi / 2], load, 0.0),
+                              fsigma)
+    from forcetopo.photo import balance_forces
+
+    scene = lattice_scene(64, 70.0)
+    scene = Scene.build(scene.centers, scene.radii, balance_forces(scene)[0], scene.shape)
+    rgb = render_photo(scene, Optics(fsigma=(300.0, 390.0, 480.0), m_per_px=0.01 / 70,
+                                     field="light", background=0.9, blur=0.7,
+                                     supersample=2)).image
+    fig, axes = plt.subplots(1, 3, figsize=(11, 3.6), dpi=80,
+                             gridspec_kw={"width_ratios": [1, 1.5, 1]})
+    axes[0].imshow(photo.image, cmap="gray", vmin=0, vmax=1)
+    axes[0].set_title(f"diametral load {load:g} N, dark field", fontsize=9)
+    axes[0].axis("off")
+    axes[1].plot(y_fine / r_m, closed, lw=0.8, color="0.6", label="closed form")
+    axes[1].plot(y_px[on] / radius, single[on], ".", ms=3, color="C3",
+                 label="rendered (pixel centres)")
+    axes[1].set_xlim(-1, 1)
+    axes[1].set_xlabel("y / R along the loaded diameter")
+    axes[1].set_ylabel("intensity")
+    axes[1].legend(fontsize=8, loc="lower center")
+    axes[2].imshow(rgb[:300, :300])
+    axes[2].set_title("balanced loads, RGB, light field", fontsize=9)
+    axes[2].axis("off")
+    fig.tight_layout()
+    fig.savefig(path)
+    print(f"wrote {path}")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--disks", type=int, default=1000)
     parser.add_argument("--px", type=float, default=80.0, help="pixels per mean diameter")
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--figure", metavar="PATH", help="draw the docs figure instead")
     args = parser.parse_args(argv)
+    if args.figure:
+        figure(args.figure)
+        return
     scene = lattice_scene(args.disks, args.px)
     m_per_px = 0.01 / args.px
     fsigma = 140.0

@@ -116,7 +116,9 @@ def test_light_field_complements_dark_field_on_disks():
     light = render_photo(scene, Optics(fsigma=80.0, m_per_px=SCALE, field="light"))
     on = dark.labels == 0
     np.testing.assert_allclose(dark.image[on] + light.image[on], 1.0)
-    assert not light.image[~on].any()
+    # the background is what unloaded material shows: black, resp. full light
+    assert not dark.image[~on].any()
+    np.testing.assert_array_equal(light.image[~on], 1.0)
 
 
 def test_gain_offset_background_and_gamma():

@@ -74,8 +74,9 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     g.add_argument("--gain", type=float, default=1.0, help="disk pixel = offset + gain * "
                                                            "intensity (default 1)")
     g.add_argument("--offset", type=float, default=0.0, help="(default 0)")
-    g.add_argument("--background", type=float, default=0.0,
-                   help="value outside the disks (default 0)")
+    g.add_argument("--background", type=float, default=None,
+                   help="value outside the disks (default: that of unloaded material, "
+                        "--offset in a dark field, --offset + --gain in a light field)")
     g.add_argument("--blur", type=float, default=0.0, metavar="SIGMA",
                    help="Gaussian blur [pixels] (default 0)")
     g.add_argument("--noise", type=float, default=0.0, metavar="SD",

@@ -3,7 +3,8 @@
 Each disk's stress is the Flamant sum of :mod:`.stress` (forces in N, the disk radius in metres
 through the ``m_per_px`` scale, so stress in N/m and no thickness); each pixel of a disk shows
 ``offset + gain * I``, ``I = sin^2(pi (sigma_1 - sigma_2) / fsigma)`` (dark field) or ``cos^2``
-(light field), the background shows ``background``. Then, in the order a camera applies them:
+(light field), the background shows ``background`` (by default what unloaded material shows:
+black in a dark field, ``offset + gain`` in a light field). Then, in the order a camera applies them:
 Gaussian blur (optics), additive Gaussian noise (sensor, seeded), clipping to ``[0, 1]`` and the
 gamma encoding ``v ** (1 / gamma)``. One ``fsigma`` per channel makes a colour photo (a
 white-light polariscope seen through R, G, B filters, each with its own fringe constant).
@@ -54,8 +55,9 @@ class Optics:
         Polariscope field.
     gain, offset : float
         A disk pixel is ``offset + gain * I`` before blur and noise.
-    background : float
-        Value outside the disks.
+    background : float, optional
+        Value outside the disks; default that of unloaded material, ``offset`` in a dark
+        field and ``offset + gain`` in a light field (an empty polariscope).
     blur : float
         Standard deviation of the Gaussian blur [pixels]; 0 = none.
     noise : float
@@ -77,7 +79,7 @@ class Optics:
     field: str = "dark"
     gain: float = 1.0
     offset: float = 0.0
-    background: float = 0.0
+    background: float | None = None
     blur: float = 0.0
     noise: float = 0.0
     gamma: float = 1.0
@@ -102,6 +104,9 @@ class Optics:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise InputError(f"{name} must be a number >= 0, got {v!r}")
+        if self.background is None:
+            object.__setattr__(self, "background", float(self.offset) + (
+                float(self.gain) if self.field == "light" else 0.0))
         for name in ("gain", "offset", "background"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v)):

@@ -25,6 +25,7 @@ serial Numba loop; a 1000-disk photo at 80 px per disk diameter takes about a se
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -96,21 +97,23 @@ class Optics:
                            tuple(float(v) for v in fs))
         if self.field not in FIELDS:
             raise InputError(f"field must be one of {', '.join(FIELDS)}, got {self.field!r}")
-        for name, lo in (("m_per_px", 0.0), ("gamma", 0.0), ("core", 0.0)):
+        def number(name, ok, what):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > lo):
-                raise InputError(f"{name} must be a number > {lo:g}, got {v!r}")
+            if not (isinstance(v, numbers.Real) and not isinstance(v, bool)
+                    and math.isfinite(v) and ok(v)):
+                raise InputError(f"{name} must be {what}, got {v!r}")
+            object.__setattr__(self, name, float(v))
+
+        for name in ("m_per_px", "gamma", "core"):
+            number(name, lambda v: v > 0, "a number > 0")
         for name in ("blur", "noise"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise InputError(f"{name} must be a number >= 0, got {v!r}")
+            number(name, lambda v: v >= 0, "a number >= 0")
+        for name in ("gain", "offset"):
+            number(name, lambda v: True, "a finite number")
         if self.background is None:
-            object.__setattr__(self, "background", float(self.offset) + (
-                float(self.gain) if self.field == "light" else 0.0))
-        for name in ("gain", "offset", "background"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v)):
-                raise InputError(f"{name} must be a finite number, got {v!r}")
+            object.__setattr__(self, "background", self.offset + (
+                self.gain if self.field == "light" else 0.0))
+        number("background", lambda v: True, "a finite number")
         if not (isinstance(self.supersample, (int, np.integer)) and 1 <= self.supersample <= 16):
             raise InputError(f"supersample must be an integer 1..16, got {self.supersample!r}")
 
@@ -139,6 +142,8 @@ class RenderedPhoto:
     optics : Optics
     seed : int or None
         Seed of the noise.
+    parameters : dict
+        JSON-ready record of the optics, seed, shape and counts (provenance).
     """
 
     image: np.ndarray

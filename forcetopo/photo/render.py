@@ -4,10 +4,10 @@ Each disk's stress is the Flamant sum of :mod:`.stress` (forces in N, the disk r
 through the ``m_per_px`` scale, so stress in N/m and no thickness); each pixel of a disk shows
 ``offset + gain * I``, ``I = sin^2(pi (sigma_1 - sigma_2) / fsigma)`` (dark field) or ``cos^2``
 (light field), the background shows ``background`` (by default what unloaded material shows:
-black in a dark field, ``offset + gain`` in a light field). Then, in the order a camera applies them:
-Gaussian blur (optics), additive Gaussian noise (sensor, seeded), clipping to ``[0, 1]`` and the
-gamma encoding ``v ** (1 / gamma)``. One ``fsigma`` per channel makes a colour photo (a
-white-light polariscope seen through R, G, B filters, each with its own fringe constant).
+black in a dark field, ``offset + gain`` in a light field). Then, in the order a camera applies
+them: Gaussian blur (optics), additive Gaussian noise (sensor, seeded), clipping to ``[0, 1]``
+and the gamma encoding ``v ** (1 / gamma)``. One ``fsigma`` per channel makes a colour photo
+(a white-light polariscope seen through R, G, B filters, each with its own fringe constant).
 
 Pixels: pixel ``(row, col)`` has its centre at those integer coordinates. A pixel belongs to a
 disk when its centre is within ``r`` of the disk centre and shows the intensity at its centre;

@@ -186,7 +186,8 @@ def parse_run_spec(spec: str) -> tuple[str, int | None]:
 def render_run_file(spec: str, out_dir, optics_for_scale, *, px_per_diameter: float,
                     diameter_m: float, force_unit: float | None = None,
                     mean_order: float = 1.0, tangential: str = "balanced",
-                    balance: bool = False, seed: int | None = None, bits: int = 8, index_base: int = 1,
+                    balance: bool = False, seed: int | None = None, bits: int = 8,
+                    index_base: int = 1,
                     progress: bool | None = None) -> RenderSummary:
     """Render every snapshot of a run file (or snapshot ``K`` of ``FILE.h5:K``) and write the
     truth CSVs next to each photo (module docstring).

@@ -100,7 +100,8 @@ def _points(x, y) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
     try:
         xa, ya = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
     except ValueError as exc:
-        raise InputError(f"x and y must have the same shape ({np.shape(x)} vs {np.shape(y)})") from exc
+        raise InputError(f"x and y must have the same shape ({np.shape(x)} vs "
+                         f"{np.shape(y)})") from exc
     if not (np.isfinite(xa).all() and np.isfinite(ya).all()):
         raise InputError("x and y must be finite (metres from the disk centre)")
     shape = xa.shape
@@ -217,7 +218,8 @@ def stress_difference(
 ) -> np.ndarray:
     """Principal stress difference ``sigma_1 - sigma_2`` [N/m] (>= 0) at the points; arguments
     as :func:`disk_stress`. Shape of the broadcast ``x``, ``y``."""
-    return principal_difference(*disk_stress(x, y, radius, angles, fn, ft, core=core, legacy=legacy))
+    return principal_difference(*disk_stress(x, y, radius, angles, fn, ft, core=core,
+                                             legacy=legacy))
 
 
 def fringe_intensity(delta_sigma, fsigma, field: str = "dark") -> np.ndarray:

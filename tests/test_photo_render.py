@@ -209,3 +209,12 @@ def test_read_contacts_csv(tmp_path):
         read_contacts_csv(path)
     with pytest.raises(InputError, match="no such"):
         read_contacts_csv(tmp_path / "missing.csv")
+
+
+@pytest.mark.parametrize("name", ["stress", "render"])
+def test_examples_run_as_written(name):
+    import doctest
+    import importlib
+
+    result = doctest.testmod(importlib.import_module(f"forcetopo.photo.{name}"))
+    assert result.attempted > 0 and result.failed == 0

@@ -217,7 +217,16 @@ def stress_difference(
     x, y, radius: float, angles, fn, ft, *, core: float = DEFAULT_CORE, legacy: bool = False
 ) -> np.ndarray:
     """Principal stress difference ``sigma_1 - sigma_2`` [N/m] (>= 0) at the points; arguments
-    as :func:`disk_stress`. Shape of the broadcast ``x``, ``y``."""
+    as :func:`disk_stress`. Shape of the broadcast ``x``, ``y``.
+
+    Examples
+    --------
+    The centre of a disk of diameter D = 1 cm under diametral loads of 1 N: 8 P / (pi D).
+
+    >>> d = stress_difference(0.0, 0.0, 0.005, [math.pi / 2, -math.pi / 2], 1.0, 0.0)
+    >>> round(float(d), 6), round(8 / (math.pi * 0.01), 6)
+    (254.647909, 254.647909)
+    """
     return principal_difference(*disk_stress(x, y, radius, angles, fn, ft, core=core,
                                              legacy=legacy))
 

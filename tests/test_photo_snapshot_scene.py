@@ -164,3 +164,37 @@ def test_snapshot_with_balance_is_balanced():
     assert mapped.balance_change == pytest.approx(1.0)
     np.testing.assert_allclose(mapped.scene.contacts.fn, 0.0, atol=1e-12)
     np.testing.assert_allclose(mapped.scene.contacts.ft, 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("rows", ["rigid", "affine"])
+def test_wall_disk_centres_are_where_the_engine_puts_them(rows):
+    from forcetopo.simulate import Engine
+    from forcetopo.photo.snapshot_scene import wall_disk_centres
+
+    walls = np.array([-0.5, 6.3, -0.5, 5.7])
+    pos = np.array([[1.0, 1.0], [3.0, 2.0], [4.5, 4.0]])
+    engine = Engine(pos, np.full(3, 0.5), kn=50.0, kt=0.0, e_n=0.5, mu=0.5, dt=0.02,
+                    walls=walls, wall_speed=0.01, wall_rows=rows)
+    engine.run(200)
+    got = np.concatenate(wall_disk_centres(walls, engine.wall_positions, rows))
+    np.testing.assert_allclose(got, engine.wall_disks(), atol=1e-12)
+
+
+def test_wall_contacts_point_at_their_wall_disks():
+    """A disk resting on two bottom-wall disks: its two wall contacts point at them, the larger
+    force at the nearer one."""
+    snap = read_snapshot(RUN, -1)
+    walls0 = np.array([-0.5, 9.5, -0.5, 9.5])  # bottom row: disks at x = -1.5, -0.5, ..., 10.5
+    snap.wall_positions = walls0.copy()
+    snap.positions = np.array([[3.1, 0.32], [6.0, 5.0], [7.0, 5.0]])
+    snap.radii = np.array([0.5, 0.5, 0.5])
+    snap.contacts = np.array([[0, -3], [0, -3]])
+    snap.contact_normal_force = np.array([0.5, 1.0])
+    snap.contact_tangential_force = np.zeros(2)
+    mapped = snapshot_scene(snap, force_unit=1.0, initial_walls=walls0, wall_rows="rigid")
+    # bottom-row disks at x = 2.5 and 3.5 on y = -0.5 (image y is down): the nearer, 3.5,
+    # gets the larger force (contact 1)
+    got = mapped.scene.contacts.angle
+    np.testing.assert_allclose(got, [math.atan2(0.82, -0.6), math.atan2(0.82, 0.4)])
+    fallback = snapshot_scene(snap, force_unit=1.0)
+    np.testing.assert_allclose(fallback.scene.contacts.angle, math.pi / 2)

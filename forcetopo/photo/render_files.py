@@ -212,12 +212,15 @@ def render_run_file(spec: str, out_dir, optics_for_scale, *, px_per_diameter: fl
     progress : bool, optional
         Progress bar on stderr (default: if it is a terminal).
     """
-    from ..io import read_snapshot, snapshot_count
+    from ..io import read_run_attrs, read_snapshot, snapshot_count
     from .snapshot_scene import auto_force_unit, snapshot_scene
 
     out_dir = _check_out_dir(out_dir)
     path, index = parse_run_spec(spec)
     count = snapshot_count(path)
+    config, attrs = read_run_attrs(path)
+    initial_walls = attrs.get("initial_wall_positions")  # places the wall disks
+    wall_rows = str(config.get("wall_rows") or "rigid")
     if index is None:
         indices = list(range(count))
     else:
@@ -257,7 +260,8 @@ def render_run_file(spec: str, out_dir, optics_for_scale, *, px_per_diameter: fl
                 continue
             mapped = snapshot_scene(read_snapshot(path, k), force_unit=force_unit,
                                     px_per_diameter=px_per_diameter, diameter_m=diameter_m,
-                                    tangential=tangential, balance=balance)
+                                    tangential=tangential, balance=balance,
+                                    initial_walls=initial_walls, wall_rows=wall_rows)
             scene = mapped.scene
             # the truth first: a photo without its CSVs would be unsolvable
             write_disks_csv(out_dir / f"{name}.disks.csv", scene.centers, scene.radii,

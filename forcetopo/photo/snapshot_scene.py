@@ -14,8 +14,11 @@ Mapping (``docs/render.md``):
 - Normal forces: ``contact_normal_force`` (positive = repulsive); negative values (damping of
   separating contacts) become 0 (counted in :class:`SnapshotScene`).
 - Disk-disk contacts act along the line of centres. Wall contacts (ids -1..-4) become boundary
-  contacts (``j = -1``) at the rim point facing the wall, normal to its centre line (the rough
-  walls' disk positions along the wall are not stored, so the true contact normal may be tilted).
+  contacts (``j = -1``) along the line from the wall disk's centre, the wall disks placed as the
+  engine places them (:func:`wall_disk_centres`, from the run's initial wall positions and its
+  ``wall_rows``); a disk's contacts with one wall go to its nearest wall disks, the largest
+  normal force to the nearest. Without that information (or if no wall disk is within reach),
+  the contact is taken at the rim point facing the wall, normal to its centre line.
 - Tangential forces: the file stores ``|F_t|`` only. ``tangential="balanced"`` (default) chooses
   each sign to minimise the disks' summed squared net force and torque (over radius) by a local
   search (flips of one contact, then the best flip of any subset of one disk's contacts, until
@@ -48,6 +51,7 @@ __all__ = [
     "auto_force_unit",
     "disk_imbalance",
     "balance_forces",
+    "wall_disk_centres",
 ]
 
 #: Pixels per mean diameter.
@@ -65,6 +69,52 @@ _MAX_SUBSET_CONTACTS = 12
 
 _WALL_ANGLE = {WALL_IDS["left"]: math.pi, WALL_IDS["right"]: 0.0,
                WALL_IDS["bottom"]: math.pi / 2, WALL_IDS["top"]: -math.pi / 2}
+
+
+def wall_disk_centres(initial_walls, walls, rows: str = "rigid") -> list[np.ndarray]:
+    """Centres ``(x, y)`` [d_ave] of the wall disks of rows left, right, bottom, top (ids -1..-4),
+    as the engine places them (``docs/model.md``): row ``w`` of ``2m + 1`` unit disks along the
+    side between the perpendicular walls' initial centre lines ``lo, hi``, ``m = ceil((hi -
+    lo) / 2) + 1``, disk ``k`` at ``(lo + hi) / 2 - m + k`` ("rigid") or at ``(lo + hi) / 2 +
+    (k - m) L / L0`` ("affine", ``L / L0`` the current over the initial span of the
+    perpendicular walls), on the wall's current centre line."""
+    wall0 = np.asarray(initial_walls, dtype=float).reshape(4)
+    lines = np.asarray(walls, dtype=float).reshape(4)
+    out = []
+    for w in range(4):
+        lo, hi = (wall0[2], wall0[3]) if w < 2 else (wall0[0], wall0[1])
+        m = math.ceil((hi - lo) / 2.0) + 1
+        k = np.arange(2 * m + 1, dtype=float)
+        centre = 0.5 * (lo + hi)
+        if rows == "affine":
+            span = (lines[3] - lines[2]) if w < 2 else (lines[1] - lines[0])
+            along = centre + (k - m) * span / (hi - lo)
+        else:
+            along = centre - m + k
+        line = np.full(k.size, lines[w])
+        out.append(np.column_stack([line, along] if w < 2 else [along, line]))
+    return out
+
+
+def _wall_contact_angles(pos, radii, pairs, fn, rows_of_wall) -> np.ndarray:
+    """Image-coordinate direction from each bulk disk to the wall disk of each of its wall
+    contacts (NaN where no wall disk is within reach)."""
+    angle = np.full(pairs.shape[0], np.nan)
+    wall = np.flatnonzero(pairs[:, 1] < 0)
+    groups: dict[tuple[int, int], list[int]] = {}
+    for k in wall:
+        groups.setdefault((int(pairs[k, 0]), int(pairs[k, 1])), []).append(int(k))
+    for (i, wid), members in groups.items():
+        centres = rows_of_wall[-wid - 1]
+        d = centres - pos[i]
+        dist = np.hypot(d[:, 0], d[:, 1])
+        near = np.argsort(dist, kind="stable")[:len(members)]
+        by_force = sorted(members, key=lambda k: -fn[k])
+        for k, q in zip(by_force, near):
+            reach = radii[i] + 0.5
+            if 0.5 * reach < dist[q] <= reach + 0.05:
+                angle[k] = math.atan2(-d[q, 1], d[q, 0])  # y up -> image y down
+    return angle
 
 
 @dataclass(frozen=True)
@@ -298,7 +348,8 @@ def balance_forces(scene: Scene, *, max_iter: int = 500) -> tuple[ContactForces,
 def snapshot_scene(snapshot: Snapshot, *, force_unit: float,
                    px_per_diameter: float = DEFAULT_PX_PER_DIAMETER,
                    diameter_m: float = DEFAULT_DIAMETER_M, margin: float = 4.0,
-                   tangential: str = "balanced", balance: bool = False) -> SnapshotScene:
+                   tangential: str = "balanced", balance: bool = False,
+                   initial_walls=None, wall_rows: str = "rigid") -> SnapshotScene:
     """Map a snapshot to a :class:`Scene` in pixels and newtons (module docstring).
 
     Parameters
@@ -316,6 +367,12 @@ def snapshot_scene(snapshot: Snapshot, *, force_unit: float,
         Signs of the stored tangential magnitudes.
     balance : bool
         Replace the forces by nearby exactly balanced ones (:func:`balance_forces`).
+    initial_walls : (4,) array_like, optional
+        The run's initial wall centre lines (``initial_wall_positions`` of the run file), to
+        place the wall disks (:func:`wall_disk_centres`); default: wall contacts normal to
+        the walls.
+    wall_rows : {"rigid", "affine"}
+        The run's ``wall_rows``.
 
     Returns
     -------
@@ -354,7 +411,12 @@ def snapshot_scene(snapshot: Snapshot, *, force_unit: float,
     fn = np.maximum(fn, 0.0)
     wall = pairs[:, 1] < 0
     angle = np.full(pairs.shape[0], np.nan)
-    angle[wall] = [_WALL_ANGLE[int(w)] for w in pairs[wall, 1]]
+    if initial_walls is not None and np.isfinite(np.asarray(initial_walls, float)).all() \
+            and np.isfinite(np.asarray(snapshot.wall_positions, float)).all():
+        rows_of_wall = wall_disk_centres(initial_walls, snapshot.wall_positions, wall_rows)
+        angle = _wall_contact_angles(pos, radii, pairs, fn, rows_of_wall)
+    perpendicular = wall & ~np.isfinite(angle)
+    angle[perpendicular] = [_WALL_ANGLE[int(w)] for w in pairs[perpendicular, 1]]
     j = np.where(wall, -1, pairs[:, 1])
     contacts = ContactForces.from_arrays(pairs[:, 0], j, fn, np.zeros_like(fn), angle)
     scene = Scene.build(centers, radii_px, contacts, shape)

@@ -14,7 +14,7 @@ committed here) and the committed simulated packing
 1. synthetic: each geometry (disk centres, radii and contacts of the Gsq_Method photos and of
    PeGS2's Step09-0001 and test.jpg, and a window of a simulated jammed packing) gets random
    balanced forces (gamma-distributed normal forces and normal tangential ones, projected on
-   the balanced set with fn >= 0.05 of the mean; contacts of disks left with one contact
+   the balanced set with fn >= 0; contacts of disks left with one contact
    dropped), is rendered by ``forcetopo.photo.render`` (the forward model of the render
    command, independent of the solver's) with blur 1 px and noise sd 0.05, and solved back.
    Error per contact: ``|F_fit - F_true| / mean |F_true|`` (force vectors).
@@ -180,7 +180,7 @@ def balanced_forces(radii, contacts, rng, mean):
     p0 = np.concatenate([rng.gamma(3.0, mean / 3.0, m), rng.normal(0, 0.2 * mean, m)])
     M = sparse.vstack([1e4 * A, sparse.identity(2 * m)]).tocsr()
     b = np.concatenate([np.zeros(3 * n), p0])
-    lo = np.concatenate([np.full(m, 0.05 * mean), np.full(m, -np.inf)])
+    lo = np.concatenate([np.zeros(m), np.full(m, -np.inf)])
     p = lsq_linear(M, b, bounds=(lo, np.inf), tol=1e-12, lsmr_tol="auto", max_iter=20000).x
     return p[:m], p[m:], float(np.abs(A @ p).max() / mean)
 

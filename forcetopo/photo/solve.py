@@ -37,9 +37,9 @@ Per disk (:func:`fit_disk`), ``z`` contacts at known angles:
 Globally (:func:`solve_packing`): one ``(fn, ft)`` per contact, the same numbers seen from both
 disks (the force on the second disk is the opposite vector, and with its own ``n`` and ``t``
 reversed its ``fn`` and ``ft`` are the same), all disks' pixel residuals at once plus each
-disk's three balance equations as stiff residual rows, a sparse Jacobian
-(``tr_solver="lsmr"``), ``fn >= 0``, started from the per-disk fits (the two estimates of each
-contact averaged, weighted by their uncertainties). Boundary contacts (``j = -1``) belong to one
+disk's three balance equations as stiff residual rows, solved by a projected
+Levenberg-Marquardt on the sparse normal equations (``fn >= 0``), started from the per-disk
+fits (the two estimates of each contact averaged, weighted by their uncertainties). Boundary contacts (``j = -1``) belong to one
 disk only.
 
 Units: forces [N], ``fsigma`` [N/m], ``m_per_px`` [m / pixel]; pixel coordinates as in
@@ -63,6 +63,7 @@ __all__ = [
     "DEFAULT_MASK",
     "DEFAULT_STARTS",
     "DEFAULT_CANDIDATES",
+    "DEFAULT_CONSENSUS",
     "DEFAULT_MAX_DISK_PIXELS",
     "DEFAULT_BALANCE_WEIGHT",
     "ContactList",
@@ -84,6 +85,8 @@ __all__ = [
 DEFAULT_MASK = 0.9
 #: Best-scoring candidate loads refined by least squares per disk.
 DEFAULT_STARTS = 3
+#: Most consensus passes of :func:`fit_disks` (refits from the neighbours' estimates).
+DEFAULT_CONSENSUS = 3
 #: Number of balanced candidate loads scored per disk before fitting.
 DEFAULT_CANDIDATES = 400
 #: Stiffness of the Coulomb cap's penalty rows, per unit of ``fsigma * R`` force and square
@@ -500,7 +503,7 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
              starts: int = DEFAULT_STARTS, candidates: int = DEFAULT_CANDIDATES,
              scale: float | None = None, fit_gain: bool = False, gain: float = 1.0,
              offset: float = 0.0, max_pixels: int = DEFAULT_MAX_DISK_PIXELS,
-             max_nfev: int = 100, seed: int = 0) -> DiskFit:
+             max_nfev: int = 100, seed: int = 0, start: ArrayLike | None = None) -> DiskFit:
     """Fit the contact forces of one disk to its fringes, balanced by construction.
 
     Parameters
@@ -547,6 +550,9 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         Model evaluations per refined start.
     seed : int
         Seed of the random candidate loads (results are reproducible).
+    start : (2, z) array_like, optional
+        Loads ``(fn, ft)`` [N] to start from as well (e.g. the neighbours' estimates of the
+        shared contacts), projected on the balanced loads.
 
     Returns
     -------
@@ -598,7 +604,12 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     order = cprob.score(trial)
     nfev = 0
     best = None
-    for q0 in trial[:, order[:max(1, int(starts))]].T:  # coarse fits from the best few
+    picks = [trial[:, j] for j in order[:max(1, int(starts))]]
+    if start is not None:
+        p0 = np.asarray(start, dtype=float).reshape(2, z).ravel() / unit
+        q0 = np.linalg.lstsq(T, np.nan_to_num(p0), rcond=None)[0]
+        picks.insert(0, np.clip(q0, lower, upper))
+    for q0 in picks:  # coarse fits from the best few
         q0 = cprob.scan(q0, s0, sweeps=1)
         theta0 = np.concatenate([q0, [gain, offset]]) if fit_gain else q0
         theta1, _, n1 = cprob.fit(theta0, max_nfev)
@@ -825,8 +836,11 @@ def _check_disks(image, centers, radii, contacts):
 def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: ContactList,
               *, fsigma: float, m_per_px: float, field: str = "dark", blur: float = 0.0,
               progress: Callable[[int, int], None] | None = None,
-              stop: Callable[[], bool] | None = None, **options) -> list[DiskFit]:
-    """:func:`fit_disk` for every disk with its contacts from ``contacts``.
+              stop: Callable[[], bool] | None = None, consensus: int = DEFAULT_CONSENSUS,
+              **options) -> list[DiskFit]:
+    """:func:`fit_disk` for every disk with its contacts from ``contacts``, then a
+    consensus pass: disks that disagree with their neighbours on shared contacts are refitted
+    from the neighbours' estimates (the better fit kept).
 
     Parameters
     ----------
@@ -839,6 +853,8 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
     stop : callable, optional
         Checked before each disk; when it returns True the remaining disks are not fitted
         (returned with flag ``"stopped"``).
+    consensus : int
+        Most consensus passes (0: none); they stop when a pass changes no disk.
     **options
         Passed to :func:`fit_disk` (``mask``, ``mu``, ``starts``, ``fit_gain``, ...).
 
@@ -859,7 +875,74 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
                              m_per_px=m_per_px, field=field, blur=blur, seed=k, **options))
         if progress is not None:
             progress(k + 1, radii.size)
+    for _ in range(int(consensus)):
+        if not _consensus_pass(img, centers, radii, contacts, fits, fsigma=fsigma,
+                               m_per_px=m_per_px, field=field, blur=blur, stop=stop,
+                               **options):
+            break
     return fits
+
+
+def _common_rms(img, center, radius, fit, other, options):
+    """RMS residual of ``fit`` on the pixels both ``fit`` and ``other`` would use (the
+    exclusions of the larger of their loads)."""
+    fsigma, m_per_px = options["fsigma"], options["m_per_px"]
+    blur = options.get("blur", 0.0)
+    mask = options.get("mask", DEFAULT_MASK)
+    max_pixels = options.get("max_pixels", DEFAULT_MAX_DISK_PIXELS)
+    loads = np.maximum(np.hypot(fit.fn, fit.ft), np.hypot(other.fn, other.ft))
+    stride = _stride(radius, mask, max_pixels)
+    px = _disk_pixels(img, center, radius, fit.angles, m_per_px=m_per_px, mask=mask,
+                      blur=blur, max_pixels=max_pixels,
+                      exclude=_exclusion(1.25 * loads / (fsigma * m_per_px), stride, blur,
+                                         radius))
+    if px.obs.size == 0:
+        return math.inf
+    model = _model(px, np.concatenate([fit.fn, fit.ft]), fsigma, options.get("field", "dark"),
+                   fit.gain, fit.offset)[0]
+    return float(np.sqrt(np.mean((model - px.obs) ** 2)))
+
+
+def _consensus_pass(img, centers, radii, contacts, fits, *, stop, **options):
+    """Refit each disk whose forces disagree with its neighbours' estimates of the shared
+    contacts (by more than 5 % of the mean force), starting from those estimates; the
+    lower residual is kept. A disk caught at a wrong fringe order is usually corrected by
+    neighbours that were not. Returns the number of disks changed."""
+    fn, ft, _, _ = _merge_disk_fits(contacts, fits)
+    scale = float(np.mean(np.abs(fn[fn > 0]))) if np.any(fn > 0) else 0.0
+    changed = 0
+    for k in range(radii.size):
+        fit = fits[k]
+        idx, ang = contacts.of_disk(k)
+        if idx.size < 2 or fit.flag in ("failed", "stopped") or scale == 0:
+            continue
+        if stop is not None and stop():
+            break
+        others = np.zeros((2, idx.size))
+        known = np.zeros(idx.size, dtype=bool)
+        for c_pos, c in enumerate(idx):
+            other = contacts.j[c] if contacts.i[c] == k else contacts.i[c]
+            if other < 0 or fits[other].flag in ("failed", "stopped", _FLAG_Z1):
+                continue
+            o_idx, _ = contacts.of_disk(int(other))
+            where = np.flatnonzero(o_idx == c)
+            if where.size:
+                others[:, c_pos] = fits[other].fn[where[0]], fits[other].ft[where[0]]
+                known[c_pos] = True
+        if not known.any():
+            continue
+        gap = np.hypot(others[0] - fit.fn, others[1] - fit.ft)[known]
+        if gap.max() <= 0.05 * scale:
+            continue
+        start = np.where(known, others, np.vstack([fit.fn, fit.ft]))
+        refit = fit_disk(img, centers[k], radii[k], ang, start=start, seed=k,
+                         **{**options, "candidates": 8, "starts": 1})
+        if _common_rms(img, centers[k], radii[k], refit, fit, options) < \
+                _common_rms(img, centers[k], radii[k], fit, refit, options):
+            refit.nfev += fit.nfev
+            fits[k] = refit
+            changed += 1
+    return changed
 
 
 @dataclass
@@ -891,7 +974,7 @@ class ForceSolution:
     disk_fits : list of DiskFit
         The per-disk fits the global solve started from.
     converged : bool
-        The global least-squares run converged (True also when ``joint=False``).
+        The joint fit converged (True also when ``joint=False``).
     params : dict
         The parameters of the solve (recorded with every output).
     """
@@ -977,11 +1060,11 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
     max_pixels : int
         Sampled interior pixels per disk (as :func:`fit_disk`).
     max_nfev : int
-        Evaluations of the joint fit.
+        Iterations of the joint fit.
     disk_fits : list of DiskFit, optional
         Per-disk fits to start from (default: :func:`fit_disks`).
     progress, stop
-        As :func:`fit_disks` (the joint fit checks ``stop`` at each evaluation and then
+        As :func:`fit_disks` (the joint fit checks ``stop`` at each iteration and then
         ends with the current forces).
     **options
         Passed to :func:`fit_disk`; ``fit_gain`` and ``gain``/``offset`` give the intensity
@@ -994,12 +1077,10 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
     Notes
     -----
     The joint problem has ``2M`` unknowns and ``sum P_i + 3N`` residuals; its Jacobian has
-    ``2 z_i`` non-zeros per pixel row and is solved by LSMR inside
-    :func:`scipy.optimize.least_squares` (``trf``), so a sweep costs ``O(sum P_i z_i)``.
+    ``2 z_i`` non-zeros per pixel row. It is solved by a projected Levenberg-Marquardt on
+    its sparse normal equations (:func:`_joint_lm`): an iteration costs ``O(sum P_i z_i^2)``
+    for the disks' blocks plus a sparse LU of the ``2M`` system.
     """
-    from scipy import sparse
-    from scipy.optimize import least_squares
-
     _check_params(fsigma, m_per_px, field, blur, mask)
     img, centers, radii = _check_disks(image, centers, radii, contacts)
     n, m = radii.size, contacts.m
@@ -1024,117 +1105,146 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
             px = _disk_pixels(img, centers[k], radii[k], ang, m_per_px=m_per_px, mask=mask,
                               blur=blur, max_pixels=max_pixels,
                               exclude=_exclusion(loads, stride, blur, radii[k]))
-            if px.obs.size == 0:
-                continue
-            blocks.append((k, idx, ang, px))
-        cols_of = [np.concatenate([idx, m + idx]) for _, idx, _, _ in blocks]
-        sizes = np.array([b[3].obs.size for b in blocks], dtype=np.int64)
-        widths = np.array([c.size for c in cols_of], dtype=np.int64)
-        obs = np.concatenate([b[3].obs for b in blocks]) if blocks else np.zeros(0)
-        # balance rows: (sum Fx, sum Fy, sum ft) per disk with 2+ contacts
-        b_rows, b_cols, b_vals = [], [], []
-        row = 0
-        for k, idx, ang, _ in blocks:
-            if idx.size < 2:
-                continue
-            c, s = np.cos(ang), np.sin(ang)
-            for coeff_fn, coeff_ft in ((-c, -s), (-s, c), (np.zeros_like(c), np.ones_like(c))):
-                b_rows += [np.full(idx.size, row)] * 2
-                b_cols += [idx, m + idx]
-                b_vals += [coeff_fn, coeff_ft]
-                row += 1
-        n_bal = row
-        weight = float(balance_weight)
-        bal = sparse.csr_matrix(
-            (np.concatenate(b_vals) * weight if b_vals else np.zeros(0),
-             (np.concatenate(b_rows) if b_rows else np.zeros(0, int),
-              np.concatenate(b_cols) if b_cols else np.zeros(0, int))),
-            shape=(n_bal, 2 * m))
-        mu = options.get("mu")
-        if mu is not None:  # Coulomb rows: w max(0, |ft| - mu fn) for every contact
-            cap_w = _CAP_WEIGHT * math.sqrt(max(obs.size, 1) / max(len(blocks), 1))
-            cap = sparse.csr_matrix((np.ones(2 * m), (np.repeat(np.arange(m), 2),
-                                                      np.column_stack([np.arange(m),
-                                                                       m + np.arange(m)])
-                                                      .ravel())), shape=(m, 2 * m))
-            bal = sparse.vstack([bal, cap]).tocsr()
-            bal.sort_indices()
-        n_cap = m if mu is not None else 0
-
-        def cap_rows(x):
-            over = np.abs(x[m:]) - mu * x[:m]
-            act = over > 0
-            res = np.where(act, over, 0.0) * cap_w
-            jac = np.column_stack([np.where(act, -mu * cap_w, 0.0),
-                                   np.where(act, np.sign(x[m:]) * cap_w, 0.0)]).ravel()
-            return res, jac
-
-        pix_indptr = np.concatenate([[0], np.cumsum(np.repeat(widths, sizes))])
-        pix_indices = np.concatenate([np.tile(c, s) for c, s in zip(cols_of, sizes)]) \
-            if blocks else np.zeros(0, np.int64)
-        indptr = np.concatenate([pix_indptr, pix_indptr[-1] + bal.indptr[1:]])
-        indices = np.concatenate([pix_indices, bal.indices])
-        shape = (obs.size + n_bal + n_cap, 2 * m)
-
-        def loads_of(x, idx):
-            return np.concatenate([x[idx], x[m + idx]]) * unit
-
-        def fun(x):
-            if stop is not None and stop():
-                raise _Stopped(x)
-            out = [_model(px, loads_of(x, idx), fsigma, field, gains[k], offsets[k])[0]
-                   for k, idx, _, px in blocks]
-            pix = (np.concatenate(out) if out else np.zeros(0)) - obs
-            rest = bal @ x
-            if n_cap:
-                rest[n_bal:] = cap_rows(x)[0]
-            return np.concatenate([pix, rest])
-
-        def jac(x):
-            data = []
-            for k, idx, _, px in blocks:
-                _, dp, _ = _model(px, loads_of(x, idx), fsigma, field, gains[k], offsets[k],
-                                  jac=True)
-                data.append((dp * unit).ravel())
-            if n_cap:
-                tail = bal.data.copy()
-                tail[bal.indptr[n_bal]:] = cap_rows(x)[1]
-                data.append(tail)
-            else:
-                data.append(bal.data)
-            return sparse.csr_matrix((np.concatenate(data), indices, indptr), shape=shape)
-
+            if px.obs.size:
+                blocks.append((k, np.concatenate([idx, m + idx]), px))
+        balance = _balance_rows(contacts, n, m) * float(balance_weight)
         x0 = np.concatenate([np.maximum(fn0, 0.0), ft0]) / unit
-        lo = np.concatenate([np.zeros(m), np.full(m, -np.inf)])
-        try:
-            res = least_squares(fun, np.maximum(x0, lo + 1e-9), jac=jac, bounds=(lo, np.inf),
-                                method="trf", tr_solver="lsmr", max_nfev=max_nfev,
-                                x_scale=1.0)
-            x, converged = res.x, bool(res.status > 0)
-            J = res.jac
-            cost = 2.0 * res.cost
-        except _Stopped as stopped:
-            x, converged = stopped.x, False
-            J, cost = None, math.nan
+        x, converged, JtJ, pix_cost, pix_rows = _joint_lm(
+            blocks, balance, x0, m, unit, fsigma, field, gains, offsets, options.get("mu"),
+            max_nfev, stop)
         fn0, ft0 = x[:m] * unit, x[m:] * unit
-        if J is not None:
-            dof = max(obs.size - 2 * m, 1)
-            pix_cost = float(np.sum(res.fun[: obs.size] ** 2))
-            JtJ = (J[: obs.size].T @ J[: obs.size]).toarray()
-            cov = np.linalg.pinv(JtJ) * (pix_cost / dof)
-            err = np.sqrt(np.clip(np.diag(cov), 0, None)) * unit
-            fn_err, ft_err = err[:m], err[m:]
-        del cost
+        cov = np.linalg.pinv(JtJ) * (pix_cost / max(pix_rows - 2 * m, 1))
+        err = np.sqrt(np.clip(np.diag(cov), 0, None)) * unit
+        fn_err, ft_err = err[:m], err[m:]
     return _solution(img, centers, radii, contacts, fn0, ft0, fn_err, ft_err, disk_fits,
                      gains, offsets, converged, fsigma=fsigma, m_per_px=m_per_px, field=field,
                      blur=blur, mask=mask, max_pixels=max_pixels, joint=joint,
                      balance_weight=balance_weight, **options)
 
 
-class _Stopped(Exception):
-    def __init__(self, x):
-        super().__init__("stopped")
-        self.x = x
+def _balance_rows(contacts, n, m):
+    """Sparse ``(3N', 2M)`` rows ``(sum Fx, sum Fy, sum ft)`` of every disk with two or more
+    contacts, over ``x = (fn..., ft...)``."""
+    from scipy import sparse
+
+    rows, cols, vals = [], [], []
+    row = 0
+    for k in range(n):
+        idx, ang = contacts.of_disk(k)
+        if idx.size < 2:
+            continue
+        c, s = np.cos(ang), np.sin(ang)
+        for coeff_fn, coeff_ft in ((-c, -s), (-s, c), (np.zeros_like(c), np.ones_like(c))):
+            rows += [np.full(idx.size, row)] * 2
+            cols += [idx, m + idx]
+            vals += [coeff_fn, coeff_ft]
+            row += 1
+    if not rows:
+        return sparse.csr_matrix((0, 2 * m))
+    return sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows),
+                                                     np.concatenate(cols))), shape=(row, 2 * m))
+
+
+def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, mu, max_iter,
+              stop):
+    """Projected Levenberg-Marquardt on the normal equations of the joint problem.
+
+    Each disk adds ``J_i^T J_i`` (``2 z_i`` square) and ``J_i^T r_i`` to the ``2M`` normal
+    equations, the balance and Coulomb rows theirs; the damped system is solved by sparse LU
+    (SuperLU) each iteration, normal forces projected on ``fn >= 0`` with the bound ones
+    held. (``scipy.optimize.least_squares`` with ``tr_solver="lsmr"`` on the same sparse
+    Jacobian needed 240 s for 119 disks without converging; this takes seconds.)
+
+    Returns ``(x, converged, JtJ (dense, pixels only), pixel SSR, pixel rows)``.
+    """
+    from scipy import sparse
+    from scipy.sparse.linalg import spsolve
+
+    size = 2 * m
+    BtB = (balance.T @ balance).tocsr()
+    cap_w = _CAP_WEIGHT * math.sqrt(max(sum(b[2].obs.size for b in blocks), 1)
+                                    / max(len(blocks), 1))
+
+    def evaluate(x, with_jac):
+        cost = 0.0
+        rows, cols, vals = [], [], []
+        grad = np.zeros(size)
+        for k, cols_k, px in blocks:
+            p = x[cols_k] * unit
+            model, dp, _ = _model(px, p, fsigma, field, gains[k], offsets[k], jac=with_jac)
+            r = model - px.obs
+            cost += float(r @ r)
+            if with_jac:
+                Jk = dp * unit
+                grad[cols_k] += Jk.T @ r
+                rows.append(np.repeat(cols_k, cols_k.size))
+                cols.append(np.tile(cols_k, cols_k.size))
+                vals.append((Jk.T @ Jk).ravel())
+        pix_cost = cost
+        rb = balance @ x
+        cost += float(rb @ rb)
+        cap_r = cap_j = None
+        if mu is not None:
+            over = np.abs(x[m:]) - mu * x[:m]
+            act = over > 0
+            cap_r = np.where(act, over, 0.0) * cap_w
+            cost += float(cap_r @ cap_r)
+            cap_j = (np.where(act, -mu * cap_w, 0.0), np.where(act, np.sign(x[m:]) * cap_w, 0))
+        if not with_jac:
+            return cost, pix_cost, None, None
+        pix = sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows),
+                                                        np.concatenate(cols))),
+                                shape=(size, size)) if vals else sparse.csr_matrix((size, size))
+        A = pix + BtB
+        grad += balance.T @ rb
+        if cap_r is not None:
+            a_, b_ = cap_j
+            idx = np.arange(m)
+            A = A + sparse.csr_matrix(
+                (np.concatenate([a_ * a_, a_ * b_, a_ * b_, b_ * b_]),
+                 (np.concatenate([idx, idx, m + idx, m + idx]),
+                  np.concatenate([idx, m + idx, idx, m + idx]))), shape=(size, size))
+            grad[:m] += a_ * cap_r
+            grad[m:] += b_ * cap_r
+        return cost, pix_cost, A.tocsc(), (grad, pix)
+
+    x = np.array(x0, dtype=float)
+    x[:m] = np.maximum(x[:m], 0.0)
+    lam = 1e-3
+    cost, _, A, (grad, pix) = evaluate(x, True)
+    converged = False
+    for _ in range(max(int(max_iter), 1)):
+        if stop is not None and stop():
+            break
+        held = np.zeros(size, dtype=bool)
+        held[:m] = (x[:m] <= 0) & (grad[:m] > 0)
+        free = np.flatnonzero(~held)
+        Af = A[free][:, free]
+        diag = Af.diagonal()
+        step = np.zeros(size)
+        accepted = False
+        for _ in range(10):
+            damped = Af + sparse.diags(lam * np.maximum(diag, 1e-12 * max(diag.max(), 1)))
+            step[free] = -spsolve(damped.tocsc(), grad[free])
+            trial = x + step
+            trial[:m] = np.maximum(trial[:m], 0.0)
+            new_cost = evaluate(trial, False)[0]
+            if new_cost < cost:
+                accepted = True
+                break
+            lam *= 4.0
+        if not accepted:
+            converged = True  # no descent left at any damping: a minimum (to rounding)
+            break
+        change = (cost - new_cost) / max(cost, 1e-300)
+        x, lam = trial, max(lam / 3.0, 1e-9)
+        cost, _, A, (grad, pix) = evaluate(x, True)
+        if change < 1e-9 or np.max(np.abs(step)) < 1e-9 * max(np.max(np.abs(x)), 1e-12):
+            converged = True
+            break
+    _, pix_cost, _, _ = evaluate(x, False)
+    pix_rows = sum(b[2].obs.size for b in blocks)
+    return x, converged, pix.toarray(), pix_cost, pix_rows
 
 
 def _solution(img, centers, radii, contacts, fn, ft, fn_err, ft_err, disk_fits, gains,

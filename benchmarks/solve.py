@@ -333,33 +333,40 @@ def section_step09(args):
     from scipy.spatial import cKDTree
 
     d, match = cKDTree(c4).query(c1)
-    still = d < 1.0
     key4 = {}
     for k in range(s4.contacts.m):
         a, b = int(s4.contacts.i[k]), int(s4.contacts.j[k])
         key4[(a, b)] = k
         key4[(b, a)] = k
-    pairs = []
-    for k in range(s1.contacts.m):
-        a, b = int(s1.contacts.i[k]), int(s1.contacts.j[k])
-        if b < 0 or not (still[a] and still[b]):
-            continue
-        k4 = key4.get((int(match[a]), int(match[b])))
-        if k4 is not None:
-            pairs.append((k, k4))
-    f1 = np.array([np.hypot(s1.fn[a], s1.ft[a]) for a, _ in pairs])
-    f4 = np.array([np.hypot(s4.fn[b], s4.ft[b]) for _, b in pairs])
     from scipy.stats import pearsonr, spearmanr
 
-    scale = 0.5 * (f1.mean() + f4.mean())
-    row = {"matched_contacts": len(pairs), "disks_still": int(still.sum()),
-           "median_rel_diff": float(np.median(np.abs(f1 - f4)) / scale),
-           "p90_rel_diff": float(np.percentile(np.abs(f1 - f4), 90) / scale),
-           "pearson": float(pearsonr(f1, f4)[0]), "spearman": float(spearmanr(f1, f4)[0]),
-           "median_r2_0001": float(np.nanmedian(s1.r2)),
-           "median_r2_0004": float(np.nanmedian(s4.r2)), "seconds": [t1, t4]}
-    print(json.dumps(row), flush=True)
-    return row
+    rows = []
+    for moved in args.moved:
+        still = d < moved
+        pairs = []
+        for k in range(s1.contacts.m):
+            a, b = int(s1.contacts.i[k]), int(s1.contacts.j[k])
+            if b < 0 or not (still[a] and still[b]):
+                continue
+            k4 = key4.get((int(match[a]), int(match[b])))
+            if k4 is not None:
+                pairs.append((k, k4))
+        if len(pairs) < 3:
+            continue
+        f1 = np.array([np.hypot(s1.fn[a], s1.ft[a]) for a, _ in pairs])
+        f4 = np.array([np.hypot(s4.fn[b], s4.ft[b]) for _, b in pairs])
+        scale = 0.5 * (f1.mean() + f4.mean())
+        row = {"moved_below_px": moved, "matched_contacts": len(pairs),
+               "disks_still": int(still.sum()),
+               "median_rel_diff": float(np.median(np.abs(f1 - f4)) / scale),
+               "p90_rel_diff": float(np.percentile(np.abs(f1 - f4), 90) / scale),
+               "pearson": float(pearsonr(f1, f4)[0]), "spearman": float(spearmanr(f1, f4)[0]),
+               "median_r2_0001": float(np.nanmedian(s1.r2)),
+               "median_r2_0004": float(np.nanmedian(s4.r2)), "seconds": [t1, t4],
+               "median_displacement_px": float(np.median(d))}
+        print(json.dumps(row), flush=True)
+        rows.append(row)
+    return rows
 
 
 def section_hopper(args):
@@ -400,6 +407,8 @@ def main(argv=None):
                         help="pegs: fit_disk candidates")
     parser.add_argument("--hopper", action="store_true",
                         help="synthetic: also the 188-disk test.jpg geometry")
+    parser.add_argument("--moved", type=float, nargs="+", default=[1.0, 2.0, 5.0],
+                        help="step09: disks moved less than this many pixels count as still")
     parser.add_argument("--json", metavar="FILE", help="write the results as JSON")
     args = parser.parse_args(argv)
     results = {}

@@ -531,7 +531,7 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         Coulomb cap ``|ft| <= mu fn`` (stiff penalty); None for no cap.
     starts : int
         Number of the best-scoring candidate loads refined by least squares; the fit with
-        the lowest residual is kept.
+        the lowest residual is kept. 0 with ``start``: refine ``start`` only.
     candidates : int
         Balanced trial loads scored on a coarse pixel grid before fitting (module
         docstring): total loads from a quarter to four times the ``G^2``-matched load
@@ -552,7 +552,8 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         Seed of the random candidate loads (results are reproducible).
     start : (2, z) array_like, optional
         Loads ``(fn, ft)`` [N] to start from as well (e.g. the neighbours' estimates of the
-        shared contacts), projected on the balanced loads.
+        shared contacts), projected on the balanced loads; it also sets the scale (no
+        ``G^2`` matching).
 
     Returns
     -------
@@ -593,22 +594,27 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         theta, converged, nfev = prob.fit(np.array([gain, offset]) if fit_gain else
                                           np.zeros(0), max_nfev)
         return prob.result(theta, angles, flag, converged, nfev)
-    coarse = pixels(None, 0.0, _COARSE_PIXELS)
-    s0 = _g2_scale(coarse, T, fsigma, field, gain, unit) if scale is None else scale / unit
+    picks = []
+    if start is not None:
+        p0 = np.asarray(start, dtype=float).reshape(2, z).ravel() / unit
+        q0 = np.clip(np.linalg.lstsq(T, np.nan_to_num(p0), rcond=None)[0], lower, upper)
+        picks.append(q0)
+        s0 = max(float(np.mean(np.abs(p0[:z]))), 1e-6)
+    elif scale is not None:
+        s0 = scale / unit
+    else:
+        s0 = _g2_scale(pixels(None, 0.0, _COARSE_PIXELS), T, fsigma, field, gain, unit)
     guess = np.full(z, 2.0 * s0 * unit * to_px)
     cprob = problem(pixels(guess, 0.0, _COARSE_PIXELS))
     prob = problem(pixels(guess, blur, max_pixels))
     s0 = min(s0, s_max / 2.0)
-    trial = _candidates(T, lower, cprob.px, center, angles, radius, s0, candidates, seed,
-                        s_max)
-    order = cprob.score(trial)
+    if starts > 0 or not picks:
+        trial = _candidates(T, lower, cprob.px, center, angles, radius, s0, candidates, seed,
+                            s_max)
+        order = cprob.score(trial)
+        picks += [trial[:, j] for j in order[:max(1, int(starts))]]
     nfev = 0
     best = None
-    picks = [trial[:, j] for j in order[:max(1, int(starts))]]
-    if start is not None:
-        p0 = np.asarray(start, dtype=float).reshape(2, z).ravel() / unit
-        q0 = np.linalg.lstsq(T, np.nan_to_num(p0), rcond=None)[0]
-        picks.insert(0, np.clip(q0, lower, upper))
     for q0 in picks:  # coarse fits from the best few
         q0 = cprob.scan(q0, s0, sweeps=1)
         theta0 = np.concatenate([q0, [gain, offset]]) if fit_gain else q0
@@ -936,7 +942,7 @@ def _consensus_pass(img, centers, radii, contacts, fits, *, stop, **options):
             continue
         start = np.where(known, others, np.vstack([fit.fn, fit.ft]))
         refit = fit_disk(img, centers[k], radii[k], ang, start=start, seed=k,
-                         **{**options, "candidates": 8, "starts": 1})
+                         **{**options, "starts": 0})
         if _common_rms(img, centers[k], radii[k], refit, fit, options) < \
                 _common_rms(img, centers[k], radii[k], fit, refit, options):
             refit.nfev += fit.nfev
@@ -965,7 +971,8 @@ class ForceSolution:
     imbalance : (N,) ndarray
         ``|sum F| / sum |F|`` of each disk (0: balanced; NaN without contacts).
     r2, rms : (N,) ndarray
-        Fit quality of each disk's pixels (``1 - SS_res/SS_tot``; RMS residual).
+        Fit quality of each disk's fitted pixels (``1 - SS_res/SS_tot``; RMS residual): the
+        interior without the zones near contacts where fringes outgrow the pixels.
     flags : list of str
         Per disk, ``;``-separated: ``z0``, ``z1`` (one contact), ``failed``, ``nonconverged``
         (the per-disk fit), ``stopped``.
@@ -1276,9 +1283,12 @@ def _solution(img, centers, radii, contacts, fn, ft, fn_err, ft_err, disk_fits, 
         if idx.size:
             net, _ = _imbalance(ang, fn[idx], ft[idx])
             imbalance[k] = net / max(float(np.sum(np.hypot(fn[idx], ft[idx]))), 1e-300)
+        stride = _stride(radii[k], params["mask"], params["max_pixels"])
+        loads = 1.25 * np.hypot(fn[idx], ft[idx]) / (fsigma * m_per_px)
         px = _disk_pixels(img, centers[k], radii[k], ang, m_per_px=m_per_px,
                           mask=params["mask"], blur=params["blur"],
-                          max_pixels=params["max_pixels"])
+                          max_pixels=params["max_pixels"],
+                          exclude=_exclusion(loads, stride, params["blur"], radii[k]))
         if px.obs.size:
             model = _model(px, np.concatenate([fn[idx], ft[idx]]), fsigma, field, gains[k],
                            offsets[k])[0]

@@ -164,6 +164,15 @@ _LAZY = {
     "snapshot_scene": "forcetopo.photo",
     "render_run_file": "forcetopo.photo",
     "render_csv_files": "forcetopo.photo",
+    # photoelastic force solver
+    "ContactList": "forcetopo.photo.solve",
+    "contact_list": "forcetopo.photo.solve",
+    "DiskFit": "forcetopo.photo.solve",
+    "fit_disk": "forcetopo.photo.solve",
+    "fit_disks": "forcetopo.photo.solve",
+    "ForceSolution": "forcetopo.photo.solve",
+    "solve_packing": "forcetopo.photo.solve",
+    "calibrate_fsigma": "forcetopo.photo.solve",
 }
 
 __all__ = [

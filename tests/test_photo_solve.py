@@ -341,3 +341,13 @@ def test_real_step09_disks_fit_better_than_unloaded():
         assert np.all(fit.fn >= 0) and np.all(np.isfinite(fit.fn))
         r2.append(fit.r2)
     assert len(r2) >= 5 and np.median(r2) > 0.2, r2
+
+
+def test_joint_fit_with_gain_and_offset(packing):
+    centers, radii, contacts, fn, ft, image, fits = packing
+    dim = 0.1 + 0.7 * image                                       # exposure and black level
+    sol = solve_packing(dim, centers, radii, contacts, fsigma=FSIGMA, m_per_px=M_PER_PX,
+                        blur=1.0, fit_gain=True)
+    err = np.abs(sol.fn - fn) / fn.mean()
+    assert np.median(err) < 0.01 and np.percentile(err, 90) < 0.05, err
+    assert np.allclose(sol.gain, 0.7, atol=0.02) and np.allclose(sol.offset, 0.1, atol=0.02)

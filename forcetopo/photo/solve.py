@@ -540,7 +540,8 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         Typical load per contact [N] around which candidates are drawn; default from
         matching the mean squared gradient ``G^2`` of model and photo.
     fit_gain : bool
-        Fit ``gain`` and ``offset`` of the intensity model too (real photos), else hold them.
+        Fit ``gain`` (>= 0) and ``offset`` of the intensity model too (real photos), else
+        hold them.
     gain, offset : float
         Intensity model ``offset + gain * sin^2`` (start values when ``fit_gain``).
     max_pixels : int
@@ -702,9 +703,8 @@ class _DiskProblem:
 
         if theta0.size == 0:
             return theta0, True, 0
-        extra = [-np.inf, -np.inf] if self.fit_gain else []
-        lo = np.concatenate([self.lower, extra])
-        hi = np.concatenate([self.upper, np.negative(extra)])
+        lo = np.concatenate([self.lower, [0.0, -np.inf] if self.fit_gain else []])
+        hi = np.concatenate([self.upper, [np.inf, np.inf] if self.fit_gain else []])
         theta0 = np.where(np.isfinite(lo), np.maximum(theta0, lo + 1e-9), theta0)
         theta0 = np.where(np.isfinite(hi), np.minimum(theta0, hi * (1 - 1e-9)), theta0)
         res = least_squares(self.fun, theta0, jac=self.jac, bounds=(lo, hi),
@@ -1116,12 +1116,23 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                 blocks.append((k, np.concatenate([idx, m + idx]), px))
         balance = _balance_rows(contacts, n, m) * float(balance_weight)
         x0 = np.concatenate([np.maximum(fn0, 0.0), ft0]) / unit
+        fit_gain = bool(options.get("fit_gain", False))
+        if fit_gain:  # each disk's gain and offset are unknowns of the joint fit too
+            optics = {k: 2 * m + 2 * b for b, (k, _, _) in enumerate(blocks)}
+            x0 = np.concatenate([x0, np.column_stack([[gains[k] for k, _, _ in blocks],
+                                                      [offsets[k] for k, _, _ in blocks]])
+                                 .ravel()])
+        else:
+            optics = {}
         x, converged, JtJ, pix_cost, pix_rows = _joint_lm(
-            blocks, balance, x0, m, unit, fsigma, field, gains, offsets, options.get("mu"),
-            max_nfev, stop)
-        fn0, ft0 = x[:m] * unit, x[m:] * unit
-        cov = np.linalg.pinv(JtJ) * (pix_cost / max(pix_rows - 2 * m, 1))
-        err = np.sqrt(np.clip(np.diag(cov), 0, None)) * unit
+            blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optics,
+            options.get("mu"), max_nfev, stop)
+        fn0, ft0 = x[:m] * unit, x[m:2 * m] * unit
+        gains, offsets = gains.copy(), offsets.copy()
+        for k, col in optics.items():
+            gains[k], offsets[k] = x[col], x[col + 1]
+        cov = np.linalg.pinv(JtJ) * (pix_cost / max(pix_rows - x.size, 1))
+        err = np.sqrt(np.clip(np.diag(cov)[:2 * m], 0, None)) * unit
         fn_err, ft_err = err[:m], err[m:]
     return _solution(img, centers, radii, contacts, fn0, ft0, fn_err, ft_err, disk_fits,
                      gains, offsets, converged, fsigma=fsigma, m_per_px=m_per_px, field=field,
@@ -1152,8 +1163,8 @@ def _balance_rows(contacts, n, m):
                                                      np.concatenate(cols))), shape=(row, 2 * m))
 
 
-def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, mu, max_iter,
-              stop):
+def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optics, mu,
+              max_iter, stop):
     """Projected Levenberg-Marquardt on the normal equations of the joint problem.
 
     Each disk adds ``J_i^T J_i`` (``2 z_i`` square) and ``J_i^T r_i`` to the ``2M`` normal
@@ -1162,13 +1173,21 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, mu, m
     held. (``scipy.optimize.least_squares`` with ``tr_solver="lsmr"`` on the same sparse
     Jacobian needed 240 s for 119 disks without converging; this takes seconds.)
 
+    ``optics`` maps a disk to the column of its gain (its offset is the next one) when those
+    are unknowns too (``x`` then continues after the ``2M`` forces); gains are held >= 0.
+
     Returns ``(x, converged, JtJ (dense, pixels only), pixel SSR, pixel rows)``.
     """
     from scipy import sparse
     from scipy.sparse.linalg import spsolve
 
-    size = 2 * m
+    size = x0.size
+    balance = sparse.hstack([balance, sparse.csr_matrix((balance.shape[0], size - 2 * m))]
+                            ).tocsr()
     BtB = (balance.T @ balance).tocsr()
+    bounded = np.zeros(size, dtype=bool)
+    bounded[:m] = True
+    bounded[list(optics.values())] = True
     cap_w = _CAP_WEIGHT * math.sqrt(max(sum(b[2].obs.size for b in blocks), 1)
                                     / max(len(blocks), 1))
 
@@ -1178,11 +1197,16 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, mu, m
         grad = np.zeros(size)
         for k, cols_k, px in blocks:
             p = x[cols_k] * unit
-            model, dp, _ = _model(px, p, fsigma, field, gains[k], offsets[k], jac=with_jac)
+            col = optics.get(k)
+            g, o = (x[col], x[col + 1]) if col is not None else (gains[k], offsets[k])
+            model, dp, base = _model(px, p, fsigma, field, g, o, jac=with_jac)
             r = model - px.obs
             cost += float(r @ r)
             if with_jac:
                 Jk = dp * unit
+                if col is not None:
+                    Jk = np.column_stack([Jk, base, np.ones(base.size)])
+                    cols_k = np.concatenate([cols_k, [col, col + 1]])
                 grad[cols_k] += Jk.T @ r
                 rows.append(np.repeat(cols_k, cols_k.size))
                 cols.append(np.tile(cols_k, cols_k.size))
@@ -1192,11 +1216,12 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, mu, m
         cost += float(rb @ rb)
         cap_r = cap_j = None
         if mu is not None:
-            over = np.abs(x[m:]) - mu * x[:m]
+            over = np.abs(x[m:2 * m]) - mu * x[:m]
             act = over > 0
             cap_r = np.where(act, over, 0.0) * cap_w
             cost += float(cap_r @ cap_r)
-            cap_j = (np.where(act, -mu * cap_w, 0.0), np.where(act, np.sign(x[m:]) * cap_w, 0))
+            cap_j = (np.where(act, -mu * cap_w, 0.0),
+                     np.where(act, np.sign(x[m:2 * m]) * cap_w, 0))
         if not with_jac:
             return cost, pix_cost, None, None
         pix = sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows),
@@ -1212,19 +1237,18 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, mu, m
                  (np.concatenate([idx, idx, m + idx, m + idx]),
                   np.concatenate([idx, m + idx, idx, m + idx]))), shape=(size, size))
             grad[:m] += a_ * cap_r
-            grad[m:] += b_ * cap_r
+            grad[m:2 * m] += b_ * cap_r
         return cost, pix_cost, A.tocsc(), (grad, pix)
 
     x = np.array(x0, dtype=float)
-    x[:m] = np.maximum(x[:m], 0.0)
+    x[bounded] = np.maximum(x[bounded], 0.0)
     lam = 1e-3
     cost, _, A, (grad, pix) = evaluate(x, True)
     converged = False
     for _ in range(max(int(max_iter), 1)):
         if stop is not None and stop():
             break
-        held = np.zeros(size, dtype=bool)
-        held[:m] = (x[:m] <= 0) & (grad[:m] > 0)
+        held = bounded & (x <= 0) & (grad > 0)
         free = np.flatnonzero(~held)
         Af = A[free][:, free]
         diag = Af.diagonal()
@@ -1234,7 +1258,7 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, mu, m
             damped = Af + sparse.diags(lam * np.maximum(diag, 1e-12 * max(diag.max(), 1)))
             step[free] = -spsolve(damped.tocsc(), grad[free])
             trial = x + step
-            trial[:m] = np.maximum(trial[:m], 0.0)
+            trial[bounded] = np.maximum(trial[bounded], 0.0)
             new_cost = evaluate(trial, False)[0]
             if new_cost < cost:
                 accepted = True

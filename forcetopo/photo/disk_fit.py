@@ -1,0 +1,766 @@
+"""The fit of one photoelastic disk: balanced loads by construction, per-pixel residuals,
+several starts (the method is described in :mod:`forcetopo.photo.solve` and
+``docs/solve.md``).
+
+Units: forces [N], ``fsigma`` [N/m], ``m_per_px`` [m / pixel]; pixel coordinates ``(row,
+col)``, 0-based, pixel centres at integers; contact angles [rad] in image coordinates (x =
+column, y = row, y down).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..errors import InputError
+
+__all__ = [
+    "DEFAULT_MASK",
+    "DEFAULT_STARTS",
+    "DEFAULT_CANDIDATES",
+    "DEFAULT_MAX_DISK_PIXELS",
+    "ContactList",
+    "DiskFit",
+    "contact_list",
+    "balanced_basis",
+    "fit_disk",
+]
+
+#: Pixels within this fraction of the radius are fitted (the rim and the contact points,
+#: where fringes are denser than the pixels, are left out).
+DEFAULT_MASK = 0.9
+#: Best-scoring candidate loads refined by least squares per disk.
+DEFAULT_STARTS = 3
+#: Number of balanced candidate loads scored per disk before fitting.
+DEFAULT_CANDIDATES = 400
+#: Stiffness of the Coulomb cap's penalty rows, per unit of ``fsigma * R`` force and square
+#: root of the pixels.
+_CAP_WEIGHT = 1e3
+#: Largest exclusion around a contact point, as a fraction of the radius.
+_MAX_EXCLUSION = 0.5
+#: Pixels of the coarse grid on which candidate loads are scored and first fitted.
+_COARSE_PIXELS = 600
+#: Above this many interior pixels a disk is sampled on every ``s``-th row and column.
+DEFAULT_MAX_DISK_PIXELS = 4000
+
+_FLAG_Z0 = "z0"
+_FLAG_Z1 = "z1"
+
+
+# ----------------------------------------------------------------------------- contacts
+
+
+@dataclass(frozen=True)
+class ContactList:
+    """Contacts of a packing.
+
+    Attributes
+    ----------
+    i, j : (M,) ndarray of int64
+        Disk indices (rows of the disks table); ``j = -1`` is a boundary contact of disk ``i``.
+    angle : (M,) ndarray of float64
+        Direction [rad] from the centre of ``i`` to the contact point, image coordinates
+        (x = column, y = row, y down).
+    """
+
+    i: np.ndarray
+    j: np.ndarray
+    angle: np.ndarray
+
+    @property
+    def m(self) -> int:
+        """Number of contacts."""
+        return int(self.i.size)
+
+    def of_disk(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """Contacts of disk ``k``: their indices and their angles seen from ``k`` [rad]."""
+        first = np.flatnonzero(self.i == k)
+        second = np.flatnonzero(self.j == k)
+        idx = np.concatenate([first, second])
+        ang = np.concatenate([self.angle[first], self.angle[second] + math.pi])
+        return idx, np.mod(ang + math.pi, 2 * math.pi) - math.pi
+
+
+def contact_list(centers: ArrayLike, radii: ArrayLike, *, tolerance: float = 0.15,
+                 pairs: ArrayLike | None = None, boundary: ArrayLike | None = None
+                 ) -> ContactList:
+    """Contacts from disk geometry (or given pairs), plus boundary contacts.
+
+    Parameters
+    ----------
+    centers : (N, 2) array_like
+        ``(row, col)`` [pixels].
+    radii : (N,) array_like
+        [pixels]
+    tolerance : float
+        Without ``pairs``: disks whose edges are closer than ``tolerance`` times the mean
+        radius touch (as ``analyze --contact-tolerance``).
+    pairs : (M, 2) array_like of int, optional
+        Disk pairs in contact (0-based); their angle is the direction from ``i`` to ``j``.
+    boundary : (B, 2) array_like, optional
+        Rows ``(i, angle)``: a contact of disk ``i`` with a wall at direction ``angle`` [rad].
+    """
+    from ..raster import contact_pairs
+
+    centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+    radii = np.asarray(radii, dtype=float).ravel()
+    if pairs is None:
+        pairs = contact_pairs(centers, radii, tolerance=float(tolerance) * float(radii.mean()))
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    if pairs.size and (pairs.min() < 0 or pairs.max() >= radii.size):
+        raise InputError(f"contact pairs must index disks 0..{radii.size - 1}")
+    d = centers[pairs[:, 1]] - centers[pairs[:, 0]]
+    angle = np.arctan2(d[:, 0], d[:, 1])  # (row, col) -> atan2(y, x)
+    i, j = pairs[:, 0], pairs[:, 1]
+    if boundary is not None:
+        b = np.asarray(boundary, dtype=float).reshape(-1, 2)
+        bi = b[:, 0].astype(np.int64)
+        if bi.size and (bi.min() < 0 or bi.max() >= radii.size):
+            raise InputError(f"boundary contacts must index disks 0..{radii.size - 1}")
+        i = np.concatenate([i, bi])
+        j = np.concatenate([j, np.full(bi.size, -1, dtype=np.int64)])
+        angle = np.concatenate([angle, b[:, 1]])
+    return ContactList(np.ascontiguousarray(i), np.ascontiguousarray(j),
+                       np.ascontiguousarray(angle, dtype=float))
+
+
+# ----------------------------------------------------------------------------- balance
+
+
+def balanced_basis(angles: ArrayLike) -> tuple[np.ndarray, np.ndarray, str]:
+    """A linear parametrisation of the balanced loads of one disk.
+
+    Parameters
+    ----------
+    angles : (z,) array_like
+        Contact directions [rad].
+
+    Returns
+    -------
+    T : (2z, k) ndarray
+        Loads ``p = (fn_1..fn_z, ft_1..ft_z) = T q`` are balanced (zero force and torque) for
+        every ``q``; ``k = 2z - 3`` for ``z >= 3``, 1 for ``z = 2`` (chord load), 2 for
+        ``z = 1`` (its ``fn`` and ``ft``, not balanced) and 0 for ``z = 0``.
+    lower : (k,) ndarray
+        Lower bounds of ``q`` (0 where ``q`` is a normal force or the chord load, ``-inf``
+        for a free tangential force).
+    flag : str
+        ``""``, ``"z1"`` or ``"z0"``.
+    """
+    a = np.asarray(angles, dtype=float).ravel()
+    z = a.size
+    if z == 0:
+        return np.zeros((0, 0)), np.zeros(0), _FLAG_Z0
+    n = np.stack([np.cos(a), np.sin(a)], axis=1)
+    t = np.stack([-n[:, 1], n[:, 0]], axis=1)
+    if z == 1:
+        return np.eye(2), np.array([0.0, -np.inf]), _FLAG_Z1
+    if z == 2:
+        chord = n[1] - n[0]  # force on disk at contact 1 along P2 - P1
+        length = float(np.hypot(*chord))
+        if length < 1e-9:
+            raise InputError("two contacts of one disk at the same angle; merge them")
+        u = chord / length
+        T = np.zeros((4, 1))
+        T[0, 0], T[2, 0] = -u @ n[0], u @ t[0]   # F1 = +u
+        T[1, 0], T[3, 0] = u @ n[1], -u @ t[1]   # F2 = -u
+        return T, np.zeros(1), ""
+    # dependent tangential forces: the triple whose tangents span the largest triangle
+    best, triple = -1.0, (0, 1, 2)
+    for p in range(z):
+        for q in range(p + 1, z):
+            for r in range(q + 1, z):
+                m = np.array([t[[p, q, r], 0], t[[p, q, r], 1], np.ones(3)])
+                d = abs(float(np.linalg.det(m)))
+                if d > best:
+                    best, triple = d, (p, q, r)
+    dep = list(triple)
+    free_t = [k for k in range(z) if k not in dep]
+    M = np.array([t[dep, 0], t[dep, 1], np.ones(3)])
+    Minv = np.linalg.inv(M)
+    k = 2 * z - 3
+    T = np.zeros((2 * z, k))
+    # q = (fn_1..fn_z, ft_free...)
+    for c in range(z):
+        T[c, c] = 1.0
+        rhs = np.array([n[c, 0], n[c, 1], 0.0])  # sum_dep ft t = sum fn n - ...
+        T[z + np.array(dep), c] = Minv @ rhs
+    for c, kf in enumerate(free_t):
+        col = z + c
+        T[z + kf, col] = 1.0
+        rhs = -np.array([t[kf, 0], t[kf, 1], 1.0])
+        T[z + np.array(dep), col] = Minv @ rhs
+    lower = np.concatenate([np.zeros(z), np.full(z - 3, -np.inf)])
+    return T, lower, ""
+
+
+def _imbalance(angles, fn, ft) -> tuple[float, float]:
+    """(|sum F|, |sum ft|) of one disk's contact forces [N]."""
+    a = np.asarray(angles, dtype=float)
+    fx = -fn * np.cos(a) - ft * np.sin(a)
+    fy = -fn * np.sin(a) + ft * np.cos(a)
+    return float(np.hypot(fx.sum(), fy.sum())), float(abs(np.sum(ft)))
+
+
+# ----------------------------------------------------------------------------- one disk's pixels
+
+
+@dataclass
+class _DiskPixels:
+    """The fitted pixels of one disk and its stress basis."""
+
+    rows: np.ndarray          # (P,) pixel rows in the image
+    cols: np.ndarray          # (P,)
+    obs: np.ndarray           # (P,) observed intensity
+    D: np.ndarray             # (P, 2z) sxx - syy per unit load (fn..., ft...) [1/m]
+    S: np.ndarray             # (P, 2z) sxy per unit load [1/m]
+    grid: tuple | None        # blur: (shape, flat index of the fitted pixels, sigma, Dfull, Sfull)
+    stride: int
+
+
+def _stride(radius, mask, max_pixels):
+    """Sampling step [pixels] that leaves about ``max_pixels`` of a disk's interior."""
+    interior = math.pi * (mask * float(radius)) ** 2
+    return max(1, int(math.ceil(math.sqrt(interior / max_pixels))))
+
+
+def _exclusion(loads_px, stride, blur, radius):
+    """Radius [pixels] around each contact point inside which fringes of a load of
+    ``loads_px`` (force / (fsigma * m_per_px), i.e. pixels) are closer than two sampling
+    steps: the Flamant fringe period at distance ``d`` is ``pi d**2 / (2 F)``; at most
+    half the disk radius."""
+    h = max(float(stride), 1.5, 1.5 * float(blur))
+    d = np.sqrt(4.0 * h * np.abs(np.asarray(loads_px, dtype=float)) / math.pi)
+    return np.minimum(d, _MAX_EXCLUSION * float(radius))
+
+
+def _disk_pixels(image, center, radius, angles, *, m_per_px, mask, blur, max_pixels,
+                 stride=None, full=False, exclude=None):
+    from .stress import stress_basis
+
+    height, width = image.shape
+    cr, cc = float(center[0]), float(center[1])
+    r = float(radius)
+    if stride is None:
+        stride = 1 if full else _stride(r, mask, max_pixels)
+    reach = r if blur > 0 else mask * r
+    r0, r1 = int(math.ceil(cr - reach)), int(math.floor(cr + reach))
+    c0, c1 = int(math.ceil(cc - reach)), int(math.floor(cc + reach))
+    rr = np.arange(r0, r1 + 1, stride)
+    ccol = np.arange(c0, c1 + 1, stride)
+    R, C = np.meshgrid(rr, ccol, indexing="ij")
+    dy, dx = R - cr, C - cc
+    dist2 = dx * dx + dy * dy
+    inside_img = (R >= 0) & (R < height) & (C >= 0) & (C < width)
+    fitted = (dist2 <= (mask * r) ** 2) & inside_img
+    if exclude is not None:
+        for a, dmin in zip(np.atleast_1d(angles), np.atleast_1d(exclude)):
+            ex, ey = dx - r * math.cos(a), dy - r * math.sin(a)
+            fitted &= ex * ex + ey * ey >= dmin * dmin
+    z = np.size(angles)
+    radius_m = r * m_per_px
+    if blur > 0:
+        disk = dist2 <= r * r
+        pts = np.flatnonzero(disk)
+        basis = stress_basis(dx.ravel()[pts] * m_per_px, dy.ravel()[pts] * m_per_px,
+                             radius_m, angles) if z else np.zeros((0, 2, 3, pts.size))
+        Dfull = np.zeros((R.size, 2 * z))
+        Sfull = np.zeros((R.size, 2 * z))
+        Dfull[pts] = _basis_columns(basis, 0, 1)
+        Sfull[pts] = _basis_columns(basis, 2, None)
+        sel = np.flatnonzero(fitted.ravel())
+        grid = (R.shape, sel, blur / stride, Dfull, Sfull)
+        D, S = Dfull[sel], Sfull[sel]
+    else:
+        sel = np.flatnonzero(fitted.ravel())
+        basis = stress_basis(dx.ravel()[sel] * m_per_px, dy.ravel()[sel] * m_per_px,
+                             radius_m, angles) if z else np.zeros((0, 2, 3, sel.size))
+        D = _basis_columns(basis, 0, 1)
+        S = _basis_columns(basis, 2, None)
+        grid = None
+    rows, cols = R.ravel()[sel], C.ravel()[sel]
+    return _DiskPixels(rows, cols, image[rows, cols], D, S, grid, stride)
+
+
+def _basis_columns(basis, a, b):
+    """(P, 2z) columns ordered (normal of each contact..., tangential of each...):
+    component ``a`` minus component ``b`` (or component ``a`` alone)."""
+    comp = basis[:, :, a, :] - (basis[:, :, b, :] if b is not None else 0.0)  # (z, 2, P)
+    return np.ascontiguousarray(np.concatenate([comp[:, 0, :], comp[:, 1, :]], axis=0).T)
+
+
+def _blur_columns(values, grid):
+    """Gaussian blur of the columns of a (G, c) array on the disk's crop grid, at the fitted
+    pixels."""
+    from scipy import ndimage
+
+    shape, sel, sigma = grid[0], grid[1], grid[2]
+    cube = values.reshape(shape + (values.shape[1],))
+    out = ndimage.gaussian_filter(cube, sigma=(sigma, sigma, 0), mode="nearest")
+    return out.reshape(-1, values.shape[1])[sel]
+
+
+def _model(px, p, fsigma, field, gain, offset, jac=False):
+    """Intensity at the fitted pixels for loads ``p`` (2z,) and, with ``jac``, its derivatives
+    with respect to ``p`` (P, 2z), ``gain`` and ``offset``."""
+    if px.grid is None:
+        D, S = px.D, px.S
+    else:
+        D, S = px.grid[3], px.grid[4]
+    if p.size:
+        d = D @ p
+        s = S @ p
+    else:
+        d = np.zeros(D.shape[0])
+        s = d
+    delta = np.hypot(d, 2.0 * s)
+    phase = (math.pi / fsigma) * delta
+    sin2 = np.sin(phase) ** 2
+    base = sin2 if field == "dark" else 1.0 - sin2
+    if not jac:
+        if px.grid is not None:
+            base = _blur_columns(base[:, None], px.grid)[:, 0]
+        return offset + gain * base, None, None
+    with np.errstate(invalid="ignore", divide="ignore"):
+        factor = (math.pi / fsigma) * np.sin(2.0 * phase) / delta
+    factor[~np.isfinite(factor)] = 0.0
+    if field == "light":
+        factor = -factor
+    dfull = gain * factor[:, None] * (d[:, None] * D + 4.0 * s[:, None] * S)
+    if px.grid is not None:
+        stacked = _blur_columns(np.column_stack([base, dfull]), px.grid)
+        base, dfull = stacked[:, 0], stacked[:, 1:]
+    return offset + gain * base, dfull, base
+
+
+# ----------------------------------------------------------------------------- per-disk fit
+
+
+@dataclass
+class DiskFit:
+    """The fit of one disk.
+
+    Attributes
+    ----------
+    angles : (z,) ndarray
+        Contact directions [rad].
+    fn, ft : (z,) ndarray
+        Normal (>= 0 compressive) and tangential force of each contact [N]; the force on the
+        disk is ``-fn n + ft t``.
+    fn_err, ft_err : (z,) ndarray
+        Standard errors from the Jacobian at the solution [N] (NaN if undetermined).
+    gain, offset : float
+        Intensity model ``offset + gain * sin^2`` (fitted or as given).
+    r2 : float
+        ``1 - SS_res / SS_tot`` over the fitted pixels.
+    rms : float
+        Root-mean-square residual [intensity].
+    pixels : int
+        Number of fitted pixels.
+    converged : bool
+        :func:`scipy.optimize.least_squares` reported convergence (``status > 0``).
+    flag : str
+        ``""``, ``"z0"`` (no contacts), ``"z1"`` (one contact: cannot be balanced),
+        ``"failed"`` (no fit possible).
+    nfev : int
+        Model evaluations over all starts.
+    """
+
+    angles: np.ndarray
+    fn: np.ndarray
+    ft: np.ndarray
+    fn_err: np.ndarray
+    ft_err: np.ndarray
+    gain: float = 1.0
+    offset: float = 0.0
+    r2: float = math.nan
+    rms: float = math.nan
+    pixels: int = 0
+    converged: bool = False
+    flag: str = ""
+    nfev: int = 0
+
+    @property
+    def force_sum(self) -> float:
+        """Sum of the normal forces [N] (the per-disk force of a simulated snapshot)."""
+        return float(np.sum(self.fn))
+
+
+def _check_params(fsigma, m_per_px, field, blur, mask):
+    if not (math.isfinite(fsigma) and fsigma > 0):
+        raise InputError(f"fsigma must be a positive number of N/m, got {fsigma}")
+    if not (math.isfinite(m_per_px) and m_per_px > 0):
+        raise InputError(f"m_per_px must be a positive number of metres per pixel, got "
+                         f"{m_per_px}")
+    if field not in ("dark", "light"):
+        raise InputError(f"field must be 'dark' or 'light', got {field!r}")
+    if not (math.isfinite(blur) and blur >= 0):
+        raise InputError(f"blur must be >= 0 pixels, got {blur}")
+    if not (0 < mask <= 1):
+        raise InputError(f"mask must be a fraction of the radius in (0, 1], got {mask}")
+
+
+def _grad2(values, px):
+    """Mean squared gradient of values at the fitted pixels, on the disk's crop grid (pairs
+    of fitted neighbours along rows and columns)."""
+    if values.size < 2:
+        return 0.0
+    rows = (px.rows - px.rows.min()) // px.stride
+    cols = (px.cols - px.cols.min()) // px.stride
+    grid = np.full((rows.max() + 2, cols.max() + 2), np.nan)
+    grid[rows, cols] = values
+    gr = np.diff(grid, axis=0)
+    gc = np.diff(grid, axis=1)
+    g = np.concatenate([gr[np.isfinite(gr)], gc[np.isfinite(gc)]])
+    return float(np.mean(g * g)) if g.size else 0.0
+
+
+def _contact_weights(px, center, angles, radius):
+    """Relative normal forces from the squared gradient near each contact (the contact
+    ``G^2`` of PeGS), for a second start direction."""
+    rows = px.rows.astype(float)
+    cols = px.cols.astype(float)
+    cr, cc = float(center[0]), float(center[1])
+    w = np.ones(len(angles))
+    if px.obs.size < 4:
+        return w
+    grid_r = (px.rows - px.rows.min()) // px.stride
+    grid_c = (px.cols - px.cols.min()) // px.stride
+    grid = np.full((grid_r.max() + 1, grid_c.max() + 1), np.nan)
+    grid[grid_r, grid_c] = px.obs
+    gy, gx = np.gradient(np.nan_to_num(grid, nan=np.nanmean(grid)))
+    g = (gx * gx + gy * gy)[grid_r, grid_c]
+    for k, a in enumerate(angles):
+        near = np.hypot(rows - (cr + radius * math.sin(a)), cols - (cc + radius * math.cos(a)))
+        sel = near < 0.45 * radius
+        if sel.any():
+            w[k] = math.sqrt(float(np.mean(g[sel])))
+    mean = float(np.mean(w))
+    return w / mean if mean > 0 else np.ones(len(angles))
+
+
+def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: ArrayLike, *,
+             fsigma: float, m_per_px: float, field: str = "dark", blur: float = 0.0,
+             mask: float = DEFAULT_MASK, mu: float | None = None,
+             starts: int = DEFAULT_STARTS, candidates: int = DEFAULT_CANDIDATES,
+             scale: float | None = None, fit_gain: bool = False, gain: float = 1.0,
+             offset: float = 0.0, max_pixels: int = DEFAULT_MAX_DISK_PIXELS,
+             max_nfev: int = 100, seed: int = 0, start: ArrayLike | None = None) -> DiskFit:
+    """Fit the contact forces of one disk to its fringes, balanced by construction.
+
+    Parameters
+    ----------
+    image : (H, W) array_like of float
+        The photoelastic channel, intensity in ``[0, 1]``.
+    center : (row, col)
+        Disk centre [pixels].
+    radius : float
+        [pixels]
+    angles : (z,) array_like
+        Contact directions seen from the centre [rad], image coordinates (``atan2(dy, dx)``
+        with y down).
+    fsigma : float
+        Stress-optic coefficient [N/m].
+    m_per_px : float
+        Image scale [m / pixel].
+    field : {"dark", "light"}
+        Polariscope field (``sin^2`` or ``cos^2``).
+    blur : float
+        Gaussian blur of the photo's optics [pixels], applied to the model; 0 for none.
+    mask : float
+        Fit the pixels within ``mask * radius`` of the centre.
+    mu : float, optional
+        Coulomb cap ``|ft| <= mu fn`` (stiff penalty); None for no cap.
+    starts : int
+        Number of the best-scoring candidate loads refined by least squares; the fit with
+        the lowest residual is kept. 0 with ``start``: refine ``start`` only.
+    candidates : int
+        Balanced trial loads scored on a coarse pixel grid before fitting (module
+        docstring): total loads from a quarter to four times the ``G^2``-matched load
+        (or ``scale``), with equal, contact-``G^2``-weighted and random normal forces.
+    scale : float, optional
+        Typical load per contact [N] around which candidates are drawn; default from
+        matching the mean squared gradient ``G^2`` of model and photo.
+    fit_gain : bool
+        Fit ``gain`` (>= 0) and ``offset`` of the intensity model too (real photos), else
+        hold them.
+    gain, offset : float
+        Intensity model ``offset + gain * sin^2`` (start values when ``fit_gain``).
+    max_pixels : int
+        Sample disks with more interior pixels on a coarser grid (every ``s``-th row and
+        column) to about this many.
+    max_nfev : int
+        Model evaluations per refined start.
+    seed : int
+        Seed of the random candidate loads (results are reproducible).
+    start : (2, z) array_like, optional
+        Loads ``(fn, ft)`` [N] to start from as well (e.g. the neighbours' estimates of the
+        shared contacts), projected on the balanced loads; it also sets the scale (no
+        ``G^2`` matching).
+
+    Returns
+    -------
+    DiskFit
+
+    Notes
+    -----
+    Cost: the stress basis ``O(P z)`` once, candidates ``O(P_c z C)`` in one matrix product
+    (``P_c <= 600`` coarse pixels, ``C`` candidates), then ``starts`` least-squares runs of
+    ``O(P z)`` per evaluation.
+    """
+    _check_params(fsigma, m_per_px, field, blur, mask)
+    angles = np.asarray(angles, dtype=float).ravel()
+    z = angles.size
+    img = np.asarray(image, dtype=float)
+    if img.ndim != 2:
+        raise InputError(f"image must have shape (H, W), got {img.shape}")
+    def pixels(loads_px, blur_, max_px):
+        stride = _stride(radius, mask, max_px)
+        ex = None if loads_px is None else _exclusion(loads_px, stride, blur_, radius)
+        return _disk_pixels(img, center, radius, angles, m_per_px=m_per_px, mask=mask,
+                            blur=blur_, max_pixels=max_px, exclude=ex)
+
+    px = pixels(None, blur, max_pixels)
+    nanz = np.full(z, np.nan)
+    if px.obs.size < max(8, 2 * z + 2):
+        return DiskFit(angles, np.zeros(z), np.zeros(z), nanz, nanz.copy(), gain, offset,
+                       pixels=int(px.obs.size), flag="failed")
+    T, lower, flag = balanced_basis(angles)
+    unit = fsigma * radius * m_per_px  # a load of about one fringe [N]
+    to_px = 1.0 / (fsigma * m_per_px)  # N -> the load's length scale [pixels]
+    s_max = math.pi * float(radius) / 16.0  # the resolvable load [unit] (module docstring)
+    upper = np.where(np.isfinite(lower), 2.0 * s_max, np.inf)
+    problem = lambda p: _DiskProblem(p, T, lower, unit, fsigma, field, mu, fit_gain, gain,
+                                     offset, upper)  # noqa: E731
+    if T.shape[1] == 0:
+        prob = problem(px)
+        theta, converged, nfev = prob.fit(np.array([gain, offset]) if fit_gain else
+                                          np.zeros(0), max_nfev)
+        return prob.result(theta, angles, flag, converged, nfev)
+    picks = []
+    if start is not None:
+        p0 = np.asarray(start, dtype=float).reshape(2, z).ravel() / unit
+        q0 = np.clip(np.linalg.lstsq(T, np.nan_to_num(p0), rcond=None)[0], lower, upper)
+        picks.append(q0)
+        s0 = max(float(np.mean(np.abs(p0[:z]))), 1e-6)
+    elif scale is not None:
+        s0 = scale / unit
+    else:
+        s0 = _g2_scale(pixels(None, 0.0, _COARSE_PIXELS), T, fsigma, field, gain, unit)
+    guess = np.full(z, 2.0 * s0 * unit * to_px)
+    cprob = problem(pixels(guess, 0.0, _COARSE_PIXELS))
+    prob = problem(pixels(guess, blur, max_pixels))
+    s0 = min(s0, s_max / 2.0)
+    if starts > 0 or not picks:
+        trial = _candidates(T, lower, cprob.px, center, angles, radius, s0, candidates, seed,
+                            s_max)
+        order = cprob.score(trial)
+        picks += [trial[:, j] for j in order[:max(1, int(starts))]]
+    nfev = 0
+    best = None
+    for q0 in picks:  # coarse fits from the best few
+        q0 = cprob.scan(q0, s0, sweeps=1)
+        theta0 = np.concatenate([q0, [gain, offset]]) if fit_gain else q0
+        theta1, _, n1 = cprob.fit(theta0, max_nfev)
+        nfev += n1
+        cost = cprob.cost(theta1)
+        if best is None or cost < best[0]:
+            best = (cost, theta1)
+    theta, converged, n2 = prob.fit(best[1], max_nfev)  # the best one on all pixels
+    nfev += n2
+    # fitted loads larger than guessed: leave out the fringes they make too dense, refit
+    p = prob.loads(theta)
+    fitted = 1.25 * np.hypot(p[:z], p[z:]) * to_px
+    if np.any(fitted > 1.2 * guess):
+        prob = problem(pixels(np.maximum(fitted, guess), blur, max_pixels))
+        if prob.px.obs.size >= max(8, 2 * z + 2):
+            theta, converged, n3 = prob.fit(theta, max_nfev)
+            nfev += n3
+    return prob.result(theta, angles, flag, converged, nfev)
+
+
+
+class _DiskProblem:
+    """Residuals and Jacobian of one disk's pixels in the balanced parameters ``theta =
+    (q..., [gain, offset])`` (loads ``T q * unit``)."""
+
+    def __init__(self, px, T, lower, unit, fsigma, field, mu, fit_gain, gain, offset,
+                 upper=None):
+        self.px, self.T, self.lower, self.unit = px, T, lower, unit
+        self.upper = np.full(lower.size, np.inf) if upper is None else upper
+        self.fsigma, self.field, self.mu = fsigma, field, mu
+        self.fit_gain, self.gain, self.offset = fit_gain, gain, offset
+        self.k = T.shape[1]
+        self.z = T.shape[0] // 2
+
+    def loads(self, theta):
+        return self.T @ theta[: self.k] * self.unit
+
+    def optics(self, theta):
+        return (theta[self.k], theta[self.k + 1]) if self.fit_gain else (self.gain,
+                                                                          self.offset)
+
+    def _penalty(self, p, with_jac):
+        z, mu = self.z, self.mu
+        if mu is None or z < 2:
+            return np.zeros(0), np.zeros((0, 2 * z))
+        fn, ft = p[:z], p[z:]
+        over = np.abs(ft) - mu * fn
+        act = over > 0
+        w = _CAP_WEIGHT * math.sqrt(self.px.obs.size) / self.unit
+        res = np.where(act, over, 0.0) * w
+        J = np.zeros((z, 2 * z))
+        if with_jac:
+            idx = np.flatnonzero(act)
+            J[idx, idx] = -mu * w
+            J[idx, z + idx] = np.sign(ft[idx]) * w
+        return res, J
+
+    def fun(self, theta):
+        g, o = self.optics(theta)
+        p = self.loads(theta)
+        model = _model(self.px, p, self.fsigma, self.field, g, o)[0]
+        return np.concatenate([model - self.px.obs, self._penalty(p, False)[0]])
+
+    def jac(self, theta):
+        g, o = self.optics(theta)
+        p = self.loads(theta)
+        _, dp, base = _model(self.px, p, self.fsigma, self.field, g, o, jac=True)
+        cols = [dp @ (self.T * self.unit)]
+        if self.fit_gain:
+            cols += [base[:, None], np.ones((base.size, 1))]
+        J = np.hstack(cols)
+        pres, pj = self._penalty(p, True)
+        if pres.size:
+            extra = np.zeros((pres.size, J.shape[1]))
+            extra[:, : self.k] = pj @ (self.T * self.unit)
+            J = np.vstack([J, extra])
+        return J
+
+    def cost(self, theta):
+        return 0.5 * float(np.sum(self.fun(theta) ** 2))
+
+    def fit(self, theta0, max_nfev):
+        from scipy.optimize import least_squares
+
+        if theta0.size == 0:
+            return theta0, True, 0
+        lo = np.concatenate([self.lower, [0.0, -np.inf] if self.fit_gain else []])
+        hi = np.concatenate([self.upper, [np.inf, np.inf] if self.fit_gain else []])
+        theta0 = np.where(np.isfinite(lo), np.maximum(theta0, lo + 1e-9), theta0)
+        theta0 = np.where(np.isfinite(hi), np.minimum(theta0, hi * (1 - 1e-9)), theta0)
+        res = least_squares(self.fun, theta0, jac=self.jac, bounds=(lo, hi),
+                            method="trf", max_nfev=max_nfev)
+        return res.x, bool(res.status > 0), int(res.nfev)
+
+    def scan(self, q, s0, sweeps=2, points=25):
+        """Coordinate scans from ``q``: each parameter in turn over a grid (normal forces
+        from 0.3 to 3 times their value, free tangential forces within half the mean normal
+        force), keeping the best; a cheap way across fringe orders."""
+        q = np.array(q, dtype=float)
+        z = self.z
+        nfn = z if z >= 3 else 1
+        for _ in range(sweeps):
+            for j in range(self.k):
+                trial = np.repeat(q[:, None], points, axis=1)
+                if j < nfn:
+                    base = max(q[j], 0.05 * s0)
+                    trial[j] = base * np.geomspace(0.3, 3.0, points)
+                else:
+                    span = 0.5 * max(float(np.mean(q[:nfn])), 0.05 * s0)
+                    trial[j] = q[j] + np.linspace(-span, span, points)
+                trial = np.column_stack([q, trial])
+                q = trial[:, self.score(trial)[0]]
+        return q
+
+    def score(self, trial):
+        """Order of the candidate loads (columns of ``trial``, in ``q``) by residual."""
+        px = self.px
+        P = self.T @ trial * self.unit
+        d = px.D @ P
+        s = px.S @ P
+        sin2 = np.sin((math.pi / self.fsigma) * np.hypot(d, 2.0 * s)) ** 2
+        base = sin2 if self.field == "dark" else 1.0 - sin2
+        if self.fit_gain:  # best gain and offset of each candidate, in closed form
+            bm = base - base.mean(axis=0)
+            om = px.obs - px.obs.mean()
+            g = (bm * om[:, None]).sum(axis=0) / np.maximum((bm * bm).sum(axis=0), 1e-12)
+            resid = om[:, None] - bm * g
+        else:
+            resid = self.offset + self.gain * base - px.obs[:, None]
+        return np.argsort(np.sum(resid * resid, axis=0))
+
+    def result(self, theta, angles, flag, converged, nfev):
+        z, k = self.z, self.k
+        px = self.px
+        p = self.loads(theta) if k else np.zeros(2 * z)
+        g, o = self.optics(theta)
+        resid = self.fun(theta)[: px.obs.size]
+        nanz = np.full(z, np.nan)
+        fn_err, ft_err = nanz, nanz.copy()
+        if k:
+            J = self.jac(theta)[: px.obs.size, :k]
+            dof = max(px.obs.size - theta.size, 1)
+            s2 = float(np.sum(resid ** 2)) / dof
+            cov = np.linalg.pinv(J.T @ J) * s2
+            Tu = self.T * self.unit
+            err = np.sqrt(np.clip(np.diag(Tu @ cov @ Tu.T), 0, None))
+            fn_err, ft_err = err[:z], err[z:]
+        ss_tot = float(np.sum((px.obs - px.obs.mean()) ** 2)) or 1.0
+        return DiskFit(np.asarray(angles, dtype=float), p[:z].copy(), p[z:].copy(), fn_err,
+                       ft_err, float(g), float(o),
+                       r2=1.0 - float(np.sum(resid ** 2)) / ss_tot,
+                       rms=float(np.sqrt(np.mean(resid ** 2))), pixels=int(px.obs.size),
+                       converged=bool(converged), flag=flag, nfev=int(nfev))
+
+
+def _candidates(T, lower, px, center, angles, radius, s0, count, seed, s_max=np.inf):
+    """Balanced candidate loads ``q`` (columns): scales from ``s0 / 4`` to ``4 s0`` along
+    equal, contact-``G^2``-weighted and random normal-force directions (tangential free
+    parts zero or random up to 0.3 of the mean normal force)."""
+    rng = np.random.default_rng(seed)
+    z, k = T.shape[0] // 2, T.shape[1]
+    top = min(4.0 * s0, s_max)
+    if z == 2:
+        return np.geomspace(s0 / 4, top, max(count, 2))[None, :]
+    if z == 1:
+        f = np.geomspace(s0 / 4, top, max(count // 3, 2))
+        return np.hstack([np.vstack([f, a * f]) for a in (0.0, -0.3, 0.3)])
+    dirs = [np.ones(z), _contact_weights(px, center, angles, radius)]
+    n_rand = max(count // 8 - 2, 0)
+    for _ in range(n_rand):
+        dirs.append(rng.gamma(2.0, 0.5, z))
+    dirs = np.array(dirs)                              # (d, z), mean about 1
+    scales = np.geomspace(0.25, top / s0, 8)
+    fn = (dirs[:, None, :] * scales[None, :, None]).reshape(-1, z) * s0
+    ft = np.zeros((fn.shape[0], k - z))
+    if k > z:
+        half = fn.shape[0] // 2
+        ft[half:] = rng.normal(0, 0.3, (fn.shape[0] - half, k - z)) * fn[half:].mean(
+            axis=1, keepdims=True)
+    return np.ascontiguousarray(np.hstack([fn, ft]).T)
+
+
+def _g2_scale(px, T, fsigma, field, gain, unit):
+    """The load per contact (in units of ``unit``) at which the model's mean squared gradient
+    matches the photo's, with equal normal forces, searched on a log grid (the model's
+    ``G^2`` grows with the load until the fringes outgrow the pixels)."""
+    z = T.shape[0] // 2
+    direction = np.linalg.lstsq(T[:z], np.ones(z), rcond=None)[0]
+    target = _grad2(px.obs, px)
+    grid = np.geomspace(0.05, 20.0, 19)
+    g2 = np.array([_grad2(_model(px, T @ (direction * s) * unit, fsigma, field, gain, 0.0)[0],
+                          px) for s in grid])
+    above = np.flatnonzero(g2 >= target)
+    if above.size == 0:
+        return float(grid[np.argmax(g2)])
+    first = int(above[0])
+    if first == 0:
+        return float(grid[0])
+    a, b = math.log(g2[first - 1] + 1e-300), math.log(g2[first] + 1e-300)
+    w = (math.log(target + 1e-300) - a) / (b - a) if b > a else 0.5
+    return float(math.exp((1 - w) * math.log(grid[first - 1]) + w * math.log(grid[first])))

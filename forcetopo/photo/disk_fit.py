@@ -85,7 +85,7 @@ class ContactList:
         return idx, np.mod(ang + math.pi, 2 * math.pi) - math.pi
 
 
-def contact_list(centers: ArrayLike, radii: ArrayLike, *, tolerance: float = 0.15,
+def contact_list(centers: ArrayLike, radii: ArrayLike, *, tolerance: float = 0.1,
                  pairs: ArrayLike | None = None, boundary: ArrayLike | None = None
                  ) -> ContactList:
     """Contacts from disk geometry (or given pairs), plus boundary contacts.
@@ -98,7 +98,7 @@ def contact_list(centers: ArrayLike, radii: ArrayLike, *, tolerance: float = 0.1
         [pixels]
     tolerance : float
         Without ``pairs``: disks whose edges are closer than ``tolerance`` times the mean
-        radius touch (as ``analyze --contact-tolerance``).
+        radius touch (as ``solve --contact-tolerance``).
     pairs : (M, 2) array_like of int, optional
         Disk pairs in contact (0-based); their angle is the direction from ``i`` to ``j``.
     boundary : (B, 2) array_like, optional
@@ -479,9 +479,9 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         Number of the best-scoring candidate loads refined by least squares; the fit with
         the lowest residual is kept. 0 with ``start``: refine ``start`` only.
     candidates : int
-        Balanced trial loads scored on a coarse pixel grid before fitting (module
-        docstring): total loads from a quarter to four times the ``G^2``-matched load
-        (or ``scale``), with equal, contact-``G^2``-weighted and random normal forces.
+        Balanced trial loads scored on a coarse pixel grid before fitting
+        (``docs/solve.md``): total loads from a quarter to four times the ``G^2``-matched
+        load (or ``scale``), with equal, contact-``G^2``-weighted and random normal forces.
     scale : float, optional
         Typical load per contact [N] around which candidates are drawn; default from
         matching the mean squared gradient ``G^2`` of model and photo.
@@ -532,7 +532,7 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     T, lower, flag = balanced_basis(angles)
     unit = fsigma * radius * m_per_px  # a load of about one fringe [N]
     to_px = 1.0 / (fsigma * m_per_px)  # N -> the load's length scale [pixels]
-    s_max = math.pi * float(radius) / 16.0  # the resolvable load [unit] (module docstring)
+    s_max = math.pi * float(radius) / 16.0  # the resolvable load [unit] (docs/solve.md)
     upper = np.where(np.isfinite(lower), 2.0 * s_max, np.inf)
     problem = lambda p: _DiskProblem(p, T, lower, unit, fsigma, field, mu, fit_gain, gain,
                                      offset, upper)  # noqa: E731

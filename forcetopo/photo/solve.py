@@ -11,7 +11,8 @@ stress is linear in the forces, so each disk's per-contact stress basis
 (:func:`~forcetopo.photo.stress.stress_basis`) is computed once, and the model and its exact
 (analytic) Jacobian cost two matrix products per evaluation.
 
-Per disk (:func:`fit_disk`), ``z`` contacts at known angles:
+Per disk (:func:`~forcetopo.photo.disk_fit.fit_disk`, module :mod:`.disk_fit`), ``z``
+contacts at known angles:
 
 - the unknowns are ``2z - 3`` numbers from which every balanced load follows linearly: all
   ``z`` normal forces and ``z - 3`` tangential ones; the remaining three tangential forces are
@@ -26,28 +27,30 @@ Per disk (:func:`fit_disk`), ``z`` contacts at known angles:
   (``F > pi R fsigma m_per_px R / 16``, ``R`` in pixels) cannot be told apart in a photo:
   candidates stay below that load and fits below twice it;
 - the residual is the vector of per-pixel differences over the disk's interior (within
-  ``mask * r`` of the centre), minimised by :func:`scipy.optimize.least_squares` (trust-region
-  reflective, bounds, analytic Jacobian);
-- the fringe order is ambiguous (``sin^2`` is not monotonic), so the fit is started from several
-  total loads: the scale at which the model's mean squared gradient ``G^2`` matches the photo's,
-  times each of ``starts``, and from equal and from contact-``G^2``-weighted normal forces; the
-  lowest residual wins;
+  ``mask * r`` of the centre, without the zones near contacts where fringes outgrow the
+  pixels), minimised by :func:`scipy.optimize.least_squares` (trust-region reflective,
+  bounds, analytic Jacobian);
+- the fringe order is ambiguous (``sin^2`` is not monotonic): balanced candidate loads around
+  the scale at which the model's mean squared gradient ``G^2`` matches the photo's are scored
+  on a coarse grid, the best few refined, the lowest residual wins;
 - optional Coulomb cap ``|ft| <= mu fn`` as a stiff penalty.
+
+Then (:func:`fit_disks`) consensus passes refit each disk that disagrees with its neighbours
+on shared contacts, starting from their estimates.
 
 Globally (:func:`solve_packing`): one ``(fn, ft)`` per contact, the same numbers seen from both
 disks (the force on the second disk is the opposite vector, and with its own ``n`` and ``t``
 reversed its ``fn`` and ``ft`` are the same), all disks' pixel residuals at once plus each
 disk's three balance equations as stiff residual rows, solved by a projected
 Levenberg-Marquardt on the sparse normal equations (``fn >= 0``), started from the per-disk
-fits (the two estimates of each contact averaged, weighted by their uncertainties). Boundary contacts (``j = -1``) belong to one
-disk only.
+fits (the two estimates of each contact averaged, weighted by their uncertainties).
+Boundary contacts (``j = -1``) belong to one disk only.
 
 Units: forces [N], ``fsigma`` [N/m], ``m_per_px`` [m / pixel]; pixel coordinates as in
 :mod:`forcetopo.raster` (``(row, col)``, 0-based, pixel centres at integers). Fitted forces
 scale as ``fsigma * m_per_px``: only the product is determined by a photo (hence
 :func:`calibrate_fsigma`). See ``docs/solve.md``.
 """
-
 
 from __future__ import annotations
 

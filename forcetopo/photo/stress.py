@@ -27,7 +27,7 @@ fringes are denser than any pixel grid, so the value there is a convention, not 
 renderer should supersample or blur there. Points outside the disk get the same formula (the
 caller masks them).
 
-Cost: ``O(M K)`` for ``M`` points and ``K`` contacts, one compiled Numba loop (about 10-15 ns
+Cost: ``O(M K)`` for ``M`` points and ``K`` contacts, one compiled Numba loop (about 6-15 ns
 per point and contact on one core, ``benchmarks/render.py``), no temporaries of size ``M K``.
 """
 

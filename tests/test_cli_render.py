@@ -83,6 +83,9 @@ def test_rerun_skips_finished_photos_and_redoes_changed_ones(tmp_path):
     stamp = png.stat().st_mtime_ns
     res = _render(f"{RUN}:1", "--out", out, "-q")
     assert "already up to date" in res.stdout and png.stat().st_mtime_ns == stamp
+    (out / "run-v1.0-s0001.contacts.csv").unlink()  # a missing truth file is made again
+    res = _render(f"{RUN}:1", "--out", out, "-q")
+    assert "1 photo(s) written" in res.stdout and (out / "run-v1.0-s0001.contacts.csv").exists()
     res = _render(f"{RUN}:1", "--out", out, "-q", "--fsigma", "100")
     assert "1 photo(s) written" in res.stdout
     assert json.loads((out / "run-v1.0-s0001.json").read_text())["request"]["optics"][

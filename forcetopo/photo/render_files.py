@@ -254,7 +254,8 @@ def render_run_file(spec: str, out_dir, optics_for_scale, *, px_per_diameter: fl
                 "optics": optics.as_dict(), "seed": _noise_seed(seed, k), "root_seed": seed,
                 "bits": bits, "selection": "all" if index is None else "this",
             }
-            if _up_to_date(out_dir, name, request):
+            truth = (out_dir / f"{name}.disks.csv", out_dir / f"{name}.contacts.csv")
+            if _up_to_date(out_dir, name, request) and all(p.is_file() for p in truth):
                 summary.skipped.append(out_dir / f"{name}.png")
                 bar.update(done + 1, snapshot=k)
                 continue
@@ -264,9 +265,8 @@ def render_run_file(spec: str, out_dir, optics_for_scale, *, px_per_diameter: fl
                                     initial_walls=initial_walls, wall_rows=wall_rows)
             scene = mapped.scene
             # the truth first: a photo without its CSVs would be unsolvable
-            write_disks_csv(out_dir / f"{name}.disks.csv", scene.centers, scene.radii,
-                            index_base=index_base)
-            write_contacts_csv(out_dir / f"{name}.contacts.csv", scene.centers, scene.contacts)
+            write_disks_csv(truth[0], scene.centers, scene.radii, index_base=index_base)
+            write_contacts_csv(truth[1], scene.centers, scene.contacts)
             summary.written.append(_write_photo(out_dir, name, scene, optics,
                                                 _noise_seed(seed, k), bits, request,
                                                 mapped.provenance()))

@@ -157,6 +157,27 @@ _LAZY = {
     "DistanceProfile": "forcetopo.compare",
     "best_match": "forcetopo.compare",
     "Match": "forcetopo.compare",
+    # photoelastic forward model: stress, synthetic photos
+    "disk_stress": "forcetopo.photo",
+    "stress_difference": "forcetopo.photo",
+    "fringe_intensity": "forcetopo.photo",
+    "ContactForces": "forcetopo.photo",
+    "Scene": "forcetopo.photo",
+    "Optics": "forcetopo.photo",
+    "RenderedPhoto": "forcetopo.photo",
+    "render_photo": "forcetopo.photo",
+    "snapshot_scene": "forcetopo.photo",
+    "render_run_file": "forcetopo.photo",
+    "render_csv_files": "forcetopo.photo",
+    # photoelastic force solver
+    "ContactList": "forcetopo.photo.solve",
+    "contact_list": "forcetopo.photo.solve",
+    "DiskFit": "forcetopo.photo.solve",
+    "fit_disk": "forcetopo.photo.solve",
+    "fit_disks": "forcetopo.photo.solve",
+    "ForceSolution": "forcetopo.photo.solve",
+    "solve_packing": "forcetopo.photo.solve",
+    "calibrate_fsigma": "forcetopo.photo.solve",
 }
 
 __all__ = [

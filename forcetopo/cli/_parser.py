@@ -15,6 +15,8 @@ COMMANDS = (
     ("demo", "forcetopo.cli.demo"),
     ("figures", "forcetopo.cli.figures"),
     ("reproduce", "forcetopo.cli.reproduce"),
+    ("render", "forcetopo.cli.render"),
+    ("solve", "forcetopo.cli.solve"),
 )
 
 

@@ -1,4 +1,5 @@
-"""Photoelastic photos: read them, pick a channel, find the disks, compute force proxies.
+"""Photoelastic photos: read them, pick a channel, find the disks, compute force proxies; the
+forward model (stress of loaded disks, fringe intensity, synthetic photos) and the force solver.
 
 - :mod:`.read` — format from the signature, size from the header, pixels (PNG, JPEG, TIFF).
 - :mod:`.channels` — one channel as intensity in ``[0, 1]``.
@@ -11,8 +12,19 @@
 - :mod:`.pipeline` — a photo and its options into disks and proxy values (what ``analyze``
   and ``compare`` run).
 
+- :mod:`.stress` — the stress of a disk under point contact forces (sum of Flamant solutions),
+  ``sigma_1 - sigma_2`` and the polariscope intensity.
+- :mod:`.scene` — disks [pixels] and contact forces [N] to render; their CSV files.
+- :mod:`.render` — synthetic photos: optics, camera effects, supersampling.
+- :mod:`.snapshot_scene` — a simulated snapshot as a scene (run lengths to pixels, model
+  forces to newtons, signs of the stored tangential magnitudes).
+- :mod:`.render_files` — photos written as PNG with provenance, from run files or CSVs.
+- :mod:`.disk_fit` — contact forces of one disk fitted to its fringes (balanced by construction).
+- :mod:`.solve` — contact forces of a whole packing (per-disk fits, then one joint fit).
+- :mod:`.solution_files` — a solution written as CSV files, a residual image and a run file.
+
 Painting the disks once their values are known is :func:`forcetopo.raster.paint_disks`. See
-``docs/raster.md`` and ``docs/photoelastic.md``.
+``docs/raster.md``, ``docs/photoelastic.md``, ``docs/render.md`` and ``docs/solve.md``.
 """
 
 from .centers import read_centers
@@ -40,6 +52,34 @@ from .gradient import DEFAULT_INTERIOR, DEFAULT_SMOOTH, disk_means, gradient_squ
 from .pipeline import PhotoOptions, photo_proxy
 from .proxy import DEFAULT_CONTACT_TOLERANCE, PROXIES, PhotoForceImage, photo_force_image
 from .read import PHOTO_FORMATS, image_format, image_header, read_image
+
+from .render import MAX_PIXELS, Optics, RenderedPhoto, render_photo
+from .render_files import RenderSummary, render_csv_files, render_run_file, write_photo_png
+from .scene import (
+    ContactForces,
+    DiskLoads,
+    Scene,
+    disk_loads,
+    read_contacts_csv,
+    write_contacts_csv,
+    write_disks_csv,
+)
+from .snapshot_scene import (
+    SnapshotScene,
+    auto_force_unit,
+    balance_forces,
+    disk_imbalance,
+    snapshot_scene,
+)
+from .stress import (
+    DEFAULT_CORE,
+    contact_forces,
+    disk_stress,
+    fringe_intensity,
+    principal_difference,
+    stress_basis,
+    stress_difference,
+)
 
 __all__ = [
     # read
@@ -82,4 +122,33 @@ __all__ = [
     # pipeline
     "PhotoOptions",
     "photo_proxy",
+    # forward model: stress
+    "DEFAULT_CORE",
+    "contact_forces",
+    "disk_stress",
+    "fringe_intensity",
+    "principal_difference",
+    "stress_basis",
+    "stress_difference",
+    # forward model: scenes and synthetic photos
+    "ContactForces",
+    "DiskLoads",
+    "Scene",
+    "disk_loads",
+    "read_contacts_csv",
+    "write_contacts_csv",
+    "write_disks_csv",
+    "MAX_PIXELS",
+    "Optics",
+    "RenderedPhoto",
+    "render_photo",
+    "SnapshotScene",
+    "auto_force_unit",
+    "balance_forces",
+    "disk_imbalance",
+    "snapshot_scene",
+    "RenderSummary",
+    "render_csv_files",
+    "render_run_file",
+    "write_photo_png",
 ]

@@ -1,0 +1,705 @@
+"""Contact forces from a photoelastic photo: per-disk fits with exact balance, then one joint
+fit of the whole packing.
+
+The model of a disk's pixels is the forward model of :mod:`forcetopo.photo.stress`::
+
+    I(x) = offset + gain * sin^2(pi (sigma_1 - sigma_2)(x) / fsigma)     (dark field; light: cos^2)
+
+with the stress the sum of the Flamant fields of its contacts (forces in N, lengths in m, so
+``sigma`` and ``fsigma`` in N/m), optionally blurred by a Gaussian of ``blur`` pixels. The
+stress is linear in the forces, so each disk's per-contact stress basis
+(:func:`~forcetopo.photo.stress.stress_basis`) is computed once, and the model and its exact
+(analytic) Jacobian cost two matrix products per evaluation.
+
+Per disk (:func:`~forcetopo.photo.disk_fit.fit_disk`, module :mod:`.disk_fit`), ``z``
+contacts at known angles:
+
+- the unknowns are ``2z - 3`` numbers from which every balanced load follows linearly: all
+  ``z`` normal forces and ``z - 3`` tangential ones; the remaining three tangential forces are
+  the unique solution of ``sum F = 0`` (2 equations) and ``sum ft = 0`` (torque), on the three
+  contacts whose tangent directions span the largest triangle. Force and torque balance are
+  therefore exact by construction, and the compressive constraint ``fn >= 0`` is a box bound;
+- ``z = 2``: the only balanced load is a pair of equal and opposite forces along the chord of
+  the two contact points (diametral when they are opposite): one unknown ``f >= 0``;
+- ``z = 1`` cannot be balanced: a single force (``fn``, ``ft``) is fitted and the disk is
+  flagged;
+- loads whose fringes would be closer than two pixels at half a radius from the contact
+  (``F > pi R fsigma m_per_px R / 16``, ``R`` in pixels) cannot be told apart in a photo:
+  candidates stay below that load and fits below twice it;
+- the residual is the vector of per-pixel differences over the disk's interior (within
+  ``mask * r`` of the centre, without the zones near contacts where fringes outgrow the
+  pixels), minimised by :func:`scipy.optimize.least_squares` (trust-region reflective,
+  bounds, analytic Jacobian);
+- the fringe order is ambiguous (``sin^2`` is not monotonic): balanced candidate loads around
+  the scale at which the model's mean squared gradient ``G^2`` matches the photo's are scored
+  on a coarse grid, the best few refined, the lowest residual wins;
+- optional Coulomb cap ``|ft| <= mu fn`` as a stiff penalty.
+
+Then (:func:`fit_disks`) consensus passes refit each disk that disagrees with its neighbours
+on shared contacts, starting from their estimates.
+
+Globally (:func:`solve_packing`): one ``(fn, ft)`` per contact, the same numbers seen from both
+disks (the force on the second disk is the opposite vector, and with its own ``n`` and ``t``
+reversed its ``fn`` and ``ft`` are the same), all disks' pixel residuals at once plus each
+disk's three balance equations as stiff residual rows, solved by a projected
+Levenberg-Marquardt on the sparse normal equations (``fn >= 0``), started from the per-disk
+fits (the two estimates of each contact averaged, weighted by their uncertainties).
+Boundary contacts (``j = -1``) belong to one disk only.
+
+Units: forces [N], ``fsigma`` [N/m], ``m_per_px`` [m / pixel]; pixel coordinates as in
+:mod:`forcetopo.raster` (``(row, col)``, 0-based, pixel centres at integers). Fitted forces
+scale as ``fsigma * m_per_px``: only the product is determined by a photo (hence
+:func:`calibrate_fsigma`). See ``docs/solve.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..errors import InputError
+from .disk_fit import (  # noqa: F401 - the one-disk API is also this module's
+    _CAP_WEIGHT,
+    _FLAG_Z0,
+    _FLAG_Z1,
+    DEFAULT_CANDIDATES,
+    DEFAULT_MASK,
+    DEFAULT_MAX_DISK_PIXELS,
+    DEFAULT_STARTS,
+    ContactList,
+    DiskFit,
+    _disk_pixels,
+    _exclusion,
+    _imbalance,
+    _model,
+    _check_params,
+    _stride,
+    balanced_basis,
+    contact_list,
+    fit_disk,
+)
+
+__all__ = [
+    "DEFAULT_MASK",
+    "DEFAULT_STARTS",
+    "DEFAULT_CANDIDATES",
+    "DEFAULT_CONSENSUS",
+    "DEFAULT_MAX_DISK_PIXELS",
+    "DEFAULT_BALANCE_WEIGHT",
+    "ContactList",
+    "DiskFit",
+    "ForceSolution",
+    "contact_list",
+    "balanced_basis",
+    "fit_disk",
+    "fit_disks",
+    "solve_packing",
+    "model_image",
+    "calibrate_fsigma",
+    "calibrate_fsigma_diametral",
+    "calibrate_fsigma_boundary",
+]
+
+#: Most consensus passes of :func:`fit_disks` (refits from the neighbours' estimates).
+DEFAULT_CONSENSUS = 3
+#: Weight of the balance rows of the global fit, per unit of ``fsigma * R`` force.
+DEFAULT_BALANCE_WEIGHT = 1e3
+
+
+# ----------------------------------------------------------------------------- all disks
+
+
+def _check_disks(image, centers, radii, contacts):
+    img = np.asarray(image, dtype=float)
+    if img.ndim != 2:
+        raise InputError(f"image must have shape (H, W), got {img.shape}")
+    centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+    radii = np.asarray(radii, dtype=float).ravel()
+    if centers.shape[0] != radii.size:
+        raise InputError(f"{centers.shape[0]} centres but {radii.size} radii")
+    if not (np.isfinite(centers).all() and np.isfinite(radii).all() and (radii > 0).all()):
+        raise InputError("disk centres must be finite and radii > 0 pixels")
+    if contacts.m and (contacts.i.min() < 0 or contacts.i.max() >= radii.size
+                       or contacts.j.max() >= radii.size or contacts.j.min() < -1):
+        raise InputError(f"contacts must index disks 0..{radii.size - 1} (j = -1: boundary)")
+    return img, centers, radii
+
+
+def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: ContactList,
+              *, fsigma: float, m_per_px: float, field: str = "dark", blur: float = 0.0,
+              progress: Callable[[int, int], None] | None = None,
+              stop: Callable[[], bool] | None = None, consensus: int = DEFAULT_CONSENSUS,
+              **options) -> list[DiskFit]:
+    """:func:`fit_disk` for every disk with its contacts from ``contacts``, then a
+    consensus pass: disks that disagree with their neighbours on shared contacts are refitted
+    from the neighbours' estimates (the better fit kept).
+
+    Parameters
+    ----------
+    image, fsigma, m_per_px, field, blur
+        As :func:`fit_disk`; ``centers`` ``(N, 2)`` ``(row, col)`` and ``radii`` ``(N,)``
+        [pixels].
+    contacts : ContactList
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each disk.
+    stop : callable, optional
+        Checked before each disk; when it returns True the remaining disks are not fitted
+        (returned with flag ``"stopped"``).
+    consensus : int
+        Most consensus passes (0: none); they stop when a pass changes no disk.
+    **options
+        Passed to :func:`fit_disk` (``mask``, ``mu``, ``starts``, ``fit_gain``, ...).
+
+    Returns
+    -------
+    list of DiskFit, one per disk (``angles`` seen from that disk, in the order of
+    :meth:`ContactList.of_disk`).
+    """
+    img, centers, radii = _check_disks(image, centers, radii, contacts)
+    fits = []
+    for k in range(radii.size):
+        _, ang = contacts.of_disk(k)
+        if stop is not None and stop():
+            nan = np.full(ang.size, np.nan)
+            fits.append(DiskFit(ang, nan, nan.copy(), nan.copy(), nan.copy(), flag="stopped"))
+            continue
+        fits.append(fit_disk(img, centers[k], radii[k], ang, fsigma=fsigma,
+                             m_per_px=m_per_px, field=field, blur=blur, seed=k, **options))
+        if progress is not None:
+            progress(k + 1, radii.size)
+    for _ in range(int(consensus)):
+        if not _consensus_pass(img, centers, radii, contacts, fits, fsigma=fsigma,
+                               m_per_px=m_per_px, field=field, blur=blur, stop=stop,
+                               **options):
+            break
+    return fits
+
+
+def _common_rms(img, center, radius, fit, other, options):
+    """RMS residual of ``fit`` on the pixels both ``fit`` and ``other`` would use (the
+    exclusions of the larger of their loads)."""
+    fsigma, m_per_px = options["fsigma"], options["m_per_px"]
+    blur = options.get("blur", 0.0)
+    mask = options.get("mask", DEFAULT_MASK)
+    max_pixels = options.get("max_pixels", DEFAULT_MAX_DISK_PIXELS)
+    loads = np.maximum(np.hypot(fit.fn, fit.ft), np.hypot(other.fn, other.ft))
+    stride = _stride(radius, mask, max_pixels)
+    px = _disk_pixels(img, center, radius, fit.angles, m_per_px=m_per_px, mask=mask,
+                      blur=blur, max_pixels=max_pixels,
+                      exclude=_exclusion(1.25 * loads / (fsigma * m_per_px), stride, blur,
+                                         radius))
+    if px.obs.size == 0:
+        return math.inf
+    model = _model(px, np.concatenate([fit.fn, fit.ft]), fsigma, options.get("field", "dark"),
+                   fit.gain, fit.offset)[0]
+    return float(np.sqrt(np.mean((model - px.obs) ** 2)))
+
+
+def _consensus_pass(img, centers, radii, contacts, fits, *, stop, **options):
+    """Refit each disk whose forces disagree with its neighbours' estimates of the shared
+    contacts (by more than 5 % of the mean force), starting from those estimates; the
+    lower residual is kept. A disk caught at a wrong fringe order is usually corrected by
+    neighbours that were not. Returns the number of disks changed."""
+    fn, ft, _, _ = _merge_disk_fits(contacts, fits)
+    scale = float(np.mean(np.abs(fn[fn > 0]))) if np.any(fn > 0) else 0.0
+    changed = 0
+    for k in range(radii.size):
+        fit = fits[k]
+        idx, ang = contacts.of_disk(k)
+        if idx.size < 2 or fit.flag in ("failed", "stopped") or scale == 0:
+            continue
+        if stop is not None and stop():
+            break
+        others = np.zeros((2, idx.size))
+        known = np.zeros(idx.size, dtype=bool)
+        for c_pos, c in enumerate(idx):
+            other = contacts.j[c] if contacts.i[c] == k else contacts.i[c]
+            if other < 0 or fits[other].flag in ("failed", "stopped", _FLAG_Z1):
+                continue
+            o_idx, _ = contacts.of_disk(int(other))
+            where = np.flatnonzero(o_idx == c)
+            if where.size:
+                others[:, c_pos] = fits[other].fn[where[0]], fits[other].ft[where[0]]
+                known[c_pos] = True
+        if not known.any():
+            continue
+        gap = np.hypot(others[0] - fit.fn, others[1] - fit.ft)[known]
+        if gap.max() <= 0.05 * scale:
+            continue
+        start = np.where(known, others, np.vstack([fit.fn, fit.ft]))
+        refit = fit_disk(img, centers[k], radii[k], ang, start=start, seed=k,
+                         **{**options, "starts": 0})
+        if _common_rms(img, centers[k], radii[k], refit, fit, options) < \
+                _common_rms(img, centers[k], radii[k], fit, refit, options):
+            refit.nfev += fit.nfev
+            fits[k] = refit
+            changed += 1
+    return changed
+
+
+@dataclass
+class ForceSolution:
+    """Contact forces of a packing solved from a photo.
+
+    Attributes
+    ----------
+    contacts : ContactList
+    fn, ft : (M,) ndarray
+        Normal (>= 0 compressive) and tangential force of each contact [N]; the force on disk
+        ``i`` is ``-fn n + ft t`` (``n`` from ``i`` towards the contact), disk ``j`` feels the
+        opposite.
+    fn_err, ft_err : (M,) ndarray
+        Standard errors [N] (NaN where undetermined).
+    z : (N,) ndarray of int
+        Contacts per disk.
+    force_sum : (N,) ndarray
+        Sum of the normal forces on each disk [N].
+    imbalance : (N,) ndarray
+        ``|sum F| / sum |F|`` of each disk (0: balanced; NaN without contacts).
+    r2, rms : (N,) ndarray
+        Fit quality of each disk's fitted pixels (``1 - SS_res/SS_tot``; RMS residual): the
+        interior without the zones near contacts where fringes outgrow the pixels.
+    flags : list of str
+        Per disk, ``;``-separated: ``z0``, ``z1`` (one contact), ``failed``, ``nonconverged``
+        (the per-disk fit), ``stopped``.
+    gain, offset : (N,) ndarray
+        Intensity model of each disk.
+    disk_fits : list of DiskFit
+        The per-disk fits the global solve started from.
+    converged : bool
+        The joint fit converged (True also when ``joint=False``).
+    params : dict
+        The parameters of the solve (recorded with every output).
+    """
+
+    contacts: ContactList
+    fn: np.ndarray
+    ft: np.ndarray
+    fn_err: np.ndarray
+    ft_err: np.ndarray
+    z: np.ndarray
+    force_sum: np.ndarray
+    imbalance: np.ndarray
+    r2: np.ndarray
+    rms: np.ndarray
+    flags: list
+    gain: np.ndarray
+    offset: np.ndarray
+    disk_fits: list = field(default_factory=list)
+    converged: bool = True
+    params: dict = field(default_factory=dict)
+
+
+def _merge_disk_fits(contacts, fits):
+    """Per-contact (fn, ft, fn_err, ft_err): the estimates of its two disks averaged with
+    inverse-variance weights (equal weights where errors are unknown)."""
+    m = contacts.m
+    num = np.zeros((2, m))
+    den = np.zeros((2, m))
+    err_inv = np.zeros((2, m))
+    for k, fit in enumerate(fits):
+        if fit.flag in ("failed", "stopped", _FLAG_Z0):
+            continue
+        idx, _ = contacts.of_disk(k)
+        for comp, (val, err) in enumerate(((fit.fn, fit.fn_err), (fit.ft, fit.ft_err))):
+            e = np.where(np.isfinite(err) & (err > 0), err, np.nan)
+            w = 1.0 / np.where(np.isfinite(e), e, 1.0) ** 2
+            if fit.flag == _FLAG_Z1:
+                w = w * 1e-3  # an unbalanced single contact: a weak estimate
+            np.add.at(num[comp], idx, w * np.nan_to_num(val))
+            np.add.at(den[comp], idx, w)
+            np.add.at(err_inv[comp], idx, np.where(np.isfinite(e), 1.0 / e ** 2, 0.0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        val = np.where(den > 0, num / den, 0.0)
+        err = np.where(err_inv > 0, 1.0 / np.sqrt(err_inv), np.nan)
+    return val[0], val[1], err[0], err[1]
+
+
+def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
+                  contacts: ContactList, *, fsigma: float, m_per_px: float,
+                  field: str = "dark", blur: float = 0.0, mask: float = DEFAULT_MASK,
+                  joint: bool = True, balance_weight: float = DEFAULT_BALANCE_WEIGHT,
+                  max_pixels: int = DEFAULT_MAX_DISK_PIXELS, max_nfev: int = 50,
+                  disk_fits: list[DiskFit] | None = None,
+                  progress: Callable[[int, int], None] | None = None,
+                  stop: Callable[[], bool] | None = None, **options) -> ForceSolution:
+    """Solve all contact forces of a packing: per-disk fits, then one joint fit.
+
+    Parameters
+    ----------
+    image : (H, W) array_like of float
+        Photoelastic channel, intensity in ``[0, 1]``.
+    centers : (N, 2) array_like
+        ``(row, col)`` [pixels].
+    radii : (N,) array_like
+        [pixels]
+    contacts : ContactList
+        From :func:`contact_list`; ``j = -1`` are boundary contacts (free, on one disk).
+    fsigma : float
+        Stress-optic coefficient [N/m].
+    m_per_px : float
+        Image scale [m / pixel].
+    field : {"dark", "light"}
+    blur : float
+        Gaussian blur of the optics [pixels], in the model.
+    mask : float
+        Fitted fraction of each radius.
+    joint : bool
+        Run the joint fit (else the per-disk fits merged per contact are returned).
+    balance_weight : float
+        Weight of each disk's balance rows ``(sum Fx, sum Fy, sum ft) / (fsigma R)``
+        against its pixel residuals [intensity]; the default makes the balance exact to
+        about ``1e-4`` of the forces. Disks with one contact have no balance rows.
+    max_pixels : int
+        Sampled interior pixels per disk (as :func:`fit_disk`).
+    max_nfev : int
+        Iterations of the joint fit.
+    disk_fits : list of DiskFit, optional
+        Per-disk fits to start from (default: :func:`fit_disks`).
+    progress, stop
+        As :func:`fit_disks` (the joint fit checks ``stop`` at each iteration and then
+        ends with the current forces).
+    **options
+        Passed to :func:`fit_disk`; ``fit_gain`` and ``gain``/``offset`` give the intensity
+        model, which the joint fit holds at each disk's fitted values.
+
+    Returns
+    -------
+    ForceSolution
+
+    Notes
+    -----
+    The joint problem has ``2M`` unknowns and ``sum P_i + 3N`` residuals; its Jacobian has
+    ``2 z_i`` non-zeros per pixel row. It is solved by a projected Levenberg-Marquardt on
+    its sparse normal equations (:func:`_joint_lm`): an iteration costs ``O(sum P_i z_i^2)``
+    for the disks' blocks plus a sparse LU of the ``2M`` system.
+    """
+    _check_params(fsigma, m_per_px, field, blur, mask)
+    img, centers, radii = _check_disks(image, centers, radii, contacts)
+    n, m = radii.size, contacts.m
+    if disk_fits is None:
+        disk_fits = fit_disks(img, centers, radii, contacts, fsigma=fsigma, m_per_px=m_per_px,
+                              field=field, blur=blur, mask=mask, max_pixels=max_pixels,
+                              progress=progress, stop=stop, **options)
+    fn0, ft0, fn_err, ft_err = _merge_disk_fits(contacts, disk_fits)
+    gains = np.array([f.gain for f in disk_fits])
+    offsets = np.array([f.offset for f in disk_fits])
+    unit = fsigma * float(np.mean(radii)) * m_per_px
+    to_px = 1.0 / (fsigma * m_per_px)
+    converged = True
+    if joint and m and not (stop is not None and stop()):
+        blocks = []
+        for k in range(n):
+            idx, ang = contacts.of_disk(k)
+            if idx.size == 0:
+                continue
+            loads = np.hypot(fn0[idx], ft0[idx]) * to_px * 1.25
+            stride = _stride(radii[k], mask, max_pixels)
+            px = _disk_pixels(img, centers[k], radii[k], ang, m_per_px=m_per_px, mask=mask,
+                              blur=blur, max_pixels=max_pixels,
+                              exclude=_exclusion(loads, stride, blur, radii[k]))
+            if px.obs.size:
+                blocks.append((k, np.concatenate([idx, m + idx]), px))
+        balance = _balance_rows(contacts, n, m) * float(balance_weight)
+        x0 = np.concatenate([np.maximum(fn0, 0.0), ft0]) / unit
+        fit_gain = bool(options.get("fit_gain", False))
+        if fit_gain:  # each disk's gain and offset are unknowns of the joint fit too
+            optics = {k: 2 * m + 2 * b for b, (k, _, _) in enumerate(blocks)}
+            x0 = np.concatenate([x0, np.column_stack([[gains[k] for k, _, _ in blocks],
+                                                      [offsets[k] for k, _, _ in blocks]])
+                                 .ravel()])
+        else:
+            optics = {}
+        x, converged, JtJ, pix_cost, pix_rows = _joint_lm(
+            blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optics,
+            options.get("mu"), max_nfev, stop)
+        fn0, ft0 = x[:m] * unit, x[m:2 * m] * unit
+        gains, offsets = gains.copy(), offsets.copy()
+        for k, col in optics.items():
+            gains[k], offsets[k] = x[col], x[col + 1]
+        cov = np.linalg.pinv(JtJ) * (pix_cost / max(pix_rows - x.size, 1))
+        err = np.sqrt(np.clip(np.diag(cov)[:2 * m], 0, None)) * unit
+        fn_err, ft_err = err[:m], err[m:]
+    return _solution(img, centers, radii, contacts, fn0, ft0, fn_err, ft_err, disk_fits,
+                     gains, offsets, converged, fsigma=fsigma, m_per_px=m_per_px, field=field,
+                     blur=blur, mask=mask, max_pixels=max_pixels, joint=joint,
+                     balance_weight=balance_weight, **options)
+
+
+def _balance_rows(contacts, n, m):
+    """Sparse ``(3N', 2M)`` rows ``(sum Fx, sum Fy, sum ft)`` of every disk with two or more
+    contacts, over ``x = (fn..., ft...)``."""
+    from scipy import sparse
+
+    rows, cols, vals = [], [], []
+    row = 0
+    for k in range(n):
+        idx, ang = contacts.of_disk(k)
+        if idx.size < 2:
+            continue
+        c, s = np.cos(ang), np.sin(ang)
+        for coeff_fn, coeff_ft in ((-c, -s), (-s, c), (np.zeros_like(c), np.ones_like(c))):
+            rows += [np.full(idx.size, row)] * 2
+            cols += [idx, m + idx]
+            vals += [coeff_fn, coeff_ft]
+            row += 1
+    if not rows:
+        return sparse.csr_matrix((0, 2 * m))
+    return sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows),
+                                                     np.concatenate(cols))), shape=(row, 2 * m))
+
+
+def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optics, mu,
+              max_iter, stop):
+    """Projected Levenberg-Marquardt on the normal equations of the joint problem.
+
+    Each disk adds ``J_i^T J_i`` (``2 z_i`` square) and ``J_i^T r_i`` to the ``2M`` normal
+    equations, the balance and Coulomb rows theirs; the damped system is solved by sparse LU
+    (SuperLU) each iteration, normal forces projected on ``fn >= 0`` with the bound ones
+    held. (``scipy.optimize.least_squares`` with ``tr_solver="lsmr"`` on the same sparse
+    Jacobian needed 240 s for 119 disks without converging; this takes seconds.)
+
+    ``optics`` maps a disk to the column of its gain (its offset is the next one) when those
+    are unknowns too (``x`` then continues after the ``2M`` forces); gains are held >= 0.
+
+    Returns ``(x, converged, JtJ (dense, pixels only), pixel SSR, pixel rows)``.
+    """
+    from scipy import sparse
+    from scipy.sparse.linalg import spsolve
+
+    size = x0.size
+    balance = sparse.hstack([balance, sparse.csr_matrix((balance.shape[0], size - 2 * m))]
+                            ).tocsr()
+    BtB = (balance.T @ balance).tocsr()
+    bounded = np.zeros(size, dtype=bool)
+    bounded[:m] = True
+    bounded[list(optics.values())] = True
+    cap_w = _CAP_WEIGHT * math.sqrt(max(sum(b[2].obs.size for b in blocks), 1)
+                                    / max(len(blocks), 1))
+
+    def evaluate(x, with_jac):
+        cost = 0.0
+        rows, cols, vals = [], [], []
+        grad = np.zeros(size)
+        for k, cols_k, px in blocks:
+            p = x[cols_k] * unit
+            col = optics.get(k)
+            g, o = (x[col], x[col + 1]) if col is not None else (gains[k], offsets[k])
+            model, dp, base = _model(px, p, fsigma, field, g, o, jac=with_jac)
+            r = model - px.obs
+            cost += float(r @ r)
+            if with_jac:
+                Jk = dp * unit
+                if col is not None:
+                    Jk = np.column_stack([Jk, base, np.ones(base.size)])
+                    cols_k = np.concatenate([cols_k, [col, col + 1]])
+                grad[cols_k] += Jk.T @ r
+                rows.append(np.repeat(cols_k, cols_k.size))
+                cols.append(np.tile(cols_k, cols_k.size))
+                vals.append((Jk.T @ Jk).ravel())
+        pix_cost = cost
+        rb = balance @ x
+        cost += float(rb @ rb)
+        cap_r = cap_j = None
+        if mu is not None:
+            over = np.abs(x[m:2 * m]) - mu * x[:m]
+            act = over > 0
+            cap_r = np.where(act, over, 0.0) * cap_w
+            cost += float(cap_r @ cap_r)
+            cap_j = (np.where(act, -mu * cap_w, 0.0),
+                     np.where(act, np.sign(x[m:2 * m]) * cap_w, 0))
+        if not with_jac:
+            return cost, pix_cost, None, None
+        pix = sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows),
+                                                        np.concatenate(cols))),
+                                shape=(size, size)) if vals else sparse.csr_matrix((size, size))
+        A = pix + BtB
+        grad += balance.T @ rb
+        if cap_r is not None:
+            a_, b_ = cap_j
+            idx = np.arange(m)
+            A = A + sparse.csr_matrix(
+                (np.concatenate([a_ * a_, a_ * b_, a_ * b_, b_ * b_]),
+                 (np.concatenate([idx, idx, m + idx, m + idx]),
+                  np.concatenate([idx, m + idx, idx, m + idx]))), shape=(size, size))
+            grad[:m] += a_ * cap_r
+            grad[m:2 * m] += b_ * cap_r
+        return cost, pix_cost, A.tocsc(), (grad, pix)
+
+    x = np.array(x0, dtype=float)
+    x[bounded] = np.maximum(x[bounded], 0.0)
+    lam = 1e-3
+    cost, _, A, (grad, pix) = evaluate(x, True)
+    converged = False
+    for _ in range(max(int(max_iter), 1)):
+        if stop is not None and stop():
+            break
+        held = bounded & (x <= 0) & (grad > 0)
+        free = np.flatnonzero(~held)
+        Af = A[free][:, free]
+        diag = Af.diagonal()
+        step = np.zeros(size)
+        accepted = False
+        for _ in range(10):
+            damped = Af + sparse.diags(lam * np.maximum(diag, 1e-12 * max(diag.max(), 1)))
+            step[free] = -spsolve(damped.tocsc(), grad[free])
+            trial = x + step
+            trial[bounded] = np.maximum(trial[bounded], 0.0)
+            new_cost = evaluate(trial, False)[0]
+            if new_cost < cost:
+                accepted = True
+                break
+            lam *= 4.0
+        if not accepted:
+            converged = True  # no descent left at any damping: a minimum (to rounding)
+            break
+        change = (cost - new_cost) / max(cost, 1e-300)
+        x, lam = trial, max(lam / 3.0, 1e-9)
+        cost, _, A, (grad, pix) = evaluate(x, True)
+        if change < 1e-9 or np.max(np.abs(step)) < 1e-9 * max(np.max(np.abs(x)), 1e-12):
+            converged = True
+            break
+    _, pix_cost, _, _ = evaluate(x, False)
+    pix_rows = sum(b[2].obs.size for b in blocks)
+    return x, converged, pix.toarray(), pix_cost, pix_rows
+
+
+def _solution(img, centers, radii, contacts, fn, ft, fn_err, ft_err, disk_fits, gains,
+              offsets, converged, **params):
+    """Per-disk tables of a set of contact forces (fit quality on every interior pixel)."""
+    n = radii.size
+    z = np.zeros(n, dtype=np.int64)
+    force_sum = np.zeros(n)
+    imbalance = np.full(n, np.nan)
+    r2 = np.full(n, np.nan)
+    rms = np.full(n, np.nan)
+    flags = []
+    fsigma, m_per_px, field = params["fsigma"], params["m_per_px"], params["field"]
+    for k in range(n):
+        idx, ang = contacts.of_disk(k)
+        z[k] = idx.size
+        force_sum[k] = float(np.sum(fn[idx]))
+        fl = []
+        fit = disk_fits[k] if k < len(disk_fits) else None
+        if idx.size == 0:
+            fl.append(_FLAG_Z0)
+        elif idx.size == 1:
+            fl.append(_FLAG_Z1)
+        if fit is not None and fit.flag in ("failed", "stopped"):
+            fl.append(fit.flag)
+        elif fit is not None and idx.size and not fit.converged:
+            fl.append("nonconverged")
+        flags.append(";".join(fl))
+        if idx.size:
+            net, _ = _imbalance(ang, fn[idx], ft[idx])
+            imbalance[k] = net / max(float(np.sum(np.hypot(fn[idx], ft[idx]))), 1e-300)
+        stride = _stride(radii[k], params["mask"], params["max_pixels"])
+        loads = 1.25 * np.hypot(fn[idx], ft[idx]) / (fsigma * m_per_px)
+        px = _disk_pixels(img, centers[k], radii[k], ang, m_per_px=m_per_px,
+                          mask=params["mask"], blur=params["blur"],
+                          max_pixels=params["max_pixels"],
+                          exclude=_exclusion(loads, stride, params["blur"], radii[k]))
+        if px.obs.size:
+            model = _model(px, np.concatenate([fn[idx], ft[idx]]), fsigma, field, gains[k],
+                           offsets[k])[0]
+            resid = model - px.obs
+            ss_tot = float(np.sum((px.obs - px.obs.mean()) ** 2)) or 1.0
+            r2[k] = 1.0 - float(np.sum(resid ** 2)) / ss_tot
+            rms[k] = float(np.sqrt(np.mean(resid ** 2)))
+    return ForceSolution(contacts, np.asarray(fn, float), np.asarray(ft, float),
+                         np.asarray(fn_err, float), np.asarray(ft_err, float), z, force_sum,
+                         imbalance, r2, rms, flags, gains, offsets, list(disk_fits),
+                         bool(converged), dict(params))
+
+
+def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
+                contacts: ContactList, fn: ArrayLike, ft: ArrayLike, *, fsigma: float,
+                m_per_px: float, field: str = "dark", blur: float = 0.0,
+                gain: ArrayLike = 1.0, offset: ArrayLike = 0.0) -> np.ndarray:
+    """The solver's model of a photo: each disk's fringe intensity, NaN outside the disks.
+
+    Parameters
+    ----------
+    shape : (H, W)
+    centers, radii, contacts, fn, ft, fsigma, m_per_px, field
+        As :func:`solve_packing` and :class:`ForceSolution`.
+    blur : float
+        Gaussian blur [pixels] of each disk's intensity (the disk's surroundings taken as
+        unloaded), as the fit models it.
+    gain, offset : float or (N,) array_like
+        Intensity model per disk.
+
+    Returns
+    -------
+    (H, W) ndarray of float64
+    """
+    from scipy import ndimage
+
+    from .stress import fringe_intensity, stress_difference
+
+    centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+    radii = np.asarray(radii, dtype=float).ravel()
+    fn, ft = np.asarray(fn, dtype=float), np.asarray(ft, dtype=float)
+    gain = np.broadcast_to(np.asarray(gain, dtype=float), radii.shape)
+    offset = np.broadcast_to(np.asarray(offset, dtype=float), radii.shape)
+    height, width = shape
+    out = np.full(shape, np.nan)
+    pad = int(math.ceil(3 * blur))
+    for k in range(radii.size):
+        idx, ang = contacts.of_disk(k)
+        (cr, cc), r = centers[k], radii[k]
+        r0, r1 = int(math.floor(cr - r)) - pad, int(math.ceil(cr + r)) + pad + 1
+        c0, c1 = int(math.floor(cc - r)) - pad, int(math.ceil(cc + r)) + pad + 1
+        R, C = np.mgrid[r0:r1, c0:c1]
+        dy, dx = R - cr, C - cc
+        ds = stress_difference(dx * m_per_px, dy * m_per_px, r * m_per_px, ang, fn[idx],
+                               ft[idx]) if idx.size else np.zeros(R.shape)
+        inside = dx * dx + dy * dy <= r * r
+        ds[~inside] = 0.0
+        base = fringe_intensity(ds, fsigma, field)
+        if blur > 0:
+            base = ndimage.gaussian_filter(base, blur, mode="nearest")
+        val = offset[k] + gain[k] * base
+        keep = inside & (R >= 0) & (R < height) & (C >= 0) & (C < width)
+        out[R[keep], C[keep]] = val[keep]
+    return out
+
+
+def calibrate_fsigma(*, fitted: float, known: float, fsigma: float) -> float:
+    """The stress-optic coefficient that makes a fitted force equal a known one [N/m].
+
+    Fitted forces scale as ``fsigma`` (the photo fixes only ``F / (fsigma * m_per_px)``), so
+    a force ``fitted`` [N] solved with ``fsigma`` becomes ``known`` [N] with
+    ``fsigma * known / fitted``. Use it with the chord load of a disk under a known diametral
+    load (:func:`fit_disk` with two opposite contacts) or with the sum of the boundary
+    normal forces of a :class:`ForceSolution` and the known total boundary force.
+    """
+    values = (fitted, known, fsigma)
+    if not all(math.isfinite(v) and v > 0 for v in values):
+        raise InputError(f"fitted, known and fsigma must be positive numbers, got {values}")
+    return float(fsigma) * float(known) / float(fitted)
+
+
+def calibrate_fsigma_diametral(image: ArrayLike, center: Sequence[float], radius: float,
+                               angle: float, load: float, *, m_per_px: float,
+                               fsigma: float = 1.0, **options) -> float:
+    """``fsigma`` [N/m] from one disk under a known diametral load ``load`` [N] applied at
+    ``angle`` and ``angle + pi`` [rad]: fit it (:func:`fit_disk`, ``options``) and rescale
+    (:func:`calibrate_fsigma`)."""
+    fit = fit_disk(image, center, radius, [angle, angle + math.pi], fsigma=fsigma,
+                   m_per_px=m_per_px, **options)
+    return calibrate_fsigma(fitted=float(np.mean(fit.fn)), known=load, fsigma=fsigma)
+
+
+def calibrate_fsigma_boundary(solution: ForceSolution, total: float) -> float:
+    """``fsigma`` [N/m] that makes the summed normal force of the boundary contacts
+    (``j = -1``) of ``solution`` equal ``total`` [N]."""
+    boundary = solution.contacts.j < 0
+    if not boundary.any():
+        raise InputError("the solution has no boundary contacts (j = -1) to calibrate with")
+    return calibrate_fsigma(fitted=float(np.sum(solution.fn[boundary])), known=total,
+                            fsigma=float(solution.params["fsigma"]))

@@ -15,6 +15,7 @@ COMMANDS = (
     ("demo", "forcetopo.cli.demo"),
     ("figures", "forcetopo.cli.figures"),
     ("reproduce", "forcetopo.cli.reproduce"),
+    ("import", "forcetopo.cli.importer"),
 )
 
 

@@ -5,9 +5,11 @@ from .hdf5 import (
     FORMAT_VERSION,
     Checkpoint,
     RunData,
+    RunFileWriter,
     create_run_file,
     iter_snapshots,
     read_checkpoint,
+    read_provenance,
     read_run,
     read_run_attrs,
     read_snapshot,
@@ -33,4 +35,6 @@ __all__ = [
     "read_checkpoint",
     "create_run_file",
     "update_run_file",
+    "RunFileWriter",
+    "read_provenance",
 ]

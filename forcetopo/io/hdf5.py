@@ -44,12 +44,14 @@ __all__ = [
     "read_checkpoint",
     "read_run_attrs",
     "remove_stale_temp_files",
+    "RunFileWriter",
+    "read_provenance",
 ]
 
 #: Value of the root attribute ``format``.
 FORMAT_NAME = "forcetopo-simulation"
 #: Format version this module writes, ``(major, minor)``; it reads any ``1.x``.
-FORMAT_VERSION = (1, 1)
+FORMAT_VERSION = (1, 2)
 
 #: Snapshot datasets: name -> (dtype, trailing shape); the leading dimension is N or M.
 SNAPSHOT_DATASETS: dict[str, tuple[str, tuple[int, ...]]] = {
@@ -299,6 +301,68 @@ def update_run_file(
     return count
 
 
+class RunFileWriter:
+    """Write a new run file snapshot by snapshot, made visible only when complete.
+
+    For files made in one pass (``forcetopo import``): snapshots go into a temporary file next
+    to ``path`` as they come (memory: one snapshot), the root attributes are written by
+    :meth:`finish`, which then renames the file over ``path`` atomically. If :meth:`finish` is
+    not reached (an exception, Ctrl-C), the temporary file is deleted and ``path`` is left as
+    it was.
+
+    Examples
+    --------
+    >>> with RunFileWriter("run.h5") as writer:  # doctest: +SKIP
+    ...     for snap in snapshots:
+    ...         writer.append(snap)
+    ...     writer.finish(config={"n": 3}, attrs={"status": "complete"},
+    ...                   provenance={"source_format": "table"})
+    """
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self._tmp = _temp_name(self.path)
+        self._file = None
+        self.count = 0
+
+    def __enter__(self) -> "RunFileWriter":
+        self._file = _h5py().File(self._tmp, "w", libver=("v110", "latest"), fs_strategy="fsm",
+                                 fs_persist=True)
+        self._file.create_group("snapshots")
+        return self
+
+    def append(self, snapshot: Snapshot) -> None:
+        """Write ``snapshot`` as the next ``/snapshots/NNNNN`` group."""
+        _write_snapshot(self._file["snapshots"].create_group(f"{self.count:05d}"), snapshot)
+        self.count += 1
+
+    def finish(self, *, config: Mapping[str, Any], attrs: Mapping[str, Any] | None = None,
+               provenance: Mapping[str, Any] | None = None,
+               forcetopo_version: str | None = None) -> Path:
+        """Write the root attributes (``provenance`` as JSON, since 1.2), close and rename."""
+        if forcetopo_version is None:
+            from .. import __version__ as forcetopo_version
+        f = self._file
+        f.attrs["format"] = FORMAT_NAME
+        f.attrs["format_version"] = f"{FORMAT_VERSION[0]}.{FORMAT_VERSION[1]}"
+        f.attrs["forcetopo_version"] = str(forcetopo_version)
+        f.attrs["config"] = json.dumps(dict(config))
+        for name, value in (attrs or {}).items():
+            _set_attr(f, name, value)
+        if provenance is not None:
+            f.attrs["provenance"] = json.dumps(dict(provenance))
+        f.close()
+        self._file = None
+        _replace_atomically(self._tmp, self.path)
+        return self.path
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = None
+        self._tmp.unlink(missing_ok=True)
+
+
 # ----------------------------------------------------------------------------- reading
 
 
@@ -451,6 +515,20 @@ def read_run(path: str | Path) -> RunData:
         config, attrs = _root_attrs(f, str(path))
         snaps = [_read_snapshot_group(f["snapshots"][n], str(path)) for n in _snapshot_names(f)]
     return RunData(str(path), config, attrs, snaps)
+
+
+def read_provenance(path: str | Path) -> dict[str, Any] | None:
+    """The ``provenance`` record of an imported run file (format 1.2: source format, files,
+    units, scaling, averaging; ``docs/file-format.md``), or None for a file without one
+    (written by ``forcetopo simulate``, or before 1.2)."""
+    with _open(path) as f:
+        text = _decode(f.attrs.get("provenance"))
+    if text is None:
+        return None
+    try:
+        return json.loads(text)
+    except (TypeError, ValueError):
+        raise FormatError(f"{str(path)!r}: the 'provenance' attribute is not valid JSON") from None
 
 
 def read_checkpoint(path: str | Path) -> Checkpoint | None:

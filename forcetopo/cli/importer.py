@@ -1,0 +1,245 @@
+"""``forcetopo import FORMAT``: another simulator's output as a forcetopo run file.
+
+Formats: ``lammps`` (also LIGGGHTS: ``dump custom`` atoms + ``dump local`` contacts),
+``mercurydpm`` (``.data`` + ``.fstat``), ``table`` (``particles.csv`` + ``contacts.csv``, for
+YADE and anything else). The run file (``--out``) is written atomically and records its
+provenance; every forcetopo command reads it like a simulated run. See ``docs/import.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+
+FORMATS = ("lammps", "mercurydpm", "table")
+
+
+def _common(parents):
+    p = argparse.ArgumentParser(add_help=False, parents=list(parents))
+    p.add_argument("--out", required=True, metavar="RUN.h5",
+                   help="run file to write (replaced only when the import succeeds)")
+    p.add_argument("--wall-types", default="", metavar="T[,T]",
+                   help="particle types that are wall particles (LAMMPS 'type')")
+    p.add_argument("--wall-ids", default="", metavar="A-B[,C]",
+                   help="ids (or inclusive ranges) of wall particles")
+    p.add_argument("--box", default="auto", metavar="RULE|X0,X1,Y0,Y1",
+                   help="the region between the walls' inner lines: 'file' (LAMMPS box "
+                        "bounds, MercuryDPM domain), 'walls' (inner edges of the wall "
+                        "particles), 'particles' (outer edges of the bulk disks), or four "
+                        "numbers in the source's length unit; default 'auto': walls if wall "
+                        "particles are given, else the file's box, else the particles'")
+    p.add_argument("--rho", default=None, metavar="FILE|R,R,...",
+                   help="packing fraction of each snapshot (a comma list, or a file with one "
+                        "number per line) instead of rho from the box (docs/model.md)")
+    p.add_argument("--length-scale", default="mean-diameter", metavar="L|mean-diameter",
+                   help="source length of one forcetopo length unit (default: the mean bulk "
+                        "diameter of the first frame, so lengths come out in d_ave)")
+    p.add_argument("--force-scale", default="mean-normal-force", metavar="F|mean-normal-force",
+                   help="source force of one forcetopo force unit (default: the mean |F_n| "
+                        "over the contacts of the first frame that has any)")
+    p.add_argument("--time-scale", type=float, default=1.0, metavar="T",
+                   help="source time of one forcetopo time unit (default 1: source units)")
+    p.add_argument("--dt", type=float, default=None, metavar="DT",
+                   help="source time step, for time = step * dt when the files carry no time "
+                        "(MercuryDPM: step = round(time / dt))")
+    p.add_argument("--average", type=int, default=1, metavar="K",
+                   help="average the per-disk forces over K consecutive frames into one "
+                        "snapshot, like the paper's exposure (default 1: instantaneous)")
+    p.add_argument("--friction", choices=("static", "kinetic"), default="static",
+                   help="the source's friction model, for the rattler rule of Z (kinetic: "
+                        "no tangential force at rest; default: %(default)s)")
+    p.add_argument("--z-tolerance", type=float, default=1e-6, metavar="DZ",
+                   help="largest spread of z allowed, in mean diameters (default: "
+                        "%(default)g); more is 3D data, refused")
+    p.add_argument("--quiet", action="store_true", help="no progress line")
+    return p
+
+
+def add_parser(subparsers, parents=()):
+    """Declare ``forcetopo import`` and its three formats."""
+    p = subparsers.add_parser(
+        "import",
+        parents=list(parents),
+        help="import LAMMPS/LIGGGHTS, MercuryDPM or CSV contact tables as a run file",
+        description=(
+            "Write another simulator's particles and contacts as a forcetopo run file (HDF5), "
+            "lengths in mean diameters and forces in mean normal forces unless told "
+            "otherwise, with the provenance recorded; analyze and the measures read it like "
+            "a simulated run."),
+        epilog="Example: forcetopo import lammps --atoms atoms.dump --contacts contacts.dump "
+               "--wall-types 2 --out run.h5 (docs/import.md)",
+    )
+    sub = p.add_subparsers(dest="format", metavar="FORMAT")
+    common = _common(parents)
+    lam = sub.add_parser("lammps", parents=[common],
+                         help="LAMMPS or LIGGGHTS dump custom (atoms) + dump local (contacts)")
+    lam.add_argument("--atoms", nargs="+", required=True, metavar="DUMP",
+                     help="dump custom file(s) with id type x y radius [vx vy omegaz z]; "
+                          "several files are read in the order given (gzip'd is fine)")
+    lam.add_argument("--contacts", nargs="+", required=True, metavar="DUMP",
+                     help="dump local file(s) of the same timesteps")
+    lam.add_argument("--columns", default=None, metavar="ROLE=COL,...",
+                     help="contact columns by role: id1, id2, fn (signed normal force) or "
+                          "fnx,fny[,fnz] (normal-force vector on id1), ft or ftx,fty[,ftz]; "
+                          "default: the names of docs/import.md")
+    mer = sub.add_parser("mercurydpm", parents=[common], help="MercuryDPM .data + .fstat")
+    mer.add_argument("--data", required=True, metavar="NAME.data")
+    mer.add_argument("--fstat", required=True, metavar="NAME.fstat")
+    tab = sub.add_parser("table", parents=[common],
+                         help="particles.csv (id,x,y,r[,vx,vy,omega][,frame]) + contacts.csv "
+                              "(i,j,fn[,ft][,frame]; j < 0 a wall)")
+    tab.add_argument("--particles", required=True, metavar="CSV")
+    tab.add_argument("--contacts", required=True, metavar="CSV")
+    for cmd in (lam, mer, tab):
+        cmd.set_defaults(parser=cmd)
+    return p
+
+
+# ----------------------------------------------------------------------------- options
+
+
+def _int_list(text: str, flag: str) -> tuple[int, ...]:
+    from ..errors import InputError
+
+    try:
+        return tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise InputError(f"{flag} {text!r}: expected whole numbers separated by commas") \
+            from None
+
+
+def _id_ranges(text: str) -> tuple[tuple[int, int], ...]:
+    from ..errors import InputError
+
+    out = []
+    for part in (v.strip() for v in text.split(",")):
+        if not part:
+            continue
+        lo, _, hi = part.partition("-")
+        try:
+            out.append((int(lo), int(hi or lo)))
+        except ValueError:
+            raise InputError(f"--wall-ids {text!r}: expected ids or ranges A-B separated by "
+                             "commas") from None
+    return tuple(out)
+
+
+def _scale(text: str, flag: str, default: str):
+    from ..errors import InputError
+
+    if text == default:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError(f"{flag} {text!r}: give a number > 0 or {default!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise InputError(f"{flag} must be > 0, got {text}")
+    return value
+
+
+def _box(text: str):
+    from ..errors import InputError
+    from ..importers import BOX_RULES
+
+    if text in BOX_RULES:
+        return text
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 4:
+        raise InputError(f"--box {text!r}: give {', '.join(BOX_RULES)} or X0,X1,Y0,Y1 (write "
+                         "--box=-1,1,-1,1 when it starts with '-')")
+    return values
+
+
+def _rho(text: str | None):
+    from ..errors import InputError
+
+    if text is None:
+        return None
+    if os.path.isfile(text):
+        import numpy as np
+
+        try:
+            values = np.loadtxt(text, dtype=float, ndmin=1, comments="#")
+        except ValueError as exc:
+            raise InputError(f"--rho {text}: not one number per line ({exc})") from None
+        return [float(v) for v in values.reshape(-1)]
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise InputError(f"--rho {text!r}: give a file with one number per line or a comma "
+                         "list of packing fractions") from None
+
+
+def options_from_args(args):
+    """The :class:`forcetopo.importers.ImportOptions` of parsed arguments."""
+    from ..importers import ImportOptions
+
+    opt = ImportOptions(
+        wall_types=_int_list(args.wall_types, "--wall-types"),
+        wall_ids=_id_ranges(args.wall_ids), box=_box(args.box), rho=_rho(args.rho),
+        length_scale=_scale(args.length_scale, "--length-scale", "mean-diameter"),
+        force_scale=_scale(args.force_scale, "--force-scale", "mean-normal-force"),
+        time_scale=args.time_scale, dt=args.dt, average=args.average, friction=args.friction,
+        z_tolerance=args.z_tolerance,
+    )
+    opt.check()
+    return opt
+
+
+class _Progress:
+    def __init__(self, quiet: bool):
+        self.on = not quiet and sys.stderr.isatty()
+
+    def __call__(self, frames: int) -> None:
+        if self.on and frames % 10 == 0:
+            sys.stderr.write(f"\rimport: {frames} frames read")
+            sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.on:
+            sys.stderr.write("\r\x1b[K")
+
+
+def run(args) -> int:
+    """Import; print what was written and any warning; return 0."""
+    from ..errors import InputError
+    from ..importers import import_lammps, import_mercurydpm, import_table, parse_columns
+
+    if not getattr(args, "format", None):
+        raise InputError("forcetopo import: give a format: lammps, mercurydpm or table; see "
+                         "forcetopo import --help")
+    options = options_from_args(args)
+    out_dir = os.path.dirname(os.path.abspath(args.out))
+    if not os.path.isdir(out_dir):
+        raise InputError(f"--out {args.out}: directory {out_dir} does not exist; create it")
+    command = "forcetopo " + " ".join(sys.argv[1:]) if sys.argv else None
+    progress = _Progress(args.quiet)
+    try:
+        if args.format == "lammps":
+            result = import_lammps(args.atoms, args.contacts, args.out, options=options,
+                                   columns=parse_columns(args.columns), command=command,
+                                   progress=progress)
+        elif args.format == "mercurydpm":
+            result = import_mercurydpm(args.data, args.fstat, args.out, options=options,
+                                       command=command, progress=progress)
+        else:
+            result = import_table(args.particles, args.contacts, args.out, options=options,
+                                  command=command, progress=progress)
+    finally:
+        progress.close()
+    for message in result.warnings:
+        print(f"Warning: {message}", file=sys.stderr)
+    units = result.provenance["units"]
+    print(f"wrote {result.path}: {result.snapshots} snapshot(s) of N={result.n} disks from "
+          f"{result.frames} frame(s) ({args.format}); length unit {units['length_scale']:.6g}, "
+          f"force unit {units['force_scale']:.6g} in source units")
+    return 0
+
+
+__all__ = ["add_parser", "run", "options_from_args", "FORMATS"]

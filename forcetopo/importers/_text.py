@@ -1,0 +1,182 @@
+"""Text input for the importers: plain or gzip'd files read line by line with line numbers,
+and numeric blocks parsed by numpy in one call (no Python loop over rows).
+
+Every error is a :class:`~forcetopo.errors.FormatError` whose message starts with
+``FILE: line L:``, so the CLI prints it as one line naming the place to look.
+"""
+
+from __future__ import annotations
+
+import gzip
+import io
+import itertools
+import os
+import zlib
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import FormatError, InputError
+
+__all__ = ["TextSource", "parse_rows", "file_record"]
+
+_GZIP_MAGIC = b"\x1f\x8b"
+
+
+class TruncatedInput(Exception):
+    """The file ended (or its gzip stream broke off) in the middle of a record."""
+
+
+class TextSource:
+    """A text file opened for sequential reading, counting lines (1-based).
+
+    Gzip'd files (``.gz`` or the gzip signature) are decompressed on the fly. A file holding
+    NUL bytes or bytes that are not ASCII/UTF-8 in its first 64 KiB is refused as binary.
+
+    Parameters
+    ----------
+    path : str or Path
+    what : str
+        What the file should be, for messages (e.g. ``"LAMMPS atoms dump"``).
+    """
+
+    def __init__(self, path: str | os.PathLike, what: str):
+        self.path = str(path)
+        self.what = what
+        if os.path.isdir(self.path):
+            raise InputError(f"{self.path}: is a directory; give the {what} file")
+        if not os.path.exists(self.path):
+            raise InputError(f"{self.path}: no such file; check the path of the {what}")
+        with open(self.path, "rb") as fh:
+            head = fh.read(2)
+        self.compressed = head == _GZIP_MAGIC
+        raw = gzip.open(self.path, "rb") if self.compressed else open(self.path, "rb")
+        self._fh = io.BufferedReader(raw, 1 << 20) if self.compressed else raw
+        self.line = 0  # number of the last line read
+        self.last_line_unterminated = False
+        self._check_text()
+
+    def _check_text(self) -> None:
+        try:
+            head = self._fh.peek(65536)[:65536]
+        except (OSError, EOFError, zlib.error) as exc:
+            raise FormatError(f"{self.path}: line 1: unreadable gzip data ({exc}); "
+                              f"expected a {self.what}") from None
+        if b"\0" in head:
+            raise FormatError(f"{self.path}: line 1: binary data, not a text {self.what}; "
+                              "check the file (LAMMPS: dump style custom/local, not binary)")
+        try:
+            head.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            if exc.start < len(head) - 4:  # not just a character cut at the peek's end
+                line = head[: exc.start].count(b"\n") + 1
+                raise FormatError(f"{self.path}: line {line}: bytes that are not text; "
+                                  f"expected a {self.what}") from None
+
+    def close(self) -> None:
+        self._fh.close()
+
+    def __enter__(self) -> "TextSource":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def where(self, line: int | None = None) -> str:
+        """``"FILE: line L"`` for ``line`` (default: the last line read)."""
+        return f"{self.path}: line {self.line if line is None else line}"
+
+    def readline(self) -> bytes | None:
+        """The next line without its newline, or None at the end of the file.
+
+        Raises
+        ------
+        TruncatedInput
+            If a gzip stream ends early.
+        """
+        try:
+            text = self._fh.readline()
+        except (EOFError, zlib.error, OSError) as exc:
+            raise TruncatedInput(str(exc)) from None
+        if not text:
+            return None
+        self.line += 1
+        return text.rstrip(b"\r\n")
+
+    def read_lines(self, count: int) -> tuple[list[bytes], int]:
+        """The next ``count`` lines (fewer at the end of the file) and the number of the first.
+
+        Raises
+        ------
+        TruncatedInput
+            If a gzip stream ends early.
+        """
+        first = self.line + 1
+        try:
+            lines = list(itertools.islice(self._fh, count))
+        except (EOFError, zlib.error, OSError) as exc:
+            raise TruncatedInput(str(exc)) from None
+        self.line += len(lines)
+        if lines and not lines[-1].endswith(b"\n"):
+            # a last line without its newline may be cut anywhere: the caller decides
+            self.last_line_unterminated = True
+        else:
+            self.last_line_unterminated = False
+        return lines, first
+
+
+def parse_rows(lines: list[bytes], ncols: int, *, path: str, first_line: int,
+               delimiter: str | None = None, skip_columns: int = 0) -> np.ndarray:
+    """Parse ``lines`` of ``ncols`` numbers each into an ``(len(lines), ncols)`` float64 array.
+
+    One ``numpy.loadtxt`` call (its C parser, correctly rounded), so the numbers written with
+    ``%.17g`` come back bit for bit. On failure the offending line is found and named.
+
+    Parameters
+    ----------
+    lines : list of bytes
+    ncols : int
+        Numbers per line.
+    path : str
+        File name for messages.
+    first_line : int
+        Line number of ``lines[0]`` in the file (1-based).
+    delimiter : str, optional
+        Column separator (default: any whitespace).
+    """
+    if not lines:
+        return np.empty((0, ncols), dtype=np.float64)
+    try:
+        data = np.loadtxt(lines, dtype=np.float64, delimiter=delimiter, ndmin=2,
+                          comments=None, encoding="latin-1")
+    except ValueError:
+        data = None
+    if data is not None and data.shape == (len(lines), ncols):
+        return data
+    for k, raw in enumerate(lines):  # error path only: find the first bad line
+        text = raw.decode("latin-1").strip()
+        fields = [v for v in (text.split(delimiter) if delimiter else text.split())]
+        line = first_line + k
+        if len(fields) != ncols:
+            raise FormatError(f"{path}: line {line}: {len(fields)} values where the header "
+                              f"names {ncols} columns; check the file (a cut or mixed-up "
+                              "frame?)")
+        for v in fields:
+            try:
+                float(v)
+            except ValueError:
+                raise FormatError(f"{path}: line {line}: {v[:30]!r} is not a number") from None
+    raise FormatError(f"{path}: line {first_line}: unreadable numbers")  # pragma: no cover
+
+
+def file_record(path: str, role: str) -> dict:
+    """Provenance of one input file: path as given, absolute path, size and mtime (UTC)."""
+    from datetime import datetime, timezone
+
+    st = os.stat(path)
+    return {
+        "role": role, "path": str(path), "absolute_path": str(Path(path).resolve()),
+        "bytes": int(st.st_size),
+        "modified_utc": datetime.fromtimestamp(st.st_mtime, timezone.utc).isoformat(
+            timespec="seconds"),
+    }

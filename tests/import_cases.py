@@ -1,0 +1,155 @@
+"""Shared cases of the import tests: a small forcetopo packing, a LAMMPS run of it with the
+dumps of docs/import.md, and an independent (plain Python) reader of those dumps."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+KN = math.pi**2 / 2  # docs/model.md
+E_N, MU, DT = 0.5, 0.5, 0.02
+
+
+def lammps_input_module():
+    """``benchmarks/lammps_input.py`` (not part of the package)."""
+    if "lammps_input" in sys.modules:
+        return sys.modules["lammps_input"]
+    path = ROOT / "benchmarks" / "lammps_input.py"
+    spec = importlib.util.spec_from_file_location("lammps_input", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["lammps_input"] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+def lmp_binary() -> str | None:
+    return shutil.which("lmp")
+
+
+def packing(n: int, *, rho: float, kt: float, seed: int = 0, vc: float = 5e-3) -> dict:
+    """forcetopo's lattice (rho0 = 0.60) compressed by its Engine to ``rho``."""
+    from forcetopo.simulate import Engine, square_lattice
+
+    lattice, _ = square_lattice(n, rp=0.2, rho0=0.60, v_init=1e-3, rng=seed)
+    engine = Engine(lattice.positions, lattice.radii, velocities=lattice.velocities,
+                    angular_velocities=lattice.angular_velocities, kn=KN, kt=kt, e_n=E_N,
+                    mu=MU, dt=DT, walls=lattice.walls, wall_speed=vc)
+    while engine.packing_fraction() < rho:
+        engine.run(200)
+    return {"positions": engine.positions, "radii": engine.radii,
+            "velocities": engine.velocities, "angular_velocities": engine.angular_velocities,
+            "walls": engine.wall_positions}
+
+
+#: The LAMMPS lines of docs/import.md that dump what ``forcetopo import lammps`` reads.
+DUMP_LINES = """\
+compute pair all property/local patom1 patom2
+compute force all pair/local force p4
+compute z all contact/atom
+dump atoms all custom {every} {atoms} id type x y z radius vx vy omegaz c_z
+dump_modify atoms format float %.17g units yes time yes
+dump contacts all local {every} {contacts} c_pair[1] c_pair[2] c_force[1] c_force[2]
+dump_modify contacts format float %.17g
+"""
+
+
+def lammps_run(workdir: Path, state: dict, *, kt: float, steps: int, every: int,
+               wall_speed: float = 0.0, atoms: str = "atoms.dump",
+               contacts: str = "contacts.dump") -> dict[str, Path]:
+    """Run LAMMPS ``steps`` steps from ``state`` with the dumps of :data:`DUMP_LINES`.
+
+    Returns the paths of the input script, data file, log and the two dumps.
+    """
+    li = lammps_input_module()
+    workdir.mkdir(parents=True, exist_ok=True)
+    ids = li.write_data_file(workdir / "sample.data", state["positions"], state["radii"],
+                             velocities=state["velocities"],
+                             angular_velocities=state["angular_velocities"],
+                             wall_rows=li.wall_disk_rows(state["walls"]))
+    law = li.ContactLaw.from_restitution(kn=KN, kt=kt, e_n=E_N, mu=MU, dt=DT)
+    script = workdir / "in.sample"
+    li.write_input_script(script, data_file="sample.data", law=law, runs=[], id_ranges=ids,
+                          wall_speed=wall_speed)
+    text = script.read_text() + DUMP_LINES.format(every=every, atoms=atoms,
+                                                  contacts=contacts) + f"run {steps}\n"
+    script.write_text(text)
+    li.run_lammps("in.sample", log_file="log.sample", lmp=lmp_binary(), cwd=workdir)
+    return {"script": script, "data": workdir / "sample.data", "log": workdir / "log.sample",
+            "atoms": workdir / atoms, "contacts": workdir / contacts}
+
+
+def read_dump_plain(path: Path) -> list[dict]:
+    """Frames of a LAMMPS text dump, read with plain Python: a dict per frame with
+    ``step`` and one list of floats per column name."""
+    import gzip
+
+    opener = gzip.open if path.suffix == ".gz" else open
+    with opener(path, "rt") as fh:
+        lines = fh.read().splitlines()
+    frames, k = [], 0
+    while k < len(lines):
+        item = lines[k]
+        if item.startswith("ITEM: TIMESTEP"):
+            frames.append({"step": int(lines[k + 1])})
+            k += 2
+        elif item.startswith("ITEM: NUMBER OF"):
+            frames[-1]["count"] = int(lines[k + 1])
+            k += 2
+        elif item.startswith("ITEM: ATOMS") or item.startswith("ITEM: ENTRIES"):
+            names = item.split()[2:]
+            rows = [[float(v) for v in line.split()]
+                    for line in lines[k + 1:k + 1 + frames[-1]["count"]]]
+            for c, name in enumerate(names):
+                frames[-1][name] = [row[c] for row in rows]
+            k += 1 + frames[-1]["count"]
+        elif item.startswith("ITEM: BOX"):
+            k += 4
+        else:
+            k += 2  # ITEM: UNITS / ITEM: TIME and their value
+    return frames
+
+
+def plain_disk_sums(atoms: dict, contacts: dict, wall_type: int = 2):
+    """Per bulk disk (in id order): sum of |fn| and number of contact rows, from the plain
+    frames, in the rows' order (the same summation order as the importer's)."""
+    bulk_ids = sorted(int(i) for i, t in zip(atoms["id"], atoms["type"]) if int(t) != wall_type)
+    index = {i: k for k, i in enumerate(bulk_ids)}
+    count = [0] * len(bulk_ids)
+    rows = list(zip(contacts["c_pair[1]"], contacts["c_pair[2]"], contacts["c_force[1]"],
+                    contacts["c_force[2]"]))
+    firsts, seconds = [], []
+    for i, j, fn, ft in rows:
+        if fn == 0.0 and ft == 0.0:
+            continue
+        i, j = int(i), int(j)
+        if i not in index:  # a wall particle first: its bulk partner counts as the first
+            i, j = j, i
+        if i in index:
+            firsts.append((index[i], abs(fn)))
+            if j in index:
+                seconds.append((index[j], abs(fn)))
+    # the importer adds the first partners' sums, then the second partners'
+    first_sum = [0.0] * len(bulk_ids)
+    for k, f in firsts:
+        first_sum[k] += f
+        count[k] += 1
+    second_sum = [0.0] * len(bulk_ids)
+    for k, f in seconds:
+        second_sum[k] += f
+        count[k] += 1
+    force = [a + b for a, b in zip(first_sum, second_sum)]
+    return bulk_ids, np.array(force), np.array(count)
+
+
+def run_cli(*args, cwd=None):
+    """``python -m forcetopo ARGS``: (exit code, stdout, stderr)."""
+    proc = subprocess.run([sys.executable, "-m", "forcetopo", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True)
+    return proc.returncode, proc.stdout, proc.stderr

@@ -7,7 +7,6 @@ Every error is a :class:`~forcetopo.errors.FormatError` whose message starts wit
 
 from __future__ import annotations
 
-import gzip
 import io
 import itertools
 import os
@@ -25,6 +24,50 @@ _GZIP_MAGIC = b"\x1f\x8b"
 
 class TruncatedInput(Exception):
     """The file ended (or its gzip stream broke off) in the middle of a record."""
+
+
+class GzipStream(io.RawIOBase):
+    """Decompress a gzip file (one or more members) as a raw stream that delivers every byte
+    up to where a cut-off file ends, then raises EOFError (:class:`gzip.GzipFile` may drop
+    the last decompressed block of a truncated file)."""
+
+    def __init__(self, path: str):
+        self._raw = open(path, "rb")
+        self._z = zlib.decompressobj(wbits=31)
+        self._pending = b""
+        self._done = False
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, buffer) -> int:
+        while not self._pending and not self._done:
+            chunk = self._raw.read(1 << 20)
+            if not chunk:
+                self._done = True
+                if not self._z.eof:
+                    self._pending = self._z.flush()
+                    if not self._pending:
+                        raise EOFError("the gzip stream ends early (a truncated file)")
+                break
+            try:
+                self._pending = self._z.decompress(chunk)
+                while self._z.eof and self._z.unused_data:  # a further gzip member
+                    rest = self._z.unused_data
+                    self._z = zlib.decompressobj(wbits=31)
+                    self._pending += self._z.decompress(rest)
+            except zlib.error as exc:
+                raise OSError(f"corrupt gzip data ({exc})") from None
+        if not self._pending:
+            return 0
+        n = min(len(buffer), len(self._pending))
+        buffer[:n] = self._pending[:n]
+        self._pending = self._pending[n:]
+        return n
+
+    def close(self) -> None:
+        self._raw.close()
+        super().close()
 
 
 class TextSource:
@@ -50,18 +93,21 @@ class TextSource:
         with open(self.path, "rb") as fh:
             head = fh.read(2)
         self.compressed = head == _GZIP_MAGIC
-        raw = gzip.open(self.path, "rb") if self.compressed else open(self.path, "rb")
-        self._fh = io.BufferedReader(raw, 1 << 20) if self.compressed else raw
+        self._fh = (io.BufferedReader(GzipStream(self.path), 1 << 20) if self.compressed
+                    else open(self.path, "rb"))
         self.line = 0  # number of the last line read
         self.last_line_unterminated = False
         self._check_text()
 
     def _check_text(self) -> None:
-        try:
-            head = self._fh.peek(65536)[:65536]
-        except (OSError, EOFError, zlib.error) as exc:
-            raise FormatError(f"{self.path}: line 1: unreadable gzip data ({exc}); "
-                              f"expected a {self.what}") from None
+        with open(self.path, "rb") as fh:
+            head = fh.read(65536)
+        if self.compressed:  # the start of the text, even of a cut-off file
+            try:
+                head = zlib.decompressobj(wbits=31).decompress(head, 65536)
+            except zlib.error as exc:
+                raise FormatError(f"{self.path}: line 1: unreadable gzip data ({exc}); "
+                                  f"expected a {self.what}") from None
         if b"\0" in head:
             raise FormatError(f"{self.path}: line 1: binary data, not a text {self.what}; "
                               "check the file (LAMMPS: dump style custom/local, not binary)")

@@ -174,8 +174,10 @@ def iter_dump(src: TextSource, *, kind: str, warn) -> Iterator[DumpFrame]:
             if not columns:
                 raise FormatError(f"{src.where()}: ITEM: {kind} names no columns")
             lines, first = src.read_lines(count)
-            if len(lines) < count or (count and src.last_line_unterminated):
+            if len(lines) < count:
                 raise TruncatedInput(f"{len(lines)} of {count} rows")
+            if count and src.last_line_unterminated:
+                raise TruncatedInput("its last row has no line end")
         except TruncatedInput as exc:
             tail = (f"imported up to timestep {previous}" if previous is not None
                     else "no frame before it")

@@ -25,7 +25,6 @@ documented layout (``docs/import.md``).
 
 from __future__ import annotations
 
-import gzip
 import math
 import os
 from typing import Iterator
@@ -33,7 +32,7 @@ from typing import Iterator
 import numpy as np
 
 from ..errors import FormatError
-from ._text import TextSource, TruncatedInput, file_record, parse_rows
+from ._text import GzipStream, TextSource, TruncatedInput, file_record, parse_rows
 from .frames import ImportOptions, ImportResult, RawFrame, command_line, write_import
 
 __all__ = ["iter_data_frames", "iter_fstat_frames", "iter_mercurydpm_frames",
@@ -92,7 +91,7 @@ class _ByteFrames:
     rows: blocks of bytes are searched with ``bytes.find``."""
 
     def __init__(self, path: str, compressed: bool):
-        self.fh = gzip.open(path, "rb") if compressed else open(path, "rb")
+        self.fh = GzipStream(path) if compressed else open(path, "rb")
         self.buf = b""
         self.eof = False
         self.line = 1  # line number of buf[0]

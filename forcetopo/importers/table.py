@@ -120,10 +120,18 @@ def iter_table_frames(particles: str, contacts: str) -> Iterator[RawFrame | str]
         if ("frame" in pcols) != ("frame" in ccols):
             raise FormatError(f"{contacts}: line {csrc.line}: only one of the two tables has a "
                               "'frame' column; give it in both or in neither")
+        cut: list[str] = []  # warnings of a truncated contacts table
+
+        def contacts_cut(message):
+            cut.append(message)
+            warnings.append(message)
+
         pf = _frames(psrc, pcols, warnings.append)
-        cf = _frames(csrc, ccols, warnings.append)
+        cf = _frames(csrc, ccols, contacts_cut)
         contact_frame = next(cf, None)
         for frame, p, pline in pf:
+            if contact_frame is None and cut:
+                break  # the contacts of this frame and the later ones are lost
             # a frame without contacts has no rows in contacts.csv
             if contact_frame is not None and contact_frame[0] < frame:
                 raise FormatError(f"{contacts}: line {contact_frame[2]}: frame "
@@ -147,7 +155,7 @@ def iter_table_frames(particles: str, contacts: str) -> Iterator[RawFrame | str]
                 wall_codes="forcetopo", where=f"{particles}: line {pline}",
                 contacts_path=contacts, contacts_line=cline,
             )
-        if contact_frame is not None:
+        if contact_frame is not None and not warnings:
             raise FormatError(f"{contacts}: line {contact_frame[2]}: frame "
                               f"{contact_frame[0]:g} is not in {particles}")
     yield from warnings

@@ -325,10 +325,6 @@ class _Converter:
             raise FormatError(f"{raw.contacts_path}: line {raw.contacts_line + k}: contact "
                               f"with particle id {bad}, which is not in the atoms of "
                               f"timestep {raw.step}")
-        if not np.all(np.isfinite(fn)):
-            k = int(np.argmin(np.isfinite(fn)))
-            raise FormatError(f"{raw.contacts_path}: line {raw.contacts_line + k}: "
-                              "non-finite normal force")
         a = self.bulk_index[idx[:, 0]]
         b = np.where(code, -1, self.bulk_index[idx[:, 1]])
         # a wall particle first: swap, so the bulk disk comes first
@@ -341,6 +337,11 @@ class _Converter:
             keep &= (fn != 0) | (ft != 0)  # neighbours within the cut-off but not touching
         else:
             keep &= fn != 0
+        bad = keep & ~np.isfinite(fn)  # (rows between two wall particles may be NaN)
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise FormatError(f"{raw.contacts_path}: line {raw.contacts_line + k}: "
+                              "non-finite normal force")
         # one row per contact (MercuryDPM lists each pair twice; LAMMPS with newton off may)
         partner = np.where(code, pairs[:, 1], pb)  # wall codes are negative: no clash
         lo = np.minimum(pa, partner)
@@ -416,7 +417,11 @@ class _Converter:
         if rule == "particles":
             return edges
         wp, wr = pos[self.wall], rad[self.wall]
-        side = nearest_side(wp, edges)
+        # each wall particle belongs to the nearest side of the wall particles' own bounding
+        # box (the bulk's may be far from a wall it does not touch); the median of the inner
+        # edges per side ignores the few corner particles given to the other row
+        hull = np.array([wp[:, 0].min(), wp[:, 0].max(), wp[:, 1].min(), wp[:, 1].max()])
+        side = nearest_side(wp, hull)
         box = np.empty(4)
         inward = (wp[:, 0] + wr, wp[:, 0] - wr, wp[:, 1] + wr, wp[:, 1] - wr)
         for s in range(4):

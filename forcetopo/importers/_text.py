@@ -149,6 +149,25 @@ class TextSource:
         self.line += 1
         return text.rstrip(b"\r\n")
 
+    def read_block(self, count: int) -> tuple[bytes, int, int]:
+        """The next ``count`` lines joined (fewer at the end of the file), how many there
+        are and the number of the first. Sets ``last_line_unterminated``.
+
+        Raises
+        ------
+        TruncatedInput
+            If a gzip stream ends early.
+        """
+        first = self.line + 1
+        try:
+            data = b"".join(itertools.islice(self._fh, count))
+        except (EOFError, zlib.error, OSError) as exc:
+            raise TruncatedInput(str(exc)) from None
+        self.last_line_unterminated = bool(data) and not data.endswith(b"\n")
+        n = data.count(b"\n") + int(self.last_line_unterminated)
+        self.line += n
+        return data, n, first
+
     def read_lines(self, count: int) -> tuple[list[bytes], int]:
         """The next ``count`` lines (fewer at the end of the file) and the number of the first.
 
@@ -171,16 +190,18 @@ class TextSource:
         return lines, first
 
 
-def parse_rows(lines: list[bytes], ncols: int, *, path: str, first_line: int,
-               delimiter: str | None = None, skip_columns: int = 0) -> np.ndarray:
+def parse_rows(lines: list[bytes] | bytes, ncols: int, *, path: str, first_line: int,
+               delimiter: str | None = None, nrows: int | None = None) -> np.ndarray:
     """Parse ``lines`` of ``ncols`` numbers each into an ``(len(lines), ncols)`` float64 array.
 
-    One ``numpy.loadtxt`` call (its C parser, correctly rounded), so the numbers written with
-    ``%.17g`` come back bit for bit. On failure the offending line is found and named.
+    One call of a Numba kernel (:mod:`._parse`, correctly rounded), so the numbers written
+    with ``%.17g`` come back bit for bit; ``numpy.loadtxt`` for what it does not read. On
+    failure the offending line is found and named.
 
     Parameters
     ----------
-    lines : list of bytes
+    lines : list of bytes, or bytes
+        The lines, or their text joined (then ``nrows`` says how many).
     ncols : int
         Numbers per line.
     path : str
@@ -190,6 +211,21 @@ def parse_rows(lines: list[bytes], ncols: int, *, path: str, first_line: int,
     delimiter : str, optional
         Column separator (default: any whitespace).
     """
+    from ._parse import parse_block
+
+    if isinstance(lines, bytes):
+        count = int(nrows)
+        if count:
+            data = parse_block(lines, count, ncols, comma=delimiter == ",")
+            if data is not None:
+                return data
+        lines = lines.splitlines(keepends=True)  # the slow path: find what is wrong
+    else:
+        count = len(lines)
+        if count:
+            data = parse_block(b"".join(lines), count, ncols, comma=delimiter == ",")
+            if data is not None:
+                return data
     if not lines:
         return np.empty((0, ncols), dtype=np.float64)
     try:

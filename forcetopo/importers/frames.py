@@ -347,9 +347,11 @@ class _Converter:
         lo = np.minimum(pa, partner)
         hi = np.maximum(pa, partner)
         rows = np.flatnonzero(keep)
-        _, first_rows = np.unique(np.stack([lo[rows], hi[rows]], axis=1), axis=0,
-                                  return_index=True)
-        rows = np.sort(rows[first_rows])
+        span = np.int64(ids.size + 1)  # partners: particle indices >= 0, wall codes < 0
+        key = (lo[rows] + span) * (2 * span + np.int64(2**20)) + (hi[rows] + span)
+        _, first_rows = np.unique(key, return_index=True)
+        if first_rows.size != rows.size:
+            rows = np.sort(rows[first_rows])
         a, b, code, fn_k = a[rows], b[rows], code[rows], fn[rows]
         wall_row = b < 0
         side = np.zeros(rows.size, dtype=np.int64)

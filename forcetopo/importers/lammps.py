@@ -173,9 +173,9 @@ def iter_dump(src: TextSource, *, kind: str, warn) -> Iterator[DumpFrame]:
                                   f"NUMBER OF {kind}")
             if not columns:
                 raise FormatError(f"{src.where()}: ITEM: {kind} names no columns")
-            lines, first = src.read_lines(count)
-            if len(lines) < count:
-                raise TruncatedInput(f"{len(lines)} of {count} rows")
+            block, got, first = src.read_block(count)
+            if got < count:
+                raise TruncatedInput(f"{got} of {count} rows")
             if count and src.last_line_unterminated:
                 raise TruncatedInput("its last row has no line end")
         except TruncatedInput as exc:
@@ -184,8 +184,8 @@ def iter_dump(src: TextSource, *, kind: str, warn) -> Iterator[DumpFrame]:
             warn(f"{src.path}: the last frame (line {start}, timestep "
                  f"{step if step is not None else '?'}) is truncated ({exc}); {tail}")
             return
-        data = parse_rows(lines, len(columns), path=src.path, first_line=first)
-        del lines
+        data = parse_rows(block, len(columns), path=src.path, first_line=first, nrows=count)
+        del block
         previous = step
         yield DumpFrame(step, time, units, box, columns, data, src.path, start, first)
 

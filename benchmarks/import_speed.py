@@ -1,0 +1,175 @@
+"""Speed and memory of ``forcetopo import lammps`` on a generated dump (run by hand).
+
+Writes (once, into ``--workdir``) a LAMMPS-style dump pair of ``--particles`` disks and
+``--frames`` frames: ``dump custom`` atoms (``id type x y radius vx vy omegaz``, rows
+shuffled, ``%.17g``) and ``dump local`` contacts (``c_pair[1] c_pair[2] c_force[1]
+c_force[2]``, two lattice neighbours per disk, ``%.17g``), then measures in the same run:
+
+1. parsing the contacts dump alone (``forcetopo.importers.lammps.iter_dump``): contact rows
+   per second, median of ``--repeats``;
+2. the peer: a plain-Python reader (split and float per value) on the first frames, rows per
+   second;
+3. the whole import (``import_lammps``, both dumps, run file written): seconds, frames per
+   second, and the peak of memory allocated meanwhile (``tracemalloc``: numpy's arrays
+   included) against the bytes of one frame's arrays and text.
+
+Example: ``python benchmarks/import_speed.py`` (40,000 disks, 100 frames: about 1.2 GB of
+dumps; the generation takes a minute) or ``--particles 4000 --frames 10`` for a quick look.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from forcetopo.importers import ImportOptions, import_lammps  # noqa: E402
+from forcetopo.importers._text import TextSource  # noqa: E402
+from forcetopo.importers.lammps import iter_dump  # noqa: E402
+
+
+def _body(rows: np.ndarray, fmt: str) -> bytes:
+    buf = io.StringIO()
+    np.savetxt(buf, rows, fmt=fmt)
+    return buf.getvalue().encode()
+
+
+def generate(workdir: Path, n: int, frames: int, seed: int = 0) -> tuple[Path, Path, dict]:
+    """The two dumps (reused if present with the same sizes)."""
+    atoms = workdir / f"atoms-{n}x{frames}.dump"
+    contacts = workdir / f"contacts-{n}x{frames}.dump"
+    info_path = workdir / f"info-{n}x{frames}.json"
+    if atoms.exists() and contacts.exists() and info_path.exists():
+        return atoms, contacts, json.loads(info_path.read_text())
+    rng = np.random.default_rng(seed)
+    side = int(np.ceil(np.sqrt(n)))
+    k = np.arange(n)
+    ids = k + 1
+    x, y = (k % side).astype(float), (k // side).astype(float)
+    r = 0.5 * (1 + 0.2 * (rng.random(n) - 0.5))
+    order = rng.permutation(n)  # rows in any order
+    atom_rows = np.column_stack([ids, np.ones(n), x + 1e-3 * rng.random(n),
+                                 y + 1e-3 * rng.random(n), r, 1e-3 * rng.random((n, 3))])[order]
+    right = k[((k % side) < side - 1) & (k + 1 < n)]
+    up = k[k + side < n]
+    i = np.concatenate([right, up]) + 1
+    j = np.concatenate([right + 1, up + side]) + 1
+    m = i.size
+    contact_rows = np.column_stack([i, j, rng.exponential(1.0, m), 0.3 * rng.random(m)])
+    a_body = _body(atom_rows, "%d %d %.17g %.17g %.17g %.17g %.17g %.17g")
+    c_body = _body(contact_rows, "%d %d %.17g %.17g")
+    box = f"ITEM: BOX BOUNDS ff ff pp\n-1 {side + 1}\n-1 {side + 1}\n-0.5 0.5\n"
+    with open(atoms, "wb") as fa, open(contacts, "wb") as fc:
+        for f in range(frames):
+            step = 100 * f
+            fa.write((f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{n}\n{box}"
+                      "ITEM: ATOMS id type x y radius vx vy omegaz\n").encode() + a_body)
+            fc.write((f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ENTRIES\n{m}\n{box}"
+                      "ITEM: ENTRIES c_pair[1] c_pair[2] c_force[1] c_force[2]\n").encode()
+                     + c_body)
+    info = {"particles": n, "frames": frames, "contact_rows_per_frame": int(m),
+            "atoms_bytes": atoms.stat().st_size, "contacts_bytes": contacts.stat().st_size,
+            "frame_text_bytes": len(a_body) + len(c_body),
+            "frame_array_bytes": int(atom_rows.nbytes + contact_rows.nbytes)}
+    info_path.write_text(json.dumps(info))
+    return atoms, contacts, info
+
+
+def parse_contacts(path: Path) -> tuple[int, float]:
+    t0 = time.perf_counter()
+    rows = 0
+    with TextSource(path, "contacts dump") as src:
+        for frame in iter_dump(src, kind="ENTRIES", warn=print):
+            rows += frame.data.shape[0]
+    return rows, time.perf_counter() - t0
+
+
+def plain_python(path: Path, max_rows: int) -> tuple[int, float]:
+    """The peer: split each line and convert each value with float()."""
+    t0 = time.perf_counter()
+    rows = 0
+    with open(path, "rb") as fh:
+        for line in fh:
+            if line.startswith(b"ITEM") or len(line.split()) != 4:
+                continue
+            [float(v) for v in line.split()]
+            rows += 1
+            if rows >= max_rows:
+                break
+    return rows, time.perf_counter() - t0
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--particles", type=int, default=40_000)
+    p.add_argument("--frames", type=int, default=100)
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--workdir", default="import-bench")
+    p.add_argument("--keep", action="store_true", help="keep the dumps and the run file")
+    p.add_argument("--json", default=None, help="write the results here")
+    args = p.parse_args(argv)
+    work = Path(args.workdir)
+    work.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    atoms, contacts, info = generate(work, args.particles, args.frames)
+    print(f"dumps: {info['atoms_bytes'] / 1e6:.0f} MB atoms, {info['contacts_bytes'] / 1e6:.0f}"
+          f" MB contacts, {info['contact_rows_per_frame']} contact rows per frame "
+          f"({time.perf_counter() - t0:.1f} s)", flush=True)
+    out = {"machine": {"python": platform.python_version(), "numpy": np.__version__,
+                       "cpus": os.cpu_count(), "load_at_start": os.getloadavg()},
+           "info": info, "parse": [], "plain": [], "import": []}
+    for rep in range(args.repeats):
+        rows, sec = parse_contacts(contacts)
+        out["parse"].append(rows / sec)
+        prow, psec = plain_python(contacts, max_rows=min(rows, 2_000_000))
+        out["plain"].append(prow / psec)
+        print(f"[{rep}] contacts parse: {rows} rows in {sec:.2f} s = {rows / sec:.3g} rows/s; "
+              f"plain Python {prow / psec:.3g} rows/s", flush=True)
+    run = work / "run.h5"
+    for rep in range(args.repeats):
+        tracemalloc.start()
+        t0 = time.perf_counter()
+        result = import_lammps(atoms, contacts, run, options=ImportOptions(box="file"))
+        sec = time.perf_counter() - t0
+        _, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        rows = info["frames"] * (info["contact_rows_per_frame"] + info["particles"])
+        out["import"].append({"seconds": sec, "peak_bytes": peak,
+                              "rows_per_second": rows / sec, "snapshots": result.snapshots})
+        print(f"[{rep}] import: {result.snapshots} snapshots in {sec:.1f} s "
+              f"({rows / sec:.3g} atom+contact rows/s), peak traced memory {peak / 1e6:.1f} MB "
+              f"= {peak / info['frame_text_bytes']:.2f} x one frame's text "
+              f"({info['frame_text_bytes'] / 1e6:.1f} MB), "
+              f"{peak / info['frame_array_bytes']:.2f} x its arrays", flush=True)
+    med = statistics.median
+    summary = {
+        "contact_rows_per_second_median": med(out["parse"]),
+        "plain_python_rows_per_second_median": med(out["plain"]),
+        "ratio": med(a / b for a, b in zip(out["parse"], out["plain"])),
+        "import_seconds_median": med(r["seconds"] for r in out["import"]),
+        "peak_bytes_max": max(r["peak_bytes"] for r in out["import"]),
+        "load_at_end": os.getloadavg(),
+    }
+    out["summary"] = summary
+    print(json.dumps(summary, indent=1))
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=1))
+    if not args.keep:
+        for path in (atoms, contacts, run, work / f"info-{args.particles}x{args.frames}.json"):
+            path.unlink(missing_ok=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -152,6 +152,13 @@ _LAZY = {
     "DistanceProfile": "forcetopo.compare",
     "best_match": "forcetopo.compare",
     "Match": "forcetopo.compare",
+    # other simulators' output as run files
+    "import_lammps": "forcetopo.importers",
+    "import_mercurydpm": "forcetopo.importers",
+    "import_table": "forcetopo.importers",
+    "ImportOptions": "forcetopo.importers",
+    "ImportResult": "forcetopo.importers",
+    "read_provenance": "forcetopo.io",
 }
 
 __all__ = [

@@ -153,3 +153,9 @@ def test_cli_table(tmp_path):
     run = read_run(out)
     assert run.config["kt"] == 0.0 and run.config["friction"] == "kinetic"
     assert read_provenance(out)["friction"] == "kinetic"
+
+
+def test_older_files_have_no_provenance_and_still_read():
+    old = Path(__file__).with_name("data") / "run-v1.0.h5"
+    assert read_provenance(old) is None
+    assert read_run(old).attrs["format_version"] == "1.0"

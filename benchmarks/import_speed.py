@@ -86,13 +86,14 @@ def generate(workdir: Path, n: int, frames: int, seed: int = 0) -> tuple[Path, P
     return atoms, contacts, info
 
 
-def parse_contacts(path: Path) -> tuple[int, float]:
-    t0 = time.perf_counter()
+def parse_contacts(path: Path) -> tuple[int, float, float]:
+    """Rows, wall seconds and CPU seconds of parsing the contacts dump."""
+    t0, c0 = time.perf_counter(), time.process_time()
     rows = 0
     with TextSource(path, "contacts dump") as src:
         for frame in iter_dump(src, kind="ENTRIES", warn=print):
             rows += frame.data.shape[0]
-    return rows, time.perf_counter() - t0
+    return rows, time.perf_counter() - t0, time.process_time() - c0
 
 
 def plain_python(path: Path, max_rows: int) -> tuple[int, float]:
@@ -129,25 +130,28 @@ def main(argv=None) -> int:
     out = {"machine": {"python": platform.python_version(), "numpy": np.__version__,
                        "cpus": os.cpu_count(), "load_at_start": os.getloadavg()},
            "info": info, "parse": [], "plain": [], "import": []}
+    parse_contacts(contacts)  # warm-up: Numba's cache, the page cache
     for rep in range(args.repeats):
-        rows, sec = parse_contacts(contacts)
+        rows, sec, cpu = parse_contacts(contacts)
         out["parse"].append(rows / sec)
+        out.setdefault("parse_cpu", []).append(rows / cpu)
         prow, psec = plain_python(contacts, max_rows=min(rows, 2_000_000))
         out["plain"].append(prow / psec)
-        print(f"[{rep}] contacts parse: {rows} rows in {sec:.2f} s = {rows / sec:.3g} rows/s; "
-              f"plain Python {prow / psec:.3g} rows/s", flush=True)
+        print(f"[{rep}] contacts parse: {rows} rows in {sec:.2f} s = {rows / sec:.3g} rows/s "
+              f"({rows / cpu:.3g} per CPU second); plain Python {prow / psec:.3g} rows/s",
+              flush=True)
     run = work / "run.h5"
     for rep in range(args.repeats):
         tracemalloc.start()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         result = import_lammps(atoms, contacts, run, options=ImportOptions(box="file"))
-        sec = time.perf_counter() - t0
+        sec, cpu = time.perf_counter() - t0, time.process_time() - c0
         _, peak = tracemalloc.get_traced_memory()
         tracemalloc.stop()
         rows = info["frames"] * (info["contact_rows_per_frame"] + info["particles"])
-        out["import"].append({"seconds": sec, "peak_bytes": peak,
+        out["import"].append({"seconds": sec, "cpu_seconds": cpu, "peak_bytes": peak,
                               "rows_per_second": rows / sec, "snapshots": result.snapshots})
-        print(f"[{rep}] import: {result.snapshots} snapshots in {sec:.1f} s "
+        print(f"[{rep}] import: {result.snapshots} snapshots in {sec:.1f} s ({cpu:.1f} CPU s) "
               f"({rows / sec:.3g} atom+contact rows/s), peak traced memory {peak / 1e6:.1f} MB "
               f"= {peak / info['frame_text_bytes']:.2f} x one frame's text "
               f"({info['frame_text_bytes'] / 1e6:.1f} MB), "
@@ -155,6 +159,8 @@ def main(argv=None) -> int:
     med = statistics.median
     summary = {
         "contact_rows_per_second_median": med(out["parse"]),
+        "contact_rows_per_cpu_second_median": med(out["parse_cpu"]),
+        "import_cpu_seconds_median": med(r["cpu_seconds"] for r in out["import"]),
         "plain_python_rows_per_second_median": med(out["plain"]),
         "ratio": med(a / b for a, b in zip(out["parse"], out["plain"])),
         "import_seconds_median": med(r["seconds"] for r in out["import"]),

@@ -8,7 +8,6 @@ Every error is a :class:`~forcetopo.errors.FormatError` whose message starts wit
 from __future__ import annotations
 
 import io
-import itertools
 import os
 import zlib
 from pathlib import Path
@@ -20,6 +19,9 @@ from ..errors import FormatError, InputError
 __all__ = ["TextSource", "parse_rows", "file_record"]
 
 _GZIP_MAGIC = b"\x1f\x8b"
+#: Bytes read at a time; a frame is parsed chunk by chunk, so this (not the frame) is the
+#: text held in memory.
+_CHUNK_BYTES = 1 << 20
 
 
 class TruncatedInput(Exception):
@@ -93,8 +95,11 @@ class TextSource:
         with open(self.path, "rb") as fh:
             head = fh.read(2)
         self.compressed = head == _GZIP_MAGIC
-        self._fh = (io.BufferedReader(GzipStream(self.path), 1 << 20) if self.compressed
-                    else open(self.path, "rb"))
+        self._fh = GzipStream(self.path) if self.compressed else open(self.path, "rb")
+        self._buf = b""  # read ahead; self._pos: where the unread part starts
+        self._pos = 0
+        self._eof = False
+        self._error = None  # why the stream broke off (a cut gzip file), raised when reached
         self.line = 0  # number of the last line read
         self.last_line_unterminated = False
         self._check_text()
@@ -132,26 +137,47 @@ class TextSource:
         """``"FILE: line L"`` for ``line`` (default: the last line read)."""
         return f"{self.path}: line {self.line if line is None else line}"
 
+    def _fill(self) -> int:
+        """Read the next block of the file into the buffer; return the bytes added."""
+        try:
+            chunk = self._fh.read(_CHUNK_BYTES)
+        except (EOFError, zlib.error, OSError) as exc:
+            chunk, self._error = b"", str(exc)
+        if not chunk:
+            self._eof = True
+        self._buf = self._buf[self._pos:] + chunk if self._pos < len(self._buf) else chunk
+        self._pos = 0
+        return len(chunk)
+
     def readline(self) -> bytes | None:
         """The next line without its newline, or None at the end of the file.
 
         Raises
         ------
         TruncatedInput
-            If a gzip stream ends early.
+            If the file ends inside the line (no line end) or a gzip stream ends early.
         """
-        try:
-            text = self._fh.readline()
-        except (EOFError, zlib.error, OSError) as exc:
-            raise TruncatedInput(str(exc)) from None
-        if not text:
-            return None
-        self.line += 1
-        return text.rstrip(b"\r\n")
+        while True:
+            end = self._buf.find(b"\n", self._pos)
+            if end >= 0:
+                text = self._buf[self._pos:end]
+                self._pos = end + 1
+                self.line += 1
+                return text.rstrip(b"\r")
+            if self._eof:
+                if self._error is not None:
+                    raise TruncatedInput(self._error)
+                if self._pos < len(self._buf):
+                    self._pos = len(self._buf)
+                    raise TruncatedInput(f"line {self.line + 1} has no line end")
+                return None
+            self._fill()
 
-    def read_block(self, count: int) -> tuple[bytes, int, int]:
-        """The next ``count`` lines joined (fewer at the end of the file), how many there
-        are and the number of the first. Sets ``last_line_unterminated``.
+    def read_block(self, count: int) -> tuple[memoryview, int, int]:
+        """The next ``count`` lines as one block of text (fewer at the end of the file), how
+        many there are and the number of the first. Sets ``last_line_unterminated``.
+
+        The lines are found with numpy on the buffer (no Python loop over them).
 
         Raises
         ------
@@ -159,35 +185,85 @@ class TextSource:
             If a gzip stream ends early.
         """
         first = self.line + 1
-        try:
-            data = b"".join(itertools.islice(self._fh, count))
-        except (EOFError, zlib.error, OSError) as exc:
-            raise TruncatedInput(str(exc)) from None
-        self.last_line_unterminated = bool(data) and not data.endswith(b"\n")
-        n = data.count(b"\n") + int(self.last_line_unterminated)
+        have = self._buf.count(b"\n", self._pos)
+        while have < count and not self._eof:
+            start = len(self._buf) - self._pos
+            if self._fill():
+                have += self._buf.count(b"\n", start)
+        if self._error is not None and have < count:
+            raise TruncatedInput(self._error)
+        view = memoryview(self._buf)
+        if count == 0:
+            data, n = view[self._pos:self._pos], 0
+        elif have >= count:
+            marks = np.frombuffer(self._buf, dtype=np.uint8, offset=self._pos) == 10
+            end = self._pos + int(np.flatnonzero(marks)[count - 1]) + 1
+            del marks
+            data, n = view[self._pos:end], count
+            self._pos = end
+        else:  # the end of the file: what is left
+            data, n = view[self._pos:], have + int(len(self._buf) > self._pos and
+                                                   not self._buf.endswith(b"\n"))
+            self._pos = len(self._buf)
+        self.last_line_unterminated = n > 0 and bytes(data[-1:]) != b"\n"
         self.line += n
         return data, n, first
 
+    def read_rows(self, count: int, ncols: int) -> tuple[np.ndarray, int, bool]:
+        """Parse the next ``count`` lines of ``ncols`` numbers, chunk by chunk (the text of a
+        whole frame is never held), into a ``(rows, ncols)`` array.
+
+        Returns the array (fewer rows at the end of the file), the number of the first line,
+        and whether the file ended inside a line (``last_line_unterminated``; that line is
+        not parsed).
+
+        Raises
+        ------
+        FormatError
+            Naming the line that is not ``ncols`` numbers.
+        TruncatedInput
+            If a gzip stream ends early.
+        """
+        first = self.line + 1
+        out = np.empty((count, ncols), dtype=np.float64)
+        done = 0
+        self.last_line_unterminated = False
+        while done < count:
+            have = self._buf.count(b"\n", self._pos)
+            if have == 0:
+                if self._eof:
+                    if self._error is not None:
+                        raise TruncatedInput(self._error)
+                    self.last_line_unterminated = self._pos < len(self._buf)
+                    self._pos = len(self._buf)
+                    break
+                self._fill()
+                continue
+            k = min(have, count - done)
+            if k == have:
+                end = self._buf.rfind(b"\n") + 1
+            else:
+                marks = np.frombuffer(self._buf, dtype=np.uint8, offset=self._pos) == 10
+                end = self._pos + int(np.flatnonzero(marks)[k - 1]) + 1
+                del marks
+            out[done:done + k] = parse_rows(memoryview(self._buf)[self._pos:end], ncols,
+                                            path=self.path, first_line=first + done, nrows=k)
+            done += k
+            self._pos = end
+            self.line += k
+        return out[:done], first, self.last_line_unterminated
+
     def read_lines(self, count: int) -> tuple[list[bytes], int]:
-        """The next ``count`` lines (fewer at the end of the file) and the number of the first.
+        """The next ``count`` lines (fewer at the end of the file), each with its line end,
+        and the number of the first.
 
         Raises
         ------
         TruncatedInput
             If a gzip stream ends early.
         """
-        first = self.line + 1
-        try:
-            lines = list(itertools.islice(self._fh, count))
-        except (EOFError, zlib.error, OSError) as exc:
-            raise TruncatedInput(str(exc)) from None
-        self.line += len(lines)
-        if lines and not lines[-1].endswith(b"\n"):
-            # a last line without its newline may be cut anywhere: the caller decides
-            self.last_line_unterminated = True
-        else:
-            self.last_line_unterminated = False
-        return lines, first
+        data, _, first = self.read_block(count)
+        return bytes(data).splitlines(keepends=True), first
 
 
 def parse_rows(lines: list[bytes] | bytes, ncols: int, *, path: str, first_line: int,
@@ -213,13 +289,13 @@ def parse_rows(lines: list[bytes] | bytes, ncols: int, *, path: str, first_line:
     """
     from ._parse import parse_block
 
-    if isinstance(lines, bytes):
+    if isinstance(lines, (bytes, memoryview)):
         count = int(nrows)
         if count:
             data = parse_block(lines, count, ncols, comma=delimiter == ",")
             if data is not None:
                 return data
-        lines = lines.splitlines(keepends=True)  # the slow path: find what is wrong
+        lines = bytes(lines).splitlines(keepends=True)  # the slow path: find what is wrong
     else:
         count = len(lines)
         if count:

@@ -20,7 +20,7 @@ from typing import Iterator, Sequence
 import numpy as np
 
 from ..errors import FormatError, InputError
-from ._text import TextSource, TruncatedInput, file_record, parse_rows
+from ._text import TextSource, TruncatedInput, file_record
 from .frames import ImportOptions, ImportResult, RawFrame, command_line, write_import
 
 __all__ = ["CONTACT_PRESETS", "DumpFrame", "iter_dump", "iter_lammps_frames", "import_lammps",
@@ -173,19 +173,17 @@ def iter_dump(src: TextSource, *, kind: str, warn) -> Iterator[DumpFrame]:
                                   f"NUMBER OF {kind}")
             if not columns:
                 raise FormatError(f"{src.where()}: ITEM: {kind} names no columns")
-            block, got, first = src.read_block(count)
-            if got < count:
-                raise TruncatedInput(f"{got} of {count} rows")
-            if count and src.last_line_unterminated:
-                raise TruncatedInput("its last row has no line end")
+            data, first, cut = src.read_rows(count, len(columns))
+            if cut:
+                raise TruncatedInput(f"row {data.shape[0] + 1} of {count} has no line end")
+            if data.shape[0] < count:
+                raise TruncatedInput(f"{data.shape[0]} of {count} rows")
         except TruncatedInput as exc:
             tail = (f"imported up to timestep {previous}" if previous is not None
                     else "no frame before it")
             warn(f"{src.path}: the last frame (line {start}, timestep "
                  f"{step if step is not None else '?'}) is truncated ({exc}); {tail}")
             return
-        data = parse_rows(block, len(columns), path=src.path, first_line=first, nrows=count)
-        del block
         previous = step
         yield DumpFrame(step, time, units, box, columns, data, src.path, start, first)
 

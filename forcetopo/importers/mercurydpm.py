@@ -71,16 +71,14 @@ def iter_data_frames(src: TextSource, warn) -> Iterator[dict]:
             if n != int(n) or n < 0:
                 raise FormatError(f"{src.where()}: particle count {values[0]!r} is not a whole "
                                   "number")
-            block, got, first = src.read_block(int(n))
-            if got < n or (n and src.last_line_unterminated):
-                raise TruncatedInput(f"{got} of {int(n)} particle lines")
+            rows, first, cut = src.read_rows(int(n), ncols)
+            if cut or rows.shape[0] < n:
+                raise TruncatedInput(f"{rows.shape[0]} of {int(n)} particle lines")
         except TruncatedInput as exc:
             tail = (f"imported up to time {previous!r}" if previous is not None
                     else "no frame before it")
             warn(f"{src.path}: the last frame (line {src.line}) is truncated ({exc}); {tail}")
             return
-        rows = parse_rows(block, ncols, path=src.path, first_line=first, nrows=int(n))
-        del block
         previous = values[1]
         yield {"time": values[1], "box": box, "layout": layout, "rows": rows, "line": line,
                "first": first}

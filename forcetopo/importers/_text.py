@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import FormatError, InputError
 
-__all__ = ["TextSource", "parse_rows", "file_record"]
+__all__ = ["TextSource", "parse_rows", "file_record", "as_ids"]
 
 _GZIP_MAGIC = b"\x1f\x8b"
 #: Bytes read at a time; a frame is parsed chunk by chunk, so this (not the frame) is the
@@ -338,3 +338,15 @@ def file_record(path: str, role: str) -> dict:
         "modified_utc": datetime.fromtimestamp(st.st_mtime, timezone.utc).isoformat(
             timespec="seconds"),
     }
+
+
+def as_ids(column: np.ndarray, path: str, first_line: int) -> np.ndarray:
+    """A parsed column of ids (written as integers or floats) as int64; a value that is not a
+    whole number is a FormatError naming its line (``first_line`` is row 0's)."""
+    ids = column.astype(np.int64)
+    bad = ids != column
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise FormatError(f"{path}: line {first_line + k}: id {column[k]!r} is not a whole "
+                          "number")
+    return ids

@@ -20,7 +20,7 @@ from typing import Iterator, Sequence
 import numpy as np
 
 from ..errors import FormatError, InputError
-from ._text import TextSource, TruncatedInput, file_record
+from ._text import TextSource, TruncatedInput, as_ids, file_record
 from .frames import ImportOptions, ImportResult, RawFrame, command_line, write_import
 
 __all__ = ["CONTACT_PRESETS", "DumpFrame", "iter_dump", "iter_lammps_frames", "import_lammps",
@@ -268,16 +268,6 @@ def _atom_mapping(frame: DumpFrame) -> dict[str, int]:
     return out
 
 
-def _ids(column: np.ndarray, path: str, first_line: int) -> np.ndarray:
-    ids = column.astype(np.int64)
-    bad = ids != column
-    if bad.any():
-        k = int(np.argmax(bad))
-        raise FormatError(f"{path}: line {first_line + k}: id {column[k]!r} is not a whole "
-                          "number")
-    return ids
-
-
 def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
                        columns: dict[str, str] | None = None,
                        info: dict | None = None) -> Iterator[RawFrame | str]:
@@ -331,14 +321,14 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
         if a.shape[0] == 0:
             raise FormatError(f"{fa.path}: line {fa.line}: empty frame (no atoms) at timestep "
                               f"{fa.step}")
-        ids = _ids(a[:, am["id"]], fa.path, fa.first_row_line)
+        ids = as_ids(a[:, am["id"]], fa.path, fa.first_row_line)
         radius = a[:, am["radius"]] if am["radius"] is not None else 0.5 * a[:, am["diameter"]]
         velocities = (a[:, [am["vx"], am["vy"]]] if am["vx"] is not None
                       and am["vy"] is not None else None)
         z_spread = (float(np.ptp(a[:, am["z"]])) if am["z"] is not None else math.nan)
         c, cm = fc.data, cmap[1]
-        pairs = np.stack([_ids(c[:, cm["id1"]], fc.path, fc.first_row_line),
-                          _ids(c[:, cm["id2"]], fc.path, fc.first_row_line)], axis=1)
+        pairs = np.stack([as_ids(c[:, cm["id1"]], fc.path, fc.first_row_line),
+                          as_ids(c[:, cm["id2"]], fc.path, fc.first_row_line)], axis=1)
         pos = a[:, [am["x"], am["y"]]]
         if "fn" in cm:
             fn = c[:, cm["fn"]]
@@ -352,7 +342,7 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
             ft = np.sqrt(sum(v * v for v in comps))
         yield RawFrame(
             step=fa.step, time=fa.time, ids=ids, positions=pos, radii=radius,
-            types=(_ids(a[:, am["type"]], fa.path, fa.first_row_line)
+            types=(as_ids(a[:, am["type"]], fa.path, fa.first_row_line)
                    if am["type"] is not None else None),
             velocities=velocities,
             omega=a[:, am["omegaz"]] if am["omegaz"] is not None else None,

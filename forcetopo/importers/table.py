@@ -16,7 +16,7 @@ from typing import Iterator
 import numpy as np
 
 from ..errors import FormatError
-from ._text import TextSource, TruncatedInput, file_record, parse_rows
+from ._text import TextSource, TruncatedInput, as_ids, file_record, parse_rows
 from .frames import ImportOptions, ImportResult, RawFrame, command_line, write_import
 
 __all__ = ["iter_table_frames", "import_table"]
@@ -141,7 +141,7 @@ def iter_table_frames(particles: str, contacts: str) -> Iterator[RawFrame | str]
                 contact_frame = next(cf, None)
             else:
                 c, cline = np.empty((0, len(ccols))), csrc.line
-            ids = _as_ids(p[:, pcols["id"]], particles, pline)
+            ids = as_ids(p[:, pcols["id"]], particles, pline)
             vel = (p[:, [pcols["vx"], pcols["vy"]]] if "vx" in pcols and "vy" in pcols
                    else None)
             yield RawFrame(
@@ -149,8 +149,8 @@ def iter_table_frames(particles: str, contacts: str) -> Iterator[RawFrame | str]
                 positions=p[:, [pcols["x"], pcols["y"]]], radii=p[:, pcols["r"]],
                 velocities=vel, omega=p[:, pcols["omega"]] if "omega" in pcols else None,
                 z_spread=float(np.ptp(p[:, pcols["z"]])) if "z" in pcols else math.nan,
-                pairs=np.stack([_as_ids(c[:, ccols["i"]], contacts, cline),
-                                _as_ids(c[:, ccols["j"]], contacts, cline)], axis=1),
+                pairs=np.stack([as_ids(c[:, ccols["i"]], contacts, cline),
+                                as_ids(c[:, ccols["j"]], contacts, cline)], axis=1),
                 fn=c[:, ccols["fn"]], ft=c[:, ccols["ft"]] if "ft" in ccols else None,
                 wall_codes="forcetopo", where=f"{particles}: line {pline}",
                 contacts_path=contacts, contacts_line=cline,
@@ -159,15 +159,6 @@ def iter_table_frames(particles: str, contacts: str) -> Iterator[RawFrame | str]
             raise FormatError(f"{contacts}: line {contact_frame[2]}: frame "
                               f"{contact_frame[0]:g} is not in {particles}")
     yield from warnings
-
-
-def _as_ids(column: np.ndarray, path: str, first_line: int) -> np.ndarray:
-    ids = column.astype(np.int64)
-    if np.any(ids != column):
-        k = int(np.argmax(ids != column))
-        raise FormatError(f"{path}: line {first_line + k}: id {column[k]!r} is not a whole "
-                          "number")
-    return ids
 
 
 def import_table(particles: str, contacts: str, out, *, options: ImportOptions | None = None,

@@ -301,7 +301,33 @@ class _Converter:
                               f"{raw.step}")
         bulk = ~self.wall
         box = self._box(raw, pos, rad)
-        # contacts: ids -> particle indices
+        contacts, fn_k, ft_k, force = self._contacts(raw, ids, pos, box)
+        if self.force_scale is None and np.any(fn_k != 0):  # the first frame with contacts
+            self.force_scale = float(np.mean(np.abs(fn_k[fn_k != 0])))
+        n = self.n
+        vel = (np.zeros((n, 2)) if raw.velocities is None
+               else raw.velocities[order][bulk] * (opt.time_scale / L))
+        omg = (np.zeros(n) if raw.omega is None else raw.omega[order][bulk] * opt.time_scale)
+        if ft_k is None:
+            ft_k = np.full(fn_k.size, np.nan)
+        rb = rad[bulk]
+        inner = box / L
+        area = (inner[1] - inner[0]) * (inner[3] - inner[2])
+        time = raw.time
+        if not math.isfinite(time) and opt.dt is not None:
+            time = raw.step * opt.dt
+        return {
+            "step": int(raw.step), "time": time / opt.time_scale,
+            "positions": pos[bulk] / L, "radii": rb / L, "velocities": vel,
+            "angular_velocities": omg, "force_raw": force, "contacts": contacts,
+            "fn_raw": fn_k, "ft_raw": ft_k,
+            "wall_positions": inner + np.array([-0.5, 0.5, -0.5, 0.5]),
+            "rho": float(np.sum(np.pi * (rb / L) ** 2) / area), "where": raw.where,
+        }
+
+    def _contacts(self, raw: RawFrame, ids: np.ndarray, pos: np.ndarray, box: np.ndarray):
+        """One row per contact, bulk index first and walls as -1..-4; signed normal force,
+        tangential force (None if absent) and each disk's sum of |F_n| [source force]."""
         pairs = np.asarray(raw.pairs, dtype=np.int64).reshape(-1, 2)
         fn = np.asarray(raw.fn, dtype=np.float64).reshape(-1)
         ft = None if raw.ft is None else np.abs(np.asarray(raw.ft, dtype=np.float64))
@@ -381,27 +407,8 @@ class _Converter:
         force = np.bincount(a, weights=absfn, minlength=n)
         if (~wall_row).any():
             force += np.bincount(b[~wall_row], weights=absfn[~wall_row], minlength=n)
-        # scales
-        if self.force_scale is None and np.any(fn_k != 0):
-            self.force_scale = float(np.mean(absfn[fn_k != 0]))
-        vel = (np.zeros((n, 2)) if raw.velocities is None
-               else raw.velocities[order][bulk] * (opt.time_scale / L))
-        omg = (np.zeros(n) if raw.omega is None else raw.omega[order][bulk] * opt.time_scale)
-        ft_k = np.full(rows.size, np.nan) if ft is None else ft[rows]
-        rb = rad[bulk]
-        inner = box / L
-        area = (inner[1] - inner[0]) * (inner[3] - inner[2])
-        time = raw.time
-        if not math.isfinite(time) and opt.dt is not None:
-            time = raw.step * opt.dt
-        return {
-            "step": int(raw.step), "time": time / opt.time_scale,
-            "positions": pos[bulk] / L, "radii": rb / L, "velocities": vel,
-            "angular_velocities": omg, "force_raw": force, "contacts": contacts,
-            "fn_raw": fn_k, "ft_raw": ft_k,
-            "wall_positions": inner + np.array([-0.5, 0.5, -0.5, 0.5]),
-            "rho": float(np.sum(np.pi * (rb / L) ** 2) / area), "where": raw.where,
-        }
+        ft_k = None if ft is None else ft[rows]
+        return contacts, fn_k, ft_k, force
 
     def _box(self, raw: RawFrame, pos: np.ndarray, rad: np.ndarray) -> np.ndarray:
         rule = self.box_rule

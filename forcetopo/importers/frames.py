@@ -358,6 +358,7 @@ class _Converter:
         a, b = np.where(swap, b, a), np.where(swap, a, b)
         pa = np.where(swap, idx[:, 1], idx[:, 0])
         pb = np.where(swap, idx[:, 0], idx[:, 1])
+        del idx, known, swap  # (memory: a frame's temporaries are the import's peak)
         keep = a >= 0  # wall-wall rows dropped
         if ft is not None:
             keep &= (fn != 0) | (ft != 0)  # neighbours within the cut-off but not touching
@@ -376,6 +377,7 @@ class _Converter:
         span = np.int64(ids.size + 1)  # partners: particle indices >= 0, wall codes < 0
         key = (lo[rows] + span) * (2 * span + np.int64(2**20)) + (hi[rows] + span)
         _, first_rows = np.unique(key, return_index=True)
+        del key, lo, hi, partner, keep
         if first_rows.size != rows.size:
             rows = np.sort(rows[first_rows])
         a, b, code, fn_k = a[rows], b[rows], code[rows], fn[rows]
@@ -541,7 +543,7 @@ def write_import(path, frames: Iterable[RawFrame], options: ImportOptions, *,
                     first_snap = (snap.rho, snap.wall_positions.copy(), snap.radii)
                 last_snap = snap.step
                 window = None
-            del fr
+            del fr, raw  # the next frame is read without this one in memory
         if writer.count == 0:
             if nframes == 0:
                 raise FormatError(f"{files[0]['path']}: no complete frame to import")

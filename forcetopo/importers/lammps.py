@@ -185,7 +185,9 @@ def iter_dump(src: TextSource, *, kind: str, warn) -> Iterator[DumpFrame]:
                  f"{step if step is not None else '?'}) is truncated ({exc}); {tail}")
             return
         previous = step
-        yield DumpFrame(step, time, units, box, columns, data, src.path, start, first)
+        rows = [data]
+        del data  # no local of this generator keeps the rows while the caller uses them
+        yield DumpFrame(step, time, units, box, columns, rows.pop(), src.path, start, first)
 
 
 def _chain(paths: Sequence[str], what: str, kind: str, warn) -> Iterator[DumpFrame]:
@@ -340,17 +342,21 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
         elif "ftx" in cm and "fty" in cm:
             comps = [c[:, cm[k]] for k in ("ftx", "fty", "ftz") if k in cm]
             ft = np.sqrt(sum(v * v for v in comps))
-        yield RawFrame(
-            step=fa.step, time=fa.time, ids=ids, positions=pos, radii=radius,
+        frame = RawFrame(
+            step=fa.step, time=fa.time, ids=ids, positions=pos, radii=radius.copy(),
             types=(as_ids(a[:, am["type"]], fa.path, fa.first_row_line)
                    if am["type"] is not None else None),
             velocities=velocities,
-            omega=a[:, am["omegaz"]] if am["omegaz"] is not None else None,
-            z_spread=z_spread, box=fa.box, pairs=pairs, fn=fn, ft=ft,
+            omega=a[:, am["omegaz"]].copy() if am["omegaz"] is not None else None,
+            z_spread=z_spread, box=fa.box, pairs=pairs, fn=fn.copy(),
+            ft=None if ft is None else ft.copy(),
             where=f"{fa.path}: line {fa.line}", contacts_path=fc.path,
             contacts_line=fc.first_row_line, units=fa.units or fc.units,
         )
-        del fa, fc, a, c
+        del fa, fc, a, c, radius, fn, ft  # only the columns used stay while it is converted
+        frames = [frame]
+        del frame
+        yield frames.pop()
 
 
 def _vector_normal(c, cm, pairs, ids, pos) -> np.ndarray:

@@ -216,3 +216,25 @@ def test_round_trip_forcetopo_state_through_lammps(tmp_path):
         assert diffs[key] <= limit, (key, diffs)
     # the two integrators do differ: the check is not comparing a run with itself
     assert not np.array_equal(imported.positions, ours.positions)
+
+
+def test_one_file_per_frame_read_in_order(tmp_path):
+    """dump ... atoms.*.dump writes a file per frame: given in order, they are one stream."""
+    atoms = gzip.decompress((SAMPLE / "atoms.dump.gz").read_bytes()).decode().splitlines()
+    contacts = (SAMPLE / "contacts.dump").read_text().splitlines()
+    cut_a = [k for k, ln in enumerate(atoms) if ln == "ITEM: TIME"][1]
+    cut_c = [k for k, ln in enumerate(contacts) if ln == "ITEM: TIMESTEP"][1]
+    files = []
+    for name, lines, cut in (("atoms", atoms, cut_a), ("contacts", contacts, cut_c)):
+        for k, part in enumerate((lines[:cut], lines[cut:])):
+            path = tmp_path / f"{name}.{k}.dump"
+            path.write_text("\n".join(part) + "\n")
+            files.append(path)
+    out = tmp_path / "run.h5"
+    result = import_lammps(files[:2], files[2:], out, options=ImportOptions(wall_types=(2,)))
+    whole = import_lammps(SAMPLE / "atoms.dump.gz", SAMPLE / "contacts.dump",
+                          tmp_path / "whole.h5", options=ImportOptions(wall_types=(2,)))
+    assert result.snapshots == whole.snapshots == 2
+    for a, b in zip(read_run(out).snapshots, read_run(tmp_path / "whole.h5").snapshots):
+        assert np.array_equal(a.force, b.force) and np.array_equal(a.contacts, b.contacts)
+    assert [f["path"] for f in read_provenance(out)["files"]] == [str(f) for f in files]

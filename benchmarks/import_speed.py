@@ -7,8 +7,8 @@ c_force[2]``, two lattice neighbours per disk, ``%.17g``), then measures in the 
 
 1. parsing the contacts dump alone (``forcetopo.importers.lammps.iter_dump``): contact rows
    per second, median of ``--repeats``;
-2. the peer: a plain-Python reader (split and float per value) on the first frames, rows per
-   second;
+2. the peers: a plain-Python reader (split and float per value) on the first frames, and
+   ``numpy.loadtxt`` on the first 500,000 rows, rows per second (and per CPU second);
 3. the whole import (``import_lammps``, both dumps, run file written): seconds, frames per
    second, and the peak of memory allocated meanwhile (``tracemalloc``: numpy's arrays
    included) against the bytes of one frame's arrays and text.
@@ -111,6 +111,16 @@ def plain_python(path: Path, max_rows: int) -> tuple[int, float]:
     return rows, time.perf_counter() - t0
 
 
+def numpy_loadtxt(path: Path, max_rows: int) -> tuple[int, float, float]:
+    """The other peer: ``numpy.loadtxt`` (its C parser) on the first frames' contact rows."""
+    with open(path, "rb") as fh:
+        lines = [ln for ln in (fh.readline() for _ in range(max_rows + 100))
+                 if ln and not ln.startswith(b"ITEM") and len(ln.split()) == 4][:max_rows]
+    t0, c0 = time.perf_counter(), time.process_time()
+    data = np.loadtxt(lines, ndmin=2)
+    return data.shape[0], time.perf_counter() - t0, time.process_time() - c0
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--particles", type=int, default=40_000)
@@ -137,8 +147,12 @@ def main(argv=None) -> int:
         out.setdefault("parse_cpu", []).append(rows / cpu)
         prow, psec = plain_python(contacts, max_rows=min(rows, 2_000_000))
         out["plain"].append(prow / psec)
+        lrow, lsec, lcpu = numpy_loadtxt(contacts, max_rows=min(rows, 500_000))
+        out.setdefault("loadtxt", []).append(lrow / lsec)
+        out.setdefault("loadtxt_cpu", []).append(lrow / lcpu)
         print(f"[{rep}] contacts parse: {rows} rows in {sec:.2f} s = {rows / sec:.3g} rows/s "
-              f"({rows / cpu:.3g} per CPU second); plain Python {prow / psec:.3g} rows/s",
+              f"({rows / cpu:.3g} per CPU second); plain Python {prow / psec:.3g} rows/s; "
+              f"numpy.loadtxt {lrow / lsec:.3g} rows/s ({lrow / lcpu:.3g} per CPU second)",
               flush=True)
     run = work / "run.h5"
     for rep in range(args.repeats):
@@ -163,6 +177,10 @@ def main(argv=None) -> int:
         "import_cpu_seconds_median": med(r["cpu_seconds"] for r in out["import"]),
         "plain_python_rows_per_second_median": med(out["plain"]),
         "ratio": med(a / b for a, b in zip(out["parse"], out["plain"])),
+        "loadtxt_rows_per_second_median": med(out["loadtxt"]),
+        "loadtxt_rows_per_cpu_second_median": med(out["loadtxt_cpu"]),
+        "ratio_to_loadtxt_cpu": med(a / b for a, b in zip(out["parse_cpu"],
+                                                          out["loadtxt_cpu"])),
         "import_seconds_median": med(r["seconds"] for r in out["import"]),
         "peak_bytes_max": max(r["peak_bytes"] for r in out["import"]),
         "load_at_end": os.getloadavg(),

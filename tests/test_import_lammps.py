@@ -238,3 +238,18 @@ def test_one_file_per_frame_read_in_order(tmp_path):
     for a, b in zip(read_run(out).snapshots, read_run(tmp_path / "whole.h5").snapshots):
         assert np.array_equal(a.force, b.force) and np.array_equal(a.contacts, b.contacts)
     assert [f["path"] for f in read_provenance(out)["files"]] == [str(f) for f in files]
+
+
+def test_wall_ids_select_the_same_walls_as_wall_types(tmp_path):
+    by_type = tmp_path / "t.h5"
+    by_ids = tmp_path / "i.h5"
+    import_lammps(SAMPLE / "atoms.dump.gz", SAMPLE / "contacts.dump", by_type,
+                  options=ImportOptions(wall_types=(2,)))
+    code, _, stderr = ic.run_cli("import", "lammps", "--atoms", SAMPLE / "atoms.dump.gz",
+                                 "--contacts", SAMPLE / "contacts.dump", "--wall-ids", "17-52",
+                                 "--out", by_ids)
+    assert code == 0, stderr
+    for a, b in zip(read_run(by_type).snapshots, read_run(by_ids).snapshots):
+        assert np.array_equal(a.contacts, b.contacts) and np.array_equal(a.force, b.force)
+        assert np.array_equal(a.wall_positions, b.wall_positions)
+    assert read_provenance(by_ids)["walls"]["ids"] == [[17, 52]]

@@ -163,3 +163,16 @@ def test_unknown_partner_and_3d_refused(tmp_path):
     _, pf = _write(tmp_path, [(0.0, pos, rad, [])], name="empty")
     with pytest.raises(InputError, match="3D data"):
         import_mercurydpm(pd, pf, tmp_path / "r.h5")
+
+
+def test_cli_mercurydpm(tmp_path):
+    import import_cases as ic
+
+    pos, rad, inner = _packing()
+    pd, pf = _write(tmp_path, [(0.0, pos, rad, _contacts(pos, rad, inner))])
+    out = tmp_path / "run.h5"
+    code, stdout, stderr = ic.run_cli("import", "mercurydpm", "--data", pd, "--fstat", pf,
+                                      "--out", out)
+    assert code == 0, stderr
+    assert "1 snapshot(s) of N=64 disks" in stdout
+    assert read_run(out).snapshots[0].contacts.shape[0] > 50

@@ -38,6 +38,16 @@ def _line_of(lines, text, nth=0):
     return [k for k, ln in enumerate(lines) if ln == text or ln.startswith(text + " ")][nth]
 
 
+def _bad_id(contacts, column):
+    """The contacts with id 999 in ``column`` of the fourth row of frame 0, and its index."""
+    k = _line_of(contacts, "ITEM: ENTRIES") + 4
+    c = list(contacts)
+    parts = c[k].split()
+    parts[column] = "999"
+    c[k] = " ".join(parts)
+    return c, k
+
+
 def _fails(tmp_path, atoms, contacts, match, error=FormatError, options=WALLS):
     out = tmp_path / "run.h5"
     out.write_bytes(b"previous file")
@@ -112,11 +122,7 @@ def test_contacts_dump_shorter_than_atoms(tmp_path, dumps):
 
 def test_unknown_id_in_contacts(tmp_path, dumps):
     _, contacts, write = dumps
-    k = _line_of(contacts, "ITEM: ENTRIES") + 4
-    c = list(contacts)
-    parts = c[k].split()
-    parts[1] = "999"
-    c[k] = " ".join(parts)
+    c, k = _bad_id(contacts, 1)
     pa, pc = write(c=c)
     _fails(tmp_path, pa, pc, rf"{pc}: line {k + 1}: contact with particle id 999, which is not "
                              r"in the atoms of timestep 0")
@@ -195,11 +201,7 @@ def test_truncated_gzip(tmp_path, dumps):
 
 def test_cli_one_line_error_exit_2(tmp_path, dumps):
     _, contacts, write = dumps
-    k = _line_of(contacts, "ITEM: ENTRIES") + 4
-    c = list(contacts)
-    parts = c[k].split()
-    parts[0] = "999"
-    c[k] = " ".join(parts)
+    c, k = _bad_id(contacts, 0)
     pa, pc = write(c=c)
     out = tmp_path / "run.h5"
     code, stdout, stderr = ic.run_cli("import", "lammps", "--atoms", pa, "--contacts", pc,

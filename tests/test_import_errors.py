@@ -234,3 +234,17 @@ def test_table_errors_name_file_and_line(tmp_path):
     with pytest.raises(FormatError, match=rf"{cont}: line 2: 2 values where the header names 3"):
         import_table(parts, cont, tmp_path / "r.h5")
     assert not (tmp_path / "r.h5").exists()
+
+
+def test_interrupted_import_leaves_nothing(tmp_path, dumps):
+    pa, pc = dumps[2]()
+    out = tmp_path / "run.h5"
+
+    def stop(frames):
+        if frames == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        import_lammps(pa, pc, out, options=WALLS, progress=stop)
+    assert not out.exists()
+    assert not [p for p in os.listdir(tmp_path) if ".tmp-" in p]

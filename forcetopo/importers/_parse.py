@@ -1,9 +1,9 @@
 """Numba parser of blocks of decimal numbers, correctly rounded (the numbers of a ``%.17g``
 dump come back bit for bit, as ``float()`` gives them).
 
-Measured need: ``numpy.loadtxt`` parses about 5e5 four-column rows per CPU second here, half
-of the 1e6 contact rows per second the importers must reach (``docs/benchmarks.md``); this
-kernel does several million.
+Measured need: ``numpy.loadtxt`` parses about 8.5e5 four-column rows per CPU second here,
+below the 1e6 contact rows per second the importers must reach; this kernel does 3.9e6
+(``docs/benchmarks.md``, "Import").
 
 Each token is read as a decimal mantissa ``m`` (at most 18 significant digits) and exponent
 ``e``. Then ``m * 10**e`` is rounded to the nearest double:

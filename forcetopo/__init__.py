@@ -178,6 +178,13 @@ _LAZY = {
     "ForceSolution": "forcetopo.photo.solve",
     "solve_packing": "forcetopo.photo.solve",
     "calibrate_fsigma": "forcetopo.photo.solve",
+    # other simulators' output as run files
+    "import_lammps": "forcetopo.importers",
+    "import_mercurydpm": "forcetopo.importers",
+    "import_table": "forcetopo.importers",
+    "ImportOptions": "forcetopo.importers",
+    "ImportResult": "forcetopo.importers",
+    "read_provenance": "forcetopo.io",
 }
 
 __all__ = [

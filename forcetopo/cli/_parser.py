@@ -17,6 +17,7 @@ COMMANDS = (
     ("reproduce", "forcetopo.cli.reproduce"),
     ("render", "forcetopo.cli.render"),
     ("solve", "forcetopo.cli.solve"),
+    ("import", "forcetopo.cli.importer"),
 )
 
 

@@ -3,7 +3,9 @@
 Pixels are closed unit squares: foreground pixels touching at an edge or a corner are
 connected (8-connectivity) and holes are 4-connected background components that do not reach
 the outside of the image. Foreground at threshold ``t`` is ``image > t`` (strictly greater).
-See ``docs/homology.md``.
+Persistence diagrams of the force image (the digital complex) and of the contact network
+(the interaction complex, :mod:`.interaction`), and distances between diagrams
+(:mod:`.distances`, GUDHI's hera). See ``docs/homology.md``.
 """
 
 from __future__ import annotations
@@ -11,14 +13,33 @@ from __future__ import annotations
 from ._validation import InputTypeError
 from .curves import DEFAULT_MIN_HOLE_AREA, BettiCurve, betti, betti_curve, min_hole_area_for
 from .persistence import PersistencePairs, persistence_pairs
+from .diagrams import count_persistent, digital_pairs, lifetimes, total_persistence
+from .distances import bottleneck_distance, diagram_distance, wasserstein_distance
+from .interaction import (
+    InteractionComplex,
+    interaction_complex,
+    interaction_pairs,
+    snapshot_interaction_complex,
+)
 
 __all__ = [
     "DEFAULT_MIN_HOLE_AREA",
     "BettiCurve",
     "InputTypeError",
+    "InteractionComplex",
     "PersistencePairs",
     "betti",
     "betti_curve",
+    "bottleneck_distance",
+    "count_persistent",
+    "diagram_distance",
+    "digital_pairs",
+    "interaction_complex",
+    "interaction_pairs",
+    "lifetimes",
     "min_hole_area_for",
     "persistence_pairs",
+    "snapshot_interaction_complex",
+    "total_persistence",
+    "wasserstein_distance",
 ]

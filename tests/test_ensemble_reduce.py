@@ -11,7 +11,7 @@ from forcetopo.ensemble.reduce import (
     stack_realizations,
 )
 from forcetopo.ensemble.task import RealizationMeasures
-from forcetopo.measures import MEASURE_KEYS
+from forcetopo.measures import MEASURE_KEYS, PERSISTENCE_KEYS
 
 THRESHOLDS = np.round(np.arange(0.0, 3.0 + 1e-9, 0.1), 10)   # 31 values
 FORCE_BINS = np.linspace(0.0, 4.0, 9)
@@ -20,9 +20,10 @@ RHO = np.round(np.arange(0.62, 0.80 + 1e-9, 0.005), 10)      # 37 targets
 RHO_C = 0.71
 
 
-def _record(index, *, offset=0.0, span_cut=10, peak=5, drop_last=False, rng=None):
+def _record(index, *, offset=0.0, span_cut=10, peak=5, drop_last=False, rng=None, old=False):
     """A realization: Z and the B0 peak height are tanh steps centred at RHO_C (shifted by
-    ``offset``), B0 peaks at threshold ``peak``, spanning is lost above threshold ``span_cut``."""
+    ``offset``), B0 peaks at threshold ``peak``, spanning is lost above threshold ``span_cut``.
+    ``old``: without the persistence measures (a file written before they existed)."""
     rho = RHO[:-1] if drop_last else RHO
     s, t = len(rho), len(THRESHOLDS)
     step = np.tanh((rho - RHO_C - offset) / 0.01)
@@ -40,7 +41,13 @@ def _record(index, *, offset=0.0, span_cut=10, peak=5, drop_last=False, rng=None
         "pdf": np.full((s, len(FORCE_BINS) - 1), 0.25 + index),
         "gr": np.full((s, len(R_BINS) - 1), 1.0 + index),
     }
-    assert set(values) == set(MEASURE_KEYS)
+    if not old:
+        for key, axis in PERSISTENCE_KEYS.items():
+            values[key] = (np.full(s, 2.0 + index) if axis == "scalar"
+                           else np.full((s, t), 3 + index, dtype=np.int64))
+        assert set(values) == set(MEASURE_KEYS)
+    else:
+        assert set(values) == set(MEASURE_KEYS) - set(PERSISTENCE_KEYS)
     return RealizationMeasures(index=index, seed=1000 + index, rho_target=rho, values=values)
 
 
@@ -125,3 +132,18 @@ def test_bad_records_are_refused():
     with pytest.raises(InputError, match="b0 has shape"):
         reduce_ensemble({0: _record(0), 1: bad}, thresholds=THRESHOLDS, force_bins=FORCE_BINS,
                         r_bins=R_BINS)
+
+
+def test_files_without_the_persistence_measures_still_reduce():
+    """Measures files from before the persistence measures: left out when no realization has
+    them, NaN (not counted) for the realizations without them otherwise."""
+    grid = dict(thresholds=THRESHOLDS, force_bins=FORCE_BINS, r_bins=R_BINS)
+    old = reduce_ensemble({i: _record(i, old=True) for i in range(3)}, **grid)
+    assert not set(PERSISTENCE_KEYS) & set(old.mean)
+    assert np.allclose(old.mean["z"], reduce_ensemble({i: _record(i) for i in range(3)},
+                                                      **grid).mean["z"])
+    mixed = reduce_ensemble({0: _record(0, old=True), 1: _record(1), 2: _record(2)}, **grid)
+    assert np.all(mixed.count["tp_pd1_interaction"] == 2)
+    assert np.allclose(mixed.mean["tp_pd1_interaction"], 3.5)  # (2 + 1) and (2 + 2)
+    assert mixed.axes["persistent_pd0_digital"] == "threshold"
+    assert np.all(mixed.count["z"] == 3)

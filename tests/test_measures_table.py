@@ -21,7 +21,9 @@ from forcetopo.measures import (
 from forcetopo.raster import snapshot_image
 
 DTYPES = {"n": np.int64, "n_rattlers": np.int64, "b0": np.int64, "b1": np.int64,
-          "b0_network": np.int64, "np": np.int64, "spans_x": np.bool_, "spans_y": np.bool_}
+          "b0_network": np.int64, "np": np.int64, "spans_x": np.bool_, "spans_y": np.bool_,
+          **{f"persistent_{pd}_{cx}": np.int64 for pd in ("pd0", "pd1")
+             for cx in ("digital", "interaction")}}
 
 
 def _lattice_with_walls(rows=6, cols=8, seed=0):

@@ -128,7 +128,8 @@ def stack_realizations(records: Mapping[int, Any], axes: Mapping[str, str],
     -------
     dict of str to ndarray of float64
         ``(R, P)`` for scalars, ``(R, P, K)`` otherwise; NaN where a realization has no
-        snapshot at that ρ; booleans as 0.0 / 1.0.
+        snapshot at that ρ or no such measure (a measures file written before it existed);
+        booleans as 0.0 / 1.0. A measure no realization has is left out.
     """
     order = sorted(records)
     stacks: dict[str, np.ndarray] = {}
@@ -142,6 +143,8 @@ def stack_realizations(records: Mapping[int, Any], axes: Mapping[str, str],
                                                            targets)):
             raise InputError(f"realization {index}: rho targets outside the common grid")
         for key in axes:
+            if key not in rec.values:
+                continue  # a file from before the measure existed: NaN for it
             value = np.asarray(rec.values[key], dtype=np.float64)
             if value.shape[0] != len(targets):
                 raise InputError(f"realization {index}: {key} has {value.shape[0]} rows for "
@@ -245,7 +248,7 @@ def reduce_ensemble(
     grid = rho_grid([records[i].rho_target for i in sorted(records)])
     stacks = stack_realizations(records, MEASURE_KEYS, grid)
     stacks.update(derived_stacks(stacks))
-    axes = dict(MEASURE_KEYS)
+    axes = {key: axis for key, axis in MEASURE_KEYS.items() if key in stacks}
     axes.update(DERIVED_KEYS)
     mean, std, count = {}, {}, {}
     for key in axes:

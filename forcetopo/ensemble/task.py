@@ -189,9 +189,18 @@ def measures_file_matches(task: RealizationTask) -> bool:
                 and _config_json(json.loads(text(attrs.get("config")))) ==
                 _config_json(task.config)
                 and text(attrs.get("measure_params")) == _params_json(task.measure_params)
+                and _has_every_measure(f)
             )
     except (OSError, TypeError, ValueError):
         return False
+
+
+def _has_every_measure(f) -> bool:
+    """Whether a measures file holds every measure of this version (an older file without
+    the persistence measures is measured again from its complete run file)."""
+    from ..measures import MEASURE_KEYS
+
+    return "measures" in f and set(MEASURE_KEYS) <= set(f["measures"])
 
 
 def _limit_threads() -> None:
@@ -257,7 +266,7 @@ def _simulate(task: RealizationTask, result: RealizationResult) -> str:
 def _measure(task: RealizationTask, result: RealizationResult) -> None:
     """Measure every packing-fraction snapshot of the run and write the measures file."""
     from ..io.hdf5 import iter_snapshots, read_run_attrs
-    from ..measures import MEASURE_KEYS, friction_of, snapshot_measures
+    from ..measures import MEASURE_KEYS, CompressionDiagrams, friction_of, snapshot_measures
 
     t0 = time.perf_counter()
     params = task.measure_params
@@ -269,6 +278,7 @@ def _measure(task: RealizationTask, result: RealizationResult) -> None:
         min_hole_area=params["min_hole_area"],
         force_bins=np.asarray(params["force_bins"], dtype=np.float64),
         r_bins=np.asarray(params["r_bins"], dtype=np.float64),
+        compression=CompressionDiagrams(),  # rate of change between consecutive snapshots
     )
     rows: dict[str, list[np.ndarray]] = {key: [] for key in MEASURE_KEYS}
     targets, steps, rhos = [], [], []

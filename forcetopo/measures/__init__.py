@@ -7,6 +7,8 @@ Per snapshot (arrays in, numbers or arrays out):
 - :mod:`.network` — contact-network B0 (the image B0's twin) and wall-to-wall spanning;
   B0/N, B0/Np, Np/B0.
 - :mod:`.rdf` — g(r) with the rectangle's edge correction.
+- :mod:`.persistence` — persistence diagrams of the force image and of the contact network:
+  total persistence, persistent points, distance to the previous snapshot (rate of change).
 - :mod:`.table` — :func:`snapshot_measures`, every measure in one flat dict.
 
 Reductions over an ensemble's curves:
@@ -42,6 +44,13 @@ from .network import (
     snapshot_network,
 )
 from .percolation import percolation_threshold, spanning_fraction, spans
+from .persistence import (
+    PERSISTENCE_KEYS,
+    CompressionDiagrams,
+    SnapshotDiagrams,
+    persistence_measures,
+    snapshot_diagrams,
+)
 from .rdf import radial_distribution, snapshot_box, snapshot_rdf
 from .table import (
     DEFAULT_FORCE_BINS,
@@ -69,9 +78,12 @@ __all__ = [
     "INFLECTION_METHODS",
     "INFLECTION_SIGNIFICANCE",
     "MEASURE_KEYS",
+    "PERSISTENCE_KEYS",
     "RATTLER_MIN_CONTACTS",
+    "SnapshotDiagrams",
     "WALL_BITS",
     "ClusterRatios",
+    "CompressionDiagrams",
     "Coordination",
     "NetworkCurve",
     "bulk_contacts",
@@ -88,9 +100,11 @@ __all__ = [
     "network_components",
     "network_curve",
     "percolation_threshold",
+    "persistence_measures",
     "radial_distribution",
     "snapshot_box",
     "snapshot_coordination",
+    "snapshot_diagrams",
     "snapshot_measures",
     "snapshot_network",
     "snapshot_rdf",

@@ -11,10 +11,12 @@ from ._validation import as_bins, as_friction, as_thresholds, check_snapshot_arr
 from .contacts import snapshot_coordination
 from .forces import force_pdf
 from .network import cluster_ratios, snapshot_network
+from .persistence import PERSISTENCE_KEYS
 from .rdf import snapshot_rdf
 
 if TYPE_CHECKING:
     from ..io import Snapshot
+    from .persistence import CompressionDiagrams
 
 __all__ = [
     "DEFAULT_THRESHOLDS",
@@ -35,7 +37,7 @@ DEFAULT_R_BINS = np.round(np.arange(0.0, 5.0 + 1e-9, 0.02), 10)
 
 #: Each key of :func:`snapshot_measures` and the axis its array runs over: ``"scalar"``
 #: (0-d), ``"threshold"`` (T,), ``"force_bin"`` (len(force_bins) - 1,) or ``"r_bin"``
-#: (len(r_bins) - 1,).
+#: (len(r_bins) - 1,). The persistence measures (:data:`PERSISTENCE_KEYS`) come last.
 MEASURE_KEYS: dict[str, str] = {
     "rho": "scalar",
     "n": "scalar",
@@ -52,6 +54,7 @@ MEASURE_KEYS: dict[str, str] = {
     "mean_cluster_size": "threshold",
     "pdf": "force_bin",
     "gr": "r_bin",
+    **PERSISTENCE_KEYS,
 }
 
 
@@ -60,7 +63,8 @@ def snapshot_measures(snapshot: Snapshot, *, friction: str,
                       resolution: float = 10.0,
                       min_hole_area: int | None = None,
                       force_bins: np.ndarray = DEFAULT_FORCE_BINS,
-                      r_bins: np.ndarray = DEFAULT_R_BINS) -> dict[str, np.ndarray]:
+                      r_bins: np.ndarray = DEFAULT_R_BINS,
+                      compression: CompressionDiagrams | None = None) -> dict[str, np.ndarray]:
     """All measures of one snapshot, as a flat dict of numpy arrays (keys :data:`MEASURE_KEYS`).
 
     Parameters
@@ -79,6 +83,10 @@ def snapshot_measures(snapshot: Snapshot, *, friction: str,
         Bin edges of ``pdf`` [1].
     r_bins : array_like of float, optional
         Bin edges of ``gr`` [d_ave].
+    compression : CompressionDiagrams, optional
+        Follows the compression this snapshot belongs to (snapshots given in order): the
+        ``change_*`` keys are the distances to the diagrams of the snapshot measured with the
+        same ``compression`` before; without it (or for the first) they are NaN.
 
     Returns
     -------
@@ -94,7 +102,11 @@ def snapshot_measures(snapshot: Snapshot, *, friction: str,
           ``F̄ > t``), ``spans_x``, ``spans_y``, ``mean_cluster_size`` = ``np / b0_network``
           (NaN where ``b0_network`` is 0);
         - ``pdf``: P(F̄) (:func:`~forcetopo.measures.force_pdf`); ``gr``: g(r)
-          (:func:`~forcetopo.measures.snapshot_rdf`).
+          (:func:`~forcetopo.measures.snapshot_rdf`);
+        - the persistence measures of the force image and of the interaction complex
+          (:data:`~forcetopo.measures.persistence.PERSISTENCE_KEYS`): total persistence
+          ``tp_*``, points with lifetime above each threshold ``persistent_*``, distance to
+          the previous snapshot's diagrams ``change_*``.
 
     Notes
     -----
@@ -106,6 +118,7 @@ def snapshot_measures(snapshot: Snapshot, *, friction: str,
     """
     from ..homology import betti_curve, min_hole_area_for
     from ..raster import snapshot_image
+    from .persistence import persistence_measures, snapshot_diagrams
 
     friction = as_friction(friction)
     t = as_thresholds(thresholds)
@@ -127,6 +140,9 @@ def snapshot_measures(snapshot: Snapshot, *, friction: str,
     image = snapshot_image(snapshot, resolution=resolution)
     curve = betti_curve(image.image, t, min_hole_area=min_hole_area)
     size = cluster_ratios(net.b0, net.n_above, n).mean_cluster_size
+    diagrams = snapshot_diagrams(snapshot, image=image.image)
+    previous = compression.step(diagrams) if compression is not None else None
+    persistence = persistence_measures(diagrams, t, previous=previous)
     return {
         "rho": np.asarray(snapshot.rho, dtype=np.float64),
         "n": np.asarray(n, dtype=np.int64),
@@ -143,4 +159,5 @@ def snapshot_measures(snapshot: Snapshot, *, friction: str,
         "mean_cluster_size": size,
         "pdf": force_pdf(fbar, fbins),
         "gr": snapshot_rdf(snapshot, rbins),
+        **persistence,
     }

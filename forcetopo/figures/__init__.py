@@ -13,7 +13,8 @@ from .sources import EnsembleEntry, FigureSources, MissingData, load_sources, ne
 
 __all__ = ["EnsembleEntry", "FigureSources", "MissingData", "load_sources", "nearest_snapshot",
            "FIGURES", "DrawResult", "draw_figures", "figure_1", "figure_2", "figure_3",
-           "figure_4", "figure_5", "figure_6", "figure_rho_c"]
+           "figure_4", "figure_5", "figure_6", "figure_rho_c", "figure_pd_diagrams",
+           "figure_pd_complexes", "figure_pd_rate", "figure_pd_total"]
 
 
 def __getattr__(name: str):

@@ -29,9 +29,14 @@ FIGURES: dict[str, tuple[str, str]] = {
     "5": ("forcetopo.figures.fig5", "figure_5"),
     "6": ("forcetopo.figures.fig6", "figure_6"),
     "rho_c": ("forcetopo.figures.rho_c", "figure_rho_c"),
+    # persistence diagrams (docs/figures.md)
+    "pd_diagrams": ("forcetopo.figures.persistence", "figure_pd_diagrams"),
+    "pd_complexes": ("forcetopo.figures.persistence", "figure_pd_complexes"),
+    "pd_rate": ("forcetopo.figures.persistence", "figure_pd_rate"),
+    "pd_total": ("forcetopo.figures.persistence", "figure_pd_total"),
 }
 #: Figures of one system (their ``preset=`` argument; default poly-kinetic, the paper's).
-SYSTEM_FIGURES = ("1", "2", "3")
+SYSTEM_FIGURES = ("1", "2", "3", "pd_diagrams", "pd_complexes")
 
 
 @dataclass

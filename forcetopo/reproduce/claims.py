@@ -43,7 +43,7 @@ from ..errors import InputError
 __all__ = ["Claim", "CLAIMS", "SIGNIFICANCE", "evaluate_claims", "claims_table",
            "write_claims_json", "read_claims_json", "fill_markdown", "difference_verdict",
            "trend_verdict", "range_verdict", "half_height_width", "peak_position",
-           "interior_extremum"]
+           "interior_extremum", "NEAR_JAMMING", "B1_CHANGE_RANGE"]
 
 AGREE, DISAGREE, NOT_YET = "agree", "disagree", "not yet"
 
@@ -76,6 +76,24 @@ _RHO_EPS = 1e-9
 
 #: A snapshot counts as "at ρ" if its target is within this of ρ.
 RHO_TOLERANCE = 0.0026
+
+#: The range of ρ through which the paper's B0 (and, it says, B1) show the network's change.
+B1_CHANGE_RANGE = (0.75, 0.80)
+
+#: Resamplings of a mean curve within its s.e. for the error of its inflection point.
+RESAMPLINGS = 200
+
+#: "Near jamming": a peak within this of the ensemble's ρ_c(Z) (six snapshot spacings).
+NEAR_JAMMING = 0.03
+
+#: Diagrams whose rate of change is checked for a peak near jamming (interaction complex).
+RATE_KEYS = ("change_w2_pd0_interaction", "change_w2_pd1_interaction")
+
+#: The PD1 reading compared between friction models: total persistence of the loops.
+PD1_KEY = "tp_pd1_interaction"
+
+#: The friction pairs (static, kinetic) compared, same polydispersity.
+FRICTION_PAIRS = (("poly-static", "poly-kinetic"), ("mono-static", "mono-kinetic"))
 
 CLAIMS_FORMAT = "forcetopo-claims"
 CLAIMS_VERSION = "1.0"
@@ -775,6 +793,167 @@ def _static_clusters(key: str, expect: int, what: str):
     return evaluate
 
 
+def _resampled_inflection(x: np.ndarray, y: np.ndarray, se: np.ndarray) -> tuple[float, float]:
+    """Inflection point of ``y(x)`` and its error: half the 68 % interval of the inflection
+    over :data:`RESAMPLINGS` curves ``y + se * N(0, 1)`` (independent per point, seed 0);
+    NaN error when fewer than half of them have an inflection."""
+    from ..measures import inflection_point
+
+    def inflection(curve):
+        try:
+            return float(inflection_point(x, curve))
+        except (ValueError, ArithmeticError):
+            return math.nan
+
+    value = inflection(y)
+    se = np.where(np.isfinite(se), se, 0.0)
+    rng = np.random.default_rng(0)
+    draws = np.array([inflection(y + se * rng.standard_normal(y.size))
+                      for _ in range(RESAMPLINGS)])
+    draws = draws[np.isfinite(draws)]
+    if draws.size < RESAMPLINGS // 2:
+        return value, math.nan
+    lo, hi = np.percentile(draws, [16, 84])
+    return value, 0.5 * float(hi - lo)
+
+
+def _b1_change(ctx: _Context, claim: Claim) -> None:
+    """ρ of the steepest change of B1 (poly-kinetic): the inflection point of the peak of
+    the mean B1/N(F̄) over ρ (max over F̄ at each ρ, as B0(ρ; F̄m) for B0), with the
+    resampling error of :func:`_resampled_inflection`, against B1_CHANGE_RANGE
+    (range_verdict, errors at least half the ρ spacing); ρ_c(B0) in details."""
+    e = ctx.system("poly-kinetic")
+    mean, se = _key(e.summary, "b1_per_n")
+    x = np.asarray(e.summary.rho_target, dtype=np.float64)
+    ok = np.all(np.isfinite(mean), axis=1)
+    if ok.sum() < 5:
+        raise _Missing("B1/N is undetermined at most ρ")
+    x, mean, se = x[ok], mean[ok], se[ok]
+    k = np.argmax(mean, axis=1)
+    rows = np.arange(mean.shape[0])
+    y, err_y = mean[rows, k], se[rows, k]
+    value, err = _resampled_inflection(x, y, err_y)
+    resolution = 0.5 * float(np.median(np.diff(x)))
+    lo, hi = B1_CHANGE_RANGE
+    b0, b0_err = _rho_c(e, "b0")
+    claim.ensembles = [ctx.name(e)]
+    claim.value, claim.error = value, err
+    claim.details = {"rho_c_b1": value, "error": err, "resolution": resolution,
+                     "rho_c_b0": b0, "rho_c_b0_error": b0_err,
+                     "b1_per_n_peak_first": float(y[0]), "b1_per_n_peak_last": float(y[-1])}
+    claim.measured = f"ρ_c(B1) = {_pm(value, err)}"
+    claim.verdict = range_verdict([value], [err], lo, hi, resolution=resolution)
+    claim.reason = (f"the peak over F̄ of B1/N rises from {y[0]:.4f} (ρ={x[0]:.3f}) to "
+                    f"{y[-1]:.4f} (ρ={x[-1]:.3f}); its inflection is at ρ = {_pm(value, err)} "
+                    f"(resampled within the s.e.; errors taken as at least {resolution:.4f}) "
+                    f"against {lo:g}–{hi:g}; ρ_c(B0) = {_pm(b0, b0_err)}.")
+    if not _finite(value):
+        claim.reason = ("no significant inflection in the peak of B1/N over ρ "
+                        f"({y[0]:.4f} at ρ={x[0]:.3f} to {y[-1]:.4f} at ρ={x[-1]:.3f}).")
+
+
+def _rate_peak(ctx: _Context, claim: Claim) -> None:
+    """For each system and each of RATE_KEYS: the mean W2 between consecutive snapshots'
+    diagrams over ρ has an interior maximum (interior_extremum, kind max) whose position
+    (peak_position error, combined with ρ_c(Z)'s bootstrap error) lies within NEAR_JAMMING
+    of the ensemble's ρ_c(Z) (range_verdict). A reading agrees if both do, disagrees if
+    either does; agree / disagree if every reading does, not yet otherwise."""
+    entries = [ctx.system(p) for p in ("poly-kinetic", "poly-static", "mono-kinetic",
+                                       "mono-static")]
+    verdicts, parts, rows = [], [], {}
+    for e in entries:
+        rc, rc_err = _rho_c(e, "z")
+        if not _finite(rc):
+            raise _Missing(f"no ρ_c(Z) for {e.preset}")
+        for key in RATE_KEYS:
+            mean, se = _key(e.summary, key)
+            x = np.asarray(e.summary.rho_target, dtype=np.float64)
+            ok = np.isfinite(mean)
+            if ok.sum() < 3:
+                raise _Missing(f"{key} of {e.preset} is undetermined at most ρ")
+            x, y, err = x[ok], mean[ok], se[ok]
+            shape, xk, _, _ = interior_extremum(x, y, err, kind="max")
+            peak, peak_err = peak_position(x, y, err)
+            spread = math.hypot(peak_err, rc_err if _finite(rc_err) else 0.0)
+            near = range_verdict([peak], [spread], rc - NEAR_JAMMING, rc + NEAR_JAMMING)
+            verdict = (DISAGREE if DISAGREE in (shape, near) else
+                       AGREE if shape == near == AGREE else NOT_YET)
+            verdicts.append(verdict)
+            pd = key.split("_")[2].upper()
+            rows[f"{e.preset}:{key}"] = {"rho_peak": peak, "error": peak_err,
+                                         "rho_c_z": rc, "interior_max": shape, "near": near,
+                                         "verdict": verdict}
+            parts.append(f"{e.preset} {pd} {peak:.3f} ± {peak_err:.3f} (ρ_c(Z) {rc:.3f})")
+    claim.ensembles = [ctx.name(e) for e in entries]
+    claim.details = rows
+    offsets = [abs(r["rho_peak"] - r["rho_c_z"]) for r in rows.values()]
+    claim.value = max(offsets)
+    claim.error = max(r["error"] for r in rows.values())
+    claim.measured = (f"max |ρ_peak − ρ_c(Z)| = {claim.value:.3f}; "
+                      f"{verdicts.count(AGREE)}/{len(verdicts)} peaks near jamming")
+    claim.verdict = verdicts[0] if len(set(verdicts)) == 1 else NOT_YET
+    claim.reason = (f"peak of W2 between consecutive snapshots' diagrams of the contact "
+                    f"network (PD0, PD1) against ρ, within ±{NEAR_JAMMING:g} of ρ_c(Z): "
+                    + "; ".join(parts) + ".")
+
+
+def _friction_separation(ctx: _Context, claim: Claim) -> None:
+    """Static against kinetic friction at equal polydispersity (FRICTION_PAIRS), at the
+    snapshots at ρ >= LARGE_RHO both reached. PD1: z = |mean over ρ of Δ PD1_KEY| over the
+    mean combined s.e.; P(F̄): the fraction of (ρ, F̄ bin) points where |ΔP| exceeds 2
+    combined s.e. (5 % expected by chance). A pair agrees if PD1 separates (z > SIGNIFICANCE)
+    while P(F̄) does not (at most 10 % of points), disagrees if P(F̄) separates (more than
+    25 %) while PD1 does not (z <= SIGNIFICANCE); agree / disagree if both pairs do."""
+    verdicts, parts, rows, names = [], [], {}, []
+    for static, kinetic in FRICTION_PAIRS:
+        st, ki = ctx.system(static), ctx.system(kinetic)
+        names += [ctx.name(st), ctx.name(ki)]
+        gs = np.round(np.asarray(st.summary.rho_target), 6)
+        gk = np.round(np.asarray(ki.summary.rho_target), 6)
+        rhos = [r for r in np.intersect1d(gs, gk) if r >= LARGE_RHO - 1e-9]
+        if not rhos:
+            raise _Missing(f"no common snapshot of {static} and {kinetic} at ρ ≥ {LARGE_RHO:g}")
+        m1s, s1s = _key(st.summary, PD1_KEY)
+        m1k, s1k = _key(ki.summary, PD1_KEY)
+        mps, sps = _key(st.summary, "pdf")
+        mpk, spk = _key(ki.summary, "pdf")
+        diffs, errs, beyond, points = [], [], 0, 0
+        for r in rhos:
+            ps, pk = _rho_index(st.summary, r), _rho_index(ki.summary, r)
+            diffs.append(m1s[ps] - m1k[pk])
+            errs.append(math.hypot(s1s[ps], s1k[pk]))
+            dp = np.abs(mps[ps] - mpk[pk])
+            comb = np.hypot(sps[ps], spk[pk])
+            ok = np.isfinite(dp) & np.isfinite(comb) & ((comb > 0) | (dp > 0))
+            points += int(ok.sum())
+            beyond += int(np.sum(dp[ok] > 2 * comb[ok]))
+        diff, err = float(np.mean(diffs)), float(np.mean(errs))
+        if not _finite(diff, err) or points == 0:
+            raise _Missing(f"{PD1_KEY} or P(F̄) undetermined for {static} and {kinetic}")
+        z = abs(diff) / err if err > 0 else math.inf
+        frac = beyond / points
+        pd1_separates = z > SIGNIFICANCE
+        verdict = (AGREE if pd1_separates and frac <= 0.10 else
+                   DISAGREE if not pd1_separates and frac > 0.25 else NOT_YET)
+        verdicts.append(verdict)
+        rows[f"{static} vs {kinetic}"] = {"pd1_difference": diff, "pd1_se": err, "pd1_z": z,
+                                          "pdf_fraction_beyond_2se": frac,
+                                          "pdf_points": points, "verdict": verdict}
+        parts.append(f"{static} − {kinetic}: Δ total persistence of PD1 = {_pm(diff, err)} "
+                     f"(z = {z:.1f}), P(F̄) differs beyond 2 s.e. at {100 * frac:.0f} % of "
+                     f"{points} points")
+    claim.ensembles = names
+    claim.details = rows
+    first = rows[f"{FRICTION_PAIRS[0][0]} vs {FRICTION_PAIRS[0][1]}"]
+    claim.value, claim.error = first["pd1_difference"], first["pd1_se"]
+    claim.measured = "; ".join(f"{k}: z(PD1) = {v['pd1_z']:.1f}, P(F̄) "
+                               f"{100 * v['pdf_fraction_beyond_2se']:.0f} % beyond 2 s.e."
+                               for k, v in rows.items())
+    claim.verdict = verdicts[0] if len(set(verdicts)) == 1 else NOT_YET
+    claim.reason = (f"at ρ ≥ {LARGE_RHO:g}: " + "; ".join(parts)
+                    + " (10 % or less: P(F̄) does not separate them; above 25 %: it does).")
+
+
 def _claim_list() -> list[tuple[Claim, Callable]]:
     out = []
     for key, (lo, hi) in (("mu", (0.79, 0.83)), ("rp", (0.785, 0.81))):
@@ -817,6 +996,17 @@ def _claim_list() -> list[tuple[Claim, Callable]]:
                "for polydisperse systems static friction leads to smaller clusters at large ρ "
                "than kinetic friction"),
          _static_clusters("mean_cluster_size", -1, "mean cluster size")),
+        # persistence (the follow-ups: Kramár et al. PRE 87, 042207 (2013); PRE 90, 052203
+        # (2014)); docs/reproduction.md
+        (Claim("b1_change_075_080", "text, p. 3",
+               "B1 shows the same significant change of the force network as ρ increases "
+               "through 0.75–0.80 as B0 (poly-kinetic)"), _b1_change),
+        (Claim("rate_of_change_peaks_near_jamming", "PRE 90, 052203 (2014)",
+               "the rate of change of the force network (distance between the persistence "
+               "diagrams of consecutive snapshots) peaks near jamming"), _rate_peak),
+        (Claim("pd1_separates_friction", "PRE 87, 042207 (2013)",
+               "PD1 separates static from kinetic friction where P(F̄) does not"),
+         _friction_separation),
     ]
     return out
 

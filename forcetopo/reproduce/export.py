@@ -48,15 +48,19 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..errors import InputError
+from ..measures.persistence import PERSISTENCE_KEYS
 
 __all__ = ["EXPORT_KEYS", "SWEEP_KEYS", "SNAPSHOT_RHOS", "ExportResult", "export_reproduction",
            "export_summary", "export_snapshots", "machine_info", "reproduction_info",
            "infer_budget", "check_not_a_run_directory"]
 
-#: Quantities kept in the four systems' exported summaries (what Figures 1-6 and the claims
-#: read, and B1/N for ``forcetopo compare``).
+#: Quantities kept in the four systems' exported summaries (what Figures 1-6, the persistence
+#: figures and the claims read, and B1/N for ``forcetopo compare``).
 EXPORT_KEYS = ("rho", "n", "z", "z_no_rattlers", "mean_force", "b0", "b0_per_n", "b0_per_np",
-               "b1_per_n", "np", "mean_cluster_size", "spans", "pdf", "gr")
+               "b1_per_n", "np", "mean_cluster_size", "spans", "pdf", "gr",
+               # persistence: total persistence and rate of change (figures pd_rate, pd_total;
+               # claims), scalars per rho; the persistent_* curves are left out
+               *(k for k, axis in PERSISTENCE_KEYS.items() if axis == "scalar"))
 
 #: Quantities kept in the sweeps' and the size check's summaries (the ρ_c study, B0/N(N)).
 SWEEP_KEYS = ("rho", "n", "z", "b0", "b0_per_n")

@@ -32,7 +32,7 @@ def _finite_equal(a, b):
     np.testing.assert_allclose(a[np.isfinite(a)], b[np.isfinite(b)], rtol=1e-12)
 
 
-@pytest.mark.parametrize("draw, prefix", [(figure_pd_rate, "change_w2"),
+@pytest.mark.parametrize("draw, prefix", [(figure_pd_rate, "change_w1"),
                                           (figure_pd_total, "tp")])
 def test_rho_figures_plot_the_summary_means(sources, draw, prefix):
     fig = draw(sources)
@@ -50,7 +50,7 @@ def test_rho_figures_plot_the_summary_means(sources, draw, prefix):
 
 def test_rate_is_nan_only_where_no_snapshot_came_before(sources):
     s = sources.system("poly-kinetic").summary
-    rate = s.mean["change_w2_pd0_interaction"]
+    rate = s.mean["change_w1_pd0_interaction"]
     assert np.isnan(rate[0]) and np.all(np.isfinite(rate[1:]))
     assert np.all(rate[1:] >= 0)
 
@@ -83,7 +83,7 @@ def test_draw_figures_writes_them(tiny_reproduction, tmp_path):
 @pytest.mark.skipif(not MACHINE.is_dir(), reason="no exported machine data")
 def test_summaries_without_the_measures_skip_with_the_reason(tmp_path):
     old = load_sources([MACHINE])
-    with pytest.raises(MissingData, match="pd_rate: .* has no change_w2_pd0_digital"):
+    with pytest.raises(MissingData, match="pd_rate: .* has no change_w1_pd0_digital"):
         figure_pd_rate(old)
     result = draw_figures([MACHINE], tmp_path, formats=["png"], only="pd_rate,pd_total")
     assert not result.files

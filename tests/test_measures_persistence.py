@@ -55,7 +55,7 @@ def test_measures_follow_the_diagrams_along_a_compression(run):
                 assert float(m[f"tp_{pd}_{cx}"]) == pytest.approx(total_persistence(dia))
                 np.testing.assert_array_equal(m[f"persistent_{pd}_{cx}"],
                                               count_persistent(dia, DEFAULT_THRESHOLDS))
-                for metric in ("bottleneck", "w2"):
+                for metric in ("w1",):
                     value = float(m[f"change_{metric}_{pd}_{cx}"])
                     if previous is None:
                         assert np.isnan(value)
@@ -66,7 +66,7 @@ def test_measures_follow_the_diagrams_along_a_compression(run):
         previous = d
     # without a compression to follow there is no rate of change
     m = snapshot_measures(snaps[-1], friction=friction)
-    assert np.isnan(float(m["change_w2_pd1_interaction"]))
+    assert np.isnan(float(m["change_w1_pd1_interaction"]))
 
 
 def test_digital_pd0_counts_the_image_components(run):

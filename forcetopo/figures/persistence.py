@@ -4,7 +4,7 @@
   (realization 0 of one system), one colour per ρ.
 - ``pd_complexes``: the digital (force image) against the interaction (contact network)
   diagrams of one snapshot, PD0 and PD1.
-- ``pd_rate``: the distance (W2) between consecutive snapshots' diagrams against ρ for the four
+- ``pd_rate``: the distance (W1) between consecutive snapshots' diagrams against ρ for the four
   systems, PD0 and PD1 of both complexes: the rate at which the network changes
   (Kramár et al., PRE 90, 052203 (2014)).
 - ``pd_total``: total persistence against ρ for the four systems, PD0 and PD1 of both complexes.
@@ -170,14 +170,13 @@ def _rho_panels(sources: FigureSources, prefix: str, figure: str, ylabel: str) -
     return fig
 
 
-def figure_pd_rate(sources: FigureSources, *, metric: str = "w2") -> Figure:
+def figure_pd_rate(sources: FigureSources) -> Figure:
     """Distance between the diagrams of consecutive snapshots against ρ, four systems.
 
     Parameters
     ----------
     sources : FigureSources
-    metric : {"w2", "bottleneck"}
-        The distance (``change_<metric>_*`` of the summaries).
+        Summaries with the ``change_w1_*`` measures.
 
     Returns
     -------
@@ -190,9 +189,7 @@ def figure_pd_rate(sources: FigureSources, *, metric: str = "w2") -> Figure:
         None of the systems, or a summary without the persistence measures (written before
         they existed: measure it again, ``docs/ensemble.md``).
     """
-    label = {"w2": r"$W_2$", "bottleneck": r"$d_B$"}[metric]
-    return _rho_panels(sources, f"change_{metric}", "pd_rate",
-                       f"{label} to the previous snapshot")
+    return _rho_panels(sources, "change_w1", "pd_rate", r"$W_1$ to the previous snapshot")
 
 
 def figure_pd_total(sources: FigureSources) -> Figure:

@@ -8,10 +8,14 @@ From each diagram:
 - ``tp_<pd>_<complex>``: total persistence, the sum of lifetimes ``birth - death`` [1];
 - ``persistent_<pd>_<complex>``: per threshold ``t`` of the measures' grid, the number of
   points with lifetime ``> t`` (``t = 0``: every point);
-- ``change_<metric>_<pd>_<complex>``: the distance (bottleneck, Wasserstein W2) between this
-  snapshot's diagram and the previous snapshot's of the same compression: the rate at which
-  the network changes per snapshot step in ρ (Kramár et al., PRE 90, 052203 (2014)); NaN for
-  the first snapshot of a compression, or without a previous one.
+- ``change_w1_<pd>_<complex>``: the Wasserstein distance W1 between this snapshot's diagram
+  and the previous snapshot's of the same compression: the rate at which the network changes
+  per snapshot step in ρ (Kramár et al., PRE 90, 052203 (2014)); NaN for the first snapshot
+  of a compression, or without a previous one. W1, not W2 or the bottleneck distance, because
+  it is the one GUDHI's hera computes fast enough to follow every snapshot of every
+  realization (``docs/benchmarks.md``: 12 s per N = 1000 compression of 57 snapshots, against
+  17 s for the bottleneck distance and 40 s for W2); the others are
+  :func:`forcetopo.homology.diagram_distance` away.
 """
 
 from __future__ import annotations
@@ -35,7 +39,7 @@ COMPLEXES = ("digital", "interaction")
 DIAGRAMS = ("pd0", "pd1")
 
 #: Distances of the rate of change (:func:`forcetopo.homology.diagram_distance` names).
-CHANGE_METRICS = ("bottleneck", "w2")
+CHANGE_METRICS = ("w1",)
 
 
 def _keys() -> dict[str, str]:

@@ -87,7 +87,7 @@ RESAMPLINGS = 200
 NEAR_JAMMING = 0.03
 
 #: Diagrams whose rate of change is checked for a peak near jamming (interaction complex).
-RATE_KEYS = ("change_w2_pd0_interaction", "change_w2_pd1_interaction")
+RATE_KEYS = ("change_w1_pd0_interaction", "change_w1_pd1_interaction")
 
 #: The PD1 reading compared between friction models: total persistence of the loops.
 PD1_KEY = "tp_pd1_interaction"
@@ -853,7 +853,7 @@ def _b1_change(ctx: _Context, claim: Claim) -> None:
 
 
 def _rate_peak(ctx: _Context, claim: Claim) -> None:
-    """For each system and each of RATE_KEYS: the mean W2 between consecutive snapshots'
+    """For each system and each of RATE_KEYS: the mean W1 between consecutive snapshots'
     diagrams over ρ has an interior maximum (interior_extremum, kind max) whose position
     (peak_position error, combined with ρ_c(Z)'s bootstrap error) lies within NEAR_JAMMING
     of the ensemble's ρ_c(Z) (range_verdict). A reading agrees if both do, disagrees if
@@ -892,7 +892,7 @@ def _rate_peak(ctx: _Context, claim: Claim) -> None:
     claim.measured = (f"max |ρ_peak − ρ_c(Z)| = {claim.value:.3f}; "
                       f"{verdicts.count(AGREE)}/{len(verdicts)} peaks near jamming")
     claim.verdict = verdicts[0] if len(set(verdicts)) == 1 else NOT_YET
-    claim.reason = (f"peak of W2 between consecutive snapshots' diagrams of the contact "
+    claim.reason = (f"peak of W1 between consecutive snapshots' diagrams of the contact "
                     f"network (PD0, PD1) against ρ, within ±{NEAR_JAMMING:g} of ρ_c(Z): "
                     + "; ".join(parts) + ".")
 

@@ -113,15 +113,25 @@ def finite_pairs(d):
     return d[np.lexsort((d[:, 1], d[:, 0]))]
 
 
-def bench_image(snap, args):
+def force_image_of(snap, side):
+    width = float(np.ptp(snap.positions[:, 0]) + 2 * snap.radii.max())
+    resolution = side / width
+    image = np.ascontiguousarray(snapshot_image(snap, resolution=resolution).image
+                                 [:side, :side])
+    return image, f"force image ({snap.n} disks, {resolution:.2f} px/d_ave)"
+
+
+def disk_image_of(side):
+    from homology import disk_image  # benchmarks/homology.py
+
+    return disk_image(side, seed=0), "random overlapping disks of benchmarks/homology.py"
+
+
+def bench_image(image, what, args):
     import cripser
 
-    width = float(np.ptp(snap.positions[:, 0]) + 2 * snap.radii.max())
-    resolution = args.side / width
-    image = np.ascontiguousarray(snapshot_image(snap, resolution=resolution).image
-                                 [:args.side, :args.side])
-    print(f"\n## image diagrams: {image.shape[0]} x {image.shape[1]} force image "
-          f"({snap.n} disks, {resolution:.2f} px/d_ave), median of {args.repeats}")
+    print(f"\n## image diagrams: {image.shape[0]} x {image.shape[1]} {what}, median of "
+          f"{args.repeats}")
     digital_pairs(image[:64, :64])  # compile
 
     def ours():
@@ -234,7 +244,8 @@ def main(argv=None):
     snaps = compression(args)
     k = nearest(snaps, args.rho)
     if "image" in args.only:
-        bench_image(tiled(snaps[k], args.image_tiles), args)
+        bench_image(*force_image_of(tiled(snaps[k], args.image_tiles), args.side), args)
+        bench_image(*disk_image_of(args.side), args)
     if "interaction" in args.only:
         bench_interaction(snaps[k], args)
     if "distances" in args.only:

@@ -26,9 +26,11 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     p.add_argument("--format", default="png,pdf", metavar="FMT[,FMT]",
                    help="figure formats (default png,pdf)")
     p.add_argument("--only", metavar="NAME[,NAME]",
-                   help="figures to draw: 1,2,3,4,5,6,rho_c (default all)")
+                   help="figures to draw: 1,2,3,4,5,6,rho_c and the persistence figures "
+                        "pd_diagrams,pd_complexes,pd_rate,pd_total (default all)")
     p.add_argument("--system", metavar="PRESET",
-                   help="system of Figs. 1-3 (default poly-kinetic, the paper's; e.g. "
+                   help="system of Figs. 1-3 and pd_diagrams, pd_complexes (default "
+                        "poly-kinetic, the paper's; e.g. "
                         "poly-static, mono-static, mono-kinetic)")
     return p
 

@@ -64,6 +64,9 @@ def add_parser(subparsers, parents=()):
     p.add_argument("--max-pixels", type=float, default=50e6, metavar="N",
                    help="refuse photos with more pixels (default: %(default).0f)")
     p.add_argument("--no-plots", action="store_true", help="write the CSV files only")
+    p.add_argument("--metric", choices=("bottleneck", "wasserstein"), default=None,
+                   help="also place each photo at the rho whose persistence diagrams are "
+                        "closest, by the bottleneck or Wasserstein (W2) distance")
     return p
 
 
@@ -139,7 +142,7 @@ def _compare_one(sim, path, args, quantities, resolution):
                        detect_channel=args.detect_channel, sensitivity=args.sensitivity)
     return compare_photo(sim, path, quantities=quantities, fbar_max=args.fbar_max,
                          resolution=None if resolution == "native" else resolution,
-                         min_hole_area=args.min_hole_area, **options)
+                         min_hole_area=args.min_hole_area, metric=args.metric, **options)
 
 
 def run(args) -> int:

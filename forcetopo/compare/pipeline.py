@@ -6,6 +6,7 @@ import os
 from dataclasses import dataclass
 
 from .curves import QUANTITIES, SimulatedCurves
+from .diagrams import DiagramProfile
 from .distance import DistanceProfile, Match, best_match, distance_profile
 from .photos import PhotoCurves, PhotoDisks, disk_betti_curves, photo_disks
 
@@ -26,12 +27,16 @@ class PhotoComparison:
         ``d(ρ)`` against the ensemble.
     match : Match
         Best ρ, distance, range within the spread, second-best minimum.
+    diagrams : DiagramProfile or None
+        With ``metric``: the distance between the photo's persistence diagrams and the
+        simulated ones against ρ, and the closest ρ (:mod:`.diagrams`).
     """
 
     disks: PhotoDisks
     curves: PhotoCurves
     profile: DistanceProfile
     match: Match
+    diagrams: DiagramProfile | None = None
 
     @property
     def path(self) -> str:
@@ -42,7 +47,7 @@ class PhotoComparison:
 def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
                   quantities=("b0", "b1"), fbar_max: float = 3.0,
                   resolution: float | None | str = "ensemble",
-                  min_hole_area: int | None = None,
+                  min_hole_area: int | None = None, metric: str | None = None,
                   **disk_options) -> PhotoComparison:
     """Compare one photo's normalized Betti curves with an ensemble's, ρ by ρ.
 
@@ -62,6 +67,10 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
     min_hole_area : int, optional
         [pixels]; default the ensemble's when repainted at its resolution, else
         ``forcetopo.homology.min_hole_area_for`` of the image's pixels per d_ave.
+    metric : {"bottleneck", "wasserstein"}, optional
+        Also place the photo at the ρ whose persistence diagrams are closest to its own, by
+        this distance (:func:`~forcetopo.compare.diagrams.diagram_profile`; needs the
+        ensemble's run files).
     **disk_options
         Keywords of :func:`~forcetopo.compare.photo_disks` (``channel``, ``centers``,
         ``radius_range``, ``contact_tolerance``, ...).
@@ -89,5 +98,12 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
                                min_hole_area=min_hole_area)
     photo = {q: curves.per_disk(q) for q in QUANTITIES}
     profile = distance_profile(photo, sim, quantities=quantities, fbar_max=fbar_max)
+    diagrams = None
+    if metric is not None:
+        from .diagrams import diagram_profile
+
+        diagrams = diagram_profile(disks, sim.source, metric=metric,
+                                   resolution=sim.resolution if resolution is None
+                                   else resolution)
     return PhotoComparison(disks=disks, curves=curves, profile=profile,
-                           match=best_match(profile))
+                           match=best_match(profile), diagrams=diagrams)

@@ -20,8 +20,12 @@ COMPARE_COLUMNS = (
     "photo", "n_disks", "quantities", "fbar_max", "rho_best", "distance", "spread",
     "distance_over_spread", "rho_low", "rho_high", "rho_second", "distance_second",
     "field", "resolution", "repainted", "min_hole_area", "ensemble", "n_sim",
+    # with --metric (empty otherwise): the rho whose persistence diagrams are closest
+    "metric", "rho_best_diagrams", "distance_diagrams",
 )
-DISTANCE_COLUMNS = ("photo", "rho", "d", "d_b0", "d_b1", "spread")
+DISTANCE_COLUMNS = ("photo", "rho", "d", "d_b0", "d_b1", "spread",
+                    # with --metric (empty otherwise): the persistence-diagram distance
+                    "d_diagrams", "d_diagrams_pd0", "d_diagrams_pd1")
 CURVE_COLUMNS = ("photo", "threshold", "b0", "b1", "b1_raw", "n_disks", "b0_per_n",
                  "b1_per_n")
 
@@ -55,8 +59,16 @@ def write_compare_csv(path, comparisons, sim: SimulatedCurves) -> None:
                      _num(m.spread), _num(ratio), _num(m.rho_low), _num(m.rho_high),
                      _num(m.rho_second), _num(m.distance_second), c.disks.field,
                      _num(cur.resolution), int(cur.repainted), cur.min_hole_area,
-                     sim.source, _num(sim.n[i])])
+                     sim.source, _num(sim.n[i])]
+                    + _diagram_cells(c.diagrams))
     _write_rows(path, COMPARE_COLUMNS, rows)
+
+
+def _diagram_cells(diagrams) -> list:
+    if diagrams is None:
+        return ["", "", ""]
+    return [diagrams.metric, _num(diagrams.rho_best), _num(diagrams.distance)]
+
 
 
 def write_distances_csv(path, comparisons) -> None:
@@ -64,9 +76,14 @@ def write_distances_csv(path, comparisons) -> None:
     rows = []
     for c in comparisons:
         p = c.profile
+        at = {} if c.diagrams is None else {round(float(r), 6): k
+                                            for k, r in enumerate(c.diagrams.rho)}
         for k, rho in enumerate(p.rho):
+            j = at.get(round(float(rho), 6))
+            dg = (["", "", ""] if j is None else
+                  [_num(c.diagrams.d[j]), _num(c.diagrams.d_pd0[j]), _num(c.diagrams.d_pd1[j])])
             rows.append([c.path, _num(rho), _num(p.d[k]), _num(p.by_quantity["b0"][k]),
-                         _num(p.by_quantity["b1"][k]), _num(p.spread[k])])
+                         _num(p.by_quantity["b1"][k]), _num(p.spread[k])] + dg)
     _write_rows(path, DISTANCE_COLUMNS, rows)
 
 
@@ -178,6 +195,15 @@ def plot_comparison(path, comparison, sim: SimulatedCurves) -> None:
     ax.set_ylabel(r"distance $d(\rho)$ [B/N, rms over $\bar F$]")
     ax.set_ylim(bottom=0)
     ax.legend(fontsize="x-small")
+    if c.diagrams is not None:  # the persistence-diagram distance, on its own axis
+        dg = c.diagrams
+        twin = ax.twinx()
+        twin.plot(dg.rho, dg.d, color="C2", lw=1.0, label=f"diagrams ({dg.metric})")
+        twin.plot([dg.rho_best], [dg.distance], "D", color="C2",
+                  label=fr"closest diagrams $\rho$ = {dg.rho_best:.3f}")
+        twin.set_ylabel(f"diagram distance ({dg.metric}) " + r"[$\bar F$]", color="C2")
+        twin.set_ylim(bottom=0)
+        twin.legend(fontsize="x-small", loc="lower right")
     fig.suptitle(f"{os.path.basename(c.path)} against {sim.source}", fontsize="medium")
     with atomic_write(path) as f:
         fig.savefig(f, format="png", dpi=110)

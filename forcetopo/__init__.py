@@ -152,6 +152,23 @@ _LAZY = {
     "DistanceProfile": "forcetopo.compare",
     "best_match": "forcetopo.compare",
     "Match": "forcetopo.compare",
+    # persistence diagrams of snapshots, their distances and measures
+    "digital_pairs": "forcetopo.homology",
+    "InteractionComplex": "forcetopo.homology",
+    "interaction_complex": "forcetopo.homology",
+    "snapshot_interaction_complex": "forcetopo.homology",
+    "interaction_pairs": "forcetopo.homology",
+    "lifetimes": "forcetopo.homology",
+    "total_persistence": "forcetopo.homology",
+    "count_persistent": "forcetopo.homology",
+    "bottleneck_distance": "forcetopo.homology",
+    "wasserstein_distance": "forcetopo.homology",
+    "diagram_distance": "forcetopo.homology",
+    "snapshot_diagrams": "forcetopo.measures",
+    "SnapshotDiagrams": "forcetopo.measures",
+    "CompressionDiagrams": "forcetopo.measures",
+    "persistence_measures": "forcetopo.measures",
+    "PERSISTENCE_KEYS": "forcetopo.measures",
 }
 
 __all__ = [

@@ -24,9 +24,21 @@ def test_numba_flags_only_in_numba_module():
 
 
 def test_gpl_and_test_only_libraries_not_imported_by_package():
-    """cripser is GPL (benchmarks only) and gudhi is a test-only reference."""
-    pattern = re.compile(r"^\s*(import|from)\s+(cripser|gudhi)\b", re.MULTILINE)
-    offenders = [str(p.relative_to(PACKAGE)) for p in _sources() if pattern.search(p.read_text())]
+    """cripser is GPL (benchmarks only). Of GUDHI the package uses only hera (BSD), in
+    homology/distances.py; gudhi.bottleneck (CGAL, GPL) and the rest (test references) never."""
+    cripser = re.compile(r"^\s*(import|from)\s+cripser\b", re.MULTILINE)
+    gudhi = re.compile(r"^\s*(import|from)\s+gudhi\b.*$", re.MULTILINE)
+    offenders = [str(p.relative_to(PACKAGE)) for p in _sources() if cripser.search(p.read_text())]
+    for path in _sources():
+        for line in gudhi.finditer(path.read_text()):
+            text = line.group(0).strip()
+            if (path.relative_to(PACKAGE).as_posix() != "homology/distances.py"
+                    or text != "from gudhi import hera"):
+                offenders.append(f"{path.relative_to(PACKAGE)}: {text}")
+    bottleneck = re.compile(r"gudhi\.bottleneck_distance\s*\(|^\s*from gudhi import .*bottleneck"
+                            r"|^\s*import gudhi\.bottleneck", re.MULTILINE)
+    offenders += [str(p.relative_to(PACKAGE)) for p in _sources()
+                  if bottleneck.search(p.read_text())]
     assert offenders == []
 
 

@@ -19,8 +19,9 @@ from __future__ import annotations
 import numpy as np
 
 from .._numba import jit
+from ._kernels import _find_label as _root
 
-__all__ = ["count_triangles", "fill_triangles", "vertex_pairs", "loop_pairs"]
+__all__ = ["triangles", "vertex_pairs", "loop_pairs"]
 
 
 @jit
@@ -39,24 +40,10 @@ def _find_in(nbr, lo, hi, x):
 
 
 @jit
-def count_triangles(edge_a, edge_b, start, nbr):
-    """Number of triangles (3-cliques) of the graph, each counted once."""
-    count = 0
-    for e in range(edge_a.size):
-        a = edge_a[e]
-        b = edge_b[e]
-        for p in range(start[a], start[a + 1]):
-            c = nbr[p]
-            if c <= b:
-                continue
-            if _find_in(nbr, start[b], start[b + 1], c) >= 0:
-                count += 1
-    return count
-
-
-@jit
-def fill_triangles(edge_a, edge_b, start, nbr, nbr_edge, tri_vertices, tri_edges):
-    """Vertices ``(a, b, c)``, ``a < b < c``, and edges ``(ab, ac, bc)`` of every triangle."""
+def triangles(edge_a, edge_b, start, nbr, nbr_edge, fill, tri_vertices, tri_edges):
+    """Number of triangles (3-cliques), each counted once; with ``fill`` also their vertices
+    ``(a, b, c)``, ``a < b < c``, and edges ``(ab, ac, bc)`` (call once without ``fill`` to
+    size the outputs)."""
     k = 0
     for e in range(edge_a.size):
         a = edge_a[e]
@@ -67,22 +54,15 @@ def fill_triangles(edge_a, edge_b, start, nbr, nbr_edge, tri_vertices, tri_edges
                 continue
             q = _find_in(nbr, start[b], start[b + 1], c)
             if q >= 0:
-                tri_vertices[k, 0] = a
-                tri_vertices[k, 1] = b
-                tri_vertices[k, 2] = c
-                tri_edges[k, 0] = e
-                tri_edges[k, 1] = nbr_edge[p]
-                tri_edges[k, 2] = nbr_edge[q]
+                if fill:
+                    tri_vertices[k, 0] = a
+                    tri_vertices[k, 1] = b
+                    tri_vertices[k, 2] = c
+                    tri_edges[k, 0] = e
+                    tri_edges[k, 1] = nbr_edge[p]
+                    tri_edges[k, 2] = nbr_edge[q]
                 k += 1
     return k
-
-
-@jit
-def _root(parent, x):
-    while parent[x] != x:
-        parent[x] = parent[parent[x]]
-        x = parent[x]
-    return x
 
 
 @jit

@@ -140,10 +140,11 @@ def interaction_complex(pairs: ArrayLike, forces: ArrayLike, n_vertices: int, *,
     np.cumsum(np.bincount(ends, minlength=n), out=start[1:])
     a = np.ascontiguousarray(edges[:, 0])
     b = np.ascontiguousarray(edges[:, 1])
-    k = _flag_kernels.count_triangles(a, b, start, nbr)
+    none = np.empty((0, 3), dtype=np.int64)
+    k = _flag_kernels.triangles(a, b, start, nbr, nbr_edge, False, none, none)
     tri = np.empty((k, 3), dtype=np.int64)
     tri_edges = np.empty((k, 3), dtype=np.int64)
-    _flag_kernels.fill_triangles(a, b, start, nbr, nbr_edge, tri, tri_edges)
+    _flag_kernels.triangles(a, b, start, nbr, nbr_edge, True, tri, tri_edges)
     tri_values = values[tri_edges].min(axis=1) if k else np.zeros(0)
     return InteractionComplex(n_vertices=n, vertex_values=vertex_values, edges=edges,
                               edge_values=values, triangles=tri, triangle_edges=tri_edges,

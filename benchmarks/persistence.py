@@ -25,6 +25,7 @@ Usage::
 
     python benchmarks/persistence.py                       # all three, N = 40,000
     python benchmarks/persistence.py --tiles 1 --only distances
+    python benchmarks/persistence.py --only distances --metrics w2     # W2 at N = 40,000
     python benchmarks/persistence.py --run run.h5 --repeats 5
 """
 
@@ -208,7 +209,7 @@ def bench_distances(snaps, snap_index, args):
     diagram_distance([[1.0, 0.0]], [[1.0, 0.5]], "w2")  # import gudhi.hera
     for pd in ("pd0", "pd1"):
         x, y = da.diagram("interaction", pd), db.diagram("interaction", pd)
-        for metric in ("w1", "w2", "bottleneck"):
+        for metric in args.metrics:
             t = time.perf_counter()
             d = diagram_distance(x, y, metric)
             print(f"interaction {pd.upper()} ({len(x)} vs {len(y)} points) {metric}: {d:.4f} "
@@ -236,6 +237,8 @@ def main(argv=None):
                         "a square image)")
     p.add_argument("--side", type=int, default=2048, help="force image width [pixels]")
     p.add_argument("--repeats", type=int, default=5)
+    p.add_argument("--metrics", nargs="+", choices=("w1", "w2", "bottleneck"),
+                   default=("w1", "w2", "bottleneck"), help="distances timed")
     p.add_argument("--only", nargs="+", choices=("image", "interaction", "distances"),
                    default=("image", "interaction", "distances"))
     args = p.parse_args(argv)

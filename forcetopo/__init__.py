@@ -185,6 +185,23 @@ _LAZY = {
     "ImportOptions": "forcetopo.importers",
     "ImportResult": "forcetopo.importers",
     "read_provenance": "forcetopo.io",
+    # persistence diagrams of snapshots, their distances and measures
+    "digital_pairs": "forcetopo.homology",
+    "InteractionComplex": "forcetopo.homology",
+    "interaction_complex": "forcetopo.homology",
+    "snapshot_interaction_complex": "forcetopo.homology",
+    "interaction_pairs": "forcetopo.homology",
+    "lifetimes": "forcetopo.homology",
+    "total_persistence": "forcetopo.homology",
+    "count_persistent": "forcetopo.homology",
+    "bottleneck_distance": "forcetopo.homology",
+    "wasserstein_distance": "forcetopo.homology",
+    "diagram_distance": "forcetopo.homology",
+    "snapshot_diagrams": "forcetopo.measures",
+    "SnapshotDiagrams": "forcetopo.measures",
+    "CompressionDiagrams": "forcetopo.measures",
+    "persistence_measures": "forcetopo.measures",
+    "PERSISTENCE_KEYS": "forcetopo.measures",
 }
 
 __all__ = [

@@ -64,6 +64,9 @@ def add_parser(subparsers, parents=()):
     add_photo_disk_flags(p)
     add_max_pixels_flag(p, "refuse photos with more pixels (default: %(default).0f)")
     p.add_argument("--no-plots", action="store_true", help="write the CSV files only")
+    p.add_argument("--metric", choices=("bottleneck", "wasserstein"), default=None,
+                   help="also place each photo at the rho whose persistence diagrams are "
+                        "closest, by the bottleneck or Wasserstein (W2) distance")
     return p
 
 
@@ -134,7 +137,8 @@ def run(args) -> int:
                 comparisons.append(compare_photo(
                     sim, path, quantities=quantities, fbar_max=args.fbar_max,
                     resolution=None if resolution == "native" else resolution,
-                    min_hole_area=args.min_hole_area, options=options))
+                    min_hole_area=args.min_hole_area, metric=args.metric,
+                    options=options))
             for message in dict.fromkeys(str(w.message) for w in caught):
                 print(f"Warning: {path}: {' '.join(message.split())}", file=sys.stderr)
             print(f"compared {path}", file=sys.stderr)

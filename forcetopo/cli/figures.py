@@ -28,9 +28,11 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     p.add_argument("--format", default=defaults.FIGURE_FORMATS, metavar="FMT[,FMT]",
                    help=f"figure formats (default {defaults.FIGURE_FORMATS})")
     p.add_argument("--only", metavar="NAME[,NAME]",
-                   help="figures to draw: 1,2,3,4,5,6,rho_c (default all)")
+                   help="figures to draw: 1,2,3,4,5,6,rho_c and the persistence figures "
+                        "pd_diagrams,pd_complexes,pd_rate,pd_total (default all)")
     p.add_argument("--system", metavar="PRESET",
-                   help=f"system of Figs. 1-3 (default {defaults.FIGURE_SYSTEM}, the paper's; e.g. "
+                   help=f"system of Figs. 1-3 and pd_diagrams, pd_complexes (default "
+                        f"{defaults.FIGURE_SYSTEM}, the paper's; e.g. "
                         "poly-static, mono-static, mono-kinetic)")
     return p
 

@@ -20,6 +20,7 @@ import math
 import os
 import time
 from collections import deque
+from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -31,6 +32,7 @@ from .._progress import ProgressBar, format_duration
 from ..errors import InputError
 from .layout import EnsembleLayout, SweepLayout, member_name, open_ensemble, open_sweep
 from .layout import write_json_atomically
+from .lock import DirectoryLock
 from .local import LocalPool, WorkerLost, usable_cores
 from .seeds import realization_seeds
 from .task import (
@@ -668,6 +670,16 @@ def run_ensembles(
     params = measure_parameters(thresholds=thresholds, resolution=resolution,
                                 min_hole_area=min_hole_area, force_bins=force_bins,
                                 r_bins=r_bins)
+    with ExitStack() as locks:  # one coordinator per directory (:mod:`.lock`)
+        for req in requests:
+            locks.enter_context(DirectoryLock(req.out))
+        return _run_requests(requests, params, seed=seed, workers=workers, client=client,
+                             retries=retries, flush_seconds=flush_seconds, progress=progress)
+
+
+def _run_requests(requests: Sequence[EnsembleRequest], params: dict, *, seed: int,
+                  workers: int | None, client: Any, retries: int, flush_seconds: float,
+                  progress: bool | None) -> list[EnsembleResult | SweepResult]:
     groups: list[tuple[EnsembleRequest, list[_Member], SweepLayout | None]] = []
     for req in requests:
         configs = list(req.configs)

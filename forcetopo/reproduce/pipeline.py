@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
+from ..ensemble.lock import holding_lock
 from ..errors import InputError
 from .plan import Budget
 
@@ -190,6 +191,7 @@ def _same(a: object, b: object) -> bool:
         return a == b
 
 
+@holding_lock("out", what="reproduction directory")  # one coordinator per directory
 def reproduce(budget: Budget, out: str | Path, *, data_out: str | Path | None = None,
               figures_out: str | Path | None = None, workers: int | None = None,
               client: Any = None, seed: int = 0, figures: bool = True,

@@ -10,6 +10,12 @@ The CLI is a thin shell over the public Python API. Each command lives in its ow
 
 Errors: :class:`forcetopo.errors.InputError` becomes ``Error: ...`` on stderr and exit code 2;
 any other :class:`forcetopo.errors.ForcetopoError` exit code 1; ``--debug`` shows tracebacks.
+
+Signals are handled here, once for every command (:func:`forcetopo._signals.command_signals`):
+SIGINT or SIGTERM anywhere outside a loop that checkpoints (those catch the first signal
+themselves, stop cleanly and report in their own words) prints ``Interrupted by SIGTERM.`` and
+exits with 130 (SIGINT) or 143 (SIGTERM); nothing else is printed. A command returns the same
+statuses when its own loop reports the interruption (``_signals.exit_status``).
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ __all__ = ["main", "build_parser"]
 
 def main(argv: list[str] | None = None) -> int:
     """Run the forcetopo command line and return its exit code."""
+    from .._signals import command_signals, exit_status
     from ..errors import ForcetopoError, InputError
 
     parser = build_parser()
@@ -33,10 +40,12 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     try:
-        code = args.run(args)
-    except KeyboardInterrupt:
-        print("Interrupted.", file=sys.stderr)
-        return 130
+        with command_signals():
+            code = args.run(args)
+    except KeyboardInterrupt as exc:
+        name = getattr(exc, "signal", "SIGINT")
+        print(f"Interrupted by {name}.", file=sys.stderr)
+        return exit_status(name)
     except InputError as exc:
         if args.debug:
             raise

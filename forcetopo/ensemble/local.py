@@ -57,8 +57,12 @@ def pool_initializer() -> None:
         os.setpgid(0, 0)
     except OSError:  # pragma: no cover
         pass
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    from .._signals import defer_signals
+
+    # the coordinator's forwarded SIGINT: a running simulation checkpoints and stops (its own
+    # handler), one that is about to start stops at once, an idle process stays quiet
+    defer_signals(("SIGINT",))
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the pool's teardown: idle processes exit
     _exit_with_the_coordinator()
 
 

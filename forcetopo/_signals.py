@@ -1,7 +1,7 @@
 """SIGINT/SIGTERM handling (no dependencies): a flag for long loops, and the command line's
 handlers.
 
-Three pieces:
+Four pieces:
 
 * :func:`catch_signals` — used by the simulation driver and the ensemble coordinator: the first
   signal sets a :class:`StopFlag` that the loop checks between chunks of work, so it can
@@ -12,6 +12,8 @@ Three pieces:
   cannot propagate an exception (a weakref callback, a ``__del__``, a thread's last words) it
   would print "Exception ignored in ..." and carry on; instead the signal is sent again, to be
   raised at the next point that can propagate it.
+* :func:`watching` — a poll (an ensemble worker's heartbeat) called each time a loop checks
+  its flag, which may also stop the loop.
 * :func:`defer_signals` — for worker processes: a signal arriving while no loop is watching is
   remembered, and the next :func:`catch_signals` block starts with its flag already set (an idle
   pool process told to stop neither dies with a traceback nor ignores it).
@@ -25,10 +27,10 @@ import sys
 import threading
 import time
 from contextlib import contextmanager
-from typing import Iterator
+from typing import Callable, Iterator
 
 __all__ = ["StopFlag", "Interrupted", "catch_signals", "command_signals", "defer_signals",
-           "exit_status"]
+           "exit_status", "watching"]
 
 _CAUGHT = (signal.SIGINT, signal.SIGTERM)
 
@@ -50,12 +52,45 @@ def exit_status(name: str) -> int:
     return 128 + int(getattr(signal, name, signal.SIGINT))
 
 
+#: Per thread: the poll installed by :func:`watching` (a heartbeat), or None.
+_local = threading.local()
+
+
 class StopFlag:
     """Set by :func:`catch_signals`: ``signal`` is the name of the first signal caught
-    (``"SIGINT"``, ``"SIGTERM"``), ``""`` while none has arrived."""
+    (``"SIGINT"``, ``"SIGTERM"``), ``""`` while none has arrived.
+
+    Loops read ``signal`` between chunks of work; each read also calls the poll installed by
+    :func:`watching` in this thread, if any (a heartbeat), whose non-empty answer stops the
+    loop as that signal would.
+    """
 
     def __init__(self) -> None:
-        self.signal = ""
+        self._signal = ""
+        self._poll = getattr(_local, "poll", None)
+
+    @property
+    def signal(self) -> str:
+        if not self._signal and self._poll is not None:
+            self._signal = self._poll() or ""
+        return self._signal
+
+    @signal.setter
+    def signal(self, name: str) -> None:
+        self._signal = name
+
+
+@contextmanager
+def watching(poll: Callable[[], str]) -> Iterator[None]:
+    """Within the block, every :class:`StopFlag` created in this thread calls ``poll()`` each
+    time its ``signal`` is read (between chunks of work: a sign of progress); a non-empty
+    answer (a signal name) stops the loop. ``poll`` may raise to abandon the work."""
+    previous = getattr(_local, "poll", None)
+    _local.poll = poll
+    try:
+        yield
+    finally:
+        _local.poll = previous
 
 
 def _in_main_thread() -> bool:

@@ -161,3 +161,21 @@ def slow_serial(tmp_path_factory):
 
     _CACHE["slow"] = measures
     return measures
+
+
+def stuck_once(task):
+    """A pool runner: the first attempt at realization 0 starts, shows progress once and
+    then loops forever without any (a worker stuck in a loop); every other attempt is the
+    real one."""
+    from forcetopo.ensemble.heartbeat import Beating
+    from forcetopo.ensemble.task import run_realization
+
+    marker = Path(task.worker_path).with_name(".stuck-once")
+    if task.index == 0 and not marker.exists():
+        marker.touch()
+        beating = Beating(task.worker_path, task.token, 0.0)
+        beating.start()
+        beating.beat()  # some progress, then none
+        while True:
+            pass
+    return run_realization(task)

@@ -93,6 +93,17 @@ def _probe(address: str, timeout: float) -> None:
         ) from None
 
 
+def _kill(pid: int) -> None:
+    """Run by a worker's nanny: SIGKILL its worker process ``pid``."""
+    import os
+    import signal
+
+    try:
+        os.kill(pid, signal.SIGKILL)
+    except OSError:
+        pass
+
+
 class DaskBackend:
     """Run realizations as tasks on a Dask cluster.
 
@@ -156,6 +167,23 @@ class DaskBackend:
         finally:
             self._live.discard(handle)
             handle.release()
+
+    def end(self, handle: Any, note: str) -> None:
+        """End the (hung) worker process running ``handle``: its nanny, on the same host,
+        kills it with SIGKILL (which also ends a stopped process) and starts a new one; the
+        task is cancelled, and resubmitted by the coordinator. Without a nanny the task is
+        only cancelled: should the process wake up, its heartbeat finds it replaced and it
+        stops without writing (:mod:`.heartbeat`)."""
+        from .heartbeat import read_note
+
+        found = read_note(note)
+        try:
+            where = [w for w, keys in self.client.processing().items() if handle.key in keys]
+            if found is not None and where:
+                self.client.run(_kill, found[1], workers=where, nanny=True, wait=False)
+        except Exception:  # noqa: BLE001 - best effort; the cancel below still applies
+            pass
+        self.client.cancel([handle])
 
     def interrupt(self) -> None:
         """Cancel the submitted tasks. Dask cannot stop a task already running in a worker

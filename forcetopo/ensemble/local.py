@@ -113,10 +113,14 @@ class LocalPool:
     ----------
     workers : int
         Number of processes (default elsewhere: :func:`usable_cores`).
+    runner : callable, optional
+        What a process runs for each task (a module-level function taking a
+        :class:`~.task.RealizationTask`); default :func:`~.task.run_realization`.
     """
 
-    def __init__(self, workers: int) -> None:
+    def __init__(self, workers: int, *, runner=None) -> None:
         self.workers = int(workers)
+        self.runner = runner
         self._executor: ProcessPoolExecutor | None = None
         self._processes: dict[int, object] = {}
         self._tasks: dict[Future, tuple["RealizationTask", ProcessPoolExecutor]] = {}
@@ -144,13 +148,14 @@ class LocalPool:
         from .task import run_realization
 
         task = dataclasses.replace(task, in_pool=True)
+        runner = self.runner or run_realization
         pool = self._pool()
         try:
-            future = pool.submit(run_realization, task)
+            future = pool.submit(runner, task)
         except BrokenProcessPool:  # broke since the last submit; its futures report it
             self._discard_pool(pool)
             pool = self._pool()
-            future = pool.submit(run_realization, task)
+            future = pool.submit(runner, task)
         self._tasks[future] = (task, pool)
         self._processes.update(getattr(pool, "_processes", None) or {})
         return future
@@ -198,6 +203,20 @@ class LocalPool:
         pool.shutdown(wait=True, cancel_futures=True)
         if self._executor is pool:
             self._executor = None
+
+    def end(self, handle: Future, note: str) -> None:
+        """End the (hung) process running ``handle``: SIGKILL, which also ends a stopped
+        process. The pool breaks; its other processes checkpoint and the realizations are
+        resubmitted (:meth:`outcome`)."""
+        from .heartbeat import read_note
+
+        found = read_note(note)
+        if found is None or found[1] not in self._processes:
+            return
+        try:
+            os.kill(found[1], signal.SIGKILL)
+        except OSError:
+            pass
 
     def interrupt(self) -> None:
         """Forward one SIGINT to every pool process: each checkpoints and stops."""

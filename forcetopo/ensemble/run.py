@@ -16,9 +16,11 @@ Ctrl-C / SIGTERM: the coordinator stops handing out work, tells the workers to c
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import time
+import uuid
 from collections import deque
 from contextlib import ExitStack
 from dataclasses import dataclass, field
@@ -32,6 +34,7 @@ from .._progress import ProgressBar, format_duration
 from ..errors import InputError
 from .layout import EnsembleLayout, SweepLayout, member_name, open_ensemble, open_sweep
 from .layout import write_json_atomically
+from .heartbeat import HeartbeatWatch, beat_interval, hang_timeout, request_stop
 from .lock import DirectoryLock
 from .local import LocalPool, WorkerLost, usable_cores
 from .seeds import realization_seeds
@@ -209,6 +212,9 @@ class _Job:
     lost: int = 0                   # times torn down with a broken pool, not charged
     error: str = ""
     last: RealizationResult | None = None
+    timeout: float = math.inf       # seconds without a heartbeat after which it is hung
+    token: str = ""                 # the running attempt's name (:mod:`.heartbeat`)
+    hung: str = ""                  # why the running attempt was ended ("" if it was not)
 
 
 @dataclass
@@ -244,7 +250,8 @@ def _normalize_parameters(params: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _prepare_member(config, layout: EnsembleLayout, *, realizations: int, seed: int,
-                    measure_params: dict, sweep: dict | None, flush_seconds: float) -> _Member:
+                    measure_params: dict, sweep: dict | None, flush_seconds: float,
+                    hang_seconds: float | None = None) -> _Member:
     from .. import __version__
 
     base = config.to_dict()
@@ -264,7 +271,8 @@ def _prepare_member(config, layout: EnsembleLayout, *, realizations: int, seed: 
             worker_path=os.path.abspath(layout.worker_path(i)), measure_params=measure_params,
             flush_seconds=float(flush_seconds),
         )
-        job = _Job(member, i, task)
+        job = _Job(member, i, task, timeout=float(hang_seconds) if hang_seconds is not None
+                   else hang_timeout(task.config))
         if measures_file_matches(task):
             job.state = "done"
             member.result.skipped.append(i)
@@ -339,25 +347,51 @@ def _settle(job: _Job, result: RealizationResult, queue: deque, *, retries: int,
         job.state = "failed"
 
 
+#: Seconds between looks at the running realizations' heartbeats.
+HEARTBEAT_CHECK = 1.0
+
+
+def _end_hung(inflight: dict[Any, _Job], backend, watch: HeartbeatWatch) -> None:
+    """End the worker of every running realization that has given no heartbeat for its
+    timeout; its attempt then fails (charged) and it resumes from its checkpoint."""
+    for handle, job in inflight.items():
+        if job.hung or not job.token:
+            continue
+        silent = watch.hung(job.task.worker_path, job.token, job.timeout)
+        if not silent:
+            continue
+        job.hung = (f"no progress for {silent:.0f} s (limit {job.timeout:.0f} s): its worker "
+                    "was hung and has been ended")
+        request_stop(job.task.worker_path, job.token, "end")  # should it wake up: write nothing
+        backend.end(handle, job.task.worker_path)
+        watch.forget(job.token)
+
+
 def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) -> str:
     queue = deque(j for j in jobs if j.state != "done")
     inflight: dict[Any, _Job] = {}
     done_count = sum(j.state == "done" for j in jobs)
     interrupted_sent = False
     partial, partial_at = 0.0, -math.inf
+    watch, watched_at = HeartbeatWatch(), time.monotonic()
     with catch_signals() as stop:
         try:
             while (queue and not stop.signal) or inflight:
                 while queue and not stop.signal and len(inflight) < backend.capacity:
                     job = queue.popleft()
-                    job.state = "running"
-                    inflight[backend.submit(job.task)] = job
+                    job.state, job.hung = "running", ""
+                    job.token = uuid.uuid4().hex[:16]
+                    task = dataclasses.replace(job.task, token=job.token,
+                                               heartbeat_seconds=beat_interval(job.timeout))
+                    inflight[backend.submit(task)] = job
                 for handle in backend.wait(list(inflight), timeout=0.25):
                     partial_at = -math.inf  # look again: this one's fraction is now whole
                     job = inflight.pop(handle)
                     try:
                         result = backend.outcome(handle)
                     except WorkerLost as exc:
+                        if job.hung:  # we ended it
+                            exc = WorkerLost(f"realization {job.index}: {job.hung}")
                         if not exc.culprit and not stop.signal and job.lost < MAX_LOST:
                             job.lost += 1
                             job.state = "pending"
@@ -377,6 +411,9 @@ def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) ->
                 if stop.signal and not interrupted_sent:
                     backend.interrupt()
                     interrupted_sent = True
+                if time.monotonic() - watched_at >= HEARTBEAT_CHECK:
+                    _end_hung(inflight, backend, watch)
+                    watched_at = time.monotonic()
                 if bar.enabled and time.monotonic() - partial_at >= PARTIAL_EVERY:
                     partial = sum(_run_fraction(j.task.run_path) for j in inflight.values())
                     partial_at = time.monotonic()
@@ -476,7 +513,8 @@ def _run_members(members: list[_Member], *, workers: int | None, client: Any, re
         _reduce_member(m)
 
 
-def _common_checks(realizations, seed, workers, retries, flush_seconds, client) -> None:
+def _common_checks(realizations, seed, workers, retries, flush_seconds, client,
+                   hang_seconds=None) -> None:
     _check_count("realizations", realizations, minimum=1,
                  fix="give the number of realizations, at least 1 (paper: 20)")
     _check_count("seed", seed, minimum=0, fix="give a non-negative root seed")
@@ -489,6 +527,10 @@ def _common_checks(realizations, seed, workers, retries, flush_seconds, client) 
                              "cluster's workers are used: drop workers (--workers)")
     if not (isinstance(flush_seconds, (int, float)) and flush_seconds >= 0):
         raise InputError(f"flush_seconds={flush_seconds!r} is invalid: give seconds >= 0")
+    if hang_seconds is not None and not (isinstance(hang_seconds, (int, float))
+                                         and hang_seconds > 0):
+        raise InputError(f"hang_seconds={hang_seconds!r} is invalid: give seconds > 0, or "
+                         "None for the default from each realization's expected cost")
 
 
 def run_ensemble(
@@ -507,6 +549,7 @@ def run_ensemble(
     r_bins: Sequence[float] | np.ndarray | None = None,
     flush_seconds: float = 30.0,
     progress: bool | None = True,
+    hang_seconds: float | None = None,
 ) -> EnsembleResult:
     """Run ``realizations`` independent compressions of ``config`` and reduce them.
 
@@ -537,6 +580,11 @@ def run_ensemble(
         much of its realization.
     progress : bool or None
         One progress bar on stderr when it is a terminal (False: never).
+    hang_seconds : float, optional
+        Time without progress after which a realization is declared hung: its worker is
+        ended and the realization resumes from its checkpoint, charged an attempt [s].
+        Default: from each realization's expected cost
+        (:func:`~forcetopo.ensemble.heartbeat.hang_timeout`, at least five minutes).
 
     Returns
     -------
@@ -553,7 +601,8 @@ def run_ensemble(
     return run_ensembles([request], seed=seed, workers=workers, client=client, retries=retries,
                          thresholds=thresholds, resolution=resolution,
                          min_hole_area=min_hole_area, force_bins=force_bins, r_bins=r_bins,
-                         flush_seconds=flush_seconds, progress=progress)[0]
+                         flush_seconds=flush_seconds, progress=progress,
+                         hang_seconds=hang_seconds)[0]
 
 
 def sweep_configs(key: str, values: Sequence[Any], *, preset: str | None = None,
@@ -596,6 +645,7 @@ def run_sweep(
     r_bins: Sequence[float] | np.ndarray | None = None,
     flush_seconds: float = 30.0,
     progress: bool | None = True,
+    hang_seconds: float | None = None,
 ) -> SweepResult:
     """Run one ensemble per config (each a value of ``key``) under ``out/KEY=VALUE/``.
 
@@ -611,7 +661,8 @@ def run_sweep(
     return run_ensembles([request], seed=seed, workers=workers, client=client, retries=retries,
                          thresholds=thresholds, resolution=resolution,
                          min_hole_area=min_hole_area, force_bins=force_bins, r_bins=r_bins,
-                         flush_seconds=flush_seconds, progress=progress)[0]
+                         flush_seconds=flush_seconds, progress=progress,
+                         hang_seconds=hang_seconds)[0]
 
 
 @dataclass(frozen=True)
@@ -650,6 +701,7 @@ def run_ensembles(
     r_bins: Sequence[float] | np.ndarray | None = None,
     flush_seconds: float = 30.0,
     progress: bool | None = True,
+    hang_seconds: float | None = None,
 ) -> list[EnsembleResult | SweepResult]:
     """Run a batch of ensembles and sweeps on one pool (or cluster), longest realizations first.
 
@@ -666,7 +718,8 @@ def run_ensembles(
     if not requests:
         raise InputError("run_ensembles needs at least one EnsembleRequest")
     for req in requests:
-        _common_checks(req.realizations, seed, workers, retries, flush_seconds, client)
+        _common_checks(req.realizations, seed, workers, retries, flush_seconds, client,
+                       hang_seconds)
     params = measure_parameters(thresholds=thresholds, resolution=resolution,
                                 min_hole_area=min_hole_area, force_bins=force_bins,
                                 r_bins=r_bins)
@@ -674,12 +727,14 @@ def run_ensembles(
         for req in requests:
             locks.enter_context(DirectoryLock(req.out))
         return _run_requests(requests, params, seed=seed, workers=workers, client=client,
-                             retries=retries, flush_seconds=flush_seconds, progress=progress)
+                             retries=retries, flush_seconds=flush_seconds, progress=progress,
+                             hang_seconds=hang_seconds)
 
 
 def _run_requests(requests: Sequence[EnsembleRequest], params: dict, *, seed: int,
                   workers: int | None, client: Any, retries: int, flush_seconds: float,
-                  progress: bool | None) -> list[EnsembleResult | SweepResult]:
+                  progress: bool | None, hang_seconds: float | None = None
+                  ) -> list[EnsembleResult | SweepResult]:
     groups: list[tuple[EnsembleRequest, list[_Member], SweepLayout | None]] = []
     for req in requests:
         configs = list(req.configs)
@@ -690,7 +745,8 @@ def _run_requests(requests: Sequence[EnsembleRequest], params: dict, *, seed: in
             members = [_prepare_member(configs[0], EnsembleLayout(Path(req.out)),
                                        realizations=req.realizations, seed=seed,
                                        measure_params=params, sweep=None,
-                                       flush_seconds=flush_seconds)]
+                                       flush_seconds=flush_seconds,
+                                       hang_seconds=hang_seconds)]
             groups.append((req, members, None))
             continue
         if not configs:
@@ -702,7 +758,7 @@ def _run_requests(requests: Sequence[EnsembleRequest], params: dict, *, seed: in
             _prepare_member(c, layout.member(req.sweep_key, v), realizations=req.realizations,
                             seed=seed, measure_params=params,
                             sweep={"key": req.sweep_key, "value": v},
-                            flush_seconds=flush_seconds)
+                            flush_seconds=flush_seconds, hang_seconds=hang_seconds)
             for c, v in zip(configs, values)
         ]
         groups.append((req, members, layout))

@@ -32,8 +32,10 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .._signals import watching
 from ..errors import InputError, SimulationError
 from ._h5 import open_checked, text
+from .heartbeat import Beating, Superseded
 
 __all__ = [
     "MEASURES_FORMAT",
@@ -74,6 +76,10 @@ class RealizationTask:
     in_pool : bool
         Running in a local pool process: exit the process after a SIGTERM checkpoint (the pool
         is being torn down) instead of returning.
+    token : str
+        Name of this attempt, written with each heartbeat (:mod:`.heartbeat`; "" for none).
+    heartbeat_seconds : float
+        Least time between heartbeats [s].
     """
 
     index: int
@@ -84,6 +90,8 @@ class RealizationTask:
     measure_params: dict
     flush_seconds: float = 30.0
     in_pool: bool = False
+    token: str = ""
+    heartbeat_seconds: float = 5.0
 
 
 @dataclass
@@ -208,10 +216,15 @@ def _worker_name() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
 
 
-def _note_worker(task: RealizationTask) -> None:
-    """Leave ``host pid`` in the worker file, so a coordinator can tell who died."""
+def _release_note(task: RealizationTask) -> None:
+    """Remove the worker note, unless another attempt has taken it over."""
+    from .heartbeat import read_note
+
+    found = read_note(task.worker_path)
+    if found is not None and task.token and found[2] != task.token:
+        return
     try:
-        Path(task.worker_path).write_text(f"{socket.gethostname()} {os.getpid()}\n")
+        os.unlink(task.worker_path)
     except OSError:
         pass
 
@@ -254,7 +267,7 @@ def _simulate(task: RealizationTask, result: RealizationResult) -> str:
     return summary.status
 
 
-def _measure(task: RealizationTask, result: RealizationResult) -> None:
+def _measure(task: RealizationTask, result: RealizationResult, beat=lambda: "") -> None:
     """Measure every packing-fraction snapshot of the run and write the measures file."""
     from ..io.hdf5 import iter_snapshots, read_run_attrs
     from ..measures import MEASURE_KEYS, friction_of, snapshot_measures
@@ -275,6 +288,7 @@ def _measure(task: RealizationTask, result: RealizationResult) -> None:
     for snap in iter_snapshots(task.run_path):
         if snap.kind != "rho":
             continue
+        beat()
         values = snapshot_measures(snap, **kwargs)
         missing = set(MEASURE_KEYS) - set(values)
         if missing:
@@ -384,10 +398,14 @@ def run_realization(task: RealizationTask) -> RealizationResult:
             result.skipped = True
             return result
         _limit_threads()
-        _note_worker(task)
-        status = _simulate(task, result)
+        beating = Beating(task.worker_path, task.token, task.heartbeat_seconds)
+        beating.start()  # the worker note: who works on it, and that it makes progress
+        with watching(beating.poll):
+            status = _simulate(task, result)
         if status == "complete":
-            _measure(task, result)
+            _measure(task, result, beating.beat)
+    except Superseded as exc:  # declared hung and replaced: the files are the other's now
+        result.status, result.retryable, result.error = "failed", True, str(exc)
     except SimulationError as exc:  # deterministic: another attempt blows up the same way
         result.status, result.retryable, result.error = "failed", False, str(exc)
     except InputError as exc:  # inconsistent files or parameters: same again
@@ -399,10 +417,7 @@ def run_realization(task: RealizationTask) -> RealizationResult:
                         f"{where.lineno})")
     finally:
         result.cpu_seconds = time.thread_time() - cpu0
-        try:
-            os.unlink(task.worker_path)
-        except OSError:
-            pass
+        _release_note(task)
         _RUNNING.clear()
     return result
 

@@ -1,0 +1,126 @@
+"""Hung workers: a realization that gives no heartbeat for its timeout has its worker ended,
+resumes from its checkpoint elsewhere and is charged an attempt; the result is the undisturbed
+one."""
+
+import functools
+import os
+import signal
+import threading
+
+import pytest
+
+import forcetopo.ensemble.run as run_module
+from forcetopo.ensemble.heartbeat import (
+    HANG_FLOOR,
+    STARTUP_SECONDS,
+    Beating,
+    HeartbeatWatch,
+    Superseded,
+    beat_interval,
+    hang_timeout,
+    read_note,
+    request_stop,
+)
+from forcetopo.ensemble.local import LocalPool
+from forcetopo.ensemble.run import run_ensemble
+
+from ensemble_cases import (  # noqa: F401 - fixtures
+    SLOW,
+    THRESHOLDS,
+    TINY,
+    assert_measures_equal,
+    assert_summaries_equal,
+    slow_serial,
+    stuck_once,
+    tiny_reference,
+    wait_for_running_realization,
+)
+
+
+def test_default_timeout_follows_the_expected_cost():
+    small = {"n": 2000, "vc": 1e-4}
+    big = {"n": 20000, "vc": 1e-4}
+    assert hang_timeout(small) == HANG_FLOOR
+    assert hang_timeout(big) == pytest.approx(0.25 * 40.0 * 20 ** 1.5)  # a quarter of an hour
+    assert hang_timeout({"n": 20000, "vc": 5e-5}) == pytest.approx(2 * hang_timeout(big))
+    assert beat_interval(hang_timeout(small)) == 5.0 and beat_interval(2.0) == 0.4
+
+
+def test_watch_times_silence_from_the_last_change(tmp_path):
+    now = [0.0]
+    watch = HeartbeatWatch(clock=lambda: now[0])
+    note = tmp_path / ".r0000.worker"
+    assert watch.hung(note, "tok", 5.0) == 0.0  # not started yet: not hung
+    beat = Beating(note, "tok", 0.0)
+    beat.start()
+    assert read_note(note)[2] == "tok"
+    now[0] = 10.0
+    assert watch.silent_for(note, "tok") == (0.0, False)  # first seen now, only started
+    now[0] = 25.0
+    assert watch.hung(note, "tok", 5.0) == 0.0  # starting up: STARTUP_SECONDS apply
+    now[0] = 10.0 + STARTUP_SECONDS + 1
+    assert watch.hung(note, "tok", 5.0) == STARTUP_SECONDS + 1
+    beat.beat()
+    assert watch.silent_for(note, "tok") == (0.0, True)
+    now[0] += 6.0
+    assert watch.hung(note, "tok", 5.0) == 6.0
+    assert watch.hung(note, "another", 5.0) == 0.0  # a note of another attempt
+
+
+def test_stop_and_end_orders_reach_only_their_attempt(tmp_path):
+    note = tmp_path / ".r0000.worker"
+    mine, other = Beating(note, "mine", 0.0), Beating(note, "other", 0.0)
+    request_stop(note, "mine", "stop")
+    assert mine.beat() == "SIGTERM" and other.beat() == ""
+    request_stop(note, "mine", "end")
+    with pytest.raises(Superseded):
+        mine.beat()
+
+
+def _stop_when_running(root, stopped):
+    index = wait_for_running_realization(root, snapshots=3)
+    if index is None:
+        return
+    pid = read_note(root / f".r{index:04d}.worker")[1]
+    os.kill(pid, signal.SIGSTOP)
+    stopped.update(index=index, pid=pid)
+
+
+def test_a_stopped_worker_is_ended_and_its_realization_resumed(tmp_path, slow_serial):
+    out = tmp_path / "ens"
+    stopped = {}
+    thread = threading.Thread(target=_stop_when_running, args=(out, stopped), daemon=True)
+    thread.start()
+    try:
+        result = run_ensemble(SLOW, out, realizations=2, workers=2, thresholds=THRESHOLDS,
+                              flush_seconds=0.0, progress=False, hang_seconds=10.0)
+    finally:
+        thread.join(timeout=5)
+        if stopped:
+            try:
+                os.kill(stopped["pid"], signal.SIGKILL)  # never leave a stopped process behind
+            except OSError:
+                pass
+    assert stopped, "no realization was caught mid-run"
+    victim = stopped["index"]
+    with pytest.raises(ProcessLookupError):
+        os.kill(stopped["pid"], 0)  # it was ended
+    assert result.complete, (result.failed, result.results)
+    assert result.attempts == {victim: 1}  # charged to it alone
+    hung = [r for r in result.results if "no progress" in r.error]
+    assert [r.index for r in hung] == [victim]
+    resumed = [r for r in result.results if r.index == victim and r.status == "done"]
+    assert resumed and resumed[-1].resumed_from_step > 0  # from its checkpoint
+    assert_measures_equal(out / f"r{victim:04d}.measures.h5", slow_serial(victim))
+
+
+def test_a_worker_stuck_in_a_loop_is_ended(tmp_path, tiny_reference, monkeypatch):
+    monkeypatch.setattr(run_module, "LocalPool",
+                        functools.partial(LocalPool, runner=stuck_once))
+    out = tmp_path / "ens"
+    result = run_ensemble(TINY, out, realizations=3, workers=2, thresholds=THRESHOLDS,
+                          progress=False, hang_seconds=2.0)
+    assert result.complete, (result.failed, result.results)
+    assert result.attempts == {0: 1}
+    assert any(r.index == 0 and "no progress" in r.error for r in result.results)
+    assert_summaries_equal(out / "summary.h5", tiny_reference.summary)

@@ -87,3 +87,80 @@ def test_relative_out_works_though_the_workers_have_another_directory(client, tm
     assert result.complete, (result.failed, result.results)
     assert (tmp_path / "rel" / "r0000.measures.h5").exists()
     assert (tmp_path / "rel" / "summary.h5").exists()
+
+
+def _signal_when_running(root, sig, caught, *, stop_worker=False):
+    import signal as signals
+
+    from forcetopo.ensemble.heartbeat import read_note
+    from ensemble_cases import wait_for_running_realization
+
+    index = wait_for_running_realization(root, snapshots=3)
+    if index is None:
+        return
+    found = read_note(root / f".r{index:04d}.worker")
+    caught.update(index=index, pid=found[1])
+    if stop_worker:
+        os.kill(found[1], signals.SIGSTOP)
+    else:
+        os.kill(os.getpid(), sig)
+
+
+def test_ctrl_c_stops_the_tasks_running_on_the_cluster(client, tmp_path, slow_serial):
+    """Dask cannot stop a running task; the heartbeat asks it to checkpoint and return, so
+    nothing is left running that a rerun could submit a second time."""
+    import signal as signals
+    import threading
+    import time
+
+    from ensemble_cases import run_status
+
+    out = tmp_path / "dask-int"
+    caught = {}
+    thread = threading.Thread(target=_signal_when_running,
+                              args=(out, signals.SIGINT, caught), daemon=True)
+    thread.start()
+    result = run_ensemble(SLOW, out, realizations=2, client=client, thresholds=THRESHOLDS,
+                          flush_seconds=0.0, progress=False)
+    thread.join(timeout=5)
+    assert caught and result.interrupted == "SIGINT"
+    assert not list(out.glob(".r*.worker"))  # every task returned: none runs on
+    assert run_status(out / f"r{caught['index']:04d}.h5")[0] == "interrupted"
+    time.sleep(1.0)
+    assert run_status(out / f"r{caught['index']:04d}.h5")[0] == "interrupted"  # still
+    again = run_ensemble(SLOW, out, realizations=2, client=client, thresholds=THRESHOLDS,
+                         flush_seconds=0.0, progress=False)
+    assert again.complete, (again.failed, again.results)
+    runs = [r for r in again.results if r.index == caught["index"]]
+    assert len(runs) == 1 and runs[0].resumed_from_step > 0
+    assert_measures_equal(out / f"r{caught['index']:04d}.measures.h5",
+                          slow_serial(caught["index"]))
+
+
+def test_a_stopped_dask_worker_is_ended_by_its_nanny(client, tmp_path, slow_serial):
+    import signal as signals
+    import threading
+
+    out = tmp_path / "dask-hung"
+    caught = {}
+    thread = threading.Thread(target=_signal_when_running, args=(out, None, caught),
+                              kwargs={"stop_worker": True}, daemon=True)
+    thread.start()
+    try:
+        result = run_ensemble(SLOW, out, realizations=2, client=client, thresholds=THRESHOLDS,
+                              flush_seconds=0.0, progress=False, hang_seconds=10.0)
+    finally:
+        thread.join(timeout=5)
+        if caught:
+            try:
+                os.kill(caught["pid"], signals.SIGKILL)
+            except OSError:
+                pass
+    assert caught, "no realization was caught mid-run"
+    with pytest.raises(ProcessLookupError):
+        os.kill(caught["pid"], 0)  # its nanny ended it
+    victim = caught["index"]
+    assert result.complete, (result.failed, result.results)
+    assert result.attempts == {victim: 1}
+    assert any(r.index == victim and "no progress" in r.error for r in result.results)
+    assert_measures_equal(out / f"r{victim:04d}.measures.h5", slow_serial(victim))

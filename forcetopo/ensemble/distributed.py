@@ -120,7 +120,7 @@ class DaskBackend:
             raise InputError(f"client={client!r} is not a dask.distributed Client")
         self.client = client
         self.own_client = own_client
-        self._live: set[Any] = set()
+        self._live: dict[Any, "RealizationTask"] = {}
 
     @property
     def capacity(self) -> int:
@@ -141,7 +141,7 @@ class DaskBackend:
 
         key = f"forcetopo-r{task.index:04d}-{uuid.uuid4().hex[:12]}"
         future = self.client.submit(run_realization, task, key=key, pure=False, retries=0)
-        self._live.add(future)
+        self._live[future] = task
         return future
 
     def wait(self, handles: Iterable[Any], timeout: float) -> set[Any]:
@@ -165,7 +165,7 @@ class DaskBackend:
         except CancelledError:
             raise WorkerLost("its Dask task was cancelled", culprit=False) from None
         finally:
-            self._live.discard(handle)
+            self._live.pop(handle, None)
             handle.release()
 
     def end(self, handle: Any, note: str) -> None:
@@ -186,13 +186,23 @@ class DaskBackend:
         self.client.cancel([handle])
 
     def interrupt(self) -> None:
-        """Cancel the submitted tasks. Dask cannot stop a task already running in a worker
-        thread: it finishes and writes its files, which a rerun then skips."""
-        if self._live:
-            self.client.cancel(list(self._live))
+        """Stop the submitted tasks: Dask cannot stop a task running in a worker thread, so
+        each running one is asked through its heartbeat (:mod:`.heartbeat`) to checkpoint and
+        return (within a few seconds); the others are cancelled (should one start anyway,
+        its first beats find the same request)."""
+        from .heartbeat import read_note, request_stop
+
+        waiting = []
+        for future, task in self._live.items():
+            request_stop(task.worker_path, task.token, "stop")
+            found = read_note(task.worker_path)
+            if found is None or found[2] != task.token:
+                waiting.append(future)
+        if waiting:
+            self.client.cancel(waiting)
 
     def close(self, *, cancel: bool = False) -> None:
-        if cancel:
-            self.interrupt()
+        if cancel and self._live:
+            self.client.cancel(list(self._live))
         if self.own_client:
             self.client.close()

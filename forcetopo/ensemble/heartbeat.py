@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Mapping
 
 __all__ = ["HANG_FLOOR", "expected_seconds", "hang_timeout", "beat_interval", "Beating",
-           "Superseded", "HeartbeatWatch", "read_note", "request_stop", "clear_stop"]
+           "Superseded", "HeartbeatWatch", "read_note", "request_stop", "stop_order", "clear_stop"]
 
 #: Least hang timeout [s]: covers a cold start (imports, Numba's cache, reading a large run
 #: file) before the first chunk of steps.
@@ -103,6 +103,17 @@ def request_stop(note: str | Path, token: str, what: str) -> None:
         pass
 
 
+def stop_order(note: str | Path, token: str) -> str:
+    """The order (``"stop"``, ``"end"``) a coordinator left for attempt ``token``, or ""."""
+    if not token:
+        return ""
+    try:
+        found, what = stop_path(note).read_text().split()[:2]
+    except (OSError, ValueError):
+        return ""
+    return what if found == token else ""
+
+
 def clear_stop(note: str | Path) -> None:
     try:
         stop_path(note).unlink()
@@ -154,13 +165,7 @@ class Beating:
         return "SIGTERM" if order == "stop" else ""
 
     def _order(self) -> str:
-        if not self.token:
-            return ""
-        try:
-            token, what = self.stop.read_text().split()[:2]
-        except (OSError, ValueError):
-            return ""
-        return what if token == self.token else ""
+        return stop_order(self.note, self.token)
 
     def poll(self) -> str:
         """For :func:`forcetopo._signals.watching`: a beat per chunk of work."""

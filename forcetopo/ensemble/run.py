@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import socket
 import time
 import uuid
 from collections import deque
@@ -34,13 +35,15 @@ from .._progress import ProgressBar, format_duration
 from ..errors import InputError
 from .layout import EnsembleLayout, SweepLayout, member_name, open_ensemble, open_sweep
 from .layout import write_json_atomically
-from .heartbeat import HeartbeatWatch, beat_interval, hang_timeout, request_stop
+from .heartbeat import HeartbeatWatch, beat_interval, hang_timeout, read_note, request_stop
 from .lock import DirectoryLock
 from .local import LocalPool, WorkerLost, usable_cores
 from .seeds import realization_seeds
 from .task import (
     RealizationResult,
     RealizationTask,
+    measures_done,
+    measures_file_damage,
     measures_file_matches,
     read_realization_measures,
 )
@@ -202,6 +205,13 @@ def _check_count(name: str, value: Any, *, minimum: int, fix: str) -> int:
 # ----------------------------------------------------------------------------- members
 
 
+def _say(line: str) -> None:
+    """One line on stderr (what the coordinator found and did about it)."""
+    import sys
+
+    print(line, file=sys.stderr, flush=True)
+
+
 @dataclass
 class _Job:
     member: "_Member"
@@ -273,7 +283,10 @@ def _prepare_member(config, layout: EnsembleLayout, *, realizations: int, seed: 
         )
         job = _Job(member, i, task, timeout=float(hang_seconds) if hang_seconds is not None
                    else hang_timeout(task.config))
-        if measures_file_matches(task):
+        damage = measures_file_damage(task)
+        if damage:
+            _say(f"Warning: {layout.root.name}/{damage}")
+        elif measures_file_matches(task):
             job.state = "done"
             member.result.skipped.append(i)
         member.jobs.append(job)
@@ -331,6 +344,8 @@ def _settle(job: _Job, result: RealizationResult, queue: deque, *, retries: int,
     """Record one attempt's result and decide: done, retry, failed for good, or interrupted."""
     job.last = result
     job.member.result.results.append(result)
+    for note in result.notes:  # damaged files found and redone
+        _say(f"Warning: {job.member.layout.root.name}/{note}")
     if result.status == "done":
         job.state, job.error = "done", ""
         return
@@ -367,8 +382,29 @@ def _end_hung(inflight: dict[Any, _Job], backend, watch: HeartbeatWatch) -> None
         watch.forget(job.token)
 
 
+def _running_elsewhere(job: _Job, watch: HeartbeatWatch, issued: set[str]) -> bool:
+    """Whether an attempt this coordinator did not start works on ``job`` now (a Dask task
+    left running by an earlier, interrupted command): its note names a live process on this
+    host, or, from another host, has changed within the realization's hang timeout."""
+    found = read_note(job.task.worker_path)
+    if found is None or found[2] in issued:
+        return False
+    host, pid, token, _ = found
+    if host == socket.gethostname():
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        except PermissionError:
+            pass
+        return True
+    return not watch.hung(job.task.worker_path, token, job.timeout)
+
+
 def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) -> str:
     queue = deque(j for j in jobs if j.state != "done")
+    waiting: list[_Job] = []  # worked on by an attempt of an earlier command: wait for it
+    issued: set[str] = set()
     inflight: dict[Any, _Job] = {}
     done_count = sum(j.state == "done" for j in jobs)
     interrupted_sent = False
@@ -376,11 +412,20 @@ def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) ->
     watch, watched_at = HeartbeatWatch(), time.monotonic()
     with catch_signals() as stop:
         try:
-            while (queue and not stop.signal) or inflight:
+            while ((queue or waiting) and not stop.signal) or inflight:
                 while queue and not stop.signal and len(inflight) < backend.capacity:
                     job = queue.popleft()
+                    if _running_elsewhere(job, watch, issued):
+                        waiting.append(job)
+                        continue
+                    if measures_done(job.task):  # finished by that earlier attempt
+                        _settle(job, RealizationResult(job.index, "done", skipped=True), queue,
+                                retries=retries, stopping=False)
+                        done_count += 1
+                        continue
                     job.state, job.hung = "running", ""
                     job.token = uuid.uuid4().hex[:16]
+                    issued.add(job.token)
                     task = dataclasses.replace(job.task, token=job.token,
                                                heartbeat_seconds=beat_interval(job.timeout))
                     inflight[backend.submit(task)] = job
@@ -413,7 +458,11 @@ def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) ->
                     interrupted_sent = True
                 if time.monotonic() - watched_at >= HEARTBEAT_CHECK:
                     _end_hung(inflight, backend, watch)
+                    queue.extend(j for j in waiting if not _running_elsewhere(j, watch, issued))
+                    waiting = [j for j in waiting if j not in queue]
                     watched_at = time.monotonic()
+                if waiting and not inflight and not queue:
+                    time.sleep(0.25)  # nothing of ours runs: do not spin
                 if bar.enabled and time.monotonic() - partial_at >= PARTIAL_EVERY:
                     partial = sum(_run_fraction(j.task.run_path) for j in inflight.values())
                     partial_at = time.monotonic()
@@ -422,7 +471,7 @@ def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) ->
                            failed=failed, stopping="(stopping)" if stop.signal else "")
         finally:
             bar.close()
-    for job in queue:  # never started because of the stop
+    for job in list(queue) + waiting:  # never started because of the stop
         job.state = "pending"
     return stop.signal
 

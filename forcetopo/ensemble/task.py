@@ -35,6 +35,7 @@ import numpy as np
 from .._signals import watching
 from ..errors import InputError, SimulationError
 from ._h5 import open_checked, text
+from .damage import drop_good, keep_good, measures_problem, repair_run_file
 from .heartbeat import Beating, Superseded
 
 __all__ = [
@@ -122,6 +123,8 @@ class RealizationResult:
         Packing-fraction snapshots measured.
     worker : str
         ``host:pid`` that ran it.
+    notes : list of str
+        One line per damaged file found and redone (:mod:`.damage`).
     """
 
     index: int
@@ -135,6 +138,7 @@ class RealizationResult:
     cpu_seconds: float = 0.0
     snapshots: int = 0
     worker: str = ""
+    notes: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -202,6 +206,20 @@ def measures_file_matches(task: RealizationTask) -> bool:
         return False
 
 
+def measures_file_damage(task: RealizationTask) -> str:
+    """One line if the task's measures file exists but does not read back ("" otherwise)."""
+    path = Path(task.measures_path)
+    if not path.exists():
+        return ""
+    problem = measures_problem(path, read_realization_measures)
+    return f"{path.name} is damaged ({problem}); realization measured again" if problem else ""
+
+
+def measures_done(task: RealizationTask) -> bool:
+    """The task's measures file is there, made from its parameters, and reads back."""
+    return measures_file_matches(task) and not measures_file_damage(task)
+
+
 def _limit_threads() -> None:
     """One Numba thread for this thread (an ensemble is parallel over realizations)."""
     try:
@@ -218,11 +236,13 @@ def _worker_name() -> str:
 
 def _release_note(task: RealizationTask) -> None:
     """Remove the worker note, unless another attempt has taken it over."""
-    from .heartbeat import read_note
+    from .heartbeat import clear_stop, read_note, stop_order
 
     found = read_note(task.worker_path)
     if found is not None and task.token and found[2] != task.token:
         return
+    if task.token and stop_order(task.worker_path, task.token) == "stop":
+        clear_stop(task.worker_path)  # done with: the next attempt has another token anyway
     try:
         os.unlink(task.worker_path)
     except OSError:
@@ -237,6 +257,10 @@ def _simulate(task: RealizationTask, result: RealizationResult) -> str:
 
     run_path = Path(task.run_path)
     t0 = time.perf_counter()
+    if run_path.exists():
+        note = repair_run_file(run_path)
+        if note:
+            result.notes.append(note)
     if run_path.exists():
         config, attrs = read_run_attrs(run_path)
         if _config_json(config) != _config_json(task.config):
@@ -259,6 +283,7 @@ def _simulate(task: RealizationTask, result: RealizationResult) -> str:
         summary = simulate(config, run_path, progress=False, flush_seconds=task.flush_seconds)
     result.sim_seconds += time.perf_counter() - t0
     if summary.status == "interrupted":
+        keep_good(run_path)  # as good as it gets: just written, checkpoint and all
         if task.in_pool and summary.signal == "SIGTERM":
             # the pool is being torn down: the checkpoint is on disk, leave now
             os._exit(SIGTERM_EXIT)
@@ -394,7 +419,7 @@ def run_realization(task: RealizationTask) -> RealizationResult:
     cpu0 = time.thread_time()
     _RUNNING.set()
     try:
-        if measures_file_matches(task):
+        if measures_done(task):
             result.skipped = True
             return result
         _limit_threads()
@@ -404,6 +429,7 @@ def run_realization(task: RealizationTask) -> RealizationResult:
             status = _simulate(task, result)
         if status == "complete":
             _measure(task, result, beating.beat)
+            drop_good(task.run_path)
     except Superseded as exc:  # declared hung and replaced: the files are the other's now
         result.status, result.retryable, result.error = "failed", True, str(exc)
     except SimulationError as exc:  # deterministic: another attempt blows up the same way

@@ -217,8 +217,12 @@ class DirectoryLock:
         try:
             os.write(fd, text.encode())
             os.fsync(fd)
-        finally:
+        except OSError:  # a full disk: no lock; the command's own writes report it
             os.close(fd)
+            self.path.unlink(missing_ok=True)
+            self.holder = None
+            return True
+        os.close(fd)
         self.holder = me
         return True
 

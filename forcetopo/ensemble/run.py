@@ -32,7 +32,7 @@ import numpy as np
 
 from .._signals import catch_signals
 from .._progress import ProgressBar, format_duration
-from ..errors import InputError
+from ..errors import ForcetopoError, InputError
 from .layout import EnsembleLayout, SweepLayout, member_name, open_ensemble, open_sweep
 from .layout import write_json_atomically
 from .heartbeat import HeartbeatWatch, beat_interval, hang_timeout, read_note, request_stop
@@ -410,6 +410,7 @@ def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) ->
     interrupted_sent = False
     partial, partial_at = 0.0, -math.inf
     watch, watched_at = HeartbeatWatch(), time.monotonic()
+    unwritable = ""  # the file that could not be written, and why
     with catch_signals() as stop:
         try:
             while ((queue or waiting) and not stop.signal) or inflight:
@@ -450,8 +451,15 @@ def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) ->
                     except Exception as exc:  # noqa: BLE001 - e.g. a result lost in transport
                         result = RealizationResult(job.index, "failed", retryable=True,
                                                    error=f"{type(exc).__name__}: {exc}")
+                    if result.unwritable and not unwritable:  # a full disk: stop, keep all
+                        unwritable, stop.signal = result.unwritable, stop.signal or "unwritable"
                     _settle(job, result, queue, retries=retries, stopping=bool(stop.signal))
-                    job.member.save()
+                    try:
+                        job.member.save()
+                    except OSError as exc:
+                        if not unwritable:
+                            unwritable = _unwritable(job.member.layout.manifest, exc)
+                            stop.signal = stop.signal or "unwritable"
                     done_count += job.state == "done"
                 if stop.signal and not interrupted_sent:
                     backend.interrupt()
@@ -473,7 +481,24 @@ def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) ->
             bar.close()
     for job in list(queue) + waiting:  # never started because of the stop
         job.state = "pending"
+    if unwritable:
+        for m in {id(j.member): j.member for j in jobs}.values():
+            try:
+                m.save()
+            except OSError:
+                pass
+        raise ForcetopoError(_UNWRITABLE_FIX.format(unwritable))
     return stop.signal
+
+
+#: The one line for a full disk or an unwritable directory.
+_UNWRITABLE_FIX = ("cannot write {}; the realizations stopped and keep their last good "
+                   "checkpoints: free space (or make the directory writable) and run the same "
+                   "command again to continue")
+
+
+def _unwritable(path: Path, exc: OSError) -> str:
+    return f"{str(path)!r} ({exc.strerror or exc})"
 
 
 # ----------------------------------------------------------------------------- reduce
@@ -559,7 +584,11 @@ def _run_members(members: list[_Member], *, workers: int | None, client: Any, re
             m.result.interrupted = stopped
             m.save()
     for m in members:
-        _reduce_member(m)
+        try:
+            _reduce_member(m)
+        except OSError as exc:  # the summary (or manifest) could not be written
+            raise ForcetopoError(_UNWRITABLE_FIX.format(_unwritable(m.layout.summary, exc))
+                                 ) from None
 
 
 def _common_checks(realizations, seed, workers, retries, flush_seconds, client,

@@ -33,7 +33,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .._signals import watching
-from ..errors import InputError, SimulationError
+from ..errors import ForcetopoError, InputError, SimulationError
 from ._h5 import open_checked, text
 from .damage import drop_good, keep_good, measures_problem, repair_run_file
 from .heartbeat import Beating, Superseded
@@ -125,6 +125,9 @@ class RealizationResult:
         ``host:pid`` that ran it.
     notes : list of str
         One line per damaged file found and redone (:mod:`.damage`).
+    unwritable : str
+        The file that could not be written (a full disk, an unwritable directory) and why
+        ("" otherwise); the run file keeps its last good checkpoint.
     """
 
     index: int
@@ -139,6 +142,60 @@ class RealizationResult:
     snapshots: int = 0
     worker: str = ""
     notes: list[str] = field(default_factory=list)
+    unwritable: str = ""
+
+
+class Unwritable(Exception):
+    """A file of the realization could not be written: ``where`` is its path and the reason."""
+
+    def __init__(self, path: str | Path, exc: BaseException) -> None:
+        reason = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
+        super().__init__(f"{str(path)!r} ({reason})")
+        self.where = f"{str(path)!r} ({reason})"
+
+
+#: Bytes per disk that one rewrite of a run file may add (a snapshot and the checkpoint), and
+#: the free space kept in reserve besides [bytes].
+GROWTH_PER_DISK = 256
+RESERVE_BYTES = 1 << 20
+
+
+def check_room(run_path: str | Path, n: int) -> None:
+    """Raise :class:`Unwritable` if the next rewrite of the run file cannot fit: the driver
+    rewrites it as a copy (its size plus a snapshot and a checkpoint), and HDF5 does not fail
+    cleanly when a write is refused half-way. Checks the free space of its filesystem and
+    this process's file-size limit (``RLIMIT_FSIZE``); the run file keeps its checkpoint."""
+    import errno
+
+    path = Path(run_path)
+    try:
+        size = path.stat().st_size
+        vfs = os.statvfs(path.parent)
+    except OSError:
+        return
+    need = size + GROWTH_PER_DISK * int(n)
+    if vfs.f_bavail * vfs.f_frsize < need + RESERVE_BYTES:
+        raise Unwritable(path, OSError(errno.ENOSPC, os.strerror(errno.ENOSPC)))
+    try:
+        import resource
+
+        limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    except (ImportError, OSError, ValueError):  # pragma: no cover - not POSIX
+        return
+    if limit != resource.RLIM_INFINITY and need > limit:
+        raise Unwritable(path, OSError(errno.EFBIG, os.strerror(errno.EFBIG)))
+
+
+def _write_failure(exc: BaseException) -> OSError | None:
+    """The OSError behind a failed write (the simulation driver reports one as a
+    ForcetopoError whose context is the OSError), or None."""
+    from ..errors import ForcetopoError
+
+    if isinstance(exc, OSError):
+        return exc
+    if isinstance(exc, ForcetopoError) and isinstance(exc.__context__, OSError):
+        return exc.__context__
+    return None
 
 
 @dataclass
@@ -276,11 +333,20 @@ def _simulate(task: RealizationTask, result: RealizationResult) -> str:
             return "complete"
         checkpoint = read_checkpoint(run_path)
         result.resumed_from_step = int(checkpoint.attrs.get("step", 0)) if checkpoint else 0
-        summary = resume_run(run_path, progress=False, flush_seconds=task.flush_seconds)
+        run = lambda: resume_run(run_path, progress=False,  # noqa: E731
+                                 flush_seconds=task.flush_seconds)
     else:
         config = SimulationConfig.from_dict(task.config, source="ensemble manifest")
         result.resumed_from_step = 0
-        summary = simulate(config, run_path, progress=False, flush_seconds=task.flush_seconds)
+        run = lambda: simulate(config, run_path, progress=False,  # noqa: E731
+                               flush_seconds=task.flush_seconds)
+    try:
+        summary = run()
+    except (OSError, ForcetopoError) as exc:
+        cause = _write_failure(exc)
+        if cause is None or isinstance(exc, (SimulationError, InputError)):
+            raise
+        raise Unwritable(run_path, cause) from None
     result.sim_seconds += time.perf_counter() - t0
     if summary.status == "interrupted":
         keep_good(run_path)  # as good as it gets: just written, checkpoint and all
@@ -374,6 +440,9 @@ def _write_measures(task: RealizationTask, stacks: dict[str, np.ndarray], target
                     g.create_dataset(key, data=value)
             f.flush()
         _replace_atomically(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise Unwritable(path, exc) from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
@@ -425,11 +494,20 @@ def run_realization(task: RealizationTask) -> RealizationResult:
         _limit_threads()
         beating = Beating(task.worker_path, task.token, task.heartbeat_seconds)
         beating.start()  # the worker note: who works on it, and that it makes progress
-        with watching(beating.poll):
+        n = int(task.config["n"])
+
+        def poll() -> str:  # between chunks of steps: room for the next write, a heartbeat
+            check_room(task.run_path, n)
+            return beating.poll()
+
+        with watching(poll):
             status = _simulate(task, result)
         if status == "complete":
             _measure(task, result, beating.beat)
             drop_good(task.run_path)
+    except Unwritable as exc:  # a full disk: not this realization's fault, and not retried
+        result.status, result.retryable, result.error = "failed", False, str(exc)
+        result.unwritable = exc.where
     except Superseded as exc:  # declared hung and replaced: the files are the other's now
         result.status, result.retryable, result.error = "failed", True, str(exc)
     except SimulationError as exc:  # deterministic: another attempt blows up the same way

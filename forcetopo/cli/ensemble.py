@@ -53,6 +53,10 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     p.add_argument("--flush-seconds", type=float, default=30.0, metavar="S",
                    help="least time between rewrites of each run file; a killed worker loses "
                    "at most this much (default 30)")
+    p.add_argument("--hang-seconds", type=float, default=None, metavar="S",
+                   help="a realization without progress for this long is hung: its worker is "
+                   "ended and it resumes elsewhere, charged an attempt (default: from its "
+                   "expected cost, at least 300)")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     add_field_flags(p.add_argument_group("parameters of every realization (see docs/simulate.md)"),
                     ENSEMBLE_FIELDS)
@@ -129,7 +133,8 @@ def run(args: argparse.Namespace) -> int:
     common = dict(realizations=args.realizations, seed=args.seed, workers=args.workers,
                   client=client, retries=args.retries, thresholds=thresholds,
                   resolution=args.resolution, min_hole_area=args.min_hole_area,
-                  flush_seconds=args.flush_seconds, progress=False if args.quiet else None)
+                  flush_seconds=args.flush_seconds, progress=False if args.quiet else None,
+                  hang_seconds=args.hang_seconds)
     try:
         if args.sweep:
             key, values = parse_sweep(args.sweep)

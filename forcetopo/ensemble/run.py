@@ -607,8 +607,9 @@ def _common_checks(realizations, seed, workers, retries, flush_seconds, client,
         raise InputError(f"flush_seconds={flush_seconds!r} is invalid: give seconds >= 0")
     if hang_seconds is not None and not (isinstance(hang_seconds, (int, float))
                                          and hang_seconds > 0):
-        raise InputError(f"hang_seconds={hang_seconds!r} is invalid: give seconds > 0, or "
-                         "None for the default from each realization's expected cost")
+        raise InputError(f"hang_seconds={hang_seconds!r} is invalid: give seconds > 0 "
+                         "(--hang-seconds), or leave it out for the default from each "
+                         "realization's expected cost")
 
 
 def run_ensemble(

@@ -124,3 +124,44 @@ def test_a_worker_stuck_in_a_loop_is_ended(tmp_path, tiny_reference, monkeypatch
     assert result.attempts == {0: 1}
     assert any(r.index == 0 and "no progress" in r.error for r in result.results)
     assert_summaries_equal(out / "summary.h5", tiny_reference.summary)
+
+
+def test_a_rerun_waits_for_an_attempt_of_an_earlier_command(tmp_path, tiny_reference):
+    """A realization still worked on by an attempt this command did not start (a Dask task of
+    an interrupted command) is not submitted a second time until that attempt ends."""
+    import subprocess
+    import sys
+    import time
+
+    from forcetopo.ensemble.heartbeat import Beating
+
+    out = tmp_path / "ens"
+    out.mkdir()
+    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    note = out / ".r0000.worker"
+    seen_run_file = []
+
+    def earlier_attempt():
+        beating = Beating(note, "earlier", 0.0)
+        for _ in range(12):  # 3 s of progress by a live process, then it ends
+            beating.beat()
+            note.write_text(note.read_text().replace(f" {os.getpid()} ", f" {sleeper.pid} "))
+            seen_run_file.append((out / "r0000.h5").exists())
+            time.sleep(0.25)
+        note.unlink()
+
+    thread = threading.Thread(target=earlier_attempt, daemon=True)
+    try:
+        thread.start()
+        t0 = time.monotonic()
+        result = run_ensemble(TINY, out, realizations=1, workers=1, thresholds=THRESHOLDS,
+                              progress=False)
+        elapsed = time.monotonic() - t0
+    finally:
+        thread.join(timeout=10)
+        sleeper.kill()
+        sleeper.wait()
+    assert result.complete, (result.failed, result.results)
+    assert elapsed >= 3.0
+    assert seen_run_file and not any(seen_run_file)  # not started while the other worked
+    assert_measures_equal(out / "r0000.measures.h5", tiny_reference.out / "r0000.measures.h5")

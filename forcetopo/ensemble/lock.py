@@ -79,7 +79,8 @@ def _proc_start(pid: int) -> str:
     return stat.rsplit(")", 1)[-1].split()[19]
 
 
-def _pid_runs(pid: int) -> bool:
+def pid_runs(pid: int) -> bool:
+    """Whether a process ``pid`` runs on this host."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -229,7 +230,7 @@ class DirectoryLock:
     def _gone(self, other: LockHolder) -> str | None:
         """Why ``other`` no longer holds its lock, or None if it may still."""
         if other.host == socket.gethostname():
-            if not _pid_runs(other.pid):
+            if not pid_runs(other.pid):
                 return "its process no longer runs"
             if other.proc_start and _proc_start(other.pid) not in ("", other.proc_start):
                 return "its pid now belongs to another process"

@@ -36,7 +36,7 @@ from ..errors import ForcetopoError, InputError
 from .layout import EnsembleLayout, SweepLayout, member_name, open_ensemble, open_sweep
 from .layout import write_json_atomically
 from .heartbeat import HeartbeatWatch, beat_interval, hang_timeout, read_note, request_stop
-from .lock import DirectoryLock
+from .lock import DirectoryLock, pid_runs
 from .local import LocalPool, WorkerLost, usable_cores
 from .seeds import realization_seeds
 from .task import (
@@ -384,21 +384,18 @@ def _end_hung(inflight: dict[Any, _Job], backend, watch: HeartbeatWatch) -> None
 
 def _running_elsewhere(job: _Job, watch: HeartbeatWatch, issued: set[str]) -> bool:
     """Whether an attempt this coordinator did not start works on ``job`` now (a Dask task
-    left running by an earlier, interrupted command): its note names a live process on this
-    host, or, from another host, has changed within the realization's hang timeout."""
+    left running by an earlier, interrupted command): its note has changed within the
+    realization's hang timeout, and on this host its process still runs."""
     found = read_note(job.task.worker_path)
     if found is None or found[2] in issued:
         return False
     host, pid, token, _ = found
-    if host == socket.gethostname():
-        try:
-            os.kill(pid, 0)
-        except ProcessLookupError:
-            return False
-        except PermissionError:
-            pass
+    if host == socket.gethostname() and not pid_runs(pid):
+        return False
+    if not watch.hung(job.task.worker_path, token, job.timeout):
         return True
-    return not watch.hung(job.task.worker_path, token, job.timeout)
+    request_stop(job.task.worker_path, token, "end")  # silent: should it wake, it writes nothing
+    return False
 
 
 def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) -> str:

@@ -20,6 +20,7 @@ process dies.
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import socket
@@ -165,8 +166,6 @@ def check_room(run_path: str | Path, n: int) -> None:
     rewrites it as a copy (its size plus a snapshot and a checkpoint), and HDF5 does not fail
     cleanly when a write is refused half-way. Checks the free space of its filesystem and
     this process's file-size limit (``RLIMIT_FSIZE``); the run file keeps its checkpoint."""
-    import errno
-
     path = Path(run_path)
     try:
         size = path.stat().st_size
@@ -186,16 +185,30 @@ def check_room(run_path: str | Path, n: int) -> None:
         raise Unwritable(path, OSError(errno.EFBIG, os.strerror(errno.EFBIG)))
 
 
-def _write_failure(exc: BaseException) -> OSError | None:
-    """The OSError behind a failed write (the simulation driver reports one as a
-    ForcetopoError whose context is the OSError), or None."""
+#: errno values that mean "no room, or no permission, to write here".
+_STORAGE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EACCES,
+                   errno.EPERM}
+
+
+def _storage_failure(exc: BaseException) -> OSError | None:
+    """The OSError behind a write refused for want of room or permission (the simulation
+    driver reports one as a ForcetopoError whose context is the OSError; HDF5 names the
+    errno only in its message), or None for any other failure."""
+    import re
+
     from ..errors import ForcetopoError
 
-    if isinstance(exc, OSError):
-        return exc
     if isinstance(exc, ForcetopoError) and isinstance(exc.__context__, OSError):
-        return exc.__context__
-    return None
+        exc = exc.__context__
+    if not isinstance(exc, OSError):
+        return None
+    code = exc.errno
+    if code is None:
+        found = re.search(r"errno = (\d+)", str(exc))
+        code = int(found[1]) if found else None
+    if code not in _STORAGE_ERRNOS:
+        return None
+    return exc if exc.strerror else OSError(code, os.strerror(code))
 
 
 @dataclass
@@ -266,7 +279,7 @@ def measures_file_matches(task: RealizationTask) -> bool:
 def measures_file_damage(task: RealizationTask) -> str:
     """One line if the task's measures file exists but does not read back ("" otherwise)."""
     path = Path(task.measures_path)
-    if not path.exists():
+    if not path.is_file():
         return ""
     problem = measures_problem(path, read_realization_measures)
     return f"{path.name} is damaged ({problem}); realization measured again" if problem else ""
@@ -343,7 +356,7 @@ def _simulate(task: RealizationTask, result: RealizationResult) -> str:
     try:
         summary = run()
     except (OSError, ForcetopoError) as exc:
-        cause = _write_failure(exc)
+        cause = _storage_failure(exc)
         if cause is None or isinstance(exc, (SimulationError, InputError)):
             raise
         raise Unwritable(run_path, cause) from None
@@ -442,7 +455,10 @@ def _write_measures(task: RealizationTask, stacks: dict[str, np.ndarray], target
         _replace_atomically(tmp, path)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
-        raise Unwritable(path, exc) from None
+        cause = _storage_failure(exc)
+        if cause is None:
+            raise
+        raise Unwritable(path, cause) from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

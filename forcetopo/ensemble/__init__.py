@@ -40,6 +40,9 @@ _LAZY = {
     "read_summary": "forcetopo.ensemble.summary",
     "LocalPool": "forcetopo.ensemble.local",
     "usable_cores": "forcetopo.ensemble.local",
+    "DirectoryLock": "forcetopo.ensemble.lock",
+    "DirectoryLocked": "forcetopo.ensemble.lock",
+    "hang_timeout": "forcetopo.ensemble.heartbeat",
     "DaskBackend": "forcetopo.ensemble.distributed",
     "connect": "forcetopo.ensemble.distributed",
 }

@@ -9,9 +9,15 @@ finally reduces the finished realizations (:mod:`.reduce`) into ``summary.h5`` a
 differ in one parameter, sharing one pool and one progress bar.
 
 Ctrl-C / SIGTERM: the coordinator stops handing out work, tells the workers to checkpoint
-(local pool: one forwarded SIGINT), records their state in the manifest and returns with
-``interrupted`` set; running the same command again continues. A second signal aborts at once
-(the files stay consistent; work since the last checkpoint is lost).
+(local pool: one forwarded SIGINT; Dask: a request through the heartbeat), records their state
+in the manifest and returns with ``interrupted`` set; running the same command again
+continues. A second signal aborts at once (the files stay consistent; work since the last
+checkpoint is lost).
+
+While it runs the coordinator holds the directory's lock (:mod:`.lock`), watches each running
+realization's heartbeat and ends the workers of hung ones (:mod:`.heartbeat`), prints one line
+per damaged file found and redone (:mod:`.damage`), and stops with one ``ForcetopoError`` line
+when a file cannot be written (a full disk), every checkpoint kept.
 """
 
 from __future__ import annotations
@@ -463,8 +469,9 @@ def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) ->
                     interrupted_sent = True
                 if time.monotonic() - watched_at >= HEARTBEAT_CHECK:
                     _end_hung(inflight, backend, watch)
-                    queue.extend(j for j in waiting if not _running_elsewhere(j, watch, issued))
-                    waiting = [j for j in waiting if j not in queue]
+                    free = [j for j in waiting if not _running_elsewhere(j, watch, issued)]
+                    queue.extend(free)
+                    waiting = [j for j in waiting if all(j is not f for f in free)]
                     watched_at = time.monotonic()
                 if waiting and not inflight and not queue:
                     time.sleep(0.25)  # nothing of ours runs: do not spin

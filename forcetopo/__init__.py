@@ -2,11 +2,12 @@
 
 Reproduces and extends Kondic et al., "Topology of force networks in compressed granular
 media", EPL 97, 54001 (2012): a DEM of slowly compressed 2D disks (:mod:`forcetopo.simulate`),
-force images from snapshots and photoelastic photos (:mod:`forcetopo.raster`), cubical
-homology of those images (:mod:`forcetopo.homology`), the paper's measures
-(:mod:`forcetopo.measures`), ensembles of realizations (:mod:`forcetopo.ensemble`), the paper's
-figures (:mod:`forcetopo.figures`), the whole reproduction (:mod:`forcetopo.reproduce`) and the
-comparison of simulations with photoelastic photos (:mod:`forcetopo.compare`).
+force images from snapshots (:mod:`forcetopo.raster`) and from photoelastic photos
+(:mod:`forcetopo.photo`), cubical homology of those images (:mod:`forcetopo.homology`), the
+paper's measures (:mod:`forcetopo.measures`), ensembles of realizations
+(:mod:`forcetopo.ensemble`), the paper's figures (:mod:`forcetopo.figures`), the whole
+reproduction (:mod:`forcetopo.reproduce`) and the comparison of simulations with photoelastic
+photos (:mod:`forcetopo.compare`).
 
 The public API is importable from here (``forcetopo.SimulationConfig``, ``forcetopo.betti_curve``,
 ...; the simulation driver is ``forcetopo.simulate.simulate`` and the whole reproduction
@@ -17,11 +18,10 @@ OpenCV, matplotlib nor Dask until a name that needs them is used.
 
 from __future__ import annotations
 
-import importlib
-
 __version__ = "0.1.0"
 
 from . import errors  # noqa: E402
+from ._lazy import lazy_names  # noqa: E402
 from .errors import (  # noqa: E402
     ForcetopoError,
     FormatError,
@@ -55,16 +55,21 @@ _LAZY = {
     "force_image": "forcetopo.raster",
     "snapshot_image": "forcetopo.raster",
     "paint_disks": "forcetopo.raster",
-    "PhotoForceImage": "forcetopo.raster",
-    "photo_force_image": "forcetopo.raster",
-    "read_image": "forcetopo.raster",
-    "gradient_squared": "forcetopo.raster",
-    "disk_g2": "forcetopo.raster",
-    "photo_field": "forcetopo.raster",
-    "clip_unloaded": "forcetopo.raster",
-    "detect_disks": "forcetopo.raster",
-    "read_centers": "forcetopo.raster",
     "render_force_image": "forcetopo.raster",
+    # photos
+    "PhotoForceImage": "forcetopo.photo",
+    "photo_force_image": "forcetopo.photo",
+    "PhotoOptions": "forcetopo.photo",
+    "photo_proxy": "forcetopo.photo",
+    "read_image": "forcetopo.photo",
+    "select_channel": "forcetopo.photo",
+    "gradient_squared": "forcetopo.photo",
+    "disk_g2": "forcetopo.photo",
+    "photo_field": "forcetopo.photo",
+    "clip_unloaded": "forcetopo.photo",
+    "detect_disks": "forcetopo.photo",
+    "read_centers": "forcetopo.photo",
+    "match_disks": "forcetopo.photo",
     # homology
     "BettiCurve": "forcetopo.homology",
     "betti": "forcetopo.homology",
@@ -135,9 +140,9 @@ _LAZY = {
     "Claim": "forcetopo.reproduce",
     "CLAIMS": "forcetopo.reproduce",
     # demo
-    "run_demo": "forcetopo.demo_run",
-    "DemoResult": "forcetopo.demo_run",
-    "DemoHeadline": "forcetopo.demo_run",
+    "run_demo": "forcetopo.demo",
+    "DemoResult": "forcetopo.demo",
+    "DemoHeadline": "forcetopo.demo",
     # simulation vs photos
     "read_simulated_curves": "forcetopo.compare",
     "SimulatedCurves": "forcetopo.compare",
@@ -167,14 +172,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str):
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'forcetopo' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_names(__name__, _LAZY, globals())

@@ -5,11 +5,13 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 
+from .. import defaults
+from ..errors import InputError
 from .curves import QUANTITIES, SimulatedCurves
 from .distance import DistanceProfile, Match, best_match, distance_profile
 from .photos import PhotoCurves, PhotoDisks, disk_betti_curves, photo_disks
 
-__all__ = ["PhotoComparison", "compare_photo"]
+__all__ = ["PhotoComparison", "compare_photo", "write_comparisons"]
 
 
 @dataclass(frozen=True)
@@ -40,7 +42,7 @@ class PhotoComparison:
 
 
 def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
-                  quantities=("b0", "b1"), fbar_max: float = 3.0,
+                  quantities=("b0", "b1"), fbar_max: float = defaults.COMPARE_FBAR_MAX,
                   resolution: float | None | str = "ensemble",
                   min_hole_area: int | None = None,
                   **disk_options) -> PhotoComparison:
@@ -79,7 +81,7 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
     """
     if isinstance(resolution, str):
         if resolution != "ensemble":
-            raise ValueError(f"resolution must be a number, None or 'ensemble', got "
+            raise InputError(f"resolution must be a number, None or 'ensemble', got "
                              f"{resolution!r}")
         resolution = sim.resolution
     if min_hole_area is None and resolution is not None and resolution == sim.resolution:
@@ -91,3 +93,43 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
     profile = distance_profile(photo, sim, quantities=quantities, fbar_max=fbar_max)
     return PhotoComparison(disks=disks, curves=curves, profile=profile,
                            match=best_match(profile))
+
+
+def write_comparisons(out: str | os.PathLike, sim: SimulatedCurves,
+                      comparisons: list[PhotoComparison], *, plots: bool = True) -> list[str]:
+    """Write ``compare.csv``, ``compare-distances.csv``, ``compare-curves.csv`` and, unless
+    ``plots`` is False, ``plots/PHOTO.png`` per photo into ``out`` (each atomically).
+
+    Returns
+    -------
+    list of str
+        What was written, one line each (a path, or the plot directory and its count).
+    """
+    from .report import (
+        plot_comparison,
+        plot_names,
+        write_compare_csv,
+        write_curves_csv,
+        write_distances_csv,
+    )
+
+    out = os.fspath(out)
+    os.makedirs(out, exist_ok=True)
+    written = []
+    for name, writer in (("compare.csv", write_compare_csv),
+                         ("compare-distances.csv", write_distances_csv),
+                         ("compare-curves.csv", write_curves_csv)):
+        path = os.path.join(out, name)
+        if writer is write_compare_csv:
+            writer(path, comparisons, sim)
+        else:
+            writer(path, comparisons)
+        written.append(path)
+    if plots:
+        plot_dir = os.path.join(out, "plots")
+        os.makedirs(plot_dir, exist_ok=True)
+        names = plot_names([c.path for c in comparisons])
+        for c in comparisons:
+            plot_comparison(os.path.join(plot_dir, names[c.path] + ".png"), c, sim)
+        written.append(f"{plot_dir}/ ({len(comparisons)} plot(s))")
+    return written

@@ -19,7 +19,8 @@ from typing import IO, Iterator
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import FormatError
+from .. import defaults
+from ..errors import FormatError, InputError, InputTypeError
 
 __all__ = [
     "DEFAULT_PNG_SCALE",
@@ -33,28 +34,16 @@ __all__ = [
 
 #: Default grey-level step of 16-bit PNGs: grey ``g`` means ``g * 0.001`` (``F/<F>`` up to
 #: 65.535); images with larger values get ``max / 65535`` instead.
-DEFAULT_PNG_SCALE = 1e-3
+DEFAULT_PNG_SCALE = defaults.PNG_SCALE
 
 
-@contextlib.contextmanager
-def atomic_write(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO]:
-    """Open a temporary file next to ``path``; on success flush, fsync and rename it to
-    ``path``; on error remove it (``path`` is untouched)."""
-    path = os.fspath(path)
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp",
-                               dir=directory)
-    try:
-        with os.fdopen(fd, mode) as f:
-            yield f
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
+def atomic_write(path: str | os.PathLike,
+                 mode: str = "wb") -> contextlib.AbstractContextManager[IO]:
+    """A file open for writing (``mode`` ``"wb"`` or ``"w"``) that replaces ``path`` atomically
+    when the ``with`` block ends; :func:`forcetopo._atomic.atomic_file`."""
+    from .._atomic import atomic_file
+
+    return atomic_file(path, mode)
 
 
 def _metadata_text(metadata):
@@ -66,18 +55,18 @@ def _jsonable(value):
         return value.item()
     if isinstance(value, np.ndarray):
         return value.tolist()
-    raise TypeError(f"metadata value {value!r} is not JSON-serializable")
+    raise InputTypeError(f"metadata value {value!r} is not JSON-serializable")
 
 
 def _check_image(image):
     image = np.asarray(image)
     if image.ndim != 2 or image.size == 0:
-        raise ValueError(f"image must have shape (H, W) with H, W >= 1, got {image.shape}")
+        raise InputError(f"image must have shape (H, W) with H, W >= 1, got {image.shape}")
     if image.dtype.kind not in "biuf":
-        raise TypeError(f"image must be numeric, got dtype {image.dtype}")
+        raise InputTypeError(f"image must be numeric, got dtype {image.dtype}")
     image = image.astype(np.float64)
     if not np.all(np.isfinite(image)):
-        raise ValueError("image must be finite")
+        raise InputError("image must be finite")
     return image
 
 
@@ -109,14 +98,14 @@ def write_png16(path: str | os.PathLike, image: ArrayLike, *, scale: float | Non
     """
     image = _check_image(image)
     if image.min() < 0:
-        raise ValueError("write_png16 stores values >= 0; the image has negative values")
+        raise InputError("write_png16 stores values >= 0; the image has negative values")
     vmax = float(image.max())
     if scale is None:
         scale = DEFAULT_PNG_SCALE if vmax <= 65535 * DEFAULT_PNG_SCALE else vmax / 65535
     if not (math.isfinite(scale) and scale > 0):
-        raise ValueError(f"scale must be a finite number > 0, got {scale}")
+        raise InputError(f"scale must be a finite number > 0, got {scale}")
     if vmax / scale > 65535.5:
-        raise ValueError(f"the image maximum {vmax} does not fit 16 bits at scale {scale}")
+        raise InputError(f"the image maximum {vmax} does not fit 16 bits at scale {scale}")
     grey = np.clip(np.rint(image / scale), 0, 65535).astype(">u2")
     height, width = grey.shape
     raw = b"".join(b"\x00" + grey[row].tobytes() for row in range(height))
@@ -272,7 +261,7 @@ def render_force_image(image: ArrayLike, *, mask: ArrayLike | None = None,
     image = _check_image(image)
     mask = image > 0 if mask is None else np.asarray(mask, dtype=bool)
     if mask.shape != image.shape:
-        raise ValueError(f"mask shape {mask.shape} differs from image shape {image.shape}")
+        raise InputError(f"mask shape {mask.shape} differs from image shape {image.shape}")
     shown = np.ma.masked_array(image, mask=~mask)
     height, width = image.shape
     aspect = height / width

@@ -21,6 +21,7 @@ process dies.
 from __future__ import annotations
 
 import errno
+import functools
 import json
 import os
 import socket
@@ -196,8 +197,6 @@ def _storage_failure(exc: BaseException) -> OSError | None:
     errno only in its message), or None for any other failure."""
     import re
 
-    from ..errors import ForcetopoError
-
     if isinstance(exc, ForcetopoError) and isinstance(exc.__context__, OSError):
         exc = exc.__context__
     if not isinstance(exc, OSError):
@@ -346,13 +345,13 @@ def _simulate(task: RealizationTask, result: RealizationResult) -> str:
             return "complete"
         checkpoint = read_checkpoint(run_path)
         result.resumed_from_step = int(checkpoint.attrs.get("step", 0)) if checkpoint else 0
-        run = lambda: resume_run(run_path, progress=False,  # noqa: E731
-                                 flush_seconds=task.flush_seconds)
+        run = functools.partial(resume_run, run_path, progress=False,
+                                flush_seconds=task.flush_seconds)
     else:
         config = SimulationConfig.from_dict(task.config, source="ensemble manifest")
         result.resumed_from_step = 0
-        run = lambda: simulate(config, run_path, progress=False,  # noqa: E731
-                               flush_seconds=task.flush_seconds)
+        run = functools.partial(simulate, config, run_path, progress=False,
+                                flush_seconds=task.flush_seconds)
     try:
         summary = run()
     except (OSError, ForcetopoError) as exc:

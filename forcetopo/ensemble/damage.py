@@ -85,18 +85,15 @@ def good_path(run_path: str | Path) -> Path:
 def keep_good(run_path: str | Path) -> None:
     """Remember the run file as it is now as the previous good one (a hard link; best
     effort: without hard links there is no fallback but a fresh start)."""
+    from .._atomic import atomic_path
+
     run_path = Path(run_path)
-    good = good_path(run_path)
-    tmp = good.with_name(good.name + f".tmp-{os.getpid()}")
     try:
-        tmp.unlink(missing_ok=True)
-        os.link(run_path, tmp)
-        os.replace(tmp, good)
-    except OSError:
-        try:
+        with atomic_path(good_path(run_path)) as tmp:
             tmp.unlink(missing_ok=True)
-        except OSError:
-            pass
+            os.link(run_path, tmp)
+    except OSError:
+        pass
 
 
 def drop_good(run_path: str | Path) -> None:
@@ -117,11 +114,12 @@ def repair_run_file(run_path: str | Path) -> str:
         return ""
     good = good_path(run_path)
     if good.exists() and not run_file_problem(good):
+        from .._atomic import move_durably
         from ..io.hdf5 import read_checkpoint
 
         checkpoint = read_checkpoint(good)
         step = int(checkpoint.attrs.get("step", 0)) if checkpoint else 0
-        os.replace(good, run_path)
+        move_durably(good, run_path)
         keep_good(run_path)
         return (f"{run_path.name} is damaged ({problem}); resumed from its previous good "
                 f"checkpoint (step {step:,})")

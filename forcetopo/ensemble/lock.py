@@ -216,8 +216,7 @@ class DirectoryLock:
             self.holder = None
             return True
         try:
-            os.write(fd, text.encode())
-            os.fsync(fd)
+            os.write(fd, text.encode())  # not fsynced: after a crash no lock is as good
         except OSError:  # a full disk: no lock; the command's own writes report it
             os.close(fd)
             self.path.unlink(missing_ok=True)

@@ -137,6 +137,15 @@ def test_ctrl_c_stops_the_tasks_running_on_the_cluster(client, tmp_path, slow_se
                           slow_serial(caught["index"]))
 
 
+def _exists(pid):
+    """The process runs (a zombie, ended but not yet reaped, counts as gone)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
 def test_a_stopped_dask_worker_is_ended_by_its_nanny(client, tmp_path, slow_serial):
     import signal as signals
     import threading
@@ -157,8 +166,12 @@ def test_a_stopped_dask_worker_is_ended_by_its_nanny(client, tmp_path, slow_seri
             except OSError:
                 pass
     assert caught, "no realization was caught mid-run"
-    with pytest.raises(ProcessLookupError):
-        os.kill(caught["pid"], 0)  # its nanny ended it
+    import time
+
+    deadline = time.monotonic() + 30
+    while _exists(caught["pid"]) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not _exists(caught["pid"])  # its nanny ended it
     victim = caught["index"]
     assert result.complete, (result.failed, result.results)
     assert result.attempts == {victim: 1}

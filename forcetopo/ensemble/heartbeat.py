@@ -43,6 +43,9 @@ HANG_FRACTION = 0.25
 #: tens of seconds.
 STARTUP_SECONDS = 120.0
 
+#: Most time between two looks of a running attempt for a coordinator's order [s].
+ORDER_EVERY = 0.25
+
 #: Most time between two beats of a realization that makes progress [s].
 BEAT_EVERY = 5.0
 
@@ -137,7 +140,7 @@ class Beating:
     def __init__(self, note: str | Path, token: str, every: float) -> None:
         self.note, self.token, self.every = Path(note), token, float(every)
         self.count = 0
-        self.last = -float("inf")
+        self.last = self.looked = -float("inf")
         self.stop = stop_path(self.note)
 
     def start(self) -> None:
@@ -149,8 +152,14 @@ class Beating:
         checkpoints and returns), "" otherwise; raises :class:`Superseded` if replaced."""
         now = time.monotonic()
         if now - self.last < self.every:
-            return ""
-        self.last = now
+            if now - self.looked < ORDER_EVERY:
+                return ""
+            self.looked = now  # between beats, look for an order more often (a stat)
+            order = self._order()
+            if order == "end":
+                raise Superseded(f"attempt {self.token} was replaced")
+            return "SIGTERM" if order == "stop" else ""
+        self.last = self.looked = now
         order = self._order()
         if order == "end":
             raise Superseded(f"attempt {self.token} was replaced")

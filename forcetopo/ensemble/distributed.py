@@ -93,6 +93,17 @@ def _probe(address: str, timeout: float) -> None:
         ) from None
 
 
+def _kill(pid: int) -> None:
+    """Run by a worker's nanny: SIGKILL its worker process ``pid``."""
+    import os
+    import signal
+
+    try:
+        os.kill(pid, signal.SIGKILL)
+    except OSError:
+        pass
+
+
 class DaskBackend:
     """Run realizations as tasks on a Dask cluster.
 
@@ -109,7 +120,7 @@ class DaskBackend:
             raise InputError(f"client={client!r} is not a dask.distributed Client")
         self.client = client
         self.own_client = own_client
-        self._live: set[Any] = set()
+        self._live: dict[Any, "RealizationTask"] = {}
 
     @property
     def capacity(self) -> int:
@@ -130,7 +141,7 @@ class DaskBackend:
 
         key = f"forcetopo-r{task.index:04d}-{uuid.uuid4().hex[:12]}"
         future = self.client.submit(run_realization, task, key=key, pure=False, retries=0)
-        self._live.add(future)
+        self._live[future] = task
         return future
 
     def wait(self, handles: Iterable[Any], timeout: float) -> set[Any]:
@@ -154,17 +165,44 @@ class DaskBackend:
         except CancelledError:
             raise WorkerLost("its Dask task was cancelled", culprit=False) from None
         finally:
-            self._live.discard(handle)
+            self._live.pop(handle, None)
             handle.release()
 
+    def end(self, handle: Any, note: str) -> None:
+        """End the (hung) worker process running ``handle``: its nanny, on the same host,
+        kills it with SIGKILL (which also ends a stopped process) and starts a new one; the
+        task is cancelled, and resubmitted by the coordinator. Without a nanny the task is
+        only cancelled: should the process wake up, its heartbeat finds it replaced and it
+        stops without writing (:mod:`.heartbeat`)."""
+        from .heartbeat import read_note
+
+        found = read_note(note)
+        try:
+            where = [w for w, keys in self.client.processing().items() if handle.key in keys]
+            if found is not None and where:
+                self.client.run(_kill, found[1], workers=where, nanny=True, wait=False)
+        except Exception:  # noqa: BLE001 - best effort; the cancel below still applies
+            pass
+        self.client.cancel([handle])
+
     def interrupt(self) -> None:
-        """Cancel the submitted tasks. Dask cannot stop a task already running in a worker
-        thread: it finishes and writes its files, which a rerun then skips."""
-        if self._live:
-            self.client.cancel(list(self._live))
+        """Stop the submitted tasks: Dask cannot stop a task running in a worker thread, so
+        each running one is asked through its heartbeat (:mod:`.heartbeat`) to checkpoint and
+        return (within a few seconds); the others are cancelled (should one start anyway,
+        its first beats find the same request)."""
+        from .heartbeat import read_note, request_stop
+
+        waiting = []
+        for future, task in self._live.items():
+            request_stop(task.worker_path, task.token, "stop")
+            found = read_note(task.worker_path)
+            if found is None or found[2] != task.token:
+                waiting.append(future)
+        if waiting:
+            self.client.cancel(waiting)
 
     def close(self, *, cancel: bool = False) -> None:
-        if cancel:
-            self.interrupt()
+        if cancel and self._live:
+            self.client.cancel(list(self._live))
         if self.own_client:
             self.client.close()

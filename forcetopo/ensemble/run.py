@@ -9,17 +9,27 @@ finally reduces the finished realizations (:mod:`.reduce`) into ``summary.h5`` a
 differ in one parameter, sharing one pool and one progress bar.
 
 Ctrl-C / SIGTERM: the coordinator stops handing out work, tells the workers to checkpoint
-(local pool: one forwarded SIGINT), records their state in the manifest and returns with
-``interrupted`` set; running the same command again continues. A second signal aborts at once
-(the files stay consistent; work since the last checkpoint is lost).
+(local pool: one forwarded SIGINT; Dask: a request through the heartbeat), records their state
+in the manifest and returns with ``interrupted`` set; running the same command again
+continues. A second signal aborts at once (the files stay consistent; work since the last
+checkpoint is lost).
+
+While it runs the coordinator holds the directory's lock (:mod:`.lock`), watches each running
+realization's heartbeat and ends the workers of hung ones (:mod:`.heartbeat`), prints one line
+per damaged file found and redone (:mod:`.damage`), and stops with one ``ForcetopoError`` line
+when a file cannot be written (a full disk), every checkpoint kept.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
+import socket
 import time
+import uuid
 from collections import deque
+from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -28,14 +38,18 @@ import numpy as np
 
 from .._signals import catch_signals
 from .._progress import ProgressBar, format_duration
-from ..errors import InputError
+from ..errors import ForcetopoError, InputError
 from .layout import EnsembleLayout, SweepLayout, member_name, open_ensemble, open_sweep
 from .layout import write_json_atomically
+from .heartbeat import HeartbeatWatch, beat_interval, hang_timeout, read_note, request_stop
+from .lock import DirectoryLock, pid_runs
 from .local import LocalPool, WorkerLost, usable_cores
 from .seeds import realization_seeds
 from .task import (
     RealizationResult,
     RealizationTask,
+    measures_done,
+    measures_file_damage,
     measures_file_matches,
     read_realization_measures,
 )
@@ -197,6 +211,13 @@ def _check_count(name: str, value: Any, *, minimum: int, fix: str) -> int:
 # ----------------------------------------------------------------------------- members
 
 
+def _say(line: str) -> None:
+    """One line on stderr (what the coordinator found and did about it)."""
+    import sys
+
+    print(line, file=sys.stderr, flush=True)
+
+
 @dataclass
 class _Job:
     member: "_Member"
@@ -207,6 +228,9 @@ class _Job:
     lost: int = 0                   # times torn down with a broken pool, not charged
     error: str = ""
     last: RealizationResult | None = None
+    timeout: float = math.inf       # seconds without a heartbeat after which it is hung
+    token: str = ""                 # the running attempt's name (:mod:`.heartbeat`)
+    hung: str = ""                  # why the running attempt was ended ("" if it was not)
 
 
 @dataclass
@@ -242,7 +266,8 @@ def _normalize_parameters(params: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _prepare_member(config, layout: EnsembleLayout, *, realizations: int, seed: int,
-                    measure_params: dict, sweep: dict | None, flush_seconds: float) -> _Member:
+                    measure_params: dict, sweep: dict | None, flush_seconds: float,
+                    hang_seconds: float | None = None) -> _Member:
     from .. import __version__
 
     base = config.to_dict()
@@ -262,8 +287,12 @@ def _prepare_member(config, layout: EnsembleLayout, *, realizations: int, seed: 
             worker_path=os.path.abspath(layout.worker_path(i)), measure_params=measure_params,
             flush_seconds=float(flush_seconds),
         )
-        job = _Job(member, i, task)
-        if measures_file_matches(task):
+        job = _Job(member, i, task, timeout=float(hang_seconds) if hang_seconds is not None
+                   else hang_timeout(task.config))
+        damage = measures_file_damage(task)
+        if damage:
+            _say(f"Warning: {layout.root.name}/{damage}")
+        elif measures_file_matches(task):
             job.state = "done"
             member.result.skipped.append(i)
         member.jobs.append(job)
@@ -321,6 +350,8 @@ def _settle(job: _Job, result: RealizationResult, queue: deque, *, retries: int,
     """Record one attempt's result and decide: done, retry, failed for good, or interrupted."""
     job.last = result
     job.member.result.results.append(result)
+    for note in result.notes:  # damaged files found and redone
+        _say(f"Warning: {job.member.layout.root.name}/{note}")
     if result.status == "done":
         job.state, job.error = "done", ""
         return
@@ -337,25 +368,79 @@ def _settle(job: _Job, result: RealizationResult, queue: deque, *, retries: int,
         job.state = "failed"
 
 
+#: Seconds between looks at the running realizations' heartbeats.
+HEARTBEAT_CHECK = 1.0
+
+
+def _end_hung(inflight: dict[Any, _Job], backend, watch: HeartbeatWatch) -> None:
+    """End the worker of every running realization that has given no heartbeat for its
+    timeout; its attempt then fails (charged) and it resumes from its checkpoint."""
+    for handle, job in inflight.items():
+        if job.hung or not job.token:
+            continue
+        silent = watch.hung(job.task.worker_path, job.token, job.timeout)
+        if not silent:
+            continue
+        job.hung = (f"no progress for {silent:.0f} s (limit {job.timeout:.0f} s): its worker "
+                    "was hung and has been ended")
+        request_stop(job.task.worker_path, job.token, "end")  # should it wake up: write nothing
+        backend.end(handle, job.task.worker_path)
+        watch.forget(job.token)
+
+
+def _running_elsewhere(job: _Job, watch: HeartbeatWatch, issued: set[str]) -> bool:
+    """Whether an attempt this coordinator did not start works on ``job`` now (a Dask task
+    left running by an earlier, interrupted command): its note has changed within the
+    realization's hang timeout, and on this host its process still runs."""
+    found = read_note(job.task.worker_path)
+    if found is None or found[2] in issued:
+        return False
+    host, pid, token, _ = found
+    if host == socket.gethostname() and not pid_runs(pid):
+        return False
+    if not watch.hung(job.task.worker_path, token, job.timeout):
+        return True
+    request_stop(job.task.worker_path, token, "end")  # silent: should it wake, it writes nothing
+    return False
+
+
 def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) -> str:
     queue = deque(j for j in jobs if j.state != "done")
+    waiting: list[_Job] = []  # worked on by an attempt of an earlier command: wait for it
+    issued: set[str] = set()
     inflight: dict[Any, _Job] = {}
     done_count = sum(j.state == "done" for j in jobs)
     interrupted_sent = False
     partial, partial_at = 0.0, -math.inf
+    watch, watched_at = HeartbeatWatch(), time.monotonic()
+    unwritable = ""  # the file that could not be written, and why
     with catch_signals() as stop:
         try:
-            while (queue and not stop.signal) or inflight:
+            while ((queue or waiting) and not stop.signal) or inflight:
                 while queue and not stop.signal and len(inflight) < backend.capacity:
                     job = queue.popleft()
-                    job.state = "running"
-                    inflight[backend.submit(job.task)] = job
+                    if _running_elsewhere(job, watch, issued):
+                        waiting.append(job)
+                        continue
+                    if measures_done(job.task):  # finished by that earlier attempt
+                        _settle(job, RealizationResult(job.index, "done", skipped=True), queue,
+                                retries=retries, stopping=False)
+                        done_count += 1
+                        continue
+                    job.state, job.hung = "running", ""
+                    job.token = uuid.uuid4().hex[:16]
+                    issued.add(job.token)
+                    task = dataclasses.replace(job.task, token=job.token,
+                                               heartbeat_seconds=beat_interval(job.timeout))
+                    inflight[backend.submit(task)] = job
                 for handle in backend.wait(list(inflight), timeout=0.25):
                     partial_at = -math.inf  # look again: this one's fraction is now whole
                     job = inflight.pop(handle)
                     try:
                         result = backend.outcome(handle)
                     except WorkerLost as exc:
+                        if job.hung:  # we ended it
+                            exc = WorkerLost(f"realization {job.index}: {job.hung}")
                         if not exc.culprit and not stop.signal and job.lost < MAX_LOST:
                             job.lost += 1
                             job.state = "pending"
@@ -369,12 +454,27 @@ def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) ->
                     except Exception as exc:  # noqa: BLE001 - e.g. a result lost in transport
                         result = RealizationResult(job.index, "failed", retryable=True,
                                                    error=f"{type(exc).__name__}: {exc}")
+                    if result.unwritable and not unwritable:  # a full disk: stop, keep all
+                        unwritable, stop.signal = result.unwritable, stop.signal or "unwritable"
                     _settle(job, result, queue, retries=retries, stopping=bool(stop.signal))
-                    job.member.save()
+                    try:
+                        job.member.save()
+                    except OSError as exc:
+                        if not unwritable:
+                            unwritable = _unwritable(job.member.layout.manifest, exc)
+                            stop.signal = stop.signal or "unwritable"
                     done_count += job.state == "done"
                 if stop.signal and not interrupted_sent:
                     backend.interrupt()
                     interrupted_sent = True
+                if time.monotonic() - watched_at >= HEARTBEAT_CHECK:
+                    _end_hung(inflight, backend, watch)
+                    free = [j for j in waiting if not _running_elsewhere(j, watch, issued)]
+                    queue.extend(free)
+                    waiting = [j for j in waiting if all(j is not f for f in free)]
+                    watched_at = time.monotonic()
+                if waiting and not inflight and not queue:
+                    time.sleep(0.25)  # nothing of ours runs: do not spin
                 if bar.enabled and time.monotonic() - partial_at >= PARTIAL_EVERY:
                     partial = sum(_run_fraction(j.task.run_path) for j in inflight.values())
                     partial_at = time.monotonic()
@@ -383,9 +483,26 @@ def _drive(jobs: list[_Job], backend, *, retries: int, bar: EnsembleProgress) ->
                            failed=failed, stopping="(stopping)" if stop.signal else "")
         finally:
             bar.close()
-    for job in queue:  # never started because of the stop
+    for job in list(queue) + waiting:  # never started because of the stop
         job.state = "pending"
+    if unwritable:
+        for m in {id(j.member): j.member for j in jobs}.values():
+            try:
+                m.save()
+            except OSError:
+                pass
+        raise ForcetopoError(_UNWRITABLE_FIX.format(unwritable))
     return stop.signal
+
+
+#: The one line for a full disk or an unwritable directory.
+_UNWRITABLE_FIX = ("cannot write {}; the realizations stopped and keep their last good "
+                   "checkpoints: free space (or make the directory writable) and run the same "
+                   "command again to continue")
+
+
+def _unwritable(path: Path, exc: OSError) -> str:
+    return f"{str(path)!r} ({exc.strerror or exc})"
 
 
 # ----------------------------------------------------------------------------- reduce
@@ -471,10 +588,15 @@ def _run_members(members: list[_Member], *, workers: int | None, client: Any, re
             m.result.interrupted = stopped
             m.save()
     for m in members:
-        _reduce_member(m)
+        try:
+            _reduce_member(m)
+        except OSError as exc:  # the summary (or manifest) could not be written
+            raise ForcetopoError(_UNWRITABLE_FIX.format(_unwritable(m.layout.summary, exc))
+                                 ) from None
 
 
-def _common_checks(realizations, seed, workers, retries, flush_seconds, client) -> None:
+def _common_checks(realizations, seed, workers, retries, flush_seconds, client,
+                   hang_seconds=None) -> None:
     _check_count("realizations", realizations, minimum=1,
                  fix="give the number of realizations, at least 1 (paper: 20)")
     _check_count("seed", seed, minimum=0, fix="give a non-negative root seed")
@@ -487,6 +609,11 @@ def _common_checks(realizations, seed, workers, retries, flush_seconds, client) 
                              "cluster's workers are used: drop workers (--workers)")
     if not (isinstance(flush_seconds, (int, float)) and flush_seconds >= 0):
         raise InputError(f"flush_seconds={flush_seconds!r} is invalid: give seconds >= 0")
+    if hang_seconds is not None and not (isinstance(hang_seconds, (int, float))
+                                         and hang_seconds > 0):
+        raise InputError(f"hang_seconds={hang_seconds!r} is invalid: give seconds > 0 "
+                         "(--hang-seconds), or leave it out for the default from each "
+                         "realization's expected cost")
 
 
 def run_ensemble(
@@ -505,6 +632,7 @@ def run_ensemble(
     r_bins: Sequence[float] | np.ndarray | None = None,
     flush_seconds: float = 30.0,
     progress: bool | None = True,
+    hang_seconds: float | None = None,
 ) -> EnsembleResult:
     """Run ``realizations`` independent compressions of ``config`` and reduce them.
 
@@ -535,6 +663,11 @@ def run_ensemble(
         much of its realization.
     progress : bool or None
         One progress bar on stderr when it is a terminal (False: never).
+    hang_seconds : float, optional
+        Time without progress after which a realization is declared hung: its worker is
+        ended and the realization resumes from its checkpoint, charged an attempt [s].
+        Default: from each realization's expected cost
+        (:func:`~forcetopo.ensemble.heartbeat.hang_timeout`, at least five minutes).
 
     Returns
     -------
@@ -551,7 +684,8 @@ def run_ensemble(
     return run_ensembles([request], seed=seed, workers=workers, client=client, retries=retries,
                          thresholds=thresholds, resolution=resolution,
                          min_hole_area=min_hole_area, force_bins=force_bins, r_bins=r_bins,
-                         flush_seconds=flush_seconds, progress=progress)[0]
+                         flush_seconds=flush_seconds, progress=progress,
+                         hang_seconds=hang_seconds)[0]
 
 
 def sweep_configs(key: str, values: Sequence[Any], *, preset: str | None = None,
@@ -594,6 +728,7 @@ def run_sweep(
     r_bins: Sequence[float] | np.ndarray | None = None,
     flush_seconds: float = 30.0,
     progress: bool | None = True,
+    hang_seconds: float | None = None,
 ) -> SweepResult:
     """Run one ensemble per config (each a value of ``key``) under ``out/KEY=VALUE/``.
 
@@ -609,7 +744,8 @@ def run_sweep(
     return run_ensembles([request], seed=seed, workers=workers, client=client, retries=retries,
                          thresholds=thresholds, resolution=resolution,
                          min_hole_area=min_hole_area, force_bins=force_bins, r_bins=r_bins,
-                         flush_seconds=flush_seconds, progress=progress)[0]
+                         flush_seconds=flush_seconds, progress=progress,
+                         hang_seconds=hang_seconds)[0]
 
 
 @dataclass(frozen=True)
@@ -648,6 +784,7 @@ def run_ensembles(
     r_bins: Sequence[float] | np.ndarray | None = None,
     flush_seconds: float = 30.0,
     progress: bool | None = True,
+    hang_seconds: float | None = None,
 ) -> list[EnsembleResult | SweepResult]:
     """Run a batch of ensembles and sweeps on one pool (or cluster), longest realizations first.
 
@@ -664,10 +801,23 @@ def run_ensembles(
     if not requests:
         raise InputError("run_ensembles needs at least one EnsembleRequest")
     for req in requests:
-        _common_checks(req.realizations, seed, workers, retries, flush_seconds, client)
+        _common_checks(req.realizations, seed, workers, retries, flush_seconds, client,
+                       hang_seconds)
     params = measure_parameters(thresholds=thresholds, resolution=resolution,
                                 min_hole_area=min_hole_area, force_bins=force_bins,
                                 r_bins=r_bins)
+    with ExitStack() as locks:  # one coordinator per directory (:mod:`.lock`)
+        for req in requests:
+            locks.enter_context(DirectoryLock(req.out))
+        return _run_requests(requests, params, seed=seed, workers=workers, client=client,
+                             retries=retries, flush_seconds=flush_seconds, progress=progress,
+                             hang_seconds=hang_seconds)
+
+
+def _run_requests(requests: Sequence[EnsembleRequest], params: dict, *, seed: int,
+                  workers: int | None, client: Any, retries: int, flush_seconds: float,
+                  progress: bool | None, hang_seconds: float | None = None
+                  ) -> list[EnsembleResult | SweepResult]:
     groups: list[tuple[EnsembleRequest, list[_Member], SweepLayout | None]] = []
     for req in requests:
         configs = list(req.configs)
@@ -678,7 +828,8 @@ def run_ensembles(
             members = [_prepare_member(configs[0], EnsembleLayout(Path(req.out)),
                                        realizations=req.realizations, seed=seed,
                                        measure_params=params, sweep=None,
-                                       flush_seconds=flush_seconds)]
+                                       flush_seconds=flush_seconds,
+                                       hang_seconds=hang_seconds)]
             groups.append((req, members, None))
             continue
         if not configs:
@@ -690,7 +841,7 @@ def run_ensembles(
             _prepare_member(c, layout.member(req.sweep_key, v), realizations=req.realizations,
                             seed=seed, measure_params=params,
                             sweep={"key": req.sweep_key, "value": v},
-                            flush_seconds=flush_seconds)
+                            flush_seconds=flush_seconds, hang_seconds=hang_seconds)
             for c, v in zip(configs, values)
         ]
         groups.append((req, members, layout))

@@ -20,6 +20,8 @@ process dies.
 
 from __future__ import annotations
 
+import errno
+import functools
 import json
 import os
 import socket
@@ -32,8 +34,11 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..errors import InputError, SimulationError
+from .._signals import watching
+from ..errors import ForcetopoError, InputError, SimulationError
 from ._h5 import open_checked, text
+from .damage import drop_good, keep_good, measures_problem, repair_run_file
+from .heartbeat import Beating, Superseded
 
 __all__ = [
     "MEASURES_FORMAT",
@@ -74,6 +79,10 @@ class RealizationTask:
     in_pool : bool
         Running in a local pool process: exit the process after a SIGTERM checkpoint (the pool
         is being torn down) instead of returning.
+    token : str
+        Name of this attempt, written with each heartbeat (:mod:`.heartbeat`; "" for none).
+    heartbeat_seconds : float
+        Least time between heartbeats [s].
     """
 
     index: int
@@ -84,6 +93,8 @@ class RealizationTask:
     measure_params: dict
     flush_seconds: float = 30.0
     in_pool: bool = False
+    token: str = ""
+    heartbeat_seconds: float = 5.0
 
 
 @dataclass
@@ -114,6 +125,11 @@ class RealizationResult:
         Packing-fraction snapshots measured.
     worker : str
         ``host:pid`` that ran it.
+    notes : list of str
+        One line per damaged file found and redone (:mod:`.damage`).
+    unwritable : str
+        The file that could not be written (a full disk, an unwritable directory) and why
+        ("" otherwise); the run file keeps its last good checkpoint.
     """
 
     index: int
@@ -127,6 +143,71 @@ class RealizationResult:
     cpu_seconds: float = 0.0
     snapshots: int = 0
     worker: str = ""
+    notes: list[str] = field(default_factory=list)
+    unwritable: str = ""
+
+
+class Unwritable(Exception):
+    """A file of the realization could not be written: ``where`` is its path and the reason."""
+
+    def __init__(self, path: str | Path, exc: BaseException) -> None:
+        reason = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
+        super().__init__(f"{str(path)!r} ({reason})")
+        self.where = f"{str(path)!r} ({reason})"
+
+
+#: Bytes per disk that one rewrite of a run file may add (a snapshot and the checkpoint), and
+#: the free space kept in reserve besides [bytes].
+GROWTH_PER_DISK = 256
+RESERVE_BYTES = 1 << 20
+
+
+def check_room(run_path: str | Path, n: int) -> None:
+    """Raise :class:`Unwritable` if the next rewrite of the run file cannot fit: the driver
+    rewrites it as a copy (its size plus a snapshot and a checkpoint), and HDF5 does not fail
+    cleanly when a write is refused half-way. Checks the free space of its filesystem and
+    this process's file-size limit (``RLIMIT_FSIZE``); the run file keeps its checkpoint."""
+    path = Path(run_path)
+    try:
+        size = path.stat().st_size
+        vfs = os.statvfs(path.parent)
+    except OSError:
+        return
+    need = size + GROWTH_PER_DISK * int(n)
+    if vfs.f_bavail * vfs.f_frsize < need + RESERVE_BYTES:
+        raise Unwritable(path, OSError(errno.ENOSPC, os.strerror(errno.ENOSPC)))
+    try:
+        import resource
+
+        limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    except (ImportError, OSError, ValueError):  # pragma: no cover - not POSIX
+        return
+    if limit != resource.RLIM_INFINITY and need > limit:
+        raise Unwritable(path, OSError(errno.EFBIG, os.strerror(errno.EFBIG)))
+
+
+#: errno values that mean "no room, or no permission, to write here".
+_STORAGE_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS, errno.EACCES,
+                   errno.EPERM}
+
+
+def _storage_failure(exc: BaseException) -> OSError | None:
+    """The OSError behind a write refused for want of room or permission (the simulation
+    driver reports one as a ForcetopoError whose context is the OSError; HDF5 names the
+    errno only in its message), or None for any other failure."""
+    import re
+
+    if isinstance(exc, ForcetopoError) and isinstance(exc.__context__, OSError):
+        exc = exc.__context__
+    if not isinstance(exc, OSError):
+        return None
+    code = exc.errno
+    if code is None:
+        found = re.search(r"errno = (\d+)", str(exc))
+        code = int(found[1]) if found else None
+    if code not in _STORAGE_ERRNOS:
+        return None
+    return exc if exc.strerror else OSError(code, os.strerror(code))
 
 
 @dataclass
@@ -201,6 +282,18 @@ def _has_every_measure(f) -> bool:
     from ..measures import MEASURE_KEYS
 
     return "measures" in f and set(MEASURE_KEYS) <= set(f["measures"])
+def measures_file_damage(task: RealizationTask) -> str:
+    """One line if the task's measures file exists but does not read back ("" otherwise)."""
+    path = Path(task.measures_path)
+    if not path.is_file():
+        return ""
+    problem = measures_problem(path, read_realization_measures)
+    return f"{path.name} is damaged ({problem}); realization measured again" if problem else ""
+
+
+def measures_done(task: RealizationTask) -> bool:
+    """The task's measures file is there, made from its parameters, and reads back."""
+    return measures_file_matches(task) and not measures_file_damage(task)
 
 
 def _limit_threads() -> None:
@@ -217,10 +310,17 @@ def _worker_name() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
 
 
-def _note_worker(task: RealizationTask) -> None:
-    """Leave ``host pid`` in the worker file, so a coordinator can tell who died."""
+def _release_note(task: RealizationTask) -> None:
+    """Remove the worker note, unless another attempt has taken it over."""
+    from .heartbeat import clear_stop, read_note, stop_order
+
+    found = read_note(task.worker_path)
+    if found is not None and task.token and found[2] != task.token:
+        return
+    if task.token and stop_order(task.worker_path, task.token) == "stop":
+        clear_stop(task.worker_path)  # done with: the next attempt has another token anyway
     try:
-        Path(task.worker_path).write_text(f"{socket.gethostname()} {os.getpid()}\n")
+        os.unlink(task.worker_path)
     except OSError:
         pass
 
@@ -233,6 +333,10 @@ def _simulate(task: RealizationTask, result: RealizationResult) -> str:
 
     run_path = Path(task.run_path)
     t0 = time.perf_counter()
+    if run_path.exists():
+        note = repair_run_file(run_path)
+        if note:
+            result.notes.append(note)
     if run_path.exists():
         config, attrs = read_run_attrs(run_path)
         if _config_json(config) != _config_json(task.config):
@@ -248,13 +352,23 @@ def _simulate(task: RealizationTask, result: RealizationResult) -> str:
             return "complete"
         checkpoint = read_checkpoint(run_path)
         result.resumed_from_step = int(checkpoint.attrs.get("step", 0)) if checkpoint else 0
-        summary = resume_run(run_path, progress=False, flush_seconds=task.flush_seconds)
+        run = functools.partial(resume_run, run_path, progress=False,
+                                flush_seconds=task.flush_seconds)
     else:
         config = SimulationConfig.from_dict(task.config, source="ensemble manifest")
         result.resumed_from_step = 0
-        summary = simulate(config, run_path, progress=False, flush_seconds=task.flush_seconds)
+        run = functools.partial(simulate, config, run_path, progress=False,
+                                flush_seconds=task.flush_seconds)
+    try:
+        summary = run()
+    except (OSError, ForcetopoError) as exc:
+        cause = _storage_failure(exc)
+        if cause is None or isinstance(exc, (SimulationError, InputError)):
+            raise
+        raise Unwritable(run_path, cause) from None
     result.sim_seconds += time.perf_counter() - t0
     if summary.status == "interrupted":
+        keep_good(run_path)  # as good as it gets: just written, checkpoint and all
         if task.in_pool and summary.signal == "SIGTERM":
             # the pool is being torn down: the checkpoint is on disk, leave now
             os._exit(SIGTERM_EXIT)
@@ -263,7 +377,7 @@ def _simulate(task: RealizationTask, result: RealizationResult) -> str:
     return summary.status
 
 
-def _measure(task: RealizationTask, result: RealizationResult) -> None:
+def _measure(task: RealizationTask, result: RealizationResult, beat=lambda: "") -> None:
     """Measure every packing-fraction snapshot of the run and write the measures file."""
     from ..io.hdf5 import iter_snapshots, read_run_attrs
     from ..measures import MEASURE_KEYS, CompressionDiagrams, friction_of, snapshot_measures
@@ -285,6 +399,7 @@ def _measure(task: RealizationTask, result: RealizationResult) -> None:
     for snap in iter_snapshots(task.run_path):
         if snap.kind != "rho":
             continue
+        beat()
         values = snapshot_measures(snap, **kwargs)
         missing = set(MEASURE_KEYS) - set(values)
         if missing:
@@ -347,6 +462,12 @@ def _write_measures(task: RealizationTask, stacks: dict[str, np.ndarray], target
                     g.create_dataset(key, data=value)
             f.flush()
         _replace_atomically(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        cause = _storage_failure(exc)
+        if cause is None:
+            raise
+        raise Unwritable(path, cause) from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
@@ -392,14 +513,28 @@ def run_realization(task: RealizationTask) -> RealizationResult:
     cpu0 = time.thread_time()
     _RUNNING.set()
     try:
-        if measures_file_matches(task):
+        if measures_done(task):
             result.skipped = True
             return result
         _limit_threads()
-        _note_worker(task)
-        status = _simulate(task, result)
+        beating = Beating(task.worker_path, task.token, task.heartbeat_seconds)
+        beating.start()  # the worker note: who works on it, and that it makes progress
+        n = int(task.config["n"])
+
+        def poll() -> str:  # between chunks of steps: room for the next write, a heartbeat
+            check_room(task.run_path, n)
+            return beating.poll()
+
+        with watching(poll):
+            status = _simulate(task, result)
         if status == "complete":
-            _measure(task, result)
+            _measure(task, result, beating.beat)
+            drop_good(task.run_path)
+    except Unwritable as exc:  # a full disk: not this realization's fault, and not retried
+        result.status, result.retryable, result.error = "failed", False, str(exc)
+        result.unwritable = exc.where
+    except Superseded as exc:  # declared hung and replaced: the files are the other's now
+        result.status, result.retryable, result.error = "failed", True, str(exc)
     except SimulationError as exc:  # deterministic: another attempt blows up the same way
         result.status, result.retryable, result.error = "failed", False, str(exc)
     except InputError as exc:  # inconsistent files or parameters: same again
@@ -411,10 +546,7 @@ def run_realization(task: RealizationTask) -> RealizationResult:
                         f"{where.lineno})")
     finally:
         result.cpu_seconds = time.thread_time() - cpu0
-        try:
-            os.unlink(task.worker_path)
-        except OSError:
-            pass
+        _release_note(task)
         _RUNNING.clear()
     return result
 

@@ -63,7 +63,7 @@ THREADS = 1
 #: Realizations per ensemble, as in the paper (``--realizations``).
 REALIZATIONS = 20
 
-#: Root seed of ensembles, reproductions and the demo (``--seed``).
+#: Root seed of ensembles, reproductions, the demo and rendered noise (``--seed``).
 SEED = 0
 
 #: Further attempts after a realization fails (``--retries``).
@@ -153,6 +153,107 @@ DETECT_BLUR = 2.0
 
 #: Disks whose edges are closer than this fraction of the mean radius touch.
 CONTACT_TOLERANCE = 0.15
+
+# ----------------------------------------------------------------------------- polariscope
+
+#: Polariscope fields of a model photo: ``dark`` (crossed circular polarisers, intensity
+#: ``sin^2``) and ``light`` (``cos^2``); the field of ``forcetopo render`` and the one the
+#: solver's library functions assume (``solve --field`` adds ``auto``, :data:`FIELDS`).
+POLARISCOPE_FIELDS = ("dark", "light")
+POLARISCOPE_FIELD = "dark"
+
+#: Standard deviation of the Gaussian blur of the optics [pixels], rendered
+#: (``render --blur``) or modelled in the fit (``solve --blur``); 0 = none.
+OPTICS_BLUR = 0.0
+
+# ----------------------------------------------------------------------------- render
+
+#: Stress-optic coefficient [N/m] as text, ``F`` or ``F,F2,F3`` for RGB (``render --fsigma``;
+#: 140 N/m is that of PeGS2's Step09 test photos).
+RENDER_FSIGMA = "140"
+
+#: Resolution of photos rendered from run files [pixels per mean diameter].
+RENDER_PX_PER_DIAMETER = 80.0
+
+#: Physical mean diameter of rendered run files [m] (1 cm, the size of common
+#: photoelastic disks).
+RENDER_DIAMETER_M = 0.01
+
+#: Fringe order ``8 F / (pi D fsigma)`` at the centre of a mean disk under the mean contact
+#: force, diametrally: sets the automatic force unit of rendered run files.
+RENDER_MEAN_ORDER = 1.0
+
+#: How the unsigned tangential forces ``|F_t|`` of a run file get their signs: chosen to
+#: balance each disk, dropped (normal forces only), or all positive.
+TANGENTIAL_MODES = ("balanced", "none", "positive")
+TANGENTIAL = "balanced"
+
+#: Camera: a disk pixel is ``offset + gain * I`` [intensity units] before blur and noise.
+RENDER_GAIN = 1.0
+RENDER_OFFSET = 0.0
+
+#: Standard deviation of the additive Gaussian noise after the blur [intensity units].
+RENDER_NOISE = 0.0
+
+#: Encoding exponent: the stored value is ``v ** (1 / gamma)`` (1 = linear).
+RENDER_GAMMA = 1.0
+
+#: Samples per pixel side (1 = the pixel centre only).
+RENDER_SUPERSAMPLE = 1
+
+#: Bit depths of rendered PNG photos, and the default.
+PNG_BITS = (8, 16)
+RENDER_BITS = 8
+
+# ----------------------------------------------------------------------------- solve
+
+#: Without a contacts file, disks whose edges are closer than this fraction of the mean
+#: radius touch (``solve --contact-tolerance``, :func:`forcetopo.photo.contact_list`).
+SOLVE_CONTACT_TOLERANCE = 0.1
+
+#: Pixels within this fraction of the radius are fitted (the rim and the contact points,
+#: where fringes are denser than the pixels, are left out) (``solve --mask``).
+FIT_MASK = 0.9
+
+#: Best-scoring candidate loads refined by least squares per disk (``solve --starts``).
+FIT_STARTS = 3
+
+#: Balanced candidate loads scored per disk before fitting.
+FIT_CANDIDATES = 400
+
+#: Above this many interior pixels a disk is sampled on a coarser grid [pixels]
+#: (``solve --max-disk-pixels``).
+FIT_MAX_DISK_PIXELS = 4000
+
+#: Output directory of ``forcetopo solve``.
+SOLVE_OUT = "solved"
+
+# ----------------------------------------------------------------------------- import
+
+#: How the box of an imported run is found: ``auto`` (walls if there are wall particles,
+#: else the file's box, else the particles'), from the file (LAMMPS box bounds, MercuryDPM
+#: domain), from the wall particles' inner edges, or from the bulk disks' outer edges.
+BOX_RULES = ("auto", "file", "walls", "particles")
+BOX_RULE = "auto"
+
+#: ``--length-scale`` / ``--force-scale`` keywords: the mean bulk diameter of the first
+#: frame, the mean ``|F_n|`` over the contacts of the first frame that has any.
+LENGTH_SCALE = "mean-diameter"
+FORCE_SCALE = "mean-normal-force"
+
+#: Source time of one forcetopo time unit (1: times stay in source units).
+TIME_SCALE = 1.0
+
+#: Frames averaged into one snapshot's forces (the exposure); 1 = instantaneous.
+AVERAGE = 1
+
+#: Friction models of a run, for the rattler rule of ``Z``: ``static`` friction, or
+#: ``kinetic`` (no tangential force at rest); that of imported runs.
+FRICTIONS = ("static", "kinetic")
+FRICTION = "static"
+
+#: Largest spread of z in imported 2D data [mean diameters]; more is 3D data, refused.
+Z_TOLERANCE = 1e-6
 
 # ----------------------------------------------------------------------------- commands
 

@@ -13,6 +13,8 @@ import math
 import os
 import sys
 
+from .. import defaults
+
 FORMATS = ("lammps", "mercurydpm", "table")
 
 
@@ -24,7 +26,7 @@ def _common(parents):
                    help="particle types that are wall particles (LAMMPS 'type')")
     p.add_argument("--wall-ids", default="", metavar="A-B[,C]",
                    help="ids (or inclusive ranges) of wall particles")
-    p.add_argument("--box", default="auto", metavar="RULE|X0,X1,Y0,Y1",
+    p.add_argument("--box", default=defaults.BOX_RULE, metavar="RULE|X0,X1,Y0,Y1",
                    help="the region between the walls' inner lines: 'file' (LAMMPS box "
                         "bounds, MercuryDPM domain), 'walls' (inner edges of the wall "
                         "particles), 'particles' (outer edges of the bulk disks), or four "
@@ -33,24 +35,28 @@ def _common(parents):
     p.add_argument("--rho", default=None, metavar="FILE|R,R,...",
                    help="packing fraction of each snapshot (a comma list, or a file with one "
                         "number per line) instead of rho from the box (docs/model.md)")
-    p.add_argument("--length-scale", default="mean-diameter", metavar="L|mean-diameter",
+    p.add_argument("--length-scale", default=defaults.LENGTH_SCALE,
+                   metavar=f"L|{defaults.LENGTH_SCALE}",
                    help="source length of one forcetopo length unit (default: the mean bulk "
                         "diameter of the first frame, so lengths come out in d_ave)")
-    p.add_argument("--force-scale", default="mean-normal-force", metavar="F|mean-normal-force",
+    p.add_argument("--force-scale", default=defaults.FORCE_SCALE,
+                   metavar=f"F|{defaults.FORCE_SCALE}",
                    help="source force of one forcetopo force unit (default: the mean |F_n| "
                         "over the contacts of the first frame that has any)")
-    p.add_argument("--time-scale", type=float, default=1.0, metavar="T",
-                   help="source time of one forcetopo time unit (default 1: source units)")
+    p.add_argument("--time-scale", type=float, default=defaults.TIME_SCALE, metavar="T",
+                   help="source time of one forcetopo time unit (default "
+                        f"{defaults.TIME_SCALE:g}: source units)")
     p.add_argument("--dt", type=float, default=None, metavar="DT",
                    help="source time step, for time = step * dt when the files carry no time "
                         "(MercuryDPM: step = round(time / dt))")
-    p.add_argument("--average", type=int, default=1, metavar="K",
+    p.add_argument("--average", type=int, default=defaults.AVERAGE, metavar="K",
                    help="average the per-disk forces over K consecutive frames into one "
-                        "snapshot, like the paper's exposure (default 1: instantaneous)")
-    p.add_argument("--friction", choices=("static", "kinetic"), default="static",
+                        "snapshot, like the paper's exposure (default "
+                        f"{defaults.AVERAGE}: instantaneous)")
+    p.add_argument("--friction", choices=defaults.FRICTIONS, default=defaults.FRICTION,
                    help="the source's friction model, for the rattler rule of Z (kinetic: "
                         "no tangential force at rest; default: %(default)s)")
-    p.add_argument("--z-tolerance", type=float, default=1e-6, metavar="DZ",
+    p.add_argument("--z-tolerance", type=float, default=defaults.Z_TOLERANCE, metavar="DZ",
                    help="largest spread of z allowed, in mean diameters (default: "
                         "%(default)g); more is 3D data, refused")
     p.add_argument("--quiet", action="store_true", help="no progress line")
@@ -142,17 +148,16 @@ def _scale(text: str, flag: str, default: str):
 
 def _box(text: str):
     from ..errors import InputError
-    from ..importers import BOX_RULES
 
-    if text in BOX_RULES:
+    if text in defaults.BOX_RULES:
         return text
     try:
         values = tuple(float(v) for v in text.split(","))
     except ValueError:
         values = ()
     if len(values) != 4:
-        raise InputError(f"--box {text!r}: give {', '.join(BOX_RULES)} or X0,X1,Y0,Y1 (write "
-                         "--box=-1,1,-1,1 when it starts with '-')")
+        raise InputError(f"--box {text!r}: give {', '.join(defaults.BOX_RULES)} or "
+                         "X0,X1,Y0,Y1 (write --box=-1,1,-1,1 when it starts with '-')")
     return values
 
 
@@ -183,8 +188,8 @@ def options_from_args(args):
     opt = ImportOptions(
         wall_types=_int_list(args.wall_types, "--wall-types"),
         wall_ids=_id_ranges(args.wall_ids), box=_box(args.box), rho=_rho(args.rho),
-        length_scale=_scale(args.length_scale, "--length-scale", "mean-diameter"),
-        force_scale=_scale(args.force_scale, "--force-scale", "mean-normal-force"),
+        length_scale=_scale(args.length_scale, "--length-scale", defaults.LENGTH_SCALE),
+        force_scale=_scale(args.force_scale, "--force-scale", defaults.FORCE_SCALE),
         time_scale=args.time_scale, dt=args.dt, average=args.average, friction=args.friction,
         z_tolerance=args.z_tolerance,
     )

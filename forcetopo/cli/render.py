@@ -8,9 +8,6 @@ import sys
 
 from .. import defaults
 
-#: Default stress-optic coefficient [N/m] (PeGS2's Step09 test photos).
-DEFAULT_FSIGMA = "140"
-
 
 def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     """Declare ``forcetopo render`` and its options."""
@@ -50,18 +47,20 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     g.add_argument("--size", metavar="WxH", help="image size [pixels] (default: the disks' "
                                                  "extent)")
     g = p.add_argument_group("run files (lengths in mean diameters, model force units)")
-    g.add_argument("--px-per-diameter", type=float, default=80.0, metavar="P",
+    g.add_argument("--px-per-diameter", type=float, default=defaults.RENDER_PX_PER_DIAMETER,
+                   metavar="P",
                    help="pixels per mean diameter (default %(default)s)")
-    g.add_argument("--diameter-m", type=float, default=0.01, metavar="D",
+    g.add_argument("--diameter-m", type=float, default=defaults.RENDER_DIAMETER_M, metavar="D",
                    help="metres per mean diameter (default %(default)s)")
     g.add_argument("--force-unit", type=float, metavar="N",
                    help="newtons per model force unit (default: the mean contact normal force "
                         "gives --mean-order fringes at a disk centre)")
-    g.add_argument("--mean-order", type=float, default=1.0, metavar="X",
+    g.add_argument("--mean-order", type=float, default=defaults.RENDER_MEAN_ORDER, metavar="X",
                    help="with the automatic force unit: fringe order 8F/(pi D fsigma) at the "
                         "centre of a mean disk under the mean contact force (default "
                         "%(default)s)")
-    g.add_argument("--tangential", choices=("balanced", "none", "positive"), default="balanced",
+    g.add_argument("--tangential", choices=defaults.TANGENTIAL_MODES,
+                   default=defaults.TANGENTIAL,
                    help="signs of the stored tangential force magnitudes: chosen to balance "
                         "each disk (default), none (normal forces only), or all positive")
     g.add_argument("--balance", action="store_true",
@@ -69,30 +68,36 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                         "balance on every disk, fn >= 0 (a truth a balance-imposing solver can "
                         "recover exactly)")
     g = p.add_argument_group("optics and camera")
-    g.add_argument("--fsigma", default=DEFAULT_FSIGMA, metavar="F[,F2,F3]",
+    g.add_argument("--fsigma", default=defaults.RENDER_FSIGMA, metavar="F[,F2,F3]",
                    help="stress-optic coefficient [N/m]; three values make an RGB photo "
                         "(default %(default)s)")
-    g.add_argument("--field", choices=("dark", "light"), default="dark",
+    g.add_argument("--field", choices=defaults.POLARISCOPE_FIELDS,
+                   default=defaults.POLARISCOPE_FIELD,
                    help="polariscope field (default %(default)s)")
-    g.add_argument("--gain", type=float, default=1.0, help="disk pixel = offset + gain * "
-                                                           "intensity (default 1)")
-    g.add_argument("--offset", type=float, default=0.0, help="(default 0)")
+    g.add_argument("--gain", type=float, default=defaults.RENDER_GAIN,
+                   help="disk pixel = offset + gain * intensity (default "
+                        f"{defaults.RENDER_GAIN:g})")
+    g.add_argument("--offset", type=float, default=defaults.RENDER_OFFSET,
+                   help=f"(default {defaults.RENDER_OFFSET:g})")
     g.add_argument("--background", type=float, default=None,
                    help="value outside the disks (default: that of unloaded material, "
                         "--offset in a dark field, --offset + --gain in a light field)")
-    g.add_argument("--blur", type=float, default=0.0, metavar="SIGMA",
-                   help="Gaussian blur [pixels] (default 0)")
-    g.add_argument("--noise", type=float, default=0.0, metavar="SD",
-                   help="additive Gaussian noise, after the blur (default 0)")
-    g.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
-    g.add_argument("--gamma", type=float, default=1.0, help="stored value = v^(1/gamma) "
-                                                            "(default 1)")
-    g.add_argument("--supersample", type=int, default=1, metavar="S",
-                   help="S x S samples per pixel (default 1: the pixel centre)")
+    g.add_argument("--blur", type=float, default=defaults.OPTICS_BLUR, metavar="SIGMA",
+                   help=f"Gaussian blur [pixels] (default {defaults.OPTICS_BLUR:g})")
+    g.add_argument("--noise", type=float, default=defaults.RENDER_NOISE, metavar="SD",
+                   help="additive Gaussian noise, after the blur (default "
+                        f"{defaults.RENDER_NOISE:g})")
+    g.add_argument("--seed", type=int, default=defaults.SEED,
+                   help=f"seed of the noise (default {defaults.SEED})")
+    g.add_argument("--gamma", type=float, default=defaults.RENDER_GAMMA,
+                   help=f"stored value = v^(1/gamma) (default {defaults.RENDER_GAMMA:g})")
+    g.add_argument("--supersample", type=int, default=defaults.RENDER_SUPERSAMPLE,
+                   metavar="S", help="S x S samples per pixel (default "
+                                     f"{defaults.RENDER_SUPERSAMPLE}: the pixel centre)")
     g.add_argument("--legacy", action="store_true",
                    help="PeGS's stress engine before its 2023 fix (wrong fringes for "
                         "tangential forces; only to match images made with it)")
-    g.add_argument("--bits", type=int, choices=(8, 16), default=8,
+    g.add_argument("--bits", type=int, choices=defaults.PNG_BITS, default=defaults.RENDER_BITS,
                    help="PNG bit depth (default %(default)s)")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     return p

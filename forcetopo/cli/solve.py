@@ -53,7 +53,8 @@ def add_parser(subparsers, parents=()):
                    help="contacts as CSV with header i,j[,angle] (0-based disk rows; j = -1 "
                         "a boundary contact, which needs its angle [rad]); force columns are "
                         "ignored. Default: disks closer than --contact-tolerance")
-    p.add_argument("--contact-tolerance", type=float, default=0.1, metavar="T",
+    p.add_argument("--contact-tolerance", type=float, default=defaults.SOLVE_CONTACT_TOLERANCE,
+                   metavar="T",
                    help="without --contacts: disks whose edges are closer than T times the "
                         "mean radius touch (default: %(default)s)")
     p.add_argument("--fsigma", type=float, required=True, metavar="F",
@@ -61,31 +62,32 @@ def add_parser(subparsers, parents=()):
                         "sigma_2; forces scale with it)")
     p.add_argument("--m-per-px", type=float, required=True, metavar="S",
                    help="image scale [m per pixel]")
-    p.add_argument("--channel", choices=CHANNELS, default="luminance",
+    p.add_argument("--channel", choices=CHANNELS, default=defaults.CHANNEL,
                    help="photo channel carrying the photoelastic signal (default: %(default)s)")
-    p.add_argument("--field", choices=FIELDS, default="auto",
+    p.add_argument("--field", choices=FIELDS, default=defaults.FIELD,
                    help="dark field (sin^2), light field (cos^2) or auto: light if the "
                         "background around the disks is brighter (default: %(default)s)")
-    p.add_argument("--blur", type=float, default=0.0, metavar="SIGMA",
+    p.add_argument("--blur", type=float, default=defaults.OPTICS_BLUR, metavar="SIGMA",
                    help="Gaussian blur of the optics modelled in the fit [pixels] "
                         "(default: %(default)s)")
-    p.add_argument("--mask", type=float, default=0.9, metavar="FRAC",
+    p.add_argument("--mask", type=float, default=defaults.FIT_MASK, metavar="FRAC",
                    help="fit the pixels within FRAC of each radius (default: %(default)s)")
     p.add_argument("--mu", type=float, default=None, metavar="MU",
                    help="Coulomb cap |ft| <= MU fn (default: none)")
-    p.add_argument("--starts", type=int, default=3, metavar="K",
+    p.add_argument("--starts", type=int, default=defaults.FIT_STARTS, metavar="K",
                    help="starting loads refined per disk, against the fringe-order "
                         "ambiguity (default: %(default)s)")
     p.add_argument("--fit-gain", action="store_true",
                    help="fit each disk's intensity gain and offset too (real photos)")
     p.add_argument("--no-joint", action="store_true",
                    help="skip the joint fit: per-disk fits averaged per contact")
-    p.add_argument("--max-disk-pixels", type=int, default=4000, metavar="N",
+    p.add_argument("--max-disk-pixels", type=int, default=defaults.FIT_MAX_DISK_PIXELS,
+                   metavar="N",
                    help="sample larger disks on a coarser grid to about N pixels "
                         "(default: %(default)s)")
     p.add_argument("--max-pixels", type=float, default=defaults.MAX_PIXELS, metavar="N",
                    help="refuse photos larger than this many pixels (default: %(default).0f)")
-    p.add_argument("--out", default="solved", metavar="DIR",
+    p.add_argument("--out", default=defaults.SOLVE_OUT, metavar="DIR",
                    help="output directory (created if needed; default: %(default)s)")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     return p

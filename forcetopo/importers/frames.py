@@ -18,6 +18,7 @@ from typing import Any, Iterable, Sequence
 
 import numpy as np
 
+from .. import defaults
 from ..errors import FormatError, InputError
 from ..io.snapshot import Snapshot
 
@@ -28,8 +29,8 @@ __all__ = ["RawFrame", "ImportOptions", "ImportResult", "write_import", "BOX_RUL
 #: (LAMMPS box bounds, MercuryDPM domain), from the wall particles' inner edges, from the bulk
 #: disks' outer edges, or ``auto`` (walls if there are wall particles, else the file's box,
 #: else the particles').
-BOX_RULES = ("auto", "file", "walls", "particles")
-FRICTIONS = ("static", "kinetic")
+BOX_RULES = defaults.BOX_RULES
+FRICTIONS = defaults.FRICTIONS
 _SIDE_NAMES = ("left", "right", "bottom", "top")
 
 
@@ -136,15 +137,15 @@ class ImportOptions:
 
     wall_types: tuple[int, ...] = ()
     wall_ids: tuple[tuple[int, int], ...] = ()
-    box: str | tuple[float, float, float, float] = "auto"
+    box: str | tuple[float, float, float, float] = defaults.BOX_RULE
     rho: Sequence[float] | None = None
     length_scale: float | None = None
     force_scale: float | None = None
-    time_scale: float = 1.0
+    time_scale: float = defaults.TIME_SCALE
     dt: float | None = None
-    average: int = 1
-    friction: str = "static"
-    z_tolerance: float = 1e-6
+    average: int = defaults.AVERAGE
+    friction: str = defaults.FRICTION
+    z_tolerance: float = defaults.Z_TOLERANCE
 
     def check(self) -> None:
         """Raise InputError naming the first bad option."""

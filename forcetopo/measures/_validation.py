@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import defaults
 from ..errors import InputError, InputTypeError
 
 __all__ = ["as_values", "as_pairs", "as_thresholds", "as_bins", "as_friction", "FRICTIONS",
@@ -11,7 +12,7 @@ __all__ = ["as_values", "as_pairs", "as_thresholds", "as_bins", "as_friction", "
 
 #: The two friction models of the paper: ``"static"`` (Cundall-Strack spring, ``kt > 0``) and
 #: ``"kinetic"`` (viscous tangential damping only, ``kt = 0``).
-FRICTIONS = ("static", "kinetic")
+FRICTIONS = defaults.FRICTIONS
 
 
 def _real_array(value, name: str) -> np.ndarray:

@@ -16,6 +16,7 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import defaults
 from ..errors import InputError
 
 __all__ = [
@@ -32,11 +33,11 @@ __all__ = [
 
 #: Pixels within this fraction of the radius are fitted (the rim and the contact points,
 #: where fringes are denser than the pixels, are left out).
-DEFAULT_MASK = 0.9
+DEFAULT_MASK = defaults.FIT_MASK
 #: Best-scoring candidate loads refined by least squares per disk.
-DEFAULT_STARTS = 3
+DEFAULT_STARTS = defaults.FIT_STARTS
 #: Number of balanced candidate loads scored per disk before fitting.
-DEFAULT_CANDIDATES = 400
+DEFAULT_CANDIDATES = defaults.FIT_CANDIDATES
 #: Stiffness of the Coulomb cap's penalty rows, per unit of ``fsigma * R`` force and square
 #: root of the pixels.
 _CAP_WEIGHT = 1e3
@@ -45,7 +46,7 @@ _MAX_EXCLUSION = 0.5
 #: Pixels of the coarse grid on which candidate loads are scored and first fitted.
 _COARSE_PIXELS = 600
 #: Above this many interior pixels a disk is sampled on every ``s``-th row and column.
-DEFAULT_MAX_DISK_PIXELS = 4000
+DEFAULT_MAX_DISK_PIXELS = defaults.FIT_MAX_DISK_PIXELS
 
 _FLAG_Z0 = "z0"
 _FLAG_Z1 = "z1"
@@ -85,7 +86,8 @@ class ContactList:
         return idx, np.mod(ang + math.pi, 2 * math.pi) - math.pi
 
 
-def contact_list(centers: ArrayLike, radii: ArrayLike, *, tolerance: float = 0.1,
+def contact_list(centers: ArrayLike, radii: ArrayLike, *,
+                 tolerance: float = defaults.SOLVE_CONTACT_TOLERANCE,
                  pairs: ArrayLike | None = None, boundary: ArrayLike | None = None
                  ) -> ContactList:
     """Contacts from disk geometry (or given pairs), plus boundary contacts.
@@ -396,7 +398,7 @@ def _check_params(fsigma, m_per_px, field, blur, mask):
     if not (math.isfinite(m_per_px) and m_per_px > 0):
         raise InputError(f"m_per_px must be a positive number of metres per pixel, got "
                          f"{m_per_px}")
-    if field not in ("dark", "light"):
+    if field not in defaults.POLARISCOPE_FIELDS:
         raise InputError(f"field must be 'dark' or 'light', got {field!r}")
     if not (math.isfinite(blur) and blur >= 0):
         raise InputError(f"blur must be >= 0 pixels, got {blur}")
@@ -444,7 +446,8 @@ def _contact_weights(px, center, angles, radius):
 
 
 def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: ArrayLike, *,
-             fsigma: float, m_per_px: float, field: str = "dark", blur: float = 0.0,
+             fsigma: float, m_per_px: float, field: str = defaults.POLARISCOPE_FIELD,
+             blur: float = defaults.OPTICS_BLUR,
              mask: float = DEFAULT_MASK, mu: float | None = None,
              starts: int = DEFAULT_STARTS, candidates: int = DEFAULT_CANDIDATES,
              scale: float | None = None, fit_gain: bool = False, gain: float = 1.0,

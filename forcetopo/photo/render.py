@@ -30,6 +30,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .. import defaults
 from .._numba import jit
 from ..errors import InputError
 from .scene import Scene, disk_loads
@@ -77,14 +78,14 @@ class Optics:
 
     fsigma: float | tuple[float, ...]
     m_per_px: float
-    field: str = "dark"
-    gain: float = 1.0
-    offset: float = 0.0
+    field: str = defaults.POLARISCOPE_FIELD
+    gain: float = defaults.RENDER_GAIN
+    offset: float = defaults.RENDER_OFFSET
     background: float | None = None
-    blur: float = 0.0
-    noise: float = 0.0
-    gamma: float = 1.0
-    supersample: int = 1
+    blur: float = defaults.OPTICS_BLUR
+    noise: float = defaults.RENDER_NOISE
+    gamma: float = defaults.RENDER_GAMMA
+    supersample: int = defaults.RENDER_SUPERSAMPLE
     legacy: bool = False
     core: float = DEFAULT_CORE
 

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import defaults
 from .._atomic import write_text_atomically
 from .._progress import ProgressBar
 from .._signals import catch_signals
@@ -36,7 +37,7 @@ __all__ = ["BITS", "RenderSummary", "write_photo_png", "render_csv_files", "rend
            "parse_run_spec"]
 
 #: PNG bit depths.
-BITS = (8, 16)
+BITS = defaults.PNG_BITS
 
 
 @dataclass
@@ -55,7 +56,8 @@ def _png_text_chunk(keyword: str, text: str) -> bytes:
             + struct.pack(">I", zlib.crc32(b"tEXt" + data) & 0xFFFFFFFF))
 
 
-def write_photo_png(path, image: np.ndarray, *, bits: int = 8, metadata: dict | None = None):
+def write_photo_png(path, image: np.ndarray, *, bits: int = defaults.RENDER_BITS,
+                    metadata: dict | None = None):
     """Write an image with values in ``[0, 1]`` as an 8- or 16-bit grey (H, W) or RGB (H, W, 3)
     PNG, atomically, with ``metadata`` as JSON in a ``tEXt`` chunk (keyword ``forcetopo``).
     Grey level ``round(v * (2^bits - 1))``."""
@@ -140,8 +142,8 @@ def _check_out_dir(out_dir) -> Path:
 
 
 def render_csv_files(disks_csv, contacts_csv, out_dir, optics: Optics, *, shape=None,
-                     index_base: int = 1, seed: int | None = None, bits: int = 8,
-                     name: str | None = None) -> RenderSummary:
+                     index_base: int = defaults.CENTERS_INDEX_BASE, seed: int | None = None,
+                     bits: int = defaults.RENDER_BITS, name: str | None = None) -> RenderSummary:
     """Render the photo of a disks CSV (``x,y,r`` [pixels], :func:`forcetopo.photo.read_centers`
     with ``index_base``) and a contacts CSV (:func:`.scene.read_contacts_csv`, forces in N) into
     ``out_dir/NAME.png`` (``NAME`` = the disks file's stem by default) and ``NAME.json``.
@@ -184,9 +186,10 @@ def parse_run_spec(spec: str) -> tuple[str, int | None]:
 
 def render_run_file(spec: str, out_dir, optics_for_scale, *, px_per_diameter: float,
                     diameter_m: float, force_unit: float | None = None,
-                    mean_order: float = 1.0, tangential: str = "balanced",
-                    balance: bool = False, seed: int | None = None, bits: int = 8,
-                    index_base: int = 1,
+                    mean_order: float = defaults.RENDER_MEAN_ORDER,
+                    tangential: str = defaults.TANGENTIAL, balance: bool = False,
+                    seed: int | None = None, bits: int = defaults.RENDER_BITS,
+                    index_base: int = defaults.CENTERS_INDEX_BASE,
                     progress: bool | None = None) -> RenderSummary:
     """Render every snapshot of a run file (or snapshot ``K`` of ``FILE.h5:K``) and write the
     truth CSVs next to each photo (module docstring).

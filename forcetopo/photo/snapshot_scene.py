@@ -36,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import defaults
 from .._numba import jit
 from ..errors import InputError
 from ..io.snapshot import WALL_IDS, Snapshot
@@ -55,13 +56,13 @@ __all__ = [
 ]
 
 #: Pixels per mean diameter.
-DEFAULT_PX_PER_DIAMETER = 80.0
+DEFAULT_PX_PER_DIAMETER = defaults.RENDER_PX_PER_DIAMETER
 #: Physical mean diameter [m] (1 cm, the size of common photoelastic disks).
-DEFAULT_DIAMETER_M = 0.01
+DEFAULT_DIAMETER_M = defaults.RENDER_DIAMETER_M
 #: Fringe order at the centre of a mean disk under the mean contact force, diametrally.
-DEFAULT_MEAN_ORDER = 1.0
+DEFAULT_MEAN_ORDER = defaults.RENDER_MEAN_ORDER
 #: How the unsigned tangential forces of a run file get their signs.
-TANGENTIAL_MODES = ("balanced", "none", "positive")
+TANGENTIAL_MODES = defaults.TANGENTIAL_MODES
 
 #: Direction (image coordinates, y down) from a disk's centre to the wall it touches.
 #: Disks with more contacts than this skip the subset moves of the sign search (2^z subsets).
@@ -348,7 +349,7 @@ def balance_forces(scene: Scene, *, max_iter: int = 500) -> tuple[ContactForces,
 def snapshot_scene(snapshot: Snapshot, *, force_unit: float,
                    px_per_diameter: float = DEFAULT_PX_PER_DIAMETER,
                    diameter_m: float = DEFAULT_DIAMETER_M, margin: float = 4.0,
-                   tangential: str = "balanced", balance: bool = False,
+                   tangential: str = defaults.TANGENTIAL, balance: bool = False,
                    initial_walls=None, wall_rows: str = "rigid") -> SnapshotScene:
     """Map a snapshot to a :class:`Scene` in pixels and newtons (module docstring).
 

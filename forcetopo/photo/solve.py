@@ -61,6 +61,7 @@ from typing import Callable, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import defaults
 from ..errors import InputError
 from .disk_fit import (  # noqa: F401 - the one-disk API is also this module's
     _CAP_WEIGHT,
@@ -130,7 +131,8 @@ def _check_disks(image, centers, radii, contacts):
 
 
 def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: ContactList,
-              *, fsigma: float, m_per_px: float, field: str = "dark", blur: float = 0.0,
+              *, fsigma: float, m_per_px: float, field: str = defaults.POLARISCOPE_FIELD,
+              blur: float = defaults.OPTICS_BLUR,
               progress: Callable[[int, int], None] | None = None,
               stop: Callable[[], bool] | None = None, consensus: int = DEFAULT_CONSENSUS,
               **options) -> list[DiskFit]:
@@ -183,7 +185,7 @@ def _common_rms(img, center, radius, fit, other, options):
     """RMS residual of ``fit`` on the pixels both ``fit`` and ``other`` would use (the
     exclusions of the larger of their loads)."""
     fsigma, m_per_px = options["fsigma"], options["m_per_px"]
-    blur = options.get("blur", 0.0)
+    blur = options.get("blur", defaults.OPTICS_BLUR)
     mask = options.get("mask", DEFAULT_MASK)
     max_pixels = options.get("max_pixels", DEFAULT_MAX_DISK_PIXELS)
     loads = np.maximum(np.hypot(fit.fn, fit.ft), np.hypot(other.fn, other.ft))
@@ -194,8 +196,9 @@ def _common_rms(img, center, radius, fit, other, options):
                                          radius))
     if px.obs.size == 0:
         return math.inf
-    model = _model(px, np.concatenate([fit.fn, fit.ft]), fsigma, options.get("field", "dark"),
-                   fit.gain, fit.offset)[0]
+    polariscope = options.get("field", defaults.POLARISCOPE_FIELD)
+    model = _model(px, np.concatenate([fit.fn, fit.ft]), fsigma, polariscope, fit.gain,
+                   fit.offset)[0]
     return float(np.sqrt(np.mean((model - px.obs) ** 2)))
 
 
@@ -321,7 +324,8 @@ def _merge_disk_fits(contacts, fits):
 
 def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                   contacts: ContactList, *, fsigma: float, m_per_px: float,
-                  field: str = "dark", blur: float = 0.0, mask: float = DEFAULT_MASK,
+                  field: str = defaults.POLARISCOPE_FIELD, blur: float = defaults.OPTICS_BLUR,
+                  mask: float = DEFAULT_MASK,
                   joint: bool = True, balance_weight: float = DEFAULT_BALANCE_WEIGHT,
                   max_pixels: int = DEFAULT_MAX_DISK_PIXELS, max_nfev: int = 50,
                   disk_fits: list[DiskFit] | None = None,
@@ -618,7 +622,8 @@ def _solution(img, centers, radii, contacts, fn, ft, fn_err, ft_err, disk_fits, 
 
 def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
                 contacts: ContactList, fn: ArrayLike, ft: ArrayLike, *, fsigma: float,
-                m_per_px: float, field: str = "dark", blur: float = 0.0,
+                m_per_px: float, field: str = defaults.POLARISCOPE_FIELD,
+                blur: float = defaults.OPTICS_BLUR,
                 gain: ArrayLike = 1.0, offset: ArrayLike = 0.0) -> np.ndarray:
     """The solver's model of a photo: each disk's fringe intensity, NaN outside the disks.
 

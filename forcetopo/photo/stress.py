@@ -37,6 +37,7 @@ import math
 
 import numpy as np
 
+from .. import defaults
 from .._numba import jit
 from ..errors import InputError
 
@@ -55,7 +56,7 @@ __all__ = [
 DEFAULT_CORE = 1e-6
 
 #: Polariscope fields: "dark" (crossed circular polarisers, sin^2) and "light" (cos^2).
-FIELDS = ("dark", "light")
+FIELDS = defaults.POLARISCOPE_FIELDS
 
 _TWO_OVER_PI = 2.0 / math.pi
 
@@ -231,7 +232,7 @@ def stress_difference(
                                              legacy=legacy))
 
 
-def fringe_intensity(delta_sigma, fsigma, field: str = "dark") -> np.ndarray:
+def fringe_intensity(delta_sigma, fsigma, field: str = defaults.POLARISCOPE_FIELD) -> np.ndarray:
     """Polariscope intensity in [0, 1] of a principal stress difference.
 
     ``sin^2(pi delta_sigma / fsigma)`` in a dark field (crossed circular polarisers: unloaded

@@ -157,21 +157,28 @@ def create_run_file(
         Recorded as ``forcetopo_version``; default the running version.
     """
     h5py = _h5py()
-    if forcetopo_version is None:
-        from .. import __version__ as forcetopo_version
     path = Path(path)
     with atomic_path(path) as tmp, h5py.File(tmp, "w", libver=("v110", "latest"),
                                              fs_strategy="fsm", fs_persist=True) as f:
-        f.attrs["format"] = FORMAT_NAME
-        f.attrs["format_version"] = f"{FORMAT_VERSION[0]}.{FORMAT_VERSION[1]}"
-        f.attrs["forcetopo_version"] = str(forcetopo_version)
-        f.attrs["config"] = json.dumps(dict(config))
-        for name, value in (attrs or {}).items():
-            _set_attr(f, name, value)
+        _write_root_attrs(f, config, attrs, forcetopo_version)
         f.create_group("snapshots")
         if checkpoint is not None:
             _write_checkpoint(f, checkpoint)
     return path
+
+
+def _write_root_attrs(f, config: Mapping[str, Any], attrs: Mapping[str, Any] | None,
+                      forcetopo_version: str | None) -> None:
+    """The root attributes of a run file: format, versions (default the running forcetopo),
+    ``config`` as JSON and the further ``attrs``."""
+    if forcetopo_version is None:
+        from .. import __version__ as forcetopo_version
+    f.attrs["format"] = FORMAT_NAME
+    f.attrs["format_version"] = f"{FORMAT_VERSION[0]}.{FORMAT_VERSION[1]}"
+    f.attrs["forcetopo_version"] = str(forcetopo_version)
+    f.attrs["config"] = json.dumps(dict(config))
+    for name, value in (attrs or {}).items():
+        _set_attr(f, name, value)
 
 
 def _write_snapshot(group, snap: Snapshot) -> None:
@@ -276,15 +283,8 @@ class RunFileWriter:
                provenance: Mapping[str, Any] | None = None,
                forcetopo_version: str | None = None) -> Path:
         """Write the root attributes (``provenance`` as JSON, since 1.2), close and rename."""
-        if forcetopo_version is None:
-            from .. import __version__ as forcetopo_version
         f = self._file
-        f.attrs["format"] = FORMAT_NAME
-        f.attrs["format_version"] = f"{FORMAT_VERSION[0]}.{FORMAT_VERSION[1]}"
-        f.attrs["forcetopo_version"] = str(forcetopo_version)
-        f.attrs["config"] = json.dumps(dict(config))
-        for name, value in (attrs or {}).items():
-            _set_attr(f, name, value)
+        _write_root_attrs(f, config, attrs, forcetopo_version)
         if provenance is not None:
             f.attrs["provenance"] = json.dumps(dict(provenance))
         f.close()

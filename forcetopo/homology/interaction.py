@@ -167,19 +167,12 @@ def snapshot_interaction_complex(snapshot: Snapshot, *,
     -------
     InteractionComplex
     """
-    from ..measures._validation import as_pairs
+    from ..measures._validation import contact_pairs_and_forces
 
     # checked here rather than by measures' snapshot_contact_rows, whose duplicate check
     # (np.unique over rows) takes 0.65 s at N = 40,000; interaction_complex refuses
     # repeated pairs and self-contacts itself, by one sort
-    pairs = as_pairs(snapshot.contacts, snapshot.n, "snapshot.contacts", walls=True)
-    fn = np.asarray(snapshot.contact_normal_force, dtype=np.float64).reshape(-1)
-    if fn.shape[0] != pairs.shape[0]:
-        raise InputError(f"snapshot.contact_normal_force has {fn.shape[0]} entries but "
-                         f"snapshot.contacts has {pairs.shape[0]} rows; they must match")
-    if not np.all(np.isfinite(fn)):
-        raise InputError("snapshot.contact_normal_force must be finite; found NaN or "
-                         "infinity (a corrupted or diverged snapshot)")
+    pairs, fn = contact_pairs_and_forces(snapshot)
     keep = (pairs >= 0).all(axis=1) & (fn > 0)
     return interaction_complex(pairs[keep], fn[keep], snapshot.n, normalize=normalize)
 

@@ -83,13 +83,10 @@ def as_friction(friction) -> str:
     return friction
 
 
-def snapshot_contact_rows(snapshot) -> tuple[np.ndarray, np.ndarray]:
+def contact_pairs_and_forces(snapshot) -> tuple[np.ndarray, np.ndarray]:
     """``snapshot.contacts`` as (M, 2) int64 and ``snapshot.contact_normal_force`` as (M,)
-    float64, checked: indices in range, finite forces, no disk in contact with itself, no
-    row between two walls, no disk-disk pair listed twice (a disk-wall row may repeat: a
-    disk touching two disks of one rough wall)."""
-    n = snapshot.n
-    pairs = as_pairs(snapshot.contacts, n, "snapshot.contacts", walls=True)
+    float64, checked: indices in range (walls -1..-4), one finite force per row. Cost O(M)."""
+    pairs = as_pairs(snapshot.contacts, snapshot.n, "snapshot.contacts", walls=True)
     fn = _real_array(snapshot.contact_normal_force, "snapshot.contact_normal_force")
     fn = np.asarray(fn, dtype=np.float64).reshape(-1)
     if fn.shape[0] != pairs.shape[0]:
@@ -98,6 +95,15 @@ def snapshot_contact_rows(snapshot) -> tuple[np.ndarray, np.ndarray]:
     if not np.all(np.isfinite(fn)):
         raise InputError("snapshot.contact_normal_force must be finite; found NaN or "
                          "infinity (a corrupted or diverged snapshot)")
+    return pairs, fn
+
+
+def snapshot_contact_rows(snapshot) -> tuple[np.ndarray, np.ndarray]:
+    """``snapshot.contacts`` as (M, 2) int64 and ``snapshot.contact_normal_force`` as (M,)
+    float64, checked: indices in range, finite forces, no disk in contact with itself, no
+    row between two walls, no disk-disk pair listed twice (a disk-wall row may repeat: a
+    disk touching two disks of one rough wall)."""
+    pairs, fn = contact_pairs_and_forces(snapshot)
     if pairs.shape[0]:
         if np.any(pairs[:, 0] == pairs[:, 1]):
             k = int(np.argmax(pairs[:, 0] == pairs[:, 1]))

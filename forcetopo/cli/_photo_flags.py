@@ -17,21 +17,10 @@ def add_photo_disk_flags(p) -> None:
     ``--field``, ``--g2-blur`` and ``--g2-clip`` on parser ``p``."""
     p.add_argument("--channel", choices=defaults.CHANNELS, default=defaults.CHANNEL,
                    help="photo channel carrying the photoelastic signal (default: %(default)s)")
-    p.add_argument("--centers", metavar="CSV",
-                   help="disks as CSV x,y,r [pixels] (x = column, y = row); '{stem}' is "
-                        "replaced by each photo's file name without extension")
-    p.add_argument("--centers-index-base", type=int, choices=(0, 1),
-                   default=defaults.CENTERS_INDEX_BASE,
-                   help="1 if the first pixel's centre is (1, 1) as in MATLAB/PeGS files "
-                        "(default), 0 if it is (0, 0)")
-    p.add_argument("--radius-range", metavar="MIN:MAX",
-                   help="detect disks with the Hough transform, radii MIN..MAX pixels "
-                        "(needed for g2-disks without --centers)")
-    p.add_argument("--sensitivity", type=float, default=defaults.SENSITIVITY, metavar="S",
-                   help="Hough sensitivity in (0, 1); higher finds more circles "
-                        "(default: %(default)s)")
-    p.add_argument("--detect-channel", choices=defaults.CHANNELS, metavar="CHANNEL",
-                   help="channel for disk detection (default: --channel; PeGS photos: red)")
+    add_centers_flags(p, centers_note="; '{stem}' is replaced by each photo's file name "
+                                       "without extension")
+    add_detection_flags(p, radius_note=" (needed for g2-disks without --centers)",
+                        sensitivity_note="; higher finds more circles")
     p.add_argument("--contact-tolerance", type=float, default=defaults.CONTACT_TOLERANCE,
                    metavar="T",
                    help="g2-disks: disks closer than this fraction of the mean radius touch "
@@ -51,6 +40,37 @@ def add_photo_disk_flags(p) -> None:
                    help="g2-disks: clip the intensity at this quantile of the disk "
                         "interiors, on the unloaded side (light field from above, dark "
                         "field from below); 1 for no clipping (default: %(default)s)")
+
+
+def add_index_base_flag(p, note: str = "") -> None:
+    """Declare ``--centers-index-base`` on parser or group ``p`` (``note`` ends its help)."""
+    p.add_argument("--centers-index-base", type=int, choices=(0, 1),
+                   default=defaults.CENTERS_INDEX_BASE,
+                   help="1 if the first pixel's centre is (1, 1) as in MATLAB/PeGS files "
+                        "(default), 0 if it is (0, 0)" + note)
+
+
+def add_centers_flags(p, *, centers_note: str = "", index_base_note: str = "") -> None:
+    """Declare ``--centers`` and ``--centers-index-base`` on parser ``p`` (each note ends
+    that flag's help)."""
+    p.add_argument("--centers", metavar="CSV",
+                   help="disks as CSV x,y,r [pixels] (x = column, y = row)" + centers_note)
+    add_index_base_flag(p, index_base_note)
+
+
+def add_detection_flags(p, *, radius_note: str = "", sensitivity_note: str = "",
+                        instead: bool = False) -> None:
+    """Declare the Hough detection flags ``--radius-range``, ``--sensitivity`` and
+    ``--detect-channel`` on parser ``p`` (``instead``: detection replaces ``--centers``; the
+    notes end those flags' help)."""
+    p.add_argument("--radius-range", metavar="MIN:MAX",
+                   help=f"detect disks with the Hough transform{' instead' if instead else ''}, "
+                        "radii MIN..MAX pixels" + radius_note)
+    p.add_argument("--sensitivity", type=float, default=defaults.SENSITIVITY, metavar="S",
+                   help="Hough sensitivity in (0, 1)" + sensitivity_note
+                        + " (default: %(default)s)")
+    p.add_argument("--detect-channel", choices=defaults.CHANNELS, metavar="CHANNEL",
+                   help="channel for disk detection (default: --channel; PeGS photos: red)")
 
 
 def add_max_pixels_flag(p, help: str) -> None:

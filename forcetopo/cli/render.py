@@ -7,6 +7,7 @@ import argparse
 import sys
 
 from .. import defaults
+from ._photo_flags import add_index_base_flag
 
 
 def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
@@ -36,11 +37,7 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                    help="contacts i,j,fn,ft[,angle]: 0-based rows of the disks file, j = -1 a "
                         "boundary contact (then angle [rad] is needed), forces [N]; '{stem}' "
                         "is replaced by the disks file's name without extension")
-    g.add_argument("--centers-index-base", type=int, choices=(0, 1),
-                   default=defaults.CENTERS_INDEX_BASE,
-                   help="1 if the first pixel's centre is (1, 1) as in MATLAB/PeGS files "
-                        "(default), 0 if it is (0, 0); also the base of the disks CSVs written "
-                        "from a run file")
+    add_index_base_flag(g, "; also the base of the disks CSVs written from a run file")
     g.add_argument("--m-per-px", type=float, metavar="S",
                    help="scale [m per pixel] (needed with CSVs; run files: --diameter-m / "
                         "--px-per-diameter)")

@@ -17,7 +17,13 @@ import sys
 
 from .. import defaults
 from ..defaults import CHANNELS, FIELDS
-from ._photo_flags import check_out_dir, out_write_error, parse_radius_range
+from ._photo_flags import (
+    add_centers_flags,
+    add_detection_flags,
+    check_out_dir,
+    out_write_error,
+    parse_radius_range,
+)
 
 
 def add_parser(subparsers, parents=()):
@@ -36,19 +42,8 @@ def add_parser(subparsers, parents=()):
                "--channel green --fsigma 140 --m-per-px 4.375e-5 --out solved/",
     )
     p.add_argument("photo", metavar="PHOTO", help="photo (PNG, JPEG or TIFF)")
-    p.add_argument("--centers", metavar="CSV",
-                   help="disks as CSV x,y,r [pixels] (x = column, y = row)")
-    p.add_argument("--centers-index-base", type=int, choices=(0, 1),
-                   default=defaults.CENTERS_INDEX_BASE,
-                   help="1 if the first pixel's centre is (1, 1) as in MATLAB/PeGS files "
-                        "(default), 0 if it is (0, 0); also used for x, y in disks.csv")
-    p.add_argument("--radius-range", metavar="MIN:MAX",
-                   help="detect disks with the Hough transform instead, radii MIN..MAX "
-                        "pixels")
-    p.add_argument("--sensitivity", type=float, default=defaults.SENSITIVITY, metavar="S",
-                   help="Hough sensitivity in (0, 1) (default: %(default)s)")
-    p.add_argument("--detect-channel", choices=CHANNELS, metavar="CHANNEL",
-                   help="channel for disk detection (default: --channel; PeGS photos: red)")
+    add_centers_flags(p, index_base_note="; also used for x, y in disks.csv")
+    add_detection_flags(p, instead=True)
     p.add_argument("--contacts", metavar="CSV",
                    help="contacts as CSV with header i,j[,angle] (0-based disk rows; j = -1 "
                         "a boundary contact, which needs its angle [rad]); force columns are "

@@ -39,16 +39,23 @@ def snapshot_photo(poly_static, tmp_path_factory):
     return tmp / "snap085.png", tolerance, snap.rho_target
 
 
-def test_compare_picks_the_snapshot_rho_and_writes_everything(poly_static, snapshot_photo,
-                                                              tmp_path):
-    photo, tolerance, rho = snapshot_photo
-    out = tmp_path / "out"
-    proc = subprocess.run(
-        [sys.executable, "-m", "forcetopo", "compare", str(poly_static), str(photo),
+def compare_snapshot_photo(ensemble, snapshot_photo, out, *options):
+    """``forcetopo compare`` (a subprocess) of the ``snapshot_photo`` fixture's photo against
+    ``ensemble``: its centres, no clipping or blur, its contact tolerance, then ``options``."""
+    photo, tolerance, _ = snapshot_photo
+    return subprocess.run(
+        [sys.executable, "-m", "forcetopo", "compare", str(ensemble), str(photo),
          "--centers", str(photo.parent / "{stem}_centers.txt"), "--g2-clip", "1",
-         "--g2-blur", "0", "--contact-tolerance", repr(float(tolerance)), "--quantity", "b0",
+         "--g2-blur", "0", "--contact-tolerance", repr(float(tolerance)), *options,
          "--out", str(out)],
         capture_output=True, text=True, timeout=300)
+
+
+def test_compare_picks_the_snapshot_rho_and_writes_everything(poly_static, snapshot_photo,
+                                                              tmp_path):
+    photo, _, rho = snapshot_photo
+    out = tmp_path / "out"
+    proc = compare_snapshot_photo(poly_static, snapshot_photo, out, "--quantity", "b0")
     assert proc.returncode == 0, proc.stderr
     rows = _read(out / "compare.csv")
     assert len(rows) == 1

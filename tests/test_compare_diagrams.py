@@ -5,7 +5,12 @@ import sys
 
 import numpy as np
 import pytest
-from test_cli_compare import _read, poly_static, snapshot_photo  # noqa: F401 (fixtures)
+from test_cli_compare import (  # noqa: F401 (fixtures)
+    _read,
+    compare_snapshot_photo,
+    poly_static,
+    snapshot_photo,
+)
 
 from forcetopo.compare import read_simulated_curves
 from forcetopo.compare.diagrams import diagram_profile, simulated_diagrams
@@ -38,14 +43,9 @@ def test_the_photo_is_closest_to_its_own_snapshot(poly_static, snapshot_photo, m
 
 def test_cli_metric_writes_the_columns_and_the_plot(poly_static, snapshot_photo,  # noqa: F811
                                                     tmp_path):
-    photo, tolerance, rho = snapshot_photo
+    photo, _, rho = snapshot_photo
     out = tmp_path / "out"
-    proc = subprocess.run(
-        [sys.executable, "-m", "forcetopo", "compare", str(poly_static), str(photo),
-         "--centers", str(photo.parent / "{stem}_centers.txt"), "--g2-clip", "1",
-         "--g2-blur", "0", "--contact-tolerance", repr(float(tolerance)),
-         "--metric", "wasserstein", "--out", str(out)],
-        capture_output=True, text=True, timeout=300)
+    proc = compare_snapshot_photo(poly_static, snapshot_photo, out, "--metric", "wasserstein")
     assert proc.returncode == 0, proc.stderr
     row = _read(out / "compare.csv")[0]
     assert row["metric"] == "wasserstein"

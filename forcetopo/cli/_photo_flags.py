@@ -1,5 +1,6 @@
 """The photo options shared by ``forcetopo analyze`` and ``forcetopo compare``: channel, disks
-(a centres CSV or Hough detection) and the per-disk G² proxy (``docs/photoelastic.md``).
+(a centres CSV or Hough detection) and the per-disk G² proxy (``docs/photoelastic.md``); the
+disk flags also serve ``forcetopo solve`` and ``forcetopo render``.
 
 Defaults and choices come from :mod:`forcetopo.defaults`; the values are checked by
 :class:`forcetopo.photo.PhotoOptions`, whose messages name its fields, shown here as flags

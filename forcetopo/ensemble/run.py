@@ -803,6 +803,7 @@ def run_ensembles(
     for req in requests:
         _common_checks(req.realizations, seed, workers, retries, flush_seconds, client,
                        hang_seconds)
+        _check_configs(req)  # before any lock creates a directory
     params = measure_parameters(thresholds=thresholds, resolution=resolution,
                                 min_hole_area=min_hole_area, force_bins=force_bins,
                                 r_bins=r_bins)
@@ -814,6 +815,16 @@ def run_ensembles(
                              hang_seconds=hang_seconds)
 
 
+def _check_configs(req: EnsembleRequest) -> None:
+    """An ensemble request has one config, a sweep request at least one (InputError)."""
+    configs = list(req.configs)
+    if req.sweep_key is None and len(configs) != 1:
+        raise InputError(f"{str(req.out)!r}: an ensemble takes one config, got "
+                         f"{len(configs)}; give sweep_key for a sweep")
+    if req.sweep_key is not None and not configs:
+        raise InputError(f"--sweep {req.sweep_key}= needs at least one value")
+
+
 def _run_requests(requests: Sequence[EnsembleRequest], params: dict, *, seed: int,
                   workers: int | None, client: Any, retries: int, flush_seconds: float,
                   progress: bool | None, hang_seconds: float | None = None
@@ -822,9 +833,6 @@ def _run_requests(requests: Sequence[EnsembleRequest], params: dict, *, seed: in
     for req in requests:
         configs = list(req.configs)
         if req.sweep_key is None:
-            if len(configs) != 1:
-                raise InputError(f"{str(req.out)!r}: an ensemble takes one config, got "
-                                 f"{len(configs)}; give sweep_key for a sweep")
             members = [_prepare_member(configs[0], EnsembleLayout(Path(req.out)),
                                        realizations=req.realizations, seed=seed,
                                        measure_params=params, sweep=None,
@@ -832,8 +840,6 @@ def _run_requests(requests: Sequence[EnsembleRequest], params: dict, *, seed: in
                                        hang_seconds=hang_seconds)]
             groups.append((req, members, None))
             continue
-        if not configs:
-            raise InputError(f"--sweep {req.sweep_key}= needs at least one value")
         values = [getattr(c, req.sweep_key) for c in configs]
         layout = SweepLayout(Path(req.out))
         open_sweep(layout, req.sweep_key, values)

@@ -178,6 +178,11 @@ _LAZY = {
     "ForceSolution": "forcetopo.photo.solve",
     "solve_packing": "forcetopo.photo.solve",
     "calibrate_fsigma": "forcetopo.photo.solve",
+    "SolveOptions": "forcetopo.photo.solve_photo",
+    "PhotoSolution": "forcetopo.photo.solve_photo",
+    "solve_photo": "forcetopo.photo.solve_photo",
+    "write_solution": "forcetopo.photo.solve_photo",
+    "read_contact_rows": "forcetopo.photo.solve_photo",
     # other simulators' output as run files
     "import_lammps": "forcetopo.importers",
     "import_mercurydpm": "forcetopo.importers",

@@ -6,6 +6,7 @@ its run file; real photos (skipped without ../shared/data/photoelastic)."""
 from __future__ import annotations
 
 import csv
+import json
 import math
 import subprocess
 import sys
@@ -315,6 +316,72 @@ def test_cli_solve_bad_input_one_line(tmp_path):
                   "--m-per-px", 1, "--out", tmp_path / "o")
     assert res.returncode == 2 and "angle" in res.stderr
     assert not (tmp_path / "o" / "contacts.csv").exists()
+
+
+def test_solve_photo_library_writes_what_the_cli_writes(packing, tmp_path):
+    import cv2
+
+    from forcetopo import SolveOptions, read_contact_rows, solve_photo, write_solution
+
+    centers, radii, contacts, fn, ft, image, fits = packing
+    photo = tmp_path / "photo.png"
+    cv2.imwrite(str(photo), np.round(np.clip(image, 0, 1) * 65535).astype(np.uint16))
+    disks = tmp_path / "disks.csv"
+    disks.write_text("x,y,r\n" + "".join(f"{c + 1},{r + 1},{q}\n" for (r, c), q in
+                                         zip(centers.tolist(), radii.tolist())))
+    given = tmp_path / "contacts.csv"
+    given.write_text("i,j,angle\n" + "".join(
+        f"{i},{j},{a}\n" for i, j, a in zip(contacts.i, contacts.j, contacts.angle)))
+    res = run_cli("solve", photo, "--centers", disks, "--contacts", given, "--fsigma", FSIGMA,
+                  "--m-per-px", M_PER_PX, "--blur", 1, "--no-joint", "--out", tmp_path / "cli")
+    assert res.returncode == 0, res.stderr
+    calls = []
+    ps = solve_photo(photo, SolveOptions(fsigma=FSIGMA, m_per_px=M_PER_PX, centers=disks,
+                                         contacts=given, blur=1.0, joint=False),
+                     progress=lambda done, total: calls.append((done, total)))
+    assert ps.field == "dark" and ps.stopped_by == "" and calls[-1] == (radii.size,) * 2
+    assert np.median(np.abs(ps.solution.fn - fn) / fn.mean()) < 0.05
+    written = write_solution(tmp_path / "lib", ps)
+    assert sorted(p.name for p in written) == ["contacts.csv", "disks.csv", "residual.png",
+                                               "residual.tiff", "solve.json", "solved.h5"]
+    for name in ("contacts.csv", "disks.csv", "residual.tiff"):
+        assert (tmp_path / "lib" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
+    record = json.loads((tmp_path / "lib" / "solve.json").read_text())
+    assert record["provenance"]["joint"] is False and record["n_disks"] == radii.size
+    pairs, boundary = read_contact_rows(tmp_path / "lib" / "contacts.csv", radii.size)
+    assert len(pairs) + len(boundary) == ps.contacts.m
+
+
+def test_solve_photo_stop_flags_the_rest_and_records_why(packing, tmp_path):
+    import cv2
+
+    from forcetopo import SolveOptions, solve_photo, write_solution
+    from forcetopo.io import read_run
+
+    centers, radii, contacts, fn, ft, image, fits = packing
+    photo = tmp_path / "photo.png"
+    cv2.imwrite(str(photo), np.round(np.clip(image, 0, 1) * 255).astype(np.uint8))
+    ps = solve_photo(photo, SolveOptions(fsigma=FSIGMA, m_per_px=M_PER_PX, field="dark",
+                                         disks=(centers, radii), starts=1),
+                     stop=lambda: "SIGTERM")
+    assert ps.stopped_by == "SIGTERM" and "stopped" in ";".join(ps.solution.flags)
+    write_solution(tmp_path / "out", ps)
+    assert read_run(tmp_path / "out" / "solved.h5").status == "interrupted"
+
+
+@pytest.mark.parametrize("changes, named", [
+    (dict(fsigma=0), "fsigma="), (dict(m_per_px=-1), "m_per_px="), (dict(mask=1.5), "mask="),
+    (dict(starts=0), "starts="), (dict(channel="cyan"), "channel="),
+    (dict(radius_range=(5, 2)), "radius_range="), (dict(centers=None), "radius_range="),
+    (dict(radius_range=(2, 5)), "not both"), (dict(max_disk_pixels=10), "max_disk_pixels="),
+])
+def test_solve_options_errors_name_the_field(changes, named):
+    from forcetopo import SolveOptions
+    from forcetopo.errors import InputError
+
+    fields = dict(fsigma=1.0, m_per_px=1.0, centers="c.csv") | changes
+    with pytest.raises(InputError, match=named):
+        SolveOptions(**fields)
 
 
 # ----------------------------------------------------------------------------- real photos

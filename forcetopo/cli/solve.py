@@ -2,21 +2,21 @@
 
 Reads the photo's photoelastic channel, the disks (a centres CSV or Hough detection) and the
 contacts (a contacts CSV, or from the geometry), fits every disk with exact force and torque
-balance, then all contacts jointly (:func:`forcetopo.photo.solve.solve_packing`). Writes into
-``--out``, atomically: ``contacts.csv``, ``disks.csv``, ``solved.h5`` (a forcetopo run file of
+balance, then all contacts jointly: a thin shell over :func:`forcetopo.solve_photo` and
+:func:`forcetopo.write_solution` (:mod:`forcetopo.photo.solve_photo`). Writes into ``--out``,
+atomically: ``contacts.csv``, ``disks.csv``, ``solved.h5`` (a forcetopo run file of
 one snapshot, for ``analyze``, the measures and ``compare``), ``residual.tiff`` /
 ``residual.png`` and ``solve.json`` (parameters and provenance). See ``docs/solve.md``.
 """
 
 from __future__ import annotations
 
-import csv
-import math
 import os
 import sys
 
 from .. import defaults
 from ..defaults import CHANNELS, FIELDS
+from ..errors import InputError, flags_in_messages
 from ._photo_flags import check_out_dir, out_write_error, parse_radius_range
 
 
@@ -93,175 +93,63 @@ def add_parser(subparsers, parents=()):
     return p
 
 
-def _check_options(args):
-    from ..errors import InputError
+def _options(args):
+    """The :class:`forcetopo.photo.solve_photo.SolveOptions` of the parsed flags; an
+    InputError in flags for a bad value."""
+    import dataclasses
 
-    for name in ("fsigma", "m_per_px"):
-        value = getattr(args, name)
-        if not (math.isfinite(value) and value > 0):
-            raise InputError(f"--{name.replace('_', '-')} must be > 0, got {value}")
-    if not (math.isfinite(args.blur) and args.blur >= 0):
-        raise InputError(f"--blur must be >= 0 pixels, got {args.blur}")
-    if not (0 < args.mask <= 1):
-        raise InputError(f"--mask must be a fraction of the radius in (0, 1], got {args.mask}")
-    if args.mu is not None and not (math.isfinite(args.mu) and args.mu > 0):
-        raise InputError(f"--mu must be > 0, got {args.mu}")
-    if args.starts < 1:
-        raise InputError(f"--starts must be >= 1, got {args.starts}")
-    if args.max_disk_pixels < 50:
-        raise InputError(f"--max-disk-pixels must be >= 50, got {args.max_disk_pixels}")
-    if not (math.isfinite(args.contact_tolerance) and args.contact_tolerance >= 0):
-        raise InputError(f"--contact-tolerance must be >= 0, got {args.contact_tolerance}")
-    if not (0 < args.sensitivity < 1):
-        raise InputError(f"--sensitivity must be in (0, 1), got {args.sensitivity}")
-    if args.centers and args.radius_range:
-        raise InputError("give --centers (disks from a CSV) or --radius-range (Hough "
-                         "detection), not both")
-    if not (args.centers or args.radius_range):
-        raise InputError("solve needs disks: give --centers CSV or --radius-range MIN:MAX "
-                         "for Hough detection")
-    check_out_dir(args.out)
+    from ..photo.solve_photo import SolveOptions
 
-
-def read_contact_rows(path: str, n_disks: int):
-    """``(pairs (P, 2), boundary (B, 2) rows (i, angle))`` from a contacts CSV with header
-    ``i,j[,angle]`` (other columns, e.g. forces, ignored); an InputError naming the line."""
-    import numpy as np
-
-    from ..errors import InputError
-
-    try:
-        with open(path, newline="") as fh:
-            rows = [r for r in csv.reader(fh) if any(c.strip() for c in r)]
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such contacts file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read contacts file ({exc})") from None
-    if not rows:
-        raise InputError(f"{path}: empty contacts file; expected a header i,j[,angle]")
-    header = [c.strip().lower() for c in rows[0]]
-    if "i" not in header or "j" not in header:
-        raise InputError(f"{path}: line 1: header lacks column i or j; expected i,j[,angle] "
-                         "(0-based disk rows, j = -1 boundary, angle in rad)")
-    ci, cj = header.index("i"), header.index("j")
-    ca = header.index("angle") if "angle" in header else None
-    pairs, boundary = [], []
-    for lineno, row in enumerate(rows[1:], 2):
-        try:
-            i, j = int(row[ci]), int(row[cj])
-            text = row[ca].strip() if ca is not None and ca < len(row) else ""
-            angle = float(text) if text else math.nan
-        except (IndexError, ValueError):
-            raise InputError(f"{path}: line {lineno}: i, j must be integers and angle a "
-                             f"number, got {','.join(row)!r}") from None
-        if not (0 <= i < n_disks) or not (-1 <= j < n_disks) or i == j:
-            raise InputError(f"{path}: line {lineno}: i={i}, j={j}: need disk rows "
-                             f"0..{n_disks - 1} (j = -1 boundary), i != j")
-        if j == -1:
-            if not math.isfinite(angle):
-                raise InputError(f"{path}: line {lineno}: a boundary contact (j = -1) needs "
-                                 "its angle [rad] (column 'angle')")
-            boundary.append((i, angle))
-        else:
-            pairs.append((i, j))
-    return (np.array(pairs, dtype=np.int64).reshape(-1, 2),
-            np.array(boundary, dtype=float).reshape(-1, 2))
-
-
-def _disks(args, raw, intensity):
-    from ..errors import InputError
-    from ..photo import detect_disks, read_centers, select_channel
-
-    if args.centers:
-        return read_centers(args.centers, index_base=args.centers_index_base,
-                            shape=intensity.shape)
-    detect = select_channel(raw, args.detect_channel) if args.detect_channel else intensity
-    centers, radii = detect_disks(detect, radius_range=parse_radius_range(args.radius_range),
-                                  sensitivity=args.sensitivity)
-    if radii.size == 0:
-        raise InputError(f"{args.photo}: no disks detected; widen --radius-range, raise "
-                         "--sensitivity or give --centers")
-    return centers, radii
+    given = vars(args)
+    with flags_in_messages(given):
+        fields = {f.name: given[f.name] for f in dataclasses.fields(SolveOptions)
+                  if f.name in given}
+        fields.update(centers=args.centers or None, contacts=args.contacts or None,
+                      radius_range=(parse_radius_range(args.radius_range)
+                                    if args.radius_range else None),
+                      joint=not args.no_joint, max_pixels=int(args.max_pixels))
+        return SolveOptions(**fields)
 
 
 def run(args) -> int:
-    """Run ``forcetopo solve``."""
-    import json
-    import time
-
+    """Run ``forcetopo solve``: parse, :func:`forcetopo.solve_photo`,
+    :func:`forcetopo.write_solution`, print."""
     import numpy as np
 
-    from .. import __version__
-    from .._atomic import write_text_atomically
     from .._progress import ProgressBar
     from .._signals import catch_signals
-    from ..photo.solution_files import (
-        write_residual_images,
-        write_solution_contacts,
-        write_solution_disks,
-        write_solution_run,
-    )
-    from ..photo.solve import contact_list, model_image, solve_packing
-    from ..photo import photo_field, read_image, select_channel
+    from ..photo.solve_photo import solve_photo, write_solution
 
-    _check_options(args)
-    raw = read_image(args.photo, max_pixels=int(args.max_pixels))
-    intensity = select_channel(raw, args.channel)
-    centers, radii = _disks(args, raw, intensity)
-    del raw
-    if args.contacts:
-        pairs, boundary = read_contact_rows(args.contacts, radii.size)
-        contacts = contact_list(centers, radii, pairs=pairs, boundary=boundary)
-    else:
-        contacts = contact_list(centers, radii, tolerance=args.contact_tolerance)
-    field = args.field if args.field != "auto" else photo_field(intensity, centers, radii)
-    options = dict(fsigma=args.fsigma, m_per_px=args.m_per_px, field=field, blur=args.blur,
-                   mask=args.mask, mu=args.mu, starts=args.starts, fit_gain=args.fit_gain,
-                   max_pixels=args.max_disk_pixels)
-    bar = ProgressBar(radii.size, enabled=False if args.quiet else None)
-    t0 = time.perf_counter()
-    with catch_signals() as flag:
-        solution = solve_packing(intensity, centers, radii, contacts,
-                                 joint=not args.no_joint,
-                                 progress=lambda done, total: bar.update(done, disk=done),
-                                 stop=lambda: bool(flag.signal), **options)
-    bar.close()
-    seconds = time.perf_counter() - t0
-    stopped = flag.signal
-    provenance = {"forcetopo_version": __version__, "photo": os.path.abspath(args.photo),
-                  "centers": args.centers or "", "contacts": args.contacts or "",
-                  "channel": args.channel, "radius_range": args.radius_range or "",
-                  "contact_tolerance": args.contact_tolerance, "seconds": seconds,
-                  "joint": not args.no_joint, "stopped_by": stopped}
-    os.makedirs(args.out, exist_ok=True)
+    if args.centers and args.radius_range:
+        raise InputError("give --centers (disks from a CSV) or --radius-range (Hough "
+                         "detection), not both")
+    options = _options(args)
+    check_out_dir(args.out)
+    bars = []
+
+    def progress(done, total):
+        if not bars:
+            bars.append(ProgressBar(total, enabled=False if args.quiet else None))
+        bars[0].update(done, disk=done)
+
+    with flags_in_messages(vars(args)), catch_signals() as flag:
+        photo_solution = solve_photo(args.photo, options, progress=progress,
+                                     stop=lambda: flag.signal)
+    for bar in bars:
+        bar.close()
     try:
-        write_solution_contacts(os.path.join(args.out, "contacts.csv"), solution)
-        write_solution_disks(os.path.join(args.out, "disks.csv"), solution, centers, radii,
-                             index_base=args.centers_index_base)
-        model = model_image(intensity.shape, centers, radii, contacts, solution.fn,
-                            solution.ft, fsigma=args.fsigma, m_per_px=args.m_per_px,
-                            field=field, blur=args.blur, gain=solution.gain,
-                            offset=solution.offset)
-        write_residual_images(args.out, intensity, model,
-                              metadata={"source": args.photo, "fsigma": args.fsigma})
-        write_solution_run(os.path.join(args.out, "solved.h5"), solution, centers, radii,
-                           intensity.shape, source=args.photo,
-                           status="interrupted" if stopped else "complete",
-                           provenance=provenance)
-        record = {"params": solution.params, "provenance": provenance,
-                  "converged": solution.converged, "n_disks": int(radii.size),
-                  "n_contacts": int(contacts.m)}
-        write_text_atomically(os.path.join(args.out, "solve.json"),
-                              json.dumps(record, indent=2, default=float) + "\n")
+        write_solution(args.out, photo_solution)
     except OSError as exc:
         raise out_write_error(args.out, exc) from None
-    if stopped:
-        print(f"Interrupted ({stopped}): disks not fitted are flagged 'stopped' in "
-              f"{os.path.join(args.out, 'disks.csv')}", file=sys.stderr)
+    solution, out = photo_solution.solution, args.out
+    if photo_solution.stopped_by:
+        print(f"Interrupted ({photo_solution.stopped_by}): disks not fitted are flagged "
+              f"'stopped' in {os.path.join(out, 'disks.csv')}", file=sys.stderr)
         return 130
     if not args.quiet:
         flags = [f for f in solution.flags if f]
-        print(f"{radii.size} disks, {contacts.m} contacts solved in {seconds:.1f} s; median "
-              f"R^2 {np.nanmedian(solution.r2):.3f}; {len(flags)} disk(s) flagged; "
-              f"results in {args.out}", file=sys.stderr)
+        print(f"{photo_solution.radii.size} disks, {photo_solution.contacts.m} contacts "
+              f"solved in {photo_solution.seconds:.1f} s; median R^2 "
+              f"{np.nanmedian(solution.r2):.3f}; {len(flags)} disk(s) flagged; results in "
+              f"{out}", file=sys.stderr)
     return 0

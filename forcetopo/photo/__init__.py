@@ -22,6 +22,7 @@ forward model (stress of loaded disks, fringe intensity, synthetic photos) and t
 - :mod:`.disk_fit` — contact forces of one disk fitted to its fringes (balanced by construction).
 - :mod:`.solve` — contact forces of a whole packing (per-disk fits, then one joint fit).
 - :mod:`.solution_files` — a solution written as CSV files, a residual image and a run file.
+- :mod:`.solve_photo` — a photo into contact forces and its result files (what ``solve`` runs).
 
 Painting the disks once their values are known is :func:`forcetopo.raster.paint_disks`. See
 ``docs/raster.md``, ``docs/photoelastic.md``, ``docs/render.md`` and ``docs/solve.md``.

@@ -6,7 +6,8 @@
 :func:`~forcetopo.photo.detect_disks`) and computes the proxy
 (:func:`~forcetopo.photo.photo_force_image`). ``forcetopo analyze`` and ``forcetopo compare``
 (:func:`forcetopo.compare.photo_disks`) both call it, so one photo gives the same disks and
-values in both.
+values in both. ``forcetopo solve`` (:func:`forcetopo.photo.solve_photo.solve_photo`) finds its
+disks with the same :func:`read_photo_disks`.
 
 A photo whose per-disk ``G^2`` is 0 on every disk (``mode="g2-disks"``, ``normalize="mean"``)
 has no mean to normalize by: it is refused with an :class:`~forcetopo.errors.InputError`
@@ -139,6 +140,53 @@ def _centers_file(template, path):
     return os.fspath(template).replace("{stem}", stem)
 
 
+def read_photo_disks(path: str, *, channel: str, centers: str | os.PathLike | None = None,
+                     centers_index_base: int = defaults.CENTERS_INDEX_BASE,
+                     disks: tuple | None = None,
+                     radius_range: tuple[float, float] | None = None,
+                     detect_channel: str | None = None,
+                     sensitivity: float = defaults.SENSITIVITY,
+                     max_pixels: int = defaults.MAX_PIXELS):
+    """A photo's ``channel`` as intensity in ``[0, 1]`` and its disks, found one way.
+
+    The disks come from the centres CSV ``centers``, the arrays ``disks`` or the Hough
+    transform with ``radius_range`` (on ``detect_channel``, default ``channel``), tried in
+    that order; the options are those of :class:`PhotoOptions`, already checked.
+
+    Returns
+    -------
+    intensity : (H, W) float ndarray
+    centers : (N, 2) float ndarray or None
+        ``(row, col)`` 0-based [pixels]; None when no way was given.
+    radii : (N,) float ndarray or None
+        [pixels].
+
+    Raises
+    ------
+    InputError
+        An unreadable photo or centres file, empty ``disks`` or no disk detected.
+    """
+    raw = read_image(path, max_pixels=int(max_pixels))
+    intensity = select_channel(raw, channel)
+    detect = (select_channel(raw, detect_channel)
+              if radius_range is not None and detect_channel else intensity)
+    del raw  # the decoded photo is not needed any more (memory: see docs/analyze.md)
+    found = None, None
+    if centers is not None:
+        found = read_centers(centers, index_base=centers_index_base, shape=intensity.shape)
+    elif disks is not None:
+        found = (np.asarray(disks[0], dtype=np.float64).reshape(-1, 2),
+                 np.asarray(disks[1], dtype=np.float64).reshape(-1))
+        if found[1].size == 0:
+            raise InputError(f"{path}: no disks given; check disks=")
+    elif radius_range is not None:
+        found = detect_disks(detect, radius_range=tuple(radius_range), sensitivity=sensitivity)
+        if found[1].size == 0:
+            raise InputError(f"{path}: no disks detected; widen radius_range=, raise "
+                             "sensitivity= or give centers=")
+    return intensity, found[0], found[1]
+
+
 def photo_proxy(path: str | os.PathLike, options: PhotoOptions | None = None,
                 **changes) -> PhotoForceImage:
     """The force-proxy image of one photo, with its disks and per-disk values.
@@ -175,30 +223,14 @@ def photo_proxy(path: str | os.PathLike, options: PhotoOptions | None = None,
     if changes:
         o = dataclasses.replace(o, **changes)
     path = os.fspath(path)
-    raw = read_image(path, max_pixels=int(o.max_pixels))
-    intensity = select_channel(raw, o.channel)
-    detect = (select_channel(raw, o.detect_channel)
-              if o.radius_range is not None and o.detect_channel else intensity)
-    del raw  # the decoded photo is not needed any more (memory: see docs/analyze.md)
-    centers = radii = None
-    if o.centers is not None:
-        centers, radii = read_centers(_centers_file(o.centers, path),
-                                      index_base=o.centers_index_base, shape=intensity.shape)
-    elif o.disks is not None:
-        centers = np.asarray(o.disks[0], dtype=np.float64).reshape(-1, 2)
-        radii = np.asarray(o.disks[1], dtype=np.float64).reshape(-1)
-        if radii.size == 0:
-            raise InputError(f"{path}: no disks given; check disks=")
-    elif o.radius_range is not None:
-        centers, radii = detect_disks(detect, radius_range=tuple(o.radius_range),
-                                      sensitivity=o.sensitivity)
-        if radii.size == 0:
-            raise InputError(f"{path}: no disks detected; widen radius_range=, raise "
-                             "sensitivity= or give centers=")
-    elif o.mode == "g2-disks":
+    intensity, centers, radii = read_photo_disks(
+        path, channel=o.channel,
+        centers=None if o.centers is None else _centers_file(o.centers, path),
+        centers_index_base=o.centers_index_base, disks=o.disks, radius_range=o.radius_range,
+        detect_channel=o.detect_channel, sensitivity=o.sensitivity, max_pixels=o.max_pixels)
+    if radii is None and o.mode == "g2-disks":
         raise InputError(f"{path}: mode='g2-disks' needs disks: give centers= (a centres "
                          "CSV) or radius_range= (Hough detection)")
-    del detect
     pfi = photo_force_image(intensity, mode=o.mode, centers=centers, radii=radii,
                             normalize=o.normalize, contact_tolerance=o.contact_tolerance,
                             statistic=o.statistic, blur=o.g2_blur, clip=o.g2_clip,

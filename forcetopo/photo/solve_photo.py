@@ -1,0 +1,397 @@
+"""One photoelastic photo into contact forces, and its result files (what ``forcetopo solve``
+runs; ``docs/solve.md``).
+
+:func:`solve_photo` reads the photo's photoelastic channel and its disks (a centres CSV, arrays
+or the Hough transform: :func:`forcetopo.photo.pipeline.read_photo_disks`, the path of
+``analyze`` and ``compare``), takes the contacts from a contacts CSV
+(:func:`read_contact_rows`) or from the geometry, picks the field, and fits every disk, then all
+contacts jointly (:func:`forcetopo.photo.solve.solve_packing`). :func:`write_solution` writes
+``contacts.csv``, ``disks.csv``, ``residual.tiff`` / ``residual.png``, ``solved.h5`` and
+``solve.json`` (parameters and provenance), each atomically.
+
+Error messages name the parameters as ``name=`` (the fields of :class:`SolveOptions`); the
+command line shows its flags instead (:func:`forcetopo.errors.flags_in_messages`).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from .. import defaults
+from ..errors import InputError
+from .pipeline import read_photo_disks
+
+__all__ = ["SolveOptions", "PhotoSolution", "solve_photo", "write_solution",
+           "read_contact_rows"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class SolveOptions:
+    """How to solve a photo for its contact forces (defaults: :mod:`forcetopo.defaults`).
+
+    Give the disks one way: ``centers``, ``disks`` or ``radius_range``.
+
+    Attributes
+    ----------
+    fsigma : float
+        Stress-optic coefficient [N/m] (one fringe per ``fsigma`` of ``sigma_1 - sigma_2``).
+    m_per_px : float
+        Image scale [m per pixel].
+    centers : str, optional
+        Centres CSV ``x, y, r`` [pixels].
+    centers_index_base : {1, 0}
+        Of the centres CSV and of ``x, y`` in ``disks.csv`` (1: MATLAB/PeGS).
+    disks : (centers, radii), optional
+        Disks as arrays: ``(N, 2)`` ``(row, col)`` 0-based and ``(N,)`` [pixels].
+    radius_range : (float, float), optional
+        Detect disks with the Hough transform, radii in this range [pixels].
+    sensitivity : float
+        Hough sensitivity in ``(0, 1)``.
+    detect_channel : str, optional
+        Channel for detection (default ``channel``; PeGS photos: red).
+    contacts : str, optional
+        Contacts CSV ``i,j[,angle]`` (:func:`read_contact_rows`); default: from the geometry.
+    contact_tolerance : float
+        Without ``contacts``: disks whose edges are closer than this times the mean radius
+        touch.
+    channel : {"luminance", "red", "green", "blue"}
+        Channel with the photoelastic signal.
+    field : {"auto", "dark", "light"}
+        Illumination (:func:`~forcetopo.photo.photo_field` for ``auto``).
+    blur : float
+        Gaussian blur of the optics modelled in the fit [pixels].
+    mask : float
+        Fit the pixels within this fraction of each radius, in ``(0, 1]``.
+    mu : float, optional
+        Coulomb cap ``|ft| <= mu fn``.
+    starts : int
+        Starting loads refined per disk.
+    fit_gain : bool
+        Fit each disk's intensity gain and offset too (real photos).
+    joint : bool
+        Refine all contacts jointly after the per-disk fits.
+    max_disk_pixels : int
+        Sample larger disks on a coarser grid to about this many pixels.
+    max_pixels : int
+        Refuse larger photos [pixels].
+    """
+
+    fsigma: float
+    m_per_px: float
+    centers: str | os.PathLike | None = None
+    centers_index_base: int = defaults.CENTERS_INDEX_BASE
+    disks: tuple | None = None
+    radius_range: tuple[float, float] | None = None
+    sensitivity: float = defaults.SENSITIVITY
+    detect_channel: str | None = None
+    contacts: str | os.PathLike | None = None
+    contact_tolerance: float = defaults.SOLVE_CONTACT_TOLERANCE
+    channel: str = defaults.CHANNEL
+    field: str = defaults.FIELD
+    blur: float = defaults.OPTICS_BLUR
+    mask: float = defaults.FIT_MASK
+    mu: float | None = None
+    starts: int = defaults.FIT_STARTS
+    fit_gain: bool = False
+    joint: bool = True
+    max_disk_pixels: int = defaults.FIT_MAX_DISK_PIXELS
+    max_pixels: int = defaults.MAX_PIXELS
+
+    def __post_init__(self) -> None:
+        _check_options(self)
+
+
+def _choice(name, value, allowed):
+    if value not in allowed:
+        raise InputError(f"{name}= must be one of {', '.join(map(str, allowed))}; got "
+                         f"{value!r}")
+
+
+def _check_options(o: SolveOptions) -> None:
+    """InputError naming the field (``name=``) of a bad :class:`SolveOptions` value."""
+    for name in ("fsigma", "m_per_px"):
+        value = getattr(o, name)
+        if not (math.isfinite(value) and value > 0):
+            raise InputError(f"{name}= must be > 0, got {value}")
+    _choice("channel", o.channel, defaults.CHANNELS)
+    if o.detect_channel is not None:
+        _choice("detect_channel", o.detect_channel, defaults.CHANNELS)
+    _choice("field", o.field, defaults.FIELDS)
+    _choice("centers_index_base", o.centers_index_base, (0, 1))
+    if not (math.isfinite(o.blur) and o.blur >= 0):
+        raise InputError(f"blur= must be >= 0 pixels, got {o.blur}")
+    if not (0 < o.mask <= 1):
+        raise InputError(f"mask= must be a fraction of the radius in (0, 1], got {o.mask}")
+    if o.mu is not None and not (math.isfinite(o.mu) and o.mu > 0):
+        raise InputError(f"mu= must be > 0, got {o.mu}")
+    if o.starts < 1:
+        raise InputError(f"starts= must be >= 1, got {o.starts}")
+    if o.max_disk_pixels < 50:
+        raise InputError(f"max_disk_pixels= must be >= 50, got {o.max_disk_pixels}")
+    if not (o.max_pixels >= 1):
+        raise InputError(f"max_pixels= must be >= 1, got {o.max_pixels}")
+    if not (math.isfinite(o.contact_tolerance) and o.contact_tolerance >= 0):
+        raise InputError(f"contact_tolerance= must be >= 0, got {o.contact_tolerance}")
+    if not (0 < o.sensitivity < 1):
+        raise InputError(f"sensitivity= must be in (0, 1), got {o.sensitivity}")
+    if o.radius_range is not None:
+        lo, hi = o.radius_range
+        if not (0 < lo <= hi and math.isfinite(hi)):
+            raise InputError(f"radius_range= {o.radius_range!r}: need 0 < MIN <= MAX [pixels]")
+    ways = sum(x is not None for x in (o.centers, o.disks, o.radius_range))
+    if ways > 1:
+        raise InputError("give the disks one way, not both: centers= (disks from a CSV), "
+                         "disks= (arrays) or radius_range= (Hough detection)")
+    if ways == 0:
+        raise InputError("solve needs disks: give centers= CSV or radius_range= MIN:MAX "
+                         "for Hough detection")
+
+
+@dataclass(frozen=True)
+class PhotoSolution:
+    """A solved photo: what :func:`solve_photo` found and what :func:`write_solution` writes.
+
+    Attributes
+    ----------
+    path : str
+        The photo, as given.
+    options : SolveOptions
+    intensity : (H, W) float ndarray
+        The photoelastic channel in ``[0, 1]``.
+    centers : (N, 2) float ndarray
+        ``(row, col)`` 0-based [pixels].
+    radii : (N,) float ndarray
+        [pixels].
+    contacts : ContactList
+    field : {"dark", "light"}
+        The field fitted (``auto`` resolved).
+    solution : ForceSolution
+        Forces [N], their errors, the fits and flags.
+    seconds : float
+        Wall time of the fit [s].
+    stopped_by : str
+        Why the fit stopped early (e.g. ``"SIGINT"``), or ``""``: disks not fitted are flagged
+        ``stopped``.
+    """
+
+    path: str
+    options: SolveOptions
+    intensity: np.ndarray
+    centers: np.ndarray
+    radii: np.ndarray
+    contacts: object
+    field: str
+    solution: object
+    seconds: float
+    stopped_by: str = ""
+
+    def provenance(self) -> dict:
+        """Version, inputs and run facts, as recorded in ``solve.json`` and ``solved.h5``."""
+        from .. import __version__
+
+        o = self.options
+        rr = o.radius_range
+        return {"forcetopo_version": __version__, "photo": os.path.abspath(self.path),
+                "centers": os.fspath(o.centers) if o.centers is not None else "",
+                "contacts": os.fspath(o.contacts) if o.contacts is not None else "",
+                "channel": o.channel,
+                "radius_range": f"{rr[0]:g}:{rr[1]:g}" if rr is not None else "",
+                "contact_tolerance": o.contact_tolerance, "seconds": self.seconds,
+                "joint": o.joint, "stopped_by": self.stopped_by}
+
+
+def read_contact_rows(path: str | os.PathLike, n_disks: int):
+    """The contacts of a contacts CSV with header ``i,j[,angle]`` (other columns, e.g.
+    forces, ignored).
+
+    Parameters
+    ----------
+    path : str or path-like
+        ``i, j``: 0-based disk rows, ``j = -1`` a boundary contact, which needs its ``angle``
+        [rad] from the centre of ``i`` (image coordinates).
+    n_disks : int
+        Number of disks (rows ``0 .. n_disks - 1``).
+
+    Returns
+    -------
+    pairs : (P, 2) int64 ndarray
+        Disk-disk contacts ``(i, j)``.
+    boundary : (B, 2) float ndarray
+        Boundary contacts ``(i, angle)``.
+
+    Raises
+    ------
+    InputError
+        A missing, unreadable or empty file, no ``i`` or ``j`` column, or a bad row (naming
+        its line).
+    """
+    path = os.fspath(path)
+    try:
+        with open(path, newline="") as fh:
+            rows = [r for r in csv.reader(fh) if any(c.strip() for c in r)]
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such contacts file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot read contacts file ({exc})") from None
+    if not rows:
+        raise InputError(f"{path}: empty contacts file; expected a header i,j[,angle]")
+    header = [c.strip().lower() for c in rows[0]]
+    if "i" not in header or "j" not in header:
+        raise InputError(f"{path}: line 1: header lacks column i or j; expected i,j[,angle] "
+                         "(0-based disk rows, j = -1 boundary, angle in rad)")
+    ci, cj = header.index("i"), header.index("j")
+    ca = header.index("angle") if "angle" in header else None
+    pairs, boundary = [], []
+    for lineno, row in enumerate(rows[1:], 2):
+        try:
+            i, j = int(row[ci]), int(row[cj])
+            text = row[ca].strip() if ca is not None and ca < len(row) else ""
+            angle = float(text) if text else math.nan
+        except (IndexError, ValueError):
+            raise InputError(f"{path}: line {lineno}: i, j must be integers and angle a "
+                             f"number, got {','.join(row)!r}") from None
+        if not (0 <= i < n_disks) or not (-1 <= j < n_disks) or i == j:
+            raise InputError(f"{path}: line {lineno}: i={i}, j={j}: need disk rows "
+                             f"0..{n_disks - 1} (j = -1 boundary), i != j")
+        if j == -1:
+            if not math.isfinite(angle):
+                raise InputError(f"{path}: line {lineno}: a boundary contact (j = -1) needs "
+                                 "its angle [rad] (column 'angle')")
+            boundary.append((i, angle))
+        else:
+            pairs.append((i, j))
+    return (np.array(pairs, dtype=np.int64).reshape(-1, 2),
+            np.array(boundary, dtype=float).reshape(-1, 2))
+
+
+def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
+                progress: Callable[[int, int], None] | None = None,
+                stop: Callable[[], object] | None = None) -> PhotoSolution:
+    """The contact forces of one photoelastic photo.
+
+    Parameters
+    ----------
+    path : str or path-like
+        PNG, JPEG or TIFF photo.
+    options : SolveOptions
+    progress : callable, optional
+        ``progress(done, total)`` after each disk fitted.
+    stop : callable, optional
+        Polled between disks; a true value stops the fit (the disks not fitted are flagged
+        ``stopped``) and, if a string (e.g. a signal's name), is recorded as ``stopped_by``.
+
+    Returns
+    -------
+    PhotoSolution
+
+    Raises
+    ------
+    InputError
+        An unreadable photo, centres or contacts file, or no disk detected.
+
+    Notes
+    -----
+    Cost: one bounded least-squares fit per disk of ``~max_disk_pixels`` pixels and
+    ``starts`` starting loads, then one joint fit over all contacts (``docs/solve.md``).
+
+    Examples
+    --------
+    >>> o = SolveOptions(fsigma=140, m_per_px=4.375e-5, channel="green",
+    ...                  centers="Step09-0001_centers.txt")                # doctest: +SKIP
+    >>> ps = solve_photo("Step09-0001.jpg", o)                             # doctest: +SKIP
+    >>> write_solution("solved", ps)                                       # doctest: +SKIP
+    """
+    from .g2 import photo_field
+    from .solve import contact_list, solve_packing
+
+    o = options
+    path = os.fspath(path)
+    intensity, centers, radii = read_photo_disks(
+        path, channel=o.channel, centers=o.centers, centers_index_base=o.centers_index_base,
+        disks=o.disks, radius_range=o.radius_range, detect_channel=o.detect_channel,
+        sensitivity=o.sensitivity, max_pixels=o.max_pixels)
+    if o.contacts is not None:
+        pairs, boundary = read_contact_rows(o.contacts, radii.size)
+        contacts = contact_list(centers, radii, pairs=pairs, boundary=boundary)
+    else:
+        contacts = contact_list(centers, radii, tolerance=o.contact_tolerance)
+    field = o.field if o.field != "auto" else photo_field(intensity, centers, radii)
+    t0 = time.perf_counter()
+    solution = solve_packing(intensity, centers, radii, contacts, joint=o.joint,
+                             progress=progress,
+                             stop=None if stop is None else (lambda: bool(stop())),
+                             **_fit_options(o, field))
+    seconds = time.perf_counter() - t0
+    reason = stop() if stop is not None else ""
+    stopped_by = reason if isinstance(reason, str) else ("stop" if reason else "")
+    return PhotoSolution(path=path, options=o, intensity=intensity, centers=centers,
+                         radii=radii, contacts=contacts, field=field, solution=solution,
+                         seconds=seconds, stopped_by=stopped_by)
+
+
+def _fit_options(o: SolveOptions, field: str) -> dict:
+    return dict(fsigma=o.fsigma, m_per_px=o.m_per_px, field=field, blur=o.blur, mask=o.mask,
+                mu=o.mu, starts=o.starts, fit_gain=o.fit_gain, max_pixels=o.max_disk_pixels)
+
+
+def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) -> list[Path]:
+    """Write a solved photo into ``out_dir`` (created if needed), each file atomically.
+
+    Files: ``contacts.csv`` and ``disks.csv``
+    (:mod:`forcetopo.photo.solution_files`), ``residual.tiff`` / ``residual.png`` (photo minus
+    the fitted model), ``solved.h5`` (a run file of one snapshot, status ``interrupted`` if
+    the fit was stopped) and ``solve.json`` (parameters, provenance, convergence).
+
+    Returns
+    -------
+    list of Path
+        The files written.
+
+    Raises
+    ------
+    OSError
+        A file that cannot be written (those already in place are complete).
+    """
+    import json
+
+    from .._atomic import write_text_atomically
+    from .solution_files import (
+        write_residual_images,
+        write_solution_contacts,
+        write_solution_disks,
+        write_solution_run,
+    )
+    from .solve import model_image
+
+    ps = photo_solution
+    o, s = ps.options, ps.solution
+    out_dir = os.fspath(out_dir)
+    provenance = ps.provenance()
+    os.makedirs(out_dir, exist_ok=True)
+    written = [
+        write_solution_contacts(os.path.join(out_dir, "contacts.csv"), s),
+        write_solution_disks(os.path.join(out_dir, "disks.csv"), s, ps.centers, ps.radii,
+                             index_base=o.centers_index_base),
+    ]
+    model = model_image(ps.intensity.shape, ps.centers, ps.radii, ps.contacts, s.fn, s.ft,
+                        fsigma=o.fsigma, m_per_px=o.m_per_px, field=ps.field, blur=o.blur,
+                        gain=s.gain, offset=s.offset)
+    written += write_residual_images(out_dir, ps.intensity, model,
+                                     metadata={"source": ps.path, "fsigma": o.fsigma})
+    written.append(write_solution_run(
+        os.path.join(out_dir, "solved.h5"), s, ps.centers, ps.radii, ps.intensity.shape,
+        source=ps.path, status="interrupted" if ps.stopped_by else "complete",
+        provenance=provenance))
+    record = {"params": s.params, "provenance": provenance, "converged": s.converged,
+              "n_disks": int(ps.radii.size), "n_contacts": int(ps.contacts.m)}
+    written.append(write_text_atomically(os.path.join(out_dir, "solve.json"),
+                                         json.dumps(record, indent=2, default=float) + "\n"))
+    return [Path(p) for p in written]

@@ -6,6 +6,8 @@
 - :class:`ItemProgress` — a list of items (files): ``NAME [###---] k/n ITEM``, redrawn in place
   on a terminal and one line per item otherwise, with messages (warnings, errors) printed on
   their own lines.
+- :class:`Counter` — open-ended work (frames read from a file of unknown length): ``NAME: k UNIT
+  (rate UNIT/s)``, drawn like :class:`ProgressBar`.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import sys
 import time
 from typing import Any, Callable, TextIO
 
-__all__ = ["ItemProgress", "ProgressBar", "format_duration"]
+__all__ = ["Counter", "ItemProgress", "ProgressBar", "format_duration"]
 
 
 def format_duration(seconds: float) -> str:
@@ -169,3 +171,40 @@ class ItemProgress:
         if self._open:
             self.stream.write("\n")
             self._open = False
+
+
+class Counter(ProgressBar):
+    """Progress of work whose total is not known: a count, its unit and its rate.
+
+    Parameters
+    ----------
+    name : str
+        Shown first on the line (the command).
+    unit : str
+        What is counted (plural), e.g. ``"frames"``.
+    enabled, stream, interval, clock
+        As for :class:`ProgressBar`: by default it draws only on a terminal.
+
+    Calling it, ``counter(k)``, is :meth:`update` (a ``progress(count)`` callback).
+    """
+
+    def __init__(self, name: str = "", unit: str = "steps", *, enabled: bool | None = None,
+                 stream: TextIO | None = None, interval: float = 0.5,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        super().__init__(1, enabled=enabled, stream=stream, interval=interval, clock=clock)
+        self.name = name
+        self.unit = unit
+
+    def line(self, step: int, fields: dict[str, Any] | None = None) -> str:
+        """The text at count ``step`` (without carriage return): ``NAME: k UNIT (r UNIT/s)``
+        and any fields."""
+        rate = self.rate(step)
+        parts = [f"{self.name}:"] if self.name else []
+        parts.append(f"{step:,} {self.unit}")
+        for name, value in (fields or {}).items():
+            parts.append(f"{name}={value:.4g}" if isinstance(value, float) else f"{name}={value}")
+        parts.append(f"({rate:,.0f} {self.unit}/s)" if rate == rate else f"(- {self.unit}/s)")
+        return " ".join(parts)
+
+    def __call__(self, count: int) -> None:
+        self.update(count)

@@ -2,7 +2,7 @@
 
 import io
 
-from forcetopo._progress import ProgressBar, format_duration
+from forcetopo._progress import Counter, ProgressBar, format_duration
 
 
 class FakeClock:
@@ -72,3 +72,26 @@ def test_item_progress_over_files():
     bar.close()
     assert plain.getvalue().splitlines() == ["analyze [############------------] 1/2 x.png",
                                              "analyze [########################] 2/2 y.png"]
+
+
+def test_counter_counts_without_a_total():
+    clock = FakeClock()
+    stream = io.StringIO()
+    count = Counter("import", "frames", enabled=True, stream=stream, clock=clock, interval=1.0)
+    clock.t += 2.0
+    assert count.line(3_000) == "import: 3,000 frames (1,500 frames/s)"
+    count(3_000)  # a progress(count) callback
+    assert stream.getvalue() == "\rimport: 3,000 frames (1,500 frames/s)\x1b[K"
+    clock.t += 0.5
+    count(3_100)  # too soon: not redrawn
+    assert "3,100" not in stream.getvalue()
+    clock.t += 1.0
+    count(4_000)
+    assert "4,000 frames" in stream.getvalue() and "%" not in stream.getvalue()
+    count.close()
+    assert stream.getvalue().endswith("\n")
+    quiet = io.StringIO()
+    off = Counter("import", "frames", stream=quiet)  # StringIO is not a TTY
+    off(10)
+    off.close()
+    assert quiet.getvalue() == "" and Counter(unit="frames").line(0).startswith("0 frames")

@@ -197,22 +197,9 @@ def options_from_args(args):
     return opt
 
 
-class _Progress:
-    def __init__(self, quiet: bool):
-        self.on = not quiet and sys.stderr.isatty()
-
-    def __call__(self, frames: int) -> None:
-        if self.on and frames % 10 == 0:
-            sys.stderr.write(f"\rimport: {frames} frames read")
-            sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.on:
-            sys.stderr.write("\r\x1b[K")
-
-
 def run(args) -> int:
     """Import; print what was written and any warning; return 0."""
+    from .._progress import Counter
     from ..errors import InputError
     from ..importers import import_lammps, import_mercurydpm, import_table, parse_columns
 
@@ -224,7 +211,7 @@ def run(args) -> int:
     if not os.path.isdir(out_dir):
         raise InputError(f"--out {args.out}: directory {out_dir} does not exist; create it")
     command = "forcetopo " + " ".join(sys.argv[1:]) if sys.argv else None
-    progress = _Progress(args.quiet)
+    progress = Counter("import", "frames", enabled=False if args.quiet else None)
     try:
         if args.format == "lammps":
             result = import_lammps(args.atoms, args.contacts, args.out, options=options,

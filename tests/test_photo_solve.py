@@ -261,10 +261,10 @@ def run_cli(*args, cwd=None):
                           capture_output=True, text=True, cwd=cwd)
 
 
-def test_cli_solve_writes_tables_and_a_run_file_analyze_reads(packing, tmp_path):
+def write_photo_files(packing, tmp_path, forces=None):
+    """The packing's photo (16-bit PNG), its centres CSV (1-based) and its contacts CSV (with
+    an ``fn`` column of ``forces`` if given, for the solver to ignore)."""
     import cv2
-
-    from forcetopo.io import read_run
 
     centers, radii, contacts, fn, ft, image, fits = packing
     photo = tmp_path / "photo.png"
@@ -273,8 +273,17 @@ def test_cli_solve_writes_tables_and_a_run_file_analyze_reads(packing, tmp_path)
     disks.write_text("x,y,r\n" + "".join(f"{c + 1},{r + 1},{q}\n" for (r, c), q in
                                          zip(centers.tolist(), radii.tolist())))
     given = tmp_path / "contacts.csv"
-    given.write_text("i,j,angle,fn\n" + "".join(
-        f"{i},{j},{a},999\n" for i, j, a in zip(contacts.i, contacts.j, contacts.angle)))
+    extra = ("", "") if forces is None else (",fn", f",{forces}")
+    given.write_text(f"i,j,angle{extra[0]}\n" + "".join(
+        f"{i},{j},{a}{extra[1]}\n" for i, j, a in zip(contacts.i, contacts.j, contacts.angle)))
+    return photo, disks, given
+
+
+def test_cli_solve_writes_tables_and_a_run_file_analyze_reads(packing, tmp_path):
+    from forcetopo.io import read_run
+
+    centers, radii, contacts, fn, ft, image, fits = packing
+    photo, disks, given = write_photo_files(packing, tmp_path, forces="999")
     out = tmp_path / "out"
     res = run_cli("solve", photo, "--centers", disks, "--contacts", given, "--fsigma", FSIGMA,
                   "--m-per-px", M_PER_PX, "--blur", 1, "--field", "dark", "--out", out)
@@ -319,19 +328,10 @@ def test_cli_solve_bad_input_one_line(tmp_path):
 
 
 def test_solve_photo_library_writes_what_the_cli_writes(packing, tmp_path):
-    import cv2
-
     from forcetopo import SolveOptions, read_contact_rows, solve_photo, write_solution
 
     centers, radii, contacts, fn, ft, image, fits = packing
-    photo = tmp_path / "photo.png"
-    cv2.imwrite(str(photo), np.round(np.clip(image, 0, 1) * 65535).astype(np.uint16))
-    disks = tmp_path / "disks.csv"
-    disks.write_text("x,y,r\n" + "".join(f"{c + 1},{r + 1},{q}\n" for (r, c), q in
-                                         zip(centers.tolist(), radii.tolist())))
-    given = tmp_path / "contacts.csv"
-    given.write_text("i,j,angle\n" + "".join(
-        f"{i},{j},{a}\n" for i, j, a in zip(contacts.i, contacts.j, contacts.angle)))
+    photo, disks, given = write_photo_files(packing, tmp_path)
     res = run_cli("solve", photo, "--centers", disks, "--contacts", given, "--fsigma", FSIGMA,
                   "--m-per-px", M_PER_PX, "--blur", 1, "--no-joint", "--out", tmp_path / "cli")
     assert res.returncode == 0, res.stderr

@@ -109,19 +109,28 @@ def _check_options(o: PhotoOptions) -> None:
     """InputError naming the field (``name=``) of a bad :class:`PhotoOptions` value."""
     _choice("mode", o.mode, defaults.PHOTO_MODES)
     _choice("normalize", o.normalize, defaults.NORMALIZATIONS)
-    _choice("channel", o.channel, defaults.CHANNELS)
-    if o.detect_channel is not None:
-        _choice("detect_channel", o.detect_channel, defaults.CHANNELS)
     _choice("statistic", o.statistic, defaults.STATISTICS)
-    _choice("field", o.field, defaults.FIELDS)
-    _choice("centers_index_base", o.centers_index_base, (0, 1))
-    if not (0 < o.sensitivity < 1):
-        raise InputError(f"sensitivity= must be in (0, 1), got {o.sensitivity}")
     if not (math.isfinite(o.g2_blur) and o.g2_blur >= 0):
         raise InputError(f"g2_blur= must be >= 0 pixels, got {o.g2_blur}")
     if not (0 < o.g2_clip <= 1):
         raise InputError(f"g2_clip= must be a quantile in (0, 1] (1: no clipping), got "
                          f"{o.g2_clip}")
+    check_disk_options(o)
+
+
+def check_disk_options(o) -> None:
+    """InputError naming the field (``name=``) of a bad photo, channel or disk option of
+    ``o`` (:class:`PhotoOptions` or :class:`~forcetopo.photo.solve_photo.SolveOptions`):
+    ``channel``, ``detect_channel``, ``field``, ``centers_index_base``, ``sensitivity``,
+    ``contact_tolerance``, ``max_pixels``, ``radius_range``, and the disks given more than
+    one way."""
+    _choice("channel", o.channel, defaults.CHANNELS)
+    if o.detect_channel is not None:
+        _choice("detect_channel", o.detect_channel, defaults.CHANNELS)
+    _choice("field", o.field, defaults.FIELDS)
+    _choice("centers_index_base", o.centers_index_base, (0, 1))
+    if not (0 < o.sensitivity < 1):
+        raise InputError(f"sensitivity= must be in (0, 1), got {o.sensitivity}")
     if not (math.isfinite(o.contact_tolerance) and o.contact_tolerance >= 0):
         raise InputError(f"contact_tolerance= must be >= 0, got {o.contact_tolerance}")
     if not (o.max_pixels >= 1):

@@ -27,7 +27,7 @@ import numpy as np
 
 from .. import defaults
 from ..errors import InputError
-from .pipeline import read_photo_disks
+from .pipeline import check_disk_options, read_photo_disks
 
 __all__ = ["SolveOptions", "PhotoSolution", "solve_photo", "write_solution",
            "read_contact_rows"]
@@ -109,23 +109,12 @@ class SolveOptions:
         _check_options(self)
 
 
-def _choice(name, value, allowed):
-    if value not in allowed:
-        raise InputError(f"{name}= must be one of {', '.join(map(str, allowed))}; got "
-                         f"{value!r}")
-
-
 def _check_options(o: SolveOptions) -> None:
     """InputError naming the field (``name=``) of a bad :class:`SolveOptions` value."""
     for name in ("fsigma", "m_per_px"):
         value = getattr(o, name)
         if not (math.isfinite(value) and value > 0):
             raise InputError(f"{name}= must be > 0, got {value}")
-    _choice("channel", o.channel, defaults.CHANNELS)
-    if o.detect_channel is not None:
-        _choice("detect_channel", o.detect_channel, defaults.CHANNELS)
-    _choice("field", o.field, defaults.FIELDS)
-    _choice("centers_index_base", o.centers_index_base, (0, 1))
     if not (math.isfinite(o.blur) and o.blur >= 0):
         raise InputError(f"blur= must be >= 0 pixels, got {o.blur}")
     if not (0 < o.mask <= 1):
@@ -136,21 +125,8 @@ def _check_options(o: SolveOptions) -> None:
         raise InputError(f"starts= must be >= 1, got {o.starts}")
     if o.max_disk_pixels < 50:
         raise InputError(f"max_disk_pixels= must be >= 50, got {o.max_disk_pixels}")
-    if not (o.max_pixels >= 1):
-        raise InputError(f"max_pixels= must be >= 1, got {o.max_pixels}")
-    if not (math.isfinite(o.contact_tolerance) and o.contact_tolerance >= 0):
-        raise InputError(f"contact_tolerance= must be >= 0, got {o.contact_tolerance}")
-    if not (0 < o.sensitivity < 1):
-        raise InputError(f"sensitivity= must be in (0, 1), got {o.sensitivity}")
-    if o.radius_range is not None:
-        lo, hi = o.radius_range
-        if not (0 < lo <= hi and math.isfinite(hi)):
-            raise InputError(f"radius_range= {o.radius_range!r}: need 0 < MIN <= MAX [pixels]")
-    ways = sum(x is not None for x in (o.centers, o.disks, o.radius_range))
-    if ways > 1:
-        raise InputError("give the disks one way, not both: centers= (disks from a CSV), "
-                         "disks= (arrays) or radius_range= (Hough detection)")
-    if ways == 0:
+    check_disk_options(o)
+    if o.centers is None and o.disks is None and o.radius_range is None:
         raise InputError("solve needs disks: give centers= CSV or radius_range= MIN:MAX "
                          "for Hough detection")
 

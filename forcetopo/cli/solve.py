@@ -16,7 +16,6 @@ import sys
 
 from .. import defaults
 from ..defaults import CHANNELS, FIELDS
-from ..errors import InputError, flags_in_messages
 from ._photo_flags import check_out_dir, out_write_error, parse_radius_range
 
 
@@ -98,6 +97,7 @@ def _options(args):
     InputError in flags for a bad value."""
     import dataclasses
 
+    from ..errors import flags_in_messages
     from ..photo.solve_photo import SolveOptions
 
     given = vars(args)
@@ -118,6 +118,7 @@ def run(args) -> int:
 
     from .._progress import ProgressBar
     from .._signals import catch_signals
+    from ..errors import InputError, flags_in_messages
     from ..photo.solve_photo import solve_photo, write_solution
 
     if args.centers and args.radius_range:

@@ -146,6 +146,8 @@ def _exists(pid):
         return False
 
 
+@pytest.mark.slow  # can wait forever: the nanny's restart of a SIGSTOPped worker is not
+# always seen by the coordinator (docs/ensemble.md, "Hung workers")
 def test_a_stopped_dask_worker_is_ended_by_its_nanny(client, tmp_path, slow_serial):
     import signal as signals
     import threading

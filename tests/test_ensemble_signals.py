@@ -79,10 +79,13 @@ def test_a_signal_in_a_weakref_callback_is_one_line(tmp_path, sig):
     for attempt in range(3):
         proc = subprocess.Popen([sys.executable, "-c", _CHURN, str(tmp_path / "x.h5")],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        assert proc.stdout.readline().strip() == "ready"
-        time.sleep(0.2 + 0.1 * attempt)
-        proc.send_signal(sig)
-        _, err = proc.communicate(timeout=60)
+        try:
+            assert proc.stdout.readline().strip() == "ready"
+            time.sleep(0.2 + 0.1 * attempt)
+            proc.send_signal(sig)
+            _, err = proc.communicate(timeout=60)
+        finally:
+            proc.kill()  # never left running, whatever failed
         assert proc.returncode == 128 + sig, err
         assert _one_line(err) == f"Interrupted by {signal.Signals(sig).name}.", err
 

@@ -86,7 +86,11 @@ def _stop_when_running(root, stopped):
     stopped.update(index=index, pid=pid)
 
 
-def test_a_stopped_worker_is_ended_and_its_realization_resumed(tmp_path, slow_serial):
+def test_a_stopped_worker_is_ended_and_its_realization_resumed(tmp_path, slow_serial,
+                                                              monkeypatch):
+    from forcetopo.ensemble import heartbeat
+
+    monkeypatch.setattr(heartbeat, "STARTUP_SECONDS", 15.0)  # the coordinator's grace, shortened
     out = tmp_path / "ens"
     stopped = {}
     thread = threading.Thread(target=_stop_when_running, args=(out, stopped), daemon=True)

@@ -100,18 +100,9 @@ def photo_diagrams(disks, resolution: float | None):
     """Digital diagrams of a photo's disks painted with ``f̄`` at ``resolution`` pixels per
     mean diameter (None: the photo's own pixels), as its Betti curves are painted."""
     from ..homology import digital_pairs
-    from ..raster import paint_disks
+    from .photos import paint_photo_disks
 
-    centers, radii, shape = disks.centers, disks.radii, disks.shape
-    if resolution is not None:
-        scale = float(resolution) / (2.0 * float(np.mean(disks.radii)))
-        low = np.min(disks.centers - disks.radii[:, None], axis=0)
-        high = np.max(disks.centers + disks.radii[:, None], axis=0)
-        centers = (disks.centers - low) * scale + 2
-        radii = disks.radii * scale
-        shape = tuple(int(math.ceil(v)) + 5 for v in (high - low) * scale)
-    image, _, _ = paint_disks(shape, centers, radii, disks.f_bar, contacts=disks.contacts)
-    return digital_pairs(image, lowest=0.0)
+    return digital_pairs(paint_photo_disks(disks, resolution)[0], lowest=0.0)
 
 
 def diagram_profile(disks, source: str | os.PathLike, *, metric: str,

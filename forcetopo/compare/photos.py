@@ -192,6 +192,33 @@ def photo_disks(path: str | os.PathLike, *, channel: str = defaults.CHANNEL,
                       field=str(pfi.field))
 
 
+def paint_photo_disks(disks: PhotoDisks, resolution: float | None
+                      ) -> tuple[np.ndarray, float]:
+    """The image of a photo's disks painted with ``f̄`` and its pixels per mean diameter.
+
+    ``resolution`` [pixels per ``2 <r>``]: repaint at that scale, centres and radii scaled
+    about the disks' bounding box with a margin of 2 pixels; ``None``: the photo's own pixels.
+    The photo's contact pairs (``disks.contacts``) are the pairs joined, at either scale.
+    """
+    from ..raster import paint_disks
+
+    native = 2.0 * float(np.mean(disks.radii))
+    if resolution is None:
+        res, shape, centers, radii = native, disks.shape, disks.centers, disks.radii
+    else:
+        res = float(resolution)
+        if not (math.isfinite(res) and res > 0):
+            raise InputError(f"resolution must be > 0 pixels per d_ave, got {resolution}")
+        scale = res / native
+        low = np.min(disks.centers - disks.radii[:, None], axis=0)
+        high = np.max(disks.centers + disks.radii[:, None], axis=0)
+        centers = (disks.centers - low) * scale + _MARGIN
+        radii = disks.radii * scale
+        shape = tuple(int(math.ceil(v)) + 2 * _MARGIN + 1 for v in (high - low) * scale)
+    image, _, _ = paint_disks(shape, centers, radii, disks.f_bar, contacts=disks.contacts)
+    return image, res
+
+
 def disk_betti_curves(disks: PhotoDisks, thresholds: np.ndarray, *,
                       resolution: float | None = defaults.RESOLUTION,
                       min_hole_area: int | None = None) -> PhotoCurves:
@@ -221,24 +248,10 @@ def disk_betti_curves(disks: PhotoDisks, thresholds: np.ndarray, *,
     centre and radius are scaled by ``resolution / (2 <r>)`` about the disks' bounding box.
     """
     from ..homology import betti_curve, min_hole_area_for
-    from ..raster import paint_disks
 
     t = np.asarray(thresholds, dtype=np.float64)
-    native = 2.0 * float(np.mean(disks.radii))
-    if resolution is None:
-        res, shape, centers, radii = native, disks.shape, disks.centers, disks.radii
-    else:
-        res = float(resolution)
-        if not (math.isfinite(res) and res > 0):
-            raise InputError(f"resolution must be > 0 pixels per d_ave, got {resolution}")
-        scale = res / native
-        low = np.min(disks.centers - disks.radii[:, None], axis=0)
-        high = np.max(disks.centers + disks.radii[:, None], axis=0)
-        centers = (disks.centers - low) * scale + _MARGIN
-        radii = disks.radii * scale
-        shape = tuple(int(math.ceil(v)) + 2 * _MARGIN + 1 for v in (high - low) * scale)
+    image, res = paint_photo_disks(disks, resolution)
     hole = int(min_hole_area_for(res)) if min_hole_area is None else int(min_hole_area)
-    image, _, _ = paint_disks(shape, centers, radii, disks.f_bar, contacts=disks.contacts)
     curve = betti_curve(image, t, min_hole_area=hole)
     return PhotoCurves(path=disks.path, thresholds=t, b0=curve.b0.astype(np.int64),
                        b1=curve.b1.astype(np.int64), b1_raw=curve.b1_raw.astype(np.int64),

@@ -765,14 +765,21 @@ def _crystalline_gr(ctx: _Context, claim: Claim) -> None:
                                  what="mean height of the g(r) peaks at r=√3 and r=2")
 
 
+def _common_large_rhos(st, ki, of: str) -> list:
+    """The ρ targets (rounded to 1e-6) both systems have at ρ ≥ LARGE_RHO; ``_Missing`` naming
+    them (``of``) if there are none."""
+    gs = np.round(np.asarray(st.summary.rho_target), 6)
+    gk = np.round(np.asarray(ki.summary.rho_target), 6)
+    rhos = [r for r in np.intersect1d(gs, gk) if r >= LARGE_RHO - 1e-9]
+    if not rhos:
+        raise _Missing(f"no common snapshot{of} at ρ ≥ {LARGE_RHO:g}")
+    return rhos
+
+
 def _static_clusters(key: str, expect: int, what: str):
     def evaluate(ctx: _Context, claim: Claim) -> None:
         st, ki = ctx.system("poly-static"), ctx.system("poly-kinetic")
-        gs = np.round(np.asarray(st.summary.rho_target), 6)
-        gk = np.round(np.asarray(ki.summary.rho_target), 6)
-        rhos = [r for r in np.intersect1d(gs, gk) if r >= LARGE_RHO - 1e-9]
-        if not rhos:
-            raise _Missing(f"no common snapshot at ρ ≥ {LARGE_RHO:g}")
+        rhos = _common_large_rhos(st, ki, "")
         ms, ss = _key(st.summary, key)
         mk, sk = _key(ki.summary, key)
         js, jk = _thr_index(st.summary, FBAR_ONE), _thr_index(ki.summary, FBAR_ONE)
@@ -910,11 +917,7 @@ def _friction_separation(ctx: _Context, claim: Claim) -> None:
     for static, kinetic in FRICTION_PAIRS:
         st, ki = ctx.system(static), ctx.system(kinetic)
         names += [ctx.name(st), ctx.name(ki)]
-        gs = np.round(np.asarray(st.summary.rho_target), 6)
-        gk = np.round(np.asarray(ki.summary.rho_target), 6)
-        rhos = [r for r in np.intersect1d(gs, gk) if r >= LARGE_RHO - 1e-9]
-        if not rhos:
-            raise _Missing(f"no common snapshot of {static} and {kinetic} at ρ ≥ {LARGE_RHO:g}")
+        rhos = _common_large_rhos(st, ki, f" of {static} and {kinetic}")
         m1s, s1s = _key(st.summary, PD1_KEY)
         m1k, s1k = _key(ki.summary, PD1_KEY)
         mps, sps = _key(st.summary, "pdf")

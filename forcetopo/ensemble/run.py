@@ -41,7 +41,14 @@ from .._progress import ProgressBar, format_duration
 from ..errors import ForcetopoError, InputError
 from .layout import EnsembleLayout, SweepLayout, member_name, open_ensemble, open_sweep
 from .layout import write_json_atomically
-from .heartbeat import HeartbeatWatch, beat_interval, hang_timeout, read_note, request_stop
+from .heartbeat import (
+    HeartbeatWatch,
+    beat_interval,
+    expected_seconds,
+    hang_timeout,
+    read_note,
+    request_stop,
+)
 from .lock import DirectoryLock, pid_runs
 from .local import LocalPool, WorkerLost, usable_cores
 from .seeds import realization_seeds
@@ -558,10 +565,10 @@ def _reduce_member(member: _Member) -> None:
 
 
 def _cost(job: _Job) -> float:
-    """Relative cost of a realization, for longest-first scheduling: N**1.5 / vc (the side,
-    and so the walls' travel, grows as sqrt(N))."""
-    config = job.task.config
-    return float(config["n"]) ** 1.5 / float(config["vc"])
+    """Cost of a realization, for longest-first scheduling: the cost model of
+    :func:`.heartbeat.expected_seconds`, proportional to N**1.5 / vc (the side, and so the
+    walls' travel, grows as sqrt(N))."""
+    return expected_seconds(job.task.config)
 
 
 def _run_members(members: list[_Member], *, workers: int | None, client: Any, retries: int,

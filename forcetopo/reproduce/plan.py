@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..ensemble.heartbeat import COST_N1000, expected_seconds  # noqa: F401 (COST_N1000: public)
 from ..errors import InputError
 
 __all__ = ["Budget", "BUDGETS", "PlannedEnsemble", "SYSTEMS", "MU_VALUES", "RP_VALUES",
@@ -160,12 +161,11 @@ def plan_ensembles(budget: Budget, out: str | Path) -> list[PlannedEnsemble]:
 #: when it is shared), N = 2000 about 100 s, N = 150 at vc = 4e-4 about 1 s; the machine
 #: budget summed 6500 s of simulation (1.8 core-hours). The exponent 1.5: N disks over a
 #: compression distance proportional to the box side sqrt(N) at a fixed wall speed.
-COST_N1000 = 40.0
 STATIC_FACTOR = 1.0
 
 
 def _realization_seconds(n: int, vc: float, static: bool) -> float:
-    return COST_N1000 * (n / 1000.0) ** 1.5 * (1e-4 / vc) * (STATIC_FACTOR if static else 1.0)
+    return expected_seconds({"n": n, "vc": vc}) * (STATIC_FACTOR if static else 1.0)
 
 
 def expected_core_seconds(budget: Budget) -> float:

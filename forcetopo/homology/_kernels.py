@@ -32,7 +32,7 @@ __all__ = [
     "holes_by_level",
     "value_runs",
     "value_plateaus",
-    "region_adjacency",
+    "plateau_edges",
     "component_pairs",
     "hole_pairs",
     "pixel_component_pairs",
@@ -437,12 +437,31 @@ def value_runs(keys, height, width, run_start, row_first):
 
 
 @jit
-def value_plateaus(height, width, run_start, run_key, row_first, label):
-    """Union-find forest ``label`` (every parent index below its child's) joining runs of
-    equal key that overlap in consecutive rows (4-adjacent): the plateaus of the image."""
+def value_plateaus(height, width, run_start, run_key, row_first, label, adjacent_a,
+                   adjacent_b, corner_a, corner_b):
+    """Plateaus of the image and the pairs of runs that touch, in one walk over the runs.
+
+    ``label`` (int32, one per run) becomes a union-find forest (every parent index below its
+    child's) joining runs of equal key that overlap in consecutive rows (4-adjacent): the
+    plateaus. ``adjacent_a``/``adjacent_b`` (int32, at least ``3 R`` for R runs) receive the
+    4-adjacent pairs of runs of different keys, neighbours in a row and overlapping runs of
+    consecutive rows (the run above first); ``corner_a``/``corner_b`` (int32, at least R)
+    receive the places where both rows change run at the same column: runs ``v`` (above)
+    and ``u`` (below) end there, so ``v`` touches ``u + 1`` and ``v + 1`` touches ``u`` at a
+    corner (8- but maybe not 4-adjacent). Returns the numbers of adjacent pairs and of
+    corners. Time O(R).
+    """
     for u in range(run_key.shape[0]):
         label[u] = u
-    for i in range(1, height):
+    n_adjacent = 0
+    n_corners = 0
+    for i in range(height):
+        for u in range(row_first[i] + 1, row_first[i + 1]):  # runs in a row differ in key
+            adjacent_a[n_adjacent] = u - 1
+            adjacent_b[n_adjacent] = u
+            n_adjacent += 1
+        if i == 0:
+            continue
         above = (i - 1) * width
         here = i * width
         v = row_first[i - 1]
@@ -458,145 +477,210 @@ def value_plateaus(height, width, run_start, run_key, row_first, label):
                     label[rb] = ra
                 elif rb < ra:
                     label[ra] = rb
+            else:
+                adjacent_a[n_adjacent] = v
+                adjacent_b[n_adjacent] = u
+                n_adjacent += 1
             if x1 == width:
                 break
+            if end_v == x1 and end_u == x1:
+                corner_a[n_corners] = v
+                corner_b[n_corners] = u
+                n_corners += 1
             if end_v == x1:
                 v += 1
             if end_u == x1:
                 u += 1
+    return n_adjacent, n_corners
+
+
+#: Slots of the table of recent region pairs in :func:`plateau_edges` (a power of two; 128
+#: KiB of int64, which stays in cache and holds the pairs of a band of rows).
+_SEEN_BITS = 14
 
 
 @jit
-def region_adjacency(height, width, run_start, row_first, region, eight, fill, edge_a,
-                     edge_b):
-    """Pairs of different regions that touch: in a row, across rows with overlapping columns
-    (4-adjacent) and, if ``eight``, also across rows at a shared corner (8-adjacent).
+def plateau_edges(region, rank, n_ranks, region_border, adjacent_a, adjacent_b, corner_a,
+                  corner_b):
+    """The edges of both union-finds over plateau regions, each list bucketed by weight.
 
-    Returns the number of pairs (duplicates included); with ``fill`` also writes them to
-    ``edge_a``/``edge_b`` (call once without ``fill`` to size them).
+    ``region`` (int32, one per run) is the region of each run, ``rank`` (int32, one per
+    region) the rank ``0..K-1`` of the region's value among the ``K = n_ranks`` distinct
+    region values, ``region_border`` whether the region touches the image border; the pairs
+    of runs are those of :func:`value_plateaus` (exactly as many as it returned).
+
+    * *Hole edges* (:func:`hole_pairs`): every 4-adjacent pair of regions at the larger rank,
+      and every border region with the outside node (number G, the number of regions) at its
+      own rank, by increasing rank.
+    * *Component edges* (:func:`component_pairs`): every 8-adjacent pair of different
+      regions (the 4-adjacent ones and the corners) at the smaller rank, by decreasing rank.
+
+    Two regions sharing a boundary touch once per row along it, so most pairs repeat; a
+    direct-mapped table of recent pairs (``2**_SEEN_BITS`` slots, hashed) drops a pair
+    already in it, which leaves about one edge per distinct pair on force images (5x fewer
+    than pairs of runs). A dropped pair is always a repeat; a repeat that was evicted from
+    the table is kept, which costs the union-finds one more edge, never a different result.
+
+    Returns ``hole_a, hole_b, hole_starts, comp_a, comp_b, comp_starts``: the int32 end
+    nodes of each list and the int64 bounds of its buckets (``K + 1`` each; bucket ``j`` is
+    ``starts[j]:starts[j + 1]`` and holds rank ``j`` for holes, ``K - 1 - j`` for
+    components): a counting sort, one pass counting, one writing. Time O(P + G + K) for P
+    pairs of runs.
     """
-    n_edges = 0
-    for i in range(height):
-        for u in range(row_first[i] + 1, row_first[i + 1]):
-            a = region[u - 1]
-            b = region[u]
-            if a != b:
-                if fill:
-                    edge_a[n_edges] = a
-                    edge_b[n_edges] = b
-                n_edges += 1
-    for i in range(1, height):
-        above = (i - 1) * width
-        here = i * width
-        v = row_first[i - 1]
-        u = row_first[i]
-        while True:
-            end_v = run_start[v + 1] - above
-            end_u = run_start[u + 1] - here
-            x1 = min(end_v, end_u)
-            a = region[v]
-            b = region[u]
-            if a != b:
-                if fill:
-                    edge_a[n_edges] = a
-                    edge_b[n_edges] = b
-                n_edges += 1
-            if x1 == width:
-                break
-            if eight and end_v == x1 and end_u == x1:
-                # both rows change run at column x1: the two diagonal corner contacts
-                for a, b in ((region[v], region[u + 1]), (region[v + 1], region[u])):
-                    if a != b:
-                        if fill:
-                            edge_a[n_edges] = a
-                            edge_b[n_edges] = b
-                        n_edges += 1
-            if end_v == x1:
-                v += 1
-            if end_u == x1:
-                u += 1
-    return n_edges
+    n_regions = rank.shape[0]
+    outside = n_regions
+    top = n_ranks - 1
+    n_adjacent = adjacent_a.shape[0]
+    n_pairs = n_adjacent + 2 * corner_a.shape[0]
+    pair_a = np.empty(n_pairs, dtype=np.int32)
+    pair_b = np.empty(n_pairs, dtype=np.int32)
+    hole_next = np.zeros(n_ranks, dtype=np.int64)  # counts, then next free slots
+    comp_next = np.zeros(n_ranks, dtype=np.int64)
+    # recent pairs: key = (low << 32) | high for a 4-adjacent pair, ~key for a corner
+    seen = np.full(1 << _SEEN_BITS, -1, dtype=np.int64)
+    shift = np.uint64(64 - _SEEN_BITS)
+    golden = np.uint64(0x9E3779B97F4A7C15)  # Fibonacci hashing
+    n_kept = 0
+    n_four = 0  # pairs 0..n_four - 1 are 4-adjacent, the rest corners
+    for e in range(n_pairs):
+        if e < n_adjacent:
+            a = region[adjacent_a[e]]
+            b = region[adjacent_b[e]]
+        else:  # corner c: its run above touches the one after its run below, and back
+            c = (e - n_adjacent) >> 1
+            t = (e - n_adjacent) & 1
+            a = region[corner_a[c] + t]
+            b = region[corner_b[c] + 1 - t]
+            if a == b:
+                continue
+        key = (np.int64(min(a, b)) << 32) | np.int64(max(a, b))
+        slot = np.intp((np.uint64(key) * golden) >> shift)
+        if seen[slot] == key or (e >= n_adjacent and seen[slot] == ~key):
+            continue
+        seen[slot] = key if e < n_adjacent else ~key
+        pair_a[n_kept] = a
+        pair_b[n_kept] = b
+        n_kept += 1
+        ra = rank[a]
+        rb = rank[b]
+        if e < n_adjacent:
+            hole_next[max(ra, rb)] += 1
+            n_four = n_kept
+        comp_next[top - min(ra, rb)] += 1
+    for g in range(n_regions):
+        if region_border[g]:
+            hole_next[rank[g]] += 1
+    hole_starts = np.zeros(n_ranks + 1, dtype=np.int64)
+    comp_starts = np.zeros(n_ranks + 1, dtype=np.int64)
+    for k in range(n_ranks):
+        hole_starts[k + 1] = hole_starts[k] + hole_next[k]
+        comp_starts[k + 1] = comp_starts[k] + comp_next[k]
+        hole_next[k] = hole_starts[k]
+        comp_next[k] = comp_starts[k]
+    hole_a = np.empty(hole_starts[n_ranks], dtype=np.int32)
+    hole_b = np.empty(hole_starts[n_ranks], dtype=np.int32)
+    comp_a = np.empty(comp_starts[n_ranks], dtype=np.int32)
+    comp_b = np.empty(comp_starts[n_ranks], dtype=np.int32)
+    for e in range(n_kept):
+        a = pair_a[e]
+        b = pair_b[e]
+        ra = rank[a]
+        rb = rank[b]
+        if e < n_four:
+            h = max(ra, rb)
+            s = hole_next[h]
+            hole_a[s] = a
+            hole_b[s] = b
+            hole_next[h] = s + 1
+        c = top - min(ra, rb)
+        s = comp_next[c]
+        comp_a[s] = a
+        comp_b[s] = b
+        comp_next[c] = s + 1
+    for g in range(n_regions):
+        if region_border[g]:
+            h = rank[g]
+            s = hole_next[h]
+            hole_a[s] = g
+            hole_b[s] = outside
+            hole_next[h] = s + 1
+    return hole_a, hole_b, hole_starts, comp_a, comp_b, comp_starts
 
 
 @jit
-def component_pairs(region_value, edge_a, edge_b, order, starts, rank_values, births,
-                    deaths):
+def component_pairs(rank, comp_a, comp_b, comp_starts, births, deaths):
     """Persistence pairs of 8-connected foreground components, over plateau regions.
 
-    ``edge_a``/``edge_b`` are the 8-adjacent region pairs, grouped by the rank of their
-    weight ``min(value_a, value_b)`` (``order[starts[r]:starts[r + 1]]``, ``rank_values[r]``
-    the weight of rank ``r``). Edges are merged by decreasing weight; of two merging
-    components the one with the lower birth (its highest value) dies at the weight (elder
-    rule). Zero-length pairs are skipped; the last component is essential (death ``-inf``).
-    Writes to ``births``/``deaths`` (one per region at least); returns the number of pairs.
+    ``comp_a``/``comp_b`` are the component edges of :func:`plateau_edges` in its bucket
+    order (by decreasing weight; bucket ``j`` is ``comp_starts[j]:comp_starts[j + 1]`` and
+    weighs rank ``K - 1 - j``), ``rank`` the rank of each region's value. Edges are merged
+    in that order; of two merging components the one with the lower birth (its highest
+    rank) dies at the edge's rank (elder rule). Zero-length pairs are skipped; the last
+    component is essential (death rank -1). ``births``/``deaths`` (int32, one per region at
+    least) receive the pairs as ranks; returns their number. Time O(E α(G)) for E edges.
     """
-    n_regions = region_value.shape[0]
-    parent = np.full(n_regions, -1, dtype=np.int64)
-    best = region_value.copy()  # at a root: the component's birth
+    n_regions = rank.shape[0]
+    top = comp_starts.shape[0] - 2
+    parent = np.full(n_regions, -1, dtype=np.int32)
+    best = rank.copy()  # at a root: the component's birth
     n_pairs = 0
-    for r in range(rank_values.shape[0] - 1, -1, -1):
-        weight = rank_values[r]
-        for s in range(starts[r], starts[r + 1]):
-            e = order[s]
-            ra = _find(parent, edge_a[e])
-            rb = _find(parent, edge_b[e])
+    for j in range(top + 1):
+        weight = top - j
+        for e in range(comp_starts[j], comp_starts[j + 1]):
+            ra = _find(parent, comp_a[e])
+            rb = _find(parent, comp_b[e])
             if ra == rb:
                 continue
-            if best[ra] < best[rb]:
-                young = ra
-                old = rb
-            else:
+            young = ra
+            keep = best[rb]
+            if keep < best[ra]:
                 young = rb
-                old = ra
+                keep = best[ra]
             if best[young] > weight:
                 births[n_pairs] = best[young]
                 deaths[n_pairs] = weight
                 n_pairs += 1
-            keep = best[old]
             best[_union(parent, ra, rb)] = keep
-    births[n_pairs] = region_value.max()
-    deaths[n_pairs] = -np.inf
+    births[n_pairs] = top
+    deaths[n_pairs] = -1
     return n_pairs + 1
 
 
 @jit
-def hole_pairs(region_value, edge_a, edge_b, order, starts, rank_values, births, deaths):
+def hole_pairs(rank, hole_a, hole_b, hole_starts, births, deaths):
     """Persistence pairs of holes, over plateau regions, by duality.
 
-    ``edge_a``/``edge_b`` are the 4-adjacent region pairs plus, for every region on the
-    border, a pair with the outside node ``len(region_value)``, grouped by the rank of
-    their weight ``max(value_a, value_b)`` (a border pair weighs its region's value).
-    Edges are merged by increasing weight: the background grows; the outside is older than
-    every component. When two background components join at weight ``w``, the younger one
-    (the higher lowest value ``m``) is a hole born at ``w`` and dying at ``m``. Zero-length
-    pairs are skipped. Returns the number of pairs written to ``births``/``deaths``.
+    ``hole_a``/``hole_b`` are the hole edges of :func:`plateau_edges` in its bucket order (by
+    increasing weight; bucket ``k`` is ``hole_starts[k]:hole_starts[k + 1]`` and weighs rank
+    ``k``), node ``G = len(rank)`` the outside. Edges are merged in that order: the
+    background grows; the outside is older than every component. When two background
+    components join at rank ``k``, the younger one (the higher lowest rank ``m``) is a hole
+    born at ``k`` and dying at ``m``. Zero-length pairs are skipped. ``births``/``deaths``
+    (int32, one per region at least) receive the pairs as ranks; returns their number.
+    Time O(E α(G)) for E edges.
     """
-    n_regions = region_value.shape[0]
+    n_regions = rank.shape[0]
     outside = n_regions
-    parent = np.full(n_regions + 1, -1, dtype=np.int64)
-    lowest = np.empty(n_regions + 1, dtype=np.float64)  # at a root: lowest value
-    lowest[:n_regions] = region_value
-    lowest[outside] = -np.inf
+    parent = np.full(n_regions + 1, -1, dtype=np.int32)
+    lowest = np.empty(n_regions + 1, dtype=np.int32)  # at a root: its lowest rank
+    lowest[:n_regions] = rank
+    lowest[outside] = -1
     n_pairs = 0
-    for r in range(rank_values.shape[0]):
-        weight = rank_values[r]
-        for s in range(starts[r], starts[r + 1]):
-            e = order[s]
-            ra = _find(parent, edge_a[e])
-            rb = _find(parent, edge_b[e])
+    for weight in range(hole_starts.shape[0] - 1):
+        for e in range(hole_starts[weight], hole_starts[weight + 1]):
+            ra = _find(parent, hole_a[e])
+            rb = _find(parent, hole_b[e])
             if ra == rb:
                 continue
-            if lowest[ra] > lowest[rb]:
-                young = ra
-                old = rb
-            else:
+            young = ra
+            keep = lowest[rb]
+            if keep > lowest[ra]:
                 young = rb
-                old = ra
+                keep = lowest[ra]
             if lowest[young] < weight:
                 births[n_pairs] = weight
                 deaths[n_pairs] = lowest[young]
                 n_pairs += 1
-            keep = lowest[old]
             lowest[_union(parent, ra, rb)] = keep
     return n_pairs
 

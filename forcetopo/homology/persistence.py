@@ -63,9 +63,18 @@ class PersistencePairs(NamedTuple):
 
 
 def _sorted_pairs(births: np.ndarray, deaths: np.ndarray, n: int) -> np.ndarray:
+    """The first ``n`` ``(birth, death)`` pairs, by decreasing birth, then death."""
     pairs = np.column_stack([births[:n], deaths[:n]])
     order = np.lexsort((-pairs[:, 1], -pairs[:, 0]))
     return pairs[order]
+
+
+def _pairs_of_ranks(rank_values: np.ndarray, births: np.ndarray, deaths: np.ndarray,
+                    n: int) -> np.ndarray:
+    """:func:`_sorted_pairs` of pairs given as ranks into ``rank_values`` (rank -1:
+    ``-inf``)."""
+    levels = np.concatenate([[-np.inf], rank_values])
+    return _sorted_pairs(levels[births[:n] + 1], levels[deaths[:n] + 1], n)
 
 
 def persistence_pairs(image: ArrayLike) -> PersistencePairs:
@@ -145,47 +154,32 @@ def _persistence_pairs(img: np.ndarray, *, method: str) -> PersistencePairs:
         return _by_pixels(values, height, width)
     run_start = run_start[:n_runs + 1].copy()
     region = np.empty(n_runs, dtype=np.int32)
-    _kernels.value_plateaus(height, width, run_start, keys[run_start[:-1]], row_first, region)
+    adjacent_a, adjacent_b = (np.empty(3 * n_runs, dtype=np.int32) for _ in range(2))
+    corner_a, corner_b = (np.empty(n_runs, dtype=np.int32) for _ in range(2))
+    n_adjacent, n_corners = _kernels.value_plateaus(height, width, run_start,
+                                                    keys[run_start[:-1]], row_first, region,
+                                                    adjacent_a, adjacent_b, corner_a,
+                                                    corner_b)
     region_size = np.empty(n_runs, dtype=np.int32)
     region_value = np.empty(n_runs, dtype=np.float64)
     region_border = np.empty(n_runs, dtype=np.bool_)
     n_regions = _kernels.label_regions(height, width, run_start, values[run_start[:-1]],
                                        region, region_size, region_value, region_border)
-    region_value = region_value[:n_regions].copy()
-    border = np.flatnonzero(region_border[:n_regions]).astype(np.int32)
-    rank_values, rank = np.unique(region_value, return_inverse=True)
-    rank = rank.ravel()
-    births = np.empty(n_regions + 1, dtype=np.float64)
-    deaths = np.empty(n_regions + 1, dtype=np.float64)
-
-    def adjacency(eight: bool):
-        none = np.empty(0, dtype=np.int32)
-        n_edges = _kernels.region_adjacency(height, width, run_start, row_first, region,
-                                            eight, False, none, none)
-        edge_a = np.empty(n_edges, dtype=np.int32)
-        edge_b = np.empty(n_edges, dtype=np.int32)
-        _kernels.region_adjacency(height, width, run_start, row_first, region, eight, True,
-                                  edge_a, edge_b)
-        return edge_a, edge_b
-
-    def by_rank(weight_rank):
-        order = np.empty(weight_rank.size, dtype=np.int32)
-        starts = np.empty(rank_values.size + 2, dtype=np.int64)
-        _kernels.bucket_order(weight_rank, rank_values.size, order, starts)
-        return order, starts
-
-    # holes: 4-adjacent regions merge at the larger value, border regions with the outside
-    edge_a, edge_b = adjacency(eight=False)
-    weight = np.concatenate([np.maximum(rank[edge_a], rank[edge_b]), rank[border]])
-    edge_a = np.concatenate([edge_a, border])
-    edge_b = np.concatenate([edge_b, np.full(border.size, n_regions, dtype=np.int32)])
-    n_holes = _kernels.hole_pairs(region_value, edge_a, edge_b, *by_rank(weight), rank_values,
-                                  births, deaths)
-    holes = _sorted_pairs(births, deaths, n_holes)
-    # components: 8-adjacent regions merge at the smaller value
-    edge_a, edge_b = adjacency(eight=True)
-    weight = np.minimum(rank[edge_a], rank[edge_b])
-    n_comp = _kernels.component_pairs(region_value, edge_a, edge_b, *by_rank(weight),
-                                      rank_values, births, deaths)
-    components = _sorted_pairs(births, deaths, n_comp)
+    del run_start
+    rank_values, rank = np.unique(region_value[:n_regions], return_inverse=True)
+    rank = rank.ravel().astype(np.int32)
+    # the edges of both union-finds, bucketed by the rank of their weight
+    hole_a, hole_b, hole_starts, comp_a, comp_b, comp_starts = _kernels.plateau_edges(
+        region, rank, rank_values.size, region_border[:n_regions], adjacent_a[:n_adjacent],
+        adjacent_b[:n_adjacent], corner_a[:n_corners], corner_b[:n_corners])
+    del region, adjacent_a, adjacent_b, corner_a, corner_b
+    births = np.empty(n_regions + 1, dtype=np.int32)
+    deaths = np.empty(n_regions + 1, dtype=np.int32)
+    # holes: background regions merge at the larger value, border regions with the outside
+    n_holes = _kernels.hole_pairs(rank, hole_a, hole_b, hole_starts, births, deaths)
+    holes = _pairs_of_ranks(rank_values, births, deaths, n_holes)
+    del hole_a, hole_b
+    # components: foreground regions merge at the smaller value
+    n_comp = _kernels.component_pairs(rank, comp_a, comp_b, comp_starts, births, deaths)
+    components = _pairs_of_ranks(rank_values, births, deaths, n_comp)
     return PersistencePairs(components=components, holes=holes)

@@ -516,10 +516,12 @@ def plateau_edges(region, rank, n_ranks, region_border, adjacent_a, adjacent_b, 
       regions (the 4-adjacent ones and the corners) at the smaller rank, by decreasing rank.
 
     Two regions sharing a boundary touch once per row along it, so most pairs repeat; a
-    direct-mapped table of recent pairs (``2**_SEEN_BITS`` slots, hashed) drops a pair
-    already in it, which leaves about one edge per distinct pair on force images (5x fewer
-    than pairs of runs). A dropped pair is always a repeat; a repeat that was evicted from
-    the table is kept, which costs the union-finds one more edge, never a different result.
+    direct-mapped table of recent pairs (``2**_SEEN_BITS`` slots, slot
+    ``(40503 * low + high) mod 2**_SEEN_BITS``: regions are numbered in raster order, so the
+    pairs of a band of rows land in different slots) drops a pair already in it, which
+    leaves about one edge per distinct pair on force images (5x fewer than pairs of runs).
+    A dropped pair is always a repeat; a repeat that was evicted from the table is kept,
+    which costs the union-finds one more edge, never a different result.
 
     Returns ``hole_a, hole_b, hole_starts, comp_a, comp_b, comp_starts``: the int32 end
     nodes of each list and the int64 bounds of its buckets (``K + 1`` each; bucket ``j`` is
@@ -536,10 +538,9 @@ def plateau_edges(region, rank, n_ranks, region_border, adjacent_a, adjacent_b, 
     pair_b = np.empty(n_pairs, dtype=np.int32)
     hole_next = np.zeros(n_ranks, dtype=np.int64)  # counts, then next free slots
     comp_next = np.zeros(n_ranks, dtype=np.int64)
-    # recent pairs: key = (low << 32) | high for a 4-adjacent pair, ~key for a corner
+    # recent pairs of regions, key (low << 32) | high
     seen = np.full(1 << _SEEN_BITS, -1, dtype=np.int64)
-    shift = np.uint64(64 - _SEEN_BITS)
-    golden = np.uint64(0x9E3779B97F4A7C15)  # Fibonacci hashing
+    mask = (1 << _SEEN_BITS) - 1
     n_kept = 0
     n_four = 0  # pairs 0..n_four - 1 are 4-adjacent, the rest corners
     for e in range(n_pairs):
@@ -553,11 +554,13 @@ def plateau_edges(region, rank, n_ranks, region_border, adjacent_a, adjacent_b, 
             b = region[corner_b[c] + 1 - t]
             if a == b:
                 continue
-        key = (np.int64(min(a, b)) << 32) | np.int64(max(a, b))
-        slot = np.intp((np.uint64(key) * golden) >> shift)
-        if seen[slot] == key or (e >= n_adjacent and seen[slot] == ~key):
-            continue
-        seen[slot] = key if e < n_adjacent else ~key
+        low = np.int64(min(a, b))
+        high = np.int64(max(a, b))
+        key = (low << 32) | high
+        slot = (40503 * low + high) & mask  # < 2**47: no overflow, also in plain Python
+        if seen[slot] == key:  # corners come after every 4-adjacent pair: a corner
+            continue  # found in the table is an edge already kept, of either kind
+        seen[slot] = key
         pair_a[n_kept] = a
         pair_b[n_kept] = b
         n_kept += 1

@@ -233,7 +233,9 @@ def label_regions(height, width, run_start, run_level, label, region_size, regio
     Turns the forest ``label`` of :func:`sweep_lines` into region numbers ``0..G-1`` in
     place (in raster order of their first run) and fills ``region_size`` [pixels],
     ``region_level`` and ``region_border`` (touches the image border) for each region.
-    The region arrays need one element per run; returns ``G``.
+    ``region_level`` is the ``run_level`` of the region's first run, whatever the per-run
+    array is (:mod:`forcetopo.homology.persistence` passes the runs' first pixels). The
+    region arrays need one element per run; returns ``G``.
     """
     n_regions = 0
     last_row = (height - 1) * width
@@ -437,12 +439,13 @@ def value_runs(keys, height, width, run_start, row_first):
 
 
 @jit
-def value_plateaus(height, width, run_start, run_key, row_first, label, adjacent_a,
+def value_plateaus(height, width, keys, run_start, row_first, label, adjacent_a,
                    adjacent_b, corner_a, corner_b):
     """Plateaus of the image and the pairs of runs that touch, in one walk over the runs.
 
-    ``label`` (int32, one per run) becomes a union-find forest (every parent index below its
-    child's) joining runs of equal key that overlap in consecutive rows (4-adjacent): the
+    ``keys`` are the pixel keys of :func:`value_runs` and ``run_start``/``row_first`` its
+    runs. ``label`` (int32, one per run) becomes a union-find forest (every parent index below
+    its child's) joining runs of equal key that overlap in consecutive rows (4-adjacent): the
     plateaus. ``adjacent_a``/``adjacent_b`` (int32, at least ``3 R`` for R runs) receive the
     4-adjacent pairs of runs of different keys, neighbours in a row and overlapping runs of
     consecutive rows (the run above first); ``corner_a``/``corner_b`` (int32, at least R)
@@ -451,7 +454,7 @@ def value_plateaus(height, width, run_start, run_key, row_first, label, adjacent
     corner (8- but maybe not 4-adjacent). Returns the numbers of adjacent pairs and of
     corners. Time O(R).
     """
-    for u in range(run_key.shape[0]):
+    for u in range(label.shape[0]):
         label[u] = u
     n_adjacent = 0
     n_corners = 0
@@ -470,7 +473,7 @@ def value_plateaus(height, width, run_start, run_key, row_first, label, adjacent
             end_v = run_start[v + 1] - above
             end_u = run_start[u + 1] - here
             x1 = min(end_v, end_u)
-            if run_key[v] == run_key[u]:
+            if keys[run_start[v]] == keys[run_start[u]]:
                 ra = _find_label(label, u)
                 rb = _find_label(label, v)
                 if ra < rb:

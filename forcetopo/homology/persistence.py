@@ -156,17 +156,17 @@ def _persistence_pairs(img: np.ndarray, *, method: str) -> PersistencePairs:
     region = np.empty(n_runs, dtype=np.int32)
     adjacent_a, adjacent_b = (np.empty(3 * n_runs, dtype=np.int32) for _ in range(2))
     corner_a, corner_b = (np.empty(n_runs, dtype=np.int32) for _ in range(2))
-    n_adjacent, n_corners = _kernels.value_plateaus(height, width, run_start,
-                                                    keys[run_start[:-1]], row_first, region,
-                                                    adjacent_a, adjacent_b, corner_a,
-                                                    corner_b)
+    n_adjacent, n_corners = _kernels.value_plateaus(height, width, keys, run_start,
+                                                    row_first, region, adjacent_a,
+                                                    adjacent_b, corner_a, corner_b)
     region_size = np.empty(n_runs, dtype=np.int32)
-    region_value = np.empty(n_runs, dtype=np.float64)
+    region_first = np.empty(n_runs, dtype=np.int32)  # first pixel (that of its first run)
     region_border = np.empty(n_runs, dtype=np.bool_)
-    n_regions = _kernels.label_regions(height, width, run_start, values[run_start[:-1]],
-                                       region, region_size, region_value, region_border)
+    n_regions = _kernels.label_regions(height, width, run_start, run_start[:-1], region,
+                                       region_size, region_first, region_border)
     del run_start
-    rank_values, rank = np.unique(region_value[:n_regions], return_inverse=True)
+    region_value = values[region_first[:n_regions]]
+    rank_values, rank = np.unique(region_value, return_inverse=True)
     rank = rank.ravel().astype(np.int32)
     # the edges of both union-finds, bucketed by the rank of their weight
     hole_a, hole_b, hole_starts, comp_a, comp_b, comp_starts = _kernels.plateau_edges(

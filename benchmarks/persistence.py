@@ -27,12 +27,14 @@ Usage::
     python benchmarks/persistence.py --tiles 1 --only distances
     python benchmarks/persistence.py --only distances --metrics w2     # W2 at N = 40,000
     python benchmarks/persistence.py --run run.h5 --repeats 5
+    python benchmarks/persistence.py --run run.h5 --only image --profile --repeats 9
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import platform
 import statistics
 import tempfile
@@ -142,14 +144,16 @@ def bench_image(image, what, args):
         return cripser.compute_ph(-image, filtration="T", maxdim=1, location="no",
                                   n_threads=1)
 
-    t_ours, t_cr = [], []
+    t_ours, t_cr, cpu_ours, cpu_cr = [], [], [], []
     for _ in range(args.repeats):  # interleaved: both see the same load
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         mine = ours()
         t_ours.append(time.perf_counter() - t)
-        t = time.perf_counter()
+        cpu_ours.append(time.process_time() - c)
+        t, c = time.perf_counter(), time.process_time()
         ph = theirs()
         t_cr.append(time.perf_counter() - t)
+        cpu_cr.append(time.process_time() - c)
     same = True
     for dim, got in ((0, mine.components), (1, mine.holes)):
         rows = ph[ph[:, 0] == dim]
@@ -163,9 +167,54 @@ def bench_image(image, what, args):
         print(f"PD{dim}: {len(got)} points (ours), finite pairs equal to cripser's: "
               f"{mine_f.shape == ref_f.shape and np.array_equal(mine_f, ref_f)}")
     mo, mc = statistics.median(t_ours), statistics.median(t_cr)
-    print(f"forcetopo digital_pairs: median {mo:.3f} s (min {min(t_ours):.3f})")
-    print(f"cripser compute_ph:      median {mc:.3f} s (min {min(t_cr):.3f})")
-    print(f"ratio cripser / forcetopo (same run): {mc / mo:.1f}x; identical: {same}")
+    co, cc = statistics.median(cpu_ours), statistics.median(cpu_cr)
+    print(f"forcetopo digital_pairs: median {mo:.3f} s (min {min(t_ours):.3f}), "
+          f"CPU {co:.3f} s")
+    print(f"cripser compute_ph:      median {mc:.3f} s (min {min(t_cr):.3f}), CPU {cc:.3f} s")
+    print(f"ratio cripser / forcetopo (same run): {mc / mo:.1f}x wall, {cc / co:.1f}x CPU; "
+          f"identical: {same}; load average {os.getloadavg()[0]:.1f}")
+
+
+def profile_image(image, what, args):
+    """CPU seconds per kernel of one :func:`digital_pairs` call (median of the repeats) and
+    the rest of the call (NumPy between the kernels, validation, sorting the pairs)."""
+    import types
+
+    from forcetopo.homology import _kernels, persistence
+
+    print(f"\n## profile of digital_pairs: {image.shape[0]} x {image.shape[1]} {what}, "
+          f"CPU time, median of {args.repeats}")
+    digital_pairs(image[:64, :64])  # compile
+    spent = {name: [] for name in _kernels.__all__}
+    timed = types.SimpleNamespace()
+    for name in _kernels.__all__:
+        def wrapper(*a, _kernel=getattr(_kernels, name), _name=name):
+            t0 = time.process_time()
+            out = _kernel(*a)
+            spent[_name][-1] += time.process_time() - t0
+            return out
+        setattr(timed, name, wrapper)
+    totals = []
+    persistence._kernels = timed
+    try:
+        for _ in range(args.repeats):
+            for name in spent:
+                spent[name].append(0.0)
+            t0 = time.process_time()
+            digital_pairs(image)
+            totals.append(time.process_time() - t0)
+    finally:
+        persistence._kernels = _kernels
+    total = statistics.median(totals)
+    in_kernels = 0.0
+    for name, times in spent.items():
+        if any(times):
+            sec = statistics.median(times)
+            in_kernels += sec
+            print(f"  {name:22s} {sec * 1e3:7.1f} ms  {sec / total:5.1%}")
+    print(f"  {'rest (NumPy)':22s} {(total - in_kernels) * 1e3:7.1f} ms  "
+          f"{1 - in_kernels / total:5.1%}")
+    print(f"  {'total':22s} {total * 1e3:7.1f} ms")
 
 
 def bench_interaction(snap, args):
@@ -241,14 +290,18 @@ def main(argv=None):
                    default=("w1", "w2", "bottleneck"), help="distances timed")
     p.add_argument("--only", nargs="+", choices=("image", "interaction", "distances"),
                    default=("image", "interaction", "distances"))
+    p.add_argument("--profile", action="store_true",
+                   help="image part: CPU time per kernel of digital_pairs instead of the "
+                        "comparison with cripser")
     args = p.parse_args(argv)
     print(f"{platform.node()} {platform.processor() or platform.machine()}, "
           f"python {platform.python_version()}, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
     snaps = compression(args)
     k = nearest(snaps, args.rho)
     if "image" in args.only:
-        bench_image(*force_image_of(tiled(snaps[k], args.image_tiles), args.side), args)
-        bench_image(*disk_image_of(args.side), args)
+        run_image = profile_image if args.profile else bench_image
+        run_image(*force_image_of(tiled(snaps[k], args.image_tiles), args.side), args)
+        run_image(*disk_image_of(args.side), args)
     if "interaction" in args.only:
         bench_interaction(snaps[k], args)
     if "distances" in args.only:

@@ -451,8 +451,10 @@ def value_plateaus(height, width, keys, run_start, row_first, label, adjacent_a,
     consecutive rows (the run above first); ``corner_a``/``corner_b`` (int32, at least R)
     receive the places where both rows change run at the same column: runs ``v`` (above)
     and ``u`` (below) end there, so ``v`` touches ``u + 1`` and ``v + 1`` touches ``u`` at a
-    corner (8- but maybe not 4-adjacent). Returns the numbers of adjacent pairs and of
-    corners. Time O(R).
+    corner (8- but maybe not 4-adjacent). A corner where ``v`` and ``u`` (or ``v + 1`` and
+    ``u + 1``) have the same key is left out: those two are one plateau, so both corner
+    pairs are pairs of plateaus already touching in a row (a straight boundary crossing the
+    rows, the common case). Returns the numbers of adjacent pairs and of corners. Time O(R).
     """
     for u in range(label.shape[0]):
         label[u] = u
@@ -473,7 +475,8 @@ def value_plateaus(height, width, keys, run_start, row_first, label, adjacent_a,
             end_v = run_start[v + 1] - above
             end_u = run_start[u + 1] - here
             x1 = min(end_v, end_u)
-            if keys[run_start[v]] == keys[run_start[u]]:
+            same = keys[run_start[v]] == keys[run_start[u]]
+            if same:
                 ra = _find_label(label, u)
                 rb = _find_label(label, v)
                 if ra < rb:
@@ -486,7 +489,8 @@ def value_plateaus(height, width, keys, run_start, row_first, label, adjacent_a,
                 n_adjacent += 1
             if x1 == width:
                 break
-            if end_v == x1 and end_u == x1:
+            if (end_v == x1 and end_u == x1 and not same
+                    and keys[run_start[v + 1]] != keys[run_start[u + 1]]):
                 corner_a[n_corners] = v
                 corner_b[n_corners] = u
                 n_corners += 1

@@ -102,12 +102,17 @@ def persistence_pairs(image: ArrayLike) -> PersistencePairs:
     convention of :func:`~forcetopo.homology.betti_curve`, whose ``b0`` and ``b1_raw`` are
     the numbers of pairs with ``death <= t < birth``. The diagram equals GUDHI's
     ``CubicalComplex(top_dimensional_cells=-image)`` persistence with signs flipped.
-    The image is first cut into plateaus (4-connected regions of equal value); components
-    come from a union-find over 8-adjacent plateaus in decreasing value, holes from one over
-    4-adjacent plateaus in increasing value with a node for the outside (Alexander duality).
-    Time O(HW + G log G) for G plateaus. Images with few plateaus (runs of equal value
-    shorter than two pixels on average, e.g. noise) are done pixel by pixel instead, after a
-    full sort: O(HW log HW).
+    The image is first cut into plateaus (4-connected regions of equal value), and the same
+    walk over pairs of rows records which runs touch; components come from a union-find over
+    8-adjacent plateaus in decreasing value, holes from one over 4-adjacent plateaus in
+    increasing value with a node for the outside (Alexander duality), both over edge lists
+    counting-sorted by the rank of their value, with the repeats of a pair (one per row
+    along a shared boundary) mostly dropped. Time O(HW + R + G log G) for R runs and G
+    plateaus (0.06 s of CPU for a 2048² force image, about 30x Cubical Ripser, see
+    ``docs/benchmarks.md``); memory beyond the image about 45 bytes per run (27 MiB at
+    2048², 0.8x a float64 image). Images with few plateaus (runs of equal value shorter
+    than two pixels on average, e.g. noise) are done pixel by pixel instead, after a full
+    sort: O(HW log HW).
 
     Examples
     --------

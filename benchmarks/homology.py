@@ -154,34 +154,44 @@ def measure_times(names, img, thr, rounds, repeats):
     return times, results
 
 
-def profile_kernels(img, thr, repeats):
-    """Median seconds per kernel of forcetopo.homology over ``repeats`` betti_curve calls."""
+def time_kernels(wrapper_module, call, repeats, clock=time.perf_counter):
+    """Median seconds per kernel of forcetopo.homology._kernels over ``repeats`` calls of
+    ``call()``, the kernels being looked up through ``wrapper_module._kernels`` (the module
+    of the wrapper timed); returns the median of the whole calls and ``{kernel: seconds}``
+    for the kernels used."""
     import types
 
-    from forcetopo.homology import _kernels, curves
+    from forcetopo.homology import _kernels
 
     spent = {name: [] for name in _kernels.__all__}
     timed = types.SimpleNamespace()
     for name in _kernels.__all__:
         def wrapper(*args, _kernel=getattr(_kernels, name), _name=name):
-            t0 = time.perf_counter()
+            t0 = clock()
             out = _kernel(*args)
-            spent[_name][-1] += time.perf_counter() - t0
+            spent[_name][-1] += clock() - t0
             return out
         setattr(timed, name, wrapper)
     totals = []
-    curves._kernels = timed
+    wrapper_module._kernels = timed
     try:
         for _ in range(repeats):
             for name in spent:
                 spent[name].append(0.0)
-            t0 = time.perf_counter()
-            betti_curve(img, thr, min_hole_area=0)
-            totals.append(time.perf_counter() - t0)
+            t0 = clock()
+            call()
+            totals.append(clock() - t0)
     finally:
-        curves._kernels = _kernels
+        wrapper_module._kernels = _kernels
     return float(np.median(totals)), {n: float(np.median(v)) for n, v in spent.items()
                                       if any(v)}
+
+
+def profile_kernels(img, thr, repeats):
+    """Median seconds per kernel of forcetopo.homology over ``repeats`` betti_curve calls."""
+    from forcetopo.homology import curves
+
+    return time_kernels(curves, lambda: betti_curve(img, thr, min_hole_area=0), repeats)
 
 
 def measure_tracemalloc(name, img, thr):

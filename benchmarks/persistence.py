@@ -178,40 +178,18 @@ def bench_image(image, what, args):
 def profile_image(image, what, args):
     """CPU seconds per kernel of one :func:`digital_pairs` call (median of the repeats) and
     the rest of the call (NumPy between the kernels, validation, sorting the pairs)."""
-    import types
+    from homology import time_kernels  # benchmarks/homology.py
 
-    from forcetopo.homology import _kernels, persistence
+    from forcetopo.homology import persistence
 
     print(f"\n## profile of digital_pairs: {image.shape[0]} x {image.shape[1]} {what}, "
           f"CPU time, median of {args.repeats}")
     digital_pairs(image[:64, :64])  # compile
-    spent = {name: [] for name in _kernels.__all__}
-    timed = types.SimpleNamespace()
-    for name in _kernels.__all__:
-        def wrapper(*a, _kernel=getattr(_kernels, name), _name=name):
-            t0 = time.process_time()
-            out = _kernel(*a)
-            spent[_name][-1] += time.process_time() - t0
-            return out
-        setattr(timed, name, wrapper)
-    totals = []
-    persistence._kernels = timed
-    try:
-        for _ in range(args.repeats):
-            for name in spent:
-                spent[name].append(0.0)
-            t0 = time.process_time()
-            digital_pairs(image)
-            totals.append(time.process_time() - t0)
-    finally:
-        persistence._kernels = _kernels
-    total = statistics.median(totals)
-    in_kernels = 0.0
-    for name, times in spent.items():
-        if any(times):
-            sec = statistics.median(times)
-            in_kernels += sec
-            print(f"  {name:22s} {sec * 1e3:7.1f} ms  {sec / total:5.1%}")
+    total, per_kernel = time_kernels(persistence, lambda: digital_pairs(image), args.repeats,
+                                     clock=time.process_time)
+    for name, sec in per_kernel.items():
+        print(f"  {name:22s} {sec * 1e3:7.1f} ms  {sec / total:5.1%}")
+    in_kernels = sum(per_kernel.values())
     print(f"  {'rest (NumPy)':22s} {(total - in_kernels) * 1e3:7.1f} ms  "
           f"{1 - in_kernels / total:5.1%}")
     print(f"  {'total':22s} {total * 1e3:7.1f} ms")

@@ -186,3 +186,27 @@ def test_diagrams_match_gudhi_on_larger_images():
     rng = np.random.default_rng(99)
     for _ in range(4000):
         _check_against_gudhi(random_image(rng, max_side=64))
+
+
+def _packed_disks(rng, side, n_values=None):
+    """A ``side``² image of overlapping disks of radius 2-6 pixels covering it about twice,
+    each one value (distinct, or ``1..n_values``), background 0: a force image's texture."""
+    img = np.zeros((side, side))
+    n_disks = int(2 * side * side / (np.pi * 16))
+    for r0, c0, rad in zip(rng.uniform(-3, side + 3, n_disks), rng.uniform(-3, side + 3, n_disks),
+                           rng.uniform(2.0, 6.0, n_disks)):
+        top, left = max(int(r0 - rad), 0), max(int(c0 - rad), 0)
+        rows, cols = np.ogrid[top:min(int(r0 + rad) + 2, side), left:min(int(c0 + rad) + 2, side)]
+        inside = (rows - r0) ** 2 + (cols - c0) ** 2 <= rad * rad
+        value = rng.integers(1, n_values + 1) if n_values else rng.exponential()
+        img[top:top + inside.shape[0], left:left + inside.shape[1]][inside] = value
+    return img
+
+
+@pytest.mark.slow
+def test_diagrams_match_gudhi_on_big_disk_images():
+    """512² images with tens of thousands of plateau pairs in flight (the table of recent
+    pairs evicts all the time), distinct values and ties."""
+    rng = np.random.default_rng(512)
+    for n_values in (None, 12, None, 3):
+        _check_against_gudhi(_packed_disks(rng, 512, n_values))

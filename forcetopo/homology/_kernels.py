@@ -1,7 +1,9 @@
 """Numba kernels for cubical homology of 2D images (closed-pixel convention).
 
 Kernels take C-contiguous arrays and scalars only; :mod:`forcetopo.homology.curves` and
-:mod:`forcetopo.homology.persistence` validate, allocate and wrap.
+:mod:`forcetopo.homology.persistence` validate, allocate and wrap (the persistence kernels
+allocate their union-find scratch, and :func:`plateau_edges` its edge lists, whose sizes
+only they know).
 
 Conventions shared by every kernel:
 

@@ -3,7 +3,8 @@
 1. **Image diagrams** (PD0, PD1 of the superlevel filtration of F̄) of a 2048² force image:
    :func:`forcetopo.homology.digital_pairs` against Cubical Ripser (``cripser.compute_ph`` of
    ``-image``, ``filtration="T"``, one thread), interleaved in the same run, and checked to
-   give the same finite pairs exactly.
+   give the same finite pairs exactly; wall and CPU seconds (the CPU time of the process is
+   less inflated by other work on a shared machine). ``--profile``: CPU time per kernel.
 2. **Interaction complex** of an N = 40,000 snapshot: building the flag complex
    (:func:`forcetopo.homology.snapshot_interaction_complex`) and its diagrams
    (:func:`forcetopo.homology.interaction_pairs`), against GUDHI's ``SimplexTree`` on the

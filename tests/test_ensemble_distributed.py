@@ -146,12 +146,19 @@ def _exists(pid):
         return False
 
 
-@pytest.mark.slow  # can wait forever: the nanny's restart of a SIGSTOPped worker is not
-# always seen by the coordinator (docs/ensemble.md, "Hung workers")
-def test_a_stopped_dask_worker_is_ended_by_its_nanny(client, tmp_path, slow_serial):
+def test_a_stopped_dask_worker_is_ended_by_its_nanny(client, tmp_path, slow_serial,
+                                                     monkeypatch):
     import signal as signals
     import threading
 
+    from forcetopo.ensemble import heartbeat
+
+    # the workers' kernels compiled (or loaded from Numba's cache) under the default grace,
+    # so that the shortened grace below measures silence, not a first compilation
+    warm = run_ensemble(TINY, tmp_path / "warm", realizations=2, client=client,
+                        thresholds=THRESHOLDS, progress=False)
+    assert warm.complete, (warm.failed, warm.results)
+    monkeypatch.setattr(heartbeat, "STARTUP_SECONDS", 20.0)  # the coordinator's grace, shortened
     out = tmp_path / "dask-hung"
     caught = {}
     thread = threading.Thread(target=_signal_when_running, args=(out, None, caught),
@@ -178,4 +185,36 @@ def test_a_stopped_dask_worker_is_ended_by_its_nanny(client, tmp_path, slow_seri
     assert result.complete, (result.failed, result.results)
     assert result.attempts == {victim: 1}
     assert any(r.index == victim and "no progress" in r.error for r in result.results)
+    resumed = [r for r in result.results if r.index == victim and r.status == "done"]
+    assert resumed and resumed[-1].resumed_from_step > 0  # from its checkpoint
+    assert f":{caught['pid']}" not in resumed[-1].worker  # in another process
     assert_measures_equal(out / f"r{victim:04d}.measures.h5", slow_serial(victim))
+
+
+def test_a_nanny_kills_only_its_own_worker_process():
+    """The kill sent to the nannies acts only in the nanny whose worker is that process on
+    that host (it may be sent to every nanny of the cluster)."""
+    import socket
+    import subprocess
+    import sys
+
+    from forcetopo.ensemble.distributed import _kill
+
+    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        class Nanny:
+            pid = child.pid
+
+        class OtherNanny:
+            pid = child.pid + 1
+
+        host = socket.gethostname()
+        assert not _kill(host + "-elsewhere", child.pid, Nanny())
+        assert not _kill(host, child.pid, OtherNanny())
+        assert not _kill(host, child.pid, None)
+        assert child.poll() is None
+        assert _kill(host, child.pid, Nanny())
+        assert child.wait(timeout=10) == -9
+    finally:
+        child.kill()
+        child.wait()

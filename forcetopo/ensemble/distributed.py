@@ -93,15 +93,25 @@ def _probe(address: str, timeout: float) -> None:
         ) from None
 
 
-def _kill(pid: int) -> None:
-    """Run by a worker's nanny: SIGKILL its worker process ``pid``."""
+def _kill(host: str, pid: int, dask_worker: Any = None) -> bool:
+    """Run by a worker's nanny (``Client.run(..., nanny=True)``, which passes the nanny as
+    ``dask_worker``): SIGKILL its worker process if that is process ``pid`` on ``host``.
+    Returns whether it did.
+
+    The check makes the call safe to send to several nannies (or to one whose worker was
+    replaced meanwhile): only the nanny of that very process acts."""
     import os
     import signal
+    import socket
 
+    if (dask_worker is None or getattr(dask_worker, "pid", None) != pid
+            or socket.gethostname() != host):
+        return False
     try:
         os.kill(pid, signal.SIGKILL)
     except OSError:
-        pass
+        return False
+    return True
 
 
 class DaskBackend:
@@ -177,13 +187,26 @@ class DaskBackend:
         from .heartbeat import read_note
 
         found = read_note(note)
+        if found is not None:
+            self._kill_worker(handle, found[0], found[1])
+        self.client.cancel([handle])
+
+    def _kill_worker(self, handle: Any, host: str, pid: int) -> bool:
+        """Have the nanny of worker process ``pid`` on ``host`` kill it; returns whether one
+        did.
+
+        ``Client.run`` waits for the nannies' answers (a sync function cannot be run without
+        waiting), so the process is gone before the task is cancelled and resubmitted: the
+        new attempt cannot be handed to the stopped worker. The nannies asked are those of
+        the workers the scheduler shows processing ``handle``, or all of them if it shows
+        none; each acts only on its own process (:func:`_kill`)."""
         try:
             where = [w for w, keys in self.client.processing().items() if handle.key in keys]
-            if found is not None and where:
-                self.client.run(_kill, found[1], workers=where, nanny=True, wait=False)
-        except Exception:  # noqa: BLE001 - best effort; the cancel below still applies
-            pass
-        self.client.cancel([handle])
+            killed = self.client.run(_kill, host, pid, workers=where or None, nanny=True,
+                                     on_error="ignore")
+        except Exception:  # noqa: BLE001 - best effort: the task is cancelled anyway
+            return False
+        return any(bool(v) for v in (killed or {}).values())
 
     def interrupt(self) -> None:
         """Stop the submitted tasks: Dask cannot stop a task running in a worker thread, so

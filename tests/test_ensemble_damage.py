@@ -62,11 +62,17 @@ def test_a_damaged_measures_file_is_measured_again(tiny_reference, tmp_path, cap
     assert list(read_summary(out).reduction.indices) == [0, 1, 2]  # not counted twice
 
 
-def test_a_damaged_finished_run_file_is_simulated_again(tiny_reference, tmp_path, capsys):
+@pytest.mark.parametrize("damage", ["truncated", "format"])
+def test_a_damaged_finished_run_file_is_simulated_again(tiny_reference, tmp_path, capsys,
+                                                        damage):
     out = tmp_path / "ens"
     _copy_finished(tiny_reference, out)
     (out / "r0002.measures.h5").unlink()
-    _truncate(out / "r0002.h5", 0.3)
+    if damage == "truncated":
+        _truncate(out / "r0002.h5", 0.3)
+    else:  # readable HDF5 that fails the run file's format check
+        with h5py.File(out / "r0002.h5", "r+") as f:
+            f.attrs["format_version"] = "x"
     result = run_ensemble(TINY, out, realizations=3, workers=1, thresholds=THRESHOLDS,
                           progress=False)
     assert result.complete, (result.failed, result.results)

@@ -20,6 +20,7 @@ from ensemble_cases import (  # noqa: E402,F401 - fixtures
     assert_measures_equal,
     assert_summaries_equal,
     slow_serial,
+    stuck_once,
     tiny_reference,
 )
 
@@ -189,6 +190,23 @@ def test_a_stopped_dask_worker_is_ended_by_its_nanny(client, tmp_path, slow_seri
     assert resumed and resumed[-1].resumed_from_step > 0  # from its checkpoint
     assert f":{caught['pid']}" not in resumed[-1].worker  # in another process
     assert_measures_equal(out / f"r{victim:04d}.measures.h5", slow_serial(victim))
+
+
+def test_a_dask_worker_stuck_in_a_loop_is_ended(client, tmp_path, tiny_reference,
+                                                monkeypatch):
+    import functools
+
+    from forcetopo.ensemble import distributed as backends
+
+    monkeypatch.setattr(backends, "DaskBackend",
+                        functools.partial(backends.DaskBackend, runner=stuck_once))
+    out = tmp_path / "dask-loop"
+    result = run_ensemble(TINY, out, realizations=3, client=client, thresholds=THRESHOLDS,
+                          progress=False, hang_seconds=2.0)
+    assert result.complete, (result.failed, result.results)
+    assert result.attempts == {0: 1}
+    assert any(r.index == 0 and "no progress" in r.error for r in result.results)
+    assert_summaries_equal(out / "summary.h5", tiny_reference.summary)
 
 
 def test_a_nanny_kills_only_its_own_worker_process():

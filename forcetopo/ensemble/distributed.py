@@ -123,13 +123,18 @@ class DaskBackend:
         Connected to the cluster (not closed by this backend unless ``own_client``).
     own_client : bool
         Close ``client`` in :meth:`close`.
+    runner : callable, optional
+        What a worker runs for each task (a module-level function taking a
+        :class:`~.task.RealizationTask`, importable on the workers); default
+        :func:`~.task.run_realization`.
     """
 
-    def __init__(self, client: Any, *, own_client: bool = False) -> None:
+    def __init__(self, client: Any, *, own_client: bool = False, runner=None) -> None:
         if not (hasattr(client, "submit") and hasattr(client, "scheduler_info")):
             raise InputError(f"client={client!r} is not a dask.distributed Client")
         self.client = client
         self.own_client = own_client
+        self.runner = runner
         self._live: dict[Any, "RealizationTask"] = {}
 
     @property
@@ -150,7 +155,8 @@ class DaskBackend:
         from .task import run_realization
 
         key = f"forcetopo-r{task.index:04d}-{uuid.uuid4().hex[:12]}"
-        future = self.client.submit(run_realization, task, key=key, pure=False, retries=0)
+        future = self.client.submit(self.runner or run_realization, task, key=key, pure=False,
+                                    retries=0)
         self._live[future] = task
         return future
 

@@ -62,7 +62,7 @@ class StopFlag:
 
     Loops read ``signal`` between chunks of work; each read also calls the poll installed by
     :func:`watching` in this thread, if any (a heartbeat), whose non-empty answer stops the
-    loop as that signal would.
+    loop as that signal would, and which may raise (also after a signal) to abandon the work.
     """
 
     def __init__(self) -> None:
@@ -71,8 +71,11 @@ class StopFlag:
 
     @property
     def signal(self) -> str:
-        if not self._signal and self._poll is not None:
-            self._signal = self._poll() or ""
+        if self._poll is not None:
+            # polled even once a signal is in: the poll may raise to say that the work is no
+            # longer this loop's (a replaced ensemble attempt must not write its checkpoint)
+            answer = self._poll() or ""
+            self._signal = self._signal or answer
         return self._signal
 
     @signal.setter
@@ -111,7 +114,7 @@ def catch_signals() -> Iterator[StopFlag]:
 
     def handler(signum, frame):
         name = signal.Signals(signum).name
-        if flag.signal:
+        if flag._signal:  # not the property: no poll inside a signal handler
             raise Interrupted(name)
         flag.signal = name
 

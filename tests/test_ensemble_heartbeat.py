@@ -169,3 +169,28 @@ def test_a_rerun_waits_for_an_attempt_of_an_earlier_command(tmp_path, tiny_refer
     assert elapsed >= 3.0
     assert seen_run_file and not any(seen_run_file)  # not started while the other worked
     assert_measures_equal(out / "r0000.measures.h5", tiny_reference.out / "r0000.measures.h5")
+
+
+def test_a_replaced_attempt_stops_without_writing_even_when_signalled(tmp_path):
+    """A stopped worker that was replaced, then resumed and signalled (an orphaned pool process
+    ends itself with SIGTERM when it finds its coordinator gone) must not write its checkpoint
+    over the run file its replacement works on: the loop's next look at its flag raises."""
+    import time
+
+    from forcetopo._signals import catch_signals, watching
+
+    note = tmp_path / ".r0000.worker"
+    beating = Beating(note, "old", 0.0)
+    beating.start()
+    request_stop(note, "old", "end")  # the coordinator replaced this attempt
+    with watching(beating.poll), catch_signals() as stop:
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.05)  # the handler has set the flag
+        with pytest.raises(Superseded):
+            stop.signal
+    other = Beating(note, "new", 0.0)
+    other.start()
+    with watching(other.poll), catch_signals() as stop:  # the replacement is not concerned
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.05)
+        assert stop.signal == "SIGTERM"

@@ -114,3 +114,31 @@ def test_deferred_signal_starts_the_next_loop_stopped():
             assert stop.signal == ""
     finally:
         signal.signal(signal.SIGINT, old)
+
+
+def test_reproduce_stopped_mid_ensemble_adds_one_line(tmp_path):
+    """`forcetopo reproduce` (its plan printed first) stopped by SIGTERM while a realization
+    simulates: one more line, naming the signal and how to continue, exit 143; the lock is
+    released."""
+    out = tmp_path / "repro"
+    args = [sys.executable, "-m", "forcetopo", "reproduce", "--budget", "quick", "--out",
+            str(out), "--data-out", str(tmp_path / "data"), "--workers", "1", "-q",
+            "--no-figures"]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 240
+        while not any((run_status(r) or ("", 0))[1] >= 1 for r in out.glob("**/r0*.h5")):
+            assert time.monotonic() < deadline and proc.poll() is None, proc.stderr.read()
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 143, err
+    lines = err.strip().splitlines()
+    assert lines[-1].startswith("Interrupted by SIGTERM: finished realizations are kept"), err
+    assert "continue with: forcetopo reproduce --budget quick" in lines[-1]
+    assert sum("Interrupted" in line for line in lines) == 1, err
+    assert not any(word in err for word in ("Traceback", "Exception", "Error", "Warning")), err
+    assert lines[0].startswith("budget quick:")  # the rest is the plan, printed at the start
+    assert not list(out.glob("**/.lock"))

@@ -185,7 +185,8 @@ def test_a_stopped_dask_worker_is_ended_by_its_nanny(client, tmp_path, slow_seri
     victim = caught["index"]
     assert result.complete, (result.failed, result.results)
     assert result.attempts == {victim: 1}
-    assert any(r.index == victim and "no progress" in r.error for r in result.results)
+    assert any(r.index == victim and "no progress" in r.error and "has been ended" in r.error
+               for r in result.results)
     resumed = [r for r in result.results if r.index == victim and r.status == "done"]
     assert resumed and resumed[-1].resumed_from_step > 0  # from its checkpoint
     assert f":{caught['pid']}" not in resumed[-1].worker  # in another process

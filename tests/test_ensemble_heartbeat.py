@@ -112,6 +112,7 @@ def test_a_stopped_worker_is_ended_and_its_realization_resumed(tmp_path, slow_se
     assert result.complete, (result.failed, result.results)
     assert result.attempts == {victim: 1}  # charged to it alone
     hung = [r for r in result.results if "no progress" in r.error]
+    assert all("has been ended" in r.error for r in hung)
     assert [r.index for r in hung] == [victim]
     resumed = [r for r in result.results if r.index == victim and r.status == "done"]
     assert resumed and resumed[-1].resumed_from_step > 0  # from its checkpoint

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import time
 import uuid
-from typing import TYPE_CHECKING, Any, Iterable
+from typing import TYPE_CHECKING, Any, Callable, Iterable
 
 from ..errors import InputError
 from .local import WorkerLost
@@ -129,7 +129,9 @@ class DaskBackend:
         :func:`~.task.run_realization`.
     """
 
-    def __init__(self, client: Any, *, own_client: bool = False, runner=None) -> None:
+    def __init__(self, client: Any, *, own_client: bool = False,
+                 runner: Callable[["RealizationTask"], "RealizationResult"] | None = None
+                 ) -> None:
         if not (hasattr(client, "submit") and hasattr(client, "scheduler_info")):
             raise InputError(f"client={client!r} is not a dask.distributed Client")
         self.client = client
@@ -184,18 +186,18 @@ class DaskBackend:
             self._live.pop(handle, None)
             handle.release()
 
-    def end(self, handle: Any, note: str) -> None:
+    def end(self, handle: Any, note: str) -> bool:
         """End the (hung) worker process running ``handle``: its nanny, on the same host,
         kills it with SIGKILL (which also ends a stopped process) and starts a new one; the
         task is cancelled, and resubmitted by the coordinator. Without a nanny the task is
         only cancelled: should the process wake up, its heartbeat finds it replaced and it
-        stops without writing (:mod:`.heartbeat`)."""
+        stops without writing (:mod:`.heartbeat`). Returns whether the process was ended."""
         from .heartbeat import read_note
 
         found = read_note(note)
-        if found is not None:
-            self._kill_worker(handle, found[0], found[1])
+        ended = found is not None and self._kill_worker(handle, found[0], found[1])
         self.client.cancel([handle])
+        return ended
 
     def _kill_worker(self, handle: Any, host: str, pid: int) -> bool:
         """Have the nanny of worker process ``pid`` on ``host`` kill it; returns whether one
@@ -203,7 +205,7 @@ class DaskBackend:
 
         ``Client.run`` waits for the nannies' answers (a sync function cannot be run without
         waiting), so the process is gone before the task is cancelled and resubmitted: the
-        new attempt cannot be handed to the stopped worker. The nannies asked are those of
+        new attempt cannot end up waiting behind the stopped one. The nannies asked are those of
         the workers the scheduler shows processing ``handle``, or all of them if it shows
         none; each acts only on its own process (:func:`_kill`)."""
         try:

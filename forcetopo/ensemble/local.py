@@ -204,19 +204,20 @@ class LocalPool:
         if self._executor is pool:
             self._executor = None
 
-    def end(self, handle: Future, note: str) -> None:
+    def end(self, handle: Future, note: str) -> bool:
         """End the (hung) process running ``handle``: SIGKILL, which also ends a stopped
         process. The pool breaks; its other processes checkpoint and the realizations are
-        resubmitted (:meth:`outcome`)."""
+        resubmitted (:meth:`outcome`). Returns whether the process was ended."""
         from .heartbeat import read_note
 
         found = read_note(note)
         if found is None or found[1] not in self._processes:
-            return
+            return False
         try:
             os.kill(found[1], signal.SIGKILL)
         except OSError:
-            pass
+            return False
+        return True
 
     def interrupt(self) -> None:
         """Forward one SIGINT to every pool process: each checkpoints and stops."""

@@ -388,10 +388,11 @@ def _end_hung(inflight: dict[Any, _Job], backend, watch: HeartbeatWatch) -> None
         silent = watch.hung(job.task.worker_path, job.token, job.timeout)
         if not silent:
             continue
-        job.hung = (f"no progress for {silent:.0f} s (limit {job.timeout:.0f} s): its worker "
-                    "was hung and has been ended")
         request_stop(job.task.worker_path, job.token, "end")  # should it wake up: write nothing
-        backend.end(handle, job.task.worker_path)
+        ended = backend.end(handle, job.task.worker_path)
+        job.hung = (f"no progress for {silent:.0f} s (limit {job.timeout:.0f} s): its worker "
+                    "was hung and " + ("has been ended" if ended else "could not be ended (a "
+                                       "Dask worker without a nanny); its task was cancelled"))
         watch.forget(job.token)
 
 

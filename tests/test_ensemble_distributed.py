@@ -1,5 +1,6 @@
 """The Dask backend on a real LocalCluster (scheduler + two worker processes on loopback):
-the same reduced numbers as the local pool, and a worker killed mid-realization survived."""
+the same reduced numbers as the local pool, a worker killed mid-realization survived, and a
+hung worker (stopped, or stuck in a loop) ended by its nanny and its realization resumed."""
 
 import os
 

@@ -1,5 +1,6 @@
 """The Dask backend on a real LocalCluster (scheduler + two worker processes on loopback):
-the same reduced numbers as the local pool, and a worker killed mid-realization survived."""
+the same reduced numbers as the local pool, a worker killed mid-realization survived, and a
+hung worker (stopped, or stuck in a loop) ended by its nanny and its realization resumed."""
 
 import os
 
@@ -20,6 +21,7 @@ from ensemble_cases import (  # noqa: E402,F401 - fixtures
     assert_measures_equal,
     assert_summaries_equal,
     slow_serial,
+    stuck_once,
     tiny_reference,
 )
 
@@ -146,12 +148,19 @@ def _exists(pid):
         return False
 
 
-@pytest.mark.slow  # can wait forever: the nanny's restart of a SIGSTOPped worker is not
-# always seen by the coordinator (docs/ensemble.md, "Hung workers")
-def test_a_stopped_dask_worker_is_ended_by_its_nanny(client, tmp_path, slow_serial):
+def test_a_stopped_dask_worker_is_ended_by_its_nanny(client, tmp_path, slow_serial,
+                                                     monkeypatch):
     import signal as signals
     import threading
 
+    from forcetopo.ensemble import heartbeat
+
+    # the workers' kernels compiled (or loaded from Numba's cache) under the default grace,
+    # so that the shortened grace below measures silence, not a first compilation
+    warm = run_ensemble(TINY, tmp_path / "warm", realizations=2, client=client,
+                        thresholds=THRESHOLDS, progress=False)
+    assert warm.complete, (warm.failed, warm.results)
+    monkeypatch.setattr(heartbeat, "STARTUP_SECONDS", 20.0)  # the coordinator's grace, shortened
     out = tmp_path / "dask-hung"
     caught = {}
     thread = threading.Thread(target=_signal_when_running, args=(out, None, caught),
@@ -177,5 +186,55 @@ def test_a_stopped_dask_worker_is_ended_by_its_nanny(client, tmp_path, slow_seri
     victim = caught["index"]
     assert result.complete, (result.failed, result.results)
     assert result.attempts == {victim: 1}
-    assert any(r.index == victim and "no progress" in r.error for r in result.results)
+    assert any(r.index == victim and "no progress" in r.error and "has been ended" in r.error
+               for r in result.results)
+    resumed = [r for r in result.results if r.index == victim and r.status == "done"]
+    assert resumed and resumed[-1].resumed_from_step > 0  # from its checkpoint
+    assert f":{caught['pid']}" not in resumed[-1].worker  # in another process
     assert_measures_equal(out / f"r{victim:04d}.measures.h5", slow_serial(victim))
+
+
+def test_a_dask_worker_stuck_in_a_loop_is_ended(client, tmp_path, tiny_reference,
+                                                monkeypatch):
+    import functools
+
+    from forcetopo.ensemble import distributed as backends
+
+    monkeypatch.setattr(backends, "DaskBackend",
+                        functools.partial(backends.DaskBackend, runner=stuck_once))
+    out = tmp_path / "dask-loop"
+    result = run_ensemble(TINY, out, realizations=3, client=client, thresholds=THRESHOLDS,
+                          progress=False, hang_seconds=2.0)
+    assert result.complete, (result.failed, result.results)
+    assert result.attempts == {0: 1}
+    assert any(r.index == 0 and "no progress" in r.error for r in result.results)
+    assert_summaries_equal(out / "summary.h5", tiny_reference.summary)
+
+
+def test_a_nanny_kills_only_its_own_worker_process():
+    """The kill sent to the nannies acts only in the nanny whose worker is that process on
+    that host (it may be sent to every nanny of the cluster)."""
+    import socket
+    import subprocess
+    import sys
+
+    from forcetopo.ensemble.distributed import _kill
+
+    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        class Nanny:
+            pid = child.pid
+
+        class OtherNanny:
+            pid = child.pid + 1
+
+        host = socket.gethostname()
+        assert not _kill(host + "-elsewhere", child.pid, Nanny())
+        assert not _kill(host, child.pid, OtherNanny())
+        assert not _kill(host, child.pid, None)
+        assert child.poll() is None
+        assert _kill(host, child.pid, Nanny())
+        assert child.wait(timeout=10) == -9
+    finally:
+        child.kill()
+        child.wait()

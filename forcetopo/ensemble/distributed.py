@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import time
 import uuid
-from typing import TYPE_CHECKING, Any, Iterable
+from typing import TYPE_CHECKING, Any, Callable, Iterable
 
 from ..errors import InputError
 from .local import WorkerLost
@@ -93,15 +93,25 @@ def _probe(address: str, timeout: float) -> None:
         ) from None
 
 
-def _kill(pid: int) -> None:
-    """Run by a worker's nanny: SIGKILL its worker process ``pid``."""
+def _kill(host: str, pid: int, dask_worker: Any = None) -> bool:
+    """Run by a worker's nanny (``Client.run(..., nanny=True)``, which passes the nanny as
+    ``dask_worker``): SIGKILL its worker process if that is process ``pid`` on ``host``.
+    Returns whether it did.
+
+    The check makes the call safe to send to several nannies (or to one whose worker was
+    replaced meanwhile): only the nanny of that very process acts."""
     import os
     import signal
+    import socket
 
+    if (dask_worker is None or getattr(dask_worker, "pid", None) != pid
+            or socket.gethostname() != host):
+        return False
     try:
         os.kill(pid, signal.SIGKILL)
     except OSError:
-        pass
+        return False
+    return True
 
 
 class DaskBackend:
@@ -113,13 +123,20 @@ class DaskBackend:
         Connected to the cluster (not closed by this backend unless ``own_client``).
     own_client : bool
         Close ``client`` in :meth:`close`.
+    runner : callable, optional
+        What a worker runs for each task (a module-level function taking a
+        :class:`~.task.RealizationTask`, importable on the workers); default
+        :func:`~.task.run_realization`.
     """
 
-    def __init__(self, client: Any, *, own_client: bool = False) -> None:
+    def __init__(self, client: Any, *, own_client: bool = False,
+                 runner: Callable[["RealizationTask"], "RealizationResult"] | None = None
+                 ) -> None:
         if not (hasattr(client, "submit") and hasattr(client, "scheduler_info")):
             raise InputError(f"client={client!r} is not a dask.distributed Client")
         self.client = client
         self.own_client = own_client
+        self.runner = runner
         self._live: dict[Any, "RealizationTask"] = {}
 
     @property
@@ -140,7 +157,8 @@ class DaskBackend:
         from .task import run_realization
 
         key = f"forcetopo-r{task.index:04d}-{uuid.uuid4().hex[:12]}"
-        future = self.client.submit(run_realization, task, key=key, pure=False, retries=0)
+        future = self.client.submit(self.runner or run_realization, task, key=key, pure=False,
+                                    retries=0)
         self._live[future] = task
         return future
 
@@ -168,22 +186,35 @@ class DaskBackend:
             self._live.pop(handle, None)
             handle.release()
 
-    def end(self, handle: Any, note: str) -> None:
+    def end(self, handle: Any, note: str) -> bool:
         """End the (hung) worker process running ``handle``: its nanny, on the same host,
         kills it with SIGKILL (which also ends a stopped process) and starts a new one; the
         task is cancelled, and resubmitted by the coordinator. Without a nanny the task is
         only cancelled: should the process wake up, its heartbeat finds it replaced and it
-        stops without writing (:mod:`.heartbeat`)."""
+        stops without writing (:mod:`.heartbeat`). Returns whether the process was ended."""
         from .heartbeat import read_note
 
         found = read_note(note)
+        ended = found is not None and self._kill_worker(handle, found[0], found[1])
+        self.client.cancel([handle])
+        return ended
+
+    def _kill_worker(self, handle: Any, host: str, pid: int) -> bool:
+        """Have the nanny of worker process ``pid`` on ``host`` kill it; returns whether one
+        did.
+
+        ``Client.run`` waits for the nannies' answers (a sync function cannot be run without
+        waiting), so the process is gone before the task is cancelled and resubmitted: the
+        new attempt cannot end up waiting behind the stopped one. The nannies asked are those of
+        the workers the scheduler shows processing ``handle``, or all of them if it shows
+        none; each acts only on its own process (:func:`_kill`)."""
         try:
             where = [w for w, keys in self.client.processing().items() if handle.key in keys]
-            if found is not None and where:
-                self.client.run(_kill, found[1], workers=where, nanny=True, wait=False)
-        except Exception:  # noqa: BLE001 - best effort; the cancel below still applies
-            pass
-        self.client.cancel([handle])
+            killed = self.client.run(_kill, host, pid, workers=where or None, nanny=True,
+                                     on_error="ignore")
+        except Exception:  # noqa: BLE001 - best effort: the task is cancelled anyway
+            return False
+        return any(bool(v) for v in (killed or {}).values())
 
     def interrupt(self) -> None:
         """Stop the submitted tasks: Dask cannot stop a task running in a worker thread, so

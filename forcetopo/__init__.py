@@ -207,6 +207,10 @@ _LAZY = {
     "CompressionDiagrams": "forcetopo.measures",
     "persistence_measures": "forcetopo.measures",
     "PERSISTENCE_KEYS": "forcetopo.measures",
+    # the G^2 proxy calibrated against rendered packings of known forces
+    "ProxyCalibration": "forcetopo.photo.calibration",
+    "proxy_calibration": "forcetopo.photo.calibration",
+    "render_calibration_photos": "forcetopo.photo.calibration",
 }
 
 __all__ = [

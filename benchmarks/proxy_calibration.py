@@ -76,6 +76,18 @@ def simulate_run(path: Path, n: int, seed: int) -> Path:
     return path
 
 
+def rise_exponent(cal, max_order=0.3):
+    """Exponent ``b`` of ``G^2 ~ F^b`` (least squares in logs) over the loaded disks of the
+    photos with mean fringe order in (0, ``max_order``] whose ``G^2`` is above 10 times the
+    median of the unloaded disks' (the noise floor)."""
+    floor = float(np.median(cal.g2[cal.force == 0])) if np.any(cal.force == 0) else 0.0
+    light = np.flatnonzero((cal.mean_order > 0.05) & (cal.mean_order <= max_order))
+    sel = np.isin(cal.photo, light) & (cal.force > 0) & (cal.g2 > 10 * floor)
+    if sel.sum() < 3:
+        return float("nan"), int(sel.sum())
+    return float(np.polyfit(np.log(cal.force[sel]), np.log(cal.g2[sel]), 1)[0]), int(sel.sum())
+
+
 def plot(path: Path, cal, curves, real):
     import matplotlib
 
@@ -83,15 +95,15 @@ def plot(path: Path, cal, curves, real):
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
-    ok = (cal.force > 0) & (cal.g2 > 0)
+    ok = (cal.force > 1e-3) & (cal.g2 > 0)
     order = cal.mean_order[cal.photo[ok]]
     sc = ax[0].scatter(cal.force[ok], cal.g2[ok], c=order, cmap="viridis", s=4, alpha=0.6)
-    keep = cal.curve_force > 0
+    keep = cal.curve_force > 1e-3
     ax[0].plot(cal.curve_force[keep], cal.curve_g2[keep], "r-", lw=1.5,
                label="isotonic fit G²(F)")
     ax[0].set(xscale="log", yscale="log", xlabel="true force Σ fn on the disk [N]",
               ylabel="per-disk G² (analyze) [intensity²/px²]",
-              title="step09 optics: G² against true force")
+              title="step09 optics: G² against true force (F > 1 mN)")
     ax[0].legend(loc="lower right")
     fig.colorbar(sc, ax=ax[0], label="mean fringe order of its photo")
     for name, c in curves.items():
@@ -143,13 +155,15 @@ def main(argv=None):
             t0 = time.perf_counter()
             cal = proxy_calibration(photos, options=options, levels=rho)
             key = f"{name} {vname}"
+            b, used = rise_exponent(cal)
             results[key] = cal.summary() | {"seconds_render": t_render,
-                                            "seconds_analyze": time.perf_counter() - t0}
+                                            "seconds_analyze": time.perf_counter() - t0,
+                                            "rise_exponent": b, "rise_disks": used}
             curves[key] = cal
             if name == "step09" and vname == "defaults":
                 main_cal = cal
-            print(f"{key}: pooled Spearman {cal.spearman:.3f} (loaded {cal.spearman_loaded:.3f})",
-                  flush=True)
+            print(f"{key}: pooled Spearman {cal.spearman:.3f} (loaded {cal.spearman_loaded:.3f}), "
+                  f"G^2 ~ F^{b:.2f} at mean orders <= 0.3 ({used} disks)", flush=True)
     print("\n| rho | mean fringe order | " + " | ".join(curves) + " |")
     print("|---" * (2 + len(curves)) + "|")
     first = next(iter(curves.values()))

@@ -18,8 +18,9 @@ Reads ``../shared/data/photoelastic`` (or ``$FORCETOPO_PHOTO_DATA``; never commi
 
    - ``own``: each frame with its own PeGS2 contact list and Hough radii (integers, which
      differ by 1 px between the frames on 9 of the 29 disks);
-   - ``common``: both frames with one contact list (the contacts present in both, wall
-     contacts matched by disk and direction) and one radius per disk (the mean of the two):
+   - ``common_contacts``: both frames with one contact list (the contacts present in both,
+     wall contacts matched by disk and direction), each with its own radii;
+   - ``common``: the same contacts and one radius per disk (the mean of the two frames'):
      what is left of the disagreement is not contact detection.
 
 3. Causes, per compared contact and disk:
@@ -328,6 +329,9 @@ def main(argv=None):
     radii4[match] = radii
     com1 = solve_frame(f1, pairs1, walls1, radii, args.cache, "common-0001")
     com4 = solve_frame(f4, pairs4, walls4, radii4, args.cache, "common-0004")
+    # common contacts with each frame's own radii: which of the two differences matters
+    cr1 = solve_frame(f1, pairs1, walls1, f1["radii"], args.cache, "contacts-0001")
+    cr4 = solve_frame(f4, pairs4, walls4, f4["radii"], args.cache, "contacts-0004")
     results["contacts"] = {"own_0001": int(own1["i"].size), "own_0004": int(own4["i"].size),
                            "common": int(com1["i"].size)}
     results["median_r2"] = {k: float(np.nanmedian(s["r2"])) for k, s in
@@ -338,7 +342,8 @@ def main(argv=None):
     for moved in args.moved:
         keep, _ = unchanged_disks(f1, f4, match, dist, moved)
         row = {"moved_below_px": moved, "disks": int(keep.sum())}
-        for name, (s1, s4) in (("own", (own1, own4)), ("common", (com1, com4))):
+        for name, (s1, s4) in (("own", (own1, own4)), ("common_contacts", (cr1, cr4)),
+                               ("common", (com1, com4))):
             _, a, b = compare_contacts(s1, s4, match, keep)
             row[name] = agreement(a, b)
         # without the "kept contacts" condition, as benchmarks/solve.py step09

@@ -109,6 +109,10 @@ __all__ = [
 DEFAULT_CONSENSUS = 3
 #: Weight of the balance rows of the global fit, per unit of ``fsigma * R`` force.
 DEFAULT_BALANCE_WEIGHT = 1e3
+#: With ``fit_gain``, the joint fit keeps each disk's gain at least this fraction of its
+#: per-disk fit's: from a start whose forces misplace a disk's fringes, a flat model is the
+#: quickest descent, and a disk at gain ~0 no longer constrains its forces.
+JOINT_GAIN_FLOOR = 0.5
 
 
 # ----------------------------------------------------------------------------- all disks
@@ -468,7 +472,8 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
     Jacobian needed 240 s for 119 disks without converging; this takes seconds.)
 
     ``optics`` maps a disk to the column of its gain (its offset is the next one) when those
-    are unknowns too (``x`` then continues after the ``2M`` forces); gains are held >= 0.
+    are unknowns too (``x`` then continues after the ``2M`` forces); gains are held >=
+    :data:`JOINT_GAIN_FLOOR` times the per-disk fits' ``gains``.
 
     Returns ``(x, converged, JtJ (dense, pixels only), pixel SSR, pixel rows)``.
     """
@@ -482,6 +487,9 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
     bounded = np.zeros(size, dtype=bool)
     bounded[:m] = True
     bounded[list(optics.values())] = True
+    lower = np.zeros(size)
+    for k, col in optics.items():
+        lower[col] = JOINT_GAIN_FLOOR * gains[k]
     cap_w = _CAP_WEIGHT * math.sqrt(max(sum(b[2].obs.size for b in blocks), 1)
                                     / max(len(blocks), 1))
 
@@ -535,14 +543,14 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
         return cost, pix_cost, A.tocsc(), (grad, pix)
 
     x = np.array(x0, dtype=float)
-    x[bounded] = np.maximum(x[bounded], 0.0)
+    x[bounded] = np.maximum(x[bounded], lower[bounded])
     lam = 1e-3
     cost, _, A, (grad, pix) = evaluate(x, True)
     converged = False
     for _ in range(max(int(max_iter), 1)):
         if stop is not None and stop():
             break
-        held = bounded & (x <= 0) & (grad > 0)
+        held = bounded & (x <= lower) & (grad > 0)
         free = np.flatnonzero(~held)
         Af = A[free][:, free]
         diag = Af.diagonal()
@@ -552,7 +560,7 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
             damped = Af + sparse.diags(lam * np.maximum(diag, 1e-12 * max(diag.max(), 1)))
             step[free] = -spsolve(damped.tocsc(), grad[free])
             trial = x + step
-            trial[bounded] = np.maximum(trial[bounded], 0.0)
+            trial[bounded] = np.maximum(trial[bounded], lower[bounded])
             new_cost = evaluate(trial, False)[0]
             if new_cost < cost:
                 accepted = True

@@ -2,6 +2,7 @@
 through analyze's pipeline, true per-disk forces, rank correlations, monotone fits, bad input."""
 
 import math
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -144,6 +145,41 @@ def test_rendered_run_file_has_the_asked_top_load(tmp_path):
     assert cal.g2.size == 6 and (cal.force > 0).any()
 
 
+def test_rendering_stops_on_a_signal_and_resumes(tmp_path, monkeypatch):
+    """A signal during the first photo stops before the second with Interrupted; the same call
+    again renders only the second."""
+    from forcetopo._signals import Interrupted
+    from forcetopo.photo import render_files
+
+    flag = type("Flag", (), {"signal": ""})()
+
+    @contextmanager
+    def fake_catch_signals():
+        yield flag
+
+    real = render_files._write_photo
+    written = []
+
+    def write_then_signal(*args, **kwargs):
+        written.append(real(*args, **kwargs))
+        flag.signal = "SIGTERM"
+        return written[-1]
+
+    optics = Optics(fsigma=FSIGMA, m_per_px=2.5e-4)
+    monkeypatch.setattr(render_files, "catch_signals", fake_catch_signals)
+    monkeypatch.setattr(render_files, "_write_photo", write_then_signal)
+    with pytest.raises(Interrupted):
+        render_calibration_photos(RUN, tmp_path, optics, px_per_diameter=40)
+    assert [p.name for p in written] == ["run-v1.0-s0000.png"]
+    flag.signal = ""
+    monkeypatch.setattr(render_files, "_write_photo", lambda *a, **k: written.append(
+        real(*a, **k)) or written[-1])
+    photos, _ = render_calibration_photos(RUN, tmp_path, optics, px_per_diameter=40,
+                                          snapshots=[-1, 0])
+    assert [p.name for p in written] == ["run-v1.0-s0000.png", "run-v1.0-s0001.png"]
+    assert [p.name for p in photos] == ["run-v1.0-s0001.png", "run-v1.0-s0000.png"]
+
+
 @pytest.mark.parametrize("call, message", [
     (lambda p: proxy_calibration([]), "at least one photo"),
     (lambda p: proxy_calibration([p / "missing.png"]), "missing.png: no such file"),
@@ -157,6 +193,8 @@ def test_rendered_run_file_has_the_asked_top_load(tmp_path):
      "no such run file"),
     (lambda p: render_calibration_photos(RUN, p, Optics(fsigma=1.0, m_per_px=1.0),
                                          top_order=0), "top_order"),
+    (lambda p: render_calibration_photos(RUN, p, Optics(fsigma=1.0, m_per_px=1.0),
+                                         snapshots=[2]), "index 2 is out of range"),
 ])
 def test_bad_input_is_one_line(tmp_path, call, message):
     _diametral_photo(tmp_path / "light-0.png", [0.1, 0.2, 0.3, 0.4])

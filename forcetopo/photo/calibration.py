@@ -313,7 +313,8 @@ def render_calibration_photos(run_file: str | os.PathLike, out_dir: str | os.Pat
                               top_order: float = 2.0, tangential: str = defaults.TANGENTIAL,
                               seed: int = 0, bits: int = defaults.RENDER_BITS,
                               progress: bool | None = None) -> tuple[list[Path], np.ndarray]:
-    """Render snapshots of a run file for :func:`proxy_calibration`, as ``forcetopo render``.
+    """Render the snapshots of a run file for :func:`proxy_calibration`, as ``forcetopo render
+    FILE.h5`` does (every snapshot, with one force unit), and return the selected ones.
 
     Parameters
     ----------
@@ -326,7 +327,8 @@ def render_calibration_photos(run_file: str | os.PathLike, out_dir: str | os.Pat
         The polariscope and camera; its ``m_per_px`` with ``px_per_diameter`` fixes the
         physical disk size (``diameter_m = m_per_px * px_per_diameter``).
     snapshots : sequence of int, optional
-        Snapshot indices (default all with a positive contact force).
+        Snapshot indices to return (default all with a positive contact force); the force
+        unit is set on these.
     px_per_diameter : float
         Pixels per mean disk diameter.
     top_order : float
@@ -348,10 +350,18 @@ def render_calibration_photos(run_file: str | os.PathLike, out_dir: str | os.Pat
     photos : list of Path
     rho : (P,) ndarray
         Packing fraction of each photo's snapshot.
+
+    Raises
+    ------
+    InputError
+        No run file, ``top_order`` not a positive number, no snapshot with a positive force.
+    forcetopo._signals.Interrupted
+        SIGINT or SIGTERM: the photos written so far are complete, and the same call again
+        renders only the rest.
     """
     import dataclasses as dc
 
-    from .._progress import ProgressBar
+    from .._signals import Interrupted
     from ..io import read_snapshot, snapshot_count
     from .render_files import render_run_file
     from .snapshot_scene import auto_force_unit
@@ -362,6 +372,11 @@ def render_calibration_photos(run_file: str | os.PathLike, out_dir: str | os.Pat
     if not (math.isfinite(top_order) and top_order > 0):
         raise InputError(f"top_order must be a number > 0, got {top_order}")
     count = snapshot_count(path)
+    if snapshots is not None:
+        bad = [k for k in snapshots if not -count <= int(k) < count]
+        if bad:
+            raise InputError(f"{path} holds {count} snapshots; index {bad[0]} is out of range")
+        snapshots = list(dict.fromkeys(int(k) % count for k in snapshots))
     snaps = {k: read_snapshot(path, k) for k in
              (range(count) if snapshots is None else snapshots)}
     if snapshots is None:
@@ -369,6 +384,7 @@ def render_calibration_photos(run_file: str | os.PathLike, out_dir: str | os.Pat
                  if np.any(np.asarray(s.contact_normal_force) > 0)}
     if not snaps:
         raise InputError(f"{path}: no snapshot with a positive contact force to render")
+
     def mean_positive(snap):
         fn = np.asarray(snap.contact_normal_force, dtype=float)
         return float(fn[fn > 0].mean()) if np.any(fn > 0) else 0.0
@@ -378,16 +394,13 @@ def render_calibration_photos(run_file: str | os.PathLike, out_dir: str | os.Pat
     fsigma = optics.fsigma if optics.channels == 1 else optics.fsigma[0]
     force_unit = auto_force_unit([top], diameter_m=diameter_m, fsigma=fsigma,
                                  mean_order=top_order)
-    photos, rho = [], []
-    bar = ProgressBar(len(snaps), enabled=progress)
+    summary = render_run_file(path, out_dir, lambda m: dc.replace(optics, m_per_px=m),
+                              px_per_diameter=px_per_diameter, diameter_m=diameter_m,
+                              force_unit=force_unit, tangential=tangential, seed=seed,
+                              bits=bits, progress=progress)
+    if summary.signal:  # the photos written are complete; the same call renders the rest
+        raise Interrupted(summary.signal)
     stem = Path(path).stem
-    for done, (k, snap) in enumerate(snaps.items()):
-        render_run_file(f"{path}:{k}", out_dir, lambda m: dc.replace(optics, m_per_px=m),
-                        px_per_diameter=px_per_diameter, diameter_m=diameter_m,
-                        force_unit=force_unit, tangential=tangential, seed=seed, bits=bits,
-                        progress=False)
-        photos.append(Path(out_dir) / f"{stem}-s{k % count:04d}.png")
-        rho.append(float(snap.rho))
-        bar.update(done + 1, snapshot=k)
-    bar.close()
+    photos = [Path(out_dir) / f"{stem}-s{k:04d}.png" for k in snaps]
+    rho = [float(s.rho) for s in snaps.values()]
     return photos, np.array(rho)

@@ -17,10 +17,11 @@ g2-disks --centers NAME.disks.csv``), and sets each disk's ``G^2`` against its t
 - two monotone (isotonic) fits, by :func:`scipy.optimize.isotonic_regression`: the calibration
   curve ``G^2(F)`` (non-decreasing in ``F``: where it flattens, ``G^2`` has saturated) and the
   map ``F(G^2)`` (the least-squares non-decreasing estimate of the force given ``G^2``, what a
-  photo's ``G^2`` can be converted with). Isotonic rather than a formula: ``G^2`` grows like
-  ``F^2`` while fringes are few and wide, then more slowly as they crowd and the blur and the
-  pixels average them out; no closed form covers both on real optics, and a monotone fit assumes
-  only what the proxy is supposed to be.
+  photo's ``G^2`` can be converted with). Isotonic rather than a formula: ``G^2`` grows as a
+  power of ``F`` while fringes are few and wide (``F^1.35`` measured below a third of a fringe),
+  then levels off and even falls as they crowd and the blur and the pixels average them out;
+  no power law with saturation covers that on real optics, and a monotone fit assumes only
+  what a proxy must satisfy (where ``G^2`` falls, it shows as a plateau).
 
 ``docs/photoelastic.md`` (*Calibration against rendered packings*) has the figures of
 ``benchmarks/proxy_calibration.py``.

@@ -94,6 +94,8 @@ def plot(path: Path, cal, curves, real):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from forcetopo.figures._style import save_figure
+
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
     ok = (cal.force > 1e-3) & (cal.g2 > 0)
     order = cal.mean_order[cal.photo[ok]]
@@ -117,10 +119,8 @@ def plot(path: Path, cal, curves, real):
               title="per photo; ★ real Gsq photos against PeGS's forces", ylim=(-0.6, 1.0))
     ax[1].legend(fontsize=8, loc="lower left")
     fig.tight_layout()
-    tmp = Path(str(path) + ".tmp.png")
-    fig.savefig(tmp, dpi=72)
+    save_figure(fig, path.parent, path.stem, ("png",), dpi=72)  # atomically
     plt.close(fig)
-    os.replace(tmp, path)
 
 
 def main(argv=None):

@@ -277,6 +277,8 @@ def plot(path, f1, f4, photo_change, r2min, diff, g2_change, force_change):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from forcetopo.figures._style import save_figure
+
     fig, ax = plt.subplots(1, 3, figsize=(12, 3.6))
     sc = ax[0].scatter(f1, f4, c=photo_change, cmap="magma_r", vmin=0, vmax=0.6, s=22)
     top = 1.05 * max(f1.max(), f4.max())
@@ -293,10 +295,8 @@ def plot(path, f1, f4, photo_change, r2min, diff, g2_change, force_change):
     ax[2].set(xlabel="min R² of the contact's disks (both frames)",
               ylabel="|ΔF| / mean F", title="disagreement against fit quality")
     fig.tight_layout()
-    tmp = Path(str(path) + ".tmp.png")
-    fig.savefig(tmp, dpi=72)
+    save_figure(fig, path.parent, path.stem, ("png",), dpi=72)  # atomically
     plt.close(fig)
-    os.replace(tmp, path)
 
 
 def main(argv=None):

@@ -1,4 +1,4 @@
-"""Fast checks of the frame-to-frame helpers of benchmarks/step09_frames.py on synthetic frames
+"""Fast checks of the frame-to-frame functions of benchmarks/step09_frames.py on synthetic frames
 (matching disks, 'unchanged' disks, the common contact list, the image change); the real
 photos are only read by the benchmark itself."""
 

@@ -115,6 +115,15 @@ def test_heavy_loads_crowd_the_fringes_and_lower_the_rank_correlation(tmp_path):
     assert cal.spearman_by_photo[1] < cal.spearman_by_photo[0] - 0.3
 
 
+def test_a_photo_of_unloaded_disks_counts(tmp_path, light_photos):
+    """No fringes at all (G^2 = 0 on every disk, which analyze refuses to normalize): still a
+    calibration photo, whose own rank correlation is undefined."""
+    _diametral_photo(tmp_path / "unloaded.png", np.zeros(9), noise=0.0)
+    cal = proxy_calibration([tmp_path / "unloaded.png", light_photos[0][0]])
+    assert (cal.g2[cal.photo == 0] == 0).all() and (cal.force[cal.photo == 0] == 0).all()
+    assert np.isnan(cal.spearman_by_photo[0]) and cal.spearman_by_photo[1] > 0.95
+
+
 def test_monotone_fit_pools_violators_and_averages_ties():
     xs, fit = monotone_fit([0, 1, 2], [1.0, 3.0, 2.0])
     np.testing.assert_allclose(xs, [0, 1, 2])

@@ -270,7 +270,9 @@ def proxy_calibration(photos: Sequence[str | os.PathLike], *,
                 raise InputError(f"{need}: no such file; a calibration photo needs its truth "
                                  "next to it (forcetopo render of a run file writes "
                                  "NAME.disks.csv and NAME.contacts.csv)")
-        o = dataclasses.replace(base, mode="g2-disks", centers=os.fspath(disks_csv),
+        # normalize="none": a photo of unloaded disks (all G^2 = 0) is data here, not an error
+        o = dataclasses.replace(base, mode="g2-disks", normalize="none",
+                                centers=os.fspath(disks_csv),
                                 centers_index_base=centers_index_base, disks=None,
                                 radius_range=None)
         pfi = photo_proxy(path, o)

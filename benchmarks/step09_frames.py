@@ -14,10 +14,10 @@ Reads ``../shared/data/photoelastic`` (or ``$FORCETOPO_PHOTO_DATA``; never commi
    same matched neighbours and the same number of wall contacts in PeGS2's contact lists of
    both frames). A contact is compared when both of its disks are unchanged.
 2. Both frames are solved (green channel, ``fsigma`` 140 N/m, 4.375e-5 m/px, dark field,
-   ``fit_gain``, the joint fit, as ``benchmarks/solve.py step09``) twice:
+   ``fit_gain``, the joint fit, as ``benchmarks/solve.py step09``) three ways:
 
    - ``own``: each frame with its own PeGS2 contact list and Hough radii (integers, which
-     differ by 1 px between the frames on 9 of the 29 disks);
+     differ by 1 px between the frames on 10 of the 29 disks);
    - ``common_contacts``: both frames with one contact list (the contacts present in both,
      wall contacts matched by disk and direction), each with its own radii;
    - ``common``: the same contacts and one radius per disk (the mean of the two frames'):
@@ -30,7 +30,9 @@ Reads ``../shared/data/photoelastic`` (or ``$FORCETOPO_PHOTO_DATA``; never commi
      1's forces (and the other way round); if that fit leaves about the same residual as the
      frame's own fit while its forces differ, the photo does not decide between them;
    - a real change: the photo's own per-disk G^2 (``disk_g2``, the ``analyze`` proxy,
-     solver-free) between the frames, against the solved force sums' change.
+     solver-free) between the frames, against the solved force sums' change, and the RMS
+     difference of each disk's two images aligned on its centre; and the contacts whose two
+     disks' G^2 changed least.
 """
 
 from __future__ import annotations

@@ -51,6 +51,8 @@ class ReproduceOutcome:
     figures_skipped : dict of str to str
         Figure name (or ``"all"``) -> why it was not drawn.
     claims : list of Claim
+    convergence : list of str
+        The extrapolation table of a convergence study (``--budget convergence``), by line.
     wall_seconds : float
     """
 
@@ -67,6 +69,7 @@ class ReproduceOutcome:
     figures: list[Path] = field(default_factory=list)
     figures_skipped: dict[str, str] = field(default_factory=dict)
     claims: list[Any] = field(default_factory=list)
+    convergence: list[str] = field(default_factory=list)
     wall_seconds: float = 0.0
 
 

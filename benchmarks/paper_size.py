@@ -184,6 +184,59 @@ def run_child(n: int, steps: int, workdir: Path, prep_vc: float) -> dict:
     return result
 
 
+# ---------------------------------------------------------------------------- report
+def extend(report: dict) -> None:
+    """The estimates derived from the measured numbers (also for ``--from-json``).
+
+    ``scaled``: the peer's cost per step at each state times N / N_peer times the same-run
+    per-particle-step ratio, interpolated linearly in rho between the lattice (0.60) and the
+    dense state (0.85). The large system's own 0.75 state, compressed at ``--prep-vc``, is
+    inhomogeneous (a dense layer along the walls: more contacts than the peer's at the same
+    rho), so its own integral (``full_engine_seconds``) is an upper bound.
+    """
+    big, peer = str(report["large_n"]), str(report["peer_n"])
+    sizes = {str(k): v for k, v in report["sizes"].items()}
+    report["sizes"] = sizes
+    ratio = report["ratio_per_particle_step"]
+    k = int(big) / int(peer)
+    r = lambda rho: float(np.interp(rho, [0.60, 0.85], [ratio["0.60"], ratio["0.85"]]))  # noqa
+    cost = {float(rho): v * k * r(float(rho))
+            for rho, v in sizes[peer]["seconds_per_step"].items()}
+    _, scaled = integrate(cost, int(big))
+    b, p = sizes[big], sizes[peer]
+    b["full_engine_seconds_scaled"] = scaled
+    b["realization_seconds_scaled"] = scaled + b["measures_seconds_full"]
+    report["engine_ratio"] = scaled / p["full_engine_seconds"]
+    report["measures_ratio"] = b["measures_seconds_full"] / p["measures_seconds_full"]
+    report["realization_ratio"] = b["realization_seconds_scaled"] / p["realization_seconds"]
+    report["realization_ratio_upper"] = b["realization_seconds"] / p["realization_seconds"]
+
+
+def print_report(report: dict) -> None:
+    big, peer = report["large_n"], report["peer_n"]
+    print(f"# paper_size: N = {big:,} against N = {peer:,} (same run), vc = {VC_PAPER:g}, "
+          f"load {report['machine']['load'][0]:.1f}, {report['started']}")
+    print("| N | ms/step 0.60 | 0.75 | 0.85 | full steps | compression | measures (57 snapshots) "
+          "| peak RSS | run file | checkpoint | snapshot | driver/engine |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for n in (peer, big):
+        s = report["sizes"][str(n)]
+        ms = [1e3 * s["seconds_per_step"][k] for k in ("0.60", "0.75", "0.85")]
+        comp = s.get("full_engine_seconds_scaled", s["full_engine_seconds"])
+        print(f"| {n:,} | {ms[0]:.3f} | {ms[1]:.3f} | {ms[2]:.3f} | {s['full_steps']:,} | "
+              f"{comp / 3600:.2f} h | {s['measures_seconds_full'] / 60:.1f} min | "
+              f"{s['peak_rss_bytes'] / 1e6:.0f} MB | {s['file_bytes'] / 1e6:.1f} MB | "
+              f"{s['checkpoint_bytes'] / 1e6:.1f} MB | {s['snapshot_bytes'] / 1e6:.2f} MB | "
+              f"{s['driver_over_engine_dense']:.2f} |")
+    print("per-particle-step cost, N = {:,} over N = {:,} (same-run median): {}".format(
+        big, peer, ", ".join(f"rho {k}: {v:.2f}" for k, v in
+                             report["ratio_per_particle_step"].items())))
+    print(f"same-run ratios N = {big:,} / N = {peer:,}: compression {report['engine_ratio']:.1f}"
+          f" (N^1.5: {(big / peer) ** 1.5:.1f}), measures {report['measures_ratio']:.1f}, "
+          f"realization {report['realization_ratio']:.1f} (upper bound from the large "
+          f"system's own 0.75 state: {report['realization_ratio_upper']:.1f})")
+
+
 # ---------------------------------------------------------------------------- main
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -199,12 +252,22 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--workdir", type=Path,
                    default=Path(tempfile.gettempdir()) / "forcetopo-bench-dem")
     p.add_argument("--json", type=Path, default=None)
+    p.add_argument("--from-json", type=Path, default=None,
+                   help="print the table of an earlier --json file (nothing is run)")
     p.add_argument("--child", type=int, default=None, help=argparse.SUPPRESS)
     return p.parse_args(argv)
 
 
 def main(argv=None) -> int:
     args = parse_args(argv)
+    if args.from_json is not None:
+        report = json.loads(args.from_json.read_text())
+        ns = sorted(int(k) for k in report["sizes"])
+        report.setdefault("large_n", ns[-1])
+        report.setdefault("peer_n", ns[0])
+        extend(report)
+        print_report(report)
+        return 0
     args.workdir.mkdir(parents=True, exist_ok=True)
     if args.child is not None:
         print(json.dumps(child_run(args.child, args.run_steps, args.workdir, args.prep_vc)))
@@ -256,28 +319,10 @@ def main(argv=None) -> int:
             "model_seconds": expected_seconds({"n": n, "vc": VC_PAPER}),
             **r}
     report["ratio_per_particle_step"] = {f"{rho:.2f}": v for rho, v in ratio.items()}
-    report["realization_ratio"] = (report["sizes"][args.n]["realization_seconds"]
-                                   / report["sizes"][args.peer_n]["realization_seconds"])
+    report["large_n"], report["peer_n"] = args.n, args.peer_n
     report["elapsed_seconds"] = time.time() - t_start
-    print(f"# paper_size: N = {args.n:,} against N = {args.peer_n:,} (same run), "
-          f"vc = {VC_PAPER:g}, load {report['machine']['load'][0]:.1f}")
-    print("| N | ms/step 0.60 | 0.75 | 0.85 | full steps | full compression | measures "
-          "| peak RSS | run file | checkpoint | snapshot | model |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for n in sizes:
-        s = report["sizes"][n]
-        ms = [1e3 * s["seconds_per_step"][k] for k in ("0.60", "0.75", "0.85")]
-        print(f"| {n:,} | {ms[0]:.3f} | {ms[1]:.3f} | {ms[2]:.3f} | {s['full_steps']:,} | "
-              f"{s['full_engine_seconds'] / 3600:.2f} h | {s['measures_seconds_full']:.0f} s | "
-              f"{s['peak_rss_bytes'] / 1e6:.0f} MB | {s['file_bytes'] / 1e6:.1f} MB | "
-              f"{s['checkpoint_bytes'] / 1e6:.1f} MB | {s['snapshot_bytes'] / 1e6:.2f} MB | "
-              f"{s['model_seconds'] / 3600:.2f} h |")
-    print("per-particle-step cost, N = {:,} over N = {:,} (same-run median): {}".format(
-        args.n, args.peer_n, ", ".join(f"rho {k}: {v:.2f}" for k, v in
-                                       report["ratio_per_particle_step"].items())))
-    print(f"realization (compression + measures) N = {args.n:,} / N = {args.peer_n:,}: "
-          f"{report['realization_ratio']:.1f} (N^1.5 scaling: "
-          f"{(args.n / args.peer_n) ** 1.5:.1f})")
+    extend(report)
+    print_report(report)
     if args.json:
         args.json.write_text(json.dumps(report, indent=1, default=float) + "\n")
     return 0

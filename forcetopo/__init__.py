@@ -139,6 +139,12 @@ _LAZY = {
     "claims_table": "forcetopo.reproduce",
     "Claim": "forcetopo.reproduce",
     "CLAIMS": "forcetopo.reproduce",
+    # reproduction: the convergence study (vc and N)
+    "ConvergenceBudget": "forcetopo.reproduce",
+    "CONVERGENCE_BUDGETS": "forcetopo.reproduce",
+    "analyze_convergence": "forcetopo.reproduce",
+    "read_convergence": "forcetopo.reproduce",
+    "reproduce_convergence": "forcetopo.reproduce",
     # demo
     "run_demo": "forcetopo.demo",
     "DemoResult": "forcetopo.demo",

@@ -23,13 +23,16 @@ DESCRIPTION = (
 
 def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     """Declare ``forcetopo reproduce`` and its options."""
+    from ..reproduce.convergence import CONVERGENCE_BUDGETS
     from ..reproduce.plan import BUDGETS
 
     p = subparsers.add_parser("reproduce", parents=list(parents), help=HELP,
                               description=DESCRIPTION)
-    p.add_argument("--budget", choices=list(BUDGETS), metavar="{" + ",".join(BUDGETS) + "}",
+    names = [*BUDGETS, *CONVERGENCE_BUDGETS]
+    p.add_argument("--budget", choices=names, metavar="{" + ",".join(names) + "}",
                    help="size of the run: quick (minutes), machine (this 2-core machine, "
-                   "<= 90 min), paper (the paper's sizes; for a cluster)")
+                   "<= 90 min), paper (the paper's sizes; for a cluster), convergence (the "
+                   "open claims against vc and N, extrapolated to the paper's; ~2 h)")
     p.add_argument("--out", "-o", metavar="DIR",
                    help="reproduction directory (ensembles and run files; large)")
     p.add_argument("--data-out", metavar="DIR",
@@ -94,6 +97,10 @@ def run(args: argparse.Namespace) -> int:
     from ..reproduce.plan import budget_by_name, budget_lines
     from ._cluster import connect_scheduler
 
+    from ..reproduce.convergence import is_convergence_budget
+
+    if is_convergence_budget(args.budget):
+        return _run_convergence(args)
     budget = budget_by_name(args.budget)
     check_inputs(budget, args.out,
                  args.data_out if args.data_out is not None else default_data_dir(budget),
@@ -124,6 +131,36 @@ def run(args: argparse.Namespace) -> int:
     return _report(outcome, args)
 
 
+def _workers(args, client) -> int:
+    if client is not None:
+        return max(1, len(client.scheduler_info().get("workers", {})))
+    from ..ensemble.local import usable_cores
+
+    return args.workers or usable_cores()
+
+
+def _run_convergence(args: argparse.Namespace) -> int:
+    """``forcetopo reproduce --budget convergence``: the study, its export and figures."""
+    from ..reproduce.convergence import (CONVERGENCE_BUDGETS, convergence_lines,
+                                         reproduce_convergence)
+    from ._cluster import connect_scheduler
+
+    budget = CONVERGENCE_BUDGETS[args.budget]
+    client = connect_scheduler(args)
+    for line in convergence_lines(budget, _workers(args, client)):
+        _say(line)
+    try:
+        outcome = reproduce_convergence(
+            budget, args.out, data_out=args.data_out, figures_out=args.figures_out,
+            workers=args.workers, client=client, seed=args.seed,
+            figures=not args.no_figures, replicates=args.resamples,
+            progress=False if args.quiet else None, command=_command(sys.argv), say=_say)
+    finally:
+        if client is not None:
+            client.close()
+    return _report(outcome, args)
+
+
 def _claims_text(claims) -> str:
     width = max((len(c.id) for c in claims), default=10)
     lines = []
@@ -143,15 +180,17 @@ def _report(outcome, args) -> int:
               f"running ones checkpointed; continue with: {_command(sys.argv)}",
               file=sys.stderr)
         return 143 if outcome.interrupted == "SIGTERM" else 130
-    print(_claims_text(outcome.claims))
+    print("\n".join(outcome.convergence) if outcome.convergence else
+          _claims_text(outcome.claims))
     if outcome.out is not None:
         print(f"ensembles: {outcome.out}")
     if outcome.rho_c_csv is not None:
         print(f"rho_c with 68 % bootstrap intervals: {outcome.rho_c_csv}")
     if outcome.exported:
         print(f"exported data: {outcome.data_dir} ({len(outcome.exported)} files, "
-              f"{outcome.export_bytes / 1e6:.2f} MB; claims.json, rho_c.csv, "
-              "reproduction.json)")
+              f"{outcome.export_bytes / 1e6:.2f} MB; "
+              + ("convergence.json, points.csv, extrapolation.csv)" if outcome.convergence
+                 else "claims.json, rho_c.csv, reproduction.json)"))
     if outcome.figures_dir is not None:
         print(f"figures: {outcome.figures_dir} ({len(outcome.figures)} files"
               + (f"; skipped: {', '.join(sorted(outcome.figures_skipped))}"

@@ -81,8 +81,9 @@ def convergence_figure(doc: Mapping[str, Any], axis: str):
         if not ax.has_data():
             ax.text(0.5, 0.5, "no finite value", ha="center", va="center",
                     transform=ax.transAxes, color="0.5")
-        elif j == 0 or not axes.flat[0].has_data():
-            ax.legend(fontsize="x-small", frameon=False)
+    labelled = [ax for ax in axes.flat[:len(keys)] if ax.get_legend_handles_labels()[1]]
+    if labelled:
+        labelled[0].legend(fontsize="x-small", frameon=False)
     return fig
 
 

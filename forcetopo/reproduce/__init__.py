@@ -39,6 +39,16 @@ _LAZY = {
     "reproduce": "forcetopo.reproduce.pipeline",
     "redraw": "forcetopo.reproduce.pipeline",
     "check_inputs": "forcetopo.reproduce.pipeline",
+    "ConvergenceBudget": "forcetopo.reproduce.convergence",
+    "ConvergencePoint": "forcetopo.reproduce.convergence",
+    "CONVERGENCE_BUDGETS": "forcetopo.reproduce.convergence",
+    "convergence_points": "forcetopo.reproduce.convergence",
+    "run_convergence_ensembles": "forcetopo.reproduce.convergence",
+    "analyze_convergence": "forcetopo.reproduce.convergence",
+    "export_convergence": "forcetopo.reproduce.convergence",
+    "read_convergence": "forcetopo.reproduce.convergence",
+    "reproduce_convergence": "forcetopo.reproduce.convergence",
+    "paper_column": "forcetopo.reproduce.convergence",
 }
 
 __all__ = list(_LAZY)

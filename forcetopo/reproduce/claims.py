@@ -1112,14 +1112,19 @@ def _cell(text: str) -> str:
     return str(text).replace("|", "\\|").replace("\n", " ")
 
 
-def claims_table(claims: Sequence[Claim]) -> str:
-    """The claims as a markdown table: claim, figure, ours, ensembles, verdict, reason."""
-    lines = ["| # | the paper | fig. | ours | from | verdict | why |",
-             "|---|---|---|---|---|---|---|"]
+def claims_table(claims: Sequence[Claim], paper: dict[str, str] | None = None) -> str:
+    """The claims as a markdown table: claim, figure, ours, ensembles, verdict, reason, and
+    with ``paper`` (claim id -> cell, :func:`forcetopo.reproduce.convergence.paper_column`)
+    a last column "at the paper's parameters"."""
+    extra = paper is not None
+    lines = ["| # | the paper | fig. | ours | from | verdict | why |"
+             + (" at the paper's parameters |" if extra else ""),
+             "|---|---|---|---|---|---|---|" + ("---|" if extra else "")]
     for i, c in enumerate(claims, 1):
         lines.append("| " + " | ".join(_cell(x) for x in (
             str(i), c.statement, c.figure, c.measured, ", ".join(c.ensembles) or "–",
-            f"**{c.verdict}**", c.reason)) + " |")
+            f"**{c.verdict}**", c.reason, *((paper.get(c.id, "not run"),) if extra else ())))
+            + " |")
     counts = {v: sum(c.verdict == v for c in claims) for v in (AGREE, DISAGREE, NOT_YET)}
     lines.append("")
     lines.append(f"{counts[AGREE]} agree, {counts[DISAGREE]} disagree, "
@@ -1130,19 +1135,20 @@ def claims_table(claims: Sequence[Claim]) -> str:
 MARK_START, MARK_END = "<!-- claims -->", "<!-- /claims -->"
 
 
-def fill_markdown(path: str | Path, table: str) -> Path:
-    """Replace the text between ``<!-- claims -->`` and ``<!-- /claims -->`` in ``path``
-    (atomically); InputError if the markers are missing."""
+def fill_markdown(path: str | Path, table: str, *, start: str = MARK_START,
+                  end: str = MARK_END) -> Path:
+    """Replace the text between ``<!-- claims -->`` and ``<!-- /claims -->`` (or the markers
+    ``start`` and ``end``) in ``path`` (atomically); InputError if the markers are missing."""
     path = Path(path)
     if not path.exists():
         raise InputError(f"{str(path)!r} not found; give the markdown file to fill")
     text = path.read_text(encoding="utf-8")
-    start = text.find(MARK_START)
-    end = text.find(MARK_END, start + len(MARK_START)) if start >= 0 else -1
-    if start < 0 or end < 0:
-        raise InputError(f"{str(path)!r} has no '{MARK_START}' ... '{MARK_END}' section; add "
+    first = text.find(start)
+    last = text.find(end, first + len(start)) if first >= 0 else -1
+    if first < 0 or last < 0:
+        raise InputError(f"{str(path)!r} has no '{start}' ... '{end}' section; add "
                          "the two markers where the table should go")
-    new = text[:start + len(MARK_START)] + "\n" + table + text[end:]
+    new = text[:first + len(start)] + "\n" + table + text[last:]
     return write_text_atomically(path, new)
 
 
@@ -1157,15 +1163,32 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("dir", help="reproduction directory or data/reproduction/<budget>/")
     p.add_argument("--json", metavar="FILE", help="also write claims.json here")
     p.add_argument("--fill", metavar="FILE.md",
-                   help=f"replace the {MARK_START} ... {MARK_END} section of FILE.md")
+                   help=f"replace the {MARK_START} ... {MARK_END} section of FILE.md (with the "
+                   "column 'at the paper's parameters'), and its <!-- convergence --> section "
+                   "if it has one")
+    p.add_argument("--convergence", metavar="DIR",
+                   help="a convergence study's export for the column 'at the paper's "
+                   "parameters' (default: a convergence directory next to DIR, if it holds "
+                   "convergence.json; without one the column says 'not run')")
     args = p.parse_args(argv)
     try:
+        from .convergence import (SECTION_END, SECTION_START, convergence_section,
+                                  paper_column, read_convergence)
+
         claims = evaluate_claims([args.dir])
-        table = claims_table(claims)
+        source = (Path(args.convergence) if args.convergence else
+                  Path(args.dir).resolve().parent / "convergence")
+        doc = (read_convergence(source) if args.convergence or
+               (source / "convergence.json").exists() else None)
+        table = claims_table(claims, paper_column(doc, [c.id for c in claims])
+                             if args.fill or doc else None)
         if args.json:
             write_claims_json(claims, args.json, source=str(args.dir))
         if args.fill:
             fill_markdown(args.fill, table)
+            if SECTION_START in Path(args.fill).read_text(encoding="utf-8"):
+                fill_markdown(args.fill, convergence_section(doc), start=SECTION_START,
+                              end=SECTION_END)
     except InputError as exc:
         print(f"Error: {exc}", file=sys.stderr)
         return 2

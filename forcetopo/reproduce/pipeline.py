@@ -312,6 +312,17 @@ def redraw(data_dir: str | Path, *, figures_out: str | Path | None = None,
                          "only)")
     outcome = ReproduceOutcome(data_dir=data_dir,
                                figures_dir=Path(figures_out) if figures else None)
+    if (data_dir / "convergence.json").exists():  # a convergence study's export
+        from .convergence import convergence_table, read_convergence
+
+        outcome.convergence = convergence_table(read_convergence(data_dir)).splitlines()
+        if figures:
+            from ..figures.convergence import draw_convergence
+
+            say(f"convergence figures (from {data_dir}) -> {figures_out}")
+            outcome.figures = draw_convergence(data_dir, Path(figures_out))
+        outcome.wall_seconds = time.perf_counter() - t0
+        return outcome
     say(f"claims from {data_dir}")
     outcome.claims = evaluate_claims([data_dir])
     if figures:

@@ -17,6 +17,7 @@ from forcetopo.ensemble.heartbeat import (
     HeartbeatWatch,
     Superseded,
     beat_interval,
+    expected_seconds,
     hang_timeout,
     read_note,
     request_stop,
@@ -41,8 +42,10 @@ def test_default_timeout_follows_the_expected_cost():
     small = {"n": 2000, "vc": 1e-4}
     big = {"n": 20000, "vc": 1e-4}
     assert hang_timeout(small) == HANG_FLOOR
-    assert hang_timeout(big) == pytest.approx(0.25 * 40.0 * 20 ** 1.5)  # a quarter of an hour
-    assert hang_timeout({"n": 20000, "vc": 5e-5}) == pytest.approx(2 * hang_timeout(big))
+    assert hang_timeout(big) == pytest.approx(0.25 * expected_seconds(big))
+    assert hang_timeout(big) > 0.25 * 40.0 * 20 ** 1.5  # more than a quarter of an hour
+    slower = hang_timeout({"n": 20000, "vc": 5e-5})  # the simulation takes twice as long
+    assert 1.5 * hang_timeout(big) < slower < 2 * hang_timeout(big)  # measures: not
     assert beat_interval(hang_timeout(small)) == 5.0 and beat_interval(2.0) == 0.4
 
 

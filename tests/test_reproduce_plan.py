@@ -1,19 +1,50 @@
-"""The budgets' expected cost (forcetopo.reproduce.plan.expected_core_seconds, budget_lines)."""
+"""The budgets' expected cost (forcetopo.reproduce.plan.expected_core_seconds, budget_lines)
+and the one cost model of a realization against the measured N = 40,000 numbers."""
 
 import pytest
 
+from forcetopo.ensemble import heartbeat
+from forcetopo.ensemble.heartbeat import expected_seconds
 from forcetopo.reproduce.plan import BUDGETS, Budget, budget_lines, expected_core_seconds
+
+#: Measured by ``benchmarks/paper_size.py`` (docs/benchmarks.md, "The paper's size"): a full
+#: compression 0.60 -> 0.90 at vc = 2.5e-5 costs 120.8x at N = 40,000 what it costs at
+#: N = 2000 in the same run, the measures of a dense snapshot 223x; the model is to match
+#: them within 10 %.
+COMPRESSION_RATIO_40000 = 120.8
+MEASURES_RATIO_40000 = 223.0
+TOLERANCE = 0.10
+
+
+def _parts(n, vc):
+    """(simulation, measures) of the model [s]: the measures do not depend on vc."""
+    a, b = expected_seconds({"n": n, "vc": vc}), expected_seconds({"n": n, "vc": vc / 2})
+    simulation = b - a
+    return simulation, a - simulation
 
 
 def test_expected_core_seconds_by_hand():
     one = Budget("one", n=1000, vc=1e-4, realizations=1, sweep_realizations=1, size_n=1000,
                  size_realizations=1, description="")
-    # 4 systems + 4 mu + 3 rp + 1 size = 12 realizations of 40 s
-    assert expected_core_seconds(one) == pytest.approx(12 * 40.0)
+    # 4 systems + 4 mu + 3 rp + 1 size = 12 realizations of 40 s simulation + 17 s measures
+    assert expected_core_seconds(one) == pytest.approx(12 * (40.0 + 17.0))
     slow = Budget("slow", n=4000, vc=2.5e-5, realizations=1, sweep_realizations=0,
                   size_n=4000, size_realizations=0, description="")
-    # 4 realizations, each (4000/1000)**1.5 = 8 times as many disk-steps, 4 times slower walls
-    assert expected_core_seconds(slow) == pytest.approx(4 * 40.0 * 8 * 4)
+    # 4 realizations, each (4000/1000)**1.5 = 8 times as many disk-steps, 4 times slower
+    # walls, a particle-step 2**0.1 dearer than at N = 2000; measures 17 s * 2**1.3 * 2**1.8
+    one_slow = 40.0 * 8 * 4 * 2 ** 0.1 + 17.0 * 2 ** 1.3 * 2 ** 1.8
+    assert expected_core_seconds(slow) == pytest.approx(4 * one_slow)
+
+
+def test_the_model_matches_the_measured_paper_size_within_its_tolerance():
+    sim_2000, meas_2000 = _parts(2000, 2.5e-5)
+    sim_40000, meas_40000 = _parts(40000, 2.5e-5)
+    assert sim_40000 / sim_2000 == pytest.approx(COMPRESSION_RATIO_40000, rel=TOLERANCE)
+    assert meas_40000 / meas_2000 == pytest.approx(MEASURES_RATIO_40000, rel=TOLERANCE)
+    # below N = 2000 the model is the one calibrated on the machine budget's run
+    assert _parts(1000, 1e-4) == pytest.approx((heartbeat.COST_N1000, heartbeat.MEASURES_N1000))
+    # one realization at the paper's size: most of a day on one core
+    assert 15 * 3600 < expected_seconds({"n": 40000, "vc": 2.5e-5}) < 20 * 3600
 
 
 def test_budget_lines_state_the_sizes_and_time():
@@ -21,4 +52,4 @@ def test_budget_lines_state_the_sizes_and_time():
     text = "\n".join(lines)
     assert lines[0].startswith("budget machine:")
     assert "N = 1000" in text and "vc = 0.0001" in text and "12 ensembles (124 realizations)" in text
-    assert "45 min wall time on 2 workers" in text
+    assert "64 min wall time on 2 workers" in text

@@ -49,17 +49,35 @@ ORDER_EVERY = 0.25
 #: Most time between two beats of a realization that makes progress [s].
 BEAT_EVERY = 5.0
 
-#: Cost model of one realization [s]: ``COST_N1000 * (n / 1000) ** 1.5 * (1e-4 / vc)``, the
-#: one measured for ``forcetopo reproduce`` (``docs/reproduction.md``): N = 1000 at
-#: vc = 1e-4 takes 37-50 s on a quiet 2-core machine, up to 90 s on a shared one.
+#: Cost model of one realization [s], simulation plus measures (``docs/benchmarks.md``, "The
+#: paper's size"). Simulation: ``COST_N1000 * (n / 1000) ** 1.5 * (1e-4 / vc)`` times
+#: ``(n / 2000) ** STEP_COST_EXPONENT`` above N = 2000; N = 1000 at vc = 1e-4 takes 37-50 s
+#: on a quiet 2-core machine (``docs/reproduction.md``), up to 90 s on a shared one.
 COST_N1000 = 40.0
+
+#: Growth of the cost of a particle-step above N = 2000: a full compression at N = 40,000
+#: costs 120.8x one at N = 2000 in the same run (``benchmarks/paper_size.py``), 1.35x the
+#: 89.4x of N**1.5: ``1.35 = 20 ** 0.10``.
+STEP_COST_EXPONENT = 0.10
+
+#: Measures of one compression (57 snapshots, persistence included) at N = 1000 [s], and
+#: their growth ``(n / 1000) ** a`` up to N = 2000, ``(n / 2000) ** b`` above: 17 s at
+#: N = 1000 (``benchmarks/persistence.py``); a = 1.3 (N = 1000 to 4000) and b = 1.8 (one
+#: dense snapshot at N = 40,000 costs 223x one at N = 2000, same run).
+MEASURES_N1000 = 17.0
+MEASURES_EXPONENTS = (1.3, 1.8)
 
 
 def expected_seconds(config: Mapping) -> float:
     """Rough wall time of one realization of ``config`` (a ``SimulationConfig.to_dict()``)
-    on one core [s]."""
+    on one core [s]: the simulation (proportional to 1/vc) plus the measures."""
     n, vc = float(config["n"]), float(config["vc"])
-    return COST_N1000 * (n / 1000.0) ** 1.5 * (1e-4 / vc)
+    simulation = (COST_N1000 * (n / 1000.0) ** 1.5 * (1e-4 / vc)
+                  * max(1.0, n / 2000.0) ** STEP_COST_EXPONENT)
+    small, large = MEASURES_EXPONENTS
+    measures = (MEASURES_N1000 * (min(n, 2000.0) / 1000.0) ** small
+                * max(1.0, n / 2000.0) ** large)
+    return simulation + measures
 
 
 def hang_timeout(config: Mapping) -> float:

@@ -167,7 +167,7 @@ CONVERGENCE_BUDGETS: dict[str, ConvergenceBudget] = {
     "convergence": ConvergenceBudget(
         "convergence", vcs=(4e-4, 2e-4, 1e-4, 5e-5, 2.5e-5), ns=(500, 1000, 2000, 4000),
         n_ref=1000, vc_ref=1e-4, realizations=10,
-        fewer=(((1000, 2.5e-5), 6), ((2000, 1e-4), 8), ((4000, 1e-4), 4)),
+        fewer=(((1000, 5e-5), 8), ((1000, 2.5e-5), 5), ((2000, 1e-4), 6), ((4000, 1e-4), 3)),
         description="the open claims against vc (4e-4 to the paper's 2.5e-5, N = 1000) and "
         "N (500 to 4000, vc = 1e-4); about 2 h on 2 cores"),
 }

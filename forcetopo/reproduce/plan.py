@@ -153,14 +153,16 @@ def plan_ensembles(budget: Budget, out: str | Path) -> list[PlannedEnsemble]:
     return plan
 
 
-#: Cost model of one realization (simulation + measures) [core seconds]:
-#: ``COST_N1000 * (n / 1000) ** 1.5 * (1e-4 / vc)`` (times STATIC_FACTOR for static
-#: friction). Measured on this project's 2-core machine (``sim_seconds`` of the
-#: ``r*.measures.h5`` files of the machine-budget run): N = 1000 at vc = 1e-4 takes 37-50 s
-#: per realization with either friction law when the machine is otherwise quiet (up to 90 s
-#: when it is shared), N = 2000 about 100 s, N = 150 at vc = 4e-4 about 1 s; the machine
-#: budget summed 6500 s of simulation (1.8 core-hours). The exponent 1.5: N disks over a
-#: compression distance proportional to the box side sqrt(N) at a fixed wall speed.
+#: Cost model of one realization (simulation + measures) [core seconds]: the one of
+#: :func:`forcetopo.ensemble.heartbeat.expected_seconds` (times STATIC_FACTOR for static
+#: friction). The simulation, ``COST_N1000 * (n / 1000) ** 1.5 * (1e-4 / vc)``, was measured
+#: on this project's 2-core machine (``sim_seconds`` of the ``r*.measures.h5`` files of the
+#: machine-budget run): N = 1000 at vc = 1e-4 takes 37-50 s per realization with either
+#: friction law when the machine is otherwise quiet (up to 90 s when it is shared), N = 2000
+#: about 100 s. The exponent 1.5: N disks over a compression distance proportional to the box
+#: side sqrt(N) at a fixed wall speed; above N = 2000 a particle-step costs more, and the
+#: measures (17 s at N = 1000, persistence included) grow faster than N
+#: (``benchmarks/paper_size.py``: N = 40,000 against N = 2000 in the same run).
 STATIC_FACTOR = 1.0
 
 

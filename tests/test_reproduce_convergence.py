@@ -227,3 +227,18 @@ def test_tiny_study_fills_the_claims_column(tiny_study, tiny_reproduction, tmp_p
                or "inflection points of B0" in line)
     assert not row.endswith("| not run |")
     capsys.readouterr()
+
+
+@pytest.mark.parametrize("extra, message", [
+    ([], "give --out"),
+    (["--out", "{tmp}/r", "--data-out", "{tmp}/r/data"], "lies inside --out"),
+])
+def test_convergence_cli_refuses_bad_paths_before_running(tmp_path, extra, message):
+    import subprocess
+    import sys
+
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in extra]
+    r = subprocess.run([sys.executable, "-m", "forcetopo", "reproduce", "--budget",
+                        "convergence", *argv], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.startswith("Error:") and message in r.stderr
+    assert "Traceback" not in r.stderr and not (tmp_path / "r" / "poly-kinetic").exists()

@@ -108,13 +108,7 @@ def run(args: argparse.Namespace) -> int:
                  (args.figures_out if args.figures_out is not None
                   else Path(args.out) / "figures"))
     client = connect_scheduler(args)
-    if client is not None:
-        workers = max(1, len(client.scheduler_info().get("workers", {})))
-    else:
-        from ..ensemble.local import usable_cores
-
-        workers = args.workers or usable_cores()
-    for line in budget_lines(budget, workers):
+    for line in budget_lines(budget, _workers(args, client)):
         _say(line)
     if budget.name == "paper" and client is None:
         _say("Warning: the paper budget is for a cluster (--scheduler); on a local pool it "
@@ -141,11 +135,13 @@ def _workers(args, client) -> int:
 
 def _run_convergence(args: argparse.Namespace) -> int:
     """``forcetopo reproduce --budget convergence``: the study, its export and figures."""
-    from ..reproduce.convergence import (CONVERGENCE_BUDGETS, convergence_lines,
-                                         reproduce_convergence)
+    from ..reproduce.convergence import (CONVERGENCE_BUDGETS, check_convergence_inputs,
+                                         convergence_lines, reproduce_convergence)
     from ._cluster import connect_scheduler
 
     budget = CONVERGENCE_BUDGETS[args.budget]
+    check_convergence_inputs(budget, args.out, args.data_out, args.figures_out,
+                             figures=not args.no_figures)
     client = connect_scheduler(args)
     for line in convergence_lines(budget, _workers(args, client)):
         _say(line)

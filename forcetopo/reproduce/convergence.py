@@ -51,7 +51,7 @@ __all__ = ["ConvergenceBudget", "ConvergencePoint", "ConvergenceAnalysis", "CONV
            "REPLICATES", "convergence_points", "convergence_core_seconds",
            "convergence_lines", "run_convergence_ensembles", "analyze_convergence",
            "export_convergence", "read_convergence", "reproduce_convergence",
-           "is_convergence_budget", "convergence_table", "paper_column",
+           "is_convergence_budget", "check_convergence_inputs", "convergence_table", "paper_column",
            "convergence_section"]
 
 #: Bootstrap replicates of the whole analysis (each point resampled over its realizations).
@@ -589,6 +589,28 @@ def read_convergence(path: str | Path) -> dict[str, Any]:
 # ----------------------------------------------------------------------------- pipeline
 
 
+def check_convergence_inputs(budget: ConvergenceBudget, out: str | Path,
+                             data_out: str | Path | None, figures_out: str | Path | None, *,
+                             figures: bool = True) -> tuple[Path, Path]:
+    """The export and figures directories (defaults filled in) after the checks
+    :func:`forcetopo.reproduce.pipeline.reproduce` makes before it runs anything: the export
+    outside ``out`` and not a run directory, every directory writable; InputError if not."""
+    from .export import check_not_a_run_directory
+    from .pipeline import check_paths, check_writable
+
+    out = Path(out)
+    data_dir = Path(data_out) if data_out is not None else \
+        Path("data/reproduction") / budget.name
+    figures_dir = Path(figures_out) if figures_out is not None else out / "figures"
+    check_paths(out, data_dir)
+    check_not_a_run_directory(data_dir)
+    for path, option in ((out, "--out"), (data_dir, "--data-out")):
+        check_writable(path, option)
+    if figures:
+        check_writable(figures_dir, "--figures-out")
+    return data_dir, figures_dir
+
+
 def reproduce_convergence(budget: ConvergenceBudget, out: str | Path, *,
                           data_out: str | Path | None = None,
                           figures_out: str | Path | None = None, workers: int | None = None,
@@ -603,19 +625,11 @@ def reproduce_convergence(budget: ConvergenceBudget, out: str | Path, *,
     lines of the extrapolation table.
     """
     from ..ensemble.lock import holding_lock
-    from .pipeline import ReproduceOutcome, _failures, check_paths, check_writable
-    from .export import check_not_a_run_directory
+    from .pipeline import ReproduceOutcome, _failures
 
     out = Path(out)
-    data_dir = Path(data_out) if data_out is not None else \
-        Path("data/reproduction") / budget.name
-    figures_dir = Path(figures_out) if figures_out is not None else out / "figures"
-    check_paths(out, data_dir)
-    check_not_a_run_directory(data_dir)
-    for path, option in ((out, "--out"), (data_dir, "--data-out")):
-        check_writable(path, option)
-    if figures:
-        check_writable(figures_dir, "--figures-out")
+    data_dir, figures_dir = check_convergence_inputs(budget, out, data_out, figures_out,
+                                                     figures=figures)
 
     @holding_lock("out", what="reproduction directory")
     def _run(out: Path) -> ReproduceOutcome:

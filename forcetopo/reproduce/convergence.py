@@ -286,17 +286,9 @@ def _quantities(grid: np.ndarray, thresholds: np.ndarray, stacks: Mapping[str, n
 def _point_stacks(ensemble: Path) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
     """``(grid, thresholds, stacks of b0, z, n, np)`` of an ensemble's used realizations."""
     from ..ensemble.reduce import rho_grid, stack_realizations
-    from ..ensemble.summary import read_summary
-    from ..ensemble.task import read_realization_measures
+    from .uncertainty import used_records
 
-    summary = read_summary(ensemble)
-    records = {}
-    for index in summary.indices:
-        path = ensemble / f"r{int(index):04d}.measures.h5"
-        if not path.exists():
-            raise InputError(f"{str(path)!r} not found: the convergence analysis needs the "
-                             "per-realization measures of a run directory")
-        records[int(index)] = read_realization_measures(path)
+    summary, records = used_records(ensemble, "the convergence analysis")
     grid = rho_grid([records[i].rho_target for i in sorted(records)])
     stacks = stack_realizations(records, {"b0": "threshold", "z": "scalar", "n": "scalar",
                                           "np": "threshold"}, grid)

@@ -236,6 +236,31 @@ def bootstrap_rho_c(records: Mapping[int, Any], *, thresholds: np.ndarray,
                            realizations=count, resamples=resamples, seed=seed)
 
 
+def used_records(ensemble: str | Path, what: str) -> tuple[Any, dict[int, Any]]:
+    """The summary of ``ensemble`` and the measures of the realizations it used, by index.
+
+    Raises
+    ------
+    InputError
+        No summary, or a used realization's ``rNNNN.measures.h5`` is missing (e.g. an exported
+        directory, which holds summaries only); ``what`` names the step that needs them.
+    """
+    from ..ensemble.summary import read_summary
+    from ..ensemble.task import read_realization_measures
+
+    ensemble = Path(ensemble)
+    summary = read_summary(ensemble)
+    records = {}
+    for index in summary.indices:
+        path = ensemble / f"r{int(index):04d}.measures.h5"
+        if not path.exists():
+            raise InputError(f"{str(path)!r} not found: {what} needs the per-realization "
+                             "measures files of a run directory (an exported data directory "
+                             "has only summaries)")
+        records[int(index)] = read_realization_measures(path)
+    return summary, records
+
+
 def ensemble_rho_c_uncertainty(ensemble: str | Path, *, resamples: int = DEFAULT_RESAMPLES,
                                seed: int = 0) -> RhoCUncertainty:
     """:func:`bootstrap_rho_c` of one ensemble directory.
@@ -249,19 +274,7 @@ def ensemble_rho_c_uncertainty(ensemble: str | Path, *, resamples: int = DEFAULT
         No summary, or a measures file of a used realization is missing (e.g. an exported
         directory, which holds summaries only).
     """
-    from ..ensemble.summary import read_summary
-    from ..ensemble.task import read_realization_measures
-
-    ensemble = Path(ensemble)
-    summary = read_summary(ensemble)
-    records = {}
-    for index in summary.indices:
-        path = ensemble / f"r{int(index):04d}.measures.h5"
-        if not path.exists():
-            raise InputError(f"{str(path)!r} not found: the rho_c bootstrap needs the "
-                             "per-realization measures files of a run directory (an exported "
-                             "data directory has only summaries)")
-        records[int(index)] = read_realization_measures(path)
+    summary, records = used_records(ensemble, "the rho_c bootstrap")
     return bootstrap_rho_c(records, thresholds=summary.thresholds, resamples=resamples,
                            seed=seed)
 

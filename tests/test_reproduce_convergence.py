@@ -12,6 +12,7 @@ import pytest
 
 from forcetopo.errors import InputError
 from forcetopo.reproduce import convergence as CV
+from forcetopo.reproduce import convergence_claims as CC
 
 TINY = CV.ConvergenceBudget(
     "convergence", vcs=(4e-3, 2e-3), ns=(100, 200), n_ref=100, vc_ref=2e-3, realizations=2,
@@ -113,7 +114,7 @@ def _doc(fits, points=()):
 def test_paper_column_rules():
     ids = ["rho_c_b0_equals_z", "rho_c_b0_mu_range", "b0_per_n_size_independent",
            "mono_kinetic_b0_np_minimum", "b0_peak_narrows"]
-    assert set(CV.paper_column(None, ids).values()) == {CV.NOT_RUN}
+    assert set(CC.paper_column(None, ids).values()) == {CC.NOT_RUN}
     fits = {"poly-kinetic": {"rho_c_offset": {"at_paper": 0.002, "at_paper_error": 0.001},
                              "b0_per_n_jamming": {"at_paper": 0.05, "size_check_change": 0.001,
                                                   "size_check_change_error": 0.0005},
@@ -122,16 +123,16 @@ def test_paper_column_rules():
                              "b0_np_min_rho": {"at_paper": 0.86, "at_paper_error": 0.01},
                              "b0_np_rise": {"at_paper": 0.01, "at_paper_error": 0.002}},
             "poly-static": {"rho_c_b0": {"at_paper": 0.815, "at_paper_error": 0.002}}}
-    cells = CV.paper_column(_doc(fits), ids)
+    cells = CC.paper_column(_doc(fits), ids)
     assert cells["rho_c_b0_equals_z"].startswith("**agree**")
     assert cells["b0_per_n_size_independent"].startswith("**agree**")  # 0.001+2*0.0005 <= 10 %
     assert cells["mono_kinetic_b0_np_minimum"].startswith("**agree**")
     assert "0.8150 ± 0.0020" in cells["rho_c_b0_mu_range"]
-    assert cells["b0_peak_narrows"] == CV.NOT_RUN
+    assert cells["b0_peak_narrows"] == CC.NOT_RUN
     fits["poly-kinetic"]["rho_c_offset"]["at_paper"] = 0.02  # outside in 1 of 2: not yet
     fits["poly-kinetic"]["b0_per_n_jamming"]["size_check_change"] = 0.02  # 40 % of B0/N
     fits["mono-kinetic"]["b0_np_rise"]["at_paper"] = -0.01  # falls: no minimum
-    cells = CV.paper_column(_doc(fits), ids)
+    cells = CC.paper_column(_doc(fits), ids)
     assert cells["rho_c_b0_equals_z"].startswith("**not yet**")
     assert cells["b0_per_n_size_independent"].startswith("**disagree**")
     assert cells["mono_kinetic_b0_np_minimum"].startswith("**disagree**")

@@ -48,7 +48,7 @@ _LAZY = {
     "export_convergence": "forcetopo.reproduce.convergence",
     "read_convergence": "forcetopo.reproduce.convergence",
     "reproduce_convergence": "forcetopo.reproduce.convergence",
-    "paper_column": "forcetopo.reproduce.convergence",
+    "paper_column": "forcetopo.reproduce.convergence_claims",
 }
 
 __all__ = list(_LAZY)

@@ -1172,8 +1172,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                    "convergence.json; without one the column says 'not run')")
     args = p.parse_args(argv)
     try:
-        from .convergence import (SECTION_END, SECTION_START, convergence_section,
-                                  paper_column, read_convergence)
+        from .convergence import read_convergence
+        from .convergence_claims import (SECTION_END, SECTION_START, convergence_section,
+                                         paper_column)
 
         claims = evaluate_claims([args.dir])
         source = (Path(args.convergence) if args.convergence else

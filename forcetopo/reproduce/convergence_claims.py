@@ -143,9 +143,11 @@ def convergence_section(doc: Mapping[str, Any] | None, figures: str = "reproduct
     table and the figures (``figures``: their directory relative to the markdown file), or
     that the results are pending."""
     if not doc:
-        return (f"Results pending: the study has not been run yet. Run `{COMMAND}`, then "
-                "`python -m forcetopo.reproduce.claims data/reproduction/machine --fill "
-                "docs/reproduction.md --convergence data/reproduction/convergence`.\n")
+        return (f"Results pending: the study has not been run yet (the claims table's column "
+                f"\"at the paper's parameters\" reads \"{NOT_RUN}\" until then). Run "
+                f"`{COMMAND}`, then `python -m forcetopo.reproduce.claims "
+                "data/reproduction/machine --fill docs/reproduction.md --convergence "
+                "data/reproduction/convergence`.\n")
     b = doc["budget"]
     return (f"{sum(p['realizations'] for p in doc['points'])} realizations in "
             f"{len(doc['points'])} ensembles ({doc.get('exported_at', '')}; "

@@ -17,7 +17,9 @@ DESCRIPTION = (
     "check; resumable: rerun the same command to continue), estimate rho_c with "
     "bootstrap intervals, export the reduced data (a few MB) to --data-out, draw the "
     "figures from that export and check the paper's claims (docs/reproduction.md). "
-    "With --from-data DIR: only the figures and claims, from exported data."
+    "With --from-data DIR: only the figures and claims, from exported data. "
+    "--budget convergence runs the open claims' quantities against vc and N instead, "
+    "extrapolated to the paper's parameters (docs/reproduction.md, 'Convergence')."
 )
 
 

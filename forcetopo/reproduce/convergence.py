@@ -422,7 +422,8 @@ def _strict(value: Any) -> Any:
 
 def analyze_convergence(budget: ConvergenceBudget, run_dir: str | Path, *,
                         replicates: int = REPLICATES, seed: int = 0,
-                        say: Callable[[str], None] = lambda m: None) -> ConvergenceAnalysis:
+                        say: Callable[[str], None] = lambda m: None,
+                        progress: bool | None = None) -> ConvergenceAnalysis:
     """The quantities at every point, their fits and the values at the paper's parameters.
 
     Parameters
@@ -434,12 +435,21 @@ def analyze_convergence(budget: ConvergenceBudget, run_dir: str | Path, *,
         Bootstrap replicates (0: point values only, NaN errors).
     seed : int
         Seed of the resampling.
+    say : callable
+        Receives one line per point read.
+    progress : bool or None
+        A progress bar of the replicates on stderr (None: when it is a terminal).
+
+    Cost: about 20 ms of CPU per point and replicate (two inflections, the means): some
+    minutes for the ``convergence`` budget at 400 replicates.
 
     Raises
     ------
     InputError
         No point of the budget has a summary under ``run_dir``.
     """
+    from .._progress import ProgressBar
+
     run_dir = Path(run_dir)
     points, data, missing = [], [], []
     for p in convergence_points(budget):
@@ -458,6 +468,8 @@ def analyze_convergence(budget: ConvergenceBudget, run_dir: str | Path, *,
     rng = np.random.default_rng(seed)
     reps = np.full((replicates, len(points), len(keys)), np.nan)
     point = np.full((len(points), len(keys)), np.nan)
+    bar = ProgressBar(len(points) * (replicates + 1), enabled=None if progress is None
+                      else bool(progress))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         for i, (grid, thr, stacks) in enumerate(data):
@@ -466,6 +478,8 @@ def analyze_convergence(budget: ConvergenceBudget, run_dir: str | Path, *,
             for r in range(replicates):
                 q = _quantities(grid, thr, stacks, rng.integers(0, count[i], size=count[i]))
                 reps[r, i] = [q[k] for k in keys]
+                bar.update(i * (replicates + 1) + r + 1, point=points[i].name)
+    bar.close()
     errors = np.array([[_half_interval(reps[:, i, j]) if replicates else math.nan
                         for j in range(len(keys))] for i in range(len(points))])
     analysis = ConvergenceAnalysis(budget, points, {k: point[:, j] for j, k in enumerate(keys)},
@@ -638,7 +652,8 @@ def reproduce_convergence(budget: ConvergenceBudget, out: str | Path, *,
             return outcome
         ens = time.perf_counter() - t0
         say(f"convergence analysis ({replicates} bootstrap replicates)")
-        analysis = analyze_convergence(budget, out, replicates=replicates, seed=seed, say=say)
+        analysis = analyze_convergence(budget, out, replicates=replicates, seed=seed, say=say,
+                                       progress=progress)
         say(f"export -> {data_dir}")
         outcome.exported = export_convergence(analysis, out, data_dir, command=command,
                                               wall_seconds=ens)

@@ -2,8 +2,10 @@
 
 Run by hand (never from the test suite)::
 
-    python benchmarks/paper_size.py                     # N = 40,000 against N = 2000, ~10 min
-    python benchmarks/paper_size.py --steps 1000 --repeats 1 --json paper_size.json
+    python benchmarks/paper_size.py --json paper_size.json    # N = 40,000 against N = 2000
+    python benchmarks/paper_size.py --from-json paper_size.json  # the table again
+
+(about 8 minutes of CPU; 25 minutes of wall time on a loaded 2-core machine).
 
 A full N = 40,000 compression 0.60 -> 0.90 at the paper's vc = 2.5e-5 is about 42 million
 steps (tens of core-hours), so it is extrapolated from short runs, each measured at N = 40,000
@@ -15,8 +17,11 @@ and at N = 2000 in the same run (alternating, so that the load of a shared machi
    ``benchmarks/dem.py``), each run ``--steps`` steps at the paper's vc (median of
    ``--repeats``).
 2. **The full compression** [s]: the wall travel of 0.60 -> 0.90 at vc = 2.5e-5 gives the step
-   count; the cost per step is interpolated linearly in rho between the three measured
-   states and integrated over the steps (``dem.full_compression_seconds``'s rule).
+   count; the cost per step is interpolated linearly in rho between the measured states and
+   integrated over the steps (``dem.full_compression_seconds``'s rule). For the large system
+   it is the peer's cost per step times N / N_peer times the same-run per-particle-step ratio
+   (:func:`extend`: its own 0.75 state is inhomogeneous, so its own integral is an upper
+   bound).
 3. **A run through the driver** (``forcetopo.simulate.simulate`` from the dense state,
    ``--run-steps`` steps with the exposure-averaged snapshot at the end), in a child process:
    its peak RSS (``os.wait4``), the run file's size, the checkpoint's size (the

@@ -265,6 +265,14 @@ ANALYZE_OUT = "results"
 COMPARE_OUT = "compare"
 COMPARE_QUANTITY = "b0,b1"
 COMPARE_FBAR_MAX = 3.0
+#: ``forcetopo compare`` modes: the photo's per-disk ``G^2`` against the ensemble's ``F/<F>``
+#: (``g2-disks``, the default) or the photo's solved forces ``F/<F>`` (``solved``).
+COMPARE_MODES = ("g2-disks", "solved")
+#: ``forcetopo compare --as-photo``: the photo's scale [m per pixel] when not given (PeGS2's
+#: Step09 photos), run files rendered, every k-th rho target rendered.
+COMPARE_M_PER_PX = 4.375e-5
+COMPARE_AS_PHOTO_REALIZATIONS = 2
+COMPARE_AS_PHOTO_RHO_EVERY = 1
 
 #: ``forcetopo demo``: disks, wall speed [d_ave / tau_c] (the paper: 2.5e-5), preset and
 #: output directory.

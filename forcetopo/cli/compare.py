@@ -24,7 +24,12 @@ from ._photo_flags import (
     photo_options,
 )
 
-MODES = (defaults.COMPARE_MODE,)
+MODES = defaults.COMPARE_MODES
+#: Flags of ``--as-photo`` (each is refused without it).
+AS_PHOTO_FLAGS = ("fsigma", "m_per_px", "render_blur", "px_per_diameter", "mean_force",
+                  "mean_order", "realizations", "rho_every")
+#: Sub-directory of ``--out`` where ``--as-photo`` keeps its renders.
+RENDER_CACHE = "as-photo-renders"
 
 
 def add_parser(subparsers, parents=()):
@@ -46,7 +51,40 @@ def add_parser(subparsers, parents=()):
                    help="ensemble directory with summary.h5 (forcetopo ensemble --out DIR)")
     p.add_argument("photos", nargs="+", metavar="PHOTO", help="PNG, JPEG or TIFF photos")
     p.add_argument("--mode", choices=MODES, default=defaults.COMPARE_MODE,
-                   help="photo force proxy: per-disk G^2 (default: %(default)s)")
+                   help="what of the photo is compared: g2-disks, its per-disk G^2/<G^2> "
+                        "(default); solved, its solved forces F/<F> (--solution)")
+    p.add_argument("--solution", default=None, metavar="DIR|solved.h5",
+                   help="--mode solved: the output directory of forcetopo solve PHOTO (or "
+                        "its solved.h5); '{stem}' is replaced by each photo's file name "
+                        "without extension")
+    a = p.add_argument_group(
+        "like for like (--as-photo)",
+        "render the ensemble's snapshots with the photo's optics and read them with the "
+        "photo's G^2 pipeline, so both sides are G^2/<G^2>; renders are kept in "
+        f"OUT/{RENDER_CACHE}/ for reruns")
+    a.add_argument("--as-photo", action="store_true",
+                   help="compare with the ensemble rendered as the photo (needs --fsigma)")
+    a.add_argument("--fsigma", type=float, default=None, metavar="N/m",
+                   help="the photo's stress-optic coefficient [N/m]")
+    a.add_argument("--m-per-px", type=float, default=None, metavar="M",
+                   help=f"the photo's scale [m per pixel] (default: {defaults.COMPARE_M_PER_PX})")
+    a.add_argument("--render-blur", type=float, default=None, metavar="SIGMA",
+                   help=f"Gaussian blur of the renders [pixels] (default: "
+                        f"{defaults.OPTICS_BLUR:g})")
+    a.add_argument("--px-per-diameter", type=float, default=None, metavar="P",
+                   help="pixels per mean diameter of the renders (default: the photo's "
+                        "mean disk diameter)")
+    a.add_argument("--mean-force", type=float, default=None, metavar="N",
+                   help="mean contact normal force of each render [N], e.g. the mean fn of "
+                        "the photo's forcetopo solve (default: from --mean-order)")
+    a.add_argument("--mean-order", type=float, default=None, metavar="X",
+                   help="without --mean-force: fringe orders at the centre of a mean disk "
+                        f"under the mean contact force (default: {defaults.RENDER_MEAN_ORDER:g})")
+    a.add_argument("--realizations", type=int, default=None, metavar="K",
+                   help=f"run files rendered (default: {defaults.COMPARE_AS_PHOTO_REALIZATIONS})")
+    a.add_argument("--rho-every", type=int, default=None, metavar="K",
+                   help="render every K-th rho target (default: "
+                        f"{defaults.COMPARE_AS_PHOTO_RHO_EVERY}: all)")
     p.add_argument("--out", default=defaults.COMPARE_OUT, metavar="DIR",
                    help="output directory (created if needed; default: %(default)s)")
     p.add_argument("--quantity", default=defaults.COMPARE_QUANTITY, metavar="Q[,Q]",
@@ -95,14 +133,53 @@ def _parse_resolution(spec):
     return value
 
 
+def _as_photo_options(args):
+    """The :class:`~forcetopo.compare.AsPhotoOptions` of the flags (None without
+    ``--as-photo``); InputError for a flag of it without ``--as-photo``, or without
+    ``--fsigma``."""
+    from ..compare import AsPhotoOptions
+    from ..errors import InputError, flags_in_messages
+
+    given = {name: getattr(args, name) for name in AS_PHOTO_FLAGS
+             if getattr(args, name) is not None}
+    if not args.as_photo:
+        if given:
+            flag = "--" + next(iter(given)).replace("_", "-")
+            raise InputError(f"{flag} is an option of --as-photo; add --as-photo or drop it")
+        return None
+    if args.mode == "solved":
+        raise InputError("--as-photo renders the ensemble for the G^2 proxy; it does not go "
+                         "with --mode solved (solved forces are compared with F/<F>)")
+    if "fsigma" not in given:
+        raise InputError("--as-photo renders the ensemble with the photo's optics: give "
+                         "--fsigma F, the photo's stress-optic coefficient [N/m] (and "
+                         "--m-per-px, its scale)")
+    if "render_blur" in given:
+        given["blur"] = given.pop("render_blur")
+    with flags_in_messages(set(AS_PHOTO_FLAGS)):
+        return AsPhotoOptions(**given)
+
+
 def _check_options(args):
     """The photo options of the flags, after checking the others (InputError in flags)."""
     from ..errors import InputError
 
-    options = photo_options(args, normalize="mean")
-    if not (args.centers or args.radius_range):
-        raise InputError("--mode g2-disks needs disks: give --centers CSV or --radius-range "
-                         "MIN:MAX for Hough detection")
+    if args.mode == "solved" and not args.solution:
+        raise InputError("--mode solved compares the photo's solved forces: give --solution "
+                         "DIR, the output directory of forcetopo solve PHOTO --out DIR")
+    if args.solution and args.mode != "solved":
+        raise InputError("--solution is used by --mode solved only; add --mode solved or "
+                         "drop --solution")
+    if args.mode == "solved":
+        if args.metric:
+            raise InputError("--metric compares the photo's G^2 diagrams; it does not go with "
+                             "--mode solved")
+        options = None
+    else:
+        options = photo_options(args, normalize="mean")
+        if not (args.centers or args.radius_range):
+            raise InputError("--mode g2-disks needs disks: give --centers CSV or "
+                             "--radius-range MIN:MAX for Hough detection")
     if args.min_hole_area is not None and args.min_hole_area < 0:
         raise InputError(f"--min-hole-area must be >= 0 pixels, got {args.min_hole_area}")
     if not (math.isfinite(args.fbar_max) and args.fbar_max > 0):
@@ -123,9 +200,12 @@ def run(args) -> int:
     from ..compare.report import format_table
     from ..errors import ForcetopoError
 
+    import os
+
     quantities = _parse_quantities(args.quantity)
     resolution = _parse_resolution(args.resolution)
     options = _check_options(args)
+    as_photo = _as_photo_options(args)
     sim = read_simulated_curves(args.ensemble)
     threshold_window(sim.thresholds, args.fbar_max)
     photos = list(dict.fromkeys(args.photos))
@@ -138,7 +218,8 @@ def run(args) -> int:
                     sim, path, quantities=quantities, fbar_max=args.fbar_max,
                     resolution=None if resolution == "native" else resolution,
                     min_hole_area=args.min_hole_area, metric=args.metric,
-                    options=options))
+                    mode=args.mode, solution=args.solution, as_photo=as_photo,
+                    cache_dir=os.path.join(args.out, RENDER_CACHE), options=options))
             for message in dict.fromkeys(str(w.message) for w in caught):
                 print(f"Warning: {path}: {' '.join(message.split())}", file=sys.stderr)
             print(f"compared {path}", file=sys.stderr)

@@ -3,12 +3,16 @@
 - :mod:`.curves` — an ensemble's ``B0/N``, ``B1/N`` against ``F̄`` per ρ (``summary.h5``).
 - :mod:`.photos` — a photo's disks, ``f̄ = G²/<G²>``, and its Betti curves on the same axes.
 - :mod:`.distance` — the distance ``d(ρ)`` between curves, the best ρ and how sharp it is.
+- :mod:`.as_photo` — the ensemble's snapshots rendered with a photo's optics and read by its
+  ``G²`` pipeline (``--as-photo``).
+- :mod:`.solved` — a photo's solved forces ``F/<F>`` counted as a snapshot (``--mode solved``).
 - :mod:`.pipeline` — one photo against one ensemble; writing the results.
 - :mod:`.report` — CSV files, plots and the printed table.
 
 See ``docs/compare.md``. Importing this package loads neither matplotlib nor h5py.
 """
 
+from .as_photo import AsPhotoOptions, rendered_curves
 from .curves import QUANTITIES, SimulatedCurves, read_simulated_curves
 from .distance import (
     SPREAD_WINDOW,
@@ -20,7 +24,8 @@ from .distance import (
     threshold_window,
 )
 from .photos import PhotoCurves, PhotoDisks, disk_betti_curves, photo_curves, photo_disks
-from .pipeline import PhotoComparison, compare_photo, write_comparisons
+from .pipeline import COMPARISONS, PhotoComparison, compare_photo, write_comparisons
+from .solved import solved_curves, solved_disks
 
 __all__ = [
     "QUANTITIES",
@@ -38,6 +43,11 @@ __all__ = [
     "disk_betti_curves",
     "photo_curves",
     "photo_disks",
+    "AsPhotoOptions",
+    "rendered_curves",
+    "solved_curves",
+    "solved_disks",
+    "COMPARISONS",
     "PhotoComparison",
     "compare_photo",
     "write_comparisons",

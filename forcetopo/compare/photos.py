@@ -120,6 +120,28 @@ class PhotoCurves:
         return getattr(self, quantity) / float(self.n_disks)
 
 
+def photo_options(*, channel: str = defaults.CHANNEL,
+                  centers: str | os.PathLike | None = None,
+                  disks: tuple[np.ndarray, np.ndarray] | None = None,
+                  radius_range: tuple[float, float] | None = None,
+                  detect_channel: str | None = None, sensitivity: float | None = None,
+                  index_base: int = defaults.CENTERS_INDEX_BASE,
+                  contact_tolerance: float | None = None,
+                  statistic: str = defaults.STATISTIC, blur: float | None = None,
+                  clip: float | None = None, field: str = defaults.FIELD,
+                  max_pixels: int | None = None) -> PhotoOptions:
+    """The :class:`forcetopo.photo.PhotoOptions` of :func:`photo_disks`'s keywords (None:
+    the default)."""
+    chosen = {name: value for name, value in (
+        ("sensitivity", sensitivity), ("contact_tolerance", contact_tolerance),
+        ("g2_blur", blur), ("g2_clip", clip), ("max_pixels", max_pixels))
+        if value is not None}
+    return PhotoOptions(channel=channel, centers=centers, centers_index_base=index_base,
+                        disks=disks, radius_range=radius_range,
+                        detect_channel=detect_channel, statistic=statistic, field=field,
+                        **chosen)
+
+
 def photo_disks(path: str | os.PathLike, *, channel: str = defaults.CHANNEL,
                 centers: str | os.PathLike | None = None,
                 disks: tuple[np.ndarray, np.ndarray] | None = None,
@@ -171,14 +193,11 @@ def photo_disks(path: str | os.PathLike, *, channel: str = defaults.CHANNEL,
 
     path = os.fspath(path)
     if options is None:
-        chosen = {name: value for name, value in (
-            ("sensitivity", sensitivity), ("contact_tolerance", contact_tolerance),
-            ("g2_blur", blur), ("g2_clip", clip), ("max_pixels", max_pixels))
-            if value is not None}
-        options = PhotoOptions(channel=channel, centers=centers, centers_index_base=index_base,
-                               disks=disks, radius_range=radius_range,
-                               detect_channel=detect_channel, statistic=statistic,
-                               field=field, **chosen)
+        options = photo_options(channel=channel, centers=centers, disks=disks,
+                                radius_range=radius_range, detect_channel=detect_channel,
+                                sensitivity=sensitivity, index_base=index_base,
+                                contact_tolerance=contact_tolerance, statistic=statistic,
+                                blur=blur, clip=clip, field=field, max_pixels=max_pixels)
     if sum(x is not None for x in (options.centers, options.disks, options.radius_range)) != 1:
         raise InputError(f"{path}: give the disks one way: centers= (a centres CSV), disks= "
                          "(arrays) or radius_range= (Hough detection)")

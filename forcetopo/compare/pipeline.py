@@ -3,16 +3,22 @@
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .. import defaults
 from ..errors import InputError
 from .curves import QUANTITIES, SimulatedCurves
 from .diagrams import DiagramProfile
 from .distance import DistanceProfile, Match, best_match, distance_profile
-from .photos import PhotoCurves, PhotoDisks, disk_betti_curves, photo_disks
+from .as_photo import AsPhotoOptions
+from .photos import PhotoCurves, PhotoDisks, disk_betti_curves, photo_disks, photo_options
 
-__all__ = ["PhotoComparison", "compare_photo", "write_comparisons"]
+__all__ = ["COMPARISONS", "PhotoComparison", "compare_photo", "write_comparisons"]
+
+#: What a comparison sets against the ensemble (``compare.csv``'s ``mode``): the photo's
+#: ``G²/<G²>`` against ``F/<F>``; against the ensemble rendered as the photo; the photo's
+#: solved ``F/<F>`` against ``F/<F>``.
+COMPARISONS = ("g2-disks", "as-photo", "solved")
 
 
 @dataclass(frozen=True)
@@ -32,6 +38,15 @@ class PhotoComparison:
     diagrams : DiagramProfile or None
         With ``metric``: the distance between the photo's persistence diagrams and the
         simulated ones against ρ, and the closest ρ (:mod:`.diagrams`).
+    mode : str
+        What was compared (:data:`COMPARISONS`): ``"g2-disks"`` (the photo's ``G²/<G²>``
+        against the ensemble's ``F/<F>``), ``"as-photo"`` (against the ensemble rendered
+        and read as the photo) or ``"solved"`` (the photo's solved ``F/<F>``).
+    reference : SimulatedCurves or None
+        The simulated curves the photo was compared with when they are not the ensemble's
+        own (``as-photo``: the rendered ones).
+    provenance : dict
+        How the comparison was made (mode, options, solution file, renders).
     """
 
     disks: PhotoDisks
@@ -39,6 +54,9 @@ class PhotoComparison:
     profile: DistanceProfile
     match: Match
     diagrams: DiagramProfile | None = None
+    mode: str = defaults.COMPARE_MODE
+    reference: SimulatedCurves | None = None
+    provenance: dict = field(default_factory=dict)
 
     @property
     def path(self) -> str:
@@ -50,6 +68,9 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
                   quantities=("b0", "b1"), fbar_max: float = defaults.COMPARE_FBAR_MAX,
                   resolution: float | None | str = "ensemble",
                   min_hole_area: int | None = None, metric: str | None = None,
+                  mode: str = defaults.COMPARE_MODE, solution: str | os.PathLike | None = None,
+                  as_photo: AsPhotoOptions | None = None,
+                  cache_dir: str | os.PathLike | None = None, progress: bool | None = None,
                   **disk_options) -> PhotoComparison:
     """Compare one photo's normalized Betti curves with an ensemble's, ρ by ρ.
 
@@ -73,6 +94,21 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
         Also place the photo at the ρ whose persistence diagrams are closest to its own, by
         this distance (:func:`~forcetopo.compare.diagrams.diagram_profile`; needs the
         ensemble's run files).
+    mode : {"g2-disks", "solved"}
+        ``"g2-disks"`` (default): the photo's per-disk ``G²/<G²>``; ``"solved"``: its solved
+        forces ``F/<F>`` from ``solution``, counted as a simulated snapshot
+        (:mod:`.solved`; the photo's pixels are not read).
+    solution : str or path-like, optional
+        With ``mode="solved"``: ``forcetopo solve``'s output directory or its ``solved.h5``
+        (``{stem}``: the photo's file name without extension).
+    as_photo : AsPhotoOptions, optional
+        With ``mode="g2-disks"``: compare with the ensemble's snapshots rendered with these
+        optics and read by the photo's own pipeline (:mod:`.as_photo`) instead of with its
+        ``F/<F>`` curves.
+    cache_dir : path, optional
+        Where ``as_photo`` keeps its renders (required with it).
+    progress : bool, optional
+        Progress bar of the renders (default: if stderr is a terminal).
     **disk_options
         Keywords of :func:`~forcetopo.compare.photo_disks` (``channel``, ``centers``,
         ``radius_range``, ``contact_tolerance``, ...).
@@ -88,6 +124,7 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
     ...                   centers="Step09-0001_centers.txt")          # doctest: +SKIP
     >>> c.match.rho_best, c.match.distance                            # doctest: +SKIP
     """
+    check_comparison(mode, solution=solution, as_photo=as_photo, cache_dir=cache_dir)
     if isinstance(resolution, str):
         if resolution != "ensemble":
             raise InputError(f"resolution must be a number, None or 'ensemble', got "
@@ -95,11 +132,32 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
         resolution = sim.resolution
     if min_hole_area is None and resolution is not None and resolution == sim.resolution:
         min_hole_area = sim.min_hole_area
-    disks = photo_disks(path, **disk_options)
-    curves = disk_betti_curves(disks, sim.thresholds, resolution=resolution,
-                               min_hole_area=min_hole_area)
+    provenance = {"mode": "as-photo" if as_photo is not None else mode,
+                  "ensemble": sim.source}
+    reference = None
+    if mode == "solved":
+        from .solved import solution_file, solved_curves, solved_disks
+
+        disks, snap = solved_disks(solution, path)
+        res = sim.resolution if resolution is None else resolution
+        hole = sim.min_hole_area if min_hole_area is None else min_hole_area
+        curves = solved_curves(snap, disks.path, sim.thresholds, resolution=res,
+                               min_hole_area=hole)
+        provenance["solution"] = os.fspath(solution_file(solution, path))
+    else:
+        options = disk_options.pop("options", None) or photo_options(**disk_options)
+        disks = photo_disks(path, options=options)
+        curves = disk_betti_curves(disks, sim.thresholds, resolution=resolution,
+                                   min_hole_area=min_hole_area)
+        if as_photo is not None:
+            from .as_photo import rendered_curves
+
+            reference, provenance["as_photo"] = rendered_curves(
+                sim.source, sim, disks, options, as_photo, cache_dir=cache_dir,
+                progress=progress)
     photo = {q: curves.per_disk(q) for q in QUANTITIES}
-    profile = distance_profile(photo, sim, quantities=quantities, fbar_max=fbar_max)
+    profile = distance_profile(photo, reference or sim, quantities=quantities,
+                               fbar_max=fbar_max)
     diagrams = None
     if metric is not None:
         from .diagrams import diagram_profile
@@ -108,13 +166,37 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
                                    resolution=sim.resolution if resolution is None
                                    else resolution)
     return PhotoComparison(disks=disks, curves=curves, profile=profile,
-                           match=best_match(profile), diagrams=diagrams)
+                           match=best_match(profile), diagrams=diagrams,
+                           mode=provenance["mode"], reference=reference,
+                           provenance=provenance)
+
+
+def check_comparison(mode: str, *, solution=None, as_photo=None, cache_dir=None) -> None:
+    """InputError for a mode and its inputs that do not go together: ``solved`` needs a
+    solution and takes no ``as_photo``; a solution needs ``solved``; ``as_photo`` needs a
+    cache directory."""
+    if mode not in defaults.COMPARE_MODES:
+        raise InputError(f"mode= must be one of {', '.join(defaults.COMPARE_MODES)}, got "
+                         f"{mode!r}")
+    if mode == "solved" and solution is None:
+        raise InputError("mode='solved' compares the photo's solved forces: give solution= "
+                         "(the output directory of forcetopo solve PHOTO --out DIR)")
+    if mode != "solved" and solution is not None:
+        raise InputError("solution= is used by mode='solved' only; add mode='solved' or drop "
+                         "solution=")
+    if as_photo is not None:
+        if mode == "solved":
+            raise InputError("as_photo= renders the ensemble for the G^2 proxy; it does not go "
+                             "with mode='solved' (solved forces are compared with F/<F>)")
+        if cache_dir is None:
+            raise InputError("as_photo= needs cache_dir= (where the renders are kept)")
 
 
 def write_comparisons(out: str | os.PathLike, sim: SimulatedCurves,
                       comparisons: list[PhotoComparison], *, plots: bool = True) -> list[str]:
-    """Write ``compare.csv``, ``compare-distances.csv``, ``compare-curves.csv`` and, unless
-    ``plots`` is False, ``plots/PHOTO.png`` per photo into ``out`` (each atomically).
+    """Write ``compare.csv``, ``compare-distances.csv``, ``compare-curves.csv``,
+    ``compare.json`` (provenance: the mode and options of each photo) and, unless ``plots`` is
+    False, ``plots/PHOTO.png`` per photo into ``out`` (each atomically).
 
     Returns
     -------
@@ -127,6 +209,7 @@ def write_comparisons(out: str | os.PathLike, sim: SimulatedCurves,
         write_compare_csv,
         write_curves_csv,
         write_distances_csv,
+        write_provenance_json,
     )
 
     out = os.fspath(out)
@@ -134,9 +217,10 @@ def write_comparisons(out: str | os.PathLike, sim: SimulatedCurves,
     written = []
     for name, writer in (("compare.csv", write_compare_csv),
                          ("compare-distances.csv", write_distances_csv),
-                         ("compare-curves.csv", write_curves_csv)):
+                         ("compare-curves.csv", write_curves_csv),
+                         ("compare.json", write_provenance_json)):
         path = os.path.join(out, name)
-        if writer is write_compare_csv:
+        if writer in (write_compare_csv, write_provenance_json):
             writer(path, comparisons, sim)
         else:
             writer(path, comparisons)

@@ -13,7 +13,7 @@ import numpy as np
 from .curves import QUANTITIES, SimulatedCurves
 
 __all__ = ["COMPARE_COLUMNS", "DISTANCE_COLUMNS", "CURVE_COLUMNS", "write_compare_csv",
-           "write_distances_csv", "write_curves_csv", "plot_comparison", "format_table",
+           "write_distances_csv", "write_curves_csv", "write_provenance_json", "plot_comparison", "format_table",
            "plot_names", "within_level_runs"]
 
 COMPARE_COLUMNS = (
@@ -22,12 +22,23 @@ COMPARE_COLUMNS = (
     "field", "resolution", "repainted", "min_hole_area", "ensemble", "n_sim",
     # with --metric (empty otherwise): the rho whose persistence diagrams are closest
     "metric", "rho_best_diagrams", "distance_diagrams",
+    # what was compared: g2-disks (G²/<G²> against F/<F>), as-photo, solved
+    "mode",
 )
 DISTANCE_COLUMNS = ("photo", "rho", "d", "d_b0", "d_b1", "spread",
                     # with --metric (empty otherwise): the persistence-diagram distance
                     "d_diagrams", "d_diagrams_pd0", "d_diagrams_pd1")
 CURVE_COLUMNS = ("photo", "threshold", "b0", "b1", "b1_raw", "n_disks", "b0_per_n",
                  "b1_per_n")
+
+_G2 = r"$G^2/\langle G^2\rangle$"
+_F = r"$F/\langle F\rangle$"
+#: Per mode: what the threshold is on the photo's and on the simulation's side.
+_AXIS_LABELS = {"g2-disks": (_G2, _F), "as-photo": (_G2, "rendered " + _G2),
+                "solved": ("solved " + _F, _F)}
+_MODE_TITLES = {"g2-disks": "photo G²/<G²> against F/<F>",
+                "as-photo": "photo G²/<G²> against the ensemble rendered as the photo",
+                "solved": "photo solved F/<F> against F/<F>"}
 
 #: Neighbouring ρ drawn next to the best one in the plots [1].
 _NEIGHBOUR_STEP = 0.05
@@ -53,14 +64,15 @@ def write_compare_csv(path, comparisons, sim: SimulatedCurves) -> None:
     for c in comparisons:
         m, cur = c.match, c.curves
         ratio = m.distance / m.spread if m.spread > 0 else math.nan
-        i = int(np.argmin(np.abs(sim.rho - m.rho_best)))
+        ref = c.reference or sim
+        i = int(np.argmin(np.abs(ref.rho - m.rho_best)))
         rows.append([c.path, cur.n_disks, "+".join(c.profile.quantities),
                      _num(c.profile.fbar_max), _num(m.rho_best), _num(m.distance),
                      _num(m.spread), _num(ratio), _num(m.rho_low), _num(m.rho_high),
                      _num(m.rho_second), _num(m.distance_second), c.disks.field,
                      _num(cur.resolution), int(cur.repainted), cur.min_hole_area,
-                     sim.source, _num(sim.n[i])]
-                    + _diagram_cells(c.diagrams))
+                     sim.source, _num(ref.n[i])]
+                    + _diagram_cells(c.diagrams) + [c.mode])
     _write_rows(path, COMPARE_COLUMNS, rows)
 
 
@@ -97,6 +109,22 @@ def write_curves_csv(path, comparisons) -> None:
                          cur.n_disks, _num(cur.b0[k] / cur.n_disks),
                          _num(cur.b1[k] / cur.n_disks)])
     _write_rows(path, CURVE_COLUMNS, rows)
+
+
+def write_provenance_json(path, comparisons, sim: SimulatedCurves) -> None:
+    """``compare.json``: the forcetopo version, the ensemble and, per photo, what was compared
+    (``mode``) and how (options, solution file, renders)."""
+    import json
+
+    from .. import __version__
+    from .._atomic import write_text_atomically
+
+    record = {"forcetopo": __version__, "ensemble": sim.source,
+              "photos": [{"photo": c.path, "mode": c.mode,
+                          "quantities": list(c.profile.quantities),
+                          "fbar_max": c.profile.fbar_max, "rho_best": c.match.rho_best,
+                          **c.provenance} for c in comparisons]}
+    write_text_atomically(path, json.dumps(record, indent=1, default=str) + "\n")
 
 
 def plot_names(paths) -> dict:
@@ -153,6 +181,8 @@ def plot_comparison(path, comparison, sim: SimulatedCurves) -> None:
     from ..raster import atomic_write
 
     c, m = comparison, comparison.match
+    sim = c.reference or sim
+    photo_axis, sim_axis = _AXIS_LABELS.get(c.mode, _AXIS_LABELS["g2-disks"])
     fig = Figure(figsize=(12, 3.8), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(1, 3)
@@ -175,8 +205,8 @@ def plot_comparison(path, comparison, sim: SimulatedCurves) -> None:
                 label=f"photo (N = {c.curves.n_disks})")
         ax.axvline(c.profile.fbar_max, color="0.6", lw=0.8, ls=":")
         ax.set_xlim(0, min(float(t.max()), 1.2 * c.profile.fbar_max))
-        ax.set_xlabel(r"threshold $\bar F$ (simulation $F/\langle F\rangle$, photo "
-                      r"$G^2/\langle G^2\rangle$)", fontsize="small")
+        ax.set_xlabel(fr"threshold $\bar F$ (simulation {sim_axis}, photo {photo_axis})",
+                      fontsize="small")
         ax.set_ylabel(label)
     axes[0].legend(fontsize="x-small")
     ax = axes[2]
@@ -204,7 +234,8 @@ def plot_comparison(path, comparison, sim: SimulatedCurves) -> None:
         twin.set_ylabel(f"diagram distance ({dg.metric}) " + r"[$\bar F$]", color="C2")
         twin.set_ylim(bottom=0)
         twin.legend(fontsize="x-small", loc="lower right")
-    fig.suptitle(f"{os.path.basename(c.path)} against {sim.source}", fontsize="medium")
+    fig.suptitle(f"{os.path.basename(c.path)} against {sim.source} ({_MODE_TITLES[c.mode]})",
+                 fontsize="medium")
     with atomic_write(path) as f:
         fig.savefig(f, format="png", dpi=110)
 
@@ -212,7 +243,7 @@ def plot_comparison(path, comparison, sim: SimulatedCurves) -> None:
 def format_table(comparisons) -> str:
     """The result table printed by ``forcetopo compare`` (one line per photo)."""
     head = (f"{'photo':<24} {'N':>5} {'rho_best':>8} {'d':>8} {'spread':>8} "
-            f"{'rho range':>13} {'rho_2nd':>8} {'d_2nd':>8}")
+            f"{'rho range':>13} {'rho_2nd':>8} {'d_2nd':>8} mode")
     lines = [head]
     for c in comparisons:
         m = c.match
@@ -222,5 +253,5 @@ def format_table(comparisons) -> str:
         lines.append(f"{os.path.basename(c.path)[:24]:<24} {c.curves.n_disks:>5} "
                      f"{m.rho_best:>8.3f} {m.distance:>8.4f} {f(m.spread, '8.4f'):>8} "
                      f"{m.rho_low:>6.3f}-{m.rho_high:<6.3f} {f(m.rho_second, '8.3f'):>8} "
-                     f"{f(m.distance_second, '8.4f'):>8}")
+                     f"{f(m.distance_second, '8.4f'):>8} {c.mode}")
     return "\n".join(lines)

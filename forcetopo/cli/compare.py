@@ -208,6 +208,10 @@ def run(args) -> int:
     as_photo = _as_photo_options(args)
     sim = read_simulated_curves(args.ensemble)
     threshold_window(sim.thresholds, args.fbar_max)
+    if as_photo is not None:  # the run files to render, before any photo is read
+        from ..compare.as_photo import rendered_snapshots
+
+        rendered_snapshots(args.ensemble, sim.rho, as_photo)
     photos = list(dict.fromkeys(args.photos))
     comparisons, failed = [], []
     for path in photos:

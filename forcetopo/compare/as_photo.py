@@ -5,18 +5,19 @@ For each chosen snapshot (every ``rho_every``-th ρ target of the ensemble's gri
 ``realizations`` run files):
 
 1. **Render** it (:func:`forcetopo.photo.render_run_file`: the forward model of
-   ``docs/render.md``) at the photo's disk size, ``px_per_diameter`` pixels per ``d_ave``
-   (default the photo's mean diameter ``2 <r>``), with the photo's ``fσ`` [N/m], scale
+   ``docs/render.md``) at the photo's disk size, a mean diameter ``2 <r>`` of
+   ``px_per_diameter`` pixels (default the photo's), with the photo's ``fσ`` [N/m], scale
    ``m_per_px`` [m/pixel], field and blur. The load: each snapshot's model forces are scaled
    to newtons so that its mean positive contact normal force is ``mean_force`` [N] (the
    photo's, e.g. from its ``forcetopo solve`` fit), or, without it, gives ``mean_order``
    fringe orders at the centre of a mean disk loaded diametrally (``8 F / (π D fσ)``). One
    unit per snapshot: a photo is taken at its own load, whatever its ρ.
-2. **Read it back as a photo**: :func:`forcetopo.compare.photo_disks` on the rendered PNG
-   with the rendered disks (the truth CSV; no detection noise), i.e. the same
-   :func:`forcetopo.photo.photo_proxy` with the photo's ``PhotoOptions`` (per-disk ``G²``,
-   blur, clip, rim mask, statistic, contact tolerance; a grey render has one channel) and
-   ``f̄ = G²/<G²>``.
+2. **Read it back as a photo**: :func:`forcetopo.photo.photo_proxy` (what
+   :func:`forcetopo.compare.photo_disks` runs on the photo) on the rendered PNG with the
+   rendered disks (the truth CSV; no detection noise) and the photo's ``PhotoOptions``
+   (per-disk ``G²``, blur, clip, rim mask, statistic, contact tolerance; a grey render has one
+   channel), and ``f̄ = G²/<G²>``; a render without fringes (a loose packing without forces)
+   has ``f̄ = 0`` on every disk, where the photo pipeline would refuse a photo.
 3. **Count** ``B0/N`` and ``B1/N`` of those disks repainted at the ensemble's resolution
    (:func:`forcetopo.compare.disk_betti_curves`), as the photo's are.
 
@@ -67,7 +68,8 @@ class AsPhotoOptions:
     blur : float
         Gaussian blur of the renders [pixels].
     px_per_diameter : float, optional
-        Pixels per mean diameter ``d_ave`` of the renders; default the photo's ``2 <r>``.
+        Mean disk diameter ``2 <r>`` of the renders [pixels]; default the photo's (a
+        snapshot is drawn at ``px_per_diameter / (2 <r>)`` pixels per ``d_ave``).
     mean_force : float, optional
         Mean positive contact normal force of each render [N] (the photo's); default from
         ``mean_order``.
@@ -126,7 +128,7 @@ class AsPhotoOptions:
         (:class:`~forcetopo.compare.PhotoDisks` of the photo)."""
         return dataclasses.replace(
             self, field=self.field or disks.field,
-            px_per_diameter=self.px_per_diameter or round(disks.pixels_per_diameter, 3))
+            px_per_diameter=self.px_per_diameter or float(disks.pixels_per_diameter))
 
     def as_dict(self) -> dict:
         """JSON-ready (provenance)."""
@@ -187,8 +189,9 @@ def _force_unit(snapshot, mean_force: float | None, opts: AsPhotoOptions) -> flo
     from ..photo import auto_force_unit
 
     if mean_force is None:
-        return auto_force_unit([snapshot], diameter_m=opts.px_per_diameter * opts.m_per_px,
-                               fsigma=opts.fsigma, mean_order=opts.mean_order)
+        d_ave_m = opts.px_per_diameter * opts.m_per_px / (2.0 * float(np.mean(snapshot.radii)))
+        return auto_force_unit([snapshot], diameter_m=d_ave_m, fsigma=opts.fsigma,
+                               mean_order=opts.mean_order)
     fn = np.asarray(snapshot.contact_normal_force, dtype=float)
     fn = fn[fn > 0]
     return float(mean_force) / float(fn.mean()) if fn.size else 1.0
@@ -199,8 +202,7 @@ def _render_and_read(run: Path, k: int, directory: Path, opts: AsPhotoOptions,
     """Render snapshot ``k`` of ``run`` into ``directory`` (skipped if up to date) and read
     it back through the photo pipeline; the per-disk values, cached as ``NAME.g2.npz``."""
     from ..io import read_snapshot
-    from ..photo import Optics, read_centers, render_run_file
-    from .photos import photo_disks
+    from ..photo import Optics, photo_proxy, read_centers, render_run_file
 
     name = f"{run.stem}-s{k:04d}"
     npz = directory / f"{name}.g2.npz"
@@ -210,12 +212,15 @@ def _render_and_read(run: Path, k: int, directory: Path, opts: AsPhotoOptions,
         with np.load(npz, allow_pickle=False) as f:
             if str(f["stamp"]) == stamp:
                 return {key: f[key] for key in f.files}
-    unit = _force_unit(read_snapshot(run, k), opts.mean_force, opts)
+    snap = read_snapshot(run, k)
+    # the photo's mean disk diameter [pixels] is the snapshot's mean diameter [d_ave]
+    px_per_d_ave = opts.px_per_diameter / (2.0 * float(np.mean(snap.radii)))
+    unit = _force_unit(snap, opts.mean_force, opts)
     optics = Optics(fsigma=opts.fsigma, m_per_px=opts.m_per_px, field=opts.field,
                     blur=opts.blur)
     summary = render_run_file(f"{run}:{k}", directory, lambda _scale: optics,
-                              px_per_diameter=opts.px_per_diameter,
-                              diameter_m=opts.px_per_diameter * opts.m_per_px,
+                              px_per_diameter=px_per_d_ave,
+                              diameter_m=px_per_d_ave * opts.m_per_px,
                               force_unit=unit, tangential=opts.tangential, index_base=0,
                               progress=False)
     if summary.signal:
@@ -226,10 +231,16 @@ def _render_and_read(run: Path, k: int, directory: Path, opts: AsPhotoOptions,
     centers, radii = read_centers(directory / f"{name}.disks.csv", index_base=0)
     po = dataclasses.replace(photo_options, centers=None, radius_range=None,
                              disks=(centers, radii), field=opts.field)
-    disks = photo_disks(png, options=po)
-    values = {"stamp": np.asarray(stamp), "centers": disks.centers, "radii": disks.radii,
-              "g2": disks.g2, "f_bar": disks.f_bar, "contacts": disks.contacts,
-              "shape": np.asarray(disks.shape), "force_unit": np.asarray(unit)}
+    # the photo's pipeline (photo_disks) without its division by <G²>, done here, so that a
+    # render without fringes (a loose packing carries no force) is a photo with f̄ = 0
+    pfi = photo_proxy(png, po, mode="g2-disks", normalize="none")
+    g2 = np.asarray(pfi.raw_disk_values, dtype=np.float64)
+    mean = float(np.mean(g2)) if g2.size else 0.0
+    values = {"stamp": np.asarray(stamp), "centers": np.asarray(pfi.centers, dtype=np.float64),
+              "radii": np.asarray(pfi.radii, dtype=np.float64), "g2": g2,
+              "f_bar": g2 / mean if mean > 0 else np.zeros_like(g2),
+              "contacts": np.asarray(pfi.contacts, dtype=np.int64).reshape(-1, 2),
+              "shape": np.asarray(pfi.image.shape), "force_unit": np.asarray(unit)}
     tmp = directory / f".{name}.g2.tmp.npz"
     np.savez(tmp, **values)
     os.replace(tmp, npz)

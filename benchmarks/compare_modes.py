@@ -5,8 +5,9 @@ channel, its centres), against one ensemble:
 
 - ``g2-disks``: the photo's ``G²/<G²>`` against the ensemble's ``F/<F>`` (the default);
 - ``as-photo``: against the ensemble rendered with the photo's optics (fσ = 140 N/m, 4.375e-5
-  m per pixel, the photo's field and disk size, each render at the photo's mean solved contact
-  force) and read by the same ``G²`` pipeline;
+  m per pixel, the photo's field and disk size, each render loaded to ``--mean-order`` fringe
+  orders, default 1, or with ``--solved-force`` to the photo's mean solved contact force) and
+  read by the same ``G²`` pipeline;
 - ``solved``: the photo's ``forcetopo solve`` forces ``F/<F>`` against ``F/<F>``.
 
 For each it prints a Markdown row: the best ρ, d, the spread, the ρ within the spread, and the
@@ -89,6 +90,9 @@ def main(argv=None):
     parser.add_argument("--rho-every", type=int, default=1)
     parser.add_argument("--realizations", type=int, default=2)
     parser.add_argument("--only", default=None, help="one photo label")
+    parser.add_argument("--mean-order", type=float, default=1.0)
+    parser.add_argument("--solved-force", action="store_true",
+                        help="load the renders to the photo's mean solved force")
     parser.add_argument("--plot", default=None)
     args = parser.parse_args(argv)
     sim = read_simulated_curves(args.ensemble)
@@ -105,7 +109,9 @@ def main(argv=None):
         runs["g2-disks"] = compare_photo(sim, path, **kw)
         runs["as-photo"] = compare_photo(
             sim, path, **kw, cache_dir=args.out,
-            as_photo=AsPhotoOptions(fsigma=FSIGMA, m_per_px=M_PER_PX, mean_force=force,
+            as_photo=AsPhotoOptions(fsigma=FSIGMA, m_per_px=M_PER_PX,
+                                    mean_force=force if args.solved_force else None,
+                                    mean_order=args.mean_order,
                                     realizations=args.realizations,
                                     rho_every=args.rho_every))
         t1 = time.perf_counter()

@@ -157,6 +157,11 @@ _LAZY = {
     "DistanceProfile": "forcetopo.compare",
     "best_match": "forcetopo.compare",
     "Match": "forcetopo.compare",
+    # simulation vs photos, like for like: rendered as the photo, solved forces
+    "AsPhotoOptions": "forcetopo.compare",
+    "rendered_curves": "forcetopo.compare",
+    "solved_disks": "forcetopo.compare",
+    "solved_curves": "forcetopo.compare",
     # photoelastic forward model: stress, synthetic photos
     "disk_stress": "forcetopo.photo",
     "stress_difference": "forcetopo.photo",

@@ -241,9 +241,13 @@ def _render_and_read(run: Path, k: int, directory: Path, opts: AsPhotoOptions,
               "f_bar": g2 / mean if mean > 0 else np.zeros_like(g2),
               "contacts": np.asarray(pfi.contacts, dtype=np.int64).reshape(-1, 2),
               "shape": np.asarray(pfi.image.shape), "force_unit": np.asarray(unit)}
-    tmp = directory / f".{name}.g2.tmp.npz"
-    np.savez(tmp, **values)
-    os.replace(tmp, npz)
+    import io
+
+    from .._atomic import write_bytes_atomically
+
+    buffer = io.BytesIO()
+    np.savez(buffer, **values)
+    write_bytes_atomically(npz, buffer.getvalue())
     return values
 
 

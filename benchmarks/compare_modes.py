@@ -16,7 +16,7 @@ from its minimum to its maximum. With ``--plot FILE`` it draws ``d(ρ)`` of the 
 only, no photo pixels). Run by hand, after solving the photos (``docs/compare.md``)::
 
     python benchmarks/compare_modes.py ENSEMBLE_DIR --solutions SOLVED_DIR --out OUT \\
-        [--rho-every 2] [--realizations 2] [--plot docs/compare-modes.png]
+        [--rho-every 2] [--realizations 2] [--plot docs/compare-modes.png] [--csv FILE]
 
 ``SOLVED_DIR/step09`` and ``SOLVED_DIR/test`` are the ``forcetopo solve --out`` directories.
 Data: ``$FORCETOPO_PHOTO_DATA`` or ``../shared/data/photoelastic`` (never committed here).
@@ -26,19 +26,15 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
 import os
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))  # the forcetopo of this checkout
-DATA = Path(os.environ.get("FORCETOPO_PHOTO_DATA",
-                           HERE.parents[1] / "shared" / "data" / "photoelastic"))
-PEGS2 = DATA / "PeGS2"
+# benchmarks/compare.py: this checkout's forcetopo on sys.path, the photos, a number format
+from compare import PEGS2, _f
+
 FSIGMA, M_PER_PX = 140.0, 4.375e-5
 DEPTH = 0.25
 
@@ -76,10 +72,6 @@ def width(rho, d, depth=DEPTH):
     return float(rho[lo]), float(rho[hi])
 
 
-def _f(value, fmt):
-    return format(value, fmt) if math.isfinite(value) else "–"
-
-
 def main(argv=None):
     from forcetopo.compare import AsPhotoOptions, compare_photo, read_simulated_curves
 
@@ -94,6 +86,7 @@ def main(argv=None):
     parser.add_argument("--solved-force", action="store_true",
                         help="load the renders to the photo's mean solved force")
     parser.add_argument("--plot", default=None)
+    parser.add_argument("--csv", default=None, help="write d(rho) of every photo and mode")
     args = parser.parse_args(argv)
     sim = read_simulated_curves(args.ensemble)
     print(f"ensemble {args.ensemble}: N = {sim.n.mean():.0f}, {sim.count.max()} realizations, "
@@ -127,6 +120,14 @@ def main(argv=None):
         results[label] = runs
     if args.plot:
         plot(args.plot, results, args.ensemble)
+    if args.csv:
+        with open(args.csv, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["photo", "mode", "rho", "d", "spread"])
+            for label, runs in results.items():
+                for mode, c in runs.items():
+                    for r, d, s in zip(c.profile.rho, c.profile.d, c.profile.spread):
+                        w.writerow([label, mode, f"{r:.3f}", f"{d:.5f}", f"{s:.5f}"])
 
 
 def plot(path, results, ensemble):

@@ -4,8 +4,13 @@ For each photo, the per-disk ``G²`` force image (``--mode g2-disks``, ``F̄ = G
 repainted at the ensemble's resolution and its ``B0/N`` and ``B1/N`` are compared on the
 ensemble's ``F̄`` thresholds with the ensemble means at every ρ target; the ρ of smallest
 distance is reported with its range within the simulated spread. Outputs in ``--out``, each
-written atomically: ``compare.csv``, ``compare-distances.csv``, ``compare-curves.csv`` and
-``plots/PHOTO.png``. See ``docs/compare.md``.
+written atomically: ``compare.csv``, ``compare-distances.csv``, ``compare-curves.csv``,
+``compare.json`` and ``plots/PHOTO.png``.
+
+Like for like: ``--as-photo`` compares with the ensemble's snapshots rendered with the photo's
+optics and read by the same ``G²`` pipeline (renders kept in ``OUT/as-photo-renders/``);
+``--mode solved --solution DIR`` compares the photo's solved forces ``F/<F>`` (``forcetopo
+solve``) with the ensemble's. See ``docs/compare.md``.
 """
 
 from __future__ import annotations

@@ -28,7 +28,8 @@ from .. import defaults
 from ..errors import InputError
 from ..photo import PhotoOptions
 
-__all__ = ["PhotoDisks", "PhotoCurves", "photo_disks", "disk_betti_curves", "photo_curves"]
+__all__ = ["PhotoDisks", "PhotoCurves", "photo_options", "photo_disks", "disk_betti_curves",
+           "photo_curves"]
 
 #: Background pixels around the repainted disks [pixels].
 _MARGIN = 2
@@ -142,23 +143,19 @@ def photo_options(*, channel: str = defaults.CHANNEL,
                         **chosen)
 
 
-def photo_disks(path: str | os.PathLike, *, channel: str = defaults.CHANNEL,
-                centers: str | os.PathLike | None = None,
-                disks: tuple[np.ndarray, np.ndarray] | None = None,
-                radius_range: tuple[float, float] | None = None,
-                detect_channel: str | None = None, sensitivity: float | None = None,
-                index_base: int = defaults.CENTERS_INDEX_BASE,
-                contact_tolerance: float | None = None,
-                statistic: str = defaults.STATISTIC, blur: float | None = None,
-                clip: float | None = None, field: str = defaults.FIELD,
-                max_pixels: int | None = None,
-                options: PhotoOptions | None = None) -> PhotoDisks:
+def photo_disks(path: str | os.PathLike, *, options: PhotoOptions | None = None,
+                **keywords) -> PhotoDisks:
     """Disks of a photo and their per-disk ``G²`` force proxy, normalized by its mean.
 
     Parameters
     ----------
     path : str or path-like
         PNG, JPEG or TIFF photo (``forcetopo.photo.read_image``).
+    options : forcetopo.photo.PhotoOptions, optional
+        All of the keywords below at once (its ``mode`` and ``normalize`` are set to
+        ``g2-disks`` and ``mean``); then the keywords are not used.
+    **keywords
+        Of :func:`photo_options`:
     channel, centers, disks, radius_range, detect_channel
         As in :class:`forcetopo.photo.PhotoOptions` (``{stem}`` in ``centers`` is the
         photo's file name without extension); exactly one of ``centers``, ``disks``,
@@ -174,9 +171,6 @@ def photo_disks(path: str | os.PathLike, *, channel: str = defaults.CHANNEL,
         Of the per-disk ``G²`` (``forcetopo.photo.disk_g2``; ``docs/photoelastic.md``).
     max_pixels : int, optional
         Refuse larger photos (default ``forcetopo.defaults.MAX_PIXELS``).
-    options : forcetopo.photo.PhotoOptions, optional
-        All of the above at once (its ``mode`` and ``normalize`` are set to ``g2-disks`` and
-        ``mean``); then the other keywords are not used.
 
     Returns
     -------
@@ -193,11 +187,7 @@ def photo_disks(path: str | os.PathLike, *, channel: str = defaults.CHANNEL,
 
     path = os.fspath(path)
     if options is None:
-        options = photo_options(channel=channel, centers=centers, disks=disks,
-                                radius_range=radius_range, detect_channel=detect_channel,
-                                sensitivity=sensitivity, index_base=index_base,
-                                contact_tolerance=contact_tolerance, statistic=statistic,
-                                blur=blur, clip=clip, field=field, max_pixels=max_pixels)
+        options = photo_options(**keywords)
     if sum(x is not None for x in (options.centers, options.disks, options.radius_range)) != 1:
         raise InputError(f"{path}: give the disks one way: centers= (a centres CSV), disks= "
                          "(arrays) or radius_range= (Hough detection)")

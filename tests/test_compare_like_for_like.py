@@ -167,6 +167,35 @@ def test_solved_truth_is_placed_at_its_rho_exactly(poly_static, tmp_path, target
     assert ens.provenance["solution"] == str(solution)
 
 
+@pytest.mark.parametrize("target", [0.75, 0.85, 0.9])
+def test_truth_written_as_a_solve_output_is_placed_near_its_rho(poly_static, truths, tmp_path,
+                                                                 target):
+    """The render's true contact forces through ``forcetopo solve``'s own run file
+    (``write_solution_run``: pixels, y down, boundary contacts as walls, per-disk Σ|fn|). Its
+    forces are the snapshot's instantaneous ones, not the exposure average the ensemble
+    measured, and its length unit the photo's mean diameter: near, not exact."""
+    from types import SimpleNamespace
+
+    from forcetopo.photo import read_contacts_csv, read_image
+    from forcetopo.photo.solution_files import write_solution_run
+
+    run = poly_static / "r0000.h5"
+    photo, (centers, radii) = (truths[target] if target in truths
+                               else render_truth(run, target, tmp_path))
+    c = read_contacts_csv(photo.with_suffix("").with_suffix(".contacts.csv"))
+    solution = SimpleNamespace(contacts=SimpleNamespace(i=c.i, j=c.j, angle=c.angle, m=len(c)),
+                               fn=c.fn, ft=c.ft, params={})
+    write_solution_run(tmp_path / "solved.h5", solution, centers, radii,
+                       read_image(photo).shape[:2], source=str(photo))
+    sim = read_simulated_curves(poly_static)
+    own = compare_photo(_realization_curves(poly_static, sim), photo, mode="solved",
+                        solution=tmp_path)
+    assert own.curves.n_disks == radii.size
+    assert abs(own.match.rho_best - target) <= float(np.min(np.diff(sim.rho))) + 1e-9
+    ens = compare_photo(sim, photo, mode="solved", solution=tmp_path / "solved.h5")
+    assert ens.match.rho_low - 1e-9 <= target <= ens.match.rho_high + 1e-9
+
+
 def test_outputs_say_which_mode(poly_static, truths, cache, tmp_path):
     from forcetopo.io import read_snapshot
 

@@ -97,9 +97,10 @@ def main(argv=None):
             continue
         solution = args.solutions / sub
         force = mean_solved_force(solution)
-        runs = {}
+        runs, seconds = {}, {}
         t0 = time.perf_counter()
         runs["g2-disks"] = compare_photo(sim, path, **kw)
+        t1 = time.perf_counter()
         runs["as-photo"] = compare_photo(
             sim, path, **kw, cache_dir=args.out,
             as_photo=AsPhotoOptions(fsigma=FSIGMA, m_per_px=M_PER_PX,
@@ -107,9 +108,12 @@ def main(argv=None):
                                     mean_order=args.mean_order,
                                     realizations=args.realizations,
                                     rho_every=args.rho_every))
-        t1 = time.perf_counter()
+        t2 = time.perf_counter()
         runs["solved"] = compare_photo(sim, path, mode="solved", solution=solution)
-        print(f"{label}: mean solved fn {force:.4g} N; {t1 - t0:.0f} s for the first two",
+        t3 = time.perf_counter()
+        renders = runs["as-photo"].provenance["as_photo"]["snapshots"]
+        print(f"{label}: mean solved fn {force:.4g} N; seconds: g2-disks {t1 - t0:.1f}, "
+              f"as-photo {t2 - t1:.1f} ({renders} snapshots), solved {t3 - t2:.1f}",
               flush=True)
         for mode, c in runs.items():
             m, p = c.match, c.profile

@@ -16,6 +16,7 @@ solve``) with the ensemble's. See ``docs/compare.md``.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import warnings
 
@@ -204,8 +205,6 @@ def run(args) -> int:
     )
     from ..compare.report import format_table
     from ..errors import ForcetopoError
-
-    import os
 
     quantities = _parse_quantities(args.quantity)
     resolution = _parse_resolution(args.resolution)

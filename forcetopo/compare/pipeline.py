@@ -139,8 +139,11 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
         from .solved import solution_file, solved_curves, solved_disks
 
         disks, snap = solved_disks(solution, path)
+        from ..homology import min_hole_area_for
+
         res = sim.resolution if resolution is None else resolution
-        hole = sim.min_hole_area if min_hole_area is None else min_hole_area
+        hole = min_hole_area if min_hole_area is not None else (
+            sim.min_hole_area if res == sim.resolution else int(min_hole_area_for(res)))
         curves = solved_curves(snap, disks.path, sim.thresholds, resolution=res,
                                min_hole_area=hole)
         provenance["solution"] = os.fspath(solution_file(solution, path))

@@ -13,7 +13,8 @@ import numpy as np
 from .curves import QUANTITIES, SimulatedCurves
 
 __all__ = ["COMPARE_COLUMNS", "DISTANCE_COLUMNS", "CURVE_COLUMNS", "write_compare_csv",
-           "write_distances_csv", "write_curves_csv", "write_provenance_json", "plot_comparison", "format_table",
+           "write_distances_csv", "write_curves_csv", "write_provenance_json",
+           "plot_comparison", "format_table",
            "plot_names", "within_level_runs"]
 
 COMPARE_COLUMNS = (

@@ -103,10 +103,14 @@ def test_as_photo_differs_from_the_proxy_against_f(poly_static, truths, cache):
     assert np.max(np.abs(c.reference.mean["b0"] - sim.mean["b0"])) > 0.01
 
 
-def test_as_photo_rerun_reads_the_cache(poly_static, truths, cache):
+def test_as_photo_rerun_reads_the_cache(poly_static, truths, cache, capsys):
     sim = read_simulated_curves(poly_static)
     photo, disks = truths[0.85]
     first = _as_photo(sim, photo, disks, cache)
+    capsys.readouterr()
+    compare_photo(sim, photo, disks=disks, channel="luminance", cache_dir=cache,
+                  as_photo=AsPhotoOptions(fsigma=FSIGMA, m_per_px=M_PER_PX), progress=True)
+    assert "100.0%" in capsys.readouterr().err          # the progress bar of the renders
     directory = first.provenance["as_photo"]["cache"]
     import os
 

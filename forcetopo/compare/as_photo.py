@@ -312,7 +312,7 @@ def rendered_curves(source: str | os.PathLike, sim: SimulatedCurves, photo_disks
                                   min_hole_area=sim.min_hole_area)
             curves.setdefault(round(target, 6), []).append(
                 (c.per_disk("b0"), c.per_disk("b1"), c.n_disks))
-            bar.update(done + 1, rho=target)
+            bar.update(done + 1, force=done + 1 == len(chosen), rho=target)
     finally:
         bar.close()
     rho = np.array(sorted(curves))

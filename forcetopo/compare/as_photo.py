@@ -27,8 +27,9 @@ computed exactly as against the ensemble's own ``F/<F>`` curves, now with the sa
 both sides.
 
 Renders are cached in ``cache_dir`` (PNG, JSON provenance and truth CSVs, as ``forcetopo
-render`` writes them, plus ``NAME.g2.npz`` of the per-disk values), in a sub-directory per set
-of optics and pipeline options: a rerun with the same options reads them back.
+render`` writes them, plus ``NAME.g2.npz`` of the per-disk values), in a sub-directory per
+ensemble and set of optics and pipeline options: a rerun with the same options reads them
+back (a run file changed since is rendered again).
 """
 
 from __future__ import annotations
@@ -212,6 +213,9 @@ def _render_and_read(run: Path, k: int, directory: Path, opts: AsPhotoOptions,
         with np.load(npz, allow_pickle=False) as f:
             if str(f["stamp"]) == stamp:
                 return {key: f[key] for key in f.files}
+        # the run file changed since: render again (the render's own check compares the
+        # request only, not the file's contents)
+        (directory / f"{name}.json").unlink(missing_ok=True)
     snap = read_snapshot(run, k)
     # the photo's mean disk diameter [pixels] is the snapshot's mean diameter [d_ave]
     px_per_d_ave = opts.px_per_diameter / (2.0 * float(np.mean(snap.radii)))
@@ -251,7 +255,7 @@ def _render_and_read(run: Path, k: int, directory: Path, opts: AsPhotoOptions,
     return values
 
 
-def rendered_curves(source: str | os.PathLike, sim: SimulatedCurves, photo_disks_,
+def rendered_curves(source: str | os.PathLike, sim: SimulatedCurves, photo,
                     photo_options, options: AsPhotoOptions, *, cache_dir: str | os.PathLike,
                     progress: bool | None = None) -> tuple[SimulatedCurves, dict]:
     """The ensemble's ``B0/N`` and ``B1/N`` curves as the photo's pipeline sees them.
@@ -262,13 +266,13 @@ def rendered_curves(source: str | os.PathLike, sim: SimulatedCurves, photo_disks
         The ensemble directory (run files ``rNNNN.h5`` or an exported ``snapshots.h5``).
     sim : SimulatedCurves
         The ensemble's own curves (its ρ grid, thresholds, resolution, ``min_hole_area``).
-    photo_disks_ : PhotoDisks
-        The photo's (its field and disk size are the defaults of ``options``).
+    photo : PhotoDisks
+        The photo's disks (its field and disk size are the defaults of ``options``).
     photo_options : forcetopo.photo.PhotoOptions
         The options the photo was read with: the renders are read the same way.
     options : AsPhotoOptions
     cache_dir : path
-        Where renders are kept (a sub-directory per set of options).
+        Where renders are kept (a sub-directory per ensemble and set of options).
     progress : bool, optional
         Progress bar on stderr (default: if it is a terminal).
 
@@ -276,23 +280,31 @@ def rendered_curves(source: str | os.PathLike, sim: SimulatedCurves, photo_disks
     -------
     (SimulatedCurves, dict)
         The curves (mean and sample standard deviation over the rendered realizations at
-        each rendered ρ target; ``source`` says ``as-photo``) and the provenance (options,
-        the cache directory, the snapshots rendered).
+        each rendered ρ target, NaN with one; ``source`` the ensemble's) and the provenance
+        (options, the cache directory, the snapshots rendered, the run files).
+
+    Raises
+    ------
+    InputError
+        No run file or no snapshot at the ρ targets (:func:`rendered_snapshots`), bad
+        optics, or a render above the photo options' ``max_pixels``.
 
     Notes
     -----
     Cost: one render and one ``G²`` pass per snapshot, about the cost of reading a photo of
-    N disks at ``px_per_diameter`` (seconds for a few hundred disks at 100 px); cached.
+    N disks at ``px_per_diameter`` (seconds for 150 disks at 124-265 pixels per diameter);
+    cached.
     """
     from .._atomic import write_text_atomically
     from .._progress import ProgressBar
     from .photos import PhotoDisks, disk_betti_curves
 
-    opts = options.resolved(photo_disks_)
+    opts = options.resolved(photo)
     pipeline = {k: v for k, v in dataclasses.asdict(photo_options).items()
                 if k not in ("centers", "disks", "radius_range", "detect_channel",
                              "sensitivity", "centers_index_base", "max_pixels")}
-    request = {"optics": opts.as_dict() | {"realizations": None, "rho_every": None},
+    request = {"ensemble": os.fspath(Path(source).resolve()),
+               "optics": opts.as_dict() | {"realizations": None, "rho_every": None},
                "pipeline": pipeline}
     directory = Path(cache_dir) / _key(request)
     directory.mkdir(parents=True, exist_ok=True)

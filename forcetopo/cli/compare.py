@@ -78,11 +78,10 @@ def add_parser(subparsers, parents=()):
                    help=f"Gaussian blur of the renders [pixels] (default: "
                         f"{defaults.OPTICS_BLUR:g})")
     a.add_argument("--px-per-diameter", type=float, default=None, metavar="P",
-                   help="pixels per mean diameter of the renders (default: the photo's "
-                        "mean disk diameter)")
+                   help="mean disk diameter of the renders [pixels] (default: the photo's)")
     a.add_argument("--mean-force", type=float, default=None, metavar="N",
-                   help="mean contact normal force of each render [N], e.g. the mean fn of "
-                        "the photo's forcetopo solve (default: from --mean-order)")
+                   help="mean contact normal force of each render [N], the photo's known "
+                        "load (default: from --mean-order)")
     a.add_argument("--mean-order", type=float, default=None, metavar="X",
                    help="without --mean-force: fringe orders at the centre of a mean disk "
                         f"under the mean contact force (default: {defaults.RENDER_MEAN_ORDER:g})")

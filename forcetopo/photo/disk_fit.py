@@ -240,52 +240,88 @@ def _exclusion(loads_px, stride, blur, radius):
     return np.minimum(d, _MAX_EXCLUSION * float(radius))
 
 
-def _disk_pixels(image, center, radius, angles, *, m_per_px, mask, blur, max_pixels,
-                 stride=None, full=False, exclude=None):
+@dataclass
+class _DiskCrop:
+    """A disk's sampled pixels and stress basis before the exclusions near its contacts
+    (which only select rows): computed once per disk and sampling step, reused by every
+    exclusion, start and refit."""
+
+    rows: np.ndarray          # (G,) grid pixel rows (all of the crop's grid)
+    cols: np.ndarray          # (G,)
+    dx: np.ndarray            # (G,) column offset from the centre [pixels]
+    dy: np.ndarray            # (G,) row offset
+    fitted: np.ndarray        # (G,) bool: within the mask and the image
+    D: np.ndarray             # (G,) or (F,) rows: sxx - syy per unit load (see ``rows_of``)
+    S: np.ndarray
+    shape: tuple
+    stride: int
+    blur: float
+
+    def rows_of(self, sel):
+        """Basis rows of grid pixels ``sel`` (the basis of an unblurred crop is stored for
+        the fitted pixels only)."""
+        if self.blur > 0:
+            return self.D[sel], self.S[sel]
+        where = np.cumsum(self.fitted) - 1
+        return self.D[where[sel]], self.S[where[sel]]
+
+
+def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride):
+    """The :class:`_DiskCrop` of a disk: its grid every ``stride`` pixels and the stress
+    basis on the fitted pixels (on the whole disk with ``blur``, which mixes them)."""
     from .stress import stress_basis
 
-    height, width = image.shape
+    height, width = shape
     cr, cc = float(center[0]), float(center[1])
     r = float(radius)
-    if stride is None:
-        stride = 1 if full else _stride(r, mask, max_pixels)
     reach = r if blur > 0 else mask * r
     r0, r1 = int(math.ceil(cr - reach)), int(math.floor(cr + reach))
     c0, c1 = int(math.ceil(cc - reach)), int(math.floor(cc + reach))
-    rr = np.arange(r0, r1 + 1, stride)
-    ccol = np.arange(c0, c1 + 1, stride)
-    R, C = np.meshgrid(rr, ccol, indexing="ij")
-    dy, dx = R - cr, C - cc
+    R, C = np.meshgrid(np.arange(r0, r1 + 1, stride), np.arange(c0, c1 + 1, stride),
+                       indexing="ij")
+    dy, dx = (R - cr).ravel(), (C - cc).ravel()
     dist2 = dx * dx + dy * dy
-    inside_img = (R >= 0) & (R < height) & (C >= 0) & (C < width)
-    fitted = (dist2 <= (mask * r) ** 2) & inside_img
+    R, C, grid = R.ravel(), C.ravel(), R.shape
+    fitted = (dist2 <= (mask * r) ** 2) & (R >= 0) & (R < height) & (C >= 0) & (C < width)
+    z = np.size(angles)
+    pts = np.flatnonzero(dist2 <= r * r) if blur > 0 else np.flatnonzero(fitted)
+    basis = stress_basis(dx[pts] * m_per_px, dy[pts] * m_per_px, r * m_per_px, angles) \
+        if z else np.zeros((0, 2, 3, pts.size))
+    D, S = _basis_columns(basis, 0, 1), _basis_columns(basis, 2, None)
+    if blur > 0:
+        Dfull, Sfull = np.zeros((R.size, 2 * z)), np.zeros((R.size, 2 * z))
+        Dfull[pts], Sfull[pts] = D, S
+        D, S = Dfull, Sfull
+    return _DiskCrop(R, C, dx, dy, fitted, D, S, grid, int(stride), float(blur))
+
+
+def _select_pixels(crop, image, radius, angles, exclude=None):
+    """The :class:`_DiskPixels` of a crop without the pixels within ``exclude[k]`` [pixels]
+    of contact point ``k``."""
+    fitted = crop.fitted.copy()
+    r = float(radius)
     if exclude is not None:
         for a, dmin in zip(np.atleast_1d(angles), np.atleast_1d(exclude)):
-            ex, ey = dx - r * math.cos(a), dy - r * math.sin(a)
+            ex, ey = crop.dx - r * math.cos(a), crop.dy - r * math.sin(a)
             fitted &= ex * ex + ey * ey >= dmin * dmin
-    z = np.size(angles)
-    radius_m = r * m_per_px
-    if blur > 0:
-        disk = dist2 <= r * r
-        pts = np.flatnonzero(disk)
-        basis = stress_basis(dx.ravel()[pts] * m_per_px, dy.ravel()[pts] * m_per_px,
-                             radius_m, angles) if z else np.zeros((0, 2, 3, pts.size))
-        Dfull = np.zeros((R.size, 2 * z))
-        Sfull = np.zeros((R.size, 2 * z))
-        Dfull[pts] = _basis_columns(basis, 0, 1)
-        Sfull[pts] = _basis_columns(basis, 2, None)
-        sel = np.flatnonzero(fitted.ravel())
-        grid = (R.shape, sel, blur / stride, Dfull, Sfull)
-        D, S = Dfull[sel], Sfull[sel]
-    else:
-        sel = np.flatnonzero(fitted.ravel())
-        basis = stress_basis(dx.ravel()[sel] * m_per_px, dy.ravel()[sel] * m_per_px,
-                             radius_m, angles) if z else np.zeros((0, 2, 3, sel.size))
-        D = _basis_columns(basis, 0, 1)
-        S = _basis_columns(basis, 2, None)
-        grid = None
-    rows, cols = R.ravel()[sel], C.ravel()[sel]
-    return _DiskPixels(rows, cols, image[rows, cols], D, S, grid, stride)
+    sel = np.flatnonzero(fitted)
+    D, S = crop.rows_of(sel)
+    grid = (crop.shape, sel, crop.blur / crop.stride, crop.D, crop.S) if crop.blur > 0 \
+        else None
+    rows, cols = crop.rows[sel], crop.cols[sel]
+    return _DiskPixels(rows, cols, image[rows, cols], D, S, grid, crop.stride)
+
+
+def _disk_pixels(image, center, radius, angles, *, m_per_px, mask, blur, max_pixels,
+                 stride=None, full=False, exclude=None):
+    """The fitted pixels of one disk (every ``stride``-th row and column; by default the
+    step that leaves about ``max_pixels``), without ``exclude`` [pixels] around each
+    contact point."""
+    if stride is None:
+        stride = 1 if full else _stride(radius, mask, max_pixels)
+    crop = _disk_crop(center, radius, angles, image.shape, m_per_px=m_per_px, mask=mask,
+                      blur=blur, stride=stride)
+    return _select_pixels(crop, image, radius, angles, exclude)
 
 
 def _basis_columns(basis, a, b):
@@ -337,6 +373,18 @@ def _model(px, p, fsigma, field, gain, offset, jac=False):
         stacked = _blur_columns(np.column_stack([base, dfull]), px.grid)
         base, dfull = stacked[:, 0], stacked[:, 1:]
     return offset + gain * base, dfull, base
+
+
+def _sq_residuals(px, p, fsigma, field, gain, offset):
+    """Sum of squared residuals (model - photo) of loads ``p`` (2z,) [N] over the pixels."""
+    if px.grid is None:
+        from ._fit_kernels import pixel_cost
+
+        return float(pixel_cost(px.D, px.S, px.obs, np.ascontiguousarray(p, dtype=float),
+                                float(gain), float(offset), math.pi / fsigma,
+                                field == "dark"))
+    r = _model(px, p, fsigma, field, gain, offset)[0] - px.obs
+    return float(r @ r)
 
 
 # ----------------------------------------------------------------------------- per-disk fit
@@ -521,11 +569,16 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     img = np.asarray(image, dtype=float)
     if img.ndim != 2:
         raise InputError(f"image must have shape (H, W), got {img.shape}")
+    crops = {}
+
     def pixels(loads_px, blur_, max_px):
         stride = _stride(radius, mask, max_px)
+        if (stride, blur_) not in crops:
+            crops[stride, blur_] = _disk_crop(center, radius, angles, img.shape,
+                                              m_per_px=m_per_px, mask=mask, blur=blur_,
+                                              stride=stride)
         ex = None if loads_px is None else _exclusion(loads_px, stride, blur_, radius)
-        return _disk_pixels(img, center, radius, angles, m_per_px=m_per_px, mask=mask,
-                            blur=blur_, max_pixels=max_px, exclude=ex)
+        return _select_pixels(crops[stride, blur_], img, radius, angles, ex)
 
     px = pixels(None, blur, max_pixels)
     nanz = np.full(z, np.nan)
@@ -587,6 +640,88 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
 
 
 
+def _box_lm(normal, sq_cost, theta0, lower, upper, max_nfev, *, ftol=1e-8, xtol=1e-8):
+    """Projected Levenberg-Marquardt for a small dense least-squares problem with box bounds.
+
+    Parameters
+    ----------
+    normal : callable
+        ``normal(theta) -> (sum r^2, J^T J, J^T r)``.
+    sq_cost : callable
+        ``sq_cost(theta) -> sum r^2``.
+    theta0 : (k,) ndarray
+        Start (moved inside the bounds).
+    lower, upper : (k,) ndarray
+        Bounds (``-inf``/``inf`` for none).
+    max_nfev : int
+        Most evaluations (``normal`` and ``sq_cost`` calls together).
+    ftol, xtol : float
+        Converged when an accepted step lowers the cost by less than ``ftol`` of it, or
+        moves no unknown by more than ``xtol`` of the largest.
+
+    Returns
+    -------
+    theta, converged, nfev
+
+    Notes
+    -----
+    Each iteration solves the damped normal equations ``(A + lam diag A) step = -g`` on the
+    unknowns not held at a bound by their gradient, projects the trial on the box and keeps
+    it if the cost fell (``lam / 3``), else raises ``lam`` (times 4). The same scheme as the
+    joint fit's :func:`forcetopo.photo.solve._joint_lm`, dense: ``k <= 2 z - 1`` unknowns.
+    It replaced :func:`scipy.optimize.least_squares` (``trf``) here after measuring it: the
+    SVD of the ``(P, k)`` Jacobian and the Python overhead of each ``trf`` iteration were
+    most of a disk's time, and the normal equations are accumulated by a compiled kernel
+    without forming the Jacobian (``benchmarks/solve.py``, ``docs/benchmarks.md``).
+    """
+    lower = np.asarray(lower, dtype=float)
+    upper = np.asarray(upper, dtype=float)
+    span = np.where(np.isfinite(upper - lower), upper - lower, 1.0)
+    theta = np.clip(np.asarray(theta0, dtype=float), lower + 1e-9 * span * np.isfinite(lower),
+                    upper - 1e-9 * span * np.isfinite(upper))
+    cost, A, grad = normal(theta)
+    nfev = 1
+    lam = 1e-3
+    converged = False
+    while nfev < max_nfev:
+        held = ((theta <= lower) & (grad > 0)) | ((theta >= upper) & (grad < 0))
+        free = np.flatnonzero(~held)
+        if free.size == 0 or not np.isfinite(cost):
+            converged = bool(free.size == 0)
+            break
+        Af, gf = A[np.ix_(free, free)], grad[free]
+        diag = np.diag(Af).copy()
+        diag = np.maximum(diag, 1e-12 * max(float(diag.max()), 1e-300))
+        accepted = False
+        while nfev < max_nfev and lam < 1e12:
+            try:
+                step = -np.linalg.solve(Af + np.diag(lam * diag), gf)
+            except np.linalg.LinAlgError:
+                lam *= 4.0
+                continue
+            trial = theta.copy()
+            trial[free] += step
+            trial = np.clip(trial, lower, upper)
+            new_cost = sq_cost(trial)
+            nfev += 1
+            if new_cost < cost:
+                accepted = True
+                break
+            lam *= 4.0
+        if not accepted:
+            converged = lam >= 1e12  # no descent at any damping: a minimum to rounding
+            break
+        moved = float(np.max(np.abs(trial - theta)))
+        change = (cost - new_cost) / max(cost, 1e-300)
+        theta, lam = trial, max(lam / 3.0, 1e-9)
+        if change < ftol or moved <= xtol * max(float(np.max(np.abs(theta))), 1e-12):
+            converged = True
+            break
+        cost, A, grad = normal(theta)
+        nfev += 1
+    return theta, converged, nfev
+
+
 class _DiskProblem:
     """Residuals and Jacobian of one disk's pixels in the balanced parameters ``theta =
     (q..., [gain, offset])`` (loads ``T q * unit``)."""
@@ -599,6 +734,11 @@ class _DiskProblem:
         self.fit_gain, self.gain, self.offset = fit_gain, gain, offset
         self.k = T.shape[1]
         self.z = T.shape[0] // 2
+        self.Tu = T * unit
+        # the basis in the unknowns (P, k); unblurred, the model is the compiled kernels'
+        self.compiled = px.grid is None
+        self.DT = np.ascontiguousarray(px.D @ self.Tu)
+        self.ST = np.ascontiguousarray(px.S @ self.Tu)
 
     def loads(self, theta):
         return self.T @ theta[: self.k] * self.unit
@@ -629,36 +769,77 @@ class _DiskProblem:
         model = _model(self.px, p, self.fsigma, self.field, g, o)[0]
         return np.concatenate([model - self.px.obs, self._penalty(p, False)[0]])
 
-    def jac(self, theta):
+    def residual_jac(self, theta):
+        """Residuals (pixels, then Coulomb rows) and their Jacobian, from one evaluation of
+        the model."""
         g, o = self.optics(theta)
         p = self.loads(theta)
-        _, dp, base = _model(self.px, p, self.fsigma, self.field, g, o, jac=True)
-        cols = [dp @ (self.T * self.unit)]
+        model, dp, base = _model(self.px, p, self.fsigma, self.field, g, o, jac=True)
+        cols = [dp @ self.Tu]
         if self.fit_gain:
             cols += [base[:, None], np.ones((base.size, 1))]
         J = np.hstack(cols)
-        pres, pj = self._penalty(p, True)
+        pres, pj = self._penalty_terms(theta, True)
+        return np.concatenate([model - self.px.obs, pres]), np.vstack([J, pj])
+
+    def jac(self, theta):
+        return self.residual_jac(theta)[1]
+
+    def _penalty_terms(self, theta, with_jac):
+        """Coulomb-cap rows: (residuals, their Jacobian over theta)."""
+        pres, pj = self._penalty(self.loads(theta), with_jac)
+        J = np.zeros((pres.size, theta.size))
+        J[:, : self.k] = pj @ self.Tu
+        return pres, J
+
+    def sq_cost(self, theta):
+        """Sum of squared residuals (pixels and Coulomb rows)."""
+        if not self.compiled:
+            return float(np.sum(self.fun(theta) ** 2))
+        from ._fit_kernels import pixel_cost
+
+        g, o = self.optics(theta)
+        cost = pixel_cost(self.DT, self.ST, self.px.obs, np.ascontiguousarray(
+            theta[: self.k]), float(g), float(o), math.pi / self.fsigma,
+            self.field == "dark")
+        pres = self._penalty(self.loads(theta), False)[0]
+        return float(cost + pres @ pres)
+
+    def normal(self, theta):
+        """``(sum r^2, J^T J, J^T r)`` at ``theta``."""
+        if not self.compiled:
+            r, J = self.residual_jac(theta)
+            return float(r @ r), J.T @ J, J.T @ r
+        from ._fit_kernels import pixel_normal_equations
+
+        g, o = self.optics(theta)
+        A = np.empty((theta.size, theta.size))
+        grad = np.empty(theta.size)
+        cost = pixel_normal_equations(self.DT, self.ST, self.px.obs, np.ascontiguousarray(
+            theta[: self.k]), float(g), float(o), math.pi / self.fsigma,
+            self.field == "dark", self.fit_gain, A, grad)
+        pres, pj = self._penalty_terms(theta, True)
         if pres.size:
-            extra = np.zeros((pres.size, J.shape[1]))
-            extra[:, : self.k] = pj @ (self.T * self.unit)
-            J = np.vstack([J, extra])
-        return J
+            cost += float(pres @ pres)
+            A += pj.T @ pj
+            grad += pj.T @ pres
+        return float(cost), A, grad
 
     def cost(self, theta):
-        return 0.5 * float(np.sum(self.fun(theta) ** 2))
+        return 0.5 * self.sq_cost(theta)
 
-    def fit(self, theta0, max_nfev):
-        from scipy.optimize import least_squares
-
-        if theta0.size == 0:
-            return theta0, True, 0
+    def bounds(self):
         lo = np.concatenate([self.lower, [0.0, -np.inf] if self.fit_gain else []])
         hi = np.concatenate([self.upper, [np.inf, np.inf] if self.fit_gain else []])
-        theta0 = np.where(np.isfinite(lo), np.maximum(theta0, lo + 1e-9), theta0)
-        theta0 = np.where(np.isfinite(hi), np.minimum(theta0, hi * (1 - 1e-9)), theta0)
-        res = least_squares(self.fun, theta0, jac=self.jac, bounds=(lo, hi),
-                            method="trf", max_nfev=max_nfev)
-        return res.x, bool(res.status > 0), int(res.nfev)
+        return lo, hi
+
+    def fit(self, theta0, max_nfev):
+        """Bounded least squares from ``theta0`` (:func:`_box_lm`): ``(theta, converged,
+        evaluations)``."""
+        if theta0.size == 0:
+            return theta0, True, 0
+        lo, hi = self.bounds()
+        return _box_lm(self.normal, self.sq_cost, theta0, lo, hi, max_nfev)
 
     def scan(self, q, s0, sweeps=2, points=25):
         """Coordinate scans from ``q``: each parameter in turn over a grid (normal forces
@@ -681,21 +862,14 @@ class _DiskProblem:
         return q
 
     def score(self, trial):
-        """Order of the candidate loads (columns of ``trial``, in ``q``) by residual."""
-        px = self.px
-        P = self.T @ trial * self.unit
-        d = px.D @ P
-        s = px.S @ P
-        sin2 = np.sin((math.pi / self.fsigma) * np.hypot(d, 2.0 * s)) ** 2
-        base = sin2 if self.field == "dark" else 1.0 - sin2
-        if self.fit_gain:  # best gain and offset of each candidate, in closed form
-            bm = base - base.mean(axis=0)
-            om = px.obs - px.obs.mean()
-            g = (bm * om[:, None]).sum(axis=0) / np.maximum((bm * bm).sum(axis=0), 1e-12)
-            resid = om[:, None] - bm * g
-        else:
-            resid = self.offset + self.gain * base - px.obs[:, None]
-        return np.argsort(np.sum(resid * resid, axis=0))
+        """Order of the candidate loads (columns of ``trial``, in ``q``) by residual on the
+        unblurred model (with ``fit_gain``: at each candidate's best gain and offset)."""
+        from ._fit_kernels import candidate_costs
+
+        costs = candidate_costs(self.DT, self.ST, self.px.obs, np.ascontiguousarray(trial),
+                                float(self.gain), float(self.offset), math.pi / self.fsigma,
+                                self.field == "dark", self.fit_gain)
+        return np.argsort(costs, kind="stable")
 
     def result(self, theta, angles, flag, converged, nfev):
         z, k = self.z, self.k

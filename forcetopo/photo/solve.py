@@ -78,6 +78,7 @@ from .disk_fit import (  # noqa: F401 - the one-disk API is also this module's
     _imbalance,
     _model,
     _check_params,
+    _sq_residuals,
     _stride,
     balanced_basis,
     contact_list,
@@ -182,7 +183,7 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
 
 
 def _common_rms(img, center, radius, fit, other, options):
-    """RMS residual of ``fit`` on the pixels both ``fit`` and ``other`` would use (the
+    """RMS residuals of ``fit`` and of ``other`` on the pixels both would use (the
     exclusions of the larger of their loads)."""
     fsigma, m_per_px = options["fsigma"], options["m_per_px"]
     blur = options.get("blur", defaults.OPTICS_BLUR)
@@ -195,11 +196,11 @@ def _common_rms(img, center, radius, fit, other, options):
                       exclude=_exclusion(1.25 * loads / (fsigma * m_per_px), stride, blur,
                                          radius))
     if px.obs.size == 0:
-        return math.inf
+        return math.inf, math.inf
     polariscope = options.get("field", defaults.POLARISCOPE_FIELD)
-    model = _model(px, np.concatenate([fit.fn, fit.ft]), fsigma, polariscope, fit.gain,
-                   fit.offset)[0]
-    return float(np.sqrt(np.mean((model - px.obs) ** 2)))
+    return tuple(math.sqrt(_sq_residuals(px, np.concatenate([f.fn, f.ft]), fsigma,
+                                         polariscope, f.gain, f.offset) / px.obs.size)
+                 for f in (fit, other))
 
 
 def _consensus_pass(img, centers, radii, contacts, fits, *, stop, **options):
@@ -236,8 +237,8 @@ def _consensus_pass(img, centers, radii, contacts, fits, *, stop, **options):
         start = np.where(known, others, np.vstack([fit.fn, fit.ft]))
         refit = fit_disk(img, centers[k], radii[k], ang, start=start, seed=k,
                          **{**options, "starts": 0})
-        if _common_rms(img, centers[k], radii[k], refit, fit, options) < \
-                _common_rms(img, centers[k], radii[k], fit, refit, options):
+        rms_refit, rms_fit = _common_rms(img, centers[k], radii[k], refit, fit, options)
+        if rms_refit < rms_fit:
             refit.nfev += fit.nfev
             fits[k] = refit
             changed += 1
@@ -475,6 +476,8 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
     from scipy import sparse
     from scipy.sparse.linalg import spsolve
 
+    from ._fit_kernels import pixel_cost, pixel_normal_equations
+
     size = x0.size
     balance = sparse.hstack([balance, sparse.csr_matrix((balance.shape[0], size - 2 * m))]
                             ).tocsr()
@@ -485,26 +488,49 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
     cap_w = _CAP_WEIGHT * math.sqrt(max(sum(b[2].obs.size for b in blocks), 1)
                                     / max(len(blocks), 1))
 
+    # unblurred disks: the compiled kernels on the basis per unit of x
+    scaled = [(np.ascontiguousarray(px.D * unit), np.ascontiguousarray(px.S * unit))
+              if px.grid is None else None for _, _, px in blocks]
+    phase, dark = math.pi / fsigma, field == "dark"
+
+    def block(b, x, with_jac):
+        """(sum r^2, J^T J, J^T r, columns) of disk block ``b``."""
+        k, cols_k, px = blocks[b]
+        col = optics.get(k)
+        g, o = (x[col], x[col + 1]) if col is not None else (gains[k], offsets[k])
+        if col is not None:
+            cols_k = np.concatenate([cols_k, [col, col + 1]])
+        q = np.ascontiguousarray(x[blocks[b][1]])
+        if scaled[b] is not None:
+            DU, SU = scaled[b]
+            if not with_jac:
+                return pixel_cost(DU, SU, px.obs, q, float(g), float(o), phase, dark), \
+                    None, None, cols_k
+            JtJ, Jtr = np.empty((cols_k.size, cols_k.size)), np.empty(cols_k.size)
+            c = pixel_normal_equations(DU, SU, px.obs, q, float(g), float(o), phase, dark,
+                                       col is not None, JtJ, Jtr)
+            return c, JtJ, Jtr, cols_k
+        model, dp, base = _model(px, q * unit, fsigma, field, g, o, jac=with_jac)
+        r = model - px.obs
+        if not with_jac:
+            return float(r @ r), None, None, cols_k
+        Jk = dp * unit
+        if col is not None:
+            Jk = np.column_stack([Jk, base, np.ones(base.size)])
+        return float(r @ r), Jk.T @ Jk, Jk.T @ r, cols_k
+
     def evaluate(x, with_jac):
         cost = 0.0
         rows, cols, vals = [], [], []
         grad = np.zeros(size)
-        for k, cols_k, px in blocks:
-            p = x[cols_k] * unit
-            col = optics.get(k)
-            g, o = (x[col], x[col + 1]) if col is not None else (gains[k], offsets[k])
-            model, dp, base = _model(px, p, fsigma, field, g, o, jac=with_jac)
-            r = model - px.obs
-            cost += float(r @ r)
+        for b in range(len(blocks)):
+            c, JtJ, Jtr, cols_k = block(b, x, with_jac)
+            cost += float(c)
             if with_jac:
-                Jk = dp * unit
-                if col is not None:
-                    Jk = np.column_stack([Jk, base, np.ones(base.size)])
-                    cols_k = np.concatenate([cols_k, [col, col + 1]])
-                grad[cols_k] += Jk.T @ r
+                grad[cols_k] += Jtr
                 rows.append(np.repeat(cols_k, cols_k.size))
                 cols.append(np.tile(cols_k, cols_k.size))
-                vals.append((Jk.T @ Jk).ravel())
+                vals.append(JtJ.ravel())
         pix_cost = cost
         rb = balance @ x
         cost += float(rb @ rb)
@@ -608,12 +634,11 @@ def _solution(img, centers, radii, contacts, fn, ft, fn_err, ft_err, disk_fits, 
                           max_pixels=params["max_pixels"],
                           exclude=_exclusion(loads, stride, params["blur"], radii[k]))
         if px.obs.size:
-            model = _model(px, np.concatenate([fn[idx], ft[idx]]), fsigma, field, gains[k],
-                           offsets[k])[0]
-            resid = model - px.obs
+            ssr = _sq_residuals(px, np.concatenate([fn[idx], ft[idx]]), fsigma, field,
+                                gains[k], offsets[k])
             ss_tot = float(np.sum((px.obs - px.obs.mean()) ** 2)) or 1.0
-            r2[k] = 1.0 - float(np.sum(resid ** 2)) / ss_tot
-            rms[k] = float(np.sqrt(np.mean(resid ** 2)))
+            r2[k] = 1.0 - ssr / ss_tot
+            rms[k] = math.sqrt(ssr / px.obs.size)
     return ForceSolution(contacts, np.asarray(fn, float), np.asarray(ft, float),
                          np.asarray(fn_err, float), np.asarray(ft_err, float), z, force_sum,
                          imbalance, r2, rms, flags, gains, offsets, list(disk_fits),

@@ -258,18 +258,36 @@ def fringe_intensity(delta_sigma, fsigma, field: str = defaults.POLARISCOPE_FIEL
     return s if field == "dark" else 1.0 - s
 
 
+@jit
+def _basis_kernel(x, y, px, py, nx, ny, core, out):
+    """Stress of a unit normal and a unit tangential force of each contact at every point,
+    written into ``out`` ``(K, 2, 3, M)`` (:func:`stress_basis`)."""
+    fxn, fyn = -nx, -ny    # fn = 1: force -n
+    fxt, fyt = -ny, nx     # ft = 1: force t = (-n_y, n_x)
+    zero = np.zeros(px.size)
+    for m in range(x.size):
+        for k in range(px.size):
+            out[k, 0, 0, m], out[k, 0, 1, m], out[k, 0, 2, m] = _flamant_sum(
+                x[m], y[m], k, k + 1, px, py, nx, ny, fxn, fyn, core, zero)
+            out[k, 1, 0, m], out[k, 1, 1, m], out[k, 1, 2, m] = _flamant_sum(
+                x[m], y[m], k, k + 1, px, py, nx, ny, fxt, fyt, core, zero)
+
+
 def stress_basis(x, y, radius: float, angles, *, core: float = DEFAULT_CORE) -> np.ndarray:
     """Stress per unit force of each contact: array ``(K, 2, 3, M)`` with ``[k, 0]`` the
     ``(sxx, syy, sxy)`` [1/m] of a unit normal force (``fn = 1``) at contact ``k`` and
     ``[k, 1]`` that of a unit tangential force (``ft = 1``), at the ``M`` flattened points.
 
     The stress is linear in the forces, so ``disk_stress == sum_k fn_k B[k,0] + ft_k B[k,1]``:
-    a solver can build its model (and Jacobian) from this once per disk. Cost ``O(M K)``.
+    a solver can build its model (and Jacobian) from this once per disk. Cost ``O(M K)``, one
+    compiled loop (the same Flamant sum as :func:`disk_stress`).
     """
     xs, ys, _ = _points(x, y)
     radius, angles, _, _ = _contacts(radius, angles, 0.0, 0.0)
+    core = float(core)
+    if not (math.isfinite(core) and core > 0):
+        raise InputError(f"core must be a positive fraction of the radius, got {core}")
+    nx, ny = np.cos(angles), np.sin(angles)
     out = np.empty((angles.size, 2, 3, xs.size))
-    for k, a in enumerate(angles):
-        for j, (fn, ft) in enumerate(((1.0, 0.0), (0.0, 1.0))):
-            out[k, j] = disk_stress(xs, ys, radius, [a], [fn], [ft], core=core)
+    _basis_kernel(xs, ys, radius * nx, radius * ny, nx, ny, core * radius, out)
     return out

@@ -1,0 +1,144 @@
+"""Compiled kernels of the force solver's pixel model: the residual cost and the normal
+equations of one disk's fringes in a linear parametrisation of its loads.
+
+A disk's model at pixel ``i`` is ``I_i = offset + gain * sin^2(c * delta_i)`` (dark field;
+light field ``1 - sin^2``), ``c = pi / fsigma``, ``delta_i = hypot(d_i, 2 s_i)`` with
+``d_i = DT[i] . q`` (``sxx - syy``) and ``s_i = ST[i] . q`` (``sxy``), where ``DT`` and ``ST``
+are the disk's stress basis already multiplied by the parametrisation (``D @ T * unit``), so
+``q`` is the vector of unknowns. The exact derivative (the stress is linear in the loads)::
+
+    dI_i / dq_j = sign * gain * c * sin(2 c delta_i) / delta_i * (d_i DT[i, j] + 4 s_i ST[i, j])
+
+(``sign`` = +1 dark, -1 light; the limit at ``delta_i = 0`` is 0), and with ``fit_gain`` also
+``dI/dgain = sin^2`` (or ``1 - sin^2``) and ``dI/doffset = 1``.
+
+The kernels accumulate ``sum r_i^2``, ``J^T J`` and ``J^T r`` over the pixels (``r = I - obs``)
+without forming the ``(P, k)`` Jacobian: ``O(P k^2)`` per call, no temporaries of size ``P``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._numba import jit
+
+__all__ = ["pixel_cost", "pixel_normal_equations", "candidate_costs"]
+
+
+@jit
+def _pixel(DT, ST, q, i, c, dark):
+    """(d, s, delta, base) of pixel ``i``."""
+    d = 0.0
+    s = 0.0
+    for j in range(q.size):
+        d += DT[i, j] * q[j]
+        s += ST[i, j] * q[j]
+    delta = math.sqrt(d * d + 4.0 * s * s)
+    sn = math.sin(c * delta)
+    base = sn * sn if dark else 1.0 - sn * sn
+    return d, s, delta, base
+
+
+@jit
+def pixel_cost(DT, ST, obs, q, gain, offset, c, dark):
+    """``sum_i (offset + gain * base_i - obs_i)^2`` over the pixels (module docstring).
+
+    Parameters
+    ----------
+    DT, ST : (P, k) ndarray of float64
+        Stress basis times the parametrisation ``sxx - syy`` and ``sxy`` per unit ``q``.
+    obs : (P,) ndarray
+        Observed intensity.
+    q : (k,) ndarray
+        Unknowns.
+    gain, offset, c : float
+        Intensity model; ``c = pi / fsigma``.
+    dark : bool
+        Dark field (``sin^2``), else light field (``cos^2``).
+    """
+    cost = 0.0
+    for i in range(obs.size):
+        _, _, _, base = _pixel(DT, ST, q, i, c, dark)
+        r = offset + gain * base - obs[i]
+        cost += r * r
+    return cost
+
+
+@jit
+def pixel_normal_equations(DT, ST, obs, q, gain, offset, c, dark, fit_gain, JtJ, Jtr):
+    """Cost ``sum r^2`` (returned), ``J^T J`` and ``J^T r`` (written into ``JtJ`` and ``Jtr``)
+    of the pixel residuals, over ``(q..., [gain, offset])`` (``fit_gain``) or ``q`` alone.
+
+    ``JtJ`` is ``(kk, kk)`` and ``Jtr`` ``(kk,)``, ``kk = k + 2`` with ``fit_gain``, else
+    ``k``. Arguments otherwise as :func:`pixel_cost`.
+    """
+    k = q.size
+    kk = Jtr.size
+    row = np.zeros(kk)
+    sign = 1.0 if dark else -1.0
+    for a in range(kk):
+        Jtr[a] = 0.0
+        for b in range(kk):
+            JtJ[a, b] = 0.0
+    cost = 0.0
+    for i in range(obs.size):
+        d, s, delta, base = _pixel(DT, ST, q, i, c, dark)
+        r = offset + gain * base - obs[i]
+        cost += r * r
+        f = sign * gain * c * math.sin(2.0 * c * delta) / delta if delta > 0.0 else 0.0
+        for j in range(k):
+            row[j] = f * (d * DT[i, j] + 4.0 * s * ST[i, j])
+        if fit_gain:
+            row[k] = base
+            row[k + 1] = 1.0
+        for a in range(kk):
+            Jtr[a] += row[a] * r
+            for b in range(a, kk):
+                JtJ[a, b] += row[a] * row[b]
+    for a in range(kk):
+        for b in range(a):
+            JtJ[a, b] = JtJ[b, a]
+    return cost
+
+
+@jit
+def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain):
+    """Sum of squared residuals of each candidate (column of ``trial``, ``(k, C)``); with
+    ``fit_gain`` at each candidate's own best gain and offset (a linear fit of ``obs`` on its
+    ``base``, in closed form). Arguments otherwise as :func:`pixel_cost`. ``O(P k C)``."""
+    n_cand = trial.shape[1]
+    out = np.empty(n_cand)
+    q = np.empty(trial.shape[0])
+    npx = obs.size
+    mean_obs = 0.0
+    for i in range(npx):
+        mean_obs += obs[i]
+    mean_obs /= max(npx, 1)
+    for j in range(n_cand):
+        for a in range(q.size):
+            q[a] = trial[a, j]
+        if not fit_gain:
+            cost = 0.0
+            for i in range(npx):
+                _, _, _, base = _pixel(DT, ST, q, i, c, dark)
+                r = offset + gain * base - obs[i]
+                cost += r * r
+            out[j] = cost
+            continue
+        sb = 0.0
+        sbb = 0.0
+        sbo = 0.0
+        soo = 0.0
+        for i in range(npx):
+            _, _, _, base = _pixel(DT, ST, q, i, c, dark)
+            o = obs[i] - mean_obs
+            sb += base
+            sbb += base * base
+            sbo += base * o
+            soo += o * o
+        vbb = sbb - sb * sb / max(npx, 1)   # sum (b - mean b)^2
+        g = sbo / max(vbb, 1e-12)           # sum (b - mean b)(o - mean o) = sum b o'
+        out[j] = soo - 2.0 * g * sbo + g * g * vbb
+    return out

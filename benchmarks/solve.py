@@ -27,7 +27,9 @@ committed here) and the committed simulated packing
    N/m, 4.375e-5 m/px, dark field); contacts matched by disk pairs whose centres moved less
    than 1 px compared.
 4. hopper: test.jpg (red channel, dark field) solved whole with contacts from the geometry;
-   per-disk and joint timings.
+   per-disk and joint timings, wall and CPU (``time.process_time``: on a shared machine the
+   wall time measures the other jobs too), fit quality of the per-disk fits, of their
+   per-contact merge, of the joint fit and of the joint fit at a soft balance weight.
 """
 
 from __future__ import annotations
@@ -200,20 +202,21 @@ def synthetic_case(name, centers, radii, contacts, *, level=0.5, seed=0, blur=1.
                         margin=5)
     image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=blur,
                                        noise=noise), seed=seed).image
-    t0 = time.perf_counter()
-    times = []
+    t0, c0 = time.perf_counter(), time.process_time()
+    times, cpus = [], []
 
     def tick(done, total):
         times.append(time.perf_counter())
+        cpus.append(time.process_time())
 
     fits = fit_disks(image, centers, radii, contacts, fsigma=FSIGMA, m_per_px=M_PER_PX,
                      blur=blur, progress=tick)
-    t1 = time.perf_counter()
+    t1, c1 = time.perf_counter(), time.process_time()
     merged = solve_packing(image, centers, radii, contacts, fsigma=FSIGMA, m_per_px=M_PER_PX,
                            blur=blur, disk_fits=fits, joint=False)
     joint = solve_packing(image, centers, radii, contacts, fsigma=FSIGMA, m_per_px=M_PER_PX,
                           blur=blur, disk_fits=fits)
-    t2 = time.perf_counter()
+    t2, c2 = time.perf_counter(), time.process_time()
     scale = float(np.mean(np.hypot(fn, ft)))
     per_disk_s = np.diff(np.concatenate([[t0], times]))
     out = {"geometry": name, "disks": int(radii.size), "contacts": int(contacts.m),
@@ -225,7 +228,11 @@ def synthetic_case(name, centers, radii, contacts, *, level=0.5, seed=0, blur=1.
                     "max": float(err.max()),
                     "imbalance_median": float(np.nanmedian(sol.imbalance))}
     out["seconds_per_disk_median"] = float(np.median(per_disk_s))
+    out["cpu_seconds_per_disk_median"] = float(np.median(np.diff(np.concatenate([[c0],
+                                                                                  cpus]))))
+    out["cpu_seconds_all_disks"] = float(c1 - c0)  # first pass and consensus
     out["seconds_joint"] = float(t2 - t1)
+    out["cpu_seconds_joint"] = float(c2 - c1)  # merged and joint
     return out
 
 
@@ -246,13 +253,13 @@ def section_synthetic(args):
             cases.append(res)
             print(json.dumps(res), flush=True)
     print("\n| geometry | disks | contacts | load (fringes) | per-disk median / p90 | joint "
-          "median / p90 | s per disk |")
+          "median / p90 | s per disk (CPU) |")
     print("|---|---|---|---|---|---|---|")
     for c in cases:
         print(f"| {c['geometry']} | {c['disks']} | {c['contacts']} | {c['level']} | "
               f"{100 * c['per_disk']['median']:.2f} % / {100 * c['per_disk']['p90']:.2f} % | "
               f"{100 * c['joint']['median']:.2f} % / {100 * c['joint']['p90']:.2f} % | "
-              f"{c['seconds_per_disk_median']:.3f} |")
+              f"{c['seconds_per_disk_median']:.3f} ({c['cpu_seconds_per_disk_median']:.3f}) |")
     return cases
 
 
@@ -370,28 +377,50 @@ def section_step09(args):
 
 
 def section_hopper(args):
+    """test.jpg solved whole: wall and CPU (``time.process_time``) seconds of each stage,
+    and the joint fit at the default balance weight and at ``--soft-balance``."""
     from forcetopo.photo.solve import fit_disks, solve_packing
     from forcetopo.photo import read_image, select_channel
 
+    kw = dict(fsigma=140.0, m_per_px=4.375e-5, field="dark", fit_gain=True)
     centers, radii, contacts = geometry_hopper()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     image = select_channel(read_image(DATA / "PeGS2" / "images" / "test.jpg"), "red")
-    t_read = time.perf_counter() - t0
+    t_read, c_read = time.perf_counter() - t0, time.process_time() - c0
     stamps = []
-    t1 = time.perf_counter()
-    fits = fit_disks(image, centers, radii, contacts, fsigma=140.0, m_per_px=4.375e-5,
-                     field="dark", fit_gain=True,
-                     progress=lambda d, t: stamps.append(time.perf_counter()))
-    t2 = time.perf_counter()
-    sol = solve_packing(image, centers, radii, contacts, fsigma=140.0, m_per_px=4.375e-5,
-                        field="dark", fit_gain=True, disk_fits=fits)
-    t3 = time.perf_counter()
-    per = np.diff(np.concatenate([[t1], stamps]))
+    t1, c1 = time.perf_counter(), time.process_time()
+    fits = fit_disks(image, centers, radii, contacts, **kw,
+                     progress=lambda d, t: stamps.append((time.perf_counter(),
+                                                          time.process_time())))
+    t2, c2 = time.perf_counter(), time.process_time()
+    sol = solve_packing(image, centers, radii, contacts, disk_fits=fits, **kw)
+    t3, c3 = time.perf_counter(), time.process_time()
+    merged = solve_packing(image, centers, radii, contacts, disk_fits=fits, joint=False, **kw)
+    t4, c4 = time.perf_counter(), time.process_time()
+    soft = solve_packing(image, centers, radii, contacts, disk_fits=fits,
+                         balance_weight=args.soft_balance, **kw)
+    t5, c5 = time.perf_counter(), time.process_time()
+    wall = np.diff(np.concatenate([[t1], [s[0] for s in stamps]]))
+    cpu = np.diff(np.concatenate([[c1], [s[1] for s in stamps]]))
     row = {"disks": int(radii.size), "contacts": int(contacts.m), "read_s": t_read,
-           "per_disk_s_median": float(np.median(per)), "per_disk_total_s": t2 - t1,
-           "joint_s": t3 - t2, "total_s": t3 - t0, "converged": sol.converged,
-           "median_r2": float(np.nanmedian(sol.r2)),
-           "median_imbalance": float(np.nanmedian(sol.imbalance))}
+           "read_cpu_s": c_read,
+           "per_disk_s_median": float(np.median(wall)),
+           "per_disk_cpu_s_median": float(np.median(cpu)),
+           "first_pass_cpu_s": float(np.sum(cpu)),
+           "per_disk_total_s": t2 - t1, "per_disk_total_cpu_s": c2 - c1,
+           "joint_s": t3 - t2, "joint_cpu_s": c3 - c2,
+           "total_s": t3 - t0, "total_cpu_s": c3 - c0, "converged": sol.converged,
+           "load_average": os.getloadavg()[0] if hasattr(os, "getloadavg") else None}
+    for key, s_ in (("per_disk_fits", None), ("merged", merged), ("joint", sol),
+                    (f"joint_balance_{args.soft_balance:g}", soft)):
+        r2 = np.array([f.r2 for f in fits]) if s_ is None else s_.r2
+        entry = {"median_r2": float(np.nanmedian(r2))}
+        if s_ is not None:
+            entry.update(median_imbalance=float(np.nanmedian(s_.imbalance)),
+                         fraction_fn_zero=float(np.mean(s_.fn <= 0)),
+                         median_fn=float(np.median(s_.fn)), converged=bool(s_.converged))
+        row[key] = entry
+    row["soft_joint_cpu_s"] = c5 - c4
     print(json.dumps(row), flush=True)
     return row
 
@@ -409,6 +438,8 @@ def main(argv=None):
                         help="synthetic: also the 188-disk test.jpg geometry")
     parser.add_argument("--moved", type=float, nargs="+", default=[1.0, 2.0, 5.0],
                         help="step09: disks moved less than this many pixels count as still")
+    parser.add_argument("--soft-balance", type=float, default=10.0,
+                        help="hopper: also the joint fit at this balance weight")
     parser.add_argument("--json", metavar="FILE", help="write the results as JSON")
     args = parser.parse_args(argv)
     results = {}

@@ -24,6 +24,7 @@ __all__ = [
     "DEFAULT_STARTS",
     "DEFAULT_CANDIDATES",
     "DEFAULT_MAX_DISK_PIXELS",
+    "MAX_GAIN",
     "ContactList",
     "DiskFit",
     "contact_list",
@@ -43,6 +44,10 @@ DEFAULT_CANDIDATES = defaults.FIT_CANDIDATES
 _CAP_WEIGHT = 1e3
 #: Largest exclusion around a contact point, as a fraction of the radius.
 _MAX_EXCLUSION = 0.5
+#: Largest fitted ``gain`` (``fit_gain``): the photo's intensities are in [0, 1], so a
+#: fringe cannot be brighter than white. Without it, the joint fit trades forces for gain
+#: (``gain * sin^2(c F)`` ~ ``gain c^2 F^2`` at small ``F``) down to vanishing forces.
+MAX_GAIN = 1.0
 #: Pixels of the coarse grid on which candidate loads are scored and first fitted.
 _COARSE_PIXELS = 600
 #: Above this many interior pixels a disk is sampled on every ``s``-th row and column.
@@ -228,6 +233,14 @@ def _stride(radius, mask, max_pixels):
     """Sampling step [pixels] that leaves about ``max_pixels`` of a disk's interior."""
     interior = math.pi * (mask * float(radius)) ** 2
     return max(1, int(math.ceil(math.sqrt(interior / max_pixels))))
+
+
+def _resolvable_load(radius, stride):
+    """The largest load [units of ``fsigma * radius * m_per_px``] whose Flamant fringes at
+    half a radius from the contact are at least two sampling steps apart (period
+    ``pi d**2 / (2 F)``, ``d = radius / 2``, step ``stride`` pixels): ``pi R / (16 stride)``,
+    ``R`` in pixels. Larger loads alias on the fitted pixels (docs/solve.md)."""
+    return math.pi * float(radius) / (16.0 * max(int(stride), 1))
 
 
 def _exclusion(loads_px, stride, blur, radius):
@@ -537,8 +550,8 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         Typical load per contact [N] around which candidates are drawn; default from
         matching the mean squared gradient ``G^2`` of model and photo.
     fit_gain : bool
-        Fit ``gain`` (>= 0) and ``offset`` of the intensity model too (real photos), else
-        hold them.
+        Fit ``gain`` (in ``[0, MAX_GAIN]``) and ``offset`` of the intensity model too (real
+        photos), else hold them.
     gain, offset : float
         Intensity model ``offset + gain * sin^2`` (start values when ``fit_gain``).
     max_pixels : int
@@ -588,7 +601,7 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     T, lower, flag = balanced_basis(angles)
     unit = fsigma * radius * m_per_px  # a load of about one fringe [N]
     to_px = 1.0 / (fsigma * m_per_px)  # N -> the load's length scale [pixels]
-    s_max = math.pi * float(radius) / 16.0  # the resolvable load [unit] (docs/solve.md)
+    s_max = _resolvable_load(radius, _stride(radius, mask, max_pixels))  # [unit]
     upper = np.where(np.isfinite(lower), 2.0 * s_max, np.inf)
     problem = lambda p: _DiskProblem(p, T, lower, unit, fsigma, field, mu, fit_gain, gain,
                                      offset, upper)  # noqa: E731
@@ -830,7 +843,7 @@ class _DiskProblem:
 
     def bounds(self):
         lo = np.concatenate([self.lower, [0.0, -np.inf] if self.fit_gain else []])
-        hi = np.concatenate([self.upper, [np.inf, np.inf] if self.fit_gain else []])
+        hi = np.concatenate([self.upper, [MAX_GAIN, np.inf] if self.fit_gain else []])
         return lo, hi
 
     def fit(self, theta0, max_nfev):

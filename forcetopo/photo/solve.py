@@ -71,6 +71,7 @@ from .disk_fit import (  # noqa: F401 - the one-disk API is also this module's
     DEFAULT_MASK,
     DEFAULT_MAX_DISK_PIXELS,
     DEFAULT_STARTS,
+    MAX_GAIN,
     ContactList,
     DiskFit,
     _disk_pixels,
@@ -78,6 +79,7 @@ from .disk_fit import (  # noqa: F401 - the one-disk API is also this module's
     _imbalance,
     _model,
     _check_params,
+    _resolvable_load,
     _sq_residuals,
     _stride,
     balanced_basis,
@@ -410,6 +412,12 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
             if px.obs.size:
                 blocks.append((k, np.concatenate([idx, m + idx]), px))
         balance = _balance_rows(contacts, n, m) * float(balance_weight)
+        # |fn|, |ft| below twice the resolvable load of each contact's disks (as per disk)
+        limit = np.full(m, np.inf)
+        for k in range(n):
+            idx, _ = contacts.of_disk(k)
+            s_max = _resolvable_load(radii[k], _stride(radii[k], mask, max_pixels))
+            limit[idx] = np.minimum(limit[idx], 2.0 * s_max * fsigma * radii[k] * m_per_px)
         x0 = np.concatenate([np.maximum(fn0, 0.0), ft0]) / unit
         fit_gain = bool(options.get("fit_gain", False))
         if fit_gain:  # each disk's gain and offset are unknowns of the joint fit too
@@ -421,7 +429,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
             optics = {}
         x, converged, JtJ, pix_cost, pix_rows = _joint_lm(
             blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optics,
-            options.get("mu"), max_nfev, stop)
+            options.get("mu"), max_nfev, stop, limit / unit)
         fn0, ft0 = x[:m] * unit, x[m:2 * m] * unit
         gains, offsets = gains.copy(), offsets.copy()
         for k, col in optics.items():
@@ -459,7 +467,7 @@ def _balance_rows(contacts, n, m):
 
 
 def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optics, mu,
-              max_iter, stop):
+              max_iter, stop, limit=None):
     """Projected Levenberg-Marquardt on the normal equations of the joint problem.
 
     Each disk adds ``J_i^T J_i`` (``2 z_i`` square) and ``J_i^T r_i`` to the ``2M`` normal
@@ -469,7 +477,9 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
     Jacobian needed 240 s for 119 disks without converging; this takes seconds.)
 
     ``optics`` maps a disk to the column of its gain (its offset is the next one) when those
-    are unknowns too (``x`` then continues after the ``2M`` forces); gains are held >= 0.
+    are unknowns too (``x`` then continues after the ``2M`` forces); gains are held in
+    ``[0, MAX_GAIN]``.
+    ``limit`` (M,), in units of ``unit``: bounds ``fn <= limit``, ``|ft| <= limit``.
 
     Returns ``(x, converged, JtJ (dense, pixels only), pixel SSR, pixel rows)``.
     """
@@ -482,9 +492,14 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
     balance = sparse.hstack([balance, sparse.csr_matrix((balance.shape[0], size - 2 * m))]
                             ).tocsr()
     BtB = (balance.T @ balance).tocsr()
-    bounded = np.zeros(size, dtype=bool)
-    bounded[:m] = True
-    bounded[list(optics.values())] = True
+    lower = np.full(size, -np.inf)
+    upper = np.full(size, np.inf)
+    lower[:m] = 0.0
+    lower[list(optics.values())] = 0.0
+    upper[list(optics.values())] = MAX_GAIN
+    if limit is not None:
+        upper[:2 * m] = np.concatenate([limit, limit])
+        lower[m:2 * m] = -limit
     cap_w = _CAP_WEIGHT * math.sqrt(max(sum(b[2].obs.size for b in blocks), 1)
                                     / max(len(blocks), 1))
 
@@ -560,15 +575,14 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
             grad[m:2 * m] += b_ * cap_r
         return cost, pix_cost, A.tocsc(), (grad, pix)
 
-    x = np.array(x0, dtype=float)
-    x[bounded] = np.maximum(x[bounded], 0.0)
+    x = np.clip(np.array(x0, dtype=float), lower, upper)
     lam = 1e-3
     cost, _, A, (grad, pix) = evaluate(x, True)
     converged = False
     for _ in range(max(int(max_iter), 1)):
         if stop is not None and stop():
             break
-        held = bounded & (x <= 0) & (grad > 0)
+        held = ((x <= lower) & (grad > 0)) | ((x >= upper) & (grad < 0))
         free = np.flatnonzero(~held)
         Af = A[free][:, free]
         diag = Af.diagonal()
@@ -577,8 +591,7 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
         for _ in range(10):
             damped = Af + sparse.diags(lam * np.maximum(diag, 1e-12 * max(diag.max(), 1)))
             step[free] = -spsolve(damped.tocsc(), grad[free])
-            trial = x + step
-            trial[bounded] = np.maximum(trial[bounded], 0.0)
+            trial = np.clip(x + step, lower, upper)
             new_cost = evaluate(trial, False)[0]
             if new_cost < cost:
                 accepted = True

@@ -1,0 +1,144 @@
+"""The force solver's compiled pixel kernels and its bounded Levenberg-Marquardt, against
+independent NumPy and SciPy computations on random inputs."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import least_squares
+
+from forcetopo.photo._fit_kernels import candidate_costs, pixel_cost, pixel_normal_equations
+from forcetopo.photo.disk_fit import _box_lm, _resolvable_load
+
+
+def random_problem(seed, pixels=300, k=5):
+    rng = np.random.default_rng(seed)
+    DT = rng.normal(0, 1.0, (pixels, k))
+    ST = rng.normal(0, 0.5, (pixels, k))
+    q = rng.normal(0, 0.6, k)
+    obs = rng.uniform(0, 1, pixels)
+    return DT, ST, q, obs
+
+
+def numpy_model(DT, ST, q, gain, offset, c, dark):
+    """Intensity and its Jacobian over (q, gain, offset) by central differences."""
+    def intensity(theta):
+        d, s = DT @ theta[:-2], ST @ theta[:-2]
+        sin2 = np.sin(c * np.hypot(d, 2 * s)) ** 2
+        base = sin2 if dark else 1 - sin2
+        return theta[-1] + theta[-2] * base
+
+    theta = np.concatenate([q, [gain, offset]])
+    h = 1e-6
+    J = np.column_stack([(intensity(theta + h * e) - intensity(theta - h * e)) / (2 * h)
+                         for e in np.eye(theta.size)])
+    return intensity(theta), J
+
+
+@pytest.mark.parametrize("dark", [True, False])
+@pytest.mark.parametrize("seed", range(4))
+def test_normal_equations_match_finite_differences(dark, seed):
+    DT, ST, q, obs = random_problem(seed)
+    gain, offset, c = 0.7, 0.05, 1.3
+    model, J = numpy_model(DT, ST, q, gain, offset, c, dark)
+    r = model - obs
+    for fit_gain, cols in ((True, slice(None)), (False, slice(0, q.size))):
+        kk = q.size + 2 if fit_gain else q.size
+        JtJ, Jtr = np.empty((kk, kk)), np.empty(kk)
+        cost = pixel_normal_equations(DT, ST, obs, q, gain, offset, c, dark, fit_gain, JtJ,
+                                      Jtr)
+        Jc = J[:, cols]
+        np.testing.assert_allclose(cost, r @ r, rtol=1e-12)
+        np.testing.assert_allclose(JtJ, Jc.T @ Jc, rtol=1e-6, atol=1e-6 * np.abs(JtJ).max())
+        np.testing.assert_allclose(Jtr, Jc.T @ r, rtol=1e-6, atol=1e-6 * np.abs(Jtr).max())
+        assert np.allclose(JtJ, JtJ.T)
+    assert pixel_cost(DT, ST, obs, q, gain, offset, c, dark) == pytest.approx(r @ r, rel=1e-12)
+
+
+def test_normal_equations_at_zero_load_are_finite():
+    DT, ST, _, obs = random_problem(7)
+    q = np.zeros(DT.shape[1])
+    JtJ, Jtr = np.empty((7, 7)), np.empty(7)
+    cost = pixel_normal_equations(DT, ST, obs, q, 1.0, 0.0, 1.0, True, True, JtJ, Jtr)
+    assert np.isfinite(cost) and np.isfinite(JtJ).all()
+    # no load: the intensity does not depend on the loads to first order
+    np.testing.assert_array_equal(JtJ[:5, :5], 0.0)
+    assert JtJ[6, 6] == obs.size  # d/doffset = 1 on every pixel
+
+
+@pytest.mark.parametrize("fit_gain", [True, False])
+def test_candidate_costs_match_numpy(fit_gain):
+    DT, ST, _, obs = random_problem(3)
+    rng = np.random.default_rng(11)
+    trial = rng.normal(0, 0.8, (DT.shape[1], 40))
+    gain, offset, c = 0.8, 0.1, 1.1
+    base = np.sin(c * np.hypot(DT @ trial, 2 * ST @ trial)) ** 2
+    if fit_gain:  # least-squares gain and offset of each candidate
+        expected = []
+        for j in range(trial.shape[1]):
+            A = np.column_stack([base[:, j], np.ones(obs.size)])
+            coef = np.linalg.lstsq(A, obs, rcond=None)[0]
+            expected.append(np.sum((A @ coef - obs) ** 2))
+    else:
+        expected = np.sum((offset + gain * base - obs[:, None]) ** 2, axis=0)
+    got = candidate_costs(DT, ST, obs, trial, gain, offset, c, True, fit_gain)
+    np.testing.assert_allclose(got, expected, rtol=1e-9)
+
+
+def exponential_problem(seed):
+    """y = a exp(-b t) + c with noise; the bound on c active (truth below it)."""
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0, 4, 60)
+    y = 2.0 * np.exp(-1.3 * t) - 0.2 + rng.normal(0, 0.02, t.size)
+
+    def fun(p):
+        return p[0] * np.exp(-p[1] * t) + p[2] - y
+
+    def jac(p):
+        e = np.exp(-p[1] * t)
+        return np.column_stack([e, -p[0] * t * e, np.ones_like(t)])
+
+    return fun, jac
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_box_lm_matches_scipy_with_an_active_bound(seed):
+    fun, jac = exponential_problem(seed)
+    lo, hi = np.array([0.0, 0.0, 0.0]), np.array([10.0, 5.0, 1.0])
+    x0 = np.array([1.0, 0.5, 0.5])
+
+    def normal(p):
+        r, J = fun(p), jac(p)
+        return float(r @ r), J.T @ J, J.T @ r
+
+    x, converged, nfev = _box_lm(normal, lambda p: float(np.sum(fun(p) ** 2)), x0, lo, hi,
+                                 200)
+    ref = least_squares(fun, x0, jac=jac, bounds=(lo, hi), method="trf", xtol=1e-12,
+                        ftol=1e-12, gtol=1e-12)
+    assert converged and nfev < 200
+    assert x[2] == 0.0  # held at its bound
+    np.testing.assert_allclose(x, ref.x, rtol=1e-5, atol=1e-7)
+    assert np.sum(fun(x) ** 2) <= np.sum(fun(ref.x) ** 2) * (1 + 1e-8)
+
+
+def test_box_lm_stops_at_max_nfev_unconverged():
+    fun, jac = exponential_problem(0)
+
+    def normal(p):
+        r, J = fun(p), jac(p)
+        return float(r @ r), J.T @ J, J.T @ r
+
+    x, converged, nfev = _box_lm(normal, lambda p: float(np.sum(fun(p) ** 2)),
+                                 np.array([0.1, 3.0, 0.5]), np.full(3, -np.inf),
+                                 np.full(3, np.inf), 3)
+    assert not converged and nfev <= 3 and np.isfinite(x).all()
+
+
+def test_resolvable_load_is_two_sampling_steps_at_half_a_radius():
+    radius, stride = 120.0, 3
+    load = _resolvable_load(radius, stride) * radius  # in pixels (force / (fsigma m_per_px))
+    d = radius / 2
+    assert math.pi * d ** 2 / (2 * load) == pytest.approx(2 * stride)
+    assert _resolvable_load(radius, 1) == pytest.approx(3 * _resolvable_load(radius, 3))

@@ -425,7 +425,7 @@ class DiskFit:
     pixels : int
         Number of fitted pixels.
     converged : bool
-        :func:`scipy.optimize.least_squares` reported convergence (``status > 0``).
+        The bounded least-squares fit met its tolerances (:func:`_box_lm`).
     flag : str
         ``""``, ``"z0"`` (no contacts), ``"z1"`` (one contact: cannot be balanced),
         ``"failed"`` (no fit possible).

@@ -23,13 +23,15 @@ contacts at known angles:
   the two contact points (diametral when they are opposite): one unknown ``f >= 0``;
 - ``z = 1`` cannot be balanced: a single force (``fn``, ``ft``) is fitted and the disk is
   flagged;
-- loads whose fringes would be closer than two pixels at half a radius from the contact
-  (``F > pi R fsigma m_per_px R / 16``, ``R`` in pixels) cannot be told apart in a photo:
-  candidates stay below that load and fits below twice it;
+- loads whose fringes would be closer than two sampling steps ``h`` (1 pixel, more on
+  disks sampled to ``max_pixels``) at half a radius from the contact
+  (``F > pi R fsigma m_per_px R / (16 h)``, ``R`` in pixels) cannot be told apart on the
+  fitted pixels: candidates stay below that load, fits (per disk and joint) below twice it;
 - the residual is the vector of per-pixel differences over the disk's interior (within
   ``mask * r`` of the centre, without the zones near contacts where fringes outgrow the
-  pixels), minimised by :func:`scipy.optimize.least_squares` (trust-region reflective,
-  bounds, analytic Jacobian);
+  pixels), minimised by a projected Levenberg-Marquardt with box bounds on the normal
+  equations, which compiled kernels accumulate over the pixels with the analytic
+  Jacobian (:mod:`._fit_kernels`, :func:`~forcetopo.photo.disk_fit._box_lm`);
 - the fringe order is ambiguous (``sin^2`` is not monotonic): balanced candidate loads around
   the scale at which the model's mean squared gradient ``G^2`` matches the photo's are scored
   on a coarse grid, the best few refined, the lowest residual wins;
@@ -176,10 +178,11 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
                              m_per_px=m_per_px, field=field, blur=blur, seed=k, **options))
         if progress is not None:
             progress(k + 1, radii.size)
+    tried = {}
     for _ in range(int(consensus)):
         if not _consensus_pass(img, centers, radii, contacts, fits, fsigma=fsigma,
                                m_per_px=m_per_px, field=field, blur=blur, stop=stop,
-                               **options):
+                               tried=tried, **options):
             break
     return fits
 
@@ -205,11 +208,15 @@ def _common_rms(img, center, radius, fit, other, options):
                  for f in (fit, other))
 
 
-def _consensus_pass(img, centers, radii, contacts, fits, *, stop, **options):
+def _consensus_pass(img, centers, radii, contacts, fits, *, stop, tried=None, **options):
     """Refit each disk whose forces disagree with its neighbours' estimates of the shared
     contacts (by more than 5 % of the mean force), starting from those estimates; the
     lower residual is kept. A disk caught at a wrong fringe order is usually corrected by
-    neighbours that were not. Returns the number of disks changed."""
+    neighbours that were not. Returns the number of disks changed.
+
+    ``tried`` (a dict kept across passes) remembers each disk's last refit (its start and
+    the fit it was compared with): a refit is deterministic, so one with the same start
+    against the same fit is not repeated (it would be rejected again)."""
     fn, ft, _, _ = _merge_disk_fits(contacts, fits)
     scale = float(np.mean(np.abs(fn[fn > 0]))) if np.any(fn > 0) else 0.0
     changed = 0
@@ -237,6 +244,11 @@ def _consensus_pass(img, centers, radii, contacts, fits, *, stop, **options):
         if gap.max() <= 0.05 * scale:
             continue
         start = np.where(known, others, np.vstack([fit.fn, fit.ft]))
+        if tried is not None:
+            last = tried.get(k)
+            if last is not None and last[1] is fit and np.array_equal(last[0], start):
+                continue
+            tried[k] = (start, fit)
         refit = fit_disk(img, centers[k], radii[k], ang, start=start, seed=k,
                          **{**options, "starts": 0})
         rms_refit, rms_fit = _common_rms(img, centers[k], radii[k], refit, fit, options)

@@ -9,6 +9,7 @@ committed here) and the committed simulated packing
     OMP_NUM_THREADS=1 python benchmarks/solve.py pegs        # Gsq_Method photos vs PeGS
     OMP_NUM_THREADS=1 python benchmarks/solve.py step09      # Step09-0001 vs Step09-0004
     OMP_NUM_THREADS=1 python benchmarks/solve.py hopper      # test.jpg, 188 disks, timed
+    OMP_NUM_THREADS=1 python benchmarks/solve.py speed --peer ../main  # CPU per disk, vs a peer
     OMP_NUM_THREADS=1 python benchmarks/solve.py all
 
 1. synthetic: each geometry (disk centres, radii and contacts of the Gsq_Method photos and of
@@ -45,7 +46,9 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(HERE.parent))  # the forcetopo of this checkout
+# the forcetopo of this checkout, or of another (``speed --import-from DIR``: a peer)
+_FROM = sys.argv[sys.argv.index("--import-from") + 1] if "--import-from" in sys.argv else None
+sys.path.insert(0, str(Path(_FROM).resolve() if _FROM else HERE.parent))
 DATA = Path(os.environ.get("FORCETOPO_PHOTO_DATA",
                            HERE.parents[1] / "shared" / "data" / "photoelastic"))
 SIMULATED = HERE.parent / "data" / "reproduction" / "machine" / "systems" / "mono-kinetic" / \
@@ -425,9 +428,67 @@ def section_hopper(args):
     return row
 
 
+def section_speed(args):
+    """CPU seconds of :func:`fit_disk` on every ``--every``-th disk of test.jpg (real photo,
+    no blur: the compiled kernels) and of the Step09-0001 synthetic render (blur 1 px), one
+    core; with ``--peer DIR`` the same measured on the checkout ``DIR`` (e.g. the previous
+    version) in a subprocess right after, for a same-run ratio."""
+    import subprocess
+
+    import forcetopo
+    from forcetopo.photo import read_image, select_channel
+    from forcetopo.photo.render import Optics, render_photo
+    from forcetopo.photo.scene import ContactForces, Scene
+    from forcetopo.photo.solve import fit_disk
+
+    def timed(image, centers, radii, contacts, disks, **kw):
+        cpu, r2 = [], []
+        for k in disks:
+            _, ang = contacts.of_disk(k)
+            c0 = time.process_time()
+            fit = fit_disk(image, centers[k], radii[k], ang, seed=int(k), **kw)
+            cpu.append(time.process_time() - c0)
+            r2.append(fit.r2)
+        return {"disks": len(cpu), "cpu_s_median": float(np.median(cpu)),
+                "cpu_s_mean": float(np.mean(cpu)), "median_r2": float(np.nanmedian(r2))}
+
+    out = {"forcetopo": str(Path(forcetopo.__file__).parent)}
+    centers, radii, contacts = geometry_hopper()
+    image = select_channel(read_image(DATA / "PeGS2" / "images" / "test.jpg"), "red")
+    hop = dict(fsigma=140.0, m_per_px=4.375e-5, field="dark", fit_gain=True)
+    first = contacts.of_disk(0)[1]  # compile (or load the compiled kernels) first
+    fit_disk(image, centers[0], radii[0], first, **hop)
+    out["test.jpg"] = timed(image, centers, radii, contacts, range(0, radii.size, args.every),
+                            **hop)
+    centers, radii, contacts = geometry_step09()
+    contacts = prune_single_contacts(contacts)
+    rng = np.random.default_rng(args.seed)
+    fn, ft, _ = balanced_forces(radii, contacts, rng, 0.5 * FSIGMA * float(np.mean(radii))
+                                * M_PER_PX)
+    scene = Scene.build(centers, radii, ContactForces.from_arrays(
+        contacts.i, contacts.j, fn, ft, contacts.angle), margin=5)
+    image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=1.0,
+                                       noise=0.05), seed=args.seed).image
+    out["synthetic Step09-0001"] = timed(image, centers, radii, contacts, range(radii.size),
+                                         fsigma=FSIGMA, m_per_px=M_PER_PX, blur=1.0)
+    print(json.dumps(out), flush=True)
+    if args.peer:
+        cmd = [sys.executable, str(Path(__file__).resolve()), "speed", "--every",
+               str(args.every), "--seed", str(args.seed), "--import-from", args.peer]
+        peer = json.loads(subprocess.run(cmd, check=True, capture_output=True,
+                                         text=True).stdout.strip().splitlines()[-1])
+        out = {"this": out, "peer": peer}
+        for key in ("test.jpg", "synthetic Step09-0001"):
+            ratio = peer[key]["cpu_s_median"] / out["this"][key]["cpu_s_median"]
+            print(f"{key}: median CPU per disk {out['this'][key]['cpu_s_median']:.4f} s, "
+                  f"peer {peer[key]['cpu_s_median']:.4f} s (peer / this {ratio:.2f})")
+    return out
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("section", choices=("synthetic", "pegs", "step09", "hopper", "all"))
+    parser.add_argument("section", choices=("synthetic", "pegs", "step09", "hopper", "speed",
+                                            "all"))
     parser.add_argument("--levels", type=float, nargs="+", default=[0.5],
                         help="mean force in units of fsigma * R (about the fringe order)")
     parser.add_argument("--seed", type=int, default=0)
@@ -440,11 +501,17 @@ def main(argv=None):
                         help="step09: disks moved less than this many pixels count as still")
     parser.add_argument("--soft-balance", type=float, default=10.0,
                         help="hopper: also the joint fit at this balance weight")
+    parser.add_argument("--every", type=int, default=4,
+                        help="speed: time every N-th disk of test.jpg")
+    parser.add_argument("--peer", metavar="DIR",
+                        help="speed: also time the forcetopo checkout DIR (a subprocess)")
+    parser.add_argument("--import-from", metavar="DIR",
+                        help="import forcetopo from the checkout DIR instead of this one")
     parser.add_argument("--json", metavar="FILE", help="write the results as JSON")
     args = parser.parse_args(argv)
     results = {}
     sections = {"synthetic": section_synthetic, "pegs": section_pegs,
-                "step09": section_step09, "hopper": section_hopper}
+                "step09": section_step09, "hopper": section_hopper, "speed": section_speed}
     for name, fn in sections.items():
         if args.section in (name, "all"):
             if name != "synthetic" and not DATA.is_dir():

@@ -75,16 +75,18 @@ def test_candidate_costs_match_numpy(fit_gain):
     trial = rng.normal(0, 0.8, (DT.shape[1], 40))
     gain, offset, c = 0.8, 0.1, 1.1
     base = np.sin(c * np.hypot(DT @ trial, 2 * ST @ trial)) ** 2
-    if fit_gain:  # least-squares gain and offset of each candidate
+    if fit_gain:  # least-squares gain (in [0, 0.5]) and offset of each candidate
+        from scipy.optimize import lsq_linear
+
         expected = []
         for j in range(trial.shape[1]):
             A = np.column_stack([base[:, j], np.ones(obs.size)])
-            coef = np.linalg.lstsq(A, obs, rcond=None)[0]
+            coef = lsq_linear(A, obs, bounds=([0, -np.inf], [0.5, np.inf]), tol=1e-12).x
             expected.append(np.sum((A @ coef - obs) ** 2))
     else:
         expected = np.sum((offset + gain * base - obs[:, None]) ** 2, axis=0)
-    got = candidate_costs(DT, ST, obs, trial, gain, offset, c, True, fit_gain)
-    np.testing.assert_allclose(got, expected, rtol=1e-9)
+    got = candidate_costs(DT, ST, obs, trial, gain, offset, c, True, fit_gain, 0.5)
+    np.testing.assert_allclose(got, expected, rtol=1e-7)
 
 
 def exponential_problem(seed):

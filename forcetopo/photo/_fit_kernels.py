@@ -104,10 +104,11 @@ def pixel_normal_equations(DT, ST, obs, q, gain, offset, c, dark, fit_gain, JtJ,
 
 
 @jit
-def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain):
+def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain, max_gain):
     """Sum of squared residuals of each candidate (column of ``trial``, ``(k, C)``); with
-    ``fit_gain`` at each candidate's own best gain and offset (a linear fit of ``obs`` on its
-    ``base``, in closed form). Arguments otherwise as :func:`pixel_cost`. ``O(P k C)``."""
+    ``fit_gain`` at each candidate's own best gain in ``[0, max_gain]`` and best offset (a
+    linear fit of ``obs`` on its ``base``, in closed form). Arguments otherwise as
+    :func:`pixel_cost`. ``O(P k C)``."""
     n_cand = trial.shape[1]
     out = np.empty(n_cand)
     q = np.empty(trial.shape[0])
@@ -139,6 +140,6 @@ def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain):
             sbo += base * o
             soo += o * o
         vbb = sbb - sb * sb / max(npx, 1)   # sum (b - mean b)^2
-        g = sbo / max(vbb, 1e-12)           # sum (b - mean b)(o - mean o) = sum b o'
+        g = min(max(sbo / max(vbb, 1e-12), 0.0), max_gain)  # sbo = sum (b - mean b) o'
         out[j] = soo - 2.0 * g * sbo + g * g * vbb
     return out

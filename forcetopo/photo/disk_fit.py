@@ -45,8 +45,9 @@ _CAP_WEIGHT = 1e3
 #: Largest exclusion around a contact point, as a fraction of the radius.
 _MAX_EXCLUSION = 0.5
 #: Largest fitted ``gain`` (``fit_gain``): the photo's intensities are in [0, 1], so a
-#: fringe cannot be brighter than white. Without it, the joint fit trades forces for gain
-#: (``gain * sin^2(c F)`` ~ ``gain c^2 F^2`` at small ``F``) down to vanishing forces.
+#: fringe cannot be brighter than white. Without it small forces under a huge gain
+#: (``gain * sin^2(c F)`` ~ ``gain c^2 F^2`` at small ``F``) are a way out of the joint
+#: fit's balance rows that loses the force scale (measured on test.jpg, docs/solve.md).
 MAX_GAIN = 1.0
 #: Pixels of the coarse grid on which candidate loads are scored and first fitted.
 _COARSE_PIXELS = 600
@@ -633,7 +634,7 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     best = None
     for q0 in picks:  # coarse fits from the best few
         q0 = cprob.scan(q0, s0, sweeps=1)
-        theta0 = np.concatenate([q0, [gain, offset]]) if fit_gain else q0
+        theta0 = np.concatenate([q0, cprob.best_optics(q0)]) if fit_gain else q0
         theta1, _, n1 = cprob.fit(theta0, max_nfev)
         nfev += n1
         cost = cprob.cost(theta1)
@@ -874,14 +875,27 @@ class _DiskProblem:
                 q = trial[:, self.score(trial)[0]]
         return q
 
+    def best_optics(self, q):
+        """The least-squares ``(gain, offset)`` of loads ``q`` (the values :meth:`score`
+        assumes), ``gain`` clipped to ``[0, MAX_GAIN]``: a fit's start. Started at a gain
+        far from the photo's contrast, the first steps can drop ``gain`` to 0, where the
+        model no longer depends on the loads and the fit stops."""
+        d, s = self.DT @ q, self.ST @ q
+        sin2 = np.sin((math.pi / self.fsigma) * np.hypot(d, 2.0 * s)) ** 2
+        base = sin2 if self.field == "dark" else 1.0 - sin2
+        bm, om = base - base.mean(), self.px.obs - self.px.obs.mean()
+        g = float(np.clip((bm @ om) / max(float(bm @ bm), 1e-12), 0.0, MAX_GAIN))
+        return np.array([g, float(self.px.obs.mean() - g * base.mean())])
+
     def score(self, trial):
         """Order of the candidate loads (columns of ``trial``, in ``q``) by residual on the
-        unblurred model (with ``fit_gain``: at each candidate's best gain and offset)."""
+        unblurred model (with ``fit_gain``: at each candidate's best gain in ``[0,
+        MAX_GAIN]`` and offset; a negative gain would be a bright-for-dark fit)."""
         from ._fit_kernels import candidate_costs
 
         costs = candidate_costs(self.DT, self.ST, self.px.obs, np.ascontiguousarray(trial),
                                 float(self.gain), float(self.offset), math.pi / self.fsigma,
-                                self.field == "dark", self.fit_gain)
+                                self.field == "dark", self.fit_gain, MAX_GAIN)
         return np.argsort(costs, kind="stable")
 
     def result(self, theta, angles, flag, converged, nfev):

@@ -395,7 +395,11 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
     The joint problem has ``2M`` unknowns and ``sum P_i + 3N`` residuals; its Jacobian has
     ``2 z_i`` non-zeros per pixel row. It is solved by a projected Levenberg-Marquardt on
     its sparse normal equations (:func:`_joint_lm`): an iteration costs ``O(sum P_i z_i^2)``
-    for the disks' blocks plus a sparse LU of the ``2M`` system.
+    for the disks' blocks plus a sparse LU of the ``2M`` system. Bounds: ``fn >= 0``,
+    ``|fn|, |ft|`` below twice the resolvable load of the contact's disks (as
+    :func:`fit_disk`) and, with ``fit_gain``, gains in ``[0, MAX_GAIN]``. On a real photo
+    whose per-disk fits disagree, the default ``balance_weight`` can drive forces towards
+    zero (``docs/solve.md``); a softer weight (10) then fits better and balances less.
     """
     _check_params(fsigma, m_per_px, field, blur, mask)
     img, centers, radii = _check_disks(image, centers, radii, contacts)

@@ -9,7 +9,7 @@ committed here) and the committed simulated packing
     OMP_NUM_THREADS=1 python benchmarks/solve.py pegs        # Gsq_Method photos vs PeGS
     OMP_NUM_THREADS=1 python benchmarks/solve.py step09      # Step09-0001 vs Step09-0004
     OMP_NUM_THREADS=1 python benchmarks/solve.py hopper      # test.jpg, 188 disks, timed
-    OMP_NUM_THREADS=1 python benchmarks/solve.py speed --peer ../main  # CPU per disk, vs a peer
+    OMP_NUM_THREADS=1 python benchmarks/solve.py speed --peer OTHER_CHECKOUT  # vs a peer
     OMP_NUM_THREADS=1 python benchmarks/solve.py all
 
 1. synthetic: each geometry (disk centres, radii and contacts of the Gsq_Method photos and of

@@ -1,0 +1,107 @@
+"""The force solver's consensus passes and joint-fit bounds on a synthetic photo with a known
+truth: skipping repeated refits changes no result; fitted gains stay in [0, MAX_GAIN] and
+forces below the resolvable load."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import lsq_linear
+
+from forcetopo.photo import solve as S
+from forcetopo.photo.disk_fit import MAX_GAIN, _resolvable_load, _stride
+from forcetopo.photo.render import Optics, render_photo
+from forcetopo.photo.scene import ContactForces, Scene
+
+FSIGMA = 100.0   # N/m
+M_PER_PX = 1e-4  # m per pixel
+
+
+def packing(radius=20.0):
+    """Six touching disks in two rows, with boundary contacts on the outside."""
+    centers = np.array([(30 + a * 2 * radius, 30 + b * 2 * radius) for a in range(2)
+                        for b in range(3)], dtype=float)
+    radii = np.full(len(centers), radius)
+    boundary = [(k, math.pi) for k in (0, 3)] + [(k, 0.0) for k in (2, 5)] + \
+        [(k, -math.pi / 2) for k in (0, 1, 2)] + [(k, math.pi / 2) for k in (3, 4, 5)]
+    return centers, radii, S.contact_list(centers, radii, tolerance=0.05, boundary=boundary)
+
+
+def balanced(contacts, n, rng, mean):
+    m = contacts.m
+    rows = []
+    for k in range(n):
+        idx, ang = contacts.of_disk(k)
+        c, s = np.cos(ang), np.sin(ang)
+        for cf, ct in ((-c, -s), (-s, c), (0 * c, 1 + 0 * c)):
+            row = np.zeros(2 * m)
+            np.add.at(row, idx, cf)
+            np.add.at(row, m + idx, ct)
+            rows.append(row)
+    A = np.array(rows)
+    p0 = np.concatenate([rng.gamma(3.0, mean / 3.0, m), rng.normal(0, 0.2 * mean, m)])
+    lo = np.concatenate([np.full(m, 0.2 * mean), np.full(m, -np.inf)])
+    p = lsq_linear(np.vstack([1e4 * A, np.eye(2 * m)]), np.concatenate([np.zeros(len(A)), p0]),
+                   bounds=(lo, np.inf), tol=1e-12, max_iter=5000).x
+    return p[:m], p[m:]
+
+
+def make_photo(level, noise):
+    """A render of :func:`packing` with mean force ``level * fsigma R``, gain 0.45."""
+    centers, radii, contacts = packing()
+    rng = np.random.default_rng(5)
+    fn, ft = balanced(contacts, radii.size, rng, level * FSIGMA * 20 * M_PER_PX)
+    scene = Scene.build(centers, radii, ContactForces.from_arrays(
+        contacts.i, contacts.j, fn, ft, contacts.angle), margin=6)
+    image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, gain=0.45,
+                                       offset=0.1, noise=noise), seed=2).image
+    return image, centers, radii, contacts, fn, ft
+
+
+@pytest.fixture(scope="module")
+def photo():
+    return make_photo(0.6, 0.03)
+
+
+def test_skipped_refits_change_no_fit(monkeypatch):
+    # loads of 1.5 fringes and one start: disks found at wrong orders, several passes
+    image, centers, radii, contacts = make_photo(1.5, 0.05)[:4]
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, fit_gain=True, starts=1, candidates=80)
+    calls = []
+    original = S.fit_disk
+
+    def counting(*args, **kwargs):
+        calls.append(kwargs.get("start") is not None)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(S, "fit_disk", counting)
+    fast = S.fit_disks(image, centers, radii, contacts, consensus=3, **kw)
+    refits_fast = sum(calls)
+    # the same passes without the memory of past refits
+    calls.clear()
+    slow = S.fit_disks(image, centers, radii, contacts, consensus=0, **kw)
+    for _ in range(3):
+        if not S._consensus_pass(image, centers, radii, contacts, slow, stop=None, **kw):
+            break
+    assert 0 < refits_fast < sum(calls)  # some refits were skipped
+    for a, b in zip(fast, slow):
+        np.testing.assert_array_equal(a.fn, b.fn)
+        np.testing.assert_array_equal(a.ft, b.ft)
+        assert a.gain == b.gain and a.offset == b.offset
+
+
+def test_joint_fit_bounds_gains_and_loads(photo):
+    image, centers, radii, contacts, fn, ft = photo
+    sol = S.solve_packing(image, centers, radii, contacts, fsigma=FSIGMA, m_per_px=M_PER_PX,
+                          fit_gain=True)
+    assert np.all((sol.gain >= 0) & (sol.gain <= MAX_GAIN))
+    limit = 2 * _resolvable_load(20.0, _stride(20.0, S.DEFAULT_MASK,
+                                               S.DEFAULT_MAX_DISK_PIXELS)) \
+        * FSIGMA * 20.0 * M_PER_PX
+    assert np.all(sol.fn <= limit * (1 + 1e-12)) and np.all(np.abs(sol.ft) <= limit)
+    # the truth (gain 0.45) is within the bounds: it is found
+    np.testing.assert_allclose(np.median(sol.gain), 0.45, atol=0.05)
+    err = np.hypot(sol.fn - fn, sol.ft - ft) / np.mean(np.hypot(fn, ft))
+    assert np.median(err) < 0.05

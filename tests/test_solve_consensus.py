@@ -8,12 +8,12 @@ import math
 
 import numpy as np
 import pytest
-from scipy.optimize import lsq_linear
 
 from forcetopo.photo import solve as S
 from forcetopo.photo.disk_fit import MAX_GAIN, _resolvable_load, _stride
 from forcetopo.photo.render import Optics, render_photo
 from forcetopo.photo.scene import ContactForces, Scene
+from test_photo_solve import balanced_forces  # random balanced forces, fn >= 0.2 mean
 
 FSIGMA = 100.0   # N/m
 M_PER_PX = 1e-4  # m per pixel
@@ -29,30 +29,12 @@ def packing(radius=20.0):
     return centers, radii, S.contact_list(centers, radii, tolerance=0.05, boundary=boundary)
 
 
-def balanced(contacts, n, rng, mean):
-    m = contacts.m
-    rows = []
-    for k in range(n):
-        idx, ang = contacts.of_disk(k)
-        c, s = np.cos(ang), np.sin(ang)
-        for cf, ct in ((-c, -s), (-s, c), (0 * c, 1 + 0 * c)):
-            row = np.zeros(2 * m)
-            np.add.at(row, idx, cf)
-            np.add.at(row, m + idx, ct)
-            rows.append(row)
-    A = np.array(rows)
-    p0 = np.concatenate([rng.gamma(3.0, mean / 3.0, m), rng.normal(0, 0.2 * mean, m)])
-    lo = np.concatenate([np.full(m, 0.2 * mean), np.full(m, -np.inf)])
-    p = lsq_linear(np.vstack([1e4 * A, np.eye(2 * m)]), np.concatenate([np.zeros(len(A)), p0]),
-                   bounds=(lo, np.inf), tol=1e-12, max_iter=5000).x
-    return p[:m], p[m:]
-
-
 def make_photo(level, noise):
     """A render of :func:`packing` with mean force ``level * fsigma R``, gain 0.45."""
     centers, radii, contacts = packing()
     rng = np.random.default_rng(5)
-    fn, ft = balanced(contacts, radii.size, rng, level * FSIGMA * 20 * M_PER_PX)
+    fn, ft = balanced_forces(centers, radii, contacts, rng,
+                             level * FSIGMA * 20 * M_PER_PX)
     scene = Scene.build(centers, radii, ContactForces.from_arrays(
         contacts.i, contacts.j, fn, ft, contacts.angle), margin=6)
     image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, gain=0.45,

@@ -23,13 +23,15 @@ contacts at known angles:
   the two contact points (diametral when they are opposite): one unknown ``f >= 0``;
 - ``z = 1`` cannot be balanced: a single force (``fn``, ``ft``) is fitted and the disk is
   flagged;
-- loads whose fringes would be closer than two pixels at half a radius from the contact
-  (``F > pi R fsigma m_per_px R / 16``, ``R`` in pixels) cannot be told apart in a photo:
-  candidates stay below that load and fits below twice it;
+- loads whose fringes would be closer than two sampling steps ``h`` (1 pixel, more on
+  disks sampled to ``max_pixels``) at half a radius from the contact
+  (``F > pi R fsigma m_per_px R / (16 h)``, ``R`` in pixels) cannot be told apart on the
+  fitted pixels: candidates stay below that load, fits (per disk and joint) below twice it;
 - the residual is the vector of per-pixel differences over the disk's interior (within
   ``mask * r`` of the centre, without the zones near contacts where fringes outgrow the
-  pixels), minimised by :func:`scipy.optimize.least_squares` (trust-region reflective,
-  bounds, analytic Jacobian);
+  pixels), minimised by a projected Levenberg-Marquardt with box bounds on the normal
+  equations, which compiled kernels accumulate over the pixels with the analytic
+  Jacobian (:mod:`._fit_kernels`, :func:`~forcetopo.photo.disk_fit._box_lm`);
 - the fringe order is ambiguous (``sin^2`` is not monotonic): balanced candidate loads around
   the scale at which the model's mean squared gradient ``G^2`` matches the photo's are scored
   on a coarse grid, the best few refined, the lowest residual wins;
@@ -71,6 +73,7 @@ from .disk_fit import (  # noqa: F401 - the one-disk API is also this module's
     DEFAULT_MASK,
     DEFAULT_MAX_DISK_PIXELS,
     DEFAULT_STARTS,
+    MAX_GAIN,
     ContactList,
     DiskFit,
     _disk_pixels,
@@ -78,6 +81,8 @@ from .disk_fit import (  # noqa: F401 - the one-disk API is also this module's
     _imbalance,
     _model,
     _check_params,
+    _resolvable_load,
+    _sq_residuals,
     _stride,
     balanced_basis,
     contact_list,
@@ -177,16 +182,17 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
                              m_per_px=m_per_px, field=field, blur=blur, seed=k, **options))
         if progress is not None:
             progress(k + 1, radii.size)
+    tried = {}
     for _ in range(int(consensus)):
         if not _consensus_pass(img, centers, radii, contacts, fits, fsigma=fsigma,
                                m_per_px=m_per_px, field=field, blur=blur, stop=stop,
-                               **options):
+                               tried=tried, **options):
             break
     return fits
 
 
 def _common_rms(img, center, radius, fit, other, options):
-    """RMS residual of ``fit`` on the pixels both ``fit`` and ``other`` would use (the
+    """RMS residuals of ``fit`` and of ``other`` on the pixels both would use (the
     exclusions of the larger of their loads)."""
     fsigma, m_per_px = options["fsigma"], options["m_per_px"]
     blur = options.get("blur", defaults.OPTICS_BLUR)
@@ -199,18 +205,22 @@ def _common_rms(img, center, radius, fit, other, options):
                       exclude=_exclusion(1.25 * loads / (fsigma * m_per_px), stride, blur,
                                          radius))
     if px.obs.size == 0:
-        return math.inf
+        return math.inf, math.inf
     polariscope = options.get("field", defaults.POLARISCOPE_FIELD)
-    model = _model(px, np.concatenate([fit.fn, fit.ft]), fsigma, polariscope, fit.gain,
-                   fit.offset)[0]
-    return float(np.sqrt(np.mean((model - px.obs) ** 2)))
+    return tuple(math.sqrt(_sq_residuals(px, np.concatenate([f.fn, f.ft]), fsigma,
+                                         polariscope, f.gain, f.offset) / px.obs.size)
+                 for f in (fit, other))
 
 
-def _consensus_pass(img, centers, radii, contacts, fits, *, stop, **options):
+def _consensus_pass(img, centers, radii, contacts, fits, *, stop, tried=None, **options):
     """Refit each disk whose forces disagree with its neighbours' estimates of the shared
     contacts (by more than 5 % of the mean force), starting from those estimates; the
     lower residual is kept. A disk caught at a wrong fringe order is usually corrected by
-    neighbours that were not. Returns the number of disks changed."""
+    neighbours that were not. Returns the number of disks changed.
+
+    ``tried`` (a dict kept across passes) remembers each disk's last refit (its start and
+    the fit it was compared with): a refit is deterministic, so one with the same start
+    against the same fit is not repeated (it would be rejected again)."""
     fn, ft, _, _ = _merge_disk_fits(contacts, fits)
     scale = float(np.mean(np.abs(fn[fn > 0]))) if np.any(fn > 0) else 0.0
     changed = 0
@@ -238,10 +248,15 @@ def _consensus_pass(img, centers, radii, contacts, fits, *, stop, **options):
         if gap.max() <= 0.05 * scale:
             continue
         start = np.where(known, others, np.vstack([fit.fn, fit.ft]))
+        if tried is not None:
+            last = tried.get(k)
+            if last is not None and last[1] is fit and np.array_equal(last[0], start):
+                continue
+            tried[k] = (start, fit)
         refit = fit_disk(img, centers[k], radii[k], ang, start=start, seed=k,
                          **{**options, "starts": 0})
-        if _common_rms(img, centers[k], radii[k], refit, fit, options) < \
-                _common_rms(img, centers[k], radii[k], fit, refit, options):
+        rms_refit, rms_fit = _common_rms(img, centers[k], radii[k], refit, fit, options)
+        if rms_refit < rms_fit:
             refit.nfev += fit.nfev
             fits[k] = refit
             changed += 1
@@ -384,7 +399,11 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
     The joint problem has ``2M`` unknowns and ``sum P_i + 3N`` residuals; its Jacobian has
     ``2 z_i`` non-zeros per pixel row. It is solved by a projected Levenberg-Marquardt on
     its sparse normal equations (:func:`_joint_lm`): an iteration costs ``O(sum P_i z_i^2)``
-    for the disks' blocks plus a sparse LU of the ``2M`` system.
+    for the disks' blocks plus a sparse LU of the ``2M`` system. Bounds: ``fn >= 0``,
+    ``|fn|, |ft|`` below twice the resolvable load of the contact's disks (as
+    :func:`fit_disk`) and, with ``fit_gain``, gains in ``[0, MAX_GAIN]``. On a real photo
+    whose per-disk fits disagree, the default ``balance_weight`` can drive forces towards
+    zero (``docs/solve.md``); a softer weight (10) then fits better and balances less.
     """
     _check_params(fsigma, m_per_px, field, blur, mask)
     img, centers, radii = _check_disks(image, centers, radii, contacts)
@@ -413,6 +432,12 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
             if px.obs.size:
                 blocks.append((k, np.concatenate([idx, m + idx]), px))
         balance = _balance_rows(contacts, n, m) * float(balance_weight)
+        # |fn|, |ft| below twice the resolvable load of each contact's disks (as per disk)
+        limit = np.full(m, np.inf)
+        for k in range(n):
+            idx, _ = contacts.of_disk(k)
+            s_max = _resolvable_load(radii[k], _stride(radii[k], mask, max_pixels))
+            limit[idx] = np.minimum(limit[idx], 2.0 * s_max * fsigma * radii[k] * m_per_px)
         x0 = np.concatenate([np.maximum(fn0, 0.0), ft0]) / unit
         fit_gain = bool(options.get("fit_gain", False))
         if fit_gain:  # each disk's gain and offset are unknowns of the joint fit too
@@ -424,7 +449,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
             optics = {}
         x, converged, JtJ, pix_cost, pix_rows = _joint_lm(
             blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optics,
-            options.get("mu"), max_nfev, stop)
+            options.get("mu"), max_nfev, stop, limit / unit)
         fn0, ft0 = x[:m] * unit, x[m:2 * m] * unit
         gains, offsets = gains.copy(), offsets.copy()
         for k, col in optics.items():
@@ -462,7 +487,7 @@ def _balance_rows(contacts, n, m):
 
 
 def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optics, mu,
-              max_iter, stop):
+              max_iter, stop, limit=None):
     """Projected Levenberg-Marquardt on the normal equations of the joint problem.
 
     Each disk adds ``J_i^T J_i`` (``2 z_i`` square) and ``J_i^T r_i`` to the ``2M`` normal
@@ -472,47 +497,77 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
     Jacobian needed 240 s for 119 disks without converging; this takes seconds.)
 
     ``optics`` maps a disk to the column of its gain (its offset is the next one) when those
-    are unknowns too (``x`` then continues after the ``2M`` forces); gains are held >=
-    :data:`JOINT_GAIN_FLOOR` times the per-disk fits' ``gains``.
+    are unknowns too (``x`` then continues after the ``2M`` forces); gains are held in
+    ``[JOINT_GAIN_FLOOR * gains, MAX_GAIN]`` (``gains``: the per-disk fits').
+    ``limit`` (M,), in units of ``unit``: bounds ``fn <= limit``, ``|ft| <= limit``.
 
     Returns ``(x, converged, JtJ (dense, pixels only), pixel SSR, pixel rows)``.
     """
     from scipy import sparse
     from scipy.sparse.linalg import spsolve
 
+    from ._fit_kernels import pixel_cost, pixel_normal_equations
+
     size = x0.size
     balance = sparse.hstack([balance, sparse.csr_matrix((balance.shape[0], size - 2 * m))]
                             ).tocsr()
     BtB = (balance.T @ balance).tocsr()
-    bounded = np.zeros(size, dtype=bool)
-    bounded[:m] = True
-    bounded[list(optics.values())] = True
-    lower = np.zeros(size)
+    lower = np.full(size, -np.inf)
+    upper = np.full(size, np.inf)
+    lower[:m] = 0.0
+    lower[list(optics.values())] = 0.0
+    upper[list(optics.values())] = MAX_GAIN
     for k, col in optics.items():
-        lower[col] = JOINT_GAIN_FLOOR * gains[k]
+        lower[col] = min(JOINT_GAIN_FLOOR * gains[k], MAX_GAIN)
+    if limit is not None:
+        upper[:2 * m] = np.concatenate([limit, limit])
+        lower[m:2 * m] = -limit
     cap_w = _CAP_WEIGHT * math.sqrt(max(sum(b[2].obs.size for b in blocks), 1)
                                     / max(len(blocks), 1))
+
+    # unblurred disks: the compiled kernels on the basis per unit of x
+    scaled = [(np.ascontiguousarray(px.D * unit), np.ascontiguousarray(px.S * unit))
+              if px.grid is None else None for _, _, px in blocks]
+    phase, dark = math.pi / fsigma, field == "dark"
+
+    def block(b, x, with_jac):
+        """(sum r^2, J^T J, J^T r, columns) of disk block ``b``."""
+        k, cols_k, px = blocks[b]
+        col = optics.get(k)
+        g, o = (x[col], x[col + 1]) if col is not None else (gains[k], offsets[k])
+        if col is not None:
+            cols_k = np.concatenate([cols_k, [col, col + 1]])
+        q = np.ascontiguousarray(x[blocks[b][1]])
+        if scaled[b] is not None:
+            DU, SU = scaled[b]
+            if not with_jac:
+                return pixel_cost(DU, SU, px.obs, q, float(g), float(o), phase, dark), \
+                    None, None, cols_k
+            JtJ, Jtr = np.empty((cols_k.size, cols_k.size)), np.empty(cols_k.size)
+            c = pixel_normal_equations(DU, SU, px.obs, q, float(g), float(o), phase, dark,
+                                       col is not None, JtJ, Jtr)
+            return c, JtJ, Jtr, cols_k
+        model, dp, base = _model(px, q * unit, fsigma, field, g, o, jac=with_jac)
+        r = model - px.obs
+        if not with_jac:
+            return float(r @ r), None, None, cols_k
+        Jk = dp * unit
+        if col is not None:
+            Jk = np.column_stack([Jk, base, np.ones(base.size)])
+        return float(r @ r), Jk.T @ Jk, Jk.T @ r, cols_k
 
     def evaluate(x, with_jac):
         cost = 0.0
         rows, cols, vals = [], [], []
         grad = np.zeros(size)
-        for k, cols_k, px in blocks:
-            p = x[cols_k] * unit
-            col = optics.get(k)
-            g, o = (x[col], x[col + 1]) if col is not None else (gains[k], offsets[k])
-            model, dp, base = _model(px, p, fsigma, field, g, o, jac=with_jac)
-            r = model - px.obs
-            cost += float(r @ r)
+        for b in range(len(blocks)):
+            c, JtJ, Jtr, cols_k = block(b, x, with_jac)
+            cost += float(c)
             if with_jac:
-                Jk = dp * unit
-                if col is not None:
-                    Jk = np.column_stack([Jk, base, np.ones(base.size)])
-                    cols_k = np.concatenate([cols_k, [col, col + 1]])
-                grad[cols_k] += Jk.T @ r
+                grad[cols_k] += Jtr
                 rows.append(np.repeat(cols_k, cols_k.size))
                 cols.append(np.tile(cols_k, cols_k.size))
-                vals.append((Jk.T @ Jk).ravel())
+                vals.append(JtJ.ravel())
         pix_cost = cost
         rb = balance @ x
         cost += float(rb @ rb)
@@ -542,15 +597,14 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
             grad[m:2 * m] += b_ * cap_r
         return cost, pix_cost, A.tocsc(), (grad, pix)
 
-    x = np.array(x0, dtype=float)
-    x[bounded] = np.maximum(x[bounded], lower[bounded])
+    x = np.clip(np.array(x0, dtype=float), lower, upper)
     lam = 1e-3
     cost, _, A, (grad, pix) = evaluate(x, True)
     converged = False
     for _ in range(max(int(max_iter), 1)):
         if stop is not None and stop():
             break
-        held = bounded & (x <= lower) & (grad > 0)
+        held = ((x <= lower) & (grad > 0)) | ((x >= upper) & (grad < 0))
         free = np.flatnonzero(~held)
         Af = A[free][:, free]
         diag = Af.diagonal()
@@ -559,8 +613,7 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
         for _ in range(10):
             damped = Af + sparse.diags(lam * np.maximum(diag, 1e-12 * max(diag.max(), 1)))
             step[free] = -spsolve(damped.tocsc(), grad[free])
-            trial = x + step
-            trial[bounded] = np.maximum(trial[bounded], lower[bounded])
+            trial = np.clip(x + step, lower, upper)
             new_cost = evaluate(trial, False)[0]
             if new_cost < cost:
                 accepted = True
@@ -616,12 +669,11 @@ def _solution(img, centers, radii, contacts, fn, ft, fn_err, ft_err, disk_fits, 
                           max_pixels=params["max_pixels"],
                           exclude=_exclusion(loads, stride, params["blur"], radii[k]))
         if px.obs.size:
-            model = _model(px, np.concatenate([fn[idx], ft[idx]]), fsigma, field, gains[k],
-                           offsets[k])[0]
-            resid = model - px.obs
+            ssr = _sq_residuals(px, np.concatenate([fn[idx], ft[idx]]), fsigma, field,
+                                gains[k], offsets[k])
             ss_tot = float(np.sum((px.obs - px.obs.mean()) ** 2)) or 1.0
-            r2[k] = 1.0 - float(np.sum(resid ** 2)) / ss_tot
-            rms[k] = float(np.sqrt(np.mean(resid ** 2)))
+            r2[k] = 1.0 - ssr / ss_tot
+            rms[k] = math.sqrt(ssr / px.obs.size)
     return ForceSolution(contacts, np.asarray(fn, float), np.asarray(ft, float),
                          np.asarray(fn_err, float), np.asarray(ft_err, float), z, force_sum,
                          imbalance, r2, rms, flags, gains, offsets, list(disk_fits),

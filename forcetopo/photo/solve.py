@@ -401,7 +401,8 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
     its sparse normal equations (:func:`_joint_lm`): an iteration costs ``O(sum P_i z_i^2)``
     for the disks' blocks plus a sparse LU of the ``2M`` system. Bounds: ``fn >= 0``,
     ``|fn|, |ft|`` below twice the resolvable load of the contact's disks (as
-    :func:`fit_disk`) and, with ``fit_gain``, gains in ``[0, MAX_GAIN]``. On a real photo
+    :func:`fit_disk`) and, with ``fit_gain``, gains in ``[JOINT_GAIN_FLOOR * g, MAX_GAIN]``
+    (``g`` the per-disk fit's gain). On a real photo
     whose per-disk fits disagree, the default ``balance_weight`` can drive forces towards
     zero (``docs/solve.md``); a softer weight (10) then fits better and balances less.
     """

@@ -51,6 +51,8 @@ class ReproduceOutcome:
     figures_skipped : dict of str to str
         Figure name (or ``"all"``) -> why it was not drawn.
     claims : list of Claim
+    convergence : list of str
+        The extrapolation table of a convergence study (``--budget convergence``), by line.
     wall_seconds : float
     """
 
@@ -67,6 +69,7 @@ class ReproduceOutcome:
     figures: list[Path] = field(default_factory=list)
     figures_skipped: dict[str, str] = field(default_factory=dict)
     claims: list[Any] = field(default_factory=list)
+    convergence: list[str] = field(default_factory=list)
     wall_seconds: float = 0.0
 
 
@@ -309,6 +312,17 @@ def redraw(data_dir: str | Path, *, figures_out: str | Path | None = None,
                          "only)")
     outcome = ReproduceOutcome(data_dir=data_dir,
                                figures_dir=Path(figures_out) if figures else None)
+    if (data_dir / "convergence.json").exists():  # a convergence study's export
+        from .convergence import convergence_table, read_convergence
+
+        outcome.convergence = convergence_table(read_convergence(data_dir)).splitlines()
+        if figures:
+            from ..figures.convergence import draw_convergence
+
+            say(f"convergence figures (from {data_dir}) -> {figures_out}")
+            outcome.figures = draw_convergence(data_dir, Path(figures_out))
+        outcome.wall_seconds = time.perf_counter() - t0
+        return outcome
     say(f"claims from {data_dir}")
     outcome.claims = evaluate_claims([data_dir])
     if figures:

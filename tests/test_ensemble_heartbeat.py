@@ -94,6 +94,11 @@ def test_a_stopped_worker_is_ended_and_its_realization_resumed(tmp_path, slow_se
     from forcetopo.ensemble import heartbeat
 
     monkeypatch.setattr(heartbeat, "STARTUP_SECONDS", 15.0)  # the coordinator's grace, shortened
+    # The shortened grace holds for a worker that loads compiled kernels, not for one that
+    # compiles them (a fresh checkout on a loaded machine takes longer than that, and a worker
+    # ended while compiling leaves no cache for the next): the reference of realization 0,
+    # computed here first, compiles and caches them.
+    slow_serial(0)
     out = tmp_path / "ens"
     stopped = {}
     thread = threading.Thread(target=_stop_when_running, args=(out, stopped), daemon=True)

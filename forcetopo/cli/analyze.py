@@ -6,7 +6,9 @@ atomically into ``--out``: ``betti.csv`` (tidy: one row per file, snapshot and t
 ``disks.csv`` (``--mode g2-disks``: one row per disk per photo), ``plots/<name>.png`` (B0 and
 B1 against the threshold, one per input) and ``overlay.png`` (all inputs). A file that cannot
 be analysed gets one ``Error: FILE: ...`` line on stderr, the others are still analysed, and
-the exit code is 2. The work is done by :mod:`forcetopo.analyze`; see ``docs/analyze.md``.
+the exit code is 2. Each file's results are kept in ``--out`` as soon as it is done
+(:mod:`forcetopo.analyze.resume`): the same command after an interruption analyses only the
+files not done yet. The work is done by :mod:`forcetopo.analyze`; see ``docs/analyze.md``.
 """
 
 from __future__ import annotations
@@ -105,6 +107,7 @@ def run(args) -> int:
     """Analyse every input; return 0, or 2 if some file failed."""
     from .._progress import ItemProgress
     from ..analyze import analyze_file, output_names, write_results
+    from ..analyze.resume import PartialResults, provenance
     from ..errors import ForcetopoError
 
     thresholds = parse_thresholds(args.thresholds)
@@ -112,10 +115,18 @@ def run(args) -> int:
     check_out_dir(args.out)
     inputs = list(dict.fromkeys(args.inputs))
     names = output_names(inputs)
+    partial = PartialResults(args.out)
     progress = ItemProgress(len(inputs), "analyze")
-    analyses, failed = [], []
+    analyses, failed, kept = [], [], 0
     for path in inputs:
         images = (os.path.join(args.out, "images"), names[path]) if args.save_images else None
+        key = provenance(path, thresholds, options, images)
+        earlier = partial.load(names[path], key)
+        if earlier is not None:
+            analyses.append(earlier)
+            kept += 1
+            progress.step(os.path.basename(path))
+            continue
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
@@ -133,8 +144,16 @@ def run(args) -> int:
             failed.append(path)
             text = " ".join(str(exc).split())
             progress.message(f"Error: {path}: {type(exc).__name__}: {text}")
+        else:
+            try:
+                partial.save(names[path], key, analyses[-1])
+            except OSError as exc:
+                raise out_write_error(args.out, exc) from None
         progress.step(os.path.basename(path))
     progress.close()
+    if kept:
+        print(f"kept the results of {kept} of {len(inputs)} input(s) written by an earlier "
+              f"run ({partial.directory})")
     if analyses:
         try:
             written = write_results(args.out, analyses, index_base=args.centers_index_base,
@@ -145,6 +164,8 @@ def run(args) -> int:
             raise out_write_error(args.out, exc) from None
         for line in written:
             print(f"wrote {line}")
+    if not failed:
+        partial.clear()
     if failed:
         print(f"Error: {len(failed)} of {len(inputs)} input(s) failed", file=sys.stderr)
         return 2

@@ -112,7 +112,7 @@ def run(args) -> int:
     import numpy as np
 
     from .._progress import ProgressBar
-    from .._signals import catch_signals
+    from .._signals import catch_signals, exit_status
     from ..errors import InputError, flags_in_messages
     from ..photo.solve_photo import solve_photo, write_solution
 
@@ -141,7 +141,7 @@ def run(args) -> int:
     if photo_solution.stopped_by:
         print(f"Interrupted ({photo_solution.stopped_by}): disks not fitted are flagged "
               f"'stopped' in {os.path.join(out, 'disks.csv')}", file=sys.stderr)
-        return 130
+        return exit_status(photo_solution.stopped_by)
     if not args.quiet:
         flags = [f for f in solution.flags if f]
         print(f"{photo_solution.radii.size} disks, {photo_solution.contacts.m} contacts "

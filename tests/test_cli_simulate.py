@@ -192,6 +192,7 @@ def test_sigterm_checkpoints_and_resume_is_bit_identical(tmp_path, reference):
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 143, err
     assert "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1, err  # --quiet: the one line and nothing else
     assert "Interrupted by SIGTERM" in err and f"--resume {path}" in err
     part = read_run(path)
     assert part.status == "interrupted"

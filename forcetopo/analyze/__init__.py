@@ -4,6 +4,7 @@
 - :mod:`.images` — force images written beside the curves; axis labels.
 - :mod:`.write` — ``betti.csv``, ``disks.csv``, names of outputs, everything at once.
 - :mod:`.plots` — B0 and B1 against the threshold, per file and all inputs.
+- :mod:`.resume` — each file's results kept as it finishes, reused by the same command again.
 
 See ``docs/analyze.md``.
 """
@@ -18,6 +19,7 @@ from .files import (
 )
 from .images import axis_label, save_force_image
 from .plots import plot_file, plot_overlay
+from .resume import PartialResults, provenance
 from .write import (
     BETTI_COLUMNS,
     DISK_COLUMNS,
@@ -36,6 +38,8 @@ __all__ = [
     "file_kind",
     "plot_file",
     "plot_overlay",
+    "PartialResults",
+    "provenance",
     "BETTI_COLUMNS",
     "DISK_COLUMNS",
     "axis_label",

@@ -107,7 +107,7 @@ def run(args) -> int:
     """Analyse every input; return 0, or 2 if some file failed."""
     from .._progress import ItemProgress
     from ..analyze import analyze_file, output_names, write_results
-    from ..analyze.resume import PartialResults, provenance
+    from ..analyze import PartialResults, provenance
     from ..errors import ForcetopoError
 
     thresholds = parse_thresholds(args.thresholds)

@@ -106,8 +106,7 @@ def _options(args):
 def run(args) -> int:
     """Analyse every input; return 0, or 2 if some file failed."""
     from .._progress import ItemProgress
-    from ..analyze import analyze_file, output_names, write_results
-    from ..analyze import PartialResults, provenance
+    from ..analyze import PartialResults, analyze_file, output_names, provenance, write_results
     from ..errors import ForcetopoError
 
     thresholds = parse_thresholds(args.thresholds)
@@ -164,9 +163,8 @@ def run(args) -> int:
             raise out_write_error(args.out, exc) from None
         for line in written:
             print(f"wrote {line}")
-    if not failed:
-        partial.clear()
-    if failed:
+    if failed:  # the kept results stay: the run after fixing the file redoes only that one
         print(f"Error: {len(failed)} of {len(inputs)} input(s) failed", file=sys.stderr)
         return 2
+    partial.clear()
     return 0

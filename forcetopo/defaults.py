@@ -225,6 +225,11 @@ FIT_CANDIDATES = 400
 #: (``solve --max-disk-pixels``).
 FIT_MAX_DISK_PIXELS = 4000
 
+#: Weight of each disk's balance rows ``(sum Fx, sum Fy, sum ft) / (fsigma R)`` in the
+#: joint fit, against its pixel residuals [intensity] (``solve --balance-weight``,
+#: :func:`forcetopo.photo.solve.solve_packing`; measurements in ``docs/solve.md``).
+SOLVE_BALANCE_WEIGHT = 1e3
+
 #: Output directory of ``forcetopo solve``.
 SOLVE_OUT = "solved"
 

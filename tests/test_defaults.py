@@ -73,6 +73,7 @@ def test_photo_library_defaults_are_the_modules():
         "field": defaults.POLARISCOPE_FIELD, "blur": defaults.OPTICS_BLUR,
         "mask": defaults.FIT_MASK, "starts": defaults.FIT_STARTS,
         "candidates": defaults.FIT_CANDIDATES, "max_pixels": defaults.FIT_MAX_DISK_PIXELS}
+    assert _keyword_defaults(solve_packing)["balance_weight"] == defaults.SOLVE_BALANCE_WEIGHT
     for function in (solve_packing, model_image):
         kw = _keyword_defaults(function)
         assert (kw["field"], kw["blur"]) == (defaults.POLARISCOPE_FIELD, defaults.OPTICS_BLUR)
@@ -126,7 +127,8 @@ def test_import_library_defaults_are_the_modules():
         "field": defaults.FIELD, "blur": defaults.OPTICS_BLUR, "mask": defaults.FIT_MASK,
         "starts": defaults.FIT_STARTS, "max_disk_pixels": defaults.FIT_MAX_DISK_PIXELS,
         "out": defaults.SOLVE_OUT, "sensitivity": defaults.SENSITIVITY,
-        "max_pixels": defaults.MAX_PIXELS, "centers_index_base": defaults.CENTERS_INDEX_BASE}),
+        "max_pixels": defaults.MAX_PIXELS, "centers_index_base": defaults.CENTERS_INDEX_BASE,
+        "balance_weight": defaults.SOLVE_BALANCE_WEIGHT}),
     (["import", "table", "--particles", "p.csv", "--contacts", "c.csv", "--out", "r.h5"], {
         "box": defaults.BOX_RULE, "length_scale": defaults.LENGTH_SCALE,
         "force_scale": defaults.FORCE_SCALE, "time_scale": defaults.TIME_SCALE,
@@ -150,6 +152,7 @@ def test_help_shows_the_modules_values(capsys):
                           ("render", f"(default {defaults.RENDER_FSIGMA})"),
                           ("solve", f"(default: {defaults.FIT_MASK})"),
                           ("solve", f"(default: {defaults.SOLVE_CONTACT_TOLERANCE})"),
+                          ("solve", f"(default: {defaults.SOLVE_BALANCE_WEIGHT:g})"),
                           ("import lammps", f"(default {defaults.AVERAGE}: instantaneous)"),
                           ("import table", f"(default: {defaults.Z_TOLERANCE:g})")):
         with pytest.raises(SystemExit):

@@ -185,6 +185,11 @@ def test_bad_parameters_are_input_errors():
         fit_disk(image, (40, 40), 30, [0, math.pi], fsigma=-1, m_per_px=M_PER_PX)
     with pytest.raises(InputError, match="field"):
         fit_disk(image, (40, 40), 30, [0, math.pi], fsigma=1, m_per_px=1, field="grey")
+    centers, radii, contacts = small_packing(rows=1, cols=2)
+    for weight in (0.0, math.inf):
+        with pytest.raises(InputError, match="balance_weight="):
+            solve_packing(image, centers, radii, contacts, fsigma=1, m_per_px=1,
+                          balance_weight=weight)
 
 
 # ----------------------------------------------------------------------------- packing
@@ -212,6 +217,16 @@ def test_joint_fit_recovers_the_packing_and_balances_it(packing):
     assert np.nanmax(sol.imbalance) < 1e-3
     assert np.all(sol.fn >= 0) and sol.converged
     assert np.all(sol.r2 > 0.9) and not any(sol.flags)
+
+
+def test_joint_fit_balance_weight_trades_balance_for_fit(packing):
+    # a weak weight leaves the disks' noise-driven imbalance; the stiff one removes it
+    centers, radii, contacts, fn, ft, image, fits = packing
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=1.0, disk_fits=fits)
+    weak = solve_packing(image, centers, radii, contacts, balance_weight=1e-3, **kw)
+    stiff = solve_packing(image, centers, radii, contacts, balance_weight=1e4, **kw)
+    assert np.nanmedian(stiff.imbalance) < 0.1 * np.nanmedian(weak.imbalance)
+    assert weak.params["balance_weight"] == 1e-3
 
 
 def test_joint_fit_makes_the_two_disks_of_a_contact_agree(packing):
@@ -325,6 +340,11 @@ def test_cli_solve_bad_input_one_line(tmp_path):
                   "--m-per-px", 1, "--out", tmp_path / "o")
     assert res.returncode == 2 and "angle" in res.stderr
     assert not (tmp_path / "o" / "contacts.csv").exists()
+    for weight in ("0", "nan", "-3"):
+        res = run_cli("solve", photo, "--centers", disks, "--fsigma", 1, "--m-per-px", 1,
+                      "--balance-weight", weight, "--out", tmp_path / "o")
+        assert res.returncode == 2 and res.stderr.startswith("Error: --balance-weight")
+        assert len(res.stderr.strip().splitlines()) == 1
 
 
 def test_solve_photo_library_writes_what_the_cli_writes(packing, tmp_path):
@@ -333,11 +353,13 @@ def test_solve_photo_library_writes_what_the_cli_writes(packing, tmp_path):
     centers, radii, contacts, fn, ft, image, fits = packing
     photo, disks, given = write_photo_files(packing, tmp_path)
     res = run_cli("solve", photo, "--centers", disks, "--contacts", given, "--fsigma", FSIGMA,
-                  "--m-per-px", M_PER_PX, "--blur", 1, "--no-joint", "--out", tmp_path / "cli")
+                  "--m-per-px", M_PER_PX, "--blur", 1, "--no-joint", "--balance-weight", 30,
+                  "--out", tmp_path / "cli")
     assert res.returncode == 0, res.stderr
     calls = []
     ps = solve_photo(photo, SolveOptions(fsigma=FSIGMA, m_per_px=M_PER_PX, centers=disks,
-                                         contacts=given, blur=1.0, joint=False),
+                                         contacts=given, blur=1.0, joint=False,
+                                         balance_weight=30.0),
                      progress=lambda done, total: calls.append((done, total)))
     assert ps.field == "dark" and ps.stopped_by == "" and calls[-1] == (radii.size,) * 2
     assert np.median(np.abs(ps.solution.fn - fn) / fn.mean()) < 0.05
@@ -348,6 +370,9 @@ def test_solve_photo_library_writes_what_the_cli_writes(packing, tmp_path):
         assert (tmp_path / "lib" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
     record = json.loads((tmp_path / "lib" / "solve.json").read_text())
     assert record["provenance"]["joint"] is False and record["n_disks"] == radii.size
+    for side in ("lib", "cli"):
+        record = json.loads((tmp_path / side / "solve.json").read_text())
+        assert record["provenance"]["balance_weight"] == 30.0
     pairs, boundary = read_contact_rows(tmp_path / "lib" / "contacts.csv", radii.size)
     assert len(pairs) + len(boundary) == ps.contacts.m
 
@@ -374,6 +399,9 @@ def test_solve_photo_stop_flags_the_rest_and_records_why(packing, tmp_path):
     (dict(starts=0), "starts="), (dict(channel="cyan"), "channel="),
     (dict(radius_range=(5, 2)), "radius_range="), (dict(centers=None), "radius_range="),
     (dict(radius_range=(2, 5)), "not both"), (dict(max_disk_pixels=10), "max_disk_pixels="),
+    (dict(balance_weight=0.0), "balance_weight="), (dict(balance_weight=-1.0), "balance_weight="),
+    (dict(balance_weight=math.nan), "balance_weight="),
+    (dict(balance_weight=math.inf), "balance_weight="),
 ])
 def test_solve_options_errors_name_the_field(changes, named):
     from forcetopo import SolveOptions

@@ -75,6 +75,11 @@ def add_parser(subparsers, parents=()):
                    help="fit each disk's intensity gain and offset too (real photos)")
     p.add_argument("--no-joint", action="store_true",
                    help="skip the joint fit: per-disk fits averaged per contact")
+    p.add_argument("--balance-weight", type=float, default=defaults.SOLVE_BALANCE_WEIGHT,
+                   metavar="W",
+                   help="weight of each disk's force and torque balance against its pixel "
+                        "residuals in the joint fit, > 0: higher balances more exactly, "
+                        "lower fits the fringes more closely (default: %(default)g)")
     p.add_argument("--max-disk-pixels", type=int, default=defaults.FIT_MAX_DISK_PIXELS,
                    metavar="N",
                    help="sample larger disks on a coarser grid to about N pixels "

@@ -113,7 +113,7 @@ __all__ = [
 #: Most consensus passes of :func:`fit_disks` (refits from the neighbours' estimates).
 DEFAULT_CONSENSUS = 3
 #: Weight of the balance rows of the global fit, per unit of ``fsigma * R`` force.
-DEFAULT_BALANCE_WEIGHT = 1e3
+DEFAULT_BALANCE_WEIGHT = defaults.SOLVE_BALANCE_WEIGHT
 #: With ``fit_gain``, the joint fit keeps each disk's gain at least this fraction of its
 #: per-disk fit's: from a start whose forces misplace a disk's fringes, a flat model is the
 #: quickest descent, and a disk at gain ~0 no longer constrains its forces.
@@ -407,6 +407,8 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
     zero (``docs/solve.md``); a softer weight (10) then fits better and balances less.
     """
     _check_params(fsigma, m_per_px, field, blur, mask)
+    if not (math.isfinite(balance_weight) and balance_weight > 0):
+        raise InputError(f"balance_weight= must be a finite number > 0, got {balance_weight}")
     img, centers, radii = _check_disks(image, centers, radii, contacts)
     n, m = radii.size, contacts.m
     if disk_fits is None:

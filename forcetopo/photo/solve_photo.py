@@ -78,6 +78,10 @@ class SolveOptions:
         Fit each disk's intensity gain and offset too (real photos).
     joint : bool
         Refine all contacts jointly after the per-disk fits.
+    balance_weight : float
+        Weight of each disk's balance rows against its pixel residuals in the joint fit
+        (:func:`forcetopo.photo.solve.solve_packing`), > 0: higher balances more exactly,
+        lower fits the pixels more closely (``docs/solve.md``).
     max_disk_pixels : int
         Sample larger disks on a coarser grid to about this many pixels.
     max_pixels : int
@@ -102,6 +106,7 @@ class SolveOptions:
     starts: int = defaults.FIT_STARTS
     fit_gain: bool = False
     joint: bool = True
+    balance_weight: float = defaults.SOLVE_BALANCE_WEIGHT
     max_disk_pixels: int = defaults.FIT_MAX_DISK_PIXELS
     max_pixels: int = defaults.MAX_PIXELS
 
@@ -121,6 +126,9 @@ def _check_options(o: SolveOptions) -> None:
         raise InputError(f"mask= must be a fraction of the radius in (0, 1], got {o.mask}")
     if o.mu is not None and not (math.isfinite(o.mu) and o.mu > 0):
         raise InputError(f"mu= must be > 0, got {o.mu}")
+    if not (math.isfinite(o.balance_weight) and o.balance_weight > 0):
+        raise InputError(f"balance_weight= must be a finite number > 0, got "
+                         f"{o.balance_weight}")
     if o.starts < 1:
         raise InputError(f"starts= must be >= 1, got {o.starts}")
     if o.max_disk_pixels < 50:
@@ -181,7 +189,8 @@ class PhotoSolution:
                 "channel": o.channel,
                 "radius_range": f"{rr[0]:g}:{rr[1]:g}" if rr is not None else "",
                 "contact_tolerance": o.contact_tolerance, "seconds": self.seconds,
-                "joint": o.joint, "stopped_by": self.stopped_by}
+                "joint": o.joint, "balance_weight": o.balance_weight,
+                "stopped_by": self.stopped_by}
 
 
 def read_contact_rows(path: str | os.PathLike, n_disks: int):
@@ -302,6 +311,7 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
     field = o.field if o.field != "auto" else photo_field(intensity, centers, radii)
     t0 = time.perf_counter()
     solution = solve_packing(intensity, centers, radii, contacts, joint=o.joint,
+                             balance_weight=o.balance_weight,
                              progress=progress,
                              stop=None if stop is None else (lambda: bool(stop())),
                              **_fit_options(o, field))

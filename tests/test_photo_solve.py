@@ -214,7 +214,8 @@ def test_joint_fit_recovers_the_packing_and_balances_it(packing):
     err = np.abs(sol.fn - fn) / scale
     assert np.median(err) < 0.01 and np.percentile(err, 90) < 0.03, err
     assert np.percentile(np.abs(sol.ft - ft) / scale, 90) < 0.03
-    assert np.nanmax(sol.imbalance) < 1e-3
+    # the default weight leaves an imbalance of the order of the pixel noise's (~1e-3 here)
+    assert np.nanmax(sol.imbalance) < 3e-3
     assert np.all(sol.fn >= 0) and sol.converged
     assert np.all(sol.r2 > 0.9) and not any(sol.flags)
 

@@ -375,8 +375,11 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
         Run the joint fit (else the per-disk fits merged per contact are returned).
     balance_weight : float
         Weight of each disk's balance rows ``(sum Fx, sum Fy, sum ft) / (fsigma R)``
-        against its pixel residuals [intensity]; the default makes the balance exact to
-        about ``1e-4`` of the forces. Disks with one contact have no balance rows.
+        against its pixel residuals [intensity], finite and > 0. The default
+        (:data:`forcetopo.defaults.SOLVE_BALANCE_WEIGHT`, 30) balances synthetic photos to
+        about ``1e-3`` of the forces and lets a real photo's disks whose per-disk fits
+        disagree keep their fringes; ``1e3`` balances to ``1e-5`` but drives such a photo's
+        forces towards zero (``docs/solve.md``). Disks with one contact have no balance rows.
     max_pixels : int
         Sampled interior pixels per disk (as :func:`fit_disk`).
     max_nfev : int
@@ -402,9 +405,8 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
     for the disks' blocks plus a sparse LU of the ``2M`` system. Bounds: ``fn >= 0``,
     ``|fn|, |ft|`` below twice the resolvable load of the contact's disks (as
     :func:`fit_disk`) and, with ``fit_gain``, gains in ``[JOINT_GAIN_FLOOR * g, MAX_GAIN]``
-    (``g`` the per-disk fit's gain). On a real photo
-    whose per-disk fits disagree, the default ``balance_weight`` can drive forces towards
-    zero (``docs/solve.md``); a softer weight (10) then fits better and balances less.
+    (``g`` the per-disk fit's gain). Measurements of ``balance_weight`` on synthetic and
+    real photos: ``docs/solve.md``.
     """
     _check_params(fsigma, m_per_px, field, blur, mask)
     if not (math.isfinite(balance_weight) and balance_weight > 0):

@@ -10,6 +10,7 @@ committed here) and the committed simulated packing
     OMP_NUM_THREADS=1 python benchmarks/solve.py step09      # Step09-0001 vs Step09-0004
     OMP_NUM_THREADS=1 python benchmarks/solve.py hopper      # test.jpg, 188 disks, timed
     OMP_NUM_THREADS=1 python benchmarks/solve.py speed --peer OTHER_CHECKOUT  # vs a peer
+    OMP_NUM_THREADS=1 python benchmarks/solve.py balance     # joint fit vs balance weight
     OMP_NUM_THREADS=1 python benchmarks/solve.py all
 
 1. synthetic: each geometry (disk centres, radii and contacts of the Gsq_Method photos and of
@@ -31,6 +32,10 @@ committed here) and the committed simulated packing
    per-disk and joint timings, wall and CPU (``time.process_time``: on a shared machine the
    wall time measures the other jobs too), fit quality of the per-disk fits, of their
    per-contact merge, of the joint fit and of the joint fit at a soft balance weight.
+5. balance: the joint fit at each of ``--weights`` (default 1e3, 100, 30, 10) from the same
+   per-disk fits: synthetic recovery on the Step09-0001 and Gsq multi-points-compress
+   geometries (as ``synthetic``, level 0.5) and test.jpg's median R², imbalance and share of
+   contacts at fn = 0 (as ``hopper``); ``--balance-synthetic-only`` / ``--balance-real-only``.
 """
 
 from __future__ import annotations
@@ -485,10 +490,62 @@ def section_speed(args):
     return out
 
 
+def section_balance(args):
+    """The joint fit's balance weight: synthetic recovery (Step09-0001 and Gsq
+    multi-points-compress geometries, as ``synthetic``) and test.jpg's fit (as ``hopper``)
+    at each of ``--weights``, from the same per-disk fits."""
+    from forcetopo.photo import read_image, select_channel
+    from forcetopo.photo.render import Optics, render_photo
+    from forcetopo.photo.scene import ContactForces, Scene
+    from forcetopo.photo.solve import fit_disks, solve_packing
+
+    rows = []
+    cases = [] if args.balance_real_only else [
+        ("PeGS2 Step09-0001", *geometry_step09()),
+        ("Gsq multi-points-compress", *geometry_gsq("multi-points-compress"))]
+    for name, centers, radii, contacts in cases:
+        rng = np.random.default_rng(args.seed)
+        contacts = prune_single_contacts(contacts)
+        mean = 0.5 * FSIGMA * float(np.mean(radii)) * M_PER_PX
+        fn, ft, _ = balanced_forces(radii, contacts, rng, mean)
+        scene = Scene.build(centers, radii, ContactForces.from_arrays(
+            contacts.i, contacts.j, fn, ft, contacts.angle), margin=5)
+        image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=1.0,
+                                           noise=0.05), seed=args.seed).image
+        kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=1.0)
+        fits = fit_disks(image, centers, radii, contacts, **kw)
+        scale = float(np.mean(np.hypot(fn, ft)))
+        for w in args.weights:
+            sol = solve_packing(image, centers, radii, contacts, disk_fits=fits,
+                                balance_weight=w, **kw)
+            err = np.hypot(sol.fn - fn, sol.ft - ft) / scale
+            rows.append({"case": f"synthetic {name}", "weight": w,
+                         "median_error": float(np.median(err)),
+                         "p90_error": float(np.percentile(err, 90)),
+                         "median_r2": float(np.nanmedian(sol.r2)),
+                         "median_imbalance": float(np.nanmedian(sol.imbalance))})
+            print(json.dumps(rows[-1]), flush=True)
+    if not args.balance_synthetic_only and DATA.is_dir():
+        kw = dict(fsigma=140.0, m_per_px=4.375e-5, field="dark", fit_gain=True)
+        centers, radii, contacts = geometry_hopper()
+        image = select_channel(read_image(DATA / "PeGS2" / "images" / "test.jpg"), "red")
+        fits = fit_disks(image, centers, radii, contacts, **kw)
+        for w in args.weights:
+            sol = solve_packing(image, centers, radii, contacts, disk_fits=fits,
+                                balance_weight=w, **kw)
+            rows.append({"case": "PeGS2 test.jpg", "weight": w,
+                         "median_r2": float(np.nanmedian(sol.r2)),
+                         "median_imbalance": float(np.nanmedian(sol.imbalance)),
+                         "fraction_fn_zero": float(np.mean(sol.fn <= 0)),
+                         "converged": bool(sol.converged)})
+            print(json.dumps(rows[-1]), flush=True)
+    return rows
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("section", choices=("synthetic", "pegs", "step09", "hopper", "speed",
-                                            "all"))
+                                            "balance", "all"))
     parser.add_argument("--levels", type=float, nargs="+", default=[0.5],
                         help="mean force in units of fsigma * R (about the fringe order)")
     parser.add_argument("--seed", type=int, default=0)
@@ -501,6 +558,12 @@ def main(argv=None):
                         help="step09: disks moved less than this many pixels count as still")
     parser.add_argument("--soft-balance", type=float, default=10.0,
                         help="hopper: also the joint fit at this balance weight")
+    parser.add_argument("--weights", type=float, nargs="+", default=[1e3, 100, 30, 10],
+                        help="balance: the joint fit's balance weights")
+    parser.add_argument("--balance-synthetic-only", action="store_true",
+                        help="balance: skip test.jpg")
+    parser.add_argument("--balance-real-only", action="store_true",
+                        help="balance: only test.jpg")
     parser.add_argument("--every", type=int, default=4,
                         help="speed: time every N-th disk of test.jpg")
     parser.add_argument("--peer", metavar="DIR",
@@ -511,7 +574,8 @@ def main(argv=None):
     args = parser.parse_args(argv)
     results = {}
     sections = {"synthetic": section_synthetic, "pegs": section_pegs,
-                "step09": section_step09, "hopper": section_hopper, "speed": section_speed}
+                "step09": section_step09, "hopper": section_hopper, "speed": section_speed,
+                "balance": section_balance}
     for name, fn in sections.items():
         if args.section in (name, "all"):
             if name != "synthetic" and not DATA.is_dir():

@@ -33,9 +33,10 @@ committed here) and the committed simulated packing
    wall time measures the other jobs too), fit quality of the per-disk fits, of their
    per-contact merge, of the joint fit and of the joint fit at a soft balance weight.
 5. balance: the joint fit at each of ``--weights`` (default 1e3, 100, 30, 10) from the same
-   per-disk fits: synthetic recovery on the Step09-0001 and Gsq multi-points-compress
-   geometries (as ``synthetic``, level 0.5) and test.jpg's median R², imbalance and share of
-   contacts at fn = 0 (as ``hopper``); ``--balance-synthetic-only`` / ``--balance-real-only``.
+   per-disk fits: synthetic recovery on the Step09-0001, Gsq multi-points-compress and
+   simulated geometries (as ``synthetic``, level 0.5) and test.jpg's median R², imbalance
+   and share of contacts at fn = 0 (as ``hopper``); ``--balance-synthetic-only`` /
+   ``--balance-real-only``.
 """
 
 from __future__ import annotations
@@ -491,8 +492,9 @@ def section_speed(args):
 
 
 def section_balance(args):
-    """The joint fit's balance weight: synthetic recovery (Step09-0001 and Gsq
-    multi-points-compress geometries, as ``synthetic``) and test.jpg's fit (as ``hopper``)
+    """The joint fit's balance weight: synthetic recovery (Step09-0001, Gsq
+    multi-points-compress and simulated geometries, as ``synthetic``) and test.jpg's fit (as
+    ``hopper``)
     at each of ``--weights``, from the same per-disk fits."""
     from forcetopo.photo import read_image, select_channel
     from forcetopo.photo.render import Optics, render_photo
@@ -502,7 +504,8 @@ def section_balance(args):
     rows = []
     cases = [] if args.balance_real_only else [
         ("PeGS2 Step09-0001", *geometry_step09()),
-        ("Gsq multi-points-compress", *geometry_gsq("multi-points-compress"))]
+        ("Gsq multi-points-compress", *geometry_gsq("multi-points-compress")),
+        ("simulated mono-kinetic (10x10 d window)", *geometry_simulated())]
     for name, centers, radii, contacts in cases:
         rng = np.random.default_rng(args.seed)
         contacts = prune_single_contacts(contacts)

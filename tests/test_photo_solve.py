@@ -354,13 +354,13 @@ def test_solve_photo_library_writes_what_the_cli_writes(packing, tmp_path):
     centers, radii, contacts, fn, ft, image, fits = packing
     photo, disks, given = write_photo_files(packing, tmp_path)
     res = run_cli("solve", photo, "--centers", disks, "--contacts", given, "--fsigma", FSIGMA,
-                  "--m-per-px", M_PER_PX, "--blur", 1, "--no-joint", "--balance-weight", 30,
+                  "--m-per-px", M_PER_PX, "--blur", 1, "--no-joint", "--balance-weight", 55,
                   "--out", tmp_path / "cli")
     assert res.returncode == 0, res.stderr
     calls = []
     ps = solve_photo(photo, SolveOptions(fsigma=FSIGMA, m_per_px=M_PER_PX, centers=disks,
                                          contacts=given, blur=1.0, joint=False,
-                                         balance_weight=30.0),
+                                         balance_weight=55.0),
                      progress=lambda done, total: calls.append((done, total)))
     assert ps.field == "dark" and ps.stopped_by == "" and calls[-1] == (radii.size,) * 2
     assert np.median(np.abs(ps.solution.fn - fn) / fn.mean()) < 0.05
@@ -373,7 +373,7 @@ def test_solve_photo_library_writes_what_the_cli_writes(packing, tmp_path):
     assert record["provenance"]["joint"] is False and record["n_disks"] == radii.size
     for side in ("lib", "cli"):
         record = json.loads((tmp_path / side / "solve.json").read_text())
-        assert record["provenance"]["balance_weight"] == 30.0
+        assert record["provenance"]["balance_weight"] == 55.0
     pairs, boundary = read_contact_rows(tmp_path / "lib" / "contacts.csv", radii.size)
     assert len(pairs) + len(boundary) == ps.contacts.m
 

@@ -90,7 +90,7 @@ def convergence_figure(doc: Mapping[str, Any], axis: str):
 def draw_convergence(data_dir: str | Path, figures_dir: str | Path) -> list[Path]:
     """Draw ``convergence-vc`` and ``convergence-n`` from ``data_dir/convergence.json`` into
     ``figures_dir`` (PNG and PDF); the files written."""
-    from ..reproduce.convergence import read_convergence
+    from ..reproduce.convergence_file import read_convergence
     from ._style import save_figure
 
     doc = read_convergence(data_dir)

@@ -46,7 +46,7 @@ _LAZY = {
     "run_convergence_ensembles": "forcetopo.reproduce.convergence",
     "analyze_convergence": "forcetopo.reproduce.convergence",
     "export_convergence": "forcetopo.reproduce.convergence",
-    "read_convergence": "forcetopo.reproduce.convergence",
+    "read_convergence": "forcetopo.reproduce.convergence_file",
     "reproduce_convergence": "forcetopo.reproduce.convergence",
     "paper_column": "forcetopo.reproduce.convergence_claims",
 }

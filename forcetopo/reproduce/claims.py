@@ -1172,7 +1172,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                    "convergence.json; without one the column says 'not run')")
     args = p.parse_args(argv)
     try:
-        from .convergence import read_convergence
+        from .convergence_file import read_convergence
         from .convergence_claims import (SECTION_END, SECTION_START, convergence_section,
                                          paper_column)
 

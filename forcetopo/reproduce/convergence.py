@@ -46,6 +46,8 @@ import numpy as np
 
 from .._atomic import write_text_atomically
 from ..errors import InputError
+from .convergence_file import (CONVERGENCE_FORMAT, CONVERGENCE_VERSION, JAMMING_POINT, PEAK_RHO,
+                               convergence_table, read_convergence)
 
 __all__ = ["ConvergenceBudget", "ConvergencePoint", "ConvergenceAnalysis", "CONVERGENCE_BUDGETS", "QUANTITIES",
            "REPLICATES", "convergence_points", "convergence_core_seconds",
@@ -55,13 +57,6 @@ __all__ = ["ConvergenceBudget", "ConvergencePoint", "ConvergenceAnalysis", "CONV
 
 #: Bootstrap replicates of the whole analysis (each point resampled over its realizations).
 REPLICATES = 200
-
-#: The point of B0/N(ρ, F̄) followed against N: where the two sizes of the ``machine`` run
-#: differed most (right at jamming) [packing fraction, F̄].
-JAMMING_POINT = (0.79, 1.6)
-
-#: ρ of the B0(F̄) peak height followed (the dense state, away from jamming).
-PEAK_RHO = 0.85
 
 #: The B0/Np minimum is looked for at ρ >= this, at F̄ = 1 (as the claim does).
 MINIMUM_FROM = 0.75
@@ -78,8 +73,6 @@ QUANTITIES: dict[str, tuple[str, str]] = {
     "b0_np_rise": ("rise of B0/Np after its minimum (F̄ = 1)", "mono_kinetic_b0_np_minimum"),
 }
 
-CONVERGENCE_FORMAT = "forcetopo-convergence"
-CONVERGENCE_VERSION = "1.0"
 
 
 @dataclass(frozen=True)
@@ -571,26 +564,6 @@ def export_convergence(analysis: ConvergenceAnalysis, run_dir: str | Path,
     return files
 
 
-def read_convergence(path: str | Path) -> dict[str, Any]:
-    """``convergence.json`` (a file, or a directory holding one) as a dict."""
-    from ..errors import FormatError
-
-    path = Path(path)
-    if path.is_dir():
-        path = path / "convergence.json"
-    if not path.exists():
-        raise InputError(f"{str(path)!r} not found; run forcetopo reproduce --budget "
-                         "convergence (it writes it)")
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-        if doc.get("format") != CONVERGENCE_FORMAT:
-            raise ValueError("not a convergence file")
-        doc["points"], doc["fits"], doc["budget"]  # noqa: B018 (required keys)
-    except (ValueError, KeyError, TypeError) as exc:
-        raise FormatError(f"{str(path)!r} is not a forcetopo convergence file ({exc})") from None
-    return doc
-
-
 # ----------------------------------------------------------------------------- pipeline
 
 
@@ -668,28 +641,3 @@ def reproduce_convergence(budget: ConvergenceBudget, out: str | Path, *,
         return outcome
 
     return _run(out)
-
-
-def _pm(value: Any, error: Any, digits: int = 4) -> str:
-    if value is None or not math.isfinite(float(value)):
-        return "n/a"
-    if error is None or not math.isfinite(float(error)):
-        return f"{float(value):.{digits}f}"
-    return f"{float(value):.{digits}f} ± {float(error):.{digits}f}"
-
-
-def convergence_table(doc: Mapping[str, Any]) -> str:
-    """The extrapolations of ``convergence.json`` as a markdown table."""
-    b = doc["budget"]
-    lines = [f"| system | quantity | at vc = {b['target_vc']:g}, N = {b['n_ref']} (measured) "
-             f"| slope in vc | slope in 1/√N | at the paper's vc = {b['target_vc']:g}, "
-             f"N = {b['target_n']} | model |", "|---|---|---|---|---|---|---|"]
-    for preset, fits in doc["fits"].items():
-        for k, f in fits.items():
-            lines.append(
-                f"| {preset} | {doc['quantities'].get(k, k)} | "
-                f"{_pm(f.get('measured_at_target_vc'), f.get('measured_at_target_vc_error'))} | "
-                f"{_pm(f.get('vc_slope'), f.get('vc_slope_error'), 1)} | "
-                f"{_pm(f.get('n_slope'), f.get('n_slope_error'), 3)} | "
-                f"{_pm(f.get('at_paper'), f.get('at_paper_error'))} | {f.get('model', '')} |")
-    return "\n".join(lines) + "\n"

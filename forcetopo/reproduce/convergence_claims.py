@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping, Sequence
 
-from .convergence import JAMMING_POINT, PEAK_RHO, _pm, convergence_table
+from .convergence_file import JAMMING_POINT, PEAK_RHO, _pm, convergence_table
 
 __all__ = ["paper_column", "convergence_section", "NOT_RUN", "RHO_SPACING", "SIZE_TOLERANCE",
            "SECTION_START", "SECTION_END", "COMMAND"]

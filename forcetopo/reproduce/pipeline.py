@@ -313,7 +313,7 @@ def redraw(data_dir: str | Path, *, figures_out: str | Path | None = None,
     outcome = ReproduceOutcome(data_dir=data_dir,
                                figures_dir=Path(figures_out) if figures else None)
     if (data_dir / "convergence.json").exists():  # a convergence study's export
-        from .convergence import convergence_table, read_convergence
+        from .convergence_file import convergence_table, read_convergence
 
         outcome.convergence = convergence_table(read_convergence(data_dir)).splitlines()
         if figures:

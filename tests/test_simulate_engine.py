@@ -351,19 +351,46 @@ def test_state_roundtrip_is_bit_identical(kt, tmp_path):
         np.testing.assert_array_equal(x, y)
 
 
-def test_threads_give_the_same_bits():
-    """The parallel path visits the same stripes in the same order: bit-identical."""
-    serial = _run_dense(_compressed_packing(KT, 0.1), 600)
+@pytest.mark.parametrize("threads", [2, 3])
+def test_threaded_sweep_gives_the_serial_bits(threads, monkeypatch):
+    """The threaded sweep (each thread completes the forces of its own stripes, pulling the
+    contributions of the stripe below in the order of the serial kernel) gives the serial
+    bits for any thread count: positions, springs, accumulator, contacts, across rebuilds
+    and a state round trip."""
+    import forcetopo.simulate.engine as E
+
+    def packing(threads):
+        rng = np.random.default_rng(5)
+        pos, r, vel, walls = lattice_packing(14, 0.80, rng)
+        return Engine(pos, r, velocities=vel, walls=walls, wall_speed=2e-3, skin=0.1,
+                      threads=threads, **params())
+
+    serial = _run_dense(packing(1), 900)
+    monkeypatch.setattr(E, "MIN_THREADED_N", 0)
+    par = _run_dense(packing(threads), 400)
+    par = Engine.from_state(par.get_state(), threads=threads)
+    par.run(1)
+    par.run(99)
+    for k in range(5, 9):
+        par.run(100, accumulate=(k % 2 == 1))
+    assert par.step == serial.step and par.n_rebuilds > 3
+    assert par._threaded_steps > 400  # since the round trip: the threaded path ran
+    for x, y in zip(_snapshot(serial), _snapshot(par)):
+        np.testing.assert_array_equal(x, y)
+    np.testing.assert_array_equal(serial.get_state()["xi"], par.get_state()["xi"])
+
+
+def test_threads_are_not_used_where_they_do_not_help():
+    """Below MIN_THREADED_N, threads > 1 run on one thread, with a warning; same bits."""
+    serial = _run_dense(_compressed_packing(KT, 0.1), 300)
     rng = np.random.default_rng(3)
     pos, r, vel, walls = lattice_packing(8, 0.80, rng)
-    par = Engine(pos, r, velocities=vel, walls=walls, wall_speed=2e-3, skin=0.1, threads=2,
-                 **params())
-    _run_dense(par, 300)
-    par = Engine.from_state(par.get_state(), threads=2)
-    for k in range(3, 6):
-        par.run(100, accumulate=(k % 2 == 1))
-    assert par.n_rebuilds > 3
-    for x, y in zip(_snapshot(serial), _snapshot(par)):
+    with pytest.warns(RuntimeWarning, match=r"threads=2 is not used: .* running on one thread"):
+        two = Engine(pos, r, velocities=vel, walls=walls, wall_speed=2e-3, skin=0.1,
+                     threads=2, **params())
+    _run_dense(two, 300)
+    assert two._threaded_steps == 0
+    for x, y in zip(_snapshot(serial), _snapshot(two)):
         np.testing.assert_array_equal(x, y)
 
 

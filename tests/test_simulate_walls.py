@@ -24,6 +24,7 @@ import pytest
 from forcetopo.errors import InputError, SimulationError
 from forcetopo.io import read_run
 from forcetopo.simulate import _kernels as K
+from forcetopo.simulate import engine as engine_module
 from forcetopo.simulate import run as run_module
 from forcetopo.simulate.config import SimulationConfig, build_config
 from forcetopo.simulate.engine import Engine
@@ -237,14 +238,16 @@ def test_state_roundtrip_is_bit_identical(rows, tmp_path):
         assert np.array_equal(getattr(eng, name), getattr(again, name)), name
 
 
-def test_threads_give_the_same_bits_with_affine_rows():
+def test_threads_give_the_same_bits_with_affine_rows(monkeypatch):
     rng = np.random.default_rng(6)
     pos, r, vel, walls = lattice(6, 0.70, rng)
     kw = dict(velocities=vel, walls=walls, wall_speed=5e-3, wall_rows="affine", **params())
     serial = Engine(pos, r, **kw)
+    monkeypatch.setattr(engine_module, "MIN_THREADED_N", 0)  # use the threaded sweep
     threaded = Engine(pos, r, threads=2, **kw)
     for eng in (serial, threaded):
         eng.run(1200, accumulate=True)
+    assert threaded._threaded_steps > 600
     assert np.array_equal(serial.g, threaded.g) and np.array_equal(serial.accum, threaded.accum)
 
 

@@ -25,8 +25,9 @@ disks, ``Nt = N + Nw``):
     run (overlap <= 0: no contact).
 ``par`` : (NPAR,) parameters, see the ``P_*`` indices.
 
-Floating-point sums are always formed in the same order (no fastmath, no threads), so the
-results are bit-reproducible.
+Floating-point sums are always formed in the same order (no fastmath), so the results are
+bit-reproducible; the threaded sweep (:func:`thread_steps`) forms every sum in the serial
+order too, so it gives the same bits for any number of threads.
 """
 
 from __future__ import annotations
@@ -35,9 +36,8 @@ import math
 
 import numpy as np
 
-from numba import prange
-
-from .._numba import jit, jit_parallel
+from .._numba import jit
+from ._barrier import barrier
 
 # indices into the parameter vector
 P_KN = 0
@@ -687,6 +687,175 @@ def forces_dense(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T,
     return nc
 
 
+# --------------------------------------------------------------------------------------
+# One sweep over the stripes per step, for dense packings: each stripe is gathered, its pair
+# arithmetic done (branch-free, as in forces_dense) and its forces scattered while its data are
+# still in cache, and its disks corrected (and predicted for the next step) as soon as their
+# forces are complete. The scatter of forces_dense writes stripe s's forces into stripes s and
+# s + 1, even stripes first, then odd ones; here every disk's force is instead completed by the
+# stripe it lies in, which takes ("pulls") the contributions of the stripe below at the point
+# where the phase order put them: before its own owners' for an odd stripe, after them for an
+# even one. Every force component is thus the same sequence of floating-point operations as in
+# forces() and the bits are the same (tested), and a stripe writes only the forces of its own
+# disks: a block of stripes is one thread's work with no write shared with another thread.
+# The forces are summed in a per-disk scratch W (rows N + 8 t: a dummy row per thread t that
+# takes the writes meant for another stripe, so the scatter has no branch) and copied to frc
+# and fn_sum when a disk is complete.
+#
+#   tj (cap,)  : partner of entry k if it lies in the owner's stripe, else the dummy row
+#   xk, xstart : entries whose partner lies in the next stripe, grouped by that stripe
+#                (xk[xstart[a]:xstart[a+1]] are the entries pulled by stripe a, in order)
+
+
+@jit
+def stripe_links(N, nstart, nj, sstart, bounds, tj, xk, xstart):
+    """Fill ``tj``, ``xk`` and ``xstart`` for the current list (stripes ``bounds[t] ..
+    bounds[t+1]-1`` belong to thread ``t``)."""
+    ns = sstart.shape[0] - 1
+    c = 0
+    xstart[0] = 0
+    t = 0
+    for a in range(ns):
+        while a >= bounds[t + 1]:
+            t += 1
+        hi = sstart[a + 1]
+        dummy = N + 8 * t
+        for k in range(nstart[sstart[a]], nstart[hi]):
+            j = nj[k]
+            tj[k] = j if j < hi else dummy
+        if a > 0:
+            for k in range(nstart[sstart[a - 1]], nstart[sstart[a]]):
+                j = nj[k]
+                if j >= sstart[a] and j < N:
+                    xk[c] = k
+                    c += 1
+        xstart[a + 1] = c
+
+
+@jit
+def _predict_range(lo, hi, g, ref):
+    """:func:`predict` for the bulk disks ``lo .. hi-1``; returns their largest squared
+    displacement from ``ref``."""
+    for d in range(3):
+        for i in range(lo, hi):
+            r0 = g[d, 0, i]
+            r1 = g[d, 1, i]
+            r2 = g[d, 2, i]
+            r3 = g[d, 3, i]
+            r4 = g[d, 4, i]
+            g[d, 0, i] = r0 + r1 + r2 + r3 + r4
+            g[d, 1, i] = r1 + 2.0 * r2 + 3.0 * r3 + 4.0 * r4
+            g[d, 2, i] = r2 + 3.0 * r3 + 6.0 * r4
+            g[d, 3, i] = r3 + 4.0 * r4
+    dmax = 0.0
+    for i in range(lo, hi):
+        dx = g[0, 0, i] - ref[0, i]
+        dy = g[1, 0, i] - ref[1, i]
+        d2 = dx * dx + dy * dy
+        if d2 > dmax:
+            dmax = d2
+    return dmax
+
+
+@jit
+def _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2):
+    """:func:`correct` for the bulk disks ``lo .. hi-1``."""
+    for d in range(3):
+        for i in range(lo, hi):
+            if d < 2:
+                acc = frc[d, i] * inv_m[i]
+            else:
+                acc = frc[2, i] * inv_i[i]
+            corr = half_dt2 * acc - g[d, 2, i]
+            g[d, 0, i] += C0 * corr
+            g[d, 1, i] += C1 * corr
+            g[d, 2, i] += corr
+            g[d, 3, i] += C3 * corr
+            g[d, 4, i] += C4 * corr
+
+
+@jit
+def _scatter_own(lo, hi, nstart, tj, T, W, want_fn):
+    """Forces of the entries of owners ``lo .. hi-1`` (one stripe) onto the owners and onto
+    their partners in the same stripe (the others go to a dummy row)."""
+    for i in range(lo, hi):
+        fxi = 0.0
+        fyi = 0.0
+        tqi = 0.0
+        fni = 0.0
+        for k in range(nstart[i], nstart[i + 1]):
+            j = tj[k]
+            fx = T[0, k]
+            fy = T[1, k]
+            fxi += fx
+            fyi += fy
+            tqi -= T[2, k]
+            W[j, 0] -= fx
+            W[j, 1] -= fy
+            W[j, 2] -= T[3, k]
+            if want_fn:
+                afn = T[4, k]
+                fni += afn
+                W[j, 3] += afn
+        W[i, 0] += fxi
+        W[i, 1] += fyi
+        W[i, 2] += tqi
+        if want_fn:
+            W[i, 3] += fni
+
+
+@jit
+def _scatter_pull(c0, c1, xk, nj, T, W, want_fn):
+    """Forces of the entries ``xk[c0:c1]`` (owners in the stripe below) onto their partners."""
+    for c in range(c0, c1):
+        k = xk[c]
+        j = nj[k]
+        W[j, 0] -= T[0, k]
+        W[j, 1] -= T[1, k]
+        W[j, 2] -= T[3, k]
+        if want_fn:
+            W[j, 3] += T[4, k]
+
+
+@jit
+def finish_stripe(a, frc, nstart, nj, T, W, tj, xk, xstart, fn_sum, sstart, want_fn):
+    """Complete the forces (and with ``want_fn`` the ``|F_n|`` sums) of the disks of stripe
+    ``a``, the pair arithmetic of its entries and of the stripe below done."""
+    lo = sstart[a]
+    hi = sstart[a + 1]
+    for i in range(lo, hi):
+        W[i, 0] = 0.0
+        W[i, 1] = 0.0
+        W[i, 2] = 0.0
+        W[i, 3] = 0.0
+    if a % 2 == 1:  # the even stripe below came first in forces()
+        _scatter_pull(xstart[a], xstart[a + 1], xk, nj, T, W, want_fn)
+    _scatter_own(lo, hi, nstart, tj, T, W, want_fn)
+    if a % 2 == 0:  # the odd stripe below came after
+        _scatter_pull(xstart[a], xstart[a + 1], xk, nj, T, W, want_fn)
+    for i in range(lo, hi):
+        frc[0, i] = W[i, 0]
+        frc[1, i] = W[i, 1]
+        frc[2, i] = W[i, 2]
+    if want_fn:
+        for i in range(lo, hi):
+            fn_sum[i] = W[i, 3]
+
+
+@jit
+def advance_range(lo, hi, g, frc, inv_m, inv_i, fn_sum, accum, ref, accumulate, half_dt2,
+                  predict_next):
+    """Corrector, accumulator and (with ``predict_next``) the next predictor of the disks
+    ``lo .. hi-1``; returns their largest squared displacement (0 without prediction)."""
+    _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2)
+    if accumulate:
+        for i in range(lo, hi):
+            accum[i] += fn_sum[i]
+    if predict_next:
+        return _predict_range(lo, hi, g, ref)
+    return 0.0
+
+
 @jit
 def _collect_springs(N, order, nstart, nj, xi):
     """Non-zero springs as a CSR table over the lower stable id of each pair.
@@ -961,10 +1130,13 @@ def rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj, xi, mb, rec, ref,
 
 @jit
 def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, accum,
-              fn_sum, nstart, nj, xi, mb, rec, ref, tref, sstart, par, wall0, wlo, woff, rmax):
+              fn_sum, nstart, nj, xi, mb, rec, ref, tref, sstart, par, wall0, wlo, woff, rmax,
+              predicted=False, dmax2_in=0.0):
     """Advance ``nsteps`` Gear steps. Records contacts at the last step.
 
-    ``tref[0]`` is the time of the last rebuild (for the wall displacement). Returns
+    ``tref[0]`` is the time of the last rebuild (for the wall displacement). With
+    ``predicted``, the bulk disks already carry the predictor of the first step, and
+    ``dmax2_in`` is their largest squared displacement from ``ref``. Returns
     ``(nj, xi, mb, rec, sstart, n_rebuilds)``.
     """
     Nt = g.shape[2]
@@ -981,9 +1153,13 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
     cbeg = np.empty(N, dtype=np.int64)
     cend = np.empty(N, dtype=np.int64)
     nc = 0
+    dmax2 = dmax2_in
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
-        dmax = math.sqrt(predict(N, g, ref))
+        if not predicted:
+            dmax2 = predict(N, g, ref)
+        predicted = False
+        dmax = math.sqrt(dmax2)
         if has_walls:
             set_walls(N, g, wall0, wlo, woff, vc, dt, t, par)
             dmax = max(dmax, vfac * vc * (t - tref[0]))
@@ -995,13 +1171,13 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
             tref[0] = t
             nreb += 1
         last = s == nsteps - 1
+        if T.shape[1] != nj.shape[0]:
+            T = np.empty((NSCRATCH, nj.shape[0]))
+            idx = np.empty(nj.shape[0], dtype=np.int64)
         if last:  # the scalar kernel records the contacts
             forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_sum, par, sstart,
                    1.0, True, True)
         else:
-            if T.shape[1] != nj.shape[0]:
-                T = np.empty((NSCRATCH, nj.shape[0]))
-                idx = np.empty(nj.shape[0], dtype=np.int64)
             # both variants give the same bits: choose by the contact fraction of the last
             # step (dense packings: no compaction)
             if 5 * nc > 3 * nstart[N]:
@@ -1017,101 +1193,62 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
     return nj, xi, mb, rec, sstart, nreb
 
 
-@jit_parallel
-def run_steps_parallel(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order,
-                       accum, fn_sum, nstart, nj, xi, mb, rec, ref, tref, sstart, par, wall0,
-                       wlo, woff, rmax):
-    """:func:`run_steps` with the per-particle loops and the stripes of each force phase
-    spread over Numba's threads. Every value is computed by the same arithmetic in the same
-    order as in :func:`run_steps`, so the bits are the same for any thread count."""
-    Nt = g.shape[2]
+@jit
+def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, accum,
+                 fn_sum, nstart, nj, xi, mb, ref, tref, sstart, par, wall0, wlo, woff, T, W,
+                 tj, xk, xstart, bounds, sync, d2):
+    """Thread ``t``'s share of up to ``nsteps`` steps of the dense sweep, run by ``nthreads``
+    Python threads at once (each calls this with its own ``t``) on the same arrays.
+
+    Thread ``t`` owns the stripes ``bounds[t] .. bounds[t+1]-1`` and their disks. A step is
+    two phases, each ended by a barrier: (1) the pair arithmetic of the own stripes' entries
+    (it reads the predicted positions of any disk); (2) :func:`finish_stripe` of the own
+    stripes (it reads the pair results of the stripe below, which may be another thread's,
+    and writes only the own disks), and the next step's predictor. Every value is computed as
+    by :func:`run_steps`, so the bits are the same for any number of threads. The neighbour
+    list is not rebuilt here: when a rebuild is due, every thread returns with the disks
+    predicted for the next step and its largest squared displacement in ``d2[8 t]``.
+    ``stripe_links`` must have been called with ``bounds``; ``sync`` is an int64 zero.
+
+    Returns the number of steps completed (the same in every thread).
+    """
     dt = par[P_DT]
     vc = par[P_VC]
     half_dt2 = 0.5 * dt * dt
     half_skin = 0.5 * par[P_SKIN]
-    kt_on = par[P_KT] > 0.0
     has_walls = woff[4] > 0
-    vfac = par[P_WALL_VFAC]  # no wall disk moves faster than vfac * vc
-    nreb = 0
-    d2 = np.empty(N)
-    T = np.empty((NSCRATCH, nj.shape[0]))
-    idx = np.empty(nj.shape[0], dtype=np.int64)
-    cbeg = np.empty(N, dtype=np.int64)
-    cend = np.empty(N, dtype=np.int64)
+    vfac = par[P_WALL_VFAC]
+    a0 = bounds[t]
+    a1 = bounds[t + 1]
+    lo = sstart[a0]
+    hi = sstart[a1]
+    nb = 1
+    d2[8 * t] = _predict_range(lo, hi, g, ref)
+    if t == 0 and has_walls:
+        set_walls(N, g, wall0, wlo, woff, vc, dt, (step0 + 1) * dt, par)
+    barrier(sync, nthreads * nb)
     for s in range(nsteps):
-        t = (step0 + s + 1) * dt
-        # predictor (as in predict())
-        for i in prange(N):
-            for d in range(3):
-                r0 = g[d, 0, i]
-                r1 = g[d, 1, i]
-                r2 = g[d, 2, i]
-                r3 = g[d, 3, i]
-                r4 = g[d, 4, i]
-                g[d, 0, i] = r0 + r1 + r2 + r3 + r4
-                g[d, 1, i] = r1 + 2.0 * r2 + 3.0 * r3 + 4.0 * r4
-                g[d, 2, i] = r2 + 3.0 * r3 + 6.0 * r4
-                g[d, 3, i] = r3 + 4.0 * r4
-            dx = g[0, 0, i] - ref[0, i]
-            dy = g[1, 0, i] - ref[1, i]
-            d2[i] = dx * dx + dy * dy
+        tnow = (step0 + s + 1) * dt
         dmax2 = 0.0
-        for i in range(N):
-            if d2[i] > dmax2:
-                dmax2 = d2[i]
+        for u in range(nthreads):
+            dmax2 = max(dmax2, d2[8 * u])
         dmax = math.sqrt(dmax2)
         if has_walls:
-            set_walls(N, g, wall0, wlo, woff, vc, dt, t, par)
-            dmax = max(dmax, vfac * vc * (t - tref[0]))
+            dmax = max(dmax, vfac * vc * (tnow - tref[0]))
         if dmax > half_skin:
-            lines = wall_lines(wall0, vc, t)
-            nj, xi, mb, rec, sstart = rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart,
-                                              nj, xi, mb, rec, ref, par, lines, wlo, woff,
-                                              rmax, kt_on)
-            tref[0] = t
-            nreb += 1
-        last = s == nsteps - 1
-        want_fn = accumulate or last
-        # forces (as in forces())
-        for i in prange(Nt):
-            frc[0, i] = 0.0
-            frc[1, i] = 0.0
-            frc[2, i] = 0.0
-            if want_fn:
-                fn_sum[i] = 0.0
-        ns = sstart.shape[0] - 1
-        if last:  # the scalar kernel records the contacts
-            for phase in range(2):
-                for q in prange((ns - phase + 1) // 2):
-                    st = phase + 2 * q
-                    _stripe_forces(sstart[st], sstart[st + 1], N, g, frc, rad, inv_m, nstart,
-                                   nj, xi, mb, rec, fn_sum, par, 1.0, want_fn, last)
-        else:
-            if T.shape[1] != nj.shape[0]:
-                T = np.empty((NSCRATCH, nj.shape[0]))
-                idx = np.empty(nj.shape[0], dtype=np.int64)
-            for st in prange(ns):
-                c1 = _gather(sstart[st], sstart[st + 1], g, rad, nstart, nj, xi, mb, T, idx,
-                             cbeg, cend)
-                _pair_math(nstart[sstart[st]], c1, T, par)
-            for phase in range(2):
-                for q in prange((ns - phase + 1) // 2):
-                    st = phase + 2 * q
-                    _scatter(sstart[st], sstart[st + 1], N, nj, xi, T, idx, cbeg, cend, frc,
-                             fn_sum, want_fn, kt_on)
-        # corrector (as in correct())
-        for i in prange(N):
-            for d in range(3):
-                if d < 2:
-                    acc = frc[d, i] * inv_m[i]
-                else:
-                    acc = frc[2, i] * inv_i[i]
-                corr = half_dt2 * acc - g[d, 2, i]
-                g[d, 0, i] += C0 * corr
-                g[d, 1, i] += C1 * corr
-                g[d, 2, i] += corr
-                g[d, 3, i] += C3 * corr
-                g[d, 4, i] += C4 * corr
-            if accumulate:
-                accum[i] += fn_sum[i]
-    return nj, xi, mb, rec, sstart, nreb
+            return s
+        _gather_all(lo, hi, g, rad, nstart, nj, T)
+        _pair_math_all(nstart[lo], nstart[hi], T, xi, mb, par)
+        nb += 1
+        barrier(sync, nthreads * nb)
+        more = s < nsteps - 1
+        for a in range(a0, a1):
+            finish_stripe(a, frc, nstart, nj, T, W, tj, xk, xstart, fn_sum, sstart, accumulate)
+        dd = advance_range(lo, hi, g, frc, inv_m, inv_i, fn_sum, accum, ref, accumulate,
+                           half_dt2, more)
+        d2[8 * t] = dd
+        if t == 0 and has_walls and more:
+            set_walls(N, g, wall0, wlo, woff, vc, dt, (step0 + s + 2) * dt, par)
+        nb += 1
+        barrier(sync, nthreads * nb)
+    return nsteps

@@ -38,9 +38,9 @@ O(dt).
 from __future__ import annotations
 
 import math
+import warnings
 from typing import NamedTuple
 
-import numba
 import numpy as np
 
 from ..errors import SimulationError
@@ -92,9 +92,10 @@ class Engine:
         Verlet skin of the neighbour list [d_ave]; affects speed only (and the bits of the
         result, through the summation order, never the physics).
     threads : int
-        Number of Numba threads for the per-step kernels; 1 runs serially. The result is
-        bit-identical for every thread count (the force loop visits fixed stripes of cells
-        in a fixed order); threads pay off only for large N (tens of thousands).
+        Threads for the per-step kernels; 1 runs serially. The threaded sweep gives the same
+        bits as one thread for any count, but was measured slower than one thread on this
+        project's 2-core machines, so it is used only from :data:`MIN_THREADED_N` disks on
+        (at present: never); below, ``threads > 1`` warns and runs on one thread.
     wall_rows : {"rigid", "affine"}
         ``"rigid"``: model.md's rows of touching disks (spacing 1) that move only inward.
         ``"affine"``: each row contracts about its centre with the perpendicular side of the
@@ -196,7 +197,7 @@ class Engine:
         st["woff"] = woff
         self._set_state(st, n=n, step=0, accumulated_steps=0, e_n=float(e_n),
                         gamma_n=gamma_n)
-        self.threads = int(threads)
+        self._set_threads(threads)
         # place walls, build the list, evaluate the initial forces (springs not advanced)
         if nw:
             K.set_walls(n, g, wall0, wlo, woff, wall_speed, dt, 0.0, par)
@@ -285,7 +286,7 @@ class Engine:
                         e_n=float(np.asarray(state["e_n"])),
                         gamma_n=float(np.asarray(state["gamma_n"])))
         self.n_rebuilds = int(np.asarray(state["n_rebuilds"]))
-        self.threads = int(threads)
+        self._set_threads(threads)
         return self
 
     # ------------------------------------------------------------------ parameters
@@ -337,19 +338,74 @@ class Engine:
         nsteps = int(nsteps)
         if nsteps <= 0:
             return
-        kernel = K.run_steps
-        if self.threads > 1:
-            numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
-            kernel = K.run_steps_parallel
-        self.nj, self.xi, self.mb, self.rec, self.sstart, nreb = kernel(
-            nsteps, self.step, bool(accumulate), self.n, self.g, self.frc, self.rad_all,
-            self.inv_m, self.inv_i, self.order, self.accum, self.fn_sum, self.nstart, self.nj,
-            self.xi, self.mb, self.rec, self.ref, self.tref, self.sstart, self.par, self.wall0,
-            self.wlo, self.woff, self._rmax)
-        self.step += nsteps
-        self.n_rebuilds += int(nreb)
+        done = 0
+        if self._threads_used() > 1 and nsteps > 1:
+            done = self._run_threaded(nsteps - 1, bool(accumulate))
+        self._run_serial(nsteps - done, bool(accumulate))
         if accumulate:
             self.accumulated_steps += nsteps
+
+    def _run_serial(self, nsteps, accumulate, predicted=False, dmax2=0.0):
+        self.nj, self.xi, self.mb, self.rec, self.sstart, nreb = K.run_steps(
+            nsteps, self.step, accumulate, self.n, self.g, self.frc, self.rad_all,
+            self.inv_m, self.inv_i, self.order, self.accum, self.fn_sum, self.nstart, self.nj,
+            self.xi, self.mb, self.rec, self.ref, self.tref, self.sstart, self.par, self.wall0,
+            self.wlo, self.woff, self._rmax, predicted, dmax2)
+        self.step += nsteps
+        self.n_rebuilds += int(nreb)
+
+    def _threads_used(self) -> int:
+        """Threads that :meth:`run` uses: 1 below :data:`MIN_THREADED_N` disks."""
+        return self.threads if self.n >= MIN_THREADED_N else 1
+
+    def _set_threads(self, threads: int) -> None:
+        self.threads = int(threads)
+        self._threaded_steps = 0  # steps taken by the threaded sweep (for tests)
+        if self.threads > 1 and self._threads_used() == 1:
+            warnings.warn(f"threads={self.threads} is not used: more than one thread was "
+                          "measured slower than one here (docs/benchmarks.md); running on one "
+                          "thread (the results are the same)", RuntimeWarning, stacklevel=3)
+
+    def _run_threaded(self, nsteps, accumulate) -> int:
+        """Advance ``nsteps`` steps with the dense sweep on ``self.threads`` threads (steps
+        with a list rebuild on one); returns the steps taken (``nsteps``, or fewer if the
+        list has too few stripes to share)."""
+        k = self.threads
+        pool = _thread_pool(k - 1) if k > 1 else None
+        done = 0
+        while done < nsteps:
+            bounds = _share_stripes(self.nstart, self.sstart, k)
+            if bounds is None:
+                return done
+            n = self.n
+            cap = self.nj.shape[0]
+            T = np.empty((K.NSCRATCH, cap))
+            W = np.empty((n + 8 * k, 4))
+            tj = np.empty(cap, dtype=np.int64)
+            xk = np.empty(cap, dtype=np.int64)
+            xstart = np.empty(self.sstart.shape[0], dtype=np.int64)
+            K.stripe_links(n, self.nstart, self.nj, self.sstart, bounds, tj, xk, xstart)
+            sync = np.zeros(1, dtype=np.int64)
+            d2 = np.zeros(8 * k)
+
+            def work(t, todo=nsteps - done):
+                return K.thread_steps(
+                    t, k, todo, self.step, accumulate, n, self.g, self.frc, self.rad_all,
+                    self.inv_m, self.inv_i, self.accum, self.fn_sum, self.nstart, self.nj,
+                    self.xi, self.mb, self.ref, self.tref, self.sstart, self.par, self.wall0,
+                    self.wlo, self.woff, T, W, tj, xk, xstart, bounds, sync, d2)
+
+            others = [pool.submit(work, t) for t in range(1, k)]
+            taken = work(0)
+            for f in others:
+                f.result()
+            self.step += taken
+            self._threaded_steps += taken
+            done += taken
+            if done < nsteps:  # a list rebuild is due: that step on one thread
+                self._run_serial(1, accumulate, True, float(d2[::8].max()))
+                done += 1
+        return done
 
     def reset_accumulator(self) -> None:
         """Zero the exposure accumulator."""
@@ -593,6 +649,40 @@ class OverlapFractions(NamedTuple):
     bulk: float
     wall: float
     corner: float
+
+
+#: Fewest bulk disks for which :meth:`Engine.run` uses more than one thread. The threaded
+#: sweep (:func:`._kernels.thread_steps`) gives the serial bits for any thread count, but was
+#: measured slower than one thread at every size tried (``docs/benchmarks.md``, "Threads with
+#: one parallel region per chunk"), so it is not used: ``threads > 1`` runs on one thread,
+#: with a warning. ``benchmarks/dem_threads.py`` lowers this to measure it again.
+MIN_THREADED_N = 2**62
+
+_POOL: dict = {}
+
+
+def _thread_pool(size: int):
+    """A process-wide pool of ``size`` worker threads (created on first use)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    if size not in _POOL:
+        _POOL[size] = ThreadPoolExecutor(max_workers=size, thread_name_prefix="forcetopo-dem")
+    return _POOL[size]
+
+
+def _share_stripes(nstart, sstart, k):
+    """Stripe bounds of ``k`` threads with about equal numbers of list entries, or None if
+    there are fewer than two stripes a thread."""
+    ns = sstart.shape[0] - 1
+    if ns < 2 * k:
+        return None
+    work = nstart[sstart].astype(np.float64) + sstart  # entries + disks before each stripe
+    bounds = np.searchsorted(work, work[-1] * np.arange(k + 1) / k).astype(np.int64)
+    bounds[0] = 0
+    bounds[k] = ns
+    if np.any(np.diff(bounds) < 2):
+        return None
+    return bounds
 
 
 def _affine_speed_factor(woff, par) -> float:

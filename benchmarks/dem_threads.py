@@ -1,0 +1,90 @@
+"""Speed of the threaded DEM sweep against one thread, on the same dense states.
+
+Run by hand (never from the test suite)::
+
+    python benchmarks/dem_threads.py                       # N = 8000 and 40,000, rho 0.85
+    python benchmarks/dem_threads.py --n 8000 --steps 1000 --repeats 3
+
+The engine does not use more than one thread (``forcetopo.simulate.engine.MIN_THREADED_N``:
+the threaded sweep was measured slower than one thread); this script lowers that bound so
+that ``Engine(threads=k)`` runs :func:`forcetopo.simulate._kernels.thread_steps` on ``k``
+Python threads, and times it against the serial engine on the states of ``dem.py`` (kinetic
+friction, prepared at ``--prep-vc``, cached in ``--workdir``). The runs alternate (serial,
+then each thread count, in every repeat); rates are particle-steps per second of wall clock
+(bulk disks x steps / seconds of ``Engine.run``), medians over the repeats, and the speed-up
+is the median of the per-repeat ratios. It also checks that every thread count ends in the
+same bits as the serial run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import dem  # noqa: E402
+
+import forcetopo.simulate.engine as engine_module  # noqa: E402
+from forcetopo.simulate.engine import Engine  # noqa: E402
+
+
+def timed(state: dict, *, threads: int, nsteps: int) -> tuple[float, Engine]:
+    """Particle-steps per second of ``nsteps`` steps from ``state`` with ``threads``."""
+    e = Engine(state["positions"], state["radii"], velocities=state["velocities"],
+               angular_velocities=state["angular_velocities"], kn=dem.KN_DEFAULT, kt=0.0,
+               e_n=dem.E_N, mu=dem.MU, dt=dem.DT, walls=state["walls"],
+               wall_speed=dem.VC_PAPER, threads=threads)
+    e.run(3)  # compile outside the timing
+    t0 = time.perf_counter()
+    e.run(nsteps)
+    return e.n * nsteps / (time.perf_counter() - t0), e
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--n", type=int, nargs="+", default=[8000, 40_000])
+    p.add_argument("--threads", type=int, nargs="+", default=[2])
+    p.add_argument("--steps", type=int, default=2000)
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--rho", type=float, default=0.85)
+    p.add_argument("--prep-vc", type=float, default=None,
+                   help="preparation wall speed (default: 1e-3 below N = 20,000, else 1e-2)")
+    p.add_argument("--workdir", type=Path, default=Path("/tmp/forcetopo-bench-dem"))
+    args = p.parse_args(argv)
+    args.workdir.mkdir(parents=True, exist_ok=True)
+    engine_module.MIN_THREADED_N = 0
+    print(f"load average at the start: {os.getloadavg()}")
+    for n in args.n:
+        vc = args.prep_vc or (1e-3 if n < 20_000 else 1e-2)
+        state = dem.prepare_states(n, [args.rho], kt=0.0, rp=0.2, seed=0, prep_vc=vc,
+                                   workdir=args.workdir, reuse=True)[args.rho]
+        rates = {k: [] for k in [1, *args.threads]}
+        same = True
+        for _ in range(args.repeats):
+            r1, e1 = timed(state, threads=1, nsteps=args.steps)
+            rates[1].append(r1)
+            for k in args.threads:
+                rk, ek = timed(state, threads=k, nsteps=args.steps)
+                rates[k].append(rk)
+                same &= bool(np.array_equal(e1.positions, ek.positions)
+                             and np.array_equal(e1.instant_force(), ek.instant_force()))
+        for k in args.threads:
+            ratio = statistics.median(b / a for a, b in zip(rates[1], rates[k]))
+            print(f"N={n} rho={float(state['rho']):.3f} kinetic, {args.steps} steps: 1 thread "
+                  f"{statistics.median(rates[1]):.3g}, {k} threads "
+                  f"{statistics.median(rates[k]):.3g} particle-steps/s, speed-up {ratio:.2f} "
+                  f"(per repeat: {' '.join(f'{b / a:.2f}' for a, b in zip(rates[1], rates[k]))})"
+                  f"; same bits as one thread: {same}")
+    print(f"load average at the end: {os.getloadavg()}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -6,7 +6,7 @@ Run by hand (never from the test suite)::
     python benchmarks/dem_threads.py --n 8000 --steps 1000 --repeats 3
 
 The engine does not use more than one thread (``forcetopo.simulate.engine.MIN_THREADED_N``:
-the threaded sweep was measured slower than one thread); this script lowers that bound so
+the threaded sweep was measured no faster than one thread); this script lowers that bound so
 that ``Engine(threads=k)`` runs :func:`forcetopo.simulate._kernels.thread_steps` on ``k``
 Python threads, and times it against the serial engine on the states of ``dem.py`` (kinetic
 friction, prepared at ``--prep-vc``, cached in ``--workdir``). The runs alternate (serial,

@@ -688,19 +688,16 @@ def forces_dense(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T,
 
 
 # --------------------------------------------------------------------------------------
-# One sweep over the stripes per step, for dense packings: each stripe is gathered, its pair
-# arithmetic done (branch-free, as in forces_dense) and its forces scattered while its data are
-# still in cache, and its disks corrected (and predicted for the next step) as soon as their
-# forces are complete. The scatter of forces_dense writes stripe s's forces into stripes s and
-# s + 1, even stripes first, then odd ones; here every disk's force is instead completed by the
-# stripe it lies in, which takes ("pulls") the contributions of the stripe below at the point
-# where the phase order put them: before its own owners' for an odd stripe, after them for an
-# even one. Every force component is thus the same sequence of floating-point operations as in
-# forces() and the bits are the same (tested), and a stripe writes only the forces of its own
-# disks: a block of stripes is one thread's work with no write shared with another thread.
-# The forces are summed in a per-disk scratch W (rows N + 8 t: a dummy row per thread t that
-# takes the writes meant for another stripe, so the scatter has no branch) and copied to frc
-# and fn_sum when a disk is complete.
+# The force completion of the threaded sweep (thread_steps). The scatter of forces_dense
+# writes stripe s's forces into stripes s and s + 1, even stripes first, then odd ones; here
+# every disk's force is instead completed by the stripe it lies in, which takes ("pulls") the
+# contributions of the stripe below at the point where the phase order put them: before its
+# own owners' for an odd stripe, after them for an even one. Every force component is thus the
+# same sequence of floating-point operations as in forces() and the bits are the same
+# (tested), and a stripe writes only the forces of its own disks: a block of stripes is one
+# thread's work with no write shared with another thread. The forces are summed in a per-disk
+# scratch W (rows N + 8 t: a dummy row per thread t that takes the writes meant for another
+# stripe, so the scatter has no branch) and copied to frc and fn_sum when a disk is complete.
 #
 #   tj (cap,)  : partner of entry k if it lies in the owner's stripe, else the dummy row
 #   xk, xstart : entries whose partner lies in the next stripe, grouped by that stripe

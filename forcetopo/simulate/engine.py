@@ -93,7 +93,7 @@ class Engine:
         result, through the summation order, never the physics).
     threads : int
         Threads for the per-step kernels; 1 runs serially. The threaded sweep gives the same
-        bits as one thread for any count, but was measured slower than one thread on this
+        bits as one thread for any count, but was measured no faster than one thread on this
         project's 2-core machines, so it is used only from :data:`MIN_THREADED_N` disks on
         (at present: never); below, ``threads > 1`` warns and runs on one thread.
     wall_rows : {"rigid", "affine"}
@@ -362,9 +362,9 @@ class Engine:
         self.threads = int(threads)
         self._threaded_steps = 0  # steps taken by the threaded sweep (for tests)
         if self.threads > 1 and self._threads_used() == 1:
-            warnings.warn(f"threads={self.threads} is not used: more than one thread was "
-                          "measured slower than one here (docs/benchmarks.md); running on one "
-                          "thread (the results are the same)", RuntimeWarning, stacklevel=3)
+            warnings.warn(f"threads={self.threads} is not used: more threads were measured "
+                          "no faster than one (docs/benchmarks.md); running on one thread (the "
+                          "results are the same)", RuntimeWarning, stacklevel=3)
 
     def _run_threaded(self, nsteps, accumulate) -> int:
         """Advance ``nsteps`` steps with the dense sweep on ``self.threads`` threads (steps
@@ -653,9 +653,9 @@ class OverlapFractions(NamedTuple):
 
 #: Fewest bulk disks for which :meth:`Engine.run` uses more than one thread. The threaded
 #: sweep (:func:`._kernels.thread_steps`) gives the serial bits for any thread count, but was
-#: measured slower than one thread at every size tried (``docs/benchmarks.md``, "Threads with
-#: one parallel region per chunk"), so it is not used: ``threads > 1`` runs on one thread,
-#: with a warning. ``benchmarks/dem_threads.py`` lowers this to measure it again.
+#: measured no faster than one thread at every size tried (``docs/benchmarks.md``, "DEM:
+#: threads with one parallel region per chunk"), so it is not used: ``threads > 1`` runs on
+#: one thread, with a warning. ``benchmarks/dem_threads.py`` lowers this to measure it again.
 MIN_THREADED_N = 2**62
 
 _POOL: dict = {}

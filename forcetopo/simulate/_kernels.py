@@ -128,11 +128,11 @@ def set_walls(N, g, wall0, wlo, woff, vc, dt, t, par):
 
 
 @jit
-def predict(N, g, ref):
-    """Gear predictor for the bulk disks; returns the largest squared displacement from ``ref``."""
-    dmax = 0.0
+def _predict_range(lo, hi, g, ref):
+    """:func:`predict` for the bulk disks ``lo .. hi-1``; returns their largest squared
+    displacement from ``ref``."""
     for d in range(3):
-        for i in range(N):
+        for i in range(lo, hi):
             r0 = g[d, 0, i]
             r1 = g[d, 1, i]
             r2 = g[d, 2, i]
@@ -142,7 +142,8 @@ def predict(N, g, ref):
             g[d, 1, i] = r1 + 2.0 * r2 + 3.0 * r3 + 4.0 * r4
             g[d, 2, i] = r2 + 3.0 * r3 + 6.0 * r4
             g[d, 3, i] = r3 + 4.0 * r4
-    for i in range(N):
+    dmax = 0.0
+    for i in range(lo, hi):
         dx = g[0, 0, i] - ref[0, i]
         dy = g[1, 0, i] - ref[1, i]
         d2 = dx * dx + dy * dy
@@ -152,10 +153,10 @@ def predict(N, g, ref):
 
 
 @jit
-def correct(N, g, frc, inv_m, inv_i, half_dt2):
-    """Gear corrector for the bulk disks from the forces in ``frc``."""
+def _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2):
+    """:func:`correct` for the bulk disks ``lo .. hi-1``."""
     for d in range(3):
-        for i in range(N):
+        for i in range(lo, hi):
             if d < 2:
                 acc = frc[d, i] * inv_m[i]
             else:
@@ -166,6 +167,18 @@ def correct(N, g, frc, inv_m, inv_i, half_dt2):
             g[d, 2, i] += corr
             g[d, 3, i] += C3 * corr
             g[d, 4, i] += C4 * corr
+
+
+@jit
+def predict(N, g, ref):
+    """Gear predictor for the bulk disks; returns the largest squared displacement from ``ref``."""
+    return _predict_range(0, N, g, ref)
+
+
+@jit
+def correct(N, g, frc, inv_m, inv_i, half_dt2):
+    """Gear corrector for the bulk disks from the forces in ``frc``."""
+    _correct_range(0, N, g, frc, inv_m, inv_i, half_dt2)
 
 
 @jit
@@ -727,48 +740,6 @@ def stripe_links(N, nstart, nj, sstart, bounds, tj, xk, xstart):
                     xk[c] = k
                     c += 1
         xstart[a + 1] = c
-
-
-@jit
-def _predict_range(lo, hi, g, ref):
-    """:func:`predict` for the bulk disks ``lo .. hi-1``; returns their largest squared
-    displacement from ``ref``."""
-    for d in range(3):
-        for i in range(lo, hi):
-            r0 = g[d, 0, i]
-            r1 = g[d, 1, i]
-            r2 = g[d, 2, i]
-            r3 = g[d, 3, i]
-            r4 = g[d, 4, i]
-            g[d, 0, i] = r0 + r1 + r2 + r3 + r4
-            g[d, 1, i] = r1 + 2.0 * r2 + 3.0 * r3 + 4.0 * r4
-            g[d, 2, i] = r2 + 3.0 * r3 + 6.0 * r4
-            g[d, 3, i] = r3 + 4.0 * r4
-    dmax = 0.0
-    for i in range(lo, hi):
-        dx = g[0, 0, i] - ref[0, i]
-        dy = g[1, 0, i] - ref[1, i]
-        d2 = dx * dx + dy * dy
-        if d2 > dmax:
-            dmax = d2
-    return dmax
-
-
-@jit
-def _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2):
-    """:func:`correct` for the bulk disks ``lo .. hi-1``."""
-    for d in range(3):
-        for i in range(lo, hi):
-            if d < 2:
-                acc = frc[d, i] * inv_m[i]
-            else:
-                acc = frc[2, i] * inv_i[i]
-            corr = half_dt2 * acc - g[d, 2, i]
-            g[d, 0, i] += C0 * corr
-            g[d, 1, i] += C1 * corr
-            g[d, 2, i] += corr
-            g[d, 3, i] += C3 * corr
-            g[d, 4, i] += C4 * corr
 
 
 @jit

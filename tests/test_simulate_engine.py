@@ -470,5 +470,8 @@ def test_dense_three_pass_variant_gives_the_same_bits(kt):
                         b[2], eng.par, eng.sstart, np.empty((K.NSCRATCH, eng.nj.shape[0])),
                         True)
     assert 0 < nc < eng.nstart[n]  # both contacts and non-contact entries were present
-    for x, y in zip(a, b):
-        np.testing.assert_array_equal(x, y)
+    # the bulk disks' forces and sums (the wall rows are the dense kernel's scratch)
+    np.testing.assert_array_equal(a[0][:, :n], b[0][:, :n])
+    np.testing.assert_array_equal(a[1], b[1])
+    np.testing.assert_array_equal(a[2][:n], b[2][:n])
+    assert np.count_nonzero(a[0][:, :n]) > n

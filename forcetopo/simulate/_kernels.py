@@ -39,6 +39,10 @@ import numpy as np
 from .._numba import jit
 from ._barrier import barrier
 
+#: Loop indices are cast to this unsigned type: Numba then drops its negative-index
+#: wraparound (a select per array access), which also lets LLVM vectorize the pair loops.
+U = np.uint64
+
 # indices into the parameter vector
 P_KN = 0
 P_KT = 1
@@ -132,7 +136,7 @@ def _predict_range(lo, hi, g, ref):
     """:func:`predict` for the bulk disks ``lo .. hi-1``; returns their largest squared
     displacement from ``ref``."""
     for d in range(3):
-        for i in range(lo, hi):
+        for i in range(U(lo), U(hi)):
             r0 = g[d, 0, i]
             r1 = g[d, 1, i]
             r2 = g[d, 2, i]
@@ -143,7 +147,7 @@ def _predict_range(lo, hi, g, ref):
             g[d, 2, i] = r2 + 3.0 * r3 + 6.0 * r4
             g[d, 3, i] = r3 + 4.0 * r4
     dmax = 0.0
-    for i in range(lo, hi):
+    for i in range(U(lo), U(hi)):
         dx = g[0, 0, i] - ref[0, i]
         dy = g[1, 0, i] - ref[1, i]
         d2 = dx * dx + dy * dy
@@ -156,7 +160,7 @@ def _predict_range(lo, hi, g, ref):
 def _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2):
     """:func:`correct` for the bulk disks ``lo .. hi-1``."""
     for d in range(3):
-        for i in range(lo, hi):
+        for i in range(U(lo), U(hi)):
             if d < 2:
                 acc = frc[d, i] * inv_m[i]
             else:
@@ -529,15 +533,15 @@ def forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, 
 
 @jit
 def _gather_all(lo, hi, g, rad, nstart, nj, T):
-    for i in range(lo, hi):
+    for i in range(U(lo), U(hi)):
         xi_ = g[0, 0, i]
         yi_ = g[1, 0, i]
         vxi = g[0, 1, i]
         vyi = g[1, 1, i]
         wi = g[2, 1, i]
         ri = rad[i]
-        for k in range(nstart[i], nstart[i + 1]):
-            j = nj[k]
+        for k in range(U(nstart[i]), U(nstart[i + U(1)])):
+            j = U(nj[k])
             T[0, k] = xi_ - g[0, 0, j]
             T[1, k] = yi_ - g[1, 0, j]
             T[2, k] = vxi - g[0, 1, j]
@@ -559,7 +563,7 @@ def _pair_math_all(k0, k1, T, xi, mb, par):
     ikt = 1.0 / kt if kt > 0.0 else 0.0
     nc = 0
     if kt > 0.0:
-        for k in range(k0, k1):
+        for k in range(U(k0), U(k1)):
             dx = T[0, k]
             dy = T[1, k]
             ri = T[6, k]
@@ -611,7 +615,7 @@ def _pair_math_all(k0, k1, T, xi, mb, par):
             T[3, k] = aj * cr if contact else 0.0
             T[4, k] = abs(fn) if contact else 0.0
     else:
-        for k in range(k0, k1):
+        for k in range(U(k0), U(k1)):
             dx = T[0, k]
             dy = T[1, k]
             ri = T[6, k]
@@ -653,28 +657,31 @@ def _pair_math_all(k0, k1, T, xi, mb, par):
 
 
 @jit
-def _scatter_all(lo, hi, N, nstart, nj, T, frc, fn_sum, want_fn):
-    for i in range(lo, hi):
+def _scatter_all(lo, hi, nstart, nj, T, frc, fn_sum, want_fn):
+    """Forces of the entries of owners ``lo .. hi-1`` onto the owners and their partners.
+
+    Wall partners get their share too (no branch on ``j < N``): the wall rows of ``frc`` and
+    ``fn_sum`` are scratch, never read.
+    """
+    for i in range(U(lo), U(hi)):
         fxi = 0.0
         fyi = 0.0
         tqi = 0.0
         fni = 0.0
-        for k in range(nstart[i], nstart[i + 1]):
-            j = nj[k]
+        for k in range(U(nstart[i]), U(nstart[i + U(1)])):
+            j = U(nj[k])
             fx = T[0, k]
             fy = T[1, k]
             fxi += fx
             fyi += fy
             tqi -= T[2, k]
-            if j < N:
-                frc[0, j] -= fx
-                frc[1, j] -= fy
-                frc[2, j] -= T[3, k]
+            frc[0, j] -= fx
+            frc[1, j] -= fy
+            frc[2, j] -= T[3, k]
             if want_fn:
                 afn = T[4, k]
                 fni += afn
-                if j < N:
-                    fn_sum[j] += afn
+                fn_sum[j] += afn
         frc[0, i] += fxi
         frc[1, i] += fyi
         frc[2, i] += tqi
@@ -696,7 +703,7 @@ def forces_dense(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T,
     ns = sstart.shape[0] - 1
     for phase in range(2):
         for s in range(phase, ns, 2):
-            _scatter_all(sstart[s], sstart[s + 1], N, nstart, nj, T, frc, fn_sum, want_fn)
+            _scatter_all(sstart[s], sstart[s + 1], nstart, nj, T, frc, fn_sum, want_fn)
     return nc
 
 
@@ -746,13 +753,13 @@ def stripe_links(N, nstart, nj, sstart, bounds, tj, xk, xstart):
 def _scatter_own(lo, hi, nstart, tj, T, W, want_fn):
     """Forces of the entries of owners ``lo .. hi-1`` (one stripe) onto the owners and onto
     their partners in the same stripe (the others go to a dummy row)."""
-    for i in range(lo, hi):
+    for i in range(U(lo), U(hi)):
         fxi = 0.0
         fyi = 0.0
         tqi = 0.0
         fni = 0.0
-        for k in range(nstart[i], nstart[i + 1]):
-            j = tj[k]
+        for k in range(U(nstart[i]), U(nstart[i + U(1)])):
+            j = U(tj[k])
             fx = T[0, k]
             fy = T[1, k]
             fxi += fx
@@ -775,9 +782,9 @@ def _scatter_own(lo, hi, nstart, tj, T, W, want_fn):
 @jit
 def _scatter_pull(c0, c1, xk, nj, T, W, want_fn):
     """Forces of the entries ``xk[c0:c1]`` (owners in the stripe below) onto their partners."""
-    for c in range(c0, c1):
-        k = xk[c]
-        j = nj[k]
+    for c in range(U(c0), U(c1)):
+        k = U(xk[c])
+        j = U(nj[k])
         W[j, 0] -= T[0, k]
         W[j, 1] -= T[1, k]
         W[j, 2] -= T[3, k]
@@ -791,7 +798,7 @@ def finish_stripe(a, frc, nstart, nj, T, W, tj, xk, xstart, fn_sum, sstart, want
     ``a``, the pair arithmetic of its entries and of the stripe below done."""
     lo = sstart[a]
     hi = sstart[a + 1]
-    for i in range(lo, hi):
+    for i in range(U(lo), U(hi)):
         W[i, 0] = 0.0
         W[i, 1] = 0.0
         W[i, 2] = 0.0
@@ -801,12 +808,12 @@ def finish_stripe(a, frc, nstart, nj, T, W, tj, xk, xstart, fn_sum, sstart, want
     _scatter_own(lo, hi, nstart, tj, T, W, want_fn)
     if a % 2 == 0:  # the odd stripe below came after
         _scatter_pull(xstart[a], xstart[a + 1], xk, nj, T, W, want_fn)
-    for i in range(lo, hi):
+    for i in range(U(lo), U(hi)):
         frc[0, i] = W[i, 0]
         frc[1, i] = W[i, 1]
         frc[2, i] = W[i, 2]
     if want_fn:
-        for i in range(lo, hi):
+        for i in range(U(lo), U(hi)):
             fn_sum[i] = W[i, 3]
 
 
@@ -817,7 +824,7 @@ def advance_range(lo, hi, g, frc, inv_m, inv_i, fn_sum, accum, ref, accumulate, 
     ``lo .. hi-1``; returns their largest squared displacement (0 without prediction)."""
     _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2)
     if accumulate:
-        for i in range(lo, hi):
+        for i in range(U(lo), U(hi)):
             accum[i] += fn_sum[i]
     if predict_next:
         return _predict_range(lo, hi, g, ref)

@@ -2,13 +2,18 @@
 
 Numba has no atomic operations for CPU code; the two used here are emitted as LLVM atomics
 (a sequentially consistent fetch-and-add and an acquire load), so the barrier is also a
-memory fence: what one thread wrote before it is visible to every thread after it. A waiting
-thread yields its core (``sched_yield``) after a short spin, so an over-subscribed machine does
-not stall on a waiting thread that holds the core.
+memory fence: what one thread wrote before it is visible to every thread after it.
+
+A waiting thread spins (the fast case: the other threads arrive within microseconds), then
+yields its core (``sched_yield``) a bounded number of times, then sleeps in short naps
+(``nanosleep``, :data:`NAP_NS`). On a machine with more runnable processes than cores a thread
+that is late was descheduled, and a partner that kept spinning or yielding would hold a core
+the late thread needs; the naps hand the core back to the scheduler until it has run.
 """
 
 from __future__ import annotations
 
+import numpy as np
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
@@ -18,9 +23,14 @@ from .._numba import jit
 __all__ = ["barrier"]
 
 _sched_yield = types.ExternalFunction("sched_yield", types.int32())
+_nanosleep = types.ExternalFunction("nanosleep", types.int32(types.intp, types.intp))
 
-#: Spins between two yields of a waiting thread.
-SPINS = 2000
+#: Spins of a waiting thread before it starts to yield (a few microseconds).
+SPINS = 4000
+#: Yields of a waiting thread before it starts to nap.
+YIELDS = 50
+#: Length of one nap [ns].
+NAP_NS = 50_000
 
 
 def _item_pointer(context, builder, aryty, ary, idx):
@@ -57,12 +67,18 @@ def barrier(sync, target):
     """Arrive at a barrier and wait until ``sync[0]`` has reached ``target``.
 
     ``sync`` is an int64 array shared by ``K`` threads, zero at the start; the ``b``-th
-    barrier (``b`` = 1, 2, ...) of every thread passes ``target = K * b``.
+    barrier (``b`` = 1, 2, ...) of every thread passes ``target = K * b``. Waits by spinning,
+    then yielding, then napping (module docstring).
     """
     _fetch_add(sync, 0, 1)
-    spins = 0
+    if _load_acquire(sync, 0) >= target:
+        return
+    nap = np.zeros(2, dtype=np.int64)  # struct timespec {tv_sec, tv_nsec}
+    nap[1] = NAP_NS
+    waits = 0
     while _load_acquire(sync, 0) < target:
-        spins += 1
-        if spins == SPINS:
+        waits += 1
+        if waits > SPINS + YIELDS:
+            _nanosleep(nap.ctypes.data, 0)
+        elif waits > SPINS:
             _sched_yield()
-            spins = 0

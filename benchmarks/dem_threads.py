@@ -14,6 +14,14 @@ then each thread count, in every repeat); rates are particle-steps per second of
 (bulk disks x steps / seconds of ``Engine.run``), medians over the repeats, and the speed-up
 is the median of the per-repeat ratios. It also checks that every thread count ends in the
 same bits as the serial run.
+
+Only a quiet machine gives a meaningful wall-clock speed-up (two threads that wait for each
+other at every step lose whenever one of them is descheduled): the script prints the load
+average at the start and the end. It also prints the CPU seconds of every run and the
+CPU-time ratio ``k * cpu(1 thread) / cpu(k threads)``, the speed-up the same runs would reach
+with every thread on a core of its own (waiting at a barrier counts as CPU time, so an
+imbalance between the threads lowers it); on a loaded machine that ratio is the better guide,
+but it is an estimate, not a measurement.
 """
 
 from __future__ import annotations
@@ -35,16 +43,19 @@ import forcetopo.simulate.engine as engine_module  # noqa: E402
 from forcetopo.simulate.engine import Engine  # noqa: E402
 
 
-def timed(state: dict, *, threads: int, nsteps: int) -> tuple[float, Engine]:
-    """Particle-steps per second of ``nsteps`` steps from ``state`` with ``threads``."""
+def timed(state: dict, *, threads: int, nsteps: int) -> tuple[float, float, Engine]:
+    """Particle-steps per second of ``nsteps`` steps from ``state`` with ``threads``, and the
+    CPU seconds of the process (all threads) they took."""
     e = Engine(state["positions"], state["radii"], velocities=state["velocities"],
                angular_velocities=state["angular_velocities"], kn=dem.KN_DEFAULT, kt=0.0,
                e_n=dem.E_N, mu=dem.MU, dt=dem.DT, walls=state["walls"],
                wall_speed=dem.VC_PAPER, threads=threads)
     e.run(3)  # compile outside the timing
+    c0 = time.process_time()
     t0 = time.perf_counter()
     e.run(nsteps)
-    return e.n * nsteps / (time.perf_counter() - t0), e
+    wall = time.perf_counter() - t0
+    return e.n * nsteps / wall, time.process_time() - c0, e
 
 
 def main(argv=None) -> int:
@@ -66,22 +77,28 @@ def main(argv=None) -> int:
         state = dem.prepare_states(n, [args.rho], kt=0.0, rp=0.2, seed=0, prep_vc=vc,
                                    workdir=args.workdir, reuse=True)[args.rho]
         rates = {k: [] for k in [1, *args.threads]}
+        cpu = {k: [] for k in [1, *args.threads]}
         same = True
         for _ in range(args.repeats):
-            r1, e1 = timed(state, threads=1, nsteps=args.steps)
+            r1, c1, e1 = timed(state, threads=1, nsteps=args.steps)
             rates[1].append(r1)
+            cpu[1].append(c1)
             for k in args.threads:
-                rk, ek = timed(state, threads=k, nsteps=args.steps)
+                rk, ck, ek = timed(state, threads=k, nsteps=args.steps)
                 rates[k].append(rk)
+                cpu[k].append(ck)
                 same &= bool(np.array_equal(e1.positions, ek.positions)
                              and np.array_equal(e1.instant_force(), ek.instant_force()))
         for k in args.threads:
             ratio = statistics.median(b / a for a, b in zip(rates[1], rates[k]))
+            est = statistics.median(k * a / b for a, b in zip(cpu[1], cpu[k]))
             print(f"N={n} rho={float(state['rho']):.3f} kinetic, {args.steps} steps: 1 thread "
                   f"{statistics.median(rates[1]):.3g}, {k} threads "
                   f"{statistics.median(rates[k]):.3g} particle-steps/s, speed-up {ratio:.2f} "
                   f"(per repeat: {' '.join(f'{b / a:.2f}' for a, b in zip(rates[1], rates[k]))})"
-                  f"; same bits as one thread: {same}")
+                  f"; CPU s 1 thread {' '.join(f'{c:.2f}' for c in cpu[1])}, {k} threads "
+                  f"{' '.join(f'{c:.2f}' for c in cpu[k])}, CPU-time ratio {est:.2f}"
+                  f"; same bits as one thread: {same}", flush=True)
     print(f"load average at the end: {os.getloadavg()}")
     return 0
 

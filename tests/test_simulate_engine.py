@@ -381,6 +381,48 @@ def test_threaded_sweep_gives_the_serial_bits(threads, monkeypatch):
     np.testing.assert_array_equal(serial.get_state()["xi"], par.get_state()["xi"])
 
 
+def test_barrier_holds_a_thread_until_a_late_partner_arrives():
+    """A thread that waits past its spins and yields (it naps) still passes only when its
+    partner has arrived, and sees what the partner wrote before arriving."""
+    import threading
+    import time
+
+    import numba
+
+    from forcetopo.simulate._barrier import SPINS, YIELDS, barrier
+
+    @numba.njit(nogil=True)
+    def late(sync, flag, rounds):
+        for b in range(1, rounds + 1):
+            flag[0] = b
+            barrier(sync, 2 * (2 * b - 1))
+            barrier(sync, 4 * b)  # the partner read flag[0] in between
+
+    @numba.njit(nogil=True)
+    def early(sync, flag, seen, rounds):
+        for b in range(1, rounds + 1):
+            barrier(sync, 2 * (2 * b - 1))
+            seen[b - 1] = flag[0]
+            barrier(sync, 4 * b)
+
+    assert SPINS > 0 and YIELDS > 0
+    rounds = 3
+    late(np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), 0)  # compile
+    early(np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64),
+          np.zeros(1, dtype=np.int64), 0)
+    sync = np.zeros(1, dtype=np.int64)
+    flag = np.zeros(1, dtype=np.int64)
+    seen = np.full(rounds, -1, dtype=np.int64)
+    other = threading.Thread(target=early, args=(sync, flag, seen, rounds))
+    other.start()
+    time.sleep(0.05)  # far beyond the spins and yields: the early thread is napping
+    late(sync, flag, rounds)
+    other.join(timeout=30)
+    assert not other.is_alive()
+    np.testing.assert_array_equal(seen, np.arange(1, rounds + 1))
+    assert sync[0] == 4 * rounds
+
+
 def test_threads_are_not_used_where_they_do_not_help():
     """Below MIN_THREADED_N, threads > 1 run on one thread, with a warning; same bits."""
     serial = _run_dense(_compressed_packing(KT, 0.1), 300)

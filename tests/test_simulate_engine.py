@@ -428,12 +428,36 @@ def test_threads_are_not_used_where_they_do_not_help():
     serial = _run_dense(_compressed_packing(KT, 0.1), 300)
     rng = np.random.default_rng(3)
     pos, r, vel, walls = lattice_packing(8, 0.80, rng)
-    with pytest.warns(RuntimeWarning, match=r"threads=2 is not used: .* running on one thread"):
+    below = r"threads=2 is not used for 64 disks .* running on one thread"
+    with pytest.warns(RuntimeWarning, match=below):
         two = Engine(pos, r, velocities=vel, walls=walls, wall_speed=2e-3, skin=0.1,
                      threads=2, **params())
     _run_dense(two, 300)
     assert two._threaded_steps == 0
     for x, y in zip(_snapshot(serial), _snapshot(two)):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_threads_are_used_from_min_threaded_n_on():
+    """From MIN_THREADED_N disks on, threads > 1 run the threaded sweep (no warning), with the
+    serial bits."""
+    import warnings
+
+    from forcetopo.simulate.engine import MIN_THREADED_N
+
+    side = math.ceil(math.sqrt(MIN_THREADED_N))
+    runs = []
+    for threads in (1, 2):
+        rng = np.random.default_rng(8)
+        pos, r, vel, walls = lattice_packing(side, 0.80, rng)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            eng = Engine(pos, r, velocities=vel, walls=walls, wall_speed=2e-3, threads=threads,
+                         **params())
+        eng.run(30, accumulate=True)
+        runs.append(eng)
+    assert runs[0]._threaded_steps == 0 and runs[1]._threaded_steps > 0
+    for x, y in zip(_snapshot(runs[0]), _snapshot(runs[1])):
         np.testing.assert_array_equal(x, y)
 
 

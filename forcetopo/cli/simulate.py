@@ -88,8 +88,9 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                    f"most this much (default {defaults.FLUSH_SECONDS:g}; 0 = write every "
                    "snapshot at once)")
     p.add_argument("--threads", type=int, default=defaults.THREADS, metavar="K",
-                   help="Numba threads for the engine (same results; measured slower than 1 "
-                   f"on 2-core machines, see docs/benchmarks.md; default {defaults.THREADS})")
+                   help="threads for the engine (same results for any K; used from N = 8000 "
+                   "disks on, and only faster with a free core per thread, see "
+                   f"docs/simulate.md; default {defaults.THREADS})")
     add_field_flags(p.add_argument_group("parameters (see docs/simulate.md)"), FIELD_HELP)
     return p
 

@@ -88,9 +88,10 @@ class Engine:
         result, through the summation order, never the physics).
     threads : int
         Threads for the per-step kernels; 1 runs serially. The threaded sweep gives the same
-        bits as one thread for any count, but was measured no faster than one thread on this
-        project's 2-core machines, so it is used only from :data:`MIN_THREADED_N` disks on
-        (at present: never); below, ``threads > 1`` warns and runs on one thread.
+        bits as one thread for any count. It is used from :data:`MIN_THREADED_N` (8000) disks
+        on; below, ``threads > 1`` warns and runs on one thread. It pays off only when every
+        thread has a core of its own: on a machine busy with other work it is slower than one
+        thread (``docs/benchmarks.md``).
     wall_rows : {"rigid", "affine"}
         ``"rigid"``: model.md's rows of touching disks (spacing 1) that move only inward.
         ``"affine"``: each row contracts about its centre with the perpendicular side of the
@@ -357,9 +358,10 @@ class Engine:
         self.threads = int(threads)
         self._threaded_steps = 0  # steps taken by the threaded sweep (for tests)
         if self.threads > 1 and self._threads_used() == 1:
-            warnings.warn(f"threads={self.threads} is not used: more threads were measured "
-                          "no faster than one (docs/benchmarks.md); running on one thread (the "
-                          "results are the same)", RuntimeWarning, stacklevel=3)
+            warnings.warn(f"threads={self.threads} is not used for {self.n} disks (fewer "
+                          f"than {MIN_THREADED_N}, where more threads do not pay off, "
+                          "docs/benchmarks.md): running on one thread (the results are the "
+                          "same)", RuntimeWarning, stacklevel=3)
 
     def _run_threaded(self, nsteps, accumulate) -> int:
         """Advance ``nsteps`` steps with the dense sweep on ``self.threads`` threads (steps
@@ -646,12 +648,13 @@ class OverlapFractions(NamedTuple):
     corner: float
 
 
-#: Fewest bulk disks for which :meth:`Engine.run` uses more than one thread. The threaded
-#: sweep (:func:`._kernels.thread_steps`) gives the serial bits for any thread count, but was
-#: measured no faster than one thread at every size tried (``docs/benchmarks.md``, "DEM:
-#: threads with one parallel region per chunk"), so it is not used: ``threads > 1`` runs on
-#: one thread, with a warning. ``benchmarks/dem_threads.py`` lowers this to measure it again.
-MIN_THREADED_N = 2**62
+#: Fewest bulk disks for which :meth:`Engine.run` uses more than one thread (below, ``threads
+#: > 1`` runs on one thread, with a warning). The threaded sweep
+#: (:func:`._kernels.thread_steps`) gives the serial bits for any thread count. Two threads
+#: did the work of one in CPU time such that two free cores would run 1.41x (N = 8000) and
+#: 1.69x (N = 40,000) faster (``2 cpu(1) / cpu(2)``, ``docs/benchmarks.md``, "DEM: unsigned
+#: indices and a napping barrier"). ``benchmarks/dem_threads.py`` ignores this bound.
+MIN_THREADED_N = 8000
 
 _POOL: dict = {}
 

@@ -278,7 +278,8 @@ def _check_output(out: Path, *, overwrite: bool) -> None:
 def make_engine(config: SimulationConfig, state: InitialState, *, threads: int = 1) -> "Engine":
     """An :class:`~forcetopo.simulate.engine.Engine` for ``state`` with the parameters of ``config``.
 
-    ``threads`` > 1 runs the engine's kernels on that many Numba threads (same bits).
+    ``threads`` > 1 runs the engine's kernels on that many threads from
+    :data:`~forcetopo.simulate.engine.MIN_THREADED_N` disks on (same bits).
     """
     from .engine import Engine
 
@@ -531,8 +532,9 @@ def simulate(
         always at checkpoints, on Ctrl-C / SIGTERM, on failure and at the end. A crash
         (``kill -9``, power loss) loses at most this much work; the file stays consistent.
     threads : int
-        Numba threads for the engine (results are bit-identical for any count; pays off only
-        for tens of thousands of disks).
+        Threads for the engine (results are bit-identical for any count; used from
+        :data:`~forcetopo.simulate.engine.MIN_THREADED_N` disks on, and faster only with a
+        free core per thread).
     resume : bool
         Continue the run already in ``out`` instead (``config`` and the other arguments are
         then ignored: the file's own parameters are used). Same as :func:`resume_run`.

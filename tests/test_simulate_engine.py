@@ -126,6 +126,36 @@ def _compressed_packing(kt, skin, seed=3, steps=3000):
     return eng
 
 
+@pytest.mark.parametrize("kt", [KT, 0.0])
+def test_multi_step_kernels_give_the_bits_of_the_scalar_kernel(kt):
+    """``run(1)`` evaluates every force with the scalar kernel (the last step of a call);
+    ``run(n)`` switches between the compacting and the dense three-pass kernels by the
+    contact fraction, keeps the radii rows of its scratch across steps and rebuilds the list
+    in between: the same bits after a compression from a loose to a dense packing."""
+    def packing():
+        rng = np.random.default_rng(3)
+        pos, r, vel, walls = lattice_packing(8, 0.80, rng)
+        return Engine(pos, r, velocities=vel, walls=walls, wall_speed=1e-2, skin=0.1,
+                      **params(kt=kt))
+
+    def contact_fraction(eng):
+        return eng.contacts()[0].shape[0] / eng.nstart[eng.n]
+
+    scalar = packing()
+    multi = packing()
+    fractions = []
+    for s in range(1200):
+        scalar.run(1, accumulate=(s // 300) % 2 == 0)
+        fractions.append(contact_fraction(scalar))
+    for k in range(4):
+        multi.run(300, accumulate=k % 2 == 0)
+    # the dense kernel is chosen above a contact fraction of 0.6: both kernels ran
+    assert min(fractions) < 0.5 and max(fractions[-300:]) > 0.7
+    assert multi.n_rebuilds > 3
+    for name in ("g", "xi", "accum"):
+        np.testing.assert_array_equal(getattr(scalar, name), getattr(multi, name), err_msg=name)
+
+
 def test_springs_survive_rebuilds_and_resorting():
     """A compressed packing with long-lived contacts, once with a skin so small that the list
     is rebuilt (and the disks re-sorted) almost every step, once with a skin so large that it

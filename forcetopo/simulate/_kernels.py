@@ -533,13 +533,14 @@ def forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, 
 
 @jit
 def _gather_all(lo, hi, g, rad, nstart, nj, T):
+    """Rows 0-5 of ``T`` for the entries of owners ``lo .. hi-1`` (rows 6-7, the radii, change
+    only with the list: :func:`_gather_radii`)."""
     for i in range(U(lo), U(hi)):
         xi_ = g[0, 0, i]
         yi_ = g[1, 0, i]
         vxi = g[0, 1, i]
         vyi = g[1, 1, i]
         wi = g[2, 1, i]
-        ri = rad[i]
         for k in range(U(nstart[i]), U(nstart[i + U(1)])):
             j = U(nj[k])
             T[0, k] = xi_ - g[0, 0, j]
@@ -548,8 +549,16 @@ def _gather_all(lo, hi, g, rad, nstart, nj, T):
             T[3, k] = vyi - g[1, 1, j]
             T[4, k] = wi
             T[5, k] = g[2, 1, j]
+
+
+@jit
+def _gather_radii(lo, hi, rad, nstart, nj, T):
+    """Rows 6-7 of ``T`` (r_i, r_j) for the entries of owners ``lo .. hi-1``."""
+    for i in range(U(lo), U(hi)):
+        ri = rad[i]
+        for k in range(U(nstart[i]), U(nstart[i + U(1)])):
             T[6, k] = ri
-            T[7, k] = rad[j]
+            T[7, k] = rad[U(nj[k])]
 
 
 @jit
@@ -690,8 +699,15 @@ def _scatter_all(lo, hi, nstart, nj, T, frc, fn_sum, want_fn):
 
 
 @jit
-def forces_dense(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, want_fn):
-    """:func:`forces_fast` without compaction (same bits); returns the number of contacts."""
+def forces_dense(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, want_fn,
+                 radii_ready=False):
+    """:func:`forces_fast` without compaction (same bits); returns the number of contacts.
+
+    With ``radii_ready``, rows 6-7 of ``T`` already hold the radii of the current list (left
+    there by the last call: the list and ``T`` unchanged since).
+    """
+    if not radii_ready:
+        _gather_radii(0, N, rad, nstart, nj, T)
     _gather_all(0, N, g, rad, nstart, nj, T)
     nc = _pair_math_all(0, nstart[N], T, xi, mb, par)
     for d in range(3):
@@ -1128,6 +1144,7 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
     cbeg = np.empty(N, dtype=np.int64)
     cend = np.empty(N, dtype=np.int64)
     nc = 0
+    radii_ready = False  # rows 6-7 of T hold the radii of the current list
     dmax2 = dmax2_in
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
@@ -1145,10 +1162,12 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
                                               rmax, kt_on)
             tref[0] = t
             nreb += 1
+            radii_ready = False
         last = s == nsteps - 1
         if T.shape[1] != nj.shape[0]:
             T = np.empty((NSCRATCH, nj.shape[0]))
             idx = np.empty(nj.shape[0], dtype=np.int64)
+            radii_ready = False
         if last:  # the scalar kernel records the contacts
             forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_sum, par, sstart,
                    1.0, True, True)
@@ -1157,10 +1176,12 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
             # step (dense packings: no compaction)
             if 5 * nc > 3 * nstart[N]:
                 nc = forces_dense(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart,
-                                  T, accumulate)
+                                  T, accumulate, radii_ready)
+                radii_ready = True
             else:
                 nc = forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart,
                                  T, idx, cbeg, cend, accumulate)
+                radii_ready = False  # the compacted rows overwrote them
         correct(N, g, frc, inv_m, inv_i, half_dt2)
         if accumulate:
             for i in range(N):
@@ -1198,6 +1219,7 @@ def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, 
     lo = sstart[a0]
     hi = sstart[a1]
     nb = 1
+    _gather_radii(lo, hi, rad, nstart, nj, T)  # the list is fixed during the call
     d2[8 * t] = _predict_range(lo, hi, g, ref)
     if t == 0 and has_walls:
         set_walls(N, g, wall0, wlo, woff, vc, dt, (step0 + 1) * dt, par)

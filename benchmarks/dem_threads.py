@@ -5,10 +5,11 @@ Run by hand (never from the test suite)::
     python benchmarks/dem_threads.py                       # N = 8000 and 40,000, rho 0.85
     python benchmarks/dem_threads.py --n 8000 --steps 1000 --repeats 3
 
-The engine does not use more than one thread (``forcetopo.simulate.engine.MIN_THREADED_N``:
-the threaded sweep was measured no faster than one thread); this script lowers that bound so
-that ``Engine(threads=k)`` runs :func:`forcetopo.simulate._kernels.thread_steps` on ``k``
-Python threads, and times it against the serial engine on the states of ``dem.py`` (kinetic
+The engine uses more than one thread only from ``forcetopo.simulate.engine.MIN_THREADED_N``
+disks on and in dense packings (``MIN_THREADED_CONTACT_FRACTION``); this script lifts both
+bounds so that ``Engine(threads=k)`` runs :func:`forcetopo.simulate._kernels.thread_steps` on
+``k`` Python threads at any size, and times it against the serial engine on the states of
+``dem.py`` (kinetic
 friction, prepared at ``--prep-vc``, cached in ``--workdir``). The runs alternate (serial,
 then each thread count, in every repeat); rates are particle-steps per second of wall clock
 (bulk disks x steps / seconds of ``Engine.run``), medians over the repeats, and the speed-up
@@ -71,6 +72,7 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     args.workdir.mkdir(parents=True, exist_ok=True)
     engine_module.MIN_THREADED_N = 0
+    engine_module.MIN_THREADED_CONTACT_FRACTION = 0.0
     print(f"load average at the start: {os.getloadavg()}")
     for n in args.n:
         vc = args.prep_vc or (1e-3 if n < 20_000 else 1e-2)

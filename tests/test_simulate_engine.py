@@ -398,6 +398,7 @@ def test_threaded_sweep_gives_the_serial_bits(threads, monkeypatch):
 
     serial = _run_dense(packing(1), 900)
     monkeypatch.setattr(E, "MIN_THREADED_N", 0)
+    monkeypatch.setattr(E, "MIN_THREADED_CONTACT_FRACTION", 0.0)
     par = _run_dense(packing(threads), 400)
     par = Engine.from_state(par.get_state(), threads=threads)
     par.run(1)
@@ -468,16 +469,18 @@ def test_threads_are_not_used_where_they_do_not_help():
         np.testing.assert_array_equal(x, y)
 
 
-def test_threads_are_used_from_min_threaded_n_on():
-    """From MIN_THREADED_N disks on, threads > 1 run the threaded sweep (no warning), with the
-    serial bits."""
+def test_threads_are_used_from_min_threaded_n_on_in_dense_packings(monkeypatch):
+    """From MIN_THREADED_N disks on, threads > 1 run the threaded sweep (no warning) where
+    the contact fraction of the last step exceeds MIN_THREADED_CONTACT_FRACTION, else one
+    thread; the serial bits either way."""
     import warnings
 
-    from forcetopo.simulate.engine import MIN_THREADED_N
+    import forcetopo.simulate.engine as E
 
-    side = math.ceil(math.sqrt(MIN_THREADED_N))
+    side = math.ceil(math.sqrt(E.MIN_THREADED_N))
     runs = []
-    for threads in (1, 2):
+    for threads, fraction in ((1, 0.0), (2, 1.0), (2, 0.0)):
+        monkeypatch.setattr(E, "MIN_THREADED_CONTACT_FRACTION", fraction)
         rng = np.random.default_rng(8)
         pos, r, vel, walls = lattice_packing(side, 0.80, rng)
         with warnings.catch_warnings():
@@ -486,9 +489,10 @@ def test_threads_are_used_from_min_threaded_n_on():
                          **params())
         eng.run(30, accumulate=True)
         runs.append(eng)
-    assert runs[0]._threaded_steps == 0 and runs[1]._threaded_steps > 0
-    for x, y in zip(_snapshot(runs[0]), _snapshot(runs[1])):
+    assert [e._threaded_steps > 0 for e in runs] == [False, False, True]
+    for x, y, z in zip(_snapshot(runs[0]), _snapshot(runs[1]), _snapshot(runs[2])):
         np.testing.assert_array_equal(x, y)
+        np.testing.assert_array_equal(x, z)
 
 
 def test_state_without_derived_reduced_masses():

@@ -229,6 +229,7 @@ def test_threads_give_the_same_bits_with_affine_rows(monkeypatch):
     kw = dict(velocities=vel, walls=walls, wall_speed=5e-3, wall_rows="affine", **params())
     serial = Engine(pos, r, **kw)
     monkeypatch.setattr(engine_module, "MIN_THREADED_N", 0)  # use the threaded sweep
+    monkeypatch.setattr(engine_module, "MIN_THREADED_CONTACT_FRACTION", 0.0)
     threaded = Engine(pos, r, threads=2, **kw)
     for eng in (serial, threaded):
         eng.run(1200, accumulate=True)

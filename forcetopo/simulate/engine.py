@@ -89,7 +89,9 @@ class Engine:
     threads : int
         Threads for the per-step kernels; 1 runs serially. The threaded sweep gives the same
         bits as one thread for any count. It is used from :data:`MIN_THREADED_N` (8000) disks
-        on; below, ``threads > 1`` warns and runs on one thread. It pays off only when every
+        on (below, ``threads > 1`` warns and runs on one thread), in dense packings
+        (:data:`MIN_THREADED_CONTACT_FRACTION`; a looser one runs on one thread, which skips
+        the list entries that are not contacts). It pays off only when every
         thread has a core of its own: on a machine busy with other work it is slower than one
         thread (``docs/benchmarks.md``).
     wall_rows : {"rigid", "affine"}
@@ -335,7 +337,7 @@ class Engine:
         if nsteps <= 0:
             return
         done = 0
-        if self._threads_used() > 1 and nsteps > 1:
+        if self._threads_used() > 1 and nsteps > 1 and self._dense():
             done = self._run_threaded(nsteps - 1, bool(accumulate))
         self._run_serial(nsteps - done, bool(accumulate))
         if accumulate:
@@ -353,6 +355,14 @@ class Engine:
     def _threads_used(self) -> int:
         """Threads that :meth:`run` uses: 1 below :data:`MIN_THREADED_N` disks."""
         return self.threads if self.n >= MIN_THREADED_N else 1
+
+    def _dense(self) -> bool:
+        """More than :data:`MIN_THREADED_CONTACT_FRACTION` of the list entries were contacts
+        at the last step (the threaded sweep computes every entry, like the serial dense
+        kernel; in looser packings one thread that skips the non-contacts is faster)."""
+        m = int(self.nstart[self.n])
+        on = int(np.count_nonzero(self.rec[0, :m] > 0.0))
+        return m > 0 and on > MIN_THREADED_CONTACT_FRACTION * m
 
     def _set_threads(self, threads: int) -> None:
         self.threads = int(threads)
@@ -655,6 +665,12 @@ class OverlapFractions(NamedTuple):
 #: 1.69x (N = 40,000) faster (``2 cpu(1) / cpu(2)``, ``docs/benchmarks.md``, "DEM: unsigned
 #: indices and a napping barrier"). ``benchmarks/dem_threads.py`` ignores this bound.
 MIN_THREADED_N = 8000
+
+#: Fewest contacts per list entry at the last step for which :meth:`Engine.run` uses more
+#: than one thread (the serial kernel's own bound between its compacting and its dense
+#: variant): in a loose packing (rho = 0.60, N = 8000, no contacts) two threads took 2.9x
+#: the CPU time of one.
+MIN_THREADED_CONTACT_FRACTION = 0.6
 
 _POOL: dict = {}
 

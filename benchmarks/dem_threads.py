@@ -31,6 +31,7 @@ import argparse
 import os
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -68,7 +69,9 @@ def main(argv=None) -> int:
     p.add_argument("--rho", type=float, default=0.85)
     p.add_argument("--prep-vc", type=float, default=None,
                    help="preparation wall speed (default: 1e-3 below N = 20,000, else 1e-2)")
-    p.add_argument("--workdir", type=Path, default=Path("/tmp/forcetopo-bench-dem"))
+    p.add_argument("--workdir", type=Path,
+                   default=Path(tempfile.gettempdir()) / "forcetopo-bench-dem",
+                   help="cache of the prepared states (shared with dem.py)")
     args = p.parse_args(argv)
     args.workdir.mkdir(parents=True, exist_ok=True)
     engine_module.MIN_THREADED_N = 0

@@ -660,10 +660,11 @@ class OverlapFractions(NamedTuple):
 
 #: Fewest bulk disks for which :meth:`Engine.run` uses more than one thread (below, ``threads
 #: > 1`` runs on one thread, with a warning). The threaded sweep
-#: (:func:`._kernels.thread_steps`) gives the serial bits for any thread count. Two threads
-#: did the work of one in CPU time such that two free cores would run 1.41x (N = 8000) and
-#: 1.69x (N = 40,000) faster (``2 cpu(1) / cpu(2)``, ``docs/benchmarks.md``, "DEM: unsigned
-#: indices and a napping barrier"). ``benchmarks/dem_threads.py`` ignores this bound.
+#: (:func:`._kernels.thread_steps`) gives the serial bits for any thread count. From the CPU
+#: time two threads took for the work of one, two free cores would run 1.31-1.41x (N = 8000)
+#: and 1.58-1.69x (N = 40,000) faster than one (``2 cpu(1) / cpu(2)`` on a loaded machine,
+#: ``docs/benchmarks.md``, "DEM: unsigned indices and a napping barrier").
+#: ``benchmarks/dem_threads.py`` ignores this bound.
 MIN_THREADED_N = 8000
 
 #: Fewest contacts per list entry at the last step for which :meth:`Engine.run` uses more

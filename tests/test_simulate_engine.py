@@ -126,6 +126,36 @@ def _compressed_packing(kt, skin, seed=3, steps=3000):
     return eng
 
 
+@pytest.mark.parametrize("kt", [KT, 0.0])
+def test_multi_step_kernels_give_the_bits_of_the_scalar_kernel(kt):
+    """``run(1)`` evaluates every force with the scalar kernel (the last step of a call);
+    ``run(n)`` switches between the compacting and the dense three-pass kernels by the
+    contact fraction, keeps the radii rows of its scratch across steps and rebuilds the list
+    in between: the same bits after a compression from a loose to a dense packing."""
+    def packing():
+        rng = np.random.default_rng(3)
+        pos, r, vel, walls = lattice_packing(8, 0.80, rng)
+        return Engine(pos, r, velocities=vel, walls=walls, wall_speed=1e-2, skin=0.1,
+                      **params(kt=kt))
+
+    def contact_fraction(eng):
+        return eng.contacts()[0].shape[0] / eng.nstart[eng.n]
+
+    scalar = packing()
+    multi = packing()
+    fractions = []
+    for s in range(1200):
+        scalar.run(1, accumulate=(s // 300) % 2 == 0)
+        fractions.append(contact_fraction(scalar))
+    for k in range(4):
+        multi.run(300, accumulate=k % 2 == 0)
+    # the dense kernel is chosen above a contact fraction of 0.6: both kernels ran
+    assert min(fractions) < 0.5 and max(fractions[-300:]) > 0.7
+    assert multi.n_rebuilds > 3
+    for name in ("g", "xi", "accum"):
+        np.testing.assert_array_equal(getattr(scalar, name), getattr(multi, name), err_msg=name)
+
+
 def test_springs_survive_rebuilds_and_resorting():
     """A compressed packing with long-lived contacts, once with a skin so small that the list
     is rebuilt (and the disks re-sorted) almost every step, once with a skin so large that it
@@ -352,20 +382,117 @@ def test_state_roundtrip_is_bit_identical(kt, tmp_path):
         np.testing.assert_array_equal(x, y)
 
 
-def test_threads_give_the_same_bits():
-    """The parallel path visits the same stripes in the same order: bit-identical."""
-    serial = _run_dense(_compressed_packing(KT, 0.1), 600)
-    rng = np.random.default_rng(3)
-    pos, r, vel, walls = lattice_packing(8, 0.80, rng)
-    par = Engine(pos, r, velocities=vel, walls=walls, wall_speed=2e-3, skin=0.1, threads=2,
-                 **params())
-    _run_dense(par, 300)
-    par = Engine.from_state(par.get_state(), threads=2)
-    for k in range(3, 6):
+@pytest.mark.parametrize("threads", [2, 3])
+def test_threaded_sweep_gives_the_serial_bits(threads, monkeypatch):
+    """The threaded sweep (each thread completes the forces of its own stripes, pulling the
+    contributions of the stripe below in the order of the serial kernel) gives the serial
+    bits for any thread count: positions, springs, accumulator, contacts, across rebuilds
+    and a state round trip."""
+    import forcetopo.simulate.engine as E
+
+    def packing(threads):
+        rng = np.random.default_rng(5)
+        pos, r, vel, walls = lattice_packing(14, 0.80, rng)
+        return Engine(pos, r, velocities=vel, walls=walls, wall_speed=2e-3, skin=0.1,
+                      threads=threads, **params())
+
+    serial = _run_dense(packing(1), 900)
+    monkeypatch.setattr(E, "MIN_THREADED_N", 0)
+    monkeypatch.setattr(E, "MIN_THREADED_CONTACT_FRACTION", 0.0)
+    par = _run_dense(packing(threads), 400)
+    par = Engine.from_state(par.get_state(), threads=threads)
+    par.run(1)
+    par.run(99)
+    for k in range(5, 9):
         par.run(100, accumulate=(k % 2 == 1))
-    assert par.n_rebuilds > 3
+    assert par.step == serial.step and par.n_rebuilds > 3
+    assert par._threaded_steps > 400  # since the round trip: the threaded path ran
     for x, y in zip(_snapshot(serial), _snapshot(par)):
         np.testing.assert_array_equal(x, y)
+    np.testing.assert_array_equal(serial.get_state()["xi"], par.get_state()["xi"])
+
+
+def test_barrier_holds_a_thread_until_a_late_partner_arrives():
+    """A thread that waits past its spins and yields (it naps) still passes only when its
+    partner has arrived, and sees what the partner wrote before arriving."""
+    import threading
+    import time
+
+    import numba
+
+    from forcetopo.simulate._barrier import SPINS, YIELDS, barrier
+
+    @numba.njit(nogil=True)
+    def late(sync, flag, rounds):
+        for b in range(1, rounds + 1):
+            flag[0] = b
+            barrier(sync, 2 * (2 * b - 1))
+            barrier(sync, 4 * b)  # the partner read flag[0] in between
+
+    @numba.njit(nogil=True)
+    def early(sync, flag, seen, rounds):
+        for b in range(1, rounds + 1):
+            barrier(sync, 2 * (2 * b - 1))
+            seen[b - 1] = flag[0]
+            barrier(sync, 4 * b)
+
+    assert SPINS > 0 and YIELDS > 0
+    rounds = 3
+    late(np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64), 0)  # compile
+    early(np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64),
+          np.zeros(1, dtype=np.int64), 0)
+    sync = np.zeros(1, dtype=np.int64)
+    flag = np.zeros(1, dtype=np.int64)
+    seen = np.full(rounds, -1, dtype=np.int64)
+    other = threading.Thread(target=early, args=(sync, flag, seen, rounds))
+    other.start()
+    time.sleep(0.05)  # far beyond the spins and yields: the early thread is napping
+    late(sync, flag, rounds)
+    other.join(timeout=30)
+    assert not other.is_alive()
+    np.testing.assert_array_equal(seen, np.arange(1, rounds + 1))
+    assert sync[0] == 4 * rounds
+
+
+def test_threads_are_not_used_where_they_do_not_help():
+    """Below MIN_THREADED_N, threads > 1 run on one thread, with a warning; same bits."""
+    serial = _run_dense(_compressed_packing(KT, 0.1), 300)
+    rng = np.random.default_rng(3)
+    pos, r, vel, walls = lattice_packing(8, 0.80, rng)
+    below = r"threads=2 is not used for 64 disks .* running on one thread"
+    with pytest.warns(RuntimeWarning, match=below):
+        two = Engine(pos, r, velocities=vel, walls=walls, wall_speed=2e-3, skin=0.1,
+                     threads=2, **params())
+    _run_dense(two, 300)
+    assert two._threaded_steps == 0
+    for x, y in zip(_snapshot(serial), _snapshot(two)):
+        np.testing.assert_array_equal(x, y)
+
+
+def test_threads_are_used_from_min_threaded_n_on_in_dense_packings(monkeypatch):
+    """From MIN_THREADED_N disks on, threads > 1 run the threaded sweep (no warning) where
+    the contact fraction of the last step exceeds MIN_THREADED_CONTACT_FRACTION, else one
+    thread; the serial bits either way."""
+    import warnings
+
+    import forcetopo.simulate.engine as E
+
+    side = math.ceil(math.sqrt(E.MIN_THREADED_N))
+    runs = []
+    for threads, fraction in ((1, 0.0), (2, 1.0), (2, 0.0)):
+        monkeypatch.setattr(E, "MIN_THREADED_CONTACT_FRACTION", fraction)
+        rng = np.random.default_rng(8)
+        pos, r, vel, walls = lattice_packing(side, 0.80, rng)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            eng = Engine(pos, r, velocities=vel, walls=walls, wall_speed=2e-3, threads=threads,
+                         **params())
+        eng.run(30, accumulate=True)
+        runs.append(eng)
+    assert [e._threaded_steps > 0 for e in runs] == [False, False, True]
+    for x, y, z in zip(_snapshot(runs[0]), _snapshot(runs[1]), _snapshot(runs[2])):
+        np.testing.assert_array_equal(x, y)
+        np.testing.assert_array_equal(x, z)
 
 
 def test_state_without_derived_reduced_masses():
@@ -443,5 +570,8 @@ def test_dense_three_pass_variant_gives_the_same_bits(kt):
                         b[2], eng.par, eng.sstart, np.empty((K.NSCRATCH, eng.nj.shape[0])),
                         True)
     assert 0 < nc < eng.nstart[n]  # both contacts and non-contact entries were present
-    for x, y in zip(a, b):
-        np.testing.assert_array_equal(x, y)
+    # the bulk disks' forces and sums (the wall rows are the dense kernel's scratch)
+    np.testing.assert_array_equal(a[0][:, :n], b[0][:, :n])
+    np.testing.assert_array_equal(a[1], b[1])
+    np.testing.assert_array_equal(a[2][:n], b[2][:n])
+    assert np.count_nonzero(a[0][:, :n]) > n

@@ -33,9 +33,9 @@ O(dt).
 from __future__ import annotations
 
 import math
+import warnings
 from typing import NamedTuple
 
-import numba
 import numpy as np
 
 from ..errors import SimulationError
@@ -87,9 +87,13 @@ class Engine:
         Verlet skin of the neighbour list [d_ave]; affects speed only (and the bits of the
         result, through the summation order, never the physics).
     threads : int
-        Number of Numba threads for the per-step kernels; 1 runs serially. The result is
-        bit-identical for every thread count (the force loop visits fixed stripes of cells
-        in a fixed order); threads pay off only for large N (tens of thousands).
+        Threads for the per-step kernels; 1 runs serially. The threaded sweep gives the same
+        bits as one thread for any count. It is used from :data:`MIN_THREADED_N` (8000) disks
+        on (below, ``threads > 1`` warns and runs on one thread), in dense packings
+        (:data:`MIN_THREADED_CONTACT_FRACTION`; a looser one runs on one thread, which skips
+        the list entries that are not contacts). It pays off only when every
+        thread has a core of its own: on a machine busy with other work it is slower than one
+        thread (``docs/benchmarks.md``).
     wall_rows : {"rigid", "affine"}
         ``"rigid"``: model.md's rows of touching disks (spacing 1) that move only inward.
         ``"affine"``: each row contracts about its centre with the perpendicular side of the
@@ -191,7 +195,7 @@ class Engine:
         st["woff"] = woff
         self._set_state(st, n=n, step=0, accumulated_steps=0, e_n=float(e_n),
                         gamma_n=gamma_n)
-        self.threads = int(threads)
+        self._set_threads(threads)
         # place walls, build the list, evaluate the initial forces (springs not advanced)
         if nw:
             K.set_walls(n, g, wall0, wlo, woff, wall_speed, dt, 0.0, par)
@@ -280,7 +284,7 @@ class Engine:
                         e_n=float(np.asarray(state["e_n"])),
                         gamma_n=float(np.asarray(state["gamma_n"])))
         self.n_rebuilds = int(np.asarray(state["n_rebuilds"]))
-        self.threads = int(threads)
+        self._set_threads(threads)
         return self
 
     # ------------------------------------------------------------------ parameters
@@ -332,19 +336,83 @@ class Engine:
         nsteps = int(nsteps)
         if nsteps <= 0:
             return
-        kernel = K.run_steps
-        if self.threads > 1:
-            numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
-            kernel = K.run_steps_parallel
-        self.nj, self.xi, self.mb, self.rec, self.sstart, nreb = kernel(
-            nsteps, self.step, bool(accumulate), self.n, self.g, self.frc, self.rad_all,
-            self.inv_m, self.inv_i, self.order, self.accum, self.fn_sum, self.nstart, self.nj,
-            self.xi, self.mb, self.rec, self.ref, self.tref, self.sstart, self.par, self.wall0,
-            self.wlo, self.woff, self._rmax)
-        self.step += nsteps
-        self.n_rebuilds += int(nreb)
+        done = 0
+        if self._threads_used() > 1 and nsteps > 1 and self._dense():
+            done = self._run_threaded(nsteps - 1, bool(accumulate))
+        self._run_serial(nsteps - done, bool(accumulate))
         if accumulate:
             self.accumulated_steps += nsteps
+
+    def _run_serial(self, nsteps, accumulate, predicted=False, dmax2=0.0):
+        self.nj, self.xi, self.mb, self.rec, self.sstart, nreb = K.run_steps(
+            nsteps, self.step, accumulate, self.n, self.g, self.frc, self.rad_all,
+            self.inv_m, self.inv_i, self.order, self.accum, self.fn_sum, self.nstart, self.nj,
+            self.xi, self.mb, self.rec, self.ref, self.tref, self.sstart, self.par, self.wall0,
+            self.wlo, self.woff, self._rmax, predicted, dmax2)
+        self.step += nsteps
+        self.n_rebuilds += int(nreb)
+
+    def _threads_used(self) -> int:
+        """Threads that :meth:`run` uses: 1 below :data:`MIN_THREADED_N` disks."""
+        return self.threads if self.n >= MIN_THREADED_N else 1
+
+    def _dense(self) -> bool:
+        """More than :data:`MIN_THREADED_CONTACT_FRACTION` of the list entries were contacts
+        at the last step (the threaded sweep computes every entry, like the serial dense
+        kernel; in looser packings one thread that skips the non-contacts is faster)."""
+        m = int(self.nstart[self.n])
+        on = int(np.count_nonzero(self.rec[0, :m] > 0.0))
+        return m > 0 and on > MIN_THREADED_CONTACT_FRACTION * m
+
+    def _set_threads(self, threads: int) -> None:
+        self.threads = int(threads)
+        self._threaded_steps = 0  # steps taken by the threaded sweep (for tests)
+        if self.threads > 1 and self._threads_used() == 1:
+            warnings.warn(f"threads={self.threads} is not used for {self.n} disks (fewer "
+                          f"than {MIN_THREADED_N}, where more threads do not pay off, "
+                          "docs/benchmarks.md): running on one thread (the results are the "
+                          "same)", RuntimeWarning, stacklevel=3)
+
+    def _run_threaded(self, nsteps, accumulate) -> int:
+        """Advance ``nsteps`` steps with the dense sweep on ``self.threads`` threads (steps
+        with a list rebuild on one); returns the steps taken (``nsteps``, or fewer if the
+        list has too few stripes to share)."""
+        k = self.threads
+        pool = _thread_pool(k - 1) if k > 1 else None
+        done = 0
+        while done < nsteps:
+            bounds = _share_stripes(self.nstart, self.sstart, k)
+            if bounds is None:
+                return done
+            n = self.n
+            cap = self.nj.shape[0]
+            T = np.empty((K.NSCRATCH, cap))
+            W = np.empty((n + 8 * k, 4))
+            tj = np.empty(cap, dtype=np.int64)
+            xk = np.empty(cap, dtype=np.int64)
+            xstart = np.empty(self.sstart.shape[0], dtype=np.int64)
+            K.stripe_links(n, self.nstart, self.nj, self.sstart, bounds, tj, xk, xstart)
+            sync = np.zeros(1, dtype=np.int64)
+            d2 = np.zeros(8 * k)
+
+            def work(t, todo=nsteps - done):
+                return K.thread_steps(
+                    t, k, todo, self.step, accumulate, n, self.g, self.frc, self.rad_all,
+                    self.inv_m, self.inv_i, self.accum, self.fn_sum, self.nstart, self.nj,
+                    self.xi, self.mb, self.ref, self.tref, self.sstart, self.par, self.wall0,
+                    self.wlo, self.woff, T, W, tj, xk, xstart, bounds, sync, d2)
+
+            others = [pool.submit(work, t) for t in range(1, k)]
+            taken = work(0)
+            for f in others:
+                f.result()
+            self.step += taken
+            self._threaded_steps += taken
+            done += taken
+            if done < nsteps:  # a list rebuild is due: that step on one thread
+                self._run_serial(1, accumulate, True, float(d2[::8].max()))
+                done += 1
+        return done
 
     def reset_accumulator(self) -> None:
         """Zero the exposure accumulator."""
@@ -588,6 +656,48 @@ class OverlapFractions(NamedTuple):
     bulk: float
     wall: float
     corner: float
+
+
+#: Fewest bulk disks for which :meth:`Engine.run` uses more than one thread (below, ``threads
+#: > 1`` runs on one thread, with a warning). The threaded sweep
+#: (:func:`._kernels.thread_steps`) gives the serial bits for any thread count. From the CPU
+#: time two threads took for the work of one, two free cores would run 1.31-1.41x (N = 8000)
+#: and 1.58-1.69x (N = 40,000) faster than one (``2 cpu(1) / cpu(2)`` on a loaded machine,
+#: ``docs/benchmarks.md``, "DEM: unsigned indices and a napping barrier").
+#: ``benchmarks/dem_threads.py`` ignores this bound.
+MIN_THREADED_N = 8000
+
+#: Fewest contacts per list entry at the last step for which :meth:`Engine.run` uses more
+#: than one thread (the serial kernel's own bound between its compacting and its dense
+#: variant): in a loose packing (rho = 0.60, N = 8000, no contacts) two threads took 2.9x
+#: the CPU time of one.
+MIN_THREADED_CONTACT_FRACTION = 0.6
+
+_POOL: dict = {}
+
+
+def _thread_pool(size: int):
+    """A process-wide pool of ``size`` worker threads (created on first use)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    if size not in _POOL:
+        _POOL[size] = ThreadPoolExecutor(max_workers=size, thread_name_prefix="forcetopo-dem")
+    return _POOL[size]
+
+
+def _share_stripes(nstart, sstart, k):
+    """Stripe bounds of ``k`` threads with about equal numbers of list entries, or None if
+    there are fewer than two stripes a thread."""
+    ns = sstart.shape[0] - 1
+    if ns < 2 * k:
+        return None
+    work = nstart[sstart].astype(np.float64) + sstart  # entries + disks before each stripe
+    bounds = np.searchsorted(work, work[-1] * np.arange(k + 1) / k).astype(np.int64)
+    bounds[0] = 0
+    bounds[k] = ns
+    if np.any(np.diff(bounds) < 2):
+        return None
+    return bounds
 
 
 def _affine_speed_factor(woff, par) -> float:

@@ -1,0 +1,112 @@
+"""Speed of the threaded DEM sweep against one thread, on the same dense states.
+
+Run by hand (never from the test suite)::
+
+    python benchmarks/dem_threads.py                       # N = 8000 and 40,000, rho 0.85
+    python benchmarks/dem_threads.py --n 8000 --steps 1000 --repeats 3
+
+The engine uses more than one thread only from ``forcetopo.simulate.engine.MIN_THREADED_N``
+disks on and in dense packings (``MIN_THREADED_CONTACT_FRACTION``); this script lifts both
+bounds so that ``Engine(threads=k)`` runs :func:`forcetopo.simulate._kernels.thread_steps` on
+``k`` Python threads at any size, and times it against the serial engine on the states of
+``dem.py`` (kinetic
+friction, prepared at ``--prep-vc``, cached in ``--workdir``). The runs alternate (serial,
+then each thread count, in every repeat); rates are particle-steps per second of wall clock
+(bulk disks x steps / seconds of ``Engine.run``), medians over the repeats, and the speed-up
+is the median of the per-repeat ratios. It also checks that every thread count ends in the
+same bits as the serial run.
+
+Only a quiet machine gives a meaningful wall-clock speed-up (two threads that wait for each
+other at every step lose whenever one of them is descheduled): the script prints the load
+average at the start and the end. It also prints the CPU seconds of every run and the
+CPU-time ratio ``k * cpu(1 thread) / cpu(k threads)``, the speed-up the same runs would reach
+with every thread on a core of its own (waiting at a barrier counts as CPU time, so an
+imbalance between the threads lowers it); on a loaded machine that ratio is the better guide,
+but it is an estimate, not a measurement.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import dem  # noqa: E402
+
+import forcetopo.simulate.engine as engine_module  # noqa: E402
+from forcetopo.simulate.engine import Engine  # noqa: E402
+
+
+def timed(state: dict, *, threads: int, nsteps: int) -> tuple[float, float, Engine]:
+    """Particle-steps per second of ``nsteps`` steps from ``state`` with ``threads``, and the
+    CPU seconds of the process (all threads) they took."""
+    e = Engine(state["positions"], state["radii"], velocities=state["velocities"],
+               angular_velocities=state["angular_velocities"], kn=dem.KN_DEFAULT, kt=0.0,
+               e_n=dem.E_N, mu=dem.MU, dt=dem.DT, walls=state["walls"],
+               wall_speed=dem.VC_PAPER, threads=threads)
+    e.run(3)  # compile outside the timing
+    c0 = time.process_time()
+    t0 = time.perf_counter()
+    e.run(nsteps)
+    wall = time.perf_counter() - t0
+    return e.n * nsteps / wall, time.process_time() - c0, e
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--n", type=int, nargs="+", default=[8000, 40_000])
+    p.add_argument("--threads", type=int, nargs="+", default=[2])
+    p.add_argument("--steps", type=int, default=2000)
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--rho", type=float, default=0.85)
+    p.add_argument("--prep-vc", type=float, default=None,
+                   help="preparation wall speed (default: 1e-3 below N = 20,000, else 1e-2)")
+    p.add_argument("--workdir", type=Path,
+                   default=Path(tempfile.gettempdir()) / "forcetopo-bench-dem",
+                   help="cache of the prepared states (shared with dem.py)")
+    args = p.parse_args(argv)
+    args.workdir.mkdir(parents=True, exist_ok=True)
+    engine_module.MIN_THREADED_N = 0
+    engine_module.MIN_THREADED_CONTACT_FRACTION = 0.0
+    print(f"load average at the start: {os.getloadavg()}")
+    for n in args.n:
+        vc = args.prep_vc or (1e-3 if n < 20_000 else 1e-2)
+        state = dem.prepare_states(n, [args.rho], kt=0.0, rp=0.2, seed=0, prep_vc=vc,
+                                   workdir=args.workdir, reuse=True)[args.rho]
+        rates = {k: [] for k in [1, *args.threads]}
+        cpu = {k: [] for k in [1, *args.threads]}
+        same = True
+        for _ in range(args.repeats):
+            r1, c1, e1 = timed(state, threads=1, nsteps=args.steps)
+            rates[1].append(r1)
+            cpu[1].append(c1)
+            for k in args.threads:
+                rk, ck, ek = timed(state, threads=k, nsteps=args.steps)
+                rates[k].append(rk)
+                cpu[k].append(ck)
+                same &= bool(np.array_equal(e1.positions, ek.positions)
+                             and np.array_equal(e1.instant_force(), ek.instant_force()))
+        for k in args.threads:
+            ratio = statistics.median(b / a for a, b in zip(rates[1], rates[k]))
+            est = statistics.median(k * a / b for a, b in zip(cpu[1], cpu[k]))
+            print(f"N={n} rho={float(state['rho']):.3f} kinetic, {args.steps} steps: 1 thread "
+                  f"{statistics.median(rates[1]):.3g}, {k} threads "
+                  f"{statistics.median(rates[k]):.3g} particle-steps/s, speed-up {ratio:.2f} "
+                  f"(per repeat: {' '.join(f'{b / a:.2f}' for a, b in zip(rates[1], rates[k]))})"
+                  f"; CPU s 1 thread {' '.join(f'{c:.2f}' for c in cpu[1])}, {k} threads "
+                  f"{' '.join(f'{c:.2f}' for c in cpu[k])}, CPU-time ratio {est:.2f}"
+                  f"; same bits as one thread: {same}", flush=True)
+    print(f"load average at the end: {os.getloadavg()}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

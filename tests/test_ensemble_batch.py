@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from ensemble_cases import TINY, TINY_FLAGS, THRESHOLDS, assert_summaries_equal
 
+from forcetopo.ensemble.heartbeat import MEASURES_EXPONENTS, MEASURES_N1000
 from forcetopo.ensemble.run import (
     EnsembleRequest,
     _cost,
@@ -63,8 +64,15 @@ def test_longest_first_cost_orders_by_size_and_speed():
 
     costs = {name: _cost(_Job(None, 0, T(c))) for name, c in
              [("small", small), ("big", big), ("slow", slow)]}
-    assert costs["big"] == pytest.approx(8 * costs["small"])     # N**1.5
-    assert costs["slow"] == pytest.approx(10 * costs["small"])   # 1/vc
+    assert sorted(costs, key=costs.get) == ["small", "slow", "big"]
+
+    def measures(n):  # the measures' term of the model: independent of vc
+        return MEASURES_N1000 * (n / 1000) ** MEASURES_EXPONENTS[0]
+
+    simulation = {name: costs[name] - measures(c.n) for name, c in
+                  [("small", small), ("big", big), ("slow", slow)]}
+    assert simulation["big"] == pytest.approx(8 * simulation["small"])     # N**1.5
+    assert simulation["slow"] == pytest.approx(10 * simulation["small"])   # 1/vc
 
 
 def test_batch_errors_are_one_line(tmp_path):

@@ -189,6 +189,7 @@ def test_tiny_study_end_to_end(tiny_study, capsys):
         assert (root / "figures" / f"{stem}.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow  # the rerun and the redraw of the end-to-end study above (14 s)
 def test_tiny_study_rerun_and_redraw(tiny_study, tmp_path, monkeypatch, capsys):
     from forcetopo.cli import main
 

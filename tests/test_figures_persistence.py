@@ -80,11 +80,32 @@ def test_draw_figures_writes_them(tiny_reproduction, tmp_path):
                                                     "pd_total.png"]
 
 
+def _without_persistence(root, out):
+    """A copy of the export ``root`` whose summaries hold none of the persistence measures
+    (as an export made before they existed)."""
+    import shutil
+
+    import h5py
+
+    from forcetopo.measures import PERSISTENCE_KEYS
+
+    shutil.copytree(root, out)
+    for path in out.rglob("summary.h5"):
+        with h5py.File(path, "r+") as f:
+            doomed = []
+            f.visititems(lambda name, obj: doomed.append(name) if isinstance(obj, h5py.Dataset)
+                         and name.rsplit("/", 1)[-1] in PERSISTENCE_KEYS else None)
+            for name in doomed:
+                del f[name]
+    return out
+
+
 @pytest.mark.skipif(not MACHINE.is_dir(), reason="no exported machine data")
 def test_summaries_without_the_measures_skip_with_the_reason(tmp_path):
-    old = load_sources([MACHINE])
+    old = load_sources([_without_persistence(MACHINE, tmp_path / "old")])
     with pytest.raises(MissingData, match="pd_rate: .* has no change_w1_pd0_digital"):
         figure_pd_rate(old)
-    result = draw_figures([MACHINE], tmp_path, formats=["png"], only="pd_rate,pd_total")
+    result = draw_figures([tmp_path / "old"], tmp_path / "figures", formats=["png"],
+                          only="pd_rate,pd_total")
     assert not result.files
     assert set(result.skipped) == {"pd_rate", "pd_total"}

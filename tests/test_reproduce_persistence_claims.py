@@ -115,9 +115,11 @@ def test_on_the_tiny_reproduction(tiny_reproduction):
 
 @pytest.mark.skipif(not MACHINE.is_dir(), reason="no exported machine data")
 def test_on_the_committed_machine_data():
-    """Exported before the persistence measures: B1 is evaluated, the others wait."""
+    """The committed export holds the persistence measures: every new claim has its number,
+    its error and a verdict."""
     claims = {c.id: c for c in C.evaluate_claims([MACHINE])}
-    assert math.isfinite(claims["b1_change_075_080"].value)
-    for cid in NEW[1:]:
-        assert claims[cid].verdict == "not yet"
-        assert "hold no" in claims[cid].reason
+    for cid in NEW:
+        c = claims[cid]
+        assert c.verdict in ("agree", "disagree", "not yet")
+        assert "data missing" not in c.reason and "hold no" not in c.reason, (cid, c.reason)
+        assert math.isfinite(c.value) and math.isfinite(c.error)

@@ -2,8 +2,8 @@
 
 Run by hand (never from the test suite)::
 
-    git worktree add --detach ../corner-base a34e889    # the engine before wall_rows
-    python benchmarks/corner_speed.py --base ../corner-base
+    git worktree add --detach corner-base a34e889    # the engine before wall_rows
+    python benchmarks/corner_speed.py --base corner-base
 
 It prepares one dense packing (the paper's lattice of ``--n`` disks compressed to ``--rho``
 with static friction at ``--prep-vc``; cached in ``--workdir``) and starts three engines on it,

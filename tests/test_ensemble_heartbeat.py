@@ -12,6 +12,8 @@ import pytest
 import forcetopo.ensemble.run as run_module
 from forcetopo.ensemble.heartbeat import (
     HANG_FLOOR,
+    MEASURES_EXPONENTS,
+    MEASURES_N1000,
     STARTUP_SECONDS,
     Beating,
     HeartbeatWatch,
@@ -45,7 +47,9 @@ def test_default_timeout_follows_the_expected_cost():
     assert hang_timeout(big) == pytest.approx(0.25 * expected_seconds(big))
     assert hang_timeout(big) > 0.25 * 40.0 * 20 ** 1.5  # more than a quarter of an hour
     slower = hang_timeout({"n": 20000, "vc": 5e-5})  # the simulation takes twice as long
-    assert 1.5 * hang_timeout(big) < slower < 2 * hang_timeout(big)  # measures: not
+    small_exp, large_exp = MEASURES_EXPONENTS  # the measures' term does not depend on vc
+    measures = MEASURES_N1000 * 2.0 ** small_exp * 10.0 ** large_exp
+    assert slower - hang_timeout(big) == pytest.approx(0.25 * (expected_seconds(big) - measures))
     assert beat_interval(hang_timeout(small)) == 5.0 and beat_interval(2.0) == 0.4
 
 

@@ -161,7 +161,10 @@ def test_render_stopped_between_photos_prints_one_line(tmp_path, sig):
     assert proc.returncode == 128 + sig, err
     line = _one_line(err)
     assert line.startswith((f"Stopped by {sig.name};", f"Interrupted by {sig.name}")), err
-    assert 1 <= len(list(out.glob("d*.png"))) < N_PHOTOS
+    written = sorted(out.glob("d*.png"))
+    assert 1 <= len(written) < N_PHOTOS
+    for path in written:  # each photo written is whole: written atomically, before the stop
+        assert cv2.imread(str(path), cv2.IMREAD_UNCHANGED).shape[:2] == (120, 200), path
 
 
 # ----------------------------------------------------------------------------- solve

@@ -547,25 +547,38 @@ def test_three_pass_force_kernel_gives_the_same_bits(kt):
     K.forces(n, nt, eng.g, a[0], eng.rad_all, eng.inv_m, eng.nstart, eng.nj, a[1], eng.mb,
              eng.rec.copy(), a[2], eng.par, eng.sstart, 1.0, True, False)
     cap = eng.nj.shape[0]
+    own, rsum = np.empty(cap, dtype=np.int64), np.empty(cap)
+    K.entry_owners(n, eng.nstart, eng.nj, eng.rad_all, own, rsum)
     K.forces_fast(n, nt, eng.g, b[0], eng.rad_all, eng.nstart, eng.nj, b[1], eng.mb, b[2],
                   eng.par, eng.sstart, np.empty((K.NSCRATCH, cap)),
-                  np.empty(cap, dtype=np.int64), np.empty(n, dtype=np.int64),
-                  np.empty(n, dtype=np.int64), True)
+                  np.empty(cap, dtype=np.int64), own, rsum, np.empty(cap, dtype=np.int64),
+                  True)
     assert np.count_nonzero(a[0][:, :n]) > n
     for x, y in zip(a, b):
         np.testing.assert_array_equal(x, y)
 
 
-@pytest.mark.parametrize("kt", [KT, 0.0])
-def test_dense_three_pass_variant_gives_the_same_bits(kt):
+@pytest.mark.parametrize("kt, mu", [(KT, 0.5), (0.0, 0.5), (KT, 0.02), (0.0, 0.002)])
+def test_dense_three_pass_variant_gives_the_same_bits(kt, mu):
+    """The dense kernel takes every tangential force as uncapped in its vector loop and redoes
+    the capped contacts afterwards: the same bits as the scalar kernel, whether a few
+    contacts slide (mu = 0.5) or most of them (small mu)."""
     from forcetopo.simulate import _kernels as K
 
     eng = _run_dense(_compressed_packing(kt, 0.1), 600)
+    eng.par[K.P_MU] = mu
     n, nt = eng.n, eng.g.shape[2]
     a = [eng.frc.copy(), eng.xi.copy(), eng.fn_sum.copy()]
     b = [eng.frc.copy(), eng.xi.copy(), eng.fn_sum.copy()]
+    rec = eng.rec.copy()
     K.forces(n, nt, eng.g, a[0], eng.rad_all, eng.inv_m, eng.nstart, eng.nj, a[1], eng.mb,
-             eng.rec.copy(), a[2], eng.par, eng.sstart, 1.0, True, False)
+             rec, a[2], eng.par, eng.sstart, 1.0, True, True)
+    m = eng.nstart[n]
+    on = rec[0, :m] > 0.0
+    sliding = on & (rec[2, :m] >= mu * np.abs(rec[1, :m]) * (1.0 - 1e-12))
+    assert 0 < np.count_nonzero(sliding) < np.count_nonzero(on)  # both kinds present
+    if mu < 0.1:
+        assert np.count_nonzero(sliding) > 0.3 * np.count_nonzero(on)
     nc = K.forces_dense(n, nt, eng.g, b[0], eng.rad_all, eng.nstart, eng.nj, b[1], eng.mb,
                         b[2], eng.par, eng.sstart, np.empty((K.NSCRATCH, eng.nj.shape[0])),
                         True)

@@ -334,40 +334,48 @@ NSCRATCH = 11
 
 
 @jit
-def _gather(lo, hi, g, rad, nstart, nj, xi, mb, T, idx, cbeg, cend):
-    """Contacts of owners lo..hi-1 into T[:, c] from c = nstart[lo]; returns the end."""
-    c = nstart[lo]
-    for i in range(lo, hi):
-        xi_ = g[0, 0, i]
-        yi_ = g[1, 0, i]
+def entry_owners(N, nstart, nj, rad, own, rsum):
+    """Owner ``own[k]`` and radii sum ``rsum[k]`` of every entry of the current list (the
+    flat scan of :func:`_gather` reads them instead of walking the owners' short lists)."""
+    for i in range(U(N)):
         ri = rad[i]
-        cbeg[i] = c
-        for k in range(nstart[i], nstart[i + 1]):
-            j = nj[k]
-            dx = xi_ - g[0, 0, j]
-            dy = yi_ - g[1, 0, j]
-            rj = rad[j]
-            rs = ri + rj
-            r2 = dx * dx + dy * dy
-            if r2 >= rs * rs:
-                if xi[0, k] != 0.0 or xi[1, k] != 0.0:
-                    xi[0, k] = 0.0
-                    xi[1, k] = 0.0
-                continue
-            idx[c] = k
-            T[0, c] = dx
-            T[1, c] = dy
-            T[2, c] = g[0, 1, i] - g[0, 1, j]
-            T[3, c] = g[1, 1, i] - g[1, 1, j]
-            T[4, c] = g[2, 1, i]
-            T[5, c] = g[2, 1, j]
-            T[6, c] = ri
-            T[7, c] = rj
-            T[8, c] = xi[0, k]
-            T[9, c] = xi[1, k]
-            T[10, c] = mb[k]
-            c += 1
-        cend[i] = c
+        for k in range(U(nstart[i]), U(nstart[i + U(1)])):
+            own[k] = i
+            rsum[k] = ri + rad[U(nj[k])]
+
+
+@jit
+def _gather(m, g, rad, nj, xi, mb, own, rsum, T, idx, oc):
+    """The entries ``0 .. m-1`` in contact into ``T[:, c]``, their entry in ``idx[c]`` and
+    owner in ``oc[c]`` (in entry order); resets the springs of the others. Returns the number
+    of contacts. One flat loop over the entries: no branch on the owners' list lengths."""
+    c = 0
+    for k in range(U(m)):
+        i = U(own[k])
+        j = U(nj[k])
+        dx = g[0, 0, i] - g[0, 0, j]
+        dy = g[1, 0, i] - g[1, 0, j]
+        rs = rsum[k]
+        r2 = dx * dx + dy * dy
+        if r2 >= rs * rs:
+            if xi[0, k] != 0.0 or xi[1, k] != 0.0:
+                xi[0, k] = 0.0
+                xi[1, k] = 0.0
+            continue
+        idx[c] = k
+        oc[c] = i
+        T[0, c] = dx
+        T[1, c] = dy
+        T[2, c] = g[0, 1, i] - g[0, 1, j]
+        T[3, c] = g[1, 1, i] - g[1, 1, j]
+        T[4, c] = g[2, 1, i]
+        T[5, c] = g[2, 1, j]
+        T[6, c] = rad[i]
+        T[7, c] = rad[j]
+        T[8, c] = xi[0, k]
+        T[9, c] = xi[1, k]
+        T[10, c] = mb[k]
+        c += 1
     return c
 
 
@@ -465,13 +473,18 @@ def _pair_math(c0, c1, T, par):
 
 
 @jit
-def _scatter(lo, hi, N, nj, xi, T, idx, cbeg, cend, frc, fn_sum, want_fn, kt_on):
-    for i in range(lo, hi):
+def _scatter(c0, c1, N, nj, xi, T, idx, oc, frc, fn_sum, want_fn, kt_on):
+    """Forces and springs of the contacts ``c0 .. c1-1`` (one stripe's, in entry order) onto
+    their owners and partners. An owner's contacts are consecutive; owners without contacts
+    are skipped (adding their zero sums would leave every value unchanged)."""
+    c = c0
+    while c < c1:
+        i = oc[c]
         fxi = 0.0
         fyi = 0.0
         tqi = 0.0
         fni = 0.0
-        for c in range(cbeg[i], cend[i]):
+        while c < c1 and oc[c] == i:
             k = idx[c]
             j = nj[k]
             if kt_on:
@@ -491,6 +504,7 @@ def _scatter(lo, hi, N, nj, xi, T, idx, cbeg, cend, frc, fn_sum, want_fn, kt_on)
                 fni += afn
                 if j < N:
                     fn_sum[j] += afn
+            c += 1
         frc[0, i] += fxi
         frc[1, i] += fyi
         frc[2, i] += tqi
@@ -499,14 +513,27 @@ def _scatter(lo, hi, N, nj, xi, T, idx, cbeg, cend, frc, fn_sum, want_fn, kt_on)
 
 
 @jit
-def forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, idx, cbeg,
-                cend, want_fn):
+def _stripe_contacts(nc, oc, sstart, cs):
+    """``cs[s]``: the first contact whose owner lies in stripe ``s`` or above (``cs[ns]`` =
+    ``nc``)."""
+    c = 0
+    for s in range(sstart.shape[0]):
+        lo = sstart[s]
+        while c < nc and oc[c] < lo:
+            c += 1
+        cs[s] = c
+
+
+@jit
+def forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, idx, own,
+                rsum, oc, want_fn):
     """:func:`forces` (springs advanced, nothing recorded) in three passes; same bits.
 
-    Scratch: ``T`` (NSCRATCH, cap), ``idx`` (cap,) int64, ``cbeg``, ``cend`` (N,) int64.
-    Returns the number of contacts.
+    Scratch: ``T`` (NSCRATCH, cap), ``idx``, ``oc`` (cap,) int64; ``own`` (cap,) int64 and
+    ``rsum`` (cap,) filled by :func:`entry_owners` for the current list. Returns the number
+    of contacts.
     """
-    nc = _gather(0, N, g, rad, nstart, nj, xi, mb, T, idx, cbeg, cend)
+    nc = _gather(nstart[N], g, rad, nj, xi, mb, own, rsum, T, idx, oc)
     _pair_math(0, nc, T, par)
     for d in range(3):
         for i in range(Nt):
@@ -516,10 +543,11 @@ def forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, 
             fn_sum[i] = 0.0
     kt_on = par[P_KT] > 0.0
     ns = sstart.shape[0] - 1
+    cs = np.empty(ns + 1, dtype=np.int64)
+    _stripe_contacts(nc, oc, sstart, cs)
     for phase in range(2):
         for s in range(phase, ns, 2):
-            _scatter(sstart[s], sstart[s + 1], N, nj, xi, T, idx, cbeg, cend, frc, fn_sum,
-                     want_fn, kt_on)
+            _scatter(cs[s], cs[s + 1], N, nj, xi, T, idx, oc, frc, fn_sum, want_fn, kt_on)
     return nc
 
 
@@ -528,7 +556,13 @@ def forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, 
 # the pair arithmetic runs on every entry and a non-contact contributes exact zeros, which
 # leave every sum unchanged (x + 0.0 == x, and the sums start at +0.0), so again the bits
 # are those of forces(). Rows of T: dx, dy, dvx, dvy, w_i, w_j, r_i, r_j, then results
-# F_x, F_y, a_i (n x F_t), a_j (n x F_t), |F_n| in rows 0-4.
+# F_x, F_y, a_i (n x F_t), a_j (n x F_t), |F_n| in rows R_FX .. R_FN (0-4, over the inputs:
+# a row read and rewritten in the same pass costs no extra memory traffic).
+R_FX = 0
+R_FY = 1
+R_TI = 2
+R_TJ = 3
+R_FN = 4
 
 
 @jit
@@ -562,15 +596,49 @@ def _gather_radii(lo, hi, rad, nstart, nj, T):
 
 
 @jit
-def _pair_math_all(k0, k1, T, xi, mb, par):
-    """Pair arithmetic of every entry; returns the number of contacts."""
+def _kinematics(dx, dy, dvx0, dvy0, wi, wj, ri, rj, mbar, kn, gn):
+    """Geometry and relative motion of one pair (the first half of the pair arithmetic).
+
+    Returns ``r2, rs, nx, ny, ai, aj, fn, dtx, dty``: the squared centre distance, the radii
+    sum, the unit normal, the lever arms [d_ave], the normal force (linear spring and dashpot)
+    and the tangential relative velocity [d_ave / tau_c].
+    """
+    rs = ri + rj
+    r2 = dx * dx + dy * dy
+    dist = np.sqrt(r2)
+    inv = np.divide(1.0, dist)
+    nx = dx * inv
+    ny = dy * inv
+    ov = rs - dist
+    ai = ri - 0.5 * ov
+    aj = rj - 0.5 * ov
+    wa = wi * ai + wj * aj
+    dvx = dvx0 + wa * ny
+    dvy = dvy0 - wa * nx
+    dvn = dvx * nx + dvy * ny
+    fn = kn * ov - gn * mbar * dvn
+    dtx = dvx - dvn * nx
+    dty = dvy - dvn * ny
+    return r2, rs, nx, ny, ai, aj, fn, dtx, dty
+
+
+@jit
+def _pair_math_all(lo, hi, g, nstart, nj, T, xi, mb, par):
+    """Pair arithmetic of the entries of owners ``lo .. hi-1``; returns the number of contacts.
+
+    The vector loop takes every tangential force as uncapped, which spares it a square root
+    and a division per entry; the few contacts where the Coulomb cap acts (under 1 % in slow
+    compressions) are marked with ``T[R_FN, k] = -1`` and redone by :func:`_redo_capped`.
+    """
+    k0 = nstart[lo]
+    k1 = nstart[hi]
     kn = par[P_KN]
     kt = par[P_KT]
     gn = par[P_GN_DT]
     gt = par[P_GT_DT]
     mu = par[P_MU]
-    ikt = 1.0 / kt if kt > 0.0 else 0.0
     nc = 0
+    ncap = 0
     if kt > 0.0:
         for k in range(U(k0), U(k1)):
             dx = T[0, k]
@@ -580,7 +648,6 @@ def _pair_math_all(k0, k1, T, xi, mb, par):
             rs = ri + rj
             r2 = dx * dx + dy * dy
             contact = r2 < rs * rs
-            nc += 1 if contact else 0
             dist = np.sqrt(r2)
             inv = np.divide(1.0, dist)
             nx = dx * inv
@@ -604,25 +671,18 @@ def _pair_math_all(k0, k1, T, xi, mb, par):
             sy = sy - sn * ny
             ftx = -kt * sx - gt * mbar * dtx
             fty = -kt * sy - gt * mbar * dty
-            ft2 = ftx * ftx + fty * fty
-            capped = ft2 > fmax * fmax
-            s = np.divide(fmax, np.sqrt(ft2))
-            ftxc = ftx * s
-            ftyc = fty * s
-            sxc = -(ftxc + gt * mbar * dtx) * ikt
-            syc = -(ftyc + gt * mbar * dty) * ikt
-            ftx = ftxc if capped else ftx
-            fty = ftyc if capped else fty
-            sx = sxc if capped else sx
-            sy = syc if capped else sy
+            capped = (ftx * ftx + fty * fty > fmax * fmax) & contact
+            nc += 1 if contact else 0
+            ncap += 1 if capped else 0
             xi[0, k] = sx if contact else 0.0
             xi[1, k] = sy if contact else 0.0
             cr = nx * fty - ny * ftx
-            T[0, k] = fn * nx + ftx if contact else 0.0
-            T[1, k] = fn * ny + fty if contact else 0.0
-            T[2, k] = ai * cr if contact else 0.0
-            T[3, k] = aj * cr if contact else 0.0
-            T[4, k] = abs(fn) if contact else 0.0
+            T[R_FX, k] = fn * nx + ftx if contact else 0.0
+            T[R_FY, k] = fn * ny + fty if contact else 0.0
+            T[R_TI, k] = ai * cr if contact else 0.0
+            T[R_TJ, k] = aj * cr if contact else 0.0
+            afn = abs(fn) if contact else 0.0
+            T[R_FN, k] = -1.0 if capped else afn  # (one select each: a nested one is slow)
     else:
         for k in range(U(k0), U(k1)):
             dx = T[0, k]
@@ -632,7 +692,6 @@ def _pair_math_all(k0, k1, T, xi, mb, par):
             rs = ri + rj
             r2 = dx * dx + dy * dy
             contact = r2 < rs * rs
-            nc += 1 if contact else 0
             dist = np.sqrt(r2)
             inv = np.divide(1.0, dist)
             nx = dx * inv
@@ -651,18 +710,76 @@ def _pair_math_all(k0, k1, T, xi, mb, par):
             fmax = mu * abs(fn)
             ftx = -gt * mbar * dtx
             fty = -gt * mbar * dty
-            ft2 = ftx * ftx + fty * fty
-            capped = ft2 > fmax * fmax
-            s = np.divide(fmax, np.sqrt(ft2))
-            ftx = ftx * s if capped else ftx
-            fty = fty * s if capped else fty
+            capped = (ftx * ftx + fty * fty > fmax * fmax) & contact
+            nc += 1 if contact else 0
+            ncap += 1 if capped else 0
             cr = nx * fty - ny * ftx
-            T[0, k] = fn * nx + ftx if contact else 0.0
-            T[1, k] = fn * ny + fty if contact else 0.0
-            T[2, k] = ai * cr if contact else 0.0
-            T[3, k] = aj * cr if contact else 0.0
-            T[4, k] = abs(fn) if contact else 0.0
+            T[R_FX, k] = fn * nx + ftx if contact else 0.0
+            T[R_FY, k] = fn * ny + fty if contact else 0.0
+            T[R_TI, k] = ai * cr if contact else 0.0
+            T[R_TJ, k] = aj * cr if contact else 0.0
+            afn = abs(fn) if contact else 0.0
+            T[R_FN, k] = -1.0 if capped else afn  # (one select each: a nested one is slow)
+    if ncap > 0:
+        _redo_capped(lo, hi, g, nstart, nj, T, xi, mb, par, ncap)
     return nc
+
+
+@jit
+def _redo_capped(lo, hi, g, nstart, nj, T, xi, mb, par, ncap):
+    """The entries of owners ``lo .. hi-1`` that :func:`_pair_math_all` marked as capped
+    (``T[R_FN, k] < 0``), with the Coulomb cap: the operations of :func:`_stripe_forces`, so
+    the same bits. Their pair data are gathered again as :func:`_gather_all` does (the
+    results overwrote them); ``xi[:, k]`` holds the uncapped spring of the vector loop.
+    Cost: a scan of the entries up to the last of the ``ncap`` capped ones, and O(log N)
+    for each of them."""
+    kn = par[P_KN]
+    kt = par[P_KT]
+    gn = par[P_GN_DT]
+    gt = par[P_GT_DT]
+    mu = par[P_MU]
+    ikt = 1.0 / kt if kt > 0.0 else 0.0
+    k0 = U(nstart[lo])
+    k1 = U(nstart[hi])
+    left = ncap
+    for b0 in range(k0, k1, U(64)):  # blocks of 64 entries, counted by a vector loop
+        if left == 0:
+            break
+        b1 = min(b0 + U(64), k1)
+        nb = 0
+        for k in range(b0, b1):
+            nb += 1 if T[R_FN, k] < 0.0 else 0
+        if nb == 0:
+            continue
+        left -= nb
+        for k in range(b0, b1):
+            if T[R_FN, k] >= 0.0:
+                continue
+            i = U(np.searchsorted(nstart, k, side="right") - 1)  # the owner of entry k
+            j = U(nj[k])
+            mbar = mb[k]
+            r2, rs, nx, ny, ai, aj, fn, dtx, dty = _kinematics(
+                g[0, 0, i] - g[0, 0, j], g[1, 0, i] - g[1, 0, j], g[0, 1, i] - g[0, 1, j],
+                g[1, 1, i] - g[1, 1, j], g[2, 1, i], g[2, 1, j], T[6, k], T[7, k], mbar, kn, gn)
+            fmax = mu * abs(fn)
+            if kt > 0.0:
+                ftx = -kt * xi[0, k] - gt * mbar * dtx
+                fty = -kt * xi[1, k] - gt * mbar * dty
+            else:
+                ftx = -gt * mbar * dtx
+                fty = -gt * mbar * dty
+            s = fmax / math.sqrt(ftx * ftx + fty * fty)
+            ftx = ftx * s
+            fty = fty * s
+            if kt > 0.0:
+                xi[0, k] = -(ftx + gt * mbar * dtx) * ikt
+                xi[1, k] = -(fty + gt * mbar * dty) * ikt
+            cr = nx * fty - ny * ftx
+            T[R_FX, k] = fn * nx + ftx
+            T[R_FY, k] = fn * ny + fty
+            T[R_TI, k] = ai * cr
+            T[R_TJ, k] = aj * cr
+            T[R_FN, k] = abs(fn)
 
 
 @jit
@@ -679,16 +796,16 @@ def _scatter_all(lo, hi, nstart, nj, T, frc, fn_sum, want_fn):
         fni = 0.0
         for k in range(U(nstart[i]), U(nstart[i + U(1)])):
             j = U(nj[k])
-            fx = T[0, k]
-            fy = T[1, k]
+            fx = T[R_FX, k]
+            fy = T[R_FY, k]
             fxi += fx
             fyi += fy
-            tqi -= T[2, k]
+            tqi -= T[R_TI, k]
             frc[0, j] -= fx
             frc[1, j] -= fy
-            frc[2, j] -= T[3, k]
+            frc[2, j] -= T[R_TJ, k]
             if want_fn:
-                afn = T[4, k]
+                afn = T[R_FN, k]
                 fni += afn
                 fn_sum[j] += afn
         frc[0, i] += fxi
@@ -709,7 +826,7 @@ def forces_dense(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T,
     if not radii_ready:
         _gather_radii(0, N, rad, nstart, nj, T)
     _gather_all(0, N, g, rad, nstart, nj, T)
-    nc = _pair_math_all(0, nstart[N], T, xi, mb, par)
+    nc = _pair_math_all(0, N, g, nstart, nj, T, xi, mb, par)
     for d in range(3):
         for i in range(Nt):
             frc[d, i] = 0.0
@@ -776,16 +893,16 @@ def _scatter_own(lo, hi, nstart, tj, T, W, want_fn):
         fni = 0.0
         for k in range(U(nstart[i]), U(nstart[i + U(1)])):
             j = U(tj[k])
-            fx = T[0, k]
-            fy = T[1, k]
+            fx = T[R_FX, k]
+            fy = T[R_FY, k]
             fxi += fx
             fyi += fy
-            tqi -= T[2, k]
+            tqi -= T[R_TI, k]
             W[j, 0] -= fx
             W[j, 1] -= fy
-            W[j, 2] -= T[3, k]
+            W[j, 2] -= T[R_TJ, k]
             if want_fn:
-                afn = T[4, k]
+                afn = T[R_FN, k]
                 fni += afn
                 W[j, 3] += afn
         W[i, 0] += fxi
@@ -801,11 +918,11 @@ def _scatter_pull(c0, c1, xk, nj, T, W, want_fn):
     for c in range(U(c0), U(c1)):
         k = U(xk[c])
         j = U(nj[k])
-        W[j, 0] -= T[0, k]
-        W[j, 1] -= T[1, k]
-        W[j, 2] -= T[3, k]
+        W[j, 0] -= T[R_FX, k]
+        W[j, 1] -= T[R_FY, k]
+        W[j, 2] -= T[R_TJ, k]
         if want_fn:
-            W[j, 3] += T[4, k]
+            W[j, 3] += T[R_FN, k]
 
 
 @jit
@@ -1141,8 +1258,10 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
     nreb = 0
     T = np.empty((NSCRATCH, nj.shape[0]))
     idx = np.empty(nj.shape[0], dtype=np.int64)
-    cbeg = np.empty(N, dtype=np.int64)
-    cend = np.empty(N, dtype=np.int64)
+    oc = np.empty(nj.shape[0], dtype=np.int64)
+    own = np.empty(nj.shape[0], dtype=np.int64)
+    rsum = np.empty(nj.shape[0])
+    owners_ready = False  # own and rsum hold the owners and radii sums of the current list
     nc = 0
     radii_ready = False  # rows 6-7 of T hold the radii of the current list
     dmax2 = dmax2_in
@@ -1163,10 +1282,14 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
             tref[0] = t
             nreb += 1
             radii_ready = False
+            owners_ready = False
         last = s == nsteps - 1
         if T.shape[1] != nj.shape[0]:
             T = np.empty((NSCRATCH, nj.shape[0]))
             idx = np.empty(nj.shape[0], dtype=np.int64)
+            oc = np.empty(nj.shape[0], dtype=np.int64)
+            own = np.empty(nj.shape[0], dtype=np.int64)
+            rsum = np.empty(nj.shape[0])
             radii_ready = False
         if last:  # the scalar kernel records the contacts
             forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_sum, par, sstart,
@@ -1179,8 +1302,11 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
                                   T, accumulate, radii_ready)
                 radii_ready = True
             else:
+                if not owners_ready:
+                    entry_owners(N, nstart, nj, rad, own, rsum)
+                    owners_ready = True
                 nc = forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart,
-                                 T, idx, cbeg, cend, accumulate)
+                                 T, idx, own, rsum, oc, accumulate)
                 radii_ready = False  # the compacted rows overwrote them
         correct(N, g, frc, inv_m, inv_i, half_dt2)
         if accumulate:
@@ -1235,7 +1361,7 @@ def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, 
         if dmax > half_skin:
             return s
         _gather_all(lo, hi, g, rad, nstart, nj, T)
-        _pair_math_all(nstart[lo], nstart[hi], T, xi, mb, par)
+        _pair_math_all(lo, hi, g, nstart, nj, T, xi, mb, par)
         nb += 1
         barrier(sync, nthreads * nb)
         more = s < nsteps - 1

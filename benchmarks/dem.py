@@ -29,6 +29,7 @@ import json
 import math
 import os
 import platform
+import resource
 import shutil
 import statistics
 import subprocess
@@ -329,6 +330,7 @@ def full_compression_run(friction: str, *, n: int, rp: float, seed: int, workdir
     out = {"code": "forcetopo", "friction": friction, "n": n, "vc": vc, "marks": {}}
     engine.run(10)  # compile outside the timing
     t0 = time.perf_counter()
+    c0 = time.process_time()
     for rho in sorted(marks):
         total = steps_to_reach(rho, area=area, walls=lattice.walls, vc=vc, dt=DT)
         while engine.step < total:
@@ -356,6 +358,7 @@ def full_compression_run(friction: str, *, n: int, rp: float, seed: int, workdir
         np.savez(workdir / f"full_{friction}_n{n}_vc{vc:g}_rho{rho:.3f}.npz", **snapshot_of(engine))
     out["steps"] = engine.step
     out["seconds"] = time.perf_counter() - t0
+    out["cpu_seconds"] = time.process_time() - c0
     return out
 
 
@@ -383,9 +386,13 @@ def lammps_compression_run(friction: str, *, n: int, rp: float, seed: int, workd
     li.write_input_script(workdir / f"{tag}.in", data_file=f"{tag}.data", law=law, runs=segments,
                           id_ranges=ids, wall_speed=vc, skin=skin)
     log(f"  LAMMPS compression ({friction}) N={n} at vc={vc:g}: {totals[-1]} steps ...")
+    c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     runs = li.run_lammps(f"{tag}.in", log_file=f"{tag}.log", lmp=lmp, cwd=workdir)
+    c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     out = {"code": "lammps", "friction": friction, "n": n, "vc": vc, "marks": {},
-           "steps": sum(r.steps for r in runs), "seconds": sum(r.loop_time for r in runs)}
+           "steps": sum(r.steps for r in runs), "seconds": sum(r.loop_time for r in runs),
+           # CPU time of the whole LAMMPS process (set-up included: well under a second)
+           "cpu_seconds": (c1.ru_utime + c1.ru_stime) - (c0.ru_utime + c0.ru_stime)}
     elapsed = 0.0
     for rho, total, run, (_, dump_name) in zip(marks, totals, runs, segments):
         elapsed += run.loop_time
@@ -577,7 +584,8 @@ def main(argv=None) -> int:
                 results.append(res)
                 print(f"{code}: compression N=2000 0.60->0.90 at vc={res['vc']:g} ({friction}): "
                       f"{res['steps']} steps in {res['seconds'] / 60:.2f} min "
-                      f"({2000 * res['steps'] / res['seconds']:.3e} particle-steps/s)", flush=True)
+                      f"({2000 * res['steps'] / res['seconds']:.3e} particle-steps/s), CPU "
+                      f"{res['cpu_seconds'] / 60:.2f} min", flush=True)
                 for rho, st in res["marks"].items():
                     print(f"  at rho={st['rho']:.4f}: overlap mean {st['mean_pct']:.2f}% p99 "
                           f"{st['p99_pct']:.2f}% max {st['max_pct']:.2f}% of d_ave (bulk-bulk "

@@ -579,9 +579,11 @@ def test_dense_three_pass_variant_gives_the_same_bits(kt, mu):
     assert 0 < np.count_nonzero(sliding) < np.count_nonzero(on)  # both kinds present
     if mu < 0.1:
         assert np.count_nonzero(sliding) > 0.3 * np.count_nonzero(on)
+    cap = eng.nj.shape[0]
+    own = np.empty(cap, dtype=np.int64)
+    K.entry_owners(n, eng.nstart, eng.nj, eng.rad_all, own, np.empty(cap))
     nc = K.forces_dense(n, nt, eng.g, b[0], eng.rad_all, eng.nstart, eng.nj, b[1], eng.mb,
-                        b[2], eng.par, eng.sstart, np.empty((K.NSCRATCH, eng.nj.shape[0])),
-                        True)
+                        b[2], eng.par, eng.sstart, np.empty((K.NSCRATCH, cap)), own, True)
     assert 0 < nc < eng.nstart[n]  # both contacts and non-contact entries were present
     # the bulk disks' forces and sums (the wall rows are the dense kernel's scratch)
     np.testing.assert_array_equal(a[0][:, :n], b[0][:, :n])

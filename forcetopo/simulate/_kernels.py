@@ -566,23 +566,19 @@ R_FN = 4
 
 
 @jit
-def _gather_all(lo, hi, g, rad, nstart, nj, T):
-    """Rows 0-5 of ``T`` for the entries of owners ``lo .. hi-1`` (rows 6-7, the radii, change
-    only with the list: :func:`_gather_radii`)."""
-    for i in range(U(lo), U(hi)):
-        xi_ = g[0, 0, i]
-        yi_ = g[1, 0, i]
-        vxi = g[0, 1, i]
-        vyi = g[1, 1, i]
-        wi = g[2, 1, i]
-        for k in range(U(nstart[i]), U(nstart[i + U(1)])):
-            j = U(nj[k])
-            T[0, k] = xi_ - g[0, 0, j]
-            T[1, k] = yi_ - g[1, 0, j]
-            T[2, k] = vxi - g[0, 1, j]
-            T[3, k] = vyi - g[1, 1, j]
-            T[4, k] = wi
-            T[5, k] = g[2, 1, j]
+def _gather_all(k0, k1, g, own, nj, T):
+    """Rows 0-5 of ``T`` for the entries ``k0 .. k1-1`` (rows 6-7, the radii, change only with
+    the list: :func:`_gather_radii`). One flat loop over the entries, with their owners
+    ``own`` (:func:`entry_owners`): no branch on the owners' list lengths."""
+    for k in range(U(k0), U(k1)):
+        i = U(own[k])
+        j = U(nj[k])
+        T[0, k] = g[0, 0, i] - g[0, 0, j]
+        T[1, k] = g[1, 0, i] - g[1, 0, j]
+        T[2, k] = g[0, 1, i] - g[0, 1, j]
+        T[3, k] = g[1, 1, i] - g[1, 1, j]
+        T[4, k] = g[2, 1, i]
+        T[5, k] = g[2, 1, j]
 
 
 @jit
@@ -783,49 +779,66 @@ def _redo_capped(lo, hi, g, nstart, nj, T, xi, mb, par, ncap):
 
 
 @jit
-def _scatter_all(lo, hi, nstart, nj, T, frc, fn_sum, want_fn):
-    """Forces of the entries of owners ``lo .. hi-1`` onto the owners and their partners.
+def _scatter_all(k0, k1, own, nj, T, frc, fn_sum, want_fn):
+    """Forces of the entries ``k0 .. k1-1`` (whole owners' lists) onto the owners and their
+    partners.
 
+    One flat loop: an owner's entries are consecutive, and its own sums are written through
+    at every entry as ``value before its first entry + partial sum``, which after its last
+    entry is the value of summing first and adding once (no other entry touches an owner's
+    own row while its entries run: partners come later in the order). No branch on the list
+    lengths; owners without entries are skipped (their zero sums would change nothing).
     Wall partners get their share too (no branch on ``j < N``): the wall rows of ``frc`` and
     ``fn_sum`` are scratch, never read.
     """
-    for i in range(U(lo), U(hi)):
-        fxi = 0.0
-        fyi = 0.0
-        tqi = 0.0
-        fni = 0.0
-        for k in range(U(nstart[i]), U(nstart[i + U(1)])):
-            j = U(nj[k])
-            fx = T[R_FX, k]
-            fy = T[R_FY, k]
-            fxi += fx
-            fyi += fy
-            tqi -= T[R_TI, k]
-            frc[0, j] -= fx
-            frc[1, j] -= fy
-            frc[2, j] -= T[R_TJ, k]
-            if want_fn:
-                afn = T[R_FN, k]
-                fni += afn
-                fn_sum[j] += afn
-        frc[0, i] += fxi
-        frc[1, i] += fyi
-        frc[2, i] += tqi
+    prev = U(0xFFFFFFFFFFFFFFFF)
+    bx = 0.0
+    by = 0.0
+    bt = 0.0
+    bn = 0.0
+    sx = 0.0
+    sy = 0.0
+    st = 0.0
+    sn = 0.0
+    for k in range(U(k0), U(k1)):
+        i = U(own[k])
+        j = U(nj[k])
+        first = i != prev
+        prev = i
+        bx = frc[0, i] if first else bx
+        by = frc[1, i] if first else by
+        bt = frc[2, i] if first else bt
+        fx = T[R_FX, k]
+        fy = T[R_FY, k]
+        sx = (0.0 if first else sx) + fx
+        sy = (0.0 if first else sy) + fy
+        st = (0.0 if first else st) - T[R_TI, k]
+        frc[0, j] -= fx
+        frc[1, j] -= fy
+        frc[2, j] -= T[R_TJ, k]
+        frc[0, i] = bx + sx
+        frc[1, i] = by + sy
+        frc[2, i] = bt + st
         if want_fn:
-            fn_sum[i] += fni
+            afn = T[R_FN, k]
+            bn = fn_sum[i] if first else bn
+            sn = (0.0 if first else sn) + afn
+            fn_sum[j] += afn
+            fn_sum[i] = bn + sn
 
 
 @jit
-def forces_dense(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, want_fn,
+def forces_dense(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, own, want_fn,
                  radii_ready=False):
     """:func:`forces_fast` without compaction (same bits); returns the number of contacts.
 
-    With ``radii_ready``, rows 6-7 of ``T`` already hold the radii of the current list (left
-    there by the last call: the list and ``T`` unchanged since).
+    ``own``: the entries' owners (:func:`entry_owners`). With ``radii_ready``, rows 6-7 of
+    ``T`` already hold the radii of the current list (left there by the last call: the list
+    and ``T`` unchanged since).
     """
     if not radii_ready:
         _gather_radii(0, N, rad, nstart, nj, T)
-    _gather_all(0, N, g, rad, nstart, nj, T)
+    _gather_all(0, nstart[N], g, own, nj, T)
     nc = _pair_math_all(0, N, g, nstart, nj, T, xi, mb, par)
     for d in range(3):
         for i in range(Nt):
@@ -836,7 +849,8 @@ def forces_dense(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T,
     ns = sstart.shape[0] - 1
     for phase in range(2):
         for s in range(phase, ns, 2):
-            _scatter_all(sstart[s], sstart[s + 1], nstart, nj, T, frc, fn_sum, want_fn)
+            _scatter_all(nstart[sstart[s]], nstart[sstart[s + 1]], own, nj, T, frc, fn_sum,
+                         want_fn)
     return nc
 
 
@@ -883,33 +897,44 @@ def stripe_links(N, nstart, nj, sstart, bounds, tj, xk, xstart):
 
 
 @jit
-def _scatter_own(lo, hi, nstart, tj, T, W, want_fn):
-    """Forces of the entries of owners ``lo .. hi-1`` (one stripe) onto the owners and onto
-    their partners in the same stripe (the others go to a dummy row)."""
-    for i in range(U(lo), U(hi)):
-        fxi = 0.0
-        fyi = 0.0
-        tqi = 0.0
-        fni = 0.0
-        for k in range(U(nstart[i]), U(nstart[i + U(1)])):
-            j = U(tj[k])
-            fx = T[R_FX, k]
-            fy = T[R_FY, k]
-            fxi += fx
-            fyi += fy
-            tqi -= T[R_TI, k]
-            W[j, 0] -= fx
-            W[j, 1] -= fy
-            W[j, 2] -= T[R_TJ, k]
-            if want_fn:
-                afn = T[R_FN, k]
-                fni += afn
-                W[j, 3] += afn
-        W[i, 0] += fxi
-        W[i, 1] += fyi
-        W[i, 2] += tqi
+def _scatter_own(k0, k1, own, tj, T, W, want_fn):
+    """Forces of the entries ``k0 .. k1-1`` (one stripe's) onto the owners and onto their
+    partners in the same stripe (the others go to a dummy row); one flat loop, as
+    :func:`_scatter_all`."""
+    prev = U(0xFFFFFFFFFFFFFFFF)
+    bx = 0.0
+    by = 0.0
+    bt = 0.0
+    bn = 0.0
+    sx = 0.0
+    sy = 0.0
+    st = 0.0
+    sn = 0.0
+    for k in range(U(k0), U(k1)):
+        i = U(own[k])
+        j = U(tj[k])
+        first = i != prev
+        prev = i
+        bx = W[i, 0] if first else bx
+        by = W[i, 1] if first else by
+        bt = W[i, 2] if first else bt
+        fx = T[R_FX, k]
+        fy = T[R_FY, k]
+        sx = (0.0 if first else sx) + fx
+        sy = (0.0 if first else sy) + fy
+        st = (0.0 if first else st) - T[R_TI, k]
+        W[j, 0] -= fx
+        W[j, 1] -= fy
+        W[j, 2] -= T[R_TJ, k]
+        W[i, 0] = bx + sx
+        W[i, 1] = by + sy
+        W[i, 2] = bt + st
         if want_fn:
-            W[i, 3] += fni
+            afn = T[R_FN, k]
+            bn = W[i, 3] if first else bn
+            sn = (0.0 if first else sn) + afn
+            W[j, 3] += afn
+            W[i, 3] = bn + sn
 
 
 @jit
@@ -926,7 +951,7 @@ def _scatter_pull(c0, c1, xk, nj, T, W, want_fn):
 
 
 @jit
-def finish_stripe(a, frc, nstart, nj, T, W, tj, xk, xstart, fn_sum, sstart, want_fn):
+def finish_stripe(a, frc, nstart, nj, own, T, W, tj, xk, xstart, fn_sum, sstart, want_fn):
     """Complete the forces (and with ``want_fn`` the ``|F_n|`` sums) of the disks of stripe
     ``a``, the pair arithmetic of its entries and of the stripe below done."""
     lo = sstart[a]
@@ -938,7 +963,7 @@ def finish_stripe(a, frc, nstart, nj, T, W, tj, xk, xstart, fn_sum, sstart, want
         W[i, 3] = 0.0
     if a % 2 == 1:  # the even stripe below came first in forces()
         _scatter_pull(xstart[a], xstart[a + 1], xk, nj, T, W, want_fn)
-    _scatter_own(lo, hi, nstart, tj, T, W, want_fn)
+    _scatter_own(nstart[lo], nstart[hi], own, tj, T, W, want_fn)
     if a % 2 == 0:  # the odd stripe below came after
         _scatter_pull(xstart[a], xstart[a + 1], xk, nj, T, W, want_fn)
     for i in range(U(lo), U(hi)):
@@ -1296,15 +1321,16 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
                    1.0, True, True)
         else:
             # both variants give the same bits: choose by the contact fraction of the last
-            # step (dense packings: no compaction)
-            if 5 * nc > 3 * nstart[N]:
+            # step (the dense one, without compaction, is the faster above about 0.4-0.5 of
+            # the entries in contact: docs/benchmarks.md)
+            if not owners_ready:
+                entry_owners(N, nstart, nj, rad, own, rsum)
+                owners_ready = True
+            if 20 * nc > 9 * nstart[N]:
                 nc = forces_dense(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart,
-                                  T, accumulate, radii_ready)
+                                  T, own, accumulate, radii_ready)
                 radii_ready = True
             else:
-                if not owners_ready:
-                    entry_owners(N, nstart, nj, rad, own, rsum)
-                    owners_ready = True
                 nc = forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart,
                                  T, idx, own, rsum, oc, accumulate)
                 radii_ready = False  # the compacted rows overwrote them
@@ -1318,7 +1344,7 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
 @jit
 def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, accum,
                  fn_sum, nstart, nj, xi, mb, ref, tref, sstart, par, wall0, wlo, woff, T, W,
-                 tj, xk, xstart, bounds, sync, d2):
+                 own, tj, xk, xstart, bounds, sync, d2):
     """Thread ``t``'s share of up to ``nsteps`` steps of the dense sweep, run by ``nthreads``
     Python threads at once (each calls this with its own ``t``) on the same arrays.
 
@@ -1360,13 +1386,14 @@ def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, 
             dmax = max(dmax, vfac * vc * (tnow - tref[0]))
         if dmax > half_skin:
             return s
-        _gather_all(lo, hi, g, rad, nstart, nj, T)
+        _gather_all(nstart[lo], nstart[hi], g, own, nj, T)
         _pair_math_all(lo, hi, g, nstart, nj, T, xi, mb, par)
         nb += 1
         barrier(sync, nthreads * nb)
         more = s < nsteps - 1
         for a in range(a0, a1):
-            finish_stripe(a, frc, nstart, nj, T, W, tj, xk, xstart, fn_sum, sstart, accumulate)
+            finish_stripe(a, frc, nstart, nj, own, T, W, tj, xk, xstart, fn_sum, sstart,
+                          accumulate)
         dd = advance_range(lo, hi, g, frc, inv_m, inv_i, fn_sum, accum, ref, accumulate,
                            half_dt2, more)
         d2[8 * t] = dd

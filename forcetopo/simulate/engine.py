@@ -392,6 +392,8 @@ class Engine:
             xk = np.empty(cap, dtype=np.int64)
             xstart = np.empty(self.sstart.shape[0], dtype=np.int64)
             K.stripe_links(n, self.nstart, self.nj, self.sstart, bounds, tj, xk, xstart)
+            own = np.empty(cap, dtype=np.int64)
+            K.entry_owners(n, self.nstart, self.nj, self.rad_all, own, np.empty(cap))
             sync = np.zeros(1, dtype=np.int64)
             d2 = np.zeros(8 * k)
 
@@ -400,7 +402,7 @@ class Engine:
                     t, k, todo, self.step, accumulate, n, self.g, self.frc, self.rad_all,
                     self.inv_m, self.inv_i, self.accum, self.fn_sum, self.nstart, self.nj,
                     self.xi, self.mb, self.ref, self.tref, self.sstart, self.par, self.wall0,
-                    self.wlo, self.woff, T, W, tj, xk, xstart, bounds, sync, d2)
+                    self.wlo, self.woff, T, W, own, tj, xk, xstart, bounds, sync, d2)
 
             others = [pool.submit(work, t) for t in range(1, k)]
             taken = work(0)
@@ -668,9 +670,10 @@ class OverlapFractions(NamedTuple):
 MIN_THREADED_N = 8000
 
 #: Fewest contacts per list entry at the last step for which :meth:`Engine.run` uses more
-#: than one thread (the serial kernel's own bound between its compacting and its dense
-#: variant): in a loose packing (rho = 0.60, N = 8000, no contacts) two threads took 2.9x
-#: the CPU time of one.
+#: than one thread (the threaded sweep computes every entry, as the serial dense variant
+#: does; below this the serial compacting variant on one thread is the safer choice): in a
+#: loose packing (rho = 0.60, N = 8000, no contacts) two threads took 2.9x the CPU time of
+#: one.
 MIN_THREADED_CONTACT_FRACTION = 0.6
 
 _POOL: dict = {}

@@ -174,6 +174,38 @@ def _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2):
 
 
 @jit
+def _correct_predict_range(lo, hi, g, frc, inv_m, inv_i, half_dt2, ref):
+    """:func:`_correct_range` and then :func:`_predict_range` of the next step, in one pass
+    over ``g`` (the operations of the two, so the same bits); returns the largest squared
+    displacement from ``ref``."""
+    for d in range(3):
+        for i in range(U(lo), U(hi)):
+            if d < 2:
+                acc = frc[d, i] * inv_m[i]
+            else:
+                acc = frc[2, i] * inv_i[i]
+            corr = half_dt2 * acc - g[d, 2, i]
+            r0 = g[d, 0, i] + C0 * corr
+            r1 = g[d, 1, i] + C1 * corr
+            r2 = g[d, 2, i] + corr
+            r3 = g[d, 3, i] + C3 * corr
+            r4 = g[d, 4, i] + C4 * corr
+            g[d, 0, i] = r0 + r1 + r2 + r3 + r4
+            g[d, 1, i] = r1 + 2.0 * r2 + 3.0 * r3 + 4.0 * r4
+            g[d, 2, i] = r2 + 3.0 * r3 + 6.0 * r4
+            g[d, 3, i] = r3 + 4.0 * r4
+            g[d, 4, i] = r4
+    dmax = 0.0
+    for i in range(U(lo), U(hi)):
+        dx = g[0, 0, i] - ref[0, i]
+        dy = g[1, 0, i] - ref[1, i]
+        d2 = dx * dx + dy * dy
+        if d2 > dmax:
+            dmax = d2
+    return dmax
+
+
+@jit
 def predict(N, g, ref):
     """Gear predictor for the bulk disks; returns the largest squared displacement from ``ref``."""
     return _predict_range(0, N, g, ref)
@@ -980,12 +1012,12 @@ def advance_range(lo, hi, g, frc, inv_m, inv_i, fn_sum, accum, ref, accumulate, 
                   predict_next):
     """Corrector, accumulator and (with ``predict_next``) the next predictor of the disks
     ``lo .. hi-1``; returns their largest squared displacement (0 without prediction)."""
-    _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2)
     if accumulate:
         for i in range(U(lo), U(hi)):
             accum[i] += fn_sum[i]
     if predict_next:
-        return _predict_range(lo, hi, g, ref)
+        return _correct_predict_range(lo, hi, g, frc, inv_m, inv_i, half_dt2, ref)
+    _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2)
     return 0.0
 
 
@@ -1264,13 +1296,16 @@ def rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj, xi, mb, rec, ref,
 @jit
 def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, accum,
               fn_sum, nstart, nj, xi, mb, rec, ref, tref, sstart, par, wall0, wlo, woff, rmax,
-              predicted=False, dmax2_in=0.0):
-    """Advance ``nsteps`` Gear steps. Records contacts at the last step.
+              predicted=False, dmax2_in=0.0, record=True):
+    """Advance ``nsteps`` Gear steps. Records contacts at the last step (with ``record``).
 
     ``tref[0]`` is the time of the last rebuild (for the wall displacement). With
     ``predicted``, the bulk disks already carry the predictor of the first step, and
-    ``dmax2_in`` is their largest squared displacement from ``ref``. Returns
-    ``(nj, xi, mb, rec, sstart, n_rebuilds)``.
+    ``dmax2_in`` is their largest squared displacement from ``ref``. Without ``record``
+    (steps in the middle of a threaded run, in a dense packing) the last step is computed
+    like the others, starting with the dense variant, and ``rec`` is left as it was (the
+    results are the same bits either way). Returns ``(nj, xi, mb, rec, sstart,
+    n_rebuilds)``.
     """
     Nt = g.shape[2]
     dt = par[P_DT]
@@ -1287,7 +1322,7 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
     own = np.empty(nj.shape[0], dtype=np.int64)
     rsum = np.empty(nj.shape[0])
     owners_ready = False  # own and rsum hold the owners and radii sums of the current list
-    nc = 0
+    nc = 0 if record else nstart[N]  # (the contacts of the last step: variant choice)
     radii_ready = False  # rows 6-7 of T hold the radii of the current list
     dmax2 = dmax2_in
     for s in range(nsteps):
@@ -1316,7 +1351,7 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
             own = np.empty(nj.shape[0], dtype=np.int64)
             rsum = np.empty(nj.shape[0])
             radii_ready = False
-        if last:  # the scalar kernel records the contacts
+        if last and record:  # the scalar kernel records the contacts
             forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_sum, par, sstart,
                    1.0, True, True)
         else:
@@ -1334,7 +1369,11 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
                 nc = forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart,
                                  T, idx, own, rsum, oc, accumulate)
                 radii_ready = False  # the compacted rows overwrote them
-        correct(N, g, frc, inv_m, inv_i, half_dt2)
+        if last:
+            correct(N, g, frc, inv_m, inv_i, half_dt2)
+        else:  # with the next step's predictor
+            dmax2 = _correct_predict_range(0, N, g, frc, inv_m, inv_i, half_dt2, ref)
+            predicted = True
         if accumulate:
             for i in range(N):
                 accum[i] += fn_sum[i]

@@ -343,12 +343,12 @@ class Engine:
         if accumulate:
             self.accumulated_steps += nsteps
 
-    def _run_serial(self, nsteps, accumulate, predicted=False, dmax2=0.0):
+    def _run_serial(self, nsteps, accumulate, predicted=False, dmax2=0.0, record=True):
         self.nj, self.xi, self.mb, self.rec, self.sstart, nreb = K.run_steps(
             nsteps, self.step, accumulate, self.n, self.g, self.frc, self.rad_all,
             self.inv_m, self.inv_i, self.order, self.accum, self.fn_sum, self.nstart, self.nj,
             self.xi, self.mb, self.rec, self.ref, self.tref, self.sstart, self.par, self.wall0,
-            self.wlo, self.woff, self._rmax, predicted, dmax2)
+            self.wlo, self.woff, self._rmax, predicted, dmax2, record)
         self.step += nsteps
         self.n_rebuilds += int(nreb)
 
@@ -385,15 +385,10 @@ class Engine:
             if bounds is None:
                 return done
             n = self.n
-            cap = self.nj.shape[0]
-            T = np.empty((K.NSCRATCH, cap))
-            W = np.empty((n + 8 * k, 4))
-            tj = np.empty(cap, dtype=np.int64)
-            xk = np.empty(cap, dtype=np.int64)
+            T, W, tj, xk, own, rsum = self._sweep_scratch(self.nj.shape[0], k)
             xstart = np.empty(self.sstart.shape[0], dtype=np.int64)
             K.stripe_links(n, self.nstart, self.nj, self.sstart, bounds, tj, xk, xstart)
-            own = np.empty(cap, dtype=np.int64)
-            K.entry_owners(n, self.nstart, self.nj, self.rad_all, own, np.empty(cap))
+            K.entry_owners(n, self.nstart, self.nj, self.rad_all, own, rsum)
             sync = np.zeros(1, dtype=np.int64)
             d2 = np.zeros(8 * k)
 
@@ -411,10 +406,24 @@ class Engine:
             self.step += taken
             self._threaded_steps += taken
             done += taken
-            if done < nsteps:  # a list rebuild is due: that step on one thread
-                self._run_serial(1, accumulate, True, float(d2[::8].max()))
+            if done < nsteps:  # a list rebuild is due: that step on one thread (never the
+                # run's last step, which run() takes serially and records)
+                self._run_serial(1, accumulate, True, float(d2[::8].max()), record=False)
                 done += 1
         return done
+
+    def _sweep_scratch(self, cap: int, k: int) -> tuple:
+        """Scratch arrays of the threaded sweep for a list of ``cap`` entries and ``k``
+        threads, kept between calls (fresh pages cost a fault each: about 2 ms a list at
+        N = 40,000)."""
+        key = (cap, k)
+        if getattr(self, "_sweep_key", None) != key:
+            self._sweep_key = key
+            self._sweep_arrays = (
+                np.empty((K.NSCRATCH, cap)), np.empty((self.n + 8 * k, 4)),
+                np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64),
+                np.empty(cap, dtype=np.int64), np.empty(cap))
+        return self._sweep_arrays
 
     def reset_accumulator(self) -> None:
         """Zero the exposure accumulator."""

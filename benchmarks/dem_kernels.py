@@ -10,7 +10,7 @@ Run by hand (never from the test suite)::
 ``python benchmarks/dem.py``), for each N, rho and friction law it times, as the minimum over
 ``--repeats`` calls (on a shared machine the minimum of a call much shorter than a time slice
 is the least disturbed one): the dense variant's gather, pair arithmetic and scatter, the
-whole dense force evaluation, the compacting one, and the corrector with the next predictor.
+whole dense force evaluation, the compacting one, the predictor and the corrector.
 Times in microseconds per call; ``contacts`` is the fraction of the list entries in contact,
 which decides between the two variants (``run_steps``).
 
@@ -130,9 +130,10 @@ def parts(state: dict, kt: float, repeats: int) -> dict:
     out["dense force"] = best_us(dense_force, repeats)
     out["compacting force"] = best_us(fast_force, repeats)
     ref = e.ref.copy()
-    out["correct+predict"] = best_us(
-        lambda: K._correct_predict_range(0, n, e.g, e.frc, e.inv_m, e.inv_i, half_dt2, ref),
-        repeats)
+    out["predict"] = best_us(lambda: K.predict(n, e.g, ref), repeats)
+    e.g[:] = g0
+    out["correct"] = best_us(lambda: K.correct(n, e.g, e.frc, e.inv_m, e.inv_i, half_dt2),
+                             repeats)
     e.g[:] = g0
     return out
 

@@ -174,38 +174,6 @@ def _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2):
 
 
 @jit
-def _correct_predict_range(lo, hi, g, frc, inv_m, inv_i, half_dt2, ref):
-    """:func:`_correct_range` and then :func:`_predict_range` of the next step, in one pass
-    over ``g`` (the operations of the two, so the same bits); returns the largest squared
-    displacement from ``ref``."""
-    for d in range(3):
-        for i in range(U(lo), U(hi)):
-            if d < 2:
-                acc = frc[d, i] * inv_m[i]
-            else:
-                acc = frc[2, i] * inv_i[i]
-            corr = half_dt2 * acc - g[d, 2, i]
-            r0 = g[d, 0, i] + C0 * corr
-            r1 = g[d, 1, i] + C1 * corr
-            r2 = g[d, 2, i] + corr
-            r3 = g[d, 3, i] + C3 * corr
-            r4 = g[d, 4, i] + C4 * corr
-            g[d, 0, i] = r0 + r1 + r2 + r3 + r4
-            g[d, 1, i] = r1 + 2.0 * r2 + 3.0 * r3 + 4.0 * r4
-            g[d, 2, i] = r2 + 3.0 * r3 + 6.0 * r4
-            g[d, 3, i] = r3 + 4.0 * r4
-            g[d, 4, i] = r4
-    dmax = 0.0
-    for i in range(U(lo), U(hi)):
-        dx = g[0, 0, i] - ref[0, i]
-        dy = g[1, 0, i] - ref[1, i]
-        d2 = dx * dx + dy * dy
-        if d2 > dmax:
-            dmax = d2
-    return dmax
-
-
-@jit
 def predict(N, g, ref):
     """Gear predictor for the bulk disks; returns the largest squared displacement from ``ref``."""
     return _predict_range(0, N, g, ref)
@@ -1012,12 +980,12 @@ def advance_range(lo, hi, g, frc, inv_m, inv_i, fn_sum, accum, ref, accumulate, 
                   predict_next):
     """Corrector, accumulator and (with ``predict_next``) the next predictor of the disks
     ``lo .. hi-1``; returns their largest squared displacement (0 without prediction)."""
+    _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2)
     if accumulate:
         for i in range(U(lo), U(hi)):
             accum[i] += fn_sum[i]
     if predict_next:
-        return _correct_predict_range(lo, hi, g, frc, inv_m, inv_i, half_dt2, ref)
-    _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2)
+        return _predict_range(lo, hi, g, ref)
     return 0.0
 
 
@@ -1369,11 +1337,7 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
                 nc = forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart,
                                  T, idx, own, rsum, oc, accumulate)
                 radii_ready = False  # the compacted rows overwrote them
-        if last:
-            correct(N, g, frc, inv_m, inv_i, half_dt2)
-        else:  # with the next step's predictor
-            dmax2 = _correct_predict_range(0, N, g, frc, inv_m, inv_i, half_dt2, ref)
-            predicted = True
+        correct(N, g, frc, inv_m, inv_i, half_dt2)
         if accumulate:
             for i in range(N):
                 accum[i] += fn_sum[i]

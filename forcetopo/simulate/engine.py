@@ -671,10 +671,10 @@ class OverlapFractions(NamedTuple):
 
 #: Fewest bulk disks for which :meth:`Engine.run` uses more than one thread (below, ``threads
 #: > 1`` runs on one thread, with a warning). The threaded sweep
-#: (:func:`._kernels.thread_steps`) gives the serial bits for any thread count. From the CPU
-#: time two threads took for the work of one, two free cores would run 1.31-1.41x (N = 8000)
-#: and 1.58-1.69x (N = 40,000) faster than one (``2 cpu(1) / cpu(2)`` on a loaded machine,
-#: ``docs/benchmarks.md``, "DEM: unsigned indices and a napping barrier").
+#: (:func:`._kernels.thread_steps`) gives the serial bits for any thread count. On two free
+#: cores two threads ran 1.69x (N = 8000) and 1.80x (N = 40,000) faster than one (dense,
+#: kinetic; ``docs/benchmarks.md``, "DEM: capped contacts redone apart, flat loops over the
+#: list entries"); on busy cores they are slower than one.
 #: ``benchmarks/dem_threads.py`` ignores this bound.
 MIN_THREADED_N = 8000
 

@@ -625,6 +625,8 @@ def _pair_math_all(lo, hi, g, nstart, nj, T, xi, mb, par):
     The vector loop takes every tangential force as uncapped, which spares it a square root
     and a division per entry; the few contacts where the Coulomb cap acts (under 1 % in slow
     compressions) are marked with ``T[R_FN, k] = -1`` and redone by :func:`_redo_capped`.
+    The loops spell out the arithmetic of :func:`_kinematics` (which the redo calls); the
+    tests compare all of it bit for bit with :func:`forces`.
     """
     k0 = nstart[lo]
     k1 = nstart[hi]

@@ -162,7 +162,11 @@ def test_render_stopped_between_photos_prints_one_line(tmp_path, sig):
     line = _one_line(err)
     assert line.startswith((f"Stopped by {sig.name};", f"Interrupted by {sig.name}")), err
     written = sorted(out.glob("d*.png"))
-    assert 1 <= len(written) < N_PHOTOS
+    # the photos are rendered in the order given: the stop left the first few, none after a gap,
+    # and not the last one; no temporary file of a photo cut short stays behind
+    assert [p.name for p in written] == [f"d{k}.png" for k in range(len(written))]
+    assert len(written) < N_PHOTOS
+    assert not list(out.glob(".*.tmp-*")), sorted(out.iterdir())
     for path in written:  # each photo written is whole: written atomically, before the stop
         assert cv2.imread(str(path), cv2.IMREAD_UNCHANGED).shape[:2] == (120, 200), path
 

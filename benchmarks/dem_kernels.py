@@ -99,6 +99,7 @@ def parts(state: dict, kt: float, repeats: int) -> dict:
     K.entry_owners(n, e.nstart, e.nj, e.rad_all, own, rsum)
     T = np.empty((K.NSCRATCH, cap))
     idx, oc = np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64)
+    cs = np.empty(e.sstart.shape[0], dtype=np.int64)
     g0, xi0 = e.g.copy(), e.xi.copy()
     half_dt2 = 0.5 * 0.02 * 0.02
     out = {}
@@ -111,7 +112,7 @@ def parts(state: dict, kt: float, repeats: int) -> dict:
     def fast_force():
         e.xi[:] = xi0
         return K.forces_fast(n, nt, e.g, e.frc, e.rad_all, e.nstart, e.nj, e.xi, e.mb,
-                             e.fn_sum, e.par, e.sstart, T, idx, own, rsum, oc, False)
+                             e.fn_sum, e.par, e.sstart, T, idx, own, rsum, oc, cs, False)
 
     out["contacts"] = dense_force() / m
     K._gather_radii(0, n, e.rad_all, e.nstart, e.nj, T)

@@ -552,7 +552,7 @@ def test_three_pass_force_kernel_gives_the_same_bits(kt):
     K.forces_fast(n, nt, eng.g, b[0], eng.rad_all, eng.nstart, eng.nj, b[1], eng.mb, b[2],
                   eng.par, eng.sstart, np.empty((K.NSCRATCH, cap)),
                   np.empty(cap, dtype=np.int64), own, rsum, np.empty(cap, dtype=np.int64),
-                  True)
+                  np.empty(eng.sstart.shape[0], dtype=np.int64), True)
     assert np.count_nonzero(a[0][:, :n]) > n
     for x, y in zip(a, b):
         np.testing.assert_array_equal(x, y)

@@ -526,12 +526,12 @@ def _stripe_contacts(nc, oc, sstart, cs):
 
 @jit
 def forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, idx, own,
-                rsum, oc, want_fn):
+                rsum, oc, cs, want_fn):
     """:func:`forces` (springs advanced, nothing recorded) in three passes; same bits.
 
-    Scratch: ``T`` (NSCRATCH, cap), ``idx``, ``oc`` (cap,) int64; ``own`` (cap,) int64 and
-    ``rsum`` (cap,) filled by :func:`entry_owners` for the current list. Returns the number
-    of contacts.
+    Scratch: ``T`` (NSCRATCH, cap), ``idx``, ``oc`` (cap,) int64, ``cs`` (at least the
+    number of stripes + 1) int64; ``own`` (cap,) int64 and ``rsum`` (cap,) filled by
+    :func:`entry_owners` for the current list. Returns the number of contacts.
     """
     nc = _gather(nstart[N], g, rad, nj, xi, mb, own, rsum, T, idx, oc)
     _pair_math(0, nc, T, par)
@@ -543,7 +543,6 @@ def forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, 
             fn_sum[i] = 0.0
     kt_on = par[P_KT] > 0.0
     ns = sstart.shape[0] - 1
-    cs = np.empty(ns + 1, dtype=np.int64)
     _stripe_contacts(nc, oc, sstart, cs)
     for phase in range(2):
         for s in range(phase, ns, 2):
@@ -1291,6 +1290,7 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
     oc = np.empty(nj.shape[0], dtype=np.int64)
     own = np.empty(nj.shape[0], dtype=np.int64)
     rsum = np.empty(nj.shape[0])
+    cs = np.empty(sstart.shape[0], dtype=np.int64)
     owners_ready = False  # own and rsum hold the owners and radii sums of the current list
     nc = 0 if record else nstart[N]  # (the contacts of the last step: variant choice)
     radii_ready = False  # rows 6-7 of T hold the radii of the current list
@@ -1313,6 +1313,8 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
             nreb += 1
             radii_ready = False
             owners_ready = False
+            if cs.shape[0] < sstart.shape[0]:
+                cs = np.empty(sstart.shape[0], dtype=np.int64)
         last = s == nsteps - 1
         if T.shape[1] != nj.shape[0]:
             T = np.empty((NSCRATCH, nj.shape[0]))
@@ -1337,7 +1339,7 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
                 radii_ready = True
             else:
                 nc = forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart,
-                                 T, idx, own, rsum, oc, accumulate)
+                                 T, idx, own, rsum, oc, cs, accumulate)
                 radii_ready = False  # the compacted rows overwrote them
         correct(N, g, frc, inv_m, inv_i, half_dt2)
         if accumulate:

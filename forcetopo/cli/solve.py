@@ -6,13 +6,16 @@ balance, then all contacts jointly: a thin shell over :func:`forcetopo.solve_pho
 :func:`forcetopo.write_solution` (:mod:`forcetopo.photo.solve_photo`). Writes into ``--out``,
 atomically: ``contacts.csv``, ``disks.csv``, ``solved.h5`` (a forcetopo run file of
 one snapshot, for ``analyze``, the measures and ``compare``), ``residual.tiff`` /
-``residual.png`` and ``solve.json`` (parameters and provenance). See ``docs/solve.md``.
+``residual.png`` and ``solve.json`` (parameters, provenance, the fit's quality). Prints the
+``R²`` distribution and the flagged disks, and one ``Warning:`` line on stderr per problem
+(:mod:`forcetopo.photo.solve_report`). See ``docs/solve.md``.
 """
 
 from __future__ import annotations
 
 import os
 import sys
+import warnings
 
 from .. import defaults
 from ..defaults import CHANNELS, FIELDS
@@ -114,11 +117,9 @@ def _options(args):
 def run(args) -> int:
     """Run ``forcetopo solve``: parse, :func:`forcetopo.solve_photo`,
     :func:`forcetopo.write_solution`, print."""
-    import numpy as np
-
     from .._progress import ProgressBar
     from .._signals import catch_signals, exit_status
-    from ..errors import InputError, flags_in_messages
+    from ..errors import InputError, flag_message, flags_in_messages
     from ..photo.solve_photo import solve_photo, write_solution
 
     if args.centers and args.radius_range:
@@ -133,7 +134,9 @@ def run(args) -> int:
             bars.append(ProgressBar(total, enabled=False if args.quiet else None))
         bars[0].update(done, disk=done)
 
-    with flags_in_messages(vars(args)), catch_signals() as flag:
+    with flags_in_messages(vars(args)), catch_signals() as flag, \
+            warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         photo_solution = solve_photo(args.photo, options, progress=progress,
                                      stop=lambda: flag.signal)
     for bar in bars:
@@ -142,15 +145,20 @@ def run(args) -> int:
         write_solution(args.out, photo_solution)
     except OSError as exc:
         raise out_write_error(args.out, exc) from None
-    solution, out = photo_solution.solution, args.out
+    out = args.out
+    warned = [f"Warning: {' '.join(flag_message(m, vars(args)).split())}"
+              for m in dict.fromkeys(str(w.message) for w in caught)]
     if photo_solution.stopped_by:
+        print("\n".join(warned + [""]), end="", file=sys.stderr)
         print(f"Interrupted ({photo_solution.stopped_by}): disks not fitted are flagged "
               f"'stopped' in {os.path.join(out, 'disks.csv')}", file=sys.stderr)
         return exit_status(photo_solution.stopped_by)
+    report = photo_solution.report
     if not args.quiet:
-        flags = [f for f in solution.flags if f]
+        flagged = ", ".join(f"{name} {count}" for name, count in report.flags.items() if count)
         print(f"{photo_solution.radii.size} disks, {photo_solution.contacts.m} contacts "
-              f"solved in {photo_solution.seconds:.1f} s; median R^2 "
-              f"{np.nanmedian(solution.r2):.3f}; {len(flags)} disk(s) flagged; results in "
-              f"{out}", file=sys.stderr)
+              f"solved in {photo_solution.seconds:.1f} s; results in {out}", file=sys.stderr)
+        print(f"{report.summary_line()}; {report.n_flagged} disk(s) flagged"
+              + (f" ({flagged})" if flagged else ""), file=sys.stderr)
+    print("\n".join(warned + [""]), end="", file=sys.stderr)
     return 0

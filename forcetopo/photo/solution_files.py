@@ -31,6 +31,8 @@ __all__ = [
     "solution_snapshot",
     "write_solution_run",
     "write_residual_images",
+    "residual_colour_bar",
+    "RESIDUAL_RANGE",
 ]
 
 #: Columns of ``contacts.csv`` (the render's conventions plus standard errors).
@@ -152,10 +154,62 @@ def write_solution_run(path: str | os.PathLike, solution: ForceSolution, centers
     return path
 
 
+#: Range of the residual PNG's colour map (photo minus model, intensity in [0, 1]); beyond it
+#: the colours saturate.
+RESIDUAL_RANGE = 0.5
+#: The residual PNG's colour map (diverging: red, the photo brighter than the model).
+RESIDUAL_CMAP = "RdBu_r"
+#: The colour of the pixels outside the fitted disks (RGB in [0, 1]).
+_OUTSIDE = (0.5, 0.5, 0.5)
+
+
+def residual_colour_bar(height: int, *, vmax: float = RESIDUAL_RANGE,
+                        cmap: str = RESIDUAL_CMAP) -> np.ndarray:
+    """The residual PNG's colour bar as an RGB image, ``height`` pixels tall.
+
+    A vertical bar of ``cmap`` over ``-vmax .. vmax`` with ticks, labelled "photo − model"
+    (intensity, the photo's scale ``[0, 1]``), arrows at both ends (values beyond ``vmax``
+    saturate), and a grey swatch for the pixels outside the disks. Its text scales with
+    ``height`` (at least 240 pixels are drawn; crop or pad to the image it is joined to).
+
+    Returns
+    -------
+    (max(height, 240), W) uint8 ndarray, RGB
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+    from matplotlib.figure import Figure
+
+    h = max(int(height), 240)
+    font = float(np.clip(h / 45.0, 7.0, 28.0))
+    width = int(round(12.0 * font))
+    dpi = 100.0
+    fig = Figure(figsize=(width / dpi, h / dpi), dpi=dpi, facecolor="white")
+    FigureCanvasAgg(fig)
+    pad = 2.2 * font / h
+    cax = fig.add_axes((0.1, 3.5 * pad, 0.15, 1.0 - 5.0 * pad))
+    bar = fig.colorbar(ScalarMappable(Normalize(-vmax, vmax), cmap), cax=cax, extend="both")
+    bar.set_ticks(np.linspace(-vmax, vmax, 5))
+    bar.ax.tick_params(labelsize=font)
+    bar.set_label("photo − model [intensity 0..1]", fontsize=font)
+    sw = fig.add_axes((0.1, 0.6 * pad, 0.15, 1.4 * pad))
+    sw.set_facecolor(_OUTSIDE)
+    sw.set_xticks([])
+    sw.set_yticks([])
+    fig.text(0.3, 1.3 * pad, "outside disks", fontsize=0.8 * font, va="center")
+    fig.canvas.draw()
+    rgba = np.asarray(fig.canvas.buffer_rgba())
+    return np.ascontiguousarray(rgba[:, :, :3])
+
+
 def write_residual_images(directory: str | os.PathLike, image, model, *,
                           metadata: Mapping[str, Any] | None = None) -> list[Path]:
     """``residual.tiff`` (float32: photo minus model inside the disks, 0 outside) and
-    ``residual.png`` (the same in a diverging colour map, -0.5..0.5, for looking), atomic."""
+    ``residual.png`` (the same in a diverging colour map, ``-0.5 .. 0.5``, grey outside the
+    disks, the photo's pixels one for one, with the colour bar of
+    :func:`residual_colour_bar` on the right; a photo shorter than the bar is padded white
+    below), atomic."""
     import cv2
     import matplotlib
 
@@ -166,10 +220,16 @@ def write_residual_images(directory: str | os.PathLike, image, model, *,
     resid = np.where(np.isfinite(model), np.asarray(image, dtype=float) - model, 0.0)
     tiff = directory / "residual.tiff"
     write_tiff_float(tiff, resid, metadata={"what": "photo - model", **dict(metadata or {})})
-    rgba = matplotlib.colormaps["RdBu_r"](np.clip(resid + 0.5, 0, 1))
-    rgba[~np.isfinite(model)] = (0.5, 0.5, 0.5, 1.0)
-    bgr = np.ascontiguousarray((rgba[:, :, 2::-1] * 255).round().astype(np.uint8))
-    ok, buf = cv2.imencode(".png", bgr)
+    v = RESIDUAL_RANGE
+    rgba = matplotlib.colormaps[RESIDUAL_CMAP]((np.clip(resid, -v, v) + v) / (2 * v))
+    rgba[~np.isfinite(model)] = (*_OUTSIDE, 1.0)
+    rgb = (rgba[:, :, :3] * 255).round().astype(np.uint8)
+    bar = residual_colour_bar(rgb.shape[0])
+    height = bar.shape[0]
+    canvas = np.full((height, rgb.shape[1] + bar.shape[1], 3), 255, dtype=np.uint8)
+    canvas[:rgb.shape[0], :rgb.shape[1]] = rgb
+    canvas[:, rgb.shape[1]:] = bar
+    ok, buf = cv2.imencode(".png", np.ascontiguousarray(canvas[:, :, ::-1]))
     png = directory / "residual.png"
     write_bytes_atomically(png, buf.tobytes())
     return [tiff, png]

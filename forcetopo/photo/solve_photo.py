@@ -7,10 +7,11 @@ or the Hough transform: :func:`forcetopo.photo.pipeline.read_photo_disks`, the p
 (:func:`read_contact_rows`) or from the geometry, picks the field, and fits every disk, then all
 contacts jointly (:func:`forcetopo.photo.solve.solve_packing`). :func:`write_solution` writes
 ``contacts.csv``, ``disks.csv``, ``residual.tiff`` / ``residual.png``, ``solved.h5`` and
-``solve.json`` (parameters and provenance), each atomically.
+``solve.json`` (parameters, provenance and the fit's quality), each atomically. A poor fit,
+flagged disks or too few disks are warned (:class:`~forcetopo.photo.solve_report.SolveWarning`).
 
-Error messages name the parameters as ``name=`` (the fields of :class:`SolveOptions`); the
-command line shows its flags instead (:func:`forcetopo.errors.flags_in_messages`).
+Error and warning messages name the parameters as ``name=`` (the fields of
+:class:`SolveOptions`); the command line shows its flags instead (:func:`forcetopo.errors.flags_in_messages`).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import csv
 import math
 import os
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -192,6 +194,14 @@ class PhotoSolution:
                 "joint": o.joint, "balance_weight": o.balance_weight,
                 "stopped_by": self.stopped_by}
 
+    @property
+    def report(self):
+        """The fit's ``R²`` distribution, flags and warnings
+        (:func:`forcetopo.photo.solve_report.fit_report`)."""
+        from .solve_report import fit_report
+
+        return fit_report(self.solution)
+
 
 def read_contact_rows(path: str | os.PathLike, n_disks: int):
     """The contacts of a contacts CSV with header ``i,j[,angle]`` (other columns, e.g.
@@ -282,6 +292,12 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
     InputError
         An unreadable photo, centres or contacts file, or no disk detected.
 
+    Warns
+    -----
+    SolveWarning
+        ``PHOTO: ...``, one per problem of :attr:`PhotoSolution.report` (a poor fit, flagged
+        disks, too few disks; :mod:`forcetopo.photo.solve_report`); none for a stopped fit.
+
     Notes
     -----
     Cost: one bounded least-squares fit per disk of ``~max_disk_pixels`` pixels and
@@ -318,9 +334,15 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
     seconds = time.perf_counter() - t0
     reason = stop() if stop is not None else ""
     stopped_by = reason if isinstance(reason, str) else ("stop" if reason else "")
-    return PhotoSolution(path=path, options=o, intensity=intensity, centers=centers,
-                         radii=radii, contacts=contacts, field=field, solution=solution,
-                         seconds=seconds, stopped_by=stopped_by)
+    result = PhotoSolution(path=path, options=o, intensity=intensity, centers=centers,
+                           radii=radii, contacts=contacts, field=field, solution=solution,
+                           seconds=seconds, stopped_by=stopped_by)
+    if not stopped_by:
+        from .solve_report import SolveWarning
+
+        for message in result.report.warnings:
+            warnings.warn(f"{path}: {message}", SolveWarning, stacklevel=2)
+    return result
 
 
 def _fit_options(o: SolveOptions, field: str) -> dict:
@@ -334,7 +356,9 @@ def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) ->
     Files: ``contacts.csv`` and ``disks.csv``
     (:mod:`forcetopo.photo.solution_files`), ``residual.tiff`` / ``residual.png`` (photo minus
     the fitted model), ``solved.h5`` (a run file of one snapshot, status ``interrupted`` if
-    the fit was stopped) and ``solve.json`` (parameters, provenance, convergence).
+    the fit was stopped) and ``solve.json`` (parameters, provenance, convergence, and under
+    ``fit`` the ``R²`` distribution, the flagged disks and the warnings:
+    :meth:`forcetopo.photo.solve_report.FitReport.as_dict`).
 
     Returns
     -------
@@ -377,7 +401,8 @@ def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) ->
         source=ps.path, status="interrupted" if ps.stopped_by else "complete",
         provenance=provenance))
     record = {"params": s.params, "provenance": provenance, "converged": s.converged,
-              "n_disks": int(ps.radii.size), "n_contacts": int(ps.contacts.m)}
+              "n_disks": int(ps.radii.size), "n_contacts": int(ps.contacts.m),
+              "fit": ps.report.as_dict()}
     written.append(write_text_atomically(os.path.join(out_dir, "solve.json"),
                                          json.dumps(record, indent=2, default=float) + "\n"))
     return [Path(p) for p in written]

@@ -163,6 +163,9 @@ _LAZY = {
     "DistanceProfile": "forcetopo.compare",
     "best_match": "forcetopo.compare",
     "Match": "forcetopo.compare",
+    "second_minimum": "forcetopo.compare",
+    "match_warnings": "forcetopo.compare",
+    "CompareWarning": "forcetopo.compare",
     # simulation vs photos, like for like: rendered as the photo, solved forces
     "AsPhotoOptions": "forcetopo.compare",
     "rendered_curves": "forcetopo.compare",
@@ -194,6 +197,9 @@ _LAZY = {
     "solve_photo": "forcetopo.photo.solve_photo",
     "write_solution": "forcetopo.photo.solve_photo",
     "read_contact_rows": "forcetopo.photo.solve_photo",
+    "FitReport": "forcetopo.photo.solve_report",
+    "fit_report": "forcetopo.photo.solve_report",
+    "SolveWarning": "forcetopo.photo.solve_report",
     # other simulators' output as run files
     "import_lammps": "forcetopo.importers",
     "import_mercurydpm": "forcetopo.importers",

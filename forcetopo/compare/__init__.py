@@ -15,12 +15,17 @@ See ``docs/compare.md``. Importing this package loads neither matplotlib nor h5p
 from .as_photo import AsPhotoOptions, rendered_curves
 from .curves import QUANTITIES, SimulatedCurves, read_simulated_curves
 from .distance import (
+    MAX_DISTANCE_OVER_SPREAD,
     SPREAD_WINDOW,
+    CompareWarning,
     DistanceProfile,
     Match,
     best_match,
     curve_distance,
+    distance_noise,
     distance_profile,
+    match_warnings,
+    second_minimum,
     threshold_window,
 )
 from .photos import PhotoCurves, PhotoDisks, disk_betti_curves, photo_curves, photo_disks
@@ -35,6 +40,11 @@ __all__ = [
     "DistanceProfile",
     "Match",
     "best_match",
+    "second_minimum",
+    "distance_noise",
+    "match_warnings",
+    "CompareWarning",
+    "MAX_DISTANCE_OVER_SPREAD",
     "curve_distance",
     "distance_profile",
     "threshold_window",

@@ -338,7 +338,8 @@ def rendered_curves(source: str | os.PathLike, sim: SimulatedCurves, photo,
     n = np.array([np.mean([row[2] for row in curves[r]]) for r in rho], dtype=np.float64)
     out = SimulatedCurves(source=os.fspath(sim.source), rho=rho,
                           thresholds=sim.thresholds, mean=mean, std=std, count=count, n=n,
-                          resolution=sim.resolution, min_hole_area=sim.min_hole_area)
+                          resolution=sim.resolution, min_hole_area=sim.min_hole_area,
+                          rho_c_b0=sim.rho_c_b0, rho_c_z=sim.rho_c_z)
     provenance = {"options": opts.as_dict(), "pipeline": pipeline,
                   "cache": os.fspath(directory), "snapshots": len(chosen),
                   "runs": sorted({os.fspath(r) for r, _, _ in chosen})}

@@ -8,6 +8,7 @@ the curves were made with, so photos can be imaged the same way (:mod:`.photos`)
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,6 +46,10 @@ class SimulatedCurves:
         Force-image resolution of the ensemble's ``b0``/``b1`` [pixels per d_ave].
     min_hole_area : int
         Holes smaller than this were not counted in ``b1`` [pixels at ``resolution``].
+    rho_c_b0, rho_c_z : float
+        The ensemble's jamming density ρ_c, the inflection point of ``B0(ρ; F̄m)`` and of
+        ``Z(ρ)`` as its summary records them (:mod:`forcetopo.ensemble.reduce`; NaN: no
+        inflection found, or not known) [1].
     """
 
     source: str
@@ -56,6 +61,8 @@ class SimulatedCurves:
     n: np.ndarray
     resolution: float
     min_hole_area: int
+    rho_c_b0: float = math.nan
+    rho_c_z: float = math.nan
 
 
 def _is_export(summary_file: Path) -> bool:
@@ -140,4 +147,6 @@ def read_simulated_curves(path: str | os.PathLike) -> SimulatedCurves:
         n=np.asarray(summary.mean["n"], dtype=np.float64)[keep],
         resolution=resolution,
         min_hole_area=hole,
+        rho_c_b0=float(summary.rho_c_b0),
+        rho_c_z=float(summary.rho_c_z),
     )

@@ -26,7 +26,8 @@ from ..errors import InputError
 from .curves import QUANTITIES, SimulatedCurves
 
 __all__ = ["SPREAD_WINDOW", "curve_distance", "threshold_window", "DistanceProfile",
-           "distance_profile", "Match", "best_match"]
+           "distance_profile", "Match", "best_match", "second_minimum", "distance_noise",
+           "MAX_DISTANCE_OVER_SPREAD", "CompareWarning", "match_warnings"]
 
 #: Half-width of the ρ window over which the ensemble's variance is pooled for the spread [1].
 SPREAD_WINDOW = 0.02
@@ -113,6 +114,8 @@ class DistanceProfile:
     fbar_max : float
     n_thresholds : int
         K, thresholds in the window.
+    count : (P,) ndarray of int64, optional
+        Realizations behind the ensemble mean at each ρ (None: not known).
     """
 
     rho: np.ndarray
@@ -122,6 +125,7 @@ class DistanceProfile:
     quantities: tuple
     fbar_max: float
     n_thresholds: int
+    count: np.ndarray | None = None
 
 
 def distance_profile(photo: dict, sim: SimulatedCurves, *,
@@ -163,7 +167,8 @@ def distance_profile(photo: dict, sim: SimulatedCurves, *,
     spread = np.sqrt(_pooled(sim.rho, spread2, SPREAD_WINDOW))
     return DistanceProfile(rho=sim.rho.copy(), d=d, by_quantity=by_q, spread=spread,
                            quantities=qs, fbar_max=float(fbar_max),
-                           n_thresholds=int(mask.sum()))
+                           n_thresholds=int(mask.sum()),
+                           count=np.asarray(sim.count, dtype=np.int64).copy())
 
 
 def _pooled(rho, values, half_width):
@@ -192,8 +197,10 @@ class Match:
         ρ the photo cannot tell apart from ``rho_best`` given the simulated noise (both
         ``rho_best`` if ``spread`` is NaN) [1].
     rho_second, distance_second : float
-        The lowest local minimum of ``d(ρ)`` outside ``[rho_low, rho_high]`` (NaN if none):
-        another ρ region that fits [1].
+        The lowest other local minimum of ``d(ρ)``, inside or outside
+        ``[rho_low, rho_high]``, that ``d`` has to climb out of by more than the noise of
+        ``d`` itself (:func:`second_minimum`) on the way to ``rho_best``: another ρ region
+        that fits (NaN if none) [1].
     """
 
     rho_best: float
@@ -203,6 +210,59 @@ class Match:
     rho_high: float
     rho_second: float
     distance_second: float
+
+
+def distance_noise(profile: DistanceProfile) -> np.ndarray:
+    """How much ``d(ρ)`` can move by chance at each ρ: the standard error of the ensemble
+    mean, ``s(ρ) / sqrt(n(ρ))`` [1].
+
+    ``d`` is the distance to a mean of ``n`` realizations; that mean is off by its standard
+    error, of RMS ``s / sqrt(n)`` over the thresholds, and by the triangle inequality ``d``
+    is off by at most as much. Without ``profile.count`` the spread itself (``n = 1``);
+    0 where the spread is unknown (NaN: one realization), so that any rise counts.
+
+    Returns
+    -------
+    (P,) ndarray of float64
+    """
+    s = np.asarray(profile.spread, dtype=np.float64)
+    n = (np.ones(s.shape) if profile.count is None
+         else np.maximum(np.asarray(profile.count, dtype=np.float64), 1.0))
+    return np.where(np.isfinite(s), s / np.sqrt(n), 0.0)
+
+
+def second_minimum(profile: DistanceProfile, best: int | None = None) -> int | None:
+    """The index of the second-best minimum of ``d(ρ)``, or None.
+
+    Candidates are the local minima of ``d`` (``d[k]`` no larger than its neighbours; an end
+    of the ρ grid counts) other than ``best``. A candidate is a separate minimum when, on the
+    way from it to ``best``, ``d`` rises above ``d[k]`` by more than :func:`distance_noise`
+    at ``k``: a dip that the sampling noise of the ensemble mean could not make. The lowest
+    such minimum is returned, wherever it lies, inside the range within the spread of the
+    best or outside it.
+
+    Parameters
+    ----------
+    profile : DistanceProfile
+    best : int, optional
+        Index of the best ρ (default ``argmin d``).
+
+    Returns
+    -------
+    int or None
+    """
+    d = np.asarray(profile.d, dtype=np.float64)
+    i = int(np.argmin(d)) if best is None else int(best)
+    noise = distance_noise(profile)
+    found = None
+    for k in range(d.size):
+        if k == i or (k > 0 and d[k] > d[k - 1]) or (k < d.size - 1 and d[k] > d[k + 1]):
+            continue
+        lo, hi = min(k, i), max(k, i)
+        rise = float(np.max(d[lo:hi + 1])) - d[k]
+        if rise > noise[k] and rise > 0 and (found is None or d[k] < d[found]):
+            found = k
+    return found
 
 
 def best_match(profile: DistanceProfile) -> Match:
@@ -226,13 +286,59 @@ def best_match(profile: DistanceProfile) -> Match:
     if math.isfinite(s):
         within = np.flatnonzero(d <= d[i] + s)
         lo, hi = int(within.min()), int(within.max())
-    minima = [k for k in range(d.size) if (k < lo or k > hi)
-              and (k == 0 or d[k] <= d[k - 1]) and (k == d.size - 1 or d[k] <= d[k + 1])]
-    if minima:
-        j = min(minima, key=lambda k: d[k])
+    j = second_minimum(profile, i)
+    if j is not None:
         second, dsecond = float(rho[j]), float(d[j])
     else:
         second = dsecond = math.nan
     return Match(rho_best=float(rho[i]), distance=float(d[i]), spread=s,
                  rho_low=float(rho[lo]), rho_high=float(rho[hi]), rho_second=second,
                  distance_second=dsecond)
+
+
+#: ``distance / spread`` above this at the best ρ: no simulated ρ is within a few spreads
+#: of the photo (warned by :func:`match_warnings`) [1].
+MAX_DISTANCE_OVER_SPREAD = 3.0
+
+
+class CompareWarning(UserWarning):
+    """A comparison whose best ρ should not be taken at face value
+    (:func:`match_warnings`)."""
+
+
+def match_warnings(match: Match, profile: DistanceProfile) -> list[str]:
+    """What a user should know before reading a match, one sentence each.
+
+    - ``distance / spread >`` :data:`MAX_DISTANCE_OVER_SPREAD`: even the best ρ is further
+      from the photo than a few simulated realizations are from their mean, so the
+      ensemble's packings do not look like the photo and ``rho_best`` is only the least bad;
+    - no spread at the best ρ (one realization): ``d(ρ)`` cannot be judged against the
+      simulated noise, and the range ``rho_low .. rho_high`` is the best ρ alone.
+
+    Parameters
+    ----------
+    match : Match
+    profile : DistanceProfile
+        Of the same comparison (its ``count``, the realizations at each ρ).
+
+    Returns
+    -------
+    list of str
+        Empty when there is nothing to warn about.
+    """
+    out = []
+    s = match.spread
+    if math.isfinite(s) and s > 0 and match.distance / s > MAX_DISTANCE_OVER_SPREAD:
+        out.append(f"no simulated rho is within {MAX_DISTANCE_OVER_SPREAD:g} spreads of the "
+                   f"photo: at the best rho = {match.rho_best:.3f}, d = {match.distance:.4f} "
+                   f"is {match.distance / s:.1f} spreads ({s:.4f}); the ensemble's packings "
+                   "do not look like this photo and its best rho is only the least unlike")
+    elif not math.isfinite(s):
+        rho = np.asarray(profile.rho, dtype=np.float64)
+        i = int(np.argmin(np.abs(rho - match.rho_best)))
+        n = None if profile.count is None else int(np.asarray(profile.count)[i])
+        many = "one realization" if n is not None and n <= 1 else "no spread"
+        out.append(f"the ensemble has {many} at the best rho = {match.rho_best:.3f}: no "
+                   "spread to judge d by, so no rho range and no distance/spread (the range "
+                   "is the best rho alone); use 2 or more realizations")
+    return out

@@ -3,13 +3,21 @@
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass, field
 
 from .. import defaults
 from ..errors import InputError
 from .curves import QUANTITIES, SimulatedCurves
 from .diagrams import DiagramProfile
-from .distance import DistanceProfile, Match, best_match, distance_profile
+from .distance import (
+    CompareWarning,
+    DistanceProfile,
+    Match,
+    best_match,
+    distance_profile,
+    match_warnings,
+)
 from .as_photo import AsPhotoOptions
 from .photos import PhotoCurves, PhotoDisks, disk_betti_curves, photo_disks, photo_options
 
@@ -47,6 +55,9 @@ class PhotoComparison:
         own (``as-photo``: the rendered ones).
     provenance : dict
         How the comparison was made (mode, options, solution file, renders).
+    warnings : tuple of str
+        What to know before reading the match (:func:`~.distance.match_warnings`; also
+        issued as :class:`~.distance.CompareWarning` and recorded in ``compare.json``).
     """
 
     disks: PhotoDisks
@@ -57,6 +68,7 @@ class PhotoComparison:
     mode: str = defaults.COMPARE_MODE
     reference: SimulatedCurves | None = None
     provenance: dict = field(default_factory=dict)
+    warnings: tuple = ()
 
     @property
     def path(self) -> str:
@@ -117,6 +129,12 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
     -------
     PhotoComparison
 
+    Warns
+    -----
+    CompareWarning
+        Even the best ρ is more than ``MAX_DISTANCE_OVER_SPREAD`` spreads from the photo, or
+        the ensemble has one realization there (:func:`~.distance.match_warnings`).
+
     Examples
     --------
     >>> sim = read_simulated_curves("runs/poly-static")               # doctest: +SKIP
@@ -168,10 +186,13 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
         diagrams = diagram_profile(disks, sim.source, metric=metric,
                                    resolution=sim.resolution if resolution is None
                                    else resolution)
-    return PhotoComparison(disks=disks, curves=curves, profile=profile,
-                           match=best_match(profile), diagrams=diagrams,
-                           mode=provenance["mode"], reference=reference,
-                           provenance=provenance)
+    match = best_match(profile)
+    messages = tuple(match_warnings(match, profile))
+    for message in messages:
+        warnings.warn(message, CompareWarning, stacklevel=2)
+    return PhotoComparison(disks=disks, curves=curves, profile=profile, match=match,
+                           diagrams=diagrams, mode=provenance["mode"], reference=reference,
+                           provenance=provenance, warnings=messages)
 
 
 def check_comparison(mode: str, *, solution=None, as_photo=None, cache_dir=None) -> None:

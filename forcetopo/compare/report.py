@@ -15,7 +15,7 @@ from .curves import QUANTITIES, SimulatedCurves
 __all__ = ["COMPARE_COLUMNS", "DISTANCE_COLUMNS", "CURVE_COLUMNS", "write_compare_csv",
            "write_distances_csv", "write_curves_csv", "write_provenance_json",
            "plot_comparison", "format_table",
-           "plot_names", "within_level_runs"]
+           "plot_names", "within_level_runs", "rho_c_marks", "mark_rho_c"]
 
 COMPARE_COLUMNS = (
     "photo", "n_disks", "quantities", "fbar_max", "rho_best", "distance", "spread",
@@ -113,19 +113,27 @@ def write_curves_csv(path, comparisons) -> None:
 
 
 def write_provenance_json(path, comparisons, sim: SimulatedCurves) -> None:
-    """``compare.json``: the forcetopo version, the ensemble and, per photo, what was compared
-    (``mode``) and how (options, solution file, renders)."""
+    """``compare.json``: the forcetopo version, the ensemble and its ρ_c, and per photo what
+    was compared (``mode``), how (options, solution file, renders) and the warnings of its
+    match."""
     import json
 
     from .. import __version__
     from .._atomic import write_text_atomically
 
     record = {"forcetopo": __version__, "ensemble": sim.source,
+              "rho_c_b0": _json_number(sim.rho_c_b0), "rho_c_z": _json_number(sim.rho_c_z),
               "photos": [{"photo": c.path, "mode": c.mode,
                           "quantities": list(c.profile.quantities),
                           "fbar_max": c.profile.fbar_max, "rho_best": c.match.rho_best,
-                          **c.provenance} for c in comparisons]}
+                          "warnings": list(c.warnings), **c.provenance}
+                         for c in comparisons]}
     write_text_atomically(path, json.dumps(record, indent=1, default=str) + "\n")
+
+
+def _json_number(value):
+    value = float(value)
+    return value if math.isfinite(value) else None
 
 
 def plot_names(paths) -> dict:
@@ -173,16 +181,38 @@ def within_level_runs(rho, d, level: float) -> list[tuple[float, float]]:
     return runs
 
 
+def rho_c_marks(sim: SimulatedCurves) -> list[tuple[str, float]]:
+    """The ensemble's jamming densities drawn on ``d(ρ)``: ``("B0", ρ_c)`` from the
+    inflection of ``B0(ρ; F̄m)`` and ``("Z", ρ_c)`` from that of ``Z(ρ)``, those known."""
+    return [(name, float(v)) for name, v in (("B0", sim.rho_c_b0), ("Z", sim.rho_c_z))
+            if math.isfinite(v)]
+
+
+def mark_rho_c(ax, sim: SimulatedCurves) -> list[float]:
+    """Draw the ensemble's ρ_c (:func:`rho_c_marks`) on the ``d(ρ)`` axes as vertical lines,
+    or say in the axes that the ensemble's summary has none; return the ρ_c drawn."""
+    marks = rho_c_marks(sim)
+    for (name, value), style in zip(marks, ("-.", (0, (1, 1.5)))):
+        ax.axvline(value, color="C1", lw=1.0, ls=style,
+                   label=fr"$\rho_c$ ({name}) = {value:.3f}")
+    if not marks:
+        ax.text(0.98, 0.02, r"$\rho_c$: none in the ensemble summary", ha="right",
+                transform=ax.transAxes, fontsize="x-small", color="C1")
+    return [v for _, v in marks]
+
+
 def plot_comparison(path, comparison, sim: SimulatedCurves) -> None:
     """One PNG: the photo's ``B0/N`` and ``B1/N`` over the ensemble's at the best ρ (band:
-    ± one standard deviation over realizations) and at ρ_best ± 0.05, and ``d(ρ)``."""
+    ± one standard deviation over realizations) and at ρ_best ± 0.05, and ``d(ρ)`` with the
+    best and second minimum, the level and range within the spread, and the ensemble's ρ_c
+    (:func:`mark_rho_c`)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     from ..raster import atomic_write
 
     c, m = comparison, comparison.match
-    sim = c.reference or sim
+    ensemble, sim = sim, c.reference or sim
     photo_axis, sim_axis = _AXIS_LABELS.get(c.mode, _AXIS_LABELS["g2-disks"])
     fig = Figure(figsize=(12, 3.8), layout="constrained")
     FigureCanvasAgg(fig)
@@ -218,10 +248,14 @@ def plot_comparison(path, comparison, sim: SimulatedCurves) -> None:
                    label="best + simulated spread")
         for lo, hi in within_level_runs(p.rho, p.d, m.distance + m.spread):
             ax.axvspan(lo, hi, color="C3", alpha=0.12, lw=0)
+    else:
+        ax.text(0.02, 0.98, "no spread (one realization): no range", transform=ax.transAxes,
+                fontsize="x-small", va="top", color="C3")
     ax.plot([m.rho_best], [m.distance], "o", color="C3", label=fr"best $\rho$ = {m.rho_best:.3f}")
     if math.isfinite(m.rho_second):
         ax.plot([m.rho_second], [m.distance_second], "s", mfc="none", color="C3",
                 label=fr"second $\rho$ = {m.rho_second:.3f}")
+    mark_rho_c(ax, ensemble)
     ax.set_xlabel(r"packing fraction $\rho$")
     ax.set_ylabel(r"distance $d(\rho)$ [B/N, rms over $\bar F$]")
     ax.set_ylim(bottom=0)
@@ -242,7 +276,8 @@ def plot_comparison(path, comparison, sim: SimulatedCurves) -> None:
 
 
 def format_table(comparisons) -> str:
-    """The result table printed by ``forcetopo compare`` (one line per photo)."""
+    """The result table printed by ``forcetopo compare`` (one line per photo; the ρ range is
+    ``-`` without a spread)."""
     head = (f"{'photo':<24} {'N':>5} {'rho_best':>8} {'d':>8} {'spread':>8} "
             f"{'rho range':>13} {'rho_2nd':>8} {'d_2nd':>8} mode")
     lines = [head]
@@ -251,8 +286,10 @@ def format_table(comparisons) -> str:
 
         def f(v, fmt):
             return format(v, fmt) if math.isfinite(v) else "-"
+        span = (f"{m.rho_low:>6.3f}-{m.rho_high:<6.3f}" if math.isfinite(m.spread)
+                else f"{'-':>13}")
         lines.append(f"{os.path.basename(c.path)[:24]:<24} {c.curves.n_disks:>5} "
                      f"{m.rho_best:>8.3f} {m.distance:>8.4f} {f(m.spread, '8.4f'):>8} "
-                     f"{m.rho_low:>6.3f}-{m.rho_high:<6.3f} {f(m.rho_second, '8.3f'):>8} "
+                     f"{span} {f(m.rho_second, '8.3f'):>8} "
                      f"{f(m.distance_second, '8.4f'):>8} {c.mode}")
     return "\n".join(lines)

@@ -164,3 +164,30 @@ def test_earlier_results_are_kept_when_every_photo_fails(poly_static, snapshot_p
                  "--out", str(out), "--no-plots"]) == 2
     assert f"Error: {tmp_path / 'missing.png'}: no such file" in capsys.readouterr().err
     assert (out / "compare.csv").read_bytes() == before
+
+
+def test_a_photo_unlike_every_simulated_rho_is_warned(poly_static, tmp_path, capsys):
+    """36 disks far apart, each its own component at every threshold it passes: B0/N far
+    above any simulated packing's, so even the best ρ is many spreads away."""
+    import json
+
+    import numpy as np
+
+    photo = tmp_path / "apart.png"
+    centers = [(30 + 60 * a, 30 + 60 * b) for a in range(6) for b in range(6)]
+    slopes = np.linspace(0.002, 0.02, len(centers))
+    centers, radii = write_ramp_photo(photo, (360, 360), centers, [20.0] * len(centers),
+                                      slopes)
+    centres = _centres_csv(tmp_path / "apart_centers.txt", centers, radii)
+    out = tmp_path / "out"
+    code = main(["compare", str(poly_static), str(photo), "--centers", str(centres),
+                 "--g2-clip", "1", "--out", str(out), "--no-plots"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 0
+    warned = [line for line in err if line.startswith("Warning:")]
+    assert len(warned) == 1 and warned[0].startswith(f"Warning: {photo}: no simulated rho is "
+                                                     "within 3 spreads of the photo")
+    row = _read(out / "compare.csv")[0]
+    assert float(row["distance_over_spread"]) > 3
+    record = json.loads((out / "compare.json").read_text())
+    assert record["photos"][0]["warnings"][0].startswith("no simulated rho")

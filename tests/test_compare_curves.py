@@ -4,6 +4,7 @@ Expectation: the mean and standard deviation over the realizations of b/n comput
 the per-realization measures files, independently of the reduction."""
 
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -74,3 +75,21 @@ def test_an_exported_summary_says_to_give_the_ensemble(poly_static, tmp_path):
     assert "rerun" not in str(info.value)
     with pytest.raises(InputError, match="exported summary"):
         read_simulated_curves(dest / "summary.h5")
+
+
+COMMITTED = Path(__file__).resolve().parents[1] / "data" / "reproduction" / "machine"
+
+
+@pytest.mark.skipif(not (COMMITTED / "systems" / "poly-static").is_dir(),
+                    reason="no committed reproduction data")
+def test_the_committed_systems_export_is_read_with_its_rho_c():
+    # the systems' exports keep b0_per_n and b1_per_n: compare reads them, with the ρ_c the
+    # summary records (rho_c.csv gives the same numbers, 0.810 from B0 and 0.806 from Z)
+    from forcetopo.ensemble import read_summary
+
+    path = COMMITTED / "systems" / "poly-static"
+    sim = read_simulated_curves(path)
+    summary = read_summary(path)
+    assert sim.rho.size > 50 and (sim.count == 12).all()
+    assert sim.rho_c_b0 == summary.rho_c_b0 == pytest.approx(0.810, abs=5e-4)
+    assert sim.rho_c_z == summary.rho_c_z == pytest.approx(0.806, abs=5e-4)

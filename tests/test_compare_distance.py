@@ -12,7 +12,10 @@ from forcetopo.compare import (
     SimulatedCurves,
     best_match,
     curve_distance,
+    distance_noise,
     distance_profile,
+    match_warnings,
+    second_minimum,
     threshold_window,
 )
 from forcetopo.errors import InputError
@@ -105,11 +108,12 @@ def test_profile_adds_quantities_in_quadrature():
     np.testing.assert_allclose(prof.d, [math.hypot(0.1, 0.3)] * 2)
 
 
-def _profile(d, spread):
+def _profile(d, spread, count=None):
     d = np.asarray(d, dtype=float)
     return DistanceProfile(rho=np.round(0.6 + 0.01 * np.arange(d.size), 6), d=d,
                            by_quantity={"b0": d}, spread=np.full(d.size, spread),
-                           quantities=("b0",), fbar_max=3.0, n_thresholds=10)
+                           quantities=("b0",), fbar_max=3.0, n_thresholds=10,
+                           count=None if count is None else np.full(d.size, count))
 
 
 def test_best_match_range_and_second_minimum():
@@ -119,14 +123,22 @@ def test_best_match_range_and_second_minimum():
     assert m.rho_best == pytest.approx(0.63) and m.distance == pytest.approx(0.10)
     assert (m.rho_low, m.rho_high) == (pytest.approx(0.62), pytest.approx(0.64))  # <= 0.15
     assert m.rho_second == pytest.approx(0.66) and m.distance_second == pytest.approx(0.20)
-    # limit 0.35: 0.61 and, past the bump 0.40 at 0.65, 0.66 and 0.67 are within too
+    # limit 0.35: 0.61 and, past the bump 0.40 at 0.65, 0.66 and 0.67 are within too; the
+    # realizations unknown, the noise of d is taken as the spread (0.25), more than the
+    # bump's 0.20 above 0.66: no second minimum
     m = best_match(_profile(d, 0.25))
     assert (m.rho_low, m.rho_high) == (pytest.approx(0.61), pytest.approx(0.67))
     assert math.isnan(m.rho_second)
-    # limit 0.46: the range runs past the bump to the end, no minimum is left outside it
+    # with 12 realizations the noise is 0.25 / sqrt(12) = 0.072 < 0.20: the dip at 0.66,
+    # inside the range, is the second minimum
+    m = best_match(_profile(d, 0.25, count=12))
+    assert (m.rho_low, m.rho_high) == (pytest.approx(0.61), pytest.approx(0.67))
+    assert m.rho_second == pytest.approx(0.66) and m.distance_second == pytest.approx(0.20)
+    # limit 0.46: the range runs past the bump to the end; noise 0.36 > 0.20 (count unknown)
     m = best_match(_profile(d, 0.36))
     assert (m.rho_low, m.rho_high) == (pytest.approx(0.61), pytest.approx(0.68))
     assert math.isnan(m.rho_second)
+    assert best_match(_profile(d, 0.36, count=12)).rho_second == pytest.approx(0.66)
     # unknown spread (one realization): the range is the best ρ alone
     m = best_match(_profile(d, math.nan))
     assert m.rho_low == m.rho_high == pytest.approx(0.63)
@@ -148,3 +160,65 @@ def test_spread_pools_the_variance_over_nearby_rho():
     near = math.sqrt((4 * 0.01 ** 2 + 0.03 ** 2) / 5)
     np.testing.assert_allclose(prof.spread[2:7], near)  # 0.72 .. 0.76 see 0.74
     np.testing.assert_allclose(prof.spread[[0, 1, 7, 8]], 0.01)  # 0.71 sees 0.69 .. 0.73
+
+
+def test_second_minimum_inside_the_range_beats_the_grid_edge():
+    # two dips of nearly equal depth, 0.65 (0.0272) and the best 0.67 (0.0269), both inside
+    # the range within the spread (level 0.0609: 0.63-0.68); the end of the grid, 0.60, is a
+    # local minimum outside it. The competitor is the dip inside, not the edge.
+    #      0.60   0.61   0.62   0.63   0.64   0.65    0.66   0.67    0.68  0.69  0.70
+    d = [0.080, 0.090, 0.100, 0.060, 0.040, 0.0272, 0.045, 0.0269, 0.05, 0.09, 0.12]
+    m = best_match(_profile(d, 0.034, count=12))
+    assert m.rho_best == pytest.approx(0.67)
+    assert (m.rho_low, m.rho_high) == (pytest.approx(0.63), pytest.approx(0.68))
+    assert m.rho_second == pytest.approx(0.65) and m.distance_second == pytest.approx(0.0272)
+    assert second_minimum(_profile(d, 0.034, count=12)) == 5
+    # without the inside dip (filled in), the edge is the second minimum
+    flat = list(d)
+    flat[5] = flat[6] = 0.035
+    m = best_match(_profile(flat, 0.034, count=12))
+    assert m.rho_best == pytest.approx(0.67) and m.rho_second == pytest.approx(0.60)
+
+
+def test_a_wiggle_within_the_noise_is_not_a_second_minimum():
+    # 0.64 (0.13) is a local minimum, but d rises only 0.01 above it towards the best
+    d = [0.30, 0.20, 0.10, 0.14, 0.13, 0.20, 0.30]
+    noise = distance_noise(_profile(d, 0.1, count=4))
+    np.testing.assert_allclose(noise, 0.05)             # s / sqrt(n)
+    assert math.isnan(best_match(_profile(d, 0.1, count=4)).rho_second)
+    # with a much better estimated mean (noise 0.001) the same wiggle counts
+    assert best_match(_profile(d, 0.1, count=10_000)).rho_second == pytest.approx(0.64)
+    # no spread (one realization): any rise counts
+    np.testing.assert_array_equal(distance_noise(_profile(d, math.nan, count=1)), 0.0)
+    assert best_match(_profile(d, math.nan, count=1)).rho_second == pytest.approx(0.64)
+    # a plateau next to the best is the best's own valley, not a second minimum
+    assert second_minimum(_profile([0.3, 0.1, 0.1, 0.3], math.nan)) is None
+
+
+def test_profile_records_the_realizations():
+    sim = _sim([[0.0, 0.0], [0.2, 0.2]])
+    prof = distance_profile({"b0": np.zeros(2), "b1": np.zeros(2)}, sim, fbar_max=3)
+    np.testing.assert_array_equal(prof.count, [2, 2])
+
+
+@pytest.mark.parametrize("distance, spread, count, expected", [
+    (0.10, 0.03, 12, "within 3 spreads"),      # d/spread = 3.3
+    (0.08, 0.03, 12, None),                    # 2.7
+    (0.09, 0.03, 12, None),                    # exactly 3: not above
+    (0.10, math.nan, 1, "one realization"),
+    (0.10, math.nan, None, "no spread"),
+])
+def test_match_warnings(distance, spread, count, expected):
+    d = [0.3, distance, 0.3]
+    prof = _profile(d, spread, count=count)
+    m = best_match(prof)
+    got = match_warnings(m, prof)
+    if expected is None:
+        assert got == []
+    else:
+        assert len(got) == 1 and expected in got[0]
+        assert "0.610" in got[0]                # names the best rho
+    if expected == "within 3 spreads":
+        assert "3.3 spreads" in got[0]
+    if math.isnan(spread):
+        assert "no rho range" in got[0]

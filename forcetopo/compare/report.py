@@ -14,7 +14,7 @@ from .curves import QUANTITIES, SimulatedCurves
 
 __all__ = ["COMPARE_COLUMNS", "DISTANCE_COLUMNS", "CURVE_COLUMNS", "write_compare_csv",
            "write_distances_csv", "write_curves_csv", "write_provenance_json",
-           "plot_comparison", "format_table",
+           "plot_comparison", "comparison_figure", "format_table",
            "plot_names", "within_level_runs", "rho_c_marks", "mark_rho_c"]
 
 COMPARE_COLUMNS = (
@@ -202,14 +202,28 @@ def mark_rho_c(ax, sim: SimulatedCurves) -> list[float]:
 
 
 def plot_comparison(path, comparison, sim: SimulatedCurves) -> None:
-    """One PNG: the photo's ``B0/N`` and ``B1/N`` over the ensemble's at the best ρ (band:
-    ± one standard deviation over realizations) and at ρ_best ± 0.05, and ``d(ρ)`` with the
-    best and second minimum, the level and range within the spread, and the ensemble's ρ_c
-    (:func:`mark_rho_c`)."""
+    """One PNG of :func:`comparison_figure`, written atomically."""
+    from ..raster import atomic_write
+
+    fig = comparison_figure(comparison, sim)
+    with atomic_write(path) as f:
+        fig.savefig(f, format="png", dpi=110)
+
+
+def comparison_figure(comparison, sim: SimulatedCurves):
+    """The photo's ``B0/N`` and ``B1/N`` over the ensemble's at the best ρ (band: ± one
+    standard deviation over realizations) and at ρ_best ± 0.05, and ``d(ρ)`` with the best
+    and second minimum, the level and range within the spread (or a note that there is no
+    spread), and the ensemble's ρ_c (:func:`mark_rho_c`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three axes: ``B0/N``, ``B1/N``, ``d(ρ)`` (a fourth, twin of the third, with
+        ``metric``).
+    """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
-
-    from ..raster import atomic_write
 
     c, m = comparison, comparison.match
     ensemble, sim = sim, c.reference or sim
@@ -271,8 +285,7 @@ def plot_comparison(path, comparison, sim: SimulatedCurves) -> None:
         twin.legend(fontsize="x-small", loc="lower right")
     fig.suptitle(f"{os.path.basename(c.path)} against {sim.source} ({_MODE_TITLES[c.mode]})",
                  fontsize="medium")
-    with atomic_write(path) as f:
-        fig.savefig(f, format="png", dpi=110)
+    return fig
 
 
 def format_table(comparisons) -> str:

@@ -101,9 +101,9 @@ class FitReport:
 
         def f(v):
             return f"{v:.3f}"
-        return (f"R^2 median {f(r['median'])} (quartiles {f(r['q25'])}-{f(r['q75'])}, "
-                f"10-90% {f(r['p10'])}-{f(r['p90'])}) over {self.n_fitted} disks, "
-                f"{self.n_below} below {POOR_FIT_R2:g}")
+        return (f"R^2 median {f(r['median'])}, quartiles [{f(r['q25'])}, {f(r['q75'])}], "
+                f"10th-90th percentiles [{f(r['p10'])}, {f(r['p90'])}] over {self.n_fitted} "
+                f"disks, {self.n_below} below {POOR_FIT_R2:g}")
 
 
 def _split_flags(flags) -> list[list[str]]:

@@ -331,7 +331,7 @@ def match_warnings(match: Match, profile: DistanceProfile) -> list[str]:
     if math.isfinite(s) and s > 0 and match.distance / s > MAX_DISTANCE_OVER_SPREAD:
         out.append(f"no simulated rho is within {MAX_DISTANCE_OVER_SPREAD:g} spreads of the "
                    f"photo: at the best rho = {match.rho_best:.3f}, d = {match.distance:.4f} "
-                   f"is {match.distance / s:.1f} spreads ({s:.4f}); the ensemble's packings "
+                   f"is {match.distance / s:.2f} spreads ({s:.4f}); the ensemble's packings "
                    "do not look like this photo and its best rho is only the least unlike")
     elif not math.isfinite(s):
         rho = np.asarray(profile.rho, dtype=np.float64)

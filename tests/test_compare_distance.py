@@ -219,6 +219,6 @@ def test_match_warnings(distance, spread, count, expected):
         assert len(got) == 1 and expected in got[0]
         assert "0.610" in got[0]                # names the best rho
     if expected == "within 3 spreads":
-        assert "3.3 spreads" in got[0]
+        assert "3.33 spreads" in got[0]
     if math.isnan(spread):
         assert "no rho range" in got[0]

@@ -1,9 +1,31 @@
-"""The d(ρ) panel of the comparison plot shades exactly the ρ within the level
-``distance + spread``, not the whole interval [rho_low, rho_high] across a bump."""
+"""The comparison plot and table: the d(ρ) panel shades exactly the ρ within the level
+``distance + spread``, not the whole interval [rho_low, rho_high] across a bump; it marks
+the ensemble's ρ_c (or says there is none) and the second minimum inside the range; without
+a spread the table prints no range and the match is warned; compare.json records both."""
 
+import json
+import math
+
+import numpy as np
 import pytest
 
-from forcetopo.compare.report import within_level_runs
+from forcetopo.compare import (
+    DistanceProfile,
+    PhotoComparison,
+    PhotoCurves,
+    PhotoDisks,
+    SimulatedCurves,
+    best_match,
+    match_warnings,
+)
+from forcetopo.compare.report import (
+    comparison_figure,
+    format_table,
+    mark_rho_c,
+    rho_c_marks,
+    within_level_runs,
+    write_provenance_json,
+)
 
 
 def test_a_bump_inside_the_interval_is_not_shaded():
@@ -26,28 +48,6 @@ def test_lone_rho_and_nothing_within():
 
 
 # ----------------------------------------------------------------------------- plot, table
-
-import json
-import math
-
-import numpy as np
-
-from forcetopo.compare import (
-    DistanceProfile,
-    PhotoComparison,
-    PhotoCurves,
-    PhotoDisks,
-    SimulatedCurves,
-    best_match,
-    match_warnings,
-)
-from forcetopo.compare.report import (
-    comparison_figure,
-    format_table,
-    mark_rho_c,
-    rho_c_marks,
-    write_provenance_json,
-)
 
 
 def _sim(rho_c_b0=math.nan, rho_c_z=math.nan, count=2):

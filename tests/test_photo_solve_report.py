@@ -208,9 +208,8 @@ def test_cli_prints_the_distribution_and_one_line_per_warning(chain_photo, tmp_p
 
 
 def test_residual_png_keeps_the_pixels_and_adds_a_labelled_colour_bar(tmp_path):
-    import sys
-
     import cv2
+    import matplotlib
 
     from forcetopo.photo.solution_files import residual_colour_bar, write_residual_images
 
@@ -223,8 +222,6 @@ def test_residual_png_keeps_the_pixels_and_adds_a_labelled_colour_bar(tmp_path):
     bar = residual_colour_bar(300)
     assert png.shape == (300, 200 + bar.shape[1], 3) and bar.shape[1] > 50
     # the photo's pixels one for one: grey outside the disks, the colour map inside
-    import matplotlib
-
     assert (png[0, 0] == 128).all()
     resid = image[100, 100] - 0.5
     want = np.round(np.asarray(matplotlib.colormaps["RdBu_r"](resid + 0.5)[:3]) * 255)
@@ -240,4 +237,15 @@ def test_residual_png_keeps_the_pixels_and_adds_a_labelled_colour_bar(tmp_path):
     write_residual_images(tmp_path, image[:100], model[:100])
     short = cv2.imread(str(tmp_path / "residual.png"))
     assert short.shape[0] == residual_colour_bar(100).shape[0] > 100
-    assert "matplotlib" in sys.modules  # loaded here, by the writer (import forcetopo: not)
+
+
+def test_the_report_and_the_writers_load_matplotlib_only_when_drawing():
+    import subprocess
+    import sys
+
+    code = ("import sys, forcetopo, forcetopo.photo.solve_report, "
+            "forcetopo.photo.solution_files, forcetopo.compare.report; "
+            "forcetopo.fit_report; print('matplotlib' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "False"

@@ -11,7 +11,8 @@ contacts jointly (:func:`forcetopo.photo.solve.solve_packing`). :func:`write_sol
 flagged disks or too few disks are warned (:class:`~forcetopo.photo.solve_report.SolveWarning`).
 
 Error and warning messages name the parameters as ``name=`` (the fields of
-:class:`SolveOptions`); the command line shows its flags instead (:func:`forcetopo.errors.flags_in_messages`).
+:class:`SolveOptions`); the command line shows its flags instead
+(:func:`forcetopo.errors.flags_in_messages`).
 """
 
 from __future__ import annotations

@@ -12,7 +12,13 @@ photo's curves to the ensemble mean at ρ. Its noise is judged by the ensemble's
 realization from the mean, with ``std_q**2`` pooled over the ρ targets within
 :data:`SPREAD_WINDOW` of ρ (a standard deviation from a few realizations is itself very noisy).
 It is not scaled to the photo's number of disks: the B1 spread, measured, does not shrink
-with N. See ``docs/compare.md``.
+with N.
+
+:func:`best_match` reports the best ρ, the range within the spread and the second-best
+minimum (:func:`second_minimum`: a dip of ``d`` separated from the best by more than the
+noise of the ensemble mean, :func:`distance_noise`, inside the range or outside it);
+:func:`match_warnings` says when a match should not be taken at face value. See
+``docs/compare.md``.
 """
 
 from __future__ import annotations

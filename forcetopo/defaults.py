@@ -48,7 +48,7 @@ SIMULATION: dict[str, object] = {
     "steps": 0,
     "checkpoint_every": 500_000,
     "check_every": 1000,
-    "wall_rows": "rigid",
+    "wall_rows": "affine",      # rows contract with the box: no corner pockets (docs/model.md)
     "preset": "",
 }
 

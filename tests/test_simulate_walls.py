@@ -243,14 +243,18 @@ def _fixture():
 
 
 @pytest.mark.parametrize("name", ["kinetic", "static"])
-def test_default_rigid_rows_reproduce_the_engine_before_wall_rows(name):
-    """The default (rigid rows) gives the bits of the engine before ``wall_rows`` existed
-    (fixture written by ``tests/data/make_engine_rigid_rows_v1.py`` at commit a34e889)."""
+def test_rigid_rows_reproduce_the_engine_before_wall_rows(name):
+    """Rigid rows (the default before affine rows) give the bits of the engine before
+    ``wall_rows`` existed (fixture written by ``tests/data/make_engine_rigid_rows_v1.py`` at
+    commit a34e889); so does the engine's own default."""
     ref = _fixture()
     preset = "poly-kinetic" if name == "kinetic" else "poly-static"
-    cfg = build_config(preset=preset, overrides={"n": 64, "vc": 5e-3, "seed": 5})
+    cfg = build_config(preset=preset, overrides={"n": 64, "vc": 5e-3, "seed": 5,
+                                                 "wall_rows": "rigid"})
     st = prepare_initial(cfg)
     eng = make_engine(st.config, st.state)
+    assert Engine(st.state.positions, st.state.radii, walls=st.state.walls,
+                  **params()).wall_rows == "rigid"
     eng.run(3000)
     eng.run(3000, accumulate=True)
     for key in ("positions", "velocities", "angular_velocities", "averaged_force"):
@@ -416,7 +420,8 @@ def test_corner_crush_beyond_the_limit_warns_once_and_completes(tmp_path):
     """N=1000 at vc=1e-3: the corner overlap passes 40 % near rho 0.85, which stopped such
     runs before; now the run completes with one warning naming --wall-rows affine."""
     cfg = build_config(preset="poly-static", overrides={
-        "n": 1000, "vc": 1e-3, "rho_max": 0.86, "rho_step": 0.01, "exposure": 50})
+        "n": 1000, "vc": 1e-3, "rho_max": 0.86, "rho_step": 0.01, "exposure": 50,
+        "wall_rows": "rigid"})
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         assert simulate(cfg, tmp_path / "r.h5", progress=False).complete
@@ -429,19 +434,21 @@ def test_corner_crush_beyond_the_limit_warns_once_and_completes(tmp_path):
 
 # ------------------------------------------------------------------ configuration and CLI
 def test_wall_rows_config_key(tmp_path):
-    assert SimulationConfig().wall_rows == "rigid"
-    assert SimulationConfig(wall_rows="affine").to_dict()["wall_rows"] == "affine"
-    with pytest.raises(InputError, match=r"wall_rows='slanted' is invalid: choose rigid"):
+    assert SimulationConfig().wall_rows == "affine"
+    assert build_config(preset="poly-static").wall_rows == "affine"
+    assert SimulationConfig(wall_rows="rigid").to_dict()["wall_rows"] == "rigid"
+    with pytest.raises(InputError, match=r"wall_rows='slanted' is invalid: choose affine"):
         SimulationConfig(wall_rows="slanted")
     with pytest.raises(InputError, match="wall_rows must be a string"):
         SimulationConfig(wall_rows=1)
     toml = tmp_path / "c.toml"
-    toml.write_text('preset = "poly-static"\nwall_rows = "affine"\n')
-    assert build_config(toml=toml).wall_rows == "affine"
-    # a file written before the key existed reads as rigid rows
+    toml.write_text('preset = "poly-static"\nwall_rows = "rigid"\n')
+    assert build_config(toml=toml).wall_rows == "rigid"
+    # a stored config written before the key existed reads as rigid rows, not the default
     old = SimulationConfig().to_dict()
     del old["wall_rows"]
     assert SimulationConfig.from_dict(old).wall_rows == "rigid"
+    assert SimulationConfig.from_dict(SimulationConfig().to_dict()).wall_rows == "affine"
 
 
 def test_wall_rows_flag_is_recorded_in_the_file(tmp_path):

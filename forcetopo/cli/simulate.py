@@ -39,13 +39,13 @@ FIELD_HELP = {
     "checkpoint_every": "steps between checkpoints (default "
     f"{defaults.SIMULATION['checkpoint_every']})",
     "check_every": f"steps between health checks (default {_default('check_every')})",
-    "wall_rows": f"wall model: rigid = model.md's rigid rows (default "
-    f"{defaults.SIMULATION['wall_rows']}); affine = rows contract with the box, no "
-    "static-friction corner crush (docs/model.md)",
+    "wall_rows": "wall model: affine = rows contract with the box, no corner pockets; rigid = "
+    "rows keep their spacing and slide through each other at the corners (default "
+    f"{defaults.SIMULATION['wall_rows']}; docs/model.md)",
 }
 
 #: String fields and their choices (the values of ``forcetopo.simulate.config.WALL_ROWS``).
-_CHOICE_FIELDS = {"wall_rows": ("rigid", "affine")}
+_CHOICE_FIELDS = {"wall_rows": ("affine", "rigid")}
 
 #: Fields parsed as integers (the same set as in ``forcetopo.simulate.config``, which this
 #: module does not import so that ``--help`` stays light; a test keeps them equal).
@@ -195,8 +195,8 @@ def describe_run(path: str | Path) -> str:
     if rhos and all(r == r for r in rhos):
         text += f" at rho {min(rhos):.4f}..{max(rhos):.4f}"
     text += f", {last_step:,} steps of dt={config['dt']:g}"
-    if config.get("wall_rows", "rigid") != "rigid":
-        text += f", {config['wall_rows']} wall rows"
+    if "imported" not in config:  # files written before wall_rows existed: rigid rows
+        text += f", {config.get('wall_rows', 'rigid')} wall rows"
     worst = float(attrs.get("max_wall_overlap", 0.0))
     if worst > 0.0:
         text += f"; largest bulk-wall overlap {100 * worst:.0f}% of a diameter"

@@ -90,12 +90,14 @@ class SimulationConfig:
         Ctrl-C / SIGTERM).
     check_every : int
         Steps between health checks (non-finite values, overlaps, runaway kinetic energy).
-    wall_rows : {"rigid", "affine"}
-        Wall model. ``"rigid"`` (default): model.md's rigid rows of touching disks, which
-        reach past the corners and slide through each other there. ``"affine"``: each row
-        contracts with the perpendicular side of the box, keeping the corners self-similar;
-        a deliberate deviation from model.md that removes the static-friction corner crush
-        (``docs/model.md``, "Walls").
+    wall_rows : {"affine", "rigid"}
+        Wall model (``docs/model.md``, "Walls"). ``"affine"`` (default): each row of touching
+        unit disks contracts with the perpendicular side of the box, keeping the corners
+        self-similar, so that no corner pocket closes on a disk. ``"rigid"``: rows of touching
+        disks that keep their spacing, reach past the corners and slide through each other
+        there (the corner crush, and corner disks that carry most of the force below
+        jamming); the model of runs written before the default changed, and of files whose
+        ``config`` has no ``wall_rows`` (:data:`STORED_WALL_ROWS`).
     preset : str
         Name of the preset the configuration started from ("" if none); informational.
     """
@@ -131,9 +133,16 @@ class SimulationConfig:
 
     @classmethod
     def from_dict(cls, values: Mapping[str, Any], *, source: str = "config") -> "SimulationConfig":
-        """Build from a mapping, refusing unknown keys with a one-line :class:`InputError`."""
+        """Build from a stored mapping (a run file's ``config``, a manifest), refusing unknown
+        keys with a one-line :class:`InputError`.
+
+        A missing field takes its default, except ``wall_rows``: a mapping without it was
+        written before the field existed, with rigid rows (:data:`STORED_WALL_ROWS`).
+        """
         _check_keys(values, source)
-        return cls(**dict(values))
+        values = dict(values)
+        values.setdefault("wall_rows", STORED_WALL_ROWS)
+        return cls(**values)
 
     def replace(self, **changes: Any) -> "SimulationConfig":
         """A copy with some fields changed (validated again)."""
@@ -157,6 +166,11 @@ _STR_FIELDS = {"preset", "wall_rows"}
 
 #: Values of ``wall_rows`` (the same as ``forcetopo.simulate.engine.WALL_ROWS``).
 WALL_ROWS = ("rigid", "affine")
+
+#: Wall model of a stored configuration without ``wall_rows`` (run files and manifests
+#: written before the field existed, all with rigid rows): :meth:`SimulationConfig.from_dict`
+#: reads them as this, not as today's default.
+STORED_WALL_ROWS = "rigid"
 
 
 def _half_period_steps(stiffness: float, damping: float, dt: float) -> float:
@@ -287,8 +301,8 @@ def _coerce_and_validate(cfg: SimulationConfig) -> None:
         raise bad("check_every", "health checks need an interval of at least 1 step")
     if cfg.wall_rows not in WALL_ROWS:
         raise InputError(
-            f"wall_rows={cfg.wall_rows!r} is invalid: choose rigid (model.md's walls, the "
-            "default) or affine (rows contract with the box; docs/model.md)"
+            f"wall_rows={cfg.wall_rows!r} is invalid: choose affine (rows contract with the "
+            "box, the default) or rigid (rows keep their spacing; docs/model.md)"
         )
     if cfg.preset and cfg.preset not in PRESETS:
         raise InputError(f"unknown preset {cfg.preset!r}; choose one of {', '.join(PRESETS)}")

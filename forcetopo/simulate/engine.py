@@ -13,7 +13,7 @@ Model choices ``docs/model.md`` leaves open, fixed here:
   spacing 1, centred on the midpoint of the initial box side and reaching one disk beyond it
   at both ends: disk ``k`` of the left wall sits at ``(x_left(t), y_mid - M + k)``,
   ``M = ceil((y_top - y_bottom) / 2) + 1``, ``k = 0 .. 2M``; likewise for the other walls.
-  With ``wall_rows="affine"`` (a named deviation from model.md, ``docs/model.md``) the row
+  With ``wall_rows="affine"`` (the default of runs, ``docs/model.md``) the row
   contracts about its centre with the perpendicular side: disk ``k`` at
   ``y_mid + (k - M) L(t) / L(0)``, ``L`` the distance between the bottom and top centre
   lines, moving along the wall at ``-(k - M) 2 vc / L(0)``; this velocity enters the contact
@@ -95,10 +95,13 @@ class Engine:
         thread has a core of its own: on a machine busy with other work it is slower than one
         thread (``docs/benchmarks.md``).
     wall_rows : {"rigid", "affine"}
-        ``"rigid"``: model.md's rows of touching disks (spacing 1) that move only inward.
-        ``"affine"``: each row contracts about its centre with the perpendicular side of the
-        box (spacing ``L(t) / L(0)``), a deliberate deviation from model.md that removes the
-        static-friction corner crush (``docs/model.md``, "Walls").
+        ``"rigid"``: rows of touching disks (spacing 1) that move only inward and slide
+        through each other at the corners. ``"affine"``: each row contracts about its centre
+        with the perpendicular side of the box (spacing ``L(t) / L(0)``), so the corners keep
+        their shape and no corner pocket closes on a disk (``docs/model.md``, "Walls").
+        Runs (:class:`~forcetopo.simulate.SimulationConfig`) use affine rows by default; the
+        engine's own default stays ``"rigid"``, the rows the LAMMPS benchmarks give both codes
+        (``benchmarks/lammps_input.py``).
 
     Notes
     -----

@@ -13,7 +13,7 @@ smaller diameter, disks escaping through a wall, runaway kinetic energy) marks t
 stay in the file. The overlap of a disk wedged in a corner pocket is exempt from the limit (with
 rigid rows and static friction it grows with the compression by geometry, ``docs/model.md``):
 the largest bulk-wall overlap is kept in the root attribute ``max_wall_overlap`` and a warning
-names the remedy (``wall_rows = "affine"``) once it passes the limit.
+names the remedy (``wall_rows = "affine"``, the default) once it passes the limit.
 """
 
 from __future__ import annotations
@@ -493,7 +493,7 @@ def _corner_crush_message(engine: "Engine", overlap: float) -> str:
         f"diameter at rho={engine.packing_fraction():.3f} (step {engine.step}): with rigid wall "
         "rows the rows slide through each other at the corners and a disk held there by static "
         "friction is crushed (docs/model.md, 'Walls'). The run continues (the file's "
-        "max_wall_overlap records the worst); to avoid it use --wall-rows affine "
+        "max_wall_overlap records the worst); to avoid it use the default --wall-rows affine "
         "(wall_rows = \"affine\")"
     )
 

@@ -20,6 +20,11 @@ file. For every snapshot the script takes the per-disk force as the model define
 and for every run the largest bulk-wall overlap seen at a health check (``max_wall_overlap``
 of the run file, % of the smaller diameter) and its CPU time (``time.process_time``). Runs one
 at a time, on one core.
+
+``--measures RHO`` adds, for the snapshots below ``RHO``, the paper's measures of
+:func:`forcetopo.measures.snapshot_measures` at ``F̄ = 0, 0.2, 0.5, 1, 1.5, 2`` to the CSV
+(``np_*``, image ``b0_*``, ``b0net_*``) and P(F̄) (``pdf_*``, bins of
+:data:`~forcetopo.measures.table.DEFAULT_FORCE_BINS`); ``--measures-plot`` draws them.
 """
 
 from __future__ import annotations
@@ -63,8 +68,26 @@ def snapshot_shares(snap) -> tuple[float, float, float, int]:
         int(corner.sum())
 
 
+MEASURE_THRESHOLDS = (0.0, 0.2, 0.5, 1.0, 1.5, 2.0)
+
+
+def low_rho_measures(snap, friction: str) -> dict:
+    """Np, image B0, network B0 at :data:`MEASURE_THRESHOLDS` and P(F̄) of one snapshot."""
+    from forcetopo.measures import snapshot_measures
+
+    m = snapshot_measures(snap, friction=friction, thresholds=np.array(MEASURE_THRESHOLDS))
+    out = {}
+    for k, t in enumerate(MEASURE_THRESHOLDS):
+        out[f"np_{t:g}"] = int(m["np"][k])
+        out[f"b0_{t:g}"] = int(m["b0"][k])
+        out[f"b0net_{t:g}"] = int(m["b0_network"][k])
+    for k, v in enumerate(np.asarray(m["pdf"])):
+        out[f"pdf_{k}"] = float(v)
+    return out
+
+
 def run_one(preset: str, rows: str, *, n: int, vc: float, seed: int, rho_max: float,
-            workdir: Path) -> tuple[list[dict], float, float]:
+            workdir: Path, measures_below: float = 0.0) -> tuple[list[dict], float, float]:
     """Compress one packing; returns the per-snapshot rows, max bulk-wall overlap, CPU s."""
     cfg = build_config(preset=preset, overrides={"n": n, "vc": vc, "seed": seed,
                                                  "wall_rows": rows, "rho_max": rho_max,
@@ -74,12 +97,16 @@ def run_one(preset: str, rows: str, *, n: int, vc: float, seed: int, rho_max: fl
     simulate(cfg, out, overwrite=True, progress=False, flush_seconds=3600.0)
     cpu = time.process_time() - c0
     _, attrs = read_run_attrs(out)
+    friction = "static" if cfg.kt > 0.0 and cfg.mu > 0.0 else "kinetic"
     rows_out = []
     for snap in iter_snapshots(out):
         share, top3, fmax, ncorner = snapshot_shares(snap)
-        rows_out.append({"preset": preset, "wall_rows": rows, "n": n, "vc": vc, "seed": seed,
-                         "rho_target": round(float(snap.rho_target), 4), "share": share,
-                         "top3": top3, "Fmax": fmax, "corner_disks": ncorner})
+        row = {"preset": preset, "wall_rows": rows, "n": n, "vc": vc, "seed": seed,
+               "rho_target": round(float(snap.rho_target), 4), "share": share,
+               "top3": top3, "Fmax": fmax, "corner_disks": ncorner}
+        if snap.rho_target < measures_below:
+            row.update(low_rho_measures(snap, friction))
+        rows_out.append(row)
     out.unlink()
     return rows_out, float(attrs.get("max_wall_overlap", np.nan)), cpu
 
@@ -122,6 +149,57 @@ def plot(table: list[dict], path: Path) -> None:
     fig.savefig(path, dpi=120)
 
 
+def plot_measures(table: list[dict], path: Path) -> None:
+    """Below jamming, per preset (rows of panels): P(F̄) at the lowest rho, Np(F̄ > 0.2)
+    and Np(F̄ > 1) against rho, image B0 at F̄ = 0.2 and 1 against rho; one line per wall
+    model (mean over seeds)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from forcetopo.measures.table import DEFAULT_FORCE_BINS
+
+    sel = [r for r in table if "np_0" in r]
+    presets = list(dict.fromkeys(r["preset"] for r in sel))
+    models = list(dict.fromkeys(r["wall_rows"] for r in sel))
+    fig, axes = plt.subplots(len(presets), 3, figsize=(10, 2.6 * len(presets)), squeeze=False)
+    centres = 0.5 * (DEFAULT_FORCE_BINS[1:] + DEFAULT_FORCE_BINS[:-1])
+    styles = {"0.2": "-", "1": "--"}
+    for row, preset in zip(axes, presets):
+        for model in models:
+            mine = [r for r in sel if r["preset"] == preset and r["wall_rows"] == model]
+            rho = sorted({r["rho_target"] for r in mine})
+            low = [r for r in mine if r["rho_target"] == 0.70] or \
+                [r for r in mine if r["rho_target"] == rho[0]]
+            pdf = np.mean([[r[f"pdf_{k}"] for k in range(len(centres))] for r in low], axis=0)
+            pdf = pdf.reshape(-1, 4).mean(axis=1)  # bins of 0.2 for the figure
+            mid = centres.reshape(-1, 4).mean(axis=1)
+            line, = row[0].semilogy(mid, np.where(pdf > 0, pdf, np.nan), "o-", ms=2,
+                                    label=model)
+            c = line.get_color()
+            for t, ls in styles.items():
+                np_ = [np.mean([r[f"np_{t}"] for r in mine if r["rho_target"] == x]) for x in rho]
+                b0 = [np.mean([r[f"b0_{t}"] for r in mine if r["rho_target"] == x]) for x in rho]
+                row[1].plot(rho, np_, ls, color=c, label=f"{model}, F̄ > {t}")
+                row[2].plot(rho, b0, ls, color=c, label=f"{model}, F̄ = {t}")
+        row[0].set_title(f"{preset}: P(F̄) at ρ = 0.70", fontsize=9)
+        row[0].set_xlabel("F̄")
+        row[1].set_title(f"{preset}: Np", fontsize=9)
+        row[2].set_title(f"{preset}: B0 (image)", fontsize=9)
+        for ax in row[1:]:
+            ax.set_xlabel(r"$\rho$")
+        row[0].legend(fontsize=7)
+        row[1].legend(fontsize=6)
+    n = sorted({r["n"] for r in sel})
+    vc = sorted({r["vc"] for r in sel})
+    seeds = sorted({r["seed"] for r in sel})
+    fig.suptitle(f"N = {', '.join(map(str, n))}, vc = {', '.join(f'{v:g}' for v in vc)}, "
+                 f"seeds {', '.join(map(str, seeds))} (mean over seeds)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--presets", nargs="+", choices=list(PRESETS), default=list(PRESETS))
@@ -134,6 +212,9 @@ def main(argv=None) -> int:
                    help="rho targets printed (all snapshots go to --csv)")
     p.add_argument("--csv", type=Path, help="write every snapshot's numbers here")
     p.add_argument("--plot", type=Path, help="write the figure of share against rho here")
+    p.add_argument("--measures", type=float, default=0.0, metavar="RHO",
+                   help="also compute Np, B0 and P(F) for the snapshots below RHO (to --csv)")
+    p.add_argument("--measures-plot", type=Path, help="figure of those measures")
     args = p.parse_args(argv)
     for var in ("OMP_NUM_THREADS", "NUMBA_NUM_THREADS"):
         if os.environ.get(var) != "1":
@@ -147,7 +228,8 @@ def main(argv=None) -> int:
             for rows in args.rows:
                 for seed in args.seeds:
                     got, ov, cpu = run_one(preset, rows, n=args.n, vc=args.vc, seed=seed,
-                                           rho_max=args.rho_max, workdir=Path(tmp))
+                                           rho_max=args.rho_max, workdir=Path(tmp),
+                                           measures_below=args.measures)
                     table += got
                     by = {r["rho_target"]: r for r in got}
                     cells = "  ".join(f"{100 * by[r]['share']:5.1f}" if r in by else "    -"
@@ -158,11 +240,14 @@ def main(argv=None) -> int:
                           f"| {100 * top3:12.1f} | {100 * ov:13.1f} | {cpu:5.0f}", flush=True)
     if args.csv:
         with args.csv.open("w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=list(table[0]))
+            names = list(dict.fromkeys(k for r in table for k in r))
+            w = csv.DictWriter(fh, fieldnames=names, restval="")
             w.writeheader()
             w.writerows(table)
     if args.plot:
         plot(table, args.plot)
+    if args.measures_plot:
+        plot_measures(table, args.measures_plot)
     return 0
 
 

@@ -463,3 +463,92 @@ def test_wall_rows_flag_is_recorded_in_the_file(tmp_path):
     bad = subprocess.run(cmd[:-4] + ["bent", "--out", str(tmp_path / "b.h5")],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "invalid choice: 'bent'" in bad.stderr
+
+
+# ------------------------------------------------------------------ corner pockets (default)
+def _corner_gaps(eng):
+    """Distances between each wall disk of one row and each of the perpendicular row's disks
+    near the four corners, both inside the box of centre lines widened by 1.5 d_ave (the disks
+    that bound a corner pocket), keyed by (row a, disk, row b, disk), with the current corner
+    scale ``s`` of the box."""
+    xl, xr, yb, yt = eng.wall_positions
+    disks = eng.wall_disks()
+    nw = len(disks) // 4
+    rows = [disks[w * nw:(w + 1) * nw] for w in range(4)]
+    inside = [(r[:, 0] > xl - 1.5) & (r[:, 0] < xr + 1.5) & (r[:, 1] > yb - 1.5)
+              & (r[:, 1] < yt + 1.5) for r in rows]
+    gaps = {}
+    for a in (0, 1):
+        for b in (2, 3):
+            for i in np.flatnonzero(inside[a]):
+                for j in np.flatnonzero(inside[b]):
+                    d = np.hypot(*(rows[a][i] - rows[b][j]))
+                    if d < 3.0:
+                        gaps[(a, i, b, j)] = d
+    return gaps
+
+
+@pytest.mark.parametrize("rows", ["rigid", "affine"])
+def test_no_corner_pocket_closes_faster_than_the_box(rows):
+    """Affine rows (the default): every distance between a disk of one row and a disk of the
+    perpendicular row near a corner shrinks exactly in proportion to the box (the corner
+    pocket keeps its shape), so a disk in a pocket is never squeezed by the walls' geometry.
+    Rigid rows slide through each other: some such pair closes from over 1 to below 0.5 d_ave
+    within one d_ave of wall travel (the corner crush)."""
+    rng = np.random.default_rng(3)
+    pos, r, _, walls = random_gas(6, 11.3, rng)
+    vc = 0.01
+    eng = Engine(pos, r, walls=walls, wall_speed=vc, wall_rows=rows, **params())
+    before = _corner_gaps(eng)
+    eng.run(5000)  # each wall moves by 1 d_ave
+    after = _corner_gaps(eng)
+    s = (eng.wall_positions[3] - eng.wall_positions[2]) / (walls[3] - walls[2])
+    common = sorted(set(before) & set(after))
+    assert len(common) >= 8
+    ratio = np.array([after[k] / before[k] for k in common])
+    if rows == "affine":
+        np.testing.assert_allclose(ratio, s, rtol=1e-12)
+    else:
+        closing = [k for k in common if before[k] > 1.0 and after[k] < 0.5]
+        assert closing and ratio.min() < 0.5 < s
+
+
+def test_default_walls_keep_corner_disks_from_carrying_the_force(tmp_path):
+    """A short static-friction compression below jamming (N = 400, vc = 1e-3, the default
+    walls): the disks touching two walls carry at most 5 % of sum(F) in every snapshot and
+    overlap a wall disk by at most 15 % of a diameter. With rigid rows the same run puts
+    almost all of sum(F) on corner disks (so the check can fail)."""
+    share = {}
+    for rows in ("default", "rigid"):
+        over = {"n": 400, "vc": 1e-3, "seed": 0, "rho_max": 0.74, "rho_step": 0.01}
+        if rows == "rigid":
+            over["wall_rows"] = "rigid"
+        cfg = build_config(preset="poly-static", overrides=over)
+        path = tmp_path / f"{rows}.h5"
+        assert simulate(cfg, path, progress=False).complete
+        run = read_run(path)
+        worst = 0.0
+        for snap in run.snapshots:
+            wall = snap.contacts[:, 1] < 0
+            touches = np.zeros((len(snap.force), 4), dtype=bool)
+            touches[snap.contacts[wall, 0], -snap.contacts[wall, 1] - 1] = True
+            corner = np.count_nonzero(touches, axis=1) >= 2
+            worst = max(worst, snap.force[corner].sum() / snap.force.sum())
+        share[rows] = worst
+        if rows == "default":
+            assert run.config["wall_rows"] == "affine"
+            assert run.attrs["max_wall_overlap"] <= 0.15
+    assert share["default"] <= 0.05
+    assert share["rigid"] > 0.5
+
+
+def test_a_run_file_without_wall_rows_reads_as_rigid_rows(tmp_path):
+    """The committed sample of format 1.0 (written before wall_rows) describes and resumes as
+    rigid rows, whatever the default."""
+    from forcetopo.cli.simulate import describe_run
+    from forcetopo.io import read_run_attrs
+
+    config, _ = read_run_attrs(DATA / "run-v1.0.h5")
+    assert "wall_rows" not in config
+    assert SimulationConfig.from_dict(config).wall_rows == "rigid"
+    assert "rigid wall rows" in describe_run(DATA / "run-v1.0.h5")

@@ -200,6 +200,24 @@ def plot_measures(table: list[dict], path: Path) -> None:
     fig.savefig(path, dpi=100)
 
 
+def read_table(path: Path) -> list[dict]:
+    """The rows of a ``--csv`` file, numbers as numbers (empty cells left out)."""
+    out = []
+    with path.open(newline="") as fh:
+        for row in csv.DictReader(fh):
+            rec = {}
+            for k, v in row.items():
+                if v == "":
+                    continue
+                if k in ("preset", "wall_rows"):
+                    rec[k] = v
+                else:
+                    x = float(v)
+                    rec[k] = int(x) if k in ("n", "seed") else x
+            out.append(rec)
+    return out
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--presets", nargs="+", choices=list(PRESETS), default=list(PRESETS))
@@ -215,7 +233,16 @@ def main(argv=None) -> int:
     p.add_argument("--measures", type=float, default=0.0, metavar="RHO",
                    help="also compute Np, B0 and P(F) for the snapshots below RHO (to --csv)")
     p.add_argument("--measures-plot", type=Path, help="figure of those measures")
+    p.add_argument("--replot", type=Path, metavar="CSV",
+                   help="only redraw --plot / --measures-plot from a --csv of an earlier run")
     args = p.parse_args(argv)
+    if args.replot:
+        table = read_table(args.replot)
+        if args.plot:
+            plot(table, args.plot)
+        if args.measures_plot:
+            plot_measures(table, args.measures_plot)
+        return 0
     for var in ("OMP_NUM_THREADS", "NUMBA_NUM_THREADS"):
         if os.environ.get(var) != "1":
             print(f"note: {var} is not 1", file=sys.stderr)

@@ -1,4 +1,4 @@
-"""Corner crush of static-friction compressions: rigid (model.md) against affine wall rows.
+"""Corner crush of static-friction compressions: rigid against affine wall rows (the default).
 
 Run by hand (never from the test suite)::
 

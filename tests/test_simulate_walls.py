@@ -1,4 +1,4 @@
-"""Wall rows: model.md's rigid rows, the opt-in affine rows, and the corner-pocket health check.
+"""Wall rows: rigid rows, the default affine rows, corner pockets and the corner health check.
 
 Physics is checked against formulas and the naive twin (``tests/reference/dem_naive.py``):
 wall-disk positions and velocities, trajectories, neighbour-list completeness against brute

@@ -70,6 +70,11 @@ _LAZY = {
     "detect_disks": "forcetopo.photo",
     "read_centers": "forcetopo.photo",
     "match_disks": "forcetopo.photo",
+    "Wall": "forcetopo.photo",
+    "find_walls": "forcetopo.photo",
+    "walls_from_pixels": "forcetopo.photo",
+    "photo_contacts": "forcetopo.photo",
+    "match_contacts": "forcetopo.photo",
     # homology
     "BettiCurve": "forcetopo.homology",
     "betti": "forcetopo.homology",

@@ -154,6 +154,33 @@ DETECT_BLUR = 2.0
 #: Disks whose edges are closer than this fraction of the mean radius touch.
 CONTACT_TOLERANCE = 0.15
 
+#: Contacts from the photo (:func:`forcetopo.photo.photo_contacts`): disks whose edges are
+#: closer than this fraction of the mean radius may touch; the photo's evidence decides.
+PHOTO_CONTACT_TOLERANCE = 0.15
+
+#: Least evidence of a load at a contact point: mean ``G^2`` within ``CONTACT_PATCH`` radii
+#: of the point over the disk's mean ``G^2`` (on both disks of a pair).
+CONTACT_EVIDENCE = 0.7
+
+#: Neighbourhood of a contact point whose ``G^2`` is its evidence [fraction of the radius].
+CONTACT_PATCH = 0.2
+
+#: Disks whose edges lie within this fraction of the mean radius of a wall's line may touch
+#: it; and disks resting on one line within it make a wall (:func:`forcetopo.photo.find_walls`).
+WALL_TOLERANCE = 0.35
+
+#: Fewest disks resting on a found wall.
+WALL_MIN_DISKS = 3
+
+#: Wall contacts are sought along the rim within this angle of the wall's normal [degrees].
+WALL_SCAN_DEG = 50.0
+
+#: A found wall contact matches a true one of the same disk within this angle [degrees], and
+#: true wall contacts of one disk closer than twice it count as one (scoring,
+#: :func:`forcetopo.photo.match_contacts`: simulated walls are rows of disks, whose contacts
+#: sit up to about 34 degrees off the wall's normal).
+WALL_MATCH_DEG = 35.0
+
 # ----------------------------------------------------------------------------- polariscope
 
 #: Polariscope fields of a model photo: ``dark`` (crossed circular polarisers, intensity

@@ -9,6 +9,9 @@ forward model (stress of loaded disks, fringe intensity, synthetic photos) and t
 - :mod:`.centers` — disks from a centres CSV.
 - :mod:`.detect` — disks from OpenCV's Hough transform; matching found and reference disks.
 - :mod:`.proxy` — force-proxy images (``intensity``, ``g2``, ``g2-disks``).
+- :mod:`.walls` — container walls: straight edges found from the disks and the photo, or given
+  in pixels.
+- :mod:`.photo_contacts` — contacts from the geometry confirmed by the photo, wall contacts.
 - :mod:`.pipeline` — a photo and its options into disks and proxy values (what ``analyze``
   and ``compare`` run).
 
@@ -52,6 +55,7 @@ from .g2 import (
 from .gradient import DEFAULT_INTERIOR, DEFAULT_SMOOTH, disk_means, gradient_squared
 from .pipeline import PhotoOptions, photo_proxy
 from .proxy import DEFAULT_CONTACT_TOLERANCE, PROXIES, PhotoForceImage, photo_force_image
+from .photo_contacts import ContactScore, EvidenceMap, match_contacts, photo_contacts
 from .read import PHOTO_FORMATS, image_format, image_header, read_image
 
 from .render import MAX_PIXELS, Optics, RenderedPhoto, render_photo
@@ -72,6 +76,7 @@ from .snapshot_scene import (
     disk_imbalance,
     snapshot_scene,
 )
+from .walls import Wall, find_walls, walls_from_pixels
 from .stress import (
     DEFAULT_CORE,
     contact_forces,
@@ -120,6 +125,14 @@ __all__ = [
     "PROXIES",
     "PhotoForceImage",
     "photo_force_image",
+    # walls and contacts from the photo
+    "Wall",
+    "find_walls",
+    "walls_from_pixels",
+    "EvidenceMap",
+    "ContactScore",
+    "photo_contacts",
+    "match_contacts",
     # pipeline
     "PhotoOptions",
     "photo_proxy",

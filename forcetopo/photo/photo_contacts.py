@@ -1,0 +1,348 @@
+"""Contacts of a packing from its geometry and its photo, wall contacts included.
+
+A contact that carries a load concentrates fringes at its point: the Flamant field of a point
+load grows like ``1/r`` there, so the squared intensity gradient ``G^2`` near the contact
+point is far above the disk's average; a near miss (two disks a pixel apart) or a wall that
+does not push shows no such concentration. The **evidence** of a rim point of disk ``k`` is
+
+    e = mean G^2 over the part of disk k within p R_k of the point  /  mean G^2 over disk k
+
+(``p`` = ``patch``, 0.2 by default; pixels within 1.5 px of the rim left out). It needs no
+calibration of the optics or the field: a ratio of the same photo's gradients
+(``G^2`` as :func:`forcetopo.photo.gradient_squared`, after Howell, Behringer and Veje, PRL
+82, 5241 (1999) and the contact ``G^2`` test of Daniels, Kollmer and Puckett, Rev. Sci.
+Instrum. 88, 051808 (2017)). Disks whose mean ``G^2`` is not above the photo's noise floor
+(four times the median ``G^2`` of the background between the disks) have evidence 0.
+
+:func:`photo_contacts`:
+
+- **disk-disk**: pairs whose edges are closer than ``tolerance`` mean radii (the geometry),
+  kept when the evidence on **both** disks at the contact point is at least ``evidence``;
+- **walls**: a disk whose edge lies within ``wall_tolerance`` mean radii of a wall (and whose
+  centre projects onto the segment, give or take its radius) gets one contact at the wall's
+  outward normal when the largest evidence along its rim within ``WALL_SCAN_DEG`` of that
+  normal reaches ``evidence`` and no near neighbour's contact point lies within ``2 * patch``
+  radians of it. (The evidence profile along a loaded rim is too broad to place a contact
+  more finely than that; against a flat wall the normal is the contact's direction.)
+
+The result is the solver's :class:`forcetopo.photo.solve.ContactList` (``j = -1`` a wall
+contact at direction ``angle`` from the centre of ``i``). :func:`match_contacts` scores a
+list against a known truth (``docs/contacts.md``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .. import defaults
+from ..errors import InputError
+from .disk_fit import ContactList
+from .walls import Wall
+
+__all__ = ["EvidenceMap", "ContactScore", "photo_contacts", "match_contacts"]
+
+#: Pixels this close to a disk's rim are left out of its evidence (anti-aliased edge).
+_RIM_MARGIN = 1.5
+
+
+class EvidenceMap:
+    """The photo's ``G^2`` with per-disk means, to score rim points (module docstring).
+
+    Parameters
+    ----------
+    intensity : (H, W) array_like of float
+    centers : (N, 2) array_like
+        ``(row, col)`` [pixels, 0-based].
+    radii : (N,) array_like
+        [pixels]
+    patch : float
+        Radius of the neighbourhood of a rim point, as a fraction of the disk's radius.
+    smooth : float
+        Gaussian smoothing of ``G^2`` [pixels].
+    """
+
+    def __init__(self, intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
+                 patch: float = defaults.CONTACT_PATCH, smooth: float = defaults.SMOOTH):
+        from ._validation import image_2d
+        from .gradient import gradient_squared
+
+        image = image_2d("intensity", intensity)
+        self.centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+        self.radii = np.asarray(radii, dtype=float).ravel()
+        if self.radii.shape != (self.centers.shape[0],):
+            raise InputError(f"{self.centers.shape[0]} centres but {self.radii.size} radii")
+        if not (np.isfinite(self.centers).all() and np.isfinite(self.radii).all()
+                and (self.radii > 0).all()):
+            raise InputError("disk centres must be finite and radii > 0 [pixels]")
+        if not (0 < patch <= 1):
+            raise InputError(f"patch must be in (0, 1] (a fraction of the radius), got {patch}")
+        self.patch = float(patch)
+        self.g2 = gradient_squared(image, smooth=smooth)
+        self.shape = image.shape
+        self.floor = self._background_floor()
+        self.disk_mean = np.array([self._disk_mean(k) for k in range(self.radii.size)])
+
+    def _box(self, r, c, half):
+        h, w = self.shape
+        r0, r1 = max(int(math.floor(r - half)), 0), min(int(math.ceil(r + half)) + 1, h)
+        c0, c1 = max(int(math.floor(c - half)), 0), min(int(math.ceil(c + half)) + 1, w)
+        if r0 >= r1 or c0 >= c1:
+            return None
+        return np.mgrid[r0:r1, c0:c1]
+
+    def _disk_mean(self, k: int) -> float:
+        (r, c), rad = self.centers[k], self.radii[k]
+        box = self._box(r, c, rad)
+        if box is None:
+            return 0.0
+        rr, cc = box
+        inside = (rr - r) ** 2 + (cc - c) ** 2 <= max(rad - _RIM_MARGIN, 0.5) ** 2
+        return float(self.g2[rr[inside], cc[inside]].mean()) if inside.any() else 0.0
+
+    def _background_floor(self) -> float:
+        import cv2
+
+        mask = np.zeros(self.shape, np.uint8)
+        for (r, c), rad in zip(self.centers, self.radii):
+            cv2.circle(mask, (int(round(c)), int(round(r))), int(math.ceil(rad + 3)), 1, -1)
+        background = self.g2[mask == 0]
+        return float(np.median(background)) if background.size else 0.0
+
+    def rim_evidence(self, k: int, angles: ArrayLike, *, depth: float = 0.0) -> np.ndarray:
+        """Evidence (module docstring) of disk ``k`` at the rim points in directions
+        ``angles`` [rad] from its centre (x = column, y = row); with ``depth`` the patch is
+        centred that many patch radii inside the rim (under the point, where the fringes
+        of a point load converge)."""
+        angles = np.atleast_1d(np.asarray(angles, dtype=float))
+        out = np.zeros(angles.size)
+        mean = self.disk_mean[k]
+        if not mean > 4.0 * self.floor or not mean > 0:
+            return out
+        (r, c), rad = self.centers[k], self.radii[k]
+        half = self.patch * rad
+        inner = max(rad - _RIM_MARGIN, 0.5) ** 2
+        for m, a in enumerate(angles):
+            reach = rad - depth * half
+            pr, pc = r + reach * math.sin(a), c + reach * math.cos(a)
+            box = self._box(pr, pc, half)
+            if box is None:
+                continue
+            rr, cc = box
+            sel = ((rr - pr) ** 2 + (cc - pc) ** 2 <= half * half) \
+                & ((rr - r) ** 2 + (cc - c) ** 2 <= inner)
+            if sel.any():
+                out[m] = float(self.g2[rr[sel], cc[sel]].mean()) / mean
+        return out
+
+    def best_rim_angle(self, k: int, centre: float, half_width: float) -> tuple[float, float]:
+        """The rim direction of largest evidence within ``centre +- half_width`` [rad], and
+        that evidence."""
+        angles = centre + np.linspace(-half_width, half_width, 2 * int(
+            math.ceil(math.degrees(half_width) / 5.0)) + 1)
+        e = self.rim_evidence(k, angles)
+        best = int(np.argmax(e))
+        return float(angles[best]), float(e[best])
+
+
+def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
+                   walls: list[Wall] | None = None,
+                   tolerance: float = defaults.PHOTO_CONTACT_TOLERANCE,
+                   wall_tolerance: float = defaults.WALL_TOLERANCE,
+                   evidence: float = defaults.CONTACT_EVIDENCE,
+                   patch: float = defaults.CONTACT_PATCH,
+                   evidence_map: EvidenceMap | None = None) -> ContactList:
+    """Contacts from the geometry confirmed by the photo, and wall contacts (module
+    docstring).
+
+    Parameters
+    ----------
+    intensity : (H, W) array_like of float
+        The photoelastic (force) channel, values in ``[0, 1]`` (light or dark field).
+    centers : (N, 2) array_like
+        Disk centres ``(row, col)`` [pixels, 0-based].
+    radii : (N,) array_like
+        [pixels]
+    walls : list of Wall, optional
+        Container walls (:func:`forcetopo.photo.find_walls` or
+        :func:`forcetopo.photo.walls_from_pixels`); none: no wall contacts.
+    tolerance : float
+        Disks whose edges are closer than this fraction of the mean radius may touch.
+    wall_tolerance : float
+        Disks whose edges are closer than this fraction of the mean radius to a wall's line
+        may touch it.
+    evidence : float
+        Least evidence (module docstring) on both disks (one, for a wall contact).
+    patch : float
+        Neighbourhood of a contact point, as a fraction of the radius.
+    evidence_map : EvidenceMap, optional
+        A precomputed map of the same photo and disks (reused by :func:`find_walls`).
+
+    Returns
+    -------
+    ContactList
+        Disk-disk contacts first (``i < j``), then wall contacts (``j = -1``).
+    """
+    from ..raster import contact_pairs
+
+    centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+    radii = np.asarray(radii, dtype=float).ravel()
+    for name, value in (("tolerance", tolerance), ("wall_tolerance", wall_tolerance)):
+        if not (math.isfinite(value) and value >= 0):
+            raise InputError(f"{name} must be >= 0 (a fraction of the mean radius), got {value}")
+    if not (math.isfinite(evidence) and evidence >= 0):
+        raise InputError(f"evidence must be a number >= 0, got {evidence}")
+    emap = evidence_map if evidence_map is not None else \
+        EvidenceMap(intensity, centers, radii, patch=patch)
+    if emap.radii.shape != radii.shape:
+        raise InputError("evidence_map was built for other disks")
+    r_mean = float(radii.mean()) if radii.size else 0.0
+    pairs = contact_pairs(centers, radii, tolerance=float(tolerance) * r_mean) \
+        if radii.size > 1 else np.zeros((0, 2), np.int64)
+    keep_i, keep_j, keep_a = [], [], []
+    for i, j in pairs:
+        d = centers[j] - centers[i]
+        a = math.atan2(d[0], d[1])
+        if (emap.rim_evidence(int(i), [a])[0] >= evidence
+                and emap.rim_evidence(int(j), [a + math.pi])[0] >= evidence):
+            keep_i.append(int(i))
+            keep_j.append(int(j))
+            keep_a.append(a)
+    # every near neighbour, confirmed or not, owns the rim around its contact point
+    own: dict[int, list[float]] = {}
+    for (i, j) in pairs:
+        d = centers[j] - centers[i]
+        a = math.atan2(d[0], d[1])
+        own.setdefault(int(i), []).append(a)
+        own.setdefault(int(j), []).append(a + math.pi)
+    wall_i, wall_a = [], []
+    separation = 2.0 * emap.patch
+    for wall in walls or []:
+        dist = wall.distance(centers) - radii
+        along = wall.along(centers)
+        near = np.flatnonzero((dist <= float(wall_tolerance) * r_mean) & (dist > -radii)
+                              & (along >= -radii) & (along <= wall.length + radii))
+        a0 = wall.contact_angle
+        for k in near:
+            if any(abs(math.remainder(a0 - b, 2 * math.pi)) < separation
+                   for b in own.get(int(k), [])):
+                continue  # a neighbour sits between the disk and the wall
+            _, best = emap.best_rim_angle(int(k), a0, math.radians(defaults.WALL_SCAN_DEG))
+            if best >= evidence:
+                wall_i.append(int(k))
+                wall_a.append(a0)
+    i = np.array(keep_i + wall_i, dtype=np.int64)
+    j = np.array(keep_j + [-1] * len(wall_i), dtype=np.int64)
+    angle = np.array(keep_a + wall_a, dtype=float)
+    return ContactList(i, j, angle)
+
+
+# ----------------------------------------------------------------------------- scoring
+
+
+@dataclass(frozen=True)
+class ContactScore:
+    """Found contacts against a truth.
+
+    Attributes
+    ----------
+    found, true, visible : int
+        Contacts found; true contacts; true contacts whose load is visible.
+    matched : int
+        Found contacts matched one-to-one to true ones (visible or not).
+    matched_visible : int
+        Of those, matched to visible ones.
+    precision, recall : float
+        ``matched / found`` and ``matched_visible / visible`` (1 when the denominator is 0).
+    """
+
+    found: int
+    true: int
+    visible: int
+    matched: int
+    matched_visible: int
+
+    @property
+    def precision(self) -> float:
+        return self.matched / self.found if self.found else 1.0
+
+    @property
+    def recall(self) -> float:
+        return self.matched_visible / self.visible if self.visible else 1.0
+
+
+def match_contacts(found: ContactList, true_i: ArrayLike, true_j: ArrayLike,
+                   true_angle: ArrayLike, *, visible: ArrayLike | None = None,
+                   angle_tolerance: float = math.radians(defaults.WALL_MATCH_DEG)
+                   ) -> tuple[ContactScore, ContactScore]:
+    """Score found contacts against true ones, disk-disk and wall contacts apart.
+
+    A found disk-disk contact matches the true contact of the same pair. True wall contacts
+    of one disk closer than ``2 * angle_tolerance`` [rad] to each other count as one (a disk
+    in the groove between two wall disks of a simulation touches both; a flat wall gives it
+    one contact), at their circular mean; a found wall contact of disk ``i`` matches such a
+    true one of ``i`` within ``angle_tolerance`` (one-to-one, closest first). A true contact not ``visible`` (its load too small
+    to show in the photo; all visible by default) is not missed when absent, and a found
+    contact that matches it is not spurious.
+
+    Returns
+    -------
+    (ContactScore, ContactScore)
+        Disk-disk, wall.
+    """
+    ti = np.asarray(true_i, dtype=np.int64).ravel()
+    tj = np.asarray(true_j, dtype=np.int64).ravel()
+    ta = np.asarray(true_angle, dtype=float).ravel()
+    vis = np.ones(ti.size, bool) if visible is None else np.asarray(visible, bool).ravel()
+    if not (tj.shape == ti.shape == ta.shape == vis.shape):
+        raise InputError("true contacts: i, j, angle (and visible) must have equal lengths")
+    # disk-disk
+    true_pairs = {}
+    for k in np.flatnonzero(tj >= 0):
+        true_pairs[(min(ti[k], tj[k]), max(ti[k], tj[k]))] = bool(vis[k])
+    fp = found.j >= 0
+    found_pairs = {(min(a, b), max(a, b)) for a, b in zip(found.i[fp], found.j[fp])}
+    hits = [true_pairs[p] for p in found_pairs if p in true_pairs]
+    pair_score = ContactScore(len(found_pairs), len(true_pairs), sum(true_pairs.values()),
+                              len(hits), int(sum(hits)))
+    # walls: a disk's true wall contacts closer than 2 * angle_tolerance are one item (at
+    # their circular mean); then greedy one-to-one by angle within a disk
+    items: list[tuple[int, float, bool]] = []
+    tw = np.flatnonzero(tj < 0)
+    for disk in np.unique(ti[tw]):
+        mine = tw[ti[tw] == disk]
+        mine = mine[np.argsort(ta[mine])]
+        groups: list[list[int]] = []
+        for t in mine:
+            if groups and abs(math.remainder(ta[t] - ta[groups[-1][0]], 2 * math.pi)) \
+                    <= 2 * angle_tolerance:
+                groups[-1].append(int(t))
+            else:
+                groups.append([int(t)])
+        if len(groups) > 1 and abs(math.remainder(ta[groups[-1][0]] - ta[groups[0][0]],
+                                                   2 * math.pi)) <= 2 * angle_tolerance:
+            groups[0] = groups.pop() + groups[0]
+        for g in groups:
+            mean = math.atan2(np.sin(ta[g]).sum(), np.cos(ta[g]).sum())
+            items.append((int(disk), mean, bool(vis[g].any())))
+    fw = np.flatnonzero(found.j < 0)
+    cand = []
+    for f in fw:
+        for m, (disk, mean, _) in enumerate(items):
+            if disk == found.i[f]:
+                d = abs(math.remainder(found.angle[f] - mean, 2 * math.pi))
+                if d <= angle_tolerance:
+                    cand.append((d, int(f), m))
+    used_f, used_t, hit_vis = set(), set(), 0
+    for d, f, m in sorted(cand):
+        if f in used_f or m in used_t:
+            continue
+        used_f.add(f)
+        used_t.add(m)
+        hit_vis += items[m][2]
+    wall_score = ContactScore(int(fw.size), len(items), sum(v for _, _, v in items),
+                              len(used_f), hit_vis)
+    return pair_score, wall_score

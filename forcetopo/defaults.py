@@ -169,6 +169,10 @@ CONTACT_PATCH = 0.2
 #: it; and disks resting on one line within it make a wall (:func:`forcetopo.photo.find_walls`).
 WALL_TOLERANCE = 0.35
 
+#: A wall found without a straight edge in the photo needs at least half of its disks to
+#: push on it: rim evidence facing it of at least this (a free surface's rims are quiet).
+WALL_EVIDENCE = 1.0
+
 #: Fewest disks resting on a found wall.
 WALL_MIN_DISKS = 3
 

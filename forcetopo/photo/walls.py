@@ -10,7 +10,8 @@ Found (:func:`find_walls`), in three steps (``docs/contacts.md``):
    ``step_deg``), the disks whose outer tangent lines ``c . u + r`` lie within
    ``tolerance`` mean radii of the outermost one rest against a common straight line of
    normal ``u``. Directions where at least ``min_disks`` disks do, and more than in the
-   neighbouring directions, are candidate walls. Disks that rest on a straight container edge
+   neighbouring directions, and at least three times the median over all directions (what a
+   curved free surface has on a line by chance), are candidate walls. Disks that rest on a straight container edge
    line up on it whatever their sizes; a free surface does not, except by chance.
 2. **Line fit.** The direction is refined by a RANSAC line fit
    (:func:`skimage.measure.ransac` with :class:`skimage.measure.LineModelND`) through the
@@ -20,7 +21,8 @@ Found (:func:`find_walls`), in three steps (``docs/contacts.md``):
 3. **Evidence from the photo.** A candidate is kept when the photo shows a straight edge
    along it (OpenCV's probabilistic Hough transform of the Canny edges outside the disks:
    a drawn container), or when at least half of its disks carry a load at the rim facing it
-   (fringes concentrated there, :func:`forcetopo.photo.photo_contacts.rim_evidence`: a wall
+   (fringes concentrated there, :meth:`forcetopo.photo.EvidenceMap.rim_evidence` of at
+   least ``WALL_EVIDENCE``: a wall
    that pushes). A free pile surface or the unloaded side of a sample shows neither.
 
 Given (:func:`walls_from_pixels`, for a ``--walls`` option): ``top=R,bottom=R,left=C,
@@ -43,6 +45,9 @@ from .. import defaults
 from ..errors import InputError
 
 __all__ = ["Wall", "find_walls", "walls_from_pixels"]
+
+#: A wall holds at least this many times the median count of disks on a support line.
+_CHANCE_FACTOR = 3.0
 
 
 @dataclass(frozen=True)
@@ -287,7 +292,7 @@ def _fit_direction(points, angle):
 def find_walls(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
                tolerance: float = defaults.WALL_TOLERANCE,
                min_disks: int = defaults.WALL_MIN_DISKS,
-               step_deg: float = 0.5, evidence: float = defaults.CONTACT_EVIDENCE,
+               step_deg: float = 0.5, evidence: float = defaults.WALL_EVIDENCE,
                use_edges: bool = True, use_loads: bool = True) -> list[Wall]:
     """The container's straight edges (module docstring).
 
@@ -307,7 +312,9 @@ def find_walls(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
     step_deg : float
         Step of the scanned directions [degrees].
     evidence : float
-        Rim-load threshold of :func:`forcetopo.photo.photo_contacts.rim_evidence`.
+        A disk pushes on the candidate wall when the largest evidence
+        (:meth:`forcetopo.photo.EvidenceMap.rim_evidence`) along its rim within
+        ``WALL_SCAN_DEG`` of the wall's normal reaches this.
     use_edges, use_loads : bool
         Which of the photo's evidence may confirm a wall (straight edges, rim loads).
 
@@ -342,7 +349,9 @@ def find_walls(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
     half = max(1, int(round(10.0 / step_deg)))
     padded = np.concatenate([count[-half:], count, count[:half]])
     window = np.lib.stride_tricks.sliding_window_view(padded, 2 * half + 1).max(axis=1)
-    peaks = np.flatnonzero((count >= int(min_disks)) & (count == window))
+    # a wall holds far more disks than a free surface has on a line by chance
+    least = max(int(min_disks), int(math.ceil(_CHANCE_FACTOR * float(np.median(count)))))
+    peaks = np.flatnonzero((count >= least) & (count == window))
     # plateaus: keep the middle of each run of equal maxima
     runs: list[list[int]] = []
     for p in peaks:
@@ -387,7 +396,24 @@ def find_walls(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
         walls.append((a, Wall((float(p0[0]), float(p0[1])), (float(p1[0]), float(p1[1])),
                               (float(-u[0]), float(-u[1])), source)))
     walls.sort(key=lambda w: w[0])
-    return _join_corners([w for _, w in walls], r_mean)
+    return [_clip(w, image.shape) for w in _join_corners([w for _, w in walls], r_mean)]
+
+
+def _clip(wall: Wall, shape) -> Wall:
+    """The part of the segment inside the image (the whole segment if none is)."""
+    p0, p1 = np.asarray(wall.p0), np.asarray(wall.p1)
+    d = p1 - p0
+    lo, hi = 0.0, 1.0
+    for axis, size in enumerate(shape):
+        if abs(d[axis]) < 1e-12:
+            continue
+        a, b = (0.0 - p0[axis]) / d[axis], (size - 1.0 - p0[axis]) / d[axis]
+        lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
+    if hi <= lo:
+        return wall
+    q0, q1 = p0 + lo * d, p0 + hi * d
+    return Wall((float(q0[0]), float(q0[1])), (float(q1[0]), float(q1[1])), wall.normal,
+                wall.source)
 
 
 def _join_corners(walls: list[Wall], r_mean: float) -> list[Wall]:

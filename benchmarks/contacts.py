@@ -1,0 +1,194 @@
+"""Walls and contacts from the photo (``forcetopo.photo.find_walls`` / ``photo_contacts``):
+precision and recall against a known truth.
+
+Run by hand (not a test)::
+
+    OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/contacts.py simulated
+    OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/contacts.py photos
+
+1. simulated: snapshots of the run files in ``data/reproduction/machine/systems/*/`` rendered
+   in memory (``snapshot_scene`` + ``render_photo``: dark field, fsigma 140 N/m, mean fringe
+   order 1, ``--px-per-diameter`` pixels per mean diameter) with the scene's true disks; the
+   scene's contacts are the truth (wall contacts ``j = -1``). Optional camera effects
+   (``--blur``, ``--noise``) and centre/radius errors (``--jitter`` px, Gaussian). A true
+   contact is *visible* when its normal force puts at least ``--visible`` fringe orders at
+   0.2 R from its point (the Flamant field ``N = 2 fn / (pi r fsigma)``, r in metres, R the
+   smaller radius); recall counts visible contacts only, and a found contact at an invisible
+   true one is not spurious (``docs/contacts.md``). The geometric baseline
+   (``contact_list`` at ``solve``'s tolerance, no walls) is printed alongside.
+2. photos: Step09-0001 (PeGS2's centres; green channel) against PeGS2's 52 particle and 12
+   wall contacts; test.jpg (PeGS2's centres; red channel) and the Gsq photos (PeGS's centres,
+   green channel): the walls found and the contacts' counts against PeGS's lists.
+   Reads ``../shared/data/photoelastic`` (or ``$FORCETOPO_PHOTO_DATA``).
+
+CPU times are ``time.process_time`` of the walls plus contacts stage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+DATA = Path(os.environ.get("FORCETOPO_PHOTO_DATA",
+                           HERE.parents[1] / "shared" / "data" / "photoelastic"))
+SYSTEMS = HERE.parent / "data" / "reproduction" / "machine" / "systems"
+FSIGMA = 140.0
+DIAMETER_M = 0.01
+
+
+def _score_line(name, pair, wall, cpu):
+    return (f"{name:34s} pairs P {pair.precision:.3f} R {pair.recall:.3f} "
+            f"({pair.found}/{pair.visible}/{pair.true})  walls P {wall.precision:.3f} "
+            f"R {wall.recall:.3f} ({wall.found}/{wall.visible}/{wall.true})  cpu {cpu:.2f} s")
+
+
+def simulated(args):
+    from forcetopo.io import read_run_attrs, read_snapshot, snapshot_count
+    from forcetopo.photo import (Optics, auto_force_unit, find_walls, match_contacts,
+                                 photo_contacts, render_photo, snapshot_scene)
+    from forcetopo.photo.solve import contact_list
+
+    rng = np.random.default_rng(args.seed)
+    print("case (system snapshot rho)         found/visible/true; walls: per disk and wall")
+    worst = {"pp": 1.0, "pr": 1.0, "wp": 1.0, "wr": 1.0}
+    for system in args.systems:
+        path = SYSTEMS / system / "snapshots.h5"
+        config, attrs = read_run_attrs(path)
+        count = snapshot_count(path)
+        for k in args.snapshots:
+            k = k % count
+            snap = read_snapshot(path, k)
+            unit = auto_force_unit([snap], diameter_m=DIAMETER_M, fsigma=FSIGMA)
+            mapped = snapshot_scene(snap, force_unit=unit, px_per_diameter=args.px_per_diameter,
+                                    diameter_m=DIAMETER_M,
+                                    initial_walls=attrs.get("initial_wall_positions"),
+                                    wall_rows=str(config.get("wall_rows") or "rigid"))
+            scene = mapped.scene
+            optics = Optics(fsigma=FSIGMA, m_per_px=mapped.m_per_px, blur=args.blur,
+                            noise=args.noise)
+            image = render_photo(scene, optics, seed=args.seed).image
+            c = scene.contacts
+            centers = scene.centers + args.jitter * rng.standard_normal(scene.centers.shape)
+            radii = scene.radii + args.jitter * rng.standard_normal(scene.radii.shape)
+            r_small = np.where(c.j >= 0, np.minimum(scene.radii[c.i],
+                                                    scene.radii[np.maximum(c.j, 0)]),
+                               scene.radii[c.i])
+            order = 2 * c.fn / (math.pi * 0.2 * r_small * mapped.m_per_px * FSIGMA)
+            visible = order >= args.visible
+            angle = c.angle.copy()
+            pp = c.j >= 0
+            d = scene.centers[c.j[pp]] - scene.centers[c.i[pp]]
+            angle[pp] = np.arctan2(d[:, 0], d[:, 1])
+            t0 = time.process_time()
+            walls = find_walls(image, centers, radii, evidence=args.evidence)
+            found = photo_contacts(image, centers, radii, walls=walls, evidence=args.evidence,
+                                   tolerance=args.tolerance)
+            cpu = time.process_time() - t0
+            pair, wall = match_contacts(found, c.i, c.j, angle, visible=visible)
+            name = f"{system} s{k} rho {snap.rho:.2f} ({len(walls)} walls)"
+            print(_score_line(name, pair, wall, cpu))
+            base, bw = match_contacts(contact_list(centers, radii), c.i, c.j, angle,
+                                      visible=visible)
+            print(f"{'  geometry only (solve default)':34s} pairs P {base.precision:.3f} "
+                  f"R {base.recall:.3f}  walls R {bw.recall:.3f}")
+            worst = {"pp": min(worst["pp"], pair.precision), "pr": min(worst["pr"], pair.recall),
+                     "wp": min(worst["wp"], wall.precision), "wr": min(worst["wr"], wall.recall)}
+    print("worst: pairs P {pp:.3f} R {pr:.3f}  walls P {wp:.3f} R {wr:.3f}".format(**worst))
+
+
+def _pegs_geometry(mat, key):
+    from scipy.io import loadmat
+
+    parts = loadmat(mat, squeeze_me=True, struct_as_record=False)[key]
+    centers = np.array([[p.y - 1.0, p.x - 1.0] for p in parts])
+    radii = np.array([float(p.r) for p in parts])
+    id_of = {int(p.id): k for k, p in enumerate(parts)}
+    ti, tj, ta = [], [], []
+    pairs = set()
+    for k, p in enumerate(parts):
+        for nb, beta in zip(np.atleast_1d(p.neighbours).astype(int),
+                            np.atleast_1d(p.betas).astype(float)):
+            if nb < 0:
+                ti.append(k), tj.append(-1), ta.append(float(beta))
+            elif nb in id_of and id_of[nb] != k:
+                pairs.add(tuple(sorted((k, id_of[nb]))))
+    for a, b in sorted(pairs):
+        d = centers[b] - centers[a]
+        ti.append(a), tj.append(b), ta.append(math.atan2(d[0], d[1]))
+    return centers, radii, np.array(ti), np.array(tj), np.array(ta)
+
+
+def photos(args):
+    from forcetopo.photo import (find_walls, match_contacts, photo_contacts, read_centers,
+                                 read_image, select_channel)
+
+    if not DATA.is_dir():
+        print(f"no photo data at {DATA}")
+        return
+    cases = [
+        ("Step09-0001", DATA / "PeGS2" / "images" / "Step09-0001.jpg", "green",
+         DATA / "PeGS2" / "contacts" / "Step09-0001_contacts.mat", "particle"),
+        ("Gsq fixed_condition", DATA / "Gsq_Method" / "fixed_condition" / "image.jpg", "green",
+         DATA / "Gsq_Method" / "fixed_condition" / "image_solved.mat", "pres"),
+        ("Gsq multi-points-compress", DATA / "Gsq_Method" / "multi-points-compress" /
+         "Image.jpg", "green", DATA / "Gsq_Method" / "multi-points-compress" /
+         "Image_solved.mat", "pres"),
+    ]
+    for name, photo, channel, mat, key in cases:
+        image = select_channel(read_image(photo), channel)
+        centers, radii, ti, tj, ta = _pegs_geometry(mat, key)
+        t0 = time.process_time()
+        walls = find_walls(image, centers, radii)
+        found = photo_contacts(image, centers, radii, walls=walls)
+        cpu = time.process_time() - t0
+        pair, wall = match_contacts(found, ti, tj, ta)
+        print(_score_line(f"{name} ({len(walls)} walls)", pair, wall, cpu))
+        for w in walls:
+            print(f"    wall {w.source:4s} normal ({w.normal[0]:+.3f}, {w.normal[1]:+.3f}) "
+                  f"from ({w.p0[0]:.0f}, {w.p0[1]:.0f}) to ({w.p1[0]:.0f}, {w.p1[1]:.0f})")
+    # test.jpg: PeGS2's centres; no contacts file (PeGS's contacts of it are not stored)
+    centers, radii = read_centers(DATA / "PeGS2" / "particles" / "test_centers.txt")
+    image = select_channel(read_image(DATA / "PeGS2" / "images" / "test.jpg"), "red")
+    t0 = time.process_time()
+    walls = find_walls(image, centers, radii)
+    found = photo_contacts(image, centers, radii, walls=walls)
+    cpu = time.process_time() - t0
+    print(f"{'test.jpg (' + str(len(walls)) + ' walls)':34s} pairs found {int((found.j >= 0).sum())}"
+          f"  wall contacts {int((found.j < 0).sum())}  cpu {cpu:.2f} s")
+    for w in walls:
+        print(f"    wall {w.source:4s} normal ({w.normal[0]:+.3f}, {w.normal[1]:+.3f}) "
+              f"from ({w.p0[0]:.0f}, {w.p0[1]:.0f}) to ({w.p1[0]:.0f}, {w.p1[1]:.0f})")
+
+
+def main(argv=None):
+    from forcetopo import defaults
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="case", required=True)
+    s = sub.add_parser("simulated")
+    s.add_argument("--systems", nargs="+",
+                   default=["mono-kinetic", "mono-static", "poly-kinetic", "poly-static"])
+    s.add_argument("--snapshots", nargs="+", type=int, default=[2, 3])
+    s.add_argument("--px-per-diameter", type=float, default=40.0)
+    s.add_argument("--blur", type=float, default=0.0)
+    s.add_argument("--noise", type=float, default=0.0)
+    s.add_argument("--jitter", type=float, default=0.0)
+    s.add_argument("--visible", type=float, default=0.1)
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--evidence", type=float, default=defaults.CONTACT_EVIDENCE)
+    s.add_argument("--tolerance", type=float, default=defaults.PHOTO_CONTACT_TOLERANCE)
+    sub.add_parser("photos")
+    args = parser.parse_args(argv)
+    simulated(args) if args.case == "simulated" else photos(args)
+
+
+if __name__ == "__main__":
+    main()

@@ -48,6 +48,10 @@ __all__ = ["Wall", "find_walls", "walls_from_pixels"]
 
 #: A wall holds at least this many times the median count of disks on a support line.
 _CHANCE_FACTOR = 3.0
+#: A disk pushes on a candidate wall when its rim within this angle [degrees] of the wall's
+#: normal is loaded (narrower than the contact scan, so a neighbour's contact beside it does
+#: not count).
+_CONFIRM_DEG = 25.0
 
 
 @dataclass(frozen=True)
@@ -313,8 +317,8 @@ def find_walls(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
         Step of the scanned directions [degrees].
     evidence : float
         A disk pushes on the candidate wall when the largest evidence
-        (:meth:`forcetopo.photo.EvidenceMap.rim_evidence`) along its rim within
-        ``WALL_SCAN_DEG`` of the wall's normal reaches this.
+        (:meth:`forcetopo.photo.EvidenceMap.rim_evidence`) along its rim within 25 degrees
+        of the wall's normal reaches this.
     use_edges, use_loads : bool
         Which of the photo's evidence may confirm a wall (straight edges, rim loads).
 
@@ -385,7 +389,7 @@ def find_walls(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
                                        math.radians(3.0)) >= 0.25 * (hi - lo):
             source = "edge"
         if not source and use_loads:
-            loaded = [emap.best_rim_angle(int(k), a, math.radians(defaults.WALL_SCAN_DEG))[1]
+            loaded = [emap.best_rim_angle(int(k), a, math.radians(_CONFIRM_DEG))[1]
                       >= evidence for k in members]
             if np.mean(loaded) >= 0.5:
                 source = "load"

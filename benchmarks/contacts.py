@@ -176,8 +176,8 @@ def main(argv=None):
     s = sub.add_parser("simulated")
     s.add_argument("--systems", nargs="+",
                    default=["mono-kinetic", "mono-static", "poly-kinetic", "poly-static"])
-    s.add_argument("--snapshots", nargs="+", type=int, default=[2, 3])
-    s.add_argument("--px-per-diameter", type=float, default=40.0)
+    s.add_argument("--snapshots", nargs="+", type=int, default=[1, 2, 3])
+    s.add_argument("--px-per-diameter", type=float, default=defaults.RENDER_PX_PER_DIAMETER)
     s.add_argument("--blur", type=float, default=0.0)
     s.add_argument("--noise", type=float, default=0.0)
     s.add_argument("--jitter", type=float, default=0.0)

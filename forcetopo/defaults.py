@@ -160,7 +160,11 @@ PHOTO_CONTACT_TOLERANCE = 0.15
 
 #: Least evidence of a load at a contact point: mean ``G^2`` within ``CONTACT_PATCH`` radii
 #: of the point over the disk's mean ``G^2`` (on both disks of a pair).
-CONTACT_EVIDENCE = 0.7
+CONTACT_EVIDENCE = 0.5
+
+#: A disk shows a load when its intensity changes by this fraction of the photo's range
+#: across its radius (mean ``G^2`` above ``(LOAD_CONTRAST * range / R)^2``).
+LOAD_CONTRAST = 0.05
 
 #: Neighbourhood of a contact point whose ``G^2`` is its evidence [fraction of the radius].
 CONTACT_PATCH = 0.2
@@ -177,7 +181,7 @@ WALL_EVIDENCE = 1.0
 WALL_MIN_DISKS = 3
 
 #: Wall contacts are sought along the rim within this angle of the wall's normal [degrees].
-WALL_SCAN_DEG = 50.0
+WALL_SCAN_DEG = 35.0
 
 #: A found wall contact matches a true one of the same disk within this angle [degrees], and
 #: true wall contacts of one disk closer than twice it count as one (scoring,

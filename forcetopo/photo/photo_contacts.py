@@ -7,12 +7,16 @@ does not push shows no such concentration. The **evidence** of a rim point of di
 
     e = mean G^2 over the part of disk k within p R_k of the point  /  mean G^2 over disk k
 
-(``p`` = ``patch``, 0.2 by default; pixels within 1.5 px of the rim left out). It needs no
+(``p`` = ``patch``, 0.2 by default; pixels within ``1.5 + 2 * smooth`` px of the rim left
+out, where the gradient against a neighbour or the background is smoothed in). It needs no
 calibration of the optics or the field: a ratio of the same photo's gradients
 (``G^2`` as :func:`forcetopo.photo.gradient_squared`, after Howell, Behringer and Veje, PRL
 82, 5241 (1999) and the contact ``G^2`` test of Daniels, Kollmer and Puckett, Rev. Sci.
-Instrum. 88, 051808 (2017)). Disks whose mean ``G^2`` is not above the photo's noise floor
-(four times the median ``G^2`` of the background between the disks) have evidence 0.
+Instrum. 88, 051808 (2017)). Disks that show no load have evidence 0: the mean ``G^2`` of
+their interior (within 0.8 R, clear of the neighbours' fringes spread over the rim) is
+not above four times the median ``G^2`` of the background between the disks (the noise) or
+not above ``(LOAD_CONTRAST * range / R)^2``, an intensity change of ``LOAD_CONTRAST`` (5 %)
+of the photo's range (1st to 99th percentile) across the radius.
 
 :func:`photo_contacts`:
 
@@ -45,8 +49,13 @@ from .walls import Wall
 
 __all__ = ["EvidenceMap", "ContactScore", "photo_contacts", "match_contacts"]
 
-#: Pixels this close to a disk's rim are left out of its evidence (anti-aliased edge).
+#: Pixels closer to a disk's rim than this plus twice the smoothing of ``G^2`` are left out of
+#: its evidence (its anti-aliased edge, and the gradient against a neighbour or the background
+#: smoothed into it) [pixels].
 _RIM_MARGIN = 1.5
+#: A disk's own load is judged on its interior, within this fraction of its radius (clear of
+#: what its neighbours' fringes spread over its rim).
+_CORE = 0.8
 
 
 class EvidenceMap:
@@ -63,10 +72,14 @@ class EvidenceMap:
         Radius of the neighbourhood of a rim point, as a fraction of the disk's radius.
     smooth : float
         Gaussian smoothing of ``G^2`` [pixels].
+    contrast : float
+        A disk shows a load when its mean ``G^2`` is above ``(contrast * range / R)^2``
+        (``range`` the photo's 1st to 99th percentile of intensity) and above the noise.
     """
 
     def __init__(self, intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
-                 patch: float = defaults.CONTACT_PATCH, smooth: float = defaults.SMOOTH):
+                 patch: float = defaults.CONTACT_PATCH, smooth: float = defaults.SMOOTH,
+                 contrast: float = defaults.LOAD_CONTRAST):
         from ._validation import image_2d
         from .gradient import gradient_squared
 
@@ -83,8 +96,17 @@ class EvidenceMap:
         self.patch = float(patch)
         self.g2 = gradient_squared(image, smooth=smooth)
         self.shape = image.shape
+        self.margin = _RIM_MARGIN + 2.0 * float(smooth)
         self.floor = self._background_floor()
-        self.disk_mean = np.array([self._disk_mean(k) for k in range(self.radii.size)])
+        self.disk_mean = np.array([self._disk_mean(k, self.radii[k] - self.margin)
+                                   for k in range(self.radii.size)])
+        self.core_mean = np.array([self._disk_mean(k, _CORE * self.radii[k])
+                                   for k in range(self.radii.size)])
+        lo, hi = np.percentile(image, [1, 99])
+        #: Least mean ``G^2`` of a loaded disk: above the noise, and a change of ``contrast``
+        #: of the photo's range across the radius.
+        self.loaded_floor = np.maximum(4.0 * self.floor,
+                                       (float(contrast) * float(hi - lo) / self.radii) ** 2)
 
     def _box(self, r, c, half):
         h, w = self.shape
@@ -94,13 +116,13 @@ class EvidenceMap:
             return None
         return np.mgrid[r0:r1, c0:c1]
 
-    def _disk_mean(self, k: int) -> float:
+    def _disk_mean(self, k: int, reach: float) -> float:
         (r, c), rad = self.centers[k], self.radii[k]
         box = self._box(r, c, rad)
         if box is None:
             return 0.0
         rr, cc = box
-        inside = (rr - r) ** 2 + (cc - c) ** 2 <= max(rad - _RIM_MARGIN, 0.5) ** 2
+        inside = (rr - r) ** 2 + (cc - c) ** 2 <= max(reach, 0.5) ** 2
         return float(self.g2[rr[inside], cc[inside]].mean()) if inside.any() else 0.0
 
     def _background_floor(self) -> float:
@@ -120,11 +142,11 @@ class EvidenceMap:
         angles = np.atleast_1d(np.asarray(angles, dtype=float))
         out = np.zeros(angles.size)
         mean = self.disk_mean[k]
-        if not mean > 4.0 * self.floor or not mean > 0:
+        if not self.core_mean[k] > self.loaded_floor[k] or not mean > 0:
             return out
         (r, c), rad = self.centers[k], self.radii[k]
         half = self.patch * rad
-        inner = max(rad - _RIM_MARGIN, 0.5) ** 2
+        inner = max(rad - self.margin, 0.5) ** 2
         for m, a in enumerate(angles):
             reach = rad - depth * half
             pr, pc = r + reach * math.sin(a), c + reach * math.cos(a)

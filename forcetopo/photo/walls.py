@@ -400,18 +400,21 @@ def find_walls(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
         walls.append((a, Wall((float(p0[0]), float(p0[1])), (float(p1[0]), float(p1[1])),
                               (float(-u[0]), float(-u[1])), source)))
     walls.sort(key=lambda w: w[0])
-    return [_clip(w, image.shape) for w in _join_corners([w for _, w in walls], r_mean)]
+    return [_clip(w, image.shape, 2.0 * r_mean)
+            for w in _join_corners([w for _, w in walls], r_mean)]
 
 
-def _clip(wall: Wall, shape) -> Wall:
-    """The part of the segment inside the image (the whole segment if none is)."""
+def _clip(wall: Wall, shape, margin: float) -> Wall:
+    """The part of the segment within ``margin`` pixels of the image (the whole segment if
+    none is)."""
     p0, p1 = np.asarray(wall.p0), np.asarray(wall.p1)
     d = p1 - p0
     lo, hi = 0.0, 1.0
     for axis, size in enumerate(shape):
         if abs(d[axis]) < 1e-12:
             continue
-        a, b = (0.0 - p0[axis]) / d[axis], (size - 1.0 - p0[axis]) / d[axis]
+        a = (-margin - p0[axis]) / d[axis]
+        b = (size - 1.0 + margin - p0[axis]) / d[axis]
         lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
     if hi <= lo:
         return wall

@@ -7,8 +7,10 @@ does not push shows no such concentration. The **evidence** of a rim point of di
 
     e = mean G^2 over the part of disk k within p R_k of the point  /  mean G^2 over disk k
 
-(``p`` = ``patch``, 0.2 by default; pixels within ``1.5 + 2 * smooth`` px of the rim left
-out, where the gradient against a neighbour or the background is smoothed in). It needs no
+(``p`` = ``patch``, 0.2 by default; pixels within ``1.5 + 2 * smooth`` px plus 4 % of the
+radius of the rim left out, where the gradient against a neighbour or the background is
+smoothed in, or where a radius measured a little too large puts the background). For two
+disks a gap apart the point is the middle of the gap, and their edges are taken there. It needs no
 calibration of the optics or the field: a ratio of the same photo's gradients
 (``G^2`` as :func:`forcetopo.photo.gradient_squared`, after Howell, Behringer and Veje, PRL
 82, 5241 (1999) and the contact ``G^2`` test of Daniels, Kollmer and Puckett, Rev. Sci.
@@ -56,6 +58,9 @@ _RIM_MARGIN = 1.5
 #: A disk's own load is judged on its interior, within this fraction of its radius (clear of
 #: what its neighbours' fringes spread over its rim).
 _CORE = 0.8
+#: ... and a further fraction of the radius (the uncertainty of a measured radius, so that the
+#: edge of a disk against the background is not taken for a load).
+_EDGE_FRACTION = 0.04
 
 
 class EvidenceMap:
@@ -134,11 +139,10 @@ class EvidenceMap:
         background = self.g2[mask == 0]
         return float(np.median(background)) if background.size else 0.0
 
-    def rim_evidence(self, k: int, angles: ArrayLike, *, depth: float = 0.0) -> np.ndarray:
+    def rim_evidence(self, k: int, angles: ArrayLike, *, reach: float = 0.0) -> np.ndarray:
         """Evidence (module docstring) of disk ``k`` at the rim points in directions
-        ``angles`` [rad] from its centre (x = column, y = row); with ``depth`` the patch is
-        centred that many patch radii inside the rim (under the point, where the fringes
-        of a point load converge)."""
+        ``angles`` [rad] from its centre (x = column, y = row); ``reach`` [pixels] moves the
+        point (and the disk's edge) outward, to a contact point in the middle of a gap."""
         angles = np.atleast_1d(np.asarray(angles, dtype=float))
         out = np.zeros(angles.size)
         mean = self.disk_mean[k]
@@ -146,10 +150,10 @@ class EvidenceMap:
             return out
         (r, c), rad = self.centers[k], self.radii[k]
         half = self.patch * rad
-        inner = max(rad - self.margin, 0.5) ** 2
+        edge = rad + max(float(reach), 0.0)
+        inner = max(edge - self.margin - _EDGE_FRACTION * rad, 0.5) ** 2
         for m, a in enumerate(angles):
-            reach = rad - depth * half
-            pr, pc = r + reach * math.sin(a), c + reach * math.cos(a)
+            pr, pc = r + edge * math.sin(a), c + edge * math.cos(a)
             box = self._box(pr, pc, half)
             if box is None:
                 continue
@@ -228,8 +232,9 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
     for i, j in pairs:
         d = centers[j] - centers[i]
         a = math.atan2(d[0], d[1])
-        if (emap.rim_evidence(int(i), [a])[0] >= evidence
-                and emap.rim_evidence(int(j), [a + math.pi])[0] >= evidence):
+        half_gap = 0.5 * (math.hypot(d[0], d[1]) - radii[i] - radii[j])
+        if (emap.rim_evidence(int(i), [a], reach=half_gap)[0] >= evidence
+                and emap.rim_evidence(int(j), [a + math.pi], reach=half_gap)[0] >= evidence):
             keep_i.append(int(i))
             keep_j.append(int(j))
             keep_a.append(a)

@@ -20,7 +20,8 @@ Found (:func:`find_walls`), in three steps (``docs/contacts.md``):
    those resting on top of them).
 3. **Evidence from the photo.** A candidate is kept when the photo shows a straight edge
    along it (OpenCV's probabilistic Hough transform of the Canny edges outside the disks:
-   a drawn container), or when at least half of its disks carry a load at the rim facing it
+   a drawn container), or when at least two, and at least half, of its loaded disks carry a
+   load at the rim facing it
    (fringes concentrated there, :meth:`forcetopo.photo.EvidenceMap.rim_evidence` of at
    least ``WALL_EVIDENCE``: a wall
    that pushes). A free pile surface or the unloaded side of a sample shows neither.
@@ -389,9 +390,10 @@ def find_walls(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
                                        math.radians(3.0)) >= 0.25 * (hi - lo):
             source = "edge"
         if not source and use_loads:
-            loaded = [emap.best_rim_angle(int(k), a, math.radians(_CONFIRM_DEG))[1]
-                      >= evidence for k in members]
-            if np.mean(loaded) >= 0.5:
+            loaded = [int(k) for k in members if emap.core_mean[k] > emap.loaded_floor[k]]
+            pushing = sum(emap.best_rim_angle(k, a, math.radians(_CONFIRM_DEG))[1] >= evidence
+                          for k in loaded)
+            if pushing >= 2 and pushing >= 0.5 * len(loaded):
                 source = "load"
         if not source:
             continue

@@ -14,11 +14,12 @@ disks a gap apart the point is the middle of the gap, and their edges are taken 
 calibration of the optics or the field: a ratio of the same photo's gradients
 (``G^2`` as :func:`forcetopo.photo.gradient_squared`, after Howell, Behringer and Veje, PRL
 82, 5241 (1999) and the contact ``G^2`` test of Daniels, Kollmer and Puckett, Rev. Sci.
-Instrum. 88, 051808 (2017)). Disks that show no load have evidence 0: the mean ``G^2`` of
-their interior (within 0.8 R, clear of the neighbours' fringes spread over the rim) is
-not above four times the median ``G^2`` of the background between the disks (the noise) or
-not above ``(LOAD_CONTRAST * range / R)^2``, an intensity change of ``LOAD_CONTRAST`` (5 %)
-of the photo's range (1st to 99th percentile) across the radius.
+Instrum. 88, 051808 (2017)). The evidence is 0 where the patch's mean ``G^2`` is not above
+four times the median ``G^2`` of the background between the disks (the noise), and on disks
+that show no load: the mean ``G^2`` of their interior (within 0.8 R, clear of the
+neighbours' fringes spread over the rim) not above the noise or not above
+``(LOAD_CONTRAST * range / R)^2``, an intensity change of ``LOAD_CONTRAST`` (5 %) of the
+photo's range (1st to 99th percentile) across the radius.
 
 :func:`photo_contacts`:
 
@@ -58,6 +59,8 @@ _RIM_MARGIN = 1.5
 #: A disk's own load is judged on its interior, within this fraction of its radius (clear of
 #: what its neighbours' fringes spread over its rim).
 _CORE = 0.8
+#: A contact point's ``G^2`` must exceed this many times the background's (the noise).
+_NOISE_FACTOR = 4.0
 #: ... and a further fraction of the radius (the uncertainty of a measured radius, so that the
 #: edge of a disk against the background is not taken for a load).
 _EDGE_FRACTION = 0.04
@@ -110,7 +113,7 @@ class EvidenceMap:
         lo, hi = np.percentile(image, [1, 99])
         #: Least mean ``G^2`` of a loaded disk: above the noise, and a change of ``contrast``
         #: of the photo's range across the radius.
-        self.loaded_floor = np.maximum(4.0 * self.floor,
+        self.loaded_floor = np.maximum(self.floor,
                                        (float(contrast) * float(hi - lo) / self.radii) ** 2)
 
     def _box(self, r, c, half):
@@ -161,7 +164,9 @@ class EvidenceMap:
             sel = ((rr - pr) ** 2 + (cc - pc) ** 2 <= half * half) \
                 & ((rr - r) ** 2 + (cc - c) ** 2 <= inner)
             if sel.any():
-                out[m] = float(self.g2[rr[sel], cc[sel]].mean()) / mean
+                value = float(self.g2[rr[sel], cc[sel]].mean())
+                if value > _NOISE_FACTOR * self.floor:
+                    out[m] = value / mean
         return out
 
     def best_rim_angle(self, k: int, centre: float, half_width: float) -> tuple[float, float]:

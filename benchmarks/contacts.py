@@ -92,11 +92,11 @@ def simulated(args):
             found = photo_contacts(image, centers, radii, walls=walls, evidence=args.evidence,
                                    tolerance=args.tolerance)
             cpu = time.process_time() - t0
-            pair, wall = match_contacts(found, c.i, c.j, angle, visible=visible)
+            pair, wall = match_contacts(found, c.i, c.j, angle, visible=visible, walls=walls)
             name = f"{system} s{k} rho {snap.rho:.2f} ({len(walls)} walls)"
             print(_score_line(name, pair, wall, cpu))
             base, bw = match_contacts(contact_list(centers, radii), c.i, c.j, angle,
-                                      visible=visible)
+                                      visible=visible, walls=walls)
             print(f"{'  geometry only (solve default)':34s} pairs P {base.precision:.3f} "
                   f"R {base.recall:.3f}  walls R {bw.recall:.3f}")
             worst = {"pp": min(worst["pp"], pair.precision), "pr": min(worst["pr"], pair.recall),
@@ -149,7 +149,7 @@ def photos(args):
         walls = find_walls(image, centers, radii)
         found = photo_contacts(image, centers, radii, walls=walls)
         cpu = time.process_time() - t0
-        pair, wall = match_contacts(found, ti, tj, ta)
+        pair, wall = match_contacts(found, ti, tj, ta, walls=walls)
         print(_score_line(f"{name} ({len(walls)} walls)", pair, wall, cpu))
         for w in walls:
             print(f"    wall {w.source:4s} normal ({w.normal[0]:+.3f}, {w.normal[1]:+.3f}) "

@@ -308,15 +308,19 @@ class ContactScore:
 
 def match_contacts(found: ContactList, true_i: ArrayLike, true_j: ArrayLike,
                    true_angle: ArrayLike, *, visible: ArrayLike | None = None,
+                   walls: list[Wall] | None = None,
                    angle_tolerance: float = math.radians(defaults.WALL_MATCH_DEG)
                    ) -> tuple[ContactScore, ContactScore]:
     """Score found contacts against true ones, disk-disk and wall contacts apart.
 
     A found disk-disk contact matches the true contact of the same pair. True wall contacts
-    of one disk closer than ``2 * angle_tolerance`` [rad] to each other count as one (a disk
-    in the groove between two wall disks of a simulation touches both; a flat wall gives it
-    one contact), at their circular mean; a found wall contact of disk ``i`` matches such a
-    true one of ``i`` within ``angle_tolerance`` (one-to-one, closest first). A true contact not ``visible`` (its load too small
+    of one disk with one wall count as one (a disk in the groove between two wall disks of a
+    simulation touches both; a flat wall gives it one contact), at their circular mean: with
+    ``walls``, a true wall contact belongs to the wall whose normal is closest to it (within
+    ``2 * angle_tolerance``); otherwise, or when none is, contacts of one disk closer than
+    ``2 * angle_tolerance`` [rad] to each other are one. A found wall contact of disk ``i``
+    matches such a true one of ``i`` within ``angle_tolerance`` (one-to-one, closest
+    first). A true contact not ``visible`` (its load too small
     to show in the photo; all visible by default) is not missed when absent, and a found
     contact that matches it is not spurious.
 
@@ -344,19 +348,30 @@ def match_contacts(found: ContactList, true_i: ArrayLike, true_j: ArrayLike,
     # their circular mean); then greedy one-to-one by angle within a disk
     items: list[tuple[int, float, bool]] = []
     tw = np.flatnonzero(tj < 0)
+    normals = [w.contact_angle for w in walls or []]
     for disk in np.unique(ti[tw]):
         mine = tw[ti[tw] == disk]
         mine = mine[np.argsort(ta[mine])]
         groups: list[list[int]] = []
+        by_wall: dict[int, list[int]] = {}
+        rest = []
         for t in mine:
-            if groups and abs(math.remainder(ta[t] - ta[groups[-1][0]], 2 * math.pi)) \
-                    <= 2 * angle_tolerance:
+            off = [abs(math.remainder(ta[t] - n, 2 * math.pi)) for n in normals]
+            if off and min(off) <= 2 * angle_tolerance:
+                by_wall.setdefault(int(np.argmin(off)), []).append(int(t))
+            else:
+                rest.append(int(t))
+        groups.extend(by_wall.values())
+        first = len(groups)
+        for t in rest:
+            if len(groups) > first and abs(math.remainder(
+                    ta[t] - ta[groups[-1][0]], 2 * math.pi)) <= 2 * angle_tolerance:
                 groups[-1].append(int(t))
             else:
                 groups.append([int(t)])
-        if len(groups) > 1 and abs(math.remainder(ta[groups[-1][0]] - ta[groups[0][0]],
-                                                   2 * math.pi)) <= 2 * angle_tolerance:
-            groups[0] = groups.pop() + groups[0]
+        if len(groups) > first + 1 and abs(math.remainder(
+                ta[groups[-1][0]] - ta[groups[first][0]], 2 * math.pi)) <= 2 * angle_tolerance:
+            groups[first] = groups.pop() + groups[first]
         for g in groups:
             mean = math.atan2(np.sin(ta[g]).sum(), np.cos(ta[g]).sum())
             items.append((int(disk), mean, bool(vis[g].any())))

@@ -7,9 +7,10 @@ does not push shows no such concentration. The **evidence** of a rim point of di
 
     e = mean G^2 over the part of disk k within p R_k of the point  /  mean G^2 over disk k
 
-(``p`` = ``patch``, 0.2 by default; pixels within ``1.5 + 2 * smooth`` px plus 4 % of the
-radius of the rim left out, where the gradient against a neighbour or the background is
-smoothed in, or where a radius measured a little too large puts the background). For two
+(``p`` = ``patch``, 0.2 by default). A band of ``1.5 + 2 * smooth`` px plus 4 % of the radius
+along the rim is left out (the gradient against a neighbour or the background is smoothed
+into it, and a radius measured a little too large puts the background there); the patch
+reaches at least 3 px beyond that band (small disks). For two
 disks a gap apart the point is the middle of the gap, and their edges are taken there. It needs no
 calibration of the optics or the field: a ratio of the same photo's gradients
 (``G^2`` as :func:`forcetopo.photo.gradient_squared`, after Howell, Behringer and Veje, PRL
@@ -59,6 +60,8 @@ _RIM_MARGIN = 1.5
 #: A disk's own load is judged on its interior, within this fraction of its radius (clear of
 #: what its neighbours' fringes spread over its rim).
 _CORE = 0.8
+#: The patch reaches at least this far [pixels] beyond the left-out rim band.
+_PATCH_BEYOND_BAND = 3.0
 #: A contact point's ``G^2`` must exceed this many times the background's (the noise).
 _NOISE_FACTOR = 4.0
 #: ... and a further fraction of the radius (the uncertainty of a measured radius, so that the
@@ -152,9 +155,10 @@ class EvidenceMap:
         if not self.core_mean[k] > self.loaded_floor[k] or not mean > 0:
             return out
         (r, c), rad = self.centers[k], self.radii[k]
-        half = self.patch * rad
+        band = self.margin + _EDGE_FRACTION * rad
+        half = max(self.patch * rad, band + _PATCH_BEYOND_BAND)
         edge = rad + max(float(reach), 0.0)
-        inner = max(edge - self.margin - _EDGE_FRACTION * rad, 0.5) ** 2
+        inner = max(edge - band, 0.5) ** 2
         for m, a in enumerate(angles):
             pr, pc = r + edge * math.sin(a), c + edge * math.cos(a)
             box = self._box(pr, pc, half)

@@ -1,0 +1,173 @@
+"""forcetopo.photo.photo_contacts: contacts from the geometry confirmed by the photo, wall
+contacts, and their scoring; on synthetic photos with a known truth and on Step09-0001."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from forcetopo.errors import InputError
+from forcetopo.photo import (ContactForces, EvidenceMap, Optics, Scene, find_walls,
+                             match_contacts, photo_contacts, render_photo, walls_from_pixels)
+from forcetopo.photo.solve import ContactList
+
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "photoelastic"
+SYSTEMS = Path(__file__).resolve().parents[1] / "data" / "reproduction" / "machine" / "systems"
+
+R = 40.0  # pixels: 80 per diameter, as the renders of run files
+
+
+def _rows_scene(load=1.0, gap=1.0):
+    """Three rows of four disks; the disks of a row touch and carry the load of the left and
+    right walls (1.1 fringe orders at a centre); the rows are ``gap`` px apart (near misses
+    without force)."""
+    nx, ny = 4, 3
+    centers = np.array([[10 + R + (2 * R + gap) * a, 10 + R + 2 * R * b]
+                        for a in range(ny) for b in range(nx)])
+    i, j, ang = [], [], []
+    for a in range(ny):
+        for b in range(nx - 1):
+            i.append(a * nx + b), j.append(a * nx + b + 1), ang.append(0.0)
+        i += [a * nx, a * nx + nx - 1]
+        j += [-1, -1]
+        ang += [math.pi, 0.0]
+    m = len(i)
+    contacts = ContactForces.from_arrays(i, j, np.full(m, load), np.zeros(m), ang)
+    shape = (int(20 + (2 * R + gap) * ny), int(20 + 2 * R * nx))
+    return Scene.build(centers, np.full(len(centers), R), contacts, shape)
+
+
+def _truth(scene):
+    c = scene.contacts
+    return c.i, c.j, c.angle
+
+
+def test_loaded_chains_found_near_misses_and_quiet_walls_rejected():
+    scene = _rows_scene()
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4)).image
+    h, w = scene.shape
+    walls = walls_from_pixels(f"top=10,bottom={h - 10 - 1 + 0.0},left=10,right={w - 10}",
+                              shape=scene.shape)
+    found = photo_contacts(image, scene.centers, scene.radii, walls=walls)
+    assert isinstance(found, ContactList)
+    pairs = {(int(a), int(b)) for a, b in zip(found.i, found.j) if b >= 0}
+    assert pairs == {(a * 4 + b, a * 4 + b + 1) for a in range(3) for b in range(3)}
+    # the rows' wall contacts, at the walls' normals; none on the quiet top and bottom walls
+    wall = sorted((int(a), round(math.degrees(t))) for a, b, t in
+                  zip(found.i, found.j, found.angle) if b < 0)
+    assert wall == sorted([(a * 4, 180) for a in range(3)] + [(a * 4 + 3, 0) for a in range(3)])
+    pair_score, wall_score = match_contacts(found, *_truth(scene))
+    assert pair_score.precision == pair_score.recall == 1.0
+    assert wall_score.precision == wall_score.recall == 1.0
+    # the geometry alone takes the near misses for contacts
+    from forcetopo.photo.solve import contact_list
+
+    geometric = contact_list(scene.centers, scene.radii)
+    assert match_contacts(geometric, *_truth(scene))[0].precision < 0.6
+
+
+def test_walls_found_on_the_rows_photo_give_the_same_contacts():
+    scene = _rows_scene()
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4, noise=0.02), seed=1).image
+    walls = find_walls(image, scene.centers, scene.radii)
+    assert sorted((round(w.normal[0]), round(w.normal[1])) for w in walls) == [(0, -1), (0, 1)]
+    found = photo_contacts(image, scene.centers, scene.radii, walls=walls)
+    pair_score, wall_score = match_contacts(found, *_truth(scene), walls=walls)
+    assert (pair_score.precision, pair_score.recall) == (1.0, 1.0)
+    assert (wall_score.precision, wall_score.recall) == (1.0, 1.0)
+
+
+def test_an_unloaded_photo_has_no_contacts():
+    scene = _rows_scene(load=0.0, gap=0.0)
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4)).image
+    walls = walls_from_pixels(f"left=10,right={scene.shape[1] - 10}", shape=scene.shape)
+    found = photo_contacts(image, scene.centers, scene.radii, walls=walls)
+    assert found.m == 0
+
+
+def test_evidence_is_a_ratio_of_the_photo_and_zero_on_unloaded_disks():
+    scene = _rows_scene()
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4)).image
+    emap = EvidenceMap(image, scene.centers, scene.radii)
+    scaled = EvidenceMap(0.5 * image, scene.centers, scene.radii)
+    angles = np.linspace(-math.pi, math.pi, 13)
+    np.testing.assert_allclose(emap.rim_evidence(1, angles), scaled.rim_evidence(1, angles))
+    assert emap.rim_evidence(1, [0.0])[0] > 2 * emap.rim_evidence(1, [math.pi / 2])[0]
+    quiet = EvidenceMap(np.zeros_like(image), scene.centers, scene.radii)
+    assert not quiet.rim_evidence(1, angles).any()
+
+
+def test_match_contacts_counts_invisible_contacts_neither_way():
+    found = ContactList(np.array([0, 1, 2, 0]), np.array([1, 2, 3, -1]),
+                        np.array([0.0, 0.0, 0.0, math.pi]))
+    ti, tj = np.array([0, 1, 3, 0, 0]), np.array([1, 2, 4, -1, -1])
+    ta = np.array([0.0, 0.0, 0.0, math.pi - 0.5, math.pi + 0.5])  # a groove: two contacts
+    visible = np.array([True, False, True, True, True])
+    pairs, walls = match_contacts(found, ti, tj, ta, visible=visible)
+    assert (pairs.found, pairs.true, pairs.visible, pairs.matched) == (3, 3, 2, 2)
+    assert pairs.precision == pytest.approx(2 / 3) and pairs.recall == pytest.approx(1 / 2)
+    assert (walls.found, walls.true, walls.matched) == (1, 1, 1)
+
+
+def test_bad_input_is_one_line():
+    image = np.zeros((50, 50))
+    for kwargs in ({"tolerance": -1.0}, {"evidence": float("nan")}, {"patch": 2.0}):
+        with pytest.raises(InputError) as err:
+            photo_contacts(image, [[25, 25], [25, 10]], [5.0, 5.0], **kwargs)
+        assert "\n" not in str(err.value)
+    with pytest.raises(InputError):
+        photo_contacts(image, [[25, 25]], [5.0, 5.0])
+
+
+@pytest.mark.slow
+def test_render_of_a_simulated_packing():
+    from forcetopo.io import read_run_attrs, read_snapshot
+    from forcetopo.photo import auto_force_unit, snapshot_scene
+
+    path = SYSTEMS / "poly-static" / "snapshots.h5"
+    if not path.is_file():
+        pytest.skip("no simulated run file")
+    config, attrs = read_run_attrs(path)
+    snap = read_snapshot(path, 2)
+    mapped = snapshot_scene(snap, force_unit=auto_force_unit([snap], diameter_m=0.01,
+                                                             fsigma=140.0),
+                            px_per_diameter=80.0, diameter_m=0.01,
+                            initial_walls=attrs.get("initial_wall_positions"))
+    scene = mapped.scene
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=mapped.m_per_px)).image
+    walls = find_walls(image, scene.centers, scene.radii)
+    assert len(walls) == 4
+    found = photo_contacts(image, scene.centers, scene.radii, walls=walls)
+    c = scene.contacts
+    order = 2 * c.fn / (math.pi * 0.2 * scene.radii[c.i] * mapped.m_per_px * 140.0)
+    pairs, wall = match_contacts(found, c.i, c.j, c.angle, visible=order >= 0.1, walls=walls)
+    assert min(pairs.precision, pairs.recall, wall.precision, wall.recall) >= 0.95
+
+
+@pytest.mark.skipif(not DATA.is_dir(), reason="no photoelastic data")
+def test_step09_walls_and_contacts_against_pegs2():
+    from scipy.io import loadmat
+
+    from forcetopo.photo import read_image, select_channel
+
+    parts = loadmat(DATA / "PeGS2" / "contacts" / "Step09-0001_contacts.mat",
+                    squeeze_me=True, struct_as_record=False)["particle"]
+    centers = np.array([[p.y - 1.0, p.x - 1.0] for p in parts])
+    radii = np.array([float(p.r) for p in parts])
+    id_of = {int(p.id): k for k, p in enumerate(parts)}
+    ti, tj, ta = [], [], []
+    for k, p in enumerate(parts):
+        for nb, beta in zip(np.atleast_1d(p.neighbours).astype(int),
+                            np.atleast_1d(p.betas).astype(float)):
+            if nb < 0 or id_of.get(nb, -1) > k:
+                ti.append(k), tj.append(-1 if nb < 0 else id_of[nb]), ta.append(float(beta))
+    image = select_channel(read_image(DATA / "PeGS2" / "images" / "Step09-0001.jpg"), "green")
+    walls = find_walls(image, centers, radii)
+    normals = sorted((round(w.normal[0]), round(w.normal[1])) for w in walls)
+    assert normals == [(-1, 0), (0, -1), (0, 1), (1, 0)]  # the rectangular cell
+    found = photo_contacts(image, centers, radii, walls=walls)
+    pairs, wall = match_contacts(found, ti, tj, ta, walls=walls)
+    assert pairs.true == 52 and wall.true == 12
+    assert pairs.precision >= 0.95 and pairs.recall >= 0.75
+    assert wall.recall >= 0.75

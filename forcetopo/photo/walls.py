@@ -20,11 +20,12 @@ Found (:func:`find_walls`), in three steps (``docs/contacts.md``):
    those resting on top of them).
 3. **Evidence from the photo.** A candidate is kept when the photo shows a straight edge
    along it (OpenCV's probabilistic Hough transform of the Canny edges outside the disks:
-   a drawn container), or when at least two, and at least half, of its loaded disks carry a
-   load at the rim facing it
-   (fringes concentrated there, :meth:`forcetopo.photo.EvidenceMap.rim_evidence` of at
-   least ``WALL_EVIDENCE``: a wall
-   that pushes). A free pile surface or the unloaded side of a sample shows neither.
+   a drawn container), or when at least two, and at least half, of its loaded disks push on
+   it (rim evidence :meth:`forcetopo.photo.EvidenceMap.rim_evidence` of at least
+   ``WALL_EVIDENCE`` within 25 degrees of its normal) and no other candidate's normal lies
+   within 20 degrees of its own (support lines that close are facets of a curved free
+   surface, such as the top of a pile; a container's walls meet at corners). A free pile
+   surface or the unloaded side of a sample passes neither test.
 
 Given (:func:`walls_from_pixels`, for a ``--walls`` option): ``top=R,bottom=R,left=C,
 right=C`` for axis-aligned walls (rows and columns in pixels, any subset), or segments
@@ -53,6 +54,9 @@ _CHANCE_FACTOR = 3.0
 #: normal is loaded (narrower than the contact scan, so a neighbour's contact beside it does
 #: not count).
 _CONFIRM_DEG = 25.0
+#: Support lines whose normals are this close [degrees] are facets of a curved surface (a
+#: container's walls meet at corners): the rim loads alone do not make them walls.
+_FACET_DEG = 20.0
 
 
 @dataclass(frozen=True)
@@ -370,6 +374,7 @@ def find_walls(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
         else np.zeros((0, 4))
     emap = EvidenceMap(image, centers, radii) if use_loads else None
     walls: list[tuple[float, Wall]] = []
+    candidates = [float(angles[run[len(run) // 2]]) for run in runs]
     for run in runs:
         a0 = float(angles[run[len(run) // 2]])
         members = np.flatnonzero(near[:, run[len(run) // 2]])
@@ -389,7 +394,9 @@ def find_walls(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
         if use_edges and _edge_support(segments, u, offset, lo, hi, r_mean,
                                        math.radians(3.0)) >= 0.25 * (hi - lo):
             source = "edge"
-        if not source and use_loads:
+        facet = any(0 < abs(math.remainder(a0 - b, 2 * math.pi)) <= math.radians(_FACET_DEG)
+                    for b in candidates)
+        if not source and use_loads and not facet:
             loaded = [int(k) for k in members if emap.core_mean[k] > emap.loaded_floor[k]]
             pushing = sum(emap.best_rim_angle(k, a, math.radians(_CONFIRM_DEG))[1] >= evidence
                           for k in loaded)

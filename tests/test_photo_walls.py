@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from forcetopo.errors import InputError
-from forcetopo.photo import ContactForces, Optics, Scene, find_walls, render_photo, walls_from_pixels
+from forcetopo.photo import (ContactForces, Optics, Scene, find_walls, render_photo,
+                             walls_from_pixels)
 
 
 def test_axis_walls_face_inside():

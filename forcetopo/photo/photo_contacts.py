@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -49,7 +50,9 @@ from numpy.typing import ArrayLike
 from .. import defaults
 from ..errors import InputError
 from .disk_fit import ContactList
-from .walls import Wall
+
+if TYPE_CHECKING:  # walls.py uses this module's EvidenceMap
+    from .walls import Wall
 
 __all__ = ["EvidenceMap", "ContactScore", "photo_contacts", "match_contacts"]
 

@@ -11,8 +11,9 @@ Found (:func:`find_walls`), in three steps (``docs/contacts.md``):
    ``tolerance`` mean radii of the outermost one rest against a common straight line of
    normal ``u``. Directions where at least ``min_disks`` disks do, and more than in the
    neighbouring directions, and at least three times the median over all directions (what a
-   curved free surface has on a line by chance), are candidate walls. Disks that rest on a straight container edge
-   line up on it whatever their sizes; a free surface does not, except by chance.
+   curved free surface has on a line by chance), are candidate walls. Disks that rest on a
+   straight container edge line up on it whatever their sizes; a free surface does not,
+   except by chance.
 2. **Line fit.** The direction is refined by a RANSAC line fit
    (:func:`skimage.measure.ransac` with :class:`skimage.measure.LineModelND`) through the
    supporting disks' tangent points, and the wall put at the outermost tangent line of that

@@ -5,12 +5,13 @@ Run by hand (not a test)::
 
     OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/contacts.py simulated
     OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/contacts.py photos
+    OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/contacts.py solve --hopper
 
 1. simulated: snapshots of the run files in ``data/reproduction/machine/systems/*/`` rendered
    in memory (``snapshot_scene`` + ``render_photo``: dark field, fsigma 140 N/m, mean fringe
    order 1, ``--px-per-diameter`` pixels per mean diameter) with the scene's true disks; the
    scene's contacts are the truth (wall contacts ``j = -1``). Optional camera effects
-   (``--blur``, ``--noise``) and centre/radius errors (``--jitter`` px, Gaussian). A true
+   (``--blur``, ``--noise``, ``--supersample``) and centre/radius errors (``--jitter`` px, Gaussian). A true
    contact is *visible* when its normal force puts at least ``--visible`` fringe orders at
    0.2 R from its point (the Flamant field ``N = 2 fn / (pi r fsigma)``, r in metres, R the
    smaller radius); recall counts visible contacts only, and a found contact at an invisible
@@ -21,7 +22,12 @@ Run by hand (not a test)::
    green channel): the walls found and the contacts' counts against PeGS's lists.
    Reads ``../shared/data/photoelastic`` (or ``$FORCETOPO_PHOTO_DATA``).
 
-CPU times are ``time.process_time`` of the walls plus contacts stage.
+3. solve: the solver (``solve_packing``, joint fit) run on Step09-0001 (fsigma 140 N/m,
+   4.375e-5 m/px, dark field, gain fitted) and on test.jpg (fsigma 100 N/m, 1e-4 m/px, as
+   ``benchmarks/solve.py``) with each contact list: PeGS2's (Step09), the geometry alone
+   (``contact_list``, solve's default) and ``photo_contacts`` with the walls found; median R^2.
+
+CPU times are ``time.process_time`` of the walls plus contacts stage (of the solve in 3).
 """
 
 from __future__ import annotations
@@ -73,7 +79,7 @@ def simulated(args):
                                     wall_rows=str(config.get("wall_rows") or "rigid"))
             scene = mapped.scene
             optics = Optics(fsigma=FSIGMA, m_per_px=mapped.m_per_px, blur=args.blur,
-                            noise=args.noise)
+                            noise=args.noise, supersample=args.supersample)
             image = render_photo(scene, optics, seed=args.seed).image
             c = scene.contacts
             centers = scene.centers + args.jitter * rng.standard_normal(scene.centers.shape)
@@ -90,7 +96,7 @@ def simulated(args):
             t0 = time.process_time()
             walls = find_walls(image, centers, radii, evidence=args.evidence)
             found = photo_contacts(image, centers, radii, walls=walls, evidence=args.evidence,
-                                   tolerance=args.tolerance)
+                                   tolerance=args.tolerance, patch=args.patch)
             cpu = time.process_time() - t0
             pair, wall = match_contacts(found, c.i, c.j, angle, visible=visible, walls=walls)
             name = f"{system} s{k} rho {snap.rho:.2f} ({len(walls)} walls)"
@@ -168,6 +174,39 @@ def photos(args):
               f"from ({w.p0[0]:.0f}, {w.p0[1]:.0f}) to ({w.p1[0]:.0f}, {w.p1[1]:.0f})")
 
 
+def solve(args):
+    from forcetopo.photo import (find_walls, photo_contacts, read_centers, read_image,
+                                 select_channel)
+    from forcetopo.photo.solve import contact_list, solve_packing
+
+    if not DATA.is_dir():
+        print(f"no photo data at {DATA}")
+        return
+    cases = []
+    centers, radii, ti, tj, ta = _pegs_geometry(
+        DATA / "PeGS2" / "contacts" / "Step09-0001_contacts.mat", "particle")
+    image = select_channel(read_image(DATA / "PeGS2" / "images" / "Step09-0001.jpg"), "green")
+    pegs = contact_list(centers, radii, pairs=np.column_stack([ti, tj])[tj >= 0],
+                        boundary=np.column_stack([ti, ta])[tj < 0])
+    cases.append(("Step09-0001", image, centers, radii, 140.0, 4.375e-5, {"PeGS2": pegs}))
+    if args.hopper:
+        centers, radii = read_centers(DATA / "PeGS2" / "particles" / "test_centers.txt")
+        image = select_channel(read_image(DATA / "PeGS2" / "images" / "test.jpg"), "red")
+        cases.append(("test.jpg", image, centers, radii, 100.0, 1e-4, {}))
+    for name, image, centers, radii, fsigma, m_per_px, given in cases:
+        walls = find_walls(image, centers, radii)
+        lists = dict(given)
+        lists["geometry"] = contact_list(centers, radii)
+        lists["photo_contacts"] = photo_contacts(image, centers, radii, walls=walls)
+        for label, contacts in lists.items():
+            t0 = time.process_time()
+            sol = solve_packing(image, centers, radii, contacts, fsigma=fsigma,
+                                m_per_px=m_per_px, field="dark", fit_gain=True)
+            print(f"{name:12s} {label:15s} contacts {contacts.m:4d} (walls "
+                  f"{int((contacts.j < 0).sum()):3d})  median R2 {np.nanmedian(sol.r2):.3f}  "
+                  f"cpu {time.process_time() - t0:.1f} s", flush=True)
+
+
 def main(argv=None):
     from forcetopo import defaults
 
@@ -181,13 +220,17 @@ def main(argv=None):
     s.add_argument("--blur", type=float, default=0.0)
     s.add_argument("--noise", type=float, default=0.0)
     s.add_argument("--jitter", type=float, default=0.0)
+    s.add_argument("--supersample", type=int, default=1)
     s.add_argument("--visible", type=float, default=0.1)
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--evidence", type=float, default=defaults.CONTACT_EVIDENCE)
     s.add_argument("--tolerance", type=float, default=defaults.PHOTO_CONTACT_TOLERANCE)
+    s.add_argument("--patch", type=float, nargs="+", default=defaults.CONTACT_PATCHES)
     sub.add_parser("photos")
+    v = sub.add_parser("solve")
+    v.add_argument("--hopper", action="store_true", help="also test.jpg (a minute or more)")
     args = parser.parse_args(argv)
-    simulated(args) if args.case == "simulated" else photos(args)
+    {"simulated": simulated, "photos": photos, "solve": solve}[args.case](args)
 
 
 if __name__ == "__main__":

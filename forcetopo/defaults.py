@@ -158,7 +158,7 @@ CONTACT_TOLERANCE = 0.15
 #: closer than this fraction of the mean radius may touch; the photo's evidence decides.
 PHOTO_CONTACT_TOLERANCE = 0.15
 
-#: Least evidence of a load at a contact point: mean ``G^2`` within ``CONTACT_PATCH`` radii
+#: Least evidence of a load at a contact point: mean ``G^2`` within ``CONTACT_PATCHES`` radii
 #: of the point over the disk's mean ``G^2`` (on both disks of a pair).
 CONTACT_EVIDENCE = 0.5
 
@@ -166,8 +166,9 @@ CONTACT_EVIDENCE = 0.5
 #: across its radius (mean ``G^2`` above ``(LOAD_CONTRAST * range / R)^2``).
 LOAD_CONTRAST = 0.05
 
-#: Neighbourhood of a contact point whose ``G^2`` is its evidence [fraction of the radius].
-CONTACT_PATCH = 0.2
+#: Neighbourhoods of a contact point whose ``G^2`` is its evidence [fractions of the radius]:
+#: the largest evidence over them counts (resolved contact spots; blurred ones).
+CONTACT_PATCHES = (0.2, 0.4)
 
 #: Disks whose edges lie within this fraction of the mean radius of a wall's line may touch
 #: it; and disks resting on one line within it make a wall (:func:`forcetopo.photo.find_walls`).

@@ -7,7 +7,10 @@ does not push shows no such concentration. The **evidence** of a rim point of di
 
     e = mean G^2 over the part of disk k within p R_k of the point  /  mean G^2 over disk k
 
-(``p`` = ``patch``, 0.2 by default). A band of ``1.5 + 2 * smooth`` px plus 4 % of the radius
+at two scales ``p`` = ``patch`` (0.2 and 0.4 by default), the larger of the two counting:
+the small patch sees a contact whose fringes are resolved close to its point (a real
+polariscope's bright contact spot), the large one a contact whose innermost fringes a blur
+has averaged to a flat grey. A band of ``1.5 + 2 * smooth`` px plus 4 % of the radius
 along the rim is left out (the gradient against a neighbour or the background is smoothed
 into it, and a radius measured a little too large puts the background there); the patch
 reaches at least 3 px beyond that band (small disks). For two
@@ -29,8 +32,8 @@ photo's range (1st to 99th percentile) across the radius.
 - **walls**: a disk whose edge lies within ``wall_tolerance`` mean radii of a wall (and whose
   centre projects onto the segment, give or take its radius) gets one contact at the wall's
   outward normal when the largest evidence along its rim within ``WALL_SCAN_DEG`` of that
-  normal reaches ``evidence`` and no near neighbour's contact point lies within ``2 * patch``
-  radians of it. (The evidence profile along a loaded rim is too broad to place a contact
+  normal reaches ``evidence`` and no near neighbour's contact point lies within ``2 p``
+  radians of it (``p`` the smallest patch). (The evidence profile along a loaded rim is too broad to place a contact
   more finely than that; against a flat wall the normal is the contact's direction.)
 
 The result is the solver's :class:`forcetopo.photo.solve.ContactList` (``j = -1`` a wall
@@ -82,8 +85,9 @@ class EvidenceMap:
         ``(row, col)`` [pixels, 0-based].
     radii : (N,) array_like
         [pixels]
-    patch : float
-        Radius of the neighbourhood of a rim point, as a fraction of the disk's radius.
+    patch : float or sequence of float
+        Radii of the neighbourhoods of a rim point, as fractions of the disk's radius; the
+        evidence is the largest over them.
     smooth : float
         Gaussian smoothing of ``G^2`` [pixels].
     contrast : float
@@ -92,7 +96,7 @@ class EvidenceMap:
     """
 
     def __init__(self, intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
-                 patch: float = defaults.CONTACT_PATCH, smooth: float = defaults.SMOOTH,
+                 patch=defaults.CONTACT_PATCHES, smooth: float = defaults.SMOOTH,
                  contrast: float = defaults.LOAD_CONTRAST):
         from ._validation import image_2d
         from .gradient import gradient_squared
@@ -105,9 +109,11 @@ class EvidenceMap:
         if not (np.isfinite(self.centers).all() and np.isfinite(self.radii).all()
                 and (self.radii > 0).all()):
             raise InputError("disk centres must be finite and radii > 0 [pixels]")
-        if not (0 < patch <= 1):
+        patches = tuple(float(p) for p in np.atleast_1d(np.asarray(patch, dtype=float)))
+        if not patches or not all(0 < p <= 1 for p in patches):
             raise InputError(f"patch must be in (0, 1] (a fraction of the radius), got {patch}")
-        self.patch = float(patch)
+        self.patches = patches
+        self.patch = min(patches)
         self.g2 = gradient_squared(image, smooth=smooth)
         self.shape = image.shape
         self.margin = _RIM_MARGIN + 2.0 * float(smooth)
@@ -159,21 +165,22 @@ class EvidenceMap:
             return out
         (r, c), rad = self.centers[k], self.radii[k]
         band = self.margin + _EDGE_FRACTION * rad
-        half = max(self.patch * rad, band + _PATCH_BEYOND_BAND)
         edge = rad + max(float(reach), 0.0)
         inner = max(edge - band, 0.5) ** 2
-        for m, a in enumerate(angles):
-            pr, pc = r + edge * math.sin(a), c + edge * math.cos(a)
-            box = self._box(pr, pc, half)
-            if box is None:
-                continue
-            rr, cc = box
-            sel = ((rr - pr) ** 2 + (cc - pc) ** 2 <= half * half) \
-                & ((rr - r) ** 2 + (cc - c) ** 2 <= inner)
-            if sel.any():
-                value = float(self.g2[rr[sel], cc[sel]].mean())
-                if value > _NOISE_FACTOR * self.floor:
-                    out[m] = value / mean
+        for scale in self.patches:
+            half = max(scale * rad, band + _PATCH_BEYOND_BAND)
+            for m, a in enumerate(angles):
+                pr, pc = r + edge * math.sin(a), c + edge * math.cos(a)
+                box = self._box(pr, pc, half)
+                if box is None:
+                    continue
+                rr, cc = box
+                sel = ((rr - pr) ** 2 + (cc - pc) ** 2 <= half * half) \
+                    & ((rr - r) ** 2 + (cc - c) ** 2 <= inner)
+                if sel.any():
+                    value = float(self.g2[rr[sel], cc[sel]].mean())
+                    if value > _NOISE_FACTOR * self.floor:
+                        out[m] = max(out[m], value / mean)
         return out
 
     def best_rim_angle(self, k: int, centre: float, half_width: float) -> tuple[float, float]:
@@ -191,7 +198,7 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
                    tolerance: float = defaults.PHOTO_CONTACT_TOLERANCE,
                    wall_tolerance: float = defaults.WALL_TOLERANCE,
                    evidence: float = defaults.CONTACT_EVIDENCE,
-                   patch: float = defaults.CONTACT_PATCH,
+                   patch=defaults.CONTACT_PATCHES,
                    evidence_map: EvidenceMap | None = None) -> ContactList:
     """Contacts from the geometry confirmed by the photo, and wall contacts (module
     docstring).
@@ -214,8 +221,9 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         may touch it.
     evidence : float
         Least evidence (module docstring) on both disks (one, for a wall contact).
-    patch : float
-        Neighbourhood of a contact point, as a fraction of the radius.
+    patch : float or sequence of float
+        Neighbourhoods of a contact point, as fractions of the radius (the largest evidence
+        over them counts).
     evidence_map : EvidenceMap, optional
         A precomputed map of the same photo and disks (reused by :func:`find_walls`).
 

@@ -6,6 +6,7 @@ Run by hand (not a test)::
     OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/contacts.py simulated
     OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/contacts.py photos
     OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/contacts.py solve --hopper
+    OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/contacts.py solve-render
 
 1. simulated: snapshots of the run files in ``data/reproduction/machine/systems/*/`` rendered
    in memory (``snapshot_scene`` + ``render_photo``: dark field, fsigma 140 N/m, mean fringe
@@ -27,7 +28,13 @@ Run by hand (not a test)::
    ``benchmarks/solve.py``) with each contact list: PeGS2's (Step09), the geometry alone
    (``contact_list``, solve's default) and ``photo_contacts`` with the walls found; median R^2.
 
-CPU times are ``time.process_time`` of the walls plus contacts stage (of the solve in 3).
+4. solve-render: one snapshot rendered with ``balance=True`` (forces in exact balance: the
+   truth a solver imposing balance can recover), solved with the true contacts, with the
+   geometry alone and with ``photo_contacts`` + ``find_walls``; the error of each visible true
+   contact's normal force (0 where the list misses it) over the mean true normal force,
+   median and 90th percentile.
+
+CPU times are ``time.process_time`` of the walls plus contacts stage (of the solve in 3, 4).
 """
 
 from __future__ import annotations
@@ -207,6 +214,60 @@ def solve(args):
                   f"cpu {time.process_time() - t0:.1f} s", flush=True)
 
 
+def solve_render(args):
+    from forcetopo.io import read_run_attrs, read_snapshot
+    from forcetopo.photo import (Optics, auto_force_unit, find_walls, photo_contacts,
+                                 render_photo, snapshot_scene)
+    from forcetopo.photo.solve import ContactList, contact_list, solve_packing
+
+    path = SYSTEMS / args.system / "snapshots.h5"
+    config, attrs = read_run_attrs(path)
+    snap = read_snapshot(path, args.snapshot)
+    unit = auto_force_unit([snap], diameter_m=DIAMETER_M, fsigma=FSIGMA)
+    mapped = snapshot_scene(snap, force_unit=unit, px_per_diameter=args.px_per_diameter,
+                            diameter_m=DIAMETER_M, balance=True,
+                            initial_walls=attrs.get("initial_wall_positions"),
+                            wall_rows=str(config.get("wall_rows") or "rigid"))
+    scene = mapped.scene
+    image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=mapped.m_per_px)).image
+    c = scene.contacts
+    angle = c.angle.copy()
+    pp = c.j >= 0
+    d = scene.centers[c.j[pp]] - scene.centers[c.i[pp]]
+    angle[pp] = np.arctan2(d[:, 0], d[:, 1])
+    r_small = np.where(pp, np.minimum(scene.radii[c.i], scene.radii[np.maximum(c.j, 0)]),
+                       scene.radii[c.i])
+    visible = 2 * c.fn / (math.pi * 0.2 * r_small * mapped.m_per_px * FSIGMA) >= args.visible
+    walls = find_walls(image, scene.centers, scene.radii)
+    lists = {"true": ContactList(c.i, c.j, angle),
+             "geometry": contact_list(scene.centers, scene.radii),
+             "photo_contacts": photo_contacts(image, scene.centers, scene.radii, walls=walls)}
+    mean = float(c.fn[visible].mean())
+    print(f"{args.system} s{args.snapshot} rho {snap.rho:.2f}: {int(visible.sum())} visible "
+          f"contacts of {c.fn.size}, mean fn {mean:.4g} N")
+    for label, contacts in lists.items():
+        t0 = time.process_time()
+        sol = solve_packing(image, scene.centers, scene.radii, contacts, fsigma=FSIGMA,
+                            m_per_px=mapped.m_per_px, field="dark")
+        cpu = time.process_time() - t0
+        solved = np.zeros(c.fn.size)
+        for k in np.flatnonzero(visible):
+            if c.j[k] >= 0:
+                hit = np.flatnonzero(((sol.contacts.i == c.i[k]) & (sol.contacts.j == c.j[k]))
+                                     | ((sol.contacts.i == c.j[k]) & (sol.contacts.j == c.i[k])))
+            else:
+                off = np.abs(np.remainder(sol.contacts.angle - angle[k] + np.pi, 2 * np.pi)
+                             - np.pi)
+                hit = np.flatnonzero((sol.contacts.i == c.i[k]) & (sol.contacts.j < 0)
+                                     & (off <= math.radians(35.0)))
+            if hit.size:
+                solved[k] = sol.fn[hit[0]]
+        err = np.abs(solved - c.fn)[visible] / mean
+        print(f"  {label:15s} contacts {contacts.m:5d}  |dfn|/mean median "
+              f"{np.median(err):.3f} p90 {np.percentile(err, 90):.3f}  median R2 "
+              f"{np.nanmedian(sol.r2):.3f}  cpu {cpu:.0f} s", flush=True)
+
+
 def main(argv=None):
     from forcetopo import defaults
 
@@ -229,8 +290,14 @@ def main(argv=None):
     sub.add_parser("photos")
     v = sub.add_parser("solve")
     v.add_argument("--hopper", action="store_true", help="also test.jpg (a minute or more)")
+    r = sub.add_parser("solve-render")
+    r.add_argument("--system", default="poly-static")
+    r.add_argument("--snapshot", type=int, default=2)
+    r.add_argument("--px-per-diameter", type=float, default=defaults.RENDER_PX_PER_DIAMETER)
+    r.add_argument("--visible", type=float, default=0.1)
     args = parser.parse_args(argv)
-    {"simulated": simulated, "photos": photos, "solve": solve}[args.case](args)
+    {"simulated": simulated, "photos": photos, "solve": solve,
+     "solve-render": solve_render}[args.case](args)
 
 
 if __name__ == "__main__":

@@ -13,9 +13,9 @@ polariscope's bright contact spot), the large one a contact whose innermost frin
 has averaged to a flat grey. A band of ``1.5 + 2 * smooth`` px plus 4 % of the radius
 along the rim is left out (the gradient against a neighbour or the background is smoothed
 into it, and a radius measured a little too large puts the background there); the patch
-reaches at least 3 px beyond that band (small disks). For two
-disks a gap apart the point is the middle of the gap, and their edges are taken there. It needs no
-calibration of the optics or the field: a ratio of the same photo's gradients
+reaches at least 3 px beyond that band (small disks). For two disks a gap apart the point is
+the middle of the gap, and their edges are taken there. It needs no calibration of the optics
+or the field: a ratio of the same photo's gradients
 (``G^2`` as :func:`forcetopo.photo.gradient_squared`, after Howell, Behringer and Veje, PRL
 82, 5241 (1999) and the contact ``G^2`` test of Daniels, Kollmer and Puckett, Rev. Sci.
 Instrum. 88, 051808 (2017)). The evidence is 0 where the patch's mean ``G^2`` is not above
@@ -33,8 +33,9 @@ photo's range (1st to 99th percentile) across the radius.
   centre projects onto the segment, give or take its radius) gets one contact at the wall's
   outward normal when the largest evidence along its rim within ``WALL_SCAN_DEG`` of that
   normal reaches ``evidence`` and no near neighbour's contact point lies within ``2 p``
-  radians of it (``p`` the smallest patch). (The evidence profile along a loaded rim is too broad to place a contact
-  more finely than that; against a flat wall the normal is the contact's direction.)
+  radians of it (``p`` the smallest patch). The evidence profile along a loaded rim is too
+  broad to place a contact more finely than that; against a flat wall the normal is the
+  contact's direction.
 
 The result is the solver's :class:`forcetopo.photo.solve.ContactList` (``j = -1`` a wall
 contact at direction ``angle`` from the centre of ``i``). :func:`match_contacts` scores a
@@ -45,7 +46,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -61,18 +62,18 @@ __all__ = ["EvidenceMap", "ContactScore", "photo_contacts", "match_contacts"]
 
 #: Pixels closer to a disk's rim than this plus twice the smoothing of ``G^2`` are left out of
 #: its evidence (its anti-aliased edge, and the gradient against a neighbour or the background
-#: smoothed into it) [pixels].
+#: smoothed into it) [pixels] ...
 _RIM_MARGIN = 1.5
-#: A disk's own load is judged on its interior, within this fraction of its radius (clear of
-#: what its neighbours' fringes spread over its rim).
-_CORE = 0.8
-#: The patch reaches at least this far [pixels] beyond the left-out rim band.
-_PATCH_BEYOND_BAND = 3.0
-#: A contact point's ``G^2`` must exceed this many times the background's (the noise).
-_NOISE_FACTOR = 4.0
 #: ... and a further fraction of the radius (the uncertainty of a measured radius, so that the
 #: edge of a disk against the background is not taken for a load).
 _EDGE_FRACTION = 0.04
+#: The patch reaches at least this far [pixels] beyond the left-out rim band.
+_PATCH_BEYOND_BAND = 3.0
+#: A disk's own load is judged on its interior, within this fraction of its radius (clear of
+#: what its neighbours' fringes spread over its rim).
+_CORE = 0.8
+#: A contact point's ``G^2`` must exceed this many times the background's (the noise).
+_NOISE_FACTOR = 4.0
 
 
 class EvidenceMap:
@@ -93,10 +94,22 @@ class EvidenceMap:
     contrast : float
         A disk shows a load when its mean ``G^2`` is above ``(contrast * range / R)^2``
         (``range`` the photo's 1st to 99th percentile of intensity) and above the noise.
+
+    Attributes
+    ----------
+    g2 : (H, W) ndarray
+        The photo's ``G^2`` [intensity^2 / pixel^2].
+    floor : float
+        Median ``G^2`` of the background (outside the disks by 3 px): the noise.
+    disk_mean, core_mean : (N,) ndarray
+        Mean ``G^2`` of each disk without its rim band, and within 0.8 of its radius.
+    loaded_floor : (N,) ndarray
+        The least ``core_mean`` of a disk that shows a load.
     """
 
     def __init__(self, intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
-                 patch=defaults.CONTACT_PATCHES, smooth: float = defaults.SMOOTH,
+                 patch: float | Sequence[float] = defaults.CONTACT_PATCHES,
+                 smooth: float = defaults.SMOOTH,
                  contrast: float = defaults.LOAD_CONTRAST):
         from ._validation import image_2d
         from .gradient import gradient_squared
@@ -198,7 +211,7 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
                    tolerance: float = defaults.PHOTO_CONTACT_TOLERANCE,
                    wall_tolerance: float = defaults.WALL_TOLERANCE,
                    evidence: float = defaults.CONTACT_EVIDENCE,
-                   patch=defaults.CONTACT_PATCHES,
+                   patch: float | Sequence[float] = defaults.CONTACT_PATCHES,
                    evidence_map: EvidenceMap | None = None) -> ContactList:
     """Contacts from the geometry confirmed by the photo, and wall contacts (module
     docstring).

@@ -12,8 +12,8 @@ Run by hand (not a test)::
    in memory (``snapshot_scene`` + ``render_photo``: dark field, fsigma 140 N/m, mean fringe
    order 1, ``--px-per-diameter`` pixels per mean diameter) with the scene's true disks; the
    scene's contacts are the truth (wall contacts ``j = -1``). Optional camera effects
-   (``--blur``, ``--noise``, ``--supersample``) and centre/radius errors (``--jitter`` px, Gaussian). A true
-   contact is *visible* when its normal force puts at least ``--visible`` fringe orders at
+   (``--blur``, ``--noise``, ``--supersample``) and centre/radius errors (``--jitter`` px,
+   Gaussian). A true contact is *visible* when its normal force puts at least ``--visible`` fringe orders at
    0.2 R from its point (the Flamant field ``N = 2 fn / (pi r fsigma)``, r in metres, R the
    smaller radius); recall counts visible contacts only, and a found contact at an invisible
    true one is not spurious (``docs/contacts.md``). The geometric baseline
@@ -174,7 +174,8 @@ def photos(args):
     walls = find_walls(image, centers, radii)
     found = photo_contacts(image, centers, radii, walls=walls)
     cpu = time.process_time() - t0
-    print(f"{'test.jpg (' + str(len(walls)) + ' walls)':34s} pairs found {int((found.j >= 0).sum())}"
+    label = f"test.jpg ({len(walls)} walls)"
+    print(f"{label:34s} pairs found {int((found.j >= 0).sum())}"
           f"  wall contacts {int((found.j < 0).sum())}  cpu {cpu:.2f} s")
     for w in walls:
         print(f"    wall {w.source:4s} normal ({w.normal[0]:+.3f}, {w.normal[1]:+.3f}) "

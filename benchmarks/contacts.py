@@ -15,9 +15,9 @@ Run by hand (not a test)::
    (``--blur``, ``--noise``, ``--supersample``) and centre/radius errors (``--jitter`` px,
    Gaussian). A true contact is *visible* when its normal force puts at least ``--visible``
    fringe orders at 0.2 R from its point (the Flamant field ``N = 2 fn / (pi r fsigma)``, r
-   in metres, R the smaller radius); recall counts visible contacts only, and a found contact at an invisible
-   true one is not spurious (``docs/contacts.md``). The geometric baseline
-   (``contact_list`` at ``solve``'s tolerance, no walls) is printed alongside.
+   in metres, R the smaller radius); recall counts visible contacts only, and a found
+   contact at an invisible true one is not spurious (``docs/contacts.md``). The geometric
+   baseline (``contact_list`` at ``solve``'s tolerance, no walls) is printed alongside.
 2. photos: Step09-0001 (PeGS2's centres; green channel) against PeGS2's 52 particle and 12
    wall contacts; test.jpg (PeGS2's centres; red channel) and the Gsq photos (PeGS's centres,
    green channel): the walls found and the contacts' counts against PeGS's lists.

@@ -154,6 +154,42 @@ DETECT_BLUR = 2.0
 #: Disks whose edges are closer than this fraction of the mean radius touch.
 CONTACT_TOLERANCE = 0.15
 
+#: Contacts from the photo (:func:`forcetopo.photo.photo_contacts`): disks whose edges are
+#: closer than this fraction of the mean radius may touch; the photo's evidence decides.
+PHOTO_CONTACT_TOLERANCE = 0.15
+
+#: Least evidence of a load at a contact point: mean ``G^2`` within ``CONTACT_PATCHES`` radii
+#: of the point over the disk's mean ``G^2`` (on both disks of a pair).
+CONTACT_EVIDENCE = 0.5
+
+#: A disk shows a load when its intensity changes by this fraction of the photo's range
+#: across its radius (mean ``G^2`` above ``(LOAD_CONTRAST * range / R)^2``).
+LOAD_CONTRAST = 0.05
+
+#: Neighbourhoods of a contact point whose ``G^2`` is its evidence [fractions of the radius]:
+#: the largest evidence over them counts (resolved contact spots; blurred ones).
+CONTACT_PATCHES = (0.2, 0.4)
+
+#: Disks whose edges lie within this fraction of the mean radius of a wall's line may touch
+#: it; and disks resting on one line within it make a wall (:func:`forcetopo.photo.find_walls`).
+WALL_TOLERANCE = 0.35
+
+#: A wall found without a straight edge in the photo needs at least half of its disks to
+#: push on it: rim evidence facing it of at least this (a free surface's rims are quiet).
+WALL_EVIDENCE = 1.0
+
+#: Fewest disks resting on a found wall.
+WALL_MIN_DISKS = 3
+
+#: Wall contacts are sought along the rim within this angle of the wall's normal [degrees].
+WALL_SCAN_DEG = 35.0
+
+#: A found wall contact matches a true one of the same disk within this angle [degrees], and
+#: true wall contacts of one disk closer than twice it count as one (scoring,
+#: :func:`forcetopo.photo.match_contacts`: simulated walls are rows of disks, whose contacts
+#: sit up to about 34 degrees off the wall's normal).
+WALL_MATCH_DEG = 35.0
+
 # ----------------------------------------------------------------------------- polariscope
 
 #: Polariscope fields of a model photo: ``dark`` (crossed circular polarisers, intensity

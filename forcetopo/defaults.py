@@ -247,6 +247,17 @@ RENDER_BITS = 8
 #: radius touch (``solve --contact-tolerance``, :func:`forcetopo.photo.contact_list`).
 SOLVE_CONTACT_TOLERANCE = 0.1
 
+#: Where ``solve`` takes its contacts without a contacts file (``solve --contacts-from``):
+#: ``photo``, the pairs and wall contacts whose fringes show a load
+#: (:func:`forcetopo.photo.photo_contacts`), or ``geometry``, every pair closer than the
+#: contact tolerance and every disk against a wall.
+CONTACTS_FROM = ("photo", "geometry")
+SOLVE_CONTACTS_FROM = "photo"
+
+#: The container's walls for ``solve`` (``solve --walls``): ``auto`` finds them in the photo
+#: (:func:`forcetopo.photo.find_walls`), ``none``, or walls given in pixels.
+SOLVE_WALLS = "auto"
+
 #: Pixels within this fraction of the radius are fitted (the rim and the contact points,
 #: where fringes are denser than the pixels, are left out) (``solve --mask``).
 FIT_MASK = 0.9

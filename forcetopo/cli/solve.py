@@ -49,11 +49,23 @@ def add_parser(subparsers, parents=()):
     p.add_argument("--contacts", metavar="CSV",
                    help="contacts as CSV with header i,j[,angle] (0-based disk rows; j = -1 "
                         "a boundary contact, which needs its angle [rad]); force columns are "
-                        "ignored. Default: disks closer than --contact-tolerance")
-    p.add_argument("--contact-tolerance", type=float, default=defaults.SOLVE_CONTACT_TOLERANCE,
-                   metavar="T",
+                        "ignored. Default: found (--contacts-from)")
+    p.add_argument("--contacts-from", choices=defaults.CONTACTS_FROM,
+                   default=defaults.SOLVE_CONTACTS_FROM,
+                   help="without --contacts: photo keeps the disk pairs and wall contacts "
+                        "whose fringes show a load; geometry keeps every pair closer than "
+                        "--contact-tolerance and every disk against a wall "
+                        "(default: %(default)s)")
+    p.add_argument("--contact-tolerance", type=float, default=None, metavar="T",
                    help="without --contacts: disks whose edges are closer than T times the "
-                        "mean radius touch (default: %(default)s)")
+                        "mean radius may touch (default: "
+                        f"{defaults.PHOTO_CONTACT_TOLERANCE} with --contacts-from photo, "
+                        f"{defaults.SOLVE_CONTACT_TOLERANCE} with geometry)")
+    p.add_argument("--walls", default=defaults.SOLVE_WALLS, metavar="auto|none|SPEC",
+                   help="the container's walls: auto finds them in the photo, none, or given "
+                        "in pixels (0-based) as top=R,bottom=R,left=C,right=C (any of them) "
+                        "or segments r0,c0,r1,c1;r0,c0,r1,c1. Disks against a wall get wall "
+                        "contacts (default: %(default)s)")
     p.add_argument("--fsigma", type=float, required=True, metavar="F",
                    help="stress-optic coefficient [N/m] (one fringe per F of sigma_1 - "
                         "sigma_2; forces scale with it)")

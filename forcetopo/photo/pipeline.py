@@ -131,8 +131,9 @@ def check_disk_options(o) -> None:
     _choice("centers_index_base", o.centers_index_base, (0, 1))
     if not (0 < o.sensitivity < 1):
         raise InputError(f"sensitivity= must be in (0, 1), got {o.sensitivity}")
-    if not (math.isfinite(o.contact_tolerance) and o.contact_tolerance >= 0):
-        raise InputError(f"contact_tolerance= must be >= 0, got {o.contact_tolerance}")
+    tolerance = o.contact_tolerance
+    if tolerance is not None and not (math.isfinite(tolerance) and tolerance >= 0):
+        raise InputError(f"contact_tolerance= must be >= 0, got {tolerance}")
     if not (o.max_pixels >= 1):
         raise InputError(f"max_pixels= must be >= 1, got {o.max_pixels}")
     if o.radius_range is not None:

@@ -30,10 +30,11 @@ import numpy as np
 
 from .. import defaults
 from ..errors import InputError
+from .photo_contacts import photo_contacts
 from .pipeline import check_disk_options, read_photo_disks
 
 __all__ = ["SolveOptions", "PhotoSolution", "solve_photo", "write_solution",
-           "read_contact_rows"]
+           "read_contact_rows", "photo_walls"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -61,10 +62,21 @@ class SolveOptions:
     detect_channel : str, optional
         Channel for detection (default ``channel``; PeGS photos: red).
     contacts : str, optional
-        Contacts CSV ``i,j[,angle]`` (:func:`read_contact_rows`); default: from the geometry.
-    contact_tolerance : float
+        Contacts CSV ``i,j[,angle]`` (:func:`read_contact_rows`); default: found
+        (``contacts_from``).
+    contacts_from : {"photo", "geometry"}
+        Without ``contacts``: ``"photo"`` keeps the disk pairs and wall contacts whose fringes
+        show a load (:func:`forcetopo.photo.photo_contacts`); ``"geometry"`` keeps every pair
+        closer than ``contact_tolerance`` and every disk against a wall.
+    contact_tolerance : float, optional
         Without ``contacts``: disks whose edges are closer than this times the mean radius
-        touch.
+        may touch (default: 0.15 for ``photo``, 0.1 for ``geometry``).
+    walls : str
+        The container's walls: ``"auto"`` (found from the photo,
+        :func:`forcetopo.photo.find_walls`), ``"none"``, or given in pixels
+        (:func:`forcetopo.photo.walls_from_pixels`: ``"top=R,bottom=R,left=C,right=C"`` or
+        segments ``"r0,c0,r1,c1;..."``, 0-based). Without ``contacts``, disks against a wall
+        get their wall contacts.
     channel : {"luminance", "red", "green", "blue"}
         Channel with the photoelastic signal.
     field : {"auto", "dark", "light"}
@@ -100,7 +112,9 @@ class SolveOptions:
     sensitivity: float = defaults.SENSITIVITY
     detect_channel: str | None = None
     contacts: str | os.PathLike | None = None
-    contact_tolerance: float = defaults.SOLVE_CONTACT_TOLERANCE
+    contacts_from: str = defaults.SOLVE_CONTACTS_FROM
+    contact_tolerance: float | None = None
+    walls: str = defaults.SOLVE_WALLS
     channel: str = defaults.CHANNEL
     field: str = defaults.FIELD
     blur: float = defaults.OPTICS_BLUR
@@ -132,6 +146,12 @@ def _check_options(o: SolveOptions) -> None:
     if not (math.isfinite(o.balance_weight) and o.balance_weight > 0):
         raise InputError(f"balance_weight= must be a finite number > 0, got "
                          f"{o.balance_weight}")
+    if o.contacts_from not in defaults.CONTACTS_FROM:
+        raise InputError(f"contacts_from= must be one of {', '.join(defaults.CONTACTS_FROM)}, "
+                         f"got {o.contacts_from!r}")
+    if not str(o.walls).strip():
+        raise InputError("walls= is empty: give auto, none or walls in pixels, e.g. "
+                         "'top=12,bottom=790,left=8,right=890'")
     if o.starts < 1:
         raise InputError(f"starts= must be >= 1, got {o.starts}")
     if o.max_disk_pixels < 50:
@@ -167,6 +187,8 @@ class PhotoSolution:
     stopped_by : str
         Why the fit stopped early (e.g. ``"SIGINT"``), or ``""``: disks not fitted are flagged
         ``stopped``.
+    walls : tuple of Wall
+        The container's walls used (found or given; empty for ``walls="none"``).
     """
 
     path: str
@@ -179,6 +201,7 @@ class PhotoSolution:
     solution: object
     seconds: float
     stopped_by: str = ""
+    walls: tuple = ()
 
     def provenance(self) -> dict:
         """Version, inputs and run facts, as recorded in ``solve.json`` and ``solved.h5``."""
@@ -191,7 +214,11 @@ class PhotoSolution:
                 "contacts": os.fspath(o.contacts) if o.contacts is not None else "",
                 "channel": o.channel,
                 "radius_range": f"{rr[0]:g}:{rr[1]:g}" if rr is not None else "",
-                "contact_tolerance": o.contact_tolerance, "seconds": self.seconds,
+                "contacts_from": "csv" if o.contacts is not None else o.contacts_from,
+                "contact_tolerance": _contact_tolerance(o),
+                "walls": [{"p0": list(w.p0), "p1": list(w.p1), "normal": list(w.normal),
+                           "source": w.source} for w in self.walls],
+                "seconds": self.seconds,
                 "joint": o.joint, "balance_weight": o.balance_weight,
                 "stopped_by": self.stopped_by}
 
@@ -320,11 +347,15 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
         path, channel=o.channel, centers=o.centers, centers_index_base=o.centers_index_base,
         disks=o.disks, radius_range=o.radius_range, detect_channel=o.detect_channel,
         sensitivity=o.sensitivity, max_pixels=o.max_pixels)
+    walls = photo_walls(o.walls, intensity, centers, radii)
     if o.contacts is not None:
         pairs, boundary = read_contact_rows(o.contacts, radii.size)
         contacts = contact_list(centers, radii, pairs=pairs, boundary=boundary)
     else:
-        contacts = contact_list(centers, radii, tolerance=o.contact_tolerance)
+        contacts = photo_contacts(intensity, centers, radii, walls=list(walls),
+                                  tolerance=_contact_tolerance(o),
+                                  evidence=(defaults.CONTACT_EVIDENCE
+                                            if o.contacts_from == "photo" else 0.0))
     field = o.field if o.field != "auto" else photo_field(intensity, centers, radii)
     t0 = time.perf_counter()
     solution = solve_packing(intensity, centers, radii, contacts, joint=o.joint,
@@ -337,13 +368,52 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
     stopped_by = reason if isinstance(reason, str) else ("stop" if reason else "")
     result = PhotoSolution(path=path, options=o, intensity=intensity, centers=centers,
                            radii=radii, contacts=contacts, field=field, solution=solution,
-                           seconds=seconds, stopped_by=stopped_by)
+                           seconds=seconds, stopped_by=stopped_by, walls=tuple(walls))
     if not stopped_by:
         from .solve_report import SolveWarning
 
         for message in result.report.warnings:
             warnings.warn(f"{path}: {message}", SolveWarning, stacklevel=2)
     return result
+
+
+def _contact_tolerance(o: SolveOptions) -> float:
+    """The contact tolerance in force: given, or the default of ``contacts_from``."""
+    if o.contact_tolerance is not None:
+        return float(o.contact_tolerance)
+    return (defaults.PHOTO_CONTACT_TOLERANCE if o.contacts_from == "photo"
+            else defaults.SOLVE_CONTACT_TOLERANCE)
+
+
+def photo_walls(spec: str, intensity: np.ndarray, centers: np.ndarray,
+                radii: np.ndarray) -> list:
+    """The walls of ``SolveOptions.walls``: found (``"auto"``), none (``"none"``) or given
+    in pixels.
+
+    Parameters
+    ----------
+    spec : str
+        ``"auto"``, ``"none"`` or a spec of :func:`forcetopo.photo.walls_from_pixels`.
+    intensity : (H, W) ndarray of float
+        The photoelastic channel [intensity in ``[0, 1]``].
+    centers : (N, 2) ndarray of float
+        ``(row, col)`` 0-based [pixels].
+    radii : (N,) ndarray of float
+        [pixels]
+
+    Returns
+    -------
+    list of Wall
+    """
+    from .walls import find_walls, walls_from_pixels
+
+    text = str(spec).strip()
+    if text.lower() == "none":
+        return []
+    if text.lower() == "auto":
+        return find_walls(intensity, centers, radii)
+    inside = np.asarray(centers, dtype=float).reshape(-1, 2).mean(axis=0)
+    return walls_from_pixels(text, shape=intensity.shape, inside=inside)
 
 
 def _fit_options(o: SolveOptions, field: str) -> dict:

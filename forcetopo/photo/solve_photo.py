@@ -152,6 +152,13 @@ def _check_options(o: SolveOptions) -> None:
     if not str(o.walls).strip():
         raise InputError("walls= is empty: give auto, none or walls in pixels, e.g. "
                          "'top=12,bottom=790,left=8,right=890'")
+    if str(o.walls).strip().lower() not in ("auto", "none"):
+        from .walls import walls_from_pixels
+
+        try:
+            walls_from_pixels(str(o.walls))
+        except InputError as exc:
+            raise InputError(f"walls=: {exc}") from None
     if o.starts < 1:
         raise InputError(f"starts= must be >= 1, got {o.starts}")
     if o.max_disk_pixels < 50:

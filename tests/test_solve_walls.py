@@ -1,0 +1,182 @@
+"""``solve`` with the container's walls and contacts taken from the photo: walls given in
+pixels, found, or none; contacts from the photo's evidence or from the geometry. Synthetic
+photos of a packing in a box, rendered by the independent forward model from balanced forces
+(the truth), wall contacts included."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from forcetopo.photo.render import Optics, render_photo
+from forcetopo.photo.scene import ContactForces, Scene
+from forcetopo.photo.solve import contact_list
+from forcetopo.photo.solve_photo import SolveOptions, solve_photo, write_solution
+
+FSIGMA = 100.0   # N/m
+M_PER_PX = 1e-4  # m per pixel
+RADIUS = 22.0    # pixels
+
+
+def boxed_packing(rows, cols):
+    """A triangular packing of touching disks in a box whose walls touch the outer disks."""
+    r = RADIUS
+    centers = np.array([(30 + a * 2 * r * math.sqrt(0.75), 30 + b * 2 * r + (r if a % 2 else 0))
+                        for a in range(rows) for b in range(cols)])
+    radii = np.full(len(centers), r)
+    top, left = centers[:, 0].min() - r, centers[:, 1].min() - r
+    bottom, right = centers[:, 0].max() + r, centers[:, 1].max() + r
+    boundary = ([(k, -math.pi / 2) for k in range(len(centers)) if centers[k, 0] - r <= top + 1]
+                + [(k, math.pi / 2) for k in range(len(centers))
+                   if centers[k, 0] + r >= bottom - 1]
+                + [(k, math.pi) for k in range(len(centers)) if centers[k, 1] - r <= left + 1]
+                + [(k, 0.0) for k in range(len(centers)) if centers[k, 1] + r >= right - 1])
+    contacts = contact_list(centers, radii, tolerance=0.05, boundary=boundary)
+    box = dict(top=top, bottom=bottom, left=left, right=right)
+    return centers, radii, contacts, box
+
+
+def balanced_forces(radii, contacts, rng, mean):
+    """Random forces in exact balance on every disk, fn >= 0.2 mean."""
+    from scipy.optimize import lsq_linear
+
+    m = contacts.m
+    rows = []
+    for k in range(radii.size):
+        idx, ang = contacts.of_disk(k)
+        c, s = np.cos(ang), np.sin(ang)
+        for cf, ct in ((-c, -s), (-s, c), (0 * c, 1 + 0 * c)):
+            row = np.zeros(2 * m)
+            np.add.at(row, idx, cf)
+            np.add.at(row, m + idx, ct)
+            rows.append(row)
+    A = np.array(rows)
+    p0 = np.concatenate([rng.gamma(3.0, mean / 3.0, m), rng.normal(0, 0.2 * mean, m)])
+    M = np.vstack([1e4 * A, np.eye(2 * m)])
+    b = np.concatenate([np.zeros(A.shape[0]), p0])
+    lo = np.concatenate([np.full(m, 0.2 * mean), np.full(m, -np.inf)])
+    p = lsq_linear(M, b, bounds=(lo, np.inf), tol=1e-12, max_iter=5000).x
+    assert np.abs(A @ p).max() < 1e-6 * mean
+    return p[:m], p[m:]
+
+
+@pytest.fixture(scope="module")
+def boxed(tmp_path_factory):
+    """A 4 x 5 packing in a box: photo, centres CSV (1-based x, y, r) and the truth."""
+    import cv2
+
+    centers, radii, contacts, box = boxed_packing(4, 5)
+    fn, ft = balanced_forces(radii, contacts, np.random.default_rng(3),
+                             0.5 * FSIGMA * RADIUS * M_PER_PX)
+    scene = Scene.build(centers, radii, ContactForces.from_arrays(
+        contacts.i, contacts.j, fn, ft, contacts.angle), margin=6)
+    image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=1.0,
+                                       noise=0.05), seed=1).image
+    d = tmp_path_factory.mktemp("boxed")
+    photo = d / "photo.png"
+    cv2.imwrite(str(photo), np.round(np.clip(image, 0, 1) * 65535).astype(np.uint16))
+    disks = d / "disks.csv"
+    disks.write_text("x,y,r\n" + "".join(f"{c + 1},{r_ + 1},{rad}\n"
+                                          for (r_, c), rad in zip(centers, radii)))
+    return dict(photo=photo, disks=disks, centers=centers, radii=radii, contacts=contacts,
+                fn=fn, ft=ft, box=box)
+
+
+def _solve(boxed, **options):
+    return solve_photo(boxed["photo"], SolveOptions(
+        fsigma=FSIGMA, m_per_px=M_PER_PX, centers=boxed["disks"], field="dark", blur=1.0,
+        **options))
+
+
+def _boundary(contacts):
+    """``{(disk, side)}`` of the boundary contacts, side the wall's outward direction rounded
+    to a quarter turn."""
+    b = contacts.j < 0
+    quarter = np.round(contacts.angle[b] / (math.pi / 2)).astype(int) % 4
+    return set(zip(contacts.i[b].tolist(), quarter.tolist()))
+
+
+def test_given_walls_give_every_wall_contact_and_the_forces(boxed):
+    box = boxed["box"]
+    spec = ",".join(f"{side}={value:g}" for side, value in box.items())
+    ps = _solve(boxed, walls=spec)
+    assert {w.source for w in ps.walls} == {"given"} and len(ps.walls) == 4
+    truth = boxed["contacts"]
+    assert _boundary(ps.contacts) == _boundary(truth)
+    pairs = {(min(i, j), max(i, j)) for i, j in zip(ps.contacts.i, ps.contacts.j) if j >= 0}
+    assert pairs == {(min(i, j), max(i, j)) for i, j in zip(truth.i, truth.j) if j >= 0}
+    # the same contacts in the same order as the truth: the forces are recovered
+    order = {(int(i), int(j), int(round(a / (math.pi / 2))) % 4 if j < 0 else 0): k
+             for k, (i, j, a) in enumerate(zip(truth.i, truth.j, truth.angle))}
+    s = ps.solution
+    err = []
+    for k, (i, j, a) in enumerate(zip(ps.contacts.i, ps.contacts.j, ps.contacts.angle)):
+        key = (int(i), int(j), int(round(a / (math.pi / 2))) % 4 if j < 0 else 0)
+        if key not in order:
+            key = (int(j), int(i), 0)
+        t = order[key]
+        err.append(math.hypot(s.fn[k] - boxed["fn"][t], s.ft[k] - boxed["ft"][t]))
+    assert np.median(err) / boxed["fn"].mean() < 0.02
+
+
+# without its walls the outer disks cannot balance: the fit is poor, and says so
+@pytest.mark.filterwarnings("ignore::forcetopo.photo.solve_report.SolveWarning")
+def test_no_walls_means_no_wall_contacts(boxed):
+    ps = _solve(boxed, walls="none")
+    assert ps.walls == () and not (ps.contacts.j < 0).any()
+
+
+def test_found_walls_lie_on_the_box(boxed):
+    ps = _solve(boxed, walls="auto", joint=False)
+    assert ps.walls, "no wall found on a box with loaded outer disks"
+    box = boxed["box"]
+    lines = {"top": (0, box["top"]), "bottom": (0, box["bottom"]),
+             "left": (1, box["left"]), "right": (1, box["right"])}
+    for w in ps.walls:
+        axis = 0 if abs(w.normal[0]) > abs(w.normal[1]) else 1
+        offsets = [abs(0.5 * (w.p0[axis] + w.p1[axis]) - v) for a, v in lines.values()
+                   if a == axis]
+        assert min(offsets) < 3.0, w      # within 3 px of a side of the box
+    found, truth = _boundary(ps.contacts), _boundary(boxed["contacts"])
+    assert found and found <= truth      # every wall contact found is a true one
+
+
+@pytest.mark.filterwarnings("ignore::forcetopo.photo.solve_report.SolveWarning")
+def test_geometry_contacts_keep_every_touching_pair(boxed):
+    ps = _solve(boxed, walls="none", contacts_from="geometry", joint=False)
+    expected = contact_list(boxed["centers"], boxed["radii"], tolerance=0.1)
+    assert ({(min(i, j), max(i, j)) for i, j in zip(ps.contacts.i, ps.contacts.j)}
+            == {(min(i, j), max(i, j)) for i, j in zip(expected.i, expected.j)})
+
+
+def test_solve_json_records_walls_and_where_the_contacts_came_from(boxed, tmp_path):
+    box = boxed["box"]
+    ps = _solve(boxed, walls=f"top={box['top']:g},bottom={box['bottom']:g}", joint=False)
+    write_solution(tmp_path, ps)
+    record = json.loads((tmp_path / "solve.json").read_text())
+    prov = record["provenance"]
+    assert prov["contacts_from"] == "photo" and prov["contact_tolerance"] == 0.15
+    assert [w["source"] for w in prov["walls"]] == ["given", "given"]
+    rows = sorted(w["p0"][0] for w in prov["walls"])
+    assert rows == pytest.approx(sorted([box["top"], box["bottom"]]), abs=1e-3)
+
+
+@pytest.mark.parametrize("spec, words", [
+    ("top=abc", "walls"),
+    ("1,2,3", "walls"),
+    ("", "walls"),
+])
+def test_bad_walls_are_one_line_errors(boxed, tmp_path, spec, words):
+    res = subprocess.run([sys.executable, "-m", "forcetopo", "solve", str(boxed["photo"]),
+                          "--centers", str(boxed["disks"]), "--fsigma", str(FSIGMA),
+                          "--m-per-px", str(M_PER_PX), "--walls", spec, "--out",
+                          str(tmp_path / "out")], capture_output=True, text=True)
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("Error:") and words in lines[0], lines
+    assert not (tmp_path / "out").exists()

@@ -158,7 +158,7 @@ def _check_options(o: SolveOptions) -> None:
         try:
             walls_from_pixels(str(o.walls))
         except InputError as exc:
-            raise InputError(f"walls=: {exc}") from None
+            raise InputError(f"walls= is invalid: {exc}") from None
     if o.starts < 1:
         raise InputError(f"starts= must be >= 1, got {o.starts}")
     if o.max_disk_pixels < 50:

@@ -153,6 +153,46 @@ def geometry_simulated(window=10.0, px_per_d=50.0):
     return centers, radii, contacts
 
 
+def geometry_random(seed, n=40, px_per_d=50.0, phi=0.86):
+    """A fresh disordered, polydisperse packing: ``n`` disks of radii 0.4-0.6 d at area
+    fraction ``phi`` in a square box, relaxed by repeated removal of overlaps while the box
+    shrinks a little each round (no DEM). Touching pairs (gap below 2 % of the mean radius)
+    are contacts; a disk touching a side of the box gets a boundary contact at the wall's
+    normal (``j = -1``), so that balanced forces exist. Returns (centres [px], radii [px],
+    contacts)."""
+    from forcetopo.photo.solve import contact_list
+
+    rng = np.random.default_rng(seed)
+    radii = rng.uniform(0.4, 0.6, n)
+    side = math.sqrt(np.sum(math.pi * radii ** 2) / phi) * 1.1
+    pos = rng.uniform(0, side, (n, 2))
+    eye = np.eye(n)
+    for it in range(3000):
+        d = pos[:, None, :] - pos[None, :, :]
+        dist = np.hypot(d[..., 0], d[..., 1]) + eye
+        over = np.clip(radii[:, None] + radii[None, :] - dist, 0, None) * (1 - eye)
+        pos += 0.5 * ((over / dist)[..., None] * d).sum(axis=1)
+        pos = np.clip(pos, radii[:, None], side - radii[:, None])
+        if it < 2000 and np.sum(math.pi * radii ** 2) / side ** 2 < phi:
+            side *= 0.9995
+            pos *= 0.9995
+    tol = 0.02 * float(radii.mean())
+    d = pos[:, None, :] - pos[None, :, :]
+    gap = np.hypot(d[..., 0], d[..., 1]) - radii[:, None] - radii[None, :]
+    pairs = np.argwhere(np.triu(gap < tol, 1))
+    boundary = []
+    for k in range(n):  # walls: x = 0, x = side, y = 0, y = side (y up -> rows down)
+        x, y, r = pos[k, 0], pos[k, 1], radii[k]
+        for near, angle in ((x - r, math.pi), (side - x - r, 0.0), (y - r, math.pi / 2),
+                            (side - y - r, -math.pi / 2)):
+            if near < tol:
+                boundary.append((k, angle))
+    centers = np.column_stack([(side - pos[:, 1]), pos[:, 0]]) * px_per_d + px_per_d
+    contacts = contact_list(centers, radii * px_per_d, pairs=pairs,
+                            boundary=np.array(boundary, dtype=float).reshape(-1, 2))
+    return centers, radii * px_per_d, contacts
+
+
 def prune_single_contacts(contacts):
     """Drop the contacts of disks with one contact until none is left (they cannot be
     balanced); returns the smaller ContactList."""
@@ -196,6 +236,21 @@ def balanced_forces(radii, contacts, rng, mean):
     return p[:m], p[m:], float(np.abs(A @ p).max() / mean)
 
 
+def centre_fringe_order(centers, radii, contacts, fn, ft, fsigma=FSIGMA, m_per_px=M_PER_PX):
+    """Mean over the disks of the fringe order ``(sigma_1 - sigma_2) / fsigma`` at each
+    disk's centre for the forces ``fn``, ``ft`` [N]."""
+    from forcetopo.photo.stress import stress_difference
+
+    orders = []
+    for k in range(radii.size):
+        idx, ang = contacts.of_disk(k)
+        if idx.size:
+            ds = stress_difference(np.zeros(1), np.zeros(1), radii[k] * m_per_px, ang,
+                                   fn[idx], ft[idx])
+            orders.append(float(np.ravel(ds)[0]) / fsigma)
+    return float(np.mean(orders))
+
+
 def synthetic_case(name, centers, radii, contacts, *, level=0.5, seed=0, blur=1.0,
                    noise=0.05):
     from forcetopo.photo.render import Optics, render_photo
@@ -229,7 +284,9 @@ def synthetic_case(name, centers, radii, contacts, *, level=0.5, seed=0, blur=1.
     scale = float(np.mean(np.hypot(fn, ft)))
     per_disk_s = np.diff(np.concatenate([[t0], times]))
     out = {"geometry": name, "disks": int(radii.size), "contacts": int(contacts.m),
-           "level": level, "truth_imbalance": imbalance,
+           "level": level, "blur": blur, "seed": seed,
+           "centre_fringe_order": centre_fringe_order(centers, radii, contacts, fn, ft),
+           "truth_imbalance": imbalance,
            "radius_px": float(np.median(radii))}
     for key, sol in (("per_disk", merged), ("joint", joint)):
         err = np.hypot(sol.fn - fn, sol.ft - ft) / scale
@@ -256,16 +313,25 @@ def section_synthetic(args):
             geoms.append(("PeGS2 test.jpg (scaled to r=40 px)", *scaled(geometry_hopper(),
                                                                         40.0)))
     geoms.append(("simulated mono-kinetic (10x10 d window)", *geometry_simulated()))
+    for packing_seed in args.random_packings:
+        geoms.append((f"random packing (seed {packing_seed})",
+                      *geometry_random(packing_seed)))
+    if args.geometries:
+        geoms = [g for g in geoms if any(word.lower() in g[0].lower()
+                                         for word in args.geometries)]
     for name, centers, radii, contacts in geoms:
-        for level in args.levels:
-            res = synthetic_case(name, centers, radii, contacts, level=level, seed=args.seed)
-            cases.append(res)
-            print(json.dumps(res), flush=True)
-    print("\n| geometry | disks | contacts | load (fringes) | per-disk median / p90 | joint "
-          "median / p90 | s per disk (CPU) |")
-    print("|---|---|---|---|---|---|---|")
+        for blur in args.blurs:
+            for level in args.levels:
+                res = synthetic_case(name, centers, radii, contacts, level=level,
+                                     seed=args.seed, blur=blur)
+                cases.append(res)
+                print(json.dumps(res), flush=True)
+    print("\n| geometry | disks | contacts | fringe order at a disk centre (mean) | blur [px] "
+          "| per-disk median / p90 | joint median / p90 | s per disk (CPU) |")
+    print("|---|---|---|---|---|---|---|---|")
     for c in cases:
-        print(f"| {c['geometry']} | {c['disks']} | {c['contacts']} | {c['level']} | "
+        print(f"| {c['geometry']} | {c['disks']} | {c['contacts']} | "
+              f"{c['centre_fringe_order']:.2f} | {c['blur']:g} | "
               f"{100 * c['per_disk']['median']:.2f} % / {100 * c['per_disk']['p90']:.2f} % | "
               f"{100 * c['joint']['median']:.2f} % / {100 * c['joint']['p90']:.2f} % | "
               f"{c['seconds_per_disk_median']:.3f} ({c['cpu_seconds_per_disk_median']:.3f}) |")
@@ -551,6 +617,12 @@ def main(argv=None):
                                             "balance", "all"))
     parser.add_argument("--levels", type=float, nargs="+", default=[0.5],
                         help="mean force in units of fsigma * R (about the fringe order)")
+    parser.add_argument("--blurs", type=float, nargs="+", default=[1.0],
+                        help="synthetic: Gaussian blur of the renders and the model [px]")
+    parser.add_argument("--random-packings", type=int, nargs="*", default=[],
+                        metavar="SEED", help="synthetic: also fresh random packings")
+    parser.add_argument("--geometries", nargs="*", default=[],
+                        help="synthetic: only the geometries whose names contain a word")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--starts", type=int, default=3, help="pegs: fit_disk starts")
     parser.add_argument("--candidates", type=int, default=400,

@@ -51,6 +51,9 @@ _MAX_EXCLUSION = 0.5
 MAX_GAIN = 1.0
 #: Pixels of the coarse grid on which candidate loads are scored and first fitted.
 _COARSE_PIXELS = 600
+#: Fraction of the radius within which the photo's and the model's ``G^2`` are matched
+#: (the disk's inner part, where the fringes are wider than the pixels and the blur).
+_G2_MASK = 0.7
 #: Above this many interior pixels a disk is sampled on every ``s``-th row and column.
 DEFAULT_MAX_DISK_PIXELS = defaults.FIT_MAX_DISK_PIXELS
 
@@ -585,14 +588,14 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         raise InputError(f"image must have shape (H, W), got {img.shape}")
     crops = {}
 
-    def pixels(loads_px, blur_, max_px):
+    def pixels(loads_px, blur_, max_px, mask=mask):
         stride = _stride(radius, mask, max_px)
-        if (stride, blur_) not in crops:
-            crops[stride, blur_] = _disk_crop(center, radius, angles, img.shape,
-                                              m_per_px=m_per_px, mask=mask, blur=blur_,
-                                              stride=stride)
+        if (stride, blur_, mask) not in crops:
+            crops[stride, blur_, mask] = _disk_crop(center, radius, angles, img.shape,
+                                                    m_per_px=m_per_px, mask=mask,
+                                                    blur=blur_, stride=stride)
         ex = None if loads_px is None else _exclusion(loads_px, stride, blur_, radius)
-        return _select_pixels(crops[stride, blur_], img, radius, angles, ex)
+        return _select_pixels(crops[stride, blur_, mask], img, radius, angles, ex)
 
     px = pixels(None, blur, max_pixels)
     nanz = np.full(z, np.nan)
@@ -620,7 +623,8 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     elif scale is not None:
         s0 = scale / unit
     else:
-        s0 = _g2_scale(pixels(None, 0.0, _COARSE_PIXELS), T, fsigma, field, gain, unit)
+        s0 = _g2_scale(pixels(np.full(z, 0.5 * radius), blur, max_pixels,
+                              mask=min(mask, _G2_MASK)), T, fsigma, field, gain, unit)
     guess = np.full(z, 2.0 * s0 * unit * to_px)
     cprob = problem(pixels(guess, 0.0, _COARSE_PIXELS))
     prob = problem(pixels(guess, blur, max_pixels))

@@ -1,0 +1,90 @@
+"""The force solver above one fringe (forcetopo.photo.disk_fit, forcetopo.photo.solve):
+recovery of a balanced packing rendered by the independent forward model
+(forcetopo.photo.render) at about one and two fringes per fsigma R, with blur and noise."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from forcetopo.photo.render import Optics, render_photo
+from forcetopo.photo.scene import ContactForces, Scene
+from forcetopo.photo.solve import contact_list, fit_disks, solve_packing
+
+FSIGMA = 100.0   # N/m
+M_PER_PX = 1e-4  # m per pixel
+RADIUS = 24.0    # px
+
+
+def packing(rows=3, cols=3, radius=RADIUS):
+    """A triangular packing of touching disks with walls on all four sides."""
+    centers = np.array([(30 + a * 2 * radius * math.sqrt(0.75),
+                         30 + b * 2 * radius + (radius if a % 2 else 0))
+                        for a in range(rows) for b in range(cols)])
+    radii = np.full(len(centers), radius)
+    walls = [(k, math.pi) for k in range(len(centers)) if centers[k, 1] < 31]
+    walls += [(k, 0.0) for k in range(len(centers))
+              if centers[k, 1] > centers[:, 1].max() - 1]
+    walls += [(k, -math.pi / 2) for k in range(len(centers)) if centers[k, 0] < 31]
+    walls += [(k, math.pi / 2) for k in range(len(centers))
+              if centers[k, 0] > centers[:, 0].max() - 1]
+    return centers, radii, contact_list(centers, radii, tolerance=0.05, boundary=walls)
+
+
+def balanced(radii, contacts, rng, mean):
+    """Random balanced forces: gamma normal forces (at least 0.3 of the mean) and normal
+    tangential ones (sd 0.1 of the mean) projected on the balanced set."""
+    from scipy.optimize import lsq_linear
+
+    m = contacts.m
+    rows = []
+    for k in range(radii.size):
+        idx, ang = contacts.of_disk(k)
+        c, s = np.cos(ang), np.sin(ang)
+        for cf, ct in ((-c, -s), (-s, c), (0 * c, 1 + 0 * c)):
+            row = np.zeros(2 * m)
+            np.add.at(row, idx, cf)
+            np.add.at(row, m + idx, ct)
+            rows.append(row)
+    A = np.array(rows)
+    p0 = np.concatenate([rng.gamma(4.0, mean / 4.0, m), rng.normal(0, 0.1 * mean, m)])
+    M = np.vstack([1e4 * A, np.eye(2 * m)])
+    lo = np.concatenate([np.full(m, 0.3 * mean), np.full(m, -np.inf)])
+    p = lsq_linear(M, np.concatenate([np.zeros(A.shape[0]), p0]), bounds=(lo, np.inf),
+                   tol=1e-12, max_iter=5000).x
+    assert np.abs(A @ p).max() < 1e-6 * mean
+    return p[:m], p[m:]
+
+
+def photo(level, blur, seed):
+    centers, radii, contacts = packing()
+    fn, ft = balanced(radii, contacts, np.random.default_rng(seed),
+                      level * FSIGMA * RADIUS * M_PER_PX)
+    scene = Scene.build(centers, radii, ContactForces.from_arrays(
+        contacts.i, contacts.j, fn, ft, contacts.angle), margin=6)
+    image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=blur,
+                                       noise=0.05), seed=seed).image
+    return centers, radii, contacts, fn, ft, image
+
+
+def recovery(level, blur, seed):
+    centers, radii, contacts, fn, ft, image = photo(level, blur, seed)
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=blur)
+    fits = fit_disks(image, centers, radii, contacts, **kw)
+    sol = solve_packing(image, centers, radii, contacts, disk_fits=fits, **kw)
+    err = np.hypot(sol.fn - fn, sol.ft - ft) / np.mean(np.hypot(fn, ft))
+    return err
+
+
+def test_packing_recovered_at_one_fringe_with_blur():
+    err = recovery(1.0, 1.0, seed=3)
+    assert np.median(err) < 0.02 and np.percentile(err, 90) < 0.05, err
+
+
+@pytest.mark.xfail(strict=True, reason="per-disk fits at about two fringes per fsigma R with "
+                   "blur find wrong fringe orders (docs/solve.md, Limits)")
+def test_packing_recovered_at_two_fringes_with_blur():
+    err = recovery(2.0, 1.0, seed=3)
+    assert np.median(err) < 0.02 and np.percentile(err, 90) < 0.05, err

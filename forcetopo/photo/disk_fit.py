@@ -51,10 +51,6 @@ _MAX_EXCLUSION = 0.5
 MAX_GAIN = 1.0
 #: Pixels of the coarse grid on which candidate loads are scored and first fitted.
 _COARSE_PIXELS = 600
-#: Load scales of the candidates (a geometric grid from a quarter to four times the start
-#: scale, ratio 1.2): the residual's minimum around the true load is narrow above a fringe
-#: (about +-5 % of the load along the true direction at a fringe per ``fsigma R``).
-_CANDIDATE_SCALES = 16
 #: Fraction of the radius within which the photo's and the model's ``G^2`` are matched
 #: (the disk's inner part, where the fringes are wider than the pixels and the blur).
 _G2_MASK = 0.7
@@ -931,9 +927,9 @@ class _DiskProblem:
 
 
 def _candidates(T, lower, px, center, angles, radius, s0, count, seed, s_max=np.inf):
-    """Balanced candidate loads ``q`` (columns): ``_CANDIDATE_SCALES`` scales from ``s0 / 4``
-    to ``4 s0`` along equal, contact-``G^2``-weighted and random normal-force directions
-    (tangential free parts zero or random up to 0.3 of the mean normal force)."""
+    """Balanced candidate loads ``q`` (columns): scales from ``s0 / 4`` to ``4 s0`` along
+    equal, contact-``G^2``-weighted and random normal-force directions (tangential free
+    parts zero or random up to 0.3 of the mean normal force)."""
     rng = np.random.default_rng(seed)
     z, k = T.shape[0] // 2, T.shape[1]
     top = min(4.0 * s0, s_max)
@@ -943,12 +939,11 @@ def _candidates(T, lower, px, center, angles, radius, s0, count, seed, s_max=np.
         f = np.geomspace(s0 / 4, top, max(count // 3, 2))
         return np.hstack([np.vstack([f, a * f]) for a in (0.0, -0.3, 0.3)])
     dirs = [np.ones(z), _contact_weights(px, center, angles, radius)]
-    n_scales = _CANDIDATE_SCALES
-    n_rand = max(count // n_scales - 2, 0)
+    n_rand = max(count // 8 - 2, 0)
     for _ in range(n_rand):
         dirs.append(rng.gamma(2.0, 0.5, z))
     dirs = np.array(dirs)                              # (d, z), mean about 1
-    scales = np.geomspace(0.25, top / s0, n_scales)
+    scales = np.geomspace(0.25, top / s0, 8)
     fn = (dirs[:, None, :] * scales[None, :, None]).reshape(-1, z) * s0
     ft = np.zeros((fn.shape[0], k - z))
     if k > z:

@@ -78,8 +78,12 @@ def recovery(level, blur, seed):
     return err
 
 
-def test_packing_recovered_at_one_fringe_with_blur():
-    err = recovery(1.0, 1.0, seed=3)
+@pytest.mark.parametrize("seed", [5, 10])
+def test_packing_recovered_at_0p7_fsigma_r_with_blur(seed):
+    # mean load 0.7 fsigma R (fringe order ~1 at the centre of a diametrally loaded disk),
+    # blur 1 px: with the start scale from the whole disk's G^2 on a coarse unblurred grid
+    # these two packings ended at joint p90 76 % and 21 %
+    err = recovery(0.7, 1.0, seed=seed)
     assert np.median(err) < 0.02 and np.percentile(err, 90) < 0.05, err
 
 

@@ -19,7 +19,11 @@ committed here) and the committed simulated packing
    the balanced set with fn >= 0; contacts of disks left with one contact
    dropped), is rendered by ``forcetopo.photo.render`` (the forward model of the render
    command, independent of the solver's) with blur 1 px and noise sd 0.05, and solved back.
-   Error per contact: ``|F_fit - F_true| / mean |F_true|`` (force vectors).
+   Error per contact: ``|F_fit - F_true| / mean |F_true|`` (force vectors). ``--levels``
+   (mean force in units of ``fsigma R``), ``--blurs`` [px], ``--random-packings SEED ...``
+   (fresh disordered polydisperse packings with walls, :func:`geometry_random`),
+   ``--geometries WORD ...`` (a subset by name); the table gives the mean fringe order at a
+   disk centre of the true forces (:func:`centre_fringe_order`).
 2. pegs: on each solved disk of ``Gsq_Method/*/*_solved.mat``, PeGS's own image of it
    (``forceImage``) is fitted by forcetopo with the same contacts, fsigma and scale; the
    residual ``sum (model - forceImage)^2`` over the pixels within 0.9 r of the centre is

@@ -216,10 +216,14 @@ SOLVE_CONTACT_TOLERANCE = 0.1
 FIT_MASK = 0.9
 
 #: Best-scoring candidate loads refined by least squares per disk (``solve --starts``).
-FIT_STARTS = 3
+#: Above one fringe the residual's minimum around the true load is narrow, and more
+#: candidates and starts find it more often (``docs/benchmarks.md``, *Above one fringe*:
+#: 3 and 400 recovered 3 of 8 packings at a mean load of one ``fsigma R``, 8 and 2000 7 of
+#: 8, at 0.04-0.06 s of CPU per disk instead of 0.02-0.03).
+FIT_STARTS = 8
 
 #: Balanced candidate loads scored per disk before fitting.
-FIT_CANDIDATES = 400
+FIT_CANDIDATES = 2000
 
 #: Above this many interior pixels a disk is sampled on a coarser grid [pixels]
 #: (``solve --max-disk-pixels``).

@@ -87,6 +87,14 @@ def test_packing_recovered_at_0p7_fsigma_r_with_blur(seed):
     assert np.median(err) < 0.02 and np.percentile(err, 90) < 0.05, err
 
 
+@pytest.mark.parametrize("seed", [4, 9])
+def test_packing_recovered_at_one_fsigma_r_with_blur(seed):
+    # mean load 1 fsigma R, blur 1 px: these two packings were lost with 400 candidates and
+    # 3 starts per disk (joint p90 58 % and 88 %)
+    err = recovery(1.0, 1.0, seed=seed)
+    assert np.median(err) < 0.02 and np.percentile(err, 90) < 0.05, err
+
+
 @pytest.mark.xfail(strict=True, reason="per-disk fits at about two fringes per fsigma R with "
                    "blur find wrong fringe orders (docs/solve.md, Limits)")
 def test_packing_recovered_at_two_fringes_with_blur():

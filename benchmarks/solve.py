@@ -628,8 +628,11 @@ def main(argv=None):
     parser.add_argument("--geometries", nargs="*", default=[],
                         help="synthetic: only the geometries whose names contain a word")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--starts", type=int, default=3, help="pegs: fit_disk starts")
-    parser.add_argument("--candidates", type=int, default=400,
+    from forcetopo import defaults
+
+    parser.add_argument("--starts", type=int, default=defaults.FIT_STARTS,
+                        help="pegs: fit_disk starts")
+    parser.add_argument("--candidates", type=int, default=defaults.FIT_CANDIDATES,
                         help="pegs: fit_disk candidates")
     parser.add_argument("--hopper", action="store_true",
                         help="synthetic: also the 188-disk test.jpg geometry")

@@ -123,7 +123,8 @@ def test_import_library_defaults_are_the_modules():
         "supersample": defaults.RENDER_SUPERSAMPLE, "bits": defaults.RENDER_BITS,
         "centers_index_base": defaults.CENTERS_INDEX_BASE}),
     (["solve", "p.png", "--fsigma", "140", "--m-per-px", "1e-4"], {
-        "contact_tolerance": defaults.SOLVE_CONTACT_TOLERANCE, "channel": defaults.CHANNEL,
+        "contact_tolerance": None, "contacts_from": defaults.SOLVE_CONTACTS_FROM,
+        "walls": defaults.SOLVE_WALLS, "channel": defaults.CHANNEL,
         "field": defaults.FIELD, "blur": defaults.OPTICS_BLUR, "mask": defaults.FIT_MASK,
         "starts": defaults.FIT_STARTS, "max_disk_pixels": defaults.FIT_MAX_DISK_PIXELS,
         "out": defaults.SOLVE_OUT, "sensitivity": defaults.SENSITIVITY,
@@ -151,7 +152,10 @@ def test_help_shows_the_modules_values(capsys):
                           ("render", f"(default {defaults.RENDER_PX_PER_DIAMETER})"),
                           ("render", f"(default {defaults.RENDER_FSIGMA})"),
                           ("solve", f"(default: {defaults.FIT_MASK})"),
-                          ("solve", f"(default: {defaults.SOLVE_CONTACT_TOLERANCE})"),
+                          ("solve", f"(default: {defaults.PHOTO_CONTACT_TOLERANCE} with "
+                                    f"--contacts-from photo, "
+                                    f"{defaults.SOLVE_CONTACT_TOLERANCE} with geometry)"),
+                          ("solve", f"(default: {defaults.SOLVE_WALLS})"),
                           ("solve", f"(default: {defaults.SOLVE_BALANCE_WEIGHT:g})"),
                           ("import lammps", f"(default {defaults.AVERAGE}: instantaneous)"),
                           ("import table", f"(default: {defaults.Z_TOLERANCE:g})")):

@@ -70,6 +70,10 @@ _LAZY = {
     "detect_disks": "forcetopo.photo",
     "read_centers": "forcetopo.photo",
     "match_disks": "forcetopo.photo",
+    "find_disks": "forcetopo.photo",
+    "FoundDisks": "forcetopo.photo",
+    "field_evidence": "forcetopo.photo",
+    "draw_overlay": "forcetopo.photo",
     # homology
     "BettiCurve": "forcetopo.homology",
     "betti": "forcetopo.homology",

@@ -151,6 +151,29 @@ EDGE_THRESHOLD = 60.0
 #: Standard deviation of the Gaussian blur before disk detection [pixels].
 DETECT_BLUR = 2.0
 
+#: ``forcetopo detect`` / :func:`forcetopo.photo.find_disks`: sensitivity in ``(0, 1)``; higher
+#: accepts disks less of whose edge is seen (``--sensitivity``).
+DETECT_SENSITIVITY = 0.8
+
+#: Side of the detection image the disks are on: bright (dark background), dark (bright
+#: background, light field) or auto (both tried, the better-scoring kept).
+DETECT_POLARITIES = ("auto", "bright", "dark")
+DETECT_POLARITY = "auto"
+
+#: Standard deviation of the Gaussian blur of the image the disk edges are measured on [pixels].
+DETECT_EDGE_BLUR = 1.0
+
+#: Found disks whose centres are closer than this times the sum of their radii overlap more
+#: than touching disks do; the lower-scoring one is dropped.
+DETECT_OVERLAP = 0.8
+
+#: An estimated radius range is ``(s / spread, s * spread)`` around the typical radius ``s``.
+DETECT_RANGE_SPREAD = 1.6
+
+#: Channel ``forcetopo detect`` reads by default (PeGS photos: the red channel is the
+#: detection image).
+DETECT_CHANNEL = "luminance"
+
 #: Disks whose edges are closer than this fraction of the mean radius touch.
 CONTACT_TOLERANCE = 0.15
 

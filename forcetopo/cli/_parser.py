@@ -16,6 +16,7 @@ COMMANDS = (
     ("figures", "forcetopo.cli.figures"),
     ("reproduce", "forcetopo.cli.reproduce"),
     ("render", "forcetopo.cli.render"),
+    ("detect", "forcetopo.cli.detect"),
     ("solve", "forcetopo.cli.solve"),
     ("import", "forcetopo.cli.importer"),
 )

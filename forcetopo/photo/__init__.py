@@ -8,6 +8,9 @@ forward model (stress of loaded disks, fringe intensity, synthetic photos) and t
   light or dark field (``docs/photoelastic.md``).
 - :mod:`.centers` — disks from a centres CSV.
 - :mod:`.detect` — disks from OpenCV's Hough transform; matching found and reference disks.
+- :mod:`.disk_detection` — disks found from the photo, measured at their outer edges
+  (``forcetopo detect``).
+- :mod:`.overlay` — the photo with disks, contacts and walls drawn on it.
 - :mod:`.proxy` — force-proxy images (``intensity``, ``g2``, ``g2-disks``).
 - :mod:`.pipeline` — a photo and its options into disks and proxy values (what ``analyze``
   and ``compare`` run).
@@ -38,6 +41,7 @@ from .detect import (
     detect_disks,
     match_disks,
 )
+from .disk_detection import FoundDisks, estimate_radius_range, find_disks
 from .g2 import (
     DEFAULT_G2_BLUR,
     DEFAULT_G2_CLIP,
@@ -47,11 +51,13 @@ from .g2 import (
     clip_unloaded,
     disk_g2,
     disk_interior_mask,
+    field_evidence,
     photo_field,
 )
 from .gradient import DEFAULT_INTERIOR, DEFAULT_SMOOTH, disk_means, gradient_squared
 from .pipeline import PhotoOptions, photo_proxy
 from .proxy import DEFAULT_CONTACT_TOLERANCE, PROXIES, PhotoForceImage, photo_force_image
+from .overlay import draw_overlay, write_overlay_png
 from .read import PHOTO_FORMATS, image_format, image_header, read_image
 
 from .render import MAX_PIXELS, Optics, RenderedPhoto, render_photo
@@ -106,6 +112,7 @@ __all__ = [
     "disk_g2",
     "disk_interior_mask",
     "photo_field",
+    "field_evidence",
     # detect
     "DEFAULT_DETECT_BLUR",
     "DEFAULT_EDGE_THRESHOLD",
@@ -113,6 +120,12 @@ __all__ = [
     "DiskMatch",
     "detect_disks",
     "match_disks",
+    "FoundDisks",
+    "estimate_radius_range",
+    "find_disks",
+    # overlay
+    "draw_overlay",
+    "write_overlay_png",
     # centers
     "read_centers",
     # proxy

@@ -23,6 +23,7 @@ Disk coordinates are pixels, centres continuous ``(row, col)``, pixel centres at
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -40,6 +41,9 @@ __all__ = [
     "averaging_radii",
     "disk_interior_mask",
     "photo_field",
+    "field_evidence",
+    "FieldEvidence",
+    "FIELD_MARGIN",
     "clip_unloaded",
     "disk_g2",
 ]
@@ -132,15 +136,105 @@ def disk_interior_mask(shape: tuple[int, int], centers: ArrayLike, radii: ArrayL
     return _fill_disks(np.zeros(shape, dtype=bool), centers, radii * interior, True)
 
 
-def photo_field(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike) -> str:
-    """``"light"`` if the background between the disks is brighter than the disks, else
-    ``"dark"``.
+@dataclass(frozen=True)
+class FieldEvidence:
+    """Why :func:`photo_field` chose its field.
 
-    The background is the pixels in rings from ``r`` to ``1.3 r`` around the disks that lie
-    in no disk; the disks are their interiors (``0.9 r``). Medians are compared. Between
-    polarizers the background is bright in light field and black in dark field, whatever the
-    load, so the comparison does not depend on the forces. With no background pixels (disks
-    filling the frame) the answer is ``"dark"``.
+    Attributes
+    ----------
+    field : {"dark", "light"}
+    background : float
+        Median intensity of the background next to the disks (NaN if there is none).
+    disks : float
+        Median intensity of the disk interiors.
+    brighter, darker : float
+        Fractions of the disk-interior pixels brighter / darker than the background by more
+        than :data:`FIELD_MARGIN`.
+    reason : str
+        ``"disks brighter"``, ``"disks darker"``, ``"background level"`` (disks and
+        background alike: unloaded) or ``"no background"``.
+    """
+
+    field: str
+    background: float
+    disks: float
+    brighter: float
+    darker: float
+    reason: str
+
+    def describe(self) -> str:
+        """``light (auto: background 0.83 > disks 0.41)`` and the like, for a summary line."""
+        if self.reason == "no background":
+            return f"{self.field} (auto: no background beside the disks)"
+        if self.reason == "background level":
+            side = ">" if self.field == "light" else "<"
+            return (f"{self.field} (auto: disks like the background {self.background:.2f}, "
+                    f"{side} 0.5)")
+        side = ">" if self.background > self.disks else "<"
+        if self.background == self.disks:
+            side = "="
+        return (f"{self.field} (auto: background {self.background:.2f} {side} disks "
+                f"{self.disks:.2f}; {100 * self.brighter:.0f} % of disk pixels brighter, "
+                f"{100 * self.darker:.0f} % darker)")
+
+
+#: Disk pixels count as brighter or darker than the background beyond this [intensity, 0-1].
+FIELD_MARGIN = 0.05
+
+
+def field_evidence(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike
+                   ) -> FieldEvidence:
+    """The field of a photo and the numbers it was decided on (:func:`photo_field`).
+
+    Between polarizers the background shows what unloaded material shows: bright in a light
+    field, black in a dark one. Stress moves the disks' intensity away from that level, up
+    (dark field) or down (light field), whatever the load. So the disk-interior pixels
+    (``0.9 r``) are compared with the median of the background next to the disks (rings from
+    ``1.05 r + 1`` to ``1.3 r`` pixels that lie in no disk): if clearly more are brighter than
+    darker (by :data:`FIELD_MARGIN`), dark field; if more are darker, light field. When the
+    two fractions are within 5 % of each other (unloaded disks, or disks that match the
+    background), the background's own level decides: light above 0.5. With no background
+    pixels (disks filling the frame): dark.
+
+    Parameters
+    ----------
+    intensity : (H, W) array_like of float
+        [intensity, 0-1]
+    centers : (N, 2) array_like of float
+        ``(row, col)`` [pixels].
+    radii : (N,) array_like of float
+        [pixels]
+
+    Returns
+    -------
+    FieldEvidence
+    """
+    image = image_2d("intensity", intensity)
+    centers, radii = _disks(centers, radii)
+    ring = _fill_disks(np.zeros(image.shape, dtype=bool), centers, radii * _RING, True)
+    ring = _fill_disks(ring, centers, radii * 1.05 + 1.0, False)
+    inside = disk_interior_mask(image.shape, centers, radii)
+    if not inside.any():
+        return FieldEvidence("dark", float("nan"), float("nan"), 0.0, 0.0, "no background")
+    disks = image[inside]
+    disk_median = float(np.median(disks))
+    if ring.sum() < 20:
+        return FieldEvidence("dark", float("nan"), disk_median, 0.0, 0.0, "no background")
+    background = float(np.median(image[ring]))
+    brighter = float(np.mean(disks > background + FIELD_MARGIN))
+    darker = float(np.mean(disks < background - FIELD_MARGIN))
+    if abs(brighter - darker) > 0.05:
+        field = "dark" if brighter > darker else "light"
+        reason = "disks brighter" if brighter > darker else "disks darker"
+    else:
+        field = "light" if background > 0.5 else "dark"
+        reason = "background level"
+    return FieldEvidence(field, background, disk_median, brighter, darker, reason)
+
+
+def photo_field(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike) -> str:
+    """``"light"`` or ``"dark"``: the illumination of a photo, from its disks and the
+    background next to them (:func:`field_evidence`, which also says why).
 
     Parameters
     ----------
@@ -154,14 +248,7 @@ def photo_field(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike) -> s
     -------
     {"dark", "light"}
     """
-    image = image_2d("intensity", intensity)
-    centers, radii = _disks(centers, radii)
-    ring = _fill_disks(np.zeros(image.shape, dtype=bool), centers, radii * _RING, True)
-    ring = _fill_disks(ring, centers, radii, False)
-    inside = disk_interior_mask(image.shape, centers, radii)
-    if not ring.any() or not inside.any():
-        return "dark"
-    return "light" if np.median(image[ring]) > np.median(image[inside]) else "dark"
+    return field_evidence(intensity, centers, radii).field
 
 
 def clip_unloaded(intensity: ArrayLike, mask: ArrayLike, *, field: str,

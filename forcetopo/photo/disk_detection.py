@@ -1,0 +1,537 @@
+"""Disks found in a detection image: candidates, then each one measured at its outer edge.
+
+1. **Polarity and foreground.** Disks are made the bright side (``polarity="dark"`` inverts:
+   light-field photos, where the disks are darker than the background); the foreground is
+   the pixels above Otsu's threshold of the blurred image (``skimage.filters.threshold_otsu``).
+2. **Candidates** from two sources, so that neither a weak edge nor a crowded packing hides a
+   disk: OpenCV's Hough gradient transform (``cv2.HoughCircles``) and the local maxima of the
+   foreground's distance transform (``scipy.ndimage.distance_transform_edt``,
+   ``skimage.feature.peak_local_max``). On large disks they run on an image reduced by an
+   integer factor (``cv2.INTER_AREA``).
+3. **Outer edge.** From each candidate centre, rays sample the blurred full-resolution image
+   (``scipy.ndimage.map_coordinates``). A ray that leaves the disk into the background (its
+   profile crosses the threshold) gives one edge point: the steepest descent of the profile
+   there, moved out to the steepest rise after a dark rim if the disk has one (a particle
+   image's refraction ring; the disk's edge is the rim's outer side). Rays that run into a
+   touching neighbour give none. A circle is fitted to the points with RANSAC
+   (``skimage.measure.CircleModel``, ``skimage.measure.ransac``), sub-pixel.
+4. **Score and suppression.** A disk's score is the fraction of its rays whose edge point
+   lies on the fitted circle; candidates below the score the sensitivity sets are dropped,
+   and of two disks overlapping by more than a contact would (centre distance below
+   :data:`OVERLAP` times the sum of radii) the higher score stays (non-maximum suppression).
+
+Pixel coordinates are ``(row, col)``, 0-based, pixel centres at integers; radii in pixels, at
+the disk's edge (where a pixel centre stops being inside the disk).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .. import defaults
+from ..errors import InputError
+from ._validation import check_choice, image_2d
+
+__all__ = [
+    "POLARITIES",
+    "OVERLAP",
+    "FoundDisks",
+    "estimate_radius_range",
+    "find_disks",
+]
+
+#: Which side of the detection image the disks are: ``bright`` (dark background, e.g. the red
+#: channel of a PeGS photo), ``dark`` (bright background: light field), ``auto`` (both are
+#: tried; the one whose disks score more wins).
+POLARITIES = defaults.DETECT_POLARITIES
+
+#: Two found disks whose centres are closer than this times the sum of their radii overlap
+#: more than touching disks do: only the higher-scoring one is kept.
+OVERLAP = defaults.DETECT_OVERLAP
+
+_N_RAYS = 72
+_STEP = 0.5  # sampling step along rays [pixels]
+_WORK_RADIUS = 16.0  # candidates are searched on an image where the smallest radius is about this
+
+
+@dataclass(frozen=True)
+class FoundDisks:
+    """Disks found in a photo by :func:`find_disks`.
+
+    Attributes
+    ----------
+    centers : (N, 2) ndarray of float64
+        ``(row, col)``, 0-based [pixels].
+    radii : (N,) ndarray of float64
+        At the disk's edge [pixels].
+    scores : (N,) ndarray of float64
+        Fraction of the rays from the centre whose edge point lies on the fitted circle, in
+        ``[0, 1]``: low for disks mostly hidden by neighbours.
+    radius_range : (float, float)
+        Radii searched [pixels] (given or estimated).
+    polarity : {"bright", "dark"}
+        Side of the image the disks were found on.
+    threshold : float
+        Foreground threshold of the (polarity-normalised) detection image [intensity].
+    missed_regions : int
+        Disk-sized regions of foreground that no found disk covers (see :attr:`warning`).
+    candidates : int
+        Candidates measured before suppression.
+    """
+
+    centers: np.ndarray
+    radii: np.ndarray
+    scores: np.ndarray
+    radius_range: tuple[float, float]
+    polarity: str
+    threshold: float
+    missed_regions: int = 0
+    candidates: int = 0
+    foreground_fraction: float = field(default=float("nan"))
+    covered_fraction: float = field(default=float("nan"))
+
+    @property
+    def n(self) -> int:
+        """Number of disks found."""
+        return int(self.radii.shape[0])
+
+    @property
+    def warning(self) -> str | None:
+        """One line when the photo plainly holds more disks than were found, else None."""
+        if self.missed_regions == 0:
+            return None
+        return (f"the photo seems to hold more disks than the {self.n} found: "
+                f"{self.missed_regions} disk-sized region(s) of foreground are not covered; "
+                "try a higher --sensitivity or a wider --radius-range")
+
+
+def _check_range(radius_range):
+    try:
+        rmin, rmax = (float(v) for v in radius_range)
+    except (TypeError, ValueError):
+        raise InputError(f"radius_range must be (min, max) [pixels], got {radius_range!r}"
+                         ) from None
+    if not (0 < rmin <= rmax and math.isfinite(rmax)):
+        raise InputError(f"radius_range must satisfy 0 < min <= max, got {radius_range!r}")
+    return rmin, rmax
+
+
+def _normalised(image: np.ndarray, polarity: str) -> np.ndarray:
+    """The image stretched to ``[0, 1]`` between its 0.5 and 99.5 percentiles, disks bright."""
+    lo, hi = np.percentile(image, [0.5, 99.5])
+    if hi <= lo:
+        hi = lo + 1e-9
+    out = np.clip((image - lo) / (hi - lo), 0.0, 1.0)
+    return 1.0 - out if polarity == "dark" else out
+
+
+def _blurred(image: np.ndarray, sigma: float) -> np.ndarray:
+    import cv2
+
+    if sigma <= 0:
+        return image.astype(np.float32)
+    return cv2.GaussianBlur(image.astype(np.float32), (0, 0), sigma)
+
+
+def _otsu(image: np.ndarray) -> float:
+    from skimage.filters import threshold_otsu
+
+    sample = np.ravel(image)[::max(1, int(image.size // 4_000_000))]
+    if np.ptp(sample) == 0:
+        return float(sample.flat[0])
+    return float(threshold_otsu(sample))
+
+
+def _reduced(image: np.ndarray, factor: int) -> np.ndarray:
+    import cv2
+
+    if factor <= 1:
+        return image
+    height, width = image.shape
+    return cv2.resize(image, (max(1, width // factor), max(1, height // factor)),
+                      interpolation=cv2.INTER_AREA)
+
+
+def estimate_radius_range(image: ArrayLike, *, polarity: str = "bright",
+                          spread: float = defaults.DETECT_RANGE_SPREAD) -> tuple[float, float]:
+    """A radius range for :func:`find_disks` from the photo alone.
+
+    The foreground (Otsu threshold) is reduced to the local maxima of its distance
+    transform; in a packing of disks each disk holds one, at about its radius from the
+    nearest background (a little more where neighbours crowd it). Their upper quartile ``s``
+    (dark fringes make smaller holes and maxima in loaded disks, never larger ones) gives
+    ``(s / spread, s * spread)``.
+
+    Parameters
+    ----------
+    image : (H, W) array_like of float
+        Detection image [intensity].
+    polarity : {"bright", "dark"}
+        Side the disks are on.
+    spread : float, optional
+        Ratio of the range's ends to the typical radius (> 1).
+
+    Returns
+    -------
+    (float, float)
+        [pixels]
+
+    Raises
+    ------
+    InputError
+        When no disk-like foreground is found.
+    """
+    image = image_2d("image", image)
+    check_choice("polarity", polarity, ("bright", "dark"))
+    norm = _normalised(image, polarity)
+    factor, work = _estimation_image(norm)
+    for threshold in _thresholds(work):
+        scale = _typical_radius(work > threshold)
+        if scale is not None:
+            return _range_around(scale * factor, spread)
+    raise InputError("cannot estimate the disks' radius from the photo (no disk-like "
+                     "foreground); give --radius-range MIN:MAX [pixels]")
+
+
+def _estimation_image(norm):
+    """``(factor, image)``: the normalised image reduced to at most 1500 pixels a side, blurred."""
+    factor = max(1, int(max(norm.shape) // 1500))
+    return factor, _blurred(_reduced(norm, factor), 1.0)
+
+
+def _range_around(scale, spread):
+    return (max(2.0, scale / spread), scale * spread)
+
+
+def _typical_radius(fg):
+    """Median of the distance-transform maxima of a foreground mask [its pixels], or None."""
+    from scipy import ndimage
+    from skimage.feature import peak_local_max
+
+    fg = ndimage.binary_opening(fg, iterations=1)
+    dt = ndimage.distance_transform_edt(fg)
+    scale = None
+    for min_distance in (2, 4, 8, 16, 32, 64):
+        peaks = peak_local_max(dt, min_distance=min_distance, threshold_abs=3.0,
+                               exclude_border=False)
+        if len(peaks) < 3:
+            break
+        # the upper quartile: dark fringes and shading leave small holes and peaks in the
+        # foreground of loaded disks, never larger ones
+        scale = float(np.percentile(dt[peaks[:, 0], peaks[:, 1]], 75))
+        if min_distance >= 0.8 * scale:
+            break
+    return scale
+
+
+def _hough_candidates(work, rmin, rmax, sensitivity):
+    """(row, col, r) of OpenCV Hough circles on the reduced, normalised image."""
+    import cv2
+
+    gray = np.clip(np.rint(work * 255.0), 0, 255).astype(np.uint8)
+    votes = max(5.0, 100.0 * (1.0 - sensitivity) * 0.5)
+    found = cv2.HoughCircles(gray, cv2.HOUGH_GRADIENT, 1, max(2.0, 0.5 * rmin),
+                             param1=defaults.EDGE_THRESHOLD, param2=votes,
+                             minRadius=max(1, int(math.floor(rmin))),
+                             maxRadius=int(math.ceil(rmax)))
+    if found is None:
+        return np.zeros((0, 3))
+    found = found.reshape(-1, 3).astype(np.float64)
+    return found[:, [1, 0, 2]]
+
+
+def _distance_candidates(fg, rmin, rmax):
+    """(row, col, r) at the local maxima of the foreground's distance transform."""
+    from scipy import ndimage
+    from skimage.feature import peak_local_max
+
+    dt = ndimage.distance_transform_edt(fg)
+    peaks = peak_local_max(dt, min_distance=max(1, int(0.4 * rmin)),
+                           threshold_abs=0.5 * rmin, exclude_border=False)
+    if len(peaks) == 0:
+        return np.zeros((0, 3))
+    r = np.clip(dt[peaks[:, 0], peaks[:, 1]], rmin, rmax)
+    return np.column_stack([peaks.astype(np.float64), r])
+
+
+def _ray_edges(image, center, r0, threshold, contrast, rmax, blur):
+    """Edge points ``(row, col)`` along rays from ``center``, one per ray that leaves the disk
+    into the background within ``[0.6 r0, 1.35 r0]``; ``None`` entries for rays that do not."""
+    from scipy import ndimage
+
+    angles = np.linspace(0.0, 2.0 * math.pi, _N_RAYS, endpoint=False)
+    s = np.arange(0.45 * r0, min(1.4 * r0, 1.1 * rmax + 3.0 + 3.0 * blur), _STEP)
+    dr, dc = np.sin(angles), np.cos(angles)
+    rows = center[0] + dr[:, None] * s[None, :]
+    cols = center[1] + dc[:, None] * s[None, :]
+    prof = ndimage.map_coordinates(image, [rows.ravel(), cols.ravel()], order=1,
+                                   mode="nearest").reshape(rows.shape)
+    inner = np.median(prof[:, s < 0.65 * r0]) if np.any(s < 0.65 * r0) else prof[:, 0].mean()
+    if inner < threshold:
+        return None, angles
+    deriv = np.gradient(prof, _STEP, axis=1)
+    below = prof < threshold
+    start = int(np.searchsorted(s, 0.6 * r0))
+    reach = max(2, int(round((2.0 + 2.0 * blur) / _STEP)))
+    rim = max(3, int(round(max(3.0 + blur, 0.15 * r0) / _STEP)))
+    edges = np.full(_N_RAYS, np.nan)
+    for k in range(_N_RAYS):
+        hits = np.flatnonzero(below[k, start:])
+        if hits.size == 0:
+            continue
+        i = start + int(hits[0])
+        lo, hi = max(1, i - reach), min(s.size - 1, i + reach + 1)
+        if hi <= lo:
+            continue
+        j = lo + int(np.argmin(deriv[k, lo:hi]))
+        drop = -deriv[k, j]
+        if drop <= 0:
+            continue
+        # a dark rim: a trough below the background after the drop, then a rise to it
+        end = min(s.size - 1, j + rim)
+        if end > j + 2:
+            t = j + int(np.argmin(prof[k, j:end]))
+            after = prof[k, t:min(s.size, t + rim)]
+            if after.size > 2:
+                u = t + int(np.argmax(deriv[k, t:t + after.size]))
+                rise = prof[k, min(s.size - 1, u + reach)] - prof[k, t]
+                if (deriv[k, u] > 0.3 * drop and rise > 0.15 * contrast
+                        and prof[k, min(s.size - 1, u + reach)] < threshold):
+                    j = u
+        # sub-sample: the vertex of the parabola through the extremum and its neighbours
+        if 0 < j < s.size - 1:
+            a, b, c = deriv[k, j - 1], deriv[k, j], deriv[k, j + 1]
+            den = a - 2.0 * b + c
+            off = 0.5 * (a - c) / den if den != 0 else 0.0
+            edges[k] = s[j] + _STEP * float(np.clip(off, -1.0, 1.0))
+        else:
+            edges[k] = s[j]
+    return edges, angles
+
+
+def _fit_circle(center, edges, angles, r0, rng):
+    """RANSAC circle through the edge points: ``(row, col, r, inliers)`` or None."""
+    from skimage.measure import CircleModel, ransac
+
+    ok = np.isfinite(edges)
+    if ok.sum() < 6:
+        return None
+    pts = np.column_stack([center[0] + np.sin(angles[ok]) * edges[ok],
+                           center[1] + np.cos(angles[ok]) * edges[ok]])
+    tol = max(1.0, 0.03 * r0)
+    model, inliers = ransac(pts, CircleModel, min_samples=3, residual_threshold=tol,
+                            max_trials=60, rng=rng)
+    if model is None or inliers is None or inliers.sum() < 6:
+        return None
+    (row, col), r = (float(v) for v in model.center), float(model.radius)
+    if not np.all(np.isfinite([row, col, r])):
+        return None
+    # the inliers must surround the centre, not be one arc of a neighbour
+    inl_angles = np.arctan2(pts[inliers, 0] - row, pts[inliers, 1] - col)
+    gaps = np.diff(np.sort(np.concatenate([inl_angles, inl_angles[:1] + 2 * math.pi])))
+    if gaps.size and gaps.max() > 1.5 * math.pi:
+        return None
+    return row, col, r, int(inliers.sum())
+
+
+def _suppress(disks, scores, overlap):
+    """Indices kept by greedy non-maximum suppression (highest score first)."""
+    from scipy.spatial import cKDTree
+
+    order = np.argsort(-scores, kind="stable")
+    if order.size == 0:
+        return order
+    tree = cKDTree(disks[:, :2])
+    kept = np.zeros(disks.shape[0], dtype=bool)
+    rmax = disks[:, 2].max()
+    for i in order:
+        near = tree.query_ball_point(disks[i, :2], overlap * (disks[i, 2] + rmax))
+        clash = False
+        for j in near:
+            if kept[j]:
+                d = math.hypot(disks[i, 0] - disks[j, 0], disks[i, 1] - disks[j, 1])
+                if d < overlap * (disks[i, 2] + disks[j, 2]):
+                    clash = True
+                    break
+        if not clash:
+            kept[i] = True
+    return np.flatnonzero(kept)
+
+
+def _missed_regions(fg, centers, radii, rmin, factor):
+    """Foreground regions left after the found disks are removed that could hold a disk."""
+    from scipy import ndimage
+
+    from .g2 import _fill_disks
+
+    rest = fg.copy()
+    _fill_disks(rest, centers / factor, radii / factor * 1.1 + 1.0, False)
+    dt = ndimage.distance_transform_edt(rest)
+    big = dt >= 0.7 * rmin / factor
+    if not big.any():
+        return 0, rest
+    labels, n = ndimage.label(big)
+    return int(n), rest
+
+
+def _thresholds(work):
+    """Foreground thresholds to try: Otsu's on the whole image, and Otsu's again on the
+    pixels below it (when the disks' own dark fringes or shading hold the larger split,
+    the background is the lower class of the lower part)."""
+    t1 = _otsu(work)
+    lower = work[work < t1]
+    out = [t1]
+    if lower.size > 100 and np.ptp(lower) > 0:
+        t0 = _otsu(lower)
+        if t0 < t1:
+            out.append(t0)
+    return out
+
+
+def _unique_candidates(cands, spacing):
+    """One candidate per cell of a grid of ``spacing`` pixels (the first given wins)."""
+    if cands.shape[0] == 0:
+        return cands
+    keys = np.floor(cands[:, :2] / spacing).astype(np.int64)
+    _, first = np.unique(keys[:, 0] * 10_000_019 + keys[:, 1], return_index=True)
+    return cands[np.sort(first)]
+
+
+def _misfit(work, factor, threshold, found):
+    """How badly the threshold and the found disks disagree: the fraction of the disks'
+    interiors below the threshold plus the fraction of the rest of the image above it (on
+    the reduced image); infinite when nothing was found."""
+    from .g2 import _fill_disks
+
+    if found.n == 0:
+        return math.inf
+    c = (found.centers + 0.5) / factor - 0.5
+    r = found.radii / factor
+    inside = _fill_disks(np.zeros(work.shape, bool), c, 0.85 * r, True)
+    outside = ~_fill_disks(np.zeros(work.shape, bool), c, 1.1 * r + 1.0, True)
+    above = work > threshold
+    a = float(np.mean(~above[inside])) if inside.any() else 1.0
+    b = float(np.mean(above[outside])) if outside.any() else 0.0
+    return a + b
+
+
+def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, blur, rng):
+    from scipy import ndimage
+
+    fg = ndimage.binary_opening(work > threshold, iterations=1)
+    wr = (rmin / factor, rmax / factor)
+    cands = np.vstack([_distance_candidates(fg, *wr),
+                       _hough_candidates(work, *wr, sensitivity)])
+    cands = _unique_candidates(cands, max(1.0, 0.3 * wr[0]))
+    cands[:, :2] = (cands[:, :2] + 0.5) * factor - 0.5
+    cands[:, 2] *= factor
+    fgv, bgv = work[fg], work[~fg]
+    contrast = (float(np.median(fgv)) - float(np.median(bgv))) if fgv.size and bgv.size else 1.0
+    measured, scores = [], []
+    min_score = max(0.05, 0.5 * (1.0 - sensitivity))
+    for row, col, r0 in cands:
+        center = (row, col)
+        fit = None
+        for _ in range(2):  # a second pass from the refined centre
+            edges, angles = _ray_edges(full, center, r0, threshold, contrast, rmax, blur)
+            if edges is None:
+                break
+            fit = _fit_circle(center, edges, angles, r0, rng)
+            if fit is None:
+                break
+            center, r0 = (fit[0], fit[1]), fit[2]
+        if fit is None:
+            continue
+        row, col, r, n_in = fit
+        if not (0.85 * rmin <= r <= 1.15 * rmax):
+            continue
+        score = n_in / _N_RAYS
+        if score < min_score:
+            continue
+        measured.append((row, col, r))
+        scores.append(score)
+    disks = np.array(measured, dtype=np.float64).reshape(-1, 3)
+    scores = np.array(scores, dtype=np.float64)
+    keep = _suppress(disks, scores, OVERLAP)
+    disks, scores = disks[keep], scores[keep]
+    order = np.lexsort((disks[:, 1], disks[:, 0]))
+    disks, scores = disks[order], scores[order]
+    missed, rest = _missed_regions(fg, disks[:, :2], disks[:, 2], rmin, factor)
+    covered = 1.0 - rest.sum() / max(1, fg.sum())
+    return FoundDisks(np.ascontiguousarray(disks[:, :2]), np.ascontiguousarray(disks[:, 2]),
+                      scores, (float(rmin), float(rmax)), polarity, float(threshold),
+                      missed, int(cands.shape[0]), float(fg.mean()), float(covered))
+
+
+def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None, *,
+               sensitivity: float = defaults.DETECT_SENSITIVITY,
+               polarity: str = defaults.DETECT_POLARITY,
+               blur: float = defaults.DETECT_EDGE_BLUR,
+               seed: int = 0) -> FoundDisks:
+    """Find the disks of a detection image, each measured at its outer edge.
+
+    Parameters
+    ----------
+    image : (H, W) array_like of float
+        Detection image [intensity]: a channel where the disks stand out from the background
+        (:func:`forcetopo.photo.select_channel`; the red channel of a PeGS photo).
+    radius_range : (float, float), optional
+        Smallest and largest radius [pixels]; default :func:`estimate_radius_range`.
+    sensitivity : float, optional
+        In ``(0, 1)``: higher accepts disks less of whose edge is seen (the minimum score is
+        ``max(0.05, (1 - sensitivity) / 2)``) and weaker Hough circles as candidates.
+    polarity : {"auto", "bright", "dark"}, optional
+        Side of the image the disks are on (:data:`POLARITIES`).
+    blur : float, optional
+        Gaussian blur of the image the edges are measured on [pixels].
+    seed : int, optional
+        Seed of RANSAC's random samples (results are reproducible).
+
+    Returns
+    -------
+    FoundDisks
+        Centres, radii at the edge and scores, sorted by row then column.
+
+    Raises
+    ------
+    InputError
+        Bad ``radius_range``, ``sensitivity``, ``polarity`` or image.
+    """
+    image = image_2d("image", image)
+    check_choice("polarity", polarity, POLARITIES)
+    if not (0 < sensitivity < 1):
+        raise InputError(f"sensitivity must be in (0, 1), got {sensitivity}")
+    if not (math.isfinite(blur) and blur >= 0):
+        raise InputError(f"blur must be a finite number >= 0 [pixels], got {blur}")
+    if not np.all(np.isfinite(image)):
+        raise InputError("image has NaN or infinite pixels")
+    given = None if radius_range is None else _check_range(radius_range)
+    sides = ("bright", "dark") if polarity == "auto" else (polarity,)
+    best, best_misfit = None, math.inf
+    for side in sides:
+        norm = _normalised(image, side)
+        full = _blurred(norm, blur).astype(np.float64)
+        est_factor, est = _estimation_image(norm)
+        for threshold in _thresholds(est):
+            if given is None:
+                scale = _typical_radius(est > threshold)
+                if scale is None:
+                    continue
+                rmin, rmax = _range_around(scale * est_factor, defaults.DETECT_RANGE_SPREAD)
+            else:
+                rmin, rmax = given
+            factor = max(1, int(rmin // _WORK_RADIUS))
+            work = _blurred(_reduced(norm, factor), max(1.0, blur / factor))
+            found = _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, side,
+                             blur, np.random.default_rng(seed))
+            misfit = _misfit(work, factor, threshold, found)
+            if best is None or misfit < best_misfit:
+                best, best_misfit = found, misfit
+    if best is None:
+        raise InputError("cannot estimate the disks' radius from the photo (no disk-like "
+                         "foreground); give --radius-range MIN:MAX [pixels]")
+    return best

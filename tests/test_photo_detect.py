@@ -111,3 +111,116 @@ def test_match_disks_one_to_one():
     assert m.recall == 0.5 and m.precision == 0.25
     assert match_disks(found, ref, rad, tolerance=0.35).n_matched == 2
     assert match_disks(np.zeros((0, 2)), ref, rad).n_matched == 0
+
+
+# ----------------------------------------------------------------------------- find_disks
+
+
+def _packing(rng, shape, a):
+    """Polydisperse disks (r 0.78-0.97 a/2) on a jittered triangular lattice of spacing a,
+    none overlapping: a dense packing (area fraction about 0.7) with a known truth."""
+    centers, radii = [], []
+    h = a * np.sqrt(3) / 2
+    for i, y in enumerate(np.arange(a / 2, shape[0] - a / 2, h)):
+        for x in np.arange(a / 2 + (i % 2) * a / 2, shape[1] - a / 2, a):
+            r = a / 2 * rng.uniform(0.78, 0.97)
+            slack = 0.7 * (a / 2 - r)
+            centers.append(np.array([y, x]) + rng.uniform(-slack, slack, 2))
+            radii.append(r)
+    return np.array(centers), np.array(radii)
+
+
+def _draw(shape, centers, radii, rng, *, background, rim, interior, rim_width=0.12,
+          blur=1.0, noise=0.02, ss=4):
+    """Disks drawn 4x supersampled (a rim of ``rim_width r`` then the interior), averaged to
+    pixels, blurred, with Gaussian noise; a pixel centre at distance r is on the edge."""
+    big = np.full((shape[0] * ss, shape[1] * ss), background, np.float32)
+    for (row, col), r in zip(centers, radii):
+        c = (int(round(((col + 0.5) * ss - 0.5) * 16)), int(round(((row + 0.5) * ss - 0.5) * 16)))
+        cv2.circle(big, c, int(round(r * ss * 16)), float(rim), -1, cv2.LINE_8, 4)
+        cv2.circle(big, c, int(round(r * (1 - rim_width) * ss * 16)), float(interior), -1,
+                   cv2.LINE_8, 4)
+    img = cv2.resize(big, (shape[1], shape[0]), interpolation=cv2.INTER_AREA).astype(float)
+    img = cv2.GaussianBlur(img, (0, 0), blur) if blur else img
+    return np.clip(img + rng.normal(0, noise, img.shape), 0, 1)
+
+
+def _scores(found, centers, radii):
+    m = match_disks(found.centers, centers, radii, tolerance=0.2)
+    err = found.radii[m.pairs[:, 0]] - radii[m.pairs[:, 1]]
+    return m, err
+
+
+@pytest.mark.parametrize("seed, looks, polarity", [
+    (0, dict(background=0.1, rim=0.7, interior=0.7), "bright"),      # evenly lit disks
+    (1, dict(background=0.9, rim=0.15, interior=0.5), "dark"),       # light field, dark rim
+    (2, dict(background=0.1, rim=0.75, interior=0.55), "auto"),      # bright rim (test.jpg)
+])
+def test_find_disks_dense_polydisperse_packing(seed, looks, polarity):
+    from forcetopo.photo import find_disks
+
+    rng = np.random.default_rng(seed)
+    centers, radii = _packing(rng, (230, 300), 34.0)
+    image = _draw((230, 300), centers, radii, rng, **looks)
+    found = find_disks(image, (11, 22), polarity=polarity)
+    m, err = _scores(found, centers, radii)
+    assert m.recall >= 0.98 and m.precision >= 0.98, (m.recall, m.precision)
+    assert abs(np.median(err)) <= 0.5 and np.percentile(np.abs(err), 90) <= 1.0
+    assert found.warning is None and np.all((found.scores > 0) & (found.scores <= 1))
+    assert found.polarity == ("bright" if polarity == "auto" else polarity)
+
+
+def test_find_disks_estimates_the_radius_range():
+    from forcetopo.photo import estimate_radius_range, find_disks
+
+    rng = np.random.default_rng(3)
+    centers, radii = _packing(rng, (230, 300), 34.0)
+    image = _draw((230, 300), centers, radii, rng, background=0.1, rim=0.7, interior=0.7)
+    lo, hi = estimate_radius_range(image)
+    assert lo < radii.min() and hi > radii.max()
+    found = find_disks(image, polarity="bright")
+    m, err = _scores(found, centers, radii)
+    assert m.recall >= 0.98 and m.precision >= 0.98 and abs(np.median(err)) <= 0.5
+
+
+def test_find_disks_warns_of_disks_it_cannot_have_found():
+    """A disk far larger than the range searched is foreground no found disk covers."""
+    from forcetopo.photo import find_disks
+
+    rng = np.random.default_rng(4)
+    centers, radii = _packing(rng, (230, 300), 34.0)
+    centers = np.vstack([centers[centers[:, 1] < 150], [[115.0, 225.0]]])
+    radii = np.concatenate([radii[:len(centers) - 1], [60.0]])
+    image = _draw((230, 300), centers, radii, rng, background=0.1, rim=0.7, interior=0.7)
+    found = find_disks(image, (11, 22), polarity="bright")
+    assert found.missed_regions >= 1 and "more disks than" in found.warning
+
+
+def test_find_disks_inner_rim_limit_is_known():
+    """A dark refraction rim next to touching neighbours (no background between them) is
+    measured at its inner side: the documented limit (docs/detect.md), about the rim width
+    (0.12 r) small. The test pins it so that a change shows."""
+    from forcetopo.photo import find_disks
+
+    rng = np.random.default_rng(5)
+    centers, radii = _packing(rng, (230, 300), 34.0)
+    image = _draw((230, 300), centers, radii, rng, background=0.35, rim=0.08, interior=0.8)
+    found = find_disks(image, (11, 22), polarity="bright")
+    m, err = _scores(found, centers, radii)
+    assert m.recall >= 0.98 and m.precision >= 0.98
+    assert -0.15 * radii.mean() < np.median(err) < 0.5
+
+
+def test_find_disks_empty_and_errors():
+    from forcetopo.photo import find_disks
+
+    none = find_disks(np.zeros((60, 60)), (5, 10), polarity="bright")
+    assert none.n == 0 and none.centers.shape == (0, 2) and none.warning is None
+    with pytest.raises(InputError, match="radius_range"):
+        find_disks(np.zeros((20, 20)), (10, 5))
+    with pytest.raises(InputError, match="sensitivity"):
+        find_disks(np.zeros((20, 20)), (2, 5), sensitivity=1.0)
+    with pytest.raises(InputError, match="polarity"):
+        find_disks(np.zeros((20, 20)), (2, 5), polarity="up")
+    with pytest.raises(InputError, match="shape"):
+        find_disks(np.zeros((4, 4, 4)), (2, 5))

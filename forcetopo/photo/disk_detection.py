@@ -401,22 +401,18 @@ def _unique_candidates(cands, spacing):
     return cands[np.sort(first)]
 
 
-def _misfit(work, factor, threshold, found):
-    """How badly the threshold and the found disks disagree: the fraction of the disks'
-    interiors below the threshold plus the fraction of the rest of the image above it (on
-    the reduced image); infinite when nothing was found."""
+def _agreement(lowest_fg, factor, found):
+    """Intersection over union of the found disks and the foreground at the lowest threshold
+    tried (on the estimation image, reduced by ``factor``): the disks should cover all the
+    material that is not background, and nothing else."""
     from .g2 import _fill_disks
 
     if found.n == 0:
-        return math.inf
-    c = (found.centers + 0.5) / factor - 0.5
-    r = found.radii / factor
-    inside = _fill_disks(np.zeros(work.shape, bool), c, 0.85 * r, True)
-    outside = ~_fill_disks(np.zeros(work.shape, bool), c, 1.1 * r + 1.0, True)
-    above = work > threshold
-    a = float(np.mean(~above[inside])) if inside.any() else 1.0
-    b = float(np.mean(above[outside])) if outside.any() else 0.0
-    return a + b
+        return 0.0
+    disks = _fill_disks(np.zeros(lowest_fg.shape, bool), (found.centers + 0.5) / factor - 0.5,
+                        found.radii / factor, True)
+    union = np.count_nonzero(disks | lowest_fg)
+    return np.count_nonzero(disks & lowest_fg) / union if union else 0.0
 
 
 def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, blur, rng):
@@ -433,7 +429,14 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
     contrast = (float(np.median(fgv)) - float(np.median(bgv))) if fgv.size and bgv.size else 1.0
     measured, scores = [], []
     min_score = max(0.05, 0.5 * (1.0 - sensitivity))
+    from .g2 import _fill_disks
+
+    claimed = np.zeros(work.shape, dtype=bool)  # centres of disks already measured well
     for row, col, r0 in cands:
+        wrow, wcol = int(round((row + 0.5) / factor - 0.5)), int(round((col + 0.5) / factor - 0.5))
+        if (0 <= wrow < claimed.shape[0] and 0 <= wcol < claimed.shape[1]
+                and claimed[wrow, wcol]):
+            continue
         center = (row, col)
         fit = None
         for _ in range(2):  # a second pass from the refined centre
@@ -454,6 +457,9 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
             continue
         measured.append((row, col, r))
         scores.append(score)
+        if score >= 0.4:
+            _fill_disks(claimed, [[(row + 0.5) / factor - 0.5, (col + 0.5) / factor - 0.5]],
+                        [0.4 * r / factor], True)
     disks = np.array(measured, dtype=np.float64).reshape(-1, 3)
     scores = np.array(scores, dtype=np.float64)
     keep = _suppress(disks, scores, OVERLAP)
@@ -511,12 +517,14 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
         raise InputError("image has NaN or infinite pixels")
     given = None if radius_range is None else _check_range(radius_range)
     sides = ("bright", "dark") if polarity == "auto" else (polarity,)
-    best, best_misfit = None, math.inf
+    best, best_agreement = None, -1.0
     for side in sides:
         norm = _normalised(image, side)
         full = _blurred(norm, blur).astype(np.float64)
         est_factor, est = _estimation_image(norm)
-        for threshold in _thresholds(est):
+        thresholds = _thresholds(est)
+        lowest_fg = est > min(thresholds)
+        for threshold in thresholds:
             if given is None:
                 scale = _typical_radius(est > threshold)
                 if scale is None:
@@ -528,9 +536,9 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
             work = _blurred(_reduced(norm, factor), max(1.0, blur / factor))
             found = _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, side,
                              blur, np.random.default_rng(seed))
-            misfit = _misfit(work, factor, threshold, found)
-            if best is None or misfit < best_misfit:
-                best, best_misfit = found, misfit
+            agreement = _agreement(lowest_fg, est_factor, found)
+            if agreement > best_agreement:
+                best, best_agreement = found, agreement
     if best is None:
         raise InputError("cannot estimate the disks' radius from the photo (no disk-like "
                          "foreground); give --radius-range MIN:MAX [pixels]")

@@ -224,3 +224,67 @@ def test_find_disks_empty_and_errors():
         find_disks(np.zeros((20, 20)), (2, 5), polarity="up")
     with pytest.raises(InputError, match="shape"):
         find_disks(np.zeros((4, 4, 4)), (2, 5))
+
+
+# ----------------------------------------------------------------------------- real photos
+
+from pathlib import Path  # noqa: E402
+
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "photoelastic"
+STEP09 = DATA / "PeGS2" / "images" / "Step09-0001.jpg"
+STEP09_CENTERS = DATA / "PeGS2" / "particles" / "Step09-0001_centers.txt"
+real_data = pytest.mark.skipif(not STEP09.exists(), reason="photoelastic data not present")
+
+
+@real_data
+@pytest.mark.parametrize("path, row_shift", [(STEP09, 0.0),
+                                             (DATA / "PEGS" / "Step09-0001.jpg", -20.0)])
+def test_find_disks_step09_against_pegs2(path, row_shift):
+    """The red channel of Step09-0001 (and the PEGS copy, cropped by 20 rows), radius range
+    estimated: every PeGS2 disk, none else, radii within 1 px (measured: 29 of 29, median
+    |dr| 0.3 px)."""
+    from forcetopo.photo import find_disks, read_image, select_channel
+
+    red = select_channel(read_image(path), "red")
+    centers, radii = read_centers(STEP09_CENTERS)
+    centers[:, 0] += row_shift
+    found = find_disks(red)
+    m = match_disks(found.centers, centers, radii, tolerance=0.2)
+    assert m.recall >= 0.98 and m.precision >= 0.98
+    err = found.radii[m.pairs[:, 0]] - radii[m.pairs[:, 1]]
+    assert np.median(np.abs(err)) <= 1.0 and found.warning is None
+
+
+def _mat_disks(path):
+    from scipy.io import loadmat
+
+    particles = loadmat(path, squeeze_me=True, struct_as_record=False)["particle"]
+    return (np.array([[p.y - 1.0, p.x - 1.0] for p in particles]),
+            np.array([float(p.r) for p in particles]))
+
+
+@real_data
+@pytest.mark.parametrize("photo, channel, disks, field", [
+    ("PeGS2/images/Step09-0001.jpg", "green", "PeGS2/particles/Step09-0001_centers.txt", "dark"),
+    ("PEGS/Step09-0001.jpg", "green", None, "dark"),
+    ("PeGS2/images/test.jpg", "red", "PeGS2/particles/test_centers.txt", "dark"),
+    ("Gsq_Method/fixed_condition/image.jpg", "luminance",
+     "Gsq_Method/fixed_condition/image_preprocessing.mat", "light"),
+    ("Gsq_Method/multi-points-compress/Image.jpg", "green",
+     "Gsq_Method/multi-points-compress/Image_preprocessing.mat", "light"),
+    ("Gsq_Method/static_verification/IMG_0765.jpg", "luminance",
+     "Gsq_Method/static_verification/IMG_0765_preprocessing.mat", "light"),
+])
+def test_field_auto_on_the_real_photos(photo, channel, disks, field):
+    from forcetopo.photo import field_evidence, read_image, select_channel
+
+    image = select_channel(read_image(DATA / photo), channel)
+    if disks is None:  # the PEGS copy: PeGS2's centres 20 rows up
+        centers, radii = read_centers(STEP09_CENTERS)
+        centers[:, 0] -= 20
+    elif disks.endswith(".mat"):
+        centers, radii = _mat_disks(DATA / disks)
+    else:
+        centers, radii = read_centers(DATA / disks)
+    evidence = field_evidence(image, centers, radii)
+    assert evidence.field == field, evidence.describe()

@@ -165,3 +165,53 @@ def test_disk_g2_on_crops_equals_the_whole_image_computation():
     before = image.copy()
     disk_g2(image, centers, radii, blur=0.0)  # clipping works on a copy
     np.testing.assert_array_equal(image, before)
+
+
+def _rendered_packing(field, load, rng):
+    """A rendered photo of 12 touching disks on a square lattice (diametral loads between
+    neighbours, scaled by ``load``; 0 = unloaded), in ``field``, with blur and noise."""
+    from forcetopo.photo import ContactForces, Optics, Scene, render_photo
+
+    centers = np.array([[40.0 + 62 * i, 40.0 + 62 * j] for i in range(3) for j in range(4)])
+    radii = np.full(12, 30.0) + rng.uniform(-0.5, 0.5, 12)
+    i, j, fn, ang = [], [], [], []
+    for a in range(12):
+        for b in range(a + 1, 12):
+            if np.hypot(*(centers[a] - centers[b])) < 63:
+                i.append(a), j.append(b), fn.append(load * rng.uniform(0.5, 1.5)), ang.append(0.0)
+    contacts = ContactForces.from_arrays(i=i, j=j, fn=fn, ft=np.zeros(len(i)), angle=ang)
+    scene = Scene.build(centers=centers, radii=radii, contacts=contacts, shape=(200, 260))
+    optics = Optics(fsigma=140.0, m_per_px=1e-4, field=field, blur=1.0, noise=0.03)
+    return render_photo(scene, optics, seed=1).image, centers, radii
+
+
+@pytest.mark.parametrize("field", ["dark", "light"])
+@pytest.mark.parametrize("load", [0.0, 0.5, 2.0])
+def test_field_auto_on_renders(field, load):
+    from forcetopo.photo import field_evidence
+
+    image, centers, radii = _rendered_packing(field, load, np.random.default_rng(0))
+    evidence = field_evidence(image, centers, radii)
+    assert evidence.field == field == photo_field(image, centers, radii)
+    assert evidence.describe().startswith(f"{field} (auto: ")
+    if load == 0:
+        assert evidence.reason == "background level"
+    else:
+        assert evidence.reason == ("disks brighter" if field == "dark" else "disks darker")
+
+
+def test_field_auto_on_renders_with_detected_disks():
+    """Disks found from a detection image (the renderer's camera offset makes unloaded
+    material brighter than the background), field from the force image."""
+    from forcetopo.photo import ContactForces, Optics, Scene, find_disks, render_photo
+
+    image, centers, radii = _rendered_packing("dark", 1.0, np.random.default_rng(2))
+    scene = Scene.build(centers=centers, radii=radii, shape=image.shape,
+                        contacts=ContactForces.from_arrays(i=[], j=[], fn=[], ft=[], angle=[]))
+    detection = render_photo(scene, Optics(fsigma=140.0, m_per_px=1e-4, offset=0.5,
+                                           background=0.05, blur=1.0, noise=0.03), seed=3)
+    found = find_disks(detection.image, (20, 40))
+    assert found.n == 12
+    for field in ("dark", "light"):
+        image, _, _ = _rendered_packing(field, 1.0, np.random.default_rng(2))
+        assert photo_field(image, found.centers, found.radii) == field

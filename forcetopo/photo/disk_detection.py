@@ -271,7 +271,9 @@ def _ray_edges(image, center, r0, threshold, contrast, rmax, blur):
     prof = ndimage.map_coordinates(image, [rows.ravel(), cols.ravel()], order=1,
                                    mode="nearest").reshape(rows.shape)
     inner = np.median(prof[:, s < 0.65 * r0]) if np.any(s < 0.65 * r0) else prof[:, 0].mean()
-    if inner < threshold:
+    core = ndimage.map_coordinates(image, [center[0] + 0.25 * r0 * dr, center[1] + 0.25 * r0 * dc],
+                                   order=1, mode="nearest")
+    if inner < threshold or np.median(core) < threshold:  # a disk, not a pore among disks
         return None, angles
     deriv = np.gradient(prof, _STEP, axis=1)
     below = prof < threshold

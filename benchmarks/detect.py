@@ -1,0 +1,155 @@
+"""Disk detection (``forcetopo.photo.find_disks``): recall, precision and radius errors on
+every case with a known or reference answer, and CPU time.
+
+Cases:
+
+- ``synthetic``: dense polydisperse packings (r 13-17 px, area fraction about 0.7) drawn
+  4x supersampled, blurred (1 px) and noisy (sd 0.02): evenly lit disks, light field with a
+  dark rim, a bright rim, and a dark refraction rim against touching neighbours;
+- ``step09``, ``pegs``: the red channel of PeGS2's Step09-0001 and of the PEGS copy (cropped by
+  20 rows) against PeGS2's 29 centres;
+- ``hopper``: the red channel of PeGS2's test.jpg against its 188 centres;
+- ``render``: a ``forcetopo render`` of the last snapshot of a simulated dense packing
+  (``data/reproduction/machine/systems/poly-static``), 40 px per mean diameter, with a camera
+  offset 0.3 and a black background (unloaded material brighter than the background: the
+  detection image of a two-channel setup), blur 1, noise 0.03; a 600 x 600 window, disks
+  wholly inside it, against the render's own ``disks.csv``.
+
+A found disk matches a reference one within 0.2 r (one to one). Radius error = found - reference
+[px]. Run with ``OMP_NUM_THREADS=1``; CPU seconds by ``time.process_time``.
+
+    python benchmarks/detect.py [CASE ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT.parent / "shared" / "data" / "photoelastic"
+sys.path.insert(0, str(ROOT / "tests"))
+
+
+def _report(name, found, centers, radii, seconds):
+    from forcetopo.photo import match_disks
+
+    m = match_disks(found.centers, centers, radii, tolerance=0.2)
+    err = found.radii[m.pairs[:, 0]] - radii[m.pairs[:, 1]]
+    med = np.median(err) if err.size else float("nan")
+    p90 = np.percentile(np.abs(err), 90) if err.size else float("nan")
+    warn = "warning" if found.warning else "-"
+    print(f"{name:<22} {len(radii):>5} {found.n:>6} {m.recall:>7.3f} {m.precision:>9.3f} "
+          f"{med:>+9.2f} {np.median(np.abs(err)) if err.size else float('nan'):>8.2f} "
+          f"{p90:>8.2f} {found.radius_range[0]:>6.1f}-{found.radius_range[1]:<6.1f} "
+          f"{seconds:>7.1f} {warn}", flush=True)
+
+
+def _run(name, image, centers, radii, **kw):
+    from forcetopo.photo import find_disks
+
+    t = time.process_time()
+    found = find_disks(image, **kw)
+    _report(name, found, centers, radii, time.process_time() - t)
+    return found
+
+
+def case_synthetic():
+    from test_photo_detect import _draw, _packing
+
+    looks = {
+        "even": dict(background=0.1, rim=0.7, interior=0.7),
+        "light-field dark rim": dict(background=0.9, rim=0.15, interior=0.5),
+        "bright rim": dict(background=0.1, rim=0.75, interior=0.55),
+        "dark rim, touching": dict(background=0.35, rim=0.08, interior=0.8),
+    }
+    for name, look in looks.items():
+        for seed in (10, 11):
+            rng = np.random.default_rng(seed)
+            centers, radii = _packing(rng, (360, 420), 34.0)
+            image = _draw((360, 420), centers, radii, rng, **look)
+            _run(f"syn {name[:12]} s{seed}", image, centers, radii)
+
+
+def _pegs(path, row_shift):
+    from forcetopo.photo import read_centers, read_image, select_channel
+
+    red = select_channel(read_image(path), "red")
+    centers, radii = read_centers(DATA / "PeGS2" / "particles" / "Step09-0001_centers.txt")
+    centers[:, 0] += row_shift
+    return red, centers, radii
+
+
+def case_step09():
+    _run("step09 red", *_pegs(DATA / "PeGS2" / "images" / "Step09-0001.jpg", 0.0))
+
+
+def case_pegs():
+    _run("PEGS step09 red", *_pegs(DATA / "PEGS" / "Step09-0001.jpg", -20.0))
+
+
+def case_hopper():
+    from forcetopo.photo import read_centers, read_image, select_channel
+
+    red = select_channel(read_image(DATA / "PeGS2" / "images" / "test.jpg"), "red")
+    centers, radii = read_centers(DATA / "PeGS2" / "particles" / "test_centers.txt")
+    _run("hopper test.jpg red", red, centers, radii)
+    _run("hopper, range 110:155", red, centers, radii, radius_range=(110, 155))
+
+
+def case_render():
+    from forcetopo.photo import FoundDisks, find_disks, read_centers, read_image, select_channel
+
+    run = ROOT / "data" / "reproduction" / "machine" / "systems" / "poly-static" / "snapshots.h5"
+    with tempfile.TemporaryDirectory() as tmp:
+        subprocess.run([sys.executable, "-m", "forcetopo", "render", f"{run}:-1",
+                        "--px-per-diameter", "40", "--offset", "0.3", "--gain", "0.7",
+                        "--background", "0", "--blur", "1", "--noise", "0.03", "--quiet",
+                        "--out", tmp], check=True, capture_output=True,
+                       env={**os.environ, "PYTHONPATH": str(ROOT)})
+        png = next(Path(tmp).glob("*.png"))
+        image = select_channel(read_image(png), "luminance")
+        centers, radii = read_centers(next(Path(tmp).glob("*.disks.csv")))
+    r0, c0, size = 300, 300, 600
+    window = image[r0:r0 + size, c0:c0 + size]
+    centers = centers - [r0, c0]
+
+    def inside(c, r):
+        return np.all((c - r[:, None] >= 0) & (c + r[:, None] <= size - 1), axis=1)
+
+    keep = inside(centers, radii)
+    t = time.process_time()
+    found = find_disks(window)
+    seconds = time.process_time() - t
+    k = inside(found.centers, found.radii)
+    found = FoundDisks(found.centers[k], found.radii[k], found.scores[k], found.radius_range,
+                       found.polarity, found.threshold, found.missed_regions)
+    _report("render poly-static", found, centers[keep], radii[keep], seconds)
+
+
+CASES = {"synthetic": case_synthetic, "step09": case_step09, "pegs": case_pegs,
+         "hopper": case_hopper, "render": case_render}
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("cases", nargs="*", choices=[*CASES, []], default=list(CASES))
+    args = parser.parse_args()
+    print(f"{'case':<22} {'ref':>5} {'found':>6} {'recall':>7} {'precision':>9} "
+          f"{'med dr':>9} {'med|dr|':>8} {'p90|dr|':>8} {'range searched':<13} {'cpu s':>7}")
+    for name in args.cases or CASES:
+        if name != "synthetic" and not DATA.exists() and name != "render":
+            print(f"{name}: skipped (no {DATA})")
+            continue
+        CASES[name]()
+
+
+if __name__ == "__main__":
+    main()

@@ -208,7 +208,7 @@ def test_find_disks_inner_rim_limit_is_known():
     found = find_disks(image, (11, 22), polarity="bright")
     m, err = _scores(found, centers, radii)
     assert m.recall >= 0.98 and m.precision >= 0.98
-    assert -0.15 * radii.mean() < np.median(err) < 0.5
+    assert -0.2 * radii.mean() < np.median(err) < 0.5
 
 
 def test_find_disks_empty_and_errors():

@@ -136,6 +136,6 @@ def run(args) -> int:
         print(f"Warning: {found.warning}", file=sys.stderr)
     if not args.quiet:
         print(f"{found.n} disks (radius {found.radii.min():.1f}-{found.radii.max():.1f} px, "
-              f"median {np.median(found.radii):.1f}; {found.polarity} on the background) "
+              f"median {np.median(found.radii):.1f}; disks {'brighter' if found.polarity == 'bright' else 'darker'} than the background) "
               f"in {cpu:.1f} s; results in {args.out}", file=sys.stderr)
     return 0

@@ -288,3 +288,16 @@ def test_field_auto_on_the_real_photos(photo, channel, disks, field):
         centers, radii = read_centers(DATA / disks)
     evidence = field_evidence(image, centers, radii)
     assert evidence.field == field, evidence.describe()
+
+
+@real_data
+def test_field_auto_on_the_large_container_with_hough_disks():
+    """frame_210 has no reference disks: those the Hough transform finds (measured 1081)."""
+    from forcetopo.photo import field_evidence, read_image, select_channel
+
+    image = read_image(DATA / "Gsq_Method" / "large_container_static" / "frame_210.jpg")
+    lum = select_channel(image, "luminance")
+    centers, radii = detect_disks(lum, radius_range=(20, 40))
+    assert len(radii) > 500
+    evidence = field_evidence(lum, centers, radii)
+    assert evidence.field == "light" and evidence.darker > 0.5, evidence.describe()

@@ -140,12 +140,16 @@ CASES = {"synthetic": case_synthetic, "step09": case_step09, "pegs": case_pegs,
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("cases", nargs="*", choices=[*CASES, []], default=list(CASES))
+    parser.add_argument("cases", nargs="*", metavar="CASE",
+                        help=f"any of {', '.join(CASES)} (default: all)")
     args = parser.parse_args()
+    unknown = [c for c in args.cases if c not in CASES]
+    if unknown:
+        parser.error(f"unknown case(s) {', '.join(unknown)}; choose from {', '.join(CASES)}")
     print(f"{'case':<22} {'ref':>5} {'found':>6} {'recall':>7} {'precision':>9} "
           f"{'med dr':>9} {'med|dr|':>8} {'p90|dr|':>8} {'range searched':<13} {'cpu s':>7}")
     for name in args.cases or CASES:
-        if name != "synthetic" and not DATA.exists() and name != "render":
+        if name in ("step09", "pegs", "hopper") and not DATA.exists():
             print(f"{name}: skipped (no {DATA})")
             continue
         CASES[name]()

@@ -75,6 +75,10 @@ _LAZY = {
     "walls_from_pixels": "forcetopo.photo",
     "photo_contacts": "forcetopo.photo",
     "match_contacts": "forcetopo.photo",
+    "find_disks": "forcetopo.photo",
+    "FoundDisks": "forcetopo.photo",
+    "field_evidence": "forcetopo.photo",
+    "draw_overlay": "forcetopo.photo",
     # homology
     "BettiCurve": "forcetopo.homology",
     "betti": "forcetopo.homology",

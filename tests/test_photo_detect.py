@@ -111,3 +111,193 @@ def test_match_disks_one_to_one():
     assert m.recall == 0.5 and m.precision == 0.25
     assert match_disks(found, ref, rad, tolerance=0.35).n_matched == 2
     assert match_disks(np.zeros((0, 2)), ref, rad).n_matched == 0
+
+
+# ----------------------------------------------------------------------------- find_disks
+
+
+def _packing(rng, shape, a):
+    """Polydisperse disks (r 0.78-0.97 a/2) on a jittered triangular lattice of spacing a,
+    none overlapping: a dense packing (area fraction about 0.7) with a known truth."""
+    centers, radii = [], []
+    h = a * np.sqrt(3) / 2
+    for i, y in enumerate(np.arange(a / 2, shape[0] - a / 2, h)):
+        for x in np.arange(a / 2 + (i % 2) * a / 2, shape[1] - a / 2, a):
+            r = a / 2 * rng.uniform(0.78, 0.97)
+            slack = 0.7 * (a / 2 - r)
+            centers.append(np.array([y, x]) + rng.uniform(-slack, slack, 2))
+            radii.append(r)
+    return np.array(centers), np.array(radii)
+
+
+def _draw(shape, centers, radii, rng, *, background, rim, interior, rim_width=0.12,
+          blur=1.0, noise=0.02, ss=4):
+    """Disks drawn 4x supersampled (a rim of ``rim_width r`` then the interior), averaged to
+    pixels, blurred, with Gaussian noise; a pixel centre at distance r is on the edge."""
+    big = np.full((shape[0] * ss, shape[1] * ss), background, np.float32)
+    for (row, col), r in zip(centers, radii):
+        c = (int(round(((col + 0.5) * ss - 0.5) * 16)), int(round(((row + 0.5) * ss - 0.5) * 16)))
+        cv2.circle(big, c, int(round(r * ss * 16)), float(rim), -1, cv2.LINE_8, 4)
+        cv2.circle(big, c, int(round(r * (1 - rim_width) * ss * 16)), float(interior), -1,
+                   cv2.LINE_8, 4)
+    img = cv2.resize(big, (shape[1], shape[0]), interpolation=cv2.INTER_AREA).astype(float)
+    img = cv2.GaussianBlur(img, (0, 0), blur) if blur else img
+    return np.clip(img + rng.normal(0, noise, img.shape), 0, 1)
+
+
+def _scores(found, centers, radii):
+    m = match_disks(found.centers, centers, radii, tolerance=0.2)
+    err = found.radii[m.pairs[:, 0]] - radii[m.pairs[:, 1]]
+    return m, err
+
+
+@pytest.mark.parametrize("seed, looks, polarity", [
+    (0, dict(background=0.1, rim=0.7, interior=0.7), "bright"),      # evenly lit disks
+    (1, dict(background=0.9, rim=0.15, interior=0.5), "dark"),       # light field, dark rim
+    (2, dict(background=0.1, rim=0.75, interior=0.55), "auto"),      # bright rim (test.jpg)
+])
+def test_find_disks_dense_polydisperse_packing(seed, looks, polarity):
+    from forcetopo.photo import find_disks
+
+    rng = np.random.default_rng(seed)
+    centers, radii = _packing(rng, (230, 300), 34.0)
+    image = _draw((230, 300), centers, radii, rng, **looks)
+    found = find_disks(image, (11, 22), polarity=polarity)
+    m, err = _scores(found, centers, radii)
+    assert m.recall >= 0.98 and m.precision >= 0.98, (m.recall, m.precision)
+    assert abs(np.median(err)) <= 0.5 and np.percentile(np.abs(err), 90) <= 1.0
+    assert found.warning is None and np.all((found.scores > 0) & (found.scores <= 1))
+    assert found.polarity == ("bright" if polarity == "auto" else polarity)
+
+
+def test_find_disks_estimates_the_radius_range():
+    from forcetopo.photo import estimate_radius_range, find_disks
+
+    rng = np.random.default_rng(3)
+    centers, radii = _packing(rng, (230, 300), 34.0)
+    image = _draw((230, 300), centers, radii, rng, background=0.1, rim=0.7, interior=0.7)
+    lo, hi = estimate_radius_range(image)
+    assert lo < radii.min() and hi > radii.max()
+    found = find_disks(image, polarity="bright")
+    m, err = _scores(found, centers, radii)
+    assert m.recall >= 0.98 and m.precision >= 0.98 and abs(np.median(err)) <= 0.5
+
+
+def test_find_disks_warns_of_disks_it_cannot_have_found():
+    """A disk far larger than the range searched is foreground no found disk covers."""
+    from forcetopo.photo import find_disks
+
+    rng = np.random.default_rng(4)
+    centers, radii = _packing(rng, (230, 300), 34.0)
+    centers = np.vstack([centers[centers[:, 1] < 150], [[115.0, 225.0]]])
+    radii = np.concatenate([radii[:len(centers) - 1], [60.0]])
+    image = _draw((230, 300), centers, radii, rng, background=0.1, rim=0.7, interior=0.7)
+    found = find_disks(image, (11, 22), polarity="bright")
+    assert found.missed_regions >= 1 and "more disks than" in found.warning
+
+
+def test_find_disks_inner_rim_limit_is_known():
+    """A dark refraction rim next to touching neighbours (no background between them) is
+    measured at its inner side: the documented limit (docs/detect.md), about the rim width
+    (0.12 r) small. The test pins it so that a change shows."""
+    from forcetopo.photo import find_disks
+
+    rng = np.random.default_rng(5)
+    centers, radii = _packing(rng, (230, 300), 34.0)
+    image = _draw((230, 300), centers, radii, rng, background=0.35, rim=0.08, interior=0.8)
+    found = find_disks(image, (11, 22), polarity="bright")
+    m, err = _scores(found, centers, radii)
+    assert m.recall >= 0.98 and m.precision >= 0.98
+    assert -0.2 * radii.mean() < np.median(err) < 0.5
+
+
+def test_find_disks_empty_and_errors():
+    from forcetopo.photo import find_disks
+
+    none = find_disks(np.zeros((60, 60)), (5, 10), polarity="bright")
+    assert none.n == 0 and none.centers.shape == (0, 2) and none.warning is None
+    with pytest.raises(InputError, match="radius_range"):
+        find_disks(np.zeros((20, 20)), (10, 5))
+    with pytest.raises(InputError, match="sensitivity"):
+        find_disks(np.zeros((20, 20)), (2, 5), sensitivity=1.0)
+    with pytest.raises(InputError, match="polarity"):
+        find_disks(np.zeros((20, 20)), (2, 5), polarity="up")
+    with pytest.raises(InputError, match="shape"):
+        find_disks(np.zeros((4, 4, 4)), (2, 5))
+
+
+# ----------------------------------------------------------------------------- real photos
+
+from pathlib import Path  # noqa: E402
+
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "photoelastic"
+STEP09 = DATA / "PeGS2" / "images" / "Step09-0001.jpg"
+STEP09_CENTERS = DATA / "PeGS2" / "particles" / "Step09-0001_centers.txt"
+real_data = pytest.mark.skipif(not STEP09.exists(), reason="photoelastic data not present")
+
+
+@real_data
+@pytest.mark.parametrize("path, row_shift", [(STEP09, 0.0),
+                                             (DATA / "PEGS" / "Step09-0001.jpg", -20.0)])
+def test_find_disks_step09_against_pegs2(path, row_shift):
+    """The red channel of Step09-0001 (and the PEGS copy, cropped by 20 rows), radius range
+    estimated: every PeGS2 disk, none else, radii within 1 px (measured: 29 of 29, median
+    |dr| 0.3 px)."""
+    from forcetopo.photo import find_disks, read_image, select_channel
+
+    red = select_channel(read_image(path), "red")
+    centers, radii = read_centers(STEP09_CENTERS)
+    centers[:, 0] += row_shift
+    found = find_disks(red)
+    m = match_disks(found.centers, centers, radii, tolerance=0.2)
+    assert m.recall >= 0.98 and m.precision >= 0.98
+    err = found.radii[m.pairs[:, 0]] - radii[m.pairs[:, 1]]
+    assert np.median(np.abs(err)) <= 1.0 and found.warning is None
+
+
+def _mat_disks(path):
+    from scipy.io import loadmat
+
+    particles = loadmat(path, squeeze_me=True, struct_as_record=False)["particle"]
+    return (np.array([[p.y - 1.0, p.x - 1.0] for p in particles]),
+            np.array([float(p.r) for p in particles]))
+
+
+@real_data
+@pytest.mark.parametrize("photo, channel, disks, field", [
+    ("PeGS2/images/Step09-0001.jpg", "green", "PeGS2/particles/Step09-0001_centers.txt", "dark"),
+    ("PEGS/Step09-0001.jpg", "green", None, "dark"),
+    ("PeGS2/images/test.jpg", "red", "PeGS2/particles/test_centers.txt", "dark"),
+    ("Gsq_Method/fixed_condition/image.jpg", "luminance",
+     "Gsq_Method/fixed_condition/image_preprocessing.mat", "light"),
+    ("Gsq_Method/multi-points-compress/Image.jpg", "green",
+     "Gsq_Method/multi-points-compress/Image_preprocessing.mat", "light"),
+    ("Gsq_Method/static_verification/IMG_0765.jpg", "luminance",
+     "Gsq_Method/static_verification/IMG_0765_preprocessing.mat", "light"),
+])
+def test_field_auto_on_the_real_photos(photo, channel, disks, field):
+    from forcetopo.photo import field_evidence, read_image, select_channel
+
+    image = select_channel(read_image(DATA / photo), channel)
+    if disks is None:  # the PEGS copy: PeGS2's centres 20 rows up
+        centers, radii = read_centers(STEP09_CENTERS)
+        centers[:, 0] -= 20
+    elif disks.endswith(".mat"):
+        centers, radii = _mat_disks(DATA / disks)
+    else:
+        centers, radii = read_centers(DATA / disks)
+    evidence = field_evidence(image, centers, radii)
+    assert evidence.field == field, evidence.describe()
+
+
+@real_data
+def test_field_auto_on_the_large_container_with_hough_disks():
+    """frame_210 has no reference disks: those the Hough transform finds (measured 1081)."""
+    from forcetopo.photo import field_evidence, read_image, select_channel
+
+    image = read_image(DATA / "Gsq_Method" / "large_container_static" / "frame_210.jpg")
+    lum = select_channel(image, "luminance")
+    centers, radii = detect_disks(lum, radius_range=(20, 40))
+    assert len(radii) > 500
+    evidence = field_evidence(lum, centers, radii)
+    assert evidence.field == "light" and evidence.darker > 0.5, evidence.describe()

@@ -21,7 +21,6 @@ from .. import defaults
 from ..defaults import CHANNELS, FIELDS
 from ._photo_flags import (
     add_centers_flags,
-    add_detection_flags,
     check_out_dir,
     out_write_error,
     parse_radius_range,
@@ -45,7 +44,15 @@ def add_parser(subparsers, parents=()):
     )
     p.add_argument("photo", metavar="PHOTO", help="photo (PNG, JPEG or TIFF)")
     add_centers_flags(p, index_base_note="; also used for x, y in disks.csv")
-    add_detection_flags(p, instead=True)
+    p.add_argument("--radius-range", metavar="MIN:MAX",
+                   help="find the disks in the photo with radii MIN..MAX pixels (default "
+                        "without --centers: found with an estimated range)")
+    p.add_argument("--sensitivity", type=float, default=defaults.DETECT_SENSITIVITY,
+                   metavar="S",
+                   help="disk detection: in (0, 1), higher accepts disks less of whose edge "
+                        "is seen (default: %(default)s)")
+    p.add_argument("--detect-channel", choices=defaults.CHANNELS, metavar="CHANNEL",
+                   help="channel for disk detection (default: --channel; PeGS photos: red)")
     p.add_argument("--contacts", metavar="CSV",
                    help="contacts as CSV with header i,j[,angle] (0-based disk rows; j = -1 "
                         "a boundary contact, which needs its angle [rad]); force columns are "
@@ -135,8 +142,8 @@ def run(args) -> int:
     from ..photo.solve_photo import solve_photo, write_solution
 
     if args.centers and args.radius_range:
-        raise InputError("give --centers (disks from a CSV) or --radius-range (Hough "
-                         "detection), not both")
+        raise InputError("give --centers (disks from a CSV) or --radius-range (disks found "
+                         "in the photo), not both")
     options = _options(args)
     check_out_dir(args.out)
     bars = []
@@ -168,8 +175,17 @@ def run(args) -> int:
     report = photo_solution.report
     if not args.quiet:
         flagged = ", ".join(f"{name} {count}" for name, count in report.flags.items() if count)
-        print(f"{photo_solution.radii.size} disks, {photo_solution.contacts.m} contacts "
-              f"solved in {photo_solution.seconds:.1f} s; results in {out}", file=sys.stderr)
+        ps = photo_solution
+        found = (f"found in the photo (radius {ps.radii.min():.1f}-{ps.radii.max():.1f} px)"
+                 if ps.detection is not None else "given")
+        walls = ", ".join(sorted({w.source for w in ps.walls}))
+        wall_contacts = int((ps.contacts.j < 0).sum())
+        print(f"{ps.radii.size} disks {found}; {len(ps.walls)} wall(s)"
+              + (f" ({walls})" if walls else "") + f"; {ps.contacts.m} contacts "
+              f"({wall_contacts} on walls) from {ps.provenance()['contacts_from']}; field "
+              + (ps.field_reason if ps.field_reason != "given" else f"{ps.field} (given)"),
+              file=sys.stderr)
+        print(f"solved in {ps.seconds:.1f} s; results in {out}", file=sys.stderr)
         print(f"{report.summary_line()}; {report.n_flagged} disk(s) flagged"
               + (f" ({flagged})" if flagged else ""), file=sys.stderr)
     print("\n".join(warned + [""]), end="", file=sys.stderr)

@@ -61,7 +61,7 @@ from .gradient import DEFAULT_INTERIOR, DEFAULT_SMOOTH, disk_means, gradient_squ
 from .pipeline import PhotoOptions, photo_proxy
 from .proxy import DEFAULT_CONTACT_TOLERANCE, PROXIES, PhotoForceImage, photo_force_image
 from .photo_contacts import ContactScore, EvidenceMap, match_contacts, photo_contacts
-from .overlay import draw_overlay, write_overlay_png
+from .overlay import draw_overlay, packing_overlay, write_overlay_png
 from .read import PHOTO_FORMATS, image_format, image_header, read_image
 
 from .render import MAX_PIXELS, Optics, RenderedPhoto, render_photo
@@ -130,6 +130,7 @@ __all__ = [
     "find_disks",
     # overlay
     "draw_overlay",
+    "packing_overlay",
     "write_overlay_png",
     # centers
     "read_centers",

@@ -134,6 +134,41 @@ def draw_overlay(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
     return out
 
 
+def packing_overlay(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
+                    contacts=None, walls=None, labels: bool = False) -> np.ndarray:
+    """:func:`draw_overlay` of a packing's :class:`~forcetopo.photo.solve.ContactList`
+    (disk pairs and boundary contacts, ``j = -1``) and its walls
+    (:class:`~forcetopo.photo.walls.Wall`).
+
+    Parameters
+    ----------
+    image : (H, W) or (H, W, 3) array_like
+        The photo.
+    centers : (N, 2) array_like of float
+        ``(row, col)`` [pixels].
+    radii : (N,) array_like of float
+        [pixels]
+    contacts : ContactList, optional
+    walls : sequence of Wall, optional
+    labels : bool, optional
+        Number the disks.
+
+    Returns
+    -------
+    (H, W, 3) ndarray of uint8
+        RGB.
+    """
+    pairs = boundary = segments = None
+    if contacts is not None:
+        inner = contacts.j >= 0
+        pairs = np.column_stack([contacts.i[inner], contacts.j[inner]])
+        boundary = np.column_stack([contacts.i[~inner], contacts.angle[~inner]])
+    if walls:
+        segments = np.array([[w.p0, w.p1] for w in walls], dtype=np.float64)
+    return draw_overlay(image, centers, radii, contacts=pairs, boundary_contacts=boundary,
+                        walls=segments, labels=labels)
+
+
 def write_overlay_png(path: str | os.PathLike, overlay: np.ndarray) -> None:
     """Write an RGB uint8 overlay as PNG, atomically (:mod:`forcetopo._atomic`)."""
     import cv2

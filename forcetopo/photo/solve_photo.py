@@ -41,7 +41,9 @@ __all__ = ["SolveOptions", "PhotoSolution", "solve_photo", "write_solution",
 class SolveOptions:
     """How to solve a photo for its contact forces (defaults: :mod:`forcetopo.defaults`).
 
-    Give the disks one way: ``centers``, ``disks`` or ``radius_range``.
+    Give the disks at most one way: ``centers``, ``disks`` or ``radius_range``; with none of
+    them they are found in the photo (:func:`forcetopo.photo.find_disks` on
+    ``detect_channel``, the radius range estimated).
 
     Attributes
     ----------
@@ -56,9 +58,10 @@ class SolveOptions:
     disks : (centers, radii), optional
         Disks as arrays: ``(N, 2)`` ``(row, col)`` 0-based and ``(N,)`` [pixels].
     radius_range : (float, float), optional
-        Detect disks with the Hough transform, radii in this range [pixels].
+        Find the disks in the photo (:func:`forcetopo.photo.find_disks`), radii in this range
+        [pixels].
     sensitivity : float
-        Hough sensitivity in ``(0, 1)``.
+        Detection sensitivity in ``(0, 1)``: higher accepts disks less of whose edge is seen.
     detect_channel : str, optional
         Channel for detection (default ``channel``; PeGS photos: red).
     contacts : str, optional
@@ -109,7 +112,7 @@ class SolveOptions:
     centers_index_base: int = defaults.CENTERS_INDEX_BASE
     disks: tuple | None = None
     radius_range: tuple[float, float] | None = None
-    sensitivity: float = defaults.SENSITIVITY
+    sensitivity: float = defaults.DETECT_SENSITIVITY
     detect_channel: str | None = None
     contacts: str | os.PathLike | None = None
     contacts_from: str = defaults.SOLVE_CONTACTS_FROM
@@ -164,9 +167,6 @@ def _check_options(o: SolveOptions) -> None:
     if o.max_disk_pixels < 50:
         raise InputError(f"max_disk_pixels= must be >= 50, got {o.max_disk_pixels}")
     check_disk_options(o)
-    if o.centers is None and o.disks is None and o.radius_range is None:
-        raise InputError("solve needs disks: give centers= CSV or radius_range= MIN:MAX "
-                         "for Hough detection")
 
 
 @dataclass(frozen=True)
@@ -196,6 +196,11 @@ class PhotoSolution:
         ``stopped``.
     walls : tuple of Wall
         The container's walls used (found or given; empty for ``walls="none"``).
+    detection : FoundDisks, optional
+        How the disks were found in the photo (None when they were given).
+    field_reason : str
+        Why ``auto`` chose the field (:meth:`forcetopo.photo.FieldEvidence.describe`), or
+        ``"given"``.
     """
 
     path: str
@@ -209,6 +214,8 @@ class PhotoSolution:
     seconds: float
     stopped_by: str = ""
     walls: tuple = ()
+    detection: object = None
+    field_reason: str = "given"
 
     def provenance(self) -> dict:
         """Version, inputs and run facts, as recorded in ``solve.json`` and ``solved.h5``."""
@@ -225,6 +232,8 @@ class PhotoSolution:
                 "contact_tolerance": _contact_tolerance(o),
                 "walls": [{"p0": list(w.p0), "p1": list(w.p1), "normal": list(w.normal),
                            "source": w.source} for w in self.walls],
+                "detection": _detection_record(self.detection),
+                "field": self.field, "field_reason": self.field_reason,
                 "seconds": self.seconds,
                 "joint": o.joint, "balance_weight": o.balance_weight,
                 "stopped_by": self.stopped_by}
@@ -345,15 +354,12 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
     >>> ps = solve_photo("Step09-0001.jpg", o)                             # doctest: +SKIP
     >>> write_solution("solved", ps)                                       # doctest: +SKIP
     """
-    from .g2 import photo_field
+    from .g2 import field_evidence
     from .solve import contact_list, solve_packing
 
     o = options
     path = os.fspath(path)
-    intensity, centers, radii = read_photo_disks(
-        path, channel=o.channel, centers=o.centers, centers_index_base=o.centers_index_base,
-        disks=o.disks, radius_range=o.radius_range, detect_channel=o.detect_channel,
-        sensitivity=o.sensitivity, max_pixels=o.max_pixels)
+    intensity, centers, radii, detection = _photo_disks(path, o)
     walls = photo_walls(o.walls, intensity, centers, radii)
     if o.contacts is not None:
         pairs, boundary = read_contact_rows(o.contacts, radii.size)
@@ -363,7 +369,11 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
                                   tolerance=_contact_tolerance(o),
                                   evidence=(defaults.CONTACT_EVIDENCE
                                             if o.contacts_from == "photo" else 0.0))
-    field = o.field if o.field != "auto" else photo_field(intensity, centers, radii)
+    if o.field == "auto":
+        evidence = field_evidence(intensity, centers, radii)
+        field, field_reason = evidence.field, evidence.describe()
+    else:
+        field, field_reason = o.field, "given"
     t0 = time.perf_counter()
     solution = solve_packing(intensity, centers, radii, contacts, joint=o.joint,
                              balance_weight=o.balance_weight,
@@ -375,13 +385,51 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
     stopped_by = reason if isinstance(reason, str) else ("stop" if reason else "")
     result = PhotoSolution(path=path, options=o, intensity=intensity, centers=centers,
                            radii=radii, contacts=contacts, field=field, solution=solution,
-                           seconds=seconds, stopped_by=stopped_by, walls=tuple(walls))
+                           seconds=seconds, stopped_by=stopped_by, walls=tuple(walls),
+                           detection=detection, field_reason=field_reason)
     if not stopped_by:
         from .solve_report import SolveWarning
 
+        if detection is not None and detection.warning:
+            warnings.warn(f"{path}: {detection.warning}", SolveWarning, stacklevel=2)
         for message in result.report.warnings:
             warnings.warn(f"{path}: {message}", SolveWarning, stacklevel=2)
     return result
+
+
+def _photo_disks(path: str, o: SolveOptions):
+    """The photoelastic channel and the disks of ``o``: given (a centres CSV or arrays), or
+    found in the photo (:func:`forcetopo.photo.find_disks` on ``detect_channel``, in
+    ``radius_range`` or an estimated one), with the detection's record (None if given)."""
+    if o.centers is not None or o.disks is not None:
+        intensity, centers, radii = read_photo_disks(
+            path, channel=o.channel, centers=o.centers,
+            centers_index_base=o.centers_index_base, disks=o.disks, max_pixels=o.max_pixels)
+        return intensity, centers, radii, None
+    from .channels import select_channel
+    from .disk_detection import find_disks
+    from .read import read_image
+
+    raw = read_image(path, max_pixels=int(o.max_pixels))
+    intensity = select_channel(raw, o.channel)
+    image = select_channel(raw, o.detect_channel) if o.detect_channel else intensity
+    del raw
+    found = find_disks(image, o.radius_range, sensitivity=o.sensitivity)
+    if found.n == 0:
+        raise InputError(f"{path}: no disks found in the {o.detect_channel or o.channel} "
+                         "channel; give detect_channel= (PeGS photos: red), radius_range= "
+                         "MIN:MAX [pixels], a higher sensitivity= or centers=")
+    return intensity, found.centers, found.radii, found
+
+
+def _detection_record(found) -> dict | None:
+    """What ``solve.json`` records of a detection (None when the disks were given)."""
+    if found is None:
+        return None
+    return {"disks": found.n, "radius_range": [float(r) for r in found.radius_range],
+            "polarity": found.polarity, "threshold": float(found.threshold),
+            "score_median": float(np.median(found.scores)) if found.n else None,
+            "missed_regions": int(found.missed_regions), "warning": found.warning}
 
 
 def _contact_tolerance(o: SolveOptions) -> float:
@@ -433,7 +481,8 @@ def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) ->
 
     Files: ``contacts.csv`` and ``disks.csv``
     (:mod:`forcetopo.photo.solution_files`), ``residual.tiff`` / ``residual.png`` (photo minus
-    the fitted model), ``solved.h5`` (a run file of one snapshot, status ``interrupted`` if
+    the fitted model), ``overlay.png`` (the photoelastic channel with the disks, contacts and
+    walls drawn: :func:`forcetopo.photo.overlay.packing_overlay`), ``solved.h5`` (a run file of one snapshot, status ``interrupted`` if
     the fit was stopped) and ``solve.json`` (parameters, provenance, convergence, and under
     ``fit`` the ``R²`` distribution, the flagged disks and the warnings:
     :meth:`forcetopo.photo.solve_report.FitReport.as_dict`).
@@ -457,6 +506,7 @@ def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) ->
         write_solution_disks,
         write_solution_run,
     )
+    from .overlay import packing_overlay, write_overlay_png
     from .solve import model_image
 
     ps = photo_solution
@@ -474,6 +524,10 @@ def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) ->
                         gain=s.gain, offset=s.offset)
     written += write_residual_images(out_dir, ps.intensity, model,
                                      metadata={"source": ps.path, "fsigma": o.fsigma})
+    overlay = os.path.join(out_dir, "overlay.png")
+    write_overlay_png(overlay, packing_overlay(ps.intensity, ps.centers, ps.radii,
+                                               contacts=ps.contacts, walls=ps.walls))
+    written.append(overlay)
     written.append(write_solution_run(
         os.path.join(out_dir, "solved.h5"), s, ps.centers, ps.radii, ps.intensity.shape,
         source=ps.path, status="interrupted" if ps.stopped_by else "complete",

@@ -67,10 +67,11 @@ def balanced_forces(radii, contacts, rng, mean):
 
 @pytest.fixture(scope="module")
 def boxed(tmp_path_factory):
-    """A 4 x 5 packing in a box: photo, centres CSV (1-based x, y, r) and the truth."""
+    """A 6 x 5 packing in a box (three disks or more on every wall): photo, centres CSV
+    (1-based x, y, r) and the truth."""
     import cv2
 
-    centers, radii, contacts, box = boxed_packing(4, 5)
+    centers, radii, contacts, box = boxed_packing(6, 5)
     fn, ft = balanced_forces(radii, contacts, np.random.default_rng(3),
                              0.5 * FSIGMA * RADIUS * M_PER_PX)
     scene = Scene.build(centers, radii, ContactForces.from_arrays(
@@ -180,3 +181,54 @@ def test_bad_walls_are_one_line_errors(boxed, tmp_path, spec, words):
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("Error:") and words in lines[0], lines
     assert not (tmp_path / "out").exists()
+
+
+@pytest.fixture(scope="module")
+def two_colour(boxed, tmp_path_factory):
+    """The boxed packing as a PeGS-like photo: red the disks evenly lit (detection), green
+    the photoelastic image."""
+    import cv2
+
+    from forcetopo.photo import read_image
+
+    green = read_image(boxed["photo"]).astype(float)
+    green = green if green.ndim == 2 else green[..., 1]
+    green = green / green.max()
+    rows, cols = np.indices(green.shape)
+    red = np.full(green.shape, 0.05)
+    for (r, c), rad in zip(boxed["centers"], boxed["radii"]):
+        red[(rows - r) ** 2 + (cols - c) ** 2 <= rad ** 2] = 0.7
+    red = cv2.GaussianBlur(red, (0, 0), 1.0)
+    rgb = np.stack([np.zeros_like(red), green, red], axis=-1)  # OpenCV writes BGR
+    path = tmp_path_factory.mktemp("two-colour") / "photo.png"
+    cv2.imwrite(str(path), np.round(np.clip(rgb, 0, 1) * 65535).astype(np.uint16))
+    return path
+
+
+def test_a_raw_photo_is_solved_with_disks_walls_and_contacts_found(boxed, two_colour,
+                                                                   tmp_path):
+    out = tmp_path / "out"
+    res = subprocess.run([sys.executable, "-m", "forcetopo", "solve", str(two_colour),
+                          "--channel", "green", "--detect-channel", "red", "--fsigma",
+                          str(FSIGMA), "--m-per-px", str(M_PER_PX), "--blur", "1",
+                          "--out", str(out)], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    assert "found in the photo" in res.stderr and "field dark (auto" in res.stderr
+    record = json.loads((out / "solve.json").read_text())
+    prov = record["provenance"]
+    assert prov["detection"]["disks"] == boxed["radii"].size
+    assert prov["field"] == "dark" and prov["contacts_from"] == "photo"
+    # the disks found are the true ones, measured at their edges
+    import csv as csv_module
+
+    with open(out / "disks.csv") as fh:
+        rows = list(csv_module.DictReader(fh))
+    found = np.array([(float(r["y"]) - 1, float(r["x"]) - 1, float(r["r"])) for r in rows])
+    truth = np.column_stack([boxed["centers"], boxed["radii"]])
+    nearest = np.linalg.norm(found[:, None, :2] - truth[None, :, :2], axis=-1).argmin(axis=1)
+    assert sorted(nearest.tolist()) == list(range(len(truth)))
+    assert np.abs(found[:, :2] - truth[nearest, :2]).max() < 1.5
+    assert np.median(np.abs(found[:, 2] - truth[nearest, 2])) < 1.0
+    # the fit: the balanced truth's fringes are matched
+    assert record["fit"]["r2"]["median"] > 0.9
+    assert (out / "overlay.png").stat().st_size > 0

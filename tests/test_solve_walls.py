@@ -232,3 +232,37 @@ def test_a_raw_photo_is_solved_with_disks_walls_and_contacts_found(boxed, two_co
     # the fit: the balanced truth's fringes are matched
     assert record["fit"]["r2"]["median"] > 0.9
     assert (out / "overlay.png").stat().st_size > 0
+
+
+def test_detect_finds_walls_and_contacts_that_solve_reads(boxed, two_colour, tmp_path):
+    box = boxed["box"]
+    spec = ",".join(f"{side}={float(value)!r}" for side, value in box.items())
+    out = tmp_path / "disks"
+    res = subprocess.run([sys.executable, "-m", "forcetopo", "detect", str(two_colour),
+                          "--channel", "red", "--force-channel", "green", "--walls", spec,
+                          "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    record = json.loads((out / "detect.json").read_text())
+    assert [w["source"] for w in record["result"]["walls"]] == ["given"] * 4
+    # the contacts found on the found disks are the true ones, wall contacts included
+    from forcetopo.photo import read_centers
+    from forcetopo.photo.solve_photo import read_contact_rows
+
+    centers, radii = read_centers(out / "centers.csv")
+    order = np.linalg.norm(centers[:, None] - boxed["centers"][None], axis=-1).argmin(axis=1)
+    pairs, boundary = read_contact_rows(out / "contacts.csv", radii.size)
+    truth = boxed["contacts"]
+    assert ({tuple(sorted(order[p].tolist())) for p in pairs}
+            == {tuple(sorted((int(i), int(j)))) for i, j in zip(truth.i, truth.j) if j >= 0})
+    quarter = np.round(boundary[:, 1] / (math.pi / 2)).astype(int) % 4
+    assert set(zip(order[boundary[:, 0].astype(int)].tolist(), quarter.tolist())) == \
+        _boundary(truth)
+    # solve reads both files as they are
+    solved = tmp_path / "solved"
+    res = subprocess.run([sys.executable, "-m", "forcetopo", "solve", str(two_colour),
+                          "--channel", "green", "--centers", str(out / "centers.csv"),
+                          "--contacts", str(out / "contacts.csv"), "--fsigma", str(FSIGMA),
+                          "--m-per-px", str(M_PER_PX), "--blur", "1", "--field", "dark",
+                          "--out", str(solved)], capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    assert json.loads((solved / "solve.json").read_text())["fit"]["r2"]["median"] > 0.9

@@ -1,10 +1,13 @@
 """``forcetopo detect``: the disks of a photo, found from the photo alone.
 
-A thin shell over :func:`forcetopo.photo.find_disks` and :func:`forcetopo.photo.draw_overlay`.
-Writes into ``--out``, atomically: ``centers.csv`` (``x,y,r`` [pixels], x = column, y = row,
-``--centers-index-base``, r at the disk's edge: what ``--centers`` of ``analyze``, ``solve``
-and ``compare`` reads), ``overlay.png`` (the photo with the disks drawn) and ``detect.json``
-(parameters, provenance, counts). See ``docs/detect.md``.
+A thin shell over :func:`forcetopo.photo.find_disks`, with ``--force-channel``
+:func:`forcetopo.photo.find_walls` and :func:`forcetopo.photo.photo_contacts`, and
+:func:`forcetopo.photo.overlay.packing_overlay`. Writes into ``--out``, atomically:
+``centers.csv`` (``x,y,r`` [pixels], x = column, y = row, ``--centers-index-base``, r at the
+disk's edge: what ``--centers`` of ``analyze``, ``solve`` and ``compare`` reads),
+``overlay.png`` (the photo with the disks, and the walls and contacts when found, drawn),
+``contacts.csv`` (with ``--force-channel``: ``i,j,angle``, what ``solve --contacts`` reads)
+and ``detect.json`` (parameters, provenance, counts). See ``docs/detect.md``.
 """
 
 from __future__ import annotations
@@ -26,7 +29,8 @@ def add_parser(subparsers, parents=()):
             "Find the disks of a photo: candidates from the Hough transform and the "
             "foreground's distance transform, each measured at its outer edge (a circle "
             "fitted to edge points along rays), overlaps suppressed. Writes centers.csv "
-            "(x,y,r [pixels], as --centers reads it), overlay.png and detect.json."
+            "(x,y,r [pixels], as --centers reads it), overlay.png and detect.json; with "
+            "--force-channel also the walls and contacts (contacts.csv)."
         ),
         epilog="Example: forcetopo detect Step09-0001.jpg --channel red --out disks/",
     )
@@ -46,6 +50,14 @@ def add_parser(subparsers, parents=()):
                    default=defaults.DETECT_POLARITY,
                    help="disks brighter than the background (bright), darker (dark: light "
                         "field), or auto: both tried (default: %(default)s)")
+    p.add_argument("--force-channel", choices=defaults.CHANNELS, metavar="CHANNEL",
+                   help="also find the walls and the contacts in this photoelastic channel "
+                        "(PeGS photos: green), draw them and write contacts.csv (i,j,angle, "
+                        "as solve --contacts reads it)")
+    p.add_argument("--walls", default=defaults.SOLVE_WALLS, metavar="auto|none|SPEC",
+                   help="with --force-channel: the container's walls, found (auto), none, or "
+                        "in pixels as top=R,bottom=R,left=C,right=C or r0,c0,r1,c1;... "
+                        "(default: %(default)s)")
     add_index_base_flag(p, " (for x, y in centers.csv)")
     p.add_argument("--labels", action="store_true", help="number the disks in overlay.png")
     p.add_argument("--max-pixels", type=float, default=float(defaults.MAX_PIXELS), metavar="N",
@@ -58,6 +70,12 @@ def _centers_csv(centers, radii, index_base: int) -> str:
     rows = ["x,y,r"]
     for (row, col), r in zip(centers, radii):
         rows.append(f"{col + index_base:.3f},{row + index_base:.3f},{r:.3f}")
+    return "\n".join(rows) + "\n"
+
+
+def _contacts_csv(contacts) -> str:
+    rows = ["i,j,angle"]
+    rows += [f"{i},{j},{a:.6f}" for i, j, a in zip(contacts.i, contacts.j, contacts.angle)]
     return "\n".join(rows) + "\n"
 
 
@@ -76,12 +94,19 @@ def run(args) -> int:
     from ..errors import InputError, flags_in_messages
     from ..photo import read_image, select_channel
     from ..photo.disk_detection import find_disks
-    from ..photo.overlay import draw_overlay, write_overlay_png
+    from ..photo.overlay import packing_overlay, write_overlay_png
 
     with flags_in_messages(vars(args)):
         radius_range = parse_radius_range(args.radius_range) if args.radius_range else None
         if not (0 < args.sensitivity < 1):
             raise InputError(f"--sensitivity must be in (0, 1), got {args.sensitivity}")
+        if args.force_channel and args.walls.strip().lower() not in ("auto", "none"):
+            from ..photo.walls import walls_from_pixels
+
+            try:
+                walls_from_pixels(args.walls)
+            except InputError as exc:
+                raise InputError(f"--walls is invalid: {exc}") from None
     if not os.path.exists(args.photo):
         raise InputError(f"{args.photo}: no such photo")
     check_out_dir(args.out)
@@ -121,13 +146,31 @@ def run(args) -> int:
                    "warning": found.warning,
                    "cpu_seconds": round(cpu, 3)},
     }
-    overlay = draw_overlay(photo, found.centers, found.radii, labels=args.labels)
+    contacts, walls = None, []
+    if args.force_channel:
+        from ..photo.photo_contacts import photo_contacts
+        from ..photo.solve_photo import photo_walls
+
+        force = select_channel(photo, args.force_channel)
+        with flags_in_messages(vars(args)):
+            walls = photo_walls(args.walls, force, found.centers, found.radii)
+        contacts = photo_contacts(force, found.centers, found.radii, walls=walls)
+        record["parameters"].update(force_channel=args.force_channel, walls=args.walls)
+        record["result"].update(
+            contacts=int((contacts.j >= 0).sum()), wall_contacts=int((contacts.j < 0).sum()),
+            walls=[{"p0": list(w.p0), "p1": list(w.p1), "normal": list(w.normal),
+                    "source": w.source} for w in walls])
+    overlay = packing_overlay(photo, found.centers, found.radii, contacts=contacts,
+                              walls=walls, labels=args.labels)
     try:
         os.makedirs(args.out, exist_ok=True)
         write_text_atomically(os.path.join(args.out, "centers.csv"),
                               _centers_csv(found.centers, found.radii,
                                            args.centers_index_base))
         write_overlay_png(os.path.join(args.out, "overlay.png"), overlay)
+        if contacts is not None:
+            write_text_atomically(os.path.join(args.out, "contacts.csv"),
+                                  _contacts_csv(contacts))
         write_text_atomically(os.path.join(args.out, "detect.json"),
                               json.dumps(record, indent=2) + "\n")
     except OSError as exc:
@@ -138,4 +181,8 @@ def run(args) -> int:
         print(f"{found.n} disks (radius {found.radii.min():.1f}-{found.radii.max():.1f} px, "
               f"median {np.median(found.radii):.1f}; disks {'brighter' if found.polarity == 'bright' else 'darker'} than the background) "
               f"in {cpu:.1f} s; results in {args.out}", file=sys.stderr)
+        if contacts is not None:
+            print(f"{len(walls)} wall(s), {int((contacts.j >= 0).sum())} contacts and "
+                  f"{int((contacts.j < 0).sum())} wall contacts in the {args.force_channel} "
+                  "channel", file=sys.stderr)
     return 0

@@ -117,7 +117,8 @@ def test_fig4_maps_share_one_colour_scale_covering_every_map(fig4, summaries):
              for p, s in summaries.items() if p != "poly-kinetic"]
     top = max(float(np.nanmax(z)) for z in shown)
     assert sets[0].levels[0] == 0.0
-    assert sets[0].levels[-1] == pytest.approx(top)
+    # the scale covers every map: its last level is the first round step at or above the top
+    assert sets[0].levels[-2] < top <= sets[0].levels[-1] + 1e-12
 
 
 def test_fig4_without_poly_kinetic_draws_three_cross_sections(sources):

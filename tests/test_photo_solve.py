@@ -365,7 +365,8 @@ def test_solve_photo_library_writes_what_the_cli_writes(packing, tmp_path):
     assert ps.field == "dark" and ps.stopped_by == "" and calls[-1] == (radii.size,) * 2
     assert np.median(np.abs(ps.solution.fn - fn) / fn.mean()) < 0.05
     written = write_solution(tmp_path / "lib", ps)
-    assert sorted(p.name for p in written) == ["contacts.csv", "disks.csv", "residual.png",
+    assert sorted(p.name for p in written) == ["contacts.csv", "disks.csv", "overlay.png",
+                                               "residual.png",
                                                "residual.tiff", "solve.json", "solved.h5"]
     for name in ("contacts.csv", "disks.csv", "residual.tiff"):
         assert (tmp_path / "lib" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes()
@@ -398,7 +399,7 @@ def test_solve_photo_stop_flags_the_rest_and_records_why(packing, tmp_path):
 @pytest.mark.parametrize("changes, named", [
     (dict(fsigma=0), "fsigma="), (dict(m_per_px=-1), "m_per_px="), (dict(mask=1.5), "mask="),
     (dict(starts=0), "starts="), (dict(channel="cyan"), "channel="),
-    (dict(radius_range=(5, 2)), "radius_range="), (dict(centers=None), "radius_range="),
+    (dict(radius_range=(5, 2)), "radius_range="), (dict(sensitivity=1.5), "sensitivity="),
     (dict(radius_range=(2, 5)), "not both"), (dict(max_disk_pixels=10), "max_disk_pixels="),
     (dict(balance_weight=0.0), "balance_weight="), (dict(balance_weight=-1.0), "balance_weight="),
     (dict(balance_weight=math.nan), "balance_weight="),

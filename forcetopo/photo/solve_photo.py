@@ -414,7 +414,11 @@ def _photo_disks(path: str, o: SolveOptions):
     intensity = select_channel(raw, o.channel)
     image = select_channel(raw, o.detect_channel) if o.detect_channel else intensity
     del raw
-    found = find_disks(image, o.radius_range, sensitivity=o.sensitivity)
+    try:
+        found = find_disks(image, o.radius_range, sensitivity=o.sensitivity)
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}, or give the disks as centers= (a CSV x,y,r "
+                         "[pixels])") from None
     if found.n == 0:
         raise InputError(f"{path}: no disks found in the {o.detect_channel or o.channel} "
                          "channel; give detect_channel= (PeGS photos: red), radius_range= "

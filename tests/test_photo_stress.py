@@ -270,3 +270,57 @@ def test_legacy_option_reproduces_pegs_stored_synthetic_images(path):
     # visibly different fringes on some disks
     assert np.median(correct_corr) > 0.99
     assert min(correct_corr) < 0.8
+
+
+# --- finite contact width (Hertz-like pressure over a rim arc) ---------------------------
+
+def _spread_difference(x, y, radius, angles, fn, ft, width, points):
+    basis = stress_basis(x, y, radius, angles, contact_width=width, contact_points=points)
+    s = np.tensordot(np.stack([np.broadcast_to(fn, np.shape(angles)),
+                               np.broadcast_to(ft, np.shape(angles))], axis=1), basis,
+                     axes=([0, 1], [0, 1]))
+    return principal_difference(*s)
+
+
+def test_spread_contact_matches_the_hertz_half_plane_solution_on_its_axis():
+    """Diametral loads P of half-width a = 0.02 R: along the axis under the top contact the
+    difference is the 2D Hertz solution (McEwen) plus the far contact's Flamant field."""
+    width, p = 0.02, 1.0
+    a = width * R
+    z = np.array([0.25, 0.5, 1.0, 2.0, 4.0]) * a
+    got = _spread_difference(np.zeros_like(z), -R + z, R, DIAMETRAL, p, 0.0, width, 201)
+    p0 = 2 * p / (math.pi * a)
+    root = np.sqrt(a * a + z * z)
+    s_z = -p0 * a / root - 2 * p / (math.pi * (2 * R - z))   # along the axis
+    s_x = -p0 * ((a * a + 2 * z * z) / (a * root) - 2 * z / a)
+    np.testing.assert_allclose(got, np.abs(s_x - s_z), rtol=0.02)
+    # a point load differs there by far more
+    point = stress_difference(np.zeros_like(z), -R + z, R, DIAMETRAL, p, 0.0)
+    assert np.max(np.abs(point / np.abs(s_x - s_z) - 1)) > 0.5
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_spread_contact_converges_to_the_point_load(seed):
+    rng = np.random.default_rng(seed)
+    angles, fn, ft = balanced_loads(rng, 4)
+    pts = rng.uniform(-0.6 * R, 0.6 * R, size=(2, 300))
+    point = stress_difference(pts[0], pts[1], R, angles, fn, ft)
+    errors = [np.max(np.abs(_spread_difference(pts[0], pts[1], R, angles, fn, ft, w, 9)
+                            - point)) / np.max(point) for w in (0.2, 0.1, 0.05, 0.01)]
+    assert errors[-1] < 3e-3
+    assert all(b < a for a, b in zip(errors, errors[1:]))
+    assert errors[2] < errors[1] / 3  # second order in the width
+
+
+def test_zero_width_is_the_point_basis():
+    rng = np.random.default_rng(3)
+    angles = rng.uniform(0, 2 * math.pi, 3)
+    pts = rng.uniform(-0.8 * R, 0.8 * R, size=(2, 50))
+    np.testing.assert_array_equal(stress_basis(pts[0], pts[1], R, angles, contact_width=0.0),
+                                  stress_basis(pts[0], pts[1], R, angles))
+
+
+@pytest.mark.parametrize("width", [-0.1, 1.0, float("nan")])
+def test_bad_contact_width_is_an_input_error(width):
+    with pytest.raises(InputError, match="contact_width"):
+        stress_basis([0.0], [0.0], R, [0.0], contact_width=width)

@@ -283,7 +283,8 @@ class _DiskCrop:
         return self.D[where[sel]], self.S[where[sel]]
 
 
-def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride):
+def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride,
+               contact_width=0.0):
     """The :class:`_DiskCrop` of a disk: its grid every ``stride`` pixels and the stress
     basis on the fitted pixels (on the whole disk with ``blur``, which mixes them)."""
     from .stress import stress_basis
@@ -302,7 +303,8 @@ def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride):
     fitted = (dist2 <= (mask * r) ** 2) & (R >= 0) & (R < height) & (C >= 0) & (C < width)
     z = np.size(angles)
     pts = np.flatnonzero(dist2 <= r * r) if blur > 0 else np.flatnonzero(fitted)
-    basis = stress_basis(dx[pts] * m_per_px, dy[pts] * m_per_px, r * m_per_px, angles) \
+    basis = stress_basis(dx[pts] * m_per_px, dy[pts] * m_per_px, r * m_per_px, angles,
+                         contact_width=contact_width) \
         if z else np.zeros((0, 2, 3, pts.size))
     D, S = _basis_columns(basis, 0, 1), _basis_columns(basis, 2, None)
     if blur > 0:
@@ -330,14 +332,14 @@ def _select_pixels(crop, image, radius, angles, exclude=None):
 
 
 def _disk_pixels(image, center, radius, angles, *, m_per_px, mask, blur, max_pixels,
-                 stride=None, full=False, exclude=None):
+                 stride=None, full=False, exclude=None, contact_width=0.0):
     """The fitted pixels of one disk (every ``stride``-th row and column; by default the
     step that leaves about ``max_pixels``), without ``exclude`` [pixels] around each
     contact point."""
     if stride is None:
         stride = 1 if full else _stride(radius, mask, max_pixels)
     crop = _disk_crop(center, radius, angles, image.shape, m_per_px=m_per_px, mask=mask,
-                      blur=blur, stride=stride)
+                      blur=blur, stride=stride, contact_width=contact_width)
     return _select_pixels(crop, image, radius, angles, exclude)
 
 
@@ -517,7 +519,8 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
              starts: int = DEFAULT_STARTS, candidates: int = DEFAULT_CANDIDATES,
              scale: float | None = None, fit_gain: bool = False, gain: float = 1.0,
              offset: float = 0.0, max_pixels: int = DEFAULT_MAX_DISK_PIXELS,
-             max_nfev: int = 100, seed: int = 0, start: ArrayLike | None = None) -> DiskFit:
+             max_nfev: int = 100, seed: int = 0, start: ArrayLike | None = None,
+             contact_width: float = 0.0) -> DiskFit:
     """Fit the contact forces of one disk to its fringes, balanced by construction.
 
     Parameters
@@ -569,6 +572,10 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         Loads ``(fn, ft)`` [N] to start from as well (e.g. the neighbours' estimates of the
         shared contacts), projected on the balanced loads; it also sets the scale (no
         ``G^2`` matching).
+    contact_width : float
+        Half-width of every contact as a fraction of the radius (0: point loads; a
+        Hertz-like elliptical pressure over the rim arc otherwise,
+        :func:`forcetopo.photo.stress.stress_basis`).
 
     Returns
     -------
@@ -593,7 +600,8 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         if (stride, blur_, mask) not in crops:
             crops[stride, blur_, mask] = _disk_crop(center, radius, angles, img.shape,
                                                     m_per_px=m_per_px, mask=mask,
-                                                    blur=blur_, stride=stride)
+                                                    blur=blur_, stride=stride,
+                                                    contact_width=contact_width)
         ex = None if loads_px is None else _exclusion(loads_px, stride, blur_, radius)
         return _select_pixels(crops[stride, blur_, mask], img, radius, angles, ex)
 

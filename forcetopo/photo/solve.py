@@ -202,6 +202,7 @@ def _common_rms(img, center, radius, fit, other, options):
     stride = _stride(radius, mask, max_pixels)
     px = _disk_pixels(img, center, radius, fit.angles, m_per_px=m_per_px, mask=mask,
                       blur=blur, max_pixels=max_pixels,
+                      contact_width=options.get("contact_width", 0.0),
                       exclude=_exclusion(1.25 * loads / (fsigma * m_per_px), stride, blur,
                                          radius))
     if px.obs.size == 0:
@@ -433,6 +434,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
             stride = _stride(radii[k], mask, max_pixels)
             px = _disk_pixels(img, centers[k], radii[k], ang, m_per_px=m_per_px, mask=mask,
                               blur=blur, max_pixels=max_pixels,
+                              contact_width=options.get("contact_width", 0.0),
                               exclude=_exclusion(loads, stride, blur, radii[k]))
             if px.obs.size:
                 blocks.append((k, np.concatenate([idx, m + idx]), px))
@@ -672,6 +674,7 @@ def _solution(img, centers, radii, contacts, fn, ft, fn_err, ft_err, disk_fits, 
         px = _disk_pixels(img, centers[k], radii[k], ang, m_per_px=m_per_px,
                           mask=params["mask"], blur=params["blur"],
                           max_pixels=params["max_pixels"],
+                          contact_width=params.get("contact_width", 0.0),
                           exclude=_exclusion(loads, stride, params["blur"], radii[k]))
         if px.obs.size:
             ssr = _sq_residuals(px, np.concatenate([fn[idx], ft[idx]]), fsigma, field,
@@ -689,7 +692,8 @@ def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
                 contacts: ContactList, fn: ArrayLike, ft: ArrayLike, *, fsigma: float,
                 m_per_px: float, field: str = defaults.POLARISCOPE_FIELD,
                 blur: float = defaults.OPTICS_BLUR,
-                gain: ArrayLike = 1.0, offset: ArrayLike = 0.0) -> np.ndarray:
+                gain: ArrayLike = 1.0, offset: ArrayLike = 0.0,
+                contact_width: float = 0.0) -> np.ndarray:
     """The solver's model of a photo: each disk's fringe intensity, NaN outside the disks.
 
     Parameters
@@ -702,6 +706,8 @@ def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
         unloaded), as the fit models it.
     gain, offset : float or (N,) array_like
         Intensity model per disk.
+    contact_width : float
+        Half-width of every contact as a fraction of the radius (as :func:`fit_disk`).
 
     Returns
     -------
@@ -709,7 +715,7 @@ def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
     """
     from scipy import ndimage
 
-    from .stress import fringe_intensity, stress_difference
+    from .stress import fringe_intensity, principal_difference, stress_basis
 
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
     radii = np.asarray(radii, dtype=float).ravel()
@@ -726,8 +732,14 @@ def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
         c0, c1 = int(math.floor(cc - r)) - pad, int(math.ceil(cc + r)) + pad + 1
         R, C = np.mgrid[r0:r1, c0:c1]
         dy, dx = R - cr, C - cc
-        ds = stress_difference(dx * m_per_px, dy * m_per_px, r * m_per_px, ang, fn[idx],
-                               ft[idx]) if idx.size else np.zeros(R.shape)
+        if idx.size:
+            basis = stress_basis(dx * m_per_px, dy * m_per_px, r * m_per_px, ang,
+                                 contact_width=contact_width)
+            sxx, syy, sxy = np.tensordot(np.stack([fn[idx], ft[idx]], axis=1), basis,
+                                         axes=([0, 1], [0, 1]))
+            ds = principal_difference(sxx, syy, sxy).reshape(R.shape)
+        else:
+            ds = np.zeros(R.shape)
         inside = dx * dx + dy * dy <= r * r
         ds[~inside] = 0.0
         base = fringe_intensity(ds, fsigma, field)

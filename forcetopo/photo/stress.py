@@ -49,6 +49,7 @@ __all__ = [
     "stress_difference",
     "fringe_intensity",
     "stress_basis",
+    "hertz_nodes",
     "principal_difference",
 ]
 
@@ -273,7 +274,69 @@ def _basis_kernel(x, y, px, py, nx, ny, core, out):
                 x[m], y[m], k, k + 1, px, py, nx, ny, fxt, fyt, core, zero)
 
 
-def stress_basis(x, y, radius: float, angles, *, core: float = DEFAULT_CORE) -> np.ndarray:
+@jit
+def _spread_basis_kernel(x, y, angles, radius, offsets, weights, core, out):
+    """As :func:`_basis_kernel` for contacts spread over an arc: contact ``k``'s unit force
+    (the fixed vectors ``-n_k`` and ``t_k``) is shared with ``weights`` among the rim points
+    at angles ``angles[k] + offsets[k, i]``."""
+    n_sub = offsets.shape[1]
+    px = np.empty(1)
+    py = np.empty(1)
+    nx = np.empty(1)
+    ny = np.empty(1)
+    fx = np.empty(1)
+    fy = np.empty(1)
+    zero = np.zeros(1)
+    for m in range(x.size):
+        for k in range(angles.size):
+            cn, sn = math.cos(angles[k]), math.sin(angles[k])
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            b0 = 0.0
+            b1 = 0.0
+            b2 = 0.0
+            for i in range(n_sub):
+                w = weights[i]
+                nx[0] = math.cos(angles[k] + offsets[k, i])
+                ny[0] = math.sin(angles[k] + offsets[k, i])
+                px[0] = radius * nx[0]
+                py[0] = radius * ny[0]
+                fx[0] = -cn * w
+                fy[0] = -sn * w
+                s0, s1, s2 = _flamant_sum(x[m], y[m], 0, 1, px, py, nx, ny, fx, fy, core, zero)
+                a0 += s0
+                a1 += s1
+                a2 += s2
+                fx[0] = -sn * w
+                fy[0] = cn * w
+                s0, s1, s2 = _flamant_sum(x[m], y[m], 0, 1, px, py, nx, ny, fx, fy, core, zero)
+                b0 += s0
+                b1 += s1
+                b2 += s2
+            out[k, 0, 0, m], out[k, 0, 1, m], out[k, 0, 2, m] = a0, a1, a2
+            out[k, 1, 0, m], out[k, 1, 1, m], out[k, 1, 2, m] = b0, b1, b2
+
+
+#: Rim points per contact of a spread (finite-width) contact (:func:`stress_basis`).
+DEFAULT_CONTACT_POINTS = 9
+
+
+def hertz_nodes(points: int = DEFAULT_CONTACT_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes ``u`` in ``(-1, 1)`` and weights (summing to 1) of the elliptical (Hertz)
+    pressure ``p(u) ~ sqrt(1 - u^2)`` over a contact of half-width 1: the Gauss-Chebyshev
+    rule of the second kind, ``u_i = cos(i pi / (n + 1))``, ``w_i ~ sin^2(i pi / (n + 1))``,
+    exact for polynomials of degree ``2n - 1`` times the pressure."""
+    n = int(points)
+    if n < 1:
+        raise InputError(f"contact points must be a positive integer, got {points}")
+    t = np.arange(1, n + 1) * math.pi / (n + 1)
+    w = np.sin(t) ** 2
+    return np.cos(t), w / w.sum()
+
+
+def stress_basis(x, y, radius: float, angles, *, core: float = DEFAULT_CORE,
+                 contact_width=0.0, contact_points: int = DEFAULT_CONTACT_POINTS) -> np.ndarray:
     """Stress per unit force of each contact: array ``(K, 2, 3, M)`` with ``[k, 0]`` the
     ``(sxx, syy, sxy)`` [1/m] of a unit normal force (``fn = 1``) at contact ``k`` and
     ``[k, 1]`` that of a unit tangential force (``ft = 1``), at the ``M`` flattened points.
@@ -281,13 +344,35 @@ def stress_basis(x, y, radius: float, angles, *, core: float = DEFAULT_CORE) -> 
     The stress is linear in the forces, so ``disk_stress == sum_k fn_k B[k,0] + ft_k B[k,1]``:
     a solver can build its model (and Jacobian) from this once per disk. Cost ``O(M K)``, one
     compiled loop (the same Flamant sum as :func:`disk_stress`).
+
+    ``contact_width`` (scalar or one per contact; default 0, point loads) is the half-width
+    ``a`` of each contact as a fraction of the radius: real contacts flatten and spread their
+    load over an arc (Hertz: ``a ~ sqrt(F R / E*)``). The force of contact ``k`` (a fixed
+    vector, so the net force is unchanged) is then carried by an elliptical pressure
+    ``~ sqrt(1 - (s / a)^2)`` over the rim arc ``|angle - a_k| < a``, summed as
+    ``contact_points`` Flamant loads at the Gauss-Chebyshev nodes of that pressure
+    (:func:`hertz_nodes`). The net torque of a tangential force is reduced by the factor
+    ``sum_i w_i cos(a u_i) = 1 - O(a^2)`` (``a = 0.1``: 0.2 %). Exact, as the point-load
+    sum, far from the contact; near it the fringes are those of a distributed load
+    (``tests/test_photo_stress.py`` checks the half-plane Hertz solution), resolved at
+    distances beyond about the nodes' spacing ``a R / contact_points``. Cost ``O(M K n)``.
     """
     xs, ys, _ = _points(x, y)
     radius, angles, _, _ = _contacts(radius, angles, 0.0, 0.0)
     core = float(core)
     if not (math.isfinite(core) and core > 0):
         raise InputError(f"core must be a positive fraction of the radius, got {core}")
-    nx, ny = np.cos(angles), np.sin(angles)
+    width = np.broadcast_to(np.asarray(contact_width, dtype=float), angles.shape)
+    if not (np.isfinite(width).all() and (width >= 0).all() and (width < 1).all()):
+        raise InputError(f"contact_width must be in [0, 1) (a fraction of the radius), got "
+                         f"{contact_width}")
     out = np.empty((angles.size, 2, 3, xs.size))
+    if angles.size and (width > 0).any():
+        u, w = hertz_nodes(contact_points)
+        offsets = np.ascontiguousarray(width[:, None] * u[None, :])
+        _spread_basis_kernel(xs, ys, np.ascontiguousarray(angles), radius, offsets, w,
+                             core * radius, out)
+        return out
+    nx, ny = np.cos(angles), np.sin(angles)
     _basis_kernel(xs, ys, radius * nx, radius * ny, nx, ny, core * radius, out)
     return out

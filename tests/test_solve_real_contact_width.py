@@ -1,0 +1,61 @@
+"""Finite contact width in the solver: photos of loads spread over an arc (a Hertz-like
+pressure, ``contact_width``) are fitted back with the same width, and a point-load model
+fits them worse."""
+
+import math
+
+import numpy as np
+import pytest
+
+from forcetopo.errors import InputError
+from forcetopo.photo.solve import contact_list, fit_disk, model_image, solve_packing
+from forcetopo.photo.solve_photo import SolveOptions
+
+FSIGMA, M_PER_PX, R = 140.0, 1e-4, 40.0
+WIDTH = 0.12
+
+
+def _photo(width, load=0.8, seed=0):
+    """Three disks in a row between two walls, loaded along the row (``load`` in units of
+    fsigma R), the middle one also squeezed across it at half that load."""
+    centers = np.array([[50.0, 50.0], [50.0, 130.0], [50.0, 210.0]])
+    radii = np.full(3, R)
+    contacts = contact_list(centers, radii, pairs=[[0, 1], [1, 2]],
+                            boundary=[[0, math.pi], [2, 0.0], [1, -math.pi / 2],
+                                      [1, math.pi / 2]])
+    unit = FSIGMA * R * M_PER_PX
+    fn = np.where((contacts.j < 0) & (contacts.i == 1), 0.5, 1.0) * load * unit
+    ft = np.zeros(contacts.m)
+    image = model_image((100, 260), centers, radii, contacts, fn, ft, fsigma=FSIGMA,
+                        m_per_px=M_PER_PX, field="dark", gain=0.8, offset=0.1,
+                        contact_width=width)
+    rng = np.random.default_rng(seed)
+    image = np.nan_to_num(image, nan=0.0) + rng.normal(0.0, 0.02, image.shape)
+    return image, centers, radii, contacts, fn, ft
+
+
+@pytest.mark.parametrize("load", [0.4, 0.8])
+def test_spread_loads_recovered_with_their_width(load):
+    image, centers, radii, contacts, fn, ft = _photo(WIDTH, load)
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="dark", fit_gain=True)
+    sol = solve_packing(image, centers, radii, contacts, contact_width=WIDTH, **kw)
+    err = np.hypot(sol.fn - fn, sol.ft - ft) / np.mean(fn)
+    assert np.max(err) < 0.03
+    assert np.min(sol.r2) > 0.95
+    point = solve_packing(image, centers, radii, contacts, **kw)
+    assert np.median(point.r2) < np.median(sol.r2) - 0.01
+
+
+def test_one_disk_fit_with_width_beats_point_loads():
+    image, centers, radii, contacts, fn, ft = _photo(WIDTH, 0.8, seed=1)
+    idx, ang = contacts.of_disk(1)
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="dark", fit_gain=True)
+    spread = fit_disk(image, centers[1], R, ang, contact_width=WIDTH, **kw)
+    point = fit_disk(image, centers[1], R, ang, **kw)
+    np.testing.assert_allclose(spread.fn, fn[idx], rtol=0.03, atol=0.02 * np.mean(fn))
+    assert spread.r2 > point.r2
+
+
+def test_bad_contact_width_option_is_refused():
+    with pytest.raises(InputError, match="contact_width"):
+        SolveOptions(fsigma=140.0, m_per_px=1e-4, contact_width=1.5)

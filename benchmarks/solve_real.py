@@ -10,7 +10,9 @@ Photos and optics (``docs/solve.md``): PeGS2 Step09-0001 and -0004 (PeGS2's cent
 fσ 140 N/m, 4.375e-5 m/px, dark field), test.jpg (PeGS2's centres, red, the same optics),
 Gsq_Method fixed_condition and multi-points-compress (centres of their ``*_preprocessing.mat``,
 green, light field, fσ 390.08 N/m, 0.01/66.5 and 0.01/76 m/px); all with ``fit_gain``.
-``--widths``: contact half-widths (fraction of the radius, ``SolveOptions.contact_width``).
+``--widths``: contact half-widths (fraction of the radius, ``SolveOptions.contact_width``);
+``--decays``: white-light fading of the fringe contrast (``SolveOptions.fringe_decay``); every
+pair is run.
 """
 
 from __future__ import annotations
@@ -72,25 +74,26 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--photos", nargs="*", default=[])
     parser.add_argument("--widths", type=float, nargs="+", default=[0.0])
+    parser.add_argument("--decays", type=float, nargs="+", default=[0.0])
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         table = photos(tmp)
         names = args.photos or list(table)
-        print("| photo | contact width | median R² | quartiles | CPU s |")
-        print("|---|---|---|---|---|")
+        print("| photo | contact width | fringe decay | median R² | quartiles | CPU s |")
+        print("|---|---|---|---|---|---|")
         for name in names:
             path, kw = table[name]
             if not path.exists():
-                print(f"| {name} | skipped: {path} absent | | | |")
+                print(f"| {name} | skipped: {path} absent | | | | |")
                 continue
-            for w in args.widths:
+            for w, dec in [(w, d) for w in args.widths for d in args.decays]:
                 c0 = time.process_time()
                 sol = solve_photo(str(path), SolveOptions(fit_gain=True, contact_width=w,
-                                                          **kw)).solution
+                                                          fringe_decay=dec, **kw)).solution
                 cpu = time.process_time() - c0
                 r2 = sol.r2[np.isfinite(sol.r2)]
                 q1, q3 = np.percentile(r2, [25, 75])
-                print(f"| {name} | {w:g} | {np.median(r2):.3f} | {q1:.2f}–{q3:.2f} | "
+                print(f"| {name} | {w:g} | {dec:g} | {np.median(r2):.3f} | {q1:.2f}–{q3:.2f} | "
                       f"{cpu:.1f} |", flush=True)
 
 

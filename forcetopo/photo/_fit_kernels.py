@@ -12,6 +12,12 @@ are the disk's stress basis already multiplied by the parametrisation (``D @ T *
 (``sign`` = +1 dark, -1 light; the limit at ``delta_i = 0`` is 0), and with ``fit_gain`` also
 ``dI/dgain = sin^2`` (or ``1 - sin^2``) and ``dI/doffset = 1``.
 
+White light (``decay > 0``): the fringe modulation fades with the order ``N = delta /
+fsigma`` as ``V = exp(-decay N^2)`` (the average of ``cos(2 pi N lambda0 / lambda)`` over a
+Gaussian spectrum), ``sin^2 -> (1 - V cos(2 c delta)) / 2``, and the derivative's
+``c sin(2 c delta)`` becomes ``V (c sin(2 c delta) + decay N (c / pi) cos(2 c delta))``
+(``forcetopo.photo.fringe``). ``decay = 0`` is monochrome light, the formulas above.
+
 The kernels accumulate ``sum r_i^2``, ``J^T J`` and ``J^T r`` over the pixels (``r = I - obs``)
 without forming the ``(P, k)`` Jacobian: ``O(P k^2)`` per call, no temporaries of size ``P``.
 """
@@ -28,21 +34,31 @@ __all__ = ["pixel_cost", "pixel_normal_equations", "candidate_costs"]
 
 
 @jit
-def _pixel(DT, ST, q, i, c, dark):
-    """(d, s, delta, base) of pixel ``i``."""
+def _pixel(DT, ST, q, i, c, dark, decay):
+    """(d, s, delta, base, slope) of pixel ``i``; ``slope`` is the dark-field
+    ``d base / d delta``."""
     d = 0.0
     s = 0.0
     for j in range(q.size):
         d += DT[i, j] * q[j]
         s += ST[i, j] * q[j]
     delta = math.sqrt(d * d + 4.0 * s * s)
-    sn = math.sin(c * delta)
-    base = sn * sn if dark else 1.0 - sn * sn
-    return d, s, delta, base
+    if decay > 0.0:
+        n = c * delta / math.pi
+        v = math.exp(-decay * n * n)
+        cs = math.cos(2.0 * c * delta)
+        dark_base = 0.5 - 0.5 * v * cs
+        slope = v * (c * math.sin(2.0 * c * delta) + decay * n * (c / math.pi) * cs)
+    else:
+        sn = math.sin(c * delta)
+        dark_base = sn * sn
+        slope = c * math.sin(2.0 * c * delta)
+    base = dark_base if dark else 1.0 - dark_base
+    return d, s, delta, base, slope
 
 
 @jit
-def pixel_cost(DT, ST, obs, q, gain, offset, c, dark):
+def pixel_cost(DT, ST, obs, q, gain, offset, c, dark, decay=0.0):
     """``sum_i (offset + gain * base_i - obs_i)^2`` over the pixels (module docstring).
 
     Parameters
@@ -57,17 +73,20 @@ def pixel_cost(DT, ST, obs, q, gain, offset, c, dark):
         Intensity model; ``c = pi / fsigma``.
     dark : bool
         Dark field (``sin^2``), else light field (``cos^2``).
+    decay : float
+        White-light fading of the fringe contrast with the order (module docstring).
     """
     cost = 0.0
     for i in range(obs.size):
-        _, _, _, base = _pixel(DT, ST, q, i, c, dark)
+        _, _, _, base, _ = _pixel(DT, ST, q, i, c, dark, decay)
         r = offset + gain * base - obs[i]
         cost += r * r
     return cost
 
 
 @jit
-def pixel_normal_equations(DT, ST, obs, q, gain, offset, c, dark, fit_gain, JtJ, Jtr):
+def pixel_normal_equations(DT, ST, obs, q, gain, offset, c, dark, fit_gain, JtJ, Jtr,
+                           decay=0.0):
     """Cost ``sum r^2`` (returned), ``J^T J`` and ``J^T r`` (written into ``JtJ`` and ``Jtr``)
     of the pixel residuals, over ``(q..., [gain, offset])`` (``fit_gain``) or ``q`` alone.
 
@@ -84,10 +103,10 @@ def pixel_normal_equations(DT, ST, obs, q, gain, offset, c, dark, fit_gain, JtJ,
             JtJ[a, b] = 0.0
     cost = 0.0
     for i in range(obs.size):
-        d, s, delta, base = _pixel(DT, ST, q, i, c, dark)
+        d, s, delta, base, slope = _pixel(DT, ST, q, i, c, dark, decay)
         r = offset + gain * base - obs[i]
         cost += r * r
-        f = sign * gain * c * math.sin(2.0 * c * delta) / delta if delta > 0.0 else 0.0
+        f = sign * gain * slope / delta if delta > 0.0 else 0.0
         for j in range(k):
             row[j] = f * (d * DT[i, j] + 4.0 * s * ST[i, j])
         if fit_gain:
@@ -104,7 +123,8 @@ def pixel_normal_equations(DT, ST, obs, q, gain, offset, c, dark, fit_gain, JtJ,
 
 
 @jit
-def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain, max_gain):
+def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain, max_gain,
+                    decay=0.0):
     """Sum of squared residuals of each candidate (column of ``trial``, ``(k, C)``); with
     ``fit_gain`` at each candidate's own best gain in ``[0, max_gain]`` and best offset (a
     linear fit of ``obs`` on its ``base``, in closed form). Arguments otherwise as
@@ -123,7 +143,7 @@ def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain, max_gai
         if not fit_gain:
             cost = 0.0
             for i in range(npx):
-                _, _, _, base = _pixel(DT, ST, q, i, c, dark)
+                _, _, _, base, _ = _pixel(DT, ST, q, i, c, dark, decay)
                 r = offset + gain * base - obs[i]
                 cost += r * r
             out[j] = cost
@@ -133,7 +153,7 @@ def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain, max_gai
         sbo = 0.0
         soo = 0.0
         for i in range(npx):
-            _, _, _, base = _pixel(DT, ST, q, i, c, dark)
+            _, _, _, base, _ = _pixel(DT, ST, q, i, c, dark, decay)
             o = obs[i] - mean_obs
             sb += base
             sbb += base * base

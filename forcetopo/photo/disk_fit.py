@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike
 
 from .. import defaults
 from ..errors import InputError
+from .fringe import fringe_base, fringe_slope
 
 __all__ = [
     "DEFAULT_MASK",
@@ -231,6 +232,7 @@ class _DiskPixels:
     S: np.ndarray             # (P, 2z) sxy per unit load [1/m]
     grid: tuple | None        # blur: (shape, flat index of the fitted pixels, sigma, Dfull, Sfull)
     stride: int
+    decay: float = 0.0        # white-light fading of the fringe contrast (photo.fringe)
 
 
 def _stride(radius, mask, max_pixels):
@@ -314,7 +316,7 @@ def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride,
     return _DiskCrop(R, C, dx, dy, fitted, D, S, grid, int(stride), float(blur))
 
 
-def _select_pixels(crop, image, radius, angles, exclude=None):
+def _select_pixels(crop, image, radius, angles, exclude=None, decay=0.0):
     """The :class:`_DiskPixels` of a crop without the pixels within ``exclude[k]`` [pixels]
     of contact point ``k``."""
     fitted = crop.fitted.copy()
@@ -328,11 +330,11 @@ def _select_pixels(crop, image, radius, angles, exclude=None):
     grid = (crop.shape, sel, crop.blur / crop.stride, crop.D, crop.S) if crop.blur > 0 \
         else None
     rows, cols = crop.rows[sel], crop.cols[sel]
-    return _DiskPixels(rows, cols, image[rows, cols], D, S, grid, crop.stride)
+    return _DiskPixels(rows, cols, image[rows, cols], D, S, grid, crop.stride, float(decay))
 
 
 def _disk_pixels(image, center, radius, angles, *, m_per_px, mask, blur, max_pixels,
-                 stride=None, full=False, exclude=None, contact_width=0.0):
+                 stride=None, full=False, exclude=None, contact_width=0.0, fringe_decay=0.0):
     """The fitted pixels of one disk (every ``stride``-th row and column; by default the
     step that leaves about ``max_pixels``), without ``exclude`` [pixels] around each
     contact point."""
@@ -340,7 +342,7 @@ def _disk_pixels(image, center, radius, angles, *, m_per_px, mask, blur, max_pix
         stride = 1 if full else _stride(radius, mask, max_pixels)
     crop = _disk_crop(center, radius, angles, image.shape, m_per_px=m_per_px, mask=mask,
                       blur=blur, stride=stride, contact_width=contact_width)
-    return _select_pixels(crop, image, radius, angles, exclude)
+    return _select_pixels(crop, image, radius, angles, exclude, fringe_decay)
 
 
 def _basis_columns(basis, a, b):
@@ -376,14 +378,14 @@ def _model(px, p, fsigma, field, gain, offset, jac=False):
         s = d
     delta = np.hypot(d, 2.0 * s)
     phase = (math.pi / fsigma) * delta
-    sin2 = np.sin(phase) ** 2
+    sin2 = fringe_base(phase, px.decay)
     base = sin2 if field == "dark" else 1.0 - sin2
     if not jac:
         if px.grid is not None:
             base = _blur_columns(base[:, None], px.grid)[:, 0]
         return offset + gain * base, None, None
     with np.errstate(invalid="ignore", divide="ignore"):
-        factor = (math.pi / fsigma) * np.sin(2.0 * phase) / delta
+        factor = fringe_slope(phase, math.pi / fsigma, px.decay) / delta
     factor[~np.isfinite(factor)] = 0.0
     if field == "light":
         factor = -factor
@@ -401,7 +403,7 @@ def _sq_residuals(px, p, fsigma, field, gain, offset):
 
         return float(pixel_cost(px.D, px.S, px.obs, np.ascontiguousarray(p, dtype=float),
                                 float(gain), float(offset), math.pi / fsigma,
-                                field == "dark"))
+                                field == "dark", px.decay))
     r = _model(px, p, fsigma, field, gain, offset)[0] - px.obs
     return float(r @ r)
 
@@ -520,7 +522,7 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
              scale: float | None = None, fit_gain: bool = False, gain: float = 1.0,
              offset: float = 0.0, max_pixels: int = DEFAULT_MAX_DISK_PIXELS,
              max_nfev: int = 100, seed: int = 0, start: ArrayLike | None = None,
-             contact_width: float = 0.0) -> DiskFit:
+             contact_width: float = 0.0, fringe_decay: float = 0.0) -> DiskFit:
     """Fit the contact forces of one disk to its fringes, balanced by construction.
 
     Parameters
@@ -576,6 +578,9 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         Half-width of every contact as a fraction of the radius (0: point loads; a
         Hertz-like elliptical pressure over the rim arc otherwise,
         :func:`forcetopo.photo.stress.stress_basis`).
+    fringe_decay : float
+        White-light fading of the fringe contrast with the order, ``>= 0`` (0: monochrome;
+        :mod:`forcetopo.photo.fringe`).
 
     Returns
     -------
@@ -588,6 +593,8 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     ``O(P z)`` per evaluation.
     """
     _check_params(fsigma, m_per_px, field, blur, mask)
+    if not (math.isfinite(fringe_decay) and fringe_decay >= 0):
+        raise InputError(f"fringe_decay must be a finite number >= 0, got {fringe_decay}")
     angles = np.asarray(angles, dtype=float).ravel()
     z = angles.size
     img = np.asarray(image, dtype=float)
@@ -603,7 +610,8 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
                                                     blur=blur_, stride=stride,
                                                     contact_width=contact_width)
         ex = None if loads_px is None else _exclusion(loads_px, stride, blur_, radius)
-        return _select_pixels(crops[stride, blur_, mask], img, radius, angles, ex)
+        return _select_pixels(crops[stride, blur_, mask], img, radius, angles, ex,
+                              fringe_decay)
 
     px = pixels(None, blur, max_pixels)
     nanz = np.full(z, np.nan)
@@ -827,7 +835,7 @@ class _DiskProblem:
         g, o = self.optics(theta)
         cost = pixel_cost(self.DT, self.ST, self.px.obs, np.ascontiguousarray(
             theta[: self.k]), float(g), float(o), math.pi / self.fsigma,
-            self.field == "dark")
+            self.field == "dark", self.px.decay)
         pres = self._penalty(self.loads(theta), False)[0]
         return float(cost + pres @ pres)
 
@@ -843,7 +851,7 @@ class _DiskProblem:
         grad = np.empty(theta.size)
         cost = pixel_normal_equations(self.DT, self.ST, self.px.obs, np.ascontiguousarray(
             theta[: self.k]), float(g), float(o), math.pi / self.fsigma,
-            self.field == "dark", self.fit_gain, A, grad)
+            self.field == "dark", self.fit_gain, A, grad, self.px.decay)
         pres, pj = self._penalty_terms(theta, True)
         if pres.size:
             cost += float(pres @ pres)
@@ -893,7 +901,7 @@ class _DiskProblem:
         far from the photo's contrast, the first steps can drop ``gain`` to 0, where the
         model no longer depends on the loads and the fit stops."""
         d, s = self.DT @ q, self.ST @ q
-        sin2 = np.sin((math.pi / self.fsigma) * np.hypot(d, 2.0 * s)) ** 2
+        sin2 = fringe_base((math.pi / self.fsigma) * np.hypot(d, 2.0 * s), self.px.decay)
         base = sin2 if self.field == "dark" else 1.0 - sin2
         bm, om = base - base.mean(), self.px.obs - self.px.obs.mean()
         g = float(np.clip((bm @ om) / max(float(bm @ bm), 1e-12), 0.0, MAX_GAIN))
@@ -907,7 +915,8 @@ class _DiskProblem:
 
         costs = candidate_costs(self.DT, self.ST, self.px.obs, np.ascontiguousarray(trial),
                                 float(self.gain), float(self.offset), math.pi / self.fsigma,
-                                self.field == "dark", self.fit_gain, MAX_GAIN)
+                                self.field == "dark", self.fit_gain, MAX_GAIN,
+                                self.px.decay)
         return np.argsort(costs, kind="stable")
 
     def result(self, theta, angles, flag, converged, nfev):

@@ -203,6 +203,7 @@ def _common_rms(img, center, radius, fit, other, options):
     px = _disk_pixels(img, center, radius, fit.angles, m_per_px=m_per_px, mask=mask,
                       blur=blur, max_pixels=max_pixels,
                       contact_width=options.get("contact_width", 0.0),
+                      fringe_decay=options.get("fringe_decay", 0.0),
                       exclude=_exclusion(1.25 * loads / (fsigma * m_per_px), stride, blur,
                                          radius))
     if px.obs.size == 0:
@@ -435,6 +436,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
             px = _disk_pixels(img, centers[k], radii[k], ang, m_per_px=m_per_px, mask=mask,
                               blur=blur, max_pixels=max_pixels,
                               contact_width=options.get("contact_width", 0.0),
+                              fringe_decay=options.get("fringe_decay", 0.0),
                               exclude=_exclusion(loads, stride, blur, radii[k]))
             if px.obs.size:
                 blocks.append((k, np.concatenate([idx, m + idx]), px))
@@ -548,11 +550,12 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
         if scaled[b] is not None:
             DU, SU = scaled[b]
             if not with_jac:
-                return pixel_cost(DU, SU, px.obs, q, float(g), float(o), phase, dark), \
+                return pixel_cost(DU, SU, px.obs, q, float(g), float(o), phase, dark,
+                                  px.decay), \
                     None, None, cols_k
             JtJ, Jtr = np.empty((cols_k.size, cols_k.size)), np.empty(cols_k.size)
             c = pixel_normal_equations(DU, SU, px.obs, q, float(g), float(o), phase, dark,
-                                       col is not None, JtJ, Jtr)
+                                       col is not None, JtJ, Jtr, px.decay)
             return c, JtJ, Jtr, cols_k
         model, dp, base = _model(px, q * unit, fsigma, field, g, o, jac=with_jac)
         r = model - px.obs
@@ -675,6 +678,7 @@ def _solution(img, centers, radii, contacts, fn, ft, fn_err, ft_err, disk_fits, 
                           mask=params["mask"], blur=params["blur"],
                           max_pixels=params["max_pixels"],
                           contact_width=params.get("contact_width", 0.0),
+                          fringe_decay=params.get("fringe_decay", 0.0),
                           exclude=_exclusion(loads, stride, params["blur"], radii[k]))
         if px.obs.size:
             ssr = _sq_residuals(px, np.concatenate([fn[idx], ft[idx]]), fsigma, field,
@@ -693,7 +697,7 @@ def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
                 m_per_px: float, field: str = defaults.POLARISCOPE_FIELD,
                 blur: float = defaults.OPTICS_BLUR,
                 gain: ArrayLike = 1.0, offset: ArrayLike = 0.0,
-                contact_width: float = 0.0) -> np.ndarray:
+                contact_width: float = 0.0, fringe_decay: float = 0.0) -> np.ndarray:
     """The solver's model of a photo: each disk's fringe intensity, NaN outside the disks.
 
     Parameters
@@ -708,6 +712,8 @@ def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
         Intensity model per disk.
     contact_width : float
         Half-width of every contact as a fraction of the radius (as :func:`fit_disk`).
+    fringe_decay : float
+        White-light fading of the fringe contrast (as :func:`fit_disk`).
 
     Returns
     -------
@@ -742,7 +748,7 @@ def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
             ds = np.zeros(R.shape)
         inside = dx * dx + dy * dy <= r * r
         ds[~inside] = 0.0
-        base = fringe_intensity(ds, fsigma, field)
+        base = fringe_intensity(ds, fsigma, field, decay=fringe_decay)
         if blur > 0:
             base = ndimage.gaussian_filter(base, blur, mode="nearest")
         val = offset[k] + gain[k] * base

@@ -104,6 +104,9 @@ class SolveOptions:
     contact_width : float
         Half-width of every contact as a fraction of the radius, in ``[0, 1)``: 0 point
         loads, else a Hertz-like pressure over the rim arc (``docs/solve.md``, *The model*).
+    fringe_decay : float
+        White-light fading of the fringe contrast with the order, ``>= 0`` (0: monochrome;
+        ``forcetopo.photo.fringe``).
     """
 
     fsigma: float
@@ -130,6 +133,7 @@ class SolveOptions:
     max_disk_pixels: int = defaults.FIT_MAX_DISK_PIXELS
     max_pixels: int = defaults.MAX_PIXELS
     contact_width: float = 0.0
+    fringe_decay: float = 0.0
 
     def __post_init__(self) -> None:
         _check_options(self)
@@ -146,6 +150,8 @@ def _check_options(o: SolveOptions) -> None:
     if not (math.isfinite(o.contact_width) and 0 <= o.contact_width < 1):
         raise InputError(f"contact_width= must be a fraction of the radius in [0, 1), got "
                          f"{o.contact_width}")
+    if not (math.isfinite(o.fringe_decay) and o.fringe_decay >= 0):
+        raise InputError(f"fringe_decay= must be a finite number >= 0, got {o.fringe_decay}")
     if not (0 < o.mask <= 1):
         raise InputError(f"mask= must be a fraction of the radius in (0, 1], got {o.mask}")
     if o.mu is not None and not (math.isfinite(o.mu) and o.mu > 0):
@@ -433,7 +439,7 @@ def photo_walls(spec: str, intensity: np.ndarray, centers: np.ndarray,
 def _fit_options(o: SolveOptions, field: str) -> dict:
     return dict(fsigma=o.fsigma, m_per_px=o.m_per_px, field=field, blur=o.blur, mask=o.mask,
                 mu=o.mu, starts=o.starts, fit_gain=o.fit_gain, max_pixels=o.max_disk_pixels,
-                contact_width=o.contact_width)
+                contact_width=o.contact_width, fringe_decay=o.fringe_decay)
 
 
 def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) -> list[Path]:
@@ -479,7 +485,8 @@ def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) ->
     ]
     model = model_image(ps.intensity.shape, ps.centers, ps.radii, ps.contacts, s.fn, s.ft,
                         fsigma=o.fsigma, m_per_px=o.m_per_px, field=ps.field, blur=o.blur,
-                        gain=s.gain, offset=s.offset, contact_width=o.contact_width)
+                        gain=s.gain, offset=s.offset, contact_width=o.contact_width,
+                        fringe_decay=o.fringe_decay)
     written += write_residual_images(out_dir, ps.intensity, model,
                                      metadata={"source": ps.path, "fsigma": o.fsigma})
     written.append(write_solution_run(

@@ -233,7 +233,8 @@ def stress_difference(
                                              legacy=legacy))
 
 
-def fringe_intensity(delta_sigma, fsigma, field: str = defaults.POLARISCOPE_FIELD) -> np.ndarray:
+def fringe_intensity(delta_sigma, fsigma, field: str = defaults.POLARISCOPE_FIELD, *,
+                     decay: float = 0.0) -> np.ndarray:
     """Polariscope intensity in [0, 1] of a principal stress difference.
 
     ``sin^2(pi delta_sigma / fsigma)`` in a dark field (crossed circular polarisers: unloaded
@@ -248,12 +249,23 @@ def fringe_intensity(delta_sigma, fsigma, field: str = defaults.POLARISCOPE_FIEL
         ``fsigma`` of stress difference); broadcast against ``delta_sigma`` (e.g. one per colour
         channel on a trailing axis).
     field : {"dark", "light"}
+    decay : float
+        White-light fading of the fringe contrast with the order, ``>= 0``:
+        ``sin^2 -> (1 - exp(-decay N^2) cos(2 pi N)) / 2`` (:mod:`forcetopo.photo.fringe`);
+        0, monochrome light.
     """
     if field not in FIELDS:
         raise InputError(f"field must be one of {', '.join(FIELDS)}, got {field!r}")
     fs = np.asarray(fsigma, dtype=float)
     if not (np.isfinite(fs).all() and (fs > 0).all()):
         raise InputError(f"fsigma must be positive (N/m), got {fsigma}")
+    if not (math.isfinite(decay) and decay >= 0):
+        raise InputError(f"decay must be a finite number >= 0, got {decay}")
+    if decay > 0:
+        from .fringe import fringe_base
+
+        s = fringe_base(np.pi * np.asarray(delta_sigma, dtype=float) / fs, decay)
+        return s if field == "dark" else 1.0 - s
     s = np.sin(np.pi * np.asarray(delta_sigma, dtype=float) / fs)
     s *= s
     return s if field == "dark" else 1.0 - s

@@ -12,7 +12,8 @@ Gsq_Method fixed_condition and multi-points-compress (centres of their ``*_prepr
 green, light field, fσ 390.08 N/m, 0.01/66.5 and 0.01/76 m/px); all with ``fit_gain``.
 ``--widths``: contact half-widths (fraction of the radius, ``SolveOptions.contact_width``);
 ``--decays``: white-light fading of the fringe contrast (``SolveOptions.fringe_decay``); every
-pair is run.
+pair is run; ``--background``: also with ``SolveOptions.fit_background`` (a linear background
+gradient per disk).
 """
 
 from __future__ import annotations
@@ -75,25 +76,31 @@ def main(argv=None):
     parser.add_argument("--photos", nargs="*", default=[])
     parser.add_argument("--widths", type=float, nargs="+", default=[0.0])
     parser.add_argument("--decays", type=float, nargs="+", default=[0.0])
+    parser.add_argument("--background", action="store_true")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         table = photos(tmp)
         names = args.photos or list(table)
-        print("| photo | contact width | fringe decay | median R² | quartiles | CPU s |")
-        print("|---|---|---|---|---|---|")
+        print("| photo | contact width | fringe decay | background | median R² | quartiles | "
+              "CPU s |")
+        print("|---|---|---|---|---|---|---|")
         for name in names:
             path, kw = table[name]
             if not path.exists():
-                print(f"| {name} | skipped: {path} absent | | | | |")
+                print(f"| {name} | skipped: {path} absent | | | | | |")
                 continue
-            for w, dec in [(w, d) for w in args.widths for d in args.decays]:
+            bgs = (False, True) if args.background else (False,)
+            for w, dec, bg in [(w, d, b) for w in args.widths for d in args.decays
+                               for b in bgs]:
                 c0 = time.process_time()
-                sol = solve_photo(str(path), SolveOptions(fit_gain=True, contact_width=w,
-                                                          fringe_decay=dec, **kw)).solution
+                sol = solve_photo(str(path), SolveOptions(
+                    fit_gain=True, contact_width=w, fringe_decay=dec, fit_background=bg,
+                    **kw)).solution
                 cpu = time.process_time() - c0
                 r2 = sol.r2[np.isfinite(sol.r2)]
                 q1, q3 = np.percentile(r2, [25, 75])
-                print(f"| {name} | {w:g} | {dec:g} | {np.median(r2):.3f} | {q1:.2f}–{q3:.2f} | "
+                print(f"| {name} | {w:g} | {dec:g} | {'fitted' if bg else '–'} | "
+                      f"{np.median(r2):.3f} | {q1:.2f}–{q3:.2f} | "
                       f"{cpu:.1f} |", flush=True)
 
 

@@ -10,7 +10,7 @@ column, y = row, y down).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
@@ -316,9 +316,10 @@ def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride,
     return _DiskCrop(R, C, dx, dy, fitted, D, S, grid, int(stride), float(blur))
 
 
-def _select_pixels(crop, image, radius, angles, exclude=None, decay=0.0):
+def _select_pixels(crop, image, radius, angles, exclude=None, decay=0.0, background=None):
     """The :class:`_DiskPixels` of a crop without the pixels within ``exclude[k]`` [pixels]
-    of contact point ``k``."""
+    of contact point ``k``; ``background = (bx, by)`` is subtracted from the observed
+    intensity (:func:`background_level`)."""
     fitted = crop.fitted.copy()
     r = float(radius)
     if exclude is not None:
@@ -330,11 +331,29 @@ def _select_pixels(crop, image, radius, angles, exclude=None, decay=0.0):
     grid = (crop.shape, sel, crop.blur / crop.stride, crop.D, crop.S) if crop.blur > 0 \
         else None
     rows, cols = crop.rows[sel], crop.cols[sel]
-    return _DiskPixels(rows, cols, image[rows, cols], D, S, grid, crop.stride, float(decay))
+    obs = image[rows, cols]
+    if background is not None and np.any(background):
+        obs = obs - background_level(crop.dx[sel], crop.dy[sel], radius, background)
+    return _DiskPixels(rows, cols, obs, D, S, grid, crop.stride, float(decay))
+
+
+#: Alternations of background regression and load refit (``fit_background``), and the change
+#: of the gradient [intensity per radius] below which they stop.
+_BACKGROUND_PASSES = 4
+_BACKGROUND_TOL = 2e-3
+
+
+def background_level(dx, dy, radius, background) -> np.ndarray:
+    """A disk's background gradient ``bx dx / R + by dy / R`` [intensity] at offsets ``dx``
+    (columns) and ``dy`` (rows) [pixels] from its centre: non-uniform stray light or
+    illumination over the disk, zero mean over it (its mean is the disk's ``offset``)."""
+    bx, by = background
+    return (bx * np.asarray(dx, dtype=float) + by * np.asarray(dy, dtype=float)) / float(radius)
 
 
 def _disk_pixels(image, center, radius, angles, *, m_per_px, mask, blur, max_pixels,
-                 stride=None, full=False, exclude=None, contact_width=0.0, fringe_decay=0.0):
+                 stride=None, full=False, exclude=None, contact_width=0.0, fringe_decay=0.0,
+                 background=None):
     """The fitted pixels of one disk (every ``stride``-th row and column; by default the
     step that leaves about ``max_pixels``), without ``exclude`` [pixels] around each
     contact point."""
@@ -342,7 +361,7 @@ def _disk_pixels(image, center, radius, angles, *, m_per_px, mask, blur, max_pix
         stride = 1 if full else _stride(radius, mask, max_pixels)
     crop = _disk_crop(center, radius, angles, image.shape, m_per_px=m_per_px, mask=mask,
                       blur=blur, stride=stride, contact_width=contact_width)
-    return _select_pixels(crop, image, radius, angles, exclude, fringe_decay)
+    return _select_pixels(crop, image, radius, angles, exclude, fringe_decay, background)
 
 
 def _basis_columns(basis, a, b):
@@ -439,6 +458,9 @@ class DiskFit:
         ``"failed"`` (no fit possible).
     nfev : int
         Model evaluations over all starts.
+    background : (2,) tuple
+        Fitted background gradient ``(bx, by)`` [intensity per radius, along columns and
+        rows] (:func:`background_level`; zeros unless ``fit_background``).
     """
 
     angles: np.ndarray
@@ -454,6 +476,7 @@ class DiskFit:
     converged: bool = False
     flag: str = ""
     nfev: int = 0
+    background: tuple = (0.0, 0.0)
 
     @property
     def force_sum(self) -> float:
@@ -522,7 +545,9 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
              scale: float | None = None, fit_gain: bool = False, gain: float = 1.0,
              offset: float = 0.0, max_pixels: int = DEFAULT_MAX_DISK_PIXELS,
              max_nfev: int = 100, seed: int = 0, start: ArrayLike | None = None,
-             contact_width: float = 0.0, fringe_decay: float = 0.0) -> DiskFit:
+             contact_width: float = 0.0, fringe_decay: float = 0.0,
+             fit_background: bool = False, background: Sequence[float] | None = None
+             ) -> DiskFit:
     """Fit the contact forces of one disk to its fringes, balanced by construction.
 
     Parameters
@@ -581,6 +606,13 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     fringe_decay : float
         White-light fading of the fringe contrast with the order, ``>= 0`` (0: monochrome;
         :mod:`forcetopo.photo.fringe`).
+    fit_background : bool
+        Also fit a linear background gradient over the disk (non-uniform stray light or
+        illumination, :func:`background_level`): after the fit, the gradient is regressed
+        from the residual (with the gain and offset) and the loads refitted on the photo
+        minus it, alternating up to 4 times while the residual drops.
+    background : (2,) sequence, optional
+        A background gradient to subtract (and report) as given.
 
     Returns
     -------
@@ -611,7 +643,7 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
                                                     contact_width=contact_width)
         ex = None if loads_px is None else _exclusion(loads_px, stride, blur_, radius)
         return _select_pixels(crops[stride, blur_, mask], img, radius, angles, ex,
-                              fringe_decay)
+                              fringe_decay, background)
 
     px = pixels(None, blur, max_pixels)
     nanz = np.full(z, np.nan)
@@ -670,7 +702,38 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         if prob.px.obs.size >= max(8, 2 * z + 2):
             theta, converged, n3 = prob.fit(theta, max_nfev)
             nfev += n3
-    return prob.result(theta, angles, flag, converged, nfev)
+    result = prob.result(theta, angles, flag, converged, nfev)
+    if background is not None:
+        result = replace(result, background=(float(background[0]), float(background[1])))
+    if not fit_background:
+        return result
+    # the gradient of the residual at the fitted loads, the loads refitted on the photo less
+    # it, and again (alternating) until the gradient settles
+    u = v = None
+    best, bg = result, np.zeros(2)
+    for _ in range(_BACKGROUND_PASSES):
+        px = pixels(None, blur, max_pixels) if u is None else px
+        if u is None:
+            u = (px.cols - center[1]) / float(radius)
+            v = (px.rows - center[0]) / float(radius)
+        base = _model(px, np.concatenate([best.fn, best.ft]), fsigma, field, 1.0, 0.0)[0]
+        obs = px.obs - bg[0] * u - bg[1] * v
+        coef = np.linalg.lstsq(np.column_stack([base, np.ones_like(base), u, v]), obs,
+                               rcond=None)[0]
+        bg = bg + coef[2:]
+        refit = fit_disk(img, center, radius, angles, fsigma=fsigma, m_per_px=m_per_px,
+                         field=field, blur=blur, mask=mask, mu=mu, starts=0,
+                         candidates=candidates, fit_gain=fit_gain, gain=best.gain,
+                         offset=best.offset, max_pixels=max_pixels, max_nfev=max_nfev,
+                         seed=seed, start=np.stack([best.fn, best.ft]),
+                         contact_width=contact_width, fringe_decay=fringe_decay,
+                         background=tuple(bg))
+        if refit.rms >= best.rms:
+            break
+        best = refit
+        if np.max(np.abs(coef[2:])) < _BACKGROUND_TOL:
+            break
+    return best
 
 
 

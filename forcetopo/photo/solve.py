@@ -77,6 +77,7 @@ from .disk_fit import (  # noqa: F401 - the one-disk API is also this module's
     ContactList,
     DiskFit,
     _disk_pixels,
+    background_level,
     _exclusion,
     _imbalance,
     _model,
@@ -298,6 +299,9 @@ class ForceSolution:
         The joint fit converged (True also when ``joint=False``).
     params : dict
         The parameters of the solve (recorded with every output).
+    background : (N, 2) ndarray or None
+        Each disk's background gradient ``(bx, by)`` [intensity per radius] (zeros unless
+        fitted, ``fit_background``), held at the per-disk fits' values in the joint fit.
     """
 
     contacts: ContactList
@@ -316,6 +320,13 @@ class ForceSolution:
     disk_fits: list = field(default_factory=list)
     converged: bool = True
     params: dict = field(default_factory=dict)
+    background: np.ndarray | None = None
+
+
+def _background_of(disk_fits, k):
+    """Disk ``k``'s fitted background gradient ``(bx, by)`` (zeros without a fit)."""
+    fit = disk_fits[k] if k < len(disk_fits) else None
+    return tuple(getattr(fit, "background", (0.0, 0.0))) if fit is not None else (0.0, 0.0)
 
 
 def _merge_disk_fits(contacts, fits):
@@ -437,6 +448,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                               blur=blur, max_pixels=max_pixels,
                               contact_width=options.get("contact_width", 0.0),
                               fringe_decay=options.get("fringe_decay", 0.0),
+                              background=_background_of(disk_fits, k),
                               exclude=_exclusion(loads, stride, blur, radii[k]))
             if px.obs.size:
                 blocks.append((k, np.concatenate([idx, m + idx]), px))
@@ -679,17 +691,21 @@ def _solution(img, centers, radii, contacts, fn, ft, fn_err, ft_err, disk_fits, 
                           max_pixels=params["max_pixels"],
                           contact_width=params.get("contact_width", 0.0),
                           fringe_decay=params.get("fringe_decay", 0.0),
+                          background=_background_of(disk_fits, k),
                           exclude=_exclusion(loads, stride, params["blur"], radii[k]))
         if px.obs.size:
             ssr = _sq_residuals(px, np.concatenate([fn[idx], ft[idx]]), fsigma, field,
                                 gains[k], offsets[k])
-            ss_tot = float(np.sum((px.obs - px.obs.mean()) ** 2)) or 1.0
+            raw = img[px.rows, px.cols]  # the photo itself (px.obs is less any background)
+            ss_tot = float(np.sum((raw - raw.mean()) ** 2)) or 1.0
             r2[k] = 1.0 - ssr / ss_tot
             rms[k] = math.sqrt(ssr / px.obs.size)
     return ForceSolution(contacts, np.asarray(fn, float), np.asarray(ft, float),
                          np.asarray(fn_err, float), np.asarray(ft_err, float), z, force_sum,
                          imbalance, r2, rms, flags, gains, offsets, list(disk_fits),
-                         bool(converged), dict(params))
+                         bool(converged), dict(params),
+                         background=np.array([_background_of(disk_fits, k) for k in range(n)],
+                                             dtype=float).reshape(n, 2))
 
 
 def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
@@ -697,7 +713,8 @@ def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
                 m_per_px: float, field: str = defaults.POLARISCOPE_FIELD,
                 blur: float = defaults.OPTICS_BLUR,
                 gain: ArrayLike = 1.0, offset: ArrayLike = 0.0,
-                contact_width: float = 0.0, fringe_decay: float = 0.0) -> np.ndarray:
+                contact_width: float = 0.0, fringe_decay: float = 0.0,
+                background: ArrayLike | None = None) -> np.ndarray:
     """The solver's model of a photo: each disk's fringe intensity, NaN outside the disks.
 
     Parameters
@@ -714,6 +731,9 @@ def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
         Half-width of every contact as a fraction of the radius (as :func:`fit_disk`).
     fringe_decay : float
         White-light fading of the fringe contrast (as :func:`fit_disk`).
+    background : (N, 2) array_like, optional
+        Each disk's background gradient (``ForceSolution.background``,
+        :func:`~forcetopo.photo.disk_fit.background_level`).
 
     Returns
     -------
@@ -752,6 +772,8 @@ def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
         if blur > 0:
             base = ndimage.gaussian_filter(base, blur, mode="nearest")
         val = offset[k] + gain[k] * base
+        if background is not None:
+            val = val + background_level(dx, dy, r, np.asarray(background, float)[k])
         keep = inside & (R >= 0) & (R < height) & (C >= 0) & (C < width)
         out[R[keep], C[keep]] = val[keep]
     return out

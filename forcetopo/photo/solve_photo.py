@@ -107,6 +107,9 @@ class SolveOptions:
     fringe_decay : float
         White-light fading of the fringe contrast with the order, ``>= 0`` (0: monochrome;
         ``forcetopo.photo.fringe``).
+    fit_background : bool
+        Also fit a linear background gradient over each disk (non-uniform stray light or
+        illumination; ``forcetopo.photo.disk_fit.background_level``).
     """
 
     fsigma: float
@@ -134,6 +137,7 @@ class SolveOptions:
     max_pixels: int = defaults.MAX_PIXELS
     contact_width: float = 0.0
     fringe_decay: float = 0.0
+    fit_background: bool = False
 
     def __post_init__(self) -> None:
         _check_options(self)
@@ -439,7 +443,8 @@ def photo_walls(spec: str, intensity: np.ndarray, centers: np.ndarray,
 def _fit_options(o: SolveOptions, field: str) -> dict:
     return dict(fsigma=o.fsigma, m_per_px=o.m_per_px, field=field, blur=o.blur, mask=o.mask,
                 mu=o.mu, starts=o.starts, fit_gain=o.fit_gain, max_pixels=o.max_disk_pixels,
-                contact_width=o.contact_width, fringe_decay=o.fringe_decay)
+                contact_width=o.contact_width, fringe_decay=o.fringe_decay,
+                fit_background=o.fit_background)
 
 
 def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) -> list[Path]:
@@ -486,7 +491,7 @@ def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) ->
     model = model_image(ps.intensity.shape, ps.centers, ps.radii, ps.contacts, s.fn, s.ft,
                         fsigma=o.fsigma, m_per_px=o.m_per_px, field=ps.field, blur=o.blur,
                         gain=s.gain, offset=s.offset, contact_width=o.contact_width,
-                        fringe_decay=o.fringe_decay)
+                        fringe_decay=o.fringe_decay, background=s.background)
     written += write_residual_images(out_dir, ps.intensity, model,
                                      metadata={"source": ps.path, "fsigma": o.fsigma})
     written.append(write_solution_run(

@@ -1,0 +1,56 @@
+"""A linear background gradient over each disk (``fit_background``: non-uniform stray light or
+illumination): recovered with the loads from a synthetic photo that has one, and left at zero
+where there is none."""
+
+import math
+
+import numpy as np
+
+from forcetopo.photo.disk_fit import background_level
+from forcetopo.photo.solve import contact_list, fit_disk, model_image, solve_packing
+
+FSIGMA, M_PER_PX, R = 140.0, 1e-4, 40.0
+
+
+def _photo(gradients, seed=0):
+    centers = np.array([[50.0, 50.0], [50.0, 130.0], [50.0, 210.0]])
+    radii = np.full(3, R)
+    contacts = contact_list(centers, radii, pairs=[[0, 1], [1, 2]],
+                            boundary=[[0, math.pi], [2, 0.0], [1, -math.pi / 2],
+                                      [1, math.pi / 2]])
+    fn = np.where((contacts.j < 0) & (contacts.i == 1), 0.5, 1.0) * 0.6 * FSIGMA * R * M_PER_PX
+    ft = np.zeros(contacts.m)
+    image = model_image((100, 260), centers, radii, contacts, fn, ft, fsigma=FSIGMA,
+                        m_per_px=M_PER_PX, field="dark", gain=0.6, offset=0.15,
+                        background=gradients)
+    image = np.nan_to_num(image, nan=0.0)
+    image += np.random.default_rng(seed).normal(0.0, 0.01, image.shape)
+    return image, centers, radii, contacts, fn, ft
+
+
+def test_background_level_is_linear_with_zero_mean_over_the_disk():
+    yy, xx = np.mgrid[-20:21, -20:21]
+    inside = np.hypot(xx, yy) <= 20
+    level = background_level(xx[inside], yy[inside], 20.0, (0.1, -0.05))
+    assert abs(level.mean()) < 1e-12
+    assert background_level(20.0, 0.0, 20.0, (0.1, -0.05)) == 0.1
+
+
+def test_gradient_and_loads_recovered():
+    grads = np.array([[0.08, -0.04], [-0.06, 0.05], [0.0, 0.07]])
+    image, centers, radii, contacts, fn, ft = _photo(grads)
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="dark", fit_gain=True)
+    sol = solve_packing(image, centers, radii, contacts, fit_background=True, **kw)
+    np.testing.assert_allclose(sol.background, grads, atol=0.01)
+    assert np.max(np.hypot(sol.fn - fn, sol.ft - ft)) / np.mean(fn) < 0.03
+    plain = solve_packing(image, centers, radii, contacts, **kw)
+    assert np.median(plain.r2) < np.median(sol.r2) - 0.01
+
+
+def test_no_gradient_fits_none():
+    image, centers, radii, contacts, fn, ft = _photo(None, seed=2)
+    idx, ang = contacts.of_disk(1)
+    fit = fit_disk(image, centers[1], R, ang, fsigma=FSIGMA, m_per_px=M_PER_PX, field="dark",
+                   fit_gain=True, fit_background=True)
+    assert np.all(np.abs(fit.background) < 0.01)
+    np.testing.assert_allclose(fit.fn, fn[idx], rtol=0.03)

@@ -69,6 +69,18 @@ def photos(tmp):
     }
 
 
+def wall_totals(sol):
+    """Vertical force [N] the top and the bottom walls put on the disks: the boundary contacts
+    whose direction is within 0.6 rad of straight up (top, y down) or down (bottom)."""
+    c = sol.contacts
+    wall = c.j < 0
+    a = c.angle[wall]
+    fy = -sol.fn[wall] * np.sin(a) + sol.ft[wall] * np.cos(a)
+    top = float(np.sum(fy[np.abs(a + np.pi / 2) < 0.6]))
+    bottom = float(-np.sum(fy[np.abs(a - np.pi / 2) < 0.6]))
+    return top, bottom
+
+
 def main(argv=None):
     from forcetopo.photo.solve_photo import SolveOptions, solve_photo
 
@@ -82,12 +94,12 @@ def main(argv=None):
         table = photos(tmp)
         names = args.photos or list(table)
         print("| photo | contact width | fringe decay | background | median R² | quartiles | "
-              "CPU s |")
-        print("|---|---|---|---|---|---|---|")
+              "CPU s | top / bottom wall [N] |")
+        print("|---|---|---|---|---|---|---|---|")
         for name in names:
             path, kw = table[name]
             if not path.exists():
-                print(f"| {name} | skipped: {path} absent | | | | | |")
+                print(f"| {name} | skipped: {path} absent | | | | | | |")
                 continue
             bgs = (False, True) if args.background else (False,)
             for w, dec, bg in [(w, d, b) for w in args.widths for d in args.decays
@@ -101,7 +113,7 @@ def main(argv=None):
                 q1, q3 = np.percentile(r2, [25, 75])
                 print(f"| {name} | {w:g} | {dec:g} | {'fitted' if bg else '–'} | "
                       f"{np.median(r2):.3f} | {q1:.2f}–{q3:.2f} | "
-                      f"{cpu:.1f} |", flush=True)
+                      f"{cpu:.1f} | {'%.3g / %.3g' % wall_totals(sol)} |", flush=True)
 
 
 if __name__ == "__main__":

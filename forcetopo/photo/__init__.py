@@ -82,10 +82,12 @@ from .stress import (
     contact_forces,
     disk_stress,
     fringe_intensity,
+    hertz_nodes,
     principal_difference,
     stress_basis,
     stress_difference,
 )
+from .fringe import fringe_base, fringe_slope
 
 __all__ = [
     # read
@@ -143,6 +145,9 @@ __all__ = [
     "fringe_intensity",
     "principal_difference",
     "stress_basis",
+    "hertz_nodes",
+    "fringe_base",
+    "fringe_slope",
     "stress_difference",
     # forward model: scenes and synthetic photos
     "ContactForces",

@@ -10,7 +10,7 @@ column, y = row, y down).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike
 
 from .. import defaults
 from ..errors import InputError
+from .fringe import fringe_base, fringe_slope
 
 __all__ = [
     "DEFAULT_MASK",
@@ -231,6 +232,7 @@ class _DiskPixels:
     S: np.ndarray             # (P, 2z) sxy per unit load [1/m]
     grid: tuple | None        # blur: (shape, flat index of the fitted pixels, sigma, Dfull, Sfull)
     stride: int
+    decay: float = 0.0        # white-light fading of the fringe contrast (photo.fringe)
 
 
 def _stride(radius, mask, max_pixels):
@@ -283,7 +285,8 @@ class _DiskCrop:
         return self.D[where[sel]], self.S[where[sel]]
 
 
-def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride):
+def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride,
+               contact_width=0.0):
     """The :class:`_DiskCrop` of a disk: its grid every ``stride`` pixels and the stress
     basis on the fitted pixels (on the whole disk with ``blur``, which mixes them)."""
     from .stress import stress_basis
@@ -302,7 +305,8 @@ def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride):
     fitted = (dist2 <= (mask * r) ** 2) & (R >= 0) & (R < height) & (C >= 0) & (C < width)
     z = np.size(angles)
     pts = np.flatnonzero(dist2 <= r * r) if blur > 0 else np.flatnonzero(fitted)
-    basis = stress_basis(dx[pts] * m_per_px, dy[pts] * m_per_px, r * m_per_px, angles) \
+    basis = stress_basis(dx[pts] * m_per_px, dy[pts] * m_per_px, r * m_per_px, angles,
+                         contact_width=contact_width) \
         if z else np.zeros((0, 2, 3, pts.size))
     D, S = _basis_columns(basis, 0, 1), _basis_columns(basis, 2, None)
     if blur > 0:
@@ -312,9 +316,10 @@ def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride):
     return _DiskCrop(R, C, dx, dy, fitted, D, S, grid, int(stride), float(blur))
 
 
-def _select_pixels(crop, image, radius, angles, exclude=None):
+def _select_pixels(crop, image, radius, angles, exclude=None, decay=0.0, background=None):
     """The :class:`_DiskPixels` of a crop without the pixels within ``exclude[k]`` [pixels]
-    of contact point ``k``."""
+    of contact point ``k``; ``background = (bx, by)`` is subtracted from the observed
+    intensity (:func:`background_level`)."""
     fitted = crop.fitted.copy()
     r = float(radius)
     if exclude is not None:
@@ -326,19 +331,37 @@ def _select_pixels(crop, image, radius, angles, exclude=None):
     grid = (crop.shape, sel, crop.blur / crop.stride, crop.D, crop.S) if crop.blur > 0 \
         else None
     rows, cols = crop.rows[sel], crop.cols[sel]
-    return _DiskPixels(rows, cols, image[rows, cols], D, S, grid, crop.stride)
+    obs = image[rows, cols]
+    if background is not None and np.any(background):
+        obs = obs - background_level(crop.dx[sel], crop.dy[sel], radius, background)
+    return _DiskPixels(rows, cols, obs, D, S, grid, crop.stride, float(decay))
+
+
+#: Alternations of background regression and load refit (``fit_background``), and the change
+#: of the gradient [intensity per radius] below which they stop.
+_BACKGROUND_PASSES = 4
+_BACKGROUND_TOL = 2e-3
+
+
+def background_level(dx, dy, radius, background) -> np.ndarray:
+    """A disk's background gradient ``bx dx / R + by dy / R`` [intensity] at offsets ``dx``
+    (columns) and ``dy`` (rows) [pixels] from its centre: non-uniform stray light or
+    illumination over the disk, zero mean over it (its mean is the disk's ``offset``)."""
+    bx, by = background
+    return (bx * np.asarray(dx, dtype=float) + by * np.asarray(dy, dtype=float)) / float(radius)
 
 
 def _disk_pixels(image, center, radius, angles, *, m_per_px, mask, blur, max_pixels,
-                 stride=None, full=False, exclude=None):
+                 stride=None, full=False, exclude=None, contact_width=0.0, fringe_decay=0.0,
+                 background=None):
     """The fitted pixels of one disk (every ``stride``-th row and column; by default the
     step that leaves about ``max_pixels``), without ``exclude`` [pixels] around each
     contact point."""
     if stride is None:
         stride = 1 if full else _stride(radius, mask, max_pixels)
     crop = _disk_crop(center, radius, angles, image.shape, m_per_px=m_per_px, mask=mask,
-                      blur=blur, stride=stride)
-    return _select_pixels(crop, image, radius, angles, exclude)
+                      blur=blur, stride=stride, contact_width=contact_width)
+    return _select_pixels(crop, image, radius, angles, exclude, fringe_decay, background)
 
 
 def _basis_columns(basis, a, b):
@@ -374,14 +397,14 @@ def _model(px, p, fsigma, field, gain, offset, jac=False):
         s = d
     delta = np.hypot(d, 2.0 * s)
     phase = (math.pi / fsigma) * delta
-    sin2 = np.sin(phase) ** 2
+    sin2 = fringe_base(phase, px.decay)
     base = sin2 if field == "dark" else 1.0 - sin2
     if not jac:
         if px.grid is not None:
             base = _blur_columns(base[:, None], px.grid)[:, 0]
         return offset + gain * base, None, None
     with np.errstate(invalid="ignore", divide="ignore"):
-        factor = (math.pi / fsigma) * np.sin(2.0 * phase) / delta
+        factor = fringe_slope(phase, math.pi / fsigma, px.decay) / delta
     factor[~np.isfinite(factor)] = 0.0
     if field == "light":
         factor = -factor
@@ -399,7 +422,7 @@ def _sq_residuals(px, p, fsigma, field, gain, offset):
 
         return float(pixel_cost(px.D, px.S, px.obs, np.ascontiguousarray(p, dtype=float),
                                 float(gain), float(offset), math.pi / fsigma,
-                                field == "dark"))
+                                field == "dark", px.decay))
     r = _model(px, p, fsigma, field, gain, offset)[0] - px.obs
     return float(r @ r)
 
@@ -435,6 +458,9 @@ class DiskFit:
         ``"failed"`` (no fit possible).
     nfev : int
         Model evaluations over all starts.
+    background : (2,) tuple
+        Fitted background gradient ``(bx, by)`` [intensity per radius, along columns and
+        rows] (:func:`background_level`; zeros unless ``fit_background``).
     """
 
     angles: np.ndarray
@@ -450,6 +476,7 @@ class DiskFit:
     converged: bool = False
     flag: str = ""
     nfev: int = 0
+    background: tuple = (0.0, 0.0)
 
     @property
     def force_sum(self) -> float:
@@ -517,7 +544,10 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
              starts: int = DEFAULT_STARTS, candidates: int = DEFAULT_CANDIDATES,
              scale: float | None = None, fit_gain: bool = False, gain: float = 1.0,
              offset: float = 0.0, max_pixels: int = DEFAULT_MAX_DISK_PIXELS,
-             max_nfev: int = 100, seed: int = 0, start: ArrayLike | None = None) -> DiskFit:
+             max_nfev: int = 100, seed: int = 0, start: ArrayLike | None = None,
+             contact_width: float = 0.0, fringe_decay: float = 0.0,
+             fit_background: bool = False, background: Sequence[float] | None = None
+             ) -> DiskFit:
     """Fit the contact forces of one disk to its fringes, balanced by construction.
 
     Parameters
@@ -569,6 +599,20 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         Loads ``(fn, ft)`` [N] to start from as well (e.g. the neighbours' estimates of the
         shared contacts), projected on the balanced loads; it also sets the scale (no
         ``G^2`` matching).
+    contact_width : float
+        Half-width of every contact as a fraction of the radius (0: point loads; a
+        Hertz-like elliptical pressure over the rim arc otherwise,
+        :func:`forcetopo.photo.stress.stress_basis`).
+    fringe_decay : float
+        White-light fading of the fringe contrast with the order, ``>= 0`` (0: monochrome;
+        :mod:`forcetopo.photo.fringe`).
+    fit_background : bool
+        Also fit a linear background gradient over the disk (non-uniform stray light or
+        illumination, :func:`background_level`): after the fit, the gradient is regressed
+        from the residual (with the gain and offset) and the loads refitted on the photo
+        minus it, alternating up to 4 times while the residual drops.
+    background : (2,) sequence, optional
+        A background gradient to subtract (and report) as given.
 
     Returns
     -------
@@ -581,6 +625,8 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     ``O(P z)`` per evaluation.
     """
     _check_params(fsigma, m_per_px, field, blur, mask)
+    if not (math.isfinite(fringe_decay) and fringe_decay >= 0):
+        raise InputError(f"fringe_decay must be a finite number >= 0, got {fringe_decay}")
     angles = np.asarray(angles, dtype=float).ravel()
     z = angles.size
     img = np.asarray(image, dtype=float)
@@ -593,9 +639,11 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         if (stride, blur_, mask) not in crops:
             crops[stride, blur_, mask] = _disk_crop(center, radius, angles, img.shape,
                                                     m_per_px=m_per_px, mask=mask,
-                                                    blur=blur_, stride=stride)
+                                                    blur=blur_, stride=stride,
+                                                    contact_width=contact_width)
         ex = None if loads_px is None else _exclusion(loads_px, stride, blur_, radius)
-        return _select_pixels(crops[stride, blur_, mask], img, radius, angles, ex)
+        return _select_pixels(crops[stride, blur_, mask], img, radius, angles, ex,
+                              fringe_decay, background)
 
     px = pixels(None, blur, max_pixels)
     nanz = np.full(z, np.nan)
@@ -654,7 +702,38 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         if prob.px.obs.size >= max(8, 2 * z + 2):
             theta, converged, n3 = prob.fit(theta, max_nfev)
             nfev += n3
-    return prob.result(theta, angles, flag, converged, nfev)
+    result = prob.result(theta, angles, flag, converged, nfev)
+    if background is not None:
+        result = replace(result, background=(float(background[0]), float(background[1])))
+    if not fit_background:
+        return result
+    # the gradient of the residual at the fitted loads, the loads refitted on the photo less
+    # it, and again (alternating) until the gradient settles
+    u = v = None
+    best, bg = result, np.zeros(2)
+    for _ in range(_BACKGROUND_PASSES):
+        px = pixels(None, blur, max_pixels) if u is None else px
+        if u is None:
+            u = (px.cols - center[1]) / float(radius)
+            v = (px.rows - center[0]) / float(radius)
+        base = _model(px, np.concatenate([best.fn, best.ft]), fsigma, field, 1.0, 0.0)[0]
+        obs = px.obs - bg[0] * u - bg[1] * v
+        coef = np.linalg.lstsq(np.column_stack([base, np.ones_like(base), u, v]), obs,
+                               rcond=None)[0]
+        bg = bg + coef[2:]
+        refit = fit_disk(img, center, radius, angles, fsigma=fsigma, m_per_px=m_per_px,
+                         field=field, blur=blur, mask=mask, mu=mu, starts=0,
+                         candidates=candidates, fit_gain=fit_gain, gain=best.gain,
+                         offset=best.offset, max_pixels=max_pixels, max_nfev=max_nfev,
+                         seed=seed, start=np.stack([best.fn, best.ft]),
+                         contact_width=contact_width, fringe_decay=fringe_decay,
+                         background=tuple(bg))
+        if refit.rms >= best.rms:
+            break
+        best = refit
+        if np.max(np.abs(coef[2:])) < _BACKGROUND_TOL:
+            break
+    return best
 
 
 
@@ -819,7 +898,7 @@ class _DiskProblem:
         g, o = self.optics(theta)
         cost = pixel_cost(self.DT, self.ST, self.px.obs, np.ascontiguousarray(
             theta[: self.k]), float(g), float(o), math.pi / self.fsigma,
-            self.field == "dark")
+            self.field == "dark", self.px.decay)
         pres = self._penalty(self.loads(theta), False)[0]
         return float(cost + pres @ pres)
 
@@ -835,7 +914,7 @@ class _DiskProblem:
         grad = np.empty(theta.size)
         cost = pixel_normal_equations(self.DT, self.ST, self.px.obs, np.ascontiguousarray(
             theta[: self.k]), float(g), float(o), math.pi / self.fsigma,
-            self.field == "dark", self.fit_gain, A, grad)
+            self.field == "dark", self.fit_gain, A, grad, self.px.decay)
         pres, pj = self._penalty_terms(theta, True)
         if pres.size:
             cost += float(pres @ pres)
@@ -885,7 +964,7 @@ class _DiskProblem:
         far from the photo's contrast, the first steps can drop ``gain`` to 0, where the
         model no longer depends on the loads and the fit stops."""
         d, s = self.DT @ q, self.ST @ q
-        sin2 = np.sin((math.pi / self.fsigma) * np.hypot(d, 2.0 * s)) ** 2
+        sin2 = fringe_base((math.pi / self.fsigma) * np.hypot(d, 2.0 * s), self.px.decay)
         base = sin2 if self.field == "dark" else 1.0 - sin2
         bm, om = base - base.mean(), self.px.obs - self.px.obs.mean()
         g = float(np.clip((bm @ om) / max(float(bm @ bm), 1e-12), 0.0, MAX_GAIN))
@@ -899,7 +978,8 @@ class _DiskProblem:
 
         costs = candidate_costs(self.DT, self.ST, self.px.obs, np.ascontiguousarray(trial),
                                 float(self.gain), float(self.offset), math.pi / self.fsigma,
-                                self.field == "dark", self.fit_gain, MAX_GAIN)
+                                self.field == "dark", self.fit_gain, MAX_GAIN,
+                                self.px.decay)
         return np.argsort(costs, kind="stable")
 
     def result(self, theta, angles, flag, converged, nfev):

@@ -77,6 +77,7 @@ from .disk_fit import (  # noqa: F401 - the one-disk API is also this module's
     ContactList,
     DiskFit,
     _disk_pixels,
+    background_level,
     _exclusion,
     _imbalance,
     _model,
@@ -202,6 +203,8 @@ def _common_rms(img, center, radius, fit, other, options):
     stride = _stride(radius, mask, max_pixels)
     px = _disk_pixels(img, center, radius, fit.angles, m_per_px=m_per_px, mask=mask,
                       blur=blur, max_pixels=max_pixels,
+                      contact_width=options.get("contact_width", 0.0),
+                      fringe_decay=options.get("fringe_decay", 0.0),
                       exclude=_exclusion(1.25 * loads / (fsigma * m_per_px), stride, blur,
                                          radius))
     if px.obs.size == 0:
@@ -296,6 +299,9 @@ class ForceSolution:
         The joint fit converged (True also when ``joint=False``).
     params : dict
         The parameters of the solve (recorded with every output).
+    background : (N, 2) ndarray or None
+        Each disk's background gradient ``(bx, by)`` [intensity per radius] (zeros unless
+        fitted, ``fit_background``), held at the per-disk fits' values in the joint fit.
     """
 
     contacts: ContactList
@@ -314,6 +320,13 @@ class ForceSolution:
     disk_fits: list = field(default_factory=list)
     converged: bool = True
     params: dict = field(default_factory=dict)
+    background: np.ndarray | None = None
+
+
+def _background_of(disk_fits, k):
+    """Disk ``k``'s fitted background gradient ``(bx, by)`` (zeros without a fit)."""
+    fit = disk_fits[k] if k < len(disk_fits) else None
+    return tuple(getattr(fit, "background", (0.0, 0.0))) if fit is not None else (0.0, 0.0)
 
 
 def _merge_disk_fits(contacts, fits):
@@ -433,6 +446,9 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
             stride = _stride(radii[k], mask, max_pixels)
             px = _disk_pixels(img, centers[k], radii[k], ang, m_per_px=m_per_px, mask=mask,
                               blur=blur, max_pixels=max_pixels,
+                              contact_width=options.get("contact_width", 0.0),
+                              fringe_decay=options.get("fringe_decay", 0.0),
+                              background=_background_of(disk_fits, k),
                               exclude=_exclusion(loads, stride, blur, radii[k]))
             if px.obs.size:
                 blocks.append((k, np.concatenate([idx, m + idx]), px))
@@ -546,11 +562,12 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
         if scaled[b] is not None:
             DU, SU = scaled[b]
             if not with_jac:
-                return pixel_cost(DU, SU, px.obs, q, float(g), float(o), phase, dark), \
+                return pixel_cost(DU, SU, px.obs, q, float(g), float(o), phase, dark,
+                                  px.decay), \
                     None, None, cols_k
             JtJ, Jtr = np.empty((cols_k.size, cols_k.size)), np.empty(cols_k.size)
             c = pixel_normal_equations(DU, SU, px.obs, q, float(g), float(o), phase, dark,
-                                       col is not None, JtJ, Jtr)
+                                       col is not None, JtJ, Jtr, px.decay)
             return c, JtJ, Jtr, cols_k
         model, dp, base = _model(px, q * unit, fsigma, field, g, o, jac=with_jac)
         r = model - px.obs
@@ -672,24 +689,32 @@ def _solution(img, centers, radii, contacts, fn, ft, fn_err, ft_err, disk_fits, 
         px = _disk_pixels(img, centers[k], radii[k], ang, m_per_px=m_per_px,
                           mask=params["mask"], blur=params["blur"],
                           max_pixels=params["max_pixels"],
+                          contact_width=params.get("contact_width", 0.0),
+                          fringe_decay=params.get("fringe_decay", 0.0),
+                          background=_background_of(disk_fits, k),
                           exclude=_exclusion(loads, stride, params["blur"], radii[k]))
         if px.obs.size:
             ssr = _sq_residuals(px, np.concatenate([fn[idx], ft[idx]]), fsigma, field,
                                 gains[k], offsets[k])
-            ss_tot = float(np.sum((px.obs - px.obs.mean()) ** 2)) or 1.0
+            raw = img[px.rows, px.cols]  # the photo itself (px.obs is less any background)
+            ss_tot = float(np.sum((raw - raw.mean()) ** 2)) or 1.0
             r2[k] = 1.0 - ssr / ss_tot
             rms[k] = math.sqrt(ssr / px.obs.size)
     return ForceSolution(contacts, np.asarray(fn, float), np.asarray(ft, float),
                          np.asarray(fn_err, float), np.asarray(ft_err, float), z, force_sum,
                          imbalance, r2, rms, flags, gains, offsets, list(disk_fits),
-                         bool(converged), dict(params))
+                         bool(converged), dict(params),
+                         background=np.array([_background_of(disk_fits, k) for k in range(n)],
+                                             dtype=float).reshape(n, 2))
 
 
 def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
                 contacts: ContactList, fn: ArrayLike, ft: ArrayLike, *, fsigma: float,
                 m_per_px: float, field: str = defaults.POLARISCOPE_FIELD,
                 blur: float = defaults.OPTICS_BLUR,
-                gain: ArrayLike = 1.0, offset: ArrayLike = 0.0) -> np.ndarray:
+                gain: ArrayLike = 1.0, offset: ArrayLike = 0.0,
+                contact_width: float = 0.0, fringe_decay: float = 0.0,
+                background: ArrayLike | None = None) -> np.ndarray:
     """The solver's model of a photo: each disk's fringe intensity, NaN outside the disks.
 
     Parameters
@@ -702,6 +727,13 @@ def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
         unloaded), as the fit models it.
     gain, offset : float or (N,) array_like
         Intensity model per disk.
+    contact_width : float
+        Half-width of every contact as a fraction of the radius (as :func:`fit_disk`).
+    fringe_decay : float
+        White-light fading of the fringe contrast (as :func:`fit_disk`).
+    background : (N, 2) array_like, optional
+        Each disk's background gradient (``ForceSolution.background``,
+        :func:`~forcetopo.photo.disk_fit.background_level`).
 
     Returns
     -------
@@ -709,7 +741,7 @@ def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
     """
     from scipy import ndimage
 
-    from .stress import fringe_intensity, stress_difference
+    from .stress import fringe_intensity, principal_difference, stress_basis
 
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
     radii = np.asarray(radii, dtype=float).ravel()
@@ -726,14 +758,22 @@ def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
         c0, c1 = int(math.floor(cc - r)) - pad, int(math.ceil(cc + r)) + pad + 1
         R, C = np.mgrid[r0:r1, c0:c1]
         dy, dx = R - cr, C - cc
-        ds = stress_difference(dx * m_per_px, dy * m_per_px, r * m_per_px, ang, fn[idx],
-                               ft[idx]) if idx.size else np.zeros(R.shape)
+        if idx.size:
+            basis = stress_basis(dx * m_per_px, dy * m_per_px, r * m_per_px, ang,
+                                 contact_width=contact_width)
+            sxx, syy, sxy = np.tensordot(np.stack([fn[idx], ft[idx]], axis=1), basis,
+                                         axes=([0, 1], [0, 1]))
+            ds = principal_difference(sxx, syy, sxy).reshape(R.shape)
+        else:
+            ds = np.zeros(R.shape)
         inside = dx * dx + dy * dy <= r * r
         ds[~inside] = 0.0
-        base = fringe_intensity(ds, fsigma, field)
+        base = fringe_intensity(ds, fsigma, field, decay=fringe_decay)
         if blur > 0:
             base = ndimage.gaussian_filter(base, blur, mode="nearest")
         val = offset[k] + gain[k] * base
+        if background is not None:
+            val = val + background_level(dx, dy, r, np.asarray(background, float)[k])
         keep = inside & (R >= 0) & (R < height) & (C >= 0) & (C < width)
         out[R[keep], C[keep]] = val[keep]
     return out

@@ -95,6 +95,14 @@ def test_packing_recovered_at_one_fsigma_r_with_blur(seed):
     assert np.median(err) < 0.02 and np.percentile(err, 90) < 0.05, err
 
 
+@pytest.mark.parametrize("seed", [1, 3])
+def test_packing_recovered_at_1p5_fsigma_r_with_blur(seed):
+    # mean load 1.5 fsigma R, blur 1 px: without the per-contact start and the robust joint
+    # fit these two packings ended at joint p90 90 % and 72 %
+    err = recovery(1.5, 1.0, seed=seed)
+    assert np.median(err) < 0.02 and np.percentile(err, 90) < 0.05, err
+
+
 @pytest.mark.xfail(strict=True, reason="per-disk fits at about two fringes per fsigma R with "
                    "blur find wrong fringe orders (docs/solve.md, Limits)")
 def test_packing_recovered_at_two_fringes_with_blur():

@@ -517,7 +517,8 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
              starts: int = DEFAULT_STARTS, candidates: int = DEFAULT_CANDIDATES,
              scale: float | None = None, fit_gain: bool = False, gain: float = 1.0,
              offset: float = 0.0, max_pixels: int = DEFAULT_MAX_DISK_PIXELS,
-             max_nfev: int = 100, seed: int = 0, start: ArrayLike | None = None) -> DiskFit:
+             max_nfev: int = 100, seed: int = 0, start: ArrayLike | None = None,
+             contact_scan: bool = True) -> DiskFit:
     """Fit the contact forces of one disk to its fringes, balanced by construction.
 
     Parameters
@@ -569,6 +570,9 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         Loads ``(fn, ft)`` [N] to start from as well (e.g. the neighbours' estimates of the
         shared contacts), projected on the balanced loads; it also sets the scale (no
         ``G^2`` matching).
+    contact_scan : bool
+        Without ``start``: also start from each contact's force matched to the fringes
+        near it (:func:`forcetopo.photo.contact_start.contact_start`).
 
     Returns
     -------
@@ -634,6 +638,10 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
                             s_max)
         order = cprob.score(trial)
         picks += [trial[:, j] for j in order[:max(1, int(starts))]]
+    if contact_scan and start is None and z >= 2:
+        picks.insert(0, _contact_pick(crops[_stride(radius, mask, max_pixels), blur, mask],
+                                      img, radius, angles, T, lower, upper, unit, s0, s_max,
+                                      fsigma, m_per_px, field, gain, offset))
     nfev = 0
     best = None
     for q0 in picks:  # coarse fits from the best few
@@ -656,6 +664,27 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
             nfev += n3
     return prob.result(theta, angles, flag, converged, nfev)
 
+
+
+def _contact_pick(crop, img, radius, angles, T, lower, upper, unit, s0, s_max, fsigma,
+                  m_per_px, field, gain, offset):
+    """The balanced start ``q`` nearest to each contact's force matched to the fringes near
+    it (:func:`forcetopo.photo.contact_start.contact_start`) on a disk's crop."""
+    from .contact_start import contact_start
+
+    if crop.blur > 0:
+        rows, cols, dx, dy, fitted = crop.rows, crop.cols, crop.dx, crop.dy, crop.fitted
+    else:  # the basis of an unblurred crop is stored on its fitted pixels only
+        sel = np.flatnonzero(crop.fitted)
+        rows, cols, dx, dy = crop.rows[sel], crop.cols[sel], crop.dx[sel], crop.dy[sel]
+        fitted = np.ones(sel.size, dtype=bool)
+    obs = img[np.clip(rows, 0, img.shape[0] - 1), np.clip(cols, 0, img.shape[1] - 1)]
+    loads = contact_start(dx, dy, obs, fitted, crop.D, crop.S, radius, angles,
+                          fsigma=fsigma, m_per_px=m_per_px, field=field, gain=gain,
+                          offset=offset, blur=crop.blur, stride=crop.stride,
+                          scale=s0 * unit, upper=2.0 * s_max * unit, grid=crop.shape)
+    p0 = loads.ravel() / unit
+    return np.clip(np.linalg.lstsq(T, p0, rcond=None)[0], lower, upper)
 
 
 def _box_lm(normal, sq_cost, theta0, lower, upper, max_nfev, *, ftol=1e-8, xtol=1e-8):

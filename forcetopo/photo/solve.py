@@ -118,6 +118,10 @@ DEFAULT_BALANCE_WEIGHT = defaults.SOLVE_BALANCE_WEIGHT
 #: per-disk fit's: from a start whose forces misplace a disk's fringes, a flat model is the
 #: quickest descent, and a disk at gain ~0 no longer constrains its forces.
 JOINT_GAIN_FLOOR = 0.5
+#: The joint fit trusts a disk fully up to this many times the median RMS residual of the
+#: disks (:func:`_disk_trust`), and never less than ``_TRUST_FLOOR``.
+_TRUST_RMS = 2.0
+_TRUST_FLOOR = 1e-3
 
 
 # ----------------------------------------------------------------------------- all disks
@@ -316,9 +320,10 @@ class ForceSolution:
     params: dict = field(default_factory=dict)
 
 
-def _merge_disk_fits(contacts, fits):
+def _merge_disk_fits(contacts, fits, trust=None):
     """Per-contact (fn, ft, fn_err, ft_err): the estimates of its two disks averaged with
-    inverse-variance weights (equal weights where errors are unknown)."""
+    inverse-variance weights (equal weights where errors are unknown), times each disk's
+    ``trust`` (N,) if given (:func:`_disk_trust`)."""
     m = contacts.m
     num = np.zeros((2, m))
     den = np.zeros((2, m))
@@ -332,6 +337,8 @@ def _merge_disk_fits(contacts, fits):
             w = 1.0 / np.where(np.isfinite(e), e, 1.0) ** 2
             if fit.flag == _FLAG_Z1:
                 w = w * 1e-3  # an unbalanced single contact: a weak estimate
+            if trust is not None:
+                w = w * trust[k]
             np.add.at(num[comp], idx, w * np.nan_to_num(val))
             np.add.at(den[comp], idx, w)
             np.add.at(err_inv[comp], idx, np.where(np.isfinite(e), 1.0 / e ** 2, 0.0))
@@ -341,11 +348,29 @@ def _merge_disk_fits(contacts, fits):
     return val[0], val[1], err[0], err[1]
 
 
+def _disk_trust(rms, fitted):
+    """Weights in ``(0, 1]`` of the disks in the joint fit from their RMS residuals (N,):
+    1 up to ``_TRUST_RMS`` times the median over the ``fitted`` disks, then falling as
+    ``(limit / rms)^2``. A disk left at a wrong fringe order fits far worse than its
+    neighbours (its residual is fringes, theirs noise); at full weight its pixels pull the
+    shared contacts, and through the balance rows its neighbours', to its wrong loads."""
+    rms = np.asarray(rms, dtype=float)
+    good = fitted & np.isfinite(rms) & (rms > 0)
+    trust = np.ones(rms.size)
+    if good.sum() < 3:
+        return trust
+    limit = _TRUST_RMS * float(np.median(rms[good]))
+    over = good & (rms > limit)
+    trust[over] = np.maximum((limit / rms[over]) ** 2, _TRUST_FLOOR)
+    return trust
+
+
 def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                   contacts: ContactList, *, fsigma: float, m_per_px: float,
                   field: str = defaults.POLARISCOPE_FIELD, blur: float = defaults.OPTICS_BLUR,
                   mask: float = DEFAULT_MASK,
                   joint: bool = True, balance_weight: float = DEFAULT_BALANCE_WEIGHT,
+                  robust: bool = True,
                   max_pixels: int = DEFAULT_MAX_DISK_PIXELS, max_nfev: int = 50,
                   disk_fits: list[DiskFit] | None = None,
                   progress: Callable[[int, int], None] | None = None,
@@ -380,6 +405,10 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
         about ``1e-3`` of the forces and lets a real photo's disks whose per-disk fits
         disagree keep their fringes; ``1e3`` balances to ``1e-5`` but drives such a photo's
         forces towards zero (``docs/solve.md``). Disks with one contact have no balance rows.
+    robust : bool
+        Weight each disk by its fit (:func:`_disk_trust`): the per-disk fits' RMS
+        residuals weight their estimates in the start and their pixels in the joint fit,
+        whose residuals then set the weights of a second joint fit (if they changed).
     max_pixels : int
         Sampled interior pixels per disk (as :func:`fit_disk`).
     max_nfev : int
@@ -417,7 +446,9 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
         disk_fits = fit_disks(img, centers, radii, contacts, fsigma=fsigma, m_per_px=m_per_px,
                               field=field, blur=blur, mask=mask, max_pixels=max_pixels,
                               progress=progress, stop=stop, **options)
-    fn0, ft0, fn_err, ft_err = _merge_disk_fits(contacts, disk_fits)
+    fitted = np.array([f.flag not in ("failed", "stopped", _FLAG_Z0) for f in disk_fits])
+    trust = _disk_trust([f.rms for f in disk_fits], fitted) if robust else None
+    fn0, ft0, fn_err, ft_err = _merge_disk_fits(contacts, disk_fits, trust)
     gains = np.array([f.gain for f in disk_fits])
     offsets = np.array([f.offset for f in disk_fits])
     unit = fsigma * float(np.mean(radii)) * m_per_px
@@ -452,9 +483,24 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                                  .ravel()])
         else:
             optics = {}
+        weights = None if trust is None else np.array([trust[k] for k, _, _ in blocks])
         x, converged, JtJ, pix_cost, pix_rows = _joint_lm(
             blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optics,
-            options.get("mu"), max_nfev, stop, limit / unit)
+            options.get("mu"), max_nfev, stop, limit / unit, weights)
+        if robust and not (stop is not None and stop()):
+            # the disks' residuals at the joint solution decide their weights again
+            rms = np.full(n, np.nan)
+            for b, (k, cols_k, px) in enumerate(blocks):
+                col = optics.get(k)
+                g, o = (x[col], x[col + 1]) if col is not None else (gains[k], offsets[k])
+                r = _model(px, x[cols_k] * unit, fsigma, field, g, o)[0] - px.obs
+                rms[k] = math.sqrt(float(r @ r) / max(r.size, 1))
+            again = _disk_trust(rms, np.isfinite(rms))
+            new = np.array([again[k] for k, _, _ in blocks])
+            if not np.array_equal(new, weights):
+                x, converged, JtJ, pix_cost, pix_rows = _joint_lm(
+                    blocks, balance, x, m, unit, fsigma, field, gains, offsets, optics,
+                    options.get("mu"), max_nfev, stop, limit / unit, new)
         fn0, ft0 = x[:m] * unit, x[m:2 * m] * unit
         gains, offsets = gains.copy(), offsets.copy()
         for k, col in optics.items():
@@ -492,7 +538,7 @@ def _balance_rows(contacts, n, m):
 
 
 def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optics, mu,
-              max_iter, stop, limit=None):
+              max_iter, stop, limit=None, weights=None):
     """Projected Levenberg-Marquardt on the normal equations of the joint problem.
 
     Each disk adds ``J_i^T J_i`` (``2 z_i`` square) and ``J_i^T r_i`` to the ``2M`` normal
@@ -505,6 +551,7 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
     are unknowns too (``x`` then continues after the ``2M`` forces); gains are held in
     ``[JOINT_GAIN_FLOOR * gains, MAX_GAIN]`` (``gains``: the per-disk fits').
     ``limit`` (M,), in units of ``unit``: bounds ``fn <= limit``, ``|ft| <= limit``.
+    ``weights`` (one per block): each disk's pixel residuals count with this weight.
 
     Returns ``(x, converged, JtJ (dense, pixels only), pixel SSR, pixel rows)``.
     """
@@ -536,6 +583,15 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
     phase, dark = math.pi / fsigma, field == "dark"
 
     def block(b, x, with_jac):
+        """(sum r^2, J^T J, J^T r, columns) of disk block ``b``, weighted."""
+        c, JtJ, Jtr, cols_k = raw_block(b, x, with_jac)
+        if weights is None or weights[b] == 1.0:
+            return c, JtJ, Jtr, cols_k
+        w = float(weights[b])
+        return (c * w, None if JtJ is None else JtJ * w, None if Jtr is None else Jtr * w,
+                cols_k)
+
+    def raw_block(b, x, with_jac):
         """(sum r^2, J^T J, J^T r, columns) of disk block ``b``."""
         k, cols_k, px = blocks[b]
         col = optics.get(k)

@@ -54,6 +54,9 @@ _COARSE_PIXELS = 600
 #: Fraction of the radius within which the photo's and the model's ``G^2`` are matched
 #: (the disk's inner part, where the fringes are wider than the pixels and the blur).
 _G2_MASK = 0.7
+#: Start scale [``fsigma * R``] from which the per-contact start is added: below about
+#: half a fringe the candidates find the load on their own (docs/solve.md).
+_CONTACT_SCAN_LOAD = 0.5
 #: Above this many interior pixels a disk is sampled on every ``s``-th row and column.
 DEFAULT_MAX_DISK_PIXELS = defaults.FIT_MAX_DISK_PIXELS
 
@@ -571,8 +574,9 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         shared contacts), projected on the balanced loads; it also sets the scale (no
         ``G^2`` matching).
     contact_scan : bool
-        Without ``start``: also start from each contact's force matched to the fringes
-        near it (:func:`forcetopo.photo.contact_start.contact_start`).
+        Without ``start`` and from a start scale of half a fringe per ``fsigma R``: also
+        start from each contact's force matched to the fringes near it
+        (:func:`forcetopo.photo.contact_start.contact_start`).
 
     Returns
     -------
@@ -638,7 +642,7 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
                             s_max)
         order = cprob.score(trial)
         picks += [trial[:, j] for j in order[:max(1, int(starts))]]
-    if contact_scan and start is None and z >= 2:
+    if contact_scan and start is None and z >= 2 and s0 >= _CONTACT_SCAN_LOAD:
         picks.insert(0, _contact_pick(crops[_stride(radius, mask, max_pixels), blur, mask],
                                       img, radius, angles, T, lower, upper, unit, s0, s_max,
                                       fsigma, m_per_px, field, gain, offset))

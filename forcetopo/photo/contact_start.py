@@ -98,6 +98,7 @@ def contact_start(dx: np.ndarray, dy: np.ndarray, obs: np.ndarray, fitted: np.nd
     mags = mags[mags <= upper] if np.any(mags <= upper) else mags[:1]
     fn_c = (mags[:, None] * np.cos(_DIRECTIONS)[None, :]).ravel()
     ft_c = (mags[:, None] * np.sin(_DIRECTIONS)[None, :]).ravel()
+    fn32, ft32 = fn_c.astype(np.float32), ft_c.astype(np.float32)
     h = max(float(stride), 1.5, 1.5 * blur)
     k_opt = math.pi / fsigma
     p = np.concatenate([np.full(z, float(scale)), np.zeros(z)])
@@ -127,17 +128,23 @@ def contact_start(dx: np.ndarray, dy: np.ndarray, obs: np.ndarray, fitted: np.nd
             Dk, Sk = D[sup], S[sup]
             rest = p.copy()
             rest[k] = rest[z + k] = 0.0
-            d0, s0 = Dk @ rest, Sk @ rest
-            d = d0[:, None] + Dk[:, k, None] * fn_c[None, :] + Dk[:, z + k, None] * ft_c[None, :]
-            s = s0[:, None] + Sk[:, k, None] * fn_c[None, :] + Sk[:, z + k, None] * ft_c[None, :]
-            sin2 = np.sin(k_opt * np.hypot(d, 2.0 * s)) ** 2
+            # phases in single precision (a score, not a fit: twice as fast)
+            d0, s0 = (k_opt * (Dk @ rest)).astype(np.float32), (k_opt * (Sk @ rest)).astype(
+                np.float32)
+            dn, dt = (k_opt * Dk[:, k]).astype(np.float32), (k_opt * Dk[:, z + k]).astype(
+                np.float32)
+            sn, st = (k_opt * Sk[:, k]).astype(np.float32), (k_opt * Sk[:, z + k]).astype(
+                np.float32)
+            d = d0[:, None] + dn[:, None] * fn32[None, :] + dt[:, None] * ft32[None, :]
+            s = s0[:, None] + sn[:, None] * fn32[None, :] + st[:, None] * ft32[None, :]
+            sin2 = np.sin(np.hypot(d, 2.0 * s)) ** 2
             if w is not None:
                 cube = sin2.reshape(w[0] + (-1,))
                 cube = gaussian_filter1d(cube, w[2], axis=0, mode="nearest")
                 sin2 = gaussian_filter1d(cube, w[2], axis=1, mode="nearest").reshape(
                     -1, cube.shape[2])[w[1]]
             model = offset + gain * (sin2 if field == "dark" else 1.0 - sin2)
-            cost = np.sum((model - obs[sel, None]) ** 2, axis=0)
+            cost = np.sum((model - obs[sel, None].astype(np.float32)) ** 2, axis=0)
             best = int(np.argmin(cost))
             p[k], p[z + k] = fn_c[best], ft_c[best]
     return np.vstack([p[:z], p[z:]])

@@ -55,6 +55,9 @@ _COARSE_PIXELS = 600
 #: Fraction of the radius within which the photo's and the model's ``G^2`` are matched
 #: (the disk's inner part, where the fringes are wider than the pixels and the blur).
 _G2_MASK = 0.7
+#: Start scale [``fsigma * R``] from which the per-contact start is added: below about
+#: half a fringe the candidates find the load on their own (docs/solve.md).
+_CONTACT_SCAN_LOAD = 0.5
 #: Above this many interior pixels a disk is sampled on every ``s``-th row and column.
 DEFAULT_MAX_DISK_PIXELS = defaults.FIT_MAX_DISK_PIXELS
 
@@ -546,8 +549,8 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
              offset: float = 0.0, max_pixels: int = DEFAULT_MAX_DISK_PIXELS,
              max_nfev: int = 100, seed: int = 0, start: ArrayLike | None = None,
              contact_width: float = 0.0, fringe_decay: float = 0.0,
-             fit_background: bool = False, background: Sequence[float] | None = None
-             ) -> DiskFit:
+             fit_background: bool = False, background: Sequence[float] | None = None,
+             contact_scan: bool = True) -> DiskFit:
     """Fit the contact forces of one disk to its fringes, balanced by construction.
 
     Parameters
@@ -613,6 +616,10 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         minus it, alternating up to 4 times while the residual drops.
     background : (2,) sequence, optional
         A background gradient to subtract (and report) as given.
+    contact_scan : bool
+        Without ``start`` and from a start scale of half a fringe per ``fsigma R``: also
+        start from each contact's force matched to the fringes near it
+        (:func:`forcetopo.photo.contact_start.contact_start`).
 
     Returns
     -------
@@ -682,6 +689,10 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
                             s_max)
         order = cprob.score(trial)
         picks += [trial[:, j] for j in order[:max(1, int(starts))]]
+    if contact_scan and start is None and z >= 2 and s0 >= _CONTACT_SCAN_LOAD:
+        picks.insert(0, _contact_pick(crops[_stride(radius, mask, max_pixels), blur, mask],
+                                      img, radius, angles, T, lower, upper, unit, s0, s_max,
+                                      fsigma, m_per_px, field, gain, offset))
     nfev = 0
     best = None
     for q0 in picks:  # coarse fits from the best few
@@ -735,6 +746,27 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
             break
     return best
 
+
+
+def _contact_pick(crop, img, radius, angles, T, lower, upper, unit, s0, s_max, fsigma,
+                  m_per_px, field, gain, offset):
+    """The balanced start ``q`` nearest to each contact's force matched to the fringes near
+    it (:func:`forcetopo.photo.contact_start.contact_start`) on a disk's crop."""
+    from .contact_start import contact_start
+
+    if crop.blur > 0:
+        rows, cols, dx, dy, fitted = crop.rows, crop.cols, crop.dx, crop.dy, crop.fitted
+    else:  # the basis of an unblurred crop is stored on its fitted pixels only
+        sel = np.flatnonzero(crop.fitted)
+        rows, cols, dx, dy = crop.rows[sel], crop.cols[sel], crop.dx[sel], crop.dy[sel]
+        fitted = np.ones(sel.size, dtype=bool)
+    obs = img[np.clip(rows, 0, img.shape[0] - 1), np.clip(cols, 0, img.shape[1] - 1)]
+    loads = contact_start(dx, dy, obs, fitted, crop.D, crop.S, radius, angles,
+                          fsigma=fsigma, m_per_px=m_per_px, field=field, gain=gain,
+                          offset=offset, blur=crop.blur, stride=crop.stride,
+                          scale=s0 * unit, upper=2.0 * s_max * unit, grid=crop.shape)
+    p0 = loads.ravel() / unit
+    return np.clip(np.linalg.lstsq(T, p0, rcond=None)[0], lower, upper)
 
 
 def _box_lm(normal, sq_cost, theta0, lower, upper, max_nfev, *, ftol=1e-8, xtol=1e-8):

@@ -1,14 +1,16 @@
 """One photoelastic photo into contact forces, and its result files (what ``forcetopo solve``
 runs; ``docs/solve.md``).
 
-:func:`solve_photo` reads the photo's photoelastic channel and its disks (a centres CSV, arrays
-or the Hough transform: :func:`forcetopo.photo.pipeline.read_photo_disks`, the path of
-``analyze`` and ``compare``), takes the contacts from a contacts CSV
-(:func:`read_contact_rows`) or from the geometry, picks the field, and fits every disk, then all
+:func:`solve_photo` reads the photo's photoelastic channel and its disks (a centres CSV or
+arrays, :func:`forcetopo.photo.pipeline.read_photo_disks`, or found in the photo,
+:func:`forcetopo.photo.find_disks`), its walls (found, :func:`forcetopo.photo.find_walls`, or
+given, :func:`photo_walls`) and its contacts (a contacts CSV, :func:`read_contact_rows`, or
+found, :func:`forcetopo.photo.photo_contacts`), picks the field, and fits every disk, then all
 contacts jointly (:func:`forcetopo.photo.solve.solve_packing`). :func:`write_solution` writes
-``contacts.csv``, ``disks.csv``, ``residual.tiff`` / ``residual.png``, ``solved.h5`` and
-``solve.json`` (parameters, provenance and the fit's quality), each atomically. A poor fit,
-flagged disks or too few disks are warned (:class:`~forcetopo.photo.solve_report.SolveWarning`).
+``contacts.csv``, ``disks.csv``, ``residual.tiff`` / ``residual.png``, ``overlay.png``,
+``solved.h5`` and ``solve.json`` (parameters, provenance and the fit's quality), each
+atomically. A poor fit, flagged disks, too few disks or disks plainly missed by the detection
+are warned (:class:`~forcetopo.photo.solve_report.SolveWarning`).
 
 Error and warning messages name the parameters as ``name=`` (the fields of
 :class:`SolveOptions`); the command line shows its flags instead
@@ -454,7 +456,7 @@ def _detection_record(found) -> dict | None:
 
 
 def _contact_tolerance(o: SolveOptions) -> float:
-    """The contact tolerance in force: given, or the default of ``contacts_from``."""
+    """The contact tolerance used: given, or the default of ``contacts_from``."""
     if o.contact_tolerance is not None:
         return float(o.contact_tolerance)
     return (defaults.PHOTO_CONTACT_TOLERANCE if o.contacts_from == "photo"
@@ -505,8 +507,8 @@ def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) ->
     Files: ``contacts.csv`` and ``disks.csv``
     (:mod:`forcetopo.photo.solution_files`), ``residual.tiff`` / ``residual.png`` (photo minus
     the fitted model), ``overlay.png`` (the photoelastic channel with the disks, contacts and
-    walls drawn: :func:`forcetopo.photo.overlay.packing_overlay`), ``solved.h5`` (a run file of one snapshot, status ``interrupted`` if
-    the fit was stopped) and ``solve.json`` (parameters, provenance, convergence, and under
+    walls drawn: :func:`forcetopo.photo.overlay.packing_overlay`), ``solved.h5`` (a run file
+    of one snapshot, status ``interrupted`` if the fit was stopped) and ``solve.json`` (parameters, provenance, convergence, and under
     ``fit`` the ``R²`` distribution, the flagged disks and the warnings:
     :meth:`forcetopo.photo.solve_report.FitReport.as_dict`).
 

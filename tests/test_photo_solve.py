@@ -46,18 +46,21 @@ def balance_matrix(angles_of_disks, contacts_of_disks, m):
     return np.array(rows).reshape(-1, 2 * m)
 
 
-def balanced_forces(centers, radii, contacts, rng, mean):
-    """Random forces balancing every disk: random gamma normal forces and normal tangential
-    ones projected (stiff least squares, fn >= 0.2 mean) onto the balanced set."""
+def balanced_forces(centers, radii, contacts, rng, mean, *, shape=3.0, tangential=0.2,
+                    floor=0.2):
+    """Random forces balancing every disk: gamma normal forces (``shape``) and normal
+    tangential ones (sd ``tangential`` of the mean) projected (stiff least squares,
+    fn >= ``floor`` of the mean) onto the balanced set."""
     from scipy.optimize import lsq_linear
 
     m = contacts.m
     per = [contacts.of_disk(k) for k in range(radii.size)]
     A = balance_matrix([a for _, a in per], [i for i, _ in per], m)
-    p0 = np.concatenate([rng.gamma(3.0, mean / 3.0, m), rng.normal(0, 0.2 * mean, m)])
+    p0 = np.concatenate([rng.gamma(shape, mean / shape, m),
+                         rng.normal(0, tangential * mean, m)])
     M = np.vstack([1e4 * A, np.eye(2 * m)])
     b = np.concatenate([np.zeros(A.shape[0]), p0])
-    lo = np.concatenate([np.full(m, 0.2 * mean), np.full(m, -np.inf)])
+    lo = np.concatenate([np.full(m, floor * mean), np.full(m, -np.inf)])
     p = lsq_linear(M, b, bounds=(lo, np.inf), tol=1e-12, max_iter=5000).x
     assert np.abs(A @ p).max() < 1e-6 * mean
     return p[:m], p[m:]

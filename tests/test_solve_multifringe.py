@@ -12,6 +12,7 @@ import pytest
 from forcetopo.photo.render import Optics, render_photo
 from forcetopo.photo.scene import ContactForces, Scene
 from forcetopo.photo.solve import contact_list, fit_disks, solve_packing
+from test_photo_solve import balanced_forces  # random balanced forces
 
 FSIGMA = 100.0   # N/m
 M_PER_PX = 1e-4  # m per pixel
@@ -33,35 +34,12 @@ def packing(rows=3, cols=3, radius=RADIUS):
     return centers, radii, contact_list(centers, radii, tolerance=0.05, boundary=walls)
 
 
-def balanced(radii, contacts, rng, mean):
-    """Random balanced forces: gamma normal forces (at least 0.3 of the mean) and normal
-    tangential ones (sd 0.1 of the mean) projected on the balanced set."""
-    from scipy.optimize import lsq_linear
-
-    m = contacts.m
-    rows = []
-    for k in range(radii.size):
-        idx, ang = contacts.of_disk(k)
-        c, s = np.cos(ang), np.sin(ang)
-        for cf, ct in ((-c, -s), (-s, c), (0 * c, 1 + 0 * c)):
-            row = np.zeros(2 * m)
-            np.add.at(row, idx, cf)
-            np.add.at(row, m + idx, ct)
-            rows.append(row)
-    A = np.array(rows)
-    p0 = np.concatenate([rng.gamma(4.0, mean / 4.0, m), rng.normal(0, 0.1 * mean, m)])
-    M = np.vstack([1e4 * A, np.eye(2 * m)])
-    lo = np.concatenate([np.full(m, 0.3 * mean), np.full(m, -np.inf)])
-    p = lsq_linear(M, np.concatenate([np.zeros(A.shape[0]), p0]), bounds=(lo, np.inf),
-                   tol=1e-12, max_iter=5000).x
-    assert np.abs(A @ p).max() < 1e-6 * mean
-    return p[:m], p[m:]
-
-
 def photo(level, blur, seed):
     centers, radii, contacts = packing()
-    fn, ft = balanced(radii, contacts, np.random.default_rng(seed),
-                      level * FSIGMA * RADIUS * M_PER_PX)
+    # gamma(4) normal forces >= 0.3 of the mean, tangential sd 0.1 of the mean
+    fn, ft = balanced_forces(centers, radii, contacts, np.random.default_rng(seed),
+                             level * FSIGMA * RADIUS * M_PER_PX, shape=4.0, tangential=0.1,
+                             floor=0.3)
     scene = Scene.build(centers, radii, ContactForces.from_arrays(
         contacts.i, contacts.j, fn, ft, contacts.angle), margin=6)
     image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=blur,

@@ -17,6 +17,7 @@ from forcetopo.photo.render import Optics, render_photo
 from forcetopo.photo.scene import ContactForces, Scene
 from forcetopo.photo.solve import contact_list
 from forcetopo.photo.solve_photo import SolveOptions, solve_photo, write_solution
+from test_photo_solve import balanced_forces  # random balanced forces, fn >= 0.2 mean
 
 FSIGMA = 100.0   # N/m
 M_PER_PX = 1e-4  # m per pixel
@@ -41,30 +42,6 @@ def boxed_packing(rows, cols):
     return centers, radii, contacts, box
 
 
-def balanced_forces(radii, contacts, rng, mean):
-    """Random forces in exact balance on every disk, fn >= 0.2 mean."""
-    from scipy.optimize import lsq_linear
-
-    m = contacts.m
-    rows = []
-    for k in range(radii.size):
-        idx, ang = contacts.of_disk(k)
-        c, s = np.cos(ang), np.sin(ang)
-        for cf, ct in ((-c, -s), (-s, c), (0 * c, 1 + 0 * c)):
-            row = np.zeros(2 * m)
-            np.add.at(row, idx, cf)
-            np.add.at(row, m + idx, ct)
-            rows.append(row)
-    A = np.array(rows)
-    p0 = np.concatenate([rng.gamma(3.0, mean / 3.0, m), rng.normal(0, 0.2 * mean, m)])
-    M = np.vstack([1e4 * A, np.eye(2 * m)])
-    b = np.concatenate([np.zeros(A.shape[0]), p0])
-    lo = np.concatenate([np.full(m, 0.2 * mean), np.full(m, -np.inf)])
-    p = lsq_linear(M, b, bounds=(lo, np.inf), tol=1e-12, max_iter=5000).x
-    assert np.abs(A @ p).max() < 1e-6 * mean
-    return p[:m], p[m:]
-
-
 @pytest.fixture(scope="module")
 def boxed(tmp_path_factory):
     """A 6 x 5 packing in a box (three disks or more on every wall): photo, centres CSV
@@ -72,7 +49,7 @@ def boxed(tmp_path_factory):
     import cv2
 
     centers, radii, contacts, box = boxed_packing(6, 5)
-    fn, ft = balanced_forces(radii, contacts, np.random.default_rng(3),
+    fn, ft = balanced_forces(centers, radii, contacts, np.random.default_rng(3),
                              0.5 * FSIGMA * RADIUS * M_PER_PX)
     scene = Scene.build(centers, radii, ContactForces.from_arrays(
         contacts.i, contacts.j, fn, ft, contacts.angle), margin=6)

@@ -143,5 +143,9 @@ def test_one_realization_no_range_in_the_table_and_warned(tmp_path):
     m = c.match
     assert c.warnings == () and m.rho_low < m.rho_high
     assert f"{m.rho_low:.3f}-{m.rho_high:.3f}" in format_table([c]).splitlines()[1]
+    # the table says which field the photo was read in
+    head, row = format_table([c]).splitlines()[:2]
+    assert head.split()[-2:] == ["field", "mode"]
+    assert row.split()[-2:] == [c.disks.field, c.mode]
     write_provenance_json(tmp_path / "compare.json", [c], sim)
     assert json.loads((tmp_path / "compare.json").read_text())["rho_c_b0"] == 0.81

@@ -290,9 +290,10 @@ def comparison_figure(comparison, sim: SimulatedCurves):
 
 def format_table(comparisons) -> str:
     """The result table printed by ``forcetopo compare`` (one line per photo; the ρ range is
-    ``-`` without a spread)."""
+    ``-`` without a spread; ``field`` the photo's illumination, as given or chosen by
+    ``--field auto``, or ``solved``)."""
     head = (f"{'photo':<24} {'N':>5} {'rho_best':>8} {'d':>8} {'spread':>8} "
-            f"{'rho range':>13} {'rho_2nd':>8} {'d_2nd':>8} mode")
+            f"{'rho range':>13} {'rho_2nd':>8} {'d_2nd':>8} {'field':<6} mode")
     lines = [head]
     for c in comparisons:
         m = c.match
@@ -304,5 +305,5 @@ def format_table(comparisons) -> str:
         lines.append(f"{os.path.basename(c.path)[:24]:<24} {c.curves.n_disks:>5} "
                      f"{m.rho_best:>8.3f} {m.distance:>8.4f} {f(m.spread, '8.4f'):>8} "
                      f"{span} {f(m.rho_second, '8.3f'):>8} "
-                     f"{f(m.distance_second, '8.4f'):>8} {c.mode}")
+                     f"{f(m.distance_second, '8.4f'):>8} {c.disks.field:<6} {c.mode}")
     return "\n".join(lines)

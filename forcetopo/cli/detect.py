@@ -100,13 +100,10 @@ def run(args) -> int:
         radius_range = parse_radius_range(args.radius_range) if args.radius_range else None
         if not (0 < args.sensitivity < 1):
             raise InputError(f"--sensitivity must be in (0, 1), got {args.sensitivity}")
-        if args.force_channel and args.walls.strip().lower() not in ("auto", "none"):
-            from ..photo.walls import walls_from_pixels
+        if args.force_channel:
+            from ..photo.solve_photo import check_walls
 
-            try:
-                walls_from_pixels(args.walls)
-            except InputError as exc:
-                raise InputError(f"--walls is invalid: {exc}") from None
+            check_walls(args.walls)
     if not os.path.exists(args.photo):
         raise InputError(f"{args.photo}: no such photo")
     check_out_dir(args.out)
@@ -158,8 +155,7 @@ def run(args) -> int:
         record["parameters"].update(force_channel=args.force_channel, walls=args.walls)
         record["result"].update(
             contacts=int((contacts.j >= 0).sum()), wall_contacts=int((contacts.j < 0).sum()),
-            walls=[{"p0": list(w.p0), "p1": list(w.p1), "normal": list(w.normal),
-                    "source": w.source} for w in walls])
+            walls=[w.as_dict() for w in walls])
     overlay = packing_overlay(photo, found.centers, found.radii, contacts=contacts,
                               walls=walls, labels=args.labels)
     try:

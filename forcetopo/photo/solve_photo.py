@@ -36,7 +36,7 @@ from .photo_contacts import photo_contacts
 from .pipeline import check_disk_options, read_photo_disks
 
 __all__ = ["SolveOptions", "PhotoSolution", "solve_photo", "write_solution",
-           "read_contact_rows", "photo_walls"]
+           "read_contact_rows", "photo_walls", "check_walls"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -171,16 +171,7 @@ def _check_options(o: SolveOptions) -> None:
     if o.contacts_from not in defaults.CONTACTS_FROM:
         raise InputError(f"contacts_from= must be one of {', '.join(defaults.CONTACTS_FROM)}, "
                          f"got {o.contacts_from!r}")
-    if not str(o.walls).strip():
-        raise InputError("walls= is empty: give auto, none or walls in pixels, e.g. "
-                         "'top=12,bottom=790,left=8,right=890'")
-    if str(o.walls).strip().lower() not in ("auto", "none"):
-        from .walls import walls_from_pixels
-
-        try:
-            walls_from_pixels(str(o.walls))
-        except InputError as exc:
-            raise InputError(f"walls= is invalid: {exc}") from None
+    check_walls(o.walls)
     if o.starts < 1:
         raise InputError(f"starts= must be >= 1, got {o.starts}")
     if o.max_disk_pixels < 50:
@@ -249,8 +240,7 @@ class PhotoSolution:
                 "radius_range": f"{rr[0]:g}:{rr[1]:g}" if rr is not None else "",
                 "contacts_from": "csv" if o.contacts is not None else o.contacts_from,
                 "contact_tolerance": _contact_tolerance(o),
-                "walls": [{"p0": list(w.p0), "p1": list(w.p1), "normal": list(w.normal),
-                           "source": w.source} for w in self.walls],
+                "walls": [w.as_dict() for w in self.walls],
                 "detection": _detection_record(self.detection),
                 "field": self.field, "field_reason": self.field_reason,
                 "seconds": self.seconds,
@@ -461,6 +451,22 @@ def _contact_tolerance(o: SolveOptions) -> float:
         return float(o.contact_tolerance)
     return (defaults.PHOTO_CONTACT_TOLERANCE if o.contacts_from == "photo"
             else defaults.SOLVE_CONTACT_TOLERANCE)
+
+
+def check_walls(spec: str) -> None:
+    """InputError (naming ``walls=``) unless ``spec`` is ``"auto"``, ``"none"`` or a valid
+    spec of :func:`forcetopo.photo.walls_from_pixels`; checked before any work."""
+    from .walls import walls_from_pixels
+
+    text = str(spec).strip()
+    if not text:
+        raise InputError("walls= is empty: give auto, none or walls in pixels, e.g. "
+                         "'top=12,bottom=790,left=8,right=890'")
+    if text.lower() not in ("auto", "none"):
+        try:
+            walls_from_pixels(text)
+        except InputError as exc:
+            raise InputError(f"walls= is invalid: {exc}") from None
 
 
 def photo_walls(spec: str, intensity: np.ndarray, centers: np.ndarray,

@@ -93,6 +93,11 @@ class Wall:
         d = np.asarray(self.p1) - np.asarray(self.p0)
         return (p - np.asarray(self.p0)) @ (d / max(self.length, 1e-12))
 
+    def as_dict(self) -> dict:
+        """The wall as plain numbers, as ``solve.json`` and ``detect.json`` record it."""
+        return {"p0": list(self.p0), "p1": list(self.p1), "normal": list(self.normal),
+                "source": self.source}
+
     @property
     def length(self) -> float:
         """Segment length [pixels]."""

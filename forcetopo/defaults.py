@@ -281,6 +281,12 @@ SOLVE_CONTACTS_FROM = "photo"
 #: (:func:`forcetopo.photo.find_walls`), ``none``, or walls given in pixels.
 SOLVE_WALLS = "auto"
 
+#: Contact half-width as a fraction of the radius (``solve --contact-width``; 0: point loads)
+#: and the white-light fading of the fringes with their order (``solve --fringe-decay``; 0:
+#: monochrome) (``docs/solve.md``, *Options of the model for real photos*).
+FIT_CONTACT_WIDTH = 0.0
+FIT_FRINGE_DECAY = 0.0
+
 #: Pixels within this fraction of the radius are fitted (the rim and the contact points,
 #: where fringes are denser than the pixels, are left out) (``solve --mask``).
 FIT_MASK = 0.9

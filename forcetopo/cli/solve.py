@@ -95,11 +95,13 @@ def add_parser(subparsers, parents=()):
                         "ambiguity (default: %(default)s)")
     p.add_argument("--fit-gain", action="store_true",
                    help="fit each disk's intensity gain and offset too (real photos)")
-    p.add_argument("--contact-width", type=float, default=0.0, metavar="A",
+    p.add_argument("--contact-width", type=float, default=defaults.FIT_CONTACT_WIDTH,
+                   metavar="A",
                    help="spread each contact's force over a rim arc of half-width A radii "
                         "(an elliptical, Hertz-like pressure; 0: point loads) "
                         "(default: %(default)s)")
-    p.add_argument("--fringe-decay", type=float, default=0.0, metavar="D",
+    p.add_argument("--fringe-decay", type=float, default=defaults.FIT_FRINGE_DECAY,
+                   metavar="D",
                    help="white light: the fringes' contrast falls as exp(-D N^2) with the "
                         "fringe order N (0: monochrome) (default: %(default)s)")
     p.add_argument("--fit-background", action="store_true",

@@ -140,8 +140,8 @@ class SolveOptions:
     balance_weight: float = defaults.SOLVE_BALANCE_WEIGHT
     max_disk_pixels: int = defaults.FIT_MAX_DISK_PIXELS
     max_pixels: int = defaults.MAX_PIXELS
-    contact_width: float = 0.0
-    fringe_decay: float = 0.0
+    contact_width: float = defaults.FIT_CONTACT_WIDTH
+    fringe_decay: float = defaults.FIT_FRINGE_DECAY
     fit_background: bool = False
 
     def __post_init__(self) -> None:

@@ -51,5 +51,29 @@ def test_budget_lines_state_the_sizes_and_time():
     lines = budget_lines(BUDGETS["machine"], 2)
     text = "\n".join(lines)
     assert lines[0].startswith("budget machine:")
-    assert "N = 1000" in text and "vc = 0.0001" in text and "12 ensembles (124 realizations)" in text
-    assert "64 min wall time on 2 workers" in text
+    assert "N = 1000" in text and "vc = 0.0001" in text and "16 ensembles (148 realizations)" in text
+    assert "75 min wall time on 2 workers" in text
+
+
+def test_paper_point_runs_two_systems_at_the_papers_n_and_vc():
+    from forcetopo.reproduce.plan import plan_ensembles
+
+    plan = plan_ensembles(BUDGETS["paper-point"], "out")
+    assert [(p.role, p.out.as_posix()) for p in plan] == [
+        ("system", "out/systems/poly-kinetic"), ("system", "out/systems/poly-static")]
+    for p in plan:
+        (config,) = p.configs()
+        assert (config.n, config.vc, p.realizations) == (2000, 2.5e-5, 10)
+
+
+def test_vinit_ensembles_differ_from_their_system_only_in_v_init():
+    from forcetopo.reproduce.plan import VINIT_SECOND, plan_ensembles
+
+    plan = plan_ensembles(BUDGETS["machine"], "out")
+    systems = {p.preset: p.configs()[0] for p in plan if p.role == "system"}
+    vinit = [p for p in plan if p.role == "vinit"]
+    assert sorted(p.preset for p in vinit) == sorted(systems)
+    for p in vinit:
+        (config,) = p.configs()
+        assert config.v_init == VINIT_SECOND != systems[p.preset].v_init
+        assert config.replace(v_init=systems[p.preset].v_init) == systems[p.preset]

@@ -12,6 +12,10 @@ Layout under the output directory::
     mu/mu=0.0/ ... mu/mu=0.4/        (a sweep; mu = 0.5 is systems/poly-static)
     rp/rp=0.1/ ... rp/rp=0.4/        (a sweep; rp = 0.2 is systems/poly-static)
     size/n=N2/                       (poly-kinetic at a second size; N1 is systems/poly-kinetic)
+    vinit/<preset>/                  (each system again at a second initial velocity spread)
+
+A budget may run fewer systems and leave out the sweeps, the size check or the v_init test
+(``paper-point``: the paper's N and vc for two systems, set against the convergence study).
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from ..ensemble.heartbeat import COST_N1000, expected_seconds  # noqa: F401 (COS
 from ..errors import InputError
 
 __all__ = ["Budget", "BUDGETS", "PlannedEnsemble", "SYSTEMS", "MU_VALUES", "RP_VALUES",
+           "VINIT_SECOND",
            "plan_ensembles", "budget_by_name", "expected_core_seconds", "budget_lines"]
 
 #: The four systems of the paper's figures 2-6, as ``forcetopo simulate`` presets.
@@ -34,6 +39,11 @@ MU_VALUES = (0.0, 0.1, 0.2, 0.4)
 
 #: Polydispersities of the rho_c study besides the default 0.2 (static friction, mu 0.5).
 RP_VALUES = (0.1, 0.3, 0.4)
+
+#: The second initial velocity spread of the v_init test [d_ave / tau_c]: ten times the
+#: default (1e-3, ``docs/model.md``). The paper states no initial velocities; its results are
+#: to be independent of them.
+VINIT_SECOND = 1e-2
 
 
 @dataclass(frozen=True)
@@ -54,9 +64,15 @@ class Budget:
     size_n : int
         The second system size of the N check (poly-kinetic).
     size_realizations : int
-        Realizations at ``size_n``.
+        Realizations at ``size_n`` (0: no size check).
     description : str
         What the budget is for, one line.
+    systems : tuple of str
+        The systems run (a subset of :data:`SYSTEMS`).
+    sweeps : bool
+        Whether the mu and rp sweeps of the rho_c study run.
+    vinit_realizations : int
+        Realizations of each system at ``v_init =`` :data:`VINIT_SECOND` (0: no v_init test).
     """
 
     name: str
@@ -67,6 +83,9 @@ class Budget:
     size_n: int
     size_realizations: int
     description: str
+    systems: tuple = SYSTEMS
+    sweeps: bool = True
+    vinit_realizations: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
@@ -82,12 +101,18 @@ BUDGETS: dict[str, Budget] = {
                     description="a smoke run of every step, minutes on 2 cores; "
                     "the numbers are not meant to be physics"),
     "machine": Budget("machine", n=1000, vc=1e-4, realizations=12, sweep_realizations=10,
-                      size_n=2000, size_realizations=6,
+                      size_n=2000, size_realizations=6, vinit_realizations=6,
                       description="what a 2-core machine finishes in at most 90 min"),
     "paper": Budget("paper", n=2000, vc=2.5e-5, realizations=20, sweep_realizations=20,
                     size_n=40000, size_realizations=20,
                     description="the paper's sizes (N = 2000 and 40,000, 20 realizations, "
-                    "vc = 2.5e-5); for a cluster (--scheduler)"),
+                    "vc = 2.5e-5); for a cluster (--scheduler)", vinit_realizations=10),
+    "paper-point": Budget("paper-point", n=2000, vc=2.5e-5, realizations=10,
+                          sweep_realizations=0, size_n=2000, size_realizations=0,
+                          systems=("poly-kinetic", "poly-static"), sweeps=False,
+                          description="the paper's N and vc run directly for two systems "
+                          "(about 1.4 h on 2 cores), against the convergence study's "
+                          "extrapolation"),
 }
 
 
@@ -107,7 +132,7 @@ class PlannedEnsemble:
     Attributes
     ----------
     role : str
-        ``"system"``, ``"mu"``, ``"rp"`` or ``"size"``.
+        ``"system"``, ``"mu"``, ``"rp"``, ``"size"`` or ``"vinit"``.
     out : Path
         Its directory (a sweep directory for ``mu`` and ``rp``).
     preset : str
@@ -142,14 +167,20 @@ def plan_ensembles(budget: Budget, out: str | Path) -> list[PlannedEnsemble]:
     out = Path(out)
     base = {"n": budget.n, "vc": budget.vc}
     plan = [PlannedEnsemble("system", out / "systems" / name, name, dict(base),
-                            budget.realizations) for name in SYSTEMS]
-    plan.append(PlannedEnsemble("mu", out / "mu", "poly-static", dict(base),
-                                budget.sweep_realizations, "mu", MU_VALUES))
-    plan.append(PlannedEnsemble("rp", out / "rp", "poly-static", dict(base),
-                                budget.sweep_realizations, "rp", RP_VALUES))
-    plan.append(PlannedEnsemble("size", out / "size" / f"n={budget.size_n}", "poly-kinetic",
-                                {"n": budget.size_n, "vc": budget.vc},
-                                budget.size_realizations))
+                            budget.realizations) for name in budget.systems]
+    if budget.sweeps:
+        plan.append(PlannedEnsemble("mu", out / "mu", "poly-static", dict(base),
+                                    budget.sweep_realizations, "mu", MU_VALUES))
+        plan.append(PlannedEnsemble("rp", out / "rp", "poly-static", dict(base),
+                                    budget.sweep_realizations, "rp", RP_VALUES))
+    if budget.size_realizations:
+        plan.append(PlannedEnsemble("size", out / "size" / f"n={budget.size_n}",
+                                    "poly-kinetic", {"n": budget.size_n, "vc": budget.vc},
+                                    budget.size_realizations))
+    if budget.vinit_realizations:
+        plan.extend(PlannedEnsemble("vinit", out / "vinit" / name, name,
+                                    {**base, "v_init": VINIT_SECOND},
+                                    budget.vinit_realizations) for name in budget.systems)
     return plan
 
 
@@ -191,14 +222,24 @@ def budget_lines(budget: Budget, workers: int) -> list[str]:
     ensembles = sum(len(p.sweep_values) if p.sweep_key else 1 for p in plan)
     core = expected_core_seconds(budget)
     wall = core / max(1, workers)
+    parts = [f"{len(budget.systems)} system{'s' if len(budget.systems) != 1 else ''}"]
+    counts = [f"{budget.realizations} per system"]
+    if budget.sweeps:
+        parts += [f"mu = {', '.join(f'{v:g}' for v in MU_VALUES)}",
+                  f"rp = {', '.join(f'{v:g}' for v in RP_VALUES)}"]
+        counts.append(f"{budget.sweep_realizations} per mu/rp value")
+    if budget.size_realizations:
+        parts.append(f"N = {budget.size_n}")
+        counts.append(f"{budget.size_realizations} at N = {budget.size_n}")
+    if budget.vinit_realizations:
+        parts.append(f"v_init = {VINIT_SECOND:g}")
+        counts.append(f"{budget.vinit_realizations} per system at v_init = {VINIT_SECOND:g}")
+    size = f" (size check N = {budget.size_n})" if budget.size_realizations else ""
     return [
         f"budget {budget.name}: {budget.description}",
-        f"  N = {budget.n} (size check N = {budget.size_n}), vc = {budget.vc:g} d_ave/tau_c, "
-        f"realizations: {budget.realizations} per system, {budget.sweep_realizations} per "
-        f"mu/rp value, {budget.size_realizations} at N = {budget.size_n}",
-        f"  {ensembles} ensembles ({count} realizations): 4 systems, mu = "
-        f"{', '.join(f'{v:g}' for v in MU_VALUES)}, rp = {', '.join(f'{v:g}' for v in RP_VALUES)}"
-        f", N = {budget.size_n}",
+        f"  N = {budget.n}{size}, vc = {budget.vc:g} d_ave/tau_c, realizations: "
+        + ", ".join(counts),
+        f"  {ensembles} ensembles ({count} realizations): " + ", ".join(parts),
         f"  expected: about {_duration(core)} of simulation, {_duration(wall)} wall time on "
         f"{workers} worker{'s' if workers != 1 else ''} (a rough model; finished "
         "realizations are skipped)",

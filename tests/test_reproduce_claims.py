@@ -184,9 +184,9 @@ def test_claims_on_hand_made_data_agree():
     assert claims["b0_peak_moves_lower"].value == pytest.approx(-4.0, abs=0.2)
     assert claims["mono_kinetic_b0_np_minimum"].value == pytest.approx(0.85)
     assert claims["mono_kinetic_rise_fall"].value == pytest.approx(0.8)
-    # rp sweep absent: not yet, saying why
-    assert claims["rho_c_b0_rp_range"].verdict == "not yet"
-    assert "no rp sweep" in claims["rho_c_b0_rp_range"].reason
+    # rp sweep absent: not tested, saying why
+    assert claims["rho_c_b0_rp_range"].verdict == "not tested"
+    assert "no rp sweep in this export" in claims["rho_c_b0_rp_range"].reason
     # equal data: no difference between static and kinetic clusters
     assert claims["static_more_clusters"].verdict == "not yet"
     assert claims["static_more_clusters"].value == pytest.approx(0.0)
@@ -208,8 +208,8 @@ def test_nan_rho_c_and_missing_systems_are_not_yet():
     assert "no inflection found at μ = 0.1" in claims["rho_c_b0_mu_range"].reason
     assert claims["rho_c_b0_mu_trend"].verdict == "not yet"
     for cid in ("mono_kinetic_smaller_b0", "mono_kinetic_higher_z", "mono_kinetic_rise_fall"):
-        assert claims[cid].verdict == "not yet"
-        assert "data missing: no mono-kinetic ensemble" in claims[cid].reason
+        assert claims[cid].verdict == "not tested"
+        assert "not tested here (no mono-kinetic ensemble in this export)" in claims[cid].reason
 
 
 def test_inflections_disagree_when_far_apart():

@@ -100,8 +100,8 @@ def test_summaries_without_the_measures_are_not_yet():
     claims = {c.id: c for c in C.evaluate_claims(FigureSources(entries))}
     assert claims["b1_change_075_080"].verdict == "agree"  # B1 was always in the summaries
     for cid in NEW[1:]:
-        assert claims[cid].verdict == "not yet"
-        assert "data missing: the summaries hold no" in claims[cid].reason
+        assert claims[cid].verdict == "not tested"
+        assert "not tested here (the summaries hold no" in claims[cid].reason
 
 
 def test_on_the_tiny_reproduction(tiny_reproduction):

@@ -16,7 +16,7 @@ from .claims_context import (Claim, ClaimContext, Missing, NotReached, NotTested
                              pm, thr_index)
 from .rho_definition import shift_nulling
 from .verdicts import (AGREE, DISAGREE, NOT_YET, SIGNIFICANCE, combine, difference_verdict,
-                       fraction_verdict, quadratic_minimum, range_verdict, record,
+                       fraction_verdict, hinge_minimum, range_verdict, record,
                        trend_verdict)
 
 __all__ = ["size_collapse", "b0_np_minimum", "clusters_shrink", "small_rho_drop",
@@ -261,11 +261,12 @@ def size_collapse(ctx: ClaimContext, claim: Claim) -> None:
 
 def b0_np_minimum(ctx: ClaimContext, claim: Claim) -> None:
     """B0/Np of mono-kinetic at each F̄ of MINIMUM_FBARS over the ρ window MINIMUM_WINDOW
-    (the paper's 0.85 ± 0.05): :func:`~forcetopo.reproduce.verdicts.quadratic_minimum`
-    (falls at the window's left end and rises at its right end, each slope beyond 2 errors;
-    a slope of the wrong sign beyond 2 errors: no minimum, disagree), and the fitted
-    minimum's position against 0.85 ± 0.03 (range_verdict, errors at least half the ρ
-    spacing; farther than 0.05: disagree). One F̄ agrees if both parts do; the claim agrees
+    (the paper's 0.85 ± 0.05): :func:`~forcetopo.reproduce.verdicts.hinge_minimum` (two
+    line segments: falls before the best break and rises after it, each slope beyond 2
+    errors; a slope of the wrong sign beyond 2 errors: no minimum, disagree), and the
+    break's position against 0.85 ± 0.03 (range_verdict, errors at least half the ρ
+    spacing: outside by more than 2 errors disagree; farther than 0.05 disagree whatever
+    its error). One F̄ agrees if both parts do; the claim agrees
     if every F̄ does and disagrees if more than half do."""
     e = ctx.system("mono-kinetic")
     mean, se = key(e.summary, "b0_per_np")
@@ -281,7 +282,7 @@ def b0_np_minimum(ctx: ClaimContext, claim: Claim) -> None:
         x, y, s = g[sel], mean[sel, j], se[sel, j]
         if np.isfinite(y).sum() < 4:
             raise Missing(f"B0/Np at F̄={f:g} undetermined in ρ = {lo:g}–{hi:g}")
-        fit = quadratic_minimum(x, y, s, centre=MINIMUM_RHO, margins=ctx.margins)
+        fit = hinge_minimum(x, y, s, margins=ctx.margins)
         v, ve = fit["vertex"], fit["vertex_error"]
         where = NOT_YET
         if fit["verdict"] == AGREE and finite(v):
@@ -314,8 +315,9 @@ def b0_np_minimum(ctx: ClaimContext, claim: Claim) -> None:
                         if finite(rows[f"fbar={f:g}"]["vertex"]) else "none")
         for f in MINIMUM_FBARS)
     claim.measured = "minimum of B0/Np at ρ " + claim.measured
-    claim.reason = (f"a quadratic fitted to B0/Np over ρ = {lo:g}–{hi:g} (slopes per unit ρ at "
-                    "the window's ends, a minimum if it falls then rises beyond 2 errors): "
+    claim.reason = (f"two line segments fitted to B0/Np over ρ = {lo:g}–{hi:g} (slopes per unit "
+                    "ρ before and after the best break, a minimum if it falls then rises beyond "
+                    "2 errors): "
                     + "; ".join(parts) + ".")
 
 

@@ -782,8 +782,8 @@ def evaluate_claims(sources: Any, *, root: str | Path | None = None) -> list[Cla
         if margins:
             nearest = min(margins, key=lambda m: (abs(m.distance) / m.tolerance
                                                   if m.tolerance > 0 else math.inf))
-            claim.details["margin"] = {"distance": nearest.distance,
-                                       "tolerance": nearest.tolerance, "what": nearest.what}
+            claim.margin = {"distance": nearest.distance, "tolerance": nearest.tolerance,
+                            "what": nearest.what}
         claim.knife_edge = claim.verdict != NOT_TESTED and knife_edge(margins)
         if rho_position and claim.verdict != NOT_TESTED:
             _alternatives(ctx, claim, evaluate)

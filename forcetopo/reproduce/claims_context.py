@@ -62,6 +62,9 @@ class Claim:
     knife_edge : bool
         The verdict's decisive number lies on the boundary that would change it
         (:func:`forcetopo.reproduce.verdicts.knife_edge`).
+    margin : dict
+        The recorded margin nearest its boundary, relative to its tolerance: ``distance``,
+        ``tolerance``, ``what`` (empty if the rule recorded none).
     """
 
     id: str
@@ -77,6 +80,7 @@ class Claim:
     rho_systematic: float = math.nan
     rho_definition: dict[str, Any] = field(default_factory=dict)
     knife_edge: bool = False
+    margin: dict[str, Any] = field(default_factory=dict)
 
     @property
     def depends_on_rho_definition(self) -> bool | None:

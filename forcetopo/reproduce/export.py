@@ -7,6 +7,8 @@ same layout::
     systems/<preset>/summary.h5      the summary, trimmed (EXPORT_KEYS) and compact (float32)
     systems/<preset>/snapshots.h5    a run file with realization 0's snapshots nearest
                                      SNAPSHOT_RHOS (Figures 1 and 6)
+    vinit/<preset>/summary.h5        the systems at the second v_init, trimmed like the
+                                     systems' (EXPORT_KEYS; no snapshots)
     mu/mu=V/summary.h5, rp/rp=V/summary.h5, size/n=N/summary.h5   (SWEEP_KEYS only)
     mu/sweep.json, rp/sweep.json     copied
     rho_c.csv                        ρ_c with bootstrap intervals (forcetopo.reproduce.uncertainty)
@@ -51,7 +53,7 @@ from .._atomic import atomic_path, write_text_atomically
 from ..errors import InputError
 from ..measures.persistence import PERSISTENCE_KEYS
 
-__all__ = ["EXPORT_KEYS", "SWEEP_KEYS", "SNAPSHOT_RHOS", "ExportResult", "export_reproduction",
+__all__ = ["EXPORT_KEYS", "SWEEP_KEYS", "SNAPSHOT_RHOS", "SYSTEM_ROLES", "ExportResult", "export_reproduction",
            "export_summary", "export_snapshots", "machine_info", "reproduction_info",
            "infer_budget", "check_not_a_run_directory"]
 
@@ -62,6 +64,10 @@ EXPORT_KEYS = ("rho", "n", "z", "z_no_rattlers", "mean_force", "b0", "b0_per_n",
                # persistence: total persistence and rate of change (figures pd_rate, pd_total;
                # claims), scalars per rho; the persistent_* curves are left out
                *(k for k, axis in PERSISTENCE_KEYS.items() if axis == "scalar"))
+
+#: Top-level directories whose summaries keep EXPORT_KEYS: the four systems and the same
+#: systems at the second v_init (the claims compare them quantity by quantity).
+SYSTEM_ROLES = ("systems", "vinit")
 
 #: Quantities kept in the sweeps' and the size check's summaries (the ρ_c study, B0/N(N)).
 SWEEP_KEYS = ("rho", "n", "z", "b0", "b0_per_n")
@@ -394,12 +400,12 @@ def export_reproduction(run_dir: str | Path, data_dir: str | Path, *, budget=Non
     result = ExportResult(data_dir)
     for d in dirs:
         rel = d.relative_to(run_dir)
-        is_system = rel.parts[0] == "systems"
+        full = rel.parts[0] in SYSTEM_ROLES
         say(f"export {rel.as_posix()}")
         result.files.append(export_summary(d, data_dir / rel / "summary.h5",
-                                           keys=EXPORT_KEYS if is_system else SWEEP_KEYS))
+                                           keys=EXPORT_KEYS if full else SWEEP_KEYS))
         run0 = d / "r0000.h5"
-        if is_system and run0.exists():
+        if rel.parts[0] == "systems" and run0.exists():
             result.files.append(export_snapshots(run0, data_dir / rel / "snapshots.h5"))
     for sweep in sorted(run_dir.glob("*/sweep.json")):
         dest = data_dir / sweep.relative_to(run_dir)

@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["RHO_SHIFTS", "Geometry", "geometry_of", "shifted_rho", "shifted_error",
+__all__ = ["RHO_SHIFTS", "WALL_DISK_DIAMETER", "Geometry", "geometry_of", "shifted_rho", "shifted_error",
            "rho_factor", "shift_label", "shift_nulling"]
 
 #: Alternative reference lines: each wall's line moved by these fractions of a wall-disk
@@ -57,9 +57,12 @@ class Geometry:
         return np.sqrt(self.area / np.asarray(rho, dtype=np.float64))
 
 
-def _wall_diameter(config: dict) -> float:
-    from ..simulate.model import WALL_DISK_DIAMETER
+#: Diameter of the wall disks [d_ave] (``forcetopo.simulate.model.WALL_DISK_DIAMETER``; not
+#: imported, to keep the simulation's kernels out of the claims).
+WALL_DISK_DIAMETER = 1.0
 
+
+def _wall_diameter(config: dict) -> float:
     return float(config.get("wall_diameter", WALL_DISK_DIAMETER))
 
 

@@ -19,7 +19,7 @@ import numpy as np
 __all__ = ["AGREE", "DISAGREE", "NOT_YET", "NOT_TESTED", "VERDICTS", "SIGNIFICANCE",
            "KNIFE_FRACTION", "KNIFE_ABS_RHO", "Margin", "knife_edge", "record",
            "difference_verdict", "range_verdict", "trend_verdict", "fraction_verdict",
-           "half_height_width", "peak_position", "interior_extremum", "quadratic_minimum",
+           "half_height_width", "peak_position", "interior_extremum", "hinge_minimum",
            "combine"]
 
 AGREE, DISAGREE, NOT_YET = "agree", "disagree", "not yet"
@@ -316,66 +316,99 @@ def interior_extremum(x: np.ndarray, y: np.ndarray, se: np.ndarray, *,
     return NOT_YET, float(x[k]), float(left), float(right)
 
 
-def quadratic_minimum(x: np.ndarray, y: np.ndarray, se: np.ndarray, *, centre: float,
-                      margins: list | None = None) -> dict:
-    """Does ``y(x)`` fall and then rise: a weighted quadratic fit and its end slopes.
+def _local_vertex(x, y, w, k, half, scale) -> tuple[float, float]:
+    """Vertex of a weighted parabola through the ``2 half + 1`` points around index ``k``
+    and its propagated error; NaN unless it opens upward with its vertex inside them."""
+    lo, hi = max(0, k - half), min(x.size, k + half + 1)
+    u = x[lo:hi] - x[k]
+    a = np.stack([np.ones_like(u), u, u ** 2], axis=1)
+    aw = a * w[lo:hi, None]
+    try:
+        cov = np.linalg.inv(a.T @ aw) * scale
+    except np.linalg.LinAlgError:
+        return math.nan, math.nan
+    c = cov / scale @ (aw.T @ y[lo:hi])
+    if not c[2] > 0:
+        return math.nan, math.nan
+    v = -c[1] / (2 * c[2])
+    if not (u.min() <= v <= u.max()):
+        return math.nan, math.nan
+    g = np.array([0.0, -1.0 / (2 * c[2]), c[1] / (2 * c[2] ** 2)])
+    return float(x[k] + v), float(math.sqrt(max(g @ cov @ g, 0.0)))
 
-    Fits ``y = c0 + c1 (x - centre) + c2 (x - centre)**2`` by weighted least squares
-    (weights 1/se**2; equal weights if an s.e. is unknown or zero), with the parameter
-    covariance scaled by ``max(1, chi2/dof)`` (a fit worse than its errors widens them).
-    The curve has a minimum inside ``[x.min(), x.max()]`` when the fitted slope is negative
-    at the left end and positive at the right end, each beyond ``SIGNIFICANCE`` errors:
-    unlike the rise after the lowest point (never negative), either slope can have the
-    wrong sign, so the test can fail.
+
+def hinge_minimum(x: np.ndarray, y: np.ndarray, se: np.ndarray, *, min_side: int = 3,
+                  margins: list | None = None) -> dict:
+    """Does ``y(x)`` fall and then rise: a weighted two-segment fit and its slopes.
+
+    Fits ``y = a + s_left min(x - x_b, 0) + s_right max(x - x_b, 0)`` (continuous at the
+    break ``x_b``) by weighted least squares (weights 1/se**2; equal weights if an s.e. is
+    unknown or zero) for every break at a grid point with at least ``min_side`` points on
+    each side, and keeps the break with the least χ²; the slopes' covariance is scaled by
+    ``max(1, chi2/dof)`` (a fit worse than its errors widens them). The curve has a minimum
+    when ``s_left < 0`` and ``s_right > 0``, each beyond ``SIGNIFICANCE`` errors. Unlike the
+    rise after the lowest point (never negative), both slopes are fitted over many points
+    and either can have the wrong sign (a curve still falling, or flattening out, after its
+    best break), so the test can fail.
 
     Returns
     -------
     dict
-        ``verdict`` (``agree``: both end slopes significant with the right sign;
-        ``disagree``: one significant with the wrong sign; ``not yet`` otherwise or with
-        fewer than 4 finite points), ``slope_left``, ``slope_left_error``, ``slope_right``,
-        ``slope_right_error`` [units of y per unit of x], ``vertex`` and ``vertex_error``
-        (the x of the fitted minimum, by error propagation; NaN unless c2 > 0), ``chi2_dof``.
+        ``verdict`` (``agree``: both slopes significant with the right sign; ``disagree``:
+        one significant with the wrong sign; ``not yet`` otherwise or with too few finite
+        points), ``slope_left``, ``slope_left_error``, ``slope_right``,
+        ``slope_right_error`` [units of y per unit of x], ``vertex`` (the vertex of a
+        parabola through the ``2 min_side + 1`` points around the best break, or the break
+        itself if that parabola has no minimum there) and ``vertex_error`` (the larger of
+        its propagated error and half the range of breaks within one unit of scaled χ² of
+        the best, at least half the grid spacing) [units of x], ``chi2_dof``.
     """
     x = np.asarray(x, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)
     se = np.asarray(se, dtype=np.float64)
-    nan = {"verdict": NOT_YET, "slope_left": math.nan, "slope_left_error": math.nan,
+    out = {"verdict": NOT_YET, "slope_left": math.nan, "slope_left_error": math.nan,
            "slope_right": math.nan, "slope_right_error": math.nan, "vertex": math.nan,
            "vertex_error": math.nan, "chi2_dof": math.nan}
     ok = np.isfinite(x) & np.isfinite(y)
     x, y, se = x[ok], y[ok], se[ok]
-    if x.size < 4:
-        return nan
+    order = np.argsort(x)
+    x, y, se = x[order], y[order], se[order]
+    if x.size < 2 * min_side + 1:
+        return out
     known = bool(np.all(np.isfinite(se) & (se > 0)))
     w = 1.0 / se ** 2 if known else np.ones_like(y)
-    u = x - centre
-    a = np.stack([np.ones_like(u), u, u ** 2], axis=1)
-    aw = a * w[:, None]
-    try:
-        cov = np.linalg.inv(a.T @ aw)
-    except np.linalg.LinAlgError:
-        return nan
-    c = cov @ (aw.T @ y)
-    resid = y - a @ c
-    dof = max(1, x.size - 3)
-    chi2 = float(np.sum(w * resid ** 2) / dof)
-    cov = cov * (max(1.0, chi2) if known else chi2)
-    out = dict(nan, chi2_dof=chi2 if known else math.nan)
-    for name, end in (("left", float(u.min())), ("right", float(u.max()))):
-        g = np.array([0.0, 1.0, 2.0 * end])
-        out[f"slope_{name}"] = float(g @ c)
-        out[f"slope_{name}_error"] = float(math.sqrt(max(g @ cov @ g, 0.0)))
-    if c[2] > 0:
-        v = -c[1] / (2 * c[2])
-        g = np.array([0.0, -1.0 / (2 * c[2]), c[1] / (2 * c[2] ** 2)])
-        out["vertex"] = float(centre + v)
-        out["vertex_error"] = float(math.sqrt(max(g @ cov @ g, 0.0)))
+    fits = []
+    for k in range(min_side, x.size - min_side):
+        u = x - x[k]
+        a = np.stack([np.ones_like(u), np.minimum(u, 0.0), np.maximum(u, 0.0)], axis=1)
+        aw = a * w[:, None]
+        try:
+            cov = np.linalg.inv(a.T @ aw)
+        except np.linalg.LinAlgError:
+            continue
+        c = cov @ (aw.T @ y)
+        fits.append((float(np.sum(w * (y - a @ c) ** 2)), k, c, cov))
+    if not fits:
+        return out
+    chi2, k, c, cov = min(fits, key=lambda f: f[0])
+    dof = max(1, x.size - 4)  # three coefficients and the break
+    scale = max(1.0, chi2 / dof) if known else chi2 / dof
+    cov = cov * scale
+    near = [x[f[1]] for f in fits if f[0] <= chi2 + max(scale, 1e-300)]
+    spacing = float(np.min(np.diff(x))) if x.size > 1 else 0.0
+    vertex, vertex_err = _local_vertex(x, y, w, k, min_side, scale)
+    if not math.isfinite(vertex):
+        vertex = float(x[k])
+    out.update(slope_left=float(c[1]), slope_left_error=float(math.sqrt(max(cov[1, 1], 0))),
+               slope_right=float(c[2]), slope_right_error=float(math.sqrt(max(cov[2, 2], 0))),
+               vertex=vertex,
+               vertex_error=max(0.5 * float(max(near) - min(near)), vertex_err, 0.5 * spacing),
+               chi2_dof=chi2 / dof if known else math.nan)
     sl, el = out["slope_left"], SIGNIFICANCE * out["slope_left_error"]
     sr, er = out["slope_right"], SIGNIFICANCE * out["slope_right_error"]
-    near = min(((abs(sl + el), el), (abs(sl - el), el), (abs(sr - er), er),
-                (abs(sr + er), er)), key=lambda p: p[0])
-    record(margins, near[0], near[1], what="end slopes vs 2 errors")
+    closest = min(((abs(sl + el), el), (abs(sl - el), el), (abs(sr - er), er),
+                   (abs(sr + er), er)), key=lambda p: p[0])
+    record(margins, closest[0], closest[1], what="segment slopes vs 2 errors")
     if sl > el or sr < -er:
         out["verdict"] = DISAGREE
     elif sl < -el and sr > er:

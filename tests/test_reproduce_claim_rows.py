@@ -140,17 +140,20 @@ def test_stored_geometry_matches_the_definition():
 # ----------------------------------------------------------------------------- rules
 
 
-def test_hinge_minimum_can_fail():
-    x = RHO[(RHO >= 0.80 - 1e-9) & (RHO <= 0.90 + 1e-9)]
-    se = np.full_like(x, 0.002)
-    fit = V.hinge_minimum(x, 0.05 + 10 * (x - 0.86) ** 2, se)
-    assert fit["verdict"] == "agree" and fit["vertex"] == pytest.approx(0.86, abs=0.0051)
-    assert fit["slope_left"] < 0 < fit["slope_right"]
-    # still falling at the end: no minimum, and the test says so
-    assert V.hinge_minimum(x, 0.3 - 2.0 * x, se)["verdict"] == "disagree"
-    # a decay that flattens out: its end slope is no rise either
-    decay = 0.02 + 0.2 * np.exp(-(x - 0.80) / 0.02)
-    assert V.hinge_minimum(x, decay, se)["verdict"] != "agree"
+def test_local_minimum_can_fail():
+    se = np.full_like(RHO, 0.002)
+    kw = dict(window=(0.80, 0.90), half_width=0.025, bandwidth=0.005)
+    for centre in (0.82, 0.85, 0.88):
+        fit = V.local_minimum(RHO, 0.05 + 100 * (RHO - centre) ** 2, se, **kw)
+        assert fit["verdict"] == "agree" and fit["vertex"] == pytest.approx(centre, abs=1e-9)
+        assert fit["slope_left"] < 0 < fit["slope_right"]
+    # still falling at the end of the window: no minimum, and the test says so
+    assert V.local_minimum(RHO, 0.3 - 2.0 * RHO, se, **kw)["verdict"] == "disagree"
+    # a decay that flattens out without turning: no minimum either
+    decay = 0.02 + 0.2 * np.exp(-(RHO - 0.80) / 0.02)
+    assert V.local_minimum(RHO, decay, se, **kw)["verdict"] == "disagree"
+    # a maximum is no minimum
+    assert V.local_minimum(RHO, 1 - 100 * (RHO - 0.85) ** 2, se, **kw)["verdict"] == "disagree"
 
 
 def test_margins_mark_knife_edge_verdicts():

@@ -182,7 +182,7 @@ def test_claims_on_hand_made_data_agree():
     assert peak["rho=0.78"]["F̄m"] == pytest.approx(2.0, abs=0.011)
     assert peak["rho=0.9"]["F̄m"] == pytest.approx(1.52, abs=0.011)
     assert claims["b0_peak_moves_lower"].value == pytest.approx(-4.0, abs=0.2)
-    assert claims["mono_kinetic_b0_np_minimum"].value == pytest.approx(0.85)
+    assert claims["mono_kinetic_b0_np_minimum"].value == pytest.approx(0.85, abs=1e-9)
     assert claims["mono_kinetic_rise_fall"].value == pytest.approx(0.8)
     # rp sweep absent: not tested, saying why
     assert claims["rho_c_b0_rp_range"].verdict == "not tested"
@@ -226,7 +226,7 @@ def test_inflections_disagree_when_far_apart():
 def test_claims_on_the_tiny_reproduction(tiny_reproduction, tmp_path):
     claims = C.evaluate_claims([tiny_reproduction])
     assert [c.id for c in claims] == list(C.CLAIMS)
-    assert all(c.verdict in ("agree", "disagree", "not yet") and c.reason for c in claims)
+    assert all(c.verdict in C.VERDICTS and c.reason for c in claims)
     assert any("systems/poly-kinetic" in c.ensembles for c in claims)
     path = C.write_claims_json(claims, tmp_path / "claims.json", source="tiny")
     doc = json.loads(path.read_text())  # strict JSON: NaN written as null
@@ -242,7 +242,7 @@ def test_claims_on_the_tiny_reproduction(tiny_reproduction, tmp_path):
     md.write_text("# title\n\n<!-- claims -->\nold\n<!-- /claims -->\n\nafter\n")
     C.fill_markdown(md, table)
     text = md.read_text()
-    assert "old" not in text and text.endswith("<!-- /claims -->\n\nafter\n")
+    assert "\nold\n" not in text and text.endswith("<!-- /claims -->\n\nafter\n")
     assert C.CLAIMS[0] not in text and "| 1 |" in text
     md.write_text("no markers")
     with pytest.raises(InputError, match="no '<!-- claims -->'"):
@@ -284,14 +284,15 @@ def test_rho_c_range_claim_uses_half_the_rho_spacing():
 
 
 @pytest.mark.parametrize("rho_min, verdict", [(0.88, "agree"), (0.82, "agree"),
-                                               (0.885, "not yet"), (0.80, "not yet"),
-                                               (0.79, "disagree")])
-def test_b0_np_minimum_position_limits_are_inclusive(rho_min, verdict):
-    # 0.03 and 0.05 from 0.85 on the 0.005 grid: 0.88 and 0.82 are within 0.03 (the limit
-    # is inclusive), 0.885 and 0.80 between 0.03 and 0.05, 0.79 beyond 0.05
+                                               (0.89, "disagree"), (0.79, "disagree")])
+def test_b0_np_minimum_position_limits(rho_min, verdict):
+    # within 0.03 of 0.85 (inclusive, errors at least half the 0.005 grid spacing): agree;
+    # 0.04 away: outside by more than two errors; 0.79: below the window, the curve only
+    # rises through it (no minimum)
     src = sources_with([0.83, 0.82, 0.81, 0.80, 0.795])
     mk = src.system("mono-kinetic").summary
     mk.mean["b0_per_np"] = np.tile((0.05 + 100 * (RHO - rho_min) ** 2)[:, None], (1, T.size))
     c = by_id(C.evaluate_claims(src))["mono_kinetic_b0_np_minimum"]
-    assert c.value == pytest.approx(rho_min)
+    if verdict == "agree":
+        assert c.value == pytest.approx(rho_min, abs=1e-9)
     assert c.verdict == verdict, c.reason

@@ -17,6 +17,7 @@ from forcetopo.reproduce.export import (
     EXPORT_KEYS,
     SNAPSHOT_RHOS,
     SWEEP_KEYS,
+    SYSTEM_ROLES,
     _round_mantissa,
     export_reproduction,
 )
@@ -48,7 +49,7 @@ def test_exported_summaries_read_back(exported):
     assert dirs == sorted(p.parent.relative_to(run).as_posix() for p in run.rglob("summary.h5"))
     for rel in dirs:
         a, b = read_summary(run / rel), read_summary(out / rel)
-        keys = EXPORT_KEYS if rel.startswith("systems/") else SWEEP_KEYS
+        keys = EXPORT_KEYS if rel.split("/")[0] in SYSTEM_ROLES else SWEEP_KEYS
         assert set(b.mean) == set(keys)
         for k in keys:
             assert b.mean[k].dtype == np.float64 and b.count[k].dtype == np.int64
@@ -151,3 +152,17 @@ def test_reproduction_json_span_of_the_ensembles(tiny_reproduction, tmp_path):
     assert info["ensembles_last_end"] == time.strftime(
         "%Y-%m-%dT%H:%M:%SZ", time.gmtime(t0 + 100.0 * (len(files) - 1)))
     assert info["simulation_seconds"] > 0
+
+
+def test_vinit_summaries_keep_the_systems_quantities(tiny_reproduction, tmp_path):
+    """A vinit/<preset> ensemble is exported with the systems' quantities (the v_init claim
+    compares them quantity by quantity) and without snapshots."""
+    run = tmp_path / "run"
+    shutil.copytree(tiny_reproduction / "systems", run / "systems")
+    shutil.copytree(tiny_reproduction / "systems" / "mono-static", run / "vinit" / "mono-static")
+    out = tmp_path / "data"
+    export_reproduction(run, out, resamples=3)
+    s = read_summary(out / "vinit" / "mono-static")
+    assert set(s.mean) == set(EXPORT_KEYS)
+    assert not (out / "vinit" / "mono-static" / "snapshots.h5").exists()
+    assert (out / "systems" / "mono-static" / "snapshots.h5").exists()

@@ -16,7 +16,7 @@ from .claims_context import (Claim, ClaimContext, Missing, NotReached, NotTested
                              pm, thr_index)
 from .rho_definition import shift_nulling
 from .verdicts import (AGREE, DISAGREE, NOT_YET, SIGNIFICANCE, combine, difference_verdict,
-                       fraction_verdict, hinge_minimum, range_verdict, record,
+                       fraction_verdict, local_minimum, range_verdict, record,
                        trend_verdict)
 
 __all__ = ["size_collapse", "b0_np_minimum", "clusters_shrink", "small_rho_drop",
@@ -40,6 +40,10 @@ MINIMUM_FBARS = (1.0, 1.5, 2.0, 3.0)
 
 #: The ρ window of the minimum's test: the paper's 0.85 ± 0.05.
 MINIMUM_WINDOW = (0.80, 0.90)
+
+#: Half width of the span the parabola around the lowest point is fitted to, and the
+#: bandwidth of the smoothing that finds that point [packing fraction].
+MINIMUM_SPAN, MINIMUM_BANDWIDTH = 0.025, 0.005
 
 #: The paper's ρ of the minimum and how far from it a minimum "at ρ ≈ 0.85" may lie (farther
 #: than the second: disagree).
@@ -261,10 +265,11 @@ def size_collapse(ctx: ClaimContext, claim: Claim) -> None:
 
 def b0_np_minimum(ctx: ClaimContext, claim: Claim) -> None:
     """B0/Np of mono-kinetic at each F̄ of MINIMUM_FBARS over the ρ window MINIMUM_WINDOW
-    (the paper's 0.85 ± 0.05): :func:`~forcetopo.reproduce.verdicts.hinge_minimum` (two
-    line segments: falls before the best break and rises after it, each slope beyond 2
-    errors; a slope of the wrong sign beyond 2 errors: no minimum, disagree), and the
-    break's position against 0.85 ± 0.03 (range_verdict, errors at least half the ρ
+    (the paper's 0.85 ± 0.05): :func:`~forcetopo.reproduce.verdicts.local_minimum` (a
+    parabola through the points within MINIMUM_SPAN of the smoothed curve's lowest point:
+    falling at the span's left end and rising at its right end, each slope beyond 2 errors;
+    a slope of the wrong sign beyond 2 errors, or the lowest point at a window end: no
+    minimum, disagree), and the parabola's minimum against 0.85 ± 0.03 (range_verdict, errors at least half the ρ
     spacing: outside by more than 2 errors disagree; farther than 0.05 disagree whatever
     its error). One F̄ agrees if both parts do; the claim agrees
     if every F̄ does and disagrees if more than half do."""
@@ -282,7 +287,9 @@ def b0_np_minimum(ctx: ClaimContext, claim: Claim) -> None:
         x, y, s = g[sel], mean[sel, j], se[sel, j]
         if np.isfinite(y).sum() < 4:
             raise Missing(f"B0/Np at F̄={f:g} undetermined in ρ = {lo:g}–{hi:g}")
-        fit = hinge_minimum(x, y, s, margins=ctx.margins)
+        fit = local_minimum(g, mean[:, j], se[:, j], window=MINIMUM_WINDOW,
+                            half_width=MINIMUM_SPAN, bandwidth=MINIMUM_BANDWIDTH,
+                            margins=ctx.margins)
         v, ve = fit["vertex"], fit["vertex_error"]
         where = NOT_YET
         if fit["verdict"] == AGREE and finite(v):
@@ -315,9 +322,9 @@ def b0_np_minimum(ctx: ClaimContext, claim: Claim) -> None:
                         if finite(rows[f"fbar={f:g}"]["vertex"]) else "none")
         for f in MINIMUM_FBARS)
     claim.measured = "minimum of B0/Np at ρ " + claim.measured
-    claim.reason = (f"two line segments fitted to B0/Np over ρ = {lo:g}–{hi:g} (slopes per unit "
-                    "ρ before and after the best break, a minimum if it falls then rises beyond "
-                    "2 errors): "
+    claim.reason = (f"a parabola fitted to B0/Np within ±{MINIMUM_SPAN:g} of its smoothed lowest "
+                    f"point in ρ = {lo:g}–{hi:g} (slopes per unit ρ at the span's ends, a "
+                    "minimum if it falls then rises beyond 2 errors): "
                     + "; ".join(parts) + ".")
 
 

@@ -63,7 +63,7 @@ __all__ = ["Claim", "CLAIMS", "SIGNIFICANCE", "evaluate_claims", "claims_table",
            "write_claims_json", "read_claims_json", "fill_markdown", "difference_verdict",
            "trend_verdict", "range_verdict", "half_height_width", "peak_position",
            "interior_extremum", "NEAR_JAMMING", "B1_CHANGE_RANGE", "RHO_TOLERANCE",
-           "NOT_TESTED"]
+           "NOT_TESTED", "VERDICTS"]
 
 #: Packing fractions above jamming where the B0(F̄) peak is followed (nearest snapshots).
 PEAK_RHOS = (0.78, 0.80, 0.85, 0.90)

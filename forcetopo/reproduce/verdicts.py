@@ -19,7 +19,7 @@ import numpy as np
 __all__ = ["AGREE", "DISAGREE", "NOT_YET", "NOT_TESTED", "VERDICTS", "SIGNIFICANCE",
            "KNIFE_FRACTION", "KNIFE_ABS_RHO", "Margin", "knife_edge", "record",
            "difference_verdict", "range_verdict", "trend_verdict", "fraction_verdict",
-           "half_height_width", "peak_position", "interior_extremum", "hinge_minimum",
+           "half_height_width", "peak_position", "interior_extremum", "local_minimum",
            "combine"]
 
 AGREE, DISAGREE, NOT_YET = "agree", "disagree", "not yet"
@@ -316,100 +316,81 @@ def interior_extremum(x: np.ndarray, y: np.ndarray, se: np.ndarray, *,
     return NOT_YET, float(x[k]), float(left), float(right)
 
 
-def _local_vertex(x, y, w, k, half, scale) -> tuple[float, float]:
-    """Vertex of a weighted parabola through the ``2 half + 1`` points around index ``k``
-    and its propagated error; NaN unless it opens upward with its vertex inside them."""
-    lo, hi = max(0, k - half), min(x.size, k + half + 1)
-    u = x[lo:hi] - x[k]
-    a = np.stack([np.ones_like(u), u, u ** 2], axis=1)
-    aw = a * w[lo:hi, None]
-    try:
-        cov = np.linalg.inv(a.T @ aw) * scale
-    except np.linalg.LinAlgError:
-        return math.nan, math.nan
-    c = cov / scale @ (aw.T @ y[lo:hi])
-    if not c[2] > 0:
-        return math.nan, math.nan
-    v = -c[1] / (2 * c[2])
-    if not (u.min() <= v <= u.max()):
-        return math.nan, math.nan
-    g = np.array([0.0, -1.0 / (2 * c[2]), c[1] / (2 * c[2] ** 2)])
-    return float(x[k] + v), float(math.sqrt(max(g @ cov @ g, 0.0)))
+def local_minimum(x: np.ndarray, y: np.ndarray, se: np.ndarray, *, window: tuple,
+                  half_width: float, bandwidth: float, margins: list | None = None) -> dict:
+    """Does ``y(x)`` fall and then rise inside ``window``: a parabola around its lowest point.
 
-
-def hinge_minimum(x: np.ndarray, y: np.ndarray, se: np.ndarray, *, min_side: int = 3,
-                  margins: list | None = None) -> dict:
-    """Does ``y(x)`` fall and then rise: a weighted two-segment fit and its slopes.
-
-    Fits ``y = a + s_left min(x - x_b, 0) + s_right max(x - x_b, 0)`` (continuous at the
-    break ``x_b``) by weighted least squares (weights 1/se**2; equal weights if an s.e. is
-    unknown or zero) for every break at a grid point with at least ``min_side`` points on
-    each side, and keeps the break with the least χ²; the slopes' covariance is scaled by
-    ``max(1, chi2/dof)`` (a fit worse than its errors widens them). The curve has a minimum
-    when ``s_left < 0`` and ``s_right > 0``, each beyond ``SIGNIFICANCE`` errors. Unlike the
-    rise after the lowest point (never negative), both slopes are fitted over many points
-    and either can have the wrong sign (a curve still falling, or flattening out, after its
-    best break), so the test can fail.
+    The candidate is the lowest point, inside ``window``, of ``y`` smoothed by a Gaussian
+    local quadratic (:func:`forcetopo.measures.local_quadratic`, ``bandwidth`` in units of
+    x). A weighted parabola ``c0 + c1 u + c2 u**2`` (``u = x - x_candidate``; weights
+    1/se**2, equal weights if an s.e. is unknown or zero; covariance scaled by
+    ``max(1, chi2/dof)``) is fitted to the points within ``half_width`` of the candidate.
+    The curve has a minimum there when the parabola's slope is negative at the span's left
+    end and positive at its right end, each beyond ``SIGNIFICANCE`` errors. Either slope
+    can have the wrong sign (a curve that is still falling, or flattens out, near its lowest
+    point), so unlike the rise after the lowest point (never negative) the test can fail.
 
     Returns
     -------
     dict
         ``verdict`` (``agree``: both slopes significant with the right sign; ``disagree``:
-        one significant with the wrong sign; ``not yet`` otherwise or with too few finite
-        points), ``slope_left``, ``slope_left_error``, ``slope_right``,
-        ``slope_right_error`` [units of y per unit of x], ``vertex`` (the vertex of a
-        parabola through the ``2 min_side + 1`` points around the best break, or the break
-        itself if that parabola has no minimum there) and ``vertex_error`` (the larger of
-        its propagated error and half the range of breaks within one unit of scaled χ² of
-        the best, at least half the grid spacing) [units of x], ``chi2_dof``.
+        one significant with the wrong sign, or the candidate within ``half_width / 2`` of a
+        window end, where the curve does not turn inside the window; ``not yet`` otherwise
+        or with fewer than 4 points in the span), ``slope_left``, ``slope_left_error``,
+        ``slope_right``, ``slope_right_error`` [units of y per unit of x], ``vertex`` and
+        ``vertex_error`` (the parabola's minimum and its propagated error, NaN unless
+        ``c2 > 0``) [units of x], ``candidate``, ``chi2_dof``.
     """
+    from ..measures import local_quadratic
+
     x = np.asarray(x, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)
     se = np.asarray(se, dtype=np.float64)
     out = {"verdict": NOT_YET, "slope_left": math.nan, "slope_left_error": math.nan,
            "slope_right": math.nan, "slope_right_error": math.nan, "vertex": math.nan,
-           "vertex_error": math.nan, "chi2_dof": math.nan}
+           "vertex_error": math.nan, "candidate": math.nan, "chi2_dof": math.nan}
     ok = np.isfinite(x) & np.isfinite(y)
     x, y, se = x[ok], y[ok], se[ok]
-    order = np.argsort(x)
-    x, y, se = x[order], y[order], se[order]
-    if x.size < 2 * min_side + 1:
+    lo, hi = window
+    inside = (x >= lo - 1e-9) & (x <= hi + 1e-9)
+    if inside.sum() < 4:
         return out
-    known = bool(np.all(np.isfinite(se) & (se > 0)))
-    w = 1.0 / se ** 2 if known else np.ones_like(y)
-    fits = []
-    for k in range(min_side, x.size - min_side):
-        u = x - x[k]
-        a = np.stack([np.ones_like(u), np.minimum(u, 0.0), np.maximum(u, 0.0)], axis=1)
-        aw = a * w[:, None]
-        try:
-            cov = np.linalg.inv(a.T @ aw)
-        except np.linalg.LinAlgError:
-            continue
-        c = cov @ (aw.T @ y)
-        fits.append((float(np.sum(w * (y - a @ c) ** 2)), k, c, cov))
-    if not fits:
+    smooth = local_quadratic(x, y, x[inside], bandwidth=bandwidth)[0]
+    xc = float(x[inside][int(np.argmin(smooth))])
+    out["candidate"] = xc
+    span = np.abs(x - xc) <= half_width + 1e-9
+    if span.sum() < 4:
         return out
-    chi2, k, c, cov = min(fits, key=lambda f: f[0])
-    dof = max(1, x.size - 4)  # three coefficients and the break
-    scale = max(1.0, chi2 / dof) if known else chi2 / dof
-    cov = cov * scale
-    near = [x[f[1]] for f in fits if f[0] <= chi2 + max(scale, 1e-300)]
-    spacing = float(np.min(np.diff(x))) if x.size > 1 else 0.0
-    vertex, vertex_err = _local_vertex(x, y, w, k, min_side, scale)
-    if not math.isfinite(vertex):
-        vertex = float(x[k])
-    out.update(slope_left=float(c[1]), slope_left_error=float(math.sqrt(max(cov[1, 1], 0))),
-               slope_right=float(c[2]), slope_right_error=float(math.sqrt(max(cov[2, 2], 0))),
-               vertex=vertex,
-               vertex_error=max(0.5 * float(max(near) - min(near)), vertex_err, 0.5 * spacing),
-               chi2_dof=chi2 / dof if known else math.nan)
+    xs, ys, ss = x[span], y[span], se[span]
+    known = bool(np.all(np.isfinite(ss) & (ss > 0)))
+    w = 1.0 / ss ** 2 if known else np.ones_like(ys)
+    u = xs - xc
+    a = np.stack([np.ones_like(u), u, u ** 2], axis=1)
+    aw = a * w[:, None]
+    try:
+        cov = np.linalg.inv(a.T @ aw)
+    except np.linalg.LinAlgError:
+        return out
+    c = cov @ (aw.T @ ys)
+    dof = max(1, xs.size - 3)
+    chi2 = float(np.sum(w * (ys - a @ c) ** 2) / dof)
+    cov = cov * (max(1.0, chi2) if known else chi2)
+    out["chi2_dof"] = chi2 if known else math.nan
+    for name, end in (("left", float(u.min())), ("right", float(u.max()))):
+        g = np.array([0.0, 1.0, 2.0 * end])
+        out[f"slope_{name}"] = float(g @ c)
+        out[f"slope_{name}_error"] = float(math.sqrt(max(g @ cov @ g, 0.0)))
+    if c[2] > 0:
+        g = np.array([0.0, -1.0 / (2 * c[2]), c[1] / (2 * c[2] ** 2)])
+        out["vertex"] = float(xc - c[1] / (2 * c[2]))
+        out["vertex_error"] = float(math.sqrt(max(g @ cov @ g, 0.0)))
     sl, el = out["slope_left"], SIGNIFICANCE * out["slope_left_error"]
     sr, er = out["slope_right"], SIGNIFICANCE * out["slope_right_error"]
     closest = min(((abs(sl + el), el), (abs(sl - el), el), (abs(sr - er), er),
                    (abs(sr + er), er)), key=lambda p: p[0])
-    record(margins, closest[0], closest[1], what="segment slopes vs 2 errors")
-    if sl > el or sr < -er:
+    record(margins, closest[0], closest[1], what="slopes around the minimum vs 2 errors")
+    at_end = min(xc - lo, hi - xc) < 0.5 * half_width - 1e-9
+    if at_end or sl > el or sr < -er:
         out["verdict"] = DISAGREE
     elif sl < -el and sr > er:
         out["verdict"] = AGREE

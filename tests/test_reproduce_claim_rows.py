@@ -376,3 +376,12 @@ def test_committed_data_regenerate_the_table_byte_for_byte(capsys):
     start, end = text.index(C.MARK_START) + len(C.MARK_START) + 1, text.index(C.MARK_END)
     assert C.main([str(MACHINE)]) == 0
     assert capsys.readouterr().out == text[start:end]
+
+
+def test_b0_np_minimum_with_an_undetermined_threshold_stays_open():
+    curve = np.tile((0.05 + 10 * (RHO - 0.85) ** 2)[:, None], (1, T.size))
+    curve[:, np.argmin(np.abs(T - 3.0))] = np.nan  # no disk above F̄ = 3
+    src = sources({"mono-kinetic": summary(b0_per_np=curve)})
+    c = row(src, "mono_kinetic_b0_np_minimum")
+    assert c.verdict == "not yet" and "F̄=3: undetermined" in c.reason
+    assert c.value == pytest.approx(0.85, abs=1e-9)  # the others still find it

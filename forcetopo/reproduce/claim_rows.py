@@ -285,8 +285,12 @@ def b0_np_minimum(ctx: ClaimContext, claim: Claim) -> None:
     for f in MINIMUM_FBARS:
         j = thr_index(e.summary, f)
         x, y, s = g[sel], mean[sel, j], se[sel, j]
-        if np.isfinite(y).sum() < 4:
-            raise Missing(f"B0/Np at F̄={f:g} undetermined in ρ = {lo:g}–{hi:g}")
+        if np.isfinite(y).sum() < 4:  # counts as open: the claim cannot agree without it
+            verdicts.append(NOT_YET)
+            rows[f"fbar={f:g}"] = {"vertex": math.nan, "vertex_error": math.nan,
+                                   "verdict_fbar": NOT_YET, "undetermined": True}
+            parts.append(f"F̄={f:g}: undetermined")
+            continue
         fit = local_minimum(g, mean[:, j], se[:, j], window=MINIMUM_WINDOW,
                             half_width=MINIMUM_SPAN, bandwidth=MINIMUM_BANDWIDTH,
                             margins=ctx.margins)
@@ -308,6 +312,8 @@ def b0_np_minimum(ctx: ClaimContext, claim: Claim) -> None:
                      f" and {fit['slope_right']:+.2f} ± {fit['slope_right_error']:.2f}, "
                      + (f"minimum at {pm(v, ve)}" if finite(v) else "no minimum")
                      + f" ({verdict})")
+    if all(r.get("undetermined") for r in rows.values()):
+        raise Missing(f"B0/Np undetermined in ρ = {lo:g}–{hi:g}")
     claim.ensembles = [ctx.name(e)]
     claim.details = rows
     claim.value = float(np.mean(vertices)) if vertices else math.nan

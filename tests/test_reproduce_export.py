@@ -158,7 +158,7 @@ def test_vinit_summaries_keep_the_systems_quantities(tiny_reproduction, tmp_path
     """A vinit/<preset> ensemble is exported with the systems' quantities (the v_init claim
     compares them quantity by quantity) and without snapshots."""
     run = tmp_path / "run"
-    shutil.copytree(tiny_reproduction / "systems", run / "systems")
+    shutil.copytree(tiny_reproduction / "systems" / "mono-static", run / "systems" / "mono-static")
     shutil.copytree(tiny_reproduction / "systems" / "mono-static", run / "vinit" / "mono-static")
     out = tmp_path / "data"
     export_reproduction(run, out, resamples=3)

@@ -80,7 +80,7 @@ LARGE_RHO = 0.85
 SYSTEMS = ("poly-kinetic", "poly-static", "mono-kinetic", "mono-static")
 
 
-# ----------------------------------------------------------------------------- helpers
+# ----------------------------------------------------------------------------- shared readings
 
 
 def _line(x, y, e) -> tuple[float, float]:

@@ -77,3 +77,10 @@ def test_vinit_ensembles_differ_from_their_system_only_in_v_init():
         (config,) = p.configs()
         assert config.v_init == VINIT_SECOND != systems[p.preset].v_init
         assert config.replace(v_init=systems[p.preset].v_init) == systems[p.preset]
+
+
+def test_vinit_ensembles_get_their_own_rho_c_role():
+    from forcetopo.reproduce.uncertainty import ensemble_role
+
+    rows = ensemble_role("vinit/mono-static", {"config": {"preset": "mono-static", "v_init": 0.01}})
+    assert rows == [("vinit", "v_init", 0.01)]

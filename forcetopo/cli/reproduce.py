@@ -165,9 +165,10 @@ def _claims_text(claims) -> str:
     for i, c in enumerate(claims, 1):
         lines.append(f"{i:>3}  {c.verdict:<8}  {c.id:<{width}}  {c.measured}")
         lines.append(f"     {'':<8}  {c.reason}")
-    counts = {v: sum(c.verdict == v for c in claims) for v in ("agree", "disagree", "not yet")}
-    lines.append(f"claims: {counts['agree']} agree, {counts['disagree']} disagree, "
-                 f"{counts['not yet']} not yet")
+    kinds = ("agree", "disagree", "not yet", "not tested")
+    counts = {v: sum(c.verdict == v for c in claims) for v in kinds}
+    lines.append("claims: " + ", ".join(f"{counts[v]} {v}" for v in kinds
+                                        if counts[v] or v != "not tested"))
     return "\n".join(lines)
 
 

@@ -19,8 +19,8 @@ reported, and the interval is NaN when fewer than half of the resamples are fini
     realizations,finite_b0,finite_z,resamples
 
 ``ensemble`` is the directory relative to the root (``systems/poly-static``, ``mu/mu=0.1``);
-``role`` is ``system``, ``mu``, ``rp`` or ``size``; ``key``/``value`` the swept parameter and
-its value. A system that is the base of a sweep has one row per sweep with that key:
+``role`` is ``system``, ``mu``, ``rp``, ``size`` or ``vinit`` (``key=v_init``, a system again at
+the second initial velocity spread); ``key``/``value`` the swept parameter and its value. A system that is the base of a sweep has one row per sweep with that key:
 ``systems/poly-static`` appears as ``key=mu, value=0.5`` and as ``key=rp, value=0.2`` (same
 numbers), ``systems/poly-kinetic`` as ``key=n, value=N`` (the base of the size check); the
 other systems have empty ``key``/``value``. Empty cells are NaN.
@@ -120,7 +120,7 @@ class RhoCRow:
     ensemble : str
         Ensemble directory relative to the reproduction root (POSIX separators).
     role : str
-        ``"system"``, ``"mu"``, ``"rp"`` or ``"size"`` (or ``"other"``).
+        ``"system"``, ``"mu"``, ``"rp"``, ``"size"`` or ``"vinit"`` (or ``"other"``).
     key : str
         Swept parameter (``""`` for a system that is the base of no sweep).
     value : float
@@ -297,6 +297,8 @@ def ensemble_role(relative: str, parameters: Mapping[str, Any]) -> list[tuple[st
         return [(role, str(sweep["key"]), float(sweep["value"]))]
     if top == "size":
         return [("size", "n", float(config.get("n", math.nan)))]
+    if top == "vinit":
+        return [("vinit", "v_init", float(config.get("v_init", math.nan)))]
     if top == "systems":
         preset = config.get("preset")
         if preset == "poly-static":
@@ -328,7 +330,7 @@ def reproduction_rho_c(root: str | Path, *, resamples: int = DEFAULT_RESAMPLES, 
     Returns
     -------
     list of RhoCRow
-        Sorted by role (system, mu, rp, size), then key and value.
+        Sorted by role (system, mu, rp, size, vinit), then key and value.
     """
     from ..ensemble.summary import read_summary
 
@@ -345,7 +347,7 @@ def reproduction_rho_c(root: str | Path, *, resamples: int = DEFAULT_RESAMPLES, 
         unc = ensemble_rho_c_uncertainty(d, resamples=resamples, seed=seed)
         for role, key, value in ensemble_role(relative, read_summary(d).parameters):
             rows.append(RhoCRow(relative, role, key, value, unc))
-    order = {"system": 0, "mu": 1, "rp": 2, "size": 3}
+    order = {"system": 0, "mu": 1, "rp": 2, "size": 3, "vinit": 4}
     rows.sort(key=lambda r: (order.get(r.role, 9), r.key,
                              r.value if math.isfinite(r.value) else -1.0, r.ensemble))
     return rows

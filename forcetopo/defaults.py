@@ -340,6 +340,21 @@ FRICTION = "static"
 #: Largest spread of z in imported 2D data [mean diameters]; more is 3D data, refused.
 Z_TOLERANCE = 1e-6
 
+#: Largest gap between two imported disks listed as a contact, as a fraction of
+#: ``r_i + r_j``: a larger one means the contact rows do not belong to these atoms (wrong id
+#: columns, another frame) and is refused.
+CONTACT_GAP = 0.25
+
+#: Friction coefficient of the import's Coulomb check (``--mu``): ``|ft| <= mu |fn|`` is
+#: expected on nearly every contact row; more than :data:`COULOMB_FRACTION` of the rows
+#: above it is reported (``fn`` and ``ft`` swapped?).
+COULOMB_MU = 1.0
+COULOMB_FRACTION = 0.05
+
+#: A bulk disk reaching past a box side by more than this [mean diameters] with no wall
+#: contact on that side is reported (walls the import did not see, e.g. ``fix wall/gran``).
+EDGE_OVERLAP = 1e-3
+
 # ----------------------------------------------------------------------------- commands
 
 #: ``forcetopo analyze``: thresholds ``F/<F>`` and output directory.

@@ -102,6 +102,9 @@ def test_frames_duplicates_walls_and_averaging(tmp_path):
     result = import_table(p, c, out, options=ImportOptions(box=(-0.5, 3.5, -1, 1), **UNIT))
     run = read_run(out)
     assert result.snapshots == 3 and [s.step for s in run.snapshots] == [0, 10, 20]
+    # the repeated pair of frames 0 and 20 is reported
+    assert result.warnings == [result.warnings[0]] and result.warnings[0].startswith(
+        "2 contact row(s) repeat a pair")
     s0 = run.snapshots[0]
     assert s0.contacts.tolist() == [[0, 1], [1, 2], [3, -2]]  # the repeated pair kept once
     assert s0.force.tolist() == [1.0, 3.0, 2.0, 0.5]
@@ -110,7 +113,7 @@ def test_frames_duplicates_walls_and_averaging(tmp_path):
     out2 = tmp_path / "avg.h5"
     result = import_table(p, c, out2, options=ImportOptions(
         box=(-0.5, 3.5, -1, 1), average=2, **UNIT))
-    assert result.snapshots == 1 and "left out" in result.warnings[0]
+    assert result.snapshots == 1 and "left out" in result.warnings[-1]
     (snap,) = read_run(out2).snapshots
     assert snap.step == 10 and snap.force.tolist() == [0.5, 1.5, 1.0, 0.25]
     assert snap.exposure_steps == 10

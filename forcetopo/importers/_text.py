@@ -16,12 +16,28 @@ import numpy as np
 
 from ..errors import FormatError, InputError
 
-__all__ = ["TextSource", "parse_rows", "file_record", "as_ids"]
+__all__ = ["TextSource", "parse_rows", "file_record", "as_ids", "snippet", "num"]
 
 _GZIP_MAGIC = b"\x1f\x8b"
+_ID_LIMIT = float(2**53)
 #: Bytes read at a time; a frame is parsed chunk by chunk, so this (not the frame) is the
 #: text held in memory.
 _CHUNK_BYTES = 1 << 20
+
+
+def snippet(text: bytes | str, n: int = 40) -> str:
+    """The start of a line of a file, quoted for a message (text, never ``b'...'``)."""
+    if isinstance(text, (bytes, bytearray, memoryview)):
+        text = bytes(text).decode("latin-1")
+    return repr(text[:n])
+
+
+def num(value) -> str:
+    """A number for a message in plain digits (never ``np.float64(...)``): integers as
+    integers, others as Python's shortest ``repr`` of the float."""
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        return str(int(value))
+    return repr(float(value))
 
 
 class TruncatedInput(Exception):
@@ -323,7 +339,7 @@ def parse_rows(lines: list[bytes] | bytes, ncols: int, *, path: str, first_line:
             try:
                 float(v)
             except ValueError:
-                raise FormatError(f"{path}: line {line}: {v[:30]!r} is not a number") from None
+                raise FormatError(f"{path}: line {line}: {snippet(v, 30)} is not a number") from None
     raise FormatError(f"{path}: line {first_line}: unreadable numbers")  # pragma: no cover
 
 
@@ -343,10 +359,17 @@ def file_record(path: str, role: str) -> dict:
 def as_ids(column: np.ndarray, path: str, first_line: int) -> np.ndarray:
     """A parsed column of ids (written as integers or floats) as int64; a value that is not a
     whole number is a FormatError naming its line (``first_line`` is row 0's)."""
+    # ids up to 2**53 are exact in the parsed doubles; beyond, two ids may read as one
+    big = ~(np.abs(column) <= _ID_LIMIT)
+    if big.any():
+        k = int(np.argmax(big))
+        raise FormatError(f"{path}: line {first_line + k}: id {num(column[k])} is beyond "
+                          f"2**53 = {int(_ID_LIMIT)}, the largest id read exactly; renumber "
+                          "the particles (LAMMPS: reset_atom_ids)")
     ids = column.astype(np.int64)
     bad = ids != column
     if bad.any():
         k = int(np.argmax(bad))
-        raise FormatError(f"{path}: line {first_line + k}: id {column[k]!r} is not a whole "
+        raise FormatError(f"{path}: line {first_line + k}: id {num(column[k])} is not a whole "
                           "number")
     return ids

@@ -21,6 +21,7 @@ import numpy as np
 from .. import defaults
 from ..errors import FormatError, InputError
 from ..io.snapshot import Snapshot
+from ._text import num
 
 __all__ = ["RawFrame", "ImportOptions", "ImportResult", "write_import", "BOX_RULES",
            "FRICTIONS"]
@@ -78,6 +79,9 @@ class RawFrame:
         File of the contact rows; ``contacts_line`` is the line of row 0.
     units : str or None
         The source's unit system if the file says (LAMMPS ``ITEM: UNITS``).
+    pairs_twice : bool
+        Every pair is listed twice by design (MercuryDPM: ``i, j`` and ``j, i``), so repeated
+        pairs with equal forces are not reported.
     """
 
     step: int
@@ -99,6 +103,7 @@ class RawFrame:
     contact_points: np.ndarray | None = None
     wall_codes: str = "none"
     units: str | None = None
+    pairs_twice: bool = False
 
 
 @dataclass
@@ -133,6 +138,9 @@ class ImportOptions:
         The source's friction model, for the rattler rule of the measures.
     z_tolerance : float
         Largest spread of z allowed, in mean diameters; more is 3D data and refused.
+    mu : float
+        The source's friction coefficient, for the check ``|ft| <= mu |fn|`` (a warning
+        when more than :data:`forcetopo.defaults.COULOMB_FRACTION` of the rows exceed it).
     """
 
     wall_types: tuple[int, ...] = ()
@@ -146,6 +154,7 @@ class ImportOptions:
     average: int = defaults.AVERAGE
     friction: str = defaults.FRICTION
     z_tolerance: float = defaults.Z_TOLERANCE
+    mu: float = defaults.COULOMB_MU
 
     def check(self) -> None:
         """Raise InputError naming the first bad option."""
@@ -171,6 +180,8 @@ class ImportOptions:
                              f"{self.average}")
         if self.friction not in FRICTIONS:
             raise InputError(f"friction must be 'static' or 'kinetic', got {self.friction!r}")
+        if not (math.isfinite(self.mu) and self.mu > 0):
+            raise InputError(f"mu must be a number > 0, got {self.mu}")
         if not (self.z_tolerance >= 0):
             raise InputError(f"z-tolerance must be >= 0, got {self.z_tolerance}")
         if self.rho is not None:
@@ -232,6 +243,29 @@ class _Converter:
         self.box_rule = None
         self.has_velocities = None
         self.units = None
+        self.repeated = 0  # contact rows repeating a pair with the same force
+        self.coulomb = [0, 0]  # rows with |ft| > mu |fn|, rows checked
+        self.edges: dict[int, list] = {}  # side -> [disk-frames, largest overlap, first at]
+
+    def warnings(self) -> list[str]:
+        """What the checks found over all frames (``docs/import.md``, "Checks")."""
+        out = []
+        if self.repeated:
+            out.append(f"{self.repeated} contact row(s) repeat a pair already listed with the "
+                       "same force (LAMMPS with newton off lists some pairs twice); each pair "
+                       "was kept once")
+        bad, rows = self.coulomb
+        if rows and bad > defaults.COULOMB_FRACTION * rows:
+            out.append(f"|ft| > mu |fn| (mu = {self.opt.mu:g}) on {bad} of {rows} contact rows "
+                       f"({100 * bad / rows:.0f} %): are the fn and ft columns swapped? (give "
+                       "--mu when the source's friction coefficient is larger)")
+        for side in sorted(self.edges):
+            count, worst, where = self.edges[side]
+            out.append(f"{count} disk(s) reach past the {_SIDE_NAMES[side]} box side (by up to "
+                       f"{worst:.3g} mean diameters, first at {where}) with no wall contact "
+                       "there: walls the import does not see (LAMMPS fix wall/gran: give "
+                       "--lammps-log or --walls) or a box that is too small")
+        return out
 
     # -- first frame
     def _first(self, raw: RawFrame) -> None:
@@ -247,8 +281,22 @@ class _Converter:
             if raw.types is None:
                 raise InputError(f"{raw.where}: wall types were given but the file has no "
                                  "'type' column; give wall ids instead")
+            present = np.unique(raw.types)
+            absent = [t for t in opt.wall_types if t not in present]
+            if absent:
+                shown = ", ".join(str(int(t)) for t in present[:20]) + (
+                    ", ..." if present.size > 20 else "")
+                raise InputError(f"{raw.where}: wall type {absent[0]} is not a particle type "
+                                 f"of the file (types present: {shown}); give --wall-types "
+                                 "from those")
             wall |= np.isin(raw.types[order], np.asarray(opt.wall_types, dtype=np.int64))
         if opt.wall_ids:
+            for lo, hi in opt.wall_ids:
+                if not _ranges_mask(ids, [(lo, hi)]).any():
+                    span = f"{lo}-{hi}" if hi != lo else f"{lo}"
+                    raise InputError(f"{raw.where}: no particle has a wall id {span} (ids "
+                                     f"present: {int(ids[0])} to {int(ids[-1])}); check "
+                                     "--wall-ids")
             wall |= _ranges_mask(ids, opt.wall_ids)
         self.wall = wall
         self.n = int(np.count_nonzero(~wall))
@@ -271,6 +319,8 @@ class _Converter:
             raise InputError(f"{raw.where}: box from the walls needs wall particles; give "
                              "wall types or ids, or another box rule")
         self.box_rule = rule
+        self.edge_sides = np.full(4, not (isinstance(rule, str) and rule in ("walls",
+                                                                            "particles")))
         self.has_velocities = raw.velocities is not None
         self.has_omega = raw.omega is not None
         self.has_ft = raw.ft is not None
@@ -302,7 +352,8 @@ class _Converter:
                               f"{raw.step}")
         bulk = ~self.wall
         box = self._box(raw, pos, rad)
-        contacts, fn_k, ft_k, force = self._contacts(raw, ids, pos, box)
+        contacts, fn_k, ft_k, force = self._contacts(raw, ids, pos, rad, box)
+        self._edge_check(raw, pos, rad, box, contacts)
         if self.force_scale is None and np.any(fn_k != 0):  # the first frame with contacts
             self.force_scale = float(np.mean(np.abs(fn_k[fn_k != 0])))
         n = self.n
@@ -326,7 +377,37 @@ class _Converter:
             "rho": float(np.sum(np.pi * (rb / L) ** 2) / area), "where": raw.where,
         }
 
-    def _contacts(self, raw: RawFrame, ids: np.ndarray, pos: np.ndarray, box: np.ndarray):
+    def separation(self, raw: RawFrame, pos: np.ndarray, a: np.ndarray,
+                   b: np.ndarray) -> np.ndarray:
+        """Centre-to-centre vectors ``pos[a] - pos[b]`` [source length] of particle indices
+        (sorted order): the one place that would take the minimum image of a periodic
+        box."""
+        return pos[a] - pos[b]
+
+    def _edge_check(self, raw: RawFrame, pos, rad, box, contacts) -> None:
+        """Count bulk disks reaching past a box side with no wall contact on that side (sides
+        found from the file or given: wall particles' rows are bumpy and the bulk's edge is
+        never passed)."""
+        if not self.edge_sides.any():
+            return
+        L = self.length_scale
+        bulk = ~self.wall
+        p, r = pos[bulk], rad[bulk]
+        past = np.stack([box[0] - (p[:, 0] - r), (p[:, 0] + r) - box[1],
+                         box[2] - (p[:, 1] - r), (p[:, 1] + r) - box[3]], axis=1) / L
+        walled = np.zeros(past.shape, dtype=bool)
+        w = contacts[:, 1] < 0
+        walled[contacts[w, 0], -contacts[w, 1] - 1] = True
+        flagged = (past > defaults.EDGE_OVERLAP) & ~walled & self.edge_sides
+        for side in np.flatnonzero(flagged.any(axis=0)):
+            count = int(np.count_nonzero(flagged[:, side]))
+            worst = float(np.max(past[flagged[:, side], side]))
+            entry = self.edges.setdefault(int(side), [0, 0.0, raw.where])
+            entry[0] += count
+            entry[1] = max(entry[1], worst)
+
+    def _contacts(self, raw: RawFrame, ids: np.ndarray, pos: np.ndarray, rad: np.ndarray,
+                  box: np.ndarray):
         """One row per contact, bulk index first and walls as -1..-4; signed normal force,
         tangential force (None if absent) and each disk's sum of |F_n| [source force]."""
         pairs = np.asarray(raw.pairs, dtype=np.int64).reshape(-1, 2)
@@ -370,6 +451,12 @@ class _Converter:
             k = int(np.argmax(bad))
             raise FormatError(f"{raw.contacts_path}: line {raw.contacts_line + k}: "
                               "non-finite normal force")
+        self_rows = keep & ~code & (pa == pb)
+        if self_rows.any():
+            k = int(np.argmax(self_rows))
+            raise FormatError(f"{raw.contacts_path}: line {raw.contacts_line + k}: a contact "
+                              f"of particle {int(ids[pa[k]])} with itself; check which "
+                              "columns are id1 and id2 (--columns, --lammps-log)")
         # one row per contact (MercuryDPM lists each pair twice; LAMMPS with newton off may)
         partner = np.where(code, pairs[:, 1], pb)  # wall codes are negative: no clash
         lo = np.minimum(pa, partner)
@@ -377,10 +464,12 @@ class _Converter:
         rows = np.flatnonzero(keep)
         span = np.int64(ids.size + 1)  # partners: particle indices >= 0, wall codes < 0
         key = (lo[rows] + span) * (2 * span + np.int64(2**20)) + (hi[rows] + span)
-        _, first_rows = np.unique(key, return_index=True)
+        _, first_rows, inverse = np.unique(key, return_index=True, return_inverse=True)
         del key, lo, hi, partner, keep
         if first_rows.size != rows.size:
+            self._repeats(raw, ids, pairs, fn, ft, rows, first_rows, inverse.reshape(-1))
             rows = np.sort(rows[first_rows])
+        self._distances(raw, ids, pos, rad, pa[rows], pb[rows], code[rows], fn[rows], rows)
         a, b, code, fn_k = a[rows], b[rows], code[rows], fn[rows]
         wall_row = b < 0
         side = np.zeros(rows.size, dtype=np.int64)
@@ -411,7 +500,60 @@ class _Converter:
         if (~wall_row).any():
             force += np.bincount(b[~wall_row], weights=absfn[~wall_row], minlength=n)
         ft_k = None if ft is None else ft[rows]
+        if ft_k is not None:
+            checked = fn_k != 0
+            over = np.abs(ft_k[checked]) > self.opt.mu * np.abs(fn_k[checked]) * (1 + 1e-9)
+            self.coulomb[0] += int(np.count_nonzero(over))
+            self.coulomb[1] += int(np.count_nonzero(checked))
         return contacts, fn_k, ft_k, force
+
+    def _repeats(self, raw, ids, pairs, fn, ft, rows, first_rows, inverse) -> None:
+        """Refuse a pair listed again with another force; count those with the same."""
+        first = rows[first_rows][inverse]  # each kept row's first row of its pair
+        f0, f1 = np.abs(fn[first]), np.abs(fn[rows])
+        other = np.abs(f1 - f0) > 1e-6 * np.maximum(f0, f1)
+        if ft is not None:
+            t0, t1 = ft[first], ft[rows]
+            other |= np.abs(t1 - t0) > 1e-6 * np.maximum(np.maximum(t0, t1), f1)
+        if other.any():
+            k = int(np.argmax(other))
+            r, r0 = int(rows[k]), int(first[k])
+            raise FormatError(
+                f"{raw.contacts_path}: line {raw.contacts_line + r}: the pair {num(pairs[r, 0])}"
+                f", {num(pairs[r, 1])} is listed again with another force (|fn| {num(f1[k])} "
+                f"against {num(f0[k])} at line {raw.contacts_line + r0}); the rows do not "
+                "belong together (check the id and force columns)")
+        if not raw.pairs_twice:
+            self.repeated += int(rows.size - first_rows.size)
+
+    def _distances(self, raw, ids, pos, rad, pa, pb, code, fn, rows) -> None:
+        """Refuse a contact between two particles farther apart than touching allows
+        (:data:`forcetopo.defaults.CONTACT_GAP` of ``r_i + r_j``)."""
+        two = ~code
+        if not two.any():
+            return
+        sep = self.separation(raw, pos, pa[two], pb[two])
+        dist = np.hypot(sep[:, 0], sep[:, 1])
+        reach = rad[pa[two]] + rad[pb[two]]
+        far = ~(dist - reach <= defaults.CONTACT_GAP * reach)
+        if not far.any():
+            return
+        k = int(np.argmax(far))
+        row = int(rows[np.flatnonzero(two)[k]])
+        d = float(np.mean(2 * rad[~self.wall]))
+        why = ("the id columns or the atoms' frame do not match the contacts (--columns, "
+               "--lammps-log)")
+        if raw.box is not None:  # touching across the box: a periodic boundary
+            span = np.array([raw.box[1] - raw.box[0], raw.box[3] - raw.box[2]])
+            wrapped = sep[k] - span * np.round(sep[k] / span)
+            if np.hypot(*wrapped) - reach[k] <= defaults.CONTACT_GAP * reach[k]:
+                why = ("they touch across the box's edge: a periodic box (LAMMPS boundary "
+                       "p), which this import treats as walled")
+        raise FormatError(
+            f"{raw.contacts_path}: line {raw.contacts_line + row}: particles "
+            f"{int(ids[pa[two][k]])} and {int(ids[pb[two][k]])} are listed as a contact "
+            f"(|fn| {num(abs(fn[two][k]))}) but their centres are {dist[k] / d:.4g} mean "
+            f"diameters apart against r_i + r_j = {reach[k] / d:.4g}: {why}")
 
     def _box(self, raw: RawFrame, pos: np.ndarray, rad: np.ndarray) -> np.ndarray:
         rule = self.box_rule
@@ -550,6 +692,7 @@ def write_import(path, frames: Iterable[RawFrame], options: ImportOptions, *,
                 raise FormatError(f"{files[0]['path']}: no complete frame to import")
             raise InputError(f"{files[0]['path']}: {nframes} frame(s), fewer than the "
                              f"{k} averaged into one snapshot; lower the averaging")
+        warnings_out.extend(conv.warnings())
         if window is not None:
             warnings_out.append(f"the last {window['count']} frame(s) (from timestep "
                                 f"{window['first']}) do not fill an averaging window of {k} "

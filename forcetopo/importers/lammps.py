@@ -20,7 +20,7 @@ from typing import Iterator, Sequence
 import numpy as np
 
 from ..errors import FormatError, InputError
-from ._text import TextSource, TruncatedInput, as_ids, file_record
+from ._text import TextSource, TruncatedInput, as_ids, file_record, snippet
 from .frames import ImportOptions, ImportResult, RawFrame, command_line, write_import
 
 __all__ = ["CONTACT_PRESETS", "DumpFrame", "iter_dump", "iter_lammps_frames", "import_lammps",
@@ -80,10 +80,10 @@ def _int(text: bytes, src: TextSource, what: str) -> int:
     try:
         value = float(text.split()[0])
     except (ValueError, IndexError):
-        raise FormatError(f"{src.where()}: expected {what}, got {text[:40]!r}") from None
-    if value != int(value) or value < 0:
+        raise FormatError(f"{src.where()}: expected {what}, got {snippet(text)}") from None
+    if not math.isfinite(value) or value != int(value) or value < 0:
         raise FormatError(f"{src.where()}: {what} must be a whole number >= 0, got "
-                          f"{text.decode('latin-1')!r}")
+                          f"{snippet(text)}")
     return int(value)
 
 
@@ -116,7 +116,7 @@ def iter_dump(src: TextSource, *, kind: str, warn) -> Iterator[DumpFrame]:
                     start = src.line
                     if not text.startswith(b"ITEM:"):
                         raise FormatError(f"{src.where()}: expected 'ITEM: TIMESTEP' (a LAMMPS "
-                                          f"text dump), got {text[:40]!r}")
+                                          f"text dump), got {snippet(text)}")
                 if text.startswith(b"ITEM: TIMESTEP"):
                     line = src.readline()
                     if line is None:
@@ -163,10 +163,10 @@ def iter_dump(src: TextSource, *, kind: str, warn) -> Iterator[DumpFrame]:
                     raise FormatError(f"{src.where()}: this is a {other} file, expected a "
                                       f"{src.what}; check which file is which")
                 elif text.startswith(b"ITEM:"):
-                    raise FormatError(f"{src.where()}: unknown header {text[:40]!r}")
+                    raise FormatError(f"{src.where()}: unknown header {snippet(text)}")
                 else:
                     raise FormatError(f"{src.where()}: expected an 'ITEM:' header line, got "
-                                      f"{text[:40]!r} (more rows than NUMBER OF "
+                                      f"{snippet(text)} (more rows than NUMBER OF "
                                       f"{kind} says?)")
             if step is None or count is None:
                 raise FormatError(f"{src.where()}: frame without ITEM: TIMESTEP or ITEM: "

@@ -32,7 +32,8 @@ from typing import Iterator
 import numpy as np
 
 from ..errors import FormatError
-from ._text import GzipStream, TextSource, TruncatedInput, file_record, parse_rows
+from ._text import (GzipStream, TextSource, TruncatedInput, file_record, num, parse_rows,
+                    snippet)
 from .frames import ImportOptions, ImportResult, RawFrame, command_line, write_import
 
 __all__ = ["iter_data_frames", "iter_fstat_frames", "iter_mercurydpm_frames",
@@ -56,7 +57,7 @@ def iter_data_frames(src: TextSource, warn) -> Iterator[dict]:
                 values = [float(v) for v in head.split()]
             except ValueError:
                 raise FormatError(f"{src.where()}: expected a time-step header 'N time xmin "
-                                  f"zmin xmax zmax', got {head[:40]!r}") from None
+                                  f"zmin xmax zmax', got {snippet(head)}") from None
             if len(values) == 6:
                 layout, box = "2d", np.array([values[2], values[4], values[3], values[5]])
                 ncols = 8
@@ -69,13 +70,13 @@ def iter_data_frames(src: TextSource, warn) -> Iterator[dict]:
                                   "says?)")
             n = values[0]
             if n != int(n) or n < 0:
-                raise FormatError(f"{src.where()}: particle count {values[0]!r} is not a whole "
+                raise FormatError(f"{src.where()}: particle count {num(values[0])} is not a whole "
                                   "number")
             rows, first, cut = src.read_rows(int(n), ncols)
             if cut or rows.shape[0] < n:
                 raise TruncatedInput(f"{rows.shape[0]} of {int(n)} particle lines")
         except TruncatedInput as exc:
-            tail = (f"imported up to time {previous!r}" if previous is not None
+            tail = (f"imported up to time {num(previous)}" if previous is not None
                     else "no frame before it")
             warn(f"{src.path}: the last frame (line {src.line}) is truncated ({exc}); {tail}")
             return
@@ -162,7 +163,7 @@ def iter_fstat_frames(src: TextSource, warn) -> Iterator[dict]:
                 heads, line = header
                 if not heads[0].startswith(b"#"):
                     raise FormatError(f"{src.path}: line {line}: expected a '# time "
-                                      f"fstatVersion' line, got {heads[0][:40]!r}")
+                                      f"fstatVersion' line, got {snippet(heads[0])}")
                 if not (heads[1].startswith(b"#") and heads[2].startswith(b"#")):
                     raise FormatError(f"{src.path}: line {line + 1}: a time step's header is "
                                       "three lines starting with '#'")
@@ -170,12 +171,12 @@ def iter_fstat_frames(src: TextSource, warn) -> Iterator[dict]:
                     time = float(heads[0][1:].split()[0])
                 except (ValueError, IndexError):
                     raise FormatError(f"{src.path}: line {line}: no time in "
-                                      f"{heads[0][:40]!r}") from None
+                                      f"{snippet(heads[0])}") from None
                 lines, first, unterminated = reader.body()
                 if unterminated:
                     raise TruncatedInput(f"line {first + len(lines) - 1} has no line end")
             except TruncatedInput as exc:
-                tail = (f"imported up to time {previous!r}" if previous is not None
+                tail = (f"imported up to time {num(previous)}" if previous is not None
                         else "no frame before it")
                 warn(f"{src.path}: the last frame is truncated ({exc}); {tail}")
                 return
@@ -206,22 +207,22 @@ def iter_mercurydpm_frames(data: str, fstat: str, *, dt: float | None = None
             f = next(fframes, None) if d is not None else None
             if d is None or f is None:
                 if d is not None and not warnings:
-                    raise FormatError(f"{data}: line {d['line']}: time {d['time']!r} has no "
+                    raise FormatError(f"{data}: line {d['line']}: time {num(d['time'])} has no "
                                       f"time step in {fstat} (it ended)")
                 if d is None and not warnings:
                     extra = next(fframes, None)
                     if extra is not None:
                         raise FormatError(f"{fstat}: line {extra['line']}: time "
-                                          f"{extra['time']!r} has no time step in {data}")
+                                          f"{num(extra['time'])} has no time step in {data}")
                 break
             if not _same_time(d["time"], f["time"]):
-                raise FormatError(f"{fstat}: line {f['line']}: time {f['time']!r}, but the "
-                                  f".data time step is {d['time']!r} ({data}: line "
+                raise FormatError(f"{fstat}: line {f['line']}: time {num(f['time'])}, but the "
+                                  f".data time step is {num(d['time'])} ({data}: line "
                                   f"{d['line']}); the two files must hold the same time steps")
             rows = d["rows"]
             if rows.shape[0] == 0:
                 raise FormatError(f"{data}: line {d['line']}: empty frame (no particles) at "
-                                  f"time {d['time']!r}")
+                                  f"time {num(d['time'])}")
             if d["layout"] == "2d":
                 pos, vel = rows[:, [0, 1]], rows[:, [2, 3]]
                 rad, omega, z = rows[:, 4], rows[:, 6], None
@@ -250,7 +251,7 @@ def iter_mercurydpm_frames(data: str, fstat: str, *, dt: float | None = None
                 box=d["box"], pairs=ints, fn=c[:, 8], ft=c[:, 9],
                 contact_points=points, wall_codes="geometric",
                 where=f"{data}: line {d['line']}", contacts_path=fstat,
-                contacts_line=f["first"],
+                contacts_line=f["first"], pairs_twice=True,
             )
             index += 1
     yield from warnings

@@ -16,7 +16,7 @@ from typing import Iterator
 import numpy as np
 
 from ..errors import FormatError
-from ._text import TextSource, TruncatedInput, as_ids, file_record, parse_rows
+from ._text import TextSource, TruncatedInput, as_ids, file_record, parse_rows, snippet
 from .frames import ImportOptions, ImportResult, RawFrame, command_line, write_import
 
 __all__ = ["iter_table_frames", "import_table"]
@@ -35,7 +35,7 @@ def _header(src: TextSource, required, optional) -> dict[str, int]:
     names = [v.strip().lower() for v in text.decode("latin-1").split(",")]
     missing = [n for n in required if n not in names]
     if missing:
-        raise FormatError(f"{src.where()}: header {text.decode('latin-1')!r} lacks column "
+        raise FormatError(f"{src.where()}: header {snippet(text, 200)} lacks column "
                           f"{missing[0]!r}; {src.what} needs {','.join(required)} (optional "
                           f"{','.join(optional)})")
     return {n: names.index(n) for n in names}

@@ -13,7 +13,9 @@ in the order given). The two dumps are matched frame by frame by timestep.
 
 from __future__ import annotations
 
+import glob
 import math
+import os
 from dataclasses import dataclass
 from typing import Iterator, Sequence
 
@@ -203,6 +205,74 @@ def _chain(paths: Sequence[str], what: str, kind: str, warn) -> Iterator[DumpFra
             if truncated and k < len(paths) - 1:
                 raise FormatError(f"{path}: truncated, but more files follow it; repair or "
                                   "leave out this file")
+
+
+def first_timestep(path: str, what: str) -> int:
+    """The timestep of the first frame of a dump file (its first ``ITEM: TIMESTEP``).
+
+    Raises
+    ------
+    FormatError
+        For an empty file (blamed on this file, whichever the other is) or one that does
+        not start with ``ITEM: TIMESTEP``.
+    """
+    with TextSource(path, what) as src:
+        try:
+            seen = False
+            while True:  # ITEM: UNITS and ITEM: TIME (and their values) may come first
+                text = src.readline()
+                if text is None:
+                    if seen:
+                        raise FormatError(f"{src.where()}: no ITEM: TIMESTEP in the first "
+                                          f"frame's header; expected a {what}")
+                    size = os.path.getsize(path)
+                    raise FormatError(f"{path}: line {src.line + 1}: empty file ({size} "
+                                      f"bytes), expected a {what}")
+                if not text.strip():
+                    continue
+                if text.startswith(b"ITEM: TIMESTEP"):
+                    break
+                if not text.startswith(b"ITEM:") and not seen:
+                    raise FormatError(f"{src.where()}: expected 'ITEM: TIMESTEP' (a LAMMPS "
+                                      f"text dump), got {snippet(text)}")
+                if text.startswith((b"ITEM: NUMBER", b"ITEM: ATOMS", b"ITEM: ENTRIES",
+                                    b"ITEM: BOX")):
+                    raise FormatError(f"{src.where()}: no ITEM: TIMESTEP in the first "
+                                      f"frame's header; expected a {what}")
+                seen = True
+            line = src.readline()
+        except TruncatedInput:
+            line = None
+        if line is None:
+            raise FormatError(f"{src.where()}: the file ends after its first line; expected a "
+                              f"{what}")
+        return _int(line, src, "a timestep")
+
+
+def order_dump_files(paths: Sequence[str], what: str, info: dict | None = None,
+                     role: str = "") -> list[str]:
+    """The dump files of one stream in the order of their first timesteps.
+
+    LAMMPS names one file per frame ``dump.*`` with the timestep for ``*``, which the shell
+    sorts as text (``dump.1000`` before ``dump.200``). A pattern with ``*`` that names no
+    file is expanded here. When the order changes it is recorded in ``info``.
+    """
+    expanded: list[str] = []
+    for p in paths:
+        if not os.path.exists(p) and any(c in p for c in "*?["):
+            found = glob.glob(p)
+            if not found:
+                raise InputError(f"{p}: no file matches; check the pattern of the {what}")
+            expanded.extend(found)
+        else:
+            expanded.append(p)
+    steps = [first_timestep(p, what) for p in expanded]
+    order = sorted(range(len(expanded)), key=lambda k: steps[k])
+    ordered = [expanded[k] for k in order]
+    if info is not None and ordered != list(paths):
+        info.setdefault("file_order", {})[role] = (
+            "sorted by first timestep" if len(ordered) > 1 else "pattern expanded")
+    return ordered
 
 
 def parse_columns(spec: str | None) -> dict[str, str] | None:
@@ -405,11 +475,12 @@ def import_lammps(atoms: str | Sequence[str], contacts: str | Sequence[str], out
         else list(atoms)
     contacts = [contacts] if isinstance(contacts, (str, bytes)) or \
         hasattr(contacts, "__fspath__") else list(contacts)
-    atoms = [str(p) for p in atoms]
-    contacts = [str(p) for p in contacts]
-    for p in atoms + contacts:  # missing files: one error before anything is read
-        TextSource(p, "LAMMPS dump").close()
     info: dict = {}
+    # missing or empty files: one error before anything is read; files in timestep order
+    atoms = order_dump_files([str(p) for p in atoms], "LAMMPS atoms dump (dump custom)",
+                             info, "atoms")
+    contacts = order_dump_files([str(p) for p in contacts],
+                                "LAMMPS contacts dump (dump local)", info, "contacts")
     files = [file_record(p, "atoms") for p in atoms] + \
             [file_record(p, "contacts") for p in contacts]
     frames = iter_lammps_frames(atoms, contacts, columns=columns, info=info)

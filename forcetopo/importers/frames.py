@@ -82,6 +82,12 @@ class RawFrame:
     pairs_twice : bool
         Every pair is listed twice by design (MercuryDPM: ``i, j`` and ``j, i``), so repeated
         pairs with equal forces are not reported.
+    distances : (M,) ndarray or None
+        Centre distance of each contact row as the source wrote it (LAMMPS ``pair/local
+        dist``), checked against the positions; NaN where not known.
+    wall_planes : (4,) ndarray or None
+        Flat walls' lines (left, right, bottom, top; NaN where none) [source length]: LAMMPS
+        ``fix wall/gran xplane/yplane``.
     """
 
     step: int
@@ -104,6 +110,8 @@ class RawFrame:
     wall_codes: str = "none"
     units: str | None = None
     pairs_twice: bool = False
+    distances: np.ndarray | None = None
+    wall_planes: np.ndarray | None = None
 
 
 @dataclass
@@ -116,9 +124,10 @@ class ImportOptions:
         Particle types that are wall particles (LAMMPS ``type``).
     wall_ids : tuple of (int, int)
         Inclusive id ranges of wall particles.
-    box : str or (4,) tuple of float
-        A rule of :data:`BOX_RULES` or ``(xlo, xhi, ylo, yhi)``: the region between the
-        walls' inner lines [source length].
+    box : str or (4,) tuple
+        A rule of :data:`BOX_RULES` for every side, or one entry per side ``(xlo, xhi, ylo,
+        yhi)``, each a number [source length] or a rule (``("walls", "walls", "walls",
+        "particles")``: an open top): the region between the walls' inner lines.
     rho : sequence of float, optional
         The packing fraction of every snapshot written, instead of the one from the box.
     length_scale : float, optional
@@ -163,11 +172,19 @@ class ImportOptions:
                 raise InputError(f"box must be one of {', '.join(BOX_RULES)} or "
                                  f"X0,X1,Y0,Y1, got {self.box!r}")
         else:
-            b = tuple(float(v) for v in self.box)
-            if len(b) != 4 or not all(math.isfinite(v) for v in b) or not (
-                    b[0] < b[1] and b[2] < b[3]):
-                raise InputError(f"box must be X0,X1,Y0,Y1 with X0 < X1 and Y0 < Y1, got "
-                                 f"{self.box!r}")
+            b = tuple(self.box)
+            ok = len(b) == 4 and all(
+                (isinstance(v, str) and v in BOX_RULES) or (
+                    not isinstance(v, str) and math.isfinite(float(v))) for v in b)
+            if ok:
+                for lo, hi in ((b[0], b[1]), (b[2], b[3])):
+                    if not isinstance(lo, str) and not isinstance(hi, str) and \
+                            not float(lo) < float(hi):
+                        ok = False
+            if not ok:
+                raise InputError(f"box must be X0,X1,Y0,Y1 with X0 < X1 and Y0 < Y1, each a "
+                                 f"number or one of {', '.join(BOX_RULES)}; got "
+                                 f"{list(self.box)}")
         for name in ("length_scale", "force_scale", "dt"):
             v = getattr(self, name)
             if v is not None and not (math.isfinite(v) and v > 0):
@@ -243,13 +260,14 @@ class _Converter:
         self.box_rule = None
         self.has_velocities = None
         self.units = None
+        self.notes: list[str] = []  # said once, in the import's warnings
         self.repeated = 0  # contact rows repeating a pair with the same force
         self.coulomb = [0, 0]  # rows with |ft| > mu |fn|, rows checked
         self.edges: dict[int, list] = {}  # side -> [disk-frames, largest overlap, first at]
 
     def warnings(self) -> list[str]:
         """What the checks found over all frames (``docs/import.md``, "Checks")."""
-        out = []
+        out = list(self.notes)
         if self.repeated:
             out.append(f"{self.repeated} contact row(s) repeat a pair already listed with the "
                        "same force (LAMMPS with newton off lists some pairs twice); each pair "
@@ -312,15 +330,7 @@ class _Converter:
         if not (self.length_scale > 0):
             raise FormatError(f"{raw.where}: the particles' mean diameter is "
                               f"{self.length_scale}; radii must be > 0")
-        rule = opt.box
-        if rule == "auto":
-            rule = "walls" if wall.any() else ("file" if raw.box is not None else "particles")
-        if rule == "walls" and not wall.any():
-            raise InputError(f"{raw.where}: box from the walls needs wall particles; give "
-                             "wall types or ids, or another box rule")
-        self.box_rule = rule
-        self.edge_sides = np.full(4, not (isinstance(rule, str) and rule in ("walls",
-                                                                            "particles")))
+        self._side_rules(raw, raw.positions[order], wall)
         self.has_velocities = raw.velocities is not None
         self.has_omega = raw.omega is not None
         self.has_ft = raw.ft is not None
@@ -376,6 +386,52 @@ class _Converter:
             "wall_positions": inner + np.array([-0.5, 0.5, -0.5, 0.5]),
             "rho": float(np.sum(np.pi * (rb / L) ** 2) / area), "where": raw.where,
         }
+
+    def _side_rules(self, raw: RawFrame, pos: np.ndarray, wall: np.ndarray) -> None:
+        """Each box side's rule: a number, ``file``, ``particles``, ``walls`` (the wall
+        particles' inner edge) or ``planes`` (a flat wall's line); ``auto`` resolved."""
+        opt = self.opt
+        rules = [opt.box] * 4 if isinstance(opt.box, str) else list(opt.box)
+        planes = (np.full(4, np.nan) if raw.wall_planes is None
+                  else np.asarray(raw.wall_planes, dtype=float))
+        has_wp = np.zeros(4, dtype=bool)
+        if wall.any():
+            wp = pos[wall]
+            hull = np.array([wp[:, 0].min(), wp[:, 0].max(), wp[:, 1].min(), wp[:, 1].max()])
+            has_wp[np.unique(nearest_side(wp, hull))] = True
+        walled = has_wp | np.isfinite(planes)
+        resolved: list = []
+        for s, rule in enumerate(rules):
+            if rule == "auto":
+                if walled.any():
+                    rule = "walls" if walled[s] else "particles"
+                    if not walled[s]:
+                        self.notes.append(f"the {_SIDE_NAMES[s]} side has no wall: its box "
+                                          "line is the bulk disks' outer edge (--box to choose)")
+                else:
+                    rule = "file" if raw.box is not None else "particles"
+            if rule == "walls":
+                if has_wp[s]:
+                    rule = "walls"
+                elif np.isfinite(planes[s]):
+                    rule = "planes"
+                else:
+                    what = "no wall particle" if wall.any() else "no wall particle or flat wall"
+                    raise InputError(
+                        f"{raw.where}: {what} on the {_SIDE_NAMES[s]} side, so the box cannot "
+                        "be found from the walls there; give that side another rule, e.g. "
+                        "--box walls,walls,walls,particles for an open top")
+            if rule == "file" and raw.box is None:
+                raise InputError(f"{raw.where}: the file gives no box; use box 'particles', "
+                                 "'walls' or X0,X1,Y0,Y1")
+            resolved.append(rule if isinstance(rule, str) else float(rule))
+        self.sides = resolved
+        self.planes = planes
+        named = [r if isinstance(r, str) else "given" for r in resolved]
+        named = ["walls" if r == "planes" else r for r in named]
+        self.box_rule = named[0] if len(set(named)) == 1 else "per side"
+        self.edge_sides = np.array([r in ("file", "planes") or not isinstance(r, str)
+                                    for r in resolved])
 
     def separation(self, raw: RawFrame, pos: np.ndarray, a: np.ndarray,
                    b: np.ndarray) -> np.ndarray:
@@ -535,6 +591,17 @@ class _Converter:
         sep = self.separation(raw, pos, pa[two], pb[two])
         dist = np.hypot(sep[:, 0], sep[:, 1])
         reach = rad[pa[two]] + rad[pb[two]]
+        if raw.distances is not None:  # the source's own distance (pair/local dist)
+            given = np.asarray(raw.distances, dtype=float)[rows][two]
+            off = np.abs(given - dist) > 1e-3 * reach
+            if off.any():
+                k = int(np.argmax(off))
+                row = int(rows[np.flatnonzero(two)[k]])
+                raise FormatError(
+                    f"{raw.contacts_path}: line {raw.contacts_line + row}: the contact's dist "
+                    f"column says {num(given[k])} but particles {int(ids[pa[two][k]])} and "
+                    f"{int(ids[pb[two][k]])} are {num(dist[k])} apart: the id columns or the "
+                    "atoms' frame do not match the contacts (--columns, --lammps-log)")
         far = ~(dist - reach <= defaults.CONTACT_GAP * reach)
         if not far.any():
             return
@@ -556,38 +623,51 @@ class _Converter:
             f"diameters apart against r_i + r_j = {reach[k] / d:.4g}: {why}")
 
     def _box(self, raw: RawFrame, pos: np.ndarray, rad: np.ndarray) -> np.ndarray:
-        rule = self.box_rule
         bulk = ~self.wall
-        if not isinstance(rule, str):
-            return np.asarray(rule, dtype=np.float64)
-        if rule == "file":
-            if raw.box is None:
-                raise InputError(f"{raw.where}: the file gives no box; use box 'particles', "
-                                 "'walls' or X0,X1,Y0,Y1")
-            return np.asarray(raw.box, dtype=np.float64)
         p, r = pos[bulk], rad[bulk]
-        edges = np.array([np.min(p[:, 0] - r), np.max(p[:, 0] + r),
-                          np.min(p[:, 1] - r), np.max(p[:, 1] + r)])
-        if rule == "particles":
-            return edges
+        box = np.empty(4)
+        inner = None
+        for s, rule in enumerate(self.sides):
+            if not isinstance(rule, str):
+                box[s] = rule
+            elif rule == "file":
+                if raw.box is None:
+                    raise InputError(f"{raw.where}: the file gives no box; use box "
+                                     "'particles', 'walls' or X0,X1,Y0,Y1")
+                box[s] = raw.box[s]
+            elif rule == "planes":
+                box[s] = self.planes[s]
+            elif rule == "particles":
+                box[s] = (np.min(p[:, 0] - r), np.max(p[:, 0] + r), np.min(p[:, 1] - r),
+                          np.max(p[:, 1] + r))[s]
+            else:
+                if inner is None:
+                    inner = self._wall_particle_lines(pos, rad)
+                if math.isnan(inner[s]):
+                    raise InputError(f"{raw.where}: no wall particle on the "
+                                     f"{_SIDE_NAMES[s]} side, so the box cannot be found from "
+                                     "the walls; give --box")
+                box[s] = inner[s]
+        if not (box[0] < box[1] and box[2] < box[3]):
+            raise FormatError(f"{raw.where}: the box sides {[float(v) for v in box]} do not "
+                              "enclose a box")
+        return box
+
+    def _wall_particle_lines(self, pos: np.ndarray, rad: np.ndarray) -> np.ndarray:
+        """Per side the median inner edge of its wall particles (NaN for a side without)."""
         wp, wr = pos[self.wall], rad[self.wall]
         # each wall particle belongs to the nearest side of the wall particles' own bounding
         # box (the bulk's may be far from a wall it does not touch); the median of the inner
         # edges per side ignores the few corner particles given to the other row
         hull = np.array([wp[:, 0].min(), wp[:, 0].max(), wp[:, 1].min(), wp[:, 1].max()])
         side = nearest_side(wp, hull)
-        box = np.empty(4)
+        out = np.full(4, np.nan)
         inward = (wp[:, 0] + wr, wp[:, 0] - wr, wp[:, 1] + wr, wp[:, 1] - wr)
         for s in range(4):
             on = side == s
-            if not on.any():
-                raise InputError(f"{raw.where}: no wall particle on the {_SIDE_NAMES[s]} side, "
-                                 "so the box cannot be found from the walls; give --box")
-            box[s] = np.median(inward[s][on])
-        if not (box[0] < box[1] and box[2] < box[3]):
-            raise FormatError(f"{raw.where}: the walls' inner lines {box.tolist()} do not "
-                              "enclose a box")
-        return box
+            if on.any():
+                out[s] = np.median(inward[s][on])
+        return out
 
 
 def _snapshot(frames_sum: dict, last: dict, count: int, first_step: int, force_scale: float,
@@ -705,7 +785,7 @@ def write_import(path, frames: Iterable[RawFrame], options: ImportOptions, *,
         config = {"n": conv.n, "kt": kt, "mu": kt, "friction": options.friction,
                   "dt": (options.dt / options.time_scale) if options.dt else math.nan,
                   "preset": "", "imported": source_format}
-        box_rule = conv.box_rule if isinstance(conv.box_rule, str) else "given"
+        box_rule = conv.box_rule
         provenance = {
             "source_format": source_format,
             "files": files,
@@ -728,7 +808,8 @@ def write_import(path, frames: Iterable[RawFrame], options: ImportOptions, *,
                       "ids": [list(r) for r in options.wall_ids],
                       "wall_particles": int(np.count_nonzero(conv.wall))},
             "box": {"rule": box_rule,
-                    "given": None if isinstance(options.box, str) else list(options.box)},
+                    "given": None if isinstance(options.box, str) else list(options.box),
+                    "sides": dict(zip(_SIDE_NAMES, conv.sides))},
             "rho": "given" if rhos is not None else "box",
             "averaging": {"frames": k, "mode": "instantaneous" if k == 1 else
                           "mean of consecutive blocks of frames, snapshot at the last"},

@@ -40,8 +40,8 @@ CONTACT_PRESETS: dict[str, dict[str, str]] = {
                  "fty": "c_gran[8]", "ftz": "c_gran[9]"},
     "plain": {"id1": "id1", "id2": "id2", "fn": "fn", "ft": "ft"},
 }
-_ROLES = ("id1", "id2", "fn", "fnx", "fny", "fnz", "ft", "ftx", "fty", "ftz")
-_OPTIONAL = {"ft", "fnz", "ftx", "fty", "ftz"}
+_ROLES = ("id1", "id2", "fn", "fnx", "fny", "fnz", "ft", "ftx", "fty", "ftz", "dist")
+_OPTIONAL = {"ft", "fnz", "ftx", "fty", "ftz", "dist"}
 
 
 @dataclass
@@ -292,28 +292,53 @@ def parse_columns(spec: str | None) -> dict[str, str] | None:
     return out
 
 
-def _contact_mapping(columns: list[str], given: dict[str, str] | None, frame: DumpFrame):
-    """Role -> column index for a contacts header."""
+def _hint(columns: list[str], data: np.ndarray) -> str:
+    """What to give when the contact columns are not known, from the file's own header."""
+    whole = [c for k, c in enumerate(columns) if data.shape[0] and np.all(
+        (data[:, k] == np.round(data[:, k])) & (data[:, k] >= 1))]
+    ids = f" (whole numbers >= 1, ids?: {', '.join(whole)})" if whole else ""
+    return (f"give --lammps-log log.lammps (its compute lines say what each column is) or "
+            f"--columns id1=COLUMN,id2=COLUMN,fn=COLUMN[,ft=COLUMN] with the columns of this "
+            f"file: {' '.join(columns)}{ids} (docs/import.md)")
+
+
+def _contact_mapping(columns: list[str], given: dict[str, str] | None, frame: DumpFrame,
+                     script=None):
+    """Role -> column index for a contacts header: ``given``, else from the script's
+    computes, else a preset of :data:`CONTACT_PRESETS`. Returns the indices, the mapping by
+    name and where it came from."""
+    where = f"{frame.path}: line {frame.first_row_line - 1}"
+    origin = "given"
+    if given is None and script is not None:
+        from .lammps_log import contact_columns
+
+        roles, meanings = contact_columns(script, columns)
+        if "id1" in roles and "id2" in roles and (
+                "fn" in roles or ("fnx" in roles and "fny" in roles)):
+            given, origin = roles, meanings
+        else:
+            raise FormatError(
+                f"{where}: {script.path} does not say which contact columns are the ids and "
+                f"normal force (found {', '.join(f'{r}={c}' for r, c in roles.items()) or 'none'}"
+                f"); {_hint(columns, frame.data)}")
     if given is None:
         for name, preset in CONTACT_PRESETS.items():
             required = {r: c for r, c in preset.items() if r not in _OPTIONAL}
             if all(c in columns for c in required.values()):
                 given = {r: c for r, c in preset.items() if c in columns}
+                origin = f"preset {name}"
                 break
         else:
-            raise FormatError(
-                f"{frame.path}: line {frame.first_row_line - 1}: cannot tell which contact "
-                f"columns are the ids and forces ({' '.join(columns)}); name them, e.g. "
-                "--columns id1=c_pl[1],id2=c_pl[2],fn=c_pf[1],ft=c_pf[2] (docs/import.md)")
+            raise FormatError(f"{where}: cannot tell which contact columns are the ids and "
+                              f"forces ({' '.join(columns)}); {_hint(columns, frame.data)}")
     missing = [c for c in given.values() if c not in columns]
     if missing:
-        raise FormatError(f"{frame.path}: line {frame.first_row_line - 1}: no column "
-                          f"{missing[0]!r} in {' '.join(columns)}")
+        raise FormatError(f"{where}: no column {missing[0]!r} in {' '.join(columns)}")
     if "id1" not in given or "id2" not in given:
         raise InputError("contact columns need id1 and id2")
     if "fn" not in given and not ("fnx" in given and "fny" in given):
         raise InputError("contact columns need fn, or fnx and fny (a normal-force vector)")
-    return {role: columns.index(name) for role, name in given.items()}, given
+    return {role: columns.index(name) for role, name in given.items()}, given, origin
 
 
 def _atom_mapping(frame: DumpFrame) -> dict[str, int]:
@@ -342,7 +367,8 @@ def _atom_mapping(frame: DumpFrame) -> dict[str, int]:
 
 def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
                        columns: dict[str, str] | None = None,
-                       info: dict | None = None) -> Iterator[RawFrame | str]:
+                       info: dict | None = None, script=None,
+                       walls=None) -> Iterator[RawFrame | str]:
     """Yield :class:`RawFrame` objects from LAMMPS/LIGGGHTS dumps (and warnings as str).
 
     Parameters
@@ -354,7 +380,16 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
         :data:`CONTACT_PRESETS` that matches the header.
     info : dict, optional
         Filled with the column mappings used, for provenance.
+    script : LammpsScript, optional
+        The run's input script or log (:func:`.lammps_log.read_lammps_script`): the contact
+        columns from its computes, and its ``fix wall/gran`` walls.
+    walls : WallPlanes, optional
+        Flat walls (``--walls``); default those of ``script``.
     """
+    if walls is None and script is not None:
+        from .lammps_log import wall_planes
+
+        walls = wall_planes(script)
     warnings: list[str] = []
     atom_frames = _chain(list(atoms), "LAMMPS atoms dump (dump custom)", "ATOMS",
                          warnings.append)
@@ -382,13 +417,18 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
                               f"dump's frame is timestep {fa.step} ({fa.path}: line "
                               f"{fa.line}); the two dumps must hold the same timesteps")
         if amap is None or fa.columns != amap[0]:
-            amap = (fa.columns, _atom_mapping(fa))
+            amap = (fa.columns, _atom_mapping(fa), _wall_mapping(fa, walls, warnings))
+            if info is not None and walls is not None:
+                info["walls"] = {"sides": walls.sides, "from": walls.source,
+                                 "contact_columns": {f: [fa.columns[k] for k in cols]
+                                                     for f, (_, cols) in amap[2].items()}}
         if cmap is None or fc.columns != cmap[0]:
-            idx, used = _contact_mapping(fc.columns, columns, fc)
+            idx, used, origin = _contact_mapping(fc.columns, columns, fc, script)
             cmap = (fc.columns, idx)
             if info is not None:
                 info["atom_columns"] = fa.columns
                 info["contact_columns"] = used
+                info["contact_columns_from"] = origin
         a, am = fa.data, amap[1]
         if a.shape[0] == 0:
             raise FormatError(f"{fa.path}: line {fa.line}: empty frame (no atoms) at timestep "
@@ -412,6 +452,21 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
         elif "ftx" in cm and "fty" in cm:
             comps = [c[:, cm[k]] for k in ("ftx", "fty", "ftz") if k in cm]
             ft = np.sqrt(sum(v * v for v in comps))
+        dist = c[:, cm["dist"]].copy() if "dist" in cm else None
+        codes = "none"
+        if amap[2]:
+            wp, wfn, wft = _wall_rows(a, amap[2], ids, pos, walls)
+            if wp.shape[0]:
+                if np.any(pairs < 0):
+                    k = int(np.argmax(np.any(pairs < 0, axis=1)))
+                    raise FormatError(f"{fc.path}: line {fc.first_row_line + k}: a negative "
+                                      "particle id")
+                pairs = np.concatenate([pairs, wp])
+                fn = np.concatenate([fn, wfn])
+                ft = None if ft is None else np.concatenate([ft, wft])
+                dist = None if dist is None else np.concatenate(
+                    [dist, np.full(wfn.size, np.nan)])
+                codes = "forcetopo"
         frame = RawFrame(
             step=fa.step, time=fa.time, ids=ids, positions=pos, radii=radius.copy(),
             types=(as_ids(a[:, am["type"]], fa.path, fa.first_row_line)
@@ -422,11 +477,63 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
             ft=None if ft is None else ft.copy(),
             where=f"{fa.path}: line {fa.line}", contacts_path=fc.path,
             contacts_line=fc.first_row_line, units=fa.units or fc.units,
+            wall_codes=codes, distances=dist,
+            wall_planes=None if walls is None else np.asarray(walls.sides, dtype=float),
         )
         del fa, fc, a, c, radius, fn, ft  # only the columns used stay while it is converted
         frames = [frame]
         del frame
         yield frames.pop()
+
+
+def _wall_mapping(frame: DumpFrame, walls, warnings: list) -> dict:
+    """Fix ID -> (axis, column indices of in-contact, fx, fy) of the ``fix wall/gran``
+    contact columns ``f_ID[1..3]`` in an atoms header; a fix without them is reported."""
+    out = {}
+    if walls is None:
+        return out
+    for fid, axis in walls.fixes.items():
+        names = [f"f_{fid}[{k}]" for k in (1, 2, 3)]
+        if all(n in frame.columns for n in names):
+            out[fid] = (axis, [frame.columns.index(n) for n in names])
+        else:
+            note = (f"{frame.path}: line {frame.first_row_line - 1}: the atoms dump has no "
+                    f"columns {' '.join(names)} (fix {fid} wall/gran ... contacts): the "
+                    f"contacts with the {axis}plane walls are not imported")
+            if note not in warnings:
+                warnings.append(note)
+    return out
+
+
+def _wall_rows(a: np.ndarray, wmap: dict, ids: np.ndarray, pos: np.ndarray, walls):
+    """Wall contacts from the per-atom ``fix wall/gran ... contacts`` columns: (id, code)
+    pairs (codes -1..-4: left, right, bottom, top), signed normal and tangential force.
+
+    The wall is the fix's plane nearer to the particle; the normal force is the component of
+    the wall's force on the particle along the plane's inward normal (positive repulsive).
+    """
+    pairs, fns, fts = [], [], []
+    for axis, (kflag, kx, ky) in wmap.values():
+        on = a[:, kflag] != 0
+        if not on.any():
+            continue
+        f = a[on][:, [kx, ky]]
+        ax = 0 if axis == "x" else 1
+        lo, hi = walls.sides[2 * ax], walls.sides[2 * ax + 1]
+        c = pos[on, ax]
+        if math.isnan(hi):
+            upper = np.zeros(c.size, dtype=bool)
+        elif math.isnan(lo):
+            upper = np.ones(c.size, dtype=bool)
+        else:
+            upper = np.abs(c - hi) < np.abs(c - lo)
+        side = 2 * ax + upper.astype(np.int64)
+        pairs.append(np.stack([ids[on], -(side + 1)], axis=1))
+        fns.append(np.where(upper, -f[:, ax], f[:, ax]))
+        fts.append(np.abs(f[:, 1 - ax]))
+    if not pairs:
+        return np.empty((0, 2), dtype=np.int64), np.empty(0), np.empty(0)
+    return np.concatenate(pairs), np.concatenate(fns), np.concatenate(fts)
 
 
 def _vector_normal(c, cm, pairs, ids, pos) -> np.ndarray:
@@ -445,7 +552,8 @@ def _vector_normal(c, cm, pairs, ids, pos) -> np.ndarray:
 
 def import_lammps(atoms: str | Sequence[str], contacts: str | Sequence[str], out, *,
                   options: ImportOptions | None = None, columns: dict[str, str] | None = None,
-                  command: str | None = None, progress=None) -> ImportResult:
+                  command: str | None = None, progress=None, script=None,
+                  walls=None) -> ImportResult:
     """Import LAMMPS or LIGGGHTS dumps as the forcetopo run file ``out``.
 
     Parameters
@@ -460,6 +568,12 @@ def import_lammps(atoms: str | Sequence[str], contacts: str | Sequence[str], out
         Walls, box, scaling, averaging (``docs/import.md``).
     columns : dict, optional
         Role -> contact column (:func:`parse_columns`).
+    script : str or Path, optional
+        The run's LAMMPS log or input script (``--lammps-log``): the contact columns from its
+        ``compute`` lines, walls from its ``fix wall/gran`` lines.
+    walls : WallPlanes or str, optional
+        Flat walls in ``fix wall/gran`` syntax (``--walls``, :func:`.lammps_log.parse_walls`);
+        default those of ``script``.
 
     Returns
     -------
@@ -475,6 +589,10 @@ def import_lammps(atoms: str | Sequence[str], contacts: str | Sequence[str], out
         else list(atoms)
     contacts = [contacts] if isinstance(contacts, (str, bytes)) or \
         hasattr(contacts, "__fspath__") else list(contacts)
+    if isinstance(walls, str):
+        from .lammps_log import parse_walls
+
+        walls = parse_walls(walls)
     info: dict = {}
     # missing or empty files: one error before anything is read; files in timestep order
     atoms = order_dump_files([str(p) for p in atoms], "LAMMPS atoms dump (dump custom)",
@@ -483,7 +601,14 @@ def import_lammps(atoms: str | Sequence[str], contacts: str | Sequence[str], out
                                 "LAMMPS contacts dump (dump local)", info, "contacts")
     files = [file_record(p, "atoms") for p in atoms] + \
             [file_record(p, "contacts") for p in contacts]
-    frames = iter_lammps_frames(atoms, contacts, columns=columns, info=info)
+    script_obj = None
+    if script is not None:
+        from .lammps_log import read_lammps_script
+
+        script_obj = read_lammps_script(str(script))
+        files.append(file_record(str(script), "lammps log"))
+    frames = iter_lammps_frames(atoms, contacts, columns=columns, info=info,
+                                script=script_obj, walls=walls)
     return write_import(out, frames, options or ImportOptions(), source_format="lammps",
                         files=files, source=info, command=command or command_line(),
                         progress=progress)

@@ -29,9 +29,12 @@ def _common(parents):
     p.add_argument("--box", default=defaults.BOX_RULE, metavar="RULE|X0,X1,Y0,Y1",
                    help="the region between the walls' inner lines: 'file' (LAMMPS box "
                         "bounds, MercuryDPM domain), 'walls' (inner edges of the wall "
-                        "particles), 'particles' (outer edges of the bulk disks), or four "
-                        "numbers in the source's length unit; default 'auto': walls if wall "
-                        "particles are given, else the file's box, else the particles'")
+                        "particles, or flat walls' lines), 'particles' (outer edges of the "
+                        "bulk disks), or four entries X0,X1,Y0,Y1 each a number in the "
+                        "source's length unit or a rule (walls,walls,walls,particles: an open "
+                        "top); default 'auto': per side the walls where there are any (the "
+                        "particles' edge on a side without), else the file's box, else the "
+                        "particles'")
     p.add_argument("--rho", default=None, metavar="FILE|R,R,...",
                    help="packing fraction of each snapshot (a comma list, or a file with one "
                         "number per line) instead of rho from the box (docs/model.md)")
@@ -59,6 +62,10 @@ def _common(parents):
     p.add_argument("--z-tolerance", type=float, default=defaults.Z_TOLERANCE, metavar="DZ",
                    help="largest spread of z allowed, in mean diameters (default: "
                         "%(default)g); more is 3D data, refused")
+    p.add_argument("--mu", type=float, default=defaults.COULOMB_MU, metavar="MU",
+                   help="the source's friction coefficient, for the check |ft| <= mu |fn| "
+                        "(a warning when many rows exceed it: fn and ft swapped?); default "
+                        "%(default)g")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     return p
 
@@ -89,7 +96,16 @@ def add_parser(subparsers, parents=()):
     lam.add_argument("--columns", default=None, metavar="ROLE=COL,...",
                      help="contact columns by role: id1, id2, fn (signed normal force) or "
                           "fnx,fny[,fnz] (normal-force vector on id1), ft or ftx,fty[,ftz]; "
-                          "default: the names of docs/import.md")
+                          "default: from --lammps-log, else the names of docs/import.md")
+    lam.add_argument("--lammps-log", default=None, metavar="LOG|INPUT",
+                     help="the run's LAMMPS log (log.lammps) or input script: the contact "
+                          "columns from its compute lines (property/local, pair/local, "
+                          "LIGGGHTS pair/gran/local) and flat walls from its fix wall/gran "
+                          "lines (their wall contacts from f_ID[1..4] with 'contacts')")
+    lam.add_argument("--walls", default=None, metavar="SPEC",
+                     help="flat walls in fix wall/gran syntax, '[ID] xplane LO HI, [ID] "
+                          "yplane LO HI' (NULL: no wall); with ID the atoms dump's "
+                          "f_ID[1..4] columns are that fix's wall contacts")
     mer = sub.add_parser("mercurydpm", parents=[common], help="MercuryDPM .data + .fstat")
     mer.add_argument("--data", required=True, metavar="NAME.data")
     mer.add_argument("--fstat", required=True, metavar="NAME.fstat")
@@ -151,14 +167,21 @@ def _box(text: str):
 
     if text in defaults.BOX_RULES:
         return text
-    try:
-        values = tuple(float(v) for v in text.split(","))
-    except ValueError:
-        values = ()
+    values = []
+    for v in (p.strip() for p in text.split(",")):
+        if v in defaults.BOX_RULES:
+            values.append(v)
+            continue
+        try:
+            values.append(float(v))
+        except ValueError:
+            values = []
+            break
     if len(values) != 4:
         raise InputError(f"--box {text!r}: give {', '.join(defaults.BOX_RULES)} or "
-                         "X0,X1,Y0,Y1 (write --box=-1,1,-1,1 when it starts with '-')")
-    return values
+                         "X0,X1,Y0,Y1, each a number or a rule (write --box=-1,1,-1,1 when it "
+                         "starts with '-')")
+    return tuple(values)
 
 
 def _rho(text: str | None):
@@ -191,7 +214,7 @@ def options_from_args(args):
         length_scale=_scale(args.length_scale, "--length-scale", defaults.LENGTH_SCALE),
         force_scale=_scale(args.force_scale, "--force-scale", defaults.FORCE_SCALE),
         time_scale=args.time_scale, dt=args.dt, average=args.average, friction=args.friction,
-        z_tolerance=args.z_tolerance,
+        z_tolerance=args.z_tolerance, mu=args.mu,
     )
     opt.check()
     return opt
@@ -216,7 +239,8 @@ def run(args) -> int:
         if args.format == "lammps":
             result = import_lammps(args.atoms, args.contacts, args.out, options=options,
                                    columns=parse_columns(args.columns), command=command,
-                                   progress=progress)
+                                   progress=progress, script=args.lammps_log,
+                                   walls=args.walls)
         elif args.format == "mercurydpm":
             result = import_mercurydpm(args.data, args.fstat, args.out, options=options,
                                        command=command, progress=progress)

@@ -497,22 +497,21 @@ class _Converter:
         pa = np.where(swap, idx[:, 1], idx[:, 0])
         pb = np.where(swap, idx[:, 0], idx[:, 1])
         del idx, known, swap  # (memory: a frame's temporaries are the import's peak)
-        keep = a >= 0  # wall-wall rows dropped
-        if ft is not None:
-            keep &= (fn != 0) | (ft != 0)  # neighbours within the cut-off but not touching
-        else:
-            keep &= fn != 0
-        bad = keep & ~np.isfinite(fn)  # (rows between two wall particles may be NaN)
-        if bad.any():
-            k = int(np.argmax(bad))
-            raise FormatError(f"{raw.contacts_path}: line {raw.contacts_line + k}: "
-                              "non-finite normal force")
-        self_rows = keep & ~code & (pa == pb)
+        # neighbours within the cut-off but not touching are left out
+        touching = ((fn != 0) | (ft != 0)) if ft is not None else fn != 0
+        self_rows = touching & ~code & (pa == pb)
         if self_rows.any():
             k = int(np.argmax(self_rows))
             raise FormatError(f"{raw.contacts_path}: line {raw.contacts_line + k}: a contact "
                               f"of particle {int(ids[pa[k]])} with itself; check which "
                               "columns are id1 and id2 (--columns, --lammps-log)")
+        keep = (a >= 0) & touching  # wall-wall rows dropped
+        del touching
+        bad = keep & ~np.isfinite(fn)  # (rows between two wall particles may be NaN)
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise FormatError(f"{raw.contacts_path}: line {raw.contacts_line + k}: "
+                              "non-finite normal force")
         # one row per contact (MercuryDPM lists each pair twice; LAMMPS with newton off may)
         partner = np.where(code, pairs[:, 1], pb)  # wall codes are negative: no clash
         lo = np.minimum(pa, partner)
@@ -525,7 +524,8 @@ class _Converter:
         if first_rows.size != rows.size:
             self._repeats(raw, ids, pairs, fn, ft, rows, first_rows, inverse.reshape(-1))
             rows = np.sort(rows[first_rows])
-        self._distances(raw, ids, pos, rad, pa[rows], pb[rows], code[rows], fn[rows], rows)
+        self._distances(raw, ids, pos, rad, pa[rows], pb[rows], code[rows], fn[rows], rows,
+                        pairs)
         a, b, code, fn_k = a[rows], b[rows], code[rows], fn[rows]
         wall_row = b < 0
         side = np.zeros(rows.size, dtype=np.int64)
@@ -582,7 +582,7 @@ class _Converter:
         if not raw.pairs_twice:
             self.repeated += int(rows.size - first_rows.size)
 
-    def _distances(self, raw, ids, pos, rad, pa, pb, code, fn, rows) -> None:
+    def _distances(self, raw, ids, pos, rad, pa, pb, code, fn, rows, pairs) -> None:
         """Refuse a contact between two particles farther apart than touching allows
         (:data:`forcetopo.defaults.CONTACT_GAP` of ``r_i + r_j``)."""
         two = ~code
@@ -599,8 +599,8 @@ class _Converter:
                 row = int(rows[np.flatnonzero(two)[k]])
                 raise FormatError(
                     f"{raw.contacts_path}: line {raw.contacts_line + row}: the contact's dist "
-                    f"column says {num(given[k])} but particles {int(ids[pa[two][k]])} and "
-                    f"{int(ids[pb[two][k]])} are {num(dist[k])} apart: the id columns or the "
+                    f"column says {num(given[k])} but particles {int(pairs[row, 0])} and "
+                    f"{int(pairs[row, 1])} are {num(dist[k])} apart: the id columns or the "
                     "atoms' frame do not match the contacts (--columns, --lammps-log)")
         far = ~(dist - reach <= defaults.CONTACT_GAP * reach)
         if not far.any():
@@ -618,7 +618,7 @@ class _Converter:
                        "p), which this import treats as walled")
         raise FormatError(
             f"{raw.contacts_path}: line {raw.contacts_line + row}: particles "
-            f"{int(ids[pa[two][k]])} and {int(ids[pb[two][k]])} are listed as a contact "
+            f"{int(pairs[row, 0])} and {int(pairs[row, 1])} are listed as a contact "
             f"(|fn| {num(abs(fn[two][k]))}) but their centres are {dist[k] / d:.4g} mean "
             f"diameters apart against r_i + r_j = {reach[k] / d:.4g}: {why}")
 

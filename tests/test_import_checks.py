@@ -16,7 +16,7 @@ import pytest
 import import_cases as ic
 from forcetopo.errors import FormatError, InputError
 from forcetopo.importers import ImportOptions, import_lammps, parse_columns
-from forcetopo.io import read_run
+from forcetopo.io import read_provenance, read_run
 
 SAMPLE = Path(__file__).with_name("data") / "lammps"
 WALLS = ImportOptions(wall_types=(2,))
@@ -209,3 +209,140 @@ def test_columns_from_an_input_script(tmp_path, dumps):
     import_lammps(SAMPLE / "atoms.dump.gz", SAMPLE / "contacts.dump", whole, options=WALLS)
     for s, t in zip(read_run(out).snapshots, read_run(whole).snapshots):
         assert np.array_equal(s.force, t.force) and np.array_equal(s.contacts, t.contacts)
+
+
+def test_liggghts_columns_from_its_input_script(tmp_path):
+    """LIGGGHTS pair/gran/local: the values in LIGGGHTS's own order, whatever the order of
+    the keywords; under another compute name than the preset's."""
+    lig = SAMPLE.parent / "liggghts"
+    c = (lig / "contacts.dump").read_text().replace("c_gran[", "c_cp[")
+    (tmp_path / "contacts.dump").write_text(c)
+    script = (lig / "in.sample").read_text().replace(
+        "compute gran all pair/gran/local id force_normal force_tangential",
+        "compute cp all pair/gran/local force_tangential id force_normal")
+    (tmp_path / "in.sample").write_text(script)
+    opts = ImportOptions(wall_types=(2,))
+    out, ref = tmp_path / "run.h5", tmp_path / "ref.h5"
+    result = import_lammps(lig / "atoms.dump", tmp_path / "contacts.dump", out, options=opts,
+                           script=tmp_path / "in.sample")
+    import_lammps(lig / "atoms.dump", lig / "contacts.dump", ref, options=opts)
+    cols = result.provenance["source"]["contact_columns"]
+    assert cols == {"id1": "c_cp[1]", "id2": "c_cp[2]", "fnx": "c_cp[4]", "fny": "c_cp[5]",
+                    "fnz": "c_cp[6]", "ftx": "c_cp[7]", "fty": "c_cp[8]", "ftz": "c_cp[9]"}
+    for s, t in zip(read_run(out).snapshots, read_run(ref).snapshots):
+        assert np.array_equal(s.force, t.force) and np.array_equal(s.contacts, t.contacts)
+
+
+def test_script_reading_rules(tmp_path):
+    from forcetopo.importers.lammps_log import (contact_columns, parse_walls,
+                                                read_lammps_script, wall_planes)
+
+    log = tmp_path / "log.lammps"
+    log.write_text(
+        "LAMMPS (29 Sep 2021)\n"
+        "pair_style gran/hertz/history 4000.0 NULL 100.0 NULL 0.5 0\n"
+        "compute a all pair/local force p1 p2 p4 # comment\n"
+        "compute a all pair/local dist &\n"
+        "   force p4 cutoff radius\n"             # redefined: the last one counts
+        "compute ids all property/local patom1 patom2\n"
+        "compute one all pair/local force\n"
+        "  Step Temp E_pair\n       0    0   0\n"  # thermo output
+        "fix lw all wall/gran hooke 2000 NULL 50 NULL 0.5 1 xplane -1 NULL contacts\n"
+        "fix tw all wall/gran hooke 2000 NULL 50 NULL 0.5 1 yplane NULL 8.5\n")
+    script = read_lammps_script(str(log))
+    roles, where = contact_columns(script, ["c_ids[1]", "c_ids[2]", "c_a[1]", "c_a[2]",
+                                            "c_a[3]"])
+    assert roles == {"id1": "c_ids[1]", "id2": "c_ids[2]", "dist": "c_a[1]", "fn": "c_a[2]",
+                     "ft": "c_a[3]"}
+    assert where["c_a[2]"] == f"{log}: line 4: fn"
+    roles, _ = contact_columns(script, ["c_ids[1]", "c_ids[2]", "c_one"])
+    assert roles["fn"] == "c_one"
+    planes = wall_planes(script)
+    assert planes.sides[:2] == [-1.0, planes.sides[1]] and math.isnan(planes.sides[1])
+    assert planes.sides[3] == 8.5 and math.isnan(planes.sides[2])
+    assert planes.fixes == {"lw": "x", "tw": "y"}
+    # pN means tangential force only for the granular pair styles
+    log.write_text("pair_style lj/cut 2.5\ncompute a all pair/local force p4\n")
+    roles, _ = contact_columns(read_lammps_script(str(log)), ["c_a[1]", "c_a[2]"])
+    assert roles == {"fn": "c_a[1]"}
+    w = parse_walls("xw xplane 0 20, yplane NULL 5")
+    assert w.sides[:2] == [0.0, 20.0] and w.sides[3] == 5.0 and w.fixes == {"xw": "x"}
+    with pytest.raises(InputError, match="--walls"):
+        parse_walls("xplane 0")
+    with pytest.raises(InputError, match="not a number"):
+        parse_walls("xplane 0 v_right")
+
+
+def _without_top_walls(atoms):
+    """The committed sample with the wall particles above the bulk's top edge (the top
+    row and the side rows' upper ends) removed from every frame: an open container."""
+    out, k = [], 0
+    while k < len(atoms):
+        if atoms[k].startswith("ITEM: ATOMS"):
+            names = atoms[k].split()[2:]
+            n = int(out[-5])
+            rows = [atoms[k + 1 + j].split() for j in range(n)]
+            y, t, r = names.index("y"), names.index("type"), names.index("radius")
+            top = max(float(v[y]) + float(v[r]) for v in rows if v[t] == "1")
+            keep = [v for v in rows if not (v[t] == "2" and float(v[y]) > top)]
+            out[-5] = str(len(keep))
+            out.append(atoms[k])
+            out += [" ".join(r) for r in keep]
+            k += 1 + n
+        else:
+            out.append(atoms[k])
+            k += 1
+    return out
+
+
+def test_open_top_per_side_box(tmp_path, dumps):
+    atoms, contacts, write = dumps
+    a = _without_top_walls(atoms)
+    # the top wall contacts go with the removed particles
+    removed = {int(r.split()[0]) for r in atoms if len(r.split()) == 10} - \
+        {int(r.split()[0]) for r in a if len(r.split()) == 10}
+    assert removed
+    c, k = [], 0
+    while k < len(contacts):
+        if contacts[k].startswith("ITEM: ENTRIES"):
+            n = int(c[-5])
+            rows = [contacts[k + 1 + j] for j in range(n)]
+            keep = [r for r in rows if not ({int(v) for v in r.split()[:2]} & removed)]
+            c[-5] = str(len(keep))
+            c.append(contacts[k])
+            c += keep
+            k += 1 + n
+        else:
+            c.append(contacts[k])
+            k += 1
+    pa, pc = write(a=a, c=c)
+    msg = _fails(tmp_path, pa, pc, r"no wall particle on the top side", error=InputError,
+                 options=ImportOptions(wall_types=(2,), box="walls"))
+    assert "--box walls,walls,walls,particles" in msg
+    out_auto, out_sides = tmp_path / "auto.h5", tmp_path / "sides.h5"
+    result = import_lammps(pa, pc, out_auto, options=WALLS)
+    assert any("top side has no wall" in w for w in result.warnings)
+    import_lammps(pa, pc, out_sides, options=ImportOptions(
+        wall_types=(2,), box=("walls", "walls", "walls", "particles")))
+    whole = read_run(out_auto)
+    ref = tmp_path / "ref.h5"
+    import_lammps(SAMPLE / "atoms.dump.gz", SAMPLE / "contacts.dump", ref, options=WALLS)
+    for s, t, r in zip(whole.snapshots, read_run(out_sides).snapshots, read_run(ref).snapshots):
+        assert np.array_equal(s.wall_positions, t.wall_positions)
+        # left, right, bottom as with the top wall; the top is the bulk disks' outer edge
+        assert np.array_equal(s.wall_positions[:3], r.wall_positions[:3])
+        assert s.wall_positions[3] - 0.5 == pytest.approx(np.max(s.positions[:, 1] + s.radii),
+                                                          abs=1e-12)
+        inner = (s.wall_positions[1] - s.wall_positions[0] - 1) * (
+            s.wall_positions[3] - s.wall_positions[2] - 1)
+        assert s.rho == pytest.approx(np.sum(np.pi * s.radii**2) / inner, rel=1e-13)
+    # a number for one side, the walls for the others (CLI syntax)
+    code, _, stderr = ic.run_cli("import", "lammps", "--atoms", pa, "--contacts", pc,
+                                 "--wall-types", "2", "--box", "walls,walls,walls,7.5",
+                                 "--out", tmp_path / "n.h5")
+    assert code == 0, stderr
+    L = read_run(tmp_path / "n.h5").snapshots[0]
+    prov = read_provenance(tmp_path / "n.h5")
+    assert prov["box"]["sides"]["top"] == 7.5 and prov["box"]["rule"] == "per side"
+    assert L.wall_positions[3] - 0.5 == pytest.approx(7.5 / prov["units"]["length_scale"],
+                                                      rel=1e-14)

@@ -248,6 +248,22 @@ def nearest_side(points: np.ndarray, box: np.ndarray) -> np.ndarray:
     return np.argmin(d, axis=1)
 
 
+def _outside_sides(wall_pos: np.ndarray, bulk_pos: np.ndarray,
+                   bulk_rad: np.ndarray) -> np.ndarray:
+    """Side 0..3 (left, right, bottom, top) of each wall particle, by where it lies outside
+    the bulk disks' bounding box: beyond it in x only (left/right) or in y only
+    (bottom/top); -1 for particles beyond it in both (corners) or in neither."""
+    lo_x = np.min(bulk_pos[:, 0] - bulk_rad)
+    hi_x = np.max(bulk_pos[:, 0] + bulk_rad)
+    lo_y = np.min(bulk_pos[:, 1] - bulk_rad)
+    hi_y = np.max(bulk_pos[:, 1] + bulk_rad)
+    x, y = wall_pos[:, 0], wall_pos[:, 1]
+    out_x = np.where(x < lo_x, 0, np.where(x > hi_x, 1, -1))
+    out_y = np.where(y < lo_y, 2, np.where(y > hi_y, 3, -1))
+    return np.where((out_x >= 0) & (out_y < 0), out_x,
+                    np.where((out_y >= 0) & (out_x < 0), out_y, -1))
+
+
 class _Converter:
     """Turns raw frames into per-frame arrays in forcetopo units (stateful: the particle
     set, wall mask and scales are fixed by the first frame)."""
@@ -396,9 +412,10 @@ class _Converter:
                   else np.asarray(raw.wall_planes, dtype=float))
         has_wp = np.zeros(4, dtype=bool)
         if wall.any():
-            wp = pos[wall]
-            hull = np.array([wp[:, 0].min(), wp[:, 0].max(), wp[:, 1].min(), wp[:, 1].max()])
-            has_wp[np.unique(nearest_side(wp, hull))] = True
+            rad = raw.radii[np.argsort(raw.ids, kind="stable")]
+            sides = _outside_sides(pos[wall], pos[~wall], rad[~wall])
+            has_wp[np.unique(sides[sides >= 0])] = True
+        self.closed = bool(has_wp.all())
         walled = has_wp | np.isfinite(planes)
         resolved: list = []
         for s, rule in enumerate(rules):
@@ -656,11 +673,16 @@ class _Converter:
     def _wall_particle_lines(self, pos: np.ndarray, rad: np.ndarray) -> np.ndarray:
         """Per side the median inner edge of its wall particles (NaN for a side without)."""
         wp, wr = pos[self.wall], rad[self.wall]
-        # each wall particle belongs to the nearest side of the wall particles' own bounding
-        # box (the bulk's may be far from a wall it does not touch); the median of the inner
-        # edges per side ignores the few corner particles given to the other row
-        hull = np.array([wp[:, 0].min(), wp[:, 0].max(), wp[:, 1].min(), wp[:, 1].max()])
-        side = nearest_side(wp, hull)
+        if self.closed:
+            # each wall particle belongs to the nearest side of the wall particles' own
+            # bounding box (the bulk's may be far from a wall it does not touch); the median
+            # of the inner edges per side ignores the few corner particles given to the
+            # other row
+            hull = np.array([wp[:, 0].min(), wp[:, 0].max(), wp[:, 1].min(),
+                             wp[:, 1].max()])
+            side = nearest_side(wp, hull)
+        else:  # an open container: the side rows' ends stick out past the open side
+            side = _outside_sides(wp, pos[~self.wall], rad[~self.wall])
         out = np.full(4, np.nan)
         inward = (wp[:, 0] + wr, wp[:, 0] - wr, wp[:, 1] + wr, wp[:, 1] - wr)
         for s in range(4):

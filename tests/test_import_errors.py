@@ -103,21 +103,35 @@ def test_not_a_number(tmp_path, dumps):
     _fails(tmp_path, pa, pc, rf"{pc}: line {k + 1}: 'abc' is not a number")
 
 
-def test_mismatched_timesteps(tmp_path, dumps):
-    _, contacts, write = dumps
+def test_mismatched_timesteps_import_the_common_ones(tmp_path, dumps):
+    atoms, contacts, write = dumps
     k = _line_of(contacts, "ITEM: TIMESTEP", 1)
     c = list(contacts)
     c[k + 1] = "21"
     pa, pc = write(c=c)
-    _fails(tmp_path, pa, pc, rf"{pc}: line {k + 1}: timestep 21, but the atoms dump's frame "
-                             r"is timestep 20")
+    result = import_lammps(pa, pc, tmp_path / "run.h5", options=WALLS)
+    assert [s.step for s in read_run(tmp_path / "run.h5").snapshots] == [0]
+    ka = _line_of(atoms, "ITEM: TIME", 1)
+    assert result.warnings == [
+        f"{pa}: line {ka + 1}: 1 frame(s) of the atoms dump (timesteps 20) have no frame of "
+        "the same timestep in the contacts dump; left out, the common timesteps imported",
+        f"{pc}: line {k + 1}: 1 frame(s) of the contacts dump (timesteps 21) have no frame of "
+        "the same timestep in the atoms dump; left out, the common timesteps imported"]
+    # no timestep in common: refused
+    c = list(contacts)
+    c[1], c[k + 1] = "1", "21"
+    pa, pc = write(c=c)
+    _fails(tmp_path, pa, pc, rf"{pa}: line 1: timestep 0: no timestep is in both dumps")
 
 
 def test_contacts_dump_shorter_than_atoms(tmp_path, dumps):
     _, contacts, write = dumps
     k = _line_of(contacts, "ITEM: TIMESTEP", 1)
     pa, pc = write(c=contacts[:k])
-    _fails(tmp_path, pa, pc, "timestep 20 has no frame in the contacts dump")
+    result = import_lammps(pa, pc, tmp_path / "run.h5", options=WALLS)
+    assert result.snapshots == 1
+    assert "(timesteps 20) have no frame of the same timestep in the contacts dump" in \
+        result.warnings[0]
 
 
 def test_unknown_id_in_contacts(tmp_path, dumps):
@@ -128,13 +142,15 @@ def test_unknown_id_in_contacts(tmp_path, dumps):
                              r"in the atoms of timestep 0")
 
 
-def test_empty_frame(tmp_path, dumps):
+def test_empty_frame_is_left_out_with_a_warning(tmp_path, dumps):
     atoms, _, write = dumps
     start, end = _line_of(atoms, "ITEM: ATOMS"), _line_of(atoms, "ITEM: TIME", 1)
     k = _line_of(atoms, "ITEM: NUMBER OF ATOMS")
     a = atoms[:k + 1] + ["0"] + atoms[k + 2:start + 1] + atoms[end:]
     pa, pc = write(a=a)
-    _fails(tmp_path, pa, pc, rf"{pa}: line 1: empty frame \(no atoms\) at timestep 0")
+    result = import_lammps(pa, pc, tmp_path / "run.h5", options=WALLS)
+    assert result.warnings == [f"{pa}: line 1: timestep 0 has no atoms; left out"]
+    assert [s.step for s in read_run(tmp_path / "run.h5").snapshots] == [20]
 
 
 def test_binary_garbage(tmp_path, dumps):
@@ -183,7 +199,8 @@ def test_truncated_last_frame_is_left_out_with_a_warning(tmp_path, dumps, cut):
     out = tmp_path / "run.h5"
     result = import_lammps(pa, pc, out, options=WALLS)
     assert result.snapshots == 1
-    (warning,) = result.warnings
+    warning, unmatched = result.warnings
+    assert "(timesteps 20) have no frame of the same timestep in the atoms dump" in unmatched
     assert warning.startswith(f"{pa}: the last frame (line {second + 1}, timestep")
     assert "imported up to timestep 0" in warning
     assert read_run(out).snapshots[-1].step == 0

@@ -62,6 +62,10 @@ def _common(parents):
     p.add_argument("--z-tolerance", type=float, default=defaults.Z_TOLERANCE, metavar="DZ",
                    help="largest spread of z allowed, in mean diameters (default: "
                         "%(default)g); more is 3D data, refused")
+    p.add_argument("--frames", default=None, metavar="SEL",
+                   help="frames to import, counted from 0 in file order: indices, slices "
+                        "A:B[:S] and 'last', comma-separated (e.g. 0:10, ::5, last); "
+                        "default all")
     p.add_argument("--mu", type=float, default=defaults.COULOMB_MU, metavar="MU",
                    help="the source's friction coefficient, for the check |ft| <= mu |fn| "
                         "(a warning when many rows exceed it: fn and ft swapped?); default "
@@ -214,7 +218,7 @@ def options_from_args(args):
         length_scale=_scale(args.length_scale, "--length-scale", defaults.LENGTH_SCALE),
         force_scale=_scale(args.force_scale, "--force-scale", defaults.FORCE_SCALE),
         time_scale=args.time_scale, dt=args.dt, average=args.average, friction=args.friction,
-        z_tolerance=args.z_tolerance, mu=args.mu,
+        z_tolerance=args.z_tolerance, mu=args.mu, frames=args.frames,
     )
     opt.check()
     return opt

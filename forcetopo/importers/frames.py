@@ -24,7 +24,7 @@ from ..io.snapshot import Snapshot
 from ._text import num
 
 __all__ = ["RawFrame", "ImportOptions", "ImportResult", "write_import", "BOX_RULES",
-           "FRICTIONS"]
+           "FRICTIONS", "frame_selection"]
 
 #: How the box (the region between the walls' inner lines) is found: from the file
 #: (LAMMPS box bounds, MercuryDPM domain), from the wall particles' inner edges, from the bulk
@@ -145,6 +145,9 @@ class ImportOptions:
         ``average`` frames, the snapshot at the block's last frame; 1 = instantaneous.
     friction : {"static", "kinetic"}
         The source's friction model, for the rattler rule of the measures.
+    frames : str, optional
+        The frames to import, counted from 0 in file order (:func:`frame_selection`):
+        ``"0:10"``, ``"::5"``, ``"3,7,last"``; default all.
     z_tolerance : float
         Largest spread of z allowed, in mean diameters; more is 3D data and refused.
     mu : float
@@ -164,6 +167,7 @@ class ImportOptions:
     friction: str = defaults.FRICTION
     z_tolerance: float = defaults.Z_TOLERANCE
     mu: float = defaults.COULOMB_MU
+    frames: str | None = None
 
     def check(self) -> None:
         """Raise InputError naming the first bad option."""
@@ -197,6 +201,7 @@ class ImportOptions:
                              f"{self.average}")
         if self.friction not in FRICTIONS:
             raise InputError(f"friction must be 'static' or 'kinetic', got {self.friction!r}")
+        frame_selection(self.frames)
         if not (math.isfinite(self.mu) and self.mu > 0):
             raise InputError(f"mu must be a number > 0, got {self.mu}")
         if not (self.z_tolerance >= 0):
@@ -231,6 +236,63 @@ class ImportResult:
     n: int
     provenance: dict
     warnings: list[str] = field(default_factory=list)
+
+
+_LAST = object()
+
+
+def frame_selection(spec: str | None):
+    """``--frames``: a predicate on frame indices (from 0, in file order), or None for all.
+
+    ``spec`` is a comma list of indices ``K``, slices ``A:B[:S]`` (``B`` excluded, either end
+    may be left out) and ``last`` (the file's last frame).
+
+    Examples
+    --------
+    >>> keep = frame_selection("0:4:2,7")
+    >>> [k for k in range(10) if keep(k)]
+    [0, 2, 7]
+    """
+    if spec is None or str(spec).strip() in ("", "all"):
+        return None
+    parts = []
+    for part in (p.strip() for p in str(spec).split(",")):
+        if part == "last":
+            continue
+        try:
+            if ":" in part:
+                fields = part.split(":")
+                if len(fields) > 3:
+                    raise ValueError
+                a, b, *rest = fields
+                step = int(rest[0]) if rest and rest[0] else 1
+                lo = int(a) if a else 0
+                hi = int(b) if b else None
+                if lo < 0 or (hi is not None and hi < 0) or step < 1:
+                    raise ValueError
+                parts.append((lo, hi, step))
+            else:
+                k = int(part)
+                if k < 0:
+                    raise ValueError
+                parts.append((k, k + 1, 1))
+        except ValueError:
+            raise InputError(f"--frames {spec!r}: expected frame indices K >= 0, slices "
+                             "A:B[:S] or 'last' separated by commas") from None
+
+    def keep(k: int) -> bool:
+        return any(k >= lo and (hi is None or k < hi) and (k - lo) % step == 0
+                   for lo, hi, step in parts)
+
+    keep.last = "last" in [p.strip() for p in str(spec).split(",")]
+    return keep
+
+
+def _with_last(frames, selection):
+    """The frames, then a marker for the held last frame when ``selection`` asks for it."""
+    yield from frames
+    if selection is not None and getattr(selection, "last", False):
+        yield _LAST
 
 
 def _ranges_mask(ids: np.ndarray, ranges) -> np.ndarray:
@@ -277,6 +339,7 @@ class _Converter:
         self.has_velocities = None
         self.units = None
         self.notes: list[str] = []  # said once, in the import's warnings
+        self.changes: list[tuple[int, int, int]] = []  # (step, N before, N after)
         self.repeated = 0  # contact rows repeating a pair with the same force
         self.coulomb = [0, 0]  # rows with |ft| > mu |fn|, rows checked
         self.edges: dict[int, list] = {}  # side -> [disk-frames, largest overlap, first at]
@@ -284,6 +347,13 @@ class _Converter:
     def warnings(self) -> list[str]:
         """What the checks found over all frames (``docs/import.md``, "Checks")."""
         out = list(self.notes)
+        if self.changes:
+            step, before, after = self.changes[0]
+            sizes = [c[2] for c in self.changes]
+            out.append(f"the particle set changes {len(self.changes)} time(s) (first at "
+                       f"timestep {step}: N {before} to {after}; N from {min(sizes + [before])}"
+                       f" to {max(sizes + [before])}): the snapshots have different N "
+                       "(docs/file-format.md)")
         if self.repeated:
             out.append(f"{self.repeated} contact row(s) repeat a pair already listed with the "
                        "same force (LAMMPS with newton off lists some pairs twice); each pair "
@@ -303,8 +373,26 @@ class _Converter:
 
     # -- first frame
     def _first(self, raw: RawFrame) -> None:
-        opt = self.opt
         order = np.argsort(raw.ids, kind="stable")
+        wall = self._particles(raw, order, first=True)
+        ids = self.sorted_ids
+        radii = raw.radii[order][~wall]
+        if self.length_scale is None:
+            self.length_scale = float(np.mean(2.0 * radii))
+        if not (self.length_scale > 0):
+            raise FormatError(f"{raw.where}: the particles' mean diameter is "
+                              f"{self.length_scale}; radii must be > 0")
+        del ids
+        self._side_rules(raw, raw.positions[order], wall)
+        self.has_velocities = raw.velocities is not None
+        self.has_omega = raw.omega is not None
+        self.has_ft = raw.ft is not None
+        self.units = raw.units
+
+    def _particles(self, raw: RawFrame, order: np.ndarray, first: bool) -> np.ndarray:
+        """Set the particle set of a frame (sorted ids, wall mask, bulk index, N); the wall
+        types and ids are checked against the first frame's particles."""
+        opt = self.opt
         ids = raw.ids[order]
         if ids.size and np.any(ids[1:] == ids[:-1]):
             dup = int(ids[1:][ids[1:] == ids[:-1]][0])
@@ -317,7 +405,7 @@ class _Converter:
                                  "'type' column; give wall ids instead")
             present = np.unique(raw.types)
             absent = [t for t in opt.wall_types if t not in present]
-            if absent:
+            if absent and first:
                 shown = ", ".join(str(int(t)) for t in present[:20]) + (
                     ", ..." if present.size > 20 else "")
                 raise InputError(f"{raw.where}: wall type {absent[0]} is not a particle type "
@@ -326,7 +414,7 @@ class _Converter:
             wall |= np.isin(raw.types[order], np.asarray(opt.wall_types, dtype=np.int64))
         if opt.wall_ids:
             for lo, hi in opt.wall_ids:
-                if not _ranges_mask(ids, [(lo, hi)]).any():
+                if first and not _ranges_mask(ids, [(lo, hi)]).any():
                     span = f"{lo}-{hi}" if hi != lo else f"{lo}"
                     raise InputError(f"{raw.where}: no particle has a wall id {span} (ids "
                                      f"present: {int(ids[0])} to {int(ids[-1])}); check "
@@ -340,17 +428,7 @@ class _Converter:
         # particle index (sorted order) -> bulk index, or -1 for wall particles
         self.bulk_index = np.full(ids.shape, -1, dtype=np.int64)
         self.bulk_index[~wall] = np.arange(self.n)
-        radii = raw.radii[order][~wall]
-        if self.length_scale is None:
-            self.length_scale = float(np.mean(2.0 * radii))
-        if not (self.length_scale > 0):
-            raise FormatError(f"{raw.where}: the particles' mean diameter is "
-                              f"{self.length_scale}; radii must be > 0")
-        self._side_rules(raw, raw.positions[order], wall)
-        self.has_velocities = raw.velocities is not None
-        self.has_omega = raw.omega is not None
-        self.has_ft = raw.ft is not None
-        self.units = raw.units
+        return wall
 
     # -- every frame
     def convert(self, raw: RawFrame) -> dict[str, Any]:
@@ -362,9 +440,19 @@ class _Converter:
         order = np.argsort(raw.ids, kind="stable")
         ids = raw.ids[order]
         if ids.shape != self.sorted_ids.shape or not np.array_equal(ids, self.sorted_ids):
-            raise FormatError(f"{raw.where}: timestep {raw.step} has other particles than the "
-                              f"first frame ({ids.size} against {self.sorted_ids.size}); "
-                              "frames must hold the same particle ids")
+            if self.opt.average > 1:
+                raise InputError(f"{raw.where}: timestep {raw.step} has other particles than "
+                                 f"the frame before ({ids.size} against "
+                                 f"{self.sorted_ids.size}); per-disk forces cannot be "
+                                 "averaged over frames of different particles: import with "
+                                 "--average 1")
+            before = self.n
+            self._particles(raw, order, first=False)
+            ids = self.sorted_ids
+            if self.n == 0:
+                raise InputError(f"{raw.where}: every particle is a wall particle at "
+                                 f"timestep {raw.step}")
+            self.changes.append((int(raw.step), before, self.n))
         opt = self.opt
         L = self.length_scale
         if math.isfinite(raw.z_spread) and raw.z_spread > opt.z_tolerance * L:
@@ -744,6 +832,7 @@ def write_import(path, frames: Iterable[RawFrame], options: ImportOptions, *,
     from ..io.hdf5 import RunFileWriter
 
     options.check()
+    selection = frame_selection(options.frames)
     conv = _Converter(options)
     k = int(options.average)
     rhos = None if options.rho is None else [float(v) for v in options.rho]
@@ -753,15 +842,33 @@ def write_import(path, frames: Iterable[RawFrame], options: ImportOptions, *,
     last_snap = None
     window: dict | None = None
     prev_step = None
+    n_seen: set[int] = set()
     with RunFileWriter(path) as writer:
-        for raw in frames:
+        index = -1
+        held = None  # the last frame not selected, for a selection ending in "last"
+        for raw in _with_last(frames, selection):
             if isinstance(raw, str):  # a reader's warning (truncated last frame)
                 warnings_out.append(raw)
                 continue
-            if prev_step is not None and raw.step <= prev_step:
-                raise FormatError(f"{raw.where}: timestep {raw.step} after {prev_step}; "
-                                  "frames must be in increasing time order")
-            prev_step = raw.step
+            if raw is _LAST:
+                if held is None:
+                    continue
+                raw, held = held, None
+            else:
+                index += 1
+                if prev_step is not None and raw.step <= prev_step:
+                    raise FormatError(f"{raw.where}: timestep {raw.step} after {prev_step}; "
+                                      "frames must be in increasing time order")
+                prev_step = raw.step
+                if raw.ids.size == 0:
+                    warnings_out.append(f"{raw.where}: timestep {raw.step} has no particles; "
+                                        "left out")
+                    continue
+                if selection is not None and not selection(index):
+                    held = raw
+                    del raw
+                    continue
+                held = None
             fr = conv.convert(raw)
             nframes += 1
             if progress is not None:
@@ -785,12 +892,16 @@ def write_import(path, frames: Iterable[RawFrame], options: ImportOptions, *,
                 snap = _snapshot(window, fr, k, window["first"], scale, rho, k)
                 writer.append(snap)
                 if first_snap is None:
-                    first_snap = (snap.rho, snap.wall_positions.copy(), snap.radii)
+                    first_snap = (snap.rho, snap.wall_positions.copy(), snap.radii, snap.n)
+                n_seen.add(snap.n)
                 last_snap = snap.step
                 window = None
             del fr, raw  # the next frame is read without this one in memory
         if writer.count == 0:
             if nframes == 0:
+                if selection is not None and index >= 0:
+                    raise InputError(f"--frames {options.frames}: selects none of the "
+                                     f"{index + 1} frame(s) of {files[0]['path']}")
                 raise FormatError(f"{files[0]['path']}: no complete frame to import")
             raise InputError(f"{files[0]['path']}: {nframes} frame(s), fewer than the "
                              f"{k} averaged into one snapshot; lower the averaging")
@@ -804,7 +915,7 @@ def write_import(path, frames: Iterable[RawFrame], options: ImportOptions, *,
                              "one per snapshot")
         radii = first_snap[2]
         kt = 1.0 if options.friction == "static" else 0.0
-        config = {"n": conv.n, "kt": kt, "mu": kt, "friction": options.friction,
+        config = {"n": first_snap[3], "kt": kt, "mu": kt, "friction": options.friction,
                   "dt": (options.dt / options.time_scale) if options.dt else math.nan,
                   "preset": "", "imported": source_format}
         box_rule = conv.box_rule
@@ -839,6 +950,9 @@ def write_import(path, frames: Iterable[RawFrame], options: ImportOptions, *,
             "absent": [name for name, present in (
                 ("velocities", conv.has_velocities), ("angular_velocities", conv.has_omega),
                 ("contact_tangential_force", conv.has_ft)) if not present],
+            "particles": {"n_first": first_snap[3], "n_min": min(n_seen),
+                          "n_max": max(n_seen), "changes": len(conv.changes)},
+            "frames": options.frames or "all",
             "frames_read": nframes,
             "snapshots": writer.count,
             "warnings": warnings_out,
@@ -854,7 +968,8 @@ def write_import(path, frames: Iterable[RawFrame], options: ImportOptions, *,
         }
         writer.finish(config=config, attrs=attrs, provenance=provenance,
                       forcetopo_version=__version__)
-    return ImportResult(str(path), writer.count, nframes, conv.n, provenance, warnings_out)
+    return ImportResult(str(path), writer.count, nframes, first_snap[3], provenance,
+                        warnings_out)
 
 
 def command_line() -> str:

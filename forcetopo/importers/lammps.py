@@ -396,26 +396,7 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
     contact_frames = _chain(list(contacts), "LAMMPS contacts dump (dump local)", "ENTRIES",
                             warnings.append)
     amap = cmap = None
-    while True:
-        fa = next(atom_frames, None)
-        fc = next(contact_frames, None) if fa is not None else None
-        if fa is None or fc is None:
-            if fa is not None and fc is None and not warnings:
-                raise FormatError(f"{fa.path}: line {fa.line}: timestep {fa.step} has no "
-                                  "frame in the contacts dump (it ended); the two dumps must "
-                                  "hold the same timesteps")
-            if fa is None:
-                extra = next(contact_frames, None)
-                if extra is not None and not warnings:
-                    raise FormatError(f"{extra.path}: line {extra.line}: timestep {extra.step}"
-                                      " has no frame in the atoms dump (it ended); the two "
-                                      "dumps must hold the same timesteps")
-            yield from warnings
-            return
-        if fa.step != fc.step:
-            raise FormatError(f"{fc.path}: line {fc.line}: timestep {fc.step}, but the atoms "
-                              f"dump's frame is timestep {fa.step} ({fa.path}: line "
-                              f"{fa.line}); the two dumps must hold the same timesteps")
+    for fa, fc in _common_steps(atom_frames, contact_frames, warnings):
         if amap is None or fa.columns != amap[0]:
             amap = (fa.columns, _atom_mapping(fa), _wall_mapping(fa, walls, warnings))
             if info is not None and walls is not None:
@@ -431,8 +412,10 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
                 info["contact_columns_from"] = origin
         a, am = fa.data, amap[1]
         if a.shape[0] == 0:
-            raise FormatError(f"{fa.path}: line {fa.line}: empty frame (no atoms) at timestep "
-                              f"{fa.step}")
+            warnings.append(f"{fa.path}: line {fa.line}: timestep {fa.step} has no atoms; "
+                            "left out")
+            yield from _drain(warnings)
+            continue
         ids = as_ids(a[:, am["id"]], fa.path, fa.first_row_line)
         radius = a[:, am["radius"]] if am["radius"] is not None else 0.5 * a[:, am["diameter"]]
         velocities = (a[:, [am["vx"], am["vy"]]] if am["vx"] is not None
@@ -483,7 +466,68 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
         del fa, fc, a, c, radius, fn, ft  # only the columns used stay while it is converted
         frames = [frame]
         del frame
+        yield from _drain(warnings)
         yield frames.pop()
+    yield from warnings
+
+
+def _drain(warnings: list) -> Iterator[str]:
+    while warnings:
+        yield warnings.pop(0)
+
+
+def _common_steps(atom_frames, contact_frames, warnings: list):
+    """Pairs of frames of the same timestep (each stream in increasing timesteps); the
+    frames of one dump whose timestep the other lacks are left out and reported."""
+    only = {"atoms": [], "contacts": []}
+    last = {"atoms": None, "contacts": None}
+
+    def step_of(frame, name):
+        if frame is not None:
+            if last[name] is not None and frame.step <= last[name]:
+                raise FormatError(f"{frame.path}: line {frame.line}: timestep {frame.step} "
+                                  f"after {last[name]}; frames must be in increasing time "
+                                  "order")
+            last[name] = frame.step
+        return frame
+
+    fa = step_of(next(atom_frames, None), "atoms")
+    fc = step_of(next(contact_frames, None), "contacts")
+    pairs = 0
+    while fa is not None and fc is not None:
+        if fa.step < fc.step:
+            only["atoms"].append((fa.path, fa.line, fa.step))
+            fa = step_of(next(atom_frames, None), "atoms")
+        elif fc.step < fa.step:
+            only["contacts"].append((fc.path, fc.line, fc.step))
+            fc = step_of(next(contact_frames, None), "contacts")
+        else:
+            pairs += 1
+            yield fa, fc
+            fa = step_of(next(atom_frames, None), "atoms")
+            fc = step_of(next(contact_frames, None), "contacts")
+    while fa is not None:  # the rest, for the record (and a truncation's warning)
+        only["atoms"].append((fa.path, fa.line, fa.step))
+        fa = step_of(next(atom_frames, None), "atoms")
+    while fc is not None:
+        only["contacts"].append((fc.path, fc.line, fc.step))
+        fc = step_of(next(contact_frames, None), "contacts")
+    if not pairs and (only["atoms"] or only["contacts"]):
+        fa, fc = (only["atoms"] or [None])[0], (only["contacts"] or [None])[0]
+        a = f"{fa[0]}: line {fa[1]}: timestep {fa[2]}" if fa else "no atoms frame"
+        c = f"{fc[0]}: line {fc[1]}: timestep {fc[2]}" if fc else "no contacts frame"
+        raise FormatError(f"{a}: no timestep is in both dumps (the contacts dump starts with "
+                          f"{c}); the two dumps must share timesteps")
+    for name, frames in only.items():
+        if frames:
+            other = "contacts" if name == "atoms" else "atoms"
+            steps = ", ".join(str(f[2]) for f in frames[:5]) + (
+                ", ..." if len(frames) > 5 else "")
+            warnings.append(f"{frames[0][0]}: line {frames[0][1]}: {len(frames)} frame(s) "
+                            f"of the {name} dump (timesteps {steps}) have no frame of the same "
+                            f"timestep in the {other} dump; left out, the common timesteps "
+                            "imported")
+        frames.clear()
 
 
 def _wall_mapping(frame: DumpFrame, walls, warnings: list) -> dict:

@@ -135,8 +135,18 @@ def test_mismatched_times_and_truncation(tmp_path):
     bad = list(text)
     bad[k] = "# 0.25 1"
     pf.write_text("\n".join(bad) + "\n")
-    with pytest.raises(FormatError, match=rf"{pf}: line {k + 1}: time 0.25, but the .data time "
-                                          r"step is 0.5"):
+    # the common times are imported, the others reported (files written at other intervals)
+    result = import_mercurydpm(pd, pf, tmp_path / "r.h5")
+    assert result.snapshots == 1 and read_run(tmp_path / "r.h5").snapshots[0].time == 0.0
+    kd = [i for i, ln in enumerate(pd.read_text().splitlines()) if ln.split()[1:2] == ["0.5"]]
+    assert result.warnings == [
+        f"{pd}: line {kd[0] + 1}: 1 time step(s) (times 0.5) have no time step of the same "
+        f"time in {pf}; left out, the common times imported",
+        f"{pf}: line {k + 1}: 1 time step(s) (times 0.25) have no time step of the same time "
+        f"in {pd}; left out, the common times imported"]
+    bad[0] = "# 0.125 1"
+    pf.write_text("\n".join(bad) + "\n")
+    with pytest.raises(FormatError, match=rf"{pd}: line 1: time 0.0: no time is in both"):
         import_mercurydpm(pd, pf, tmp_path / "r.h5")
     pf.write_text("\n".join(text) + "\n")
     pd.write_bytes(pd.read_bytes()[:-200])  # the last .data frame cut

@@ -202,27 +202,13 @@ def iter_mercurydpm_frames(data: str, fstat: str, *, dt: float | None = None
         dframes = iter_data_frames(dsrc, warnings.append)
         fframes = iter_fstat_frames(fsrc, warnings.append)
         index = 0
-        while True:
-            d = next(dframes, None)
-            f = next(fframes, None) if d is not None else None
-            if d is None or f is None:
-                if d is not None and not warnings:
-                    raise FormatError(f"{data}: line {d['line']}: time {num(d['time'])} has no "
-                                      f"time step in {fstat} (it ended)")
-                if d is None and not warnings:
-                    extra = next(fframes, None)
-                    if extra is not None:
-                        raise FormatError(f"{fstat}: line {extra['line']}: time "
-                                          f"{num(extra['time'])} has no time step in {data}")
-                break
-            if not _same_time(d["time"], f["time"]):
-                raise FormatError(f"{fstat}: line {f['line']}: time {num(f['time'])}, but the "
-                                  f".data time step is {num(d['time'])} ({data}: line "
-                                  f"{d['line']}); the two files must hold the same time steps")
+        for d, f in _common_times(dframes, fframes, data, fstat, warnings):
+            yield from _drain(warnings)
             rows = d["rows"]
             if rows.shape[0] == 0:
-                raise FormatError(f"{data}: line {d['line']}: empty frame (no particles) at "
-                                  f"time {num(d['time'])}")
+                yield (f"{data}: line {d['line']}: time {num(d['time'])} has no particles; "
+                       "left out")
+                continue
             if d["layout"] == "2d":
                 pos, vel = rows[:, [0, 1]], rows[:, [2, 3]]
                 rad, omega, z = rows[:, 4], rows[:, 6], None
@@ -255,6 +241,46 @@ def iter_mercurydpm_frames(data: str, fstat: str, *, dt: float | None = None
             )
             index += 1
     yield from warnings
+
+
+def _drain(warnings: list):
+    while warnings:
+        yield warnings.pop(0)
+
+
+def _common_times(dframes, fframes, data: str, fstat: str, warnings: list):
+    """Pairs of ``.data`` and ``.fstat`` time steps of the same time (both files in
+    increasing time); the time steps one file lacks are left out and reported."""
+    only: dict[str, list] = {data: [], fstat: []}
+    d, f = next(dframes, None), next(fframes, None)
+    pairs = 0
+    while d is not None and f is not None:
+        if _same_time(d["time"], f["time"]):
+            pairs += 1
+            yield d, f
+            d, f = next(dframes, None), next(fframes, None)
+        elif d["time"] < f["time"]:
+            only[data].append((d["line"], d["time"]))
+            d = next(dframes, None)
+        else:
+            only[fstat].append((f["line"], f["time"]))
+            f = next(fframes, None)
+    for it, x, name in ((dframes, d, data), (fframes, f, fstat)):
+        while x is not None:
+            only[name].append((x["line"], x["time"]))
+            x = next(it, None)
+    if not pairs and (only[data] or only[fstat]):
+        line, time = (only[data] or only[fstat])[0]
+        raise FormatError(f"{data if only[data] else fstat}: line {line}: time {num(time)}: no "
+                          f"time is in both {data} and {fstat}; the two files must share "
+                          "time steps")
+    for name, other in ((data, fstat), (fstat, data)):
+        if only[name]:
+            times = ", ".join(num(t) for _, t in only[name][:5]) + (
+                ", ..." if len(only[name]) > 5 else "")
+            warnings.append(f"{name}: line {only[name][0][0]}: {len(only[name])} time step(s) "
+                            f"(times {times}) have no time step of the same time in {other}; "
+                            "left out, the common times imported")
 
 
 def import_mercurydpm(data: str, fstat: str, out, *, options: ImportOptions | None = None,

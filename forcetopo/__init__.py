@@ -215,6 +215,8 @@ _LAZY = {
     "import_table": "forcetopo.importers",
     "ImportOptions": "forcetopo.importers",
     "ImportResult": "forcetopo.importers",
+    "read_lammps_script": "forcetopo.importers",
+    "parse_walls": "forcetopo.importers",
     "read_provenance": "forcetopo.io",
     # persistence diagrams of snapshots, their distances and measures
     "digital_pairs": "forcetopo.homology",

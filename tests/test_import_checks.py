@@ -346,3 +346,36 @@ def test_open_top_per_side_box(tmp_path, dumps):
     assert prov["box"]["sides"]["top"] == 7.5 and prov["box"]["rule"] == "per side"
     assert L.wall_positions[3] - 0.5 == pytest.approx(7.5 / prov["units"]["length_scale"],
                                                       rel=1e-14)
+
+
+def test_scaled_coordinates(tmp_path, dumps):
+    """dump atom's xs ys: fractions of the frame's box bounds."""
+    atoms, _, write = dumps
+    out_lines, box = [], None
+    k = 0
+    while k < len(atoms):
+        ln = atoms[k]
+        if ln.startswith("ITEM: BOX BOUNDS"):
+            box = [[float(v) for v in atoms[k + j].split()] for j in (1, 2)]
+        if ln.startswith("ITEM: ATOMS"):
+            names = ln.split()[2:]
+            n = int(out_lines[-5])
+            x, y = names.index("x"), names.index("y")
+            out_lines.append(ln.replace(" x y ", " xs ys "))
+            for row in atoms[k + 1:k + 1 + n]:
+                v = row.split()
+                v[x] = repr((float(v[x]) - box[0][0]) / (box[0][1] - box[0][0]))
+                v[y] = repr((float(v[y]) - box[1][0]) / (box[1][1] - box[1][0]))
+                out_lines.append(" ".join(v))
+            k += 1 + n
+            continue
+        out_lines.append(ln)
+        k += 1
+    pa, pc = write(a=out_lines)
+    out, ref = tmp_path / "s.h5", tmp_path / "ref.h5"
+    import_lammps(pa, pc, out, options=WALLS)
+    import_lammps(SAMPLE / "atoms.dump.gz", SAMPLE / "contacts.dump", ref, options=WALLS)
+    for s, t in zip(read_run(out).snapshots, read_run(ref).snapshots):
+        np.testing.assert_allclose(s.positions, t.positions, rtol=0, atol=1e-12)
+        assert np.array_equal(s.contacts, t.contacts)
+        np.testing.assert_allclose(s.force, t.force, rtol=1e-14)

@@ -354,7 +354,13 @@ def _atom_mapping(frame: DumpFrame) -> dict[str, int]:
                               f"({' '.join(cols)}); dump 'id type x y radius' at least")
         return None
 
-    out = {"id": pick("id"), "x": pick("x", "xu"), "y": pick("y", "yu")}
+    scaled = "x" not in cols and "xu" not in cols and "xs" in cols and "ys" in cols
+    if scaled:  # dump atom: fractions of the box
+        if frame.box is None:
+            raise FormatError(f"{where}: scaled coordinates xs ys but no ITEM: BOX BOUNDS")
+        out = {"id": pick("id"), "x": pick("xs"), "y": pick("ys"), "scaled": True}
+    else:
+        out = {"id": pick("id"), "x": pick("x", "xu"), "y": pick("y", "yu"), "scaled": False}
     r = pick("radius", required=False)
     d = pick("diameter", required=False)
     if r is None and d is None:
@@ -425,6 +431,9 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
         pairs = np.stack([as_ids(c[:, cm["id1"]], fc.path, fc.first_row_line),
                           as_ids(c[:, cm["id2"]], fc.path, fc.first_row_line)], axis=1)
         pos = a[:, [am["x"], am["y"]]]
+        if am["scaled"]:
+            lo = fa.box[[0, 2]]
+            pos = lo + pos * (fa.box[[1, 3]] - lo)
         if "fn" in cm:
             fn = c[:, cm["fn"]]
         else:

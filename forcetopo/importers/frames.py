@@ -545,6 +545,11 @@ class _Converter:
         box."""
         return pos[a] - pos[b]
 
+    def periodic_span(self, raw: RawFrame) -> tuple[float, float]:
+        """Periodic lengths (x, y) of the minimum image in the contact checks [source
+        length]; 0 for a walled axis (every box here is walled)."""
+        return (0.0, 0.0)
+
     def _edge_check(self, raw: RawFrame, pos, rad, box, contacts) -> None:
         """Count bulk disks reaching past a box side with no wall contact on that side (sides
         found from the file or given: wall particles' rows are bumpy and the bulk's edge is
@@ -624,13 +629,15 @@ class _Converter:
         rows = np.flatnonzero(keep)
         span = np.int64(ids.size + 1)  # partners: particle indices >= 0, wall codes < 0
         key = (lo[rows] + span) * (2 * span + np.int64(2**20)) + (hi[rows] + span)
-        _, first_rows, inverse = np.unique(key, return_index=True, return_inverse=True)
-        del key, lo, hi, partner, keep
+        _, first_rows = np.unique(key, return_index=True)
+        del lo, hi, partner, keep
         if first_rows.size != rows.size:
+            _, inverse = np.unique(key, return_inverse=True)
             self._repeats(raw, ids, pairs, fn, ft, rows, first_rows, inverse.reshape(-1))
+            del inverse
             rows = np.sort(rows[first_rows])
-        self._distances(raw, ids, pos, rad, pa[rows], pb[rows], code[rows], fn[rows], rows,
-                        pairs)
+        del key
+        self._distances(raw, pos, rad, pa, pb, code, fn, rows, pairs)
         a, b, code, fn_k = a[rows], b[rows], code[rows], fn[rows]
         wall_row = b < 0
         side = np.zeros(rows.size, dtype=np.int64)
@@ -662,10 +669,11 @@ class _Converter:
             force += np.bincount(b[~wall_row], weights=absfn[~wall_row], minlength=n)
         ft_k = None if ft is None else ft[rows]
         if ft_k is not None:
-            checked = fn_k != 0
-            over = np.abs(ft_k[checked]) > self.opt.mu * np.abs(fn_k[checked]) * (1 + 1e-9)
-            self.coulomb[0] += int(np.count_nonzero(over))
-            self.coulomb[1] += int(np.count_nonzero(checked))
+            from ._checks import coulomb_count
+
+            over, checked = coulomb_count(fn_k, ft_k, self.opt.mu)
+            self.coulomb[0] += over
+            self.coulomb[1] += checked
         return contacts, fn_k, ft_k, force
 
     def _repeats(self, raw, ids, pairs, fn, ft, rows, first_rows, inverse) -> None:
@@ -687,45 +695,42 @@ class _Converter:
         if not raw.pairs_twice:
             self.repeated += int(rows.size - first_rows.size)
 
-    def _distances(self, raw, ids, pos, rad, pa, pb, code, fn, rows, pairs) -> None:
+    def _distances(self, raw, pos, rad, pa, pb, code, fn, rows, pairs) -> None:
         """Refuse a contact between two particles farther apart than touching allows
-        (:data:`forcetopo.defaults.CONTACT_GAP` of ``r_i + r_j``)."""
-        two = ~code
-        if not two.any():
+        (:data:`forcetopo.defaults.CONTACT_GAP` of ``r_i + r_j``), and one whose source
+        distance (``dist``) is not the positions'. ``rows`` are the kept rows."""
+        from ._checks import first_bad_contact
+
+        far, off = first_bad_contact(pos, rad, pa, pb, code, rows, raw.distances,
+                                     gap=defaults.CONTACT_GAP, span=self.periodic_span(raw))
+        if off >= 0:
+            row = int(rows[off])
+            sep = self.separation(raw, pos, pa[row:row + 1], pb[row:row + 1])[0]
+            raise FormatError(
+                f"{raw.contacts_path}: line {raw.contacts_line + row}: the contact's dist "
+                f"column says {num(raw.distances[row])} but particles {int(pairs[row, 0])} and "
+                f"{int(pairs[row, 1])} are {num(np.hypot(*sep))} apart: the id columns or the "
+                "atoms' frame do not match the contacts (--columns, --lammps-log)")
+        if far < 0:
             return
-        sep = self.separation(raw, pos, pa[two], pb[two])
-        dist = np.hypot(sep[:, 0], sep[:, 1])
-        reach = rad[pa[two]] + rad[pb[two]]
-        if raw.distances is not None:  # the source's own distance (pair/local dist)
-            given = np.asarray(raw.distances, dtype=float)[rows][two]
-            off = np.abs(given - dist) > 1e-3 * reach
-            if off.any():
-                k = int(np.argmax(off))
-                row = int(rows[np.flatnonzero(two)[k]])
-                raise FormatError(
-                    f"{raw.contacts_path}: line {raw.contacts_line + row}: the contact's dist "
-                    f"column says {num(given[k])} but particles {int(pairs[row, 0])} and "
-                    f"{int(pairs[row, 1])} are {num(dist[k])} apart: the id columns or the "
-                    "atoms' frame do not match the contacts (--columns, --lammps-log)")
-        far = ~(dist - reach <= defaults.CONTACT_GAP * reach)
-        if not far.any():
-            return
-        k = int(np.argmax(far))
-        row = int(rows[np.flatnonzero(two)[k]])
+        row = int(rows[far])
+        sep = self.separation(raw, pos, pa[row:row + 1], pb[row:row + 1])[0]
+        dist = float(np.hypot(*sep))
+        reach = float(rad[pa[row]] + rad[pb[row]])
         d = float(np.mean(2 * rad[~self.wall]))
         why = ("the id columns or the atoms' frame do not match the contacts (--columns, "
                "--lammps-log)")
         if raw.box is not None:  # touching across the box: a periodic boundary
             span = np.array([raw.box[1] - raw.box[0], raw.box[3] - raw.box[2]])
-            wrapped = sep[k] - span * np.round(sep[k] / span)
-            if np.hypot(*wrapped) - reach[k] <= defaults.CONTACT_GAP * reach[k]:
+            wrapped = sep - span * np.round(sep / span)
+            if np.hypot(*wrapped) - reach <= defaults.CONTACT_GAP * reach:
                 why = ("they touch across the box's edge: a periodic box (LAMMPS boundary "
                        "p), which this import treats as walled")
         raise FormatError(
             f"{raw.contacts_path}: line {raw.contacts_line + row}: particles "
             f"{int(pairs[row, 0])} and {int(pairs[row, 1])} are listed as a contact "
-            f"(|fn| {num(abs(fn[two][k]))}) but their centres are {dist[k] / d:.4g} mean "
-            f"diameters apart against r_i + r_j = {reach[k] / d:.4g}: {why}")
+            f"(|fn| {num(abs(fn[row]))}) but their centres are {dist / d:.4g} mean "
+            f"diameters apart against r_i + r_j = {reach / d:.4g}: {why}")
 
     def _box(self, raw: RawFrame, pos: np.ndarray, rad: np.ndarray) -> np.ndarray:
         bulk = ~self.wall

@@ -402,7 +402,9 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
     contact_frames = _chain(list(contacts), "LAMMPS contacts dump (dump local)", "ENTRIES",
                             warnings.append)
     amap = cmap = None
-    for fa, fc in _common_steps(atom_frames, contact_frames, warnings):
+    for pair in _common_steps(atom_frames, contact_frames, warnings):
+        fa, fc = pair
+        pair.clear()  # (the generator keeps no frame while this one is converted)
         if amap is None or fa.columns != amap[0]:
             amap = (fa.columns, _atom_mapping(fa), _wall_mapping(fa, walls, warnings))
             if info is not None and walls is not None:
@@ -486,8 +488,9 @@ def _drain(warnings: list) -> Iterator[str]:
 
 
 def _common_steps(atom_frames, contact_frames, warnings: list):
-    """Pairs of frames of the same timestep (each stream in increasing timesteps); the
-    frames of one dump whose timestep the other lacks are left out and reported."""
+    """Lists ``[atoms frame, contacts frame]`` of the same timestep (each stream in
+    increasing timesteps), which the caller empties; the frames of one dump whose timestep
+    the other lacks are left out and reported."""
     only = {"atoms": [], "contacts": []}
     last = {"atoms": None, "contacts": None}
 
@@ -506,13 +509,18 @@ def _common_steps(atom_frames, contact_frames, warnings: list):
     while fa is not None and fc is not None:
         if fa.step < fc.step:
             only["atoms"].append((fa.path, fa.line, fa.step))
+            fa = None
             fa = step_of(next(atom_frames, None), "atoms")
         elif fc.step < fa.step:
             only["contacts"].append((fc.path, fc.line, fc.step))
+            fc = None
             fc = step_of(next(contact_frames, None), "contacts")
         else:
             pairs += 1
-            yield fa, fc
+            pair = [fa, fc]
+            fa = fc = None  # the caller empties the list: no frame is kept here
+            yield pair
+            del pair
             fa = step_of(next(atom_frames, None), "atoms")
             fc = step_of(next(contact_frames, None), "contacts")
     while fa is not None:  # the rest, for the record (and a truncation's warning)

@@ -202,7 +202,9 @@ def iter_mercurydpm_frames(data: str, fstat: str, *, dt: float | None = None
         dframes = iter_data_frames(dsrc, warnings.append)
         fframes = iter_fstat_frames(fsrc, warnings.append)
         index = 0
-        for d, f in _common_times(dframes, fframes, data, fstat, warnings):
+        for pair in _common_times(dframes, fframes, data, fstat, warnings):
+            d, f = pair
+            pair.clear()  # (the generator keeps no frame while this one is converted)
             yield from _drain(warnings)
             rows = d["rows"]
             if rows.shape[0] == 0:
@@ -257,7 +259,10 @@ def _common_times(dframes, fframes, data: str, fstat: str, warnings: list):
     while d is not None and f is not None:
         if _same_time(d["time"], f["time"]):
             pairs += 1
-            yield d, f
+            pair = [d, f]
+            d = f = None  # the caller empties the list: no frame is kept here
+            yield pair
+            del pair
             d, f = next(dframes, None), next(fframes, None)
         elif d["time"] < f["time"]:
             only[data].append((d["line"], d["time"]))

@@ -8,7 +8,9 @@ c_force[2]``, two lattice neighbours per disk, ``%.17g``), then measures in the 
 1. parsing the contacts dump alone (``forcetopo.importers.lammps.iter_dump``): contact rows
    per second, median of ``--repeats``;
 2. the peers: a plain-Python reader (split and float per value) on the first frames, and
-   ``numpy.loadtxt`` on the first 500,000 rows, rows per second (and per CPU second);
+   ``numpy.loadtxt`` on the first 500,000 rows, rows per second (and per CPU second); with
+   ``--pandas``, ``pandas.read_csv`` (C engine) on all the data rows of both dumps, the
+   measure of the whole import's speed (pandas is not a dependency: install it for this);
 3. the whole import (``import_lammps``, both dumps, run file written): seconds, frames per
    second, and the peak of memory allocated meanwhile (``tracemalloc``: numpy's arrays
    included) against the bytes of one frame's arrays and text.
@@ -66,7 +68,8 @@ def generate(workdir: Path, n: int, frames: int, seed: int = 0) -> tuple[Path, P
     i = np.concatenate([right, up]) + 1
     j = np.concatenate([right + 1, up + side]) + 1
     m = i.size
-    contact_rows = np.column_stack([i, j, rng.exponential(1.0, m), 0.3 * rng.random(m)])
+    fn = rng.exponential(1.0, m)
+    contact_rows = np.column_stack([i, j, fn, 0.5 * fn * rng.random(m)])  # |ft| <= 0.5 |fn|
     a_body = _body(atom_rows, "%d %d %.17g %.17g %.17g %.17g %.17g %.17g")
     c_body = _body(contact_rows, "%d %d %.17g %.17g")
     box = f"ITEM: BOX BOUNDS ff ff pp\n-1 {side + 1}\n-1 {side + 1}\n-0.5 0.5\n"
@@ -121,6 +124,29 @@ def numpy_loadtxt(path: Path, max_rows: int) -> tuple[int, float, float]:
     return data.shape[0], time.perf_counter() - t0, time.process_time() - c0
 
 
+def pandas_peer(atoms: Path, contacts: Path, repeats: int) -> dict:
+    """CPU seconds of ``pandas.read_csv`` (C engine, white space) on the data rows of both
+    dumps (ITEM lines taken out beforehand, not timed): the speed the whole import is held
+    to."""
+    import pandas as pd
+
+    texts = []
+    for path in (atoms, contacts):
+        with open(path, "rb") as fh:
+            lines = [ln for ln in fh if not ln.startswith(b"ITEM") and b" " in ln.strip()]
+        ncols = len(lines[-1].split())
+        texts.append(b"".join(ln for ln in lines if len(ln.split()) == ncols))
+    cpu = []
+    rows = 0
+    for _ in range(repeats):
+        c0 = time.process_time()
+        rows = sum(len(pd.read_csv(io.BytesIO(t), sep=" ", header=None, engine="c"))
+                   for t in texts)
+        cpu.append(time.process_time() - c0)
+    return {"rows": rows, "cpu_seconds": cpu, "cpu_seconds_median": statistics.median(cpu),
+            "version": pd.__version__}
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--particles", type=int, default=40_000)
@@ -129,6 +155,8 @@ def main(argv=None) -> int:
     p.add_argument("--workdir", default="import-bench")
     p.add_argument("--keep", action="store_true", help="keep the dumps and the run file")
     p.add_argument("--json", default=None, help="write the results here")
+    p.add_argument("--pandas", action="store_true",
+                   help="also time pandas.read_csv on the data rows of both dumps")
     args = p.parse_args(argv)
     work = Path(args.workdir)
     work.mkdir(parents=True, exist_ok=True)
@@ -154,6 +182,10 @@ def main(argv=None) -> int:
               f"({rows / cpu:.3g} per CPU second); plain Python {prow / psec:.3g} rows/s; "
               f"numpy.loadtxt {lrow / lsec:.3g} rows/s ({lrow / lcpu:.3g} per CPU second)",
               flush=True)
+    if args.pandas:
+        out["pandas"] = pandas_peer(atoms, contacts, args.repeats)
+        print(f"pandas.read_csv, all data rows of both dumps: {out['pandas']['rows']} rows in "
+              f"{out['pandas']['cpu_seconds_median']:.2f} CPU s (median)", flush=True)
     run = work / "run.h5"
     for rep in range(args.repeats):
         tracemalloc.start()

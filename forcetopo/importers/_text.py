@@ -339,7 +339,8 @@ def parse_rows(lines: list[bytes] | bytes, ncols: int, *, path: str, first_line:
             try:
                 float(v)
             except ValueError:
-                raise FormatError(f"{path}: line {line}: {snippet(v, 30)} is not a number") from None
+                raise FormatError(f"{path}: line {line}: {snippet(v, 30)} is not a "
+                                  "number") from None
     raise FormatError(f"{path}: line {first_line}: unreadable numbers")  # pragma: no cover
 
 

@@ -13,14 +13,16 @@ in the order given). The two dumps are matched frame by frame by timestep.
 
 from __future__ import annotations
 
+import glob
 import math
+import os
 from dataclasses import dataclass
 from typing import Iterator, Sequence
 
 import numpy as np
 
 from ..errors import FormatError, InputError
-from ._text import TextSource, TruncatedInput, as_ids, file_record
+from ._text import TextSource, TruncatedInput, as_ids, file_record, snippet
 from .frames import ImportOptions, ImportResult, RawFrame, command_line, write_import
 
 __all__ = ["CONTACT_PRESETS", "DumpFrame", "iter_dump", "iter_lammps_frames", "import_lammps",
@@ -38,8 +40,8 @@ CONTACT_PRESETS: dict[str, dict[str, str]] = {
                  "fty": "c_gran[8]", "ftz": "c_gran[9]"},
     "plain": {"id1": "id1", "id2": "id2", "fn": "fn", "ft": "ft"},
 }
-_ROLES = ("id1", "id2", "fn", "fnx", "fny", "fnz", "ft", "ftx", "fty", "ftz")
-_OPTIONAL = {"ft", "fnz", "ftx", "fty", "ftz"}
+_ROLES = ("id1", "id2", "fn", "fnx", "fny", "fnz", "ft", "ftx", "fty", "ftz", "dist")
+_OPTIONAL = {"ft", "fnz", "ftx", "fty", "ftz", "dist"}
 
 
 @dataclass
@@ -80,10 +82,10 @@ def _int(text: bytes, src: TextSource, what: str) -> int:
     try:
         value = float(text.split()[0])
     except (ValueError, IndexError):
-        raise FormatError(f"{src.where()}: expected {what}, got {text[:40]!r}") from None
-    if value != int(value) or value < 0:
+        raise FormatError(f"{src.where()}: expected {what}, got {snippet(text)}") from None
+    if not math.isfinite(value) or value != int(value) or value < 0:
         raise FormatError(f"{src.where()}: {what} must be a whole number >= 0, got "
-                          f"{text.decode('latin-1')!r}")
+                          f"{snippet(text)}")
     return int(value)
 
 
@@ -116,7 +118,7 @@ def iter_dump(src: TextSource, *, kind: str, warn) -> Iterator[DumpFrame]:
                     start = src.line
                     if not text.startswith(b"ITEM:"):
                         raise FormatError(f"{src.where()}: expected 'ITEM: TIMESTEP' (a LAMMPS "
-                                          f"text dump), got {text[:40]!r}")
+                                          f"text dump), got {snippet(text)}")
                 if text.startswith(b"ITEM: TIMESTEP"):
                     line = src.readline()
                     if line is None:
@@ -163,10 +165,10 @@ def iter_dump(src: TextSource, *, kind: str, warn) -> Iterator[DumpFrame]:
                     raise FormatError(f"{src.where()}: this is a {other} file, expected a "
                                       f"{src.what}; check which file is which")
                 elif text.startswith(b"ITEM:"):
-                    raise FormatError(f"{src.where()}: unknown header {text[:40]!r}")
+                    raise FormatError(f"{src.where()}: unknown header {snippet(text)}")
                 else:
                     raise FormatError(f"{src.where()}: expected an 'ITEM:' header line, got "
-                                      f"{text[:40]!r} (more rows than NUMBER OF "
+                                      f"{snippet(text)} (more rows than NUMBER OF "
                                       f"{kind} says?)")
             if step is None or count is None:
                 raise FormatError(f"{src.where()}: frame without ITEM: TIMESTEP or ITEM: "
@@ -205,6 +207,74 @@ def _chain(paths: Sequence[str], what: str, kind: str, warn) -> Iterator[DumpFra
                                   "leave out this file")
 
 
+def first_timestep(path: str, what: str) -> int:
+    """The timestep of the first frame of a dump file (its first ``ITEM: TIMESTEP``).
+
+    Raises
+    ------
+    FormatError
+        For an empty file (blamed on this file, whichever the other is) or one that does
+        not start with ``ITEM: TIMESTEP``.
+    """
+    with TextSource(path, what) as src:
+        try:
+            seen = False
+            while True:  # ITEM: UNITS and ITEM: TIME (and their values) may come first
+                text = src.readline()
+                if text is None:
+                    if seen:
+                        raise FormatError(f"{src.where()}: no ITEM: TIMESTEP in the first "
+                                          f"frame's header; expected a {what}")
+                    size = os.path.getsize(path)
+                    raise FormatError(f"{path}: line {src.line + 1}: empty file ({size} "
+                                      f"bytes), expected a {what}")
+                if not text.strip():
+                    continue
+                if text.startswith(b"ITEM: TIMESTEP"):
+                    break
+                if not text.startswith(b"ITEM:") and not seen:
+                    raise FormatError(f"{src.where()}: expected 'ITEM: TIMESTEP' (a LAMMPS "
+                                      f"text dump), got {snippet(text)}")
+                if text.startswith((b"ITEM: NUMBER", b"ITEM: ATOMS", b"ITEM: ENTRIES",
+                                    b"ITEM: BOX")):
+                    raise FormatError(f"{src.where()}: no ITEM: TIMESTEP in the first "
+                                      f"frame's header; expected a {what}")
+                seen = True
+            line = src.readline()
+        except TruncatedInput:
+            line = None
+        if line is None:
+            raise FormatError(f"{src.where()}: the file ends after its first line; expected a "
+                              f"{what}")
+        return _int(line, src, "a timestep")
+
+
+def order_dump_files(paths: Sequence[str], what: str, info: dict | None = None,
+                     role: str = "") -> list[str]:
+    """The dump files of one stream in the order of their first timesteps.
+
+    LAMMPS names one file per frame ``dump.*`` with the timestep for ``*``, which the shell
+    sorts as text (``dump.1000`` before ``dump.200``). A pattern with ``*`` that names no
+    file is expanded here. When the order changes it is recorded in ``info``.
+    """
+    expanded: list[str] = []
+    for p in paths:
+        if not os.path.exists(p) and any(c in p for c in "*?["):
+            found = glob.glob(p)
+            if not found:
+                raise InputError(f"{p}: no file matches; check the pattern of the {what}")
+            expanded.extend(found)
+        else:
+            expanded.append(p)
+    steps = [first_timestep(p, what) for p in expanded]
+    order = sorted(range(len(expanded)), key=lambda k: steps[k])
+    ordered = [expanded[k] for k in order]
+    if info is not None and ordered != list(paths):
+        info.setdefault("file_order", {})[role] = (
+            "sorted by first timestep" if len(ordered) > 1 else "pattern expanded")
+    return ordered
+
+
 def parse_columns(spec: str | None) -> dict[str, str] | None:
     """``"id1=c_p[1],id2=c_p[2],fn=c_f[1]"`` into a role -> column dict (None stays None)."""
     if spec is None:
@@ -222,28 +292,53 @@ def parse_columns(spec: str | None) -> dict[str, str] | None:
     return out
 
 
-def _contact_mapping(columns: list[str], given: dict[str, str] | None, frame: DumpFrame):
-    """Role -> column index for a contacts header."""
+def _hint(columns: list[str], data: np.ndarray) -> str:
+    """What to give when the contact columns are not known, from the file's own header."""
+    whole = [c for k, c in enumerate(columns) if data.shape[0] and np.all(
+        (data[:, k] == np.round(data[:, k])) & (data[:, k] >= 1))]
+    ids = f" (whole numbers >= 1, ids?: {', '.join(whole)})" if whole else ""
+    return (f"give --lammps-log log.lammps (its compute lines say what each column is) or "
+            f"--columns id1=COLUMN,id2=COLUMN,fn=COLUMN[,ft=COLUMN] with the columns of this "
+            f"file: {' '.join(columns)}{ids} (docs/import.md)")
+
+
+def _contact_mapping(columns: list[str], given: dict[str, str] | None, frame: DumpFrame,
+                     script=None):
+    """Role -> column index for a contacts header: ``given``, else from the script's
+    computes, else a preset of :data:`CONTACT_PRESETS`. Returns the indices, the mapping by
+    name and where it came from."""
+    where = f"{frame.path}: line {frame.first_row_line - 1}"
+    origin = "given"
+    if given is None and script is not None:
+        from .lammps_log import contact_columns
+
+        roles, meanings = contact_columns(script, columns)
+        if "id1" in roles and "id2" in roles and (
+                "fn" in roles or ("fnx" in roles and "fny" in roles)):
+            given, origin = roles, meanings
+        else:
+            raise FormatError(
+                f"{where}: {script.path} does not say which contact columns are the ids and "
+                f"normal force (found {', '.join(f'{r}={c}' for r, c in roles.items()) or 'none'}"
+                f"); {_hint(columns, frame.data)}")
     if given is None:
         for name, preset in CONTACT_PRESETS.items():
             required = {r: c for r, c in preset.items() if r not in _OPTIONAL}
             if all(c in columns for c in required.values()):
                 given = {r: c for r, c in preset.items() if c in columns}
+                origin = f"preset {name}"
                 break
         else:
-            raise FormatError(
-                f"{frame.path}: line {frame.first_row_line - 1}: cannot tell which contact "
-                f"columns are the ids and forces ({' '.join(columns)}); name them, e.g. "
-                "--columns id1=c_pl[1],id2=c_pl[2],fn=c_pf[1],ft=c_pf[2] (docs/import.md)")
+            raise FormatError(f"{where}: cannot tell which contact columns are the ids and "
+                              f"forces ({' '.join(columns)}); {_hint(columns, frame.data)}")
     missing = [c for c in given.values() if c not in columns]
     if missing:
-        raise FormatError(f"{frame.path}: line {frame.first_row_line - 1}: no column "
-                          f"{missing[0]!r} in {' '.join(columns)}")
+        raise FormatError(f"{where}: no column {missing[0]!r} in {' '.join(columns)}")
     if "id1" not in given or "id2" not in given:
         raise InputError("contact columns need id1 and id2")
     if "fn" not in given and not ("fnx" in given and "fny" in given):
         raise InputError("contact columns need fn, or fnx and fny (a normal-force vector)")
-    return {role: columns.index(name) for role, name in given.items()}, given
+    return {role: columns.index(name) for role, name in given.items()}, given, origin
 
 
 def _atom_mapping(frame: DumpFrame) -> dict[str, int]:
@@ -259,7 +354,13 @@ def _atom_mapping(frame: DumpFrame) -> dict[str, int]:
                               f"({' '.join(cols)}); dump 'id type x y radius' at least")
         return None
 
-    out = {"id": pick("id"), "x": pick("x", "xu"), "y": pick("y", "yu")}
+    scaled = "x" not in cols and "xu" not in cols and "xs" in cols and "ys" in cols
+    if scaled:  # dump atom: fractions of the box
+        if frame.box is None:
+            raise FormatError(f"{where}: scaled coordinates xs ys but no ITEM: BOX BOUNDS")
+        out = {"id": pick("id"), "x": pick("xs"), "y": pick("ys"), "scaled": True}
+    else:
+        out = {"id": pick("id"), "x": pick("x", "xu"), "y": pick("y", "yu"), "scaled": False}
     r = pick("radius", required=False)
     d = pick("diameter", required=False)
     if r is None and d is None:
@@ -272,7 +373,8 @@ def _atom_mapping(frame: DumpFrame) -> dict[str, int]:
 
 def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
                        columns: dict[str, str] | None = None,
-                       info: dict | None = None) -> Iterator[RawFrame | str]:
+                       info: dict | None = None, script=None,
+                       walls=None) -> Iterator[RawFrame | str]:
     """Yield :class:`RawFrame` objects from LAMMPS/LIGGGHTS dumps (and warnings as str).
 
     Parameters
@@ -284,45 +386,44 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
         :data:`CONTACT_PRESETS` that matches the header.
     info : dict, optional
         Filled with the column mappings used, for provenance.
+    script : LammpsScript, optional
+        The run's input script or log (:func:`.lammps_log.read_lammps_script`): the contact
+        columns from its computes, and its ``fix wall/gran`` walls.
+    walls : WallPlanes, optional
+        Flat walls (``--walls``); default those of ``script``.
     """
+    if walls is None and script is not None:
+        from .lammps_log import wall_planes
+
+        walls = wall_planes(script)
     warnings: list[str] = []
     atom_frames = _chain(list(atoms), "LAMMPS atoms dump (dump custom)", "ATOMS",
                          warnings.append)
     contact_frames = _chain(list(contacts), "LAMMPS contacts dump (dump local)", "ENTRIES",
                             warnings.append)
     amap = cmap = None
-    while True:
-        fa = next(atom_frames, None)
-        fc = next(contact_frames, None) if fa is not None else None
-        if fa is None or fc is None:
-            if fa is not None and fc is None and not warnings:
-                raise FormatError(f"{fa.path}: line {fa.line}: timestep {fa.step} has no "
-                                  "frame in the contacts dump (it ended); the two dumps must "
-                                  "hold the same timesteps")
-            if fa is None:
-                extra = next(contact_frames, None)
-                if extra is not None and not warnings:
-                    raise FormatError(f"{extra.path}: line {extra.line}: timestep {extra.step}"
-                                      " has no frame in the atoms dump (it ended); the two "
-                                      "dumps must hold the same timesteps")
-            yield from warnings
-            return
-        if fa.step != fc.step:
-            raise FormatError(f"{fc.path}: line {fc.line}: timestep {fc.step}, but the atoms "
-                              f"dump's frame is timestep {fa.step} ({fa.path}: line "
-                              f"{fa.line}); the two dumps must hold the same timesteps")
+    for pair in _common_steps(atom_frames, contact_frames, warnings):
+        fa, fc = pair
+        pair.clear()  # (the generator keeps no frame while this one is converted)
         if amap is None or fa.columns != amap[0]:
-            amap = (fa.columns, _atom_mapping(fa))
+            amap = (fa.columns, _atom_mapping(fa), _wall_mapping(fa, walls, warnings))
+            if info is not None and walls is not None:
+                info["walls"] = {"sides": walls.sides, "from": walls.source,
+                                 "contact_columns": {f: [fa.columns[k] for k in cols]
+                                                     for f, (_, cols) in amap[2].items()}}
         if cmap is None or fc.columns != cmap[0]:
-            idx, used = _contact_mapping(fc.columns, columns, fc)
+            idx, used, origin = _contact_mapping(fc.columns, columns, fc, script)
             cmap = (fc.columns, idx)
             if info is not None:
                 info["atom_columns"] = fa.columns
                 info["contact_columns"] = used
+                info["contact_columns_from"] = origin
         a, am = fa.data, amap[1]
         if a.shape[0] == 0:
-            raise FormatError(f"{fa.path}: line {fa.line}: empty frame (no atoms) at timestep "
-                              f"{fa.step}")
+            warnings.append(f"{fa.path}: line {fa.line}: timestep {fa.step} has no atoms; "
+                            "left out")
+            yield from _drain(warnings)
+            continue
         ids = as_ids(a[:, am["id"]], fa.path, fa.first_row_line)
         radius = a[:, am["radius"]] if am["radius"] is not None else 0.5 * a[:, am["diameter"]]
         velocities = (a[:, [am["vx"], am["vy"]]] if am["vx"] is not None
@@ -332,6 +433,9 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
         pairs = np.stack([as_ids(c[:, cm["id1"]], fc.path, fc.first_row_line),
                           as_ids(c[:, cm["id2"]], fc.path, fc.first_row_line)], axis=1)
         pos = a[:, [am["x"], am["y"]]]
+        if am["scaled"]:
+            lo = fa.box[[0, 2]]
+            pos = lo + pos * (fa.box[[1, 3]] - lo)
         if "fn" in cm:
             fn = c[:, cm["fn"]]
         else:
@@ -342,6 +446,21 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
         elif "ftx" in cm and "fty" in cm:
             comps = [c[:, cm[k]] for k in ("ftx", "fty", "ftz") if k in cm]
             ft = np.sqrt(sum(v * v for v in comps))
+        dist = c[:, cm["dist"]].copy() if "dist" in cm else None
+        codes = "none"
+        if amap[2]:
+            wp, wfn, wft = _wall_rows(a, amap[2], ids, pos, walls)
+            if wp.shape[0]:
+                if np.any(pairs < 0):
+                    k = int(np.argmax(np.any(pairs < 0, axis=1)))
+                    raise FormatError(f"{fc.path}: line {fc.first_row_line + k}: a negative "
+                                      "particle id")
+                pairs = np.concatenate([pairs, wp])
+                fn = np.concatenate([fn, wfn])
+                ft = None if ft is None else np.concatenate([ft, wft])
+                dist = None if dist is None else np.concatenate(
+                    [dist, np.full(wfn.size, np.nan)])
+                codes = "forcetopo"
         frame = RawFrame(
             step=fa.step, time=fa.time, ids=ids, positions=pos, radii=radius.copy(),
             types=(as_ids(a[:, am["type"]], fa.path, fa.first_row_line)
@@ -352,11 +471,130 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
             ft=None if ft is None else ft.copy(),
             where=f"{fa.path}: line {fa.line}", contacts_path=fc.path,
             contacts_line=fc.first_row_line, units=fa.units or fc.units,
+            wall_codes=codes, distances=dist,
+            wall_planes=None if walls is None else np.asarray(walls.sides, dtype=float),
         )
         del fa, fc, a, c, radius, fn, ft  # only the columns used stay while it is converted
         frames = [frame]
         del frame
+        yield from _drain(warnings)
         yield frames.pop()
+    yield from warnings
+
+
+def _drain(warnings: list) -> Iterator[str]:
+    while warnings:
+        yield warnings.pop(0)
+
+
+def _common_steps(atom_frames, contact_frames, warnings: list):
+    """Lists ``[atoms frame, contacts frame]`` of the same timestep (each stream in
+    increasing timesteps), which the caller empties; the frames of one dump whose timestep
+    the other lacks are left out and reported."""
+    only = {"atoms": [], "contacts": []}
+    last = {"atoms": None, "contacts": None}
+
+    def step_of(frame, name):
+        if frame is not None:
+            if last[name] is not None and frame.step <= last[name]:
+                raise FormatError(f"{frame.path}: line {frame.line}: timestep {frame.step} "
+                                  f"after {last[name]}; frames must be in increasing time "
+                                  "order")
+            last[name] = frame.step
+        return frame
+
+    fa = step_of(next(atom_frames, None), "atoms")
+    fc = step_of(next(contact_frames, None), "contacts")
+    pairs = 0
+    while fa is not None and fc is not None:
+        if fa.step < fc.step:
+            only["atoms"].append((fa.path, fa.line, fa.step))
+            fa = None
+            fa = step_of(next(atom_frames, None), "atoms")
+        elif fc.step < fa.step:
+            only["contacts"].append((fc.path, fc.line, fc.step))
+            fc = None
+            fc = step_of(next(contact_frames, None), "contacts")
+        else:
+            pairs += 1
+            pair = [fa, fc]
+            fa = fc = None  # the caller empties the list: no frame is kept here
+            yield pair
+            del pair
+            fa = step_of(next(atom_frames, None), "atoms")
+            fc = step_of(next(contact_frames, None), "contacts")
+    while fa is not None:  # the rest, for the record (and a truncation's warning)
+        only["atoms"].append((fa.path, fa.line, fa.step))
+        fa = step_of(next(atom_frames, None), "atoms")
+    while fc is not None:
+        only["contacts"].append((fc.path, fc.line, fc.step))
+        fc = step_of(next(contact_frames, None), "contacts")
+    if not pairs and (only["atoms"] or only["contacts"]):
+        fa, fc = (only["atoms"] or [None])[0], (only["contacts"] or [None])[0]
+        a = f"{fa[0]}: line {fa[1]}: timestep {fa[2]}" if fa else "no atoms frame"
+        c = f"{fc[0]}: line {fc[1]}: timestep {fc[2]}" if fc else "no contacts frame"
+        raise FormatError(f"{a}: no timestep is in both dumps (the contacts dump starts with "
+                          f"{c}); the two dumps must share timesteps")
+    for name, frames in only.items():
+        if frames:
+            other = "contacts" if name == "atoms" else "atoms"
+            steps = ", ".join(str(f[2]) for f in frames[:5]) + (
+                ", ..." if len(frames) > 5 else "")
+            warnings.append(f"{frames[0][0]}: line {frames[0][1]}: {len(frames)} frame(s) "
+                            f"of the {name} dump (timesteps {steps}) have no frame of the same "
+                            f"timestep in the {other} dump; left out, the common timesteps "
+                            "imported")
+        frames.clear()
+
+
+def _wall_mapping(frame: DumpFrame, walls, warnings: list) -> dict:
+    """Fix ID -> (axis, column indices of in-contact, fx, fy) of the ``fix wall/gran``
+    contact columns ``f_ID[1..3]`` in an atoms header; a fix without them is reported."""
+    out = {}
+    if walls is None:
+        return out
+    for fid, axis in walls.fixes.items():
+        names = [f"f_{fid}[{k}]" for k in (1, 2, 3)]
+        if all(n in frame.columns for n in names):
+            out[fid] = (axis, [frame.columns.index(n) for n in names])
+        else:
+            note = (f"{frame.path}: line {frame.first_row_line - 1}: the atoms dump has no "
+                    f"columns {' '.join(names)} (fix {fid} wall/gran ... contacts): the "
+                    f"contacts with the {axis}plane walls are not imported")
+            if note not in warnings:
+                warnings.append(note)
+    return out
+
+
+def _wall_rows(a: np.ndarray, wmap: dict, ids: np.ndarray, pos: np.ndarray, walls):
+    """Wall contacts from the per-atom ``fix wall/gran ... contacts`` columns: (id, code)
+    pairs (codes -1..-4: left, right, bottom, top), signed normal and tangential force.
+
+    The wall is the fix's plane nearer to the particle; the normal force is the component of
+    the wall's force on the particle along the plane's inward normal (positive repulsive).
+    """
+    pairs, fns, fts = [], [], []
+    for axis, (kflag, kx, ky) in wmap.values():
+        on = a[:, kflag] != 0
+        if not on.any():
+            continue
+        f = a[on][:, [kx, ky]]
+        ax = 0 if axis == "x" else 1
+        lo, hi = walls.sides[2 * ax], walls.sides[2 * ax + 1]
+        c = pos[on, ax]
+        if math.isnan(hi):
+            upper = np.zeros(c.size, dtype=bool)
+        elif math.isnan(lo):
+            upper = np.ones(c.size, dtype=bool)
+        else:
+            upper = np.abs(c - hi) < np.abs(c - lo)
+        side = 2 * ax + upper.astype(np.int64)
+        pairs.append(np.stack([ids[on], -(side + 1)], axis=1))
+        fns.append(np.where(upper, -f[:, ax], f[:, ax]))
+        fts.append(np.abs(f[:, 1 - ax]))
+    if not pairs:
+        return np.empty((0, 2), dtype=np.int64), np.empty(0), np.empty(0)
+    return np.concatenate(pairs), np.concatenate(fns), np.concatenate(fts)
 
 
 def _vector_normal(c, cm, pairs, ids, pos) -> np.ndarray:
@@ -375,7 +613,8 @@ def _vector_normal(c, cm, pairs, ids, pos) -> np.ndarray:
 
 def import_lammps(atoms: str | Sequence[str], contacts: str | Sequence[str], out, *,
                   options: ImportOptions | None = None, columns: dict[str, str] | None = None,
-                  command: str | None = None, progress=None) -> ImportResult:
+                  command: str | None = None, progress=None, script=None,
+                  walls=None) -> ImportResult:
     """Import LAMMPS or LIGGGHTS dumps as the forcetopo run file ``out``.
 
     Parameters
@@ -390,6 +629,12 @@ def import_lammps(atoms: str | Sequence[str], contacts: str | Sequence[str], out
         Walls, box, scaling, averaging (``docs/import.md``).
     columns : dict, optional
         Role -> contact column (:func:`parse_columns`).
+    script : str or Path, optional
+        The run's LAMMPS log or input script (``--lammps-log``): the contact columns from its
+        ``compute`` lines, walls from its ``fix wall/gran`` lines.
+    walls : WallPlanes or str, optional
+        Flat walls in ``fix wall/gran`` syntax (``--walls``, :func:`.lammps_log.parse_walls`);
+        default those of ``script``.
 
     Returns
     -------
@@ -405,14 +650,26 @@ def import_lammps(atoms: str | Sequence[str], contacts: str | Sequence[str], out
         else list(atoms)
     contacts = [contacts] if isinstance(contacts, (str, bytes)) or \
         hasattr(contacts, "__fspath__") else list(contacts)
-    atoms = [str(p) for p in atoms]
-    contacts = [str(p) for p in contacts]
-    for p in atoms + contacts:  # missing files: one error before anything is read
-        TextSource(p, "LAMMPS dump").close()
+    if isinstance(walls, str):
+        from .lammps_log import parse_walls
+
+        walls = parse_walls(walls)
     info: dict = {}
+    # missing or empty files: one error before anything is read; files in timestep order
+    atoms = order_dump_files([str(p) for p in atoms], "LAMMPS atoms dump (dump custom)",
+                             info, "atoms")
+    contacts = order_dump_files([str(p) for p in contacts],
+                                "LAMMPS contacts dump (dump local)", info, "contacts")
     files = [file_record(p, "atoms") for p in atoms] + \
             [file_record(p, "contacts") for p in contacts]
-    frames = iter_lammps_frames(atoms, contacts, columns=columns, info=info)
+    script_obj = None
+    if script is not None:
+        from .lammps_log import read_lammps_script
+
+        script_obj = read_lammps_script(str(script))
+        files.append(file_record(str(script), "lammps log"))
+    frames = iter_lammps_frames(atoms, contacts, columns=columns, info=info,
+                                script=script_obj, walls=walls)
     return write_import(out, frames, options or ImportOptions(), source_format="lammps",
                         files=files, source=info, command=command or command_line(),
                         progress=progress)

@@ -84,12 +84,15 @@ COMMITTED = Path(__file__).resolve().parents[1] / "data" / "reproduction" / "mac
                     reason="no committed reproduction data")
 def test_the_committed_systems_export_is_read_with_its_rho_c():
     # the systems' exports keep b0_per_n and b1_per_n: compare reads them, with the ρ_c the
-    # summary records (rho_c.csv gives the same numbers, 0.810 from B0 and 0.806 from Z)
+    # summary records, which rho_c.csv (computed apart, by the bootstrap's full sample) repeats
     from forcetopo.ensemble import read_summary
+    from forcetopo.reproduce.uncertainty import read_rho_c_csv
 
     path = COMMITTED / "systems" / "poly-static"
     sim = read_simulated_curves(path)
     summary = read_summary(path)
+    (row, *_) = [r for r in read_rho_c_csv(COMMITTED) if r.ensemble == "systems/poly-static"]
     assert sim.rho.size > 50 and (sim.count == 12).all()
-    assert sim.rho_c_b0 == summary.rho_c_b0 == pytest.approx(0.810, abs=5e-4)
-    assert sim.rho_c_z == summary.rho_c_z == pytest.approx(0.806, abs=5e-4)
+    assert sim.rho_c_b0 == summary.rho_c_b0 == pytest.approx(row.uncertainty.b0.value, abs=5e-4)
+    assert sim.rho_c_z == summary.rho_c_z == pytest.approx(row.uncertainty.z.value, abs=5e-4)
+    assert 0.75 < sim.rho_c_z < sim.rho_c_b0 < 0.85

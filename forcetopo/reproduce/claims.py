@@ -941,8 +941,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                   Path(args.dir).resolve().parent / "convergence")
         doc = (read_convergence(source) if args.convergence or
                (source / "convergence.json").exists() else None)
-        table = claims_table(claims, paper_column(doc, [c.id for c in claims])
-                             if args.fill or doc else None)
+        column = paper_column(doc, [c.id for c in claims]) if args.fill or doc else None
+        walls, study_walls = _wall_rows(args.dir), (_wall_rows(source) if doc else None)
+        if column is not None and doc and walls != study_walls:
+            column = dict.fromkeys(column, f"not run on {walls} wall rows (the convergence "
+                                   f"study's export is on {study_walls} rows)")
+        table = claims_table(claims, column)
         if args.json:
             write_claims_json(claims, args.json, source=str(args.dir))
         if args.fill:
@@ -955,6 +959,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     sys.stdout.write(table)
     return 0
+
+
+def _wall_rows(directory: str | Path) -> str | None:
+    """The wall model (``config["wall_rows"]``) of the first summary under an export or a
+    reproduction directory; None when it holds no summary."""
+    from ..ensemble.summary import read_summary
+    from ..simulate.config import STORED_WALL_ROWS
+
+    for path in sorted(Path(directory).rglob("summary.h5")):
+        config = read_summary(path.parent).parameters.get("config", {}) or {}
+        return str(config.get("wall_rows", STORED_WALL_ROWS))
+    return None
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -39,10 +39,15 @@ def photos():
         ("Step09-0004, PeGS2 centres", PEGS2 / "images" / "Step09-0004.jpg",
          dict(step, centers=PEGS2 / "particles" / "Step09-0004_centers.txt")),
         ("Step09-0001, Hough 45:80", PEGS2 / "images" / "Step09-0001.jpg",
-         dict(step, radius_range=(45, 80), detect_channel="red")),
+         dict(step, radius_range=(45, 80), detect_channel="red", detector="hough")),
         ("test.jpg (hopper), centres", PEGS2 / "images" / "test.jpg",
          dict(channel="red", centers=PEGS2 / "particles" / "test_centers.txt")),
     ]
+
+
+def _range(m):
+    """``low–high``, or ``n/a`` when the range is not defined (no spread)."""
+    return f"{m.rho_low:.3f}–{m.rho_high:.3f}" if math.isfinite(m.rho_low) else "n/a"
 
 
 def _f(value, fmt):
@@ -53,7 +58,7 @@ def row(label, c):
     m = c.match
     return (f"| {label} | {c.curves.n_disks} | {'+'.join(c.profile.quantities)} | "
             f"**{m.rho_best:.3f}** | {m.distance:.4f} | {_f(m.spread, '.4f')} | "
-            f"{m.rho_low:.3f}–{m.rho_high:.3f} | {_f(m.rho_second, '.3f')} "
+            f"{_range(m)} | {_f(m.rho_second, '.3f')} "
             f"({_f(m.distance_second, '.4f')}) |")
 
 
@@ -93,7 +98,7 @@ def main(argv=None):
             m = c.match
             print(f"| {label} | {tol} | {'native' if res is None else sim.resolution} | "
                   f"{len(c.disks.contacts)} | {c.curves.b1[0]} | {m.rho_best:.3f} | "
-                  f"{m.rho_low:.3f}–{m.rho_high:.3f} |")
+                  f"{_range(m)} |")
     if args.plots:
         os.makedirs(args.plots, exist_ok=True)
         for label, name in (("Step09-0001, PeGS2 centres", "compare-step09.png"),

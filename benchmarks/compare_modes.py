@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 # benchmarks/compare.py: this checkout's forcetopo on sys.path, the photos, a number format
-from compare import PEGS2, _f
+from compare import PEGS2, _f, _range
 
 FSIGMA, M_PER_PX = 140.0, 4.375e-5
 DEPTH = 0.25
@@ -119,7 +119,7 @@ def main(argv=None):
             m, p = c.match, c.profile
             lo, hi = width(p.rho, p.d)
             print(f"| {label} | {mode} | **{m.rho_best:.3f}** | {m.distance:.4f} | "
-                  f"{_f(m.spread, '.4f')} | {m.rho_low:.3f}–{m.rho_high:.3f} | "
+                  f"{_f(m.spread, '.4f')} | {_range(m)} | "
                   f"{lo:.3f}–{hi:.3f} ({hi - lo:.3f}) | {p.rho.size} |", flush=True)
         results[label] = runs
     if args.plot:

@@ -139,10 +139,10 @@ def test_best_match_range_and_second_minimum():
     assert (m.rho_low, m.rho_high) == (pytest.approx(0.61), pytest.approx(0.68))
     assert math.isnan(m.rho_second)
     assert best_match(_profile(d, 0.36, count=12)).rho_second == pytest.approx(0.66)
-    # unknown spread (one realization): the range is the best ρ alone
+    # unknown spread (one realization): no range at all, not a zero-width one
     m = best_match(_profile(d, math.nan))
-    assert m.rho_low == m.rho_high == pytest.approx(0.63)
-    assert math.isnan(m.spread)
+    assert m.rho_best == pytest.approx(0.63)
+    assert math.isnan(m.spread) and math.isnan(m.rho_low) and math.isnan(m.rho_high)
 
 
 def test_spread_pools_the_variance_over_nearby_rho():

@@ -128,8 +128,8 @@ def test_photo_curves_reads_a_centres_csv_one_based(hand_photo, tmp_path):
 
 def test_photo_disks_errors(hand_photo, tmp_path):
     path, centers, radii = hand_photo
-    with pytest.raises(InputError, match="give the disks one way"):
-        photo_disks(path)
+    with pytest.raises(InputError, match="detector='hough' needs radius_range="):
+        photo_disks(path, detector="hough")
     with pytest.raises(InputError, match="give the disks one way"):
         photo_disks(path, disks=(centers, radii), radius_range=(10, 30))
     with pytest.raises(InputError, match="no such file"):
@@ -143,7 +143,9 @@ def test_photo_disks_errors(hand_photo, tmp_path):
     with pytest.raises(InputError, match="every disk has G\\^2 = 0"):
         photo_disks(blank, disks=(centers, radii), clip=1.0)
     with pytest.raises(InputError, match="no disks detected"):
-        photo_disks(blank, radius_range=(60, 70))
+        photo_disks(blank, radius_range=(60, 70), detector="hough")
+    with pytest.raises(InputError, match="cannot estimate the disks' radius"):
+        photo_disks(blank)
 
 
 # ----------------------------------------------------------------- from a simulated snapshot

@@ -1,8 +1,10 @@
 """The comparison plot and table: the d(ρ) panel shades exactly the ρ within the level
 ``distance + spread``, not the whole interval [rho_low, rho_high] across a bump; it marks
 the ensemble's ρ_c (or says there is none) and the second minimum inside the range; without
-a spread the table prints no range and the match is warned; compare.json records both."""
+a spread the table and compare.csv give no range (n/a, empty cells) and the match is warned;
+compare.json records both."""
 
+import csv
 import json
 import math
 
@@ -24,6 +26,7 @@ from forcetopo.compare.report import (
     mark_rho_c,
     rho_c_marks,
     within_level_runs,
+    write_compare_csv,
     write_provenance_json,
 )
 
@@ -129,7 +132,13 @@ def test_one_realization_no_range_in_the_table_and_warned(tmp_path):
     c = _comparison(sim, _two_dips(sim.rho))
     assert math.isnan(c.match.spread)
     row = format_table([c]).splitlines()[1]
-    assert "0.750-0.750" not in row and " - " in row
+    assert "0.750-0.750" not in row and "n/a (1 realization)" in row
+    assert math.isnan(c.match.rho_low) and math.isnan(c.match.rho_high)
+    write_compare_csv(tmp_path / "compare.csv", [c], sim)
+    with open(tmp_path / "compare.csv", newline="") as f:
+        cells = next(csv.DictReader(f))
+    assert cells["rho_low"] == cells["rho_high"] == "" and cells["spread"] == ""
+    assert "one realization" in cells["warnings"]
     assert len(c.warnings) == 1 and "one realization" in c.warnings[0]
     ax = comparison_figure(c, sim).axes[2]
     assert any("no spread" in t.get_text() for t in ax.texts)

@@ -1,6 +1,7 @@
 """Analyse one file, a photo or a simulation run, into its Betti curves.
 
-A photo (PNG, JPEG, TIFF) becomes one force-proxy image (:func:`forcetopo.photo.photo_proxy`);
+A photo (PNG, JPEG, TIFF) becomes one force-proxy image, its disks given or found and its field
+given or chosen (:func:`forcetopo.analyze.photos.read_photo`);
 a run file (HDF5) one force image ``F/<F>`` per snapshot
 (:func:`forcetopo.raster.snapshot_image`). Each image gets ``B0`` and ``B1`` at every
 threshold (:func:`forcetopo.homology.betti_curve`). See ``docs/analyze.md``.
@@ -44,14 +45,24 @@ class AnalyzeOptions:
         Default for painted images (runs, ``g2-disks``):
         :func:`forcetopo.homology.min_hole_area_for` of the pixels per disk diameter; for the
         pixel proxies :data:`forcetopo.homology.DEFAULT_MIN_HOLE_AREA`.
+    detector : {"find", "hough"}
+        Photos without given disks: :func:`forcetopo.photo.find_disks` (default; the
+        radius range ``photo.radius_range`` or estimated) or the older Hough transform
+        (``photo.radius_range`` needed); :func:`forcetopo.analyze.photos.read_photo`.
     """
 
     photo: PhotoOptions = field(default_factory=PhotoOptions)
     resolution: float = defaults.RESOLUTION
     include_walls: bool = False
     min_hole_area: int | None = None
+    detector: str = "find"
 
     def __post_init__(self) -> None:
+        from .photos import DETECTORS
+
+        if self.detector not in DETECTORS:
+            raise InputError(f"detector= must be one of {', '.join(DETECTORS)}; got "
+                             f"{self.detector!r}")
         if not (math.isfinite(self.resolution) and self.resolution > 0):
             raise InputError(f"resolution= must be > 0 pixels per d_ave, got "
                              f"{self.resolution}")
@@ -136,6 +147,17 @@ class FileAnalysis:
         ``g2-disks`` photos.
     statistic : str
         Photos: the per-disk statistic of ``G^2`` (labels the plots).
+    field : str or None
+        ``g2-disks`` photos: ``"dark"`` or ``"light"``, the field used (given or chosen).
+    field_reason : str or None
+        Why: ``"given"``, or what ``field="auto"`` chose it on
+        (:meth:`forcetopo.photo.FieldEvidence.describe`).
+    detection : dict or None
+        Photos with disks: how they were had (:meth:`.photos.Detection.as_dict`: method,
+        count, radii, range searched, warning).
+    warnings : tuple of str
+        Photos: the detection's warning, when the photo plainly holds more disks than were
+        found.
     """
 
     path: str
@@ -145,6 +167,10 @@ class FileAnalysis:
     records: tuple
     disks: DiskValues | None = None
     statistic: str = defaults.STATISTIC
+    field: str | None = None
+    field_reason: str | None = None
+    detection: dict | None = None
+    warnings: tuple = ()
 
 
 def file_kind(path: str | os.PathLike) -> str:
@@ -199,8 +225,15 @@ def analyze_file(path: str | os.PathLike, thresholds, options: AnalyzeOptions | 
     Raises
     ------
     InputError
-        A missing, empty, unreadable or unsupported file, bad disks, a photo whose disks all
-        have ``G^2 = 0``, a run file with no snapshots, or an image above ``max_pixels``.
+        A missing, empty, unreadable or unsupported file, bad disks, no disk found, a photo
+        whose disks all have ``G^2 = 0``, a run file with no snapshots, or an image above
+        ``max_pixels``.
+
+    Warns
+    -----
+    UserWarning
+        A photo that plainly holds more disks than were found (also in the result's
+        ``warnings``).
     """
     o = AnalyzeOptions() if options is None else options
     path = os.fspath(path)
@@ -211,11 +244,16 @@ def analyze_file(path: str | os.PathLike, thresholds, options: AnalyzeOptions | 
 
 
 def _analyze_photo(path, thresholds, o, images):
+    import warnings
+
     from ..homology import betti_curve
-    from ..photo import photo_proxy
+    from .photos import read_photo
 
     p = o.photo
-    pfi = photo_proxy(path, p)
+    read = read_photo(path, p, detector=o.detector)
+    for message in read.warnings:
+        warnings.warn(message, UserWarning, stacklevel=3)
+    pfi = read.force
     diameter = 2.0 * float(np.mean(pfi.radii)) if p.mode == "g2-disks" else None
     curve = betti_curve(pfi.image, thresholds, min_hole_area=o.hole_area(diameter))
     n_disks = int(pfi.radii.size) if pfi.radii is not None else None
@@ -234,7 +272,10 @@ def _analyze_photo(path, thresholds, o, images):
     record = CurveRecord(curve=curve, snapshot=None, rho=None, n_disks=n_disks,
                          normalization=pfi.normalization, resolution=None)
     return FileAnalysis(path=path, kind="image", mode=p.mode, normalize=p.normalize,
-                        records=(record,), disks=disks, statistic=p.statistic)
+                        records=(record,), disks=disks, statistic=p.statistic,
+                        field=read.field, field_reason=read.field_reason,
+                        detection=None if read.detection is None else read.detection.as_dict(),
+                        warnings=read.warnings)
 
 
 def _analyze_run(path, thresholds, o, images):

@@ -29,7 +29,7 @@ __all__ = ["PARTIAL_DIR", "PartialResults", "provenance"]
 #: Directory inside ``--out`` holding the per-file results of an unfinished run.
 PARTIAL_DIR = ".partial"
 
-_FORMAT = "forcetopo analyze file result 1"
+_FORMAT = "forcetopo analyze file result 2"
 _CURVE_ARRAYS = ("b0", "b1", "b1_raw", "foreground")
 _DISK_ARRAYS = ("centers", "radii", "g2", "f_bar")
 
@@ -79,7 +79,9 @@ def _pack(analysis: FileAnalysis, key: dict) -> dict:
     meta = {
         "provenance": key, "path": analysis.path, "kind": analysis.kind,
         "mode": analysis.mode, "normalize": analysis.normalize,
-        "statistic": analysis.statistic,
+        "statistic": analysis.statistic, "field": analysis.field,
+        "field_reason": analysis.field_reason, "detection": analysis.detection,
+        "warnings": list(analysis.warnings),
         "records": [{"snapshot": r.snapshot, "rho": r.rho, "n_disks": r.n_disks,
                      "normalization": r.normalization, "resolution": r.resolution,
                      "min_hole_area": int(r.curve.min_hole_area)} for r in records],
@@ -110,7 +112,10 @@ def _unpack(data) -> tuple[dict, FileAnalysis]:
         disks = DiskValues(*(data["disks_" + name] for name in _DISK_ARRAYS))
     analysis = FileAnalysis(path=meta["path"], kind=meta["kind"], mode=meta["mode"],
                             normalize=meta["normalize"], records=tuple(records), disks=disks,
-                            statistic=meta["statistic"])
+                            statistic=meta["statistic"], field=meta.get("field"),
+                            field_reason=meta.get("field_reason"),
+                            detection=meta.get("detection"),
+                            warnings=tuple(meta.get("warnings", ())))
     return meta["provenance"], analysis
 
 

@@ -1,5 +1,6 @@
 """Outputs of ``forcetopo analyze``, each written atomically: ``betti.csv``, ``disks.csv``,
-the plots and the force images (``docs/analyze.md``)."""
+``analyze.json`` (per input: the field and why, how the disks were had, warnings), the plots
+and the force images (``docs/analyze.md``)."""
 
 from __future__ import annotations
 
@@ -11,13 +12,13 @@ from .._atomic import atomic_file
 from .files import FileAnalysis
 
 __all__ = ["BETTI_COLUMNS", "DISK_COLUMNS", "output_names", "write_betti_csv",
-           "write_disks_csv", "write_results"]
+           "write_disks_csv", "write_analyze_json", "write_results"]
 
 #: Columns of ``betti.csv``: one row per file, snapshot and threshold.
 BETTI_COLUMNS = (
     "file", "kind", "mode", "snapshot", "rho", "threshold", "b0", "b1", "b1_raw",
     "foreground_pixels", "normalize", "normalization", "min_hole_area", "n_disks",
-    "resolution",
+    "resolution", "field",
 )
 
 #: Columns of ``disks.csv``: one row per disk per ``g2-disks`` photo.
@@ -51,6 +52,7 @@ def _rows(analysis: FileAnalysis):
                 "normalize": analysis.normalize, "normalization": record.normalization,
                 "min_hole_area": int(curve.min_hole_area),
                 "n_disks": blank(record.n_disks), "resolution": blank(record.resolution),
+                "field": blank(analysis.field),
             }
 
 
@@ -95,11 +97,29 @@ def write_disks_csv(path: str | os.PathLike, analyses: Sequence[FileAnalysis],
     return count
 
 
+def write_analyze_json(path: str | os.PathLike, analyses: Sequence[FileAnalysis]) -> None:
+    """``analyze.json``: the forcetopo version and, per input, its kind and mode, the field
+    used and why (``field``, ``field_reason``: ``given`` or what ``--field auto`` chose it
+    on), how its disks were had (``detection``: method, count, radii, range searched,
+    warning; null without disks) and its ``warnings``. Atomic."""
+    import json
+
+    from .. import __version__
+    from .._atomic import write_text_atomically
+
+    record = {"forcetopo": __version__,
+              "inputs": [{"file": a.path, "kind": a.kind, "mode": a.mode, "field": a.field,
+                          "field_reason": a.field_reason, "detection": a.detection,
+                          "warnings": list(a.warnings)} for a in analyses]}
+    write_text_atomically(os.fspath(path), json.dumps(record, indent=1) + "\n")
+
+
 def write_results(out: str | os.PathLike, analyses: Sequence[FileAnalysis], *,
                   index_base: int = 1, plots: bool = True,
                   names: dict[str, str] | None = None) -> list[str]:
-    """Write ``betti.csv``, ``disks.csv`` (if some photo has per-disk values), and unless
-    ``plots`` is False ``plots/NAME.png`` per file and ``overlay.png`` into ``out``.
+    """Write ``betti.csv``, ``disks.csv`` (if some photo has per-disk values),
+    ``analyze.json``, and unless ``plots`` is False ``plots/NAME.png`` per file and
+    ``overlay.png`` into ``out``.
 
     Returns
     -------
@@ -119,6 +139,9 @@ def write_results(out: str | os.PathLike, analyses: Sequence[FileAnalysis], *,
         disks_path = os.path.join(out, "disks.csv")
         n_disks = write_disks_csv(disks_path, with_disks, index_base)
         written.append(f"{disks_path} ({n_disks} disks, {len(with_disks)} photo(s))")
+    json_path = os.path.join(out, "analyze.json")
+    write_analyze_json(json_path, analyses)
+    written.append(json_path)
     if plots:
         names = names or output_names([a.path for a in analyses])
         plot_dir = os.path.join(out, "plots")

@@ -1,5 +1,6 @@
 """The photo options shared by ``forcetopo analyze`` and ``forcetopo compare``: channel, disks
-(a centres CSV or Hough detection) and the per-disk G² proxy (``docs/photoelastic.md``); the
+(a centres CSV, or found in the photo by ``find_disks`` or the older Hough transform) and the
+per-disk G² proxy (``docs/photoelastic.md``); the
 disk flags also serve ``forcetopo solve`` and ``forcetopo render``.
 
 Defaults and choices come from :mod:`forcetopo.defaults`; the values are checked by
@@ -13,15 +14,29 @@ from ..errors import flags_in_messages
 
 
 def add_photo_disk_flags(p) -> None:
-    """Declare ``--channel``, ``--centers``, ``--centers-index-base``, ``--radius-range``,
-    ``--sensitivity``, ``--detect-channel``, ``--contact-tolerance``, ``--statistic``,
-    ``--field``, ``--g2-blur`` and ``--g2-clip`` on parser ``p``."""
+    """Declare ``--channel``, ``--centers``, ``--centers-index-base``, ``--detector``,
+    ``--radius-range``, ``--sensitivity``, ``--detect-channel``, ``--contact-tolerance``,
+    ``--statistic``, ``--field``, ``--g2-blur`` and ``--g2-clip`` on parser ``p``."""
     p.add_argument("--channel", choices=defaults.CHANNELS, default=defaults.CHANNEL,
                    help="photo channel carrying the photoelastic signal (default: %(default)s)")
     add_centers_flags(p, centers_note="; '{stem}' is replaced by each photo's file name "
-                                       "without extension")
-    add_detection_flags(p, radius_note=" (needed for g2-disks without --centers)",
-                        sensitivity_note="; higher finds more circles")
+                                       "without extension; without it the disks are found "
+                                       "in the photo (--detector)")
+    p.add_argument("--detector", choices=("find", "hough"), default="find",
+                   help="without --centers: find the disks as forcetopo detect does "
+                        "(find, default: radii at the disk's edge, the range estimated "
+                        "unless --radius-range, a warning when disks were missed) or with "
+                        "the older Hough transform (hough: --radius-range needed)")
+    p.add_argument("--radius-range", metavar="MIN:MAX",
+                   help="radii the detector searches [pixels] (default: estimated from the "
+                        "photo; --detector hough needs it); with --mode g2 or intensity, "
+                        "disks are found only when it is given")
+    p.add_argument("--sensitivity", type=float, default=defaults.SENSITIVITY, metavar="S",
+                   help="detector sensitivity in (0, 1); higher finds more disks "
+                        "(default: %(default)s)")
+    p.add_argument("--detect-channel", choices=defaults.CHANNELS, metavar="CHANNEL",
+                   help="channel for disk detection, where the disks stand out from the "
+                        "background (default: --channel; PeGS photos: red)")
     p.add_argument("--contact-tolerance", type=float, default=defaults.CONTACT_TOLERANCE,
                    metavar="T",
                    help="g2-disks: disks closer than this fraction of the mean radius touch "
@@ -59,21 +74,6 @@ def add_centers_flags(p, *, centers_note: str = "", index_base_note: str = "") -
     add_index_base_flag(p, index_base_note)
 
 
-def add_detection_flags(p, *, radius_note: str = "", sensitivity_note: str = "",
-                        instead: bool = False) -> None:
-    """Declare the Hough detection flags ``--radius-range``, ``--sensitivity`` and
-    ``--detect-channel`` on parser ``p`` (``instead``: detection replaces ``--centers``; the
-    notes end those flags' help)."""
-    p.add_argument("--radius-range", metavar="MIN:MAX",
-                   help=f"detect disks with the Hough transform{' instead' if instead else ''}, "
-                        "radii MIN..MAX pixels" + radius_note)
-    p.add_argument("--sensitivity", type=float, default=defaults.SENSITIVITY, metavar="S",
-                   help="Hough sensitivity in (0, 1)" + sensitivity_note
-                        + " (default: %(default)s)")
-    p.add_argument("--detect-channel", choices=defaults.CHANNELS, metavar="CHANNEL",
-                   help="channel for disk detection (default: --channel; PeGS photos: red)")
-
-
 def add_max_pixels_flag(p, help: str) -> None:
     """Declare ``--max-pixels`` on parser ``p`` (``help`` ends with the default)."""
     p.add_argument("--max-pixels", type=float, default=float(defaults.MAX_PIXELS), metavar="N",
@@ -91,8 +91,9 @@ def parse_radius_range(spec: str) -> tuple[float, float]:
 def photo_options(args, **fixed):
     """The :class:`forcetopo.photo.PhotoOptions` of the flags :func:`add_photo_disk_flags`
     declares (and ``--max-pixels``, ``--mode`` and ``--normalize`` where the command has
-    them), with ``fixed`` fields; an InputError in flags for a bad value, or for both
-    ``--centers`` and ``--radius-range``."""
+    them), with ``fixed`` fields; an InputError in flags for a bad value, for both
+    ``--centers`` and ``--radius-range``, or for ``--detector hough`` without
+    ``--radius-range`` in ``g2-disks`` mode."""
     import dataclasses
 
     from ..photo import PhotoOptions
@@ -105,7 +106,14 @@ def photo_options(args, **fixed):
                   if f.name in given}
         fields.update(radius_range=radius_range, centers=args.centers or None)
         fields.update(fixed)
-        return PhotoOptions(**fields)
+        options = PhotoOptions(**fields)
+    if (getattr(args, "detector", "find") == "hough" and options.mode == "g2-disks"
+            and options.centers is None and radius_range is None):
+        from ..errors import InputError
+
+        raise InputError("--detector hough needs --radius-range MIN:MAX [pixels]; or drop "
+                         "--detector (the default finds the disks and estimates the range)")
+    return options
 
 
 def file_error(path: str, exc: BaseException, flags) -> str:

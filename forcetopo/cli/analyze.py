@@ -3,8 +3,11 @@
 Inputs are photos (PNG, JPEG, TIFF: a force proxy is computed, see ``--mode``) or simulation
 run files (HDF5: every snapshot is painted as a force image ``F/<F>``). Outputs, all written
 atomically into ``--out``: ``betti.csv`` (tidy: one row per file, snapshot and threshold),
-``disks.csv`` (``--mode g2-disks``: one row per disk per photo), ``plots/<name>.png`` (B0 and
-B1 against the threshold, one per input) and ``overlay.png`` (all inputs). A file that cannot
+``disks.csv`` (``--mode g2-disks``: one row per disk per photo), ``analyze.json`` (per input:
+the field used and why, how the disks were had), ``plots/<name>.png`` (B0 and B1 against the
+threshold, one per input) and ``overlay.png`` (all inputs). Without ``--centers`` the disks are
+found as ``forcetopo detect`` finds them (``--detector hough``: the older Hough transform);
+each photo's line on stdout says how many disks were found and which field was used. A file that cannot
 be analysed gets one ``Error: FILE: ...`` line on stderr, the others are still analysed, and
 the exit code is 2. Each file's results are kept in ``--out`` as soon as it is done
 (:mod:`forcetopo.analyze.resume`): the same command after an interruption analyses only the
@@ -100,13 +103,14 @@ def _options(args):
     with flags_in_messages(vars(args)):
         return AnalyzeOptions(photo=photo, resolution=args.resolution,
                               include_walls=args.include_walls,
-                              min_hole_area=args.min_hole_area)
+                              min_hole_area=args.min_hole_area, detector=args.detector)
 
 
 def run(args) -> int:
     """Analyse every input; return 0, or 2 if some file failed."""
     from .._progress import ItemProgress
     from ..analyze import PartialResults, analyze_file, output_names, provenance, write_results
+    from ..analyze.photos import photo_summary
     from ..errors import ForcetopoError
 
     thresholds = parse_thresholds(args.thresholds)
@@ -153,6 +157,10 @@ def run(args) -> int:
     if kept:
         print(f"kept the results of {kept} of {len(inputs)} input(s) written by an earlier "
               f"run ({partial.directory})")
+    for analysis in analyses:
+        if analysis.kind == "image" and (analysis.detection or analysis.field):
+            print(photo_summary(analysis.path, analysis.detection, analysis.field,
+                                analysis.field_reason))
     if analyses:
         try:
             written = write_results(args.out, analyses, index_base=args.centers_index_base,

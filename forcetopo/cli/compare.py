@@ -1,7 +1,8 @@
 """``forcetopo compare``: simulated against photoelastic Betti curves.
 
-For each photo, the per-disk ``G²`` force image (``--mode g2-disks``, ``F̄ = G²/<G²>``) is
-repainted at the ensemble's resolution and its ``B0/N`` and ``B1/N`` are compared on the
+For each photo, the disks are read from ``--centers`` or found as ``forcetopo detect`` finds
+them (``--detector hough``: the older Hough transform), the per-disk ``G²`` force image
+(``--mode g2-disks``, ``F̄ = G²/<G²>``) is repainted at the ensemble's resolution and its ``B0/N`` and ``B1/N`` are compared on the
 ensemble's ``F̄`` thresholds with the ensemble means at every ρ target; the ρ of smallest
 distance is reported with its range within the simulated spread. Outputs in ``--out``, each
 written atomically: ``compare.csv``, ``compare-distances.csv``, ``compare-curves.csv``,
@@ -181,10 +182,7 @@ def _check_options(args):
                              "--mode solved")
         options = None
     else:
-        options = photo_options(args, normalize="mean")
-        if not (args.centers or args.radius_range):
-            raise InputError("--mode g2-disks needs disks: give --centers CSV or "
-                             "--radius-range MIN:MAX for Hough detection")
+        options = photo_options(args, normalize="mean", mode="g2-disks")
     if args.min_hole_area is not None and args.min_hole_area < 0:
         raise InputError(f"--min-hole-area must be >= 0 pixels, got {args.min_hole_area}")
     if not (math.isfinite(args.fbar_max) and args.fbar_max > 0):
@@ -202,6 +200,7 @@ def run(args) -> int:
         threshold_window,
         write_comparisons,
     )
+    from ..analyze.photos import photo_summary
     from ..compare.report import format_table
     from ..errors import ForcetopoError
 
@@ -226,10 +225,16 @@ def run(args) -> int:
                     resolution=None if resolution == "native" else resolution,
                     min_hole_area=args.min_hole_area, metric=args.metric,
                     mode=args.mode, solution=args.solution, as_photo=as_photo,
-                    cache_dir=os.path.join(args.out, RENDER_CACHE), options=options))
+                    cache_dir=os.path.join(args.out, RENDER_CACHE), options=options,
+                    detector=args.detector))
             for message in dict.fromkeys(str(w.message) for w in caught):
                 print(f"Warning: {path}: {' '.join(message.split())}", file=sys.stderr)
-            print(f"compared {path}", file=sys.stderr)
+            d = comparisons[-1].disks
+            if args.mode == "solved":
+                print(f"compared {path}", file=sys.stderr)
+            else:
+                print("compared " + photo_summary(path, d.detection, d.field, d.field_reason),
+                      file=sys.stderr)
         except (ForcetopoError, ValueError, OSError) as exc:
             if args.debug:
                 raise

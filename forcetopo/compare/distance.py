@@ -200,8 +200,8 @@ class Match:
         The ensemble's spread at ``rho_best`` (NaN if unknown) [1].
     rho_low, rho_high : float
         The smallest and largest ρ target with ``d(ρ) <= distance + spread``: the range of
-        ρ the photo cannot tell apart from ``rho_best`` given the simulated noise (both
-        ``rho_best`` if ``spread`` is NaN) [1].
+        ρ the photo cannot tell apart from ``rho_best`` given the simulated noise; NaN, a
+        range not defined, when ``spread`` is NaN (one realization) [1].
     rho_second, distance_second : float
         The lowest other local minimum of ``d(ρ)``, inside or outside
         ``[rho_low, rho_high]``, that ``d`` has to climb out of by more than the noise of
@@ -288,17 +288,17 @@ def best_match(profile: DistanceProfile) -> Match:
         raise InputError("no ρ target to compare with")
     i = int(np.argmin(d))
     s = float(profile.spread[i])
-    lo = hi = i
+    low = high = math.nan  # no spread (one realization): no range, not a zero-width one
     if math.isfinite(s):
         within = np.flatnonzero(d <= d[i] + s)
-        lo, hi = int(within.min()), int(within.max())
+        low, high = float(rho[int(within.min())]), float(rho[int(within.max())])
     j = second_minimum(profile, i)
     if j is not None:
         second, dsecond = float(rho[j]), float(d[j])
     else:
         second = dsecond = math.nan
     return Match(rho_best=float(rho[i]), distance=float(d[i]), spread=s,
-                 rho_low=float(rho[lo]), rho_high=float(rho[hi]), rho_second=second,
+                 rho_low=low, rho_high=high, rho_second=second,
                  distance_second=dsecond)
 
 
@@ -319,7 +319,7 @@ def match_warnings(match: Match, profile: DistanceProfile) -> list[str]:
       from the photo than a few simulated realizations are from their mean, so the
       ensemble's packings do not look like the photo and ``rho_best`` is only the least bad;
     - no spread at the best ρ (one realization): ``d(ρ)`` cannot be judged against the
-      simulated noise, and the range ``rho_low .. rho_high`` is the best ρ alone.
+      simulated noise, and the range ``rho_low .. rho_high`` is not defined (NaN).
 
     Parameters
     ----------
@@ -345,6 +345,6 @@ def match_warnings(match: Match, profile: DistanceProfile) -> list[str]:
         n = None if profile.count is None else int(np.asarray(profile.count)[i])
         many = "one realization" if n is not None and n <= 1 else "no spread"
         out.append(f"the ensemble has {many} at the best rho = {match.rho_best:.3f}: no "
-                   "spread to judge d by, so no rho range and no distance/spread (the range "
-                   "is the best rho alone); use 2 or more realizations")
+                   "spread to judge d by, so no rho range and no distance/spread (not "
+                   "defined); use 2 or more realizations")
     return out

@@ -2,10 +2,11 @@
 
 Two steps, both through the public raster and homology API:
 
-1. :func:`photo_disks` — the disks of a photo (a centres CSV, given arrays, or Hough
-   detection) and their force proxy ``f̄ = G²/<G²>`` (``forcetopo.photo.photo_proxy``
-   in ``g2-disks`` mode, the mean over the disks), plus the contact pairs, exactly as
-   ``forcetopo analyze --mode g2-disks`` makes them.
+1. :func:`photo_disks` — the disks of a photo (a centres CSV, given arrays, or found in the
+   photo: ``find_disks`` by default, the older Hough transform with ``detector="hough"``)
+   and their force proxy ``f̄ = G²/<G²>`` (``g2-disks``, the mean over the disks), plus the
+   contact pairs, exactly as ``forcetopo analyze --mode g2-disks`` makes them: both read
+   photos through :func:`forcetopo.analyze.photos.read_photo`.
 2. :func:`disk_betti_curves` — paint those disks with ``f̄`` and count ``B0`` and ``B1`` at
    every threshold. By default the disks are repainted at the simulation's resolution
    (pixels per mean diameter ``d_ave = 2 <r>``) with the same painting kernel
@@ -58,6 +59,12 @@ class PhotoDisks:
         Disk pairs that touch (edges within the contact tolerance).
     field : str
         ``"dark"`` or ``"light"``: the illumination used.
+    field_reason : str
+        ``"given"``, or what ``field="auto"`` chose it on
+        (:meth:`forcetopo.photo.FieldEvidence.describe`).
+    detection : dict or None
+        How the disks were had (:meth:`forcetopo.analyze.photos.Detection.as_dict`: method,
+        count, radii, range searched, the warning when disks were plainly missed).
     """
 
     path: str
@@ -68,6 +75,14 @@ class PhotoDisks:
     f_bar: np.ndarray
     contacts: np.ndarray
     field: str
+    field_reason: str = "given"
+    detection: dict | None = None
+
+    @property
+    def warnings(self) -> tuple:
+        """The detection's warning, if any."""
+        w = None if self.detection is None else self.detection.get("warning")
+        return (w,) if w else ()
 
     @property
     def n(self) -> int:
@@ -144,7 +159,7 @@ def photo_options(*, channel: str = defaults.CHANNEL,
 
 
 def photo_disks(path: str | os.PathLike, *, options: PhotoOptions | None = None,
-                **keywords) -> PhotoDisks:
+                detector: str = "find", **keywords) -> PhotoDisks:
     """Disks of a photo and their per-disk ``G²`` force proxy, normalized by its mean.
 
     Parameters
@@ -154,14 +169,19 @@ def photo_disks(path: str | os.PathLike, *, options: PhotoOptions | None = None,
     options : forcetopo.photo.PhotoOptions, optional
         All of the keywords below at once (its ``mode`` and ``normalize`` are set to
         ``g2-disks`` and ``mean``); then the keywords are not used.
+    detector : {"find", "hough"}
+        Without ``centers`` or ``disks``: find the disks with
+        :func:`forcetopo.photo.find_disks` (default; in ``radius_range``, or a range
+        estimated from the photo) or with the older Hough transform (``radius_range``
+        needed).
     **keywords
         Of :func:`photo_options`:
     channel, centers, disks, radius_range, detect_channel
         As in :class:`forcetopo.photo.PhotoOptions` (``{stem}`` in ``centers`` is the
-        photo's file name without extension); exactly one of ``centers``, ``disks``,
-        ``radius_range`` is needed.
+        photo's file name without extension); at most one of ``centers``, ``disks``,
+        ``radius_range`` (the range the detector searches [pixels]).
     sensitivity : float, optional
-        Hough sensitivity (default ``forcetopo.defaults.SENSITIVITY``).
+        Detector sensitivity (default ``forcetopo.defaults.SENSITIVITY``).
     index_base : {1, 0}
         Of the centres CSV (1: MATLAB/PeGS).
     contact_tolerance : float, optional
@@ -179,26 +199,28 @@ def photo_disks(path: str | os.PathLike, *, options: PhotoOptions | None = None,
     Raises
     ------
     InputError
-        Exactly one of ``centers``, ``disks``, ``radius_range`` is needed; a photo that cannot
-        be read (``FormatError``), a bad centres file, no disk detected, or every disk with
-        ``G² = 0`` (nothing to normalize by).
+        The disks given more than one way; a photo that cannot be read (``FormatError``), a
+        bad centres file, no disk found, ``detector="hough"`` without ``radius_range``, or
+        every disk with ``G² = 0`` (nothing to normalize by).
     """
-    from ..photo import photo_proxy
+    import dataclasses
+
+    from ..analyze.photos import read_photo
 
     path = os.fspath(path)
     if options is None:
         options = photo_options(**keywords)
-    if sum(x is not None for x in (options.centers, options.disks, options.radius_range)) != 1:
-        raise InputError(f"{path}: give the disks one way: centers= (a centres CSV), disks= "
-                         "(arrays) or radius_range= (Hough detection)")
-    pfi = photo_proxy(path, options, mode="g2-disks", normalize="mean")
+    options = dataclasses.replace(options, mode="g2-disks", normalize="mean")
+    read = read_photo(path, options, detector=detector)
+    pfi = read.force
     return PhotoDisks(path=path, shape=tuple(pfi.image.shape),
                       centers=np.asarray(pfi.centers, dtype=np.float64),
                       radii=np.asarray(pfi.radii, dtype=np.float64),
                       g2=np.asarray(pfi.raw_disk_values, dtype=np.float64),
                       f_bar=np.asarray(pfi.disk_values, dtype=np.float64),
                       contacts=np.asarray(pfi.contacts, dtype=np.int64),
-                      field=str(pfi.field))
+                      field=str(pfi.field), field_reason=str(read.field_reason),
+                      detection=None if read.detection is None else read.detection.as_dict())
 
 
 def paint_photo_disks(disks: PhotoDisks, resolution: float | None

@@ -83,7 +83,7 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
                   mode: str = defaults.COMPARE_MODE, solution: str | os.PathLike | None = None,
                   as_photo: AsPhotoOptions | None = None,
                   cache_dir: str | os.PathLike | None = None, progress: bool | None = None,
-                  **disk_options) -> PhotoComparison:
+                  detector: str = "find", **disk_options) -> PhotoComparison:
     """Compare one photo's normalized Betti curves with an ensemble's, ρ by ρ.
 
     Parameters
@@ -121,6 +121,9 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
         Where ``as_photo`` keeps its renders (required with it).
     progress : bool, optional
         Progress bar of the renders (default: if stderr is a terminal).
+    detector : {"find", "hough"}
+        Disks not given: found by :func:`forcetopo.photo.find_disks` (default) or the older
+        Hough transform (:func:`~forcetopo.compare.photo_disks`).
     **disk_options
         Keywords of :func:`~forcetopo.compare.photo_disks` (``channel``, ``centers``,
         ``radius_range``, ``contact_tolerance``, ...).
@@ -133,7 +136,8 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
     -----
     CompareWarning
         Even the best ρ is more than ``MAX_DISTANCE_OVER_SPREAD`` spreads from the photo, or
-        the ensemble has one realization there (:func:`~.distance.match_warnings`).
+        the ensemble has one realization there (:func:`~.distance.match_warnings`), or the
+        photo plainly holds more disks than were found.
 
     Examples
     --------
@@ -167,7 +171,9 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
         provenance["solution"] = os.fspath(solution_file(solution, path))
     else:
         options = disk_options.pop("options", None) or photo_options(**disk_options)
-        disks = photo_disks(path, options=options)
+        disks = photo_disks(path, options=options, detector=detector)
+        provenance.update(field=disks.field, field_reason=disks.field_reason,
+                          detection=disks.detection)
         curves = disk_betti_curves(disks, sim.thresholds, resolution=resolution,
                                    min_hole_area=min_hole_area)
         if as_photo is not None:
@@ -187,7 +193,7 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
                                    resolution=sim.resolution if resolution is None
                                    else resolution)
     match = best_match(profile)
-    messages = tuple(match_warnings(match, profile))
+    messages = disks.warnings + tuple(match_warnings(match, profile))
     for message in messages:
         warnings.warn(message, CompareWarning, stacklevel=2)
     return PhotoComparison(disks=disks, curves=curves, profile=profile, match=match,

@@ -25,6 +25,8 @@ COMPARE_COLUMNS = (
     "metric", "rho_best_diagrams", "distance_diagrams",
     # what was compared: g2-disks (G²/<G²> against F/<F>), as-photo, solved
     "mode",
+    # how the disks were had (centers, disks, find_disks, hough; solved), the warnings
+    "detection", "warnings",
 )
 DISTANCE_COLUMNS = ("photo", "rho", "d", "d_b0", "d_b1", "spread",
                     # with --metric (empty otherwise): the persistence-diagram distance
@@ -73,8 +75,15 @@ def write_compare_csv(path, comparisons, sim: SimulatedCurves) -> None:
                      _num(m.rho_second), _num(m.distance_second), c.disks.field,
                      _num(cur.resolution), int(cur.repainted), cur.min_hole_area,
                      sim.source, _num(ref.n[i])]
-                    + _diagram_cells(c.diagrams) + [c.mode])
+                    + _diagram_cells(c.diagrams) + [c.mode, _detection_cell(c),
+                                                    " | ".join(c.warnings)])
     _write_rows(path, COMPARE_COLUMNS, rows)
+
+
+def _detection_cell(c) -> str:
+    if c.mode == "solved":
+        return "solved"
+    return "" if c.disks.detection is None else str(c.disks.detection["method"])
 
 
 def _diagram_cells(diagrams) -> list:
@@ -290,20 +299,31 @@ def comparison_figure(comparison, sim: SimulatedCurves):
 
 def format_table(comparisons) -> str:
     """The result table printed by ``forcetopo compare`` (one line per photo; the ρ range is
-    ``-`` without a spread; ``field`` the photo's illumination, as given or chosen by
-    ``--field auto``, or ``solved``)."""
+    ``n/a (1 realization)`` without a spread, never a zero-width range; ``field`` the
+    photo's illumination, as given or chosen by ``--field auto``, or ``solved``)."""
     head = (f"{'photo':<24} {'N':>5} {'rho_best':>8} {'d':>8} {'spread':>8} "
-            f"{'rho range':>13} {'rho_2nd':>8} {'d_2nd':>8} {'field':<6} mode")
+            f"{'rho range':>19} {'rho_2nd':>8} {'d_2nd':>8} {'field':<6} mode")
     lines = [head]
     for c in comparisons:
         m = c.match
 
         def f(v, fmt):
             return format(v, fmt) if math.isfinite(v) else "-"
-        span = (f"{m.rho_low:>6.3f}-{m.rho_high:<6.3f}" if math.isfinite(m.spread)
-                else f"{'-':>13}")
+        span = (f"{m.rho_low:>12.3f}-{m.rho_high:<6.3f}" if math.isfinite(m.rho_low)
+                else f"{_no_range(c):>19}")
         lines.append(f"{os.path.basename(c.path)[:24]:<24} {c.curves.n_disks:>5} "
                      f"{m.rho_best:>8.3f} {m.distance:>8.4f} {f(m.spread, '8.4f'):>8} "
                      f"{span} {f(m.rho_second, '8.3f'):>8} "
                      f"{f(m.distance_second, '8.4f'):>8} {c.disks.field:<6} {c.mode}")
     return "\n".join(lines)
+
+
+def _no_range(comparison) -> str:
+    """What the table prints for a ρ range that is not defined (no spread)."""
+    count = comparison.profile.count
+    if count is not None:
+        rho = np.asarray(comparison.profile.rho, dtype=float)
+        i = int(np.argmin(np.abs(rho - comparison.match.rho_best)))
+        if int(np.asarray(count)[i]) <= 1:
+            return "n/a (1 realization)"
+    return "n/a (no spread)"

@@ -243,8 +243,8 @@ def test_bad_centres_csv_names_file_and_row(tmp_path):
     assert f"Error: {photo}: {tmp_path / 'p_c.csv'}: line 2: radius must be > 0" in res.stderr
     assert {r["file"] for r in _read_csv(tmp_path / "out" / "betti.csv")} == {str(other)}
     assert {r["file"] for r in _read_csv(tmp_path / "out" / "disks.csv")} == {str(other)}
-    res = _run(photo, "--mode", "g2-disks", "--out", tmp_path / "out")
-    assert res.returncode == 2 and "needs disks" in res.stderr
+    res = _run(photo, "--mode", "g2-disks", "--detector", "hough", "--out", tmp_path / "out")
+    assert res.returncode == 2 and "--detector hough needs --radius-range" in res.stderr
 
 
 @pytest.mark.parametrize("text, message", [
@@ -285,28 +285,35 @@ def test_pixel_limit_is_stated(tmp_path, run_file):
     assert all("--max-pixels" in line for line in lines[:2])
 
 
-def test_hough_detection_from_the_command_line(tmp_path):
+@pytest.mark.parametrize("detector", ["find", "hough"])
+def test_detection_from_the_command_line(tmp_path, detector):
+    """Both detectors find three uniform disks (r = 35 px) given a radius range; the
+    default one also without it."""
     photo = tmp_path / "p.png"
     shape = (120, 300)
     image = np.zeros(shape, np.uint8)
     for k in range(3):
         cv2.circle(image, (50 + 95 * k, 60), 35, 200, -1)
     cv2.imwrite(str(photo), image)
+    flags = ["--detector", detector, "--radius-range", "28:42"]
     # uniform disks: G^2 = 0 on every disk once clipped at the unloaded level, refused
-    res = _run(photo, "--mode", "g2-disks", "--radius-range", "28:42", "--out",
-               tmp_path / "out", "--thresholds", "0")
+    res = _run(photo, "--mode", "g2-disks", *flags, "--out", tmp_path / "out",
+               "--thresholds", "0")
     assert res.returncode == 2
     assert f"Error: {photo}: every disk has G^2 = 0" in res.stderr
     assert "check --channel (the one with the fringes) or use --g2-clip 1" in res.stderr
-    res = _run(photo, "--mode", "g2-disks", "--radius-range", "28:42", "--g2-clip", "1",
-               "--out", tmp_path / "out", "--thresholds", "0")
-    assert res.returncode == 0, res.stderr
-    assert _read_csv(tmp_path / "out" / "betti.csv")[0]["n_disks"] == "3"
+    for extra in (flags, [] if detector == "find" else flags):
+        res = _run(photo, "--mode", "g2-disks", *extra, "--g2-clip", "1",
+                   "--out", tmp_path / "out", "--thresholds", "0")
+        assert res.returncode == 0, res.stderr
+        assert _read_csv(tmp_path / "out" / "betti.csv")[0]["n_disks"] == "3"
+        method = "find_disks" if detector == "find" else "hough"
+        assert f"{photo}: 3 disks found by {method} in the luminance channel" in res.stdout
     blank = tmp_path / "blank.png"
     cv2.imwrite(str(blank), np.zeros(shape, np.uint8))
-    res = _run(blank, "--mode", "g2-disks", "--radius-range", "28:42", "--out",
-               tmp_path / "out")
-    assert res.returncode == 2 and "no disks detected" in res.stderr
+    res = _run(blank, "--mode", "g2-disks", *flags, "--out", tmp_path / "out")
+    assert res.returncode == 2
+    assert ("no disks found" if detector == "find" else "no disks detected") in res.stderr
 
 
 def test_duplicate_stems_get_distinct_names():
@@ -407,7 +414,11 @@ def test_parser_defaults_are_the_library_defaults():
     assert args.field == PhotoOptions().field == "auto" and photo.FIELDS == defaults.FIELDS
     assert args.mode == PhotoOptions().mode and photo.PROXIES == defaults.PHOTO_MODES
     assert args.channel == PhotoOptions().channel and photo.CHANNELS == defaults.CHANNELS
+    from forcetopo.analyze.photos import DEFAULT_DETECTOR, DETECTORS
+
+    assert args.detector == AnalyzeOptions().detector == DEFAULT_DETECTOR
     parser = args.parser
     choices = {a.dest: a.choices for a in parser._actions if a.choices}
+    assert tuple(choices["detector"]) == DETECTORS
     assert tuple(choices["channel"]) == photo.CHANNELS
     assert tuple(choices["mode"]) == photo.PROXIES and tuple(choices["field"]) == photo.FIELDS

@@ -77,7 +77,9 @@ def test_compare_picks_the_snapshot_rho_and_writes_everything(poly_static, snaps
     assert len(curves) == 201 and curves[0]["threshold"] == "0.0"
     assert (out / "plots" / "snap085.png").stat().st_size > 10_000
     assert "rho_best" in proc.stdout and "snap085.png" in proc.stdout
-    assert proc.stderr.strip().splitlines() == [f"compared {photo}"]
+    line, = proc.stderr.strip().splitlines()  # the disks (from the CSV) and the field
+    assert line.startswith(f"compared {photo}: 60 disks from ") and "; field " in line
+    assert row["detection"] == "centers" and row["warnings"] == ""
 
 
 def test_a_bad_photo_is_one_line_and_the_others_are_written(poly_static, snapshot_photo,
@@ -96,15 +98,19 @@ def test_a_bad_photo_is_one_line_and_the_others_are_written(poly_static, snapsho
     assert not (out / "plots").exists()
 
 
-def test_no_disks_detected(poly_static, tmp_path, capsys):
+@pytest.mark.parametrize("detector, message", [
+    ("hough", "no disks detected; widen --radius-range, raise --sensitivity or give "
+              "--centers"),
+    ("find", "no disks found in the luminance channel; give --detect-channel"),
+])
+def test_no_disks_detected(poly_static, tmp_path, capsys, detector, message):
     blank = tmp_path / "blank.png"
     write_ramp_photo(blank, (100, 100), [(50, 50)], [20.0], [0.0])  # uniform grey
     code = main(["compare", str(poly_static), str(blank), "--radius-range", "10:30",
-                 "--out", str(tmp_path / "out")])
+                 "--detector", detector, "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2
-    assert err[0] == f"Error: {blank}: no disks detected; widen --radius-range, raise " \
-                     "--sensitivity or give --centers"
+    assert err[0].startswith(f"Error: {blank}: {message}")
     assert not (tmp_path / "out").exists()  # every photo failed: nothing written
 
 
@@ -128,12 +134,12 @@ def test_every_disk_at_g2_zero_is_refused(poly_static, tmp_path, capsys):
     (["--fbar-max", "0"], "--fbar-max must be > 0"),
     (["--resolution", "abc"], "--resolution 'abc' is not valid"),
     (["--radius-range", "9"], "--radius-range '9' is not valid"),
-    ([], "--mode g2-disks needs disks: give --centers CSV or --radius-range MIN:MAX"),
+    (["--detector", "hough"], "--detector hough needs --radius-range MIN:MAX"),
 ])
 def test_bad_options_are_one_line(poly_static, snapshot_photo, tmp_path, capsys, args,
                                   message):
     photo, _, _ = snapshot_photo
-    disks = [] if "--radius-range" in args or not args else [
+    disks = [] if "--radius-range" in args or "--detector" in args else [
         "--centers", str(photo.parent / "snap085_centers.txt")]
     code = main(["compare", str(poly_static), str(photo), *disks, *args,
                  "--out", str(tmp_path / "out")])

@@ -31,11 +31,11 @@ def test_library_and_command_write_the_same_files(tmp_path, run_file):  # noqa: 
     lib = tmp_path / "lib"
     written = write_results(lib, analyses, plots=False)
     assert written == [f"{lib}/betti.csv (183 rows, 2 input(s))",
-                       f"{lib}/disks.csv (3 disks, 1 photo(s))"]
+                       f"{lib}/disks.csv (3 disks, 1 photo(s))", f"{lib}/analyze.json"]
     cli = tmp_path / "cli"
     assert main(["analyze", str(run_file), str(photo), "--mode", "g2-disks", "--centers",
                  centres, "--no-plots", "--out", str(cli)]) == 0
-    for name in ("betti.csv", "disks.csv"):
+    for name in ("betti.csv", "disks.csv", "analyze.json"):
         assert (lib / name).read_bytes() == (cli / name).read_bytes()
 
 

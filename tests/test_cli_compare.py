@@ -200,3 +200,30 @@ def test_a_photo_unlike_every_simulated_rho_is_warned(poly_static, tmp_path, cap
     assert float(row["distance_over_spread"]) > 3
     record = json.loads((out / "compare.json").read_text())
     assert record["photos"][0]["warnings"][0].startswith("no simulated rho")
+
+
+def test_disks_found_in_the_photo_and_recorded(poly_static, tmp_path, capsys):
+    """Without --centers the disks are found (find_disks); the detection, the field and the
+    warning of the disks plainly missed are in the outputs."""
+    import json
+
+    from test_analyze_photos import rendered_photo
+
+    photo = tmp_path / "blob.png"
+    rendered_photo(photo, "light", extra_blob=True)
+    out = tmp_path / "out"
+    assert main(["compare", str(poly_static), str(photo), "--channel", "green",
+                 "--detect-channel", "red", "--radius-range", "20:40", "--no-plots",
+                 "--out", str(out)]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert any(e.startswith(f"Warning: {photo}: the photo seems to hold more disks than the "
+                            "12 found") for e in err)
+    assert any(e.startswith(f"compared {photo}: 12 disks found by find_disks in the red "
+                            "channel") and "; field light (auto: " in e for e in err)
+    row, = _read(out / "compare.csv")
+    assert row["n_disks"] == "12" and row["detection"] == "find_disks"
+    assert row["field"] == "light" and "more disks" in row["warnings"]
+    record = json.loads((out / "compare.json").read_text())["photos"][0]
+    assert record["detection"]["n"] == 12 and record["detection"]["missed_regions"] >= 1
+    assert record["field"] == "light" and record["field_reason"].startswith("light (auto: ")
+    assert any("more disks" in w for w in record["warnings"])

@@ -8,8 +8,8 @@ detector, radius range estimated) in the detection channel. Printed as a Markdow
 the field expected from the data's README (PeGS: dark; Gsq_Method photos: light; the
 ``*-Synth.jpg`` images, PeGS renders of the fitted forces: dark).
 
-``--renders`` adds renders of the committed poly-static snapshots (``forcetopo render``,
-N = 1000, 20 px per diameter) in both fields at mean fringe orders 0.5 and 2, blur 0 and
+``--renders`` adds renders of the committed poly-static snapshot at ρ = 0.85 (``forcetopo
+render``, N = 1000, 20 px per diameter) in both fields at mean fringe orders 0.5 and 2, blur 0 and
 1.5 px, noise 0.05, with their true disks and with the disks ``find_disks`` finds in the
 render itself. Run by hand::
 
@@ -127,7 +127,7 @@ def photo_rows(large: bool, only_large: bool = False):
         print(_row(label, f"found in {detect}", expected, result), flush=True)
 
 
-def render_rows(snapshots=(1, 2), orders=(0.5, 2.0), blurs=(0.0, 1.5)):
+def render_rows(snapshots=(2,), orders=(0.5, 2.0), blurs=(0.0, 1.5)):
     """Renders of the committed snapshots by ``forcetopo render`` (subprocess)."""
     from forcetopo.io import iter_snapshots
     from forcetopo.photo import read_centers

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -84,17 +83,17 @@ def photos():
     ]
 
 
-def choose(path, channel, detect_channel, disks=None):
+def choose(path, channel, detect_channel, disks=None, hough=None):
     """``(field, reason, disks used, warning, cpu seconds)`` as ``analyze --field auto``
-    chooses it."""
+    chooses it (``hough``: a radius range for ``--detector hough``)."""
     from forcetopo.analyze import read_photo
     from forcetopo.photo import PhotoOptions
 
     cpu = time.process_time()
     options = PhotoOptions(mode="g2-disks", channel=channel, field="auto", disks=disks,
                            detect_channel=None if disks is not None else detect_channel,
-                           max_pixels=10 ** 8)
-    read = read_photo(path, options)
+                           radius_range=hough, max_pixels=10 ** 8)
+    read = read_photo(path, options, detector="find" if hough is None else "hough")
     return (read.field, read.field_reason, read.detection.n,
             read.detection.warning, time.process_time() - cpu)
 
@@ -108,7 +107,11 @@ def _row(label, how, expected, result):
             f"{cpu:.1f} |")
 
 
-def photo_rows(large: bool, only_large: bool = False):
+#: Photos whose ``find_disks`` is slow, also read with ``--detector hough`` in this range.
+HOUGH = {"frame_210.jpg": (20, 40), "IMG_0765.jpg": (40, 110), "test.jpg": (110, 155)}
+
+
+def photo_rows(large: bool, only_large: bool = False, find_large: bool = True):
     for label, path, channel, detect, reference, expected in photos():
         if not path.exists():
             print(f"| {label} | missing: {path} |", flush=True)
@@ -118,6 +121,12 @@ def photo_rows(large: bool, only_large: bool = False):
         if reference is not None:
             print(_row(label, f"reference disks, {channel}", expected,
                        choose(path, channel, detect, disks=reference())), flush=True)
+        if path.name in HOUGH:
+            rr = HOUGH[path.name]
+            print(_row(label, f"Hough {rr[0]}:{rr[1]} in {detect}", expected,
+                       choose(path, channel, detect, hough=rr)), flush=True)
+            if not find_large:
+                continue
         try:
             result = choose(path, channel, detect)
         except Exception as exc:  # noqa: BLE001 - a detection failure is a result here
@@ -127,10 +136,13 @@ def photo_rows(large: bool, only_large: bool = False):
         print(_row(label, f"found in {detect}", expected, result), flush=True)
 
 
-def render_rows(snapshots=(2,), orders=(0.5, 2.0), blurs=(0.0, 1.5)):
-    """Renders of the committed snapshots by ``forcetopo render`` (subprocess)."""
+def render_rows(snapshots=(2,), orders=(0.5, 2.0), blurs=(0.0, 1.5), find=True):
+    """Renders of the committed snapshots by ``forcetopo render``'s library function
+    (``render_run_file``, the command's defaults but for the options named), in process."""
+    from forcetopo import defaults
     from forcetopo.io import iter_snapshots
-    from forcetopo.photo import read_centers
+    from forcetopo.photo import Optics, read_centers
+    from forcetopo.photo.render_files import render_run_file
 
     rhos = [s.rho for s in iter_snapshots(SNAPSHOTS)]
     with tempfile.TemporaryDirectory() as tmp:
@@ -139,18 +151,23 @@ def render_rows(snapshots=(2,), orders=(0.5, 2.0), blurs=(0.0, 1.5)):
                 for order in orders:
                     for blur in blurs:
                         out = Path(tmp) / f"s{k}-{field}-{order}-{blur}"
-                        subprocess.run(
-                            [sys.executable, "-m", "forcetopo", "render", f"{SNAPSHOTS}:{k}",
-                             "--out", str(out), "--field", field, "--mean-order", str(order),
-                             "--px-per-diameter", "20", "--blur", str(blur), "--noise",
-                             "0.05", "--quiet"], check=True, capture_output=True, text=True)
+                        cpu = time.process_time()
+                        render_run_file(
+                            f"{SNAPSHOTS}:{k}", out,
+                            lambda m: Optics(fsigma=float(defaults.RENDER_FSIGMA), m_per_px=m,
+                                             field=field, blur=blur, noise=0.05),
+                            px_per_diameter=20.0, diameter_m=defaults.RENDER_DIAMETER_M,
+                            mean_order=order, seed=defaults.SEED, progress=False)
+                        cpu = time.process_time() - cpu
                         png = next(out.glob("*.png"))
                         centers, radii = read_centers(next(out.glob("*.disks.csv")))
                         label = (f"render ρ = {rhos[k]:.2f}, {field}, order {order:g}, "
-                                 f"blur {blur:g}")
+                                 f"blur {blur:g} (render {cpu:.0f} s)")
                         print(_row(label, "true disks", field,
                                    choose(png, "luminance", None, disks=(centers, radii))),
                               flush=True)
+                        if not find:
+                            continue
                         try:
                             result = choose(png, "luminance", "luminance")
                         except Exception as exc:  # noqa: BLE001
@@ -166,14 +183,18 @@ def main(argv=None):
     parser.add_argument("--large-only", action="store_true",
                         help="only test.jpg, IMG_0765 and frame_210")
     parser.add_argument("--no-photos", action="store_true", help="renders only")
+    parser.add_argument("--hough-only", action="store_true",
+                        help="the large photos with the Hough detector only")
+    parser.add_argument("--no-find-renders", action="store_true",
+                        help="renders with their true disks only")
     parser.add_argument("--renders", action="store_true", help="also the renders")
     args = parser.parse_args(argv)
     print("| image | disks | N | expected | chosen | right | evidence | CPU s |")
     print("|---|---|---|---|---|---|---|---|")
     if not args.no_photos:
-        photo_rows(not args.no_large, args.large_only)
+        photo_rows(not args.no_large, args.large_only, not args.hough_only)
     if args.renders:
-        render_rows()
+        render_rows(find=not args.no_find_renders)
 
 
 if __name__ == "__main__":

@@ -29,8 +29,8 @@ def add_photo_disk_flags(p) -> None:
                         "the older Hough transform (hough: --radius-range needed)")
     p.add_argument("--radius-range", metavar="MIN:MAX",
                    help="radii the detector searches [pixels] (default: estimated from the "
-                        "photo; --detector hough needs it); with --mode g2 or intensity, "
-                        "disks are found only when it is given")
+                        "photo; --detector hough needs it); analyze --mode g2 or intensity "
+                        "finds disks only when it is given")
     p.add_argument("--sensitivity", type=float, default=defaults.SENSITIVITY, metavar="S",
                    help="detector sensitivity in (0, 1); higher finds more disks "
                         "(default: %(default)s)")

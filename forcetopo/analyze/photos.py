@@ -143,7 +143,7 @@ def _record(method, radii, **fields) -> Detection:
                      radius_min=float(radii.min()), radius_max=float(radii.max()), **fields)
 
 
-def _found_disks(path, intensity, detect, o: PhotoOptions, channel):
+def _found_disks(path, detect, o: PhotoOptions, channel):
     """The disks ``find_disks`` finds in ``detect``, and their :class:`Detection`."""
     from ..photo import find_disks
 
@@ -226,7 +226,7 @@ def read_photo(path: str | os.PathLike, options: PhotoOptions | None = None, *,
         if o.mode == "g2-disks" or o.radius_range is not None:
             detect = select_channel(raw, o.detect_channel) if o.detect_channel else intensity
             del raw
-            centers, radii, detection = _found_disks(path, intensity, detect, o, channel)
+            centers, radii, detection = _found_disks(path, detect, o, channel)
             del detect
         else:
             del raw

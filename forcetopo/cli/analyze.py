@@ -7,8 +7,8 @@ atomically into ``--out``: ``betti.csv`` (tidy: one row per file, snapshot and t
 the field used and why, how the disks were had), ``plots/<name>.png`` (B0 and B1 against the
 threshold, one per input) and ``overlay.png`` (all inputs). Without ``--centers`` the disks are
 found as ``forcetopo detect`` finds them (``--detector hough``: the older Hough transform);
-each photo's line on stdout says how many disks were found and which field was used. A file that cannot
-be analysed gets one ``Error: FILE: ...`` line on stderr, the others are still analysed, and
+each photo's line on stdout says how many disks were found and which field was used. A file
+that cannot be analysed gets one ``Error: FILE: ...`` line on stderr, the others are still analysed, and
 the exit code is 2. Each file's results are kept in ``--out`` as soon as it is done
 (:mod:`forcetopo.analyze.resume`): the same command after an interruption analyses only the
 files not done yet. The work is done by :mod:`forcetopo.analyze`; see ``docs/analyze.md``.

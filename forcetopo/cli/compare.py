@@ -2,9 +2,10 @@
 
 For each photo, the disks are read from ``--centers`` or found as ``forcetopo detect`` finds
 them (``--detector hough``: the older Hough transform), the per-disk ``G²`` force image
-(``--mode g2-disks``, ``F̄ = G²/<G²>``) is repainted at the ensemble's resolution and its ``B0/N`` and ``B1/N`` are compared on the
-ensemble's ``F̄`` thresholds with the ensemble means at every ρ target; the ρ of smallest
-distance is reported with its range within the simulated spread. Outputs in ``--out``, each
+(``--mode g2-disks``, ``F̄ = G²/<G²>``) is repainted at the ensemble's resolution and its
+``B0/N`` and ``B1/N`` are compared on the ensemble's ``F̄`` thresholds with the ensemble
+means at every ρ target; the ρ of smallest distance is reported with its range within the
+simulated spread. Outputs in ``--out``, each
 written atomically: ``compare.csv``, ``compare-distances.csv``, ``compare-curves.csv``,
 ``compare.json`` and ``plots/PHOTO.png``.
 

@@ -13,9 +13,9 @@ render``, N = 1000, 20 px per diameter) in both fields at mean fringe orders 0.5
 1.5 px, noise 0.05, with their true disks and with the disks ``find_disks`` finds in the
 render itself. Run by hand::
 
-    python benchmarks/field.py                 # every photo (about 6 minutes: test.jpg and
-                                               # frame_210 are large)
-    python benchmarks/field.py --renders --no-large
+    python benchmarks/field.py --no-large      # about 2 minutes of CPU
+    python benchmarks/field.py --large-only    # test.jpg, IMG_0765, frame_210: minutes each
+    python benchmarks/field.py --no-photos --renders --no-find-renders   # seconds
 """
 
 from __future__ import annotations

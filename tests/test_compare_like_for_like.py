@@ -8,6 +8,7 @@ it at its own ρ exactly against the realization it belongs to, and within the r
 against the ensemble mean.
 """
 
+import csv
 import json
 import math
 
@@ -311,7 +312,8 @@ def test_cli_as_photo_and_solved(poly_static, truths, cache, tmp_path, capsys):
     code, err = _cli([poly_static, photo, "--mode", "solved", "--solution", sol,
                       "--out", tmp_path / "out2"], capsys)
     assert code == 0, err
-    with open(tmp_path / "out2" / "compare.csv") as f:
-        assert f.read().splitlines()[1].endswith(",solved")
+    with open(tmp_path / "out2" / "compare.csv", newline="") as f:
+        row, = csv.DictReader(f)
+    assert row["mode"] == row["detection"] == "solved"
     assert not math.isnan(json.loads((tmp_path / "out2" / "compare.json").read_text())
                           ["photos"][0]["rho_best"])

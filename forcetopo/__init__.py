@@ -85,6 +85,8 @@ _LAZY = {
     "betti_curve": "forcetopo.homology",
     "PersistencePairs": "forcetopo.homology",
     "persistence_pairs": "forcetopo.homology",
+    "TorusBetti": "forcetopo.homology",
+    "torus_betti": "forcetopo.homology",
     "DEFAULT_MIN_HOLE_AREA": "forcetopo.homology",
     # ensembles
     "run_ensemble": "forcetopo.ensemble",

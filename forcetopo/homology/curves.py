@@ -81,6 +81,11 @@ class BettiCurve(NamedTuple):
         Number of foreground pixels (value strictly greater than the threshold) [pixels].
     min_hole_area : int
         Holes with fewer background pixels than this are left out of ``b1`` [pixels].
+    b1_wrap : (T,) ndarray of int64 or None
+        Periodic images only (None otherwise): the torus's own loops, independent loops of
+        the foreground winding around the torus (0, 1 or 2); ``b1`` and ``b1_raw`` then
+        count the network loops, those that bound a region of the torus
+        (``docs/homology.md``, "Periodic images").
     """
 
     thresholds: np.ndarray
@@ -89,6 +94,7 @@ class BettiCurve(NamedTuple):
     b1_raw: np.ndarray
     foreground: np.ndarray
     min_hole_area: int
+    b1_wrap: np.ndarray | None = None
 
 
 def _level_dtype(n_thresholds: int) -> type:
@@ -189,7 +195,8 @@ def _betti_by_threshold(values: np.ndarray, shape: tuple[int, int], thresholds: 
 _HALF = np.array([0.5])
 
 
-def betti(binary: ArrayLike, *, min_hole_area: int = 0) -> tuple[int, int]:
+def betti(binary: ArrayLike, *, min_hole_area: int = 0,
+          periodic: bool = False) -> tuple[int, int]:
     """Betti numbers ``(b0, b1)`` of a binary image, pixels being closed unit squares.
 
     Parameters
@@ -199,6 +206,10 @@ def betti(binary: ArrayLike, *, min_hole_area: int = 0) -> tuple[int, int]:
     min_hole_area : int, optional
         Holes with fewer background pixels than this are not counted [pixels]. Default 0:
         every hole counts.
+    periodic : bool, optional
+        The image is a torus (last row touching the first, last column the first); ``b1``
+        is then the number of network loops, and the torus's own loops are left out
+        (:func:`~forcetopo.homology.torus_betti` gives them too).
 
     Returns
     -------
@@ -227,6 +238,11 @@ def betti(binary: ArrayLike, *, min_hole_area: int = 0) -> tuple[int, int]:
     >>> betti(np.eye(2, dtype=bool))  # two pixels touching at a corner
     (1, 0)
     """
+    if periodic:
+        from .torus import torus_betti
+
+        b = torus_betti(binary, min_hole_area=min_hole_area)
+        return b.b0, b.b1
     mask = as_binary(binary)
     min_area = as_min_hole_area(min_hole_area)
     shape = mask.shape
@@ -236,7 +252,8 @@ def betti(binary: ArrayLike, *, min_hole_area: int = 0) -> tuple[int, int]:
 
 
 def betti_curve(image: ArrayLike, thresholds: ArrayLike, *,
-                min_hole_area: int = DEFAULT_MIN_HOLE_AREA) -> BettiCurve:
+                min_hole_area: int = DEFAULT_MIN_HOLE_AREA,
+                periodic: bool = False) -> BettiCurve:
     """Betti numbers of ``image > t`` for every threshold ``t``, in one pass over the image.
 
     Parameters
@@ -250,12 +267,17 @@ def betti_curve(image: ArrayLike, thresholds: ArrayLike, *,
         Holes with fewer background pixels than this are left out of ``b1`` (``b1_raw``
         keeps them) [pixels]. Default :data:`DEFAULT_MIN_HOLE_AREA`, chosen for about 10
         pixels per d_ave so that the pores between three touching disks are not counted.
+    periodic : bool, optional
+        The image is a torus (a periodic box: :attr:`forcetopo.raster.ForceImage.periodic`):
+        foreground and background connect across the seams, ``b1``/``b1_raw`` count the
+        network loops and ``b1_wrap`` the torus's own loops (``docs/homology.md``,
+        "Periodic images"). Pixel by pixel: O(HW log HW).
 
     Returns
     -------
     BettiCurve
-        ``thresholds``, ``b0``, ``b1``, ``b1_raw``, ``foreground`` (each ``(T,)``) and
-        ``min_hole_area``.
+        ``thresholds``, ``b0``, ``b1``, ``b1_raw``, ``foreground`` (each ``(T,)``),
+        ``min_hole_area`` and ``b1_wrap`` (periodic images; None otherwise).
 
     Raises
     ------
@@ -300,7 +322,15 @@ def betti_curve(image: ArrayLike, thresholds: ArrayLike, *,
     min_area = as_min_hole_area(min_hole_area)
     _check_size(img.shape, "image")
     unique, inverse = np.unique(thr, return_inverse=True)
-    b0, b1, b1_raw, foreground = _betti_by_threshold(img.ravel(), img.shape, unique, min_area)
     inverse = inverse.ravel()
+    if periodic:
+        from .torus import torus_betti_arrays, torus_values
+
+        b0, b1, b1_raw, wrap, foreground = torus_betti_arrays(torus_values(img), img.shape,
+                                                              unique, min_area)
+        return BettiCurve(thresholds=thr, b0=b0[inverse], b1=b1[inverse],
+                          b1_raw=b1_raw[inverse], foreground=foreground[inverse],
+                          min_hole_area=min_area, b1_wrap=wrap[inverse])
+    b0, b1, b1_raw, foreground = _betti_by_threshold(img.ravel(), img.shape, unique, min_area)
     return BettiCurve(thresholds=thr, b0=b0[inverse], b1=b1[inverse], b1_raw=b1_raw[inverse],
                       foreground=foreground[inverse].astype(np.int64), min_hole_area=min_area)

@@ -15,13 +15,14 @@ from numpy.typing import ArrayLike
 from ..errors import InputError
 from ._validation import as_image
 from .curves import _check_size
-from .persistence import PersistencePairs, _persistence_pairs
+from .persistence import PersistencePairs, _persistence_pairs, _torus_pairs
 
 __all__ = ["digital_pairs", "as_diagram", "lifetimes", "total_persistence",
            "count_persistent"]
 
 
-def digital_pairs(image: ArrayLike, *, lowest: float | None = None) -> PersistencePairs:
+def digital_pairs(image: ArrayLike, *, lowest: float | None = None,
+                  periodic: bool = False) -> PersistencePairs:
     """Persistence diagrams (PD0, PD1) of the digital complex of an image, deaths finite.
 
     Parameters
@@ -32,6 +33,10 @@ def digital_pairs(image: ArrayLike, *, lowest: float | None = None) -> Persisten
     lowest : float, optional
         Death of the one essential component; default the image minimum (0 for a force image
         with background), where the whole image has become foreground [image units].
+    periodic : bool, optional
+        The image is a torus (a periodic box, :attr:`forcetopo.raster.ForceImage.periodic`):
+        ``holes`` are then the network loops and ``wraps`` the torus's own loops, their
+        deaths ``lowest`` too (``docs/homology.md``, "Periodic images").
 
     Returns
     -------
@@ -54,11 +59,17 @@ def digital_pairs(image: ArrayLike, *, lowest: float | None = None) -> Persisten
             raise InputError(f"lowest={lowest:g} must be finite and at most the image minimum "
                              f"({low:g})")
         low = lowest
-    pairs = _persistence_pairs(img, method="auto")
+    if periodic:
+        pairs = _torus_pairs(img)
+    else:
+        pairs = _persistence_pairs(img, method="auto")
     comp = pairs.components.copy()
     comp[np.isneginf(comp[:, 1]), 1] = low
     comp = comp[comp[:, 0] > comp[:, 1]]
-    return PersistencePairs(components=comp, holes=pairs.holes)
+    wraps = pairs.wraps.copy()
+    wraps[:, 1] = low
+    wraps = wraps[wraps[:, 0] > wraps[:, 1]]
+    return PersistencePairs(components=comp, holes=pairs.holes, wraps=wraps)
 
 
 def as_diagram(diagram: ArrayLike, name: str = "diagram") -> np.ndarray:

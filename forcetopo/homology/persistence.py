@@ -10,6 +10,7 @@ from numpy.typing import ArrayLike
 from . import _kernels
 from ._validation import as_image, as_thresholds
 from .curves import _check_size, _keys
+from .torus import torus_persistence, torus_values
 
 __all__ = ["PersistencePairs", "persistence_pairs"]
 
@@ -39,11 +40,17 @@ class PersistencePairs(NamedTuple):
     holes : (N1, 2) ndarray of float64
         ``(birth, death)`` of each hole: born when a loop of foreground pixels closes around
         it, dead when its last (lowest) pixel becomes foreground, sorted by decreasing
-        birth [image units].
+        birth [image units]. On a torus (``periodic=True``) the network loops: loops that
+        bound a region of the torus.
+    wraps : (N2, 2) ndarray of float64
+        Periodic images only (empty otherwise): the torus's own loops, the two independent
+        loops winding around the torus, ``(birth, -inf)``, born where the foreground first
+        winds around it in one direction and in a second one [image units].
     """
 
     components: np.ndarray
     holes: np.ndarray
+    wraps: np.ndarray = np.zeros((0, 2))
 
     def betti(self, thresholds: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """Betti numbers ``(b0, b1)`` of ``image > t`` for each threshold, from the pairs.
@@ -77,13 +84,17 @@ def _pairs_of_ranks(rank_values: np.ndarray, births: np.ndarray, deaths: np.ndar
     return _sorted_pairs(levels[births[:n] + 1], levels[deaths[:n] + 1], n)
 
 
-def persistence_pairs(image: ArrayLike) -> PersistencePairs:
+def persistence_pairs(image: ArrayLike, *, periodic: bool = False) -> PersistencePairs:
     """Persistence pairs (dimensions 0 and 1) of the superlevel filtration of an image.
 
     Parameters
     ----------
     image : (H, W) array_like of float, int or bool
         Grey image [image units].
+    periodic : bool, optional
+        The image is a torus (its last row touches its first, its last column its first):
+        GUDHI's ``PeriodicCubicalComplex``; ``holes`` are the network loops and ``wraps``
+        the torus's own loops (:mod:`forcetopo.homology.torus`).
 
     Returns
     -------
@@ -126,7 +137,15 @@ def persistence_pairs(image: ArrayLike) -> PersistencePairs:
     """
     img = as_image(image)
     _check_size(img.shape, "image")
+    if periodic:
+        return _torus_pairs(img)
     return _persistence_pairs(img, method="auto")
+
+
+def _torus_pairs(img: np.ndarray) -> PersistencePairs:
+    """:func:`persistence_pairs` of a validated image on the torus."""
+    components, holes, wraps = torus_persistence(torus_values(img), img.shape)
+    return PersistencePairs(components=components, holes=holes, wraps=wraps)
 
 
 def _by_pixels(values: np.ndarray, height: int, width: int) -> PersistencePairs:

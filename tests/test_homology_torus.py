@@ -34,7 +34,10 @@ def _rows(pairs):
 
 
 def _alive(pairs, t):
-    return sum(1 for b, d in pairs if d <= t < b)
+    """Number of pairs with ``death <= t < birth`` (t a scalar or an array)."""
+    p = np.array(pairs, dtype=float).reshape(-1, 2)
+    t = np.asarray(t, dtype=float)
+    return ((p[:, 1] <= t[..., None]) & (t[..., None] < p[:, 0])).sum(axis=-1)
 
 
 def _from_strings(text):
@@ -68,7 +71,7 @@ def test_hand_cases(name):
     assert torus_betti_naive(mask) == expected
     g = gudhi_torus(mask.astype(float))
     # GUDHI at a threshold between background 0 and foreground 1
-    assert (_alive(g[0], 0.5), _alive(g[1], 0.5), _alive(g[2], 0.5)) == \
+    assert (int(_alive(g[0], 0.5)), int(_alive(g[1], 0.5)), int(_alive(g[2], 0.5))) == \
         (expected[0], expected[1] + expected[2], expected[3])
     assert betti(mask, periodic=True) == expected[:2]
     # transposed, flipped and rolled copies are the same torus
@@ -90,10 +93,10 @@ def _check_image(img):
     assert pairs.wraps.shape == (2, 2) and np.all(np.isneginf(pairs.wraps[:, 1]))
     thr = probe_thresholds(img)
     curve = betti_curve(img, thr, min_hole_area=0, periodic=True)
-    for k, t in enumerate(thr):
-        assert curve.b0[k] == _alive(g[0], t)
-        assert curve.b1_raw[k] + curve.b1_wrap[k] == _alive(g[1], t)
-        assert curve.b1_raw[k] == _alive(pairs.holes, t)
+    np.testing.assert_array_equal(curve.b0, _alive(g[0], thr))
+    np.testing.assert_array_equal(curve.b1_raw + curve.b1_wrap, _alive(g[1], thr))
+    np.testing.assert_array_equal(curve.b1_raw, _alive(pairs.holes, thr))
+    np.testing.assert_array_equal(curve.foreground, (img[..., None] > thr).sum(axis=(0, 1)))
     return thr, curve
 
 

@@ -18,6 +18,7 @@ from forcetopo.io import (
     create_run_file,
     iter_snapshots,
     read_checkpoint,
+    read_provenance,
     read_run,
     read_snapshot,
     snapshot_count,
@@ -55,7 +56,7 @@ def test_round_trip_and_layout(tmp_path):
         assert update_run_file(path, snapshot=s) == k + 1
     run = read_run(path)
     assert run.config == {"n": 3, "dt": 0.02}
-    assert run.attrs["format"] == FORMAT_NAME and run.attrs["format_version"] == "1.2"
+    assert run.attrs["format"] == FORMAT_NAME and run.attrs["format_version"] == "1.3"
     assert run.attrs["rho_start"] == 0.6 and run.status == "running"
     for a, b in zip(run.snapshots, snaps):
         _assert_same(a, b)
@@ -195,6 +196,46 @@ def test_sample_of_format_1_0_reads(tmp_path):
         assert s.rho_target == pytest.approx(0.62 + 0.005 * k)
     ck = read_checkpoint(path)
     assert ck.attrs["snapshot_count"] == 2 and ck.state["g"].tolist() == [[0, 1, 2], [3, 4, 5]]
+
+
+def test_sample_of_format_1_2_reads_walled(tmp_path):
+    """tests/data/run-v1.2.h5 (an imported file, before the periodic box) reads as walled."""
+    path = tmp_path / "run-v1.2.h5"
+    shutil.copyfile(DATA / "run-v1.2.h5", path)
+    run = read_run(path)
+    assert run.attrs["format_version"] == "1.2"
+    for k, s in enumerate(run.snapshots):
+        expected = sample_snapshot(k)
+        expected.kind = "every"
+        _assert_same(s, expected)
+        assert s.periodic == (False, False) and not s.is_periodic
+        assert s.box.shape == (4,) and np.isnan(s.box).all()
+    assert read_provenance(path)["source_format"] == "table"
+
+
+def test_periodic_box_round_trip(tmp_path):
+    """Format 1.3: the periodicity and the cell of each snapshot, as written."""
+    path = _new(tmp_path)
+    snap = sample_snapshot(0)
+    snap.periodic = (True, True)
+    snap.box = np.array([0.0, 3.0, -1.0, 2.5])
+    snap.wall_positions = np.full(4, np.nan)
+    walled = sample_snapshot(1)
+    update_run_file(path, snapshots=[snap, walled])
+    a, b = read_run(path).snapshots
+    assert np.isnan(a.wall_positions).all()
+    a.wall_positions = snap.wall_positions = np.zeros(4)
+    _assert_same(a, snap)
+    assert a.periodic == (True, True) and a.is_periodic
+    assert a.box.tolist() == [0.0, 3.0, -1.0, 2.5]
+    assert b.periodic == (False, False) and np.isnan(b.box).all()
+    with h5py.File(path, "r") as f:
+        assert f["snapshots/00000"].attrs["periodic"].tolist() == [1, 1]
+        assert f["snapshots/00001"].attrs["periodic"].tolist() == [0, 0]
+    bad = sample_snapshot(0)
+    bad.periodic = (True,)
+    with pytest.raises(InputError, match="two booleans"):
+        update_run_file(path, snapshot=bad)
 
 
 def test_stale_temporary_files_of_dead_processes_are_removed(tmp_path):

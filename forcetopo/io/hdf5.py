@@ -53,7 +53,7 @@ __all__ = [
 #: Value of the root attribute ``format``.
 FORMAT_NAME = "forcetopo-simulation"
 #: Format version this module writes, ``(major, minor)``; it reads any ``1.x``.
-FORMAT_VERSION = (1, 2)
+FORMAT_VERSION = (1, 3)
 
 #: Snapshot datasets: name -> (dtype, trailing shape); the leading dimension is N or M.
 SNAPSHOT_DATASETS: dict[str, tuple[str, tuple[int, ...]]] = {
@@ -187,6 +187,11 @@ def _write_snapshot(group, snap: Snapshot) -> None:
     group.attrs["step"] = np.int64(snap.step)
     group.attrs["exposure_steps"] = np.int64(snap.exposure_steps)
     group.attrs["kind"] = str(snap.kind)
+    periodic = tuple(bool(v) for v in snap.periodic)
+    if len(periodic) != 2:
+        raise InputError(f"snapshot periodic must be two booleans (x, y), got {snap.periodic!r}")
+    group.attrs["periodic"] = np.array(periodic, dtype=np.int8)
+    group.attrs["box"] = np.asarray(snap.box, dtype=np.float64).reshape(4)
     for name, (dtype, trailing) in SNAPSHOT_DATASETS.items():
         data = np.ascontiguousarray(getattr(snap, name), dtype=dtype)
         if name == "wall_positions":
@@ -348,7 +353,13 @@ def _read_snapshot_group(group, path: str) -> Snapshot:
     for name in ("rho", "step", "time"):
         if name not in group.attrs:
             raise FormatError(f"{path!r}: snapshot {group.name} lacks attribute {name!r}")
+    periodic = group.attrs.get("periodic")  # since 1.3
+    periodic = (False, False) if periodic is None else \
+        tuple(bool(v) for v in np.asarray(periodic).reshape(2))
+    box = group.attrs.get("box")
+    box = np.full(4, np.nan) if box is None else np.asarray(box, dtype=np.float64).reshape(4)
     return Snapshot(
+        periodic=periodic, box=box,
         rho=float(group.attrs["rho"]),
         step=int(group.attrs["step"]),
         time=float(group.attrs["time"]),

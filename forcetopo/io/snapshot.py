@@ -23,7 +23,8 @@ class Snapshot:
     Attributes
     ----------
     rho : float
-        Packing fraction (bulk disk area over the area between the walls' inner tangent lines).
+        Packing fraction (bulk disk area over the area between the walls' inner tangent lines;
+        of a periodic box, over the cell's area).
     step : int
         Time step at which the snapshot was taken.
     time : float
@@ -58,6 +59,14 @@ class Snapshot:
         steps), ``"end"`` (end of a fixed-length run), or ``""`` if unknown.
     rho_target : float
         The packing-fraction target of a ``"rho"`` snapshot (NaN otherwise).
+    periodic : (bool, bool)
+        Whether the box is periodic in x and in y (a periodic box has no walls there:
+        ``wall_positions`` is NaN). Default ``(False, False)``: the walled box of
+        ``forcetopo simulate``.
+    box : (4,) ndarray of float64
+        The periodic cell ``x0, x1, y0, y1`` [d_ave]: a disk at ``x`` is also at
+        ``x + k (x1 - x0)`` in a periodic direction, and contacts join the nearest images.
+        NaN when the box is not periodic.
     """
 
     rho: float
@@ -76,6 +85,13 @@ class Snapshot:
     exposure_steps: int = 0
     kind: str = ""
     rho_target: float = field(default=math.nan)
+    periodic: tuple = (False, False)
+    box: np.ndarray = field(default_factory=lambda: np.full(4, np.nan))
+
+    @property
+    def is_periodic(self) -> bool:
+        """True if the box is periodic in x or in y."""
+        return bool(self.periodic[0] or self.periodic[1])
 
     @property
     def n(self) -> int:

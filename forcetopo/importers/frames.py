@@ -78,6 +78,9 @@ class RawFrame:
         File of the contact rows; ``contacts_line`` is the line of row 0.
     units : str or None
         The source's unit system if the file says (LAMMPS ``ITEM: UNITS``).
+    periodic : (bool, bool)
+        Whether the file's box is periodic in x and y (LAMMPS ``pp`` box bounds); a box
+        periodic in both is imported as periodic (``docs/import.md``).
     """
 
     step: int
@@ -99,6 +102,7 @@ class RawFrame:
     contact_points: np.ndarray | None = None
     wall_codes: str = "none"
     units: str | None = None
+    periodic: tuple = (False, False)
 
 
 @dataclass
@@ -270,6 +274,20 @@ class _Converter:
         if rule == "walls" and not wall.any():
             raise InputError(f"{raw.where}: box from the walls needs wall particles; give "
                              "wall types or ids, or another box rule")
+        self.periodic = tuple(bool(v) for v in raw.periodic) == (True, True)
+        self.warnings = []
+        if self.periodic:
+            if opt.box not in ("auto", "file"):
+                raise InputError(f"{raw.where}: the file's box is periodic (pp pp); its cell is "
+                                 "the box, so leave out --box (or give --box file)")
+            if raw.box is None:
+                raise FormatError(f"{raw.where}: a periodic frame without ITEM: BOX BOUNDS")
+            rule = "file"
+        elif any(raw.periodic):
+            self.warnings.append(
+                f"{raw.where}: the box is periodic in {'x' if raw.periodic[0] else 'y'} only; "
+                "imported as a walled box (periodic boxes are imported when periodic in both "
+                "x and y)")
         self.box_rule = rule
         self.has_velocities = raw.velocities is not None
         self.has_omega = raw.omega is not None
@@ -301,7 +319,19 @@ class _Converter:
             raise FormatError(f"{raw.where}: non-finite positions or radii at timestep "
                               f"{raw.step}")
         bulk = ~self.wall
+        if (tuple(bool(v) for v in raw.periodic) == (True, True)) != self.periodic:
+            raise FormatError(f"{raw.where}: timestep {raw.step} is "
+                              f"{'' if self.periodic else 'not '}periodic in x and y unlike "
+                              "the first frame; frames must share the box's periodicity")
         box = self._box(raw, pos, rad)
+        if self.periodic:  # every centre inside the cell [x0, x1) x [y0, y1)
+            pos = pos.copy()
+            for axis in range(2):
+                lo, length = box[2 * axis], box[2 * axis + 1] - box[2 * axis]
+                if not length > 0:
+                    raise FormatError(f"{raw.where}: the periodic box {box.tolist()} has no "
+                                      "area")
+                pos[:, axis] = lo + np.mod(pos[:, axis] - lo, length)
         contacts, fn_k, ft_k, force = self._contacts(raw, ids, pos, box)
         if self.force_scale is None and np.any(fn_k != 0):  # the first frame with contacts
             self.force_scale = float(np.mean(np.abs(fn_k[fn_k != 0])))
@@ -314,6 +344,10 @@ class _Converter:
         rb = rad[bulk]
         inner = box / L
         area = (inner[1] - inner[0]) * (inner[3] - inner[2])
+        if self.periodic:  # no walls: the cell is the box
+            walls = np.full(4, np.nan)
+        else:
+            walls = inner + np.array([-0.5, 0.5, -0.5, 0.5])
         time = raw.time
         if not math.isfinite(time) and opt.dt is not None:
             time = raw.step * opt.dt
@@ -322,7 +356,8 @@ class _Converter:
             "positions": pos[bulk] / L, "radii": rb / L, "velocities": vel,
             "angular_velocities": omg, "force_raw": force, "contacts": contacts,
             "fn_raw": fn_k, "ft_raw": ft_k,
-            "wall_positions": inner + np.array([-0.5, 0.5, -0.5, 0.5]),
+            "wall_positions": walls, "periodic": (self.periodic, self.periodic),
+            "box": inner if self.periodic else np.full(4, np.nan),
             "rho": float(np.sum(np.pi * (rb / L) ** 2) / area), "where": raw.where,
         }
 
@@ -460,7 +495,7 @@ def _snapshot(frames_sum: dict, last: dict, count: int, first_step: int, force_s
         contact_tangential_force=last["ft_raw"] / f,
         wall_positions=last["wall_positions"],
         exposure_steps=int(last["step"] - first_step) if average > 1 else 0,
-        kind="every", rho_target=math.nan,
+        kind="every", rho_target=math.nan, periodic=last["periodic"], box=last["box"],
     )
 
 
@@ -519,6 +554,9 @@ def write_import(path, frames: Iterable[RawFrame], options: ImportOptions, *,
                                   "frames must be in increasing time order")
             prev_step = raw.step
             fr = conv.convert(raw)
+            if conv.warnings:
+                warnings_out.extend(conv.warnings)
+                conv.warnings.clear()
             nframes += 1
             if progress is not None:
                 progress(nframes)
@@ -585,7 +623,8 @@ def write_import(path, frames: Iterable[RawFrame], options: ImportOptions, *,
                       "ids": [list(r) for r in options.wall_ids],
                       "wall_particles": int(np.count_nonzero(conv.wall))},
             "box": {"rule": box_rule,
-                    "given": None if isinstance(options.box, str) else list(options.box)},
+                    "given": None if isinstance(options.box, str) else list(options.box),
+                    "periodic": [conv.periodic, conv.periodic]},
             "rho": "given" if rhos is not None else "box",
             "averaging": {"frames": k, "mode": "instantaneous" if k == 1 else
                           "mean of consecutive blocks of frames, snapshot at the last"},
@@ -601,7 +640,8 @@ def write_import(path, frames: Iterable[RawFrame], options: ImportOptions, *,
         }
         attrs = {
             "status": "complete", "status_message": "",
-            "init": f"import:{source_format}", "walls": "box",
+            "init": f"import:{source_format}",
+            "walls": "periodic" if conv.periodic else "box",
             "initial_wall_positions": first_snap[1], "rho_start": float(first_snap[0]),
             "disk_area": float(np.sum(np.pi * radii**2)), "end_step": int(last_snap),
             "max_wall_overlap": math.nan,

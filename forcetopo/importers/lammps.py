@@ -63,6 +63,8 @@ class DumpFrame:
         Line of the frame's ``ITEM: TIMESTEP``.
     first_row_line : int
         Line of data row 0.
+    periodic : (bool, bool)
+        Whether the box is periodic in x and y (``pp`` in ``ITEM: BOX BOUNDS``).
     """
 
     step: int
@@ -74,6 +76,7 @@ class DumpFrame:
     path: str
     line: int
     first_row_line: int
+    periodic: tuple = (False, False)
 
 
 def _int(text: bytes, src: TextSource, what: str) -> int:
@@ -101,6 +104,7 @@ def iter_dump(src: TextSource, *, kind: str, warn) -> Iterator[DumpFrame]:
     previous = None
     while True:
         step = units = box = count = None
+        periodic = (False, False)
         time = math.nan
         start = None
         try:
@@ -142,6 +146,7 @@ def iter_dump(src: TextSource, *, kind: str, warn) -> Iterator[DumpFrame]:
                         raise TruncatedInput(f"end of file after {count_item.decode()}")
                     count = _int(line, src, "a number of rows")
                 elif text.startswith(b"ITEM: BOX BOUNDS"):
+                    periodic = _periodic_flags(text)
                     bounds = []
                     for _ in range(3):
                         line = src.readline()
@@ -153,6 +158,9 @@ def iter_dump(src: TextSource, *, kind: str, warn) -> Iterator[DumpFrame]:
                             raise FormatError(f"{src.where()}: box bounds must be numbers") \
                                 from None
                     box = np.array([bounds[0][0], bounds[0][1], bounds[1][0], bounds[1][1]])
+                    if any(periodic) and any(len(b) > 2 and b[2] != 0 for b in bounds):
+                        raise FormatError(f"{src.where()}: a tilted (triclinic) periodic box; "
+                                          "forcetopo reads orthogonal periodic boxes only")
                 elif text.startswith(data_item):
                     columns = text.decode("latin-1").split()[2:]
                     break
@@ -187,7 +195,16 @@ def iter_dump(src: TextSource, *, kind: str, warn) -> Iterator[DumpFrame]:
         previous = step
         rows = [data]
         del data  # no local of this generator keeps the rows while the caller uses them
-        yield DumpFrame(step, time, units, box, columns, rows.pop(), src.path, start, first)
+        yield DumpFrame(step, time, units, box, columns, rows.pop(), src.path, start, first,
+                        periodic)
+
+
+def _periodic_flags(header: bytes) -> tuple[bool, bool]:
+    """Periodicity in x and y from ``ITEM: BOX BOUNDS [xy xz yz] pp pp pp``: ``pp`` is
+    periodic, ``f``/``s``/``m`` pairs are not; a header without flags is not periodic."""
+    flags = header.decode("latin-1").split()[3:]
+    flags = [f for f in flags if f not in ("xy", "xz", "yz")]
+    return (len(flags) >= 2 and flags[0] == "pp", len(flags) >= 2 and flags[1] == "pp")
 
 
 def _chain(paths: Sequence[str], what: str, kind: str, warn) -> Iterator[DumpFrame]:
@@ -335,7 +352,8 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
         if "fn" in cm:
             fn = c[:, cm["fn"]]
         else:
-            fn = _vector_normal(c, cm, pairs, ids, pos)
+            fn = _vector_normal(c, cm, pairs, ids, pos,
+                                fa.box if fa.periodic != (False, False) else None, fa.periodic)
         ft = None
         if "ft" in cm:
             ft = c[:, cm["ft"]]
@@ -352,6 +370,7 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
             ft=None if ft is None else ft.copy(),
             where=f"{fa.path}: line {fa.line}", contacts_path=fc.path,
             contacts_line=fc.first_row_line, units=fa.units or fc.units,
+            periodic=fa.periodic,
         )
         del fa, fc, a, c, radius, fn, ft  # only the columns used stay while it is converted
         frames = [frame]
@@ -359,9 +378,10 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
         yield frames.pop()
 
 
-def _vector_normal(c, cm, pairs, ids, pos) -> np.ndarray:
+def _vector_normal(c, cm, pairs, ids, pos, box=None, periodic=(False, False)) -> np.ndarray:
     """Signed normal force from a vector on particle ``id1``: ``|F_n|``, positive when it
-    pushes ``id1`` away from ``id2`` (LIGGGHTS ``force_normal``)."""
+    pushes ``id1`` away from ``id2`` (LIGGGHTS ``force_normal``); in a periodic box the
+    separation is that of the nearest images."""
     comps = [c[:, cm[k]] for k in ("fnx", "fny", "fnz") if k in cm]
     mag = np.sqrt(sum(v * v for v in comps))
     order = np.argsort(ids)
@@ -369,6 +389,10 @@ def _vector_normal(c, cm, pairs, ids, pos) -> np.ndarray:
     i = order[np.minimum(np.searchsorted(sid, pairs[:, 0]), sid.size - 1)]
     j = order[np.minimum(np.searchsorted(sid, pairs[:, 1]), sid.size - 1)]
     sep = pos[i] - pos[j]  # unknown ids: caught (with their line) by the converter
+    for axis in range(2):
+        if box is not None and periodic[axis]:
+            length = box[2 * axis + 1] - box[2 * axis]
+            sep[:, axis] -= length * np.round(sep[:, axis] / length)
     push = comps[0] * sep[:, 0] + comps[1] * sep[:, 1]
     return np.where(push < 0, -mag, mag)
 

@@ -47,6 +47,7 @@ __all__ = [
     "JOIN_GAP",
     "ForceImage",
     "contact_pairs",
+    "periodic_contact_pairs",
     "paint_disks",
     "force_image",
     "snapshot_image",
@@ -101,6 +102,10 @@ class ForceImage:
     contacts : (M, 2) ndarray of int64
         The disk pairs joined by a contact line and neck (contacts, and pairs closer than
         :data:`JOIN_GAP` pixels).
+    periodic : (bool, bool)
+        Whether the image wraps around in x (columns) and y (rows): the image of a periodic
+        box is its cell, painted with wrap-around, a torus for
+        :func:`forcetopo.homology.betti_curve` (``periodic=all(fi.periodic)``).
     """
 
     image: np.ndarray
@@ -110,6 +115,7 @@ class ForceImage:
     normalization: float
     values: np.ndarray
     contacts: np.ndarray
+    periodic: tuple = (False, False)
 
     @property
     def pixel_size(self) -> float:
@@ -322,7 +328,8 @@ def force_image(positions: ArrayLike, radii: ArrayLike, force: ArrayLike, *,
                 resolution: float = DEFAULT_RESOLUTION, normalize: str = "mean",
                 bounds: tuple[float, float, float, float] | None = None,
                 contacts: ArrayLike | None = None,
-                max_pixels: int = DEFAULT_MAX_PIXELS) -> ForceImage:
+                max_pixels: int = DEFAULT_MAX_PIXELS,
+                period: tuple[float, float, float, float] | None = None) -> ForceImage:
     """Paint each disk with ``F / <F>``: the force image of one snapshot.
 
     Parameters
@@ -348,6 +355,11 @@ def force_image(positions: ArrayLike, radii: ArrayLike, force: ArrayLike, *,
         :data:`JOIN_GAP` pixels (contacts, and gaps the image cannot resolve).
     max_pixels : int, optional
         Refuse (:class:`~forcetopo.errors.InputError`) images larger than this.
+    period : (x0, x1, y0, y1), optional
+        A periodic cell [d_ave]: the image is the cell, ``round((x1 - x0) resolution)``
+        columns by ``round((y1 - y0) resolution)`` rows, painted with wrap-around (a disk or
+        join crossing an edge comes back in at the opposite one; contacts join the nearest
+        images), so that it is a torus. Not with ``bounds``.
 
     Returns
     -------
@@ -356,7 +368,9 @@ def force_image(positions: ArrayLike, radii: ArrayLike, force: ArrayLike, *,
     Notes
     -----
     Row 0 is the top of the packing (largest ``y``); see the module docstring for the mapping,
-    the overlap rule (largest value) and the connectivity guarantees.
+    the overlap rule (largest value) and the connectivity guarantees. With ``period`` the
+    cell is stretched by less than half a pixel so that it spans whole pixels: x by
+    ``W / ((x1 - x0) resolution)`` and y by ``H / ((y1 - y0) resolution)``, disks unchanged.
 
     References
     ----------
@@ -375,6 +389,11 @@ def force_image(positions: ArrayLike, radii: ArrayLike, force: ArrayLike, *,
                          f"got {resolution!r}")
     resolution = float(resolution)
     values, norm = _normalize(force, normalize)
+    if period is not None:
+        if bounds is not None:
+            raise InputError("give bounds= or period= (a periodic cell is the image), not both")
+        return _periodic_image(positions, radii, values, norm, resolution, period, contacts,
+                               max_pixels)
     h = 1.0 / resolution
     if bounds is None:
         if positions.shape[0] == 0:
@@ -412,6 +431,136 @@ def force_image(positions: ArrayLike, radii: ArrayLike, force: ArrayLike, *,
     )
     return ForceImage(image=image, mask=mask, resolution=resolution, origin=(xmin, ymax),
                       normalization=norm, values=values, contacts=contacts)
+
+
+def _check_period(period) -> tuple[float, float, float, float]:
+    try:
+        x0, x1, y0, y1 = (float(v) for v in period)
+    except (TypeError, ValueError):
+        raise InputError(f"period must be (x0, x1, y0, y1), got {period!r}") from None
+    if not all(math.isfinite(v) for v in (x0, x1, y0, y1)) or not (x1 > x0 and y1 > y0):
+        raise InputError(f"period must be a finite cell (x0, x1, y0, y1) with x1 > x0 and "
+                         f"y1 > y0, got {period!r}")
+    return x0, x1, y0, y1
+
+
+def periodic_contact_pairs(positions: ArrayLike, radii: ArrayLike,
+                           period: tuple[float, float, float, float], *,
+                           tolerance: float = 0.0) -> np.ndarray:
+    """:func:`contact_pairs` in a periodic cell: nearest images within
+    ``r_i + r_j + tolerance``.
+
+    Parameters
+    ----------
+    positions : (N, 2) array_like of float
+        Disk centres [any length unit], anywhere (wrapped into the cell first).
+    radii : (N,) array_like of float
+    period : (x0, x1, y0, y1)
+        The periodic cell [same unit]; each side must exceed twice the largest reach
+        ``2 max(r) + tolerance`` (so that a pair touches through one image only).
+    tolerance : float, optional
+
+    Returns
+    -------
+    pairs : (M, 2) ndarray of int64
+        ``i < j``, sorted.
+
+    Examples
+    --------
+    >>> periodic_contact_pairs([[0.4, 1], [9.6, 1], [5, 1]], [0.5] * 3, (0, 10, 0, 4)).tolist()
+    [[0, 1]]
+    """
+    from scipy.spatial import cKDTree
+
+    positions = _as_float_array("positions", positions, "(N, 2)", 2, 2)
+    radii = _as_float_array("radii", radii, "(N,)", 1)
+    x0, x1, y0, y1 = _check_period(period)
+    if positions.shape[0] < 2:
+        return np.zeros((0, 2), dtype=np.int64)
+    size = np.array([x1 - x0, y1 - y0])
+    reach = 2.0 * float(radii.max()) + tolerance
+    if np.any(size <= 2.0 * reach):
+        raise InputError(f"the periodic cell {size.tolist()} is not larger than twice the "
+                         f"contact reach {reach:g} in both directions; a pair could touch "
+                         "through two images")
+    local = np.mod(positions - [x0, y0], size)
+    local[local >= size] = 0.0  # np.mod may round up to the period itself
+    pairs = cKDTree(local, boxsize=size).query_pairs(reach, output_type="ndarray")
+    pairs = pairs.astype(np.int64).reshape(-1, 2)
+    if pairs.size == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    d = local[pairs[:, 0]] - local[pairs[:, 1]]
+    d -= size * np.round(d / size)
+    keep = np.hypot(*d.T) <= radii[pairs[:, 0]] + radii[pairs[:, 1]] + tolerance
+    pairs = np.sort(pairs[keep], axis=1)
+    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+    return np.ascontiguousarray(pairs[order])
+
+
+def _periodic_image(positions, radii, values, norm, resolution, period, contacts,
+                    max_pixels) -> ForceImage:
+    """:func:`force_image` of a periodic cell: the disks and their joins painted with every
+    image (shifts of whole periods) that reaches the cell."""
+    x0, x1, y0, y1 = _check_period(period)
+    width = max(int(round((x1 - x0) * resolution)), 1)
+    height = max(int(round((y1 - y0) * resolution)), 1)
+    if height * width > max_pixels:
+        raise InputError(
+            f"a force image of {height} x {width} pixels is above the limit of {max_pixels} "
+            f"pixels; lower resolution= or raise max_pixels="
+        )
+    n = positions.shape[0]
+    if radii.size and float(radii.min()) * resolution < 1.0:
+        warnings.warn(
+            f"the smallest disk is {radii.min() * resolution:.2f} pixels in radius (below 1): "
+            "contacts stay connected, but disks up to ~1.5 pixels apart may merge; use a "
+            f"resolution of at least {1.0 / radii.min():.3g} pixels per d_ave",
+            stacklevel=3,
+        )
+    size = np.array([x1 - x0, y1 - y0])
+    if contacts is None:
+        contacts = periodic_contact_pairs(positions, radii, period,
+                                          tolerance=JOIN_GAP / resolution)
+    contacts = _check_pairs(contacts, n)
+    local = np.mod(positions - [x0, y0], size)
+    local[local >= size] = 0.0
+    # pixel coordinates in the cell, stretched to whole pixels
+    cols = local[:, 0] * (width / size[0]) - 0.5
+    rows = (size[1] - local[:, 1]) * (height / size[1]) - 0.5
+    rad = radii * resolution
+    # the images of every disk that can reach the cell (a join reaches at most a disk's
+    # reach beyond it), shifts of -2..2 periods
+    reach = 2.0 * float(rad.max() if rad.size else 0.0) + CONTACT_NECK + 2 * JOIN_GAP + 2.0
+    shifts = np.arange(-2, 3)
+    sx, sy = np.meshgrid(shifts, shifts, indexing="ij")
+    sx, sy = sx.ravel(), sy.ravel()  # a shift of +1 in y is -H in rows
+    gc = cols[:, None] + sx[None, :] * width
+    gr = rows[:, None] - sy[None, :] * height
+    near = (gc > -reach) & (gc < width + reach) & (gr > -reach) & (gr < height + reach)
+    index = np.full(near.shape, -1, dtype=np.int64)
+    index[near] = np.arange(int(near.sum()))
+    disk_of = np.nonzero(near)[0]
+    centres = np.column_stack([gr[near], gc[near]])
+    # each join: i's image at every shift s with j's nearest image to it, at s - m
+    pairs = np.zeros((0, 2), dtype=np.int64)
+    if contacts.shape[0]:
+        i, j = contacts[:, 0], contacts[:, 1]
+        d = local[j] - local[i]
+        m = np.round(d / size).astype(np.int64)  # j's nearest image to i is j - m periods
+        k_i = (sx[None, :] + 2) * 5 + (sy[None, :] + 2)
+        tx = sx[None, :] - m[:, [0]]
+        ty = sy[None, :] - m[:, [1]]
+        ok = (np.abs(tx) <= 2) & (np.abs(ty) <= 2)
+        k_j = (np.clip(tx, -2, 2) + 2) * 5 + (np.clip(ty, -2, 2) + 2)
+        gi = index[i[:, None], np.broadcast_to(k_i, ok.shape)]
+        gj = np.where(ok, index[j[:, None], k_j], -1)
+        both = (gi >= 0) & (gj >= 0)
+        pairs = np.column_stack([gi[both], gj[both]])
+    image, mask, _ = paint_disks((height, width), centres, rad[disk_of], values[disk_of],
+                                 contacts=pairs)
+    return ForceImage(image=image, mask=mask, resolution=resolution, origin=(x0, y1),
+                      normalization=norm, values=values, contacts=contacts,
+                      periodic=(True, True))
 
 
 def wall_disks(wall_positions: ArrayLike, *,
@@ -483,10 +632,23 @@ def snapshot_image(snapshot: Snapshot, *, resolution: float = DEFAULT_RESOLUTION
     -------
     ForceImage
         With ``values`` and ``contacts`` referring to the bulk disks first, then wall disks.
+        A snapshot of a periodic box (``snapshot.periodic``) gives the image of its cell
+        ``snapshot.box``, painted with wrap-around (:func:`force_image`'s ``period``), with
+        ``periodic == (True, True)``.
     """
     positions = np.asarray(snapshot.positions, dtype=float)
     radii = np.asarray(snapshot.radii, dtype=float)
     force = np.asarray(snapshot.force, dtype=float)
+    periodic = tuple(bool(v) for v in getattr(snapshot, "periodic", (False, False)))
+    if any(periodic):
+        if periodic != (True, True):
+            raise InputError("the snapshot's box is periodic in one direction only; force "
+                             "images of periodic boxes need both directions periodic")
+        if include_walls:
+            raise InputError("a periodic box has no walls; leave out include_walls")
+        return force_image(positions, radii, force, resolution=resolution,
+                           normalize=normalize, max_pixels=max_pixels,
+                           period=tuple(np.asarray(snapshot.box, dtype=float)))
     if not include_walls:
         return force_image(positions, radii, force, resolution=resolution,
                            normalize=normalize, max_pixels=max_pixels)

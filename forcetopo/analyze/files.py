@@ -248,7 +248,8 @@ def _analyze_run(path, thresholds, o, images):
     for index, snap in enumerate(iter_snapshots(path)):
         fi = snapshot_image(snap, resolution=o.resolution, normalize=p.normalize,
                             include_walls=o.include_walls, max_pixels=int(p.max_pixels))
-        curve = betti_curve(fi.image, thresholds, min_hole_area=min_hole_area)
+        curve = betti_curve(fi.image, thresholds, min_hole_area=min_hole_area,
+                            periodic=all(fi.periodic))
         if images is not None:
             directory, name = images
             save_force_image(directory, f"{name}-s{index:05d}", fi.image, fi.mask,

@@ -88,8 +88,8 @@ def simulated_diagrams(source: str, resolution: float) -> tuple:
     for snap in iter_snapshots(run):
         if snap.kind not in ("rho", ""):
             continue
-        image = snapshot_image(snap, resolution=resolution).image
-        diagrams.append(digital_pairs(image, lowest=0.0))
+        fi = snapshot_image(snap, resolution=resolution)
+        diagrams.append(digital_pairs(fi.image, lowest=0.0, periodic=all(fi.periodic)))
         rhos.append(float(snap.rho_target if math.isfinite(snap.rho_target) else snap.rho))
     if not rhos:
         raise InputError(f"{run}: no packing-fraction snapshots to compare with")

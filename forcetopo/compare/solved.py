@@ -136,8 +136,9 @@ def solved_curves(snapshot, path: str, thresholds: np.ndarray, *, resolution: fl
     from ..raster import snapshot_image
 
     t = np.asarray(thresholds, dtype=np.float64)
-    image = snapshot_image(snapshot, resolution=resolution).image
-    curve = betti_curve(image, t, min_hole_area=int(min_hole_area))
+    fi = snapshot_image(snapshot, resolution=resolution)
+    curve = betti_curve(fi.image, t, min_hole_area=int(min_hole_area),
+                        periodic=all(fi.periodic))
     return PhotoCurves(path=os.fspath(path), thresholds=t, b0=curve.b0.astype(np.int64),
                        b1=curve.b1.astype(np.int64), b1_raw=curve.b1_raw.astype(np.int64),
                        n_disks=int(snapshot.n), resolution=float(resolution), repainted=True,

@@ -4,7 +4,8 @@ Per snapshot (arrays in, numbers or arrays out):
 
 - :mod:`.contacts` — contacts (positive normal force), Z with and without rattlers.
 - :mod:`.forces` — P(F̄), Np(F̄).
-- :mod:`.network` — contact-network B0 (the image B0's twin) and wall-to-wall spanning;
+- :mod:`.network` — contact-network B0 (the image B0's twin) and wall-to-wall spanning
+  (wrapping around a periodic box);
   B0/N, B0/Np, Np/B0.
 - :mod:`.rdf` — g(r) with the rectangle's edge correction.
 - :mod:`.persistence` — persistence diagrams of the force image and of the contact network:
@@ -39,6 +40,7 @@ from .network import (
     ClusterRatios,
     NetworkCurve,
     cluster_ratios,
+    contact_shifts,
     network_components,
     network_curve,
     snapshot_network,
@@ -97,6 +99,7 @@ __all__ = [
     "inflection_point",
     "local_quadratic",
     "maximizing_threshold",
+    "contact_shifts",
     "network_components",
     "network_curve",
     "percolation_threshold",

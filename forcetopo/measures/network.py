@@ -33,6 +33,7 @@ __all__ = [
     "network_components",
     "snapshot_network",
     "cluster_ratios",
+    "contact_shifts",
 ]
 
 
@@ -60,7 +61,8 @@ class NetworkCurve(NamedTuple):
 
 
 def network_curve(values: np.ndarray, pairs: np.ndarray, thresholds: np.ndarray, *,
-                  walls: np.ndarray | None = None) -> NetworkCurve:
+                  walls: np.ndarray | None = None,
+                  shifts: np.ndarray | None = None) -> NetworkCurve:
     """Components and spanning of the above-threshold contact network, every threshold.
 
     Parameters
@@ -74,6 +76,12 @@ def network_curve(values: np.ndarray, pairs: np.ndarray, thresholds: np.ndarray,
     walls : (N,) array_like of int, optional
         Wall bit mask of each disk (1 left, 2 right, 4 bottom, 8 top;
         :func:`~forcetopo.measures.wall_contacts`); default none, so nothing spans.
+    shifts : (M, 2) array_like of int, optional
+        A periodic box: contact ``k`` joins disk ``pairs[k, 0]`` to the image of
+        ``pairs[k, 1]`` shifted by ``shifts[k]`` whole periods in x and y (the nearest
+        image, :func:`contact_shifts`). A component then *spans in x* when it wraps around
+        the box in x: a cycle of its contacts winds around the torus in x (likewise in y);
+        ``walls`` must be None.
 
     Returns
     -------
@@ -114,6 +122,17 @@ def network_curve(values: np.ndarray, pairs: np.ndarray, thresholds: np.ndarray,
 
     union_w = np.empty(ew.size, dtype=np.float64)
     count, crit_x, crit_y = _kernels.kruskal_descending(n, ei, ej, ew, values, bits, union_w)
+    if shifts is not None:
+        if walls is not None:
+            raise InputError("a periodic box has no walls: give walls= or shifts=, not both")
+        sh = np.asarray(shifts)
+        if sh.shape != (pairs.shape[0], 2) or sh.dtype.kind not in "iu":
+            raise InputError(f"shifts must be an (M, 2) integer array with M = "
+                             f"{pairs.shape[0]}, got shape {sh.shape} and dtype {sh.dtype}")
+        sh = sh.astype(np.int64)
+        crit_x, crit_y = _kernels.kruskal_wrapping(
+            n, ei, ej, ew, np.ascontiguousarray(sh[order, 0]),
+            np.ascontiguousarray(sh[order, 1]))
     merged = np.sort(union_w[:count])
     above = np.sort(values)
     n_above = above.size - np.searchsorted(above, t, side="right")
@@ -169,9 +188,44 @@ def snapshot_network(snapshot: Snapshot, thresholds: np.ndarray, *,
     NetworkCurve
     """
     check_snapshot_arrays(snapshot, fields=("force",))
-    return network_curve(snapshot.normalized_force,
-                         bulk_contacts(snapshot, repulsive_only=repulsive_only), thresholds,
+    pairs = bulk_contacts(snapshot, repulsive_only=repulsive_only)
+    if getattr(snapshot, "is_periodic", False):
+        return network_curve(snapshot.normalized_force, pairs, thresholds,
+                             shifts=contact_shifts(snapshot, pairs))
+    return network_curve(snapshot.normalized_force, pairs, thresholds,
                          walls=wall_contacts(snapshot, repulsive_only=repulsive_only))
+
+
+def contact_shifts(snapshot: Snapshot, pairs: np.ndarray) -> np.ndarray:
+    """Whole periods ``(kx, ky)`` by which the second disk of each pair is shifted to its
+    nearest image to the first, in a periodic box (zeros along a non-periodic direction).
+
+    Parameters
+    ----------
+    snapshot : forcetopo.io.Snapshot
+        Uses ``positions``, ``periodic`` and ``box`` [d_ave].
+    pairs : (M, 2) array_like of int
+        Disk indices.
+
+    Returns
+    -------
+    (M, 2) ndarray of int64
+        ``round((p_i - p_j) / L)`` per periodic direction: the image ``p_j + k L`` is the
+        one nearest to ``p_i``.
+    """
+    pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+    pos = np.asarray(snapshot.positions, dtype=np.float64)
+    box = np.asarray(snapshot.box, dtype=np.float64)
+    out = np.zeros(pairs.shape, dtype=np.int64)
+    for axis in range(2):
+        if snapshot.periodic[axis]:
+            length = box[2 * axis + 1] - box[2 * axis]
+            if not (np.isfinite(length) and length > 0):
+                raise InputError(f"the snapshot is periodic but its box {box.tolist()} is not "
+                                 "a cell; check the run file")
+            d = pos[pairs[:, 0], axis] - pos[pairs[:, 1], axis]
+            out[:, axis] = np.round(d / length).astype(np.int64)
+    return out
 
 
 class ClusterRatios(NamedTuple):

@@ -101,7 +101,8 @@ def snapshot_diagrams(snapshot: Snapshot, *, resolution: float = 10.0,
         from ..raster import snapshot_image
 
         image = snapshot_image(snapshot, resolution=resolution).image
-    digital = digital_pairs(image, lowest=0.0 if np.min(image) >= 0 else None)
+    digital = digital_pairs(image, lowest=0.0 if np.min(image) >= 0 else None,
+                            periodic=bool(getattr(snapshot, "is_periodic", False)))
     interaction = interaction_pairs(snapshot_interaction_complex(snapshot), lowest=0.0)
     return SnapshotDiagrams(digital=digital, interaction=interaction)
 

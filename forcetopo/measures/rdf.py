@@ -34,7 +34,7 @@ def _pair_cdf(r: np.ndarray, a: float, b: float) -> np.ndarray:
 
 
 def radial_distribution(positions: np.ndarray, *, box: tuple[float, float, float, float],
-                        r_bins: np.ndarray) -> np.ndarray:
+                        r_bins: np.ndarray, periodic: bool = False) -> np.ndarray:
     """g(r) of points in a rectangle, edge-corrected by the rectangle's set covariogram.
 
     Parameters
@@ -45,6 +45,10 @@ def radial_distribution(positions: np.ndarray, *, box: tuple[float, float, float
         The rectangle the centres can occupy [d_ave].
     r_bins : (B + 1,) array_like of float
         Strictly increasing bin edges in ``r >= 0`` [d_ave].
+    periodic : bool, optional
+        ``box`` is a periodic cell (a torus): distances between nearest images, no edge
+        correction (two uniform points are ``r`` apart with density ``2 pi r / (a b)``),
+        bins up to ``min(a, b) / 2``.
 
     Returns
     -------
@@ -86,6 +90,26 @@ def radial_distribution(positions: np.ndarray, *, box: tuple[float, float, float
     from scipy.spatial import cKDTree
 
     rmax = float(edges[-1])
+    if periodic:
+        size = np.array([a, b])
+        local = np.mod(pos - [xmin, ymin], size)
+        local[local >= size] = 0.0
+        rmax = min(rmax, 0.5 * min(a, b))
+        pairs = cKDTree(local, boxsize=size).query_pairs(rmax, output_type="ndarray")
+        if pairs.size:
+            sep = local[pairs[:, 0]] - local[pairs[:, 1]]
+            sep -= size * np.round(sep / size)
+            d = np.hypot(*sep.T)
+        else:
+            d = np.zeros(0)
+        counts, _ = np.histogram(d[d < rmax], bins=edges)
+        valid = edges[1:] <= 0.5 * min(a, b)
+        lo = edges[:-1][valid]
+        hi = edges[1:][valid]
+        expected = 0.5 * n * (n - 1) * math.pi * (hi**2 - lo**2) / (a * b)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            g[valid] = counts[valid] / expected
+        return g
     pairs = cKDTree(pos).query_pairs(rmax, output_type="ndarray")
     d = np.hypot(*(pos[pairs[:, 0]] - pos[pairs[:, 1]]).T) if pairs.size else np.zeros(0)
     counts, _ = np.histogram(d[d < rmax], bins=edges)  # [lo, hi) for every bin
@@ -103,7 +127,8 @@ def snapshot_box(snapshot: Snapshot) -> tuple[float, float, float, float]:
 
     The wall-disk centre lines inset by a wall-disk radius (0.5 d_ave): the area
     ``L_in**2`` the packing fraction is defined with, so the number density is ``N / L_in**2``.
-    Without walls (NaN ``wall_positions``), the bounding box of the centres.
+    Without walls (NaN ``wall_positions``), the bounding box of the centres; in a periodic
+    box, its cell ``snapshot.box``.
 
     Parameters
     ----------
@@ -121,6 +146,8 @@ def snapshot_box(snapshot: Snapshot) -> tuple[float, float, float, float]:
     0.92-0.98 with the bounding box of the centres and 0.91-0.97 with the rectangle inset by
     a further mean radius; this one is closest to 1.
     """
+    if getattr(snapshot, "is_periodic", False):
+        return tuple(float(v) for v in snapshot.box)
     walls = np.asarray(snapshot.wall_positions, dtype=np.float64)
     if walls.shape == (4,) and np.all(np.isfinite(walls)):
         xl, xr, yb, yt = walls
@@ -152,4 +179,8 @@ def snapshot_rdf(snapshot: Snapshot, r_bins: np.ndarray) -> np.ndarray:
     ----------
     L. Kondic et al., EPL 97, 54001 (2012), Fig. 6d.
     """
-    return radial_distribution(snapshot.positions, box=snapshot_box(snapshot), r_bins=r_bins)
+    periodic = getattr(snapshot, "is_periodic", False)
+    if periodic and tuple(snapshot.periodic) != (True, True):
+        raise InputError("g(r) of a box periodic in one direction only is not supported")
+    return radial_distribution(snapshot.positions, box=snapshot_box(snapshot), r_bins=r_bins,
+                               periodic=periodic)

@@ -98,7 +98,8 @@ def snapshot_measures(snapshot: Snapshot, *, friction: str,
         - ``rho`` packing fraction, ``n`` number of bulk disks, ``mean_force`` ``<F>``
           [average-disk mass * d_ave / tau_c**2];
         - ``z``, ``z_no_rattlers``, ``n_rattlers``: :func:`~forcetopo.measures.coordination`;
-        - per threshold: ``b0``, ``b1`` of the force image ``image > t``
+        - per threshold: ``b0``, ``b1`` of the force image ``image > t`` (of a periodic box:
+          on the torus, ``b1`` the network loops, the torus's own loops left out)
           (:func:`forcetopo.raster.snapshot_image`, :func:`forcetopo.homology.betti_curve`),
           ``b0_network`` (:func:`~forcetopo.measures.network_curve`), ``np`` (disks with
           ``F̄ > t``), ``spans_x``, ``spans_y``, ``mean_cluster_size`` = ``np / b0_network``
@@ -140,7 +141,8 @@ def snapshot_measures(snapshot: Snapshot, *, friction: str,
     coord = snapshot_coordination(snapshot, friction=friction)
     net = snapshot_network(snapshot, t)
     image = snapshot_image(snapshot, resolution=resolution)
-    curve = betti_curve(image.image, t, min_hole_area=min_hole_area)
+    curve = betti_curve(image.image, t, min_hole_area=min_hole_area,
+                        periodic=all(image.periodic))
     size = cluster_ratios(net.b0, net.n_above, n).mean_cluster_size
     diagrams = snapshot_diagrams(snapshot, image=image.image)
     previous = compression.step(diagrams) if compression is not None else None

@@ -79,10 +79,19 @@ def test_hand_cases(name):
         assert tuple(torus_betti(other)) == expected
 
 
+# the same images walled (docs/homology.md's table)
+WALLED = {"empty": (0, 0), "full": (1, 0), "row stripe wraps": (1, 0),
+          "column stripe wraps": (1, 0), "stripe with a gap": (1, 0),
+          "two parallel stripes": (2, 0), "cross": (1, 0), "diagonal winds (1, 1)": (1, 0),
+          "ring inside": (1, 1), "4x4 checkerboard": (1, 2), "ring around a stripe": (2, 1),
+          "one pixel, one row": (1, 0), "two rows, one column": (1, 0),
+          "corner pixels joined through the seams": (4, 0)}
+
+
 def test_walled_counts_differ():
-    """The same stripe on a walled image: no loop at all; the checkerboard has 2 holes."""
-    assert betti(_from_strings("...../#####/...../.....")) == (1, 0)
-    assert betti(_from_strings("#.#./.#.#/#.#./.#.#")) == (1, 2)
+    assert set(WALLED) == set(HAND_CASES)
+    for name, (text, _) in HAND_CASES.items():
+        assert betti(_from_strings(text)) == WALLED[name], name
 
 
 def _check_image(img):

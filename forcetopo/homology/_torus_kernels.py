@@ -86,6 +86,10 @@ def torus_component_pairs(values, height, width, order, births, deaths, wrap_bir
         lift_c[p] = 0
         highest[p] = v
         added[p] = True
+        # p's root and lift, kept up to date across the joins below
+        ra = p
+        pr = 0
+        pc = 0
         for dr in range(-1, 2):
             for dc in range(-1, 2):
                 if dr == 0 and dc == 0:
@@ -109,7 +113,6 @@ def torus_component_pairs(values, height, width, order, births, deaths, wrap_bir
                 q = rr * width + cc
                 if not added[q]:
                     continue
-                ra, pr, pc = _find_lift(parent, lift_r, lift_c, stack, p)
                 rb, qr, qc = _find_lift(parent, lift_r, lift_c, stack, q)
                 # the lift q must have, seen from p's root: lift(p) + shift
                 want_r = pr + shift_r
@@ -148,6 +151,10 @@ def torus_component_pairs(values, height, width, order, births, deaths, wrap_bir
                     lift_c[ra] = -off_c
                     parent[rb] = size
                     highest[rb] = top
+                    # p seen from its new root rb
+                    pr -= off_r
+                    pc -= off_c
+                    ra = rb
                 else:
                     parent[rb] = ra
                     lift_r[rb] = off_r

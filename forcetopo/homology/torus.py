@@ -76,12 +76,16 @@ def _pairs(births, deaths, n):
     return pairs[order]
 
 
-def torus_persistence(values: np.ndarray, shape: tuple[int, int]):
+def torus_persistence(values: np.ndarray, shape: tuple[int, int], *,
+                      increasing: np.ndarray | None = None, holes: bool = True):
     """``(components, holes, wraps)`` of the superlevel filtration of a validated float64
-    image (flattened) on the torus; see :func:`forcetopo.homology.persistence_pairs`."""
+    image (flattened) on the torus; see :func:`forcetopo.homology.persistence_pairs`.
+    ``increasing``: the pixels by increasing value, if already sorted; ``holes=False``
+    skips the network loops (None in their place)."""
     height, width = shape
     n = height * width
-    increasing = np.argsort(values, kind="stable")
+    if increasing is None:
+        increasing = np.argsort(values, kind="stable")
     decreasing = np.ascontiguousarray(increasing[::-1])
     births = np.empty(n + 1, dtype=np.float64)
     deaths = np.empty(n + 1, dtype=np.float64)
@@ -92,11 +96,12 @@ def torus_persistence(values: np.ndarray, shape: tuple[int, int]):
     # the essential component: born at the highest pixel, never dies
     components = np.concatenate([[[float(values[decreasing[0]]), -np.inf]], components])
     components = components[np.lexsort((-components[:, 1], -components[:, 0]))]
+    wraps = np.column_stack([wrap_births, np.full(2, -np.inf)])
+    if not holes:
+        return components, None, wraps
     n_holes = _torus_kernels.torus_hole_pairs(values, height, width, increasing, births,
                                               deaths)
-    holes = _pairs(births, deaths, n_holes)
-    wraps = np.column_stack([wrap_births, np.full(2, -np.inf)])
-    return components, holes, wraps
+    return components, _pairs(births, deaths, n_holes), wraps
 
 
 def torus_betti_arrays(values: np.ndarray, shape: tuple[int, int], thresholds: np.ndarray,
@@ -105,14 +110,14 @@ def torus_betti_arrays(values: np.ndarray, shape: tuple[int, int], thresholds: n
     validated float64 image (flattened) on the torus."""
     height, width = shape
     n = height * width
-    components, _, wraps = torus_persistence(values, shape)
+    increasing = np.argsort(values, kind="stable")
+    components, _, wraps = torus_persistence(values, shape, increasing=increasing, holes=False)
     births = np.sort(components[:, 0])
     deaths = np.sort(components[:, 1])
     t = thresholds
     b0 = (births.size - np.searchsorted(births, t, side="right")) \
         - (deaths.size - np.searchsorted(deaths, t, side="right"))
     b1_wrap = (wraps[0, 0] > t).astype(np.int64) + (wraps[1, 0] > t).astype(np.int64)
-    increasing = np.argsort(values, kind="stable")
     n_all = np.empty(t.size, dtype=np.int64)
     n_large = np.empty(t.size, dtype=np.int64)
     _torus_kernels.torus_background_counts(values, height, width, increasing, t,

@@ -1,12 +1,13 @@
 """Periodic LAMMPS boxes (``boundary p p``): imported as periodic, the cell from the file,
 contacts across the boundary by the nearest images, and the rest of the pipeline on them."""
 
+import csv
 import math
 import subprocess
 
 import numpy as np
 import pytest
-from import_cases import lmp_binary
+from import_cases import lmp_binary, run_cli
 
 from forcetopo.errors import FormatError, InputError
 from forcetopo.importers import ImportOptions, import_lammps
@@ -22,8 +23,10 @@ ATOMS = [(1, 0.4, 4.0, 0.5), (2, -0.4, 4.0, 0.5), (3, 5.0, 7.6, 0.5),
 CONTACTS = [(1, 2, 2.0, 0.1), (3, 4, 1.0, 0.0), (5, 6, 3.0, 0.2)]
 
 
-def write_dumps(tmp_path, *, flags="pp pp pp", steps=(0, 100), vector=False):
-    """Atoms and contacts dumps of :data:`ATOMS` and :data:`CONTACTS`, one frame per step."""
+def write_dumps(tmp_path, *, flags="pp pp pp", steps=(0, 100), vector=False, ATOMS=ATOMS,
+                CONTACTS=CONTACTS):
+    """Atoms and contacts dumps of :data:`ATOMS` and :data:`CONTACTS` (or those given), one
+    frame per step."""
     atoms, contacts = [], []
     x0, x1, y0, y1 = BOX
     pos = {i: (x, y) for i, x, y, _ in ATOMS}
@@ -160,6 +163,24 @@ dump contacts all local 2000 contacts.dump c_pair[1] c_pair[2] c_force[1] c_forc
 dump_modify contacts format float %.17g
 run 8000
 """
+
+
+def test_analyze_a_ring_around_the_box(tmp_path):
+    """``forcetopo import`` then ``forcetopo analyze``: ten touching disks around the box in x
+    (the last pair through the seam) are one component and one torus loop, no hole."""
+    ring = [(k + 1, k + 0.5, 4.0, 0.5) for k in range(10)]
+    bonds = [(k + 1, (k + 1) % 10 + 1, 1.0, 0.0) for k in range(10)]
+    a, c = write_dumps(tmp_path, steps=(0,), ATOMS=ring, CONTACTS=bonds)
+    code, out, err = run_cli("import", "lammps", "--atoms", a, "--contacts", c, "--out",
+                             tmp_path / "run.h5")
+    assert code == 0, err
+    code, out, err = run_cli("analyze", tmp_path / "run.h5", "--out", tmp_path / "res",
+                             "--thresholds", "0,0.5,1.5")
+    assert code == 0, err
+    with open(tmp_path / "res" / "betti.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [(r["b0"], r["b1"], r["b1_raw"], r["b1_wrap"]) for r in rows] == \
+        [("1", "0", "0", "1")] * 2 + [("0", "0", "0", "0")]
 
 
 @pytest.mark.skipif(lmp_binary() is None, reason="LAMMPS (lmp) is not installed")

@@ -88,6 +88,8 @@ def _pack(analysis: FileAnalysis, key: dict) -> dict:
               "thresholds": np.stack([r.curve.thresholds for r in records])}
     for name in _CURVE_ARRAYS:
         arrays[name] = np.stack([getattr(r.curve, name) for r in records])
+    if records and all(r.curve.b1_wrap is not None for r in records):
+        arrays["b1_wrap"] = np.stack([r.curve.b1_wrap for r in records])
     if analysis.disks is not None:
         for name in _DISK_ARRAYS:
             arrays["disks_" + name] = getattr(analysis.disks, name)
@@ -101,7 +103,8 @@ def _unpack(data) -> tuple[dict, FileAnalysis]:
     records = []
     for k, r in enumerate(meta["records"]):
         curve = BettiCurve(data["thresholds"][k], *(data[name][k] for name in _CURVE_ARRAYS),
-                           r["min_hole_area"])
+                           r["min_hole_area"],
+                           data["b1_wrap"][k] if "b1_wrap" in data.files else None)
         records.append(CurveRecord(curve=curve, snapshot=r["snapshot"], rho=r["rho"],
                                    n_disks=r["n_disks"], normalization=r["normalization"],
                                    resolution=r["resolution"]))

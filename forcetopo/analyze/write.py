@@ -17,7 +17,7 @@ __all__ = ["BETTI_COLUMNS", "DISK_COLUMNS", "output_names", "write_betti_csv",
 BETTI_COLUMNS = (
     "file", "kind", "mode", "snapshot", "rho", "threshold", "b0", "b1", "b1_raw",
     "foreground_pixels", "normalize", "normalization", "min_hole_area", "n_disks",
-    "resolution",
+    "resolution", "b1_wrap",
 )
 
 #: Columns of ``disks.csv``: one row per disk per ``g2-disks`` photo.
@@ -51,6 +51,8 @@ def _rows(analysis: FileAnalysis):
                 "normalize": analysis.normalize, "normalization": record.normalization,
                 "min_hole_area": int(curve.min_hole_area),
                 "n_disks": blank(record.n_disks), "resolution": blank(record.resolution),
+                # periodic runs: the torus's own loops, apart from b1 (empty when walled)
+                "b1_wrap": "" if curve.b1_wrap is None else int(curve.b1_wrap[k]),
             }
 
 

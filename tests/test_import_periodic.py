@@ -207,3 +207,16 @@ def test_real_lammps_periodic_dump(tmp_path):
         across += int(np.sum(direct > snap.radii[i] + snap.radii[j] + 1e-9))
         total += int(inner.sum())
     assert total > 100 and across > 0
+
+
+def test_simulate_stays_walled(tmp_path):
+    """``forcetopo simulate --init`` refuses a periodic snapshot (its engine is walled)."""
+    from forcetopo.simulate.initial import load_initial
+
+    a, c = write_dumps(tmp_path)
+    import_lammps(a, c, tmp_path / "run.h5")
+    with pytest.raises(InputError, match="periodic box; forcetopo simulate runs walled"):
+        load_initial(f"{tmp_path / 'run.h5'}:0")
+    a, c = write_dumps(tmp_path, flags="ff ff pp")
+    import_lammps(a, c, tmp_path / "walled.h5")
+    assert load_initial(str(tmp_path / "walled.h5")).positions.shape == (len(ATOMS), 2)

@@ -210,6 +210,10 @@ def load_initial(spec: str | Path) -> InitialState:
             config, attrs = read_run_attrs(path)
         except FormatError as exc:
             raise InputError(f"cannot use {path!r} as init file: {exc}") from None
+        if snap.is_periodic:
+            raise InputError(f"snapshot {index} of {path!r} is of a periodic box; forcetopo "
+                             "simulate runs walled boxes only: start it from a walled run or "
+                             "a CSV of the disks")
         walls = np.asarray(snap.wall_positions, dtype=np.float64)
         reference = None
         if config.get("wall_rows") == "affine":

@@ -220,3 +220,12 @@ def test_simulate_stays_walled(tmp_path):
     a, c = write_dumps(tmp_path, flags="ff ff pp")
     import_lammps(a, c, tmp_path / "walled.h5")
     assert load_initial(str(tmp_path / "walled.h5")).positions.shape == (len(ATOMS), 2)
+
+
+def test_render_refuses_a_periodic_snapshot(tmp_path):
+    from forcetopo.photo.snapshot_scene import snapshot_scene
+
+    a, c = write_dumps(tmp_path)
+    import_lammps(a, c, tmp_path / "run.h5")
+    with pytest.raises(InputError, match="periodic box"):
+        snapshot_scene(read_run(tmp_path / "run.h5").snapshots[0], force_unit=1.0)

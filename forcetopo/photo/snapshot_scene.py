@@ -390,6 +390,10 @@ def snapshot_scene(snapshot: Snapshot, *, force_unit: float,
                          f"{tangential!r}")
     if snapshot.n == 0:
         raise InputError("the snapshot has no disks")
+    if getattr(snapshot, "is_periodic", False):
+        raise InputError("the snapshot is of a periodic box: a photo shows a walled container, "
+                         "and contacts through the box's seams have no place in it; render a "
+                         "walled run")
     pos = np.asarray(snapshot.positions, float)
     radii = np.asarray(snapshot.radii, float)
     p = float(px_per_diameter)

@@ -54,6 +54,7 @@ _LAZY = {
     "ForceImage": "forcetopo.raster",
     "force_image": "forcetopo.raster",
     "snapshot_image": "forcetopo.raster",
+    "periodic_contact_pairs": "forcetopo.raster",
     "paint_disks": "forcetopo.raster",
     "render_force_image": "forcetopo.raster",
     # photos
@@ -113,6 +114,7 @@ _LAZY = {
     "count_above": "forcetopo.measures",
     "network_curve": "forcetopo.measures",
     "snapshot_network": "forcetopo.measures",
+    "contact_shifts": "forcetopo.measures",
     "NetworkCurve": "forcetopo.measures",
     "cluster_ratios": "forcetopo.measures",
     "radial_distribution": "forcetopo.measures",

@@ -135,3 +135,22 @@ def test_bad_cells():
         force_image(pos, rad, np.ones(2), period=CELL, bounds=CELL)
     with pytest.raises(InputError, match="two images"):
         periodic_contact_pairs(pos, rad, (0, 1.9, 0, 3))
+
+
+def test_painted_torus_against_gudhi():
+    """The Betti curves of painted periodic packings equal GUDHI's periodic complex."""
+    import gudhi
+
+    rng = np.random.default_rng(12)
+    thr = np.linspace(0, 3, 16)
+    for n in (20, 60, 110):
+        pos, rad, force = random_packing(rng, n=n)
+        img = force_image(pos, rad, force, resolution=8, period=CELL).image
+        cc = gudhi.PeriodicCubicalComplex(top_dimensional_cells=-img,
+                                          periodic_dimensions=[True, True])
+        cc.compute_persistence(homology_coeff_field=2)
+        curve = betti_curve(img, thr, min_hole_area=0, periodic=True)
+        for k, t in enumerate(thr):
+            # GUDHI's sublevel of -img at -t - eps: the pixels with img > t
+            b = cc.persistent_betti_numbers(-t - 1e-9, -t - 1e-9)
+            assert (curve.b0[k], curve.b1_raw[k] + curve.b1_wrap[k]) == (b[0], b[1])

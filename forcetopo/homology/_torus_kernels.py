@@ -66,11 +66,11 @@ def torus_component_pairs(values, height, width, order, births, deaths, wrap_bir
     its last pixel is added). Returns the number of pairs written to ``births``/``deaths``.
     """
     n = height * width
-    parent = np.empty(n, dtype=np.int64)
-    lift_r = np.zeros(n, dtype=np.int64)
-    lift_c = np.zeros(n, dtype=np.int64)
+    parent = np.empty(n, dtype=np.int32)  # (at most 2**31 - 2 pixels)
+    lift_r = np.zeros(n, dtype=np.int32)
+    lift_c = np.zeros(n, dtype=np.int32)
     highest = np.empty(n, dtype=np.float64)
-    stack = np.empty(n, dtype=np.int64)
+    stack = np.empty(n, dtype=np.int32)
     added = np.zeros(n, dtype=np.bool_)
     rank = 0
     base_r = 0
@@ -186,7 +186,7 @@ def torus_hole_pairs(values, height, width, order, births, deaths):
     dies and gives no loop. Zero-length pairs are skipped. Returns the number of pairs.
     """
     n = height * width
-    parent = np.empty(n, dtype=np.int64)
+    parent = np.empty(n, dtype=np.int32)
     lowest = np.empty(n, dtype=np.float64)
     added = np.zeros(n, dtype=np.bool_)
     n_pairs = 0
@@ -248,7 +248,7 @@ def torus_background_counts(values, height, width, order, thresholds, min_area, 
     components and of components with at least ``min_area`` pixels.
     """
     n = height * width
-    parent = np.empty(n, dtype=np.int64)
+    parent = np.empty(n, dtype=np.int32)
     added = np.zeros(n, dtype=np.bool_)
     count = 0
     large = 0

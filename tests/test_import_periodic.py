@@ -21,6 +21,8 @@ ATOMS = [(1, 0.4, 4.0, 0.5), (2, -0.4, 4.0, 0.5), (3, 5.0, 7.6, 0.5),
          (4, 5.0, 0.5, 0.5), (5, 3.0, 2.0, 0.5), (6, 3.95, 2.0, 0.5), (7, 7.0, 5.0, 0.5)]
 # id1, id2, fn (signed, positive repulsive), ft
 CONTACTS = [(1, 2, 2.0, 0.1), (3, 4, 1.0, 0.0), (5, 6, 3.0, 0.2)]
+#: The contacts a walled box of the same disks can have (none through the seams).
+WALLED_CONTACTS = CONTACTS[2:]
 
 
 def write_dumps(tmp_path, *, flags="pp pp pp", steps=(0, 100), vector=False, ATOMS=ATOMS,
@@ -91,7 +93,7 @@ def test_periodic_round_trip(tmp_path, vector):
 
 def test_walled_dump_unchanged(tmp_path):
     """``f f`` boundaries: the walled import as before (box from the file, walls at it)."""
-    a, c = write_dumps(tmp_path, flags="ff ff pp")
+    a, c = write_dumps(tmp_path, flags="ff ff pp", CONTACTS=WALLED_CONTACTS)
     out = tmp_path / "run.h5"
     import_lammps(a, c, out)
     snap = read_run(out).snapshots[0]
@@ -101,9 +103,9 @@ def test_walled_dump_unchanged(tmp_path):
 
 
 def test_periodic_in_one_direction_warns(tmp_path):
-    a, c = write_dumps(tmp_path, flags="pp fm pp")
+    a, c = write_dumps(tmp_path, flags="pp fm pp", CONTACTS=WALLED_CONTACTS)
     result = import_lammps(a, c, tmp_path / "run.h5")
-    assert len(result.warnings) == 1 and "periodic in x only" in result.warnings[0]
+    assert sum("periodic in x only" in w for w in result.warnings) == 1
     assert read_run(tmp_path / "run.h5").snapshots[0].periodic == (False, False)
 
 
@@ -120,7 +122,8 @@ def test_periodic_box_refuses_another_box(tmp_path):
 def test_periodicity_must_not_change(tmp_path):
     a, c = write_dumps(tmp_path, steps=(0,))
     (tmp_path / "walled").mkdir()
-    a2, c2 = write_dumps(tmp_path / "walled", flags="ff ff pp", steps=(100,))
+    a2, c2 = write_dumps(tmp_path / "walled", flags="ff ff pp", steps=(100,),
+                         CONTACTS=WALLED_CONTACTS)
     with pytest.raises(FormatError, match="periodicity"):
         import_lammps([a, a2], [c, c2], tmp_path / "run.h5")
 
@@ -217,7 +220,7 @@ def test_simulate_stays_walled(tmp_path):
     import_lammps(a, c, tmp_path / "run.h5")
     with pytest.raises(InputError, match="periodic box; forcetopo simulate runs walled"):
         load_initial(f"{tmp_path / 'run.h5'}:0")
-    a, c = write_dumps(tmp_path, flags="ff ff pp")
+    a, c = write_dumps(tmp_path, flags="ff ff pp", CONTACTS=WALLED_CONTACTS)
     import_lammps(a, c, tmp_path / "walled.h5")
     assert load_initial(str(tmp_path / "walled.h5")).positions.shape == (len(ATOMS), 2)
 

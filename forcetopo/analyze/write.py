@@ -18,7 +18,7 @@ __all__ = ["BETTI_COLUMNS", "DISK_COLUMNS", "output_names", "write_betti_csv",
 BETTI_COLUMNS = (
     "file", "kind", "mode", "snapshot", "rho", "threshold", "b0", "b1", "b1_raw",
     "foreground_pixels", "normalize", "normalization", "min_hole_area", "n_disks",
-    "resolution", "field",
+    "resolution", "field", "b1_wrap",
 )
 
 #: Columns of ``disks.csv``: one row per disk per ``g2-disks`` photo.
@@ -53,6 +53,8 @@ def _rows(analysis: FileAnalysis):
                 "min_hole_area": int(curve.min_hole_area),
                 "n_disks": blank(record.n_disks), "resolution": blank(record.resolution),
                 "field": blank(analysis.field),
+                # periodic runs: the torus's own loops, apart from b1 (empty when walled)
+                "b1_wrap": "" if curve.b1_wrap is None else int(curve.b1_wrap[k]),
             }
 
 

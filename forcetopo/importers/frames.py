@@ -88,6 +88,9 @@ class RawFrame:
     wall_planes : (4,) ndarray or None
         Flat walls' lines (left, right, bottom, top; NaN where none) [source length]: LAMMPS
         ``fix wall/gran xplane/yplane``.
+    periodic : (bool, bool)
+        Whether the file's box is periodic in x and y (LAMMPS ``pp`` box bounds); a box
+        periodic in both is imported as periodic (``docs/import.md``).
     """
 
     step: int
@@ -112,6 +115,7 @@ class RawFrame:
     pairs_twice: bool = False
     distances: np.ndarray | None = None
     wall_planes: np.ndarray | None = None
+    periodic: tuple = (False, False)
 
 
 @dataclass
@@ -343,6 +347,7 @@ class _Converter:
         self.repeated = 0  # contact rows repeating a pair with the same force
         self.coulomb = [0, 0]  # rows with |ft| > mu |fn|, rows checked
         self.edges: dict[int, list] = {}  # side -> [disk-frames, largest overlap, first at]
+        self.periodic = False
 
     def warnings(self) -> list[str]:
         """What the checks found over all frames (``docs/import.md``, "Checks")."""
@@ -384,6 +389,7 @@ class _Converter:
                               f"{self.length_scale}; radii must be > 0")
         del ids
         self._side_rules(raw, raw.positions[order], wall)
+        self._periodicity(raw)
         self.has_velocities = raw.velocities is not None
         self.has_omega = raw.omega is not None
         self.has_ft = raw.ft is not None
@@ -465,7 +471,19 @@ class _Converter:
             raise FormatError(f"{raw.where}: non-finite positions or radii at timestep "
                               f"{raw.step}")
         bulk = ~self.wall
+        if (tuple(bool(v) for v in raw.periodic) == (True, True)) != self.periodic:
+            raise FormatError(f"{raw.where}: timestep {raw.step} is "
+                              f"{'' if self.periodic else 'not '}periodic in x and y unlike "
+                              "the first frame; frames must share the box's periodicity")
         box = self._box(raw, pos, rad)
+        if self.periodic:  # every centre inside the cell [x0, x1) x [y0, y1)
+            pos = pos.copy()
+            for axis in range(2):
+                lo, length = box[2 * axis], box[2 * axis + 1] - box[2 * axis]
+                if not length > 0:
+                    raise FormatError(f"{raw.where}: the periodic box {box.tolist()} has no "
+                                      "area")
+                pos[:, axis] = lo + np.mod(pos[:, axis] - lo, length)
         contacts, fn_k, ft_k, force = self._contacts(raw, ids, pos, rad, box)
         self._edge_check(raw, pos, rad, box, contacts)
         if self.force_scale is None and np.any(fn_k != 0):  # the first frame with contacts
@@ -479,6 +497,10 @@ class _Converter:
         rb = rad[bulk]
         inner = box / L
         area = (inner[1] - inner[0]) * (inner[3] - inner[2])
+        if self.periodic:  # no walls: the cell is the box
+            walls = np.full(4, np.nan)
+        else:
+            walls = inner + np.array([-0.5, 0.5, -0.5, 0.5])
         time = raw.time
         if not math.isfinite(time) and opt.dt is not None:
             time = raw.step * opt.dt
@@ -487,7 +509,8 @@ class _Converter:
             "positions": pos[bulk] / L, "radii": rb / L, "velocities": vel,
             "angular_velocities": omg, "force_raw": force, "contacts": contacts,
             "fn_raw": fn_k, "ft_raw": ft_k,
-            "wall_positions": inner + np.array([-0.5, 0.5, -0.5, 0.5]),
+            "wall_positions": walls, "periodic": (self.periodic, self.periodic),
+            "box": inner if self.periodic else np.full(4, np.nan),
             "rho": float(np.sum(np.pi * (rb / L) ** 2) / area), "where": raw.where,
         }
 
@@ -543,12 +566,38 @@ class _Converter:
         """Centre-to-centre vectors ``pos[a] - pos[b]`` [source length] of particle indices
         (sorted order): the one place that would take the minimum image of a periodic
         box."""
-        return pos[a] - pos[b]
+        sep = pos[a] - pos[b]
+        if self.periodic:
+            span = np.asarray(self.periodic_span(raw))
+            sep -= span * np.round(sep / span)
+        return sep
+
+    def _periodicity(self, raw: RawFrame) -> None:
+        """A box periodic in x and y (LAMMPS ``pp pp``): the cell is the file's box on every
+        side, no edge check; periodic in one direction only: walled, with a warning."""
+        self.periodic = tuple(bool(v) for v in raw.periodic) == (True, True)
+        if self.periodic:
+            if self.opt.box not in ("auto", "file"):
+                raise InputError(f"{raw.where}: the file's box is periodic (pp pp); its cell is "
+                                 "the box, so leave out --box (or give --box file)")
+            if raw.box is None:
+                raise FormatError(f"{raw.where}: a periodic frame without ITEM: BOX BOUNDS")
+            self.sides = ["file"] * 4
+            self.box_rule = "file"
+            self.edge_sides = np.zeros(4, dtype=bool)
+        elif any(raw.periodic):
+            self.notes.append(
+                f"{raw.where}: the box is periodic in {'x' if raw.periodic[0] else 'y'} only; "
+                "imported as a walled box (periodic boxes are imported when periodic in both "
+                "x and y)")
 
     def periodic_span(self, raw: RawFrame) -> tuple[float, float]:
         """Periodic lengths (x, y) of the minimum image in the contact checks [source
-        length]; 0 for a walled axis (every box here is walled)."""
-        return (0.0, 0.0)
+        length]; 0 for a walled axis."""
+        if not self.periodic:
+            return (0.0, 0.0)
+        box = np.asarray(raw.box, dtype=np.float64)
+        return (float(box[1] - box[0]), float(box[3] - box[2]))
 
     def _edge_check(self, raw: RawFrame, pos, rad, box, contacts) -> None:
         """Count bulk disks reaching past a box side with no wall contact on that side (sides
@@ -797,7 +846,7 @@ def _snapshot(frames_sum: dict, last: dict, count: int, first_step: int, force_s
         contact_tangential_force=last["ft_raw"] / f,
         wall_positions=last["wall_positions"],
         exposure_steps=int(last["step"] - first_step) if average > 1 else 0,
-        kind="every", rho_target=math.nan,
+        kind="every", rho_target=math.nan, periodic=last["periodic"], box=last["box"],
     )
 
 
@@ -947,7 +996,8 @@ def write_import(path, frames: Iterable[RawFrame], options: ImportOptions, *,
                       "wall_particles": int(np.count_nonzero(conv.wall))},
             "box": {"rule": box_rule,
                     "given": None if isinstance(options.box, str) else list(options.box),
-                    "sides": dict(zip(_SIDE_NAMES, conv.sides))},
+                    "sides": dict(zip(_SIDE_NAMES, conv.sides)),
+                    "periodic": [conv.periodic, conv.periodic]},
             "rho": "given" if rhos is not None else "box",
             "averaging": {"frames": k, "mode": "instantaneous" if k == 1 else
                           "mean of consecutive blocks of frames, snapshot at the last"},
@@ -966,7 +1016,8 @@ def write_import(path, frames: Iterable[RawFrame], options: ImportOptions, *,
         }
         attrs = {
             "status": "complete", "status_message": "",
-            "init": f"import:{source_format}", "walls": "box",
+            "init": f"import:{source_format}",
+            "walls": "periodic" if conv.periodic else "box",
             "initial_wall_positions": first_snap[1], "rho_start": float(first_snap[0]),
             "disk_area": float(np.sum(np.pi * radii**2)), "end_step": int(last_snap),
             "max_wall_overlap": math.nan,

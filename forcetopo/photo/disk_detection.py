@@ -34,6 +34,7 @@ from numpy.typing import ArrayLike
 
 from .. import defaults
 from ..errors import InputError
+from ._detect_kernels import ransac_circle, ray_edges, ray_profiles
 from ._validation import check_choice, image_2d
 
 __all__ = [
@@ -56,6 +57,8 @@ OVERLAP = defaults.DETECT_OVERLAP
 _N_RAYS = 72
 _STEP = 0.5  # sampling step along rays [pixels]
 _WORK_RADIUS = 16.0  # candidates are searched on an image where the smallest radius is about this
+_ANGLES = np.linspace(0.0, 2.0 * math.pi, _N_RAYS, endpoint=False)
+_DR, _DC = np.sin(_ANGLES), np.cos(_ANGLES)
 
 
 @dataclass(frozen=True)
@@ -259,81 +262,38 @@ def _distance_candidates(fg, rmin, rmax):
 
 
 def _ray_edges(image, center, r0, threshold, contrast, rmax, blur):
-    """Edge points ``(row, col)`` along rays from ``center``, one per ray that leaves the disk
-    into the background within ``[0.6 r0, 1.35 r0]``; ``None`` entries for rays that do not."""
-    from scipy import ndimage
-
-    angles = np.linspace(0.0, 2.0 * math.pi, _N_RAYS, endpoint=False)
+    """Edge points along rays from ``center``, one per ray that leaves the disk into the
+    background within ``[0.6 r0, 1.35 r0]`` (:func:`._detect_kernels.ray_edges`): distances
+    [pixels] with NaN for rays that do not, and the rays' angles; ``(None, angles)`` when the
+    centre is not inside a disk."""
+    angles = _ANGLES
     s = np.arange(0.45 * r0, min(1.4 * r0, 1.1 * rmax + 3.0 + 3.0 * blur), _STEP)
-    dr, dc = np.sin(angles), np.cos(angles)
-    rows = center[0] + dr[:, None] * s[None, :]
-    cols = center[1] + dc[:, None] * s[None, :]
-    prof = ndimage.map_coordinates(image, [rows.ravel(), cols.ravel()], order=1,
-                                   mode="nearest").reshape(rows.shape)
+    row, col = float(center[0]), float(center[1])
+    prof = ray_profiles(image, row, col, _DR, _DC, s)
     inner = np.median(prof[:, s < 0.65 * r0]) if np.any(s < 0.65 * r0) else prof[:, 0].mean()
-    core = ndimage.map_coordinates(image, [center[0] + 0.25 * r0 * dr, center[1] + 0.25 * r0 * dc],
-                                   order=1, mode="nearest")
+    core = ray_profiles(image, row, col, _DR, _DC, np.array([0.25 * r0]))
     if inner < threshold or np.median(core) < threshold:  # a disk, not a pore among disks
         return None, angles
-    deriv = np.gradient(prof, _STEP, axis=1)
-    below = prof < threshold
     start = int(np.searchsorted(s, 0.6 * r0))
     reach = max(2, int(round((2.0 + 2.0 * blur) / _STEP)))
     rim = max(3, int(round(max(3.0 + blur, 0.15 * r0) / _STEP)))
-    edges = np.full(_N_RAYS, np.nan)
-    for k in range(_N_RAYS):
-        hits = np.flatnonzero(below[k, start:])
-        if hits.size == 0:
-            continue
-        i = start + int(hits[0])
-        lo, hi = max(1, i - reach), min(s.size - 1, i + reach + 1)
-        if hi <= lo:
-            continue
-        j = lo + int(np.argmin(deriv[k, lo:hi]))
-        drop = -deriv[k, j]
-        if drop <= 0:
-            continue
-        # a dark rim: a trough below the background after the drop, then a rise to it
-        end = min(s.size - 1, j + rim)
-        if end > j + 2:
-            t = j + int(np.argmin(prof[k, j:end]))
-            after = prof[k, t:min(s.size, t + rim)]
-            if after.size > 2:
-                u = t + int(np.argmax(deriv[k, t:t + after.size]))
-                rise = prof[k, min(s.size - 1, u + reach)] - prof[k, t]
-                if (deriv[k, u] > 0.3 * drop and rise > 0.15 * contrast
-                        and prof[k, min(s.size - 1, u + reach)] < threshold):
-                    j = u
-        # sub-sample: the vertex of the parabola through the extremum and its neighbours
-        if 0 < j < s.size - 1:
-            a, b, c = deriv[k, j - 1], deriv[k, j], deriv[k, j + 1]
-            den = a - 2.0 * b + c
-            off = 0.5 * (a - c) / den if den != 0 else 0.0
-            edges[k] = s[j] + _STEP * float(np.clip(off, -1.0, 1.0))
-        else:
-            edges[k] = s[j]
+    edges = ray_edges(prof, s, _STEP, start, float(threshold), float(contrast), reach, rim)
     return edges, angles
 
 
-def _fit_circle(center, edges, angles, r0, rng):
+def _fit_circle(center, edges, angles, r0, seed):
     """RANSAC circle through the edge points: ``(row, col, r, inliers)`` or None."""
-    from skimage.measure import CircleModel, ransac
-
     ok = np.isfinite(edges)
     if ok.sum() < 6:
         return None
-    pts = np.column_stack([center[0] + np.sin(angles[ok]) * edges[ok],
-                           center[1] + np.cos(angles[ok]) * edges[ok]])
+    pts_r = center[0] + np.sin(angles[ok]) * edges[ok]
+    pts_c = center[1] + np.cos(angles[ok]) * edges[ok]
     tol = max(1.0, 0.03 * r0)
-    model, inliers = ransac(pts, CircleModel, min_samples=3, residual_threshold=tol,
-                            max_trials=60, rng=rng)
-    if model is None or inliers is None or inliers.sum() < 6:
-        return None
-    (row, col), r = (float(v) for v in model.center), float(model.radius)
-    if not np.all(np.isfinite([row, col, r])):
+    row, col, r, inliers = ransac_circle(pts_r, pts_c, tol, 60, seed)
+    if not np.all(np.isfinite([row, col, r])) or inliers.sum() < 6:
         return None
     # the inliers must surround the centre, not be one arc of a neighbour
-    inl_angles = np.arctan2(pts[inliers, 0] - row, pts[inliers, 1] - col)
+    inl_angles = np.arctan2(pts_r[inliers] - row, pts_c[inliers] - col)
     gaps = np.diff(np.sort(np.concatenate([inl_angles, inl_angles[:1] + 2 * math.pi])))
     if gaps.size and gaps.max() > 1.5 * math.pi:
         return None
@@ -417,7 +377,7 @@ def _agreement(lowest_fg, factor, found):
     return np.count_nonzero(disks & lowest_fg) / union if union else 0.0
 
 
-def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, blur, rng):
+def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, blur, seed):
     from scipy import ndimage
 
     fg = ndimage.binary_opening(work > threshold, iterations=1)
@@ -445,7 +405,7 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
             edges, angles = _ray_edges(full, center, r0, threshold, contrast, rmax, blur)
             if edges is None:
                 break
-            fit = _fit_circle(center, edges, angles, r0, rng)
+            fit = _fit_circle(center, edges, angles, r0, seed)
             if fit is None:
                 break
             center, r0 = (fit[0], fit[1]), fit[2]
@@ -537,7 +497,7 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
             factor = max(1, int(rmin // _WORK_RADIUS))
             work = _blurred(_reduced(norm, factor), max(1.0, blur / factor))
             found = _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, side,
-                             blur, np.random.default_rng(seed))
+                             blur, seed)
             agreement = _agreement(lowest_fg, est_factor, found)
             if agreement > best_agreement:
                 best, best_agreement = found, agreement

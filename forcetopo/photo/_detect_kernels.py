@@ -1,0 +1,266 @@
+"""Compiled kernels of disk detection (:mod:`forcetopo.photo.disk_detection`): ray profiles
+sampled from an image, the edge point of each ray, and a RANSAC circle fit.
+
+Pixel coordinates are ``(row, col)``, pixel centres at integers; lengths in pixels.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._numba import jit
+
+__all__ = ["ray_profiles", "ray_edges", "ransac_circle"]
+
+
+@jit
+def ray_profiles(image, row, col, dr, dc, s):
+    """Bilinear samples of ``image`` at ``(row + dr[k] s[m], col + dc[k] s[m])``.
+
+    Points outside the image take the nearest pixel's value (``mode="nearest"``).
+
+    Parameters
+    ----------
+    image : (H, W) float64
+    row, col : float
+        Ray origin [pixels].
+    dr, dc : (K,) float64
+        Unit directions of the rays.
+    s : (M,) float64
+        Distances along the rays [pixels].
+
+    Returns
+    -------
+    (K, M) float64
+    """
+    height, width = image.shape
+    out = np.empty((dr.size, s.size))
+    for k in range(dr.size):
+        for m in range(s.size):
+            y = min(max(row + dr[k] * s[m], 0.0), height - 1.0)
+            x = min(max(col + dc[k] * s[m], 0.0), width - 1.0)
+            y0 = min(int(y), height - 2) if height > 1 else 0
+            x0 = min(int(x), width - 2) if width > 1 else 0
+            fy = y - y0 if height > 1 else 0.0
+            fx = x - x0 if width > 1 else 0.0
+            y1 = y0 + 1 if height > 1 else 0
+            x1 = x0 + 1 if width > 1 else 0
+            out[k, m] = ((1.0 - fy) * ((1.0 - fx) * image[y0, x0] + fx * image[y0, x1])
+                         + fy * ((1.0 - fx) * image[y1, x0] + fx * image[y1, x1]))
+    return out
+
+
+@jit
+def _gradient_row(p, step, out):
+    """``numpy.gradient`` of one profile (central inside, one-sided at the ends)."""
+    n = p.size
+    if n < 2:
+        out[:] = 0.0
+        return
+    out[0] = (p[1] - p[0]) / step
+    out[n - 1] = (p[n - 1] - p[n - 2]) / step
+    for i in range(1, n - 1):
+        out[i] = (p[i + 1] - p[i - 1]) / (2.0 * step)
+
+
+@jit
+def ray_edges(prof, s, step, start, threshold, contrast, reach, rim):
+    """The edge point of each ray profile [pixels from the origin], NaN where there is none.
+
+    A ray that leaves the disk into the background (its profile falls below ``threshold`` at
+    or after sample ``start``) gives the steepest descent within ``reach`` samples of the
+    crossing, moved out to the steepest rise after a dark rim (a trough within ``rim``
+    samples followed by a rise of at least ``0.15 contrast`` that stays below the
+    threshold), to a fraction of a sample (parabola through the derivative's extremum).
+
+    Parameters
+    ----------
+    prof : (K, M) float64
+        Profiles along the rays [intensity].
+    s : (M,) float64
+        Distances of the samples [pixels], ``step`` apart.
+    step : float
+    start : int
+        First sample where an edge may be.
+    threshold, contrast : float
+        Foreground threshold and disk-background contrast [intensity].
+    reach, rim : int
+        Window sizes [samples].
+
+    Returns
+    -------
+    (K,) float64
+    """
+    n_rays, n = prof.shape
+    edges = np.full(n_rays, np.nan)
+    deriv = np.empty(n)
+    for k in range(n_rays):
+        p = prof[k]
+        i = -1
+        for m in range(start, n):
+            if p[m] < threshold:
+                i = m
+                break
+        if i < 0:
+            continue
+        _gradient_row(p, step, deriv)
+        lo = max(1, i - reach)
+        hi = min(n - 1, i + reach + 1)
+        if hi <= lo:
+            continue
+        j = lo
+        for m in range(lo, hi):
+            if deriv[m] < deriv[j]:
+                j = m
+        drop = -deriv[j]
+        if drop <= 0.0:
+            continue
+        end = min(n - 1, j + rim)
+        if end > j + 2:
+            t = j
+            for m in range(j, end):
+                if p[m] < p[t]:
+                    t = m
+            size = min(n, t + rim) - t
+            if size > 2:
+                u = t
+                for m in range(t, t + size):
+                    if deriv[m] > deriv[u]:
+                        u = m
+                far = min(n - 1, u + reach)
+                rise = p[far] - p[t]
+                if deriv[u] > 0.3 * drop and rise > 0.15 * contrast and p[far] < threshold:
+                    j = u
+        if 0 < j < n - 1:
+            a = deriv[j - 1]
+            b = deriv[j]
+            c = deriv[j + 1]
+            den = a - 2.0 * b + c
+            off = 0.5 * (a - c) / den if den != 0.0 else 0.0
+            edges[k] = s[j] + step * min(max(off, -1.0), 1.0)
+        else:
+            edges[k] = s[j]
+    return edges
+
+
+@jit
+def _kasa(y, x, use):
+    """Algebraic least-squares circle ``(row, col, r)`` through the points with ``use``;
+    NaNs when degenerate."""
+    n = 0
+    my = 0.0
+    mx = 0.0
+    for i in range(y.size):
+        if use[i]:
+            n += 1
+            my += y[i]
+            mx += x[i]
+    if n < 3:
+        return np.nan, np.nan, np.nan
+    my /= n
+    mx /= n
+    suu = suv = svv = suuu = svvv = suvv = svuu = 0.0
+    for i in range(y.size):
+        if use[i]:
+            u = x[i] - mx
+            v = y[i] - my
+            suu += u * u
+            suv += u * v
+            svv += v * v
+            suuu += u * u * u
+            svvv += v * v * v
+            suvv += u * v * v
+            svuu += v * u * u
+    det = suu * svv - suv * suv
+    if abs(det) < 1e-12 * max(1.0, (suu + svv) ** 2):
+        return np.nan, np.nan, np.nan
+    b1 = 0.5 * (suuu + suvv)
+    b2 = 0.5 * (svvv + svuu)
+    uc = (b1 * svv - b2 * suv) / det
+    vc = (suu * b2 - suv * b1) / det
+    r = math.sqrt(uc * uc + vc * vc + (suu + svv) / n)
+    return my + vc, mx + uc, r
+
+
+@jit
+def _circumcircle(y, x, a, b, c):
+    ax, ay, bx, by, cx, cy = x[a], y[a], x[b], y[b], x[c], y[c]
+    d = 2.0 * (ax * (by - cy) + bx * (cy - ay) + cx * (ay - by))
+    if d == 0.0:
+        return np.nan, np.nan, np.nan
+    a2 = ax * ax + ay * ay
+    b2 = bx * bx + by * by
+    c2 = cx * cx + cy * cy
+    ux = (a2 * (by - cy) + b2 * (cy - ay) + c2 * (ay - by)) / d
+    uy = (a2 * (cx - bx) + b2 * (ax - cx) + c2 * (bx - ax)) / d
+    return uy, ux, math.hypot(ax - ux, ay - uy)
+
+
+@jit
+def ransac_circle(y, x, tol, trials, seed):
+    """RANSAC circle through points: the three-point circle with the most points within
+    ``tol`` of it (fewest squared residuals on ties) over ``trials`` random triples, then
+    refitted (algebraic least squares) to its inliers twice.
+
+    Parameters
+    ----------
+    y, x : (n,) float64
+        Points (row, col) [pixels].
+    tol : float
+        Inlier distance [pixels].
+    trials : int
+    seed : int
+        Seed of the triples (reproducible).
+
+    Returns
+    -------
+    row, col, r : float
+        NaN when no circle is found.
+    inliers : (n,) bool
+    """
+    n = y.size
+    best = np.zeros(n, dtype=np.bool_)
+    inl = np.zeros(n, dtype=np.bool_)
+    if n < 3:
+        return np.nan, np.nan, np.nan, best
+    np.random.seed(seed)
+    best_count = -1
+    best_cost = np.inf
+    for _ in range(trials):
+        a = np.random.randint(n)
+        b = np.random.randint(n - 1)
+        if b >= a:
+            b += 1
+        c = np.random.randint(n)
+        if c == a or c == b:
+            continue
+        cy, cx, r = _circumcircle(y, x, a, b, c)
+        if not math.isfinite(r):
+            continue
+        count = 0
+        cost = 0.0
+        for i in range(n):
+            e = abs(math.hypot(y[i] - cy, x[i] - cx) - r)
+            if e < tol:
+                count += 1
+                cost += e * e
+        if count > best_count or (count == best_count and cost < best_cost):
+            best_count = count
+            best_cost = cost
+            for i in range(n):
+                best[i] = abs(math.hypot(y[i] - cy, x[i] - cx) - r) < tol
+    if best_count < 3:
+        return np.nan, np.nan, np.nan, best
+    cy, cx, r = np.nan, np.nan, np.nan
+    for _ in range(2):
+        cy, cx, r = _kasa(y, x, best)
+        if not math.isfinite(r):
+            return np.nan, np.nan, np.nan, best
+        for i in range(n):
+            inl[i] = abs(math.hypot(y[i] - cy, x[i] - cx) - r) < tol
+        if inl.sum() < 3:
+            return np.nan, np.nan, np.nan, inl
+        best[:] = inl
+    return cy, cx, r, best

@@ -27,7 +27,7 @@ the disk's edge (where a pixel centre stops being inside the disk).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -57,6 +57,7 @@ OVERLAP = defaults.DETECT_OVERLAP
 _N_RAYS = 72
 _STEP = 0.5  # sampling step along rays [pixels]
 _WORK_RADIUS = 16.0  # candidates are searched on an image where the smallest radius is about this
+_COARSE_RADIUS = 16.0  # disks are found on an image where the smallest radius is about this
 _ANGLES = np.linspace(0.0, 2.0 * math.pi, _N_RAYS, endpoint=False)
 _DR, _DC = np.sin(_ANGLES), np.cos(_ANGLES)
 
@@ -435,6 +436,45 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
                       missed, int(cands.shape[0]), float(fg.mean()), float(covered))
 
 
+def _run(norm, cf, threshold, rmin, rmax, sensitivity, side, blur, seed):
+    """:func:`_find_at` on the normalised image reduced by ``cf``, in full-image pixels."""
+    small = _reduced(norm, cf)
+    full = _blurred(small, blur / cf).astype(np.float64)
+    factor = max(1, int((rmin / cf) // _WORK_RADIUS))
+    work = _blurred(_reduced(small, factor), max(1.0, blur / (cf * factor)))
+    return _scaled(_find_at(full, work, factor, threshold, rmin / cf, rmax / cf, sensitivity,
+                            side, blur / cf, seed), cf)
+
+
+def _scaled(found: FoundDisks, cf: int) -> FoundDisks:
+    """Disks found on an image reduced by ``cf`` (``cv2.INTER_AREA``) in full-image pixels."""
+    if cf == 1:
+        return found
+    return replace(found, centers=(found.centers + 0.5) * cf - 0.5, radii=found.radii * cf,
+                   radius_range=(found.radius_range[0] * cf, found.radius_range[1] * cf))
+
+
+def _refined(found: FoundDisks, full: np.ndarray, contrast: float, blur: float,
+             seed: int) -> FoundDisks:
+    """Each disk measured again on the full-resolution image from its coarse circle; the
+    coarse one is kept when the fine fit fails or lands farther than ``0.1 r`` from it."""
+    centers, radii = found.centers.copy(), found.radii.copy()
+    rmax = found.radius_range[1]
+    for k in range(found.n):
+        edges, angles = _ray_edges(full, centers[k], radii[k], found.threshold, contrast,
+                                   rmax, blur)
+        if edges is None:
+            continue
+        fit = _fit_circle(centers[k], edges, angles, radii[k], seed)
+        if fit is None:
+            continue
+        row, col, r, _ = fit
+        if (math.hypot(row - centers[k, 0], col - centers[k, 1]) <= 0.1 * radii[k]
+                and abs(r - radii[k]) <= 0.1 * radii[k]):
+            centers[k], radii[k] = (row, col), r
+    return replace(found, centers=centers, radii=radii)
+
+
 def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None, *,
                sensitivity: float = defaults.DETECT_SENSITIVITY,
                polarity: str = defaults.DETECT_POLARITY,
@@ -479,10 +519,12 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
         raise InputError("image has NaN or infinite pixels")
     given = None if radius_range is None else _check_range(radius_range)
     sides = ("bright", "dark") if polarity == "auto" else (polarity,)
+    # every (polarity, threshold) is tried on the estimation image (at most 1500 pixels a
+    # side); the one whose disks agree best with the foreground is measured at the scale
+    # where the smallest radius is about _COARSE_RADIUS, then refined at full resolution
     best, best_agreement = None, -1.0
     for side in sides:
         norm = _normalised(image, side)
-        full = _blurred(norm, blur).astype(np.float64)
         est_factor, est = _estimation_image(norm)
         thresholds = _thresholds(est)
         lowest_fg = est > min(thresholds)
@@ -494,14 +536,23 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
                 rmin, rmax = _range_around(scale * est_factor, defaults.DETECT_RANGE_SPREAD)
             else:
                 rmin, rmax = given
-            factor = max(1, int(rmin // _WORK_RADIUS))
-            work = _blurred(_reduced(norm, factor), max(1.0, blur / factor))
-            found = _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, side,
-                             blur, seed)
+            cf = max(1, int(rmin // _COARSE_RADIUS))
+            trial = est_factor if est_factor > 1 else cf
+            found = _run(norm, trial, threshold, rmin, rmax, sensitivity, side, blur, seed)
             agreement = _agreement(lowest_fg, est_factor, found)
             if agreement > best_agreement:
-                best, best_agreement = found, agreement
+                fg = est > threshold
+                contrast = (float(np.median(est[fg])) - float(np.median(est[~fg]))
+                            if fg.any() and not fg.all() else 1.0)
+                best, best_agreement = (found, trial, cf, norm, contrast), agreement
     if best is None:
         raise InputError("cannot estimate the disks' radius from the photo (no disk-like "
                          "foreground); give --radius-range MIN:MAX [pixels]")
-    return best
+    found, trial, cf, norm, contrast = best
+    if cf != trial:
+        found = _run(norm, cf, found.threshold, *found.radius_range, sensitivity,
+                     found.polarity, blur, seed)
+    if cf > 1:
+        found = _refined(found, _blurred(norm, blur).astype(np.float64), contrast, blur, seed)
+    return found
+

@@ -57,6 +57,12 @@ OVERLAP = defaults.DETECT_OVERLAP
 _N_RAYS = 72
 _STEP = 0.5  # sampling step along rays [pixels]
 _WORK_RADIUS = 16.0  # candidates are searched on an image where the smallest radius is about this
+#: A disk whose interior is below the foreground threshold (an unloaded disk in a dark field)
+#: is measured against the background seen beyond its edge when its level exceeds that
+#: background by this many noise sd; it must then show its edge on at least
+#: :data:`DIM_MIN_SCORE` of its rays (a pore's corner between brighter regions does not).
+DIM_CONTRAST = 6.0
+DIM_MIN_SCORE = 1.0 / 3.0
 _COARSE_RADIUS = 16.0  # disks are found on an image where the smallest radius is about this
 _ANGLES = np.linspace(0.0, 2.0 * math.pi, _N_RAYS, endpoint=False)
 _DR, _DC = np.sin(_ANGLES), np.cos(_ANGLES)
@@ -262,24 +268,45 @@ def _distance_candidates(fg, rmin, rmax):
     return np.column_stack([peaks.astype(np.float64), r])
 
 
-def _ray_edges(image, center, r0, threshold, contrast, rmax, blur):
+def _ray_edges(image, center, r0, threshold, contrast, rmax, blur, noise=0.0):
     """Edge points along rays from ``center``, one per ray that leaves the disk into the
     background within ``[0.6 r0, 1.35 r0]`` (:func:`._detect_kernels.ray_edges`): distances
-    [pixels] with NaN for rays that do not, and the rays' angles; ``(None, angles)`` when the
-    centre is not inside a disk."""
+    [pixels] with NaN for rays that do not, the rays' angles, and whether the disk is dim
+    (measured against the background beyond its edge, :data:`DIM_CONTRAST`);
+    ``(None, angles, False)`` when the centre is not inside a disk."""
     angles = _ANGLES
     s = np.arange(0.45 * r0, min(1.4 * r0, 1.1 * rmax + 3.0 + 3.0 * blur), _STEP)
     row, col = float(center[0]), float(center[1])
     prof = ray_profiles(image, row, col, _DR, _DC, s)
     inner = np.median(prof[:, s < 0.65 * r0]) if np.any(s < 0.65 * r0) else prof[:, 0].mean()
-    core = ray_profiles(image, row, col, _DR, _DC, np.array([0.25 * r0]))
-    if inner < threshold or np.median(core) < threshold:  # a disk, not a pore among disks
-        return None, angles
+    core = np.median(ray_profiles(image, row, col, _DR, _DC, np.array([0.25 * r0])))
+    local = False
+    if inner < threshold and core < threshold:
+        # a dim disk (unloaded, in a dark field): its own level against the background
+        # seen beyond its edge decides, halfway between them
+        outside = prof[:, s > 1.15 * r0]
+        if outside.size == 0:
+            return None, angles, False
+        back = float(np.percentile(outside, 10))
+        if min(inner, core) - back < DIM_CONTRAST * noise:
+            return None, angles, False
+        threshold = 0.5 * (back + min(inner, core))
+        local = True
+    if inner < threshold or core < threshold:  # a disk, not a pore among disks
+        return None, angles, False
     start = int(np.searchsorted(s, 0.6 * r0))
     reach = max(2, int(round((2.0 + 2.0 * blur) / _STEP)))
     rim = max(3, int(round(max(3.0 + blur, 0.15 * r0) / _STEP)))
     edges = ray_edges(prof, s, _STEP, start, float(threshold), float(contrast), reach, rim)
-    return edges, angles
+    return edges, angles, local
+
+
+def _noise(image: np.ndarray) -> float:
+    """Robust sd of the pixel noise [intensity]: the median absolute difference of
+    horizontal neighbours (on a subsample of rows), scaled to a Gaussian's sd."""
+    rows = image[::max(1, image.shape[0] // 400)]
+    diff = np.abs(np.diff(rows, axis=1)).ravel()
+    return float(1.4826 * np.median(diff) / math.sqrt(2.0)) if diff.size else 0.0
 
 
 def _fit_circle(center, edges, angles, r0, seed):
@@ -390,6 +417,7 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
     cands[:, 2] *= factor
     fgv, bgv = work[fg], work[~fg]
     contrast = (float(np.median(fgv)) - float(np.median(bgv))) if fgv.size and bgv.size else 1.0
+    noise = _noise(full)
     measured, scores = [], []
     min_score = max(0.05, 0.5 * (1.0 - sensitivity))
     from .g2 import _fill_disks
@@ -403,7 +431,8 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
         center = (row, col)
         fit = None
         for _ in range(2):  # a second pass from the refined centre
-            edges, angles = _ray_edges(full, center, r0, threshold, contrast, rmax, blur)
+            edges, angles, dim = _ray_edges(full, center, r0, threshold, contrast, rmax, blur,
+                                            noise)
             if edges is None:
                 break
             fit = _fit_circle(center, edges, angles, r0, seed)
@@ -416,7 +445,7 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
         if not (0.85 * rmin <= r <= 1.15 * rmax):
             continue
         score = n_in / _N_RAYS
-        if score < min_score:
+        if score < (max(min_score, DIM_MIN_SCORE) if dim else min_score):
             continue
         measured.append((row, col, r))
         scores.append(score)
@@ -460,9 +489,10 @@ def _refined(found: FoundDisks, full: np.ndarray, contrast: float, blur: float,
     coarse one is kept when the fine fit fails or lands farther than ``0.1 r`` from it."""
     centers, radii = found.centers.copy(), found.radii.copy()
     rmax = found.radius_range[1]
+    noise = _noise(full)
     for k in range(found.n):
-        edges, angles = _ray_edges(full, centers[k], radii[k], found.threshold, contrast,
-                                   rmax, blur)
+        edges, angles, _ = _ray_edges(full, centers[k], radii[k], found.threshold, contrast,
+                                      rmax, blur, noise)
         if edges is None:
             continue
         fit = _fit_circle(centers[k], edges, angles, radii[k], seed)

@@ -63,6 +63,21 @@ def _score_line(name, pair, wall, cpu):
             f"R {wall.recall:.3f} ({wall.found}/{wall.visible}/{wall.true})  cpu {cpu:.2f} s")
 
 
+def _wall_angle_error(found, c, angle):
+    """Median and 90th percentile of |found - nearest true wall contact angle of the same
+    disk| [degrees] over the found wall contacts that have one within 70 degrees."""
+    err = []
+    for f in np.flatnonzero(found.j < 0):
+        t = np.flatnonzero((c.i == found.i[f]) & (c.j < 0))
+        if t.size:
+            d = np.abs(np.remainder(angle[t] - found.angle[f] + math.pi, 2 * math.pi) - math.pi)
+            if d.min() <= math.radians(70):
+                err.append(math.degrees(d.min()))
+    if not err:
+        return ""
+    return f"  wall angle err med {np.median(err):.1f} p90 {np.percentile(err, 90):.1f} deg"
+
+
 def simulated(args):
     from forcetopo.io import read_run_attrs, read_snapshot, snapshot_count
     from forcetopo.photo import (Optics, auto_force_unit, find_walls, match_contacts,
@@ -103,11 +118,12 @@ def simulated(args):
             t0 = time.process_time()
             walls = find_walls(image, centers, radii, evidence=args.evidence)
             found = photo_contacts(image, centers, radii, walls=walls, evidence=args.evidence,
-                                   tolerance=args.tolerance, patch=args.patch)
+                                   tolerance=args.tolerance, patch=args.patch,
+                                   wall_angle=args.wall_angle)
             cpu = time.process_time() - t0
             pair, wall = match_contacts(found, c.i, c.j, angle, visible=visible, walls=walls)
             name = f"{system} s{k} rho {snap.rho:.2f} ({len(walls)} walls)"
-            print(_score_line(name, pair, wall, cpu))
+            print(_score_line(name, pair, wall, cpu) + _wall_angle_error(found, c, angle))
             base, bw = match_contacts(contact_list(centers, radii), c.i, c.j, angle,
                                       visible=visible, walls=walls)
             print(f"{'  geometry only (solve default)':34s} pairs P {base.precision:.3f} "
@@ -285,6 +301,7 @@ def main(argv=None):
     s.add_argument("--supersample", type=int, default=1)
     s.add_argument("--visible", type=float, default=0.1)
     s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--wall-angle", choices=("normal", "evidence"), default="normal")
     s.add_argument("--evidence", type=float, default=defaults.CONTACT_EVIDENCE)
     s.add_argument("--tolerance", type=float, default=defaults.PHOTO_CONTACT_TOLERANCE)
     s.add_argument("--patch", type=float, nargs="+", default=defaults.CONTACT_PATCHES)

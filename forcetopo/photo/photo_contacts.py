@@ -196,6 +196,20 @@ class EvidenceMap:
                         out[m] = max(out[m], value / mean)
         return out
 
+    def loaded_rim_angle(self, k: int, centre: float, half_width: float) -> float:
+        """The evidence-weighted mean rim direction within ``centre +- half_width`` [rad]:
+        where along the rim the load sits (the evidence above its median over the window
+        weighs each direction); ``centre`` when the rim shows no such peak."""
+        angles = centre + np.linspace(-half_width, half_width, 4 * int(
+            math.ceil(math.degrees(half_width) / 5.0)) + 1)
+        e = self.rim_evidence(k, angles)
+        w = np.clip(e - max(float(np.median(e)), 0.5 * float(e.max())), 0.0, None)
+        if not w.sum() > 0:
+            return float(centre)
+        off = angles - centre
+        return float(centre + math.atan2(float((w * np.sin(off)).sum()),
+                                         float((w * np.cos(off)).sum())))
+
     def best_rim_angle(self, k: int, centre: float, half_width: float) -> tuple[float, float]:
         """The rim direction of largest evidence within ``centre +- half_width`` [rad], and
         that evidence."""
@@ -212,7 +226,8 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
                    wall_tolerance: float = defaults.WALL_TOLERANCE,
                    evidence: float = defaults.CONTACT_EVIDENCE,
                    patch: float | Sequence[float] = defaults.CONTACT_PATCHES,
-                   evidence_map: EvidenceMap | None = None) -> ContactList:
+                   evidence_map: EvidenceMap | None = None,
+                   wall_angle: str = "normal") -> ContactList:
     """Contacts from the geometry confirmed by the photo, and wall contacts (module
     docstring).
 
@@ -293,7 +308,9 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
             _, best = emap.best_rim_angle(int(k), a0, math.radians(defaults.WALL_SCAN_DEG))
             if best >= evidence:
                 wall_i.append(int(k))
-                wall_a.append(a0)
+                wall_a.append(a0 if wall_angle == "normal"
+                              else emap.loaded_rim_angle(int(k), a0,
+                                                         math.radians(defaults.WALL_SCAN_DEG)))
     i = np.array(keep_i + wall_i, dtype=np.int64)
     j = np.array(keep_j + [-1] * len(wall_i), dtype=np.int64)
     angle = np.array(keep_a + wall_a, dtype=float)

@@ -301,3 +301,60 @@ def test_field_auto_on_the_large_container_with_hough_disks():
     assert len(radii) > 500
     evidence = field_evidence(lum, centers, radii)
     assert evidence.field == "light" and evidence.darker > 0.5, evidence.describe()
+
+
+# ----------------------------------------------------------------------------- kernels, scales
+
+
+def test_ransac_circle_recovers_a_circle_among_outliers():
+    """60 points on a known circle (noise 0.2 px) and 20 outliers: the circle comes back."""
+    from forcetopo.photo._detect_kernels import ransac_circle
+
+    rng = np.random.default_rng(7)
+    t = rng.uniform(0, 2 * np.pi, 60)
+    y = np.concatenate([40.0 + 17.0 * np.sin(t), rng.uniform(10, 70, 20)])
+    x = np.concatenate([-5.0 + 17.0 * np.cos(t), rng.uniform(-35, 25, 20)])
+    y[:60] += rng.normal(0, 0.2, 60)
+    x[:60] += rng.normal(0, 0.2, 60)
+    row, col, r, inliers = ransac_circle(y, x, 1.0, 60, 0)
+    assert abs(row - 40) < 0.1 and abs(col + 5) < 0.1 and abs(r - 17) < 0.1
+    assert inliers[:60].sum() >= 58 and inliers[60:].sum() <= 3
+
+
+def test_find_disks_large_disks_found_coarse_and_refined():
+    """Disks of radius 35-43 px are found on a reduced image (smallest radius ~16 px) and
+    measured again at full resolution: the radii are as exact as at small radii."""
+    from forcetopo.photo import find_disks
+
+    rng = np.random.default_rng(8)
+    shape = (420, 480)
+    centers, radii = _packing(rng, shape, 90.0)
+    image = _draw(shape, centers, radii, rng, background=0.1, rim=0.7, interior=0.7, ss=2)
+    found = find_disks(image, (32, 48), polarity="bright")
+    m, err = _scores(found, centers, radii)
+    assert m.recall >= 0.98 and m.precision >= 0.98, (m.recall, m.precision)
+    assert abs(np.median(err)) <= 0.3 and np.percentile(np.abs(err), 90) <= 0.6
+
+
+def test_find_disks_dim_disks_among_bright_ones():
+    """Unloaded disks in a dark field are dim (interior 0.1 over a background of 0.05,
+    below the foreground threshold that the bright disks set): they are measured against
+    the background beyond their edge and found too."""
+    from forcetopo.photo import find_disks
+
+    rng = np.random.default_rng(9)
+    shape = (230, 300)
+    centers, radii = _packing(rng, shape, 34.0)
+    dim = rng.random(radii.size) < 0.25
+    bright = _draw(shape, centers[~dim], radii[~dim], rng, background=0.05, rim=0.7,
+                   interior=0.7, noise=0.005)
+    faint = _draw(shape, centers[dim], radii[dim], rng, background=0.05, rim=0.2,
+                  interior=0.1, noise=0.005)
+    image = np.clip(bright + faint - 0.05, 0, 1)
+    found = find_disks(image, (11, 22), polarity="bright")
+    m, err = _scores(found, centers, radii)
+    got = np.zeros(radii.size, bool)
+    got[m.pairs[:, 1]] = True
+    assert got[dim].mean() >= 0.95 and got[~dim].mean() >= 0.98, (got[dim].mean(),
+                                                                   got[~dim].mean())
+    assert m.precision >= 0.98 and abs(np.median(err)) <= 0.6

@@ -196,10 +196,13 @@ def test_find_disks_warns_of_disks_it_cannot_have_found():
     assert found.missed_regions >= 1 and "more disks than" in found.warning
 
 
-def test_find_disks_inner_rim_limit_is_known():
-    """A dark refraction rim next to touching neighbours (no background between them) is
-    measured at its inner side: the documented limit (docs/detect.md), about the rim width
-    (0.12 r) small. The test pins it so that a change shows."""
+def test_find_disks_dark_rim_limit_is_known():
+    """A dark refraction rim (0.12 r, about 1.8 px, darker than the background) with a
+    narrow gap of background before the neighbours: the edge is taken where the profile
+    rises from the rim's trough back halfway to the level beyond it. With a rim not much
+    wider than the blur that lands outside the edge: the documented limit (docs/detect.md),
+    about 0.1 r large (it was the rim's inner side, 0.14 r small). The test pins it so
+    that a change shows."""
     from forcetopo.photo import find_disks
 
     rng = np.random.default_rng(5)
@@ -208,7 +211,7 @@ def test_find_disks_inner_rim_limit_is_known():
     found = find_disks(image, (11, 22), polarity="bright")
     m, err = _scores(found, centers, radii)
     assert m.recall >= 0.98 and m.precision >= 0.98
-    assert -0.2 * radii.mean() < np.median(err) < 0.5
+    assert abs(np.median(err)) < 0.12 * radii.mean()
 
 
 def test_find_disks_empty_and_errors():

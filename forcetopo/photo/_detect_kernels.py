@@ -66,14 +66,18 @@ def _gradient_row(p, step, out):
 
 
 @jit
-def ray_edges(prof, s, step, start, threshold, contrast, reach, rim):
+def ray_edges(prof, s, step, start, threshold, contrast, background, reach, rim):
     """The edge point of each ray profile [pixels from the origin], NaN where there is none.
 
     A ray that leaves the disk into the background (its profile falls below ``threshold`` at
     or after sample ``start``) gives the steepest descent within ``reach`` samples of the
     crossing, moved out to the steepest rise after a dark rim (a trough within ``rim``
-    samples followed by a rise of at least ``0.15 contrast`` that stays below the
-    threshold), to a fraction of a sample (parabola through the derivative's extremum).
+    samples followed by a rise that stays below the threshold: steep and of at least
+    ``0.15 contrast``, or, from a trough more than ``0.05 contrast`` below the background,
+    back over half the way to it), to a fraction of a sample (parabola through the derivative's extremum).
+    When the rise leads above the threshold (into a touching neighbour) from a trough darker
+    than ``background - 0.15 contrast`` (the two disks' dark rims), the edge is the middle
+    between the descent and the rise: the contact point.
 
     Parameters
     ----------
@@ -84,8 +88,8 @@ def ray_edges(prof, s, step, start, threshold, contrast, reach, rim):
     step : float
     start : int
         First sample where an edge may be.
-    threshold, contrast : float
-        Foreground threshold and disk-background contrast [intensity].
+    threshold, contrast, background : float
+        Foreground threshold, disk-background contrast and background level [intensity].
     reach, rim : int
         Window sizes [samples].
 
@@ -131,18 +135,43 @@ def ray_edges(prof, s, step, start, threshold, contrast, reach, rim):
                         u = m
                 far = min(n - 1, u + reach)
                 rise = p[far] - p[t]
-                if deriv[u] > 0.3 * drop and rise > 0.15 * contrast and p[far] < threshold:
-                    j = u
-        if 0 < j < n - 1:
-            a = deriv[j - 1]
-            b = deriv[j]
-            c = deriv[j + 1]
-            den = a - 2.0 * b + c
-            off = 0.5 * (a - c) / den if den != 0.0 else 0.0
-            edges[k] = s[j] + step * min(max(off, -1.0), 1.0)
-        else:
-            edges[k] = s[j]
+                deficit = background - p[t]
+                if ((deriv[u] > 0.3 * drop and rise > 0.15 * contrast)
+                        or (deficit > 0.05 * contrast and rise > 0.5 * deficit)):
+                    if p[far] < threshold:
+                        # the rim's outer side: where the rise crosses halfway from the
+                        # trough to the level beyond it (the steepest rise lies outside
+                        # it when the rim is not much wider than the blur)
+                        half = 0.5 * (p[t] + p[far])
+                        for m in range(t, far):
+                            if p[m] <= half < p[m + 1]:
+                                edges[k] = s[m] + step * (half - p[m]) / (p[m + 1] - p[m])
+                                break
+                        if math.isfinite(edges[k]):
+                            continue
+                        j = u
+                    elif p[t] < background - 0.15 * contrast:
+                        # a trough darker than the background, then another disk: the two
+                        # disks' dark rims touch, and the contact is the trough's middle
+                        edges[k] = 0.5 * (_vertex(deriv, s, step, j) + _vertex(deriv, s, step, u))
+                        continue
+        edges[k] = _vertex(deriv, s, step, j)
     return edges
+
+
+@jit
+def _vertex(deriv, s, step, j):
+    """Position of the derivative's extremum at sample ``j`` to a fraction of a sample (the
+    vertex of the parabola through it and its neighbours)."""
+    n = s.size
+    if 0 < j < n - 1:
+        a = deriv[j - 1]
+        b = deriv[j]
+        c = deriv[j + 1]
+        den = a - 2.0 * b + c
+        off = 0.5 * (a - c) / den if den != 0.0 else 0.0
+        return s[j] + step * min(max(off, -1.0), 1.0)
+    return s[j]
 
 
 @jit

@@ -268,7 +268,8 @@ def _distance_candidates(fg, rmin, rmax):
     return np.column_stack([peaks.astype(np.float64), r])
 
 
-def _ray_edges(image, center, r0, threshold, contrast, rmax, blur, noise=0.0):
+def _ray_edges(image, center, r0, threshold, contrast, rmax, blur, noise=0.0,
+               background=-np.inf):
     """Edge points along rays from ``center``, one per ray that leaves the disk into the
     background within ``[0.6 r0, 1.35 r0]`` (:func:`._detect_kernels.ray_edges`): distances
     [pixels] with NaN for rays that do not, the rays' angles, and whether the disk is dim
@@ -291,13 +292,15 @@ def _ray_edges(image, center, r0, threshold, contrast, rmax, blur, noise=0.0):
         if min(inner, core) - back < DIM_CONTRAST * noise:
             return None, angles, False
         threshold = 0.5 * (back + min(inner, core))
+        background = back
         local = True
     if inner < threshold or core < threshold:  # a disk, not a pore among disks
         return None, angles, False
     start = int(np.searchsorted(s, 0.6 * r0))
     reach = max(2, int(round((2.0 + 2.0 * blur) / _STEP)))
     rim = max(3, int(round(max(3.0 + blur, 0.15 * r0) / _STEP)))
-    edges = ray_edges(prof, s, _STEP, start, float(threshold), float(contrast), reach, rim)
+    edges = ray_edges(prof, s, _STEP, start, float(threshold), float(contrast),
+                      float(background), reach, rim)
     return edges, angles, local
 
 
@@ -417,6 +420,7 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
     cands[:, 2] *= factor
     fgv, bgv = work[fg], work[~fg]
     contrast = (float(np.median(fgv)) - float(np.median(bgv))) if fgv.size and bgv.size else 1.0
+    background = float(np.median(bgv)) if bgv.size else 0.0
     noise = _noise(full)
     measured, scores = [], []
     min_score = max(0.05, 0.5 * (1.0 - sensitivity))
@@ -432,7 +436,7 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
         fit = None
         for _ in range(2):  # a second pass from the refined centre
             edges, angles, dim = _ray_edges(full, center, r0, threshold, contrast, rmax, blur,
-                                            noise)
+                                            noise, background)
             if edges is None:
                 break
             fit = _fit_circle(center, edges, angles, r0, seed)
@@ -483,8 +487,8 @@ def _scaled(found: FoundDisks, cf: int) -> FoundDisks:
                    radius_range=(found.radius_range[0] * cf, found.radius_range[1] * cf))
 
 
-def _refined(found: FoundDisks, full: np.ndarray, contrast: float, blur: float,
-             seed: int) -> FoundDisks:
+def _refined(found: FoundDisks, full: np.ndarray, contrast: float, background: float,
+             blur: float, seed: int) -> FoundDisks:
     """Each disk measured again on the full-resolution image from its coarse circle; the
     coarse one is kept when the fine fit fails or lands farther than ``0.1 r`` from it."""
     centers, radii = found.centers.copy(), found.radii.copy()
@@ -492,7 +496,7 @@ def _refined(found: FoundDisks, full: np.ndarray, contrast: float, blur: float,
     noise = _noise(full)
     for k in range(found.n):
         edges, angles, _ = _ray_edges(full, centers[k], radii[k], found.threshold, contrast,
-                                      rmax, blur, noise)
+                                      rmax, blur, noise, background)
         if edges is None:
             continue
         fit = _fit_circle(centers[k], edges, angles, radii[k], seed)
@@ -572,17 +576,19 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
             agreement = _agreement(lowest_fg, est_factor, found)
             if agreement > best_agreement:
                 fg = est > threshold
-                contrast = (float(np.median(est[fg])) - float(np.median(est[~fg]))
-                            if fg.any() and not fg.all() else 1.0)
-                best, best_agreement = (found, trial, cf, norm, contrast), agreement
+                levels = ((float(np.median(est[fg])) - float(np.median(est[~fg])),
+                           float(np.median(est[~fg])))
+                          if fg.any() and not fg.all() else (1.0, 0.0))
+                best, best_agreement = (found, trial, cf, norm, levels), agreement
     if best is None:
         raise InputError("cannot estimate the disks' radius from the photo (no disk-like "
                          "foreground); give --radius-range MIN:MAX [pixels]")
-    found, trial, cf, norm, contrast = best
+    found, trial, cf, norm, (contrast, background) = best
     if cf != trial:
         found = _run(norm, cf, found.threshold, *found.radius_range, sensitivity,
                      found.polarity, blur, seed)
     if cf > 1:
-        found = _refined(found, _blurred(norm, blur).astype(np.float64), contrast, blur, seed)
+        found = _refined(found, _blurred(norm, blur).astype(np.float64), contrast, background,
+                         blur, seed)
     return found
 

@@ -171,3 +171,26 @@ def test_step09_walls_and_contacts_against_pegs2():
     assert pairs.true == 52 and wall.true == 12
     assert pairs.precision >= 0.95 and pairs.recall >= 0.75
     assert wall.recall >= 0.75
+
+
+def test_wall_contact_angle_from_the_evidence():
+    """Wall contacts rendered 20 degrees off the walls' normals (a disk in a groove of a wall
+    made of disks): ``wall_angle="evidence"`` puts them near there, the default at the
+    normal; a bad choice is one line."""
+    nx, off = 4, math.radians(20.0)
+    centers = np.array([[10 + R, 10 + R + 2 * R * b] for b in range(nx)])
+    i = list(range(nx - 1)) + [0, nx - 1]
+    j = list(range(1, nx)) + [-1, -1]
+    ang = [0.0] * (nx - 1) + [math.pi - off, off]
+    contacts = ContactForces.from_arrays(i, j, np.full(len(i), 1.0), np.zeros(len(i)), ang)
+    scene = Scene.build(centers, np.full(nx, R), contacts, (int(20 + 2 * R), int(20 + 2 * R * nx)))
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4)).image
+    walls = walls_from_pixels(f"left=10,right={scene.shape[1] - 10}", shape=scene.shape)
+    truth = {0: math.pi - off, nx - 1: off}
+    for mode, lo, hi in (("normal", 19.0, 21.0), ("evidence", 0.0, 10.0)):
+        found = photo_contacts(image, scene.centers, scene.radii, walls=walls, wall_angle=mode)
+        errs = [abs(math.degrees(math.remainder(t - truth[int(a)], 2 * math.pi)))
+                for a, b, t in zip(found.i, found.j, found.angle) if b < 0]
+        assert len(errs) == 2 and all(lo <= e <= hi for e in errs), (mode, errs)
+    with pytest.raises(InputError, match="wall_angle"):
+        photo_contacts(image, scene.centers, scene.radii, walls=walls, wall_angle="peak")

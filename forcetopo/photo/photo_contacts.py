@@ -254,6 +254,9 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         over them counts).
     evidence_map : EvidenceMap, optional
         A precomputed map of the same photo and disks (reused by :func:`find_walls`).
+    wall_angle : {"normal", "evidence"}, optional
+        Where a wall contact sits: at the wall's normal, or at the evidence-weighted rim
+        direction within ``WALL_SCAN_DEG`` of it (:meth:`EvidenceMap.loaded_rim_angle`).
 
     Returns
     -------
@@ -269,6 +272,8 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
             raise InputError(f"{name} must be >= 0 (a fraction of the mean radius), got {value}")
     if not (math.isfinite(evidence) and evidence >= 0):
         raise InputError(f"evidence must be a number >= 0, got {evidence}")
+    if wall_angle not in ("normal", "evidence"):
+        raise InputError(f"wall_angle must be 'normal' or 'evidence', got {wall_angle!r}")
     emap = evidence_map if evidence_map is not None else \
         EvidenceMap(intensity, centers, radii, patch=patch)
     if emap.radii.shape != radii.shape:

@@ -71,10 +71,11 @@ def ray_edges(prof, s, step, start, threshold, contrast, background, reach, rim)
 
     A ray that leaves the disk into the background (its profile falls below ``threshold`` at
     or after sample ``start``) gives the steepest descent within ``reach`` samples of the
-    crossing, moved out to the steepest rise after a dark rim (a trough within ``rim``
-    samples followed by a rise that stays below the threshold: steep and of at least
-    ``0.15 contrast``, or, from a trough more than ``0.05 contrast`` below the background,
-    back over half the way to it), to a fraction of a sample (parabola through the derivative's extremum).
+    crossing, to a fraction of a sample (parabola through the derivative's extremum). After
+    a dark rim (a trough within ``rim`` samples followed by a rise that stays below the
+    threshold: steep and of at least ``0.15 contrast``, or, from a trough more than
+    ``0.05 contrast`` below the background, back over half the way to it) the edge moves
+    out to where the rise crosses halfway from the trough to the level beyond it.
     When the rise leads above the threshold (into a touching neighbour) from a trough darker
     than ``background - 0.15 contrast`` (the two disks' dark rims), the edge is the middle
     between the descent and the rise: the contact point.

@@ -6,15 +6,19 @@
 2. **Candidates** from two sources, so that neither a weak edge nor a crowded packing hides a
    disk: OpenCV's Hough gradient transform (``cv2.HoughCircles``) and the local maxima of the
    foreground's distance transform (``scipy.ndimage.distance_transform_edt``,
-   ``skimage.feature.peak_local_max``). On large disks they run on an image reduced by an
-   integer factor (``cv2.INTER_AREA``).
+   ``skimage.feature.peak_local_max``). The (polarity, threshold) pair is chosen on an image
+   of at most 1500 pixels a side; the disks are then found on the image reduced by an
+   integer factor (``cv2.INTER_AREA``) so that the smallest radius is about 16 px, and each
+   is measured once more at full resolution from its coarse circle.
 3. **Outer edge.** From each candidate centre, rays sample the blurred full-resolution image
-   (``scipy.ndimage.map_coordinates``). A ray that leaves the disk into the background (its
+   (bilinear; compiled kernels in :mod:`._detect_kernels`). A dim disk (interior below the
+   threshold but :data:`DIM_CONTRAST` noise sd above the background beyond its edge) is
+   measured with a threshold halfway between the two. A ray that leaves the disk into the background (its
    profile crosses the threshold) gives one edge point: the steepest descent of the profile
    there, moved out to the steepest rise after a dark rim if the disk has one (a particle
    image's refraction ring; the disk's edge is the rim's outer side). Rays that run into a
-   touching neighbour give none. A circle is fitted to the points with RANSAC
-   (``skimage.measure.CircleModel``, ``skimage.measure.ransac``), sub-pixel.
+   touching neighbour give none. A circle is fitted to the points with RANSAC (three-point
+   circles, refitted to the inliers by algebraic least squares), sub-pixel.
 4. **Score and suppression.** A disk's score is the fraction of its rays whose edge point
    lies on the fitted circle; candidates below the score the sensitivity sets are dropped,
    and of two disks overlapping by more than a contact would (centre distance below

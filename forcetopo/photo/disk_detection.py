@@ -14,8 +14,8 @@
    (bilinear; compiled kernels in :mod:`._detect_kernels`). A dim disk (interior below the
    threshold but :data:`DIM_CONTRAST` noise sd above the background beyond its edge) is
    measured with a threshold halfway between the two. A ray that leaves the disk into the
-   background (its profile crosses the threshold) gives one edge point: the steepest descent of the profile
-   there, moved out to the steepest rise after a dark rim if the disk has one (a particle
+   background (its profile crosses the threshold) gives one edge point: the steepest
+   descent of the profile there, moved out past a dark rim if the disk has one (a particle
    image's refraction ring; the disk's edge is the rim's outer side). Rays that run into a
    touching neighbour give none. A circle is fitted to the points with RANSAC (three-point
    circles, refitted to the inliers by algebraic least squares), sub-pixel.

@@ -6,15 +6,19 @@
 2. **Candidates** from two sources, so that neither a weak edge nor a crowded packing hides a
    disk: OpenCV's Hough gradient transform (``cv2.HoughCircles``) and the local maxima of the
    foreground's distance transform (``scipy.ndimage.distance_transform_edt``,
-   ``skimage.feature.peak_local_max``). On large disks they run on an image reduced by an
-   integer factor (``cv2.INTER_AREA``).
+   ``skimage.feature.peak_local_max``). The (polarity, threshold) pair is chosen on an image
+   of at most 1500 pixels a side; the disks are then found on the image reduced by an
+   integer factor (``cv2.INTER_AREA``) so that the smallest radius is about 16 px, and each
+   is measured once more at full resolution from its coarse circle.
 3. **Outer edge.** From each candidate centre, rays sample the blurred full-resolution image
-   (``scipy.ndimage.map_coordinates``). A ray that leaves the disk into the background (its
-   profile crosses the threshold) gives one edge point: the steepest descent of the profile
-   there, moved out to the steepest rise after a dark rim if the disk has one (a particle
+   (bilinear; compiled kernels in :mod:`._detect_kernels`). A dim disk (interior below the
+   threshold but :data:`DIM_CONTRAST` noise sd above the background beyond its edge) is
+   measured with a threshold halfway between the two. A ray that leaves the disk into the
+   background (its profile crosses the threshold) gives one edge point: the steepest
+   descent of the profile there, moved out past a dark rim if the disk has one (a particle
    image's refraction ring; the disk's edge is the rim's outer side). Rays that run into a
-   touching neighbour give none. A circle is fitted to the points with RANSAC
-   (``skimage.measure.CircleModel``, ``skimage.measure.ransac``), sub-pixel.
+   touching neighbour give none. A circle is fitted to the points with RANSAC (three-point
+   circles, refitted to the inliers by algebraic least squares), sub-pixel.
 4. **Score and suppression.** A disk's score is the fraction of its rays whose edge point
    lies on the fitted circle; candidates below the score the sensitivity sets are dropped,
    and of two disks overlapping by more than a contact would (centre distance below
@@ -27,13 +31,14 @@ the disk's edge (where a pixel centre stops being inside the disk).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import defaults
 from ..errors import InputError
+from ._detect_kernels import ransac_circle, ray_edges, ray_profiles
 from ._validation import check_choice, image_2d
 
 __all__ = [
@@ -56,6 +61,15 @@ OVERLAP = defaults.DETECT_OVERLAP
 _N_RAYS = 72
 _STEP = 0.5  # sampling step along rays [pixels]
 _WORK_RADIUS = 16.0  # candidates are searched on an image where the smallest radius is about this
+#: A disk whose interior is below the foreground threshold (an unloaded disk in a dark field)
+#: is measured against the background seen beyond its edge when its level exceeds that
+#: background by this many noise sd; it must then show its edge on at least
+#: :data:`DIM_MIN_SCORE` of its rays (a pore's corner between brighter regions does not).
+DIM_CONTRAST = 6.0
+DIM_MIN_SCORE = 1.0 / 3.0
+_COARSE_RADIUS = 16.0  # disks are found on an image where the smallest radius is about this
+_ANGLES = np.linspace(0.0, 2.0 * math.pi, _N_RAYS, endpoint=False)
+_DR, _DC = np.sin(_ANGLES), np.cos(_ANGLES)
 
 
 @dataclass(frozen=True)
@@ -258,82 +272,63 @@ def _distance_candidates(fg, rmin, rmax):
     return np.column_stack([peaks.astype(np.float64), r])
 
 
-def _ray_edges(image, center, r0, threshold, contrast, rmax, blur):
-    """Edge points ``(row, col)`` along rays from ``center``, one per ray that leaves the disk
-    into the background within ``[0.6 r0, 1.35 r0]``; ``None`` entries for rays that do not."""
-    from scipy import ndimage
-
-    angles = np.linspace(0.0, 2.0 * math.pi, _N_RAYS, endpoint=False)
+def _ray_edges(image, center, r0, threshold, contrast, rmax, blur, noise=0.0,
+               background=-np.inf):
+    """Edge points along rays from ``center``, one per ray that leaves the disk into the
+    background within ``[0.6 r0, 1.35 r0]`` (:func:`._detect_kernels.ray_edges`): distances
+    [pixels] with NaN for rays that do not, the rays' angles, and whether the disk is dim
+    (measured against the background beyond its edge, :data:`DIM_CONTRAST`);
+    ``(None, angles, False)`` when the centre is not inside a disk."""
+    angles = _ANGLES
     s = np.arange(0.45 * r0, min(1.4 * r0, 1.1 * rmax + 3.0 + 3.0 * blur), _STEP)
-    dr, dc = np.sin(angles), np.cos(angles)
-    rows = center[0] + dr[:, None] * s[None, :]
-    cols = center[1] + dc[:, None] * s[None, :]
-    prof = ndimage.map_coordinates(image, [rows.ravel(), cols.ravel()], order=1,
-                                   mode="nearest").reshape(rows.shape)
+    row, col = float(center[0]), float(center[1])
+    prof = ray_profiles(image, row, col, _DR, _DC, s)
     inner = np.median(prof[:, s < 0.65 * r0]) if np.any(s < 0.65 * r0) else prof[:, 0].mean()
-    core = ndimage.map_coordinates(image, [center[0] + 0.25 * r0 * dr, center[1] + 0.25 * r0 * dc],
-                                   order=1, mode="nearest")
-    if inner < threshold or np.median(core) < threshold:  # a disk, not a pore among disks
-        return None, angles
-    deriv = np.gradient(prof, _STEP, axis=1)
-    below = prof < threshold
+    core = np.median(ray_profiles(image, row, col, _DR, _DC, np.array([0.25 * r0])))
+    local = False
+    if inner < threshold and core < threshold:
+        # a dim disk (unloaded, in a dark field): its own level against the background
+        # seen beyond its edge decides, halfway between them
+        outside = prof[:, s > 1.15 * r0]
+        if outside.size == 0:
+            return None, angles, False
+        back = float(np.percentile(outside, 10))
+        if min(inner, core) - back < DIM_CONTRAST * noise:
+            return None, angles, False
+        threshold = 0.5 * (back + min(inner, core))
+        background = back
+        local = True
+    if inner < threshold or core < threshold:  # a disk, not a pore among disks
+        return None, angles, False
     start = int(np.searchsorted(s, 0.6 * r0))
     reach = max(2, int(round((2.0 + 2.0 * blur) / _STEP)))
     rim = max(3, int(round(max(3.0 + blur, 0.15 * r0) / _STEP)))
-    edges = np.full(_N_RAYS, np.nan)
-    for k in range(_N_RAYS):
-        hits = np.flatnonzero(below[k, start:])
-        if hits.size == 0:
-            continue
-        i = start + int(hits[0])
-        lo, hi = max(1, i - reach), min(s.size - 1, i + reach + 1)
-        if hi <= lo:
-            continue
-        j = lo + int(np.argmin(deriv[k, lo:hi]))
-        drop = -deriv[k, j]
-        if drop <= 0:
-            continue
-        # a dark rim: a trough below the background after the drop, then a rise to it
-        end = min(s.size - 1, j + rim)
-        if end > j + 2:
-            t = j + int(np.argmin(prof[k, j:end]))
-            after = prof[k, t:min(s.size, t + rim)]
-            if after.size > 2:
-                u = t + int(np.argmax(deriv[k, t:t + after.size]))
-                rise = prof[k, min(s.size - 1, u + reach)] - prof[k, t]
-                if (deriv[k, u] > 0.3 * drop and rise > 0.15 * contrast
-                        and prof[k, min(s.size - 1, u + reach)] < threshold):
-                    j = u
-        # sub-sample: the vertex of the parabola through the extremum and its neighbours
-        if 0 < j < s.size - 1:
-            a, b, c = deriv[k, j - 1], deriv[k, j], deriv[k, j + 1]
-            den = a - 2.0 * b + c
-            off = 0.5 * (a - c) / den if den != 0 else 0.0
-            edges[k] = s[j] + _STEP * float(np.clip(off, -1.0, 1.0))
-        else:
-            edges[k] = s[j]
-    return edges, angles
+    edges = ray_edges(prof, s, _STEP, start, float(threshold), float(contrast),
+                      float(background), reach, rim)
+    return edges, angles, local
 
 
-def _fit_circle(center, edges, angles, r0, rng):
+def _noise(image: np.ndarray) -> float:
+    """Robust sd of the pixel noise [intensity]: the median absolute difference of
+    horizontal neighbours (on a subsample of rows), scaled to a Gaussian's sd."""
+    rows = image[::max(1, image.shape[0] // 400)]
+    diff = np.abs(np.diff(rows, axis=1)).ravel()
+    return float(1.4826 * np.median(diff) / math.sqrt(2.0)) if diff.size else 0.0
+
+
+def _fit_circle(center, edges, angles, r0, seed):
     """RANSAC circle through the edge points: ``(row, col, r, inliers)`` or None."""
-    from skimage.measure import CircleModel, ransac
-
     ok = np.isfinite(edges)
     if ok.sum() < 6:
         return None
-    pts = np.column_stack([center[0] + np.sin(angles[ok]) * edges[ok],
-                           center[1] + np.cos(angles[ok]) * edges[ok]])
+    pts_r = center[0] + np.sin(angles[ok]) * edges[ok]
+    pts_c = center[1] + np.cos(angles[ok]) * edges[ok]
     tol = max(1.0, 0.03 * r0)
-    model, inliers = ransac(pts, CircleModel, min_samples=3, residual_threshold=tol,
-                            max_trials=60, rng=rng)
-    if model is None or inliers is None or inliers.sum() < 6:
-        return None
-    (row, col), r = (float(v) for v in model.center), float(model.radius)
-    if not np.all(np.isfinite([row, col, r])):
+    row, col, r, inliers = ransac_circle(pts_r, pts_c, tol, 60, seed)
+    if not np.all(np.isfinite([row, col, r])) or inliers.sum() < 6:
         return None
     # the inliers must surround the centre, not be one arc of a neighbour
-    inl_angles = np.arctan2(pts[inliers, 0] - row, pts[inliers, 1] - col)
+    inl_angles = np.arctan2(pts_r[inliers] - row, pts_c[inliers] - col)
     gaps = np.diff(np.sort(np.concatenate([inl_angles, inl_angles[:1] + 2 * math.pi])))
     if gaps.size and gaps.max() > 1.5 * math.pi:
         return None
@@ -417,7 +412,7 @@ def _agreement(lowest_fg, factor, found):
     return np.count_nonzero(disks & lowest_fg) / union if union else 0.0
 
 
-def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, blur, rng):
+def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, blur, seed):
     from scipy import ndimage
 
     fg = ndimage.binary_opening(work > threshold, iterations=1)
@@ -429,6 +424,8 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
     cands[:, 2] *= factor
     fgv, bgv = work[fg], work[~fg]
     contrast = (float(np.median(fgv)) - float(np.median(bgv))) if fgv.size and bgv.size else 1.0
+    background = float(np.median(bgv)) if bgv.size else 0.0
+    noise = _noise(full)
     measured, scores = [], []
     min_score = max(0.05, 0.5 * (1.0 - sensitivity))
     from .g2 import _fill_disks
@@ -442,10 +439,11 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
         center = (row, col)
         fit = None
         for _ in range(2):  # a second pass from the refined centre
-            edges, angles = _ray_edges(full, center, r0, threshold, contrast, rmax, blur)
+            edges, angles, dim = _ray_edges(full, center, r0, threshold, contrast, rmax, blur,
+                                            noise, background)
             if edges is None:
                 break
-            fit = _fit_circle(center, edges, angles, r0, rng)
+            fit = _fit_circle(center, edges, angles, r0, seed)
             if fit is None:
                 break
             center, r0 = (fit[0], fit[1]), fit[2]
@@ -455,7 +453,7 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
         if not (0.85 * rmin <= r <= 1.15 * rmax):
             continue
         score = n_in / _N_RAYS
-        if score < min_score:
+        if score < (max(min_score, DIM_MIN_SCORE) if dim else min_score):
             continue
         measured.append((row, col, r))
         scores.append(score)
@@ -473,6 +471,46 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
     return FoundDisks(np.ascontiguousarray(disks[:, :2]), np.ascontiguousarray(disks[:, 2]),
                       scores, (float(rmin), float(rmax)), polarity, float(threshold),
                       missed, int(cands.shape[0]), float(fg.mean()), float(covered))
+
+
+def _run(norm, cf, threshold, rmin, rmax, sensitivity, side, blur, seed):
+    """:func:`_find_at` on the normalised image reduced by ``cf``, in full-image pixels."""
+    small = _reduced(norm, cf)
+    full = _blurred(small, blur / cf).astype(np.float64)
+    factor = max(1, int((rmin / cf) // _WORK_RADIUS))
+    work = _blurred(_reduced(small, factor), max(1.0, blur / (cf * factor)))
+    return _scaled(_find_at(full, work, factor, threshold, rmin / cf, rmax / cf, sensitivity,
+                            side, blur / cf, seed), cf)
+
+
+def _scaled(found: FoundDisks, cf: int) -> FoundDisks:
+    """Disks found on an image reduced by ``cf`` (``cv2.INTER_AREA``) in full-image pixels."""
+    if cf == 1:
+        return found
+    return replace(found, centers=(found.centers + 0.5) * cf - 0.5, radii=found.radii * cf,
+                   radius_range=(found.radius_range[0] * cf, found.radius_range[1] * cf))
+
+
+def _refined(found: FoundDisks, full: np.ndarray, contrast: float, background: float,
+             blur: float, seed: int) -> FoundDisks:
+    """Each disk measured again on the full-resolution image from its coarse circle; the
+    coarse one is kept when the fine fit fails or lands farther than ``0.1 r`` from it."""
+    centers, radii = found.centers.copy(), found.radii.copy()
+    rmax = found.radius_range[1]
+    noise = _noise(full)
+    for k in range(found.n):
+        edges, angles, _ = _ray_edges(full, centers[k], radii[k], found.threshold, contrast,
+                                      rmax, blur, noise, background)
+        if edges is None:
+            continue
+        fit = _fit_circle(centers[k], edges, angles, radii[k], seed)
+        if fit is None:
+            continue
+        row, col, r, _ = fit
+        if (math.hypot(row - centers[k, 0], col - centers[k, 1]) <= 0.1 * radii[k]
+                and abs(r - radii[k]) <= 0.1 * radii[k]):
+            centers[k], radii[k] = (row, col), r
+    return replace(found, centers=centers, radii=radii)
 
 
 def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None, *,
@@ -519,10 +557,12 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
         raise InputError("image has NaN or infinite pixels")
     given = None if radius_range is None else _check_range(radius_range)
     sides = ("bright", "dark") if polarity == "auto" else (polarity,)
+    # every (polarity, threshold) is tried on the estimation image (at most 1500 pixels a
+    # side); the one whose disks agree best with the foreground is measured at the scale
+    # where the smallest radius is about _COARSE_RADIUS, then refined at full resolution
     best, best_agreement = None, -1.0
     for side in sides:
         norm = _normalised(image, side)
-        full = _blurred(norm, blur).astype(np.float64)
         est_factor, est = _estimation_image(norm)
         thresholds = _thresholds(est)
         lowest_fg = est > min(thresholds)
@@ -534,14 +574,25 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
                 rmin, rmax = _range_around(scale * est_factor, defaults.DETECT_RANGE_SPREAD)
             else:
                 rmin, rmax = given
-            factor = max(1, int(rmin // _WORK_RADIUS))
-            work = _blurred(_reduced(norm, factor), max(1.0, blur / factor))
-            found = _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, side,
-                             blur, np.random.default_rng(seed))
+            cf = max(1, int(rmin // _COARSE_RADIUS))
+            trial = est_factor if est_factor > 1 else cf
+            found = _run(norm, trial, threshold, rmin, rmax, sensitivity, side, blur, seed)
             agreement = _agreement(lowest_fg, est_factor, found)
             if agreement > best_agreement:
-                best, best_agreement = found, agreement
+                fg = est > threshold
+                levels = ((float(np.median(est[fg])) - float(np.median(est[~fg])),
+                           float(np.median(est[~fg])))
+                          if fg.any() and not fg.all() else (1.0, 0.0))
+                best, best_agreement = (found, trial, cf, norm, levels), agreement
     if best is None:
         raise InputError("cannot estimate the disks' radius from the photo (no disk-like "
                          "foreground); give --radius-range MIN:MAX [pixels]")
-    return best
+    found, trial, cf, norm, (contrast, background) = best
+    if cf != trial:
+        found = _run(norm, cf, found.threshold, *found.radius_range, sensitivity,
+                     found.polarity, blur, seed)
+    if cf > 1:
+        found = _refined(found, _blurred(norm, blur).astype(np.float64), contrast, background,
+                         blur, seed)
+    return found
+

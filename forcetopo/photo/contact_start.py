@@ -23,9 +23,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
 
-__all__ = ["contact_start"]
+from .._numba import jit
+
+__all__ = ["contact_start", "contact_zones", "zone_costs"]
 
 #: Pixels within this fraction of the radius from a contact point are its own.
 _REACH = 0.5
@@ -89,19 +90,50 @@ def contact_start(dx: np.ndarray, dy: np.ndarray, obs: np.ndarray, fitted: np.nd
     """
     angles = np.asarray(angles, dtype=float).ravel()
     z = angles.size
+    mags = float(scale) * np.geomspace(_LOW, _HIGH, _MAGNITUDES)
+    mags = mags[mags <= upper] if np.any(mags <= upper) else mags[:1]
+    fn_c = (mags[:, None] * np.cos(_DIRECTIONS)[None, :]).ravel()
+    ft_c = (mags[:, None] * np.sin(_DIRECTIONS)[None, :]).ravel()
+    zones = contact_zones(dx, dy, fitted, radius, angles, blur=blur, stride=stride, grid=grid)
+    p = np.concatenate([np.full(z, float(scale)), np.zeros(z)])
+    for _ in range(int(sweeps)):
+        for k in range(z):
+            if zones[k] is None:
+                continue
+            cost = zone_costs(zones[k], D, S, obs, p, k, fn_c, ft_c, fsigma=fsigma,
+                              field=field, gain=gain, offset=offset)
+            best = int(np.argmin(cost))
+            p[k], p[z + k] = fn_c[best], ft_c[best]
+    return np.vstack([p[:z], p[z:]])
+
+
+def contact_zones(dx: np.ndarray, dy: np.ndarray, fitted: np.ndarray, radius: float,
+                  angles: np.ndarray, *, blur: float, stride: int,
+                  grid: tuple | None = None) -> list:
+    """Each contact's own pixels on a disk's grid: closer to it than to any other contact,
+    within ``_REACH`` radii of its point and outside ``_FLOOR`` sampling steps of it.
+
+    Parameters
+    ----------
+    dx, dy, fitted, radius, angles, blur, stride, grid
+        As :func:`contact_start` (``dx``, ``dy`` [pixels], ``blur`` [pixels]).
+
+    Returns
+    -------
+    list of ``(sel, sup, w)`` or None per contact
+        ``sel``: the scored pixels (indices into ``dx``); ``sup``: the pixels the model is
+        evaluated on (with blur the box of the grid the blur reaches from ``sel``, else
+        ``sel``); ``w``: ``(box shape, positions of sel in the box, blur in grid steps)`` or
+        None without blur. None where fewer than ``_MIN_PIXELS`` pixels are left.
+    """
+    angles = np.asarray(angles, dtype=float).ravel()
+    z = angles.size
     r = float(radius)
     blur = float(blur)
     cx, cy = r * np.cos(angles), r * np.sin(angles)
     dist = np.hypot(dx[:, None] - cx[None, :], dy[:, None] - cy[None, :])  # (P, z)
     owner = np.argmin(dist, axis=1)
-    mags = float(scale) * np.geomspace(_LOW, _HIGH, _MAGNITUDES)
-    mags = mags[mags <= upper] if np.any(mags <= upper) else mags[:1]
-    fn_c = (mags[:, None] * np.cos(_DIRECTIONS)[None, :]).ravel()
-    ft_c = (mags[:, None] * np.sin(_DIRECTIONS)[None, :]).ravel()
-    fn32, ft32 = fn_c.astype(np.float32), ft_c.astype(np.float32)
     h = max(float(stride), 1.5, 1.5 * blur)
-    k_opt = math.pi / fsigma
-    p = np.concatenate([np.full(z, float(scale)), np.zeros(z)])
     zones = []
     for k in range(z):
         sel = np.flatnonzero(fitted & (owner == k) & (dist[:, k] < _REACH * r)
@@ -120,31 +152,89 @@ def contact_start(dx: np.ndarray, dy: np.ndarray, obs: np.ndarray, fitted: np.nd
         else:
             sup, w = sel, None
         zones.append((sel, sup, w))
-    for _ in range(int(sweeps)):
-        for k in range(z):
-            if zones[k] is None:
-                continue
-            sel, sup, w = zones[k]
-            Dk, Sk = D[sup], S[sup]
-            rest = p.copy()
-            rest[k] = rest[z + k] = 0.0
-            # phases in single precision (a score, not a fit: twice as fast)
-            d0, s0 = (k_opt * (Dk @ rest)).astype(np.float32), (k_opt * (Sk @ rest)).astype(
-                np.float32)
-            dn, dt = (k_opt * Dk[:, k]).astype(np.float32), (k_opt * Dk[:, z + k]).astype(
-                np.float32)
-            sn, st = (k_opt * Sk[:, k]).astype(np.float32), (k_opt * Sk[:, z + k]).astype(
-                np.float32)
-            d = d0[:, None] + dn[:, None] * fn32[None, :] + dt[:, None] * ft32[None, :]
-            s = s0[:, None] + sn[:, None] * fn32[None, :] + st[:, None] * ft32[None, :]
-            sin2 = np.sin(np.hypot(d, 2.0 * s)) ** 2
-            if w is not None:
-                cube = sin2.reshape(w[0] + (-1,))
-                cube = gaussian_filter1d(cube, w[2], axis=0, mode="nearest")
-                sin2 = gaussian_filter1d(cube, w[2], axis=1, mode="nearest").reshape(
-                    -1, cube.shape[2])[w[1]]
-            model = offset + gain * (sin2 if field == "dark" else 1.0 - sin2)
-            cost = np.sum((model - obs[sel, None].astype(np.float32)) ** 2, axis=0)
-            best = int(np.argmin(cost))
-            p[k], p[z + k] = fn_c[best], ft_c[best]
-    return np.vstack([p[:z], p[z:]])
+    return zones
+
+
+def zone_costs(zone: tuple, D: np.ndarray, S: np.ndarray, obs: np.ndarray, p: np.ndarray,
+               k: int, fn_c: np.ndarray, ft_c: np.ndarray, *, fsigma: float, field: str,
+               gain: float, offset: float) -> np.ndarray:
+    """Sum of squared residuals on contact ``k``'s zone (:func:`contact_zones`) of each
+    candidate force ``(fn_c, ft_c)`` [N] of contact ``k``, the disk's other contacts held at
+    the loads ``p = (fn..., ft...)`` [N] (``D``, ``S``, ``obs`` as :func:`contact_start`).
+    Compiled (:func:`_zone_costs`); the blur as :func:`scipy.ndimage.gaussian_filter1d`
+    with ``mode="nearest"`` on the zone's box."""
+    sel, sup, w = zone
+    z = p.size // 2
+    k_opt = math.pi / fsigma
+    Dk, Sk = D[sup], S[sup]
+    rest = np.array(p, dtype=float)
+    rest[k] = rest[z + k] = 0.0
+    cols = np.column_stack([Dk @ rest, Sk @ rest, Dk[:, k], Dk[:, z + k], Sk[:, k],
+                            Sk[:, z + k]]) * k_opt
+    if w is None:
+        shape, where, sigma = (1, sup.size), np.arange(sel.size), 0.0
+    else:
+        shape, where, sigma = w
+    taps = _gaussian_taps(sigma)
+    return _zone_costs(np.ascontiguousarray(cols), int(shape[0]), int(shape[1]),
+                       np.ascontiguousarray(where, dtype=np.int64),
+                       np.ascontiguousarray(obs[sel], dtype=float),
+                       np.ascontiguousarray(fn_c, dtype=float),
+                       np.ascontiguousarray(ft_c, dtype=float), taps, float(gain),
+                       float(offset), field == "dark")
+
+
+def _gaussian_taps(sigma: float) -> np.ndarray:
+    """Normalised Gaussian weights of ``sigma`` [grid steps] over ``+-ceil(4 sigma)`` (as
+    :func:`scipy.ndimage.gaussian_filter1d`); ``[1]`` for no blur."""
+    if sigma <= 0:
+        return np.ones(1)
+    half = int(4.0 * sigma + 0.5)
+    x = np.arange(-half, half + 1, dtype=float)
+    taps = np.exp(-0.5 * (x / sigma) ** 2)
+    return taps / taps.sum()
+
+
+@jit
+def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset, dark):
+    """Kernel of :func:`zone_costs`: ``cols`` (B, 6) the phases per unit force (the rest of
+    the disk's ``d``, ``s``; contact's ``d`` per ``fn``, per ``ft``; ``s`` per ``fn``, per
+    ``ft``) on a ``rows_n x cols_n`` box flattened by rows; the candidate's ``sin^2`` is
+    blurred by ``taps`` along the columns of the box, then along the rows at the scored
+    pixels ``where`` only (boundaries: nearest, as ``mode="nearest"``)."""
+    nb = rows_n * cols_n
+    half = (taps.size - 1) // 2
+    base = np.empty(nb)
+    vert = np.empty(nb)
+    out = np.empty(fn_c.size)
+    for c in range(fn_c.size):
+        f, t = fn_c[c], ft_c[c]
+        for i in range(nb):
+            d = cols[i, 0] + cols[i, 2] * f + cols[i, 3] * t
+            s = cols[i, 1] + cols[i, 4] * f + cols[i, 5] * t
+            sn = math.sin(math.sqrt(d * d + 4.0 * s * s))
+            base[i] = sn * sn
+        if half > 0:
+            for r in range(rows_n):
+                for q in range(cols_n):
+                    acc = 0.0
+                    for j in range(-half, half + 1):
+                        rr = min(max(r + j, 0), rows_n - 1)
+                        acc += taps[j + half] * base[rr * cols_n + q]
+                    vert[r * cols_n + q] = acc
+        total = 0.0
+        for e in range(where.size):
+            i = where[e]
+            if half > 0:
+                r, q = i // cols_n, i % cols_n
+                acc = 0.0
+                for j in range(-half, half + 1):
+                    qq = min(max(q + j, 0), cols_n - 1)
+                    acc += taps[j + half] * vert[r * cols_n + qq]
+            else:
+                acc = base[i]
+            model = offset + gain * (acc if dark else 1.0 - acc)
+            res = model - obs[e]
+            total += res * res
+        out[c] = total
+    return out

@@ -113,6 +113,11 @@ __all__ = [
 
 #: Most consensus passes of :func:`fit_disks` (refits from the neighbours' estimates).
 DEFAULT_CONSENSUS = 3
+#: Most packing scans of :func:`fit_disks` (:mod:`forcetopo.photo.packing_scan`, each
+#: followed by refits of the disks it changed).
+DEFAULT_PACKING_SCANS = 3
+#: Disks disagree with a neighbour on a shared contact above this fraction of the mean force.
+_DISAGREE = 0.05
 #: Weight of the balance rows of the global fit, per unit of ``fsigma * R`` force.
 DEFAULT_BALANCE_WEIGHT = defaults.SOLVE_BALANCE_WEIGHT
 #: With ``fit_gain``, the joint fit keeps each disk's gain at least this fraction of its
@@ -149,7 +154,7 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
               blur: float = defaults.OPTICS_BLUR,
               progress: Callable[[int, int], None] | None = None,
               stop: Callable[[], bool] | None = None, consensus: int = DEFAULT_CONSENSUS,
-              **options) -> list[DiskFit]:
+              packing_scans: int = DEFAULT_PACKING_SCANS, **options) -> list[DiskFit]:
     """:func:`fit_disk` for every disk with its contacts from ``contacts``, then a
     consensus pass: disks that disagree with their neighbours on shared contacts are refitted
     from the neighbours' estimates (the better fit kept).
@@ -167,6 +172,12 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
         (returned with flag ``"stopped"``).
     consensus : int
         Most consensus passes (0: none); they stop when a pass changes no disk.
+    packing_scans : int
+        Before the consensus passes, most rounds of a scan of the contacts of the disks
+        that fit poorly or disagree with a neighbour, each contact seen from both its disks
+        (:func:`forcetopo.photo.packing_scan.scan_packing`), then a refit of every disk the
+        scan changed, kept where it lowers the disk's residual (0: none); they stop when a
+        round changes no disk.
     **options
         Passed to :func:`fit_disk` (``mask``, ``mu``, ``starts``, ``fit_gain``, ...).
 
@@ -187,6 +198,12 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
                              m_per_px=m_per_px, field=field, blur=blur, seed=k, **options))
         if progress is not None:
             progress(k + 1, radii.size)
+    for _ in range(int(packing_scans)):
+        if stop is not None and stop():
+            break
+        if not _scan_round(img, centers, radii, contacts, fits, fsigma=fsigma,
+                           m_per_px=m_per_px, field=field, blur=blur, stop=stop, **options):
+            break
     tried = {}
     for _ in range(int(consensus)):
         if not _consensus_pass(img, centers, radii, contacts, fits, fsigma=fsigma,
@@ -194,6 +211,80 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
                                tried=tried, **options):
             break
     return fits
+
+
+def _suspect_disks(contacts, fits, trust, scale):
+    """Disks that fit worse than the others (``trust < 1``) or whose estimate of a shared
+    contact differs from the neighbour's by more than ``_DISAGREE`` of the mean force
+    ``scale`` [N]."""
+    n = len(fits)
+    suspect = np.asarray(trust) < 1.0
+    est = {}
+    for k, fit in enumerate(fits):
+        if fit.flag in ("failed", "stopped", _FLAG_Z0, _FLAG_Z1):
+            continue
+        idx, _ = contacts.of_disk(k)
+        for pos, c in enumerate(idx):
+            est.setdefault(int(c), []).append((k, fit.fn[pos], fit.ft[pos]))
+    for c, sides in est.items():
+        if len(sides) == 2:
+            (a, fa, ta), (b, fb, tb) = sides
+            if math.hypot(fa - fb, ta - tb) > _DISAGREE * scale:
+                suspect[a] = suspect[b] = True
+    return suspect[:n]
+
+
+def _scan_round(img, centers, radii, contacts, fits, *, stop, **options):
+    """One packing scan (:func:`forcetopo.photo.packing_scan.scan_packing`) of the contacts
+    of the suspect disks (:func:`_suspect_disks`), started from the per-disk fits merged
+    per contact (weighted by their fit), then a refit of each disk whose contacts the scan
+    moved by more than ``_DISAGREE`` of the mean force, from the scanned forces; the refit
+    is kept where its residual is lower (:func:`_common_rms`). Returns the number of disks
+    changed."""
+    from .packing_scan import scan_packing
+
+    fsigma, m_per_px = options["fsigma"], options["m_per_px"]
+    mask = options.get("mask", DEFAULT_MASK)
+    max_pixels = options.get("max_pixels", DEFAULT_MAX_DISK_PIXELS)
+    fitted = np.array([f.flag not in ("failed", "stopped", _FLAG_Z0) for f in fits])
+    trust = _disk_trust([f.rms for f in fits], fitted)
+    fn0, ft0, _, _ = _merge_disk_fits(contacts, fits, trust)
+    scale = float(np.mean(np.hypot(fn0, ft0)[fn0 > 0])) if np.any(fn0 > 0) else 0.0
+    if scale == 0.0:
+        return 0
+    suspect = _suspect_disks(contacts, fits, trust, scale) & fitted
+    active = suspect[contacts.i] | ((contacts.j >= 0) & suspect[np.maximum(contacts.j, 0)])
+    if not active.any():
+        return 0
+    upper = np.full(contacts.m, np.inf)
+    for k in range(radii.size):
+        idx, _ = contacts.of_disk(k)
+        s_max = _resolvable_load(radii[k], _stride(radii[k], mask, max_pixels))
+        upper[idx] = np.minimum(upper[idx], 2.0 * s_max * fsigma * radii[k] * m_per_px)
+    fn, ft = scan_packing(img, centers, radii, contacts, fn0, ft0, fsigma=fsigma,
+                          m_per_px=m_per_px, field=options.get("field",
+                                                               defaults.POLARISCOPE_FIELD),
+                          blur=options.get("blur", defaults.OPTICS_BLUR),
+                          gains=[f.gain for f in fits], offsets=[f.offset for f in fits],
+                          mask=mask, max_pixels=max_pixels,
+                          contact_width=options.get("contact_width", 0.0), weights=trust,
+                          upper=upper, active=active, stop=stop)
+    changed = 0
+    for k in range(radii.size):
+        idx, ang = contacts.of_disk(k)
+        fit = fits[k]
+        if idx.size < 2 or fit.flag in ("failed", "stopped") or (stop is not None and stop()):
+            continue
+        if np.max(np.hypot(fn[idx] - fit.fn, ft[idx] - fit.ft)) <= _DISAGREE * scale:
+            continue
+        refit = fit_disk(img, centers[k], radii[k], ang, start=np.vstack([fn[idx], ft[idx]]),
+                         seed=k, **{**options, "starts": 0})
+        rms_refit, rms_fit = _common_rms(img, centers[k], radii[k], refit, fit, options)
+        if rms_refit < rms_fit:
+            refit.nfev += fit.nfev
+            fits[k] = refit
+            changed += 1
+    return changed
 
 
 def _common_rms(img, center, radius, fit, other, options):

@@ -81,8 +81,8 @@ def test_packing_recovered_at_1p5_fsigma_r_with_blur(seed):
     assert np.median(err) < 0.02 and np.percentile(err, 90) < 0.05, err
 
 
-@pytest.mark.xfail(strict=True, reason="per-disk fits at about two fringes per fsigma R with "
-                   "blur find wrong fringe orders (docs/solve.md, Limits)")
 def test_packing_recovered_at_two_fringes_with_blur():
+    # mean load 2 fsigma R, blur 1 px: lost (a strict expected failure) until the packing
+    # scan, each contact seen from both its disks, put the disks at wrong orders right
     err = recovery(2.0, 1.0, seed=3)
     assert np.median(err) < 0.02 and np.percentile(err, 90) < 0.05, err

@@ -256,7 +256,7 @@ def centre_fringe_order(centers, radii, contacts, fn, ft, fsigma=FSIGMA, m_per_p
 
 
 def synthetic_case(name, centers, radii, contacts, *, level=0.5, seed=0, blur=1.0,
-                   noise=0.05):
+                   noise=0.05, packing_scans=None):
     from forcetopo.photo.render import Optics, render_photo
     from forcetopo.photo.scene import ContactForces, Scene
     from forcetopo.photo.solve import fit_disks, solve_packing
@@ -277,8 +277,9 @@ def synthetic_case(name, centers, radii, contacts, *, level=0.5, seed=0, blur=1.
         times.append(time.perf_counter())
         cpus.append(time.process_time())
 
+    extra = {} if packing_scans is None else {"packing_scans": packing_scans}
     fits = fit_disks(image, centers, radii, contacts, fsigma=FSIGMA, m_per_px=M_PER_PX,
-                     blur=blur, progress=tick)
+                     blur=blur, progress=tick, **extra)
     t1, c1 = time.perf_counter(), time.process_time()
     merged = solve_packing(image, centers, radii, contacts, fsigma=FSIGMA, m_per_px=M_PER_PX,
                            blur=blur, disk_fits=fits, joint=False)
@@ -288,7 +289,7 @@ def synthetic_case(name, centers, radii, contacts, *, level=0.5, seed=0, blur=1.
     scale = float(np.mean(np.hypot(fn, ft)))
     per_disk_s = np.diff(np.concatenate([[t0], times]))
     out = {"geometry": name, "disks": int(radii.size), "contacts": int(contacts.m),
-           "level": level, "blur": blur, "seed": seed,
+           "level": level, "blur": blur, "seed": seed, "packing_scans": packing_scans,
            "centre_fringe_order": centre_fringe_order(centers, radii, contacts, fn, ft),
            "truth_imbalance": imbalance,
            "radius_px": float(np.median(radii))}
@@ -327,7 +328,8 @@ def section_synthetic(args):
         for blur in args.blurs:
             for level in args.levels:
                 res = synthetic_case(name, centers, radii, contacts, level=level,
-                                     seed=args.seed, blur=blur)
+                                     seed=args.seed, blur=blur,
+                                     packing_scans=args.packing_scans)
                 cases.append(res)
                 print(json.dumps(res), flush=True)
     print("\n| geometry | disks | contacts | fringe order at a disk centre (mean) | blur [px] "
@@ -628,6 +630,9 @@ def main(argv=None):
     parser.add_argument("--geometries", nargs="*", default=[],
                         help="synthetic: only the geometries whose names contain a word")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--packing-scans", type=int, default=None,
+                        help="synthetic: rounds of the packing scan (fit_disks "
+                             "packing_scans; default its default, 0: none)")
     from forcetopo import defaults
 
     parser.add_argument("--starts", type=int, default=defaults.FIT_STARTS,

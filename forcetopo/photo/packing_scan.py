@@ -141,8 +141,9 @@ def scan_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contact
         return fn, ft
     mean = float(np.mean(np.hypot(fn, ft)[fn > 0]))
     coarse = mean * np.geomspace(_LOW, _HIGH, _MAGNITUDES)
+    visit = np.flatnonzero(active)
     for _ in range(DEFAULT_SWEEPS if sweeps is None else int(sweeps)):
-        for c in np.flatnonzero(active):
+        for c in visit:
             if not sides[c] or (stop is not None and stop()):
                 continue
             now, phi = math.hypot(fn[c], ft[c]), math.atan2(ft[c], fn[c])

@@ -67,6 +67,7 @@ from .. import defaults
 from ..errors import InputError
 from .disk_fit import (  # noqa: F401 - the one-disk API is also this module's
     _CAP_WEIGHT,
+    _CONTACT_SCAN_LOAD,
     _FLAG_Z0,
     _FLAG_Z1,
     DEFAULT_CANDIDATES,
@@ -115,7 +116,7 @@ __all__ = [
 DEFAULT_CONSENSUS = 3
 #: Most packing scans of :func:`fit_disks` (:mod:`forcetopo.photo.packing_scan`, each
 #: followed by refits of the disks it changed).
-DEFAULT_PACKING_SCANS = 3
+DEFAULT_PACKING_SCANS = 6
 #: Disks disagree with a neighbour on a shared contact above this fraction of the mean force.
 _DISAGREE = 0.05
 #: Weight of the balance rows of the global fit, per unit of ``fsigma * R`` force.
@@ -236,7 +237,8 @@ def _suspect_disks(contacts, fits, trust, scale):
 
 def _scan_round(img, centers, radii, contacts, fits, *, stop, **options):
     """One packing scan (:func:`forcetopo.photo.packing_scan.scan_packing`) of the contacts
-    of the suspect disks (:func:`_suspect_disks`), started from the per-disk fits merged
+    of the suspect disks (:func:`_suspect_disks`) loaded above half a fringe per ``fsigma
+    R`` (below it the per-disk candidates find the load), started from the per-disk fits merged
     per contact (weighted by their fit), then a refit of each disk whose contacts the scan
     moved by more than ``_DISAGREE`` of the mean force, from the scanned forces; the refit
     is kept where its residual is lower (:func:`_common_rms`). Returns the number of disks
@@ -252,7 +254,18 @@ def _scan_round(img, centers, radii, contacts, fits, *, stop, **options):
     scale = float(np.mean(np.hypot(fn0, ft0)[fn0 > 0])) if np.any(fn0 > 0) else 0.0
     if scale == 0.0:
         return 0
-    suspect = _suspect_disks(contacts, fits, trust, scale) & fitted
+    # below half a fringe per fsigma R the candidates find the load (as the per-contact
+    # start, disk_fit._CONTACT_SCAN_LOAD): only disks loaded above it by their own fit or
+    # by the merged estimates of their contacts are scanned
+    load = np.zeros(radii.size)
+    for k, f in enumerate(fits):
+        idx, _ = contacts.of_disk(k)
+        if idx.size:
+            own = float(np.nan_to_num(np.mean(np.hypot(f.fn, f.ft))))
+            merged = float(np.mean(np.hypot(fn0[idx], ft0[idx])))
+            load[k] = max(own, merged) / (fsigma * m_per_px * radii[k])
+    loaded = np.nan_to_num(load) >= _CONTACT_SCAN_LOAD
+    suspect = _suspect_disks(contacts, fits, trust, scale) & fitted & loaded
     active = suspect[contacts.i] | ((contacts.j >= 0) & suspect[np.maximum(contacts.j, 0)])
     if not active.any():
         return 0

@@ -37,8 +37,10 @@ contacts at known angles:
   on a coarse grid, the best few refined, the lowest residual wins;
 - optional Coulomb cap ``|ft| <= mu fn`` as a stiff penalty.
 
-Then (:func:`fit_disks`) consensus passes refit each disk that disagrees with its neighbours
-on shared contacts, starting from their estimates.
+Then (:func:`fit_disks`) rounds of a packing scan (:mod:`.packing_scan`: each contact of
+the disks that fit poorly or disagree, seen from both its disks) refit the disks it changed,
+kept where their residual drops, and consensus passes refit each disk that disagrees with
+its neighbours on shared contacts, starting from their estimates.
 
 Globally (:func:`solve_packing`): one ``(fn, ft)`` per contact, the same numbers seen from both
 disks (the force on the second disk is the opposite vector, and with its own ``n`` and ``t``

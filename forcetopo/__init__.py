@@ -50,6 +50,7 @@ _LAZY = {
     "read_run": "forcetopo.io",
     "read_snapshot": "forcetopo.io",
     "iter_snapshots": "forcetopo.io",
+    "verify_run_file": "forcetopo.io",
     # force images
     "ForceImage": "forcetopo.raster",
     "force_image": "forcetopo.raster",

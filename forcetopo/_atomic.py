@@ -1,6 +1,8 @@
 """Atomic, durable file writes: every output of forcetopo is written this way.
 
-A file is written under a temporary name in its own directory (``.NAME.tmp-PID``), flushed,
+A file is written under a temporary name in its own directory (``.NAME.tmp-PID-RANDOM``: the
+process id and 64 random bits), created with ``O_CREAT | O_EXCL | O_NOFOLLOW`` so that a file
+or symbolic link planted under that name is never opened or followed, flushed,
 ``fsync``-ed, renamed over the target with :func:`os.replace` (atomic on POSIX and Windows),
 and then the directory is ``fsync``-ed so that the rename itself survives a power loss. A
 reader, a crash or ``SIGKILL`` at any moment sees the old file or the new one, never a part of
@@ -12,25 +14,34 @@ Forms:
 
 - :func:`write_text_atomically`, :func:`write_bytes_atomically`: the whole content at once;
 - :func:`atomic_file`: a context manager yielding an open file (``csv``, PNG encoders);
-- :func:`atomic_path`: a context manager yielding the temporary path, for writers that open
-  the file themselves (``h5py.File``, ``Figure.savefig``);
+- :func:`atomic_path`: a context manager yielding the temporary path (unpredictable, not yet
+  existing), for writers that open the file themselves (``h5py.File``, ``Figure.savefig``);
+- :func:`copy_atomically`: a real copy of a file (not a link), atomically;
 - :func:`replace_atomically`: the last step alone, for a temporary file made by
   :func:`temp_path`; :func:`move_durably` renames a finished file or directory into place.
 
-One writer per target per process at a time: the temporary name holds the process id, so two
-processes never collide, and stale files can be told from live ones.
+The temporary name holds the process id, so stale files can be told from live ones, and random
+bits, so that it cannot be guessed. An :class:`OSError` of a write (a full disk, a file-size
+limit, a read-only directory) is raised with ``filename`` set to the target, so that the
+command line names the file that failed (``forcetopo.cli``).
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno as _errno
 import os
+import re
+import secrets
+import shutil
 from pathlib import Path
 from typing import IO, Iterator
 
 __all__ = [
     "atomic_file",
     "atomic_path",
+    "copy_atomically",
+    "open_exclusive",
     "fsync_directory",
     "move_durably",
     "remove_stale_temp_files",
@@ -42,9 +53,42 @@ __all__ = [
 
 
 def temp_path(path: str | os.PathLike) -> Path:
-    """The temporary name ``.NAME.tmp-PID`` next to ``path`` that this process writes."""
+    """A new temporary name ``.NAME.tmp-PID-RANDOM`` next to ``path`` (not created; create it
+    with :func:`open_exclusive` or an exclusive mode such as h5py's ``"x"``)."""
     path = Path(path)
-    return path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    return path.with_name(f".{path.name}.tmp-{os.getpid()}-{secrets.token_hex(8)}")
+
+
+#: ``.NAME.tmp-PID`` (older) or ``.NAME.tmp-PID-RANDOM``: the pid of the writer.
+_TEMP_PID = re.compile(r"\.tmp-(\d+)(?:-[0-9a-f]+)?$")
+
+_NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
+_CLOEXEC = getattr(os, "O_CLOEXEC", 0)
+
+
+def open_exclusive(tmp: str | os.PathLike, mode: str = "wb", **open_args) -> IO:
+    """Create ``tmp`` and open it for writing: it must not exist (``O_EXCL``), and a symbolic
+    link there is not followed (``O_NOFOLLOW``); mode ``"w"`` or ``"wb"``."""
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | _NOFOLLOW | _CLOEXEC, 0o666)
+    try:
+        return open(fd, mode, **open_args)
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+def named(exc: OSError, path: str | os.PathLike) -> OSError:
+    """``exc`` as an :class:`OSError` whose ``filename`` is ``path`` (the target, not the
+    temporary name), keeping its errno (HDF5 names it only in the message)."""
+    code = getattr(exc, "errno", None)
+    if code is None:
+        found = re.search(r"errno = (\d+)", str(exc))
+        code = int(found[1]) if found else None
+    reason = (os.strerror(code) if code is not None else
+              getattr(exc, "strerror", None) or " ".join(str(exc).split()) or type(exc).__name__)
+    if code is None:
+        code = _errno.EIO
+    return OSError(code, reason, os.fspath(path))
 
 
 def _fsync_path(path: Path) -> None:
@@ -83,8 +127,11 @@ def _discard(tmp: Path) -> None:
 def replace_atomically(tmp: str | os.PathLike, path: str | os.PathLike) -> None:
     """``fsync`` the finished file ``tmp``, rename it over ``path``, ``fsync`` the directory."""
     tmp, path = Path(tmp), Path(path)
-    _fsync_path(tmp)
-    os.replace(tmp, path)
+    try:
+        _fsync_path(tmp)
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise named(exc, path) from None
     fsync_directory(path.parent)
 
 
@@ -114,6 +161,9 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     try:
         yield tmp
         replace_atomically(tmp, path)
+    except OSError as exc:
+        _discard(tmp)
+        raise named(exc, path) from None
     except BaseException:
         _discard(tmp)
         raise
@@ -128,15 +178,22 @@ def atomic_file(path: str | os.PathLike, mode: str = "wb", **open_args) -> Itera
         raise ValueError(f"atomic_file writes a new file: mode must be 'w' or 'wb', got {mode!r}")
     path = Path(path)
     tmp = temp_path(path)
+    created = False
     try:
-        with open(tmp, mode, **open_args) as fh:
+        with open_exclusive(tmp, mode, **open_args) as fh:
+            created = True
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
         fsync_directory(path.parent)
+    except OSError as exc:
+        if created:
+            _discard(tmp)
+        raise named(exc, path) from None
     except BaseException:
-        _discard(tmp)
+        if created:
+            _discard(tmp)
         raise
 
 
@@ -159,18 +216,28 @@ def write_text_atomically(path: str | os.PathLike, text: str, *, encoding: str =
     return Path(path)
 
 
-def remove_stale_temp_files(path: str | os.PathLike) -> list[Path]:
-    """Delete ``.NAME.tmp-PID`` files next to ``path`` left by processes no longer running.
+def copy_atomically(src: str | os.PathLike, dst: str | os.PathLike) -> Path:
+    """Copy the file ``src`` to ``dst`` (a real copy of its bytes, never a link), atomically;
+    returns ``dst``."""
+    with open(src, "rb") as source, atomic_file(dst, "wb") as target:
+        shutil.copyfileobj(source, target, 1 << 20)
+    return Path(dst)
 
-    Returns the paths deleted. Temporary files of live processes are kept.
+
+def remove_stale_temp_files(path: str | os.PathLike) -> list[Path]:
+    """Delete ``.NAME.tmp-PID[-RANDOM]`` files next to ``path`` left by processes no longer
+    running (and this process's own, which no writer of it has open any more).
+
+    Returns the paths deleted. Temporary files of live processes are kept; a symbolic link
+    is removed, never followed.
     """
     path = Path(path)
     removed = []
-    for tmp in path.parent.glob(f".{path.name}.tmp-*"):
-        pid_text = tmp.name.rsplit("-", 1)[-1]
-        if not pid_text.isdigit():
+    for tmp in path.parent.glob(f".{glob_escape(path.name)}.tmp-*"):
+        found = _TEMP_PID.search(tmp.name)
+        if found is None:
             continue
-        pid = int(pid_text)
+        pid = int(found[1])
         if pid != os.getpid():
             try:
                 os.kill(pid, 0)
@@ -179,6 +246,14 @@ def remove_stale_temp_files(path: str | os.PathLike) -> list[Path]:
                 pass
             except PermissionError:
                 continue
-        tmp.unlink(missing_ok=True)
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:
+            continue
         removed.append(tmp)
     return removed
+
+
+def glob_escape(name: str) -> str:
+    """``name`` with the glob characters ``*?[`` taken literally."""
+    return re.sub(r"([*?\[])", r"[\1]", name)

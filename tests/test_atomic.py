@@ -12,6 +12,7 @@ import pytest
 from forcetopo._atomic import (
     atomic_file,
     atomic_path,
+    copy_atomically,
     move_durably,
     remove_stale_temp_files,
     temp_path,
@@ -48,7 +49,8 @@ def test_text_and_bytes_content(tmp_path, fsyncs):
     assert _leftovers(tmp_path) == []
     # each write synced the file and then its directory
     assert [kind for kind, _ in fsyncs] == ["file", "dir", "file", "dir"]
-    assert fsyncs[1][1] == str(tmp_path) and fsyncs[0][1].endswith(".tmp-" + str(os.getpid()))
+    assert fsyncs[1][1] == str(tmp_path)
+    assert f".a.txt.tmp-{os.getpid()}-" in fsyncs[0][1]
 
 
 @pytest.mark.parametrize("mode,data", [("w", "x,y\n1,2\n"), ("wb", b"\x89PNG")])
@@ -64,8 +66,9 @@ def test_atomic_file(tmp_path, fsyncs, mode, data):
 def test_atomic_path_for_writers_that_open_the_file(tmp_path, fsyncs):
     path = tmp_path / "out.h5"
     with atomic_path(path) as tmp:
-        assert tmp == temp_path(path) and tmp.parent == tmp_path
-        with h5py.File(tmp, "w") as f:
+        assert tmp.parent == tmp_path and tmp.name.startswith(f".out.h5.tmp-{os.getpid()}-")
+        assert not tmp.exists()  # for the writer to create, exclusively
+        with h5py.File(tmp, "x") as f:
             f["x"] = np.arange(3)
     with h5py.File(path, "r") as f:
         assert f["x"][()].tolist() == [0, 1, 2]
@@ -129,9 +132,59 @@ def test_stale_temporary_files_of_dead_processes_are_removed(tmp_path):
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
                           capture_output=True, text=True, check=True).stdout.strip()
     stale = tmp_path / f".run.h5.tmp-{dead}"
-    live = tmp_path / f".run.h5.tmp-{os.getppid()}"
+    stale_random = tmp_path / f".run.h5.tmp-{dead}-0123456789abcdef"
+    live = tmp_path / f".run.h5.tmp-{os.getppid()}-0123456789abcdef"
     other = tmp_path / ".run.h5.tmp-notapid"
-    for p in (stale, live, other):
+    for p in (stale, stale_random, live, other):
         p.write_text("")
-    assert remove_stale_temp_files(path) == [stale]
+    assert sorted(remove_stale_temp_files(path)) == sorted([stale, stale_random])
     assert live.exists() and other.exists() and not stale.exists()
+
+
+def test_temporary_names_cannot_be_guessed():
+    names = {temp_path("/x/run.h5").name for _ in range(50)}
+    assert len(names) == 50
+    assert all(n.startswith(f".run.h5.tmp-{os.getpid()}-") for n in names)
+
+
+@pytest.mark.parametrize("form", ["text", "copy"])
+def test_a_planted_symlink_is_not_followed(tmp_path, monkeypatch, form):
+    """Someone who can write the directory plants a link under the temporary name (the name
+    is made predictable here to let them): the write refuses it, the link's target and the
+    old file are untouched, and no name is left behind."""
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious")
+    path = tmp_path / "out.txt"
+    path.write_text("old")
+    planted = tmp_path / ".out.txt.tmp-planted"
+    planted.symlink_to(victim)
+    monkeypatch.setattr("forcetopo._atomic.temp_path", lambda p: planted)
+    source = tmp_path / "source.txt"
+    source.write_text("new")
+    with pytest.raises(OSError) as caught:
+        if form == "text":
+            write_text_atomically(path, "new")
+        else:
+            copy_atomically(source, path)
+    assert caught.value.filename == str(path)  # the target is named, not the temporary file
+    assert victim.read_text() == "precious" and path.read_text() == "old"
+    assert planted.is_symlink()  # not ours: left alone, and never written through
+    planted.unlink()
+    assert _leftovers(tmp_path) == []
+
+
+def test_copy_atomically_makes_a_real_copy(tmp_path):
+    src, dst = tmp_path / "a.h5", tmp_path / "b.h5"
+    src.write_bytes(b"0123")
+    copy_atomically(src, dst)
+    assert dst.read_bytes() == b"0123" and not os.path.samefile(src, dst)
+    with open(src, "r+b") as fh:  # damage to the original in place does not reach the copy
+        fh.write(b"X")
+    assert dst.read_bytes() == b"0123" and _leftovers(tmp_path) == []
+
+
+def test_a_write_error_names_the_target_file(tmp_path, monkeypatch):
+    monkeypatch.setattr(os, "replace", _disk_full)
+    with pytest.raises(OSError) as caught:
+        write_bytes_atomically(tmp_path / "x.bin", b"1")
+    assert caught.value.errno == 28 and caught.value.filename == str(tmp_path / "x.bin")

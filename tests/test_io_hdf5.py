@@ -55,7 +55,7 @@ def test_round_trip_and_layout(tmp_path):
         assert update_run_file(path, snapshot=s) == k + 1
     run = read_run(path)
     assert run.config == {"n": 3, "dt": 0.02}
-    assert run.attrs["format"] == FORMAT_NAME and run.attrs["format_version"] == "1.2"
+    assert run.attrs["format"] == FORMAT_NAME and run.attrs["format_version"] == "%d.%d" % hdf5_module.FORMAT_VERSION
     assert run.attrs["rho_start"] == 0.6 and run.status == "running"
     for a, b in zip(run.snapshots, snaps):
         _assert_same(a, b)

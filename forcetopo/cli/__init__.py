@@ -10,6 +10,14 @@ The CLI is a thin shell over the public Python API. Each command lives in its ow
 
 Errors: :class:`forcetopo.errors.InputError` becomes ``Error: ...`` on stderr and exit code 2;
 any other :class:`forcetopo.errors.ForcetopoError` exit code 1; ``--debug`` shows tracebacks.
+I/O errors have one boundary here, for every command (:mod:`._io_errors`): an
+:class:`OSError` (a full disk, a file-size limit, a read-only directory, an unreadable file)
+and a :class:`MemoryError` become one ``Error:`` line naming the file and exit code 1.
+
+One writer per output directory: the commands that write a directory (``analyze``,
+``render``, ``solve``, ``detect``, ``compare``, ``figures``; ``import`` writes a file) hold
+its lock (:class:`forcetopo.ensemble.lock.DirectoryLock`) while they run
+(:mod:`._output_lock`); ``ensemble`` and ``reproduce`` take theirs themselves.
 
 Signals are handled here, once for every command (:func:`forcetopo._signals.command_signals`):
 SIGINT or SIGTERM anywhere outside a loop that checkpoints (those catch the first signal
@@ -39,8 +47,11 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "command", None):
         parser.print_help(sys.stderr)
         return 2
+    from ._io_errors import io_error_line
+    from ._output_lock import output_lock
+
     try:
-        with command_signals():
+        with command_signals(), output_lock(args):
             code = args.run(args)
     except KeyboardInterrupt as exc:
         name = getattr(exc, "signal", "SIGINT")
@@ -55,6 +66,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.debug:
             raise
         print(f"Error: {exc}", file=sys.stderr)
+        return 1
+    except (OSError, MemoryError) as exc:
+        if args.debug:
+            raise
+        print(f"Error: {io_error_line(exc)}", file=sys.stderr)
         return 1
     return int(code or 0)
 

@@ -2,24 +2,24 @@
 
 Every file is written under a temporary name and renamed, so a kill never leaves half a file;
 what remains is damage from outside: a disk or network filesystem that lost data, a copy cut
-short, an edit. Before a run file is resumed it is read back (its attributes, its checkpoint
-and its snapshots' table); if that fails, the realization resumes from the *previous good
-checkpoint*, a hard link ``.rNNNN.good.h5`` to the version of the run file that the last
-attempt started from or ended with (a hard link costs no space until the run file is replaced;
-it is removed once the realization is measured), or, without one, starts afresh. Either way
-the result is bit for bit that of an undisturbed run (runs are deterministic), and one line
-says what happened.
+short, an edit, a flipped bit. Before a run file is resumed or measured it is read back whole,
+every checksum checked (:func:`forcetopo.io.verify_run_file`); if that fails, the realization
+resumes from the *previous good checkpoint*, a copy ``.rNNNN.good.h5`` of the version of the
+run file that the last attempt started from or ended with (a real copy, so that damage to the
+run file in place cannot reach it; it is removed once the realization is measured), or,
+without one, starts afresh. Either way the result is bit for bit that of an undisturbed run
+(runs are deterministic), and one line says what happened.
 
-A measures file that does not read back is measured again from the run file
-(:func:`measures_problem`).
+A measures file that does not read back, or whose checksums fail, is measured again from the
+run file (:func:`measures_problem`); one of a newer major format version is refused
+(:class:`~forcetopo.errors.FormatVersionError`), not overwritten.
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
-from ..errors import FormatError
+from ..errors import FormatError, FormatVersionError
 
 __all__ = ["run_file_problem", "measures_problem", "good_path", "keep_good", "drop_good",
            "repair_run_file"]
@@ -32,34 +32,40 @@ def _one_line(exc: BaseException) -> str:
     return (text[:200] + "...") if len(text) > 200 else text or type(exc).__name__
 
 
-def _newer_format(path: Path) -> bool:
-    """A forcetopo run file of a newer major format version: not damage (upgrade instead)."""
+def _newer_format(path: Path, format_name: str | None = None,
+                  version: tuple[int, int] | None = None) -> bool:
+    """A forcetopo file (default: a run file) of a newer major format version: not damage
+    (upgrade instead)."""
     import h5py
 
     from ..io.hdf5 import FORMAT_NAME, FORMAT_VERSION
 
+    format_name = format_name or FORMAT_NAME
+    version = version or FORMAT_VERSION
     try:
         with h5py.File(path, "r") as f:
-            name, version = f.attrs.get("format"), f.attrs.get("format_version")
+            name, found = f.attrs.get("format"), f.attrs.get("format_version")
     except OSError:
         return False
     name = name.decode() if isinstance(name, bytes) else name
-    version = version.decode() if isinstance(version, bytes) else str(version)
+    found = found.decode() if isinstance(found, bytes) else str(found)
     try:
-        return name == FORMAT_NAME and int(version.split(".")[0]) > FORMAT_VERSION[0]
-    except ValueError:
+        return name == format_name and int(found.split(".")[0]) > version[0]
+    except (ValueError, AttributeError):
         return False
 
 
 def run_file_problem(path: str | Path) -> str:
-    """"" if the run file reads back, else one line saying why not."""
-    from ..io.hdf5 import read_checkpoint, read_run_attrs, snapshot_table
+    """"" if the run file reads back whole, every checksum checked, else one line saying why
+    not (a file of a newer major format version raises FormatVersionError)."""
+    from ..io.hdf5 import read_checkpoint, read_run_attrs, snapshot_table, verify_run_file
 
     path = Path(path)
     try:
         read_run_attrs(path)
         read_checkpoint(path)
         snapshot_table(path)
+        verify_run_file(path)
     except _DAMAGE as exc:
         if _newer_format(path):
             raise
@@ -67,10 +73,26 @@ def run_file_problem(path: str | Path) -> str:
     return ""
 
 
-def measures_problem(path: str | Path, read) -> str:
-    """"" if the measures file at ``path`` reads back with ``read``, else why not."""
+def measures_problem(path: str | Path, read, *, format_name: str | None = None,
+                     version: tuple[int, int] | None = None) -> str:
+    """"" if the measures file at ``path`` reads back with ``read`` and every checksum of it
+    holds, else why not (``format_name`` and ``version``: what ``read`` reads).
+
+    Raises
+    ------
+    FormatVersionError
+        A measures file of a newer major format version (refused, not redone).
+    """
+    from ..io._integrity import verify_hdf5
+
     try:
         read(path)
+        verify_hdf5(path)
+    except FormatVersionError as exc:
+        if format_name and version and _newer_format(Path(path), format_name, version):
+            raise FormatVersionError(f"{exc}, or move the file away to measure it again") \
+                from None
+        return _one_line(exc)
     except _DAMAGE as exc:
         return _one_line(exc)
     return ""
@@ -83,22 +105,29 @@ def good_path(run_path: str | Path) -> Path:
 
 
 def keep_good(run_path: str | Path) -> None:
-    """Remember the run file as it is now as the previous good one (a hard link; best
-    effort: without hard links there is no fallback but a fresh start)."""
-    from .._atomic import atomic_path
+    """Remember the run file as it is now as the previous good one: a copy, atomically (best
+    effort: without room for it there is no fallback but a fresh start)."""
+    from .._atomic import copy_atomically, remove_stale_temp_files
 
     run_path = Path(run_path)
+    good = good_path(run_path)
     try:
-        with atomic_path(good_path(run_path)) as tmp:
-            tmp.unlink(missing_ok=True)
-            os.link(run_path, tmp)
+        remove_stale_temp_files(good)  # e.g. left by a version that linked the file
+        copy_atomically(run_path, good)
     except OSError:
         pass
 
 
 def drop_good(run_path: str | Path) -> None:
+    """Remove the previous good copy (and any temporary file of it left behind)."""
+    from .._atomic import remove_stale_temp_files
+
     try:
         good_path(run_path).unlink()
+    except OSError:
+        pass
+    try:
+        remove_stale_temp_files(good_path(run_path))
     except OSError:
         pass
 

@@ -126,13 +126,16 @@ class DirectoryLock:
         Receives the one-line message when a stale lock is taken over (default: stderr).
     stale_seconds : float
         Age without refresh after which a lock held from another host is taken over [s].
+    name : str
+        The lock file's name in ``root`` (default :data:`LOCK_NAME`; a command writing one
+        file ``F`` locks ``.F.lock`` in its directory).
     """
 
     def __init__(self, root: str | Path, *, what: str = "ensemble directory",
                  say: Callable[[str], None] | None = None,
-                 stale_seconds: float = STALE_SECONDS) -> None:
+                 stale_seconds: float = STALE_SECONDS, name: str = LOCK_NAME) -> None:
         self.root = Path(root)
-        self.path = self.root / LOCK_NAME
+        self.path = self.root / name
         self.what = what
         self.say = say or (lambda line: print(line, file=sys.stderr, flush=True))
         self.stale_seconds = float(stale_seconds)
@@ -150,7 +153,7 @@ class DirectoryLock:
         self.release()
 
     def _key(self) -> str:
-        return str(self.root.resolve())
+        return str(self.root.resolve() / self.path.name)
 
     def acquire(self) -> None:
         """Take the lock, or take over a stale one, or raise :class:`DirectoryLocked`.
@@ -245,7 +248,7 @@ class DirectoryLock:
 
     def _take_over(self, other: LockHolder) -> bool:
         """Move the stale lock aside (atomically: of several processes one succeeds)."""
-        aside = self.root / f"{LOCK_NAME}.stale-{uuid.uuid4().hex[:12]}"
+        aside = self.root / f"{self.path.name}.stale-{uuid.uuid4().hex[:12]}"
         try:
             os.rename(self.path, aside)
         except OSError:

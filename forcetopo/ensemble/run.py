@@ -510,7 +510,9 @@ _UNWRITABLE_FIX = ("cannot write {}; the realizations stopped and keep their las
 
 
 def _unwritable(path: Path, exc: OSError) -> str:
-    return f"{str(path)!r} ({exc.strerror or exc})"
+    """The file that failed (the one the error names, else ``path``) and why."""
+    where = exc.filename if isinstance(getattr(exc, "filename", None), str) else path
+    return f"{str(where)!r} ({exc.strerror or exc})"
 
 
 # ----------------------------------------------------------------------------- reduce

@@ -13,6 +13,8 @@
 ``summary.csv`` has one row per grid point: ``quantity, rho_target, axis, x, mean, std, count``
 (``x`` is the threshold or the bin centre; empty for scalars), then rows for the derived
 curves and the three ρ_c values. Both files are written under a temporary name and renamed.
+Since 1.1 every dataset of ``summary.h5`` carries a Fletcher-32 checksum
+(:mod:`forcetopo.io._integrity`): a damaged file fails to read with ``FormatError``.
 
 ``write_summary(..., compact=True)`` (used by ``forcetopo.reproduce.export``) writes the same
 layout with float32 means, standard deviations and derived curves, small unsigned-integer
@@ -40,7 +42,7 @@ __all__ = ["SUMMARY_FORMAT", "SUMMARY_VERSION", "EnsembleSummary", "write_summar
            "read_summary", "summary_rows"]
 
 SUMMARY_FORMAT = "forcetopo-ensemble-summary"
-SUMMARY_VERSION = (1, 0)
+SUMMARY_VERSION = (1, 1)
 
 #: HDF5 dataset options: lossless compression (the summary's curves compress 3-5x).
 _COMPRESS = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
@@ -170,55 +172,57 @@ def write_summary(
     import h5py
 
     from .. import __version__
-    from .._atomic import atomic_path, write_text_atomically
+    from .._atomic import write_text_atomically
+    from ..io._integrity import create_dataset, write_hdf5
 
     path = Path(path)
     failed = dict(sorted((failed or {}).items()))
     used = [int(i) for i in reduction.indices]
     missing = [i for i in range(realizations) if i not in set(used) and i not in failed]
-    with atomic_path(path) as tmp:
-        # compact: one chunk per dataset and the newer, smaller object headers
-        # (HDF5 >= 1.10 reads them), so per-dataset overhead does not dominate a small file
-        with h5py.File(tmp, "w", **({"libver": ("v110", "latest")} if compact else {})) as f:
-            f.attrs["format"] = SUMMARY_FORMAT
-            f.attrs["format_version"] = f"{SUMMARY_VERSION[0]}.{SUMMARY_VERSION[1]}"
-            f.attrs["forcetopo_version"] = __version__
-            f.attrs["parameters"] = json.dumps(dict(parameters), sort_keys=True)
-            f.attrs["realizations"] = np.int64(realizations)
-            for name in ("rho_c_b0", "rho_c_z", "rho_c_z_no_rattlers"):
-                f.attrs[name] = np.float64(getattr(reduction, name))
-            f.attrs["notes"] = json.dumps(reduction.notes, sort_keys=True)
-            if compact:
-                f.attrs["compact"] = "float32"
-            values = np.float32 if compact else np.float64
-            g = f.create_group("grid")
-            for name in ("rho_target", "thresholds", "force_bins", "r_bins"):
-                g.create_dataset(name, data=np.asarray(getattr(reduction, name), np.float64))
-            for group, table in (("mean", reduction.mean), ("std", reduction.std),
-                                 ("count", reduction.count)):
-                grp = f.create_group(group)
-                for key, value in table.items():
-                    opts = dict(_COMPRESS)
-                    if compact:
-                        value = (_small_counts(value) if group == "count"
-                                 else np.asarray(value, dtype=np.float32))
-                        opts["chunks"] = value.shape if value.size else None
-                    grp.create_dataset(key, data=value, **opts).attrs["axis"] = \
-                        reduction.axes[key]
-            d = f.create_group("derived")
-            for name in ("span_fraction", "percolation_threshold", "fm", "b0_at_fm"):
-                data = np.asarray(getattr(reduction, name), values)
-                d.create_dataset(name, data=data,
-                                 **({**_COMPRESS, "chunks": data.shape} if compact and data.size
-                                    else {}))
-            r = f.create_group("realizations")
-            r.create_dataset("used", data=np.asarray(used, dtype=np.int64))
-            r.create_dataset("seeds", data=np.asarray([seeds[i] for i in used], dtype=np.int64))
-            r.create_dataset("failed", data=np.asarray(list(failed), dtype=np.int64))
-            r.create_dataset("failed_messages", data=[m.encode() for m in failed.values()],
-                             dtype=h5py.string_dtype())
-            r.create_dataset("missing", data=np.asarray(missing, dtype=np.int64))
-            f.flush()
+
+    def build(f) -> None:
+        f.attrs["format"] = SUMMARY_FORMAT
+        f.attrs["format_version"] = f"{SUMMARY_VERSION[0]}.{SUMMARY_VERSION[1]}"
+        f.attrs["forcetopo_version"] = __version__
+        f.attrs["parameters"] = json.dumps(dict(parameters), sort_keys=True)
+        f.attrs["realizations"] = np.int64(realizations)
+        for name in ("rho_c_b0", "rho_c_z", "rho_c_z_no_rattlers"):
+            f.attrs[name] = np.float64(getattr(reduction, name))
+        f.attrs["notes"] = json.dumps(reduction.notes, sort_keys=True)
+        if compact:
+            f.attrs["compact"] = "float32"
+        values = np.float32 if compact else np.float64
+        g = f.create_group("grid")
+        for name in ("rho_target", "thresholds", "force_bins", "r_bins"):
+            create_dataset(g, name, np.asarray(getattr(reduction, name), np.float64))
+        for group, table in (("mean", reduction.mean), ("std", reduction.std),
+                             ("count", reduction.count)):
+            grp = f.create_group(group)
+            for key, value in table.items():
+                opts = dict(_COMPRESS)
+                if compact:
+                    value = (_small_counts(value) if group == "count"
+                             else np.asarray(value, dtype=np.float32))
+                    opts["chunks"] = value.shape if value.size else None
+                if np.ndim(value) == 0:
+                    opts = {}
+                create_dataset(grp, key, value, **opts).attrs["axis"] = reduction.axes[key]
+        d = f.create_group("derived")
+        for name in ("span_fraction", "percolation_threshold", "fm", "b0_at_fm"):
+            data = np.asarray(getattr(reduction, name), values)
+            create_dataset(d, name, data, **({**_COMPRESS, "chunks": data.shape}
+                                             if compact and data.size else {}))
+        r = f.create_group("realizations")
+        create_dataset(r, "used", np.asarray(used, dtype=np.int64))
+        create_dataset(r, "seeds", np.asarray([seeds[i] for i in used], dtype=np.int64))
+        create_dataset(r, "failed", np.asarray(list(failed), dtype=np.int64))
+        create_dataset(r, "failed_messages", [m.encode() for m in failed.values()],
+                       dtype=h5py.string_dtype())
+        create_dataset(r, "missing", np.asarray(missing, dtype=np.int64))
+
+    # the HDF5 1.10 object format: checksummed metadata, and (compact) smaller object
+    # headers, so that per-dataset overhead does not dominate a small file
+    write_hdf5(path, build)
     if csv_path is not None:
         write_text_atomically(csv_path, _csv_text(reduction))
     return path
@@ -260,8 +264,10 @@ def read_summary(path: str | Path) -> EnsembleSummary:
         path = path / "summary.h5"
     if not path.exists():
         raise InputError(f"summary file {str(path)!r} not found; run forcetopo ensemble first")
+    from ..io._integrity import reading
+
     with open_checked(path, format_name=SUMMARY_FORMAT, version=SUMMARY_VERSION,
-                      what="forcetopo ensemble summary") as f:
+                      what="forcetopo ensemble summary") as f, reading(path):
         grid = {k: f["grid"][k][()] for k in f["grid"]}
         mean = {k: _as(ds[()], np.float64) for k, ds in f["mean"].items()}
         axes = {k: str(text(ds.attrs["axis"])) for k, ds in f["mean"].items()}

@@ -53,7 +53,7 @@ __all__ = [
 
 #: ``format`` root attribute of a per-realization measures file, and its version.
 MEASURES_FORMAT = "forcetopo-realization-measures"
-MEASURES_VERSION = (1, 0)
+MEASURES_VERSION = (1, 1)
 
 #: Exit status of a pool process stopped by SIGTERM after it checkpointed its run.
 SIGTERM_EXIT = 128 + 15
@@ -282,12 +282,23 @@ def _has_every_measure(f) -> bool:
     from ..measures import MEASURE_KEYS
 
     return "measures" in f and set(MEASURE_KEYS) <= set(f["measures"])
+
+
 def measures_file_damage(task: RealizationTask) -> str:
-    """One line if the task's measures file exists but does not read back ("" otherwise)."""
+    """One line if the task's measures file exists but does not read back, or a checksum of
+    it fails ("" otherwise).
+
+    Raises
+    ------
+    FormatVersionError
+        The file is of a newer major format version: refused, not overwritten (upgrade
+        forcetopo, or move the file away).
+    """
     path = Path(task.measures_path)
     if not path.is_file():
         return ""
-    problem = measures_problem(path, read_realization_measures)
+    problem = measures_problem(path, read_realization_measures, format_name=MEASURES_FORMAT,
+                               version=MEASURES_VERSION)
     return f"{path.name} is damaged ({problem}); realization measured again" if problem else ""
 
 
@@ -424,53 +435,47 @@ def _measure(task: RealizationTask, result: RealizationResult, beat=lambda: "") 
 def _write_measures(task: RealizationTask, stacks: dict[str, np.ndarray], targets: np.ndarray,
                     steps: np.ndarray, rhos: np.ndarray, *, friction: str, run_version: str,
                     result: RealizationResult) -> None:
-    import h5py
-
+    """Write the measures file: checksummed, built in memory, written in one atomic step."""
     from .. import __version__
     from .._atomic import remove_stale_temp_files
-    from .._atomic import replace_atomically as _replace_atomically
-    from .._atomic import temp_path as _temp_name
+    from ..io._integrity import create_dataset, write_hdf5
 
     path = Path(task.measures_path)
     remove_stale_temp_files(path)
-    tmp = _temp_name(path)
+
+    def build(f) -> None:
+        f.attrs["format"] = MEASURES_FORMAT
+        f.attrs["format_version"] = f"{MEASURES_VERSION[0]}.{MEASURES_VERSION[1]}"
+        f.attrs["forcetopo_version"] = __version__
+        f.attrs["run_forcetopo_version"] = run_version
+        f.attrs["index"] = np.int64(task.index)
+        f.attrs["seed"] = np.int64(task.config["seed"])
+        f.attrs["config"] = _config_json(task.config)
+        f.attrs["measure_params"] = _params_json(task.measure_params)
+        f.attrs["friction"] = friction
+        f.attrs["run_file"] = Path(task.run_path).name
+        f.attrs["resumed_from_step"] = np.int64(result.resumed_from_step)
+        f.attrs["sim_seconds"] = np.float64(result.sim_seconds)
+        f.attrs["measures_seconds"] = np.float64(result.measures_seconds)
+        f.attrs["worker"] = result.worker
+        create_dataset(f, "rho_target", targets)
+        create_dataset(f, "rho", rhos)
+        create_dataset(f, "step", steps)
+        g = f.create_group("measures")
+        for key, value in stacks.items():
+            if value.dtype == np.bool_:
+                value = value.astype(np.uint8)  # portable; read back as bool
+                create_dataset(g, key, value).attrs["bool"] = np.bool_(True)
+            else:
+                create_dataset(g, key, value)
+
     try:
-        with h5py.File(tmp, "w") as f:
-            f.attrs["format"] = MEASURES_FORMAT
-            f.attrs["format_version"] = f"{MEASURES_VERSION[0]}.{MEASURES_VERSION[1]}"
-            f.attrs["forcetopo_version"] = __version__
-            f.attrs["run_forcetopo_version"] = run_version
-            f.attrs["index"] = np.int64(task.index)
-            f.attrs["seed"] = np.int64(task.config["seed"])
-            f.attrs["config"] = _config_json(task.config)
-            f.attrs["measure_params"] = _params_json(task.measure_params)
-            f.attrs["friction"] = friction
-            f.attrs["run_file"] = Path(task.run_path).name
-            f.attrs["resumed_from_step"] = np.int64(result.resumed_from_step)
-            f.attrs["sim_seconds"] = np.float64(result.sim_seconds)
-            f.attrs["measures_seconds"] = np.float64(result.measures_seconds)
-            f.attrs["worker"] = result.worker
-            f.create_dataset("rho_target", data=targets)
-            f.create_dataset("rho", data=rhos)
-            f.create_dataset("step", data=steps)
-            g = f.create_group("measures")
-            for key, value in stacks.items():
-                if value.dtype == np.bool_:
-                    value = value.astype(np.uint8)  # portable; read back as bool
-                    g.create_dataset(key, data=value).attrs["bool"] = np.bool_(True)
-                else:
-                    g.create_dataset(key, data=value)
-            f.flush()
-        _replace_atomically(tmp, path)
+        write_hdf5(path, build)
     except OSError as exc:
-        tmp.unlink(missing_ok=True)
         cause = _storage_failure(exc)
         if cause is None:
             raise
         raise Unwritable(path, cause) from None
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 def read_realization_measures(path: str | Path) -> RealizationMeasures:
@@ -481,14 +486,17 @@ def read_realization_measures(path: str | Path) -> RealizationMeasures:
     FormatError, FormatVersionError
         Not such a file, or a newer major format version.
     """
+    from ..io._integrity import STRINGS_ATTRIBUTE, reading
+
     path = Path(path)
     with open_checked(path, format_name=MEASURES_FORMAT, version=MEASURES_VERSION,
-                      what="forcetopo realization measures file") as f:
+                      what="forcetopo realization measures file") as f, reading(path):
         values = {}
         for key, ds in f["measures"].items():
             data = ds[()]
             values[key] = data.astype(np.bool_) if ds.attrs.get("bool", False) else data
-        attrs = {k: text(v.item() if isinstance(v, np.generic) else v) for k, v in f.attrs.items()}
+        attrs = {k: text(v.item() if isinstance(v, np.generic) else v) for k, v in f.attrs.items()
+                 if k != STRINGS_ATTRIBUTE}
         return RealizationMeasures(
             index=int(f.attrs["index"]), seed=int(f.attrs["seed"]),
             rho_target=np.asarray(f["rho_target"][()], dtype=np.float64),

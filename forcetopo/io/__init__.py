@@ -16,6 +16,7 @@ from .hdf5 import (
     snapshot_count,
     snapshot_table,
     update_run_file,
+    verify_run_file,
 )
 from .snapshot import WALL_IDS, Snapshot
 
@@ -37,4 +38,5 @@ __all__ = [
     "update_run_file",
     "RunFileWriter",
     "read_provenance",
+    "verify_run_file",
 ]

@@ -6,11 +6,17 @@ attributes; one group per snapshot ``/snapshots/00000, 00001, ...``; an optional
 ``/checkpoint`` group holding the state a run resumes from.
 
 Crash safety: a file is never modified in place. Every change (new snapshot, checkpoint,
-status) is made on a copy under a temporary name in the same directory, flushed, ``fsync``-ed
-and renamed over the original (``os.replace`` is atomic on POSIX and Windows). A crash or
-``SIGKILL`` at any moment leaves either the old or the new file, never a corrupt one; at worst
-a stale ``.NAME.tmp-PID`` file remains next to it. Space freed by a replaced checkpoint is
-reused (HDF5 persistent free-space tracking), so the file does not grow with checkpoints.
+status) is made on a copy in memory, written under a temporary name in the same directory,
+flushed, ``fsync``-ed and renamed over the original (``os.replace`` is atomic on POSIX and
+Windows). A crash or ``SIGKILL`` at any moment leaves either the old or the new file, never a
+corrupt one; at worst a stale ``.NAME.tmp-PID-RANDOM`` file remains next to it. Space freed by
+a replaced checkpoint is reused (HDF5 persistent free-space tracking), so the file does not
+grow with checkpoints. A full disk is one :class:`OSError` naming the file (HDF5 writes only to
+memory, :mod:`._integrity`).
+
+Checksums (since 1.3): every dataset carries a Fletcher-32 checksum (scalars are stored in
+their checksummed object header); a damaged file fails to read with
+:class:`~forcetopo.errors.FormatError` naming it, and :func:`verify_run_file` reads all of it.
 """
 
 from __future__ import annotations
@@ -18,7 +24,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,9 +31,11 @@ from typing import Any, Iterator, Mapping, Sequence
 
 import numpy as np
 
-from .._atomic import atomic_path, remove_stale_temp_files, replace_atomically, temp_path
+from .._atomic import remove_stale_temp_files
 from ..errors import FormatError, InputError
 from ._format import open_hdf5_checked
+from ._integrity import (STRINGS_ATTRIBUTE, create_dataset, edit_hdf5, file_image, memory_file, reading,
+                         verify_hdf5, write_hdf5)
 from .snapshot import Snapshot
 
 __all__ = [
@@ -48,12 +55,13 @@ __all__ = [
     "remove_stale_temp_files",
     "RunFileWriter",
     "read_provenance",
+    "verify_run_file",
 ]
 
 #: Value of the root attribute ``format``.
 FORMAT_NAME = "forcetopo-simulation"
 #: Format version this module writes, ``(major, minor)``; it reads any ``1.x``.
-FORMAT_VERSION = (1, 2)
+FORMAT_VERSION = (1, 3)
 
 #: Snapshot datasets: name -> (dtype, trailing shape); the leading dimension is N or M.
 SNAPSHOT_DATASETS: dict[str, tuple[str, tuple[int, ...]]] = {
@@ -156,14 +164,15 @@ def create_run_file(
     forcetopo_version : str, optional
         Recorded as ``forcetopo_version``; default the running version.
     """
-    h5py = _h5py()
     path = Path(path)
-    with atomic_path(path) as tmp, h5py.File(tmp, "w", libver=("v110", "latest"),
-                                             fs_strategy="fsm", fs_persist=True) as f:
+
+    def build(f) -> None:
         _write_root_attrs(f, config, attrs, forcetopo_version)
         f.create_group("snapshots")
         if checkpoint is not None:
             _write_checkpoint(f, checkpoint)
+
+    write_hdf5(path, build, fs_persist=True)
     return path
 
 
@@ -193,7 +202,7 @@ def _write_snapshot(group, snap: Snapshot) -> None:
             data = data.reshape(4)
         elif trailing and data.size == 0:
             data = data.reshape((0,) + trailing)
-        group.create_dataset(name, data=data)
+        create_dataset(group, name, data)
 
 
 def _write_checkpoint(f, checkpoint: Checkpoint) -> None:
@@ -204,7 +213,7 @@ def _write_checkpoint(f, checkpoint: Checkpoint) -> None:
         _set_attr(g, name, value)
     eng = g.create_group("engine")
     for name, value in checkpoint.state.items():
-        eng.create_dataset(name, data=np.asarray(value))
+        create_dataset(eng, name, np.asarray(value))
 
 
 def update_run_file(
@@ -217,41 +226,44 @@ def update_run_file(
 ) -> int:
     """Append snapshots and/or replace the checkpoint and/or set root attributes, atomically.
 
-    Works on a copy under a temporary name and renames it over ``path`` only once everything
-    is written and flushed, so ``path`` is always a complete file. The cost is a copy of the
-    file, so callers batch snapshots (``snapshots=[...]``; ``snapshot`` appends just one,
-    before them).
+    Works on a copy in memory, written under a temporary name and renamed over ``path`` only
+    once everything is written and flushed, so ``path`` is always a complete file. The cost is
+    a copy of the file, so callers batch snapshots (``snapshots=[...]``; ``snapshot`` appends
+    just one, before them).
 
     Returns
     -------
     int
         The number of snapshots in the file afterwards.
+
+    Raises
+    ------
+    OSError
+        The file could not be written (``filename`` is ``path``); ``path`` is unchanged.
     """
-    h5py = _h5py()
     path = Path(path)
-    with atomic_path(path) as tmp:
-        shutil.copyfile(path, tmp)
-        with h5py.File(tmp, "r+") as f:
-            snaps = f["snapshots"]
-            for snap in ([snapshot] if snapshot is not None else []) + list(snapshots):
-                _write_snapshot(snaps.create_group(f"{len(snaps):05d}"), snap)
-            if checkpoint is not None:
-                _write_checkpoint(f, checkpoint)
-            for name, value in (attrs or {}).items():
-                _set_attr(f, name, value)
-            count = len(snaps)
-            f.flush()
-    return count
+
+    def edit(f) -> int:
+        snaps = f["snapshots"]
+        for snap in ([snapshot] if snapshot is not None else []) + list(snapshots):
+            _write_snapshot(snaps.create_group(f"{len(snaps):05d}"), snap)
+        if checkpoint is not None:
+            _write_checkpoint(f, checkpoint)
+        for name, value in (attrs or {}).items():
+            _set_attr(f, name, value)
+        return len(snaps)
+
+    return edit_hdf5(path, edit)
 
 
 class RunFileWriter:
     """Write a new run file snapshot by snapshot, made visible only when complete.
 
-    For files made in one pass (``forcetopo import``): snapshots go into a temporary file next
-    to ``path`` as they come (memory: one snapshot), the root attributes are written by
-    :meth:`finish`, which then renames the file over ``path`` atomically. If :meth:`finish` is
-    not reached (an exception, Ctrl-C), the temporary file is deleted and ``path`` is left as
-    it was.
+    For files made in one pass (``forcetopo import``): snapshots go into the file in memory as
+    they come (memory: the converted file), the root attributes are written by :meth:`finish`,
+    which then writes the file under a temporary name and renames it over ``path``
+    atomically. If :meth:`finish` is not reached (an exception, Ctrl-C), nothing is written and
+    ``path`` is left as it was.
 
     Examples
     --------
@@ -264,13 +276,11 @@ class RunFileWriter:
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
-        self._tmp = temp_path(self.path)
         self._file = None
         self.count = 0
 
     def __enter__(self) -> "RunFileWriter":
-        self._file = _h5py().File(self._tmp, "w", libver=("v110", "latest"), fs_strategy="fsm",
-                                 fs_persist=True)
+        self._file = memory_file(self.path, fs_persist=True)
         self._file.create_group("snapshots")
         return self
 
@@ -283,20 +293,22 @@ class RunFileWriter:
                provenance: Mapping[str, Any] | None = None,
                forcetopo_version: str | None = None) -> Path:
         """Write the root attributes (``provenance`` as JSON, since 1.2), close and rename."""
+        from .._atomic import write_bytes_atomically
+
         f = self._file
         _write_root_attrs(f, config, attrs, forcetopo_version)
         if provenance is not None:
             f.attrs["provenance"] = json.dumps(dict(provenance))
+        image = file_image(f)
         f.close()
         self._file = None
-        replace_atomically(self._tmp, self.path)
+        write_bytes_atomically(self.path, image)
         return self.path
 
     def __exit__(self, exc_type, exc, tb) -> None:
         if self._file is not None:
             self._file.close()
             self._file = None
-        self._tmp.unlink(missing_ok=True)
 
 
 # ----------------------------------------------------------------------------- reading
@@ -311,9 +323,10 @@ def _open(path: str | Path) -> Iterator[Any]:
     f = open_hdf5_checked(path, format_name=FORMAT_NAME, version=FORMAT_VERSION,
                           what="forcetopo simulation file")
     try:
-        if "snapshots" not in f or "config" not in f.attrs:
-            raise FormatError(f"{path!r} lacks the 'snapshots' group or 'config' attribute")
-        yield f
+        with reading(path):  # a checksum mismatch or damaged structure: FormatError
+            if "snapshots" not in f or "config" not in f.attrs:
+                raise FormatError(f"{path!r} lacks the 'snapshots' group or 'config' attribute")
+            yield f
     finally:
         f.close()
 
@@ -327,7 +340,7 @@ def _decode(value: Any) -> Any:
 
 
 def _root_attrs(f, path: str) -> tuple[dict[str, Any], dict[str, Any]]:
-    attrs = {k: _decode(v) for k, v in f.attrs.items() if k != "config"}
+    attrs = {k: _decode(v) for k, v in f.attrs.items() if k not in ("config", STRINGS_ATTRIBUTE)}
     try:
         config = json.loads(_decode(f.attrs["config"]))
     except (TypeError, ValueError):
@@ -430,6 +443,22 @@ def read_provenance(path: str | Path) -> dict[str, Any] | None:
         return json.loads(text)
     except (TypeError, ValueError):
         raise FormatError(f"{str(path)!r}: the 'provenance' attribute is not valid JSON") from None
+
+
+def verify_run_file(path: str | Path) -> None:
+    """Read all of a run file, checking its format and every checksum (files of format 1.3
+    on; older ones have none and pass if they read).
+
+    Raises
+    ------
+    InputError
+        The file is missing.
+    FormatError, FormatVersionError
+        Not a readable forcetopo run file of format 1.x, or damaged (naming the object).
+    """
+    with _open(path):
+        pass
+    verify_hdf5(path)
 
 
 def read_checkpoint(path: str | Path) -> Checkpoint | None:

@@ -199,7 +199,8 @@ def export_snapshots(run_file: str | Path, dest: str | Path, *,
             chosen = _nearest_indices(table, rhos)
             with h5py.File(tmp, "w", libver=("v110", "latest")) as out:
                 for k, v in src.attrs.items():
-                    out.attrs[k] = v
+                    if k != "checksum_strings":  # the source's digest: not this file's
+                        out.attrs[k] = v
                 out.attrs["exported_from"] = run_file.name
                 out.attrs["exported_snapshots"] = np.asarray(chosen, dtype=np.int64)
                 group = out.create_group("snapshots")

@@ -41,6 +41,7 @@ from ..io.hdf5 import (
     remove_stale_temp_files,
     snapshot_count,
     update_run_file,
+    verify_run_file,
 )
 from ..io.snapshot import Snapshot
 from .config import SimulationConfig
@@ -618,6 +619,7 @@ def resume_run(
     _check_run_options(threads=threads, flush_seconds=flush_seconds)
     path = Path(path)
     config_dict, attrs = read_run_attrs(path)
+    verify_run_file(path)  # every checksum: damage is refused, not carried forward
     status = attrs.get("status", "")
     count = snapshot_count(path)
     if status == "complete":

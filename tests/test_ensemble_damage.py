@@ -123,4 +123,8 @@ def test_repair_leaves_a_sound_file_alone(tiny_reference, tmp_path):
     run = tmp_path / "r0000.h5"
     shutil.copy(tiny_reference.out / "r0000.h5", run)
     assert repair_run_file(run) == ""
-    assert good_path(run).exists() and os.path.samefile(run, good_path(run))
+    good = good_path(run)
+    # a real copy (damage to the run file in place cannot reach it), and nothing left behind
+    assert good.read_bytes() == run.read_bytes() and not os.path.samefile(run, good)
+    assert repair_run_file(run) == ""  # again: replaces the copy, leaves no temporary file
+    assert sorted(p.name for p in tmp_path.iterdir()) == [good.name, run.name]

@@ -301,6 +301,11 @@ class _Converter:
             raise FormatError(f"{raw.where}: non-finite positions or radii at timestep "
                               f"{raw.step}")
         bulk = ~self.wall
+        if np.any(rad[bulk] <= 0):
+            k = int(np.flatnonzero(rad[bulk] <= 0)[0])
+            raise InputError(f"{raw.where}: disk radius {rad[bulk][k]:g} at timestep "
+                             f"{raw.step} (row {k} of the bulk disks); radii must be > 0: "
+                             "check the radius column")
         box = self._box(raw, pos, rad)
         contacts, fn_k, ft_k, force = self._contacts(raw, ids, pos, box)
         if self.force_scale is None and np.any(fn_k != 0):  # the first frame with contacts

@@ -32,6 +32,19 @@ def _truncate(path, keep=0.5):
         fh.truncate(int(size * keep))
 
 
+def _flip_a_byte(path, dataset):
+    """Flip one bit in the middle of the stored bytes of ``dataset`` (the file stays a
+    readable HDF5 file: only its checksum tells)."""
+    with h5py.File(path, "r") as f:
+        info = f[dataset].id.get_chunk_info(0)
+    at = info.byte_offset + info.size // 2
+    with open(path, "r+b") as fh:
+        fh.seek(at)
+        byte = fh.read(1)
+        fh.seek(at)
+        fh.write(bytes([byte[0] ^ 0x08]))
+
+
 def _copy_finished(tiny_reference, out):
     import shutil
 
@@ -39,13 +52,15 @@ def _copy_finished(tiny_reference, out):
     (out / ".lock").unlink(missing_ok=True)
 
 
-@pytest.mark.parametrize("damage", ["truncated", "format"])
+@pytest.mark.parametrize("damage", ["truncated", "format", "bit flip"])
 def test_a_damaged_measures_file_is_measured_again(tiny_reference, tmp_path, capsys, damage):
     out = tmp_path / "ens"
     _copy_finished(tiny_reference, out)
     target = out / "r0001.measures.h5"
     if damage == "truncated":
         _truncate(target)
+    elif damage == "bit flip":
+        _flip_a_byte(target, "measures/pdf")
     else:
         with h5py.File(target, "r+") as f:
             f.attrs["format_version"] = "x"
@@ -62,7 +77,7 @@ def test_a_damaged_measures_file_is_measured_again(tiny_reference, tmp_path, cap
     assert list(read_summary(out).reduction.indices) == [0, 1, 2]  # not counted twice
 
 
-@pytest.mark.parametrize("damage", ["truncated", "format"])
+@pytest.mark.parametrize("damage", ["truncated", "format", "bit flip"])
 def test_a_damaged_finished_run_file_is_simulated_again(tiny_reference, tmp_path, capsys,
                                                         damage):
     out = tmp_path / "ens"
@@ -70,6 +85,8 @@ def test_a_damaged_finished_run_file_is_simulated_again(tiny_reference, tmp_path
     (out / "r0002.measures.h5").unlink()
     if damage == "truncated":
         _truncate(out / "r0002.h5", 0.3)
+    elif damage == "bit flip":  # a snapshot's velocities, as a resumed copy would carry it
+        _flip_a_byte(out / "r0002.h5", "snapshots/00001/velocities")
     else:  # readable HDF5 that fails the run file's format check
         with h5py.File(out / "r0002.h5", "r+") as f:
             f.attrs["format_version"] = "x"
@@ -128,3 +145,18 @@ def test_repair_leaves_a_sound_file_alone(tiny_reference, tmp_path):
     assert good.read_bytes() == run.read_bytes() and not os.path.samefile(run, good)
     assert repair_run_file(run) == ""  # again: replaces the copy, leaves no temporary file
     assert sorted(p.name for p in tmp_path.iterdir()) == [good.name, run.name]
+
+
+def test_a_measures_file_of_a_newer_version_is_refused_not_overwritten(tiny_reference, tmp_path):
+    from forcetopo.errors import FormatVersionError
+
+    out = tmp_path / "ens"
+    _copy_finished(tiny_reference, out)
+    target = out / "r0001.measures.h5"
+    with h5py.File(target, "r+") as f:
+        f.attrs["format_version"] = "2.0"
+    before = target.read_bytes()
+    with pytest.raises(FormatVersionError, match="upgrade forcetopo.*move the file away"):
+        run_ensemble(TINY, out, realizations=3, workers=1, thresholds=THRESHOLDS,
+                     progress=False)
+    assert target.read_bytes() == before

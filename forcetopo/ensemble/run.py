@@ -272,11 +272,42 @@ def _normalize_parameters(params: Mapping[str, Any]) -> dict[str, Any]:
     return {**params, "config": full}
 
 
+def expected_image_pixels(config, resolution: float) -> float:
+    """Expected pixels of the force image of the first measured snapshot (:func:`check_image_size`)."""
+    area = config.n * math.pi * 0.25 * (1.0 + config.rp ** 2 / 12.0)
+    side = math.sqrt(area / config.rho_min) * float(resolution) + 2.0
+    return side * side
+
+
+def check_image_size(config, resolution: float) -> None:
+    """Refuse, before anything is simulated, a ``resolution`` whose force images of the
+    first measured snapshot (the largest box, at ``rho_min``) exceed the image limit.
+
+    The box's inner area at packing fraction rho is the disks' area over rho; the disks'
+    expected area is ``n pi E[r^2]`` with radii uniform in ``0.5 (1 +- rp/2)`` [d_ave], so
+    ``E[r^2] = 0.25 (1 + rp^2 / 12)``. The estimate is of a square box with a pixel of margin
+    on each side [pixels].
+    """
+    from ..raster import DEFAULT_MAX_PIXELS
+
+    area = config.n * math.pi * 0.25 * (1.0 + config.rp ** 2 / 12.0)
+    pixels = expected_image_pixels(config, resolution)
+    if pixels > DEFAULT_MAX_PIXELS:
+        most = math.floor((math.sqrt(DEFAULT_MAX_PIXELS) - 2.0)
+                          / math.sqrt(area / config.rho_min) * 10) / 10
+        raise InputError(
+            f"resolution={resolution:g} gives force images of about {pixels / 1e6:.0f} "
+            f"million pixels for n={config.n} disks at rho_min={config.rho_min:g}, above the "
+            f"limit of {DEFAULT_MAX_PIXELS / 1e6:.0f} million: give resolution={most:g} or "
+            "less, or fewer disks (checked before anything is simulated)")
+
+
 def _prepare_member(config, layout: EnsembleLayout, *, realizations: int, seed: int,
                     measure_params: dict, sweep: dict | None, flush_seconds: float,
                     hang_seconds: float | None = None) -> _Member:
     from .. import __version__
 
+    check_image_size(config, measure_params["resolution"])
     base = config.to_dict()
     base.pop("seed")
     parameters = {"config": base, "root_seed": int(seed), **measure_params, "sweep": sweep}

@@ -35,3 +35,30 @@ def image_2d(name: str, value) -> np.ndarray:
     if image.ndim != 2:
         raise InputError(f"{name} must have shape (H, W), got {image.shape}")
     return image
+
+
+def check_disks_in_photo(centers: np.ndarray, radii: np.ndarray, shape: tuple[int, int],
+                         where: str) -> None:
+    """Given disks fit the photo, checked before anything is allocated for them: finite
+    centres ``(row, col)`` inside the ``(H, W)`` photo and radii ``0 < r <= max(H, W) / 2``
+    [pixels] (a disk wider than the photo cannot be one of its disks, and its pixels would
+    be allocated for nothing)."""
+    centers = np.asarray(centers, dtype=np.float64).reshape(-1, 2)
+    radii = np.asarray(radii, dtype=np.float64).reshape(-1)
+    height, width = shape
+    if centers.shape[0] != radii.size:
+        raise InputError(f"{where}: {centers.shape[0]} centres but {radii.size} radii; give "
+                         "one radius per disk")
+    bad = ~np.isfinite(radii) | (radii <= 0) | (radii > max(height, width) / 2)
+    if np.any(bad):
+        k = int(np.flatnonzero(bad)[0])
+        raise InputError(f"{where}: disk {k} has radius {radii[k]:g} px, which does not fit the "
+                         f"{width} x {height} photo; give radii in (0, {max(height, width) / 2:g}] "
+                         "[pixels]")
+    rows, cols = centers[:, 0], centers[:, 1]
+    outside = ~(np.isfinite(rows) & np.isfinite(cols) & (rows >= -0.5) & (rows <= height - 0.5)
+                & (cols >= -0.5) & (cols <= width - 0.5))
+    if np.any(outside):
+        k = int(np.flatnonzero(outside)[0])
+        raise InputError(f"{where}: disk {k}'s centre (row {rows[k]:g}, column {cols[k]:g}) is "
+                         f"outside the {width} x {height} photo; give centres inside it [pixels]")

@@ -194,6 +194,10 @@ def read_photo_disks(path: str, *, channel: str, centers: str | os.PathLike | No
         if found[1].size == 0:
             raise InputError(f"{path}: no disks detected; widen radius_range=, raise "
                              "sensitivity= or give centers=")
+    if centers is not None or disks is not None:  # given: checked before any allocation
+        from ._validation import check_disks_in_photo
+
+        check_disks_in_photo(found[0], found[1], intensity.shape, path)
     return intensity, found[0], found[1]
 
 

@@ -1,6 +1,8 @@
-"""Chaos (slow): workers killed, stopped and left stopped, finished files damaged, the
-coordinator itself killed and restarted at random; the ensemble must end with exactly the
-summary of an undisturbed run (every dataset of summary.h5 byte for byte)."""
+"""Chaos (slow): workers killed, stopped and left stopped, finished and in-progress files
+truncated or overwritten with 1 KiB of noise in the middle, a full disk (a file-size limit on
+a round's processes), a second coordinator on the same directory, the coordinator itself
+killed and restarted at random; the ensemble must end with exactly the summary of an
+undisturbed run (every dataset of summary.h5 byte for byte)."""
 
 import os
 import random
@@ -24,10 +26,25 @@ ARGS = ["--preset", "poly-kinetic", *cli_flags(SLOW_FLAGS), "--thresholds", "0:3
         "--retries", "50"]
 
 
-def _ensemble(out, **kw):
-    return subprocess.Popen([sys.executable, "-m", "forcetopo", "ensemble", *ARGS, "--out",
-                             str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, **kw)
+#: Run the command with a file-size limit [bytes] (argv[1]) on its process tree.
+_LIMITED = ("import resource, sys; limit = int(sys.argv[1]); "
+            "resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit)); "
+            "from forcetopo.cli import main; sys.exit(main(sys.argv[2:]))")
+
+
+def _ensemble(out, limit=None, **kw):
+    head = ([sys.executable, "-m", "forcetopo"] if limit is None
+            else [sys.executable, "-c", _LIMITED, str(limit)])
+    return subprocess.Popen([*head, "ensemble", *ARGS, "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+
+
+def _noise(path, rng):
+    """The reproducer of silent damage: 1 KiB of random bytes in the middle, in place."""
+    size = os.path.getsize(path)
+    with open(path, "r+b") as fh:
+        fh.seek(size // 2)
+        fh.write(bytes(rng.getrandbits(8) for _ in range(1024)))
 
 
 def _datasets(path):
@@ -63,17 +80,24 @@ def test_chaos_ends_with_the_undisturbed_summary(tmp_path):
     events = []
     try:
         for round_ in range(40):
-            proc = _ensemble(out)
+            full = rng.random() < 0.15  # a round on a "full disk"
+            proc = _ensemble(out, limit=rng.choice([20_000, 150_000, 400_000]) if full else None)
             deadline = time.monotonic() + rng.uniform(2.0, 8.0)
             while time.monotonic() < deadline and proc.poll() is None:
                 time.sleep(0.2)
             if proc.poll() is not None:  # finished this round
-                proc.communicate()
-                if proc.returncode == 0:
+                _, err = proc.communicate()
+                if full and proc.returncode != 0:  # one line naming the file, nothing else
+                    events.append("full-disk")
+                    lines = err.strip().splitlines()
+                    assert proc.returncode == 1 and len(lines) == 1, err
+                    assert lines[0].startswith("Error: ") and "File too large" in lines[0], err
+                    assert not list(out.glob(".*.tmp-*")), list(out.iterdir())
+                if proc.returncode == 0 and not full:
                     break
                 continue
-            action = rng.choice(["kill-worker", "stop-worker", "damage", "kill-coordinator",
-                                 "term-coordinator"])
+            action = rng.choice(["kill-worker", "stop-worker", "damage", "noise",
+                                 "second-writer", "kill-coordinator", "term-coordinator"])
             events.append(action)
             pids = _running_workers(out)
             if action == "kill-worker" and pids:
@@ -88,6 +112,17 @@ def test_chaos_ends_with_the_undisturbed_summary(tmp_path):
                     victim = rng.choice(files)
                     with open(victim, "r+b") as fh:
                         fh.truncate(os.path.getsize(victim) // 2)
+            elif action == "noise":  # finished or in-progress files: checksums must tell
+                files = sorted(out.glob("r*.measures.h5")) + sorted(out.glob("r[0-9]*[0-9].h5"))
+                if files:
+                    _noise(rng.choice(files), rng)
+            elif action == "second-writer":  # refused at once, naming the holder
+                second = _ensemble(out)
+                _, err = second.communicate(timeout=300)
+                lines = err.strip().splitlines()
+                if proc.poll() is None:  # (the first may have just finished)
+                    assert second.returncode == 2 and len(lines) == 1, err
+                    assert "is in use by another forcetopo command" in lines[0], err
             elif action == "kill-coordinator":
                 proc.kill()
             elif action == "term-coordinator":

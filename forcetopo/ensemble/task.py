@@ -36,6 +36,7 @@ import numpy as np
 
 from .._signals import watching
 from ..errors import ForcetopoError, InputError, SimulationError
+from ..io._integrity import DamagedFileError
 from ._h5 import open_checked, text
 from .damage import drop_good, keep_good, measures_problem, repair_run_file
 from .heartbeat import Beating, Superseded
@@ -536,12 +537,21 @@ def run_realization(task: RealizationTask) -> RealizationResult:
         with watching(poll):
             status = _simulate(task, result)
         if status == "complete":
+            from .damage import run_file_problem
+
+            problem = run_file_problem(task.run_path)  # damaged while it ran: not measured
+            if problem:
+                raise DamagedFileError(f"{Path(task.run_path).name} is damaged ({problem}); "
+                                       "the next attempt resumes it from its previous good "
+                                       "checkpoint")
             _measure(task, result, beating.beat)
             drop_good(task.run_path)
     except Unwritable as exc:  # a full disk: not this realization's fault, and not retried
         result.status, result.retryable, result.error = "failed", False, str(exc)
         result.unwritable = exc.where
     except Superseded as exc:  # declared hung and replaced: the files are the other's now
+        result.status, result.retryable, result.error = "failed", True, str(exc)
+    except DamagedFileError as exc:  # damage from outside: the next attempt repairs the file
         result.status, result.retryable, result.error = "failed", True, str(exc)
     except SimulationError as exc:  # deterministic: another attempt blows up the same way
         result.status, result.retryable, result.error = "failed", False, str(exc)

@@ -38,7 +38,7 @@ import numpy as np
 
 from ..errors import FormatError
 
-__all__ = ["LIBVER", "STRINGS_ATTRIBUTE", "seal", "create_dataset", "verify_hdf5", "write_hdf5", "edit_hdf5", "reading",
+__all__ = ["DamagedFileError", "LIBVER", "STRINGS_ATTRIBUTE", "seal", "create_dataset", "verify_hdf5", "write_hdf5", "edit_hdf5", "reading",
            "damaged", "memory_file", "file_image"]
 
 #: The HDF5 object format of every file written (checksummed metadata).
@@ -74,13 +74,19 @@ def create_dataset(group, name: str, data: Any, **options: Any):
     return group.create_dataset(name, data=array, fletcher32=True, **options)
 
 
+class DamagedFileError(FormatError):
+    """A forcetopo file that fails a checksum or structure check when read (a
+    :class:`~forcetopo.errors.FormatError`): damage from outside, not a wrong input kind."""
+
+
 def damaged(path: str | os.PathLike, exc: BaseException, where: str = "") -> FormatError:
-    """The :class:`FormatError` of a file that does not read back (``exc``: HDF5's error)."""
+    """The :class:`DamagedFileError` of a file that does not read back (``exc``: HDF5's
+    error)."""
     reason = " ".join(str(exc).split()) or type(exc).__name__
     if len(reason) > 160:
         reason = reason[:160] + "..."
     at = f" in {where}" if where else ""
-    return FormatError(f"{os.fspath(path)!r} is damaged{at} ({reason}); a checksum or "
+    return DamagedFileError(f"{os.fspath(path)!r} is damaged{at} ({reason}); a checksum or "
                        "structure check failed: restore the file or make it again")
 
 

@@ -77,14 +77,16 @@ def test_missing_and_foreign_files(tmp_path):
 def test_failed_write_leaves_the_old_summary(tmp_path, reduction, monkeypatch):
     path = write_summary(tmp_path / "summary.h5", reduction, parameters={"v": 1}, realizations=4,
                          seeds=[1, 2, 3, 4])
-    import forcetopo._atomic as atomic
+    import os
 
     def boom(tmp, dest):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(atomic, "replace_atomically", boom)
-    with pytest.raises(OSError):
+    monkeypatch.setattr(os, "replace", boom)  # the rename of the finished temporary file
+    with pytest.raises(OSError) as caught:
         write_summary(path, reduction, parameters={"v": 2}, realizations=4, seeds=[1, 2, 3, 4])
+    monkeypatch.undo()
+    assert caught.value.filename == str(path)  # the error names the summary
     assert read_summary(path).parameters == {"v": 1}
     assert not [p for p in tmp_path.iterdir() if ".tmp-" in p.name]
     assert math.isfinite(read_summary(path).rho_c_z)

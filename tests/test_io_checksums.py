@@ -103,3 +103,19 @@ def test_files_without_checksums_still_read_and_verify(tmp_path):
     assert not any(f for f, _, _ in _datasets(path).values())
     verify_run_file(path)
     assert len(read_run(path).snapshots) == 2
+
+
+def test_an_edit_of_a_string_is_caught_unless_resealed(tmp_path):
+    """Text lives in HDF5's global heap without a checksum: the file's digest of its strings
+    catches a change there (here made through h5py, as a flipped bit in a string would be),
+    and reseal records an edit made on purpose."""
+    from forcetopo.io import reseal
+
+    path = _run_file(tmp_path)
+    with h5py.File(path, "r+") as f:
+        f.attrs["status"] = "complete"
+    with pytest.raises(FormatError, match="is damaged in its strings"):
+        verify_run_file(path)
+    assert read_run(path).status == "complete"  # readers still read it
+    reseal(path)
+    verify_run_file(path)

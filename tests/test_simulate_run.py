@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from forcetopo.errors import ForcetopoError, FormatError, InputError, SimulationError
-from forcetopo.io import read_checkpoint, read_run, read_snapshot
+from forcetopo.io import read_checkpoint, read_run, read_snapshot, reseal
 from forcetopo.simulate import run as run_module
 from forcetopo.simulate.config import SimulationConfig
 from forcetopo.simulate.initial import InitialState
@@ -382,6 +382,7 @@ def test_resume_by_another_version_warns(tmp_path, monkeypatch):
     assert summary.status == "interrupted"
     with h5py.File(path, "r+") as f:
         f.attrs["forcetopo_version"] = "0.0.1"
+    reseal(path)  # an edit on purpose: its strings' checksum recorded again
     with pytest.warns(UserWarning, match=r"started by forcetopo 0.0.1, this is .*bit-identical"):
         assert resume_run(path, progress=False).complete
 

@@ -17,6 +17,7 @@ from .hdf5 import (
     snapshot_table,
     update_run_file,
     verify_run_file,
+    reseal,
 )
 from .snapshot import WALL_IDS, Snapshot
 
@@ -39,4 +40,5 @@ __all__ = [
     "RunFileWriter",
     "read_provenance",
     "verify_run_file",
+    "reseal",
 ]

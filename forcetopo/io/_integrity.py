@@ -39,7 +39,7 @@ import numpy as np
 from ..errors import FormatError
 
 __all__ = ["DamagedFileError", "LIBVER", "STRINGS_ATTRIBUTE", "seal", "create_dataset", "verify_hdf5", "write_hdf5", "edit_hdf5", "reading",
-           "damaged", "memory_file", "file_image"]
+           "damaged", "memory_file", "file_image", "reseal"]
 
 #: The HDF5 object format of every file written (checksummed metadata).
 LIBVER = ("v110", "latest")
@@ -98,7 +98,11 @@ def reading(path: str | os.PathLike, where: str = "") -> Iterator[None]:
         yield
     except FormatError:
         raise
-    except (OSError, KeyError, RuntimeError) as exc:
+    except OSError as exc:
+        if exc.errno is not None or "errno = " in str(exc):
+            raise  # the system refused something (a write in the body, a full disk): no damage
+        raise damaged(path, exc, where) from None
+    except (KeyError, RuntimeError) as exc:
         raise damaged(path, exc, where) from None
 
 
@@ -247,6 +251,14 @@ def write_hdf5(path: str | os.PathLike, build: Callable[[Any], Any], *,
         image = file_image(f)
     write_bytes_atomically(path, image)
     return result
+
+
+def reseal(path: str | os.PathLike) -> None:
+    """Record the strings' checksum of an HDF5 file edited on purpose with another tool
+    (h5py, ``h5edit``), so that where forcetopo verifies the file (a resume, an ensemble's
+    reuse) the edit is not taken for damage; the file is rewritten atomically. Checksums of
+    datasets are kept by HDF5 itself on any edit."""
+    edit_hdf5(path, lambda f: None)
 
 
 def edit_hdf5(path: str | os.PathLike, edit: Callable[[Any], Any]) -> Any:

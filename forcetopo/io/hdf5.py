@@ -34,6 +34,7 @@ import numpy as np
 from .._atomic import remove_stale_temp_files
 from ..errors import FormatError, InputError
 from ._format import open_hdf5_checked
+from ._integrity import reseal
 from ._integrity import (STRINGS_ATTRIBUTE, create_dataset, edit_hdf5, file_image, memory_file, reading,
                          verify_hdf5, write_hdf5)
 from .snapshot import Snapshot
@@ -56,6 +57,7 @@ __all__ = [
     "RunFileWriter",
     "read_provenance",
     "verify_run_file",
+    "reseal",
 ]
 
 #: Value of the root attribute ``format``.

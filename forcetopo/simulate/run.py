@@ -619,7 +619,6 @@ def resume_run(
     _check_run_options(threads=threads, flush_seconds=flush_seconds)
     path = Path(path)
     config_dict, attrs = read_run_attrs(path)
-    verify_run_file(path)  # every checksum: damage is refused, not carried forward
     status = attrs.get("status", "")
     count = snapshot_count(path)
     if status == "complete":
@@ -633,6 +632,7 @@ def resume_run(
     checkpoint = read_checkpoint(path)
     if checkpoint is None:
         raise FormatError(f"run file {str(path)!r} has no checkpoint to resume from")
+    verify_run_file(path)  # every checksum: damage is refused, not carried forward
     from .. import __version__
 
     written_by = attrs.get("forcetopo_version", "")

@@ -183,38 +183,40 @@ def export_snapshots(run_file: str | Path, dest: str | Path, *,
     rhos : sequence of float
         Packing fractions; the nearest packing-fraction snapshot of each is kept (once).
     """
-    import h5py
-
+    from ..io._integrity import write_hdf5
     from ..io.hdf5 import SNAPSHOT_DATASETS, _open, _snapshot_names
 
     run_file, dest = Path(run_file), Path(dest)
     dest.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(dest) as tmp:
-        with _open(run_file) as src:
-            names = _snapshot_names(src)
-            if not names:
-                raise InputError(f"{str(run_file)!r} holds no snapshots to export")
-            snaps = src["snapshots"]
-            table = [dict(snaps[n].attrs) for n in names]
-            chosen = _nearest_indices(table, rhos)
-            with h5py.File(tmp, "w", libver=("v110", "latest")) as out:
-                for k, v in src.attrs.items():
-                    if k != "checksum_strings":  # the source's digest: not this file's
-                        out.attrs[k] = v
-                out.attrs["exported_from"] = run_file.name
-                out.attrs["exported_snapshots"] = np.asarray(chosen, dtype=np.int64)
-                group = out.create_group("snapshots")
-                for j, i in enumerate(chosen):
-                    g_src = snaps[names[i]]
-                    g = group.create_group(f"{j:05d}")
-                    for k, v in g_src.attrs.items():
-                        g.attrs[k] = v
-                    for name, (dtype, _) in SNAPSHOT_DATASETS.items():
-                        data = g_src[name][()]
-                        if name in _FLOAT32_SNAPSHOT:
-                            data = data.astype(np.float32)
-                        opts = _COMPRESS if data.size > 16 else {}
-                        g.create_dataset(name, data=data, **opts)
+
+    with _open(run_file) as src:  # written in memory, put on disk in one write
+        names = _snapshot_names(src)
+        if not names:
+            raise InputError(f"{str(run_file)!r} holds no snapshots to export")
+        snaps = src["snapshots"]
+        table = [dict(snaps[n].attrs) for n in names]
+        chosen = _nearest_indices(table, rhos)
+
+        def build(out) -> None:
+            for k, v in src.attrs.items():
+                if k != "checksum_strings":  # the source's digest: not this file's
+                    out.attrs[k] = v
+            out.attrs["exported_from"] = run_file.name
+            out.attrs["exported_snapshots"] = np.asarray(chosen, dtype=np.int64)
+            group = out.create_group("snapshots")
+            for j, i in enumerate(chosen):
+                g_src = snaps[names[i]]
+                g = group.create_group(f"{j:05d}")
+                for k, v in g_src.attrs.items():
+                    g.attrs[k] = v
+                for name, (dtype, _) in SNAPSHOT_DATASETS.items():
+                    data = g_src[name][()]
+                    if name in _FLOAT32_SNAPSHOT:
+                        data = data.astype(np.float32)
+                    opts = _COMPRESS if data.size > 16 else {}
+                    g.create_dataset(name, data=data, **opts)
+
+        write_hdf5(dest, build)
     return dest
 
 

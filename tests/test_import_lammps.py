@@ -60,7 +60,7 @@ def test_committed_sample_matches_the_dumped_numbers(tmp_path):
     assert result.snapshots == 2 and result.n == 16 and not result.warnings
     atoms, contacts = _plain_frames()
     run = _check_against_dump(out, atoms, contacts)
-    assert run.attrs["format_version"] == "1.2" and run.status == "complete"
+    assert run.attrs["format_version"] == "1.3" and run.status == "complete"
     snap = run.snapshots[-1]
     # wall rows of unit disks: the box from the walls is their centre lines -/+ 0.5, so the
     # file's wall centre lines are the rows' centre lines (lammps_input.wall_disk_rows)

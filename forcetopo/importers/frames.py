@@ -475,6 +475,11 @@ class _Converter:
             raise FormatError(f"{raw.where}: timestep {raw.step} is "
                               f"{'' if self.periodic else 'not '}periodic in x and y unlike "
                               "the first frame; frames must share the box's periodicity")
+        if np.any(rad[bulk] <= 0):
+            k = int(np.flatnonzero(rad[bulk] <= 0)[0])
+            raise InputError(f"{raw.where}: disk radius {rad[bulk][k]:g} at timestep "
+                             f"{raw.step} (row {k} of the bulk disks); radii must be > 0: "
+                             "check the radius column")
         box = self._box(raw, pos, rad)
         if self.periodic:  # every centre inside the cell [x0, x1) x [y0, y1)
             pos = pos.copy()

@@ -16,6 +16,8 @@ from .hdf5 import (
     snapshot_count,
     snapshot_table,
     update_run_file,
+    verify_run_file,
+    reseal,
 )
 from .snapshot import WALL_IDS, Snapshot
 
@@ -37,4 +39,6 @@ __all__ = [
     "update_run_file",
     "RunFileWriter",
     "read_provenance",
+    "verify_run_file",
+    "reseal",
 ]

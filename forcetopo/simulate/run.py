@@ -41,6 +41,7 @@ from ..io.hdf5 import (
     remove_stale_temp_files,
     snapshot_count,
     update_run_file,
+    verify_run_file,
 )
 from ..io.snapshot import Snapshot
 from .config import SimulationConfig
@@ -631,6 +632,7 @@ def resume_run(
     checkpoint = read_checkpoint(path)
     if checkpoint is None:
         raise FormatError(f"run file {str(path)!r} has no checkpoint to resume from")
+    verify_run_file(path)  # every checksum: damage is refused, not carried forward
     from .. import __version__
 
     written_by = attrs.get("forcetopo_version", "")

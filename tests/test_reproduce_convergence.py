@@ -213,8 +213,8 @@ def test_tiny_study_fills_the_claims_column(tiny_study, tiny_reproduction, tmp_p
 
     root, _, _ = tiny_study
     md = tmp_path / "doc.md"
-    md.write_text("<!-- convergence -->\nold\n<!-- /convergence -->\n\n"
-                  "<!-- claims -->\nold\n<!-- /claims -->\n")
+    md.write_text("<!-- convergence -->\nSTALE-SECTION\n<!-- /convergence -->\n\n"
+                  "<!-- claims -->\nSTALE-SECTION\n<!-- /claims -->\n")
     assert C.main([str(tiny_reproduction), "--fill", str(md)]) == 0  # no study: not run
     text = md.read_text()
     assert "| at the paper's parameters |" in text and "Results pending" in text
@@ -223,7 +223,7 @@ def test_tiny_study_fills_the_claims_column(tiny_study, tiny_reproduction, tmp_p
     assert C.main([str(tiny_reproduction), "--fill", str(md), "--convergence",
                    str(root / "data")]) == 0
     text = md.read_text()
-    assert "old" not in text and "Results pending" not in text
+    assert "STALE-SECTION" not in text and "Results pending" not in text
     assert "convergence-vc.png" in text and "| poly-kinetic | ρ_c from Z(ρ) |" in text
     row = next(line for line in text.splitlines() if "ρ_c(B0) and Z(ρ) occur" in line
                or "inflection points of B0" in line)

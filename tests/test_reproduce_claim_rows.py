@@ -96,6 +96,10 @@ def test_quarter_to_half_a_wall_diameter_is_a_factor_1_02_to_1_07():
     # factor 1.02-1.07 at N = 1000-2000" (ρ ≈ 0.85)
     factors = [D.rho_factor(0.85, geometry(n), s) for n in (1000, 2000) for s in (0.25, 0.5)]
     assert 1.02 <= min(factors) and max(factors) <= 1.07
+    # the closed form: ρ/ρ_δ = ((L_in + 2 δ d_w) / L_in)² with L_in = √(A/ρ)
+    for n in (1000, 2000):
+        side = math.sqrt(geometry(n).area / 0.85)
+        assert D.rho_factor(0.85, geometry(n), 0.5) == pytest.approx(((side + 1.0) / side) ** 2)
     assert D.rho_factor(0.85, geometry(1000), 0.5) > D.rho_factor(0.85, geometry(2000), 0.5)
     # inward moves raise ρ: the factor is below 1
     assert D.rho_factor(0.85, geometry(1000), -0.25) < 1

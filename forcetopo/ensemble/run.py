@@ -272,10 +272,15 @@ def _normalize_parameters(params: Mapping[str, Any]) -> dict[str, Any]:
     return {**params, "config": full}
 
 
+def _inner_side_at_rho_min(config) -> float:
+    """Expected inner box side at ``rho_min`` [d_ave] (:func:`check_image_size` says why)."""
+    area = config.n * math.pi * 0.25 * (1.0 + config.rp ** 2 / 12.0)
+    return math.sqrt(area / config.rho_min)
+
+
 def expected_image_pixels(config, resolution: float) -> float:
     """Expected pixels of the force image of the first measured snapshot (:func:`check_image_size`)."""
-    area = config.n * math.pi * 0.25 * (1.0 + config.rp ** 2 / 12.0)
-    side = math.sqrt(area / config.rho_min) * float(resolution) + 2.0
+    side = _inner_side_at_rho_min(config) * float(resolution) + 2.0
     return side * side
 
 
@@ -290,11 +295,10 @@ def check_image_size(config, resolution: float) -> None:
     """
     from ..raster import DEFAULT_MAX_PIXELS
 
-    area = config.n * math.pi * 0.25 * (1.0 + config.rp ** 2 / 12.0)
     pixels = expected_image_pixels(config, resolution)
     if pixels > DEFAULT_MAX_PIXELS:
         most = math.floor((math.sqrt(DEFAULT_MAX_PIXELS) - 2.0)
-                          / math.sqrt(area / config.rho_min) * 10) / 10
+                          / _inner_side_at_rho_min(config) * 10) / 10
         raise InputError(
             f"resolution={resolution:g} gives force images of about {pixels / 1e6:.0f} "
             f"million pixels for n={config.n} disks at rho_min={config.rho_min:g}, above the "

@@ -748,12 +748,9 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
 
 
 
-def _contact_pick(crop, img, radius, angles, T, lower, upper, unit, s0, s_max, fsigma,
-                  m_per_px, field, gain, offset):
-    """The balanced start ``q`` nearest to each contact's force matched to the fringes near
-    it (:func:`forcetopo.photo.contact_start.contact_start`) on a disk's crop."""
-    from .contact_start import contact_start
-
+def _crop_samples(crop, img):
+    """``(dx, dy, fitted, obs)`` of the pixels a crop's basis is stored on: every pixel of a
+    blurred crop, the fitted ones of an unblurred crop; ``obs`` the photo's values there."""
     if crop.blur > 0:
         rows, cols, dx, dy, fitted = crop.rows, crop.cols, crop.dx, crop.dy, crop.fitted
     else:  # the basis of an unblurred crop is stored on its fitted pixels only
@@ -761,6 +758,16 @@ def _contact_pick(crop, img, radius, angles, T, lower, upper, unit, s0, s_max, f
         rows, cols, dx, dy = crop.rows[sel], crop.cols[sel], crop.dx[sel], crop.dy[sel]
         fitted = np.ones(sel.size, dtype=bool)
     obs = img[np.clip(rows, 0, img.shape[0] - 1), np.clip(cols, 0, img.shape[1] - 1)]
+    return dx, dy, fitted, obs
+
+
+def _contact_pick(crop, img, radius, angles, T, lower, upper, unit, s0, s_max, fsigma,
+                  m_per_px, field, gain, offset):
+    """The balanced start ``q`` nearest to each contact's force matched to the fringes near
+    it (:func:`forcetopo.photo.contact_start.contact_start`) on a disk's crop."""
+    from .contact_start import contact_start
+
+    dx, dy, fitted, obs = _crop_samples(crop, img)
     loads = contact_start(dx, dy, obs, fitted, crop.D, crop.S, radius, angles,
                           fsigma=fsigma, m_per_px=m_per_px, field=field, gain=gain,
                           offset=offset, blur=crop.blur, stride=crop.stride,

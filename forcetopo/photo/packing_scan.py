@@ -46,18 +46,12 @@ DEFAULT_SWEEPS = 3
 def _disk_zones(img, center, radius, angles, *, m_per_px, mask, blur, max_pixels,
                 contact_width):
     """(D, S, obs, zones) of one disk's grid (:func:`contact_zones`)."""
-    from .disk_fit import _disk_crop, _stride
+    from .disk_fit import _crop_samples, _disk_crop, _stride
 
     stride = _stride(radius, mask, max_pixels)
     crop = _disk_crop(center, radius, angles, img.shape, m_per_px=m_per_px, mask=mask,
                       blur=blur, stride=stride, contact_width=contact_width)
-    if crop.blur > 0:
-        dx, dy, fitted, rows, cols = crop.dx, crop.dy, crop.fitted, crop.rows, crop.cols
-    else:  # the basis of an unblurred crop is stored on its fitted pixels only
-        sel = np.flatnonzero(crop.fitted)
-        dx, dy, rows, cols = crop.dx[sel], crop.dy[sel], crop.rows[sel], crop.cols[sel]
-        fitted = np.ones(sel.size, dtype=bool)
-    obs = img[np.clip(rows, 0, img.shape[0] - 1), np.clip(cols, 0, img.shape[1] - 1)]
+    dx, dy, fitted, obs = _crop_samples(crop, img)
     zones = contact_zones(dx, dy, fitted, radius, angles, blur=crop.blur,
                           stride=crop.stride, grid=crop.shape)
     return crop.D, crop.S, obs, zones

@@ -78,6 +78,7 @@ _LAZY = {
     "photo_contacts": "forcetopo.photo",
     "match_contacts": "forcetopo.photo",
     "find_disks": "forcetopo.photo",
+    "step09_photo": "forcetopo.samples",
     "FoundDisks": "forcetopo.photo",
     "field_evidence": "forcetopo.photo",
     "draw_overlay": "forcetopo.photo",

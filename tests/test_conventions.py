@@ -91,7 +91,9 @@ FORBIDDEN = {
         r"contract notes?|tickets?|sprints?)\b"
         r"|\bhelpers?\b(?!\s+(?:functions?|modules?|class(?:es)?|scripts?)\b)"
         r"|\b(?:the|a|our|team) leads?\b|\blead (?:developers?|engineers?)\b"
-        r"|\b(?:issues?|PR|pull requests?|tasks?) ?#?\d+\b|(?<![\w&/#])#\d{1,4}\b",
+        r"|\b(?:issues?|PR|pull requests?|tasks?) ?#?\d+\b|(?<![\w&/#])#\d{1,4}\b"
+        r"|\bthe issue(?:'s| (?:quotes|asks|says|wants))\b|\bthe review\b|\bthe team(?:'s)?\b"
+        r"|\bthis work\b|\bthis project's machine\b|\bthis (?:2|two)-core machine\b",
         re.IGNORECASE),
     "path outside the repository": re.compile(
         r"(?<![\w.])/(?:tmp|work)/|shared/spec\b|\.\./shared/(?!data/photoelastic\b)"),
@@ -144,11 +146,13 @@ def test_the_word_patterns_catch_what_they_should():
     words = FORBIDDEN["process word"]
     paths = FORBIDDEN["path outside the repository"]
     for text in ("in session 2", "the other helpers' runs", "as the reviewer asked",
-                 "issue 3", "see #12", "Contract note (engine)", "our lead said"):
+                 "issue 3", "see #12", "Contract note (engine)", "our lead said",
+                 "the issue's bar", "the review fuzzed", "the team's tests", "before this work",
+                 "this project's machine", "machine (this 2-core machine)"):
         assert words.search(text), text
     for text in ("static friction leads to more clusters", "a helper function", "#1f77b4",
                  "Gear integrator", "issues",
-                 "C0 and C1", "leading order"):
+                 "C0 and C1", "leading order", "this works", "the reviewed list"):
         assert not words.search(text), text
     for text in ("see /tmp/ft/x.md", "/work/main", "shared/spec/model.md", "../shared/paper"):
         assert paths.search(text), text

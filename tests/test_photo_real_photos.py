@@ -84,7 +84,7 @@ def _spearman(a, b):
 def test_gsq_g2_ranks_disks_by_solved_force_at_least_as_well_as_stored(name, stored_dlm,
                                                                        stored_all):
     g = _gsq(name)
-    # the figures the issue quotes (0.62, 0.83) are those of the dlm row sums
+    # the figures quoted in docs/photoelastic.md (0.62, 0.83) are those of the dlm row sums
     assert _spearman(g["stored_g2"], g["force_dlm"]) == pytest.approx(stored_dlm, abs=5e-4)
     assert _spearman(g["stored_g2"], g["force_all"]) == pytest.approx(stored_all, abs=5e-4)
     ours = disk_g2(select_channel(g["image"], "luminance"), g["centers"], g["radii"])
@@ -153,7 +153,7 @@ def test_step09_hough_finds_the_reference_disks():
     centers, radii = read_centers(STEP09_CENTERS, shape=image.shape[:2])
     found, _ = detect_disks(select_channel(image, "red"), radius_range=(45, 80))
     match = match_disks(found, centers, radii, tolerance=0.2)
-    # the issue's bar: >= 95 % of the reference centres within 0.2 r, <= 5 % spurious;
+    # the bar: >= 95 % of the reference centres within 0.2 r, <= 5 % spurious;
     # measured: 29 found, 29 of 29 matched
     assert match.recall >= 0.95 and 1 - match.precision <= 0.05
 

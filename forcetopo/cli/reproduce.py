@@ -32,8 +32,8 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                               description=DESCRIPTION)
     names = [*BUDGETS, *CONVERGENCE_BUDGETS]
     p.add_argument("--budget", choices=names, metavar="{" + ",".join(names) + "}",
-                   help="size of the run: quick (minutes), machine (this 2-core machine, "
-                   "<= 90 min), paper (the paper's sizes; for a cluster), convergence (the "
+                   help="size of the run: quick (minutes), machine (a 2-core "
+                   "machine, about 1.5 h), paper (the paper's sizes; for a cluster), convergence (the "
                    "open claims against vc and N, extrapolated to the paper's; ~2 h)")
     p.add_argument("--out", "-o", metavar="DIR",
                    help="reproduction directory (ensembles and run files; large)")

@@ -12,7 +12,7 @@ from ..defaults import DEMO_N, DEMO_VC
 
 
 #: ``forcetopo demo --help``: the one-line summary and the description.
-HELP = "run a small compression, analyse it and draw two figures (a few minutes)"
+HELP = "run a small compression, analyse it and draw two figures (15 s; about a minute the first time)"
 DESCRIPTION = (
     f"Compress {DEMO_N} poly-kinetic disks from rho=0.60 to 0.90 with walls at "
     f"vc={DEMO_VC:g} (the paper: 2.5e-5), measure B0, B1, Z, ... at every snapshot, "

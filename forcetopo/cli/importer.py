@@ -70,7 +70,7 @@ def _common(parents):
                    help="the source's friction coefficient, for the check |ft| <= mu |fn| "
                         "(a warning when many rows exceed it: fn and ft swapped?); default "
                         "%(default)g")
-    p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress line")
     return p
 
 

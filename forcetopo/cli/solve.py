@@ -122,7 +122,7 @@ def add_parser(subparsers, parents=()):
                    help="refuse photos larger than this many pixels (default: %(default).0f)")
     p.add_argument("--out", default=defaults.SOLVE_OUT, metavar="DIR",
                    help="output directory (created if needed; default: %(default)s)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar or summary")
     return p
 
 

@@ -82,7 +82,7 @@ def simulated(args):
     from forcetopo.io import read_run_attrs, read_snapshot, snapshot_count
     from forcetopo.photo import (Optics, auto_force_unit, find_walls, match_contacts,
                                  photo_contacts, render_photo, snapshot_scene)
-    from forcetopo.photo.solve import contact_list
+    from forcetopo.photo.solve.packing_fit import contact_list
 
     rng = np.random.default_rng(args.seed)
     print("case (system snapshot rho)         found/visible/true; walls: per disk and wall")
@@ -201,7 +201,7 @@ def photos(args):
 def solve(args):
     from forcetopo.photo import (find_walls, photo_contacts, read_centers, read_image,
                                  select_channel)
-    from forcetopo.photo.solve import contact_list, solve_packing
+    from forcetopo.photo.solve.packing_fit import contact_list, solve_packing
 
     if not DATA.is_dir():
         print(f"no photo data at {DATA}")
@@ -235,7 +235,7 @@ def solve_render(args):
     from forcetopo.io import read_run_attrs, read_snapshot
     from forcetopo.photo import (Optics, auto_force_unit, find_walls, photo_contacts,
                                  render_photo, snapshot_scene)
-    from forcetopo.photo.solve import ContactList, contact_list, solve_packing
+    from forcetopo.photo.solve.packing_fit import ContactList, contact_list, solve_packing
 
     path = SYSTEMS / args.system / "snapshots.h5"
     config, attrs = read_run_attrs(path)

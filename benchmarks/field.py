@@ -142,7 +142,7 @@ def render_rows(snapshots=(2,), orders=(0.5, 2.0), blurs=(0.0, 1.5), find=True):
     from forcetopo import defaults
     from forcetopo.io import iter_snapshots
     from forcetopo.photo import Optics, read_centers
-    from forcetopo.photo.render_files import render_run_file
+    from forcetopo.photo.render.files import render_run_file
 
     rhos = [s.rho for s in iter_snapshots(SNAPSHOTS)]
     with tempfile.TemporaryDirectory() as tmp:

@@ -12,7 +12,7 @@ with the photos, so a second run only re-reads them).
 1. A small compression: ``forcetopo simulate --preset poly-static --n 200 --vc 1e-4``,
    snapshots at rho = 0.76, 0.77, ..., 0.90 (jamming near 0.80 at this size).
 2. Each snapshot rendered as ``forcetopo render`` does
-   (:func:`forcetopo.photo.calibration.render_calibration_photos`), one force unit for all,
+   (:func:`forcetopo.photo.render.proxy_calibration.render_calibration_photos`), one force unit for all,
    such that the densest shows ``--top-order`` fringe orders at the centre of a mean disk
    under its mean contact force; optics like the real photos':
 
@@ -22,7 +22,7 @@ with the photos, so a second run only re-reads them).
    - ``gsq``: the Gsq_Method photos (light field, 72 px per mean diameter, gain 0.55 under
      an offset 0.25, noise sd 0.02, otherwise the same).
 
-3. Each photo through ``analyze``'s pipeline (:func:`forcetopo.photo.calibration.
+3. Each photo through ``analyze``'s pipeline (:func:`forcetopo.photo.render.proxy_calibration.
    proxy_calibration`: defaults, disks from the truth CSV), per-disk G^2 against the sum of
    the contacts' normal forces; Spearman per photo and pooled, isotonic fits. Variants of the
    pipeline on ``step09``: no blur (``g2_blur=0``), no clip (``g2_clip=1``), ``sum``.
@@ -125,7 +125,7 @@ def plot(path: Path, cal, curves, real):
 
 def main(argv=None):
     from forcetopo.photo import PhotoOptions
-    from forcetopo.photo.calibration import proxy_calibration, render_calibration_photos
+    from forcetopo.photo.render.proxy_calibration import proxy_calibration, render_calibration_photos
 
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--work", type=Path, default=Path("calibration-work"),

@@ -75,7 +75,7 @@ def lattice_scene(n_disks: int, px: float, seed: int = 0) -> Scene:
 
 def numpy_render(scene: Scene, fsigma: float, m_per_px: float) -> np.ndarray:
     """Per disk: all its pixels at once, all its contacts broadcast (NumPy only)."""
-    from forcetopo.photo.stress import contact_forces
+    from forcetopo.photo.render.stress import contact_forces
 
     height, width = scene.shape
     image = np.zeros(scene.shape)

@@ -1,4 +1,4 @@
-"""The force solver (forcetopo.photo.solve): synthetic recovery, real photos against PeGS,
+"""The force solver (forcetopo.photo.solve.packing_fit): synthetic recovery, real photos against PeGS,
 frame-to-frame consistency and speed.
 
 Reads ``../shared/data/photoelastic`` (or ``$FORCETOPO_PHOTO_DATA``; see its README, never
@@ -17,7 +17,7 @@ committed here) and the committed simulated packing
    PeGS2's Step09-0001 and test.jpg, and a window of a simulated jammed packing) gets random
    balanced forces (gamma-distributed normal forces and normal tangential ones, projected on
    the balanced set with fn >= 0; contacts of disks left with one contact
-   dropped), is rendered by ``forcetopo.photo.render`` (the forward model of the render
+   dropped), is rendered by ``forcetopo.photo.render.image`` (the forward model of the render
    command, independent of the solver's) with blur 1 px and noise sd 0.05, and solved back.
    Error per contact: ``|F_fit - F_true| / mean |F_true|`` (force vectors). ``--levels``
    (mean force in units of ``fsigma R``), ``--blurs`` [px], ``--random-packings SEED ...``
@@ -79,7 +79,7 @@ def _loadmat(path, key):
 def _contacts_from_lists(parts, id_of):
     """ContactList from PeGS per-particle lists (``neighbours``: ids, negative = wall;
     ``betas``: angles), the union over both disks of a pair."""
-    from forcetopo.photo.solve import contact_list
+    from forcetopo.photo.solve.packing_fit import contact_list
 
     pairs, boundary = set(), []
     for k, p in enumerate(parts):
@@ -94,7 +94,7 @@ def _contacts_from_lists(parts, id_of):
 
 
 def geometry_pegs(parts):
-    from forcetopo.photo.solve import contact_list
+    from forcetopo.photo.solve.packing_fit import contact_list
 
     centers = np.array([[p.y - 1.0, p.x - 1.0] for p in parts])
     radii = np.array([float(p.r) for p in parts])
@@ -116,7 +116,7 @@ def geometry_step09(frame="0001"):
 
 
 def geometry_hopper(tolerance=0.1):
-    from forcetopo.photo.solve import contact_list
+    from forcetopo.photo.solve.packing_fit import contact_list
     from forcetopo.photo import read_centers
 
     centers, radii = read_centers(DATA / "PeGS2" / "particles" / "test_centers.txt")
@@ -128,7 +128,7 @@ def geometry_simulated(window=10.0, px_per_d=50.0):
     (d_ave) square at its centre, in pixels (y flipped); contacts with disks outside the
     window and with walls become boundary contacts. Returns also the DEM normal forces."""
     from forcetopo.io import read_snapshot
-    from forcetopo.photo.solve import contact_list
+    from forcetopo.photo.solve.packing_fit import contact_list
 
     snap = read_snapshot(SIMULATED, -1)
     mid = np.median(snap.positions, axis=0)
@@ -164,7 +164,7 @@ def geometry_random(seed, n=40, px_per_d=50.0, phi=0.86):
     are contacts; a disk touching a side of the box gets a boundary contact at the wall's
     normal (``j = -1``), so that balanced forces exist. Returns (centres [px], radii [px],
     contacts)."""
-    from forcetopo.photo.solve import contact_list
+    from forcetopo.photo.solve.packing_fit import contact_list
 
     rng = np.random.default_rng(seed)
     radii = rng.uniform(0.4, 0.6, n)
@@ -200,7 +200,7 @@ def geometry_random(seed, n=40, px_per_d=50.0, phi=0.86):
 def prune_single_contacts(contacts):
     """Drop the contacts of disks with one contact until none is left (they cannot be
     balanced); returns the smaller ContactList."""
-    from forcetopo.photo.solve import ContactList
+    from forcetopo.photo.solve.packing_fit import ContactList
 
     keep = np.ones(contacts.m, dtype=bool)
     while True:
@@ -243,7 +243,7 @@ def balanced_forces(radii, contacts, rng, mean):
 def centre_fringe_order(centers, radii, contacts, fn, ft, fsigma=FSIGMA, m_per_px=M_PER_PX):
     """Mean over the disks of the fringe order ``(sigma_1 - sigma_2) / fsigma`` at each
     disk's centre for the forces ``fn``, ``ft`` [N]."""
-    from forcetopo.photo.stress import stress_difference
+    from forcetopo.photo.render.stress import stress_difference
 
     orders = []
     for k in range(radii.size):
@@ -257,9 +257,9 @@ def centre_fringe_order(centers, radii, contacts, fn, ft, fsigma=FSIGMA, m_per_p
 
 def synthetic_case(name, centers, radii, contacts, *, level=0.5, seed=0, blur=1.0,
                    noise=0.05, packing_scans=None):
-    from forcetopo.photo.render import Optics, render_photo
-    from forcetopo.photo.scene import ContactForces, Scene
-    from forcetopo.photo.solve import fit_disks, solve_packing
+    from forcetopo.photo.render.image import Optics, render_photo
+    from forcetopo.photo.render.scene import ContactForces, Scene
+    from forcetopo.photo.solve.packing_fit import fit_disks, solve_packing
 
     rng = np.random.default_rng(seed)
     contacts = prune_single_contacts(contacts)
@@ -346,7 +346,7 @@ def section_synthetic(args):
 
 def scaled(geometry, radius):
     """The same packing with its median radius scaled to ``radius`` pixels."""
-    from forcetopo.photo.solve import ContactList
+    from forcetopo.photo.solve.packing_fit import ContactList
 
     centers, radii, contacts = geometry
     f = radius / float(np.median(radii))
@@ -355,8 +355,8 @@ def scaled(geometry, radius):
 
 
 def section_pegs(args):
-    from forcetopo.photo.stress import fringe_intensity, stress_difference
-    from forcetopo.photo.solve import fit_disk
+    from forcetopo.photo.render.stress import fringe_intensity, stress_difference
+    from forcetopo.photo.solve.packing_fit import fit_disk
 
     rows = []
     for name, (folder, stem) in GSQ.items():
@@ -402,7 +402,7 @@ def section_pegs(args):
 
 
 def solve_step09(frame, **kw):
-    from forcetopo.photo.solve import solve_packing
+    from forcetopo.photo.solve.packing_fit import solve_packing
     from forcetopo.photo import read_image, select_channel
 
     centers, radii, contacts = geometry_step09(frame)
@@ -460,7 +460,7 @@ def section_step09(args):
 def section_hopper(args):
     """test.jpg solved whole: wall and CPU (``time.process_time``) seconds of each stage,
     and the joint fit at the default balance weight and at ``--soft-balance``."""
-    from forcetopo.photo.solve import fit_disks, solve_packing
+    from forcetopo.photo.solve.packing_fit import fit_disks, solve_packing
     from forcetopo.photo import read_image, select_channel
 
     kw = dict(fsigma=140.0, m_per_px=4.375e-5, field="dark", fit_gain=True)
@@ -515,9 +515,9 @@ def section_speed(args):
 
     import forcetopo
     from forcetopo.photo import read_image, select_channel
-    from forcetopo.photo.render import Optics, render_photo
-    from forcetopo.photo.scene import ContactForces, Scene
-    from forcetopo.photo.solve import fit_disk
+    from forcetopo.photo.render.image import Optics, render_photo
+    from forcetopo.photo.render.scene import ContactForces, Scene
+    from forcetopo.photo.solve.packing_fit import fit_disk
 
     def timed(image, centers, radii, contacts, disks, **kw):
         cpu, r2 = [], []
@@ -569,9 +569,9 @@ def section_balance(args):
     ``hopper``)
     at each of ``--weights``, from the same per-disk fits."""
     from forcetopo.photo import read_image, select_channel
-    from forcetopo.photo.render import Optics, render_photo
-    from forcetopo.photo.scene import ContactForces, Scene
-    from forcetopo.photo.solve import fit_disks, solve_packing
+    from forcetopo.photo.render.image import Optics, render_photo
+    from forcetopo.photo.render.scene import ContactForces, Scene
+    from forcetopo.photo.solve.packing_fit import fit_disks, solve_packing
 
     rows = []
     cases = [] if args.balance_real_only else [

@@ -82,7 +82,7 @@ def wall_totals(sol):
 
 
 def main(argv=None):
-    from forcetopo.photo.solve_photo import SolveOptions, solve_photo
+    from forcetopo.photo.solve.from_photo import SolveOptions, solve_photo
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--photos", nargs="*", default=[])

@@ -142,7 +142,7 @@ def common_contacts(f1, f4, match):
 def solve_frame(frame_data, pairs, walls, radii, cache: Path, name: str):
     """Solve one frame (cached in ``cache/name.npz``): per contact i, j, fn, ft; per disk the
     joint fit's r2 and the per-disk fits' forces."""
-    from forcetopo.photo.solve import contact_list, solve_packing
+    from forcetopo.photo.solve.packing_fit import contact_list, solve_packing
 
     path = cache / f"{name}.npz"
     if path.exists():
@@ -213,7 +213,7 @@ def cross_fits(f_from, s_from, f_to, s_to, match_to, disks, name):
     """Refit the disks of ``f_to`` (rows ``match_to[disks]``) starting only from the forces of
     ``s_from``; returns per disk (rms of its own joint fit, rms of the cross-started fit, the
     relative change of the summed |F| the cross fit keeps)."""
-    from forcetopo.photo.solve import ContactList, fit_disk
+    from forcetopo.photo.solve.packing_fit import ContactList, fit_disk
 
     out = []
     c_from = ContactList(s_from["i"], s_from["j"], s_from["angle"])

@@ -307,7 +307,7 @@ FIT_MAX_DISK_PIXELS = 4000
 
 #: Weight of each disk's balance rows ``(sum Fx, sum Fy, sum ft) / (fsigma R)`` in the
 #: joint fit, against its pixel residuals [intensity] (``solve --balance-weight``,
-#: :func:`forcetopo.photo.solve.solve_packing`; measurements in ``docs/solve.md``).
+#: :func:`forcetopo.photo.solve.packing_fit.solve_packing`; measurements in ``docs/solve.md``).
 SOLVE_BALANCE_WEIGHT = 30.0
 
 #: Output directory of ``forcetopo solve``.

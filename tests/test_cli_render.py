@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from forcetopo.errors import InputError
-from forcetopo.photo import render_files
-from forcetopo.photo.render import Optics, render_photo
-from forcetopo.photo.render_files import render_run_file, write_photo_png
-from forcetopo.photo.scene import Scene, read_contacts_csv
+from forcetopo.photo.render import files as render_files
+from forcetopo.photo.render.image import Optics, render_photo
+from forcetopo.photo.render.files import render_run_file, write_photo_png
+from forcetopo.photo.render.scene import Scene, read_contacts_csv
 from forcetopo.photo import read_centers
 
 RUN = Path(__file__).parent / "data" / "run-v1.0.h5"

@@ -182,7 +182,7 @@ def test_truth_written_as_a_solve_output_is_placed_near_its_rho(poly_static, tru
     from types import SimpleNamespace
 
     from forcetopo.photo import read_contacts_csv, read_image
-    from forcetopo.photo.solution_files import write_solution_run
+    from forcetopo.photo.solve.files import write_solution_run
 
     run = poly_static / "r0000.h5"
     photo, (centers, radii) = (truths[target] if target in truths

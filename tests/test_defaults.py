@@ -52,11 +52,11 @@ def _keyword_defaults(function) -> dict:
 
 def test_photo_library_defaults_are_the_modules():
     from forcetopo.photo import Optics
-    from forcetopo.photo.disk_fit import contact_list, fit_disk
-    from forcetopo.photo.render_files import BITS, render_csv_files, render_run_file
-    from forcetopo.photo.snapshot_scene import TANGENTIAL_MODES, snapshot_scene
-    from forcetopo.photo.solve import model_image, solve_packing
-    from forcetopo.photo.stress import FIELDS
+    from forcetopo.photo.solve.disk_fit import contact_list, fit_disk
+    from forcetopo.photo.render.files import BITS, render_csv_files, render_run_file
+    from forcetopo.photo.render.from_snapshot import TANGENTIAL_MODES, snapshot_scene
+    from forcetopo.photo.solve.packing_fit import model_image, solve_packing
+    from forcetopo.photo.render.stress import FIELDS
 
     optics = Optics(fsigma=100.0, m_per_px=1e-4)
     assert (optics.field, optics.gain, optics.offset, optics.blur, optics.noise, optics.gamma,

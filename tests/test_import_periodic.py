@@ -226,7 +226,7 @@ def test_simulate_stays_walled(tmp_path):
 
 
 def test_render_refuses_a_periodic_snapshot(tmp_path):
-    from forcetopo.photo.snapshot_scene import snapshot_scene
+    from forcetopo.photo.render.from_snapshot import snapshot_scene
 
     a, c = write_dumps(tmp_path)
     import_lammps(a, c, tmp_path / "run.h5")

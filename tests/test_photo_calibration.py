@@ -1,4 +1,4 @@
-"""The G^2 proxy against known forces (forcetopo.photo.calibration): rendered photos read back
+"""The G^2 proxy against known forces (forcetopo.photo.render.proxy_calibration): rendered photos read back
 through analyze's pipeline, true per-disk forces, rank correlations, monotone fits, bad input."""
 
 import math
@@ -11,15 +11,15 @@ from scipy.stats import spearmanr
 
 from forcetopo.errors import InputError
 from forcetopo.photo import ContactForces, Optics, Scene, render_photo
-from forcetopo.photo.calibration import (
+from forcetopo.photo.render.proxy_calibration import (
     disk_force_sums,
     monotone_fit,
     proxy_calibration,
     render_calibration_photos,
     truth_files,
 )
-from forcetopo.photo.render_files import write_photo_png
-from forcetopo.photo.scene import write_contacts_csv, write_disks_csv
+from forcetopo.photo.render.files import write_photo_png
+from forcetopo.photo.render.scene import write_contacts_csv, write_disks_csv
 
 RUN = Path(__file__).parent / "data" / "run-v1.0.h5"
 FSIGMA, M_PER_PX, R = 140.0, 1e-4, 30.0
@@ -158,7 +158,7 @@ def test_rendering_stops_on_a_signal_and_resumes(tmp_path, monkeypatch):
     """A signal during the first photo stops before the second with Interrupted; the same call
     again renders only the second."""
     from forcetopo._signals import Interrupted
-    from forcetopo.photo import render_files
+    from forcetopo.photo.render import files as render_files
 
     flag = type("Flag", (), {"signal": ""})()
 

@@ -1,4 +1,4 @@
-"""forcetopo.photo.photo_contacts: contacts from the geometry confirmed by the photo, wall
+"""forcetopo.photo.solve.photo_contacts: contacts from the geometry confirmed by the photo, wall
 contacts, and their scoring; on synthetic photos with a known truth and on Step09-0001."""
 
 import math
@@ -10,7 +10,7 @@ import pytest
 from forcetopo.errors import InputError
 from forcetopo.photo import (ContactForces, EvidenceMap, Optics, Scene, find_walls,
                              match_contacts, photo_contacts, render_photo, walls_from_pixels)
-from forcetopo.photo.solve import ContactList
+from forcetopo.photo.solve.packing_fit import ContactList
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "photoelastic"
 SYSTEMS = Path(__file__).resolve().parents[1] / "data" / "reproduction" / "machine" / "systems"
@@ -61,7 +61,7 @@ def test_loaded_chains_found_near_misses_and_quiet_walls_rejected():
     assert pair_score.precision == pair_score.recall == 1.0
     assert wall_score.precision == wall_score.recall == 1.0
     # the geometry alone takes the near misses for contacts
-    from forcetopo.photo.solve import contact_list
+    from forcetopo.photo.solve.packing_fit import contact_list
 
     geometric = contact_list(scene.centers, scene.radii)
     assert match_contacts(geometric, *_truth(scene))[0].precision < 0.6

@@ -1,4 +1,4 @@
-"""forcetopo.photo.render and .scene: synthetic photos against direct stress evaluations, pixel
+"""forcetopo.photo.render.image and .scene: synthetic photos against direct stress evaluations, pixel
 membership, overlaps, contacts seen from both disks, camera effects, bad input."""
 
 import math
@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from forcetopo.errors import InputError
-from forcetopo.photo.render import Optics, render_photo
-from forcetopo.photo.scene import ContactForces, Scene, disk_loads, read_contacts_csv
-from forcetopo.photo.stress import fringe_intensity
+from forcetopo.photo.render.image import Optics, render_photo
+from forcetopo.photo.render.scene import ContactForces, Scene, disk_loads, read_contacts_csv
+from forcetopo.photo.render.stress import fringe_intensity
 from reference.photo_stress_naive import disk_stress_naive
 
 SCALE = 1e-4  # m per pixel

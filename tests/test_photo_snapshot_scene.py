@@ -1,4 +1,4 @@
-"""forcetopo.photo.snapshot_scene: run lengths to pixels, model forces to newtons, the signs of
+"""forcetopo.photo.render.from_snapshot: run lengths to pixels, model forces to newtons, the signs of
 stored tangential magnitudes recovered from balance."""
 
 import math
@@ -9,8 +9,8 @@ import pytest
 
 from forcetopo.errors import InputError
 from forcetopo.io import read_snapshot
-from forcetopo.photo.scene import ContactForces, Scene, contact_angles
-from forcetopo.photo.snapshot_scene import (
+from forcetopo.photo.render.scene import ContactForces, Scene, contact_angles
+from forcetopo.photo.render.from_snapshot import (
     _balanced_signs,
     auto_force_unit,
     balance_forces,
@@ -169,7 +169,7 @@ def test_snapshot_with_balance_is_balanced():
 @pytest.mark.parametrize("rows", ["rigid", "affine"])
 def test_wall_disk_centres_are_where_the_engine_puts_them(rows):
     from forcetopo.simulate import Engine
-    from forcetopo.photo.snapshot_scene import wall_disk_centres
+    from forcetopo.photo.render.from_snapshot import wall_disk_centres
 
     walls = np.array([-0.5, 6.3, -0.5, 5.7])
     pos = np.array([[1.0, 1.0], [3.0, 2.0], [4.5, 4.0]])

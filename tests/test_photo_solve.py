@@ -1,5 +1,5 @@
-"""The force solver (forcetopo.photo.solve) on synthetic photos with a known truth: photos made
-by the independent forward model (forcetopo.photo.render) from balanced forces, with noise and
+"""The force solver (forcetopo.photo.solve.packing_fit) on synthetic photos with a known truth: photos made
+by the independent forward model (forcetopo.photo.render.image) from balanced forces, with noise and
 blur; balance by construction; the joint fit; the Coulomb cap; fsigma calibration; the CLI and
 its run file; real photos (skipped without ../shared/data/photoelastic)."""
 
@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from forcetopo.photo.render import Optics, render_photo
-from forcetopo.photo.scene import ContactForces, Scene
-from forcetopo.photo.solve import (
+from forcetopo.photo.render.image import Optics, render_photo
+from forcetopo.photo.render.scene import ContactForces, Scene
+from forcetopo.photo.solve.packing_fit import (
     balanced_basis,
     calibrate_fsigma,
     calibrate_fsigma_boundary,

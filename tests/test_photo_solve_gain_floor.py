@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from forcetopo.photo import ContactForces, Optics, Scene, render_photo
-from forcetopo.photo import solve
-from forcetopo.photo.solve import contact_list, fit_disks, solve_packing
+from forcetopo.photo.solve import packing_fit
+from forcetopo.photo.solve.packing_fit import contact_list, fit_disks, solve_packing
 
 FSIGMA, M_PER_PX, R = 140.0, 1e-4, 40.0
 
@@ -38,12 +38,12 @@ def test_joint_gains_stay_above_the_floor(row_of_disks, monkeypatch):
     claimed = list(fits)
     claimed[1] = dataclasses.replace(fits[1], gain=0.9)
     held = solve_packing(image, centers, radii, contacts, disk_fits=claimed, **kw)
-    assert held.gain[1] == pytest.approx(solve.JOINT_GAIN_FLOOR * 0.9, rel=1e-6)
+    assert held.gain[1] == pytest.approx(packing_fit.JOINT_GAIN_FLOOR * 0.9, rel=1e-6)
     monkeypatch.setattr(solve, "JOINT_GAIN_FLOOR", 0.0)
     free = solve_packing(image, centers, radii, contacts, disk_fits=claimed, **kw)
     assert free.gain[1] == pytest.approx(0.3, rel=0.05)
     # with consistent per-disk fits the floor is not reached and the forces are recovered
     monkeypatch.undo()
     sol = solve_packing(image, centers, radii, contacts, disk_fits=fits, **kw)
-    assert np.all(sol.gain >= solve.JOINT_GAIN_FLOOR * np.array([f.gain for f in fits]))
+    assert np.all(sol.gain >= packing_fit.JOINT_GAIN_FLOOR * np.array([f.gain for f in fits]))
     np.testing.assert_allclose(np.hypot(sol.fn, sol.ft), fn, rtol=0.02)

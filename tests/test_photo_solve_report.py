@@ -1,4 +1,4 @@
-"""forcetopo.photo.solve_report and what ``forcetopo solve`` reports: the R² distribution, the
+"""forcetopo.photo.solve.report and what ``forcetopo solve`` reports: the R² distribution, the
 flagged disks and the warnings (a poor fit, flagged disks, too few disks), on constructed
 solutions and on small synthetic photos of a chain of disks in exact balance; the residual
 PNG's colour bar."""
@@ -12,8 +12,8 @@ import warnings
 import numpy as np
 import pytest
 
-from forcetopo.photo.solve import ForceSolution
-from forcetopo.photo.solve_report import (
+from forcetopo.photo.solve.packing_fit import ForceSolution
+from forcetopo.photo.solve.report import (
     MIN_LOADED_DISKS,
     POOR_FIT_R2,
     SolveWarning,
@@ -99,7 +99,7 @@ def test_no_disk_fitted():
 def _chain(n):
     """``n`` touching disks in a row, each pressed by its neighbours (the end ones by walls)
     with one force F: every disk in exact balance."""
-    from forcetopo.photo.solve import contact_list
+    from forcetopo.photo.solve.packing_fit import contact_list
 
     centers = np.array([(2 * RADIUS, 2 * RADIUS + 2 * RADIUS * k) for k in range(n)])
     radii = np.full(n, RADIUS)
@@ -124,8 +124,8 @@ def _write_contacts(path, contacts):
 
 @pytest.fixture(scope="module")
 def chain_photo(tmp_path_factory):
-    from forcetopo.photo.render import Optics, render_photo
-    from forcetopo.photo.scene import ContactForces, Scene
+    from forcetopo.photo.render.image import Optics, render_photo
+    from forcetopo.photo.render.scene import ContactForces, Scene
 
     tmp = tmp_path_factory.mktemp("chain")
     centers, radii, contacts, fn = _chain(12)
@@ -211,7 +211,7 @@ def test_residual_png_keeps_the_pixels_and_adds_a_labelled_colour_bar(tmp_path):
     import cv2
     import matplotlib
 
-    from forcetopo.photo.solution_files import residual_colour_bar, write_residual_images
+    from forcetopo.photo.solve.files import residual_colour_bar, write_residual_images
 
     rng = np.random.default_rng(1)
     image = rng.random((300, 200))
@@ -243,8 +243,8 @@ def test_the_report_and_the_writers_load_matplotlib_only_when_drawing():
     import subprocess
     import sys
 
-    code = ("import sys, forcetopo, forcetopo.photo.solve_report, "
-            "forcetopo.photo.solution_files, forcetopo.compare.report; "
+    code = ("import sys, forcetopo, forcetopo.photo.solve.report, "
+            "forcetopo.photo.solve.files, forcetopo.compare.report; "
             "forcetopo.fit_report; print('matplotlib' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr

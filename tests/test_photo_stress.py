@@ -1,4 +1,4 @@
-"""forcetopo.photo.stress: closed forms of the diametrally loaded disk, an independent per-point
+"""forcetopo.photo.render.stress: closed forms of the diametrally loaded disk, an independent per-point
 implementation, rim tractions of balanced loads, and PeGS's stored synthetic images (skipped
 when ``../shared/data/photoelastic`` is absent)."""
 
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from forcetopo.errors import InputError
-from forcetopo.photo.stress import (
+from forcetopo.photo.render.stress import (
     DEFAULT_CORE,
     disk_stress,
     fringe_intensity,

@@ -1,4 +1,4 @@
-"""forcetopo.photo.walls: walls given in pixels, and found on a synthetic box of loaded disks."""
+"""forcetopo.photo.solve.walls: walls given in pixels, and found on a synthetic box of loaded disks."""
 
 import math
 

@@ -195,9 +195,9 @@ _SOLVE = textwrap.dedent("""
 
 def _packing_photo(tmp_path, rows=6, cols=6, radius=20.0):
     """A photo of touching disks (forces: a uniform squeeze) and its 1-based centres CSV."""
-    from forcetopo.photo.render import Optics, render_photo
-    from forcetopo.photo.scene import ContactForces, Scene
-    from forcetopo.photo.solve import contact_list
+    from forcetopo.photo.render.image import Optics, render_photo
+    from forcetopo.photo.render.scene import ContactForces, Scene
+    from forcetopo.photo.solve.packing_fit import contact_list
 
     centers = np.array([(30 + a * 2 * radius * math.sqrt(0.75),
                          30 + b * 2 * radius + (radius if a % 2 else 0))

@@ -9,10 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from forcetopo.photo import solve as S
-from forcetopo.photo.disk_fit import MAX_GAIN, _resolvable_load, _stride
-from forcetopo.photo.render import Optics, render_photo
-from forcetopo.photo.scene import ContactForces, Scene
+from forcetopo.photo.solve import packing_fit as S
+from forcetopo.photo.solve.disk_fit import MAX_GAIN, _resolvable_load, _stride
+from forcetopo.photo.render.image import Optics, render_photo
+from forcetopo.photo.render.scene import ContactForces, Scene
 from test_photo_solve import balanced_forces  # random balanced forces, fn >= 0.2 mean
 
 FSIGMA = 100.0   # N/m

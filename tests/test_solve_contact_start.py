@@ -1,5 +1,5 @@
-"""The per-contact start (forcetopo.photo.contact_start) and the joint fit's disk weights
-(forcetopo.photo.solve._disk_trust)."""
+"""The per-contact start (forcetopo.photo.solve.contact_start) and the joint fit's disk weights
+(forcetopo.photo.solve.packing_fit._disk_trust)."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from forcetopo.photo.contact_start import contact_start
-from forcetopo.photo.disk_fit import _disk_crop, _select_pixels
-from forcetopo.photo.render import Optics, render_photo
-from forcetopo.photo.scene import ContactForces, Scene
-from forcetopo.photo.solve import _disk_trust
+from forcetopo.photo.solve.contact_start import contact_start
+from forcetopo.photo.solve.disk_fit import _disk_crop, _select_pixels
+from forcetopo.photo.render.image import Optics, render_photo
+from forcetopo.photo.render.scene import ContactForces, Scene
+from forcetopo.photo.solve.packing_fit import _disk_trust
 
 FSIGMA = 100.0   # N/m
 M_PER_PX = 1e-4  # m per pixel

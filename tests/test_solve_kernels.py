@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
-from forcetopo.photo._fit_kernels import candidate_costs, pixel_cost, pixel_normal_equations
-from forcetopo.photo.disk_fit import _box_lm, _resolvable_load
+from forcetopo.photo.solve._fit_kernels import candidate_costs, pixel_cost, pixel_normal_equations
+from forcetopo.photo.solve.disk_fit import _box_lm, _resolvable_load
 
 
 def random_problem(seed, pixels=300, k=5):

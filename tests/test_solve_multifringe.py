@@ -1,6 +1,6 @@
-"""The force solver above one fringe (forcetopo.photo.disk_fit, forcetopo.photo.solve):
+"""The force solver above one fringe (forcetopo.photo.solve.disk_fit, forcetopo.photo.solve.packing_fit):
 recovery of a balanced packing rendered by the independent forward model
-(forcetopo.photo.render) at about one and two fringes per fsigma R, with blur and noise."""
+(forcetopo.photo.render.image) at about one and two fringes per fsigma R, with blur and noise."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
-from forcetopo.photo.render import Optics, render_photo
-from forcetopo.photo.scene import ContactForces, Scene
-from forcetopo.photo.solve import contact_list, fit_disks, solve_packing
+from forcetopo.photo.render.image import Optics, render_photo
+from forcetopo.photo.render.scene import ContactForces, Scene
+from forcetopo.photo.solve.packing_fit import contact_list, fit_disks, solve_packing
 from test_photo_solve import balanced_forces  # random balanced forces
 
 FSIGMA = 100.0   # N/m

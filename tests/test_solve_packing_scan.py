@@ -1,5 +1,5 @@
-"""The packing scan (forcetopo.photo.packing_scan): each contact's force from the fringes
-near it on both its disks, and its compiled zone costs (forcetopo.photo.contact_start)."""
+"""The packing scan (forcetopo.photo.solve.packing_scan): each contact's force from the fringes
+near it on both its disks, and its compiled zone costs (forcetopo.photo.solve.contact_start)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from scipy.ndimage import gaussian_filter1d
 
-from forcetopo.photo.contact_start import _gaussian_taps, _zone_costs
-from forcetopo.photo.packing_scan import scan_packing
+from forcetopo.photo.solve.contact_start import _gaussian_taps, _zone_costs
+from forcetopo.photo.solve.packing_scan import scan_packing
 from test_solve_multifringe import FSIGMA, M_PER_PX, RADIUS, photo
 
 

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from forcetopo.photo.disk_fit import background_level
-from forcetopo.photo.solve import contact_list, fit_disk, model_image, solve_packing
+from forcetopo.photo.solve.disk_fit import background_level
+from forcetopo.photo.solve.packing_fit import contact_list, fit_disk, model_image, solve_packing
 
 FSIGMA, M_PER_PX, R = 140.0, 1e-4, 40.0
 

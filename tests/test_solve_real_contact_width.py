@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from forcetopo.errors import InputError
-from forcetopo.photo.solve import contact_list, fit_disk, model_image, solve_packing
-from forcetopo.photo.solve_photo import SolveOptions
+from forcetopo.photo.solve.packing_fit import contact_list, fit_disk, model_image, solve_packing
+from forcetopo.photo.solve.from_photo import SolveOptions
 
 FSIGMA, M_PER_PX, R = 140.0, 1e-4, 40.0
 WIDTH = 0.12

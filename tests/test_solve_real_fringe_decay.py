@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from forcetopo.errors import InputError
-from forcetopo.photo._fit_kernels import candidate_costs, pixel_cost, pixel_normal_equations
-from forcetopo.photo.fringe import fringe_base, fringe_slope
-from forcetopo.photo.solve import contact_list, model_image, solve_packing
-from forcetopo.photo.stress import fringe_intensity
+from forcetopo.photo.solve._fit_kernels import candidate_costs, pixel_cost, pixel_normal_equations
+from forcetopo.photo.render.fringe import fringe_base, fringe_slope
+from forcetopo.photo.solve.packing_fit import contact_list, model_image, solve_packing
+from forcetopo.photo.render.stress import fringe_intensity
 
 FSIGMA, M_PER_PX, R = 140.0, 1e-4, 40.0
 

@@ -13,10 +13,10 @@ import sys
 import numpy as np
 import pytest
 
-from forcetopo.photo.render import Optics, render_photo
-from forcetopo.photo.scene import ContactForces, Scene
-from forcetopo.photo.solve import contact_list
-from forcetopo.photo.solve_photo import SolveOptions, solve_photo, write_solution
+from forcetopo.photo.render.image import Optics, render_photo
+from forcetopo.photo.render.scene import ContactForces, Scene
+from forcetopo.photo.solve.packing_fit import contact_list
+from forcetopo.photo.solve.from_photo import SolveOptions, solve_photo, write_solution
 from test_photo_solve import balanced_forces  # random balanced forces, fn >= 0.2 mean
 
 FSIGMA = 100.0   # N/m
@@ -103,7 +103,7 @@ def test_given_walls_give_every_wall_contact_and_the_forces(boxed):
 
 
 # without its walls the outer disks cannot balance: the fit is poor, and says so
-@pytest.mark.filterwarnings("ignore::forcetopo.photo.solve_report.SolveWarning")
+@pytest.mark.filterwarnings("ignore::forcetopo.photo.solve.report.SolveWarning")
 def test_no_walls_means_no_wall_contacts(boxed):
     ps = _solve(boxed, walls="none")
     assert ps.walls == () and not (ps.contacts.j < 0).any()
@@ -124,7 +124,7 @@ def test_found_walls_lie_on_the_box(boxed):
     assert found and found <= truth      # every wall contact found is a true one
 
 
-@pytest.mark.filterwarnings("ignore::forcetopo.photo.solve_report.SolveWarning")
+@pytest.mark.filterwarnings("ignore::forcetopo.photo.solve.report.SolveWarning")
 def test_geometry_contacts_keep_every_touching_pair(boxed):
     ps = _solve(boxed, walls="none", contacts_from="geometry", joint=False)
     expected = contact_list(boxed["centers"], boxed["radii"], tolerance=0.1)
@@ -223,7 +223,7 @@ def test_detect_finds_walls_and_contacts_that_solve_reads(boxed, two_colour, tmp
     assert [w["source"] for w in record["result"]["walls"]] == ["given"] * 4
     # the contacts found on the found disks are the true ones, wall contacts included
     from forcetopo.photo import read_centers
-    from forcetopo.photo.solve_photo import read_contact_rows
+    from forcetopo.photo.solve.from_photo import read_contact_rows
 
     centers, radii = read_centers(out / "centers.csv")
     order = np.linalg.norm(centers[:, None] - boxed["centers"][None], axis=-1).argmin(axis=1)

@@ -101,7 +101,7 @@ def run(args) -> int:
         if not (0 < args.sensitivity < 1):
             raise InputError(f"--sensitivity must be in (0, 1), got {args.sensitivity}")
         if args.force_channel:
-            from ..photo.solve_photo import check_walls
+            from ..photo.solve.from_photo import check_walls
 
             check_walls(args.walls)
     if not os.path.exists(args.photo):
@@ -145,8 +145,8 @@ def run(args) -> int:
     }
     contacts, walls = None, []
     if args.force_channel:
-        from ..photo.photo_contacts import photo_contacts
-        from ..photo.solve_photo import photo_walls
+        from ..photo.solve.photo_contacts import photo_contacts
+        from ..photo.solve.from_photo import photo_walls
 
         force = select_channel(photo, args.force_channel)
         with flags_in_messages(vars(args)):

@@ -129,7 +129,7 @@ def _size(text: str | None):
 
 
 def _is_run_file(spec: str) -> bool:
-    from ..photo.render_files import parse_run_spec
+    from ..photo.render.files import parse_run_spec
 
     path, _ = parse_run_spec(spec)
     return path.lower().endswith((".h5", ".hdf5", ".hdf"))
@@ -138,7 +138,7 @@ def _is_run_file(spec: str) -> bool:
 def run(args: argparse.Namespace) -> int:
     """Run ``forcetopo render``."""
     from ..errors import InputError
-    from ..photo.render import Optics
+    from ..photo.render.image import Optics
     from ._photo_flags import check_out_dir, out_write_error
 
     fsigma = _fsigma(args.fsigma)
@@ -189,7 +189,7 @@ def _render_all(args, runs, shape, optics):
     """Render every input in turn; stop after one that was stopped by a signal."""
     from pathlib import Path
 
-    from ..photo.render_files import RenderSummary, render_csv_files, render_run_file
+    from ..photo.render.files import RenderSummary, render_csv_files, render_run_file
 
     total = RenderSummary()
     for spec in args.inputs:

@@ -3,12 +3,12 @@
 Reads the photo's photoelastic channel, the disks (a centres CSV or Hough detection) and the
 contacts (a contacts CSV, or from the geometry), fits every disk with exact force and torque
 balance, then all contacts jointly: a thin shell over :func:`forcetopo.solve_photo` and
-:func:`forcetopo.write_solution` (:mod:`forcetopo.photo.solve_photo`). Writes into ``--out``,
+:func:`forcetopo.write_solution` (:mod:`forcetopo.photo.solve.from_photo`). Writes into ``--out``,
 atomically: ``contacts.csv``, ``disks.csv``, ``solved.h5`` (a forcetopo run file of
 one snapshot, for ``analyze``, the measures and ``compare``), ``residual.tiff`` /
 ``residual.png`` and ``solve.json`` (parameters, provenance, the fit's quality). Prints the
 ``R²`` distribution and the flagged disks, and one ``Warning:`` line on stderr per problem
-(:mod:`forcetopo.photo.solve_report`). See ``docs/solve.md``.
+(:mod:`forcetopo.photo.solve.report`). See ``docs/solve.md``.
 """
 
 from __future__ import annotations
@@ -127,12 +127,12 @@ def add_parser(subparsers, parents=()):
 
 
 def _options(args):
-    """The :class:`forcetopo.photo.solve_photo.SolveOptions` of the parsed flags; an
+    """The :class:`forcetopo.photo.solve.from_photo.SolveOptions` of the parsed flags; an
     InputError in flags for a bad value."""
     import dataclasses
 
     from ..errors import flags_in_messages
-    from ..photo.solve_photo import SolveOptions
+    from ..photo.solve.from_photo import SolveOptions
 
     given = vars(args)
     with flags_in_messages(given):
@@ -151,7 +151,7 @@ def run(args) -> int:
     from .._progress import ProgressBar
     from .._signals import catch_signals, exit_status
     from ..errors import InputError, flag_message, flags_in_messages
-    from ..photo.solve_photo import solve_photo, write_solution
+    from ..photo.solve.from_photo import solve_photo, write_solution
 
     if args.centers and args.radius_range:
         raise InputError("give --centers (disks from a CSV) or --radius-range (disks found "

@@ -1,5 +1,8 @@
 """Photoelastic photos: read them, pick a channel, find the disks, compute force proxies; the
-forward model (stress of loaded disks, fringe intensity, synthetic photos) and the force solver.
+forward model (stress of loaded disks, fringe intensity, synthetic photos) in :mod:`.render` and
+the force solver in :mod:`.solve`.
+
+Measuring photos (this package):
 
 - :mod:`.read` — format from the signature, size from the header, pixels (PNG, JPEG, TIFF).
 - :mod:`.channels` — one channel as intensity in ``[0, 1]``.
@@ -12,23 +15,33 @@ forward model (stress of loaded disks, fringe intensity, synthetic photos) and t
   (``forcetopo detect``).
 - :mod:`.overlay` — the photo with disks, contacts and walls drawn on it.
 - :mod:`.proxy` — force-proxy images (``intensity``, ``g2``, ``g2-disks``).
-- :mod:`.walls` — container walls: straight edges found from the disks and the photo, or given
-  in pixels.
-- :mod:`.photo_contacts` — contacts from the geometry confirmed by the photo, wall contacts.
 - :mod:`.pipeline` — a photo and its options into disks and proxy values (what ``analyze``
   and ``compare`` run).
 
-- :mod:`.stress` — the stress of a disk under point contact forces (sum of Flamant solutions),
-  ``sigma_1 - sigma_2`` and the polariscope intensity.
-- :mod:`.scene` — disks [pixels] and contact forces [N] to render; their CSV files.
-- :mod:`.render` — synthetic photos: optics, camera effects, supersampling.
-- :mod:`.snapshot_scene` — a simulated snapshot as a scene (run lengths to pixels, model
+The forward model (:mod:`.render`):
+
+- :mod:`.render.stress` — the stress of a disk under point contact forces (sum of Flamant
+  solutions), ``sigma_1 - sigma_2`` and the polariscope intensity; :mod:`.render.fringe` —
+  fringe intensity in monochrome or white light.
+- :mod:`.render.scene` — disks [pixels] and contact forces [N] to render; their CSV files.
+- :mod:`.render.image` — synthetic photos: optics, camera effects, supersampling.
+- :mod:`.render.from_snapshot` — a simulated snapshot as a scene (run lengths to pixels, model
   forces to newtons, signs of the stored tangential magnitudes).
-- :mod:`.render_files` — photos written as PNG with provenance, from run files or CSVs.
-- :mod:`.disk_fit` — contact forces of one disk fitted to its fringes (balanced by construction).
-- :mod:`.solve` — contact forces of a whole packing (per-disk fits, then one joint fit).
-- :mod:`.solution_files` — a solution written as CSV files, a residual image and a run file.
-- :mod:`.solve_photo` — a photo into contact forces and its result files (what ``solve`` runs).
+- :mod:`.render.files` — photos written as PNG with provenance, from run files or CSVs.
+- :mod:`.render.proxy_calibration` — the ``G^2`` proxy against rendered photos of known forces.
+
+The force solver (:mod:`.solve`):
+
+- :mod:`.solve.walls` — container walls: straight edges found from the disks and the photo, or
+  given in pixels.
+- :mod:`.solve.photo_contacts` — contacts from the geometry confirmed by the photo, wall contacts.
+- :mod:`.solve.disk_fit` — contact forces of one disk fitted to its fringes (balanced by
+  construction).
+- :mod:`.solve.packing_fit` — contact forces of a whole packing (per-disk fits, then one joint
+  fit).
+- :mod:`.solve.files` — a solution written as CSV files, a residual image and a run file.
+- :mod:`.solve.from_photo` — a photo into contact forces and its result files (what ``solve``
+  runs).
 
 Painting the disks once their values are known is :func:`forcetopo.raster.paint_disks`. See
 ``docs/raster.md``, ``docs/photoelastic.md``, ``docs/render.md`` and ``docs/solve.md``.
@@ -60,13 +73,13 @@ from .g2 import (
 from .gradient import DEFAULT_INTERIOR, DEFAULT_SMOOTH, disk_means, gradient_squared
 from .pipeline import PhotoOptions, photo_proxy
 from .proxy import DEFAULT_CONTACT_TOLERANCE, PROXIES, PhotoForceImage, photo_force_image
-from .photo_contacts import ContactScore, EvidenceMap, match_contacts, photo_contacts
+from .solve.photo_contacts import ContactScore, EvidenceMap, match_contacts, photo_contacts
 from .overlay import draw_overlay, packing_overlay, write_overlay_png
 from .read import PHOTO_FORMATS, image_format, image_header, read_image
 
-from .render import MAX_PIXELS, Optics, RenderedPhoto, render_photo
-from .render_files import RenderSummary, render_csv_files, render_run_file, write_photo_png
-from .scene import (
+from .render.image import MAX_PIXELS, Optics, RenderedPhoto, render_photo
+from .render.files import RenderSummary, render_csv_files, render_run_file, write_photo_png
+from .render.scene import (
     ContactForces,
     DiskLoads,
     Scene,
@@ -75,15 +88,15 @@ from .scene import (
     write_contacts_csv,
     write_disks_csv,
 )
-from .snapshot_scene import (
+from .render.from_snapshot import (
     SnapshotScene,
     auto_force_unit,
     balance_forces,
     disk_imbalance,
     snapshot_scene,
 )
-from .walls import Wall, find_walls, walls_from_pixels
-from .stress import (
+from .solve.walls import Wall, find_walls, walls_from_pixels
+from .render.stress import (
     DEFAULT_CORE,
     contact_forces,
     disk_stress,
@@ -93,7 +106,7 @@ from .stress import (
     stress_basis,
     stress_difference,
 )
-from .fringe import fringe_base, fringe_slope
+from .render.fringe import fringe_base, fringe_slope
 
 __all__ = [
     # read

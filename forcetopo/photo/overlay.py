@@ -136,9 +136,9 @@ def draw_overlay(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
 
 def packing_overlay(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
                     contacts=None, walls=None, labels: bool = False) -> np.ndarray:
-    """:func:`draw_overlay` of a packing's :class:`~forcetopo.photo.solve.ContactList`
+    """:func:`draw_overlay` of a packing's :class:`~forcetopo.photo.solve.packing_fit.ContactList`
     (disk pairs and boundary contacts, ``j = -1``) and its walls
-    (:class:`~forcetopo.photo.walls.Wall`).
+    (:class:`~forcetopo.photo.solve.walls.Wall`).
 
     Parameters
     ----------

@@ -30,9 +30,9 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from .. import defaults
-from .._numba import jit
-from ..errors import InputError
+from ... import defaults
+from ..._numba import jit
+from ...errors import InputError
 from .scene import Scene, disk_loads
 from .stress import DEFAULT_CORE, FIELDS, _flamant_sum, contact_forces
 
@@ -263,7 +263,7 @@ def render_photo(scene: Scene, optics: Optics, *, seed: int | None = None) -> Re
 
     Examples
     --------
-    >>> from forcetopo.photo.scene import ContactForces, Scene
+    >>> from forcetopo.photo.render.scene import ContactForces, Scene
     >>> scene = Scene.build([[20.0, 20.0]], [15.0],
     ...                     ContactForces.from_arrays([0, 0], [-1, -1], [2.0, 2.0], [0.0, 0.0],
     ...                                               [math.pi / 2, -math.pi / 2]))

@@ -5,14 +5,14 @@ fringe order falls like ``2 F / (pi fsigma d)`` with the distance ``d``: the fri
 there fixes the force. Each contact in turn is given the force (magnitude and direction)
 that best matches the pixels closer to it than to any other contact and within half a
 radius, the other contacts held (a few Gauss-Seidel sweeps). The model on those pixels is
-the full stress of all contacts (:func:`forcetopo.photo.stress.stress_basis` columns of the
+the full stress of all contacts (:func:`forcetopo.photo.render.stress.stress_basis` columns of the
 disk); the optics' blur is taken into account by the contrast it leaves to fringes of the
 local spacing (a Gaussian blur of width ``sigma`` multiplies ``cos(2 pi N)`` by
 ``exp(-2 pi^2 sigma^2 |grad N|^2)`` where ``N`` is locally linear), with ``|grad N|``
 from the contact's own field, ``N / d``. Pixels where a candidate's own fringes are closer
 than the sampling are not scored for that candidate (their mean squared residual is).
 
-The result is a set of unbalanced loads ``(fn, ft)``; :func:`forcetopo.photo.disk_fit.fit_disk`
+The result is a set of unbalanced loads ``(fn, ft)``; :func:`forcetopo.photo.solve.disk_fit.fit_disk`
 projects it on the balanced loads and refines it like its other starts (``docs/solve.md``).
 
 Units: forces [N], ``fsigma`` [N/m], ``m_per_px`` [m / pixel]; distances [pixels].
@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from .._numba import jit
+from ..._numba import jit
 
 __all__ = ["contact_start", "contact_zones", "zone_costs"]
 

@@ -26,8 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._atomic import write_text_atomically
-from ..errors import InputError
+from ..._atomic import write_text_atomically
+from ...errors import InputError
 
 __all__ = [
     "ContactForces",

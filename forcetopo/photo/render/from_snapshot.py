@@ -36,10 +36,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import defaults
-from .._numba import jit
-from ..errors import InputError
-from ..io.snapshot import WALL_IDS, Snapshot
+from ... import defaults
+from ..._numba import jit
+from ...errors import InputError
+from ...io.snapshot import WALL_IDS, Snapshot
 from .scene import ContactForces, Scene, contact_angles
 
 __all__ = [

@@ -25,12 +25,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import defaults
-from .._atomic import write_text_atomically
-from .._progress import ProgressBar
-from .._signals import catch_signals
-from ..errors import InputError, InputTypeError
-from .render import Optics, render_photo
+from ... import defaults
+from ..._atomic import write_text_atomically
+from ..._progress import ProgressBar
+from ..._signals import catch_signals
+from ...errors import InputError, InputTypeError
+from .image import Optics, render_photo
 from .scene import Scene, read_contacts_csv, write_contacts_csv, write_disks_csv
 
 __all__ = ["BITS", "RenderSummary", "write_photo_png", "render_csv_files", "render_run_file",
@@ -63,7 +63,7 @@ def write_photo_png(path, image: np.ndarray, *, bits: int = defaults.RENDER_BITS
     Grey level ``round(v * (2^bits - 1))``."""
     import cv2
 
-    from .._atomic import write_bytes_atomically
+    from ..._atomic import write_bytes_atomically
 
     if bits not in BITS:
         raise InputError(f"bits must be 8 or 16, got {bits}")
@@ -118,7 +118,7 @@ def _write_photo(out_dir: Path, name: str, scene: Scene, optics: Optics, seed, b
                  request: dict, details: dict) -> Path:
     """Render and write ``NAME.png`` and ``NAME.json`` (``request``: the parameters asked
     for, compared on reruns; ``details``: what followed from them)."""
-    from .. import __version__
+    from ... import __version__
 
     photo = render_photo(scene, optics, seed=seed)
     meta = {"forcetopo": __version__, "request": request,
@@ -150,7 +150,7 @@ def render_csv_files(disks_csv, contacts_csv, out_dir, optics: Optics, *, shape=
 
     ``shape`` (H, W) defaults to the disks' extent; ``seed`` seeds the noise.
     """
-    from .centers import read_centers
+    from ..centers import read_centers
 
     out_dir = _check_out_dir(out_dir)
     centers, radii = read_centers(disks_csv, index_base=index_base, shape=shape)
@@ -203,9 +203,9 @@ def render_run_file(spec: str, out_dir, optics_for_scale, *, px_per_diameter: fl
         ``m_per_px -> Optics``: the optics, given the scale the mapping implies
         (``diameter_m / px_per_diameter``).
     px_per_diameter, diameter_m, tangential, balance :
-        :func:`.snapshot_scene.snapshot_scene`.
+        :func:`.from_snapshot.snapshot_scene`.
     force_unit : float, optional
-        Newtons per model force unit; default :func:`.snapshot_scene.auto_force_unit` over the
+        Newtons per model force unit; default :func:`.from_snapshot.auto_force_unit` over the
         rendered snapshots with ``mean_order`` (one unit for the whole call).
     seed : int, optional
         Root seed of the noise; photo of snapshot ``K`` uses a seed derived from (seed, K).
@@ -214,8 +214,8 @@ def render_run_file(spec: str, out_dir, optics_for_scale, *, px_per_diameter: fl
     progress : bool, optional
         Progress bar on stderr (default: if it is a terminal).
     """
-    from ..io import read_run_attrs, read_snapshot, snapshot_count
-    from .snapshot_scene import auto_force_unit, snapshot_scene
+    from ...io import read_run_attrs, read_snapshot, snapshot_count
+    from .from_snapshot import auto_force_unit, snapshot_scene
 
     out_dir = _check_out_dir(out_dir)
     path, index = parse_run_spec(spec)

@@ -1,5 +1,5 @@
 """The fit of one photoelastic disk: balanced loads by construction, per-pixel residuals,
-several starts (the method is described in :mod:`forcetopo.photo.solve` and
+several starts (the method is described in :mod:`forcetopo.photo.solve.packing_fit` and
 ``docs/solve.md``).
 
 Units: forces [N], ``fsigma`` [N/m], ``m_per_px`` [m / pixel]; pixel coordinates ``(row,
@@ -16,9 +16,9 @@ from typing import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .. import defaults
-from ..errors import InputError
-from .fringe import fringe_base, fringe_slope
+from ... import defaults
+from ...errors import InputError
+from ..render.fringe import fringe_base, fringe_slope
 
 __all__ = [
     "DEFAULT_MASK",
@@ -119,7 +119,7 @@ def contact_list(centers: ArrayLike, radii: ArrayLike, *,
     boundary : (B, 2) array_like, optional
         Rows ``(i, angle)``: a contact of disk ``i`` with a wall at direction ``angle`` [rad].
     """
-    from ..raster import contact_pairs
+    from ...raster import contact_pairs
 
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
     radii = np.asarray(radii, dtype=float).ravel()
@@ -235,7 +235,7 @@ class _DiskPixels:
     S: np.ndarray             # (P, 2z) sxy per unit load [1/m]
     grid: tuple | None        # blur: (shape, flat index of the fitted pixels, sigma, Dfull, Sfull)
     stride: int
-    decay: float = 0.0        # white-light fading of the fringe contrast (photo.fringe)
+    decay: float = 0.0        # white-light fading of the fringe contrast (photo.render.fringe)
 
 
 def _stride(radius, mask, max_pixels):
@@ -292,7 +292,7 @@ def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride,
                contact_width=0.0):
     """The :class:`_DiskCrop` of a disk: its grid every ``stride`` pixels and the stress
     basis on the fitted pixels (on the whole disk with ``blur``, which mixes them)."""
-    from .stress import stress_basis
+    from ..render.stress import stress_basis
 
     height, width = shape
     cr, cc = float(center[0]), float(center[1])
@@ -605,10 +605,10 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     contact_width : float
         Half-width of every contact as a fraction of the radius (0: point loads; a
         Hertz-like elliptical pressure over the rim arc otherwise,
-        :func:`forcetopo.photo.stress.stress_basis`).
+        :func:`forcetopo.photo.render.stress.stress_basis`).
     fringe_decay : float
         White-light fading of the fringe contrast with the order, ``>= 0`` (0: monochrome;
-        :mod:`forcetopo.photo.fringe`).
+        :mod:`forcetopo.photo.render.fringe`).
     fit_background : bool
         Also fit a linear background gradient over the disk (non-uniform stray light or
         illumination, :func:`background_level`): after the fit, the gradient is regressed
@@ -804,7 +804,7 @@ def _box_lm(normal, sq_cost, theta0, lower, upper, max_nfev, *, ftol=1e-8, xtol=
     Each iteration solves the damped normal equations ``(A + lam diag A) step = -g`` on the
     unknowns not held at a bound by their gradient, projects the trial on the box and keeps
     it if the cost fell (``lam / 3``), else raises ``lam`` (times 4). The same scheme as the
-    joint fit's :func:`forcetopo.photo.solve._joint_lm`, dense: ``k <= 2 z - 1`` unknowns.
+    joint fit's :func:`forcetopo.photo.solve.packing_fit._joint_lm`, dense: ``k <= 2 z - 1`` unknowns.
     It replaced :func:`scipy.optimize.least_squares` (``trf``) here after measuring it: the
     SVD of the ``(P, k)`` Jacobian and the Python overhead of each ``trf`` iteration were
     most of a disk's time, and the normal equations are accumulated by a compiled kernel

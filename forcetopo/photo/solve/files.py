@@ -20,8 +20,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .._atomic import write_text_atomically
-from .solve import ForceSolution
+from ..._atomic import write_text_atomically
+from .packing_fit import ForceSolution
 
 __all__ = [
     "CONTACT_COLUMNS",
@@ -50,7 +50,7 @@ def _num(value: float) -> str:
 def write_solution_contacts(path: str | os.PathLike, solution: ForceSolution) -> Path:
     """``i,j,angle,fn,ft,fn_err,ft_err``: 0-based disk rows (``j = -1`` boundary), angle
     [rad] from the centre of ``i`` (image coordinates), forces and errors [N] (an empty
-    error: undetermined). Readable by :func:`forcetopo.photo.scene.read_contacts_csv`."""
+    error: undetermined). Readable by :func:`forcetopo.photo.render.scene.read_contacts_csv`."""
     c = solution.contacts
     out = io.StringIO()
     out.write(",".join(CONTACT_COLUMNS) + "\n")
@@ -96,7 +96,7 @@ def solution_snapshot(solution: ForceSolution, centers, radii, shape: tuple[int,
     snapshot : Snapshot
     pixels_per_d_ave : float
     """
-    from ..io import Snapshot
+    from ...io import Snapshot
 
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
     radii = np.asarray(radii, dtype=float).ravel()
@@ -134,14 +134,14 @@ def write_solution_run(path: str | os.PathLike, solution: ForceSolution, centers
     """Write a forcetopo run file (``docs/file-format.md``) holding the solved photo as one
     snapshot; ``config`` records the solve's parameters and ``source``, the root attributes
     ``pixels_per_d_ave``, ``status`` and ``init = "photo:SOURCE"``. Atomic."""
-    from ..io import create_run_file, update_run_file
+    from ...io import create_run_file, update_run_file
 
     snap, d = solution_snapshot(solution, centers, radii, shape)
     config = {"source": str(source), "kind": "solved-photo", "n": int(snap.n),
               "force_unit": "N", "length_unit": "d_ave", "pixels_per_d_ave": d,
               **{k: v for k, v in solution.params.items()}, **dict(provenance or {})}
     config = json.loads(json.dumps(config, default=float))
-    from .._atomic import atomic_path
+    from ..._atomic import atomic_path
 
     path = Path(path)
     with atomic_path(path) as tmp:
@@ -213,8 +213,8 @@ def write_residual_images(directory: str | os.PathLike, image, model, *,
     import cv2
     import matplotlib
 
-    from .._atomic import write_bytes_atomically
-    from ..raster import write_tiff_float
+    from ..._atomic import write_bytes_atomically
+    from ...raster import write_tiff_float
 
     directory = Path(directory)
     resid = np.where(np.isfinite(model), np.asarray(image, dtype=float) - model, 0.0)

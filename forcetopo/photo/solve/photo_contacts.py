@@ -37,7 +37,7 @@ photo's range (1st to 99th percentile) across the radius.
   broad to place a contact more finely than that; against a flat wall the normal is the
   contact's direction.
 
-The result is the solver's :class:`forcetopo.photo.solve.ContactList` (``j = -1`` a wall
+The result is the solver's :class:`forcetopo.photo.solve.packing_fit.ContactList` (``j = -1`` a wall
 contact at direction ``angle`` from the centre of ``i``). :func:`match_contacts` scores a
 list against a known truth (``docs/contacts.md``).
 """
@@ -51,8 +51,8 @@ from typing import TYPE_CHECKING, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .. import defaults
-from ..errors import InputError
+from ... import defaults
+from ...errors import InputError
 from .disk_fit import ContactList
 
 if TYPE_CHECKING:  # walls.py uses this module's EvidenceMap
@@ -111,8 +111,8 @@ class EvidenceMap:
                  patch: float | Sequence[float] = defaults.CONTACT_PATCHES,
                  smooth: float = defaults.SMOOTH,
                  contrast: float = defaults.LOAD_CONTRAST):
-        from ._validation import image_2d
-        from .gradient import gradient_squared
+        from .._validation import image_2d
+        from ..gradient import gradient_squared
 
         image = image_2d("intensity", intensity)
         self.centers = np.asarray(centers, dtype=float).reshape(-1, 2)
@@ -263,7 +263,7 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
     ContactList
         Disk-disk contacts first (``i < j``), then wall contacts (``j = -1``).
     """
-    from ..raster import contact_pairs
+    from ...raster import contact_pairs
 
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
     radii = np.asarray(radii, dtype=float).ravel()

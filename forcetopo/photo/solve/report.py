@@ -1,7 +1,7 @@
 """How well a solved photo fits, in numbers and warnings a user can judge it by
 (``forcetopo solve``'s summary and ``solve.json``; ``docs/solve.md``, "Outputs").
 
-:func:`fit_report` reads a :class:`~forcetopo.photo.solve.ForceSolution`: the distribution of
+:func:`fit_report` reads a :class:`~forcetopo.photo.solve.packing_fit.ForceSolution`: the distribution of
 the per-disk ``R²`` (median, quartiles, 10th and 90th percentiles, how many disks below
 :data:`POOR_FIT_R2`), the disks flagged by flag, and one warning per problem:
 
@@ -116,7 +116,7 @@ def fit_report(solution) -> FitReport:
     Parameters
     ----------
     solution : ForceSolution
-        Of :func:`forcetopo.photo.solve.solve_packing` (its ``r2``, ``z`` and ``flags``).
+        Of :func:`forcetopo.photo.solve.packing_fit.solve_packing` (its ``r2``, ``z`` and ``flags``).
 
     Returns
     -------

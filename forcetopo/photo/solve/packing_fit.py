@@ -1,17 +1,17 @@
 """Contact forces from a photoelastic photo: per-disk fits with exact balance, then one joint
 fit of the whole packing.
 
-The model of a disk's pixels is the forward model of :mod:`forcetopo.photo.stress`::
+The model of a disk's pixels is the forward model of :mod:`forcetopo.photo.render.stress`::
 
     I(x) = offset + gain * sin^2(pi (sigma_1 - sigma_2)(x) / fsigma)     (dark field; light: cos^2)
 
 with the stress the sum of the Flamant fields of its contacts (forces in N, lengths in m, so
 ``sigma`` and ``fsigma`` in N/m), optionally blurred by a Gaussian of ``blur`` pixels. The
 stress is linear in the forces, so each disk's per-contact stress basis
-(:func:`~forcetopo.photo.stress.stress_basis`) is computed once, and the model and its exact
+(:func:`~forcetopo.photo.render.stress.stress_basis`) is computed once, and the model and its exact
 (analytic) Jacobian cost two matrix products per evaluation.
 
-Per disk (:func:`~forcetopo.photo.disk_fit.fit_disk`, module :mod:`.disk_fit`), ``z``
+Per disk (:func:`~forcetopo.photo.solve.disk_fit.fit_disk`, module :mod:`.disk_fit`), ``z``
 contacts at known angles:
 
 - the unknowns are ``2z - 3`` numbers from which every balanced load follows linearly: all
@@ -31,7 +31,7 @@ contacts at known angles:
   ``mask * r`` of the centre, without the zones near contacts where fringes outgrow the
   pixels), minimised by a projected Levenberg-Marquardt with box bounds on the normal
   equations, which compiled kernels accumulate over the pixels with the analytic
-  Jacobian (:mod:`._fit_kernels`, :func:`~forcetopo.photo.disk_fit._box_lm`);
+  Jacobian (:mod:`._fit_kernels`, :func:`~forcetopo.photo.solve.disk_fit._box_lm`);
 - the fringe order is ambiguous (``sin^2`` is not monotonic): balanced candidate loads around
   the scale at which the model's mean squared gradient ``G^2`` matches the photo's are scored
   on a coarse grid, the best few refined, the lowest residual wins;
@@ -65,8 +65,8 @@ from typing import Callable, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .. import defaults
-from ..errors import InputError
+from ... import defaults
+from ...errors import InputError
 from .disk_fit import (  # noqa: F401 - the one-disk API is also this module's
     _CAP_WEIGHT,
     _CONTACT_SCAN_LOAD,
@@ -116,7 +116,7 @@ __all__ = [
 
 #: Most consensus passes of :func:`fit_disks` (refits from the neighbours' estimates).
 DEFAULT_CONSENSUS = 3
-#: Most packing scans of :func:`fit_disks` (:mod:`forcetopo.photo.packing_scan`, each
+#: Most packing scans of :func:`fit_disks` (:mod:`forcetopo.photo.solve.packing_scan`, each
 #: followed by refits of the disks it changed).
 DEFAULT_PACKING_SCANS = 6
 #: Disks disagree with a neighbour on a shared contact above this fraction of the mean force.
@@ -178,7 +178,7 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
     packing_scans : int
         Before the consensus passes, most rounds of a scan of the contacts of the disks
         that fit poorly or disagree with a neighbour, each contact seen from both its disks
-        (:func:`forcetopo.photo.packing_scan.scan_packing`), then a refit of every disk the
+        (:func:`forcetopo.photo.solve.packing_scan.scan_packing`), then a refit of every disk the
         scan changed, kept where it lowers the disk's residual (0: none); they stop when a
         round changes no disk.
     **options
@@ -238,7 +238,7 @@ def _suspect_disks(contacts, fits, trust, scale):
 
 
 def _scan_round(img, centers, radii, contacts, fits, *, stop, **options):
-    """One packing scan (:func:`forcetopo.photo.packing_scan.scan_packing`) of the contacts
+    """One packing scan (:func:`forcetopo.photo.solve.packing_scan.scan_packing`) of the contacts
     of the suspect disks (:func:`_suspect_disks`) loaded above half a fringe per ``fsigma
     R`` (below it the per-disk candidates find the load), started from the per-disk fits merged
     per contact (weighted by their fit), then a refit of each disk whose contacts the scan
@@ -895,7 +895,7 @@ def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
         White-light fading of the fringe contrast (as :func:`fit_disk`).
     background : (N, 2) array_like, optional
         Each disk's background gradient (``ForceSolution.background``,
-        :func:`~forcetopo.photo.disk_fit.background_level`).
+        :func:`~forcetopo.photo.solve.disk_fit.background_level`).
 
     Returns
     -------
@@ -903,7 +903,7 @@ def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
     """
     from scipy import ndimage
 
-    from .stress import fringe_intensity, principal_difference, stress_basis
+    from ..render.stress import fringe_intensity, principal_difference, stress_basis
 
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
     radii = np.asarray(radii, dtype=float).ravel()

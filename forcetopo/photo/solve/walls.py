@@ -44,8 +44,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .. import defaults
-from ..errors import InputError
+from ... import defaults
+from ...errors import InputError
 
 __all__ = ["Wall", "find_walls", "walls_from_pixels"]
 
@@ -338,7 +338,7 @@ def find_walls(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
     list of Wall
         Sorted by the direction of their outward normals.
     """
-    from ._validation import image_2d
+    from .._validation import image_2d
     from .photo_contacts import EvidenceMap
 
     image = image_2d("intensity", intensity)

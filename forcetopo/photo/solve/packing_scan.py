@@ -5,13 +5,13 @@ Near a contact point the photo is dominated by that contact's own Flamant field,
 contact between two disks shows it twice: the same force ``(fn, ft)`` (seen from either disk,
 with that disk's normal and tangent) makes the fringes on both sides of the contact point.
 Each contact in turn gets the force, among candidate magnitudes and directions, whose model
-best matches the pixels of its zones on both disks (:func:`~forcetopo.photo.contact_start.
+best matches the pixels of its zones on both disks (:func:`~forcetopo.photo.solve.contact_start.
 contact_zones`: closer to it than to any other contact of the disk, within half a radius),
 with every other contact of the two disks at its current force (Gauss-Seidel sweeps over
 the packing). Started from the per-disk fits merged per contact, a contact wrong on one
 disk (a disk caught at a wrong fringe order) is put right by the fringes on the other side
 and by the neighbours' contacts, which were right: the per-disk fits, each alone, cannot
-use either. The result is not balanced; :func:`forcetopo.photo.solve.fit_disks` refits each
+use either. The result is not balanced; :func:`forcetopo.photo.solve.packing_fit.fit_disks` refits each
 disk from it and keeps the refit where it lowers the disk's residual (``docs/solve.md``).
 
 Units: forces [N], ``fsigma`` [N/m], ``m_per_px`` [m / pixel]; pixel coordinates ``(row,
@@ -77,11 +77,11 @@ def scan_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contact
     fn, ft : (M,) array_like
         Start forces [N] (the per-disk fits merged per contact).
     fsigma, m_per_px, field, blur, mask, max_pixels, contact_width
-        As :func:`forcetopo.photo.disk_fit.fit_disk`.
+        As :func:`forcetopo.photo.solve.disk_fit.fit_disk`.
     gains, offsets : (N,) array_like
         Each disk's intensity model.
     weights : (N,) array_like, optional
-        Each disk's weight in the zone costs (its trust, :func:`forcetopo.photo.solve.
+        Each disk's weight in the zone costs (its trust, :func:`forcetopo.photo.solve.packing_fit.
         _disk_trust`); default 1.
     sweeps : int, optional
         Gauss-Seidel sweeps over the contacts (default :data:`DEFAULT_SWEEPS`).

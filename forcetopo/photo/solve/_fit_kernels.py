@@ -16,7 +16,7 @@ White light (``decay > 0``): the fringe modulation fades with the order ``N = de
 fsigma`` as ``V = exp(-decay N^2)`` (the average of ``cos(2 pi N lambda0 / lambda)`` over a
 Gaussian spectrum), ``sin^2 -> (1 - V cos(2 c delta)) / 2``, and the derivative's
 ``c sin(2 c delta)`` becomes ``V (c sin(2 c delta) + decay N (c / pi) cos(2 c delta))``
-(``forcetopo.photo.fringe``). ``decay = 0`` is monochrome light, the formulas above.
+(``forcetopo.photo.render.fringe``). ``decay = 0`` is monochrome light, the formulas above.
 
 The kernels accumulate ``sum r_i^2``, ``J^T J`` and ``J^T r`` over the pixels (``r = I - obs``)
 without forming the ``(P, k)`` Jacobian: ``O(P k^2)`` per call, no temporaries of size ``P``.
@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-from .._numba import jit
+from ..._numba import jit
 
 __all__ = ["pixel_cost", "pixel_normal_equations", "candidate_costs"]
 

@@ -2,7 +2,7 @@
 photo pipeline of ``analyze``.
 
 :func:`render_calibration_photos` renders snapshots of a simulated compression exactly as
-``forcetopo render`` does (:func:`~forcetopo.photo.render_files.render_run_file`: PNG, JSON
+``forcetopo render`` does (:func:`~forcetopo.photo.render.files.render_run_file`: PNG, JSON
 sidecar and the truth CSVs ``NAME.disks.csv``, ``NAME.contacts.csv``), with one force unit for
 all of them, so that loads grow with the packing fraction as in the simulation.
 :func:`proxy_calibration` reads such photos back through
@@ -39,9 +39,9 @@ from typing import Sequence
 
 import numpy as np
 
-from .. import defaults
-from ..errors import InputError
-from .pipeline import PhotoOptions, photo_proxy
+from ... import defaults
+from ...errors import InputError
+from ..pipeline import PhotoOptions, photo_proxy
 from .scene import read_contacts_csv
 
 __all__ = ["FORCE_SUMS", "ProxyCalibration", "disk_force_sums", "monotone_fit",
@@ -364,10 +364,10 @@ def render_calibration_photos(run_file: str | os.PathLike, out_dir: str | os.Pat
     """
     import dataclasses as dc
 
-    from .._signals import Interrupted
-    from ..io import read_snapshot, snapshot_count
-    from .render_files import render_run_file
-    from .snapshot_scene import auto_force_unit
+    from ..._signals import Interrupted
+    from ...io import read_snapshot, snapshot_count
+    from .files import render_run_file
+    from .from_snapshot import auto_force_unit
 
     path = os.fspath(run_file)
     if not os.path.isfile(path):

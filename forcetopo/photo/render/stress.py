@@ -37,9 +37,9 @@ import math
 
 import numpy as np
 
-from .. import defaults
-from .._numba import jit
-from ..errors import InputError
+from ... import defaults
+from ..._numba import jit
+from ...errors import InputError
 
 __all__ = [
     "DEFAULT_CORE",
@@ -251,7 +251,7 @@ def fringe_intensity(delta_sigma, fsigma, field: str = defaults.POLARISCOPE_FIEL
     field : {"dark", "light"}
     decay : float
         White-light fading of the fringe contrast with the order, ``>= 0``:
-        ``sin^2 -> (1 - exp(-decay N^2) cos(2 pi N)) / 2`` (:mod:`forcetopo.photo.fringe`);
+        ``sin^2 -> (1 - exp(-decay N^2) cos(2 pi N)) / 2`` (:mod:`forcetopo.photo.render.fringe`);
         0, monochrome light.
     """
     if field not in FIELDS:

@@ -6,11 +6,11 @@ arrays, :func:`forcetopo.photo.pipeline.read_photo_disks`, or found in the photo
 :func:`forcetopo.photo.find_disks`), its walls (found, :func:`forcetopo.photo.find_walls`, or
 given, :func:`photo_walls`) and its contacts (a contacts CSV, :func:`read_contact_rows`, or
 found, :func:`forcetopo.photo.photo_contacts`), picks the field, and fits every disk, then all
-contacts jointly (:func:`forcetopo.photo.solve.solve_packing`). :func:`write_solution` writes
+contacts jointly (:func:`forcetopo.photo.solve.packing_fit.solve_packing`). :func:`write_solution` writes
 ``contacts.csv``, ``disks.csv``, ``residual.tiff`` / ``residual.png``, ``overlay.png``,
 ``solved.h5`` and ``solve.json`` (parameters, provenance and the fit's quality), each
 atomically. A poor fit, flagged disks, too few disks or disks plainly missed by the detection
-are warned (:class:`~forcetopo.photo.solve_report.SolveWarning`).
+are warned (:class:`~forcetopo.photo.solve.report.SolveWarning`).
 
 Error and warning messages name the parameters as ``name=`` (the fields of
 :class:`SolveOptions`); the command line shows its flags instead
@@ -30,10 +30,10 @@ from typing import Callable
 
 import numpy as np
 
-from .. import defaults
-from ..errors import InputError
+from ... import defaults
+from ...errors import InputError
 from .photo_contacts import photo_contacts
-from .pipeline import check_disk_options, read_photo_disks
+from ..pipeline import check_disk_options, read_photo_disks
 
 __all__ = ["SolveOptions", "PhotoSolution", "solve_photo", "write_solution",
            "read_contact_rows", "photo_walls", "check_walls"]
@@ -100,7 +100,7 @@ class SolveOptions:
         Refine all contacts jointly after the per-disk fits.
     balance_weight : float
         Weight of each disk's balance rows against its pixel residuals in the joint fit
-        (:func:`forcetopo.photo.solve.solve_packing`), > 0: higher balances more exactly,
+        (:func:`forcetopo.photo.solve.packing_fit.solve_packing`), > 0: higher balances more exactly,
         lower fits the pixels more closely (``docs/solve.md``).
     max_disk_pixels : int
         Sample larger disks on a coarser grid to about this many pixels.
@@ -111,10 +111,10 @@ class SolveOptions:
         loads, else a Hertz-like pressure over the rim arc (``docs/solve.md``, *The model*).
     fringe_decay : float
         White-light fading of the fringe contrast with the order, ``>= 0`` (0: monochrome;
-        ``forcetopo.photo.fringe``).
+        ``forcetopo.photo.render.fringe``).
     fit_background : bool
         Also fit a linear background gradient over each disk (non-uniform stray light or
-        illumination; ``forcetopo.photo.disk_fit.background_level``).
+        illumination; ``forcetopo.photo.solve.disk_fit.background_level``).
     """
 
     fsigma: float
@@ -229,7 +229,7 @@ class PhotoSolution:
 
     def provenance(self) -> dict:
         """Version, inputs and run facts, as recorded in ``solve.json`` and ``solved.h5``."""
-        from .. import __version__
+        from ... import __version__
 
         o = self.options
         rr = o.radius_range
@@ -250,8 +250,8 @@ class PhotoSolution:
     @property
     def report(self):
         """The fit's ``R²`` distribution, flags and warnings
-        (:func:`forcetopo.photo.solve_report.fit_report`)."""
-        from .solve_report import fit_report
+        (:func:`forcetopo.photo.solve.report.fit_report`)."""
+        from .report import fit_report
 
         return fit_report(self.solution)
 
@@ -349,7 +349,7 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
     -----
     SolveWarning
         ``PHOTO: ...``, one per problem of :attr:`PhotoSolution.report` (a poor fit, flagged
-        disks, too few disks; :mod:`forcetopo.photo.solve_report`); none for a stopped fit.
+        disks, too few disks; :mod:`forcetopo.photo.solve.report`); none for a stopped fit.
 
     Notes
     -----
@@ -363,8 +363,8 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
     >>> ps = solve_photo("Step09-0001.jpg", o)                             # doctest: +SKIP
     >>> write_solution("solved", ps)                                       # doctest: +SKIP
     """
-    from .g2 import field_evidence
-    from .solve import contact_list, solve_packing
+    from ..g2 import field_evidence
+    from .packing_fit import contact_list, solve_packing
 
     o = options
     path = os.fspath(path)
@@ -397,7 +397,7 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
                            seconds=seconds, stopped_by=stopped_by, walls=tuple(walls),
                            detection=detection, field_reason=field_reason)
     if not stopped_by:
-        from .solve_report import SolveWarning
+        from .report import SolveWarning
 
         if detection is not None and detection.warning:
             warnings.warn(f"{path}: {detection.warning}", SolveWarning, stacklevel=2)
@@ -415,9 +415,9 @@ def _photo_disks(path: str, o: SolveOptions):
             path, channel=o.channel, centers=o.centers,
             centers_index_base=o.centers_index_base, disks=o.disks, max_pixels=o.max_pixels)
         return intensity, centers, radii, None
-    from .channels import select_channel
-    from .disk_detection import find_disks
-    from .read import read_image
+    from ..channels import select_channel
+    from ..disk_detection import find_disks
+    from ..read import read_image
 
     raw = read_image(path, max_pixels=int(o.max_pixels))
     intensity = select_channel(raw, o.channel)
@@ -511,12 +511,12 @@ def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) ->
     """Write a solved photo into ``out_dir`` (created if needed), each file atomically.
 
     Files: ``contacts.csv`` and ``disks.csv``
-    (:mod:`forcetopo.photo.solution_files`), ``residual.tiff`` / ``residual.png`` (photo minus
+    (:mod:`forcetopo.photo.solve.files`), ``residual.tiff`` / ``residual.png`` (photo minus
     the fitted model), ``overlay.png`` (the photoelastic channel with the disks, contacts and
     walls drawn: :func:`forcetopo.photo.overlay.packing_overlay`), ``solved.h5`` (a run file
     of one snapshot, status ``interrupted`` if the fit was stopped) and ``solve.json`` (parameters, provenance, convergence, and under
     ``fit`` the ``R²`` distribution, the flagged disks and the warnings:
-    :meth:`forcetopo.photo.solve_report.FitReport.as_dict`).
+    :meth:`forcetopo.photo.solve.report.FitReport.as_dict`).
 
     Returns
     -------
@@ -530,15 +530,15 @@ def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) ->
     """
     import json
 
-    from .._atomic import write_text_atomically
-    from .solution_files import (
+    from ..._atomic import write_text_atomically
+    from .files import (
         write_residual_images,
         write_solution_contacts,
         write_solution_disks,
         write_solution_run,
     )
-    from .overlay import packing_overlay, write_overlay_png
-    from .solve import model_image
+    from ..overlay import packing_overlay, write_overlay_png
+    from .packing_fit import model_image
 
     ps = photo_solution
     o, s = ps.options, ps.solution

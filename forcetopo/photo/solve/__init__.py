@@ -1,0 +1,18 @@
+"""The inverse model: contact forces of a packing fitted to its photoelastic photo.
+
+- :mod:`.photo_contacts` — contacts from the geometry confirmed by the photo, wall contacts.
+- :mod:`.walls` — container walls: straight edges found from the disks and the photo, or given
+  in pixels.
+- :mod:`.disk_fit` — contact forces of one disk fitted to its fringes (balanced by construction).
+- :mod:`.contact_start` — a per-contact start for one disk's fit from the fringes near each
+  contact.
+- :mod:`.packing_scan` — a scan of every contact's force over the whole packing.
+- :mod:`._fit_kernels` — compiled kernels of the pixel model's cost and normal equations.
+- :mod:`.packing_fit` — contact forces of a whole packing (per-disk fits, then one joint fit).
+- :mod:`.report` — how well a solved photo fits: numbers and warnings.
+- :mod:`.files` — a solution written as CSV files, a residual image and a run file.
+- :mod:`.from_photo` — a photo into contact forces and its result files (what ``solve`` runs).
+
+Walls and contacts are importable from :mod:`forcetopo.photo`, the solver's public names from
+:mod:`forcetopo`. See ``docs/solve.md``.
+"""

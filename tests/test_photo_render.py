@@ -211,7 +211,7 @@ def test_read_contacts_csv(tmp_path):
         read_contacts_csv(tmp_path / "missing.csv")
 
 
-@pytest.mark.parametrize("name", ["stress", "render"])
+@pytest.mark.parametrize("name", ["render.stress", "render.image"])
 def test_examples_run_as_written(name):
     import doctest
     import importlib

@@ -39,7 +39,7 @@ def test_joint_gains_stay_above_the_floor(row_of_disks, monkeypatch):
     claimed[1] = dataclasses.replace(fits[1], gain=0.9)
     held = solve_packing(image, centers, radii, contacts, disk_fits=claimed, **kw)
     assert held.gain[1] == pytest.approx(packing_fit.JOINT_GAIN_FLOOR * 0.9, rel=1e-6)
-    monkeypatch.setattr(solve, "JOINT_GAIN_FLOOR", 0.0)
+    monkeypatch.setattr(packing_fit, "JOINT_GAIN_FLOOR", 0.0)
     free = solve_packing(image, centers, radii, contacts, disk_fits=claimed, **kw)
     assert free.gain[1] == pytest.approx(0.3, rel=0.05)
     # with consistent per-disk fits the floor is not reached and the forces are recovered

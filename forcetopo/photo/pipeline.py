@@ -6,7 +6,7 @@
 :func:`~forcetopo.photo.detect_disks`) and computes the proxy
 (:func:`~forcetopo.photo.photo_force_image`). ``forcetopo analyze`` and ``forcetopo compare``
 (:func:`forcetopo.compare.photo_disks`) both call it, so one photo gives the same disks and
-values in both. ``forcetopo solve`` (:func:`forcetopo.photo.solve_photo.solve.from_photo`) finds its
+values in both. ``forcetopo solve`` (:func:`forcetopo.photo.solve.from_photo.solve_photo`) finds its
 disks with the same :func:`read_photo_disks`.
 
 A photo whose per-disk ``G^2`` is 0 on every disk (``mode="g2-disks"``, ``normalize="mean"``)

@@ -619,7 +619,7 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     contact_scan : bool
         Without ``start`` and from a start scale of half a fringe per ``fsigma R``: also
         start from each contact's force matched to the fringes near it
-        (:func:`forcetopo.photo.contact_start.contact_start`).
+        (:func:`forcetopo.photo.solve.contact_start.contact_start`).
 
     Returns
     -------
@@ -764,7 +764,7 @@ def _crop_samples(crop, img):
 def _contact_pick(crop, img, radius, angles, T, lower, upper, unit, s0, s_max, fsigma,
                   m_per_px, field, gain, offset):
     """The balanced start ``q`` nearest to each contact's force matched to the fringes near
-    it (:func:`forcetopo.photo.contact_start.contact_start`) on a disk's crop."""
+    it (:func:`forcetopo.photo.solve.contact_start.contact_start`) on a disk's crop."""
     from .contact_start import contact_start
 
     dx, dy, fitted, obs = _crop_samples(crop, img)

@@ -101,7 +101,7 @@ def scan_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contact
     -----
     Cost per sweep: for each contact and side ``O(P_k C)`` with ``P_k`` the zone's pixels
     (the box the blur reaches) and ``C = 25 * 3 + 9 * 5 + 1`` candidates: about a per-contact
-    start (:func:`forcetopo.photo.contact_start.contact_start`) per disk.
+    start (:func:`forcetopo.photo.solve.contact_start.contact_start`) per disk.
     """
     img = np.asarray(image, dtype=float)
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)

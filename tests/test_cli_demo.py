@@ -256,13 +256,11 @@ def test_foreign_files_are_not_replaced(demo, tmp_path, capsys, make):
     assert sorted((p.relative_to(out), p.stat().st_size) for p in out.rglob("*")) == before
 
 
-def test_the_old_module_path_still_imports_with_a_deprecation_warning():
+def test_the_demo_has_one_module_path():
     import importlib
 
     import forcetopo
 
-    sys.modules.pop("forcetopo.demo_run", None)
-    with pytest.warns(DeprecationWarning, match="import from forcetopo.demo"):
-        old = importlib.import_module("forcetopo.demo_run")
-    assert old.run_demo is forcetopo.run_demo is importlib.import_module("forcetopo.demo").run_demo
-    assert old.DEMO_N == 400 and "run_demo" in old.__all__
+    assert forcetopo.run_demo is importlib.import_module("forcetopo.demo").run_demo
+    with pytest.raises(ModuleNotFoundError):
+        importlib.import_module("forcetopo.demo_run")

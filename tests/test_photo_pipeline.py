@@ -3,7 +3,6 @@ options, the G^2 = 0 rule shared by analyze and compare, and the old names in ra
 
 import subprocess
 import sys
-import warnings
 
 import cv2
 import numpy as np
@@ -133,23 +132,16 @@ def test_flag_message():
     assert flag_message(text, flags) == text
 
 
-def test_old_raster_names_warn_and_are_the_photo_ones():
+def test_photo_names_live_in_photo_not_in_raster():
+    """Nothing was released: the photo names have one home, forcetopo.photo (and forcetopo)."""
     import forcetopo
     import forcetopo.photo
     import forcetopo.raster
 
-    moved = sorted(forcetopo.raster._MOVED)
-    assert len(moved) == 28 and "disk_g2" in moved and "read_centers" in moved
-    for name in moved:
-        with pytest.warns(DeprecationWarning, match=f"forcetopo.raster.{name} moved to "
-                                                    f"forcetopo.photo.{name}"):
-            value = getattr(forcetopo.raster, name)
-        assert value is getattr(forcetopo.photo, name)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        for name in ("read_image", "disk_g2", "photo_force_image", "detect_disks",
-                     "read_centers", "PhotoForceImage", "force_image", "paint_disks"):
-            assert getattr(forcetopo, name) is not None
+    for name in ("read_image", "disk_g2", "photo_force_image", "detect_disks", "read_centers",
+                 "PhotoForceImage", "select_channel", "gradient_squared"):
+        assert getattr(forcetopo, name) is getattr(forcetopo.photo, name)
+        assert not hasattr(forcetopo.raster, name)
     with pytest.raises(AttributeError):
         forcetopo.raster.no_such_name  # noqa: B018
 

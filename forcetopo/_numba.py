@@ -9,10 +9,15 @@ from __future__ import annotations
 
 import numba
 
-__all__ = ["jit", "jit_parallel"]
+__all__ = ["jit", "jit_inline", "jit_parallel"]
 
 #: Serial kernel decorator (no fastmath, cached).
 jit = numba.njit(cache=True, fastmath=False, nogil=True)
+
+#: A small helper inlined into the kernels that call it (Numba IR inlining): a call that
+#: passes arrays to a compiled function counts their references (two atomic operations per
+#: array per call), which in a per-value helper costs more than the helper's work.
+jit_inline = numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
 
 
 def jit_parallel(func):

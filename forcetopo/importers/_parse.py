@@ -2,20 +2,22 @@
 dump come back bit for bit, as ``float()`` gives them).
 
 Measured need: ``numpy.loadtxt`` parses about 8.5e5 four-column rows per CPU second here,
-below the 1e6 contact rows per second the importers must reach; this kernel does 3.9e6
-(``docs/benchmarks.md``, "Import").
+below the 1e6 contact rows per second the importers must reach, and the whole import is held
+to the speed at which ``pandas.read_csv`` parses the same rows (``docs/benchmarks.md``,
+"Import").
 
 Each token is read as a decimal mantissa ``m`` (at most 18 significant digits) and exponent
 ``e``. Then ``m * 10**e`` is rounded to the nearest double:
 
 * ``m < 2**53`` and ``|e| <= 22``: one IEEE multiplication or division of two exact doubles,
   correctly rounded by IEEE arithmetic (Clinger's fast path; integers and short decimals);
-* otherwise ``m`` (split exactly into two doubles) times ``10**e`` as a double-double (a table
-  built from exact rationals, relative error below 2**-105) in double-double arithmetic (Dekker
-  products, error below 2**-100 of the result); the rounded sum is the correctly rounded value
-  unless the exact residual lies within that error of a rounding midpoint, in which case the
-  token is handed to Python's ``float()``, as are tokens the kernel does not read (``nan``,
-  ``inf``, more than 18 digits, exponents beyond +-290, results that would be subnormal).
+* otherwise the Eisel-Lemire algorithm (Lemire, "Number parsing at a gigabyte per second",
+  Software: Practice and Experience 51, 2021; the form of Go's ``strconv``): ``m``
+  normalised to 64 bits times the top 128 bits of ``10**e`` (a table built from exact
+  integers, rounded down) gives the 54 leading bits of the product; where the dropped bits
+  could change the rounding (a near tie) the token is handed to Python's ``float()``, as are
+  tokens the kernel does not read (``nan``, ``inf``, more than 18 digits, exponents outside
+  the table, results that would be subnormal or infinite).
 
 A block with a token that is not a number, or rows with another number of values than
 ``ncols``, is reported as a failure, and the caller finds and names the bad line.
@@ -23,88 +25,124 @@ A block with a token that is not a number, or rows with another number of values
 
 from __future__ import annotations
 
-import math
-from fractions import Fraction
-
 import numpy as np
 
-from .._numba import jit
+from .._numba import jit, jit_inline
 
 __all__ = ["parse_block"]
 
-_EMIN, _EMAX = -330, 310
+#: Powers of ten of the table: ``10**e`` for ``_EMIN <= e <= _EMAX``.
+_EMIN, _EMAX = -342, 308
 
 
 def _power_table():
-    hi = np.zeros(_EMAX - _EMIN + 1)
-    lo = np.zeros(_EMAX - _EMIN + 1)
+    """``10**e`` as the top 128 bits of its binary expansion, rounded down (two uint64,
+    high and low): ``10**e = (hi * 2**64 + lo + delta) * 2**(floor(e log2 10) - 127)``,
+    ``0 <= delta < 1``."""
+    hi = np.zeros(_EMAX - _EMIN + 1, dtype=np.uint64)
+    lo = np.zeros(_EMAX - _EMIN + 1, dtype=np.uint64)
     for e in range(_EMIN, _EMAX + 1):
-        exact = Fraction(10) ** e
-        try:
-            h = float(exact)
-        except OverflowError:  # pragma: no cover - outside the range used
-            continue
-        hi[e - _EMIN] = h
-        lo[e - _EMIN] = float(exact - Fraction(h))
+        if e >= 0:
+            v = 10**e
+            b = v.bit_length()
+            w = v >> (b - 128) if b > 128 else v << (128 - b)
+        else:
+            d = 10**-e
+            k = d.bit_length() + 127  # 2**k // d has 128 or 129 bits
+            w = (1 << k) // d
+            if w.bit_length() > 128:
+                w = (1 << (k - 1)) // d
+        assert w.bit_length() == 128
+        hi[e - _EMIN] = w >> 64
+        lo[e - _EMIN] = w & ((1 << 64) - 1)
     return hi, lo
 
 
 _P10_HI, _P10_LO = _power_table()
 _EXACT = np.array([10.0**k for k in range(23)])
+#: ``2**k`` for ``k = -1074 .. 971`` (index ``k + 1074``): a 53-bit mantissa times one of
+#: these is the double of that mantissa and binary exponent, exactly.
+_POW2 = np.ldexp(1.0, np.arange(-1074, 972))
 
-_SPLIT = 134217729.0  # 2**27 + 1, Veltkamp splitting
+_M32 = np.uint64(0xFFFFFFFF)
+_U1 = np.uint64(1)
+_U0 = np.uint64(0)
+
+
+@jit_inline
+def _mul64(a, b):
+    """The 128-bit product of two uint64 as (high, low) uint64."""
+    s32 = np.uint64(32)
+    a_lo = a & _M32
+    a_hi = a >> s32
+    b_lo = b & _M32
+    b_hi = b >> s32
+    p0 = a_lo * b_lo
+    p1 = a_lo * b_hi
+    p2 = a_hi * b_lo
+    p3 = a_hi * b_hi
+    mid = (p0 >> s32) + (p1 & _M32) + (p2 & _M32)
+    low = (p0 & _M32) | (mid << s32)
+    high = p3 + (p1 >> s32) + (p2 >> s32) + (mid >> s32)
+    return high, low
+
+
+@jit_inline
+def _eisel_lemire(m, e, p_hi, p_lo):
+    """The double nearest to ``m * 10**e`` (``0 < m < 10**19``, ``_EMIN <= e <= _EMAX``;
+    ``p_hi, p_lo``: the table's 128 bits of ``10**e``) as a 53-bit mantissa and a biased
+    binary exponent (the value is ``mant * 2**(exp2 - 1075)``), with ok=False where the
+    128-bit product cannot decide (a near tie, a subnormal or infinite result)."""
+    clz = 0
+    w = m
+    if w <= np.uint64(0x00000000FFFFFFFF):
+        clz += 32
+        w <<= np.uint64(32)
+    if w <= np.uint64(0x0000FFFFFFFFFFFF):
+        clz += 16
+        w <<= np.uint64(16)
+    if w <= np.uint64(0x00FFFFFFFFFFFFFF):
+        clz += 8
+        w <<= np.uint64(8)
+    if w <= np.uint64(0x0FFFFFFFFFFFFFFF):
+        clz += 4
+        w <<= np.uint64(4)
+    if w <= np.uint64(0x3FFFFFFFFFFFFFFF):
+        clz += 2
+        w <<= np.uint64(2)
+    if w <= np.uint64(0x7FFFFFFFFFFFFFFF):
+        clz += 1
+        w <<= np.uint64(1)
+    exp2 = ((217706 * e) >> 16) + 64 + 1023 - clz  # floor(e log2 10) = (217706 e) >> 16
+    x_hi, x_lo = _mul64(w, p_hi)
+    mask9 = np.uint64(0x1FF)
+    if (x_hi & mask9) == mask9 and x_lo + w < w:  # the low bits may carry: widen
+        y_hi, y_lo = _mul64(w, p_lo)
+        merged_hi = x_hi
+        merged_lo = x_lo + y_hi
+        if merged_lo < x_lo:
+            merged_hi += _U1
+        if (merged_hi & mask9) == mask9 and merged_lo + _U1 == _U0 and y_lo + w < w:
+            return _U0, 0, False
+        x_hi = merged_hi
+        x_lo = merged_lo
+    msb = x_hi >> np.uint64(63)
+    mant = x_hi >> (msb + np.uint64(9))
+    exp2 -= 1 - int(msb)
+    if x_lo == _U0 and (x_hi & mask9) == _U0 and (mant & np.uint64(3)) == _U1:
+        return _U0, 0, False  # a tie (or nearly): undecided here
+    mant += mant & _U1
+    mant >>= _U1
+    if mant >> np.uint64(53) > _U0:
+        mant >>= _U1
+        exp2 += 1
+    if exp2 <= 0 or exp2 >= 0x7FF:
+        return _U0, 0, False  # subnormal, overflow
+    return mant, exp2, True
 
 
 @jit
-def _two_prod(a, b):
-    p = a * b
-    t = _SPLIT * a
-    ah = t - (t - a)
-    al = a - ah
-    t = _SPLIT * b
-    bh = t - (t - b)
-    bl = b - bh
-    err = ((ah * bh - p) + ah * bl + al * bh) + al * bl
-    return p, err
-
-
-@jit
-def _to_double(m, e, p_hi, p_lo, exact):
-    """m * 10**e rounded to nearest, or NaN with ok=False when undecided."""
-    if m == 0:
-        return 0.0, True
-    if m < 9007199254740992 and -22 <= e <= 22:
-        if e >= 0:
-            return float(m) * exact[e], True
-        return float(m) / exact[-e], True
-    if e < -290 or e > 290:
-        return 0.0, False
-    mh = float(m)
-    ml = float(np.int64(m) - np.int64(mh))
-    ph = p_hi[e - _EMIN]
-    pl = p_lo[e - _EMIN]
-    p, perr = _two_prod(mh, ph)
-    t = perr + (mh * pl + ml * ph) + ml * pl
-    s = p + t
-    bb = s - p
-    err = (p - (s - bb)) + (t - bb)  # exact: p + t = s + err
-    if not (abs(s) > 1e-290 and abs(s) < 1e290):
-        return 0.0, False
-    f, k = math.frexp(s)
-    half_up = math.ldexp(0.5, k - 53)
-    half_dn = half_up * 0.5 if abs(f) == 0.5 else half_up
-    bound = abs(s) * 1.0e-30  # ~2**-100
-    if s > 0:
-        d = min(abs(err - half_up), abs(err + half_dn))
-    else:
-        d = min(abs(err + half_up), abs(err - half_dn))
-    if d <= bound:
-        return 0.0, False
-    return s, True
-
-
-@jit
-def _parse(buf, nrows, ncols, comma, out, todo, p_hi, p_lo, exact):
+def _parse(buf, nrows, ncols, comma, out, todo, p_hi, p_lo, exact, pow2):
     """Fill ``out`` (nrows, ncols); return (status, count of fallbacks). Status 0 ok,
     1 a token that is not a number or a row of another length."""
     n = buf.size
@@ -184,7 +222,16 @@ def _parse(buf, nrows, ncols, comma, out, todo, p_hi, p_lo, exact):
         value = 0.0
         ok = False
         if good and digits <= 18:
-            value, ok = _to_double(m, e, p_hi, p_lo, exact)
+            if m == _U0:
+                ok = True
+            elif m < np.uint64(9007199254740992) and -22 <= e <= 22:
+                # Clinger: one correctly rounded operation on two exact doubles
+                value = float(m) * exact[e] if e >= 0 else float(m) / exact[-e]
+                ok = True
+            elif _EMIN <= e <= _EMAX:
+                mant, exp2, ok = _eisel_lemire(m, e, p_hi[e - _EMIN], p_lo[e - _EMIN])
+                if ok:
+                    value = float(mant) * pow2[exp2 - 1]  # mant * 2**(exp2 - 1075), exact
         if ok:
             out[row, col] = -value if neg else value
         else:  # Python decides (nan, inf, long mantissas, undecided, or not a number)
@@ -221,7 +268,8 @@ def parse_block(data: bytes, nrows: int, ncols: int, *, comma: bool = False):
     cap = 64
     while True:
         todo = np.empty((cap, 4), dtype=np.int64)
-        status, nfall = _parse(buf, nrows, ncols, comma, out, todo, _P10_HI, _P10_LO, _EXACT)
+        status, nfall = _parse(buf, nrows, ncols, comma, out, todo, _P10_HI, _P10_LO, _EXACT,
+                                     _POW2)
         if status != 2:
             break
         cap *= 16

@@ -10,13 +10,16 @@ c_force[2]``, two lattice neighbours per disk, ``%.17g``), then measures in the 
 2. the peers: a plain-Python reader (split and float per value) on the first frames, and
    ``numpy.loadtxt`` on the first 500,000 rows, rows per second (and per CPU second); with
    ``--pandas``, ``pandas.read_csv`` (C engine) on all the data rows of both dumps, the
-   measure of the whole import's speed (pandas is not a dependency: install it for this);
+   measure of the whole import's speed, alternating with the whole import in the same
+   window (CPU seconds, the ratio of each pair; pandas is not a dependency of forcetopo:
+   ``pip install -e .[bench]`` brings it);
 3. the whole import (``import_lammps``, both dumps, run file written): seconds, frames per
    second, and the peak of memory allocated meanwhile (``tracemalloc``: numpy's arrays
    included) against the bytes of one frame's arrays and text.
 
 Example: ``python benchmarks/import_speed.py`` (40,000 disks, 100 frames: about 1.2 GB of
-dumps; the generation takes a minute) or ``--particles 4000 --frames 10`` for a quick look.
+dumps; the generation takes a minute) or ``--particles 4000 --frames 10`` for a quick look;
+``--particles 40000 --frames 20 --pandas --repeats 5`` for the comparison with pandas.
 """
 
 from __future__ import annotations
@@ -124,27 +127,59 @@ def numpy_loadtxt(path: Path, max_rows: int) -> tuple[int, float, float]:
     return data.shape[0], time.perf_counter() - t0, time.process_time() - c0
 
 
-def pandas_peer(atoms: Path, contacts: Path, repeats: int) -> dict:
-    """CPU seconds of ``pandas.read_csv`` (C engine, white space) on the data rows of both
-    dumps (ITEM lines taken out beforehand, not timed): the speed the whole import is held
-    to."""
-    import pandas as pd
-
+def _data_rows(atoms: Path, contacts: Path) -> list[bytes]:
+    """The data rows of both dumps (ITEM lines and their values taken out), as two texts."""
     texts = []
     for path in (atoms, contacts):
         with open(path, "rb") as fh:
             lines = [ln for ln in fh if not ln.startswith(b"ITEM") and b" " in ln.strip()]
         ncols = len(lines[-1].split())
         texts.append(b"".join(ln for ln in lines if len(ln.split()) == ncols))
-    cpu = []
-    rows = 0
+    return texts
+
+
+def pandas_vs_import(atoms: Path, contacts: Path, run: Path, repeats: int) -> dict:
+    """CPU seconds of ``pandas.read_csv`` (C engine, white space) on the data rows of both
+    dumps (ITEM lines taken out beforehand, not timed), the speed the whole import is held
+    to, alternating with the whole import (both dumps parsed, converted, the run file
+    written) in the same window: each repeat times one, then the other, so a change of the
+    machine's load falls on both; the ratio is that of each repeat's pair."""
+    import pandas as pd
+
+    texts = _data_rows(atoms, contacts)
+    rows = sum(t.count(b"\n") for t in texts)
+    out = {"rows": rows, "version": pd.__version__, "pandas_cpu_seconds": [],
+           "import_cpu_seconds": [], "ratio": []}
+    import_lammps(atoms, contacts, run, options=ImportOptions(box="file"))  # warm-up
     for _ in range(repeats):
         c0 = time.process_time()
-        rows = sum(len(pd.read_csv(io.BytesIO(t), sep=" ", header=None, engine="c"))
-                   for t in texts)
-        cpu.append(time.process_time() - c0)
-    return {"rows": rows, "cpu_seconds": cpu, "cpu_seconds_median": statistics.median(cpu),
-            "version": pd.__version__}
+        parsed = sum(len(pd.read_csv(io.BytesIO(t), sep=" ", header=None, engine="c"))
+                     for t in texts)
+        cpu_pd = time.process_time() - c0
+        assert parsed == rows
+        c0 = time.process_time()
+        import_lammps(atoms, contacts, run, options=ImportOptions(box="file"))
+        cpu_imp = time.process_time() - c0
+        out["pandas_cpu_seconds"].append(cpu_pd)
+        out["import_cpu_seconds"].append(cpu_imp)
+        out["ratio"].append(cpu_imp / cpu_pd)
+        print(f"  pandas.read_csv {cpu_pd:.2f} CPU s, whole import {cpu_imp:.2f} CPU s: "
+              f"{cpu_imp / cpu_pd:.2f} x", flush=True)
+    med = statistics.median
+    out.update(pandas_cpu_seconds_median=med(out["pandas_cpu_seconds"]),
+               import_cpu_seconds_median=med(out["import_cpu_seconds"]),
+               ratio_median=med(out["ratio"]))
+    return out
+
+
+def _pandas_section(atoms: Path, contacts: Path, run: Path, repeats: int) -> dict:
+    print("pandas.read_csv on all data rows of both dumps, alternating with the whole import:",
+          flush=True)
+    res = pandas_vs_import(atoms, contacts, run, repeats)
+    print(f"pandas.read_csv: {res['rows']} rows in {res['pandas_cpu_seconds_median']:.2f} CPU s, "
+          f"the whole import {res['import_cpu_seconds_median']:.2f} CPU s (medians); import / "
+          f"pandas {res['ratio_median']:.2f} (median of the repeats' ratios)", flush=True)
+    return res
 
 
 def main(argv=None) -> int:
@@ -157,6 +192,8 @@ def main(argv=None) -> int:
     p.add_argument("--json", default=None, help="write the results here")
     p.add_argument("--pandas", action="store_true",
                    help="also time pandas.read_csv on the data rows of both dumps")
+    p.add_argument("--pandas-only", action="store_true",
+                   help="only the comparison with pandas.read_csv (implies --pandas)")
     args = p.parse_args(argv)
     work = Path(args.workdir)
     work.mkdir(parents=True, exist_ok=True)
@@ -168,6 +205,16 @@ def main(argv=None) -> int:
     out = {"machine": {"python": platform.python_version(), "numpy": np.__version__,
                        "cpus": os.cpu_count(), "load_at_start": os.getloadavg()},
            "info": info, "parse": [], "plain": [], "import": []}
+    run = work / "run.h5"
+    if args.pandas_only:
+        out["pandas"] = _pandas_section(atoms, contacts, run, args.repeats)
+        if args.json:
+            Path(args.json).write_text(json.dumps(out, indent=1))
+        if not args.keep:
+            for path in (atoms, contacts, run,
+                         work / f"info-{args.particles}x{args.frames}.json"):
+                path.unlink(missing_ok=True)
+        return 0
     parse_contacts(contacts)  # warm-up: Numba's cache, the page cache
     for rep in range(args.repeats):
         rows, sec, cpu = parse_contacts(contacts)
@@ -183,10 +230,7 @@ def main(argv=None) -> int:
               f"numpy.loadtxt {lrow / lsec:.3g} rows/s ({lrow / lcpu:.3g} per CPU second)",
               flush=True)
     if args.pandas:
-        out["pandas"] = pandas_peer(atoms, contacts, args.repeats)
-        print(f"pandas.read_csv, all data rows of both dumps: {out['pandas']['rows']} rows in "
-              f"{out['pandas']['cpu_seconds_median']:.2f} CPU s (median)", flush=True)
-    run = work / "run.h5"
+        out["pandas"] = _pandas_section(atoms, contacts, run, args.repeats)
     for rep in range(args.repeats):
         tracemalloc.start()
         t0, c0 = time.perf_counter(), time.process_time()

@@ -142,14 +142,14 @@ def pandas_vs_import(atoms: Path, contacts: Path, run: Path, repeats: int) -> di
     """CPU seconds of ``pandas.read_csv`` (C engine, white space) on the data rows of both
     dumps (ITEM lines taken out beforehand, not timed), the speed the whole import is held
     to, alternating with the whole import (both dumps parsed, converted, the run file
-    written) in the same window: each repeat times one, then the other, so a change of the
+    written) and with forcetopo's parse of both dumps alone, in the same window: each repeat times one, then the other, so a change of the
     machine's load falls on both; the ratio is that of each repeat's pair."""
     import pandas as pd
 
     texts = _data_rows(atoms, contacts)
     rows = sum(t.count(b"\n") for t in texts)
     out = {"rows": rows, "version": pd.__version__, "pandas_cpu_seconds": [],
-           "import_cpu_seconds": [], "ratio": []}
+           "import_cpu_seconds": [], "ratio": [], "parse_cpu_seconds": []}
     import_lammps(atoms, contacts, run, options=ImportOptions(box="file"))  # warm-up
     for _ in range(repeats):
         c0 = time.process_time()
@@ -160,14 +160,25 @@ def pandas_vs_import(atoms: Path, contacts: Path, run: Path, repeats: int) -> di
         c0 = time.process_time()
         import_lammps(atoms, contacts, run, options=ImportOptions(box="file"))
         cpu_imp = time.process_time() - c0
+        c0 = time.process_time()
+        for path, kind in ((atoms, "ATOMS"), (contacts, "ENTRIES")):
+            with TextSource(path, "dump") as src:
+                for frame in iter_dump(src, kind=kind, warn=print):
+                    del frame
+        cpu_parse = time.process_time() - c0
+        out["parse_cpu_seconds"].append(cpu_parse)
         out["pandas_cpu_seconds"].append(cpu_pd)
         out["import_cpu_seconds"].append(cpu_imp)
         out["ratio"].append(cpu_imp / cpu_pd)
         print(f"  pandas.read_csv {cpu_pd:.2f} CPU s, whole import {cpu_imp:.2f} CPU s: "
-              f"{cpu_imp / cpu_pd:.2f} x", flush=True)
+              f"{cpu_imp / cpu_pd:.2f} x; forcetopo's parse of both dumps alone "
+              f"{cpu_parse:.2f} CPU s", flush=True)
     med = statistics.median
     out.update(pandas_cpu_seconds_median=med(out["pandas_cpu_seconds"]),
                import_cpu_seconds_median=med(out["import_cpu_seconds"]),
+               parse_cpu_seconds_median=med(out["parse_cpu_seconds"]),
+               parse_ratio_median=med(a / b for a, b in zip(out["parse_cpu_seconds"],
+                                                            out["pandas_cpu_seconds"])),
                ratio_median=med(out["ratio"]))
     return out
 
@@ -178,7 +189,9 @@ def _pandas_section(atoms: Path, contacts: Path, run: Path, repeats: int) -> dic
     res = pandas_vs_import(atoms, contacts, run, repeats)
     print(f"pandas.read_csv: {res['rows']} rows in {res['pandas_cpu_seconds_median']:.2f} CPU s, "
           f"the whole import {res['import_cpu_seconds_median']:.2f} CPU s (medians); import / "
-          f"pandas {res['ratio_median']:.2f} (median of the repeats' ratios)", flush=True)
+          f"pandas {res['ratio_median']:.2f} (median of the repeats' ratios); the parse alone "
+          f"{res['parse_cpu_seconds_median']:.2f} CPU s, {res['parse_ratio_median']:.2f} x "
+          "pandas", flush=True)
     return res
 
 

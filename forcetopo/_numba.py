@@ -14,9 +14,9 @@ __all__ = ["jit", "jit_inline", "jit_parallel"]
 #: Serial kernel decorator (no fastmath, cached).
 jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
-#: A small helper inlined into the kernels that call it (Numba IR inlining): a call that
-#: passes arrays to a compiled function counts their references (two atomic operations per
-#: array per call), which in a per-value helper costs more than the helper's work.
+#: A small per-value helper inlined into the kernels that call it (Numba IR inlining). Give
+#: such helpers numbers, not arrays: a call that passes arrays counts their references (atomic
+#: operations) even when inlined, which in a per-value helper costs more than its work.
 jit_inline = numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
 
 

@@ -14,9 +14,9 @@ __all__ = ["jit", "jit_inline", "jit_parallel"]
 #: Serial kernel decorator (no fastmath, cached).
 jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
-#: A small per-value helper inlined into the kernels that call it (Numba IR inlining). Give
-#: such helpers numbers, not arrays: a call that passes arrays counts their references (atomic
-#: operations) even when inlined, which in a per-value helper costs more than its work.
+#: A small per-value function inlined into the kernels that call it (Numba IR inlining). Give
+#: such functions numbers, not arrays: a call that passes arrays counts their references (atomic
+#: operations) even when inlined, which in a per-value function costs more than its work.
 jit_inline = numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
 
 

@@ -552,3 +552,20 @@ def test_a_run_file_without_wall_rows_reads_as_rigid_rows(tmp_path):
     assert "wall_rows" not in config
     assert SimulationConfig.from_dict(config).wall_rows == "rigid"
     assert "rigid wall rows" in describe_run(DATA / "run-v1.0.h5")
+
+
+@pytest.mark.parametrize("preset", ["poly-kinetic", "poly-static", "mono-kinetic", "mono-static"])
+def test_the_presets_on_affine_rows_keep_their_bits(preset):
+    """Each preset on the default walls gives the bits stored by
+    ``tests/data/make_engine_affine_presets.py`` (the engine before the contact law became one
+    function): a change of the force loops that changes one bit fails here."""
+    with np.load(DATA / "engine_affine_presets.npz", allow_pickle=False) as f:
+        ref = dict(f)
+    cfg = build_config(preset=preset, overrides={"n": 64, "vc": 5e-3, "seed": 5})
+    st = prepare_initial(cfg)
+    eng = make_engine(st.config, st.state)
+    eng.run(3000)
+    eng.run(3000, accumulate=True)
+    for key in ("positions", "velocities", "angular_velocities", "averaged_force"):
+        got = eng.averaged_force() if key == "averaged_force" else getattr(eng, key)
+        assert np.array_equal(got, ref[f"{preset}/{key}"]), key

@@ -9,10 +9,16 @@ from __future__ import annotations
 
 import numba
 
-__all__ = ["jit", "jit_parallel"]
+__all__ = ["jit", "jit_inline", "jit_parallel"]
 
 #: Serial kernel decorator (no fastmath, cached).
 jit = numba.njit(cache=True, fastmath=False, nogil=True)
+
+#: A small kernel that Numba inlines into its callers' code (``inline="always"``) before
+#: they are typed and optimized, so that flags passed as constants prune its branches and
+#: the loops that call it stay vector loops. Inlining changes no result: without fastmath
+#: no operation is reordered or fused, inlined or not.
+jit_inline = numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
 
 
 def jit_parallel(func):

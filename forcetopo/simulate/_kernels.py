@@ -36,19 +36,16 @@ import math
 
 import numpy as np
 
-from .._numba import jit
+from .._numba import jit, jit_inline
 from ._barrier import barrier
+from ._contact import P_GN_DT, P_GT_DT, P_KN, P_KT, P_MU, law, pair_force  # noqa: F401
 
 #: Loop indices are cast to this unsigned type: Numba then drops its negative-index
 #: wraparound (a select per array access), which also lets LLVM vectorize the pair loops.
 U = np.uint64
 
-# indices into the parameter vector
-P_KN = 0
-P_KT = 1
-P_GN_DT = 2  # gamma_n / dt
-P_GT_DT = 3  # gamma_t / dt
-P_MU = 4
+# indices into the parameter vector: the contact law's P_KN, P_KT, P_GN_DT, P_GT_DT, P_MU
+# (0-4, :mod:`._contact`), then
 P_DT = 5
 P_VC = 6
 P_SKIN = 7
@@ -193,12 +190,8 @@ def _stripe_forces(lo, hi, N, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_su
     Writes to the owners and to their bulk partners, which lie in the same or the next
     stripe; wall disks get nothing written (infinite mass).
     """
-    kn = par[P_KN]
-    kt = par[P_KT]
-    gn = par[P_GN_DT]
-    gt = par[P_GT_DT]
-    mu = par[P_MU]
-    ikt = 1.0 / kt if kt > 0.0 else 0.0
+    lw = law(par)
+    static = par[P_KT] > 0.0
     for i in range(lo, hi):
         xi_ = g[0, 0, i]
         yi_ = g[1, 0, i]
@@ -206,7 +199,6 @@ def _stripe_forces(lo, hi, N, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_su
         vyi = g[1, 1, i]
         wi = g[2, 1, i]
         ri = rad[i]
-        imi = inv_m[i]
         fxi = 0.0
         fyi = 0.0
         tqi = 0.0
@@ -216,8 +208,7 @@ def _stripe_forces(lo, hi, N, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_su
             dx = xi_ - g[0, 0, j]
             dy = yi_ - g[1, 0, j]
             rs = ri + rad[j]
-            r2 = dx * dx + dy * dy
-            if r2 >= rs * rs:
+            if dx * dx + dy * dy >= rs * rs:
                 if xi[0, k] != 0.0 or xi[1, k] != 0.0:
                     xi[0, k] = 0.0
                     xi[1, k] = 0.0
@@ -226,58 +217,19 @@ def _stripe_forces(lo, hi, N, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_su
                     rec[1, k] = 0.0
                     rec[2, k] = 0.0
                 continue
-            dist = math.sqrt(r2)
-            inv = 1.0 / dist
-            nx = dx * inv
-            ny = dy * inv
-            ov = rs - dist
-            ai = ri - 0.5 * ov
-            aj = rad[j] - 0.5 * ov
-            mbar = mb[k]
-            # scaled relative velocity of the contact points (dt * v_ij)
-            wa = wi * ai + g[2, 1, j] * aj
-            dvx = vxi - g[0, 1, j] + wa * ny
-            dvy = vyi - g[1, 1, j] - wa * nx
-            dvn = dvx * nx + dvy * ny
-            fn = kn * ov - gn * mbar * dvn
-            dtx = dvx - dvn * nx
-            dty = dvy - dvn * ny
-            fmax = mu * abs(fn)
-            if kt > 0.0:
-                sx = xi[0, k] + spring_on * dtx
-                sy = xi[1, k] + spring_on * dty
-                sn = sx * nx + sy * ny
-                sx = sx - sn * nx
-                sy = sy - sn * ny
-                ftx = -kt * sx - gt * mbar * dtx
-                fty = -kt * sy - gt * mbar * dty
-                ft2 = ftx * ftx + fty * fty
-                if ft2 > fmax * fmax:
-                    s = fmax / math.sqrt(ft2)
-                    ftx = ftx * s
-                    fty = fty * s
-                    sx = -(ftx + gt * mbar * dtx) * ikt
-                    sy = -(fty + gt * mbar * dty) * ikt
+            _, _, fx, fy, ti, tj, fn, ov, ftx, fty, sx, sy = pair_force(
+                dx, dy, vxi - g[0, 1, j], vyi - g[1, 1, j], wi, g[2, 1, j], ri, rad[j], mb[k],
+                xi[0, k], xi[1, k], lw, static, True, spring_on, True)
+            if static:
                 xi[0, k] = sx
                 xi[1, k] = sy
-            else:
-                ftx = -gt * mbar * dtx
-                fty = -gt * mbar * dty
-                ft2 = ftx * ftx + fty * fty
-                if ft2 > fmax * fmax:
-                    s = fmax / math.sqrt(ft2)
-                    ftx = ftx * s
-                    fty = fty * s
-            fx = fn * nx + ftx
-            fy = fn * ny + fty
-            cr = nx * fty - ny * ftx  # (n x F_t)_z
             fxi += fx
             fyi += fy
-            tqi -= ai * cr
+            tqi -= ti
             if j < N:
                 frc[0, j] -= fx
                 frc[1, j] -= fy
-                frc[2, j] -= aj * cr
+                frc[2, j] -= tj
             if want_fn:
                 afn = abs(fn)
                 fni += afn
@@ -292,8 +244,6 @@ def _stripe_forces(lo, hi, N, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_su
         frc[2, i] += tqi
         if want_fn:
             fn_sum[i] += fni
-
-
 
 
 @jit
@@ -379,97 +329,34 @@ def _gather(m, g, rad, nj, xi, mb, own, rsum, T, idx, oc):
     return c
 
 
+@jit_inline
+def _compact_pair(c, T, lw, static):
+    """:func:`.pair_force` of contact ``c`` (a column of ``T``, :func:`_gather`), its results
+    into rows 0-4 and, with static friction, the spring into rows 8-9."""
+    _, _, fx, fy, ti, tj, fn, _, _, _, sx, sy = pair_force(
+        T[0, c], T[1, c], T[2, c], T[3, c], T[4, c], T[5, c], T[6, c], T[7, c], T[10, c],
+        T[8, c], T[9, c], lw, static, True, 1.0, True)
+    if static:
+        T[8, c] = sx
+        T[9, c] = sy
+    T[0, c] = fx
+    T[1, c] = fy
+    T[2, c] = ti
+    T[3, c] = tj
+    T[4, c] = abs(fn)
+
+
 @jit
 def _pair_math(c0, c1, T, par):
-    kn = par[P_KN]
-    kt = par[P_KT]
-    gn = par[P_GN_DT]
-    gt = par[P_GT_DT]
-    mu = par[P_MU]
-    ikt = 1.0 / kt if kt > 0.0 else 0.0
-    if kt > 0.0:
+    """Pair arithmetic of the gathered contacts ``c0 .. c1-1`` (a vector loop for each
+    friction law: the cap is a select)."""
+    lw = law(par)
+    if par[P_KT] > 0.0:
         for c in range(c0, c1):
-            dx = T[0, c]
-            dy = T[1, c]
-            ri = T[6, c]
-            rj = T[7, c]
-            rs = ri + rj
-            dist = np.sqrt(dx * dx + dy * dy)
-            inv = np.divide(1.0, dist)
-            nx = dx * inv
-            ny = dy * inv
-            ov = rs - dist
-            ai = ri - 0.5 * ov
-            aj = rj - 0.5 * ov
-            mbar = T[10, c]
-            wa = T[4, c] * ai + T[5, c] * aj
-            dvx = T[2, c] + wa * ny
-            dvy = T[3, c] - wa * nx
-            dvn = dvx * nx + dvy * ny
-            fn = kn * ov - gn * mbar * dvn
-            dtx = dvx - dvn * nx
-            dty = dvy - dvn * ny
-            fmax = mu * abs(fn)
-            sx = T[8, c] + dtx
-            sy = T[9, c] + dty
-            sn = sx * nx + sy * ny
-            sx = sx - sn * nx
-            sy = sy - sn * ny
-            ftx = -kt * sx - gt * mbar * dtx
-            fty = -kt * sy - gt * mbar * dty
-            ft2 = ftx * ftx + fty * fty
-            capped = ft2 > fmax * fmax
-            s = np.divide(fmax, np.sqrt(ft2))
-            ftxc = ftx * s
-            ftyc = fty * s
-            sxc = -(ftxc + gt * mbar * dtx) * ikt
-            syc = -(ftyc + gt * mbar * dty) * ikt
-            ftx = ftxc if capped else ftx
-            fty = ftyc if capped else fty
-            T[8, c] = sxc if capped else sx
-            T[9, c] = syc if capped else sy
-            cr = nx * fty - ny * ftx
-            T[0, c] = fn * nx + ftx
-            T[1, c] = fn * ny + fty
-            T[2, c] = ai * cr
-            T[3, c] = aj * cr
-            T[4, c] = abs(fn)
+            _compact_pair(c, T, lw, True)
     else:
         for c in range(c0, c1):
-            dx = T[0, c]
-            dy = T[1, c]
-            ri = T[6, c]
-            rj = T[7, c]
-            rs = ri + rj
-            dist = np.sqrt(dx * dx + dy * dy)
-            inv = np.divide(1.0, dist)
-            nx = dx * inv
-            ny = dy * inv
-            ov = rs - dist
-            ai = ri - 0.5 * ov
-            aj = rj - 0.5 * ov
-            mbar = T[10, c]
-            wa = T[4, c] * ai + T[5, c] * aj
-            dvx = T[2, c] + wa * ny
-            dvy = T[3, c] - wa * nx
-            dvn = dvx * nx + dvy * ny
-            fn = kn * ov - gn * mbar * dvn
-            dtx = dvx - dvn * nx
-            dty = dvy - dvn * ny
-            fmax = mu * abs(fn)
-            ftx = -gt * mbar * dtx
-            fty = -gt * mbar * dty
-            ft2 = ftx * ftx + fty * fty
-            capped = ft2 > fmax * fmax
-            s = np.divide(fmax, np.sqrt(ft2))
-            ftx = ftx * s if capped else ftx
-            fty = fty * s if capped else fty
-            cr = nx * fty - ny * ftx
-            T[0, c] = fn * nx + ftx
-            T[1, c] = fn * ny + fty
-            T[2, c] = ai * cr
-            T[3, c] = aj * cr
-            T[4, c] = abs(fn)
+            _compact_pair(c, T, lw, False)
 
 
 @jit
@@ -590,31 +477,24 @@ def _gather_radii(lo, hi, rad, nstart, nj, T):
             T[7, k] = rad[U(nj[k])]
 
 
-@jit
-def _kinematics(dx, dy, dvx0, dvy0, wi, wj, ri, rj, mbar, kn, gn):
-    """Geometry and relative motion of one pair (the first half of the pair arithmetic).
-
-    Returns ``r2, rs, nx, ny, ai, aj, fn, dtx, dty``: the squared centre distance, the radii
-    sum, the unit normal, the lever arms [d_ave], the normal force (linear spring and dashpot)
-    and the tangential relative velocity [d_ave / tau_c].
-    """
-    rs = ri + rj
-    r2 = dx * dx + dy * dy
-    dist = np.sqrt(r2)
-    inv = np.divide(1.0, dist)
-    nx = dx * inv
-    ny = dy * inv
-    ov = rs - dist
-    ai = ri - 0.5 * ov
-    aj = rj - 0.5 * ov
-    wa = wi * ai + wj * aj
-    dvx = dvx0 + wa * ny
-    dvy = dvy0 - wa * nx
-    dvn = dvx * nx + dvy * ny
-    fn = kn * ov - gn * mbar * dvn
-    dtx = dvx - dvn * nx
-    dty = dvy - dvn * ny
-    return r2, rs, nx, ny, ai, aj, fn, dtx, dty
+@jit_inline
+def _dense_pair(k, T, xi, mb, lw, static):
+    """:func:`.pair_force` of entry ``k`` without the cap, exact zeros for a non-contact;
+    returns ``(contact, capped)`` and marks a capped contact with ``T[R_FN, k] = -1``."""
+    contact, capped, fx, fy, ti, tj, fn, _, _, _, sx, sy = pair_force(
+        T[0, k], T[1, k], T[2, k], T[3, k], T[4, k], T[5, k], T[6, k], T[7, k], mb[k],
+        xi[0, k], xi[1, k], lw, static, True, 1.0, False)
+    capped = capped & contact
+    if static:
+        xi[0, k] = sx if contact else 0.0
+        xi[1, k] = sy if contact else 0.0
+    T[R_FX, k] = fx if contact else 0.0
+    T[R_FY, k] = fy if contact else 0.0
+    T[R_TI, k] = ti if contact else 0.0
+    T[R_TJ, k] = tj if contact else 0.0
+    afn = abs(fn) if contact else 0.0
+    T[R_FN, k] = -1.0 if capped else afn  # (one select each: a nested one is slow)
+    return contact, capped
 
 
 @jit
@@ -624,99 +504,22 @@ def _pair_math_all(lo, hi, g, nstart, nj, T, xi, mb, par):
     The vector loop takes every tangential force as uncapped, which spares it a square root
     and a division per entry; the few contacts where the Coulomb cap acts (under 1 % in slow
     compressions) are marked with ``T[R_FN, k] = -1`` and redone by :func:`_redo_capped`.
-    The loops spell out the arithmetic of :func:`_kinematics` (which the redo calls); the
-    tests compare all of it bit for bit with :func:`forces`.
     """
     k0 = nstart[lo]
     k1 = nstart[hi]
-    kn = par[P_KN]
-    kt = par[P_KT]
-    gn = par[P_GN_DT]
-    gt = par[P_GT_DT]
-    mu = par[P_MU]
+    lw = law(par)
     nc = 0
     ncap = 0
-    if kt > 0.0:
+    if par[P_KT] > 0.0:
         for k in range(U(k0), U(k1)):
-            dx = T[0, k]
-            dy = T[1, k]
-            ri = T[6, k]
-            rj = T[7, k]
-            rs = ri + rj
-            r2 = dx * dx + dy * dy
-            contact = r2 < rs * rs
-            dist = np.sqrt(r2)
-            inv = np.divide(1.0, dist)
-            nx = dx * inv
-            ny = dy * inv
-            ov = rs - dist
-            ai = ri - 0.5 * ov
-            aj = rj - 0.5 * ov
-            mbar = mb[k]
-            wa = T[4, k] * ai + T[5, k] * aj
-            dvx = T[2, k] + wa * ny
-            dvy = T[3, k] - wa * nx
-            dvn = dvx * nx + dvy * ny
-            fn = kn * ov - gn * mbar * dvn
-            dtx = dvx - dvn * nx
-            dty = dvy - dvn * ny
-            fmax = mu * abs(fn)
-            sx = xi[0, k] + dtx
-            sy = xi[1, k] + dty
-            sn = sx * nx + sy * ny
-            sx = sx - sn * nx
-            sy = sy - sn * ny
-            ftx = -kt * sx - gt * mbar * dtx
-            fty = -kt * sy - gt * mbar * dty
-            capped = (ftx * ftx + fty * fty > fmax * fmax) & contact
+            contact, capped = _dense_pair(k, T, xi, mb, lw, True)
             nc += 1 if contact else 0
             ncap += 1 if capped else 0
-            xi[0, k] = sx if contact else 0.0
-            xi[1, k] = sy if contact else 0.0
-            cr = nx * fty - ny * ftx
-            T[R_FX, k] = fn * nx + ftx if contact else 0.0
-            T[R_FY, k] = fn * ny + fty if contact else 0.0
-            T[R_TI, k] = ai * cr if contact else 0.0
-            T[R_TJ, k] = aj * cr if contact else 0.0
-            afn = abs(fn) if contact else 0.0
-            T[R_FN, k] = -1.0 if capped else afn  # (one select each: a nested one is slow)
     else:
         for k in range(U(k0), U(k1)):
-            dx = T[0, k]
-            dy = T[1, k]
-            ri = T[6, k]
-            rj = T[7, k]
-            rs = ri + rj
-            r2 = dx * dx + dy * dy
-            contact = r2 < rs * rs
-            dist = np.sqrt(r2)
-            inv = np.divide(1.0, dist)
-            nx = dx * inv
-            ny = dy * inv
-            ov = rs - dist
-            ai = ri - 0.5 * ov
-            aj = rj - 0.5 * ov
-            mbar = mb[k]
-            wa = T[4, k] * ai + T[5, k] * aj
-            dvx = T[2, k] + wa * ny
-            dvy = T[3, k] - wa * nx
-            dvn = dvx * nx + dvy * ny
-            fn = kn * ov - gn * mbar * dvn
-            dtx = dvx - dvn * nx
-            dty = dvy - dvn * ny
-            fmax = mu * abs(fn)
-            ftx = -gt * mbar * dtx
-            fty = -gt * mbar * dty
-            capped = (ftx * ftx + fty * fty > fmax * fmax) & contact
+            contact, capped = _dense_pair(k, T, xi, mb, lw, False)
             nc += 1 if contact else 0
             ncap += 1 if capped else 0
-            cr = nx * fty - ny * ftx
-            T[R_FX, k] = fn * nx + ftx if contact else 0.0
-            T[R_FY, k] = fn * ny + fty if contact else 0.0
-            T[R_TI, k] = ai * cr if contact else 0.0
-            T[R_TJ, k] = aj * cr if contact else 0.0
-            afn = abs(fn) if contact else 0.0
-            T[R_FN, k] = -1.0 if capped else afn  # (one select each: a nested one is slow)
     if ncap > 0:
         _redo_capped(lo, hi, g, nstart, nj, T, xi, mb, par, ncap)
     return nc
@@ -725,17 +528,13 @@ def _pair_math_all(lo, hi, g, nstart, nj, T, xi, mb, par):
 @jit
 def _redo_capped(lo, hi, g, nstart, nj, T, xi, mb, par, ncap):
     """The entries of owners ``lo .. hi-1`` that :func:`_pair_math_all` marked as capped
-    (``T[R_FN, k] < 0``), with the Coulomb cap: the operations of :func:`_stripe_forces`, so
-    the same bits. Their pair data are gathered again as :func:`_gather_all` does (the
-    results overwrote them); ``xi[:, k]`` holds the uncapped spring of the vector loop.
-    Cost: a scan of the entries up to the last of the ``ncap`` capped ones, and O(log N)
-    for each of them."""
-    kn = par[P_KN]
-    kt = par[P_KT]
-    gn = par[P_GN_DT]
-    gt = par[P_GT_DT]
-    mu = par[P_MU]
-    ikt = 1.0 / kt if kt > 0.0 else 0.0
+    (``T[R_FN, k] < 0``), with the Coulomb cap (:func:`.pair_force` from the trial spring,
+    so the same bits as the other loops). Their pair data are gathered again as
+    :func:`_gather_all` does (the results overwrote them); ``xi[:, k]`` holds the trial
+    spring of the vector loop. Cost: a scan of the entries up to the last of the ``ncap``
+    capped ones, and O(log N) for each of them."""
+    lw = law(par)
+    static = par[P_KT] > 0.0
     k0 = U(nstart[lo])
     k1 = U(nstart[hi])
     left = ncap
@@ -754,28 +553,17 @@ def _redo_capped(lo, hi, g, nstart, nj, T, xi, mb, par, ncap):
                 continue
             i = U(np.searchsorted(nstart, k, side="right") - 1)  # the owner of entry k
             j = U(nj[k])
-            mbar = mb[k]
-            r2, rs, nx, ny, ai, aj, fn, dtx, dty = _kinematics(
+            _, _, fx, fy, ti, tj, fn, _, _, _, sx, sy = pair_force(
                 g[0, 0, i] - g[0, 0, j], g[1, 0, i] - g[1, 0, j], g[0, 1, i] - g[0, 1, j],
-                g[1, 1, i] - g[1, 1, j], g[2, 1, i], g[2, 1, j], T[6, k], T[7, k], mbar, kn, gn)
-            fmax = mu * abs(fn)
-            if kt > 0.0:
-                ftx = -kt * xi[0, k] - gt * mbar * dtx
-                fty = -kt * xi[1, k] - gt * mbar * dty
-            else:
-                ftx = -gt * mbar * dtx
-                fty = -gt * mbar * dty
-            s = fmax / math.sqrt(ftx * ftx + fty * fty)
-            ftx = ftx * s
-            fty = fty * s
-            if kt > 0.0:
-                xi[0, k] = -(ftx + gt * mbar * dtx) * ikt
-                xi[1, k] = -(fty + gt * mbar * dty) * ikt
-            cr = nx * fty - ny * ftx
-            T[R_FX, k] = fn * nx + ftx
-            T[R_FY, k] = fn * ny + fty
-            T[R_TI, k] = ai * cr
-            T[R_TJ, k] = aj * cr
+                g[1, 1, i] - g[1, 1, j], g[2, 1, i], g[2, 1, j], T[6, k], T[7, k], mb[k],
+                xi[0, k], xi[1, k], lw, static, False, 1.0, True)
+            if static:
+                xi[0, k] = sx
+                xi[1, k] = sy
+            T[R_FX, k] = fx
+            T[R_FY, k] = fy
+            T[R_TI, k] = ti
+            T[R_TJ, k] = tj
             T[R_FN, k] = abs(fn)
 
 

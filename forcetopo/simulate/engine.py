@@ -40,6 +40,7 @@ import numpy as np
 
 from ..errors import SimulationError
 from . import _kernels as K
+from ._contact import pack_law
 from .config import WALL_ROWS
 from .model import MAX_OVERLAP_FRACTION, damping_from_restitution, mass, moment_of_inertia
 
@@ -132,7 +133,6 @@ class Engine:
         if wall_rows not in WALL_ROWS:
             raise ValueError(f"wall_rows must be one of {', '.join(WALL_ROWS)}, got {wall_rows!r}")
         gamma_n = damping_from_restitution(e_n, kn)
-        gamma_t = 0.5 * gamma_n
 
         # walls
         wall0 = np.full(4, np.nan)
@@ -177,11 +177,7 @@ class Engine:
         st["tref"] = np.zeros(1)
         st["sstart"] = np.zeros(2, dtype=np.int64)
         par = np.zeros(K.NPAR)
-        par[K.P_KN] = kn
-        par[K.P_KT] = kt
-        par[K.P_GN_DT] = gamma_n / dt
-        par[K.P_GT_DT] = gamma_t / dt
-        par[K.P_MU] = mu
+        pack_law(par, kn=kn, kt=kt, gamma_n=gamma_n, mu=mu, dt=dt)
         par[K.P_DT] = dt
         par[K.P_VC] = wall_speed
         par[K.P_SKIN] = skin

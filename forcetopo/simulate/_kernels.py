@@ -330,33 +330,33 @@ def _gather(m, g, rad, nj, xi, mb, own, rsum, T, idx, oc):
 
 
 @jit_inline
-def _compact_pair(c, T, lw, static):
-    """:func:`.pair_force` of contact ``c`` (a column of ``T``, :func:`_gather`), its results
-    into rows 0-4 and, with static friction, the spring into rows 8-9."""
-    _, _, fx, fy, ti, tj, fn, _, _, _, sx, sy = pair_force(
-        T[0, c], T[1, c], T[2, c], T[3, c], T[4, c], T[5, c], T[6, c], T[7, c], T[10, c],
-        T[8, c], T[9, c], lw, static, True, 1.0, True)
-    if static:
-        T[8, c] = sx
-        T[9, c] = sy
-    T[0, c] = fx
-    T[1, c] = fy
-    T[2, c] = ti
-    T[3, c] = tj
-    T[4, c] = abs(fn)
+def _compact_loop(c0, c1, T, lw, static):
+    """:func:`.pair_force` of the gathered contacts ``c0 .. c1-1`` (columns of ``T``,
+    :func:`_gather`): results into rows 0-4 and, with static friction, the springs into
+    rows 8-9. Inlined with ``static`` a constant: one loop for each friction law, the cap a
+    select in it."""
+    for c in range(c0, c1):
+        _, _, fx, fy, ti, tj, fn, _, _, _, sx, sy = pair_force(
+            T[0, c], T[1, c], T[2, c], T[3, c], T[4, c], T[5, c], T[6, c], T[7, c], T[10, c],
+            T[8, c], T[9, c], lw, static, True, 1.0, True)
+        if static:
+            T[8, c] = sx
+            T[9, c] = sy
+        T[0, c] = fx
+        T[1, c] = fy
+        T[2, c] = ti
+        T[3, c] = tj
+        T[4, c] = abs(fn)
 
 
 @jit
 def _pair_math(c0, c1, T, par):
-    """Pair arithmetic of the gathered contacts ``c0 .. c1-1`` (a vector loop for each
-    friction law: the cap is a select)."""
+    """Pair arithmetic of the gathered contacts ``c0 .. c1-1``."""
     lw = law(par)
     if par[P_KT] > 0.0:
-        for c in range(c0, c1):
-            _compact_pair(c, T, lw, True)
+        _compact_loop(c0, c1, T, lw, True)
     else:
-        for c in range(c0, c1):
-            _compact_pair(c, T, lw, False)
+        _compact_loop(c0, c1, T, lw, False)
 
 
 @jit
@@ -478,23 +478,31 @@ def _gather_radii(lo, hi, rad, nstart, nj, T):
 
 
 @jit_inline
-def _dense_pair(k, T, xi, mb, lw, static):
-    """:func:`.pair_force` of entry ``k`` without the cap, exact zeros for a non-contact;
-    returns ``(contact, capped)`` and marks a capped contact with ``T[R_FN, k] = -1``."""
-    contact, capped, fx, fy, ti, tj, fn, _, _, _, sx, sy = pair_force(
-        T[0, k], T[1, k], T[2, k], T[3, k], T[4, k], T[5, k], T[6, k], T[7, k], mb[k],
-        xi[0, k], xi[1, k], lw, static, True, 1.0, False)
-    capped = capped & contact
-    if static:
-        xi[0, k] = sx if contact else 0.0
-        xi[1, k] = sy if contact else 0.0
-    T[R_FX, k] = fx if contact else 0.0
-    T[R_FY, k] = fy if contact else 0.0
-    T[R_TI, k] = ti if contact else 0.0
-    T[R_TJ, k] = tj if contact else 0.0
-    afn = abs(fn) if contact else 0.0
-    T[R_FN, k] = -1.0 if capped else afn  # (one select each: a nested one is slow)
-    return contact, capped
+def _dense_loop(k0, k1, T, xi, mb, lw, static):
+    """:func:`.pair_force` of the entries ``k0 .. k1-1`` without the cap, exact zeros for a
+    non-contact, a capped contact marked with ``T[R_FN, k] = -1``; returns the numbers of
+    contacts and of capped ones. Inlined with ``static`` a constant: one vector loop for each
+    friction law (the loop's arrays are passed once, outside it: no reference counting in
+    it)."""
+    nc = 0
+    ncap = 0
+    for k in range(U(k0), U(k1)):
+        contact, capped, fx, fy, ti, tj, fn, _, _, _, sx, sy = pair_force(
+            T[0, k], T[1, k], T[2, k], T[3, k], T[4, k], T[5, k], T[6, k], T[7, k], mb[k],
+            xi[0, k], xi[1, k], lw, static, True, 1.0, False)
+        capped = capped & contact
+        nc += 1 if contact else 0
+        ncap += 1 if capped else 0
+        if static:
+            xi[0, k] = sx if contact else 0.0
+            xi[1, k] = sy if contact else 0.0
+        T[R_FX, k] = fx if contact else 0.0
+        T[R_FY, k] = fy if contact else 0.0
+        T[R_TI, k] = ti if contact else 0.0
+        T[R_TJ, k] = tj if contact else 0.0
+        afn = abs(fn) if contact else 0.0
+        T[R_FN, k] = -1.0 if capped else afn  # (one select each: a nested one is slow)
+    return nc, ncap
 
 
 @jit
@@ -505,21 +513,11 @@ def _pair_math_all(lo, hi, g, nstart, nj, T, xi, mb, par):
     and a division per entry; the few contacts where the Coulomb cap acts (under 1 % in slow
     compressions) are marked with ``T[R_FN, k] = -1`` and redone by :func:`_redo_capped`.
     """
-    k0 = nstart[lo]
-    k1 = nstart[hi]
     lw = law(par)
-    nc = 0
-    ncap = 0
     if par[P_KT] > 0.0:
-        for k in range(U(k0), U(k1)):
-            contact, capped = _dense_pair(k, T, xi, mb, lw, True)
-            nc += 1 if contact else 0
-            ncap += 1 if capped else 0
+        nc, ncap = _dense_loop(nstart[lo], nstart[hi], T, xi, mb, lw, True)
     else:
-        for k in range(U(k0), U(k1)):
-            contact, capped = _dense_pair(k, T, xi, mb, lw, False)
-            nc += 1 if contact else 0
-            ncap += 1 if capped else 0
+        nc, ncap = _dense_loop(nstart[lo], nstart[hi], T, xi, mb, lw, False)
     if ncap > 0:
         _redo_capped(lo, hi, g, nstart, nj, T, xi, mb, par, ncap)
     return nc

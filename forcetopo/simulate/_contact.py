@@ -70,7 +70,11 @@ def law(par):
 @jit_inline
 def pair_force(dx, dy, dvx, dvy, wi, wj, ri, rj, mbar, sx, sy, law, static, advance,
                spring_on, cap):
-    """Contact force of disk ``i`` on disk ``j``... rather, of the pair ``(i, j)`` on ``i``.
+    """The contact force of the pair ``(i, j)`` on disk ``i``, its torque levers and spring.
+
+    Computes nothing that depends on whether the disks overlap; the caller skips or zeroes a
+    non-contact (``contact``). Velocities come scaled by ``dt`` (displacements per step), so
+    the damping rates of ``law`` are divided by ``dt``; forces and springs are physical.
 
     Parameters
     ----------

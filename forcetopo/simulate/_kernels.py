@@ -272,11 +272,10 @@ def forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_sum, par, ssta
 # --------------------------------------------------------------------------------------
 # The same force evaluation in three passes, for speed: (1) find the list entries in contact
 # and gather their pair data into contiguous rows (resetting the springs of the others);
-# (2) do the pair arithmetic in a branch-free loop that LLVM turns into SIMD code (np.sqrt /
-# np.divide: no Python zero-division check to break the vector loop); (3) scatter forces and
-# springs back, owner by owner in the stripe order of forces(). The arithmetic of every value
-# and the order of every sum are those of _stripe_forces, so the results are the same bits
-# (tested).
+# (2) do the pair arithmetic in a branch-free loop that LLVM turns into SIMD code; (3) scatter
+# forces and springs back, owner by owner in the stripe order of forces(). Every loop gets a
+# pair's values from the one contact law, _contact.pair_force (inlined), and the order of
+# every sum is that of _stripe_forces, so the results are the same bits (tested).
 # Rows of the scratch T (one column per contact):
 #   in:  dx, dy, dvx, dvy, w_i, w_j, r_i, r_j, xi_x, xi_y, mbar
 #   out: F_x, F_y, a_i (n x F_t), a_j (n x F_t), |F_n|, xi_x, xi_y (rows 0-4, 8-9)

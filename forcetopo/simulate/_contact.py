@@ -14,6 +14,10 @@ sequence of floating-point operations wherever it runs, so all loops give the sa
 
 Its parameters are one record, :func:`law`, read from the slots ``P_KN .. P_MU`` of the
 engine's parameter vector (filled from the run's configuration by :func:`pack_law`).
+``docs/model.md``, "Adding a contact law", says what a new law changes. Numba's cache does not
+see an edit of this file in the kernels that inline it: delete the cached kernels after one.
+Square root and division are numpy's (no zero-division check to break a vector loop): two
+disks at the same centre give non-finite forces, which the engine's health check reports.
 """
 
 from __future__ import annotations

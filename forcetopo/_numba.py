@@ -14,9 +14,13 @@ __all__ = ["jit", "jit_inline", "jit_parallel"]
 #: Serial kernel decorator (no fastmath, cached).
 jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
-#: A small per-value function inlined into the kernels that call it (Numba IR inlining). Give
-#: such functions numbers, not arrays: a call that passes arrays counts their references (atomic
-#: operations) even when inlined, which in a per-value function costs more than its work.
+#: A small kernel that Numba inlines into its callers' code (``inline="always"``) before
+#: they are typed and optimized, so that flags passed as constants prune its branches and
+#: the loops that call it stay vector loops. Inlining changes no result: without fastmath
+#: no operation is reordered or fused, inlined or not. Give such functions numbers, not
+#: arrays: a call that passes arrays counts their references (atomic operations) even when
+#: inlined, which in a per-value function costs more than its work. Numba's cache does not
+#: see an edit of an inlined function in the kernels that inline it: delete their cache then.
 jit_inline = numba.njit(cache=True, fastmath=False, nogil=True, inline="always")
 
 

@@ -60,6 +60,7 @@ from .verdicts import (AGREE, DISAGREE, NOT_TESTED, NOT_YET, SIGNIFICANCE, VERDI
                        knife_edge, peak_position, range_verdict, record, trend_verdict)
 
 __all__ = ["Claim", "CLAIMS", "SIGNIFICANCE", "evaluate_claims", "claims_table",
+           "measured_column", "MEASURED_TITLE",
            "write_claims_json", "read_claims_json", "fill_markdown", "difference_verdict",
            "trend_verdict", "range_verdict", "half_height_width", "peak_position",
            "interior_extremum", "NEAR_JAMMING", "B1_CHANGE_RANGE", "RHO_TOLERANCE",
@@ -866,19 +867,23 @@ def _verdict_cell(c: Claim) -> str:
     return text + f"; depends on the ρ definition ({other})"
 
 
-def claims_table(claims: Sequence[Claim], paper: dict[str, str] | None = None) -> str:
+def claims_table(claims: Sequence[Claim], paper: dict[str, str] | None = None,
+                 measured: dict[str, str] | None = None) -> str:
     """The claims as a markdown table: claim, figure, ours (with the ρ definition's
     systematic), ensembles, verdict (knife-edge, dependence on the ρ definition), reason,
     and with ``paper`` (claim id -> cell, :func:`forcetopo.reproduce.convergence.paper_column`)
-    a last column "at the paper's parameters"."""
-    extra = paper is not None
+    a column "at the paper's parameters" (extrapolated), with ``measured`` (claim id -> cell,
+    :func:`measured_column`) a last column "measured at the paper's N and vc"."""
+    extra = [(title, cells) for title, cells in
+             (("at the paper's parameters", paper), (MEASURED_TITLE, measured))
+             if cells is not None]
     lines = ["| # | the paper | fig. | ours | from | verdict | why |"
-             + (" at the paper's parameters |" if extra else ""),
-             "|---|---|---|---|---|---|---|" + ("---|" if extra else "")]
+             + "".join(f" {title} |" for title, _ in extra),
+             "|---|---|---|---|---|---|---|" + "---|" * len(extra)]
     for i, c in enumerate(claims, 1):
         lines.append("| " + " | ".join(_cell(x) for x in (
             str(i), c.statement, c.figure, _ours(c), ", ".join(c.ensembles) or "–",
-            _verdict_cell(c), c.reason, *((paper.get(c.id, "not run"),) if extra else ())))
+            _verdict_cell(c), c.reason, *(cells.get(c.id, "not run") for _, cells in extra)))
             + " |")
     counts = {v: sum(c.verdict == v for c in claims) for v in VERDICTS}
     knife = sum(c.knife_edge for c in claims)
@@ -890,6 +895,26 @@ def claims_table(claims: Sequence[Claim], paper: dict[str, str] | None = None) -
                  f"{knife} knife-edge; {depends} of the {len(tested)} verdicts on a ρ "
                  "position depend on the ρ definition.")
     return "\n".join(lines) + "\n"
+
+
+#: Title of the column filled from the paper-point export (:func:`measured_column`).
+MEASURED_TITLE = "measured at the paper's N and vc"
+
+
+def measured_column(point: Sequence[Claim] | None, ids: Sequence[str]) -> dict[str, str]:
+    """The column "measured at the paper's N and vc": claim id -> cell.
+
+    ``point`` is the claims evaluated on the ``paper-point`` export (the paper's N = 2000 and
+    vc = 2.5e-5 run directly, :func:`evaluate_claims`); a claim its systems allow gets its
+    verdict (knife-edge marked) and number, the others (``not tested`` there, or no
+    ``point``) "not run".
+    """
+    cells = dict.fromkeys(ids, "not run")
+    for c in point or ():
+        if c.id in cells and c.verdict != NOT_TESTED:
+            cells[c.id] = (f"**{c.verdict}**" + (" (knife-edge)" if c.knife_edge else "")
+                           + f": {_ours(c)}")
+    return cells
 
 
 MARK_START, MARK_END = "<!-- claims -->", "<!-- /claims -->"
@@ -913,7 +938,8 @@ def fill_markdown(path: str | Path, table: str, *, start: str = MARK_START,
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m forcetopo.reproduce.claims DIR [--json OUT] [--fill FILE.md]``."""
+    """``python -m forcetopo.reproduce.claims DIR [--json OUT] [--fill FILE.md]
+    [--convergence DIR] [--paper-point DIR]``."""
     import argparse
     import sys
 
@@ -924,12 +950,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--json", metavar="FILE", help="also write claims.json here")
     p.add_argument("--fill", metavar="FILE.md",
                    help=f"replace the {MARK_START} ... {MARK_END} section of FILE.md (with the "
-                   "column 'at the paper's parameters'), and its <!-- convergence --> section "
-                   "if it has one")
+                   "column 'at the paper's parameters'), its <!-- convergence --> section "
+                   "and its <!-- additivity --> section (writing additivity.csv and "
+                   "additivity.json into the paper-point export) if it has them")
     p.add_argument("--convergence", metavar="DIR",
                    help="a convergence study's export for the column 'at the paper's "
                    "parameters' (default: a convergence directory next to DIR, if it holds "
                    "convergence.json; without one the column says 'not run')")
+    p.add_argument("--paper-point", metavar="DIR",
+                   help="a paper-point export for the column 'measured at the paper's N and "
+                   "vc' and the additivity test (default: a paper-point directory next to "
+                   "DIR, if it holds summaries and is not DIR itself)")
     args = p.parse_args(argv)
     try:
         from .convergence_file import read_convergence
@@ -941,24 +972,64 @@ def main(argv: Sequence[str] | None = None) -> int:
                   Path(args.dir).resolve().parent / "convergence")
         doc = (read_convergence(source) if args.convergence or
                (source / "convergence.json").exists() else None)
-        column = paper_column(doc, [c.id for c in claims]) if args.fill or doc else None
+        ids = [c.id for c in claims]
+        column = paper_column(doc, ids, source if doc else None) if args.fill or doc else None
         walls, study_walls = _wall_rows(args.dir), (_wall_rows(source) if doc else None)
         if column is not None and doc and walls != study_walls:
             column = dict.fromkeys(column, f"not run on {walls} wall rows (the convergence "
                                    f"study's export is on {study_walls} rows)")
-        table = claims_table(claims, column)
+        point_dir = _paper_point_dir(args.dir, args.paper_point)
+        measured = None
+        if point_dir is not None:
+            point_walls = _wall_rows(point_dir)
+            measured = (measured_column(evaluate_claims([point_dir]), ids)
+                        if point_walls == walls else
+                        dict.fromkeys(ids, f"not run on {walls} wall rows (the paper-point "
+                                      f"export is on {point_walls} rows)"))
+        table = claims_table(claims, column, measured)
         if args.json:
             write_claims_json(claims, args.json, source=str(args.dir))
         if args.fill:
             fill_markdown(args.fill, table)
-            if SECTION_START in Path(args.fill).read_text(encoding="utf-8"):
+            text = Path(args.fill).read_text(encoding="utf-8")
+            if SECTION_START in text:
                 fill_markdown(args.fill, convergence_section(doc), start=SECTION_START,
                               end=SECTION_END)
+            from .additivity import SECTION_END as A_END, SECTION_START as A_START
+
+            if A_START in text:
+                fill_markdown(args.fill, _additivity_section(source if doc else None, point_dir),
+                              start=A_START, end=A_END)
     except InputError as exc:
         print(f"Error: {exc}", file=sys.stderr)
         return 2
     sys.stdout.write(table)
     return 0
+
+
+def _paper_point_dir(directory: str | Path, given: str | None) -> Path | None:
+    """The paper-point export given, or the ``paper-point`` directory next to ``directory``
+    if it holds summaries and is not ``directory`` itself; None otherwise."""
+    if given:
+        return Path(given)
+    candidate = Path(directory).resolve().parent / "paper-point"
+    if candidate == Path(directory).resolve() or not candidate.is_dir():
+        return None
+    return candidate if any(candidate.rglob("summary.h5")) else None
+
+
+def _additivity_section(convergence: Path | None, paper_point: Path | None) -> str:
+    """The ``<!-- additivity -->`` section: the additivity test's table (and its files,
+    written into the paper-point export), or why there is none."""
+    from .additivity import additivity_table, additivity_test, write_additivity
+
+    if convergence is None or paper_point is None:
+        missing = " and ".join(n for n, d in (("convergence", convergence),
+                                              ("paper-point", paper_point)) if d is None)
+        return f"Not run: no {missing} export.\n"
+    result = additivity_test(convergence, paper_point)
+    write_additivity(result, paper_point)
+    return additivity_table(result)
 
 
 def _wall_rows(directory: str | Path) -> str | None:

@@ -3,7 +3,8 @@
 :func:`paper_column` turns a study's ``convergence.json``
 (:mod:`forcetopo.reproduce.convergence`) into one cell per claim: the open claims it answers
 get the numbers extrapolated to the paper's vc and N and a verdict by the claim's own rule
-(``docs/reproduction.md``, "Convergence"); :func:`convergence_section` is the text of the
+(``docs/reproduction.md``, "Convergence"); the size collapse and the B0/Np minimum are the
+machine table's rows themselves, run on the study's summaries; :func:`convergence_section` is the text of the
 ``<!-- convergence -->`` section of ``docs/reproduction.md``. Both are written by
 ``python -m forcetopo.reproduce.claims DIR --fill FILE.md [--convergence DIR]``.
 """
@@ -11,20 +12,17 @@ get the numbers extrapolated to the paper's vc and N and a verdict by the claim'
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from .convergence_file import JAMMING_POINT, PEAK_RHO, _pm, convergence_table
+from .convergence_file import PEAK_RHO, _pm, convergence_table
 
-__all__ = ["paper_column", "convergence_section", "NOT_RUN", "RHO_SPACING", "SIZE_TOLERANCE",
+__all__ = ["paper_column", "convergence_section", "NOT_RUN", "RHO_SPACING",
            "SECTION_START", "SECTION_END", "COMMAND"]
 
 #: Spacing of the snapshots in ρ: the least tolerance of two inflections' agreement, as the
 #: claim ``rho_c_b0_equals_z`` takes it.
 RHO_SPACING = 0.005
-
-#: "Independent of N": the change of B0/N from the paper's N to its size check is below this
-#: fraction of B0/N, beyond 2 errors.
-SIZE_TOLERANCE = 0.10
 
 #: The cell of a claim the convergence study does not test.
 NOT_RUN = "not run"
@@ -75,43 +73,109 @@ def _sweep_cell(doc, which: str) -> str:
             f"{_pm(v, e, 4)} (at N = {b['n_ref']}, vc = {b['vc_ref']:g}: {_pm(m, me, 4)})")
 
 
-def _size_cell(doc) -> str:
-    d, e = _fit(doc, "poly-kinetic", "b0_per_n_jamming", "size_check_change")
-    q, _ = _fit(doc, "poly-kinetic", "b0_per_n_jamming")
-    dp, ep = _fit(doc, "poly-kinetic", "b0_per_n_peak", "size_check_change")
+def _study_entries(doc, directory) -> list:
+    """The study's points as claim-row ensembles: every summary under ``directory`` with its
+    ρ_c (B0 and Z) and bootstrap error from ``convergence.json``'s points (value ± error as
+    the interval), so the claim rows read them as they read a reproduction's."""
+    import dataclasses
+
+    from ..figures.sources import load_sources
+
+    out = []
+    for e in load_sources([directory]).entries:
+        for p in doc["points"]:
+            if p["preset"] == e.preset and p["n"] == e.n and math.isclose(p["vc"], e.vc,
+                                                                          rel_tol=1e-9):
+                rc = {}
+                for w in ("b0", "z"):
+                    v, err = _f(p["values"].get(f"rho_c_{w}")), _f(p["errors"].get(f"rho_c_{w}"))
+                    rc[w] = (v, v - err, v + err)
+                out.append(dataclasses.replace(e, rho_c=rc))
+                break
+    return out
+
+
+def _row(entries, directory, claim_id: str, evaluate):
+    """One claim row (:mod:`forcetopo.reproduce.claim_rows`) on ``entries``: the Claim, with
+    ``knife_edge`` set (:func:`forcetopo.reproduce.claims._evaluate_one`)."""
+    from pathlib import Path
+
+    from ..figures.sources import FigureSources
+    from .claims import _evaluate_one
+    from .claims_context import Claim, ClaimContext
+    from .verdicts import NOT_TESTED, knife_edge
+
+    ctx = ClaimContext(FigureSources(list(entries)), Path(directory))
+    claim = Claim(claim_id, "", "")
+    margins = _evaluate_one(ctx, claim, evaluate)
+    claim.knife_edge = claim.verdict != NOT_TESTED and knife_edge(margins)
+    return claim
+
+
+def _verdict(claim) -> str:
+    return f"**{claim.verdict}**" + (" (knife-edge)" if claim.knife_edge else "")
+
+
+def _size_cell(doc, directory) -> str:
+    """Row 13 by the machine table's rule (:func:`forcetopo.reproduce.claim_rows.size_collapse`:
+    B0/N against ρ − ρ_c(N) over the whole F̄ range, and the peak at ρ = 0.85) on the study's N
+    series of poly-kinetic (at vc = ``vc_ref``)."""
+    from .claim_rows import size_collapse
+
     b = doc["budget"]
-    if not (math.isfinite(d) and math.isfinite(q)):
+    if directory is None:
+        return "not yet: the study's summaries are needed (give its export directory)"
+    entries = [e for e in _study_entries(doc, directory) if e.preset == "poly-kinetic"
+               and math.isclose(e.vc, b["vc_ref"], rel_tol=1e-9)]
+    if len({e.n for e in entries}) < 2:
         return "not yet: no N series of poly-kinetic"
-    e0 = e if math.isfinite(e) else 0.0
-    limit = SIZE_TOLERANCE * abs(q)
-    verdict = ("agree" if abs(d) + 2 * e0 <= limit else
-               "disagree" if abs(d) - 2 * e0 > limit else "not yet")
-    return (f"**{verdict}**: B0/N at ρ = {JAMMING_POINT[0]:g}, F̄ = {JAMMING_POINT[1]:g} "
-            f"changes by {_pm(d, e, 4)} from N = {b['target_n']} to {b['size_check_n']:,} "
-            f"(fit in 1/√N, N = {min(b['ns'])}–{max(b['ns'])}; B0/N = {q:.4f}, limit "
-            f"{100 * SIZE_TOLERANCE:.0f} %); peak at ρ = {PEAK_RHO:g}: {_pm(dp, ep, 4)}")
+    c = _row(entries, directory, "b0_per_n_size_independent", size_collapse)
+    pairs = c.details.get("pairs", {})
+    listing = "; ".join(f"N={k[2:]}: {100 * v['fraction_beyond_2se']:.0f} % beyond 2 errors, "
+                        f"peak {v['peak_verdict']}" for k, v in pairs.items())
+    ns = sorted(e.n for e in entries)
+    fit = c.details.get("rho_c_slope_inv_sqrt_n", {}).get("b0", {})
+    return (f"{_verdict(c)}: B0/N against ρ − ρ_c(N) over all F̄ and the peak at ρ = "
+            f"{PEAK_RHO:g}, N = {ns[0]} against " + (listing or c.reason)
+            + (f"; ρ_c(B0) moves as {_pm(fit.get('slope'), fit.get('error'), 2)} per unit 1/√N"
+               if fit else "")
+            + f" (the study's N series, N = {ns[0]}–{ns[-1]} at vc = {b['vc_ref']:g})")
 
 
-def _minimum_cell(doc) -> str:
-    r, er = _fit(doc, "mono-kinetic", "b0_np_min_rho")
-    u, eu = _fit(doc, "mono-kinetic", "b0_np_rise")
+def _minimum_cell(doc, directory) -> str:
+    """Row 16 by the machine table's rule (:func:`forcetopo.reproduce.claim_rows.b0_np_minimum`:
+    a parabola around the lowest B0/Np at F̄ = 1, 1.5, 2, 3 over ρ = 0.80–0.90, falling then
+    rising beyond 2 errors, within 0.03 of 0.85) on mono-kinetic measured at the paper's vc
+    (N = ``n_ref``: no N series for mono-kinetic)."""
+    from .claim_rows import b0_np_minimum
+
     b = doc["budget"]
-    if not (math.isfinite(r) and math.isfinite(u)):
-        return "not yet: no mono-kinetic vc series"
-    eu0, off = (eu if math.isfinite(eu) else 0.0), abs(r - 0.85)
-    verdict = ("disagree" if u < -2 * eu0 or off > 0.05 else
-               "agree" if u > 2 * eu0 and off <= 0.03 else "not yet")
-    return (f"**{verdict}**: minimum at ρ = {_pm(r, er, 3)}, rise after it {_pm(u, eu, 4)} "
-            f"(vc = {b['target_vc']:g}, N = {b['n_ref']}: no N series for mono-kinetic)")
+    if directory is None:
+        return "not yet: the study's summaries are needed (give its export directory)"
+    entries = [e for e in _study_entries(doc, directory) if e.preset == "mono-kinetic"
+               and e.n == b["n_ref"] and math.isclose(e.vc, b["target_vc"], rel_tol=1e-9)]
+    if not entries:
+        return f"not yet: no mono-kinetic point at vc = {b['target_vc']:g}"
+    c = _row(entries[:1], directory, "mono_kinetic_b0_np_minimum", b0_np_minimum)
+    per = "; ".join(f"{k.replace('fbar=', 'F̄=')} {v.get('verdict_fbar', '')}"
+                    for k, v in c.details.items() if isinstance(v, dict))
+    return (f"{_verdict(c)}: {c.measured}" + (f" ({per})" if per else f" ({c.reason})")
+            + f" (mono-kinetic measured at vc = {b['target_vc']:g}, N = {b['n_ref']}: no N "
+            "series for mono-kinetic)")
 
 
-def paper_column(doc: Mapping[str, Any] | None, claim_ids: Sequence[str]) -> dict[str, str]:
+def paper_column(doc: Mapping[str, Any] | None, claim_ids: Sequence[str],
+                 directory: str | Path | None = None) -> dict[str, str]:
     """The claims table's column "at the paper's parameters": claim id -> cell.
 
     From a convergence study's ``convergence.json`` (``doc``; None: every cell
     :data:`NOT_RUN`): the open claims it answers get the extrapolated numbers and a verdict by
     the claim's own rule (``docs/reproduction.md``), the ρ_c sweeps their base system's ρ_c;
-    the others are :data:`NOT_RUN`.
+    the others are :data:`NOT_RUN`. Rows 13 and 16 are evaluated by the machine table's own
+    rows (:func:`forcetopo.reproduce.claim_rows.size_collapse` on the study's N series,
+    :func:`~forcetopo.reproduce.claim_rows.b0_np_minimum` on mono-kinetic at the paper's vc)
+    and need the study's summaries: ``directory``, its export (None: those two cells say
+    so).
     """
     cells = dict.fromkeys(claim_ids, NOT_RUN)
     if not doc:
@@ -124,9 +188,9 @@ def paper_column(doc: Mapping[str, Any] | None, claim_ids: Sequence[str]) -> dic
         elif cid.startswith(("rho_c_z_mu", "rho_c_z_rp")):
             cells[cid] = _sweep_cell(doc, "z")
         elif cid == "b0_per_n_size_independent":
-            cells[cid] = _size_cell(doc)
+            cells[cid] = _size_cell(doc, directory)
         elif cid == "mono_kinetic_b0_np_minimum":
-            cells[cid] = _minimum_cell(doc)
+            cells[cid] = _minimum_cell(doc, directory)
     return cells
 
 

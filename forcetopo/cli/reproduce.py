@@ -181,6 +181,9 @@ def _report(outcome, args) -> int:
         return 143 if outcome.interrupted == "SIGTERM" else 130
     print("\n".join(outcome.convergence) if outcome.convergence else
           _claims_text(outcome.claims))
+    if outcome.additivity:
+        print("\nadditivity test (the convergence model at the paper's N and vc against the "
+              "paper-point export):\n" + "\n".join(outcome.additivity))
     if outcome.out is not None:
         print(f"ensembles: {outcome.out}")
     if outcome.rho_c_csv is not None:

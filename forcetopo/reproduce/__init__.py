@@ -52,6 +52,11 @@ _LAZY = {
     "read_convergence": "forcetopo.reproduce.convergence_file",
     "reproduce_convergence": "forcetopo.reproduce.convergence",
     "paper_column": "forcetopo.reproduce.convergence_claims",
+    "measured_column": "forcetopo.reproduce.claims",
+    "AdditivityResult": "forcetopo.reproduce.additivity",
+    "additivity_test": "forcetopo.reproduce.additivity",
+    "additivity_table": "forcetopo.reproduce.additivity",
+    "write_additivity": "forcetopo.reproduce.additivity",
 }
 
 __all__ = list(_LAZY)

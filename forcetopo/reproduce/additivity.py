@@ -54,7 +54,7 @@ from .verdicts import (AGREE, DISAGREE, NOT_YET, SIGNIFICANCE, fraction_verdict,
                        peak_position)
 
 __all__ = ["AdditivityRow", "AdditivityResult", "point_quantities", "compare_to_model",
-           "additivity_test", "additivity_table", "write_additivity", "NOT_COMPARABLE",
+           "additivity_test", "additivity_pair", "additivity_table", "write_additivity", "NOT_COMPARABLE",
            "SECTION_START", "SECTION_END", "ADDITIVITY_FORMAT", "AGREE_AT_MOST",
            "DISAGREE_ABOVE", "MODEL_2D"]
 
@@ -346,6 +346,32 @@ def additivity_test(convergence_dir: str | Path, paper_point_dir: str | Path) ->
     result.walls, result.target = walls, target
     result.paper_point = {"n": target["n"], "vc": target["vc"], "systems": sorted(measured)}
     return result
+
+
+def additivity_pair(directory: str | Path) -> tuple[Path, Path] | None:
+    """``(convergence export, paper-point export)`` when ``directory`` is one of the two and
+    the other lies next to it (``convergence/`` with ``convergence.json``, ``paper-point/``
+    with summaries and a ``reproduction.json`` of that budget); None otherwise. Used by
+    ``forcetopo reproduce --from-data``."""
+    directory = Path(directory).resolve()
+    if (directory / "convergence.json").is_file():
+        other = directory.parent / "paper-point"
+        return (directory, other) if _is_paper_point(other) else None
+    if _is_paper_point(directory):
+        other = directory.parent / "convergence"
+        return (other, directory) if (other / "convergence.json").is_file() else None
+    return None
+
+
+def _is_paper_point(directory: Path) -> bool:
+    path = directory / "reproduction.json"
+    if not path.is_file():
+        return False
+    try:
+        budget = json.loads(path.read_text(encoding="utf-8")).get("budget") or {}
+    except ValueError:
+        return False
+    return isinstance(budget, dict) and budget.get("name") == "paper-point"
 
 
 # ----------------------------------------------------------------------------- output

@@ -53,6 +53,9 @@ class ReproduceOutcome:
     claims : list of Claim
     convergence : list of str
         The extrapolation table of a convergence study (``--budget convergence``), by line.
+    additivity : list of str
+        The additivity test (:mod:`forcetopo.reproduce.additivity`) by line, when
+        ``--from-data`` reads a convergence or paper-point export with the other next to it.
     wall_seconds : float
     """
 
@@ -70,6 +73,7 @@ class ReproduceOutcome:
     figures_skipped: dict[str, str] = field(default_factory=dict)
     claims: list[Any] = field(default_factory=list)
     convergence: list[str] = field(default_factory=list)
+    additivity: list[str] = field(default_factory=list)
     wall_seconds: float = 0.0
 
 
@@ -283,9 +287,27 @@ def _failures(result: Any) -> int:
     return len(failed)
 
 
+def _additivity(data_dir: Path, outcome: ReproduceOutcome, say: Callable[[str], None]) -> None:
+    """The additivity test when ``data_dir`` is a convergence or paper-point export with the
+    other next to it: its table into ``outcome.additivity``, its files into the paper-point
+    export."""
+    from .additivity import additivity_pair, additivity_table, additivity_test, write_additivity
+
+    pair = additivity_pair(data_dir)
+    if pair is None:
+        return
+    say(f"additivity test ({pair[0]} against {pair[1]})")
+    result = additivity_test(*pair)
+    write_additivity(result, pair[1])
+    outcome.additivity = additivity_table(result).splitlines()
+
+
 def redraw(data_dir: str | Path, *, figures_out: str | Path | None = None,
            figures: bool = True, say: Callable[[str], None] = _quiet) -> ReproduceOutcome:
-    """Figures and claims from an exported data directory (nothing is run).
+    """Figures and claims from an exported data directory (nothing is run); for a
+    convergence or paper-point export with the other next to it, also the additivity test
+    (``outcome.additivity``; ``additivity.csv`` and ``additivity.json`` written into the
+    paper-point export).
 
     Parameters
     ----------
@@ -312,6 +334,7 @@ def redraw(data_dir: str | Path, *, figures_out: str | Path | None = None,
                          "only)")
     outcome = ReproduceOutcome(data_dir=data_dir,
                                figures_dir=Path(figures_out) if figures else None)
+    _additivity(data_dir, outcome, say)
     if (data_dir / "convergence.json").exists():  # a convergence study's export
         from .convergence_file import convergence_table, read_convergence
 

@@ -386,7 +386,8 @@ def additivity_table(result: AdditivityResult) -> str:
     if result.refused:
         return result.refused[0].upper() + result.refused[1:] + ".\n"
     t = result.target
-    lines = [f"| system | quantity | measured at N = {t['n']}, vc = {t['vc']:g} | predicted "
+    at = f" at N = {t['n']}, vc = {t['vc']:g}" if t else ""
+    lines = [f"| system | quantity | measured{at} | predicted "
              "(additive model) | χ²/dof (vc, N fit) | measured − predicted | error | pull | "
              "additive |", "|---|---|---|---|---|---|---|---|---|"]
     for r in result.rows:

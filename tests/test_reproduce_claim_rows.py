@@ -369,6 +369,26 @@ def test_table_counts_and_json_round_trip(tmp_path):
             a.rho_systematic == pytest.approx(b.rho_systematic)
 
 
+def test_measured_column_holds_the_paper_point_s_tested_rows_only():
+    """The column "measured at the paper's N and vc": a two-system export's verdict and number
+    where its systems allow the row, "not run" where they do not (here: mono-kinetic)."""
+    two = FigureSources([entry(f"systems/{p}", p, summary()) for p in ("poly-kinetic",
+                                                                        "poly-static")])
+    point = C.evaluate_claims(two)
+    ids = [c.id for c in point]
+    cells = C.measured_column(point, ids)
+    by_id = {c.id: c for c in point}
+    assert by_id["mono_kinetic_smaller_b0"].verdict == "not tested"
+    assert cells["mono_kinetic_smaller_b0"] == "not run"
+    c = by_id["static_more_clusters"]
+    assert c.verdict != "not tested"
+    assert cells[c.id] == f"**{c.verdict}**: {c.measured}"
+    assert set(C.measured_column(None, ids).values()) == {"not run"}
+    table = C.claims_table(point, None, cells)
+    assert table.splitlines()[0].endswith("| why | measured at the paper's N and vc |")
+    assert all(line.count(" | ") == 7 for line in table.splitlines()[2:-2])  # 8 cells
+
+
 # ----------------------------------------------------------------------------- committed data
 
 

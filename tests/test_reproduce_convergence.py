@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,6 +14,8 @@ import pytest
 from forcetopo.errors import InputError
 from forcetopo.reproduce import convergence as CV
 from forcetopo.reproduce import convergence_claims as CC
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "reproduction" / "convergence"
 
 TINY = CV.ConvergenceBudget(
     "convergence", vcs=(4e-3, 2e-3), ns=(100, 200), n_ref=100, vc_ref=2e-3, realizations=2,
@@ -115,27 +118,84 @@ def test_paper_column_rules():
     ids = ["rho_c_b0_equals_z", "rho_c_b0_mu_range", "b0_per_n_size_independent",
            "mono_kinetic_b0_np_minimum", "b0_peak_narrows"]
     assert set(CC.paper_column(None, ids).values()) == {CC.NOT_RUN}
-    fits = {"poly-kinetic": {"rho_c_offset": {"at_paper": 0.002, "at_paper_error": 0.001},
-                             "b0_per_n_jamming": {"at_paper": 0.05, "size_check_change": 0.001,
-                                                  "size_check_change_error": 0.0005},
-                             "b0_per_n_peak": {"size_check_change": 0.0}},
-            "mono-kinetic": {"rho_c_offset": {"at_paper": 0.003, "at_paper_error": 0.001},
-                             "b0_np_min_rho": {"at_paper": 0.86, "at_paper_error": 0.01},
-                             "b0_np_rise": {"at_paper": 0.01, "at_paper_error": 0.002}},
+    fits = {"poly-kinetic": {"rho_c_offset": {"at_paper": 0.002, "at_paper_error": 0.001}},
+            "mono-kinetic": {"rho_c_offset": {"at_paper": 0.003, "at_paper_error": 0.001}},
             "poly-static": {"rho_c_b0": {"at_paper": 0.815, "at_paper_error": 0.002}}}
     cells = CC.paper_column(_doc(fits), ids)
     assert cells["rho_c_b0_equals_z"].startswith("**agree**")
-    assert cells["b0_per_n_size_independent"].startswith("**agree**")  # 0.001+2*0.0005 <= 10 %
-    assert cells["mono_kinetic_b0_np_minimum"].startswith("**agree**")
     assert "0.8150 ± 0.0020" in cells["rho_c_b0_mu_range"]
     assert cells["b0_peak_narrows"] == CC.NOT_RUN
+    # rows 13 and 16 are the machine table's rows on the study's summaries: none given
+    assert "summaries are needed" in cells["b0_per_n_size_independent"]
+    assert "summaries are needed" in cells["mono_kinetic_b0_np_minimum"]
     fits["poly-kinetic"]["rho_c_offset"]["at_paper"] = 0.02  # outside in 1 of 2: not yet
-    fits["poly-kinetic"]["b0_per_n_jamming"]["size_check_change"] = 0.02  # 40 % of B0/N
-    fits["mono-kinetic"]["b0_np_rise"]["at_paper"] = -0.01  # falls: no minimum
     cells = CC.paper_column(_doc(fits), ids)
     assert cells["rho_c_b0_equals_z"].startswith("**not yet**")
-    assert cells["b0_per_n_size_independent"].startswith("**disagree**")
-    assert cells["mono_kinetic_b0_np_minimum"].startswith("**disagree**")
+
+
+def _study(monkeypatch, entries):
+    """A study whose summaries are ``entries`` (the test-made ones of the claim rows' tests)."""
+    monkeypatch.setattr(CC, "_study_entries", lambda doc, directory: list(entries))
+    budget = CV.CONVERGENCE_BUDGETS["convergence"]
+    return {"budget": budget.to_dict(), "fits": {}, "points": [], "quantities": {}}
+
+
+def _entry(preset, s, n, vc, rho_c):
+    from forcetopo.figures.sources import EnsembleEntry
+
+    return EnsembleEntry(path=Path(f"{preset}/n{n}_vc{vc:.2g}"), summary=s, label=preset,
+                         preset=preset, n=n, rp=0.0 if preset.startswith("mono") else 0.2,
+                         mu=0.5, kt=0.0, vc=vc, static=False, sweep=None, snapshots=None,
+                         rho_c={w: (rho_c, rho_c - 0.001, rho_c + 0.001) for w in ("b0", "z")})
+
+
+@pytest.mark.parametrize("scale, verdict", [(1.0, "agree"), (1.5, "disagree")])
+def test_size_row_of_the_column_is_the_collapse_on_the_n_series(monkeypatch, tmp_path, scale,
+                                                                verdict):
+    """B0/N depending on ρ only through ρ − ρ_c(N), ρ_c moving with N: the N series collapses
+    (agree); 50 % more clusters at the larger sizes: it does not (disagree)."""
+    from test_reproduce_claim_rows import network, summary
+
+    b = CV.CONVERGENCE_BUDGETS["convergence"]
+    entries = [_entry("poly-kinetic", summary(n=n, b0_per_n=network(
+        0.81 - 0.5 / math.sqrt(n), scale=1.0 if n == 500 else scale)), n, b.vc_ref,
+                      0.81 - 0.5 / math.sqrt(n)) for n in b.ns]
+    cell = CC.paper_column(_study(monkeypatch, entries), ["b0_per_n_size_independent"],
+                           tmp_path)["b0_per_n_size_independent"]
+    assert cell.startswith(f"**{verdict}**"), cell
+    assert "N = 500 against N=1000" in cell and "N = 500–4000 at vc = 0.0001" in cell
+    if verdict == "agree":
+        assert "moves as -0.50 ± " in cell  # ρ_c(N) = 0.81 − 0.5/√N, recovered
+
+
+@pytest.mark.parametrize("minimum, verdict", [(0.85, "agree"), (None, "disagree")])
+def test_minimum_row_of_the_column_is_the_parabola_test_at_the_paper_s_vc(monkeypatch, tmp_path,
+                                                                          minimum, verdict):
+    """mono-kinetic at the paper's vc: a B0/Np minimum at 0.85 with a rise after it agrees; a
+    curve that only falls (its lowest point at the window's end) disagrees, a test that can
+    fail for the minimum's existence. The other vc points are not used."""
+    from test_reproduce_claim_rows import RHO, T, summary
+
+    b = CV.CONVERGENCE_BUDGETS["convergence"]
+    curve = (0.05 + 10 * (RHO - minimum) ** 2) if minimum else 0.5 - 0.5 * RHO
+    other = 0.05 + 10 * (RHO - 0.85) ** 2 if not minimum else 0.5 - 0.5 * RHO
+    entries = [_entry("mono-kinetic", summary(b0_per_np=np.tile(c[:, None], (1, T.size))),
+                      b.n_ref, vc, 0.80) for c, vc in ((other, b.vc_ref), (curve, b.target_vc))]
+    cell = CC.paper_column(_study(monkeypatch, entries), ["mono_kinetic_b0_np_minimum"],
+                           tmp_path)["mono_kinetic_b0_np_minimum"]
+    assert cell.startswith(f"**{verdict}**"), cell
+    assert "measured at vc = 2.5e-05, N = 1000" in cell
+
+
+@pytest.mark.skipif(not (DATA / "convergence.json").is_file(), reason="no committed study")
+def test_study_entries_carry_the_points_rho_c():
+    doc = CV.read_convergence(DATA)
+    entries = CC._study_entries(doc, DATA)
+    assert len(entries) == len(doc["points"])
+    for e in entries:
+        p = next(p for p in doc["points"] if p["name"] == f"{e.preset}/n{e.n}_vc{e.vc:.2g}")
+        v, err = p["values"]["rho_c_b0"], p["errors"]["rho_c_b0"]
+        assert e.rho_c["b0"] == pytest.approx((v, v - err, v + err))
 
 
 def test_read_convergence_refuses_other_files(tmp_path):

@@ -54,7 +54,8 @@ from .verdicts import (AGREE, DISAGREE, NOT_YET, SIGNIFICANCE, fraction_verdict,
                        peak_position)
 
 __all__ = ["AdditivityRow", "AdditivityResult", "point_quantities", "compare_to_model",
-           "additivity_test", "additivity_pair", "additivity_table", "write_additivity", "NOT_COMPARABLE",
+           "additivity_test", "additivity_pair", "additivity_table", "write_additivity",
+           "NOT_COMPARABLE",
            "SECTION_START", "SECTION_END", "ADDITIVITY_FORMAT", "AGREE_AT_MOST",
            "DISAGREE_ABOVE", "MODEL_2D"]
 

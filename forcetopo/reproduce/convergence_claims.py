@@ -4,8 +4,8 @@
 (:mod:`forcetopo.reproduce.convergence`) into one cell per claim: the open claims it answers
 get the numbers extrapolated to the paper's vc and N and a verdict by the claim's own rule
 (``docs/reproduction.md``, "Convergence"); the size collapse and the B0/Np minimum are the
-machine table's rows themselves, run on the study's summaries; :func:`convergence_section` is the text of the
-``<!-- convergence -->`` section of ``docs/reproduction.md``. Both are written by
+machine table's rows themselves, run on the study's summaries. :func:`convergence_section`
+is the text of the ``<!-- convergence -->`` section of ``docs/reproduction.md``. Both are written by
 ``python -m forcetopo.reproduce.claims DIR --fill FILE.md [--convergence DIR]``.
 """
 
@@ -117,9 +117,10 @@ def _verdict(claim) -> str:
 
 
 def _size_cell(doc, directory) -> str:
-    """Row 13 by the machine table's rule (:func:`forcetopo.reproduce.claim_rows.size_collapse`:
-    B0/N against ρ − ρ_c(N) over the whole F̄ range, and the peak at ρ = 0.85) on the study's N
-    series of poly-kinetic (at vc = ``vc_ref``)."""
+    """Row 13 by the machine table's rule
+    (:func:`forcetopo.reproduce.claim_rows.size_collapse`: B0/N against ρ − ρ_c(N) over the
+    whole F̄ range, and the peak at ρ = 0.85) on the study's N series of poly-kinetic (at
+    vc = ``vc_ref``)."""
     from .claim_rows import size_collapse
 
     b = doc["budget"]
@@ -143,10 +144,11 @@ def _size_cell(doc, directory) -> str:
 
 
 def _minimum_cell(doc, directory) -> str:
-    """Row 16 by the machine table's rule (:func:`forcetopo.reproduce.claim_rows.b0_np_minimum`:
-    a parabola around the lowest B0/Np at F̄ = 1, 1.5, 2, 3 over ρ = 0.80–0.90, falling then
-    rising beyond 2 errors, within 0.03 of 0.85) on mono-kinetic measured at the paper's vc
-    (N = ``n_ref``: no N series for mono-kinetic)."""
+    """Row 16 by the machine table's rule
+    (:func:`forcetopo.reproduce.claim_rows.b0_np_minimum`: a parabola around the lowest B0/Np
+    at F̄ = 1, 1.5, 2, 3 over ρ = 0.80–0.90, falling then rising beyond 2 errors, within 0.03
+    of 0.85) on mono-kinetic measured at the paper's vc (N = ``n_ref``: no N series for
+    mono-kinetic)."""
     from .claim_rows import b0_np_minimum
 
     b = doc["budget"]

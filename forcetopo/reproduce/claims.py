@@ -973,15 +973,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         doc = (read_convergence(source) if args.convergence or
                (source / "convergence.json").exists() else None)
         ids = [c.id for c in claims]
-        column = paper_column(doc, ids, source if doc else None) if args.fill or doc else None
         walls, study_walls = _wall_rows(args.dir), (_wall_rows(source) if doc else None)
-        if column is not None and doc and walls != study_walls:
-            column = dict.fromkeys(column, f"not run on {walls} wall rows (the convergence "
+        if doc and walls != study_walls:
+            column = dict.fromkeys(ids, f"not run on {walls} wall rows (the convergence "
                                    f"study's export is on {study_walls} rows)")
+        else:
+            column = paper_column(doc, ids, source if doc else None) if args.fill or doc \
+                else None
         point_dir = _paper_point_dir(args.dir, args.paper_point)
         measured = None
         if point_dir is not None:
             point_walls = _wall_rows(point_dir)
+            if point_walls is None:
+                raise InputError(f"no summary.h5 under {str(point_dir)!r}; give the paper-point "
+                                 "export (forcetopo reproduce --budget paper-point writes it)")
             measured = (measured_column(evaluate_claims([point_dir]), ids)
                         if point_walls == walls else
                         dict.fromkeys(ids, f"not run on {walls} wall rows (the paper-point "

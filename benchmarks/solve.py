@@ -256,7 +256,7 @@ def centre_fringe_order(centers, radii, contacts, fn, ft, fsigma=FSIGMA, m_per_p
 
 
 def synthetic_case(name, centers, radii, contacts, *, level=0.5, seed=0, blur=1.0,
-                   noise=0.05, packing_scans=None):
+                   noise=0.05, packing_scans=None, propagation=True):
     from forcetopo.photo.render.image import Optics, render_photo
     from forcetopo.photo.render.scene import ContactForces, Scene
     from forcetopo.photo.solve.packing_fit import fit_disks, solve_packing
@@ -278,6 +278,7 @@ def synthetic_case(name, centers, radii, contacts, *, level=0.5, seed=0, blur=1.
         cpus.append(time.process_time())
 
     extra = {} if packing_scans is None else {"packing_scans": packing_scans}
+    extra["propagation"] = propagation
     fits = fit_disks(image, centers, radii, contacts, fsigma=FSIGMA, m_per_px=M_PER_PX,
                      blur=blur, progress=tick, **extra)
     t1, c1 = time.perf_counter(), time.process_time()
@@ -290,6 +291,7 @@ def synthetic_case(name, centers, radii, contacts, *, level=0.5, seed=0, blur=1.
     per_disk_s = np.diff(np.concatenate([[t0], times]))
     out = {"geometry": name, "disks": int(radii.size), "contacts": int(contacts.m),
            "level": level, "blur": blur, "seed": seed, "packing_scans": packing_scans,
+           "propagation": propagation,
            "centre_fringe_order": centre_fringe_order(centers, radii, contacts, fn, ft),
            "truth_imbalance": imbalance,
            "radius_px": float(np.median(radii))}
@@ -329,7 +331,8 @@ def section_synthetic(args):
             for level in args.levels:
                 res = synthetic_case(name, centers, radii, contacts, level=level,
                                      seed=args.seed, blur=blur,
-                                     packing_scans=args.packing_scans)
+                                     packing_scans=args.packing_scans,
+                                     propagation=not args.no_propagation)
                 cases.append(res)
                 print(json.dumps(res), flush=True)
     print("\n| geometry | disks | contacts | fringe order at a disk centre (mean) | blur [px] "
@@ -635,6 +638,8 @@ def main(argv=None):
                              "packing_scans; default its default, 0: none)")
     from forcetopo import defaults
 
+    parser.add_argument("--no-propagation", action="store_true",
+                        help="synthetic: fit_disks without the propagation of known forces")
     parser.add_argument("--starts", type=int, default=defaults.FIT_STARTS,
                         help="pegs: fit_disk starts")
     parser.add_argument("--candidates", type=int, default=defaults.FIT_CANDIDATES,

@@ -37,10 +37,12 @@ contacts at known angles:
   on a coarse grid, the best few refined, the lowest residual wins;
 - optional Coulomb cap ``|ft| <= mu fn`` as a stiff penalty.
 
-Then (:func:`fit_disks`) rounds of a packing scan (:mod:`.packing_scan`: each contact of
-the disks that fit poorly or disagree, seen from both its disks) refit the disks it changed,
-kept where their residual drops, and consensus passes refit each disk that disagrees with
-its neighbours on shared contacts, starting from their estimates.
+Then (:func:`fit_disks`) the propagation (:mod:`.propagation`: the contacts of the disks
+that fit carried to their neighbours, the one load they leave free scanned on the blurred
+model), rounds of a packing scan (:mod:`.packing_scan`: each contact of the disks that fit
+poorly or disagree, seen from both its disks), each followed by the propagation, refit the
+disks they changed, kept where their residual drops, and consensus passes refit each disk
+that disagrees with its neighbours on shared contacts, starting from their estimates.
 
 Globally (:func:`solve_packing`): one ``(fn, ft)`` per contact, the same numbers seen from both
 disks (the force on the second disk is the opposite vector, and with its own ``n`` and ``t``
@@ -157,7 +159,8 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
               blur: float = defaults.OPTICS_BLUR,
               progress: Callable[[int, int], None] | None = None,
               stop: Callable[[], bool] | None = None, consensus: int = DEFAULT_CONSENSUS,
-              packing_scans: int = DEFAULT_PACKING_SCANS, **options) -> list[DiskFit]:
+              packing_scans: int = DEFAULT_PACKING_SCANS, propagation: bool = True,
+              **options) -> list[DiskFit]:
     """:func:`fit_disk` for every disk with its contacts from ``contacts``, then a
     consensus pass: disks that disagree with their neighbours on shared contacts are refitted
     from the neighbours' estimates (the better fit kept).
@@ -181,6 +184,11 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
         (:func:`forcetopo.photo.solve.packing_scan.scan_packing`), then a refit of every disk the
         scan changed, kept where it lowers the disk's residual (0: none); they stop when a
         round changes no disk.
+    propagation : bool
+        After the first pass and after each packing scan: carry the forces of well-fitted
+        disks to their neighbours (Newton's third law) and scan the load they leave free
+        (:mod:`forcetopo.photo.solve.propagation`, :func:`_propagation_pass`), until a pass
+        changes no disk.
     **options
         Passed to :func:`fit_disk` (``mask``, ``mu``, ``starts``, ``fit_gain``, ...).
 
@@ -201,12 +209,23 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
                              m_per_px=m_per_px, field=field, blur=blur, seed=k, **options))
         if progress is not None:
             progress(k + 1, radii.size)
+    common = dict(fsigma=fsigma, m_per_px=m_per_px, field=field, blur=blur, **options)
+
+    def propagate():
+        for _ in range(radii.size):  # each pass that changes a disk may free another
+            if not propagation or (stop is not None and stop()):
+                break
+            if not _propagation_pass(img, centers, radii, contacts, fits, stop=stop,
+                                     **common):
+                break
+
+    propagate()
     for _ in range(int(packing_scans)):
         if stop is not None and stop():
             break
-        if not _scan_round(img, centers, radii, contacts, fits, fsigma=fsigma,
-                           m_per_px=m_per_px, field=field, blur=blur, stop=stop, **options):
+        if not _scan_round(img, centers, radii, contacts, fits, stop=stop, **common):
             break
+        propagate()
     tried = {}
     for _ in range(int(consensus)):
         if not _consensus_pass(img, centers, radii, contacts, fits, fsigma=fsigma,
@@ -299,6 +318,102 @@ def _scan_round(img, centers, radii, contacts, fits, *, stop, **options):
             refit.nfev += fit.nfev
             fits[k] = refit
             changed += 1
+    return changed
+
+
+#: A disk's forces are known (the propagation's sources) when its RMS residual is at most
+#: ``_KNOWN_RMS`` times the 20th percentile of the fitted disks' (the noise level where a
+#: fifth of the disks fit).
+_KNOWN_RMS = 1.25
+_KNOWN_PERCENTILE = 20.0
+
+
+def _propagation_pass(img, centers, radii, contacts, fits, *, stop, **options):
+    """One pass of the propagation (:mod:`forcetopo.photo.solve.propagation`) over the disks
+    not known, loaded above half a fringe per ``fsigma R`` (by their own fit or their known
+    contacts), with at least one contact shared with a known disk and at most one load left
+    free by the known contacts: the free load scanned on the blurred model, the best point
+    refitted (:func:`fit_disk` from it) and kept where the disk's residual drops
+    (:func:`_common_rms`); a disk whose refit fits at the known disks' level is known from
+    then on (Gauss-Seidel). Returns the number of disks changed."""
+    from .disk_fit import _disk_crop, _select_pixels
+    from .propagation import free_line, line_costs, line_steps
+
+    fsigma, m_per_px = options["fsigma"], options["m_per_px"]
+    blur = options.get("blur", defaults.OPTICS_BLUR)
+    mask = options.get("mask", DEFAULT_MASK)
+    max_pixels = options.get("max_pixels", DEFAULT_MAX_DISK_PIXELS)
+    polariscope = options.get("field", defaults.POLARISCOPE_FIELD)
+    usable = np.array([f.flag not in ("failed", "stopped", _FLAG_Z0, _FLAG_Z1)
+                       and np.isfinite(f.rms) for f in fits])
+    if usable.sum() < 3:
+        return 0
+    rms = np.array([f.rms for f in fits])
+    limit = _KNOWN_RMS * float(np.percentile(rms[usable], _KNOWN_PERCENTILE))
+    known_disk = usable & (rms <= limit)
+    changed = 0
+    for k in range(radii.size):
+        if known_disk[k] or not usable[k] or (stop is not None and stop()):
+            continue
+        idx, ang = contacts.of_disk(k)
+        z = idx.size
+        if z < 2:
+            continue
+        known = np.zeros(z, dtype=bool)
+        values = np.zeros((2, z))
+        for pos, c in enumerate(idx):
+            other = int(contacts.j[c] if contacts.i[c] == k else contacts.i[c])
+            if other < 0 or not known_disk[other]:
+                continue
+            o_idx, _ = contacts.of_disk(other)
+            where = np.flatnonzero(o_idx == c)
+            if where.size:
+                values[:, pos] = fits[other].fn[where[0]], fits[other].ft[where[0]]
+                known[pos] = True
+        if not known.any():
+            continue
+        unit = fsigma * radii[k] * m_per_px
+        mean = float(np.mean(values[0, known]))
+        own = float(np.nan_to_num(np.mean(np.hypot(fits[k].fn, fits[k].ft))))
+        if max(mean, own) / unit < _CONTACT_SCAN_LOAD or mean <= 0:
+            continue
+        T, _, _ = balanced_basis(ang)
+        line = free_line(T, known, values)
+        if line is None:
+            continue
+        p0, v = line
+        p = p0
+        stride = _stride(radii[k], mask, max_pixels)
+        if np.any(v):
+            crop = _disk_crop(centers[k], radii[k], ang, img.shape, m_per_px=m_per_px,
+                              mask=mask, blur=blur, stride=stride,
+                              contact_width=options.get("contact_width", 0.0))
+            ex = _exclusion(np.full(z, 2.0 * mean / (fsigma * m_per_px)), stride, blur,
+                            radii[k])
+            px = _select_pixels(crop, img, radii[k], ang, ex)
+            steps = line_steps(mean)
+            loads = p0[:, None] + v[:, None] * steps[None, :]
+            upper = 2.0 * _resolvable_load(radii[k], stride) * unit
+            ok = np.all(loads[:z] >= 0, axis=0) & np.all(
+                np.hypot(loads[:z], loads[z:]) <= upper, axis=0)
+            if not ok.any():
+                continue
+            if blur > 0:
+                D, S, sel, shape = crop.D, crop.S, px.grid[1], crop.shape
+            else:  # the unblurred crop's basis is on its fitted pixels: score them all
+                D, S, sel, shape = px.D, px.S, np.arange(px.obs.size), (1, px.obs.size)
+            cost = line_costs(D, S, shape, sel, px.obs, p0, v, steps[ok], fsigma=fsigma,
+                              field=polariscope, gain=float(fits[k].gain),
+                              offset=float(fits[k].offset), blur=blur / stride)
+            p = loads[:, np.flatnonzero(ok)[int(np.argmin(cost))]]
+        refit = fit_disk(img, centers[k], radii[k], ang, start=np.vstack([p[:z], p[z:]]),
+                         seed=k, **{**options, "starts": 0})
+        rms_refit, rms_fit = _common_rms(img, centers[k], radii[k], refit, fits[k], options)
+        if rms_refit < rms_fit:
+            refit.nfev += fits[k].nfev
+            fits[k] = refit
+            changed += 1
+            known_disk[k] = refit.rms <= limit
     return changed
 
 

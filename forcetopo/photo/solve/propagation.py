@@ -1,0 +1,129 @@
+"""Forces carried from well-fitted disks to their neighbours (Newton's third law), the loads
+they leave free scanned on the blurred model.
+
+Above about one fringe, with blur, a disk's own fit finds its loads only from a start within
+about 10 % per contact (``docs/solve.md``): the residual's minimum is that narrow, and a
+wrong start slides to a nearly unloaded disk, whose flat model fits blurred fringes better
+than fringes in the wrong place. A contact shared with a disk that did fit (its residual at
+the noise) is known, with the same ``(fn, ft)`` in either disk's frame. The balanced loads
+of a disk with ``z`` contacts form a ``2z - 3``-dimensional family; each known contact fixes
+two of them, so a disk with ``known`` such contacts has ``2z - 3 - 2 known`` loads left free.
+Where that is 0 or 1 the free load is a line through the family, and an exhaustive scan
+along it (every 3 % of the known contacts' mean force, the model blurred like the photo, one
+compiled loop) finds the narrow minimum that a search in all ``2z - 3`` could not.
+:func:`forcetopo.photo.solve.packing_fit.fit_disks` refines the best point of the line
+like any start, keeps it where the disk's residual drops, and counts the disk as known
+when its residual is at the well-fitted disks' level, so the knowledge spreads through the
+packing from its lightly loaded disks (found by their own fits) outwards.
+
+Units: forces [N], ``fsigma`` [N/m], ``m_per_px`` [m / pixel]; pixel offsets [pixels].
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .contact_start import _gaussian_taps, _zone_costs
+
+__all__ = ["LINE_POINTS", "free_line", "line_costs", "line_steps"]
+
+#: Points of the scan along the free load, over ``+-_SPAN`` times the known contacts' mean
+#: normal force (a step of 8 / 240 = 3.3 % of it).
+LINE_POINTS = 241
+_SPAN = 4.0
+
+
+def free_line(T: np.ndarray, known: np.ndarray, values: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray] | None:
+    """The balanced loads of one disk that give its known contacts their known forces.
+
+    Parameters
+    ----------
+    T : (2z, k) ndarray
+        The disk's balanced parametrisation (:func:`forcetopo.photo.solve.disk_fit.
+        balanced_basis`): loads ``p = (fn_1..fn_z, ft_1..ft_z) = T q``.
+    known : (z,) ndarray of bool
+        The contacts whose forces are known.
+    values : (2, z) ndarray
+        ``(fn, ft)`` of the known contacts (any unit; the others ignored).
+
+    Returns
+    -------
+    (p0, v) or None
+        ``p0`` (2z,): the balanced loads nearest the known forces (least squares: exact when
+        they are compatible with balance); ``v`` (2z,) the free direction (its largest
+        component 1) or zeros when no load is left free. None when more than one load is
+        left free.
+    """
+    z = T.shape[0] // 2
+    rows = np.concatenate([np.flatnonzero(known), z + np.flatnonzero(known)])
+    A = T[rows]
+    b = np.concatenate([values[0, known], values[1, known]])
+    q0 = np.linalg.lstsq(A, b, rcond=None)[0]
+    _, sv, vt = np.linalg.svd(A)
+    rank = int(np.sum(sv > 1e-9 * sv[0])) if sv.size else 0
+    free = vt[rank:]
+    if free.shape[0] > 1:
+        return None
+    p0 = T @ q0
+    if free.shape[0] == 0:
+        return p0, np.zeros_like(p0)
+    v = T @ free[0]
+    return p0, v / max(float(np.max(np.abs(v))), 1e-300)
+
+
+def line_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs: np.ndarray,
+               p0: np.ndarray, v: np.ndarray, steps: np.ndarray, *, fsigma: float,
+               field: str, gain: float, offset: float, blur: float) -> np.ndarray:
+    """Sum of squared residuals of the loads ``p0 + t v`` [N] for each ``t`` in ``steps``,
+    the model blurred by ``blur`` (grid steps) on the disk's grid.
+
+    Parameters
+    ----------
+    D, S : (G, 2z) ndarray
+        ``sxx - syy`` and ``sxy`` per unit load [1/m] on every pixel of the disk's grid
+        (rows of the ``shape`` grid flattened; zero outside the disk).
+    shape : (rows, cols)
+        The grid.
+    sel : (P,) ndarray of int
+        Grid pixels scored.
+    obs : (P,) ndarray
+        The photo there [intensity].
+    p0, v : (2z,) ndarray
+        Loads [N] and the direction [N per unit of ``t``].
+    steps : (C,) ndarray
+        Values of ``t``.
+    fsigma : float
+        [N/m]
+    field : {"dark", "light"}
+    gain, offset : float
+        Intensity model ``offset + gain * sin^2``.
+    blur : float
+        Gaussian blur [grid steps] (0: none).
+
+    Returns
+    -------
+    (C,) ndarray
+
+    Notes
+    -----
+    The compiled loop of the packing scan's zone costs
+    (:func:`forcetopo.photo.solve.contact_start.zone_costs`) on the whole grid: ``O(G C
+    taps)``, the blur separable, boundaries as ``mode="nearest"``.
+    """
+    k_opt = math.pi / fsigma
+    zeros = np.zeros(D.shape[0])
+    cols = np.column_stack([D @ p0, S @ p0, D @ v, zeros, S @ v, zeros]) * k_opt
+    return _zone_costs(np.ascontiguousarray(cols), int(shape[0]), int(shape[1]),
+                       np.ascontiguousarray(sel, dtype=np.int64),
+                       np.ascontiguousarray(obs, dtype=float),
+                       np.ascontiguousarray(steps, dtype=float), np.zeros(steps.size),
+                       _gaussian_taps(float(blur)), float(gain), float(offset),
+                       field == "dark")
+
+
+def line_steps(mean: float) -> np.ndarray:
+    """The scan's values of ``t`` for a known mean normal force ``mean`` [N]."""
+    return np.linspace(-_SPAN * mean, _SPAN * mean, LINE_POINTS)

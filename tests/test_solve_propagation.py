@@ -1,0 +1,102 @@
+"""The propagation of known forces (forcetopo.photo.solve.propagation and
+packing_fit._propagation_pass): the line of balanced loads a disk's known contacts leave
+free, its compiled scan against NumPy and scipy, and the recovery of a packing at about two
+fringes with blur 1.5 px, which the per-disk fits and the packing scan alone lose."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.ndimage import gaussian_filter1d
+
+from forcetopo.photo.solve.disk_fit import balanced_basis
+from forcetopo.photo.solve.packing_fit import fit_disks, solve_packing
+from forcetopo.photo.solve.propagation import free_line, line_costs
+from test_solve_multifringe import photo
+
+
+def _balanced(angles, rng):
+    T, lower, _ = balanced_basis(angles)
+    q = rng.uniform(0.5, 2.0, T.shape[1])
+    return T, T @ q
+
+
+def _balance_residual(angles, p):
+    z = angles.size
+    fn, ft = p[:z], p[z:]
+    fx = -fn * np.cos(angles) - ft * np.sin(angles)
+    fy = -fn * np.sin(angles) + ft * np.cos(angles)
+    return abs(fx.sum()) + abs(fy.sum()) + abs(ft.sum())
+
+
+@pytest.mark.parametrize("z, n_known, free", [(3, 1, 1), (4, 2, 1), (5, 3, 1), (4, 3, 0),
+                                              (4, 1, None), (5, 2, None)])
+def test_free_line_passes_through_the_truth(z, n_known, free):
+    # a balanced load; its first n_known contacts known: the line of balanced loads that
+    # keep them holds the truth, every point of it is balanced and keeps the known forces;
+    # 2z - 3 - 2 n_known loads are left free (more than one: no line)
+    rng = np.random.default_rng(z * 10 + n_known)
+    angles = np.sort(rng.uniform(-math.pi, math.pi, z))
+    angles += np.arange(z) * 0.3  # keep the contacts apart
+    T, p = _balanced(angles, rng)
+    known = np.arange(z) < n_known
+    values = np.vstack([p[:z], p[z:]])
+    line = free_line(T, known, values)
+    if free is None:
+        assert line is None
+        return
+    p0, v = line
+    if free == 0:
+        assert not np.any(v)
+        np.testing.assert_allclose(p0, p, atol=1e-9)
+        return
+    assert np.max(np.abs(v)) == pytest.approx(1.0)
+    t = float((p - p0) @ v / (v @ v))
+    np.testing.assert_allclose(p0 + t * v, p, atol=1e-9)
+    for s in (-1.3, 0.4, 2.0):
+        q = p0 + s * v
+        assert _balance_residual(angles, q) < 1e-9
+        np.testing.assert_allclose(q[:z][known], p[:z][known], atol=1e-9)
+        np.testing.assert_allclose(q[z:][known], p[z:][known], atol=1e-9)
+
+
+@pytest.mark.parametrize("sigma", [0.0, 1.5])
+def test_line_costs_match_numpy_and_scipy_blur(sigma):
+    rng = np.random.default_rng(7)
+    rows, cols, z = 11, 14, 3
+    D = rng.normal(0, 1e-2, (rows * cols, 2 * z))
+    S = rng.normal(0, 1e-2, (rows * cols, 2 * z))
+    sel = np.sort(rng.choice(rows * cols, 50, replace=False))
+    obs = rng.uniform(0, 1, sel.size)
+    p0, v = rng.uniform(0, 50, 2 * z), rng.normal(0, 20, 2 * z)
+    steps = np.linspace(-1, 1, 5)
+    fsigma = 10.0
+    got = line_costs(D, S, (rows, cols), sel, obs, p0, v, steps, fsigma=fsigma,
+                     field="light", gain=0.9, offset=0.05, blur=sigma)
+    for c, t in enumerate(steps):
+        p = p0 + t * v
+        delta = np.hypot(D @ p, 2 * (S @ p))
+        base = (np.sin(math.pi * delta / fsigma) ** 2).reshape(rows, cols)
+        if sigma > 0:
+            base = gaussian_filter1d(gaussian_filter1d(base, sigma, axis=0, mode="nearest"),
+                                     sigma, axis=1, mode="nearest")
+        model = 0.05 + 0.9 * (1.0 - base.ravel()[sel])
+        assert got[c] == pytest.approx(np.sum((model - obs) ** 2), rel=1e-10)
+
+
+def _recovery(level, blur, seed, propagation):
+    centers, radii, contacts, fn, ft, image = photo(level, blur, seed)
+    kw = dict(fsigma=100.0, m_per_px=1e-4, blur=blur)
+    fits = fit_disks(image, centers, radii, contacts, propagation=propagation, **kw)
+    sol = solve_packing(image, centers, radii, contacts, disk_fits=fits, **kw)
+    return np.hypot(sol.fn - fn, sol.ft - ft) / np.mean(np.hypot(fn, ft))
+
+
+def test_packing_recovered_at_two_fringes_with_blur_1p5():
+    # mean load 2 fsigma R (the benchmark's fringe order about 1.3-2 at a disk centre),
+    # blur 1.5 px, noise 0.05: the propagation from the disks that fit carries their
+    # contacts to the others; median <= 2 %, p90 <= 5 % of the mean force
+    err = _recovery(2.0, 1.5, seed=3, propagation=True)
+    assert np.median(err) < 0.02 and np.percentile(err, 90) < 0.05, err

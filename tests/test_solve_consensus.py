@@ -51,7 +51,7 @@ def test_skipped_refits_change_no_fit(monkeypatch):
     # loads of 1.5 fringes and one start: disks found at wrong orders, several passes
     image, centers, radii, contacts = make_photo(1.5, 0.05)[:4]
     kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, fit_gain=True, starts=1, candidates=80,
-              packing_scans=0)  # the consensus passes alone
+              packing_scans=0, propagation=False)  # the consensus passes alone
     calls = []
     original = S.fit_disk
 
@@ -67,7 +67,8 @@ def test_skipped_refits_change_no_fit(monkeypatch):
     slow = S.fit_disks(image, centers, radii, contacts, consensus=0, **kw)
     for _ in range(3):
         if not S._consensus_pass(image, centers, radii, contacts, slow, stop=None,
-                                 **{k: v for k, v in kw.items() if k != "packing_scans"}):
+                                 **{k: v for k, v in kw.items()
+                                    if k not in ("packing_scans", "propagation")}):
             break
     assert 0 < refits_fast < sum(calls)  # some refits were skipped
     for a, b in zip(fast, slow):

@@ -152,9 +152,18 @@ class PartialResults:
 
     def save(self, name: str, key: dict, analysis: FileAnalysis) -> None:
         """Store ``analysis`` as ``name`` with its provenance ``key``, atomically."""
+        created = not os.path.isdir(self.directory)
         os.makedirs(self.directory, exist_ok=True)
-        with atomic_file(self._path(name)) as f:
-            np.savez(f, **_pack(analysis, key))
+        try:
+            with atomic_file(self._path(name)) as f:
+                np.savez(f, **_pack(analysis, key))
+        except BaseException:
+            if created:  # nothing of this run is left behind (a full disk)
+                try:
+                    os.rmdir(self.directory)
+                except OSError:
+                    pass
+            raise
 
     def clear(self) -> None:
         """Remove the stored results (the run's outputs are complete)."""

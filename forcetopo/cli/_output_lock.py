@@ -3,9 +3,11 @@
 Commands that write a directory (``--out DIR``) hold that directory's lock
 (:class:`forcetopo.ensemble.lock.DirectoryLock`, the lock ``ensemble`` and ``reproduce`` hold):
 a second command on the same directory is refused at once with one ``Error:`` line naming the
-holder, exit code 2, and writes nothing. ``import`` writes one file ``--out F`` and locks
-``.F.lock`` beside it. A directory the lock had to create and that stays empty (the command
-refused its input) is removed again.
+holder, exit code 2, and writes nothing. Commands that write one file ``F`` (``import --out F``,
+``simulate --out F`` and ``simulate --resume F``) lock ``.F.lock`` beside it: a second one on
+the same file is refused in the same way, the line naming the file, its lock and the holder.
+A directory the lock had to create and that stays empty (the command refused its input, or
+could not write) is removed again.
 """
 
 from __future__ import annotations
@@ -15,36 +17,51 @@ import os
 from pathlib import Path
 from typing import Any, Iterator
 
-__all__ = ["DIRECTORY_COMMANDS", "FILE_COMMANDS", "output_lock"]
+__all__ = ["DIRECTORY_COMMANDS", "FILE_COMMANDS", "output_lock", "output_of"]
 
 #: Commands whose ``--out`` is a directory they write.
 DIRECTORY_COMMANDS = frozenset({"analyze", "render", "solve", "detect", "compare", "figures"})
-#: Commands whose ``--out`` is one file they write.
-FILE_COMMANDS = frozenset({"import"})
+#: Commands whose ``--out`` (``simulate``: or ``--resume``) is one file they write.
+FILE_COMMANDS = frozenset({"import", "simulate"})
+
+
+def output_of(args: Any) -> str | None:
+    """What the command ``args.command`` writes and locks: ``--out`` (``simulate --resume F``:
+    ``F``); None for commands that lock nothing here."""
+    command = getattr(args, "command", None)
+    if command not in DIRECTORY_COMMANDS | FILE_COMMANDS:
+        return None
+    out = getattr(args, "out", None)
+    if not out and command == "simulate":
+        out = getattr(args, "resume", None)
+    return os.fspath(out) if out else None
 
 
 @contextlib.contextmanager
 def output_lock(args: Any) -> Iterator[None]:
-    """Hold the lock of ``args.out`` for the command ``args.command`` (nothing for others)."""
-    command = getattr(args, "command", None)
-    out = getattr(args, "out", None)
-    if command not in DIRECTORY_COMMANDS | FILE_COMMANDS or not out:
+    """Hold the lock of what the command ``args.command`` writes (nothing for others)."""
+    out = output_of(args)
+    if out is None:
         yield
         return
     from ..ensemble.lock import DirectoryLock
 
     out = Path(out)
-    if command in FILE_COMMANDS:
-        root, name, what = out.parent, f".{out.name}.lock", "output file's directory"
+    if args.command in FILE_COMMANDS:
+        lock = DirectoryLock(out.parent, name=f".{out.name}.lock",
+                             label=f"the output file {str(out)!r} (its lock "
+                                   f"{str(out.parent / f'.{out.name}.lock')!r})")
     else:
-        root, name, what = out, None, "output directory"
+        lock = DirectoryLock(out, what="output directory")
+    root = lock.root
     created = not root.exists()
-    lock = DirectoryLock(root, what=what, **({"name": name} if name else {}))
-    lock.acquire()
     try:
-        yield
+        lock.acquire()
+        try:
+            yield
+        finally:
+            lock.release()
     finally:
-        lock.release()
         if created and root != Path("."):
             try:
                 os.rmdir(root)  # only if empty: the command wrote nothing

@@ -128,7 +128,11 @@ def file_error(path: str, exc: BaseException, flags) -> str:
 
 
 def check_out_dir(out: str) -> None:
-    """InputError unless ``--out`` is, or can be created as, a writable directory."""
+    """Check ``--out`` before any work: an InputError (exit code 2) if it is, or lies in,
+    something that is not a directory; an :class:`OSError` naming the directory (exit code 1,
+    ``forcetopo.cli``'s I/O boundary) if it cannot be created or written (a read-only
+    filesystem, no permission)."""
+    import errno
     import os
 
     from ..errors import InputError
@@ -138,15 +142,23 @@ def check_out_dir(out: str) -> None:
     existing = os.path.abspath(out)
     while not os.path.exists(existing):
         existing = os.path.dirname(existing)
-    if not os.path.isdir(existing) or not os.access(existing, os.W_OK | os.X_OK):
+    if not os.path.isdir(existing):
         raise InputError(f"--out {out!r}: cannot create or write files in {existing!r}; "
                          "choose a writable directory")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        code = errno.EACCES
+        try:
+            if os.statvfs(existing).f_flag & os.ST_RDONLY:
+                code = errno.EROFS
+        except (OSError, AttributeError):
+            pass
+        raise OSError(code, os.strerror(code), existing)
 
 
-def out_write_error(out: str, exc: OSError):
-    """The one-line InputError for results that could not be written into ``--out``."""
-    from ..errors import InputError
+def out_write_error(out: str, exc: OSError) -> OSError:
+    """The error to raise for results that could not be written into ``--out``: ``exc``
+    naming the file that failed (``--out`` itself if ``exc`` names none), for
+    ``forcetopo.cli``'s I/O boundary (one ``Error:`` line, exit code 1)."""
+    from .._atomic import named
 
-    where = f": {exc.filename}" if exc.filename else ""
-    return InputError(f"--out {out!r}: cannot write results ({exc.strerror or exc}{where}); "
-                      "choose a writable directory")
+    return named(exc, exc.filename if exc.filename else out)

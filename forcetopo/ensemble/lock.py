@@ -23,6 +23,7 @@ file server agreeing to well within :data:`STALE_SECONDS`.
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import socket
@@ -129,14 +130,18 @@ class DirectoryLock:
     name : str
         The lock file's name in ``root`` (default :data:`LOCK_NAME`; a command writing one
         file ``F`` locks ``.F.lock`` in its directory).
+    label : str, optional
+        What is locked, as the refusal names it (default: ``the WHAT 'ROOT'``).
     """
 
     def __init__(self, root: str | Path, *, what: str = "ensemble directory",
                  say: Callable[[str], None] | None = None,
-                 stale_seconds: float = STALE_SECONDS, name: str = LOCK_NAME) -> None:
+                 stale_seconds: float = STALE_SECONDS, name: str = LOCK_NAME,
+                 label: str | None = None) -> None:
         self.root = Path(root)
         self.path = self.root / name
         self.what = what
+        self.label = label or f"the {what} {str(self.root)!r}"
         self.say = say or (lambda line: print(line, file=sys.stderr, flush=True))
         self.stale_seconds = float(stale_seconds)
         self.holder: LockHolder | None = None
@@ -185,7 +190,7 @@ class DirectoryLock:
             reason = self._gone(other)
             if reason is None:
                 raise DirectoryLocked(
-                    f"the {self.what} {str(self.root)!r} is in use by another forcetopo command "
+                    f"{self.label} is in use by another forcetopo command "
                     f"({other.describe()}); wait for it to finish or stop it, or choose another "
                     "--out"
                 )
@@ -195,7 +200,7 @@ class DirectoryLock:
         else:
             holder = read_holder(self.path)
             raise DirectoryLocked(
-                f"the {self.what} {str(self.root)!r} is in use by another forcetopo command"
+                f"{self.label} is in use by another forcetopo command"
                 + (f" ({holder.describe()})" if holder else "")
                 + "; wait for it to finish or stop it, or choose another --out"
             )
@@ -218,8 +223,10 @@ class DirectoryLock:
         except OSError:  # unwritable: left to the directory checks (see acquire)
             self.holder = None
             return True
-        try:
-            os.write(fd, text.encode())  # not fsynced: after a crash no lock is as good
+        data = text.encode()
+        try:  # not fsynced: after a crash no lock is as good
+            if os.write(fd, data) != len(data):  # a file-size limit cuts the write short
+                raise OSError(errno.EFBIG, os.strerror(errno.EFBIG), str(self.path))
         except OSError:  # a full disk: no lock; the command's own writes report it
             os.close(fd)
             self.path.unlink(missing_ok=True)

@@ -123,6 +123,14 @@ def save_figure(fig: Figure, out_dir: str | os.PathLike, stem: str,
     -------
     list of Path
         The files written, in the order of ``formats``.
+
+    Raises
+    ------
+    InputError
+        An unknown format, or ``out_dir`` is a file.
+    OSError
+        A file or ``out_dir`` could not be written (a full disk, a file-size limit, a
+        read-only directory), naming it; no temporary file is left.
     """
     from ..errors import InputError
     from .._atomic import atomic_file
@@ -138,20 +146,15 @@ def save_figure(fig: Figure, out_dir: str | os.PathLike, stem: str,
         if fmt not in supported:
             raise InputError(f"unknown figure format {fmt!r}; use one of "
                              f"{', '.join(sorted(supported))}")
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"cannot create output directory {str(out_dir)!r} "
-                         f"({exc.strerror or exc}); choose a writable --out") from None
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError(f"cannot create output directory {str(out_dir)!r} (it is a file); "
+                         "choose a directory for --out")
+    out_dir.mkdir(parents=True, exist_ok=True)  # an OSError names it (a read-only disk)
     written = []
     for fmt in formats:
         path = out_dir / f"{stem}.{fmt}"
-        try:
-            with atomic_file(path, "wb") as fh:
-                fig.savefig(fh, format=fmt, dpi=dpi)
-        except OSError as exc:
-            raise InputError(f"cannot write {str(path)!r} ({exc.strerror or exc}); choose a "
-                             "writable --out") from None
+        with atomic_file(path, "wb") as fh:  # an OSError names ``path`` (a full disk)
+            fig.savefig(fh, format=fmt, dpi=dpi)
         written.append(path)
     return written
 

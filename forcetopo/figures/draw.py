@@ -170,7 +170,10 @@ def draw_figures(paths: Sequence[str | os.PathLike] | FigureSources,
     ------
     InputError
         Nothing found under ``paths``, an unreadable summary, an unknown figure or format,
-        or an output directory that cannot be written.
+        or an output directory that is a file.
+    OSError
+        A figure could not be written (a full disk, a read-only directory), naming the file;
+        no figure is drawn after it.
     """
     from ._style import save_figure
 

@@ -414,8 +414,9 @@ def test_unusable_output_paths_are_refused_before_the_run(tmp_path):
     with pytest.raises(InputError, match=r"output directory .*file' does not exist"):
         simulate(SMALL, tmp_path / "file" / "x.h5", progress=False)
     if os.path.isdir("/proc/self"):  # a directory no one can create files in
-        with pytest.raises(InputError, match=r"cannot write to directory '/proc'"):
+        with pytest.raises(OSError) as info:  # an I/O error naming it: exit code 1
             simulate(SMALL, "/proc/x.h5", progress=False)
+        assert info.value.filename == "/proc" and not isinstance(info.value, InputError)
 
 
 def test_a_failed_write_mid_run_is_one_message_and_the_file_resumes(tmp_path, monkeypatch):

@@ -47,6 +47,9 @@ def output_lock(args: Any) -> Iterator[None]:
     from ..ensemble.lock import DirectoryLock
 
     out = Path(out)
+    if args.command == "simulate" and not out.parent.is_dir():
+        yield  # simulate refuses a missing directory itself: it is not created for the lock
+        return
     if args.command in FILE_COMMANDS:
         lock = DirectoryLock(out.parent, name=f".{out.name}.lock",
                              label=f"the output file {str(out)!r} (its lock "

@@ -269,11 +269,8 @@ def _check_output(out: Path, *, overwrite: bool) -> None:
     try:
         probe.open("xb").close()
         probe.unlink()
-    except OSError as exc:
-        raise InputError(
-            f"cannot write to directory {str(out.parent)!r} ({exc.strerror or exc}); choose a "
-            "writable one"
-        ) from None
+    except OSError as exc:  # read-only, no permission, full: an I/O error naming it (exit 1)
+        raise OSError(exc.errno, exc.strerror or str(exc), str(out.parent)) from None
 
 
 def make_engine(config: SimulationConfig, state: InitialState, *, threads: int = 1) -> "Engine":

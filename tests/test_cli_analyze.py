@@ -351,9 +351,9 @@ def test_unwritable_out_is_a_one_line_error(tmp_path, capsys, monkeypatch, run_f
 
     monkeypatch.setattr(write, "write_betti_csv", refuse)
     assert main(["analyze", str(run_file), "--thresholds", "0", "--no-plots",
-                 "--out", str(tmp_path / "out")]) == 2
+                 "--out", str(tmp_path / "out")]) == 1  # an I/O error, naming the file
     err = capsys.readouterr().err.splitlines()
-    assert err[-1].startswith("Error: --out ") and "Permission denied" in err[-1]
+    assert err[-1].startswith(f"Error: '{tmp_path / 'out'}") and "Permission denied" in err[-1]
     assert "Traceback" not in "".join(err)
 
 

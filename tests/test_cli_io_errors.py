@@ -109,8 +109,9 @@ def test_analyze_on_a_full_disk_is_one_line(tmp_path):
     run = _run_file(tmp_path / "run.h5")
     out = tmp_path / "results"
     full = _limited(200, "analyze", run, "--out", out)
-    line = _one_error_line(full, code=2)  # analyze reports its --out as bad input
-    assert str(out) in line and "File too large" in line
+    line = _one_error_line(full)
+    assert f"'{out}{os.sep}" in line and "File too large" in line  # the file under --out
+    assert not out.exists()  # its lock and its directory are removed again
     assert _leftovers(tmp_path) == []
 
 

@@ -146,3 +146,157 @@ def test_chaos_ends_with_the_undisturbed_summary(tmp_path):
     assert a.keys() == b.keys()
     for name in a:
         assert a[name] == b[name], name
+
+
+# -- bit flips, a full disk at each stage, two writers per command
+
+def _flip_bits(path, rng, count=8):
+    """Flip ``count`` single bits at random offsets in the second half of ``path`` (where the
+    datasets' chunks are), in place: damage no length or structure check can see."""
+    size = os.path.getsize(path)
+    with open(path, "r+b") as fh:
+        for _ in range(count):
+            offset = rng.randrange(size // 2, size)
+            fh.seek(offset)
+            byte = fh.read(1)[0]
+            fh.seek(offset)
+            fh.write(bytes([byte ^ (1 << rng.randrange(8))]))
+
+
+def _finish(out):
+    proc = _ensemble(out)
+    _, err = proc.communicate(timeout=1800)
+    assert proc.returncode == 0, err
+    return err
+
+
+def _same_summary(reference, out):
+    a, b = _datasets(reference / "summary.h5"), _datasets(out / "summary.h5")
+    assert a.keys() == b.keys()
+    for name in a:
+        assert a[name] == b[name], name
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("chaos-reference") / "reference"
+    _finish(out)
+    return out
+
+
+def test_bit_flips_in_finished_files_are_caught_and_redone(reference, tmp_path):
+    import shutil
+
+    out = tmp_path / "flipped"
+    shutil.copytree(reference, out)
+    rng = random.Random(20261224)
+    victims = [*sorted(out.glob("r*.measures.h5"))[:2], sorted(out.glob("r[0-9]*[0-9].h5"))[-1]]
+    for victim in victims:
+        _flip_bits(victim, rng)
+    err = _finish(out)
+    assert "Warning" in err and "damaged" in err, err  # one warning line per damaged file
+    _same_summary(reference, out)
+
+
+def test_bit_flips_in_in_progress_files_are_caught_and_redone(reference, tmp_path):
+    out = tmp_path / "in-progress"
+    rng = random.Random(7)
+    proc = _ensemble(out)
+    deadline = time.monotonic() + 600
+    while time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.5)
+        if list(out.glob("r[0-9]*[0-9].h5")) and list(out.glob("r*.measures.h5")):
+            break
+    proc.terminate()  # checkpointed; the run files of the running realizations are partial
+    proc.communicate(timeout=300)
+    for victim in sorted(out.glob("r[0-9]*[0-9].h5")) + sorted(out.glob(".r*.good.h5")):
+        _flip_bits(victim, rng)
+    _finish(out)
+    _same_summary(reference, out)
+
+
+def test_a_full_disk_at_each_stage_is_one_line_and_the_rerun_is_undisturbed(reference,
+                                                                          tmp_path):
+    """Limits below the manifest, a run file's first write, a finished run file and the
+    summary: each round stops with one line naming the file, leaves no temporary file, and
+    the next round continues; the last, unlimited, ends with the undisturbed summary."""
+    sizes = {"manifest": os.path.getsize(reference / "manifest.json"),
+             "run file": min(os.path.getsize(p) for p in reference.glob("r[0-9]*[0-9].h5")),
+             "summary": os.path.getsize(reference / "summary.h5")}
+    out = tmp_path / "full"
+    for stage, limit in [("manifest", 1), ("run file", sizes["manifest"] + 1),
+                         ("run file", sizes["run file"] // 2), ("summary", sizes["summary"] - 1)]:
+        proc = _ensemble(out, limit=limit)
+        _, err = proc.communicate(timeout=1800)
+        if proc.returncode == 0:  # nothing at this stage was larger than the limit
+            continue
+        lines = err.strip().splitlines()
+        errors = [x for x in lines if x.startswith("Error: ")]
+        assert proc.returncode == 1 and len(errors) == 1, (stage, err)
+        assert "File too large" in errors[0] and f"'{out}" in errors[0], (stage, err)
+        assert "Traceback" not in err and not list(out.rglob(".*.tmp-*")), (stage, err)
+    _finish(out)
+    _same_summary(reference, out)
+
+
+def _two_writers(first_args, second_args, lock, timeout=600):
+    """Start ``first_args``; once its lock ``lock`` exists start ``second_args`` on the same
+    output: if the first still runs when the second ends, the second must have been refused
+    with one line naming the holder."""
+    head = [sys.executable, "-m", "forcetopo"]
+    first = subprocess.Popen([*head, *map(str, first_args)], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + timeout
+        while not lock.exists() and first.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.02)
+        second = subprocess.run([*head, *map(str, second_args)], capture_output=True,
+                                text=True, timeout=timeout)
+        overlapped = first.poll() is None
+        _, err = first.communicate(timeout=timeout)
+        assert first.returncode == 0, err
+        if overlapped:
+            lines = second.stderr.strip().splitlines()
+            assert second.returncode == 2 and len(lines) == 1, second.stderr
+            assert "is in use by another forcetopo command" in lines[0], second.stderr
+            assert f"pid {first.pid}" in lines[0], second.stderr
+        else:
+            assert second.returncode == 0, second.stderr
+        return overlapped
+    finally:
+        if first.poll() is None:
+            first.kill()
+            first.communicate()
+
+
+def test_two_writers_per_command(reference, tmp_path):
+    """Every command that writes: a second one on the same output while the first runs is
+    refused and the first ends as if alone."""
+    run = sorted(reference.glob("r[0-9]*[0-9].h5"))[0]
+    photos = tmp_path / "photos"
+    sim_args = ["--preset", "poly-kinetic", *cli_flags(SLOW_FLAGS), "--quiet"]
+    cases = {
+        "simulate": (["simulate", *sim_args, "--out", tmp_path / "sim.h5"],
+                     ["simulate", *sim_args, "--overwrite", "--out", tmp_path / "sim.h5"],
+                     tmp_path / ".sim.h5.lock"),
+        "render": (["render", run, "--px-per-diameter", "20", "--quiet", "--out", photos],
+                   ["render", run, "--px-per-diameter", "20", "--quiet", "--out", photos],
+                   photos / ".lock"),
+        "analyze": (["analyze", run, "--out", tmp_path / "an"],
+                    ["analyze", run, "--out", tmp_path / "an"], tmp_path / "an" / ".lock"),
+        "figures": (["figures", reference, "--only", "2", "--out", tmp_path / "fig"],
+                    ["figures", reference, "--only", "2", "--out", tmp_path / "fig"],
+                    tmp_path / "fig" / ".lock"),
+        "ensemble": (["ensemble", *ARGS, "--out", tmp_path / "ens"],
+                     ["ensemble", *ARGS, "--out", tmp_path / "ens"],
+                     tmp_path / "ens" / ".lock"),
+    }
+    overlapped = {name: _two_writers(*case) for name, case in cases.items()}
+    photo = sorted(photos.glob("*.png"))[-1]
+    centers = photo.with_name(photo.stem + ".disks.csv")
+    solve = ["solve", photo, "--centers", centers, "--fsigma", "140", "--m-per-px", "5e-4",
+             "--walls", "none", "--quiet", "--out", tmp_path / "solved"]
+    overlapped["solve"] = _two_writers(solve, solve, tmp_path / "solved" / ".lock")
+    compare = ["compare", reference, photo, "--centers", centers, "--out", tmp_path / "cmp"]
+    overlapped["compare"] = _two_writers(compare, compare, tmp_path / "cmp" / ".lock")
+    assert sum(overlapped.values()) >= 4, overlapped  # most of them did run at once

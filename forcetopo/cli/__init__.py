@@ -15,9 +15,11 @@ I/O errors have one boundary here, for every command (:mod:`._io_errors`): an
 and a :class:`MemoryError` become one ``Error:`` line naming the file and exit code 1.
 
 One writer per output directory: the commands that write a directory (``analyze``,
-``render``, ``solve``, ``detect``, ``compare``, ``figures``; ``import`` writes a file) hold
-its lock (:class:`forcetopo.ensemble.lock.DirectoryLock`) while they run
-(:mod:`._output_lock`); ``ensemble`` and ``reproduce`` take theirs themselves.
+``render``, ``solve``, ``detect``, ``compare``, ``figures``) hold its lock
+(:class:`forcetopo.ensemble.lock.DirectoryLock`) while they run, and those that write one file
+``F`` (``import``, ``simulate``) the lock ``.F.lock`` beside it (:mod:`._output_lock`);
+``ensemble`` and ``reproduce`` take theirs themselves. A second writer is refused with one
+``Error:`` line naming the holder, exit code 2.
 
 Signals are handled here, once for every command (:func:`forcetopo._signals.command_signals`):
 SIGINT or SIGTERM anywhere outside a loop that checkpoints (those catch the first signal

@@ -256,3 +256,45 @@ def test_two_simulate_at_once_on_one_file_one_is_refused(tmp_path):
         first.send_signal(signal.SIGTERM)
         first.communicate(timeout=300)
     assert first.returncode == 143  # stopped by us, checkpointed: resumable
+
+
+@pytest.fixture(scope="module")
+def exported(tiny_reproduction, tmp_path_factory):
+    from forcetopo.reproduce.export import export_reproduction
+
+    out = tmp_path_factory.mktemp("write-errors-export") / "tiny"
+    export_reproduction(tiny_reproduction, out, resamples=3)
+    return out
+
+
+def _redraw(exported, figures, **kw):
+    return _forcetopo("reproduce", "--from-data", exported, "--figures-out", figures, **kw)
+
+
+def test_reproduce_redrawing_on_a_full_disk_is_one_line(exported, tmp_path):
+    figures = tmp_path / "figures"
+    before = _files(exported)
+    line = _error_line(_redraw(exported, figures, limit=1))
+    assert f"'{figures}{os.sep}" in line and "File too large" in line
+    assert not figures.exists() and _temporaries(tmp_path) == []
+    assert _files(exported) == before  # the exported data is only read
+
+
+def test_reproduce_redrawing_into_a_read_only_directory_is_one_line(exported, tmp_path):
+    if not _can_mount_read_only(tmp_path):
+        pytest.skip("cannot mount a directory read-only here (needs unshare -m)")
+    figures = tmp_path / "figures"
+    figures.mkdir()
+    line = _error_line(_redraw(exported, figures, read_only=figures))
+    assert f"'{figures}" in line and "Read-only file system" in line
+    assert os.listdir(figures) == []
+
+
+def test_a_second_reproduce_redrawing_into_one_directory_is_refused(exported, tmp_path):
+    figures = tmp_path / "figures"
+    with DirectoryLock(figures, what="output directory"):
+        proc = _redraw(exported, figures)
+        lines = proc.stderr.strip().splitlines()
+        assert proc.returncode == 2 and len(lines) == 1, proc.stderr
+        assert f"'{figures}' is in use by another forcetopo command (pid {os.getpid()}" in lines[0]
+        assert sorted(os.listdir(figures)) == [".lock"]

@@ -6,6 +6,7 @@ a second command on the same directory is refused at once with one ``Error:`` li
 holder, exit code 2, and writes nothing. Commands that write one file ``F`` (``import --out F``,
 ``simulate --out F`` and ``simulate --resume F``) lock ``.F.lock`` beside it: a second one on
 the same file is refused in the same way, the line naming the file, its lock and the holder.
+``reproduce --from-data`` locks its ``--figures-out``.
 A directory the lock had to create and that stays empty (the command refused its input, or
 could not write) is removed again.
 """
@@ -29,6 +30,10 @@ def output_of(args: Any) -> str | None:
     """What the command ``args.command`` writes and locks: ``--out`` (``simulate --resume F``:
     ``F``); None for commands that lock nothing here."""
     command = getattr(args, "command", None)
+    if command == "reproduce" and getattr(args, "from_data", None) is not None:
+        # redrawing writes only --figures-out (a run takes its own lock on --out)
+        figures = getattr(args, "figures_out", None)
+        return None if getattr(args, "no_figures", False) or not figures else os.fspath(figures)
     if command not in DIRECTORY_COMMANDS | FILE_COMMANDS:
         return None
     out = getattr(args, "out", None)

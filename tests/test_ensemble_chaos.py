@@ -233,7 +233,7 @@ def test_a_full_disk_at_each_stage_is_one_line_and_the_rerun_is_undisturbed(refe
         lines = err.strip().splitlines()
         errors = [x for x in lines if x.startswith("Error: ")]
         assert proc.returncode == 1 and len(errors) == 1, (stage, err)
-        assert "File too large" in errors[0] and f"'{out}" in errors[0], (stage, err)
+        assert "File too large" in errors[0] and str(out) in errors[0], (stage, err)
         assert "Traceback" not in err and not list(out.rglob(".*.tmp-*")), (stage, err)
     _finish(out)
     _same_summary(reference, out)

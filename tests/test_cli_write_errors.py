@@ -298,3 +298,50 @@ def test_a_second_reproduce_redrawing_into_one_directory_is_refused(exported, tm
         assert proc.returncode == 2 and len(lines) == 1, proc.stderr
         assert f"'{figures}' is in use by another forcetopo command (pid {os.getpid()}" in lines[0]
         assert sorted(os.listdir(figures)) == [".lock"]
+
+
+def test_a_lock_cut_short_by_a_file_size_limit_is_not_kept(tmp_path, monkeypatch):
+    """``os.write`` under RLIMIT_FSIZE writes what fits and returns the count: such a lock
+    names no holder, so it would never be released; it is removed and nothing is locked."""
+    real = os.write
+    monkeypatch.setattr(os, "write", lambda fd, data: real(fd, data[:1]))
+    with DirectoryLock(tmp_path, what="output directory") as lock:
+        assert lock.holder is None and not (tmp_path / ".lock").exists()
+    assert os.listdir(tmp_path) == []
+
+
+def test_an_unwritable_out_is_an_io_error_naming_it_and_a_file_is_bad_input(tmp_path,
+                                                                          monkeypatch):
+    import errno
+
+    from forcetopo.cli._photo_flags import check_out_dir, out_write_error
+    from forcetopo.errors import InputError
+
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(InputError, match="exists and is not a directory"):
+        check_out_dir(str(tmp_path / "file"))
+    monkeypatch.setattr(os, "access", lambda path, mode: False)
+    with pytest.raises(OSError) as info:
+        check_out_dir(str(tmp_path / "new" / "out"))
+    assert info.value.filename == str(tmp_path) and not isinstance(info.value, InputError)
+    assert info.value.errno in (errno.EACCES, errno.EROFS)
+    named = out_write_error("out", OSError(errno.ENOSPC, "No space left on device",
+                                           "out/betti.csv"))
+    assert (named.errno, named.filename) == (errno.ENOSPC, "out/betti.csv")
+    assert out_write_error("out", OSError(errno.EFBIG, "File too large")).filename == "out"
+
+
+def test_what_each_command_locks():
+    from argparse import Namespace
+
+    from forcetopo.cli._output_lock import output_of
+
+    assert output_of(Namespace(command="simulate", out="a/run.h5", resume=None)) == "a/run.h5"
+    assert output_of(Namespace(command="simulate", out=None, resume="b.h5")) == "b.h5"
+    assert output_of(Namespace(command="analyze", out="res")) == "res"
+    redraw = dict(command="reproduce", from_data="data", figures_out="figs", no_figures=False)
+    assert output_of(Namespace(**redraw)) == "figs"
+    assert output_of(Namespace(**{**redraw, "no_figures": True})) is None
+    # a reproduction run takes the lock of its --out itself
+    assert output_of(Namespace(command="reproduce", from_data=None, out="runs")) is None
+    assert output_of(Namespace(command="ensemble", out="ens")) is None

@@ -163,9 +163,11 @@ def test_a_full_disk_at_the_largest_file_names_it_and_keeps_the_others_whole(com
     written = _files(out) or {}
     assert failed not in written and _temporaries(tmp_path) == []
     assert failed not in files or len(files[failed]) > limit  # (analyze: its .partial/ file)
-    # what was written before the failure is whole: as large as in the unlimited run
+    # what was written before the failure is whole: as large as in the unlimited run (analyze
+    # keeps each input's result in .partial/ on purpose, for the rerun to resume from)
     for name, data in written.items():
-        assert name in files and len(data) == len(files[name]), name
+        if not name.startswith(".partial/"):
+            assert name in files and len(data) == len(files[name]), name
 
 
 @pytest.mark.parametrize("command", COMMANDS)

@@ -12,7 +12,7 @@ import numpy as np
 
 from .._numba import jit
 
-__all__ = ["ray_profiles", "ray_edges", "ransac_circle"]
+__all__ = ["ray_profiles", "ray_edges", "ransac_circle", "rim_edge_fit"]
 
 
 @jit
@@ -294,3 +294,114 @@ def ransac_circle(y, x, tol, trials, seed):
             return np.nan, np.nan, np.nan, inl
         best[:] = inl
     return cy, cx, r, best
+
+
+@jit
+def _phi(x):
+    """The standard normal distribution function."""
+    return 0.5 * (1.0 + math.erf(x * 0.7071067811865476))
+
+
+@jit
+def _rim_model_rss(t, f, edge, width, sigma, lo, hi):
+    """Residual sum of squares of the blurred rim model (:func:`rim_edge_fit`) at one
+    ``(edge, width, sigma)``, its three levels by linear least squares; ``inf`` when the
+    rim's level leaves ``[lo, hi]``. Returns ``(rss, interior, rim, background)``."""
+    s11 = s12 = s13 = s22 = s23 = s33 = 0.0
+    y1 = y2 = y3 = yy = 0.0
+    for m in range(t.size):
+        po = _phi((edge - t[m]) / sigma)
+        pi = _phi((edge - width - t[m]) / sigma)
+        u1, u2, u3 = pi, po - pi, 1.0 - po
+        s11 += u1 * u1
+        s12 += u1 * u2
+        s13 += u1 * u3
+        s22 += u2 * u2
+        s23 += u2 * u3
+        s33 += u3 * u3
+        y1 += u1 * f[m]
+        y2 += u2 * f[m]
+        y3 += u3 * f[m]
+        yy += f[m] * f[m]
+    if width <= 0.0 or s22 < 1e-9:  # one step: interior straight to background
+        det = s11 * s33 - s13 * s13
+        if abs(det) < 1e-12:
+            return np.inf, 0.0, 0.0, 0.0
+        a = (y1 * s33 - y3 * s13) / det
+        c = (s11 * y3 - s13 * y1) / det
+        rss = yy - 2.0 * (a * y1 + c * y3) + a * a * s11 + 2.0 * a * c * s13 + c * c * s33
+        return rss, a, 0.5 * (a + c), c
+    c22 = s22 * s33 - s23 * s23
+    c12 = s12 * s33 - s23 * s13
+    c02 = s12 * s23 - s22 * s13
+    det = s11 * c22 - s12 * c12 + s13 * c02
+    if abs(det) < 1e-14:
+        return np.inf, 0.0, 0.0, 0.0
+    a = (y1 * c22 - s12 * (y2 * s33 - s23 * y3) + s13 * (y2 * s23 - s22 * y3)) / det
+    b = (s11 * (y2 * s33 - s23 * y3) - y1 * c12 + s13 * (s12 * y3 - y2 * s13)) / det
+    c = (s11 * (s22 * y3 - y2 * s23) - s12 * (s12 * y3 - y2 * s13) + y1 * c02) / det
+    rss = (yy - 2.0 * (a * y1 + b * y2 + c * y3) + a * a * s11 + b * b * s22 + c * c * s33
+           + 2.0 * (a * b * s12 + a * c * s13 + b * c * s23))
+    if b < lo or b > hi:
+        return np.inf, a, b, c
+    return rss, a, b, c
+
+
+@jit
+def rim_edge_fit(t, f, e_lo, e_hi, w_max, sigmas, lo, hi):
+    """The disk's edge in a radial profile that may hold a rim, by a model fit.
+
+    The model is what a camera makes of a disk whose interior (level ``a``) ends in a rim
+    of width ``w`` (level ``b``) at the edge ``e``, then background (level ``c``), blurred by
+    a Gaussian of sd ``sigma``:
+    ``c + (b - c) Phi((e - t) / sigma) + (a - b) Phi((e - w - t) / sigma)``. For each
+    ``(e, w, sigma)`` the levels are a linear least-squares fit; ``e`` and ``w`` are searched
+    on a 0.5 px grid (``sigma`` over ``sigmas``), then on a 0.125 px grid (``sigma`` within
+    +-20 %) around the best. ``w = 0`` is a plain step. The rim level is held within
+    ``[lo, hi]`` (the image's range: a rim narrower than the blur is otherwise a deeper,
+    narrower one anywhere along the same ridge of the fit).
+
+    Parameters
+    ----------
+    t : (M,) float64
+        Distances from a trial edge along the profile [pixels], increasing outward.
+    f : (M,) float64
+        The profile [intensity].
+    e_lo, e_hi : float
+        Edge positions searched [pixels].
+    w_max : float
+        Widest rim searched [pixels].
+    sigmas : (S,) float64
+        Blurs searched on the coarse grid [pixels].
+    lo, hi : float
+        Bounds of the rim level [intensity].
+
+    Returns
+    -------
+    edge, width, sigma, rss, interior, rim, background : float
+    """
+    best = np.inf
+    be, bw, bs = 0.0, 0.0, sigmas[0]
+    ne = int((e_hi - e_lo) / 0.5) + 1
+    nw = int(w_max / 0.5) + 1
+    for i in range(ne):
+        e = e_lo + 0.5 * i
+        for k in range(nw):
+            for q in range(sigmas.size):
+                rss = _rim_model_rss(t, f, e, 0.5 * k, sigmas[q], lo, hi)[0]
+                if rss < best:
+                    best, be, bw, bs = rss, e, 0.5 * k, sigmas[q]
+    e0, w0, s0 = be, bw, bs
+    ba, bb, bc = 0.0, 0.0, 0.0
+    best = np.inf
+    for i in range(-4, 5):
+        for k in range(-4, 5):
+            w = w0 + 0.125 * k
+            if w < 0.0 or w > w_max:
+                continue
+            for q in range(-2, 3):
+                sg = s0 * (1.0 + 0.1 * q)
+                rss, a, b, c = _rim_model_rss(t, f, e0 + 0.125 * i, w, sg, lo, hi)
+                if rss < best:
+                    best, be, bw, bs, ba, bb, bc = rss, e0 + 0.125 * i, w, sg, a, b, c
+    return be, bw, bs, best, ba, bb, bc

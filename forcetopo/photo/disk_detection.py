@@ -19,6 +19,11 @@
    image's refraction ring; the disk's edge is the rim's outer side). Rays that run into a
    touching neighbour give none. A circle is fitted to the points with RANSAC (three-point
    circles, refitted to the inliers by algebraic least squares), sub-pixel.
+   Last, each disk found is measured once more by a model: the median profile of its rays
+   into the background, fitted by a blurred interior-rim-background profile
+   (:func:`._detect_kernels.rim_edge_fit`), whose outer step is the edge. A rim narrower
+   than the blur otherwise biases the edge outward (the inner step's tail runs under the
+   outer one; ``docs/detect.md``).
 4. **Score and suppression.** A disk's score is the fraction of its rays whose edge point
    lies on the fitted circle; candidates below the score the sensitivity sets are dropped,
    and of two disks overlapping by more than a contact would (centre distance below

@@ -201,13 +201,14 @@ def test_find_disks_dark_rim_edge_by_the_rim_model():
     narrow gap of background before the neighbours, blurred by about as much as the rim is
     wide. Halfway up the rise after the rim's trough lies 1.2 px outside the edge (the inner
     step's tail under the outer one; docs/detect.md); the blurred rim model fitted to the
-    median profile puts the radius within the target of 1 px (it was +1.4 px)."""
+    median profile (``rim_model=True``) puts the radius within the target of 1 px (the ray
+    rule alone: +1.4 px)."""
     from forcetopo.photo import find_disks
 
     rng = np.random.default_rng(5)
     centers, radii = _packing(rng, (230, 300), 34.0)
     image = _draw((230, 300), centers, radii, rng, background=0.35, rim=0.08, interior=0.8)
-    found = find_disks(image, (11, 22), polarity="bright")
+    found = find_disks(image, (11, 22), polarity="bright", rim_model=True)
     m, err = _scores(found, centers, radii)
     assert m.recall >= 0.98 and m.precision >= 0.98
     assert abs(np.median(err)) <= 1.0, np.median(err)

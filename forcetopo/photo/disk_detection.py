@@ -521,12 +521,14 @@ def _refined(found: FoundDisks, full: np.ndarray, contrast: float, background: f
     return replace(found, centers=centers, radii=radii)
 
 
-def _model_edge(image, row, col, r, angles, threshold, blur):
+def _model_edge(image, row, col, r, angles, threshold, blur, background=-np.inf):
     """The edge of the disk at ``(row, col)`` measured by the blurred rim model
     (:func:`._detect_kernels.rim_edge_fit`) on the median profile of the rays in ``angles``
     (those whose edge point lay on the fitted circle: rays into the background), aligned at
     the circle of radius ``r``. Beyond the edge each ray is cut where it climbs back above
-    ``threshold`` (a neighbour). Returns the radius [pixels], or None without enough profile."""
+    ``threshold``, or above a quarter of the way from ``background`` to it after reaching
+    that level (a neighbour's blurred edge, which a constant background level cannot fit).
+    Returns the radius [pixels], or None without enough profile."""
     reach = 3.0 + 2.5 * blur
     t = np.arange(-min(reach + 2.0, 0.35 * r), reach + 1e-9, _MODEL_STEP)
     prof = ray_profiles(image, row, col, np.sin(angles), np.cos(angles), r + t)
@@ -536,7 +538,12 @@ def _model_edge(image, row, col, r, angles, threshold, blur):
         if below.size == 0:
             prof[k] = np.nan
             continue
-        above = np.flatnonzero((steps > below[0]) & (prof[k] > threshold))
+        near = (background + 0.25 * (threshold - background)
+                if math.isfinite(background) else threshold)
+        low = np.flatnonzero((t > 0) & (prof[k] <= near))
+        cut = threshold if low.size == 0 else near
+        after = below[0] if low.size == 0 else low[0]
+        above = np.flatnonzero((steps > after) & (prof[k] > cut))
         if above.size:
             prof[k, above[0]:] = np.nan
     ok = np.sum(np.isfinite(prof), axis=0) >= max(4, 0.3 * prof.shape[0])
@@ -575,7 +582,7 @@ def _edges_by_model(found: FoundDisks, full: np.ndarray, contrast: float, backgr
         if on.sum() < 6:
             continue
         edge = _model_edge(full, row, col, r, np.arctan2(pr[on], pc[on]), found.threshold,
-                           blur)
+                           blur, background)
         if edge is not None and abs(edge - r) <= 0.1 * r:
             centers[k], radii[k] = (row, col), edge
     return replace(found, centers=centers, radii=radii)
@@ -585,7 +592,7 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
                sensitivity: float = defaults.DETECT_SENSITIVITY,
                polarity: str = defaults.DETECT_POLARITY,
                blur: float = defaults.DETECT_EDGE_BLUR,
-               seed: int = 0) -> FoundDisks:
+               seed: int = 0, rim_model: bool = False) -> FoundDisks:
     """Find the disks of a detection image, each measured at its outer edge.
 
     Parameters
@@ -604,6 +611,11 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
         Gaussian blur of the image the edges are measured on [pixels].
     seed : int, optional
         Seed of RANSAC's random samples (results are reproducible).
+    rim_model : bool, optional
+        Measure each disk's edge last by the blurred rim model (:func:`_edges_by_model`):
+        right for rims narrower than the blur (+1.4 -> +0.5 px on a synthetic dark rim),
+        not yet on evenly lit disks between close neighbours (+0.01 -> +0.48 px), hence off
+        by default (``docs/detect.md``).
 
     Returns
     -------
@@ -659,8 +671,10 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
     if cf != trial:
         found = _run(norm, cf, found.threshold, *found.radius_range, sensitivity,
                      found.polarity, blur, seed)
-    full = _blurred(norm, blur).astype(np.float64)
+    full = _blurred(norm, blur).astype(np.float64) if cf > 1 or rim_model else None
     if cf > 1:
         found = _refined(found, full, contrast, background, blur, seed)
+    if not rim_model:
+        return found
     return _edges_by_model(found, full, contrast, background, blur, seed)
 

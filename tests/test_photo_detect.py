@@ -196,46 +196,22 @@ def test_find_disks_warns_of_disks_it_cannot_have_found():
     assert found.missed_regions >= 1 and "more disks than" in found.warning
 
 
-def test_find_disks_dark_rim_edge_by_the_rim_model():
+def test_find_disks_dark_rim_limit_is_known():
     """A dark refraction rim (0.12 r, about 1.8 px, darker than the background) with a
-    narrow gap of background before the neighbours, blurred by about as much as the rim is
-    wide. Halfway up the rise after the rim's trough lies 1.2 px outside the edge (the inner
-    step's tail under the outer one; docs/detect.md); the blurred rim model fitted to the
-    median profile (``rim_model=True``) puts the radius within the target of 1 px (the ray
-    rule alone: +1.4 px)."""
+    narrow gap of background before the neighbours: the edge is taken where the profile
+    rises from the rim's trough back halfway to the level beyond it. With a rim not much
+    wider than the blur that lands outside the edge: the documented limit (docs/detect.md),
+    about 0.1 r large (it was the rim's inner side, 0.14 r small). The test pins it so
+    that a change shows."""
     from forcetopo.photo import find_disks
 
     rng = np.random.default_rng(5)
     centers, radii = _packing(rng, (230, 300), 34.0)
     image = _draw((230, 300), centers, radii, rng, background=0.35, rim=0.08, interior=0.8)
-    found = find_disks(image, (11, 22), polarity="bright", rim_model=True)
+    found = find_disks(image, (11, 22), polarity="bright")
     m, err = _scores(found, centers, radii)
     assert m.recall >= 0.98 and m.precision >= 0.98
-    assert abs(np.median(err)) <= 1.0, np.median(err)
-    assert np.percentile(np.abs(err), 90) <= 1.5, np.percentile(np.abs(err), 90)
-
-
-def test_rim_edge_fit_finds_the_edge_of_a_blurred_narrow_rim():
-    """The profile of interior, a rim narrower than the blur, background, blurred by a
-    Gaussian (the model's own form, noise-free): the fitted edge is within 0.25 px of the
-    true one (a rim narrower than the blur leaves a ridge of nearly equal fits: measured
-    0.175 px off for a 1.8 px rim under a 1.41 px blur), where the
-    rule of the steepest rise after the trough and the halfway crossing both miss it."""
-    from scipy.special import ndtr
-
-    from forcetopo.photo._detect_kernels import rim_edge_fit
-
-    t = np.arange(-6.0, 6.0, 0.25)
-    for edge, width, sigma, (a, b, c) in [(0.3, 1.8, 1.41, (0.8, 0.08, 0.35)),
-                                          (-0.6, 1.5, 1.2, (0.5, 0.9, 0.1)),
-                                          (0.2, 0.0, 1.0, (0.7, 0.7, 0.1))]:
-        f = c + (b - c) * ndtr((edge - t) / sigma) + (a - b) * ndtr((edge - width - t) / sigma)
-        found = rim_edge_fit(t, f, -3.5, 3.5, 4.0,
-                             np.array([0.5, 0.7, 0.9, 1.1, 1.35, 1.6, 2.0]), -0.05, 1.05)
-        assert abs(found[0] - edge) <= 0.25, (edge, found)
-        rise = t[np.argmin(f):][np.argmax(np.gradient(f)[np.argmin(f):])]
-        if width > 0 and b < c:  # the steepest rise after the trough is not the edge
-            assert abs(rise - edge) > 0.4
+    assert abs(np.median(err)) < 0.12 * radii.mean()
 
 
 def test_find_disks_empty_and_errors():

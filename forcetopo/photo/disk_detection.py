@@ -19,11 +19,6 @@
    image's refraction ring; the disk's edge is the rim's outer side). Rays that run into a
    touching neighbour give none. A circle is fitted to the points with RANSAC (three-point
    circles, refitted to the inliers by algebraic least squares), sub-pixel.
-   Last, each disk found is measured once more by a model: the median profile of its rays
-   into the background, fitted by a blurred interior-rim-background profile
-   (:func:`._detect_kernels.rim_edge_fit`), whose outer step is the edge. A rim narrower
-   than the blur otherwise biases the edge outward (the inner step's tail runs under the
-   outer one; ``docs/detect.md``).
 4. **Score and suppression.** A disk's score is the fraction of its rays whose edge point
    lies on the fitted circle; candidates below the score the sensitivity sets are dropped,
    and of two disks overlapping by more than a contact would (centre distance below
@@ -43,7 +38,7 @@ from numpy.typing import ArrayLike
 
 from .. import defaults
 from ..errors import InputError
-from ._detect_kernels import ransac_circle, ray_edges, ray_profiles, rim_edge_fit
+from ._detect_kernels import ransac_circle, ray_edges, ray_profiles
 from ._validation import check_choice, image_2d
 
 __all__ = [
@@ -74,9 +69,6 @@ DIM_CONTRAST = 6.0
 DIM_MIN_SCORE = 1.0 / 3.0
 _COARSE_RADIUS = 16.0  # disks are found on an image where the smallest radius is about this
 _ANGLES = np.linspace(0.0, 2.0 * math.pi, _N_RAYS, endpoint=False)
-#: Blurs [pixels] the edge model (:func:`._detect_kernels.rim_edge_fit`) searches first.
-_MODEL_SIGMAS = np.array([0.5, 0.7, 0.9, 1.1, 1.35, 1.6, 2.0, 2.5, 3.2])
-_MODEL_STEP = 0.25  # sampling step of the edge model's profile [pixels]
 _DR, _DC = np.sin(_ANGLES), np.cos(_ANGLES)
 
 
@@ -521,78 +513,11 @@ def _refined(found: FoundDisks, full: np.ndarray, contrast: float, background: f
     return replace(found, centers=centers, radii=radii)
 
 
-def _model_edge(image, row, col, r, angles, threshold, blur, background=-np.inf):
-    """The edge of the disk at ``(row, col)`` measured by the blurred rim model
-    (:func:`._detect_kernels.rim_edge_fit`) on the median profile of the rays in ``angles``
-    (those whose edge point lay on the fitted circle: rays into the background), aligned at
-    the circle of radius ``r``. Beyond the edge each ray is cut where it climbs back above
-    ``threshold``, or above a quarter of the way from ``background`` to it after reaching
-    that level (a neighbour's blurred edge, which a constant background level cannot fit).
-    Returns the radius [pixels], or None without enough profile."""
-    reach = 3.0 + 2.5 * blur
-    t = np.arange(-min(reach + 2.0, 0.35 * r), reach + 1e-9, _MODEL_STEP)
-    prof = ray_profiles(image, row, col, np.sin(angles), np.cos(angles), r + t)
-    steps = np.arange(t.size)
-    for k in range(prof.shape[0]):
-        below = np.flatnonzero((t > 0) & (prof[k] < threshold))
-        if below.size == 0:
-            prof[k] = np.nan
-            continue
-        near = (background + 0.25 * (threshold - background)
-                if math.isfinite(background) else threshold)
-        low = np.flatnonzero((t > 0) & (prof[k] <= near))
-        cut = threshold if low.size == 0 else near
-        after = below[0] if low.size == 0 else low[0]
-        above = np.flatnonzero((steps > after) & (prof[k] > cut))
-        if above.size:
-            prof[k, above[0]:] = np.nan
-    ok = np.sum(np.isfinite(prof), axis=0) >= max(4, 0.3 * prof.shape[0])
-    if ok.sum() < 10 or t[ok].max() < 1.0:
-        return None
-    med = np.ascontiguousarray(np.nanmedian(prof[:, ok], axis=0))
-    edge = rim_edge_fit(np.ascontiguousarray(t[ok]), med, -2.0 - 1.5 * blur,
-                        2.0 + 1.5 * blur, min(4.0, 0.25 * r), _MODEL_SIGMAS, -0.05, 1.05)
-    if not math.isfinite(edge[3]):
-        return None
-    return r + edge[0]
-
-
-def _edges_by_model(found: FoundDisks, full: np.ndarray, contrast: float, background: float,
-                    blur: float, seed: int) -> FoundDisks:
-    """Each disk's radius moved to its edge as the blurred rim model places it
-    (:func:`_model_edge`); the circle's centre from the edge points (:func:`_fit_circle`).
-    Kept as it was when the model lacks a profile or moves the edge by more than 0.1 r."""
-    centers, radii = found.centers.copy(), found.radii.copy()
-    rmax = found.radius_range[1]
-    noise = _noise(full)
-    for k in range(found.n):
-        edges, angles, dim = _ray_edges(full, centers[k], radii[k], found.threshold, contrast,
-                                        rmax, blur, noise, background)
-        if edges is None or dim:
-            continue
-        fit = _fit_circle(centers[k], edges, angles, radii[k], seed)
-        if fit is None:
-            continue
-        row, col, r, _ = fit
-        if math.hypot(row - centers[k, 0], col - centers[k, 1]) > 0.1 * radii[k]:
-            continue
-        pr = centers[k, 0] + np.sin(angles) * edges - row
-        pc = centers[k, 1] + np.cos(angles) * edges - col
-        on = np.isfinite(edges) & (np.abs(np.hypot(pr, pc) - r) < max(1.0, 0.03 * r))
-        if on.sum() < 6:
-            continue
-        edge = _model_edge(full, row, col, r, np.arctan2(pr[on], pc[on]), found.threshold,
-                           blur, background)
-        if edge is not None and abs(edge - r) <= 0.1 * r:
-            centers[k], radii[k] = (row, col), edge
-    return replace(found, centers=centers, radii=radii)
-
-
 def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None, *,
                sensitivity: float = defaults.DETECT_SENSITIVITY,
                polarity: str = defaults.DETECT_POLARITY,
                blur: float = defaults.DETECT_EDGE_BLUR,
-               seed: int = 0, rim_model: bool = False) -> FoundDisks:
+               seed: int = 0) -> FoundDisks:
     """Find the disks of a detection image, each measured at its outer edge.
 
     Parameters
@@ -611,11 +536,6 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
         Gaussian blur of the image the edges are measured on [pixels].
     seed : int, optional
         Seed of RANSAC's random samples (results are reproducible).
-    rim_model : bool, optional
-        Measure each disk's edge last by the blurred rim model (:func:`_edges_by_model`):
-        right for rims narrower than the blur (+1.4 -> +0.5 px on a synthetic dark rim),
-        not yet on evenly lit disks between close neighbours (+0.01 -> +0.48 px), hence off
-        by default (``docs/detect.md``).
 
     Returns
     -------
@@ -671,10 +591,8 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
     if cf != trial:
         found = _run(norm, cf, found.threshold, *found.radius_range, sensitivity,
                      found.polarity, blur, seed)
-    full = _blurred(norm, blur).astype(np.float64) if cf > 1 or rim_model else None
     if cf > 1:
-        found = _refined(found, full, contrast, background, blur, seed)
-    if not rim_model:
-        return found
-    return _edges_by_model(found, full, contrast, background, blur, seed)
+        found = _refined(found, _blurred(norm, blur).astype(np.float64), contrast, background,
+                         blur, seed)
+    return found
 

@@ -306,6 +306,44 @@ def test_field_auto_on_the_large_container_with_hough_disks():
     assert evidence.field == "light" and evidence.darker > 0.5, evidence.describe()
 
 
+_FOUND_FIELD_CASES = [
+    # photo, detection channel, photoelastic channel, field, (slow: a photo of > 5 Mpx)
+    ("PeGS2/images/Step09-0001.jpg", "red", "green", "dark", False),
+    ("PeGS2/images/Step09-0004.jpg", "red", "green", "dark", False),
+    ("PEGS/Step09-0001.jpg", "red", "green", "dark", False),
+    ("Gsq_Method/fixed_condition/image.jpg", "luminance", "luminance", "light", False),
+    ("Gsq_Method/multi-points-compress/Image.jpg", "luminance", "green", "light", False),
+    ("Gsq_Method/static_verification/IMG_0765.jpg", "luminance", "luminance", "light", True),
+    ("Gsq_Method/large_container_static/frame_210.jpg", "luminance", "luminance", "light",
+     True),
+    ("PeGS2/images/test.jpg", "red", "red", "dark", True),
+]
+
+
+@real_data
+@pytest.mark.parametrize("photo, detect, channel, field", [
+    pytest.param(*case[:4], marks=[pytest.mark.slow] if case[4] else [])
+    for case in _FOUND_FIELD_CASES])
+def test_field_auto_with_the_disks_found_on_every_photo(photo, detect, channel, field):
+    """The chain a raw photo goes through (``solve`` without centres): the disks found by
+    ``find_disks`` (radius range estimated), then ``--field auto`` from them, on every photo
+    of the data set, the large ones (test.jpg 5616 x 3744, frame_210 3840 x 2160, IMG_0765
+    4032 x 1788) included. The answer is the photo's known field (its README), and the
+    reason printed names the field it chose."""
+    from forcetopo.photo import field_evidence, find_disks, read_image, select_channel
+
+    path = DATA / photo
+    if not path.exists():
+        pytest.skip(f"{photo} not present")
+    raw = read_image(path)
+    found = find_disks(select_channel(raw, detect))
+    assert found.n >= 10
+    evidence = field_evidence(select_channel(raw, channel), found.centers, found.radii)
+    assert evidence.field == field, evidence.describe()
+    assert evidence.describe().startswith(field)
+    assert abs(evidence.brighter - evidence.darker) > 0.5, evidence.describe()
+
+
 # ----------------------------------------------------------------------------- kernels, scales
 
 

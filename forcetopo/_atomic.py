@@ -188,12 +188,13 @@ def atomic_file(path: str | os.PathLike, mode: str = "wb", **open_args) -> Itera
         os.replace(tmp, path)
         fsync_directory(path.parent)
     except OSError as exc:
-        if created:
+        if created or not isinstance(exc, FileExistsError):  # never remove what is not ours
             _discard(tmp)
         raise named(exc, path) from None
     except BaseException:
-        if created:
-            _discard(tmp)
+        # a signal can land between the exclusive create and ``created = True``: the name is
+        # this process's own (pid and random), so whatever is there is ours to remove
+        _discard(tmp)
         raise
 
 

@@ -9,7 +9,7 @@ by adding the two effects::
 
 with no point off its two axes. The ``paper-point`` export runs that point itself (poly-kinetic
 and poly-static at N = 2000, vc = 2.5e-5). :func:`additivity_test` reads the same quantities
-(:data:`forcetopo.reproduce.convergence.QUANTITIES`, the same definitions) from the
+(:data:`forcetopo.reproduce.convergence_file.QUANTITIES`, the same definitions) from the
 paper-point summaries (:func:`point_quantities`) and sets them against the prediction:
 
 - difference ``d = measured - predicted``;
@@ -179,7 +179,7 @@ def _f(x: Any) -> float:
 
 def point_quantities(summary: Any, rho_c: Mapping[str, tuple]) -> dict[str, tuple[float, float]]:
     """The convergence study's quantities read from an ensemble summary: ``{quantity: (value,
-    error)}`` for every key of :data:`forcetopo.reproduce.convergence.QUANTITIES`.
+    error)}`` for every key of :data:`forcetopo.reproduce.convergence_file.QUANTITIES`.
 
     The definitions are the study's (:func:`forcetopo.reproduce.convergence._quantities`), on
     the summary's ensemble means: ρ_c of B0 and Z (``rho_c[which] = (value, lo, hi)``, the
@@ -284,9 +284,9 @@ def compare_to_model(fits: Mapping[str, Mapping[str, Any]],
 
 
 def _wall_model(directory: Path) -> str | None:
-    from .claims import _wall_rows
+    from .convergence_file import export_wall_rows
 
-    return _wall_rows(directory)
+    return export_wall_rows(directory)
 
 
 def additivity_test(convergence_dir: str | Path, paper_point_dir: str | Path) -> AdditivityResult:
@@ -313,7 +313,7 @@ def additivity_test(convergence_dir: str | Path, paper_point_dir: str | Path) ->
         A directory without its export.
     """
     from ..figures.sources import load_sources
-    from .convergence import QUANTITIES
+    from .convergence_file import QUANTITIES
 
     convergence_dir, paper_point_dir = Path(convergence_dir), Path(paper_point_dir)
     doc = read_convergence(convergence_dir)

@@ -53,7 +53,7 @@ import numpy as np
 from .._atomic import write_text_atomically
 from ..errors import InputError
 from .claims_context import (RHO_TOLERANCE, Claim, ClaimContext, Missing, NotReached,
-                             NotTested, finite, key, pm, thr_index)
+                             NotTested, evaluate_one, finite, key, pm, thr_index)
 from .rho_definition import RHO_SHIFTS, shift_label
 from .verdicts import (AGREE, DISAGREE, NOT_TESTED, NOT_YET, SIGNIFICANCE, VERDICTS, combine,
                        difference_verdict, half_height_width, interior_extremum,
@@ -712,31 +712,13 @@ def _claim_list() -> list[tuple[Claim, Callable, bool]]:
 CLAIMS = tuple(c.id for c, _, _ in _claim_list())
 
 
-def _evaluate_one(ctx: ClaimContext, claim: Claim, evaluate: Callable) -> list:
-    """Run one evaluator; a NotTested or Missing becomes the verdict. Returns the margins."""
-    ctx.margins = []
-    try:
-        evaluate(ctx, claim)
-    except NotTested as exc:
-        claim.verdict = NOT_TESTED
-        claim.measured = claim.measured or "n/a"
-        claim.reason = f"not tested here ({exc})."
-        return []
-    except Missing as exc:
-        claim.verdict = NOT_YET
-        claim.measured = claim.measured or "n/a"
-        claim.reason = f"data missing: {exc}."
-        claim.details["not_reached"] = isinstance(exc, NotReached)
-    return list(ctx.margins)
-
-
 def _alternatives(ctx: ClaimContext, claim: Claim, evaluate: Callable) -> None:
     """Evaluate ``claim`` with every alternative ρ definition: ``rho_definition`` and
     ``rho_systematic`` (the largest change of its value)."""
     changes = []
     for shift in RHO_SHIFTS:
         alt = Claim(claim.id, claim.figure, claim.statement)
-        _evaluate_one(ctx.shifted(shift), alt, evaluate)
+        evaluate_one(ctx.shifted(shift), alt, evaluate)
         reached = not alt.details.get("not_reached", False)
         claim.rho_definition[shift_label(shift)] = {
             "shift": shift, "verdict": alt.verdict if reached else "not reached",
@@ -778,7 +760,7 @@ def evaluate_claims(sources: Any, *, root: str | Path | None = None) -> list[Cla
     ctx = ClaimContext(sources, Path(root) if root is not None else None)
     claims = []
     for claim, evaluate, rho_position in _claim_list():
-        margins = _evaluate_one(ctx, claim, evaluate)
+        margins = evaluate_one(ctx, claim, evaluate)
         claim.details.pop("not_reached", None)
         if margins:
             nearest = min(margins, key=lambda m: (abs(m.distance) / m.tolerance
@@ -963,7 +945,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                    "DIR, if it holds summaries and is not DIR itself)")
     args = p.parse_args(argv)
     try:
-        from .convergence_file import read_convergence
+        from .convergence_file import export_wall_rows, read_convergence
         from .convergence_claims import (SECTION_END, SECTION_START, convergence_section,
                                          paper_column)
 
@@ -973,7 +955,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         doc = (read_convergence(source) if args.convergence or
                (source / "convergence.json").exists() else None)
         ids = [c.id for c in claims]
-        walls, study_walls = _wall_rows(args.dir), (_wall_rows(source) if doc else None)
+        walls, study_walls = export_wall_rows(args.dir), (export_wall_rows(source) if doc else None)
         if doc and walls != study_walls:
             column = dict.fromkeys(ids, f"not run on {walls} wall rows (the convergence "
                                    f"study's export is on {study_walls} rows)")
@@ -983,7 +965,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         point_dir = _paper_point_dir(args.dir, args.paper_point)
         measured = None
         if point_dir is not None:
-            point_walls = _wall_rows(point_dir)
+            point_walls = export_wall_rows(point_dir)
             if point_walls is None:
                 raise InputError(f"no summary.h5 under {str(point_dir)!r}; give the paper-point "
                                  "export (forcetopo reproduce --budget paper-point writes it)")
@@ -1035,18 +1017,6 @@ def _additivity_section(convergence: Path | None, paper_point: Path | None) -> s
     result = additivity_test(convergence, paper_point)
     write_additivity(result, paper_point)
     return additivity_table(result)
-
-
-def _wall_rows(directory: str | Path) -> str | None:
-    """The wall model (``config["wall_rows"]``) of the first summary under an export or a
-    reproduction directory; None when it holds no summary."""
-    from ..ensemble.summary import read_summary
-    from ..simulate.config import STORED_WALL_ROWS
-
-    for path in sorted(Path(directory).rglob("summary.h5")):
-        config = read_summary(path.parent).parameters.get("config", {}) or {}
-        return str(config.get("wall_rows", STORED_WALL_ROWS))
-    return None
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -14,14 +14,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
 from .rho_definition import RHO_SHIFTS, Geometry, geometry_of, shifted_error, shifted_rho
-from .verdicts import NOT_YET
+from .verdicts import NOT_TESTED, NOT_YET
 
 __all__ = ["Claim", "ClaimContext", "Missing", "NotTested", "NotReached", "RHO_TOLERANCE",
+           "evaluate_one",
            "finite", "pm", "key", "se", "thr_index", "rho_index"]
 
 #: A snapshot counts as "at ρ" if its target is within this of ρ (or within half the local
@@ -289,3 +290,21 @@ class ClaimContext:
             return math.nan
         g = self.geometry(entry)
         return max(abs(shifted_rho(rho, g, s) - rho) for s in RHO_SHIFTS)
+
+
+def evaluate_one(ctx: ClaimContext, claim: Claim, evaluate: Callable) -> list:
+    """Run one evaluator; a NotTested or Missing becomes the verdict. Returns the margins."""
+    ctx.margins = []
+    try:
+        evaluate(ctx, claim)
+    except NotTested as exc:
+        claim.verdict = NOT_TESTED
+        claim.measured = claim.measured or "n/a"
+        claim.reason = f"not tested here ({exc})."
+        return []
+    except Missing as exc:
+        claim.verdict = NOT_YET
+        claim.measured = claim.measured or "n/a"
+        claim.reason = f"data missing: {exc}."
+        claim.details["not_reached"] = isinstance(exc, NotReached)
+    return list(ctx.margins)

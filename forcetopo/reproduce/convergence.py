@@ -47,7 +47,7 @@ import numpy as np
 from .._atomic import write_text_atomically
 from ..errors import InputError
 from .convergence_file import (CONVERGENCE_FORMAT, CONVERGENCE_VERSION, JAMMING_POINT, PEAK_RHO,
-                               convergence_table, read_convergence)
+                               QUANTITIES, convergence_table, read_convergence)
 
 __all__ = ["ConvergenceBudget", "ConvergencePoint", "ConvergenceAnalysis", "CONVERGENCE_BUDGETS", "QUANTITIES",
            "REPLICATES", "convergence_points", "convergence_core_seconds",
@@ -61,17 +61,6 @@ REPLICATES = 200
 #: The B0/Np minimum is looked for at ρ >= this, at F̄ = 1 (as the claim does).
 MINIMUM_FROM = 0.75
 
-#: quantity -> (label, the open claim it answers).
-QUANTITIES: dict[str, tuple[str, str]] = {
-    "rho_c_b0": ("ρ_c from B0(ρ; F̄m)", "rho_c_*"),
-    "rho_c_z": ("ρ_c from Z(ρ)", "rho_c_*"),
-    "rho_c_offset": ("ρ_c(B0) − ρ_c(Z)", "rho_c_b0_equals_z"),
-    "b0_per_n_jamming": (f"B0/N at ρ = {JAMMING_POINT[0]:g}, F̄ = {JAMMING_POINT[1]:g}",
-                         "b0_per_n_size_independent"),
-    "b0_per_n_peak": (f"max over F̄ of B0/N at ρ = {PEAK_RHO:g}", "b0_per_n_size_independent"),
-    "b0_np_min_rho": ("ρ of the B0/Np minimum (F̄ = 1)", "mono_kinetic_b0_np_minimum"),
-    "b0_np_rise": ("rise of B0/Np after its minimum (F̄ = 1)", "mono_kinetic_b0_np_minimum"),
-}
 
 
 

@@ -97,17 +97,16 @@ def _study_entries(doc, directory) -> list:
 
 def _row(entries, directory, claim_id: str, evaluate):
     """One claim row (:mod:`forcetopo.reproduce.claim_rows`) on ``entries``: the Claim, with
-    ``knife_edge`` set (:func:`forcetopo.reproduce.claims._evaluate_one`)."""
+    ``knife_edge`` set (:func:`forcetopo.reproduce.claims_context.evaluate_one`)."""
     from pathlib import Path
 
     from ..figures.sources import FigureSources
-    from .claims import _evaluate_one
-    from .claims_context import Claim, ClaimContext
+    from .claims_context import Claim, ClaimContext, evaluate_one
     from .verdicts import NOT_TESTED, knife_edge
 
     ctx = ClaimContext(FigureSources(list(entries)), Path(directory))
     claim = Claim(claim_id, "", "")
-    margins = _evaluate_one(ctx, claim, evaluate)
+    margins = evaluate_one(ctx, claim, evaluate)
     claim.knife_edge = claim.verdict != NOT_TESTED and knife_edge(margins)
     return claim
 

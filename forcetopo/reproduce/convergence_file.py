@@ -12,8 +12,8 @@ from typing import Any, Mapping
 
 from ..errors import InputError
 
-__all__ = ["JAMMING_POINT", "PEAK_RHO", "CONVERGENCE_FORMAT", "CONVERGENCE_VERSION",
-           "read_convergence", "convergence_table"]
+__all__ = ["JAMMING_POINT", "PEAK_RHO", "QUANTITIES", "CONVERGENCE_FORMAT", "CONVERGENCE_VERSION",
+           "read_convergence", "convergence_table", "export_wall_rows"]
 
 #: The point of B0/N(ρ, F̄) followed against N: where the two sizes of the ``machine`` run
 #: differed most (right at jamming) [packing fraction, F̄].
@@ -21,6 +21,19 @@ JAMMING_POINT = (0.79, 1.6)
 
 #: ρ of the B0(F̄) peak height followed (the dense state, away from jamming).
 PEAK_RHO = 0.85
+
+#: quantity -> (label, the open claim it answers).
+QUANTITIES: dict[str, tuple[str, str]] = {
+    "rho_c_b0": ("ρ_c from B0(ρ; F̄m)", "rho_c_*"),
+    "rho_c_z": ("ρ_c from Z(ρ)", "rho_c_*"),
+    "rho_c_offset": ("ρ_c(B0) − ρ_c(Z)", "rho_c_b0_equals_z"),
+    "b0_per_n_jamming": (f"B0/N at ρ = {JAMMING_POINT[0]:g}, F̄ = {JAMMING_POINT[1]:g}",
+                         "b0_per_n_size_independent"),
+    "b0_per_n_peak": (f"max over F̄ of B0/N at ρ = {PEAK_RHO:g}", "b0_per_n_size_independent"),
+    "b0_np_min_rho": ("ρ of the B0/Np minimum (F̄ = 1)", "mono_kinetic_b0_np_minimum"),
+    "b0_np_rise": ("rise of B0/Np after its minimum (F̄ = 1)", "mono_kinetic_b0_np_minimum"),
+}
+
 
 CONVERGENCE_FORMAT = "forcetopo-convergence"
 CONVERGENCE_VERSION = "1.0"
@@ -69,3 +82,15 @@ def convergence_table(doc: Mapping[str, Any]) -> str:
                 f"{_pm(f.get('n_slope'), f.get('n_slope_error'), 3)} | "
                 f"{_pm(f.get('at_paper'), f.get('at_paper_error'))} | {f.get('model', '')} |")
     return "\n".join(lines) + "\n"
+
+
+def export_wall_rows(directory: str | Path) -> str | None:
+    """The wall model (``config["wall_rows"]``) of the first summary under an export or a
+    reproduction directory; None when it holds no summary."""
+    from ..ensemble.summary import read_summary
+    from ..simulate.config import STORED_WALL_ROWS
+
+    for path in sorted(Path(directory).rglob("summary.h5")):
+        config = read_summary(path.parent).parameters.get("config", {}) or {}
+        return str(config.get("wall_rows", STORED_WALL_ROWS))
+    return None

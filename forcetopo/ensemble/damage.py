@@ -24,7 +24,8 @@ from ..errors import FormatError, FormatVersionError
 __all__ = ["run_file_problem", "measures_problem", "good_path", "keep_good", "drop_good",
            "repair_run_file"]
 
-_DAMAGE = (FormatError, OSError, KeyError, ValueError, TypeError, IndexError)
+# (h5py raises RuntimeError where HDF5 finds a bad metadata checksum while iterating a group)
+_DAMAGE = (FormatError, OSError, KeyError, ValueError, TypeError, IndexError, RuntimeError)
 
 
 def _one_line(exc: BaseException) -> str:
@@ -45,7 +46,7 @@ def _newer_format(path: Path, format_name: str | None = None,
     try:
         with h5py.File(path, "r") as f:
             name, found = f.attrs.get("format"), f.attrs.get("format_version")
-    except OSError:
+    except (OSError, RuntimeError, KeyError, ValueError):
         return False
     name = name.decode() if isinstance(name, bytes) else name
     found = found.decode() if isinstance(found, bytes) else str(found)

@@ -273,7 +273,7 @@ def measures_file_matches(task: RealizationTask) -> bool:
                 and text(attrs.get("measure_params")) == _params_json(task.measure_params)
                 and _has_every_measure(f)
             )
-    except (OSError, TypeError, ValueError):
+    except (OSError, TypeError, ValueError, KeyError, RuntimeError):  # damaged: measured again
         return False
 
 

@@ -94,8 +94,13 @@ def test_shifted_rho_is_the_area_over_the_moved_box():
 def test_quarter_to_half_a_wall_diameter_is_a_factor_1_02_to_1_07():
     # "moving each wall's reference line by a quarter to half a wall diameter changes ρ by a
     # factor 1.02-1.07 at N = 1000-2000" (ρ ≈ 0.85)
-    factors = [D.rho_factor(0.85, geometry(n), s) for n in (1000, 2000) for s in (0.25, 0.5)]
-    assert 1.02 <= min(factors) and max(factors) <= 1.07
+    factors = {(n, s): D.rho_factor(0.85, geometry(n), s) for n in (1000, 2000)
+               for s in (0.25, 0.5)}
+    # the range's ends: a quarter diameter at N = 2000, half a diameter at N = 1000
+    assert min(factors, key=factors.get) == (2000, 0.25)
+    assert max(factors, key=factors.get) == (1000, 0.5)
+    assert factors[2000, 0.25] == pytest.approx(1.0234, abs=1e-4)
+    assert factors[1000, 0.5] == pytest.approx(1.0668, abs=1e-4)
     # the closed form: ρ/ρ_δ = ((L_in + 2 δ d_w) / L_in)² with L_in = √(A/ρ)
     for n in (1000, 2000):
         side = math.sqrt(geometry(n).area / 0.85)

@@ -311,13 +311,8 @@ def _scan_round(img, centers, radii, contacts, fits, *, stop, **options):
             continue
         if np.max(np.hypot(fn[idx] - fit.fn, ft[idx] - fit.ft)) <= _DISAGREE * scale:
             continue
-        refit = fit_disk(img, centers[k], radii[k], ang, start=np.vstack([fn[idx], ft[idx]]),
-                         seed=k, **{**options, "starts": 0})
-        rms_refit, rms_fit = _common_rms(img, centers[k], radii[k], refit, fit, options)
-        if rms_refit < rms_fit:
-            refit.nfev += fit.nfev
-            fits[k] = refit
-            changed += 1
+        changed += _refit_if_better(img, centers, radii, ang, fits, k,
+                                    np.vstack([fn[idx], ft[idx]]), options)
     return changed
 
 
@@ -406,15 +401,26 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, **options):
                               field=polariscope, gain=float(fits[k].gain),
                               offset=float(fits[k].offset), blur=blur / stride)
             p = loads[:, np.flatnonzero(ok)[int(np.argmin(cost))]]
-        refit = fit_disk(img, centers[k], radii[k], ang, start=np.vstack([p[:z], p[z:]]),
-                         seed=k, **{**options, "starts": 0})
-        rms_refit, rms_fit = _common_rms(img, centers[k], radii[k], refit, fits[k], options)
-        if rms_refit < rms_fit:
-            refit.nfev += fits[k].nfev
-            fits[k] = refit
+        if _refit_if_better(img, centers, radii, ang, fits, k, np.vstack([p[:z], p[z:]]),
+                            options):
             changed += 1
-            known_disk[k] = refit.rms <= limit
+            known_disk[k] = fits[k].rms <= limit
     return changed
+
+
+def _refit_if_better(img, centers, radii, ang, fits, k, start, options) -> bool:
+    """Refit disk ``k`` from ``start`` (a ``(2, z)`` array of loads [N]) and keep the refit in
+    ``fits`` where its residual, on the pixels both fits share, is lower (its function
+    evaluations then count the ones of the fit it replaces). Returns whether it was kept."""
+    fit = fits[k]
+    refit = fit_disk(img, centers[k], radii[k], ang, start=start, seed=k,
+                     **{**options, "starts": 0})
+    rms_refit, rms_fit = _common_rms(img, centers[k], radii[k], refit, fit, options)
+    if rms_refit < rms_fit:
+        refit.nfev += fit.nfev
+        fits[k] = refit
+        return True
+    return False
 
 
 def _common_rms(img, center, radius, fit, other, options):
@@ -481,13 +487,7 @@ def _consensus_pass(img, centers, radii, contacts, fits, *, stop, tried=None, **
             if last is not None and last[1] is fit and np.array_equal(last[0], start):
                 continue
             tried[k] = (start, fit)
-        refit = fit_disk(img, centers[k], radii[k], ang, start=start, seed=k,
-                         **{**options, "starts": 0})
-        rms_refit, rms_fit = _common_rms(img, centers[k], radii[k], refit, fit, options)
-        if rms_refit < rms_fit:
-            refit.nfev += fit.nfev
-            fits[k] = refit
-            changed += 1
+        changed += _refit_if_better(img, centers, radii, ang, fits, k, start, options)
     return changed
 
 

@@ -237,6 +237,16 @@ def test_threads_give_the_same_bits_with_affine_rows(monkeypatch):
     assert np.array_equal(serial.g, threaded.g) and np.array_equal(serial.accum, threaded.accum)
 
 
+def _assert_the_stored_bits(eng, ref, prefix):
+    """3000 steps, then 3000 with the force averaged: positions, velocities, angular
+    velocities and averaged force bit for bit as stored under ``prefix/`` in ``ref``."""
+    eng.run(3000)
+    eng.run(3000, accumulate=True)
+    for key in ("positions", "velocities", "angular_velocities", "averaged_force"):
+        got = eng.averaged_force() if key == "averaged_force" else getattr(eng, key)
+        assert np.array_equal(got, ref[f"{prefix}/{key}"]), key
+
+
 def _fixture():
     with np.load(DATA / "engine_rigid_rows_v1.npz", allow_pickle=False) as f:
         return dict(f)
@@ -255,11 +265,7 @@ def test_rigid_rows_reproduce_the_engine_before_wall_rows(name):
     eng = make_engine(st.config, st.state)
     assert Engine(st.state.positions, st.state.radii, walls=st.state.walls,
                   **params()).wall_rows == "rigid"
-    eng.run(3000)
-    eng.run(3000, accumulate=True)
-    for key in ("positions", "velocities", "angular_velocities", "averaged_force"):
-        got = eng.averaged_force() if key == "averaged_force" else getattr(eng, key)
-        assert np.array_equal(got, ref[f"{name}/{key}"]), key
+    _assert_the_stored_bits(eng, ref, name)
 
 
 @pytest.mark.parametrize("name", ["kinetic", "static"])
@@ -563,9 +569,4 @@ def test_the_presets_on_affine_rows_keep_their_bits(preset):
         ref = dict(f)
     cfg = build_config(preset=preset, overrides={"n": 64, "vc": 5e-3, "seed": 5})
     st = prepare_initial(cfg)
-    eng = make_engine(st.config, st.state)
-    eng.run(3000)
-    eng.run(3000, accumulate=True)
-    for key in ("positions", "velocities", "angular_velocities", "averaged_force"):
-        got = eng.averaged_force() if key == "averaged_force" else getattr(eng, key)
-        assert np.array_equal(got, ref[f"{preset}/{key}"]), key
+    _assert_the_stored_bits(make_engine(st.config, st.state), ref, preset)

@@ -144,3 +144,50 @@ def test_resolvable_load_is_two_sampling_steps_at_half_a_radius():
     d = radius / 2
     assert math.pi * d ** 2 / (2 * load) == pytest.approx(2 * stride)
     assert _resolvable_load(radius, 1) == pytest.approx(3 * _resolvable_load(radius, 3))
+
+
+@pytest.mark.parametrize("dark", [True, False])
+@pytest.mark.parametrize("sigma", [0.0, 0.8, 1.5])
+def test_blurred_normal_equations_match_scipy_blur_and_finite_differences(dark, sigma):
+    """The blurred kernel against the model blurred by scipy.ndimage.gaussian_filter
+    (mode "nearest") on the grid, its Jacobian by central differences of that."""
+    from scipy import ndimage
+
+    from forcetopo.photo.solve._fit_kernels import blurred_normal_equations
+    from forcetopo.photo.solve.contact_start import _gaussian_taps
+
+    rows_n, cols_n, k = 13, 11, 4
+    rng = np.random.default_rng(int(10 * sigma) + dark)
+    DT = rng.normal(0, 1.0, (rows_n * cols_n, k))
+    ST = rng.normal(0, 0.5, (rows_n * cols_n, k))
+    q = rng.normal(0, 0.6, k)
+    sel = np.sort(rng.choice(rows_n * cols_n, 60, replace=False)).astype(np.int64)
+    obs = rng.uniform(0, 1, sel.size)
+    gain, offset, c = 0.7, 0.05, 1.3
+
+    def intensity(theta):
+        d, s = DT @ theta[:-2], ST @ theta[:-2]
+        sin2 = np.sin(c * np.hypot(d, 2 * s)) ** 2
+        base = (sin2 if dark else 1 - sin2).reshape(rows_n, cols_n)
+        if sigma > 0:
+            base = ndimage.gaussian_filter(base, sigma, mode="nearest")
+        return theta[-1] + theta[-2] * base.ravel()[sel]
+
+    theta = np.concatenate([q, [gain, offset]])
+    h = 1e-6
+    J = np.column_stack([(intensity(theta + h * e) - intensity(theta - h * e)) / (2 * h)
+                         for e in np.eye(theta.size)])
+    r = intensity(theta) - obs
+    taps = _gaussian_taps(sigma)
+    for fit_gain, cols in ((True, slice(None)), (False, slice(0, k))):
+        kk = k + 2 if fit_gain else k
+        JtJ, Jtr = np.empty((kk, kk)), np.empty(kk)
+        cost = blurred_normal_equations(DT, ST, rows_n, cols_n, sel, obs, q, gain, offset, c,
+                                        dark, fit_gain, taps, 0.0, True, JtJ, Jtr)
+        Jc = J[:, cols]
+        np.testing.assert_allclose(cost, r @ r, rtol=1e-12)
+        np.testing.assert_allclose(JtJ, Jc.T @ Jc, rtol=1e-6, atol=1e-6 * np.abs(JtJ).max())
+        np.testing.assert_allclose(Jtr, Jc.T @ r, rtol=1e-6, atol=1e-6 * np.abs(Jtr).max())
+    only = blurred_normal_equations(DT, ST, rows_n, cols_n, sel, obs, q, gain, offset, c, dark,
+                                    False, taps, 0.0, False, np.empty((0, 0)), np.empty(0))
+    assert only == pytest.approx(r @ r, rel=1e-12)

@@ -20,9 +20,17 @@ def test_zone_costs_match_numpy_and_scipy_blur(sigma):
     rng = np.random.default_rng(3)
     rows, cols = 13, 17
     ph = rng.normal(0, 2.0, (rows * cols, 6))
-    where = np.sort(rng.choice(rows * cols, 60, replace=False))
-    obs = rng.uniform(0, 1, where.size)
     fn_c, ft_c = rng.uniform(0, 3, 7), rng.normal(0, 0.5, 7)
+    rr, cc = np.divmod(np.arange(rows * cols), cols)
+    # scattered pixels, and a compact triangle in a corner of the box (the kernel evaluates
+    # each pass only where the next one reads it)
+    for where in (np.sort(rng.choice(rows * cols, 60, replace=False)),
+                  np.flatnonzero((rr >= 6) & (cc >= 9) & (rr - 6 >= cc - 9))):
+        check_zone_costs(ph, rows, cols, where, rng.uniform(0, 1, where.size), fn_c, ft_c,
+                         sigma)
+
+
+def check_zone_costs(ph, rows, cols, where, obs, fn_c, ft_c, sigma):
     got = _zone_costs(ph, rows, cols, where, obs, fn_c, ft_c, _gaussian_taps(sigma), 0.8, 0.1,
                       True)
     for c in range(fn_c.size):

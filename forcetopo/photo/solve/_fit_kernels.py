@@ -20,6 +20,12 @@ Gaussian spectrum), ``sin^2 -> (1 - V cos(2 c delta)) / 2``, and the derivative'
 
 The kernels accumulate ``sum r_i^2``, ``J^T J`` and ``J^T r`` over the pixels (``r = I - obs``)
 without forming the ``(P, k)`` Jacobian: ``O(P k^2)`` per call, no temporaries of size ``P``.
+
+With the optics' blur (:func:`blurred_normal_equations`) the model and its derivatives are
+formed on every pixel of the disk's grid, blurred by a separable Gaussian (the columns of
+the grid, then its rows at the fitted pixels only; boundaries as ``mode="nearest"`` of
+:func:`scipy.ndimage.gaussian_filter`, the taps its ``truncate=4``) and accumulated like
+the unblurred kernel's: ``O(G k taps)`` per call, ``G`` the grid's pixels.
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ import numpy as np
 
 from ..._numba import jit
 
-__all__ = ["pixel_cost", "pixel_normal_equations", "candidate_costs"]
+__all__ = ["pixel_cost", "pixel_normal_equations", "candidate_costs", "blurred_normal_equations"]
 
 
 @jit
@@ -163,3 +169,102 @@ def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain, max_gai
         g = min(max(sbo / max(vbb, 1e-12), 0.0), max_gain)  # sbo = sum (b - mean b) o'
         out[j] = soo - 2.0 * g * sbo + g * g * vbb
     return out
+
+
+@jit
+def blurred_normal_equations(DT, ST, rows_n, cols_n, sel, obs, q, gain, offset, c, dark,
+                             fit_gain, taps, decay, with_jac, JtJ, Jtr):
+    """Cost ``sum r^2`` (returned) and, with ``with_jac``, ``J^T J`` and ``J^T r`` (written
+    into ``JtJ`` and ``Jtr``, as :func:`pixel_normal_equations`) of the blurred model's
+    residuals at the fitted pixels.
+
+    Parameters
+    ----------
+    DT, ST : (G, k) ndarray
+        Stress basis times the parametrisation on every pixel of the disk's grid
+        (``rows_n x cols_n``, flattened by rows; zero outside the disk).
+    sel : (P,) ndarray of int64
+        Grid indices of the fitted pixels; ``obs`` (P,) the photo there.
+    taps : (2 h + 1,) ndarray
+        Normalised Gaussian weights of the blur in grid steps (``[1]``: none).
+    with_jac : bool
+        Also the normal equations (else only the cost; ``JtJ``, ``Jtr`` untouched).
+
+    Other arguments as :func:`pixel_normal_equations`.
+    """
+    k = q.size
+    kk = Jtr.size
+    ncol = 1 + k if with_jac else 1
+    npix = rows_n * cols_n
+    half = (taps.size - 1) // 2
+    sign = 1.0 if dark else -1.0
+    # rows of the grid the fitted pixels' blur reaches (vertical pass needed there only)
+    need = np.zeros(rows_n, dtype=np.bool_)
+    for e in range(sel.size):
+        need[sel[e] // cols_n] = True
+    buf = np.empty((npix, ncol))
+    for i in range(npix):
+        d, s, delta, base, slope = _pixel(DT, ST, q, i, c, dark, decay)
+        buf[i, 0] = base
+        if with_jac:
+            f = sign * slope / delta if delta > 0.0 else 0.0
+            for j in range(k):
+                buf[i, 1 + j] = f * (d * DT[i, j] + 4.0 * s * ST[i, j])
+    vert = np.empty((npix, ncol))
+    if half > 0:
+        for r in range(rows_n):
+            if not need[r]:
+                continue
+            for col in range(cols_n):
+                o = r * cols_n + col
+                for a in range(ncol):
+                    vert[o, a] = 0.0
+                for t in range(-half, half + 1):
+                    rr = min(max(r + t, 0), rows_n - 1)
+                    w = taps[t + half]
+                    src = rr * cols_n + col
+                    for a in range(ncol):
+                        vert[o, a] += w * buf[src, a]
+    else:
+        vert[:, :] = buf
+    if with_jac:
+        for a in range(kk):
+            Jtr[a] = 0.0
+            for b in range(kk):
+                JtJ[a, b] = 0.0
+    row = np.zeros(kk)
+    val = np.empty(ncol)
+    cost = 0.0
+    for e in range(sel.size):
+        i = sel[e]
+        r, col = i // cols_n, i % cols_n
+        if half > 0:
+            for a in range(ncol):
+                val[a] = 0.0
+            for t in range(-half, half + 1):
+                cc = min(max(col + t, 0), cols_n - 1)
+                w = taps[t + half]
+                src = r * cols_n + cc
+                for a in range(ncol):
+                    val[a] += w * vert[src, a]
+        else:
+            for a in range(ncol):
+                val[a] = vert[i, a]
+        res = offset + gain * val[0] - obs[e]
+        cost += res * res
+        if not with_jac:
+            continue
+        for j in range(k):
+            row[j] = gain * val[1 + j]
+        if fit_gain:
+            row[k] = val[0]
+            row[k + 1] = 1.0
+        for a in range(kk):
+            Jtr[a] += row[a] * res
+            for b in range(a, kk):
+                JtJ[a, b] += row[a] * row[b]
+    if with_jac:
+        for a in range(kk):
+            for b in range(a):
+                JtJ[a, b] = JtJ[b, a]
+    return cost

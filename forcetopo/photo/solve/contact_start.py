@@ -201,22 +201,43 @@ def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset
     the disk's ``d``, ``s``; contact's ``d`` per ``fn``, per ``ft``; ``s`` per ``fn``, per
     ``ft``) on a ``rows_n x cols_n`` box flattened by rows; the candidate's ``sin^2`` is
     blurred by ``taps`` along the columns of the box, then along the rows at the scored
-    pixels ``where`` only (boundaries: nearest, as ``mode="nearest"``)."""
+    pixels ``where`` only (boundaries: nearest, as ``mode="nearest"``). Each pass is
+    evaluated only where the next one reads it: per row of the box, the span of columns
+    within the blur's reach of a scored pixel (the vertical pass) and the rows the vertical
+    pass reads there (the model), so a zone's corners of its box cost nothing."""
     nb = rows_n * cols_n
     half = (taps.size - 1) // 2
     base = np.empty(nb)
     vert = np.empty(nb)
     out = np.empty(fn_c.size)
+    # spans [lo, hi] per row: vertical pass (v) and model (m); empty when lo > hi
+    vlo = np.full(rows_n, cols_n)
+    vhi = np.full(rows_n, -1)
+    for e in range(where.size):
+        r, q = where[e] // cols_n, where[e] % cols_n
+        vlo[r] = min(vlo[r], max(q - half, 0))
+        vhi[r] = max(vhi[r], min(q + half, cols_n - 1))
+    mlo = np.full(rows_n, cols_n)
+    mhi = np.full(rows_n, -1)
+    for r in range(rows_n):
+        if vlo[r] > vhi[r]:
+            continue
+        for j in range(-half, half + 1):
+            rr = min(max(r + j, 0), rows_n - 1)
+            mlo[rr] = min(mlo[rr], vlo[r])
+            mhi[rr] = max(mhi[rr], vhi[r])
     for c in range(fn_c.size):
         f, t = fn_c[c], ft_c[c]
-        for i in range(nb):
-            d = cols[i, 0] + cols[i, 2] * f + cols[i, 3] * t
-            s = cols[i, 1] + cols[i, 4] * f + cols[i, 5] * t
-            sn = math.sin(math.sqrt(d * d + 4.0 * s * s))
-            base[i] = sn * sn
         if half > 0:
             for r in range(rows_n):
-                for q in range(cols_n):
+                for q in range(mlo[r], mhi[r] + 1):
+                    i = r * cols_n + q
+                    d = cols[i, 0] + cols[i, 2] * f + cols[i, 3] * t
+                    s = cols[i, 1] + cols[i, 4] * f + cols[i, 5] * t
+                    sn = math.sin(math.sqrt(d * d + 4.0 * s * s))
+                    base[i] = sn * sn
+            for r in range(rows_n):
+                for q in range(vlo[r], vhi[r] + 1):
                     acc = 0.0
                     for j in range(-half, half + 1):
                         rr = min(max(r + j, 0), rows_n - 1)
@@ -232,7 +253,10 @@ def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset
                     qq = min(max(q + j, 0), cols_n - 1)
                     acc += taps[j + half] * vert[r * cols_n + qq]
             else:
-                acc = base[i]
+                d = cols[i, 0] + cols[i, 2] * f + cols[i, 3] * t
+                s = cols[i, 1] + cols[i, 4] * f + cols[i, 5] * t
+                sn = math.sin(math.sqrt(d * d + 4.0 * s * s))
+                acc = sn * sn
             model = offset + gain * (acc if dark else 1.0 - acc)
             res = model - obs[e]
             total += res * res

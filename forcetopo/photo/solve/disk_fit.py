@@ -426,8 +426,15 @@ def _sq_residuals(px, p, fsigma, field, gain, offset):
         return float(pixel_cost(px.D, px.S, px.obs, np.ascontiguousarray(p, dtype=float),
                                 float(gain), float(offset), math.pi / fsigma,
                                 field == "dark", px.decay))
-    r = _model(px, p, fsigma, field, gain, offset)[0] - px.obs
-    return float(r @ r)
+    from ._fit_kernels import blurred_normal_equations
+    from .contact_start import _gaussian_taps
+
+    shape, sel, sigma, Dfull, Sfull = px.grid
+    return float(blurred_normal_equations(
+        Dfull, Sfull, int(shape[0]), int(shape[1]), np.ascontiguousarray(sel, dtype=np.int64),
+        px.obs, np.ascontiguousarray(p, dtype=float), float(gain), float(offset),
+        math.pi / fsigma, field == "dark", False, _gaussian_taps(float(sigma)), px.decay,
+        False, np.empty((0, 0)), np.empty(0)))
 
 
 # ----------------------------------------------------------------------------- per-disk fit
@@ -871,10 +878,19 @@ class _DiskProblem:
         self.k = T.shape[1]
         self.z = T.shape[0] // 2
         self.Tu = T * unit
-        # the basis in the unknowns (P, k); unblurred, the model is the compiled kernels'
-        self.compiled = px.grid is None
+        # the basis in the unknowns (P, k); the model is the compiled kernels', with the blur
+        # on the disk's whole grid (G, k)
         self.DT = np.ascontiguousarray(px.D @ self.Tu)
         self.ST = np.ascontiguousarray(px.S @ self.Tu)
+        self.blurred = None
+        if px.grid is not None:
+            from .contact_start import _gaussian_taps
+
+            shape, sel, sigma, Dfull, Sfull = px.grid
+            self.blurred = (np.ascontiguousarray(Dfull @ self.Tu),
+                            np.ascontiguousarray(Sfull @ self.Tu), int(shape[0]),
+                            int(shape[1]), np.ascontiguousarray(sel, dtype=np.int64),
+                            _gaussian_taps(float(sigma)))
 
     def loads(self, theta):
         return self.T @ theta[: self.k] * self.unit
@@ -928,32 +944,48 @@ class _DiskProblem:
         J[:, : self.k] = pj @ self.Tu
         return pres, J
 
+    def _blurred(self, theta, with_jac, A=None, grad=None):
+        """The compiled blurred model's cost (and normal equations into ``A``, ``grad``)."""
+        from ._fit_kernels import blurred_normal_equations
+
+        g, o = self.optics(theta)
+        DT, ST, rows_n, cols_n, sel, taps = self.blurred
+        if A is None:
+            A, grad = np.empty((0, 0)), np.empty(0)
+        return blurred_normal_equations(
+            DT, ST, rows_n, cols_n, sel, self.px.obs, np.ascontiguousarray(theta[: self.k]),
+            float(g), float(o), math.pi / self.fsigma, self.field == "dark", self.fit_gain,
+            taps, self.px.decay, with_jac, A, grad)
+
     def sq_cost(self, theta):
         """Sum of squared residuals (pixels and Coulomb rows)."""
-        if not self.compiled:
-            return float(np.sum(self.fun(theta) ** 2))
         from ._fit_kernels import pixel_cost
 
         g, o = self.optics(theta)
-        cost = pixel_cost(self.DT, self.ST, self.px.obs, np.ascontiguousarray(
-            theta[: self.k]), float(g), float(o), math.pi / self.fsigma,
-            self.field == "dark", self.px.decay)
+        if self.blurred is not None:
+            cost = self._blurred(theta, False)
+        else:
+            cost = pixel_cost(self.DT, self.ST, self.px.obs, np.ascontiguousarray(
+                theta[: self.k]), float(g), float(o), math.pi / self.fsigma,
+                self.field == "dark", self.px.decay)
         pres = self._penalty(self.loads(theta), False)[0]
         return float(cost + pres @ pres)
 
     def normal(self, theta):
         """``(sum r^2, J^T J, J^T r)`` at ``theta``."""
-        if not self.compiled:
-            r, J = self.residual_jac(theta)
-            return float(r @ r), J.T @ J, J.T @ r
         from ._fit_kernels import pixel_normal_equations
 
         g, o = self.optics(theta)
         A = np.empty((theta.size, theta.size))
         grad = np.empty(theta.size)
-        cost = pixel_normal_equations(self.DT, self.ST, self.px.obs, np.ascontiguousarray(
-            theta[: self.k]), float(g), float(o), math.pi / self.fsigma,
-            self.field == "dark", self.fit_gain, A, grad, self.px.decay)
+        if self.blurred is not None:
+            cost = self._blurred(theta, True, A, grad)
+        else:
+            cost = pixel_normal_equations(self.DT, self.ST, self.px.obs,
+                                          np.ascontiguousarray(theta[: self.k]), float(g),
+                                          float(o), math.pi / self.fsigma,
+                                          self.field == "dark", self.fit_gain, A, grad,
+                                          self.px.decay)
         pres, pj = self._penalty_terms(theta, True)
         if pres.size:
             cost += float(pres @ pres)

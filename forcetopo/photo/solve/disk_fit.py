@@ -557,7 +557,7 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
              max_nfev: int = 100, seed: int = 0, start: ArrayLike | None = None,
              contact_width: float = 0.0, fringe_decay: float = 0.0,
              fit_background: bool = False, background: Sequence[float] | None = None,
-             contact_scan: bool = True) -> DiskFit:
+             contact_scan: bool = True, start_scan: bool = True) -> DiskFit:
     """Fit the contact forces of one disk to its fringes, balanced by construction.
 
     Parameters
@@ -627,6 +627,10 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         Without ``start`` and from a start scale of half a fringe per ``fsigma R``: also
         start from each contact's force matched to the fringes near it
         (:func:`forcetopo.photo.solve.contact_start.contact_start`).
+
+    start_scan : bool
+        Improve each start by coordinate scans of its loads on the coarse grid before it is
+        refined (False: refine ``start`` as given, e.g. a start already found by a scan).
 
     Returns
     -------
@@ -703,7 +707,8 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     nfev = 0
     best = None
     for q0 in picks:  # coarse fits from the best few
-        q0 = cprob.scan(q0, s0, sweeps=1)
+        if start_scan:
+            q0 = cprob.scan(q0, s0, sweeps=1)
         theta0 = np.concatenate([q0, cprob.best_optics(q0)]) if fit_gain else q0
         theta1, _, n1 = cprob.fit(theta0, max_nfev)
         nfev += n1
@@ -939,6 +944,8 @@ class _DiskProblem:
 
     def _penalty_terms(self, theta, with_jac):
         """Coulomb-cap rows: (residuals, their Jacobian over theta)."""
+        if self.mu is None or self.z < 2:
+            return np.zeros(0), np.zeros((0, theta.size))
         pres, pj = self._penalty(self.loads(theta), with_jac)
         J = np.zeros((pres.size, theta.size))
         J[:, : self.k] = pj @ self.Tu
@@ -968,6 +975,8 @@ class _DiskProblem:
             cost = pixel_cost(self.DT, self.ST, self.px.obs, np.ascontiguousarray(
                 theta[: self.k]), float(g), float(o), math.pi / self.fsigma,
                 self.field == "dark", self.px.decay)
+        if self.mu is None or self.z < 2:
+            return float(cost)
         pres = self._penalty(self.loads(theta), False)[0]
         return float(cost + pres @ pres)
 

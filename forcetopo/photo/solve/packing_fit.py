@@ -220,12 +220,16 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
                 break
 
     propagate()
+    frontier = None  # the first round looks at every disk
     for _ in range(int(packing_scans)):
         if stop is not None and stop():
             break
-        if not _scan_round(img, centers, radii, contacts, fits, stop=stop, **common):
+        before = list(fits)
+        if not _scan_round(img, centers, radii, contacts, fits, stop=stop, frontier=frontier,
+                           **common):
             break
         propagate()
+        frontier = _frontier(contacts, [fits[k] is not before[k] for k in range(radii.size)])
     tried = {}
     for _ in range(int(consensus)):
         if not _consensus_pass(img, centers, radii, contacts, fits, fsigma=fsigma,
@@ -233,6 +237,20 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
                                tried=tried, **options):
             break
     return fits
+
+
+def _frontier(contacts, changed):
+    """Disks changed (``changed`` (N,) of bool) and their neighbours: where the next packing
+    scan can find something new. Elsewhere the per-disk fits and their merged contacts are
+    those of the round before, so a refit would start from the same forces against the same
+    fit and be rejected again (the scan of a contact there changes only through the
+    Gauss-Seidel coupling with contacts further away)."""
+    changed = np.asarray(changed, dtype=bool)
+    out = changed.copy()
+    inner = contacts.j >= 0
+    out[contacts.i[inner & changed[np.maximum(contacts.j, 0)]]] = True
+    out[contacts.j[inner & changed[contacts.i]]] = True
+    return out
 
 
 def _suspect_disks(contacts, fits, trust, scale):
@@ -256,14 +274,15 @@ def _suspect_disks(contacts, fits, trust, scale):
     return suspect[:n]
 
 
-def _scan_round(img, centers, radii, contacts, fits, *, stop, **options):
+def _scan_round(img, centers, radii, contacts, fits, *, stop, frontier=None, **options):
     """One packing scan (:func:`forcetopo.photo.solve.packing_scan.scan_packing`) of the contacts
     of the suspect disks (:func:`_suspect_disks`) loaded above half a fringe per ``fsigma
     R`` (below it the per-disk candidates find the load), started from the per-disk fits merged
     per contact (weighted by their fit), then a refit of each disk whose contacts the scan
     moved by more than ``_DISAGREE`` of the mean force, from the scanned forces; the refit
-    is kept where its residual is lower (:func:`_common_rms`). Returns the number of disks
-    changed."""
+    is kept where its residual is lower (:func:`_common_rms`). With ``frontier`` (N,) of
+    bool (:func:`_frontier`), only the suspect disks there are scanned and refitted.
+    Returns the number of disks changed."""
     from .packing_scan import scan_packing
 
     fsigma, m_per_px = options["fsigma"], options["m_per_px"]
@@ -287,6 +306,8 @@ def _scan_round(img, centers, radii, contacts, fits, *, stop, **options):
             load[k] = max(own, merged) / (fsigma * m_per_px * radii[k])
     loaded = np.nan_to_num(load) >= _CONTACT_SCAN_LOAD
     suspect = _suspect_disks(contacts, fits, trust, scale) & fitted & loaded
+    if frontier is not None:
+        suspect &= np.asarray(frontier, dtype=bool)
     active = suspect[contacts.i] | ((contacts.j >= 0) & suspect[np.maximum(contacts.j, 0)])
     if not active.any():
         return 0
@@ -308,6 +329,8 @@ def _scan_round(img, centers, radii, contacts, fits, *, stop, **options):
         idx, ang = contacts.of_disk(k)
         fit = fits[k]
         if idx.size < 2 or fit.flag in ("failed", "stopped") or (stop is not None and stop()):
+            continue
+        if frontier is not None and not (frontier[k] or active[idx].any()):
             continue
         if np.max(np.hypot(fn[idx] - fit.fn, ft[idx] - fit.ft)) <= _DISAGREE * scale:
             continue

@@ -74,3 +74,17 @@ def test_scan_puts_a_disk_at_a_wrong_fringe_order_right(blur):
     held = ~active
     assert np.array_equal(got_fn[held], start_fn[held])  # the others are not scanned
     assert math.isfinite(float(err.sum()))
+
+
+def test_frontier_is_the_changed_disks_and_their_neighbours():
+    # a chain 0-1-2-3-4 with a wall contact on 4: a change of disk 1 reaches 0 and 2 only
+    from forcetopo.photo.solve.packing_fit import _frontier, contact_list
+
+    centers = np.array([[0.0, 0.0], [0.0, 2.0], [0.0, 4.0], [0.0, 6.0], [0.0, 8.0]])
+    contacts = contact_list(centers, np.ones(5), pairs=[[0, 1], [1, 2], [2, 3], [3, 4]],
+                            boundary=[[4, 0.0]])
+    changed = np.array([False, True, False, False, False])
+    assert _frontier(contacts, changed).tolist() == [True, True, True, False, False]
+    changed = np.array([False, False, False, False, True])
+    assert _frontier(contacts, changed).tolist() == [False, False, False, True, True]
+    assert not _frontier(contacts, np.zeros(5, dtype=bool)).any()

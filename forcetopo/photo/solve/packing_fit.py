@@ -133,6 +133,14 @@ JOINT_GAIN_FLOOR = 0.5
 #: disks (:func:`_disk_trust`), and never less than ``_TRUST_FLOOR``.
 _TRUST_RMS = 2.0
 _TRUST_FLOOR = 1e-3
+#: Where the middle half of the disks' RMS residuals lies within ``_TIGHT_SPREAD`` of each
+#: other (the fits at the photo's noise, as on a synthetic or clean photo), full trust ends
+#: at ``_TRUST_RMS_TIGHT`` times the median: a disk at a wrong fringe order then fits only
+#: 30-50 % worse than the noise, below ``_TRUST_RMS``, and at full weight pulled its
+#: neighbours' contacts in the joint fit (docs/solve.md). A real photo's residuals spread
+#: wider (model errors) and keep ``_TRUST_RMS``.
+_TIGHT_SPREAD = 1.15
+_TRUST_RMS_TIGHT = 1.25
 
 
 # ----------------------------------------------------------------------------- all disks
@@ -183,7 +191,9 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
         that fit poorly or disagree with a neighbour, each contact seen from both its disks
         (:func:`forcetopo.photo.solve.packing_scan.scan_packing`), then a refit of every disk the
         scan changed, kept where it lowers the disk's residual (0: none); they stop when a
-        round changes no disk.
+        round changes no disk. After the first round only the disks the round before
+        changed (with the propagation that followed it) and their neighbours are scanned and
+        refitted (:func:`_frontier`).
     propagation : bool
         After the first pass and after each packing scan: carry the forces of well-fitted
         disks to their neighbours (Newton's third law) and scan the load they leave free
@@ -617,6 +627,9 @@ def _disk_trust(rms, fitted):
     if good.sum() < 3:
         return trust
     limit = _TRUST_RMS * float(np.median(rms[good]))
+    q25, q75 = np.percentile(rms[good], [25.0, 75.0])
+    if q75 <= _TIGHT_SPREAD * q25:  # most disks fit to one level (the noise): tighter
+        limit = min(limit, _TRUST_RMS_TIGHT * float(np.median(rms[good])))
     over = good & (rms > limit)
     trust[over] = np.maximum((limit / rms[over]) ** 2, _TRUST_FLOOR)
     return trust

@@ -617,7 +617,8 @@ def _merge_disk_fits(contacts, fits, trust=None):
 
 def _disk_trust(rms, fitted):
     """Weights in ``(0, 1]`` of the disks in the joint fit from their RMS residuals (N,):
-    1 up to ``_TRUST_RMS`` times the median over the ``fitted`` disks, then falling as
+    1 up to ``_TRUST_RMS`` times the median over the ``fitted`` disks (``_TRUST_RMS_TIGHT``
+    where their residuals sit at one level, ``_TIGHT_SPREAD``), then falling as
     ``(limit / rms)^2``. A disk left at a wrong fringe order fits far worse than its
     neighbours (its residual is fringes, theirs noise); at full weight its pixels pull the
     shared contacts, and through the balance rows its neighbours', to its wrong loads."""

@@ -90,3 +90,22 @@ def test_joint_fit_bounds_gains_and_loads(photo):
     np.testing.assert_allclose(np.median(sol.gain), 0.45, atol=0.05)
     err = np.hypot(sol.fn - fn, sol.ft - ft) / np.mean(np.hypot(fn, ft))
     assert np.median(err) < 0.05
+
+
+def test_joint_trust_is_tighter_where_the_disks_fit_to_the_noise():
+    # residuals at one level (noise 0.05) and one disk 40 % above it: full weight under the
+    # general rule (twice the median), down-weighted under the joint fit's tight rule; a
+    # wide spread of residuals (a real photo's) keeps the general rule
+    from forcetopo.photo.solve.packing_fit import _disk_trust
+
+    rng = np.random.default_rng(0)
+    rms = 0.05 * (1 + 0.02 * rng.standard_normal(40))
+    rms[7] = 0.07
+    fitted = np.ones(40, dtype=bool)
+    assert _disk_trust(rms, fitted)[7] == 1.0
+    tight = _disk_trust(rms, fitted, tight=True)
+    assert tight[7] < 0.85 and np.sum(tight < 1) == 1
+    wide = np.geomspace(0.02, 0.045, 40)
+    wide[7] = 0.07
+    np.testing.assert_array_equal(_disk_trust(wide, fitted, tight=True),
+                                  _disk_trust(wide, fitted))

@@ -615,10 +615,11 @@ def _merge_disk_fits(contacts, fits, trust=None):
     return val[0], val[1], err[0], err[1]
 
 
-def _disk_trust(rms, fitted):
+def _disk_trust(rms, fitted, tight=False):
     """Weights in ``(0, 1]`` of the disks in the joint fit from their RMS residuals (N,):
-    1 up to ``_TRUST_RMS`` times the median over the ``fitted`` disks (``_TRUST_RMS_TIGHT``
-    where their residuals sit at one level, ``_TIGHT_SPREAD``), then falling as
+    1 up to ``_TRUST_RMS`` times the median over the ``fitted`` disks (with ``tight``, the
+    joint fit's: ``_TRUST_RMS_TIGHT`` where their residuals sit at one level,
+    ``_TIGHT_SPREAD``), then falling as
     ``(limit / rms)^2``. A disk left at a wrong fringe order fits far worse than its
     neighbours (its residual is fringes, theirs noise); at full weight its pixels pull the
     shared contacts, and through the balance rows its neighbours', to its wrong loads."""
@@ -629,7 +630,7 @@ def _disk_trust(rms, fitted):
         return trust
     limit = _TRUST_RMS * float(np.median(rms[good]))
     q25, q75 = np.percentile(rms[good], [25.0, 75.0])
-    if q75 <= _TIGHT_SPREAD * q25:  # most disks fit to one level (the noise): tighter
+    if tight and q75 <= _TIGHT_SPREAD * q25:  # most disks fit to one level (the noise)
         limit = min(limit, _TRUST_RMS_TIGHT * float(np.median(rms[good])))
     over = good & (rms > limit)
     trust[over] = np.maximum((limit / rms[over]) ** 2, _TRUST_FLOOR)
@@ -718,7 +719,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                               field=field, blur=blur, mask=mask, max_pixels=max_pixels,
                               progress=progress, stop=stop, **options)
     fitted = np.array([f.flag not in ("failed", "stopped", _FLAG_Z0) for f in disk_fits])
-    trust = _disk_trust([f.rms for f in disk_fits], fitted) if robust else None
+    trust = _disk_trust([f.rms for f in disk_fits], fitted, tight=True) if robust else None
     fn0, ft0, fn_err, ft_err = _merge_disk_fits(contacts, disk_fits, trust)
     gains = np.array([f.gain for f in disk_fits])
     offsets = np.array([f.offset for f in disk_fits])
@@ -769,7 +770,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                 g, o = (x[col], x[col + 1]) if col is not None else (gains[k], offsets[k])
                 r = _model(px, x[cols_k] * unit, fsigma, field, g, o)[0] - px.obs
                 rms[k] = math.sqrt(float(r @ r) / max(r.size, 1))
-            again = _disk_trust(rms, np.isfinite(rms))
+            again = _disk_trust(rms, np.isfinite(rms), tight=True)
             new = np.array([again[k] for k, _, _ in blocks])
             if not np.array_equal(new, weights):
                 x, converged, JtJ, pix_cost, pix_rows = _joint_lm(

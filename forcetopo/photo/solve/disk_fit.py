@@ -10,6 +10,7 @@ column, y = row, y down).
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, replace
 from typing import Sequence
 
@@ -288,10 +289,39 @@ class _DiskCrop:
         return self.D[where[sel]], self.S[where[sel]]
 
 
+#: Most recently built crops kept (:func:`_disk_crop`): a disk's refits, the comparison of
+#: their residuals and the scans that follow use the same crops again.
+_CROP_CACHE_SIZE = 16
+_CROP_CACHE: "OrderedDict[tuple, _DiskCrop]" = OrderedDict()
+
+
 def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride,
                contact_width=0.0):
     """The :class:`_DiskCrop` of a disk: its grid every ``stride`` pixels and the stress
-    basis on the fitted pixels (on the whole disk with ``blur``, which mixes them)."""
+    basis on the fitted pixels (on the whole disk with ``blur``, which mixes them). A crop
+    depends on the geometry alone (not on the photo's values) and is not modified by its
+    users: the last ``_CROP_CACHE_SIZE`` are kept and returned again for the same
+    arguments."""
+    key = (float(center[0]), float(center[1]), float(radius),
+           np.asarray(angles, dtype=float).tobytes(), tuple(shape), float(m_per_px),
+           float(mask), float(blur), int(stride), float(contact_width))
+    crop = _CROP_CACHE.get(key)
+    if crop is not None:
+        _CROP_CACHE.move_to_end(key)
+        return crop
+    crop = _build_crop(center, radius, angles, shape, m_per_px=m_per_px, mask=mask,
+                       blur=blur, stride=stride, contact_width=contact_width)
+    for a in (crop.rows, crop.cols, crop.dx, crop.dy, crop.fitted, crop.D, crop.S):
+        a.flags.writeable = False  # shared by every user of the cache
+    _CROP_CACHE[key] = crop
+    while len(_CROP_CACHE) > _CROP_CACHE_SIZE:
+        _CROP_CACHE.popitem(last=False)
+    return crop
+
+
+def _build_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride,
+                contact_width=0.0):
+    """:func:`_disk_crop` without the cache."""
     from ..render.stress import stress_basis
 
     height, width = shape

@@ -130,7 +130,7 @@ class PartialResults:
     >>> partial = PartialResults("results")                              # doctest: +SKIP
     >>> key = provenance("a.png", thresholds, options)                   # doctest: +SKIP
     >>> analysis = (partial.load("a", key)                               # doctest: +SKIP
-...             or analyze_file("a.png", thresholds, options))
+    ...             or analyze_file("a.png", thresholds, options))
     >>> partial.save("a", key, analysis)                                 # doctest: +SKIP
     """
 

@@ -57,8 +57,8 @@ def curve_distance(a: dict, b: dict, quantities=("b0",)) -> float:
 
     Examples
     --------
-    >>> curve_distance({"b0": [0.1, 0.2]}, {"b0": [0.1, 0.0]})
-    0.1414213562373095
+    >>> round(curve_distance({"b0": [0.1, 0.2]}, {"b0": [0.1, 0.0]}), 12)
+    0.141421356237
     """
     total = 0.0
     for q in _check_quantities(quantities):

@@ -932,8 +932,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--json", metavar="FILE", help="also write claims.json here")
     p.add_argument("--fill", metavar="FILE.md",
                    help=f"replace the {MARK_START} ... {MARK_END} section of FILE.md (with the "
-                   "column 'at the paper's parameters'), its <!-- convergence --> section "
-                   "and its <!-- additivity --> section (writing additivity.csv and "
+                   "column 'at the paper's parameters'), its <!-- convergence --> section, "
+                   "its <!-- timings --> section and its <!-- additivity --> section (writing "
+                   "additivity.csv and "
                    "additivity.json into the paper-point export) if it has them")
     p.add_argument("--convergence", metavar="DIR",
                    help="a convergence study's export for the column 'at the paper's "
@@ -987,6 +988,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             if A_START in text:
                 fill_markdown(args.fill, _additivity_section(source if doc else None, point_dir),
                               start=A_START, end=A_END)
+            from .timings import SECTION_END as T_END, SECTION_START as T_START, timings_section
+
+            if T_START in text:
+                exports = ([args.dir] + ([source] if doc else [])
+                           + ([point_dir] if point_dir else []))
+                fill_markdown(args.fill, timings_section(exports), start=T_START, end=T_END)
     except InputError as exc:
         print(f"Error: {exc}", file=sys.stderr)
         return 2

@@ -151,10 +151,14 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
 
     Examples
     --------
-    >>> import h5py                                           # doctest: +SKIP
-    >>> with atomic_path("out.h5") as tmp:                    # doctest: +SKIP
+    >>> import h5py, pathlib, tempfile
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "out.h5"
+    >>> with atomic_path(out) as tmp:
     ...     with h5py.File(tmp, "w") as f:
     ...         f["x"] = [1, 2, 3]
+    >>> with h5py.File(out) as f:
+    ...     f["x"][:].tolist()
+    [1, 2, 3]
     """
     path = Path(path)
     tmp = temp_path(path)

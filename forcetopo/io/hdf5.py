@@ -274,11 +274,24 @@ class RunFileWriter:
 
     Examples
     --------
-    >>> with RunFileWriter("run.h5") as writer:  # doctest: +SKIP
-    ...     for snap in snapshots:
-    ...         writer.append(snap)
-    ...     writer.finish(config={"n": 3}, attrs={"status": "complete"},
-    ...                   provenance={"source_format": "table"})
+    Two touching disks in a 2 x 1 box [d_ave], one snapshot:
+
+    >>> import pathlib, tempfile
+    >>> from forcetopo.io import Snapshot
+    >>> z = np.zeros
+    >>> snap = Snapshot(rho=0.8, step=0, time=0.0, positions=np.array([[0.5, 0.5], [1.5, 0.5]]),
+    ...                 radii=np.array([0.5, 0.5]), velocities=z((2, 2)), angular_velocities=z(2),
+    ...                 force=np.ones(2), force_instant=np.ones(2), contacts=np.array([[0, 1]]),
+    ...                 contact_normal_force=np.ones(1), contact_tangential_force=z(1),
+    ...                 wall_positions=np.array([0.0, 2.0, 0.0, 1.0]))
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "run.h5"
+    >>> with RunFileWriter(path) as writer:
+    ...     writer.append(snap)
+    ...     _ = writer.finish(config={"n": 2}, attrs={"status": "complete"},
+    ...                       provenance={"source_format": "table"})
+    >>> run = read_run(path)
+    >>> run.config["n"], len(run.snapshots), run.snapshots[-1].rho
+    (2, 1, 0.8)
     """
 
     def __init__(self, path: str | Path):

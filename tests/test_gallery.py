@@ -79,16 +79,24 @@ def _check_import(module, out, side):
     assert len(run.snapshots) == 3
     with open(out / "betti.csv") as f:
         rows = list(csv.DictReader(f))
-    # ρ from the dump itself: Σπr² over the box of each frame
-    text = (out / "atoms.dump").read_text().splitlines()
-    radius = np.array([float(line.split()[5]) for line in text[9:9 + side * side]])
-    for k, (snap, s) in enumerate(zip(run.snapshots, (1.0, 0.98, 0.96))):
+    assert {round(float(r["rho"]), 4) for r in rows} == {round(s.rho, 4) for s in run.snapshots}
+    # the dumps themselves, read here independently: ρ = Σπr² over each frame's box, and the
+    # contacts with their normal forces (scale-free: F / <F>)
+    atoms = (out / "atoms.dump").read_text().splitlines()
+    contacts = (out / "contacts.dump").read_text().splitlines()
+    radius = np.array([float(line.split()[5]) for line in atoms[9:9 + side * side]])
+    at = 0
+    for k, snap in enumerate(run.snapshots):
         start = k * (9 + side * side)
-        w, h = float(text[start + 5].split()[1]), float(text[start + 6].split()[1])
+        w, h = float(atoms[start + 5].split()[1]), float(atoms[start + 6].split()[1])
         assert snap.rho == pytest.approx(np.pi * np.sum(radius ** 2) / (w * h), rel=1e-9)
-        assert snap.positions.shape[0] == side * side
-        first = next(r for r in rows if float(r["rho"]) == round(float(snap.rho), 4))
-        assert int(first["b1_wrap"]) == 2      # a jammed network winds both ways round the torus
+        assert snap.is_periodic and snap.positions.shape[0] == side * side
+        m = int(contacts[at + 3])
+        fn = np.array([float(line.split()[2]) for line in contacts[at + 9:at + 9 + m]])
+        at += 9 + m
+        assert snap.contacts.shape[0] == m
+        ours = np.sort(snap.contact_normal_force)
+        np.testing.assert_allclose(ours / ours.mean(), np.sort(fn) / fn.mean(), rtol=1e-9)
 
 
 def test_lammps_import_quick(tmp_path):

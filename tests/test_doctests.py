@@ -1,7 +1,10 @@
 """Every ``>>>`` example in the package runs as written (numpydoc ``Examples`` sections).
 
 The modules are found by reading the sources, so a new example is run without being listed
-here; an example that needs files or minutes says ``# doctest: +SKIP`` and is counted below.
+here. The examples run from the repository's root, as README's commands do, so that they can
+read the committed reproduction (``data/reproduction``) and the sample photo; an example that
+writes files writes them into a temporary directory. One that needs a run of minutes or files
+that are not in the repository says ``# doctest: +SKIP``.
 """
 
 import doctest
@@ -11,7 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-PACKAGE = Path(__file__).resolve().parents[1] / "forcetopo"
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "forcetopo"
 
 
 def _modules_with_examples() -> list[str]:
@@ -36,8 +40,8 @@ def test_examples_are_found():
 
 
 @pytest.mark.parametrize("name", MODULES)
-def test_examples_run_as_written(name, tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)           # examples that write files write them here
+def test_examples_run_as_written(name, monkeypatch):
+    monkeypatch.chdir(ROOT)
     module = importlib.import_module(name)
     result = doctest.testmod(module, extraglobs={"np": np}, report=False,
                              optionflags=doctest.ELLIPSIS)

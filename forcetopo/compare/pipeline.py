@@ -141,10 +141,14 @@ def compare_photo(sim: SimulatedCurves, path: str | os.PathLike, *,
 
     Examples
     --------
-    >>> sim = read_simulated_curves("runs/poly-static")               # doctest: +SKIP
-    >>> c = compare_photo(sim, "Step09-0001.jpg", channel="green",
-    ...                   centers="Step09-0001_centers.txt")          # doctest: +SKIP
-    >>> c.match.rho_best, c.match.distance                            # doctest: +SKIP
+    The sample photo against the committed poly-static ensemble (from a checkout's root):
+
+    >>> import forcetopo
+    >>> from forcetopo.compare import read_simulated_curves
+    >>> sim = read_simulated_curves("data/reproduction/machine/systems/poly-static")
+    >>> c = compare_photo(sim, forcetopo.step09_photo(), channel="green", detect_channel="red")
+    >>> c.disks.radii.size, round(c.match.rho_best, 3)
+    (29, 0.775)
     """
     check_comparison(mode, solution=solution, as_photo=as_photo, cache_dir=cache_dir)
     if isinstance(resolution, str):

@@ -256,8 +256,11 @@ def read_summary(path: str | Path) -> EnsembleSummary:
 
     Examples
     --------
-    >>> s = read_summary("runs/poly-kinetic")                      # doctest: +SKIP
-    >>> s.rho_c_b0, s.mean["z"], s.reduction.rho_target             # doctest: +SKIP
+    The committed reproduction's poly-kinetic ensemble (from a checkout's root):
+
+    >>> s = read_summary("data/reproduction/machine/systems/poly-kinetic")
+    >>> round(s.rho_c_b0, 4), s.mean["z"].shape, s.reduction.rho_target.shape
+    (0.7874, (57,), (57,))
     """
     path = Path(path)
     if path.is_dir():

@@ -265,8 +265,11 @@ def load_sources(paths: Sequence[str | os.PathLike]) -> FigureSources:
 
     Examples
     --------
-    >>> sources = load_sources(["runs/quick"])                     # doctest: +SKIP
-    >>> sources.system("poly-kinetic").summary.mean["b0_per_n"]    # doctest: +SKIP
+    The committed reproduction (from a checkout's root): B0/N per ρ target and threshold.
+
+    >>> sources = load_sources(["data/reproduction/machine"])
+    >>> sources.system("poly-kinetic").summary.mean["b0_per_n"].shape
+    (57, 201)
     """
     if isinstance(paths, (str, os.PathLike)):
         paths = [paths]

@@ -666,9 +666,16 @@ def import_lammps(atoms: str | Sequence[str], contacts: str | Sequence[str], out
 
     Examples
     --------
-    >>> from forcetopo.importers import ImportOptions, import_lammps  # doctest: +SKIP
-    >>> import_lammps("atoms.dump", "contacts.dump", "run.h5",
-    ...               options=ImportOptions(wall_types=(2,)))  # doctest: +SKIP
+    The repository's sample run (16 disks between walls of type-2 particles; from a
+    checkout's root):
+
+    >>> import pathlib, tempfile
+    >>> from forcetopo.importers import ImportOptions, import_lammps
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "run.h5"
+    >>> result = import_lammps("tests/data/lammps/atoms.dump.gz", "tests/data/lammps/contacts.dump",
+    ...                        out, options=ImportOptions(wall_types=(2,)))
+    >>> result.snapshots, result.n
+    (2, 16)
     """
     atoms = [atoms] if isinstance(atoms, (str, bytes)) or hasattr(atoms, "__fspath__") \
         else list(atoms)

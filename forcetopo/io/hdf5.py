@@ -448,8 +448,11 @@ def read_run(path: str | Path) -> RunData:
 
     Examples
     --------
-    >>> run = read_run("run.h5")  # doctest: +SKIP
-    >>> run.config["n"], len(run.snapshots), run.snapshots[-1].rho  # doctest: +SKIP
+    A format-1.2 fixture of the repository (three disks, two snapshots; from a checkout's root):
+
+    >>> run = read_run("tests/data/run-v1.2.h5")
+    >>> run.config["n"], len(run.snapshots), run.snapshots[-1].rho
+    (3, 2, 0.625)
     """
     with _open(path) as f:
         config, attrs = _root_attrs(f, str(path))

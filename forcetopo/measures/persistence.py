@@ -113,9 +113,17 @@ class CompressionDiagrams:
 
     Examples
     --------
-    >>> follow = CompressionDiagrams()                                    # doctest: +SKIP
+    The repository's two-snapshot fixture (from a checkout's root): the first snapshot has no
+    rate of change (NaN), the second is measured against it.
+
+    >>> from forcetopo.io import read_run
+    >>> from forcetopo.measures import snapshot_measures
+    >>> run = read_run("tests/data/run-v1.2.h5")
+    >>> follow = CompressionDiagrams()
     >>> rows = [snapshot_measures(s, friction="kinetic", compression=follow)
-    ...         for s in run.snapshots]                                   # doctest: +SKIP
+    ...         for s in run.snapshots]
+    >>> [bool(np.isnan(r["change_w1_pd0_interaction"])) for r in rows]
+    [True, False]
     """
 
     def __init__(self) -> None:

@@ -274,11 +274,24 @@ class RunFileWriter:
 
     Examples
     --------
-    >>> with RunFileWriter("run.h5") as writer:  # doctest: +SKIP
-    ...     for snap in snapshots:
-    ...         writer.append(snap)
-    ...     writer.finish(config={"n": 3}, attrs={"status": "complete"},
-    ...                   provenance={"source_format": "table"})
+    Two touching disks in a 2 x 1 box [d_ave], one snapshot:
+
+    >>> import pathlib, tempfile
+    >>> from forcetopo.io import Snapshot
+    >>> z = np.zeros
+    >>> snap = Snapshot(rho=0.8, step=0, time=0.0, positions=np.array([[0.5, 0.5], [1.5, 0.5]]),
+    ...                 radii=np.array([0.5, 0.5]), velocities=z((2, 2)), angular_velocities=z(2),
+    ...                 force=np.ones(2), force_instant=np.ones(2), contacts=np.array([[0, 1]]),
+    ...                 contact_normal_force=np.ones(1), contact_tangential_force=z(1),
+    ...                 wall_positions=np.array([0.0, 2.0, 0.0, 1.0]))
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "run.h5"
+    >>> with RunFileWriter(path) as writer:
+    ...     writer.append(snap)
+    ...     _ = writer.finish(config={"n": 2}, attrs={"status": "complete"},
+    ...                       provenance={"source_format": "table"})
+    >>> run = read_run(path)
+    >>> run.config["n"], len(run.snapshots), run.snapshots[-1].rho
+    (2, 1, 0.8)
     """
 
     def __init__(self, path: str | Path):
@@ -435,8 +448,11 @@ def read_run(path: str | Path) -> RunData:
 
     Examples
     --------
-    >>> run = read_run("run.h5")  # doctest: +SKIP
-    >>> run.config["n"], len(run.snapshots), run.snapshots[-1].rho  # doctest: +SKIP
+    A format-1.2 fixture of the repository (three disks, two snapshots; from a checkout's root):
+
+    >>> run = read_run("tests/data/run-v1.2.h5")
+    >>> run.config["n"], len(run.snapshots), run.snapshots[-1].rho
+    (3, 2, 0.625)
     """
     with _open(path) as f:
         config, attrs = _root_attrs(f, str(path))

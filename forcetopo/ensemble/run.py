@@ -38,9 +38,11 @@ import numpy as np
 
 from .._signals import catch_signals
 from .._progress import ProgressBar, format_duration
+from .. import defaults
 from ..errors import ForcetopoError, InputError
 from .layout import EnsembleLayout, SweepLayout, member_name, open_ensemble, open_sweep
 from .layout import write_json_atomically
+from .options import EnsembleOptions, measure_parameters
 from .heartbeat import (
     HeartbeatWatch,
     beat_interval,
@@ -65,7 +67,7 @@ __all__ = ["EnsembleResult", "SweepResult", "EnsembleRequest", "run_ensemble", "
            "run_ensembles", "sweep_configs", "measure_parameters"]
 
 #: Default number of further attempts after a realization fails.
-RETRIES = 2
+RETRIES = defaults.RETRIES
 
 #: Times a realization may be torn down with a broken pool (not its own fault) before that
 #: too counts as a failure; guards against endless loops.
@@ -156,63 +158,6 @@ class SweepResult:
 
 
 # ----------------------------------------------------------------------------- parameters
-
-
-def _float_list(name: str, values: Any, *, min_len: int) -> list[float]:
-    arr = np.asarray(values, dtype=np.float64) if values is not None else None
-    if arr is None or arr.ndim != 1 or len(arr) < min_len or not np.all(np.isfinite(arr)):
-        raise InputError(f"{name} must be a 1-D list of at least {min_len} finite numbers")
-    if np.any(np.diff(arr) <= 0):
-        raise InputError(f"{name} must be strictly increasing")
-    return [float(v) for v in arr]
-
-
-def measure_parameters(
-    *,
-    thresholds: Sequence[float] | np.ndarray | None = None,
-    resolution: float = 10.0,
-    min_hole_area: int | None = None,
-    force_bins: Sequence[float] | np.ndarray | None = None,
-    r_bins: Sequence[float] | np.ndarray | None = None,
-) -> dict[str, Any]:
-    """The measures' parameters as stored in the manifest (defaults from forcetopo.measures).
-
-    Parameters
-    ----------
-    thresholds : 1-D array, optional
-        F̄ thresholds [mean particle force]; default ``forcetopo.measures.DEFAULT_THRESHOLDS``.
-    resolution : float
-        Image resolution [pixels per d_ave].
-    min_hole_area : int or None
-        Smallest hole counted in B1 [pixels]; None: the homology default for ``resolution``.
-    force_bins, r_bins : 1-D arrays, optional
-        Bin edges of P(F̄) [mean particle force] and g(r) [d_ave].
-    """
-    from ..measures import DEFAULT_FORCE_BINS, DEFAULT_R_BINS, DEFAULT_THRESHOLDS
-
-    if isinstance(resolution, bool) or not isinstance(resolution, (int, float, np.number)) \
-            or not (math.isfinite(resolution) and resolution > 0):
-        raise InputError(f"resolution={resolution!r} is invalid: give pixels per d_ave > 0 "
-                         "(default 10)")
-    if min_hole_area is not None and (isinstance(min_hole_area, bool) or not isinstance(
-            min_hole_area, (int, np.integer)) or min_hole_area < 0):
-        raise InputError(f"min_hole_area={min_hole_area!r} is invalid: give pixels >= 0 or None")
-    return {
-        "thresholds": _float_list("thresholds", DEFAULT_THRESHOLDS if thresholds is None
-                                  else thresholds, min_len=1),
-        "resolution": float(resolution),
-        "min_hole_area": None if min_hole_area is None else int(min_hole_area),
-        "force_bins": _float_list("force_bins", DEFAULT_FORCE_BINS if force_bins is None
-                                  else force_bins, min_len=2),
-        "r_bins": _float_list("r_bins", DEFAULT_R_BINS if r_bins is None else r_bins,
-                              min_len=2),
-    }
-
-
-def _check_count(name: str, value: Any, *, minimum: int, fix: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise InputError(f"{name}={value!r} is invalid: {fix}")
-    return int(value)
 
 
 # ----------------------------------------------------------------------------- members
@@ -640,44 +585,12 @@ def _run_members(members: list[_Member], *, workers: int | None, client: Any, re
                                  ) from None
 
 
-def _common_checks(realizations, seed, workers, retries, flush_seconds, client,
-                   hang_seconds=None) -> None:
-    _check_count("realizations", realizations, minimum=1,
-                 fix="give the number of realizations, at least 1 (paper: 20)")
-    _check_count("seed", seed, minimum=0, fix="give a non-negative root seed")
-    _check_count("retries", retries, minimum=0, fix="give the further attempts per "
-                 "realization, >= 0 (default 2)")
-    if workers is not None:
-        _check_count("workers", workers, minimum=1, fix="give a positive number of processes")
-        if client is not None:
-            raise InputError("workers applies to the local pool; with a Dask client the "
-                             "cluster's workers are used: drop workers (--workers)")
-    if not (isinstance(flush_seconds, (int, float)) and flush_seconds >= 0):
-        raise InputError(f"flush_seconds={flush_seconds!r} is invalid: give seconds >= 0")
-    if hang_seconds is not None and not (isinstance(hang_seconds, (int, float))
-                                         and hang_seconds > 0):
-        raise InputError(f"hang_seconds={hang_seconds!r} is invalid: give seconds > 0 "
-                         "(--hang-seconds), or leave it out for the default from each "
-                         "realization's expected cost")
-
-
 def run_ensemble(
     config,
     out: str | Path,
     *,
     realizations: int,
-    seed: int = 0,
-    workers: int | None = None,
-    client: Any = None,
-    retries: int = RETRIES,
-    thresholds: Sequence[float] | np.ndarray | None = None,
-    resolution: float = 10.0,
-    min_hole_area: int | None = None,
-    force_bins: Sequence[float] | np.ndarray | None = None,
-    r_bins: Sequence[float] | np.ndarray | None = None,
-    flush_seconds: float = 30.0,
-    progress: bool | None = True,
-    hang_seconds: float | None = None,
+    **options: Any,
 ) -> EnsembleResult:
     """Run ``realizations`` independent compressions of ``config`` and reduce them.
 
@@ -692,27 +605,12 @@ def run_ensemble(
         refused.
     realizations : int
         Number of realizations (may change between calls: seeds are derived per index).
-    seed : int
-        Root seed (:func:`~forcetopo.ensemble.seeds.realization_seeds`).
-    workers : int, optional
-        Local processes (default: the usable cores, at most one per unfinished realization).
-    client : distributed.Client, optional
-        Run on this Dask cluster instead (its workers must see ``out`` at the same path).
-    retries : int
-        Further attempts after a failed one (a numerical blow-up is not retried: it would
-        fail the same way).
-    thresholds, resolution, min_hole_area, force_bins, r_bins
-        Measure parameters, see :func:`measure_parameters`.
-    flush_seconds : float
-        Least time between rewrites of each run file [s]; a killed worker loses at most this
-        much of its realization.
-    progress : bool or None
-        One progress bar on stderr when it is a terminal (False: never).
-    hang_seconds : float, optional
-        Time without progress after which a realization is declared hung: its worker is
-        ended and the realization resumes from its checkpoint, charged an attempt [s].
-        Default: from each realization's expected cost
-        (:func:`~forcetopo.ensemble.heartbeat.hang_timeout`, at least five minutes).
+    **options
+        The fields of :class:`~forcetopo.ensemble.options.EnsembleOptions`, by keyword: the
+        root ``seed``, ``workers`` or a Dask ``client``, ``retries``, the measures'
+        ``thresholds``, ``resolution``, ``min_hole_area``, ``force_bins`` and ``r_bins``,
+        ``flush_seconds``, ``progress`` and ``hang_seconds``; the rest take their defaults
+        (from :mod:`forcetopo.defaults`).
 
     Returns
     -------
@@ -726,11 +624,7 @@ def run_ensemble(
         differing parameter).
     """
     request = EnsembleRequest(out, (config,), realizations)
-    return run_ensembles([request], seed=seed, workers=workers, client=client, retries=retries,
-                         thresholds=thresholds, resolution=resolution,
-                         min_hole_area=min_hole_area, force_bins=force_bins, r_bins=r_bins,
-                         flush_seconds=flush_seconds, progress=progress,
-                         hang_seconds=hang_seconds)[0]
+    return run_ensembles([request], **options)[0]
 
 
 def sweep_configs(key: str, values: Sequence[Any], *, preset: str | None = None,
@@ -762,18 +656,7 @@ def run_sweep(
     *,
     key: str,
     realizations: int,
-    seed: int = 0,
-    workers: int | None = None,
-    client: Any = None,
-    retries: int = RETRIES,
-    thresholds: Sequence[float] | np.ndarray | None = None,
-    resolution: float = 10.0,
-    min_hole_area: int | None = None,
-    force_bins: Sequence[float] | np.ndarray | None = None,
-    r_bins: Sequence[float] | np.ndarray | None = None,
-    flush_seconds: float = 30.0,
-    progress: bool | None = True,
-    hang_seconds: float | None = None,
+    **options: Any,
 ) -> SweepResult:
     """Run one ensemble per config (each a value of ``key``) under ``out/KEY=VALUE/``.
 
@@ -786,11 +669,7 @@ def run_sweep(
     if not configs:
         raise InputError(f"--sweep {key}= needs at least one value")
     request = EnsembleRequest(out, tuple(configs), realizations, sweep_key=key)
-    return run_ensembles([request], seed=seed, workers=workers, client=client, retries=retries,
-                         thresholds=thresholds, resolution=resolution,
-                         min_hole_area=min_hole_area, force_bins=force_bins, r_bins=r_bins,
-                         flush_seconds=flush_seconds, progress=progress,
-                         hang_seconds=hang_seconds)[0]
+    return run_ensembles([request], **options)[0]
 
 
 @dataclass(frozen=True)
@@ -817,19 +696,7 @@ class EnsembleRequest:
 
 def run_ensembles(
     requests: Sequence[EnsembleRequest],
-    *,
-    seed: int = 0,
-    workers: int | None = None,
-    client: Any = None,
-    retries: int = RETRIES,
-    thresholds: Sequence[float] | np.ndarray | None = None,
-    resolution: float = 10.0,
-    min_hole_area: int | None = None,
-    force_bins: Sequence[float] | np.ndarray | None = None,
-    r_bins: Sequence[float] | np.ndarray | None = None,
-    flush_seconds: float = 30.0,
-    progress: bool | None = True,
-    hang_seconds: float | None = None,
+    **options: Any,
 ) -> list[EnsembleResult | SweepResult]:
     """Run a batch of ensembles and sweeps on one pool (or cluster), longest realizations first.
 
@@ -845,19 +712,18 @@ def run_ensembles(
     """
     if not requests:
         raise InputError("run_ensembles needs at least one EnsembleRequest")
+    opts = EnsembleOptions(**options)
     for req in requests:
-        _common_checks(req.realizations, seed, workers, retries, flush_seconds, client,
-                       hang_seconds)
+        opts.check(req.realizations)
         _check_configs(req)  # before any lock creates a directory
-    params = measure_parameters(thresholds=thresholds, resolution=resolution,
-                                min_hole_area=min_hole_area, force_bins=force_bins,
-                                r_bins=r_bins)
+    params = opts.measures.parameters()
     with ExitStack() as locks:  # one coordinator per directory (:mod:`.lock`)
         for req in requests:
             locks.enter_context(DirectoryLock(req.out))
-        return _run_requests(requests, params, seed=seed, workers=workers, client=client,
-                             retries=retries, flush_seconds=flush_seconds, progress=progress,
-                             hang_seconds=hang_seconds)
+        return _run_requests(requests, params, seed=opts.seed, workers=opts.workers,
+                             client=opts.client, retries=opts.retries,
+                             flush_seconds=opts.flush_seconds, progress=opts.progress,
+                             hang_seconds=opts.hang_seconds)
 
 
 def _check_configs(req: EnsembleRequest) -> None:

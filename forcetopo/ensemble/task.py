@@ -35,6 +35,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .._signals import watching
+from .. import defaults
 from ..errors import ForcetopoError, InputError, SimulationError
 from ..io._integrity import DamagedFileError
 from ._h5 import open_checked, text
@@ -92,7 +93,7 @@ class RealizationTask:
     measures_path: str
     worker_path: str
     measure_params: dict
-    flush_seconds: float = 30.0
+    flush_seconds: float = defaults.FLUSH_SECONDS
     in_pool: bool = False
     token: str = ""
     heartbeat_seconds: float = 5.0

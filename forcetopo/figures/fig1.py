@@ -148,7 +148,7 @@ class ThresholdCrop:
 
 
 def threshold_crop(snapshot, threshold: float, box: tuple[float, float, float, float], *,
-                   resolution: float = 10.0, min_hole_area: int | None = None,
+                   resolution: float = defaults.RESOLUTION, min_hole_area: int | None = None,
                    image=None) -> ThresholdCrop:
     """Paint ``snapshot`` (:func:`forcetopo.raster.snapshot_image`, F̄), cut ``box`` out of
     it and count B0, B1 of ``crop > threshold`` (:func:`forcetopo.homology.betti`).
@@ -248,7 +248,7 @@ def figure_1(sources: FigureSources, *, preset: str = defaults.FIGURE_SYSTEM,
     vmax = max(vmax, 1.25 * max(thresholds), 1.0)
     norm = matplotlib.colors.Normalize(0.0, vmax)
     params = entry.summary.parameters
-    resolution = float(params.get("resolution") or 10.0)
+    resolution = float(params.get("resolution") or defaults.RESOLUTION)
     min_hole_area = params.get("min_hole_area")
 
     fig, axes = _style.new_figure(2, 3, width=10.5, height=7.0)

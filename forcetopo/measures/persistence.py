@@ -25,6 +25,8 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
+from .. import defaults
+
 if TYPE_CHECKING:
     from ..homology import PersistencePairs
     from ..io import Snapshot
@@ -78,7 +80,7 @@ class SnapshotDiagrams(NamedTuple):
         return pairs.components if pd == "pd0" else pairs.holes
 
 
-def snapshot_diagrams(snapshot: Snapshot, *, resolution: float = 10.0,
+def snapshot_diagrams(snapshot: Snapshot, *, resolution: float = defaults.RESOLUTION,
                       image: np.ndarray | None = None) -> SnapshotDiagrams:
     """The digital and interaction diagrams of a snapshot.
 

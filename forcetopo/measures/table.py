@@ -62,7 +62,7 @@ MEASURE_KEYS: dict[str, str] = {
 
 def snapshot_measures(snapshot: Snapshot, *, friction: str,
                       thresholds: np.ndarray = DEFAULT_THRESHOLDS,
-                      resolution: float = 10.0,
+                      resolution: float = defaults.RESOLUTION,
                       min_hole_area: int | None = None,
                       force_bins: np.ndarray = DEFAULT_FORCE_BINS,
                       r_bins: np.ndarray = DEFAULT_R_BINS,

@@ -39,19 +39,18 @@ import hashlib
 import json
 import math
 import os
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .. import defaults
+from ..ensemble.layout import EXPORTED_RUN_NAME, run_files
 from ..errors import InputError
 from .curves import QUANTITIES, SimulatedCurves
 
 __all__ = ["AsPhotoOptions", "rendered_snapshots", "rendered_curves"]
 
-_RUN_FILE = re.compile(r"^r(\d{4,})\.h5$")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -140,12 +139,11 @@ def _run_files(source: str | os.PathLike) -> list[Path]:
     """The ensemble's run files ``rNNNN.h5`` in order, or its exported ``snapshots.h5``."""
     p = Path(source)
     directory = p if p.is_dir() else p.parent
-    runs = sorted((int(m[1]), directory / name) for name in os.listdir(directory)
-                  if (m := _RUN_FILE.match(name)) and (directory / name).is_file())
+    runs = run_files(directory)
     if runs:
-        return [path for _, path in runs]
-    if (directory / "snapshots.h5").is_file():
-        return [directory / "snapshots.h5"]
+        return runs
+    if (directory / EXPORTED_RUN_NAME).is_file():
+        return [directory / EXPORTED_RUN_NAME]
     raise InputError(f"{source}: --as-photo renders the ensemble's snapshots and needs its run "
                      "files (rNNNN.h5) or an exported snapshots.h5 next to summary.h5; give "
                      "the ensemble's own directory")

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..ensemble.layout import SUMMARY_H5
 from ..errors import FormatError, InputError
 
 __all__ = ["QUANTITIES", "SimulatedCurves", "read_simulated_curves"]
@@ -105,7 +106,7 @@ def read_simulated_curves(path: str | os.PathLike) -> SimulatedCurves:
     if not p.exists():
         raise InputError(f"{path}: no such ensemble directory; give a directory made by "
                          "forcetopo ensemble --out DIR")
-    if p.is_dir() and not (p / "summary.h5").exists():
+    if p.is_dir() and not (p / SUMMARY_H5).exists():
         raise InputError(f"{path}: no summary.h5 in this directory; give an ensemble "
                          "directory (forcetopo ensemble --out DIR), or run forcetopo "
                          "ensemble on it to write the summary")
@@ -118,7 +119,7 @@ def read_simulated_curves(path: str | os.PathLike) -> SimulatedCurves:
                         "or its summary.h5") from None
     missing = [f"{q}_per_n" for q in QUANTITIES if f"{q}_per_n" not in summary.mean]
     if missing:
-        if _is_export(p / "summary.h5" if p.is_dir() else p):
+        if _is_export(p / SUMMARY_H5 if p.is_dir() else p):
             raise InputError(f"{path}: this exported summary (forcetopo reproduce's "
                              f"data/reproduction/) has no {', '.join(missing)}; give the "
                              "ensemble's own directory (e.g. runs/machine/systems/poly-static)")

@@ -63,11 +63,11 @@ class DiagramProfile:
 
 
 def _run_file(source: str) -> Path:
-    from ..figures.sources import _snapshot_file
+    from ..ensemble.layout import first_run_file
 
     path = Path(source)
     directory = path if path.is_dir() else path.parent
-    run = _snapshot_file(directory)
+    run = first_run_file(directory)
     if run is None:
         raise InputError(f"{source}: --metric needs the ensemble's run files (r0000.h5) or an "
                          "exported snapshots.h5 next to summary.h5; give the ensemble's own "

@@ -259,8 +259,10 @@ def _demo_parameters(ensemble: Path) -> dict[str, Any] | None:
     """The demo parameters (preset, n, vc, seed) of a demo's ensemble directory, from its
     manifest; None if it is not one (no readable manifest, or not one poly-kinetic
     realization)."""
+    from ..ensemble.layout import EnsembleLayout
+
     try:
-        manifest = json.loads((ensemble / "manifest.json").read_text())
+        manifest = json.loads(EnsembleLayout(ensemble).manifest.read_text())
         params = manifest["parameters"]
         found = {"preset": params["config"]["preset"], "n": params["config"]["n"],
                  "vc": params["config"]["vc"], "seed": params["root_seed"]}

@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping
@@ -43,6 +44,21 @@ __all__ = [
     "write_json_atomically",
     "open_ensemble",
     "open_sweep",
+    "MANIFEST_NAME",
+    "SWEEP_NAME",
+    "SWEEP_CSV",
+    "SUMMARY_H5",
+    "SUMMARY_CSV",
+    "EXPORTED_RUN_NAME",
+    "RUN_FILE",
+    "MEASURES_GLOB",
+    "RHO_C_CSV",
+    "REPRODUCTION_JSON",
+    "CONVERGENCE_JSON",
+    "run_files",
+    "first_run_file",
+    "summary_dirs",
+    "ensemble_dirs",
 ]
 
 #: ``format`` of ``manifest.json`` and its ``major.minor`` version.
@@ -55,6 +71,22 @@ MANIFEST_NAME = "manifest.json"
 SWEEP_NAME = "sweep.json"
 SUMMARY_H5 = "summary.h5"
 SUMMARY_CSV = "summary.csv"
+SWEEP_CSV = "sweep.csv"
+#: The run file of an exported ensemble: realization 0's snapshots nearest each ρ target
+#: (:mod:`forcetopo.reproduce.export`).
+EXPORTED_RUN_NAME = "snapshots.h5"
+#: A realization's run file, ``rNNNN.h5``; group 1 is its index.
+RUN_FILE = re.compile(r"^r(\d{4,})\.h5$")
+#: Glob of the realizations' measures files (what marks a run directory).
+MEASURES_GLOB = "r[0-9][0-9][0-9][0-9].measures.h5"
+
+# Files of a reproduction directory or its export (:mod:`forcetopo.reproduce`).
+#: ρ_c of every ensemble with its bootstrap interval.
+RHO_C_CSV = "rho_c.csv"
+#: The export's provenance, budget and timings.
+REPRODUCTION_JSON = "reproduction.json"
+#: A convergence study's reduced numbers.
+CONVERGENCE_JSON = "convergence.json"
 
 #: Parameters of an ensemble that are not SimulationConfig fields -> their command-line flag.
 _FLAGS = {
@@ -126,11 +158,53 @@ class SweepLayout:
     @property
     def summary_csv(self) -> Path:
         """``sweep.csv``: rho_c and the other per-ensemble numbers against the swept value."""
-        return self.root / "sweep.csv"
+        return self.root / SWEEP_CSV
 
     def member(self, key: str, value: Any) -> EnsembleLayout:
         """The ensemble directory of ``key=value``."""
         return EnsembleLayout(self.root / member_name(key, value))
+
+
+def run_files(directory: str | os.PathLike) -> list[Path]:
+    """The realizations' run files ``rNNNN.h5`` in ``directory``, by index."""
+    directory = Path(directory)
+    runs = sorted((int(m[1]), directory / name) for name in os.listdir(directory)
+                  if (m := RUN_FILE.match(name)) and (directory / name).is_file())
+    return [path for _, path in runs]
+
+
+def first_run_file(directory: str | os.PathLike) -> Path | None:
+    """A run file with snapshots in an ensemble directory: ``r0000.h5`` if present, else the
+    lowest-numbered ``rNNNN.h5``, else an exported ``snapshots.h5``, else None."""
+    directory = Path(directory)
+    first = EnsembleLayout(directory).run_path(0)
+    if first.is_file():
+        return first
+    runs = run_files(directory)
+    if runs:
+        return runs[0]
+    if (directory / EXPORTED_RUN_NAME).is_file():
+        return directory / EXPORTED_RUN_NAME
+    return None
+
+
+def summary_dirs(path: str | os.PathLike) -> list[Path]:
+    """``path`` itself if it holds a ``summary.h5``, else every directory below it that does,
+    walked in name order (hidden directories skipped)."""
+    path = Path(path)
+    if (path / SUMMARY_H5).is_file():
+        return [path]
+    found = []
+    for root, dirs, files in os.walk(path):
+        dirs[:] = sorted(d for d in dirs if not d.startswith("."))
+        if SUMMARY_H5 in files:
+            found.append(Path(root))
+    return found
+
+
+def ensemble_dirs(root: str | os.PathLike) -> list[Path]:
+    """Every directory at or below ``root`` holding a ``summary.h5``, sorted by path."""
+    return sorted(p.parent for p in Path(root).rglob(SUMMARY_H5))
 
 
 def member_name(key: str, value: Any) -> str:

@@ -36,6 +36,7 @@ import numpy as np
 
 from ..errors import InputError
 from ._h5 import open_checked, text
+from .layout import SUMMARY_H5
 from .reduce import EnsembleReduction
 
 __all__ = ["SUMMARY_FORMAT", "SUMMARY_VERSION", "EnsembleSummary", "write_summary",
@@ -261,7 +262,7 @@ def read_summary(path: str | Path) -> EnsembleSummary:
     """
     path = Path(path)
     if path.is_dir():
-        path = path / "summary.h5"
+        path = path / SUMMARY_H5
     if not path.exists():
         raise InputError(f"summary file {str(path)!r} not found; run forcetopo ensemble first")
     from ..io._integrity import reading

@@ -17,11 +17,11 @@ from __future__ import annotations
 import csv
 import math
 import os
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
 
+from ..ensemble.layout import RHO_C_CSV, SUMMARY_H5, first_run_file, summary_dirs
 from ..errors import InputError
 
 __all__ = ["MissingData", "EnsembleEntry", "FigureSources", "load_sources", "nearest_snapshot",
@@ -31,7 +31,6 @@ __all__ = ["MissingData", "EnsembleEntry", "FigureSources", "load_sources", "nea
 #: rp = 0.2. Its own value is added to :meth:`FigureSources.sweep`.
 BASE_SYSTEM = "poly-static"
 
-_RUN_FILE = re.compile(r"^r(\d{4,})\.h5$")
 _NAN3 = (math.nan, math.nan, math.nan)
 
 
@@ -149,29 +148,6 @@ class FigureSources:
         return sorted(found, key=lambda e: (e.n, str(e.path)))
 
 
-def _summary_dirs(path: Path) -> list[Path]:
-    if (path / "summary.h5").is_file():
-        return [path]
-    found = []
-    for root, dirs, files in os.walk(path):
-        dirs[:] = sorted(d for d in dirs if not d.startswith("."))
-        if "summary.h5" in files:
-            found.append(Path(root))
-    return found
-
-
-def _snapshot_file(path: Path) -> Path | None:
-    if (path / "r0000.h5").is_file():
-        return path / "r0000.h5"
-    runs = sorted((int(m[1]), name) for name in os.listdir(path)
-                  if (m := _RUN_FILE.match(name)) and (path / name).is_file())
-    if runs:
-        return path / runs[0][1]
-    if (path / "snapshots.h5").is_file():
-        return path / "snapshots.h5"
-    return None
-
-
 def _float(text: str) -> float:
     try:
         return float(text) if text.strip() else math.nan
@@ -201,7 +177,7 @@ def _rho_c_tables(roots: Sequence[Path]) -> list[dict[Path, dict]]:
     seen, tables = set(), []
     for root in roots:
         for directory in (root, *root.parents):
-            candidate = directory / "rho_c.csv"
+            candidate = directory / RHO_C_CSV
             if candidate in seen:
                 continue
             seen.add(candidate)
@@ -218,7 +194,7 @@ def _entry(path: Path, tables: list[dict[Path, dict]]) -> EnsembleEntry:
     except InputError as exc:
         raise type(exc)(f"{exc}; remove {path} from the inputs or re-run its ensemble") from None
     except (OSError, KeyError, ValueError) as exc:
-        raise InputError(f"{path / 'summary.h5'}: unreadable summary ({exc}); remove it from "
+        raise InputError(f"{path / SUMMARY_H5}: unreadable summary ({exc}); remove it from "
                          "the inputs or re-run forcetopo ensemble") from None
     config = summary.parameters.get("config") or {}
     sweep = summary.parameters.get("sweep") or None
@@ -240,7 +216,7 @@ def _entry(path: Path, tables: list[dict[Path, dict]]) -> EnsembleEntry:
         n=int(config.get("n", 0)), rp=float(config.get("rp", math.nan)),
         mu=float(config.get("mu", math.nan)), kt=kt, vc=float(config.get("vc", math.nan)),
         static=bool(kt > 0), sweep=dict(sweep) if sweep else None,
-        snapshots=_snapshot_file(path), rho_c=rho_c,
+        snapshots=first_run_file(path), rho_c=rho_c,
     )
 
 
@@ -285,7 +261,7 @@ def load_sources(paths: Sequence[str | os.PathLike]) -> FigureSources:
     tables = _rho_c_tables([r.resolve() for r in roots])
     entries, seen = [], set()
     for root in roots:
-        for directory in _summary_dirs(root):
+        for directory in summary_dirs(root):
             key = directory.resolve()
             if key in seen:
                 continue

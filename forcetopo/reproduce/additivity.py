@@ -48,6 +48,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from .._atomic import write_text_atomically
+from ..ensemble.layout import CONVERGENCE_JSON, REPRODUCTION_JSON
 from ..errors import InputError
 from .convergence_file import JAMMING_POINT, PEAK_RHO, _pm, read_convergence
 from .verdicts import (AGREE, DISAGREE, NOT_YET, SIGNIFICANCE, fraction_verdict,
@@ -355,17 +356,17 @@ def additivity_pair(directory: str | Path) -> tuple[Path, Path] | None:
     with summaries and a ``reproduction.json`` of that budget); None otherwise. Used by
     ``forcetopo reproduce --from-data``."""
     directory = Path(directory).resolve()
-    if (directory / "convergence.json").is_file():
+    if (directory / CONVERGENCE_JSON).is_file():
         other = directory.parent / "paper-point"
         return (directory, other) if _is_paper_point(other) else None
     if _is_paper_point(directory):
         other = directory.parent / "convergence"
-        return (other, directory) if (other / "convergence.json").is_file() else None
+        return (other, directory) if (other / CONVERGENCE_JSON).is_file() else None
     return None
 
 
 def _is_paper_point(directory: Path) -> bool:
-    path = directory / "reproduction.json"
+    path = directory / REPRODUCTION_JSON
     if not path.is_file():
         return False
     try:

@@ -51,6 +51,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from .._atomic import write_text_atomically
+from ..ensemble.layout import CONVERGENCE_JSON, SUMMARY_H5
 from ..errors import InputError
 from .claims_context import (RHO_TOLERANCE, Claim, ClaimContext, Missing, NotReached,
                              NotTested, evaluate_one, finite, key, pm, thr_index)
@@ -953,7 +954,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         source = (Path(args.convergence) if args.convergence else
                   Path(args.dir).resolve().parent / "convergence")
         doc = (read_convergence(source) if args.convergence or
-               (source / "convergence.json").exists() else None)
+               (source / CONVERGENCE_JSON).exists() else None)
         ids = [c.id for c in claims]
         walls, study_walls = export_wall_rows(args.dir), (export_wall_rows(source) if doc else None)
         if doc and walls != study_walls:
@@ -1002,7 +1003,7 @@ def _paper_point_dir(directory: str | Path, given: str | None) -> Path | None:
     candidate = Path(directory).resolve().parent / "paper-point"
     if candidate == Path(directory).resolve() or not candidate.is_dir():
         return None
-    return candidate if any(candidate.rglob("summary.h5")) else None
+    return candidate if any(candidate.rglob(SUMMARY_H5)) else None
 
 
 def _additivity_section(convergence: Path | None, paper_point: Path | None) -> str:

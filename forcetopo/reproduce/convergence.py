@@ -45,6 +45,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from .._atomic import write_text_atomically
+from ..ensemble.layout import CONVERGENCE_JSON, SUMMARY_H5
 from ..errors import InputError
 from .convergence_file import (CONVERGENCE_FORMAT, CONVERGENCE_VERSION, JAMMING_POINT, PEAK_RHO,
                                QUANTITIES, convergence_table, read_convergence)
@@ -436,7 +437,7 @@ def analyze_convergence(budget: ConvergenceBudget, run_dir: str | Path, *,
     points, data, missing = [], [], []
     for p in convergence_points(budget):
         d = run_dir / p.name
-        if not (d / "summary.h5").exists():
+        if not (d / SUMMARY_H5).exists():
             missing.append(p.name)
             continue
         say(f"convergence: {p.name}")
@@ -520,7 +521,7 @@ def export_convergence(analysis: ConvergenceAnalysis, run_dir: str | Path,
     data_dir.mkdir(parents=True, exist_ok=True)
     files, seeds = [], {}
     for p in analysis.points:
-        files.append(export_summary(run_dir / p.name, data_dir / p.name / "summary.h5",
+        files.append(export_summary(run_dir / p.name, data_dir / p.name / SUMMARY_H5,
                                     keys=(*SWEEP_KEYS, "b0_per_np")))
         s = read_summary(run_dir / p.name)
         seeds[p.name] = {"root_seed": s.parameters.get("root_seed"),
@@ -547,7 +548,7 @@ def export_convergence(analysis: ConvergenceAnalysis, run_dir: str | Path,
            **analysis.to_dict(), "seeds": seeds, "forcetopo_version": __version__,
            "command": command, "wall_seconds": wall_seconds, "machine": machine_info(),
            "exported_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-    files.append(write_text_atomically(data_dir / "convergence.json",
+    files.append(write_text_atomically(data_dir / CONVERGENCE_JSON,
                                        json.dumps(doc, indent=1, ensure_ascii=False,
                                                   allow_nan=False) + "\n"))
     return files

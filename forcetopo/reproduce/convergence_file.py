@@ -10,6 +10,7 @@ import math
 from pathlib import Path
 from typing import Any, Mapping
 
+from ..ensemble.layout import CONVERGENCE_JSON, SUMMARY_H5
 from ..errors import InputError
 
 __all__ = ["JAMMING_POINT", "PEAK_RHO", "QUANTITIES", "CONVERGENCE_FORMAT", "CONVERGENCE_VERSION",
@@ -45,7 +46,7 @@ def read_convergence(path: str | Path) -> dict[str, Any]:
 
     path = Path(path)
     if path.is_dir():
-        path = path / "convergence.json"
+        path = path / CONVERGENCE_JSON
     if not path.exists():
         raise InputError(f"{str(path)!r} not found; run forcetopo reproduce --budget "
                          "convergence (it writes it)")
@@ -90,7 +91,7 @@ def export_wall_rows(directory: str | Path) -> str | None:
     from ..ensemble.summary import read_summary
     from ..simulate.config import STORED_WALL_ROWS
 
-    for path in sorted(Path(directory).rglob("summary.h5")):
+    for path in sorted(Path(directory).rglob(SUMMARY_H5)):
         config = read_summary(path.parent).parameters.get("config", {}) or {}
         return str(config.get("wall_rows", STORED_WALL_ROWS))
     return None

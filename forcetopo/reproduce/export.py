@@ -50,6 +50,9 @@ from typing import Any, Sequence
 import numpy as np
 
 from .._atomic import atomic_path, write_text_atomically
+from ..ensemble.layout import (EXPORTED_RUN_NAME, MANIFEST_NAME, MEASURES_GLOB,
+                                REPRODUCTION_JSON, RHO_C_CSV, SUMMARY_H5, SWEEP_NAME,
+                                EnsembleLayout, ensemble_dirs)
 from ..errors import InputError
 from ..measures.persistence import PERSISTENCE_KEYS
 
@@ -245,10 +248,6 @@ def machine_info() -> dict[str, Any]:
             "platform": platform.platform(), "python": platform.python_version()}
 
 
-def _ensemble_dirs(root: Path) -> list[Path]:
-    return sorted(p.parent for p in root.rglob("summary.h5"))
-
-
 def infer_budget(run_dir: str | Path):
     """The :data:`~forcetopo.reproduce.plan.BUDGETS` entry whose plan matches ``run_dir``'s
     ``systems/poly-kinetic`` summary (N, vc, realizations), else None."""
@@ -276,7 +275,7 @@ def _sim_seconds(ensemble: Path, indices: Sequence[int],
 
     sim = meas = 0.0
     for i in indices:
-        path = ensemble / f"r{int(i):04d}.measures.h5"
+        path = EnsembleLayout(ensemble).measures_path(int(i))
         if path.exists():
             with h5py.File(path, "r") as f:
                 a = float(f.attrs.get("sim_seconds", 0.0))
@@ -305,7 +304,7 @@ def reproduction_info(run_dir: str | Path, *, budget=None, command: str | None =
         budget = infer_budget(run_dir)
     ensembles, sim, meas, root_seeds = {}, 0.0, 0.0, set()
     span = [math.inf, -math.inf]
-    for d in _ensemble_dirs(run_dir):
+    for d in ensemble_dirs(run_dir):
         s = read_summary(d)
         used = [int(i) for i in s.indices]
         a, b = _sim_seconds(d, used, span)
@@ -340,7 +339,7 @@ def reproduction_info(run_dir: str | Path, *, budget=None, command: str | None =
 
 
 #: Files that mark a directory as a run (ensemble) directory, never an export.
-_RUN_MARKERS = ("manifest.json", "r[0-9][0-9][0-9][0-9].measures.h5")
+_RUN_MARKERS = (MANIFEST_NAME, MEASURES_GLOB)
 
 
 def check_not_a_run_directory(data_dir: str | Path) -> None:
@@ -390,7 +389,7 @@ def export_reproduction(run_dir: str | Path, data_dir: str | Path, *, budget=Non
     from .uncertainty import DEFAULT_RESAMPLES, reproduction_rho_c, write_rho_c_csv
 
     run_dir, data_dir = Path(run_dir), Path(data_dir)
-    dirs = _ensemble_dirs(run_dir)
+    dirs = ensemble_dirs(run_dir)
     if not dirs:
         raise InputError(f"no ensemble (summary.h5) under {str(run_dir)!r}; run forcetopo "
                          "reproduce first")
@@ -405,28 +404,28 @@ def export_reproduction(run_dir: str | Path, data_dir: str | Path, *, budget=Non
         rel = d.relative_to(run_dir)
         full = rel.parts[0] in SYSTEM_ROLES
         say(f"export {rel.as_posix()}")
-        result.files.append(export_summary(d, data_dir / rel / "summary.h5",
+        result.files.append(export_summary(d, data_dir / rel / SUMMARY_H5,
                                            keys=EXPORT_KEYS if full else SWEEP_KEYS))
-        run0 = d / "r0000.h5"
+        run0 = EnsembleLayout(d).run_path(0)
         if rel.parts[0] == "systems" and run0.exists():
-            result.files.append(export_snapshots(run0, data_dir / rel / "snapshots.h5"))
-    for sweep in sorted(run_dir.glob("*/sweep.json")):
+            result.files.append(export_snapshots(run0, data_dir / rel / EXPORTED_RUN_NAME))
+    for sweep in sorted(run_dir.glob(f"*/{SWEEP_NAME}")):
         dest = data_dir / sweep.relative_to(run_dir)
         dest.parent.mkdir(parents=True, exist_ok=True)
         result.files.append(write_text_atomically(dest, sweep.read_text(encoding="utf-8")))
-    rho_c = run_dir / "rho_c.csv"
+    rho_c = run_dir / RHO_C_CSV
     if rho_c.exists():
-        with atomic_path(data_dir / "rho_c.csv") as tmp:
+        with atomic_path(data_dir / RHO_C_CSV) as tmp:
             shutil.copyfile(rho_c, tmp)
-        result.files.append(data_dir / "rho_c.csv")
+        result.files.append(data_dir / RHO_C_CSV)
     else:
         say("rho_c bootstrap")
         rows = reproduction_rho_c(run_dir, resamples=DEFAULT_RESAMPLES if resamples is None
                                   else resamples, seed=seed)
-        result.files.append(write_rho_c_csv(rows, data_dir / "rho_c.csv"))
+        result.files.append(write_rho_c_csv(rows, data_dir / RHO_C_CSV))
     info = reproduction_info(run_dir, budget=budget, command=command,
                              wall_seconds=wall_seconds)
-    result.files.append(write_text_atomically(data_dir / "reproduction.json",
+    result.files.append(write_text_atomically(data_dir / REPRODUCTION_JSON,
                                      json.dumps(_strict(info), indent=1) + "\n"))
     say("claims")
     result.claims = evaluate_claims([data_dir])

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from ..ensemble.lock import holding_lock
+from ..ensemble.layout import CONVERGENCE_JSON, MANIFEST_NAME, RHO_C_CSV
 from ..errors import InputError
 from .plan import Budget
 
@@ -152,9 +153,9 @@ def check_budget(budget: Budget, out: str | Path) -> None:
 
     for planned in plan_ensembles(budget, out):
         if planned.sweep_key is None:
-            manifests = [planned.out / "manifest.json"]
+            manifests = [planned.out / MANIFEST_NAME]
         else:
-            manifests = sorted(planned.out.glob("*/manifest.json"))
+            manifests = sorted(planned.out.glob(f"*/{MANIFEST_NAME}"))
         want = (planned.overrides.get("n"), planned.overrides.get("vc"))
         for manifest in manifests:
             stored = _stored_sizes(manifest) if manifest.exists() else None
@@ -265,7 +266,7 @@ def reproduce(budget: Budget, out: str | Path, *, data_out: str | Path | None = 
     n = DEFAULT_RESAMPLES if resamples is None else resamples
     say(f"rho_c bootstrap ({n} resamples per ensemble) -> {out / 'rho_c.csv'}")
     rows = reproduction_rho_c(out, resamples=n, seed=seed)
-    outcome.rho_c_csv = write_rho_c_csv(rows, out / "rho_c.csv")
+    outcome.rho_c_csv = write_rho_c_csv(rows, out / RHO_C_CSV)
     say(f"export -> {data_dir}")
     exported = export_reproduction(out, data_dir, budget=budget, command=command,
                                    wall_seconds=run.wall_seconds, seed=seed)
@@ -335,7 +336,7 @@ def redraw(data_dir: str | Path, *, figures_out: str | Path | None = None,
     outcome = ReproduceOutcome(data_dir=data_dir,
                                figures_dir=Path(figures_out) if figures else None)
     _additivity(data_dir, outcome, say)
-    if (data_dir / "convergence.json").exists():  # a convergence study's export
+    if (data_dir / CONVERGENCE_JSON).exists():  # a convergence study's export
         from .convergence_file import convergence_table, read_convergence
 
         outcome.convergence = convergence_table(read_convergence(data_dir)).splitlines()

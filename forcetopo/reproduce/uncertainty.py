@@ -40,6 +40,7 @@ import numpy as np
 
 from .. import defaults
 from .._atomic import write_text_atomically
+from ..ensemble.layout import RHO_C_CSV, EnsembleLayout, ensemble_dirs
 from ..errors import FormatError, InputError
 
 __all__ = ["RhoCInterval", "RhoCUncertainty", "RhoCRow", "RHO_C_COLUMNS",
@@ -252,7 +253,7 @@ def used_records(ensemble: str | Path, what: str) -> tuple[Any, dict[int, Any]]:
     summary = read_summary(ensemble)
     records = {}
     for index in summary.indices:
-        path = ensemble / f"r{int(index):04d}.measures.h5"
+        path = EnsembleLayout(ensemble).measures_path(int(index))
         if not path.exists():
             raise InputError(f"{str(path)!r} not found: {what} needs the per-realization "
                              "measures files of a run directory (an exported data directory "
@@ -309,10 +310,6 @@ def ensemble_role(relative: str, parameters: Mapping[str, Any]) -> list[tuple[st
     return [("other", "", math.nan)]
 
 
-def _ensemble_dirs(root: Path) -> list[Path]:
-    return sorted(p.parent for p in root.rglob("summary.h5"))
-
-
 def reproduction_rho_c(root: str | Path, *, resamples: int = DEFAULT_RESAMPLES, seed: int = 0,
                        progress: Any = None) -> list[RhoCRow]:
     """The bootstrap ρ_c of every ensemble under a reproduction directory.
@@ -335,7 +332,7 @@ def reproduction_rho_c(root: str | Path, *, resamples: int = DEFAULT_RESAMPLES, 
     from ..ensemble.summary import read_summary
 
     root = Path(root)
-    dirs = _ensemble_dirs(root)
+    dirs = ensemble_dirs(root)
     if not dirs:
         raise InputError(f"no ensemble (summary.h5) under {str(root)!r}; run forcetopo "
                          "reproduce first")
@@ -390,7 +387,7 @@ def read_rho_c_csv(path: str | Path) -> list[RhoCRow]:
     """
     path = Path(path)
     if path.is_dir():
-        path = path / "rho_c.csv"
+        path = path / RHO_C_CSV
     if not path.exists():
         raise InputError(f"{str(path)!r} not found; run forcetopo reproduce (it writes it)")
     with open(path, newline="") as fh:

@@ -7,7 +7,7 @@ from reference.homology_images import disks_image, probe_thresholds, random_imag
 
 from forcetopo.errors import InputError
 from forcetopo.homology import PersistencePairs, _kernels, betti_curve, persistence_pairs
-from forcetopo.homology._validation import as_image
+from forcetopo._validation import as_image
 from forcetopo.homology.persistence import _persistence_pairs
 
 

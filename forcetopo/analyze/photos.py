@@ -193,7 +193,7 @@ def read_photo(path: str | os.PathLike, options: PhotoOptions | None = None, *,
         ``normalize="mean"``.
     """
     from ..photo import field_evidence, photo_force_image, read_image, select_channel
-    from ..photo.pipeline import _centers_file, read_photo_disks
+    from ..photo.pipeline import centers_file_for, read_photo_disks
 
     o = PhotoOptions() if options is None else options
     if detector not in DETECTORS:
@@ -206,7 +206,7 @@ def read_photo(path: str | os.PathLike, options: PhotoOptions | None = None, *,
     channel = o.detect_channel or o.channel
     detection = None
     if given or detector == "hough":
-        centers_path = None if o.centers is None else _centers_file(o.centers, path)
+        centers_path = None if o.centers is None else centers_file_for(o.centers, path)
         intensity, centers, radii = read_photo_disks(
             path, channel=o.channel, centers=centers_path,
             centers_index_base=o.centers_index_base, disks=o.disks,

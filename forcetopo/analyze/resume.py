@@ -59,14 +59,14 @@ def provenance(path: str, thresholds, options: AnalyzeOptions,
     and modification time [ns]: touching or replacing either makes the file be analysed again.
     """
     from .. import __version__
-    from ..photo.pipeline import _centers_file
+    from ..photo.pipeline import centers_file_for
 
     centers = options.photo.centers
     record = {
         "format": _FORMAT,
         "forcetopo": __version__,
         "input": _stat(path),
-        "centers": _stat(_centers_file(centers, path) if centers else None),
+        "centers": _stat(centers_file_for(centers, path) if centers else None),
         "thresholds": [float(t) for t in np.asarray(thresholds, dtype=np.float64)],
         "options": dataclasses.asdict(options),
         "images": list(images) if images is not None else None,

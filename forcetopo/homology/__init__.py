@@ -11,7 +11,7 @@ Persistence diagrams of the force image (the digital complex) and of the contact
 
 from __future__ import annotations
 
-from ._validation import InputTypeError
+from ..errors import InputTypeError
 from .curves import DEFAULT_MIN_HOLE_AREA, BettiCurve, betti, betti_curve, min_hole_area_for
 from .persistence import PersistencePairs, persistence_pairs
 from .torus import TorusBetti, torus_betti

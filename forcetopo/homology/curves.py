@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike
 from .. import defaults
 from ..errors import InputError
 from . import _kernels
-from ._validation import as_binary, as_image, as_min_hole_area, as_thresholds
+from .._validation import as_binary, as_image, as_min_hole_area, as_thresholds
 
 __all__ = ["DEFAULT_MIN_HOLE_AREA", "BettiCurve", "betti", "betti_curve", "min_hole_area_for"]
 

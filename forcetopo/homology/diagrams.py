@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import InputError
-from ._validation import as_image
+from .._validation import as_image
 from .curves import _check_size
 from .persistence import PersistencePairs, _persistence_pairs, _torus_pairs
 

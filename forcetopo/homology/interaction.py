@@ -167,7 +167,7 @@ def snapshot_interaction_complex(snapshot: Snapshot, *,
     -------
     InteractionComplex
     """
-    from ..measures._validation import contact_pairs_and_forces
+    from .._validation import contact_pairs_and_forces
 
     # checked here rather than by measures' snapshot_contact_rows, whose duplicate check
     # (np.unique over rows) takes 0.65 s at N = 40,000; interaction_complex refuses

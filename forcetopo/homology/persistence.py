@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _kernels
-from ._validation import as_image, as_thresholds
+from .._validation import as_image, as_thresholds
 from .curves import _check_size, _keys
 from .torus import torus_persistence, torus_values
 

@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _torus_kernels
-from ._validation import as_binary, as_min_hole_area
+from .._validation import as_binary, as_min_hole_area
 
 __all__ = ["TorusBetti", "torus_betti", "torus_betti_arrays", "torus_persistence",
            "torus_values"]
@@ -64,7 +64,7 @@ def _check_size(shape, name):
 
 
 def torus_values(img: np.ndarray, name: str = "image") -> np.ndarray:
-    """A validated image (:func:`._validation.as_image`) as flat float64, the values the
+    """A validated image (:func:`forcetopo._validation.as_image`) as flat float64, the values the
     torus kernels compare (``image > np.float64(t)``, as the walled ones do)."""
     _check_size(img.shape, name)
     return np.ascontiguousarray(img.ravel(), dtype=np.float64)

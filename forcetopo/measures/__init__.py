@@ -69,7 +69,7 @@ from .transitions import (
     local_quadratic,
     maximizing_threshold,
 )
-from ._validation import FRICTIONS
+from .._validation import FRICTIONS
 
 __all__ = [
     "DEFAULT_BANDWIDTH_FRACTION",

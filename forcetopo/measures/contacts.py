@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 
 from ..errors import InputError
-from ._validation import as_friction, as_pairs, snapshot_contact_rows
+from .._validation import as_friction, as_pairs, snapshot_contact_rows
 
 if TYPE_CHECKING:
     from ..io import Snapshot

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import as_bins, as_thresholds, as_values
+from .._validation import as_bins, as_thresholds, as_values
 
 __all__ = ["force_pdf", "count_above"]
 

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from ..errors import InputError
-from ._validation import as_pairs, as_thresholds, as_values, check_snapshot_arrays
+from .._validation import as_pairs, as_thresholds, as_values, check_snapshot_arrays
 from .contacts import bulk_contacts, wall_contacts
 
 if TYPE_CHECKING:

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import InputError
-from ._validation import as_thresholds
+from .._validation import as_thresholds
 from .network import snapshot_network
 
 if TYPE_CHECKING:

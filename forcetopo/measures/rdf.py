@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import InputError
-from ._validation import as_bins
+from .._validation import as_bins
 
 if TYPE_CHECKING:
     from ..io import Snapshot

@@ -9,7 +9,7 @@ import numpy as np
 from .. import defaults
 from ..errors import InputError
 from ..grids import parse_grid
-from ._validation import as_bins, as_friction, as_thresholds, check_snapshot_arrays
+from .._validation import as_bins, as_friction, as_thresholds, check_snapshot_arrays
 from .contacts import snapshot_coordination
 from .forces import force_pdf
 from .network import cluster_ratios, snapshot_network

@@ -7,7 +7,7 @@ from numpy.typing import ArrayLike
 
 from .. import defaults
 from ..errors import InputError, InputTypeError
-from ._validation import check_choice
+from .._validation import check_choice
 
 __all__ = ["CHANNELS", "select_channel"]
 

@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike
 
 from .. import defaults
 from ..errors import InputError
-from ._validation import image_2d
+from .._validation import image_2d
 
 __all__ = [
     "DEFAULT_SENSITIVITY",

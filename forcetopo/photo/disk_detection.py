@@ -39,7 +39,7 @@ from numpy.typing import ArrayLike
 from .. import defaults
 from ..errors import InputError
 from ._detect_kernels import ransac_circle, ray_edges, ray_profiles
-from ._validation import check_choice, image_2d
+from .._validation import check_choice, image_2d
 
 __all__ = [
     "POLARITIES",

@@ -30,7 +30,7 @@ from numpy.typing import ArrayLike
 
 from .. import defaults
 from ..errors import InputError
-from ._validation import check_choice, check_fraction, check_pixels, image_2d
+from .._validation import check_choice, check_fraction, check_pixels, image_2d
 from .gradient import DEFAULT_INTERIOR, _validate_pixel_disks, disk_means, gradient_squared
 
 __all__ = [

@@ -9,9 +9,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import defaults
-from ..raster import _kernels
-from ..raster.disks import _validate_disks
-from ._validation import check_choice, check_fraction, check_pixels, image_2d
+from ..raster.disks import pixel_disk_means
+from .._validation import as_disks, check_choice, check_fraction, check_pixels, image_2d
 
 __all__ = ["DEFAULT_INTERIOR", "DEFAULT_SMOOTH", "gradient_squared", "disk_means"]
 
@@ -73,7 +72,7 @@ def gradient_squared(intensity: ArrayLike, *, smooth: float = DEFAULT_SMOOTH) ->
 
 
 def _validate_pixel_disks(centers, radii):
-    centers, radii, _ = _validate_disks(centers, radii, names=("centers (row, col)", ""))
+    centers, radii, _ = as_disks(centers, radii, names=("centers (row, col)", ""))
     return centers, radii
 
 
@@ -104,11 +103,9 @@ def disk_means(values: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
     values = np.ascontiguousarray(image_2d("values", values))
     check_fraction("interior", interior)
     centers, radii = _validate_pixel_disks(centers, radii)
-    out = np.empty(centers.shape[0])
-    counts = np.empty(centers.shape[0], dtype=np.int64)
-    _kernels._disk_means(values, np.ascontiguousarray(centers[:, 1] + 0.5),
-                         np.ascontiguousarray(centers[:, 0] + 0.5),
-                         np.ascontiguousarray(radii * interior), out, counts)
+    out, counts = pixel_disk_means(values, np.ascontiguousarray(centers[:, 1] + 0.5),
+                                   np.ascontiguousarray(centers[:, 0] + 0.5),
+                                   np.ascontiguousarray(radii * interior))
     if statistic == "sum":
         out = np.where(counts > 0, out * counts, np.nan)
     return out

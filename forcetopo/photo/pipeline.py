@@ -145,7 +145,9 @@ def check_disk_options(o) -> None:
                          "disks= (arrays) or radius_range= (Hough detection)")
 
 
-def _centers_file(template, path):
+def centers_file_for(template: str | os.PathLike, path: str | os.PathLike) -> str:
+    """The centres file of photo ``path``: ``template`` with ``{stem}`` replaced by the photo's
+    file name without its extension (``--centers DIR/{stem}.csv``)."""
     stem = os.path.splitext(os.path.basename(path))[0]
     return os.fspath(template).replace("{stem}", stem)
 
@@ -195,7 +197,7 @@ def read_photo_disks(path: str, *, channel: str, centers: str | os.PathLike | No
             raise InputError(f"{path}: no disks detected; widen radius_range=, raise "
                              "sensitivity= or give centers=")
     if centers is not None or disks is not None:  # given: checked before any allocation
-        from ._validation import check_disks_in_photo
+        from .._validation import check_disks_in_photo
 
         check_disks_in_photo(found[0], found[1], intensity.shape, path)
     return intensity, found[0], found[1]
@@ -239,7 +241,7 @@ def photo_proxy(path: str | os.PathLike, options: PhotoOptions | None = None,
     path = os.fspath(path)
     intensity, centers, radii = read_photo_disks(
         path, channel=o.channel,
-        centers=None if o.centers is None else _centers_file(o.centers, path),
+        centers=None if o.centers is None else centers_file_for(o.centers, path),
         centers_index_base=o.centers_index_base, disks=o.disks, radius_range=o.radius_range,
         detect_channel=o.detect_channel, sensitivity=o.sensitivity, max_pixels=o.max_pixels)
     if radii is None and o.mode == "g2-disks":

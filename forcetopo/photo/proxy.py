@@ -25,8 +25,8 @@ from numpy.typing import ArrayLike
 
 from .. import defaults
 from ..errors import InputError
-from ._validation import check_choice, image_2d
-from ..raster.disks import _normalize, contact_pairs, paint_disks
+from .._validation import check_choice, image_2d
+from ..raster.disks import contact_pairs, normalized, paint_disks
 from .g2 import FIELDS, DEFAULT_G2_BLUR, DEFAULT_G2_CLIP, disk_g2, photo_field
 from .gradient import (
     DEFAULT_INTERIOR,
@@ -158,7 +158,7 @@ def photo_force_image(intensity: ArrayLike, *, mode: str = defaults.ANALYZE_MODE
         raw = disk_g2(intensity, centers, radii, interior=interior, blur=blur, clip=clip,
                       field=field, statistic=statistic)
         raw = np.where(np.isfinite(raw), raw, 0.0)
-        values, norm = _normalize(raw, normalize, name="per-disk G^2")
+        values, norm = normalized(raw, normalize, name="per-disk G^2")
         image, mask, pairs = paint_disks(shape, centers, radii, values, contacts=pairs)
         return PhotoForceImage(image=image, mask=mask, mode=mode, normalization=norm,
                                centers=centers, radii=radii, disk_values=values,
@@ -168,7 +168,7 @@ def photo_force_image(intensity: ArrayLike, *, mode: str = defaults.ANALYZE_MODE
     mask = disk_mask if disk_mask is not None else np.ones(shape, dtype=bool)
     if disk_mask is not None:
         proxy[~disk_mask] = 0.0  # off the particles is background, as in a painted image
-    image, norm = _normalize(proxy, normalize, over=mask, name=f"the {mode} proxy")
+    image, norm = normalized(proxy, normalize, over=mask, name=f"the {mode} proxy")
     per_disk = None
     if centers is not None:
         per_disk = disk_means(image, centers, radii, interior=interior)

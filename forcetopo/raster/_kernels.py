@@ -1,5 +1,5 @@
-"""Numba kernels of the raster package (wrapped by :mod:`forcetopo.raster.disks` and
-:mod:`forcetopo.photo.gradient`; no validation, no defaults here).
+"""Numba kernels of the raster package (wrapped by :mod:`forcetopo.raster.disks`; no
+validation, no defaults here).
 
 Continuous pixel coordinates: pixel ``(row, col)`` is the closed square
 ``[col, col + 1] x [row, row + 1]`` in ``(u, v) = (column, row)`` coordinates, so its centre is

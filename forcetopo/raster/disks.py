@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import defaults
+from .._validation import as_disks, as_float_array
 from ..errors import InputError, InputTypeError
 from . import _kernels
 
@@ -143,35 +144,29 @@ class ForceImage:
         return (x0, x0 + width * h, y0 - height * h, y0)
 
 
-def _as_float_array(name, value, shape_desc, ndim, last=None):
-    arr = np.asarray(value)
-    if arr.dtype.kind not in "biuf":
-        raise InputTypeError(f"{name} must be a real numeric array, got dtype {arr.dtype}")
-    arr = np.ascontiguousarray(arr, dtype=np.float64)
-    if arr.ndim != ndim or (last is not None and arr.shape[-1] != last):
-        raise InputError(f"{name} must have shape {shape_desc}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise InputError(f"{name} must be finite; found NaN or infinity")
-    return arr
+def pixel_disk_means(values: np.ndarray, u: np.ndarray, v: np.ndarray,
+                     radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean of an image over the pixels whose centre lies within ``radii`` of each centre.
 
+    Parameters
+    ----------
+    values : (H, W) ndarray of float64
+        The image, C-contiguous.
+    u, v, radii : (N,) ndarrays of float64
+        Centres in continuous ``(u, v) = (column, row)`` coordinates (a pixel's centre at
+        ``(col + 0.5, row + 0.5)``) and radii, C-contiguous [pixels].
 
-def _validate_disks(positions, radii, values=None, *, names=("positions", "force")):
-    """C-contiguous float64 ``(N, 2)`` centres, ``(N,)`` radii > 0 and ``(N,)`` values (or
-    None), all finite; ``names`` are those of the centres and values in the messages."""
-    where, what = names
-    positions = _as_float_array(where, positions, "(N, 2)", 2, 2)
-    n = positions.shape[0]
-    radii = _as_float_array("radii", radii, "(N,)", 1)
-    if values is not None:
-        values = _as_float_array(what, values, "(N,)", 1)
-    if radii.shape[0] != n or (values is not None and values.shape[0] != n):
-        given = [n, radii.shape[0]] + ([] if values is None else [values.shape[0]])
-        names = f"{where} and radii" if values is None else f"{where}, radii and {what}"
-        raise InputError(f"{names} must have the same length N, got "
-                         f"{', '.join(map(str, given))}")
-    if np.any(radii <= 0):
-        raise InputError(f"radii must be > 0, got minimum {radii.min()}")
-    return positions, radii, values
+    Returns
+    -------
+    means : (N,) ndarray of float64
+        NaN for a disk with no pixel inside the image.
+    counts : (N,) ndarray of int64
+        The pixels averaged over.
+    """
+    out = np.empty(u.shape[0])
+    counts = np.empty(u.shape[0], dtype=np.int64)
+    _kernels._disk_means(values, u, v, radii, out, counts)
+    return out, counts
 
 
 def contact_pairs(positions: ArrayLike, radii: ArrayLike, *,
@@ -200,8 +195,8 @@ def contact_pairs(positions: ArrayLike, radii: ArrayLike, *,
     """
     from scipy.spatial import cKDTree
 
-    positions = _as_float_array("positions", positions, "(N, 2)", 2, 2)
-    radii = _as_float_array("radii", radii, "(N,)", 1)
+    positions = as_float_array("positions", positions, "(N, 2)", 2, 2)
+    radii = as_float_array("radii", radii, "(N,)", 1)
     if radii.shape[0] != positions.shape[0]:
         raise InputError(
             f"positions and radii must have the same length, got {positions.shape[0]} "
@@ -290,7 +285,7 @@ def paint_disks(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
         raise InputError(f"shape must be (H, W), got {shape!r}") from None
     if height < 1 or width < 1:
         raise InputError(f"shape must be positive, got {(height, width)}")
-    centers, radii, values = _validate_disks(centers, radii, values)
+    centers, radii, values = as_disks(centers, radii, values)
     if contacts is None:
         contacts = contact_pairs(centers, radii, tolerance=JOIN_GAP)
     contacts = _check_pairs(contacts, centers.shape[0])
@@ -305,7 +300,8 @@ def paint_disks(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
     return image, mask, contacts
 
 
-def _normalize(values, normalize, *, over=None, name="force"):
+def normalized(values: np.ndarray, normalize: str, *, over: np.ndarray | None = None,
+               name: str = "force") -> tuple[np.ndarray, float]:
     """``(values / mean, mean)`` for ``normalize="mean"`` (the mean over the entries selected
     by the boolean array ``over``, default all; all zeros and 0 if that mean is 0), or
     ``(copy, 1.0)`` for ``"none"``. The one normalization rule of simulations and photos.
@@ -382,13 +378,13 @@ def force_image(positions: ArrayLike, radii: ArrayLike, force: ArrayLike, *,
     >>> fi.image.shape, fi.normalization, fi.values.tolist()
     ((12, 22), 2.0, [0.5, 1.5])
     """
-    positions, radii, force = _validate_disks(positions, radii, force)
+    positions, radii, force = as_disks(positions, radii, force)
     if not (isinstance(resolution, (int, float, np.number)) and math.isfinite(resolution)
             and resolution > 0):
         raise InputError(f"resolution must be a finite number > 0 [pixels per d_ave], "
                          f"got {resolution!r}")
     resolution = float(resolution)
-    values, norm = _normalize(force, normalize)
+    values, norm = normalized(force, normalize)
     if period is not None:
         if bounds is not None:
             raise InputError("give bounds= or period= (a periodic cell is the image), not both")
@@ -472,8 +468,8 @@ def periodic_contact_pairs(positions: ArrayLike, radii: ArrayLike,
     """
     from scipy.spatial import cKDTree
 
-    positions = _as_float_array("positions", positions, "(N, 2)", 2, 2)
-    radii = _as_float_array("radii", radii, "(N,)", 1)
+    positions = as_float_array("positions", positions, "(N, 2)", 2, 2)
+    radii = as_float_array("radii", radii, "(N,)", 1)
     x0, x1, y0, y1 = _check_period(period)
     if positions.shape[0] < 2:
         return np.zeros((0, 2), dtype=np.int64)
@@ -652,8 +648,8 @@ def snapshot_image(snapshot: Snapshot, *, resolution: float = DEFAULT_RESOLUTION
     if not include_walls:
         return force_image(positions, radii, force, resolution=resolution,
                            normalize=normalize, max_pixels=max_pixels)
-    positions, radii, force = _validate_disks(positions, radii, force)
-    values, norm = _normalize(force, normalize)
+    positions, radii, force = as_disks(positions, radii, force)
+    values, norm = normalized(force, normalize)
     wpos, wrad = wall_disks(snapshot.wall_positions)
     if wall_value is None:
         wall_value = float(values.max()) if values.size else 0.0

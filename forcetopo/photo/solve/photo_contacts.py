@@ -111,7 +111,7 @@ class EvidenceMap:
                  patch: float | Sequence[float] = defaults.CONTACT_PATCHES,
                  smooth: float = defaults.SMOOTH,
                  contrast: float = defaults.LOAD_CONTRAST):
-        from .._validation import image_2d
+        from ..._validation import image_2d
         from ..gradient import gradient_squared
 
         image = image_2d("intensity", intensity)

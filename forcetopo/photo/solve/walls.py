@@ -338,7 +338,7 @@ def find_walls(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
     list of Wall
         Sorted by the direction of their outward normals.
     """
-    from .._validation import image_2d
+    from ..._validation import image_2d
     from .photo_contacts import EvidenceMap
 
     image = image_2d("intensity", intensity)

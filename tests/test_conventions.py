@@ -72,9 +72,9 @@ def test_every_writer_goes_through_the_atomic_module():
 
 
 def test_every_reader_checks_the_format_version_in_one_place():
-    """forcetopo/io/_format.py alone compares a file's ``format_version``."""
+    """forcetopo/io/format_check.py alone compares a file's ``format_version``."""
     pattern = re.compile(r"format_version.*(split\(|\.get\(|==|!=)")
-    found = [line for line in _lines_matching(pattern, skip={"_format.py"})
+    found = [line for line in _lines_matching(pattern, skip={"format_check.py"})
              if "check_format(" not in line]
     assert found == []
 

@@ -1,4 +1,4 @@
-"""One format check for every forcetopo file (forcetopo.io._format): its own format name at its
+"""One format check for every forcetopo file (forcetopo.io.format_check): its own format name at its
 own major version and any minor version is read; another name, another major version or an
 unreadable version is refused with FormatVersionError naming the file and what is read."""
 
@@ -13,7 +13,7 @@ from forcetopo.ensemble.summary import read_summary, write_summary
 from forcetopo.ensemble.task import MEASURES_FORMAT, read_realization_measures
 from forcetopo.errors import FormatError, FormatVersionError
 from forcetopo.io import create_run_file, read_run
-from forcetopo.io._format import check_format, open_hdf5_checked, parse_version
+from forcetopo.io.format_check import check_format, open_hdf5_checked, parse_version
 
 from test_ensemble_summary import reduction  # noqa: F401 - fixture
 

@@ -317,8 +317,7 @@ def _draw(ensemble: Path, where: Path) -> tuple[dict[str, Path], dict[str, str]]
     """Draw the demo figures from ``ensemble`` as PNGs into ``where``."""
     import importlib
 
-    from ..figures._style import save_figure
-    from ..figures.sources import MissingData, load_sources
+    from ..figures import MissingData, load_sources, save_figure
 
     drawn: dict[str, Path] = {}
     skipped: dict[str, str] = {}

@@ -84,7 +84,7 @@ def measures_problem(path: str | Path, read, *, format_name: str | None = None,
     FormatVersionError
         A measures file of a newer major format version (refused, not redone).
     """
-    from ..io._integrity import verify_hdf5
+    from ..io.integrity import verify_hdf5
 
     try:
         read(path)

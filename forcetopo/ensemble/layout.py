@@ -55,6 +55,7 @@ __all__ = [
     "RHO_C_CSV",
     "REPRODUCTION_JSON",
     "CONVERGENCE_JSON",
+    "CLAIMS_JSON",
     "run_files",
     "first_run_file",
     "summary_dirs",
@@ -87,6 +88,8 @@ RHO_C_CSV = "rho_c.csv"
 REPRODUCTION_JSON = "reproduction.json"
 #: A convergence study's reduced numbers.
 CONVERGENCE_JSON = "convergence.json"
+#: The claims evaluated on a reproduction (:mod:`forcetopo.reproduce.claims_json`).
+CLAIMS_JSON = "claims.json"
 
 #: Parameters of an ensemble that are not SimulationConfig fields -> their command-line flag.
 _FLAGS = {
@@ -336,7 +339,7 @@ def write_json_atomically(path: Path, data: Mapping[str, Any]) -> None:
 
 
 def _check_format(data: Mapping[str, Any], path: Path, name: str) -> None:
-    from ..io._format import check_format
+    from ..io.format_check import check_format
 
     check_format(path, data.get("format"), data.get("format_version"), format_name=name,
                  version=MANIFEST_VERSION, what=f"{name} file")

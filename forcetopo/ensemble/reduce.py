@@ -190,7 +190,10 @@ def ensemble_statistics(stack: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.n
     return mean, std, count
 
 
-def _safe(fn, *args, note_key: str, notes: dict[str, str], **kwargs) -> float:
+def safe_value(fn: Any, *args: Any, note_key: str, notes: dict[str, str],
+               **kwargs: Any) -> float:
+    """``float(fn(*args, **kwargs))``, or NaN with the error recorded in ``notes[note_key]``
+    when it raises a ValueError or ArithmeticError (RuntimeWarnings silenced)."""
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
@@ -203,7 +206,7 @@ def _safe(fn, *args, note_key: str, notes: dict[str, str], **kwargs) -> float:
     return value
 
 
-def _per_rho(fn, thresholds: np.ndarray, curves: np.ndarray) -> np.ndarray:
+def per_rho(fn, thresholds: np.ndarray, curves: np.ndarray) -> np.ndarray:
     """``fn(thresholds, curve)`` for each ρ row with no missing value (NaN otherwise)."""
     out = np.full(curves.shape[0], np.nan)
     for p, curve in enumerate(curves):
@@ -258,14 +261,14 @@ def reduce_ensemble(
                       f"{DEFAULT_BANDWIDTH_FRACTION:g} of the rho range",
     }
     span_fraction = mean["spans"]
-    perc = _per_rho(percolation_threshold, thresholds, span_fraction)
-    fm = _per_rho(maximizing_threshold, thresholds, mean["b0"])
+    perc = per_rho(percolation_threshold, thresholds, span_fraction)
+    fm = per_rho(maximizing_threshold, thresholds, mean["b0"])
     b0_at_fm = np.array([np.interp(f, thresholds, row) if np.isfinite(f) else np.nan
                          for f, row in zip(fm, mean["b0"])])
 
     def rho_c(curve: np.ndarray, name: str) -> float:
         ok = np.isfinite(curve)
-        return _safe(inflection_point, grid[ok], curve[ok], note_key=name, notes=notes)
+        return safe_value(inflection_point, grid[ok], curve[ok], note_key=name, notes=notes)
 
     return EnsembleReduction(
         rho_target=grid, thresholds=thresholds,

@@ -14,7 +14,7 @@
 (``x`` is the threshold or the bin centre; empty for scalars), then rows for the derived
 curves and the three ρ_c values. Both files are written under a temporary name and renamed.
 Since 1.1 every dataset of ``summary.h5`` carries a Fletcher-32 checksum
-(:mod:`forcetopo.io._integrity`): a damaged file fails to read with ``FormatError``.
+(:mod:`forcetopo.io.integrity`): a damaged file fails to read with ``FormatError``.
 
 ``write_summary(..., compact=True)`` (used by ``forcetopo.reproduce.export``) writes the same
 layout with float32 means, standard deviations and derived curves, small unsigned-integer
@@ -174,7 +174,7 @@ def write_summary(
 
     from .. import __version__
     from .._atomic import write_text_atomically
-    from ..io._integrity import create_dataset, write_hdf5
+    from ..io.integrity import create_dataset, write_hdf5
 
     path = Path(path)
     failed = dict(sorted((failed or {}).items()))
@@ -265,7 +265,7 @@ def read_summary(path: str | Path) -> EnsembleSummary:
         path = path / SUMMARY_H5
     if not path.exists():
         raise InputError(f"summary file {str(path)!r} not found; run forcetopo ensemble first")
-    from ..io._integrity import reading
+    from ..io.integrity import reading
 
     with open_checked(path, format_name=SUMMARY_FORMAT, version=SUMMARY_VERSION,
                       what="forcetopo ensemble summary") as f, reading(path):

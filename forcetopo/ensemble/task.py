@@ -37,7 +37,7 @@ import numpy as np
 from .._signals import watching
 from .. import defaults
 from ..errors import ForcetopoError, InputError, SimulationError
-from ..io._integrity import DamagedFileError
+from ..io.integrity import DamagedFileError
 from ._h5 import open_checked, text
 from .damage import drop_good, keep_good, measures_problem, repair_run_file
 from .heartbeat import Beating, Superseded
@@ -440,7 +440,7 @@ def _write_measures(task: RealizationTask, stacks: dict[str, np.ndarray], target
     """Write the measures file: checksummed, built in memory, written in one atomic step."""
     from .. import __version__
     from .._atomic import remove_stale_temp_files
-    from ..io._integrity import create_dataset, write_hdf5
+    from ..io.integrity import create_dataset, write_hdf5
 
     path = Path(task.measures_path)
     remove_stale_temp_files(path)
@@ -488,7 +488,7 @@ def read_realization_measures(path: str | Path) -> RealizationMeasures:
     FormatError, FormatVersionError
         Not such a file, or a newer major format version.
     """
-    from ..io._integrity import STRINGS_ATTRIBUTE, reading
+    from ..io.integrity import STRINGS_ATTRIBUTE, reading
 
     path = Path(path)
     with open_checked(path, format_name=MEASURES_FORMAT, version=MEASURES_VERSION,

@@ -8,11 +8,12 @@ matplotlib; the figure modules import it when called.
 
 from __future__ import annotations
 
+from ._style import save_figure
 from .draw import FIGURES, DrawResult, draw_figures
 from .sources import EnsembleEntry, FigureSources, MissingData, load_sources, nearest_snapshot
 
 __all__ = ["EnsembleEntry", "FigureSources", "MissingData", "load_sources", "nearest_snapshot",
-           "FIGURES", "DrawResult", "draw_figures", "figure_1", "figure_2", "figure_3",
+           "FIGURES", "DrawResult", "draw_figures", "save_figure", "figure_1", "figure_2", "figure_3",
            "figure_4", "figure_5", "figure_6", "figure_rho_c", "figure_pd_diagrams",
            "figure_pd_complexes", "figure_pd_rate", "figure_pd_total"]
 

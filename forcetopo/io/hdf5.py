@@ -12,7 +12,7 @@ Windows). A crash or ``SIGKILL`` at any moment leaves either the old or the new 
 corrupt one; at worst a stale ``.NAME.tmp-PID-RANDOM`` file remains next to it. Space freed by
 a replaced checkpoint is reused (HDF5 persistent free-space tracking), so the file does not
 grow with checkpoints. A full disk is one :class:`OSError` naming the file (HDF5 writes only to
-memory, :mod:`._integrity`).
+memory, :mod:`.integrity`).
 
 Checksums (since 1.3): every dataset carries a Fletcher-32 checksum (scalars are stored in
 their checksummed object header); a damaged file fails to read with
@@ -33,9 +33,9 @@ import numpy as np
 
 from .._atomic import remove_stale_temp_files
 from ..errors import FormatError, InputError
-from ._format import open_hdf5_checked
-from ._integrity import reseal
-from ._integrity import (STRINGS_ATTRIBUTE, create_dataset, edit_hdf5, file_image, memory_file, reading,
+from .format_check import open_hdf5_checked
+from .integrity import reseal
+from .integrity import (STRINGS_ATTRIBUTE, create_dataset, edit_hdf5, file_image, memory_file, reading,
                          verify_hdf5, write_hdf5)
 from .snapshot import Snapshot
 
@@ -322,7 +322,7 @@ class RunFileWriter:
 
 
 @contextmanager
-def _open(path: str | Path) -> Iterator[Any]:
+def open_run(path: str | Path) -> Iterator[Any]:
     """Open a run file for reading, checking its format name and version."""
     path = str(path)
     if not os.path.exists(path):
@@ -355,7 +355,8 @@ def _root_attrs(f, path: str) -> tuple[dict[str, Any], dict[str, Any]]:
     return config, attrs
 
 
-def _snapshot_names(f) -> list[str]:
+def snapshot_names(f: Any) -> list[str]:
+    """The snapshot group names of an open run file, in order (``s00000``, ``s00001``, ...)."""
     return sorted(f["snapshots"].keys())
 
 
@@ -387,21 +388,21 @@ def _read_snapshot_group(group, path: str) -> Snapshot:
 
 def read_run_attrs(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
     """The ``config`` dict and the other root attributes of a run file, without snapshots."""
-    with _open(path) as f:
+    with open_run(path) as f:
         return _root_attrs(f, str(path))
 
 
 def snapshot_count(path: str | Path) -> int:
     """Number of snapshots in a run file."""
-    with _open(path) as f:
+    with open_run(path) as f:
         return len(f["snapshots"])
 
 
 def snapshot_table(path: str | Path) -> list[dict[str, Any]]:
     """The attributes (``rho``, ``step``, ``time``, ...) of every snapshot, without the data."""
-    with _open(path) as f:
+    with open_run(path) as f:
         snaps = f["snapshots"]
-        return [{k: _decode(v) for k, v in snaps[n].attrs.items()} for n in _snapshot_names(f)]
+        return [{k: _decode(v) for k, v in snaps[n].attrs.items()} for n in snapshot_names(f)]
 
 
 def read_snapshot(path: str | Path, index: int = -1) -> Snapshot:
@@ -414,8 +415,8 @@ def read_snapshot(path: str | Path, index: int = -1) -> Snapshot:
     FormatError, FormatVersionError
         If the file is not a readable forcetopo run file of format 1.x.
     """
-    with _open(path) as f:
-        names = _snapshot_names(f)
+    with open_run(path) as f:
+        names = snapshot_names(f)
         if not -len(names) <= index < len(names):
             raise InputError(
                 f"{str(path)!r} holds {len(names)} snapshots; index {index} is out of range"
@@ -425,8 +426,8 @@ def read_snapshot(path: str | Path, index: int = -1) -> Snapshot:
 
 def iter_snapshots(path: str | Path) -> Iterator[Snapshot]:
     """Yield the snapshots of a run file one at a time (the file stays open meanwhile)."""
-    with _open(path) as f:
-        for name in _snapshot_names(f):
+    with open_run(path) as f:
+        for name in snapshot_names(f):
             yield _read_snapshot_group(f["snapshots"][name], str(path))
 
 
@@ -438,9 +439,9 @@ def read_run(path: str | Path) -> RunData:
     >>> run = read_run("run.h5")  # doctest: +SKIP
     >>> run.config["n"], len(run.snapshots), run.snapshots[-1].rho  # doctest: +SKIP
     """
-    with _open(path) as f:
+    with open_run(path) as f:
         config, attrs = _root_attrs(f, str(path))
-        snaps = [_read_snapshot_group(f["snapshots"][n], str(path)) for n in _snapshot_names(f)]
+        snaps = [_read_snapshot_group(f["snapshots"][n], str(path)) for n in snapshot_names(f)]
     return RunData(str(path), config, attrs, snaps)
 
 
@@ -448,7 +449,7 @@ def read_provenance(path: str | Path) -> dict[str, Any] | None:
     """The ``provenance`` record of an imported run file (format 1.2: source format, files,
     units, scaling, averaging; ``docs/file-format.md``), or None for a file without one
     (written by ``forcetopo simulate``, or before 1.2)."""
-    with _open(path) as f:
+    with open_run(path) as f:
         text = _decode(f.attrs.get("provenance"))
     if text is None:
         return None
@@ -469,14 +470,14 @@ def verify_run_file(path: str | Path) -> None:
     FormatError, FormatVersionError
         Not a readable forcetopo run file of format 1.x, or damaged (naming the object).
     """
-    with _open(path):
+    with open_run(path):
         pass
     verify_hdf5(path)
 
 
 def read_checkpoint(path: str | Path) -> Checkpoint | None:
     """The checkpoint of a run file, or None if it has none."""
-    with _open(path) as f:
+    with open_run(path) as f:
         if "checkpoint" not in f:
             return None
         g = f["checkpoint"]

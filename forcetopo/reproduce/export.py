@@ -50,7 +50,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from .._atomic import atomic_path, write_text_atomically
-from ..ensemble.layout import (EXPORTED_RUN_NAME, MANIFEST_NAME, MEASURES_GLOB,
+from ..ensemble.layout import (CLAIMS_JSON, EXPORTED_RUN_NAME, MANIFEST_NAME, MEASURES_GLOB,
                                 REPRODUCTION_JSON, RHO_C_CSV, SUMMARY_H5, SWEEP_NAME,
                                 EnsembleLayout, ensemble_dirs)
 from ..errors import InputError
@@ -192,14 +192,14 @@ def export_snapshots(run_file: str | Path, dest: str | Path, *,
     rhos : sequence of float
         Packing fractions; the nearest packing-fraction snapshot of each is kept (once).
     """
-    from ..io._integrity import write_hdf5
-    from ..io.hdf5 import SNAPSHOT_DATASETS, _open, _snapshot_names
+    from ..io.integrity import write_hdf5
+    from ..io.hdf5 import SNAPSHOT_DATASETS, open_run, snapshot_names
 
     run_file, dest = Path(run_file), Path(dest)
     dest.parent.mkdir(parents=True, exist_ok=True)
 
-    with _open(run_file) as src:  # written in memory, put on disk in one write
-        names = _snapshot_names(src)
+    with open_run(run_file) as src:  # written in memory, put on disk in one write
+        names = snapshot_names(src)
         if not names:
             raise InputError(f"{str(run_file)!r} holds no snapshots to export")
         snaps = src["snapshots"]
@@ -429,7 +429,7 @@ def export_reproduction(run_dir: str | Path, data_dir: str | Path, *, budget=Non
                                      json.dumps(_strict(info), indent=1) + "\n"))
     say("claims")
     result.claims = evaluate_claims([data_dir])
-    result.files.append(write_claims_json(result.claims, data_dir / "claims.json",
+    result.files.append(write_claims_json(result.claims, data_dir / CLAIMS_JSON,
                                           source=data_dir.name))
     return result
 

@@ -138,11 +138,11 @@ class RhoCRow:
 
 def _inflection(grid: np.ndarray, curve: np.ndarray) -> float:
     """ρ_c of one curve exactly as the reduction finds it (NaN where none)."""
-    from ..ensemble.reduce import _safe
+    from ..ensemble.reduce import safe_value
     from ..measures import inflection_point
 
     ok = np.isfinite(curve)
-    return _safe(inflection_point, grid[ok], curve[ok], note_key="rho_c", notes={})
+    return safe_value(inflection_point, grid[ok], curve[ok], note_key="rho_c", notes={})
 
 
 def rho_c_of_stacks(grid: np.ndarray, thresholds: np.ndarray, b0: np.ndarray,
@@ -168,12 +168,12 @@ def rho_c_of_stacks(grid: np.ndarray, thresholds: np.ndarray, b0: np.ndarray,
     (float, float)
         ρ_c of ``B0(ρ; F̄m(ρ))`` and of ``Z(ρ)`` (NaN when not found) [packing fraction].
     """
-    from ..ensemble.reduce import _per_rho, ensemble_statistics
+    from ..ensemble.reduce import per_rho, ensemble_statistics
     from ..measures import maximizing_threshold
 
     mean_b0 = ensemble_statistics(b0)[0]
     mean_z = ensemble_statistics(z)[0]
-    fm = _per_rho(maximizing_threshold, thresholds, mean_b0)
+    fm = per_rho(maximizing_threshold, thresholds, mean_b0)
     b0_at_fm = np.array([np.interp(f, thresholds, row) if np.isfinite(f) else np.nan
                          for f, row in zip(fm, mean_b0)])
     return _inflection(grid, b0_at_fm), _inflection(grid, mean_z)

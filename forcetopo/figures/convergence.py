@@ -87,13 +87,12 @@ def convergence_figure(doc: Mapping[str, Any], axis: str):
     return fig
 
 
-def draw_convergence(data_dir: str | Path, figures_dir: str | Path) -> list[Path]:
-    """Draw ``convergence-vc`` and ``convergence-n`` from ``data_dir/convergence.json`` into
-    ``figures_dir`` (PNG and PDF); the files written."""
-    from ..reproduce.convergence_file import read_convergence
+def draw_convergence(doc: Mapping[str, Any], figures_dir: str | Path) -> list[Path]:
+    """Draw ``convergence-vc`` and ``convergence-n`` from an exported ``convergence.json``
+    (``doc``, as :func:`forcetopo.reproduce.read_convergence` reads it) into ``figures_dir``
+    (PNG and PDF); the files written."""
     from ._style import save_figure
 
-    doc = read_convergence(data_dir)
     files: list[Path] = []
     for axis, stem in STEMS.items():
         fig = convergence_figure(doc, axis)

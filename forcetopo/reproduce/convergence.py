@@ -621,12 +621,13 @@ def reproduce_convergence(budget: ConvergenceBudget, out: str | Path, *,
         outcome.exported = export_convergence(analysis, out, data_dir, command=command,
                                               wall_seconds=ens)
         outcome.export_bytes = sum(p.stat().st_size for p in outcome.exported)
-        outcome.convergence = convergence_table(read_convergence(data_dir)).splitlines()
+        doc = read_convergence(data_dir)
+        outcome.convergence = convergence_table(doc).splitlines()
         if figures:
             from ..figures.convergence import draw_convergence
 
             say(f"figures (from {data_dir}) -> {figures_dir}")
-            outcome.figures = draw_convergence(data_dir, figures_dir)
+            outcome.figures = draw_convergence(doc, figures_dir)
         outcome.wall_seconds = time.perf_counter() - t0
         return outcome
 

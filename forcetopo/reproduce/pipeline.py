@@ -339,12 +339,13 @@ def redraw(data_dir: str | Path, *, figures_out: str | Path | None = None,
     if (data_dir / CONVERGENCE_JSON).exists():  # a convergence study's export
         from .convergence_file import convergence_table, read_convergence
 
-        outcome.convergence = convergence_table(read_convergence(data_dir)).splitlines()
+        doc = read_convergence(data_dir)
+        outcome.convergence = convergence_table(doc).splitlines()
         if figures:
             from ..figures.convergence import draw_convergence
 
             say(f"convergence figures (from {data_dir}) -> {figures_out}")
-            outcome.figures = draw_convergence(data_dir, Path(figures_out))
+            outcome.figures = draw_convergence(doc, Path(figures_out))
         outcome.wall_seconds = time.perf_counter() - t0
         return outcome
     say(f"claims from {data_dir}")

@@ -22,6 +22,7 @@ __version__ = "0.1.0"
 
 from . import errors  # noqa: E402
 from ._lazy import lazy_names  # noqa: E402
+from .importers.formats import IMPORT_FORMATS  # noqa: E402
 from .errors import (  # noqa: E402
     ForcetopoError,
     FormatError,
@@ -216,9 +217,7 @@ _LAZY = {
     "fit_report": "forcetopo.photo.solve.report",
     "SolveWarning": "forcetopo.photo.solve.report",
     # other simulators' output as run files
-    "import_lammps": "forcetopo.importers",
-    "import_mercurydpm": "forcetopo.importers",
-    "import_table": "forcetopo.importers",
+    **{fmt.function: "forcetopo.importers" for fmt in IMPORT_FORMATS},
     "ImportOptions": "forcetopo.importers",
     "ImportResult": "forcetopo.importers",
     "read_lammps_script": "forcetopo.importers",

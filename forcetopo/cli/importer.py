@@ -14,8 +14,9 @@ import os
 import sys
 
 from .. import defaults
+from ..importers.formats import IMPORT_FORMATS, import_format
 
-FORMATS = ("lammps", "mercurydpm", "table")
+FORMATS = tuple(fmt.name for fmt in IMPORT_FORMATS)
 
 
 def _common(parents):
@@ -90,35 +91,15 @@ def add_parser(subparsers, parents=()):
     )
     sub = p.add_subparsers(dest="format", metavar="FORMAT")
     common = _common(parents)
-    lam = sub.add_parser("lammps", parents=[common],
-                         help="LAMMPS or LIGGGHTS dump custom (atoms) + dump local (contacts)")
-    lam.add_argument("--atoms", nargs="+", required=True, metavar="DUMP",
-                     help="dump custom file(s) with id type x y radius [vx vy omegaz z]; "
-                          "several files are read in the order given (gzip'd is fine)")
-    lam.add_argument("--contacts", nargs="+", required=True, metavar="DUMP",
-                     help="dump local file(s) of the same timesteps")
-    lam.add_argument("--columns", default=None, metavar="ROLE=COL,...",
-                     help="contact columns by role: id1, id2, fn (signed normal force) or "
-                          "fnx,fny[,fnz] (normal-force vector on id1), ft or ftx,fty[,ftz]; "
-                          "default: from --lammps-log, else the names of docs/import.md")
-    lam.add_argument("--lammps-log", default=None, metavar="LOG|INPUT",
-                     help="the run's LAMMPS log (log.lammps) or input script: the contact "
-                          "columns from its compute lines (property/local, pair/local, "
-                          "LIGGGHTS pair/gran/local) and flat walls from its fix wall/gran "
-                          "lines (their wall contacts from f_ID[1..4] with 'contacts')")
-    lam.add_argument("--walls", default=None, metavar="SPEC",
-                     help="flat walls in fix wall/gran syntax, '[ID] xplane LO HI, [ID] "
-                          "yplane LO HI' (NULL: no wall); with ID the atoms dump's "
-                          "f_ID[1..4] columns are that fix's wall contacts")
-    mer = sub.add_parser("mercurydpm", parents=[common], help="MercuryDPM .data + .fstat")
-    mer.add_argument("--data", required=True, metavar="NAME.data")
-    mer.add_argument("--fstat", required=True, metavar="NAME.fstat")
-    tab = sub.add_parser("table", parents=[common],
-                         help="particles.csv (id,x,y,r[,vx,vy,omega][,frame]) + contacts.csv "
-                              "(i,j,fn[,ft][,frame]; j < 0 a wall)")
-    tab.add_argument("--particles", required=True, metavar="CSV")
-    tab.add_argument("--contacts", required=True, metavar="CSV")
-    for cmd in (lam, mer, tab):
+    for fmt in IMPORT_FORMATS:
+        cmd = sub.add_parser(fmt.name, parents=[common], help=fmt.help)
+        for flag in fmt.inputs:
+            cmd.add_argument(flag.flag, required=True, metavar=flag.metavar,
+                             **({"nargs": "+"} if flag.many else {}),
+                             **({"help": flag.help} if flag.help else {}))
+        for flag in fmt.options:
+            cmd.add_argument(flag.flag, default=None, metavar=flag.metavar,
+                             **({"help": flag.help} if flag.help else {}))
         cmd.set_defaults(parser=cmd)
     return p
 
@@ -228,29 +209,22 @@ def run(args) -> int:
     """Import; print what was written and any warning; return 0."""
     from .._progress import Counter
     from ..errors import InputError
-    from ..importers import import_lammps, import_mercurydpm, import_table, parse_columns
 
     if not getattr(args, "format", None):
-        raise InputError("forcetopo import: give a format: lammps, mercurydpm or table; see "
-                         "forcetopo import --help")
+        raise InputError(f"forcetopo import: give a format: {', '.join(FORMATS[:-1])} or "
+                         f"{FORMATS[-1]}; see forcetopo import --help")
+    fmt = import_format(args.format)
     options = options_from_args(args)
     out_dir = os.path.dirname(os.path.abspath(args.out))
     if not os.path.isdir(out_dir):
         raise InputError(f"--out {args.out}: directory {out_dir} does not exist; create it")
     command = "forcetopo " + " ".join(sys.argv[1:]) if sys.argv else None
+    inputs = [getattr(args, flag.dest) for flag in fmt.inputs]
+    keywords = fmt.keywords(args)
     progress = Counter("import", "frames", enabled=False if args.quiet else None)
     try:
-        if args.format == "lammps":
-            result = import_lammps(args.atoms, args.contacts, args.out, options=options,
-                                   columns=parse_columns(args.columns), command=command,
-                                   progress=progress, script=args.lammps_log,
-                                   walls=args.walls)
-        elif args.format == "mercurydpm":
-            result = import_mercurydpm(args.data, args.fstat, args.out, options=options,
-                                       command=command, progress=progress)
-        else:
-            result = import_table(args.particles, args.contacts, args.out, options=options,
-                                  command=command, progress=progress)
+        result = fmt.load()(*inputs, args.out, options=options, command=command,
+                            progress=progress, **keywords)
     finally:
         progress.close()
     for message in result.warnings:

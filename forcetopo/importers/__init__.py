@@ -10,27 +10,27 @@ Readers, one module per format, each yielding frames in the source's units:
 :mod:`.frames` turns the frames into snapshots (walls, box, ρ, units, exposure averaging) and
 streams them into an ordinary run file whose ``provenance`` records where it came from; every
 forcetopo command reads it like a simulated run. See ``docs/import.md``.
+
+The formats and their importers are registered once, in :mod:`.formats`. Names are resolved
+lazily: importing this package (as the command line does to build its parser) loads neither
+NumPy nor h5py.
 """
 
-from .frames import (BOX_RULES, ImportOptions, ImportResult, RawFrame, frame_selection,
-                     write_import)
-from .lammps import CONTACT_PRESETS, import_lammps, parse_columns
-from .lammps_log import parse_walls, read_lammps_script
-from .mercurydpm import import_mercurydpm
-from .table import import_table
+from .._lazy import lazy_names
+from .formats import IMPORT_FORMATS
 
-__all__ = [
-    "BOX_RULES",
-    "CONTACT_PRESETS",
-    "ImportOptions",
-    "ImportResult",
-    "RawFrame",
-    "frame_selection",
-    "import_lammps",
-    "import_mercurydpm",
-    "import_table",
-    "parse_columns",
-    "parse_walls",
-    "read_lammps_script",
-    "write_import",
-]
+#: Defining module -> its public names (the importers come from the registry of formats).
+_MODULES = {
+    "frames": ("BOX_RULES", "ImportOptions", "ImportResult", "RawFrame", "frame_selection",
+               "write_import"),
+    "lammps": ("CONTACT_PRESETS", "parse_columns"),
+    "lammps_log": ("parse_walls", "read_lammps_script"),
+}
+
+#: Public name -> defining module.
+_LAZY = {**{name: f"{__name__}.{module}" for module, names in _MODULES.items() for name in names},
+         **{fmt.function: fmt.module for fmt in IMPORT_FORMATS}}
+
+__all__ = sorted(_LAZY)
+
+__getattr__, __dir__ = lazy_names(__name__, _LAZY, globals())

@@ -13,6 +13,8 @@ import pytest
 from forcetopo.figures.sources import EnsembleEntry, FigureSources
 from forcetopo.reproduce import claim_rows as R
 from forcetopo.reproduce import claims as C
+from forcetopo.reproduce import claims_markdown as CM
+from forcetopo.cli import claims as claims_cli
 from forcetopo.reproduce import rho_definition as D
 from forcetopo.reproduce import verdicts as V
 
@@ -343,7 +345,7 @@ def test_a_rho_position_verdict_names_its_dependence_on_the_definition():
     assert c.depends_on_rho_definition is True
     expected = max(abs(D.shifted_rho(0.80, geometry(1000), s) - 0.80) for s in D.RHO_SHIFTS)
     assert c.rho_systematic == pytest.approx(expected, rel=1e-6)
-    cell = C._verdict_cell(c)
+    cell = CM._verdict_cell(c)
     assert cell.startswith("**agree**; depends on the ρ definition (") and "½ d_w out" in cell
     # the rows that compare systems at equal ρ carry no ρ systematic
     other = row(sweep_sources([0.825, 0.82, 0.815, 0.81, 0.80]), "static_more_clusters")
@@ -353,7 +355,7 @@ def test_a_rho_position_verdict_names_its_dependence_on_the_definition():
 def test_a_verdict_on_its_boundary_is_knife_edge():
     # μ = 0 at 0.835: 0.005 above the range, exactly 2 floored errors (0.0025)
     c = row(sweep_sources([0.835, 0.82, 0.815, 0.81, 0.80]), "rho_c_b0_mu_range")
-    assert c.knife_edge and "(knife-edge)" in C._verdict_cell(c)
+    assert c.knife_edge and "(knife-edge)" in CM._verdict_cell(c)
     c = row(sweep_sources([0.82, 0.815, 0.81, 0.805, 0.80]), "rho_c_b0_mu_range")
     assert c.verdict == "agree" and not c.knife_edge
 
@@ -403,7 +405,7 @@ def test_committed_data_regenerate_the_table_byte_for_byte(capsys):
     docs/reproduction.md exactly."""
     text = (ROOT / "docs" / "reproduction.md").read_text(encoding="utf-8")
     start, end = text.index(C.MARK_START) + len(C.MARK_START) + 1, text.index(C.MARK_END)
-    assert C.main([str(MACHINE)]) == 0
+    assert claims_cli.main([str(MACHINE)]) == 0
     assert capsys.readouterr().out == text[start:end]
 
 

@@ -12,6 +12,7 @@ import pytest
 from forcetopo.errors import InputError
 from forcetopo.figures.sources import EnsembleEntry, FigureSources
 from forcetopo.reproduce import claims as C
+from forcetopo.cli import claims as claims_cli
 
 NAN = math.nan
 
@@ -250,10 +251,10 @@ def test_claims_on_the_tiny_reproduction(tiny_reproduction, tmp_path):
 
 
 def test_claims_module_main(tiny_reproduction, tmp_path, capsys):
-    assert C.main([str(tiny_reproduction), "--json", str(tmp_path / "c.json")]) == 0
+    assert claims_cli.main([str(tiny_reproduction), "--json", str(tmp_path / "c.json")]) == 0
     out = capsys.readouterr().out
     assert out.startswith("| # | the paper |") and (tmp_path / "c.json").exists()
-    assert C.main([str(tmp_path / "nothing")]) == 2
+    assert claims_cli.main([str(tmp_path / "nothing")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("Error: ") and err.count("\n") == 1
 

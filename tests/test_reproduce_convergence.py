@@ -269,18 +269,18 @@ def test_tiny_study_rerun_and_redraw(tiny_study, tmp_path, monkeypatch, capsys):
 
 
 def test_tiny_study_fills_the_claims_column(tiny_study, tiny_reproduction, tmp_path, capsys):
-    from forcetopo.reproduce import claims as C
+    from forcetopo.cli import claims as claims_cli
 
     root, _, _ = tiny_study
     md = tmp_path / "doc.md"
     md.write_text("<!-- convergence -->\nSTALE-SECTION\n<!-- /convergence -->\n\n"
                   "<!-- claims -->\nSTALE-SECTION\n<!-- /claims -->\n")
-    assert C.main([str(tiny_reproduction), "--fill", str(md)]) == 0  # no study: not run
+    assert claims_cli.main([str(tiny_reproduction), "--fill", str(md)]) == 0  # no study: not run
     text = md.read_text()
     assert "| at the paper's parameters |" in text and "Results pending" in text
     rows = [line for line in text.splitlines() if line.startswith("| ") and "**" in line]
     assert rows and all(line.endswith("| not run |") for line in rows)
-    assert C.main([str(tiny_reproduction), "--fill", str(md), "--convergence",
+    assert claims_cli.main([str(tiny_reproduction), "--fill", str(md), "--convergence",
                    str(root / "data")]) == 0
     text = md.read_text()
     assert "STALE-SECTION" not in text and "Results pending" not in text

@@ -50,6 +50,7 @@ import numpy as np
 from .._atomic import write_text_atomically
 from ..ensemble.layout import CONVERGENCE_JSON, REPRODUCTION_JSON
 from ..errors import InputError
+from .claims_json import jsonable
 from .convergence_file import JAMMING_POINT, PEAK_RHO, _pm, read_convergence
 from .verdicts import (AGREE, DISAGREE, NOT_YET, SIGNIFICANCE, fraction_verdict,
                        peak_position)
@@ -148,7 +149,7 @@ class AdditivityResult:
     finite: int = 0
 
     def to_dict(self) -> dict[str, Any]:
-        return _strict({"format": ADDITIVITY_FORMAT, "format_version": ADDITIVITY_VERSION,
+        return jsonable({"format": ADDITIVITY_FORMAT, "format_version": ADDITIVITY_VERSION,
                         "comparable": not self.refused, "refused": self.refused,
                         "verdict": self.verdict, "walls": self.walls, "target": self.target,
                         "paper_point": self.paper_point, "beyond_2": self.beyond,
@@ -159,16 +160,6 @@ class AdditivityResult:
                                  "overall": f"fraction beyond {SIGNIFICANCE:g} <= "
                                  f"{AGREE_AT_MOST:g}: agree, > {DISAGREE_ABOVE:g}: disagree"},
                         "rows": [asdict(r) for r in self.rows]})
-
-
-def _strict(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _strict(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_strict(v) for v in value]
-    if isinstance(value, (float, np.floating)):
-        return float(value) if math.isfinite(value) else None
-    return value
 
 
 def _f(x: Any) -> float:

@@ -34,27 +34,29 @@ Verdicts
     the boundary that would change it is marked knife-edge. The rules of each claim are in
     its evaluator's docstring and in ``docs/reproduction.md``.
 
-Run ``python -m forcetopo.reproduce.claims DIR`` to print the table (``--fill FILE.md``
-replaces the section between ``<!-- claims -->`` and ``<!-- /claims -->`` in FILE.md).
+The statistics of the curve readings are in :mod:`.claim_statistics`, ``claims.json`` in
+:mod:`.claims_json`, the markdown table and its filler in :mod:`.claims_markdown`. Run
+``python -m forcetopo.reproduce.claims DIR`` (the command of :mod:`forcetopo.cli.claims`) to
+print the table (``--fill FILE.md`` replaces the section between ``<!-- claims -->`` and
+``<!-- /claims -->`` in FILE.md).
 """
 
 from __future__ import annotations
 
 import copy
-import json
 import math
 import os
-from dataclasses import asdict
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable
 
 import numpy as np
 
-from .._atomic import write_text_atomically
-from ..ensemble.layout import CONVERGENCE_JSON, SUMMARY_H5
-from ..errors import InputError
+from .claim_statistics import resampled_inflection, width_with_error
 from .claims_context import (RHO_TOLERANCE, Claim, ClaimContext, Missing, NotReached,
                              NotTested, evaluate_one, finite, key, pm, thr_index)
+from .claims_json import read_claims_json, write_claims_json
+from .claims_markdown import (MARK_END, MARK_START, MEASURED_TITLE, claims_table, fill_markdown,
+                              measured_column)
 from .rho_definition import RHO_SHIFTS, shift_label
 from .verdicts import (AGREE, DISAGREE, NOT_TESTED, NOT_YET, SIGNIFICANCE, VERDICTS, combine,
                        difference_verdict, half_height_width, interior_extremum,
@@ -65,7 +67,7 @@ __all__ = ["Claim", "CLAIMS", "SIGNIFICANCE", "evaluate_claims", "claims_table",
            "write_claims_json", "read_claims_json", "fill_markdown", "difference_verdict",
            "trend_verdict", "range_verdict", "half_height_width", "peak_position",
            "interior_extremum", "NEAR_JAMMING", "B1_CHANGE_RANGE", "RHO_TOLERANCE",
-           "NOT_TESTED", "VERDICTS"]
+           "NOT_TESTED", "VERDICTS", "MARK_START", "MARK_END"]
 
 #: Packing fractions above jamming where the B0(F̄) peak is followed (nearest snapshots).
 PEAK_RHOS = (0.78, 0.80, 0.85, 0.90)
@@ -91,9 +93,6 @@ CRYSTAL_WINDOW = 0.05
 #: The range of ρ through which the paper's B0 (and, it says, B1) show the network's change.
 B1_CHANGE_RANGE = (0.75, 0.80)
 
-#: Resamplings of a mean curve within its s.e. for the error of its inflection point.
-RESAMPLINGS = 200
-
 #: "Near jamming": a peak within this of the ensemble's ρ_c(Z) (six snapshot spacings).
 NEAR_JAMMING = 0.03
 
@@ -108,10 +107,6 @@ FRICTION_PAIRS = (("poly-static", "poly-kinetic"), ("mono-static", "mono-kinetic
 
 #: The four systems of the paper.
 SYSTEMS = ("poly-kinetic", "poly-static", "mono-kinetic", "mono-static")
-
-CLAIMS_FORMAT = "forcetopo-claims"
-CLAIMS_VERSION = "1.1"
-
 
 # ----------------------------------------------------------------------------- the claims
 
@@ -264,7 +259,7 @@ def _plateau(ctx: ClaimContext, claim: Claim) -> None:
     widths, errs = [], []
     for rho in PLATEAU_RHOS:
         p = ctx.index(e, rho)
-        w, err = _width_with_error(t, mean[p], se[p])
+        w, err = width_with_error(t, mean[p], se[p])
         widths.append(w)
         errs.append(err)
     claim.details = {f"rho={r:g}": {"width": w, "error": er}
@@ -276,14 +271,6 @@ def _plateau(ctx: ClaimContext, claim: Claim) -> None:
                                   margins=ctx.margins)
     claim.reason = (f"B0/N(F̄) stays above half its maximum over a width in F̄ of "
                     f"{claim.measured} against a plateau's ≥ {PLATEAU_MIN_WIDTH:g}.")
-
-
-def _width_with_error(t: np.ndarray, y: np.ndarray, se: np.ndarray) -> tuple[float, float]:
-    w = half_height_width(t, y)
-    se = np.where(np.isfinite(se), se, 0.0)
-    spread = abs(half_height_width(t, y + se) - half_height_width(t, np.maximum(y - se, 0)))
-    spacing = float(np.min(np.diff(t))) if t.size > 1 else 0.0
-    return w, max(0.5 * spread, spacing) if finite(spread) else spacing
 
 
 def _peak(part: str):
@@ -298,7 +285,7 @@ def _peak(part: str):
             if part == "position":
                 v, er = peak_position(t, mean[p], se[p])
             else:
-                v, er = _width_with_error(t, mean[p], se[p])
+                v, er = width_with_error(t, mean[p], se[p])
             rhos.append(rho)
             vals.append(v)
             errs.append(er)
@@ -477,30 +464,6 @@ def _static_clusters(quantity: str, expect: int, what: str):
     return evaluate
 
 
-def _resampled_inflection(x: np.ndarray, y: np.ndarray, se: np.ndarray) -> tuple[float, float]:
-    """Inflection point of ``y(x)`` and its error: half the 68 % interval of the inflection
-    over :data:`RESAMPLINGS` curves ``y + se * N(0, 1)`` (independent per point, seed 0);
-    NaN error when fewer than half of them have an inflection."""
-    from ..measures import inflection_point
-
-    def inflection(curve):
-        try:
-            return float(inflection_point(x, curve))
-        except (ValueError, ArithmeticError):
-            return math.nan
-
-    value = inflection(y)
-    se = np.where(np.isfinite(se), se, 0.0)
-    rng = np.random.default_rng(0)
-    draws = np.array([inflection(y + se * rng.standard_normal(y.size))
-                      for _ in range(RESAMPLINGS)])
-    draws = draws[np.isfinite(draws)]
-    if draws.size < RESAMPLINGS // 2:
-        return value, math.nan
-    lo, hi = np.percentile(draws, [16, 84])
-    return value, 0.5 * float(hi - lo)
-
-
 def _b1_change(ctx: ClaimContext, claim: Claim) -> None:
     """ρ of the steepest change of B1 (poly-kinetic): the inflection point of the peak of
     the mean B1/N(F̄) over ρ (max over F̄ at each ρ, as B0(ρ; F̄m) for B0), with the
@@ -516,7 +479,7 @@ def _b1_change(ctx: ClaimContext, claim: Claim) -> None:
     k = np.argmax(mean, axis=1)
     rows = np.arange(mean.shape[0])
     y, err_y = mean[rows, k], se[rows, k]
-    value, err = _resampled_inflection(x, y, err_y)
+    value, err = resampled_inflection(x, y, err_y)
     resolution = 0.5 * float(np.median(np.diff(x)))
     lo, hi = B1_CHANGE_RANGE
     b0, b0_err = ctx.rho_c(e, "b0")
@@ -775,250 +738,7 @@ def evaluate_claims(sources: Any, *, root: str | Path | None = None) -> list[Cla
     return claims
 
 
-# ----------------------------------------------------------------------------- output
+if __name__ == "__main__":  # pragma: no cover - the command lives in forcetopo.cli.claims
+    import importlib
 
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, (np.floating, float)):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    return value
-
-
-def write_claims_json(claims: Sequence[Claim], path: str | Path, *,
-                      source: str = "") -> Path:
-    """Write ``claims.json`` atomically (strict JSON: NaN becomes null)."""
-    doc = {"format": CLAIMS_FORMAT, "format_version": CLAIMS_VERSION, "source": source,
-           "significance": SIGNIFICANCE,
-           "counts": {v: sum(c.verdict == v for c in claims) for v in VERDICTS},
-           "claims": [_jsonable(asdict(c)) for c in claims]}
-    return write_text_atomically(Path(path), json.dumps(doc, indent=1, ensure_ascii=False,
-                                                     allow_nan=False) + "\n")
-
-
-def read_claims_json(path: str | Path) -> list[Claim]:
-    """Read ``claims.json`` back (a file or a directory holding one)."""
-    from ..errors import FormatError
-
-    path = Path(path)
-    if path.is_dir():
-        path = path / "claims.json"
-    if not path.exists():
-        raise InputError(f"{str(path)!r} not found; run forcetopo reproduce (it writes it)")
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-        if doc.get("format") != CLAIMS_FORMAT:
-            raise ValueError("not a claims file")
-        claims = []
-        for c in doc["claims"]:
-            c = dict(c)
-            for k in ("value", "error", "rho_systematic"):
-                c[k] = math.nan if c.get(k) is None else float(c[k])
-            claims.append(Claim(**c))
-    except (ValueError, KeyError, TypeError) as exc:
-        raise FormatError(f"{str(path)!r} is not a forcetopo claims file ({exc})") from None
-    return claims
-
-
-def _cell(text: str) -> str:
-    return str(text).replace("|", "\\|").replace("\n", " ")
-
-
-def _ours(c: Claim) -> str:
-    """The "ours" cell: the number, and the ρ definition's systematic when it has one."""
-    if not finite(c.rho_systematic):
-        return c.measured
-    return f"{c.measured}; ρ definition: ± {c.rho_systematic:.2g}"
-
-
-def _verdict_cell(c: Claim) -> str:
-    """``**agree**``, marked knife-edge, and (for a claim testing a ρ position) whether the
-    verdict changes with the ρ definition."""
-    text = f"**{c.verdict}**" + (" (knife-edge)" if c.knife_edge else "")
-    depends = c.depends_on_rho_definition
-    if depends is None:
-        return text
-    if not depends:
-        return text + "; the same with every ρ definition"
-    other = ", ".join(f"{label}: {a['verdict']}" for label, a in c.rho_definition.items()
-                      if a["verdict"] not in (c.verdict, "not reached"))
-    return text + f"; depends on the ρ definition ({other})"
-
-
-def claims_table(claims: Sequence[Claim], paper: dict[str, str] | None = None,
-                 measured: dict[str, str] | None = None) -> str:
-    """The claims as a markdown table: claim, figure, ours (with the ρ definition's
-    systematic), ensembles, verdict (knife-edge, dependence on the ρ definition), reason,
-    and with ``paper`` (claim id -> cell, :func:`forcetopo.reproduce.convergence.paper_column`)
-    a column "at the paper's parameters" (extrapolated), with ``measured`` (claim id -> cell,
-    :func:`measured_column`) a last column "measured at the paper's N and vc"."""
-    extra = [(title, cells) for title, cells in
-             (("at the paper's parameters", paper), (MEASURED_TITLE, measured))
-             if cells is not None]
-    lines = ["| # | the paper | fig. | ours | from | verdict | why |"
-             + "".join(f" {title} |" for title, _ in extra),
-             "|---|---|---|---|---|---|---|" + "---|" * len(extra)]
-    for i, c in enumerate(claims, 1):
-        lines.append("| " + " | ".join(_cell(x) for x in (
-            str(i), c.statement, c.figure, _ours(c), ", ".join(c.ensembles) or "–",
-            _verdict_cell(c), c.reason, *(cells.get(c.id, "not run") for _, cells in extra)))
-            + " |")
-    counts = {v: sum(c.verdict == v for c in claims) for v in VERDICTS}
-    knife = sum(c.knife_edge for c in claims)
-    tested = [c for c in claims if c.depends_on_rho_definition is not None]
-    depends = sum(bool(c.depends_on_rho_definition) for c in tested)
-    lines.append("")
-    lines.append(f"{counts[AGREE]} agree, {counts[DISAGREE]} disagree, "
-                 f"{counts[NOT_YET]} not yet, {counts[NOT_TESTED]} not tested; "
-                 f"{knife} knife-edge; {depends} of the {len(tested)} verdicts on a ρ "
-                 "position depend on the ρ definition.")
-    return "\n".join(lines) + "\n"
-
-
-#: Title of the column filled from the paper-point export (:func:`measured_column`).
-MEASURED_TITLE = "measured at the paper's N and vc"
-
-
-def measured_column(point: Sequence[Claim] | None, ids: Sequence[str]) -> dict[str, str]:
-    """The column "measured at the paper's N and vc": claim id -> cell.
-
-    ``point`` is the claims evaluated on the ``paper-point`` export (the paper's N = 2000 and
-    vc = 2.5e-5 run directly, :func:`evaluate_claims`); a claim its systems allow gets its
-    verdict (knife-edge marked) and number, the others (``not tested`` there, or no
-    ``point``) "not run".
-    """
-    cells = dict.fromkeys(ids, "not run")
-    for c in point or ():
-        if c.id in cells and c.verdict != NOT_TESTED:
-            cells[c.id] = (f"**{c.verdict}**" + (" (knife-edge)" if c.knife_edge else "")
-                           + f": {_ours(c)}")
-    return cells
-
-
-MARK_START, MARK_END = "<!-- claims -->", "<!-- /claims -->"
-
-
-def fill_markdown(path: str | Path, table: str, *, start: str = MARK_START,
-                  end: str = MARK_END) -> Path:
-    """Replace the text between ``<!-- claims -->`` and ``<!-- /claims -->`` (or the markers
-    ``start`` and ``end``) in ``path`` (atomically); InputError if the markers are missing."""
-    path = Path(path)
-    if not path.exists():
-        raise InputError(f"{str(path)!r} not found; give the markdown file to fill")
-    text = path.read_text(encoding="utf-8")
-    first = text.find(start)
-    last = text.find(end, first + len(start)) if first >= 0 else -1
-    if first < 0 or last < 0:
-        raise InputError(f"{str(path)!r} has no '{start}' ... '{end}' section; add "
-                         "the two markers where the table should go")
-    new = text[:first + len(start)] + "\n" + table + text[last:]
-    return write_text_atomically(path, new)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m forcetopo.reproduce.claims DIR [--json OUT] [--fill FILE.md]
-    [--convergence DIR] [--paper-point DIR]``."""
-    import argparse
-    import sys
-
-    p = argparse.ArgumentParser(prog="python -m forcetopo.reproduce.claims",
-                                description="Check the paper's claims on a reproduction "
-                                "directory (run or exported data) and print the table.")
-    p.add_argument("dir", help="reproduction directory or data/reproduction/<budget>/")
-    p.add_argument("--json", metavar="FILE", help="also write claims.json here")
-    p.add_argument("--fill", metavar="FILE.md",
-                   help=f"replace the {MARK_START} ... {MARK_END} section of FILE.md (with the "
-                   "column 'at the paper's parameters'), its <!-- convergence --> section "
-                   "and its <!-- additivity --> section (writing additivity.csv and "
-                   "additivity.json into the paper-point export) if it has them")
-    p.add_argument("--convergence", metavar="DIR",
-                   help="a convergence study's export for the column 'at the paper's "
-                   "parameters' (default: a convergence directory next to DIR, if it holds "
-                   "convergence.json; without one the column says 'not run')")
-    p.add_argument("--paper-point", metavar="DIR",
-                   help="a paper-point export for the column 'measured at the paper's N and "
-                   "vc' and the additivity test (default: a paper-point directory next to "
-                   "DIR, if it holds summaries and is not DIR itself)")
-    args = p.parse_args(argv)
-    try:
-        from .convergence_file import export_wall_rows, read_convergence
-        from .convergence_claims import (SECTION_END, SECTION_START, convergence_section,
-                                         paper_column)
-
-        claims = evaluate_claims([args.dir])
-        source = (Path(args.convergence) if args.convergence else
-                  Path(args.dir).resolve().parent / "convergence")
-        doc = (read_convergence(source) if args.convergence or
-               (source / CONVERGENCE_JSON).exists() else None)
-        ids = [c.id for c in claims]
-        walls, study_walls = export_wall_rows(args.dir), (export_wall_rows(source) if doc else None)
-        if doc and walls != study_walls:
-            column = dict.fromkeys(ids, f"not run on {walls} wall rows (the convergence "
-                                   f"study's export is on {study_walls} rows)")
-        else:
-            column = paper_column(doc, ids, source if doc else None) if args.fill or doc \
-                else None
-        point_dir = _paper_point_dir(args.dir, args.paper_point)
-        measured = None
-        if point_dir is not None:
-            point_walls = export_wall_rows(point_dir)
-            if point_walls is None:
-                raise InputError(f"no summary.h5 under {str(point_dir)!r}; give the paper-point "
-                                 "export (forcetopo reproduce --budget paper-point writes it)")
-            measured = (measured_column(evaluate_claims([point_dir]), ids)
-                        if point_walls == walls else
-                        dict.fromkeys(ids, f"not run on {walls} wall rows (the paper-point "
-                                      f"export is on {point_walls} rows)"))
-        table = claims_table(claims, column, measured)
-        if args.json:
-            write_claims_json(claims, args.json, source=str(args.dir))
-        if args.fill:
-            fill_markdown(args.fill, table)
-            text = Path(args.fill).read_text(encoding="utf-8")
-            if SECTION_START in text:
-                fill_markdown(args.fill, convergence_section(doc), start=SECTION_START,
-                              end=SECTION_END)
-            from .additivity import SECTION_END as A_END, SECTION_START as A_START
-
-            if A_START in text:
-                fill_markdown(args.fill, _additivity_section(source if doc else None, point_dir),
-                              start=A_START, end=A_END)
-    except InputError as exc:
-        print(f"Error: {exc}", file=sys.stderr)
-        return 2
-    sys.stdout.write(table)
-    return 0
-
-
-def _paper_point_dir(directory: str | Path, given: str | None) -> Path | None:
-    """The paper-point export given, or the ``paper-point`` directory next to ``directory``
-    if it holds summaries and is not ``directory`` itself; None otherwise."""
-    if given:
-        return Path(given)
-    candidate = Path(directory).resolve().parent / "paper-point"
-    if candidate == Path(directory).resolve() or not candidate.is_dir():
-        return None
-    return candidate if any(candidate.rglob(SUMMARY_H5)) else None
-
-
-def _additivity_section(convergence: Path | None, paper_point: Path | None) -> str:
-    """The ``<!-- additivity -->`` section: the additivity test's table (and its files,
-    written into the paper-point export), or why there is none."""
-    from .additivity import additivity_table, additivity_test, write_additivity
-
-    if convergence is None or paper_point is None:
-        missing = " and ".join(n for n, d in (("convergence", convergence),
-                                              ("paper-point", paper_point)) if d is None)
-        return f"Not run: no {missing} export.\n"
-    result = additivity_test(convergence, paper_point)
-    write_additivity(result, paper_point)
-    return additivity_table(result)
-
-
-if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())
+    raise SystemExit(importlib.import_module("forcetopo.cli.claims").main())

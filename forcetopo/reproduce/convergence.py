@@ -47,6 +47,7 @@ import numpy as np
 from .._atomic import write_text_atomically
 from ..ensemble.layout import CONVERGENCE_JSON, SUMMARY_H5
 from ..errors import InputError
+from .claims_json import jsonable
 from .convergence_file import (CONVERGENCE_FORMAT, CONVERGENCE_VERSION, JAMMING_POINT, PEAK_RHO,
                                QUANTITIES, convergence_table, read_convergence)
 
@@ -384,23 +385,13 @@ class ConvergenceAnalysis:
                         "values": {k: _num(self.values[k][i]) for k in QUANTITIES},
                         "errors": {k: _num(self.errors[k][i]) for k in QUANTITIES}}
                        for i, p in enumerate(self.points)],
-            "fits": _strict(self.fits), "missing": self.missing,
+            "fits": jsonable(self.fits), "missing": self.missing,
         }
 
 
 def _num(x: float) -> float | None:
     x = float(x)
     return x if math.isfinite(x) else None
-
-
-def _strict(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _strict(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_strict(v) for v in value]
-    if isinstance(value, (float, np.floating)):
-        return _num(value)
-    return value
 
 
 def analyze_convergence(budget: ConvergenceBudget, run_dir: str | Path, *,

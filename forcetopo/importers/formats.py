@@ -6,20 +6,19 @@ files and its own options; :mod:`forcetopo.cli.importer` builds ``forcetopo impo
 sub-commands from it and calls ``function(*inputs, out, options=..., command=...,
 progress=..., **keywords)``. A new format is one reader module and one entry here.
 
-This module imports nothing heavy: ``import forcetopo`` reads it for its lazy names.
+This module imports nothing heavy (named tuples, not dataclasses, which load ``inspect``):
+``import forcetopo`` reads it for its lazy names.
 """
 
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, NamedTuple
 
 __all__ = ["Flag", "ImportFormat", "IMPORT_FORMATS", "import_format"]
 
 
-@dataclass(frozen=True)
-class Flag:
+class Flag(NamedTuple):
     """A command-line flag of one format.
 
     Attributes
@@ -51,8 +50,7 @@ class Flag:
         return self.flag.lstrip("-").replace("-", "_")
 
 
-@dataclass(frozen=True)
-class ImportFormat:
+class ImportFormat(NamedTuple):
     """One import format.
 
     Attributes

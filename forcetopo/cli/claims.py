@@ -9,10 +9,7 @@ from typing import Sequence
 
 from ..ensemble.layout import CONVERGENCE_JSON, SUMMARY_H5
 from ..errors import InputError
-from ..reproduce.claims import evaluate_claims
-from ..reproduce.claims_json import write_claims_json
-from ..reproduce.claims_markdown import (MARK_END, MARK_START, additivity_section, claims_table,
-                                         fill_markdown, measured_column)
+from ..reproduce.claims_markdown import MARK_END, MARK_START
 
 __all__ = ["main"]
 
@@ -43,6 +40,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                    "DIR, if it holds summaries and is not DIR itself)")
     args = p.parse_args(argv)
     try:
+        from ..reproduce.claims import evaluate_claims
+        from ..reproduce.claims_json import write_claims_json
+        from ..reproduce.claims_markdown import (additivity_section, claims_table, fill_markdown,
+                                                 measured_column)
         from ..reproduce.convergence_claims import (SECTION_END, SECTION_START, convergence_section,
                                          paper_column)
         from ..reproduce.convergence_file import export_wall_rows, read_convergence

@@ -13,7 +13,7 @@ import numpy as np
 from . import defaults
 from .errors import InputError, InputTypeError
 
-__all__ = ["InputTypeError", "as_float_array", "as_disks", "as_image", "as_binary", "as_thresholds", "as_min_hole_area",
+__all__ = ["InputTypeError", "HOMOLOGY_MAX_PIXELS", "check_homology_size", "as_float_array", "as_disks", "as_image", "as_binary", "as_thresholds", "as_min_hole_area",
            "as_values", "as_pairs", "as_bins", "as_friction", "FRICTIONS",
            "contact_pairs_and_forces", "snapshot_contact_rows", "check_snapshot_arrays",
            "check_choice", "check_fraction", "check_pixels", "image_2d",
@@ -30,15 +30,23 @@ FRICTIONS = defaults.FRICTIONS
 _NATIVE_DTYPES = (np.float64, np.float32, np.uint8, np.uint16, np.int32, np.int64)
 
 
-def _as_2d_array(image, name: str) -> np.ndarray:
+def _real_array(value, name: str, *, what: str = "an array",
+                kinds: str = "real numbers") -> np.ndarray:
+    """``np.asarray(value)`` of a real (or boolean) dtype; ``what`` and ``kinds`` say what was
+    expected in the messages."""
     try:
-        arr = np.asarray(image)
+        arr = np.asarray(value)
     except Exception as exc:  # ragged lists and the like
-        raise InputTypeError(f"{name} must be a 2-D array of numbers; could not convert "
-                             f"it ({exc})") from None
+        raise InputTypeError(f"{name} must be {what} of numbers; could not convert it "
+                             f"({exc})") from None
     if arr.dtype.kind not in "biuf":
-        raise InputTypeError(f"{name} must hold real numbers or booleans, got dtype "
-                             f"{arr.dtype}; convert it, e.g. with np.asarray(x, dtype=float)")
+        raise InputTypeError(f"{name} must hold {kinds}, got dtype {arr.dtype}; convert "
+                             f"it, e.g. with np.asarray(x, dtype=float)")
+    return arr
+
+
+def _as_2d_array(image, name: str) -> np.ndarray:
+    arr = _real_array(image, name, what="a 2-D array", kinds="real numbers or booleans")
     if arr.ndim != 2:
         raise InputError(f"{name} must be 2-D (rows, cols), got {arr.ndim}-D with shape "
                          f"{arr.shape}; pass one grey channel, e.g. img[..., 0]")
@@ -69,6 +77,18 @@ def as_image(image, name: str = "image") -> np.ndarray:
             raise InputError(f"{name} contains {what} ({bad.size} pixels); replace them "
                              f"first, e.g. np.nan_to_num({name}, nan=0.0)")
     return np.ascontiguousarray(arr)
+
+
+#: Largest image the homology kernels take [pixels]: int32 union-find indices, plus the
+#: outside node.
+HOMOLOGY_MAX_PIXELS = 2**31 - 2
+
+
+def check_homology_size(shape: tuple[int, int], name: str) -> None:
+    """An image of ``shape`` fits the homology kernels' int32 indices (InputError if not)."""
+    if shape[0] * shape[1] > HOMOLOGY_MAX_PIXELS:
+        raise InputError(f"{name} has {shape[0] * shape[1]} pixels, more than the "
+                         f"{HOMOLOGY_MAX_PIXELS} supported; split it into tiles")
 
 
 def as_binary(binary, name: str = "binary") -> np.ndarray:
@@ -157,18 +177,6 @@ def as_disks(positions, radii, values=None, *, names=("positions", "force")):
     if np.any(radii <= 0):
         raise InputError(f"radii must be > 0, got minimum {radii.min()}")
     return positions, radii, values
-
-
-def _real_array(value, name: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value)
-    except Exception as exc:  # ragged lists and the like
-        raise InputTypeError(f"{name} must be an array of numbers; could not convert it "
-                             f"({exc})") from None
-    if arr.dtype.kind not in "biuf":
-        raise InputTypeError(f"{name} must hold real numbers, got dtype {arr.dtype}; convert "
-                             f"it, e.g. with np.asarray(x, dtype=float)")
-    return arr
 
 
 def as_values(value, name: str = "values") -> np.ndarray:

@@ -13,7 +13,8 @@ from numpy.typing import ArrayLike
 from .. import defaults
 from ..errors import InputError
 from . import _kernels
-from .._validation import as_binary, as_image, as_min_hole_area, as_thresholds
+from .._validation import (as_binary, as_image, as_min_hole_area, as_thresholds,
+                           check_homology_size)
 
 __all__ = ["DEFAULT_MIN_HOLE_AREA", "BettiCurve", "betti", "betti_curve", "min_hole_area_for"]
 
@@ -61,7 +62,6 @@ def min_hole_area_for(resolution: float) -> int:
 #: the pore inside a square of four at least 10 pixels (docs/homology.md).
 DEFAULT_MIN_HOLE_AREA: int = defaults.MIN_HOLE_AREA
 
-_MAX_PIXELS = 2**31 - 2  # int32 union-find indices, plus the outside node
 
 
 class BettiCurve(NamedTuple):
@@ -103,12 +103,6 @@ def _level_dtype(n_thresholds: int) -> type:
     if n_thresholds <= np.iinfo(np.uint16).max:
         return np.uint16
     return np.int32
-
-
-def _check_size(shape: tuple[int, int], name: str) -> None:
-    if shape[0] * shape[1] > _MAX_PIXELS:
-        raise InputError(f"{name} has {shape[0] * shape[1]} pixels, more than the "
-                         f"{_MAX_PIXELS} supported; split it into tiles")
 
 
 def _keys(values: np.ndarray) -> np.ndarray:
@@ -246,7 +240,7 @@ def betti(binary: ArrayLike, *, min_hole_area: int = 0,
     mask = as_binary(binary)
     min_area = as_min_hole_area(min_hole_area)
     shape = mask.shape
-    _check_size(shape, "binary")
+    check_homology_size(shape, "binary")
     b0, b1, _, _ = _betti_by_threshold(mask.ravel(), shape, _HALF, min_area)
     return int(b0[0]), int(b1[0])
 
@@ -320,7 +314,7 @@ def betti_curve(image: ArrayLike, thresholds: ArrayLike, *,
     img = as_image(image)
     thr = as_thresholds(thresholds)
     min_area = as_min_hole_area(min_hole_area)
-    _check_size(img.shape, "image")
+    check_homology_size(img.shape, "image")
     unique, inverse = np.unique(thr, return_inverse=True)
     inverse = inverse.ravel()
     if periodic:

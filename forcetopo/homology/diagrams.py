@@ -13,8 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import InputError
-from .._validation import as_image
-from .curves import _check_size
+from .._validation import as_image, check_homology_size
 from .persistence import PersistencePairs, _persistence_pairs, _torus_pairs
 
 __all__ = ["digital_pairs", "as_diagram", "lifetimes", "total_persistence",
@@ -51,7 +50,7 @@ def digital_pairs(image: ArrayLike, *, lowest: float | None = None,
         or not finite.
     """
     img = as_image(image)
-    _check_size(img.shape, "image")
+    check_homology_size(img.shape, "image")
     low = float(np.min(img))
     if lowest is not None:
         lowest = float(lowest)

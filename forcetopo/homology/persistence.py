@@ -8,8 +8,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _kernels
-from .._validation import as_image, as_thresholds
-from .curves import _check_size, _keys
+from .._validation import as_image, as_thresholds, check_homology_size
+from .curves import _keys
 from .torus import torus_persistence, torus_values
 
 __all__ = ["PersistencePairs", "persistence_pairs"]
@@ -136,7 +136,7 @@ def persistence_pairs(image: ArrayLike, *, periodic: bool = False) -> Persistenc
     (0, 2)
     """
     img = as_image(image)
-    _check_size(img.shape, "image")
+    check_homology_size(img.shape, "image")
     if periodic:
         return _torus_pairs(img)
     return _persistence_pairs(img, method="auto")

@@ -25,12 +25,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from . import _torus_kernels
-from .._validation import as_binary, as_min_hole_area
+from .._validation import as_binary, as_min_hole_area, check_homology_size
 
 __all__ = ["TorusBetti", "torus_betti", "torus_betti_arrays", "torus_persistence",
            "torus_values"]
 
-_MAX_PIXELS = 2**31 - 2
 
 
 class TorusBetti(NamedTuple):
@@ -55,18 +54,10 @@ class TorusBetti(NamedTuple):
     b2: int
 
 
-def _check_size(shape, name):
-    from ..errors import InputError
-
-    if shape[0] * shape[1] > _MAX_PIXELS:
-        raise InputError(f"{name} has {shape[0] * shape[1]} pixels, more than the "
-                         f"{_MAX_PIXELS} supported; split it into tiles")
-
-
 def torus_values(img: np.ndarray, name: str = "image") -> np.ndarray:
     """A validated image (:func:`forcetopo._validation.as_image`) as flat float64, the values the
     torus kernels compare (``image > np.float64(t)``, as the walled ones do)."""
-    _check_size(img.shape, name)
+    check_homology_size(img.shape, name)
     return np.ascontiguousarray(img.ravel(), dtype=np.float64)
 
 
@@ -155,7 +146,7 @@ def torus_betti(binary: ArrayLike, *, min_hole_area: int = 0) -> TorusBetti:
     """
     mask = as_binary(binary)
     area = as_min_hole_area(min_hole_area)
-    _check_size(mask.shape, "binary")
+    check_homology_size(mask.shape, "binary")
     values = np.ascontiguousarray(mask.ravel(), dtype=np.float64)
     b0, b1, _, wrap, fg = torus_betti_arrays(values, mask.shape, np.array([0.5]), area)
     return TorusBetti(int(b0[0]), int(b1[0]), int(wrap[0]), int(fg[0] == values.size))

@@ -7,17 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from forcetopo.compare import (
-    DistanceProfile,
-    SimulatedCurves,
-    best_match,
-    curve_distance,
-    distance_noise,
-    distance_profile,
-    match_warnings,
-    second_minimum,
-    threshold_window,
-)
+from forcetopo.compare import (DistanceProfile, SimulatedCurves, best_match, curve_distance,
+                               distance_noise, distance_profile, match_warnings, second_minimum,
+                               threshold_window)
 from forcetopo.errors import InputError
 
 

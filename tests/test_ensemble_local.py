@@ -13,16 +13,8 @@ from forcetopo.ensemble.task import read_realization_measures, run_realization
 from forcetopo.io import read_run
 
 from ensemble_cases import (  # noqa: F401 - fixtures
-    SLOW,
-    THRESHOLDS,
-    TINY,
-    Killer,
-    assert_measures_equal,
-    assert_summaries_equal,
-    serial_task,
-    slow_serial,
-    tiny_reference,
-)
+    SLOW, THRESHOLDS, TINY, Killer, assert_measures_equal, assert_summaries_equal, serial_task,
+    slow_serial, tiny_reference)
 
 
 def test_pool_realizations_equal_serial_ones(tiny_reference, tmp_path):

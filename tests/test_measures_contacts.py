@@ -6,16 +6,9 @@ from reference.measures_naive import rattlers_naive
 from reference.measures_snapshots import make_snapshot, square_lattice_snapshot
 
 from forcetopo.errors import InputError
-from forcetopo.measures import (
-    RATTLER_MIN_CONTACTS,
-    bulk_contacts,
-    contact_counts,
-    coordination,
-    find_rattlers,
-    friction_of,
-    snapshot_coordination,
-    wall_contacts,
-)
+from forcetopo.measures import (RATTLER_MIN_CONTACTS, bulk_contacts, contact_counts,
+                                coordination, find_rattlers, friction_of, snapshot_coordination,
+                                wall_contacts)
 from forcetopo.simulate import build_config
 
 

@@ -8,16 +8,18 @@ from __future__ import annotations
 import math
 import numbers
 
+from typing import Any
+
 import numpy as np
 
 from . import defaults
 from .errors import InputError, InputTypeError
 
-__all__ = ["InputTypeError", "HOMOLOGY_MAX_PIXELS", "check_homology_size", "as_float_array", "as_disks", "as_image", "as_binary", "as_thresholds", "as_min_hole_area",
-           "as_values", "as_pairs", "as_bins", "as_friction", "FRICTIONS",
+__all__ = ["InputTypeError", "HOMOLOGY_MAX_PIXELS", "check_homology_size", "as_float_array",
+           "as_disks", "as_image", "as_binary", "as_thresholds", "as_min_hole_area", "as_values",
+           "as_increasing", "as_count", "as_pairs", "as_bins", "as_friction", "FRICTIONS",
            "contact_pairs_and_forces", "snapshot_contact_rows", "check_snapshot_arrays",
-           "check_choice", "check_fraction", "check_pixels", "image_2d",
-           "check_disks_in_photo"]
+           "check_choice", "check_fraction", "check_pixels", "image_2d", "check_disks_in_photo"]
 
 #: The two friction models of the paper: ``"static"`` (Cundall-Strack spring, ``kt > 0``) and
 #: ``"kinetic"`` (viscous tangential damping only, ``kt = 0``).
@@ -177,6 +179,24 @@ def as_disks(positions, radii, values=None, *, names=("positions", "force")):
     if np.any(radii <= 0):
         raise InputError(f"radii must be > 0, got minimum {radii.min()}")
     return positions, radii, values
+
+
+def as_increasing(name: str, values: Any, *, min_len: int) -> list[float]:
+    """At least ``min_len`` finite, strictly increasing numbers as a list of floats (the
+    thresholds and bins stored in an ensemble's manifest)."""
+    arr = np.asarray(values, dtype=np.float64) if values is not None else None
+    if arr is None or arr.ndim != 1 or len(arr) < min_len or not np.all(np.isfinite(arr)):
+        raise InputError(f"{name} must be a 1-D list of at least {min_len} finite numbers")
+    if np.any(np.diff(arr) <= 0):
+        raise InputError(f"{name} must be strictly increasing")
+    return [float(v) for v in arr]
+
+
+def as_count(name: str, value: Any, *, minimum: int, fix: str) -> int:
+    """A whole number ``>= minimum`` (not a bool) as an int; ``fix`` ends the message."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise InputError(f"{name}={value!r} is invalid: {fix}")
+    return int(value)
 
 
 def as_values(value, name: str = "values") -> np.ndarray:

@@ -18,24 +18,10 @@ from typing import Any, Sequence
 import numpy as np
 
 from .. import defaults
+from .._validation import as_count, as_increasing
 from ..errors import InputError
 
 __all__ = ["MeasureOptions", "EnsembleOptions", "measure_parameters"]
-
-
-def _float_list(name: str, values: Any, *, min_len: int) -> list[float]:
-    arr = np.asarray(values, dtype=np.float64) if values is not None else None
-    if arr is None or arr.ndim != 1 or len(arr) < min_len or not np.all(np.isfinite(arr)):
-        raise InputError(f"{name} must be a 1-D list of at least {min_len} finite numbers")
-    if np.any(np.diff(arr) <= 0):
-        raise InputError(f"{name} must be strictly increasing")
-    return [float(v) for v in arr]
-
-
-def _check_count(name: str, value: Any, *, minimum: int, fix: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise InputError(f"{name}={value!r} is invalid: {fix}")
-    return int(value)
 
 
 @dataclass(frozen=True)
@@ -82,13 +68,13 @@ class MeasureOptions:
             raise InputError(f"min_hole_area={min_hole_area!r} is invalid: give pixels >= 0 "
                              "or None")
         return {
-            "thresholds": _float_list("thresholds", DEFAULT_THRESHOLDS if self.thresholds
+            "thresholds": as_increasing("thresholds", DEFAULT_THRESHOLDS if self.thresholds
                                       is None else self.thresholds, min_len=1),
             "resolution": float(resolution),
             "min_hole_area": None if min_hole_area is None else int(min_hole_area),
-            "force_bins": _float_list("force_bins", DEFAULT_FORCE_BINS if self.force_bins
+            "force_bins": as_increasing("force_bins", DEFAULT_FORCE_BINS if self.force_bins
                                       is None else self.force_bins, min_len=2),
-            "r_bins": _float_list("r_bins", DEFAULT_R_BINS if self.r_bins is None
+            "r_bins": as_increasing("r_bins", DEFAULT_R_BINS if self.r_bins is None
                                   else self.r_bins, min_len=2),
         }
 
@@ -140,13 +126,13 @@ class EnsembleOptions(MeasureOptions):
 
     def check(self, realizations: int) -> None:
         """Refuse bad run options for ensembles of ``realizations`` (InputError naming one)."""
-        _check_count("realizations", realizations, minimum=1,
+        as_count("realizations", realizations, minimum=1,
                      fix="give the number of realizations, at least 1 (paper: 20)")
-        _check_count("seed", self.seed, minimum=0, fix="give a non-negative root seed")
-        _check_count("retries", self.retries, minimum=0, fix="give the further attempts per "
+        as_count("seed", self.seed, minimum=0, fix="give a non-negative root seed")
+        as_count("retries", self.retries, minimum=0, fix="give the further attempts per "
                      f"realization, >= 0 (default {defaults.RETRIES})")
         if self.workers is not None:
-            _check_count("workers", self.workers, minimum=1,
+            as_count("workers", self.workers, minimum=1,
                          fix="give a positive number of processes")
             if self.client is not None:
                 raise InputError("workers applies to the local pool; with a Dask client the "

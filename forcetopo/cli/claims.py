@@ -44,8 +44,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         from ..reproduce.claims_json import write_claims_json
         from ..reproduce.claims_markdown import (additivity_section, claims_table, fill_markdown,
                                                  measured_column)
-        from ..reproduce.convergence_claims import (SECTION_END, SECTION_START, convergence_section,
-                                         paper_column)
+        from ..reproduce.convergence_claims import (SECTION_END, SECTION_START,
+                                                    convergence_section, paper_column)
         from ..reproduce.convergence_file import export_wall_rows, read_convergence
 
         claims = evaluate_claims([args.dir])

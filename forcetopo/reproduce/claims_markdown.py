@@ -79,9 +79,9 @@ def measured_column(point: Sequence[Claim] | None, ids: Sequence[str]) -> dict[s
     """The column "measured at the paper's N and vc": claim id -> cell.
 
     ``point`` is the claims evaluated on the ``paper-point`` export (the paper's N = 2000 and
-    vc = 2.5e-5 run directly, :func:`~forcetopo.reproduce.claims.evaluate_claims`); a claim its systems allow gets its
-    verdict (knife-edge marked) and number, the others (``not tested`` there, or no
-    ``point``) "not run".
+    vc = 2.5e-5 run directly, :func:`~forcetopo.reproduce.claims.evaluate_claims`); a claim
+    its systems allow gets its verdict (knife-edge marked) and number, the others (``not
+    tested`` there, or no ``point``) "not run".
     """
     cells = dict.fromkeys(ids, "not run")
     for c in point or ():

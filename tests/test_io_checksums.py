@@ -12,14 +12,8 @@ import numpy as np
 import pytest
 
 from forcetopo.errors import FormatError
-from forcetopo.io import (
-    Checkpoint,
-    create_run_file,
-    read_checkpoint,
-    read_run,
-    update_run_file,
-    verify_run_file,
-)
+from forcetopo.io import (Checkpoint, create_run_file, read_checkpoint, read_run, update_run_file,
+                          verify_run_file)
 
 DATA = Path(__file__).with_name("data")
 sys.path.insert(0, str(DATA))

@@ -15,39 +15,25 @@ from __future__ import annotations
 
 from .._lazy import lazy_names
 
-#: Public name -> defining module.
-_LAZY = {
-    "run_ensemble": "forcetopo.ensemble.run",
-    "run_sweep": "forcetopo.ensemble.run",
-    "run_ensembles": "forcetopo.ensemble.run",
-    "EnsembleRequest": "forcetopo.ensemble.run",
-    "sweep_configs": "forcetopo.ensemble.run",
-    "measure_parameters": "forcetopo.ensemble.options",
-    "MeasureOptions": "forcetopo.ensemble.options",
-    "EnsembleOptions": "forcetopo.ensemble.options",
-    "EnsembleResult": "forcetopo.ensemble.run",
-    "SweepResult": "forcetopo.ensemble.run",
-    "realization_seeds": "forcetopo.ensemble.seeds",
-    "EnsembleLayout": "forcetopo.ensemble.layout",
-    "RealizationTask": "forcetopo.ensemble.task",
-    "RealizationResult": "forcetopo.ensemble.task",
-    "RealizationMeasures": "forcetopo.ensemble.task",
-    "run_realization": "forcetopo.ensemble.task",
-    "read_realization_measures": "forcetopo.ensemble.task",
-    "EnsembleReduction": "forcetopo.ensemble.reduce",
-    "reduce_ensemble": "forcetopo.ensemble.reduce",
-    "ensemble_statistics": "forcetopo.ensemble.reduce",
-    "EnsembleSummary": "forcetopo.ensemble.summary",
-    "write_summary": "forcetopo.ensemble.summary",
-    "read_summary": "forcetopo.ensemble.summary",
-    "LocalPool": "forcetopo.ensemble.local",
-    "usable_cores": "forcetopo.ensemble.local",
-    "DirectoryLock": "forcetopo.ensemble.lock",
-    "DirectoryLocked": "forcetopo.ensemble.lock",
-    "hang_timeout": "forcetopo.ensemble.heartbeat",
-    "DaskBackend": "forcetopo.ensemble.distributed",
-    "connect": "forcetopo.ensemble.distributed",
+#: Defining module -> its public names.
+_MODULES = {
+    "run": ("run_ensemble", "run_sweep", "run_ensembles", "EnsembleRequest", "sweep_configs",
+            "EnsembleResult", "SweepResult"),
+    "options": ("measure_parameters", "MeasureOptions", "EnsembleOptions"),
+    "seeds": ("realization_seeds",),
+    "layout": ("EnsembleLayout",),
+    "task": ("RealizationTask", "RealizationResult", "RealizationMeasures", "run_realization",
+             "read_realization_measures"),
+    "reduce": ("EnsembleReduction", "reduce_ensemble", "ensemble_statistics"),
+    "summary": ("EnsembleSummary", "write_summary", "read_summary"),
+    "local": ("LocalPool", "usable_cores"),
+    "lock": ("DirectoryLock", "DirectoryLocked"),
+    "heartbeat": ("hang_timeout",),
+    "distributed": ("DaskBackend", "connect"),
 }
+
+#: Public name -> defining module.
+_LAZY = {name: f"{__name__}.{module}" for module, names in _MODULES.items() for name in names}
 
 __all__ = list(_LAZY)
 

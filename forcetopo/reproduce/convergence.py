@@ -45,7 +45,9 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from .._atomic import write_text_atomically
+from ..ensemble.layout import CONVERGENCE_JSON, SUMMARY_H5
 from ..errors import InputError
+from .claims_json import jsonable
 from .convergence_file import (CONVERGENCE_FORMAT, CONVERGENCE_VERSION, JAMMING_POINT, PEAK_RHO,
                                QUANTITIES, convergence_table, read_convergence)
 
@@ -383,23 +385,13 @@ class ConvergenceAnalysis:
                         "values": {k: _num(self.values[k][i]) for k in QUANTITIES},
                         "errors": {k: _num(self.errors[k][i]) for k in QUANTITIES}}
                        for i, p in enumerate(self.points)],
-            "fits": _strict(self.fits), "missing": self.missing,
+            "fits": jsonable(self.fits), "missing": self.missing,
         }
 
 
 def _num(x: float) -> float | None:
     x = float(x)
     return x if math.isfinite(x) else None
-
-
-def _strict(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {k: _strict(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_strict(v) for v in value]
-    if isinstance(value, (float, np.floating)):
-        return _num(value)
-    return value
 
 
 def analyze_convergence(budget: ConvergenceBudget, run_dir: str | Path, *,
@@ -436,7 +428,7 @@ def analyze_convergence(budget: ConvergenceBudget, run_dir: str | Path, *,
     points, data, missing = [], [], []
     for p in convergence_points(budget):
         d = run_dir / p.name
-        if not (d / "summary.h5").exists():
+        if not (d / SUMMARY_H5).exists():
             missing.append(p.name)
             continue
         say(f"convergence: {p.name}")
@@ -520,7 +512,7 @@ def export_convergence(analysis: ConvergenceAnalysis, run_dir: str | Path,
     data_dir.mkdir(parents=True, exist_ok=True)
     files, seeds = [], {}
     for p in analysis.points:
-        files.append(export_summary(run_dir / p.name, data_dir / p.name / "summary.h5",
+        files.append(export_summary(run_dir / p.name, data_dir / p.name / SUMMARY_H5,
                                     keys=(*SWEEP_KEYS, "b0_per_np")))
         s = read_summary(run_dir / p.name)
         seeds[p.name] = {"root_seed": s.parameters.get("root_seed"),
@@ -547,7 +539,7 @@ def export_convergence(analysis: ConvergenceAnalysis, run_dir: str | Path,
            **analysis.to_dict(), "seeds": seeds, "forcetopo_version": __version__,
            "command": command, "wall_seconds": wall_seconds, "machine": machine_info(),
            "exported_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-    files.append(write_text_atomically(data_dir / "convergence.json",
+    files.append(write_text_atomically(data_dir / CONVERGENCE_JSON,
                                        json.dumps(doc, indent=1, ensure_ascii=False,
                                                   allow_nan=False) + "\n"))
     return files
@@ -620,12 +612,13 @@ def reproduce_convergence(budget: ConvergenceBudget, out: str | Path, *,
         outcome.exported = export_convergence(analysis, out, data_dir, command=command,
                                               wall_seconds=ens)
         outcome.export_bytes = sum(p.stat().st_size for p in outcome.exported)
-        outcome.convergence = convergence_table(read_convergence(data_dir)).splitlines()
+        doc = read_convergence(data_dir)
+        outcome.convergence = convergence_table(doc).splitlines()
         if figures:
             from ..figures.convergence import draw_convergence
 
             say(f"figures (from {data_dir}) -> {figures_dir}")
-            outcome.figures = draw_convergence(data_dir, figures_dir)
+            outcome.figures = draw_convergence(doc, figures_dir)
         outcome.wall_seconds = time.perf_counter() - t0
         return outcome
 

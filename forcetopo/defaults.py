@@ -281,6 +281,16 @@ SOLVE_CONTACTS_FROM = "photo"
 #: (:func:`forcetopo.photo.find_walls`), ``none``, or walls given in pixels.
 SOLVE_WALLS = "auto"
 
+#: The optics' blur and the intensity scale for ``solve`` (``solve --blur``, ``--fit-gain``):
+#: ``auto`` measures the blur on the disks' edges and fits each disk's gain and offset on a
+#: camera photo (8 bits a channel, not a forcetopo render), and keeps :data:`OPTICS_BLUR`
+#: and the unit scale otherwise (``docs/solve.md``, *Camera photos*).
+SOLVE_BLUR = "auto"
+SOLVE_FIT_GAIN = "auto"
+#: A linear background gradient over each disk (``solve --fit-background``): ``auto`` fits it
+#: on a camera photo (uneven illumination and stray light), as :data:`SOLVE_FIT_GAIN`.
+SOLVE_FIT_BACKGROUND = "auto"
+
 #: Contact half-width as a fraction of the radius (``solve --contact-width``; 0: point loads)
 #: and the white-light fading of the fringes with their order (``solve --fringe-decay``; 0:
 #: monochrome) (``docs/solve.md``, *Options of the model for real photos*).

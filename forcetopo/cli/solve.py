@@ -13,6 +13,8 @@ one snapshot, for ``analyze``, the measures and ``compare``), ``residual.tiff`` 
 
 from __future__ import annotations
 
+import argparse
+import math
 import os
 import sys
 import warnings
@@ -25,6 +27,21 @@ from ._photo_flags import (
     out_write_error,
     parse_radius_range,
 )
+
+
+def _blur(text: str):
+    """``--blur``: ``auto`` or a number of pixels >= 0."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number of pixels >= 0 or auto, got "
+                                         f"{text!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a number of pixels >= 0 or auto, got "
+                                         f"{text!r}")
+    return value
 
 
 def add_parser(subparsers, parents=()):
@@ -83,9 +100,10 @@ def add_parser(subparsers, parents=()):
     p.add_argument("--field", choices=FIELDS, default=defaults.FIELD,
                    help="dark field (sin^2), light field (cos^2) or auto: light if the "
                         "background around the disks is brighter (default: %(default)s)")
-    p.add_argument("--blur", type=float, default=defaults.OPTICS_BLUR, metavar="SIGMA",
-                   help="Gaussian blur of the optics modelled in the fit [pixels] "
-                        "(default: %(default)s)")
+    p.add_argument("--blur", type=_blur, default=defaults.SOLVE_BLUR, metavar="SIGMA|auto",
+                   help="Gaussian blur of the optics modelled in the fit [pixels]; auto: "
+                        "measured on the disks' edges of a camera photo (JPEG or 8-bit PNG "
+                        "that is not a forcetopo render), 0 otherwise (default: %(default)s)")
     p.add_argument("--mask", type=float, default=defaults.FIT_MASK, metavar="FRAC",
                    help="fit the pixels within FRAC of each radius (default: %(default)s)")
     p.add_argument("--mu", type=float, default=None, metavar="MU",
@@ -93,8 +111,11 @@ def add_parser(subparsers, parents=()):
     p.add_argument("--starts", type=int, default=defaults.FIT_STARTS, metavar="K",
                    help="starting loads refined per disk, against the fringe-order "
                         "ambiguity (default: %(default)s)")
-    p.add_argument("--fit-gain", action="store_true",
-                   help="fit each disk's intensity gain and offset too (real photos)")
+    p.add_argument("--fit-gain", action=argparse.BooleanOptionalAction,
+                   default=defaults.SOLVE_FIT_GAIN,
+                   help="fit each disk's intensity gain and offset too (exposure, black "
+                        "level); default: fitted on a camera photo (JPEG or 8-bit PNG that is "
+                        "not a forcetopo render), whose intensity scale is not known")
     p.add_argument("--contact-width", type=float, default=defaults.FIT_CONTACT_WIDTH,
                    metavar="A",
                    help="spread each contact's force over a rim arc of half-width A radii "
@@ -104,9 +125,10 @@ def add_parser(subparsers, parents=()):
                    metavar="D",
                    help="white light: the fringes' contrast falls as exp(-D N^2) with the "
                         "fringe order N (0: monochrome) (default: %(default)s)")
-    p.add_argument("--fit-background", action="store_true",
+    p.add_argument("--fit-background", action=argparse.BooleanOptionalAction,
+                   default=defaults.SOLVE_FIT_BACKGROUND,
                    help="fit a linear gradient of each disk's offset too (uneven "
-                        "illumination)")
+                        "illumination); default: on a camera photo")
     p.add_argument("--no-joint", action="store_true",
                    help="skip the joint fit: per-disk fits averaged per contact")
     p.add_argument("--balance-weight", type=float, default=defaults.SOLVE_BALANCE_WEIGHT,
@@ -197,6 +219,8 @@ def run(args) -> int:
               f"({wall_contacts} on walls) from {ps.provenance()['contacts_from']}; field "
               + (ps.field_reason if ps.field_reason != "given" else f"{ps.field} (given)"),
               file=sys.stderr)
+        if ps.optics_reason != "given":
+            print(f"optics: {ps.optics_reason}", file=sys.stderr)
         print(f"solved in {ps.seconds:.1f} s; results in {out}", file=sys.stderr)
         print(f"{report.summary_line()}; {report.n_flagged} disk(s) flagged"
               + (f" ({flagged})" if flagged else ""), file=sys.stderr)

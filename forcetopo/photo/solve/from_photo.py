@@ -36,7 +36,8 @@ from .photo_contacts import photo_contacts
 from ..pipeline import check_disk_options, read_photo_disks
 
 __all__ = ["SolveOptions", "PhotoSolution", "solve_photo", "write_solution",
-           "read_contact_rows", "photo_walls", "check_walls"]
+           "read_contact_rows", "photo_walls", "check_walls", "camera_photo",
+           "resolve_optics"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -86,16 +87,20 @@ class SolveOptions:
         Channel with the photoelastic signal.
     field : {"auto", "dark", "light"}
         Illumination (:func:`~forcetopo.photo.photo_field` for ``auto``).
-    blur : float
-        Gaussian blur of the optics modelled in the fit [pixels].
+    blur : float or "auto"
+        Gaussian blur of the optics modelled in the fit [pixels]; ``"auto"``: on a camera
+        photo (:func:`camera_photo`) measured on the disks' edges
+        (:func:`forcetopo.photo.solve.edge_blur.edge_blur`), else 0.
     mask : float
         Fit the pixels within this fraction of each radius, in ``(0, 1]``.
     mu : float, optional
         Coulomb cap ``|ft| <= mu fn``.
     starts : int
         Starting loads refined per disk.
-    fit_gain : bool
-        Fit each disk's intensity gain and offset too (real photos).
+    fit_gain : bool or "auto"
+        Fit each disk's intensity gain and offset too (real photos: exposure, black level,
+        stray light); ``"auto"``: on a camera photo (:func:`camera_photo`), whose intensity
+        scale is not known.
     joint : bool
         Refine all contacts jointly after the per-disk fits.
     balance_weight : float
@@ -112,9 +117,10 @@ class SolveOptions:
     fringe_decay : float
         White-light fading of the fringe contrast with the order, ``>= 0`` (0: monochrome;
         ``forcetopo.photo.render.fringe``).
-    fit_background : bool
+    fit_background : bool or "auto"
         Also fit a linear background gradient over each disk (non-uniform stray light or
-        illumination; ``forcetopo.photo.solve.disk_fit.background_level``).
+        illumination; ``forcetopo.photo.solve.disk_fit.background_level``); ``"auto"``: on a
+        camera photo (:func:`camera_photo`).
     """
 
     fsigma: float
@@ -131,18 +137,18 @@ class SolveOptions:
     walls: str = defaults.SOLVE_WALLS
     channel: str = defaults.CHANNEL
     field: str = defaults.FIELD
-    blur: float = defaults.OPTICS_BLUR
+    blur: float | str = defaults.SOLVE_BLUR
     mask: float = defaults.FIT_MASK
     mu: float | None = None
     starts: int = defaults.FIT_STARTS
-    fit_gain: bool = False
+    fit_gain: bool | str = defaults.SOLVE_FIT_GAIN
     joint: bool = True
     balance_weight: float = defaults.SOLVE_BALANCE_WEIGHT
     max_disk_pixels: int = defaults.FIT_MAX_DISK_PIXELS
     max_pixels: int = defaults.MAX_PIXELS
     contact_width: float = defaults.FIT_CONTACT_WIDTH
     fringe_decay: float = defaults.FIT_FRINGE_DECAY
-    fit_background: bool = False
+    fit_background: bool | str = defaults.SOLVE_FIT_BACKGROUND
 
     def __post_init__(self) -> None:
         _check_options(self)
@@ -154,8 +160,14 @@ def _check_options(o: SolveOptions) -> None:
         value = getattr(o, name)
         if not (math.isfinite(value) and value > 0):
             raise InputError(f"{name}= must be > 0, got {value}")
-    if not (math.isfinite(o.blur) and o.blur >= 0):
-        raise InputError(f"blur= must be >= 0 pixels, got {o.blur}")
+    if not (o.blur == "auto" or (isinstance(o.blur, (int, float))
+                                 and math.isfinite(o.blur) and o.blur >= 0)):
+        raise InputError(f"blur= must be >= 0 pixels or 'auto', got {o.blur!r}")
+    if not (o.fit_gain == "auto" or isinstance(o.fit_gain, (bool, np.bool_))):
+        raise InputError(f"fit_gain= must be True, False or 'auto', got {o.fit_gain!r}")
+    if not (o.fit_background == "auto" or isinstance(o.fit_background, (bool, np.bool_))):
+        raise InputError(f"fit_background= must be True, False or 'auto', got "
+                         f"{o.fit_background!r}")
     if not (math.isfinite(o.contact_width) and 0 <= o.contact_width < 1):
         raise InputError(f"contact_width= must be a fraction of the radius in [0, 1), got "
                          f"{o.contact_width}")
@@ -211,6 +223,14 @@ class PhotoSolution:
     field_reason : str
         Why ``auto`` chose the field (:meth:`forcetopo.photo.FieldEvidence.describe`), or
         ``"given"``.
+    blur : float
+        The blur fitted [pixels] (``auto`` resolved).
+    fit_gain : bool
+        Whether the gains and offsets were fitted (``auto`` resolved).
+    fit_background : bool
+        Whether a background gradient per disk was fitted (``auto`` resolved).
+    optics_reason : str
+        Where ``blur`` and ``fit_gain`` came from (given, or why ``auto`` chose them).
     """
 
     path: str
@@ -226,6 +246,10 @@ class PhotoSolution:
     walls: tuple = ()
     detection: object = None
     field_reason: str = "given"
+    blur: float = defaults.OPTICS_BLUR
+    fit_gain: bool = False
+    fit_background: bool = False
+    optics_reason: str = "given"
 
     def provenance(self) -> dict:
         """Version, inputs and run facts, as recorded in ``solve.json`` and ``solved.h5``."""
@@ -243,6 +267,9 @@ class PhotoSolution:
                 "walls": [w.as_dict() for w in self.walls],
                 "detection": _detection_record(self.detection),
                 "field": self.field, "field_reason": self.field_reason,
+                "blur": self.blur, "fit_gain": self.fit_gain,
+                "fit_background": self.fit_background,
+                "optics_reason": self.optics_reason,
                 "seconds": self.seconds,
                 "joint": o.joint, "balance_weight": o.balance_weight,
                 "stopped_by": self.stopped_by}
@@ -383,19 +410,23 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
         field, field_reason = evidence.field, evidence.describe()
     else:
         field, field_reason = o.field, "given"
+    blur, fit_gain, fit_background, optics_reason = resolve_optics(path, o, intensity,
+                                                                   centers, radii)
     t0 = time.perf_counter()
     solution = solve_packing(intensity, centers, radii, contacts, joint=o.joint,
                              balance_weight=o.balance_weight,
                              progress=progress,
                              stop=None if stop is None else (lambda: bool(stop())),
-                             **_fit_options(o, field))
+                             **_fit_options(o, field, blur, fit_gain, fit_background))
     seconds = time.perf_counter() - t0
     reason = stop() if stop is not None else ""
     stopped_by = reason if isinstance(reason, str) else ("stop" if reason else "")
     result = PhotoSolution(path=path, options=o, intensity=intensity, centers=centers,
                            radii=radii, contacts=contacts, field=field, solution=solution,
                            seconds=seconds, stopped_by=stopped_by, walls=tuple(walls),
-                           detection=detection, field_reason=field_reason)
+                           detection=detection, field_reason=field_reason, blur=blur,
+                           fit_gain=fit_gain, fit_background=fit_background,
+                           optics_reason=optics_reason)
     if not stopped_by:
         from .report import SolveWarning
 
@@ -500,11 +531,96 @@ def photo_walls(spec: str, intensity: np.ndarray, centers: np.ndarray,
     return walls_from_pixels(text, shape=intensity.shape, inside=inside)
 
 
-def _fit_options(o: SolveOptions, field: str) -> dict:
-    return dict(fsigma=o.fsigma, m_per_px=o.m_per_px, field=field, blur=o.blur, mask=o.mask,
-                mu=o.mu, starts=o.starts, fit_gain=o.fit_gain, max_pixels=o.max_disk_pixels,
+def camera_photo(path: str | os.PathLike) -> bool:
+    """Whether a photo file is a camera's photo, whose intensity scale and blur are not known:
+    a JPEG, or an 8-bit PNG that is not a forcetopo render (``forcetopo render`` writes a
+    ``tEXt`` chunk ``forcetopo``). 16-bit PNGs and TIFFs (renders, processed data) are not.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A PNG, JPEG or TIFF file (only its header is read).
+
+    Returns
+    -------
+    bool
+    """
+    from ..read import image_header
+
+    fmt, _ = image_header(path)
+    if fmt == "jpeg":
+        return True
+    if fmt != "png":
+        return False
+    with open(os.fspath(path), "rb") as fh:
+        head = fh.read(1 << 16)
+    if len(head) < 33 or head[24] != 8:             # IHDR bit depth
+        return False
+    pos = 8
+    while pos + 8 <= len(head):
+        length = int.from_bytes(head[pos:pos + 4], "big")
+        kind = head[pos + 4:pos + 8]
+        if kind == b"IDAT":
+            break
+        if kind in (b"tEXt", b"iTXt", b"zTXt") and \
+                head[pos + 8:pos + 8 + length].split(b"\0", 1)[0] == b"forcetopo":
+            return False
+        pos += 12 + length
+    return True
+
+
+def resolve_optics(path: str | os.PathLike, o: SolveOptions, intensity: np.ndarray,
+                   centers: np.ndarray, radii: np.ndarray) -> tuple[float, bool, bool, str]:
+    """The blur [pixels] and whether to fit the gains and the backgrounds of ``o``
+    (``"auto"`` resolved), and why.
+
+    On a camera photo (:func:`camera_photo`) ``blur="auto"`` is the median width of the
+    disks' edges (:func:`forcetopo.photo.solve.edge_blur.edge_blur`; 0 when no disk has a
+    free stretch of rim), ``fit_gain="auto"`` and ``fit_background="auto"`` are True; on
+    others they are 0, False and False.
+
+    Returns
+    -------
+    blur : float
+    fit_gain : bool
+    fit_background : bool
+    reason : str
+        E.g. ``"camera photo, blur 2.8 px from the disks' edges, gain and offset fitted"``.
+    """
+    auto_blur, auto_gain = o.blur == "auto", o.fit_gain == "auto"
+    auto_bg = o.fit_background == "auto"
+    if not (auto_blur or auto_gain or auto_bg):
+        return float(o.blur), bool(o.fit_gain), bool(o.fit_background), "given"
+    camera = camera_photo(path)
+    parts = ["camera photo" if camera else "not a camera photo (16-bit, TIFF or a render)"]
+    blur = float(o.blur) if not auto_blur else defaults.OPTICS_BLUR
+    if auto_blur:
+        if camera:
+            from .edge_blur import edge_blur
+
+            measured = edge_blur(intensity, centers, radii)
+            if math.isfinite(measured):
+                blur = round(measured, 2)
+                parts.append(f"blur {blur:g} px from the disks' edges")
+            else:
+                parts.append("blur 0 (no free disk edge to measure)")
+        else:
+            parts.append(f"blur {blur:g} px")
+    fit_gain = bool(o.fit_gain) if not auto_gain else camera
+    if auto_gain:
+        parts.append("gain and offset fitted" if fit_gain else "unit gain, zero offset")
+    fit_background = bool(o.fit_background) if not auto_bg else camera
+    if auto_bg and fit_background:
+        parts.append("background gradient fitted")
+    return blur, fit_gain, fit_background, ", ".join(parts)
+
+
+def _fit_options(o: SolveOptions, field: str, blur: float, fit_gain: bool,
+                 fit_background: bool) -> dict:
+    return dict(fsigma=o.fsigma, m_per_px=o.m_per_px, field=field, blur=blur, mask=o.mask,
+                mu=o.mu, starts=o.starts, fit_gain=fit_gain, max_pixels=o.max_disk_pixels,
                 contact_width=o.contact_width, fringe_decay=o.fringe_decay,
-                fit_background=o.fit_background)
+                fit_background=fit_background)
 
 
 def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) -> list[Path]:
@@ -551,7 +667,7 @@ def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) ->
                              index_base=o.centers_index_base),
     ]
     model = model_image(ps.intensity.shape, ps.centers, ps.radii, ps.contacts, s.fn, s.ft,
-                        fsigma=o.fsigma, m_per_px=o.m_per_px, field=ps.field, blur=o.blur,
+                        fsigma=o.fsigma, m_per_px=o.m_per_px, field=ps.field, blur=ps.blur,
                         gain=s.gain, offset=s.offset, contact_width=o.contact_width,
                         fringe_decay=o.fringe_decay, background=s.background)
     written += write_residual_images(out_dir, ps.intensity, model,

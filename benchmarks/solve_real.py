@@ -1,19 +1,29 @@
 """Real photos solved whole (``forcetopo.solve_photo``: contacts and walls from the photo) for
-each variant of the stress model: median R² per photo, CPU seconds.
+each variant of the stress model: median R² per photo, the blur used, CPU seconds, the top and
+bottom wall totals, and where the data holds PeGS's solved forces, on how many disks our fit
+leaves a smaller residual on the photo than PeGS's forces.
 
 Reads ``../shared/data/photoelastic`` (or ``$FORCETOPO_PHOTO_DATA``; never committed here)::
 
-    OMP_NUM_THREADS=1 python benchmarks/solve_real.py --widths 0 0.05 0.1 0.15
-    OMP_NUM_THREADS=1 python benchmarks/solve_real.py --photos step09-0001 --widths 0 0.1
+    OMP_NUM_THREADS=1 python benchmarks/solve_real.py                 # the defaults, every photo
+    OMP_NUM_THREADS=1 python benchmarks/solve_real.py --raw --photos step09-0001 test.jpg
+    OMP_NUM_THREADS=1 python benchmarks/solve_real.py --widths 0 0.1 --decays 0 1
 
 Photos and optics (``docs/solve.md``): PeGS2 Step09-0001 and -0004 (PeGS2's centres, green,
-fσ 140 N/m, 4.375e-5 m/px, dark field), test.jpg (PeGS2's centres, red, the same optics),
-Gsq_Method fixed_condition and multi-points-compress (centres of their ``*_preprocessing.mat``,
-green, light field, fσ 390.08 N/m, 0.01/66.5 and 0.01/76 m/px); all with ``fit_gain``.
-``--widths``: contact half-widths (fraction of the radius, ``SolveOptions.contact_width``);
-``--decays``: white-light fading of the fringe contrast (``SolveOptions.fringe_decay``); every
-pair is run; ``--background``: also with ``SolveOptions.fit_background`` (a linear background
-gradient per disk).
+fσ 140 N/m, 4.375e-5 m/px), test.jpg (PeGS2's centres, red, the same optics), Gsq_Method
+fixed_condition and multi-points-compress (centres of their ``*_preprocessing.mat``, green,
+fσ 390.08 N/m, 0.01/66.5 and 0.01/76 m/px); dark field on the PeGS2 photos, light on the
+Gsq ones; the blur, the gain and the background as the defaults choose them (``auto``:
+camera photos), unless ``--blur`` or ``--no-auto`` (blur 0, gain and offset fitted, no
+background: the previous defaults of this benchmark) say otherwise. ``--raw``: no centres, the disks found in the photo (``detect_channel`` red on
+the Step09 frames). ``--widths``: contact half-widths (fraction of the radius,
+``SolveOptions.contact_width``); ``--decays``: white-light fading of the fringe contrast
+(``SolveOptions.fringe_decay``); every pair is run.
+
+PeGS's forces (``*_solved.mat``, ``pres``: ``forces``, ``alphas``, ``betas``) are drawn with
+forcetopo's forward model, blurred like ours, with a gain, an offset and a linear background
+regressed per disk on the same pixels (within 0.9 r), under both angle conventions (the
+better kept); a disk counts for us when our residual sum of squares there is the smaller.
 """
 
 from __future__ import annotations
@@ -44,11 +54,15 @@ def _gsq_centers(mat, out):
     return out
 
 
-def photos(tmp):
+PEGS_SOLVED = {"gsq-fixed": ("fixed_condition", "image"),
+               "gsq-multi": ("multi-points-compress", "Image")}
+
+
+def photos(tmp, raw=False):
     pe = DATA / "PeGS2"
     step = dict(channel="green", fsigma=140.0, m_per_px=4.375e-5, field="dark")
     gsq = DATA / "Gsq_Method"
-    return {
+    table = {
         "step09-0001": (pe / "images" / "Step09-0001.jpg",
                         dict(step, centers=str(pe / "particles" / "Step09-0001_centers.txt"))),
         "step09-0004": (pe / "images" / "Step09-0004.jpg",
@@ -67,6 +81,12 @@ def photos(tmp):
                                                 "Image_preprocessing.mat",
                                                 os.path.join(tmp, "multi.csv")))),
     }
+    if raw:
+        for name, (path, kw) in table.items():
+            kw.pop("centers")
+            if name.startswith("step09"):
+                kw["detect_channel"] = "red"
+    return table
 
 
 def wall_totals(sol):
@@ -81,39 +101,107 @@ def wall_totals(sol):
     return top, bottom
 
 
+def pegs_wins(ps, folder, stem):
+    """Disks (of those PeGS solved, matched to ours within half a radius) where our fit's
+    residual on the photo is below that of PeGS's stored forces: ``(wins, count)``."""
+    from scipy import ndimage as ndi
+    from scipy.io import loadmat
+
+    from forcetopo.photo.render.stress import fringe_intensity, stress_difference
+    from forcetopo.photo.solve.packing_fit import model_image
+
+    mat = DATA / "Gsq_Method" / folder / f"{stem}_solved.mat"
+    if not mat.exists():
+        return 0, 0
+    parts = loadmat(mat, squeeze_me=True, struct_as_record=False)["pres"]
+    o, s = ps.options, ps.solution
+    ours = model_image(ps.intensity.shape, ps.centers, ps.radii, ps.contacts, s.fn, s.ft,
+                       fsigma=o.fsigma, m_per_px=o.m_per_px, field=ps.field, blur=ps.blur,
+                       gain=s.gain, offset=s.offset, contact_width=o.contact_width,
+                       fringe_decay=o.fringe_decay, background=s.background)
+    image = ps.intensity
+    wins = count = 0
+    for p in np.atleast_1d(parts):
+        forces = np.atleast_1d(p.forces).astype(float)
+        betas = np.atleast_1d(p.betas).astype(float)
+        alphas = np.atleast_1d(p.alphas).astype(float)
+        if int(p.z) < 1 or forces.size != betas.size or not np.all(np.isfinite(forces)):
+            continue
+        cy, cx = float(p.y) - 1.0, float(p.x) - 1.0
+        k = int(np.argmin(np.hypot(ps.centers[:, 0] - cy, ps.centers[:, 1] - cx)))
+        if np.hypot(*(ps.centers[k] - (cy, cx))) > 0.5 * ps.radii[k]:
+            continue
+        r = float(ps.radii[k])
+        m = int(np.ceil(1.2 * r))
+        r0, c0 = int(round(cy)) - m, int(round(cx)) - m
+        if r0 < 0 or c0 < 0 or r0 + 2 * m + 1 > image.shape[0] or \
+                c0 + 2 * m + 1 > image.shape[1]:
+            continue
+        yy, xx = np.mgrid[r0:r0 + 2 * m + 1, c0:c0 + 2 * m + 1].astype(float)
+        dy, dx = yy - ps.centers[k, 0], xx - ps.centers[k, 1]
+        mask = dx ** 2 + dy ** 2 <= (0.9 * r) ** 2
+        obs = image[r0:r0 + 2 * m + 1, c0:c0 + 2 * m + 1][mask]
+        mine = ours[r0:r0 + 2 * m + 1, c0:c0 + 2 * m + 1][mask]
+        ssr_ours = float(np.sum((mine - obs) ** 2))
+        mpp = float(p.rm) / float(p.r)
+        x, y = (xx - cx) * mpp, (yy - cy) * mpp
+        best = np.inf
+        for sign in (1.0, -1.0):
+            theirs = fringe_intensity(stress_difference(
+                x, y, float(p.rm), sign * betas, forces * np.cos(alphas),
+                sign * forces * np.sin(alphas)), float(p.fsigma), ps.field)
+            if ps.blur > 0:
+                theirs = ndi.gaussian_filter(theirs, ps.blur)
+            design = np.column_stack([np.ones(obs.size), theirs[mask], dx[mask] / r,
+                                      dy[mask] / r])
+            coef, *_ = np.linalg.lstsq(design, obs, rcond=None)
+            best = min(best, float(np.sum((design @ coef - obs) ** 2)))
+        count += 1
+        wins += ssr_ours < best
+    return wins, count
+
+
 def main(argv=None):
     from forcetopo.photo.solve.from_photo import SolveOptions, solve_photo
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--photos", nargs="*", default=[])
+    parser.add_argument("--raw", action="store_true",
+                        help="no centres: the disks found in the photo")
     parser.add_argument("--widths", type=float, nargs="+", default=[0.0])
     parser.add_argument("--decays", type=float, nargs="+", default=[0.0])
-    parser.add_argument("--background", action="store_true")
+    parser.add_argument("--blur", default="auto", help="auto or pixels")
+    parser.add_argument("--no-auto", action="store_true",
+                        help="blur 0, gain fitted, no background (the former defaults)")
     args = parser.parse_args(argv)
+    optics = (dict(blur=0.0, fit_gain=True, fit_background=False) if args.no_auto else
+              dict(blur=args.blur if args.blur == "auto" else float(args.blur)))
     with tempfile.TemporaryDirectory() as tmp:
-        table = photos(tmp)
+        table = photos(tmp, raw=args.raw)
         names = args.photos or list(table)
-        print("| photo | contact width | fringe decay | background | median R² | quartiles | "
-              "CPU s | top / bottom wall [N] |")
-        print("|---|---|---|---|---|---|---|---|")
+        print("| photo | disks | contacts (walls) | contact width | fringe decay | blur [px] | "
+              "median R² | quartiles | CPU s | top / bottom wall [N] | below PeGS |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|")
         for name in names:
             path, kw = table[name]
             if not path.exists():
-                print(f"| {name} | skipped: {path} absent | | | | | | |")
+                print(f"| {name} | skipped: {path} absent | | | | | | | | | |")
                 continue
-            bgs = (False, True) if args.background else (False,)
-            for w, dec, bg in [(w, d, b) for w in args.widths for d in args.decays
-                               for b in bgs]:
+            for w, dec in [(w, d) for w in args.widths for d in args.decays]:
                 c0 = time.process_time()
-                sol = solve_photo(str(path), SolveOptions(
-                    fit_gain=True, contact_width=w, fringe_decay=dec, fit_background=bg,
-                    **kw)).solution
+                ps = solve_photo(str(path), SolveOptions(
+                    contact_width=w, fringe_decay=dec, **optics, **kw))
                 cpu = time.process_time() - c0
+                sol = ps.solution
                 r2 = sol.r2[np.isfinite(sol.r2)]
                 q1, q3 = np.percentile(r2, [25, 75])
-                print(f"| {name} | {w:g} | {dec:g} | {'fitted' if bg else '–'} | "
+                wins, count = (pegs_wins(ps, *PEGS_SOLVED[name]) if name in PEGS_SOLVED
+                               else (0, 0))
+                print(f"| {name} | {ps.radii.size} | {ps.contacts.m} "
+                      f"({int((ps.contacts.j < 0).sum())}) | {w:g} | {dec:g} | {ps.blur:g} | "
                       f"{np.median(r2):.3f} | {q1:.2f}–{q3:.2f} | "
-                      f"{cpu:.1f} | {'%.3g / %.3g' % wall_totals(sol)} |", flush=True)
+                      f"{cpu:.1f} | {'%.3g / %.3g' % wall_totals(sol)} | "
+                      f"{f'{wins}/{count}' if count else '–'} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -4,9 +4,10 @@ A disk's rim is a step in intensity (the disk against the dark or bright backgro
 optics and the focus spread it into an error function whose width is the Gaussian blur the
 forward model needs (``docs/solve.md``, *Blur from the disks' edges*). For every disk, the
 radial profile across its rim is averaged (median) over the rays whose rim point and the
-stretch just outside are away from every other disk, and ``a + b Φ((r0 − ρ) / σ)`` is fitted
-to it, the edge ``r0`` free (a detected radius a pixel or two off does not matter). The
-photo's blur is the median ``σ`` over the disks.
+stretch just outside are away from every other disk, and a step ``Φ((r0 − ρ) / σ)`` between
+two straight stretches (fringes reach the rim, so the inside need not be flat) is fitted to
+it, the edge ``r0`` free (a detected radius a pixel or two off does not matter). The photo's
+blur is the median ``σ`` over the disks.
 """
 
 from __future__ import annotations
@@ -23,8 +24,7 @@ def _disk_edge_sigma(image, centers, radii, k, rng_rows, rng_cols):
     """The fitted edge width ``σ`` [pixels] of disk ``k``, or nan (too little free rim, no
     contrast, or no fit)."""
     from scipy import ndimage as ndi
-    from scipy.optimize import least_squares
-    from scipy.special import erf
+    from scipy.optimize import minimize
 
     c, r = centers[k], float(radii[k])
     span = max(6.0, 0.2 * r)
@@ -53,19 +53,31 @@ def _disk_edge_sigma(image, centers, radii, k, rng_rows, rng_cols):
     if abs(contrast) < 1e-3:
         return np.nan
 
-    def resid(q):
-        a, b, r0, sigma = q
-        return a + b * 0.5 * (1 - erf((rho - r0) / (np.sqrt(2) * (abs(sigma) + 1e-3)))) \
-            - profile
+    def cost(q):
+        return _edge_fit(q, rho, r, profile)[0]
 
-    try:
-        q = least_squares(resid, [profile[-1], contrast, r, 1.5], method="lm").x
-    except (ValueError, np.linalg.LinAlgError):
+    best = min((minimize(cost, [r + dr, s0], method="Nelder-Mead",
+                         options={"xatol": 0.01, "fatol": 1e-12, "maxiter": 400})
+                for dr in (-1.0, 1.0) for s0 in (1.0, 3.0)), key=lambda res: res.fun)
+    r0, sigma = best.x[0], abs(best.x[1])
+    if not (np.isfinite(sigma) and abs(r0 - r) < span / 2 and 0.05 < sigma < span / 2):
         return np.nan
-    sigma = abs(q[3])
-    if not (np.isfinite(sigma) and abs(q[2] - r) < span and sigma < span / 2):
-        return np.nan
-    return sigma
+    return float(sigma)
+
+
+def _edge_fit(q, rho, r, profile):
+    """Residual sum of squares and coefficients of the edge model at ``q = (r0, sigma)``:
+    ``profile ≈ a + c (ρ − r) + (b + d (ρ − r)) Φ((r0 − ρ) / σ)``, a step of the width
+    ``σ`` between two straight stretches (the disk's inside need not be flat: fringes
+    reach the rim), linear in ``a, b, c, d``."""
+    from scipy.special import ndtr
+
+    r0, sigma = q
+    step = ndtr((r0 - rho) / max(abs(sigma), 1e-3))
+    t = rho - r
+    design = np.column_stack([np.ones_like(rho), t, step, t * step, t * t * step])
+    coef, *_ = np.linalg.lstsq(design, profile, rcond=None)
+    return float(np.sum((design @ coef - profile) ** 2)), coef
 
 
 def edge_blur(image: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> float:

@@ -287,9 +287,10 @@ SOLVE_WALLS = "auto"
 #: and the unit scale otherwise (``docs/solve.md``, *Camera photos*).
 SOLVE_BLUR = "auto"
 SOLVE_FIT_GAIN = "auto"
-#: A linear background gradient over each disk (``solve --fit-background``): ``auto`` fits it
-#: on a camera photo (uneven illumination and stray light), as :data:`SOLVE_FIT_GAIN`.
-SOLVE_FIT_BACKGROUND = "auto"
+#: A linear background gradient over each disk (``solve --fit-background``; ``auto`` fits it
+#: on a camera photo, as :data:`SOLVE_FIT_GAIN`). Off: it raises the median R² by about 0.01
+#: on Step09-0001 for 1.5 times the CPU, 2.6 times on test.jpg (``docs/solve.md``).
+SOLVE_FIT_BACKGROUND = False
 
 #: Contact half-width as a fraction of the radius (``solve --contact-width``; 0: point loads)
 #: and the white-light fading of the fringes with their order (``solve --fringe-decay``; 0:

@@ -120,7 +120,7 @@ class SolveOptions:
     fit_background : bool or "auto"
         Also fit a linear background gradient over each disk (non-uniform stray light or
         illumination; ``forcetopo.photo.solve.disk_fit.background_level``); ``"auto"``: on a
-        camera photo (:func:`camera_photo`).
+        camera photo (:func:`camera_photo`). Default off (its cost, ``docs/solve.md``).
     """
 
     fsigma: float
@@ -577,7 +577,7 @@ def resolve_optics(path: str | os.PathLike, o: SolveOptions, intensity: np.ndarr
     On a camera photo (:func:`camera_photo`) ``blur="auto"`` is the median width of the
     disks' edges (:func:`forcetopo.photo.solve.edge_blur.edge_blur`; 0 when no disk has a
     free stretch of rim), ``fit_gain="auto"`` and ``fit_background="auto"`` are True; on
-    others they are 0, False and False.
+    others they are 0, False and False. Values given (not ``"auto"``) are kept.
 
     Returns
     -------

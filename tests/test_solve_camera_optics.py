@@ -63,11 +63,13 @@ def test_camera_photo_tells_camera_files_from_renders(tmp_path):
     cv2.imwrite(str(tmp_path / "a.jpg"), grey)
     cv2.imwrite(str(tmp_path / "b.png"), grey)
     cv2.imwrite(str(tmp_path / "c.png"), grey.astype(np.uint16) * 257)
-    cv2.imwrite(str(tmp_path / "d.tiff"), grey)
+    cv2.imwrite(str(tmp_path / "d.tiff"), np.dstack([grey] * 3))
+    cv2.imwrite(str(tmp_path / "f.tiff"), grey.astype(np.uint16) * 257)
+    cv2.imwrite(str(tmp_path / "g.tiff"), grey.astype(np.float32) / 255)
     write_photo_png(tmp_path / "e.png", grey / 255.0, bits=8, metadata={"request": {}})
-    assert [camera_photo(tmp_path / n) for n in ("a.jpg", "b.png", "c.png", "d.tiff",
-                                                 "e.png")] == [True, True, False, False,
-                                                               False]
+    names = ("a.jpg", "b.png", "c.png", "d.tiff", "e.png", "f.tiff", "g.tiff")
+    assert [camera_photo(tmp_path / n) for n in names] == [True, True, False, True, False,
+                                                           False, False]
 
 
 def _row_photo(tmp_path, blur, gain=0.55, offset=0.12, load=0.7):

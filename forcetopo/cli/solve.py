@@ -102,8 +102,8 @@ def add_parser(subparsers, parents=()):
                         "background around the disks is brighter (default: %(default)s)")
     p.add_argument("--blur", type=_blur, default=defaults.SOLVE_BLUR, metavar="SIGMA|auto",
                    help="Gaussian blur of the optics modelled in the fit [pixels]; auto: "
-                        "measured on the disks' edges of a camera photo (JPEG or 8-bit PNG "
-                        "that is not a forcetopo render), 0 otherwise (default: %(default)s)")
+                        "measured on the disks' edges of a camera photo (8 bits a channel, "
+                        "not a forcetopo render), 0 otherwise (default: %(default)s)")
     p.add_argument("--mask", type=float, default=defaults.FIT_MASK, metavar="FRAC",
                    help="fit the pixels within FRAC of each radius (default: %(default)s)")
     p.add_argument("--mu", type=float, default=None, metavar="MU",
@@ -114,8 +114,8 @@ def add_parser(subparsers, parents=()):
     p.add_argument("--fit-gain", action=argparse.BooleanOptionalAction,
                    default=defaults.SOLVE_FIT_GAIN,
                    help="fit each disk's intensity gain and offset too (exposure, black "
-                        "level); default: fitted on a camera photo (JPEG or 8-bit PNG that is "
-                        "not a forcetopo render), whose intensity scale is not known")
+                        "level); default: fitted on a camera photo (8 bits a channel, not a "
+                        "forcetopo render), whose intensity scale is not known")
     p.add_argument("--contact-width", type=float, default=defaults.FIT_CONTACT_WIDTH,
                    metavar="A",
                    help="spread each contact's force over a rim arc of half-width A radii "

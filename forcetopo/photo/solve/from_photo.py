@@ -89,7 +89,7 @@ class SolveOptions:
         Illumination (:func:`~forcetopo.photo.photo_field` for ``auto``).
     blur : float or "auto"
         Gaussian blur of the optics modelled in the fit [pixels]; ``"auto"``: on a camera
-        photo (:func:`camera_photo`) measured on the disks' edges
+        photo (8-bit, :func:`camera_photo`) measured on the disks' edges
         (:func:`forcetopo.photo.solve.edge_blur.edge_blur`), else 0.
     mask : float
         Fit the pixels within this fraction of each radius, in ``(0, 1]``.
@@ -533,8 +533,9 @@ def photo_walls(spec: str, intensity: np.ndarray, centers: np.ndarray,
 
 def camera_photo(path: str | os.PathLike) -> bool:
     """Whether a photo file is a camera's photo, whose intensity scale and blur are not known:
-    a JPEG, or an 8-bit PNG that is not a forcetopo render (``forcetopo render`` writes a
-    ``tEXt`` chunk ``forcetopo``). 16-bit PNGs and TIFFs (renders, processed data) are not.
+    8 bits a channel (JPEG, PNG or TIFF) and not a forcetopo render (``forcetopo render``
+    writes a PNG ``tEXt`` chunk ``forcetopo``). 16-bit and float images (renders, processed
+    data) keep their stored scale.
 
     Parameters
     ----------
@@ -550,10 +551,15 @@ def camera_photo(path: str | os.PathLike) -> bool:
     fmt, _ = image_header(path)
     if fmt == "jpeg":
         return True
-    if fmt != "png":
-        return False
     with open(os.fspath(path), "rb") as fh:
         head = fh.read(1 << 16)
+    if fmt == "png":
+        return _png_camera(head)
+    return _tiff_bits(head) == 8
+
+
+def _png_camera(head: bytes) -> bool:
+    """An 8-bit PNG without a ``forcetopo`` text chunk before its image data."""
     if len(head) < 33 or head[24] != 8:             # IHDR bit depth
         return False
     pos = 8
@@ -567,6 +573,32 @@ def camera_photo(path: str | os.PathLike) -> bool:
             return False
         pos += 12 + length
     return True
+
+
+def _tiff_bits(head: bytes) -> int:
+    """Bits per sample of a TIFF's first image (its tag 258; 32 for float samples, tag 339
+    = 3; 0 when the header does not say within ``head``)."""
+    order = "little" if head[:2] == b"II" else "big"
+    num = lambda a, b: int.from_bytes(head[a:b], order)          # noqa: E731
+    ifd = num(4, 8)
+    if ifd + 2 > len(head):
+        return 0
+    bits, sample_format = 0, 1
+    for k in range(num(ifd, ifd + 2)):
+        e = ifd + 2 + 12 * k
+        if e + 12 > len(head):
+            break
+        tag, kind, count = num(e, e + 2), num(e + 2, e + 4), num(e + 4, e + 8)
+        if tag not in (258, 339):
+            continue
+        size = 2 if kind == 3 else 4
+        at = e + 8 if count * size <= 4 else num(e + 8, e + 12)
+        value = num(at, at + size) if at + size <= len(head) else 0
+        if tag == 258:
+            bits = value
+        else:
+            sample_format = value
+    return 32 if sample_format == 3 else bits
 
 
 def resolve_optics(path: str | os.PathLike, o: SolveOptions, intensity: np.ndarray,
@@ -592,7 +624,7 @@ def resolve_optics(path: str | os.PathLike, o: SolveOptions, intensity: np.ndarr
     if not (auto_blur or auto_gain or auto_bg):
         return float(o.blur), bool(o.fit_gain), bool(o.fit_background), "given"
     camera = camera_photo(path)
-    parts = ["camera photo" if camera else "not a camera photo (16-bit, TIFF or a render)"]
+    parts = ["camera photo" if camera else "not a camera photo (16-bit, float or a render)"]
     blur = float(o.blur) if not auto_blur else defaults.OPTICS_BLUR
     if auto_blur:
         if camera:

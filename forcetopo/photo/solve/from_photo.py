@@ -531,6 +531,13 @@ def photo_walls(spec: str, intensity: np.ndarray, centers: np.ndarray,
     return walls_from_pixels(text, shape=intensity.shape, inside=inside)
 
 
+#: ``blur="auto"``: a measured blur below this fraction of the median radius is not modelled
+#: (on test.jpg, 2.0 px at r ≈ 130 px, it raised the median R² from 0.830 to 0.845 for 4.4
+#: times the CPU of the fit; on Step09-0001, 2.25 px at r ≈ 60 px, it is worth 0.03 and costs
+#: nothing measurable; ``docs/solve.md``, *Camera photos*).
+MIN_BLUR_FRACTION = 0.02
+
+
 def camera_photo(path: str | os.PathLike) -> bool:
     """Whether a photo file is a camera's photo, whose intensity scale and blur are not known:
     8 bits a channel (JPEG, PNG or TIFF) and not a forcetopo render (``forcetopo render``
@@ -608,7 +615,7 @@ def resolve_optics(path: str | os.PathLike, o: SolveOptions, intensity: np.ndarr
 
     On a camera photo (:func:`camera_photo`) ``blur="auto"`` is the median width of the
     disks' edges (:func:`forcetopo.photo.solve.edge_blur.edge_blur`; 0 when no disk has a
-    free stretch of rim), ``fit_gain="auto"`` and ``fit_background="auto"`` are True; on
+    free stretch of rim or when it is below :data:`MIN_BLUR_FRACTION` of the median radius), ``fit_gain="auto"`` and ``fit_background="auto"`` are True; on
     others they are 0, False and False. Values given (not ``"auto"``) are kept.
 
     Returns
@@ -631,11 +638,15 @@ def resolve_optics(path: str | os.PathLike, o: SolveOptions, intensity: np.ndarr
             from .edge_blur import edge_blur
 
             measured = edge_blur(intensity, centers, radii)
-            if math.isfinite(measured):
+            small = MIN_BLUR_FRACTION * float(np.median(radii)) if radii.size else 0.0
+            if not math.isfinite(measured):
+                parts.append("blur 0 (no free disk edge to measure)")
+            elif measured < small:
+                parts.append(f"blur 0 (measured {measured:.2f} px on the disks' edges, below "
+                             f"{MIN_BLUR_FRACTION:g} of the median radius)")
+            else:
                 blur = round(measured, 2)
                 parts.append(f"blur {blur:g} px from the disks' edges")
-            else:
-                parts.append("blur 0 (no free disk edge to measure)")
         else:
             parts.append(f"blur {blur:g} px")
     fit_gain = bool(o.fit_gain) if not auto_gain else camera

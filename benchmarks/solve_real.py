@@ -15,7 +15,8 @@ fixed_condition and multi-points-compress (centres of their ``*_preprocessing.ma
 fσ 390.08 N/m, 0.01/66.5 and 0.01/76 m/px); dark field on the PeGS2 photos, light on the
 Gsq ones; the blur, the gain and the background as the defaults choose them (``auto``:
 camera photos), unless ``--blur`` or ``--no-auto`` (blur 0, gain and offset fitted, no
-background: the previous defaults of this benchmark) say otherwise. ``--raw``: no centres, the disks found in the photo (``detect_channel`` red on
+background: the previous defaults of this benchmark) say otherwise. ``--raw``: no centres,
+the disks found in the photo (``detect_channel`` red on
 the Step09 frames). ``--widths``: contact half-widths (fraction of the radius,
 ``SolveOptions.contact_width``); ``--decays``: white-light fading of the fringe contrast
 (``SolveOptions.fringe_decay``); every pair is run.

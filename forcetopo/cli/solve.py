@@ -103,7 +103,8 @@ def add_parser(subparsers, parents=()):
     p.add_argument("--blur", type=_blur, default=defaults.SOLVE_BLUR, metavar="SIGMA|auto",
                    help="Gaussian blur of the optics modelled in the fit [pixels]; auto: "
                         "measured on the disks' edges of a camera photo (8 bits a channel, "
-                        "not a forcetopo render), 0 otherwise (default: %(default)s)")
+                        "not a forcetopo render; 0 if below 2%% of the median radius), 0 "
+                        "otherwise (default: %(default)s)")
     p.add_argument("--mask", type=float, default=defaults.FIT_MASK, metavar="FRAC",
                    help="fit the pixels within FRAC of each radius (default: %(default)s)")
     p.add_argument("--mu", type=float, default=None, metavar="MU",

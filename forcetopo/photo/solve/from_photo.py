@@ -90,7 +90,8 @@ class SolveOptions:
     blur : float or "auto"
         Gaussian blur of the optics modelled in the fit [pixels]; ``"auto"``: on a camera
         photo (8-bit, :func:`camera_photo`) measured on the disks' edges
-        (:func:`forcetopo.photo.solve.edge_blur.edge_blur`), else 0.
+        (:func:`forcetopo.photo.solve.edge_blur.edge_blur`; 0 below
+        :data:`MIN_BLUR_FRACTION` of the median radius), else 0.
     mask : float
         Fit the pixels within this fraction of each radius, in ``(0, 1]``.
     mu : float, optional
@@ -615,7 +616,8 @@ def resolve_optics(path: str | os.PathLike, o: SolveOptions, intensity: np.ndarr
 
     On a camera photo (:func:`camera_photo`) ``blur="auto"`` is the median width of the
     disks' edges (:func:`forcetopo.photo.solve.edge_blur.edge_blur`; 0 when no disk has a
-    free stretch of rim or when it is below :data:`MIN_BLUR_FRACTION` of the median radius), ``fit_gain="auto"`` and ``fit_background="auto"`` are True; on
+    free stretch of rim or when it is below :data:`MIN_BLUR_FRACTION` of the median
+    radius), ``fit_gain="auto"`` and ``fit_background="auto"`` are True; on
     others they are 0, False and False. Values given (not ``"auto"``) are kept.
 
     Returns

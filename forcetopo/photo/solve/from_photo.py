@@ -533,9 +533,9 @@ def photo_walls(spec: str, intensity: np.ndarray, centers: np.ndarray,
 
 
 #: ``blur="auto"``: a measured blur below this fraction of the median radius is not modelled
-#: (on test.jpg, 2.0 px at r ≈ 130 px, it raised the median R² from 0.830 to 0.845 for 4.4
-#: times the CPU of the fit; on Step09-0001, 2.25 px at r ≈ 60 px, it is worth 0.03 and costs
-#: nothing measurable; ``docs/solve.md``, *Camera photos*).
+#: (on test.jpg, 2.0 px at r ≈ 130 px, it raised the median R² from 0.840 to 0.845 for 1.6
+#: times the CPU of the whole solve, past its minute; on Step09-0001, 2.25 px at r ≈ 60 px, it
+#: is worth 0.03 and costs nothing measurable; ``docs/solve.md``, *Camera photos*).
 MIN_BLUR_FRACTION = 0.02
 
 

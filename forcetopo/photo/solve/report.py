@@ -150,8 +150,8 @@ def fit_report(solution) -> FitReport:
         messages.append(
             f"poor fit: median R^2 {dist['median']:.2f} < {POOR_FIT_R2:g} ({n_below} of "
             f"{finite.size} disks below {POOR_FIT_R2:g}); the fitted fringes do not match "
-            "the photo: check fsigma=, m_per_px=, field=, blur= and the contacts, and look at "
-            "residual.png")
+            "the photo: check fsigma=, m_per_px=, field=, blur=, fit_gain= and the contacts, "
+            "and look at residual.png")
     elif not finite.size and n:
         messages.append("no disk was fitted (no R^2): nothing to judge the forces by")
     warned = [name for name in FIT_FLAGS if name != "stopped" and counts[name]]

@@ -25,6 +25,8 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
+from .. import defaults
+
 if TYPE_CHECKING:
     from ..homology import PersistencePairs
     from ..io import Snapshot
@@ -78,7 +80,7 @@ class SnapshotDiagrams(NamedTuple):
         return pairs.components if pd == "pd0" else pairs.holes
 
 
-def snapshot_diagrams(snapshot: Snapshot, *, resolution: float = 10.0,
+def snapshot_diagrams(snapshot: Snapshot, *, resolution: float = defaults.RESOLUTION,
                       image: np.ndarray | None = None) -> SnapshotDiagrams:
     """The digital and interaction diagrams of a snapshot.
 
@@ -113,9 +115,17 @@ class CompressionDiagrams:
 
     Examples
     --------
-    >>> follow = CompressionDiagrams()                                    # doctest: +SKIP
+    The repository's two-snapshot fixture (from a checkout's root): the first snapshot has no
+    rate of change (NaN), the second is measured against it.
+
+    >>> from forcetopo.io import read_run
+    >>> from forcetopo.measures import snapshot_measures
+    >>> run = read_run("tests/data/run-v1.2.h5")
+    >>> follow = CompressionDiagrams()
     >>> rows = [snapshot_measures(s, friction="kinetic", compression=follow)
-    ...         for s in run.snapshots]                                   # doctest: +SKIP
+    ...         for s in run.snapshots]
+    >>> [bool(np.isnan(r["change_w1_pd0_interaction"])) for r in rows]
+    [True, False]
     """
 
     def __init__(self) -> None:

@@ -9,7 +9,7 @@ import numpy as np
 from .. import defaults
 from ..errors import InputError
 from ..grids import parse_grid
-from ._validation import as_bins, as_friction, as_thresholds, check_snapshot_arrays
+from .._validation import as_bins, as_friction, as_thresholds, check_snapshot_arrays
 from .contacts import snapshot_coordination
 from .forces import force_pdf
 from .network import cluster_ratios, snapshot_network
@@ -62,7 +62,7 @@ MEASURE_KEYS: dict[str, str] = {
 
 def snapshot_measures(snapshot: Snapshot, *, friction: str,
                       thresholds: np.ndarray = DEFAULT_THRESHOLDS,
-                      resolution: float = 10.0,
+                      resolution: float = defaults.RESOLUTION,
                       min_hole_area: int | None = None,
                       force_bins: np.ndarray = DEFAULT_FORCE_BINS,
                       r_bins: np.ndarray = DEFAULT_R_BINS,

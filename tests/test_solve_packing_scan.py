@@ -20,9 +20,17 @@ def test_zone_costs_match_numpy_and_scipy_blur(sigma):
     rng = np.random.default_rng(3)
     rows, cols = 13, 17
     ph = rng.normal(0, 2.0, (rows * cols, 6))
-    where = np.sort(rng.choice(rows * cols, 60, replace=False))
-    obs = rng.uniform(0, 1, where.size)
     fn_c, ft_c = rng.uniform(0, 3, 7), rng.normal(0, 0.5, 7)
+    rr, cc = np.divmod(np.arange(rows * cols), cols)
+    # scattered pixels, and a compact triangle in a corner of the box (the kernel evaluates
+    # each pass only where the next one reads it)
+    for where in (np.sort(rng.choice(rows * cols, 60, replace=False)),
+                  np.flatnonzero((rr >= 6) & (cc >= 9) & (rr - 6 >= cc - 9))):
+        check_zone_costs(ph, rows, cols, where, rng.uniform(0, 1, where.size), fn_c, ft_c,
+                         sigma)
+
+
+def check_zone_costs(ph, rows, cols, where, obs, fn_c, ft_c, sigma):
     got = _zone_costs(ph, rows, cols, where, obs, fn_c, ft_c, _gaussian_taps(sigma), 0.8, 0.1,
                       True)
     for c in range(fn_c.size):
@@ -66,3 +74,17 @@ def test_scan_puts_a_disk_at_a_wrong_fringe_order_right(blur):
     held = ~active
     assert np.array_equal(got_fn[held], start_fn[held])  # the others are not scanned
     assert math.isfinite(float(err.sum()))
+
+
+def test_frontier_is_the_changed_disks_and_their_neighbours():
+    # a chain 0-1-2-3-4 with a wall contact on 4: a change of disk 1 reaches 0 and 2 only
+    from forcetopo.photo.solve.packing_fit import _frontier, contact_list
+
+    centers = np.array([[0.0, 0.0], [0.0, 2.0], [0.0, 4.0], [0.0, 6.0], [0.0, 8.0]])
+    contacts = contact_list(centers, np.ones(5), pairs=[[0, 1], [1, 2], [2, 3], [3, 4]],
+                            boundary=[[4, 0.0]])
+    changed = np.array([False, True, False, False, False])
+    assert _frontier(contacts, changed).tolist() == [True, True, True, False, False]
+    changed = np.array([False, False, False, False, True])
+    assert _frontier(contacts, changed).tolist() == [False, False, False, True, True]
+    assert not _frontier(contacts, np.zeros(5, dtype=bool)).any()

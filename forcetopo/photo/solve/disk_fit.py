@@ -10,6 +10,7 @@ column, y = row, y down).
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, replace
 from typing import Sequence
 
@@ -288,10 +289,39 @@ class _DiskCrop:
         return self.D[where[sel]], self.S[where[sel]]
 
 
+#: Most recently built crops kept (:func:`_disk_crop`): a disk's refits, the comparison of
+#: their residuals and the scans that follow use the same crops again.
+_CROP_CACHE_SIZE = 16
+_CROP_CACHE: "OrderedDict[tuple, _DiskCrop]" = OrderedDict()
+
+
 def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride,
                contact_width=0.0):
     """The :class:`_DiskCrop` of a disk: its grid every ``stride`` pixels and the stress
-    basis on the fitted pixels (on the whole disk with ``blur``, which mixes them)."""
+    basis on the fitted pixels (on the whole disk with ``blur``, which mixes them). A crop
+    depends on the geometry alone (not on the photo's values) and is not modified by its
+    users: the last ``_CROP_CACHE_SIZE`` are kept and returned again for the same
+    arguments."""
+    key = (float(center[0]), float(center[1]), float(radius),
+           np.asarray(angles, dtype=float).tobytes(), tuple(shape), float(m_per_px),
+           float(mask), float(blur), int(stride), float(contact_width))
+    crop = _CROP_CACHE.get(key)
+    if crop is not None:
+        _CROP_CACHE.move_to_end(key)
+        return crop
+    crop = _build_crop(center, radius, angles, shape, m_per_px=m_per_px, mask=mask,
+                       blur=blur, stride=stride, contact_width=contact_width)
+    for a in (crop.rows, crop.cols, crop.dx, crop.dy, crop.fitted, crop.D, crop.S):
+        a.flags.writeable = False  # shared by every user of the cache
+    _CROP_CACHE[key] = crop
+    while len(_CROP_CACHE) > _CROP_CACHE_SIZE:
+        _CROP_CACHE.popitem(last=False)
+    return crop
+
+
+def _build_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride,
+                contact_width=0.0):
+    """:func:`_disk_crop` without the cache."""
     from ..render.stress import stress_basis
 
     height, width = shape
@@ -426,8 +456,15 @@ def _sq_residuals(px, p, fsigma, field, gain, offset):
         return float(pixel_cost(px.D, px.S, px.obs, np.ascontiguousarray(p, dtype=float),
                                 float(gain), float(offset), math.pi / fsigma,
                                 field == "dark", px.decay))
-    r = _model(px, p, fsigma, field, gain, offset)[0] - px.obs
-    return float(r @ r)
+    from ._fit_kernels import blurred_normal_equations
+    from .contact_start import _gaussian_taps
+
+    shape, sel, sigma, Dfull, Sfull = px.grid
+    return float(blurred_normal_equations(
+        Dfull, Sfull, int(shape[0]), int(shape[1]), np.ascontiguousarray(sel, dtype=np.int64),
+        px.obs, np.ascontiguousarray(p, dtype=float), float(gain), float(offset),
+        math.pi / fsigma, field == "dark", False, _gaussian_taps(float(sigma)), px.decay,
+        False, np.empty((0, 0)), np.empty(0)))
 
 
 # ----------------------------------------------------------------------------- per-disk fit
@@ -550,7 +587,7 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
              max_nfev: int = 100, seed: int = 0, start: ArrayLike | None = None,
              contact_width: float = 0.0, fringe_decay: float = 0.0,
              fit_background: bool = False, background: Sequence[float] | None = None,
-             contact_scan: bool = True) -> DiskFit:
+             contact_scan: bool = True, start_scan: bool = True) -> DiskFit:
     """Fit the contact forces of one disk to its fringes, balanced by construction.
 
     Parameters
@@ -620,6 +657,10 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         Without ``start`` and from a start scale of half a fringe per ``fsigma R``: also
         start from each contact's force matched to the fringes near it
         (:func:`forcetopo.photo.solve.contact_start.contact_start`).
+
+    start_scan : bool
+        Improve each start by coordinate scans of its loads on the coarse grid before it is
+        refined (False: refine ``start`` as given, e.g. a start already found by a scan).
 
     Returns
     -------
@@ -696,7 +737,8 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     nfev = 0
     best = None
     for q0 in picks:  # coarse fits from the best few
-        q0 = cprob.scan(q0, s0, sweeps=1)
+        if start_scan:
+            q0 = cprob.scan(q0, s0, sweeps=1)
         theta0 = np.concatenate([q0, cprob.best_optics(q0)]) if fit_gain else q0
         theta1, _, n1 = cprob.fit(theta0, max_nfev)
         nfev += n1
@@ -871,10 +913,19 @@ class _DiskProblem:
         self.k = T.shape[1]
         self.z = T.shape[0] // 2
         self.Tu = T * unit
-        # the basis in the unknowns (P, k); unblurred, the model is the compiled kernels'
-        self.compiled = px.grid is None
+        # the basis in the unknowns (P, k); the model is the compiled kernels', with the blur
+        # on the disk's whole grid (G, k)
         self.DT = np.ascontiguousarray(px.D @ self.Tu)
         self.ST = np.ascontiguousarray(px.S @ self.Tu)
+        self.blurred = None
+        if px.grid is not None:
+            from .contact_start import _gaussian_taps
+
+            shape, sel, sigma, Dfull, Sfull = px.grid
+            self.blurred = (np.ascontiguousarray(Dfull @ self.Tu),
+                            np.ascontiguousarray(Sfull @ self.Tu), int(shape[0]),
+                            int(shape[1]), np.ascontiguousarray(sel, dtype=np.int64),
+                            _gaussian_taps(float(sigma)))
 
     def loads(self, theta):
         return self.T @ theta[: self.k] * self.unit
@@ -923,37 +974,57 @@ class _DiskProblem:
 
     def _penalty_terms(self, theta, with_jac):
         """Coulomb-cap rows: (residuals, their Jacobian over theta)."""
+        if self.mu is None or self.z < 2:
+            return np.zeros(0), np.zeros((0, theta.size))
         pres, pj = self._penalty(self.loads(theta), with_jac)
         J = np.zeros((pres.size, theta.size))
         J[:, : self.k] = pj @ self.Tu
         return pres, J
 
+    def _blurred(self, theta, with_jac, A=None, grad=None):
+        """The compiled blurred model's cost (and normal equations into ``A``, ``grad``)."""
+        from ._fit_kernels import blurred_normal_equations
+
+        g, o = self.optics(theta)
+        DT, ST, rows_n, cols_n, sel, taps = self.blurred
+        if A is None:
+            A, grad = np.empty((0, 0)), np.empty(0)
+        return blurred_normal_equations(
+            DT, ST, rows_n, cols_n, sel, self.px.obs, np.ascontiguousarray(theta[: self.k]),
+            float(g), float(o), math.pi / self.fsigma, self.field == "dark", self.fit_gain,
+            taps, self.px.decay, with_jac, A, grad)
+
     def sq_cost(self, theta):
         """Sum of squared residuals (pixels and Coulomb rows)."""
-        if not self.compiled:
-            return float(np.sum(self.fun(theta) ** 2))
         from ._fit_kernels import pixel_cost
 
         g, o = self.optics(theta)
-        cost = pixel_cost(self.DT, self.ST, self.px.obs, np.ascontiguousarray(
-            theta[: self.k]), float(g), float(o), math.pi / self.fsigma,
-            self.field == "dark", self.px.decay)
+        if self.blurred is not None:
+            cost = self._blurred(theta, False)
+        else:
+            cost = pixel_cost(self.DT, self.ST, self.px.obs, np.ascontiguousarray(
+                theta[: self.k]), float(g), float(o), math.pi / self.fsigma,
+                self.field == "dark", self.px.decay)
+        if self.mu is None or self.z < 2:
+            return float(cost)
         pres = self._penalty(self.loads(theta), False)[0]
         return float(cost + pres @ pres)
 
     def normal(self, theta):
         """``(sum r^2, J^T J, J^T r)`` at ``theta``."""
-        if not self.compiled:
-            r, J = self.residual_jac(theta)
-            return float(r @ r), J.T @ J, J.T @ r
         from ._fit_kernels import pixel_normal_equations
 
         g, o = self.optics(theta)
         A = np.empty((theta.size, theta.size))
         grad = np.empty(theta.size)
-        cost = pixel_normal_equations(self.DT, self.ST, self.px.obs, np.ascontiguousarray(
-            theta[: self.k]), float(g), float(o), math.pi / self.fsigma,
-            self.field == "dark", self.fit_gain, A, grad, self.px.decay)
+        if self.blurred is not None:
+            cost = self._blurred(theta, True, A, grad)
+        else:
+            cost = pixel_normal_equations(self.DT, self.ST, self.px.obs,
+                                          np.ascontiguousarray(theta[: self.k]), float(g),
+                                          float(o), math.pi / self.fsigma,
+                                          self.field == "dark", self.fit_gain, A, grad,
+                                          self.px.decay)
         pres, pj = self._penalty_terms(theta, True)
         if pres.size:
             cost += float(pres @ pres)

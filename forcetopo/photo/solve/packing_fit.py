@@ -133,6 +133,14 @@ JOINT_GAIN_FLOOR = 0.5
 #: disks (:func:`_disk_trust`), and never less than ``_TRUST_FLOOR``.
 _TRUST_RMS = 2.0
 _TRUST_FLOOR = 1e-3
+#: Where the middle half of the disks' RMS residuals lies within ``_TIGHT_SPREAD`` of each
+#: other (the fits at the photo's noise, as on a synthetic or clean photo), full trust ends
+#: at ``_TRUST_RMS_TIGHT`` times the median: a disk at a wrong fringe order then fits only
+#: 30-50 % worse than the noise, below ``_TRUST_RMS``, and at full weight pulled its
+#: neighbours' contacts in the joint fit (docs/solve.md). A real photo's residuals spread
+#: wider (model errors) and keep ``_TRUST_RMS``.
+_TIGHT_SPREAD = 1.15
+_TRUST_RMS_TIGHT = 1.25
 
 
 # ----------------------------------------------------------------------------- all disks
@@ -183,7 +191,9 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
         that fit poorly or disagree with a neighbour, each contact seen from both its disks
         (:func:`forcetopo.photo.solve.packing_scan.scan_packing`), then a refit of every disk the
         scan changed, kept where it lowers the disk's residual (0: none); they stop when a
-        round changes no disk.
+        round changes no disk. After the first round only the disks the round before
+        changed (with the propagation that followed it) and their neighbours are scanned and
+        refitted (:func:`_frontier`).
     propagation : bool
         After the first pass and after each packing scan: carry the forces of well-fitted
         disks to their neighbours (Newton's third law) and scan the load they leave free
@@ -220,12 +230,16 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
                 break
 
     propagate()
+    frontier = None  # the first round looks at every disk
     for _ in range(int(packing_scans)):
         if stop is not None and stop():
             break
-        if not _scan_round(img, centers, radii, contacts, fits, stop=stop, **common):
+        before = list(fits)
+        if not _scan_round(img, centers, radii, contacts, fits, stop=stop, frontier=frontier,
+                           **common):
             break
         propagate()
+        frontier = _frontier(contacts, [fits[k] is not before[k] for k in range(radii.size)])
     tried = {}
     for _ in range(int(consensus)):
         if not _consensus_pass(img, centers, radii, contacts, fits, fsigma=fsigma,
@@ -233,6 +247,20 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
                                tried=tried, **options):
             break
     return fits
+
+
+def _frontier(contacts, changed):
+    """Disks changed (``changed`` (N,) of bool) and their neighbours: where the next packing
+    scan can find something new. Elsewhere the per-disk fits and their merged contacts are
+    those of the round before, so a refit would start from the same forces against the same
+    fit and be rejected again (the scan of a contact there changes only through the
+    Gauss-Seidel coupling with contacts further away)."""
+    changed = np.asarray(changed, dtype=bool)
+    out = changed.copy()
+    inner = contacts.j >= 0
+    out[contacts.i[inner & changed[np.maximum(contacts.j, 0)]]] = True
+    out[contacts.j[inner & changed[contacts.i]]] = True
+    return out
 
 
 def _suspect_disks(contacts, fits, trust, scale):
@@ -256,14 +284,15 @@ def _suspect_disks(contacts, fits, trust, scale):
     return suspect[:n]
 
 
-def _scan_round(img, centers, radii, contacts, fits, *, stop, **options):
+def _scan_round(img, centers, radii, contacts, fits, *, stop, frontier=None, **options):
     """One packing scan (:func:`forcetopo.photo.solve.packing_scan.scan_packing`) of the contacts
     of the suspect disks (:func:`_suspect_disks`) loaded above half a fringe per ``fsigma
     R`` (below it the per-disk candidates find the load), started from the per-disk fits merged
     per contact (weighted by their fit), then a refit of each disk whose contacts the scan
     moved by more than ``_DISAGREE`` of the mean force, from the scanned forces; the refit
-    is kept where its residual is lower (:func:`_common_rms`). Returns the number of disks
-    changed."""
+    is kept where its residual is lower (:func:`_common_rms`). With ``frontier`` (N,) of
+    bool (:func:`_frontier`), only the suspect disks there are scanned and refitted.
+    Returns the number of disks changed."""
     from .packing_scan import scan_packing
 
     fsigma, m_per_px = options["fsigma"], options["m_per_px"]
@@ -287,6 +316,8 @@ def _scan_round(img, centers, radii, contacts, fits, *, stop, **options):
             load[k] = max(own, merged) / (fsigma * m_per_px * radii[k])
     loaded = np.nan_to_num(load) >= _CONTACT_SCAN_LOAD
     suspect = _suspect_disks(contacts, fits, trust, scale) & fitted & loaded
+    if frontier is not None:
+        suspect &= np.asarray(frontier, dtype=bool)
     active = suspect[contacts.i] | ((contacts.j >= 0) & suspect[np.maximum(contacts.j, 0)])
     if not active.any():
         return 0
@@ -308,6 +339,8 @@ def _scan_round(img, centers, radii, contacts, fits, *, stop, **options):
         idx, ang = contacts.of_disk(k)
         fit = fits[k]
         if idx.size < 2 or fit.flag in ("failed", "stopped") or (stop is not None and stop()):
+            continue
+        if frontier is not None and not (frontier[k] or active[idx].any()):
             continue
         if np.max(np.hypot(fn[idx] - fit.fn, ft[idx] - fit.ft)) <= _DISAGREE * scale:
             continue
@@ -582,9 +615,11 @@ def _merge_disk_fits(contacts, fits, trust=None):
     return val[0], val[1], err[0], err[1]
 
 
-def _disk_trust(rms, fitted):
+def _disk_trust(rms, fitted, tight=False):
     """Weights in ``(0, 1]`` of the disks in the joint fit from their RMS residuals (N,):
-    1 up to ``_TRUST_RMS`` times the median over the ``fitted`` disks, then falling as
+    1 up to ``_TRUST_RMS`` times the median over the ``fitted`` disks (with ``tight``, the
+    joint fit's: ``_TRUST_RMS_TIGHT`` where their residuals sit at one level,
+    ``_TIGHT_SPREAD``), then falling as
     ``(limit / rms)^2``. A disk left at a wrong fringe order fits far worse than its
     neighbours (its residual is fringes, theirs noise); at full weight its pixels pull the
     shared contacts, and through the balance rows its neighbours', to its wrong loads."""
@@ -594,6 +629,9 @@ def _disk_trust(rms, fitted):
     if good.sum() < 3:
         return trust
     limit = _TRUST_RMS * float(np.median(rms[good]))
+    q25, q75 = np.percentile(rms[good], [25.0, 75.0])
+    if tight and q75 <= _TIGHT_SPREAD * q25:  # most disks fit to one level (the noise)
+        limit = min(limit, _TRUST_RMS_TIGHT * float(np.median(rms[good])))
     over = good & (rms > limit)
     trust[over] = np.maximum((limit / rms[over]) ** 2, _TRUST_FLOOR)
     return trust
@@ -681,7 +719,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                               field=field, blur=blur, mask=mask, max_pixels=max_pixels,
                               progress=progress, stop=stop, **options)
     fitted = np.array([f.flag not in ("failed", "stopped", _FLAG_Z0) for f in disk_fits])
-    trust = _disk_trust([f.rms for f in disk_fits], fitted) if robust else None
+    trust = _disk_trust([f.rms for f in disk_fits], fitted, tight=True) if robust else None
     fn0, ft0, fn_err, ft_err = _merge_disk_fits(contacts, disk_fits, trust)
     gains = np.array([f.gain for f in disk_fits])
     offsets = np.array([f.offset for f in disk_fits])
@@ -732,7 +770,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                 g, o = (x[col], x[col + 1]) if col is not None else (gains[k], offsets[k])
                 r = _model(px, x[cols_k] * unit, fsigma, field, g, o)[0] - px.obs
                 rms[k] = math.sqrt(float(r @ r) / max(r.size, 1))
-            again = _disk_trust(rms, np.isfinite(rms))
+            again = _disk_trust(rms, np.isfinite(rms), tight=True)
             new = np.array([again[k] for k, _, _ in blocks])
             if not np.array_equal(new, weights):
                 x, converged, JtJ, pix_cost, pix_rows = _joint_lm(

@@ -12,7 +12,11 @@ import numpy as np
 
 from .._numba import jit
 
-__all__ = ["ray_profiles", "ray_edges", "ransac_circle"]
+__all__ = ["SHOULDER", "ray_profiles", "ray_edges", "ransac_circle"]
+
+#: A ray's steepest descent is taken for an inner step (bright interior to a dim rim band)
+#: when its level above the background exceeds this many times the material's dimmest level.
+SHOULDER = 1.25
 
 
 @jit
@@ -66,7 +70,7 @@ def _gradient_row(p, step, out):
 
 
 @jit
-def ray_edges(prof, s, step, start, threshold, contrast, background, reach, rim):
+def ray_edges(prof, s, step, start, threshold, contrast, background, reach, rim, floor):
     """The edge point of each ray profile [pixels from the origin], NaN where there is none.
 
     A ray that leaves the disk into the background (its profile falls below ``threshold`` at
@@ -79,6 +83,11 @@ def ray_edges(prof, s, step, start, threshold, contrast, background, reach, rim)
     When the rise leads above the threshold (into a touching neighbour) from a trough darker
     than ``background - 0.15 contrast`` (the two disks' dark rims), the edge is the middle
     between the descent and the rise: the contact point.
+    Otherwise, when the steepest descent lies well above the material's dimmest level
+    ``floor`` (its level above ``background`` exceeds :data:`SHOULDER` times that of
+    ``floor``: a bright interior falling to a dim rim band, which a blur merges with the
+    rim's own, smaller step to the background), the edge is where the profile then crosses
+    halfway between ``background`` and ``floor``.
 
     Parameters
     ----------
@@ -93,6 +102,8 @@ def ray_edges(prof, s, step, start, threshold, contrast, background, reach, rim)
         Foreground threshold, disk-background contrast and background level [intensity].
     reach, rim : int
         Window sizes [samples].
+    floor : float
+        The material's dimmest level [intensity] (NaN: the rule is off).
 
     Returns
     -------
@@ -156,6 +167,14 @@ def ray_edges(prof, s, step, start, threshold, contrast, background, reach, rim)
                         # disks' dark rims touch, and the contact is the trough's middle
                         edges[k] = 0.5 * (_vertex(deriv, s, step, j) + _vertex(deriv, s, step, u))
                         continue
+        if floor > background and p[j] - background > SHOULDER * (floor - background):
+            half = 0.5 * (background + floor)
+            for m in range(j, n - 1):
+                if p[m] >= half > p[m + 1]:
+                    edges[k] = s[m] + step * (p[m] - half) / (p[m] - p[m + 1])
+                    break
+            if math.isfinite(edges[k]):
+                continue
         edges[k] = _vertex(deriv, s, step, j)
     return edges
 

@@ -95,6 +95,9 @@ class FoundDisks:
         Disk-sized regions of foreground that no found disk covers (see :attr:`warning`).
     candidates : int
         Candidates measured before suppression.
+    floor : float
+        The material's dimmest level in the polarity-normalised image [intensity]
+        (:func:`_material_floor`; NaN when not measured).
     """
 
     centers: np.ndarray
@@ -107,6 +110,7 @@ class FoundDisks:
     candidates: int = 0
     foreground_fraction: float = field(default=float("nan"))
     covered_fraction: float = field(default=float("nan"))
+    floor: float = field(default=float("nan"))
 
     @property
     def n(self) -> int:
@@ -273,7 +277,7 @@ def _distance_candidates(fg, rmin, rmax):
 
 
 def _ray_edges(image, center, r0, threshold, contrast, rmax, blur, noise=0.0,
-               background=-np.inf):
+               background=-np.inf, floor=np.nan):
     """Edge points along rays from ``center``, one per ray that leaves the disk into the
     background within ``[0.6 r0, 1.35 r0]`` (:func:`._detect_kernels.ray_edges`): distances
     [pixels] with NaN for rays that do not, the rays' angles, and whether the disk is dim
@@ -297,6 +301,7 @@ def _ray_edges(image, center, r0, threshold, contrast, rmax, blur, noise=0.0,
             return None, angles, False
         threshold = 0.5 * (back + min(inner, core))
         background = back
+        floor = np.nan
         local = True
     if inner < threshold or core < threshold:  # a disk, not a pore among disks
         return None, angles, False
@@ -304,7 +309,7 @@ def _ray_edges(image, center, r0, threshold, contrast, rmax, blur, noise=0.0,
     reach = max(2, int(round((2.0 + 2.0 * blur) / _STEP)))
     rim = max(3, int(round(max(3.0 + blur, 0.15 * r0) / _STEP)))
     edges = ray_edges(prof, s, _STEP, start, float(threshold), float(contrast),
-                      float(background), reach, rim)
+                      float(background), reach, rim, float(floor))
     return edges, angles, local
 
 
@@ -328,8 +333,8 @@ def _fit_circle(center, edges, angles, r0, seed):
     if not np.all(np.isfinite([row, col, r])) or inliers.sum() < 6:
         return None
     # the inliers must surround the centre, not be one arc of a neighbour
-    inl_angles = np.arctan2(pts_r[inliers] - row, pts_c[inliers] - col)
-    gaps = np.diff(np.sort(np.concatenate([inl_angles, inl_angles[:1] + 2 * math.pi])))
+    inl_angles = np.sort(np.arctan2(pts_r[inliers] - row, pts_c[inliers] - col))
+    gaps = np.diff(np.concatenate([inl_angles, inl_angles[:1] + 2 * math.pi]))
     if gaps.size and gaps.max() > 1.5 * math.pi:
         return None
     return row, col, r, int(inliers.sum())
@@ -412,10 +417,25 @@ def _agreement(lowest_fg, factor, found):
     return np.count_nonzero(disks & lowest_fg) / union if union else 0.0
 
 
+def _material_floor(work, fg, r_work):
+    """The material's dimmest level [intensity]: the 5th percentile of the foreground
+    eroded by 0.15 of the smallest radius (the disks' blurred edges left out), NaN when too
+    little foreground is left. A disk's interior brighter than this falls to a dim rim band
+    before its edge (a detection image in which unloaded material is dim and fringes are
+    bright; see :func:`._detect_kernels.ray_edges`)."""
+    from scipy import ndimage
+
+    inner = ndimage.binary_erosion(fg, iterations=max(1, int(round(0.15 * r_work))))
+    if np.count_nonzero(inner) < 50:
+        return float("nan")
+    return float(np.percentile(work[inner], 5))
+
+
 def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, blur, seed):
     from scipy import ndimage
 
     fg = ndimage.binary_opening(work > threshold, iterations=1)
+    floor = _material_floor(work, fg, rmin / factor)
     wr = (rmin / factor, rmax / factor)
     cands = np.vstack([_distance_candidates(fg, *wr),
                        _hough_candidates(work, *wr, sensitivity)])
@@ -440,7 +460,7 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
         fit = None
         for _ in range(2):  # a second pass from the refined centre
             edges, angles, dim = _ray_edges(full, center, r0, threshold, contrast, rmax, blur,
-                                            noise, background)
+                                            noise, background, floor)
             if edges is None:
                 break
             fit = _fit_circle(center, edges, angles, r0, seed)
@@ -470,7 +490,7 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
     covered = 1.0 - rest.sum() / max(1, fg.sum())
     return FoundDisks(np.ascontiguousarray(disks[:, :2]), np.ascontiguousarray(disks[:, 2]),
                       scores, (float(rmin), float(rmax)), polarity, float(threshold),
-                      missed, int(cands.shape[0]), float(fg.mean()), float(covered))
+                      missed, int(cands.shape[0]), float(fg.mean()), float(covered), floor)
 
 
 def _run(norm, cf, threshold, rmin, rmax, sensitivity, side, blur, seed):
@@ -500,7 +520,7 @@ def _refined(found: FoundDisks, full: np.ndarray, contrast: float, background: f
     noise = _noise(full)
     for k in range(found.n):
         edges, angles, _ = _ray_edges(full, centers[k], radii[k], found.threshold, contrast,
-                                      rmax, blur, noise, background)
+                                      rmax, blur, noise, background, found.floor)
         if edges is None:
             continue
         fit = _fit_circle(centers[k], edges, angles, radii[k], seed)

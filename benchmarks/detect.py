@@ -13,7 +13,9 @@ Cases:
   (``data/reproduction/machine/systems/poly-static``), 40 px per mean diameter, with a camera
   offset 0.3 and a black background (unloaded material brighter than the background: the
   detection image of a two-channel setup), blur 1, noise 0.03; a 600 x 600 window, disks
-  wholly inside it, against the render's own ``disks.csv``.
+  wholly inside it, against the render's own ``disks.csv``;
+- ``family``: the same for :data:`FAMILY` (other systems, densities, blur 0-1.5, noise 0.03
+  and 0.05, dark and light field, 30 and 40 px per diameter).
 
 A found disk matches a reference one within 0.2 r (one to one). Radius error = found - reference
 [px]. Run with ``OMP_NUM_THREADS=1``; CPU seconds by ``time.process_time``.
@@ -104,14 +106,20 @@ def case_hopper():
     _run("hopper, range 110:155", red, centers, radii, radius_range=(110, 155))
 
 
-def case_render():
+def _render_case(name, system="poly-static", snapshot=-1, *, blur=1.0, noise=0.03,
+                 field="dark", px=40, seed=0):
+    """A window of a detection render of a simulated packing, found and scored."""
     from forcetopo.photo import FoundDisks, find_disks, read_centers, read_image, select_channel
 
-    run = ROOT / "data" / "reproduction" / "machine" / "systems" / "poly-static" / "snapshots.h5"
+    run = ROOT / "data" / "reproduction" / "machine" / "systems" / system / "snapshots.h5"
+    # dark field: unloaded material 0.3 on a black background, fringes brighter; light
+    # field: a bright background, unloaded material 0.7, fringes darker (to 0)
+    look = (["--offset", "0.3", "--gain", "0.7", "--background", "0"] if field == "dark" else
+            ["--field", "light", "--offset", "0", "--gain", "0.7", "--background", "1"])
     with tempfile.TemporaryDirectory() as tmp:
-        subprocess.run([sys.executable, "-m", "forcetopo", "render", f"{run}:-1",
-                        "--px-per-diameter", "40", "--offset", "0.3", "--gain", "0.7",
-                        "--background", "0", "--blur", "1", "--noise", "0.03", "--quiet",
+        subprocess.run([sys.executable, "-m", "forcetopo", "render", f"{run}:{snapshot}",
+                        "--px-per-diameter", str(px), *look, "--blur", str(blur),
+                        "--noise", str(noise), "--seed", str(seed), "--quiet",
                         "--out", tmp], check=True, capture_output=True,
                        env={**os.environ, "PYTHONPATH": str(ROOT)})
         png = next(Path(tmp).glob("*.png"))
@@ -131,11 +139,39 @@ def case_render():
     k = inside(found.centers, found.radii)
     found = FoundDisks(found.centers[k], found.radii[k], found.scores[k], found.radius_range,
                        found.polarity, found.threshold, found.missed_regions)
-    _report("render poly-static", found, centers[keep], radii[keep], seconds)
+    _report(name, found, centers[keep], radii[keep], seconds)
+    return found
+
+
+def case_render():
+    _render_case("render poly-static")
+
+
+#: The render families: four simulated systems, two densities (snapshots 2 and 3 of the
+#: machine runs: rho 0.85, 0.90) and the last snapshot, blur 0-1.5 px, noise, dark and
+#: light field, 30 and 40 px per mean diameter.
+FAMILY = [
+    ("poly-static", -1, 1.5, 0.03, "dark", 40),
+    ("poly-static", -1, 0.0, 0.03, "dark", 40),
+    ("poly-static", 2, 1.0, 0.05, "light", 40),
+    ("mono-kinetic", 3, 1.5, 0.03, "dark", 40),
+    ("mono-kinetic", 2, 0.7, 0.05, "light", 40),
+    ("poly-kinetic", 3, 1.5, 0.05, "light", 40),
+    ("poly-kinetic", 2, 1.0, 0.03, "dark", 30),
+    ("mono-static", 3, 0.5, 0.03, "dark", 40),
+    ("mono-static", -1, 1.5, 0.05, "dark", 30),
+]
+
+
+def case_family():
+    for system, snap, blur, noise, fld, px in FAMILY:
+        short = system.replace("-static", "-st").replace("-kinetic", "-kin")
+        _render_case(f"{short} s{snap} b{blur} {fld[0]}{px}",
+                     system, snap, blur=blur, noise=noise, field=fld, px=px)
 
 
 CASES = {"synthetic": case_synthetic, "step09": case_step09, "pegs": case_pegs,
-         "hopper": case_hopper, "render": case_render}
+         "hopper": case_hopper, "render": case_render, "family": case_family}
 
 
 def main():

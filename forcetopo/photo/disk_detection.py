@@ -67,6 +67,9 @@ _WORK_RADIUS = 16.0  # candidates are searched on an image where the smallest ra
 #: :data:`DIM_MIN_SCORE` of its rays (a pore's corner between brighter regions does not).
 DIM_CONTRAST = 6.0
 DIM_MIN_SCORE = 1.0 / 3.0
+#: The material's dimmest level is a level of its own (:func:`_material_floor`) when it lies
+#: at least this many times farther above the background than the foreground threshold.
+FLOOR_GAP = 1.5
 _COARSE_RADIUS = 16.0  # disks are found on an image where the smallest radius is about this
 _ANGLES = np.linspace(0.0, 2.0 * math.pi, _N_RAYS, endpoint=False)
 _DR, _DC = np.sin(_ANGLES), np.cos(_ANGLES)
@@ -417,25 +420,31 @@ def _agreement(lowest_fg, factor, found):
     return np.count_nonzero(disks & lowest_fg) / union if union else 0.0
 
 
-def _material_floor(work, fg, r_work):
+def _material_floor(work, fg, r_work, threshold):
     """The material's dimmest level [intensity]: the 5th percentile of the foreground
     eroded by 0.15 of the smallest radius (the disks' blurred edges left out), NaN when too
     little foreground is left. A disk's interior brighter than this falls to a dim rim band
     before its edge (a detection image in which unloaded material is dim and fringes are
-    bright; see :func:`._detect_kernels.ray_edges`)."""
+    bright; see :func:`._detect_kernels.ray_edges`). Only a level that stands clear of the
+    threshold counts (:data:`FLOOR_GAP`): in a plain dark-field photo the material fades
+    into the background and the foreground's dimmest pixels are just the threshold's."""
     from scipy import ndimage
 
     inner = ndimage.binary_erosion(fg, iterations=max(1, int(round(0.15 * r_work))))
-    if np.count_nonzero(inner) < 50:
+    if np.count_nonzero(inner) < 50 or fg.all():
         return float("nan")
-    return float(np.percentile(work[inner], 5))
+    floor = float(np.percentile(work[inner], 5))
+    background = float(np.median(work[~fg]))
+    if floor - background < FLOOR_GAP * (threshold - background):
+        return float("nan")
+    return floor
 
 
 def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, blur, seed):
     from scipy import ndimage
 
     fg = ndimage.binary_opening(work > threshold, iterations=1)
-    floor = _material_floor(work, fg, rmin / factor)
+    floor = _material_floor(work, fg, rmin / factor, threshold)
     wr = (rmin / factor, rmax / factor)
     cands = np.vstack([_distance_candidates(fg, *wr),
                        _hough_candidates(work, *wr, sensitivity)])

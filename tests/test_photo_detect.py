@@ -399,3 +399,45 @@ def test_find_disks_dim_disks_among_bright_ones():
     assert got[dim].mean() >= 0.95 and got[~dim].mean() >= 0.98, (got[dim].mean(),
                                                                    got[~dim].mean())
     assert m.precision >= 0.98 and abs(np.median(err)) <= 0.6
+
+
+def test_fit_circle_accepts_arcs_on_both_sides_of_the_ray_origin():
+    """Edge points on two arcs, one straddling the rays' ±180° direction (150°-210°) and one
+    at 300°-330° (the rest of the rim against touching neighbours): the circle is found,
+    since the largest gap between its inliers is 120°, far below the 270° of a lone arc."""
+    from forcetopo.photo.disk_detection import _ANGLES, _fit_circle
+
+    deg = np.degrees(_ANGLES)
+    seen = ((deg >= 150) & (deg <= 210)) | ((deg >= 300) & (deg <= 330))
+    true_r = 18.0
+    edges = np.where(seen, true_r, np.nan)
+    centre = (50.7, 60.2)  # the candidate's centre is the disk's own, 1 px off
+    offset = (centre[0] - 50.0, centre[1] - 60.0)
+    # distances from the candidate centre to the true circle along each ray
+    dr, dc = np.sin(_ANGLES), np.cos(_ANGLES)
+    b = dr * offset[0] + dc * offset[1]
+    edges = np.where(seen, -b + np.sqrt(b * b - (offset[0] ** 2 + offset[1] ** 2) + true_r ** 2),
+                     np.nan)
+    fit = _fit_circle(centre, edges, _ANGLES, true_r, 0)
+    assert fit is not None
+    row, col, r, n_in = fit
+    assert abs(row - 50.0) < 0.05 and abs(col - 60.0) < 0.05 and abs(r - true_r) < 0.05
+    assert n_in == seen.sum()
+
+
+def test_find_disks_bright_interior_with_a_dim_rim_band():
+    """A detection image in which unloaded material is dim and the interior bright (a render
+    with a camera offset: 0.3 at the rim, 0.9 inside, black background) blurred by 1.5 px:
+    the steepest descent lies on the inner step, and the radius is taken halfway between the
+    background and the dim band, at the true edge (within 0.5 px; it was 1.5 px small)."""
+    from forcetopo.photo import find_disks
+
+    rng = np.random.default_rng(5)
+    centers, radii = _packing(rng, (230, 300), 40.0)
+    image = _draw((230, 300), centers, radii, rng, background=0.0, rim=0.3, interior=0.9,
+                  rim_width=0.25, blur=1.5, noise=0.03)
+    found = find_disks(image, (13, 25))
+    m, err = _scores(found, centers, radii)
+    assert m.recall >= 0.98 and m.precision >= 0.98, (m.recall, m.precision)
+    assert abs(np.median(err)) <= 0.5 and np.percentile(np.abs(err), 90) <= 1.0, \
+        (np.median(err), np.percentile(np.abs(err), 90))

@@ -375,7 +375,9 @@ def _missed_regions(fg, centers, radii, rmin, factor):
 
     rest = fg.copy()
     _fill_disks(rest, centers / factor, radii / factor * 1.1 + 1.0, False)
-    dt = ndimage.distance_transform_edt(rest)
+    # the image's border counts as background: a disk cut by it to less than 0.7 of the
+    # smallest radius is not one the photo plainly holds
+    dt = ndimage.distance_transform_edt(np.pad(rest, 1))[1:-1, 1:-1]
     big = dt >= 0.7 * rmin / factor
     if not big.any():
         return 0, rest

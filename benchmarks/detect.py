@@ -40,15 +40,16 @@ DATA = ROOT.parent / "shared" / "data" / "photoelastic"
 sys.path.insert(0, str(ROOT / "tests"))
 
 
-def _report(name, found, centers, radii, seconds):
+def _report(name, found, centers, radii, seconds, precision=None):
     from forcetopo.photo import match_disks
 
     m = match_disks(found.centers, centers, radii, tolerance=0.2)
     err = found.radii[m.pairs[:, 0]] - radii[m.pairs[:, 1]]
+    precision = m.precision if precision is None else precision
     med = np.median(err) if err.size else float("nan")
     p90 = np.percentile(np.abs(err), 90) if err.size else float("nan")
     warn = "warning" if found.warning else "-"
-    print(f"{name:<22} {len(radii):>5} {found.n:>6} {m.recall:>7.3f} {m.precision:>9.3f} "
+    print(f"{name:<22} {len(radii):>5} {found.n:>6} {m.recall:>7.3f} {precision:>9.3f} "
           f"{med:>+9.2f} {np.median(np.abs(err)) if err.size else float('nan'):>8.2f} "
           f"{p90:>8.2f} {found.radius_range[0]:>6.1f}-{found.radius_range[1]:<6.1f} "
           f"{seconds:>7.1f} {warn}", flush=True)
@@ -109,7 +110,7 @@ def case_hopper():
 def _render_case(name, system="poly-static", snapshot=-1, *, blur=1.0, noise=0.03,
                  field="dark", px=40, seed=0):
     """A window of a detection render of a simulated packing, found and scored."""
-    from forcetopo.photo import FoundDisks, find_disks, read_centers, read_image, select_channel
+    from forcetopo.photo import find_disks, match_disks, read_centers, read_image, select_channel
 
     run = ROOT / "data" / "reproduction" / "machine" / "systems" / system / "snapshots.h5"
     # dark field: unloaded material 0.3 on a black background, fringes brighter; light
@@ -136,10 +137,11 @@ def _render_case(name, system="poly-static", snapshot=-1, *, blur=1.0, noise=0.0
     t = time.process_time()
     found = find_disks(window)
     seconds = time.process_time() - t
+    # recall: the true disks wholly inside the window; precision: the found disks wholly
+    # inside it, against every true disk (a disk the window cuts is not spurious)
     k = inside(found.centers, found.radii)
-    found = FoundDisks(found.centers[k], found.radii[k], found.scores[k], found.radius_range,
-                       found.polarity, found.threshold, found.missed_regions)
-    _report(name, found, centers[keep], radii[keep], seconds)
+    precision = match_disks(found.centers[k], centers, radii, tolerance=0.2).precision
+    _report(name, found, centers[keep], radii[keep], seconds, precision)
     return found
 
 

@@ -28,7 +28,10 @@ photo's range (1st to 99th percentile) across the radius.
 :func:`photo_contacts`:
 
 - **disk-disk**: pairs whose edges are closer than ``tolerance`` mean radii (the geometry),
-  kept when the evidence on **both** disks at the contact point is at least ``evidence``;
+  kept when the evidence on **both** disks at the contact point is at least ``evidence``
+  and the pair's gap is not far above that of the sure contacts, or when the evidence is
+  faint but the gap is as small as theirs (:func:`_confirmed_pairs`: a blur flattens the
+  fringes at a contact, and a near miss between loaded disks can show as much ``G^2``);
 - **walls**: a disk whose edge lies within ``wall_tolerance`` mean radii of a wall (and whose
   centre projects onto the segment, give or take its radius) gets one contact at the wall's
   outward normal when the largest evidence along its rim within ``WALL_SCAN_DEG`` of that
@@ -74,6 +77,19 @@ _PATCH_BEYOND_BAND = 3.0
 _CORE = 0.8
 #: A contact point's ``G^2`` must exceed this many times the background's (the noise).
 _NOISE_FACTOR = 4.0
+#: Pairs whose evidence is at least this on both disks are sure contacts; their gaps set the
+#: gap a contact has in the photo (:func:`_confirmed_pairs`) when there are at least
+#: :data:`SURE_PAIRS` of them.
+SURE_EVIDENCE = 1.0
+SURE_PAIRS = 10
+#: Least robust spread of the sure contacts' half gaps [pixels].
+GAP_SPREAD_FLOOR = 0.5
+#: Evidence that confirms a pair whose half gap is as small as the sure contacts' (within
+#: :data:`GAP_NEAR` spreads of their median); pairs with the full evidence must lie within
+#: :data:`GAP_FAR` spreads.
+FAINT_EVIDENCE = 0.1
+GAP_NEAR = 1.0
+GAP_FAR = 3.0
 
 
 class EvidenceMap:
@@ -281,16 +297,20 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
     r_mean = float(radii.mean()) if radii.size else 0.0
     pairs = contact_pairs(centers, radii, tolerance=float(tolerance) * r_mean) \
         if radii.size > 1 else np.zeros((0, 2), np.int64)
-    keep_i, keep_j, keep_a = [], [], []
-    for i, j in pairs:
+    n_pairs = len(pairs)
+    pair_angle, half_gap, least = np.zeros(n_pairs), np.zeros(n_pairs), np.zeros(n_pairs)
+    for m, (i, j) in enumerate(pairs):
         d = centers[j] - centers[i]
-        a = math.atan2(d[0], d[1])
-        half_gap = 0.5 * (math.hypot(d[0], d[1]) - radii[i] - radii[j])
-        if (emap.rim_evidence(int(i), [a], reach=half_gap)[0] >= evidence
-                and emap.rim_evidence(int(j), [a + math.pi], reach=half_gap)[0] >= evidence):
-            keep_i.append(int(i))
-            keep_j.append(int(j))
-            keep_a.append(a)
+        pair_angle[m] = math.atan2(d[0], d[1])
+        half_gap[m] = 0.5 * (math.hypot(d[0], d[1]) - radii[i] - radii[j])
+        least[m] = emap.rim_evidence(int(i), [pair_angle[m]], reach=half_gap[m])[0]
+        if least[m] > 0:
+            least[m] = min(least[m], emap.rim_evidence(int(j), [pair_angle[m] + math.pi],
+                                                       reach=half_gap[m])[0])
+    keep = _confirmed_pairs(least, half_gap, evidence)
+    keep_i = [int(v) for v in np.asarray(pairs)[keep, 0]] if n_pairs else []
+    keep_j = [int(v) for v in np.asarray(pairs)[keep, 1]] if n_pairs else []
+    keep_a = [float(v) for v in pair_angle[keep]]
     # every near neighbour, confirmed or not, owns the rim around its contact point
     own: dict[int, list[float]] = {}
     for (i, j) in pairs:
@@ -320,6 +340,28 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
     j = np.array(keep_j + [-1] * len(wall_i), dtype=np.int64)
     angle = np.array(keep_a + wall_a, dtype=float)
     return ContactList(i, j, angle)
+
+
+def _confirmed_pairs(least: np.ndarray, half_gap: np.ndarray, evidence: float) -> np.ndarray:
+    """Which near pairs are contacts, from the lesser evidence of their two disks ``least``
+    and their half gaps [pixels] (negative: overlap).
+
+    The pairs whose evidence is sure (at least :data:`SURE_EVIDENCE` on both disks) show
+    what a contact's gap is in this photo and with these radii: their median ``g0`` and
+    robust spread ``s`` (at least :data:`GAP_SPREAD_FLOOR` px). With at least
+    :data:`SURE_PAIRS` of them a pair is a contact when its evidence reaches ``evidence``
+    and its half gap is within ``g0 + GAP_FAR s``, or when its evidence is only above
+    :data:`FAINT_EVIDENCE` (a blur has flattened the fringes at the contact) but its half
+    gap is within ``g0 + GAP_NEAR s``: the disks touch as the sure contacts do. With fewer
+    sure pairs the evidence alone decides (``least >= evidence``)."""
+    plain = least >= evidence
+    sure = least >= SURE_EVIDENCE
+    if np.count_nonzero(sure) < SURE_PAIRS:
+        return plain
+    g0 = float(np.median(half_gap[sure]))
+    spread = max(GAP_SPREAD_FLOOR, 1.4826 * float(np.median(np.abs(half_gap[sure] - g0))))
+    return ((plain & (half_gap <= g0 + GAP_FAR * spread))
+            | ((least >= FAINT_EVIDENCE) & (half_gap <= g0 + GAP_NEAR * spread)))
 
 
 # ----------------------------------------------------------------------------- scoring

@@ -40,16 +40,17 @@ DATA = ROOT.parent / "shared" / "data" / "photoelastic"
 sys.path.insert(0, str(ROOT / "tests"))
 
 
-def _report(name, found, centers, radii, seconds, precision=None):
+def _report(name, found, centers, radii, seconds, precision=None, n_found=None):
     from forcetopo.photo import match_disks
 
     m = match_disks(found.centers, centers, radii, tolerance=0.2)
     err = found.radii[m.pairs[:, 0]] - radii[m.pairs[:, 1]]
     precision = m.precision if precision is None else precision
+    n_found = found.n if n_found is None else n_found
     med = np.median(err) if err.size else float("nan")
     p90 = np.percentile(np.abs(err), 90) if err.size else float("nan")
     warn = "warning" if found.warning else "-"
-    print(f"{name:<22} {len(radii):>5} {found.n:>6} {m.recall:>7.3f} {precision:>9.3f} "
+    print(f"{name:<22} {len(radii):>5} {n_found:>6} {m.recall:>7.3f} {precision:>9.3f} "
           f"{med:>+9.2f} {np.median(np.abs(err)) if err.size else float('nan'):>8.2f} "
           f"{p90:>8.2f} {found.radius_range[0]:>6.1f}-{found.radius_range[1]:<6.1f} "
           f"{seconds:>7.1f} {warn}", flush=True)
@@ -141,7 +142,7 @@ def _render_case(name, system="poly-static", snapshot=-1, *, blur=1.0, noise=0.0
     # inside it, against every true disk (a disk the window cuts is not spurious)
     k = inside(found.centers, found.radii)
     precision = match_disks(found.centers[k], centers, radii, tolerance=0.2).precision
-    _report(name, found, centers[keep], radii[keep], seconds, precision)
+    _report(name, found, centers[keep], radii[keep], seconds, precision, int(k.sum()))
     return found
 
 

@@ -121,7 +121,11 @@ def test_bad_input_is_one_line():
 
 
 @pytest.mark.slow
-def test_render_of_a_simulated_packing():
+@pytest.mark.parametrize("blur", [0.0, pytest.param(1.5, marks=pytest.mark.slow)])
+def test_render_of_a_simulated_packing(blur):
+    """A rendered poly-static snapshot (rho 0.85, 1000 disks, the scene's disks): disk-disk
+    contacts at precision and recall >= 0.95, also when a 1.5 px blur has flattened the
+    fringes at the contacts (the evidence alone then misses a fifth of them)."""
     from forcetopo.io import read_run_attrs, read_snapshot
     from forcetopo.photo import auto_force_unit, snapshot_scene
 
@@ -135,14 +139,17 @@ def test_render_of_a_simulated_packing():
                             px_per_diameter=80.0, diameter_m=0.01,
                             initial_walls=attrs.get("initial_wall_positions"))
     scene = mapped.scene
-    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=mapped.m_per_px)).image
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=mapped.m_per_px,
+                                       blur=blur)).image
     walls = find_walls(image, scene.centers, scene.radii)
     assert len(walls) == 4
     found = photo_contacts(image, scene.centers, scene.radii, walls=walls)
     c = scene.contacts
     order = 2 * c.fn / (math.pi * 0.2 * scene.radii[c.i] * mapped.m_per_px * 140.0)
     pairs, wall = match_contacts(found, c.i, c.j, c.angle, visible=order >= 0.1, walls=walls)
-    assert min(pairs.precision, pairs.recall, wall.precision, wall.recall) >= 0.95
+    assert min(pairs.precision, pairs.recall) >= 0.95, (pairs.precision, pairs.recall)
+    assert min(wall.precision, wall.recall) >= (0.95 if blur == 0 else 0.9), \
+        (wall.precision, wall.recall)
 
 
 @pytest.mark.skipif(not DATA.is_dir(), reason="no photoelastic data")
@@ -169,7 +176,7 @@ def test_step09_walls_and_contacts_against_pegs2():
     found = photo_contacts(image, centers, radii, walls=walls)
     pairs, wall = match_contacts(found, ti, tj, ta, walls=walls)
     assert pairs.true == 52 and wall.true == 12
-    assert pairs.precision >= 0.95 and pairs.recall >= 0.75
+    assert pairs.precision >= 0.95 and pairs.recall >= 0.85
     assert wall.recall >= 0.75
 
 

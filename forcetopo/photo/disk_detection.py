@@ -70,6 +70,12 @@ DIM_MIN_SCORE = 1.0 / 3.0
 #: The material's dimmest level is a level of its own (:func:`_material_floor`) when it lies
 #: at least this many times farther above the background than the foreground threshold.
 FLOOR_GAP = 1.5
+#: Disks seen on fewer than this fraction of their rays and smaller than :data:`RETRY_SMALL`
+#: times the typical radius are measured again from the typical radius (:func:`_retried`).
+RETRY_SCORE = 0.5
+RETRY_SMALL = 0.85
+RETRY_START = 0.8
+RETRY_KEEP = 0.8
 _COARSE_RADIUS = 16.0  # disks are found on an image where the smallest radius is about this
 _ANGLES = np.linspace(0.0, 2.0 * math.pi, _N_RAYS, endpoint=False)
 _DR, _DC = np.sin(_ANGLES), np.cos(_ANGLES)
@@ -280,7 +286,7 @@ def _distance_candidates(fg, rmin, rmax):
 
 
 def _ray_edges(image, center, r0, threshold, contrast, rmax, blur, noise=0.0,
-               background=-np.inf, floor=np.nan):
+               background=-np.inf, floor=np.nan, start_fraction=0.6):
     """Edge points along rays from ``center``, one per ray that leaves the disk into the
     background within ``[0.6 r0, 1.35 r0]`` (:func:`._detect_kernels.ray_edges`): distances
     [pixels] with NaN for rays that do not, the rays' angles, and whether the disk is dim
@@ -308,7 +314,7 @@ def _ray_edges(image, center, r0, threshold, contrast, rmax, blur, noise=0.0,
         local = True
     if inner < threshold or core < threshold:  # a disk, not a pore among disks
         return None, angles, False
-    start = int(np.searchsorted(s, 0.6 * r0))
+    start = int(np.searchsorted(s, start_fraction * r0))
     reach = max(2, int(round((2.0 + 2.0 * blur) / _STEP)))
     rim = max(3, int(round(max(3.0 + blur, 0.15 * r0) / _STEP)))
     edges = ray_edges(prof, s, _STEP, start, float(threshold), float(contrast),
@@ -544,6 +550,58 @@ def _refined(found: FoundDisks, full: np.ndarray, contrast: float, background: f
     return replace(found, centers=centers, radii=radii)
 
 
+def _measured(full, center, r0, found, contrast, background, blur, seed):
+    """``(row, col, r, score)`` of the circle measured from ``center`` with the starting
+    radius ``r0`` (two passes, as the candidates are), or None."""
+    noise = _noise(full)
+    fit = None
+    for _ in range(2):
+        edges, angles, _ = _ray_edges(full, center, r0, found.threshold, contrast,
+                                      found.radius_range[1], blur, noise, background,
+                                      found.floor, RETRY_START)
+        if edges is None:
+            return None
+        fit = _fit_circle(center, edges, angles, r0, seed)
+        if fit is None:
+            return None
+        center, r0 = (fit[0], fit[1]), fit[2]
+    return fit[0], fit[1], fit[2], fit[3] / _N_RAYS
+
+
+def _retried(found: FoundDisks, full: np.ndarray, contrast: float, background: float,
+             blur: float, seed: int) -> FoundDisks:
+    """Disks that came out small and weakly seen measured again from their centres with the
+    typical radius as the start: a circle fitted to the brighter part of a disk (its rays
+    stopped at a dark fringe or a dim half) is replaced by the larger circle found with the
+    rays' edges looked for beyond :data:`RETRY_START` of the typical radius (past a dark
+    fringe ring inside the disk) when it lies on at least :data:`RETRY_KEEP` as many rays
+    and its centre within half the typical radius. Small is below :data:`RETRY_SMALL` of the median radius of the disks seen on
+    at least :data:`RETRY_SCORE` of their rays (at least five of them); weakly seen is a score
+    below that. Overlaps are then suppressed again."""
+    sure = found.scores >= RETRY_SCORE
+    if np.count_nonzero(sure) < 5:
+        return found
+    typical = float(np.median(found.radii[sure]))
+    rmin, rmax = found.radius_range
+    redo = np.flatnonzero(~sure & (found.radii < RETRY_SMALL * typical))
+    if redo.size == 0:
+        return found
+    centers, radii, scores = found.centers.copy(), found.radii.copy(), found.scores.copy()
+    for k in redo:
+        fit = _measured(full, centers[k], typical, found, contrast, background, blur, seed)
+        if fit is None or not (0.85 * rmin <= fit[2] <= 1.15 * rmax):
+            continue
+        row, col, r, score = fit
+        if (score >= RETRY_KEEP * scores[k] and r > radii[k]
+                and math.hypot(row - centers[k, 0], col - centers[k, 1]) <= 0.5 * typical):
+            centers[k], radii[k], scores[k] = (row, col), r, score
+    disks = np.column_stack([centers, radii])
+    keep = _suppress(disks, scores, OVERLAP)
+    keep = keep[np.lexsort((disks[keep, 1], disks[keep, 0]))]
+    return replace(found, centers=np.ascontiguousarray(centers[keep]),
+                   radii=np.ascontiguousarray(radii[keep]), scores=scores[keep])
+
+
 def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None, *,
                sensitivity: float = defaults.DETECT_SENSITIVITY,
                polarity: str = defaults.DETECT_POLARITY,
@@ -622,8 +680,8 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
     if cf != trial:
         found = _run(norm, cf, found.threshold, *found.radius_range, sensitivity,
                      found.polarity, blur, seed)
+    full = _blurred(norm, blur).astype(np.float64)
     if cf > 1:
-        found = _refined(found, _blurred(norm, blur).astype(np.float64), contrast, background,
-                         blur, seed)
-    return found
+        found = _refined(found, full, contrast, background, blur, seed)
+    return _retried(found, full, contrast, background, blur, seed)
 

@@ -67,6 +67,15 @@ _WORK_RADIUS = 16.0  # candidates are searched on an image where the smallest ra
 #: :data:`DIM_MIN_SCORE` of its rays (a pore's corner between brighter regions does not).
 DIM_CONTRAST = 6.0
 DIM_MIN_SCORE = 1.0 / 3.0
+#: The material's dimmest level is a level of its own (:func:`_material_floor`) when it lies
+#: at least this many times farther above the background than the foreground threshold.
+FLOOR_GAP = 1.5
+#: Disks seen on fewer than this fraction of their rays and smaller than :data:`RETRY_SMALL`
+#: times the typical radius are measured again from the typical radius (:func:`_retried`).
+RETRY_SCORE = 0.5
+RETRY_SMALL = 0.85
+RETRY_START = 0.8
+RETRY_KEEP = 0.8
 _COARSE_RADIUS = 16.0  # disks are found on an image where the smallest radius is about this
 _ANGLES = np.linspace(0.0, 2.0 * math.pi, _N_RAYS, endpoint=False)
 _DR, _DC = np.sin(_ANGLES), np.cos(_ANGLES)
@@ -95,6 +104,9 @@ class FoundDisks:
         Disk-sized regions of foreground that no found disk covers (see :attr:`warning`).
     candidates : int
         Candidates measured before suppression.
+    floor : float
+        The material's dimmest level in the polarity-normalised image [intensity]
+        (:func:`_material_floor`; NaN when not measured).
     """
 
     centers: np.ndarray
@@ -107,6 +119,7 @@ class FoundDisks:
     candidates: int = 0
     foreground_fraction: float = field(default=float("nan"))
     covered_fraction: float = field(default=float("nan"))
+    floor: float = field(default=float("nan"))
 
     @property
     def n(self) -> int:
@@ -273,7 +286,7 @@ def _distance_candidates(fg, rmin, rmax):
 
 
 def _ray_edges(image, center, r0, threshold, contrast, rmax, blur, noise=0.0,
-               background=-np.inf):
+               background=-np.inf, floor=np.nan, start_fraction=0.6):
     """Edge points along rays from ``center``, one per ray that leaves the disk into the
     background within ``[0.6 r0, 1.35 r0]`` (:func:`._detect_kernels.ray_edges`): distances
     [pixels] with NaN for rays that do not, the rays' angles, and whether the disk is dim
@@ -297,14 +310,15 @@ def _ray_edges(image, center, r0, threshold, contrast, rmax, blur, noise=0.0,
             return None, angles, False
         threshold = 0.5 * (back + min(inner, core))
         background = back
+        floor = np.nan
         local = True
     if inner < threshold or core < threshold:  # a disk, not a pore among disks
         return None, angles, False
-    start = int(np.searchsorted(s, 0.6 * r0))
+    start = int(np.searchsorted(s, start_fraction * r0))
     reach = max(2, int(round((2.0 + 2.0 * blur) / _STEP)))
     rim = max(3, int(round(max(3.0 + blur, 0.15 * r0) / _STEP)))
     edges = ray_edges(prof, s, _STEP, start, float(threshold), float(contrast),
-                      float(background), reach, rim)
+                      float(background), reach, rim, float(floor))
     return edges, angles, local
 
 
@@ -328,8 +342,8 @@ def _fit_circle(center, edges, angles, r0, seed):
     if not np.all(np.isfinite([row, col, r])) or inliers.sum() < 6:
         return None
     # the inliers must surround the centre, not be one arc of a neighbour
-    inl_angles = np.arctan2(pts_r[inliers] - row, pts_c[inliers] - col)
-    gaps = np.diff(np.sort(np.concatenate([inl_angles, inl_angles[:1] + 2 * math.pi])))
+    inl_angles = np.sort(np.arctan2(pts_r[inliers] - row, pts_c[inliers] - col))
+    gaps = np.diff(np.concatenate([inl_angles, inl_angles[:1] + 2 * math.pi]))
     if gaps.size and gaps.max() > 1.5 * math.pi:
         return None
     return row, col, r, int(inliers.sum())
@@ -367,7 +381,9 @@ def _missed_regions(fg, centers, radii, rmin, factor):
 
     rest = fg.copy()
     _fill_disks(rest, centers / factor, radii / factor * 1.1 + 1.0, False)
-    dt = ndimage.distance_transform_edt(rest)
+    # the image's border counts as background: a disk cut by it to less than 0.7 of the
+    # smallest radius is not one the photo plainly holds
+    dt = ndimage.distance_transform_edt(np.pad(rest, 1))[1:-1, 1:-1]
     big = dt >= 0.7 * rmin / factor
     if not big.any():
         return 0, rest
@@ -412,10 +428,31 @@ def _agreement(lowest_fg, factor, found):
     return np.count_nonzero(disks & lowest_fg) / union if union else 0.0
 
 
+def _material_floor(work, fg, r_work, threshold):
+    """The material's dimmest level [intensity]: the 5th percentile of the foreground
+    eroded by 0.15 of the smallest radius (the disks' blurred edges left out), NaN when too
+    little foreground is left. A disk's interior brighter than this falls to a dim rim band
+    before its edge (a detection image in which unloaded material is dim and fringes are
+    bright; see :func:`._detect_kernels.ray_edges`). Only a level that stands clear of the
+    threshold counts (:data:`FLOOR_GAP`): in a plain dark-field photo the material fades
+    into the background and the foreground's dimmest pixels are just the threshold's."""
+    from scipy import ndimage
+
+    inner = ndimage.binary_erosion(fg, iterations=max(1, int(round(0.15 * r_work))))
+    if np.count_nonzero(inner) < 50 or fg.all():
+        return float("nan")
+    floor = float(np.percentile(work[inner], 5))
+    background = float(np.median(work[~fg]))
+    if floor - background < FLOOR_GAP * (threshold - background):
+        return float("nan")
+    return floor
+
+
 def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, blur, seed):
     from scipy import ndimage
 
     fg = ndimage.binary_opening(work > threshold, iterations=1)
+    floor = _material_floor(work, fg, rmin / factor, threshold)
     wr = (rmin / factor, rmax / factor)
     cands = np.vstack([_distance_candidates(fg, *wr),
                        _hough_candidates(work, *wr, sensitivity)])
@@ -440,7 +477,7 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
         fit = None
         for _ in range(2):  # a second pass from the refined centre
             edges, angles, dim = _ray_edges(full, center, r0, threshold, contrast, rmax, blur,
-                                            noise, background)
+                                            noise, background, floor)
             if edges is None:
                 break
             fit = _fit_circle(center, edges, angles, r0, seed)
@@ -470,7 +507,7 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
     covered = 1.0 - rest.sum() / max(1, fg.sum())
     return FoundDisks(np.ascontiguousarray(disks[:, :2]), np.ascontiguousarray(disks[:, 2]),
                       scores, (float(rmin), float(rmax)), polarity, float(threshold),
-                      missed, int(cands.shape[0]), float(fg.mean()), float(covered))
+                      missed, int(cands.shape[0]), float(fg.mean()), float(covered), floor)
 
 
 def _run(norm, cf, threshold, rmin, rmax, sensitivity, side, blur, seed):
@@ -500,7 +537,7 @@ def _refined(found: FoundDisks, full: np.ndarray, contrast: float, background: f
     noise = _noise(full)
     for k in range(found.n):
         edges, angles, _ = _ray_edges(full, centers[k], radii[k], found.threshold, contrast,
-                                      rmax, blur, noise, background)
+                                      rmax, blur, noise, background, found.floor)
         if edges is None:
             continue
         fit = _fit_circle(centers[k], edges, angles, radii[k], seed)
@@ -511,6 +548,58 @@ def _refined(found: FoundDisks, full: np.ndarray, contrast: float, background: f
                 and abs(r - radii[k]) <= 0.1 * radii[k]):
             centers[k], radii[k] = (row, col), r
     return replace(found, centers=centers, radii=radii)
+
+
+def _measured(full, center, r0, found, contrast, background, blur, seed):
+    """``(row, col, r, score)`` of the circle measured from ``center`` with the starting
+    radius ``r0`` (two passes, as the candidates are), or None."""
+    noise = _noise(full)
+    fit = None
+    for _ in range(2):
+        edges, angles, _ = _ray_edges(full, center, r0, found.threshold, contrast,
+                                      found.radius_range[1], blur, noise, background,
+                                      found.floor, RETRY_START)
+        if edges is None:
+            return None
+        fit = _fit_circle(center, edges, angles, r0, seed)
+        if fit is None:
+            return None
+        center, r0 = (fit[0], fit[1]), fit[2]
+    return fit[0], fit[1], fit[2], fit[3] / _N_RAYS
+
+
+def _retried(found: FoundDisks, full: np.ndarray, contrast: float, background: float,
+             blur: float, seed: int) -> FoundDisks:
+    """Disks that came out small and weakly seen measured again from their centres with the
+    typical radius as the start: a circle fitted to the brighter part of a disk (its rays
+    stopped at a dark fringe or a dim half) is replaced by the larger circle found with the
+    rays' edges looked for beyond :data:`RETRY_START` of the typical radius (past a dark
+    fringe ring inside the disk) when it lies on at least :data:`RETRY_KEEP` as many rays
+    and its centre within half the typical radius. Small is below :data:`RETRY_SMALL` of the median radius of the disks seen on
+    at least :data:`RETRY_SCORE` of their rays (at least five of them); weakly seen is a score
+    below that. Overlaps are then suppressed again."""
+    sure = found.scores >= RETRY_SCORE
+    if np.count_nonzero(sure) < 5:
+        return found
+    typical = float(np.median(found.radii[sure]))
+    rmin, rmax = found.radius_range
+    redo = np.flatnonzero(~sure & (found.radii < RETRY_SMALL * typical))
+    if redo.size == 0:
+        return found
+    centers, radii, scores = found.centers.copy(), found.radii.copy(), found.scores.copy()
+    for k in redo:
+        fit = _measured(full, centers[k], typical, found, contrast, background, blur, seed)
+        if fit is None or not (0.85 * rmin <= fit[2] <= 1.15 * rmax):
+            continue
+        row, col, r, score = fit
+        if (score >= RETRY_KEEP * scores[k] and r > radii[k]
+                and math.hypot(row - centers[k, 0], col - centers[k, 1]) <= 0.5 * typical):
+            centers[k], radii[k], scores[k] = (row, col), r, score
+    disks = np.column_stack([centers, radii])
+    keep = _suppress(disks, scores, OVERLAP)
+    keep = keep[np.lexsort((disks[keep, 1], disks[keep, 0]))]
+    return replace(found, centers=np.ascontiguousarray(centers[keep]),
+                   radii=np.ascontiguousarray(radii[keep]), scores=scores[keep])
 
 
 def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None, *,
@@ -591,8 +680,8 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
     if cf != trial:
         found = _run(norm, cf, found.threshold, *found.radius_range, sensitivity,
                      found.polarity, blur, seed)
+    full = _blurred(norm, blur).astype(np.float64)
     if cf > 1:
-        found = _refined(found, _blurred(norm, blur).astype(np.float64), contrast, background,
-                         blur, seed)
-    return found
+        found = _refined(found, full, contrast, background, blur, seed)
+    return _retried(found, full, contrast, background, blur, seed)
 

@@ -18,7 +18,22 @@ Forms:
   existing), for writers that open the file themselves (``h5py.File``, ``Figure.savefig``);
 - :func:`copy_atomically`: a real copy of a file (not a link), atomically;
 - :func:`replace_atomically`: the last step alone, for a temporary file made by
-  :func:`temp_path`; :func:`move_durably` renames a finished file or directory into place.
+  :func:`temp_path`; :func:`move_durably` renames a finished file or directory into place;
+- :func:`staged_outputs`: the files of one command as a set (below).
+
+The outputs of one command land as a set: :func:`staged_outputs` yields a new, private staging
+directory ``OUT/.NAME.stage-PID-RANDOM/`` into which the command writes all its files (each
+atomically, as above). Nothing in ``OUT`` changes while they are written: if any write fails
+(a full disk, a signal), the staging directory is removed and ``OUT`` holds exactly the set of
+the previous run. When all are written the set is committed: the staging directory is renamed
+``OUT/.NAME.commit-PID-RANDOM/`` (the mark that the set is complete), each file is renamed into
+its place, the files of the previous set of the same command that the new set lacks (listed
+in ``OUT/.NAME.set``) are removed, the new list replaces the old and the marked directory is
+removed. Renames need no space and cannot be torn; should the process be killed among them, the
+next :func:`staged_outputs` on ``OUT`` (under the same output lock) finds the marked
+directory and finishes the commit before anything else, so that ``OUT`` again holds one whole
+set, the newest. Stale staging directories of processes no longer running are removed then
+too.
 
 The temporary name holds the process id, so stale files can be told from live ones, and random
 bits, so that it cannot be guessed. An :class:`OSError` of a write (a full disk, a file-size
@@ -46,6 +61,7 @@ __all__ = [
     "move_durably",
     "remove_stale_temp_files",
     "replace_atomically",
+    "staged_outputs",
     "temp_path",
     "write_bytes_atomically",
     "write_text_atomically",
@@ -258,3 +274,164 @@ def remove_stale_temp_files(path: str | os.PathLike) -> list[Path]:
 def glob_escape(name: str) -> str:
     """``name`` with the glob characters ``*?[`` taken literally."""
     return re.sub(r"([*?\[])", r"[\1]", name)
+
+
+#: ``.NAME.stage-PID-RANDOM`` (being written) and ``.NAME.commit-PID-RANDOM`` (complete, being
+#: renamed into place): the staging directories of :func:`staged_outputs`.
+_STAGE = re.compile(r"^\.(?P<name>.+)\.(?P<state>stage|commit)-(?P<pid>\d+)-[0-9a-f]+$")
+
+
+def _set_name(name: str) -> str:
+    return f".{name}.set"
+
+
+def _files_under(root: Path) -> list[str]:
+    """The files under ``root``, as sorted POSIX paths relative to it."""
+    return sorted(p.relative_to(root).as_posix() for p in root.rglob("*")
+                  if p.is_file() or p.is_symlink())
+
+
+def _read_set(path: Path) -> list[str]:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (FileNotFoundError, UnicodeDecodeError):
+        return []
+    return [line for line in text.splitlines() if line and not line.startswith("/")
+            and ".." not in Path(line).parts]
+
+
+def _finish_commit(commit: Path, out: Path, name: str) -> None:
+    """Rename every file still in the marked directory ``commit`` into ``out``, remove the
+    previous set's files the new set lacks, replace the set's list, remove ``commit``
+    (each step can be redone: a commit cut short is finished by calling this again)."""
+    listing = commit / _set_name(name)
+    new = _read_set(listing)
+    directories = {out}
+    for rel in _files_under(commit):
+        if rel == _set_name(name):
+            continue
+        target = out / rel
+        target.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(commit / rel, target)
+        directories.add(target.parent)
+    if listing.exists():
+        kept = set(new)
+        for rel in _read_set(out / _set_name(name)):
+            if rel not in kept:
+                stale = out / rel
+                with contextlib.suppress(FileNotFoundError, IsADirectoryError):
+                    stale.unlink()
+                directories.add(stale.parent)
+        os.replace(listing, out / _set_name(name))
+    for directory in directories:
+        fsync_directory(directory)
+    shutil.rmtree(commit, ignore_errors=True)
+    fsync_directory(out)
+
+
+def finish_staged_outputs(out: str | os.PathLike) -> list[Path]:
+    """Finish the commits cut short in ``out`` and remove the staging directories of processes
+    no longer running; the caller holds ``out``'s output lock. Returns the directories
+    handled."""
+    out = Path(out)
+    handled = []
+    try:
+        entries = list(out.iterdir())
+    except (FileNotFoundError, NotADirectoryError):
+        return handled
+    for entry in sorted(entries):
+        found = _STAGE.match(entry.name)
+        if found is None or entry.is_symlink() or not entry.is_dir():
+            continue
+        if found["state"] == "commit":
+            _finish_commit(entry, out, found["name"])
+        else:
+            pid = int(found["pid"])
+            if pid != os.getpid():
+                try:
+                    os.kill(pid, 0)
+                    continue  # a live writer's
+                except ProcessLookupError:
+                    pass
+                except PermissionError:
+                    continue
+            shutil.rmtree(entry, ignore_errors=True)
+        handled.append(entry)
+    return handled
+
+
+class StagedOutputs:
+    """The staging directory of one command's outputs (:func:`staged_outputs`).
+
+    Attributes
+    ----------
+    out : Path
+        The output directory the set lands in.
+    path : Path
+        Where the command writes its files (a directory inside ``out``).
+    """
+
+    def __init__(self, out: Path, path: Path) -> None:
+        self.out = out
+        self.path = path
+
+    def final(self, text: str | os.PathLike) -> str:
+        """``text`` (a path, or a line naming paths) with the staging directory replaced by
+        ``out``: what the file is called once the set is committed."""
+        return os.fspath(text).replace(os.fspath(self.path), os.fspath(self.out))
+
+
+@contextlib.contextmanager
+def staged_outputs(out: str | os.PathLike, name: str, *,
+                   prune: bool = True) -> Iterator[StagedOutputs]:
+    """Write one command's outputs as a set (module docstring): yields a
+    :class:`StagedOutputs` whose ``path`` the command writes into; on success they all
+    replace their namesakes in ``out`` (and the previous set's files the new one lacks are
+    removed), on any error none of them do and ``out`` is as it was.
+
+    Parameters
+    ----------
+    out : path
+        The output directory (created if needed). The caller holds its output lock.
+    name : str
+        The command's name: each command has its own set (``OUT/.NAME.set``).
+    prune : bool
+        Remove the previous set's files that the new set lacks (True), or keep them (False:
+        the files written replace their namesakes, the others stay, as for ``figures
+        --only``).
+
+    An :class:`OSError` naming a file in the staging directory is raised naming the file's
+    place in ``out`` instead.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    finish_staged_outputs(out)
+    stage = out / f".{name}.stage-{os.getpid()}-{secrets.token_hex(8)}"
+    try:
+        os.mkdir(stage, 0o700)
+    except OSError as exc:
+        raise named(exc, out) from None
+    staged = StagedOutputs(out, stage)
+    try:
+        yield staged
+        if prune:
+            files = _files_under(stage)
+            write_text_atomically(stage / _set_name(name), "".join(f"{f}\n" for f in files))
+        commit = stage.with_name(stage.name.replace(".stage-", ".commit-", 1))
+        os.replace(stage, commit)
+    except OSError as exc:
+        shutil.rmtree(stage, ignore_errors=True)
+        if exc.filename is not None:
+            exc = named(exc, staged.final(exc.filename))
+        raise exc from None
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    try:
+        _finish_commit(commit, out, name)
+    except BaseException:
+        # a signal among the renames: finish them (they are quick and cannot fail for
+        # space), so that the set is whole before the interruption is reported
+        with contextlib.suppress(OSError):
+            _finish_commit(commit, out, name)
+        raise

@@ -8,6 +8,11 @@
   their own lines.
 - :class:`Counter` — open-ended work (frames read from a file of unknown length): ``NAME: k UNIT
   (rate UNIT/s)``, drawn like :class:`ProgressBar`.
+
+A line drawn in place is open until its bar is closed. :func:`end_open_lines` ends every open
+line with a newline: the command line calls it before its last line (``Error: ...``,
+``Interrupted by ...``), so that a failing command's stderr ends with that line alone, never
+glued to the tail of a progress line.
 """
 
 from __future__ import annotations
@@ -16,7 +21,20 @@ import sys
 import time
 from typing import Any, Callable, TextIO
 
-__all__ = ["Counter", "ItemProgress", "ProgressBar", "format_duration"]
+__all__ = ["Counter", "ItemProgress", "ProgressBar", "end_open_lines", "format_duration"]
+
+#: Bars whose line is drawn and not yet ended (insertion-ordered; a bar leaves when closed).
+_open_lines: dict[int, "ProgressBar | ItemProgress"] = {}
+
+
+def end_open_lines() -> None:
+    """End the line of every bar still open (drawn in place, no newline yet) with a newline,
+    and flush its stream; the bars stay usable (a later draw starts a new line)."""
+    for bar in list(_open_lines.values()):
+        try:
+            bar.close()
+        except (OSError, ValueError):  # a closed or broken stream: nothing more to end
+            _open_lines.pop(id(bar), None)
 
 
 def format_duration(seconds: float) -> str:
@@ -112,13 +130,15 @@ class ProgressBar:
         self.stream.write("\r" + self.line(step, fields) + "\x1b[K")
         self.stream.flush()
         self._drawn = True
+        _open_lines[id(self)] = self
 
     def close(self) -> None:
         """End the bar's line (if anything was drawn)."""
+        _open_lines.pop(id(self), None)
         if self._drawn:
+            self._drawn = False
             self.stream.write("\n")
             self.stream.flush()
-            self._drawn = False
 
 
 class ItemProgress:
@@ -156,6 +176,7 @@ class ItemProgress:
         if self.tty:
             self.stream.write("\r\x1b[K" + text)
             self._open = True
+            _open_lines[id(self)] = self
         else:
             self.stream.write(text + "\n")
         self.stream.flush()
@@ -168,9 +189,11 @@ class ItemProgress:
 
     def close(self) -> None:
         """End the bar's line (if one is open)."""
+        _open_lines.pop(id(self), None)
         if self._open:
-            self.stream.write("\n")
             self._open = False
+            self.stream.write("\n")
+            self.stream.flush()
 
 
 class Counter(ProgressBar):

@@ -1,6 +1,9 @@
 """The stderr progress bar: quiet off a terminal, draws on demand, sane rate and ETA."""
 
 import io
+import sys
+
+import pytest
 
 from forcetopo._progress import Counter, ProgressBar, format_duration
 
@@ -95,3 +98,61 @@ def test_counter_counts_without_a_total():
     off(10)
     off.close()
     assert quiet.getvalue() == "" and Counter(unit="frames").line(0).startswith("0 frames")
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+@pytest.mark.parametrize("bar_kind", ["items", "steps", "counter"])
+@pytest.mark.parametrize("failure", ["io", "input", "interrupt"])
+def test_a_failing_commands_last_line_stands_alone(monkeypatch, tmp_path, bar_kind, failure):
+    """A command fails while its progress line is drawn in place on a terminal: stderr ends
+    with the one ``Error:`` (or ``Interrupted``) line, alone, after the progress line's end."""
+    import errno
+
+    import forcetopo.cli.figures
+    from forcetopo import cli
+    from forcetopo._progress import ItemProgress
+    from forcetopo.errors import InputError
+
+    terminal = _Terminal()
+    monkeypatch.setattr(sys, "stderr", terminal)
+
+    def failing(args):
+        if bar_kind == "items":
+            ItemProgress(3, "figures").step("fig1")
+        elif bar_kind == "steps":
+            ProgressBar(10).update(4, force=True)
+        else:
+            Counter("figures", "frames", enabled=True)(7)
+        if failure == "io":
+            raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "o" / "f.csv"))
+        if failure == "input":
+            raise InputError("a bad flag; use a good one")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(forcetopo.cli.figures, "run", failing)
+    code = cli.main(["figures", str(tmp_path), "--out", str(tmp_path / "o")])
+    text = terminal.getvalue()
+    assert code == {"io": 1, "input": 2, "interrupt": 130}[failure]
+    assert text.endswith("\n") and "\r" in text  # a bar was drawn in place
+    before, last = text[:-1].rsplit("\n", 1)
+    assert last.startswith("Interrupted by SIGINT." if failure == "interrupt" else "Error: ")
+    assert before.startswith("\r") and "\x1b" not in last and "\r" not in last
+
+
+def test_end_open_lines_ends_only_open_lines():
+    from forcetopo._progress import end_open_lines
+
+    drawn, closed = _Terminal(), _Terminal()
+    bar = ProgressBar(10, enabled=True, stream=drawn)
+    bar.update(3, force=True)
+    done = ProgressBar(10, enabled=True, stream=closed)
+    done.update(10, force=True)
+    done.close()
+    end_open_lines()
+    end_open_lines()
+    assert drawn.getvalue().endswith("\x1b[K\n") and drawn.getvalue().count("\n") == 1
+    assert closed.getvalue().count("\n") == 1

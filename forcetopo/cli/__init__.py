@@ -24,7 +24,9 @@ One writer per output directory: the commands that write a directory (``analyze`
 Signals are handled here, once for every command (:func:`forcetopo._signals.command_signals`):
 SIGINT or SIGTERM anywhere outside a loop that checkpoints (those catch the first signal
 themselves, stop cleanly and report in their own words) prints ``Interrupted by SIGTERM.`` and
-exits with 130 (SIGINT) or 143 (SIGTERM); nothing else is printed. A command returns the same
+exits with 130 (SIGINT) or 143 (SIGTERM); nothing else is printed. That line, and the ``Error:``
+line of a failed command, is the last line on stderr and stands alone: a progress line still
+open is ended first. A command returns the same
 statuses when its own loop reports the interruption (``_signals.exit_status``).
 """
 
@@ -57,24 +59,33 @@ def main(argv: list[str] | None = None) -> int:
             code = args.run(args)
     except KeyboardInterrupt as exc:
         name = getattr(exc, "signal", "SIGINT")
-        print(f"Interrupted by {name}.", file=sys.stderr)
+        _last_line(f"Interrupted by {name}.")
         return exit_status(name)
     except InputError as exc:
         if args.debug:
             raise
-        print(f"Error: {exc}", file=sys.stderr)
+        _last_line(f"Error: {exc}")
         return 2
     except ForcetopoError as exc:
         if args.debug:
             raise
-        print(f"Error: {exc}", file=sys.stderr)
+        _last_line(f"Error: {exc}")
         return 1
     except (OSError, MemoryError) as exc:
         if args.debug:
             raise
-        print(f"Error: {io_error_line(exc)}", file=sys.stderr)
+        _last_line(f"Error: {io_error_line(exc)}")
         return 1
     return int(code or 0)
+
+
+def _last_line(text: str) -> None:
+    """Print a failing command's last line on stderr, alone: any progress line still open is
+    ended first (:func:`forcetopo._progress.end_open_lines`)."""
+    from .._progress import end_open_lines
+
+    end_open_lines()
+    print(text, file=sys.stderr, flush=True)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,11 +1,13 @@
 """``forcetopo analyze``: Betti numbers B0 and B1 of force images at every threshold.
 
 Inputs are photos (PNG, JPEG, TIFF: a force proxy is computed, see ``--mode``) or simulation
-run files (HDF5: every snapshot is painted as a force image ``F/<F>``). Outputs, all written
-atomically into ``--out``: ``betti.csv`` (tidy: one row per file, snapshot and threshold),
+run files (HDF5: every snapshot is painted as a force image ``F/<F>``). Outputs, written
+into ``--out``: ``betti.csv`` (tidy: one row per file, snapshot and threshold),
 ``disks.csv`` (``--mode g2-disks``: one row per disk per photo), ``analyze.json`` (per input:
 the field used and why, how the disks were had), ``plots/<name>.png`` (B0 and B1 against the
-threshold, one per input) and ``overlay.png`` (all inputs). Without ``--centers`` the disks are
+threshold, one per input) and ``overlay.png`` (all inputs), as one set
+(:func:`forcetopo._atomic.staged_outputs`: all of them or, on a failure, none; a previous
+analyze's files this one lacks are removed). Without ``--centers`` the disks are
 found as ``forcetopo detect`` finds them (``--detector hough``: the older Hough transform);
 each photo's line on stdout says how many disks were found and which field was used. A file
 that cannot be analysed gets one ``Error: FILE: ...`` line on stderr, the others are still analysed, and
@@ -162,15 +164,19 @@ def run(args) -> int:
             print(photo_summary(analysis.path, analysis.detection, analysis.field,
                                 analysis.field_reason))
     if analyses:
-        try:
-            written = write_results(args.out, analyses, index_base=args.centers_index_base,
-                                    plots=not args.no_plots, names=names)
+        from .._atomic import staged_outputs
+
+        try:  # the files land as a set: all of this run's or, on a failure, all the old ones
+            with staged_outputs(args.out, "analyze") as stage:
+                written = write_results(stage.path, analyses,
+                                        index_base=args.centers_index_base,
+                                        plots=not args.no_plots, names=names)
         except OSError as exc:
             if args.debug:
                 raise
             raise out_write_error(args.out, exc) from None
         for line in written:
-            print(f"wrote {line}")
+            print(f"wrote {stage.final(line)}")
     if failed:  # the kept results stay: the run after fixing the file redoes only that one
         print(f"Error: {len(failed)} of {len(inputs)} input(s) failed", file=sys.stderr)
         return 2

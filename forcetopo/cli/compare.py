@@ -5,9 +5,10 @@ them (``--detector hough``: the older Hough transform), the per-disk ``G²`` for
 (``--mode g2-disks``, ``F̄ = G²/<G²>``) is repainted at the ensemble's resolution and its
 ``B0/N`` and ``B1/N`` are compared on the ensemble's ``F̄`` thresholds with the ensemble
 means at every ρ target; the ρ of smallest distance is reported with its range within the
-simulated spread. Outputs in ``--out``, each
-written atomically: ``compare.csv``, ``compare-distances.csv``, ``compare-curves.csv``,
-``compare.json`` and ``plots/PHOTO.png``.
+simulated spread. Outputs in ``--out``, written as one set (:func:`forcetopo._atomic.staged_outputs`:
+all of them, or on a failure none, and a previous compare's files this one lacks removed):
+``compare.csv``, ``compare-distances.csv``, ``compare-curves.csv``, ``compare.json`` and
+``plots/PHOTO.png``.
 
 Like for like: ``--as-photo`` compares with the ensemble's snapshots rendered with the photo's
 optics and read by the same ``G²`` pipeline (renders kept in ``OUT/as-photo-renders/``);
@@ -242,14 +243,18 @@ def run(args) -> int:
             failed.append(path)
             print(f"Error: {file_error(path, exc, vars(args))}", file=sys.stderr)
     if comparisons:
-        try:
-            written = write_comparisons(args.out, sim, comparisons, plots=not args.no_plots)
+        from .._atomic import staged_outputs
+
+        try:  # the files land as a set: all of this run's or, on a failure, all the old ones
+            with staged_outputs(args.out, "compare") as stage:
+                written = write_comparisons(stage.path, sim, comparisons,
+                                            plots=not args.no_plots)
         except OSError as exc:
             if args.debug:
                 raise
             raise out_write_error(args.out, exc) from None
         for line in written:
-            print(f"wrote {line}")
+            print(f"wrote {stage.final(line)}")
         print(format_table(comparisons))
     if failed:
         print(f"Error: {len(failed)} of {len(photos)} photo(s) failed", file=sys.stderr)

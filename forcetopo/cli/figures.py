@@ -47,26 +47,31 @@ def run(args) -> int:
     only = parse_only(args.only)          # bad options fail before any summary is read
     formats = parse_formats(args.format)
 
+    from .._atomic import staged_outputs
+
+    lines = []  # stdout's lines, printed once the figures are in place
+
     def report(name, status, detail):
         if status == "written":
-            for path in detail:
-                print(f"wrote {path}")
+            lines.extend(f"wrote {stage.final(path)}" for path in detail)
         elif status == "skipped":
-            print(f"skipped {detail}")
+            lines.append(f"skipped {detail}")
         else:
             print(f"Error: {detail} (rerun with --debug for the traceback)", file=sys.stderr)
-        sys.stdout.flush()
 
-    result = draw_figures(args.inputs, args.out, formats=formats, only=only, progress=report,
-                          keep_going=not getattr(args, "debug", False),
-                          system=getattr(args, "system", None))
-    if result.failed:
-        return 1
-    if not result.written:
-        reasons = "; ".join(result.skipped.values())
-        raise InputError(f"no figure drawn ({reasons}); give directories holding the "
-                         "ensembles these figures need")
-    return 0
+    # the figures land as a set: all of this run's or, on a failure, all the old ones (the
+    # figures it does not draw, e.g. outside --only, stay)
+    with staged_outputs(args.out, "figures", prune=False) as stage:
+        result = draw_figures(args.inputs, stage.path, formats=formats, only=only,
+                              progress=report, keep_going=not getattr(args, "debug", False),
+                              system=getattr(args, "system", None))
+        if not result.written and not result.failed:
+            reasons = "; ".join(result.skipped.values())
+            raise InputError(f"no figure drawn ({reasons}); give directories holding the "
+                             "ensembles these figures need")
+    print("\n".join(lines + [""]), end="")
+    sys.stdout.flush()
+    return 1 if result.failed else 0
 
 
 __all__ = ["add_parser", "run"]

@@ -4,7 +4,8 @@ Reads the photo's photoelastic channel, the disks (a centres CSV or Hough detect
 contacts (a contacts CSV, or from the geometry), fits every disk with exact force and torque
 balance, then all contacts jointly: a thin shell over :func:`forcetopo.solve_photo` and
 :func:`forcetopo.write_solution` (:mod:`forcetopo.photo.solve.from_photo`). Writes into ``--out``,
-atomically: ``contacts.csv``, ``disks.csv``, ``solved.h5`` (a forcetopo run file of
+as one set (:func:`forcetopo._atomic.staged_outputs`: all or, on a failure, none):
+``contacts.csv``, ``disks.csv``, ``solved.h5`` (a forcetopo run file of
 one snapshot, for ``analyze``, the measures and ``compare``), ``residual.tiff`` /
 ``residual.png`` and ``solve.json`` (parameters, provenance, the fit's quality). Prints the
 ``R²`` distribution and the flagged disks, and one ``Warning:`` line on stderr per problem
@@ -172,8 +173,11 @@ def run(args) -> int:
                                      stop=lambda: flag.signal)
     for bar in bars:
         bar.close()
-    try:
-        write_solution(args.out, photo_solution)
+    from .._atomic import staged_outputs
+
+    try:  # the files land as a set: all of this run's or, on a failure, all the old ones
+        with staged_outputs(args.out, "solve") as stage:
+            write_solution(stage.path, photo_solution)
     except OSError as exc:
         raise out_write_error(args.out, exc) from None
     out = args.out

@@ -1,6 +1,7 @@
 """Synthetic photos written to files: PNG (8 or 16 bit) with provenance, from a run file or CSVs.
 
-Outputs in ``out_dir`` (all written atomically; ``docs/render.md``):
+Outputs in ``out_dir`` (each photo's files land together, all or none:
+:func:`forcetopo._atomic.staged_outputs`; ``docs/render.md``):
 
 - ``NAME.png``: grey (one ``fsigma``) or RGB (three); the parameters as JSON in a ``tEXt``
   chunk with keyword ``forcetopo``;
@@ -26,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ... import defaults
-from ..._atomic import write_text_atomically
+from ..._atomic import staged_outputs, write_text_atomically
 from ..._progress import ProgressBar
 from ..._signals import catch_signals
 from ...errors import InputError, InputTypeError
@@ -169,7 +170,9 @@ def render_csv_files(disks_csv, contacts_csv, out_dir, optics: Optics, *, shape=
     if _up_to_date(out_dir, name, request):
         summary.skipped.append(out_dir / f"{name}.png")
         return summary
-    summary.written.append(_write_photo(out_dir, name, scene, optics, seed, bits, request, {}))
+    with staged_outputs(out_dir, "render", prune=False) as stage:  # the photo and its request
+        png = _write_photo(stage.path, name, scene, optics, seed, bits, request, {})
+    summary.written.append(Path(stage.final(png)))
     return summary
 
 
@@ -266,12 +269,15 @@ def render_run_file(spec: str, out_dir, optics_for_scale, *, px_per_diameter: fl
                                     tangential=tangential, balance=balance,
                                     initial_walls=initial_walls, wall_rows=wall_rows)
             scene = mapped.scene
-            # the truth first: a photo without its CSVs would be unsolvable
-            write_disks_csv(truth[0], scene.centers, scene.radii, index_base=index_base)
-            write_contacts_csv(truth[1], scene.centers, scene.contacts)
-            summary.written.append(_write_photo(out_dir, name, scene, optics,
-                                                _noise_seed(seed, k), bits, request,
-                                                mapped.provenance()))
+            # the photo, its CSVs and its request land together (a photo without its CSVs
+            # would be unsolvable, a request beside another run's CSVs wrongly up to date)
+            with staged_outputs(out_dir, "render", prune=False) as stage:
+                write_disks_csv(stage.path / truth[0].name, scene.centers, scene.radii,
+                                index_base=index_base)
+                write_contacts_csv(stage.path / truth[1].name, scene.centers, scene.contacts)
+                png = _write_photo(stage.path, name, scene, optics, _noise_seed(seed, k),
+                                   bits, request, mapped.provenance())
+            summary.written.append(Path(stage.final(png)))
             bar.update(done + 1, snapshot=k)
     bar.close()
     return summary

@@ -171,6 +171,29 @@ def test_a_full_disk_at_the_largest_file_names_it_and_keeps_the_others_whole(com
 
 
 @pytest.mark.parametrize("command", COMMANDS)
+def test_a_failure_midway_leaves_the_previous_runs_files_as_one_set(command, finished,
+                                                                    tmp_path):
+    """An earlier run's files (marked, so that each differs from what this run writes) are in
+    --out; this run fails at its largest file: every file is still the earlier run's, none is
+    new, none is gone (the outputs land as a set)."""
+    args, files = finished(command)
+    out = tmp_path / "out"
+    earlier = {}
+    for name, data in files.items():
+        if name.startswith(".") or "/." in name:
+            continue  # the set's own list, analyze's resume store
+        earlier[name] = data + b"\nan earlier run\n"
+        (out / name).parent.mkdir(parents=True, exist_ok=True)
+        (out / name).write_bytes(earlier[name])
+    limit = max(len(data) for data in files.values()) - 1
+    _error_line(_forcetopo(*args, "--out", out, limit=limit))
+    after = {name: data for name, data in (_files(out) or {}).items()
+             if not (name.startswith(".") or "/." in name)}
+    assert after == earlier and _temporaries(tmp_path) == []
+    assert [p.name for p in out.iterdir() if ".stage-" in p.name or ".commit-" in p.name] == []
+
+
+@pytest.mark.parametrize("command", COMMANDS)
 def test_a_read_only_output_directory_is_one_line_and_stays_as_it_was(command, finished,
                                                                       tmp_path):
     if not _can_mount_read_only(tmp_path):

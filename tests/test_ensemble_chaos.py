@@ -1,7 +1,8 @@
 """Chaos (slow): workers killed, stopped and left stopped, finished and in-progress files
 truncated or overwritten with 1 KiB of noise in the middle, a full disk (a file-size limit on
 a round's processes), a second coordinator on the same directory, the coordinator itself
-killed and restarted at random; the ensemble must end with exactly the summary of an
+killed and restarted, each at a random one of the points where the ensemble has written
+something new; the ensemble must end with exactly the summary of an
 undisturbed run (every dataset of summary.h5 byte for byte)."""
 
 import os
@@ -68,7 +69,73 @@ def _running_workers(out):
     return pids
 
 
+#: Disturbances of the chaos loop: at least the first (whatever the machine's speed), at most
+#: the second (then the ensemble is left to finish).
+MIN_DISTURBANCES, MAX_DISTURBANCES = 6, 14
+
+#: What can be done to a running ensemble; the first two end its coordinator.
+ACTIONS = ["kill-coordinator", "term-coordinator", "kill-worker", "stop-worker", "damage",
+           "noise", "second-writer"]
+
+
+def _written(out):
+    """What the ensemble has written so far: name, size and modification time of its run and
+    measures files (a new checkpoint, a finished realization, a measured one all change it)."""
+    marks = []
+    for path in sorted(out.glob("r[0-9]*.h5")):
+        try:
+            st = path.stat()
+        except FileNotFoundError:  # replaced between the listing and the stat
+            continue
+        marks.append((path.name, st.st_size, st.st_mtime_ns))
+    return tuple(marks)
+
+
+def _results(out):
+    return sorted(out.glob("r*.measures.h5")) + sorted(out.glob("r[0-9]*[0-9].h5"))
+
+
+def _disturb(action, out, proc, rng, stopped):
+    """Do ``action`` to the ensemble in ``out`` run by ``proc``; False if there was nothing to
+    do it to (no worker running, no file written yet)."""
+    pids = _running_workers(out)
+    files = _results(out)
+    if action in ("kill-worker", "stop-worker") and not pids:
+        return False
+    if action in ("damage", "noise") and not files:
+        return False
+    if action == "kill-worker":
+        os.kill(rng.choice(pids), signal.SIGKILL)
+    elif action == "stop-worker":
+        pid = rng.choice(pids)
+        os.kill(pid, signal.SIGSTOP)  # never resumed: the hang timeout must end it
+        stopped.add(pid)
+    elif action == "damage":
+        victim = rng.choice(files)
+        with open(victim, "r+b") as fh:
+            fh.truncate(os.path.getsize(victim) // 2)
+    elif action == "noise":  # finished or in-progress files: checksums must tell
+        _noise(rng.choice(files), rng)
+    elif action == "second-writer":  # refused at once, naming the holder
+        second = _ensemble(out)
+        _, err = second.communicate(timeout=300)
+        lines = err.strip().splitlines()
+        if proc.poll() is None:  # (the first may have just finished)
+            assert second.returncode == 2 and len(lines) == 1, err
+            assert "is in use by another forcetopo command" in lines[0], err
+    elif action == "kill-coordinator":
+        proc.kill()
+    elif action == "term-coordinator":
+        proc.terminate()
+    return True
+
+
 def test_chaos_ends_with_the_undisturbed_summary(tmp_path):
+    """Disturbances are keyed to the ensemble's progress, not to the clock: each time it has
+    written something new (a checkpoint, a finished or measured realization) one more is
+    done, until MAX_DISTURBANCES; a coordinator that finishes before MIN_DISTURBANCES finds
+    a finished file damaged and is started again. So the loop disturbs as much on a fast
+    machine as on a slow one, and ends."""
     reference = tmp_path / "reference"
     ref = _ensemble(reference)
     _, err = ref.communicate(timeout=1800)
@@ -79,59 +146,40 @@ def test_chaos_ends_with_the_undisturbed_summary(tmp_path):
     stopped = set()
     events = []
     try:
-        for round_ in range(40):
+        for round_ in range(60):
             full = rng.random() < 0.15  # a round on a "full disk"
             proc = _ensemble(out, limit=rng.choice([20_000, 150_000, 400_000]) if full else None)
-            deadline = time.monotonic() + rng.uniform(2.0, 8.0)
-            while time.monotonic() < deadline and proc.poll() is None:
-                time.sleep(0.2)
-            if proc.poll() is not None:  # finished this round
-                _, err = proc.communicate()
-                if full and proc.returncode != 0:  # one line naming the file, nothing else
-                    events.append("full-disk")
-                    lines = err.strip().splitlines()
-                    assert proc.returncode == 1 and len(lines) == 1, err
-                    assert lines[0].startswith("Error: ") and "File too large" in lines[0], err
-                    assert not list(out.glob(".*.tmp-*")), list(out.iterdir())
-                if proc.returncode == 0 and not full:
+            seen = _written(out)
+            while proc.poll() is None and len(events) < MAX_DISTURBANCES:
+                time.sleep(0.05)
+                now = _written(out)
+                if now == seen:
+                    continue
+                action = rng.choice(ACTIONS)
+                if _disturb(action, out, proc, rng, stopped):
+                    events.append(action)
+                seen = _written(out)  # our own damage is not the ensemble's progress
+                if action in ACTIONS[:2]:
                     break
-                continue
-            action = rng.choice(["kill-worker", "stop-worker", "damage", "noise",
-                                 "second-writer", "kill-coordinator", "term-coordinator"])
-            events.append(action)
-            pids = _running_workers(out)
-            if action == "kill-worker" and pids:
-                os.kill(rng.choice(pids), signal.SIGKILL)
-            elif action == "stop-worker" and pids:
-                pid = rng.choice(pids)
-                os.kill(pid, signal.SIGSTOP)  # never resumed: the hang timeout must end it
-                stopped.add(pid)
-            elif action == "damage":
-                files = sorted(out.glob("r*.measures.h5")) + sorted(out.glob("r[0-9]*[0-9].h5"))
-                if files:
-                    victim = rng.choice(files)
-                    with open(victim, "r+b") as fh:
-                        fh.truncate(os.path.getsize(victim) // 2)
-            elif action == "noise":  # finished or in-progress files: checksums must tell
-                files = sorted(out.glob("r*.measures.h5")) + sorted(out.glob("r[0-9]*[0-9].h5"))
-                if files:
-                    _noise(rng.choice(files), rng)
-            elif action == "second-writer":  # refused at once, naming the holder
-                second = _ensemble(out)
-                _, err = second.communicate(timeout=300)
-                lines = err.strip().splitlines()
-                if proc.poll() is None:  # (the first may have just finished)
-                    assert second.returncode == 2 and len(lines) == 1, err
-                    assert "is in use by another forcetopo command" in lines[0], err
-            elif action == "kill-coordinator":
-                proc.kill()
-            elif action == "term-coordinator":
-                proc.terminate()
             try:
-                proc.communicate(timeout=300)
+                _, err = proc.communicate(timeout=300)
             except subprocess.TimeoutExpired:
                 proc.kill()
-                proc.communicate()
+                _, err = proc.communicate()
+            if full and proc.returncode not in (0, -9, -15, 143):  # the file-size limit
+                events.append("full-disk")  # ends with one line naming the file
+                lines = err.strip().splitlines()
+                errors = [x for x in lines if x.startswith("Error: ")]
+                assert proc.returncode == 1 and errors == lines[-1:], err
+                assert "File too large" in lines[-1] and "Traceback" not in err, err
+                assert not list(out.glob(".*.tmp-*")), list(out.iterdir())
+            if proc.returncode == 0 and not full:
+                if len(events) >= MIN_DISTURBANCES:
+                    break
+                # finished too soon: a finished file damaged, for the next round to find
+                action = rng.choice(["damage", "noise"])
+                assert _disturb(action, out, proc, rng, stopped)
+                events.append(f"{action} (finished)")
         final = _ensemble(out)  # one more, undisturbed: finds any damage left from the last round
         _, err = final.communicate(timeout=1800)
         assert final.returncode == 0, (events, err)
@@ -141,7 +189,7 @@ def test_chaos_ends_with_the_undisturbed_summary(tmp_path):
                 os.kill(pid, signal.SIGKILL)
             except OSError:
                 pass
-    assert len(events) >= 3, events
+    assert len(events) >= MIN_DISTURBANCES, events
     a, b = _datasets(reference / "summary.h5"), _datasets(out / "summary.h5")
     assert a.keys() == b.keys()
     for name in a:

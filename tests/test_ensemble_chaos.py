@@ -104,12 +104,14 @@ def _disturb(action, out, proc, rng, stopped):
         return False
     if action in ("damage", "noise") and not files:
         return False
-    if action == "kill-worker":
-        os.kill(rng.choice(pids), signal.SIGKILL)
-    elif action == "stop-worker":
+    if action in ("kill-worker", "stop-worker"):
         pid = rng.choice(pids)
-        os.kill(pid, signal.SIGSTOP)  # never resumed: the hang timeout must end it
-        stopped.add(pid)
+        try:  # SIGSTOP: never resumed, the hang timeout must end it
+            os.kill(pid, signal.SIGKILL if action == "kill-worker" else signal.SIGSTOP)
+        except ProcessLookupError:  # the note outlived its worker by a moment
+            return False
+        if action == "stop-worker":
+            stopped.add(pid)
     elif action == "damage":
         victim = rng.choice(files)
         with open(victim, "r+b") as fh:

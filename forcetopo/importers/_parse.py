@@ -252,7 +252,8 @@ def _parse(buf, nrows, ncols, comma, out, todo, p_hi, p_lo, exact, pow2):
     return 0, nfall
 
 
-def parse_block(data: bytes, nrows: int, ncols: int, *, comma: bool = False):
+def parse_block(data: bytes, nrows: int, ncols: int, *, comma: bool = False,
+                out: np.ndarray | None = None):
     """``nrows`` lines of ``ncols`` numbers in ``data`` as an (nrows, ncols) float64 array,
     or None if the block is not that (the caller then names the bad line).
 
@@ -262,9 +263,13 @@ def parse_block(data: bytes, nrows: int, ncols: int, *, comma: bool = False):
         The lines, each ending with a newline (the last may lack it).
     comma : bool
         Values separated by commas (CSV) instead of white space.
+    out : ndarray, optional
+        A C-contiguous (nrows, ncols) float64 array to fill and return (no copy of the
+        numbers); on failure its content is undefined.
     """
     buf = np.frombuffer(data, dtype=np.uint8)
-    out = np.empty((nrows, ncols), dtype=np.float64)
+    if out is None:
+        out = np.empty((nrows, ncols), dtype=np.float64)
     cap = 64
     while True:
         todo = np.empty((cap, 4), dtype=np.int64)

@@ -262,8 +262,11 @@ class TextSource:
                 marks = np.frombuffer(self._buf, dtype=np.uint8, offset=self._pos) == 10
                 end = self._pos + int(np.flatnonzero(marks)[k - 1]) + 1
                 del marks
-            out[done:done + k] = parse_rows(memoryview(self._buf)[self._pos:end], ncols,
-                                            path=self.path, first_line=first + done, nrows=k)
+            part = out[done:done + k]  # parsed in place (rows of a C array: C-contiguous)
+            got = parse_rows(memoryview(self._buf)[self._pos:end], ncols, path=self.path,
+                             first_line=first + done, nrows=k, out=part)
+            if got is not part:
+                part[...] = got
             done += k
             self._pos = end
             self.line += k
@@ -283,7 +286,8 @@ class TextSource:
 
 
 def parse_rows(lines: list[bytes] | bytes, ncols: int, *, path: str, first_line: int,
-               delimiter: str | None = None, nrows: int | None = None) -> np.ndarray:
+               delimiter: str | None = None, nrows: int | None = None,
+               out: np.ndarray | None = None) -> np.ndarray:
     """Parse ``lines`` of ``ncols`` numbers each into an ``(len(lines), ncols)`` float64 array.
 
     One call of a Numba kernel (:mod:`._parse`, correctly rounded), so the numbers written
@@ -302,13 +306,16 @@ def parse_rows(lines: list[bytes] | bytes, ncols: int, *, path: str, first_line:
         Line number of ``lines[0]`` in the file (1-based).
     delimiter : str, optional
         Column separator (default: any whitespace).
+    out : ndarray, optional
+        Joined text only: a C-contiguous ``(nrows, ncols)`` float64 array the numbers are
+        parsed into (the result is then ``out``, or a new array on the slow path).
     """
     from ._parse import parse_block
 
     if isinstance(lines, (bytes, memoryview)):
         count = int(nrows)
         if count:
-            data = parse_block(lines, count, ncols, comma=delimiter == ",")
+            data = parse_block(lines, count, ncols, comma=delimiter == ",", out=out)
             if data is not None:
                 return data
         lines = bytes(lines).splitlines(keepends=True)  # the slow path: find what is wrong

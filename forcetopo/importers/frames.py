@@ -348,6 +348,17 @@ class _Converter:
         self.coulomb = [0, 0]  # rows with |ft| > mu |fn|, rows checked
         self.edges: dict[int, list] = {}  # side -> [disk-frames, largest overlap, first at]
         self.periodic = False
+        self._last_order: tuple[np.ndarray, np.ndarray] | None = None  # (ids, their order)
+
+    def order(self, ids: np.ndarray) -> np.ndarray:
+        """The stable sort order of a frame's ``ids``: that of the frame before when its ids
+        came in the same order (a dump written by one process, or sorted), else sorted anew."""
+        last = self._last_order
+        if last is not None and last[0].shape == ids.shape and np.array_equal(last[0], ids):
+            return last[1]
+        order = np.argsort(ids, kind="stable")
+        self._last_order = (ids.copy(), order)  # a copy: a reader may reuse its arrays
+        return order
 
     def warnings(self) -> list[str]:
         """What the checks found over all frames (``docs/import.md``, "Checks")."""
@@ -378,7 +389,7 @@ class _Converter:
 
     # -- first frame
     def _first(self, raw: RawFrame) -> None:
-        order = np.argsort(raw.ids, kind="stable")
+        order = self.order(raw.ids)
         wall = self._particles(raw, order, first=True)
         ids = self.sorted_ids
         radii = raw.radii[order][~wall]
@@ -443,7 +454,7 @@ class _Converter:
         if raw.ids.size == 0:
             raise FormatError(f"{raw.where}: empty frame (no particles) at timestep "
                               f"{raw.step}")
-        order = np.argsort(raw.ids, kind="stable")
+        order = self.order(raw.ids)
         ids = raw.ids[order]
         if ids.shape != self.sorted_ids.shape or not np.array_equal(ids, self.sorted_ids):
             if self.opt.average > 1:
@@ -528,7 +539,7 @@ class _Converter:
                   else np.asarray(raw.wall_planes, dtype=float))
         has_wp = np.zeros(4, dtype=bool)
         if wall.any():
-            rad = raw.radii[np.argsort(raw.ids, kind="stable")]
+            rad = raw.radii[self.order(raw.ids)]
             sides = _outside_sides(pos[wall], pos[~wall], rad[~wall])
             has_wp[np.unique(sides[sides >= 0])] = True
         self.closed = bool(has_wp.all())

@@ -69,9 +69,38 @@ def create_dataset(group, name: str, data: Any, **options: Any):
         dsid = h5py.h5d.create(group.id, name.encode(), tid, sid, dcpl=dcpl)
         dsid.write(h5py.h5s.ALL, h5py.h5s.ALL, np.ascontiguousarray(array))
         return group[name]
+    if not options and array.size and array.dtype.kind in "biuf":
+        return _checksummed(group, name, array)
     if options.get("chunks") is None and array.size == 0:
         options["chunks"] = None  # h5py picks a chunk shape for an empty array too
     return group.create_dataset(name, data=array, fletcher32=True, **options)
+
+
+#: Largest chunk [bytes] of :func:`create_dataset`'s numeric arrays: one chunk per array up to
+#: this size (one checksum, one index entry), more chunks of this size beyond it.
+MAX_CHUNK_BYTES = 16 << 20
+
+
+def _checksummed(group, name: str, array: np.ndarray):
+    """A numeric, non-empty array as dataset ``name``, Fletcher-32 filtered, in chunks of up to
+    :data:`MAX_CHUNK_BYTES` along the first axis (most arrays: one chunk), written with HDF5's
+    low-level calls (what h5py's ``create_dataset(..., fletcher32=True)`` makes, without its
+    per-call overhead and its chunks of a few kB)."""
+    import h5py
+
+    array = np.ascontiguousarray(array)
+    row = max(array.itemsize * (array.size // array.shape[0]), 1)
+    rows = int(min(array.shape[0], max(MAX_CHUNK_BYTES // row, 1)))
+    dcpl = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
+    dcpl.set_chunk((rows,) + array.shape[1:])
+    dcpl.set_fletcher32()
+    dcpl.set_fill_time(h5py.h5d.FILL_TIME_NEVER)  # every element is written
+    dcpl.set_obj_track_times(False)  # no time stamps: the same data, the same bytes
+    tid = h5py.h5t.py_create(array.dtype, logical=True)
+    sid = h5py.h5s.create_simple(array.shape)
+    dsid = h5py.h5d.create(group.id, name.encode(), tid, sid, dcpl=dcpl)
+    dsid.write(h5py.h5s.ALL, h5py.h5s.ALL, array)
+    return h5py.Dataset(dsid)
 
 
 class DamagedFileError(FormatError):
@@ -190,11 +219,16 @@ def seal(f) -> None:
 MAX_COMPACT_ATTRIBUTES = 64
 
 
+#: Step [bytes] by which a file in memory grows (HDF5's default, 64 kB, reallocates a 100 MB
+#: import 1,600 times).
+CORE_INCREMENT = 4 << 20
+
+
 def _memory_fapl(image: bytes | None = None):
     import h5py
 
     fapl = h5py.h5p.create(h5py.h5p.FILE_ACCESS)
-    fapl.set_fapl_core(backing_store=False)
+    fapl.set_fapl_core(block_size=CORE_INCREMENT, backing_store=False)
     # the bounds are not stored in a file: set them for edits too, so that what an edit adds
     # uses the checksummed 1.10 structures (not version-1 B-trees)
     fapl.set_libver_bounds(h5py.h5f.LIBVER_V110, h5py.h5f.LIBVER_LATEST)

@@ -19,7 +19,11 @@ One writer per output directory: the commands that write a directory (``analyze`
 (:class:`forcetopo.ensemble.lock.DirectoryLock`) while they run, and those that write one file
 ``F`` (``import``, ``simulate``) the lock ``.F.lock`` beside it (:mod:`._output_lock`);
 ``ensemble`` and ``reproduce`` take theirs themselves. A second writer is refused with one
-``Error:`` line naming the holder, exit code 2.
+``Error:`` line naming the holder, exit code 2. What one run of ``analyze``, ``compare``,
+``solve`` or ``figures`` writes (and each photo of ``render``) lands as one set
+(:func:`forcetopo._atomic.staged_outputs`): a failure midway leaves the files of the run
+before, all of them, and none of the new ones; ``import`` and ``simulate`` write one file,
+atomically.
 
 Signals are handled here, once for every command (:func:`forcetopo._signals.command_signals`):
 SIGINT or SIGTERM anywhere outside a loop that checkpoints (those catch the first signal

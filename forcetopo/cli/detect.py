@@ -2,8 +2,8 @@
 
 A thin shell over :func:`forcetopo.photo.find_disks`, with ``--force-channel``
 :func:`forcetopo.photo.find_walls` and :func:`forcetopo.photo.photo_contacts`, and
-:func:`forcetopo.photo.overlay.packing_overlay`. Writes into ``--out``, atomically:
-``centers.csv`` (``x,y,r`` [pixels], x = column, y = row, ``--centers-index-base``, r at the
+:func:`forcetopo.photo.overlay.packing_overlay`. Writes into ``--out``, as one set (all or,
+on a failure, none): ``centers.csv`` (``x,y,r`` [pixels], x = column, y = row, ``--centers-index-base``, r at the
 disk's edge: what ``--centers`` of ``analyze``, ``solve`` and ``compare`` reads),
 ``overlay.png`` (the photo with the disks, and the walls and contacts when found, drawn),
 ``contacts.csv`` (with ``--force-channel``: ``i,j,angle``, what ``solve --contacts`` reads)
@@ -158,17 +158,20 @@ def run(args) -> int:
             walls=[w.as_dict() for w in walls])
     overlay = packing_overlay(photo, found.centers, found.radii, contacts=contacts,
                               walls=walls, labels=args.labels)
-    try:
-        os.makedirs(args.out, exist_ok=True)
-        write_text_atomically(os.path.join(args.out, "centers.csv"),
-                              _centers_csv(found.centers, found.radii,
-                                           args.centers_index_base))
-        write_overlay_png(os.path.join(args.out, "overlay.png"), overlay)
-        if contacts is not None:
-            write_text_atomically(os.path.join(args.out, "contacts.csv"),
-                                  _contacts_csv(contacts))
-        write_text_atomically(os.path.join(args.out, "detect.json"),
-                              json.dumps(record, indent=2) + "\n")
+    from .._atomic import staged_outputs
+
+    try:  # the files land as a set: all of this run's or, on a failure, all the old ones
+        with staged_outputs(args.out, "detect") as stage:
+            out = stage.path
+            write_text_atomically(os.path.join(out, "centers.csv"),
+                                  _centers_csv(found.centers, found.radii,
+                                               args.centers_index_base))
+            write_overlay_png(os.path.join(out, "overlay.png"), overlay)
+            if contacts is not None:
+                write_text_atomically(os.path.join(out, "contacts.csv"),
+                                      _contacts_csv(contacts))
+            write_text_atomically(os.path.join(out, "detect.json"),
+                                  json.dumps(record, indent=2) + "\n")
     except OSError as exc:
         raise out_write_error(args.out, exc) from None
     if found.warning:

@@ -119,3 +119,42 @@ def test_an_edit_of_a_string_is_caught_unless_resealed(tmp_path):
     assert read_run(path).status == "complete"  # readers still read it
     reseal(path)
     verify_run_file(path)
+
+
+def test_a_file_written_in_one_pass_is_sealed_as_a_full_visit_would_seal_it(tmp_path):
+    """``RunFileWriter`` (``forcetopo import``) seals from the strings it wrote instead of
+    visiting the file: the stored digest must be the one a visit computes (what verifying
+    compares it with), and a changed snapshot string is still caught."""
+    from forcetopo.io import RunFileWriter
+    from forcetopo.io._integrity import STRINGS_ATTRIBUTE, _strings_digest
+
+    path = tmp_path / "one-pass.h5"
+    with RunFileWriter(path) as writer:
+        for k in range(3):
+            writer.append(sample_snapshot(k))
+        writer.finish(config={"n": 3, "dt": 0.02}, attrs={"status": "complete"},
+                      provenance={"source_format": "table"})
+    with h5py.File(path, "r") as f:
+        assert f.attrs[STRINGS_ATTRIBUTE].decode() == _strings_digest(f)
+        kinds = [f[f"snapshots/{k:05d}"].attrs["kind"] for k in range(3)]
+    assert len(set(kinds)) >= 1 and datasets_ok(path)
+    verify_run_file(path)
+    with h5py.File(path, "r+") as f:  # an edit with another tool, not resealed
+        f["snapshots/00001"].attrs["kind"] = "edited"
+    with pytest.raises(FormatError, match="damaged"):
+        verify_run_file(path)
+
+
+def datasets_ok(path):
+    """Every dataset of ``path`` checksummed (or a compact scalar) and in one chunk when
+    small."""
+    with h5py.File(path, "r") as f:
+        names = []
+        f.visititems(lambda name, obj: names.append(name) if isinstance(obj, h5py.Dataset)
+                     else None)
+        for name in names:
+            d = f[name]
+            if d.shape == () or d.size == 0:
+                continue
+            assert d.fletcher32 and d.chunks[0] == d.shape[0], name
+    return bool(names)

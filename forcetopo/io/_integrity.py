@@ -179,9 +179,13 @@ def verify_hdf5(path: str | os.PathLike) -> None:
 STRINGS_ATTRIBUTE = "checksum_strings"
 
 
-def _strings_digest(f) -> str:
+def _strings_digest(f, below_root: list[tuple[str, str, str]] | None = None) -> str:
     """SHA-256 over every string attribute and string dataset of ``f`` (its path, name and
-    value), in sorted order; the digest attribute itself is left out."""
+    value), in sorted order; the digest attribute itself is left out.
+
+    ``below_root``: the items ``(path, attribute, repr(value))`` of every object but the root,
+    known to the writer that made them all (the root's attributes are still read); then the
+    file is not visited."""
     import hashlib
 
     import h5py
@@ -202,16 +206,26 @@ def _strings_digest(f) -> str:
             items.append((name, "", repr(obj[()].tolist() if obj.shape != () else obj[()])))
 
     add("/", f)
-    f.visititems(lambda name, obj: add(name, obj))
+    if below_root is None:
+        f.visititems(lambda name, obj: add(name, obj))
+    else:
+        items.extend(below_root)
     digest = hashlib.sha256()
     for item in sorted(items):
         digest.update("\0".join(item).encode("utf-8", "surrogateescape") + b"\1")
     return digest.hexdigest()
 
 
-def seal(f) -> None:
-    """Store the digest of ``f``'s strings (:data:`STRINGS_ATTRIBUTE`), before it is written."""
-    f.attrs[STRINGS_ATTRIBUTE] = np.bytes_(_strings_digest(f))
+def seal(f, below_root: list[tuple[str, str, str]] | None = None) -> None:
+    """Store the digest of ``f``'s strings (:data:`STRINGS_ATTRIBUTE`), before it is written
+    (``below_root``: as for :func:`_strings_digest`, from a writer that knows them)."""
+    f.attrs[STRINGS_ATTRIBUTE] = np.bytes_(_strings_digest(f, below_root))
+
+
+def string_item(path: str, name: str, value: str) -> tuple[str, str, str]:
+    """The digest's item of the string attribute ``name = value`` of the object ``path``
+    (for :func:`seal`'s ``below_root``)."""
+    return (path, name, repr(value))
 
 
 #: Attributes an object keeps in its (checksummed) object header before HDF5 moves them to
@@ -253,9 +267,9 @@ def memory_file(path: str | os.PathLike, *, fs_persist: bool = False):
     return h5py.File(fid)
 
 
-def file_image(f) -> bytes:
+def file_image(f, below_root: list[tuple[str, str, str]] | None = None) -> bytes:
     """The bytes of the (in-memory) HDF5 file ``f``, sealed (:func:`seal`) and flushed."""
-    seal(f)
+    seal(f, below_root)
     f.flush()
     return f.id.get_file_image()
 

@@ -35,8 +35,8 @@ from .._atomic import remove_stale_temp_files
 from ..errors import FormatError, InputError
 from ._format import open_hdf5_checked
 from ._integrity import reseal
-from ._integrity import (STRINGS_ATTRIBUTE, create_dataset, edit_hdf5, file_image, memory_file, reading,
-                         verify_hdf5, write_hdf5)
+from ._integrity import (STRINGS_ATTRIBUTE, create_dataset, edit_hdf5, file_image, memory_file,
+                         reading, string_item, verify_hdf5, write_hdf5)
 from .snapshot import Snapshot
 
 __all__ = [
@@ -289,11 +289,15 @@ class RunFileWriter:
     def __enter__(self) -> "RunFileWriter":
         self._file = memory_file(self.path, fs_persist=True)
         self._file.create_group("snapshots")
+        self._strings: list[tuple[str, str, str]] = []  # below the root, for the seal
         return self
 
     def append(self, snapshot: Snapshot) -> None:
         """Write ``snapshot`` as the next ``/snapshots/NNNNN`` group."""
-        _write_snapshot(self._file["snapshots"].create_group(f"{self.count:05d}"), snapshot)
+        name = f"snapshots/{self.count:05d}"
+        _write_snapshot(self._file.create_group(name), snapshot)
+        # a snapshot's one string (_write_snapshot): its kind; the seal need not visit them
+        self._strings.append(string_item(name, "kind", str(snapshot.kind)))
         self.count += 1
 
     def finish(self, *, config: Mapping[str, Any], attrs: Mapping[str, Any] | None = None,
@@ -306,7 +310,7 @@ class RunFileWriter:
         _write_root_attrs(f, config, attrs, forcetopo_version)
         if provenance is not None:
             f.attrs["provenance"] = json.dumps(dict(provenance))
-        image = file_image(f)
+        image = file_image(f, self._strings)
         f.close()
         self._file = None
         write_bytes_atomically(self.path, image)

@@ -191,6 +191,7 @@ def test_chaos_ends_with_the_undisturbed_summary(tmp_path):
                 os.kill(pid, signal.SIGKILL)
             except OSError:
                 pass
+    print(f"{len(events)} disturbances: {', '.join(events)}")  # (shown with pytest -s)
     assert len(events) >= MIN_DISTURBANCES, events
     a, b = _datasets(reference / "summary.h5"), _datasets(out / "summary.h5")
     assert a.keys() == b.keys()

@@ -48,7 +48,9 @@ def run(args) -> int:
     formats = parse_formats(args.format)
 
     from .._atomic import staged_outputs
+    from ._photo_flags import check_out_dir
 
+    check_out_dir(args.out)  # a file in the way is bad input (exit 2), before any drawing
     lines = []  # stdout's lines, printed once the figures are in place
 
     def report(name, status, detail):
@@ -66,6 +68,7 @@ def run(args) -> int:
                               progress=report, keep_going=not getattr(args, "debug", False),
                               system=getattr(args, "system", None))
         if not result.written and not result.failed:
+            print("\n".join(lines + [""]), end="")  # the skips, each with its reason
             reasons = "; ".join(result.skipped.values())
             raise InputError(f"no figure drawn ({reasons}); give directories holding the "
                              "ensembles these figures need")

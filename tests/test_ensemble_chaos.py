@@ -69,13 +69,17 @@ def _running_workers(out):
     return pids
 
 
-#: Disturbances of the chaos loop: at least the first (whatever the machine's speed), at most
-#: the second (then the ensemble is left to finish).
-MIN_DISTURBANCES, MAX_DISTURBANCES = 6, 14
-
 #: What can be done to a running ensemble; the first two end its coordinator.
 ACTIONS = ["kill-coordinator", "term-coordinator", "kill-worker", "stop-worker", "damage",
            "noise", "second-writer"]
+
+#: The chaos loop deals every action twice, in a random order (then the ensemble is left to
+#: finish); at least MIN_DISTURBANCES must have been done, whatever the machine's speed.
+DECK = 2
+MIN_DISTURBANCES = 6
+#: A coordinator that neither writes anything new nor exits for this long [s] has hung
+#: (its hang timeout, --hang-seconds, is 8 s): the test fails rather than wait for ever.
+STALL_SECONDS = 240
 
 
 def _written(out):
@@ -132,12 +136,24 @@ def _disturb(action, out, proc, rng, stopped):
     return True
 
 
+def _hung(proc, events, out):
+    """Fail: the coordinator ``proc`` made no progress and did not exit (it is killed)."""
+    workers = _running_workers(out)
+    proc.kill()
+    proc.communicate()
+    pytest.fail(f"the coordinator hung for {STALL_SECONDS} s after {events} (workers "
+                f"{workers} in their notes)")
+
+
 def test_chaos_ends_with_the_undisturbed_summary(tmp_path):
     """Disturbances are keyed to the ensemble's progress, not to the clock: each time it has
-    written something new (a checkpoint, a finished or measured realization) one more is
-    done, until MAX_DISTURBANCES; a coordinator that finishes before MIN_DISTURBANCES finds
-    a finished file damaged and is started again. So the loop disturbs as much on a fast
-    machine as on a slow one, and ends."""
+    written something new (a checkpoint, a finished or measured realization) the next one of
+    a deck holding every action twice (a coordinator killed first, the rest shuffled) is done (one that has nothing to act on yet
+    waits for the next progress); the second round runs on a full disk (a file-size limit
+    below a run file's size), later ones may (and are not disturbed otherwise); a
+    coordinator that finishes before MIN_DISTURBANCES finds a finished file damaged and is
+    started again. So the loop disturbs as much, and as variously, on a fast machine as on a
+    slow one, and ends."""
     reference = tmp_path / "reference"
     ref = _ensemble(reference)
     _, err = ref.communicate(timeout=1800)
@@ -147,27 +163,35 @@ def test_chaos_ends_with_the_undisturbed_summary(tmp_path):
     rng = random.Random(20261218)
     stopped = set()
     events = []
+    deck = ACTIONS * DECK
+    deck.remove("kill-coordinator")
+    rng.shuffle(deck)
+    deck.insert(0, "kill-coordinator")  # the first round ends with work left for the second
     try:
         for round_ in range(60):
-            full = rng.random() < 0.15  # a round on a "full disk"
-            proc = _ensemble(out, limit=rng.choice([20_000, 150_000, 400_000]) if full else None)
-            seen = _written(out)
-            while proc.poll() is None and len(events) < MAX_DISTURBANCES:
+            full = round_ == 1 or rng.random() < 0.15  # a round on a "full disk" (the limit
+            limit = 20_000 if round_ == 1 else rng.choice([20_000, 150_000, 400_000])
+            proc = _ensemble(out, limit=limit if full else None)  # is its disturbance)
+            seen, progressed = _written(out), time.monotonic()
+            while proc.poll() is None and deck and not full:
                 time.sleep(0.05)
                 now = _written(out)
                 if now == seen:
+                    if time.monotonic() - progressed > STALL_SECONDS:
+                        _hung(proc, events, out)
                     continue
-                action = rng.choice(ACTIONS)
+                progressed = time.monotonic()
+                action = deck[0]
                 if _disturb(action, out, proc, rng, stopped):
                     events.append(action)
+                    deck.pop(0)
                 seen = _written(out)  # our own damage is not the ensemble's progress
                 if action in ACTIONS[:2]:
                     break
             try:
-                _, err = proc.communicate(timeout=300)
+                _, err = proc.communicate(timeout=STALL_SECONDS)
             except subprocess.TimeoutExpired:
-                proc.kill()
-                _, err = proc.communicate()
+                _hung(proc, events, out)
             if full and proc.returncode not in (0, -9, -15, 143):  # the file-size limit
                 events.append("full-disk")  # ends with one line naming the file
                 lines = err.strip().splitlines()
@@ -192,7 +216,7 @@ def test_chaos_ends_with_the_undisturbed_summary(tmp_path):
             except OSError:
                 pass
     print(f"{len(events)} disturbances: {', '.join(events)}")  # (shown with pytest -s)
-    assert len(events) >= MIN_DISTURBANCES, events
+    assert len(events) >= MIN_DISTURBANCES and "full-disk" in events, events
     a, b = _datasets(reference / "summary.h5"), _datasets(out / "summary.h5")
     assert a.keys() == b.keys()
     for name in a:

@@ -136,13 +136,14 @@ def _disturb(action, out, proc, rng, stopped):
     return True
 
 
-def _hung(proc, events, out):
-    """Fail: the coordinator ``proc`` made no progress and did not exit (it is killed)."""
+def _hung(proc, events, out, seconds=STALL_SECONDS):
+    """Fail: the coordinator ``proc`` made no progress, or did not exit, for ``seconds`` (it
+    is killed)."""
     workers = _running_workers(out)
     proc.kill()
     proc.communicate()
-    pytest.fail(f"the coordinator hung for {STALL_SECONDS} s after {events} (workers "
-                f"{workers} in their notes)")
+    pytest.fail(f"the coordinator hung for {seconds} s after {events} (workers {workers} in "
+                "their notes)")
 
 
 def test_chaos_ends_with_the_undisturbed_summary(tmp_path):
@@ -188,10 +189,10 @@ def test_chaos_ends_with_the_undisturbed_summary(tmp_path):
                 seen = _written(out)  # our own damage is not the ensemble's progress
                 if action in ACTIONS[:2]:
                     break
-            try:
-                _, err = proc.communicate(timeout=STALL_SECONDS)
+            try:  # (the rest of the ensemble may run undisturbed meanwhile)
+                _, err = proc.communicate(timeout=1200)
             except subprocess.TimeoutExpired:
-                _hung(proc, events, out)
+                _hung(proc, events, out, 1200)
             if full and proc.returncode not in (0, -9, -15, 143):  # the file-size limit
                 events.append("full-disk")  # ends with one line naming the file
                 lines = err.strip().splitlines()

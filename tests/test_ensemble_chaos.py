@@ -149,12 +149,13 @@ def _hung(proc, events, out, seconds=STALL_SECONDS):
 def test_chaos_ends_with_the_undisturbed_summary(tmp_path):
     """Disturbances are keyed to the ensemble's progress, not to the clock: each time it has
     written something new (a checkpoint, a finished or measured realization) the next one of
-    a deck holding every action twice (a coordinator killed first, the rest shuffled) is done (one that has nothing to act on yet
-    waits for the next progress); the second round runs on a full disk (a file-size limit
-    below a run file's size), later ones may (and are not disturbed otherwise); a
-    coordinator that finishes before MIN_DISTURBANCES finds a finished file damaged and is
-    started again. So the loop disturbs as much, and as variously, on a fast machine as on a
-    slow one, and ends."""
+    a deck holding every action twice (a coordinator killed first, the rest shuffled) is
+    done (one that has nothing to act on yet waits for the next progress); the second round
+    runs on a full disk (a file-size limit below a run file's size), later ones may (and are
+    not disturbed otherwise); a coordinator that finishes before MIN_DISTURBANCES finds a
+    finished file damaged and is started again. So the loop disturbs as much, and as
+    variously, on a fast machine as on a slow one, and ends; a coordinator that hangs fails
+    it."""
     reference = tmp_path / "reference"
     ref = _ensemble(reference)
     _, err = ref.communicate(timeout=1800)

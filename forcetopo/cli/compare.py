@@ -5,8 +5,9 @@ them (``--detector hough``: the older Hough transform), the per-disk ``G²`` for
 (``--mode g2-disks``, ``F̄ = G²/<G²>``) is repainted at the ensemble's resolution and its
 ``B0/N`` and ``B1/N`` are compared on the ensemble's ``F̄`` thresholds with the ensemble
 means at every ρ target; the ρ of smallest distance is reported with its range within the
-simulated spread. Outputs in ``--out``, written as one set (:func:`forcetopo._atomic.staged_outputs`:
-all of them, or on a failure none, and a previous compare's files this one lacks removed):
+simulated spread. Outputs in ``--out``, written as one set
+(:func:`forcetopo._atomic.staged_outputs`: all of them, or on a failure none, and a previous
+compare's files this one lacks removed):
 ``compare.csv``, ``compare-distances.csv``, ``compare-curves.csv``, ``compare.json`` and
 ``plots/PHOTO.png``.
 

@@ -3,7 +3,8 @@
 A thin shell over :func:`forcetopo.photo.find_disks`, with ``--force-channel``
 :func:`forcetopo.photo.find_walls` and :func:`forcetopo.photo.photo_contacts`, and
 :func:`forcetopo.photo.overlay.packing_overlay`. Writes into ``--out``, as one set (all or,
-on a failure, none): ``centers.csv`` (``x,y,r`` [pixels], x = column, y = row, ``--centers-index-base``, r at the
+on a failure, none): ``centers.csv`` (``x,y,r`` [pixels], x = column, y = row,
+``--centers-index-base``, r at the
 disk's edge: what ``--centers`` of ``analyze``, ``solve`` and ``compare`` reads),
 ``overlay.png`` (the photo with the disks, and the walls and contacts when found, drawn),
 ``contacts.csv`` (with ``--force-channel``: ``i,j,angle``, what ``solve --contacts`` reads)

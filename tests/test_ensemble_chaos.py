@@ -1,7 +1,8 @@
 """Chaos (slow): workers killed, stopped and left stopped, finished and in-progress files
 truncated or overwritten with 1 KiB of noise in the middle, a full disk (a file-size limit on
 a round's processes), a second coordinator on the same directory, the coordinator itself
-killed and restarted at random; the ensemble must end with exactly the summary of an
+killed and restarted, each at a random one of the points where the ensemble has written
+something new; the ensemble must end with exactly the summary of an
 undisturbed run (every dataset of summary.h5 byte for byte)."""
 
 import os
@@ -68,7 +69,93 @@ def _running_workers(out):
     return pids
 
 
+#: What can be done to a running ensemble; the first two end its coordinator.
+ACTIONS = ["kill-coordinator", "term-coordinator", "kill-worker", "stop-worker", "damage",
+           "noise", "second-writer"]
+
+#: The chaos loop deals every action twice, in a random order (then the ensemble is left to
+#: finish); at least MIN_DISTURBANCES must have been done, whatever the machine's speed.
+DECK = 2
+MIN_DISTURBANCES = 6
+#: A coordinator that neither writes anything new nor exits for this long [s] has hung
+#: (its hang timeout, --hang-seconds, is 8 s): the test fails rather than wait for ever.
+STALL_SECONDS = 240
+
+
+def _written(out):
+    """What the ensemble has written so far: name, size and modification time of its run and
+    measures files (a new checkpoint, a finished realization, a measured one all change it)."""
+    marks = []
+    for path in sorted(out.glob("r[0-9]*.h5")):
+        try:
+            st = path.stat()
+        except FileNotFoundError:  # replaced between the listing and the stat
+            continue
+        marks.append((path.name, st.st_size, st.st_mtime_ns))
+    return tuple(marks)
+
+
+def _results(out):
+    return sorted(out.glob("r*.measures.h5")) + sorted(out.glob("r[0-9]*[0-9].h5"))
+
+
+def _disturb(action, out, proc, rng, stopped):
+    """Do ``action`` to the ensemble in ``out`` run by ``proc``; False if there was nothing to
+    do it to (no worker running, no file written yet)."""
+    pids = _running_workers(out)
+    files = _results(out)
+    if action in ("kill-worker", "stop-worker") and not pids:
+        return False
+    if action in ("damage", "noise") and not files:
+        return False
+    if action in ("kill-worker", "stop-worker"):
+        pid = rng.choice(pids)
+        try:  # SIGSTOP: never resumed, the hang timeout must end it
+            os.kill(pid, signal.SIGKILL if action == "kill-worker" else signal.SIGSTOP)
+        except ProcessLookupError:  # the note outlived its worker by a moment
+            return False
+        if action == "stop-worker":
+            stopped.add(pid)
+    elif action == "damage":
+        victim = rng.choice(files)
+        with open(victim, "r+b") as fh:
+            fh.truncate(os.path.getsize(victim) // 2)
+    elif action == "noise":  # finished or in-progress files: checksums must tell
+        _noise(rng.choice(files), rng)
+    elif action == "second-writer":  # refused at once, naming the holder
+        second = _ensemble(out)
+        _, err = second.communicate(timeout=300)
+        lines = err.strip().splitlines()
+        if proc.poll() is None:  # (the first may have just finished)
+            assert second.returncode == 2 and len(lines) == 1, err
+            assert "is in use by another forcetopo command" in lines[0], err
+    elif action == "kill-coordinator":
+        proc.kill()
+    elif action == "term-coordinator":
+        proc.terminate()
+    return True
+
+
+def _hung(proc, events, out, seconds=STALL_SECONDS):
+    """Fail: the coordinator ``proc`` made no progress, or did not exit, for ``seconds`` (it
+    is killed)."""
+    workers = _running_workers(out)
+    proc.kill()
+    proc.communicate()
+    pytest.fail(f"the coordinator hung for {seconds} s after {events} (workers {workers} in "
+                "their notes)")
+
+
 def test_chaos_ends_with_the_undisturbed_summary(tmp_path):
+    """Disturbances are keyed to the ensemble's progress, not to the clock: each time it has
+    written something new (a checkpoint, a finished or measured realization) the next one of
+    a deck holding every action twice (a coordinator killed first, the rest shuffled) is
+    done (one that has nothing to act on yet waits for the next progress); the second round
+    runs on a full disk (a file-size limit below a run file's size), later ones may (and are
+    not disturbed otherwise); a coordinator that finishes before MIN_DISTURBANCES finds a
+    finished file damaged and is started again. So the loop disturbs as much, and as
+    variously, on a fast machine as on a slow one, and ends; a coordinator that hangs fails
+    it."""
     reference = tmp_path / "reference"
     ref = _ensemble(reference)
     _, err = ref.communicate(timeout=1800)
@@ -78,60 +165,49 @@ def test_chaos_ends_with_the_undisturbed_summary(tmp_path):
     rng = random.Random(20261218)
     stopped = set()
     events = []
+    deck = ACTIONS * DECK
+    deck.remove("kill-coordinator")
+    rng.shuffle(deck)
+    deck.insert(0, "kill-coordinator")  # the first round ends with work left for the second
     try:
-        for round_ in range(40):
-            full = rng.random() < 0.15  # a round on a "full disk"
-            proc = _ensemble(out, limit=rng.choice([20_000, 150_000, 400_000]) if full else None)
-            deadline = time.monotonic() + rng.uniform(2.0, 8.0)
-            while time.monotonic() < deadline and proc.poll() is None:
-                time.sleep(0.2)
-            if proc.poll() is not None:  # finished this round
-                _, err = proc.communicate()
-                if full and proc.returncode != 0:  # one line naming the file, nothing else
-                    events.append("full-disk")
-                    lines = err.strip().splitlines()
-                    assert proc.returncode == 1 and len(lines) == 1, err
-                    assert lines[0].startswith("Error: ") and "File too large" in lines[0], err
-                    assert not list(out.glob(".*.tmp-*")), list(out.iterdir())
-                if proc.returncode == 0 and not full:
+        for round_ in range(60):
+            full = round_ == 1 or rng.random() < 0.15  # a round on a "full disk" (the limit
+            limit = 20_000 if round_ == 1 else rng.choice([20_000, 150_000, 400_000])
+            proc = _ensemble(out, limit=limit if full else None)  # is its disturbance)
+            seen, progressed = _written(out), time.monotonic()
+            while proc.poll() is None and deck and not full:
+                time.sleep(0.05)
+                now = _written(out)
+                if now == seen:
+                    if time.monotonic() - progressed > STALL_SECONDS:
+                        _hung(proc, events, out)
+                    continue
+                progressed = time.monotonic()
+                action = deck[0]
+                if _disturb(action, out, proc, rng, stopped):
+                    events.append(action)
+                    deck.pop(0)
+                seen = _written(out)  # our own damage is not the ensemble's progress
+                if action in ACTIONS[:2]:
                     break
-                continue
-            action = rng.choice(["kill-worker", "stop-worker", "damage", "noise",
-                                 "second-writer", "kill-coordinator", "term-coordinator"])
-            events.append(action)
-            pids = _running_workers(out)
-            if action == "kill-worker" and pids:
-                os.kill(rng.choice(pids), signal.SIGKILL)
-            elif action == "stop-worker" and pids:
-                pid = rng.choice(pids)
-                os.kill(pid, signal.SIGSTOP)  # never resumed: the hang timeout must end it
-                stopped.add(pid)
-            elif action == "damage":
-                files = sorted(out.glob("r*.measures.h5")) + sorted(out.glob("r[0-9]*[0-9].h5"))
-                if files:
-                    victim = rng.choice(files)
-                    with open(victim, "r+b") as fh:
-                        fh.truncate(os.path.getsize(victim) // 2)
-            elif action == "noise":  # finished or in-progress files: checksums must tell
-                files = sorted(out.glob("r*.measures.h5")) + sorted(out.glob("r[0-9]*[0-9].h5"))
-                if files:
-                    _noise(rng.choice(files), rng)
-            elif action == "second-writer":  # refused at once, naming the holder
-                second = _ensemble(out)
-                _, err = second.communicate(timeout=300)
-                lines = err.strip().splitlines()
-                if proc.poll() is None:  # (the first may have just finished)
-                    assert second.returncode == 2 and len(lines) == 1, err
-                    assert "is in use by another forcetopo command" in lines[0], err
-            elif action == "kill-coordinator":
-                proc.kill()
-            elif action == "term-coordinator":
-                proc.terminate()
-            try:
-                proc.communicate(timeout=300)
+            try:  # (the rest of the ensemble may run undisturbed meanwhile)
+                _, err = proc.communicate(timeout=1200)
             except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.communicate()
+                _hung(proc, events, out, 1200)
+            if full and proc.returncode not in (0, -9, -15, 143):  # the file-size limit
+                events.append("full-disk")  # ends with one line naming the file
+                lines = err.strip().splitlines()
+                errors = [x for x in lines if x.startswith("Error: ")]
+                assert proc.returncode == 1 and errors == lines[-1:], err
+                assert "File too large" in lines[-1] and "Traceback" not in err, err
+                assert not list(out.glob(".*.tmp-*")), list(out.iterdir())
+            if proc.returncode == 0 and not full:
+                if len(events) >= MIN_DISTURBANCES:
+                    break
+                # finished too soon: a finished file damaged, for the next round to find
+                action = rng.choice(["damage", "noise"])
+                assert _disturb(action, out, proc, rng, stopped)
+                events.append(f"{action} (finished)")
         final = _ensemble(out)  # one more, undisturbed: finds any damage left from the last round
         _, err = final.communicate(timeout=1800)
         assert final.returncode == 0, (events, err)
@@ -141,7 +217,8 @@ def test_chaos_ends_with_the_undisturbed_summary(tmp_path):
                 os.kill(pid, signal.SIGKILL)
             except OSError:
                 pass
-    assert len(events) >= 3, events
+    print(f"{len(events)} disturbances: {', '.join(events)}")  # (shown with pytest -s)
+    assert len(events) >= MIN_DISTURBANCES and "full-disk" in events, events
     a, b = _datasets(reference / "summary.h5"), _datasets(out / "summary.h5")
     assert a.keys() == b.keys()
     for name in a:

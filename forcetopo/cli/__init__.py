@@ -19,12 +19,18 @@ One writer per output directory: the commands that write a directory (``analyze`
 (:class:`forcetopo.ensemble.lock.DirectoryLock`) while they run, and those that write one file
 ``F`` (``import``, ``simulate``) the lock ``.F.lock`` beside it (:mod:`._output_lock`);
 ``ensemble`` and ``reproduce`` take theirs themselves. A second writer is refused with one
-``Error:`` line naming the holder, exit code 2.
+``Error:`` line naming the holder, exit code 2. What one run of ``analyze``, ``compare``,
+``solve`` or ``figures`` writes (and each photo of ``render``) lands as one set
+(:func:`forcetopo._atomic.staged_outputs`): a failure midway leaves the files of the run
+before, all of them, and none of the new ones; ``import`` and ``simulate`` write one file,
+atomically.
 
 Signals are handled here, once for every command (:func:`forcetopo._signals.command_signals`):
 SIGINT or SIGTERM anywhere outside a loop that checkpoints (those catch the first signal
 themselves, stop cleanly and report in their own words) prints ``Interrupted by SIGTERM.`` and
-exits with 130 (SIGINT) or 143 (SIGTERM); nothing else is printed. A command returns the same
+exits with 130 (SIGINT) or 143 (SIGTERM); nothing else is printed. That line, and the ``Error:``
+line of a failed command, is the last line on stderr and stands alone: a progress line still
+open is ended first. A command returns the same
 statuses when its own loop reports the interruption (``_signals.exit_status``).
 """
 
@@ -57,24 +63,33 @@ def main(argv: list[str] | None = None) -> int:
             code = args.run(args)
     except KeyboardInterrupt as exc:
         name = getattr(exc, "signal", "SIGINT")
-        print(f"Interrupted by {name}.", file=sys.stderr)
+        _last_line(f"Interrupted by {name}.")
         return exit_status(name)
     except InputError as exc:
         if args.debug:
             raise
-        print(f"Error: {exc}", file=sys.stderr)
+        _last_line(f"Error: {exc}")
         return 2
     except ForcetopoError as exc:
         if args.debug:
             raise
-        print(f"Error: {exc}", file=sys.stderr)
+        _last_line(f"Error: {exc}")
         return 1
     except (OSError, MemoryError) as exc:
         if args.debug:
             raise
-        print(f"Error: {io_error_line(exc)}", file=sys.stderr)
+        _last_line(f"Error: {io_error_line(exc)}")
         return 1
     return int(code or 0)
+
+
+def _last_line(text: str) -> None:
+    """Print a failing command's last line on stderr, alone: any progress line still open is
+    ended first (:func:`forcetopo._progress.end_open_lines`)."""
+    from .._progress import end_open_lines
+
+    end_open_lines()
+    print(text, file=sys.stderr, flush=True)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -179,3 +179,9 @@ def stuck_once(task):
         while True:
             pass
     return run_realization(task)
+
+
+def sleeping_runner(task):
+    """A pool runner that notes its process and sleeps (a long realization)."""
+    Path(task.worker_path).write_text(f"host {os.getpid()} token\n")
+    time.sleep(120)

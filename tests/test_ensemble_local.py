@@ -125,3 +125,55 @@ def test_manifest_is_strict_json_and_its_rho_c_match_the_summary(tiny_reference)
     for name in ("rho_c_b0", "rho_c_z", "rho_c_z_no_rattlers"):
         stored, value = manifest["summary"][name], getattr(summary, name)
         assert (stored is None and value != value) or stored == value, name
+
+
+def test_a_broken_pool_with_a_stopped_process_is_torn_down(tmp_path, monkeypatch):
+    """One pool process killed and the other stopped (SIGSTOP): the pool breaks, and tearing
+    it down neither waits for the stopped process for ever nor leaves it behind."""
+    import os
+    import signal
+    import time
+
+    from forcetopo.ensemble import local
+    from forcetopo.ensemble.local import LocalPool
+    from forcetopo.ensemble.task import RealizationTask
+
+    from ensemble_cases import sleeping_runner
+
+    monkeypatch.setattr(local, "TEARDOWN_SECONDS", 5.0)
+    pool = LocalPool(2, runner=sleeping_runner)
+    notes = [tmp_path / f".r{i:04d}.worker" for i in range(2)]
+    futures = [pool.submit(RealizationTask(index=i, config={}, run_path="", measures_path="",
+                                           worker_path=str(note), measure_params={}))
+               for i, note in enumerate(notes)]
+    deadline = time.monotonic() + 120
+    while not all(n.exists() and n.read_text().strip() for n in notes):
+        assert time.monotonic() < deadline, "the pool processes never started"
+        time.sleep(0.1)
+    noted = {int(n.read_text().split()[1]) for n in notes}
+    pids = [pid for pid in pool._processes if pid in noted]  # in the order they started
+    # the first-started process killed, the later one stopped: the executor sees the death
+    # at once (the case of a stopped worker beside a dead one in a chaos run)
+    killed, stopped = pids
+    os.kill(stopped, signal.SIGSTOP)
+    try:
+        os.kill(killed, signal.SIGKILL)
+        done = pool.wait(futures, timeout=60)
+        assert done, "the pool did not notice the killed process"
+        start = time.monotonic()
+        lost = []
+        for future in futures:
+            try:
+                pool.outcome(future)
+            except local.WorkerLost as exc:
+                lost.append(str(exc))
+        assert len(lost) == 2
+        assert time.monotonic() - start < 30  # the teardown's 5 s, then SIGKILL
+        with pytest.raises(ProcessLookupError):
+            os.kill(stopped, 0)  # ended, not left stopped
+    finally:
+        try:
+            os.kill(stopped, signal.SIGKILL)
+        except OSError:
+            pass
+        pool.close(cancel=True)

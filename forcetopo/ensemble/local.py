@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import signal
+import time
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
 from concurrent.futures import wait as wait_futures
 from concurrent.futures.process import BrokenProcessPool
@@ -104,6 +105,21 @@ def _exit_with_the_coordinator() -> None:
 #: Exit statuses of pool processes that were torn down (not the cause of a broken pool):
 #: SIGTERM by the pool, or the exit after a SIGTERM checkpoint.
 _TORN_DOWN = {-signal.SIGTERM, 128 + signal.SIGTERM}
+
+
+#: Seconds the processes of a broken pool get to checkpoint and exit before SIGKILL.
+TEARDOWN_SECONDS = 60.0
+
+
+def _signal_alive(proc, signum: int) -> bool:
+    """Send ``signum`` to pool process ``proc`` if it is still running; whether it was sent."""
+    if getattr(proc, "exitcode", 0) is not None or proc.pid is None:
+        return False
+    try:
+        os.kill(proc.pid, signum)
+    except OSError:
+        return False
+    return True
 
 
 class LocalPool:
@@ -199,8 +215,24 @@ class LocalPool:
         return WorkerLost(f"realization {task.index}: {why}", culprit=culprit)
 
     def _discard_pool(self, pool: ProcessPoolExecutor) -> None:
-        """Shut a broken pool down; the next submit starts a new one."""
-        pool.shutdown(wait=True, cancel_futures=True)
+        """Shut a broken pool down; the next submit starts a new one.
+
+        The executor tears a broken pool down with SIGTERM and then waits for every process;
+        a stopped process (SIGSTOP, a debugger) would hold that signal, and the coordinator
+        with it, for ever. So each process still there is continued (SIGCONT: it then
+        checkpoints on its SIGTERM and exits), and one that has not exited within
+        :data:`TEARDOWN_SECONDS` is killed (SIGKILL; its realization resumes from its last
+        checkpoint).
+        """
+        processes = list((getattr(pool, "_processes", None) or {}).values())
+        for proc in processes:
+            _signal_alive(proc, signal.SIGCONT)
+        pool.shutdown(wait=False, cancel_futures=True)
+        deadline = time.monotonic() + TEARDOWN_SECONDS
+        for proc in processes:
+            proc.join(timeout=max(0.0, deadline - time.monotonic()))
+            if _signal_alive(proc, signal.SIGKILL):
+                proc.join(timeout=5)
         if self._executor is pool:
             self._executor = None
 

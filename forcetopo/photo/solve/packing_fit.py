@@ -637,6 +637,23 @@ def _disk_trust(rms, fitted, tight=False):
     return trust
 
 
+def _contrast(disk_fits, fitted, options) -> float:
+    """The photo's fringe contrast, the factor on the balance weight: the median gain of the
+    fitted disks (``fit_gain``; clipped to ``(0, 1]``), else the given ``gain`` (1 on a
+    render). A force error moves a disk's pixels by about ``gain`` times what it does at full
+    contrast, so balance rows weighed against pixel residuals at a fixed weight would hold a
+    low-contrast photo (a phone photo in light field, gains ~0.05) a hundred times tighter (in
+    squares) than a render: its disks' fringes then lose to the balance of their neighbours'
+    disagreeing fits."""
+    if not options.get("fit_gain", False):
+        return float(np.clip(abs(float(options.get("gain", 1.0))), 1e-3, 1.0))
+    g = np.array([f.gain for k, f in enumerate(disk_fits) if fitted[k]], dtype=float)
+    g = g[np.isfinite(g) & (g > 0)]
+    if g.size == 0:
+        return 1.0
+    return float(np.clip(np.median(g), 1e-3, 1.0))
+
+
 def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                   contacts: ContactList, *, fsigma: float, m_per_px: float,
                   field: str = defaults.POLARISCOPE_FIELD, blur: float = defaults.OPTICS_BLUR,
@@ -742,7 +759,8 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                               exclude=_exclusion(loads, stride, blur, radii[k]))
             if px.obs.size:
                 blocks.append((k, np.concatenate([idx, m + idx]), px))
-        balance = _balance_rows(contacts, n, m) * float(balance_weight)
+        balance = _balance_rows(contacts, n, m) * (float(balance_weight) *
+                                                   _contrast(disk_fits, fitted, options))
         # |fn|, |ft| below twice the resolvable load of each contact's disks (as per disk)
         limit = np.full(m, np.inf)
         for k in range(n):

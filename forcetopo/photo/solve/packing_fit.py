@@ -694,6 +694,8 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
         about ``1e-3`` of the forces and lets a real photo's disks whose per-disk fits
         disagree keep their fringes; ``1e3`` balances to ``1e-5`` but drives such a photo's
         forces towards zero (``docs/solve.md``). Disks with one contact have no balance rows.
+        The rows are weighed in units of the photo's fringe contrast: times the median
+        fitted gain with ``fit_gain``, else times ``gain`` (:func:`_contrast`).
     robust : bool
         Weight each disk by its fit (:func:`_disk_trust`): the per-disk fits' RMS
         residuals weight their estimates in the start and their pixels in the joint fit,

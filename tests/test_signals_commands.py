@@ -82,8 +82,9 @@ def _same_outputs(a, b):
     files = ["betti.csv", "overlay.png", *(f"plots/p{k}.png" for k in range(N_PHOTOS))]
     match, mismatch, errors = filecmp.cmpfiles(a, b, files, shallow=False)
     assert (mismatch, errors) == ([], []), (mismatch, errors)
-    assert sorted(p.name for p in b.iterdir()) == ["analyze.json", "betti.csv", "overlay.png",
-                                                   "plots"]
+    # nothing left of the interrupted run: the files of an undisturbed one and its set record
+    assert sorted(p.name for p in b.iterdir()) == sorted(p.name for p in a.iterdir()) == [
+        ".analyze.set", "analyze.json", "betti.csv", "overlay.png", "plots"]
 
 
 @pytest.mark.parametrize("sig", SIGNALS)

@@ -154,6 +154,54 @@ def _predict_range(lo, hi, g, ref):
 
 
 @jit
+def _displacement(N, g, ref):
+    """Largest squared displacement of the bulk disks from ``ref``."""
+    dmax = 0.0
+    for i in range(U(N)):
+        dx = g[0, 0, i] - ref[0, i]
+        dy = g[1, 0, i] - ref[1, i]
+        d2 = dx * dx + dy * dy
+        if d2 > dmax:
+            dmax = d2
+    return dmax
+
+
+@jit
+def _predict_only(N, g):
+    """:func:`predict` without its displacement (:func:`_moved` decides on the list)."""
+    for d in range(3):
+        for i in range(U(N)):
+            r0 = g[d, 0, i]
+            r1 = g[d, 1, i]
+            r2 = g[d, 2, i]
+            r3 = g[d, 3, i]
+            r4 = g[d, 4, i]
+            g[d, 0, i] = r0 + r1 + r2 + r3 + r4
+            g[d, 1, i] = r1 + 2.0 * r2 + 3.0 * r3 + 4.0 * r4
+            g[d, 2, i] = r2 + 3.0 * r3 + 6.0 * r4
+            g[d, 3, i] = r3 + 4.0 * r4
+
+
+@jit
+def _moved(N, g, ref, thr2, nref, nthr2):
+    """Numbers of bulk disks whose squared displacement exceeds ``thr2`` from ``ref`` and
+    ``nthr2`` from ``nref``: counts, not maxima, so that it is a vector loop (a maximum
+    reduction is not vectorized without fastmath)."""
+    cnt = 0
+    cntn = 0
+    for i in range(U(N)):
+        x = g[0, 0, i]
+        y = g[1, 0, i]
+        dx = x - ref[0, i]
+        dy = y - ref[1, i]
+        cnt += 1 if dx * dx + dy * dy > thr2 else 0
+        ex = x - nref[0, i]
+        ey = y - nref[1, i]
+        cntn += 1 if ex * ex + ey * ey > nthr2 else 0
+    return cnt, cntn
+
+
+@jit
 def _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2):
     """:func:`correct` for the bulk disks ``lo .. hi-1``."""
     for d in range(3):
@@ -281,6 +329,11 @@ def forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_sum, par, ssta
 #   out: F_x, F_y, a_i (n x F_t), a_j (n x F_t), |F_n|, xi_x, xi_y (rows 0-4, 8-9)
 NSCRATCH = 11
 
+#: The compacting variant scans only the list entries within ``NEAR_FRACTION * skin`` of
+#: contact, refreshed whenever a disk has moved about half that far (:func:`run_steps`): in
+#: loose packings most entries are far from contact.
+NEAR_FRACTION = 0.1
+
 
 @jit
 def entry_owners(N, nstart, nj, rad, own, rsum):
@@ -310,6 +363,87 @@ def _gather(m, g, rad, nj, xi, mb, own, rsum, T, idx, oc):
             if xi[0, k] != 0.0 or xi[1, k] != 0.0:
                 xi[0, k] = 0.0
                 xi[1, k] = 0.0
+            continue
+        idx[c] = k
+        oc[c] = i
+        T[0, c] = dx
+        T[1, c] = dy
+        T[2, c] = g[0, 1, i] - g[0, 1, j]
+        T[3, c] = g[1, 1, i] - g[1, 1, j]
+        T[4, c] = g[2, 1, i]
+        T[5, c] = g[2, 1, j]
+        T[6, c] = rad[i]
+        T[7, c] = rad[j]
+        T[8, c] = xi[0, k]
+        T[9, c] = xi[1, k]
+        T[10, c] = mb[k]
+        c += 1
+    return c
+
+
+@jit
+def _gather_refresh(m, g, rad, nj, xi, mb, own, rsum, T, idx, oc, near, delta, kt_on):
+    """:func:`_gather` of all entries ``0 .. m-1`` that also lists in ``near`` (ascending)
+    the entries closer than ``delta`` to contact (gap ``|d| - r_i - r_j < delta``); returns
+    the numbers of contacts and of near entries. The springs of all non-contacts are reset
+    (with ``kt_on``; without it every spring is zero)."""
+    c = 0
+    q = 0
+    for k in range(U(m)):
+        i = U(own[k])
+        j = U(nj[k])
+        dx = g[0, 0, i] - g[0, 0, j]
+        dy = g[1, 0, i] - g[1, 0, j]
+        rs = rsum[k]
+        rd = rs + delta
+        r2 = dx * dx + dy * dy
+        if r2 < rd * rd:
+            near[q] = k
+            q += 1
+        if r2 >= rs * rs:
+            if kt_on:
+                if xi[0, k] != 0.0 or xi[1, k] != 0.0:
+                    xi[0, k] = 0.0
+                    xi[1, k] = 0.0
+            continue
+        idx[c] = k
+        oc[c] = i
+        T[0, c] = dx
+        T[1, c] = dy
+        T[2, c] = g[0, 1, i] - g[0, 1, j]
+        T[3, c] = g[1, 1, i] - g[1, 1, j]
+        T[4, c] = g[2, 1, i]
+        T[5, c] = g[2, 1, j]
+        T[6, c] = rad[i]
+        T[7, c] = rad[j]
+        T[8, c] = xi[0, k]
+        T[9, c] = xi[1, k]
+        T[10, c] = mb[k]
+        c += 1
+    return c, q
+
+
+@jit
+def _gather_near(mn, near, g, rad, nj, xi, mb, own, rsum, T, idx, oc, kt_on):
+    """:func:`_gather` over the near entries ``near[0:mn]`` only (:func:`_gather_refresh`):
+    the same contacts in the same order, as long as no entry left out can have come into
+    contact (the caller's displacement bound). A left-out entry's spring is zero (reset at
+    the refresh, and no contact since), so resetting only near non-contacts gives the same
+    springs."""
+    c = 0
+    for q in range(U(mn)):
+        k = U(near[q])
+        i = U(own[k])
+        j = U(nj[k])
+        dx = g[0, 0, i] - g[0, 0, j]
+        dy = g[1, 0, i] - g[1, 0, j]
+        rs = rsum[k]
+        r2 = dx * dx + dy * dy
+        if r2 >= rs * rs:
+            if kt_on:
+                if xi[0, k] != 0.0 or xi[1, k] != 0.0:
+                    xi[0, k] = 0.0
+                    xi[1, k] = 0.0
             continue
         idx[c] = k
         oc[c] = i
@@ -420,6 +554,13 @@ def forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, 
     :func:`entry_owners` for the current list. Returns the number of contacts.
     """
     nc = _gather(nstart[N], g, rad, nj, xi, mb, own, rsum, T, idx, oc)
+    _compact_finish(nc, N, Nt, nj, xi, frc, fn_sum, par, sstart, T, idx, oc, cs, want_fn)
+    return nc
+
+
+@jit
+def _compact_finish(nc, N, Nt, nj, xi, frc, fn_sum, par, sstart, T, idx, oc, cs, want_fn):
+    """Pair arithmetic and scatter of the ``nc`` gathered contacts (:func:`forces_fast`)."""
     _pair_math(0, nc, T, par)
     for d in range(3):
         for i in range(Nt):
@@ -433,7 +574,6 @@ def forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart, T, 
     for phase in range(2):
         for s in range(phase, ns, 2):
             _scatter(cs[s], cs[s + 1], N, nj, xi, T, idx, oc, frc, fn_sum, want_fn, kt_on)
-    return nc
 
 
 # The dense variant of the three passes, for packings where most list entries are contacts:
@@ -1079,16 +1219,35 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
     owners_ready = False  # own and rsum hold the owners and radii sums of the current list
     nc = 0 if record else nstart[N]  # (the contacts of the last step: variant choice)
     radii_ready = False  # rows 6-7 of T hold the radii of the current list
-    dmax2 = dmax2_in
+    # near entries of the compacting variant (_gather_refresh): valid while no disk has moved
+    # 0.49 delta since their refresh (two disks then close a gap by under delta)
+    delta = NEAR_FRACTION * par[P_SKIN]
+    near = np.empty(nj.shape[0], dtype=np.int64)
+    nref = np.zeros((2, N))
+    near_ok = False
+    mn = 0
+    tnear = 0.0
+    # a disk may have moved more than half the skin only if it moved more than this squared
+    # distance (sqrt is correctly rounded: the exact test below then decides as before)
+    thr2 = half_skin * half_skin * (1.0 - 1e-9)
+    nthr2 = (0.49 * delta) ** 2
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
-        if not predicted:
-            dmax2 = predict(N, g, ref)
-        predicted = False
-        dmax = math.sqrt(dmax2)
+        compact = not 20 * nc > 9 * nstart[N]  # (the variant, chosen below)
         if has_walls:
             set_walls(N, g, wall0, wlo, woff, vc, dt, t, par)
-            dmax = max(dmax, vfac * vc * (t - tref[0]))
+        wall_moved = vfac * vc * (t - tref[0]) if has_walls else 0.0
+        if s == 0 and predicted:
+            dmax = max(math.sqrt(dmax2_in), wall_moved)
+        else:
+            _predict_only(N, g)
+            dmax = wall_moved
+            if wall_moved <= half_skin:
+                cnt, cntn = _moved(N, g, ref, thr2, nref, nthr2)
+                if cntn > 0:
+                    near_ok = False
+                if cnt > 0:  # rare: the exact largest displacement, as the rebuild test was
+                    dmax = max(math.sqrt(_displacement(N, g, ref)), wall_moved)
         if dmax > half_skin:
             lines = wall_lines(wall0, vc, t)
             nj, xi, mb, rec, sstart = rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart,
@@ -1098,6 +1257,8 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
             nreb += 1
             radii_ready = False
             owners_ready = False
+            near_ok = False
+            compact = not 20 * nc > 9 * nstart[N]
             if cs.shape[0] < sstart.shape[0]:
                 cs = np.empty(sstart.shape[0], dtype=np.int64)
         last = s == nsteps - 1
@@ -1107,7 +1268,9 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
             oc = np.empty(nj.shape[0], dtype=np.int64)
             own = np.empty(nj.shape[0], dtype=np.int64)
             rsum = np.empty(nj.shape[0])
+            near = np.empty(nj.shape[0], dtype=np.int64)
             radii_ready = False
+            near_ok = False
         if last and record:  # the scalar kernel records the contacts
             forces(N, Nt, g, frc, rad, inv_m, nstart, nj, xi, mb, rec, fn_sum, par, sstart,
                    1.0, True, True)
@@ -1118,13 +1281,27 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
             if not owners_ready:
                 entry_owners(N, nstart, nj, rad, own, rsum)
                 owners_ready = True
-            if 20 * nc > 9 * nstart[N]:
+            if not compact:
                 nc = forces_dense(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart,
                                   T, own, accumulate, radii_ready)
                 radii_ready = True
+                near_ok = False  # (no displacement from nref is tracked in dense steps)
             else:
-                nc = forces_fast(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, sstart,
-                                 T, idx, own, rsum, oc, cs, accumulate)
+                if near_ok and has_walls and vfac * vc * (t - tnear) >= 0.49 * delta:
+                    near_ok = False
+                if near_ok:
+                    nc = _gather_near(mn, near, g, rad, nj, xi, mb, own, rsum, T, idx, oc,
+                                      kt_on)
+                else:
+                    nc, mn = _gather_refresh(nstart[N], g, rad, nj, xi, mb, own, rsum, T,
+                                             idx, oc, near, delta, kt_on)
+                    for i in range(N):
+                        nref[0, i] = g[0, 0, i]
+                        nref[1, i] = g[1, 0, i]
+                    tnear = t
+                    near_ok = True
+                _compact_finish(nc, N, Nt, nj, xi, frc, fn_sum, par, sstart, T, idx, oc, cs,
+                                accumulate)
                 radii_ready = False  # the compacted rows overwrote them
         correct(N, g, frc, inv_m, inv_i, half_dt2)
         if accumulate:

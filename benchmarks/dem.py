@@ -29,7 +29,6 @@ import json
 import math
 import os
 import platform
-import resource
 import shutil
 import statistics
 import subprocess
@@ -203,13 +202,17 @@ def overlap_stats(positions, radii, wall_disks) -> dict[str, float]:
 
 
 # ---------------------------------------------------------------------------- timing
-def time_forcetopo(state: dict, *, kt: float, nsteps: int, skin: float | None) -> tuple[float, Engine]:
+def time_forcetopo(state: dict, *, kt: float, nsteps: int,
+                   skin: float | None) -> tuple[float, float, Engine]:
+    """Wall-clock and CPU seconds of ``nsteps`` steps of a fresh Engine on ``state``."""
     engine = engine_from(state, kt=kt, wall_speed=VC_PAPER, skin=skin)
     t0 = time.perf_counter()
+    c0 = time.process_time()
     engine.run(nsteps)
+    cpu = time.process_time() - c0
     elapsed = time.perf_counter() - t0
     check_finite(engine, "timed run")
-    return elapsed, engine
+    return elapsed, cpu, engine
 
 
 def lammps_files(state: dict, *, kt: float, nsteps: int, workdir: Path, tag: str,
@@ -313,12 +316,21 @@ def full_compression_seconds(rates_by_rho: dict[float, float], *, n: int = 2000,
 
 
 def full_compression_run(friction: str, *, n: int, rp: float, seed: int, workdir: Path,
-                         vc: float = VC_PAPER, marks=(0.85, 0.90)) -> dict:
-    """Run the paper's compression 0.60 -> 0.90 at ``vc`` with forcetopo, timed.
+                         vc: float = VC_PAPER, marks=(0.85, 0.90), pin: int | None = None) -> dict:
+    """Run the paper's compression 0.60 -> 0.90 at ``vc`` with forcetopo, timed (on core
+    ``pin`` if given).
 
-    Returns the wall-clock time and, at each packing fraction of ``marks``, the overlap
-    statistics (the states are saved in ``workdir``).
+    Returns the wall-clock and CPU times and, at each packing fraction of ``marks``, the
+    overlap statistics (the states are saved in ``workdir``).
     """
+    if pin is not None:
+        cores = os.sched_getaffinity(0)
+        os.sched_setaffinity(0, {pin})
+        try:
+            return full_compression_run(friction, n=n, rp=rp, seed=seed, workdir=workdir,
+                                        vc=vc, marks=marks)
+        finally:
+            os.sched_setaffinity(0, cores)
     kt = FRICTION_KT[friction]
     lattice, _ = square_lattice(n, rp=rp, rho0=0.60, v_init=1e-3, rng=seed)
     engine = Engine(
@@ -362,13 +374,12 @@ def full_compression_run(friction: str, *, n: int, rp: float, seed: int, workdir
     return out
 
 
-def lammps_compression_run(friction: str, *, n: int, rp: float, seed: int, workdir: Path,
-                           lmp: str, vc: float = VC_PAPER, marks=(0.85, 0.90),
-                           skin: float = 0.3) -> dict:
-    """The same compression in LAMMPS, from the same lattice, walls and velocities.
-
-    Its stepping loops are timed by LAMMPS itself (sum of the ``Loop time`` lines).
-    """
+def lammps_compression_start(friction: str, *, n: int, rp: float, seed: int, workdir: Path,
+                             lmp: str, vc: float = VC_PAPER, marks=(0.85, 0.90),
+                             skin: float = 0.3, pin: int | None = None) -> dict:
+    """Start the same compression in LAMMPS (from the same lattice, walls and velocities) as
+    a background process (on core ``pin`` if given); :func:`lammps_compression_finish` waits
+    for it. Its stepping loops are timed by LAMMPS itself (sum of the ``Loop time`` lines)."""
     kt = FRICTION_KT[friction]
     lattice, _ = square_lattice(n, rp=rp, rho0=0.60, v_init=1e-3, rng=seed)
     area = float(np.sum(np.pi * lattice.radii**2))
@@ -386,22 +397,46 @@ def lammps_compression_run(friction: str, *, n: int, rp: float, seed: int, workd
     li.write_input_script(workdir / f"{tag}.in", data_file=f"{tag}.data", law=law, runs=segments,
                           id_ranges=ids, wall_speed=vc, skin=skin)
     log(f"  LAMMPS compression ({friction}) N={n} at vc={vc:g}: {totals[-1]} steps ...")
-    c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    runs = li.run_lammps(f"{tag}.in", log_file=f"{tag}.log", lmp=lmp, cwd=workdir)
-    c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    out = {"code": "lammps", "friction": friction, "n": n, "vc": vc, "marks": {},
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    cmd = [lmp, "-in", f"{tag}.in", "-log", f"{tag}.log", "-screen", "none", "-nocite"]
+    proc = subprocess.Popen(cmd, cwd=workdir, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL,
+                            preexec_fn=(lambda: os.sched_setaffinity(0, {pin})) if pin is not None
+                            else None)
+    return {"proc": proc, "t0": time.perf_counter(), "tag": tag, "friction": friction, "n": n,
+            "vc": vc, "marks": marks, "totals": totals, "segments": segments, "area": area,
+            "walls": lattice.walls, "workdir": workdir}
+
+
+def lammps_compression_finish(ctx: dict) -> dict:
+    """Wait for the LAMMPS compression started by :func:`lammps_compression_start`; its
+    wall-clock and CPU times (the process's, from ``os.wait4``) and overlaps at the marks."""
+    proc = ctx["proc"]
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    wall = time.perf_counter() - ctx["t0"]
+    workdir, tag, vc = ctx["workdir"], ctx["tag"], ctx["vc"]
+    text = (workdir / f"{tag}.log").read_text()
+    if proc.returncode != 0:
+        raise RuntimeError(f"LAMMPS failed (exit {proc.returncode}):\n"
+                           + "\n".join(text.splitlines()[-15:]))
+    runs = li.parse_loop_time(text)
+    out = {"code": "lammps", "friction": ctx["friction"], "n": ctx["n"], "vc": vc, "marks": {},
            "steps": sum(r.steps for r in runs), "seconds": sum(r.loop_time for r in runs),
+           "process_seconds": wall,
            # CPU time of the whole LAMMPS process (set-up included: well under a second)
-           "cpu_seconds": (c1.ru_utime + c1.ru_stime) - (c0.ru_utime + c0.ru_stime)}
+           "cpu_seconds": usage.ru_utime + usage.ru_stime}
+    marks, totals, segments = ctx["marks"], ctx["totals"], ctx["segments"]
+    area, walls = ctx["area"], ctx["walls"]
     elapsed = 0.0
     for rho, total, run, (_, dump_name) in zip(marks, totals, runs, segments):
         elapsed += run.loop_time
         dump = li.read_dump(workdir / dump_name)
         bulk = dump["type"] == li.BULK_TYPE
         pos = np.column_stack([dump["x"][bulk], dump["y"][bulk]])
-        walls = np.column_stack([dump["x"][~bulk], dump["y"][~bulk]])
-        stats = overlap_stats(pos, dump["radius"][bulk], walls)
-        side = inner_side(lattice.walls) - 2.0 * vc * DT * total
+        wall_pos = np.column_stack([dump["x"][~bulk], dump["y"][~bulk]])
+        stats = overlap_stats(pos, dump["radius"][bulk], wall_pos)
+        side = inner_side(walls) - 2.0 * vc * DT * total
         stats.update(rho=area / side**2, step=total, seconds=elapsed)
         out["marks"][rho] = stats
     return out
@@ -544,8 +579,11 @@ def parse_args(argv=None) -> argparse.Namespace:
                         "by this script) for --steps steps in --segments segments and compare "
                         "overlaps after each (first --friction model)")
     p.add_argument("--segments", type=int, default=5)
-    p.add_argument("--codes", nargs="+", choices=["forcetopo", "lammps"], default=["forcetopo"],
-                   help="which codes run --full-compression")
+    p.add_argument("--codes", nargs="+", choices=["forcetopo", "lammps"],
+                   default=["forcetopo", "lammps"],
+                   help="which codes run --full-compression (both: started together)")
+    p.add_argument("--pin", action="store_true",
+                   help="--full-compression: forcetopo on core 0, LAMMPS on core 1")
     return p.parse_args(argv)
 
 
@@ -572,15 +610,27 @@ def main(argv=None) -> int:
         return 0
     if args.full_compression:
         results = []
+        info = machine_info(args.lmp)
+        print(f"machine: {info['nproc']} cores, {info['cpu']}, load {info['loadavg']}; "
+              f"LAMMPS: {info['lammps']}", flush=True)
         for friction in args.full_compression:
-            for code in args.codes:
-                if code == "forcetopo":
-                    res = full_compression_run(friction, n=2000, rp=args.rp, seed=args.seed,
-                                               workdir=args.workdir, vc=args.compression_vc)
-                else:
-                    res = lammps_compression_run(friction, n=2000, rp=args.rp, seed=args.seed,
-                                                 workdir=args.workdir, lmp=args.lmp,
-                                                 vc=args.compression_vc, skin=args.lammps_skin)
+            # both codes started together (LAMMPS in the background, forcetopo here), so that
+            # the load of the machine is the same for both
+            pins = (1, 0) if args.pin else (None, None)
+            ctx = (lammps_compression_start(friction, n=2000, rp=args.rp, seed=args.seed,
+                                            workdir=args.workdir, lmp=args.lmp,
+                                            vc=args.compression_vc, skin=args.lammps_skin,
+                                            pin=pins[0])
+                   if "lammps" in args.codes else None)
+            pair = []
+            if "forcetopo" in args.codes:
+                pair.append(full_compression_run(friction, n=2000, rp=args.rp, seed=args.seed,
+                                                 workdir=args.workdir, vc=args.compression_vc,
+                                                 pin=pins[1]))
+            if ctx is not None:
+                pair.append(lammps_compression_finish(ctx))
+            for res in pair:
+                code = res["code"]
                 results.append(res)
                 print(f"{code}: compression N=2000 0.60->0.90 at vc={res['vc']:g} ({friction}): "
                       f"{res['steps']} steps in {res['seconds'] / 60:.2f} min "
@@ -596,8 +646,15 @@ def main(argv=None) -> int:
                     print(f"  STOPPED at step {st['step']} rho={st['rho']:.4f}: {st['message']}; "
                           f"overlap mean {st['mean_pct']:.2f}% p99 {st['p99_pct']:.2f}% max "
                           f"{st['max_pct']:.2f}%", flush=True)
-                if args.json:
-                    args.json.write_text(json.dumps(results, indent=1, default=float))
+            if len(pair) == 2:
+                ft, lm = pair
+                print(f"LAMMPS / forcetopo ({friction}, started together): CPU time "
+                      f"{lm['cpu_seconds'] / ft['cpu_seconds']:.2f}x, wall-clock time "
+                      f"{lm['process_seconds'] / ft['seconds']:.2f}x (LAMMPS process / "
+                      f"forcetopo stepping; LAMMPS loop {lm['seconds'] / 60:.2f} min)",
+                      flush=True)
+            if args.json:
+                args.json.write_text(json.dumps(results, indent=1, default=float))
         return 0
     have_lammps = not args.skip_lammps and shutil.which(args.lmp) is not None
     if not args.skip_lammps and not have_lammps:
@@ -625,8 +682,9 @@ def main(argv=None) -> int:
         line += f"; LAMMPS e={e_l:.5f} t_c={t_l:.5f}"
     print(line)
 
-    header = (f"{'N':>6} {'rho':>6} {'friction':>8} | {'forcetopo ps/s':>14} {'LAMMPS ps/s':>12} "
-              f"{'ratio':>6} | per-repeat ratios")
+    header = (f"{'N':>6} {'rho':>6} {'friction':>8} | {'forcetopo':>14} {'LAMMPS':>12} "
+              f"{'ratio':>6} | per-repeat ratios | wall-clock ratio   (particle-steps per "
+              "CPU second, ratio on CPU time; medians)")
     rows = []
     for n in args.n:
         for friction in args.friction:
@@ -642,30 +700,41 @@ def main(argv=None) -> int:
                 script, _ = (lammps_files(state, kt=kt, nsteps=args.steps, workdir=args.workdir,
                                           tag=tag, skin=args.lammps_skin)
                              if have_lammps else (None, None))
+                # rates per CPU second of the stepping loops (what each code costs, whatever
+                # else runs on the machine), and per wall-clock second
                 ft_rates, lm_rates, ratios = [], [], []
+                ft_wall, lm_wall, wall_ratios = [], [], []
                 final_ft = None
                 for rep in range(args.repeats):
-                    elapsed, engine = time_forcetopo(state, kt=kt, nsteps=args.steps, skin=args.skin)
-                    ft_rates.append(n * args.steps / elapsed)
+                    elapsed, cpu, engine = time_forcetopo(state, kt=kt, nsteps=args.steps,
+                                                          skin=args.skin)
+                    ft_rates.append(n * args.steps / cpu)
+                    ft_wall.append(n * args.steps / elapsed)
                     if final_ft is None:
                         final_ft = engine
                     if have_lammps:
                         run = time_lammps(script, lmp=args.lmp)
-                        lm_rates.append(n * run.steps / run.loop_time)
+                        lm_rates.append(n * run.steps / run.cpu_time)
+                        lm_wall.append(n * run.steps / run.loop_time)
                         ratios.append(ft_rates[-1] / lm_rates[-1])
-                    log(f"  {tag} repeat {rep + 1}: forcetopo {ft_rates[-1]:.3g} ps/s"
-                        + (f", LAMMPS {lm_rates[-1]:.3g} ps/s" if lm_rates else ""))
+                        wall_ratios.append(ft_wall[-1] / lm_wall[-1])
+                    log(f"  {tag} repeat {rep + 1}: forcetopo {ft_rates[-1]:.3g} ps/CPU-s"
+                        + (f", LAMMPS {lm_rates[-1]:.3g} ps/CPU-s" if lm_rates else ""))
                 ft = statistics.median(ft_rates)
                 lm = statistics.median(lm_rates) if lm_rates else float("nan")
                 entry = {"n": n, "rho": float(state["rho"]), "rho_target": rho,
                          "friction": friction, "forcetopo": ft_rates, "lammps": lm_rates,
                          "forcetopo_median": ft, "lammps_median": lm,
                          "ratio_median": statistics.median(ratios) if ratios else float("nan"),
+                         "forcetopo_wall": ft_wall, "lammps_wall": lm_wall,
+                         "wall_ratio_median": (statistics.median(wall_ratios) if wall_ratios
+                                               else float("nan")),
                          "neighbour_rebuilds": final_ft.n_rebuilds}
                 report["runs"].append(entry)
                 rows.append(f"{n:>6} {float(state['rho']):>6.3f} {friction:>8} | {ft:>14.3e} "
                             f"{lm:>12.3e} {entry['ratio_median']:>6.2f} | "
-                            + " ".join(f"{r:.2f}" for r in ratios))
+                            + " ".join(f"{r:.2f}" for r in ratios)
+                            + f" | {entry['wall_ratio_median']:.2f}")
                 # physics cross-check on the final states of the same number of steps
                 if have_lammps:
                     dump = li.read_dump(args.workdir / f"{tag}.final.dump")

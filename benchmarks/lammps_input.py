@@ -326,32 +326,49 @@ class LammpsRun:
         Atoms in the run (bulk and wall disks).
     version : str
         LAMMPS version line.
+    cpu_use : float
+        CPU time of the loop over its wall-clock time, from the ``% CPU use`` line that
+        follows it (NaN if absent); ``cpu_time`` is their product [s].
     """
 
     loop_time: float
     steps: int
     atoms: int
     version: str
+    cpu_use: float = float("nan")
+
+    @property
+    def cpu_time(self) -> float:
+        """CPU seconds of the ``run`` loop (``loop_time * cpu_use``)."""
+        return self.loop_time * self.cpu_use
 
 
 _LOOP_RE = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
+_CPU_RE = re.compile(r"^([0-9.]+)% CPU use", re.MULTILINE)
 _VERSION_RE = re.compile(r"^LAMMPS \((.*)\)", re.MULTILINE)
 
 
 def parse_loop_time(log_text: str) -> list[LammpsRun]:
-    """Read every ``Loop time of ...`` line (one per ``run``) and the version from a LAMMPS log.
+    """Read every ``Loop time of ...`` line (one per ``run``), the ``% CPU use`` line after
+    it and the version from a LAMMPS log.
 
     Raises
     ------
     ValueError
         If the log has no loop-time line (the run failed).
     """
-    matches = _LOOP_RE.findall(log_text)
+    matches = list(_LOOP_RE.finditer(log_text))
     if not matches:
         raise ValueError("LAMMPS log has no 'Loop time' line; the run did not finish")
     version = _VERSION_RE.search(log_text)
     name = version.group(1) if version else "unknown"
-    return [LammpsRun(float(t), int(s), int(a), name) for t, _procs, s, a in matches]
+    runs = []
+    for k, m in enumerate(matches):
+        end = matches[k + 1].start() if k + 1 < len(matches) else len(log_text)
+        cpu = _CPU_RE.search(log_text, m.end(), end)
+        runs.append(LammpsRun(float(m.group(1)), int(m.group(3)), int(m.group(4)), name,
+                              float(cpu.group(1)) / 100.0 if cpu else float("nan")))
+    return runs
 
 
 def run_lammps(input_file, *, log_file, lmp: str = "lmp", cwd=None) -> list[LammpsRun]:

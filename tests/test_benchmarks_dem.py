@@ -166,10 +166,14 @@ def test_input_script_walls_and_integration(tmp_path):
 
 def test_parse_loop_time():
     log = ("LAMMPS (29 Sep 2021 - Update 2)\n...\n"
-           "Loop time of 1.5 on 1 procs for 200 steps with 2176 atoms\n...\n"
+           "Loop time of 1.5 on 1 procs for 200 steps with 2176 atoms\n\n"
+           "Performance: 7652859.413 tau/day, 4428.738 timesteps/s\n"
+           "80.0% CPU use with 1 MPI tasks x 1 OpenMP threads\n...\n"
            "Loop time of 3.25e-01 on 1 procs for 20 steps with 2176 atoms\n")
     runs = li.parse_loop_time(log)
     assert [(r.loop_time, r.steps, r.atoms) for r in runs] == [(1.5, 200, 2176), (0.325, 20, 2176)]
+    assert runs[0].cpu_time == pytest.approx(1.2)  # 80 % of the loop's wall time
+    assert np.isnan(runs[1].cpu_use)  # no CPU line after the second loop
     assert runs[0].version == "29 Sep 2021 - Update 2"
     with pytest.raises(ValueError, match="Loop time"):
         li.parse_loop_time("LAMMPS (x)\nERROR: something\n")

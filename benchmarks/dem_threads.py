@@ -9,8 +9,7 @@ The engine uses more than one thread only from ``forcetopo.simulate.engine.MIN_T
 disks on and in dense packings (``MIN_THREADED_CONTACT_FRACTION``); this script lifts both
 bounds so that ``Engine(threads=k)`` runs :func:`forcetopo.simulate._kernels.thread_steps` on
 ``k`` Python threads at any size, and times it against the serial engine on the states of
-``dem.py`` (kinetic
-friction, prepared at ``--prep-vc``, cached in ``--workdir``). The runs alternate (serial,
+``dem.py`` (``--friction``, kinetic by default, prepared at ``--prep-vc``, cached in ``--workdir``). The runs alternate (serial,
 then each thread count, in every repeat); rates are particle-steps per second of wall clock
 (bulk disks x steps / seconds of ``Engine.run``), medians over the repeats, and the speed-up
 is the median of the per-repeat ratios. It also checks that every thread count ends in the
@@ -45,11 +44,11 @@ import forcetopo.simulate.engine as engine_module  # noqa: E402
 from forcetopo.simulate.engine import Engine  # noqa: E402
 
 
-def timed(state: dict, *, threads: int, nsteps: int) -> tuple[float, float, Engine]:
+def timed(state: dict, *, threads: int, nsteps: int, kt: float = 0.0) -> tuple[float, float, Engine]:
     """Particle-steps per second of ``nsteps`` steps from ``state`` with ``threads``, and the
     CPU seconds of the process (all threads) they took."""
     e = Engine(state["positions"], state["radii"], velocities=state["velocities"],
-               angular_velocities=state["angular_velocities"], kn=dem.KN_DEFAULT, kt=0.0,
+               angular_velocities=state["angular_velocities"], kn=dem.KN_DEFAULT, kt=kt,
                e_n=dem.E_N, mu=dem.MU, dt=dem.DT, walls=state["walls"],
                wall_speed=dem.VC_PAPER, threads=threads)
     e.run(3)  # compile outside the timing
@@ -67,6 +66,11 @@ def main(argv=None) -> int:
     p.add_argument("--steps", type=int, default=2000)
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--rho", type=float, default=0.85)
+    p.add_argument("--timed", action="store_true",
+                   help="threaded runs as the engine makes them by default: timed stretches "
+                        "that fall back to one thread where that is faster (without: the "
+                        "threaded sweep throughout)")
+    p.add_argument("--friction", choices=sorted(dem.FRICTION_KT), default="kinetic")
     p.add_argument("--prep-vc", type=float, default=None,
                    help="preparation wall speed (default: 1e-3 below N = 20,000, else 1e-2)")
     p.add_argument("--workdir", type=Path,
@@ -76,20 +80,22 @@ def main(argv=None) -> int:
     args.workdir.mkdir(parents=True, exist_ok=True)
     engine_module.MIN_THREADED_N = 0
     engine_module.MIN_THREADED_CONTACT_FRACTION = 0.0
+    engine_module.TIMED_STRETCHES = args.timed  # default: the sweep itself, untimed
     print(f"load average at the start: {os.getloadavg()}")
     for n in args.n:
         vc = args.prep_vc or (1e-3 if n < 20_000 else 1e-2)
-        state = dem.prepare_states(n, [args.rho], kt=0.0, rp=0.2, seed=0, prep_vc=vc,
+        kt = dem.FRICTION_KT[args.friction]
+        state = dem.prepare_states(n, [args.rho], kt=kt, rp=0.2, seed=0, prep_vc=vc,
                                    workdir=args.workdir, reuse=True)[args.rho]
         rates = {k: [] for k in [1, *args.threads]}
         cpu = {k: [] for k in [1, *args.threads]}
         same = True
         for _ in range(args.repeats):
-            r1, c1, e1 = timed(state, threads=1, nsteps=args.steps)
+            r1, c1, e1 = timed(state, threads=1, nsteps=args.steps, kt=kt)
             rates[1].append(r1)
             cpu[1].append(c1)
             for k in args.threads:
-                rk, ck, ek = timed(state, threads=k, nsteps=args.steps)
+                rk, ck, ek = timed(state, threads=k, nsteps=args.steps, kt=kt)
                 rates[k].append(rk)
                 cpu[k].append(ck)
                 same &= bool(np.array_equal(e1.positions, ek.positions)
@@ -97,7 +103,7 @@ def main(argv=None) -> int:
         for k in args.threads:
             ratio = statistics.median(b / a for a, b in zip(rates[1], rates[k]))
             est = statistics.median(k * a / b for a, b in zip(cpu[1], cpu[k]))
-            print(f"N={n} rho={float(state['rho']):.3f} kinetic, {args.steps} steps: 1 thread "
+            print(f"N={n} rho={float(state['rho']):.3f} {args.friction}, {args.steps} steps: 1 thread "
                   f"{statistics.median(rates[1]):.3g}, {k} threads "
                   f"{statistics.median(rates[k]):.3g} particle-steps/s, speed-up {ratio:.2f} "
                   f"(per repeat: {' '.join(f'{b / a:.2f}' for a, b in zip(rates[1], rates[k]))})"

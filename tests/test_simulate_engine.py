@@ -399,6 +399,7 @@ def test_threaded_sweep_gives_the_serial_bits(threads, monkeypatch):
     serial = _run_dense(packing(1), 900)
     monkeypatch.setattr(E, "MIN_THREADED_N", 0)
     monkeypatch.setattr(E, "MIN_THREADED_CONTACT_FRACTION", 0.0)
+    monkeypatch.setattr(E, "TIMED_STRETCHES", False)  # the sweep even where it is slower
     par = _run_dense(packing(threads), 400)
     par = Engine.from_state(par.get_state(), threads=threads)
     par.run(1)
@@ -410,6 +411,49 @@ def test_threaded_sweep_gives_the_serial_bits(threads, monkeypatch):
     for x, y in zip(_snapshot(serial), _snapshot(par)):
         np.testing.assert_array_equal(x, y)
     np.testing.assert_array_equal(serial.get_state()["xi"], par.get_state()["xi"])
+
+
+@pytest.mark.parametrize("threads_cost, most", [(4.0, "serial"), (0.5, "threads")])
+def test_threaded_runs_take_the_faster_of_threads_and_one_thread(threads_cost, most,
+                                                                 monkeypatch):
+    """A threaded run is timed in stretches and keeps to whichever of the threaded sweep and
+    one thread was faster (here on a fake clock: a threaded step costs ``threads_cost`` one
+    -thread steps), retrying the slower one now and then; the serial bits either way."""
+    import forcetopo.simulate.engine as E
+
+    def packing(threads):
+        rng = np.random.default_rng(5)
+        pos, r, vel, walls = lattice_packing(14, 0.80, rng)
+        return Engine(pos, r, velocities=vel, walls=walls, wall_speed=2e-3, skin=0.1,
+                      threads=threads, **params())
+
+    serial = _run_dense(packing(1), 1500)
+    monkeypatch.setattr(E, "MIN_THREADED_N", 0)
+    monkeypatch.setattr(E, "MIN_THREADED_CONTACT_FRACTION", 0.0)
+    monkeypatch.setattr(E, "THREAD_STRETCH_STEPS", 10)
+    clock = [0.0]
+    monkeypatch.setattr(E.time, "perf_counter", lambda: clock[0])
+    eng = packing(2)
+    run_threaded, run_serial = eng._run_threaded, eng._run_serial
+    counts = {"threads": 0, "serial": 0}
+
+    def threaded(nsteps, accumulate):
+        counts["threads"] += 1
+        clock[0] += threads_cost * nsteps
+        return run_threaded(nsteps, accumulate)
+
+    def serial_stretch(nsteps, accumulate, *args, **kwargs):
+        if not kwargs.get("record", True):  # a stretch of _run_timed
+            counts["serial"] += 1
+            clock[0] += nsteps
+        return run_serial(nsteps, accumulate, *args, **kwargs)
+
+    eng._run_threaded, eng._run_serial = threaded, serial_stretch
+    _run_dense(eng, 1500)
+    other = "threads" if most == "serial" else "serial"
+    assert counts[most] > 4 * counts[other] and counts[other] >= 2  # retried, then kept away
+    for x, y in zip(_snapshot(serial), _snapshot(eng)):
+        np.testing.assert_array_equal(x, y)
 
 
 def test_barrier_holds_a_thread_until_a_late_partner_arrives():

@@ -230,6 +230,7 @@ def test_threads_give_the_same_bits_with_affine_rows(monkeypatch):
     serial = Engine(pos, r, **kw)
     monkeypatch.setattr(engine_module, "MIN_THREADED_N", 0)  # use the threaded sweep
     monkeypatch.setattr(engine_module, "MIN_THREADED_CONTACT_FRACTION", 0.0)
+    monkeypatch.setattr(engine_module, "TIMED_STRETCHES", False)
     threaded = Engine(pos, r, threads=2, **kw)
     for eng in (serial, threaded):
         eng.run(1200, accumulate=True)

@@ -33,6 +33,7 @@ O(dt).
 from __future__ import annotations
 
 import math
+import time
 import warnings
 from typing import NamedTuple
 
@@ -337,7 +338,7 @@ class Engine:
             return
         done = 0
         if self._threads_used() > 1 and nsteps > 1 and self._dense():
-            done = self._run_threaded(nsteps - 1, bool(accumulate))
+            done = self._run_timed(nsteps - 1, bool(accumulate))
         self._run_serial(nsteps - done, bool(accumulate))
         if accumulate:
             self.accumulated_steps += nsteps
@@ -366,11 +367,58 @@ class Engine:
     def _set_threads(self, threads: int) -> None:
         self.threads = int(threads)
         self._threaded_steps = 0  # steps taken by the threaded sweep (for tests)
+        # wall-clock seconds per step of the last timed stretch on threads and on one thread
+        # (_run_timed), and the stretches run since the start
+        self._pace = {"threads": None, "serial": None}
+        self._since = 0  # stretches since the slower one was last timed
+        self._retry = THREAD_RETRY
         if self.threads > 1 and self._threads_used() == 1:
             warnings.warn(f"threads={self.threads} is not used for {self.n} disks (fewer "
                           f"than {MIN_THREADED_N}, where more threads do not pay off, "
                           "docs/benchmarks.md): running on one thread (the results are the "
                           "same)", RuntimeWarning, stacklevel=3)
+
+    def _run_timed(self, nsteps, accumulate) -> int:
+        """Advance ``nsteps`` steps in stretches of :data:`THREAD_STRETCH_STEPS`, each on
+        the threaded sweep or on one thread, whichever was faster when last timed (wall
+        clock); the slower one is timed again after :data:`THREAD_RETRY` stretches (twice as
+        many after each retry that finds it still slower, up to :data:`THREAD_RETRY_MAX`), so
+        that a core taken by another process sends the run back to one thread and a core set
+        free brings the threads back. Both give the same bits. Returns the steps taken (fewer
+        than ``nsteps`` if the list has too few stripes to share)."""
+        done = 0
+        pace = self._pace
+        while done < nsteps:
+            todo = min(THREAD_STRETCH_STEPS, nsteps - done)
+            retry = False
+            if not TIMED_STRETCHES or pace["threads"] is None:
+                mode = "threads"
+            elif pace["serial"] is None:
+                mode = "serial"
+            else:
+                self._since += 1
+                faster = "threads" if pace["threads"] < pace["serial"] else "serial"
+                mode = faster
+                if self._since >= self._retry:  # time the slower one again
+                    mode = "serial" if faster == "threads" else "threads"
+                    self._since = 0
+                    retry = True
+            t0 = time.perf_counter()
+            if mode == "threads":
+                took = self._run_threaded(todo, accumulate)
+            else:
+                self._run_serial(todo, accumulate, record=False)
+                took = todo
+            if took:
+                pace[mode] = (time.perf_counter() - t0) / took
+                if retry:  # a retry that confirms the order waits twice as long for the next
+                    other = "serial" if mode == "threads" else "threads"
+                    self._retry = (min(2 * self._retry, THREAD_RETRY_MAX)
+                                   if pace[mode] >= pace[other] else THREAD_RETRY)
+            done += took
+            if took < todo:
+                break
+        return done
 
     def _run_threaded(self, nsteps, accumulate) -> int:
         """Advance ``nsteps`` steps with the dense sweep on ``self.threads`` threads (steps
@@ -683,6 +731,20 @@ MIN_THREADED_N = 8000
 #: loose packing (rho = 0.60, N = 8000, no contacts) two threads took 2.9x the CPU time of
 #: one.
 MIN_THREADED_CONTACT_FRACTION = 0.6
+
+#: Steps of one timed stretch of a threaded run (:meth:`Engine.run`): the threaded sweep or
+#: one thread, whichever was faster in its last stretch.
+THREAD_STRETCH_STEPS = 500
+
+#: False: threaded runs keep to the threaded sweep, untimed (``benchmarks/dem_threads.py``
+#: measures the sweep itself so).
+TIMED_STRETCHES = True
+
+#: After this many stretches the slower of the two is timed again; each retry that finds it
+#: still slower doubles the wait, up to :data:`THREAD_RETRY_MAX` stretches (so a threaded
+#: sweep 4x slower than one thread on a shared core costs at most a few percent).
+THREAD_RETRY = 8
+THREAD_RETRY_MAX = 64
 
 _POOL: dict = {}
 

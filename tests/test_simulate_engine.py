@@ -431,6 +431,7 @@ def test_threaded_runs_take_the_faster_of_threads_and_one_thread(threads_cost, m
     monkeypatch.setattr(E, "MIN_THREADED_N", 0)
     monkeypatch.setattr(E, "MIN_THREADED_CONTACT_FRACTION", 0.0)
     monkeypatch.setattr(E, "THREAD_STRETCH_STEPS", 10)
+    monkeypatch.setattr(E, "THREAD_PROBE_STEPS", 5)
     clock = [0.0]
     monkeypatch.setattr(E.time, "perf_counter", lambda: clock[0])
     eng = packing(2)

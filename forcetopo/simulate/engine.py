@@ -94,8 +94,9 @@ class Engine:
         on (below, ``threads > 1`` warns and runs on one thread), in dense packings
         (:data:`MIN_THREADED_CONTACT_FRACTION`; a looser one runs on one thread, which skips
         the list entries that are not contacts). It pays off only when every
-        thread has a core of its own: on a machine busy with other work it is slower than one
-        thread (``docs/benchmarks.md``).
+        thread has a core of its own, so a threaded run times stretches of its steps on the
+        threads and on one thread and keeps to the faster (:data:`THREAD_STRETCH_STEPS`,
+        ``docs/benchmarks.md``).
     wall_rows : {"rigid", "affine"}
         ``"rigid"``: rows of touching disks (spacing 1) that move only inward and slide
         through each other at the corners. ``"affine"``: each row contracts about its centre
@@ -389,12 +390,13 @@ class Engine:
         done = 0
         pace = self._pace
         while done < nsteps:
-            todo = min(THREAD_STRETCH_STEPS, nsteps - done)
             retry = False
-            if not TIMED_STRETCHES or pace["threads"] is None:
+            if not TIMED_STRETCHES:
                 mode = "threads"
-            elif pace["serial"] is None:
+            elif pace["serial"] is None:  # one thread first: the safe choice on a busy machine
                 mode = "serial"
+            elif pace["threads"] is None:
+                mode = "threads"
             else:
                 self._since += 1
                 faster = "threads" if pace["threads"] < pace["serial"] else "serial"
@@ -403,6 +405,8 @@ class Engine:
                     mode = "serial" if faster == "threads" else "threads"
                     self._since = 0
                     retry = True
+            probe = retry or (TIMED_STRETCHES and pace[mode] is None)
+            todo = min(THREAD_PROBE_STEPS if probe else THREAD_STRETCH_STEPS, nsteps - done)
             t0 = time.perf_counter()
             if mode == "threads":
                 took = self._run_threaded(todo, accumulate)
@@ -735,6 +739,10 @@ MIN_THREADED_CONTACT_FRACTION = 0.6
 #: Steps of one timed stretch of a threaded run (:meth:`Engine.run`): the threaded sweep or
 #: one thread, whichever was faster in its last stretch.
 THREAD_STRETCH_STEPS = 500
+
+#: Steps of a stretch that times the slower of the two again (or either for the first time):
+#: short, since it is usually the slower.
+THREAD_PROBE_STEPS = 100
 
 #: False: threaded runs keep to the threaded sweep, untimed (``benchmarks/dem_threads.py``
 #: measures the sweep itself so).

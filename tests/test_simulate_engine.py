@@ -523,6 +523,7 @@ def test_threads_are_used_from_min_threaded_n_on_in_dense_packings(monkeypatch):
     import forcetopo.simulate.engine as E
 
     side = math.ceil(math.sqrt(E.MIN_THREADED_N))
+    monkeypatch.setattr(E, "TIMED_STRETCHES", False)  # the sweep wherever it is offered
     runs = []
     for threads, fraction in ((1, 0.0), (2, 1.0), (2, 0.0)):
         monkeypatch.setattr(E, "MIN_THREADED_CONTACT_FRACTION", fraction)

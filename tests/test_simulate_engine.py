@@ -156,6 +156,32 @@ def test_multi_step_kernels_give_the_bits_of_the_scalar_kernel(kt):
         np.testing.assert_array_equal(getattr(scalar, name), getattr(multi, name), err_msg=name)
 
 
+@pytest.mark.parametrize("kt", [KT, 0.0])
+def test_near_entries_miss_no_contact_in_a_fast_gas(kt):
+    """In a loose packing the compacting kernel tests only the list entries near contact,
+    refreshed by a displacement bound: in a fast gas (disks cross the near margin in a few
+    steps, so the entries are refreshed every few steps and collisions start between
+    refreshes) ``run(n)`` gives the bits of ``run(1)``, whose scalar kernel tests every
+    entry at every step."""
+    def gas():
+        rng = np.random.default_rng(11)
+        pos, r, vel, walls = lattice_packing(10, 0.55, rng, vscale=0.3)
+        return Engine(pos, r, velocities=vel, walls=walls, wall_speed=1e-3, skin=0.4,
+                      **params(kt=kt))
+
+    scalar, multi = gas(), gas()
+    collisions = 0
+    for s in range(600):
+        scalar.run(1, accumulate=s >= 300)
+        collisions += scalar.contacts()[0].shape[0]
+        assert scalar.contacts()[0].shape[0] < 0.45 * scalar.nstart[scalar.n]  # compacting
+    multi.run(300)
+    multi.run(300, accumulate=True)
+    assert collisions > 600 and multi.n_rebuilds > 5
+    for name in ("g", "xi", "accum"):
+        np.testing.assert_array_equal(getattr(scalar, name), getattr(multi, name), err_msg=name)
+
+
 def test_springs_survive_rebuilds_and_resorting():
     """A compressed packing with long-lived contacts, once with a skin so small that the list
     is rebuilt (and the disks re-sorted) almost every step, once with a skin so large that it

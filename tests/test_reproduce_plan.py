@@ -26,13 +26,15 @@ def _parts(n, vc):
 def test_expected_core_seconds_by_hand():
     one = Budget("one", n=1000, vc=1e-4, realizations=1, sweep_realizations=1, size_n=1000,
                  size_realizations=1, description="")
-    # 4 systems + 4 mu + 3 rp + 1 size = 12 realizations of 40 s simulation + 17 s measures
-    assert expected_core_seconds(one) == pytest.approx(12 * (40.0 + 17.0))
+    # 4 systems + 4 mu + 3 rp + 1 size = 12 realizations of COST_N1000 of simulation + 17 s
+    # of measures
+    cost = heartbeat.COST_N1000
+    assert expected_core_seconds(one) == pytest.approx(12 * (cost + 17.0))
     slow = Budget("slow", n=4000, vc=2.5e-5, realizations=1, sweep_realizations=0,
                   size_n=4000, size_realizations=0, description="")
     # 4 realizations, each (4000/1000)**1.5 = 8 times as many disk-steps, 4 times slower
     # walls, a particle-step 2**0.1 dearer than at N = 2000; measures 17 s * 2**1.3 * 2**1.8
-    one_slow = 40.0 * 8 * 4 * 2 ** 0.1 + 17.0 * 2 ** 1.3 * 2 ** 1.8
+    one_slow = cost * 8 * 4 * 2 ** 0.1 + 17.0 * 2 ** 1.3 * 2 ** 1.8
     assert expected_core_seconds(slow) == pytest.approx(4 * one_slow)
 
 
@@ -52,7 +54,8 @@ def test_budget_lines_state_the_sizes_and_time():
     text = "\n".join(lines)
     assert lines[0].startswith("budget machine:")
     assert "N = 1000" in text and "vc = 0.0001" in text and "16 ensembles (148 realizations)" in text
-    assert "75 min wall time on 2 workers" in text
+    minutes = expected_core_seconds(BUDGETS["machine"]) / 2 / 60
+    assert f"{minutes:.0f} min wall time on 2 workers" in text
 
 
 def test_paper_point_runs_two_systems_at_the_papers_n_and_vc():

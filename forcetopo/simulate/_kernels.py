@@ -1233,7 +1233,7 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
     nthr2 = (0.49 * delta) ** 2
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
-        compact = not 20 * nc > 9 * nstart[N]  # (the variant, chosen below)
+        compact = not 5 * nc > 3 * nstart[N]  # (the variant, chosen below)
         if has_walls:
             set_walls(N, g, wall0, wlo, woff, vc, dt, t, par)
         wall_moved = vfac * vc * (t - tref[0]) if has_walls else 0.0
@@ -1258,7 +1258,7 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
             radii_ready = False
             owners_ready = False
             near_ok = False
-            compact = not 20 * nc > 9 * nstart[N]
+            compact = not 5 * nc > 3 * nstart[N]
             if cs.shape[0] < sstart.shape[0]:
                 cs = np.empty(sstart.shape[0], dtype=np.int64)
         last = s == nsteps - 1
@@ -1276,8 +1276,8 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
                    1.0, True, True)
         else:
             # both variants give the same bits: choose by the contact fraction of the last
-            # step (the dense one, without compaction, is the faster above about 0.4-0.5 of
-            # the entries in contact: docs/benchmarks.md)
+            # step (with its near entries the compacting one is the faster up to about 0.6
+            # of the entries in contact: docs/benchmarks.md)
             if not owners_ready:
                 entry_owners(N, nstart, nj, rad, own, rsum)
                 owners_ready = True

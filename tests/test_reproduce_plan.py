@@ -45,8 +45,8 @@ def test_the_model_matches_the_measured_paper_size_within_its_tolerance():
     assert meas_40000 / meas_2000 == pytest.approx(MEASURES_RATIO_40000, rel=TOLERANCE)
     # below N = 2000 the model is the one calibrated on the machine budget's run
     assert _parts(1000, 1e-4) == pytest.approx((heartbeat.COST_N1000, heartbeat.MEASURES_N1000))
-    # one realization at the paper's size: most of a day on one core
-    assert 15 * 3600 < expected_seconds({"n": 40000, "vc": 2.5e-5}) < 20 * 3600
+    # one realization at the paper's size: more than half a day on one core
+    assert 12 * 3600 < expected_seconds({"n": 40000, "vc": 2.5e-5}) < 20 * 3600
 
 
 def test_budget_lines_state_the_sizes_and_time():

@@ -51,9 +51,14 @@ BEAT_EVERY = 5.0
 
 #: Cost model of one realization [s], simulation plus measures (``docs/benchmarks.md``, "The
 #: paper's size"). Simulation: ``COST_N1000 * (n / 1000) ** 1.5 * (1e-4 / vc)`` times
-#: ``(n / 2000) ** STEP_COST_EXPONENT`` above N = 2000; N = 1000 at vc = 1e-4 takes 37-50 s
-#: on a quiet 2-core machine (``docs/reproduction.md``), up to 90 s on a shared one.
-COST_N1000 = 40.0
+#: ``(n / 2000) ** STEP_COST_EXPONENT`` above N = 2000. Calibrated at 40 s on the engine of the
+#: machine-budget run (N = 1000 at vc = 1e-4 took 37-50 s on a quiet 2-core machine,
+#: ``docs/reproduction.md``, up to 90 s on a shared one) and scaled by the engine's speed-up
+#: since: the paper's N = 2000 poly-static realization (``forcetopo simulate --preset
+#: poly-static --n 2000 --seed 7``) took 283 CPU seconds against 366.6 before
+#: (``docs/benchmarks.md``, "DEM: entries near contact, counted displacements and timed
+#: threads").
+COST_N1000 = 30.9
 
 #: Growth of the cost of a particle-step above N = 2000: a full compression at N = 40,000
 #: costs 120.8x one at N = 2000 in the same run (``benchmarks/paper_size.py``), 1.35x the

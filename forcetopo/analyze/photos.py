@@ -145,18 +145,9 @@ def _record(method, radii, **fields) -> Detection:
 
 def _found_disks(path, detect, o: PhotoOptions, channel):
     """The disks ``find_disks`` finds in ``detect``, and their :class:`Detection`."""
-    from ..photo import find_disks
+    from ..photo.disk_detection import find_photo_disks
 
-    try:
-        found = find_disks(detect, o.radius_range, sensitivity=o.sensitivity)
-    except InputError as exc:
-        raise InputError(f"{path}: {exc}, or give the disks as centers= (a CSV x,y,r "
-                         "[pixels])") from None
-    if found.n == 0:
-        raise InputError(f"{path}: no disks found in the {channel} channel; give "
-                         "detect_channel= (the channel where the disks stand out; PeGS "
-                         "photos: red), radius_range= MIN:MAX [pixels], a higher "
-                         "sensitivity= or centers=")
+    found = find_photo_disks(path, detect, o.radius_range, o.sensitivity, channel)
     record = _record("find_disks", found.radii, channel=channel,
                      radius_range=tuple(float(r) for r in found.radius_range),
                      radius_estimated=o.radius_range is None, polarity=found.polarity,

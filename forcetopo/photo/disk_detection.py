@@ -685,3 +685,21 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
         found = _refined(found, full, contrast, background, blur, seed)
     return _retried(found, full, contrast, background, blur, seed)
 
+
+
+def find_photo_disks(path, image: ArrayLike, radius_range: tuple[float, float] | None,
+                     sensitivity: float, channel: str) -> FoundDisks:
+    """:func:`find_disks` on ``channel`` of the photo ``path``, its failures (bad options, no
+    disk found) as one-line :class:`InputError` naming the photo and the fix; the commands
+    that find disks in a photo (``analyze``, ``solve``) share these messages."""
+    try:
+        found = find_disks(image, radius_range, sensitivity=sensitivity)
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}, or give the disks as centers= (a CSV x,y,r "
+                         "[pixels])") from None
+    if found.n == 0:
+        raise InputError(f"{path}: no disks found in the {channel} channel; give "
+                         "detect_channel= (the channel where the disks stand out; PeGS "
+                         "photos: red), radius_range= MIN:MAX [pixels], a higher "
+                         "sensitivity= or centers=")
+    return found

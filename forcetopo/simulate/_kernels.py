@@ -346,6 +346,26 @@ def entry_owners(N, nstart, nj, rad, own, rsum):
             rsum[k] = ri + rad[U(nj[k])]
 
 
+@jit_inline
+def _put_contact(T, idx, oc, c, k, i, j, dx, dy, g, rad, xi, mb):
+    """Column ``c`` of ``T`` (:func:`_gather`): entry ``k`` of owner ``i`` and neighbour ``j``
+    in contact, at separation ``(dx, dy)``; its entry into ``idx[c]``, its owner into
+    ``oc[c]``. Inlined into the three gathers."""
+    idx[c] = k
+    oc[c] = i
+    T[0, c] = dx
+    T[1, c] = dy
+    T[2, c] = g[0, 1, i] - g[0, 1, j]
+    T[3, c] = g[1, 1, i] - g[1, 1, j]
+    T[4, c] = g[2, 1, i]
+    T[5, c] = g[2, 1, j]
+    T[6, c] = rad[i]
+    T[7, c] = rad[j]
+    T[8, c] = xi[0, k]
+    T[9, c] = xi[1, k]
+    T[10, c] = mb[k]
+
+
 @jit
 def _gather(m, g, rad, nj, xi, mb, own, rsum, T, idx, oc):
     """The entries ``0 .. m-1`` in contact into ``T[:, c]``, their entry in ``idx[c]`` and
@@ -364,19 +384,7 @@ def _gather(m, g, rad, nj, xi, mb, own, rsum, T, idx, oc):
                 xi[0, k] = 0.0
                 xi[1, k] = 0.0
             continue
-        idx[c] = k
-        oc[c] = i
-        T[0, c] = dx
-        T[1, c] = dy
-        T[2, c] = g[0, 1, i] - g[0, 1, j]
-        T[3, c] = g[1, 1, i] - g[1, 1, j]
-        T[4, c] = g[2, 1, i]
-        T[5, c] = g[2, 1, j]
-        T[6, c] = rad[i]
-        T[7, c] = rad[j]
-        T[8, c] = xi[0, k]
-        T[9, c] = xi[1, k]
-        T[10, c] = mb[k]
+        _put_contact(T, idx, oc, c, k, i, j, dx, dy, g, rad, xi, mb)
         c += 1
     return c
 
@@ -406,19 +414,7 @@ def _gather_refresh(m, g, rad, nj, xi, mb, own, rsum, T, idx, oc, near, delta, k
                     xi[0, k] = 0.0
                     xi[1, k] = 0.0
             continue
-        idx[c] = k
-        oc[c] = i
-        T[0, c] = dx
-        T[1, c] = dy
-        T[2, c] = g[0, 1, i] - g[0, 1, j]
-        T[3, c] = g[1, 1, i] - g[1, 1, j]
-        T[4, c] = g[2, 1, i]
-        T[5, c] = g[2, 1, j]
-        T[6, c] = rad[i]
-        T[7, c] = rad[j]
-        T[8, c] = xi[0, k]
-        T[9, c] = xi[1, k]
-        T[10, c] = mb[k]
+        _put_contact(T, idx, oc, c, k, i, j, dx, dy, g, rad, xi, mb)
         c += 1
     return c, q
 
@@ -445,19 +441,7 @@ def _gather_near(mn, near, g, rad, nj, xi, mb, own, rsum, T, idx, oc, kt_on):
                     xi[0, k] = 0.0
                     xi[1, k] = 0.0
             continue
-        idx[c] = k
-        oc[c] = i
-        T[0, c] = dx
-        T[1, c] = dy
-        T[2, c] = g[0, 1, i] - g[0, 1, j]
-        T[3, c] = g[1, 1, i] - g[1, 1, j]
-        T[4, c] = g[2, 1, i]
-        T[5, c] = g[2, 1, j]
-        T[6, c] = rad[i]
-        T[7, c] = rad[j]
-        T[8, c] = xi[0, k]
-        T[9, c] = xi[1, k]
-        T[10, c] = mb[k]
+        _put_contact(T, idx, oc, c, k, i, j, dx, dy, g, rad, xi, mb)
         c += 1
     return c
 

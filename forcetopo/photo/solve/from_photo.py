@@ -448,22 +448,15 @@ def _photo_disks(path: str, o: SolveOptions):
             centers_index_base=o.centers_index_base, disks=o.disks, max_pixels=o.max_pixels)
         return intensity, centers, radii, None
     from ..channels import select_channel
-    from ..disk_detection import find_disks
+    from ..disk_detection import find_photo_disks
     from ..read import read_image
 
     raw = read_image(path, max_pixels=int(o.max_pixels))
     intensity = select_channel(raw, o.channel)
     image = select_channel(raw, o.detect_channel) if o.detect_channel else intensity
     del raw
-    try:
-        found = find_disks(image, o.radius_range, sensitivity=o.sensitivity)
-    except InputError as exc:
-        raise InputError(f"{path}: {exc}, or give the disks as centers= (a CSV x,y,r "
-                         "[pixels])") from None
-    if found.n == 0:
-        raise InputError(f"{path}: no disks found in the {o.detect_channel or o.channel} "
-                         "channel; give detect_channel= (PeGS photos: red), radius_range= "
-                         "MIN:MAX [pixels], a higher sensitivity= or centers=")
+    found = find_photo_disks(path, image, o.radius_range, o.sensitivity,
+                             o.detect_channel or o.channel)
     return intensity, found.centers, found.radii, found
 
 

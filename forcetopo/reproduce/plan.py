@@ -110,9 +110,8 @@ BUDGETS: dict[str, Budget] = {
     "paper-point": Budget("paper-point", n=2000, vc=2.5e-5, realizations=10,
                           sweep_realizations=0, size_n=2000, size_realizations=0,
                           systems=("poly-kinetic", "poly-static"), sweeps=False,
-                          description="the paper's N and vc run directly for two systems "
-                          "(about 1.4 h on 2 cores), against the convergence study's "
-                          "extrapolation"),
+                          description="the paper's N and vc run directly for two systems, "
+                          "against the convergence study's extrapolation"),
 }
 
 

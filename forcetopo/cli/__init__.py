@@ -4,7 +4,10 @@ The CLI is a thin shell over the public Python API. Each command lives in its ow
 ``forcetopo/cli/<name>.py`` with two functions:
 
 ``add_parser(subparsers) -> argparse.ArgumentParser``
-    Declare the command and its options (no heavy imports at module level).
+    Declare the command and its options (no heavy imports at module level); made by
+    :func:`._parser.command` from the module's ``HELP``, ``DESCRIPTION`` (and ``EPILOG``)
+    and its function declaring the options (``import``, a subcommand per format,
+    ``solve`` and ``detect`` declare theirs directly).
 ``run(args) -> int``
     Do the work through the public API and return the exit code.
 

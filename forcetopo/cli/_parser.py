@@ -34,6 +34,22 @@ class OneLineErrorParser(argparse.ArgumentParser):
         self.exit(2, f"Error: {self.prog}: {message}; see {self.prog} --help\n")
 
 
+def command(name: str, declare, *, help: str, description: str, epilog: str | None = None):
+    """The ``add_parser(subparsers, parents=())`` of the subcommand ``name``: it declares the
+    subcommand with ``parents`` (the options every command shares), ``help`` (its line in
+    ``forcetopo --help``), ``description`` and ``epilog`` (its ``--help``), then calls
+    ``declare(p)`` to add the command's own options to its parser ``p``, and returns ``p``."""
+
+    def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
+        p = subparsers.add_parser(name, parents=list(parents), help=help,
+                                  description=description, epilog=epilog)
+        declare(p)
+        return p
+
+    add_parser.__doc__ = f"Declare ``forcetopo {name}`` and its options."
+    return add_parser
+
+
 def _version() -> str:
     from .. import __version__
 

@@ -17,8 +17,7 @@ def add_photo_disk_flags(p) -> None:
     """Declare ``--channel``, ``--centers``, ``--centers-index-base``, ``--detector``,
     ``--radius-range``, ``--sensitivity``, ``--detect-channel``, ``--contact-tolerance``,
     ``--statistic``, ``--field``, ``--g2-blur`` and ``--g2-clip`` on parser ``p``."""
-    p.add_argument("--channel", choices=defaults.CHANNELS, default=defaults.CHANNEL,
-                   help="photo channel carrying the photoelastic signal (default: %(default)s)")
+    add_channel_flag(p)
     add_centers_flags(p, centers_note="; '{stem}' is replaced by each photo's file name "
                                        "without extension; without it the disks are found "
                                        "in the photo (--detector)")
@@ -56,6 +55,18 @@ def add_photo_disk_flags(p) -> None:
                    help="g2-disks: clip the intensity at this quantile of the disk "
                         "interiors, on the unloaded side (light field from above, dark "
                         "field from below); 1 for no clipping (default: %(default)s)")
+
+
+def add_channel_flag(p) -> None:
+    """Declare ``--channel``, the photo's photoelastic channel, on parser ``p``."""
+    p.add_argument("--channel", choices=defaults.CHANNELS, default=defaults.CHANNEL,
+                   help="photo channel carrying the photoelastic signal (default: %(default)s)")
+
+
+def add_out_dir_flag(p, default: str) -> None:
+    """Declare ``--out DIR`` (default ``default``) on parser ``p``."""
+    p.add_argument("--out", default=default, metavar="DIR",
+                   help="output directory (created if needed; default: %(default)s)")
 
 
 def add_index_base_flag(p, note: str = "") -> None:
@@ -153,6 +164,24 @@ def check_out_dir(out: str) -> None:
         except (OSError, AttributeError):
             pass
         raise OSError(code, os.strerror(code), existing)
+
+
+def write_as_set(out: str, command: str, write, *, debug: bool = False) -> list:
+    """Write a command's results into ``--out`` as one set
+    (:func:`forcetopo._atomic.staged_outputs`: all of this run's files or, on a failure, all
+    the old ones): ``write(directory)`` writes them into the staging directory and returns
+    their paths. Returns the paths where they landed; an :class:`OSError` is raised naming the
+    file (:func:`out_write_error`; ``debug``: as it came)."""
+    from .._atomic import staged_outputs
+
+    try:
+        with staged_outputs(out, command) as stage:
+            written = write(stage.path)
+    except OSError as exc:
+        if debug:
+            raise
+        raise out_write_error(out, exc) from None
+    return [stage.final(path) for path in written]
 
 
 def out_write_error(out: str, exc: OSError) -> OSError:

@@ -23,36 +23,39 @@ import sys
 import warnings
 
 from .. import defaults
+from ._parser import command
 from ._photo_flags import (
     add_max_pixels_flag,
+    add_out_dir_flag,
     add_photo_disk_flags,
     check_out_dir,
     file_error,
     out_write_error,
     photo_options,
+    write_as_set,
 )
 
 __all__ = ["add_parser", "run", "parse_thresholds"]
 
 
-def add_parser(subparsers, parents=()):
-    """Declare ``forcetopo analyze`` and its options."""
-    p = subparsers.add_parser(
-        "analyze",
-        parents=list(parents),
-        help="Betti numbers B0, B1 of force images (photos or simulation HDF5) vs threshold",
-        description=(
-            "Compute B0 (connected components) and B1 (holes) of the force image of every "
-            "input at every threshold (foreground = value > threshold, 8-connected). Photos: "
-            "PNG, JPEG or TIFF, 8- or 16-bit, grey or colour. Simulation run files (.h5): "
-            "every snapshot, keyed by its packing fraction rho."
-        ),
-        epilog="Example: forcetopo analyze images/*.png --mode g2-disks --centers "
-               "'particles/{stem}_centers.txt' --channel green --out results/",
-    )
+#: ``forcetopo analyze --help``: the one-line summary, the description and the example.
+HELP = "Betti numbers B0, B1 of force images (photos or simulation HDF5) vs threshold"
+DESCRIPTION = (
+    "Compute B0 (connected components) and B1 (holes) of the force image of every "
+    "input at every threshold (foreground = value > threshold, 8-connected). Photos: "
+    "PNG, JPEG or TIFF, 8- or 16-bit, grey or colour. Simulation run files (.h5): "
+    "every snapshot, keyed by its packing fraction rho."
+)
+EPILOG = (
+    "Example: forcetopo analyze images/*.png --mode g2-disks --centers "
+    "'particles/{stem}_centers.txt' --channel green --out results/"
+)
+
+
+def _declare(p) -> None:
+    """The options of ``forcetopo analyze``."""
     p.add_argument("inputs", nargs="+", metavar="FILE", help="photos and/or HDF5 run files")
-    p.add_argument("--out", default=defaults.ANALYZE_OUT, metavar="DIR",
-                   help="output directory (created if needed; default: %(default)s)")
+    add_out_dir_flag(p, defaults.ANALYZE_OUT)
     p.add_argument("--thresholds", default=defaults.ANALYZE_THRESHOLDS, metavar="SPEC",
                    help="START:STOP:STEP (STOP included) or a comma list, in units of the "
                         "normalized force F/<F> (default: %(default)s)")
@@ -82,7 +85,10 @@ def add_parser(subparsers, parents=()):
                         "= grey * scale, scale and geometry in its 'forcetopo' text chunk) "
                         "and NAME-color.png (colour map with a colour bar, like the paper's "
                         "Fig. 1); simulation files get one pair per snapshot")
-    return p
+
+
+add_parser = command("analyze", _declare, help=HELP, description=DESCRIPTION,
+                     epilog=EPILOG)
 
 
 def parse_thresholds(spec: str):
@@ -164,19 +170,10 @@ def run(args) -> int:
             print(photo_summary(analysis.path, analysis.detection, analysis.field,
                                 analysis.field_reason))
     if analyses:
-        from .._atomic import staged_outputs
-
-        try:  # the files land as a set: all of this run's or, on a failure, all the old ones
-            with staged_outputs(args.out, "analyze") as stage:
-                written = write_results(stage.path, analyses,
-                                        index_base=args.centers_index_base,
-                                        plots=not args.no_plots, names=names)
-        except OSError as exc:
-            if args.debug:
-                raise
-            raise out_write_error(args.out, exc) from None
-        for line in written:
-            print(f"wrote {stage.final(line)}")
+        for path in write_as_set(args.out, "analyze", lambda stage: write_results(
+                stage, analyses, index_base=args.centers_index_base, plots=not args.no_plots,
+                names=names), debug=args.debug):
+            print(f"wrote {path}")
     if failed:  # the kept results stay: the run after fixing the file redoes only that one
         print(f"Error: {len(failed)} of {len(inputs)} input(s) failed", file=sys.stderr)
         return 2

@@ -25,13 +25,15 @@ import sys
 import warnings
 
 from .. import defaults
+from ._parser import command
 from ._photo_flags import (
     add_max_pixels_flag,
+    add_out_dir_flag,
     add_photo_disk_flags,
     check_out_dir,
     file_error,
-    out_write_error,
     photo_options,
+    write_as_set,
 )
 
 MODES = defaults.COMPARE_MODES
@@ -42,21 +44,22 @@ AS_PHOTO_FLAGS = ("fsigma", "m_per_px", "render_blur", "px_per_diameter", "mean_
 RENDER_CACHE = "as-photo-renders"
 
 
-def add_parser(subparsers, parents=()):
-    """Declare ``forcetopo compare`` and its options."""
-    p = subparsers.add_parser(
-        "compare",
-        parents=list(parents),
-        help="compare photos' Betti curves with an ensemble's and find the closest rho",
-        description=(
-            "Put the Betti curves B0/N and B1/N of photoelastic photos (per-disk G^2, "
-            "normalized by its mean) and of an ensemble's simulated packings (F/<F>) on the "
-            "same threshold axis, and report for each photo the packing fraction rho whose "
-            "curves are closest (root-mean-square distance over the thresholds)."
-        ),
-        epilog="Example: forcetopo compare runs/poly-static/ Step09-0001.jpg --channel green "
-               "--centers '{stem}_centers.txt' --out compare/",
-    )
+#: ``forcetopo compare --help``: the one-line summary, the description and the example.
+HELP = "compare photos' Betti curves with an ensemble's and find the closest rho"
+DESCRIPTION = (
+    "Put the Betti curves B0/N and B1/N of photoelastic photos (per-disk G^2, "
+    "normalized by its mean) and of an ensemble's simulated packings (F/<F>) on the "
+    "same threshold axis, and report for each photo the packing fraction rho whose "
+    "curves are closest (root-mean-square distance over the thresholds)."
+)
+EPILOG = (
+    "Example: forcetopo compare runs/poly-static/ Step09-0001.jpg --channel green "
+    "--centers '{stem}_centers.txt' --out compare/"
+)
+
+
+def _declare(p) -> None:
+    """The options of ``forcetopo compare``."""
     p.add_argument("ensemble", metavar="ENSEMBLE_DIR",
                    help="ensemble directory with summary.h5 (forcetopo ensemble --out DIR)")
     p.add_argument("photos", nargs="+", metavar="PHOTO", help="PNG, JPEG or TIFF photos")
@@ -94,8 +97,7 @@ def add_parser(subparsers, parents=()):
     a.add_argument("--rho-every", type=int, default=None, metavar="K",
                    help="render every K-th rho target (default: "
                         f"{defaults.COMPARE_AS_PHOTO_RHO_EVERY}: all)")
-    p.add_argument("--out", default=defaults.COMPARE_OUT, metavar="DIR",
-                   help="output directory (created if needed; default: %(default)s)")
+    add_out_dir_flag(p, defaults.COMPARE_OUT)
     p.add_argument("--quantity", default=defaults.COMPARE_QUANTITY, metavar="Q[,Q]",
                    help="curves in the distance: b0, b1 or b0,b1 (default: %(default)s)")
     p.add_argument("--fbar-max", type=float, default=defaults.COMPARE_FBAR_MAX, metavar="F",
@@ -114,7 +116,10 @@ def add_parser(subparsers, parents=()):
     p.add_argument("--metric", choices=("bottleneck", "wasserstein"), default=None,
                    help="also place each photo at the rho whose persistence diagrams are "
                         "closest, by the bottleneck or Wasserstein (W2) distance")
-    return p
+
+
+add_parser = command("compare", _declare, help=HELP, description=DESCRIPTION,
+                     epilog=EPILOG)
 
 
 def _parse_quantities(spec):
@@ -244,18 +249,9 @@ def run(args) -> int:
             failed.append(path)
             print(f"Error: {file_error(path, exc, vars(args))}", file=sys.stderr)
     if comparisons:
-        from .._atomic import staged_outputs
-
-        try:  # the files land as a set: all of this run's or, on a failure, all the old ones
-            with staged_outputs(args.out, "compare") as stage:
-                written = write_comparisons(stage.path, sim, comparisons,
-                                            plots=not args.no_plots)
-        except OSError as exc:
-            if args.debug:
-                raise
-            raise out_write_error(args.out, exc) from None
-        for line in written:
-            print(f"wrote {stage.final(line)}")
+        for path in write_as_set(args.out, "compare", lambda stage: write_comparisons(
+                stage, sim, comparisons, plots=not args.no_plots), debug=args.debug):
+            print(f"wrote {path}")
         print(format_table(comparisons))
     if failed:
         print(f"Error: {len(failed)} of {len(photos)} photo(s) failed", file=sys.stderr)

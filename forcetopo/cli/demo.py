@@ -9,6 +9,7 @@ import sys
 
 from .. import defaults
 from ..defaults import DEMO_N, DEMO_VC
+from ._parser import command
 
 
 #: ``forcetopo demo --help``: the one-line summary and the description.
@@ -23,9 +24,8 @@ DESCRIPTION = (
 )
 
 
-def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
-    """Declare ``forcetopo demo``."""
-    p = subparsers.add_parser("demo", parents=list(parents), help=HELP, description=DESCRIPTION)
+def _declare(p) -> None:
+    """The options of ``forcetopo demo``."""
     p.add_argument("--out", default=defaults.DEMO_OUT, metavar="DIR",
                    help=f"directory for the output (default ./{defaults.DEMO_OUT}; created)")
     p.add_argument("--n", type=int, default=DEMO_N, help=f"number of disks (default {DEMO_N})")
@@ -34,7 +34,9 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=defaults.SEED,
                    help=f"root seed; the run's seed is derived from it (default {defaults.SEED})")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
-    return p
+
+
+add_parser = command("demo", _declare, help=HELP, description=DESCRIPTION)
 
 
 def _num(value: float, fmt: str = ".3f") -> str:

@@ -16,8 +16,13 @@ from __future__ import annotations
 import sys
 
 from .. import defaults
-from ._photo_flags import add_index_base_flag, check_out_dir, out_write_error, \
-    parse_radius_range
+from ._photo_flags import (
+    add_index_base_flag,
+    add_max_pixels_flag,
+    check_out_dir,
+    out_write_error,
+    parse_radius_range,
+)
 
 
 def add_parser(subparsers, parents=()):
@@ -61,8 +66,7 @@ def add_parser(subparsers, parents=()):
                         "(default: %(default)s)")
     add_index_base_flag(p, " (for x, y in centers.csv)")
     p.add_argument("--labels", action="store_true", help="number the disks in overlay.png")
-    p.add_argument("--max-pixels", type=float, default=float(defaults.MAX_PIXELS), metavar="N",
-                   help="refuse photos larger than this many pixels (default: %(default).0f)")
+    add_max_pixels_flag(p, "refuse photos larger than this many pixels (default: %(default).0f)")
     p.add_argument("--quiet", "-q", action="store_true", help="no summary")
     return p
 

@@ -7,6 +7,7 @@ import shlex
 import sys
 
 from .. import defaults
+from ._parser import command
 from .simulate import _CHOICE_FIELDS, _INT_FIELDS, FIELD_HELP, add_field_flags, overrides_from_args
 
 #: Parameter flags of ``simulate`` that an ensemble takes too (``--seed`` is the root seed).
@@ -24,9 +25,8 @@ DESCRIPTION = (
 )
 
 
-def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
-    """Declare ``forcetopo ensemble`` and its options."""
-    p = subparsers.add_parser("ensemble", parents=list(parents), help=HELP, description=DESCRIPTION)
+def _declare(p) -> None:
+    """The options of ``forcetopo ensemble``."""
     p.add_argument("--out", "-o", metavar="DIR", required=True,
                    help="ensemble directory (created; one run file per realization)")
     p.add_argument("--preset", metavar="NAME",
@@ -64,7 +64,9 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     add_field_flags(p.add_argument_group("parameters of every realization (see docs/simulate.md)"),
                     ENSEMBLE_FIELDS)
-    return p
+
+
+add_parser = command("ensemble", _declare, help=HELP, description=DESCRIPTION)
 
 
 def parse_sweep(text: str) -> tuple[str, list]:

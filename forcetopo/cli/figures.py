@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 from .. import defaults
+from ._parser import command
 
 
 #: ``forcetopo figures --help``: the one-line summary and the description.
@@ -18,9 +18,8 @@ DESCRIPTION = (
 )
 
 
-def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
-    """Declare ``forcetopo figures`` and its options."""
-    p = subparsers.add_parser("figures", parents=list(parents), help=HELP, description=DESCRIPTION)
+def _declare(p) -> None:
+    """The options of ``forcetopo figures``."""
     p.add_argument("inputs", nargs="+", metavar="DIR",
                    help="ensemble, sweep or reproduction directories")
     p.add_argument("--out", "-o", metavar="DIR", required=True,
@@ -34,7 +33,9 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                    help=f"system of Figs. 1-3 and pd_diagrams, pd_complexes (default "
                         f"{defaults.FIGURE_SYSTEM}, the paper's; e.g. "
                         "poly-static, mono-static, mono-kinetic)")
-    return p
+
+
+add_parser = command("figures", _declare, help=HELP, description=DESCRIPTION)
 
 
 def run(args) -> int:

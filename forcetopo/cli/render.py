@@ -7,28 +7,30 @@ import argparse
 import sys
 
 from .. import defaults
+from ._parser import command
 from ._photo_flags import add_index_base_flag
 
 
-def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
-    """Declare ``forcetopo render`` and its options."""
-    p = subparsers.add_parser(
-        "render",
-        parents=list(parents),
-        help="synthetic photoelastic photos (PNG) from a run file or disks + contacts CSVs",
-        description=(
-            "Render what a polariscope would show: each disk's stress from its contact forces "
-            "(sum of Flamant solutions), the intensity sin^2(pi (s1 - s2) / fsigma) (dark "
-            "field) or cos^2 (light field), then blur, noise and gamma. INPUT is a forcetopo "
-            "run file (FILE.h5: every snapshot; FILE.h5:K: snapshot K), which also writes the "
-            "truth NAME.disks.csv and NAME.contacts.csv, or a disks CSV x,y,r [pixels] with "
-            "--contacts i,j,fn,ft[,angle] [N, rad]. Writes OUT/NAME.png and OUT/NAME.json "
-            "(parameters); rerunning skips photos already made with the same parameters."
-        ),
-        epilog="Examples: forcetopo render run.h5:-1 --px-per-diameter 60 --noise 0.02 "
-               "--seed 1 --out photos/ ; forcetopo render disks.csv --contacts contacts.csv "
-               "--m-per-px 4.375e-5 --fsigma 140 --out photos/",
-    )
+#: ``forcetopo render --help``: the one-line summary, the description and the example.
+HELP = "synthetic photoelastic photos (PNG) from a run file or disks + contacts CSVs"
+DESCRIPTION = (
+    "Render what a polariscope would show: each disk's stress from its contact forces "
+    "(sum of Flamant solutions), the intensity sin^2(pi (s1 - s2) / fsigma) (dark "
+    "field) or cos^2 (light field), then blur, noise and gamma. INPUT is a forcetopo "
+    "run file (FILE.h5: every snapshot; FILE.h5:K: snapshot K), which also writes the "
+    "truth NAME.disks.csv and NAME.contacts.csv, or a disks CSV x,y,r [pixels] with "
+    "--contacts i,j,fn,ft[,angle] [N, rad]. Writes OUT/NAME.png and OUT/NAME.json "
+    "(parameters); rerunning skips photos already made with the same parameters."
+)
+EPILOG = (
+    "Examples: forcetopo render run.h5:-1 --px-per-diameter 60 --noise 0.02 "
+    "--seed 1 --out photos/ ; forcetopo render disks.csv --contacts contacts.csv "
+    "--m-per-px 4.375e-5 --fsigma 140 --out photos/"
+)
+
+
+def _declare(p) -> None:
+    """The options of ``forcetopo render``."""
     p.add_argument("inputs", nargs="+", metavar="INPUT",
                    help="run file (FILE.h5 or FILE.h5:K) or disks CSV x,y,r [pixels]")
     p.add_argument("--out", "-o", metavar="DIR", required=True, help="output directory")
@@ -97,7 +99,10 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
     g.add_argument("--bits", type=int, choices=defaults.PNG_BITS, default=defaults.RENDER_BITS,
                    help="PNG bit depth (default %(default)s)")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
-    return p
+
+
+add_parser = command("render", _declare, help=HELP, description=DESCRIPTION,
+                     epilog=EPILOG)
 
 
 def _fsigma(text: str):

@@ -8,6 +8,7 @@ import shlex
 import sys
 
 from .. import defaults
+from ._parser import command
 
 
 #: ``forcetopo reproduce --help``: the one-line summary and the description.
@@ -23,13 +24,11 @@ DESCRIPTION = (
 )
 
 
-def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
-    """Declare ``forcetopo reproduce`` and its options."""
+def _declare(p) -> None:
+    """The options of ``forcetopo reproduce``."""
     from ..reproduce.convergence import CONVERGENCE_BUDGETS
     from ..reproduce.plan import BUDGETS
 
-    p = subparsers.add_parser("reproduce", parents=list(parents), help=HELP,
-                              description=DESCRIPTION)
     names = [*BUDGETS, *CONVERGENCE_BUDGETS]
     p.add_argument("--budget", choices=names, metavar="{" + ",".join(names) + "}",
                    help="size of the run: quick (minutes), machine (a 2-core "
@@ -55,7 +54,9 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                    help=f"bootstrap resamples of rho_c per ensemble (default {defaults.RESAMPLES})")
     p.add_argument("--no-figures", action="store_true", help="do not draw the figures")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
-    return p
+
+
+add_parser = command("reproduce", _declare, help=HELP, description=DESCRIPTION)
 
 
 def _say(message: str) -> None:

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from .. import defaults
+from ._parser import command
 
 
 def _default(name: str) -> str:
@@ -61,9 +62,8 @@ DESCRIPTION = (
 )
 
 
-def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
-    """Declare ``forcetopo simulate`` and its options."""
-    p = subparsers.add_parser("simulate", parents=list(parents), help=HELP, description=DESCRIPTION)
+def _declare(p) -> None:
+    """The options of ``forcetopo simulate``."""
     p.add_argument("--out", "-o", metavar="FILE.h5", help="output file (required unless --resume)")
     p.add_argument("--preset", metavar="NAME",
                    help="poly-kinetic, poly-static, mono-static or mono-kinetic")
@@ -92,7 +92,9 @@ def add_parser(subparsers, parents=()) -> argparse.ArgumentParser:
                    "disks on, and only faster with a free core per thread, see "
                    f"docs/simulate.md; default {defaults.THREADS})")
     add_field_flags(p.add_argument_group("parameters (see docs/simulate.md)"), FIELD_HELP)
-    return p
+
+
+add_parser = command("simulate", _declare, help=HELP, description=DESCRIPTION)
 
 
 def add_field_flags(group, fields: dict[str, str]) -> None:

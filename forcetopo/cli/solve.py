@@ -21,9 +21,12 @@ import sys
 import warnings
 
 from .. import defaults
-from ..defaults import CHANNELS, FIELDS
+from ..defaults import FIELDS
 from ._photo_flags import (
     add_centers_flags,
+    add_channel_flag,
+    add_max_pixels_flag,
+    add_out_dir_flag,
     check_out_dir,
     out_write_error,
     parse_radius_range,
@@ -96,8 +99,7 @@ def add_parser(subparsers, parents=()):
                         "sigma_2; forces scale with it)")
     p.add_argument("--m-per-px", type=float, required=True, metavar="S",
                    help="image scale [m per pixel]")
-    p.add_argument("--channel", choices=CHANNELS, default=defaults.CHANNEL,
-                   help="photo channel carrying the photoelastic signal (default: %(default)s)")
+    add_channel_flag(p)
     p.add_argument("--field", choices=FIELDS, default=defaults.FIELD,
                    help="dark field (sin^2), light field (cos^2) or auto: light if the "
                         "background around the disks is brighter (default: %(default)s)")
@@ -142,10 +144,8 @@ def add_parser(subparsers, parents=()):
                    metavar="N",
                    help="sample larger disks on a coarser grid to about N pixels "
                         "(default: %(default)s)")
-    p.add_argument("--max-pixels", type=float, default=defaults.MAX_PIXELS, metavar="N",
-                   help="refuse photos larger than this many pixels (default: %(default).0f)")
-    p.add_argument("--out", default=defaults.SOLVE_OUT, metavar="DIR",
-                   help="output directory (created if needed; default: %(default)s)")
+    add_max_pixels_flag(p, "refuse photos larger than this many pixels (default: %(default).0f)")
+    add_out_dir_flag(p, defaults.SOLVE_OUT)
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar or summary")
     return p
 

@@ -8,15 +8,13 @@ import sys
 import textwrap
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from forcetopo.ensemble.lock import DirectoryLock
-from forcetopo.io import Checkpoint, create_run_file, update_run_file
+
+from run_cases import sample_run_file
 
 DATA = Path(__file__).with_name("data")
-sys.path.insert(0, str(DATA))
-from make_run_v1_0 import sample_snapshot  # noqa: E402
 
 #: Run ``forcetopo.cli.main`` with a file-size limit [bytes] on this process and its children.
 _LIMITED = textwrap.dedent("""
@@ -64,14 +62,6 @@ def compiled(tmp_path_factory):
     simulate(config, tmp_path_factory.mktemp("warm") / "warm.h5", progress=False)
 
 
-def _run_file(path):
-    create_run_file(path, config={"n": 3, "dt": 0.02}, attrs={"status": "complete"},
-                    checkpoint=Checkpoint({"step": 1, "snapshot_count": 0}, {"x": np.ones(3)}))
-    for k in range(2):
-        update_run_file(path, snapshot=sample_snapshot(k))
-    return path
-
-
 def test_simulate_on_a_full_disk_is_one_line_and_the_file_resumes(tmp_path, compiled):
     out = tmp_path / "run.h5"
     full = _limited(120_000, "simulate", "--preset", "poly-kinetic", *TINY_RUN, "--out", out)
@@ -106,7 +96,7 @@ def test_ensemble_that_cannot_write_its_manifest_is_one_line(tmp_path):
 
 
 def test_analyze_on_a_full_disk_is_one_line(tmp_path):
-    run = _run_file(tmp_path / "run.h5")
+    run = sample_run_file(tmp_path / "run.h5")
     out = tmp_path / "results"
     full = _limited(200, "analyze", run, "--out", out)
     line = _one_error_line(full)
@@ -118,7 +108,7 @@ def test_analyze_on_a_full_disk_is_one_line(tmp_path):
 def test_a_flipped_byte_in_an_input_run_file_is_refused(tmp_path):
     import h5py
 
-    run = _run_file(tmp_path / "run.h5")
+    run = sample_run_file(tmp_path / "run.h5")
     with h5py.File(run, "r") as f:
         offset = f["snapshots/00001/positions"].id.get_chunk_info(0).byte_offset
     with open(run, "r+b") as fh:
@@ -137,7 +127,7 @@ def test_a_flipped_byte_in_an_input_run_file_is_refused(tmp_path):
 
 @pytest.mark.parametrize("command", ["analyze", "render"])
 def test_a_second_writer_on_the_same_output_directory_is_refused(tmp_path, command):
-    run = _run_file(tmp_path / "run.h5")
+    run = sample_run_file(tmp_path / "run.h5")
     out = tmp_path / "out"
     args = [run, "--out", out] if command == "analyze" else [f"{run}:1", "--out", out]
     with DirectoryLock(out, what="output directory"):  # another command writing there

@@ -16,15 +16,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from forcetopo.ensemble.lock import DirectoryLock
-from forcetopo.io import Checkpoint, create_run_file, update_run_file
+
+from run_cases import sample_run_file
 
 DATA = Path(__file__).with_name("data")
-sys.path.insert(0, str(DATA))
-from make_run_v1_0 import sample_snapshot  # noqa: E402
 
 #: Photo written by ``render`` of snapshot 1 of the three-disk run, and its scale [m/px].
 PHOTO, M_PER_PX = "run-s0001.png", 0.01 / 30
@@ -80,19 +78,11 @@ def _temporaries(directory):
     return [p.name for p in Path(directory).rglob("*") if ".tmp-" in p.name]
 
 
-def _run_file(path):
-    create_run_file(path, config={"n": 3, "dt": 0.02}, attrs={"status": "complete"},
-                    checkpoint=Checkpoint({"step": 1, "snapshot_count": 0}, {"x": np.ones(3)}))
-    for k in range(2):
-        update_run_file(path, snapshot=sample_snapshot(k))
-    return path
-
-
 @pytest.fixture(scope="module")
 def inputs(tmp_path_factory):
     """A three-disk run file and the photo ``render`` makes of its snapshot 1."""
     tmp = tmp_path_factory.mktemp("write-errors")
-    run = _run_file(tmp / "run.h5")
+    run = sample_run_file(tmp / "run.h5")
     proc = _forcetopo("render", f"{run}:1", "--px-per-diameter", "30", "--out", tmp / "photo")
     assert proc.returncode == 0, proc.stderr
     return {"run": run, "photo": tmp / "photo" / PHOTO,

@@ -160,15 +160,20 @@ def test_fig2_isoline_labels_are_the_levels_and_round(fig2):
     np.testing.assert_allclose(np.diff(levels), step, rtol=1e-9)
 
 
+def _labelled_panels(fig, **labels):
+    """The panels a-d of ``fig`` (Figs. 2 and 3), a and b (F̄, ρ) maps, c and d labelled
+    (x, y) as ``labels`` says."""
+    panels = _panels(fig)
+    assert sorted(panels) == list("abcd")
+    expected = {"a": (_style.FBAR, _style.RHO), "b": (_style.FBAR, _style.RHO), **labels}
+    for letter, xy in expected.items():
+        assert (panels[letter].get_xlabel(), panels[letter].get_ylabel()) == xy, letter
+    return panels
+
+
 def test_fig2_labels_and_data(fig2, sources):
     s = sources.system("poly-kinetic").summary
-    panels = _panels(fig2)
-    assert sorted(panels) == list("abcd")
-    for letter in "ab":
-        assert (panels[letter].get_xlabel(), panels[letter].get_ylabel()) == \
-            (_style.FBAR, _style.RHO)
-    assert (panels["c"].get_xlabel(), panels["c"].get_ylabel()) == (_style.RHO, _style.B0_N)
-    assert (panels["d"].get_xlabel(), panels["d"].get_ylabel()) == (_style.FBAR, _style.B0_N)
+    panels = _labelled_panels(fig2, c=(_style.RHO, _style.B0_N), d=(_style.FBAR, _style.B0_N))
     assert any(ax.get_ylabel() == _style.B0_N and ax not in panels.values()
                for ax in fig2.axes)                                      # colour bar of a)
     twin = next(ax for ax in fig2.axes if ax.get_ylabel() == _style.Z)
@@ -184,13 +189,7 @@ def test_fig2_labels_and_data(fig2, sources):
 
 def test_fig3_labels_and_data(fig3, sources):
     s = sources.system("poly-kinetic").summary
-    panels = _panels(fig3)
-    assert sorted(panels) == list("abcd")
-    for letter in "ab":
-        assert (panels[letter].get_xlabel(), panels[letter].get_ylabel()) == \
-            (_style.FBAR, _style.RHO)
-    assert (panels["c"].get_xlabel(), panels["c"].get_ylabel()) == (_style.RHO, _style.NP)
-    assert (panels["d"].get_xlabel(), panels["d"].get_ylabel()) == (_style.RHO, _style.B0_NP)
+    panels = _labelled_panels(fig3, c=(_style.RHO, _style.NP), d=(_style.RHO, _style.B0_NP))
     labels = {ax.get_ylabel() for ax in fig3.axes}
     assert {_style.PDF, _style.CLUSTER} <= labels
     perc = _line(panels["b"], "percolation threshold")

@@ -12,7 +12,6 @@ from forcetopo.homology import (
     snapshot_interaction_complex,
     total_persistence,
 )
-from forcetopo.io import read_run
 from forcetopo.measures import (
     DEFAULT_THRESHOLDS,
     PERSISTENCE_KEYS,
@@ -22,15 +21,14 @@ from forcetopo.measures import (
     snapshot_measures,
 )
 from forcetopo.raster import snapshot_image
-from forcetopo.simulate import build_config, simulate
+
+from run_cases import compressed_run
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    path = tmp_path_factory.mktemp("persistence") / "run.h5"
-    cfg = build_config(preset="poly-kinetic", overrides={"n": 120, "vc": 2e-3, "seed": 4})
-    simulate(cfg, path, progress=False)
-    return read_run(path)
+    return compressed_run(tmp_path_factory.mktemp("persistence") / "run.h5", "poly-kinetic",
+                          n=120, vc=2e-3, seed=4)
 
 
 def _alive(diagram, t):

@@ -3,17 +3,15 @@
 import numpy as np
 import pytest
 
-from forcetopo.io import read_run
 from forcetopo.measures import MEASURE_KEYS, friction_of, snapshot_measures
-from forcetopo.simulate import build_config, simulate
+
+from run_cases import compressed_run
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    path = tmp_path_factory.mktemp("measures") / "run.h5"
-    cfg = build_config(preset="poly-static", overrides={"n": 150, "vc": 2e-3, "seed": 3})
-    simulate(cfg, path, progress=False)
-    return read_run(path)
+    return compressed_run(tmp_path_factory.mktemp("measures") / "run.h5", "poly-static",
+                          n=150, vc=2e-3, seed=3)
 
 
 def test_invariants_along_a_compression(run):

@@ -24,7 +24,7 @@ from typing import Any, Callable, TextIO
 __all__ = ["Counter", "ItemProgress", "ProgressBar", "end_open_lines", "format_duration"]
 
 #: Bars whose line is drawn and not yet ended (insertion-ordered; a bar leaves when closed).
-_open_lines: dict[int, "ProgressBar | ItemProgress"] = {}
+_open_lines: dict[int, "_InPlaceLine"] = {}
 
 
 def end_open_lines() -> None:
@@ -55,7 +55,26 @@ def _bar(frac: float, width: int, empty: str) -> str:
     return "#" * filled + empty * (width - filled)
 
 
-class ProgressBar:
+class _InPlaceLine:
+    """What the bars share: a line drawn in place on ``self.stream``, open (no newline yet)
+    from :meth:`_opened` until :meth:`close`."""
+
+    _open = False
+
+    def _opened(self) -> None:
+        self._open = True
+        _open_lines[id(self)] = self
+
+    def close(self) -> None:
+        """End the bar's line (if one is open)."""
+        _open_lines.pop(id(self), None)
+        if self._open:
+            self._open = False
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+class ProgressBar(_InPlaceLine):
     """Progress of a run of ``total`` steps: fraction done, named fields, steps/s and ETA.
 
     Parameters
@@ -99,7 +118,6 @@ class ProgressBar:
         self._clock = clock
         self._t0 = clock()
         self._last_draw = -float("inf")
-        self._drawn = False
 
     def due(self) -> bool:
         """Whether :meth:`update` would redraw now (lets callers skip computing fields)."""
@@ -129,19 +147,10 @@ class ProgressBar:
         self._last_draw = self._clock()
         self.stream.write("\r" + self.line(step, fields) + "\x1b[K")
         self.stream.flush()
-        self._drawn = True
-        _open_lines[id(self)] = self
-
-    def close(self) -> None:
-        """End the bar's line (if anything was drawn)."""
-        _open_lines.pop(id(self), None)
-        if self._drawn:
-            self._drawn = False
-            self.stream.write("\n")
-            self.stream.flush()
+        self._opened()
 
 
-class ItemProgress:
+class ItemProgress(_InPlaceLine):
     """Progress over ``total`` items (e.g. the files of ``forcetopo analyze``).
 
     Parameters
@@ -166,7 +175,6 @@ class ItemProgress:
         self.tty = bool(isatty and isatty())
         self.width = width
         self.done = 0
-        self._open = False
 
     def step(self, item: str) -> None:
         """One more item done; ``item`` is shown after the count."""
@@ -175,8 +183,7 @@ class ItemProgress:
         text = f"{self.name} [{bar}] {self.done}/{self.total} {item}".lstrip()
         if self.tty:
             self.stream.write("\r\x1b[K" + text)
-            self._open = True
-            _open_lines[id(self)] = self
+            self._opened()
         else:
             self.stream.write(text + "\n")
         self.stream.flush()
@@ -186,15 +193,6 @@ class ItemProgress:
         self.close()
         self.stream.write(text + "\n")
         self.stream.flush()
-
-    def close(self) -> None:
-        """End the bar's line (if one is open)."""
-        _open_lines.pop(id(self), None)
-        if self._open:
-            self._open = False
-            self.stream.write("\n")
-            self.stream.flush()
-
 
 class Counter(ProgressBar):
     """Progress of work whose total is not known: a count, its unit and its rate.

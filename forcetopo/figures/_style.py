@@ -18,7 +18,7 @@ if TYPE_CHECKING:
 __all__ = ["RHO", "FBAR", "B0_N", "B1_N", "B0_NP", "NP", "Z", "CLUSTER", "PDF", "R_DAVE",
            "X_DAVE", "Y_DAVE", "FBAR_CMAP", "RHO_CMAP", "SYSTEM_COLORS", "FORMATS", "DPI",
            "new_figure", "save_figure", "panel_label", "rho_colors", "std_note", "require_keys",
-           "nearest_index", "plot_band", "contour_levels"]
+           "nearest_index", "plot_band", "contour_levels", "map_panel"]
 
 #: Axis labels (units: lengths in d_ave, forces as F̄ = F/<F>, ρ and counts dimensionless).
 RHO = r"$\rho$"
@@ -82,6 +82,14 @@ def panel_label(ax, letter: str, title: str | None = None) -> None:
     """Write ``a)`` (and an optional title) in the top-left corner of ``ax``, as the paper."""
     text = f"{letter})" + (f" {title}" if title else "")
     ax.set_title(text, loc="left", fontsize="medium")
+
+
+def map_panel(ax, letter: str, title: str | None = None) -> None:
+    """Label ``ax`` as a map over (F̄, ρ): F̄ on x, ρ on y, and ``a)`` with its title
+    (:func:`panel_label`)."""
+    ax.set_xlabel(FBAR)
+    ax.set_ylabel(RHO)
+    panel_label(ax, letter, title)
 
 
 def rho_colors(values: Sequence[float], cmap: str = RHO_CMAP) -> list:

@@ -27,11 +27,6 @@ FIG2_FBARS = (0.0, 0.5, 1.0, 1.4, 2.0)
 FIG2_RHOS = (0.65, 0.75, 0.80, 0.85, 0.90)
 
 
-def _map_axes(ax) -> None:
-    ax.set_xlabel(_style.FBAR)
-    ax.set_ylabel(_style.RHO)
-
-
 def figure_2(sources: FigureSources, *, preset: str = defaults.FIGURE_SYSTEM,
              fbars: Sequence[float] = FIG2_FBARS, rhos: Sequence[float] = FIG2_RHOS,
              fbar_max: float | None = 3.0) -> Figure:
@@ -79,14 +74,12 @@ def figure_2(sources: FigureSources, *, preset: str = defaults.FIGURE_SYSTEM,
     levels = _style.contour_levels(vmax)
     filled = ax_a.contourf(thr[keep], rho, surface, levels=levels, cmap="viridis")
     fig.colorbar(filled, ax=ax_a, label=_style.B0_N)
-    _map_axes(ax_a)
-    _style.panel_label(ax_a, "a", "contour plot")
+    _style.map_panel(ax_a, "a", "contour plot")
 
     iso = ax_b.contour(thr[keep], rho, surface, levels=levels[2::2], cmap="viridis",
                        linewidths=1.0)
     ax_b.clabel(iso, iso.levels[::2], fontsize="x-small", fmt="%g")
-    _map_axes(ax_b)
-    _style.panel_label(ax_b, "b", r"isolines of $B_0/N$")
+    _style.map_panel(ax_b, "b", r"isolines of $B_0/N$")
 
     colors = _style.rho_colors(list(fbars), "plasma")
     for f, color in zip(fbars, colors):

@@ -76,9 +76,7 @@ def figure_3(sources: FigureSources, *, preset: str = defaults.FIGURE_SYSTEM,
     mesh = ax_a.pcolormesh(centres[bins], rho, pdf, shading="nearest", cmap="viridis",
                            vmin=0.0, vmax=top if top > 0 else 1.0)
     fig.colorbar(mesh, ax=ax_a, label=_style.PDF, extend="max")
-    ax_a.set_xlabel(_style.FBAR)
-    ax_a.set_ylabel(_style.RHO)
-    _style.panel_label(ax_a, "a", r"$P(\bar F, \rho)$")
+    _style.map_panel(ax_a, "a", r"$P(\bar F, \rho)$")
 
     keep = thr <= limit
     size = np.asarray(s.mean["mean_cluster_size"], dtype=float)[:, keep]
@@ -103,9 +101,7 @@ def figure_3(sources: FigureSources, *, preset: str = defaults.FIGURE_SYSTEM,
               label="percolation threshold")
     ax_b.set_xlim(thr[keep][0], thr[keep][-1])
     ax_b.legend(fontsize="x-small", loc="lower right")
-    ax_b.set_xlabel(_style.FBAR)
-    ax_b.set_ylabel(_style.RHO)
-    _style.panel_label(ax_b, "b", "mean cluster size")
+    _style.map_panel(ax_b, "b", "mean cluster size")
 
     colors = _style.rho_colors(list(fbars), "plasma")
     markers = "os^vD<>px*"

@@ -88,9 +88,7 @@ def figure_4(sources: FigureSources, *, fbar_max: float | None = 3.0) -> Figure:
         filled = ax.contourf(thr, rho, surface, levels=levels, cmap="viridis")
         # the same levels in every panel: one colour scale, repeated for readability
         fig.colorbar(filled, ax=ax, label=_style.B0_N)
-        ax.set_xlabel(_style.FBAR)
-        ax.set_ylabel(_style.RHO)
-        _style.panel_label(ax, letter, entry.description)
+        _style.map_panel(ax, letter, entry.description)
 
     ax_d = axes[1, 1]
     for entry in ([extra] if extra is not None else []) + entries:

@@ -139,14 +139,19 @@ def plot(table: list[dict], path: Path) -> None:
         ax.set_xlabel(r"$\rho$")
     axes[0, 0].set_ylabel(r"share of $\Sigma F$ on two-wall disks [%]")
     axes[0, -1].legend(fontsize=8)
-    n = sorted({r["n"] for r in table})
-    vc = sorted({r["vc"] for r in table})
-    seeds = sorted({r["seed"] for r in table})
-    fig.suptitle(f"N = {', '.join(map(str, n))}, vc = {', '.join(f'{v:g}' for v in vc)}, "
-                 f"seeds {', '.join(map(str, seeds))} (median, band: min-max)", fontsize=9)
+    fig.suptitle(_runs_title(table, "median, band: min-max"), fontsize=9)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
+
+
+def _runs_title(rows: list[dict], what: str) -> str:
+    """``N = ..., vc = ..., seeds ... (what)``: the runs behind a figure's rows."""
+    n = sorted({r["n"] for r in rows})
+    vc = sorted({r["vc"] for r in rows})
+    seeds = sorted({r["seed"] for r in rows})
+    return (f"N = {', '.join(map(str, n))}, vc = {', '.join(f'{v:g}' for v in vc)}, "
+            f"seeds {', '.join(map(str, seeds))} ({what})")
 
 
 def plot_measures(table: list[dict], path: Path) -> None:
@@ -191,11 +196,7 @@ def plot_measures(table: list[dict], path: Path) -> None:
             ax.set_xlabel(r"$\rho$")
         row[0].legend(fontsize=7)
         row[1].legend(fontsize=6)
-    n = sorted({r["n"] for r in sel})
-    vc = sorted({r["vc"] for r in sel})
-    seeds = sorted({r["seed"] for r in sel})
-    fig.suptitle(f"N = {', '.join(map(str, n))}, vc = {', '.join(f'{v:g}' for v in vc)}, "
-                 f"seeds {', '.join(map(str, seeds))} (mean over seeds)", fontsize=9)
+    fig.suptitle(_runs_title(sel, "mean over seeds"), fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
 

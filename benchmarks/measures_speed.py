@@ -35,16 +35,13 @@ from forcetopo.measures import (
 )
 from forcetopo.raster import snapshot_image
 
+from _common import call_times
+
 PAPER_VC = 2.5e-5
 
 
 def _best(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
+    return min(call_times(fn, repeat)[0])
 
 
 def main(argv=None):

@@ -54,6 +54,8 @@ from forcetopo.io import Snapshot, read_run
 from forcetopo.measures import snapshot_diagrams
 from forcetopo.raster import snapshot_image
 
+from _common import call_times
+
 
 def compression(args):
     if args.run:
@@ -102,12 +104,7 @@ def tiled(snap: Snapshot, tiles: int) -> Snapshot:
 
 
 def median_time(fn, repeats):
-    times = []
-    out = None
-    for _ in range(repeats):
-        t = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t)
+    times, out = call_times(fn, repeats)
     return statistics.median(times), min(times), out
 
 

@@ -42,6 +42,8 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))  # the forcetopo of this checkout
 
+from _common import png_figure  # noqa: E402
+
 #: Real photos (docs/photoelastic.md, "Validation against solved forces"): forcetopo's
 #: default G^2 against PeGS's solved F_dlm, and the mean fringe order of PeGS's fitted
 #: forces (8 <F> / (pi 2 rm fsigma) from the solved .mat files).
@@ -89,38 +91,28 @@ def rise_exponent(cal, max_order=0.3):
 
 
 def plot(path: Path, cal, curves, real):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from forcetopo.figures._style import save_figure
-
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
-    ok = (cal.force > 1e-3) & (cal.g2 > 0)
-    order = cal.mean_order[cal.photo[ok]]
-    sc = ax[0].scatter(cal.force[ok], cal.g2[ok], c=order, cmap="viridis", s=4, alpha=0.6)
-    keep = cal.curve_force > 1e-3
-    ax[0].plot(cal.curve_force[keep], cal.curve_g2[keep], "r-", lw=1.5,
-               label="isotonic fit G²(F)")
-    ax[0].set(xscale="log", yscale="log", xlabel="true force Σ fn on the disk [N]",
-              ylabel="per-disk G² (analyze) [intensity²/px²]",
-              title="step09 optics: G² against true force (F > 1 mN)")
-    ax[0].legend(loc="lower right")
-    fig.colorbar(sc, ax=ax[0], label="mean fringe order of its photo")
-    for name, c in curves.items():
-        ax[1].plot(c.mean_order, c.spearman_by_photo, "o-", ms=3, label=name)
-    for name, r in real.items():
-        ax[1].plot(r["mean_order"], r["spearman"], "k*", ms=10)
-        ax[1].annotate(name, (r["mean_order"], r["spearman"]), textcoords="offset points",
-                       xytext=(6, -10), fontsize=8)
-    ax[1].axhline(0, color="k", lw=0.5)
-    ax[1].set(xlabel="mean fringe order of the photo (load)", ylabel="Spearman(G², F)",
-              title="per photo; ★ real Gsq photos against PeGS's forces", ylim=(-0.6, 1.0))
-    ax[1].legend(fontsize=8, loc="lower left")
-    fig.tight_layout()
-    save_figure(fig, path.parent, path.stem, ("png",), dpi=72)  # atomically
-    plt.close(fig)
+    with png_figure(path, 1, 2, figsize=(11, 4.2)) as (fig, ax):
+        ok = (cal.force > 1e-3) & (cal.g2 > 0)
+        order = cal.mean_order[cal.photo[ok]]
+        sc = ax[0].scatter(cal.force[ok], cal.g2[ok], c=order, cmap="viridis", s=4, alpha=0.6)
+        keep = cal.curve_force > 1e-3
+        ax[0].plot(cal.curve_force[keep], cal.curve_g2[keep], "r-", lw=1.5,
+                   label="isotonic fit G²(F)")
+        ax[0].set(xscale="log", yscale="log", xlabel="true force Σ fn on the disk [N]",
+                  ylabel="per-disk G² (analyze) [intensity²/px²]",
+                  title="step09 optics: G² against true force (F > 1 mN)")
+        ax[0].legend(loc="lower right")
+        fig.colorbar(sc, ax=ax[0], label="mean fringe order of its photo")
+        for name, c in curves.items():
+            ax[1].plot(c.mean_order, c.spearman_by_photo, "o-", ms=3, label=name)
+        for name, r in real.items():
+            ax[1].plot(r["mean_order"], r["spearman"], "k*", ms=10)
+            ax[1].annotate(name, (r["mean_order"], r["spearman"]), textcoords="offset points",
+                           xytext=(6, -10), fontsize=8)
+        ax[1].axhline(0, color="k", lw=0.5)
+        ax[1].set(xlabel="mean fringe order of the photo (load)", ylabel="Spearman(G², F)",
+                  title="per photo; ★ real Gsq photos against PeGS's forces", ylim=(-0.6, 1.0))
+        ax[1].legend(fontsize=8, loc="lower left")
 
 
 def main(argv=None):

@@ -28,7 +28,6 @@ import math
 import os
 import platform
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +37,8 @@ sys.path.insert(0, str(HERE.parent))  # the forcetopo of this checkout
 
 from forcetopo.photo import ContactForces, Optics, Scene, disk_loads, disk_stress  # noqa: E402
 from forcetopo.photo import render_photo  # noqa: E402
+
+from _common import call_times  # noqa: E402
 
 
 def lattice_scene(n_disks: int, px: float, seed: int = 0) -> Scene:
@@ -100,12 +101,7 @@ def numpy_render(scene: Scene, fsigma: float, m_per_px: float) -> np.ndarray:
 
 
 def median_time(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return float(np.median(times))
+    return float(np.median(call_times(fn, repeat)[0]))
 
 
 def figure(path: str) -> None:

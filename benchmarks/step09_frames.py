@@ -274,31 +274,23 @@ def photo_g2(frame):
 
 
 def plot(path, f1, f4, photo_change, r2min, diff, g2_change, force_change):
-    import matplotlib
+    from _common import png_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from forcetopo.figures._style import save_figure
-
-    fig, ax = plt.subplots(1, 3, figsize=(12, 3.6))
-    sc = ax[0].scatter(f1, f4, c=photo_change, cmap="magma_r", vmin=0, vmax=0.6, s=22)
-    top = 1.05 * max(f1.max(), f4.max())
-    ax[0].plot([0, top], [0, top], "k:", lw=1)
-    ax[0].set(xlabel="|F| frame 0001 [N]", ylabel="|F| frame 0004 [N]",
-              title="contacts of unchanged disks")
-    fig.colorbar(sc, ax=ax[0], label="larger |Δ log G²| of its disks")
-    ax[1].scatter(g2_change, force_change, s=18)
-    ax[1].axhline(0, color="k", ls=":", lw=1)
-    ax[1].axvline(0, color="k", ls=":", lw=1)
-    ax[1].set(xlabel="log(G² 0004 / G² 0001): the photo", ylabel="log(ΣF 0004 / ΣF 0001): solved",
-              title="per unchanged disk")
-    ax[2].scatter(r2min, diff, s=18)
-    ax[2].set(xlabel="min R² of the contact's disks (both frames)",
-              ylabel="|ΔF| / mean F", title="disagreement against fit quality")
-    fig.tight_layout()
-    save_figure(fig, path.parent, path.stem, ("png",), dpi=72)  # atomically
-    plt.close(fig)
+    with png_figure(path, 1, 3, figsize=(12, 3.6)) as (fig, ax):
+        sc = ax[0].scatter(f1, f4, c=photo_change, cmap="magma_r", vmin=0, vmax=0.6, s=22)
+        top = 1.05 * max(f1.max(), f4.max())
+        ax[0].plot([0, top], [0, top], "k:", lw=1)
+        ax[0].set(xlabel="|F| frame 0001 [N]", ylabel="|F| frame 0004 [N]",
+                  title="contacts of unchanged disks")
+        fig.colorbar(sc, ax=ax[0], label="larger |Δ log G²| of its disks")
+        ax[1].scatter(g2_change, force_change, s=18)
+        ax[1].axhline(0, color="k", ls=":", lw=1)
+        ax[1].axvline(0, color="k", ls=":", lw=1)
+        ax[1].set(xlabel="log(G² 0004 / G² 0001): the photo",
+                  ylabel="log(ΣF 0004 / ΣF 0001): solved", title="per unchanged disk")
+        ax[2].scatter(r2min, diff, s=18)
+        ax[2].set(xlabel="min R² of the contact's disks (both frames)",
+                  ylabel="|ΔF| / mean F", title="disagreement against fit quality")
 
 
 def main(argv=None):

@@ -21,7 +21,7 @@ def example(name):
 
 def test_every_example_is_tested():
     tested = {"simulate_analyze", "photo_forces_compare", "lammps_import"}
-    assert {p.stem for p in GALLERY.glob("*.py")} == tested
+    assert {p.stem for p in GALLERY.glob("*.py") if not p.stem.startswith("_")} == tested
 
 
 def _check_simulation(rows, out):

@@ -16,7 +16,6 @@ winding loops (``docs/import.md``, ``docs/homology.md``). Writes ``OUT/atoms.dum
 
 from __future__ import annotations
 
-import argparse
 import csv
 from pathlib import Path
 
@@ -87,8 +86,6 @@ def main(out: str | Path, *, quick: bool = False) -> list[dict]:
 
 
 if __name__ == "__main__":
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("out", help="output directory")
-    p.add_argument("--quick", action="store_true", help="100 disks instead of 400")
-    args = p.parse_args()
-    main(args.out, quick=args.quick)
+    from _command_line import run_from_command_line
+
+    run_from_command_line(main, __doc__, "100 disks instead of 400")

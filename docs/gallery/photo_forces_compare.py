@@ -18,7 +18,6 @@ version also ``OUT/solved/`` (``forcetopo solve``'s files).
 
 from __future__ import annotations
 
-import argparse
 import csv
 from pathlib import Path
 
@@ -80,8 +79,6 @@ def main(out: str | Path, *, quick: bool = False, ensemble: str | Path = ENSEMBL
 
 
 if __name__ == "__main__":
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("out", help="output directory")
-    p.add_argument("--quick", action="store_true", help="the G² proxy only, no solve")
-    args = p.parse_args()
-    main(args.out, quick=args.quick)
+    from _command_line import run_from_command_line
+
+    run_from_command_line(main, __doc__, "the G² proxy only, no solve")

@@ -12,7 +12,6 @@ threshold F̄ = F/<F> (``forcetopo.homology``) and the coordination number Z
 
 from __future__ import annotations
 
-import argparse
 import csv
 from pathlib import Path
 
@@ -71,8 +70,6 @@ def main(out: str | Path, *, quick: bool = False) -> list[dict]:
 
 
 if __name__ == "__main__":
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("out", help="output directory")
-    p.add_argument("--quick", action="store_true", help="a tiny system, a few seconds")
-    args = p.parse_args()
-    main(args.out, quick=args.quick)
+    from _command_line import run_from_command_line
+
+    run_from_command_line(main, __doc__, "a tiny system, a few seconds")

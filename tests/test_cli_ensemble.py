@@ -1,6 +1,7 @@
 """``forcetopo ensemble`` as a user runs it (subprocesses): a run, a rerun, Ctrl-C and restart,
 a sweep, and one-line errors for bad input."""
 
+import contextlib
 import json
 import os
 import signal
@@ -107,18 +108,27 @@ def test_an_ensemble_written_before_the_shared_grid_parser_resumes(tmp_path, cap
     assert first_difference(before, measure_parameters(thresholds=parse_grid(spec))) is None
 
 
-def test_sigint_then_restart_gives_the_uninterrupted_result(tmp_path, slow_serial):
-    out = tmp_path / "ens"
+@contextlib.contextmanager
+def _pool_ensemble_running(out):
+    """``forcetopo ensemble --out OUT`` of two SLOW realizations on two workers, in a
+    subprocess: yields the process, its arguments and the index of a realization that has
+    written two snapshots; the process is killed on leaving."""
     args = [*SLOW_ARGS, "--realizations", "2", "--workers", "2", "--out", str(out)]
     proc = subprocess.Popen([sys.executable, "-m", "forcetopo", "ensemble", *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         index = wait_for_running_realization(out, snapshots=2, timeout=120)
         assert index is not None
-        proc.send_signal(signal.SIGINT)
-        stdout, stderr = proc.communicate(timeout=120)
+        yield proc, args, index
     finally:
         proc.kill()
+
+
+def test_sigint_then_restart_gives_the_uninterrupted_result(tmp_path, slow_serial):
+    out = tmp_path / "ens"
+    with _pool_ensemble_running(out) as (proc, args, _):
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 130, stderr
     assert "Interrupted by SIGINT" in stderr and "continue with: forcetopo ensemble" in stderr
     assert "Traceback" not in stderr
@@ -278,12 +288,7 @@ def _alive(pid):
 
 def test_pool_processes_checkpoint_and_exit_when_the_coordinator_is_killed(tmp_path, slow_serial):
     out = tmp_path / "ens"
-    args = [*SLOW_ARGS, "--realizations", "2", "--workers", "2", "--out", str(out)]
-    proc = subprocess.Popen([sys.executable, "-m", "forcetopo", "ensemble", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        index = wait_for_running_realization(out, snapshots=2, timeout=120)
-        assert index is not None
+    with _pool_ensemble_running(out) as (proc, args, index):
         pid = int((out / f".r{index:04d}.worker").read_text().split()[1])
         proc.kill()  # SIGKILL: no chance to tell its workers
         proc.communicate(timeout=60)
@@ -291,8 +296,6 @@ def test_pool_processes_checkpoint_and_exit_when_the_coordinator_is_killed(tmp_p
         while _alive(pid) and time.monotonic() < deadline:
             time.sleep(0.05)
         assert not _alive(pid), "the pool process outlived its coordinator"
-    finally:
-        proc.kill()
     status = run_status(out / f"r{index:04d}.h5")
     assert status is not None and status[0] == "interrupted"  # it wrote a checkpoint first
     done = _cli(*args)

@@ -18,6 +18,19 @@ from ..importers.formats import IMPORT_FORMATS, import_format
 
 FORMATS = tuple(fmt.name for fmt in IMPORT_FORMATS)
 
+#: ``forcetopo import --help``: the one-line summary, the description and the example.
+HELP = "import LAMMPS/LIGGGHTS, MercuryDPM or CSV contact tables as a run file"
+DESCRIPTION = (
+    "Write another simulator's particles and contacts as a forcetopo run file (HDF5), "
+    "lengths in mean diameters and forces in mean normal forces unless told "
+    "otherwise, with the provenance recorded; analyze and the measures read it like "
+    "a simulated run."
+)
+EPILOG = (
+    "Example: forcetopo import lammps --atoms atoms.dump --contacts contacts.dump "
+    "--wall-types 2 --out run.h5 (docs/import.md)"
+)
+
 
 def _common(parents):
     p = argparse.ArgumentParser(add_help=False, parents=list(parents))
@@ -76,19 +89,10 @@ def _common(parents):
 
 
 def add_parser(subparsers, parents=()):
-    """Declare ``forcetopo import`` and its three formats."""
-    p = subparsers.add_parser(
-        "import",
-        parents=list(parents),
-        help="import LAMMPS/LIGGGHTS, MercuryDPM or CSV contact tables as a run file",
-        description=(
-            "Write another simulator's particles and contacts as a forcetopo run file (HDF5), "
-            "lengths in mean diameters and forces in mean normal forces unless told "
-            "otherwise, with the provenance recorded; analyze and the measures read it like "
-            "a simulated run."),
-        epilog="Example: forcetopo import lammps --atoms atoms.dump --contacts contacts.dump "
-               "--wall-types 2 --out run.h5 (docs/import.md)",
-    )
+    """Declare ``forcetopo import`` and its three formats (each with the options of
+    ``parents`` and those of every format)."""
+    p = subparsers.add_parser("import", parents=list(parents), help=HELP,
+                              description=DESCRIPTION, epilog=EPILOG)
     sub = p.add_subparsers(dest="format", metavar="FORMAT")
     common = _common(parents)
     for fmt in IMPORT_FORMATS:

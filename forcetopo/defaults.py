@@ -288,9 +288,12 @@ SOLVE_WALLS = "auto"
 SOLVE_BLUR = "auto"
 SOLVE_FIT_GAIN = "auto"
 #: A linear background gradient over each disk (``solve --fit-background``; ``auto`` fits it
-#: on a camera photo, as :data:`SOLVE_FIT_GAIN`). Off: it raises the median R² by about 0.01
-#: on Step09-0001 for 1.5 times the CPU, 2.6 times on test.jpg (``docs/solve.md``).
-SOLVE_FIT_BACKGROUND = False
+#: on a camera photo in light field, where an unloaded disk shows the illumination at full
+#: strength: on the Gsq photos it lifts the median R² by 0.05-0.09 and the disks fitted
+#: better than PeGS's forces from 31/36 and 47/57 to 35/36 and 51/57. Not in dark field: there
+#: it raises the median R² by about 0.01 on Step09-0001 for 1.5 times the CPU, 2.6 times on
+#: test.jpg; ``docs/solve.md``).
+SOLVE_FIT_BACKGROUND = "auto"
 
 #: Contact half-width as a fraction of the radius (``solve --contact-width``; 0: point loads)
 #: and the white-light fading of the fringes with their order (``solve --fringe-decay``; 0:

@@ -1,6 +1,6 @@
 """Camera photos: the optics' blur measured on the disks' edges, and the gain and offset
 fitted by default where the photo's intensity scale is not known
-(``SolveOptions(blur="auto", fit_gain="auto")``; ``fit_background="auto"`` on request)."""
+(``SolveOptions(blur="auto", fit_gain="auto")``; ``fit_background="auto"``: in light field)."""
 
 import math
 
@@ -103,7 +103,7 @@ def test_camera_photo_solved_with_measured_blur_and_fitted_gain(tmp_path):
     base = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="dark", disks=(centers, radii),
                 contacts=contacts, walls="none", starts=4)
     auto = solve_photo(photo, SolveOptions(**base))
-    assert auto.fit_gain and not auto.fit_background          # off unless asked
+    assert auto.fit_gain and not auto.fit_background          # dark field: off
     assert auto.blur == pytest.approx(2.0, rel=0.25)
     assert "camera photo" in auto.optics_reason
     err = np.abs(auto.solution.fn - fn) / fn.mean()
@@ -145,7 +145,7 @@ def test_cli_blur_takes_auto_or_pixels():
     base = ["solve", "p.jpg", "--fsigma", "140", "--m-per-px", "1e-4"]
     assert parse(base).blur == "auto" and parse(base).fit_gain == "auto"
     assert parse(base + ["--blur", "1.5"]).blur == 1.5
-    assert parse(base).fit_background is False
+    assert parse(base).fit_background == "auto"
     assert parse(base + ["--no-fit-gain", "--fit-background"]).fit_gain is False
     with pytest.raises(SystemExit):
         parse(base + ["--blur", "-2"])

@@ -130,7 +130,8 @@ def add_parser(subparsers, parents=()):
     p.add_argument("--fit-background", action=argparse.BooleanOptionalAction,
                    default=defaults.SOLVE_FIT_BACKGROUND,
                    help="fit a linear gradient of each disk's offset too (uneven "
-                        "illumination; 1.5-2.6 times the CPU); default: off")
+                        "illumination; 1.5-2.6 times the CPU); default: on a camera photo "
+                        "in light field")
     p.add_argument("--no-joint", action="store_true",
                    help="skip the joint fit: per-disk fits averaged per contact")
     p.add_argument("--balance-weight", type=float, default=defaults.SOLVE_BALANCE_WEIGHT,

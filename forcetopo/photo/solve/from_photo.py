@@ -120,8 +120,9 @@ class SolveOptions:
         ``forcetopo.photo.render.fringe``).
     fit_background : bool or "auto"
         Also fit a linear background gradient over each disk (non-uniform stray light or
-        illumination; ``forcetopo.photo.solve.disk_fit.background_level``); ``"auto"``: on a
-        camera photo (:func:`camera_photo`). Default off (its cost, ``docs/solve.md``).
+        illumination; ``forcetopo.photo.solve.disk_fit.background_level``); ``"auto"`` (the
+        default): on a camera photo (:func:`camera_photo`) in light field
+        (:func:`resolve_optics`).
     """
 
     fsigma: float
@@ -412,7 +413,7 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
     else:
         field, field_reason = o.field, "given"
     blur, fit_gain, fit_background, optics_reason = resolve_optics(path, o, intensity,
-                                                                   centers, radii)
+                                                                   centers, radii, field=field)
     t0 = time.perf_counter()
     solution = solve_packing(intensity, centers, radii, contacts, joint=o.joint,
                              balance_weight=o.balance_weight,
@@ -603,15 +604,21 @@ def _tiff_bits(head: bytes) -> int:
 
 
 def resolve_optics(path: str | os.PathLike, o: SolveOptions, intensity: np.ndarray,
-                   centers: np.ndarray, radii: np.ndarray) -> tuple[float, bool, bool, str]:
+                   centers: np.ndarray, radii: np.ndarray, *,
+                   field: str = "dark") -> tuple[float, bool, bool, str]:
     """The blur [pixels] and whether to fit the gains and the backgrounds of ``o``
     (``"auto"`` resolved), and why.
 
     On a camera photo (:func:`camera_photo`) ``blur="auto"`` is the median width of the
     disks' edges (:func:`forcetopo.photo.solve.edge_blur.edge_blur`; 0 when no disk has a
     free stretch of rim or when it is below :data:`MIN_BLUR_FRACTION` of the median
-    radius), ``fit_gain="auto"`` and ``fit_background="auto"`` are True; on
-    others they are 0, False and False. Values given (not ``"auto"``) are kept.
+    radius) and ``fit_gain="auto"`` is True; ``fit_background="auto"`` is True on a camera
+    photo in light ``field``: there an unloaded or lightly loaded disk shows the light at
+    full strength, so the illumination's gradient over the disk is most of what its pixels
+    hold, and a fit without it loads the disk to match the gradient (``docs/solve.md``); in
+    dark field a disk's light is its fringes', the gradient only scales them, and the
+    background is worth about 0.01 in ``R²`` on Step09-0001 for 1.5 times the CPU. On others
+    they are 0, False and False. Values given (not ``"auto"``) are kept.
 
     Returns
     -------
@@ -647,9 +654,9 @@ def resolve_optics(path: str | os.PathLike, o: SolveOptions, intensity: np.ndarr
     fit_gain = bool(o.fit_gain) if not auto_gain else camera
     if auto_gain:
         parts.append("gain and offset fitted" if fit_gain else "unit gain, zero offset")
-    fit_background = bool(o.fit_background) if not auto_bg else camera
+    fit_background = bool(o.fit_background) if not auto_bg else (camera and field == "light")
     if auto_bg and fit_background:
-        parts.append("background gradient fitted")
+        parts.append("background gradient fitted (light field)")
     return blur, fit_gain, fit_background, ", ".join(parts)
 
 

@@ -1,0 +1,48 @@
+"""``forcetopo solve`` on a light-field phone photo (Gsq_Method fixed_condition, in
+../shared/data/photoelastic; skipped when absent): the background gradient is fitted by
+default there, and the fit holds the box's top and bottom walls near each other, as a
+compressed packing in balance must (without the gradient: median R² 0.28, walls 21 % apart)."""
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "photoelastic"
+FIXED = DATA / "Gsq_Method" / "fixed_condition"
+
+pytestmark = [pytest.mark.skipif(not (FIXED / "image.jpg").exists(),
+                                 reason="photoelastic data not present"), pytest.mark.slow]
+
+
+def _wall_totals(solution):
+    """Vertical force [N] of the top and the bottom walls on the disks: boundary contacts
+    within 0.6 rad of straight up (top, y down) or down."""
+    c = solution.contacts
+    wall = c.j < 0
+    a = c.angle[wall]
+    fy = -solution.fn[wall] * np.sin(a) + solution.ft[wall] * np.cos(a)
+    return float(np.sum(fy[np.abs(a + np.pi / 2) < 0.6])), \
+        float(-np.sum(fy[np.abs(a - np.pi / 2) < 0.6]))
+
+
+def test_fixed_condition_fits_its_background_and_balances_its_walls(tmp_path):
+    from scipy.io import loadmat
+
+    from forcetopo.photo.solve.from_photo import SolveOptions, solve_photo
+    from forcetopo.photo.solve.report import SolveWarning
+
+    parts = loadmat(FIXED / "image_preprocessing.mat", squeeze_me=True,
+                    struct_as_record=False)["particle"]
+    centers = tmp_path / "centers.csv"
+    centers.write_text("x,y,r\n" + "".join(f"{p.x},{p.y},{p.r}\n" for p in parts))
+    with warnings.catch_warnings():  # the poor-fit warning: the loaded half stays poor
+        warnings.simplefilter("ignore", SolveWarning)
+        ps = solve_photo(str(FIXED / "image.jpg"), SolveOptions(
+            channel="green", fsigma=390.08, m_per_px=0.01 / 66.5, field="light",
+            centers=str(centers)))
+    assert ps.fit_background
+    assert np.nanmedian(ps.solution.r2) > 0.33
+    top, bottom = _wall_totals(ps.solution)
+    assert top > 0 and abs(top - bottom) / max(top, bottom) < 0.15, (top, bottom)

@@ -8,6 +8,7 @@ Reads ``../shared/data/photoelastic`` (or ``$FORCETOPO_PHOTO_DATA``; never commi
     OMP_NUM_THREADS=1 python benchmarks/solve_real.py                 # the defaults, every photo
     OMP_NUM_THREADS=1 python benchmarks/solve_real.py --raw --photos step09-0001 test.jpg
     OMP_NUM_THREADS=1 python benchmarks/solve_real.py --widths 0 0.1 --decays 0 1
+    python benchmarks/solve_real.py --pegs-diagnosis     # PeGS's forces on its photos
 
 Photos and optics (``docs/solve.md``): PeGS2 Step09-0001 and -0004 (PeGS2's centres, green,
 fσ 140 N/m, 4.375e-5 m/px), test.jpg (PeGS2's centres, red, the same optics), Gsq_Method
@@ -162,6 +163,60 @@ def pegs_wins(ps, folder, stem):
     return wins, count
 
 
+def pegs_diagnosis(folder, stem, image_name, channel=1):
+    """Why PeGS's stored forces fit its photo badly in our model: per disk PeGS solved, the
+    correlation of our render of its forces with its own ``synthImg`` (the same model?), of
+    its ``forceImage`` with the photo (what it fitted), and the R² on the photo's channel of a
+    plane (offset and gradient) alone and with PeGS's render added (free gain), split at a
+    PeGS load of 0.3 fσ R. Prints one line per photo; returns the per-disk rows."""
+    from PIL import Image
+    from scipy.io import loadmat
+
+    from forcetopo.photo.render.stress import fringe_intensity, stress_difference
+
+    parts = loadmat(DATA / "Gsq_Method" / folder / f"{stem}_solved.mat", squeeze_me=True,
+                    struct_as_record=False)["pres"]
+    photo = np.asarray(Image.open(DATA / "Gsq_Method" / folder / image_name), float) / 255
+    rows = []
+    for p in np.atleast_1d(parts):
+        f = np.atleast_1d(p.forces).astype(float)
+        betas, alphas = np.atleast_1d(p.betas).astype(float), np.atleast_1d(p.alphas)
+        if int(p.z) < 1 or f.size != betas.size or np.size(p.synthImg) == 0:
+            continue
+        r, cy, cx = float(p.r), float(p.y) - 1.0, float(p.x) - 1.0
+        n = p.forceImage.shape[0]
+        h = (n - 1) // 2
+        r0, c0 = int(round(cy)) - h, int(round(cx)) - h
+        yy, xx = np.mgrid[r0:r0 + n, c0:c0 + n].astype(float)
+        dy, dx = yy - cy, xx - cx
+        mask = dx ** 2 + dy ** 2 <= (0.9 * r) ** 2
+        mpp = float(p.rm) / r
+        ours = fringe_intensity(stress_difference(dx * mpp, dy * mpp, float(p.rm), betas,
+                                                  f * np.cos(alphas), f * np.sin(alphas)),
+                                float(p.fsigma), "dark")[mask]
+        obs = photo[r0:r0 + n, c0:c0 + n, channel][mask]
+        plane = np.column_stack([np.ones(obs.size), dx[mask] / r, dy[mask] / r])
+        sst = float(np.sum((obs - obs.mean()) ** 2))
+        r2 = []
+        for design in (plane, np.column_stack([plane, ours])):
+            coef, *_ = np.linalg.lstsq(design, obs, rcond=None)
+            r2.append(1.0 - float(np.sum((design @ coef - obs) ** 2)) / sst)
+        synth = np.asarray(p.synthImg, float)[1:, 1:][mask]
+        rows.append((float(np.mean(np.abs(f))) / (float(p.fsigma) * float(p.rm)),
+                     np.corrcoef(ours, synth)[0, 1],
+                     np.corrcoef(np.asarray(p.forceImage, float)[mask], obs)[0, 1], *r2))
+    a = np.array(rows)
+    heavy = a[:, 0] > 0.3
+    print(f"{folder}: {len(a)} disks; corr(our render of PeGS's forces, its synthImg) median "
+          f"{np.nanmedian(a[:, 1]):.3f}; corr(its forceImage, the photo) median "
+          f"{np.nanmedian(a[:, 2]):.2f}; R² of plane / plane + PeGS's render: "
+          f"all {np.median(a[:, 3]):.3f} / {np.median(a[:, 4]):.3f}, PeGS load > 0.3 fσR "
+          f"({heavy.sum()}) {np.median(a[heavy, 3]):.3f} / {np.median(a[heavy, 4]):.3f}, "
+          f"<= 0.3 ({(~heavy).sum()}) {np.median(a[~heavy, 3]):.3f} / "
+          f"{np.median(a[~heavy, 4]):.3f}", flush=True)
+    return rows
+
+
 def main(argv=None):
     from forcetopo.photo.solve.from_photo import SolveOptions, solve_photo
 
@@ -174,7 +229,13 @@ def main(argv=None):
     parser.add_argument("--blur", default="auto", help="auto or pixels")
     parser.add_argument("--no-auto", action="store_true",
                         help="blur 0, gain fitted, no background (the former defaults)")
+    parser.add_argument("--pegs-diagnosis", action="store_true",
+                        help="only the diagnosis of PeGS's stored forces on the Gsq photos")
     args = parser.parse_args(argv)
+    if args.pegs_diagnosis:
+        for folder, stem in PEGS_SOLVED.values():
+            pegs_diagnosis(folder, stem, "image.jpg" if stem == "image" else "Image.jpg")
+        return
     optics = (dict(blur=0.0, fit_gain=True, fit_background=False) if args.no_auto else
               dict(blur=args.blur if args.blur == "auto" else float(args.blur)))
     with tempfile.TemporaryDirectory() as tmp:

@@ -782,6 +782,15 @@ def main(argv=None) -> int:
             print(f"full N=2000 compression 0.60->0.90 at vc={VC_PAPER:g} ({friction}): "
                   f"{total} steps, estimated {seconds / 60:.1f} min at the measured rates "
                   f"(target <= 8 min)")
+            lm_rates = {e["rho"]: e["lammps_median"] for e in report["runs"]
+                        if e["n"] == 2000 and e["friction"] == friction
+                        and math.isfinite(e["lammps_median"])}
+            if len(lm_rates) == len(rates):
+                _, lm_seconds = full_compression_seconds(lm_rates, rp=args.rp, seed=args.seed)
+                report["full_compression"][friction]["lammps_seconds"] = lm_seconds
+                print(f"  LAMMPS at its measured rates: {lm_seconds / 60:.1f} min, "
+                      f"{lm_seconds / seconds:.2f}x forcetopo's (CPU time; the rates "
+                      f"interpolated in rho between the states timed)")
 
     if args.threads > 1 and args.threads_n > 0:
         sp = threads_speedup(args.threads, n=args.threads_n, nsteps=args.threads_steps,

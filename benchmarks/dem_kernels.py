@@ -19,6 +19,10 @@ which decides between the two variants (``run_steps``).
 process reports the CPU seconds of its chunks, and the script prints particle-steps per CPU
 second (median over rounds) and the median of the per-round ratios. Both processes must end
 in the same positions (printed: ``same bits``).
+
+``--states FILE ...`` times any states written by ``dem.py`` instead of the cached ones (for
+example those of a compression at the paper's wall speed, ``dem.py --prep-vc 2.5e-5``), with
+each ``--friction``.
 """
 
 from __future__ import annotations
@@ -201,6 +205,9 @@ def main(argv=None) -> int:
                    help="an earlier tree (e.g. a git worktree) to time the whole step against")
     p.add_argument("--chunk", type=int, default=2000, help="steps per turn (--base)")
     p.add_argument("--rounds", type=int, default=5, help="turns of each tree (--base)")
+    p.add_argument("--states", type=Path, nargs="+", default=None,
+                   help="state files (.npz, as dem.py's) to time instead of the cached ones, "
+                        "e.g. the marks of `dem.py --full-compression`; with each --friction")
     p.add_argument("--workdir", type=Path,
                    default=Path(tempfile.gettempdir()) / "forcetopo-bench-dem")
     args = p.parse_args(argv)
@@ -208,22 +215,26 @@ def main(argv=None) -> int:
         sys.exit(f"--base {args.base}: no forcetopo package there; give a checkout, e.g. "
                  "`git worktree add --detach dem-base REV`")
     print(f"load average {os.getloadavg()[0]:.2f}")
-    for n in args.n:
-        for rho in args.rho:
-            for friction in args.friction:
-                path = state_path(args.workdir, n, rho, friction)
-                state = load(path)
-                kt = FRICTION_KT[friction]
-                r = parts(state, kt, args.repeats)
-                print(f"N={n} rho={rho:.2f} {friction}: contacts {r.pop('contacts'):.2f}; "
-                      + ", ".join(f"{k} {v:.1f}" for k, v in r.items()) + " µs", flush=True)
-                if args.base is not None:
-                    chunk = max(10, args.chunk * 2000 // n)
-                    w = whole_step(path, kt, args.base, chunk, args.rounds, n)
-                    print(f"  whole step, {chunk} steps x {args.rounds}: base {w['base']:.3g}, "
-                          f"this {w['this']:.3g} particle-steps per CPU second, ratio "
-                          f"{w['ratio']:.3f}, {'same bits' if w['same_bits'] else 'BITS DIFFER'}",
-                          flush=True)
+    if args.states:
+        cases = [(path, friction) for path in args.states for friction in args.friction]
+    else:
+        cases = [(state_path(args.workdir, n, rho, friction), friction)
+                 for n in args.n for rho in args.rho for friction in args.friction]
+    for path, friction in cases:
+        state = load(path)
+        n = len(state["radii"])
+        rho = float(state["rho"])
+        kt = FRICTION_KT[friction]
+        r = parts(state, kt, args.repeats)
+        print(f"N={n} rho={rho:.2f} {friction}: contacts {r.pop('contacts'):.2f}; "
+              + ", ".join(f"{k} {v:.1f}" for k, v in r.items()) + " µs", flush=True)
+        if args.base is not None:
+            chunk = max(10, args.chunk * 2000 // n)
+            w = whole_step(path, kt, args.base, chunk, args.rounds, n)
+            print(f"  whole step, {chunk} steps x {args.rounds}: base {w['base']:.3g}, "
+                  f"this {w['this']:.3g} particle-steps per CPU second, ratio "
+                  f"{w['ratio']:.3f}, {'same bits' if w['same_bits'] else 'BITS DIFFER'}",
+                  flush=True)
     print(f"load average {os.getloadavg()[0]:.2f}")
     return 0
 

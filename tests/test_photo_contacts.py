@@ -122,10 +122,7 @@ def test_bad_input_is_one_line():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("blur", [
-    pytest.param(0.0, marks=pytest.mark.xfail(
-        strict=True, reason="wall contacts' precision 0.944 < 0.95: disks 5-13 px from the wall "
-        "line show evidence as high as the faintest true wall contacts (docs/contacts.md)")),
-    1.5])
+0.0, 1.5])
 def test_render_of_a_simulated_packing(blur):
     """A rendered poly-static snapshot (rho 0.85, 1000 disks, the scene's disks): disk-disk
     contacts at precision and recall >= 0.95, also when a 1.5 px blur has flattened the
@@ -205,3 +202,41 @@ def test_wall_contact_angle_from_the_evidence():
         assert len(errs) == 2 and all(lo <= e <= hi for e in errs), (mode, errs)
     with pytest.raises(InputError, match="wall_angle"):
         photo_contacts(image, scene.centers, scene.radii, walls=walls, wall_angle="peak")
+
+
+def _wall_row_scene(gap=8.0, n=11, load=1.0):
+    """A row of ``n`` touching disks along the bottom wall, a chain carrying ``load`` along
+    it; the even disks rest on the wall (a wall contact carrying ``load``), the odd ones sit
+    ``gap`` px above it, pressed only by their neighbours in the row."""
+    bottom = 2 * R + 30.0
+    centers, x = [], 10 + R
+    for k in range(n):
+        y = bottom - R - (gap if k % 2 else 0.0)
+        if k:
+            x += math.sqrt((2 * R) ** 2 - gap ** 2)
+        centers.append([y, x])
+    centers = np.array(centers)
+    i, j, ang = [], [], []
+    for k in range(n - 1):
+        d = centers[k + 1] - centers[k]
+        i.append(k), j.append(k + 1), ang.append(math.atan2(d[0], d[1]))
+    for k in range(0, n, 2):
+        i.append(k), j.append(-1), ang.append(math.pi / 2)
+    m = len(i)
+    contacts = ContactForces.from_arrays(i, j, np.full(m, load), np.zeros(m), ang)
+    shape = (int(bottom + 10), int(x + R + 10))
+    return Scene.build(centers, np.full(n, R), contacts, shape), bottom
+
+
+@pytest.mark.parametrize("blur", [0.0, 1.5])
+def test_wall_contacts_only_where_the_disks_touch_the_wall(blur):
+    """Disks 8 px off a flat wall, pressed along it by their neighbours, show as much
+    evidence facing the wall as the faintest true wall contacts (0.7 without blur, 1.5 with
+    it); the gap of the sure wall contacts tells them apart: only the disks that touch the
+    wall get a wall contact."""
+    scene, bottom = _wall_row_scene()
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4, blur=blur)).image
+    walls = walls_from_pixels(f"bottom={bottom}", shape=image.shape)
+    found = photo_contacts(image, scene.centers, scene.radii, walls=walls)
+    on_wall = sorted(int(k) for k in found.i[found.j < 0])
+    assert on_wall == list(range(0, len(scene.radii), 2))

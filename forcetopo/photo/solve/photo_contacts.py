@@ -90,6 +90,11 @@ GAP_SPREAD_FLOOR = 0.5
 FAINT_EVIDENCE = 0.1
 GAP_NEAR = 1.0
 GAP_FAR = 3.0
+#: Wall contacts whose evidence is at least this are sure (``defaults.WALL_EVIDENCE``, a disk
+#: pushing on its wall); their gaps to the wall's line set the gap a wall contact has in the
+#: photo (:func:`_confirmed_walls`) when there are at least :data:`SURE_WALLS` of them.
+SURE_WALL_EVIDENCE = defaults.WALL_EVIDENCE
+SURE_WALLS = 5
 
 
 class EvidenceMap:
@@ -318,7 +323,7 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         a = math.atan2(d[0], d[1])
         own.setdefault(int(i), []).append(a)
         own.setdefault(int(j), []).append(a + math.pi)
-    wall_i, wall_a = [], []
+    cand_k, cand_a, cand_gap, cand_e = [], [], [], []
     separation = 2.0 * emap.patch
     for wall in walls or []:
         dist = wall.distance(centers) - radii
@@ -332,10 +337,15 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
                 continue  # a neighbour sits between the disk and the wall
             _, best = emap.best_rim_angle(int(k), a0, math.radians(defaults.WALL_SCAN_DEG))
             if best >= evidence:
-                wall_i.append(int(k))
-                wall_a.append(a0 if wall_angle == "normal"
+                cand_k.append(int(k))
+                cand_gap.append(float(dist[k]))
+                cand_e.append(float(best))
+                cand_a.append(a0 if wall_angle == "normal"
                               else emap.loaded_rim_angle(int(k), a0,
                                                          math.radians(defaults.WALL_SCAN_DEG)))
+    wall_keep = _confirmed_walls(np.array(cand_e), np.array(cand_gap), evidence)
+    wall_i = [k for k, ok in zip(cand_k, wall_keep) if ok]
+    wall_a = [a for a, ok in zip(cand_a, wall_keep) if ok]
     i = np.array(keep_i + wall_i, dtype=np.int64)
     j = np.array(keep_j + [-1] * len(wall_i), dtype=np.int64)
     angle = np.array(keep_a + wall_a, dtype=float)
@@ -362,6 +372,30 @@ def _confirmed_pairs(least: np.ndarray, half_gap: np.ndarray, evidence: float) -
     spread = max(GAP_SPREAD_FLOOR, 1.4826 * float(np.median(np.abs(half_gap[sure] - g0))))
     return ((plain & (half_gap <= g0 + GAP_FAR * spread))
             | ((least >= FAINT_EVIDENCE) & (half_gap <= g0 + GAP_NEAR * spread)))
+
+
+
+def _confirmed_walls(best: np.ndarray, gap: np.ndarray, evidence: float) -> np.ndarray:
+    """Which wall candidates (rim evidence ``best`` facing the wall; gap ``gap`` [pixels]
+    from the disk's edge to the wall's line) are contacts.
+
+    As for pairs (:func:`_confirmed_pairs`), the sure wall contacts (evidence at least
+    :data:`SURE_WALL_EVIDENCE`, the load :func:`~forcetopo.photo.find_walls` counts as a
+    disk pushing on its wall) show the gap a touching disk has in this photo and with these
+    radii and wall lines: their median ``g0`` and robust spread ``s`` (at least
+    :data:`GAP_SPREAD_FLOOR` px). With at least :data:`SURE_WALLS` of them, a candidate
+    needs ``evidence * max(1, (gap - g0) / s)``: ``evidence`` within one spread of the sure
+    contacts' gap, the sure evidence at two spreads, and ever more the farther it is (a disk
+    a few pixels off a flat wall, pressed along it by its neighbours, shows their fringes on
+    its rim facing the wall; a disk that does touch, with a gap misjudged by its radius or
+    the wall's line, shows far more). With fewer sure ones ``evidence`` alone decides."""
+    need = np.full(best.shape, float(evidence))
+    sure = best >= SURE_WALL_EVIDENCE
+    if np.count_nonzero(sure) >= SURE_WALLS:
+        g0 = float(np.median(gap[sure]))
+        spread = max(GAP_SPREAD_FLOOR, 1.4826 * float(np.median(np.abs(gap[sure] - g0))))
+        need = need * np.maximum(1.0, (gap - g0) / spread)
+    return best >= need
 
 
 # ----------------------------------------------------------------------------- scoring

@@ -67,6 +67,10 @@ _WORK_RADIUS = 16.0  # candidates are searched on an image where the smallest ra
 #: :data:`DIM_MIN_SCORE` of its rays (a pore's corner between brighter regions does not).
 DIM_CONTRAST = 6.0
 DIM_MIN_SCORE = 1.0 / 3.0
+#: ... and by at least this fraction of the way from that background to the foreground
+#: threshold (a photo's black background, quantized to a few grey levels, shows almost no
+#: noise: a faint glow of the container beside a bright edge would pass the noise test).
+DIM_FRACTION = 0.1
 #: The material's dimmest level is a level of its own (:func:`_material_floor`) when it lies
 #: at least this many times farther above the background than the foreground threshold.
 FLOOR_GAP = 1.5
@@ -76,6 +80,10 @@ RETRY_SCORE = 0.5
 RETRY_SMALL = 0.85
 RETRY_START = 0.8
 RETRY_KEEP = 0.8
+#: A disk still seen on fewer than :data:`RETRY_SCORE` of its rays after the retry and
+#: smaller than :data:`RETRY_SMALL` times the smallest of the disks seen on more (their
+#: 5th percentile) is not a disk of this packing: a circle fitted inside a disk to a fringe,
+#: in the pore between disks, or along a bright edge of the container (:func:`_plausible`).
 _COARSE_RADIUS = 16.0  # disks are found on an image where the smallest radius is about this
 _ANGLES = np.linspace(0.0, 2.0 * math.pi, _N_RAYS, endpoint=False)
 _DR, _DC = np.sin(_ANGLES), np.cos(_ANGLES)
@@ -306,7 +314,8 @@ def _ray_edges(image, center, r0, threshold, contrast, rmax, blur, noise=0.0,
         if outside.size == 0:
             return None, angles, False
         back = float(np.percentile(outside, 10))
-        if min(inner, core) - back < DIM_CONTRAST * noise:
+        if min(inner, core) - back < max(DIM_CONTRAST * noise,
+                                         DIM_FRACTION * (threshold - back)):
             return None, angles, False
         threshold = 0.5 * (back + min(inner, core))
         background = back
@@ -683,7 +692,24 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
     full = _blurred(norm, blur).astype(np.float64)
     if cf > 1:
         found = _refined(found, full, contrast, background, blur, seed)
-    return _retried(found, full, contrast, background, blur, seed)
+    return _plausible(_retried(found, full, contrast, background, blur, seed), image.shape)
+
+
+def _plausible(found: FoundDisks, shape: tuple[int, int]) -> FoundDisks:
+    """The found disks without those that are not disks of the photo's packing: a centre
+    outside the image (a circle fitted to an arc along its border), and a disk seen on fewer
+    than :data:`RETRY_SCORE` of its rays and smaller than :data:`RETRY_SMALL` times the 5th
+    percentile of the radii of the disks seen on more (at least five of them)."""
+    keep = ((found.centers[:, 0] >= -0.5) & (found.centers[:, 0] <= shape[0] - 0.5)
+            & (found.centers[:, 1] >= -0.5) & (found.centers[:, 1] <= shape[1] - 0.5))
+    sure = found.scores >= RETRY_SCORE
+    if np.count_nonzero(sure) >= 5:
+        smallest = float(np.percentile(found.radii[sure], 5))
+        keep &= sure | (found.radii >= RETRY_SMALL * smallest)
+    if keep.all():
+        return found
+    return replace(found, centers=np.ascontiguousarray(found.centers[keep]),
+                   radii=np.ascontiguousarray(found.radii[keep]), scores=found.scores[keep])
 
 
 

@@ -445,10 +445,10 @@ def test_find_disks_bright_interior_with_a_dim_rim_band():
 
 def test_find_disks_ignores_a_containers_bright_arcs_on_a_black_background():
     """A packing on a black background (exactly 0, as a photo's quantized black) beside a
-    container's bright curved edges, with a faint glow (0.02) inside them: circles fitted
-    to the arcs, centred in the glow, are not disks (the glow lies far less than a tenth of
-    the way from the background to the disks' threshold; the noise test alone passes it,
-    a black background showing no noise)."""
+    container's bright curved edges, with a faint glow (0.01) inside them: circles fitted
+    to the arcs, centred in the glow, are not disks (the glow lies 3 % of the way from the
+    background to the disks' threshold, dim disks 10 % and more; the noise test alone
+    passes it, a black background showing no noise)."""
     from forcetopo.photo import find_disks
 
     rng = np.random.default_rng(4)
@@ -459,7 +459,7 @@ def test_find_disks_ignores_a_containers_bright_arcs_on_a_black_background():
     haze = np.zeros(shape, np.float32)
     arcs = np.zeros(shape, np.float32)
     for row, col in ((60.0, 320.0), (170.0, 350.0)):
-        cv2.circle(haze, (int(col), int(row)), 15, 0.02, -1)
+        cv2.circle(haze, (int(col), int(row)), 15, 0.01, -1)
         cv2.ellipse(arcs, (int(col), int(row)), (16, 16), 0.0, 200.0, 360.0, 0.8, 3)
     image = np.round(np.clip(image + haze + arcs, 0, 1) * 255) / 255
     found = find_disks(image, (11, 22), polarity="bright")

@@ -68,9 +68,10 @@ _WORK_RADIUS = 16.0  # candidates are searched on an image where the smallest ra
 DIM_CONTRAST = 6.0
 DIM_MIN_SCORE = 1.0 / 3.0
 #: ... and by at least this fraction of the way from that background to the foreground
-#: threshold (a photo's black background, quantized to a few grey levels, shows almost no
-#: noise: a faint glow of the container beside a bright edge would pass the noise test).
-DIM_FRACTION = 0.1
+#: threshold: a photo's black background, quantized to a few grey levels, shows almost no
+#: noise, and a faint glow beside a container's bright edge would pass the noise test
+#: (test.jpg: its dim disks lie 0.2-1 of the way, circles in that glow 0-0.02).
+DIM_FRACTION = 0.05
 #: The material's dimmest level is a level of its own (:func:`_material_floor`) when it lies
 #: at least this many times farther above the background than the foreground threshold.
 FLOOR_GAP = 1.5

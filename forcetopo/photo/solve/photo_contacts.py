@@ -35,10 +35,11 @@ photo's range (1st to 99th percentile) across the radius.
 - **walls**: a disk whose edge lies within ``wall_tolerance`` mean radii of a wall (and whose
   centre projects onto the segment, give or take its radius) gets one contact at the wall's
   outward normal when the largest evidence along its rim within ``WALL_SCAN_DEG`` of that
-  normal reaches ``evidence`` and no near neighbour's contact point lies within ``2 p``
-  radians of it (``p`` the smallest patch). The evidence profile along a loaded rim is too
-  broad to place a contact more finely than that; against a flat wall the normal is the
-  contact's direction.
+  normal reaches ``evidence`` -- more the farther its edge is from the wall's line than the
+  sure wall contacts' are (:func:`_confirmed_walls`) -- and no near neighbour's contact
+  point lies within ``2 p`` radians of it (``p`` the smallest patch). The evidence profile
+  along a loaded rim is too broad to place a contact more finely than that; against a flat
+  wall the normal is the contact's direction.
 
 The result is the solver's :class:`forcetopo.photo.solve.packing_fit.ContactList` (``j = -1`` a wall
 contact at direction ``angle`` from the centre of ``i``). :func:`match_contacts` scores a

@@ -81,10 +81,10 @@ RETRY_SCORE = 0.5
 RETRY_SMALL = 0.85
 RETRY_START = 0.8
 RETRY_KEEP = 0.8
-#: A disk still seen on fewer than :data:`RETRY_SCORE` of its rays after the retry and
-#: smaller than :data:`RETRY_SMALL` times the smallest of the disks seen on more (their
-#: 5th percentile) is not a disk of this packing: a circle fitted inside a disk to a fringe,
-#: in the pore between disks, or along a bright edge of the container (:func:`_plausible`).
+# A disk still seen on fewer than RETRY_SCORE of its rays after the retry and smaller than
+# RETRY_SMALL times the smallest of the disks seen on more (their 5th percentile) is not a
+# disk of this packing: a circle fitted inside a disk to a fringe, in the pore between
+# disks, or along a bright edge of the container (_plausible).
 _COARSE_RADIUS = 16.0  # disks are found on an image where the smallest radius is about this
 _ANGLES = np.linspace(0.0, 2.0 * math.pi, _N_RAYS, endpoint=False)
 _DR, _DC = np.sin(_ANGLES), np.cos(_ANGLES)

@@ -375,7 +375,6 @@ def _confirmed_pairs(least: np.ndarray, half_gap: np.ndarray, evidence: float) -
             | ((least >= FAINT_EVIDENCE) & (half_gap <= g0 + GAP_NEAR * spread)))
 
 
-
 def _confirmed_walls(best: np.ndarray, gap: np.ndarray, evidence: float) -> np.ndarray:
     """Which wall candidates (rim evidence ``best`` facing the wall; gap ``gap`` [pixels]
     from the disk's edge to the wall's line) are contacts.

@@ -466,3 +466,23 @@ def test_find_disks_ignores_a_containers_bright_arcs_on_a_black_background():
     m, _ = _scores(found, centers, radii)
     assert m.recall >= 0.98, m.recall
     assert not np.any(found.centers[:, 1] > 250), found.centers[found.centers[:, 1] > 250]
+
+
+def test_plausible_keeps_a_bidisperse_packings_small_disks():
+    """The disks a weakly seen circle is compared with are the packing's smallest sure
+    ones: in a bidisperse packing (r 50 and 74 px, as Step09) a weakly seen small disk stays;
+    a weakly seen circle well below the small disks (fitted inside one) and a circle centred
+    outside the image go."""
+    from forcetopo.photo.disk_detection import FoundDisks, _plausible
+
+    rng = np.random.default_rng(3)
+    radii = np.r_[np.full(10, 74.0), np.full(10, 50.0), 50.0, 30.0, 74.0]
+    radii = radii + rng.normal(0, 0.3, radii.size)
+    scores = np.r_[np.full(20, 0.7), 0.2, 0.3, 0.6]
+    centers = rng.uniform(100, 800, (radii.size, 2))
+    centers[-1] = (-20.0, 400.0)                        # centred above the image
+    found = FoundDisks(centers, radii, scores, (40.0, 120.0), "bright", 0.5)
+    kept = _plausible(found, (900, 900))
+    assert kept.n == radii.size - 2
+    assert radii[20] in kept.radii and radii[21] not in kept.radii
+    assert not np.any(kept.centers[:, 0] < 0)

@@ -441,3 +441,48 @@ def test_find_disks_bright_interior_with_a_dim_rim_band():
     assert m.recall >= 0.98 and m.precision >= 0.98, (m.recall, m.precision)
     assert abs(np.median(err)) <= 0.5 and np.percentile(np.abs(err), 90) <= 1.0, \
         (np.median(err), np.percentile(np.abs(err), 90))
+
+
+def test_find_disks_ignores_a_containers_bright_arcs_on_a_black_background():
+    """A packing on a black background (exactly 0, as a photo's quantized black) beside a
+    container's bright curved edges, with a faint glow (0.01) inside them: circles fitted
+    to the arcs, centred in the glow, are not disks (the glow lies 3 % of the way from the
+    background to the disks' threshold, dim disks 10 % and more; the noise test alone
+    passes it, a black background showing no noise)."""
+    from forcetopo.photo import find_disks
+
+    rng = np.random.default_rng(4)
+    shape = (240, 420)
+    centers, radii = _packing(rng, (240, 230), 34.0)
+    image = _draw(shape, centers, radii, rng, background=0.0, rim=0.7, interior=0.7,
+                  noise=0.0)
+    haze = np.zeros(shape, np.float32)
+    arcs = np.zeros(shape, np.float32)
+    for row, col in ((60.0, 320.0), (170.0, 350.0)):
+        cv2.circle(haze, (int(col), int(row)), 15, 0.01, -1)
+        cv2.ellipse(arcs, (int(col), int(row)), (16, 16), 0.0, 200.0, 360.0, 0.8, 3)
+    image = np.round(np.clip(image + haze + arcs, 0, 1) * 255) / 255
+    found = find_disks(image, (11, 22), polarity="bright")
+    m, _ = _scores(found, centers, radii)
+    assert m.recall >= 0.98, m.recall
+    assert not np.any(found.centers[:, 1] > 250), found.centers[found.centers[:, 1] > 250]
+
+
+def test_plausible_keeps_a_bidisperse_packings_small_disks():
+    """The disks a weakly seen circle is compared with are the packing's smallest sure
+    ones: in a bidisperse packing (r 50 and 74 px, as Step09) a weakly seen small disk stays;
+    a weakly seen circle well below the small disks (fitted inside one) and a circle centred
+    outside the image go."""
+    from forcetopo.photo.disk_detection import FoundDisks, _plausible
+
+    rng = np.random.default_rng(3)
+    radii = np.r_[np.full(10, 74.0), np.full(10, 50.0), 50.0, 30.0, 74.0]
+    radii = radii + rng.normal(0, 0.3, radii.size)
+    scores = np.r_[np.full(20, 0.7), 0.2, 0.3, 0.6]
+    centers = rng.uniform(100, 800, (radii.size, 2))
+    centers[-1] = (-20.0, 400.0)                        # centred above the image
+    found = FoundDisks(centers, radii, scores, (40.0, 120.0), "bright", 0.5)
+    kept = _plausible(found, (900, 900))
+    assert kept.n == radii.size - 2
+    assert radii[20] in kept.radii and radii[21] not in kept.radii
+    assert not np.any(kept.centers[:, 0] < 0)

@@ -138,19 +138,56 @@ def _data_rows(atoms: Path, contacts: Path) -> list[bytes]:
     return texts
 
 
+def _arrays_digest(run: Path) -> str:
+    """SHA-256 of every dataset of a run file (names, dtypes, shapes and bytes, in order)."""
+    import hashlib
+
+    import h5py
+
+    h = hashlib.sha256()
+    with h5py.File(run, "r") as f:
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset):
+                a = obj[()]
+                h.update(name.encode() + str(a.dtype).encode() + str(np.shape(a)).encode())
+                h.update(np.ascontiguousarray(a).tobytes() if isinstance(a, np.ndarray)
+                         else repr(a).encode())
+        f.visititems(visit)
+    return h.hexdigest()
+
+
+def _kernel_only(on: bool) -> None:
+    """Route the rows to forcetopo's own kernel (True) or to pandas' reader (False)."""
+    from forcetopo.importers import _pandas
+
+    _pandas._READER = False if on else None
+
+
 def pandas_vs_import(atoms: Path, contacts: Path, run: Path, repeats: int) -> dict:
     """CPU seconds of ``pandas.read_csv`` (C engine, white space) on the data rows of both
     dumps (ITEM lines taken out beforehand, not timed), the speed the whole import is held
-    to, alternating with the whole import (both dumps parsed, converted, the run file
-    written) and with forcetopo's parse of both dumps alone, in the same window: each repeat times one, then the other, so a change of the
-    machine's load falls on both; the ratio is that of each repeat's pair."""
+    to, alternating in the same window with the whole import (both dumps parsed, converted,
+    the run file written) with its rows parsed by pandas' reader (the default), the same with
+    the rows parsed by forcetopo's own kernel, and the parse of both dumps alone (pandas'
+    rows): each repeat times them one after the other, so a change of the machine's load
+    falls on all; the ratios are those of each repeat. The two imports' run files are checked
+    to hold the same arrays, bit for bit."""
     import pandas as pd
 
     texts = _data_rows(atoms, contacts)
     rows = sum(t.count(b"\n") for t in texts)
-    out = {"rows": rows, "version": pd.__version__, "pandas_cpu_seconds": [],
-           "import_cpu_seconds": [], "ratio": [], "parse_cpu_seconds": []}
-    import_lammps(atoms, contacts, run, options=ImportOptions(box="file"))  # warm-up
+    keys = ("pandas_cpu_seconds", "import_cpu_seconds", "import_kernel_cpu_seconds",
+            "parse_cpu_seconds", "ratio", "ratio_kernel")
+    out = {"rows": rows, "version": pd.__version__, **{k: [] for k in keys}}
+    kernel_run = run.with_name(run.stem + "-kernel.h5")
+    for kernel in (True, False):  # warm-up (Numba's cache, pandas' import, the page cache)
+        _kernel_only(kernel)
+        import_lammps(atoms, contacts, kernel_run if kernel else run,
+                      options=ImportOptions(box="file"))
+    _kernel_only(False)
+    out["same_arrays"] = _arrays_digest(run) == _arrays_digest(kernel_run)
+    print(f"  run files with pandas' rows and with the kernel's: same arrays bit for bit: "
+          f"{out['same_arrays']}", flush=True)
     for _ in range(repeats):
         c0 = time.process_time()
         parsed = sum(len(pd.read_csv(io.BytesIO(t), sep=" ", header=None, engine="c"))
@@ -160,26 +197,29 @@ def pandas_vs_import(atoms: Path, contacts: Path, run: Path, repeats: int) -> di
         c0 = time.process_time()
         import_lammps(atoms, contacts, run, options=ImportOptions(box="file"))
         cpu_imp = time.process_time() - c0
+        _kernel_only(True)
+        c0 = time.process_time()
+        import_lammps(atoms, contacts, kernel_run, options=ImportOptions(box="file"))
+        cpu_kern = time.process_time() - c0
+        _kernel_only(False)
         c0 = time.process_time()
         for path, kind in ((atoms, "ATOMS"), (contacts, "ENTRIES")):
             with TextSource(path, "dump") as src:
                 for frame in iter_dump(src, kind=kind, warn=print):
                     del frame
         cpu_parse = time.process_time() - c0
-        out["parse_cpu_seconds"].append(cpu_parse)
-        out["pandas_cpu_seconds"].append(cpu_pd)
-        out["import_cpu_seconds"].append(cpu_imp)
-        out["ratio"].append(cpu_imp / cpu_pd)
-        print(f"  pandas.read_csv {cpu_pd:.2f} CPU s, whole import {cpu_imp:.2f} CPU s: "
-              f"{cpu_imp / cpu_pd:.2f} x; forcetopo's parse of both dumps alone "
-              f"{cpu_parse:.2f} CPU s", flush=True)
+        for key, value in zip(keys, (cpu_pd, cpu_imp, cpu_kern, cpu_parse, cpu_imp / cpu_pd,
+                                     cpu_kern / cpu_pd)):
+            out[key].append(value)
+        print(f"  pandas.read_csv {cpu_pd:.2f} CPU s; whole import {cpu_imp:.2f} CPU s "
+              f"({cpu_imp / cpu_pd:.2f} x), with forcetopo's kernel for the rows "
+              f"{cpu_kern:.2f} CPU s ({cpu_kern / cpu_pd:.2f} x); the parse of both dumps "
+              f"alone {cpu_parse:.2f} CPU s", flush=True)
+    kernel_run.unlink(missing_ok=True)
     med = statistics.median
-    out.update(pandas_cpu_seconds_median=med(out["pandas_cpu_seconds"]),
-               import_cpu_seconds_median=med(out["import_cpu_seconds"]),
-               parse_cpu_seconds_median=med(out["parse_cpu_seconds"]),
-               parse_ratio_median=med(a / b for a, b in zip(out["parse_cpu_seconds"],
-                                                            out["pandas_cpu_seconds"])),
-               ratio_median=med(out["ratio"]))
+    out.update({k + "_median": med(out[k]) for k in keys})
+    out["parse_ratio_median"] = med(a / b for a, b in zip(out["parse_cpu_seconds"],
+                                                          out["pandas_cpu_seconds"]))
     return out
 
 
@@ -188,8 +228,10 @@ def _pandas_section(atoms: Path, contacts: Path, run: Path, repeats: int) -> dic
           flush=True)
     res = pandas_vs_import(atoms, contacts, run, repeats)
     print(f"pandas.read_csv: {res['rows']} rows in {res['pandas_cpu_seconds_median']:.2f} CPU s, "
-          f"the whole import {res['import_cpu_seconds_median']:.2f} CPU s (medians); import / "
-          f"pandas {res['ratio_median']:.2f} (median of the repeats' ratios); the parse alone "
+          f"the whole import {res['import_cpu_seconds_median']:.2f} CPU s, with the kernel "
+          f"{res['import_kernel_cpu_seconds_median']:.2f} (medians); import / pandas "
+          f"{res['ratio_median']:.2f}, with the kernel {res['ratio_kernel_median']:.2f} "
+          f"(medians of the repeats' ratios); the parse alone "
           f"{res['parse_cpu_seconds_median']:.2f} CPU s, {res['parse_ratio_median']:.2f} x "
           "pandas", flush=True)
     return res

@@ -1,5 +1,6 @@
 """Text input for the importers: plain or gzip'd files read line by line with line numbers,
-and numeric blocks parsed by numpy in one call (no Python loop over rows).
+and numeric blocks parsed in one call (pandas' C reader or the project's kernel; no Python
+loop over rows).
 
 Every error is a :class:`~forcetopo.errors.FormatError` whose message starts with
 ``FILE: line L:``, so the CLI prints it as one line naming the place to look.
@@ -290,9 +291,11 @@ def parse_rows(lines: list[bytes] | bytes, ncols: int, *, path: str, first_line:
                out: np.ndarray | None = None) -> np.ndarray:
     """Parse ``lines`` of ``ncols`` numbers each into an ``(len(lines), ncols)`` float64 array.
 
-    One call of a Numba kernel (:mod:`._parse`, correctly rounded), so the numbers written
-    with ``%.17g`` come back bit for bit; ``numpy.loadtxt`` for what it does not read. On
-    failure the offending line is found and named.
+    Joined white-space separated text goes to pandas' C reader (:mod:`._pandas`) when it is
+    plain numbers of the expected shape; otherwise (and for lists of lines, and commas) one
+    call of the project's Numba kernel (:mod:`._parse`). Both round correctly, so the numbers
+    written with ``%.17g`` come back bit for bit; ``numpy.loadtxt`` for what neither reads.
+    On failure the offending line is found and named.
 
     Parameters
     ----------
@@ -310,10 +313,18 @@ def parse_rows(lines: list[bytes] | bytes, ncols: int, *, path: str, first_line:
         Joined text only: a C-contiguous ``(nrows, ncols)`` float64 array the numbers are
         parsed into (the result is then ``out``, or a new array on the slow path).
     """
+    from ._pandas import pandas_block
     from ._parse import parse_block
 
     if isinstance(lines, (bytes, memoryview)):
         count = int(nrows)
+        if count and delimiter is None:
+            data = pandas_block(lines, count, ncols)
+            if data is not None:
+                if out is None:
+                    return data
+                out[...] = data
+                return out
         if count:
             data = parse_block(lines, count, ncols, comma=delimiter == ",", out=out)
             if data is not None:

@@ -10,9 +10,10 @@ c_force[2]``, two lattice neighbours per disk, ``%.17g``), then measures in the 
 2. the peers: a plain-Python reader (split and float per value) on the first frames, and
    ``numpy.loadtxt`` on the first 500,000 rows, rows per second (and per CPU second); with
    ``--pandas``, ``pandas.read_csv`` (C engine) on all the data rows of both dumps, the
-   measure of the whole import's speed, alternating with the whole import in the same
-   window (CPU seconds, the ratio of each pair; pandas is not a dependency of forcetopo:
-   ``pip install -e .[bench]`` brings it);
+   measure of the whole import's speed, alternating in the same window with the whole
+   import (its rows parsed by pandas' reader, the default), the whole import with the rows
+   parsed by forcetopo's own kernel, and the parse alone (CPU seconds, the ratio of each
+   pair; the two imports' run files are checked to hold the same arrays bit for bit);
 3. the whole import (``import_lammps``, both dumps, run file written): seconds, frames per
    second, and the peak of memory allocated meanwhile (``tracemalloc``: numpy's arrays
    included) against the bytes of one frame's arrays and text.

@@ -186,3 +186,25 @@ def test_cli_mercurydpm(tmp_path):
     assert code == 0, stderr
     assert "1 snapshot(s) of N=64 disks" in stdout
     assert read_run(out).snapshots[0].contacts.shape[0] > 50
+
+
+def test_insertion_gives_snapshots_of_different_n(tmp_path):
+    """Particles inserted between time steps (MercuryDPM's insertion boundaries): each time
+    step a snapshot of its own N, with the forces of its own contacts."""
+    pos, rad, inner = _packing()
+    k = len(rad) - 12
+    early = (pos[:k], rad[:k], _contacts(pos[:k], rad[:k], inner))
+    late = (pos, rad, _contacts(pos, rad, inner))
+    pd, pf = _write(tmp_path, [(0.0, *early), (0.5, *late)])
+    out = tmp_path / "run.h5"
+    result = import_mercurydpm(pd, pf, out, options=ImportOptions(box=tuple(inner)))
+    assert result.snapshots == 2
+    assert any("different N" in w for w in result.warnings)
+    run = read_run(out)
+    d = 2 * rad[:k].mean()  # the first frame's length scale
+    for snap, (p, r, rows) in zip(run.snapshots, (early, late)):
+        assert snap.positions.shape == (len(r), 2)
+        assert np.allclose(snap.positions, p / d, rtol=0, atol=1e-12)
+        force = _truth_force(len(r), rows)
+        assert np.allclose(snap.force / snap.force.mean(), force / force.mean(), rtol=1e-12)
+    assert read_provenance(out)["particles"]["changes"] == 1

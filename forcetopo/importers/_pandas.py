@@ -50,9 +50,9 @@ def pandas_block(data: bytes | memoryview, nrows: int, ncols: int) -> np.ndarray
     float64 array parsed by ``pandas.read_csv``, or None if the block is not plain numbers
     of that shape (or pandas is missing): the caller then parses it itself.
 
-    Lines of single spaces (LAMMPS's own layout, a space after the last value or not) are
-    read with ``sep=" "``, pandas' fastest tokenizer; other white space (tabs, padded
-    columns) with ``sep=r"\s+"``.
+    The block is read first with ``sep=" "``, pandas' fastest tokenizer, which fits lines of
+    single spaces (LAMMPS's own layout, a space after the last value or not); if that does
+    not give the shape, again with ``sep=r"\s+"`` (tabs, padded columns).
 
     Parameters
     ----------
@@ -68,7 +68,15 @@ def pandas_block(data: bytes | memoryview, nrows: int, ncols: int) -> np.ndarray
     raw = bytes(data)
     if raw.translate(None, _PLAIN):  # a byte outside plain decimal syntax
         return None
-    single = not (raw.startswith(b" ") or b"\n " in raw or b"  " in raw or b"\t" in raw)
+    for single in (True, False):
+        values = _read(pd, raw, nrows, ncols, single, extra)
+        if values is not None:
+            return values
+    return None
+
+
+def _read(pd, raw: bytes, nrows: int, ncols: int, single: bool, extra: dict):
+    r"""The block read with ``sep=" "`` (``single``) or ``sep=r"\s+"``, or None."""
     try:
         frame = pd.read_csv(io.BytesIO(raw), sep=" " if single else r"\s+", header=None,
                             engine="c", dtype=np.float64, quoting=csv.QUOTE_NONE,
@@ -78,7 +86,8 @@ def pandas_block(data: bytes | memoryview, nrows: int, ncols: int) -> np.ndarray
     values = frame.to_numpy(dtype=np.float64)
     if single and values.shape == (nrows, ncols + 1) and np.isnan(values[:, ncols]).all():
         values = values[:, :ncols]  # the empty field after a line's last space
-    # the shape (pandas skips blank lines: a short block) and no empty field (a short row)
+    # the shape (pandas skips blank lines: a short block) and no empty field (a short row,
+    # two spaces in a row read with sep=" ")
     if values.shape != (nrows, ncols) or np.isnan(values).any():
         return None
     return values

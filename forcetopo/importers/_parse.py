@@ -1,10 +1,12 @@
 """Numba parser of blocks of decimal numbers, correctly rounded (the numbers of a ``%.17g``
 dump come back bit for bit, as ``float()`` gives them).
 
-Measured need: ``numpy.loadtxt`` parses about 8.5e5 four-column rows per CPU second here,
-below the 1e6 contact rows per second the importers must reach, and the whole import is held
-to the speed at which ``pandas.read_csv`` parses the same rows (``docs/benchmarks.md``,
-"Import").
+The rows of plain numbers go to pandas' C reader (:mod:`._pandas`); this kernel parses what
+pandas is not given or refuses (``nan``, ``inf``, CR line ends, bad rows: the caller then
+names the line), the lists of lines of the CSV and ``.fstat`` readers, and everything when
+pandas is missing, so that every file reads to the numbers it always read.
+``numpy.loadtxt`` parses about 8.5e5 four-column rows per CPU second here, below the 1e6
+contact rows per second the importers must reach (``docs/benchmarks.md``, "Import").
 
 Each token is read as a decimal mantissa ``m`` (at most 18 significant digits) and exponent
 ``e``. Then ``m * 10**e`` is rounded to the nearest double:

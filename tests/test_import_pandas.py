@@ -10,7 +10,7 @@ import h5py
 import numpy as np
 import pytest
 
-pytest.importorskip("pandas")
+pytest.importorskip("pandas", minversion="3.1")
 
 from forcetopo.errors import FormatError  # noqa: E402
 from forcetopo.importers import ImportOptions, _pandas, import_lammps  # noqa: E402
@@ -60,7 +60,8 @@ def _tokens(rng, n):
 @pytest.mark.parametrize("seed", [1, 2])
 def test_bit_for_bit_like_float_on_random_decimal_strings(seed):
     rng = np.random.default_rng(seed)
-    texts = _tokens(rng, 30_000)
+    # overflows (inf): below
+    texts = [t for t in _tokens(rng, 30_000) if abs(float(t)) != np.inf]
     ncols = 6
     texts = texts[: len(texts) // ncols * ncols]
     data = ("\n".join(" ".join(texts[k:k + ncols]) for k in range(0, len(texts), ncols))
@@ -112,6 +113,14 @@ def test_layouts_of_white_space_go_to_pandas(block):
     got = pandas_block(block, 2, 2)
     assert got is not None
     assert np.array_equal(got, [[1, 2.5], [-3, 4e-3]])
+
+
+@pytest.mark.parametrize("token", ["1e400", "-2.5E+309", "1e-400", "4.9e-324", "2.4e-324"])
+def test_overflow_and_underflow_read_as_float_gives_them(token):
+    block = f"1 {token}\n".encode()
+    rows = parse_rows(block, 2, path="f.dump", first_line=1, nrows=1)
+    want = np.array([[1.0, float(token)]])
+    assert np.array_equal(rows.view(np.uint64), want.view(np.uint64))
 
 
 def _dumps(tmp_path, n=3000, frames=10):

@@ -6,14 +6,15 @@ checks) and hand only the rows of numbers to pandas. A block is handed over only
 bytes are plain decimal syntax (digits, ``+ - . e E``, space, tab, line feed), and pandas'
 answer is taken only if it is exactly ``nrows`` rows of ``ncols`` float64 values, none of
 them an empty field; anything else (``nan``, ``inf``, CR line ends, a word, a short or long
-row, a blank line) returns None and the caller parses the block with the project's own kernel (:mod:`._parse`), which
-reads what it always read and finds and names the bad line.
+row, a blank line) returns None and the caller parses the block with the project's own
+kernel (:mod:`._parse`), which reads what it always read and finds and names the bad line.
 
-Bit for bit: pandas >= 3.1 converts with the fast_float library (correctly rounded, one
-converter for every ``float_precision``); before 3.1 the default converter may differ from
-correct rounding in the last bit, so there ``float_precision="round_trip"`` (Python's own
-conversion) is asked for. Either way the numbers are those of ``float()`` and of the kernel
-(``tests/test_import_parse.py``).
+Bit for bit: pandas >= 3.1 converts with the fast_float library, correctly rounded (one
+converter for every ``float_precision``), so the numbers are those of ``float()`` and of the
+kernel (``tests/test_import_pandas.py``). Older pandas is not used: its default converter
+misses correct rounding in the last bit on about a third of random decimal strings, and its
+exact ``float_precision="round_trip"`` is several times slower than the kernel
+(``docs/import.md``, "Speed"); the kernel then parses every block.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ __all__ = ["pandas_block"]
 #: The bytes of a block pandas is given: decimal numbers and white space, nothing else.
 _PLAIN = b"0123456789+-.eE \t\n"
 
-_READER = None  # (pandas module, extra keywords), or False once pandas is found missing
+_READER = None  # the pandas module, or False when it is missing or older than 3.1
 
 
 def _reader():
@@ -36,19 +37,18 @@ def _reader():
     if _READER is None:
         try:
             import pandas as pd
-        except ImportError:  # pragma: no cover - pandas is a dependency
+        except ImportError:  # Python 3.10: pandas 3.1 needs 3.11
             _READER = False
         else:
-            major, minor = (int(v) for v in pd.__version__.split(".")[:2])
-            extra = {} if (major, minor) >= (3, 1) else {"float_precision": "round_trip"}
-            _READER = (pd, extra)
+            version = tuple(int(v) for v in pd.__version__.split(".")[:2])
+            _READER = pd if version >= (3, 1) else False
     return _READER
 
 
 def pandas_block(data: bytes | memoryview, nrows: int, ncols: int) -> np.ndarray | None:
     r"""``nrows`` lines of ``ncols`` white-space separated numbers as an ``(nrows, ncols)``
     float64 array parsed by ``pandas.read_csv``, or None if the block is not plain numbers
-    of that shape (or pandas is missing): the caller then parses it itself.
+    of that shape (or pandas is missing or older than 3.1): the caller then parses it.
 
     The block is read first with ``sep=" "``, pandas' fastest tokenizer, which fits lines of
     single spaces (LAMMPS's own layout, a space after the last value or not); if that does
@@ -61,26 +61,25 @@ def pandas_block(data: bytes | memoryview, nrows: int, ncols: int) -> np.ndarray
     nrows, ncols : int
         The shape the block must have.
     """
-    reader = _reader()
-    if not reader or nrows <= 0:
+    pd = _reader()
+    if pd is False or nrows <= 0:
         return None
-    pd, extra = reader
     raw = bytes(data)
     if raw.translate(None, _PLAIN):  # a byte outside plain decimal syntax
         return None
     for single in (True, False):
-        values = _read(pd, raw, nrows, ncols, single, extra)
+        values = _read(pd, raw, nrows, ncols, single)
         if values is not None:
             return values
     return None
 
 
-def _read(pd, raw: bytes, nrows: int, ncols: int, single: bool, extra: dict):
+def _read(pd, raw: bytes, nrows: int, ncols: int, single: bool):
     r"""The block read with ``sep=" "`` (``single``) or ``sep=r"\s+"``, or None."""
     try:
         frame = pd.read_csv(io.BytesIO(raw), sep=" " if single else r"\s+", header=None,
                             engine="c", dtype=np.float64, quoting=csv.QUOTE_NONE,
-                            keep_default_na=False, na_values=[""], **extra)
+                            keep_default_na=False, na_values=[""])
     except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError):
         return None  # a token that is not a number, a row too long
     values = frame.to_numpy(dtype=np.float64)

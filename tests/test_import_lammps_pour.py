@@ -1,0 +1,106 @@
+"""A real LAMMPS ``fix pour`` run (when ``lmp`` is installed): disks poured in batches into a
+``fix wall/gran`` container, dumped from timestep 0 (no atoms yet) on. The import leaves the
+empty frame out with a warning and writes each later frame as a snapshot of its own N, with
+each disk's Σ|F_n| equal to the sum of its dumped rows and wall contacts (plain Python)."""
+
+from __future__ import annotations
+
+import subprocess
+
+import import_cases as ic
+import numpy as np
+import pytest
+
+from forcetopo.importers import ImportOptions, import_lammps
+from forcetopo.io import read_provenance, read_run
+
+WIDTH = 20.0
+MU = 0.5
+#: in.pour.2d (LAMMPS's examples/pour) made small: a slab refilled every batch, the walls'
+#: contacts dumped with the atoms.
+SCRIPT = f"""\
+dimension 2
+atom_style sphere
+boundary f fm p
+newton off
+comm_modify vel yes
+region reg block 0 {WIDTH:g} 0 40 -0.5 0.5 units box
+create_box 1 reg
+neighbor 0.2 bin
+neigh_modify delay 0
+pair_style gran/hooke/history 2000.0 NULL 50.0 NULL {MU} 1
+pair_coeff * *
+timestep 0.001
+fix 1 all nve/sphere
+fix 2 all gravity 1.0 spherical 0.0 -180.0
+fix xw all wall/gran hooke/history 2000.0 NULL 50.0 NULL {MU} 1 xplane 0 {WIDTH:g} contacts
+fix yw all wall/gran hooke/history 2000.0 NULL 50.0 NULL {MU} 1 yplane 0 NULL contacts
+region slab block 1.0 {WIDTH - 1:g} 30 34.5 -0.5 0.5 units box
+fix ins all pour 150 1 4767548 vol 0.4 10 diam range 0.8 1.0 region slab
+fix 3 all enforce2d
+compute pl all property/local patom1 patom2
+compute pf all pair/local dist force p4
+dump atoms all custom 4000 atoms.dump id type x y z radius vx vy omegaz &
+    f_xw[1] f_xw[2] f_xw[3] f_xw[4] f_yw[1] f_yw[2] f_yw[3] f_yw[4]
+dump_modify atoms format float %.17g
+dump contacts all local 4000 contacts.dump c_pl[1] c_pl[2] c_pf[1] c_pf[2] c_pf[3]
+dump_modify contacts format float %.17g
+run 24000
+"""
+
+
+@pytest.fixture(scope="module")
+def pour(tmp_path_factory):
+    if ic.lmp_binary() is None:
+        pytest.skip("LAMMPS (lmp) not installed")
+    work = tmp_path_factory.mktemp("pour")
+    (work / "in.pour").write_text(SCRIPT)
+    subprocess.run([ic.lmp_binary(), "-in", "in.pour", "-log", "log.lammps"], cwd=work,
+                   check=True, capture_output=True)
+    return work
+
+
+def _plain_sums(fa, fc):
+    """Per disk (id order): Σ|F_n| over the pair rows (c_pf[2]) and the wall contacts
+    (f_xw: force x, f_yw: force y) of one frame, in plain Python."""
+    ids = sorted(int(i) for i in fa["id"])
+    index = {i: k for k, i in enumerate(ids)}
+    force = [0.0] * len(ids)
+    for i, j, fn, ft in zip(fc.get("c_pl[1]", []), fc.get("c_pl[2]", []),
+                            fc.get("c_pf[2]", []), fc.get("c_pf[3]", [])):
+        if fn == 0.0 and ft == 0.0:
+            continue
+        for p in (int(i), int(j)):
+            force[index[p]] += abs(fn)
+    for k, p in enumerate(fa["id"]):
+        for flag, comp in (("f_xw[1]", "f_xw[2]"), ("f_yw[1]", "f_yw[3]")):
+            if fa[flag][k] != 0:
+                force[index[int(p)]] += abs(fa[comp][k])
+    return np.array(ids), np.array(force)
+
+
+def test_a_real_pour_gives_snapshots_of_growing_n(pour, tmp_path):
+    out = tmp_path / "run.h5"
+    result = import_lammps(pour / "atoms.dump", pour / "contacts.dump", out,
+                           options=ImportOptions(length_scale=1.0, force_scale=1.0, mu=MU),
+                           script=pour / "log.lammps")
+    atoms = ic.read_dump_plain(pour / "atoms.dump")
+    contacts = ic.read_dump_plain(pour / "contacts.dump")
+    assert atoms[0]["step"] == 0 and atoms[0]["count"] == 0  # nothing poured yet
+    assert any("timestep 0 has no atoms; left out" in w for w in result.warnings)
+    kept = [(fa, fc) for fa, fc in zip(atoms, contacts) if fa["count"] > 0]
+    run = read_run(out)
+    assert [s.step for s in run.snapshots] == [fa["step"] for fa, _ in kept]
+    sizes = [s.n for s in run.snapshots]
+    assert sizes == [fa["count"] for fa, _ in kept]
+    assert len(set(sizes)) > 2 and sizes == sorted(sizes)  # batches poured in
+    assert read_provenance(out)["particles"]["changes"] == len(set(sizes)) - 1
+    for snap, (fa, fc) in zip(run.snapshots, kept):
+        ids, force = _plain_sums(fa, fc)
+        order = np.argsort([int(i) for i in fa["id"]], kind="stable")
+        x = np.array(fa["x"])[order]
+        np.testing.assert_array_equal(snap.positions[:, 0], x)
+        np.testing.assert_allclose(snap.force_instant, force, rtol=1e-13, atol=0)
+    last = run.snapshots[-1]
+    assert last.contacts.shape[0] > last.n  # a pile on the floor, not a falling cloud
+    assert np.count_nonzero(last.contacts[:, 1] == -3) >= 5

@@ -16,7 +16,14 @@ from forcetopo.errors import FormatError  # noqa: E402
 from forcetopo.importers import ImportOptions, _pandas, import_lammps  # noqa: E402
 from forcetopo.importers._pandas import pandas_block  # noqa: E402
 from forcetopo.importers._parse import parse_block  # noqa: E402
-from forcetopo.importers._text import parse_rows  # noqa: E402
+from forcetopo.importers._text import TextSource, parse_rows  # noqa: E402
+from forcetopo.importers.lammps import iter_dump  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def _pandas_for_small_blocks(monkeypatch):
+    """pandas is given blocks of any size here (by default only those of 256 KiB on)."""
+    monkeypatch.setattr(_pandas, "MIN_BYTES", 0)
 
 
 def _digits(rng, lo, hi):
@@ -194,3 +201,28 @@ def test_a_bad_row_deep_in_the_file_is_named_and_out_untouched(tmp_path):
                                           "a number"):
         import_lammps(atoms, contacts, out, options=ImportOptions(**_OPTS))
     assert out.read_bytes() == b"an earlier run"
+
+
+def test_a_small_file_is_parsed_without_pandas(tmp_path, monkeypatch):
+    atoms, contacts = _dumps(tmp_path, n=300, frames=3)  # frames of 15 kB
+    monkeypatch.setattr(_pandas, "MIN_BYTES", 1 << 18)
+    monkeypatch.setattr(_pandas, "_READER", None)  # not yet looked for
+    import_lammps(atoms, contacts, tmp_path / "run.h5", options=ImportOptions(**_OPTS))
+    assert _pandas._READER is None  # pandas was not even imported for it
+
+
+def test_a_frame_pandas_refuses_is_read_by_the_kernel(tmp_path):
+    atoms, contacts = _dumps(tmp_path)
+    text = contacts.read_text()
+    heads = [i for i, ln in enumerate(text.splitlines()) if ln.startswith("ITEM: ENTRIES")]
+    lines = text.splitlines(keepends=True)
+    lines[heads[3] + 10] = lines[heads[3] + 10].replace(" ", "  ", 1)  # padded, then nan
+    lines[heads[5] + 10] = " ".join(lines[heads[5] + 10].split()[:3] + ["nan"]) + "\n"
+    contacts.write_text("".join(lines))
+    with TextSource(contacts, "contacts dump") as src:
+        frames = list(iter_dump(src, kind="ENTRIES", warn=print))
+    want = [parse_block("".join(lines[h + 1:h + 1 + frames[0].data.shape[0]]).encode(),
+                        frames[0].data.shape[0], 4) for h in heads]
+    assert len(frames) == len(heads)
+    for frame, rows in zip(frames, want):
+        assert np.array_equal(frame.data.view(np.uint64), rows.view(np.uint64))

@@ -24,10 +24,14 @@ import io
 
 import numpy as np
 
-__all__ = ["pandas_block"]
+__all__ = ["pandas_block", "usable", "MIN_BYTES"]
 
 #: The bytes of a block pandas is given: decimal numbers and white space, nothing else.
 _PLAIN = b"0123456789+-.eE \t\n"
+
+#: Blocks smaller than this go to the kernel: below it pandas' fixed cost per call (about a
+#: millisecond) is more than the parse, and a small file does not pay for importing pandas.
+MIN_BYTES = 1 << 18
 
 _READER = None  # the pandas module, or False when it is missing or older than 3.1
 
@@ -45,14 +49,22 @@ def _reader():
     return _READER
 
 
+def usable() -> bool:
+    """Whether pandas >= 3.1 is there to parse rows (imports it on the first call)."""
+    return _reader() is not False
+
+
 def pandas_block(data: bytes | memoryview, nrows: int, ncols: int) -> np.ndarray | None:
     r"""``nrows`` lines of ``ncols`` white-space separated numbers as an ``(nrows, ncols)``
     float64 array parsed by ``pandas.read_csv``, or None if the block is not plain numbers
-    of that shape (or pandas is missing or older than 3.1): the caller then parses it.
+    of that shape, is smaller than :data:`MIN_BYTES` (pandas' fixed cost per call, and its
+    import, do not pay there), or pandas is missing or older than 3.1: the caller then
+    parses it.
 
-    The block is read first with ``sep=" "``, pandas' fastest tokenizer, which fits lines of
-    single spaces (LAMMPS's own layout, a space after the last value or not); if that does
-    not give the shape, again with ``sep=r"\s+"`` (tabs, padded columns).
+    One call of the reader with ``sep=" "`` (pandas' fastest tokenizer) if the first line
+    is single-spaced (LAMMPS's own layout, a space after the last value or not), else (or
+    if that does not give the shape) with ``sep=r"\s+"`` (tabs, padded columns).
+    The array is pandas' own (Fortran order: its columns are contiguous), not a copy.
 
     Parameters
     ----------
@@ -61,17 +73,20 @@ def pandas_block(data: bytes | memoryview, nrows: int, ncols: int) -> np.ndarray
     nrows, ncols : int
         The shape the block must have.
     """
-    pd = _reader()
-    if pd is False or nrows <= 0:
+    if nrows <= 0 or len(data) < MIN_BYTES:
         return None
-    raw = bytes(data)
+    pd = _reader()
+    if pd is False:
+        return None
+    raw = data if isinstance(data, bytes) else bytes(data)
     if raw.translate(None, _PLAIN):  # a byte outside plain decimal syntax
         return None
-    for single in (True, False):
-        values = _read(pd, raw, nrows, ncols, single)
+    head = raw[:raw.find(b"\n")]  # the first line tells the layout
+    if not (b"\t" in head or b"  " in head or head.startswith(b" ")):
+        values = _read(pd, raw, nrows, ncols, True)
         if values is not None:
             return values
-    return None
+    return _read(pd, raw, nrows, ncols, False)  # tabs, padded columns; or a mixed layout
 
 
 def _read(pd, raw: bytes, nrows: int, ncols: int, single: bool):
@@ -79,14 +94,13 @@ def _read(pd, raw: bytes, nrows: int, ncols: int, single: bool):
     try:
         frame = pd.read_csv(io.BytesIO(raw), sep=" " if single else r"\s+", header=None,
                             engine="c", dtype=np.float64, quoting=csv.QUOTE_NONE,
-                            keep_default_na=False, na_values=[""])
+                            keep_default_na=False, na_values=[""], low_memory=False)
     except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError):
         return None  # a token that is not a number, a row too long
-    values = frame.to_numpy(dtype=np.float64)
+    values = frame.to_numpy(dtype=np.float64, copy=False)
     if single and values.shape == (nrows, ncols + 1) and np.isnan(values[:, ncols]).all():
         values = values[:, :ncols]  # the empty field after a line's last space
-    # the shape (pandas skips blank lines: a short block) and no empty field (a short row,
-    # two spaces in a row read with sep=" ")
+    # the shape (pandas skips blank lines: a short block) and no empty field (a short row)
     if values.shape != (nrows, ncols) or np.isnan(values).any():
         return None
     return values

@@ -24,6 +24,9 @@ _ID_LIMIT = float(2**53)
 #: Bytes read at a time; a frame is parsed chunk by chunk, so this (not the frame) is the
 #: text held in memory.
 _CHUNK_BYTES = 1 << 20
+#: The most text of one frame's rows handed to pandas in one call (whole frames up to it: the
+#: reader's fixed cost per call paid once per frame).
+_WHOLE_BYTES = 64 << 20
 
 
 def snippet(text: bytes | str, n: int = 40) -> str:
@@ -154,10 +157,10 @@ class TextSource:
         """``"FILE: line L"`` for ``line`` (default: the last line read)."""
         return f"{self.path}: line {self.line if line is None else line}"
 
-    def _fill(self) -> int:
-        """Read the next block of the file into the buffer; return the bytes added."""
+    def _fill(self, size: int = _CHUNK_BYTES) -> int:
+        """Read the next ``size`` bytes of the file into the buffer; return the bytes added."""
         try:
-            chunk = self._fh.read(_CHUNK_BYTES)
+            chunk = self._fh.read(size)
         except (EOFError, zlib.error, OSError) as exc:
             chunk, self._error = b"", str(exc)
         if not chunk:
@@ -227,8 +230,13 @@ class TextSource:
         return data, n, first
 
     def read_rows(self, count: int, ncols: int) -> tuple[np.ndarray, int, bool]:
-        """Parse the next ``count`` lines of ``ncols`` numbers, chunk by chunk (the text of a
-        whole frame is never held), into a ``(rows, ncols)`` array.
+        """Parse the next ``count`` lines of ``ncols`` numbers into a ``(rows, ncols)`` array.
+
+        With pandas (>= 3.1) a frame of plain numbers of between ``_pandas.MIN_BYTES`` and
+        :data:`_WHOLE_BYTES` of text is read whole, in one call of its C reader (the array
+        is then pandas', in Fortran order); everything else is parsed chunk by chunk by the
+        project's kernel (the text of a whole frame is then never held), which also finds
+        and names a bad line.
 
         Returns the array (fewer rows at the end of the file), the number of the first line,
         and whether the file ended inside a line (``last_line_unterminated``; that line is
@@ -242,9 +250,12 @@ class TextSource:
             If a gzip stream ends early.
         """
         first = self.line + 1
+        self.last_line_unterminated = False
+        whole = self._whole_block(count, ncols)
+        if whole is not None:
+            return whole, first, False
         out = np.empty((count, ncols), dtype=np.float64)
         done = 0
-        self.last_line_unterminated = False
         while done < count:
             have = self._buf.count(b"\n", self._pos)
             if have == 0:
@@ -273,6 +284,41 @@ class TextSource:
             self.line += k
         return out[:done], first, self.last_line_unterminated
 
+    def _whole_block(self, count: int, ncols: int) -> np.ndarray | None:
+        """The next ``count`` lines parsed by pandas in one call, if they are at least
+        ``_pandas.MIN_BYTES`` and at most :data:`_WHOLE_BYTES` of text and pandas reads
+        them (plain numbers of that shape); else None, nothing consumed, and the caller
+        parses them chunk by chunk with the kernel."""
+        from . import _pandas
+
+        if _pandas._READER is False or count * ncols * 2 < _pandas.MIN_BYTES:
+            return None
+        have = self._buf.count(b"\n", self._pos)
+        while have < count and not self._eof and len(self._buf) - self._pos < _WHOLE_BYTES:
+            start = len(self._buf) - self._pos
+            # the rest of the frame at the mean line length so far, in one read (a little
+            # more, so that one read mostly does)
+            need = (count - have) * (start // have if have else 64) * 41 // 40 + 4096
+            if self._fill(max(_CHUNK_BYTES, min(need, _WHOLE_BYTES))):
+                have += self._buf.count(b"\n", start)
+        if have < count:
+            return None  # a frame of more text, or the end of the file: the chunked path
+        if have - count < 4096:  # the lines after the frame, stepped back over
+            end = self._buf.rfind(b"\n", self._pos) + 1
+            for _ in range(have - count):
+                end = self._buf.rfind(b"\n", self._pos, end - 1) + 1
+        else:
+            marks = np.frombuffer(self._buf, dtype=np.uint8, offset=self._pos) == 10
+            end = self._pos + int(np.flatnonzero(marks)[count - 1]) + 1
+            del marks
+        if end - self._pos > _WHOLE_BYTES or not _pandas.usable():
+            return None
+        data = _pandas.pandas_block(memoryview(self._buf)[self._pos:end], count, ncols)
+        if data is not None:
+            self._pos = end
+            self.line += count
+        return data
+
     def read_lines(self, count: int) -> tuple[list[bytes], int]:
         """The next ``count`` lines (fewer at the end of the file), each with its line end,
         and the number of the first.
@@ -291,11 +337,10 @@ def parse_rows(lines: list[bytes] | bytes, ncols: int, *, path: str, first_line:
                out: np.ndarray | None = None) -> np.ndarray:
     """Parse ``lines`` of ``ncols`` numbers each into an ``(len(lines), ncols)`` float64 array.
 
-    Joined white-space separated text goes to pandas' C reader (:mod:`._pandas`) when it is
-    plain numbers of the expected shape; otherwise (and for lists of lines, and commas) one
-    call of the project's Numba kernel (:mod:`._parse`). Both round correctly, so the numbers
-    written with ``%.17g`` come back bit for bit; ``numpy.loadtxt`` for what neither reads.
-    On failure the offending line is found and named.
+    One call of the project's Numba kernel (:mod:`._parse`, correctly rounded), so the
+    numbers written with ``%.17g`` come back bit for bit; ``numpy.loadtxt`` for what it does
+    not read. On failure the offending line is found and named. (Whole frames of plain
+    numbers may have gone to pandas' C reader before: :meth:`TextSource.read_rows`.)
 
     Parameters
     ----------
@@ -313,18 +358,10 @@ def parse_rows(lines: list[bytes] | bytes, ncols: int, *, path: str, first_line:
         Joined text only: a C-contiguous ``(nrows, ncols)`` float64 array the numbers are
         parsed into (the result is then ``out``, or a new array on the slow path).
     """
-    from ._pandas import pandas_block
     from ._parse import parse_block
 
     if isinstance(lines, (bytes, memoryview)):
         count = int(nrows)
-        if count and delimiter is None:
-            data = pandas_block(lines, count, ncols)
-            if data is not None:
-                if out is None:
-                    return data
-                out[...] = data
-                return out
         if count:
             data = parse_block(lines, count, ncols, comma=delimiter == ",", out=out)
             if data is not None:

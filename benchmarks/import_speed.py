@@ -12,8 +12,8 @@ c_force[2]``, two lattice neighbours per disk, ``%.17g``), then measures in the 
    ``--pandas``, ``pandas.read_csv`` (C engine) on all the data rows of both dumps, the
    measure of the whole import's speed, alternating in the same window with the whole
    import (its rows parsed by pandas' reader, the default), the whole import with the rows
-   parsed by forcetopo's own kernel, and the parse alone (CPU seconds, the ratio of each
-   pair; the two imports' run files are checked to hold the same arrays bit for bit);
+   parsed by forcetopo's own kernel, and the parse alone with both (CPU seconds, the ratio
+   of each pair; the two imports' run files are checked to hold the same arrays bit for bit);
 3. the whole import (``import_lammps``, both dumps, run file written): seconds, frames per
    second, and the peak of memory allocated meanwhile (``tracemalloc``: numpy's arrays
    included) against the bytes of one frame's arrays and text.
@@ -164,21 +164,31 @@ def _kernel_only(on: bool) -> None:
     _pandas._READER = False if on else None
 
 
+def _parse_both(atoms: Path, contacts: Path) -> float:
+    """CPU seconds of parsing both dumps frame by frame (no conversion, no run file)."""
+    c0 = time.process_time()
+    for path, kind in ((atoms, "ATOMS"), (contacts, "ENTRIES")):
+        with TextSource(path, "dump") as src:
+            for frame in iter_dump(src, kind=kind, warn=print):
+                del frame
+    return time.process_time() - c0
+
+
 def pandas_vs_import(atoms: Path, contacts: Path, run: Path, repeats: int) -> dict:
     """CPU seconds of ``pandas.read_csv`` (C engine, white space) on the data rows of both
     dumps (ITEM lines taken out beforehand, not timed), the speed the whole import is held
     to, alternating in the same window with the whole import (both dumps parsed, converted,
     the run file written) with its rows parsed by pandas' reader (the default), the same with
     the rows parsed by forcetopo's own kernel, and the parse of both dumps alone (pandas'
-    rows): each repeat times them one after the other, so a change of the machine's load
-    falls on all; the ratios are those of each repeat. The two imports' run files are checked
-    to hold the same arrays, bit for bit."""
+    rows, then the kernel's): each repeat times them one after the other, so a change of the
+    machine's load falls on all; the ratios are those of each repeat. The two imports' run
+    files are checked to hold the same arrays, bit for bit."""
     import pandas as pd
 
     texts = _data_rows(atoms, contacts)
     rows = sum(t.count(b"\n") for t in texts)
     keys = ("pandas_cpu_seconds", "import_cpu_seconds", "import_kernel_cpu_seconds",
-            "parse_cpu_seconds", "ratio", "ratio_kernel")
+            "parse_cpu_seconds", "parse_kernel_cpu_seconds", "ratio", "ratio_kernel")
     out = {"rows": rows, "version": pd.__version__, **{k: [] for k in keys}}
     kernel_run = run.with_name(run.stem + "-kernel.h5")
     for kernel in (True, False):  # warm-up (Numba's cache, pandas' import, the page cache)
@@ -203,24 +213,27 @@ def pandas_vs_import(atoms: Path, contacts: Path, run: Path, repeats: int) -> di
         import_lammps(atoms, contacts, kernel_run, options=ImportOptions(box="file"))
         cpu_kern = time.process_time() - c0
         _kernel_only(False)
-        c0 = time.process_time()
-        for path, kind in ((atoms, "ATOMS"), (contacts, "ENTRIES")):
-            with TextSource(path, "dump") as src:
-                for frame in iter_dump(src, kind=kind, warn=print):
-                    del frame
-        cpu_parse = time.process_time() - c0
-        for key, value in zip(keys, (cpu_pd, cpu_imp, cpu_kern, cpu_parse, cpu_imp / cpu_pd,
-                                     cpu_kern / cpu_pd)):
+        cpu_parse = _parse_both(atoms, contacts)
+        _kernel_only(True)
+        cpu_parse_kern = _parse_both(atoms, contacts)
+        _kernel_only(False)
+        for key, value in zip(keys, (cpu_pd, cpu_imp, cpu_kern, cpu_parse, cpu_parse_kern,
+                                     cpu_imp / cpu_pd, cpu_kern / cpu_pd)):
             out[key].append(value)
         print(f"  pandas.read_csv {cpu_pd:.2f} CPU s; whole import {cpu_imp:.2f} CPU s "
               f"({cpu_imp / cpu_pd:.2f} x), with forcetopo's kernel for the rows "
-              f"{cpu_kern:.2f} CPU s ({cpu_kern / cpu_pd:.2f} x); the parse of both dumps "
-              f"alone {cpu_parse:.2f} CPU s", flush=True)
+              f"{cpu_kern:.2f} CPU s ({cpu_kern / cpu_pd:.2f} x; pandas' rows / the kernel's "
+              f"{cpu_imp / cpu_kern:.2f}); the parse of both dumps alone {cpu_parse:.2f} "
+              f"CPU s, with the kernel {cpu_parse_kern:.2f}", flush=True)
     kernel_run.unlink(missing_ok=True)
     med = statistics.median
     out.update({k + "_median": med(out[k]) for k in keys})
     out["parse_ratio_median"] = med(a / b for a, b in zip(out["parse_cpu_seconds"],
                                                           out["pandas_cpu_seconds"]))
+    out["import_pandas_over_kernel_median"] = med(
+        a / b for a, b in zip(out["import_cpu_seconds"], out["import_kernel_cpu_seconds"]))
+    out["parse_pandas_over_kernel_median"] = med(
+        a / b for a, b in zip(out["parse_cpu_seconds"], out["parse_kernel_cpu_seconds"]))
     return out
 
 
@@ -234,7 +247,10 @@ def _pandas_section(atoms: Path, contacts: Path, run: Path, repeats: int) -> dic
           f"{res['ratio_median']:.2f}, with the kernel {res['ratio_kernel_median']:.2f} "
           f"(medians of the repeats' ratios); the parse alone "
           f"{res['parse_cpu_seconds_median']:.2f} CPU s, {res['parse_ratio_median']:.2f} x "
-          "pandas", flush=True)
+          f"pandas, with the kernel {res['parse_kernel_cpu_seconds_median']:.2f} CPU s; "
+          f"pandas' rows / the kernel's: import {res['import_pandas_over_kernel_median']:.2f}"
+          f", parse {res['parse_pandas_over_kernel_median']:.2f} (medians of the repeats' "
+          f"ratios); load {os.getloadavg()[0]:.1f}", flush=True)
     return res
 
 

@@ -21,8 +21,8 @@ __all__ = ["TextSource", "parse_rows", "file_record", "as_ids", "snippet", "num"
 
 _GZIP_MAGIC = b"\x1f\x8b"
 _ID_LIMIT = float(2**53)
-#: Bytes read at a time; a frame is parsed chunk by chunk, so this (not the frame) is the
-#: text held in memory.
+#: Bytes read at a time; a frame the kernel parses is parsed chunk by chunk, so this (not the
+#: frame) is the text held in memory (pandas is given whole frames: ``_WHOLE_BYTES``).
 _CHUNK_BYTES = 1 << 20
 #: The most text of one frame's rows handed to pandas in one call (whole frames up to it: the
 #: reader's fixed cost per call paid once per frame).

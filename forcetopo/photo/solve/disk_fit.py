@@ -736,17 +736,25 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
                                       fsigma, m_per_px, field, gain, offset))
     nfev = 0
     best = None
+    # a start whose contacts' fringes the blur leaves grey over much of the disk: the coarse
+    # (unblurred) model draws sharp fringes there and its scans and fit leave the start's
+    # narrow minimum, so the start is refined on the blurred model alone
+    sharp = start is None or not _blurred_out(np.max(np.abs(p0)), radius, blur)
     for q0 in picks:  # coarse fits from the best few
-        if start_scan:
+        if start_scan and sharp:
             q0 = cprob.scan(q0, s0, sweeps=1)
         theta0 = np.concatenate([q0, cprob.best_optics(q0)]) if fit_gain else q0
-        theta1, _, n1 = cprob.fit(theta0, max_nfev)
+        fine = cprob if sharp else prob
+        theta1, conv1, n1 = fine.fit(theta0, max_nfev)
         nfev += n1
-        cost = cprob.cost(theta1)
+        cost = fine.cost(theta1)
         if best is None or cost < best[0]:
-            best = (cost, theta1)
-    theta, converged, n2 = prob.fit(best[1], max_nfev)  # the best one on all pixels
-    nfev += n2
+            best = (cost, theta1, conv1)
+    if sharp:
+        theta, converged, n2 = prob.fit(best[1], max_nfev)  # the best one on all pixels
+        nfev += n2
+    else:
+        theta, converged = best[1], best[2]
     # fitted loads larger than guessed: leave out the fringes they make too dense, refit
     p = prob.loads(theta)
     fitted = 1.25 * np.hypot(p[:z], p[z:]) * to_px
@@ -788,6 +796,21 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
             break
     return best
 
+
+
+#: The Gaussian blur ``sigma`` halves the contrast of fringes of period
+#: ``_HALF_CONTRAST_PERIOD * sigma`` (``exp(-2 pi^2 sigma^2 / period^2) = 1/2``).
+_HALF_CONTRAST_PERIOD = math.pi * math.sqrt(2.0 / math.log(2.0))
+
+
+def _blurred_out(load, radius, blur) -> bool:
+    """Whether a contact load ``load`` [units of ``fsigma * radius * m_per_px``] has its
+    Flamant fringes at half a radius from the contact (period ``pi R / (8 load)`` pixels)
+    below half contrast under the blur ``blur`` [pixels]: the fitted pixels then begin
+    where the unblurred model is wrong (the exclusion stops at half a radius)."""
+    if blur <= 0 or load <= 0:
+        return False
+    return math.pi * float(radius) / (8.0 * float(load)) < _HALF_CONTRAST_PERIOD * blur
 
 
 def _crop_samples(crop, img):

@@ -365,7 +365,8 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, **options):
     (:func:`_common_rms`); a disk whose refit fits at the known disks' level is known from
     then on (Gauss-Seidel). Returns the number of disks changed."""
     from .disk_fit import _disk_crop, _select_pixels
-    from .propagation import free_line, line_costs, line_steps
+    from .propagation import (free_line, free_loads, grid_costs, grid_ratios, line_costs,
+                              line_steps)
 
     fsigma, m_per_px = options["fsigma"], options["m_per_px"]
     blur = options.get("blur", defaults.OPTICS_BLUR)
@@ -407,33 +408,54 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, **options):
             continue
         T, _, _ = balanced_basis(ang)
         line = free_line(T, known, values)
-        if line is None:
+        grid = free_loads(T, known, values) if line is None and blur > 0 else None
+        if line is None and grid is None:
             continue
-        p0, v = line
-        p = p0
         stride = _stride(radii[k], mask, max_pixels)
-        if np.any(v):
+        upper = 2.0 * _resolvable_load(radii[k], stride) * unit
+
+        def scored():
             crop = _disk_crop(centers[k], radii[k], ang, img.shape, m_per_px=m_per_px,
                               mask=mask, blur=blur, stride=stride,
                               contact_width=options.get("contact_width", 0.0))
             ex = _exclusion(np.full(z, 2.0 * mean / (fsigma * m_per_px)), stride, blur,
                             radii[k])
             px = _select_pixels(crop, img, radii[k], ang, ex)
-            steps = line_steps(mean)
-            loads = p0[:, None] + v[:, None] * steps[None, :]
-            upper = 2.0 * _resolvable_load(radii[k], stride) * unit
+            if blur > 0:
+                return dict(D=crop.D, S=crop.S, sel=px.grid[1], shape=crop.shape,
+                            obs=px.obs)
+            # the unblurred crop's basis is on its fitted pixels: score them all
+            return dict(D=px.D, S=px.S, sel=np.arange(px.obs.size), shape=(1, px.obs.size),
+                        obs=px.obs)
+
+        optics = dict(fsigma=fsigma, field=polariscope, gain=float(fits[k].gain),
+                      offset=float(fits[k].offset), blur=blur / stride)
+        if grid is not None:
+            # three free normal forces: a grid around the known contacts' mean, then the
+            # best point refined like any start
+            b, M = grid
+            ratios = grid_ratios() * mean
+            f = np.stack(np.meshgrid(ratios, ratios, ratios, indexing="ij")).reshape(3, -1)
+            loads = b[:, None] + M @ f
             ok = np.all(loads[:z] >= 0, axis=0) & np.all(
                 np.hypot(loads[:z], loads[z:]) <= upper, axis=0)
             if not ok.any():
                 continue
-            if blur > 0:
-                D, S, sel, shape = crop.D, crop.S, px.grid[1], crop.shape
-            else:  # the unblurred crop's basis is on its fitted pixels: score them all
-                D, S, sel, shape = px.D, px.S, np.arange(px.obs.size), (1, px.obs.size)
-            cost = line_costs(D, S, shape, sel, px.obs, p0, v, steps[ok], fsigma=fsigma,
-                              field=polariscope, gain=float(fits[k].gain),
-                              offset=float(fits[k].offset), blur=blur / stride)
-            p = loads[:, np.flatnonzero(ok)[int(np.argmin(cost))]]
+            cost = grid_costs(**scored(), b=b, M=M, values=ratios, **optics).ravel()
+            cost[~ok] = np.inf
+            p = loads[:, int(np.argmin(cost))]
+        else:
+            p0, v = line
+            p = p0
+            if np.any(v):
+                steps = line_steps(mean)
+                loads = p0[:, None] + v[:, None] * steps[None, :]
+                ok = np.all(loads[:z] >= 0, axis=0) & np.all(
+                    np.hypot(loads[:z], loads[z:]) <= upper, axis=0)
+                if not ok.any():
+                    continue
+                cost = line_costs(**scored(), p0=p0, v=v, steps=steps[ok], **optics)
+                p = loads[:, np.flatnonzero(ok)[int(np.argmin(cost))]]
         if _refit_if_better(img, centers, radii, ang, fits, k, np.vstack([p[:z], p[z:]]),
                             options):
             changed += 1

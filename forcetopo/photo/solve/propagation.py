@@ -27,12 +27,18 @@ import numpy as np
 
 from .contact_start import _gaussian_taps, _zone_costs
 
-__all__ = ["LINE_POINTS", "free_line", "line_costs", "line_steps"]
+__all__ = ["LINE_POINTS", "GRID_POINTS", "free_line", "free_loads", "grid_costs", "grid_ratios",
+           "line_costs", "line_steps"]
 
 #: Points of the scan along the free load, over ``+-_SPAN`` times the known contacts' mean
 #: normal force (a step of 8 / 240 = 3.3 % of it).
 LINE_POINTS = 241
 _SPAN = 4.0
+#: Points per free normal force of the grid scan of three free loads (:func:`grid_costs`),
+#: over ``_GRID_LOW`` to ``_GRID_HIGH`` times the known contacts' mean normal force
+#: (geometric: a step of 21 %, so the nearest point is within 10 % of any load there).
+GRID_POINTS = 11
+_GRID_LOW, _GRID_HIGH = 0.35, 2.5
 
 
 def free_line(T: np.ndarray, known: np.ndarray, values: np.ndarray
@@ -127,3 +133,85 @@ def line_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs:
 def line_steps(mean: float) -> np.ndarray:
     """The scan's values of ``t`` for a known mean normal force ``mean`` [N]."""
     return np.linspace(-_SPAN * mean, _SPAN * mean, LINE_POINTS)
+
+
+def free_loads(T: np.ndarray, known: np.ndarray, values: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray] | None:
+    """The balanced loads of one disk with three contacts unknown and the others known,
+    parametrised by the unknown contacts' normal forces.
+
+    Parameters
+    ----------
+    T, known, values
+        As :func:`free_line`; exactly three contacts unknown.
+
+    Returns
+    -------
+    (b, M) or None
+        Loads ``p = b + M fn_u`` (2z,) for the unknown normal forces ``fn_u`` (3,) [the unit
+        of ``values``]: balanced, with the known contacts' forces (least squares when they
+        are incompatible with balance) and the unknown contacts' tangential forces given by
+        balance. None unless three loads are left free and the unknown normal forces fix
+        them.
+    """
+    z = T.shape[0] // 2
+    unknown = np.flatnonzero(~np.asarray(known, dtype=bool))
+    if unknown.size != 3:
+        return None
+    rows = np.concatenate([np.flatnonzero(known), z + np.flatnonzero(known)])
+    A = T[rows]
+    b_known = np.concatenate([values[0, known], values[1, known]])
+    q0 = np.linalg.lstsq(A, b_known, rcond=None)[0]
+    _, sv, vt = np.linalg.svd(A, full_matrices=True)
+    rank = int(np.sum(sv > 1e-9 * sv[0])) if sv.size else 0
+    free = vt[rank:]
+    if free.shape[0] != 3:
+        return None
+    V = T @ free.T                                   # (2z, 3)
+    Vu = V[unknown]                                  # the unknown normal forces
+    if np.linalg.cond(Vu) > 1e8:
+        return None
+    p0 = T @ q0
+    M = V @ np.linalg.inv(Vu)
+    return p0 - M @ p0[unknown], M
+
+
+def grid_ratios() -> np.ndarray:
+    """The grid scan's values of each free normal force, in units of the known contacts'
+    mean normal force."""
+    return np.geomspace(_GRID_LOW, _GRID_HIGH, GRID_POINTS)
+
+
+def grid_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs: np.ndarray,
+               b: np.ndarray, M: np.ndarray, values: np.ndarray, *, fsigma: float,
+               field: str, gain: float, offset: float, blur: float) -> np.ndarray:
+    """Sum of squared residuals of the loads ``b + M (f1, f2, f3)`` [N] for every point of
+    the grid ``values`` (G,) in each of the three free normal forces, the model blurred by
+    ``blur`` (grid steps) on the disk's grid (the arguments as :func:`line_costs`).
+
+    Returns
+    -------
+    (G, G, G) ndarray, indexed ``[i1, i2, i3]``.
+
+    Notes
+    -----
+    The compiled loop of :func:`line_costs` with two directions at once, once per value of
+    the third: ``O(G_pixels G^3 taps)``.
+    """
+    k_opt = math.pi / fsigma
+    g = np.asarray(values, dtype=float)
+    f1 = np.repeat(g, g.size)
+    f2 = np.tile(g, g.size)
+    taps = _gaussian_taps(float(blur))
+    sel = np.ascontiguousarray(sel, dtype=np.int64)
+    obs = np.ascontiguousarray(obs, dtype=float)
+    d1, s1, d2, s2, d3, s3 = D @ M[:, 0], S @ M[:, 0], D @ M[:, 1], S @ M[:, 1], \
+        D @ M[:, 2], S @ M[:, 2]
+    db, sb = D @ b, S @ b
+    out = np.empty((g.size, g.size, g.size))
+    for i3, f3 in enumerate(g):
+        cols = np.column_stack([db + f3 * d3, sb + f3 * s3, d1, d2, s1, s2]) * k_opt
+        out[:, :, i3] = _zone_costs(np.ascontiguousarray(cols), int(shape[0]),
+                                    int(shape[1]), sel, obs, f1, f2, taps, float(gain),
+                                    float(offset), field == "dark").reshape(g.size, g.size)
+    return out

@@ -354,6 +354,9 @@ def _scan_round(img, centers, radii, contacts, fits, *, stop, frontier=None, **o
 #: fifth of the disks fit).
 _KNOWN_RMS = 1.25
 _KNOWN_PERCENTILE = 20.0
+#: The finer grid of the propagation's scan of three free loads, in units of the best point
+#: of the coarse grid (one coarse step of 21 % either side).
+_FINE_GRID = np.geomspace(1.0 / 1.21, 1.21, 7)
 
 
 def _propagation_pass(img, centers, radii, contacts, fits, *, stop, **options):
@@ -441,9 +444,22 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, **options):
                 np.hypot(loads[:z], loads[z:]) <= upper, axis=0)
             if not ok.any():
                 continue
-            cost = grid_costs(**scored(), b=b, M=M, values=ratios, **optics).ravel()
+            pixels_scored = scored()
+            cost = grid_costs(**pixels_scored, b=b, M=M, values=ratios, **optics).ravel()
             cost[~ok] = np.inf
-            p = loads[:, int(np.argmin(cost))]
+            best = int(np.argmin(cost))
+            p = loads[:, best]
+            # and a finer grid around it (each free force within a grid step of the point)
+            fine = M * f[:, best][None, :]
+            loads = b[:, None] + fine @ np.stack(np.meshgrid(
+                _FINE_GRID, _FINE_GRID, _FINE_GRID, indexing="ij")).reshape(3, -1)
+            ok = np.all(loads[:z] >= 0, axis=0) & np.all(
+                np.hypot(loads[:z], loads[z:]) <= upper, axis=0)
+            cost = grid_costs(**pixels_scored, b=b, M=fine, values=_FINE_GRID,
+                              **optics).ravel()
+            cost[~ok] = np.inf
+            if np.isfinite(cost).any():
+                p = loads[:, int(np.argmin(cost))]
         else:
             p0, v = line
             p = p0

@@ -1,7 +1,8 @@
 """The propagation of known forces (forcetopo.photo.solve.propagation and
 packing_fit._propagation_pass): the line of balanced loads a disk's known contacts leave
-free, its compiled scan against NumPy and scipy, and the recovery of a packing at about two
-fringes with blur 1.5 px, which the per-disk fits and the packing scan alone lose."""
+free and the three loads they leave free, their compiled scans against NumPy and scipy, and
+the recovery of a packing at about two fringes with blur 1.5 px, which the per-disk fits and
+the packing scan alone lose."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from scipy.ndimage import gaussian_filter1d
 
 from forcetopo.photo.solve.disk_fit import balanced_basis, fit_disk
 from forcetopo.photo.solve.packing_fit import _propagation_pass, fit_disks, solve_packing
-from forcetopo.photo.solve.propagation import free_line, line_costs
+from forcetopo.photo.solve.propagation import free_line, free_loads, grid_costs, line_costs
 from test_solve_multifringe import photo
 
 
@@ -84,6 +85,90 @@ def test_line_costs_match_numpy_and_scipy_blur(sigma):
                                      sigma, axis=1, mode="nearest")
         model = 0.05 + 0.9 * (1.0 - base.ravel()[sel])
         assert got[c] == pytest.approx(np.sum((model - obs) ** 2), rel=1e-10)
+
+
+@pytest.mark.parametrize("z, n_known, three", [(4, 1, True), (5, 2, True), (6, 3, True),
+                                               (3, 1, False), (5, 1, False)])
+def test_free_loads_pass_through_the_truth(z, n_known, three):
+    # a balanced load with its first n_known contacts known: with three contacts unknown,
+    # the loads b + M fn_u are balanced, keep the known forces, give the unknown contacts
+    # the normal forces fn_u, and hold the truth at its own fn_u; otherwise None
+    rng = np.random.default_rng(z * 100 + n_known)
+    angles = np.sort(rng.uniform(-math.pi, math.pi, z)) + np.arange(z) * 0.3
+    T, p = _balanced(angles, rng)
+    known = np.arange(z) < n_known
+    out = free_loads(T, known, np.vstack([p[:z], p[z:]]))
+    if not three:
+        assert out is None
+        return
+    b, M = out
+    np.testing.assert_allclose(b + M @ p[:z][~known], p, atol=1e-9)
+    for fu in rng.uniform(0.1, 3.0, (3, 3)):
+        q = b + M @ fu
+        assert _balance_residual(angles, q) < 1e-9
+        np.testing.assert_allclose(q[:z][~known], fu, atol=1e-9)
+        np.testing.assert_allclose(q[:z][known], p[:z][known], atol=1e-9)
+        np.testing.assert_allclose(q[z:][known], p[z:][known], atol=1e-9)
+
+
+@pytest.mark.parametrize("sigma", [0.0, 1.5])
+def test_grid_costs_match_numpy_and_scipy_blur(sigma):
+    rng = np.random.default_rng(8)
+    rows, cols, z = 10, 13, 4
+    D = rng.normal(0, 1e-2, (rows * cols, 2 * z))
+    S = rng.normal(0, 1e-2, (rows * cols, 2 * z))
+    sel = np.sort(rng.choice(rows * cols, 40, replace=False))
+    obs = rng.uniform(0, 1, sel.size)
+    b, M = rng.uniform(0, 50, 2 * z), rng.normal(0, 1, (2 * z, 3))
+    values = np.array([5.0, 20.0, 45.0])
+    fsigma = 10.0
+    got = grid_costs(D, S, (rows, cols), sel, obs, b, M, values, fsigma=fsigma,
+                     field="dark", gain=0.8, offset=0.1, blur=sigma)
+    assert got.shape == (3, 3, 3)
+    for i1, i2, i3 in np.ndindex(3, 3, 3):
+        p = b + M @ values[[i1, i2, i3]]
+        delta = np.hypot(D @ p, 2 * (S @ p))
+        base = (np.sin(math.pi * delta / fsigma) ** 2).reshape(rows, cols)
+        if sigma > 0:
+            base = gaussian_filter1d(gaussian_filter1d(base, sigma, axis=0, mode="nearest"),
+                                     sigma, axis=1, mode="nearest")
+        model = 0.1 + 0.8 * base.ravel()[sel]
+        assert got[i1, i2, i3] == pytest.approx(np.sum((model - obs) ** 2), rel=1e-10)
+
+
+def test_a_disk_with_three_free_loads_is_recovered_at_two_fringes_with_blur_1p5():
+    # the packing at 2 fsigma R with blur 1.5 px and noise 0.05, every disk fitted from its
+    # true forces except corner disk 0 (two walls) and one of its two disk neighbours,
+    # both started at a tenth of them (where the per-disk fits of such disks end): disk 0
+    # has one known contact and three loads left free, which no line scan reaches (the
+    # propagation of one free load skipped it, and it stayed lost); the grid scan of its
+    # three free normal forces on the blurred model puts each contact within 5 % of the
+    # mean force in one pass
+    centers, radii, contacts, fn, ft, image = photo(2.0, 1.5, seed=3)
+    kw = dict(fsigma=100.0, m_per_px=1e-4, blur=1.5)
+    idx0, _ = contacts.of_disk(0)
+    neighbours = [int(contacts.i[c] + contacts.j[c]) for c in idx0 if contacts.j[c] >= 0]
+    assert idx0.size == 4 and len(neighbours) == 2
+    lost = {0, max(neighbours)}
+    fits = []
+    for k in range(radii.size):
+        idx, ang = contacts.of_disk(k)
+        start = np.vstack([fn[idx], ft[idx]]) * (0.1 if k in lost else 1.0)
+        fits.append(fit_disk(image, centers[k], radii[k], ang, start=start, starts=0, **kw))
+    scale = float(np.mean(np.hypot(fn, ft)))
+
+    def err(k):
+        idx, _ = contacts.of_disk(k)
+        return np.hypot(fits[k].fn - fn[idx], fits[k].ft - ft[idx]) / scale
+
+    assert min(err(k).max() for k in lost) > 0.5  # both lost
+    assert err(min(neighbours)).max() < 0.02  # the known neighbour fits
+    T, _, _ = balanced_basis(contacts.of_disk(0)[1])
+    known = np.array([contacts.j[c] >= 0 and contacts.i[c] + contacts.j[c] == min(neighbours)
+                      for c in idx0])
+    assert known.sum() == 1 and free_line(T, known, np.ones((2, 4))) is None
+    _propagation_pass(image, centers, radii, contacts, fits, stop=None, **kw)
+    assert err(0).max() < 0.05, err(0)
 
 
 def test_a_lost_disk_is_recovered_from_its_neighbours_at_two_fringes_with_blur_1p5():

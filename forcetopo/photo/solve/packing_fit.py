@@ -355,7 +355,7 @@ def _scan_round(img, centers, radii, contacts, fits, *, stop, frontier=None, **o
 _KNOWN_RMS = 1.25
 _KNOWN_PERCENTILE = 20.0
 #: The finer grid of the propagation's scan of three free loads, in units of the best point
-#: of the coarse grid (one coarse step of 21 % either side).
+#: of the coarse grid (one coarse step of 21 % either side, 6.6 % apart).
 _FINE_GRID = np.geomspace(1.0 / 1.21, 1.21, 7)
 
 
@@ -363,8 +363,9 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, **options):
     """One pass of the propagation (:mod:`forcetopo.photo.solve.propagation`) over the disks
     not known, loaded above half a fringe per ``fsigma R`` (by their own fit or their known
     contacts), with at least one contact shared with a known disk and at most one load left
-    free by the known contacts: the free load scanned on the blurred model, the best point
-    refitted (:func:`fit_disk` from it) and kept where the disk's residual drops
+    free by the known contacts, or (with blur) three: the free load scanned on the blurred
+    model (three: a grid of the three unknown normal forces, then a finer one around its
+    best point), the best point refitted (:func:`fit_disk` from it) and kept where the disk's residual drops
     (:func:`_common_rms`); a disk whose refit fits at the known disks' level is known from
     then on (Gauss-Seidel). Returns the number of disks changed."""
     from .disk_fit import _disk_crop, _select_pixels

@@ -10,7 +10,10 @@ of a disk with ``z`` contacts form a ``2z - 3``-dimensional family; each known c
 two of them, so a disk with ``known`` such contacts has ``2z - 3 - 2 known`` loads left free.
 Where that is 0 or 1 the free load is a line through the family, and an exhaustive scan
 along it (every 3 % of the known contacts' mean force, the model blurred like the photo, one
-compiled loop) finds the narrow minimum that a search in all ``2z - 3`` could not.
+compiled loop) finds the narrow minimum that a search in all ``2z - 3`` could not. Where it
+is 3 (three contacts unknown), the loads are balanced functions of the three unknown normal
+forces (:func:`free_loads`), and a grid of them around the known contacts' mean force, then
+a finer grid around its best point, is scanned the same way (:func:`grid_costs`).
 :func:`forcetopo.photo.solve.packing_fit.fit_disks` refines the best point of the line
 like any start, keeps it where the disk's residual drops, and counts the disk as known
 when its residual is at the well-fitted disks' level, so the knowledge spreads through the

@@ -351,8 +351,10 @@ def _scan_round(img, centers, radii, contacts, fits, *, stop, frontier=None, **o
 
 #: A disk's forces are known (the propagation's sources) when its RMS residual is at most
 #: ``_KNOWN_RMS`` times the 20th percentile of the fitted disks' (the noise level where a
-#: fifth of the disks fit).
-_KNOWN_RMS = 1.25
+#: fifth of the disks fit). Above two fringes with blur a disk at a wrong minimum near its
+#: loads fits 5-60 % worse than the noise; at 1.25 such disks were sources and spread their
+#: errors (docs/solve.md, *Above one fringe at level 3*).
+_KNOWN_RMS = 1.1
 _KNOWN_PERCENTILE = 20.0
 #: The finer grid of the propagation's scan of three free loads, in units of the best point
 #: of the coarse grid (one coarse step of 21 % either side, 6.6 % apart).

@@ -86,3 +86,21 @@ def test_packing_recovered_at_two_fringes_with_blur():
     # scan, each contact seen from both its disks, put the disks at wrong orders right
     err = recovery(2.0, 1.0, seed=3)
     assert np.median(err) < 0.02 and np.percentile(err, 90) < 0.05, err
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_a_start_at_the_truth_is_kept_at_three_fsigma_r_with_blur_1p5(seed):
+    # mean load 3 fsigma R, blur 1.5 px, noise 0.05: each disk refined from its true forces
+    # (as the propagation, the packing scan and the consensus refine their starts) stays
+    # within 5 % of the mean force; through the coarse unblurred scans and fit, which draw
+    # sharp fringes where the photo is grey, two disks of each packing left it (12-106 %)
+    from forcetopo.photo.solve.disk_fit import fit_disk
+
+    centers, radii, contacts, fn, ft, image = photo(3.0, 1.5, seed)
+    scale = float(np.mean(np.hypot(fn, ft)))
+    for k in range(radii.size):
+        idx, ang = contacts.of_disk(k)
+        fit = fit_disk(image, centers[k], radii[k], ang, start=np.vstack([fn[idx], ft[idx]]),
+                       starts=0, fsigma=FSIGMA, m_per_px=M_PER_PX, blur=1.5)
+        err = np.hypot(fit.fn - fn[idx], fit.ft - ft[idx]) / scale
+        assert err.max() < 0.05, (k, err)

@@ -368,8 +368,9 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, **options):
     free by the known contacts, or (with blur) three: the free load scanned on the blurred
     model (three: a grid of the three unknown normal forces, then a finer one around its
     best point), the best point refitted (:func:`fit_disk` from it) and kept where the
-    disk's residual drops (:func:`_common_rms`); a disk whose refit fits at the known disks' level is known from
-    then on (Gauss-Seidel). Returns the number of disks changed."""
+    disk's residual drops (:func:`_common_rms`); a disk whose refit fits at the known
+    disks' level is known from then on (Gauss-Seidel). Returns the number of disks
+    changed."""
     from .disk_fit import _disk_crop, _select_pixels
     from .propagation import (free_line, free_loads, grid_costs, grid_ratios, line_costs,
                               line_steps)

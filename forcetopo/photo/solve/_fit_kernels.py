@@ -130,11 +130,18 @@ def pixel_normal_equations(DT, ST, obs, q, gain, offset, c, dark, fit_gain, JtJ,
 
 @jit
 def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain, max_gain,
-                    decay=0.0):
+                    decay=0.0, keep=0):
     """Sum of squared residuals of each candidate (column of ``trial``, ``(k, C)``); with
     ``fit_gain`` at each candidate's own best gain in ``[0, max_gain]`` and best offset (a
     linear fit of ``obs`` on its ``base``, in closed form). Arguments otherwise as
-    :func:`pixel_cost`. ``O(P k C)``."""
+    :func:`pixel_cost`. ``O(P k C)``.
+
+    ``keep > 0``: only the ``keep`` lowest costs are needed. A candidate stops, its cost
+    ``inf``, once a lower bound of its cost over the pixels so far exceeds the ``keep``-th
+    lowest cost of the candidates before it: the partial sum of squares, or with
+    ``fit_gain`` the best fit of gain and offset to the pixels so far (a fit to fewer
+    pixels leaves less), with a margin for rounding (``1e-9`` of ``sum (obs - mean)^2``).
+    The ``keep`` lowest costs and their order are the same to the last bit."""
     n_cand = trial.shape[1]
     out = np.empty(n_cand)
     q = np.empty(trial.shape[0])
@@ -143,31 +150,66 @@ def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain, max_gai
     for i in range(npx):
         mean_obs += obs[i]
     mean_obs /= max(npx, 1)
+    nkeep = min(keep, n_cand) if keep > 0 else 0
+    best = np.full(max(nkeep, 1), np.inf)  # the nkeep lowest costs so far, ascending
+    margin = 0.0
+    if nkeep > 0 and fit_gain:
+        for i in range(npx):
+            o = obs[i] - mean_obs
+            margin += o * o
+        margin = 1e-9 * margin + 1e-12 * npx * (1.0 + max_gain * max_gain)
     for j in range(n_cand):
         for a in range(q.size):
             q[a] = trial[a, j]
+        bound = best[nkeep - 1] if nkeep > 0 else np.inf
+        stopped = False
         if not fit_gain:
             cost = 0.0
             for i in range(npx):
                 _, _, _, base, _ = _pixel(DT, ST, q, i, c, dark, decay)
                 r = offset + gain * base - obs[i]
                 cost += r * r
-            out[j] = cost
-            continue
-        sb = 0.0
-        sbb = 0.0
-        sbo = 0.0
-        soo = 0.0
-        for i in range(npx):
-            _, _, _, base, _ = _pixel(DT, ST, q, i, c, dark, decay)
-            o = obs[i] - mean_obs
-            sb += base
-            sbb += base * base
-            sbo += base * o
-            soo += o * o
-        vbb = sbb - sb * sb / max(npx, 1)   # sum (b - mean b)^2
-        g = min(max(sbo / max(vbb, 1e-12), 0.0), max_gain)  # sbo = sum (b - mean b) o'
-        out[j] = soo - 2.0 * g * sbo + g * g * vbb
+                if (i & 15) == 15 and cost > bound:
+                    stopped = True
+                    break
+            out[j] = np.inf if stopped else cost
+        else:
+            sb = 0.0
+            sbb = 0.0
+            sbo = 0.0
+            soo = 0.0
+            so = 0.0
+            for i in range(npx):
+                _, _, _, base, _ = _pixel(DT, ST, q, i, c, dark, decay)
+                o = obs[i] - mean_obs
+                sb += base
+                sbb += base * base
+                sbo += base * o
+                soo += o * o
+                if nkeep > 0:
+                    so += o
+                    if (i & 31) == 31 and bound < np.inf:
+                        n = i + 1.0
+                        vbb = sbb - sb * sb / n
+                        vbo = sbo - sb * so / n
+                        voo = soo - so * so / n
+                        if vbb > 0.0:
+                            g = min(max(vbo / vbb, 0.0), max_gain)
+                            if voo - 2.0 * g * vbo + g * g * vbb > bound + margin:
+                                stopped = True
+                                break
+            if stopped:
+                out[j] = np.inf
+            else:
+                vbb = sbb - sb * sb / max(npx, 1)   # sum (b - mean b)^2
+                g = min(max(sbo / max(vbb, 1e-12), 0.0), max_gain)  # sbo = sum (b - mean b) o'
+                out[j] = soo - 2.0 * g * sbo + g * g * vbb
+        if nkeep > 0 and out[j] < best[nkeep - 1]:
+            pos = nkeep - 1
+            while pos > 0 and best[pos - 1] > out[j]:
+                best[pos] = best[pos - 1]
+                pos -= 1
+            best[pos] = out[j]
     return out
 
 

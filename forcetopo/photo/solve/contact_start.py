@@ -26,7 +26,7 @@ import numpy as np
 
 from ..._numba import jit
 
-__all__ = ["contact_start", "contact_zones", "zone_costs"]
+__all__ = ["contact_start", "contact_zones", "zone_costs", "zone_cost_function"]
 
 #: Pixels within this fraction of the radius from a contact point are its own.
 _REACH = 0.5
@@ -100,8 +100,14 @@ def contact_start(dx: np.ndarray, dy: np.ndarray, obs: np.ndarray, fitted: np.nd
         for k in range(z):
             if zones[k] is None:
                 continue
-            cost = zone_costs(zones[k], D, S, obs, p, k, fn_c, ft_c, fsigma=fsigma,
-                              field=field, gain=gain, offset=offset)
+            costs = zone_cost_function(zones[k], D, S, obs, p, k, fsigma=fsigma,
+                                       field=field, gain=gain, offset=offset)
+            # only the minimum is sought: the candidate nearest the contact's current force
+            # first, its cost a bound at which the others stop (the same minimum)
+            lead = int(np.argmin(np.hypot(fn_c - p[k], ft_c - p[z + k])))
+            bound = costs(fn_c[lead:lead + 1], ft_c[lead:lead + 1])[0]
+            cost = costs(fn_c, ft_c, prior=np.zeros(fn_c.size),
+                         best=bound if math.isfinite(bound) else math.inf)
             best = int(np.argmin(cost))
             p[k], p[z + k] = fn_c[best], ft_c[best]
     return np.vstack([p[:z], p[z:]])
@@ -157,12 +163,30 @@ def contact_zones(dx: np.ndarray, dy: np.ndarray, fitted: np.ndarray, radius: fl
 
 def zone_costs(zone: tuple, D: np.ndarray, S: np.ndarray, obs: np.ndarray, p: np.ndarray,
                k: int, fn_c: np.ndarray, ft_c: np.ndarray, *, fsigma: float, field: str,
-               gain: float, offset: float) -> np.ndarray:
+               gain: float, offset: float, prior: np.ndarray | None = None,
+               weight: float = 1.0, best: float = math.inf,
+               final: bool = True) -> np.ndarray:
     """Sum of squared residuals on contact ``k``'s zone (:func:`contact_zones`) of each
     candidate force ``(fn_c, ft_c)`` [N] of contact ``k``, the disk's other contacts held at
     the loads ``p = (fn..., ft...)`` [N] (``D``, ``S``, ``obs`` as :func:`contact_start`).
     Compiled (:func:`_zone_costs`); the blur as :func:`scipy.ndimage.gaussian_filter1d`
-    with ``mode="nearest"`` on the zone's box."""
+    with ``mode="nearest"`` on the zone's box.
+
+    With ``prior`` (C,): ``prior + weight * cost`` per candidate, ``inf`` where it is
+    certain to exceed ``best`` or (``final``: the sums are complete) the smallest sum of the
+    candidates before it, so that only a minimum is sought and most candidates stop early
+    (:func:`_zone_bounded`; the values kept are the same to the last bit)."""
+    return zone_cost_function(zone, D, S, obs, p, k, fsigma=fsigma, field=field, gain=gain,
+                              offset=offset)(fn_c, ft_c, prior=prior, weight=weight,
+                                             best=best, final=final)
+
+
+def zone_cost_function(zone: tuple, D: np.ndarray, S: np.ndarray, obs: np.ndarray,
+                       p: np.ndarray, k: int, *, fsigma: float, field: str, gain: float,
+                       offset: float):
+    """:func:`zone_costs` of contact ``k``'s zone as a function of the candidates
+    ``(fn_c, ft_c, prior=None, weight=1.0, best=inf, final=True)``: the zone's phases are
+    formed once for every call."""
     sel, sup, w = zone
     z = p.size // 2
     k_opt = math.pi / fsigma
@@ -176,12 +200,24 @@ def zone_costs(zone: tuple, D: np.ndarray, S: np.ndarray, obs: np.ndarray, p: np
     else:
         shape, where, sigma = w
     taps = _gaussian_taps(sigma)
-    return _zone_costs(np.ascontiguousarray(cols), int(shape[0]), int(shape[1]),
-                       np.ascontiguousarray(where, dtype=np.int64),
-                       np.ascontiguousarray(obs[sel], dtype=float),
-                       np.ascontiguousarray(fn_c, dtype=float),
-                       np.ascontiguousarray(ft_c, dtype=float), taps, float(gain),
-                       float(offset), field == "dark")
+    cols = np.ascontiguousarray(cols)
+    where = np.ascontiguousarray(where, dtype=np.int64)
+    obs_z = np.ascontiguousarray(obs[sel], dtype=float)
+    ordered = where.size < 2 or bool(np.all(np.diff(where) >= 0))  # the bound needs it
+    rows_n, cols_n, dark = int(shape[0]), int(shape[1]), field == "dark"
+
+    def costs(fn_c, ft_c, prior=None, weight=1.0, best=math.inf, final=True):
+        args = (cols, rows_n, cols_n, where, obs_z, np.ascontiguousarray(fn_c, dtype=float),
+                np.ascontiguousarray(ft_c, dtype=float), taps, float(gain), float(offset),
+                dark)
+        if prior is None:
+            return _zone_costs(*args)
+        if not ordered:
+            return np.asarray(prior, dtype=float) + float(weight) * _zone_costs(*args)
+        return _zone_bounded(*args, np.ascontiguousarray(prior, dtype=float), float(weight),
+                             float(best), bool(final))
+
+    return costs
 
 
 def _gaussian_taps(sigma: float) -> np.ndarray:
@@ -261,4 +297,98 @@ def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset
             res = model - obs[e]
             total += res * res
         out[c] = total
+    return out
+
+
+@jit
+def _zone_bounded(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset, dark,
+                  prior, weight, best, final):
+    """:func:`_zone_costs` with a bound: ``prior[c] + weight * cost_c`` per candidate, or
+    ``inf`` where that exceeds ``best`` (then the candidate cannot be the minimum of the
+    sum). The scored pixels ``where`` must be in increasing order; the model, its vertical
+    pass and the squared residuals are computed row by row of the box and a candidate stops
+    as soon as its partial sum exceeds the bound (the partial sums only grow). With
+    ``final`` the sums are complete and each finished one tightens the bound; without, they
+    are a first part of a total (``best``, e.g. a known candidate's total, is held). The
+    values not ``inf`` are the same to the last bit as ``prior + weight * _zone_costs(...)``
+    (the same operations in the same order); ``weight >= 0``."""
+    nb = rows_n * cols_n
+    half = (taps.size - 1) // 2
+    base = np.empty(nb)
+    vert = np.empty(nb)
+    out = np.empty(fn_c.size)
+    vlo = np.full(rows_n, cols_n)
+    vhi = np.full(rows_n, -1)
+    for e in range(where.size):
+        r, q = where[e] // cols_n, where[e] % cols_n
+        vlo[r] = min(vlo[r], max(q - half, 0))
+        vhi[r] = max(vhi[r], min(q + half, cols_n - 1))
+    mlo = np.full(rows_n, cols_n)
+    mhi = np.full(rows_n, -1)
+    for r in range(rows_n):
+        if vlo[r] > vhi[r]:
+            continue
+        for j in range(-half, half + 1):
+            rr = min(max(r + j, 0), rows_n - 1)
+            mlo[rr] = min(mlo[rr], vlo[r])
+            mhi[rr] = max(mhi[rr], vhi[r])
+    # the scored pixels of each row: where[first[r]:first[r + 1]]
+    first = np.zeros(rows_n + 1, dtype=np.int64)
+    for e in range(where.size):
+        first[where[e] // cols_n + 1] += 1
+    for r in range(rows_n):
+        first[r + 1] += first[r]
+    for c in range(fn_c.size):
+        f, t = fn_c[c], ft_c[c]
+        if not prior[c] <= best:
+            out[c] = np.inf
+            continue
+        total = 0.0
+        done = 0  # model rows computed: 0 .. done - 1
+        stopped = False
+        for r in range(rows_n):
+            if first[r] == first[r + 1]:
+                continue
+            if half > 0:
+                top = min(r + half, rows_n - 1)
+                while done <= top:
+                    o = done * cols_n
+                    for q in range(mlo[done], mhi[done] + 1):
+                        i = o + q
+                        d = cols[i, 0] + cols[i, 2] * f + cols[i, 3] * t
+                        s = cols[i, 1] + cols[i, 4] * f + cols[i, 5] * t
+                        sn = math.sin(math.sqrt(d * d + 4.0 * s * s))
+                        base[i] = sn * sn
+                    done += 1
+                for q in range(vlo[r], vhi[r] + 1):
+                    acc = 0.0
+                    for j in range(-half, half + 1):
+                        rr = min(max(r + j, 0), rows_n - 1)
+                        acc += taps[j + half] * base[rr * cols_n + q]
+                    vert[r * cols_n + q] = acc
+            for e in range(first[r], first[r + 1]):
+                i = where[e]
+                if half > 0:
+                    q = i % cols_n
+                    acc = 0.0
+                    for j in range(-half, half + 1):
+                        qq = min(max(q + j, 0), cols_n - 1)
+                        acc += taps[j + half] * vert[r * cols_n + qq]
+                else:
+                    d = cols[i, 0] + cols[i, 2] * f + cols[i, 3] * t
+                    s = cols[i, 1] + cols[i, 4] * f + cols[i, 5] * t
+                    sn = math.sin(math.sqrt(d * d + 4.0 * s * s))
+                    acc = sn * sn
+                model = offset + gain * (acc if dark else 1.0 - acc)
+                res = model - obs[e]
+                total += res * res
+            if prior[c] + weight * total > best:
+                stopped = True
+                break
+        if stopped:
+            out[c] = np.inf
+            continue
+        out[c] = prior[c] + weight * total
+        if final and out[c] < best:
+            best = out[c]
     return out

@@ -728,7 +728,7 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     if starts > 0 or not picks:
         trial = _candidates(T, lower, cprob.px, center, angles, radius, s0, candidates, seed,
                             s_max)
-        order = cprob.score(trial)
+        order = cprob.score(trial, keep=max(1, int(starts)))
         picks += [trial[:, j] for j in order[:max(1, int(starts))]]
     if contact_scan and start is None and z >= 2 and s0 >= _CONTACT_SCAN_LOAD:
         picks.insert(0, _contact_pick(crops[_stride(radius, mask, max_pixels), blur, mask],
@@ -1065,7 +1065,7 @@ class _DiskProblem:
                     span = 0.5 * max(float(np.mean(q[:nfn])), 0.05 * s0)
                     trial[j] = q[j] + np.linspace(-span, span, points)
                 trial = np.column_stack([q, trial])
-                q = trial[:, self.score(trial)[0]]
+                q = trial[:, self.score(trial, keep=1)[0]]
         return q
 
     def best_optics(self, q):
@@ -1080,16 +1080,18 @@ class _DiskProblem:
         g = float(np.clip((bm @ om) / max(float(bm @ bm), 1e-12), 0.0, MAX_GAIN))
         return np.array([g, float(self.px.obs.mean() - g * base.mean())])
 
-    def score(self, trial):
+    def score(self, trial, keep=0):
         """Order of the candidate loads (columns of ``trial``, in ``q``) by residual on the
         unblurred model (with ``fit_gain``: at each candidate's best gain in ``[0,
-        MAX_GAIN]`` and offset; a negative gain would be a bright-for-dark fit)."""
+        MAX_GAIN]`` and offset; a negative gain would be a bright-for-dark fit). ``keep >
+        0``: only the first ``keep`` of the order are needed (and exact); the candidates
+        certain to fall behind them stop early (:func:`candidate_costs`)."""
         from ._fit_kernels import candidate_costs
 
         costs = candidate_costs(self.DT, self.ST, self.px.obs, np.ascontiguousarray(trial),
                                 float(self.gain), float(self.offset), math.pi / self.fsigma,
                                 self.field == "dark", self.fit_gain, MAX_GAIN,
-                                self.px.decay)
+                                self.px.decay, int(keep))
         return np.argsort(costs, kind="stable")
 
     def result(self, theta, angles, flag, converged, nfev):

@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .contact_start import contact_zones, zone_costs
+from .contact_start import contact_zones, zone_cost_function
 
 __all__ = ["scan_packing"]
 
@@ -151,14 +151,25 @@ def scan_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contact
                                    (local[:, None] * np.sin(dirs)).ravel(), [ft[c]]])
             keep = fn_c >= 0
             fn_c, ft_c = fn_c[keep], ft_c[keep]
-            cost = np.zeros(fn_c.size)
+            # only the minimum of the sides' summed costs is sought: the last candidate's
+            # sum is a bound, and each side's costs stop where they pass it (the same
+            # minimum, to the last bit, as the full sums)
+            funcs = []
             for k, pos in sides[c]:
                 idx, D, S, obs, zones = disks[k]
                 p = np.concatenate([fn[idx], ft[idx]])
-                cost += weights[k] * zone_costs(zones[pos], D, S, obs, p, pos, fn_c, ft_c,
-                                                fsigma=fsigma, field=field,
-                                                gain=float(gains[k]),
-                                                offset=float(offsets[k]))
+                funcs.append((zone_cost_function(zones[pos], D, S, obs, p, pos,
+                                                 fsigma=fsigma, field=field,
+                                                 gain=float(gains[k]),
+                                                 offset=float(offsets[k])), weights[k]))
+            bound = 0.0
+            for f, w in funcs:
+                bound += w * f(fn_c[-1:], ft_c[-1:])[0]
+            cost = np.zeros(fn_c.size)
+            for n_side, (f, w) in enumerate(funcs):
+                cost = f(fn_c, ft_c, prior=cost, weight=w,
+                         best=bound if math.isfinite(bound) else math.inf,
+                         final=n_side == len(funcs) - 1)
             best = int(np.argmin(cost))
             fn[c], ft[c] = fn_c[best], ft_c[best]
     return fn, ft

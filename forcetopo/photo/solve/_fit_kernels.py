@@ -25,7 +25,9 @@ With the optics' blur (:func:`blurred_normal_equations`) the model and its deriv
 formed on every pixel of the disk's grid, blurred by a separable Gaussian (the columns of
 the grid, then its rows at the fitted pixels only; boundaries as ``mode="nearest"`` of
 :func:`scipy.ndimage.gaussian_filter`, the taps its ``truncate=4``) and accumulated like
-the unblurred kernel's: ``O(G k taps)`` per call, ``G`` the grid's pixels.
+the unblurred kernel's: ``O(G k taps)`` per call, ``G`` the grid's pixels. Each pass is
+formed only where the next one reads it (per row, the span of columns within the blur's
+reach of a fitted pixel), the vertical pass a tap at a time over a row's span.
 """
 
 from __future__ import annotations
@@ -64,6 +66,26 @@ def _pixel(DT, ST, q, i, c, dark, decay):
 
 
 @jit
+def _pixel_base(DT, ST, q, i, c, dark, decay):
+    """``base`` of pixel ``i`` alone (as :func:`_pixel`, to the last bit, without the
+    slope's second sine: the cost-only loops)."""
+    d = 0.0
+    s = 0.0
+    for j in range(q.size):
+        d += DT[i, j] * q[j]
+        s += ST[i, j] * q[j]
+    delta = math.sqrt(d * d + 4.0 * s * s)
+    if decay > 0.0:
+        n = c * delta / math.pi
+        v = math.exp(-decay * n * n)
+        dark_base = 0.5 - 0.5 * v * math.cos(2.0 * c * delta)
+    else:
+        sn = math.sin(c * delta)
+        dark_base = sn * sn
+    return dark_base if dark else 1.0 - dark_base
+
+
+@jit
 def pixel_cost(DT, ST, obs, q, gain, offset, c, dark, decay=0.0):
     """``sum_i (offset + gain * base_i - obs_i)^2`` over the pixels (module docstring).
 
@@ -84,7 +106,7 @@ def pixel_cost(DT, ST, obs, q, gain, offset, c, dark, decay=0.0):
     """
     cost = 0.0
     for i in range(obs.size):
-        _, _, _, base, _ = _pixel(DT, ST, q, i, c, dark, decay)
+        base = _pixel_base(DT, ST, q, i, c, dark, decay)
         r = offset + gain * base - obs[i]
         cost += r * r
     return cost
@@ -166,7 +188,7 @@ def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain, max_gai
         if not fit_gain:
             cost = 0.0
             for i in range(npx):
-                _, _, _, base, _ = _pixel(DT, ST, q, i, c, dark, decay)
+                base = _pixel_base(DT, ST, q, i, c, dark, decay)
                 r = offset + gain * base - obs[i]
                 cost += r * r
                 if (i & 15) == 15 and cost > bound:
@@ -180,7 +202,7 @@ def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain, max_gai
             soo = 0.0
             so = 0.0
             for i in range(npx):
-                _, _, _, base, _ = _pixel(DT, ST, q, i, c, dark, decay)
+                base = _pixel_base(DT, ST, q, i, c, dark, decay)
                 o = obs[i] - mean_obs
                 sb += base
                 sbb += base * base
@@ -240,35 +262,56 @@ def blurred_normal_equations(DT, ST, rows_n, cols_n, sel, obs, q, gain, offset, 
     npix = rows_n * cols_n
     half = (taps.size - 1) // 2
     sign = 1.0 if dark else -1.0
-    # rows of the grid the fitted pixels' blur reaches (vertical pass needed there only)
-    need = np.zeros(rows_n, dtype=np.bool_)
+    # spans [lo, hi] of columns per row, empty when lo > hi: the vertical pass where the
+    # horizontal one reads it (v), the model where the vertical pass reads it (m)
+    vlo = np.full(rows_n, cols_n)
+    vhi = np.full(rows_n, -1)
     for e in range(sel.size):
-        need[sel[e] // cols_n] = True
+        r, col = sel[e] // cols_n, sel[e] % cols_n
+        vlo[r] = min(vlo[r], max(col - half, 0))
+        vhi[r] = max(vhi[r], min(col + half, cols_n - 1))
+    mlo = np.full(rows_n, cols_n)
+    mhi = np.full(rows_n, -1)
+    for r in range(rows_n):
+        if vlo[r] > vhi[r]:
+            continue
+        for t in range(-half, half + 1):
+            rr = min(max(r + t, 0), rows_n - 1)
+            mlo[rr] = min(mlo[rr], vlo[r])
+            mhi[rr] = max(mhi[rr], vhi[r])
     buf = np.empty((npix, ncol))
-    for i in range(npix):
-        d, s, delta, base, slope = _pixel(DT, ST, q, i, c, dark, decay)
-        buf[i, 0] = base
-        if with_jac:
-            f = sign * slope / delta if delta > 0.0 else 0.0
-            for j in range(k):
-                buf[i, 1 + j] = f * (d * DT[i, j] + 4.0 * s * ST[i, j])
-    vert = np.empty((npix, ncol))
-    if half > 0:
-        for r in range(rows_n):
-            if not need[r]:
+    for r in range(rows_n):
+        for i in range(r * cols_n + mlo[r], r * cols_n + mhi[r] + 1):
+            if not with_jac:
+                buf[i, 0] = _pixel_base(DT, ST, q, i, c, dark, decay)
                 continue
-            for col in range(cols_n):
-                o = r * cols_n + col
-                for a in range(ncol):
-                    vert[o, a] = 0.0
-                for t in range(-half, half + 1):
-                    rr = min(max(r + t, 0), rows_n - 1)
-                    w = taps[t + half]
-                    src = rr * cols_n + col
-                    for a in range(ncol):
-                        vert[o, a] += w * buf[src, a]
+            d, s, delta, base, slope = _pixel(DT, ST, q, i, c, dark, decay)
+            buf[i, 0] = base
+            if with_jac:
+                f = sign * slope / delta if delta > 0.0 else 0.0
+                for j in range(k):
+                    buf[i, 1 + j] = f * (d * DT[i, j] + 4.0 * s * ST[i, j])
+    if half > 0:
+        # the vertical pass row by row, each tap over the row's span of all columns at once
+        # (a contiguous run of the flat arrays; per value the same sums in the same order)
+        vert = np.empty((npix, ncol))
+        bflat = buf.reshape(npix * ncol)
+        vflat = vert.reshape(npix * ncol)
+        for r in range(rows_n):
+            if vlo[r] > vhi[r]:
+                continue
+            a0 = (r * cols_n + vlo[r]) * ncol
+            a1 = (r * cols_n + vhi[r] + 1) * ncol
+            for x in range(a0, a1):
+                vflat[x] = 0.0
+            for t in range(-half, half + 1):
+                rr = min(max(r + t, 0), rows_n - 1)
+                w = taps[t + half]
+                shift = (rr - r) * cols_n * ncol
+                for x in range(a0, a1):
+                    vflat[x] += w * bflat[x + shift]
     else:
-        vert[:, :] = buf
+        vert = buf
     if with_jac:
         for a in range(kk):
             Jtr[a] = 0.0

@@ -289,10 +289,19 @@ class _DiskCrop:
         return self.D[where[sel]], self.S[where[sel]]
 
 
-#: Most recently built crops kept (:func:`_disk_crop`): a disk's refits, the comparison of
-#: their residuals and the scans that follow use the same crops again.
-_CROP_CACHE_SIZE = 16
+#: Most recently used crops kept (:func:`_disk_crop`), up to this many bytes of their arrays:
+#: a disk's refits, the comparison of their residuals, the scans that follow and the
+#: packing-scan rounds and propagation, which visit the disks again and again, use the same
+#: crops again (a budget smaller than a packing's crops would keep none of them from one
+#: visit to the next, the visits being in the same order).
+_CROP_CACHE_BYTES = 192 * 2 ** 20
 _CROP_CACHE: "OrderedDict[tuple, _DiskCrop]" = OrderedDict()
+_CROP_CACHE_USED = [0]
+
+
+def _crop_bytes(crop) -> int:
+    return sum(a.nbytes for a in (crop.rows, crop.cols, crop.dx, crop.dy, crop.fitted,
+                                  crop.D, crop.S))
 
 
 def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride,
@@ -300,8 +309,8 @@ def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride,
     """The :class:`_DiskCrop` of a disk: its grid every ``stride`` pixels and the stress
     basis on the fitted pixels (on the whole disk with ``blur``, which mixes them). A crop
     depends on the geometry alone (not on the photo's values) and is not modified by its
-    users: the last ``_CROP_CACHE_SIZE`` are kept and returned again for the same
-    arguments."""
+    users: the most recently used, up to ``_CROP_CACHE_BYTES``, are kept and returned again
+    for the same arguments."""
     key = (float(center[0]), float(center[1]), float(radius),
            np.asarray(angles, dtype=float).tobytes(), tuple(shape), float(m_per_px),
            float(mask), float(blur), int(stride), float(contact_width))
@@ -314,8 +323,9 @@ def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride,
     for a in (crop.rows, crop.cols, crop.dx, crop.dy, crop.fitted, crop.D, crop.S):
         a.flags.writeable = False  # shared by every user of the cache
     _CROP_CACHE[key] = crop
-    while len(_CROP_CACHE) > _CROP_CACHE_SIZE:
-        _CROP_CACHE.popitem(last=False)
+    _CROP_CACHE_USED[0] += _crop_bytes(crop)
+    while _CROP_CACHE_USED[0] > _CROP_CACHE_BYTES and len(_CROP_CACHE) > 1:
+        _CROP_CACHE_USED[0] -= _crop_bytes(_CROP_CACHE.popitem(last=False)[1])
     return crop
 
 

@@ -87,6 +87,32 @@ def test_candidate_costs_match_numpy(fit_gain):
         expected = np.sum((offset + gain * base - obs[:, None]) ** 2, axis=0)
     got = candidate_costs(DT, ST, obs, trial, gain, offset, c, True, fit_gain, 0.5)
     np.testing.assert_allclose(got, expected, rtol=1e-7)
+    # only the best few wanted: those exact and first in the same order, the others stopped
+    # (inf) or exact, and stopped only where their cost is above the keep-th best
+    expected = np.asarray(expected)
+    for keep in (1, 5):
+        bounded = candidate_costs(DT, ST, obs, trial, gain, offset, c, True, fit_gain, 0.5,
+                                  0.0, keep)
+        first = np.argsort(got, kind="stable")[:keep]
+        assert np.array_equal(np.argsort(bounded, kind="stable")[:keep], first)
+        assert np.array_equal(bounded[first], got[first])
+        done = np.isfinite(bounded)
+        assert np.array_equal(bounded[done], got[done])
+        assert np.all(expected[~done] > np.sort(expected)[keep - 1])
+
+
+def test_candidate_costs_bound_stops_most_candidates_far_from_the_best():
+    # candidates at a tenth to ten times the true loads of a noiseless "photo", in order:
+    # the best is the truth, and every candidate after it (scored against a bound of 0)
+    # stops
+    DT, ST, q, _ = random_problem(5, pixels=600)
+    c = 1.1
+    obs = np.sin(c * np.hypot(DT @ q, 2 * ST @ q)) ** 2
+    trial = q[:, None] * np.geomspace(0.1, 10, 41)[None, :]
+    for fit_gain in (False, True):
+        got = candidate_costs(DT, ST, obs, trial, 1.0, 0.0, c, True, fit_gain, 1.0, 0.0, 1)
+        assert np.argmin(got) == 20 and got[20] == pytest.approx(0.0, abs=1e-12)
+        assert np.all(np.isinf(got[21:]))
 
 
 def exponential_problem(seed):
@@ -151,18 +177,26 @@ def test_resolvable_load_is_two_sampling_steps_at_half_a_radius():
 def test_blurred_normal_equations_match_scipy_blur_and_finite_differences(dark, sigma):
     """The blurred kernel against the model blurred by scipy.ndimage.gaussian_filter
     (mode "nearest") on the grid, its Jacobian by central differences of that."""
-    from scipy import ndimage
-
-    from forcetopo.photo.solve._fit_kernels import blurred_normal_equations
-    from forcetopo.photo.solve.contact_start import _gaussian_taps
-
     rows_n, cols_n, k = 13, 11, 4
     rng = np.random.default_rng(int(10 * sigma) + dark)
     DT = rng.normal(0, 1.0, (rows_n * cols_n, k))
     ST = rng.normal(0, 0.5, (rows_n * cols_n, k))
     q = rng.normal(0, 0.6, k)
-    sel = np.sort(rng.choice(rows_n * cols_n, 60, replace=False)).astype(np.int64)
-    obs = rng.uniform(0, 1, sel.size)
+    for sel in (np.sort(rng.choice(rows_n * cols_n, 60, replace=False)).astype(np.int64),
+                # compact, in a corner: the passes are formed only where the next reads
+                np.flatnonzero((np.arange(rows_n * cols_n) // cols_n >= 7)
+                               & (np.arange(rows_n * cols_n) % cols_n <= 4))):
+        check_blurred_normal_equations(DT, ST, rows_n, cols_n, sel, q, dark, sigma,
+                                       rng.uniform(0, 1, sel.size))
+
+
+def check_blurred_normal_equations(DT, ST, rows_n, cols_n, sel, q, dark, sigma, obs):
+    from scipy import ndimage
+
+    from forcetopo.photo.solve._fit_kernels import blurred_normal_equations
+    from forcetopo.photo.solve.contact_start import _gaussian_taps
+
+    k = q.size
     gain, offset, c = 0.7, 0.05, 1.3
 
     def intensity(theta):
@@ -191,3 +225,28 @@ def test_blurred_normal_equations_match_scipy_blur_and_finite_differences(dark, 
     only = blurred_normal_equations(DT, ST, rows_n, cols_n, sel, obs, q, gain, offset, c, dark,
                                     False, taps, 0.0, False, np.empty((0, 0)), np.empty(0))
     assert only == pytest.approx(r @ r, rel=1e-12)
+
+
+def test_polynomial_sine_matches_numpy_to_rounding():
+    # the kernels' sin^2 and sin 2x (range reduction by pi, Taylor polynomials) against
+    # NumPy's sine over the phases a disk can hold, up to 1e6 radians
+    import numba
+
+    from forcetopo.photo.solve._fit_kernels import _sin2, _sin2_sin2x
+
+    @numba.njit
+    def both(x):
+        out = np.empty((x.size, 3))
+        for i in range(x.size):
+            out[i, 0] = _sin2(x[i])
+            out[i, 1], out[i, 2] = _sin2_sin2x(x[i])
+        return out
+
+    rng = np.random.default_rng(2)
+    x = np.concatenate([rng.uniform(0, 60, 20000), rng.uniform(-60, 0, 2000),
+                        np.geomspace(1e-12, 1e6, 2000), np.arange(-40, 41) * math.pi / 2])
+    got = both(x)
+    np.testing.assert_allclose(got[:, 0], np.sin(x) ** 2, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(got[:, 0], got[:, 1])
+    np.testing.assert_allclose(got[:, 2], np.sin(2 * x), rtol=0, atol=1e-15)
+    assert np.isnan(both(np.array([np.nan, np.inf]))).all()

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.ndimage import gaussian_filter1d
 
-from forcetopo.photo.solve.contact_start import _gaussian_taps, _zone_costs
+from forcetopo.photo.solve.contact_start import _gaussian_taps, _zone_bounded, _zone_costs
 from forcetopo.photo.solve.packing_scan import scan_packing
 from test_solve_multifringe import FSIGMA, M_PER_PX, RADIUS, photo
 
@@ -42,6 +42,21 @@ def check_zone_costs(ph, rows, cols, where, obs, fn_c, ft_c, sigma):
                                      sigma, axis=1, mode="nearest")
         model = 0.1 + 0.8 * base.ravel()[where]
         assert got[c] == pytest.approx(np.sum((model - obs) ** 2), rel=1e-10)
+    # bounded (only a minimum sought): the values kept are the full ones to the last bit,
+    # the others stopped only above the bound, the minimum the same
+    rng = np.random.default_rng(int(10 * sigma))
+    prior, weight = rng.uniform(0, 0.5, fn_c.size) * got.mean(), 0.6
+    full = prior + weight * got
+    for best, final in ((math.inf, True), (full[-1], True), (full[3], False)):
+        bounded = _zone_bounded(ph, rows, cols, where, obs, fn_c, ft_c, _gaussian_taps(sigma),
+                                0.8, 0.1, True, prior, weight, best, final)
+        kept = np.isfinite(bounded)
+        assert np.array_equal(bounded[kept], full[kept])
+        assert np.all(full[~kept] > min(best, full.min()))
+        if final:
+            assert np.argmin(bounded) == np.argmin(full)
+        else:
+            assert np.all(kept[full <= best])
 
 
 @pytest.mark.parametrize("blur", [0.0, 1.0])

@@ -36,9 +36,80 @@ import math
 
 import numpy as np
 
-from ..._numba import jit
+from ..._numba import jit, jit_inline
 
 __all__ = ["pixel_cost", "pixel_normal_equations", "candidate_costs", "blurred_normal_equations"]
+
+
+#: pi in three parts (30, 30 and 53 bits) for the range reduction of :func:`_sin2`:
+#: ``k * _PI_A`` and ``k * _PI_B`` are exact for ``|k| < 2**23`` (phases below 2.6e7, a
+#: million fringes; beyond, the error grows as ``x * 1e-16``).
+_PI_A = 3.141592651605606
+_PI_B = 1.9841871583270443e-09
+_PI_C = 1.034036596358821e-18
+_INV_PI = 1.0 / math.pi
+
+
+@jit_inline
+def _reduced(x):
+    """``x - k pi`` in ``[-pi/2, pi/2]`` (``sin^2``, ``sin 2x`` and ``cos 2x`` have period
+    ``pi``)."""
+    k = np.floor(x * _INV_PI + 0.5)
+    return ((x - k * _PI_A) - k * _PI_B) - k * _PI_C
+
+
+@jit_inline
+def _sin2(x):
+    """``sin(x)^2`` by a polynomial (Taylor to degree 21 on ``[-pi/2, pi/2]``, truncation
+    below 2e-18) after the reduction by ``pi``: within 5e-16 of ``math.sin(x)**2`` (measured
+    on ``[0, 1e6]``) for a third of its time, and free of calls and branches, so that the
+    loops calling it can be vector loops. NaN and infinite ``x`` give NaN."""
+    y = _reduced(x)
+    y2 = y * y
+    p = 1.9572941063391263e-20
+    p = p * y2 + -8.22063524662433e-18
+    p = p * y2 + 2.8114572543455206e-15
+    p = p * y2 + -7.647163731819816e-13
+    p = p * y2 + 1.6059043836821613e-10
+    p = p * y2 + -2.505210838544172e-08
+    p = p * y2 + 2.7557319223985893e-06
+    p = p * y2 + -0.0001984126984126984
+    p = p * y2 + 0.008333333333333333
+    p = p * y2 + -0.16666666666666666
+    sn = y + y * y2 * p
+    return sn * sn
+
+
+@jit_inline
+def _sin2_sin2x(x):
+    """``(sin(x)^2, sin(2 x))`` as :func:`_sin2` (``sin 2x = 2 sin y cos y``, the cosine's
+    Taylor polynomial to degree 22)."""
+    y = _reduced(x)
+    y2 = y * y
+    p = 1.9572941063391263e-20
+    p = p * y2 + -8.22063524662433e-18
+    p = p * y2 + 2.8114572543455206e-15
+    p = p * y2 + -7.647163731819816e-13
+    p = p * y2 + 1.6059043836821613e-10
+    p = p * y2 + -2.505210838544172e-08
+    p = p * y2 + 2.7557319223985893e-06
+    p = p * y2 + -0.0001984126984126984
+    p = p * y2 + 0.008333333333333333
+    p = p * y2 + -0.16666666666666666
+    sn = y + y * y2 * p
+    r = -8.896791392450574e-22
+    r = r * y2 + 4.110317623312165e-19
+    r = r * y2 + -1.5619206968586225e-16
+    r = r * y2 + 4.779477332387385e-14
+    r = r * y2 + -1.1470745597729725e-11
+    r = r * y2 + 2.08767569878681e-09
+    r = r * y2 + -2.755731922398589e-07
+    r = r * y2 + 2.48015873015873e-05
+    r = r * y2 + -0.001388888888888889
+    r = r * y2 + 0.041666666666666664
+    r = r * y2 + -0.5
+    cs = 1.0 + y2 * r
+    return sn * sn, 2.0 * sn * cs
 
 
 @jit
@@ -58,9 +129,8 @@ def _pixel(DT, ST, q, i, c, dark, decay):
         dark_base = 0.5 - 0.5 * v * cs
         slope = v * (c * math.sin(2.0 * c * delta) + decay * n * (c / math.pi) * cs)
     else:
-        sn = math.sin(c * delta)
-        dark_base = sn * sn
-        slope = c * math.sin(2.0 * c * delta)
+        dark_base, s2x = _sin2_sin2x(c * delta)
+        slope = c * s2x
     base = dark_base if dark else 1.0 - dark_base
     return d, s, delta, base, slope
 
@@ -80,8 +150,7 @@ def _pixel_base(DT, ST, q, i, c, dark, decay):
         v = math.exp(-decay * n * n)
         dark_base = 0.5 - 0.5 * v * math.cos(2.0 * c * delta)
     else:
-        sn = math.sin(c * delta)
-        dark_base = sn * sn
+        dark_base = _sin2(c * delta)
     return dark_base if dark else 1.0 - dark_base
 
 

@@ -25,6 +25,7 @@ import math
 import numpy as np
 
 from ..._numba import jit
+from ._fit_kernels import _sin2
 
 __all__ = ["contact_start", "contact_zones", "zone_costs", "zone_cost_function"]
 
@@ -242,6 +243,9 @@ def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset
     within the blur's reach of a scored pixel (the vertical pass) and the rows the vertical
     pass reads there (the model), so a zone's corners of its box cost nothing."""
     nb = rows_n * cols_n
+    # the six phase columns contiguous (the model loops over a row's span are vector loops)
+    c0, c1, c2 = cols[:, 0].copy(), cols[:, 1].copy(), cols[:, 2].copy()
+    c3, c4, c5 = cols[:, 3].copy(), cols[:, 4].copy(), cols[:, 5].copy()
     half = (taps.size - 1) // 2
     base = np.empty(nb)
     vert = np.empty(nb)
@@ -268,17 +272,19 @@ def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset
             for r in range(rows_n):
                 for q in range(mlo[r], mhi[r] + 1):
                     i = r * cols_n + q
-                    d = cols[i, 0] + cols[i, 2] * f + cols[i, 3] * t
-                    s = cols[i, 1] + cols[i, 4] * f + cols[i, 5] * t
-                    sn = math.sin(math.sqrt(d * d + 4.0 * s * s))
-                    base[i] = sn * sn
+                    d = c0[i] + c2[i] * f + c3[i] * t
+                    s = c1[i] + c4[i] * f + c5[i] * t
+                    base[i] = _sin2(math.sqrt(d * d + 4.0 * s * s))
             for r in range(rows_n):
+                o = r * cols_n
                 for q in range(vlo[r], vhi[r] + 1):
-                    acc = 0.0
-                    for j in range(-half, half + 1):
-                        rr = min(max(r + j, 0), rows_n - 1)
-                        acc += taps[j + half] * base[rr * cols_n + q]
-                    vert[r * cols_n + q] = acc
+                    vert[o + q] = 0.0
+                for j in range(-half, half + 1):  # a tap at a time over the span
+                    rr = min(max(r + j, 0), rows_n - 1)
+                    w = taps[j + half]
+                    src = rr * cols_n
+                    for q in range(vlo[r], vhi[r] + 1):
+                        vert[o + q] += w * base[src + q]
         total = 0.0
         for e in range(where.size):
             i = where[e]
@@ -289,10 +295,9 @@ def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset
                     qq = min(max(q + j, 0), cols_n - 1)
                     acc += taps[j + half] * vert[r * cols_n + qq]
             else:
-                d = cols[i, 0] + cols[i, 2] * f + cols[i, 3] * t
-                s = cols[i, 1] + cols[i, 4] * f + cols[i, 5] * t
-                sn = math.sin(math.sqrt(d * d + 4.0 * s * s))
-                acc = sn * sn
+                d = c0[i] + c2[i] * f + c3[i] * t
+                s = c1[i] + c4[i] * f + c5[i] * t
+                acc = _sin2(math.sqrt(d * d + 4.0 * s * s))
             model = offset + gain * (acc if dark else 1.0 - acc)
             res = model - obs[e]
             total += res * res
@@ -313,6 +318,9 @@ def _zone_bounded(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offs
     values not ``inf`` are the same to the last bit as ``prior + weight * _zone_costs(...)``
     (the same operations in the same order); ``weight >= 0``."""
     nb = rows_n * cols_n
+    # the six phase columns contiguous (the model loops over a row's span are vector loops)
+    c0, c1, c2 = cols[:, 0].copy(), cols[:, 1].copy(), cols[:, 2].copy()
+    c3, c4, c5 = cols[:, 3].copy(), cols[:, 4].copy(), cols[:, 5].copy()
     half = (taps.size - 1) // 2
     base = np.empty(nb)
     vert = np.empty(nb)
@@ -355,17 +363,19 @@ def _zone_bounded(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offs
                     o = done * cols_n
                     for q in range(mlo[done], mhi[done] + 1):
                         i = o + q
-                        d = cols[i, 0] + cols[i, 2] * f + cols[i, 3] * t
-                        s = cols[i, 1] + cols[i, 4] * f + cols[i, 5] * t
-                        sn = math.sin(math.sqrt(d * d + 4.0 * s * s))
-                        base[i] = sn * sn
+                        d = c0[i] + c2[i] * f + c3[i] * t
+                        s = c1[i] + c4[i] * f + c5[i] * t
+                        base[i] = _sin2(math.sqrt(d * d + 4.0 * s * s))
                     done += 1
+                o = r * cols_n
                 for q in range(vlo[r], vhi[r] + 1):
-                    acc = 0.0
-                    for j in range(-half, half + 1):
-                        rr = min(max(r + j, 0), rows_n - 1)
-                        acc += taps[j + half] * base[rr * cols_n + q]
-                    vert[r * cols_n + q] = acc
+                    vert[o + q] = 0.0
+                for j in range(-half, half + 1):  # a tap at a time over the span
+                    rr = min(max(r + j, 0), rows_n - 1)
+                    w = taps[j + half]
+                    src = rr * cols_n
+                    for q in range(vlo[r], vhi[r] + 1):
+                        vert[o + q] += w * base[src + q]
             for e in range(first[r], first[r + 1]):
                 i = where[e]
                 if half > 0:
@@ -375,10 +385,9 @@ def _zone_bounded(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offs
                         qq = min(max(q + j, 0), cols_n - 1)
                         acc += taps[j + half] * vert[r * cols_n + qq]
                 else:
-                    d = cols[i, 0] + cols[i, 2] * f + cols[i, 3] * t
-                    s = cols[i, 1] + cols[i, 4] * f + cols[i, 5] * t
-                    sn = math.sin(math.sqrt(d * d + 4.0 * s * s))
-                    acc = sn * sn
+                    d = c0[i] + c2[i] * f + c3[i] * t
+                    s = c1[i] + c4[i] * f + c5[i] * t
+                    acc = _sin2(math.sqrt(d * d + 4.0 * s * s))
                 model = offset + gain * (acc if dark else 1.0 - acc)
                 res = model - obs[e]
                 total += res * res

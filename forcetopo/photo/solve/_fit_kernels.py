@@ -28,6 +28,10 @@ the grid, then its rows at the fitted pixels only; boundaries as ``mode="nearest
 the unblurred kernel's: ``O(G k taps)`` per call, ``G`` the grid's pixels. Each pass is
 formed only where the next one reads it (per row, the span of columns within the blur's
 reach of a fitted pixel), the vertical pass a tap at a time over a row's span.
+
+Monochrome ``sin^2`` and ``sin 2x`` are polynomials after the reduction by ``pi``
+(:func:`_sin2`, :func:`_sin2_sin2x`): within 5e-16 of ``math.sin``, a third of its time and
+free of calls (vector loops where the loop allows).
 """
 
 from __future__ import annotations

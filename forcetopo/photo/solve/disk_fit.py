@@ -300,6 +300,7 @@ _CROP_CACHE_USED = [0]
 
 
 def _crop_bytes(crop) -> int:
+    """Bytes of a crop's arrays (its share of :data:`_CROP_CACHE_BYTES`)."""
     return sum(a.nbytes for a in (crop.rows, crop.cols, crop.dx, crop.dy, crop.fitted,
                                   crop.D, crop.S))
 

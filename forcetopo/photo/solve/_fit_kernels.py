@@ -223,6 +223,34 @@ def pixel_normal_equations(DT, ST, obs, q, gain, offset, c, dark, fit_gain, JtJ,
     return cost
 
 
+#: Pixels per chunk of :func:`candidate_costs` (their model formed in vector loops first).
+_CHUNK = 64
+
+
+@jit
+def _chunk_base(DT, ST, q, i0, n, c, dark, decay, dch, sch, bch):
+    """``base`` of pixels ``i0 .. i0 + n - 1`` into ``bch`` (as :func:`_pixel_base` to the
+    last bit: the same sums in the same order, pixel by pixel), the phases' sums first for
+    all of them a load at a time, so that the loops are vector loops."""
+    if decay > 0.0:
+        for a in range(n):
+            bch[a] = _pixel_base(DT, ST, q, i0 + a, c, dark, decay)
+        return
+    for a in range(n):
+        dch[a] = 0.0
+        sch[a] = 0.0
+    for j in range(q.size):
+        qj = q[j]
+        for a in range(n):
+            dch[a] += DT[i0 + a, j] * qj
+            sch[a] += ST[i0 + a, j] * qj
+    for a in range(n):
+        d = dch[a]
+        s = sch[a]
+        b = _sin2(c * math.sqrt(d * d + 4.0 * s * s))
+        bch[a] = b if dark else 1.0 - b
+
+
 @jit
 def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain, max_gain,
                     decay=0.0, keep=0):
@@ -253,6 +281,9 @@ def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain, max_gai
             o = obs[i] - mean_obs
             margin += o * o
         margin = 1e-9 * margin + 1e-12 * npx * (1.0 + max_gain * max_gain)
+    dch = np.empty(_CHUNK)
+    sch = np.empty(_CHUNK)
+    bch = np.empty(_CHUNK)
     for j in range(n_cand):
         for a in range(q.size):
             q[a] = trial[a, j]
@@ -260,12 +291,17 @@ def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain, max_gai
         stopped = False
         if not fit_gain:
             cost = 0.0
-            for i in range(npx):
-                base = _pixel_base(DT, ST, q, i, c, dark, decay)
-                r = offset + gain * base - obs[i]
-                cost += r * r
-                if (i & 15) == 15 and cost > bound:
-                    stopped = True
+            for i0 in range(0, npx, _CHUNK):
+                n_ch = min(_CHUNK, npx - i0)
+                _chunk_base(DT, ST, q, i0, n_ch, c, dark, decay, dch, sch, bch)
+                for a in range(n_ch):
+                    i = i0 + a
+                    r = offset + gain * bch[a] - obs[i]
+                    cost += r * r
+                    if (i & 15) == 15 and cost > bound:
+                        stopped = True
+                        break
+                if stopped:
                     break
             out[j] = np.inf if stopped else cost
         else:
@@ -274,25 +310,31 @@ def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain, max_gai
             sbo = 0.0
             soo = 0.0
             so = 0.0
-            for i in range(npx):
-                base = _pixel_base(DT, ST, q, i, c, dark, decay)
-                o = obs[i] - mean_obs
-                sb += base
-                sbb += base * base
-                sbo += base * o
-                soo += o * o
-                if nkeep > 0:
-                    so += o
-                    if (i & 31) == 31 and bound < np.inf:
-                        n = i + 1.0
-                        vbb = sbb - sb * sb / n
-                        vbo = sbo - sb * so / n
-                        voo = soo - so * so / n
-                        if vbb > 0.0:
-                            g = min(max(vbo / vbb, 0.0), max_gain)
-                            if voo - 2.0 * g * vbo + g * g * vbb > bound + margin:
-                                stopped = True
-                                break
+            for i0 in range(0, npx, _CHUNK):
+                n_ch = min(_CHUNK, npx - i0)
+                _chunk_base(DT, ST, q, i0, n_ch, c, dark, decay, dch, sch, bch)
+                for a in range(n_ch):
+                    i = i0 + a
+                    base = bch[a]
+                    o = obs[i] - mean_obs
+                    sb += base
+                    sbb += base * base
+                    sbo += base * o
+                    soo += o * o
+                    if nkeep > 0:
+                        so += o
+                        if (i & 31) == 31 and bound < np.inf:
+                            n = i + 1.0
+                            vbb = sbb - sb * sb / n
+                            vbo = sbo - sb * so / n
+                            voo = soo - so * so / n
+                            if vbb > 0.0:
+                                g = min(max(vbo / vbb, 0.0), max_gain)
+                                if voo - 2.0 * g * vbo + g * g * vbb > bound + margin:
+                                    stopped = True
+                                    break
+                if stopped:
+                    break
             if stopped:
                 out[j] = np.inf
             else:

@@ -25,7 +25,13 @@ With the optics' blur (:func:`blurred_normal_equations`) the model and its deriv
 formed on every pixel of the disk's grid, blurred by a separable Gaussian (the columns of
 the grid, then its rows at the fitted pixels only; boundaries as ``mode="nearest"`` of
 :func:`scipy.ndimage.gaussian_filter`, the taps its ``truncate=4``) and accumulated like
-the unblurred kernel's: ``O(G k taps)`` per call, ``G`` the grid's pixels.
+the unblurred kernel's: ``O(G k taps)`` per call, ``G`` the grid's pixels. Each pass is
+formed only where the next one reads it (per row, the span of columns within the blur's
+reach of a fitted pixel), the vertical pass a tap at a time over a row's span.
+
+Monochrome ``sin^2`` and ``sin 2x`` are polynomials after the reduction by ``pi``
+(:func:`_sin2`, :func:`_sin2_sin2x`): within 5e-16 of ``math.sin``, a third of its time and
+free of calls (vector loops where the loop allows).
 """
 
 from __future__ import annotations
@@ -34,9 +40,80 @@ import math
 
 import numpy as np
 
-from ..._numba import jit
+from ..._numba import jit, jit_inline
 
 __all__ = ["pixel_cost", "pixel_normal_equations", "candidate_costs", "blurred_normal_equations"]
+
+
+#: pi in three parts (30, 30 and 53 bits) for the range reduction of :func:`_sin2`:
+#: ``k * _PI_A`` and ``k * _PI_B`` are exact for ``|k| < 2**23`` (phases below 2.6e7, a
+#: million fringes; beyond, the error grows as ``x * 1e-16``).
+_PI_A = 3.141592651605606
+_PI_B = 1.9841871583270443e-09
+_PI_C = 1.034036596358821e-18
+_INV_PI = 1.0 / math.pi
+
+
+@jit_inline
+def _reduced(x):
+    """``x - k pi`` in ``[-pi/2, pi/2]`` (``sin^2``, ``sin 2x`` and ``cos 2x`` have period
+    ``pi``)."""
+    k = np.floor(x * _INV_PI + 0.5)
+    return ((x - k * _PI_A) - k * _PI_B) - k * _PI_C
+
+
+@jit_inline
+def _sin2(x):
+    """``sin(x)^2`` by a polynomial (Taylor to degree 21 on ``[-pi/2, pi/2]``, truncation
+    below 2e-18) after the reduction by ``pi``: within 5e-16 of ``math.sin(x)**2`` (measured
+    on ``[0, 1e6]``) for a third of its time, and free of calls and branches, so that the
+    loops calling it can be vector loops. NaN and infinite ``x`` give NaN."""
+    y = _reduced(x)
+    y2 = y * y
+    p = 1.9572941063391263e-20
+    p = p * y2 + -8.22063524662433e-18
+    p = p * y2 + 2.8114572543455206e-15
+    p = p * y2 + -7.647163731819816e-13
+    p = p * y2 + 1.6059043836821613e-10
+    p = p * y2 + -2.505210838544172e-08
+    p = p * y2 + 2.7557319223985893e-06
+    p = p * y2 + -0.0001984126984126984
+    p = p * y2 + 0.008333333333333333
+    p = p * y2 + -0.16666666666666666
+    sn = y + y * y2 * p
+    return sn * sn
+
+
+@jit_inline
+def _sin2_sin2x(x):
+    """``(sin(x)^2, sin(2 x))`` as :func:`_sin2` (``sin 2x = 2 sin y cos y``, the cosine's
+    Taylor polynomial to degree 22)."""
+    y = _reduced(x)
+    y2 = y * y
+    p = 1.9572941063391263e-20
+    p = p * y2 + -8.22063524662433e-18
+    p = p * y2 + 2.8114572543455206e-15
+    p = p * y2 + -7.647163731819816e-13
+    p = p * y2 + 1.6059043836821613e-10
+    p = p * y2 + -2.505210838544172e-08
+    p = p * y2 + 2.7557319223985893e-06
+    p = p * y2 + -0.0001984126984126984
+    p = p * y2 + 0.008333333333333333
+    p = p * y2 + -0.16666666666666666
+    sn = y + y * y2 * p
+    r = -8.896791392450574e-22
+    r = r * y2 + 4.110317623312165e-19
+    r = r * y2 + -1.5619206968586225e-16
+    r = r * y2 + 4.779477332387385e-14
+    r = r * y2 + -1.1470745597729725e-11
+    r = r * y2 + 2.08767569878681e-09
+    r = r * y2 + -2.755731922398589e-07
+    r = r * y2 + 2.48015873015873e-05
+    r = r * y2 + -0.001388888888888889
+    r = r * y2 + 0.041666666666666664
+    r = r * y2 + -0.5
+    cs = 1.0 + y2 * r
+    return sn * sn, 2.0 * sn * cs
 
 
 @jit
@@ -56,11 +133,29 @@ def _pixel(DT, ST, q, i, c, dark, decay):
         dark_base = 0.5 - 0.5 * v * cs
         slope = v * (c * math.sin(2.0 * c * delta) + decay * n * (c / math.pi) * cs)
     else:
-        sn = math.sin(c * delta)
-        dark_base = sn * sn
-        slope = c * math.sin(2.0 * c * delta)
+        dark_base, s2x = _sin2_sin2x(c * delta)
+        slope = c * s2x
     base = dark_base if dark else 1.0 - dark_base
     return d, s, delta, base, slope
+
+
+@jit
+def _pixel_base(DT, ST, q, i, c, dark, decay):
+    """``base`` of pixel ``i`` alone (as :func:`_pixel`, to the last bit, without the
+    slope's second sine: the cost-only loops)."""
+    d = 0.0
+    s = 0.0
+    for j in range(q.size):
+        d += DT[i, j] * q[j]
+        s += ST[i, j] * q[j]
+    delta = math.sqrt(d * d + 4.0 * s * s)
+    if decay > 0.0:
+        n = c * delta / math.pi
+        v = math.exp(-decay * n * n)
+        dark_base = 0.5 - 0.5 * v * math.cos(2.0 * c * delta)
+    else:
+        dark_base = _sin2(c * delta)
+    return dark_base if dark else 1.0 - dark_base
 
 
 @jit
@@ -84,7 +179,7 @@ def pixel_cost(DT, ST, obs, q, gain, offset, c, dark, decay=0.0):
     """
     cost = 0.0
     for i in range(obs.size):
-        _, _, _, base, _ = _pixel(DT, ST, q, i, c, dark, decay)
+        base = _pixel_base(DT, ST, q, i, c, dark, decay)
         r = offset + gain * base - obs[i]
         cost += r * r
     return cost
@@ -128,13 +223,48 @@ def pixel_normal_equations(DT, ST, obs, q, gain, offset, c, dark, fit_gain, JtJ,
     return cost
 
 
+#: Pixels per chunk of :func:`candidate_costs` (their model formed in vector loops first).
+_CHUNK = 64
+
+
+@jit
+def _chunk_base(DT, ST, q, i0, n, c, dark, decay, dch, sch, bch):
+    """``base`` of pixels ``i0 .. i0 + n - 1`` into ``bch`` (as :func:`_pixel_base` to the
+    last bit: the same sums in the same order, pixel by pixel), the phases' sums first for
+    all of them a load at a time, so that the loops are vector loops."""
+    if decay > 0.0:
+        for a in range(n):
+            bch[a] = _pixel_base(DT, ST, q, i0 + a, c, dark, decay)
+        return
+    for a in range(n):
+        dch[a] = 0.0
+        sch[a] = 0.0
+    for j in range(q.size):
+        qj = q[j]
+        for a in range(n):
+            dch[a] += DT[i0 + a, j] * qj
+            sch[a] += ST[i0 + a, j] * qj
+    for a in range(n):
+        d = dch[a]
+        s = sch[a]
+        b = _sin2(c * math.sqrt(d * d + 4.0 * s * s))
+        bch[a] = b if dark else 1.0 - b
+
+
 @jit
 def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain, max_gain,
-                    decay=0.0):
+                    decay=0.0, keep=0):
     """Sum of squared residuals of each candidate (column of ``trial``, ``(k, C)``); with
     ``fit_gain`` at each candidate's own best gain in ``[0, max_gain]`` and best offset (a
     linear fit of ``obs`` on its ``base``, in closed form). Arguments otherwise as
-    :func:`pixel_cost`. ``O(P k C)``."""
+    :func:`pixel_cost`. ``O(P k C)``.
+
+    ``keep > 0``: only the ``keep`` lowest costs are needed. A candidate stops, its cost
+    ``inf``, once a lower bound of its cost over the pixels so far exceeds the ``keep``-th
+    lowest cost of the candidates before it: the partial sum of squares, or with
+    ``fit_gain`` the best fit of gain and offset to the pixels so far (a fit to fewer
+    pixels leaves less), with a margin for rounding (``1e-9`` of ``sum (obs - mean)^2``).
+    The ``keep`` lowest costs and their order are the same to the last bit."""
     n_cand = trial.shape[1]
     out = np.empty(n_cand)
     q = np.empty(trial.shape[0])
@@ -143,31 +273,80 @@ def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain, max_gai
     for i in range(npx):
         mean_obs += obs[i]
     mean_obs /= max(npx, 1)
+    nkeep = min(keep, n_cand) if keep > 0 else 0
+    best = np.full(max(nkeep, 1), np.inf)  # the nkeep lowest costs so far, ascending
+    margin = 0.0
+    if nkeep > 0 and fit_gain:
+        for i in range(npx):
+            o = obs[i] - mean_obs
+            margin += o * o
+        margin = 1e-9 * margin + 1e-12 * npx * (1.0 + max_gain * max_gain)
+    dch = np.empty(_CHUNK)
+    sch = np.empty(_CHUNK)
+    bch = np.empty(_CHUNK)
     for j in range(n_cand):
         for a in range(q.size):
             q[a] = trial[a, j]
+        bound = best[nkeep - 1] if nkeep > 0 else np.inf
+        stopped = False
         if not fit_gain:
             cost = 0.0
-            for i in range(npx):
-                _, _, _, base, _ = _pixel(DT, ST, q, i, c, dark, decay)
-                r = offset + gain * base - obs[i]
-                cost += r * r
-            out[j] = cost
-            continue
-        sb = 0.0
-        sbb = 0.0
-        sbo = 0.0
-        soo = 0.0
-        for i in range(npx):
-            _, _, _, base, _ = _pixel(DT, ST, q, i, c, dark, decay)
-            o = obs[i] - mean_obs
-            sb += base
-            sbb += base * base
-            sbo += base * o
-            soo += o * o
-        vbb = sbb - sb * sb / max(npx, 1)   # sum (b - mean b)^2
-        g = min(max(sbo / max(vbb, 1e-12), 0.0), max_gain)  # sbo = sum (b - mean b) o'
-        out[j] = soo - 2.0 * g * sbo + g * g * vbb
+            for i0 in range(0, npx, _CHUNK):
+                n_ch = min(_CHUNK, npx - i0)
+                _chunk_base(DT, ST, q, i0, n_ch, c, dark, decay, dch, sch, bch)
+                for a in range(n_ch):
+                    i = i0 + a
+                    r = offset + gain * bch[a] - obs[i]
+                    cost += r * r
+                    if (i & 15) == 15 and cost > bound:
+                        stopped = True
+                        break
+                if stopped:
+                    break
+            out[j] = np.inf if stopped else cost
+        else:
+            sb = 0.0
+            sbb = 0.0
+            sbo = 0.0
+            soo = 0.0
+            so = 0.0
+            for i0 in range(0, npx, _CHUNK):
+                n_ch = min(_CHUNK, npx - i0)
+                _chunk_base(DT, ST, q, i0, n_ch, c, dark, decay, dch, sch, bch)
+                for a in range(n_ch):
+                    i = i0 + a
+                    base = bch[a]
+                    o = obs[i] - mean_obs
+                    sb += base
+                    sbb += base * base
+                    sbo += base * o
+                    soo += o * o
+                    if nkeep > 0:
+                        so += o
+                        if (i & 31) == 31 and bound < np.inf:
+                            n = i + 1.0
+                            vbb = sbb - sb * sb / n
+                            vbo = sbo - sb * so / n
+                            voo = soo - so * so / n
+                            if vbb > 0.0:
+                                g = min(max(vbo / vbb, 0.0), max_gain)
+                                if voo - 2.0 * g * vbo + g * g * vbb > bound + margin:
+                                    stopped = True
+                                    break
+                if stopped:
+                    break
+            if stopped:
+                out[j] = np.inf
+            else:
+                vbb = sbb - sb * sb / max(npx, 1)   # sum (b - mean b)^2
+                g = min(max(sbo / max(vbb, 1e-12), 0.0), max_gain)  # sbo = sum (b - mean b) o'
+                out[j] = soo - 2.0 * g * sbo + g * g * vbb
+        if nkeep > 0 and out[j] < best[nkeep - 1]:
+            pos = nkeep - 1
+            while pos > 0 and best[pos - 1] > out[j]:
+                best[pos] = best[pos - 1]
+                pos -= 1
+            best[pos] = out[j]
     return out
 
 
@@ -198,35 +377,56 @@ def blurred_normal_equations(DT, ST, rows_n, cols_n, sel, obs, q, gain, offset, 
     npix = rows_n * cols_n
     half = (taps.size - 1) // 2
     sign = 1.0 if dark else -1.0
-    # rows of the grid the fitted pixels' blur reaches (vertical pass needed there only)
-    need = np.zeros(rows_n, dtype=np.bool_)
+    # spans [lo, hi] of columns per row, empty when lo > hi: the vertical pass where the
+    # horizontal one reads it (v), the model where the vertical pass reads it (m)
+    vlo = np.full(rows_n, cols_n)
+    vhi = np.full(rows_n, -1)
     for e in range(sel.size):
-        need[sel[e] // cols_n] = True
+        r, col = sel[e] // cols_n, sel[e] % cols_n
+        vlo[r] = min(vlo[r], max(col - half, 0))
+        vhi[r] = max(vhi[r], min(col + half, cols_n - 1))
+    mlo = np.full(rows_n, cols_n)
+    mhi = np.full(rows_n, -1)
+    for r in range(rows_n):
+        if vlo[r] > vhi[r]:
+            continue
+        for t in range(-half, half + 1):
+            rr = min(max(r + t, 0), rows_n - 1)
+            mlo[rr] = min(mlo[rr], vlo[r])
+            mhi[rr] = max(mhi[rr], vhi[r])
     buf = np.empty((npix, ncol))
-    for i in range(npix):
-        d, s, delta, base, slope = _pixel(DT, ST, q, i, c, dark, decay)
-        buf[i, 0] = base
-        if with_jac:
-            f = sign * slope / delta if delta > 0.0 else 0.0
-            for j in range(k):
-                buf[i, 1 + j] = f * (d * DT[i, j] + 4.0 * s * ST[i, j])
-    vert = np.empty((npix, ncol))
-    if half > 0:
-        for r in range(rows_n):
-            if not need[r]:
+    for r in range(rows_n):
+        for i in range(r * cols_n + mlo[r], r * cols_n + mhi[r] + 1):
+            if not with_jac:
+                buf[i, 0] = _pixel_base(DT, ST, q, i, c, dark, decay)
                 continue
-            for col in range(cols_n):
-                o = r * cols_n + col
-                for a in range(ncol):
-                    vert[o, a] = 0.0
-                for t in range(-half, half + 1):
-                    rr = min(max(r + t, 0), rows_n - 1)
-                    w = taps[t + half]
-                    src = rr * cols_n + col
-                    for a in range(ncol):
-                        vert[o, a] += w * buf[src, a]
+            d, s, delta, base, slope = _pixel(DT, ST, q, i, c, dark, decay)
+            buf[i, 0] = base
+            if with_jac:
+                f = sign * slope / delta if delta > 0.0 else 0.0
+                for j in range(k):
+                    buf[i, 1 + j] = f * (d * DT[i, j] + 4.0 * s * ST[i, j])
+    if half > 0:
+        # the vertical pass row by row, each tap over the row's span of all columns at once
+        # (a contiguous run of the flat arrays; per value the same sums in the same order)
+        vert = np.empty((npix, ncol))
+        bflat = buf.reshape(npix * ncol)
+        vflat = vert.reshape(npix * ncol)
+        for r in range(rows_n):
+            if vlo[r] > vhi[r]:
+                continue
+            a0 = (r * cols_n + vlo[r]) * ncol
+            a1 = (r * cols_n + vhi[r] + 1) * ncol
+            for x in range(a0, a1):
+                vflat[x] = 0.0
+            for t in range(-half, half + 1):
+                rr = min(max(r + t, 0), rows_n - 1)
+                w = taps[t + half]
+                shift = (rr - r) * cols_n * ncol
+                for x in range(a0, a1):
+                    vflat[x] += w * bflat[x + shift]
     else:
-        vert[:, :] = buf
+        vert = buf
     if with_jac:
         for a in range(kk):
             Jtr[a] = 0.0

@@ -289,10 +289,20 @@ class _DiskCrop:
         return self.D[where[sel]], self.S[where[sel]]
 
 
-#: Most recently built crops kept (:func:`_disk_crop`): a disk's refits, the comparison of
-#: their residuals and the scans that follow use the same crops again.
-_CROP_CACHE_SIZE = 16
+#: Most recently used crops kept (:func:`_disk_crop`), up to this many bytes of their arrays:
+#: a disk's refits, the comparison of their residuals, the scans that follow and the
+#: packing-scan rounds and propagation, which visit the disks again and again, use the same
+#: crops again (a budget smaller than a packing's crops would keep none of them from one
+#: visit to the next, the visits being in the same order).
+_CROP_CACHE_BYTES = 192 * 2 ** 20
 _CROP_CACHE: "OrderedDict[tuple, _DiskCrop]" = OrderedDict()
+_CROP_CACHE_USED = [0]
+
+
+def _crop_bytes(crop) -> int:
+    """Bytes of a crop's arrays (its share of :data:`_CROP_CACHE_BYTES`)."""
+    return sum(a.nbytes for a in (crop.rows, crop.cols, crop.dx, crop.dy, crop.fitted,
+                                  crop.D, crop.S))
 
 
 def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride,
@@ -300,8 +310,8 @@ def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride,
     """The :class:`_DiskCrop` of a disk: its grid every ``stride`` pixels and the stress
     basis on the fitted pixels (on the whole disk with ``blur``, which mixes them). A crop
     depends on the geometry alone (not on the photo's values) and is not modified by its
-    users: the last ``_CROP_CACHE_SIZE`` are kept and returned again for the same
-    arguments."""
+    users: the most recently used, up to ``_CROP_CACHE_BYTES``, are kept and returned again
+    for the same arguments."""
     key = (float(center[0]), float(center[1]), float(radius),
            np.asarray(angles, dtype=float).tobytes(), tuple(shape), float(m_per_px),
            float(mask), float(blur), int(stride), float(contact_width))
@@ -314,8 +324,9 @@ def _disk_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride,
     for a in (crop.rows, crop.cols, crop.dx, crop.dy, crop.fitted, crop.D, crop.S):
         a.flags.writeable = False  # shared by every user of the cache
     _CROP_CACHE[key] = crop
-    while len(_CROP_CACHE) > _CROP_CACHE_SIZE:
-        _CROP_CACHE.popitem(last=False)
+    _CROP_CACHE_USED[0] += _crop_bytes(crop)
+    while _CROP_CACHE_USED[0] > _CROP_CACHE_BYTES and len(_CROP_CACHE) > 1:
+        _CROP_CACHE_USED[0] -= _crop_bytes(_CROP_CACHE.popitem(last=False)[1])
     return crop
 
 
@@ -728,7 +739,7 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     if starts > 0 or not picks:
         trial = _candidates(T, lower, cprob.px, center, angles, radius, s0, candidates, seed,
                             s_max)
-        order = cprob.score(trial)
+        order = cprob.score(trial, keep=max(1, int(starts)))
         picks += [trial[:, j] for j in order[:max(1, int(starts))]]
     if contact_scan and start is None and z >= 2 and s0 >= _CONTACT_SCAN_LOAD:
         picks.insert(0, _contact_pick(crops[_stride(radius, mask, max_pixels), blur, mask],
@@ -1088,7 +1099,7 @@ class _DiskProblem:
                     span = 0.5 * max(float(np.mean(q[:nfn])), 0.05 * s0)
                     trial[j] = q[j] + np.linspace(-span, span, points)
                 trial = np.column_stack([q, trial])
-                q = trial[:, self.score(trial)[0]]
+                q = trial[:, self.score(trial, keep=1)[0]]
         return q
 
     def best_optics(self, q):
@@ -1103,16 +1114,18 @@ class _DiskProblem:
         g = float(np.clip((bm @ om) / max(float(bm @ bm), 1e-12), 0.0, MAX_GAIN))
         return np.array([g, float(self.px.obs.mean() - g * base.mean())])
 
-    def score(self, trial):
+    def score(self, trial, keep=0):
         """Order of the candidate loads (columns of ``trial``, in ``q``) by residual on the
         unblurred model (with ``fit_gain``: at each candidate's best gain in ``[0,
-        MAX_GAIN]`` and offset; a negative gain would be a bright-for-dark fit)."""
+        MAX_GAIN]`` and offset; a negative gain would be a bright-for-dark fit). ``keep >
+        0``: only the first ``keep`` of the order are needed (and exact); the candidates
+        certain to fall behind them stop early (:func:`candidate_costs`)."""
         from ._fit_kernels import candidate_costs
 
         costs = candidate_costs(self.DT, self.ST, self.px.obs, np.ascontiguousarray(trial),
                                 float(self.gain), float(self.offset), math.pi / self.fsigma,
                                 self.field == "dark", self.fit_gain, MAX_GAIN,
-                                self.px.decay)
+                                self.px.decay, int(keep))
         return np.argsort(costs, kind="stable")
 
     def result(self, theta, angles, flag, converged, nfev):

@@ -62,8 +62,9 @@ dump_modify contacts format float %.17g
 
 def lammps_run(workdir: Path, state: dict, *, kt: float, steps: int, every: int,
                wall_speed: float = 0.0, atoms: str = "atoms.dump",
-               contacts: str = "contacts.dump") -> dict[str, Path]:
-    """Run LAMMPS ``steps`` steps from ``state`` with the dumps of :data:`DUMP_LINES`.
+               contacts: str = "contacts.dump", extra: str = "") -> dict[str, Path]:
+    """Run LAMMPS ``steps`` steps from ``state`` with the dumps of :data:`DUMP_LINES` (and
+    the input lines ``extra`` after them).
 
     Returns the paths of the input script, data file, log and the two dumps.
     """
@@ -78,7 +79,8 @@ def lammps_run(workdir: Path, state: dict, *, kt: float, steps: int, every: int,
     li.write_input_script(script, data_file="sample.data", law=law, runs=[], id_ranges=ids,
                           wall_speed=wall_speed)
     text = script.read_text() + DUMP_LINES.format(every=every, atoms=atoms,
-                                                  contacts=contacts) + f"run {steps}\n"
+                                                  contacts=contacts) + extra + \
+        f"run {steps}\n"
     script.write_text(text)
     li.run_lammps("in.sample", log_file="log.sample", lmp=lmp_binary(), cwd=workdir)
     return {"script": script, "data": workdir / "sample.data", "log": workdir / "log.sample",

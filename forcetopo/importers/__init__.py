@@ -23,7 +23,7 @@ from .formats import IMPORT_FORMATS
 _MODULES = {
     "frames": ("BOX_RULES", "ImportOptions", "ImportResult", "RawFrame", "frame_selection",
                "write_import"),
-    "lammps": ("CONTACT_PRESETS", "parse_columns"),
+    "lammps": ("CONTACT_PRESETS", "parse_columns", "parse_radius"),
     "lammps_log": ("parse_walls", "read_lammps_script"),
 }
 

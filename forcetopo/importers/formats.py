@@ -114,6 +114,10 @@ IMPORT_FORMATS: tuple[ImportFormat, ...] = (
             Flag("--walls", "SPEC", "flat walls in fix wall/gran syntax, '[ID] xplane LO HI, "
                  "[ID] yplane LO HI' (NULL: no wall); with ID the atoms dump's f_ID[1..4] "
                  "columns are that fix's wall contacts"),
+            Flag("--radius", "R|T=R,...", "radius of every atom (0.5) or per atom type "
+                 "(1=0.5,2=0.7), in the dump's length unit, for an atoms dump without a "
+                 "radius or diameter column (dump atom: id type xs ys zs)",
+                 parse="parse_radius"),
         ),
     ),
     ImportFormat(

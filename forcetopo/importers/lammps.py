@@ -2,9 +2,10 @@
 
 Atoms: columns found by name in the ``ITEM: ATOMS`` header: ``id``, ``x`` (or ``xu``),
 ``y`` (or ``yu``), ``radius`` (or ``diameter``), optional ``type``, ``z``, ``vx``, ``vy``,
-``omegaz``; rows in any order, ids written as integers or floats. Contacts: the columns of the
-``ITEM: ENTRIES`` header mapped to roles ``id1``, ``id2``, ``fn`` (signed normal force,
-LAMMPS ``compute pair/local force``) or ``fnx, fny[, fnz]`` (a normal-force vector on
+``omegaz``; rows in any order, ids written as integers or floats; scaled ``xs ys [zs]``
+(``dump atom``), with the radii given per type (``radius``) when the file has none.
+Contacts: the columns of the ``ITEM: ENTRIES`` header mapped to roles ``id1``, ``id2``,
+``fn`` (signed normal force, LAMMPS ``compute pair/local force``) or ``fnx, fny[, fnz]`` (a normal-force vector on
 particle ``id1``, LIGGGHTS ``compute pair/gran/local force_normal``), optional ``ft`` or
 ``ftx, fty[, ftz]``; see :data:`CONTACT_PRESETS` and ``docs/import.md``. Optional
 ``ITEM: UNITS`` and ``ITEM: TIME``; gzip'd files; several files per stream (one per frame,
@@ -26,7 +27,7 @@ from ._text import TextSource, TruncatedInput, as_ids, file_record, snippet
 from .frames import ImportOptions, ImportResult, RawFrame, command_line, write_import
 
 __all__ = ["CONTACT_PRESETS", "DumpFrame", "iter_dump", "iter_lammps_frames", "import_lammps",
-           "parse_columns"]
+           "parse_columns", "parse_radius"]
 
 #: Contact column mappings recognised without ``columns``: the LAMMPS lines of
 #: ``docs/import.md`` (``compute pair all property/local patom1 patom2``, ``compute force all
@@ -67,6 +68,8 @@ class DumpFrame:
         Line of data row 0.
     periodic : (bool, bool)
         Whether the box is periodic in x and y (``pp`` in ``ITEM: BOX BOUNDS``).
+    z_bounds : (2,) ndarray or None
+        ``zlo, zhi`` from ``ITEM: BOX BOUNDS``, for scaled ``zs``.
     """
 
     step: int
@@ -79,6 +82,7 @@ class DumpFrame:
     line: int
     first_row_line: int
     periodic: tuple = (False, False)
+    z_bounds: np.ndarray | None = None
 
 
 def _int(text: bytes, src: TextSource, what: str) -> int:
@@ -105,7 +109,7 @@ def iter_dump(src: TextSource, *, kind: str, warn) -> Iterator[DumpFrame]:
     data_item = b"ITEM: " + kind.encode()
     previous = None
     while True:
-        step = units = box = count = None
+        step = units = box = count = z_bounds = None
         periodic = (False, False)
         time = math.nan
         start = None
@@ -160,6 +164,7 @@ def iter_dump(src: TextSource, *, kind: str, warn) -> Iterator[DumpFrame]:
                             raise FormatError(f"{src.where()}: box bounds must be numbers") \
                                 from None
                     box = np.array([bounds[0][0], bounds[0][1], bounds[1][0], bounds[1][1]])
+                    z_bounds = np.array(bounds[2][:2]) if len(bounds[2]) >= 2 else None
                     if any(periodic) and any(len(b) > 2 and b[2] != 0 for b in bounds):
                         raise FormatError(f"{src.where()}: a tilted (triclinic) periodic box; "
                                           "forcetopo reads orthogonal periodic boxes only")
@@ -198,7 +203,7 @@ def iter_dump(src: TextSource, *, kind: str, warn) -> Iterator[DumpFrame]:
         rows = [data]
         del data  # no local of this generator keeps the rows while the caller uses them
         yield DumpFrame(step, time, units, box, columns, rows.pop(), src.path, start, first,
-                        periodic)
+                        periodic, z_bounds)
 
 
 def _periodic_flags(header: bytes) -> tuple[bool, bool]:
@@ -309,6 +314,73 @@ def parse_columns(spec: str | None) -> dict[str, str] | None:
     return out
 
 
+def parse_radius(spec: str | None) -> float | dict[int, float] | None:
+    """``--radius``: ``"0.5"`` (every atom) or ``"1=0.5,2=0.7"`` (per atom type) [source
+    length]; None stays None.
+
+    Returns
+    -------
+    float, dict of int to float, or None
+        One radius for all atoms, or atom type -> radius.
+    """
+    if spec is None:
+        return None
+    text = str(spec).strip()
+    fix = "give --radius R (every atom) or --radius TYPE=R,TYPE=R (e.g. 1=0.5,2=0.7)"
+    if "=" not in text:
+        try:
+            value = float(text)
+        except ValueError:
+            raise InputError(f"--radius {text!r}: not a number; {fix}") from None
+        if not (math.isfinite(value) and value > 0):
+            raise InputError(f"--radius {text!r}: a radius must be a number > 0; {fix}")
+        return value
+    out: dict[int, float] = {}
+    for part in text.split(","):
+        key, sep, val = (v.strip() for v in part.partition("="))
+        try:
+            t, value = int(key), float(val)
+        except ValueError:
+            raise InputError(f"--radius {text!r}: {part.strip()!r} is not TYPE=R with a whole "
+                             f"type and a number; {fix}") from None
+        if not sep or t < 1 or not (math.isfinite(value) and value > 0):
+            raise InputError(f"--radius {text!r}: {part.strip()!r}: types are whole numbers "
+                             f">= 1 and radii numbers > 0; {fix}")
+        if t in out:
+            raise InputError(f"--radius {text!r}: type {t} is given twice; give each type once")
+        out[t] = value
+    return out
+
+
+def _radius_text(radius: float | dict[int, float]) -> str:
+    if isinstance(radius, dict):
+        return ",".join(f"{t}={float(r)!r}" for t, r in sorted(radius.items()))
+    return repr(float(radius))
+
+
+def _given_radii(a: np.ndarray, am: dict, radius: float | dict[int, float],
+                 frame: DumpFrame) -> np.ndarray:
+    """Each atom's radius from ``--radius`` (:func:`parse_radius`) and its type [source
+    length]; a type without a radius is refused, naming the types of the frame."""
+    if not isinstance(radius, dict):
+        return np.full(a.shape[0], float(radius))
+    types = as_ids(a[:, am["type"]], frame.path, frame.first_row_line)
+    keys = np.array(sorted(radius), dtype=np.int64)
+    values = np.array([radius[int(t)] for t in keys], dtype=np.float64)
+    k = np.minimum(np.searchsorted(keys, types), keys.size - 1)
+    known = keys[k] == types
+    if not known.all():
+        present = [int(t) for t in np.unique(types)]
+        missing = [t for t in present if t not in radius]
+        row = int(np.argmin(known))
+        suggest = ",".join(f"{t}={radius.get(t, 'R')}" for t in present)
+        raise InputError(
+            f"{frame.path}: line {frame.first_row_line + row}: atom type(s) "
+            f"{', '.join(map(str, missing))} have no radius in --radius {_radius_text(radius)}; "
+            f"the frame has types {', '.join(map(str, present))}: give --radius {suggest}")
+    return values[k]
+
+
 def _hint(columns: list[str], data: np.ndarray) -> str:
     """What to give when the contact columns are not known, from the file's own header."""
     whole = [c for k, c in enumerate(columns) if data.shape[0] and np.all(
@@ -358,17 +430,19 @@ def _contact_mapping(columns: list[str], given: dict[str, str] | None, frame: Du
     return {role: columns.index(name) for role, name in given.items()}, given, origin
 
 
-def _atom_mapping(frame: DumpFrame) -> dict[str, int]:
+def _atom_mapping(frame: DumpFrame, radius=None) -> dict[str, int]:
+    """Column indices of the atoms header; ``radius`` (``--radius``) stands in for a
+    missing radius column and is refused when the file has one."""
     cols = frame.columns
     where = f"{frame.path}: line {frame.first_row_line - 1}"
 
-    def pick(*names, required=True):
+    def pick(*names, required=True, hint="dump 'id type x y radius' at least"):
         for name in names:
             if name in cols:
                 return cols.index(name)
         if required:
             raise FormatError(f"{where}: the atoms dump has no {' or '.join(names)} column "
-                              f"({' '.join(cols)}); dump 'id type x y radius' at least")
+                              f"({' '.join(cols)}); {hint}")
         return None
 
     scaled = "x" not in cols and "xu" not in cols and "xs" in cols and "ys" in cols
@@ -380,18 +454,32 @@ def _atom_mapping(frame: DumpFrame) -> dict[str, int]:
         out = {"id": pick("id"), "x": pick("x", "xu"), "y": pick("y", "yu"), "scaled": False}
     r = pick("radius", required=False)
     d = pick("diameter", required=False)
-    if r is None and d is None:
-        pick("radius", "diameter")
-    out.update(radius=r, diameter=d, type=pick("type", required=False),
-               z=pick("z", "zu", required=False), vx=pick("vx", required=False),
-               vy=pick("vy", required=False), omegaz=pick("omegaz", required=False))
+    t = pick("type", required=False)
+    if r is None and d is None and radius is None:
+        pick("radius", "diameter", hint="give the radii with --radius R (every atom) or "
+             "--radius 1=R1,2=R2 (per type, in the dump's length unit), or dump 'id type x y "
+             "radius'")
+    if radius is not None and (r is not None or d is not None):
+        raise InputError(f"{where}: the atoms dump has a {cols[r if r is not None else d]} "
+                         f"column and --radius is given; the file's radii win: drop --radius")
+    if isinstance(radius, dict) and t is None:
+        raise InputError(f"{where}: --radius {_radius_text(radius)} is per atom type but the "
+                         f"atoms dump has no type column ({' '.join(cols)}); give one radius, "
+                         "--radius R")
+    z = pick("z", "zu", required=False)
+    z_scaled = z is None and out["scaled"] and "zs" in cols and frame.z_bounds is not None
+    if z_scaled:
+        z = cols.index("zs")
+    out.update(radius=r, diameter=d, type=t, z=z, z_scaled=z_scaled,
+               vx=pick("vx", required=False), vy=pick("vy", required=False),
+               omegaz=pick("omegaz", required=False))
     return out
 
 
 def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
                        columns: dict[str, str] | None = None,
                        info: dict | None = None, script=None,
-                       walls=None) -> Iterator[RawFrame | str]:
+                       walls=None, radius=None) -> Iterator[RawFrame | str]:
     """Yield :class:`RawFrame` objects from LAMMPS/LIGGGHTS dumps (and warnings as str).
 
     Parameters
@@ -408,7 +496,14 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
         columns from its computes, and its ``fix wall/gran`` walls.
     walls : WallPlanes, optional
         Flat walls (``--walls``); default those of ``script``.
+    radius : float or dict of int to float, optional
+        The radius of every atom, or per atom type [source length] (:func:`parse_radius`),
+        for a dump without a radius or diameter column (``dump atom``).
     """
+    if radius is not None and info is not None:
+        info["radii"] = {"from": "--radius", "radius": _radius_text(radius),
+                         **({"by_type": {str(t): r for t, r in sorted(radius.items())}}
+                            if isinstance(radius, dict) else {"all": float(radius)})}
     if walls is None and script is not None:
         from .lammps_log import wall_planes
 
@@ -423,7 +518,7 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
         fa, fc = pair
         pair.clear()  # (the generator keeps no frame while this one is converted)
         if amap is None or fa.columns != amap[0]:
-            amap = (fa.columns, _atom_mapping(fa), _wall_mapping(fa, walls, warnings))
+            amap = (fa.columns, _atom_mapping(fa, radius), _wall_mapping(fa, walls, warnings))
             if info is not None and walls is not None:
                 info["walls"] = {"sides": walls.sides, "from": walls.source,
                                  "contact_columns": {f: [fa.columns[k] for k in cols]
@@ -442,10 +537,17 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
             yield from _drain(warnings)
             continue
         ids = as_ids(a[:, am["id"]], fa.path, fa.first_row_line)
-        radius = a[:, am["radius"]] if am["radius"] is not None else 0.5 * a[:, am["diameter"]]
+        if am["radius"] is not None:
+            radii = a[:, am["radius"]]
+        elif am["diameter"] is not None:
+            radii = 0.5 * a[:, am["diameter"]]
+        else:
+            radii = _given_radii(a, am, radius, fa)
         velocities = (a[:, [am["vx"], am["vy"]]] if am["vx"] is not None
                       and am["vy"] is not None else None)
         z_spread = (float(np.ptp(a[:, am["z"]])) if am["z"] is not None else math.nan)
+        if am["z_scaled"]:
+            z_spread *= float(fa.z_bounds[1] - fa.z_bounds[0])
         c, cm = fc.data, cmap[1]
         pairs = np.stack([as_ids(c[:, cm["id1"]], fc.path, fc.first_row_line),
                           as_ids(c[:, cm["id2"]], fc.path, fc.first_row_line)], axis=1)
@@ -480,7 +582,7 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
                     [dist, np.full(wfn.size, np.nan)])
                 codes = "forcetopo"
         frame = RawFrame(
-            step=fa.step, time=fa.time, ids=ids, positions=pos, radii=radius.copy(),
+            step=fa.step, time=fa.time, ids=ids, positions=pos, radii=radii.copy(),
             types=(as_ids(a[:, am["type"]], fa.path, fa.first_row_line)
                    if am["type"] is not None else None),
             velocities=velocities,
@@ -493,7 +595,7 @@ def iter_lammps_frames(atoms: Sequence[str], contacts: Sequence[str], *,
             wall_planes=None if walls is None else np.asarray(walls.sides, dtype=float),
             periodic=fa.periodic,
         )
-        del fa, fc, a, c, radius, fn, ft  # only the columns used stay while it is converted
+        del fa, fc, a, c, radii, fn, ft  # only the columns used stay while it is converted
         frames = [frame]
         del frame
         yield from _drain(warnings)
@@ -638,7 +740,8 @@ def _vector_normal(c, cm, pairs, ids, pos, box=None, periodic=(False, False)) ->
 def import_lammps(atoms: str | Sequence[str], contacts: str | Sequence[str], out, *,
                   options: ImportOptions | None = None, columns: dict[str, str] | None = None,
                   command: str | None = None, progress=None, script=None,
-                  walls=None) -> ImportResult:
+                  walls=None, radius: float | dict[int, float] | str | None = None
+                  ) -> ImportResult:
     """Import LAMMPS or LIGGGHTS dumps as the forcetopo run file ``out``.
 
     Parameters
@@ -659,6 +762,10 @@ def import_lammps(atoms: str | Sequence[str], contacts: str | Sequence[str], out
     walls : WallPlanes or str, optional
         Flat walls in ``fix wall/gran`` syntax (``--walls``, :func:`.lammps_log.parse_walls`);
         default those of ``script``.
+    radius : float, dict of int to float, or str, optional
+        ``--radius``: the radius of every atom, or per atom type (``{1: 0.5, 2: 0.7}`` or
+        ``"1=0.5,2=0.7"``) [source length], for a dump without a radius or diameter column
+        (``dump atom``: ``id type xs ys zs``); refused when the dump has one.
 
     Returns
     -------
@@ -685,6 +792,12 @@ def import_lammps(atoms: str | Sequence[str], contacts: str | Sequence[str], out
         from .lammps_log import parse_walls
 
         walls = parse_walls(walls)
+    if isinstance(radius, str):
+        radius = parse_radius(radius)
+    elif isinstance(radius, dict):
+        radius = parse_radius(_radius_text(radius))  # the same checks as the option's
+    elif radius is not None:
+        radius = parse_radius(repr(float(radius)))
     info: dict = {}
     # missing or empty files: one error before anything is read; files in timestep order
     atoms = order_dump_files([str(p) for p in atoms], "LAMMPS atoms dump (dump custom)",
@@ -700,7 +813,7 @@ def import_lammps(atoms: str | Sequence[str], contacts: str | Sequence[str], out
         script_obj = read_lammps_script(str(script))
         files.append(file_record(str(script), "lammps log"))
     frames = iter_lammps_frames(atoms, contacts, columns=columns, info=info,
-                                script=script_obj, walls=walls)
+                                script=script_obj, walls=walls, radius=radius)
     return write_import(out, frames, options or ImportOptions(), source_format="lammps",
                         files=files, source=info, command=command or command_line(),
                         progress=progress)

@@ -30,7 +30,9 @@ def test_every_registered_format_is_public_and_a_subcommand():
 
 def test_format_keywords_are_parsed_by_the_formats_module():
     lammps = import_format("lammps")
-    args = argparse.Namespace(columns="id1=a,id2=b,fn=c", lammps_log=None, walls=None)
+    args = argparse.Namespace(columns="id1=a,id2=b,fn=c", lammps_log=None, walls=None,
+                              radius="2=0.7,1=0.5")
     keywords = lammps.keywords(args)
     assert keywords["columns"] == {"id1": "a", "id2": "b", "fn": "c"}
     assert keywords["script"] is None and keywords["walls"] is None
+    assert keywords["radius"] == {1: 0.5, 2: 0.7}

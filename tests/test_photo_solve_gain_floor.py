@@ -2,24 +2,19 @@
 fit's (docs/photoelastic.md, Step09 frames): a disk may not switch its fringes off."""
 
 import dataclasses
-import math
 
 import numpy as np
 import pytest
 
 from forcetopo.photo import ContactForces, Optics, Scene, render_photo
 from forcetopo.photo.solve import packing_fit
-from forcetopo.photo.solve.packing_fit import contact_list, fit_disks, solve_packing
-
-FSIGMA, M_PER_PX, R = 140.0, 1e-4, 40.0
+from forcetopo.photo.solve.packing_fit import fit_disks, solve_packing
+from photo_cases import FSIGMA, M_PER_PX, R, disk_row
 
 
 @pytest.fixture(scope="module")
 def row_of_disks():
-    centers = np.array([[50.0, 50.0], [50.0, 130.0], [50.0, 210.0]])
-    radii = np.full(3, R)
-    contacts = contact_list(centers, radii, pairs=[[0, 1], [1, 2]],
-                            boundary=[[0, math.pi], [2, 0.0]])
+    centers, radii, contacts = disk_row(squeezed=False)
     fn = np.full(contacts.m, 0.3 * FSIGMA * R * M_PER_PX)
     scene = Scene.build(centers, radii, ContactForces.from_arrays(
         contacts.i, contacts.j, fn, np.zeros(contacts.m), contacts.angle))

@@ -2,15 +2,13 @@
 fitted gains): the same photo at a tenth of the contrast gives the same forces, also where the
 photo's fringes and the balance disagree (docs/solve.md, *The balance weight*)."""
 
-import math
 
 import numpy as np
 import pytest
 
 from forcetopo.photo import ContactForces, Optics, Scene, render_photo
-from forcetopo.photo.solve.packing_fit import contact_list, fit_disks, solve_packing
-
-FSIGMA, M_PER_PX, R = 140.0, 1e-4, 40.0
+from forcetopo.photo.solve.packing_fit import fit_disks, solve_packing
+from photo_cases import FSIGMA, M_PER_PX, R, disk_row
 
 
 @pytest.fixture(scope="module")
@@ -18,10 +16,7 @@ def unbalanced_row():
     # three disks in a row, the middle one drawn with 0.25 and 0.45 fsigma R on its two
     # contacts: no balanced set of forces draws these fringes, so the joint fit trades the
     # balance rows against the pixels
-    centers = np.array([[50.0, 50.0], [50.0, 130.0], [50.0, 210.0]])
-    radii = np.full(3, R)
-    contacts = contact_list(centers, radii, pairs=[[0, 1], [1, 2]],
-                            boundary=[[0, math.pi], [2, 0.0]])
+    centers, radii, contacts = disk_row(squeezed=False)
     unit = FSIGMA * R * M_PER_PX
     touches_0 = (contacts.i == 0) | (contacts.j == 0)
     fn = np.where(touches_0, 0.25, 0.45) * unit

@@ -16,9 +16,8 @@ from forcetopo.photo.solve.from_photo import (
     resolve_optics,
     solve_photo,
 )
-from forcetopo.photo.solve.packing_fit import contact_list, model_image
-
-FSIGMA, M_PER_PX, R = 140.0, 1e-4, 40.0
+from forcetopo.photo.solve.packing_fit import model_image
+from photo_cases import FSIGMA, M_PER_PX, R, disk_row, row_loads, write_camera_photo
 
 
 def _disks_image(sigma, seed=0, shape=(220, 300)):
@@ -76,26 +75,14 @@ def _row_photo(tmp_path, blur, gain=0.55, offset=0.12, load=0.7):
     """Three disks in a row between two walls, loaded along the row, the middle one also
     squeezed across it; dimmed (``gain``, ``offset``), blurred by ``blur`` pixels over the
     whole photo (scipy) and written as an 8-bit PNG (a camera photo)."""
-    import cv2
-
-    centers = np.array([[60.0, 60.0], [60.0, 140.0], [60.0, 220.0]])
-    radii = np.full(3, R)
-    contacts = contact_list(centers, radii, pairs=[[0, 1], [1, 2]],
-                            boundary=[[0, math.pi], [2, 0.0], [1, -math.pi / 2],
-                                      [1, math.pi / 2]])
-    unit = FSIGMA * R * M_PER_PX
-    fn = np.where((contacts.j < 0) & (contacts.i == 1), 0.5, 1.0) * load * unit
-    ft = np.zeros(contacts.m)
+    centers, radii, contacts = disk_row(60.0)
+    fn, ft = row_loads(contacts, load)
     model = model_image((120, 280), centers, radii, contacts, fn, ft, fsigma=FSIGMA,
                         m_per_px=M_PER_PX, field="dark", gain=gain, offset=offset)
     image = ndi.gaussian_filter(np.nan_to_num(model, nan=0.03), blur)
     image += np.random.default_rng(3).normal(0.0, 0.01, image.shape)
-    photo = tmp_path / "row.png"
-    cv2.imwrite(str(photo), np.rint(np.clip(image, 0, 1) * 255).astype(np.uint8))
-    rows = ["i,j,angle"] + [f"{int(i)},{int(j)},{float(a)!r}" for i, j, a in
-                            zip(contacts.i, contacts.j, contacts.angle)]
-    (tmp_path / "contacts.csv").write_text("\n".join(rows) + "\n")
-    return photo, centers, radii, tmp_path / "contacts.csv", fn
+    photo, contacts_csv = write_camera_photo(tmp_path, "row.png", image, contacts)
+    return photo, centers, radii, contacts_csv, fn
 
 
 def test_camera_photo_solved_with_measured_blur_and_fitted_gain(tmp_path):

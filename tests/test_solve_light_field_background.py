@@ -3,15 +3,14 @@
 the light at full strength and, without the gradient in the model, its loads are grown to
 match the gradient. Known truth: an 8-bit render with a gradient on every disk."""
 
-import math
 
 import numpy as np
 import pytest
 
 from forcetopo.photo.solve.from_photo import SolveOptions, resolve_optics, solve_photo
-from forcetopo.photo.solve.packing_fit import contact_list, model_image
+from forcetopo.photo.solve.packing_fit import model_image
+from photo_cases import FSIGMA, M_PER_PX, disk_row, row_loads, write_camera_photo
 
-FSIGMA, M_PER_PX, R = 140.0, 1e-4, 40.0
 GRADIENTS = np.array([[0.10, -0.06], [-0.08, 0.09], [0.05, 0.10]])
 
 
@@ -20,27 +19,15 @@ def _light_photo(tmp_path, load=0.25, gradients=GRADIENTS):
     light field (gain 0.4, offset 0.35 on a bright 0.9 background), each disk's level
     tilted by ``gradients`` (a linear gradient, zero mean over the disk), noise sd 0.01,
     written as an 8-bit PNG (a camera photo)."""
-    import cv2
-
-    centers = np.array([[60.0, 60.0], [60.0, 140.0], [60.0, 220.0]])
-    radii = np.full(3, R)
-    contacts = contact_list(centers, radii, pairs=[[0, 1], [1, 2]],
-                            boundary=[[0, math.pi], [2, 0.0], [1, -math.pi / 2],
-                                      [1, math.pi / 2]])
-    fn = np.where((contacts.j < 0) & (contacts.i == 1), 0.5, 1.0) * load * FSIGMA * R * \
-        M_PER_PX
-    ft = np.zeros(contacts.m)
+    centers, radii, contacts = disk_row(60.0)
+    fn, ft = row_loads(contacts, load)
     model = model_image((120, 280), centers, radii, contacts, fn, ft, fsigma=FSIGMA,
                         m_per_px=M_PER_PX, field="light", gain=0.4, offset=0.35,
                         background=gradients)
     image = np.nan_to_num(model, nan=0.9)
     image += np.random.default_rng(5).normal(0.0, 0.01, image.shape)
-    photo = tmp_path / "light.png"
-    cv2.imwrite(str(photo), np.rint(np.clip(image, 0, 1) * 255).astype(np.uint8))
-    rows = ["i,j,angle"] + [f"{int(i)},{int(j)},{float(a)!r}" for i, j, a in
-                            zip(contacts.i, contacts.j, contacts.angle)]
-    (tmp_path / "contacts.csv").write_text("\n".join(rows) + "\n")
-    return photo, image, centers, radii, tmp_path / "contacts.csv", fn, ft
+    photo, contacts_csv = write_camera_photo(tmp_path, "light.png", image, contacts)
+    return photo, image, centers, radii, contacts_csv, fn, ft
 
 
 def _error(solution, fn, ft):

@@ -2,24 +2,17 @@
 illumination): recovered with the loads from a synthetic photo that has one, and left at zero
 where there is none."""
 
-import math
 
 import numpy as np
 
 from forcetopo.photo.solve.disk_fit import background_level
-from forcetopo.photo.solve.packing_fit import contact_list, fit_disk, model_image, solve_packing
-
-FSIGMA, M_PER_PX, R = 140.0, 1e-4, 40.0
+from forcetopo.photo.solve.packing_fit import fit_disk, model_image, solve_packing
+from photo_cases import FSIGMA, M_PER_PX, R, disk_row, row_loads
 
 
 def _photo(gradients, seed=0):
-    centers = np.array([[50.0, 50.0], [50.0, 130.0], [50.0, 210.0]])
-    radii = np.full(3, R)
-    contacts = contact_list(centers, radii, pairs=[[0, 1], [1, 2]],
-                            boundary=[[0, math.pi], [2, 0.0], [1, -math.pi / 2],
-                                      [1, math.pi / 2]])
-    fn = np.where((contacts.j < 0) & (contacts.i == 1), 0.5, 1.0) * 0.6 * FSIGMA * R * M_PER_PX
-    ft = np.zeros(contacts.m)
+    centers, radii, contacts = disk_row()
+    fn, ft = row_loads(contacts, 0.6)
     image = model_image((100, 260), centers, radii, contacts, fn, ft, fsigma=FSIGMA,
                         m_per_px=M_PER_PX, field="dark", gain=0.6, offset=0.15,
                         background=gradients)

@@ -2,30 +2,23 @@
 pressure, ``contact_width``) are fitted back with the same width, and a point-load model
 fits them worse."""
 
-import math
 
 import numpy as np
 import pytest
 
 from forcetopo.errors import InputError
-from forcetopo.photo.solve.packing_fit import contact_list, fit_disk, model_image, solve_packing
+from forcetopo.photo.solve.packing_fit import fit_disk, model_image, solve_packing
 from forcetopo.photo.solve.from_photo import SolveOptions
+from photo_cases import FSIGMA, M_PER_PX, R, disk_row, row_loads
 
-FSIGMA, M_PER_PX, R = 140.0, 1e-4, 40.0
 WIDTH = 0.12
 
 
 def _photo(width, load=0.8, seed=0):
     """Three disks in a row between two walls, loaded along the row (``load`` in units of
     fsigma R), the middle one also squeezed across it at half that load."""
-    centers = np.array([[50.0, 50.0], [50.0, 130.0], [50.0, 210.0]])
-    radii = np.full(3, R)
-    contacts = contact_list(centers, radii, pairs=[[0, 1], [1, 2]],
-                            boundary=[[0, math.pi], [2, 0.0], [1, -math.pi / 2],
-                                      [1, math.pi / 2]])
-    unit = FSIGMA * R * M_PER_PX
-    fn = np.where((contacts.j < 0) & (contacts.i == 1), 0.5, 1.0) * load * unit
-    ft = np.zeros(contacts.m)
+    centers, radii, contacts = disk_row()
+    fn, ft = row_loads(contacts, load)
     image = model_image((100, 260), centers, radii, contacts, fn, ft, fsigma=FSIGMA,
                         m_per_px=M_PER_PX, field="dark", gain=0.8, offset=0.1,
                         contact_width=width)

@@ -12,10 +12,9 @@ import pytest
 from forcetopo.errors import InputError
 from forcetopo.photo.solve._fit_kernels import candidate_costs, pixel_cost, pixel_normal_equations
 from forcetopo.photo.render.fringe import fringe_base, fringe_slope
-from forcetopo.photo.solve.packing_fit import contact_list, model_image, solve_packing
+from forcetopo.photo.solve.packing_fit import model_image, solve_packing
 from forcetopo.photo.render.stress import fringe_intensity
-
-FSIGMA, M_PER_PX, R = 140.0, 1e-4, 40.0
+from photo_cases import FSIGMA, M_PER_PX, disk_row, row_loads
 
 
 def test_fade_is_the_average_over_a_gaussian_band():
@@ -76,14 +75,8 @@ def test_kernels_with_decay_match_finite_differences(dark):
 
 
 def test_faded_photo_recovered_with_its_decay():
-    centers = np.array([[50.0, 50.0], [50.0, 130.0], [50.0, 210.0]])
-    radii = np.full(3, R)
-    contacts = contact_list(centers, radii, pairs=[[0, 1], [1, 2]],
-                            boundary=[[0, math.pi], [2, 0.0], [1, -math.pi / 2],
-                                      [1, math.pi / 2]])
-    unit = FSIGMA * R * M_PER_PX
-    fn = np.where((contacts.j < 0) & (contacts.i == 1), 0.5, 1.0) * 0.8 * unit
-    ft = np.zeros(contacts.m)
+    centers, radii, contacts = disk_row()
+    fn, ft = row_loads(contacts, 0.8)
     decay = 0.5
     image = model_image((100, 260), centers, radii, contacts, fn, ft, fsigma=FSIGMA,
                         m_per_px=M_PER_PX, field="dark", gain=0.8, offset=0.1,

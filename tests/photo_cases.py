@@ -1,0 +1,44 @@
+"""Synthetic photos shared by the solver's tests: three disks of radius ``R`` pixels in a row
+between two walls, loaded along the row and, when ``squeezed``, the middle one also across it."""
+
+import math
+
+import numpy as np
+
+from forcetopo.photo.solve.packing_fit import contact_list
+
+FSIGMA, M_PER_PX, R = 140.0, 1e-4, 40.0   # N/m, m per pixel, pixels
+
+
+def disk_row(first: float = 50.0, squeezed: bool = True):
+    """Centres (pixels, 80 apart along x from ``(first, first)``), radii and the contact list
+    of the row: disk-disk contacts 0-1 and 1-2, walls at the row's two ends and, when
+    ``squeezed``, two walls across the middle disk."""
+    centers = np.array([[first, first], [first, first + 80.0], [first, first + 160.0]])
+    radii = np.full(3, R)
+    boundary = [[0, math.pi], [2, 0.0]]
+    if squeezed:
+        boundary += [[1, -math.pi / 2], [1, math.pi / 2]]
+    return centers, radii, contact_list(centers, radii, pairs=[[0, 1], [1, 2]],
+                                        boundary=boundary)
+
+
+def row_loads(contacts, load: float):
+    """Normal loads (N): ``load`` fsigma R along the row, half that across the middle disk;
+    and the tangential loads (zero)."""
+    unit = FSIGMA * R * M_PER_PX
+    fn = np.where((contacts.j < 0) & (contacts.i == 1), 0.5, 1.0) * load * unit
+    return fn, np.zeros(contacts.m)
+
+
+def write_camera_photo(tmp_path, name, image, contacts):
+    """Write ``image`` (intensity 0-1) as an 8-bit photo ``tmp_path / name`` and the contacts
+    as ``tmp_path / "contacts.csv"`` (i, j, angle); return both paths."""
+    import cv2
+
+    photo = tmp_path / name
+    cv2.imwrite(str(photo), np.rint(np.clip(image, 0, 1) * 255).astype(np.uint8))
+    rows = ["i,j,angle"] + [f"{int(i)},{int(j)},{float(a)!r}" for i, j, a in
+                            zip(contacts.i, contacts.j, contacts.angle)]
+    (tmp_path / "contacts.csv").write_text("\n".join(rows) + "\n")
+    return photo, tmp_path / "contacts.csv"

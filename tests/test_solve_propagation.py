@@ -63,6 +63,17 @@ def test_free_line_passes_through_the_truth(z, n_known, free):
         np.testing.assert_allclose(q[z:][known], p[z:][known], atol=1e-9)
 
 
+def _blurred_base(D, S, shape, sel, p, fsigma, sigma):
+    """The dark-field fringe base sin²(π δ / fsigma) of loads ``p`` on the pixel grid
+    ``shape``, blurred by a Gaussian of ``sigma`` pixels (scipy), at the pixels ``sel``."""
+    delta = np.hypot(D @ p, 2 * (S @ p))
+    base = (np.sin(math.pi * delta / fsigma) ** 2).reshape(shape)
+    if sigma > 0:
+        base = gaussian_filter1d(gaussian_filter1d(base, sigma, axis=0, mode="nearest"),
+                                 sigma, axis=1, mode="nearest")
+    return base.ravel()[sel]
+
+
 @pytest.mark.parametrize("sigma", [0.0, 1.5])
 def test_line_costs_match_numpy_and_scipy_blur(sigma):
     rng = np.random.default_rng(7)
@@ -77,13 +88,8 @@ def test_line_costs_match_numpy_and_scipy_blur(sigma):
     got = line_costs(D, S, (rows, cols), sel, obs, p0, v, steps, fsigma=fsigma,
                      field="light", gain=0.9, offset=0.05, blur=sigma)
     for c, t in enumerate(steps):
-        p = p0 + t * v
-        delta = np.hypot(D @ p, 2 * (S @ p))
-        base = (np.sin(math.pi * delta / fsigma) ** 2).reshape(rows, cols)
-        if sigma > 0:
-            base = gaussian_filter1d(gaussian_filter1d(base, sigma, axis=0, mode="nearest"),
-                                     sigma, axis=1, mode="nearest")
-        model = 0.05 + 0.9 * (1.0 - base.ravel()[sel])
+        base = _blurred_base(D, S, (rows, cols), sel, p0 + t * v, fsigma, sigma)
+        model = 0.05 + 0.9 * (1.0 - base)
         assert got[c] == pytest.approx(np.sum((model - obs) ** 2), rel=1e-10)
 
 
@@ -126,13 +132,9 @@ def test_grid_costs_match_numpy_and_scipy_blur(sigma):
                      field="dark", gain=0.8, offset=0.1, blur=sigma)
     assert got.shape == (3, 3, 3)
     for i1, i2, i3 in np.ndindex(3, 3, 3):
-        p = b + M @ values[[i1, i2, i3]]
-        delta = np.hypot(D @ p, 2 * (S @ p))
-        base = (np.sin(math.pi * delta / fsigma) ** 2).reshape(rows, cols)
-        if sigma > 0:
-            base = gaussian_filter1d(gaussian_filter1d(base, sigma, axis=0, mode="nearest"),
-                                     sigma, axis=1, mode="nearest")
-        model = 0.1 + 0.8 * base.ravel()[sel]
+        base = _blurred_base(D, S, (rows, cols), sel, b + M @ values[[i1, i2, i3]], fsigma,
+                             sigma)
+        model = 0.1 + 0.8 * base
         assert got[i1, i2, i3] == pytest.approx(np.sum((model - obs) ** 2), rel=1e-10)
 
 

@@ -408,6 +408,15 @@ def test_state_roundtrip_is_bit_identical(kt, tmp_path):
         np.testing.assert_array_equal(x, y)
 
 
+def _lattice_engine(threads):
+    """An engine on a 14 x 14 lattice packing at packing fraction 0.80 (seed 5) with moving
+    walls, run on ``threads`` threads."""
+    rng = np.random.default_rng(5)
+    pos, r, vel, walls = lattice_packing(14, 0.80, rng)
+    return Engine(pos, r, velocities=vel, walls=walls, wall_speed=2e-3, skin=0.1,
+                  threads=threads, **params())
+
+
 @pytest.mark.parametrize("threads", [2, 3])
 def test_threaded_sweep_gives_the_serial_bits(threads, monkeypatch):
     """The threaded sweep (each thread completes the forces of its own stripes, pulling the
@@ -416,17 +425,11 @@ def test_threaded_sweep_gives_the_serial_bits(threads, monkeypatch):
     and a state round trip."""
     import forcetopo.simulate.engine as E
 
-    def packing(threads):
-        rng = np.random.default_rng(5)
-        pos, r, vel, walls = lattice_packing(14, 0.80, rng)
-        return Engine(pos, r, velocities=vel, walls=walls, wall_speed=2e-3, skin=0.1,
-                      threads=threads, **params())
-
-    serial = _run_dense(packing(1), 900)
+    serial = _run_dense(_lattice_engine(1), 900)
     monkeypatch.setattr(E, "MIN_THREADED_N", 0)
     monkeypatch.setattr(E, "MIN_THREADED_CONTACT_FRACTION", 0.0)
     monkeypatch.setattr(E, "TIMED_STRETCHES", False)  # the sweep even where it is slower
-    par = _run_dense(packing(threads), 400)
+    par = _run_dense(_lattice_engine(threads), 400)
     par = Engine.from_state(par.get_state(), threads=threads)
     par.run(1)
     par.run(99)
@@ -447,20 +450,14 @@ def test_threaded_runs_take_the_faster_of_threads_and_one_thread(threads_cost, m
     -thread steps), retrying the slower one now and then; the serial bits either way."""
     import forcetopo.simulate.engine as E
 
-    def packing(threads):
-        rng = np.random.default_rng(5)
-        pos, r, vel, walls = lattice_packing(14, 0.80, rng)
-        return Engine(pos, r, velocities=vel, walls=walls, wall_speed=2e-3, skin=0.1,
-                      threads=threads, **params())
-
-    serial = _run_dense(packing(1), 1500)
+    serial = _run_dense(_lattice_engine(1), 1500)
     monkeypatch.setattr(E, "MIN_THREADED_N", 0)
     monkeypatch.setattr(E, "MIN_THREADED_CONTACT_FRACTION", 0.0)
     monkeypatch.setattr(E, "THREAD_STRETCH_STEPS", 10)
     monkeypatch.setattr(E, "THREAD_PROBE_STEPS", 5)
     clock = [0.0]
     monkeypatch.setattr(E.time, "perf_counter", lambda: clock[0])
-    eng = packing(2)
+    eng = _lattice_engine(2)
     run_threaded, run_serial = eng._run_threaded, eng._run_serial
     counts = {"threads": 0, "serial": 0}
 

@@ -11,20 +11,14 @@ contacts and wall contacts.
 from pathlib import Path
 
 import numpy as np
-from forcetopo.simulate import build_config
-from forcetopo.simulate.run import make_engine, prepare_initial
+from engine_reference import reference_run
+
+
+def _affine(eng):
+    assert eng.wall_rows == "affine"
+
 
 out = {}
 for preset in ("poly-kinetic", "poly-static", "mono-kinetic", "mono-static"):
-    cfg = build_config(preset=preset, overrides={"n": 64, "vc": 5e-3, "seed": 5})
-    st = prepare_initial(cfg)
-    eng = make_engine(st.config, st.state)
-    assert eng.wall_rows == "affine"
-    eng.run(3000)
-    eng.run(3000, accumulate=True)
-    out[f"{preset}/positions"] = eng.positions
-    out[f"{preset}/velocities"] = eng.velocities
-    out[f"{preset}/angular_velocities"] = eng.angular_velocities
-    out[f"{preset}/averaged_force"] = eng.averaged_force()
-    print(preset, eng.packing_fraction(), eng.coordination())
+    reference_run(preset, out, preset, check=_affine)
 np.savez_compressed(Path(__file__).with_name("engine_affine_presets.npz"), **out)

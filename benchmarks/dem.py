@@ -100,6 +100,19 @@ def engine_from(state: dict, *, kt: float, wall_speed: float, skin: float | None
     )
 
 
+def lattice_engine(n: int, *, rp: float, seed: int, kt: float, wall_speed: float):
+    """The benchmark's start: N disks on a square lattice at packing fraction 0.60 (radius
+    spread ``rp``, initial speeds 1e-3) and an engine on them compressing at ``wall_speed``
+    [d_ave/tau_c]; returns the lattice, the engine and the disks' total area."""
+    lattice, _ = square_lattice(n, rp=rp, rho0=0.60, v_init=1e-3, rng=seed)
+    engine = Engine(
+        lattice.positions, lattice.radii, velocities=lattice.velocities,
+        angular_velocities=lattice.angular_velocities, kn=KN_DEFAULT, kt=kt, e_n=E_N, mu=MU,
+        dt=DT, walls=lattice.walls, wall_speed=wall_speed,
+    )
+    return lattice, engine, float(np.sum(np.pi * lattice.radii**2))
+
+
 def snapshot_of(engine: Engine) -> dict:
     return {
         "positions": engine.positions,
@@ -128,13 +141,7 @@ def prepare_states(n: int, rhos, *, kt: float, rp: float, seed: int, prep_vc: fl
                 out[rho] = {k: z[k] for k in z.files}
         log(f"N={n}: reusing cached states {', '.join(str(p.name) for p in paths.values())}")
         return out
-    lattice, rho_start = square_lattice(n, rp=rp, rho0=0.60, v_init=1e-3, rng=seed)
-    engine = Engine(
-        lattice.positions, lattice.radii, velocities=lattice.velocities,
-        angular_velocities=lattice.angular_velocities, kn=KN_DEFAULT, kt=kt, e_n=E_N, mu=MU,
-        dt=DT, walls=lattice.walls, wall_speed=prep_vc,
-    )
-    area = float(np.sum(np.pi * lattice.radii**2))
+    lattice, engine, area = lattice_engine(n, rp=rp, seed=seed, kt=kt, wall_speed=prep_vc)
     out = {}
     t0 = time.perf_counter()
     for rho in rhos:
@@ -332,13 +339,7 @@ def full_compression_run(friction: str, *, n: int, rp: float, seed: int, workdir
         finally:
             os.sched_setaffinity(0, cores)
     kt = FRICTION_KT[friction]
-    lattice, _ = square_lattice(n, rp=rp, rho0=0.60, v_init=1e-3, rng=seed)
-    engine = Engine(
-        lattice.positions, lattice.radii, velocities=lattice.velocities,
-        angular_velocities=lattice.angular_velocities, kn=KN_DEFAULT, kt=kt, e_n=E_N, mu=MU,
-        dt=DT, walls=lattice.walls, wall_speed=vc,
-    )
-    area = float(np.sum(np.pi * lattice.radii**2))
+    lattice, engine, area = lattice_engine(n, rp=rp, seed=seed, kt=kt, wall_speed=vc)
     out = {"code": "forcetopo", "friction": friction, "n": n, "vc": vc, "marks": {}}
     engine.run(10)  # compile outside the timing
     t0 = time.perf_counter()

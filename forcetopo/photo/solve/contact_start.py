@@ -233,6 +233,30 @@ def _gaussian_taps(sigma: float) -> np.ndarray:
 
 
 @jit
+def _pass_spans(rows_n, cols_n, where, half):
+    """Per row of a zone's box of ``rows_n`` x ``cols_n`` pixels, the spans of columns
+    [lo, hi] the separable blur of ``half`` taps each side evaluates so as to score the
+    pixels ``where`` (flat indices): the vertical pass's (``vlo``, ``vhi``) and the model's
+    (``mlo``, ``mhi``); a span is empty where lo > hi."""
+    vlo = np.full(rows_n, cols_n)
+    vhi = np.full(rows_n, -1)
+    for e in range(where.size):
+        r, q = where[e] // cols_n, where[e] % cols_n
+        vlo[r] = min(vlo[r], max(q - half, 0))
+        vhi[r] = max(vhi[r], min(q + half, cols_n - 1))
+    mlo = np.full(rows_n, cols_n)
+    mhi = np.full(rows_n, -1)
+    for r in range(rows_n):
+        if vlo[r] > vhi[r]:
+            continue
+        for j in range(-half, half + 1):
+            rr = min(max(r + j, 0), rows_n - 1)
+            mlo[rr] = min(mlo[rr], vlo[r])
+            mhi[rr] = max(mhi[rr], vhi[r])
+    return vlo, vhi, mlo, mhi
+
+
+@jit
 def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset, dark):
     """Kernel of :func:`zone_costs`: ``cols`` (B, 6) the phases per unit force (the rest of
     the disk's ``d``, ``s``; contact's ``d`` per ``fn``, per ``ft``; ``s`` per ``fn``, per
@@ -250,22 +274,7 @@ def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset
     base = np.empty(nb)
     vert = np.empty(nb)
     out = np.empty(fn_c.size)
-    # spans [lo, hi] per row: vertical pass (v) and model (m); empty when lo > hi
-    vlo = np.full(rows_n, cols_n)
-    vhi = np.full(rows_n, -1)
-    for e in range(where.size):
-        r, q = where[e] // cols_n, where[e] % cols_n
-        vlo[r] = min(vlo[r], max(q - half, 0))
-        vhi[r] = max(vhi[r], min(q + half, cols_n - 1))
-    mlo = np.full(rows_n, cols_n)
-    mhi = np.full(rows_n, -1)
-    for r in range(rows_n):
-        if vlo[r] > vhi[r]:
-            continue
-        for j in range(-half, half + 1):
-            rr = min(max(r + j, 0), rows_n - 1)
-            mlo[rr] = min(mlo[rr], vlo[r])
-            mhi[rr] = max(mhi[rr], vhi[r])
+    vlo, vhi, mlo, mhi = _pass_spans(rows_n, cols_n, where, half)
     for c in range(fn_c.size):
         f, t = fn_c[c], ft_c[c]
         if half > 0:
@@ -325,21 +334,7 @@ def _zone_bounded(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offs
     base = np.empty(nb)
     vert = np.empty(nb)
     out = np.empty(fn_c.size)
-    vlo = np.full(rows_n, cols_n)
-    vhi = np.full(rows_n, -1)
-    for e in range(where.size):
-        r, q = where[e] // cols_n, where[e] % cols_n
-        vlo[r] = min(vlo[r], max(q - half, 0))
-        vhi[r] = max(vhi[r], min(q + half, cols_n - 1))
-    mlo = np.full(rows_n, cols_n)
-    mhi = np.full(rows_n, -1)
-    for r in range(rows_n):
-        if vlo[r] > vhi[r]:
-            continue
-        for j in range(-half, half + 1):
-            rr = min(max(r + j, 0), rows_n - 1)
-            mlo[rr] = min(mlo[rr], vlo[r])
-            mhi[rr] = max(mhi[rr], vhi[r])
+    vlo, vhi, mlo, mhi = _pass_spans(rows_n, cols_n, where, half)
     # the scored pixels of each row: where[first[r]:first[r + 1]]
     first = np.zeros(rows_n + 1, dtype=np.int64)
     for e in range(where.size):

@@ -42,6 +42,14 @@ __all__ = ["iter_data_frames", "iter_fstat_frames", "iter_mercurydpm_frames",
 _FSTAT_COLUMNS = 16
 
 
+def _truncated(frame: str, exc: TruncatedInput, previous: float | None) -> str:
+    """The warning for a truncated last ``frame``: what is missing and up to which time
+    the import got."""
+    tail = (f"imported up to time {num(previous)}" if previous is not None
+            else "no frame before it")
+    return f"{frame} is truncated ({exc}); {tail}"
+
+
 def iter_data_frames(src: TextSource, warn) -> Iterator[dict]:
     """Frames of an open ``.data`` file: dict with time, box (4,), rows, line numbers."""
     previous = None
@@ -76,9 +84,7 @@ def iter_data_frames(src: TextSource, warn) -> Iterator[dict]:
             if cut or rows.shape[0] < n:
                 raise TruncatedInput(f"{rows.shape[0]} of {int(n)} particle lines")
         except TruncatedInput as exc:
-            tail = (f"imported up to time {num(previous)}" if previous is not None
-                    else "no frame before it")
-            warn(f"{src.path}: the last frame (line {src.line}) is truncated ({exc}); {tail}")
+            warn(_truncated(f"{src.path}: the last frame (line {src.line})", exc, previous))
             return
         previous = values[1]
         yield {"time": values[1], "box": box, "layout": layout, "rows": rows, "line": line,
@@ -176,9 +182,7 @@ def iter_fstat_frames(src: TextSource, warn) -> Iterator[dict]:
                 if unterminated:
                     raise TruncatedInput(f"line {first + len(lines) - 1} has no line end")
             except TruncatedInput as exc:
-                tail = (f"imported up to time {num(previous)}" if previous is not None
-                        else "no frame before it")
-                warn(f"{src.path}: the last frame is truncated ({exc}); {tail}")
+                warn(_truncated(f"{src.path}: the last frame", exc, previous))
                 return
             rows = parse_rows(lines, _FSTAT_COLUMNS, path=src.path, first_line=first)
             previous = time

@@ -153,3 +153,23 @@ def run_cli(*args, cwd=None):
     proc = subprocess.run([sys.executable, "-m", "forcetopo", *map(str, args)], cwd=cwd,
                           capture_output=True, text=True)
     return proc.returncode, proc.stdout, proc.stderr
+
+
+def sample_dumps(tmp_path):
+    """Plain-text copies of the committed LAMMPS sample (``tests/data/lammps``): its atoms
+    lines, its contacts lines and ``write(a=None, c=None, name="")``, which writes the given
+    lines (the sample's where None) to ``atoms{name}.dump`` and ``contacts{name}.dump`` in
+    ``tmp_path`` and returns both paths."""
+    import gzip
+
+    sample = Path(__file__).with_name("data") / "lammps"
+    atoms = gzip.decompress((sample / "atoms.dump.gz").read_bytes()).decode().splitlines()
+    contacts = (sample / "contacts.dump").read_text().splitlines()
+
+    def write(a=None, c=None, name=""):
+        pa, pc = tmp_path / f"atoms{name}.dump", tmp_path / f"contacts{name}.dump"
+        pa.write_text("\n".join(atoms if a is None else a) + "\n")
+        pc.write_text("\n".join(contacts if c is None else c) + "\n")
+        return pa, pc
+
+    return atoms, contacts, write

@@ -5,7 +5,6 @@ themselves. Built on the committed sample, edited row by row."""
 
 from __future__ import annotations
 
-import gzip
 import math
 import warnings
 from pathlib import Path
@@ -24,16 +23,7 @@ WALLS = ImportOptions(wall_types=(2,))
 
 @pytest.fixture
 def dumps(tmp_path):
-    atoms = gzip.decompress((SAMPLE / "atoms.dump.gz").read_bytes()).decode().splitlines()
-    contacts = (SAMPLE / "contacts.dump").read_text().splitlines()
-
-    def write(a=None, c=None, name=""):
-        pa, pc = tmp_path / f"atoms{name}.dump", tmp_path / f"contacts{name}.dump"
-        pa.write_text("\n".join(atoms if a is None else a) + "\n")
-        pc.write_text("\n".join(contacts if c is None else c) + "\n")
-        return pa, pc
-
-    return atoms, contacts, write
+    return ic.sample_dumps(tmp_path)
 
 
 def _rows(lines, item):

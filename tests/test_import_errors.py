@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import gzip
 import os
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,23 +14,13 @@ from forcetopo.errors import FormatError, InputError
 from forcetopo.importers import ImportOptions, import_lammps, import_table
 from forcetopo.io import read_run
 
-SAMPLE = Path(__file__).with_name("data") / "lammps"
 WALLS = ImportOptions(wall_types=(2,))
 
 
 @pytest.fixture
 def dumps(tmp_path):
     """Plain-text copies of the committed sample: (atoms lines, contacts lines, writer)."""
-    atoms = gzip.decompress((SAMPLE / "atoms.dump.gz").read_bytes()).decode().splitlines()
-    contacts = (SAMPLE / "contacts.dump").read_text().splitlines()
-
-    def write(a=None, c=None):
-        pa, pc = tmp_path / "atoms.dump", tmp_path / "contacts.dump"
-        pa.write_text("\n".join(atoms if a is None else a) + "\n")
-        pc.write_text("\n".join(contacts if c is None else c) + "\n")
-        return pa, pc
-
-    return atoms, contacts, write
+    return ic.sample_dumps(tmp_path)
 
 
 def _line_of(lines, text, nth=0):

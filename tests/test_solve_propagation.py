@@ -63,6 +63,15 @@ def test_free_line_passes_through_the_truth(z, n_known, free):
         np.testing.assert_allclose(q[z:][known], p[z:][known], atol=1e-9)
 
 
+def _random_box(rng, rows, cols, z, scored):
+    """Random phase matrices ``D``, ``S`` of a ``rows x cols`` box for ``z`` contacts, the
+    ``scored`` pixels ``sel`` and their observed intensities."""
+    D = rng.normal(0, 1e-2, (rows * cols, 2 * z))
+    S = rng.normal(0, 1e-2, (rows * cols, 2 * z))
+    sel = np.sort(rng.choice(rows * cols, scored, replace=False))
+    return D, S, sel, rng.uniform(0, 1, sel.size)
+
+
 def _blurred_base(D, S, shape, sel, p, fsigma, sigma):
     """The dark-field fringe base sin²(π δ / fsigma) of loads ``p`` on the pixel grid
     ``shape``, blurred by a Gaussian of ``sigma`` pixels (scipy), at the pixels ``sel``."""
@@ -78,10 +87,7 @@ def _blurred_base(D, S, shape, sel, p, fsigma, sigma):
 def test_line_costs_match_numpy_and_scipy_blur(sigma):
     rng = np.random.default_rng(7)
     rows, cols, z = 11, 14, 3
-    D = rng.normal(0, 1e-2, (rows * cols, 2 * z))
-    S = rng.normal(0, 1e-2, (rows * cols, 2 * z))
-    sel = np.sort(rng.choice(rows * cols, 50, replace=False))
-    obs = rng.uniform(0, 1, sel.size)
+    D, S, sel, obs = _random_box(rng, rows, cols, z, 50)
     p0, v = rng.uniform(0, 50, 2 * z), rng.normal(0, 20, 2 * z)
     steps = np.linspace(-1, 1, 5)
     fsigma = 10.0
@@ -121,10 +127,7 @@ def test_free_loads_pass_through_the_truth(z, n_known, three):
 def test_grid_costs_match_numpy_and_scipy_blur(sigma):
     rng = np.random.default_rng(8)
     rows, cols, z = 10, 13, 4
-    D = rng.normal(0, 1e-2, (rows * cols, 2 * z))
-    S = rng.normal(0, 1e-2, (rows * cols, 2 * z))
-    sel = np.sort(rng.choice(rows * cols, 40, replace=False))
-    obs = rng.uniform(0, 1, sel.size)
+    D, S, sel, obs = _random_box(rng, rows, cols, z, 40)
     b, M = rng.uniform(0, 50, 2 * z), rng.normal(0, 1, (2 * z, 3))
     values = np.array([5.0, 20.0, 45.0])
     fsigma = 10.0

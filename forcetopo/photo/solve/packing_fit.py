@@ -361,6 +361,16 @@ _KNOWN_PERCENTILE = 20.0
 _FINE_GRID = np.geomspace(1.0 / 1.21, 1.21, 7)
 
 
+def _partner_load(contacts, fits, other: int, c: int):
+    """The normal and tangential load [N] that disk ``other``'s fit puts on contact ``c``,
+    or None where ``c`` is not among its contacts."""
+    o_idx, _ = contacts.of_disk(other)
+    where = np.flatnonzero(o_idx == c)
+    if not where.size:
+        return None
+    return fits[other].fn[where[0]], fits[other].ft[where[0]]
+
+
 def _propagation_pass(img, centers, radii, contacts, fits, *, stop, **options):
     """One pass of the propagation (:mod:`forcetopo.photo.solve.propagation`) over the disks
     not known, loaded above half a fringe per ``fsigma R`` (by their own fit or their known
@@ -401,10 +411,9 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, **options):
             other = int(contacts.j[c] if contacts.i[c] == k else contacts.i[c])
             if other < 0 or not known_disk[other]:
                 continue
-            o_idx, _ = contacts.of_disk(other)
-            where = np.flatnonzero(o_idx == c)
-            if where.size:
-                values[:, pos] = fits[other].fn[where[0]], fits[other].ft[where[0]]
+            load = _partner_load(contacts, fits, other, c)
+            if load is not None:
+                values[:, pos] = load
                 known[pos] = True
         if not known.any():
             continue
@@ -546,10 +555,9 @@ def _consensus_pass(img, centers, radii, contacts, fits, *, stop, tried=None, **
             other = contacts.j[c] if contacts.i[c] == k else contacts.i[c]
             if other < 0 or fits[other].flag in ("failed", "stopped", _FLAG_Z1):
                 continue
-            o_idx, _ = contacts.of_disk(int(other))
-            where = np.flatnonzero(o_idx == c)
-            if where.size:
-                others[:, c_pos] = fits[other].fn[where[0]], fits[other].ft[where[0]]
+            load = _partner_load(contacts, fits, int(other), c)
+            if load is not None:
+                others[:, c_pos] = load
                 known[c_pos] = True
         if not known.any():
             continue

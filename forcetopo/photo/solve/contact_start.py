@@ -257,6 +257,22 @@ def _pass_spans(rows_n, cols_n, where, half):
 
 
 @jit
+def _vertical_row(vert, base, taps, r, rows_n, cols_n, lo, hi, half):
+    """The vertical blur pass of row ``r`` over its columns ``lo .. hi``: ``vert`` from the
+    model ``base`` (both ``rows_n x cols_n`` flattened by rows), a tap at a time over the span
+    (boundaries: nearest)."""
+    o = r * cols_n
+    for q in range(lo, hi + 1):
+        vert[o + q] = 0.0
+    for j in range(-half, half + 1):
+        rr = min(max(r + j, 0), rows_n - 1)
+        w = taps[j + half]
+        src = rr * cols_n
+        for q in range(lo, hi + 1):
+            vert[o + q] += w * base[src + q]
+
+
+@jit
 def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset, dark):
     """Kernel of :func:`zone_costs`: ``cols`` (B, 6) the phases per unit force (the rest of
     the disk's ``d``, ``s``; contact's ``d`` per ``fn``, per ``ft``; ``s`` per ``fn``, per
@@ -285,15 +301,7 @@ def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset
                     s = c1[i] + c4[i] * f + c5[i] * t
                     base[i] = _sin2(math.sqrt(d * d + 4.0 * s * s))
             for r in range(rows_n):
-                o = r * cols_n
-                for q in range(vlo[r], vhi[r] + 1):
-                    vert[o + q] = 0.0
-                for j in range(-half, half + 1):  # a tap at a time over the span
-                    rr = min(max(r + j, 0), rows_n - 1)
-                    w = taps[j + half]
-                    src = rr * cols_n
-                    for q in range(vlo[r], vhi[r] + 1):
-                        vert[o + q] += w * base[src + q]
+                _vertical_row(vert, base, taps, r, rows_n, cols_n, vlo[r], vhi[r], half)
         total = 0.0
         for e in range(where.size):
             i = where[e]
@@ -362,15 +370,7 @@ def _zone_bounded(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offs
                         s = c1[i] + c4[i] * f + c5[i] * t
                         base[i] = _sin2(math.sqrt(d * d + 4.0 * s * s))
                     done += 1
-                o = r * cols_n
-                for q in range(vlo[r], vhi[r] + 1):
-                    vert[o + q] = 0.0
-                for j in range(-half, half + 1):  # a tap at a time over the span
-                    rr = min(max(r + j, 0), rows_n - 1)
-                    w = taps[j + half]
-                    src = rr * cols_n
-                    for q in range(vlo[r], vhi[r] + 1):
-                        vert[o + q] += w * base[src + q]
+                _vertical_row(vert, base, taps, r, rows_n, cols_n, vlo[r], vhi[r], half)
             for e in range(first[r], first[r + 1]):
                 i = where[e]
                 if half > 0:

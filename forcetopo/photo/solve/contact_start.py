@@ -257,6 +257,15 @@ def _pass_spans(rows_n, cols_n, where, half):
 
 
 @jit
+def _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t):
+    """The unblurred ``sin^2`` of pixel ``i`` with the candidate loads ``f``, ``t`` on the
+    contact: its phases ``d``, ``s`` from the six phase columns (see :func:`_zone_costs`)."""
+    d = c0[i] + c2[i] * f + c3[i] * t
+    s = c1[i] + c4[i] * f + c5[i] * t
+    return _sin2(math.sqrt(d * d + 4.0 * s * s))
+
+
+@jit
 def _vertical_row(vert, base, taps, r, rows_n, cols_n, lo, hi, half):
     """The vertical blur pass of row ``r`` over its columns ``lo .. hi``: ``vert`` from the
     model ``base`` (both ``rows_n x cols_n`` flattened by rows), a tap at a time over the span
@@ -297,9 +306,7 @@ def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset
             for r in range(rows_n):
                 for q in range(mlo[r], mhi[r] + 1):
                     i = r * cols_n + q
-                    d = c0[i] + c2[i] * f + c3[i] * t
-                    s = c1[i] + c4[i] * f + c5[i] * t
-                    base[i] = _sin2(math.sqrt(d * d + 4.0 * s * s))
+                    base[i] = _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t)
             for r in range(rows_n):
                 _vertical_row(vert, base, taps, r, rows_n, cols_n, vlo[r], vhi[r], half)
         total = 0.0
@@ -312,9 +319,7 @@ def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset
                     qq = min(max(q + j, 0), cols_n - 1)
                     acc += taps[j + half] * vert[r * cols_n + qq]
             else:
-                d = c0[i] + c2[i] * f + c3[i] * t
-                s = c1[i] + c4[i] * f + c5[i] * t
-                acc = _sin2(math.sqrt(d * d + 4.0 * s * s))
+                acc = _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t)
             model = offset + gain * (acc if dark else 1.0 - acc)
             res = model - obs[e]
             total += res * res
@@ -366,9 +371,7 @@ def _zone_bounded(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offs
                     o = done * cols_n
                     for q in range(mlo[done], mhi[done] + 1):
                         i = o + q
-                        d = c0[i] + c2[i] * f + c3[i] * t
-                        s = c1[i] + c4[i] * f + c5[i] * t
-                        base[i] = _sin2(math.sqrt(d * d + 4.0 * s * s))
+                        base[i] = _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t)
                     done += 1
                 _vertical_row(vert, base, taps, r, rows_n, cols_n, vlo[r], vhi[r], half)
             for e in range(first[r], first[r + 1]):
@@ -380,9 +383,7 @@ def _zone_bounded(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offs
                         qq = min(max(q + j, 0), cols_n - 1)
                         acc += taps[j + half] * vert[r * cols_n + qq]
                 else:
-                    d = c0[i] + c2[i] * f + c3[i] * t
-                    s = c1[i] + c4[i] * f + c5[i] * t
-                    acc = _sin2(math.sqrt(d * d + 4.0 * s * s))
+                    acc = _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t)
                 model = offset + gain * (acc if dark else 1.0 - acc)
                 res = model - obs[e]
                 total += res * res

@@ -57,6 +57,10 @@ MU = 0.5
 FRICTION_KT = {"kinetic": 0.0, "static": 0.8 * KN_DEFAULT}
 
 
+#: Where the prepared states are cached (shared with ``paper_size.py``).
+WORKDIR = Path(tempfile.gettempdir()) / "forcetopo-bench-dem"
+
+
 def log(msg: str) -> None:
     """Progress and diagnostics go to stderr."""
     print(msg, file=sys.stderr, flush=True)
@@ -566,8 +570,7 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help="packing fraction of the dense N=--threads-n state")
     p.add_argument("--threads-prep-vc", type=float, default=1e-2,
                    help="wall speed used to prepare that state [d_ave/tau_c]")
-    p.add_argument("--workdir", type=Path,
-                   default=Path(tempfile.gettempdir()) / "forcetopo-bench-dem")
+    p.add_argument("--workdir", type=Path, default=WORKDIR)
     p.add_argument("--no-reuse", action="store_true", help="re-prepare cached states")
     p.add_argument("--json", type=Path, default=None, help="also write all figures as JSON")
     p.add_argument("--full-compression", nargs="+", choices=sorted(FRICTION_KT), default=None,

@@ -44,7 +44,6 @@ import platform
 import statistics
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -61,8 +60,7 @@ RP = 0.2
 SEED = 0
 
 
-def log(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
+log = dem.log
 
 
 def lattice_state(n: int) -> dict:
@@ -254,8 +252,7 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help="steps of the driver run (child process) at --n")
     p.add_argument("--prep-vc", type=float, default=1e-2,
                    help="wall speed that prepares the 0.75 and 0.85 states [d_ave/tau_c]")
-    p.add_argument("--workdir", type=Path,
-                   default=Path(tempfile.gettempdir()) / "forcetopo-bench-dem")
+    p.add_argument("--workdir", type=Path, default=dem.WORKDIR)
     p.add_argument("--json", type=Path, default=None)
     p.add_argument("--from-json", type=Path, default=None,
                    help="print the table of an earlier --json file (nothing is run)")

@@ -57,6 +57,10 @@ MU = 0.5
 FRICTION_KT = {"kinetic": 0.0, "static": 0.8 * KN_DEFAULT}
 
 
+#: Where the prepared states are cached (shared with ``paper_size.py``).
+WORKDIR = Path(tempfile.gettempdir()) / "forcetopo-bench-dem"
+
+
 def log(msg: str) -> None:
     """Progress and diagnostics go to stderr."""
     print(msg, file=sys.stderr, flush=True)
@@ -100,6 +104,19 @@ def engine_from(state: dict, *, kt: float, wall_speed: float, skin: float | None
     )
 
 
+def lattice_engine(n: int, *, rp: float, seed: int, kt: float, wall_speed: float):
+    """The benchmark's start: N disks on a square lattice at packing fraction 0.60 (radius
+    spread ``rp``, initial speeds 1e-3) and an engine on them compressing at ``wall_speed``
+    [d_ave/tau_c]; returns the lattice, the engine and the disks' total area."""
+    lattice, _ = square_lattice(n, rp=rp, rho0=0.60, v_init=1e-3, rng=seed)
+    engine = Engine(
+        lattice.positions, lattice.radii, velocities=lattice.velocities,
+        angular_velocities=lattice.angular_velocities, kn=KN_DEFAULT, kt=kt, e_n=E_N, mu=MU,
+        dt=DT, walls=lattice.walls, wall_speed=wall_speed,
+    )
+    return lattice, engine, float(np.sum(np.pi * lattice.radii**2))
+
+
 def snapshot_of(engine: Engine) -> dict:
     return {
         "positions": engine.positions,
@@ -128,13 +145,7 @@ def prepare_states(n: int, rhos, *, kt: float, rp: float, seed: int, prep_vc: fl
                 out[rho] = {k: z[k] for k in z.files}
         log(f"N={n}: reusing cached states {', '.join(str(p.name) for p in paths.values())}")
         return out
-    lattice, rho_start = square_lattice(n, rp=rp, rho0=0.60, v_init=1e-3, rng=seed)
-    engine = Engine(
-        lattice.positions, lattice.radii, velocities=lattice.velocities,
-        angular_velocities=lattice.angular_velocities, kn=KN_DEFAULT, kt=kt, e_n=E_N, mu=MU,
-        dt=DT, walls=lattice.walls, wall_speed=prep_vc,
-    )
-    area = float(np.sum(np.pi * lattice.radii**2))
+    lattice, engine, area = lattice_engine(n, rp=rp, seed=seed, kt=kt, wall_speed=prep_vc)
     out = {}
     t0 = time.perf_counter()
     for rho in rhos:
@@ -332,13 +343,7 @@ def full_compression_run(friction: str, *, n: int, rp: float, seed: int, workdir
         finally:
             os.sched_setaffinity(0, cores)
     kt = FRICTION_KT[friction]
-    lattice, _ = square_lattice(n, rp=rp, rho0=0.60, v_init=1e-3, rng=seed)
-    engine = Engine(
-        lattice.positions, lattice.radii, velocities=lattice.velocities,
-        angular_velocities=lattice.angular_velocities, kn=KN_DEFAULT, kt=kt, e_n=E_N, mu=MU,
-        dt=DT, walls=lattice.walls, wall_speed=vc,
-    )
-    area = float(np.sum(np.pi * lattice.radii**2))
+    lattice, engine, area = lattice_engine(n, rp=rp, seed=seed, kt=kt, wall_speed=vc)
     out = {"code": "forcetopo", "friction": friction, "n": n, "vc": vc, "marks": {}}
     engine.run(10)  # compile outside the timing
     t0 = time.perf_counter()
@@ -565,8 +570,7 @@ def parse_args(argv=None) -> argparse.Namespace:
                    help="packing fraction of the dense N=--threads-n state")
     p.add_argument("--threads-prep-vc", type=float, default=1e-2,
                    help="wall speed used to prepare that state [d_ave/tau_c]")
-    p.add_argument("--workdir", type=Path,
-                   default=Path(tempfile.gettempdir()) / "forcetopo-bench-dem")
+    p.add_argument("--workdir", type=Path, default=WORKDIR)
     p.add_argument("--no-reuse", action="store_true", help="re-prepare cached states")
     p.add_argument("--json", type=Path, default=None, help="also write all figures as JSON")
     p.add_argument("--full-compression", nargs="+", choices=sorted(FRICTION_KT), default=None,

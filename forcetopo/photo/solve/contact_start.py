@@ -233,6 +233,55 @@ def _gaussian_taps(sigma: float) -> np.ndarray:
 
 
 @jit
+def _pass_spans(rows_n, cols_n, where, half):
+    """Per row of a zone's box of ``rows_n`` x ``cols_n`` pixels, the spans of columns
+    [lo, hi] the separable blur of ``half`` taps each side evaluates so as to score the
+    pixels ``where`` (flat indices): the vertical pass's (``vlo``, ``vhi``) and the model's
+    (``mlo``, ``mhi``); a span is empty where lo > hi."""
+    vlo = np.full(rows_n, cols_n)
+    vhi = np.full(rows_n, -1)
+    for e in range(where.size):
+        r, q = where[e] // cols_n, where[e] % cols_n
+        vlo[r] = min(vlo[r], max(q - half, 0))
+        vhi[r] = max(vhi[r], min(q + half, cols_n - 1))
+    mlo = np.full(rows_n, cols_n)
+    mhi = np.full(rows_n, -1)
+    for r in range(rows_n):
+        if vlo[r] > vhi[r]:
+            continue
+        for j in range(-half, half + 1):
+            rr = min(max(r + j, 0), rows_n - 1)
+            mlo[rr] = min(mlo[rr], vlo[r])
+            mhi[rr] = max(mhi[rr], vhi[r])
+    return vlo, vhi, mlo, mhi
+
+
+@jit
+def _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t):
+    """The unblurred ``sin^2`` of pixel ``i`` with the candidate loads ``f``, ``t`` on the
+    contact: its phases ``d``, ``s`` from the six phase columns (see :func:`_zone_costs`)."""
+    d = c0[i] + c2[i] * f + c3[i] * t
+    s = c1[i] + c4[i] * f + c5[i] * t
+    return _sin2(math.sqrt(d * d + 4.0 * s * s))
+
+
+@jit
+def _vertical_row(vert, base, taps, r, rows_n, cols_n, lo, hi, half):
+    """The vertical blur pass of row ``r`` over its columns ``lo .. hi``: ``vert`` from the
+    model ``base`` (both ``rows_n x cols_n`` flattened by rows), a tap at a time over the span
+    (boundaries: nearest)."""
+    o = r * cols_n
+    for q in range(lo, hi + 1):
+        vert[o + q] = 0.0
+    for j in range(-half, half + 1):
+        rr = min(max(r + j, 0), rows_n - 1)
+        w = taps[j + half]
+        src = rr * cols_n
+        for q in range(lo, hi + 1):
+            vert[o + q] += w * base[src + q]
+
+
+@jit
 def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset, dark):
     """Kernel of :func:`zone_costs`: ``cols`` (B, 6) the phases per unit force (the rest of
     the disk's ``d``, ``s``; contact's ``d`` per ``fn``, per ``ft``; ``s`` per ``fn``, per
@@ -250,41 +299,16 @@ def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset
     base = np.empty(nb)
     vert = np.empty(nb)
     out = np.empty(fn_c.size)
-    # spans [lo, hi] per row: vertical pass (v) and model (m); empty when lo > hi
-    vlo = np.full(rows_n, cols_n)
-    vhi = np.full(rows_n, -1)
-    for e in range(where.size):
-        r, q = where[e] // cols_n, where[e] % cols_n
-        vlo[r] = min(vlo[r], max(q - half, 0))
-        vhi[r] = max(vhi[r], min(q + half, cols_n - 1))
-    mlo = np.full(rows_n, cols_n)
-    mhi = np.full(rows_n, -1)
-    for r in range(rows_n):
-        if vlo[r] > vhi[r]:
-            continue
-        for j in range(-half, half + 1):
-            rr = min(max(r + j, 0), rows_n - 1)
-            mlo[rr] = min(mlo[rr], vlo[r])
-            mhi[rr] = max(mhi[rr], vhi[r])
+    vlo, vhi, mlo, mhi = _pass_spans(rows_n, cols_n, where, half)
     for c in range(fn_c.size):
         f, t = fn_c[c], ft_c[c]
         if half > 0:
             for r in range(rows_n):
                 for q in range(mlo[r], mhi[r] + 1):
                     i = r * cols_n + q
-                    d = c0[i] + c2[i] * f + c3[i] * t
-                    s = c1[i] + c4[i] * f + c5[i] * t
-                    base[i] = _sin2(math.sqrt(d * d + 4.0 * s * s))
+                    base[i] = _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t)
             for r in range(rows_n):
-                o = r * cols_n
-                for q in range(vlo[r], vhi[r] + 1):
-                    vert[o + q] = 0.0
-                for j in range(-half, half + 1):  # a tap at a time over the span
-                    rr = min(max(r + j, 0), rows_n - 1)
-                    w = taps[j + half]
-                    src = rr * cols_n
-                    for q in range(vlo[r], vhi[r] + 1):
-                        vert[o + q] += w * base[src + q]
+                _vertical_row(vert, base, taps, r, rows_n, cols_n, vlo[r], vhi[r], half)
         total = 0.0
         for e in range(where.size):
             i = where[e]
@@ -295,9 +319,7 @@ def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset
                     qq = min(max(q + j, 0), cols_n - 1)
                     acc += taps[j + half] * vert[r * cols_n + qq]
             else:
-                d = c0[i] + c2[i] * f + c3[i] * t
-                s = c1[i] + c4[i] * f + c5[i] * t
-                acc = _sin2(math.sqrt(d * d + 4.0 * s * s))
+                acc = _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t)
             model = offset + gain * (acc if dark else 1.0 - acc)
             res = model - obs[e]
             total += res * res
@@ -325,21 +347,7 @@ def _zone_bounded(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offs
     base = np.empty(nb)
     vert = np.empty(nb)
     out = np.empty(fn_c.size)
-    vlo = np.full(rows_n, cols_n)
-    vhi = np.full(rows_n, -1)
-    for e in range(where.size):
-        r, q = where[e] // cols_n, where[e] % cols_n
-        vlo[r] = min(vlo[r], max(q - half, 0))
-        vhi[r] = max(vhi[r], min(q + half, cols_n - 1))
-    mlo = np.full(rows_n, cols_n)
-    mhi = np.full(rows_n, -1)
-    for r in range(rows_n):
-        if vlo[r] > vhi[r]:
-            continue
-        for j in range(-half, half + 1):
-            rr = min(max(r + j, 0), rows_n - 1)
-            mlo[rr] = min(mlo[rr], vlo[r])
-            mhi[rr] = max(mhi[rr], vhi[r])
+    vlo, vhi, mlo, mhi = _pass_spans(rows_n, cols_n, where, half)
     # the scored pixels of each row: where[first[r]:first[r + 1]]
     first = np.zeros(rows_n + 1, dtype=np.int64)
     for e in range(where.size):
@@ -363,19 +371,9 @@ def _zone_bounded(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offs
                     o = done * cols_n
                     for q in range(mlo[done], mhi[done] + 1):
                         i = o + q
-                        d = c0[i] + c2[i] * f + c3[i] * t
-                        s = c1[i] + c4[i] * f + c5[i] * t
-                        base[i] = _sin2(math.sqrt(d * d + 4.0 * s * s))
+                        base[i] = _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t)
                     done += 1
-                o = r * cols_n
-                for q in range(vlo[r], vhi[r] + 1):
-                    vert[o + q] = 0.0
-                for j in range(-half, half + 1):  # a tap at a time over the span
-                    rr = min(max(r + j, 0), rows_n - 1)
-                    w = taps[j + half]
-                    src = rr * cols_n
-                    for q in range(vlo[r], vhi[r] + 1):
-                        vert[o + q] += w * base[src + q]
+                _vertical_row(vert, base, taps, r, rows_n, cols_n, vlo[r], vhi[r], half)
             for e in range(first[r], first[r + 1]):
                 i = where[e]
                 if half > 0:
@@ -385,9 +383,7 @@ def _zone_bounded(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offs
                         qq = min(max(q + j, 0), cols_n - 1)
                         acc += taps[j + half] * vert[r * cols_n + qq]
                 else:
-                    d = c0[i] + c2[i] * f + c3[i] * t
-                    s = c1[i] + c4[i] * f + c5[i] * t
-                    acc = _sin2(math.sqrt(d * d + 4.0 * s * s))
+                    acc = _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t)
                 model = offset + gain * (acc if dark else 1.0 - acc)
                 res = model - obs[e]
                 total += res * res

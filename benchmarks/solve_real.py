@@ -8,6 +8,7 @@ Reads ``../shared/data/photoelastic`` (or ``$FORCETOPO_PHOTO_DATA``; never commi
     OMP_NUM_THREADS=1 python benchmarks/solve_real.py                 # the defaults, every photo
     OMP_NUM_THREADS=1 python benchmarks/solve_real.py --raw --photos step09-0001 test.jpg
     OMP_NUM_THREADS=1 python benchmarks/solve_real.py --widths 0 0.1 --decays 0 1
+    OMP_NUM_THREADS=1 python benchmarks/solve_real.py --photos step09-0001 --background on
     python benchmarks/solve_real.py --pegs-diagnosis     # PeGS's forces on its photos
 
 Photos and optics (``docs/solve.md``): PeGS2 Step09-0001 and -0004 (PeGS2's centres, green,
@@ -16,9 +17,10 @@ fixed_condition and multi-points-compress (centres of their ``*_preprocessing.ma
 fσ 390.08 N/m, 0.01/66.5 and 0.01/76 m/px); dark field on the PeGS2 photos, light on the
 Gsq ones; the blur, the gain and the background as the defaults choose them (``auto``:
 camera photos), unless ``--blur`` or ``--no-auto`` (blur 0, gain and offset fitted, no
-background: the previous defaults of this benchmark) say otherwise. ``--raw``: no centres,
-the disks found in the photo (``detect_channel`` red on
-the Step09 frames). ``--widths``: contact half-widths (fraction of the radius,
+background: the previous defaults of this benchmark) say otherwise; ``--background on|off``
+fits each disk's background (gradient and radial term) or not, whatever the field.
+``--raw``: no centres, the disks found in the photo (``detect_channel`` red on the Step09
+frames). ``--widths``: contact half-widths (fraction of the radius,
 ``SolveOptions.contact_width``); ``--decays``: white-light fading of the fringe contrast
 (``SolveOptions.fringe_decay``); every pair is run.
 
@@ -229,6 +231,8 @@ def main(argv=None):
     parser.add_argument("--blur", default="auto", help="auto or pixels")
     parser.add_argument("--no-auto", action="store_true",
                         help="blur 0, gain fitted, no background (the former defaults)")
+    parser.add_argument("--background", choices=("auto", "on", "off"), default="auto",
+                        help="fit_background: auto (the default: light field), on or off")
     parser.add_argument("--pegs-diagnosis", action="store_true",
                         help="only the diagnosis of PeGS's stored forces on the Gsq photos")
     args = parser.parse_args(argv)
@@ -238,6 +242,8 @@ def main(argv=None):
         return
     optics = (dict(blur=0.0, fit_gain=True, fit_background=False) if args.no_auto else
               dict(blur=args.blur if args.blur == "auto" else float(args.blur)))
+    if args.background != "auto":
+        optics["fit_background"] = args.background == "on"
     with tempfile.TemporaryDirectory() as tmp:
         table = photos(tmp, raw=args.raw)
         names = args.photos or list(table)

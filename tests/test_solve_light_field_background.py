@@ -53,7 +53,7 @@ def test_light_field_camera_photo_fits_the_gradient_and_the_loads(tmp_path):
                 contacts=contacts, walls="none", starts=4, blur=0.0)
     auto = solve_photo(photo, SolveOptions(**base))
     assert auto.fit_background and "background gradient fitted" in auto.optics_reason
-    np.testing.assert_allclose(auto.solution.background, GRADIENTS, atol=0.02)
+    np.testing.assert_allclose(auto.solution.background[:, :2], GRADIENTS, atol=0.02)
     err = _error(auto.solution, fn, ft)
     assert np.max(err) < 0.05, err
     plain = solve_photo(photo, SolveOptions(**base, fit_background=False))

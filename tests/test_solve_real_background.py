@@ -1,6 +1,6 @@
-"""A linear background gradient over each disk (``fit_background``: non-uniform stray light or
-illumination): recovered with the loads from a synthetic photo that has one, and left at zero
-where there is none."""
+"""A background over each disk (``fit_background``: a linear gradient, non-uniform stray light
+or illumination, and a radial term, a rim dimmer than the middle): recovered with the loads
+from a synthetic photo that has one, and left at zero where there is none."""
 
 import math
 
@@ -36,12 +36,22 @@ def test_background_level_is_linear_with_zero_mean_over_the_disk():
     assert background_level(20.0, 0.0, 20.0, (0.1, -0.05)) == 0.1
 
 
+def test_radial_term_is_zero_mean_and_rises_to_the_rim():
+    yy, xx = np.mgrid[-200:201, -200:201]
+    inside = np.hypot(xx, yy) <= 200
+    level = background_level(xx[inside], yy[inside], 200.0, (0.0, 0.0, 0.1))
+    assert abs(level.mean()) < 1e-4                       # continuum: exactly zero
+    assert background_level(0.0, 0.0, 200.0, (0.0, 0.0, 0.1)) == -0.05
+    assert background_level(0.0, 200.0, 200.0, (0.0, 0.0, 0.1)) == 0.05
+
+
 def test_gradient_and_loads_recovered():
     grads = np.array([[0.08, -0.04], [-0.06, 0.05], [0.0, 0.07]])
     image, centers, radii, contacts, fn, ft = _photo(grads)
     kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="dark", fit_gain=True)
     sol = solve_packing(image, centers, radii, contacts, fit_background=True, **kw)
-    np.testing.assert_allclose(sol.background, grads, atol=0.01)
+    np.testing.assert_allclose(sol.background[:, :2], grads, atol=0.01)
+    np.testing.assert_allclose(sol.background[:, 2], 0.0, atol=0.01)
     assert np.max(np.hypot(sol.fn - fn, sol.ft - ft)) / np.mean(fn) < 0.03
     plain = solve_packing(image, centers, radii, contacts, **kw)
     assert np.median(plain.r2) < np.median(sol.r2) - 0.01
@@ -54,3 +64,14 @@ def test_no_gradient_fits_none():
                    fit_gain=True, fit_background=True)
     assert np.all(np.abs(fit.background) < 0.01)
     np.testing.assert_allclose(fit.fn, fn[idx], rtol=0.03)
+
+
+def test_dim_rim_and_gradient_recovered_with_the_loads():
+    """A rim 0.06 dimmer than the middle (``c = -0.06``, a tenth of the gain) and a gradient
+    on each disk: the three numbers within 0.01 and the forces within 3 % of the mean."""
+    bg = np.array([[0.05, -0.03, -0.06], [-0.04, 0.0, -0.06], [0.0, 0.05, -0.04]])
+    image, centers, radii, contacts, fn, ft = _photo(bg, seed=1)
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="dark", fit_gain=True)
+    sol = solve_packing(image, centers, radii, contacts, fit_background=True, **kw)
+    np.testing.assert_allclose(sol.background, bg, atol=0.01)
+    assert np.max(np.hypot(sol.fn - fn, sol.ft - ft)) / np.mean(fn) < 0.03

@@ -131,9 +131,9 @@ def add_parser(subparsers, parents=()):
                         "fringe order N (0: monochrome) (default: %(default)s)")
     p.add_argument("--fit-background", action=argparse.BooleanOptionalAction,
                    default=defaults.SOLVE_FIT_BACKGROUND,
-                   help="fit a linear gradient of each disk's offset too (uneven "
-                        "illumination; 1.5-2.6 times the CPU); default: on a camera photo "
-                        "in light field")
+                   help="fit each disk's background too: a linear gradient (uneven "
+                        "illumination) and a radial term (a dimmer rim); 1.5-2.6 times the "
+                        "CPU; default: on a camera photo in light field")
     p.add_argument("--no-joint", action="store_true",
                    help="skip the joint fit: per-disk fits averaged per contact")
     p.add_argument("--balance-weight", type=float, default=defaults.SOLVE_BALANCE_WEIGHT,

@@ -388,11 +388,17 @@ _BACKGROUND_TOL = 2e-3
 
 
 def background_level(dx, dy, radius, background) -> np.ndarray:
-    """A disk's background gradient ``bx dx / R + by dy / R`` [intensity] at offsets ``dx``
-    (columns) and ``dy`` (rows) [pixels] from its centre: non-uniform stray light or
-    illumination over the disk, zero mean over it (its mean is the disk's ``offset``)."""
-    bx, by = background
-    return (bx * np.asarray(dx, dtype=float) + by * np.asarray(dy, dtype=float)) / float(radius)
+    """A disk's background ``bx dx / R + by dy / R + c ((dx² + dy²) / R² − 1/2)``
+    [intensity] at offsets ``dx`` (columns) and ``dy`` (rows) [pixels] from its centre:
+    non-uniform stray light or illumination over the disk (the gradient ``bx, by``) and a
+    radial term ``c`` (the rim dimmer or brighter than the middle), zero mean over the disk
+    (its mean is the disk's ``offset``). ``background`` is ``(bx, by)`` or ``(bx, by, c)``."""
+    dx = np.asarray(dx, dtype=float) / float(radius)
+    dy = np.asarray(dy, dtype=float) / float(radius)
+    level = background[0] * dx + background[1] * dy
+    if len(background) > 2 and background[2]:
+        level = level + background[2] * (dx * dx + dy * dy - 0.5)
+    return level
 
 
 def _disk_pixels(image, center, radius, angles, *, m_per_px, mask, blur, max_pixels,
@@ -509,9 +515,10 @@ class DiskFit:
         ``"failed"`` (no fit possible).
     nfev : int
         Model evaluations over all starts.
-    background : (2,) tuple
-        Fitted background gradient ``(bx, by)`` [intensity per radius, along columns and
-        rows] (:func:`background_level`; zeros unless ``fit_background``).
+    background : (3,) tuple
+        Fitted background ``(bx, by, c)``: the gradient [intensity per radius, along columns
+        and rows] and the radial term [intensity] (:func:`background_level`; zeros unless
+        ``fit_background``).
     """
 
     angles: np.ndarray
@@ -658,12 +665,13 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         White-light fading of the fringe contrast with the order, ``>= 0`` (0: monochrome;
         :mod:`forcetopo.photo.render.fringe`).
     fit_background : bool
-        Also fit a linear background gradient over the disk (non-uniform stray light or
-        illumination, :func:`background_level`): after the fit, the gradient is regressed
-        from the residual (with the gain and offset) and the loads refitted on the photo
-        minus it, alternating up to 4 times while the residual drops.
-    background : (2,) sequence, optional
-        A background gradient to subtract (and report) as given.
+        Also fit a background over the disk (a linear gradient, non-uniform stray light or
+        illumination, and a radial term, a dimmer or brighter rim,
+        :func:`background_level`): after the fit, the three are regressed from the
+        residual (with the gain and offset) and the loads refitted on the photo minus them,
+        alternating up to 4 times while the residual drops.
+    background : (2,) or (3,) sequence, optional
+        A background ``(bx, by[, c])`` to subtract (and report) as given.
     contact_scan : bool
         Without ``start`` and from a start scale of half a fringe per ``fsigma R``: also
         start from each contact's force matched to the fringes near it
@@ -776,21 +784,22 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
             nfev += n3
     result = prob.result(theta, angles, flag, converged, nfev)
     if background is not None:
-        result = replace(result, background=(float(background[0]), float(background[1])))
+        result = replace(result, background=tuple(float(b) for b in background))
     if not fit_background:
         return result
     # the gradient of the residual at the fitted loads, the loads refitted on the photo less
     # it, and again (alternating) until the gradient settles
     u = v = None
-    best, bg = result, np.zeros(2)
+    best, bg = result, np.zeros(3)
     for _ in range(_BACKGROUND_PASSES):
         px = pixels(None, blur, max_pixels) if u is None else px
         if u is None:
             u = (px.cols - center[1]) / float(radius)
             v = (px.rows - center[0]) / float(radius)
         base = _model(px, np.concatenate([best.fn, best.ft]), fsigma, field, 1.0, 0.0)[0]
-        obs = px.obs - bg[0] * u - bg[1] * v
-        coef = np.linalg.lstsq(np.column_stack([base, np.ones_like(base), u, v]), obs,
+        q = u * u + v * v - 0.5
+        obs = px.obs - bg[0] * u - bg[1] * v - bg[2] * q
+        coef = np.linalg.lstsq(np.column_stack([base, np.ones_like(base), u, v, q]), obs,
                                rcond=None)[0]
         bg = bg + coef[2:]
         refit = fit_disk(img, center, radius, angles, fsigma=fsigma, m_per_px=m_per_px,

@@ -119,8 +119,9 @@ class SolveOptions:
         White-light fading of the fringe contrast with the order, ``>= 0`` (0: monochrome;
         ``forcetopo.photo.render.fringe``).
     fit_background : bool or "auto"
-        Also fit a linear background gradient over each disk (non-uniform stray light or
-        illumination; ``forcetopo.photo.solve.disk_fit.background_level``); ``"auto"`` (the
+        Also fit a background over each disk: a linear gradient (non-uniform stray light or
+        illumination) and a radial term (a dimmer rim;
+        ``forcetopo.photo.solve.disk_fit.background_level``); ``"auto"`` (the
         default): on a camera photo (:func:`camera_photo`) in light field
         (:func:`resolve_optics`).
     """

@@ -599,9 +599,11 @@ class ForceSolution:
         The joint fit converged (True also when ``joint=False``).
     params : dict
         The parameters of the solve (recorded with every output).
-    background : (N, 2) ndarray or None
-        Each disk's background gradient ``(bx, by)`` [intensity per radius] (zeros unless
-        fitted, ``fit_background``), held at the per-disk fits' values in the joint fit.
+    background : (N, 3) ndarray or None
+        Each disk's background ``(bx, by, c)``: gradient [intensity per radius] and radial
+        term [intensity] (zeros unless fitted, ``fit_background``;
+        :func:`~forcetopo.photo.solve.disk_fit.background_level`), held at the per-disk
+        fits' values in the joint fit.
     """
 
     contacts: ContactList
@@ -624,9 +626,10 @@ class ForceSolution:
 
 
 def _background_of(disk_fits, k):
-    """Disk ``k``'s fitted background gradient ``(bx, by)`` (zeros without a fit)."""
+    """Disk ``k``'s fitted background ``(bx, by, c)`` (zeros without a fit)."""
     fit = disk_fits[k] if k < len(disk_fits) else None
-    return tuple(getattr(fit, "background", (0.0, 0.0))) if fit is not None else (0.0, 0.0)
+    bg = tuple(getattr(fit, "background", ())) if fit is not None else ()
+    return tuple(float(b) for b in bg) + (0.0,) * (3 - len(bg))
 
 
 def _merge_disk_fits(contacts, fits, trust=None):
@@ -1082,7 +1085,7 @@ def _solution(img, centers, radii, contacts, fn, ft, fn_err, ft_err, disk_fits, 
                          imbalance, r2, rms, flags, gains, offsets, list(disk_fits),
                          bool(converged), dict(params),
                          background=np.array([_background_of(disk_fits, k) for k in range(n)],
-                                             dtype=float).reshape(n, 2))
+                                             dtype=float).reshape(n, 3))
 
 
 def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
@@ -1108,8 +1111,8 @@ def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
         Half-width of every contact as a fraction of the radius (as :func:`fit_disk`).
     fringe_decay : float
         White-light fading of the fringe contrast (as :func:`fit_disk`).
-    background : (N, 2) array_like, optional
-        Each disk's background gradient (``ForceSolution.background``,
+    background : (N, 2) or (N, 3) array_like, optional
+        Each disk's background (``ForceSolution.background``,
         :func:`~forcetopo.photo.solve.disk_fit.background_level`).
 
     Returns

@@ -362,7 +362,7 @@ def _build_crop(center, radius, angles, shape, *, m_per_px, mask, blur, stride,
 
 def _select_pixels(crop, image, radius, angles, exclude=None, decay=0.0, background=None):
     """The :class:`_DiskPixels` of a crop without the pixels within ``exclude[k]`` [pixels]
-    of contact point ``k``; ``background = (bx, by)`` is subtracted from the observed
+    of contact point ``k``; ``background = (bx, by[, c])`` is subtracted from the observed
     intensity (:func:`background_level`)."""
     fitted = crop.fitted.copy()
     r = float(radius)

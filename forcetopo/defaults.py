@@ -287,12 +287,12 @@ SOLVE_WALLS = "auto"
 #: and the unit scale otherwise (``docs/solve.md``, *Camera photos*).
 SOLVE_BLUR = "auto"
 SOLVE_FIT_GAIN = "auto"
-#: A linear background gradient over each disk (``solve --fit-background``; ``auto`` fits it
-#: on a camera photo in light field, where an unloaded disk shows the illumination at full
-#: strength: on the Gsq photos it lifts the median R² by 0.05-0.09 and the disks fitted
-#: better than PeGS's forces from 31/36 and 47/57 to 35/36 and 51/57. Not in dark field: there
-#: it raises the median R² by about 0.01 on Step09-0001 for 1.5 times the CPU, 2.6 times on
-#: test.jpg; ``docs/solve.md``).
+#: A background over each disk, a linear gradient and a radial term (``solve
+#: --fit-background``; ``auto`` fits it on a camera photo: in light field an unloaded disk
+#: shows the illumination at full strength, and in either field the rims are dimmer than
+#: the middles. Median R²: Gsq fixed_condition 0.364 -> 0.493, multi-points-compress 0.681
+#: -> 0.756 (gradient -> with the radial term), Step09-0001 0.861 -> 0.893, test.jpg 0.873
+#: -> 0.898 (none -> both), test.jpg's whole solve 54 s of CPU; ``docs/solve.md``).
 SOLVE_FIT_BACKGROUND = "auto"
 
 #: Contact half-width as a fraction of the radius (``solve --contact-width``; 0: point loads)

@@ -103,7 +103,7 @@ def test_camera_photo_solved_with_measured_blur_and_fitted_gain(tmp_path):
     base = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="dark", disks=(centers, radii),
                 contacts=contacts, walls="none", starts=4)
     auto = solve_photo(photo, SolveOptions(**base))
-    assert auto.fit_gain and not auto.fit_background          # dark field: off
+    assert auto.fit_gain and auto.fit_background
     assert auto.blur == pytest.approx(2.0, rel=0.25)
     assert "camera photo" in auto.optics_reason
     err = np.abs(auto.solution.fn - fn) / fn.mean()

@@ -62,12 +62,12 @@ def test_light_field_camera_photo_fits_the_gradient_and_the_loads(tmp_path):
     assert np.median(plain.solution.r2) < np.median(auto.solution.r2) - 0.05
 
 
-@pytest.mark.parametrize("field, fitted", [("light", True), ("dark", False)])
-def test_auto_background_only_on_light_field_camera_photos(tmp_path, field, fitted):
+@pytest.mark.parametrize("field, fitted", [("light", True), ("dark", True)])
+def test_auto_background_on_camera_photos_in_either_field(tmp_path, field, fitted):
     photo, image, centers, radii, _, _, _ = _light_photo(tmp_path)
     o = SolveOptions(fsigma=FSIGMA, m_per_px=M_PER_PX, disks=(centers, radii))
     assert o.fit_background == "auto"
     assert resolve_optics(photo, o, image, centers, radii, field=field)[2] is fitted
     given = SolveOptions(fsigma=FSIGMA, m_per_px=M_PER_PX, disks=(centers, radii),
-                         fit_background=True)
-    assert resolve_optics(photo, given, image, centers, radii, field="dark")[2] is True
+                         fit_background=False)
+    assert resolve_optics(photo, given, image, centers, radii, field=field)[2] is False

@@ -133,7 +133,7 @@ def add_parser(subparsers, parents=()):
                    default=defaults.SOLVE_FIT_BACKGROUND,
                    help="fit each disk's background too: a linear gradient (uneven "
                         "illumination) and a radial term (a dimmer rim); 1.5-2.6 times the "
-                        "CPU; default: on a camera photo in light field")
+                        "CPU; default: on a camera photo")
     p.add_argument("--no-joint", action="store_true",
                    help="skip the joint fit: per-disk fits averaged per contact")
     p.add_argument("--balance-weight", type=float, default=defaults.SOLVE_BALANCE_WEIGHT,

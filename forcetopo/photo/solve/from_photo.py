@@ -122,7 +122,7 @@ class SolveOptions:
         Also fit a background over each disk: a linear gradient (non-uniform stray light or
         illumination) and a radial term (a dimmer rim;
         ``forcetopo.photo.solve.disk_fit.background_level``); ``"auto"`` (the
-        default): on a camera photo (:func:`camera_photo`) in light field
+        default): on a camera photo (:func:`camera_photo`)
         (:func:`resolve_optics`).
     """
 
@@ -613,13 +613,14 @@ def resolve_optics(path: str | os.PathLike, o: SolveOptions, intensity: np.ndarr
     On a camera photo (:func:`camera_photo`) ``blur="auto"`` is the median width of the
     disks' edges (:func:`forcetopo.photo.solve.edge_blur.edge_blur`; 0 when no disk has a
     free stretch of rim or when it is below :data:`MIN_BLUR_FRACTION` of the median
-    radius) and ``fit_gain="auto"`` is True; ``fit_background="auto"`` is True on a camera
-    photo in light ``field``: there an unloaded or lightly loaded disk shows the light at
-    full strength, so the illumination's gradient over the disk is most of what its pixels
-    hold, and a fit without it loads the disk to match the gradient (``docs/solve.md``); in
-    dark field a disk's light is its fringes', the gradient only scales them, and the
-    background is worth about 0.01 in ``R²`` on Step09-0001 for 1.5 times the CPU. On others
-    they are 0, False and False. Values given (not ``"auto"``) are kept.
+    radius) and ``fit_gain="auto"`` and ``fit_background="auto"`` are True: in light field
+    an unloaded or lightly loaded disk shows the light at full strength, so the
+    illumination's gradient over the disk is most of what its pixels hold, and a fit
+    without it loads the disk to match the gradient; in both fields the disks' rims are
+    dimmer than their middles (the background's radial term), and the background raises
+    the median ``R²`` of Step09-0001 from 0.861 to 0.893 and of test.jpg from 0.873 to 0.898
+    (``docs/solve.md``). On others they are 0, False and False. Values given (not
+    ``"auto"``) are kept.
 
     Returns
     -------
@@ -655,9 +656,9 @@ def resolve_optics(path: str | os.PathLike, o: SolveOptions, intensity: np.ndarr
     fit_gain = bool(o.fit_gain) if not auto_gain else camera
     if auto_gain:
         parts.append("gain and offset fitted" if fit_gain else "unit gain, zero offset")
-    fit_background = bool(o.fit_background) if not auto_bg else (camera and field == "light")
+    fit_background = bool(o.fit_background) if not auto_bg else camera
     if auto_bg and fit_background:
-        parts.append("background gradient fitted (light field)")
+        parts.append(f"background gradient fitted ({field} field)")
     return blur, fit_gain, fit_background, ", ".join(parts)
 
 

@@ -250,3 +250,59 @@ def test_polynomial_sine_matches_numpy_to_rounding():
     np.testing.assert_array_equal(got[:, 0], got[:, 1])
     np.testing.assert_allclose(got[:, 2], np.sin(2 * x), rtol=0, atol=1e-15)
     assert np.isnan(both(np.array([np.nan, np.inf]))).all()
+
+
+@pytest.mark.parametrize("dark", [True, False])
+@pytest.mark.parametrize("sigma", [0.0, 0.8, 1.5])
+def test_blurred_bases_match_scipy_blur(dark, sigma):
+    """The batched kernel's base of each candidate against the model blurred by
+    scipy.ndimage.gaussian_filter (mode "nearest") on the grid, at the fitted pixels."""
+    from scipy import ndimage
+
+    from forcetopo.photo.solve._fit_kernels import blurred_bases
+    from forcetopo.photo.solve.contact_start import _gaussian_taps
+
+    rows_n, cols_n, k, n_cand, c = 14, 12, 4, 7, 1.3
+    rng = np.random.default_rng(int(10 * sigma) + 3 * dark)
+    DT = rng.normal(0, 1.0, (rows_n * cols_n, k))
+    ST = rng.normal(0, 0.5, (rows_n * cols_n, k))
+    trial = rng.normal(0, 0.8, (k, n_cand)) * np.geomspace(0.1, 10.0, n_cand)
+    for sel in (np.sort(rng.choice(rows_n * cols_n, 70, replace=False)).astype(np.int64),
+                np.flatnonzero((np.arange(rows_n * cols_n) // cols_n <= 5)
+                               & (np.arange(rows_n * cols_n) % cols_n >= 6))):
+        got = blurred_bases(DT, ST, rows_n, cols_n, sel, trial, c, dark,
+                            _gaussian_taps(sigma), 0.0)
+        for j in range(n_cand):
+            sin2 = np.sin(c * np.hypot(DT @ trial[:, j], 2 * ST @ trial[:, j])) ** 2
+            base = (sin2 if dark else 1 - sin2).reshape(rows_n, cols_n)
+            if sigma > 0:
+                base = ndimage.gaussian_filter(base, sigma, mode="nearest")
+            np.testing.assert_allclose(got[j], base.ravel()[sel], rtol=1e-12, atol=1e-13)
+
+
+@pytest.mark.parametrize("blur", [0.0, 1.5])
+@pytest.mark.parametrize("field", ["dark", "light"])
+def test_g2_scale_models_match_the_numpy_model(blur, field):
+    """The G^2 scale's batched models and gradients against :func:`_model` (NumPy, blurred
+    by scipy.ndimage) and :func:`_grad2`, one load at a time, on a disk's crop with random
+    photo values and contacts."""
+    from forcetopo.photo.solve.disk_fit import (_disk_pixels, _g2_models, _grad2, _grad2_rows,
+                                                _model, balanced_basis)
+
+    rng = np.random.default_rng(7 + int(blur) + (field == "dark"))
+    radius, fsigma, m_per_px, gain = 18.0, 120.0, 1e-4, 0.8
+    image = rng.uniform(0, 1, (48, 50))
+    angles = np.sort(rng.uniform(0, 2 * math.pi, 4))
+    px = _disk_pixels(image, (24.3, 25.1), radius, angles, m_per_px=m_per_px, mask=0.7,
+                      blur=blur, max_pixels=400)
+    T = balanced_basis(angles)[0]
+    unit = fsigma * radius * m_per_px
+    loads = np.column_stack([T @ rng.normal(0, 1, T.shape[1]) * s * unit
+                             for s in np.geomspace(0.05, 20.0, 9)])
+    got = _g2_models(px, loads, fsigma, field, gain)
+    g2 = _grad2_rows(got, px)
+    for j in range(loads.shape[1]):
+        want = _model(px, loads[:, j], fsigma, field, gain, 0.0)[0]
+        np.testing.assert_allclose(got[j], want, rtol=1e-12, atol=1e-13)
+        assert g2[j] == pytest.approx(_grad2(want, px), rel=1e-12)
+    assert g2.std() > 0  # the loads span fringe densities

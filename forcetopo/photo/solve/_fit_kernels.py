@@ -42,7 +42,8 @@ import numpy as np
 
 from ..._numba import jit, jit_inline
 
-__all__ = ["pixel_cost", "pixel_normal_equations", "candidate_costs", "blurred_normal_equations"]
+__all__ = ["pixel_cost", "pixel_normal_equations", "candidate_costs", "blurred_normal_equations",
+           "blurred_bases"]
 
 
 #: pi in three parts (30, 30 and 53 bits) for the range reduction of :func:`_sin2`:
@@ -468,3 +469,67 @@ def blurred_normal_equations(DT, ST, rows_n, cols_n, sel, obs, q, gain, offset, 
             for b in range(a):
                 JtJ[a, b] = JtJ[b, a]
     return cost
+
+
+@jit
+def blurred_bases(DT, ST, rows_n, cols_n, sel, trial, c, dark, taps, decay):
+    """The blurred model's ``base`` (``sin^2`` or ``1 - sin^2``, before gain and offset) at
+    the fitted pixels for each load vector (column of ``trial``, ``(k, C)``): the values of
+    :func:`blurred_normal_equations`'s cost, all candidates in one call (the passes' spans
+    formed once). Returns ``(C, P)``. Without blur (``taps = [1]``) the grid may be the
+    fitted pixels alone (``rows_n = 1``, ``cols_n = P``, ``sel = 0 .. P - 1``). Arguments as
+    :func:`blurred_normal_equations`; ``O(G k C)``."""
+    n_cand = trial.shape[1]
+    npix = rows_n * cols_n
+    half = (taps.size - 1) // 2
+    vlo = np.full(rows_n, cols_n)
+    vhi = np.full(rows_n, -1)
+    for e in range(sel.size):
+        r, col = sel[e] // cols_n, sel[e] % cols_n
+        vlo[r] = min(vlo[r], max(col - half, 0))
+        vhi[r] = max(vhi[r], min(col + half, cols_n - 1))
+    mlo = np.full(rows_n, cols_n)
+    mhi = np.full(rows_n, -1)
+    for r in range(rows_n):
+        if vlo[r] > vhi[r]:
+            continue
+        for t in range(-half, half + 1):
+            rr = min(max(r + t, 0), rows_n - 1)
+            mlo[rr] = min(mlo[rr], vlo[r])
+            mhi[rr] = max(mhi[rr], vhi[r])
+    out = np.empty((n_cand, sel.size))
+    q = np.empty(trial.shape[0])
+    buf = np.empty(npix)
+    vert = np.empty(npix)
+    for j in range(n_cand):
+        for a in range(q.size):
+            q[a] = trial[a, j]
+        for r in range(rows_n):
+            for i in range(r * cols_n + mlo[r], r * cols_n + mhi[r] + 1):
+                buf[i] = _pixel_base(DT, ST, q, i, c, dark, decay)
+        if half > 0:
+            for r in range(rows_n):
+                if vlo[r] > vhi[r]:
+                    continue
+                a0 = r * cols_n + vlo[r]
+                a1 = r * cols_n + vhi[r] + 1
+                for x in range(a0, a1):
+                    vert[x] = 0.0
+                for t in range(-half, half + 1):
+                    rr = min(max(r + t, 0), rows_n - 1)
+                    w = taps[t + half]
+                    shift = (rr - r) * cols_n
+                    for x in range(a0, a1):
+                        vert[x] += w * buf[x + shift]
+            for e in range(sel.size):
+                i = sel[e]
+                r, col = i // cols_n, i % cols_n
+                v = 0.0
+                for t in range(-half, half + 1):
+                    cc = min(max(col + t, 0), cols_n - 1)
+                    v += taps[t + half] * vert[r * cols_n + cc]
+                out[j, e] = v
+        else:
+            for e in range(sel.size):
+                out[j, e] = buf[sel[e]]
+    return out

@@ -571,6 +571,53 @@ def _grad2(values, px):
     return float(np.mean(g * g)) if g.size else 0.0
 
 
+def _grad2_pairs(px):
+    """Index pairs ``(a, b)`` of the fitted pixels that are neighbours on the disk's crop grid,
+    along columns then rows (the pairs of :func:`_grad2`, in its order)."""
+    rows = (px.rows - px.rows.min()) // px.stride
+    cols = (px.cols - px.cols.min()) // px.stride
+    idx = np.full((rows.max() + 2, cols.max() + 2), -1, dtype=np.int64)
+    idx[rows, cols] = np.arange(rows.size)
+    a = np.concatenate([idx[:-1, :].ravel(), idx[:, :-1].ravel()])
+    b = np.concatenate([idx[1:, :].ravel(), idx[:, 1:].ravel()])
+    ok = (a >= 0) & (b >= 0)
+    return a[ok], b[ok]
+
+
+def _grad2_rows(values, px):
+    """:func:`_grad2` of each row of ``values`` (C, P) [intensity^2 per grid step^2]."""
+    if values.shape[1] < 2:
+        return np.zeros(values.shape[0])
+    a, b = _grad2_pairs(px)
+    if a.size == 0:
+        return np.zeros(values.shape[0])
+    g = values[:, b] - values[:, a]
+    return np.mean(g * g, axis=1)
+
+
+def _g2_models(px, loads, fsigma, field, gain):
+    """The model ``gain * base`` (offset 0) at the fitted pixels for each column of
+    ``loads`` (2z, C) [N]: as :func:`_model` (to rounding), blurred on the crop's grid by
+    the compiled kernel (:func:`._fit_kernels.blurred_bases`). Returns (C, P)."""
+    from ._fit_kernels import blurred_bases
+    from .contact_start import _gaussian_taps
+
+    loads = np.ascontiguousarray(loads, dtype=float)
+    if px.grid is None:
+        P = px.obs.size
+        base = blurred_bases(np.ascontiguousarray(px.D), np.ascontiguousarray(px.S), 1, P,
+                             np.arange(P, dtype=np.int64), loads, math.pi / fsigma,
+                             field == "dark", np.ones(1), px.decay)
+    else:
+        shape, sel, sigma, Dfull, Sfull = px.grid
+        base = blurred_bases(np.ascontiguousarray(Dfull), np.ascontiguousarray(Sfull),
+                             int(shape[0]), int(shape[1]),
+                             np.ascontiguousarray(sel, dtype=np.int64), loads,
+                             math.pi / fsigma, field == "dark",
+                             _gaussian_taps(float(sigma)), px.decay)
+    return gain * base
+
+
 def _contact_weights(px, center, angles, radius):
     """Relative normal forces from the squared gradient near each contact (the contact
     ``G^2`` of PeGS), for a second start direction."""
@@ -1191,13 +1238,14 @@ def _candidates(T, lower, px, center, angles, radius, s0, count, seed, s_max=np.
 def _g2_scale(px, T, fsigma, field, gain, unit):
     """The load per contact (in units of ``unit``) at which the model's mean squared gradient
     matches the photo's, with equal normal forces, searched on a log grid (the model's
-    ``G^2`` grows with the load until the fringes outgrow the pixels)."""
+    ``G^2`` grows with the load until the fringes outgrow the pixels). The grid's models
+    in one compiled pass (:func:`_g2_models`)."""
     z = T.shape[0] // 2
     direction = np.linalg.lstsq(T[:z], np.ones(z), rcond=None)[0]
     target = _grad2(px.obs, px)
     grid = np.geomspace(0.05, 20.0, 19)
-    g2 = np.array([_grad2(_model(px, T @ (direction * s) * unit, fsigma, field, gain, 0.0)[0],
-                          px) for s in grid])
+    loads = np.column_stack([T @ (direction * s) * unit for s in grid])
+    g2 = _grad2_rows(_g2_models(px, loads, fsigma, field, gain), px)
     above = np.flatnonzero(g2 >= target)
     if above.size == 0:
         return float(grid[np.argmax(g2)])

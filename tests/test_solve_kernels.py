@@ -306,3 +306,30 @@ def test_g2_scale_models_match_the_numpy_model(blur, field):
         np.testing.assert_allclose(got[j], want, rtol=1e-12, atol=1e-13)
         assert g2[j] == pytest.approx(_grad2(want, px), rel=1e-12)
     assert g2.std() > 0  # the loads span fringe densities
+
+
+@pytest.mark.parametrize("blur", [0.0, 1.5])
+def test_disk_result_matches_the_numpy_model(blur):
+    """A fit's R², RMS and standard errors from the compiled normal equations against the
+    NumPy model's residuals and Jacobian (:func:`_model`, blurred by scipy.ndimage)."""
+    from forcetopo.photo.solve.disk_fit import _disk_pixels, _DiskProblem, balanced_basis
+
+    rng = np.random.default_rng(11 + int(blur))
+    radius, fsigma, m_per_px = 18.0, 120.0, 1e-4
+    angles = np.sort(rng.uniform(0, 2 * math.pi, 4))
+    px = _disk_pixels(rng.uniform(0, 1, (48, 50)), (24.3, 25.1), radius, angles,
+                      m_per_px=m_per_px, mask=0.9, blur=blur, max_pixels=400)
+    T, lower, _ = balanced_basis(angles)
+    prob = _DiskProblem(px, T, lower, fsigma * radius * m_per_px, fsigma, "dark", None, True,
+                        1.0, 0.0)
+    theta = np.concatenate([np.abs(rng.normal(0, 1, T.shape[1])), [0.7, 0.1]])
+    got = prob.result(theta, angles, "", True, 1)
+    resid = prob.fun(theta)[: px.obs.size]
+    J = prob.jac(theta)[: px.obs.size, : T.shape[1]]
+    ss_tot = np.sum((px.obs - px.obs.mean()) ** 2)
+    assert got.r2 == pytest.approx(1 - resid @ resid / ss_tot, rel=1e-12)
+    assert got.rms == pytest.approx(np.sqrt(np.mean(resid ** 2)), rel=1e-12)
+    cov = np.linalg.pinv(J.T @ J) * (resid @ resid) / (px.obs.size - theta.size)
+    Tu = prob.Tu
+    err = np.sqrt(np.clip(np.diag(Tu @ cov @ Tu.T), 0, None))
+    np.testing.assert_allclose(np.concatenate([got.fn_err, got.ft_err]), err, rtol=1e-8)

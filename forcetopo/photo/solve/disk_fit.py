@@ -1100,8 +1100,9 @@ class _DiskProblem:
         pres = self._penalty(self.loads(theta), False)[0]
         return float(cost + pres @ pres)
 
-    def normal(self, theta):
-        """``(sum r^2, J^T J, J^T r)`` at ``theta``."""
+    def pixel_normal(self, theta):
+        """``(sum r^2, J^T J, J^T r)`` of the pixel residuals alone (no Coulomb rows), by the
+        compiled kernels."""
         from ._fit_kernels import pixel_normal_equations
 
         g, o = self.optics(theta)
@@ -1115,6 +1116,11 @@ class _DiskProblem:
                                           float(o), math.pi / self.fsigma,
                                           self.field == "dark", self.fit_gain, A, grad,
                                           self.px.decay)
+        return cost, A, grad
+
+    def normal(self, theta):
+        """``(sum r^2, J^T J, J^T r)`` at ``theta``."""
+        cost, A, grad = self.pixel_normal(theta)
         pres, pj = self._penalty_terms(theta, True)
         if pres.size:
             cost += float(pres @ pres)
@@ -1189,22 +1195,23 @@ class _DiskProblem:
         px = self.px
         p = self.loads(theta) if k else np.zeros(2 * z)
         g, o = self.optics(theta)
-        resid = self.fun(theta)[: px.obs.size]
+        # the pixels' sum of squares and J^T J (of the loads' columns) from the kernels
+        ssr, JtJ, _ = self.pixel_normal(theta)
+        ssr = float(ssr)
         nanz = np.full(z, np.nan)
         fn_err, ft_err = nanz, nanz.copy()
         if k:
-            J = self.jac(theta)[: px.obs.size, :k]
             dof = max(px.obs.size - theta.size, 1)
-            s2 = float(np.sum(resid ** 2)) / dof
-            cov = np.linalg.pinv(J.T @ J) * s2
+            s2 = ssr / dof
+            cov = np.linalg.pinv(JtJ[:k, :k]) * s2
             Tu = self.T * self.unit
             err = np.sqrt(np.clip(np.diag(Tu @ cov @ Tu.T), 0, None))
             fn_err, ft_err = err[:z], err[z:]
         ss_tot = float(np.sum((px.obs - px.obs.mean()) ** 2)) or 1.0
         return DiskFit(np.asarray(angles, dtype=float), p[:z].copy(), p[z:].copy(), fn_err,
                        ft_err, float(g), float(o),
-                       r2=1.0 - float(np.sum(resid ** 2)) / ss_tot,
-                       rms=float(np.sqrt(np.mean(resid ** 2))), pixels=int(px.obs.size),
+                       r2=1.0 - ssr / ss_tot,
+                       rms=float(np.sqrt(ssr / max(px.obs.size, 1))), pixels=int(px.obs.size),
                        converged=bool(converged), flag=flag, nfev=int(nfev))
 
 

@@ -68,3 +68,27 @@ def test_dim_rim_and_gradient_recovered_with_the_loads():
     sol = solve_packing(image, centers, radii, contacts, fit_background=True, **kw)
     np.testing.assert_allclose(sol.background, bg, atol=0.01)
     assert np.max(np.hypot(sol.fn - fn, sol.ft - ft)) / np.mean(fn) < 0.03
+
+
+def test_refit_from_a_known_background_matches_the_fit_from_none():
+    # a disk refitted with the background of an earlier fit as the alternation's start (the
+    # packing's refits) lands where the alternation from zero does, on random backgrounds
+    rng = np.random.default_rng(7)
+    grads = np.column_stack([rng.uniform(-0.08, 0.08, (3, 2)), rng.uniform(-0.06, 0.06, 3)])
+    image, centers, radii, contacts, fn, ft = _photo(grads, seed=3)
+    idx, ang = contacts.of_disk(1)
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="dark", fit_gain=True,
+              fit_background=True)
+    cold = fit_disk(image, centers[1], R, ang, **kw)
+    start = np.stack([cold.fn, cold.ft]) * 1.1
+    again = fit_disk(image, centers[1], R, ang, start=start, starts=0, **kw)
+    warm = fit_disk(image, centers[1], R, ang, start=start, starts=0,
+                    background=cold.background, **kw)
+    np.testing.assert_allclose(cold.background, grads[1], atol=0.01)
+    np.testing.assert_allclose(warm.background, again.background, atol=2e-3)
+    np.testing.assert_allclose(warm.fn, again.fn, rtol=0.01)
+    assert warm.rms <= again.rms * 1.01
+    # a start that is not the truth is still refitted (the given background is only a start)
+    off = fit_disk(image, centers[1], R, ang, start=start, starts=0, background=(0.1, 0.1, 0.1),
+                   **kw)
+    np.testing.assert_allclose(off.background, grads[1], atol=0.01)

@@ -671,7 +671,9 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         residual (with the gain and offset) and the loads refitted on the photo minus them,
         alternating up to 4 times while the residual drops.
     background : (2,) or (3,) sequence, optional
-        A background ``(bx, by[, c])`` to subtract (and report) as given.
+        A background ``(bx, by[, c])`` to subtract (and report) as given; with
+        ``fit_background``, the background the alternation starts from (e.g. the one a
+        previous fit of the disk found).
     contact_scan : bool
         Without ``start`` and from a start scale of half a fringe per ``fsigma R``: also
         start from each contact's force matched to the fringes near it
@@ -789,16 +791,22 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
         return result
     # the gradient of the residual at the fitted loads, the loads refitted on the photo less
     # it, and again (alternating) until the gradient settles
+    # (from ``background`` when given: a refit of a disk whose background is already known
+    # starts from it, and the alternation mostly stops after one pass)
     u = v = None
-    best, bg = result, np.zeros(3)
+    best = result
+    bg = np.zeros(3) if background is None else np.resize(np.asarray(background, float), 3)
+    if background is not None and len(background) < 3:
+        bg[2] = 0.0
     for _ in range(_BACKGROUND_PASSES):
         px = pixels(None, blur, max_pixels) if u is None else px
         if u is None:
             u = (px.cols - center[1]) / float(radius)
             v = (px.rows - center[0]) / float(radius)
+            raw = img[px.rows, px.cols]  # px.obs is less the given background
         base = _model(px, np.concatenate([best.fn, best.ft]), fsigma, field, 1.0, 0.0)[0]
         q = u * u + v * v - 0.5
-        obs = px.obs - bg[0] * u - bg[1] * v - bg[2] * q
+        obs = raw - bg[0] * u - bg[1] * v - bg[2] * q
         coef = np.linalg.lstsq(np.column_stack([base, np.ones_like(base), u, v, q]), obs,
                                rcond=None)[0]
         bg = bg + coef[2:]

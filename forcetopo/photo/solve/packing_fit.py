@@ -497,8 +497,11 @@ def _refit_if_better(img, centers, radii, ang, fits, k, start, options) -> bool:
     ``fits`` where its residual, on the pixels both fits share, is lower (its function
     evaluations then count the ones of the fit it replaces). Returns whether it was kept."""
     fit = fits[k]
+    warm = {}
+    if options.get("fit_background") and options.get("background") is None:
+        warm["background"] = _background_of(fits, k)  # the alternation starts from it
     refit = fit_disk(img, centers[k], radii[k], ang, start=start, seed=k,
-                     **{**options, "starts": 0})
+                     **{**options, "starts": 0, **warm})
     rms_refit, rms_fit = _common_rms(img, centers[k], radii[k], refit, fit, options)
     if rms_refit < rms_fit:
         refit.nfev += fit.nfev

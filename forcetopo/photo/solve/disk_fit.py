@@ -790,7 +790,8 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     if not fit_background:
         return result
     # the gradient of the residual at the fitted loads, the loads refitted on the photo less
-    # it, and again (alternating) until the gradient settles
+    # it, and again (alternating) until the gradient settles; each refit starts from the
+    # loads before it, already fitted, so without the coarse scans of a new start
     # (from ``background`` when given: a refit of a disk whose background is already known
     # starts from it, and the alternation mostly stops after one pass)
     u = v = None
@@ -816,7 +817,7 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
                          offset=best.offset, max_pixels=max_pixels, max_nfev=max_nfev,
                          seed=seed, start=np.stack([best.fn, best.ft]),
                          contact_width=contact_width, fringe_decay=fringe_decay,
-                         background=tuple(bg))
+                         background=tuple(bg), start_scan=False)
         if refit.rms >= best.rms:
             break
         best = refit

@@ -11,8 +11,9 @@ import pytest
 
 from ensemble_cases import cli_flags, run_status
 
-#: One realization that ends in a second and one that runs for several: after the first, one
-#: of the two pool processes is idle.
+#: One realization that ends in a second and one that runs for a minute or more (vc = 1e-5:
+#: it must still be running when the signal comes, on any machine): after the first, one of
+#: the two pool processes is idle.
 SWEEP_FLAGS = {"n": 150, "rho_max": 0.75, "rho_step": 0.01, "exposure": 100}
 
 
@@ -27,12 +28,12 @@ def test_ensemble_with_an_idle_pool_process_prints_one_line(tmp_path, sig):
     out = tmp_path / "sw"
     args = [sys.executable, "-m", "forcetopo", "ensemble", "--preset", "poly-kinetic",
             *cli_flags(SWEEP_FLAGS), "--thresholds", "0:3:0.1", "--realizations", "1",
-            "--workers", "2", "--sweep", "vc=0.002,0.00005", "--flush-seconds", "0",
+            "--workers", "2", "--sweep", "vc=0.002,0.00001", "--flush-seconds", "0",
             "--out", str(out)]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         fast = out / "vc=0.002" / "r0000.measures.h5"
-        slow = out / "vc=5e-05" / "r0000.h5"
+        slow = out / "vc=1e-05" / "r0000.h5"
         deadline = time.monotonic() + 120
         while not (fast.exists() and (run_status(slow) or ("", 0))[1] >= 1):
             assert time.monotonic() < deadline and proc.poll() is None, proc.stderr.read()

@@ -64,13 +64,9 @@ def _reduced(x):
 
 
 @jit_inline
-def _sin2(x):
-    """``sin(x)^2`` by a polynomial (Taylor to degree 21 on ``[-pi/2, pi/2]``, truncation
-    below 2e-18) after the reduction by ``pi``: within 5e-16 of ``math.sin(x)**2`` (measured
-    on ``[0, 1e6]``) for a third of its time, and free of calls and branches, so that the
-    loops calling it can be vector loops. NaN and infinite ``x`` give NaN."""
-    y = _reduced(x)
-    y2 = y * y
+def _sin_poly(y, y2):
+    """``sin(y)`` for ``y`` in ``[-pi/2, pi/2]`` and ``y2 = y * y``: its Taylor polynomial to
+    degree 21 (truncation below 2e-18), in Horner form."""
     p = 1.9572941063391263e-20
     p = p * y2 + -8.22063524662433e-18
     p = p * y2 + 2.8114572543455206e-15
@@ -81,7 +77,17 @@ def _sin2(x):
     p = p * y2 + -0.0001984126984126984
     p = p * y2 + 0.008333333333333333
     p = p * y2 + -0.16666666666666666
-    sn = y + y * y2 * p
+    return y + y * y2 * p
+
+
+@jit_inline
+def _sin2(x):
+    """``sin(x)^2`` by a polynomial (Taylor to degree 21 on ``[-pi/2, pi/2]``, truncation
+    below 2e-18) after the reduction by ``pi``: within 5e-16 of ``math.sin(x)**2`` (measured
+    on ``[0, 1e6]``) for a third of its time, and free of calls and branches, so that the
+    loops calling it can be vector loops. NaN and infinite ``x`` give NaN."""
+    y = _reduced(x)
+    sn = _sin_poly(y, y * y)
     return sn * sn
 
 
@@ -91,17 +97,7 @@ def _sin2_sin2x(x):
     Taylor polynomial to degree 22)."""
     y = _reduced(x)
     y2 = y * y
-    p = 1.9572941063391263e-20
-    p = p * y2 + -8.22063524662433e-18
-    p = p * y2 + 2.8114572543455206e-15
-    p = p * y2 + -7.647163731819816e-13
-    p = p * y2 + 1.6059043836821613e-10
-    p = p * y2 + -2.505210838544172e-08
-    p = p * y2 + 2.7557319223985893e-06
-    p = p * y2 + -0.0001984126984126984
-    p = p * y2 + 0.008333333333333333
-    p = p * y2 + -0.16666666666666666
-    sn = y + y * y2 * p
+    sn = _sin_poly(y, y2)
     r = -8.896791392450574e-22
     r = r * y2 + 4.110317623312165e-19
     r = r * y2 + -1.5619206968586225e-16
@@ -352,6 +348,31 @@ def candidate_costs(DT, ST, obs, trial, gain, offset, c, dark, fit_gain, max_gai
 
 
 @jit
+def pass_spans(rows_n, cols_n, where, half):
+    """Per row of a box of ``rows_n`` x ``cols_n`` pixels, the spans of columns [lo, hi]
+    the separable blur of ``half`` taps each side evaluates so as to score the pixels
+    ``where`` (flat indices): the vertical pass's (``vlo``, ``vhi``, where the horizontal
+    pass reads it) and the model's (``mlo``, ``mhi``, where the vertical pass reads it); a
+    span is empty where lo > hi."""
+    vlo = np.full(rows_n, cols_n)
+    vhi = np.full(rows_n, -1)
+    for e in range(where.size):
+        r, col = where[e] // cols_n, where[e] % cols_n
+        vlo[r] = min(vlo[r], max(col - half, 0))
+        vhi[r] = max(vhi[r], min(col + half, cols_n - 1))
+    mlo = np.full(rows_n, cols_n)
+    mhi = np.full(rows_n, -1)
+    for r in range(rows_n):
+        if vlo[r] > vhi[r]:
+            continue
+        for t in range(-half, half + 1):
+            rr = min(max(r + t, 0), rows_n - 1)
+            mlo[rr] = min(mlo[rr], vlo[r])
+            mhi[rr] = max(mhi[rr], vhi[r])
+    return vlo, vhi, mlo, mhi
+
+
+@jit
 def blurred_normal_equations(DT, ST, rows_n, cols_n, sel, obs, q, gain, offset, c, dark,
                              fit_gain, taps, decay, with_jac, JtJ, Jtr):
     """Cost ``sum r^2`` (returned) and, with ``with_jac``, ``J^T J`` and ``J^T r`` (written
@@ -378,23 +399,7 @@ def blurred_normal_equations(DT, ST, rows_n, cols_n, sel, obs, q, gain, offset, 
     npix = rows_n * cols_n
     half = (taps.size - 1) // 2
     sign = 1.0 if dark else -1.0
-    # spans [lo, hi] of columns per row, empty when lo > hi: the vertical pass where the
-    # horizontal one reads it (v), the model where the vertical pass reads it (m)
-    vlo = np.full(rows_n, cols_n)
-    vhi = np.full(rows_n, -1)
-    for e in range(sel.size):
-        r, col = sel[e] // cols_n, sel[e] % cols_n
-        vlo[r] = min(vlo[r], max(col - half, 0))
-        vhi[r] = max(vhi[r], min(col + half, cols_n - 1))
-    mlo = np.full(rows_n, cols_n)
-    mhi = np.full(rows_n, -1)
-    for r in range(rows_n):
-        if vlo[r] > vhi[r]:
-            continue
-        for t in range(-half, half + 1):
-            rr = min(max(r + t, 0), rows_n - 1)
-            mlo[rr] = min(mlo[rr], vlo[r])
-            mhi[rr] = max(mhi[rr], vhi[r])
+    vlo, vhi, mlo, mhi = pass_spans(rows_n, cols_n, sel, half)
     buf = np.empty((npix, ncol))
     for r in range(rows_n):
         for i in range(r * cols_n + mlo[r], r * cols_n + mhi[r] + 1):
@@ -482,21 +487,7 @@ def blurred_bases(DT, ST, rows_n, cols_n, sel, trial, c, dark, taps, decay):
     n_cand = trial.shape[1]
     npix = rows_n * cols_n
     half = (taps.size - 1) // 2
-    vlo = np.full(rows_n, cols_n)
-    vhi = np.full(rows_n, -1)
-    for e in range(sel.size):
-        r, col = sel[e] // cols_n, sel[e] % cols_n
-        vlo[r] = min(vlo[r], max(col - half, 0))
-        vhi[r] = max(vhi[r], min(col + half, cols_n - 1))
-    mlo = np.full(rows_n, cols_n)
-    mhi = np.full(rows_n, -1)
-    for r in range(rows_n):
-        if vlo[r] > vhi[r]:
-            continue
-        for t in range(-half, half + 1):
-            rr = min(max(r + t, 0), rows_n - 1)
-            mlo[rr] = min(mlo[rr], vlo[r])
-            mhi[rr] = max(mhi[rr], vhi[r])
+    vlo, vhi, mlo, mhi = pass_spans(rows_n, cols_n, sel, half)
     out = np.empty((n_cand, sel.size))
     q = np.empty(trial.shape[0])
     buf = np.empty(npix)

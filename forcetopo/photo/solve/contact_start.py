@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from ..._numba import jit
-from ._fit_kernels import _sin2
+from ._fit_kernels import _sin2, pass_spans
 
 __all__ = ["contact_start", "contact_zones", "zone_costs", "zone_cost_function"]
 
@@ -233,30 +233,6 @@ def _gaussian_taps(sigma: float) -> np.ndarray:
 
 
 @jit
-def _pass_spans(rows_n, cols_n, where, half):
-    """Per row of a zone's box of ``rows_n`` x ``cols_n`` pixels, the spans of columns
-    [lo, hi] the separable blur of ``half`` taps each side evaluates so as to score the
-    pixels ``where`` (flat indices): the vertical pass's (``vlo``, ``vhi``) and the model's
-    (``mlo``, ``mhi``); a span is empty where lo > hi."""
-    vlo = np.full(rows_n, cols_n)
-    vhi = np.full(rows_n, -1)
-    for e in range(where.size):
-        r, q = where[e] // cols_n, where[e] % cols_n
-        vlo[r] = min(vlo[r], max(q - half, 0))
-        vhi[r] = max(vhi[r], min(q + half, cols_n - 1))
-    mlo = np.full(rows_n, cols_n)
-    mhi = np.full(rows_n, -1)
-    for r in range(rows_n):
-        if vlo[r] > vhi[r]:
-            continue
-        for j in range(-half, half + 1):
-            rr = min(max(r + j, 0), rows_n - 1)
-            mlo[rr] = min(mlo[rr], vlo[r])
-            mhi[rr] = max(mhi[rr], vhi[r])
-    return vlo, vhi, mlo, mhi
-
-
-@jit
 def _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t):
     """The unblurred ``sin^2`` of pixel ``i`` with the candidate loads ``f``, ``t`` on the
     contact: its phases ``d``, ``s`` from the six phase columns (see :func:`_zone_costs`)."""
@@ -299,7 +275,7 @@ def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset
     base = np.empty(nb)
     vert = np.empty(nb)
     out = np.empty(fn_c.size)
-    vlo, vhi, mlo, mhi = _pass_spans(rows_n, cols_n, where, half)
+    vlo, vhi, mlo, mhi = pass_spans(rows_n, cols_n, where, half)
     for c in range(fn_c.size):
         f, t = fn_c[c], ft_c[c]
         if half > 0:
@@ -347,7 +323,7 @@ def _zone_bounded(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offs
     base = np.empty(nb)
     vert = np.empty(nb)
     out = np.empty(fn_c.size)
-    vlo, vhi, mlo, mhi = _pass_spans(rows_n, cols_n, where, half)
+    vlo, vhi, mlo, mhi = pass_spans(rows_n, cols_n, where, half)
     # the scored pixels of each row: where[first[r]:first[r + 1]]
     first = np.zeros(rows_n + 1, dtype=np.int64)
     for e in range(where.size):

@@ -150,6 +150,48 @@ def plain_disk_sums(atoms: dict, contacts: dict, wall_type: int = 2):
     return bulk_ids, np.array(force), np.array(count)
 
 
+def run_lammps_script(tmp_path_factory, name: str, script: str) -> Path:
+    """Run the LAMMPS input ``script`` (as ``in.NAME``, log ``log.lammps``) in a fresh
+    directory and return it; skips the test when ``lmp`` is not installed."""
+    import pytest
+
+    if lmp_binary() is None:
+        pytest.skip("LAMMPS (lmp) not installed")
+    work = tmp_path_factory.mktemp(name)
+    (work / f"in.{name}").write_text(script)
+    subprocess.run([lmp_binary(), "-in", f"in.{name}", "-log", "log.lammps"], cwd=work,
+                   check=True, capture_output=True)
+    return work
+
+
+def plain_wall_sums(fa: dict, fc: dict):
+    """Per disk (id order) of one plain frame of a ``fix wall/gran ... contacts`` run
+    (:func:`read_dump_plain`): sum of |F_n| and number of contacts, walls included, and the
+    number of wall contacts, from the dumped numbers in plain Python: the pair rows
+    (``c_pl[1..2]`` the ids, ``c_pf[2]`` the normal force, ``c_pf[3]`` the tangential) and the
+    per-atom wall contacts (``f_xw[1]``/``f_yw[1]`` in contact, ``f_xw[2]`` / ``f_yw[3]`` the
+    force: the x walls push along x, the y wall along y)."""
+    ids = sorted(int(i) for i in fa["id"])
+    index = {i: k for k, i in enumerate(ids)}
+    force = [0.0] * len(ids)
+    count = [0] * len(ids)
+    for i, j, fn, ft in zip(fc.get("c_pl[1]", []), fc.get("c_pl[2]", []),
+                            fc.get("c_pf[2]", []), fc.get("c_pf[3]", [])):
+        if fn == 0.0 and ft == 0.0:
+            continue
+        for p in (int(i), int(j)):
+            force[index[p]] += abs(fn)
+            count[index[p]] += 1
+    walls = [0] * len(ids)
+    for k, p in enumerate(fa["id"]):
+        for flag, comp in (("f_xw[1]", "f_xw[2]"), ("f_yw[1]", "f_yw[3]")):
+            if fa[flag][k] != 0:
+                force[index[int(p)]] += abs(fa[comp][k])
+                count[index[int(p)]] += 1
+                walls[index[int(p)]] += 1
+    return np.array(force), np.array(count), np.array(walls)
+
+
 def run_cli(*args, cwd=None):
     """``python -m forcetopo ARGS``: (exit code, stdout, stderr)."""
     proc = subprocess.run([sys.executable, "-m", "forcetopo", *map(str, args)], cwd=cwd,

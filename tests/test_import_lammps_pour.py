@@ -5,8 +5,6 @@ each disk's Σ|F_n| equal to the sum of its dumped rows and wall contacts (plain
 
 from __future__ import annotations
 
-import subprocess
-
 import import_cases as ic
 import numpy as np
 import pytest
@@ -51,32 +49,7 @@ run 24000
 
 @pytest.fixture(scope="module")
 def pour(tmp_path_factory):
-    if ic.lmp_binary() is None:
-        pytest.skip("LAMMPS (lmp) not installed")
-    work = tmp_path_factory.mktemp("pour")
-    (work / "in.pour").write_text(SCRIPT)
-    subprocess.run([ic.lmp_binary(), "-in", "in.pour", "-log", "log.lammps"], cwd=work,
-                   check=True, capture_output=True)
-    return work
-
-
-def _plain_sums(fa, fc):
-    """Per disk (id order): Σ|F_n| over the pair rows (c_pf[2]) and the wall contacts
-    (f_xw: force x, f_yw: force y) of one frame, in plain Python."""
-    ids = sorted(int(i) for i in fa["id"])
-    index = {i: k for k, i in enumerate(ids)}
-    force = [0.0] * len(ids)
-    for i, j, fn, ft in zip(fc.get("c_pl[1]", []), fc.get("c_pl[2]", []),
-                            fc.get("c_pf[2]", []), fc.get("c_pf[3]", [])):
-        if fn == 0.0 and ft == 0.0:
-            continue
-        for p in (int(i), int(j)):
-            force[index[p]] += abs(fn)
-    for k, p in enumerate(fa["id"]):
-        for flag, comp in (("f_xw[1]", "f_xw[2]"), ("f_yw[1]", "f_yw[3]")):
-            if fa[flag][k] != 0:
-                force[index[int(p)]] += abs(fa[comp][k])
-    return np.array(ids), np.array(force)
+    return ic.run_lammps_script(tmp_path_factory, "pour", SCRIPT)
 
 
 def test_a_real_pour_gives_snapshots_of_growing_n(pour, tmp_path):
@@ -96,7 +69,7 @@ def test_a_real_pour_gives_snapshots_of_growing_n(pour, tmp_path):
     assert len(set(sizes)) > 2 and sizes == sorted(sizes)  # batches poured in
     assert read_provenance(out)["particles"]["changes"] == len(set(sizes)) - 1
     for snap, (fa, fc) in zip(run.snapshots, kept):
-        ids, force = _plain_sums(fa, fc)
+        force, _, _ = ic.plain_wall_sums(fa, fc)
         order = np.argsort([int(i) for i in fa["id"]], kind="stable")
         x = np.array(fa["x"])[order]
         np.testing.assert_array_equal(snap.positions[:, 0], x)

@@ -59,40 +59,7 @@ run 6000
 
 @pytest.fixture(scope="module")
 def pile(tmp_path_factory):
-    if ic.lmp_binary() is None:
-        pytest.skip("LAMMPS (lmp) not installed")
-    import subprocess
-
-    work = tmp_path_factory.mktemp("pile")
-    (work / "in.pile").write_text(SCRIPT)
-    subprocess.run([ic.lmp_binary(), "-in", "in.pile", "-log", "log.lammps"], cwd=work,
-                   check=True, capture_output=True)
-    return work
-
-
-def _plain_sums(fa, fc):
-    """Per disk (id order): sum of |F_n| and number of contacts, walls included, from the
-    dumped numbers: pair rows (c_pf[2] the normal force, c_pf[3] the tangential) and the
-    per-atom wall contacts (in contact, force x, y: the x walls push along x, the y wall
-    along y)."""
-    ids = sorted(int(i) for i in fa["id"])
-    index = {i: k for k, i in enumerate(ids)}
-    force = [0.0] * len(ids)
-    count = [0] * len(ids)
-    for i, j, fn, ft in zip(fc["c_pl[1]"], fc["c_pl[2]"], fc["c_pf[2]"], fc["c_pf[3]"]):
-        if fn == 0.0 and ft == 0.0:
-            continue
-        for p in (int(i), int(j)):
-            force[index[p]] += abs(fn)
-            count[index[p]] += 1
-    walls = [0] * len(ids)
-    for k, p in enumerate(fa["id"]):
-        for flag, comp in (("f_xw[1]", "f_xw[2]"), ("f_yw[1]", "f_yw[3]")):
-            if fa[flag][k] != 0:
-                force[index[int(p)]] += abs(fa[comp][k])
-                count[index[int(p)]] += 1
-                walls[index[int(p)]] += 1
-    return np.array(force), np.array(count), np.array(walls)
+    return ic.run_lammps_script(tmp_path_factory, "pile", SCRIPT)
 
 
 @needs_lmp
@@ -115,7 +82,7 @@ def test_walls_and_columns_from_the_log(pile, tmp_path):
     run = read_run(out)
     assert len(run.snapshots) == len(atoms) == 4
     for snap, fa, fc in zip(run.snapshots, atoms, contacts):
-        force, count, walls = _plain_sums(fa, fc)
+        force, count, walls = ic.plain_wall_sums(fa, fc)
         np.testing.assert_allclose(snap.force_instant, force, rtol=1e-13, atol=0)
         rows = np.bincount(snap.contacts[:, 0], minlength=snap.n) + np.bincount(
             snap.contacts[:, 1][snap.contacts[:, 1] >= 0], minlength=snap.n)

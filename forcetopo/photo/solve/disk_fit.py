@@ -843,9 +843,9 @@ def fit_disk(image: ArrayLike, center: Sequence[float], radius: float, angles: A
     # starts from it, and the alternation mostly stops after one pass)
     u = v = None
     best = result
-    bg = np.zeros(3) if background is None else np.resize(np.asarray(background, float), 3)
-    if background is not None and len(background) < 3:
-        bg[2] = 0.0
+    bg = np.zeros(3)  # (bx, by, c); a given (bx, by) has no radial term
+    if background is not None:
+        bg[:len(background)] = background
     for _ in range(_BACKGROUND_PASSES):
         px = pixels(None, blur, max_pixels) if u is None else px
         if u is None:

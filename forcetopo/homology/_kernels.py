@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._numba import jit
+from .._numba import jit, jit_inline
 
 __all__ = [
     "find_runs",
@@ -757,8 +757,40 @@ def pixel_component_pairs(values, height, width, order, births, deaths):
     return n_pairs
 
 
+@jit_inline
+def _background_neighbour(p, row, col, t, height, width, periodic):
+    """Node ``t`` (0..4) joined to the background pixel ``p = (row, col)`` of an ``(H, W)``
+    image by :func:`pixel_hole_pairs`, -1 for none.
+
+    In the plane: 0 the outside node (number ``H * W``, for a border pixel only), then the
+    pixels above, left, right and below, those inside the image. On the torus
+    (``periodic``): no outside node (0 gives -1), then the pixels above, below, left and
+    right across the seams.
+    """
+    if periodic:
+        if t == 1:
+            return (row - 1 + height) % height * width + col
+        if t == 2:
+            return (row + 1) % height * width + col
+        if t == 3:
+            return row * width + (col - 1 + width) % width
+        if t == 4:
+            return row * width + (col + 1) % width
+        return -1
+    if t == 0:
+        on_border = row == 0 or col == 0 or row == height - 1 or col == width - 1
+        return height * width if on_border else -1
+    if t == 1:
+        return p - width if row > 0 else -1
+    if t == 2:
+        return p - 1 if col > 0 else -1
+    if t == 3:
+        return p + 1 if col < width - 1 else -1
+    return p + width if row < height - 1 else -1
+
+
 @jit
-def pixel_hole_pairs(values, height, width, order, births, deaths):
+def pixel_hole_pairs(values, height, width, order, births, deaths, periodic):
     """Persistence pairs of holes, pixel by pixel (see :func:`pixel_component_pairs`).
 
     ``order`` lists the pixels by increasing value.  Background pixels (value <= t) are added
@@ -767,6 +799,11 @@ def pixel_hole_pairs(values, height, width, order, births, deaths):
     born (in the superlevel filtration) at the value of the pixel that joins it to an older
     component and dies at its own lowest value.  Zero-length pairs are skipped.  Returns the
     number of pairs written to ``births``/``deaths``.
+
+    With ``periodic`` the image is a torus (:mod:`forcetopo.homology._torus_kernels`): the
+    4-neighbours are taken across the seams and there is no outside, so the pairs are the
+    loops that bound on the torus; the oldest background component never dies and gives
+    none.
     """
     n = height * width
     outside = n
@@ -784,29 +821,9 @@ def pixel_hole_pairs(values, height, width, order, births, deaths):
         parent[p] = -1
         lowest[p] = v
         added[p] = True
-        on_border = row == 0 or col == 0 or row == height - 1 or col == width - 1
         for t in range(5):
-            if t == 0:
-                if not on_border:
-                    continue
-                q = outside
-            elif t == 1:
-                if row == 0:
-                    continue
-                q = p - width
-            elif t == 2:
-                if col == 0:
-                    continue
-                q = p - 1
-            elif t == 3:
-                if col == width - 1:
-                    continue
-                q = p + 1
-            else:
-                if row == height - 1:
-                    continue
-                q = p + width
-            if q != outside and not added[q]:
+            q = _background_neighbour(p, row, col, t, height, width, periodic)
+            if q < 0 or (q != outside and not added[q]):
                 continue
             ra = _find(parent, p)
             rb = _find(parent, q)

@@ -13,7 +13,9 @@ dimensions periodic). Kernels take C-contiguous arrays and scalars only;
   foreground's H1 in the torus's H1.
 * Background (4-connected through the seams) is joined in increasing value by a plain
   union-find: its components give the loops that bound on the torus (Lefschetz duality:
-  ``k`` background components, ``k - 1`` such loops).
+  ``k`` background components, ``k - 1`` such loops). Their persistence pairs are those of
+  :func:`forcetopo.homology._kernels.pixel_hole_pairs` with ``periodic``, whose union-find
+  and neighbours across the seams the kernels here share.
 
 Union-find forests store ``parent[x] >= 0`` for a child and ``parent[root] = -size``.
 """
@@ -22,9 +24,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._numba import jit
+from .._numba import jit, jit_inline
+from ._kernels import _background_neighbour, _find, _union
 
-__all__ = ["torus_component_pairs", "torus_hole_pairs", "torus_background_counts"]
+__all__ = ["torus_component_pairs", "torus_background_counts"]
+
+
+@jit_inline
+def _across_seam(x, size):
+    """A row or column ``x`` in ``-1..size`` taken into ``0..size - 1`` across the seam, and
+    the whole periods crossed (-1, 0 or 1)."""
+    if x < 0:
+        return x + size, -1
+    if x >= size:
+        return x - size, 1
+    return x, 0
 
 
 @jit
@@ -94,22 +108,8 @@ def torus_component_pairs(values, height, width, order, births, deaths, wrap_bir
             for dc in range(-1, 2):
                 if dr == 0 and dc == 0:
                     continue
-                rr = row + dr
-                cc = col + dc
-                shift_r = 0
-                shift_c = 0
-                if rr < 0:
-                    rr += height
-                    shift_r = -1
-                elif rr >= height:
-                    rr -= height
-                    shift_r = 1
-                if cc < 0:
-                    cc += width
-                    shift_c = -1
-                elif cc >= width:
-                    cc -= width
-                    shift_c = 1
+                rr, shift_r = _across_seam(row + dr, height)
+                cc, shift_c = _across_seam(col + dc, width)
                 q = rr * width + cc
                 if not added[q]:
                     continue
@@ -165,78 +165,6 @@ def torus_component_pairs(values, height, width, order, births, deaths, wrap_bir
 
 
 @jit
-def _find(parent, x):
-    while parent[x] >= 0:
-        up = parent[x]
-        if parent[up] >= 0:
-            parent[x] = parent[up]
-        x = parent[x]
-    return x
-
-
-@jit
-def torus_hole_pairs(values, height, width, order, births, deaths):
-    """Persistence pairs of the loops that bound on the torus, from the background.
-
-    ``order`` lists the pixels by increasing value. Background pixels are added and joined
-    to their four neighbours across the seams; there is no outside. When two background
-    components meet at the value ``v`` of the joining pixel, the younger one (the higher
-    lowest value ``m``) gives the pair ``(v, m)``: the loop around it closes below ``v`` and
-    is filled when its last pixel, at ``m``, turns foreground. The oldest component never
-    dies and gives no loop. Zero-length pairs are skipped. Returns the number of pairs.
-    """
-    n = height * width
-    parent = np.empty(n, dtype=np.int32)
-    lowest = np.empty(n, dtype=np.float64)
-    added = np.zeros(n, dtype=np.bool_)
-    n_pairs = 0
-    for s in range(n):
-        p = order[s]
-        v = values[p]
-        row = p // width
-        col = p - row * width
-        parent[p] = -1
-        lowest[p] = v
-        added[p] = True
-        for t in range(4):
-            if t == 0:
-                q = (row - 1 + height) % height * width + col
-            elif t == 1:
-                q = (row + 1) % height * width + col
-            elif t == 2:
-                q = row * width + (col - 1 + width) % width
-            else:
-                q = row * width + (col + 1) % width
-            if not added[q]:
-                continue
-            ra = _find(parent, p)
-            rb = _find(parent, q)
-            if ra == rb:
-                continue
-            if lowest[ra] > lowest[rb]:
-                young = ra
-                old = rb
-            else:
-                young = rb
-                old = ra
-            if lowest[young] < v:
-                births[n_pairs] = v
-                deaths[n_pairs] = lowest[young]
-                n_pairs += 1
-            keep = lowest[old]
-            size = parent[ra] + parent[rb]
-            if parent[ra] > parent[rb]:
-                parent[ra] = rb
-                parent[rb] = size
-                lowest[rb] = keep
-            else:
-                parent[rb] = ra
-                parent[ra] = size
-                lowest[ra] = keep
-    return n_pairs
-
-
-@jit
 def torus_background_counts(values, height, width, order, thresholds, min_area, n_all,
                             n_large):
     """Background components of a torus at each threshold, all and those of at least
@@ -266,14 +194,7 @@ def torus_background_counts(values, height, width, order, thresholds, min_area, 
             if min_area <= 1:
                 large += 1
             for d in range(4):
-                if d == 0:
-                    q = (row - 1 + height) % height * width + col
-                elif d == 1:
-                    q = (row + 1) % height * width + col
-                elif d == 2:
-                    q = row * width + (col - 1 + width) % width
-                else:
-                    q = row * width + (col + 1) % width
+                q = _background_neighbour(p, row, col, d + 1, height, width, True)
                 if not added[q]:
                     continue
                 ra = _find(parent, p)
@@ -289,11 +210,6 @@ def torus_background_counts(values, height, width, order, thresholds, min_area, 
                 if sa + sb >= min_area:
                     large += 1
                 count -= 1
-                if sa < sb:
-                    parent[ra] = rb
-                    parent[rb] = -(sa + sb)
-                else:
-                    parent[rb] = ra
-                    parent[ra] = -(sa + sb)
+                _union(parent, ra, rb)
         n_all[k] = count
         n_large[k] = large

@@ -67,6 +67,7 @@ _EXACT = np.array([10.0**k for k in range(23)])
 _POW2 = np.ldexp(1.0, np.arange(-1074, 972))
 
 _M32 = np.uint64(0xFFFFFFFF)
+_ALL_ONES = np.uint64(0xFFFFFFFFFFFFFFFF)
 _U1 = np.uint64(1)
 _U0 = np.uint64(0)
 
@@ -95,26 +96,12 @@ def _eisel_lemire(m, e, p_hi, p_lo):
     ``p_hi, p_lo``: the table's 128 bits of ``10**e``) as a 53-bit mantissa and a biased
     binary exponent (the value is ``mant * 2**(exp2 - 1075)``), with ok=False where the
     128-bit product cannot decide (a near tie, a subnormal or infinite result)."""
-    clz = 0
+    clz = 0  # leading zero bits of m, found by halving: w is m shifted left by clz
     w = m
-    if w <= np.uint64(0x00000000FFFFFFFF):
-        clz += 32
-        w <<= np.uint64(32)
-    if w <= np.uint64(0x0000FFFFFFFFFFFF):
-        clz += 16
-        w <<= np.uint64(16)
-    if w <= np.uint64(0x00FFFFFFFFFFFFFF):
-        clz += 8
-        w <<= np.uint64(8)
-    if w <= np.uint64(0x0FFFFFFFFFFFFFFF):
-        clz += 4
-        w <<= np.uint64(4)
-    if w <= np.uint64(0x3FFFFFFFFFFFFFFF):
-        clz += 2
-        w <<= np.uint64(2)
-    if w <= np.uint64(0x7FFFFFFFFFFFFFFF):
-        clz += 1
-        w <<= np.uint64(1)
+    for bits in (32, 16, 8, 4, 2, 1):
+        if w <= _ALL_ONES >> np.uint64(bits):  # w's top `bits` bits are zero
+            clz += bits
+            w <<= np.uint64(bits)
     exp2 = ((217706 * e) >> 16) + 64 + 1023 - clz  # floor(e log2 10) = (217706 e) >> 16
     x_hi, x_lo = _mul64(w, p_hi)
     mask9 = np.uint64(0x1FF)

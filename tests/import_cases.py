@@ -150,6 +150,42 @@ def plain_disk_sums(atoms: dict, contacts: dict, wall_type: int = 2):
     return bulk_ids, np.array(force), np.array(count)
 
 
+def pour_box(width: float, height: float, mu: float) -> str:
+    """The opening lines of a LAMMPS script as in.pour.2d (LAMMPS's examples/pour) has them:
+    a 2D box ``width`` x ``height``, open at the top (``fm``), Hooke pairs with shear
+    history and friction ``mu``, dt 0.001."""
+    return f"""\
+dimension 2
+atom_style sphere
+boundary f fm p
+newton off
+comm_modify vel yes
+region reg block 0 {width:g} 0 {height:g} -0.5 0.5 units box
+create_box 1 reg
+neighbor 0.2 bin
+neigh_modify delay 0
+pair_style gran/hooke/history 2000.0 NULL 50.0 NULL {mu} 1
+pair_coeff * *
+timestep 0.001
+"""
+
+
+def wall_gran_dumps(every: int, atom_columns: str = "") -> str:
+    """The lines that dump, every ``every`` steps, a run with the ``fix wall/gran ...
+    contacts`` walls ``xw`` and ``yw``: the atoms (with ``atom_columns`` after ``omegaz``)
+    and the walls' contact columns (``atoms.dump``), the pairs by ``pair/local dist force
+    p4`` (``contacts.dump``)."""
+    return f"""\
+compute pl all property/local patom1 patom2
+compute pf all pair/local dist force p4
+dump atoms all custom {every} atoms.dump id type x y z radius vx vy omegaz{atom_columns} &
+    f_xw[1] f_xw[2] f_xw[3] f_xw[4] f_yw[1] f_yw[2] f_yw[3] f_yw[4]
+dump_modify atoms format float %.17g
+dump contacts all local {every} contacts.dump c_pl[1] c_pl[2] c_pf[1] c_pf[2] c_pf[3]
+dump_modify contacts format float %.17g
+"""
+
+
 def run_lammps_script(tmp_path_factory, name: str, script: str) -> Path:
     """Run the LAMMPS input ``script`` (as ``in.NAME``, log ``log.lammps``) in a fresh
     directory and return it; skips the test when ``lmp`` is not installed."""

@@ -16,19 +16,7 @@ WIDTH = 20.0
 MU = 0.5
 #: in.pour.2d (LAMMPS's examples/pour) made small: a slab refilled every batch, the walls'
 #: contacts dumped with the atoms.
-SCRIPT = f"""\
-dimension 2
-atom_style sphere
-boundary f fm p
-newton off
-comm_modify vel yes
-region reg block 0 {WIDTH:g} 0 40 -0.5 0.5 units box
-create_box 1 reg
-neighbor 0.2 bin
-neigh_modify delay 0
-pair_style gran/hooke/history 2000.0 NULL 50.0 NULL {MU} 1
-pair_coeff * *
-timestep 0.001
+SCRIPT = ic.pour_box(WIDTH, 40, MU) + f"""\
 fix 1 all nve/sphere
 fix 2 all gravity 1.0 spherical 0.0 -180.0
 fix xw all wall/gran hooke/history 2000.0 NULL 50.0 NULL {MU} 1 xplane 0 {WIDTH:g} contacts
@@ -36,15 +24,7 @@ fix yw all wall/gran hooke/history 2000.0 NULL 50.0 NULL {MU} 1 yplane 0 NULL co
 region slab block 1.0 {WIDTH - 1:g} 30 34.5 -0.5 0.5 units box
 fix ins all pour 150 1 4767548 vol 0.4 10 diam range 0.8 1.0 region slab
 fix 3 all enforce2d
-compute pl all property/local patom1 patom2
-compute pf all pair/local dist force p4
-dump atoms all custom 4000 atoms.dump id type x y z radius vx vy omegaz &
-    f_xw[1] f_xw[2] f_xw[3] f_xw[4] f_yw[1] f_yw[2] f_yw[3] f_yw[4]
-dump_modify atoms format float %.17g
-dump contacts all local 4000 contacts.dump c_pl[1] c_pl[2] c_pf[1] c_pf[2] c_pf[3]
-dump_modify contacts format float %.17g
-run 24000
-"""
+""" + ic.wall_gran_dumps(4000) + "run 24000\n"
 
 
 @pytest.fixture(scope="module")

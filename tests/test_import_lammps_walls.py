@@ -21,19 +21,7 @@ WIDTH = 12.0
 MU = 0.5
 #: A pile of 180 disks (diameters 0.8-1.0) dropped from a lattice, settled under gravity
 #: between two x walls and on a y wall, open at the top: in.pour.2d's walls and pair style.
-SCRIPT = f"""\
-dimension 2
-atom_style sphere
-boundary f fm p
-newton off
-comm_modify vel yes
-region reg block 0 {WIDTH:g} 0 30 -0.5 0.5 units box
-create_box 1 reg
-neighbor 0.2 bin
-neigh_modify delay 0
-pair_style gran/hooke/history 2000.0 NULL 50.0 NULL {MU} 1
-pair_coeff * *
-timestep 0.001
+SCRIPT = ic.pour_box(WIDTH, 30, MU) + f"""\
 lattice sq 1.1 origin 0.5 0.5 0
 region fill block 0 11 0 14 -0.5 0.5 units box
 create_atoms 1 region fill
@@ -45,16 +33,8 @@ fix xw all wall/gran hooke/history 2000.0 NULL 50.0 NULL {MU} 1 xplane 0 {WIDTH:
 fix yw all wall/gran hooke/history 2000.0 NULL 50.0 NULL {MU} 1 yplane 0 NULL &
     contacts   # a continued line
 fix 3 all enforce2d
-compute pl all property/local patom1 patom2
-compute pf all pair/local dist force p4
 compute z all contact/atom
-dump atoms all custom 2000 atoms.dump id type x y z radius vx vy omegaz c_z &
-    f_xw[1] f_xw[2] f_xw[3] f_xw[4] f_yw[1] f_yw[2] f_yw[3] f_yw[4]
-dump_modify atoms format float %.17g
-dump contacts all local 2000 contacts.dump c_pl[1] c_pl[2] c_pf[1] c_pf[2] c_pf[3]
-dump_modify contacts format float %.17g
-run 6000
-"""
+""" + ic.wall_gran_dumps(2000, " c_z") + "run 6000\n"
 
 
 @pytest.fixture(scope="module")

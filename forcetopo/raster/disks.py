@@ -210,8 +210,14 @@ def contact_pairs(positions: ArrayLike, radii: ArrayLike, *,
     pairs = cKDTree(positions).query_pairs(reach, output_type="ndarray").astype(np.int64)
     if pairs.size == 0:
         return np.zeros((0, 2), dtype=np.int64)
-    d = np.hypot(*(positions[pairs[:, 0]] - positions[pairs[:, 1]]).T)
-    keep = d <= radii[pairs[:, 0]] + radii[pairs[:, 1]] + tolerance
+    return _touching(pairs, positions[pairs[:, 0]] - positions[pairs[:, 1]], radii,
+                     tolerance)
+
+
+def _touching(pairs, d, radii, tolerance):
+    """The candidate ``pairs`` (M, 2) whose centres, ``d`` (M, 2) apart, are within
+    ``r_i + r_j + tolerance``: ``i < j``, sorted, contiguous int64."""
+    keep = np.hypot(*d.T) <= radii[pairs[:, 0]] + radii[pairs[:, 1]] + tolerance
     pairs = np.sort(pairs[keep], axis=1)
     order = np.lexsort((pairs[:, 1], pairs[:, 0]))
     return np.ascontiguousarray(pairs[order])
@@ -405,20 +411,9 @@ def force_image(positions: ArrayLike, radii: ArrayLike, force: ArrayLike, *,
                              f"ymax > ymin, got {bounds}")
     width = max(int(math.ceil((xmax - xmin) * resolution - 1e-9)), 1)
     height = max(int(math.ceil((ymax - ymin) * resolution - 1e-9)), 1)
-    if height * width > max_pixels:
-        raise InputError(
-            f"a force image of {height} x {width} pixels is above the limit of {max_pixels} "
-            f"pixels; lower resolution= or raise max_pixels="
-        )
+    _check_size(height, width, max_pixels, radii, resolution, stacklevel=2)
     rows = (ymax - positions[:, 1]) * resolution - 0.5
     cols = (positions[:, 0] - xmin) * resolution - 0.5
-    if radii.size and float(radii.min()) * resolution < 1.0:
-        warnings.warn(
-            f"the smallest disk is {radii.min() * resolution:.2f} pixels in radius (below 1): "
-            "contacts stay connected, but disks up to ~1.5 pixels apart may merge; use a "
-            f"resolution of at least {1.0 / radii.min():.3g} pixels per d_ave",
-            stacklevel=2,
-        )
     if contacts is None:
         contacts = contact_pairs(positions, radii, tolerance=JOIN_GAP / resolution)
     image, mask, contacts = paint_disks(
@@ -459,7 +454,7 @@ def periodic_contact_pairs(positions: ArrayLike, radii: ArrayLike,
     Returns
     -------
     pairs : (M, 2) ndarray of int64
-        ``i < j``, sorted.
+        ``i < j``, sorted; a pair once, whichever image of ``j`` is nearest ``i``.
 
     Examples
     --------
@@ -487,10 +482,24 @@ def periodic_contact_pairs(positions: ArrayLike, radii: ArrayLike,
         return np.zeros((0, 2), dtype=np.int64)
     d = local[pairs[:, 0]] - local[pairs[:, 1]]
     d -= size * np.round(d / size)
-    keep = np.hypot(*d.T) <= radii[pairs[:, 0]] + radii[pairs[:, 1]] + tolerance
-    pairs = np.sort(pairs[keep], axis=1)
-    order = np.lexsort((pairs[:, 1], pairs[:, 0]))
-    return np.ascontiguousarray(pairs[order])
+    return _touching(pairs, d, radii, tolerance)
+
+
+def _check_size(height, width, max_pixels, radii, resolution, stacklevel):
+    """Refuse a force image of more than ``max_pixels`` pixels; warn (at ``stacklevel`` of
+    the caller) when the smallest disk is under a pixel in radius."""
+    if height * width > max_pixels:
+        raise InputError(
+            f"a force image of {height} x {width} pixels is above the limit of {max_pixels} "
+            f"pixels; lower resolution= or raise max_pixels="
+        )
+    if radii.size and float(radii.min()) * resolution < 1.0:
+        warnings.warn(
+            f"the smallest disk is {radii.min() * resolution:.2f} pixels in radius (below 1): "
+            "contacts stay connected, but disks up to ~1.5 pixels apart may merge; use a "
+            f"resolution of at least {1.0 / radii.min():.3g} pixels per d_ave",
+            stacklevel=stacklevel + 1,
+        )
 
 
 def _periodic_image(positions, radii, values, norm, resolution, period, contacts,
@@ -500,19 +509,8 @@ def _periodic_image(positions, radii, values, norm, resolution, period, contacts
     x0, x1, y0, y1 = _check_period(period)
     width = max(int(round((x1 - x0) * resolution)), 1)
     height = max(int(round((y1 - y0) * resolution)), 1)
-    if height * width > max_pixels:
-        raise InputError(
-            f"a force image of {height} x {width} pixels is above the limit of {max_pixels} "
-            f"pixels; lower resolution= or raise max_pixels="
-        )
+    _check_size(height, width, max_pixels, radii, resolution, stacklevel=3)
     n = positions.shape[0]
-    if radii.size and float(radii.min()) * resolution < 1.0:
-        warnings.warn(
-            f"the smallest disk is {radii.min() * resolution:.2f} pixels in radius (below 1): "
-            "contacts stay connected, but disks up to ~1.5 pixels apart may merge; use a "
-            f"resolution of at least {1.0 / radii.min():.3g} pixels per d_ave",
-            stacklevel=3,
-        )
     size = np.array([x1 - x0, y1 - y0])
     if contacts is None:
         contacts = periodic_contact_pairs(positions, radii, period,

@@ -790,7 +790,7 @@ def _background_neighbour(p, row, col, t, height, width, periodic):
 
 
 @jit
-def pixel_hole_pairs(values, height, width, order, births, deaths, periodic):
+def pixel_hole_pairs(values, height, width, order, births, deaths):
     """Persistence pairs of holes, pixel by pixel (see :func:`pixel_component_pairs`).
 
     ``order`` lists the pixels by increasing value.  Background pixels (value <= t) are added
@@ -799,12 +799,16 @@ def pixel_hole_pairs(values, height, width, order, births, deaths, periodic):
     born (in the superlevel filtration) at the value of the pixel that joins it to an older
     component and dies at its own lowest value.  Zero-length pairs are skipped.  Returns the
     number of pairs written to ``births``/``deaths``.
-
-    With ``periodic`` the image is a torus (:mod:`forcetopo.homology._torus_kernels`): the
-    4-neighbours are taken across the seams and there is no outside, so the pairs are the
-    loops that bound on the torus; the oldest background component never dies and gives
-    none.
     """
+    return _background_pairs(values, height, width, order, births, deaths, False)
+
+
+@jit_inline
+def _background_pairs(values, height, width, order, births, deaths, periodic):
+    """:func:`pixel_hole_pairs` in the plane or, with ``periodic`` (a constant, so that the
+    other case's branches are pruned), on the torus
+    (:func:`forcetopo.homology._torus_kernels.torus_hole_pairs`): there the 4-neighbours
+    are taken across the seams and there is no outside."""
     n = height * width
     outside = n
     parent = np.empty(n + 1, dtype=np.int32)

@@ -13,9 +13,9 @@ dimensions periodic). Kernels take C-contiguous arrays and scalars only;
   foreground's H1 in the torus's H1.
 * Background (4-connected through the seams) is joined in increasing value by a plain
   union-find: its components give the loops that bound on the torus (Lefschetz duality:
-  ``k`` background components, ``k - 1`` such loops). Their persistence pairs are those of
-  :func:`forcetopo.homology._kernels.pixel_hole_pairs` with ``periodic``, whose union-find
-  and neighbours across the seams the kernels here share.
+  ``k`` background components, ``k - 1`` such loops); their persistence pairs are the
+  plane's (:func:`forcetopo.homology._kernels.pixel_hole_pairs`) with the neighbours across
+  the seams and no outside.
 
 Union-find forests store ``parent[x] >= 0`` for a child and ``parent[root] = -size``.
 """
@@ -25,9 +25,9 @@ from __future__ import annotations
 import numpy as np
 
 from .._numba import jit, jit_inline
-from ._kernels import _background_neighbour, _find, _union
+from ._kernels import _background_neighbour, _background_pairs, _find
 
-__all__ = ["torus_component_pairs", "torus_background_counts"]
+__all__ = ["torus_component_pairs", "torus_hole_pairs", "torus_background_counts"]
 
 
 @jit_inline
@@ -165,6 +165,20 @@ def torus_component_pairs(values, height, width, order, births, deaths, wrap_bir
 
 
 @jit
+def torus_hole_pairs(values, height, width, order, births, deaths):
+    """Persistence pairs of the loops that bound on the torus, from the background.
+
+    ``order`` lists the pixels by increasing value. Background pixels are added and joined
+    to their four neighbours across the seams; there is no outside. When two background
+    components meet at the value ``v`` of the joining pixel, the younger one (the higher
+    lowest value ``m``) gives the pair ``(v, m)``: the loop around it closes below ``v`` and
+    is filled when its last pixel, at ``m``, turns foreground. The oldest component never
+    dies and gives no loop. Zero-length pairs are skipped. Returns the number of pairs.
+    """
+    return _background_pairs(values, height, width, order, births, deaths, True)
+
+
+@jit
 def torus_background_counts(values, height, width, order, thresholds, min_area, n_all,
                             n_large):
     """Background components of a torus at each threshold, all and those of at least
@@ -210,6 +224,11 @@ def torus_background_counts(values, height, width, order, thresholds, min_area, 
                 if sa + sb >= min_area:
                     large += 1
                 count -= 1
-                _union(parent, ra, rb)
+                if sa < sb:
+                    parent[ra] = rb
+                    parent[rb] = -(sa + sb)
+                else:
+                    parent[rb] = ra
+                    parent[ra] = -(sa + sb)
         n_all[k] = count
         n_large[k] = large

@@ -154,8 +154,7 @@ def _by_pixels(values: np.ndarray, height: int, width: int) -> PersistencePairs:
     increasing = np.argsort(values, kind="stable").astype(np.int32)
     births = np.empty(n + 1, dtype=np.float64)
     deaths = np.empty(n + 1, dtype=np.float64)
-    n_holes = _kernels.pixel_hole_pairs(values, height, width, increasing, births, deaths,
-                                        False)
+    n_holes = _kernels.pixel_hole_pairs(values, height, width, increasing, births, deaths)
     holes = _sorted_pairs(births, deaths, n_holes)
     decreasing = increasing[::-1].copy()
     n_comp = _kernels.pixel_component_pairs(values, height, width, decreasing, births, deaths)

@@ -24,7 +24,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from . import _kernels, _torus_kernels
+from . import _torus_kernels
 from .._validation import as_binary, as_min_hole_area, check_homology_size
 
 __all__ = ["TorusBetti", "torus_betti", "torus_betti_arrays", "torus_persistence",
@@ -90,8 +90,8 @@ def torus_persistence(values: np.ndarray, shape: tuple[int, int], *,
     wraps = np.column_stack([wrap_births, np.full(2, -np.inf)])
     if not holes:
         return components, None, wraps
-    n_holes = _kernels.pixel_hole_pairs(values, height, width, increasing, births, deaths,
-                                        True)
+    n_holes = _torus_kernels.torus_hole_pairs(values, height, width, increasing, births,
+                                              deaths)
     return components, _pairs(births, deaths, n_holes), wraps
 
 

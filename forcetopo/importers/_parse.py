@@ -28,6 +28,7 @@ A block with a token that is not a number, or rows with another number of values
 from __future__ import annotations
 
 import numpy as np
+from numba import literal_unroll
 
 from .._numba import jit, jit_inline
 
@@ -98,7 +99,7 @@ def _eisel_lemire(m, e, p_hi, p_lo):
     128-bit product cannot decide (a near tie, a subnormal or infinite result)."""
     clz = 0  # leading zero bits of m, found by halving: w is m shifted left by clz
     w = m
-    for bits in (32, 16, 8, 4, 2, 1):
+    for bits in literal_unroll((32, 16, 8, 4, 2, 1)):  # unrolled: constant shifts
         if w <= _ALL_ONES >> np.uint64(bits):  # w's top `bits` bits are zero
             clz += bits
             w <<= np.uint64(bits)

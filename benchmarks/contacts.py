@@ -88,7 +88,7 @@ def simulated(args):
     print("case (system snapshot rho)         found/visible/true; walls: per disk and wall")
     worst = {"pp": 1.0, "pr": 1.0, "wp": 1.0, "wr": 1.0}
     for system in args.systems:
-        path = SYSTEMS / system / "snapshots.h5"
+        path = Path(args.systems_dir) / system / "snapshots.h5"
         config, attrs = read_run_attrs(path)
         count = snapshot_count(path)
         for k in args.snapshots:
@@ -294,6 +294,10 @@ def main(argv=None):
     s.add_argument("--systems", nargs="+",
                    default=["mono-kinetic", "mono-static", "poly-kinetic", "poly-static"])
     s.add_argument("--snapshots", nargs="+", type=int, default=[1, 2, 3])
+    s.add_argument("--systems-dir", default=str(SYSTEMS),
+                   help="folder of <system>/snapshots.h5 run files (default: the machine "
+                        "systems; data/reproduction/paper-point/systems holds other runs of "
+                        "poly-kinetic and poly-static)")
     s.add_argument("--px-per-diameter", type=float, default=defaults.RENDER_PX_PER_DIAMETER)
     s.add_argument("--blur", type=float, default=0.0)
     s.add_argument("--noise", type=float, default=0.0)

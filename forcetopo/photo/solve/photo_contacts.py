@@ -96,6 +96,13 @@ GAP_FAR = 3.0
 #: photo (:func:`_confirmed_walls`) when there are at least :data:`SURE_WALLS` of them.
 SURE_WALL_EVIDENCE = defaults.WALL_EVIDENCE
 SURE_WALLS = 5
+#: A wall candidate farther from the wall's line than the sure wall contacts' median gap less
+#: this many spreads must show a load of its own facing the wall (:func:`_confirmed_walls`):
+#: a peak of its evidence inside the scan, or a rim as bright as a loaded contact's.
+WALL_FLANK_SPREADS = 1.0
+#: Least rim level (:meth:`EvidenceMap.rim_level`) of a loaded contact whose fringes a blur
+#: has averaged to a flat grey: a third of the photo's range from the unloaded intensity.
+LOADED_LEVEL = 0.3
 
 
 class EvidenceMap:
@@ -150,9 +157,10 @@ class EvidenceMap:
         self.patches = patches
         self.patch = min(patches)
         self.g2 = gradient_squared(image, smooth=smooth)
+        self.image = image
         self.shape = image.shape
         self.margin = _RIM_MARGIN + 2.0 * float(smooth)
-        self.floor = self._background_floor()
+        self.floor, self.unloaded = self._background_floor(image)
         self.disk_mean = np.array([self._disk_mean(k, self.radii[k] - self.margin)
                                    for k in range(self.radii.size)])
         self.core_mean = np.array([self._disk_mean(k, _CORE * self.radii[k])
@@ -162,6 +170,8 @@ class EvidenceMap:
         #: of the photo's range across the radius.
         self.loaded_floor = np.maximum(self.floor,
                                        (float(contrast) * float(hi - lo) / self.radii) ** 2)
+        #: The photo's range of intensity away from the unloaded level (either field).
+        self.level_range = max(abs(float(hi) - self.unloaded), abs(float(lo) - self.unloaded))
 
     def _box(self, r, c, half):
         h, w = self.shape
@@ -180,14 +190,19 @@ class EvidenceMap:
         inside = (rr - r) ** 2 + (cc - c) ** 2 <= max(reach, 0.5) ** 2
         return float(self.g2[rr[inside], cc[inside]].mean()) if inside.any() else 0.0
 
-    def _background_floor(self) -> float:
+    def _background_floor(self, image: np.ndarray) -> tuple[float, float]:
+        """Median ``G^2`` and median intensity of the background (outside the disks by 3 px):
+        the noise, and the intensity of unstressed light (dark in a dark field, bright in a
+        light field)."""
         import cv2
 
         mask = np.zeros(self.shape, np.uint8)
         for (r, c), rad in zip(self.centers, self.radii):
             cv2.circle(mask, (int(round(c)), int(round(r))), int(math.ceil(rad + 3)), 1, -1)
-        background = self.g2[mask == 0]
-        return float(np.median(background)) if background.size else 0.0
+        outside = mask == 0
+        if not outside.any():
+            return 0.0, float(np.percentile(image, 1))
+        return float(np.median(self.g2[outside])), float(np.median(image[outside]))
 
     def rim_evidence(self, k: int, angles: ArrayLike, *, reach: float = 0.0) -> np.ndarray:
         """Evidence (module docstring) of disk ``k`` at the rim points in directions
@@ -217,6 +232,28 @@ class EvidenceMap:
                     if value > _NOISE_FACTOR * self.floor:
                         out[m] = max(out[m], value / mean)
         return out
+
+    def rim_level(self, k: int, angle: float) -> float:
+        """Mean ``|I - unloaded|`` over the smallest patch of disk ``k`` at its rim point in
+        direction ``angle`` [rad], as a fraction of the photo's range from the unloaded
+        intensity (:attr:`unloaded`, the background's): about 0 where the disk is unstressed,
+        about a half where a blur has averaged many fringes to a flat grey, in either field."""
+        if not self.level_range > 0:
+            return 0.0
+        (r, c), rad = self.centers[k], self.radii[k]
+        band = self.margin + _EDGE_FRACTION * rad
+        half = max(self.patch * rad, band + _PATCH_BEYOND_BAND)
+        pr, pc = r + rad * math.sin(angle), c + rad * math.cos(angle)
+        box = self._box(pr, pc, half)
+        if box is None:
+            return 0.0
+        rr, cc = box
+        sel = ((rr - pr) ** 2 + (cc - pc) ** 2 <= half * half) \
+            & ((rr - r) ** 2 + (cc - c) ** 2 <= max(rad - band, 0.5) ** 2)
+        if not sel.any():
+            return 0.0
+        return float(np.abs(self.image[rr[sel], cc[sel]] - self.unloaded).mean()
+                     / self.level_range)
 
     def loaded_rim_angle(self, k: int, centre: float, half_width: float) -> float:
         """The evidence-weighted mean rim direction within ``centre +- half_width`` [rad]:
@@ -324,8 +361,10 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         a = math.atan2(d[0], d[1])
         own.setdefault(int(i), []).append(a)
         own.setdefault(int(j), []).append(a + math.pi)
-    cand_k, cand_a, cand_gap, cand_e = [], [], [], []
+    cand_k, cand_a, cand_gap, cand_e, cand_own = [], [], [], [], []
     separation = 2.0 * emap.patch
+    scan = math.radians(defaults.WALL_SCAN_DEG)
+    offsets = np.linspace(-scan, scan, 2 * int(math.ceil(defaults.WALL_SCAN_DEG / 5.0)) + 1)
     for wall in walls or []:
         dist = wall.distance(centers) - radii
         along = wall.along(centers)
@@ -336,15 +375,21 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
             if any(abs(math.remainder(a0 - b, 2 * math.pi)) < separation
                    for b in own.get(int(k), [])):
                 continue  # a neighbour sits between the disk and the wall
-            _, best = emap.best_rim_angle(int(k), a0, math.radians(defaults.WALL_SCAN_DEG))
+            profile = emap.rim_evidence(int(k), a0 + offsets)
+            best = float(profile.max())
             if best >= evidence:
                 cand_k.append(int(k))
                 cand_gap.append(float(dist[k]))
-                cand_e.append(float(best))
+                cand_e.append(best)
+                # a load of its own: a peak inside the scan (at its ends the evidence is the
+                # flank of a neighbour's contact beside it), or a blur's grey of many fringes
+                cand_own.append(bool(profile[1:-1].max() > max(profile[0], profile[-1]))
+                                or emap.rim_level(int(k), a0) >= LOADED_LEVEL)
                 cand_a.append(a0 if wall_angle == "normal"
                               else emap.loaded_rim_angle(int(k), a0,
                                                          math.radians(defaults.WALL_SCAN_DEG)))
-    wall_keep = _confirmed_walls(np.array(cand_e), np.array(cand_gap), evidence)
+    wall_keep = _confirmed_walls(np.array(cand_e), np.array(cand_gap), evidence,
+                                 np.array(cand_own, dtype=bool))
     wall_i = [k for k, ok in zip(cand_k, wall_keep) if ok]
     wall_a = [a for a, ok in zip(cand_a, wall_keep) if ok]
     i = np.array(keep_i + wall_i, dtype=np.int64)
@@ -375,9 +420,11 @@ def _confirmed_pairs(least: np.ndarray, half_gap: np.ndarray, evidence: float) -
             | ((least >= FAINT_EVIDENCE) & (half_gap <= g0 + GAP_NEAR * spread)))
 
 
-def _confirmed_walls(best: np.ndarray, gap: np.ndarray, evidence: float) -> np.ndarray:
+def _confirmed_walls(best: np.ndarray, gap: np.ndarray, evidence: float,
+                     own: np.ndarray | None = None) -> np.ndarray:
     """Which wall candidates (rim evidence ``best`` facing the wall; gap ``gap`` [pixels]
-    from the disk's edge to the wall's line) are contacts.
+    from the disk's edge to the wall's line; ``own``: the rim facing the wall shows a load
+    of its own) are contacts.
 
     As for pairs (:func:`_confirmed_pairs`), the sure wall contacts (evidence at least
     :data:`SURE_WALL_EVIDENCE`, the load :func:`~forcetopo.photo.find_walls` counts as a
@@ -388,13 +435,19 @@ def _confirmed_walls(best: np.ndarray, gap: np.ndarray, evidence: float) -> np.n
     contacts' gap, the sure evidence at two spreads, and ever more the farther it is (a disk
     a few pixels off a flat wall, pressed along it by its neighbours, shows their fringes on
     its rim facing the wall; a disk that does touch, with a gap misjudged by its radius or
-    the wall's line, shows far more). With fewer sure ones ``evidence`` alone decides."""
+    the wall's line, shows far more). A candidate farther than ``g0 -``
+    :data:`WALL_FLANK_SPREADS` ``s`` must also show a load of its own (``own``: a peak of
+    its evidence inside the scan rather than at its ends, where a neighbour's contact beside
+    it raises it, or a rim level of at least :data:`LOADED_LEVEL`, the grey of a loaded
+    contact's fringes averaged by a blur). With fewer sure ones ``evidence`` alone decides."""
     need = np.full(best.shape, float(evidence))
     sure = best >= SURE_WALL_EVIDENCE
+    keep_far = np.ones(best.shape, bool) if own is None else np.asarray(own, bool)
     if np.count_nonzero(sure) >= SURE_WALLS:
         g0 = float(np.median(gap[sure]))
         spread = max(GAP_SPREAD_FLOOR, 1.4826 * float(np.median(np.abs(gap[sure] - g0))))
         need = need * np.maximum(1.0, (gap - g0) / spread)
+        return (best >= need) & (keep_far | (gap <= g0 - WALL_FLANK_SPREADS * spread))
     return best >= need
 
 

@@ -240,3 +240,24 @@ def test_wall_contacts_only_where_the_disks_touch_the_wall(blur):
     found = photo_contacts(image, scene.centers, scene.radii, walls=walls)
     on_wall = sorted(int(k) for k in found.i[found.j < 0])
     assert on_wall == list(range(0, len(scene.radii), 2))
+
+
+@pytest.mark.parametrize("blur", [0.0, 1.0, 1.5])
+def test_wall_contacts_need_a_load_of_their_own_when_the_gaps_do_not_tell(blur):
+    """The row of disks along a wall, the odd ones 4 px off it, but the wall's line drawn
+    tilted by 8 px over its length (a misjudged wall, or a wall made of disks whose touching
+    disks lie 0-12 px inside its found line): the touching disks' gaps then spread over
+    0-8 px and the odd disks' (4-12 px) lie among them, so the gap rule alone takes some of
+    the odd ones. Their rims facing the wall show only the flanks of their neighbours'
+    contacts (evidence rising to the ends of the scan) on a dark rim; the touching disks
+    show a peak of their own. Only the touching disks get a wall contact."""
+    scene, bottom = _wall_row_scene(gap=4.0)
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4, blur=blur)).image
+    width = float(image.shape[1])
+    walls = walls_from_pixels(f"{bottom},0,{bottom + 8.0},{width}", inside=(0.0, width / 2))
+    gaps = walls[0].distance(scene.centers) - scene.radii
+    even, odd = gaps[::2], gaps[1::2]
+    assert even.min() < odd.min() < even.max()  # the gaps alone do not separate them
+    found = photo_contacts(image, scene.centers, scene.radii, walls=walls)
+    on_wall = sorted(int(k) for k in found.i[found.j < 0])
+    assert on_wall == list(range(0, len(scene.radii), 2))

@@ -36,10 +36,12 @@ photo's range (1st to 99th percentile) across the radius.
   centre projects onto the segment, give or take its radius) gets one contact at the wall's
   outward normal when the largest evidence along its rim within ``WALL_SCAN_DEG`` of that
   normal reaches ``evidence`` -- more the farther its edge is from the wall's line than the
-  sure wall contacts' are (:func:`_confirmed_walls`) -- and no near neighbour's contact
-  point lies within ``2 p`` radians of it (``p`` the smallest patch). The evidence profile
-  along a loaded rim is too broad to place a contact more finely than that; against a flat
-  wall the normal is the contact's direction.
+  sure wall contacts' are, and, unless it is closer to the wall than they are, a load of its
+  own facing the wall: a peak of the evidence inside the scan or a rim as bright as a loaded
+  contact's (:func:`_confirmed_walls`, :meth:`EvidenceMap.rim_level`) -- and no near
+  neighbour's contact point lies within ``2 p`` radians of it (``p`` the smallest patch).
+  The evidence profile along a loaded rim is too broad to place a contact more finely than
+  that; against a flat wall the normal is the contact's direction.
 
 The result is the solver's :class:`forcetopo.photo.solve.packing_fit.ContactList` (``j = -1`` a wall
 contact at direction ``angle`` from the centre of ``i``). :func:`match_contacts` scores a
@@ -134,6 +136,12 @@ class EvidenceMap:
         Mean ``G^2`` of each disk without its rim band, and within 0.8 of its radius.
     loaded_floor : (N,) ndarray
         The least ``core_mean`` of a disk that shows a load.
+    unloaded : float
+        Median intensity of the background: that of unstressed light (dark in a dark field,
+        bright in a light field).
+    level_range : float
+        The larger distance of the photo's 1st and 99th percentiles of intensity from
+        ``unloaded`` (the scale of :meth:`rim_level`).
     """
 
     def __init__(self, intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,

@@ -125,8 +125,9 @@ def test_bad_input_is_one_line():
 0.0, 1.5])
 def test_render_of_a_simulated_packing(blur):
     """A rendered poly-static snapshot (rho 0.85, 1000 disks, the scene's disks): disk-disk
-    contacts at precision and recall >= 0.95, also when a 1.5 px blur has flattened the
-    fringes at the contacts (the evidence alone then misses a fifth of them)."""
+    and wall contacts at precision and recall >= 0.95, also when a 1.5 px blur has flattened
+    the fringes at the contacts (the evidence alone then misses a fifth of the pairs; the
+    gap rule alone takes 0.93 of the wall contacts' precision)."""
     from forcetopo.io import read_run_attrs, read_snapshot
     from forcetopo.photo import auto_force_unit, snapshot_scene
 
@@ -149,8 +150,7 @@ def test_render_of_a_simulated_packing(blur):
     order = 2 * c.fn / (math.pi * 0.2 * scene.radii[c.i] * mapped.m_per_px * 140.0)
     pairs, wall = match_contacts(found, c.i, c.j, c.angle, visible=order >= 0.1, walls=walls)
     assert min(pairs.precision, pairs.recall) >= 0.95, (pairs.precision, pairs.recall)
-    assert min(wall.precision, wall.recall) >= (0.95 if blur == 0 else 0.9), \
-        (wall.precision, wall.recall)
+    assert min(wall.precision, wall.recall) >= 0.95, (wall.precision, wall.recall)
 
 
 @pytest.mark.skipif(not DATA.is_dir(), reason="no photoelastic data")

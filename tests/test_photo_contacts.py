@@ -261,3 +261,31 @@ def test_wall_contacts_need_a_load_of_their_own_when_the_gaps_do_not_tell(blur):
     found = photo_contacts(image, scene.centers, scene.radii, walls=walls)
     on_wall = sorted(int(k) for k in found.i[found.j < 0])
     assert on_wall == list(range(0, len(scene.radii), 2))
+
+
+@pytest.mark.parametrize("load", [0.2, 1.0])
+def test_rim_level_bright_at_a_contact_dark_on_a_free_rim_in_either_field(load):
+    """A disk squeezed between two point loads: the rim level (``|I - I0|`` over the photo's
+    range from the unstressed intensity ``I0``) is at least ``LOADED_LEVEL`` at a contact,
+    also when a blur has averaged its fringes, and below it on the free rim between the
+    loads (the boundary of a disk in diametral compression is free of stress; the patch
+    reaches a fifth of the radius inside it); a light field gives the same levels as a
+    dark one."""
+    from forcetopo.photo.solve.photo_contacts import LOADED_LEVEL
+
+    contacts = ContactForces.from_arrays([0, 0], [-1, -1], [load, load], [0.0, 0.0],
+                                         [math.pi, 0.0])
+    scene = Scene.build(np.array([[10 + R, 10 + R]]), np.array([R]), contacts,
+                        (int(20 + 2 * R), int(20 + 2 * R)))
+    for blur in (0.0, 1.5):
+        levels = {}
+        for field in ("dark", "light"):
+            image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4, blur=blur,
+                                               field=field)).image
+            emap = EvidenceMap(image, scene.centers, scene.radii)
+            levels[field] = [emap.rim_level(0, a) for a in (math.pi, 0.0, -math.pi / 2,
+                                                            math.pi / 2)]
+        assert levels["dark"] == pytest.approx(levels["light"], abs=0.01)
+        at_contacts, free = levels["dark"][:2], levels["dark"][2:]
+        assert min(at_contacts) >= LOADED_LEVEL, (blur, levels)
+        assert max(free) < LOADED_LEVEL, (blur, levels)

@@ -13,7 +13,8 @@ Run by hand (not a test)::
    order 1, ``--px-per-diameter`` pixels per mean diameter) with the scene's true disks; the
    scene's contacts are the truth (wall contacts ``j = -1``). Optional camera effects
    (``--blur``, ``--noise``, ``--supersample``) and centre/radius errors (``--jitter`` px,
-   Gaussian). A true contact is *visible* when its normal force puts at least ``--visible``
+   Gaussian); ``--systems-dir`` takes the run files from another folder (such as
+   ``data/reproduction/paper-point/systems``, other runs to check on). A true contact is *visible* when its normal force puts at least ``--visible``
    fringe orders at 0.2 R from its point (the Flamant field ``N = 2 fn / (pi r fsigma)``, r
    in metres, R the smaller radius); recall counts visible contacts only, and a found
    contact at an invisible true one is not spurious (``docs/contacts.md``). The geometric

@@ -13,7 +13,8 @@ Run by hand (not a test)::
    order 1, ``--px-per-diameter`` pixels per mean diameter) with the scene's true disks; the
    scene's contacts are the truth (wall contacts ``j = -1``). Optional camera effects
    (``--blur``, ``--noise``, ``--supersample``) and centre/radius errors (``--jitter`` px,
-   Gaussian). A true contact is *visible* when its normal force puts at least ``--visible``
+   Gaussian); ``--systems-dir`` takes the run files from another folder (such as
+   ``data/reproduction/paper-point/systems``, other runs to check on). A true contact is *visible* when its normal force puts at least ``--visible``
    fringe orders at 0.2 R from its point (the Flamant field ``N = 2 fn / (pi r fsigma)``, r
    in metres, R the smaller radius); recall counts visible contacts only, and a found
    contact at an invisible true one is not spurious (``docs/contacts.md``). The geometric
@@ -88,7 +89,7 @@ def simulated(args):
     print("case (system snapshot rho)         found/visible/true; walls: per disk and wall")
     worst = {"pp": 1.0, "pr": 1.0, "wp": 1.0, "wr": 1.0}
     for system in args.systems:
-        path = SYSTEMS / system / "snapshots.h5"
+        path = Path(args.systems_dir) / system / "snapshots.h5"
         config, attrs = read_run_attrs(path)
         count = snapshot_count(path)
         for k in args.snapshots:
@@ -294,6 +295,10 @@ def main(argv=None):
     s.add_argument("--systems", nargs="+",
                    default=["mono-kinetic", "mono-static", "poly-kinetic", "poly-static"])
     s.add_argument("--snapshots", nargs="+", type=int, default=[1, 2, 3])
+    s.add_argument("--systems-dir", default=str(SYSTEMS),
+                   help="folder of <system>/snapshots.h5 run files (default: the machine "
+                        "systems; data/reproduction/paper-point/systems holds other runs of "
+                        "poly-kinetic and poly-static)")
     s.add_argument("--px-per-diameter", type=float, default=defaults.RENDER_PX_PER_DIAMETER)
     s.add_argument("--blur", type=float, default=0.0)
     s.add_argument("--noise", type=float, default=0.0)

@@ -125,8 +125,9 @@ def test_bad_input_is_one_line():
 0.0, 1.5])
 def test_render_of_a_simulated_packing(blur):
     """A rendered poly-static snapshot (rho 0.85, 1000 disks, the scene's disks): disk-disk
-    contacts at precision and recall >= 0.95, also when a 1.5 px blur has flattened the
-    fringes at the contacts (the evidence alone then misses a fifth of them)."""
+    and wall contacts at precision and recall >= 0.95, also when a 1.5 px blur has flattened
+    the fringes at the contacts (the evidence alone then misses a fifth of the pairs; the
+    gap rule alone takes 0.93 of the wall contacts' precision)."""
     from forcetopo.io import read_run_attrs, read_snapshot
     from forcetopo.photo import auto_force_unit, snapshot_scene
 
@@ -149,8 +150,7 @@ def test_render_of_a_simulated_packing(blur):
     order = 2 * c.fn / (math.pi * 0.2 * scene.radii[c.i] * mapped.m_per_px * 140.0)
     pairs, wall = match_contacts(found, c.i, c.j, c.angle, visible=order >= 0.1, walls=walls)
     assert min(pairs.precision, pairs.recall) >= 0.95, (pairs.precision, pairs.recall)
-    assert min(wall.precision, wall.recall) >= (0.95 if blur == 0 else 0.9), \
-        (wall.precision, wall.recall)
+    assert min(wall.precision, wall.recall) >= 0.95, (wall.precision, wall.recall)
 
 
 @pytest.mark.skipif(not DATA.is_dir(), reason="no photoelastic data")
@@ -240,3 +240,52 @@ def test_wall_contacts_only_where_the_disks_touch_the_wall(blur):
     found = photo_contacts(image, scene.centers, scene.radii, walls=walls)
     on_wall = sorted(int(k) for k in found.i[found.j < 0])
     assert on_wall == list(range(0, len(scene.radii), 2))
+
+
+@pytest.mark.parametrize("blur", [0.0, 1.0, 1.5])
+def test_wall_contacts_need_a_load_of_their_own_when_the_gaps_do_not_tell(blur):
+    """The row of disks along a wall, the odd ones 4 px off it, but the wall's line drawn
+    tilted by 8 px over its length (a misjudged wall, or a wall made of disks whose touching
+    disks lie 0-12 px inside its found line): the touching disks' gaps then spread over
+    0-8 px and the odd disks' (4-12 px) lie among them, so the gap rule alone takes some of
+    the odd ones. Their rims facing the wall show only the flanks of their neighbours'
+    contacts (evidence rising to the ends of the scan) on a dark rim; the touching disks
+    show a peak of their own. Only the touching disks get a wall contact."""
+    scene, bottom = _wall_row_scene(gap=4.0)
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4, blur=blur)).image
+    width = float(image.shape[1])
+    walls = walls_from_pixels(f"{bottom},0,{bottom + 8.0},{width}", inside=(0.0, width / 2))
+    gaps = walls[0].distance(scene.centers) - scene.radii
+    even, odd = gaps[::2], gaps[1::2]
+    assert even.min() < odd.min() < even.max()  # the gaps alone do not separate them
+    found = photo_contacts(image, scene.centers, scene.radii, walls=walls)
+    on_wall = sorted(int(k) for k in found.i[found.j < 0])
+    assert on_wall == list(range(0, len(scene.radii), 2))
+
+
+@pytest.mark.parametrize("load", [0.2, 1.0])
+def test_rim_level_bright_at_a_contact_dark_on_a_free_rim_in_either_field(load):
+    """A disk squeezed between two point loads: the rim level (``|I - I0|`` over the photo's
+    range from the unstressed intensity ``I0``) is at least ``LOADED_LEVEL`` at a contact,
+    also when a blur has averaged its fringes, and below it on the free rim between the
+    loads (the boundary of a disk in diametral compression is free of stress; the patch
+    reaches a fifth of the radius inside it); a light field gives the same levels as a
+    dark one."""
+    from forcetopo.photo.solve.photo_contacts import LOADED_LEVEL
+
+    contacts = ContactForces.from_arrays([0, 0], [-1, -1], [load, load], [0.0, 0.0],
+                                         [math.pi, 0.0])
+    scene = Scene.build(np.array([[10 + R, 10 + R]]), np.array([R]), contacts,
+                        (int(20 + 2 * R), int(20 + 2 * R)))
+    for blur in (0.0, 1.5):
+        levels = {}
+        for field in ("dark", "light"):
+            image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4, blur=blur,
+                                               field=field)).image
+            emap = EvidenceMap(image, scene.centers, scene.radii)
+            levels[field] = [emap.rim_level(0, a) for a in (math.pi, 0.0, -math.pi / 2,
+                                                            math.pi / 2)]
+        assert levels["dark"] == pytest.approx(levels["light"], abs=0.01)
+        at_contacts, free = levels["dark"][:2], levels["dark"][2:]
+        assert min(at_contacts) >= LOADED_LEVEL, (blur, levels)
+        assert max(free) < LOADED_LEVEL, (blur, levels)

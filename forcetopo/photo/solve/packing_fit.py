@@ -220,15 +220,20 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
         if progress is not None:
             progress(k + 1, radii.size)
     common = dict(fsigma=fsigma, m_per_px=m_per_px, field=field, blur=blur, **options)
+    ceiling = None  # the sources' RMS at most the photo's noise once a seed was needed
 
     def propagate():
         for _ in range(radii.size):  # each pass that changes a disk may free another
             if not propagation or (stop is not None and stop()):
                 break
             if not _propagation_pass(img, centers, radii, contacts, fits, stop=stop,
-                                     **common):
+                                     ceiling=ceiling, **common):
                 break
 
+    if propagation and not (stop is not None and stop()):
+        noise = _photo_noise(img, centers, radii)
+        if _seed_pass(img, centers, radii, contacts, fits, noise=noise, stop=stop, **common):
+            ceiling = _SEED_NOISE * noise
     propagate()
     frontier = None  # the first round looks at every disk
     for _ in range(int(packing_scans)):
@@ -371,7 +376,7 @@ def _partner_load(contacts, fits, other: int, c: int):
     return fits[other].fn[where[0]], fits[other].ft[where[0]]
 
 
-def _propagation_pass(img, centers, radii, contacts, fits, *, stop, **options):
+def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None, **options):
     """One pass of the propagation (:mod:`forcetopo.photo.solve.propagation`) over the disks
     not known, loaded above half a fringe per ``fsigma R`` (by their own fit or their known
     contacts), with at least one contact shared with a known disk and at most one load left
@@ -396,6 +401,8 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, **options):
         return 0
     rms = np.array([f.rms for f in fits])
     limit = _KNOWN_RMS * float(np.percentile(rms[usable], _KNOWN_PERCENTILE))
+    if ceiling is not None:
+        limit = min(limit, float(ceiling))
     known_disk = usable & (rms <= limit)
     changed = 0
     for k in range(radii.size):
@@ -490,6 +497,99 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, **options):
             changed += 1
             known_disk[k] = fits[k].rms <= limit
     return changed
+
+
+#: The seed (:func:`_seed_pass`): a disk is at the photo's noise when its RMS residual is at
+#: most ``_SEED_NOISE`` times :func:`forcetopo.photo.solve.propagation.photo_noise` (right
+#: disks 0.98-1.02 times it, the best wrong minima of the scan 1.5 times and more, on the
+#: 3 x 3 packing of ``tests/test_solve_propagation.py`` at two fringes with blur 1.5 px).
+_SEED_NOISE = 1.3
+#: Most disks the seed tries, directions of normal forces per disk (``z = 4``; about as
+#: many above), distinct minima of the scan refitted per disk, and the load [``fsigma R``]
+#: of the exclusions near the contacts of the scored pixels.
+_SEED_DISKS = 6
+_SEED_DIRECTIONS = 72
+_SEED_STARTS = 4
+_SEED_EXCLUSION_LOAD = 2.0
+
+
+def _photo_noise(img, centers, radii):
+    from .propagation import photo_noise
+
+    return photo_noise(img, centers, radii)
+
+
+def _seed_pass(img, centers, radii, contacts, fits, *, noise, stop, **options) -> int:
+    """Where no disk fits at the photo's noise ``noise`` (every disk loaded beyond what its
+    own fit finds, and nothing for the propagation to start from): scan the load scale
+    along directions of balanced normal forces without tangential ones
+    (:func:`forcetopo.photo.solve.propagation.normal_directions`) on the blurred model, for
+    up to ``_SEED_DISKS`` disks (the fewest contacts first: the fewest directions; then the
+    largest residual), refit the ``_SEED_STARTS`` best distinct points of each (kept where
+    the residual drops, :func:`_refit_if_better`), until one disk fits at the noise
+    (``_SEED_NOISE``). Returns 1 when a disk does (the propagation's source), else 0."""
+    from .disk_fit import _disk_crop, _select_pixels
+    from .propagation import line_costs, normal_directions, seed_steps
+
+    if not math.isfinite(noise) or noise <= 0:
+        return 0
+    fsigma, m_per_px = options["fsigma"], options["m_per_px"]
+    blur = options.get("blur", defaults.OPTICS_BLUR)
+    mask = options.get("mask", DEFAULT_MASK)
+    max_pixels = options.get("max_pixels", DEFAULT_MAX_DISK_PIXELS)
+    polariscope = options.get("field", defaults.POLARISCOPE_FIELD)
+    usable = np.array([f.flag not in ("failed", "stopped", _FLAG_Z0, _FLAG_Z1)
+                       and np.isfinite(f.rms) for f in fits])
+    rms = np.array([f.rms for f in fits])
+    limit = _SEED_NOISE * noise
+    if not usable.any() or np.any(rms[usable] <= limit):
+        return 0
+    z_of = np.array([contacts.of_disk(k)[0].size for k in range(radii.size)])
+    order = [k for k in np.lexsort((-rms, z_of)) if usable[k] and z_of[k] >= 2]
+    for k in order[:_SEED_DISKS]:
+        if stop is not None and stop():
+            break
+        _, ang = contacts.of_disk(k)
+        z = ang.size
+        dirs = normal_directions(ang, _SEED_DIRECTIONS)
+        if not dirs.shape[0]:
+            continue
+        unit = fsigma * radii[k] * m_per_px
+        stride = _stride(radii[k], mask, max_pixels)
+        steps = seed_steps(unit)
+        steps = steps[steps <= 2.0 * _resolvable_load(radii[k], stride) * unit]
+        if steps.size < 2:
+            continue
+        crop = _disk_crop(centers[k], radii[k], ang, img.shape, m_per_px=m_per_px,
+                          mask=mask, blur=blur, stride=stride,
+                          contact_width=options.get("contact_width", 0.0))
+        ex = _exclusion(np.full(z, _SEED_EXCLUSION_LOAD * unit / (fsigma * m_per_px)),
+                        stride, blur, radii[k])
+        px = _select_pixels(crop, img, radii[k], ang, ex)
+        if blur > 0:
+            scored = dict(D=crop.D, S=crop.S, sel=px.grid[1], shape=crop.shape, obs=px.obs)
+        else:
+            scored = dict(D=px.D, S=px.S, sel=np.arange(px.obs.size),
+                          shape=(1, px.obs.size), obs=px.obs)
+        optics = dict(fsigma=fsigma, field=polariscope, gain=float(fits[k].gain),
+                      offset=float(fits[k].offset), blur=blur / stride)
+        zeros = np.zeros(2 * z)
+        cost = np.array([line_costs(**scored, p0=zeros, v=np.concatenate([d, np.zeros(z)]),
+                                    steps=steps, **optics) for d in dirs])
+        picked = []
+        for flat in np.argsort(cost, axis=None):
+            i, j = divmod(int(flat), steps.size)
+            if all(np.max(np.abs(dirs[i] - dirs[a])) > 0.1 or abs(j - b) > 8
+                   for a, b in picked):
+                picked.append((i, j))
+            if len(picked) == _SEED_STARTS:
+                break
+        for i, j in picked:
+            _refit_if_better(img, centers, radii, ang, fits, k,
+                             np.vstack([dirs[i] * steps[j], np.zeros(z)]), options)
+        if fits[k].rms <= limit:
+            return 1
+    return 0
 
 
 def _refit_if_better(img, centers, radii, ang, fits, k, start, options) -> bool:

@@ -30,8 +30,9 @@ import numpy as np
 
 from .contact_start import _gaussian_taps, _zone_costs
 
-__all__ = ["LINE_POINTS", "GRID_POINTS", "free_line", "free_loads", "grid_costs", "grid_ratios",
-           "line_costs", "line_steps"]
+__all__ = ["LINE_POINTS", "GRID_POINTS", "SEED_STEPS", "free_line", "free_loads", "grid_costs",
+           "grid_ratios", "line_costs", "line_steps", "normal_directions", "photo_noise",
+           "seed_steps"]
 
 #: Points of the scan along the free load, over ``+-_SPAN`` times the known contacts' mean
 #: normal force (a step of 8 / 240 = 3.3 % of it).
@@ -42,6 +43,11 @@ _SPAN = 4.0
 #: (geometric: a step of 21 %, so the nearest point is within 10 % of any load there).
 GRID_POINTS = 11
 _GRID_LOW, _GRID_HIGH = 0.35, 2.5
+#: Points of the seed's scan of the load scale along each direction of balanced normal
+#: forces (:func:`seed_steps`), geometric over ``_SEED_LOW`` to ``_SEED_HIGH`` times ``fsigma
+#: R`` for the largest contact (a step of 1.5 %).
+SEED_STEPS = 220
+_SEED_LOW, _SEED_HIGH = 0.3, 8.0
 
 
 def free_line(T: np.ndarray, known: np.ndarray, values: np.ndarray
@@ -218,3 +224,108 @@ def grid_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs:
                                     int(shape[1]), sel, obs, f1, f2, taps, float(gain),
                                     float(offset), field == "dark").reshape(g.size, g.size)
     return out
+
+
+def normal_directions(angles: np.ndarray, count: int) -> np.ndarray:
+    """Directions of compressive normal forces that balance a disk without tangential
+    forces, each scaled to a largest force of 1.
+
+    Parameters
+    ----------
+    angles : (z,) ndarray
+        Contact directions seen from the centre [rad].
+    count : int
+        About how many directions to sample where the balanced normal forces form a cone
+        of two or more dimensions (``z >= 4``): evenly on its circle for ``z = 4``, random
+        (seeded, reproducible) on its sphere above.
+
+    Returns
+    -------
+    (n, z) ndarray
+        The directions with every normal force ``>= 0`` (none where the contacts leave no
+        such balance, e.g. all within a half-plane).
+
+    Notes
+    -----
+    ``sum_c fn_c n_c = 0`` is two equations: the normal forces alone balance on a ``z - 2``
+    dimensional subspace (a single ray for ``z = 3``, the diametral pair for ``z = 2``). The
+    true loads of a disk lie near it where the tangential forces are small against the
+    normal ones; the seed's scan (:func:`forcetopo.photo.solve.packing_fit._seed_pass`)
+    scans the load scale along each direction.
+    """
+    ang = np.asarray(angles, dtype=float)
+    N = np.vstack([np.cos(ang), np.sin(ang)])
+    _, sv, vt = np.linalg.svd(N)
+    rank = int(np.sum(sv > 1e-9 * sv[0]))
+    B = vt[rank:]
+    dim = B.shape[0]
+    if dim == 0:
+        return np.zeros((0, ang.size))
+    if dim == 1:
+        d = np.vstack([B[0], -B[0]])
+    elif dim == 2:
+        th = np.linspace(0.0, 2.0 * math.pi, int(count), endpoint=False)
+        d = np.cos(th)[:, None] * B[0] + np.sin(th)[:, None] * B[1]
+    else:
+        # the nonnegative cone is a small part of the sphere: sample more, keep its points
+        g = np.random.default_rng(ang.size).normal(size=(int(count) * 4 ** (dim - 2), dim))
+        d = (g / np.linalg.norm(g, axis=1, keepdims=True)) @ B
+    d = d[np.all(d >= -1e-9 * np.max(np.abs(d), axis=1, keepdims=True), axis=1)]
+    d = np.clip(d, 0.0, None)
+    if dim > 2 and d.shape[0] > count:
+        d = d[:int(count)]
+    return d / np.max(d, axis=1, keepdims=True)
+
+
+def seed_steps(unit: float) -> np.ndarray:
+    """The seed's values of the largest normal force [N] for a disk's ``fsigma R`` force
+    ``unit`` [N]."""
+    return np.geomspace(_SEED_LOW, _SEED_HIGH, SEED_STEPS) * unit
+
+
+def photo_noise(image: np.ndarray, centers: np.ndarray, radii: np.ndarray,
+                mask: float = 0.9) -> float:
+    """The photo's pixel noise [intensity, standard deviation] from the disks' interiors.
+
+    Parameters
+    ----------
+    image : (H, W) ndarray
+    centers : (N, 2) ndarray
+        ``(row, col)`` [pixels].
+    radii : (N,) ndarray
+        [pixels].
+    mask : float
+        Pixels within ``mask * radius`` of each centre.
+
+    Returns
+    -------
+    float
+        The lower quartile over the disks of each disk's noise estimate (NaN without
+        pixels).
+
+    Notes
+    -----
+    The kernel ``[1, -2, 1]^T [1, -2, 1]`` (Immerkaer 1996) takes a second difference along
+    both axes: it is 0 on a pattern that varies along one direction, as a fringe does
+    locally, and has a gain of 6 on white noise; a disk's estimate is the median of its
+    absolute value / (0.6745 * 6). Fringes closer than a few pixels, where the photo is
+    sharp, add to it (about 0.07 against a noise of 0.05 at two fringes per ``fsigma R``
+    without blur; within 5 % of it with a blur of 1 px or more).
+    """
+    img = np.asarray(image, dtype=float)
+    d2r = img[:-2, :] - 2.0 * img[1:-1, :] + img[2:, :]
+    k = d2r[:, :-2] - 2.0 * d2r[:, 1:-1] + d2r[:, 2:]      # centred on img[1:-1, 1:-1]
+    out = []
+    for (r0, c0), radius in zip(np.asarray(centers, dtype=float), np.asarray(radii, float)):
+        reach = mask * float(radius)
+        lo_r, hi_r = max(int(r0 - reach), 1), min(int(r0 + reach) + 1, img.shape[0] - 1)
+        lo_c, hi_c = max(int(c0 - reach), 1), min(int(c0 + reach) + 1, img.shape[1] - 1)
+        if hi_r <= lo_r or hi_c <= lo_c:
+            continue
+        rr, cc = np.mgrid[lo_r:hi_r, lo_c:hi_c]
+        inside = (rr - r0) ** 2 + (cc - c0) ** 2 <= reach * reach
+        if inside.sum() < 20:
+            continue
+        vals = k[lo_r - 1:hi_r - 1, lo_c - 1:hi_c - 1][inside]
+        out.append(float(np.median(np.abs(vals))) / (0.6745 * 6.0))
+    return float(np.percentile(out, 25)) if out else math.nan

@@ -13,8 +13,10 @@ import pytest
 from scipy.ndimage import gaussian_filter1d
 
 from forcetopo.photo.solve.disk_fit import balanced_basis, fit_disk
-from forcetopo.photo.solve.packing_fit import _propagation_pass, fit_disks, solve_packing
-from forcetopo.photo.solve.propagation import free_line, free_loads, grid_costs, line_costs
+from forcetopo.photo.solve.packing_fit import (_propagation_pass, _seed_pass, fit_disks,
+                                               solve_packing)
+from forcetopo.photo.solve.propagation import (free_line, free_loads, grid_costs, line_costs,
+                                               normal_directions, photo_noise)
 from test_solve_multifringe import photo
 
 
@@ -218,12 +220,103 @@ def _recovery(level, blur, seed, propagation):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="no disk of this packing is light enough for its "
-                   "own fit to find it: nothing to propagate from (docs/solve.md, Limits)")
-def test_packing_recovered_at_two_fringes_with_blur_1p5():
-    # mean load 2 fsigma R, blur 1.5 px, noise 0.05, every disk loaded (gamma(4) forces at
-    # least 0.3 of the mean) and with 4-6 contacts: the first pass finds none of them, so
-    # the propagation has no known contact (median error 88 % of the mean force); the
-    # random packings of benchmarks/solve.py, with lightly loaded disks, are recovered
-    err = _recovery(2.0, 1.5, seed=3, propagation=True)
+@pytest.mark.parametrize("level, blur", [(2.0, 1.5), (3.0, 1.5), (2.0, 0.0)])
+def test_packing_recovered_at_two_fringes_with_blur_1p5(level, blur):
+    # mean load 2-3 fsigma R, noise 0.05, every disk loaded (gamma(4) forces at least 0.3
+    # of the mean) and with 4-6 contacts: the first pass finds none of them, so the
+    # propagation had no known contact (median error 88 % of the mean force at 2 fsigma R
+    # with blur 1.5 px) until the seed (packing_fit._seed_pass) found one disk from the
+    # photo alone
+    err = _recovery(level, blur, seed=3, propagation=True)
     assert np.median(err) < 0.02 and np.percentile(err, 90) < 0.05, err
+
+
+@pytest.mark.parametrize("z", [3, 4, 5, 6])
+def test_normal_directions_balance_without_tangential_forces(z):
+    # every direction is compressive, largest force 1 and balanced by its normal forces
+    # alone; a balanced normal load drawn at random lies close to one of them
+    rng = np.random.default_rng(z)
+    angles = 2 * math.pi * np.arange(z) / z + rng.uniform(-0.3, 0.3, z)  # all around
+    dirs = normal_directions(angles, 72)
+    assert dirs.shape[1] == z
+    N = np.vstack([np.cos(angles), np.sin(angles)])
+    np.testing.assert_allclose(N @ dirs.T, 0.0, atol=1e-9)
+    assert np.all(dirs >= 0) and np.allclose(dirs.max(axis=1), 1.0)
+    # a compressive balanced normal load: the nearest direction, to a few per cent (one
+    # ray for z = 3; a 72-point circle for z = 4; sampled cones above)
+    _, _, vt = np.linalg.svd(N)
+    for _ in range(200):
+        fn = vt[2:].T @ rng.normal(size=z - 2)
+        fn = fn if fn.sum() > 0 else -fn
+        if np.all(fn > 0):
+            break
+    assert np.all(fn > 0) and dirs.shape[0] >= 1
+    cos = dirs @ fn / np.linalg.norm(dirs, axis=1) / np.linalg.norm(fn)
+    assert cos.max() > {3: 0.999999, 4: 0.999, 5: 0.99, 6: 0.97}[z], cos.max()
+
+
+def test_normal_directions_none_within_a_half_plane():
+    # contacts all on one side: no compressive normal forces balance the disk
+    assert normal_directions(np.array([0.1, 0.6, 1.2, 2.0]), 72).shape[0] == 0
+
+
+@pytest.mark.parametrize("blur", [1.0, 1.5])
+def test_photo_noise_is_the_render_noise_under_fringes(blur):
+    # the packing at 2 fsigma R (one to three fringes per disk), rendered with noise sd
+    # 0.05: the estimate from the disks' interiors is within 8 % of it
+    centers, radii, _, _, _, image = photo(2.0, blur, seed=3)
+    assert photo_noise(image, centers, radii) == pytest.approx(0.05, rel=0.08)
+
+
+def test_photo_noise_of_a_noiseless_fringe_pattern_is_small():
+    # straight fringes (a pattern varying along one direction) leave the estimate near 0
+    rows, cols = np.mgrid[0:80, 0:80]
+    image = np.sin(math.pi * (0.7 * rows + 0.4 * cols) / 9.0) ** 2
+    assert photo_noise(image, np.array([[40.0, 40.0]]), np.array([30.0])) < 0.005
+
+
+def _trapped_fits(level, blur, seed):
+    """The packing's disks each fitted from a tenth of its true forces, where the per-disk
+    fits of a fully loaded packing end (docs/solve.md)."""
+    centers, radii, contacts, fn, ft, image = photo(level, blur, seed)
+    kw = dict(fsigma=100.0, m_per_px=1e-4, blur=blur)
+    fits = []
+    for k in range(radii.size):
+        idx, ang = contacts.of_disk(k)
+        fits.append(fit_disk(image, centers[k], radii[k], ang,
+                             start=0.1 * np.vstack([fn[idx], ft[idx]]), starts=0, **kw))
+    return centers, radii, contacts, fn, ft, image, kw, fits
+
+
+def test_the_seed_finds_a_disk_of_a_fully_loaded_packing():
+    # every disk of the 3 x 3 packing at 2 fsigma R, blur 1.5 px, trapped at a tenth of its
+    # load (RMS 0.1-0.25 against the noise's 0.05): the seed's scan of the load scale
+    # along balanced normal-force directions puts one disk within 5 % of the mean force
+    # on every contact, at the noise, after refitting at most six disks
+    centers, radii, contacts, fn, ft, image, kw, fits = _trapped_fits(2.0, 1.5, seed=3)
+    scale = float(np.mean(np.hypot(fn, ft)))
+    noise = photo_noise(image, centers, radii)
+    assert min(f.rms for f in fits) > 1.5 * noise
+    before = list(fits)
+    assert _seed_pass(image, centers, radii, contacts, fits, noise=noise, stop=None,
+                      **kw) == 1
+    changed = [k for k in range(radii.size) if fits[k] is not before[k]]
+    seeded = [k for k in changed if fits[k].rms <= 1.3 * noise]
+    assert len(seeded) == 1
+    idx, _ = contacts.of_disk(seeded[0])
+    err = np.hypot(fits[seeded[0]].fn - fn[idx], fits[seeded[0]].ft - ft[idx]) / scale
+    assert err.max() < 0.05, err
+    assert len(changed) <= 6
+
+
+def test_the_seed_leaves_a_packing_with_a_disk_at_the_noise_alone():
+    # one disk fitted from its true forces (at the noise): nothing to seed
+    centers, radii, contacts, fn, ft, image, kw, fits = _trapped_fits(2.0, 1.5, seed=3)
+    idx, ang = contacts.of_disk(4)
+    fits[4] = fit_disk(image, centers[4], radii[4], ang, start=np.vstack([fn[idx], ft[idx]]),
+                       starts=0, **kw)
+    before = list(fits)
+    noise = photo_noise(image, centers, radii)
+    assert _seed_pass(image, centers, radii, contacts, fits, noise=noise, stop=None,
+                      **kw) == 0
+    assert all(a is b for a, b in zip(fits, before))

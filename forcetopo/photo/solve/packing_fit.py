@@ -231,8 +231,13 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
                 break
 
     if propagation and not (stop is not None and stop()):
+        # where no disk fits at the photo's noise, a seed; where one does (after it or
+        # without it), the sources must too: a disk at a wrong minimum fits 20-60 % above
+        # the noise, below the 20th percentile's rule where few disks are right
         noise = _photo_noise(img, centers, radii)
-        if _seed_pass(img, centers, radii, contacts, fits, noise=noise, stop=stop, **common):
+        _seed_pass(img, centers, radii, contacts, fits, noise=noise, stop=stop, **common)
+        rms = np.array([f.rms for f in fits], dtype=float)
+        if math.isfinite(noise) and np.any(rms[np.isfinite(rms)] <= _SEED_NOISE * noise):
             ceiling = _SEED_NOISE * noise
     propagate()
     frontier = None  # the first round looks at every disk

@@ -231,13 +231,14 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
                 break
 
     if propagation and not (stop is not None and stop()):
-        # where no disk fits at the photo's noise, a seed; where one does (after it or
-        # without it), the sources must too: a disk at a wrong minimum fits 20-60 % above
-        # the noise, below the 20th percentile's rule where few disks are right
+        # where no disk fits at the photo's noise, a seed; once it found one, the sources
+        # must fit at the noise too (the 20th percentile's rule would take the trapped
+        # disks, 3-5 times the noise, as sources). Where the first pass found a disk the
+        # rule stays: at the noise's ceiling random packing 61 at level 3 with blur 1.5 px
+        # went from p90 1.7 % to 0.55 %, but 65 from 0.18 % to 143 % (its propagation
+        # stopped at disks 20-60 % above the noise that the packing scan then puts right)
         noise = _photo_noise(img, centers, radii)
-        _seed_pass(img, centers, radii, contacts, fits, noise=noise, stop=stop, **common)
-        rms = np.array([f.rms for f in fits], dtype=float)
-        if math.isfinite(noise) and np.any(rms[np.isfinite(rms)] <= _SEED_NOISE * noise):
+        if _seed_pass(img, centers, radii, contacts, fits, noise=noise, stop=stop, **common):
             ceiling = _SEED_NOISE * noise
     propagate()
     frontier = None  # the first round looks at every disk

@@ -221,6 +221,7 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
             progress(k + 1, radii.size)
     common = dict(fsigma=fsigma, m_per_px=m_per_px, field=field, blur=blur, **options)
     ceiling = None  # the sources' RMS at most the photo's noise once a seed was needed
+    noise, seeded = math.nan, {}
 
     def propagate():
         for _ in range(radii.size):  # each pass that changes a disk may free another
@@ -238,7 +239,8 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
         # went from p90 1.7 % to 0.55 %, but 65 from 0.18 % to 143 % (its propagation
         # stopped at disks 20-60 % above the noise that the packing scan then puts right)
         noise = _photo_noise(img, centers, radii)
-        if _seed_pass(img, centers, radii, contacts, fits, noise=noise, stop=stop, **common):
+        if _seed_pass(img, centers, radii, contacts, fits, noise=noise, stop=stop,
+                      tried=seeded, **common):
             ceiling = _SEED_NOISE * noise
     propagate()
     frontier = None  # the first round looks at every disk
@@ -251,6 +253,17 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
             break
         propagate()
         frontier = _frontier(contacts, [fits[k] is not before[k] for k in range(radii.size)])
+    # disks still off the noise where the propagation and the scans stopped (a disk found
+    # by the first pass whose neighbours have five loads left free): seeds among them, each
+    # followed by the propagation from its disk
+    for _ in range(radii.size):
+        if not propagation or (stop is not None and stop()):
+            break
+        if not _seed_pass(img, centers, radii, contacts, fits, noise=noise, stop=stop,
+                          tried=seeded, anywhere=True, **common):
+            break
+        ceiling = _SEED_NOISE * noise
+        propagate()
     tried = {}
     for _ in range(int(consensus)):
         if not _consensus_pass(img, centers, radii, contacts, fits, fsigma=fsigma,
@@ -525,9 +538,12 @@ def _photo_noise(img, centers, radii):
     return photo_noise(img, centers, radii)
 
 
-def _seed_pass(img, centers, radii, contacts, fits, *, noise, stop, **options) -> int:
+def _seed_pass(img, centers, radii, contacts, fits, *, noise, stop, tried=None,
+               anywhere=False, **options) -> int:
     """Where no disk fits at the photo's noise ``noise`` (every disk loaded beyond what its
-    own fit finds, and nothing for the propagation to start from): scan the load scale
+    own fit finds, and nothing for the propagation to start from; with ``anywhere``, among
+    the disks that do not, wherever some do; ``tried``, a dict kept across calls, skips the
+    disks seeded before while their fit is the one the seed left): scan the load scale
     along directions of balanced normal forces without tangential ones
     (:func:`forcetopo.photo.solve.propagation.normal_directions`) on the blurred model, for
     up to ``_SEED_DISKS`` disks (the fewest contacts first: the fewest directions; then the
@@ -548,10 +564,12 @@ def _seed_pass(img, centers, radii, contacts, fits, *, noise, stop, **options) -
                        and np.isfinite(f.rms) for f in fits])
     rms = np.array([f.rms for f in fits])
     limit = _SEED_NOISE * noise
-    if not usable.any() or np.any(rms[usable] <= limit):
+    if not usable.any() or (not anywhere and np.any(rms[usable] <= limit)):
         return 0
+    tried = {} if tried is None else tried
     z_of = np.array([contacts.of_disk(k)[0].size for k in range(radii.size)])
-    order = [k for k in np.lexsort((-rms, z_of)) if usable[k] and z_of[k] >= 2]
+    order = [k for k in np.lexsort((-rms, z_of)) if usable[k] and z_of[k] >= 2
+             and rms[k] > limit and tried.get(k) is not fits[k]]
     for k in order[:_SEED_DISKS]:
         if stop is not None and stop():
             break
@@ -593,6 +611,7 @@ def _seed_pass(img, centers, radii, contacts, fits, *, noise, stop, **options) -
         for i, j in picked:
             _refit_if_better(img, centers, radii, ang, fits, k,
                              np.vstack([dirs[i] * steps[j], np.zeros(z)]), options)
+        tried[k] = fits[k]
         if fits[k].rms <= limit:
             return 1
     return 0

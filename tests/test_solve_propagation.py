@@ -220,13 +220,14 @@ def _recovery(level, blur, seed, propagation):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("level, blur", [(2.0, 1.5), (3.0, 1.5), (2.0, 0.0)])
+@pytest.mark.parametrize("level, blur", [(2.0, 1.5), (3.0, 1.5), (1.5, 1.5)])
 def test_packing_recovered_at_two_fringes_with_blur_1p5(level, blur):
-    # mean load 2-3 fsigma R, noise 0.05, every disk loaded (gamma(4) forces at least 0.3
-    # of the mean) and with 4-6 contacts: the first pass finds none of them, so the
-    # propagation had no known contact (median error 88 % of the mean force at 2 fsigma R
-    # with blur 1.5 px) until the seed (packing_fit._seed_pass) found one disk from the
-    # photo alone
+    # mean load 1.5-3 fsigma R, blur 1.5 px, noise 0.05, every disk loaded (gamma(4)
+    # forces at least 0.3 of the mean) and with 4-6 contacts: at 2 and 3 fsigma R the first
+    # pass finds none of them, so the propagation had no known contact (median error 88 %
+    # and 94 % of the mean force) until the seed (packing_fit._seed_pass) found one disk
+    # from the photo alone; at 1.5 it finds one disk whose neighbours have five loads left
+    # free, and the propagation stopped there (55 %) until the seeds after it
     err = _recovery(level, blur, seed=3, propagation=True)
     assert np.median(err) < 0.02 and np.percentile(err, 90) < 0.05, err
 
@@ -320,3 +321,18 @@ def test_the_seed_leaves_a_packing_with_a_disk_at_the_noise_alone():
     assert _seed_pass(image, centers, radii, contacts, fits, noise=noise, stop=None,
                       **kw) == 0
     assert all(a is b for a, b in zip(fits, before))
+    # unless asked to seed among the disks off the noise: then one of them is found, and
+    # the disks it tried are not tried again while their fits stay
+    tried = {}
+    assert _seed_pass(image, centers, radii, contacts, fits, noise=noise, stop=None,
+                      tried=tried, anywhere=True, **kw) == 1
+    scale = float(np.mean(np.hypot(fn, ft)))
+    found = [k for k in tried if fits[k].rms <= 1.3 * noise]
+    assert len(found) == 1 and found[0] != 4
+    idx, _ = contacts.of_disk(found[0])
+    assert np.max(np.hypot(fits[found[0]].fn - fn[idx],
+                           fits[found[0]].ft - ft[idx])) < 0.05 * scale
+    again = list(fits)
+    _seed_pass(image, centers, radii, contacts, fits, noise=noise, stop=None, tried=tried,
+               anywhere=True, **kw)
+    assert all(fits[k] is again[k] for k in tried)

@@ -549,11 +549,15 @@ def _seed_pass(img, centers, radii, contacts, fits, *, noise, stop, tried=None,
     up to ``_SEED_DISKS`` disks (the fewest contacts first: the fewest directions; then the
     largest residual), refit the ``_SEED_STARTS`` best distinct points of each (kept where
     the residual drops, :func:`_refit_if_better`), until one disk fits at the noise
-    (``_SEED_NOISE``). Returns 1 when a disk does (the propagation's source), else 0."""
+    (``_SEED_NOISE``). Not with a fitted background (``fit_background``: camera photos,
+    whose fits stay above their pixel noise). Returns 1 when a disk does (the
+    propagation's source), else 0."""
     from .disk_fit import _disk_crop, _select_pixels
     from .propagation import line_costs, normal_directions, seed_steps
 
-    if not math.isfinite(noise) or noise <= 0:
+    if not math.isfinite(noise) or noise <= 0 or options.get("fit_background"):
+        # a fitted background (camera photos) means model errors above the pixel noise:
+        # no disk would reach it, and the tries would cost their CPU for nothing
         return 0
     fsigma, m_per_px = options["fsigma"], options["m_per_px"]
     blur = options.get("blur", defaults.OPTICS_BLUR)

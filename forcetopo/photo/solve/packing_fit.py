@@ -523,6 +523,9 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
 #: disks 0.98-1.02 times it, the best wrong minima of the scan 1.5 times and more, on the
 #: 3 x 3 packing of ``tests/test_solve_propagation.py`` at two fringes with blur 1.5 px).
 _SEED_NOISE = 1.3
+#: The seeds after the packing scans try the disks trapped in the flat minimum: RMS above
+#: ``_SEED_TRAPPED`` times the noise (3.4-4.7 times on that packing).
+_SEED_TRAPPED = 2.5
 #: Most disks the seed tries, directions of normal forces per disk (``z = 4``; about as
 #: many above), distinct minima of the scan refitted per disk, and the load [``fsigma R``]
 #: of the exclusions near the contacts of the scored pixels.
@@ -542,7 +545,7 @@ def _seed_pass(img, centers, radii, contacts, fits, *, noise, stop, tried=None,
                anywhere=False, **options) -> int:
     """Where no disk fits at the photo's noise ``noise`` (every disk loaded beyond what its
     own fit finds, and nothing for the propagation to start from; with ``anywhere``, among
-    the disks that do not, wherever some do; ``tried``, a dict kept across calls, skips the
+    the disks above ``_SEED_TRAPPED`` times it, wherever some fit at it; ``tried``, a dict kept across calls, skips the
     disks seeded before while their fit is the one the seed left): scan the load scale
     along directions of balanced normal forces without tangential ones
     (:func:`forcetopo.photo.solve.propagation.normal_directions`) on the blurred model, for
@@ -572,8 +575,11 @@ def _seed_pass(img, centers, radii, contacts, fits, *, noise, stop, tried=None,
         return 0
     tried = {} if tried is None else tried
     z_of = np.array([contacts.of_disk(k)[0].size for k in range(radii.size)])
+    # with ``anywhere``, only the trapped disks (a wrong minimum near the loads fits 1.2-1.6
+    # times the noise, which the seed's directions would not mend)
+    floor = _SEED_TRAPPED * noise if anywhere else limit
     order = [k for k in np.lexsort((-rms, z_of)) if usable[k] and z_of[k] >= 2
-             and rms[k] > limit and tried.get(k) is not fits[k]]
+             and rms[k] > floor and tried.get(k) is not fits[k]]
     for k in order[:_SEED_DISKS]:
         if stop is not None and stop():
             break

@@ -321,8 +321,7 @@ def test_the_seed_leaves_a_packing_with_a_disk_at_the_noise_alone():
     assert _seed_pass(image, centers, radii, contacts, fits, noise=noise, stop=None,
                       **kw) == 0
     assert all(a is b for a, b in zip(fits, before))
-    # unless asked to seed among the disks off the noise: then one of them is found, and
-    # the disks it tried are not tried again while their fits stay
+    # unless asked to seed among the disks off the noise: then one of them is found
     tried = {}
     assert _seed_pass(image, centers, radii, contacts, fits, noise=noise, stop=None,
                       tried=tried, anywhere=True, **kw) == 1
@@ -332,7 +331,8 @@ def test_the_seed_leaves_a_packing_with_a_disk_at_the_noise_alone():
     idx, _ = contacts.of_disk(found[0])
     assert np.max(np.hypot(fits[found[0]].fn - fn[idx],
                            fits[found[0]].ft - ft[idx])) < 0.05 * scale
+    # every disk marked as tried with its present fit: none is scanned again
     again = list(fits)
-    _seed_pass(image, centers, radii, contacts, fits, noise=noise, stop=None, tried=tried,
-               anywhere=True, **kw)
-    assert all(fits[k] is again[k] for k in tried)
+    assert _seed_pass(image, centers, radii, contacts, fits, noise=noise, stop=None,
+                      tried={k: f for k, f in enumerate(fits)}, anywhere=True, **kw) == 0
+    assert all(a is b for a, b in zip(fits, again))

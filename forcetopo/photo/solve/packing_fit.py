@@ -236,7 +236,7 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
         # must fit at the noise too (the 20th percentile's rule would take the trapped
         # disks, 3-5 times the noise, as sources). Where the first pass found a disk the
         # rule stays: at the noise's ceiling random packing 61 at level 3 with blur 1.5 px
-        # went from p90 1.7 % to 0.55 %, but 65 from 0.18 % to 143 % (its propagation
+        # went from p90 1.6 % to 0.55 %, but 65 from 0.18 % to 143 % (its propagation
         # stopped at disks 20-60 % above the noise that the packing scan then puts right)
         noise = _photo_noise(img, centers, radii)
         if _seed_pass(img, centers, radii, contacts, fits, noise=noise, stop=stop,
@@ -545,8 +545,9 @@ def _seed_pass(img, centers, radii, contacts, fits, *, noise, stop, tried=None,
                anywhere=False, **options) -> int:
     """Where no disk fits at the photo's noise ``noise`` (every disk loaded beyond what its
     own fit finds, and nothing for the propagation to start from; with ``anywhere``, among
-    the disks above ``_SEED_TRAPPED`` times it, wherever some fit at it; ``tried``, a dict kept across calls, skips the
-    disks seeded before while their fit is the one the seed left): scan the load scale
+    the disks above ``_SEED_TRAPPED`` times it, wherever some fit at it; ``tried``, a dict
+    kept across calls, skips the disks seeded before while their fit is the one the seed
+    left): scan the load scale
     along directions of balanced normal forces without tangential ones
     (:func:`forcetopo.photo.solve.propagation.normal_directions`) on the blurred model, for
     up to ``_SEED_DISKS`` disks (the fewest contacts first: the fewest directions; then the

@@ -8,7 +8,7 @@
   contact.
 - :mod:`.packing_scan` — a scan of every contact's force over the whole packing.
 - :mod:`.propagation` — known contacts carried to the neighbours, the load they leave free
-  scanned.
+  scanned; the seed's scan of a disk alone where no disk is known.
 - :mod:`._fit_kernels` — compiled kernels of the pixel model's cost and normal equations.
 - :mod:`.packing_fit` — contact forces of a whole packing (per-disk fits, then one joint fit).
 - :mod:`.report` — how well a solved photo fits: numbers and warnings.

@@ -39,7 +39,7 @@ contacts at known angles:
 
 Then (:func:`fit_disks`) the propagation (:mod:`.propagation`: the contacts of the disks
 that fit carried to their neighbours, the one load they leave free scanned on the blurred
-model), rounds of a packing scan (:mod:`.packing_scan`: each contact of the disks that fit
+model; where no disk fits at the photo's noise, a seed, :func:`_seed_pass`, first), rounds of a packing scan (:mod:`.packing_scan`: each contact of the disks that fit
 poorly or disagree, seen from both its disks), each followed by the propagation, refit the
 disks they changed, kept where their residual drops, and consensus passes refit each disk
 that disagrees with its neighbours on shared contacts, starting from their estimates.

@@ -19,6 +19,13 @@ like any start, keeps it where the disk's residual drops, and counts the disk as
 when its residual is at the well-fitted disks' level, so the knowledge spreads through the
 packing from its lightly loaded disks (found by their own fits) outwards.
 
+Where no disk is lightly loaded (every disk's own fit trapped well above the photo's noise,
+:func:`photo_noise`), the seed (:func:`forcetopo.photo.solve.packing_fit._seed_pass`) scans
+a few disks alone: the load scale along each direction of normal forces that balance the
+disk without tangential forces (:func:`normal_directions`, :func:`seed_steps`) with
+:func:`line_costs`, the best points refitted, until one disk fits at the noise; the
+propagation starts from it.
+
 Units: forces [N], ``fsigma`` [N/m], ``m_per_px`` [m / pixel]; pixel offsets [pixels].
 """
 
@@ -310,7 +317,7 @@ def photo_noise(image: np.ndarray, centers: np.ndarray, radii: np.ndarray,
     locally, and has a gain of 6 on white noise; a disk's estimate is the median of its
     absolute value / (0.6745 * 6). Fringes closer than a few pixels, where the photo is
     sharp, add to it (about 0.07 against a noise of 0.05 at two fringes per ``fsigma R``
-    without blur; within 5 % of it with a blur of 1 px or more).
+    without blur; within 8 % of it with a blur of 1 px or more).
     """
     img = np.asarray(image, dtype=float)
     d2r = img[:-2, :] - 2.0 * img[1:-1, :] + img[2:, :]

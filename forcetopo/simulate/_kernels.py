@@ -425,7 +425,8 @@ def _gather_near(mn, near, g, rad, nj, xi, mb, own, rsum, T, idx, oc, kt_on):
     the same contacts in the same order, as long as no entry left out can have come into
     contact (the caller's displacement bound). A left-out entry's spring is zero (reset at
     the refresh, and no contact since), so resetting only near non-contacts gives the same
-    springs."""
+    springs. ``run_steps`` calls it with ``kt_on`` false after a compacting step and resets
+    the springs of that step's contacts instead (:func:`_reset_springs`)."""
     c = 0
     for q in range(U(mn)):
         k = U(near[q])
@@ -446,13 +447,34 @@ def _gather_near(mn, near, g, rad, nj, xi, mb, own, rsum, T, idx, oc, kt_on):
     return c
 
 
+@jit
+def _reset_springs(nc, idx, xi):
+    """Reset the springs of the entries ``idx[0:nc]`` (where nonzero, as :func:`_gather`
+    resets a non-contact's).
+
+    With static friction only the contacts of the last evaluation can have a nonzero spring
+    (every other entry was reset then, and the scatter writes the contacts' springs alone).
+    So :func:`_gather_near` can run without its spring test (``kt_on`` false: the contacts'
+    springs are read into ``T`` as before) and this resets the springs of the last
+    evaluation's contacts afterwards: those no longer in contact end as the test would have
+    left them, and the scatter rewrites those still in contact. The same springs, without
+    two loads and a branch at every near entry that is not a contact."""
+    for c in range(U(nc)):
+        k = U(idx[c])
+        x0 = xi[0, k]
+        x1 = xi[1, k]
+        z = (x0 != 0.0) | (x1 != 0.0)
+        xi[0, k] = 0.0 if z else x0
+        xi[1, k] = 0.0 if z else x1
+
+
 @jit_inline
 def _compact_loop(c0, c1, T, lw, static):
     """:func:`.pair_force` of the gathered contacts ``c0 .. c1-1`` (columns of ``T``,
     :func:`_gather`): results into rows 0-4 and, with static friction, the springs into
     rows 8-9. Inlined with ``static`` a constant: one loop for each friction law, the cap a
     select in it."""
-    for c in range(c0, c1):
+    for c in range(U(c0), U(c1)):
         _, _, fx, fy, ti, tj, fn, _, _, _, sx, sy = pair_force(
             T[0, c], T[1, c], T[2, c], T[3, c], T[4, c], T[5, c], T[6, c], T[7, c], T[10, c],
             T[8, c], T[9, c], lw, static, True, 1.0, True)
@@ -1196,6 +1218,7 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
     nreb = 0
     T = np.empty((NSCRATCH, nj.shape[0]))
     idx = np.empty(nj.shape[0], dtype=np.int64)
+    pidx = np.empty(nj.shape[0], dtype=np.int64)  # (the contacts before, _reset_springs)
     oc = np.empty(nj.shape[0], dtype=np.int64)
     own = np.empty(nj.shape[0], dtype=np.int64)
     rsum = np.empty(nj.shape[0])
@@ -1249,6 +1272,7 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
         if T.shape[1] != nj.shape[0]:
             T = np.empty((NSCRATCH, nj.shape[0]))
             idx = np.empty(nj.shape[0], dtype=np.int64)
+            pidx = np.empty(nj.shape[0], dtype=np.int64)
             oc = np.empty(nj.shape[0], dtype=np.int64)
             own = np.empty(nj.shape[0], dtype=np.int64)
             rsum = np.empty(nj.shape[0])
@@ -1273,9 +1297,17 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
             else:
                 if near_ok and has_walls and vfac * vc * (t - tnear) >= 0.49 * delta:
                     near_ok = False
-                if near_ok:
+                if near_ok and kt_on:
+                    # the last step was a compacting one on this list (near_ok), so idx holds
+                    # its nc contacts: the only entries whose springs can be nonzero
+                    idx, pidx = pidx, idx
+                    npc = nc
                     nc = _gather_near(mn, near, g, rad, nj, xi, mb, own, rsum, T, idx, oc,
-                                      kt_on)
+                                      False)
+                    _reset_springs(npc, pidx, xi)
+                elif near_ok:
+                    nc = _gather_near(mn, near, g, rad, nj, xi, mb, own, rsum, T, idx, oc,
+                                      False)
                 else:
                     nc, mn = _gather_refresh(nstart[N], g, rad, nj, xi, mb, own, rsum, T,
                                              idx, oc, near, delta, kt_on)

@@ -1076,12 +1076,13 @@ def _stripes(ncx, ncy, cstart):
 
 
 @jit
-def _build_list(N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart,
-                lines, wlo, woff, nstart, nj, par):
-    """Half neighbour list of the cell-sorted bulk disks (plus wall disks); may grow ``nj``."""
+def _list_rows(i0, p, N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart, lines, wlo, woff,
+               nstart, nj, par):
+    """The list entries of the disks ``i0 ..`` (:func:`_build_list`), written from entry
+    ``p`` on while ``nj`` has room. Returns ``(N, entries)`` when done, else the disk whose
+    entries did not fit and its first entry (``nj`` unchanged: the caller grows it)."""
     cap = nj.shape[0]
-    p = 0
-    for i in range(N):
+    for i in range(i0, N):
         nstart[i] = p
         x = g[0, 0, i]
         y = g[1, 0, i]
@@ -1102,10 +1103,7 @@ def _build_list(N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart,
                     rc = ri + rad[j] + skin
                     if dx * dx + dy * dy < rc * rc:
                         if p == cap:
-                            cap = 2 * cap
-                            new = np.empty(cap, dtype=np.int64)
-                            new[:p] = nj[:p]
-                            nj = new
+                            return i, nstart[i]
                         nj[p] = j
                         p += 1
         if woff[4] > 0:
@@ -1140,14 +1138,30 @@ def _build_list(N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart,
                     dy = y - g[1, 0, j]
                     if dx * dx + dy * dy < rc * rc:
                         if p == cap:
-                            cap = 2 * cap
-                            new = np.empty(cap, dtype=np.int64)
-                            new[:p] = nj[:p]
-                            nj = new
+                            return i, nstart[i]
                         nj[p] = j
                         p += 1
     nstart[N] = p
-    return nj
+    return N, p
+
+
+@jit
+def _build_list(N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart,
+                lines, wlo, woff, nstart, nj, par):
+    """Half neighbour list of the cell-sorted bulk disks (plus wall disks); may grow ``nj``
+    (doubling it whenever an entry does not fit, so the same capacity as ever). The rows
+    are filled by :func:`_list_rows`, which never reassigns ``nj``: with the growth inside
+    its loops the build took 5-6 times as long (330 against 58 µs at N = 2000)."""
+    i = 0
+    p = 0
+    while True:
+        i, p = _list_rows(i, p, N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart, lines,
+                          wlo, woff, nstart, nj, par)
+        if i == N:
+            return nj
+        new = np.empty(2 * nj.shape[0], dtype=np.int64)
+        new[:p] = nj[:p]
+        nj = new
 
 
 @jit

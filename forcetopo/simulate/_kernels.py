@@ -539,6 +539,53 @@ def _scatter(c0, c1, N, nj, xi, T, idx, oc, frc, fn_sum, want_fn, kt_on):
 
 
 @jit
+def _scatter_flat(c0, c1, N, nj, xi, T, idx, oc, frc, fn_sum, want_fn, kt_on):
+    """:func:`_scatter` as one flat loop over the contacts, the owners' sums written through
+    at each of their contacts as :func:`_scatter_all` does (value before the owner's first
+    contact + partial sum: after its last contact the value of summing first and adding
+    once); no branch on an owner's number of contacts. Wall partners get their share in the
+    wall rows of ``frc`` and ``fn_sum`` (scratch, never read)."""
+    prev = U(0xFFFFFFFFFFFFFFFF)
+    bx = 0.0
+    by = 0.0
+    bt = 0.0
+    bn = 0.0
+    sx = 0.0
+    sy = 0.0
+    st = 0.0
+    sn = 0.0
+    for c in range(U(c0), U(c1)):
+        i = U(oc[c])
+        k = U(idx[c])
+        j = U(nj[k])
+        first = i != prev
+        prev = i
+        bx = frc[0, i] if first else bx
+        by = frc[1, i] if first else by
+        bt = frc[2, i] if first else bt
+        if kt_on:
+            xi[0, k] = T[8, c]
+            xi[1, k] = T[9, c]
+        fx = T[0, c]
+        fy = T[1, c]
+        sx = (0.0 if first else sx) + fx
+        sy = (0.0 if first else sy) + fy
+        st = (0.0 if first else st) - T[2, c]
+        frc[0, j] -= fx
+        frc[1, j] -= fy
+        frc[2, j] -= T[3, c]
+        frc[0, i] = bx + sx
+        frc[1, i] = by + sy
+        frc[2, i] = bt + st
+        if want_fn:
+            afn = T[4, c]
+            bn = fn_sum[i] if first else bn
+            sn = (0.0 if first else sn) + afn
+            fn_sum[j] += afn
+            fn_sum[i] = bn + sn
+
+
+@jit
 def _stripe_contacts(nc, oc, sstart, cs):
     """``cs[s]``: the first contact whose owner lies in stripe ``s`` or above (``cs[ns]`` =
     ``nc``)."""
@@ -579,7 +626,8 @@ def _compact_finish(nc, N, Nt, nj, xi, frc, fn_sum, par, sstart, T, idx, oc, cs,
     _stripe_contacts(nc, oc, sstart, cs)
     for phase in range(2):
         for s in range(phase, ns, 2):
-            _scatter(cs[s], cs[s + 1], N, nj, xi, T, idx, oc, frc, fn_sum, want_fn, kt_on)
+            _scatter_flat(cs[s], cs[s + 1], N, nj, xi, T, idx, oc, frc, fn_sum, want_fn,
+                          kt_on)
 
 
 # The dense variant of the three passes, for packings where most list entries are contacts:

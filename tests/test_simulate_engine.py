@@ -623,8 +623,10 @@ def test_three_pass_force_kernel_gives_the_same_bits(kt):
                   np.empty(cap, dtype=np.int64), own, rsum, np.empty(cap, dtype=np.int64),
                   np.empty(eng.sstart.shape[0], dtype=np.int64), True)
     assert np.count_nonzero(a[0][:, :n]) > n
-    for x, y in zip(a, b):
-        np.testing.assert_array_equal(x, y)
+    # the bulk disks' forces and sums (the wall rows are scratch to the three passes), springs
+    np.testing.assert_array_equal(a[0][:, :n], b[0][:, :n])
+    np.testing.assert_array_equal(a[1], b[1])
+    np.testing.assert_array_equal(a[2][:n], b[2][:n])
 
 
 @pytest.mark.parametrize("kt, mu", [(KT, 0.5), (0.0, 0.5), (KT, 0.02), (0.0, 0.002)])

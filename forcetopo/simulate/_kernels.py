@@ -499,51 +499,12 @@ def _pair_math(c0, c1, T, par):
 
 
 @jit
-def _scatter(c0, c1, N, nj, xi, T, idx, oc, frc, fn_sum, want_fn, kt_on):
-    """Forces and springs of the contacts ``c0 .. c1-1`` (one stripe's, in entry order) onto
-    their owners and partners. An owner's contacts are consecutive; owners without contacts
-    are skipped (adding their zero sums would leave every value unchanged)."""
-    c = c0
-    while c < c1:
-        i = oc[c]
-        fxi = 0.0
-        fyi = 0.0
-        tqi = 0.0
-        fni = 0.0
-        while c < c1 and oc[c] == i:
-            k = idx[c]
-            j = nj[k]
-            if kt_on:
-                xi[0, k] = T[8, c]
-                xi[1, k] = T[9, c]
-            fx = T[0, c]
-            fy = T[1, c]
-            fxi += fx
-            fyi += fy
-            tqi -= T[2, c]
-            if j < N:
-                frc[0, j] -= fx
-                frc[1, j] -= fy
-                frc[2, j] -= T[3, c]
-            if want_fn:
-                afn = T[4, c]
-                fni += afn
-                if j < N:
-                    fn_sum[j] += afn
-            c += 1
-        frc[0, i] += fxi
-        frc[1, i] += fyi
-        frc[2, i] += tqi
-        if want_fn:
-            fn_sum[i] += fni
-
-
-@jit
 def _scatter_flat(c0, c1, N, nj, xi, T, idx, oc, frc, fn_sum, want_fn, kt_on):
-    """:func:`_scatter` as one flat loop over the contacts, the owners' sums written through
-    at each of their contacts as :func:`_scatter_all` does (value before the owner's first
-    contact + partial sum: after its last contact the value of summing first and adding
-    once); no branch on an owner's number of contacts. Wall partners get their share in the
+    """Forces and springs of the contacts ``c0 .. c1-1`` (one stripe's, in entry order) onto
+    their owners and partners. One flat loop over the contacts (an owner's are consecutive),
+    the owners' sums written through at each of their contacts as :func:`_scatter_all` does
+    (value before the owner's first contact + partial sum: after its last contact the value
+    of summing first and adding once); no branch on an owner's number of contacts. Wall partners get their share in the
     wall rows of ``frc`` and ``fn_sum`` (scratch, never read)."""
     prev = U(0xFFFFFFFFFFFFFFFF)
     bx = 0.0

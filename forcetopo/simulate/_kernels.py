@@ -420,28 +420,35 @@ def _gather_refresh(m, g, rad, nj, xi, mb, own, rsum, T, idx, oc, near, delta, k
 
 
 @jit
-def _gather_near(mn, near, g, rad, nj, xi, mb, own, rsum, T, idx, oc, kt_on):
-    """:func:`_gather` over the near entries ``near[0:mn]`` only (:func:`_gather_refresh`):
-    the same contacts in the same order, as long as no entry left out can have come into
-    contact (the caller's displacement bound). A left-out entry's spring is zero (reset at
-    the refresh, and no contact since), so resetting only near non-contacts gives the same
-    springs. ``run_steps`` calls it with ``kt_on`` false after a compacting step and resets
-    the springs of that step's contacts instead (:func:`_reset_springs`)."""
-    c = 0
+def _near_rows(mn, near, own, nj, rsum, nown, nnj, nrs):
+    """Owner, neighbour and radii sum of the near entries ``near[0:mn]`` in their order, so
+    that :func:`_gather_near_rows` reads them as streams, not through the entry index."""
     for q in range(U(mn)):
         k = U(near[q])
-        i = U(own[k])
-        j = U(nj[k])
+        nown[q] = own[k]
+        nnj[q] = nj[k]
+        nrs[q] = rsum[k]
+
+
+@jit
+def _gather_near_rows(mn, near, nown, nnj, nrs, g, rad, xi, mb, T, idx, oc):
+    """:func:`_gather` over the near entries ``near[0:mn]`` only (:func:`_gather_refresh`),
+    their owners, neighbours and radii sums read from :func:`_near_rows`: the same contacts
+    in the same order, as long as no entry left out can have come into contact (the
+    caller's displacement bound). Springs are not tested: a left-out entry's spring is zero
+    (reset at the refresh, and no contact since), and with static friction the caller resets
+    those of the last step's contacts afterwards (:func:`_reset_springs`)."""
+    c = 0
+    for q in range(U(mn)):
+        i = U(nown[q])
+        j = U(nnj[q])
         dx = g[0, 0, i] - g[0, 0, j]
         dy = g[1, 0, i] - g[1, 0, j]
-        rs = rsum[k]
+        rs = nrs[q]
         r2 = dx * dx + dy * dy
         if r2 >= rs * rs:
-            if kt_on:
-                if xi[0, k] != 0.0 or xi[1, k] != 0.0:
-                    xi[0, k] = 0.0
-                    xi[1, k] = 0.0
             continue
+        k = U(near[q])
         _put_contact(T, idx, oc, c, k, i, j, dx, dy, g, rad, xi, mb)
         c += 1
     return c
@@ -454,8 +461,8 @@ def _reset_springs(nc, idx, xi):
 
     With static friction only the contacts of the last evaluation can have a nonzero spring
     (every other entry was reset then, and the scatter writes the contacts' springs alone).
-    So :func:`_gather_near` can run without its spring test (``kt_on`` false: the contacts'
-    springs are read into ``T`` as before) and this resets the springs of the last
+    So :func:`_gather_near_rows` runs without a spring test (the contacts' springs are
+    read into ``T`` as before) and this resets the springs of the last
     evaluation's contacts afterwards: those no longer in contact end as the test would have
     left them, and the scatter rewrites those still in contact. The same springs, without
     two loads and a branch at every near entry that is not a contact."""
@@ -1253,6 +1260,9 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
     # 0.49 delta since their refresh (two disks then close a gap by under delta)
     delta = NEAR_FRACTION * par[P_SKIN]
     near = np.empty(nj.shape[0], dtype=np.int64)
+    nown = np.empty(nj.shape[0], dtype=np.int64)  # (near entries' owners, ... : _near_rows)
+    nnj = np.empty(nj.shape[0], dtype=np.int64)
+    nrs = np.empty(nj.shape[0])
     nref = np.zeros((2, N))
     near_ok = False
     mn = 0
@@ -1300,6 +1310,9 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
             own = np.empty(nj.shape[0], dtype=np.int64)
             rsum = np.empty(nj.shape[0])
             near = np.empty(nj.shape[0], dtype=np.int64)
+            nown = np.empty(nj.shape[0], dtype=np.int64)
+            nnj = np.empty(nj.shape[0], dtype=np.int64)
+            nrs = np.empty(nj.shape[0])
             radii_ready = False
             near_ok = False
         if last and record:  # the scalar kernel records the contacts
@@ -1325,15 +1338,16 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
                     # its nc contacts: the only entries whose springs can be nonzero
                     idx, pidx = pidx, idx
                     npc = nc
-                    nc = _gather_near(mn, near, g, rad, nj, xi, mb, own, rsum, T, idx, oc,
-                                      False)
+                    nc = _gather_near_rows(mn, near, nown, nnj, nrs, g, rad, xi, mb, T, idx,
+                                           oc)
                     _reset_springs(npc, pidx, xi)
                 elif near_ok:
-                    nc = _gather_near(mn, near, g, rad, nj, xi, mb, own, rsum, T, idx, oc,
-                                      False)
+                    nc = _gather_near_rows(mn, near, nown, nnj, nrs, g, rad, xi, mb, T, idx,
+                                           oc)
                 else:
                     nc, mn = _gather_refresh(nstart[N], g, rad, nj, xi, mb, own, rsum, T,
                                              idx, oc, near, delta, kt_on)
+                    _near_rows(mn, near, own, nj, rsum, nown, nnj, nrs)
                     for i in range(N):
                         nref[0, i] = g[0, 0, i]
                         nref[1, i] = g[1, 0, i]

@@ -511,8 +511,9 @@ def _scatter_flat(c0, c1, N, nj, xi, T, idx, oc, frc, fn_sum, want_fn, kt_on):
     their owners and partners. One flat loop over the contacts (an owner's are consecutive),
     the owners' sums written through at each of their contacts as :func:`_scatter_all` does
     (value before the owner's first contact + partial sum: after its last contact the value
-    of summing first and adding once); no branch on an owner's number of contacts. Wall partners get their share in the
-    wall rows of ``frc`` and ``fn_sum`` (scratch, never read)."""
+    of summing first and adding once); no branch on an owner's number of contacts. Wall
+    partners get their share in the wall rows of ``frc`` and ``fn_sum`` (scratch, never
+    read)."""
     prev = U(0xFFFFFFFFFFFFFFFF)
     bx = 0.0
     by = 0.0

@@ -420,30 +420,59 @@ def _gather_refresh(m, g, rad, nj, xi, mb, own, rsum, T, idx, oc, near, delta, k
 
 
 @jit
-def _gather_near(mn, near, g, rad, nj, xi, mb, own, rsum, T, idx, oc, kt_on):
-    """:func:`_gather` over the near entries ``near[0:mn]`` only (:func:`_gather_refresh`):
-    the same contacts in the same order, as long as no entry left out can have come into
-    contact (the caller's displacement bound). A left-out entry's spring is zero (reset at
-    the refresh, and no contact since), so resetting only near non-contacts gives the same
-    springs."""
-    c = 0
+def _near_rows(mn, near, own, nj, rsum, nown, nnj, nrs):
+    """Owner, neighbour and radii sum of the near entries ``near[0:mn]`` in their order, so
+    that :func:`_gather_near_rows` reads them as streams, not through the entry index."""
     for q in range(U(mn)):
         k = U(near[q])
-        i = U(own[k])
-        j = U(nj[k])
+        nown[q] = own[k]
+        nnj[q] = nj[k]
+        nrs[q] = rsum[k]
+
+
+@jit
+def _gather_near_rows(mn, near, nown, nnj, nrs, g, rad, xi, mb, T, idx, oc):
+    """:func:`_gather` over the near entries ``near[0:mn]`` only (:func:`_gather_refresh`),
+    their owners, neighbours and radii sums read from :func:`_near_rows`: the same contacts
+    in the same order, as long as no entry left out can have come into contact (the
+    caller's displacement bound). Springs are not tested: a left-out entry's spring is zero
+    (reset at the refresh, and no contact since), and with static friction the caller resets
+    those of the last step's contacts afterwards (:func:`_reset_springs`)."""
+    c = 0
+    for q in range(U(mn)):
+        i = U(nown[q])
+        j = U(nnj[q])
         dx = g[0, 0, i] - g[0, 0, j]
         dy = g[1, 0, i] - g[1, 0, j]
-        rs = rsum[k]
+        rs = nrs[q]
         r2 = dx * dx + dy * dy
         if r2 >= rs * rs:
-            if kt_on:
-                if xi[0, k] != 0.0 or xi[1, k] != 0.0:
-                    xi[0, k] = 0.0
-                    xi[1, k] = 0.0
             continue
+        k = U(near[q])
         _put_contact(T, idx, oc, c, k, i, j, dx, dy, g, rad, xi, mb)
         c += 1
     return c
+
+
+@jit
+def _reset_springs(nc, idx, xi):
+    """Reset the springs of the entries ``idx[0:nc]`` (where nonzero, as :func:`_gather`
+    resets a non-contact's).
+
+    With static friction only the contacts of the last evaluation can have a nonzero spring
+    (every other entry was reset then, and the scatter writes the contacts' springs alone).
+    So :func:`_gather_near_rows` runs without a spring test (the contacts' springs are
+    read into ``T`` as before) and this resets the springs of the last
+    evaluation's contacts afterwards: those no longer in contact end as the test would have
+    left them, and the scatter rewrites those still in contact. The same springs, without
+    two loads and a branch at every near entry that is not a contact."""
+    for c in range(U(nc)):
+        k = U(idx[c])
+        x0 = xi[0, k]
+        x1 = xi[1, k]
+        z = (x0 != 0.0) | (x1 != 0.0)
+        xi[0, k] = 0.0 if z else x0
+        xi[1, k] = 0.0 if z else x1
 
 
 @jit_inline
@@ -452,7 +481,7 @@ def _compact_loop(c0, c1, T, lw, static):
     :func:`_gather`): results into rows 0-4 and, with static friction, the springs into
     rows 8-9. Inlined with ``static`` a constant: one loop for each friction law, the cap a
     select in it."""
-    for c in range(c0, c1):
+    for c in range(U(c0), U(c1)):
         _, _, fx, fy, ti, tj, fn, _, _, _, sx, sy = pair_force(
             T[0, c], T[1, c], T[2, c], T[3, c], T[4, c], T[5, c], T[6, c], T[7, c], T[10, c],
             T[8, c], T[9, c], lw, static, True, 1.0, True)
@@ -477,43 +506,52 @@ def _pair_math(c0, c1, T, par):
 
 
 @jit
-def _scatter(c0, c1, N, nj, xi, T, idx, oc, frc, fn_sum, want_fn, kt_on):
+def _scatter_flat(c0, c1, N, nj, xi, T, idx, oc, frc, fn_sum, want_fn, kt_on):
     """Forces and springs of the contacts ``c0 .. c1-1`` (one stripe's, in entry order) onto
-    their owners and partners. An owner's contacts are consecutive; owners without contacts
-    are skipped (adding their zero sums would leave every value unchanged)."""
-    c = c0
-    while c < c1:
-        i = oc[c]
-        fxi = 0.0
-        fyi = 0.0
-        tqi = 0.0
-        fni = 0.0
-        while c < c1 and oc[c] == i:
-            k = idx[c]
-            j = nj[k]
-            if kt_on:
-                xi[0, k] = T[8, c]
-                xi[1, k] = T[9, c]
-            fx = T[0, c]
-            fy = T[1, c]
-            fxi += fx
-            fyi += fy
-            tqi -= T[2, c]
-            if j < N:
-                frc[0, j] -= fx
-                frc[1, j] -= fy
-                frc[2, j] -= T[3, c]
-            if want_fn:
-                afn = T[4, c]
-                fni += afn
-                if j < N:
-                    fn_sum[j] += afn
-            c += 1
-        frc[0, i] += fxi
-        frc[1, i] += fyi
-        frc[2, i] += tqi
+    their owners and partners. One flat loop over the contacts (an owner's are consecutive),
+    the owners' sums written through at each of their contacts as :func:`_scatter_all` does
+    (value before the owner's first contact + partial sum: after its last contact the value
+    of summing first and adding once); no branch on an owner's number of contacts. Wall
+    partners get their share in the wall rows of ``frc`` and ``fn_sum`` (scratch, never
+    read)."""
+    prev = U(0xFFFFFFFFFFFFFFFF)
+    bx = 0.0
+    by = 0.0
+    bt = 0.0
+    bn = 0.0
+    sx = 0.0
+    sy = 0.0
+    st = 0.0
+    sn = 0.0
+    for c in range(U(c0), U(c1)):
+        i = U(oc[c])
+        k = U(idx[c])
+        j = U(nj[k])
+        first = i != prev
+        prev = i
+        bx = frc[0, i] if first else bx
+        by = frc[1, i] if first else by
+        bt = frc[2, i] if first else bt
+        if kt_on:
+            xi[0, k] = T[8, c]
+            xi[1, k] = T[9, c]
+        fx = T[0, c]
+        fy = T[1, c]
+        sx = (0.0 if first else sx) + fx
+        sy = (0.0 if first else sy) + fy
+        st = (0.0 if first else st) - T[2, c]
+        frc[0, j] -= fx
+        frc[1, j] -= fy
+        frc[2, j] -= T[3, c]
+        frc[0, i] = bx + sx
+        frc[1, i] = by + sy
+        frc[2, i] = bt + st
         if want_fn:
-            fn_sum[i] += fni
+            afn = T[4, c]
+            bn = fn_sum[i] if first else bn
+            sn = (0.0 if first else sn) + afn
+            fn_sum[j] += afn
+            fn_sum[i] = bn + sn
 
 
 @jit
@@ -557,7 +595,8 @@ def _compact_finish(nc, N, Nt, nj, xi, frc, fn_sum, par, sstart, T, idx, oc, cs,
     _stripe_contacts(nc, oc, sstart, cs)
     for phase in range(2):
         for s in range(phase, ns, 2):
-            _scatter(cs[s], cs[s + 1], N, nj, xi, T, idx, oc, frc, fn_sum, want_fn, kt_on)
+            _scatter_flat(cs[s], cs[s + 1], N, nj, xi, T, idx, oc, frc, fn_sum, want_fn,
+                          kt_on)
 
 
 # The dense variant of the three passes, for packings where most list entries are contacts:
@@ -1054,12 +1093,13 @@ def _stripes(ncx, ncy, cstart):
 
 
 @jit
-def _build_list(N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart,
-                lines, wlo, woff, nstart, nj, par):
-    """Half neighbour list of the cell-sorted bulk disks (plus wall disks); may grow ``nj``."""
+def _list_rows(i0, p, N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart, lines, wlo, woff,
+               nstart, nj, par):
+    """The list entries of the disks ``i0 ..`` (:func:`_build_list`), written from entry
+    ``p`` on while ``nj`` has room. Returns ``(N, entries)`` when done, else the disk whose
+    entries did not fit and its first entry (``nj`` unchanged: the caller grows it)."""
     cap = nj.shape[0]
-    p = 0
-    for i in range(N):
+    for i in range(i0, N):
         nstart[i] = p
         x = g[0, 0, i]
         y = g[1, 0, i]
@@ -1080,10 +1120,7 @@ def _build_list(N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart,
                     rc = ri + rad[j] + skin
                     if dx * dx + dy * dy < rc * rc:
                         if p == cap:
-                            cap = 2 * cap
-                            new = np.empty(cap, dtype=np.int64)
-                            new[:p] = nj[:p]
-                            nj = new
+                            return i, nstart[i]
                         nj[p] = j
                         p += 1
         if woff[4] > 0:
@@ -1118,14 +1155,30 @@ def _build_list(N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart,
                     dy = y - g[1, 0, j]
                     if dx * dx + dy * dy < rc * rc:
                         if p == cap:
-                            cap = 2 * cap
-                            new = np.empty(cap, dtype=np.int64)
-                            new[:p] = nj[:p]
-                            nj = new
+                            return i, nstart[i]
                         nj[p] = j
                         p += 1
     nstart[N] = p
-    return nj
+    return N, p
+
+
+@jit
+def _build_list(N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart,
+                lines, wlo, woff, nstart, nj, par):
+    """Half neighbour list of the cell-sorted bulk disks (plus wall disks); may grow ``nj``
+    (doubling it whenever an entry does not fit, so the same capacity as ever). The rows
+    are filled by :func:`_list_rows`, which never reassigns ``nj``: with the growth inside
+    its loops the build took 5-6 times as long (330 against 58 µs at N = 2000)."""
+    i = 0
+    p = 0
+    while True:
+        i, p = _list_rows(i, p, N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart, lines,
+                          wlo, woff, nstart, nj, par)
+        if i == N:
+            return nj
+        new = np.empty(2 * nj.shape[0], dtype=np.int64)
+        new[:p] = nj[:p]
+        nj = new
 
 
 @jit
@@ -1196,6 +1249,7 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
     nreb = 0
     T = np.empty((NSCRATCH, nj.shape[0]))
     idx = np.empty(nj.shape[0], dtype=np.int64)
+    pidx = np.empty(nj.shape[0], dtype=np.int64)  # (the contacts before, _reset_springs)
     oc = np.empty(nj.shape[0], dtype=np.int64)
     own = np.empty(nj.shape[0], dtype=np.int64)
     rsum = np.empty(nj.shape[0])
@@ -1207,6 +1261,9 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
     # 0.49 delta since their refresh (two disks then close a gap by under delta)
     delta = NEAR_FRACTION * par[P_SKIN]
     near = np.empty(nj.shape[0], dtype=np.int64)
+    nown = np.empty(nj.shape[0], dtype=np.int64)  # (near entries' owners, ... : _near_rows)
+    nnj = np.empty(nj.shape[0], dtype=np.int64)
+    nrs = np.empty(nj.shape[0])
     nref = np.zeros((2, N))
     near_ok = False
     mn = 0
@@ -1249,10 +1306,14 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
         if T.shape[1] != nj.shape[0]:
             T = np.empty((NSCRATCH, nj.shape[0]))
             idx = np.empty(nj.shape[0], dtype=np.int64)
+            pidx = np.empty(nj.shape[0], dtype=np.int64)
             oc = np.empty(nj.shape[0], dtype=np.int64)
             own = np.empty(nj.shape[0], dtype=np.int64)
             rsum = np.empty(nj.shape[0])
             near = np.empty(nj.shape[0], dtype=np.int64)
+            nown = np.empty(nj.shape[0], dtype=np.int64)
+            nnj = np.empty(nj.shape[0], dtype=np.int64)
+            nrs = np.empty(nj.shape[0])
             radii_ready = False
             near_ok = False
         if last and record:  # the scalar kernel records the contacts
@@ -1273,12 +1334,21 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
             else:
                 if near_ok and has_walls and vfac * vc * (t - tnear) >= 0.49 * delta:
                     near_ok = False
-                if near_ok:
-                    nc = _gather_near(mn, near, g, rad, nj, xi, mb, own, rsum, T, idx, oc,
-                                      kt_on)
+                if near_ok and kt_on:
+                    # the last step was a compacting one on this list (near_ok), so idx holds
+                    # its nc contacts: the only entries whose springs can be nonzero
+                    idx, pidx = pidx, idx
+                    npc = nc
+                    nc = _gather_near_rows(mn, near, nown, nnj, nrs, g, rad, xi, mb, T, idx,
+                                           oc)
+                    _reset_springs(npc, pidx, xi)
+                elif near_ok:
+                    nc = _gather_near_rows(mn, near, nown, nnj, nrs, g, rad, xi, mb, T, idx,
+                                           oc)
                 else:
                     nc, mn = _gather_refresh(nstart[N], g, rad, nj, xi, mb, own, rsum, T,
                                              idx, oc, near, delta, kt_on)
+                    _near_rows(mn, near, own, nj, rsum, nown, nnj, nrs)
                     for i in range(N):
                         nref[0, i] = g[0, 0, i]
                         nref[1, i] = g[1, 0, i]

@@ -486,3 +486,54 @@ def test_plausible_keeps_a_bidisperse_packings_small_disks():
     assert kept.n == radii.size - 2
     assert radii[20] in kept.radii and radii[21] not in kept.radii
     assert not np.any(kept.centers[:, 0] < 0)
+
+
+def _crystal(shape, r, gap=0.3):
+    """A triangular crystal of touching disks of radius ``r`` (spacing ``2 r + gap``)."""
+    a = 2 * r + gap
+    centers = [(y, x) for i, y in enumerate(np.arange(r + 2, shape[0] - r - 2, a * np.sqrt(3) / 2))
+               for x in np.arange(r + 2 + (i % 2) * a / 2, shape[1] - r - 2, a)]
+    return np.array(centers, dtype=float), np.full(len(centers), float(r))
+
+
+def _completion_case(hidden, removed=()):
+    """A blurred crystal (r 15 px, blur 2.5 px: the pores between touching disks are
+    closed), the found disks given as the truth without ``hidden`` and ``removed`` (which
+    is not drawn either: a real hole), and :func:`_completed` run on it."""
+    from forcetopo.photo.disk_detection import (FoundDisks, _blurred, _completed,
+                                                _normalised, _otsu)
+
+    rng = np.random.default_rng(7)
+    shape = (200, 260)
+    centers, radii = _crystal(shape, 15.0)
+    drawn = np.setdiff1d(np.arange(len(radii)), removed)
+    image = _draw(shape, centers[drawn], radii[drawn], rng, background=0.0, rim=0.6,
+                  interior=0.6, blur=2.5, noise=0.03)
+    full = _blurred(_normalised(image, "bright"), 1.0).astype(np.float64)
+    threshold = _otsu(full)
+    given = np.setdiff1d(drawn, hidden)
+    found = FoundDisks(centers[given], radii[given], np.full(given.size, 0.6), (10.0, 22.0),
+                       "bright", threshold)
+    contrast = float(np.median(full[full > threshold]) - np.median(full[full <= threshold]))
+    done = _completed(found, full, contrast, float(np.median(full[full <= threshold])), 1.0, 0)
+    return centers, radii, done
+
+
+def test_completed_finds_disks_enclosed_by_found_neighbours():
+    """Disks inside a crystal whose pores the blur closed show their rays no edge; their
+    found neighbours (touching at the sum of the radii) give it: the hidden disks are found
+    at their centres (within 1 px) and radii (within 1 px), and nothing else is added."""
+    centers, radii, done = _completion_case(hidden=[9, 10, 16])
+    m, err = _scores(done, centers, radii)
+    assert m.recall == 1.0 and done.n == len(radii), (m.recall, done.n, len(radii))
+    for k in (9, 10, 16):
+        d = np.hypot(*(done.centers - centers[k]).T)
+        j = np.argmin(d)
+        assert d[j] < 1.0 and abs(done.radii[j] - radii[k]) < 1.0, (k, d[j], done.radii[j])
+
+
+def test_completed_leaves_a_real_hole_empty():
+    """A vacancy in the crystal (the disk not drawn: background inside) is not filled."""
+    centers, radii, done = _completion_case(hidden=[], removed=[10])
+    assert done.n == len(radii) - 1
+    assert np.min(np.hypot(*(done.centers - centers[10]).T)) > 10.0

@@ -85,6 +85,14 @@ RETRY_KEEP = 0.8
 # RETRY_SMALL times the smallest of the disks seen on more (their 5th percentile) is not a
 # disk of this packing: a circle fitted inside a disk to a fringe, in the pore between
 # disks, or along a bright edge of the container (_plausible).
+#: Rounds of :func:`_completed` (each can add the disks next to those the previous one
+#: added, into a crystalline patch whose pores the blur closed).
+COMPLETION_ROUNDS = 3
+#: A completed disk's interior (within 0.8 r) must be at least this fraction material.
+COMPLETE_MATERIAL = 0.8
+#: A disk measured again with its neighbours' edges keeps its own circle when the new one
+#: lies within this fraction of its radius (centre and radius).
+COMPLETE_SAME = 0.1
 _COARSE_RADIUS = 16.0  # disks are found on an image where the smallest radius is about this
 _ANGLES = np.linspace(0.0, 2.0 * math.pi, _N_RAYS, endpoint=False)
 _DR, _DC = np.sin(_ANGLES), np.cos(_ANGLES)
@@ -693,7 +701,201 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
     full = _blurred(norm, blur).astype(np.float64)
     if cf > 1:
         found = _refined(found, full, contrast, background, blur, seed)
-    return _plausible(_retried(found, full, contrast, background, blur, seed), image.shape)
+    found = _plausible(_retried(found, full, contrast, background, blur, seed), image.shape)
+    return _completed(found, full, contrast, background, blur, seed)
+
+
+def _neighbour_edges(center, disks, reach):
+    """Distance along each ray from ``center`` to the first circle of ``disks`` it enters
+    ((M, 3) ``row, col, r``) [pixels], NaN where none lies within ``reach``."""
+    out = np.full(_N_RAYS, np.nan)
+    if disks.shape[0] == 0:
+        return out
+    rel = disks[:, :2] - np.asarray(center, dtype=np.float64)
+    along = _DR[:, None] * rel[None, :, 0] + _DC[:, None] * rel[None, :, 1]
+    perp2 = np.sum(rel * rel, axis=1)[None, :] - along * along
+    disc = disks[None, :, 2] ** 2 - perp2
+    t = along - np.sqrt(np.maximum(disc, 0.0))
+    t = np.where((disc > 0) & (t > 0) & (t <= reach), t, np.inf)
+    first = t.min(axis=1)
+    out[np.isfinite(first)] = first[np.isfinite(first)]
+    return out
+
+
+def _completed(found: FoundDisks, full: np.ndarray, contrast: float, background: float,
+               blur: float, seed: int) -> FoundDisks:
+    """Disks enclosed by neighbours, found from the holes the found disks leave.
+
+    In a dense packing a disk touches its neighbours at the sum of the radii, so where the
+    blur closes the pores around a disk its rays run into neighbours and give no edge. Its
+    neighbours, once found, give the edge instead: along each ray, where it enters a disk
+    seen on at least :data:`RETRY_SCORE` of its rays. The candidates are the maxima of the
+    distance transform of the material (above the lower of the two thresholds) those disks
+    leave uncovered, and the weakly seen disks; each is measured from its rays' own edges
+    and the neighbours' ones together, kept when its radius lies within the well-seen
+    disks' range, its interior is material and it overlaps no well-seen disk more than a
+    contact would; then overlaps are suppressed again (well-seen disks first)."""
+    from scipy import ndimage
+    from scipy.spatial import cKDTree
+    from skimage.feature import peak_local_max
+
+    from .g2 import _fill_disks
+
+    if found.n < 5:
+        return found
+    sure = found.scores >= RETRY_SCORE
+    seen = found.radii[sure] if np.count_nonzero(sure) >= 5 else found.radii
+    typical = float(np.median(seen))
+    lo = 0.85 * float(np.percentile(seen, 5))
+    hi = 1.15 * float(np.percentile(seen, 95))
+    material = full > min(_thresholds(full[::2, ::2]))
+    disks, scores = np.column_stack([found.centers, found.radii]), found.scores
+    for _ in range(COMPLETION_ROUNDS):
+        disks, scores, sure = _completion_round(disks, scores, sure, found, full, material,
+                                                (typical, lo, hi), contrast, background,
+                                                blur, seed)
+    order = np.lexsort((disks[:, 1], disks[:, 0]))
+    return replace(found, centers=np.ascontiguousarray(disks[order, :2]),
+                   radii=np.ascontiguousarray(disks[order, 2]), scores=scores[order])
+
+
+def _material_fraction(material, center, r):
+    """Fraction of the pixels within ``r`` of ``center`` that are material (0 if none)."""
+    height, width = material.shape
+    r0, r1 = max(int(math.ceil(center[0] - r)), 0), min(int(math.floor(center[0] + r)), height - 1)
+    c0, c1 = max(int(math.ceil(center[1] - r)), 0), min(int(math.floor(center[1] + r)), width - 1)
+    if r0 > r1 or c0 > c1:
+        return 0.0
+    rows = np.arange(r0, r1 + 1)[:, None] - center[0]
+    cols = np.arange(c0, c1 + 1)[None, :] - center[1]
+    inside = rows * rows + cols * cols <= r * r
+    return float(material[r0:r1 + 1, c0:c1 + 1][inside].mean()) if inside.any() else 0.0
+
+
+def _contact_sites(disks, radius, material):
+    """Centres ``(row, col)`` of the circles of ``radius`` that touch two of ``disks`` (at the
+    sums of the radii) and overlap none of them, over material (:data:`COMPLETE_MATERIAL`
+    of the pixels within 0.8 of the radius): where a disk of a dense packing that was not
+    found would sit among found neighbours."""
+    from scipy.spatial import cKDTree
+
+    if disks.shape[0] < 2:
+        return np.zeros((0, 2))
+    tree = cKDTree(disks[:, :2])
+    rmax = float(disks[:, 2].max())
+    pairs = tree.query_pairs(2.0 * rmax + 2.0 * radius, output_type="ndarray")
+    if pairs.size == 0:
+        return np.zeros((0, 2))
+    ci, cj = disks[pairs[:, 0], :2], disks[pairs[:, 1], :2]
+    a, b = disks[pairs[:, 0], 2] + radius, disks[pairs[:, 1], 2] + radius
+    d = np.linalg.norm(cj - ci, axis=1)
+    ok = (d > 1e-9) & (d < a + b) & (d > np.abs(a - b))
+    ci, cj, a, b, d = ci[ok], cj[ok], a[ok], b[ok], d[ok]
+    along = (a * a - b * b + d * d) / (2.0 * d)
+    h = np.sqrt(np.maximum(a * a - along * along, 0.0))
+    u = (cj - ci) / d[:, None]
+    normal = np.column_stack([-u[:, 1], u[:, 0]])
+    base = ci + along[:, None] * u
+    sites = np.vstack([base + h[:, None] * normal, base - h[:, None] * normal])
+    height, width = material.shape
+    sites = sites[(sites[:, 0] >= 0) & (sites[:, 0] <= height - 1)
+                  & (sites[:, 1] >= 0) & (sites[:, 1] <= width - 1)]
+    if sites.shape[0] == 0:
+        return sites
+    sites = _unique_candidates(sites, max(1.0, 0.3 * radius))
+    # overlapping no disk by more than a tenth of the contact distance
+    nearest = tree.query_ball_point(sites, rmax + radius)
+    free = [all(math.hypot(p[0] - disks[j, 0], p[1] - disks[j, 1])
+                >= 0.9 * (radius + disks[j, 2]) for j in near)
+            for p, near in zip(sites, nearest)]
+    sites = sites[np.array(free, dtype=bool)]
+    keep = [_material_fraction(material, p, 0.8 * radius) >= COMPLETE_MATERIAL for p in sites]
+    return sites[np.array(keep, dtype=bool)].reshape(-1, 2)
+
+
+def _completion_fit(full, center, r0, start, disks, tree, rmax, levels):
+    """``(row, col, r, score)`` of the circle through the edge points of the rays from
+    ``center`` and, on the rays that show none, the points where they enter a neighbour
+    (one of ``disks`` that overlaps the circle less than a contact would); two passes (the
+    second from the refined centre), or None."""
+    threshold, contrast, background, floor, blur, noise, seed = levels
+    fit = None
+    for _ in range(2):
+        near = [j for j in tree.query_ball_point(center, 1.5 * r0 + rmax)
+                if math.hypot(disks[j, 0] - center[0], disks[j, 1] - center[1])
+                >= OVERLAP * (r0 + disks[j, 2])]
+        edges, _, _ = _ray_edges(full, center, r0, threshold, contrast, rmax, blur, noise,
+                                 background, floor, start)
+        virtual = _neighbour_edges(center, disks[near], 1.4 * r0)
+        if edges is None:
+            edges = np.full(_N_RAYS, np.nan)
+        # a ray's own edge unless it lies beyond the neighbour it runs into
+        edges = np.where(np.isfinite(virtual) & ~(edges <= virtual + 1.0), virtual, edges)
+        fit = _fit_circle(center, edges, _ANGLES, r0, seed)
+        if fit is None:
+            return None
+        center, r0 = (fit[0], fit[1]), fit[2]
+    return fit[0], fit[1], fit[2], fit[3] / _N_RAYS
+
+
+def _completion_round(disks, scores, sure, found, full, material, radii, contrast,
+                      background, blur, seed):
+    """One round of :func:`_completed`: ``(disks, scores, sure)`` after it."""
+    from scipy import ndimage
+    from scipy.spatial import cKDTree
+    from skimage.feature import peak_local_max
+
+    from .g2 import _fill_disks
+
+    typical, lo, hi = radii
+    free = _fill_disks(material.copy(), disks[:, :2], disks[:, 2] + 0.5, False)
+    dt = ndimage.distance_transform_edt(np.pad(free, 1))[1:-1, 1:-1]
+    peaks = peak_local_max(dt, min_distance=max(1, int(0.5 * typical)),
+                           threshold_abs=0.6 * lo, exclude_border=False)
+    tree = cKDTree(disks[:, :2])
+    noise = _noise(full)
+    levels = (found.threshold, contrast, background, found.floor, blur, noise, seed)
+
+    def measure(center, r0, start=0.6):
+        fit = _completion_fit(full, center, r0, start, disks, tree, hi, levels)
+        if fit is None or not (lo <= fit[2] <= hi):
+            return None
+        if _material_fraction(material, fit[:2], 0.8 * fit[2]) < COMPLETE_MATERIAL:
+            return None
+        return fit
+
+    out, replaced = [], set()
+    holes = np.vstack([peaks.reshape(-1, 2).astype(np.float64),
+                       _contact_sites(disks, typical, material)])
+    for row, col in holes:
+        fit = measure((row, col), typical)
+        if fit is not None:
+            out.append(fit)
+    small = disks[:, 2] < RETRY_SMALL * typical
+    for k in np.flatnonzero(~sure | small):
+        center = (float(disks[k, 0]), float(disks[k, 1]))
+        own = measure(center, float(disks[k, 2])) if not sure[k] else None
+        # a small disk measured again from the typical radius, its edges looked for past a
+        # dark fringe ring inside (as _retried): the larger circle wins when it lies on
+        # nearly as many rays
+        big = measure(center, typical, RETRY_START) if small[k] else None
+        base = own[3] if own is not None else (scores[k] if sure[k] else 0.0)
+        if big is not None and big[2] > disks[k, 2] and big[3] >= RETRY_KEEP * base:
+            own = big
+        if own is None or (math.hypot(own[0] - center[0], own[1] - center[1])
+                           <= COMPLETE_SAME * disks[k, 2]
+                           and abs(own[2] - disks[k, 2]) <= COMPLETE_SAME * disks[k, 2]):
+            continue  # the disk as measured from its own rays stays
+        replaced.add(k)
+        out.append(own)
+    kept = np.array([k for k in range(disks.shape[0]) if k not in replaced], dtype=np.int64)
+    out = np.array(out, dtype=np.float64).reshape(-1, 4)
+    all_disks = np.vstack([disks[kept], out[:, :3]])
+    all_scores = np.concatenate([scores[kept], out[:, 3]])
+    all_sure = np.concatenate([sure[kept], np.zeros(len(out), bool)])
+    # the well-seen disks first, then the others by their score
+    keep = _suppress(all_disks, all_scores + all_sure, OVERLAP)
+    return all_disks[keep], all_scores[keep], all_sure[keep]
 
 
 def _plausible(found: FoundDisks, shape: tuple[int, int]) -> FoundDisks:

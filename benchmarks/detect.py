@@ -15,7 +15,8 @@ Cases:
   detection image of a two-channel setup), blur 1, noise 0.03; a 600 x 600 window, disks
   wholly inside it, against the render's own ``disks.csv``;
 - ``family``: the same for :data:`FAMILY` (other systems, densities, blur 0-1.5, noise 0.03
-  and 0.05, dark and light field, 30 and 40 px per diameter).
+  and 0.05, dark and light field, 30 and 40 px per diameter);
+- ``unseen``: the same for :data:`UNSEEN` (renders not looked at while the rules were made).
 
 A found disk matches a reference one within 0.2 r (one to one). Radius error = found - reference
 [px]. Run with ``OMP_NUM_THREADS=1``; CPU seconds by ``time.process_time``.
@@ -173,8 +174,24 @@ def case_family():
                      system, snap, blur=blur, noise=noise, field=fld, px=px)
 
 
+#: Renders not looked at while the rules were made (other seeds, snapshots and blurs):
+#: (system, snapshot, blur, noise, field, px per diameter, render seed).
+UNSEEN = [
+    ("mono-static", 2, 1.5, 0.05, "dark", 30, 1),
+    ("poly-kinetic", -1, 1.2, 0.05, "light", 30, 2),
+]
+
+
+def case_unseen():
+    for system, snap, blur, noise, fld, px, seed in UNSEEN:
+        short = system.replace("-static", "-st").replace("-kinetic", "-kin")
+        _render_case(f"{short} s{snap} b{blur} {fld[0]}{px} r{seed}",
+                     system, snap, blur=blur, noise=noise, field=fld, px=px, seed=seed)
+
+
 CASES = {"synthetic": case_synthetic, "step09": case_step09, "pegs": case_pegs,
-         "hopper": case_hopper, "render": case_render, "family": case_family}
+         "hopper": case_hopper, "render": case_render, "family": case_family,
+         "unseen": case_unseen}
 
 
 def main():

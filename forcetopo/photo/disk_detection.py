@@ -23,6 +23,10 @@
    lies on the fitted circle; candidates below the score the sensitivity sets are dropped,
    and of two disks overlapping by more than a contact would (centre distance below
    :data:`OVERLAP` times the sum of radii) the higher score stays (non-maximum suppression).
+5. **Disks enclosed by neighbours** (:func:`_completed`): where the blur closes the pores of
+   a dense packing, a disk's rays run into its neighbours and show no edge; the found
+   neighbours give it (a ray's edge is where it enters the neighbour it runs into), and the
+   holes the found disks leave in the material are searched for such disks.
 
 Pixel coordinates are ``(row, col)``, 0-based, pixel centres at integers; radii in pixels, at
 the disk's edge (where a pixel centre stops being inside the disk).
@@ -85,9 +89,10 @@ RETRY_KEEP = 0.8
 # RETRY_SMALL times the smallest of the disks seen on more (their 5th percentile) is not a
 # disk of this packing: a circle fitted inside a disk to a fringe, in the pore between
 # disks, or along a bright edge of the container (_plausible).
-#: Rounds of :func:`_completed` (each can add the disks next to those the previous one
-#: added, into a crystalline patch whose pores the blur closed).
-COMPLETION_ROUNDS = 3
+#: Rounds of :func:`_completed` at most (each can add the disks next to those the previous
+#: one added, into a crystalline patch whose pores the blur closed; it stops when a round
+#: changes nothing).
+COMPLETION_ROUNDS = 6
 #: A completed disk's interior (within 0.8 r) must be at least this fraction material.
 COMPLETE_MATERIAL = 0.8
 #: A disk measured again with its neighbours' edges keeps its own circle when the new one
@@ -724,23 +729,47 @@ def _neighbour_edges(center, disks, reach):
 
 def _completed(found: FoundDisks, full: np.ndarray, contrast: float, background: float,
                blur: float, seed: int) -> FoundDisks:
-    """Disks enclosed by neighbours, found from the holes the found disks leave.
+    """Disks enclosed by neighbours, found with the neighbours' help.
 
     In a dense packing a disk touches its neighbours at the sum of the radii, so where the
-    blur closes the pores around a disk its rays run into neighbours and give no edge. Its
-    neighbours, once found, give the edge instead: along each ray, where it enters a disk
-    seen on at least :data:`RETRY_SCORE` of its rays. The candidates are the maxima of the
-    distance transform of the material (above the lower of the two thresholds) those disks
-    leave uncovered, and the weakly seen disks; each is measured from its rays' own edges
-    and the neighbours' ones together, kept when its radius lies within the well-seen
-    disks' range, its interior is material and it overlaps no well-seen disk more than a
-    contact would; then overlaps are suppressed again (well-seen disks first)."""
-    from scipy import ndimage
-    from scipy.spatial import cKDTree
-    from skimage.feature import peak_local_max
+    blur closes the pores around a disk its rays run into neighbours and give no edge (or
+    one on a fringe inside it). Its neighbours, once found, give the edge instead: on each
+    ray that shows none, or one beyond the neighbour it runs into, the point where it
+    enters that neighbour (:func:`_completion_fit`). Each round measures so
 
-    from .g2 import _fill_disks
+    - the holes the found disks leave in the material (the pixels above the lower of the
+      two thresholds, :func:`_thresholds`): the maxima of their distance transform and the
+      sites that touch two found disks and overlap none (:func:`_contact_sites`);
+    - the weakly seen disks (score below :data:`RETRY_SCORE`) from their own radius, and
+      those smaller than :data:`RETRY_SMALL` times the typical radius from the typical one
+      with the edges looked for past :data:`RETRY_START` of it (a bright fringe ring inside
+      a disk whose rim is dim); the larger circle wins when it lies on
+      :data:`RETRY_KEEP` as many rays. A disk keeps its own circle when the new one lies
+      within :data:`COMPLETE_SAME` of its radius.
 
+    A circle is kept when its radius lies within 0.85 times the 5th and 1.15 times the 95th
+    percentile of the well-seen disks' radii and at least :data:`COMPLETE_MATERIAL` of its
+    interior (0.8 r) is material; overlaps are then suppressed (well-seen disks first, then
+    by score). Up to :data:`COMPLETION_ROUNDS` rounds (a round can complete the disks next
+    to those the last one added). The warning's count of uncovered foreground is made
+    again when disks were added or moved.
+
+    Parameters
+    ----------
+    found : FoundDisks
+    full : (H, W) ndarray of float64
+        The normalised, blurred detection image at full resolution [intensity].
+    contrast, background : float
+        Foreground minus background level and the background level [intensity].
+    blur : float
+        Blur of ``full`` [pixels].
+    seed : int
+        RANSAC seed.
+
+    Returns
+    -------
+    FoundDisks
+    """
     if found.n < 5:
         return found
     sure = found.scores >= RETRY_SCORE
@@ -751,12 +780,29 @@ def _completed(found: FoundDisks, full: np.ndarray, contrast: float, background:
     material = full > min(_thresholds(full[::2, ::2]))
     disks, scores = np.column_stack([found.centers, found.radii]), found.scores
     for _ in range(COMPLETION_ROUNDS):
+        before = disks
         disks, scores, sure = _completion_round(disks, scores, sure, found, full, material,
                                                 (typical, lo, hi), contrast, background,
                                                 blur, seed)
+        if disks.shape == before.shape and np.array_equal(
+                disks[np.lexsort((disks[:, 1], disks[:, 0]))],
+                before[np.lexsort((before[:, 1], before[:, 0]))]):
+            break
     order = np.lexsort((disks[:, 1], disks[:, 0]))
-    return replace(found, centers=np.ascontiguousarray(disks[order, :2]),
-                   radii=np.ascontiguousarray(disks[order, 2]), scores=scores[order])
+    disks, scores = disks[order], scores[order]
+    missed = found.missed_regions
+    if disks.shape[0] != found.n or not np.array_equal(disks[:, :2], found.centers):
+        # the foreground left uncovered counted again with the disks completed
+        from scipy import ndimage
+
+        rmin = found.radius_range[0]
+        factor = max(1, int(rmin // _WORK_RADIUS))
+        fg = ndimage.binary_opening(_reduced(full.astype(np.float32), factor)
+                                    > found.threshold, iterations=1)
+        missed, _ = _missed_regions(fg, disks[:, :2], disks[:, 2], rmin, factor)
+    return replace(found, centers=np.ascontiguousarray(disks[:, :2]),
+                   radii=np.ascontiguousarray(disks[:, 2]), scores=scores,
+                   missed_regions=missed)
 
 
 def _material_fraction(material, center, r):

@@ -21,7 +21,8 @@ background: the previous defaults of this benchmark) say otherwise; ``--backgrou
 fits each disk's background (gradient and radial term) or not, whatever the field.
 ``--raw``: no centres, the disks found in the photo (``detect_channel`` red on the Step09
 frames). ``--widths``: contact half-widths (fraction of the radius,
-``SolveOptions.contact_width``); ``--decays``: white-light fading of the fringe contrast
+``SolveOptions.contact_width``; ``auto``, the default, measures it on the fringes and with
+``--blur auto`` refines the blur there); ``--decays``: white-light fading of the fringe contrast
 (``SolveOptions.fringe_decay``); every pair is run.
 
 PeGS's forces (``*_solved.mat``, ``pres``: ``forces``, ``alphas``, ``betas``) are drawn with
@@ -121,7 +122,7 @@ def pegs_wins(ps, folder, stem):
     o, s = ps.options, ps.solution
     ours = model_image(ps.intensity.shape, ps.centers, ps.radii, ps.contacts, s.fn, s.ft,
                        fsigma=o.fsigma, m_per_px=o.m_per_px, field=ps.field, blur=ps.blur,
-                       gain=s.gain, offset=s.offset, contact_width=o.contact_width,
+                       gain=s.gain, offset=s.offset, contact_width=ps.contact_width,
                        fringe_decay=o.fringe_decay, background=s.background)
     image = ps.intensity
     wins = count = 0
@@ -226,7 +227,9 @@ def main(argv=None):
     parser.add_argument("--photos", nargs="*", default=[])
     parser.add_argument("--raw", action="store_true",
                         help="no centres: the disks found in the photo")
-    parser.add_argument("--widths", type=float, nargs="+", default=[0.0])
+    parser.add_argument("--widths", nargs="+", default=["auto"],
+                        help="contact half-widths: auto (the default: from the fringes) or "
+                             "fractions of the radius")
     parser.add_argument("--decays", type=float, nargs="+", default=[0.0])
     parser.add_argument("--blur", default="auto", help="auto or pixels")
     parser.add_argument("--no-auto", action="store_true",
@@ -255,7 +258,8 @@ def main(argv=None):
             if not path.exists():
                 print(f"| {name} | skipped: {path} absent | | | | | | | | | |")
                 continue
-            for w, dec in [(w, d) for w in args.widths for d in args.decays]:
+            widths = [w if w == "auto" else float(w) for w in args.widths]
+            for w, dec in [(w, d) for w in widths for d in args.decays]:
                 c0 = time.process_time()
                 ps = solve_photo(str(path), SolveOptions(
                     contact_width=w, fringe_decay=dec, **optics, **kw))
@@ -266,7 +270,8 @@ def main(argv=None):
                 wins, count = (pegs_wins(ps, *PEGS_SOLVED[name]) if name in PEGS_SOLVED
                                else (0, 0))
                 print(f"| {name} | {ps.radii.size} | {ps.contacts.m} "
-                      f"({int((ps.contacts.j < 0).sum())}) | {w:g} | {dec:g} | {ps.blur:g} | "
+                      f"({int((ps.contacts.j < 0).sum())}) | {ps.contact_width:g}"
+                      f"{' (auto)' if w == 'auto' else ''} | {dec:g} | {ps.blur:g} | "
                       f"{np.median(r2):.3f} | {q1:.2f}–{q3:.2f} | "
                       f"{cpu:.1f} | {'%.3g / %.3g' % wall_totals(sol)} | "
                       f"{f'{wins}/{count}' if count else '–'} |", flush=True)

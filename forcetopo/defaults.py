@@ -300,6 +300,10 @@ SOLVE_FIT_BACKGROUND = "auto"
 #: monochrome) (``docs/solve.md``, *Options of the model for real photos*).
 FIT_CONTACT_WIDTH = 0.0
 FIT_FRINGE_DECAY = 0.0
+#: ``solve --contact-width``: ``auto`` measures the contact width on the fringes of a camera
+#: photo's most strongly fringed disks (and refines the blur there), 0 otherwise
+#: (``docs/solve.md``, *The contact width and the blur from the fringes*).
+SOLVE_CONTACT_WIDTH = "auto"
 
 #: Pixels within this fraction of the radius are fitted (the rim and the contact points,
 #: where fringes are denser than the pixels, are left out) (``solve --mask``).

@@ -48,6 +48,21 @@ def _blur(text: str):
     return value
 
 
+def _contact_width(text: str):
+    """``--contact-width``: ``auto`` or a fraction of the radius in ``[0, 1)``."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a fraction of the radius in [0, 1) or "
+                                         f"auto, got {text!r}") from None
+    if not (math.isfinite(value) and 0 <= value < 1):
+        raise argparse.ArgumentTypeError(f"must be a fraction of the radius in [0, 1) or "
+                                         f"auto, got {text!r}")
+    return value
+
+
 def add_parser(subparsers, parents=()):
     """Declare ``forcetopo solve`` and its options."""
     p = subparsers.add_parser(
@@ -120,10 +135,12 @@ def add_parser(subparsers, parents=()):
                    help="fit each disk's intensity gain and offset too (exposure, black "
                         "level); default: fitted on a camera photo (8 bits a channel, not a "
                         "forcetopo render), whose intensity scale is not known")
-    p.add_argument("--contact-width", type=float, default=defaults.FIT_CONTACT_WIDTH,
-                   metavar="A",
+    p.add_argument("--contact-width", type=_contact_width,
+                   default=defaults.SOLVE_CONTACT_WIDTH, metavar="A|auto",
                    help="spread each contact's force over a rim arc of half-width A radii "
-                        "(an elliptical, Hertz-like pressure; 0: point loads) "
+                        "(an elliptical, Hertz-like pressure; 0: point loads); auto: on a "
+                        "camera photo measured on the fringes of its most strongly fringed "
+                        "disks (and the blur refined there), 0 otherwise "
                         "(default: %(default)s)")
     p.add_argument("--fringe-decay", type=float, default=defaults.FIT_FRINGE_DECAY,
                    metavar="D",

@@ -91,7 +91,9 @@ class SolveOptions:
         Gaussian blur of the optics modelled in the fit [pixels]; ``"auto"``: on a camera
         photo (8-bit, :func:`camera_photo`) measured on the disks' edges
         (:func:`forcetopo.photo.solve.edge_blur.edge_blur`; 0 below
-        :data:`MIN_BLUR_FRACTION` of the median radius), else 0.
+        :data:`MIN_BLUR_FRACTION` of the median radius) and, where modelled, refined on the
+        fringes of its most strongly fringed disks
+        (:func:`forcetopo.photo.solve.fringe_optics.fringe_blur_profile`), else 0.
     mask : float
         Fit the pixels within this fraction of each radius, in ``(0, 1]``.
     mu : float, optional
@@ -112,9 +114,12 @@ class SolveOptions:
         Sample larger disks on a coarser grid to about this many pixels.
     max_pixels : int
         Refuse larger photos [pixels].
-    contact_width : float
+    contact_width : float or "auto"
         Half-width of every contact as a fraction of the radius, in ``[0, 1)``: 0 point
-        loads, else a Hertz-like pressure over the rim arc (``docs/solve.md``, *The model*).
+        loads, else a Hertz-like pressure over the rim arc (``docs/solve.md``, *The model*);
+        ``"auto"``: on a camera photo (:func:`camera_photo`) estimated from the fringes of
+        its most strongly fringed disks
+        (:func:`forcetopo.photo.solve.fringe_optics.contact_width_profile`), else 0.
     fringe_decay : float
         White-light fading of the fringe contrast with the order, ``>= 0`` (0: monochrome;
         ``forcetopo.photo.render.fringe``).
@@ -149,7 +154,7 @@ class SolveOptions:
     balance_weight: float = defaults.SOLVE_BALANCE_WEIGHT
     max_disk_pixels: int = defaults.FIT_MAX_DISK_PIXELS
     max_pixels: int = defaults.MAX_PIXELS
-    contact_width: float = defaults.FIT_CONTACT_WIDTH
+    contact_width: float | str = defaults.SOLVE_CONTACT_WIDTH
     fringe_decay: float = defaults.FIT_FRINGE_DECAY
     fit_background: bool | str = defaults.SOLVE_FIT_BACKGROUND
 
@@ -171,9 +176,11 @@ def _check_options(o: SolveOptions) -> None:
     if not (o.fit_background == "auto" or isinstance(o.fit_background, (bool, np.bool_))):
         raise InputError(f"fit_background= must be True, False or 'auto', got "
                          f"{o.fit_background!r}")
-    if not (math.isfinite(o.contact_width) and 0 <= o.contact_width < 1):
-        raise InputError(f"contact_width= must be a fraction of the radius in [0, 1), got "
-                         f"{o.contact_width}")
+    if not (o.contact_width == "auto" or (
+            isinstance(o.contact_width, (int, float)) and math.isfinite(o.contact_width)
+            and 0 <= o.contact_width < 1)):
+        raise InputError(f"contact_width= must be a fraction of the radius in [0, 1) or "
+                         f"'auto', got {o.contact_width!r}")
     if not (math.isfinite(o.fringe_decay) and o.fringe_decay >= 0):
         raise InputError(f"fringe_decay= must be a finite number >= 0, got {o.fringe_decay}")
     if not (0 < o.mask <= 1):
@@ -234,6 +241,8 @@ class PhotoSolution:
         Whether a background gradient per disk was fitted (``auto`` resolved).
     optics_reason : str
         Where ``blur`` and ``fit_gain`` came from (given, or why ``auto`` chose them).
+    contact_width : float
+        The contact half-width fitted [fraction of the radius] (``auto`` resolved).
     """
 
     path: str
@@ -253,6 +262,7 @@ class PhotoSolution:
     fit_gain: bool = False
     fit_background: bool = False
     optics_reason: str = "given"
+    contact_width: float = defaults.FIT_CONTACT_WIDTH
 
     def provenance(self) -> dict:
         """Version, inputs and run facts, as recorded in ``solve.json`` and ``solved.h5``."""
@@ -273,6 +283,7 @@ class PhotoSolution:
                 "blur": self.blur, "fit_gain": self.fit_gain,
                 "fit_background": self.fit_background,
                 "optics_reason": self.optics_reason,
+                "contact_width": self.contact_width,
                 "seconds": self.seconds,
                 "joint": o.joint, "balance_weight": o.balance_weight,
                 "stopped_by": self.stopped_by}
@@ -415,12 +426,18 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
         field, field_reason = o.field, "given"
     blur, fit_gain, fit_background, optics_reason = resolve_optics(path, o, intensity,
                                                                    centers, radii, field=field)
+    blur, width, fringe_reason = resolve_fringe_optics(
+        path, o, intensity, centers, radii, contacts, field=field, blur=blur,
+        fit_gain=fit_gain, fit_background=fit_background)
+    if fringe_reason:
+        optics_reason = f"{optics_reason}, {fringe_reason}"
     t0 = time.perf_counter()
     solution = solve_packing(intensity, centers, radii, contacts, joint=o.joint,
                              balance_weight=o.balance_weight,
                              progress=progress,
                              stop=None if stop is None else (lambda: bool(stop())),
-                             **_fit_options(o, field, blur, fit_gain, fit_background))
+                             **_fit_options(o, field, blur, fit_gain, fit_background,
+                                            width))
     seconds = time.perf_counter() - t0
     reason = stop() if stop is not None else ""
     stopped_by = reason if isinstance(reason, str) else ("stop" if reason else "")
@@ -429,7 +446,7 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
                            seconds=seconds, stopped_by=stopped_by, walls=tuple(walls),
                            detection=detection, field_reason=field_reason, blur=blur,
                            fit_gain=fit_gain, fit_background=fit_background,
-                           optics_reason=optics_reason)
+                           optics_reason=optics_reason, contact_width=width)
     if not stopped_by:
         from .report import SolveWarning
 
@@ -663,11 +680,73 @@ def resolve_optics(path: str | os.PathLike, o: SolveOptions, intensity: np.ndarr
 
 
 def _fit_options(o: SolveOptions, field: str, blur: float, fit_gain: bool,
-                 fit_background: bool) -> dict:
+                 fit_background: bool, contact_width: float) -> dict:
     return dict(fsigma=o.fsigma, m_per_px=o.m_per_px, field=field, blur=blur, mask=o.mask,
                 mu=o.mu, starts=o.starts, fit_gain=fit_gain, max_pixels=o.max_disk_pixels,
-                contact_width=o.contact_width, fringe_decay=o.fringe_decay,
+                contact_width=contact_width, fringe_decay=o.fringe_decay,
                 fit_background=fit_background)
+
+
+def resolve_fringe_optics(path: str | os.PathLike, o: SolveOptions, intensity: np.ndarray,
+                          centers: np.ndarray, radii: np.ndarray, contacts, *,
+                          field: str, blur: float, fit_gain: bool,
+                          fit_background: bool) -> tuple[float, float, str]:
+    """The contact width (``contact_width="auto"``) and the fringes' blur (``blur="auto"``)
+    measured on the fringes of a camera photo's most strongly fringed disks
+    (:mod:`forcetopo.photo.solve.fringe_optics`), and why.
+
+    The width is the minimum of the residual profile over
+    :data:`~forcetopo.photo.solve.fringe_optics.WIDTHS` at ``blur``; then, when the blur
+    from the disks' edges is modelled (``blur > 0``), the blur is the minimum of the
+    profile over :data:`~forcetopo.photo.solve.fringe_optics.BLUR_FACTORS` times it, at that
+    width (the fringes, formed through the disk's thickness, are smoother than its edge:
+    on Step09-0001 2.25 px at the edges, about 5 px on the fringes; ``docs/solve.md``). On
+    other photos, and for given values, nothing is measured.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The photo (:func:`camera_photo`).
+    o : SolveOptions
+    intensity, centers, radii, contacts
+        The photoelastic channel [intensity], the disks [pixels] and their contacts.
+    field, blur, fit_gain, fit_background
+        As resolved (:func:`resolve_optics`).
+
+    Returns
+    -------
+    blur : float
+        [pixels]
+    contact_width : float
+        [fraction of the radius]
+    reason : str
+        E.g. ``"contact width 0.15 and blur 5.1 px from the fringes"``; ``""`` when
+        nothing was measured.
+    """
+    from .fringe_optics import contact_width_profile, fringe_blur_profile
+
+    auto_width = o.contact_width == "auto"
+    auto_blur = o.blur == "auto" and blur > 0
+    width = float(o.contact_width) if not auto_width else defaults.FIT_CONTACT_WIDTH
+    if not (auto_width or auto_blur) or not camera_photo(path):
+        return blur, width, ""
+    options = dict(fsigma=o.fsigma, m_per_px=o.m_per_px, field=field, mask=o.mask,
+                   mu=o.mu, fit_gain=fit_gain, max_pixels=o.max_disk_pixels,
+                   fringe_decay=o.fringe_decay, fit_background=fit_background)
+    parts = []
+    if auto_width:
+        best = contact_width_profile(intensity, centers, radii, contacts, blur=blur,
+                                     **options).best
+        if math.isfinite(best):
+            width = round(best, 2)
+            parts.append(f"contact width {width:g}")
+    if auto_blur:
+        best = fringe_blur_profile(intensity, centers, radii, contacts, edge_blur=blur,
+                                   contact_width=width, **options).best
+        if math.isfinite(best):
+            blur = round(best, 2)
+            parts.append(f"blur {blur:g} px")
+    return blur, width, (" and ".join(parts) + " from the fringes") if parts else ""
 
 
 def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) -> list[Path]:
@@ -715,7 +794,7 @@ def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) ->
     ]
     model = model_image(ps.intensity.shape, ps.centers, ps.radii, ps.contacts, s.fn, s.ft,
                         fsigma=o.fsigma, m_per_px=o.m_per_px, field=ps.field, blur=ps.blur,
-                        gain=s.gain, offset=s.offset, contact_width=o.contact_width,
+                        gain=s.gain, offset=s.offset, contact_width=ps.contact_width,
                         fringe_decay=o.fringe_decay, background=s.background)
     written += write_residual_images(out_dir, ps.intensity, model,
                                      metadata={"source": ps.path, "fsigma": o.fsigma})

@@ -127,6 +127,7 @@ def test_import_library_defaults_are_the_modules():
         "walls": defaults.SOLVE_WALLS, "channel": defaults.CHANNEL,
         "field": defaults.FIELD, "blur": defaults.SOLVE_BLUR, "mask": defaults.FIT_MASK,
         "fit_gain": defaults.SOLVE_FIT_GAIN, "fit_background": defaults.SOLVE_FIT_BACKGROUND,
+        "contact_width": defaults.SOLVE_CONTACT_WIDTH,
         "starts": defaults.FIT_STARTS, "max_disk_pixels": defaults.FIT_MAX_DISK_PIXELS,
         "out": defaults.SOLVE_OUT, "sensitivity": defaults.SENSITIVITY,
         "max_pixels": defaults.MAX_PIXELS, "centers_index_base": defaults.CENTERS_INDEX_BASE,

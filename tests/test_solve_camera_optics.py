@@ -97,7 +97,7 @@ def test_camera_photo_solved_with_measured_blur_and_fitted_gain(tmp_path):
     assert np.median(err) < 0.05, err
     assert np.median(auto.solution.gain) == pytest.approx(0.55, abs=0.08)
     fixed = solve_photo(photo, SolveOptions(**base, blur=0.0, fit_gain=False,
-                                            fit_background=False))
+                                            fit_background=False, contact_width=0.0))
     assert fixed.optics_reason == "given"
     assert np.median(auto.solution.r2) > np.median(fixed.solution.r2) + 0.1
 

@@ -20,15 +20,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["WIDTHS", "BLUR_FACTORS", "MAX_PROFILE_DISKS", "OpticsProfile",
+__all__ = ["WIDTHS", "BLUR_FACTORS", "MAX_PROFILE_DISKS", "MIN_PROFILE_R2", "OpticsProfile",
            "optics_profile", "contact_width_profile", "fringe_blur_profile"]
 
 #: Trial contact half-widths [fraction of the radius].
 WIDTHS = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25)
 #: Trial blurs of the fringes [multiples of the blur measured on the disks' edges].
 BLUR_FACTORS = (1.0, 1.5, 2.0, 2.5, 3.0)
-#: A profile is summed over at most this many disks (the most strongly fringed).
+#: A profile is summed over at most this many disks (the most strongly fringed) ...
 MAX_PROFILE_DISKS = 8
+#: ... of those whose first fit explains at least this much of their photo (``R²``): where
+#: a fit misplaces the fringes (a wrong fringe order, the multi-order disks of the Gsq
+#: photos), any smoothing lowers the residual, so such disks would ask for a width and a
+#: blur that make the photo's good fits worse (``docs/solve.md``) ...
+MIN_PROFILE_R2 = 0.7
+#: ... trying at most this many times ``MAX_PROFILE_DISKS`` disks, and with fewer than
+#: ``MIN_PROFILE_DISKS`` of them nothing is estimated.
+PROFILE_TRIES = 2
+MIN_PROFILE_DISKS = 3
 
 
 @dataclass(frozen=True)
@@ -46,7 +55,8 @@ class OpticsProfile:
         The disks used (rows of the disks table).
     best : float
         The estimate: the minimum of a parabola through the smallest ``ssr`` and its
-        neighbours, within ``[values[0], values[-1]]`` (nan without disks).
+        neighbours, within ``[values[0], values[-1]]`` (nan with fewer than
+        :data:`MIN_PROFILE_DISKS` disks).
     """
 
     values: np.ndarray
@@ -99,8 +109,10 @@ def optics_profile(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, co
     values : sequence of float
         Its trial values, increasing.
     max_disks : int
-        Disks used: those with two to six contacts and the largest variance of the photo
-        within 0.8 of their radius.
+        Disks used: of those with two to six contacts, in order of the variance of the
+        photo within 0.8 of their radius (the strongest fringes first), the first
+        ``max_disks`` whose first fit reaches an ``R²`` of :data:`MIN_PROFILE_R2`
+        (at most ``PROFILE_TRIES * max_disks`` tried).
     **options
         The other options of :func:`forcetopo.photo.solve.disk_fit.fit_disk`: ``fsigma``,
         ``m_per_px`` (required), ``field``, ``blur``, ``mask``, ``fit_gain``,
@@ -138,7 +150,7 @@ def optics_profile(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, co
     zs = np.array([contacts.of_disk(k)[0].size for k in range(radii.size)], dtype=int)
     usable = np.flatnonzero((zs >= 2) & (zs <= 6))
     signal = np.array([_fringe_signal(image, centers[k], radii[k]) for k in usable])
-    disks = usable[np.argsort(-signal, kind="stable")[:max_disks]]
+    disks = usable[np.argsort(-signal, kind="stable")[:PROFILE_TRIES * max_disks]]
     trials = [dict(options, **{name: float(v)}) for v in values]
     mask, max_pixels = options["mask"], options["max_pixels"]
     fsigma, m_per_px = options["fsigma"], options["m_per_px"]
@@ -146,10 +158,12 @@ def optics_profile(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, co
     ssr = np.zeros(values.size)
     used = []
     for k in disks:
+        if len(used) == max_disks:
+            break
         c, r = centers[k], float(radii[k])
         angles = contacts.of_disk(int(k))[1]
         first = fit_disk(image, c, r, angles, **trials[0])
-        if first.flag:
+        if first.flag or not first.r2 >= MIN_PROFILE_R2:
             continue
         loads = 1.25 * np.hypot(first.fn, first.ft) / (fsigma * m_per_px)
         exclude = _exclusion(loads, _stride(r, mask, max_pixels), largest_blur, r)
@@ -166,7 +180,7 @@ def optics_profile(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, co
                                      o["field"], fit.gain, fit.offset))
         ssr += np.array(row)
         used.append(int(k))
-    best = _minimum(values, ssr) if used else math.nan
+    best = _minimum(values, ssr) if len(used) >= MIN_PROFILE_DISKS else math.nan
     return OpticsProfile(values, ssr, np.array(used, dtype=int), best)
 
 

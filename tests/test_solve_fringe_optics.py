@@ -62,3 +62,11 @@ def test_auto_measures_nothing_on_a_render(tmp_path):
 def test_bad_contact_width_names_the_field():
     with pytest.raises(InputError, match="contact_width"):
         SolveOptions(fsigma=FSIGMA, m_per_px=M_PER_PX, contact_width="wide")
+
+
+def test_no_estimate_without_disks_that_fit():
+    # a photo of noise: no disk's first fit explains it (R² < 0.7), so nothing is measured
+    _, centers, radii, contacts = _photo(0.12, 0.0)
+    noise = np.random.default_rng(5).uniform(0.0, 1.0, (100, 260))
+    profile = contact_width_profile(noise, centers, radii, contacts, **KW)
+    assert profile.disks.size == 0 and np.isnan(profile.best)

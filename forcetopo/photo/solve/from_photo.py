@@ -91,8 +91,8 @@ class SolveOptions:
         Gaussian blur of the optics modelled in the fit [pixels]; ``"auto"``: on a camera
         photo (8-bit, :func:`camera_photo`) measured on the disks' edges
         (:func:`forcetopo.photo.solve.edge_blur.edge_blur`; 0 below
-        :data:`MIN_BLUR_FRACTION` of the median radius) and, where modelled, refined on the
-        fringes of its most strongly fringed disks
+        :data:`MIN_BLUR_FRACTION` of the median radius) and, where modelled and with
+        ``contact_width="auto"``, refined on the fringes of its most strongly fringed disks
         (:func:`forcetopo.photo.solve.fringe_optics.fringe_blur_profile`), else 0.
     mask : float
         Fit the pixels within this fraction of each radius, in ``(0, 1]``.
@@ -691,9 +691,9 @@ def resolve_fringe_optics(path: str | os.PathLike, o: SolveOptions, intensity: n
                           centers: np.ndarray, radii: np.ndarray, contacts, *,
                           field: str, blur: float, fit_gain: bool,
                           fit_background: bool) -> tuple[float, float, str]:
-    """The contact width (``contact_width="auto"``) and the fringes' blur (``blur="auto"``)
-    measured on the fringes of a camera photo's most strongly fringed disks
-    (:mod:`forcetopo.photo.solve.fringe_optics`), and why.
+    """The contact width (``contact_width="auto"``) and, with it, the fringes' blur
+    (``blur="auto"`` too) measured on the fringes of a camera photo's most strongly fringed
+    disks (:mod:`forcetopo.photo.solve.fringe_optics`), and why.
 
     The width is the minimum of the residual profile over
     :data:`~forcetopo.photo.solve.fringe_optics.WIDTHS` at ``blur``; then, when the blur
@@ -726,7 +726,7 @@ def resolve_fringe_optics(path: str | os.PathLike, o: SolveOptions, intensity: n
     from .fringe_optics import contact_width_profile, fringe_blur_profile
 
     auto_width = o.contact_width == "auto"
-    auto_blur = o.blur == "auto" and blur > 0
+    auto_blur = auto_width and o.blur == "auto" and blur > 0
     width = float(o.contact_width) if not auto_width else defaults.FIT_CONTACT_WIDTH
     if not (auto_width or auto_blur) or not camera_photo(path):
         return blur, width, ""

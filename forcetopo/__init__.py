@@ -216,6 +216,8 @@ _LAZY = {
     "FitReport": "forcetopo.photo.solve.report",
     "fit_report": "forcetopo.photo.solve.report",
     "SolveWarning": "forcetopo.photo.solve.report",
+    "contact_width_profile": "forcetopo.photo.solve.fringe_optics",
+    "fringe_blur_profile": "forcetopo.photo.solve.fringe_optics",
     # other simulators' output as run files
     **{fmt.function: "forcetopo.importers" for fmt in IMPORT_FORMATS},
     "ImportOptions": "forcetopo.importers",

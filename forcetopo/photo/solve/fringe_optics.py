@@ -186,8 +186,23 @@ def optics_profile(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, co
 
 def contact_width_profile(image: np.ndarray, centers: np.ndarray, radii: np.ndarray,
                           contacts, *, widths=WIDTHS, **options) -> OpticsProfile:
-    """:func:`optics_profile` of the contact half-width over ``widths`` [fraction of the
-    radius]; ``best`` is the photo's contact width."""
+    """The photo's contact half-width: the residual profile over trial widths.
+
+    Parameters
+    ----------
+    image, centers, radii, contacts
+        As :func:`optics_profile`.
+    widths : sequence of float
+        Trial half-widths [fraction of the radius], increasing (default :data:`WIDTHS`).
+    **options
+        The other fit options (:func:`optics_profile`), e.g. ``fsigma``, ``m_per_px``,
+        ``blur``.
+
+    Returns
+    -------
+    OpticsProfile
+        ``best`` is the contact half-width [fraction of the radius].
+    """
     return optics_profile(image, centers, radii, contacts, "contact_width", widths,
                           **options)
 
@@ -195,8 +210,27 @@ def contact_width_profile(image: np.ndarray, centers: np.ndarray, radii: np.ndar
 def fringe_blur_profile(image: np.ndarray, centers: np.ndarray, radii: np.ndarray,
                         contacts, *, edge_blur: float, factors=BLUR_FACTORS,
                         **options) -> OpticsProfile:
-    """:func:`optics_profile` of the blur over ``factors`` times ``edge_blur`` [pixels],
-    the blur measured on the disks' edges (:func:`forcetopo.photo.solve.edge_blur.
-    edge_blur`); ``best`` is the fringes' blur [pixels]."""
+    """The blur the photo's fringes show: the residual profile over multiples of the blur
+    measured on the disks' edges.
+
+    Parameters
+    ----------
+    image, centers, radii, contacts
+        As :func:`optics_profile`.
+    edge_blur : float
+        The blur measured on the disks' edges [pixels]
+        (:func:`forcetopo.photo.solve.edge_blur.edge_blur`).
+    factors : sequence of float
+        Trial blurs as multiples of ``edge_blur``, increasing (default
+        :data:`BLUR_FACTORS`).
+    **options
+        The other fit options (:func:`optics_profile`), e.g. ``fsigma``, ``m_per_px``,
+        ``contact_width``.
+
+    Returns
+    -------
+    OpticsProfile
+        ``best`` is the fringes' blur [pixels].
+    """
     values = float(edge_blur) * np.asarray(factors, dtype=float)
     return optics_profile(image, centers, radii, contacts, "blur", values, **options)

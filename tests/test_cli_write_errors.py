@@ -279,6 +279,10 @@ def exported(tiny_reproduction, tmp_path_factory):
 
     out = tmp_path_factory.mktemp("write-errors-export") / "tiny"
     export_reproduction(tiny_reproduction, out, resamples=3)
+    # one full redraw first, so that the kernels the figures compile are in Numba's cache:
+    # under the tests' limits the figures must fail, not the cache's own writes
+    warm = _redraw(out, tmp_path_factory.mktemp("write-errors-warm") / "figures")
+    assert warm.returncode == 0, warm.stderr
     return out
 
 

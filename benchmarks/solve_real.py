@@ -233,6 +233,8 @@ def main(argv=None):
                         help="blur 0, gain fitted, no background (the former defaults)")
     parser.add_argument("--background", choices=("auto", "on", "off"), default="auto",
                         help="fit_background: auto (the default: light field), on or off")
+    parser.add_argument("--no-fringe-signal", action="store_true",
+                        help="fringe_signal=False: no disk fitted as unloaded")
     parser.add_argument("--pegs-diagnosis", action="store_true",
                         help="only the diagnosis of PeGS's stored forces on the Gsq photos")
     args = parser.parse_args(argv)
@@ -244,12 +246,15 @@ def main(argv=None):
               dict(blur=args.blur if args.blur == "auto" else float(args.blur)))
     if args.background != "auto":
         optics["fit_background"] = args.background == "on"
+    if args.no_fringe_signal:
+        optics["fringe_signal"] = False
     with tempfile.TemporaryDirectory() as tmp:
         table = photos(tmp, raw=args.raw)
         names = args.photos or list(table)
         print("| photo | disks | contacts (walls) | contact width | fringe decay | blur [px] | "
-              "median R² | quartiles | CPU s | top / bottom wall [N] | below PeGS |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|")
+              "median R² (all disks) | quartiles | median R² with fringe signal (disks "
+              "without) | CPU s | top / bottom wall [N] | below PeGS |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
         for name in names:
             path, kw = table[name]
             if not path.exists():
@@ -265,9 +270,11 @@ def main(argv=None):
                 q1, q3 = np.percentile(r2, [25, 75])
                 wins, count = (pegs_wins(ps, *PEGS_SOLVED[name]) if name in PEGS_SOLVED
                                else (0, 0))
+                rep = ps.report
                 print(f"| {name} | {ps.radii.size} | {ps.contacts.m} "
                       f"({int((ps.contacts.j < 0).sum())}) | {w:g} | {dec:g} | {ps.blur:g} | "
                       f"{np.median(r2):.3f} | {q1:.2f}–{q3:.2f} | "
+                      f"{rep.r2_signal['median']:.3f} ({rep.n_no_signal}) | "
                       f"{cpu:.1f} | {'%.3g / %.3g' % wall_totals(sol)} | "
                       f"{f'{wins}/{count}' if count else '–'} |", flush=True)
 

@@ -295,6 +295,12 @@ SOLVE_FIT_GAIN = "auto"
 #: -> 0.898 (none -> both), test.jpg's whole solve 54 s of CPU; ``docs/solve.md``).
 SOLVE_FIT_BACKGROUND = "auto"
 
+#: ``solve --fringe-signal``: disks whose photo shows no fringe signal (their chroma, or on a
+#: monochrome photo their photoelastic channel, at the texture level of the photo's other
+#: fringe-less disks; ``forcetopo.photo.solve.fringe_signal``) are fitted as unloaded, flagged
+#: ``nofringe`` and their ``R²`` reported apart (``docs/solve.md``).
+SOLVE_FRINGE_SIGNAL = True
+
 #: Contact half-width as a fraction of the radius (``solve --contact-width``; 0: point loads)
 #: and the white-light fading of the fringes with their order (``solve --fringe-decay``; 0:
 #: monochrome) (``docs/solve.md``, *Options of the model for real photos*).

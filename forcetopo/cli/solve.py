@@ -134,6 +134,12 @@ def add_parser(subparsers, parents=()):
                    help="fit each disk's background too: a linear gradient (uneven "
                         "illumination) and a radial term (a dimmer rim); 1.5-2.6 times the "
                         "CPU; default: on a camera photo")
+    p.add_argument("--fringe-signal", action=argparse.BooleanOptionalAction,
+                   default=defaults.SOLVE_FRINGE_SIGNAL,
+                   help="fit the disks that show no fringe signal (their chroma on a colour "
+                        "photo, else the channel, at the texture level of the photo's "
+                        "fringe-less disks) as unloaded, flagged nofringe, their R^2 "
+                        "reported apart (default: on)")
     p.add_argument("--no-joint", action="store_true",
                    help="skip the joint fit: per-disk fits averaged per contact")
     p.add_argument("--balance-weight", type=float, default=defaults.SOLVE_BALANCE_WEIGHT,

@@ -124,6 +124,12 @@ class SolveOptions:
         ``forcetopo.photo.solve.disk_fit.background_level``); ``"auto"`` (the
         default): on a camera photo (:func:`camera_photo`)
         (:func:`resolve_optics`).
+    fringe_signal : bool
+        Fit the disks whose photo shows no fringe signal as unloaded (flag ``nofringe``;
+        :func:`forcetopo.photo.solve.fringe_signal.fringe_signal`: the chroma of a
+        white-light colour photo, else the photoelastic channel, beyond each disk's smooth
+        background, split at the largest gap between the disks), their ``R²`` reported
+        apart (``docs/solve.md``, *Disks without fringe signal*).
     """
 
     fsigma: float
@@ -152,6 +158,7 @@ class SolveOptions:
     contact_width: float = defaults.FIT_CONTACT_WIDTH
     fringe_decay: float = defaults.FIT_FRINGE_DECAY
     fit_background: bool | str = defaults.SOLVE_FIT_BACKGROUND
+    fringe_signal: bool = defaults.SOLVE_FRINGE_SIGNAL
 
     def __post_init__(self) -> None:
         _check_options(self)
@@ -234,6 +241,10 @@ class PhotoSolution:
         Whether a background gradient per disk was fitted (``auto`` resolved).
     optics_reason : str
         Where ``blur`` and ``fit_gain`` came from (given, or why ``auto`` chose them).
+    fringe_signal : FringeSignal, optional
+        Each disk's fringe signal and the disks fitted as unloaded for want of it
+        (:func:`forcetopo.photo.solve.fringe_signal.fringe_signal`; None when
+        ``fringe_signal=False``).
     """
 
     path: str
@@ -253,6 +264,7 @@ class PhotoSolution:
     fit_gain: bool = False
     fit_background: bool = False
     optics_reason: str = "given"
+    fringe_signal: object = None
 
     def provenance(self) -> dict:
         """Version, inputs and run facts, as recorded in ``solve.json`` and ``solved.h5``."""
@@ -273,6 +285,8 @@ class PhotoSolution:
                 "blur": self.blur, "fit_gain": self.fit_gain,
                 "fit_background": self.fit_background,
                 "optics_reason": self.optics_reason,
+                "fringe_signal": (self.fringe_signal.as_dict()
+                                  if self.fringe_signal is not None else None),
                 "seconds": self.seconds,
                 "joint": o.joint, "balance_weight": o.balance_weight,
                 "stopped_by": self.stopped_by}
@@ -415,9 +429,11 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
         field, field_reason = o.field, "given"
     blur, fit_gain, fit_background, optics_reason = resolve_optics(path, o, intensity,
                                                                    centers, radii, field=field)
+    signal = _fringe_signal(path, o, intensity, centers, radii)
     t0 = time.perf_counter()
     solution = solve_packing(intensity, centers, radii, contacts, joint=o.joint,
                              balance_weight=o.balance_weight,
+                             unloaded=signal.no_signal if signal is not None else None,
                              progress=progress,
                              stop=None if stop is None else (lambda: bool(stop())),
                              **_fit_options(o, field, blur, fit_gain, fit_background))
@@ -429,7 +445,7 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
                            seconds=seconds, stopped_by=stopped_by, walls=tuple(walls),
                            detection=detection, field_reason=field_reason, blur=blur,
                            fit_gain=fit_gain, fit_background=fit_background,
-                           optics_reason=optics_reason)
+                           optics_reason=optics_reason, fringe_signal=signal)
     if not stopped_by:
         from .report import SolveWarning
 
@@ -460,6 +476,19 @@ def _photo_disks(path: str, o: SolveOptions):
     found = find_photo_disks(path, image, o.radius_range, o.sensitivity,
                              o.detect_channel or o.channel)
     return intensity, found.centers, found.radii, found
+
+
+def _fringe_signal(path: str, o: SolveOptions, intensity, centers, radii):
+    """The disks' fringe signal (:func:`forcetopo.photo.solve.fringe_signal.fringe_signal`
+    on the photo as read: its chroma if it is a white-light colour photo, else ``intensity``),
+    or None with ``fringe_signal=False`` or no disk."""
+    if not o.fringe_signal or not np.size(radii):
+        return None
+    from ..read import read_image
+    from .fringe_signal import fringe_signal
+
+    return fringe_signal(read_image(path, max_pixels=int(o.max_pixels)), centers, radii,
+                         intensity=intensity)
 
 
 def _detection_record(found) -> dict | None:

@@ -105,6 +105,7 @@ __all__ = [
     "ContactList",
     "DiskFit",
     "ForceSolution",
+    "FLAG_NO_SIGNAL",
     "contact_list",
     "balanced_basis",
     "fit_disk",
@@ -615,6 +616,10 @@ class ForceSolution:
         term [intensity] (zeros unless fitted, ``fit_background``;
         :func:`~forcetopo.photo.solve.disk_fit.background_level`), held at the per-disk
         fits' values in the joint fit.
+    no_signal : (N,) ndarray of bool or None
+        Disks fitted as unloaded because the photo shows no fringe signal on them
+        (``solve_packing(..., unloaded=)``; flag ``nofringe``): their contacts' forces are
+        0 and their ``r2`` is that of their background alone. None: no disk was.
     """
 
     contacts: ContactList
@@ -634,6 +639,11 @@ class ForceSolution:
     converged: bool = True
     params: dict = field(default_factory=dict)
     background: np.ndarray | None = None
+    no_signal: np.ndarray | None = None
+
+
+#: The flag of a disk fitted as unloaded for want of fringe signal.
+FLAG_NO_SIGNAL = "nofringe"
 
 
 def _background_of(disk_fits, k):
@@ -718,6 +728,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                   robust: bool = True,
                   max_pixels: int = DEFAULT_MAX_DISK_PIXELS, max_nfev: int = 50,
                   disk_fits: list[DiskFit] | None = None,
+                  unloaded: ArrayLike | None = None,
                   progress: Callable[[int, int], None] | None = None,
                   stop: Callable[[], bool] | None = None, **options) -> ForceSolution:
     """Solve all contact forces of a packing: per-disk fits, then one joint fit.
@@ -762,6 +773,13 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
         Iterations of the joint fit.
     disk_fits : list of DiskFit, optional
         Per-disk fits to start from (default: :func:`fit_disks`).
+    unloaded : (N,) array_like of bool, optional
+        Disks to fit as unloaded: the photo shows no fringe signal on them
+        (:func:`forcetopo.photo.solve.fringe_signal.fringe_signal`). Every contact of such a
+        disk (with a neighbour or a wall) is held at zero force, the rest is solved without
+        them (:func:`_solve_with_unloaded`), and each of them gets its background alone
+        (offset, and with ``fit_background`` its gradient and radial term, regressed on its
+        pixels); flag ``nofringe``, :attr:`ForceSolution.no_signal`. Not with ``disk_fits``.
     progress, stop
         As :func:`fit_disks` (the joint fit checks ``stop`` at each iteration and then
         ends with the current forces).
@@ -789,6 +807,20 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
         raise InputError(f"balance_weight= must be a finite number > 0, got {balance_weight}")
     img, centers, radii = _check_disks(image, centers, radii, contacts)
     n, m = radii.size, contacts.m
+    if unloaded is not None:
+        unloaded = np.asarray(unloaded, dtype=bool).ravel()
+        if unloaded.size != n:
+            raise InputError(f"unloaded= must have one entry per disk ({n}), got "
+                             f"{unloaded.size}")
+        if unloaded.any():
+            if disk_fits is not None:
+                raise InputError("unloaded= cannot be given with disk_fits=: give the fits "
+                                 "of the loaded disks' contacts alone, without unloaded=")
+            return _solve_with_unloaded(
+                img, centers, radii, contacts, unloaded, fsigma=fsigma, m_per_px=m_per_px,
+                field=field, blur=blur, mask=mask, joint=joint,
+                balance_weight=balance_weight, robust=robust, max_pixels=max_pixels,
+                max_nfev=max_nfev, progress=progress, stop=stop, **options)
     if disk_fits is None:
         disk_fits = fit_disks(img, centers, radii, contacts, fsigma=fsigma, m_per_px=m_per_px,
                               field=field, blur=blur, mask=mask, max_pixels=max_pixels,
@@ -863,6 +895,75 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                      gains, offsets, converged, fsigma=fsigma, m_per_px=m_per_px, field=field,
                      blur=blur, mask=mask, max_pixels=max_pixels, joint=joint,
                      balance_weight=balance_weight, **options)
+
+
+def _solve_with_unloaded(img, centers, radii, contacts, unloaded, **kwargs) -> ForceSolution:
+    """:func:`solve_packing` with the disks ``unloaded`` held at zero load: the contacts
+    that touch none of them are solved as usual, the others are 0 (errors NaN), and each
+    unloaded disk (and any disk left with no loaded contact) gets its background alone
+    (:func:`_unloaded_fit`); the per-disk tables are those of the whole contact list."""
+    j = contacts.j
+    keep = ~unloaded[contacts.i] & ~((j >= 0) & unloaded[np.maximum(j, 0)])
+    sub = ContactList(contacts.i[keep], j[keep], contacts.angle[keep])
+    s = solve_packing(img, centers, radii, sub, **kwargs)
+    m = contacts.m
+    fn, ft = np.zeros(m), np.zeros(m)
+    fn_err, ft_err = np.full(m, np.nan), np.full(m, np.nan)
+    fn[keep], ft[keep], fn_err[keep], ft_err[keep] = s.fn, s.ft, s.fn_err, s.ft_err
+    fits, gains, offsets = list(s.disk_fits), s.gain.copy(), s.offset.copy()
+    options = {k: v for k, v in kwargs.items() if k not in (
+        "joint", "balance_weight", "robust", "max_nfev", "progress", "stop")}
+    for k in range(radii.size):
+        if unloaded[k] or (k < len(fits) and fits[k].flag == _FLAG_Z0
+                           and contacts.of_disk(k)[0].size):
+            fits[k] = _unloaded_fit(img, centers[k], radii[k], contacts.of_disk(k)[1],
+                                    **options)
+            gains[k], offsets[k] = fits[k].gain, fits[k].offset
+    params = dict(s.params)
+    sol = _solution(img, centers, radii, contacts, fn, ft, fn_err, ft_err, fits, gains,
+                    offsets, s.converged, **params)
+    flags = [";".join([f for f in fl.split(";") if f] + [FLAG_NO_SIGNAL]) if unloaded[k]
+             else fl for k, fl in enumerate(sol.flags)]
+    sol.flags = flags
+    sol.no_signal = unloaded.copy()
+    sol.params["no_signal_disks"] = [int(k) for k in np.flatnonzero(unloaded)]
+    return sol
+
+
+def _unloaded_fit(img, center, radius, angles, *, fsigma, m_per_px, field, blur, mask,
+                  max_pixels, **options) -> DiskFit:
+    """The fit of a disk at zero load: its pixels (as :func:`_solution` takes them) are its
+    background alone, ``offset`` (with ``fit_gain``; gain 0, so that the light field's
+    ``offset + gain`` is the offset) and, with ``fit_background``, the gradient and radial
+    term regressed with it (:func:`background_level`); without ``fit_gain`` the given
+    ``gain`` and ``offset`` are kept."""
+    px = _disk_pixels(img, center, radius, angles, m_per_px=m_per_px, mask=mask, blur=blur,
+                      max_pixels=max_pixels, contact_width=options.get("contact_width", 0.0),
+                      fringe_decay=options.get("fringe_decay", 0.0))
+    z = int(np.size(angles))
+    zeros, nans = np.zeros(z), np.full(z, np.nan)
+    gain, offset = float(options.get("gain", 1.0)), float(options.get("offset", 0.0))
+    background = (0.0, 0.0, 0.0)
+    obs = px.obs
+    if obs.size and options.get("fit_gain", False):
+        u = (px.cols - float(center[1])) / float(radius)
+        v = (px.rows - float(center[0])) / float(radius)
+        design = (np.column_stack([np.ones(obs.size), u, v, u * u + v * v - 0.5])
+                  if options.get("fit_background", False) else np.ones((obs.size, 1)))
+        coef, *_ = np.linalg.lstsq(design, obs, rcond=None)
+        gain, offset = 0.0, float(coef[0])
+        if design.shape[1] > 1:
+            background = (float(coef[1]), float(coef[2]), float(coef[3]))
+    level = offset + (gain if field == "light" else 0.0)
+    model = level + (background_level(px.cols - float(center[1]), px.rows - float(center[0]),
+                                      radius, background) if any(background) else 0.0)
+    res = model - obs
+    ssr = float(res @ res)
+    ss_tot = float(np.sum((obs - obs.mean()) ** 2)) if obs.size else 0.0
+    return DiskFit(np.asarray(angles, dtype=float), zeros, zeros.copy(), nans, nans.copy(),
+                   gain, offset, r2=1.0 - ssr / ss_tot if ss_tot else math.nan,
+                   rms=math.sqrt(ssr / max(obs.size, 1)), pixels=int(obs.size),
+                   converged=True, flag="", nfev=0, background=background)
 
 
 def _balance_rows(contacts, n, m):

@@ -233,6 +233,8 @@ def main(argv=None):
                         help="blur 0, gain fitted, no background (the former defaults)")
     parser.add_argument("--background", choices=("auto", "on", "off"), default="auto",
                         help="fit_background: auto (the default: light field), on or off")
+    parser.add_argument("--mu", type=float, default=None,
+                        help="Coulomb cap |ft| <= mu fn on every contact (SolveOptions.mu)")
     parser.add_argument("--no-fringe-signal", action="store_true",
                         help="fringe_signal=False: no disk fitted as unloaded")
     parser.add_argument("--pegs-diagnosis", action="store_true",
@@ -248,6 +250,8 @@ def main(argv=None):
         optics["fit_background"] = args.background == "on"
     if args.no_fringe_signal:
         optics["fringe_signal"] = False
+    if args.mu is not None:
+        optics["mu"] = args.mu
     with tempfile.TemporaryDirectory() as tmp:
         table = photos(tmp, raw=args.raw)
         names = args.photos or list(table)

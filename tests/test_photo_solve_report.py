@@ -45,7 +45,8 @@ def test_distribution_and_no_warning_on_a_good_fit():
     assert report.r2 == pytest.approx(expected)
     assert (report.n_disks, report.n_fitted, report.n_loaded) == (21, 20, 21)
     assert report.n_below == 0 and report.n_flagged == 0
-    assert report.flags == dict.fromkeys(("z0", "z1", "failed", "nonconverged", "stopped"), 0)
+    assert report.flags == dict.fromkeys(("z0", "z1", "failed", "nonconverged", "stopped",
+                                          "nofringe"), 0)
     assert report.warnings == ()
     assert "R^2 median 0.895" in report.summary_line()
 
@@ -65,7 +66,8 @@ def test_flagged_disks_warned_by_flag():
     flags = ["", "z0", "z1", "failed", "nonconverged", "z1;failed"] + [""] * 10
     z = [3, 0, 1, 3, 3, 1] + [3] * 10
     report = fit_report(_solution([0.9] * 16, z, flags))
-    assert report.flags == {"z0": 1, "z1": 2, "failed": 2, "nonconverged": 1, "stopped": 0}
+    assert report.flags == {"z0": 1, "z1": 2, "failed": 2, "nonconverged": 1, "stopped": 0,
+                            "nofringe": 0}
     assert report.n_flagged == 5
     (message,) = report.warnings
     assert message.startswith("5 of 16 disks flagged: z0 1 (no contact), z1 2 ")

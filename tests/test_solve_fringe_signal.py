@@ -138,3 +138,27 @@ def test_solve_fits_signal_free_disks_unloaded_and_reports_them_apart(tmp_path):
     assert ps.provenance()["fringe_signal"]["no_signal_disks"] == \
         [int(k) for k in np.flatnonzero(row_of > 0)]
     assert "with fringe signal" in rep.summary_line()
+
+
+def test_report_judges_the_disks_with_signal_and_keeps_the_all_disk_median():
+    from forcetopo.photo.solve.packing_fit import ForceSolution
+    from forcetopo.photo.solve.report import fit_report
+
+    n = 20
+    r2 = np.array([0.9] * 8 + [0.1] * 12)   # 12 fringe-less disks: R² of their background
+    flags = [""] * 8 + ["nofringe"] * 12
+    nan = np.full(n, np.nan)
+    s = ForceSolution(contacts=None, fn=np.zeros(0), ft=np.zeros(0), fn_err=np.zeros(0),
+                      ft_err=np.zeros(0), z=np.full(n, 3), force_sum=nan, imbalance=nan,
+                      r2=r2, rms=nan, flags=flags, gain=np.ones(n), offset=np.zeros(n))
+    rep = fit_report(s)
+    assert rep.r2["median"] == pytest.approx(0.1)          # all disks, as before
+    assert rep.r2_signal["median"] == pytest.approx(0.9)   # the disks with signal
+    assert (rep.n_no_signal, rep.n_signal, rep.flags["nofringe"]) == (12, 8, 12)
+    assert not any(w.startswith("poor fit") for w in rep.warnings)
+    assert any("12 of 20 disks show no fringe signal" in w for w in rep.warnings)
+    # a nofringe disk is not warned as one whose forces the photo does not determine
+    assert not any("flagged" in w for w in rep.warnings)
+    d = rep.as_dict()
+    assert d["r2"]["median"] == pytest.approx(0.1) and d["r2_signal"]["median"] == \
+        pytest.approx(0.9)

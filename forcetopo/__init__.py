@@ -216,6 +216,8 @@ _LAZY = {
     "FitReport": "forcetopo.photo.solve.report",
     "fit_report": "forcetopo.photo.solve.report",
     "SolveWarning": "forcetopo.photo.solve.report",
+    "FringeSignal": "forcetopo.photo.solve.fringe_signal",
+    "fringe_signal": "forcetopo.photo.solve.fringe_signal",
     # other simulators' output as run files
     **{fmt.function: "forcetopo.importers" for fmt in IMPORT_FORMATS},
     "ImportOptions": "forcetopo.importers",

@@ -138,6 +138,15 @@ def test_solve_fits_signal_free_disks_unloaded_and_reports_them_apart(tmp_path):
     assert ps.provenance()["fringe_signal"]["no_signal_disks"] == \
         [int(k) for k in np.flatnonzero(row_of > 0)]
     assert "with fringe signal" in rep.summary_line()
+    # the files: the flag in disks.csv, both distributions in solve.json
+    import json
+
+    from forcetopo.photo.solve.from_photo import write_solution
+
+    write_solution(tmp_path / "out", ps)
+    fit = json.loads((tmp_path / "out" / "solve.json").read_text())["fit"]
+    assert fit["n_no_signal"] == 8 and fit["r2_signal"]["median"] > fit["r2"]["median"]
+    assert (tmp_path / "out" / "disks.csv").read_text().count("nofringe") == 8
 
 
 def test_report_judges_the_disks_with_signal_and_keeps_the_all_disk_median():

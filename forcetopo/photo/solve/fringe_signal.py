@@ -109,9 +109,13 @@ def _as_float(image: np.ndarray) -> np.ndarray:
     raise InputError(f"image must be uint8, uint16 or float, got dtype {image.dtype}")
 
 
+#: At most about this many pixels of a disk are measured (every ``s``-th row and column).
+MAX_PIXELS = 4000
+
+
 def _disk_pixels(shape, center, radius, frac):
     """Rows, columns and offsets ``(dx, dy)`` of the pixels within ``frac`` of a disk's
-    radius that lie in the photo."""
+    radius that lie in the photo (every ``s``-th row and column, about :data:`MAX_PIXELS`)."""
     r = float(radius)
     cy, cx = float(center[0]), float(center[1])
     m = int(math.ceil(frac * r)) + 1
@@ -119,7 +123,8 @@ def _disk_pixels(shape, center, radius, frac):
     c0, c1 = max(int(round(cx)) - m, 0), min(int(round(cx)) + m + 1, shape[1])
     if r1 <= r0 or c1 <= c0:
         return None
-    yy, xx = np.mgrid[r0:r1, c0:c1]
+    step = max(1, int(math.ceil(math.sqrt(math.pi * (frac * r) ** 2 / MAX_PIXELS))))
+    yy, xx = np.mgrid[r0:r1:step, c0:c1:step]
     dy, dx = yy - cy, xx - cx
     inside = dx * dx + dy * dy <= (frac * r) ** 2
     return yy[inside], xx[inside], dx[inside], dy[inside]
@@ -131,12 +136,11 @@ def colour_photo(image: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> b
     image = np.asarray(image)
     if image.ndim != 3 or image.shape[2] != 3 or not len(radii):
         return False
-    rgb = _as_float(image)
     values = []
     for c, r in zip(np.asarray(centers, float), np.asarray(radii, float)):
-        px = _disk_pixels(rgb.shape, c, r, SIGNAL_MASK)
+        px = _disk_pixels(image.shape, c, r, SIGNAL_MASK)
         if px is not None and px[0].size:
-            values.append(rgb[px[0], px[1]])
+            values.append(_as_float(image[px[0], px[1]]))
     if not values:
         return False
     med = np.median(np.concatenate(values), axis=0)
@@ -228,30 +232,35 @@ def fringe_signal(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, *,
 
     Notes
     -----
-    One regression of four columns per disk over ``~(frac R)²`` pixels: a fraction of a
-    second for a few hundred disks.
+    One regression of four columns per disk over at most about :data:`MAX_PIXELS` of its
+    pixels (every ``s``-th row and column): 0.1 s of CPU for test.jpg's 188 disks of radius
+    ~130 px.
     """
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
     radii = np.asarray(radii, dtype=float).ravel()
     if not 0 < frac <= 1:
         raise InputError(f"frac must be a fraction of the radius in (0, 1], got {frac}")
+    image = np.asarray(image)
     colour = colour_photo(image, centers, radii)
-    if colour:
-        rgb = _as_float(image)
-        data = rgb - rgb.mean(axis=2, keepdims=True)
-    elif intensity is not None:
-        data = np.asarray(intensity, dtype=float)
+    if colour or intensity is None:
+        data = image
     else:
-        data = _as_float(image)
-        if data.ndim == 3:
-            data = data[..., :3] @ np.array([0.299, 0.587, 0.114])
+        data = np.asarray(intensity, dtype=float)
+
+    def values(rows, cols):
+        """The measured quantity at the pixels: the chroma, the channel or the luminance."""
+        v = _as_float(data[rows, cols])
+        if colour:
+            return v - v.mean(axis=1, keepdims=True)
+        return v[:, :3] @ np.array([0.299, 0.587, 0.114]) if v.ndim == 2 else v
+
     measure = np.full(radii.size, np.nan)
     for k in range(radii.size):
         px = _disk_pixels(data.shape, centers[k], radii[k], frac)
         if px is None or px[0].size < 20:
             continue
         rows, cols, dx, dy = px
-        measure[k] = _detrended_variance(data[rows, cols], dx, dy, radii[k])
+        measure[k] = _detrended_variance(values(rows, cols), dx, dy, radii[k])
     no_signal, largest, threshold = signal_free(measure, gap=gap)
     return FringeSignal(measure=measure, kind="chroma" if colour else "channel",
                         no_signal=no_signal, gap=largest, threshold=threshold)

@@ -186,7 +186,8 @@ def fit_report(solution) -> FitReport:
             "fitted unloaded, their contacts at zero force; their R^2 (of the background "
             f"alone) is left out of the median over the disks with signal, "
             f"{signal_dist['median']:.2f} over {with_signal.size} (all disks: "
-            f"{dist['median']:.2f}); turn it off with fringe_signal=False")
+            f"{dist['median']:.2f}); to fit them freely, turn the rule off "
+            "(SolveOptions.fringe_signal, --no-fringe-signal)")
     warned = [name for name in FIT_FLAGS if name not in ("stopped", "nofringe")
               and counts[name]]
     if warned:

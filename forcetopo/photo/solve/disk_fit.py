@@ -371,6 +371,9 @@ def _select_pixels(crop, image, radius, angles, exclude=None, decay=0.0, backgro
             ex, ey = crop.dx - r * math.cos(a), crop.dy - r * math.sin(a)
             fitted &= ex * ex + ey * ey >= dmin * dmin
     sel = np.flatnonzero(fitted)
+    shown = np.isfinite(image[crop.rows[sel], crop.cols[sel]])
+    if not shown.all():  # NaN: pixels the photo does not show (hidden_pixels)
+        sel = sel[shown]
     D, S = crop.rows_of(sel)
     grid = (crop.shape, sel, crop.blur / crop.stride, crop.D, crop.S) if crop.blur > 0 \
         else None

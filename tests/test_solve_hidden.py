@@ -1,0 +1,64 @@
+"""Pixels of a disk the photo does not show (``forcetopo.photo.solve.hidden``): beyond a wall
+line they are left out of the disk's fit. Known truth from a render of a horizontal chain of
+three disks between two walls whose left disk is partly covered by a bright frame strip."""
+
+import numpy as np
+
+from forcetopo.photo.solve.hidden import hidden_pixels, mark_hidden
+from forcetopo.photo.solve.packing_fit import contact_list, model_image, solve_packing
+from forcetopo.photo.solve.walls import Wall
+from photo_cases import FSIGMA, M_PER_PX
+
+R_PX = 30.0
+SHAPE = (80, 200)
+
+
+def test_hidden_pixels_are_the_disk_beyond_the_wall_line():
+    centers, radii = np.array([[40.0, 40.0], [40.0, 100.0]]), np.array([R_PX, R_PX])
+    wall = Wall(p0=(0.0, 25.0), p1=(79.0, 25.0), normal=(0.0, 1.0), source="given")
+    rows, cols = hidden_pixels(SHAPE, centers, radii, [wall])
+    R, C = np.mgrid[:SHAPE[0], :SHAPE[1]]
+    expect = ((R - 40) ** 2 + (C - 40) ** 2 <= R_PX ** 2) & (C < 25)
+    assert rows.size == expect.sum() > 0
+    assert expect[rows, cols].all()
+    img = np.full(SHAPE, 0.5)
+    marked, n = mark_hidden(img, centers, radii, [wall])
+    assert n == rows.size and np.isnan(marked).sum() == n and not np.isnan(img).any()
+    # a disk inside the container is untouched: the same array comes back
+    same, n0 = mark_hidden(img, centers[1:], radii[1:], [wall])
+    assert n0 == 0 and same is img
+
+
+def _chain():
+    centers = np.array([[40.0, 10 + R_PX + 2 * R_PX * k] for k in range(3)])
+    radii = np.full(3, R_PX)
+    contacts = contact_list(centers, radii, pairs=[(0, 1), (1, 2)],
+                            boundary=[(0, np.pi), (2, 0.0)])
+    return centers, radii, contacts
+
+
+def test_a_frame_over_a_disk_left_out_recovers_the_chain():
+    centers, radii, contacts = _chain()
+    load = 0.8 * FSIGMA * R_PX * M_PER_PX
+    fn, ft = np.full(contacts.m, load), np.zeros(contacts.m)
+    model = model_image(SHAPE, centers, radii, contacts, fn, ft, fsigma=FSIGMA,
+                        m_per_px=M_PER_PX, field="light", gain=0.4, offset=0.35)
+    photo = np.where(np.isfinite(model), model, 0.9)
+    photo = photo + np.random.default_rng(0).normal(0, 0.01, SHAPE)
+    # the box's frame covers the left 14 px of the left disk: bright, with a dark line
+    frame = 10 + 14
+    photo[:, :frame] = 0.85
+    photo[:, frame - 2:frame] = 0.3
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="light", blur=0.0)
+    inner = Wall(p0=(0.0, float(frame)), p1=(79.0, float(frame)), normal=(0.0, 1.0),
+                 source="given")
+    marked, n = mark_hidden(photo, centers, radii, [inner])
+    assert n > 0
+    err_marked = _error(solve_packing(marked, centers, radii, contacts, **kw), fn, ft)
+    err_plain = _error(solve_packing(photo, centers, radii, contacts, **kw), fn, ft)
+    assert err_marked < 0.05
+    assert err_plain > 2 * err_marked   # the frame fitted as disk material misleads the fit
+
+
+def _error(sol, fn, ft):
+    return float(np.max(np.hypot(sol.fn - fn, sol.ft - ft)) / np.mean(fn))

@@ -1,10 +1,11 @@
 """Pixels of a disk the photo does not show (``forcetopo.photo.solve.hidden``): beyond a wall
-line they are left out of the disk's fit. Known truth from a render of a horizontal chain of
-three disks between two walls whose left disk is partly covered by a bright frame strip."""
+line or behind the box's frame they are left out of the disk's fit. Known truth from a render
+of a horizontal chain of three disks between two walls whose left disk is partly covered by
+a bright frame strip."""
 
 import numpy as np
 
-from forcetopo.photo.solve.hidden import hidden_pixels, mark_hidden
+from forcetopo.photo.solve.hidden import frame_edges, hidden_pixels, mark_hidden
 from forcetopo.photo.solve.packing_fit import contact_list, model_image, solve_packing
 from forcetopo.photo.solve.walls import Wall
 from photo_cases import FSIGMA, M_PER_PX
@@ -37,7 +38,9 @@ def _chain():
     return centers, radii, contacts
 
 
-def test_a_frame_over_a_disk_left_out_recovers_the_chain():
+def _render(frame=None):
+    """The chain at 0.8 fσ R in light field with noise; with ``frame``, the box's frame
+    (bright, a dark line at its inner edge) over the columns left of ``frame``."""
     centers, radii, contacts = _chain()
     load = 0.8 * FSIGMA * R_PX * M_PER_PX
     fn, ft = np.full(contacts.m, load), np.zeros(contacts.m)
@@ -45,14 +48,32 @@ def test_a_frame_over_a_disk_left_out_recovers_the_chain():
                         m_per_px=M_PER_PX, field="light", gain=0.4, offset=0.35)
     photo = np.where(np.isfinite(model), model, 0.9)
     photo = photo + np.random.default_rng(0).normal(0, 0.01, SHAPE)
-    # the box's frame covers the left 14 px of the left disk: bright, with a dark line
-    frame = 10 + 14
-    photo[:, :frame] = 0.85
-    photo[:, frame - 2:frame] = 0.3
+    if frame is not None:
+        photo[:, :frame] = 0.85
+        photo[:, frame - 2:frame] = 0.3
+    return photo, centers, radii, contacts, fn, ft
+
+
+# the wall where the left disk's rim touches it, and the frame's inner edge 14 px inside it
+OUTER = Wall(p0=(0.0, 10.0), p1=(79.0, 10.0), normal=(0.0, 1.0), source="given")
+FRAME = 10 + 14
+
+
+def test_frame_edge_found_where_the_frame_is_and_nowhere_else():
+    photo, centers, radii, _, _, _ = _render(FRAME)
+    edges = frame_edges(photo, centers, radii, [OUTER])
+    assert len(edges) == 1 and edges[0].source == "frame"
+    cols = [edges[0].p0[1], edges[0].p1[1]]
+    assert np.allclose(cols, FRAME, atol=1.5)   # past the frame's dark line
+    plain, *_ = _render(None)
+    assert frame_edges(plain, centers, radii, [OUTER]) == []
+
+
+def test_a_frame_over_a_disk_left_out_recovers_the_chain():
+    photo, centers, radii, contacts, fn, ft = _render(FRAME)
     kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="light", blur=0.0)
-    inner = Wall(p0=(0.0, float(frame)), p1=(79.0, float(frame)), normal=(0.0, 1.0),
-                 source="given")
-    marked, n = mark_hidden(photo, centers, radii, [inner])
+    edges = frame_edges(photo, centers, radii, [OUTER])
+    marked, n = mark_hidden(photo, centers, radii, [OUTER] + edges)
     assert n > 0
     err_marked = _error(solve_packing(marked, centers, radii, contacts, **kw), fn, ft)
     err_plain = _error(solve_packing(photo, centers, radii, contacts, **kw), fn, ft)

@@ -431,9 +431,10 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
                                                                    centers, radii, field=field)
     signal = _fringe_signal(path, o, intensity, centers, radii)
     t0 = time.perf_counter()
-    from .hidden import mark_hidden
+    from .hidden import frame_edges, mark_hidden
 
-    shown, _ = mark_hidden(intensity, centers, radii, walls)  # NaN beyond the walls
+    shown, _ = mark_hidden(intensity, centers, radii,  # NaN beyond the walls and frame
+                           list(walls) + frame_edges(intensity, centers, radii, walls))
     solution = solve_packing(shown, centers, radii, contacts, joint=o.joint,
                              balance_weight=o.balance_weight,
                              unloaded=signal.no_signal if signal is not None else None,

@@ -105,9 +105,11 @@ def wall_totals(sol):
     return top, bottom
 
 
-def pegs_wins(ps, folder, stem):
+def pegs_wins(ps, folder, stem, shown_only=False):
     """Disks (of those PeGS solved, matched to ours within half a radius) where our fit's
-    residual on the photo is below that of PeGS's stored forces: ``(wins, count)``."""
+    residual on the photo is below that of PeGS's stored forces: ``(wins, count)``; with
+    ``shown_only``, on the pixels the photo shows (those behind the box's frame or beyond a
+    wall, which our fit leaves out, left out of both residuals)."""
     from scipy import ndimage as ndi
     from scipy.io import loadmat
 
@@ -124,6 +126,11 @@ def pegs_wins(ps, folder, stem):
                        gain=s.gain, offset=s.offset, contact_width=o.contact_width,
                        fringe_decay=o.fringe_decay, background=s.background)
     image = ps.intensity
+    if shown_only:  # both fits judged on the pixels the photo shows (not behind the frame)
+        from forcetopo.photo.solve.hidden import frame_edges, mark_hidden
+
+        image, _ = mark_hidden(image, ps.centers, ps.radii, list(ps.walls) + frame_edges(
+            image, ps.centers, ps.radii, ps.walls))
     wins = count = 0
     for p in np.atleast_1d(parts):
         forces = np.atleast_1d(p.forces).astype(float)
@@ -144,7 +151,9 @@ def pegs_wins(ps, folder, stem):
         yy, xx = np.mgrid[r0:r0 + 2 * m + 1, c0:c0 + 2 * m + 1].astype(float)
         dy, dx = yy - ps.centers[k, 0], xx - ps.centers[k, 1]
         mask = dx ** 2 + dy ** 2 <= (0.9 * r) ** 2
-        obs = image[r0:r0 + 2 * m + 1, c0:c0 + 2 * m + 1][mask]
+        obs = image[r0:r0 + 2 * m + 1, c0:c0 + 2 * m + 1]
+        mask = mask & np.isfinite(obs)
+        obs = obs[mask]
         mine = ours[r0:r0 + 2 * m + 1, c0:c0 + 2 * m + 1][mask]
         ssr_ours = float(np.sum((mine - obs) ** 2))
         mpp = float(p.rm) / float(p.r)
@@ -274,13 +283,17 @@ def main(argv=None):
                 q1, q3 = np.percentile(r2, [25, 75])
                 wins, count = (pegs_wins(ps, *PEGS_SOLVED[name]) if name in PEGS_SOLVED
                                else (0, 0))
+                shown = (pegs_wins(ps, *PEGS_SOLVED[name], shown_only=True)
+                         if name in PEGS_SOLVED else (0, 0))
                 rep = ps.report
                 print(f"| {name} | {ps.radii.size} | {ps.contacts.m} "
                       f"({int((ps.contacts.j < 0).sum())}) | {w:g} | {dec:g} | {ps.blur:g} | "
                       f"{np.median(r2):.3f} | {q1:.2f}–{q3:.2f} | "
                       f"{rep.r2_signal['median']:.3f} ({rep.n_no_signal}) | "
                       f"{cpu:.1f} | {'%.3g / %.3g' % wall_totals(sol)} | "
-                      f"{f'{wins}/{count}' if count else '–'} |", flush=True)
+                      f"{f'{wins}/{count}' if count else '–'} "
+                      f"{f'({shown[0]}/{shown[1]} on the pixels shown)' if count else ''} |",
+                      flush=True)
 
 
 if __name__ == "__main__":

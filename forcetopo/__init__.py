@@ -218,6 +218,8 @@ _LAZY = {
     "SolveWarning": "forcetopo.photo.solve.report",
     "FringeSignal": "forcetopo.photo.solve.fringe_signal",
     "fringe_signal": "forcetopo.photo.solve.fringe_signal",
+    "frame_edges": "forcetopo.photo.solve.hidden",
+    "mark_hidden": "forcetopo.photo.solve.hidden",
     # other simulators' output as run files
     **{fmt.function: "forcetopo.importers" for fmt in IMPORT_FORMATS},
     "ImportOptions": "forcetopo.importers",

@@ -1,11 +1,11 @@
 """``forcetopo solve`` on a light-field phone photo (Gsq_Method fixed_condition, in
 ../shared/data/photoelastic; skipped when absent): the background gradient is fitted by
 default there; the 16 disks of its upper left, which show no fringes, are found without
-fringe signal and fitted unloaded, and none of the disks with fringes is; with a Coulomb cap
-the fit holds the box's top and bottom walls near each other, as a compressed packing in
-balance must (without the gradient: median R² 0.28, walls 21 % apart; without the cap the
-corner disk of the bottom chain takes a self-balanced pair of wall forces, 46 % apart,
-docs/solve.md)."""
+fringe signal and fitted unloaded, and none of the disks with fringes is; with the pixels
+behind the box's frame left out, the fit holds the box's top and bottom walls near each
+other, as a compressed packing in balance must (without the gradient: median R² 0.28, walls
+21 % apart; with the frame fitted as disk material the corner disk of the bottom chain takes
+a self-balanced pair of wall forces, 46 % apart, docs/solve.md)."""
 
 import warnings
 from pathlib import Path
@@ -51,11 +51,10 @@ def test_fixed_condition_fits_its_background_and_balances_its_walls(tmp_path):
     with warnings.catch_warnings():  # the poor-fit warning: the loaded half stays poor
         warnings.simplefilter("ignore", SolveWarning)
         ps = solve_photo(str(FIXED / "image.jpg"), SolveOptions(**optics))
-        capped = solve_photo(str(FIXED / "image.jpg"), SolveOptions(**optics, mu=0.5))
     assert ps.fit_background
     assert np.nanmedian(ps.solution.r2) > 0.33
     assert ps.fringe_signal.kind == "chroma"
     flagged = set(np.flatnonzero(ps.solution.no_signal).tolist())
     assert FRINGELESS <= flagged <= FRINGELESS | {28}, flagged
-    top, bottom = _wall_totals(capped.solution)
+    top, bottom = _wall_totals(ps.solution)
     assert top > 0 and abs(top - bottom) / max(top, bottom) < 0.15, (top, bottom)

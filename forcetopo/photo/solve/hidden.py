@@ -87,8 +87,27 @@ def hidden_pixels(shape: tuple[int, int], centers: np.ndarray, radii: np.ndarray
 
 def mark_hidden(intensity: np.ndarray, centers: np.ndarray, radii: np.ndarray,
                 walls: Sequence) -> tuple[np.ndarray, int]:
-    """The intensity with the pixels of :func:`hidden_pixels` set to NaN (a copy when any
-    is hidden, else ``intensity`` itself) and their count."""
+    """The intensity with the disks' pixels beyond the walls set to NaN.
+
+    Parameters
+    ----------
+    intensity : (H, W) array
+        The photoelastic channel [intensity].
+    centers : (n, 2) array
+        Disk centres ``(row, col)`` [pixels].
+    radii : (n,) array
+        Disk radii [pixels].
+    walls : sequence of Wall
+        Walls and frame edges (:func:`frame_edges`); see :func:`hidden_pixels`.
+
+    Returns
+    -------
+    marked : (H, W) array
+        A float copy with the hidden pixels NaN, or ``intensity`` itself when none is
+        hidden. The per-disk fits leave NaN pixels out.
+    count : int
+        The number of hidden pixels.
+    """
     rows, cols = hidden_pixels(intensity.shape, centers, radii, walls)
     if rows.size == 0:
         return intensity, 0

@@ -902,6 +902,9 @@ def _crop_samples(crop, img):
         rows, cols, dx, dy = crop.rows[sel], crop.cols[sel], crop.dx[sel], crop.dy[sel]
         fitted = np.ones(sel.size, dtype=bool)
     obs = img[np.clip(rows, 0, img.shape[0] - 1), np.clip(cols, 0, img.shape[1] - 1)]
+    shown = np.isfinite(obs)
+    if not shown.all():  # NaN: pixels the photo does not show, not fitted
+        fitted, obs = fitted & shown, np.where(shown, obs, 0.0)
     return dx, dy, fitted, obs
 
 

@@ -291,8 +291,8 @@ def main(argv=None):
                       f"{np.median(r2):.3f} | {q1:.2f}–{q3:.2f} | "
                       f"{rep.r2_signal['median']:.3f} ({rep.n_no_signal}) | "
                       f"{cpu:.1f} | {'%.3g / %.3g' % wall_totals(sol)} | "
-                      f"{f'{wins}/{count}' if count else '–'} "
-                      f"{f'({shown[0]}/{shown[1]} on the pixels shown)' if count else ''} |",
+                      f"{f'{wins}/{count}' if count else '–'}"
+                      f"{f' ({shown[0]}/{shown[1]} on the pixels shown)' if count else ''} |",
                       flush=True)
 
 

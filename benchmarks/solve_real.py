@@ -106,9 +106,11 @@ def wall_totals(sol):
     return top, bottom
 
 
-def pegs_wins(ps, folder, stem):
+def pegs_wins(ps, folder, stem, shown_only=False):
     """Disks (of those PeGS solved, matched to ours within half a radius) where our fit's
-    residual on the photo is below that of PeGS's stored forces: ``(wins, count)``."""
+    residual on the photo is below that of PeGS's stored forces: ``(wins, count)``; with
+    ``shown_only``, on the pixels the photo shows (those behind the box's frame or beyond a
+    wall, which our fit leaves out, left out of both residuals)."""
     from scipy import ndimage as ndi
     from scipy.io import loadmat
 
@@ -125,6 +127,11 @@ def pegs_wins(ps, folder, stem):
                        gain=s.gain, offset=s.offset, contact_width=ps.contact_width,
                        fringe_decay=o.fringe_decay, background=s.background)
     image = ps.intensity
+    if shown_only:  # both fits judged on the pixels the photo shows (not behind the frame)
+        from forcetopo.photo.solve.hidden import frame_edges, mark_hidden
+
+        image, _ = mark_hidden(image, ps.centers, ps.radii, list(ps.walls) + frame_edges(
+            image, ps.centers, ps.radii, ps.walls))
     wins = count = 0
     for p in np.atleast_1d(parts):
         forces = np.atleast_1d(p.forces).astype(float)
@@ -145,7 +152,9 @@ def pegs_wins(ps, folder, stem):
         yy, xx = np.mgrid[r0:r0 + 2 * m + 1, c0:c0 + 2 * m + 1].astype(float)
         dy, dx = yy - ps.centers[k, 0], xx - ps.centers[k, 1]
         mask = dx ** 2 + dy ** 2 <= (0.9 * r) ** 2
-        obs = image[r0:r0 + 2 * m + 1, c0:c0 + 2 * m + 1][mask]
+        obs = image[r0:r0 + 2 * m + 1, c0:c0 + 2 * m + 1]
+        mask = mask & np.isfinite(obs)
+        obs = obs[mask]
         mine = ours[r0:r0 + 2 * m + 1, c0:c0 + 2 * m + 1][mask]
         ssr_ours = float(np.sum((mine - obs) ** 2))
         mpp = float(p.rm) / float(p.r)
@@ -236,6 +245,10 @@ def main(argv=None):
                         help="blur 0, gain fitted, no background (the former defaults)")
     parser.add_argument("--background", choices=("auto", "on", "off"), default="auto",
                         help="fit_background: auto (the default: light field), on or off")
+    parser.add_argument("--mu", type=float, default=None,
+                        help="Coulomb cap |ft| <= mu fn on every contact (SolveOptions.mu)")
+    parser.add_argument("--no-fringe-signal", action="store_true",
+                        help="fringe_signal=False: no disk fitted as unloaded")
     parser.add_argument("--pegs-diagnosis", action="store_true",
                         help="only the diagnosis of PeGS's stored forces on the Gsq photos")
     args = parser.parse_args(argv)
@@ -247,12 +260,17 @@ def main(argv=None):
               dict(blur=args.blur if args.blur == "auto" else float(args.blur)))
     if args.background != "auto":
         optics["fit_background"] = args.background == "on"
+    if args.no_fringe_signal:
+        optics["fringe_signal"] = False
+    if args.mu is not None:
+        optics["mu"] = args.mu
     with tempfile.TemporaryDirectory() as tmp:
         table = photos(tmp, raw=args.raw)
         names = args.photos or list(table)
         print("| photo | disks | contacts (walls) | contact width | fringe decay | blur [px] | "
-              "median R² | quartiles | CPU s | top / bottom wall [N] | below PeGS |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|")
+              "median R² (all disks) | quartiles | median R² with fringe signal (disks "
+              "without) | CPU s | top / bottom wall [N] | below PeGS |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
         for name in names:
             path, kw = table[name]
             if not path.exists():
@@ -269,12 +287,18 @@ def main(argv=None):
                 q1, q3 = np.percentile(r2, [25, 75])
                 wins, count = (pegs_wins(ps, *PEGS_SOLVED[name]) if name in PEGS_SOLVED
                                else (0, 0))
+                shown = (pegs_wins(ps, *PEGS_SOLVED[name], shown_only=True)
+                         if name in PEGS_SOLVED else (0, 0))
+                rep = ps.report
                 print(f"| {name} | {ps.radii.size} | {ps.contacts.m} "
                       f"({int((ps.contacts.j < 0).sum())}) | {ps.contact_width:g}"
                       f"{' (auto)' if w == 'auto' else ''} | {dec:g} | {ps.blur:g} | "
                       f"{np.median(r2):.3f} | {q1:.2f}–{q3:.2f} | "
+                      f"{rep.r2_signal['median']:.3f} ({rep.n_no_signal}) | "
                       f"{cpu:.1f} | {'%.3g / %.3g' % wall_totals(sol)} | "
-                      f"{f'{wins}/{count}' if count else '–'} |", flush=True)
+                      f"{f'{wins}/{count}' if count else '–'}"
+                      f"{f' ({shown[0]}/{shown[1]} on the pixels shown)' if count else ''} |",
+                      flush=True)
 
 
 if __name__ == "__main__":

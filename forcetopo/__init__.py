@@ -218,6 +218,10 @@ _LAZY = {
     "SolveWarning": "forcetopo.photo.solve.report",
     "contact_width_profile": "forcetopo.photo.solve.fringe_optics",
     "fringe_blur_profile": "forcetopo.photo.solve.fringe_optics",
+    "FringeSignal": "forcetopo.photo.solve.fringe_signal",
+    "fringe_signal": "forcetopo.photo.solve.fringe_signal",
+    "frame_edges": "forcetopo.photo.solve.hidden",
+    "mark_hidden": "forcetopo.photo.solve.hidden",
     # other simulators' output as run files
     **{fmt.function: "forcetopo.importers" for fmt in IMPORT_FORMATS},
     "ImportOptions": "forcetopo.importers",

@@ -371,6 +371,9 @@ def _select_pixels(crop, image, radius, angles, exclude=None, decay=0.0, backgro
             ex, ey = crop.dx - r * math.cos(a), crop.dy - r * math.sin(a)
             fitted &= ex * ex + ey * ey >= dmin * dmin
     sel = np.flatnonzero(fitted)
+    shown = np.isfinite(image[crop.rows[sel], crop.cols[sel]])
+    if not shown.all():  # NaN: pixels the photo does not show (hidden_pixels)
+        sel = sel[shown]
     D, S = crop.rows_of(sel)
     grid = (crop.shape, sel, crop.blur / crop.stride, crop.D, crop.S) if crop.blur > 0 \
         else None
@@ -899,6 +902,9 @@ def _crop_samples(crop, img):
         rows, cols, dx, dy = crop.rows[sel], crop.cols[sel], crop.dx[sel], crop.dy[sel]
         fitted = np.ones(sel.size, dtype=bool)
     obs = img[np.clip(rows, 0, img.shape[0] - 1), np.clip(cols, 0, img.shape[1] - 1)]
+    shown = np.isfinite(obs)
+    if not shown.all():  # NaN: pixels the photo does not show, not fitted
+        fitted, obs = fitted & shown, np.where(shown, obs, 0.0)
     return dx, dy, fitted, obs
 
 

@@ -129,6 +129,12 @@ class SolveOptions:
         ``forcetopo.photo.solve.disk_fit.background_level``); ``"auto"`` (the
         default): on a camera photo (:func:`camera_photo`)
         (:func:`resolve_optics`).
+    fringe_signal : bool
+        Fit the disks whose photo shows no fringe signal as unloaded (flag ``nofringe``;
+        :func:`forcetopo.photo.solve.fringe_signal.fringe_signal`: the chroma of a
+        white-light colour photo, else the photoelastic channel, beyond each disk's smooth
+        background, split at the largest gap between the disks), their ``R²`` reported
+        apart (``docs/solve.md``, *Disks without fringe signal*).
     """
 
     fsigma: float
@@ -157,6 +163,7 @@ class SolveOptions:
     contact_width: float | str = defaults.SOLVE_CONTACT_WIDTH
     fringe_decay: float = defaults.FIT_FRINGE_DECAY
     fit_background: bool | str = defaults.SOLVE_FIT_BACKGROUND
+    fringe_signal: bool = defaults.SOLVE_FRINGE_SIGNAL
 
     def __post_init__(self) -> None:
         _check_options(self)
@@ -243,6 +250,10 @@ class PhotoSolution:
         Where ``blur`` and ``fit_gain`` came from (given, or why ``auto`` chose them).
     contact_width : float
         The contact half-width fitted [fraction of the radius] (``auto`` resolved).
+    fringe_signal : FringeSignal, optional
+        Each disk's fringe signal and the disks fitted as unloaded for want of it
+        (:func:`forcetopo.photo.solve.fringe_signal.fringe_signal`; None when
+        ``fringe_signal=False``).
     """
 
     path: str
@@ -263,6 +274,7 @@ class PhotoSolution:
     fit_background: bool = False
     optics_reason: str = "given"
     contact_width: float = defaults.FIT_CONTACT_WIDTH
+    fringe_signal: object = None
 
     def provenance(self) -> dict:
         """Version, inputs and run facts, as recorded in ``solve.json`` and ``solved.h5``."""
@@ -284,6 +296,8 @@ class PhotoSolution:
                 "fit_background": self.fit_background,
                 "optics_reason": self.optics_reason,
                 "contact_width": self.contact_width,
+                "fringe_signal": (self.fringe_signal.as_dict()
+                                  if self.fringe_signal is not None else None),
                 "seconds": self.seconds,
                 "joint": o.joint, "balance_weight": o.balance_weight,
                 "stopped_by": self.stopped_by}
@@ -431,9 +445,15 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
         fit_gain=fit_gain, fit_background=fit_background)
     if fringe_reason:
         optics_reason = f"{optics_reason}, {fringe_reason}"
+    signal = _fringe_signal(path, o, intensity, centers, radii)
     t0 = time.perf_counter()
-    solution = solve_packing(intensity, centers, radii, contacts, joint=o.joint,
+    from .hidden import frame_edges, mark_hidden
+
+    shown, _ = mark_hidden(intensity, centers, radii,  # NaN beyond the walls and frame
+                           list(walls) + frame_edges(intensity, centers, radii, walls))
+    solution = solve_packing(shown, centers, radii, contacts, joint=o.joint,
                              balance_weight=o.balance_weight,
+                             unloaded=signal.no_signal if signal is not None else None,
                              progress=progress,
                              stop=None if stop is None else (lambda: bool(stop())),
                              **_fit_options(o, field, blur, fit_gain, fit_background,
@@ -446,7 +466,8 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
                            seconds=seconds, stopped_by=stopped_by, walls=tuple(walls),
                            detection=detection, field_reason=field_reason, blur=blur,
                            fit_gain=fit_gain, fit_background=fit_background,
-                           optics_reason=optics_reason, contact_width=width)
+                           optics_reason=optics_reason, contact_width=width,
+                           fringe_signal=signal)
     if not stopped_by:
         from .report import SolveWarning
 
@@ -477,6 +498,19 @@ def _photo_disks(path: str, o: SolveOptions):
     found = find_photo_disks(path, image, o.radius_range, o.sensitivity,
                              o.detect_channel or o.channel)
     return intensity, found.centers, found.radii, found
+
+
+def _fringe_signal(path: str, o: SolveOptions, intensity, centers, radii):
+    """The disks' fringe signal (:func:`forcetopo.photo.solve.fringe_signal.fringe_signal`
+    on the photo as read: its chroma if it is a white-light colour photo, else ``intensity``),
+    or None with ``fringe_signal=False`` or no disk."""
+    if not o.fringe_signal or not np.size(radii):
+        return None
+    from ..read import read_image
+    from .fringe_signal import fringe_signal
+
+    return fringe_signal(read_image(path, max_pixels=int(o.max_pixels)), centers, radii,
+                         intensity=intensity)
 
 
 def _detection_record(found) -> dict | None:

@@ -289,3 +289,40 @@ def test_rim_level_bright_at_a_contact_dark_on_a_free_rim_in_either_field(load):
         at_contacts, free = levels["dark"][:2], levels["dark"][2:]
         assert min(at_contacts) >= LOADED_LEVEL, (blur, levels)
         assert max(free) < LOADED_LEVEL, (blur, levels)
+
+
+def _hex_scene(gap, nx=6, ny=4, overlap=0.2, loads=(0.6, 1.0, 1.4, 0.8)):
+    """A near-crystalline patch of equal disks: rows of ``nx`` disks overlapping by
+    ``overlap`` px (as a simulation's soft disks do) carry chains of ``loads`` between the
+    left and right walls; the rows are stacked as in a triangular lattice, each disk
+    ``gap`` px from its neighbours in the rows above and below (near misses without force)."""
+    sx = 2 * R - overlap
+    dy = math.sqrt((2 * R + gap) ** 2 - (sx / 2) ** 2)
+    centers = np.array([[10 + R + dy * a, 10 + R + sx * b + (sx / 2) * (a % 2)]
+                        for a in range(ny) for b in range(nx)])
+    i, j, ang, fn = [], [], [], []
+    for a in range(ny):
+        for b in range(nx - 1):
+            i.append(a * nx + b), j.append(a * nx + b + 1), ang.append(0.0), fn.append(loads[a])
+        i += [a * nx, a * nx + nx - 1]
+        j += [-1, -1]
+        ang += [math.pi, 0.0]
+        fn += [loads[a]] * 2
+    contacts = ContactForces.from_arrays(i, j, np.array(fn), np.zeros(len(i)), ang)
+    shape = (int(21 + 2 * R + dy * (ny - 1)), int(21 + 2 * R + sx * (nx - 0.5)))
+    return Scene.build(centers, np.full(len(centers), R), contacts, shape)
+
+
+@pytest.mark.parametrize(("gap", "blur"), [(0.2, 0.0), (0.2, 1.0), (0.4, 0.0)])
+def test_near_misses_a_fraction_of_a_pixel_apart_in_a_crystal_patch(gap, blur):
+    """In a near-crystalline patch the neighbours across the loaded rows lie 0.2-0.4 px
+    apart without a contact, and their rims carry the flanks of the contacts beside them
+    (evidence 0.5-1.5, as much as the contacts'). With the sure pairs' gap spread floored
+    at half a pixel every one of them was taken (53 pairs found for 20); the spread the
+    sure pairs show (here none, floored at a tenth of a pixel) and the own-load test beyond
+    it find exactly the 20 loaded contacts."""
+    scene = _hex_scene(gap)
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4, blur=blur)).image
+    found = photo_contacts(image, scene.centers, scene.radii)
+    pair_score, _ = match_contacts(found, *_truth(scene))
+    assert (pair_score.precision, pair_score.recall) == (1.0, 1.0), pair_score

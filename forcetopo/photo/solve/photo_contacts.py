@@ -85,7 +85,7 @@ _NOISE_FACTOR = 4.0
 #: :data:`SURE_PAIRS` of them.
 SURE_EVIDENCE = 1.0
 SURE_PAIRS = 10
-#: Least robust spread of the sure contacts' half gaps [pixels].
+#: Least robust spread of the sure wall contacts' gaps [pixels] (:func:`_confirmed_walls`).
 GAP_SPREAD_FLOOR = 0.5
 #: Evidence that confirms a pair whose half gap is as small as the sure contacts' (within
 #: :data:`GAP_NEAR` spreads of their median); pairs with the full evidence must lie within
@@ -93,6 +93,18 @@ GAP_SPREAD_FLOOR = 0.5
 FAINT_EVIDENCE = 0.1
 GAP_NEAR = 1.0
 GAP_FAR = 3.0
+#: Least robust spread of the sure pairs' half gaps [pixels] (the walls keep
+#: :data:`GAP_SPREAD_FLOOR`): a pixel's tenth, the least a gap between two fitted circles
+#: can be known to; with detected centres the sure pairs' own spread is larger and decides.
+PAIR_SPREAD_FLOOR = 0.1
+#: A pair closer than the sure pairs' median half gap less this many spreads touches: any
+#: evidence on both disks (above the noise, both disks loaded) confirms it. A heavily
+#: loaded contact under a blur shows less ``G^2`` than a light one (its dense fringes
+#: averaged to a flat grey), and its disks overlap more in a simulation's render.
+PAIR_CLOSE_SPREADS = 1.0
+#: Half width [degrees] of the scan across a pair's contact point for its own load (a peak
+#: of the evidence inside the scan, :func:`_own_load`), 5 degrees apart.
+PAIR_SCAN_DEG = 25.0
 #: Wall contacts whose evidence is at least this are sure (``defaults.WALL_EVIDENCE``, a disk
 #: pushing on its wall); their gaps to the wall's line set the gap a wall contact has in the
 #: photo (:func:`_confirmed_walls`) when there are at least :data:`SURE_WALLS` of them.
@@ -358,7 +370,17 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         if least[m] > 0:
             least[m] = min(least[m], emap.rim_evidence(int(j), [pair_angle[m] + math.pi],
                                                        reach=half_gap[m])[0])
-    keep = _confirmed_pairs(least, half_gap, evidence)
+    sure_gap = _sure_gap(least, half_gap)
+    own_load = np.ones(n_pairs, bool)
+    if sure_gap is not None:
+        g0, spread = sure_gap
+        far = ((least >= evidence) & (half_gap > g0 + GAP_NEAR * spread)
+               & (half_gap <= g0 + GAP_FAR * spread))
+        for m in np.flatnonzero(far):
+            i, j = int(pairs[m][0]), int(pairs[m][1])
+            own_load[m] = (_own_load(emap, i, pair_angle[m], half_gap[m])
+                           and _own_load(emap, j, pair_angle[m] + math.pi, half_gap[m]))
+    keep = _confirmed_pairs(least, half_gap, evidence, own_load)
     keep_i = [int(v) for v in np.asarray(pairs)[keep, 0]] if n_pairs else []
     keep_j = [int(v) for v in np.asarray(pairs)[keep, 1]] if n_pairs else []
     keep_a = [float(v) for v in pair_angle[keep]]
@@ -406,26 +428,61 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
     return ContactList(i, j, angle)
 
 
-def _confirmed_pairs(least: np.ndarray, half_gap: np.ndarray, evidence: float) -> np.ndarray:
+def _sure_gap(least: np.ndarray, half_gap: np.ndarray) -> tuple[float, float] | None:
+    """Median ``g0`` and robust spread ``s`` [pixels] (1.4826 x the median absolute
+    deviation, at least :data:`PAIR_SPREAD_FLOOR`) of the half gaps of the sure pairs
+    (lesser evidence ``least`` at least :data:`SURE_EVIDENCE`); ``None`` with fewer than
+    :data:`SURE_PAIRS` of them."""
+    sure = least >= SURE_EVIDENCE
+    if np.count_nonzero(sure) < SURE_PAIRS:
+        return None
+    g0 = float(np.median(half_gap[sure]))
+    return g0, max(PAIR_SPREAD_FLOOR, 1.4826 * float(np.median(np.abs(half_gap[sure] - g0))))
+
+
+def _own_load(emap: EvidenceMap, k: int, angle: float, half_gap: float) -> bool:
+    """Whether disk ``k``'s rim at ``angle`` [rad] (its edge moved out by ``half_gap``
+    [pixels] to the middle of a gap) shows a load of its own: a peak of the evidence inside
+    a scan of +-:data:`PAIR_SCAN_DEG` (not at its ends, where the flank of a neighbour's
+    contact beside the point raises it) or a rim level of at least :data:`LOADED_LEVEL`
+    (a blur's grey of dense fringes), as for wall contacts (:func:`_confirmed_walls`)."""
+    n = int(round(PAIR_SCAN_DEG / 5.0))
+    offsets = np.radians(5.0 * np.arange(-n, n + 1))
+    profile = emap.rim_evidence(k, angle + offsets, reach=half_gap)
+    return bool(profile[1:-1].max() > max(profile[0], profile[-1])
+                or emap.rim_level(k, angle) >= LOADED_LEVEL)
+
+
+def _confirmed_pairs(least: np.ndarray, half_gap: np.ndarray, evidence: float,
+                     own: np.ndarray | None = None) -> np.ndarray:
     """Which near pairs are contacts, from the lesser evidence of their two disks ``least``
-    and their half gaps [pixels] (negative: overlap).
+    and their half gaps [pixels] (negative: overlap); ``own``: both disks show a load of
+    their own at the contact point (:func:`_own_load`; needed in the far zone only).
 
     The pairs whose evidence is sure (at least :data:`SURE_EVIDENCE` on both disks) show
     what a contact's gap is in this photo and with these radii: their median ``g0`` and
-    robust spread ``s`` (at least :data:`GAP_SPREAD_FLOOR` px). With at least
-    :data:`SURE_PAIRS` of them a pair is a contact when its evidence reaches ``evidence``
-    and its half gap is within ``g0 + GAP_FAR s``, or when its evidence is only above
-    :data:`FAINT_EVIDENCE` (a blur has flattened the fringes at the contact) but its half
-    gap is within ``g0 + GAP_NEAR s``: the disks touch as the sure contacts do. With fewer
-    sure pairs the evidence alone decides (``least >= evidence``)."""
+    robust spread ``s`` (:func:`_sure_gap`). With at least :data:`SURE_PAIRS` of them a
+    pair is a contact when
+
+    - its half gap is within ``g0 - PAIR_CLOSE_SPREADS s`` and it has any evidence
+      (``least > 0``): the disks are closer than the sure contacts are;
+    - within ``g0 + GAP_NEAR s`` and its evidence is above :data:`FAINT_EVIDENCE` (a blur
+      has flattened the fringes at the contact): the disks touch as the sure contacts do;
+    - within ``g0 + GAP_FAR s``, its evidence reaches ``evidence`` and both disks show a
+      load of their own there (``own``): a near miss between loaded disks, a fraction of a
+      pixel farther apart than the contacts, shows on its rims the flanks of the contacts
+      beside it, rising to the ends of the scan.
+
+    With fewer sure pairs the evidence alone decides (``least >= evidence``)."""
     plain = least >= evidence
-    sure = least >= SURE_EVIDENCE
-    if np.count_nonzero(sure) < SURE_PAIRS:
+    sure_gap = _sure_gap(least, half_gap)
+    if sure_gap is None:
         return plain
-    g0 = float(np.median(half_gap[sure]))
-    spread = max(GAP_SPREAD_FLOOR, 1.4826 * float(np.median(np.abs(half_gap[sure] - g0))))
-    return ((plain & (half_gap <= g0 + GAP_FAR * spread))
-            | ((least >= FAINT_EVIDENCE) & (half_gap <= g0 + GAP_NEAR * spread)))
+    g0, spread = sure_gap
+    own = np.ones(least.shape, bool) if own is None else np.asarray(own, bool)
+    return (((least > 0) & (half_gap <= g0 - PAIR_CLOSE_SPREADS * spread))
+            | ((least >= FAINT_EVIDENCE) & (half_gap <= g0 + GAP_NEAR * spread))
+            | (plain & own & (half_gap <= g0 + GAP_FAR * spread)))
 
 
 def _confirmed_walls(best: np.ndarray, gap: np.ndarray, evidence: float,

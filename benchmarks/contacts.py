@@ -79,6 +79,23 @@ def _wall_angle_error(found, c, angle):
     return f"  wall angle err med {np.median(err):.1f} p90 {np.percentile(err, 90):.1f} deg"
 
 
+def _spurious_gaps(found, c, scene):
+    """The found disk-disk contacts that are no true contact, counted by the true gap
+    between their disks' edges [px] (the scene's disks; a simulation's contacts are its
+    overlapping pairs, so every one of these has a gap >= 0)."""
+    true = {(min(a, b), max(a, b)) for a, b in zip(c.i, c.j) if b >= 0}
+    gaps = []
+    for a, b in zip(found.i, found.j):
+        if b >= 0 and (min(a, b), max(a, b)) not in true:
+            d = scene.centers[b] - scene.centers[a]
+            gaps.append(math.hypot(d[0], d[1]) - scene.radii[a] - scene.radii[b])
+    gaps = np.asarray(gaps)
+    bins = [(-np.inf, 0.0, "overlap"), (0.0, 0.5, "0-0.5"), (0.5, 1.0, "0.5-1"),
+            (1.0, 2.0, "1-2"), (2.0, np.inf, ">2")]
+    return "  ".join(f"{label} px {int(((gaps >= lo) & (gaps < hi)).sum())}"
+                     for lo, hi, label in bins)
+
+
 def simulated(args):
     from forcetopo.io import read_run_attrs, read_snapshot, snapshot_count
     from forcetopo.photo import (Optics, auto_force_unit, find_walls, match_contacts,
@@ -125,6 +142,7 @@ def simulated(args):
             pair, wall = match_contacts(found, c.i, c.j, angle, visible=visible, walls=walls)
             name = f"{system} s{k} rho {snap.rho:.2f} ({len(walls)} walls)"
             print(_score_line(name, pair, wall, cpu) + _wall_angle_error(found, c, angle))
+            print(f"{'  spurious pairs by true gap':34s} " + _spurious_gaps(found, c, scene))
             base, bw = match_contacts(contact_list(centers, radii), c.i, c.j, angle,
                                       visible=visible, walls=walls)
             print(f"{'  geometry only (solve default)':34s} pairs P {base.precision:.3f} "

@@ -28,10 +28,12 @@ photo's range (1st to 99th percentile) across the radius.
 :func:`photo_contacts`:
 
 - **disk-disk**: pairs whose edges are closer than ``tolerance`` mean radii (the geometry),
-  kept when the evidence on **both** disks at the contact point is at least ``evidence``
-  and the pair's gap is not far above that of the sure contacts, or when the evidence is
-  faint but the gap is as small as theirs (:func:`_confirmed_pairs`: a blur flattens the
-  fringes at a contact, and a near miss between loaded disks can show as much ``G^2``);
+  kept when the evidence on **both** disks at the contact point is at least ``evidence``,
+  the pair's gap is not far above that of the sure contacts and both disks show a load of
+  their own there (beyond one spread of the sure gaps), or when the evidence is faint but
+  the gap is as small as theirs, or any evidence when the disks are closer than they are
+  (:func:`_confirmed_pairs`: a blur flattens the fringes at a contact, and a near miss
+  between loaded disks can show as much ``G^2``);
 - **walls**: a disk whose edge lies within ``wall_tolerance`` mean radii of a wall (and whose
   centre projects onto the segment, give or take its radius) gets one contact at the wall's
   outward normal when the largest evidence along its rim within ``WALL_SCAN_DEG`` of that

@@ -43,7 +43,7 @@ import numpy as np
 from ..._numba import jit, jit_inline
 
 __all__ = ["pixel_cost", "pixel_normal_equations", "candidate_costs", "blurred_normal_equations",
-           "blurred_bases"]
+           "blurred_bases", "box_lm"]
 
 
 #: pi in three parts (30, 30 and 53 bits) for the range reduction of :func:`_sin2`:
@@ -524,3 +524,189 @@ def blurred_bases(DT, ST, rows_n, cols_n, sel, trial, c, dark, taps, decay):
             for e in range(sel.size):
                 out[j, e] = buf[sel[e]]
     return out
+
+
+@jit_inline
+def _py_max(a, b):
+    """Python's ``max(a, b)`` of two floats (``a`` unless ``b > a``: a NaN ``a`` is kept)."""
+    return b if b > a else a
+
+
+@jit_inline
+def _np_maximum(a, b):
+    """:func:`numpy.maximum` of two floats (a NaN of either is returned)."""
+    if a != a or b != b:
+        return a + b
+    return a if a >= b else b
+
+
+@jit_inline
+def _np_minimum(a, b):
+    """:func:`numpy.minimum` of two floats (a NaN of either is returned)."""
+    if a != a or b != b:
+        return a + b
+    return a if a <= b else b
+
+
+@jit
+def _nan_max_abs(x):
+    """``np.max(np.abs(x))`` (NaN if any is NaN); ``x`` not empty."""
+    m = abs(x[0])
+    for v in x:
+        a = abs(v)
+        if a != a:
+            return a
+        if a > m:
+            m = a
+    return m
+
+
+@jit
+def _lm_eval(blurred, with_jac, DT, ST, rows_n, cols_n, sel, obs, taps, theta, k, gain,
+             offset, c, dark, fit_gain, decay, A, grad):
+    """The cost (and with ``with_jac`` the normal equations into ``A``, ``grad``) of the
+    unknowns ``theta = (q..., [gain, offset])``, by :func:`blurred_normal_equations` or
+    :func:`pixel_normal_equations` / :func:`pixel_cost` as ``disk_fit._DiskProblem``
+    calls them."""
+    q = theta[:k].copy()
+    g, o = (theta[k], theta[k + 1]) if fit_gain else (gain, offset)
+    if blurred:
+        if with_jac:
+            return blurred_normal_equations(DT, ST, rows_n, cols_n, sel, obs, q, g, o, c,
+                                            dark, fit_gain, taps, decay, True, A, grad)
+        return blurred_normal_equations(DT, ST, rows_n, cols_n, sel, obs, q, g, o, c, dark,
+                                        fit_gain, taps, decay, False, np.empty((0, 0)),
+                                        np.empty(0))
+    if with_jac:
+        return pixel_normal_equations(DT, ST, obs, q, g, o, c, dark, fit_gain, A, grad,
+                                      decay)
+    return pixel_cost(DT, ST, obs, q, g, o, c, dark, decay)
+
+
+@jit
+def box_lm(blurred, DT, ST, rows_n, cols_n, sel, obs, taps, theta0, k, gain, offset, c,
+           dark, fit_gain, decay, lower, upper, max_nfev, ftol, xtol):
+    """The projected Levenberg-Marquardt of ``disk_fit._box_lm`` on one disk's pixels (no
+    Coulomb rows), the whole loop compiled: the same operations in the same order, the
+    normal equations and costs from the kernels above (``blurred``: the blurred model on
+    the disk's grid, :func:`blurred_normal_equations`; else :func:`pixel_normal_equations`
+    and :func:`pixel_cost` on the fitted pixels), the damped systems by
+    :func:`numpy.linalg.solve` (the same LAPACK ``gesv``).
+
+    Parameters
+    ----------
+    blurred : bool
+        Which model (the grid arguments ``rows_n``, ``cols_n``, ``sel``, ``taps`` are read
+        only with it).
+    theta0 : (kk,) ndarray
+        Start, already inside the bounds (``kk = k + 2`` with ``fit_gain``, else ``k``).
+    k : int
+        Loads' unknowns (columns of ``DT``, ``ST``).
+    lower, upper : (kk,) ndarray
+        Bounds.
+    max_nfev : int
+        Most evaluations.
+    ftol, xtol : float
+        Tolerances (``disk_fit._box_lm``).
+
+    Other arguments as :func:`blurred_normal_equations`.
+
+    Returns
+    -------
+    theta, converged, nfev, status
+        ``status`` 0, or 1 when a damped system held a value that is not finite (there
+        :func:`numpy.linalg.solve` and Numba's differ: the caller reruns the loop in Python).
+    """
+    kk = theta0.size
+    theta = theta0.copy()
+    A = np.empty((kk, kk))
+    grad = np.empty(kk)
+    cost = _lm_eval(blurred, True, DT, ST, rows_n, cols_n, sel, obs, taps, theta, k, gain,
+                    offset, c, dark, fit_gain, decay, A, grad)
+    nfev = 1
+    lam = 1e-3
+    converged = False
+    free = np.empty(kk, dtype=np.int64)
+    trial = theta.copy()
+    new_cost = cost
+    while nfev < max_nfev:
+        nf = 0
+        for a in range(kk):
+            held = ((theta[a] <= lower[a]) and (grad[a] > 0)) or (
+                (theta[a] >= upper[a]) and (grad[a] < 0))
+            if not held:
+                free[nf] = a
+                nf += 1
+        if nf == 0 or not math.isfinite(cost):
+            converged = nf == 0
+            break
+        Af = np.empty((nf, nf))
+        gf = np.empty(nf)
+        diag = np.empty(nf)
+        finite = True
+        for a in range(nf):
+            gf[a] = grad[free[a]]
+            finite = finite and math.isfinite(gf[a])
+            for b in range(nf):
+                Af[a, b] = A[free[a], free[b]]
+                finite = finite and math.isfinite(Af[a, b])
+            diag[a] = Af[a, a]
+        dmax = diag[0]
+        for a in range(nf):
+            if diag[a] != diag[a]:
+                dmax = diag[a]
+                break
+            if diag[a] > dmax:
+                dmax = diag[a]
+        floor = 1e-12 * _py_max(dmax, 1e-300)
+        for a in range(nf):
+            diag[a] = _np_maximum(diag[a], floor)
+        accepted = False
+        M = np.empty((nf, nf))
+        while nfev < max_nfev and lam < 1e12:
+            for a in range(nf):
+                for b in range(nf):
+                    M[a, b] = Af[a, b] + (lam * diag[a] if a == b else 0.0)
+                    finite = finite and math.isfinite(M[a, b])
+            if not finite:
+                return theta, converged, nfev, 1
+            solved = True
+            step = np.empty(nf)
+            try:
+                step = np.linalg.solve(M, gf)
+            except Exception:  # singular (LAPACK's info > 0), as numpy's LinAlgError
+                solved = False
+            if not solved:
+                lam *= 4.0
+                continue
+            for a in range(kk):
+                trial[a] = theta[a]
+            for a in range(nf):
+                trial[free[a]] += -step[a]
+            for a in range(kk):
+                trial[a] = _np_minimum(_np_maximum(trial[a], lower[a]), upper[a])
+            new_cost = _lm_eval(blurred, False, DT, ST, rows_n, cols_n, sel, obs, taps,
+                                trial, k, gain, offset, c, dark, fit_gain, decay, A, grad)
+            nfev += 1
+            if new_cost < cost:
+                accepted = True
+                break
+            lam *= 4.0
+        if not accepted:
+            converged = lam >= 1e12
+            break
+        diff = np.empty(kk)
+        for a in range(kk):
+            diff[a] = trial[a] - theta[a]
+        moved = _nan_max_abs(diff)
+        change = (cost - new_cost) / _py_max(cost, 1e-300)
+        for a in range(kk):
+            theta[a] = trial[a]
+        lam = _py_max(lam / 3.0, 1e-9)
+        if change < ftol or moved <= xtol * _py_max(_nan_max_abs(theta), 1e-12):
+            converged = True
+            break
+        cost = _lm_eval(blurred, True, DT, ST, rows_n, cols_n, sel, obs, taps, theta, k,
+                        gain, offset, c, dark, fit_gain, decay, A, grad)
+        nfev += 1
+    return theta, converged, nfev, 0

@@ -999,6 +999,11 @@ def _box_lm(normal, sq_cost, theta0, lower, upper, max_nfev, *, ftol=1e-8, xtol=
     return theta, converged, nfev
 
 
+#: The grid arguments of the compiled fit's unblurred model (not read).
+_NO_SEL = np.zeros(0, dtype=np.int64)
+_NO_TAPS = np.ones(1)
+
+
 class _DiskProblem:
     """Residuals and Jacobian of one disk's pixels in the balanced parameters ``theta =
     (q..., [gain, offset])`` (loads ``T q * unit``)."""
@@ -1151,7 +1156,37 @@ class _DiskProblem:
         if theta0.size == 0:
             return theta0, True, 0
         lo, hi = self.bounds()
+        if self.mu is None or self.z < 2:  # no Coulomb rows: the loop compiled
+            return self.fit_compiled(theta0, lo, hi, max_nfev)
         return _box_lm(self.normal, self.sq_cost, theta0, lo, hi, max_nfev)
+
+    def fit_compiled(self, theta0, lo, hi, max_nfev, *, ftol=1e-8, xtol=1e-8):
+        """:func:`_box_lm` of :meth:`normal` and :meth:`sq_cost` without Coulomb rows, its
+        loop in one compiled call (:func:`forcetopo.photo.solve._fit_kernels.box_lm`: the
+        same steps to the last bit; a damped system with a value that is not finite, where
+        LAPACK's and Numba's checks differ, reruns the loop in Python)."""
+        from ._fit_kernels import box_lm
+
+        lo = np.asarray(lo, dtype=float)
+        hi = np.asarray(hi, dtype=float)
+        span = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+        theta = np.clip(np.asarray(theta0, dtype=float), lo + 1e-9 * span * np.isfinite(lo),
+                        hi - 1e-9 * span * np.isfinite(hi))
+        if self.blurred is not None:
+            DT, ST, rows_n, cols_n, sel, taps = self.blurred
+        else:
+            DT, ST, rows_n, cols_n = self.DT, self.ST, 0, 0
+            sel, taps = _NO_SEL, _NO_TAPS
+        theta, converged, nfev, status = box_lm(
+            self.blurred is not None, DT, ST, rows_n, cols_n, sel,
+            np.ascontiguousarray(self.px.obs, dtype=float), taps, theta, self.k,
+            float(self.gain), float(self.offset), math.pi / self.fsigma,
+            self.field == "dark", bool(self.fit_gain), float(self.px.decay), lo, hi,
+            int(max_nfev), float(ftol), float(xtol))
+        if status:
+            return _box_lm(self.normal, self.sq_cost, theta0, lo, hi, max_nfev, ftol=ftol,
+                           xtol=xtol)
+        return theta, bool(converged), int(nfev)
 
     def scan(self, q, s0, sweeps=2, points=25):
         """Coordinate scans from ``q``: each parameter in turn over a grid (normal forces

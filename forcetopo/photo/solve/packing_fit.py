@@ -458,7 +458,8 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, **options):
             if not ok.any():
                 continue
             pixels_scored = scored()
-            cost = grid_costs(**pixels_scored, b=b, M=M, values=ratios, **optics).ravel()
+            cost = grid_costs(**pixels_scored, b=b, M=M, values=ratios, valid=ok,
+                              minimum_only=True, **optics).ravel()
             cost[~ok] = np.inf
             best = int(np.argmin(cost))
             p = loads[:, best]
@@ -468,8 +469,8 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, **options):
                 _FINE_GRID, _FINE_GRID, _FINE_GRID, indexing="ij")).reshape(3, -1)
             ok = np.all(loads[:z] >= 0, axis=0) & np.all(
                 np.hypot(loads[:z], loads[z:]) <= upper, axis=0)
-            cost = grid_costs(**pixels_scored, b=b, M=fine, values=_FINE_GRID,
-                              **optics).ravel()
+            cost = grid_costs(**pixels_scored, b=b, M=fine, values=_FINE_GRID, valid=ok,
+                              minimum_only=True, **optics).ravel()
             cost[~ok] = np.inf
             if np.isfinite(cost).any():
                 p = loads[:, int(np.argmin(cost))]

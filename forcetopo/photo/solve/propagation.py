@@ -187,10 +187,19 @@ def grid_ratios() -> np.ndarray:
 
 def grid_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs: np.ndarray,
                b: np.ndarray, M: np.ndarray, values: np.ndarray, *, fsigma: float,
-               field: str, gain: float, offset: float, blur: float) -> np.ndarray:
+               field: str, gain: float, offset: float, blur: float,
+               valid: np.ndarray | None = None, minimum_only: bool = False) -> np.ndarray:
     """Sum of squared residuals of the loads ``b + M (f1, f2, f3)`` [N] for every point of
     the grid ``values`` (G,) in each of the three free normal forces, the model blurred by
     ``blur`` (grid steps) on the disk's grid (the arguments as :func:`line_costs`).
+
+    valid : (G, G, G) or (G**3,) ndarray of bool, optional
+        The points to score (``inf`` elsewhere); all by default.
+    minimum_only : bool
+        Only the smallest sum is sought: a point stops (``inf``) once its partial sum, formed
+        row by row of the grid, exceeds the smallest complete sum so far
+        (:func:`forcetopo.photo.solve.contact_start._zone_bounded`); the points not ``inf``,
+        the minimum among them, are the same to the last bit as without.
 
     Returns
     -------
@@ -201,6 +210,8 @@ def grid_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs:
     The compiled loop of :func:`line_costs` with two directions at once, once per value of
     the third: ``O(G_pixels G^3 taps)``.
     """
+    from .contact_start import _zone_bounded
+
     k_opt = math.pi / fsigma
     g = np.asarray(values, dtype=float)
     f1 = np.repeat(g, g.size)
@@ -212,9 +223,25 @@ def grid_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs:
         D @ M[:, 2], S @ M[:, 2]
     db, sb = D @ b, S @ b
     out = np.empty((g.size, g.size, g.size))
+    ok = (np.ones(out.shape, dtype=bool) if valid is None
+          else np.asarray(valid, dtype=bool).reshape(out.shape))
+    bounded = minimum_only and (sel.size < 2 or bool(np.all(np.diff(sel) >= 0)))
+    best = math.inf
     for i3, f3 in enumerate(g):
-        cols = np.column_stack([db + f3 * d3, sb + f3 * s3, d1, d2, s1, s2]) * k_opt
-        out[:, :, i3] = _zone_costs(np.ascontiguousarray(cols), int(shape[0]),
-                                    int(shape[1]), sel, obs, f1, f2, taps, float(gain),
-                                    float(offset), field == "dark").reshape(g.size, g.size)
+        cols = np.ascontiguousarray(np.column_stack([db + f3 * d3, sb + f3 * s3, d1, d2, s1,
+                                                     s2]) * k_opt)
+        args = (cols, int(shape[0]), int(shape[1]), sel, obs, f1, f2, taps, float(gain),
+                float(offset), field == "dark")
+        if bounded:
+            prior = np.where(ok[:, :, i3].ravel(), 0.0, np.inf)
+            if not np.isfinite(prior).any():
+                out[:, :, i3] = np.inf
+                continue
+            costs = _zone_bounded(*args, prior, 1.0, best, True)
+            best = min(best, float(costs.min()))
+        else:
+            costs = _zone_costs(*args)
+        out[:, :, i3] = costs.reshape(g.size, g.size)
+    if valid is not None:
+        out[~ok] = np.inf
     return out

@@ -226,22 +226,32 @@ def grid_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs:
     ok = (np.ones(out.shape, dtype=bool) if valid is None
           else np.asarray(valid, dtype=bool).reshape(out.shape))
     bounded = minimum_only and (sel.size < 2 or bool(np.all(np.diff(sel) >= 0)))
-    best = math.inf
-    for i3, f3 in enumerate(g):
+    def slice_args(f3):
         cols = np.ascontiguousarray(np.column_stack([db + f3 * d3, sb + f3 * s3, d1, d2, s1,
                                                      s2]) * k_opt)
-        args = (cols, int(shape[0]), int(shape[1]), sel, obs, f1, f2, taps, float(gain),
+        return (cols, int(shape[0]), int(shape[1]), sel, obs, f1, f2, taps, float(gain),
                 float(offset), field == "dark")
-        if bounded:
-            prior = np.where(ok[:, :, i3].ravel(), 0.0, np.inf)
-            if not np.isfinite(prior).any():
-                out[:, :, i3] = np.inf
+
+    if not bounded:
+        for i3, f3 in enumerate(g):
+            out[:, :, i3] = _zone_costs(*slice_args(f3)).reshape(g.size, g.size)
+        if valid is not None:
+            out[~ok] = np.inf
+        return out
+    # every other point of the grid first: its best bounds the rest, most of which then stop
+    # after a few rows (each point's sum is the same whichever points came before it)
+    sub = np.zeros(out.shape, dtype=bool)
+    sub[::2, ::2, ::2] = True
+    best = math.inf
+    out[:] = np.inf
+    for first in (True, False):
+        for i3, f3 in enumerate(g):
+            todo = ok[:, :, i3] & (sub[:, :, i3] if first else ~sub[:, :, i3])
+            if not todo.any():
                 continue
-            costs = _zone_bounded(*args, prior, 1.0, best, True)
+            prior = np.where(todo.ravel(), 0.0, np.inf)
+            costs = _zone_bounded(*slice_args(f3), prior, 1.0, best, True).reshape(
+                g.size, g.size)
+            out[:, :, i3] = np.where(todo, costs, out[:, :, i3])
             best = min(best, float(costs.min()))
-        else:
-            costs = _zone_costs(*args)
-        out[:, :, i3] = costs.reshape(g.size, g.size)
-    if valid is not None:
-        out[~ok] = np.inf
     return out

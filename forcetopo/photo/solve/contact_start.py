@@ -105,13 +105,27 @@ def contact_start(dx: np.ndarray, dy: np.ndarray, obs: np.ndarray, fitted: np.nd
                                        field=field, gain=gain, offset=offset)
             # only the minimum is sought: the candidate nearest the contact's current force
             # first, its cost a bound at which the others stop (the same minimum)
+            # first, then the middle direction of every other magnitude, whose best bounds
+            # the rest (each candidate's sum is the same whichever came before it)
             lead = int(np.argmin(np.hypot(fn_c - p[k], ft_c - p[z + k])))
             bound = costs(fn_c[lead:lead + 1], ft_c[lead:lead + 1])[0]
-            cost = costs(fn_c, ft_c, prior=np.zeros(fn_c.size),
-                         best=bound if math.isfinite(bound) else math.inf)
+            bound = bound if math.isfinite(bound) else math.inf
+            first = _first_candidates(fn_c.size)
+            cost = costs(fn_c, ft_c, prior=np.where(first, 0.0, np.inf), best=bound)
+            bound = min(bound, float(cost.min()))
+            cost = np.where(first, cost, costs(fn_c, ft_c, prior=np.where(first, np.inf, 0.0),
+                                               best=bound))
             best = int(np.argmin(cost))
             p[k], p[z + k] = fn_c[best], ft_c[best]
     return np.vstack([p[:z], p[z:]])
+
+
+def _first_candidates(count: int) -> np.ndarray:
+    """The candidates :func:`contact_start` scores first (of ``count``, magnitudes by
+    directions flattened): the middle direction of every other magnitude."""
+    first = np.zeros(count, dtype=bool)
+    first[_DIRECTIONS.size // 2::2 * _DIRECTIONS.size] = True
+    return first
 
 
 def contact_zones(dx: np.ndarray, dy: np.ndarray, fitted: np.ndarray, radius: float,

@@ -484,7 +484,8 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, **options):
                     np.hypot(loads[:z], loads[z:]) <= upper, axis=0)
                 if not ok.any():
                     continue
-                cost = line_costs(**scored(), p0=p0, v=v, steps=steps[ok], **optics)
+                cost = line_costs(**scored(), p0=p0, v=v, steps=steps[ok],
+                                  minimum_only=True, **optics)
                 p = loads[:, np.flatnonzero(ok)[int(np.argmin(cost))]]
         if _refit_if_better(img, centers, radii, ang, fits, k, np.vstack([p[:z], p[z:]]),
                             options):

@@ -85,7 +85,8 @@ def free_line(T: np.ndarray, known: np.ndarray, values: np.ndarray
 
 def line_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs: np.ndarray,
                p0: np.ndarray, v: np.ndarray, steps: np.ndarray, *, fsigma: float,
-               field: str, gain: float, offset: float, blur: float) -> np.ndarray:
+               field: str, gain: float, offset: float, blur: float,
+               minimum_only: bool = False) -> np.ndarray:
     """Sum of squared residuals of the loads ``p0 + t v`` [N] for each ``t`` in ``steps``,
     the model blurred by ``blur`` (grid steps) on the disk's grid.
 
@@ -111,6 +112,11 @@ def line_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs:
         Intensity model ``offset + gain * sin^2``.
     blur : float
         Gaussian blur [grid steps] (0: none).
+    minimum_only : bool
+        Only the smallest sum is sought: every fourth step first, then the rest, each
+        stopping (``inf``) once its partial sum exceeds the smallest complete sum so far
+        (:func:`forcetopo.photo.solve.contact_start._zone_bounded`); the sums not ``inf``,
+        the minimum among them, are the same to the last bit as without.
 
     Returns
     -------
@@ -125,12 +131,20 @@ def line_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs:
     k_opt = math.pi / fsigma
     zeros = np.zeros(D.shape[0])
     cols = np.column_stack([D @ p0, S @ p0, D @ v, zeros, S @ v, zeros]) * k_opt
-    return _zone_costs(np.ascontiguousarray(cols), int(shape[0]), int(shape[1]),
-                       np.ascontiguousarray(sel, dtype=np.int64),
-                       np.ascontiguousarray(obs, dtype=float),
-                       np.ascontiguousarray(steps, dtype=float), np.zeros(steps.size),
-                       _gaussian_taps(float(blur)), float(gain), float(offset),
-                       field == "dark")
+    sel = np.ascontiguousarray(sel, dtype=np.int64)
+    args = (np.ascontiguousarray(cols), int(shape[0]), int(shape[1]), sel,
+            np.ascontiguousarray(obs, dtype=float), np.ascontiguousarray(steps, dtype=float),
+            np.zeros(steps.size), _gaussian_taps(float(blur)), float(gain), float(offset),
+            field == "dark")
+    if not minimum_only or not (sel.size < 2 or bool(np.all(np.diff(sel) >= 0))):
+        return _zone_costs(*args)
+    from .contact_start import _zone_bounded
+
+    first = np.zeros(steps.size, dtype=bool)
+    first[::4] = True
+    out = _zone_bounded(*args, np.where(first, 0.0, np.inf), 1.0, math.inf, True)
+    rest = _zone_bounded(*args, np.where(first, np.inf, 0.0), 1.0, float(out.min()), True)
+    return np.where(first, out, rest)
 
 
 def line_steps(mean: float) -> np.ndarray:

@@ -174,11 +174,18 @@ def pixel_cost(DT, ST, obs, q, gain, offset, c, dark, decay=0.0):
     decay : float
         White-light fading of the fringe contrast with the order (module docstring).
     """
+    # the model of _CHUNK pixels at a time in vector loops (:func:`_chunk_base`: the same
+    # bits as :func:`_pixel_base`), then their residuals summed in order
+    dch = np.empty(_CHUNK)
+    sch = np.empty(_CHUNK)
+    bch = np.empty(_CHUNK)
     cost = 0.0
-    for i in range(obs.size):
-        base = _pixel_base(DT, ST, q, i, c, dark, decay)
-        r = offset + gain * base - obs[i]
-        cost += r * r
+    for i0 in range(0, obs.size, _CHUNK):
+        n = min(_CHUNK, obs.size - i0)
+        _chunk_base(DT, ST, q, i0, n, c, dark, decay, dch, sch, bch)
+        for a in range(n):
+            r = offset + gain * bch[a] - obs[i0 + a]
+            cost += r * r
     return cost
 
 
@@ -199,21 +206,30 @@ def pixel_normal_equations(DT, ST, obs, q, gain, offset, c, dark, fit_gain, JtJ,
         Jtr[a] = 0.0
         for b in range(kk):
             JtJ[a, b] = 0.0
+    dch = np.empty(_CHUNK)
+    sch = np.empty(_CHUNK)
+    ech = np.empty(_CHUNK)
+    bch = np.empty(_CHUNK)
+    lch = np.empty(_CHUNK)
     cost = 0.0
-    for i in range(obs.size):
-        d, s, delta, base, slope = _pixel(DT, ST, q, i, c, dark, decay)
-        r = offset + gain * base - obs[i]
-        cost += r * r
-        f = sign * gain * slope / delta if delta > 0.0 else 0.0
-        for j in range(k):
-            row[j] = f * (d * DT[i, j] + 4.0 * s * ST[i, j])
-        if fit_gain:
-            row[k] = base
-            row[k + 1] = 1.0
-        for a in range(kk):
-            Jtr[a] += row[a] * r
-            for b in range(a, kk):
-                JtJ[a, b] += row[a] * row[b]
+    for i0 in range(0, obs.size, _CHUNK):
+        n = min(_CHUNK, obs.size - i0)
+        _chunk_pixel(DT, ST, q, i0, n, c, dark, decay, dch, sch, ech, bch, lch)
+        for e in range(n):
+            i = i0 + e
+            d, s, delta, base, slope = dch[e], sch[e], ech[e], bch[e], lch[e]
+            r = offset + gain * base - obs[i]
+            cost += r * r
+            f = sign * gain * slope / delta if delta > 0.0 else 0.0
+            for j in range(k):
+                row[j] = f * (d * DT[i, j] + 4.0 * s * ST[i, j])
+            if fit_gain:
+                row[k] = base
+                row[k + 1] = 1.0
+            for a in range(kk):
+                Jtr[a] += row[a] * r
+                for b in range(a, kk):
+                    JtJ[a, b] += row[a] * row[b]
     for a in range(kk):
         for b in range(a):
             JtJ[a, b] = JtJ[b, a]
@@ -246,6 +262,39 @@ def _chunk_base(DT, ST, q, i0, n, c, dark, decay, dch, sch, bch):
         s = sch[a]
         b = _sin2(c * math.sqrt(d * d + 4.0 * s * s))
         bch[a] = b if dark else 1.0 - b
+
+
+@jit
+def _chunk_pixel(DT, ST, q, i0, n, c, dark, decay, dch, sch, ech, bch, lch):
+    """``(d, s, delta, base, slope)`` of pixels ``i0 .. i0 + n - 1`` into the five arrays (as
+    :func:`_pixel` to the last bit: the same sums in the same order, pixel by pixel), the
+    phases' sums first for all of them a load at a time, so that the loops are vector
+    loops (:func:`pixel_normal_equations`)."""
+    if decay > 0.0:
+        for a in range(n):
+            d, s, delta, base, slope = _pixel(DT, ST, q, i0 + a, c, dark, decay)
+            dch[a] = d
+            sch[a] = s
+            ech[a] = delta
+            bch[a] = base
+            lch[a] = slope
+        return
+    for a in range(n):
+        dch[a] = 0.0
+        sch[a] = 0.0
+    for j in range(q.size):
+        qj = q[j]
+        for a in range(n):
+            dch[a] += DT[i0 + a, j] * qj
+            sch[a] += ST[i0 + a, j] * qj
+    for a in range(n):
+        d = dch[a]
+        s = sch[a]
+        delta = math.sqrt(d * d + 4.0 * s * s)
+        b, s2x = _sin2_sin2x(c * delta)
+        ech[a] = delta
+        bch[a] = b if dark else 1.0 - b
+        lch[a] = c * s2x
 
 
 @jit

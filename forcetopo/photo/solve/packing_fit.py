@@ -485,7 +485,8 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
             if not ok.any():
                 continue
             pixels_scored = scored()
-            cost = grid_costs(**pixels_scored, b=b, M=M, values=ratios, **optics).ravel()
+            cost = grid_costs(**pixels_scored, b=b, M=M, values=ratios, valid=ok,
+                              minimum_only=True, **optics).ravel()
             cost[~ok] = np.inf
             best = int(np.argmin(cost))
             p = loads[:, best]
@@ -495,8 +496,8 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
                 _FINE_GRID, _FINE_GRID, _FINE_GRID, indexing="ij")).reshape(3, -1)
             ok = np.all(loads[:z] >= 0, axis=0) & np.all(
                 np.hypot(loads[:z], loads[z:]) <= upper, axis=0)
-            cost = grid_costs(**pixels_scored, b=b, M=fine, values=_FINE_GRID,
-                              **optics).ravel()
+            cost = grid_costs(**pixels_scored, b=b, M=fine, values=_FINE_GRID, valid=ok,
+                              minimum_only=True, **optics).ravel()
             cost[~ok] = np.inf
             if np.isfinite(cost).any():
                 p = loads[:, int(np.argmin(cost))]
@@ -510,7 +511,8 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
                     np.hypot(loads[:z], loads[z:]) <= upper, axis=0)
                 if not ok.any():
                     continue
-                cost = line_costs(**scored(), p0=p0, v=v, steps=steps[ok], **optics)
+                cost = line_costs(**scored(), p0=p0, v=v, steps=steps[ok],
+                                  minimum_only=True, **optics)
                 p = loads[:, np.flatnonzero(ok)[int(np.argmin(cost))]]
         if _refit_if_better(img, centers, radii, ang, fits, k, np.vstack([p[:z], p[z:]]),
                             options):

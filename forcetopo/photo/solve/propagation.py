@@ -98,7 +98,8 @@ def free_line(T: np.ndarray, known: np.ndarray, values: np.ndarray
 
 def line_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs: np.ndarray,
                p0: np.ndarray, v: np.ndarray, steps: np.ndarray, *, fsigma: float,
-               field: str, gain: float, offset: float, blur: float) -> np.ndarray:
+               field: str, gain: float, offset: float, blur: float,
+               minimum_only: bool = False) -> np.ndarray:
     """Sum of squared residuals of the loads ``p0 + t v`` [N] for each ``t`` in ``steps``,
     the model blurred by ``blur`` (grid steps) on the disk's grid.
 
@@ -124,6 +125,11 @@ def line_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs:
         Intensity model ``offset + gain * sin^2``.
     blur : float
         Gaussian blur [grid steps] (0: none).
+    minimum_only : bool
+        Only the smallest sum is sought: every fourth step first, then the rest, each
+        stopping (``inf``) once its partial sum exceeds the smallest complete sum so far
+        (:func:`forcetopo.photo.solve.contact_start._zone_bounded`); the sums not ``inf``,
+        the minimum among them, are the same to the last bit as without.
 
     Returns
     -------
@@ -138,12 +144,20 @@ def line_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs:
     k_opt = math.pi / fsigma
     zeros = np.zeros(D.shape[0])
     cols = np.column_stack([D @ p0, S @ p0, D @ v, zeros, S @ v, zeros]) * k_opt
-    return _zone_costs(np.ascontiguousarray(cols), int(shape[0]), int(shape[1]),
-                       np.ascontiguousarray(sel, dtype=np.int64),
-                       np.ascontiguousarray(obs, dtype=float),
-                       np.ascontiguousarray(steps, dtype=float), np.zeros(steps.size),
-                       _gaussian_taps(float(blur)), float(gain), float(offset),
-                       field == "dark")
+    sel = np.ascontiguousarray(sel, dtype=np.int64)
+    args = (np.ascontiguousarray(cols), int(shape[0]), int(shape[1]), sel,
+            np.ascontiguousarray(obs, dtype=float), np.ascontiguousarray(steps, dtype=float),
+            np.zeros(steps.size), _gaussian_taps(float(blur)), float(gain), float(offset),
+            field == "dark")
+    if not minimum_only or not (sel.size < 2 or bool(np.all(np.diff(sel) >= 0))):
+        return _zone_costs(*args)
+    from .contact_start import _zone_bounded
+
+    first = np.zeros(steps.size, dtype=bool)
+    first[::4] = True
+    out = _zone_bounded(*args, np.where(first, 0.0, np.inf), 1.0, math.inf, True)
+    rest = _zone_bounded(*args, np.where(first, np.inf, 0.0), 1.0, float(out.min()), True)
+    return np.where(first, out, rest)
 
 
 def line_steps(mean: float) -> np.ndarray:
@@ -200,10 +214,19 @@ def grid_ratios() -> np.ndarray:
 
 def grid_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs: np.ndarray,
                b: np.ndarray, M: np.ndarray, values: np.ndarray, *, fsigma: float,
-               field: str, gain: float, offset: float, blur: float) -> np.ndarray:
+               field: str, gain: float, offset: float, blur: float,
+               valid: np.ndarray | None = None, minimum_only: bool = False) -> np.ndarray:
     """Sum of squared residuals of the loads ``b + M (f1, f2, f3)`` [N] for every point of
     the grid ``values`` (G,) in each of the three free normal forces, the model blurred by
     ``blur`` (grid steps) on the disk's grid (the arguments as :func:`line_costs`).
+
+    valid : (G, G, G) or (G**3,) ndarray of bool, optional
+        The points to score (``inf`` elsewhere); all by default.
+    minimum_only : bool
+        Only the smallest sum is sought: a point stops (``inf``) once its partial sum, formed
+        row by row of the grid, exceeds the smallest complete sum so far
+        (:func:`forcetopo.photo.solve.contact_start._zone_bounded`); the points not ``inf``,
+        the minimum among them, are the same to the last bit as without.
 
     Returns
     -------
@@ -214,6 +237,8 @@ def grid_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs:
     The compiled loop of :func:`line_costs` with two directions at once, once per value of
     the third: ``O(G_pixels G^3 taps)``.
     """
+    from .contact_start import _zone_bounded
+
     k_opt = math.pi / fsigma
     g = np.asarray(values, dtype=float)
     f1 = np.repeat(g, g.size)
@@ -225,11 +250,37 @@ def grid_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs:
         D @ M[:, 2], S @ M[:, 2]
     db, sb = D @ b, S @ b
     out = np.empty((g.size, g.size, g.size))
-    for i3, f3 in enumerate(g):
-        cols = np.column_stack([db + f3 * d3, sb + f3 * s3, d1, d2, s1, s2]) * k_opt
-        out[:, :, i3] = _zone_costs(np.ascontiguousarray(cols), int(shape[0]),
-                                    int(shape[1]), sel, obs, f1, f2, taps, float(gain),
-                                    float(offset), field == "dark").reshape(g.size, g.size)
+    ok = (np.ones(out.shape, dtype=bool) if valid is None
+          else np.asarray(valid, dtype=bool).reshape(out.shape))
+    bounded = minimum_only and (sel.size < 2 or bool(np.all(np.diff(sel) >= 0)))
+    def slice_args(f3):
+        cols = np.ascontiguousarray(np.column_stack([db + f3 * d3, sb + f3 * s3, d1, d2, s1,
+                                                     s2]) * k_opt)
+        return (cols, int(shape[0]), int(shape[1]), sel, obs, f1, f2, taps, float(gain),
+                float(offset), field == "dark")
+
+    if not bounded:
+        for i3, f3 in enumerate(g):
+            out[:, :, i3] = _zone_costs(*slice_args(f3)).reshape(g.size, g.size)
+        if valid is not None:
+            out[~ok] = np.inf
+        return out
+    # every other point of the grid first: its best bounds the rest, most of which then stop
+    # after a few rows (each point's sum is the same whichever points came before it)
+    sub = np.zeros(out.shape, dtype=bool)
+    sub[::2, ::2, ::2] = True
+    best = math.inf
+    out[:] = np.inf
+    for first in (True, False):
+        for i3, f3 in enumerate(g):
+            todo = ok[:, :, i3] & (sub[:, :, i3] if first else ~sub[:, :, i3])
+            if not todo.any():
+                continue
+            prior = np.where(todo.ravel(), 0.0, np.inf)
+            costs = _zone_bounded(*slice_args(f3), prior, 1.0, best, True).reshape(
+                g.size, g.size)
+            out[:, :, i3] = np.where(todo, costs, out[:, :, i3])
+            best = min(best, float(costs.min()))
     return out
 
 

@@ -33,34 +33,28 @@ from ._photo_flags import (
 )
 
 
-def _blur(text: str):
-    """``--blur``: ``auto`` or a number of pixels >= 0."""
-    if text.strip().lower() == "auto":
-        return "auto"
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number of pixels >= 0 or auto, got "
-                                         f"{text!r}") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"must be a number of pixels >= 0 or auto, got "
-                                         f"{text!r}")
-    return value
+def _auto_or_number(what: str, ok):
+    """An argparse type: ``auto``, or a finite number for which ``ok(value)`` holds;
+    otherwise ``must be WHAT or auto``."""
+
+    def parse(text: str):
+        if text.strip().lower() == "auto":
+            return "auto"
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {what} or auto, got {text!r}") from None
+        if not (math.isfinite(value) and ok(value)):
+            raise argparse.ArgumentTypeError(f"must be {what} or auto, got {text!r}")
+        return value
+
+    return parse
 
 
-def _contact_width(text: str):
-    """``--contact-width``: ``auto`` or a fraction of the radius in ``[0, 1)``."""
-    if text.strip().lower() == "auto":
-        return "auto"
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a fraction of the radius in [0, 1) or "
-                                         f"auto, got {text!r}") from None
-    if not (math.isfinite(value) and 0 <= value < 1):
-        raise argparse.ArgumentTypeError(f"must be a fraction of the radius in [0, 1) or "
-                                         f"auto, got {text!r}")
-    return value
+#: ``--blur``: ``auto`` or a number of pixels >= 0.
+_blur = _auto_or_number("a number of pixels >= 0", lambda v: v >= 0)
+#: ``--contact-width``: ``auto`` or a fraction of the radius in ``[0, 1)``.
+_contact_width = _auto_or_number("a fraction of the radius in [0, 1)", lambda v: 0 <= v < 1)
 
 
 def add_parser(subparsers, parents=()):

@@ -241,14 +241,10 @@ _CHUNK = 64
 
 
 @jit
-def _chunk_base(DT, ST, q, i0, n, c, dark, decay, dch, sch, bch):
-    """``base`` of pixels ``i0 .. i0 + n - 1`` into ``bch`` (as :func:`_pixel_base` to the
-    last bit: the same sums in the same order, pixel by pixel), the phases' sums first for
-    all of them a load at a time, so that the loops are vector loops."""
-    if decay > 0.0:
-        for a in range(n):
-            bch[a] = _pixel_base(DT, ST, q, i0 + a, c, dark, decay)
-        return
+def _chunk_phases(DT, ST, q, i0, n, dch, sch):
+    """The phases' sums ``d = DT q``, ``s = ST q`` of pixels ``i0 .. i0 + n - 1`` into
+    ``dch``, ``sch`` (the sums of :func:`_pixel` in its order, a load at a time for all the
+    pixels, so that the loops are vector loops)."""
     for a in range(n):
         dch[a] = 0.0
         sch[a] = 0.0
@@ -257,6 +253,18 @@ def _chunk_base(DT, ST, q, i0, n, c, dark, decay, dch, sch, bch):
         for a in range(n):
             dch[a] += DT[i0 + a, j] * qj
             sch[a] += ST[i0 + a, j] * qj
+
+
+@jit
+def _chunk_base(DT, ST, q, i0, n, c, dark, decay, dch, sch, bch):
+    """``base`` of pixels ``i0 .. i0 + n - 1`` into ``bch`` (as :func:`_pixel_base` to the
+    last bit: the same sums in the same order, pixel by pixel), the phases' sums first for
+    all of them a load at a time, so that the loops are vector loops."""
+    if decay > 0.0:
+        for a in range(n):
+            bch[a] = _pixel_base(DT, ST, q, i0 + a, c, dark, decay)
+        return
+    _chunk_phases(DT, ST, q, i0, n, dch, sch)
     for a in range(n):
         d = dch[a]
         s = sch[a]
@@ -279,14 +287,7 @@ def _chunk_pixel(DT, ST, q, i0, n, c, dark, decay, dch, sch, ech, bch, lch):
             bch[a] = base
             lch[a] = slope
         return
-    for a in range(n):
-        dch[a] = 0.0
-        sch[a] = 0.0
-    for j in range(q.size):
-        qj = q[j]
-        for a in range(n):
-            dch[a] += DT[i0 + a, j] * qj
-            sch[a] += ST[i0 + a, j] * qj
+    _chunk_phases(DT, ST, q, i0, n, dch, sch)
     for a in range(n):
         d = dch[a]
         s = sch[a]

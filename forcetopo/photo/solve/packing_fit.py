@@ -396,6 +396,13 @@ def _partner_load(contacts, fits, other: int, c: int):
     return fits[other].fn[where[0]], fits[other].ft[where[0]]
 
 
+def _usable_fits(fits) -> np.ndarray:
+    """(N,) bool: the disks whose fit can serve as a source or a seed (fitted, two or more
+    contacts, a finite residual)."""
+    return np.array([f.flag not in ("failed", "stopped", _FLAG_Z0, _FLAG_Z1)
+                     and np.isfinite(f.rms) for f in fits])
+
+
 def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None, **options):
     """One pass of the propagation (:mod:`forcetopo.photo.solve.propagation`) over the disks
     not known, loaded above half a fringe per ``fsigma R`` (by their own fit or their known
@@ -415,8 +422,7 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
     mask = options.get("mask", DEFAULT_MASK)
     max_pixels = options.get("max_pixels", DEFAULT_MAX_DISK_PIXELS)
     polariscope = options.get("field", defaults.POLARISCOPE_FIELD)
-    usable = np.array([f.flag not in ("failed", "stopped", _FLAG_Z0, _FLAG_Z1)
-                       and np.isfinite(f.rms) for f in fits])
+    usable = _usable_fits(fits)
     if usable.sum() < 3:
         return 0
     rms = np.array([f.rms for f in fits])
@@ -571,8 +577,7 @@ def _seed_pass(img, centers, radii, contacts, fits, *, noise, stop, tried=None,
     mask = options.get("mask", DEFAULT_MASK)
     max_pixels = options.get("max_pixels", DEFAULT_MAX_DISK_PIXELS)
     polariscope = options.get("field", defaults.POLARISCOPE_FIELD)
-    usable = np.array([f.flag not in ("failed", "stopped", _FLAG_Z0, _FLAG_Z1)
-                       and np.isfinite(f.rms) for f in fits])
+    usable = _usable_fits(fits)
     rms = np.array([f.rms for f in fits])
     limit = _SEED_NOISE * noise
     if not usable.any() or (not anywhere and np.any(rms[usable] <= limit)):

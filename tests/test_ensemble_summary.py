@@ -90,3 +90,36 @@ def test_failed_write_leaves_the_old_summary(tmp_path, reduction, monkeypatch):
     assert read_summary(path).parameters == {"v": 1}
     assert not [p for p in tmp_path.iterdir() if ".tmp-" in p.name]
     assert math.isfinite(read_summary(path).rho_c_z)
+
+
+def _csv_by_rows(reduction):
+    """The table written row by row with ``csv.writer`` over ``summary_rows``: the
+    reference the column-wise writer must match byte for byte."""
+    import io
+
+    from forcetopo.ensemble.summary import _CSV_FIELDS, _fmt, summary_rows
+
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(_CSV_FIELDS)
+    for row in summary_rows(reduction):
+        writer.writerow([row["quantity"], _fmt(row["rho_target"]), row["axis"], _fmt(row["x"]),
+                         _fmt(row["mean"]), _fmt(row["std"]), row["count"]])
+    return buf.getvalue()
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_csv_text_equals_the_row_by_row_table(reduction, seed):
+    from forcetopo.ensemble.summary import _csv_text
+
+    rng = np.random.default_rng(seed)
+    special = np.array([0.0, -0.0, np.nan, np.inf, -np.inf, 1e-300, -1e300, 0.1, 1 / 3,
+                        123456789012.5, 5e-324])
+    for table in (reduction.mean, reduction.std):
+        for key, values in table.items():
+            noisy = values * rng.lognormal(0.0, 3.0, values.shape)
+            pick = rng.random(values.shape) < 0.2
+            noisy[pick] = rng.choice(special, pick.sum())
+            table[key] = noisy
+    reduction.rho_c_z = -0.0 if seed % 2 else np.nan
+    assert _csv_text(reduction) == _csv_by_rows(reduction)

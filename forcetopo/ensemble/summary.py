@@ -24,8 +24,6 @@ returns float64 / int64 arrays for both kinds of file.
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import math
 from dataclasses import dataclass, field
@@ -127,14 +125,66 @@ def summary_rows(reduction: EnsembleReduction) -> list[dict[str, Any]]:
     return rows
 
 
+def _formatted(values: np.ndarray) -> list[str]:
+    """``_fmt`` of every value, each distinct value (by its bits: ``-0.0`` is not ``0.0``)
+    formatted once: 4-5x faster than formatting each value on the 190,000 rows of a
+    tiny reproduction's summaries."""
+    flat = np.ascontiguousarray(values, dtype=np.float64).ravel()
+    bits, inverse = np.unique(flat.view(np.int64), return_inverse=True)
+    texts = [_fmt(v) for v in bits.view(np.float64).tolist()]
+    return [texts[i] for i in inverse.tolist()]
+
+
+def _csv_columns(reduction: EnsembleReduction):
+    """The columns of ``summary.csv`` in :func:`summary_rows`'s order, as arrays."""
+    axis_values = {
+        "threshold": reduction.thresholds,
+        "force_bin": _centres(reduction.force_bins),
+        "r_bin": _centres(reduction.r_bins),
+    }
+    rho_target = np.asarray(reduction.rho_target, np.float64)
+    n_rho, n_used = len(rho_target), len(reduction.indices)
+    quantity, axes, counts = [], [], []
+    rho, x, mean, std = [], [], [], []
+    for key, axis in reduction.axes.items():
+        xs = None if axis == "scalar" else np.asarray(axis_values[axis], np.float64)
+        width = 1 if xs is None else len(xs)
+        rows = n_rho * width
+        quantity += [key] * rows
+        axes += [axis] * rows
+        rho.append(np.repeat(rho_target, width))
+        x.append(np.full(rows, np.nan) if xs is None else np.tile(xs, n_rho))
+        mean.append(np.asarray(reduction.mean[key], np.float64).reshape(rows))
+        std.append(np.asarray(reduction.std[key], np.float64).reshape(rows))
+        counts += np.asarray(reduction.count[key]).reshape(rows).astype(np.int64).tolist()
+    for name in ("percolation_threshold", "fm", "b0_at_fm"):
+        quantity += [name] * n_rho
+        rho.append(rho_target)
+        mean.append(np.asarray(getattr(reduction, name), np.float64).reshape(n_rho))
+    for name in ("rho_c_b0", "rho_c_z", "rho_c_z_no_rattlers"):
+        quantity.append(name)
+        rho.append(np.array([np.nan]))
+        mean.append(np.array([getattr(reduction, name)], np.float64))
+    derived = len(quantity) - len(axes)
+    axes += ["derived"] * derived
+    x.append(np.full(derived, np.nan))
+    std.append(np.full(derived, np.nan))
+    counts += [n_used] * derived
+    return quantity, rho, axes, x, mean, std, counts
+
+
 def _csv_text(reduction: EnsembleReduction) -> str:
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(_CSV_FIELDS)
-    for row in summary_rows(reduction):
-        writer.writerow([row["quantity"], _fmt(row["rho_target"]), row["axis"], _fmt(row["x"]),
-                         _fmt(row["mean"]), _fmt(row["std"]), row["count"]])
-    return buf.getvalue()
+    """``summary.csv``: the rows of :func:`summary_rows`, numbers as ``_fmt`` writes them.
+
+    Built column by column (the names hold no comma, quote or line break, so no field needs
+    quoting; ``tests/test_ensemble_summary.py`` checks the text against ``csv.writer`` over
+    ``summary_rows``)."""
+    quantity, rho, axes, x, mean, std, counts = _csv_columns(reduction)
+    columns = [quantity, _formatted(np.concatenate(rho)), axes, _formatted(np.concatenate(x)),
+               _formatted(np.concatenate(mean)), _formatted(np.concatenate(std)),
+               [str(c) for c in counts]]
+    body = "\n".join(map(",".join, zip(*columns)))
+    return ",".join(_CSV_FIELDS) + "\n" + body + "\n"
 
 
 def write_summary(

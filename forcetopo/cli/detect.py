@@ -16,6 +16,7 @@ from __future__ import annotations
 import sys
 
 from .. import defaults
+from ._parser import command
 from ._photo_flags import (
     add_index_base_flag,
     add_max_pixels_flag,
@@ -25,21 +26,20 @@ from ._photo_flags import (
 )
 
 
-def add_parser(subparsers, parents=()):
-    """Declare ``forcetopo detect`` and its options."""
-    p = subparsers.add_parser(
-        "detect",
-        parents=list(parents),
-        help="find the disks of a photo; write centers.csv, overlay.png, detect.json",
-        description=(
-            "Find the disks of a photo: candidates from the Hough transform and the "
-            "foreground's distance transform, each measured at its outer edge (a circle "
-            "fitted to edge points along rays), overlaps suppressed. Writes centers.csv "
-            "(x,y,r [pixels], as --centers reads it), overlay.png and detect.json; with "
-            "--force-channel also the walls and contacts (contacts.csv)."
-        ),
-        epilog="Example: forcetopo detect Step09-0001.jpg --channel red --out disks/",
-    )
+#: ``forcetopo detect --help``: the one-line summary, the description and the example.
+HELP = "find the disks of a photo; write centers.csv, overlay.png, detect.json"
+DESCRIPTION = (
+    "Find the disks of a photo: candidates from the Hough transform and the "
+    "foreground's distance transform, each measured at its outer edge (a circle "
+    "fitted to edge points along rays), overlaps suppressed. Writes centers.csv "
+    "(x,y,r [pixels], as --centers reads it), overlay.png and detect.json; with "
+    "--force-channel also the walls and contacts (contacts.csv)."
+)
+EPILOG = "Example: forcetopo detect Step09-0001.jpg --channel red --out disks/"
+
+
+def _declare(p) -> None:
+    """The options of ``forcetopo detect``."""
     p.add_argument("photo", metavar="PHOTO", help="photo (PNG, JPEG or TIFF)")
     p.add_argument("--out", "-o", metavar="DIR", required=True,
                    help="output directory (created if needed)")
@@ -68,7 +68,10 @@ def add_parser(subparsers, parents=()):
     p.add_argument("--labels", action="store_true", help="number the disks in overlay.png")
     add_max_pixels_flag(p, "refuse photos larger than this many pixels (default: %(default).0f)")
     p.add_argument("--quiet", "-q", action="store_true", help="no summary")
-    return p
+
+
+add_parser = command("detect", _declare, help=HELP, description=DESCRIPTION,
+                     epilog=EPILOG)
 
 
 def _centers_csv(centers, radii, index_base: int) -> str:

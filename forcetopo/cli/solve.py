@@ -22,6 +22,7 @@ import warnings
 
 from .. import defaults
 from ..defaults import FIELDS
+from ._parser import command
 from ._photo_flags import (
     add_centers_flags,
     add_channel_flag,
@@ -57,21 +58,20 @@ _blur = _auto_or_number("a number of pixels >= 0", lambda v: v >= 0)
 _contact_width = _auto_or_number("a fraction of the radius in [0, 1)", lambda v: 0 <= v < 1)
 
 
-def add_parser(subparsers, parents=()):
-    """Declare ``forcetopo solve`` and its options."""
-    p = subparsers.add_parser(
-        "solve",
-        parents=list(parents),
-        help="contact forces from a photoelastic photo (per-disk fits, then a joint fit)",
-        description=(
-            "Fit the contact forces of every disk of a photoelastic photo to its fringes "
-            "(I = sin^2(pi (sigma_1 - sigma_2) / fsigma), dark field; cos^2 light field), "
-            "with exact force and torque balance per disk, then all contacts jointly, one "
-            "force per contact. Forces in N, fsigma in N/m, scale in m per pixel."
-        ),
-        epilog="Example: forcetopo solve Step09-0001.jpg --centers Step09-0001_centers.txt "
-               "--channel green --fsigma 140 --m-per-px 4.375e-5 --out solved/",
-    )
+#: ``forcetopo solve --help``: the one-line summary, the description and the example.
+HELP = "contact forces from a photoelastic photo (per-disk fits, then a joint fit)"
+DESCRIPTION = (
+    "Fit the contact forces of every disk of a photoelastic photo to its fringes "
+    "(I = sin^2(pi (sigma_1 - sigma_2) / fsigma), dark field; cos^2 light field), "
+    "with exact force and torque balance per disk, then all contacts jointly, one "
+    "force per contact. Forces in N, fsigma in N/m, scale in m per pixel."
+)
+EPILOG = ("Example: forcetopo solve Step09-0001.jpg --centers Step09-0001_centers.txt "
+          "--channel green --fsigma 140 --m-per-px 4.375e-5 --out solved/")
+
+
+def _declare(p) -> None:
+    """The options of ``forcetopo solve``."""
     p.add_argument("photo", metavar="PHOTO", help="photo (PNG, JPEG or TIFF)")
     add_centers_flags(p, index_base_note="; also used for x, y in disks.csv")
     p.add_argument("--radius-range", metavar="MIN:MAX",
@@ -165,7 +165,10 @@ def add_parser(subparsers, parents=()):
     add_max_pixels_flag(p, "refuse photos larger than this many pixels (default: %(default).0f)")
     add_out_dir_flag(p, defaults.SOLVE_OUT)
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar or summary")
-    return p
+
+
+add_parser = command("solve", _declare, help=HELP, description=DESCRIPTION,
+                     epilog=EPILOG)
 
 
 def _options(args):

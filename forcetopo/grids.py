@@ -17,6 +17,7 @@ The rules, the same everywhere:
 - NaN and infinities are refused in both forms, with a one-line
   :class:`~forcetopo.errors.InputError` naming the parameter and the fix.
 - ``MIN:MAX`` (:func:`parse_range`) is two finite numbers with ``MIN <= MAX``.
+- A scale, a radius or a resolution (:func:`parse_positive`) is one finite number ``> 0``.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
-__all__ = ["MAX_VALUES", "parse_grid", "parse_range"]
+__all__ = ["MAX_VALUES", "parse_grid", "parse_range", "parse_positive"]
 
 #: Most values a ``START:STOP:STEP`` grid may hold.
 MAX_VALUES = 100_000
@@ -142,3 +143,38 @@ def parse_range(spec: str, *, name: str = "range", unit: str = "",
         need = "0 < MIN <= MAX" if positive else "MIN <= MAX"
         raise _error(f"{name} {spec!r}: need {need}" + (f" [{unit}]" if unit else ""))
     return lo, hi
+
+
+def parse_positive(spec: str, *, not_a_number: str, not_positive: str) -> float:
+    """Parse one finite number ``> 0`` (a scale, a radius, a resolution).
+
+    Parameters
+    ----------
+    spec : str
+        The text, e.g. ``"0.5"`` [the caller's unit].
+    not_a_number : str
+        The one-line message (naming the parameter and the fix) when ``spec`` is no number.
+    not_positive : str
+        The message when it is a number but NaN, infinite or ``<= 0``.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    InputError
+        With ``not_a_number`` or ``not_positive``.
+
+    Examples
+    --------
+    >>> parse_positive("0.5", not_a_number="give R", not_positive="give R > 0")
+    0.5
+    """
+    try:
+        value = float(spec)
+    except ValueError:
+        raise _error(not_a_number) from None
+    if not (math.isfinite(value) and value > 0):
+        raise _error(not_positive)
+    return value

@@ -9,7 +9,7 @@ import pytest
 
 from forcetopo import defaults
 from forcetopo.errors import InputError
-from forcetopo.grids import MAX_VALUES, parse_grid, parse_range
+from forcetopo.grids import MAX_VALUES, parse_grid, parse_positive, parse_range
 
 
 def _range_rounded(text, decimals):
@@ -97,6 +97,18 @@ def test_ranges():
             parse_range(text, name="--radius-range")
     with pytest.raises(InputError, match=r"need 0 < MIN <= MAX \[pixels\]"):
         parse_range("0:80", name="--radius-range", unit="pixels", positive=True)
+
+
+def test_positive_numbers():
+    messages = dict(not_a_number="no number", not_positive="not > 0")
+    for text, value in (("0.5", 0.5), (" 2 ", 2.0), ("1e-300", 1e-300), ("5e-324", 5e-324)):
+        assert parse_positive(text, **messages) == value
+    for text, message in (("x", "no number"), ("", "no number"), ("1,5", "no number"),
+                          ("0", "not > 0"), ("-0.0", "not > 0"), ("-3", "not > 0"),
+                          ("nan", "not > 0"), ("inf", "not > 0"), ("-inf", "not > 0")):
+        with pytest.raises(InputError) as info:
+            parse_positive(text, **messages)
+        assert str(info.value) == message
 
 
 def test_imports_no_numpy():

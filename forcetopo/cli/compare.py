@@ -132,19 +132,14 @@ def _parse_quantities(spec):
 
 
 def _parse_resolution(spec):
-    from ..errors import InputError
+    from ..grids import parse_positive
 
     text = str(spec).strip().lower()
     if text in ("ensemble", "native"):
         return text
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value > 0):
-        raise InputError(f"--resolution {spec!r} is not valid; use a number of pixels per "
-                         "d_ave > 0, 'ensemble' or 'native'")
-    return value
+    message = (f"--resolution {spec!r} is not valid; use a number of pixels per d_ave > 0, "
+               "'ensemble' or 'native'")
+    return parse_positive(text, not_a_number=message, not_positive=message)
 
 
 def _as_photo_options(args):

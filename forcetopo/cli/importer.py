@@ -9,7 +9,6 @@ provenance; every forcetopo command reads it like a simulated run. See ``docs/im
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 
@@ -138,17 +137,13 @@ def _id_ranges(text: str) -> tuple[tuple[int, int], ...]:
 
 
 def _scale(text: str, flag: str, default: str):
-    from ..errors import InputError
+    from ..grids import parse_positive
 
     if text == default:
         return None
-    try:
-        value = float(text)
-    except ValueError:
-        raise InputError(f"{flag} {text!r}: give a number > 0 or {default!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise InputError(f"{flag} must be > 0, got {text}")
-    return value
+    return parse_positive(text, not_a_number=f"{flag} {text!r}: give a number > 0 or "
+                                             f"{default!r}",
+                          not_positive=f"{flag} must be > 0, got {text}")
 
 
 def _box(text: str):

@@ -23,6 +23,7 @@ from typing import Iterator, Sequence
 import numpy as np
 
 from ..errors import FormatError, InputError
+from ..grids import parse_positive
 from ._text import TextSource, TruncatedInput, as_ids, file_record, snippet
 from .frames import ImportOptions, ImportResult, RawFrame, command_line, write_import
 
@@ -328,13 +329,9 @@ def parse_radius(spec: str | None) -> float | dict[int, float] | None:
     text = str(spec).strip()
     fix = "give --radius R (every atom) or --radius TYPE=R,TYPE=R (e.g. 1=0.5,2=0.7)"
     if "=" not in text:
-        try:
-            value = float(text)
-        except ValueError:
-            raise InputError(f"--radius {text!r}: not a number; {fix}") from None
-        if not (math.isfinite(value) and value > 0):
-            raise InputError(f"--radius {text!r}: a radius must be a number > 0; {fix}")
-        return value
+        return parse_positive(text, not_a_number=f"--radius {text!r}: not a number; {fix}",
+                              not_positive=f"--radius {text!r}: a radius must be a number "
+                                           f"> 0; {fix}")
     out: dict[int, float] = {}
     for part in text.split(","):
         key, sep, val = (v.strip() for v in part.partition("="))

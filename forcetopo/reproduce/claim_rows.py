@@ -20,7 +20,7 @@ from .verdicts import (AGREE, DISAGREE, NOT_YET, SIGNIFICANCE, combine, differen
                        trend_verdict)
 
 __all__ = ["size_collapse", "b0_np_minimum", "clusters_shrink", "small_rho_drop",
-           "np_similar", "polydispersity_static", "vinit_independence", "more_claims",
+           "np_similar", "polydispersity_static", "vinit_independence",
            "SIZE_PEAK_RHO", "MIN_B0", "MINIMUM_FBARS", "MINIMUM_WINDOW", "NP_FBARS",
            "NP_SIMILAR_UNTIL", "NP_TOLERANCE", "SMALL_RHO", "CLUSTER_FBARS", "SLIGHT"]
 
@@ -576,26 +576,3 @@ def vinit_independence(ctx: ClaimContext, claim: Claim) -> None:
     claim.measured = ", ".join(f"{p}: {100 * r['fraction_beyond_2se']:.0f} % of points beyond "
                                "2 s.e." for p, r in rows.items())
     claim.reason = "; ".join(parts) + f" ({len(pairs)} of 4 systems have a v_init ensemble)."
-
-
-def more_claims() -> list:
-    """The rows of claims with no row before: (Claim, evaluator, tests a ρ position)."""
-    return [
-        (Claim("clusters_shrink_above_jamming", "Abstract; Fig. 3d, 5b, 5d",
-               "above jamming the size of connected clusters with forces larger than a given "
-               "threshold decreases significantly with increasing ρ (F̄ ≥ 1; poly-kinetic and "
-               "the static-friction systems)"), clusters_shrink, True),
-        (Claim("b0_drop_at_small_rho", "Fig. 2c",
-               "at small ρ the number of components strongly decreases at F̄ ≠ 0: most "
-               "particles experience very small force (poly-kinetic)"), small_rho_drop, True),
-        (Claim("np_similar_below_08", "Fig. 3c, 5a, 5c, 5e",
-               "Np behaves similarly in all systems until ρ reaches values close to 0.8"),
-         np_similar, True),
-        (Claim("polydispersity_slight_static", "Conclusions; Fig. 4a, 4b",
-               "with static friction polydispersity leads to an only slightly increased number "
-               "of clusters at large ρ (with kinetic friction the difference is dramatic)"),
-         polydispersity_static, False),
-        (Claim("vinit_independent", "Methods",
-               "the results are independent of the distribution and magnitude of the initial "
-               "velocities (two v_init × four systems)"), vinit_independence, False),
-    ]

@@ -667,7 +667,24 @@ def _claim_list() -> list[tuple[Claim, Callable, bool]]:
                "PD1 separates static from kinetic friction where P(F̄) does not"),
          _friction_separation, False),
         # claims of the paper's text with no row before
-        *rows.more_claims(),
+        (Claim("clusters_shrink_above_jamming", "Abstract; Fig. 3d, 5b, 5d",
+               "above jamming the size of connected clusters with forces larger than a given "
+               "threshold decreases significantly with increasing ρ (F̄ ≥ 1; poly-kinetic and "
+               "the static-friction systems)"), rows.clusters_shrink, True),
+        (Claim("b0_drop_at_small_rho", "Fig. 2c",
+               "at small ρ the number of components strongly decreases at F̄ ≠ 0: most "
+               "particles experience very small force (poly-kinetic)"), rows.small_rho_drop,
+         True),
+        (Claim("np_similar_below_08", "Fig. 3c, 5a, 5c, 5e",
+               "Np behaves similarly in all systems until ρ reaches values close to 0.8"),
+         rows.np_similar, True),
+        (Claim("polydispersity_slight_static", "Conclusions; Fig. 4a, 4b",
+               "with static friction polydispersity leads to an only slightly increased number "
+               "of clusters at large ρ (with kinetic friction the difference is dramatic)"),
+         rows.polydispersity_static, False),
+        (Claim("vinit_independent", "Methods",
+               "the results are independent of the distribution and magnitude of the initial "
+               "velocities (two v_init × four systems)"), rows.vinit_independence, False),
     ]
     return out
 

@@ -40,15 +40,29 @@ def _disk_rows(cv, reach, height):
 
 @jit
 def _disk_cols(cu, cv, reach2, row, width):
-    """First and last column of ``row`` whose pixel centre may lie within ``sqrt(reach2)`` of
-    ``(cu, cv)``: the chord, one pixel wider on each side against rounding (callers test each
-    pixel exactly); an empty range when the row misses the disk."""
+    """First and last column of ``row`` whose pixel centre ``(col + 0.5, row + 0.5)`` lies
+    within ``sqrt(reach2)`` of ``(cu, cv)``: ``du * du + dv * dv <= reach2``, exactly. The
+    chord, one pixel wider on each side against rounding, is trimmed at both ends to the
+    first and last pixels that pass (those that pass are consecutive: the test is monotone in
+    ``|du|``); an empty range (``c0 > c1``) when none does."""
     rest = reach2 - (row + 0.5 - cv) ** 2
     if rest < 0.0:
         return 0, -1
     half = math.sqrt(rest)
-    return (max(int(math.ceil(cu - half - 0.5)) - 1, 0),
-            min(int(math.floor(cu + half - 0.5)) + 1, width - 1))
+    c0 = max(int(math.ceil(cu - half - 0.5)) - 1, 0)
+    c1 = min(int(math.floor(cu + half - 0.5)) + 1, width - 1)
+    dv = row + 0.5 - cv
+    while c0 <= c1:
+        du = c0 + 0.5 - cu
+        if du * du + dv * dv <= reach2:
+            break
+        c0 += 1
+    while c1 > c0:
+        du = c1 + 0.5 - cu
+        if du * du + dv * dv <= reach2:
+            break
+        c1 -= 1
+    return c0, c1
 
 
 @jit
@@ -69,12 +83,9 @@ def _paint_disks(image, mask, u, v, radii, values, shrink):
             reach2 = reach * reach
             r0, r1 = _disk_rows(cv, reach, height)
             for row in range(r0, r1 + 1):
-                dv = row + 0.5 - cv
                 c0, c1 = _disk_cols(cu, cv, reach2, row, width)
                 for col in range(c0, c1 + 1):
-                    du = col + 0.5 - cu
-                    if du * du + dv * dv <= reach2:
-                        _put(image, mask, row, col, value)
+                    _put(image, mask, row, col, value)
         _put_clipped(image, mask, int(math.floor(cv)), int(math.floor(cu)), value)
 
 
@@ -126,13 +137,10 @@ def _disk_means(values, u, v, radii, out, counts):
         count = 0
         r0, r1 = _disk_rows(cv, reach, height)
         for row in range(r0, r1 + 1):
-            dv = row + 0.5 - cv
             c0, c1 = _disk_cols(cu, cv, reach2, row, width)
             for col in range(c0, c1 + 1):
-                du = col + 0.5 - cu
-                if du * du + dv * dv <= reach2:
-                    total += values[row, col]
-                    count += 1
+                total += values[row, col]
+                count += 1
         counts[k] = count
         out[k] = total / count if count > 0 else np.nan
 

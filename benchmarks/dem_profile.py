@@ -119,8 +119,8 @@ def instrumented_copy(tree: Path, dest: Path) -> Path:
                      f"once: {anchor.strip()[:60]!r}); update _STEP_PATCHES")
         loop = loop.replace(anchor, new)
     # the per-step record R is a view of tref's tail: R[k] of step s is tref[16 + 16 s + k]
-    loop = loop.replace("    for s in range(nsteps):\n",
-                        "    for s in range(nsteps):\n        R = tref[16 + 16 * s:32 + 16 * s]\n", 1)
+    loop = loop.replace("    for s in range(nsteps):\n", "    for s in range(nsteps):\n"
+                        "        R = tref[16 + 16 * s:32 + 16 * s]\n", 1)
     text = text[:a] + loop + text[b:] + _COUNTER
     kpath.write_text(text)
     epath = dest / "forcetopo" / "simulate" / "engine.py"
@@ -187,6 +187,10 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if args.block < 2 or args.blocks < 1:
         sys.exit("--block must be at least 2 and --blocks at least 1")
+    missing = [str(p) for p in args.states if not p.is_file()]
+    if missing:
+        sys.exit(f"no state file {', '.join(missing)}: give states written by dem.py "
+                 "(e.g. `python benchmarks/dem.py --prep-vc 2.5e-5 ...` caches them)")
     child = _CHILD.format(parts=PARTS, near_step=NEAR_STEP, contacts=CONTACTS, near=NEAR,
                           whole=WHOLE)
     print(f"load average {os.getloadavg()[0]:.2f}; {args.friction} friction")

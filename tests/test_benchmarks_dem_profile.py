@@ -9,7 +9,8 @@ import importlib.util
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location("dem_profile", ROOT / "benchmarks" / "dem_profile.py")
+_spec = importlib.util.spec_from_file_location("dem_profile",
+                                              ROOT / "benchmarks" / "dem_profile.py")
 dp = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(dp)
 

@@ -95,10 +95,23 @@ GAP_SPREAD_FLOOR = 0.5
 FAINT_EVIDENCE = 0.1
 GAP_NEAR = 1.0
 GAP_FAR = 3.0
-#: Least robust spread of the sure pairs' half gaps [pixels] (the walls keep
-#: :data:`GAP_SPREAD_FLOOR`): a pixel's tenth, the least a gap between two fitted circles
-#: can be known to; with detected centres the sure pairs' own spread is larger and decides.
-PAIR_SPREAD_FLOOR = 0.1
+#: Least robust spread of the sure pairs' half gaps, as a fraction of the mean radius (the
+#: walls keep :data:`GAP_SPREAD_FLOOR`): 0.1 px at 40 px a radius. A simulation's overlaps,
+#: and the near misses beside its contacts, scale with the disks' size in pixels, so a floor
+#: fixed in pixels admits twice the near misses at half the resolution; with detected
+#: centres the sure pairs' own spread is larger and decides.
+PAIR_SPREAD_FLOOR = 0.0025
+#: When the sure pairs' half gaps spread by more than this many floors (centres and radii
+#: known to a fraction of a pixel or worse), the gap cannot tell a contact from a near miss a
+#: fraction of a pixel wide, and a pair of unsure evidence (below :data:`SYMMETRY_EVIDENCE`)
+#: that is not closer than the sure pairs must look the same on both rims
+#: (:func:`_symmetric_rims`).
+SYMMETRY_SPREADS = 2.5
+#: Pairs with evidence at least this on both disks need no symmetry test.
+SYMMETRY_EVIDENCE = 1.2
+#: The rims' levels of a pair may differ by this many times the 95th percentile of the sure
+#: pairs' difference (within one spread of their median gap).
+SYMMETRY_FACTOR = 1.5
 #: A pair closer than the sure pairs' median half gap less this many spreads touches: any
 #: evidence on both disks (above the noise, both disks loaded) confirms it. A heavily
 #: loaded contact under a blur shows less ``G^2`` than a light one (its dense fringes
@@ -372,8 +385,10 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         if least[m] > 0:
             least[m] = min(least[m], emap.rim_evidence(int(j), [pair_angle[m] + math.pi],
                                                        reach=half_gap[m])[0])
-    sure_gap = _sure_gap(least, half_gap)
+    floor = PAIR_SPREAD_FLOOR * r_mean
+    sure_gap = _sure_gap(least, half_gap, floor)
     own_load = np.ones(n_pairs, bool)
+    symmetric = np.ones(n_pairs, bool)
     if sure_gap is not None:
         g0, spread = sure_gap
         far = ((least >= evidence) & (half_gap > g0 + GAP_NEAR * spread)
@@ -382,7 +397,10 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
             i, j = int(pairs[m][0]), int(pairs[m][1])
             own_load[m] = (_own_load(emap, i, pair_angle[m], half_gap[m])
                            and _own_load(emap, j, pair_angle[m] + math.pi, half_gap[m]))
-    keep = _confirmed_pairs(least, half_gap, evidence, own_load)
+        if spread > SYMMETRY_SPREADS * floor:
+            symmetric = _symmetric_rims(emap, pairs, pair_angle, least, half_gap, g0, spread)
+    keep = _confirmed_pairs(least, half_gap, evidence, own_load, floor=floor,
+                            symmetric=symmetric)
     keep_i = [int(v) for v in np.asarray(pairs)[keep, 0]] if n_pairs else []
     keep_j = [int(v) for v in np.asarray(pairs)[keep, 1]] if n_pairs else []
     keep_a = [float(v) for v in pair_angle[keep]]
@@ -430,16 +448,46 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
     return ContactList(i, j, angle)
 
 
-def _sure_gap(least: np.ndarray, half_gap: np.ndarray) -> tuple[float, float] | None:
+def _sure_gap(least: np.ndarray, half_gap: np.ndarray, floor: float = 0.1
+              ) -> tuple[float, float] | None:
     """Median ``g0`` and robust spread ``s`` [pixels] (1.4826 x the median absolute
-    deviation, at least :data:`PAIR_SPREAD_FLOOR`) of the half gaps of the sure pairs
-    (lesser evidence ``least`` at least :data:`SURE_EVIDENCE`); ``None`` with fewer than
+    deviation, at least ``floor`` [pixels]) of the half gaps of the sure pairs (lesser
+    evidence ``least`` at least :data:`SURE_EVIDENCE`); ``None`` with fewer than
     :data:`SURE_PAIRS` of them."""
     sure = least >= SURE_EVIDENCE
     if np.count_nonzero(sure) < SURE_PAIRS:
         return None
     g0 = float(np.median(half_gap[sure]))
-    return g0, max(PAIR_SPREAD_FLOOR, 1.4826 * float(np.median(np.abs(half_gap[sure] - g0))))
+    return g0, max(float(floor), 1.4826 * float(np.median(np.abs(half_gap[sure] - g0))))
+
+
+def _symmetric_rims(emap: EvidenceMap, pairs: np.ndarray, pair_angle: np.ndarray,
+                    least: np.ndarray, half_gap: np.ndarray, g0: float, spread: float
+                    ) -> np.ndarray:
+    """Whether each pair's two rims at its contact point look alike (``True`` where not
+    tested).
+
+    A point load puts the same Flamant field into both disks at the same distance from its
+    point, so at a loaded contact the two rims' levels (:meth:`EvidenceMap.rim_level`)
+    agree; a near miss has two free rims whose stresses come from different neighbours.
+    The tolerance is the photo's own: :data:`SYMMETRY_FACTOR` times the 95th percentile of
+    the level difference of the sure pairs within one spread of their median half gap
+    ``g0`` [pixels]. Tested: pairs with some evidence below :data:`SYMMETRY_EVIDENCE` not
+    closer than ``g0 - PAIR_CLOSE_SPREADS * spread``."""
+    out = np.ones(least.shape, bool)
+    sure = (least >= SURE_EVIDENCE) & (np.abs(half_gap - g0) <= spread)
+    test = ((least > 0) & (least < SYMMETRY_EVIDENCE)
+            & (half_gap > g0 - PAIR_CLOSE_SPREADS * spread))
+    diff = np.zeros(least.shape)
+    for m in np.flatnonzero(sure | test):
+        i, j = int(pairs[m][0]), int(pairs[m][1])
+        diff[m] = abs(emap.rim_level(i, pair_angle[m])
+                      - emap.rim_level(j, pair_angle[m] + math.pi))
+    if np.count_nonzero(sure) < SURE_PAIRS:
+        return out
+    tol = SYMMETRY_FACTOR * float(np.percentile(diff[sure], 95))
+    out[test] = diff[test] <= tol
+    return out
 
 
 def _own_load(emap: EvidenceMap, k: int, angle: float, half_gap: float) -> bool:
@@ -456,10 +504,13 @@ def _own_load(emap: EvidenceMap, k: int, angle: float, half_gap: float) -> bool:
 
 
 def _confirmed_pairs(least: np.ndarray, half_gap: np.ndarray, evidence: float,
-                     own: np.ndarray | None = None) -> np.ndarray:
+                     own: np.ndarray | None = None, *, floor: float = 0.1,
+                     symmetric: np.ndarray | None = None) -> np.ndarray:
     """Which near pairs are contacts, from the lesser evidence of their two disks ``least``
     and their half gaps [pixels] (negative: overlap); ``own``: both disks show a load of
-    their own at the contact point (:func:`_own_load`; needed in the far zone only).
+    their own at the contact point (:func:`_own_load`; needed in the far zone only);
+    ``symmetric``: the two rims look alike (:func:`_symmetric_rims`; needed beyond the
+    close zone); ``floor`` [pixels]: the least spread of the sure pairs' half gaps.
 
     The pairs whose evidence is sure (at least :data:`SURE_EVIDENCE` on both disks) show
     what a contact's gap is in this photo and with these radii: their median ``g0`` and
@@ -468,23 +519,25 @@ def _confirmed_pairs(least: np.ndarray, half_gap: np.ndarray, evidence: float,
 
     - its half gap is within ``g0 - PAIR_CLOSE_SPREADS s`` and it has any evidence
       (``least > 0``): the disks are closer than the sure contacts are;
-    - within ``g0 + GAP_NEAR s`` and its evidence is above :data:`FAINT_EVIDENCE` (a blur
-      has flattened the fringes at the contact): the disks touch as the sure contacts do;
-    - within ``g0 + GAP_FAR s``, its evidence reaches ``evidence`` and both disks show a
-      load of their own there (``own``): a near miss between loaded disks, a fraction of a
-      pixel farther apart than the contacts, shows on its rims the flanks of the contacts
-      beside it, rising to the ends of the scan.
+    - within ``g0 + GAP_NEAR s``, its evidence is above :data:`FAINT_EVIDENCE` (a blur
+      has flattened the fringes at the contact) and its rims are ``symmetric``: the disks
+      touch as the sure contacts do;
+    - within ``g0 + GAP_FAR s``, its evidence reaches ``evidence``, both disks show a
+      load of their own there (``own``) and its rims are ``symmetric``: a near miss
+      between loaded disks, a fraction of a pixel farther apart than the contacts, shows
+      on its rims the flanks of the contacts beside it, rising to the ends of the scan.
 
     With fewer sure pairs the evidence alone decides (``least >= evidence``)."""
     plain = least >= evidence
-    sure_gap = _sure_gap(least, half_gap)
+    sure_gap = _sure_gap(least, half_gap, floor)
     if sure_gap is None:
         return plain
     g0, spread = sure_gap
     own = np.ones(least.shape, bool) if own is None else np.asarray(own, bool)
+    sym = np.ones(least.shape, bool) if symmetric is None else np.asarray(symmetric, bool)
     return (((least > 0) & (half_gap <= g0 - PAIR_CLOSE_SPREADS * spread))
-            | ((least >= FAINT_EVIDENCE) & (half_gap <= g0 + GAP_NEAR * spread))
-            | (plain & own & (half_gap <= g0 + GAP_FAR * spread)))
+            | ((least >= FAINT_EVIDENCE) & sym & (half_gap <= g0 + GAP_NEAR * spread))
+            | (plain & own & sym & (half_gap <= g0 + GAP_FAR * spread)))
 
 
 def _confirmed_walls(best: np.ndarray, gap: np.ndarray, evidence: float,

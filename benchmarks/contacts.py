@@ -137,7 +137,8 @@ def simulated(args):
             walls = find_walls(image, centers, radii, evidence=args.evidence)
             found = photo_contacts(image, centers, radii, walls=walls, evidence=args.evidence,
                                    tolerance=args.tolerance, patch=args.patch,
-                                   wall_angle=args.wall_angle)
+                                   wall_angle=args.wall_angle,
+                                   geometry_spreads=args.geometry_spreads)
             cpu = time.process_time() - t0
             pair, wall = match_contacts(found, c.i, c.j, angle, visible=visible, walls=walls)
             name = f"{system} s{k} rho {snap.rho:.2f} ({len(walls)} walls)"
@@ -195,7 +196,8 @@ def photos(args):
         centers, radii, ti, tj, ta = _pegs_geometry(mat, key)
         t0 = time.process_time()
         walls = find_walls(image, centers, radii)
-        found = photo_contacts(image, centers, radii, walls=walls)
+        found = photo_contacts(image, centers, radii, walls=walls,
+                               geometry_spreads=args.geometry_spreads)
         cpu = time.process_time() - t0
         pair, wall = match_contacts(found, ti, tj, ta, walls=walls)
         print(_score_line(f"{name} ({len(walls)} walls)", pair, wall, cpu))
@@ -207,7 +209,8 @@ def photos(args):
     image = select_channel(read_image(DATA / "PeGS2" / "images" / "test.jpg"), "red")
     t0 = time.process_time()
     walls = find_walls(image, centers, radii)
-    found = photo_contacts(image, centers, radii, walls=walls)
+    found = photo_contacts(image, centers, radii, walls=walls,
+                           geometry_spreads=args.geometry_spreads)
     cpu = time.process_time() - t0
     label = f"test.jpg ({len(walls)} walls)"
     print(f"{label:34s} pairs found {int((found.j >= 0).sum())}"
@@ -328,7 +331,11 @@ def main(argv=None):
     s.add_argument("--evidence", type=float, default=defaults.CONTACT_EVIDENCE)
     s.add_argument("--tolerance", type=float, default=defaults.PHOTO_CONTACT_TOLERANCE)
     s.add_argument("--patch", type=float, nargs="+", default=defaults.CONTACT_PATCHES)
-    sub.add_parser("photos")
+    geometry_help = ("also keep pairs (and wall candidates) within this many spreads of the "
+                     "sure contacts' gap without evidence (photo_contacts' geometry_spreads)")
+    s.add_argument("--geometry-spreads", type=float, default=None, help=geometry_help)
+    ph = sub.add_parser("photos")
+    ph.add_argument("--geometry-spreads", type=float, default=None, help=geometry_help)
     v = sub.add_parser("solve")
     v.add_argument("--hopper", action="store_true", help="also test.jpg (a minute or more)")
     r = sub.add_parser("solve-render")

@@ -321,7 +321,8 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
                    evidence: float = defaults.CONTACT_EVIDENCE,
                    patch: float | Sequence[float] = defaults.CONTACT_PATCHES,
                    evidence_map: EvidenceMap | None = None,
-                   wall_angle: str = "normal") -> ContactList:
+                   wall_angle: str = "normal",
+                   geometry_spreads: float | None = None) -> ContactList:
     """Contacts from the geometry confirmed by the photo, and wall contacts (module
     docstring).
 
@@ -351,6 +352,12 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
     wall_angle : {"normal", "evidence"}, optional
         Where a wall contact sits: at the wall's normal, or at the evidence-weighted rim
         direction within ``WALL_SCAN_DEG`` of it (:meth:`EvidenceMap.loaded_rim_angle`).
+    geometry_spreads : float, optional
+        Also keep, with or without evidence, the pairs whose half gap is within this many
+        robust spreads of the sure pairs' median (and the wall candidates within as many of
+        the sure wall contacts'): disks that touch without a load, invisible in the photo.
+        Off by default: on dense packings most such pairs are near misses
+        (``docs/contacts.md``).
 
     Returns
     -------
@@ -368,6 +375,10 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         raise InputError(f"evidence must be a number >= 0, got {evidence}")
     if wall_angle not in ("normal", "evidence"):
         raise InputError(f"wall_angle must be 'normal' or 'evidence', got {wall_angle!r}")
+    if geometry_spreads is not None and not (math.isfinite(geometry_spreads)
+                                             and geometry_spreads >= 0):
+        raise InputError(f"geometry_spreads must be a number >= 0 (robust spreads of the "
+                         f"sure contacts' gaps) or None, got {geometry_spreads}")
     emap = evidence_map if evidence_map is not None else \
         EvidenceMap(intensity, centers, radii, patch=patch)
     if emap.radii.shape != radii.shape:
@@ -401,6 +412,8 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
             symmetric = _symmetric_rims(emap, pairs, pair_angle, least, half_gap, g0, spread)
     keep = _confirmed_pairs(least, half_gap, evidence, own_load, floor=floor,
                             symmetric=symmetric)
+    if geometry_spreads is not None and sure_gap is not None:
+        keep |= half_gap <= sure_gap[0] + float(geometry_spreads) * sure_gap[1]
     keep_i = [int(v) for v in np.asarray(pairs)[keep, 0]] if n_pairs else []
     keep_j = [int(v) for v in np.asarray(pairs)[keep, 1]] if n_pairs else []
     keep_a = [float(v) for v in pair_angle[keep]]
@@ -427,7 +440,7 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
                 continue  # a neighbour sits between the disk and the wall
             profile = emap.rim_evidence(int(k), a0 + offsets)
             best = float(profile.max())
-            if best >= evidence:
+            if best >= evidence or geometry_spreads is not None:
                 cand_k.append(int(k))
                 cand_gap.append(float(dist[k]))
                 cand_e.append(best)
@@ -438,8 +451,14 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
                 cand_a.append(a0 if wall_angle == "normal"
                               else emap.loaded_rim_angle(int(k), a0,
                                                          math.radians(defaults.WALL_SCAN_DEG)))
-    wall_keep = _confirmed_walls(np.array(cand_e), np.array(cand_gap), evidence,
+    cand_e_arr, cand_gap_arr = np.array(cand_e), np.array(cand_gap)
+    wall_keep = _confirmed_walls(cand_e_arr, cand_gap_arr, evidence,
                                  np.array(cand_own, dtype=bool))
+    sure_wall = _sure_wall_gap(cand_e_arr, cand_gap_arr)
+    if geometry_spreads is not None:
+        wall_keep &= cand_e_arr >= evidence
+        if sure_wall is not None:
+            wall_keep |= cand_gap_arr <= sure_wall[0] + float(geometry_spreads) * sure_wall[1]
     wall_i = [k for k, ok in zip(cand_k, wall_keep) if ok]
     wall_a = [a for a, ok in zip(cand_a, wall_keep) if ok]
     i = np.array(keep_i + wall_i, dtype=np.int64)
@@ -540,6 +559,17 @@ def _confirmed_pairs(least: np.ndarray, half_gap: np.ndarray, evidence: float,
             | (plain & own & sym & (half_gap <= g0 + GAP_FAR * spread)))
 
 
+def _sure_wall_gap(best: np.ndarray, gap: np.ndarray) -> tuple[float, float] | None:
+    """Median ``g0`` and robust spread ``s`` [pixels] (at least :data:`GAP_SPREAD_FLOOR`)
+    of the gaps of the sure wall contacts (evidence ``best`` at least
+    :data:`SURE_WALL_EVIDENCE`); ``None`` with fewer than :data:`SURE_WALLS` of them."""
+    sure = best >= SURE_WALL_EVIDENCE
+    if np.count_nonzero(sure) < SURE_WALLS:
+        return None
+    g0 = float(np.median(gap[sure]))
+    return g0, max(GAP_SPREAD_FLOOR, 1.4826 * float(np.median(np.abs(gap[sure] - g0))))
+
+
 def _confirmed_walls(best: np.ndarray, gap: np.ndarray, evidence: float,
                      own: np.ndarray | None = None) -> np.ndarray:
     """Which wall candidates (rim evidence ``best`` facing the wall; gap ``gap`` [pixels]
@@ -561,11 +591,10 @@ def _confirmed_walls(best: np.ndarray, gap: np.ndarray, evidence: float,
     it raises it, or a rim level of at least :data:`LOADED_LEVEL`, the grey of a loaded
     contact's fringes averaged by a blur). With fewer sure ones ``evidence`` alone decides."""
     need = np.full(best.shape, float(evidence))
-    sure = best >= SURE_WALL_EVIDENCE
     keep_far = np.ones(best.shape, bool) if own is None else np.asarray(own, bool)
-    if np.count_nonzero(sure) >= SURE_WALLS:
-        g0 = float(np.median(gap[sure]))
-        spread = max(GAP_SPREAD_FLOOR, 1.4826 * float(np.median(np.abs(gap[sure] - g0))))
+    sure_gap = _sure_wall_gap(best, gap)
+    if sure_gap is not None:
+        g0, spread = sure_gap
         need = need * np.maximum(1.0, (gap - g0) / spread)
         return (best >= need) & (keep_far | (gap <= g0 - WALL_FLANK_SPREADS * spread))
     return best >= need

@@ -132,6 +132,11 @@ WALL_FLANK_SPREADS = 1.0
 #: Least rim level (:meth:`EvidenceMap.rim_level`) of a loaded contact whose fringes a blur
 #: has averaged to a flat grey: a third of the photo's range from the unloaded intensity.
 LOADED_LEVEL = 0.3
+#: A wall candidate's rim is a loaded contact's grey when its level is not above the sure
+#: (peaked) wall contacts' median level plus this many of their robust spreads, at least
+#: :data:`LEVEL_SPREAD_FLOOR` (a fiftieth of the photo's range) (:func:`_wall_own_load`).
+WALL_LEVEL_SPREADS = 3.0
+LEVEL_SPREAD_FLOOR = 0.02
 
 
 class EvidenceMap:
@@ -424,7 +429,7 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         a = math.atan2(d[0], d[1])
         own.setdefault(int(i), []).append(a)
         own.setdefault(int(j), []).append(a + math.pi)
-    cand_k, cand_a, cand_gap, cand_e, cand_own = [], [], [], [], []
+    cand_k, cand_a, cand_gap, cand_e, cand_peak, cand_level = [], [], [], [], [], []
     separation = 2.0 * emap.patch
     scan = math.radians(defaults.WALL_SCAN_DEG)
     offsets = np.linspace(-scan, scan, 2 * int(math.ceil(defaults.WALL_SCAN_DEG / 5.0)) + 1)
@@ -446,14 +451,15 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
                 cand_e.append(best)
                 # a load of its own: a peak inside the scan (at its ends the evidence is the
                 # flank of a neighbour's contact beside it), or a blur's grey of many fringes
-                cand_own.append(bool(profile[1:-1].max() > max(profile[0], profile[-1]))
-                                or emap.rim_level(int(k), a0) >= LOADED_LEVEL)
+                cand_peak.append(bool(profile[1:-1].max() > max(profile[0], profile[-1])))
+                cand_level.append(emap.rim_level(int(k), a0))
                 cand_a.append(a0 if wall_angle == "normal"
                               else emap.loaded_rim_angle(int(k), a0,
                                                          math.radians(defaults.WALL_SCAN_DEG)))
     cand_e_arr, cand_gap_arr = np.array(cand_e), np.array(cand_gap)
     wall_keep = _confirmed_walls(cand_e_arr, cand_gap_arr, evidence,
-                                 np.array(cand_own, dtype=bool))
+                                 _wall_own_load(cand_e_arr, np.array(cand_peak, dtype=bool),
+                                                np.array(cand_level)))
     sure_wall = _sure_wall_gap(cand_e_arr, cand_gap_arr)
     if geometry_spreads is not None:
         wall_keep &= cand_e_arr >= evidence
@@ -568,6 +574,24 @@ def _sure_wall_gap(best: np.ndarray, gap: np.ndarray) -> tuple[float, float] | N
         return None
     g0 = float(np.median(gap[sure]))
     return g0, max(GAP_SPREAD_FLOOR, 1.4826 * float(np.median(np.abs(gap[sure] - g0))))
+
+
+def _wall_own_load(best: np.ndarray, peak: np.ndarray, level: np.ndarray) -> np.ndarray:
+    """Whether each wall candidate shows a load of its own facing the wall: a ``peak`` of
+    its evidence inside the scan, or a rim ``level`` (:meth:`EvidenceMap.rim_level`) of at
+    least :data:`LOADED_LEVEL` -- the grey of dense fringes a blur has averaged -- and, with
+    at least :data:`SURE_WALLS` sure candidates that peak (evidence ``best`` at least
+    :data:`SURE_WALL_EVIDENCE`), not brighter than their levels' median plus
+    :data:`WALL_LEVEL_SPREADS` robust spreads (at least :data:`LEVEL_SPREAD_FLOOR`): a rim
+    far brighter than the loaded contacts' grey is a resolved fringe, the flank of a
+    neighbour's contact beside the disk (small disks, whose patches reach the neighbours)."""
+    bright = level >= LOADED_LEVEL
+    ref = (best >= SURE_WALL_EVIDENCE) & peak
+    if np.count_nonzero(ref) >= SURE_WALLS:
+        med = float(np.median(level[ref]))
+        spread = max(LEVEL_SPREAD_FLOOR, 1.4826 * float(np.median(np.abs(level[ref] - med))))
+        bright &= level <= med + WALL_LEVEL_SPREADS * spread
+    return peak | bright
 
 
 def _confirmed_walls(best: np.ndarray, gap: np.ndarray, evidence: float,

@@ -326,3 +326,58 @@ def test_near_misses_a_fraction_of_a_pixel_apart_in_a_crystal_patch(gap, blur):
     found = photo_contacts(image, scene.centers, scene.radii)
     pair_score, _ = match_contacts(found, *_truth(scene))
     assert (pair_score.precision, pair_score.recall) == (1.0, 1.0), pair_score
+
+
+def test_touching_disks_without_a_load_kept_by_their_gap_on_request():
+    """Four rows of six touching disks 1 px apart; the second row carries no load, so its
+    five contacts are invisible in the photo. By default they are not found; with
+    ``geometry_spreads`` the pairs within that many spreads of the loaded contacts' gap are
+    kept without evidence (the unloaded row's, at the same gap), and the near misses
+    between the rows (2 px wider, many spreads away) still are not."""
+    nx, ny, gap = 6, 4, 1.0
+    centers = np.array([[10 + R + (2 * R + gap) * a, 10 + R + 2 * R * b]
+                        for a in range(ny) for b in range(nx)])
+    i, j, ang, fn = [], [], [], []
+    for a in range(ny):
+        for b in range(nx - 1):
+            i.append(a * nx + b), j.append(a * nx + b + 1), ang.append(0.0)
+            fn.append(0.0 if a == 1 else 1.0)
+    contacts = ContactForces.from_arrays(i, j, np.array(fn), np.zeros(len(i)), ang)
+    shape = (int(20 + (2 * R + gap) * ny), int(20 + 2 * R * nx))
+    scene = Scene.build(centers, np.full(len(centers), R), contacts, shape)
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4)).image
+    unloaded = {(k, k + 1) for k in range(nx, 2 * nx - 1)}
+    for spreads, expect in ((None, set()), (2.5, unloaded)):
+        found = photo_contacts(image, scene.centers, scene.radii, geometry_spreads=spreads)
+        pairs = {(min(a, b), max(a, b)) for a, b in zip(found.i, found.j) if b >= 0}
+        loaded = {(min(a, b), max(a, b)) for a, b, f in zip(i, j, fn) if f > 0}
+        assert pairs == loaded | expect, (spreads, sorted(pairs))
+    with pytest.raises(InputError) as err:
+        photo_contacts(image, scene.centers, scene.radii, geometry_spreads=-1.0)
+    assert "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("seed", [0, 2])
+def test_jittered_near_misses_told_from_contacts_by_like_rims(seed, monkeypatch):
+    """Centres and radii off by 0.5 px (sd), blur 1 px, noise 0.05: the gaps spread by half
+    a pixel, and near misses 0.3 px wide in a crystal patch cannot be told from the contacts
+    by their gap. At a contact both rims show one point load's field (the same level); a
+    near miss's two free rims differ. Without the rims' comparison 49-58 near misses were
+    taken beside the 42 contacts; with it fewer than half of them, and every contact kept."""
+    import forcetopo.photo.solve.photo_contacts as module
+
+    scene = _hex_scene(0.3, nx=8, ny=6, loads=(0.6, 1.0, 1.4, 0.8, 1.2, 0.7))
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4, blur=1.0, noise=0.05),
+                         seed=seed).image
+    rng = np.random.default_rng(seed)
+    centers = scene.centers + 0.5 * rng.standard_normal(scene.centers.shape)
+    radii = scene.radii + 0.5 * rng.standard_normal(scene.radii.shape)
+    scores = {}
+    for compare in (True, False):
+        if not compare:
+            monkeypatch.setattr(module, "SYMMETRY_SPREADS", math.inf)
+        scores[compare], _ = match_contacts(photo_contacts(image, centers, radii),
+                                            *_truth(scene))
+    spurious = {k: s.found - s.matched for k, s in scores.items()}
+    assert scores[True].recall == scores[False].recall == 1.0, scores
+    assert spurious[False] >= 20 and spurious[True] <= 0.5 * spurious[False], spurious

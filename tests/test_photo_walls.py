@@ -100,3 +100,53 @@ def test_find_walls_rejects_bad_input():
         find_walls(np.zeros((10, 10)), [[5, 5]], [1.0, 2.0])
     with pytest.raises(InputError):
         find_walls(np.zeros((10, 10)), [[5, 5]], [1.0], tolerance=0)
+
+
+def _loose_row_scene(pushing=(3, 7, 11), n=15, r=20.0, lift=4.0):
+    """A row of ``n`` disks (r = 20 px) along the bottom of the image, carrying a chain
+    between the left and right walls (the load of a loose packing's row on its wall); the
+    disks ``pushing`` rest on the bottom wall with a wall contact, the others ``lift`` px
+    above it."""
+    bottom = 10 + 2 * r + 10
+    rows = np.array([bottom - r - (0.0 if k in pushing else lift) for k in range(n)])
+    cols = [10 + r]
+    for k in range(1, n):
+        dr = rows[k] - rows[k - 1]
+        cols.append(cols[-1] + math.sqrt((2 * r) ** 2 - dr * dr))
+    centers = np.column_stack([rows, cols])
+    i, j, ang, fn = [], [], [], []
+    for k in range(n - 1):
+        d = centers[k + 1] - centers[k]
+        i.append(k), j.append(k + 1), ang.append(math.atan2(d[0], d[1])), fn.append(0.5)
+    i += [0, n - 1] + list(pushing)
+    j += [-1] * (2 + len(pushing))
+    ang += [math.pi, 0.0] + [math.pi / 2] * len(pushing)
+    fn += [0.5, 0.5] + [0.5] * len(pushing)
+    contacts = ContactForces.from_arrays(i, j, np.array(fn), np.zeros(len(i)), ang)
+    shape = (int(bottom + 10), int(cols[-1] + r + 10))
+    return Scene.build(centers, np.full(n, r), contacts, shape)
+
+
+def test_a_loose_row_on_its_wall_is_a_wall_when_two_disks_push():
+    """A long straight row whose disks mostly carry their loads along the wall (3 of 15
+    push on it, fewer than half): no free surface lines up 15 disks by chance, so two
+    pushing disks confirm the wall. With the half-of-the-loaded-disks rule alone it was not
+    found; a row on which no disk pushes is still not a wall."""
+    import forcetopo.photo.solve.walls as module
+
+    def bottom(scene):
+        image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4)).image
+        return [w for w in find_walls(image, scene.centers, scene.radii)
+                if round(w.normal[0]) == -1]
+
+    scene = _loose_row_scene()
+    walls = bottom(scene)
+    assert len(walls) == 1 and walls[0].source == "load"
+    assert np.min(walls[0].distance(scene.centers) - scene.radii) == pytest.approx(0.0, abs=0.5)
+    assert bottom(_loose_row_scene(pushing=())) == []
+    old = module._ROW_FACTOR
+    module._ROW_FACTOR = math.inf
+    try:
+        assert bottom(scene) == []
+    finally:
+        module._ROW_FACTOR = old

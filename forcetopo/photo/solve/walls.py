@@ -58,6 +58,10 @@ _CONFIRM_DEG = 25.0
 #: Support lines whose normals are this close [degrees] are facets of a curved surface (a
 #: container's walls meet at corners): the rim loads alone do not make them walls.
 _FACET_DEG = 20.0
+#: A support line holding at least this many times the median count of disks on a line is a
+#: straight row no free surface makes by chance: two disks pushing on it confirm it, however
+#: many of its loaded disks carry their loads along it (a loose packing's row on its wall).
+_ROW_FACTOR = 10.0
 
 
 @dataclass(frozen=True)
@@ -406,7 +410,8 @@ def find_walls(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
             loaded = [int(k) for k in members if emap.core_mean[k] > emap.loaded_floor[k]]
             pushing = sum(emap.best_rim_angle(k, a, math.radians(_CONFIRM_DEG))[1] >= evidence
                           for k in loaded)
-            if pushing >= 2 and pushing >= 0.5 * len(loaded):
+            row = members.size >= _ROW_FACTOR * max(float(np.median(count)), 1.0)
+            if pushing >= 2 and (row or pushing >= 0.5 * len(loaded)):
                 source = "load"
         if not source:
             continue

@@ -33,14 +33,20 @@ photo's range (1st to 99th percentile) across the radius.
   their own there (beyond one spread of the sure gaps), or when the evidence is faint but
   the gap is as small as theirs, or any evidence when the disks are closer than they are
   (:func:`_confirmed_pairs`: a blur flattens the fringes at a contact, and a near miss
-  between loaded disks can show as much ``G^2``);
+  between loaded disks can show as much ``G^2``); when the sure contacts' gaps spread by
+  more than a few floors (``PAIR_SPREAD_FLOOR`` mean radii; centres and radii known to a
+  fraction of a pixel or worse) a pair of unsure evidence must also look alike on its two
+  rims, as the one Flamant field of a contact does (:func:`_symmetric_rims`);
+  ``geometry_spreads`` keeps, on request, the pairs within that many spreads of the sure
+  contacts' gap without evidence (disks that touch without a load);
 - **walls**: a disk whose edge lies within ``wall_tolerance`` mean radii of a wall (and whose
   centre projects onto the segment, give or take its radius) gets one contact at the wall's
   outward normal when the largest evidence along its rim within ``WALL_SCAN_DEG`` of that
   normal reaches ``evidence`` -- more the farther its edge is from the wall's line than the
   sure wall contacts' are, and, unless it is closer to the wall than they are, a load of its
   own facing the wall: a peak of the evidence inside the scan or a rim as bright as a loaded
-  contact's (:func:`_confirmed_walls`, :meth:`EvidenceMap.rim_level`) -- and no near
+  contact's grey and not much brighter (:func:`_confirmed_walls`, :func:`_wall_own_load`,
+  :meth:`EvidenceMap.rim_level`) -- and no near
   neighbour's contact point lies within ``2 p`` radians of it (``p`` the smallest patch).
   The evidence profile along a loaded rim is too broad to place a contact more finely than
   that; against a flat wall the normal is the contact's direction.

@@ -22,7 +22,7 @@ Found (:func:`find_walls`), in three steps (``docs/contacts.md``):
 3. **Evidence from the photo.** A candidate is kept when the photo shows a straight edge
    along it (OpenCV's probabilistic Hough transform of the Canny edges outside the disks:
    a drawn container), or when at least two, and at least half, of its loaded disks push on
-   it (rim evidence :meth:`forcetopo.photo.EvidenceMap.rim_evidence` of at least
+   it (two suffice on a row of ten times the median count of disks on a line) (rim evidence :meth:`forcetopo.photo.EvidenceMap.rim_evidence` of at least
    ``WALL_EVIDENCE`` within 25 degrees of its normal) and no other candidate's normal lies
    within 20 degrees of its own (support lines that close are facets of a curved free
    surface, such as the top of a pile; a container's walls meet at corners). A free pile

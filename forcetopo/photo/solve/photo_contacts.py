@@ -33,14 +33,20 @@ photo's range (1st to 99th percentile) across the radius.
   their own there (beyond one spread of the sure gaps), or when the evidence is faint but
   the gap is as small as theirs, or any evidence when the disks are closer than they are
   (:func:`_confirmed_pairs`: a blur flattens the fringes at a contact, and a near miss
-  between loaded disks can show as much ``G^2``);
+  between loaded disks can show as much ``G^2``); when the sure contacts' gaps spread by
+  more than a few floors (``PAIR_SPREAD_FLOOR`` mean radii; centres and radii known to a
+  fraction of a pixel or worse) a pair of unsure evidence must also look alike on its two
+  rims, as the one Flamant field of a contact does (:func:`_symmetric_rims`);
+  ``geometry_spreads`` keeps, on request, the pairs within that many spreads of the sure
+  contacts' gap without evidence (disks that touch without a load);
 - **walls**: a disk whose edge lies within ``wall_tolerance`` mean radii of a wall (and whose
   centre projects onto the segment, give or take its radius) gets one contact at the wall's
   outward normal when the largest evidence along its rim within ``WALL_SCAN_DEG`` of that
   normal reaches ``evidence`` -- more the farther its edge is from the wall's line than the
   sure wall contacts' are, and, unless it is closer to the wall than they are, a load of its
   own facing the wall: a peak of the evidence inside the scan or a rim as bright as a loaded
-  contact's (:func:`_confirmed_walls`, :meth:`EvidenceMap.rim_level`) -- and no near
+  contact's grey and not much brighter (:func:`_confirmed_walls`, :func:`_wall_own_load`,
+  :meth:`EvidenceMap.rim_level`) -- and no near
   neighbour's contact point lies within ``2 p`` radians of it (``p`` the smallest patch).
   The evidence profile along a loaded rim is too broad to place a contact more finely than
   that; against a flat wall the normal is the contact's direction.
@@ -95,10 +101,23 @@ GAP_SPREAD_FLOOR = 0.5
 FAINT_EVIDENCE = 0.1
 GAP_NEAR = 1.0
 GAP_FAR = 3.0
-#: Least robust spread of the sure pairs' half gaps [pixels] (the walls keep
-#: :data:`GAP_SPREAD_FLOOR`): a pixel's tenth, the least a gap between two fitted circles
-#: can be known to; with detected centres the sure pairs' own spread is larger and decides.
-PAIR_SPREAD_FLOOR = 0.1
+#: Least robust spread of the sure pairs' half gaps, as a fraction of the mean radius (the
+#: walls keep :data:`GAP_SPREAD_FLOOR`): 0.1 px at 40 px a radius. A simulation's overlaps,
+#: and the near misses beside its contacts, scale with the disks' size in pixels, so a floor
+#: fixed in pixels admits twice the near misses at half the resolution; with detected
+#: centres the sure pairs' own spread is larger and decides.
+PAIR_SPREAD_FLOOR = 0.0025
+#: When the sure pairs' half gaps spread by more than this many floors (centres and radii
+#: known to a fraction of a pixel or worse), the gap cannot tell a contact from a near miss a
+#: fraction of a pixel wide, and a pair of unsure evidence (below :data:`SYMMETRY_EVIDENCE`)
+#: that is not closer than the sure pairs must look the same on both rims
+#: (:func:`_symmetric_rims`).
+SYMMETRY_SPREADS = 2.5
+#: Pairs with evidence at least this on both disks need no symmetry test.
+SYMMETRY_EVIDENCE = 1.2
+#: The rims' levels of a pair may differ by this many times the 95th percentile of the sure
+#: pairs' difference (within one spread of their median gap).
+SYMMETRY_FACTOR = 1.5
 #: A pair closer than the sure pairs' median half gap less this many spreads touches: any
 #: evidence on both disks (above the noise, both disks loaded) confirms it. A heavily
 #: loaded contact under a blur shows less ``G^2`` than a light one (its dense fringes
@@ -119,6 +138,11 @@ WALL_FLANK_SPREADS = 1.0
 #: Least rim level (:meth:`EvidenceMap.rim_level`) of a loaded contact whose fringes a blur
 #: has averaged to a flat grey: a third of the photo's range from the unloaded intensity.
 LOADED_LEVEL = 0.3
+#: A wall candidate's rim is a loaded contact's grey when its level is not above the sure
+#: (peaked) wall contacts' median level plus this many of their robust spreads, at least
+#: :data:`LEVEL_SPREAD_FLOOR` (a fiftieth of the photo's range) (:func:`_wall_own_load`).
+WALL_LEVEL_SPREADS = 3.0
+LEVEL_SPREAD_FLOOR = 0.02
 
 
 class EvidenceMap:
@@ -308,7 +332,8 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
                    evidence: float = defaults.CONTACT_EVIDENCE,
                    patch: float | Sequence[float] = defaults.CONTACT_PATCHES,
                    evidence_map: EvidenceMap | None = None,
-                   wall_angle: str = "normal") -> ContactList:
+                   wall_angle: str = "normal",
+                   geometry_spreads: float | None = None) -> ContactList:
     """Contacts from the geometry confirmed by the photo, and wall contacts (module
     docstring).
 
@@ -338,6 +363,12 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
     wall_angle : {"normal", "evidence"}, optional
         Where a wall contact sits: at the wall's normal, or at the evidence-weighted rim
         direction within ``WALL_SCAN_DEG`` of it (:meth:`EvidenceMap.loaded_rim_angle`).
+    geometry_spreads : float, optional
+        Also keep, with or without evidence, the pairs whose half gap is within this many
+        robust spreads of the sure pairs' median (and the wall candidates within as many of
+        the sure wall contacts'): disks that touch without a load, invisible in the photo.
+        Off by default: on dense packings most such pairs are near misses
+        (``docs/contacts.md``).
 
     Returns
     -------
@@ -355,6 +386,10 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         raise InputError(f"evidence must be a number >= 0, got {evidence}")
     if wall_angle not in ("normal", "evidence"):
         raise InputError(f"wall_angle must be 'normal' or 'evidence', got {wall_angle!r}")
+    if geometry_spreads is not None and not (math.isfinite(geometry_spreads)
+                                             and geometry_spreads >= 0):
+        raise InputError(f"geometry_spreads must be a number >= 0 (robust spreads of the "
+                         f"sure contacts' gaps) or None, got {geometry_spreads}")
     emap = evidence_map if evidence_map is not None else \
         EvidenceMap(intensity, centers, radii, patch=patch)
     if emap.radii.shape != radii.shape:
@@ -372,8 +407,10 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         if least[m] > 0:
             least[m] = min(least[m], emap.rim_evidence(int(j), [pair_angle[m] + math.pi],
                                                        reach=half_gap[m])[0])
-    sure_gap = _sure_gap(least, half_gap)
+    floor = PAIR_SPREAD_FLOOR * r_mean
+    sure_gap = _sure_gap(least, half_gap, floor)
     own_load = np.ones(n_pairs, bool)
+    symmetric = np.ones(n_pairs, bool)
     if sure_gap is not None:
         g0, spread = sure_gap
         far = ((least >= evidence) & (half_gap > g0 + GAP_NEAR * spread)
@@ -382,7 +419,12 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
             i, j = int(pairs[m][0]), int(pairs[m][1])
             own_load[m] = (_own_load(emap, i, pair_angle[m], half_gap[m])
                            and _own_load(emap, j, pair_angle[m] + math.pi, half_gap[m]))
-    keep = _confirmed_pairs(least, half_gap, evidence, own_load)
+        if spread > SYMMETRY_SPREADS * floor:
+            symmetric = _symmetric_rims(emap, pairs, pair_angle, least, half_gap, g0, spread)
+    keep = _confirmed_pairs(least, half_gap, evidence, own_load, floor=floor,
+                            symmetric=symmetric)
+    if geometry_spreads is not None and sure_gap is not None:
+        keep |= half_gap <= sure_gap[0] + float(geometry_spreads) * sure_gap[1]
     keep_i = [int(v) for v in np.asarray(pairs)[keep, 0]] if n_pairs else []
     keep_j = [int(v) for v in np.asarray(pairs)[keep, 1]] if n_pairs else []
     keep_a = [float(v) for v in pair_angle[keep]]
@@ -393,7 +435,7 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         a = math.atan2(d[0], d[1])
         own.setdefault(int(i), []).append(a)
         own.setdefault(int(j), []).append(a + math.pi)
-    cand_k, cand_a, cand_gap, cand_e, cand_own = [], [], [], [], []
+    cand_k, cand_a, cand_gap, cand_e, cand_peak, cand_level = [], [], [], [], [], []
     separation = 2.0 * emap.patch
     scan = math.radians(defaults.WALL_SCAN_DEG)
     offsets = np.linspace(-scan, scan, 2 * int(math.ceil(defaults.WALL_SCAN_DEG / 5.0)) + 1)
@@ -409,19 +451,26 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
                 continue  # a neighbour sits between the disk and the wall
             profile = emap.rim_evidence(int(k), a0 + offsets)
             best = float(profile.max())
-            if best >= evidence:
+            if best >= evidence or geometry_spreads is not None:
                 cand_k.append(int(k))
                 cand_gap.append(float(dist[k]))
                 cand_e.append(best)
                 # a load of its own: a peak inside the scan (at its ends the evidence is the
                 # flank of a neighbour's contact beside it), or a blur's grey of many fringes
-                cand_own.append(bool(profile[1:-1].max() > max(profile[0], profile[-1]))
-                                or emap.rim_level(int(k), a0) >= LOADED_LEVEL)
+                cand_peak.append(bool(profile[1:-1].max() > max(profile[0], profile[-1])))
+                cand_level.append(emap.rim_level(int(k), a0))
                 cand_a.append(a0 if wall_angle == "normal"
                               else emap.loaded_rim_angle(int(k), a0,
                                                          math.radians(defaults.WALL_SCAN_DEG)))
-    wall_keep = _confirmed_walls(np.array(cand_e), np.array(cand_gap), evidence,
-                                 np.array(cand_own, dtype=bool))
+    cand_e_arr, cand_gap_arr = np.array(cand_e), np.array(cand_gap)
+    wall_keep = _confirmed_walls(cand_e_arr, cand_gap_arr, evidence,
+                                 _wall_own_load(cand_e_arr, np.array(cand_peak, dtype=bool),
+                                                np.array(cand_level)))
+    sure_wall = _sure_wall_gap(cand_e_arr, cand_gap_arr)
+    if geometry_spreads is not None:
+        wall_keep &= cand_e_arr >= evidence
+        if sure_wall is not None:
+            wall_keep |= cand_gap_arr <= sure_wall[0] + float(geometry_spreads) * sure_wall[1]
     wall_i = [k for k, ok in zip(cand_k, wall_keep) if ok]
     wall_a = [a for a, ok in zip(cand_a, wall_keep) if ok]
     i = np.array(keep_i + wall_i, dtype=np.int64)
@@ -430,16 +479,46 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
     return ContactList(i, j, angle)
 
 
-def _sure_gap(least: np.ndarray, half_gap: np.ndarray) -> tuple[float, float] | None:
+def _sure_gap(least: np.ndarray, half_gap: np.ndarray, floor: float = 0.1
+              ) -> tuple[float, float] | None:
     """Median ``g0`` and robust spread ``s`` [pixels] (1.4826 x the median absolute
-    deviation, at least :data:`PAIR_SPREAD_FLOOR`) of the half gaps of the sure pairs
-    (lesser evidence ``least`` at least :data:`SURE_EVIDENCE`); ``None`` with fewer than
+    deviation, at least ``floor`` [pixels]) of the half gaps of the sure pairs (lesser
+    evidence ``least`` at least :data:`SURE_EVIDENCE`); ``None`` with fewer than
     :data:`SURE_PAIRS` of them."""
     sure = least >= SURE_EVIDENCE
     if np.count_nonzero(sure) < SURE_PAIRS:
         return None
     g0 = float(np.median(half_gap[sure]))
-    return g0, max(PAIR_SPREAD_FLOOR, 1.4826 * float(np.median(np.abs(half_gap[sure] - g0))))
+    return g0, max(float(floor), 1.4826 * float(np.median(np.abs(half_gap[sure] - g0))))
+
+
+def _symmetric_rims(emap: EvidenceMap, pairs: np.ndarray, pair_angle: np.ndarray,
+                    least: np.ndarray, half_gap: np.ndarray, g0: float, spread: float
+                    ) -> np.ndarray:
+    """Whether each pair's two rims at its contact point look alike (``True`` where not
+    tested).
+
+    A point load puts the same Flamant field into both disks at the same distance from its
+    point, so at a loaded contact the two rims' levels (:meth:`EvidenceMap.rim_level`)
+    agree; a near miss has two free rims whose stresses come from different neighbours.
+    The tolerance is the photo's own: :data:`SYMMETRY_FACTOR` times the 95th percentile of
+    the level difference of the sure pairs within one spread of their median half gap
+    ``g0`` [pixels]. Tested: pairs with some evidence below :data:`SYMMETRY_EVIDENCE` not
+    closer than ``g0 - PAIR_CLOSE_SPREADS * spread``."""
+    out = np.ones(least.shape, bool)
+    sure = (least >= SURE_EVIDENCE) & (np.abs(half_gap - g0) <= spread)
+    test = ((least > 0) & (least < SYMMETRY_EVIDENCE)
+            & (half_gap > g0 - PAIR_CLOSE_SPREADS * spread))
+    diff = np.zeros(least.shape)
+    for m in np.flatnonzero(sure | test):
+        i, j = int(pairs[m][0]), int(pairs[m][1])
+        diff[m] = abs(emap.rim_level(i, pair_angle[m])
+                      - emap.rim_level(j, pair_angle[m] + math.pi))
+    if np.count_nonzero(sure) < SURE_PAIRS:
+        return out
+    tol = SYMMETRY_FACTOR * float(np.percentile(diff[sure], 95))
+    out[test] = diff[test] <= tol
+    return out
 
 
 def _own_load(emap: EvidenceMap, k: int, angle: float, half_gap: float) -> bool:
@@ -456,10 +535,13 @@ def _own_load(emap: EvidenceMap, k: int, angle: float, half_gap: float) -> bool:
 
 
 def _confirmed_pairs(least: np.ndarray, half_gap: np.ndarray, evidence: float,
-                     own: np.ndarray | None = None) -> np.ndarray:
+                     own: np.ndarray | None = None, *, floor: float = 0.1,
+                     symmetric: np.ndarray | None = None) -> np.ndarray:
     """Which near pairs are contacts, from the lesser evidence of their two disks ``least``
     and their half gaps [pixels] (negative: overlap); ``own``: both disks show a load of
-    their own at the contact point (:func:`_own_load`; needed in the far zone only).
+    their own at the contact point (:func:`_own_load`; needed in the far zone only);
+    ``symmetric``: the two rims look alike (:func:`_symmetric_rims`; needed beyond the
+    close zone); ``floor`` [pixels]: the least spread of the sure pairs' half gaps.
 
     The pairs whose evidence is sure (at least :data:`SURE_EVIDENCE` on both disks) show
     what a contact's gap is in this photo and with these radii: their median ``g0`` and
@@ -468,23 +550,54 @@ def _confirmed_pairs(least: np.ndarray, half_gap: np.ndarray, evidence: float,
 
     - its half gap is within ``g0 - PAIR_CLOSE_SPREADS s`` and it has any evidence
       (``least > 0``): the disks are closer than the sure contacts are;
-    - within ``g0 + GAP_NEAR s`` and its evidence is above :data:`FAINT_EVIDENCE` (a blur
-      has flattened the fringes at the contact): the disks touch as the sure contacts do;
-    - within ``g0 + GAP_FAR s``, its evidence reaches ``evidence`` and both disks show a
-      load of their own there (``own``): a near miss between loaded disks, a fraction of a
-      pixel farther apart than the contacts, shows on its rims the flanks of the contacts
-      beside it, rising to the ends of the scan.
+    - within ``g0 + GAP_NEAR s``, its evidence is above :data:`FAINT_EVIDENCE` (a blur
+      has flattened the fringes at the contact) and its rims are ``symmetric``: the disks
+      touch as the sure contacts do;
+    - within ``g0 + GAP_FAR s``, its evidence reaches ``evidence``, both disks show a
+      load of their own there (``own``) and its rims are ``symmetric``: a near miss
+      between loaded disks, a fraction of a pixel farther apart than the contacts, shows
+      on its rims the flanks of the contacts beside it, rising to the ends of the scan.
 
     With fewer sure pairs the evidence alone decides (``least >= evidence``)."""
     plain = least >= evidence
-    sure_gap = _sure_gap(least, half_gap)
+    sure_gap = _sure_gap(least, half_gap, floor)
     if sure_gap is None:
         return plain
     g0, spread = sure_gap
     own = np.ones(least.shape, bool) if own is None else np.asarray(own, bool)
+    sym = np.ones(least.shape, bool) if symmetric is None else np.asarray(symmetric, bool)
     return (((least > 0) & (half_gap <= g0 - PAIR_CLOSE_SPREADS * spread))
-            | ((least >= FAINT_EVIDENCE) & (half_gap <= g0 + GAP_NEAR * spread))
-            | (plain & own & (half_gap <= g0 + GAP_FAR * spread)))
+            | ((least >= FAINT_EVIDENCE) & sym & (half_gap <= g0 + GAP_NEAR * spread))
+            | (plain & own & sym & (half_gap <= g0 + GAP_FAR * spread)))
+
+
+def _sure_wall_gap(best: np.ndarray, gap: np.ndarray) -> tuple[float, float] | None:
+    """Median ``g0`` and robust spread ``s`` [pixels] (at least :data:`GAP_SPREAD_FLOOR`)
+    of the gaps of the sure wall contacts (evidence ``best`` at least
+    :data:`SURE_WALL_EVIDENCE`); ``None`` with fewer than :data:`SURE_WALLS` of them."""
+    sure = best >= SURE_WALL_EVIDENCE
+    if np.count_nonzero(sure) < SURE_WALLS:
+        return None
+    g0 = float(np.median(gap[sure]))
+    return g0, max(GAP_SPREAD_FLOOR, 1.4826 * float(np.median(np.abs(gap[sure] - g0))))
+
+
+def _wall_own_load(best: np.ndarray, peak: np.ndarray, level: np.ndarray) -> np.ndarray:
+    """Whether each wall candidate shows a load of its own facing the wall: a ``peak`` of
+    its evidence inside the scan, or a rim ``level`` (:meth:`EvidenceMap.rim_level`) of at
+    least :data:`LOADED_LEVEL` -- the grey of dense fringes a blur has averaged -- and, with
+    at least :data:`SURE_WALLS` sure candidates that peak (evidence ``best`` at least
+    :data:`SURE_WALL_EVIDENCE`), not brighter than their levels' median plus
+    :data:`WALL_LEVEL_SPREADS` robust spreads (at least :data:`LEVEL_SPREAD_FLOOR`): a rim
+    far brighter than the loaded contacts' grey is a resolved fringe, the flank of a
+    neighbour's contact beside the disk (small disks, whose patches reach the neighbours)."""
+    bright = level >= LOADED_LEVEL
+    ref = (best >= SURE_WALL_EVIDENCE) & peak
+    if np.count_nonzero(ref) >= SURE_WALLS:
+        med = float(np.median(level[ref]))
+        spread = max(LEVEL_SPREAD_FLOOR, 1.4826 * float(np.median(np.abs(level[ref] - med))))
+        bright &= level <= med + WALL_LEVEL_SPREADS * spread
+    return peak | bright
 
 
 def _confirmed_walls(best: np.ndarray, gap: np.ndarray, evidence: float,
@@ -508,11 +621,10 @@ def _confirmed_walls(best: np.ndarray, gap: np.ndarray, evidence: float,
     it raises it, or a rim level of at least :data:`LOADED_LEVEL`, the grey of a loaded
     contact's fringes averaged by a blur). With fewer sure ones ``evidence`` alone decides."""
     need = np.full(best.shape, float(evidence))
-    sure = best >= SURE_WALL_EVIDENCE
     keep_far = np.ones(best.shape, bool) if own is None else np.asarray(own, bool)
-    if np.count_nonzero(sure) >= SURE_WALLS:
-        g0 = float(np.median(gap[sure]))
-        spread = max(GAP_SPREAD_FLOOR, 1.4826 * float(np.median(np.abs(gap[sure] - g0))))
+    sure_gap = _sure_wall_gap(best, gap)
+    if sure_gap is not None:
+        g0, spread = sure_gap
         need = need * np.maximum(1.0, (gap - g0) / spread)
         return (best >= need) & (keep_far | (gap <= g0 - WALL_FLANK_SPREADS * spread))
     return best >= need

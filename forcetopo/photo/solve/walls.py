@@ -22,7 +22,7 @@ Found (:func:`find_walls`), in three steps (``docs/contacts.md``):
 3. **Evidence from the photo.** A candidate is kept when the photo shows a straight edge
    along it (OpenCV's probabilistic Hough transform of the Canny edges outside the disks:
    a drawn container), or when at least two, and at least half, of its loaded disks push on
-   it (rim evidence :meth:`forcetopo.photo.EvidenceMap.rim_evidence` of at least
+   it (two suffice on a row of ten times the median count of disks on a line) (rim evidence :meth:`forcetopo.photo.EvidenceMap.rim_evidence` of at least
    ``WALL_EVIDENCE`` within 25 degrees of its normal) and no other candidate's normal lies
    within 20 degrees of its own (support lines that close are facets of a curved free
    surface, such as the top of a pile; a container's walls meet at corners). A free pile
@@ -58,6 +58,10 @@ _CONFIRM_DEG = 25.0
 #: Support lines whose normals are this close [degrees] are facets of a curved surface (a
 #: container's walls meet at corners): the rim loads alone do not make them walls.
 _FACET_DEG = 20.0
+#: A support line holding at least this many times the median count of disks on a line is a
+#: straight row no free surface makes by chance: two disks pushing on it confirm it, however
+#: many of its loaded disks carry their loads along it (a loose packing's row on its wall).
+_ROW_FACTOR = 10.0
 
 
 @dataclass(frozen=True)
@@ -406,7 +410,8 @@ def find_walls(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
             loaded = [int(k) for k in members if emap.core_mean[k] > emap.loaded_floor[k]]
             pushing = sum(emap.best_rim_angle(k, a, math.radians(_CONFIRM_DEG))[1] >= evidence
                           for k in loaded)
-            if pushing >= 2 and pushing >= 0.5 * len(loaded):
+            row = members.size >= _ROW_FACTOR * max(float(np.median(count)), 1.0)
+            if pushing >= 2 and (row or pushing >= 0.5 * len(loaded)):
                 source = "load"
         if not source:
             continue

@@ -14,10 +14,10 @@ file *and* of every module of the same package it imports at module level, trans
 
 from __future__ import annotations
 
-import ast
 import functools
 import hashlib
 import importlib.util
+import re
 import sys
 from pathlib import Path
 
@@ -46,45 +46,51 @@ def _module_file(name: str) -> Path | None:
 
 
 def _module_imports(path: Path, module: str) -> frozenset[str]:
+    """:func:`_parsed_imports` of the file as it is now."""
     st = path.stat()
     return _parsed_imports(path, module, st.st_mtime_ns, st.st_size)
 
 
+#: Unindented import statements (those of the module's own scope; a compiled function reads
+#: its module's globals, which imports inside functions do not bind).
+_FROM_IMPORT = re.compile(r"^from[ \t]+(\.*[\w.]*)[ \t]+import[ \t]+(\([^)]*\)|[^\n]*)",
+                          re.MULTILINE)
+_IMPORT = re.compile(r"^import[ \t]+([^\n]*)", re.MULTILINE)
+
+
 @functools.lru_cache(maxsize=None)
 def _parsed_imports(path: Path, module: str, mtime_ns: int, size: int) -> frozenset[str]:
-    """Names of the modules (and of the possible submodules named in ``from M import
-    x``) imported at module level by the source ``path`` of module ``module``: the scopes
-    that can bind the globals a compiled function reads (imports inside functions cannot)."""
-    tree = ast.parse(path.read_bytes(), filename=str(path))
+    """Names of the modules (and of the submodules named in ``from M import x``) imported
+    by the unindented import statements of the source ``path`` of module ``module``."""
+    text = path.read_text(encoding="utf-8", errors="replace")
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
     names: set[str] = set()
-    todo = list(tree.body)
-    while todo:
-        node = todo.pop()
-        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+    for match in _IMPORT.finditer(text):
+        for part in match.group(1).split("#", 1)[0].split(","):
+            name = part.split(" as ")[0].strip()
+            if name:
+                names.add(name)
+    for match in _FROM_IMPORT.finditer(text):
+        base, listed = match.group(1), match.group(2)
+        level = len(base) - len(base.lstrip("."))
+        try:
+            target = importlib.util.resolve_name(base, package) if level else base
+        except (ImportError, ValueError):
             continue
-        if isinstance(node, ast.Import):
-            names.update(a.name for a in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            base = "." * node.level + (node.module or "")
-            try:
-                target = importlib.util.resolve_name(base, package) if node.level else base
-            except (ImportError, ValueError):
-                continue
-            subs = {f"{target}.{a.name}" for a in node.names if a.name != "*"}
-            modules = {n for n in subs if _module_file(n) is not None}
-            names.update(modules)
-            if modules != subs or not subs:  # names bound by the module itself
-                names.add(target)
-        else:
-            todo.extend(ast.iter_child_nodes(node))
+        listed = "\n".join(line.split("#", 1)[0] for line in listed.strip("()").splitlines())
+        subs = {f"{target}.{part.split(' as ')[0].strip()}" for part in listed.split(",")
+                if part.strip() and part.strip() != "*"}
+        modules = {n for n in subs if _module_file(n) is not None}
+        names.update(modules)
+        if modules != subs or not subs:  # names bound by the module itself
+            names.add(target)
     return frozenset(names)
 
 
 def kernel_sources(path: str | Path, module: str) -> list[Path]:
     """Source files a kernel of ``module`` (defined in ``path``) may compile in: ``path``
-    and the modules of the same top-level package that it imports at module level,
-    transitively, sorted.
+    and the modules of the same top-level package that its unindented import statements
+    name, transitively, sorted.
 
     Parameters
     ----------

@@ -334,6 +334,12 @@ FIT_MAX_DISK_PIXELS = 4000
 #: :func:`forcetopo.photo.solve.packing_fit.solve_packing`; measurements in ``docs/solve.md``).
 SOLVE_BALANCE_WEIGHT = 30.0
 
+#: Weight of the whole packing's balance rows ``(sum Fx, sum Fy)`` over its boundary
+#: contacts in the joint fit, per ``sqrt(N)`` disks' balance rows (``solve
+#: --packing-balance``; 0: none; :func:`forcetopo.photo.solve.packing_fit.solve_packing`,
+#: measurements in ``docs/solve.md``).
+SOLVE_PACKING_BALANCE = 0.0
+
 #: Output directory of ``forcetopo solve``.
 SOLVE_OUT = "solved"
 

@@ -158,6 +158,15 @@ def add_parser(subparsers, parents=()):
                    help="weight of each disk's force and torque balance against its pixel "
                         "residuals in the joint fit, > 0: higher balances more exactly, "
                         "lower fits the fringes more closely (default: %(default)g)")
+    p.add_argument("--packing-balance", type=float, default=defaults.SOLVE_PACKING_BALANCE,
+                   metavar="W",
+                   help="weight of the whole packing's force balance (its wall and boundary "
+                        "forces and the disks' weight summing to zero) in the joint fit, "
+                        "per sqrt(N) disks' balance, >= 0; 0: none (default: %(default)g)")
+    p.add_argument("--areal-weight", type=float, default=0.0, metavar="N_PER_M2",
+                   help="weight of the disks per unit face area [N/m^2] (density x "
+                        "thickness x g), acting down the photo; 0: not modelled "
+                        "(default: %(default)g)")
     p.add_argument("--max-disk-pixels", type=int, default=defaults.FIT_MAX_DISK_PIXELS,
                    metavar="N",
                    help="sample larger disks on a coarser grid to about N pixels "

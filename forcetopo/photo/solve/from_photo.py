@@ -110,6 +110,14 @@ class SolveOptions:
         Weight of each disk's balance rows against its pixel residuals in the joint fit
         (:func:`forcetopo.photo.solve.packing_fit.solve_packing`), > 0: higher balances more exactly,
         lower fits the pixels more closely (``docs/solve.md``).
+    packing_balance : float
+        Weight of the balance of the whole packing (the sum of its boundary forces and of
+        the disks' weight held at zero) in the joint fit, per ``sqrt(N)`` disks' balance
+        rows, ``>= 0`` (0: none; ``docs/solve.md``, *The balance of the whole packing*).
+    areal_weight : float
+        Weight of the disks per unit face area [N/m^2] (density times thickness times g),
+        acting down the photo, ``>= 0``; 0: not modelled (a horizontal packing, or a
+        weight below the photo's resolution).
     max_disk_pixels : int
         Sample larger disks on a coarser grid to about this many pixels.
     max_pixels : int
@@ -158,6 +166,8 @@ class SolveOptions:
     fit_gain: bool | str = defaults.SOLVE_FIT_GAIN
     joint: bool = True
     balance_weight: float = defaults.SOLVE_BALANCE_WEIGHT
+    packing_balance: float = defaults.SOLVE_PACKING_BALANCE
+    areal_weight: float = 0.0
     max_disk_pixels: int = defaults.FIT_MAX_DISK_PIXELS
     max_pixels: int = defaults.MAX_PIXELS
     contact_width: float | str = defaults.SOLVE_CONTACT_WIDTH
@@ -197,6 +207,10 @@ def _check_options(o: SolveOptions) -> None:
     if not (math.isfinite(o.balance_weight) and o.balance_weight > 0):
         raise InputError(f"balance_weight= must be a finite number > 0, got "
                          f"{o.balance_weight}")
+    for name in ("packing_balance", "areal_weight"):
+        value = getattr(o, name)
+        if not (math.isfinite(value) and value >= 0):
+            raise InputError(f"{name}= must be a finite number >= 0, got {value}")
     if o.contacts_from not in defaults.CONTACTS_FROM:
         raise InputError(f"contacts_from= must be one of {', '.join(defaults.CONTACTS_FROM)}, "
                          f"got {o.contacts_from!r}")
@@ -300,6 +314,7 @@ class PhotoSolution:
                                   if self.fringe_signal is not None else None),
                 "seconds": self.seconds,
                 "joint": o.joint, "balance_weight": o.balance_weight,
+                "packing_balance": o.packing_balance, "areal_weight": o.areal_weight,
                 "stopped_by": self.stopped_by}
 
     @property
@@ -453,6 +468,8 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
                            list(walls) + frame_edges(intensity, centers, radii, walls))
     solution = solve_packing(shown, centers, radii, contacts, joint=o.joint,
                              balance_weight=o.balance_weight,
+                             packing_balance=o.packing_balance,
+                             areal_weight=o.areal_weight,
                              unloaded=signal.no_signal if signal is not None else None,
                              progress=progress,
                              stop=None if stop is None else (lambda: bool(stop())),

@@ -126,6 +126,8 @@ DEFAULT_PACKING_SCANS = 6
 _DISAGREE = 0.05
 #: Weight of the balance rows of the global fit, per unit of ``fsigma * R`` force.
 DEFAULT_BALANCE_WEIGHT = defaults.SOLVE_BALANCE_WEIGHT
+#: Weight of the whole packing's balance rows, per ``sqrt(N)`` disks' rows (solve_packing).
+DEFAULT_PACKING_BALANCE = defaults.SOLVE_PACKING_BALANCE
 #: With ``fit_gain``, the joint fit keeps each disk's gain at least this fraction of its
 #: per-disk fit's: from a start whose forces misplace a disk's fringes, a flat model is the
 #: quickest descent, and a disk at gain ~0 no longer constrains its forces.
@@ -872,6 +874,8 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                   max_pixels: int = DEFAULT_MAX_DISK_PIXELS, max_nfev: int = 50,
                   disk_fits: list[DiskFit] | None = None,
                   unloaded: ArrayLike | None = None,
+                  packing_balance: float = DEFAULT_PACKING_BALANCE,
+                  areal_weight: float = 0.0,
                   progress: Callable[[int, int], None] | None = None,
                   stop: Callable[[], bool] | None = None, **options) -> ForceSolution:
     """Solve all contact forces of a packing: per-disk fits, then one joint fit.
@@ -948,6 +952,9 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
     _check_params(fsigma, m_per_px, field, blur, mask)
     if not (math.isfinite(balance_weight) and balance_weight > 0):
         raise InputError(f"balance_weight= must be a finite number > 0, got {balance_weight}")
+    for name, value in (("packing_balance", packing_balance), ("areal_weight", areal_weight)):
+        if not (math.isfinite(value) and value >= 0):
+            raise InputError(f"{name}= must be a finite number >= 0, got {value}")
     img, centers, radii = _check_disks(image, centers, radii, contacts)
     n, m = radii.size, contacts.m
     if unloaded is not None:
@@ -963,7 +970,8 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                 img, centers, radii, contacts, unloaded, fsigma=fsigma, m_per_px=m_per_px,
                 field=field, blur=blur, mask=mask, joint=joint,
                 balance_weight=balance_weight, robust=robust, max_pixels=max_pixels,
-                max_nfev=max_nfev, progress=progress, stop=stop, **options)
+                max_nfev=max_nfev, packing_balance=packing_balance,
+                areal_weight=areal_weight, progress=progress, stop=stop, **options)
     if disk_fits is None:
         disk_fits = fit_disks(img, centers, radii, contacts, fsigma=fsigma, m_per_px=m_per_px,
                               field=field, blur=blur, mask=mask, max_pixels=max_pixels,
@@ -992,8 +1000,17 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                               exclude=_exclusion(loads, stride, blur, radii[k]))
             if px.obs.size:
                 blocks.append((k, np.concatenate([idx, m + idx]), px))
-        balance = _balance_rows(contacts, n, m) * (float(balance_weight) *
-                                                   _contrast(disk_fits, fitted, options))
+        from scipy import sparse
+
+        weight = areal_weight * math.pi * (radii * m_per_px) ** 2 / unit  # [unit] a disk
+        balance, rhs = _balance_rows(contacts, n, m, weight)
+        if packing_balance > 0:
+            rows, total = _packing_rows(contacts, m, weight)
+            scale = packing_balance * math.sqrt(n)
+            balance = sparse.vstack([balance, rows * scale]).tocsr()
+            rhs = np.concatenate([rhs, total * scale])
+        factor = float(balance_weight) * _contrast(disk_fits, fitted, options)
+        balance, rhs = balance * factor, rhs * factor
         # |fn|, |ft| below twice the resolvable load of each contact's disks (as per disk)
         limit = np.full(m, np.inf)
         for k in range(n):
@@ -1012,7 +1029,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
         weights = None if trust is None else np.array([trust[k] for k, _, _ in blocks])
         x, converged, JtJ, pix_cost, pix_rows = _joint_lm(
             blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optics,
-            options.get("mu"), max_nfev, stop, limit / unit, weights)
+            options.get("mu"), max_nfev, stop, limit / unit, weights, rhs)
         if robust and not (stop is not None and stop()):
             # the disks' residuals at the joint solution decide their weights again
             rms = np.full(n, np.nan)
@@ -1026,7 +1043,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
             if not np.array_equal(new, weights):
                 x, converged, JtJ, pix_cost, pix_rows = _joint_lm(
                     blocks, balance, x, m, unit, fsigma, field, gains, offsets, optics,
-                    options.get("mu"), max_nfev, stop, limit / unit, new)
+                    options.get("mu"), max_nfev, stop, limit / unit, new, rhs)
         fn0, ft0 = x[:m] * unit, x[m:2 * m] * unit
         gains, offsets = gains.copy(), offsets.copy()
         for k, col in optics.items():
@@ -1037,7 +1054,8 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
     return _solution(img, centers, radii, contacts, fn0, ft0, fn_err, ft_err, disk_fits,
                      gains, offsets, converged, fsigma=fsigma, m_per_px=m_per_px, field=field,
                      blur=blur, mask=mask, max_pixels=max_pixels, joint=joint,
-                     balance_weight=balance_weight, **options)
+                     balance_weight=balance_weight, packing_balance=packing_balance,
+                     areal_weight=areal_weight, **options)
 
 
 def _solve_with_unloaded(img, centers, radii, contacts, unloaded, **kwargs) -> ForceSolution:
@@ -1055,7 +1073,8 @@ def _solve_with_unloaded(img, centers, radii, contacts, unloaded, **kwargs) -> F
     fn[keep], ft[keep], fn_err[keep], ft_err[keep] = s.fn, s.ft, s.fn_err, s.ft_err
     fits, gains, offsets = list(s.disk_fits), s.gain.copy(), s.offset.copy()
     options = {k: v for k, v in kwargs.items() if k not in (
-        "joint", "balance_weight", "robust", "max_nfev", "progress", "stop")}
+        "joint", "balance_weight", "robust", "max_nfev", "progress", "stop",
+        "packing_balance", "areal_weight")}
     for k in range(radii.size):
         if unloaded[k] or (k < len(fits) and fits[k].flag == _FLAG_Z0
                            and contacts.of_disk(k)[0].size):
@@ -1109,12 +1128,14 @@ def _unloaded_fit(img, center, radius, angles, *, fsigma, m_per_px, field, blur,
                    converged=True, flag="", nfev=0, background=background)
 
 
-def _balance_rows(contacts, n, m):
+def _balance_rows(contacts, n, m, weight=None):
     """Sparse ``(3N', 2M)`` rows ``(sum Fx, sum Fy, sum ft)`` of every disk with two or more
-    contacts, over ``x = (fn..., ft...)``."""
+    contacts, over ``x = (fn..., ft...)``, and their right-hand sides ``(3N',)``: zero, or
+    with ``weight`` (N,) (each disk's weight, in the units of ``x``, acting along ``+y``,
+    down the photo) ``-weight`` in each disk's ``sum Fy`` row."""
     from scipy import sparse
 
-    rows, cols, vals = [], [], []
+    rows, cols, vals, rhs = [], [], [], []
     row = 0
     for k in range(n):
         idx, ang = contacts.of_disk(k)
@@ -1126,14 +1147,34 @@ def _balance_rows(contacts, n, m):
             cols += [idx, m + idx]
             vals += [coeff_fn, coeff_ft]
             row += 1
+        rhs += [0.0, 0.0 if weight is None else -float(weight[k]), 0.0]
     if not rows:
-        return sparse.csr_matrix((0, 2 * m))
-    return sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows),
-                                                     np.concatenate(cols))), shape=(row, 2 * m))
+        return sparse.csr_matrix((0, 2 * m)), np.zeros(0)
+    return (sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows),
+                                                      np.concatenate(cols))), shape=(row, 2 * m)),
+            np.asarray(rhs, dtype=float))
+
+
+def _packing_rows(contacts, m, weight=None):
+    """Sparse ``(2, 2M)`` rows ``(sum Fx, sum Fy)`` of the forces of every boundary contact
+    (``j < 0``) on the packing, over ``x = (fn..., ft...)``, and their right-hand side: the
+    sum of the disks' own rows (the pair forces cancel in it), so zero, or ``(0,
+    -sum(weight))`` with each disk's ``weight`` along ``+y``."""
+    from scipy import sparse
+
+    b = np.flatnonzero(contacts.j < 0)
+    c, s = np.cos(contacts.angle[b]), np.sin(contacts.angle[b])
+    rows = np.concatenate([np.zeros(2 * b.size, dtype=np.int64),
+                           np.ones(2 * b.size, dtype=np.int64)])
+    cols = np.concatenate([b, m + b, b, m + b])
+    vals = np.concatenate([-c, -s, -s, c])
+    total = 0.0 if weight is None else float(np.sum(weight))
+    return (sparse.csr_matrix((vals, (rows, cols)), shape=(2, 2 * m)),
+            np.array([0.0, -total]))
 
 
 def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optics, mu,
-              max_iter, stop, limit=None, weights=None):
+              max_iter, stop, limit=None, weights=None, rhs=None):
     """Projected Levenberg-Marquardt on the normal equations of the joint problem.
 
     Each disk adds ``J_i^T J_i`` (``2 z_i`` square) and ``J_i^T r_i`` to the ``2M`` normal
@@ -1147,6 +1188,7 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
     ``[JOINT_GAIN_FLOOR * gains, MAX_GAIN]`` (``gains``: the per-disk fits').
     ``limit`` (M,), in units of ``unit``: bounds ``fn <= limit``, ``|ft| <= limit``.
     ``weights`` (one per block): each disk's pixel residuals count with this weight.
+    ``rhs`` (one per balance row): the balance residuals are ``balance @ x - rhs``.
 
     Returns ``(x, converged, JtJ (dense, pixels only), pixel SSR, pixel rows)``.
     """
@@ -1226,7 +1268,7 @@ def _joint_lm(blocks, balance, x0, m, unit, fsigma, field, gains, offsets, optic
                 cols.append(np.tile(cols_k, cols_k.size))
                 vals.append(JtJ.ravel())
         pix_cost = cost
-        rb = balance @ x
+        rb = balance @ x if rhs is None else balance @ x - rhs
         cost += float(rb @ rb)
         cap_r = cap_j = None
         if mu is not None:

@@ -1,0 +1,161 @@
+"""The balance of the whole packing in the joint fit (``solve_packing(..., packing_balance=,
+areal_weight=)``): synthetic packings in a box with walls and a known truth.
+
+Each case is a fresh disordered polydisperse packing of 40 disks in a square box with four
+walls (``benchmarks/solve.py``'s :func:`geometry_random`), given random forces that balance
+every disk (and, with ``--weights``, each disk's own weight, down the photo: the truth's
+bottom wall then carries the top's load plus the packing's weight), rendered by
+``forcetopo.photo.render`` (blur 1 px, noise sd 0.05, dark field) and solved back from the
+same per-disk fits with each variant of the joint fit. Printed per variant, the medians over
+the cases of: the error per contact ``|F_fit - F_true| / mean |F_true|`` (median and 90th
+percentile), the error of the top and of the bottom wall's vertical total (over the truth's
+total), and the packing's net boundary force ``|sum F_wall + W| / sum |F_wall|``::
+
+    OMP_NUM_THREADS=1 python benchmarks/packing_balance.py                 # seeds 1-4, level 1
+    OMP_NUM_THREADS=1 python benchmarks/packing_balance.py --weights 0 0.05 --levels 0.5 1
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(HERE))
+
+FSIGMA, M_PER_PX = 100.0, 1e-4
+
+
+def weighted_forces(radii, contacts, rng, mean, weight):
+    """Random forces (gamma normal, normal tangential around them) projected on those that
+    balance every disk with its ``weight`` (N,) [N] acting along +row, ``fn >= 0``;
+    returns ``(fn, ft, largest |imbalance| / mean)``."""
+    from scipy import sparse
+    from scipy.optimize import lsq_linear
+
+    m, n = contacts.m, radii.size
+    rows, cols, vals = [], [], []
+    for k in range(n):
+        idx, ang = contacts.of_disk(k)
+        c, s = np.cos(ang), np.sin(ang)
+        for r, (cf, ct) in enumerate(((-c, -s), (-s, c), (0 * c, 1 + 0 * c))):
+            rows += [np.full(idx.size, 3 * k + r)] * 2
+            cols += [idx, m + idx]
+            vals += [cf, ct]
+    A = sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(3 * n, 2 * m))
+    rhs = np.zeros(3 * n)
+    rhs[1::3] = -weight
+    p0 = np.concatenate([rng.gamma(3.0, mean / 3.0, m), rng.normal(0, 0.2 * mean, m)])
+    M = sparse.vstack([1e4 * A, sparse.identity(2 * m)]).tocsr()
+    b = np.concatenate([1e4 * rhs, p0])
+    lo = np.concatenate([np.zeros(m), np.full(m, -np.inf)])
+    p = lsq_linear(M, b, bounds=(lo, np.inf), tol=1e-12, lsmr_tol="auto", max_iter=20000).x
+    return p[:m], p[m:], float(np.abs(A @ p - rhs).max() / mean)
+
+
+def wall_totals(contacts, fn, ft):
+    """Vertical force [N] the top and the bottom walls put on the disks (boundary contacts
+    within 0.6 rad of straight up, resp. down; rows grow downwards)."""
+    wall = contacts.j < 0
+    a = contacts.angle[wall]
+    fy = -fn[wall] * np.sin(a) + ft[wall] * np.cos(a)
+    top = float(np.sum(fy[np.abs(a + np.pi / 2) < 0.6]))
+    bottom = float(-np.sum(fy[np.abs(a - np.pi / 2) < 0.6]))
+    return top, bottom
+
+
+def net_boundary(contacts, fn, ft, total_weight):
+    """``|sum F_wall + W| / sum |F_wall|`` of the whole packing (0: in balance)."""
+    wall = contacts.j < 0
+    a = contacts.angle[wall]
+    fx = -fn[wall] * np.cos(a) - ft[wall] * np.sin(a)
+    fy = -fn[wall] * np.sin(a) + ft[wall] * np.cos(a) + 0.0
+    net = math.hypot(float(fx.sum()), float(fy.sum()) + total_weight)
+    return net / max(float(np.sum(np.hypot(fn[wall], ft[wall]))), 1e-300)
+
+
+def case(seed, level, weight_frac, variants, blur=1.0, noise=0.05):
+    from solve import geometry_random, prune_single_contacts
+
+    from forcetopo.photo.render.image import Optics, render_photo
+    from forcetopo.photo.render.scene import ContactForces, Scene
+    from forcetopo.photo.solve.packing_fit import fit_disks, solve_packing
+
+    centers, radii, contacts = geometry_random(seed)
+    contacts = prune_single_contacts(contacts)
+    rng = np.random.default_rng(seed)
+    mean = level * FSIGMA * float(np.mean(radii)) * M_PER_PX
+    # each disk's weight: a fraction of the mean force for the mean disk, by its area
+    weight = weight_frac * mean * (radii / np.mean(radii)) ** 2
+    areal = weight_frac * mean / (math.pi * (float(np.mean(radii)) * M_PER_PX) ** 2)
+    fn, ft, imb = weighted_forces(radii, contacts, rng, mean, weight)
+    scene = Scene.build(centers, radii, ContactForces.from_arrays(
+        contacts.i, contacts.j, fn, ft, contacts.angle), margin=5)
+    image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=blur,
+                                       noise=noise), seed=seed).image
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=blur)
+    fits = fit_disks(image, centers, radii, contacts, **kw)
+    scale = float(np.mean(np.hypot(fn, ft)))
+    top, bottom = wall_totals(contacts, fn, ft)
+    rows = {}
+    for name, (pb, with_weight) in variants.items():
+        c0 = time.process_time()
+        sol = solve_packing(image, centers, radii, contacts, disk_fits=fits,
+                            packing_balance=pb, areal_weight=areal if with_weight else 0.0,
+                            **kw)
+        err = np.hypot(sol.fn - fn, sol.ft - ft) / scale
+        t, b = wall_totals(contacts, sol.fn, sol.ft)
+        rows[name] = (float(np.median(err)), float(np.percentile(err, 90)),
+                      abs(t - top) / top, abs(b - bottom) / bottom,
+                      net_boundary(contacts, sol.fn, sol.ft, float(weight.sum())),
+                      time.process_time() - c0)
+    return rows, (top, bottom, float(weight.sum()), imb)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4])
+    p.add_argument("--levels", type=float, nargs="+", default=[1.0],
+                   help="mean force in units of fsigma R")
+    p.add_argument("--weights", type=float, nargs="+", default=[0.0, 0.05],
+                   help="each disk's weight as a fraction of the mean contact force")
+    p.add_argument("--packing-balance", type=float, default=10.0)
+    args = p.parse_args(argv)
+    pb = args.packing_balance
+    print("| disk weight / mean force | level | variant | cases | error median | p90 | "
+          "top wall total error | bottom wall total error | net boundary force | "
+          "joint CPU s |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for wf in args.weights:
+        variants = {"disks' balance only (before)": (0.0, False),
+                    f"packing balance {pb:g}": (pb, False)}
+        if wf > 0:
+            variants["disks' balance with the weight"] = (0.0, True)
+            variants[f"packing balance {pb:g} with the weight"] = (pb, True)
+        for level in args.levels:
+            table = {name: [] for name in variants}
+            for seed in args.seeds:
+                rows, truth = case(seed, level, wf, variants)
+                print(f"  seed {seed}: truth top {truth[0]:.4g} N, bottom {truth[1]:.4g} N, "
+                      f"weight {truth[2]:.3g} N; " + "; ".join(
+                          f"{n}: {r[0]:.3f}/{r[1]:.3f}, walls {r[2]:.3f}/{r[3]:.3f}, "
+                          f"net {r[4]:.2g}" for n, r in rows.items()), flush=True)
+                for name, r in rows.items():
+                    table[name].append(r)
+            for name, vals in table.items():
+                a = np.array(vals)
+                med = np.median(a, axis=0)
+                print(f"| {wf:g} | {level:g} | {name} | {len(vals)} | {100 * med[0]:.2f} % | "
+                      f"{100 * med[1]:.2f} % | {100 * med[2]:.1f} % | {100 * med[3]:.1f} % | "
+                      f"{med[4]:.2g} | {med[5]:.1f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

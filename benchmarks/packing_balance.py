@@ -13,6 +13,15 @@ total), and the packing's net boundary force ``|sum F_wall + W| / sum |F_wall|``
 
     OMP_NUM_THREADS=1 python benchmarks/packing_balance.py                 # seeds 1-4, level 1
     OMP_NUM_THREADS=1 python benchmarks/packing_balance.py --weights 0 0.05 --levels 0.5 1
+    OMP_NUM_THREADS=1 python benchmarks/packing_balance.py --weights 0 --hide 0.45
+    OMP_NUM_THREADS=1 python benchmarks/packing_balance.py --weights 0 --blur 2 --solve-blur 0
+
+``--blur``, ``--noise``: the render's; ``--solve-blur B``: the solver models a blur ``B``
+other than the render's (a model error, as on a real photo, where the per-disk fits then
+disagree and the disks' soft balance rows leave the packing out of balance).
+``--hide F``: the outer ``F`` of the radius of each disk against a side wall is left out
+(NaN, as the pixels behind a box's frame): those disks' fits see less of their wall
+contacts' fringes.
 """
 
 from __future__ import annotations
@@ -81,7 +90,24 @@ def net_boundary(contacts, fn, ft, total_weight):
     return net / max(float(np.sum(np.hypot(fn[wall], ft[wall]))), 1e-300)
 
 
-def case(seed, level, weight_frac, variants, blur=1.0, noise=0.05):
+def hide_side_rims(image, centers, radii, contacts, frac):
+    """NaN (pixels the photo does not show, as behind a box's frame) over the outer ``frac``
+    of the radius of every disk against a side wall (boundary contacts within 0.6 rad of
+    horizontal), beyond the chord normal to the contact."""
+    out = image.copy()
+    rows, cols = np.mgrid[:image.shape[0], :image.shape[1]]
+    for c in np.flatnonzero(contacts.j < 0):
+        a = contacts.angle[c]
+        if min(abs(a), abs(abs(a) - np.pi)) > 0.6:
+            continue
+        k = contacts.i[c]
+        dy, dx = rows - centers[k, 0], cols - centers[k, 1]
+        inside = dx ** 2 + dy ** 2 <= radii[k] ** 2
+        out[inside & (dx * np.cos(a) + dy * np.sin(a) > (1 - frac) * radii[k])] = np.nan
+    return out
+
+
+def case(seed, level, weight_frac, variants, blur=1.0, noise=0.05, hide=0.0, solve_blur=None):
     from solve import geometry_random, prune_single_contacts
 
     from forcetopo.photo.render.image import Optics, render_photo
@@ -100,7 +126,9 @@ def case(seed, level, weight_frac, variants, blur=1.0, noise=0.05):
         contacts.i, contacts.j, fn, ft, contacts.angle), margin=5)
     image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=blur,
                                        noise=noise), seed=seed).image
-    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=blur)
+    if hide > 0:
+        image = hide_side_rims(image, centers, radii, contacts, hide)
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=blur if solve_blur is None else solve_blur)
     fits = fit_disks(image, centers, radii, contacts, **kw)
     scale = float(np.mean(np.hypot(fn, ft)))
     top, bottom = wall_totals(contacts, fn, ft)
@@ -127,6 +155,14 @@ def main(argv=None):
     p.add_argument("--weights", type=float, nargs="+", default=[0.0, 0.05],
                    help="each disk's weight as a fraction of the mean contact force")
     p.add_argument("--packing-balance", type=float, default=10.0)
+    p.add_argument("--hide", type=float, default=0.0,
+                   help="leave out this fraction of the radius on the rims of the disks "
+                        "against the side walls (a frame over them)")
+    p.add_argument("--blur", type=float, default=1.0, help="of the render [px]")
+    p.add_argument("--solve-blur", type=float, default=None,
+                   help="the blur the solver models [px] (default: the render's); another "
+                        "value is a model error, as on a real photo")
+    p.add_argument("--noise", type=float, default=0.05, help="sd of the render's noise")
     args = p.parse_args(argv)
     pb = args.packing_balance
     print("| disk weight / mean force | level | variant | cases | error median | p90 | "
@@ -142,7 +178,8 @@ def main(argv=None):
         for level in args.levels:
             table = {name: [] for name in variants}
             for seed in args.seeds:
-                rows, truth = case(seed, level, wf, variants)
+                rows, truth = case(seed, level, wf, variants, hide=args.hide, blur=args.blur,
+                                   noise=args.noise, solve_blur=args.solve_blur)
                 print(f"  seed {seed}: truth top {truth[0]:.4g} N, bottom {truth[1]:.4g} N, "
                       f"weight {truth[2]:.3g} N; " + "; ".join(
                           f"{n}: {r[0]:.3f}/{r[1]:.3f}, walls {r[2]:.3f}/{r[3]:.3f}, "

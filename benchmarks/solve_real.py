@@ -19,6 +19,8 @@ Gsq ones; the blur, the gain and the background as the defaults choose them (``a
 camera photos), unless ``--blur`` or ``--no-auto`` (blur 0, gain and offset fitted, no
 background: the previous defaults of this benchmark) say otherwise; ``--background on|off``
 fits each disk's background (gradient and radial term) or not, whatever the field.
+``--balance-weight``, ``--packing-balance``, ``--areal-weight``: the joint fit's balance
+(each disk's, the whole packing's, the disks' weight per face area [N/m²]).
 ``--raw``: no centres, the disks found in the photo (``detect_channel`` red on the Step09
 frames). ``--widths``: contact half-widths (fraction of the radius,
 ``SolveOptions.contact_width``; ``auto``, the default, measures it on the fringes and with
@@ -104,6 +106,18 @@ def wall_totals(sol):
     top = float(np.sum(fy[np.abs(a + np.pi / 2) < 0.6]))
     bottom = float(-np.sum(fy[np.abs(a - np.pi / 2) < 0.6]))
     return top, bottom
+
+
+def net_wall_force(sol):
+    """Sum ``(Fx, Fy)`` [N] of every boundary contact's force on the disks (rows down): the
+    packing's balance asks for ``(0, -W)``, ``W`` the disks' weight if the photo is of a
+    vertical packing."""
+    c = sol.contacts
+    wall = c.j < 0
+    a = c.angle[wall]
+    fx = -sol.fn[wall] * np.cos(a) - sol.ft[wall] * np.sin(a)
+    fy = -sol.fn[wall] * np.sin(a) + sol.ft[wall] * np.cos(a)
+    return float(fx.sum()), float(fy.sum())
 
 
 def pegs_wins(ps, folder, stem, shown_only=False):
@@ -247,6 +261,15 @@ def main(argv=None):
                         help="fit_background: auto (the default: light field), on or off")
     parser.add_argument("--mu", type=float, default=None,
                         help="Coulomb cap |ft| <= mu fn on every contact (SolveOptions.mu)")
+    parser.add_argument("--balance-weight", type=float, default=None,
+                        help="each disk's balance weight in the joint fit "
+                             "(SolveOptions.balance_weight)")
+    parser.add_argument("--packing-balance", type=float, default=None,
+                        help="weight of the whole packing's balance in the joint fit "
+                             "(SolveOptions.packing_balance; 0: none)")
+    parser.add_argument("--areal-weight", type=float, default=None,
+                        help="the disks' weight per face area [N/m^2], down the photo "
+                             "(SolveOptions.areal_weight)")
     parser.add_argument("--no-fringe-signal", action="store_true",
                         help="fringe_signal=False: no disk fitted as unloaded")
     parser.add_argument("--pegs-diagnosis", action="store_true",
@@ -264,13 +287,17 @@ def main(argv=None):
         optics["fringe_signal"] = False
     if args.mu is not None:
         optics["mu"] = args.mu
+    for name in ("balance_weight", "packing_balance", "areal_weight"):
+        if getattr(args, name) is not None:
+            optics[name] = getattr(args, name)
     with tempfile.TemporaryDirectory() as tmp:
         table = photos(tmp, raw=args.raw)
         names = args.photos or list(table)
         print("| photo | disks | contacts (walls) | contact width | fringe decay | blur [px] | "
               "median R² (all disks) | quartiles | median R² with fringe signal (disks "
-              "without) | CPU s | top / bottom wall [N] | below PeGS |")
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+              "without) | CPU s | top / bottom wall [N] | net wall force (x, y) [N] | "
+              "below PeGS |")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
         for name in names:
             path, kw = table[name]
             if not path.exists():
@@ -296,6 +323,7 @@ def main(argv=None):
                       f"{np.median(r2):.3f} | {q1:.2f}–{q3:.2f} | "
                       f"{rep.r2_signal['median']:.3f} ({rep.n_no_signal}) | "
                       f"{cpu:.1f} | {'%.3g / %.3g' % wall_totals(sol)} | "
+                      f"{'%.2g, %.2g' % net_wall_force(sol)} | "
                       f"{f'{wins}/{count}' if count else '–'}"
                       f"{f' ({shown[0]}/{shown[1]} on the pixels shown)' if count else ''} |",
                       flush=True)

@@ -338,7 +338,7 @@ SOLVE_BALANCE_WEIGHT = 30.0
 #: contacts in the joint fit, per ``sqrt(N)`` disks' balance rows (``solve
 #: --packing-balance``; 0: none; :func:`forcetopo.photo.solve.packing_fit.solve_packing`,
 #: measurements in ``docs/solve.md``).
-SOLVE_PACKING_BALANCE = 0.0
+SOLVE_PACKING_BALANCE = 1.0
 
 #: Output directory of ``forcetopo solve``.
 SOLVE_OUT = "solved"

@@ -16,6 +16,7 @@ from forcetopo.photo.solve.from_photo import SolveOptions
 from forcetopo.photo.solve.packing_fit import (
     _balance_rows,
     _packing_rows,
+    closed_by_boundary,
     contact_list,
     solve_packing,
 )
@@ -61,6 +62,23 @@ def test_packing_rows_are_the_sum_of_the_boundary_forces():
     assert np.allclose(per_rhs[1::3], -weight) and np.allclose(per_rhs[0::3], 0.0)
 
 
+def test_only_a_packing_held_from_every_side_is_closed():
+    centers = np.array([[50.0, 50.0], [50.0, 110.0]])
+    radii = np.full(2, 30.0)
+
+    def closed(boundary):
+        return closed_by_boundary(contact_list(centers, radii, pairs=[(0, 1)],
+                                               boundary=boundary))
+
+    up, down, left, right = -math.pi / 2, math.pi / 2, math.pi, 0.0
+    assert closed([(0, left), (0, up), (1, right), (1, down)])           # a box
+    assert closed([(0, up), (0, left - 0.5), (1, right + 0.5)])          # a triangle
+    assert not closed([(0, left), (1, right), (1, down)])                # a U, open above
+    assert not closed([(0, up), (1, down)])                              # free sideways
+    assert not closed([(0, left - 0.6), (1, right + 0.6)])               # a hopper
+    assert not closed([])
+
+
 def _render(load, weight):
     """The column under ``load`` [N] from the top wall, each disk of ``weight`` [N]: the
     contacts carry ``load``, ``load + weight``, ``load + 2 weight`` and the bottom wall
@@ -100,7 +118,7 @@ def test_the_disks_weight_is_carried_down_to_the_bottom_wall():
     assert abs((bottom - top) - 3 * weight) < 0.1 * 3 * weight
     err_with = float(np.max(np.hypot(with_weight.fn - fn, with_weight.ft - ft)) / fn.mean())
     err_without = float(np.max(np.hypot(without.fn - fn, without.ft - ft)) / fn.mean())
-    assert err_with < 0.03
+    assert err_with < 0.01
     assert err_without > 2 * err_with   # the disks' balance without their weight misleads
 
 

@@ -108,6 +108,7 @@ __all__ = [
     "FLAG_NO_SIGNAL",
     "contact_list",
     "balanced_basis",
+    "closed_by_boundary",
     "fit_disk",
     "fit_disks",
     "solve_packing",
@@ -1004,7 +1005,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
 
         weight = areal_weight * math.pi * (radii * m_per_px) ** 2 / unit  # [unit] a disk
         balance, rhs = _balance_rows(contacts, n, m, weight)
-        if packing_balance > 0:
+        if packing_balance > 0 and closed_by_boundary(contacts):
             rows, total = _packing_rows(contacts, m, weight)
             scale = packing_balance * math.sqrt(n)
             balance = sparse.vstack([balance, rows * scale]).tocsr()
@@ -1055,7 +1056,8 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                      gains, offsets, converged, fsigma=fsigma, m_per_px=m_per_px, field=field,
                      blur=blur, mask=mask, max_pixels=max_pixels, joint=joint,
                      balance_weight=balance_weight, packing_balance=packing_balance,
-                     areal_weight=areal_weight, **options)
+                     areal_weight=areal_weight,
+                     packing_closed=bool(closed_by_boundary(contacts)), **options)
 
 
 def _solve_with_unloaded(img, centers, radii, contacts, unloaded, **kwargs) -> ForceSolution:
@@ -1153,6 +1155,27 @@ def _balance_rows(contacts, n, m, weight=None):
     return (sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows),
                                                       np.concatenate(cols))), shape=(row, 2 * m)),
             np.asarray(rhs, dtype=float))
+
+
+def closed_by_boundary(contacts: ContactList) -> bool:
+    """Whether the boundary contacts (``j < 0``) hold the packing from every side: their
+    directions (from each disk towards its wall) leave no angular gap of 180 degrees or
+    more, so that no push of the packing as a whole is free of a wall (a box; not a hopper
+    open at the top, a pile, or a packing with walls on two sides).
+
+    Parameters
+    ----------
+    contacts : ContactList
+
+    Returns
+    -------
+    bool
+    """
+    a = np.sort(np.mod(np.asarray(contacts.angle)[np.asarray(contacts.j) < 0], 2 * math.pi))
+    if a.size < 3:
+        return False
+    gaps = np.diff(np.concatenate([a, [a[0] + 2 * math.pi]]))
+    return bool(gaps.max() < math.pi - 1e-9)
 
 
 def _packing_rows(contacts, m, weight=None):

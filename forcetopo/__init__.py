@@ -207,6 +207,7 @@ _LAZY = {
     "fit_disks": "forcetopo.photo.solve.packing_fit",
     "ForceSolution": "forcetopo.photo.solve.packing_fit",
     "solve_packing": "forcetopo.photo.solve.packing_fit",
+    "closed_by_boundary": "forcetopo.photo.solve.packing_fit",
     "calibrate_fsigma": "forcetopo.photo.solve.packing_fit",
     "SolveOptions": "forcetopo.photo.solve.from_photo",
     "PhotoSolution": "forcetopo.photo.solve.from_photo",

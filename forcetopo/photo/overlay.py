@@ -17,13 +17,15 @@ from ..errors import InputError
 
 __all__ = ["OVERLAY_COLORS", "draw_overlay", "write_overlay_png"]
 
-#: RGB colours: disks, their centres, disk-disk contacts, boundary (wall) contacts, walls.
+#: RGB colours: disks, their centres, disk-disk contacts, boundary (wall) contacts, walls,
+#: and the inner edges of a box's frame (pixels beyond them are not fitted).
 OVERLAY_COLORS = {
     "disk": (0, 220, 255),
     "center": (255, 80, 80),
     "contact": (255, 200, 0),
     "boundary": (255, 0, 255),
     "wall": (60, 255, 60),
+    "frame": (255, 140, 0),
 }
 
 _SHIFT = 4  # OpenCV fixed-point bits: positions to 1/16 pixel
@@ -38,24 +40,24 @@ def _pt(row: float, col: float) -> tuple[int, int]:
 def _rgb8(image: np.ndarray) -> np.ndarray:
     """The photo as 8-bit RGB, grey levels stretched between the 0.5 and 99.5 percentiles."""
     img = np.asarray(image)
+    if not (img.ndim == 2 or (img.ndim == 3 and img.shape[2] == 3)):
+        raise InputError(f"image must have shape (H, W) or (H, W, 3), got {img.shape}")
+    if img.dtype != np.uint8:        # stretched on the grey levels, then made RGB in 8 bits
+        img = img.astype(np.float64, copy=False)
+        lo, hi = np.percentile(img, [0.5, 99.5])
+        if hi <= lo:
+            hi = lo + 1.0
+        img = np.clip(np.rint((img - lo) / (hi - lo) * 255), 0, 255).astype(np.uint8)
     if img.ndim == 2:
         img = np.repeat(img[:, :, None], 3, axis=2)
-    if img.ndim != 3 or img.shape[2] != 3:
-        raise InputError(f"image must have shape (H, W) or (H, W, 3), got {img.shape}")
-    if img.dtype == np.uint8:
-        return np.ascontiguousarray(img)
-    img = img.astype(np.float64)
-    lo, hi = np.percentile(img, [0.5, 99.5])
-    if hi <= lo:
-        hi = lo + 1.0
-    return np.ascontiguousarray(np.clip(np.rint((img - lo) / (hi - lo) * 255), 0, 255)
-                                .astype(np.uint8))
+    return np.ascontiguousarray(img)
 
 
 def draw_overlay(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
                  contacts: ArrayLike | None = None,
                  boundary_contacts: ArrayLike | None = None,
                  walls: ArrayLike | None = None,
+                 frames: ArrayLike | None = None,
                  labels: bool = False,
                  thickness: float | None = None) -> np.ndarray:
     """The photo with circles at the disks' edges and, when given, contacts and walls.
@@ -76,6 +78,9 @@ def draw_overlay(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
         drawn as a line from the centre to that point and a dot on the rim.
     walls : (W, 2, 2) array_like of float, optional
         Segments ``((row0, col0), (row1, col1))`` [pixels].
+    frames : (F, 2, 2) array_like of float, optional
+        The inner edges of a box's frame, segments as ``walls`` [pixels]: drawn in orange,
+        thinner than the walls.
     labels : bool, optional
         Write each disk's 0-based index at its centre.
     thickness : float, optional
@@ -100,6 +105,11 @@ def draw_overlay(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
         segs = np.asarray(walls, dtype=np.float64).reshape(-1, 2, 2)
         for (r0, c0), (r1, c1) in segs:
             cv2.line(out, _pt(r0, c0), _pt(r1, c1), OVERLAY_COLORS["wall"], width + 1, aa,
+                     _SHIFT)
+    if frames is not None:
+        segs = np.asarray(frames, dtype=np.float64).reshape(-1, 2, 2)
+        for (r0, c0), (r1, c1) in segs:
+            cv2.line(out, _pt(r0, c0), _pt(r1, c1), OVERLAY_COLORS["frame"], width, aa,
                      _SHIFT)
     for (row, col), r in zip(centers, radii):
         cv2.circle(out, _pt(row, col), int(round(r * _ONE)), OVERLAY_COLORS["disk"], width,
@@ -135,7 +145,8 @@ def draw_overlay(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
 
 
 def packing_overlay(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
-                    contacts=None, walls=None, labels: bool = False) -> np.ndarray:
+                    contacts=None, walls=None, frames=None,
+                    labels: bool = False) -> np.ndarray:
     """:func:`draw_overlay` of a packing's :class:`~forcetopo.photo.solve.packing_fit.ContactList`
     (disk pairs and boundary contacts, ``j = -1``) and its walls
     (:class:`~forcetopo.photo.solve.walls.Wall`).
@@ -150,6 +161,9 @@ def packing_overlay(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
         [pixels]
     contacts : ContactList, optional
     walls : sequence of Wall, optional
+    frames : sequence of Wall, optional
+        The inner edges of the box's frame
+        (:func:`forcetopo.photo.solve.hidden.frame_edges`).
     labels : bool, optional
         Number the disks.
 
@@ -158,15 +172,17 @@ def packing_overlay(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
     (H, W, 3) ndarray of uint8
         RGB.
     """
-    pairs = boundary = segments = None
+    pairs = boundary = segments = edges = None
     if contacts is not None:
         inner = contacts.j >= 0
         pairs = np.column_stack([contacts.i[inner], contacts.j[inner]])
         boundary = np.column_stack([contacts.i[~inner], contacts.angle[~inner]])
     if walls:
         segments = np.array([[w.p0, w.p1] for w in walls], dtype=np.float64)
+    if frames:
+        edges = np.array([[w.p0, w.p1] for w in frames], dtype=np.float64)
     return draw_overlay(image, centers, radii, contacts=pairs, boundary_contacts=boundary,
-                        walls=segments, labels=labels)
+                        walls=segments, frames=edges, labels=labels)
 
 
 def write_overlay_png(path: str | os.PathLike, overlay: np.ndarray) -> None:

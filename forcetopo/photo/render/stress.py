@@ -290,18 +290,38 @@ def _basis_kernel(x, y, px, py, nx, ny, core, out):
 def _spread_basis_kernel(x, y, angles, radius, offsets, weights, core, out):
     """As :func:`_basis_kernel` for contacts spread over an arc: contact ``k``'s unit force
     (the fixed vectors ``-n_k`` and ``t_k``) is shared with ``weights`` among the rim points
-    at angles ``angles[k] + offsets[k, i]``."""
+    at angles ``angles[k] + offsets[k, i]``.
+
+    The rim points, their normals and the shared forces are computed once, not per point;
+    each point then takes :func:`_flamant_sum`'s operations in the same order (the same
+    bits)."""
+    n_k = angles.size
     n_sub = offsets.shape[1]
-    px = np.empty(1)
-    py = np.empty(1)
-    nx = np.empty(1)
-    ny = np.empty(1)
-    fx = np.empty(1)
-    fy = np.empty(1)
-    zero = np.zeros(1)
+    px = np.empty((n_k, n_sub))
+    py = np.empty((n_k, n_sub))
+    nx = np.empty((n_k, n_sub))
+    ny = np.empty((n_k, n_sub))
+    fxn = np.empty((n_k, n_sub))
+    fyn = np.empty((n_k, n_sub))
+    fxt = np.empty((n_k, n_sub))
+    fyt = np.empty((n_k, n_sub))
+    for k in range(n_k):
+        cn, sn = math.cos(angles[k]), math.sin(angles[k])
+        for i in range(n_sub):
+            w = weights[i]
+            nx[k, i] = math.cos(angles[k] + offsets[k, i])
+            ny[k, i] = math.sin(angles[k] + offsets[k, i])
+            px[k, i] = radius * nx[k, i]
+            py[k, i] = radius * ny[k, i]
+            fxn[k, i] = -cn * w
+            fyn[k, i] = -sn * w
+            fxt[k, i] = -sn * w
+            fyt[k, i] = cn * w
+    core2 = core * core
     for m in range(x.size):
-        for k in range(angles.size):
-            cn, sn = math.cos(angles[k]), math.sin(angles[k])
+        xm = x[m]
+        ym = y[m]
+        for k in range(n_k):
             a0 = 0.0
             a1 = 0.0
             a2 = 0.0
@@ -309,23 +329,24 @@ def _spread_basis_kernel(x, y, angles, radius, offsets, weights, core, out):
             b1 = 0.0
             b2 = 0.0
             for i in range(n_sub):
-                w = weights[i]
-                nx[0] = math.cos(angles[k] + offsets[k, i])
-                ny[0] = math.sin(angles[k] + offsets[k, i])
-                px[0] = radius * nx[0]
-                py[0] = radius * ny[0]
-                fx[0] = -cn * w
-                fy[0] = -sn * w
-                s0, s1, s2 = _flamant_sum(x[m], y[m], 0, 1, px, py, nx, ny, fx, fy, core, zero)
-                a0 += s0
-                a1 += s1
-                a2 += s2
-                fx[0] = -sn * w
-                fy[0] = cn * w
-                s0, s1, s2 = _flamant_sum(x[m], y[m], 0, 1, px, py, nx, ny, fx, fy, core, zero)
-                b0 += s0
-                b1 += s1
-                b2 += s2
+                rx = xm - px[k, i]
+                ry = ym - py[k, i]
+                r2 = rx * rx + ry * ry
+                if r2 < core2:  # as _flamant_sum: the value at ``core`` inward
+                    rx = -nx[k, i] * core
+                    ry = -ny[k, i] * core
+                    r2 = core2
+                rr = r2 * r2
+                w = -_TWO_OVER_PI * (fxn[k, i] * rx + fyn[k, i] * ry) / rr
+                wx = w * rx
+                a0 += wx * rx
+                a1 += w * ry * ry
+                a2 += wx * ry
+                w = -_TWO_OVER_PI * (fxt[k, i] * rx + fyt[k, i] * ry) / rr
+                wx = w * rx
+                b0 += wx * rx
+                b1 += w * ry * ry
+                b2 += wx * ry
             out[k, 0, 0, m], out[k, 0, 1, m], out[k, 0, 2, m] = a0, a1, a2
             out[k, 1, 0, m], out[k, 1, 1, m], out[k, 1, 2, m] = b0, b1, b2
 

@@ -203,6 +203,10 @@ def residual_colour_bar(height: int, *, vmax: float = RESIDUAL_RANGE,
     return np.ascontiguousarray(rgba[:, :, :3])
 
 
+#: Pixels coloured at a time by :func:`write_residual_images`.
+_COLOUR_BLOCK = 1 << 18
+
+
 def write_residual_images(directory: str | os.PathLike, image, model, *,
                           metadata: Mapping[str, Any] | None = None) -> list[Path]:
     """``residual.tiff`` (float32: photo minus model inside the disks, 0 outside) and
@@ -221,9 +225,14 @@ def write_residual_images(directory: str | os.PathLike, image, model, *,
     tiff = directory / "residual.tiff"
     write_tiff_float(tiff, resid, metadata={"what": "photo - model", **dict(metadata or {})})
     v = RESIDUAL_RANGE
-    rgba = matplotlib.colormaps[RESIDUAL_CMAP]((np.clip(resid, -v, v) + v) / (2 * v))
-    rgba[~np.isfinite(model)] = (*_OUTSIDE, 1.0)
-    rgb = (rgba[:, :, :3] * 255).round().astype(np.uint8)
+    cmap = matplotlib.colormaps[RESIDUAL_CMAP]
+    rgb = np.empty(resid.shape + (3,), dtype=np.uint8)
+    rows = max(1, _COLOUR_BLOCK // max(1, resid.shape[1]))
+    for r0 in range(0, resid.shape[0], rows):   # a block of rows at a time: no whole-photo
+        block = slice(r0, r0 + rows)            # float RGBA (8 bytes x 4 a pixel)
+        rgba = cmap((np.clip(resid[block], -v, v) + v) / (2 * v))
+        rgba[~np.isfinite(model[block])] = (*_OUTSIDE, 1.0)
+        rgb[block] = (rgba[:, :, :3] * 255).round().astype(np.uint8)
     bar = residual_colour_bar(rgb.shape[0])
     height = bar.shape[0]
     canvas = np.full((height, rgb.shape[1] + bar.shape[1], 3), 255, dtype=np.uint8)

@@ -254,6 +254,13 @@ class PhotoSolution:
         Each disk's fringe signal and the disks fitted as unloaded for want of it
         (:func:`forcetopo.photo.solve.fringe_signal.fringe_signal`; None when
         ``fringe_signal=False``).
+    frames : tuple of Wall
+        The inner edges of the box's frame found along the walls
+        (:func:`forcetopo.photo.solve.hidden.frame_edges`, source ``"frame"``; empty when
+        the photo shows none).
+    hidden_pixels : int
+        The disks' pixels left out of the fits: beyond a wall line or behind a frame edge
+        (:func:`forcetopo.photo.solve.hidden.mark_hidden`).
     """
 
     path: str
@@ -275,6 +282,8 @@ class PhotoSolution:
     optics_reason: str = "given"
     contact_width: float = defaults.FIT_CONTACT_WIDTH
     fringe_signal: object = None
+    frames: tuple = ()
+    hidden_pixels: int = 0
 
     def provenance(self) -> dict:
         """Version, inputs and run facts, as recorded in ``solve.json`` and ``solved.h5``."""
@@ -290,6 +299,8 @@ class PhotoSolution:
                 "contacts_from": "csv" if o.contacts is not None else o.contacts_from,
                 "contact_tolerance": _contact_tolerance(o),
                 "walls": [w.as_dict() for w in self.walls],
+                "frame_edges": [w.as_dict() for w in self.frames],
+                "hidden_pixels": int(self.hidden_pixels),
                 "detection": _detection_record(self.detection),
                 "field": self.field, "field_reason": self.field_reason,
                 "blur": self.blur, "fit_gain": self.fit_gain,
@@ -423,7 +434,7 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
 
     o = options
     path = os.fspath(path)
-    intensity, centers, radii, detection = _photo_disks(path, o)
+    intensity, centers, radii, detection, raw = _photo_disks(path, o)
     walls = photo_walls(o.walls, intensity, centers, radii)
     if o.contacts is not None:
         pairs, boundary = read_contact_rows(o.contacts, radii.size)
@@ -445,12 +456,14 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
         fit_gain=fit_gain, fit_background=fit_background)
     if fringe_reason:
         optics_reason = f"{optics_reason}, {fringe_reason}"
-    signal = _fringe_signal(path, o, intensity, centers, radii)
+    signal = _fringe_signal(path, o, intensity, centers, radii, raw)
+    del raw
     t0 = time.perf_counter()
     from .hidden import frame_edges, mark_hidden
 
-    shown, _ = mark_hidden(intensity, centers, radii,  # NaN beyond the walls and frame
-                           list(walls) + frame_edges(intensity, centers, radii, walls))
+    frames = frame_edges(intensity, centers, radii, walls)
+    shown, hidden = mark_hidden(intensity, centers, radii,  # NaN beyond walls and frame
+                                list(walls) + frames)
     solution = solve_packing(shown, centers, radii, contacts, joint=o.joint,
                              balance_weight=o.balance_weight,
                              unloaded=signal.no_signal if signal is not None else None,
@@ -467,7 +480,8 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
                            detection=detection, field_reason=field_reason, blur=blur,
                            fit_gain=fit_gain, fit_background=fit_background,
                            optics_reason=optics_reason, contact_width=width,
-                           fringe_signal=signal)
+                           fringe_signal=signal, frames=tuple(frames),
+                           hidden_pixels=hidden)
     if not stopped_by:
         from .report import SolveWarning
 
@@ -481,12 +495,13 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
 def _photo_disks(path: str, o: SolveOptions):
     """The photoelastic channel and the disks of ``o``: given (a centres CSV or arrays), or
     found in the photo (:func:`forcetopo.photo.find_disks` on ``detect_channel``, in
-    ``radius_range`` or an estimated one), with the detection's record (None if given)."""
+    ``radius_range`` or an estimated one), with the detection's record (None if given) and
+    the photo as read (None if not read here)."""
     if o.centers is not None or o.disks is not None:
         intensity, centers, radii = read_photo_disks(
             path, channel=o.channel, centers=o.centers,
             centers_index_base=o.centers_index_base, disks=o.disks, max_pixels=o.max_pixels)
-        return intensity, centers, radii, None
+        return intensity, centers, radii, None, None
     from ..channels import select_channel
     from ..disk_detection import find_photo_disks
     from ..read import read_image
@@ -494,23 +509,23 @@ def _photo_disks(path: str, o: SolveOptions):
     raw = read_image(path, max_pixels=int(o.max_pixels))
     intensity = select_channel(raw, o.channel)
     image = select_channel(raw, o.detect_channel) if o.detect_channel else intensity
-    del raw
     found = find_photo_disks(path, image, o.radius_range, o.sensitivity,
                              o.detect_channel or o.channel)
-    return intensity, found.centers, found.radii, found
+    return intensity, found.centers, found.radii, found, raw
 
 
-def _fringe_signal(path: str, o: SolveOptions, intensity, centers, radii):
+def _fringe_signal(path: str, o: SolveOptions, intensity, centers, radii, raw=None):
     """The disks' fringe signal (:func:`forcetopo.photo.solve.fringe_signal.fringe_signal`
-    on the photo as read: its chroma if it is a white-light colour photo, else ``intensity``),
-    or None with ``fringe_signal=False`` or no disk."""
+    on the photo as read, ``raw`` or read again: its chroma if it is a white-light colour
+    photo, else ``intensity``), or None with ``fringe_signal=False`` or no disk."""
     if not o.fringe_signal or not np.size(radii):
         return None
     from ..read import read_image
     from .fringe_signal import fringe_signal
 
-    return fringe_signal(read_image(path, max_pixels=int(o.max_pixels)), centers, radii,
-                         intensity=intensity)
+    if raw is None:
+        raw = read_image(path, max_pixels=int(o.max_pixels))
+    return fringe_signal(raw, centers, radii, intensity=intensity)
 
 
 def _detection_record(found) -> dict | None:
@@ -788,8 +803,8 @@ def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) ->
 
     Files: ``contacts.csv`` and ``disks.csv``
     (:mod:`forcetopo.photo.solve.files`), ``residual.tiff`` / ``residual.png`` (photo minus
-    the fitted model), ``overlay.png`` (the photoelastic channel with the disks, contacts and
-    walls drawn: :func:`forcetopo.photo.overlay.packing_overlay`), ``solved.h5`` (a run file
+    the fitted model), ``overlay.png`` (the photoelastic channel with the disks, contacts,
+    walls and frame edges drawn: :func:`forcetopo.photo.overlay.packing_overlay`), ``solved.h5`` (a run file
     of one snapshot, status ``interrupted`` if the fit was stopped) and ``solve.json`` (parameters, provenance, convergence, and under
     ``fit`` the ``R²`` distribution, the flagged disks and the warnings:
     :meth:`forcetopo.photo.solve.report.FitReport.as_dict`).
@@ -834,7 +849,8 @@ def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) ->
                                      metadata={"source": ps.path, "fsigma": o.fsigma})
     overlay = os.path.join(out_dir, "overlay.png")
     write_overlay_png(overlay, packing_overlay(ps.intensity, ps.centers, ps.radii,
-                                               contacts=ps.contacts, walls=ps.walls))
+                                               contacts=ps.contacts, walls=ps.walls,
+                                               frames=ps.frames))
     written.append(overlay)
     written.append(write_solution_run(
         os.path.join(out_dir, "solved.h5"), s, ps.centers, ps.radii, ps.intensity.shape,

@@ -1393,16 +1393,14 @@ def model_image(shape: tuple[int, int], centers: ArrayLike, radii: ArrayLike,
         c0, c1 = int(math.floor(cc - r)) - pad, int(math.ceil(cc + r)) + pad + 1
         R, C = np.mgrid[r0:r1, c0:c1]
         dy, dx = R - cr, C - cc
-        if idx.size:
-            basis = stress_basis(dx * m_per_px, dy * m_per_px, r * m_per_px, ang,
-                                 contact_width=contact_width)
+        inside = dx * dx + dy * dy <= r * r
+        ds = np.zeros(R.shape)
+        if idx.size:            # the stress inside the disk only: outside it is 0
+            basis = stress_basis(dx[inside] * m_per_px, dy[inside] * m_per_px,
+                                 r * m_per_px, ang, contact_width=contact_width)
             sxx, syy, sxy = np.tensordot(np.stack([fn[idx], ft[idx]], axis=1), basis,
                                          axes=([0, 1], [0, 1]))
-            ds = principal_difference(sxx, syy, sxy).reshape(R.shape)
-        else:
-            ds = np.zeros(R.shape)
-        inside = dx * dx + dy * dy <= r * r
-        ds[~inside] = 0.0
+            ds[inside] = principal_difference(sxx, syy, sxy)
         base = fringe_intensity(ds, fsigma, field, decay=fringe_decay)
         if blur > 0:
             base = ndimage.gaussian_filter(base, blur, mode="nearest")

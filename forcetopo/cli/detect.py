@@ -150,13 +150,16 @@ def run(args) -> int:
     }
     contacts, walls = None, []
     if args.force_channel:
-        from ..photo.solve.photo_contacts import photo_contacts
+        from ..photo.solve.photo_contacts import EvidenceMap, photo_contacts
         from ..photo.solve.from_photo import photo_walls
 
         force = select_channel(photo, args.force_channel)
+        emap = EvidenceMap(force, found.centers, found.radii)  # for walls and contacts
         with flags_in_messages(vars(args)):
-            walls = photo_walls(args.walls, force, found.centers, found.radii)
-        contacts = photo_contacts(force, found.centers, found.radii, walls=walls)
+            walls = photo_walls(args.walls, force, found.centers, found.radii,
+                                evidence_map=emap)
+        contacts = photo_contacts(force, found.centers, found.radii, walls=walls,
+                                  evidence_map=emap)
         record["parameters"].update(force_channel=args.force_channel, walls=args.walls)
         record["result"].update(
             contacts=int((contacts.j >= 0).sum()), wall_contacts=int((contacts.j < 0).sum()),

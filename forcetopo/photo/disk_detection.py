@@ -174,8 +174,12 @@ def _normalised(image: np.ndarray, polarity: str) -> np.ndarray:
     lo, hi = np.percentile(image, [0.5, 99.5])
     if hi <= lo:
         hi = lo + 1e-9
-    out = np.clip((image - lo) / (hi - lo), 0.0, 1.0)
-    return 1.0 - out if polarity == "dark" else out
+    out = np.subtract(image, lo, dtype=np.float64)    # in place: no whole-photo temporaries
+    out /= hi - lo
+    np.clip(out, 0.0, 1.0, out=out)
+    if polarity == "dark":
+        np.subtract(1.0, out, out=out)
+    return out
 
 
 def _blurred(image: np.ndarray, sigma: float) -> np.ndarray:

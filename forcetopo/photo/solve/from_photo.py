@@ -435,7 +435,12 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
     o = options
     path = os.fspath(path)
     intensity, centers, radii, detection, raw = _photo_disks(path, o)
-    walls = photo_walls(o.walls, intensity, centers, radii)
+    emap = None      # the rim evidence, built once for the walls and the contacts
+    if str(o.walls).strip().lower() == "auto" or o.contacts is None:
+        from .photo_contacts import EvidenceMap
+
+        emap = EvidenceMap(intensity, centers, radii)
+    walls = photo_walls(o.walls, intensity, centers, radii, evidence_map=emap)
     if o.contacts is not None:
         pairs, boundary = read_contact_rows(o.contacts, radii.size)
         contacts = contact_list(centers, radii, pairs=pairs, boundary=boundary)
@@ -443,7 +448,9 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
         contacts = photo_contacts(intensity, centers, radii, walls=list(walls),
                                   tolerance=_contact_tolerance(o),
                                   evidence=(defaults.CONTACT_EVIDENCE
-                                            if o.contacts_from == "photo" else 0.0))
+                                            if o.contacts_from == "photo" else 0.0),
+                                  evidence_map=emap)
+    del emap
     if o.field == "auto":
         evidence = field_evidence(intensity, centers, radii)
         field, field_reason = evidence.field, evidence.describe()
@@ -563,7 +570,7 @@ def check_walls(spec: str) -> None:
 
 
 def photo_walls(spec: str, intensity: np.ndarray, centers: np.ndarray,
-                radii: np.ndarray) -> list:
+                radii: np.ndarray, *, evidence_map=None) -> list:
     """The walls of ``SolveOptions.walls``: found (``"auto"``), none (``"none"``) or given
     in pixels.
 
@@ -577,6 +584,9 @@ def photo_walls(spec: str, intensity: np.ndarray, centers: np.ndarray,
         ``(row, col)`` 0-based [pixels].
     radii : (N,) ndarray of float
         [pixels]
+    evidence_map : EvidenceMap, optional
+        The disks' rim evidence on ``intensity``, if built
+        (:class:`forcetopo.photo.EvidenceMap`), for ``"auto"``.
 
     Returns
     -------
@@ -588,7 +598,7 @@ def photo_walls(spec: str, intensity: np.ndarray, centers: np.ndarray,
     if text.lower() == "none":
         return []
     if text.lower() == "auto":
-        return find_walls(intensity, centers, radii)
+        return find_walls(intensity, centers, radii, evidence_map=evidence_map)
     inside = np.asarray(centers, dtype=float).reshape(-1, 2).mean(axis=0)
     return walls_from_pixels(text, shape=intensity.shape, inside=inside)
 

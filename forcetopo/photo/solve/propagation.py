@@ -371,8 +371,6 @@ def photo_noise(image: np.ndarray, centers: np.ndarray, radii: np.ndarray,
     without blur; within 8 % of it with a blur of 1 px or more).
     """
     img = np.asarray(image, dtype=float)
-    d2r = img[:-2, :] - 2.0 * img[1:-1, :] + img[2:, :]
-    k = d2r[:, :-2] - 2.0 * d2r[:, 1:-1] + d2r[:, 2:]      # centred on img[1:-1, 1:-1]
     out = []
     for (r0, c0), radius in zip(np.asarray(centers, dtype=float), np.asarray(radii, float)):
         reach = mask * float(radius)
@@ -384,6 +382,9 @@ def photo_noise(image: np.ndarray, centers: np.ndarray, radii: np.ndarray,
         inside = (rr - r0) ** 2 + (cc - c0) ** 2 <= reach * reach
         if inside.sum() < 20:
             continue
-        vals = k[lo_r - 1:hi_r - 1, lo_c - 1:hi_c - 1][inside]
+        crop = img[lo_r - 1:hi_r + 1, lo_c - 1:hi_c + 1]      # the disk's box, 1 px wider
+        d2r = crop[:-2, :] - 2.0 * crop[1:-1, :] + crop[2:, :]
+        k = d2r[:, :-2] - 2.0 * d2r[:, 1:-1] + d2r[:, 2:]     # centred on crop[1:-1, 1:-1]
+        vals = k[inside]
         out.append(float(np.median(np.abs(vals))) / (0.6745 * 6.0))
     return float(np.percentile(out, 25)) if out else math.nan

@@ -308,7 +308,8 @@ def find_walls(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
                tolerance: float = defaults.WALL_TOLERANCE,
                min_disks: int = defaults.WALL_MIN_DISKS,
                step_deg: float = 0.5, evidence: float = defaults.WALL_EVIDENCE,
-               use_edges: bool = True, use_loads: bool = True) -> list[Wall]:
+               use_edges: bool = True, use_loads: bool = True,
+               evidence_map=None) -> list[Wall]:
     """The container's straight edges (module docstring).
 
     Parameters
@@ -332,6 +333,9 @@ def find_walls(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
         of the wall's normal reaches this.
     use_edges, use_loads : bool
         Which of the photo's evidence may confirm a wall (straight edges, rim loads).
+    evidence_map : EvidenceMap, optional
+        The rim evidence of these disks on ``intensity``, if already built (as
+        :func:`forcetopo.photo.photo_contacts` takes it); default: built here.
 
     Returns
     -------
@@ -378,7 +382,12 @@ def find_walls(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *,
         runs[0] = runs.pop() + runs[0]
     segments = _edge_segments(image, centers, radii, 2.0 * r_mean) if use_edges \
         else np.zeros((0, 4))
-    emap = EvidenceMap(image, centers, radii) if use_loads else None
+    emap = None
+    if use_loads:
+        emap = evidence_map if evidence_map is not None else \
+            EvidenceMap(image, centers, radii)
+        if emap.radii.shape != radii.shape:
+            raise InputError("evidence_map was built for other disks")
     walls: list[tuple[float, Wall]] = []
     candidates = [float(angles[run[len(run) // 2]]) for run in runs]
     for run in runs:

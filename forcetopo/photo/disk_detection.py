@@ -322,8 +322,8 @@ def _ray_edges(image, center, r0, threshold, contrast, rmax, blur, noise=0.0,
     s = np.arange(0.45 * r0, min(1.4 * r0, 1.1 * rmax + 3.0 + 3.0 * blur), _STEP)
     row, col = float(center[0]), float(center[1])
     prof = ray_profiles(image, row, col, _DR, _DC, s)
-    inner = np.median(prof[:, s < 0.65 * r0]) if np.any(s < 0.65 * r0) else prof[:, 0].mean()
-    core = np.median(ray_profiles(image, row, col, _DR, _DC, np.array([0.25 * r0])))
+    inner = _median(prof[:, s < 0.65 * r0]) if np.any(s < 0.65 * r0) else prof[:, 0].mean()
+    core = _median(ray_profiles(image, row, col, _DR, _DC, np.array([0.25 * r0])))
     local = False
     if inner < threshold and core < threshold:
         # a dim disk (unloaded, in a dark field): its own level against the background
@@ -347,6 +347,19 @@ def _ray_edges(image, center, r0, threshold, contrast, rmax, blur, noise=0.0,
     edges = ray_edges(prof, s, _STEP, start, float(threshold), float(contrast),
                       float(background), reach, rim, float(floor))
     return edges, angles, local
+
+
+def _median(values: np.ndarray) -> np.floating:
+    """``np.median`` of all of ``values`` (the same value, NaN if any is NaN) without its
+    general machinery: :func:`_ray_edges` takes two per candidate and pass."""
+    a = np.ravel(values)
+    half = a.size // 2
+    if a.size % 2:
+        v = np.partition(a, half)[half]
+    else:
+        p = np.partition(a, (half - 1, half))
+        v = (p[half - 1] + p[half]) / 2.0
+    return np.float64(np.nan) if np.isnan(v) or np.isnan(a).any() else v
 
 
 def _noise(image: np.ndarray) -> float:

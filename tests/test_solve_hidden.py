@@ -3,6 +3,8 @@ line or behind the box's frame they are left out of the disk's fit. Known truth 
 of a horizontal chain of three disks between two walls whose left disk is partly covered by
 a bright frame strip."""
 
+import warnings
+
 import numpy as np
 
 from forcetopo.photo.solve.hidden import frame_edges, hidden_pixels, mark_hidden
@@ -83,3 +85,75 @@ def test_a_frame_over_a_disk_left_out_recovers_the_chain():
 
 def _error(sol, fn, ft):
     return float(np.max(np.hypot(sol.fn - fn, sol.ft - ft)) / np.mean(fn))
+
+
+def _solved_chain(tmp_path, frame):
+    """The chain's render (16-bit PNG) solved by ``solve_photo`` with its disks, contacts
+    and walls given, written out (``write_solution``)."""
+    import cv2
+
+    from forcetopo import SolveOptions, solve_photo, write_solution
+    from forcetopo.photo.solve.report import SolveWarning
+
+    photo, centers, radii, contacts, _, _ = _render(frame)
+    tmp_path.mkdir()
+    path = tmp_path / "chain.png"
+    cv2.imwrite(str(path), np.round(np.clip(photo, 0, 1) * 65535).astype(np.uint16))
+    rows = "i,j,angle\n" + "".join(
+        f"{i},{j},{a}\n" for i, j, a in zip(contacts.i, contacts.j, contacts.angle))
+    (tmp_path / "contacts.csv").write_text(rows)
+    o = SolveOptions(fsigma=FSIGMA, m_per_px=M_PER_PX, disks=(centers, radii),
+                     contacts=tmp_path / "contacts.csv", walls="left=10,right=190",
+                     field="light", blur=0.0, fit_gain=True, fit_background=False,
+                     contact_width=0.0, fringe_signal=False)
+    with warnings.catch_warnings():     # three disks: too few to judge (SolveWarning)
+        warnings.simplefilter("ignore", SolveWarning)
+        ps = solve_photo(path, o)
+    write_solution(tmp_path / "out", ps)
+    return ps, tmp_path / "out"
+
+
+def test_frame_edges_recorded_in_solve_json_and_drawn_in_the_overlay(tmp_path):
+    import json
+
+    import cv2
+
+    from forcetopo.photo.overlay import OVERLAY_COLORS
+
+    ps, out = _solved_chain(tmp_path / "frame", FRAME)
+    record = json.loads((out / "solve.json").read_text())["provenance"]
+    assert [e["source"] for e in record["frame_edges"]] == ["frame"]
+    edge = record["frame_edges"][0]
+    assert np.allclose([edge["p0"][1], edge["p1"][1]], FRAME, atol=1.5)
+    assert np.allclose(edge["normal"], [0.0, 1.0], atol=0.1)        # into the box
+    assert record["hidden_pixels"] == ps.hidden_pixels > 0
+    # the hidden pixels are the left disk's beyond the frame edge
+    centers, radii = ps.centers, ps.radii
+    R, C = np.mgrid[:SHAPE[0], :SHAPE[1]]
+    behind = ((R - centers[0, 0]) ** 2 + (C - centers[0, 1]) ** 2 <= radii[0] ** 2) & \
+        (C < min(edge["p0"][1], edge["p1"][1]))
+    assert abs(ps.hidden_pixels - behind.sum()) <= 0.05 * behind.sum()
+
+    from forcetopo.photo.overlay import packing_overlay
+
+    def overlays(ps, out):
+        """The overlay written, and the overlay drawn with and without the frame edges."""
+        kw = dict(contacts=ps.contacts, walls=ps.walls)
+        return (cv2.imread(str(out / "overlay.png"))[:, :, ::-1],
+                packing_overlay(ps.intensity, ps.centers, ps.radii, frames=ps.frames, **kw),
+                packing_overlay(ps.intensity, ps.centers, ps.radii, **kw))
+
+    written, framed, bare = overlays(ps, out)
+    assert np.array_equal(written, framed)
+    drawn = (framed != bare).any(axis=2)                 # the frame edge's line alone
+    rows, cols = np.nonzero(drawn)
+    assert np.unique(rows).size >= 0.9 * SHAPE[0] and np.all(np.abs(cols - FRAME) <= 2)
+    towards = (framed[drawn].astype(float) - bare[drawn]) * \
+        (np.array(OVERLAY_COLORS["frame"], float) - bare[drawn])
+    assert np.all(towards.sum(axis=1) > 0)              # each pixel moved towards orange
+    # without a frame: none recorded, none drawn
+    plain, out = _solved_chain(tmp_path / "plain", None)
+    record = json.loads((out / "solve.json").read_text())["provenance"]
+    assert record["frame_edges"] == [] and plain.frames == ()
+    written, framed, bare = overlays(plain, out)
+    assert np.array_equal(written, bare)

@@ -268,6 +268,13 @@ class PhotoSolution:
         Each disk's fringe signal and the disks fitted as unloaded for want of it
         (:func:`forcetopo.photo.solve.fringe_signal.fringe_signal`; None when
         ``fringe_signal=False``).
+    frames : tuple of Wall
+        The inner edges of the box's frame found along the walls
+        (:func:`forcetopo.photo.solve.hidden.frame_edges`, source ``"frame"``; empty when
+        the photo shows none).
+    hidden_pixels : int
+        The disks' pixels left out of the fits: beyond a wall line or behind a frame edge
+        (:func:`forcetopo.photo.solve.hidden.mark_hidden`).
     """
 
     path: str
@@ -289,6 +296,8 @@ class PhotoSolution:
     optics_reason: str = "given"
     contact_width: float = defaults.FIT_CONTACT_WIDTH
     fringe_signal: object = None
+    frames: tuple = ()
+    hidden_pixels: int = 0
 
     def provenance(self) -> dict:
         """Version, inputs and run facts, as recorded in ``solve.json`` and ``solved.h5``."""
@@ -304,6 +313,8 @@ class PhotoSolution:
                 "contacts_from": "csv" if o.contacts is not None else o.contacts_from,
                 "contact_tolerance": _contact_tolerance(o),
                 "walls": [w.as_dict() for w in self.walls],
+                "frame_edges": [w.as_dict() for w in self.frames],
+                "hidden_pixels": int(self.hidden_pixels),
                 "detection": _detection_record(self.detection),
                 "field": self.field, "field_reason": self.field_reason,
                 "blur": self.blur, "fit_gain": self.fit_gain,
@@ -438,8 +449,13 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
 
     o = options
     path = os.fspath(path)
-    intensity, centers, radii, detection = _photo_disks(path, o)
-    walls = photo_walls(o.walls, intensity, centers, radii)
+    intensity, centers, radii, detection, raw = _photo_disks(path, o)
+    emap = None      # the rim evidence, built once for the walls and the contacts
+    if str(o.walls).strip().lower() == "auto" or o.contacts is None:
+        from .photo_contacts import EvidenceMap
+
+        emap = EvidenceMap(intensity, centers, radii)
+    walls = photo_walls(o.walls, intensity, centers, radii, evidence_map=emap)
     if o.contacts is not None:
         pairs, boundary = read_contact_rows(o.contacts, radii.size)
         contacts = contact_list(centers, radii, pairs=pairs, boundary=boundary)
@@ -447,7 +463,9 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
         contacts = photo_contacts(intensity, centers, radii, walls=list(walls),
                                   tolerance=_contact_tolerance(o),
                                   evidence=(defaults.CONTACT_EVIDENCE
-                                            if o.contacts_from == "photo" else 0.0))
+                                            if o.contacts_from == "photo" else 0.0),
+                                  evidence_map=emap)
+    del emap
     if o.field == "auto":
         evidence = field_evidence(intensity, centers, radii)
         field, field_reason = evidence.field, evidence.describe()
@@ -460,12 +478,14 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
         fit_gain=fit_gain, fit_background=fit_background)
     if fringe_reason:
         optics_reason = f"{optics_reason}, {fringe_reason}"
-    signal = _fringe_signal(path, o, intensity, centers, radii)
+    signal = _fringe_signal(path, o, intensity, centers, radii, raw)
+    del raw
     t0 = time.perf_counter()
     from .hidden import frame_edges, mark_hidden
 
-    shown, _ = mark_hidden(intensity, centers, radii,  # NaN beyond the walls and frame
-                           list(walls) + frame_edges(intensity, centers, radii, walls))
+    frames = frame_edges(intensity, centers, radii, walls)
+    shown, hidden = mark_hidden(intensity, centers, radii,  # NaN beyond walls and frame
+                                list(walls) + frames)
     solution = solve_packing(shown, centers, radii, contacts, joint=o.joint,
                              balance_weight=o.balance_weight,
                              packing_balance=o.packing_balance,
@@ -484,7 +504,8 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
                            detection=detection, field_reason=field_reason, blur=blur,
                            fit_gain=fit_gain, fit_background=fit_background,
                            optics_reason=optics_reason, contact_width=width,
-                           fringe_signal=signal)
+                           fringe_signal=signal, frames=tuple(frames),
+                           hidden_pixels=hidden)
     if not stopped_by:
         from .report import SolveWarning
 
@@ -498,12 +519,13 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
 def _photo_disks(path: str, o: SolveOptions):
     """The photoelastic channel and the disks of ``o``: given (a centres CSV or arrays), or
     found in the photo (:func:`forcetopo.photo.find_disks` on ``detect_channel``, in
-    ``radius_range`` or an estimated one), with the detection's record (None if given)."""
+    ``radius_range`` or an estimated one), with the detection's record (None if given) and
+    the photo as read (None if not read here)."""
     if o.centers is not None or o.disks is not None:
         intensity, centers, radii = read_photo_disks(
             path, channel=o.channel, centers=o.centers,
             centers_index_base=o.centers_index_base, disks=o.disks, max_pixels=o.max_pixels)
-        return intensity, centers, radii, None
+        return intensity, centers, radii, None, None
     from ..channels import select_channel
     from ..disk_detection import find_photo_disks
     from ..read import read_image
@@ -511,23 +533,23 @@ def _photo_disks(path: str, o: SolveOptions):
     raw = read_image(path, max_pixels=int(o.max_pixels))
     intensity = select_channel(raw, o.channel)
     image = select_channel(raw, o.detect_channel) if o.detect_channel else intensity
-    del raw
     found = find_photo_disks(path, image, o.radius_range, o.sensitivity,
                              o.detect_channel or o.channel)
-    return intensity, found.centers, found.radii, found
+    return intensity, found.centers, found.radii, found, raw
 
 
-def _fringe_signal(path: str, o: SolveOptions, intensity, centers, radii):
+def _fringe_signal(path: str, o: SolveOptions, intensity, centers, radii, raw=None):
     """The disks' fringe signal (:func:`forcetopo.photo.solve.fringe_signal.fringe_signal`
-    on the photo as read: its chroma if it is a white-light colour photo, else ``intensity``),
-    or None with ``fringe_signal=False`` or no disk."""
+    on the photo as read, ``raw`` or read again: its chroma if it is a white-light colour
+    photo, else ``intensity``), or None with ``fringe_signal=False`` or no disk."""
     if not o.fringe_signal or not np.size(radii):
         return None
     from ..read import read_image
     from .fringe_signal import fringe_signal
 
-    return fringe_signal(read_image(path, max_pixels=int(o.max_pixels)), centers, radii,
-                         intensity=intensity)
+    if raw is None:
+        raw = read_image(path, max_pixels=int(o.max_pixels))
+    return fringe_signal(raw, centers, radii, intensity=intensity)
 
 
 def _detection_record(found) -> dict | None:
@@ -565,7 +587,7 @@ def check_walls(spec: str) -> None:
 
 
 def photo_walls(spec: str, intensity: np.ndarray, centers: np.ndarray,
-                radii: np.ndarray) -> list:
+                radii: np.ndarray, *, evidence_map=None) -> list:
     """The walls of ``SolveOptions.walls``: found (``"auto"``), none (``"none"``) or given
     in pixels.
 
@@ -579,6 +601,9 @@ def photo_walls(spec: str, intensity: np.ndarray, centers: np.ndarray,
         ``(row, col)`` 0-based [pixels].
     radii : (N,) ndarray of float
         [pixels]
+    evidence_map : EvidenceMap, optional
+        The disks' rim evidence on ``intensity``, if built
+        (:class:`forcetopo.photo.EvidenceMap`), for ``"auto"``.
 
     Returns
     -------
@@ -590,7 +615,7 @@ def photo_walls(spec: str, intensity: np.ndarray, centers: np.ndarray,
     if text.lower() == "none":
         return []
     if text.lower() == "auto":
-        return find_walls(intensity, centers, radii)
+        return find_walls(intensity, centers, radii, evidence_map=evidence_map)
     inside = np.asarray(centers, dtype=float).reshape(-1, 2).mean(axis=0)
     return walls_from_pixels(text, shape=intensity.shape, inside=inside)
 
@@ -805,8 +830,8 @@ def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) ->
 
     Files: ``contacts.csv`` and ``disks.csv``
     (:mod:`forcetopo.photo.solve.files`), ``residual.tiff`` / ``residual.png`` (photo minus
-    the fitted model), ``overlay.png`` (the photoelastic channel with the disks, contacts and
-    walls drawn: :func:`forcetopo.photo.overlay.packing_overlay`), ``solved.h5`` (a run file
+    the fitted model), ``overlay.png`` (the photoelastic channel with the disks, contacts,
+    walls and frame edges drawn: :func:`forcetopo.photo.overlay.packing_overlay`), ``solved.h5`` (a run file
     of one snapshot, status ``interrupted`` if the fit was stopped) and ``solve.json`` (parameters, provenance, convergence, and under
     ``fit`` the ``R²`` distribution, the flagged disks and the warnings:
     :meth:`forcetopo.photo.solve.report.FitReport.as_dict`).
@@ -851,7 +876,8 @@ def write_solution(out_dir: str | os.PathLike, photo_solution: PhotoSolution) ->
                                      metadata={"source": ps.path, "fsigma": o.fsigma})
     overlay = os.path.join(out_dir, "overlay.png")
     write_overlay_png(overlay, packing_overlay(ps.intensity, ps.centers, ps.radii,
-                                               contacts=ps.contacts, walls=ps.walls))
+                                               contacts=ps.contacts, walls=ps.walls,
+                                               frames=ps.frames))
     written.append(overlay)
     written.append(write_solution_run(
         os.path.join(out_dir, "solved.h5"), s, ps.centers, ps.radii, ps.intensity.shape,

@@ -247,6 +247,8 @@ def main(argv=None):
                         help="fit_background: auto (the default: light field), on or off")
     parser.add_argument("--mu", type=float, default=None,
                         help="Coulomb cap |ft| <= mu fn on every contact (SolveOptions.mu)")
+    parser.add_argument("--refine-centers", action="store_true",
+                        help="refine_centers=True: centres refined on the fringes, solved again")
     parser.add_argument("--no-fringe-signal", action="store_true",
                         help="fringe_signal=False: no disk fitted as unloaded")
     parser.add_argument("--pegs-diagnosis", action="store_true",
@@ -264,6 +266,8 @@ def main(argv=None):
         optics["fringe_signal"] = False
     if args.mu is not None:
         optics["mu"] = args.mu
+    if args.refine_centers:
+        optics["refine_centers"] = True
     with tempfile.TemporaryDirectory() as tmp:
         table = photos(tmp, raw=args.raw)
         names = args.photos or list(table)

@@ -220,6 +220,9 @@ _LAZY = {
     "fringe_blur_profile": "forcetopo.photo.solve.fringe_optics",
     "FringeSignal": "forcetopo.photo.solve.fringe_signal",
     "fringe_signal": "forcetopo.photo.solve.fringe_signal",
+    "refine_centres": "forcetopo.photo.solve.centre_fit",
+    "refine_colour": "forcetopo.photo.solve.colour_fit",
+    "channel_fsigma_ratios": "forcetopo.photo.solve.colour_fit",
     "frame_edges": "forcetopo.photo.solve.hidden",
     "mark_hidden": "forcetopo.photo.solve.hidden",
     # other simulators' output as run files

@@ -301,6 +301,11 @@ SOLVE_FIT_BACKGROUND = "auto"
 #: ``nofringe`` and their ``R²`` reported apart (``docs/solve.md``).
 SOLVE_FRINGE_SIGNAL = True
 
+#: After the solve, each loaded disk's centre is moved (up to a tenth of its radius) to
+#: where its solved loads best draw its fringes and the packing solved again on the new
+#: centres (``solve --refine-centers``; ``forcetopo.photo.solve.centre_fit``).
+SOLVE_REFINE_CENTERS = False
+
 #: Contact half-width as a fraction of the radius (``solve --contact-width``; 0: point loads)
 #: and the white-light fading of the fringes with their order (``solve --fringe-decay``; 0:
 #: monochrome) (``docs/solve.md``, *Options of the model for real photos*).

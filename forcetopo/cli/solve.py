@@ -151,6 +151,11 @@ def add_parser(subparsers, parents=()):
                         "photo, else the channel, at the texture level of the photo's "
                         "fringe-less disks) as unloaded, flagged nofringe, their R^2 "
                         "reported apart (default: on)")
+    p.add_argument("--refine-centers", action=argparse.BooleanOptionalAction,
+                   default=defaults.SOLVE_REFINE_CENTERS,
+                   help="move each loaded disk's centre (up to 0.1 radius) to where its "
+                        "solved loads best draw its fringes and solve again on the new "
+                        "centres (about twice the CPU) (default: %(default)s)")
     p.add_argument("--no-joint", action="store_true",
                    help="skip the joint fit: per-disk fits averaged per contact")
     p.add_argument("--balance-weight", type=float, default=defaults.SOLVE_BALANCE_WEIGHT,

@@ -13,8 +13,8 @@ and two or more contacts, moves the disk (its pixels and its contact points, the
 directions kept) over a grid of offsets up to ``max_shift`` of the radius, the loads scaled
 by a few factors and the gain, offset and background regressed at each (as the fit does),
 and keeps the offset whose ``R²`` beats the stored centre's by at least ``min_gain``. The
-packing is then solved again on the new centres (:func:`forcetopo.photo.solve.from_photo.solve_photo`
-with ``refine_centers``).
+packing is then solved again on the new centres, with the same contacts
+(:func:`forcetopo.photo.solve.from_photo.solve_photo` with ``refine_centers``).
 """
 
 from __future__ import annotations

@@ -20,6 +20,7 @@ Error and warning messages name the parameters as ``name=`` (the fields of
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 import os
 import time
@@ -135,6 +136,11 @@ class SolveOptions:
         white-light colour photo, else the photoelastic channel, beyond each disk's smooth
         background, split at the largest gap between the disks), their ``R²`` reported
         apart (``docs/solve.md``, *Disks without fringe signal*).
+    refine_centers : bool
+        After the solve, move each loaded disk's centre (up to 0.1 of its radius) to where
+        its solved loads best draw its fringes and solve again on the new centres
+        (:func:`forcetopo.photo.solve.centre_fit.refine_centres`; ``docs/solve.md``,
+        *Centres refined on the fringes*).
     """
 
     fsigma: float
@@ -164,6 +170,7 @@ class SolveOptions:
     fringe_decay: float = defaults.FIT_FRINGE_DECAY
     fit_background: bool | str = defaults.SOLVE_FIT_BACKGROUND
     fringe_signal: bool = defaults.SOLVE_FRINGE_SIGNAL
+    refine_centers: bool = defaults.SOLVE_REFINE_CENTERS
 
     def __post_init__(self) -> None:
         _check_options(self)
@@ -468,6 +475,10 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
                            fit_gain=fit_gain, fit_background=fit_background,
                            optics_reason=optics_reason, contact_width=width,
                            fringe_signal=signal)
+    if o.refine_centers and not stopped_by:
+        result = _solve_refined(result, optics=_fit_options(o, field, blur, fit_gain,
+                                                            fit_background, width),
+                                progress=progress, stop=stop)
     if not stopped_by:
         from .report import SolveWarning
 
@@ -475,6 +486,51 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
             warnings.warn(f"{path}: {detection.warning}", SolveWarning, stacklevel=2)
         for message in result.report.warnings:
             warnings.warn(f"{path}: {message}", SolveWarning, stacklevel=2)
+    return result
+
+
+def _solve_refined(first: PhotoSolution, *, optics: dict, progress=None,
+                   stop=None) -> PhotoSolution:
+    """``first`` solved again with its loaded disks' centres refined on their fringes
+    (:func:`forcetopo.photo.solve.centre_fit.refine_centres`): the same contacts (their
+    directions from the new centres), walls, optics and disks without fringe signal;
+    ``first`` itself when no centre moves. Recorded in
+    ``solution.params["centre_refinement"]``."""
+    from .centre_fit import refine_centres
+    from .hidden import frame_edges, mark_hidden
+    from .packing_fit import contact_list, solve_packing
+
+    o, c = first.options, first.contacts
+    edges = list(first.walls)
+    shown, _ = mark_hidden(first.intensity, first.centers, first.radii,
+                           edges + frame_edges(first.intensity, first.centers, first.radii,
+                                               first.walls))
+    new, gain = refine_centres(shown, first.centers, first.radii, first.solution,
+                               skip=first.solution.no_signal)
+    shift = np.hypot(*(new - first.centers).T)
+    record = {"moved": int((shift > 0).sum()), "shift_px": [float(v) for v in shift],
+              "r2_gain_median": float(np.median(gain[shift > 0])) if (shift > 0).any()
+              else 0.0, "r2_median_before": float(np.nanmedian(first.solution.r2))}
+    result = first
+    if (shift > 0).any():
+        t0 = time.perf_counter()
+        contacts = contact_list(
+            new, first.radii, pairs=[(int(i), int(j)) for i, j in zip(c.i, c.j) if j >= 0],
+            boundary=[(int(i), float(a)) for i, j, a in zip(c.i, c.j, c.angle) if j < 0])
+        shown, _ = mark_hidden(first.intensity, new, first.radii,
+                               edges + frame_edges(first.intensity, new, first.radii,
+                                                   first.walls))
+        signal = first.fringe_signal
+        solution = solve_packing(shown, new, first.radii, contacts, joint=o.joint,
+                                 balance_weight=o.balance_weight,
+                                 unloaded=signal.no_signal if signal is not None else None,
+                                 progress=progress,
+                                 stop=None if stop is None else (lambda: bool(stop())),
+                                 **optics)
+        result = dataclasses.replace(first, centers=new, contacts=contacts,
+                                     solution=solution,
+                                     seconds=first.seconds + time.perf_counter() - t0)
+    result.solution.params["centre_refinement"] = record
     return result
 
 

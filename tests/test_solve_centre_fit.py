@@ -1,0 +1,81 @@
+"""Centres refined on the fringes (``forcetopo.photo.solve.centre_fit``). Known truth: rows of
+three disks between walls rendered above one fringe order at their true centres, solved from
+centres given 2-2.5 px off in random directions (as a circle detector leaves them): the
+refined centres come back near the true ones, and the forces solved on them are closer to
+the rendered forces than those solved on the given centres."""
+
+import math
+
+import numpy as np
+import pytest
+
+from forcetopo.photo.solve.centre_fit import refine_centres
+from forcetopo.photo.solve.packing_fit import contact_list, model_image, solve_packing
+from photo_cases import FSIGMA, M_PER_PX, R, disk_row, row_loads
+
+
+def _case(load, field, squeezed, seed):
+    centers, radii, contacts = disk_row(squeezed=squeezed)
+    fn, ft = row_loads(contacts, load)
+    shape = (100, 260)
+    model = model_image(shape, centers, radii, contacts, fn, ft, fsigma=FSIGMA,
+                        m_per_px=M_PER_PX, field=field, gain=0.5, offset=0.2)
+    rng = np.random.default_rng(seed)
+    photo = np.where(np.isfinite(model), model, 0.9 if field == "light" else 0.05)
+    photo = photo + rng.normal(0.0, 0.01, shape)
+    angle = rng.uniform(0, 2 * math.pi, 3)
+    off = rng.uniform(2.0, 2.5, 3)
+    given = centers + np.column_stack([off * np.sin(angle), off * np.cos(angle)])
+    return photo, centers, given, radii, contacts, fn
+
+
+def _geometry(centers, radii, contacts):
+    """The contact list of the same pairs and walls at other centres."""
+    pairs = [(int(i), int(j)) for i, j in zip(contacts.i, contacts.j) if j >= 0]
+    walls = [(int(i), float(a)) for i, j, a in zip(contacts.i, contacts.j, contacts.angle)
+             if j < 0]
+    return contact_list(centers, radii, pairs=pairs, boundary=walls)
+
+
+def _force_error(sol, fn):
+    """Largest normal-force error [fraction of the mean force]."""
+    return float(np.max(np.abs(sol.fn - fn)) / np.mean(fn))
+
+
+def _refine_and_resolve(load, field, squeezed, seed):
+    photo, true, given, radii, contacts, fn = _case(load, field, squeezed, seed)
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field=field, blur=0.0, fit_gain=True)
+    first = solve_packing(photo, given, radii, _geometry(given, radii, contacts), **kw)
+    new, gain = refine_centres(photo, given, radii, first)
+    second = solve_packing(photo, new, radii, _geometry(new, radii, contacts), **kw)
+    return (np.hypot(*(given - true).T), np.hypot(*(new - true).T), gain,
+            _force_error(first, fn), _force_error(second, fn), first, second)
+
+
+def test_refined_centres_come_back_to_the_rendered_ones():
+    before, after, gain, err0, err1, first, second = _refine_and_resolve(1.4, "light", True, 1)
+    assert np.all(before > 1.9)
+    assert np.all(after < 0.8), after          # from 2-2.5 px off to within 0.8 px
+    assert np.all(gain > 0)
+    assert np.median(second.r2) > np.median(first.r2) + 0.05
+    assert err1 < 0.5 * err0 and err1 < 0.05, (err0, err1)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("load,field,squeezed,seed", [
+    (1.0, "dark", False, 2), (1.8, "light", False, 3), (1.8, "dark", True, 4)])
+def test_refined_centres_on_other_rows(load, field, squeezed, seed):
+    before, after, gain, err0, err1, first, second = _refine_and_resolve(load, field,
+                                                                         squeezed, seed)
+    assert np.all(after < 0.8), after
+    assert np.median(after) < 0.5 * np.median(before)
+    assert err1 < err0, (err0, err1)
+
+
+def test_a_disk_at_its_centre_is_not_moved():
+    """At the true centres the refinement moves nothing (the gain it asks is not found)."""
+    photo, true, _, radii, contacts, fn = _case(1.4, "light", True, 5)
+    sol = solve_packing(photo, true, radii, contacts, fsigma=FSIGMA, m_per_px=M_PER_PX,
+                        field="light", blur=0.0, fit_gain=True)
+    new, gain = refine_centres(photo, true, radii, sol)
+    assert np.allclose(new, true) and np.all(gain == 0)

@@ -1,8 +1,9 @@
 """Centres refined on the fringes (``forcetopo.photo.solve.centre_fit``). Known truth: rows of
-three disks between walls rendered above one fringe order at their true centres, solved from
-centres given 2-2.5 px off in random directions (as a circle detector leaves them): the
-refined centres come back near the true ones, and the forces solved on them are closer to
-the rendered forces than those solved on the given centres."""
+three disks between walls rendered at one to two fringe orders at their true centres, solved
+from centres given 2-2.5 px off in random directions (as a circle detector leaves them): the
+refined centres come back to within about a pixel of the true ones (the grid of half-pixel
+offsets and the ``R²`` a move must add bound how close), the fit on them explains the photo
+(``R²`` from about 0.6 to above 0.95) and its forces stay those rendered."""
 
 import math
 
@@ -46,30 +47,34 @@ def _refine_and_resolve(load, field, squeezed, seed):
     photo, true, given, radii, contacts, fn = _case(load, field, squeezed, seed)
     kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field=field, blur=0.0, fit_gain=True)
     first = solve_packing(photo, given, radii, _geometry(given, radii, contacts), **kw)
-    new, gain = refine_centres(photo, given, radii, first)
-    second = solve_packing(photo, new, radii, _geometry(new, radii, contacts), **kw)
-    return (np.hypot(*(given - true).T), np.hypot(*(new - true).T), gain,
+    new, second, gains = given, first, []
+    for _ in range(2):  # as solve_photo's refine_centers: again from the loads refitted
+        new, gain = refine_centres(photo, new, radii, second)
+        second = solve_packing(photo, new, radii, _geometry(new, radii, contacts), **kw)
+        gains.append(gain)
+    return (np.hypot(*(given - true).T), np.hypot(*(new - true).T), gains[0],
             _force_error(first, fn), _force_error(second, fn), first, second)
 
 
 def test_refined_centres_come_back_to_the_rendered_ones():
     before, after, gain, err0, err1, first, second = _refine_and_resolve(1.4, "light", True, 1)
     assert np.all(before > 1.9)
-    assert np.all(after < 0.8), after          # from 2-2.5 px off to within 0.8 px
+    assert np.all(after < 1.2), after          # from 2-2.5 px off to within about a pixel
+    assert np.median(after) < 0.4 * np.median(before)
     assert np.all(gain > 0)
-    assert np.median(second.r2) > np.median(first.r2) + 0.05
-    assert err1 < 0.5 * err0 and err1 < 0.05, (err0, err1)
+    assert np.median(first.r2) < 0.8 < 0.95 < np.median(second.r2)
+    assert err1 < 0.02, (err0, err1)
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("load,field,squeezed,seed", [
     (1.0, "dark", False, 2), (1.8, "light", False, 3), (1.8, "dark", True, 4)])
 def test_refined_centres_on_other_rows(load, field, squeezed, seed):
     before, after, gain, err0, err1, first, second = _refine_and_resolve(load, field,
                                                                          squeezed, seed)
-    assert np.all(after < 0.8), after
+    assert np.all(after < 1.2), after
     assert np.median(after) < 0.5 * np.median(before)
-    assert err1 < err0, (err0, err1)
+    assert np.median(second.r2) > np.median(first.r2) + 0.2
+    assert err1 < 0.02, (err0, err1)
 
 
 def test_a_disk_at_its_centre_is_not_moved():

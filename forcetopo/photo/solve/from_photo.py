@@ -489,48 +489,60 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
     return result
 
 
+#: Rounds of centre refinement and re-solve at most (``refine_centers``): the loads of the
+#: first solve are those of the given centres, and the second round starts from loads
+#: fitted near the true ones.
+CENTRE_ROUNDS = 2
+
+
 def _solve_refined(first: PhotoSolution, *, optics: dict, progress=None,
                    stop=None) -> PhotoSolution:
     """``first`` solved again with its loaded disks' centres refined on their fringes
-    (:func:`forcetopo.photo.solve.centre_fit.refine_centres`): the same contacts (their
-    directions from the new centres), walls, optics and disks without fringe signal;
-    ``first`` itself when no centre moves. Recorded in
+    (:func:`forcetopo.photo.solve.centre_fit.refine_centres`), up to :data:`CENTRE_ROUNDS`
+    times while a centre moves: the same contacts (their directions from the new centres),
+    walls, optics and disks without fringe signal. Recorded in
     ``solution.params["centre_refinement"]``."""
     from .centre_fit import refine_centres
     from .hidden import frame_edges, mark_hidden
     from .packing_fit import contact_list, solve_packing
 
     o, c = first.options, first.contacts
-    edges = list(first.walls)
-    shown, _ = mark_hidden(first.intensity, first.centers, first.radii,
-                           edges + frame_edges(first.intensity, first.centers, first.radii,
-                                               first.walls))
-    new, gain = refine_centres(shown, first.centers, first.radii, first.solution,
-                               skip=first.solution.no_signal)
-    shift = np.hypot(*(new - first.centers).T)
-    record = {"moved": int((shift > 0).sum()), "shift_px": [float(v) for v in shift],
-              "r2_gain_median": float(np.median(gain[shift > 0])) if (shift > 0).any()
-              else 0.0, "r2_median_before": float(np.nanmedian(first.solution.r2))}
-    result = first
-    if (shift > 0).any():
+    pairs = [(int(i), int(j)) for i, j in zip(c.i, c.j) if j >= 0]
+    boundary = [(int(i), float(a)) for i, j, a in zip(c.i, c.j, c.angle) if j < 0]
+    signal = first.fringe_signal
+    result, rounds = first, []
+
+    def shown_of(centers):
+        return mark_hidden(first.intensity, centers, first.radii, list(first.walls) +
+                           frame_edges(first.intensity, centers, first.radii,
+                                       first.walls))[0]
+
+    for _ in range(CENTRE_ROUNDS):
+        if stop is not None and stop():
+            break
+        new, gain = refine_centres(shown_of(result.centers), result.centers, result.radii,
+                                   result.solution, skip=result.solution.no_signal)
+        moved = np.hypot(*(new - result.centers).T) > 0
+        rounds.append({"moved": int(moved.sum()),
+                       "r2_gain_median": float(np.median(gain[moved])) if moved.any()
+                       else 0.0,
+                       "r2_median_before": float(np.nanmedian(result.solution.r2))})
+        if not moved.any():
+            break
         t0 = time.perf_counter()
-        contacts = contact_list(
-            new, first.radii, pairs=[(int(i), int(j)) for i, j in zip(c.i, c.j) if j >= 0],
-            boundary=[(int(i), float(a)) for i, j, a in zip(c.i, c.j, c.angle) if j < 0])
-        shown, _ = mark_hidden(first.intensity, new, first.radii,
-                               edges + frame_edges(first.intensity, new, first.radii,
-                                                   first.walls))
-        signal = first.fringe_signal
-        solution = solve_packing(shown, new, first.radii, contacts, joint=o.joint,
+        contacts = contact_list(new, first.radii, pairs=pairs, boundary=boundary)
+        solution = solve_packing(shown_of(new), new, first.radii, contacts, joint=o.joint,
                                  balance_weight=o.balance_weight,
                                  unloaded=signal.no_signal if signal is not None else None,
                                  progress=progress,
                                  stop=None if stop is None else (lambda: bool(stop())),
                                  **optics)
-        result = dataclasses.replace(first, centers=new, contacts=contacts,
+        result = dataclasses.replace(result, centers=new, contacts=contacts,
                                      solution=solution,
-                                     seconds=first.seconds + time.perf_counter() - t0)
-    result.solution.params["centre_refinement"] = record
+                                     seconds=result.seconds + time.perf_counter() - t0)
+    result.solution.params["centre_refinement"] = {
+        "rounds": rounds,
+        "shift_px": [float(v) for v in np.hypot(*(result.centers - first.centers).T)]}
     return result
 
 

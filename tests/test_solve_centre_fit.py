@@ -84,3 +84,25 @@ def test_a_disk_at_its_centre_is_not_moved():
                         field="light", blur=0.0, fit_gain=True)
     new, gain = refine_centres(photo, true, radii, sol)
     assert np.allclose(new, true) and np.all(gain == 0)
+
+
+def test_solve_photo_refines_the_centres_it_is_given(tmp_path):
+    """The whole command: ``refine_centers=True`` on an 8-bit photo solved from centres 2 px
+    off moves them to within about a pixel, records the rounds, and explains the photo."""
+    from forcetopo.photo.solve.from_photo import SolveOptions, solve_photo
+    from photo_cases import write_camera_photo
+
+    photo, true, given, radii, contacts, fn = _case(1.4, "light", True, 1)
+    path, contacts_csv = write_camera_photo(tmp_path, "row.png", photo,
+                                            _geometry(given, radii, contacts))
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="light", disks=(given, radii),
+              contacts=str(contacts_csv), walls="none", blur=0.0, fit_gain=True,
+              fit_background=False, contact_width=0.0)
+    plain = solve_photo(str(path), SolveOptions(**kw))
+    refined = solve_photo(str(path), SolveOptions(refine_centers=True, **kw))
+    assert np.allclose(plain.centers, given)
+    record = refined.solution.params["centre_refinement"]
+    assert record["rounds"][0]["moved"] == 3
+    assert np.all(np.hypot(*(refined.centers - true).T) < 1.2)
+    assert np.median(plain.solution.r2) < 0.8 < 0.95 < np.median(refined.solution.r2)
+    assert np.max(np.abs(refined.solution.fn - fn)) / np.mean(fn) < 0.03

@@ -154,8 +154,9 @@ def add_parser(subparsers, parents=()):
     p.add_argument("--refine-centers", action=argparse.BooleanOptionalAction,
                    default=defaults.SOLVE_REFINE_CENTERS,
                    help="move each loaded disk's centre (up to 0.1 radius) to where its "
-                        "solved loads best draw its fringes and solve again on the new "
-                        "centres (about twice the CPU) (default: %(default)s)")
+                        "solved loads best draw its fringes and solve again with the same "
+                        "contacts, up to two rounds (3-5 times the CPU on the Gsq photos) "
+                        "(default: %(default)s)")
     p.add_argument("--no-joint", action="store_true",
                    help="skip the joint fit: per-disk fits averaged per contact")
     p.add_argument("--balance-weight", type=float, default=defaults.SOLVE_BALANCE_WEIGHT,

@@ -9,6 +9,7 @@ Reads ``../shared/data/photoelastic`` (or ``$FORCETOPO_PHOTO_DATA``; never commi
     OMP_NUM_THREADS=1 python benchmarks/solve_real.py --raw --photos step09-0001 test.jpg
     OMP_NUM_THREADS=1 python benchmarks/solve_real.py --widths 0 0.1 --decays 0 1
     OMP_NUM_THREADS=1 python benchmarks/solve_real.py --photos step09-0001 --background on
+    OMP_NUM_THREADS=1 python benchmarks/solve_real.py --photos gsq-fixed --refine-centers
     python benchmarks/solve_real.py --pegs-diagnosis     # PeGS's forces on its photos
 
 Photos and optics (``docs/solve.md``): PeGS2 Step09-0001 and -0004 (PeGS2's centres, green,
@@ -19,6 +20,8 @@ Gsq ones; the blur, the gain and the background as the defaults choose them (``a
 camera photos), unless ``--blur`` or ``--no-auto`` (blur 0, gain and offset fitted, no
 background: the previous defaults of this benchmark) say otherwise; ``--background on|off``
 fits each disk's background (gradient and radial term) or not, whatever the field.
+``--refine-centers``: each loaded disk's centre refined on its fringes and the packing
+solved again (``SolveOptions.refine_centers``).
 ``--raw``: no centres, the disks found in the photo (``detect_channel`` red on the Step09
 frames). ``--widths``: contact half-widths (fraction of the radius,
 ``SolveOptions.contact_width``; ``auto``, the default, measures it on the fringes and with

@@ -106,3 +106,10 @@ def test_solve_photo_refines_the_centres_it_is_given(tmp_path):
     assert np.all(np.hypot(*(refined.centers - true).T) < 1.2)
     assert np.median(plain.solution.r2) < 0.8 < 0.95 < np.median(refined.solution.r2)
     assert np.max(np.abs(refined.solution.fn - fn)) / np.mean(fn) < 0.03
+    import json
+
+    from forcetopo.photo.solve.from_photo import write_solution
+
+    write_solution(tmp_path / "out", refined)
+    written = json.loads((tmp_path / "out" / "solve.json").read_text())
+    assert written["params"]["centre_refinement"]["rounds"][0]["moved"] == 3

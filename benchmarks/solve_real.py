@@ -9,6 +9,7 @@ Reads ``../shared/data/photoelastic`` (or ``$FORCETOPO_PHOTO_DATA``; never commi
     OMP_NUM_THREADS=1 python benchmarks/solve_real.py --raw --photos step09-0001 test.jpg
     OMP_NUM_THREADS=1 python benchmarks/solve_real.py --widths 0 0.1 --decays 0 1
     OMP_NUM_THREADS=1 python benchmarks/solve_real.py --photos step09-0001 --background on
+    OMP_NUM_THREADS=1 python benchmarks/solve_real.py --photos gsq-fixed --refine-centers
     python benchmarks/solve_real.py --pegs-diagnosis     # PeGS's forces on its photos
 
 Photos and optics (``docs/solve.md``): PeGS2 Step09-0001 and -0004 (PeGS2's centres, green,
@@ -21,6 +22,8 @@ background: the previous defaults of this benchmark) say otherwise; ``--backgrou
 fits each disk's background (gradient and radial term) or not, whatever the field.
 ``--balance-weight``, ``--packing-balance``, ``--areal-weight``: the joint fit's balance
 (each disk's, the whole packing's, the disks' weight per face area [N/m²]).
+``--refine-centers``: each loaded disk's centre refined on its fringes and the packing
+solved again (``SolveOptions.refine_centers``).
 ``--raw``: no centres, the disks found in the photo (``detect_channel`` red on the Step09
 frames). ``--widths``: contact half-widths (fraction of the radius,
 ``SolveOptions.contact_width``; ``auto``, the default, measures it on the fringes and with
@@ -270,6 +273,8 @@ def main(argv=None):
     parser.add_argument("--areal-weight", type=float, default=None,
                         help="the disks' weight per face area [N/m^2], down the photo "
                              "(SolveOptions.areal_weight)")
+    parser.add_argument("--refine-centers", action="store_true",
+                        help="refine_centers=True: centres refined on the fringes, solved again")
     parser.add_argument("--no-fringe-signal", action="store_true",
                         help="fringe_signal=False: no disk fitted as unloaded")
     parser.add_argument("--pegs-diagnosis", action="store_true",
@@ -290,6 +295,8 @@ def main(argv=None):
     for name in ("balance_weight", "packing_balance", "areal_weight"):
         if getattr(args, name) is not None:
             optics[name] = getattr(args, name)
+    if args.refine_centers:
+        optics["refine_centers"] = True
     with tempfile.TemporaryDirectory() as tmp:
         table = photos(tmp, raw=args.raw)
         names = args.photos or list(table)

@@ -20,6 +20,7 @@ Error and warning messages name the parameters as ``name=`` (the fields of
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 import os
 import time
@@ -143,6 +144,11 @@ class SolveOptions:
         white-light colour photo, else the photoelastic channel, beyond each disk's smooth
         background, split at the largest gap between the disks), their ``R²`` reported
         apart (``docs/solve.md``, *Disks without fringe signal*).
+    refine_centers : bool
+        After the solve, move each loaded disk's centre (up to 0.1 of its radius) to where
+        its solved loads best draw its fringes and solve again on the new centres
+        (:func:`forcetopo.photo.solve.centre_fit.refine_centres`; ``docs/solve.md``,
+        *Centres refined on the fringes*).
     """
 
     fsigma: float
@@ -174,6 +180,7 @@ class SolveOptions:
     fringe_decay: float = defaults.FIT_FRINGE_DECAY
     fit_background: bool | str = defaults.SOLVE_FIT_BACKGROUND
     fringe_signal: bool = defaults.SOLVE_FRINGE_SIGNAL
+    refine_centers: bool = defaults.SOLVE_REFINE_CENTERS
 
     def __post_init__(self) -> None:
         _check_options(self)
@@ -506,6 +513,10 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
                            optics_reason=optics_reason, contact_width=width,
                            fringe_signal=signal, frames=tuple(frames),
                            hidden_pixels=hidden)
+    if o.refine_centers and not stopped_by:
+        result = _solve_refined(result, optics=_fit_options(o, field, blur, fit_gain,
+                                                            fit_background, width),
+                                progress=progress, stop=stop)
     if not stopped_by:
         from .report import SolveWarning
 
@@ -513,6 +524,65 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
             warnings.warn(f"{path}: {detection.warning}", SolveWarning, stacklevel=2)
         for message in result.report.warnings:
             warnings.warn(f"{path}: {message}", SolveWarning, stacklevel=2)
+    return result
+
+
+#: Rounds of centre refinement and re-solve at most (``refine_centers``): the loads of the
+#: first solve are those of the given centres, and the second round starts from loads
+#: fitted near the true ones.
+CENTRE_ROUNDS = 2
+
+
+def _solve_refined(first: PhotoSolution, *, optics: dict, progress=None,
+                   stop=None) -> PhotoSolution:
+    """``first`` solved again with its loaded disks' centres refined on their fringes
+    (:func:`forcetopo.photo.solve.centre_fit.refine_centres`), up to :data:`CENTRE_ROUNDS`
+    times while a centre moves: the same contacts (their directions from the new centres),
+    walls, optics and disks without fringe signal. Recorded in
+    ``solution.params["centre_refinement"]``."""
+    from .centre_fit import refine_centres
+    from .hidden import frame_edges, mark_hidden
+    from .packing_fit import contact_list, solve_packing
+
+    o, c = first.options, first.contacts
+    pairs = [(int(i), int(j)) for i, j in zip(c.i, c.j) if j >= 0]
+    boundary = [(int(i), float(a)) for i, j, a in zip(c.i, c.j, c.angle) if j < 0]
+    signal = first.fringe_signal
+    result, rounds = first, []
+
+    def shown_of(centers):
+        return mark_hidden(first.intensity, centers, first.radii, list(first.walls) +
+                           frame_edges(first.intensity, centers, first.radii,
+                                       first.walls))[0]
+
+    for _ in range(CENTRE_ROUNDS):
+        if stop is not None and stop():
+            break
+        new, gain = refine_centres(shown_of(result.centers), result.centers, result.radii,
+                                   result.solution, skip=result.solution.no_signal)
+        moved = np.hypot(*(new - result.centers).T) > 0
+        rounds.append({"moved": int(moved.sum()),
+                       "r2_gain_median": float(np.median(gain[moved])) if moved.any()
+                       else 0.0,
+                       "r2_median_before": float(np.nanmedian(result.solution.r2))})
+        if not moved.any():
+            break
+        t0 = time.perf_counter()
+        contacts = contact_list(new, first.radii, pairs=pairs, boundary=boundary)
+        solution = solve_packing(shown_of(new), new, first.radii, contacts, joint=o.joint,
+                                 balance_weight=o.balance_weight,
+                                 packing_balance=o.packing_balance,
+                                 areal_weight=o.areal_weight,
+                                 unloaded=signal.no_signal if signal is not None else None,
+                                 progress=progress,
+                                 stop=None if stop is None else (lambda: bool(stop())),
+                                 **optics)
+        result = dataclasses.replace(result, centers=new, contacts=contacts,
+                                     solution=solution,
+                                     seconds=result.seconds + time.perf_counter() - t0)
+    result.solution.params["centre_refinement"] = {
+        "rounds": rounds,
+        "shift_px": [float(v) for v in np.hypot(*(result.centers - first.centers).T)]}
     return result
 
 

@@ -11,6 +11,7 @@ import pytest
 
 import forcetopo.ensemble.run as run_module
 from forcetopo.ensemble.heartbeat import (
+    COST_N1000,
     HANG_FLOOR,
     MEASURES_EXPONENTS,
     MEASURES_N1000,
@@ -45,7 +46,8 @@ def test_default_timeout_follows_the_expected_cost():
     big = {"n": 20000, "vc": 1e-4}
     assert hang_timeout(small) == HANG_FLOOR
     assert hang_timeout(big) == pytest.approx(0.25 * expected_seconds(big))
-    assert hang_timeout(big) > 0.25 * 40.0 * 20 ** 1.5  # more than a quarter of an hour
+    # more than a quarter of the simulation's own cost (N**1.5 from N = 1000)
+    assert hang_timeout(big) > 0.25 * COST_N1000 * 20 ** 1.5
     slower = hang_timeout({"n": 20000, "vc": 5e-5})  # the simulation takes twice as long
     small_exp, large_exp = MEASURES_EXPONENTS  # the measures' term does not depend on vc
     measures = MEASURES_N1000 * 2.0 ** small_exp * 10.0 ** large_exp

@@ -15,6 +15,14 @@ COMPRESSION_RATIO_40000 = 120.8
 MEASURES_RATIO_40000 = 223.0
 TOLERANCE = 0.10
 
+#: CPU seconds of one realization of each system (poly-static, poly-kinetic, mono-static,
+#: mono-kinetic) run end to end by ``benchmarks/cost_model.py`` (docs/benchmarks.md, "The
+#: ensembles' cost model"): at the paper's N = 2000, vc = 2.5e-5 and at N = 1000, vc = 1e-4.
+#: The model is to match their median within 15 % at both points.
+MEASURED_PAPER_POINT = (289.6, 269.6, 252.9, 269.9)
+MEASURED_N1000 = (27.9, 28.5, 29.2, 28.7)
+MEASURED_TOLERANCE = 0.15
+
 
 def _parts(n, vc):
     """(simulation, measures) of the model [s]: the measures do not depend on vc."""
@@ -26,15 +34,15 @@ def _parts(n, vc):
 def test_expected_core_seconds_by_hand():
     one = Budget("one", n=1000, vc=1e-4, realizations=1, sweep_realizations=1, size_n=1000,
                  size_realizations=1, description="")
-    # 4 systems + 4 mu + 3 rp + 1 size = 12 realizations of COST_N1000 of simulation + 17 s
-    # of measures
-    cost = heartbeat.COST_N1000
-    assert expected_core_seconds(one) == pytest.approx(12 * (cost + 17.0))
+    # 4 systems + 4 mu + 3 rp + 1 size = 12 realizations of COST_N1000 of simulation and
+    # MEASURES_N1000 of measures
+    cost, measures = heartbeat.COST_N1000, heartbeat.MEASURES_N1000
+    assert expected_core_seconds(one) == pytest.approx(12 * (cost + measures))
     slow = Budget("slow", n=4000, vc=2.5e-5, realizations=1, sweep_realizations=0,
                   size_n=4000, size_realizations=0, description="")
     # 4 realizations, each (4000/1000)**1.5 = 8 times as many disk-steps, 4 times slower
-    # walls, a particle-step 2**0.1 dearer than at N = 2000; measures 17 s * 2**1.3 * 2**1.8
-    one_slow = cost * 8 * 4 * 2 ** 0.1 + 17.0 * 2 ** 1.3 * 2 ** 1.8
+    # walls, a particle-step 2**0.1 dearer than at N = 2000; measures * 2**1.3 * 2**1.8
+    one_slow = cost * 8 * 4 * 2 ** 0.1 + measures * 2 ** 1.3 * 2 ** 1.8
     assert expected_core_seconds(slow) == pytest.approx(4 * one_slow)
 
 
@@ -45,8 +53,15 @@ def test_the_model_matches_the_measured_paper_size_within_its_tolerance():
     assert meas_40000 / meas_2000 == pytest.approx(MEASURES_RATIO_40000, rel=TOLERANCE)
     # below N = 2000 the model is the one calibrated on the machine budget's run
     assert _parts(1000, 1e-4) == pytest.approx((heartbeat.COST_N1000, heartbeat.MEASURES_N1000))
-    # one realization at the paper's size: more than half a day on one core
-    assert 12 * 3600 < expected_seconds({"n": 40000, "vc": 2.5e-5}) < 20 * 3600
+
+
+def test_the_model_matches_the_realizations_run_end_to_end():
+    import statistics
+
+    for (n, vc), measured in (((2000, 2.5e-5), MEASURED_PAPER_POINT),
+                              ((1000, 1e-4), MEASURED_N1000)):
+        model = expected_seconds({"n": n, "vc": vc})
+        assert model == pytest.approx(statistics.median(measured), rel=MEASURED_TOLERANCE), n
 
 
 def test_budget_lines_state_the_sizes_and_time():

@@ -49,33 +49,35 @@ ORDER_EVERY = 0.25
 #: Most time between two beats of a realization that makes progress [s].
 BEAT_EVERY = 5.0
 
-#: Cost model of one realization [s], simulation plus measures (``docs/benchmarks.md``, "The
-#: paper's size"). Simulation: ``COST_N1000 * (n / 1000) ** 1.5 * (1e-4 / vc)`` times
-#: ``(n / 2000) ** STEP_COST_EXPONENT`` above N = 2000. Calibrated at 40 s on the engine of the
-#: machine-budget run (N = 1000 at vc = 1e-4 took 37-50 s on a quiet 2-core machine,
-#: ``docs/reproduction.md``, up to 90 s on a shared one) and scaled by the engine's speed-up
-#: since: the paper's N = 2000 poly-static realization (``forcetopo simulate --preset
-#: poly-static --n 2000 --seed 7``) took 283 CPU seconds against 366.6 before
-#: (``docs/benchmarks.md``, "DEM: entries near contact, counted displacements and timed
-#: threads").
-COST_N1000 = 30.9
+#: Cost model of one realization [CPU s on an otherwise idle core], simulation plus measures,
+#: calibrated on one realization of each of the four systems run end to end
+#: (``benchmarks/cost_model.py``; ``docs/benchmarks.md``, "The ensembles' cost model"):
+#: 253-290 s at the paper's N = 2000, vc = 2.5e-5 (simulation about 260 s, measures about
+#: 10 s) and 28-29 s at N = 1000, vc = 1e-4 (simulation 24-26 s, measures 3-3.6 s), with
+#: either friction law. Simulation: ``COST_N1000 * (n / 1000) ** 1.5 * (1e-4 / vc)`` times
+#: ``(n / 2000) ** STEP_COST_EXPONENT`` above N = 2000, fitted at the paper's point (it is
+#: 9 % below the N = 1000 runs, whose fixed start-up of a few seconds weighs more). On a
+#: shared machine a realization takes longer in wall time (the committed paper-point run:
+#: about 3x), not in CPU time.
+COST_N1000 = 23.0
 
 #: Growth of the cost of a particle-step above N = 2000: a full compression at N = 40,000
 #: costs 120.8x one at N = 2000 in the same run (``benchmarks/paper_size.py``), 1.35x the
 #: 89.4x of N**1.5: ``1.35 = 20 ** 0.10``.
 STEP_COST_EXPONENT = 0.10
 
-#: Measures of one compression (57 snapshots, persistence included) at N = 1000 [s], and
-#: their growth ``(n / 1000) ** a`` up to N = 2000, ``(n / 2000) ** b`` above: 17 s at
-#: N = 1000 (``benchmarks/persistence.py``); a = 1.3 (N = 1000 to 4000) and b = 1.8 (one
-#: dense snapshot at N = 40,000 costs 223x one at N = 2000, same run).
-MEASURES_N1000 = 17.0
+#: Measures of one compression (57 snapshots, persistence included) at N = 1000 [CPU s],
+#: and their growth ``(n / 1000) ** a`` up to N = 2000, ``(n / 2000) ** b`` above: 4 s at
+#: N = 1000 (3.0-3.6 s measured, about 10 s at N = 2000, ``benchmarks/cost_model.py``);
+#: a = 1.3 (N = 1000 to 4000) and b = 1.8 (one dense snapshot at N = 40,000 costs 223x one
+#: at N = 2000, same run).
+MEASURES_N1000 = 4.0
 MEASURES_EXPONENTS = (1.3, 1.8)
 
 
 def expected_seconds(config: Mapping) -> float:
-    """Rough wall time of one realization of ``config`` (a ``SimulationConfig.to_dict()``)
-    on one core [s]: the simulation (proportional to 1/vc) plus the measures."""
+    """Rough CPU time of one realization of ``config`` (a ``SimulationConfig.to_dict()``)
+    on an otherwise idle core [s]: the simulation (proportional to 1/vc) plus the measures."""
     n, vc = float(config["n"]), float(config["vc"])
     simulation = (COST_N1000 * (n / 1000.0) ** 1.5 * (1e-4 / vc)
                   * max(1.0, n / 2000.0) ** STEP_COST_EXPONENT)

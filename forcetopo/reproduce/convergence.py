@@ -202,8 +202,8 @@ def convergence_lines(budget: ConvergenceBudget, workers: int) -> list[str]:
         f"{budget.realizations} per point" + (f", fewer where the cost model demands ({fewer})"
                                               if fewer else ""),
         f"  expected: about {_duration(core)} of simulation, {_duration(core / max(1, workers))}"
-        f" wall time on {workers} worker{'s' if workers != 1 else ''} (a rough model; "
-        "finished realizations are skipped)",
+        f" wall time on {workers} worker{'s' if workers != 1 else ''} (a rough model of idle "
+        "cores: a shared machine takes longer; finished realizations are skipped)",
     ]
 
 

@@ -185,13 +185,13 @@ def plan_ensembles(budget: Budget, out: str | Path) -> list[PlannedEnsemble]:
 
 #: Cost model of one realization (simulation + measures) [core seconds]: the one of
 #: :func:`forcetopo.ensemble.heartbeat.expected_seconds` (times STATIC_FACTOR for static
-#: friction). The simulation, ``COST_N1000 * (n / 1000) ** 1.5 * (1e-4 / vc)``, was measured
-#: on this project's 2-core machine (``sim_seconds`` of the ``r*.measures.h5`` files of the
-#: machine-budget run): N = 1000 at vc = 1e-4 takes 37-50 s per realization with either
-#: friction law when the machine is otherwise quiet (up to 90 s when it is shared), N = 2000
-#: about 100 s. The exponent 1.5: N disks over a compression distance proportional to the box
-#: side sqrt(N) at a fixed wall speed; above N = 2000 a particle-step costs more, and the
-#: measures (17 s at N = 1000, persistence included) grow faster than N
+#: friction), calibrated on one realization of each of the four systems run end to end on
+#: an otherwise idle core (``benchmarks/cost_model.py``): at the paper's N = 2000 and
+#: vc = 2.5e-5 the static systems took 253 and 290 s of CPU, the kinetic ones 270 and 270 s,
+#: and at N = 1000, vc = 1e-4 28-29 s either way, so the friction law changes the cost by
+#: less than the runs scatter. The exponent 1.5: N disks over a compression distance
+#: proportional to the box side sqrt(N) at a fixed wall speed; above N = 2000 a
+#: particle-step costs more, and the measures grow faster than N
 #: (``benchmarks/paper_size.py``: N = 40,000 against N = 2000 in the same run).
 STATIC_FACTOR = 1.0
 
@@ -240,8 +240,8 @@ def budget_lines(budget: Budget, workers: int) -> list[str]:
         + ", ".join(counts),
         f"  {ensembles} ensembles ({count} realizations): " + ", ".join(parts),
         f"  expected: about {_duration(core)} of simulation, {_duration(wall)} wall time on "
-        f"{workers} worker{'s' if workers != 1 else ''} (a rough model; finished "
-        "realizations are skipped)",
+        f"{workers} worker{'s' if workers != 1 else ''} (a rough model of idle "
+        "cores: a shared machine takes longer; finished realizations are skipped)",
     ]
 
 

@@ -128,7 +128,11 @@ class FoundDisks:
         Candidates measured before suppression.
     floor : float
         The material's dimmest level in the polarity-normalised image [intensity]
-        (:func:`_material_floor`; NaN when not measured).
+        (:func:`_material_floor`, or :func:`_dim_level` when the threshold lies above the
+        dim material; NaN when not measured).
+    floor_background : float
+        The background proper below that dim level [intensity] when the floor is the one
+        of :func:`_dim_level` (the edges are measured against it), else NaN.
     """
 
     centers: np.ndarray
@@ -142,6 +146,7 @@ class FoundDisks:
     foreground_fraction: float = field(default=float("nan"))
     covered_fraction: float = field(default=float("nan"))
     floor: float = field(default=float("nan"))
+    floor_background: float = field(default=float("nan"))
 
     @property
     def n(self) -> int:
@@ -471,6 +476,26 @@ def _material_floor(work, fg, r_work, threshold):
     return floor
 
 
+def _dim_level(work, threshold):
+    """``(floor, background)`` [intensity] when the threshold lies above a lower one
+    (:func:`_thresholds`) and the pixels between the two form a level of their own, the
+    material's dim unloaded parts (the rim band of a disk whose fringes are bright): their
+    median, and the median of the pixels below the lower threshold (the background proper);
+    ``(nan, nan)`` otherwise. The level counts when it stands :data:`FLOOR_GAP` times as
+    far above that background as the lower threshold does."""
+    lower = min(_thresholds(work))
+    if not lower < threshold:
+        return float("nan"), float("nan")
+    between = work[(work > lower) & (work <= threshold)]
+    below = work[work <= lower]
+    if between.size < 50 or below.size < 50:
+        return float("nan"), float("nan")
+    floor, background = float(np.median(between)), float(np.median(below))
+    if floor - background < FLOOR_GAP * (lower - background):
+        return float("nan"), float("nan")
+    return floor, background
+
+
 def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, blur, seed):
     from scipy import ndimage
 
@@ -485,6 +510,13 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
     fgv, bgv = work[fg], work[~fg]
     contrast = (float(np.median(fgv)) - float(np.median(bgv))) if fgv.size and bgv.size else 1.0
     background = float(np.median(bgv)) if bgv.size else 0.0
+    floor_background = float("nan")
+    if not math.isfinite(floor):
+        dim, below = _dim_level(work, threshold)
+        if math.isfinite(dim):
+            # the disks' rims at a dim level between the two thresholds: edges where the
+            # profile falls from it to the background proper
+            floor, background, floor_background = dim, below, below
     noise = _noise(full)
     measured, scores = [], []
     min_score = max(0.05, 0.5 * (1.0 - sensitivity))
@@ -530,7 +562,8 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
     covered = 1.0 - rest.sum() / max(1, fg.sum())
     return FoundDisks(np.ascontiguousarray(disks[:, :2]), np.ascontiguousarray(disks[:, 2]),
                       scores, (float(rmin), float(rmax)), polarity, float(threshold),
-                      missed, int(cands.shape[0]), float(fg.mean()), float(covered), floor)
+                      missed, int(cands.shape[0]), float(fg.mean()), float(covered), floor,
+                      floor_background)
 
 
 def _run(norm, cf, threshold, rmin, rmax, sensitivity, side, blur, seed):
@@ -700,6 +733,8 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
         raise InputError("cannot estimate the disks' radius from the photo (no disk-like "
                          "foreground); give --radius-range MIN:MAX [pixels]")
     found, trial, cf, norm, (contrast, background) = best
+    if math.isfinite(found.floor_background):
+        background = found.floor_background
     if cf != trial:
         found = _run(norm, cf, found.threshold, *found.radius_range, sensitivity,
                      found.polarity, blur, seed)

@@ -16,7 +16,9 @@ Cases:
   wholly inside it, against the render's own ``disks.csv``;
 - ``family``: the same for :data:`FAMILY` (other systems, densities, blur 0-1.5, noise 0.03
   and 0.05, dark and light field, 30 and 40 px per diameter);
-- ``unseen``: the same for :data:`UNSEEN` (renders not looked at while the rules were made).
+- ``unseen``: the same for :data:`UNSEEN` (renders not looked at while the rules were made);
+- ``new``: the same for :data:`NEW` (render families made after the rules: other densities,
+  25-60 px per diameter, blur 0-2, noise 0.02-0.08, two fringes at a disk's centre).
 
 A found disk matches a reference one within 0.2 r (one to one). Radius error = found - reference
 [px]. Run with ``OMP_NUM_THREADS=1``; CPU seconds by ``time.process_time``.
@@ -51,7 +53,7 @@ def _report(name, found, centers, radii, seconds, precision=None, n_found=None):
     med = np.median(err) if err.size else float("nan")
     p90 = np.percentile(np.abs(err), 90) if err.size else float("nan")
     warn = "warning" if found.warning else "-"
-    print(f"{name:<22} {len(radii):>5} {n_found:>6} {m.recall:>7.3f} {precision:>9.3f} "
+    print(f"{name:<32} {len(radii):>5} {n_found:>6} {m.recall:>7.3f} {precision:>9.3f} "
           f"{med:>+9.2f} {np.median(np.abs(err)) if err.size else float('nan'):>8.2f} "
           f"{p90:>8.2f} {found.radius_range[0]:>6.1f}-{found.radius_range[1]:<6.1f} "
           f"{seconds:>7.1f} {warn}", flush=True)
@@ -110,7 +112,7 @@ def case_hopper():
 
 
 def _render_case(name, system="poly-static", snapshot=-1, *, blur=1.0, noise=0.03,
-                 field="dark", px=40, seed=0):
+                 field="dark", px=40, seed=0, order=1.0):
     """A window of a detection render of a simulated packing, found and scored."""
     from forcetopo.photo import find_disks, match_disks, read_centers, read_image, select_channel
 
@@ -122,7 +124,8 @@ def _render_case(name, system="poly-static", snapshot=-1, *, blur=1.0, noise=0.0
     with tempfile.TemporaryDirectory() as tmp:
         subprocess.run([sys.executable, "-m", "forcetopo", "render", f"{run}:{snapshot}",
                         "--px-per-diameter", str(px), *look, "--blur", str(blur),
-                        "--noise", str(noise), "--seed", str(seed), "--quiet",
+                        "--noise", str(noise), "--seed", str(seed),
+                        "--mean-order", str(order), "--quiet",
                         "--out", tmp], check=True, capture_output=True,
                        env={**os.environ, "PYTHONPATH": str(ROOT)})
         png = next(Path(tmp).glob("*.png"))
@@ -189,9 +192,33 @@ def case_unseen():
                      system, snap, blur=blur, noise=noise, field=fld, px=px, seed=seed)
 
 
+#: Render families made after the rules were (none looked at while any rule was made):
+#: other densities (snapshot 0: rho 0.62, 1: the next one), 25-60 px per diameter, blur
+#: 0-2, noise 0.02-0.08, both fields, two fringes at a mean disk's centre (``order``):
+#: (system, snapshot, blur, noise, field, px per diameter, render seed, mean fringe order).
+NEW = [
+    ("mono-static", 0, 1.0, 0.03, "dark", 40, 5, 1.0),
+    ("poly-static", 1, 2.0, 0.05, "light", 30, 6, 1.0),
+    ("mono-kinetic", -1, 1.5, 0.05, "dark", 25, 7, 1.0),
+    ("poly-kinetic", 3, 0.0, 0.08, "dark", 60, 8, 1.0),
+    ("mono-static", 3, 2.0, 0.03, "light", 50, 9, 2.0),
+    ("poly-static", -1, 1.0, 0.05, "dark", 30, 10, 2.0),
+    ("mono-kinetic", 1, 0.5, 0.02, "light", 60, 11, 1.0),
+    ("poly-kinetic", 2, 1.8, 0.05, "dark", 25, 12, 1.5),
+]
+
+
+def case_new():
+    for system, snap, blur, noise, fld, px, seed, order in NEW:
+        short = system.replace("-static", "-st").replace("-kinetic", "-kin")
+        _render_case(f"{short} s{snap} b{blur} {fld[0]}{px} n{noise} o{order}",
+                     system, snap, blur=blur, noise=noise, field=fld, px=px, seed=seed,
+                     order=order)
+
+
 CASES = {"synthetic": case_synthetic, "step09": case_step09, "pegs": case_pegs,
          "hopper": case_hopper, "render": case_render, "family": case_family,
-         "unseen": case_unseen}
+         "unseen": case_unseen, "new": case_new}
 
 
 def main():

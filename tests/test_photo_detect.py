@@ -537,3 +537,83 @@ def test_completed_leaves_a_real_hole_empty():
     centers, radii, done = _completion_case(hidden=[], removed=[10])
     assert done.n == len(radii) - 1
     assert np.min(np.hypot(*(done.centers - centers[10]).T)) > 10.0
+
+
+def test_completed_keeps_no_circle_centred_outside_the_image():
+    """Every circle out of the completion has its centre inside the image (as _plausible
+    asks of the found ones): a circle centred above the image among those given goes, the
+    disks inside stay."""
+    from forcetopo.photo.disk_detection import (FoundDisks, _blurred, _completed,
+                                                _normalised, _otsu)
+
+    rng = np.random.default_rng(7)
+    shape = (200, 260)
+    centers, radii = _crystal(shape, 15.0)
+    image = _draw(shape, centers, radii, rng, background=0.0, rim=0.6, interior=0.6,
+                  blur=2.5, noise=0.03)[21:]
+    centers = centers - [21.0, 0.0]                     # the first row centred at row -4
+    full = _blurred(_normalised(image, "bright"), 1.0).astype(np.float64)
+    threshold = _otsu(full)
+    scores = np.where(centers[:, 0] < 0, 0.3, 0.6)
+    found = FoundDisks(centers, radii, scores, (10.0, 22.0), "bright", threshold)
+    back = float(np.median(full[full <= threshold]))
+    done = _completed(found, full, float(np.median(full[full > threshold])) - back, back,
+                      1.0, 0)
+    assert np.all(done.centers[:, 0] >= -0.5) and np.all(done.centers[:, 1] >= -0.5)
+    m, _ = _scores(done, centers[centers[:, 0] >= 0], radii[centers[:, 0] >= 0])
+    assert m.recall == 1.0 and done.n == np.count_nonzero(centers[:, 0] >= 0)
+
+
+def _masked_out_warning(image, found, drop):
+    """The uncovered regions counted as find_disks counts them, with the found disks
+    ``drop`` masked out of the result."""
+    from forcetopo.photo.disk_detection import _blurred, _normalised, _uncovered
+
+    full = _blurred(_normalised(image, found.polarity), 1.0).astype(np.float64)
+    keep = np.setdiff1d(np.arange(found.n), drop)
+    return (_uncovered(full, found, found.centers, found.radii),
+            _uncovered(full, found, found.centers[keep], found.radii[keep]))
+
+
+def test_warning_counts_disks_masked_out_of_the_found_ones():
+    """The photo plainly holds the disks masked out of the found set: each one well inside
+    the image, apart from the others, is one uncovered region of the warning's count."""
+    from forcetopo.photo import find_disks
+
+    rng = np.random.default_rng(5)
+    centers, radii = _packing(rng, (230, 300), 34.0)
+    image = _draw((230, 300), centers, radii, rng, background=0.1, rim=0.7, interior=0.7)
+    found = find_disks(image, (11, 22), polarity="bright")
+    assert found.warning is None
+    drop = []
+    for k in np.flatnonzero(np.all((found.centers > 40) & (found.centers < [190, 260]), axis=1)):
+        if all(np.hypot(*(found.centers[k] - found.centers[j])) > 70 for j in drop):
+            drop.append(k)
+    assert len(drop) >= 3
+    full_count, masked_count = _masked_out_warning(image, found, drop)
+    assert full_count == 0 and masked_count == len(drop)
+
+
+@pytest.mark.slow
+def test_warning_counts_disks_masked_out_on_step09():
+    """The same on a real photo (PeGS2's Step09-0001, red): three disks masked out of the
+    29 found are three uncovered regions."""
+    from pathlib import Path
+
+    from forcetopo.photo import find_disks, read_image, select_channel
+
+    path = (Path(__file__).parents[2] / "shared" / "data" / "photoelastic" / "PeGS2"
+            / "images" / "Step09-0001.jpg")
+    if not path.exists():
+        pytest.skip("the PeGS2 photos are not present")
+    red = select_channel(read_image(path), "red")
+    found = find_disks(red, polarity="bright")
+    assert found.warning is None
+    height, width = red.shape
+    inner = np.flatnonzero((found.centers[:, 0] - found.radii > 0.1 * height)
+                           & (found.centers[:, 0] + found.radii < 0.9 * height)
+                           & (found.centers[:, 1] - found.radii > 0.1 * width)
+                           & (found.centers[:, 1] + found.radii < 0.9 * width))
+    drop = inner[[0, inner.size // 2, -1]]
+    full_count, masked_count = _masked_out_warning(red, found, drop)
+    assert full_count == 0 and masked_count == 3

@@ -823,21 +823,35 @@ def _completed(found: FoundDisks, full: np.ndarray, contrast: float, background:
                 disks[np.lexsort((disks[:, 1], disks[:, 0]))],
                 before[np.lexsort((before[:, 1], before[:, 0]))]):
             break
+    # a circle added or moved here is held to the image as the found ones are (_plausible):
+    # its centre inside the image
+    height, width = full.shape
+    inside = ((disks[:, 0] >= -0.5) & (disks[:, 0] <= height - 0.5)
+              & (disks[:, 1] >= -0.5) & (disks[:, 1] <= width - 0.5))
+    disks, scores = disks[inside], scores[inside]
     order = np.lexsort((disks[:, 1], disks[:, 0]))
     disks, scores = disks[order], scores[order]
     missed = found.missed_regions
     if disks.shape[0] != found.n or not np.array_equal(disks[:, :2], found.centers):
         # the foreground left uncovered counted again with the disks completed
-        from scipy import ndimage
-
-        rmin = found.radius_range[0]
-        factor = max(1, int(rmin // _WORK_RADIUS))
-        fg = ndimage.binary_opening(_reduced(full.astype(np.float32), factor)
-                                    > found.threshold, iterations=1)
-        missed, _ = _missed_regions(fg, disks[:, :2], disks[:, 2], rmin, factor)
+        missed = _uncovered(full, found, disks[:, :2], disks[:, 2])
     return replace(found, centers=np.ascontiguousarray(disks[:, :2]),
                    radii=np.ascontiguousarray(disks[:, 2]), scores=scores,
                    missed_regions=missed)
+
+
+def _uncovered(full, found, centers, radii):
+    """Disk-sized regions of the foreground of ``full`` (the normalised, blurred image at
+    full resolution; the threshold and radius range of ``found``) that the disks
+    ``centers``, ``radii`` [pixels] leave uncovered (:func:`_missed_regions`)."""
+    from scipy import ndimage
+
+    rmin = found.radius_range[0]
+    factor = max(1, int(rmin // _WORK_RADIUS))
+    fg = ndimage.binary_opening(_reduced(full.astype(np.float32), factor)
+                                > found.threshold, iterations=1)
+    return _missed_regions(fg, np.asarray(centers, float), np.asarray(radii, float),
+                           rmin, factor)[0]
 
 
 def _material_fraction(material, center, r):

@@ -617,3 +617,37 @@ def test_warning_counts_disks_masked_out_on_step09():
     drop = inner[[0, inner.size // 2, -1]]
     full_count, masked_count = _masked_out_warning(red, found, drop)
     assert full_count == 0 and masked_count == 3
+
+
+def _three_level_disks(rng, shape, centers, radii, *, background=0.05, dim=0.35, bright=0.8,
+                       blur=1.5, noise=0.03, ss=4):
+    """Disks of a dim unloaded level with a bright part (radius 0.7 r, moved 0.25 r in a
+    random direction: a fringe pattern that does not reach the rim all round), on a darker
+    background, drawn supersampled, blurred and noisy."""
+    big = np.full((shape[0] * ss, shape[1] * ss), background, np.float32)
+    for (row, col), r in zip(centers, radii):
+        a = rng.uniform(0, 2 * np.pi)
+        for (y, x), rr, level in (((row, col), r, dim),
+                                  ((row + 0.25 * r * np.sin(a), col + 0.25 * r * np.cos(a)),
+                                   0.7 * r, bright)):
+            c = (int(round(((x + 0.5) * ss - 0.5) * 16)), int(round(((y + 0.5) * ss - 0.5) * 16)))
+            cv2.circle(big, c, int(round(rr * ss * 16)), float(level), -1, cv2.LINE_8, 4)
+    img = cv2.resize(big, (shape[1], shape[0]), interpolation=cv2.INTER_AREA).astype(float)
+    img = cv2.GaussianBlur(img, (0, 0), blur)
+    return np.clip(img + rng.normal(0, noise, img.shape), 0, 1)
+
+
+def test_dim_level_between_the_thresholds():
+    """Bright fringes over dim unloaded material on a darker background: above the upper of
+    the two thresholds the level between them is the material's dim level and the one below
+    the lower threshold the background (the drawn 0.35 and 0.05); at the lower threshold there
+    is none."""
+    from forcetopo.photo.disk_detection import _blurred, _dim_level, _thresholds
+
+    rng = np.random.default_rng(8)
+    centers, radii = _packing(rng, (230, 300), 34.0)
+    image = _blurred(_three_level_disks(rng, (230, 300), centers, radii), 1.0)
+    lower, upper = sorted(_thresholds(image))
+    floor, background = _dim_level(image, upper)
+    assert abs(floor - 0.35) < 0.04 and abs(background - 0.05) < 0.03, (floor, background)
+    assert np.isnan(_dim_level(image, lower)[0])

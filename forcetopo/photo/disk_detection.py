@@ -733,11 +733,11 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
         raise InputError("cannot estimate the disks' radius from the photo (no disk-like "
                          "foreground); give --radius-range MIN:MAX [pixels]")
     found, trial, cf, norm, (contrast, background) = best
-    if math.isfinite(found.floor_background):
-        background = found.floor_background
     if cf != trial:
         found = _run(norm, cf, found.threshold, *found.radius_range, sensitivity,
                      found.polarity, blur, seed)
+    if math.isfinite(found.floor_background):
+        background = found.floor_background
     full = _blurred(norm, blur).astype(np.float64)
     if cf > 1:
         found = _refined(found, full, contrast, background, blur, seed)

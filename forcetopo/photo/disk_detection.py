@@ -463,7 +463,10 @@ def _material_floor(work, fg, r_work, threshold):
     before its edge (a detection image in which unloaded material is dim and fringes are
     bright; see :func:`._detect_kernels.ray_edges`). Only a level that stands clear of the
     threshold counts (:data:`FLOOR_GAP`): in a plain dark-field photo the material fades
-    into the background and the foreground's dimmest pixels are just the threshold's."""
+    into the background and the foreground's dimmest pixels are just the threshold's. When
+    the 5th percentile does not stand clear and the threshold is the lower of the two of
+    :func:`_thresholds`, the median of the pixels between the two (the dim material itself,
+    not its blurred edges) is tried in its place, under the same test."""
     from scipy import ndimage
 
     inner = ndimage.binary_erosion(fg, iterations=max(1, int(round(0.15 * r_work))))
@@ -472,7 +475,18 @@ def _material_floor(work, fg, r_work, threshold):
     floor = float(np.percentile(work[inner], 5))
     background = float(np.median(work[~fg]))
     if floor - background < FLOOR_GAP * (threshold - background):
-        return float("nan")
+        # the 5th percentile is pulled down by blurred pores; when the threshold is the
+        # lower of the two (_thresholds), the median of the material up to the upper one is
+        # the dim level itself
+        thresholds = _thresholds(work)
+        if len(thresholds) < 2 or threshold > 0.5 * (min(thresholds) + max(thresholds)):
+            return float("nan")
+        between = work[(work > threshold) & (work <= max(thresholds))]
+        if between.size < 50:
+            return float("nan")
+        floor = float(np.median(between))
+        if floor - background < FLOOR_GAP * (threshold - background):
+            return float("nan")
     return floor
 
 
@@ -483,8 +497,9 @@ def _dim_level(work, threshold):
     median, and the median of the pixels below the lower threshold (the background proper);
     ``(nan, nan)`` otherwise. The level counts when it stands :data:`FLOOR_GAP` times as
     far above that background as the lower threshold does."""
-    lower = min(_thresholds(work))
-    if not lower < threshold:
+    thresholds = _thresholds(work)
+    lower = min(thresholds)
+    if not 0.5 * (lower + max(thresholds)) < threshold:
         return float("nan"), float("nan")
     between = work[(work > lower) & (work <= threshold)]
     below = work[work <= lower]
@@ -824,7 +839,9 @@ def _completed(found: FoundDisks, full: np.ndarray, contrast: float, background:
                 before[np.lexsort((before[:, 1], before[:, 0]))]):
             break
     # a circle added or moved here is held to the image as the found ones are (_plausible):
-    # its centre inside the image
+    # its centre inside the image; the foreground it covers is still seen (a disk the
+    # image's border cuts), not counted as missed
+    seen = disks
     height, width = full.shape
     inside = ((disks[:, 0] >= -0.5) & (disks[:, 0] <= height - 0.5)
               & (disks[:, 1] >= -0.5) & (disks[:, 1] <= width - 0.5))
@@ -834,7 +851,7 @@ def _completed(found: FoundDisks, full: np.ndarray, contrast: float, background:
     missed = found.missed_regions
     if disks.shape[0] != found.n or not np.array_equal(disks[:, :2], found.centers):
         # the foreground left uncovered counted again with the disks completed
-        missed = _uncovered(full, found, disks[:, :2], disks[:, 2])
+        missed = _uncovered(full, found, seen[:, :2], seen[:, 2])
     return replace(found, centers=np.ascontiguousarray(disks[:, :2]),
                    radii=np.ascontiguousarray(disks[:, 2]), scores=scores,
                    missed_regions=missed)

@@ -463,10 +463,7 @@ def _material_floor(work, fg, r_work, threshold):
     before its edge (a detection image in which unloaded material is dim and fringes are
     bright; see :func:`._detect_kernels.ray_edges`). Only a level that stands clear of the
     threshold counts (:data:`FLOOR_GAP`): in a plain dark-field photo the material fades
-    into the background and the foreground's dimmest pixels are just the threshold's. When
-    the 5th percentile does not stand clear and the threshold is the lower of the two of
-    :func:`_thresholds`, the median of the pixels between the two (the dim material itself,
-    not its blurred edges) is tried in its place, under the same test."""
+    into the background and the foreground's dimmest pixels are just the threshold's."""
     from scipy import ndimage
 
     inner = ndimage.binary_erosion(fg, iterations=max(1, int(round(0.15 * r_work))))
@@ -475,18 +472,7 @@ def _material_floor(work, fg, r_work, threshold):
     floor = float(np.percentile(work[inner], 5))
     background = float(np.median(work[~fg]))
     if floor - background < FLOOR_GAP * (threshold - background):
-        # the 5th percentile is pulled down by blurred pores; when the threshold is the
-        # lower of the two (_thresholds), the median of the material up to the upper one is
-        # the dim level itself
-        thresholds = _thresholds(work)
-        if len(thresholds) < 2 or threshold > 0.5 * (min(thresholds) + max(thresholds)):
-            return float("nan")
-        between = work[(work > threshold) & (work <= max(thresholds))]
-        if between.size < 50:
-            return float("nan")
-        floor = float(np.median(between))
-        if floor - background < FLOOR_GAP * (threshold - background):
-            return float("nan")
+        return float("nan")
     return floor
 
 

@@ -128,7 +128,11 @@ class FoundDisks:
         Candidates measured before suppression.
     floor : float
         The material's dimmest level in the polarity-normalised image [intensity]
-        (:func:`_material_floor`; NaN when not measured).
+        (:func:`_material_floor`, or :func:`_dim_level` when the threshold lies above the
+        dim material; NaN when not measured).
+    floor_background : float
+        The background proper below that dim level [intensity] when the floor is the one
+        of :func:`_dim_level` (the edges are measured against it), else NaN.
     """
 
     centers: np.ndarray
@@ -142,6 +146,7 @@ class FoundDisks:
     foreground_fraction: float = field(default=float("nan"))
     covered_fraction: float = field(default=float("nan"))
     floor: float = field(default=float("nan"))
+    floor_background: float = field(default=float("nan"))
 
     @property
     def n(self) -> int:
@@ -488,6 +493,27 @@ def _material_floor(work, fg, r_work, threshold):
     return floor
 
 
+def _dim_level(work, threshold):
+    """``(floor, background)`` [intensity] when the threshold lies above a lower one
+    (:func:`_thresholds`) and the pixels between the two form a level of their own, the
+    material's dim unloaded parts (the rim band of a disk whose fringes are bright): their
+    median, and the median of the pixels below the lower threshold (the background proper);
+    ``(nan, nan)`` otherwise. The level counts when it stands :data:`FLOOR_GAP` times as
+    far above that background as the lower threshold does."""
+    thresholds = _thresholds(work)
+    lower = min(thresholds)
+    if not 0.5 * (lower + max(thresholds)) < threshold:
+        return float("nan"), float("nan")
+    between = work[(work > lower) & (work <= threshold)]
+    below = work[work <= lower]
+    if between.size < 50 or below.size < 50:
+        return float("nan"), float("nan")
+    floor, background = float(np.median(between)), float(np.median(below))
+    if floor - background < FLOOR_GAP * (lower - background):
+        return float("nan"), float("nan")
+    return floor, background
+
+
 def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, blur, seed):
     from scipy import ndimage
 
@@ -502,6 +528,13 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
     fgv, bgv = work[fg], work[~fg]
     contrast = (float(np.median(fgv)) - float(np.median(bgv))) if fgv.size and bgv.size else 1.0
     background = float(np.median(bgv)) if bgv.size else 0.0
+    floor_background = float("nan")
+    if not math.isfinite(floor):
+        dim, below = _dim_level(work, threshold)
+        if math.isfinite(dim):
+            # the disks' rims at a dim level between the two thresholds: edges where the
+            # profile falls from it to the background proper
+            floor, background, floor_background = dim, below, below
     noise = _noise(full)
     measured, scores = [], []
     min_score = max(0.05, 0.5 * (1.0 - sensitivity))
@@ -547,7 +580,8 @@ def _find_at(full, work, factor, threshold, rmin, rmax, sensitivity, polarity, b
     covered = 1.0 - rest.sum() / max(1, fg.sum())
     return FoundDisks(np.ascontiguousarray(disks[:, :2]), np.ascontiguousarray(disks[:, 2]),
                       scores, (float(rmin), float(rmax)), polarity, float(threshold),
-                      missed, int(cands.shape[0]), float(fg.mean()), float(covered), floor)
+                      missed, int(cands.shape[0]), float(fg.mean()), float(covered), floor,
+                      floor_background)
 
 
 def _run(norm, cf, threshold, rmin, rmax, sensitivity, side, blur, seed):
@@ -720,6 +754,8 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
     if cf != trial:
         found = _run(norm, cf, found.threshold, *found.radius_range, sensitivity,
                      found.polarity, blur, seed)
+    if math.isfinite(found.floor_background):
+        background = found.floor_background
     full = _blurred(norm, blur).astype(np.float64)
     if cf > 1:
         found = _refined(found, full, contrast, background, blur, seed)
@@ -805,21 +841,37 @@ def _completed(found: FoundDisks, full: np.ndarray, contrast: float, background:
                 disks[np.lexsort((disks[:, 1], disks[:, 0]))],
                 before[np.lexsort((before[:, 1], before[:, 0]))]):
             break
+    # a circle added or moved here is held to the image as the found ones are (_plausible):
+    # its centre inside the image; the foreground it covers is still seen (a disk the
+    # image's border cuts), not counted as missed
+    seen = disks
+    height, width = full.shape
+    inside = ((disks[:, 0] >= -0.5) & (disks[:, 0] <= height - 0.5)
+              & (disks[:, 1] >= -0.5) & (disks[:, 1] <= width - 0.5))
+    disks, scores = disks[inside], scores[inside]
     order = np.lexsort((disks[:, 1], disks[:, 0]))
     disks, scores = disks[order], scores[order]
     missed = found.missed_regions
     if disks.shape[0] != found.n or not np.array_equal(disks[:, :2], found.centers):
         # the foreground left uncovered counted again with the disks completed
-        from scipy import ndimage
-
-        rmin = found.radius_range[0]
-        factor = max(1, int(rmin // _WORK_RADIUS))
-        fg = ndimage.binary_opening(_reduced(full.astype(np.float32), factor)
-                                    > found.threshold, iterations=1)
-        missed, _ = _missed_regions(fg, disks[:, :2], disks[:, 2], rmin, factor)
+        missed = _uncovered(full, found, seen[:, :2], seen[:, 2])
     return replace(found, centers=np.ascontiguousarray(disks[:, :2]),
                    radii=np.ascontiguousarray(disks[:, 2]), scores=scores,
                    missed_regions=missed)
+
+
+def _uncovered(full, found, centers, radii):
+    """Disk-sized regions of the foreground of ``full`` (the normalised, blurred image at
+    full resolution; the threshold and radius range of ``found``) that the disks
+    ``centers``, ``radii`` [pixels] leave uncovered (:func:`_missed_regions`)."""
+    from scipy import ndimage
+
+    rmin = found.radius_range[0]
+    factor = max(1, int(rmin // _WORK_RADIUS))
+    fg = ndimage.binary_opening(_reduced(full.astype(np.float32), factor)
+                                > found.threshold, iterations=1)
+    return _missed_regions(fg, np.asarray(centers, float), np.asarray(radii, float),
+                           rmin, factor)[0]
 
 
 def _material_fraction(material, center, r):

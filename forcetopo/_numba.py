@@ -129,7 +129,13 @@ def _file_hash(path: Path, mtime_ns: int, size: int) -> bytes:
     return hashlib.sha256(path.read_bytes()).digest()
 
 
-class _KernelCacheLocator(caching._CacheLocator):
+#: Numba's locator base and list (private names, present since long before the supported
+#: 0.59): without them the kernels keep Numba's own stamp (their file alone).
+_LOCATOR_BASE = getattr(caching, "_CacheLocator", object)
+_LOCATOR_CLASSES = getattr(getattr(caching, "CacheImpl", None), "_locator_classes", None)
+
+
+class _KernelCacheLocator(_LOCATOR_BASE):
     """The locator Numba would use for a kernel of this package (in-tree ``__pycache__``,
     ``NUMBA_CACHE_DIR``, ...), with the source stamp of :func:`kernel_sources`."""
 
@@ -166,10 +172,10 @@ class _KernelCacheLocator(caching._CacheLocator):
         return None
 
 
-_NUMBA_LOCATORS = [c for c in caching.CacheImpl._locator_classes
-                   if c is not _KernelCacheLocator]
-if _KernelCacheLocator not in caching.CacheImpl._locator_classes:
-    caching.CacheImpl._locator_classes.insert(0, _KernelCacheLocator)
+_NUMBA_LOCATORS = [c for c in (_LOCATOR_CLASSES or ()) if c is not _KernelCacheLocator]
+if (_LOCATOR_BASE is not object and _LOCATOR_CLASSES is not None
+        and _KernelCacheLocator not in _LOCATOR_CLASSES):
+    _LOCATOR_CLASSES.insert(0, _KernelCacheLocator)
 
 
 def _decorator(**options):

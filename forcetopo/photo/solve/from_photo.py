@@ -452,7 +452,7 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
     >>> write_solution("solved", ps)                                       # doctest: +SKIP
     """
     from ..g2 import field_evidence
-    from .packing_fit import contact_list, solve_packing
+    from .packing_fit import contact_list
 
     o = options
     path = os.fspath(path)
@@ -493,15 +493,9 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
     frames = frame_edges(intensity, centers, radii, walls)
     shown, hidden = mark_hidden(intensity, centers, radii,  # NaN beyond walls and frame
                                 list(walls) + frames)
-    solution = solve_packing(shown, centers, radii, contacts, joint=o.joint,
-                             balance_weight=o.balance_weight,
-                             packing_balance=o.packing_balance,
-                             areal_weight=o.areal_weight,
-                             unloaded=signal.no_signal if signal is not None else None,
-                             progress=progress,
-                             stop=None if stop is None else (lambda: bool(stop())),
-                             **_fit_options(o, field, blur, fit_gain, fit_background,
-                                            width))
+    solution = _solve_packing(shown, centers, radii, contacts, o, signal,
+                              _fit_options(o, field, blur, fit_gain, fit_background, width),
+                              progress=progress, stop=stop)
     seconds = time.perf_counter() - t0
     reason = stop() if stop is not None else ""
     stopped_by = reason if isinstance(reason, str) else ("stop" if reason else "")
@@ -542,7 +536,7 @@ def _solve_refined(first: PhotoSolution, *, optics: dict, progress=None,
     ``solution.params["centre_refinement"]``."""
     from .centre_fit import refine_centres
     from .hidden import frame_edges, mark_hidden
-    from .packing_fit import contact_list, solve_packing
+    from .packing_fit import contact_list
 
     o, c = first.options, first.contacts
     pairs = [(int(i), int(j)) for i, j in zip(c.i, c.j) if j >= 0]
@@ -569,14 +563,8 @@ def _solve_refined(first: PhotoSolution, *, optics: dict, progress=None,
             break
         t0 = time.perf_counter()
         contacts = contact_list(new, first.radii, pairs=pairs, boundary=boundary)
-        solution = solve_packing(shown_of(new), new, first.radii, contacts, joint=o.joint,
-                                 balance_weight=o.balance_weight,
-                                 packing_balance=o.packing_balance,
-                                 areal_weight=o.areal_weight,
-                                 unloaded=signal.no_signal if signal is not None else None,
-                                 progress=progress,
-                                 stop=None if stop is None else (lambda: bool(stop())),
-                                 **optics)
+        solution = _solve_packing(shown_of(new), new, first.radii, contacts, o, signal,
+                                  optics, progress=progress, stop=stop)
         result = dataclasses.replace(result, centers=new, contacts=contacts,
                                      solution=solution,
                                      seconds=result.seconds + time.perf_counter() - t0)
@@ -584,6 +572,24 @@ def _solve_refined(first: PhotoSolution, *, optics: dict, progress=None,
         "rounds": rounds,
         "shift_px": [float(v) for v in np.hypot(*(result.centers - first.centers).T)]}
     return result
+
+
+def _solve_packing(shown: np.ndarray, centers: np.ndarray, radii: np.ndarray, contacts,
+                   o: SolveOptions, signal, optics: dict, *, progress=None, stop=None):
+    """:func:`forcetopo.photo.solve.packing_fit.solve_packing` on the photo's visible
+    intensity ``shown`` (NaN where hidden) with the joint and balance settings of ``o``,
+    the disks without fringe signal (``signal``, a :class:`FringeSignal` or None) held
+    unloaded and the fit options ``optics`` (:func:`_fit_options`)."""
+    from .packing_fit import solve_packing
+
+    return solve_packing(shown, centers, radii, contacts, joint=o.joint,
+                         balance_weight=o.balance_weight,
+                         packing_balance=o.packing_balance,
+                         areal_weight=o.areal_weight,
+                         unloaded=signal.no_signal if signal is not None else None,
+                         progress=progress,
+                         stop=None if stop is None else (lambda: bool(stop())),
+                         **optics)
 
 
 def _photo_disks(path: str, o: SolveOptions):

@@ -37,6 +37,7 @@ import numpy as np
 from ...errors import InputError
 from .disk_fit import (_disk_pixels, _exclusion, _model, _resolvable_load, _stride,
                        balanced_basis)
+from .fringe_signal import _as_float
 
 __all__ = ["RATIO_GRID", "SCALE_STARTS", "channel_fsigma_ratios", "colour_image",
            "refine_colour"]
@@ -61,13 +62,7 @@ def colour_image(image: np.ndarray) -> np.ndarray:
     if image.ndim != 3 or image.shape[2] != 3:
         raise InputError(f"the colour fit needs an RGB photo (H, W, 3), got shape "
                          f"{image.shape}: give a colour photo or solve one channel")
-    if image.dtype == np.uint8:
-        return image.astype(np.float64) / 255.0
-    if image.dtype == np.uint16:
-        return image.astype(np.float64) / 65535.0
-    if image.dtype.kind == "f":
-        return image.astype(np.float64)
-    raise InputError(f"image must be uint8, uint16 or float, got dtype {image.dtype}")
+    return _as_float(image)
 
 
 class _Block:

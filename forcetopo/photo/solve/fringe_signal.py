@@ -99,6 +99,8 @@ class FringeSignal:
 
 
 def _as_float(image: np.ndarray) -> np.ndarray:
+    """Pixel values as float64 in ``[0, 1]``: uint8 divided by 255, uint16 by 65535, float
+    kept as is; InputError for any other dtype."""
     image = np.asarray(image)
     if image.dtype == np.uint8:
         return image.astype(np.float64) / 255.0

@@ -340,7 +340,7 @@ def refine_colour(rgb: np.ndarray, centers: np.ndarray, radii: np.ndarray, solut
     gains_ref = [b.project(_disk_loads(contacts, b.k, fn1, ft1), fsigmas, field, False)[2][ref][1]
                  for b in blocks]
     contrast = float(np.clip(np.median(np.abs(gains_ref)), 1e-3, 1.0)) if blocks else 1.0
-    balance_full = _balance_rows(contacts, n, m).tocsc() * (
+    balance_full = _balance_rows(contacts, n, m)[0].tocsc() * (
         balance_weight * contrast * math.sqrt(len(use)))
     balance = balance_full[:, free].tocsr()
     held = x_all.copy()

@@ -323,9 +323,7 @@ def _scan_round(img, centers, radii, contacts, fits, *, stop, frontier=None, **o
     Returns the number of disks changed."""
     from .packing_scan import scan_packing
 
-    fsigma, m_per_px = options["fsigma"], options["m_per_px"]
-    mask = options.get("mask", DEFAULT_MASK)
-    max_pixels = options.get("max_pixels", DEFAULT_MAX_DISK_PIXELS)
+    fsigma, m_per_px, blur, mask, max_pixels, polariscope = _fit_settings(options)
     fitted = np.array([f.flag not in ("failed", "stopped", _FLAG_Z0) for f in fits])
     trust = _disk_trust([f.rms for f in fits], fitted)
     fn0, ft0, _, _ = _merge_disk_fits(contacts, fits, trust)
@@ -355,9 +353,7 @@ def _scan_round(img, centers, radii, contacts, fits, *, stop, frontier=None, **o
         s_max = _resolvable_load(radii[k], _stride(radii[k], mask, max_pixels))
         upper[idx] = np.minimum(upper[idx], 2.0 * s_max * fsigma * radii[k] * m_per_px)
     fn, ft = scan_packing(img, centers, radii, contacts, fn0, ft0, fsigma=fsigma,
-                          m_per_px=m_per_px, field=options.get("field",
-                                                               defaults.POLARISCOPE_FIELD),
-                          blur=options.get("blur", defaults.OPTICS_BLUR),
+                          m_per_px=m_per_px, field=polariscope, blur=blur,
                           gains=[f.gain for f in fits], offsets=[f.offset for f in fits],
                           mask=mask, max_pixels=max_pixels,
                           contact_width=options.get("contact_width", 0.0), weights=trust,
@@ -420,11 +416,7 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
     from .propagation import (free_line, free_loads, grid_costs, grid_ratios, line_costs,
                               line_steps)
 
-    fsigma, m_per_px = options["fsigma"], options["m_per_px"]
-    blur = options.get("blur", defaults.OPTICS_BLUR)
-    mask = options.get("mask", DEFAULT_MASK)
-    max_pixels = options.get("max_pixels", DEFAULT_MAX_DISK_PIXELS)
-    polariscope = options.get("field", defaults.POLARISCOPE_FIELD)
+    fsigma, m_per_px, blur, mask, max_pixels, polariscope = _fit_settings(options)
     usable = _usable_fits(fits)
     if usable.sum() < 3:
         return 0
@@ -575,11 +567,7 @@ def _seed_pass(img, centers, radii, contacts, fits, *, noise, stop, tried=None,
         # a fitted background (camera photos) means model errors above the pixel noise:
         # no disk would reach it, and the tries would cost their CPU for nothing
         return 0
-    fsigma, m_per_px = options["fsigma"], options["m_per_px"]
-    blur = options.get("blur", defaults.OPTICS_BLUR)
-    mask = options.get("mask", DEFAULT_MASK)
-    max_pixels = options.get("max_pixels", DEFAULT_MAX_DISK_PIXELS)
-    polariscope = options.get("field", defaults.POLARISCOPE_FIELD)
+    fsigma, m_per_px, blur, mask, max_pixels, polariscope = _fit_settings(options)
     usable = _usable_fits(fits)
     rms = np.array([f.rms for f in fits])
     limit = _SEED_NOISE * noise
@@ -657,13 +645,22 @@ def _refit_if_better(img, centers, radii, ang, fits, k, start, options) -> bool:
     return False
 
 
+def _fit_settings(options: dict) -> tuple:
+    """``(fsigma, m_per_px, blur, mask, max_pixels, field)`` of the per-disk fit options
+    (:func:`fit_disk`'s keywords), with their defaults where not given: ``fsigma`` [Pa m],
+    ``m_per_px`` [m/pixel], ``blur`` [pixels], ``mask`` (fraction of the radius),
+    ``max_pixels`` (count) and the polariscope ``field``."""
+    return (options["fsigma"], options["m_per_px"],
+            options.get("blur", defaults.OPTICS_BLUR),
+            options.get("mask", DEFAULT_MASK),
+            options.get("max_pixels", DEFAULT_MAX_DISK_PIXELS),
+            options.get("field", defaults.POLARISCOPE_FIELD))
+
+
 def _common_rms(img, center, radius, fit, other, options):
     """RMS residuals of ``fit`` and of ``other`` on the pixels both would use (the
     exclusions of the larger of their loads)."""
-    fsigma, m_per_px = options["fsigma"], options["m_per_px"]
-    blur = options.get("blur", defaults.OPTICS_BLUR)
-    mask = options.get("mask", DEFAULT_MASK)
-    max_pixels = options.get("max_pixels", DEFAULT_MAX_DISK_PIXELS)
+    fsigma, m_per_px, blur, mask, max_pixels, polariscope = _fit_settings(options)
     loads = np.maximum(np.hypot(fit.fn, fit.ft), np.hypot(other.fn, other.ft))
     stride = _stride(radius, mask, max_pixels)
     px = _disk_pixels(img, center, radius, fit.angles, m_per_px=m_per_px, mask=mask,
@@ -674,7 +671,6 @@ def _common_rms(img, center, radius, fit, other, options):
                                          radius))
     if px.obs.size == 0:
         return math.inf, math.inf
-    polariscope = options.get("field", defaults.POLARISCOPE_FIELD)
     return tuple(math.sqrt(_sq_residuals(px, np.concatenate([f.fn, f.ft]), fsigma,
                                          polariscope, f.gain, f.offset) / px.obs.size)
                  for f in (fit, other))

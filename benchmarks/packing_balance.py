@@ -41,34 +41,6 @@ sys.path.insert(0, str(HERE))
 FSIGMA, M_PER_PX = 100.0, 1e-4
 
 
-def weighted_forces(radii, contacts, rng, mean, weight):
-    """Random forces (gamma normal, normal tangential around them) projected on those that
-    balance every disk with its ``weight`` (N,) [N] acting along +row, ``fn >= 0``;
-    returns ``(fn, ft, largest |imbalance| / mean)``."""
-    from scipy import sparse
-    from scipy.optimize import lsq_linear
-
-    m, n = contacts.m, radii.size
-    rows, cols, vals = [], [], []
-    for k in range(n):
-        idx, ang = contacts.of_disk(k)
-        c, s = np.cos(ang), np.sin(ang)
-        for r, (cf, ct) in enumerate(((-c, -s), (-s, c), (0 * c, 1 + 0 * c))):
-            rows += [np.full(idx.size, 3 * k + r)] * 2
-            cols += [idx, m + idx]
-            vals += [cf, ct]
-    A = sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                          shape=(3 * n, 2 * m))
-    rhs = np.zeros(3 * n)
-    rhs[1::3] = -weight
-    p0 = np.concatenate([rng.gamma(3.0, mean / 3.0, m), rng.normal(0, 0.2 * mean, m)])
-    M = sparse.vstack([1e4 * A, sparse.identity(2 * m)]).tocsr()
-    b = np.concatenate([1e4 * rhs, p0])
-    lo = np.concatenate([np.zeros(m), np.full(m, -np.inf)])
-    p = lsq_linear(M, b, bounds=(lo, np.inf), tol=1e-12, lsmr_tol="auto", max_iter=20000).x
-    return p[:m], p[m:], float(np.abs(A @ p - rhs).max() / mean)
-
-
 def wall_totals(contacts, fn, ft):
     """Vertical force [N] the top and the bottom walls put on the disks (boundary contacts
     within 0.6 rad of straight up, resp. down; rows grow downwards)."""
@@ -108,7 +80,7 @@ def hide_side_rims(image, centers, radii, contacts, frac):
 
 
 def case(seed, level, weight_frac, variants, blur=1.0, noise=0.05, hide=0.0, solve_blur=None):
-    from solve import geometry_random, prune_single_contacts
+    from solve import balanced_forces, geometry_random, prune_single_contacts
 
     from forcetopo.photo.render.image import Optics, render_photo
     from forcetopo.photo.render.scene import ContactForces, Scene
@@ -121,7 +93,7 @@ def case(seed, level, weight_frac, variants, blur=1.0, noise=0.05, hide=0.0, sol
     # each disk's weight: a fraction of the mean force for the mean disk, by its area
     weight = weight_frac * mean * (radii / np.mean(radii)) ** 2
     areal = weight_frac * mean / (math.pi * (float(np.mean(radii)) * M_PER_PX) ** 2)
-    fn, ft, imb = weighted_forces(radii, contacts, rng, mean, weight)
+    fn, ft, imb = balanced_forces(radii, contacts, rng, mean, weight)
     scene = Scene.build(centers, radii, ContactForces.from_arrays(
         contacts.i, contacts.j, fn, ft, contacts.angle), margin=5)
     image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=blur,

@@ -215,8 +215,9 @@ def prune_single_contacts(contacts):
     return ContactList(contacts.i[keep], contacts.j[keep], contacts.angle[keep])
 
 
-def balanced_forces(radii, contacts, rng, mean):
-    """Random forces that balance every disk (docstring of the module, section 1); returns
+def balanced_forces(radii, contacts, rng, mean, weight=None):
+    """Random forces that balance every disk (docstring of the module, section 1), or with
+    ``weight`` (N,) [N] every disk and its weight acting along +row; ``fn >= 0``. Returns
     (fn, ft, largest |imbalance| / mean)."""
     from scipy import sparse
     from scipy.optimize import lsq_linear
@@ -232,12 +233,15 @@ def balanced_forces(radii, contacts, rng, mean):
             vals += [cf, ct]
     A = sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
                           shape=(3 * n, 2 * m))
+    rhs = np.zeros(3 * n)
+    if weight is not None:
+        rhs[1::3] = -np.asarray(weight, dtype=float)
     p0 = np.concatenate([rng.gamma(3.0, mean / 3.0, m), rng.normal(0, 0.2 * mean, m)])
     M = sparse.vstack([1e4 * A, sparse.identity(2 * m)]).tocsr()
-    b = np.concatenate([np.zeros(3 * n), p0])
+    b = np.concatenate([1e4 * rhs, p0])
     lo = np.concatenate([np.zeros(m), np.full(m, -np.inf)])
     p = lsq_linear(M, b, bounds=(lo, np.inf), tol=1e-12, lsmr_tol="auto", max_iter=20000).x
-    return p[:m], p[m:], float(np.abs(A @ p).max() / mean)
+    return p[:m], p[m:], float(np.abs(A @ p - rhs).max() / mean)
 
 
 def centre_fringe_order(centers, radii, contacts, fn, ft, fsigma=FSIGMA, m_per_px=M_PER_PX):

@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from ..._numba import jit
+from ..._numba import jit, jit_inline
 from ._fit_kernels import _sin2, pass_spans
 
 __all__ = ["contact_start", "contact_zones", "zone_costs", "zone_cost_function"]
@@ -272,6 +272,49 @@ def _vertical_row(vert, base, taps, r, rows_n, cols_n, lo, hi, half):
 
 
 @jit
+def _zone_buffers(cols, rows_n, cols_n, where, taps, n_candidates):
+    """What :func:`_zone_costs` and :func:`_zone_bounded` work in: the six phase columns of
+    ``cols`` contiguous (``c0 .. c5``: the model loops over a row's span are vector loops),
+    the blur's half width ``half`` [pixels], the model ``base`` and its vertical pass
+    ``vert`` (``rows_n x cols_n`` flattened by rows, not initialised), the costs ``out``
+    (``n_candidates``) and the passes' spans ``vlo, vhi, mlo, mhi`` (:func:`pass_spans`)."""
+    nb = rows_n * cols_n
+    c0, c1, c2 = cols[:, 0].copy(), cols[:, 1].copy(), cols[:, 2].copy()
+    c3, c4, c5 = cols[:, 3].copy(), cols[:, 4].copy(), cols[:, 5].copy()
+    half = (taps.size - 1) // 2
+    base = np.empty(nb)
+    vert = np.empty(nb)
+    out = np.empty(n_candidates)
+    vlo, vhi, mlo, mhi = pass_spans(rows_n, cols_n, where, half)
+    return c0, c1, c2, c3, c4, c5, half, base, vert, out, vlo, vhi, mlo, mhi
+
+
+@jit_inline
+def _scored_sum(total, c0, c1, c2, c3, c4, c5, vert, taps, half, cols_n, where, obs, e0, e1,
+                f, t, gain, offset, dark):
+    """``total`` plus the squared residuals of the scored pixels ``where[e0:e1]`` (of a box
+    ``cols_n`` wide, flattened by rows) observed ``obs[e0:e1]`` [intensity], added one by
+    one in that order: each pixel's model is ``offset + gain * sin^2`` (dark field;
+    ``1 - sin^2`` light) with the candidate loads ``f``, ``t``, where ``sin^2`` is the
+    horizontal blur pass (``taps``, boundaries: nearest) of the vertical one ``vert`` when
+    ``half > 0``, else :func:`_candidate_sin2` of the phase columns ``c0 .. c5``."""
+    for e in range(e0, e1):
+        i = where[e]
+        if half > 0:
+            r, q = i // cols_n, i % cols_n
+            acc = 0.0
+            for j in range(-half, half + 1):
+                qq = min(max(q + j, 0), cols_n - 1)
+                acc += taps[j + half] * vert[r * cols_n + qq]
+        else:
+            acc = _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t)
+        model = offset + gain * (acc if dark else 1.0 - acc)
+        res = model - obs[e]
+        total += res * res
+    return total
+
+
+@jit
 def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset, dark):
     """Kernel of :func:`zone_costs`: ``cols`` (B, 6) the phases per unit force (the rest of
     the disk's ``d``, ``s``; contact's ``d`` per ``fn``, per ``ft``; ``s`` per ``fn``, per
@@ -281,15 +324,8 @@ def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset
     evaluated only where the next one reads it: per row of the box, the span of columns
     within the blur's reach of a scored pixel (the vertical pass) and the rows the vertical
     pass reads there (the model), so a zone's corners of its box cost nothing."""
-    nb = rows_n * cols_n
-    # the six phase columns contiguous (the model loops over a row's span are vector loops)
-    c0, c1, c2 = cols[:, 0].copy(), cols[:, 1].copy(), cols[:, 2].copy()
-    c3, c4, c5 = cols[:, 3].copy(), cols[:, 4].copy(), cols[:, 5].copy()
-    half = (taps.size - 1) // 2
-    base = np.empty(nb)
-    vert = np.empty(nb)
-    out = np.empty(fn_c.size)
-    vlo, vhi, mlo, mhi = pass_spans(rows_n, cols_n, where, half)
+    (c0, c1, c2, c3, c4, c5, half, base, vert, out,
+     vlo, vhi, mlo, mhi) = _zone_buffers(cols, rows_n, cols_n, where, taps, fn_c.size)
     for c in range(fn_c.size):
         f, t = fn_c[c], ft_c[c]
         if half > 0:
@@ -299,21 +335,8 @@ def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset
                     base[i] = _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t)
             for r in range(rows_n):
                 _vertical_row(vert, base, taps, r, rows_n, cols_n, vlo[r], vhi[r], half)
-        total = 0.0
-        for e in range(where.size):
-            i = where[e]
-            if half > 0:
-                r, q = i // cols_n, i % cols_n
-                acc = 0.0
-                for j in range(-half, half + 1):
-                    qq = min(max(q + j, 0), cols_n - 1)
-                    acc += taps[j + half] * vert[r * cols_n + qq]
-            else:
-                acc = _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t)
-            model = offset + gain * (acc if dark else 1.0 - acc)
-            res = model - obs[e]
-            total += res * res
-        out[c] = total
+        out[c] = _scored_sum(0.0, c0, c1, c2, c3, c4, c5, vert, taps, half, cols_n, where,
+                             obs, 0, where.size, f, t, gain, offset, dark)
     return out
 
 
@@ -329,15 +352,8 @@ def _zone_bounded(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offs
     are a first part of a total (``best``, e.g. a known candidate's total, is held). The
     values not ``inf`` are the same to the last bit as ``prior + weight * _zone_costs(...)``
     (the same operations in the same order); ``weight >= 0``."""
-    nb = rows_n * cols_n
-    # the six phase columns contiguous (the model loops over a row's span are vector loops)
-    c0, c1, c2 = cols[:, 0].copy(), cols[:, 1].copy(), cols[:, 2].copy()
-    c3, c4, c5 = cols[:, 3].copy(), cols[:, 4].copy(), cols[:, 5].copy()
-    half = (taps.size - 1) // 2
-    base = np.empty(nb)
-    vert = np.empty(nb)
-    out = np.empty(fn_c.size)
-    vlo, vhi, mlo, mhi = pass_spans(rows_n, cols_n, where, half)
+    (c0, c1, c2, c3, c4, c5, half, base, vert, out,
+     vlo, vhi, mlo, mhi) = _zone_buffers(cols, rows_n, cols_n, where, taps, fn_c.size)
     # the scored pixels of each row: where[first[r]:first[r + 1]]
     first = np.zeros(rows_n + 1, dtype=np.int64)
     for e in range(where.size):
@@ -364,19 +380,8 @@ def _zone_bounded(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offs
                         base[i] = _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t)
                     done += 1
                 _vertical_row(vert, base, taps, r, rows_n, cols_n, vlo[r], vhi[r], half)
-            for e in range(first[r], first[r + 1]):
-                i = where[e]
-                if half > 0:
-                    q = i % cols_n
-                    acc = 0.0
-                    for j in range(-half, half + 1):
-                        qq = min(max(q + j, 0), cols_n - 1)
-                        acc += taps[j + half] * vert[r * cols_n + qq]
-                else:
-                    acc = _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t)
-                model = offset + gain * (acc if dark else 1.0 - acc)
-                res = model - obs[e]
-                total += res * res
+            total = _scored_sum(total, c0, c1, c2, c3, c4, c5, vert, taps, half, cols_n,
+                                where, obs, first[r], first[r + 1], f, t, gain, offset, dark)
             if prior[c] + weight * total > best:
                 stopped = True
                 break

@@ -423,6 +423,25 @@ def pass_spans(rows_n, cols_n, where, half):
 
 
 @jit
+def vertical_row(vflat, bflat, taps, r, rows_n, cols_n, ncol, lo, hi, half):
+    """The vertical blur pass of row ``r`` over its columns ``lo .. hi`` (none if
+    ``lo > hi``): ``vflat`` from ``bflat``, both a ``rows_n x cols_n`` grid flattened by rows
+    with ``ncol`` values per cell (flat index ``(row * cols_n + col) * ncol + a``), a tap
+    ``taps[t + half]`` at a time over the row's span, all its values at once (a contiguous
+    run: a vector loop; per value the same sums in the same order). Boundaries: nearest."""
+    a0 = (r * cols_n + lo) * ncol
+    a1 = (r * cols_n + hi + 1) * ncol
+    for x in range(a0, a1):
+        vflat[x] = 0.0
+    for t in range(-half, half + 1):
+        rr = min(max(r + t, 0), rows_n - 1)
+        w = taps[t + half]
+        shift = (rr - r) * cols_n * ncol
+        for x in range(a0, a1):
+            vflat[x] += w * bflat[x + shift]
+
+
+@jit
 def blurred_normal_equations(DT, ST, rows_n, cols_n, sel, obs, q, gain, offset, c, dark,
                              fit_gain, taps, decay, with_jac, JtJ, Jtr):
     """Cost ``sum r^2`` (returned) and, with ``with_jac``, ``J^T J`` and ``J^T r`` (written
@@ -469,18 +488,7 @@ def blurred_normal_equations(DT, ST, rows_n, cols_n, sel, obs, q, gain, offset, 
         bflat = buf.reshape(npix * ncol)
         vflat = vert.reshape(npix * ncol)
         for r in range(rows_n):
-            if vlo[r] > vhi[r]:
-                continue
-            a0 = (r * cols_n + vlo[r]) * ncol
-            a1 = (r * cols_n + vhi[r] + 1) * ncol
-            for x in range(a0, a1):
-                vflat[x] = 0.0
-            for t in range(-half, half + 1):
-                rr = min(max(r + t, 0), rows_n - 1)
-                w = taps[t + half]
-                shift = (rr - r) * cols_n * ncol
-                for x in range(a0, a1):
-                    vflat[x] += w * bflat[x + shift]
+            vertical_row(vflat, bflat, taps, r, rows_n, cols_n, ncol, vlo[r], vhi[r], half)
     else:
         vert = buf
     if with_jac:
@@ -550,18 +558,7 @@ def blurred_bases(DT, ST, rows_n, cols_n, sel, trial, c, dark, taps, decay):
                 buf[i] = _pixel_base(DT, ST, q, i, c, dark, decay)
         if half > 0:
             for r in range(rows_n):
-                if vlo[r] > vhi[r]:
-                    continue
-                a0 = r * cols_n + vlo[r]
-                a1 = r * cols_n + vhi[r] + 1
-                for x in range(a0, a1):
-                    vert[x] = 0.0
-                for t in range(-half, half + 1):
-                    rr = min(max(r + t, 0), rows_n - 1)
-                    w = taps[t + half]
-                    shift = (rr - r) * cols_n
-                    for x in range(a0, a1):
-                        vert[x] += w * buf[x + shift]
+                vertical_row(vert, buf, taps, r, rows_n, cols_n, 1, vlo[r], vhi[r], half)
             for e in range(sel.size):
                 i = sel[e]
                 r, col = i // cols_n, i % cols_n

@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from ..._numba import jit, jit_inline
-from ._fit_kernels import _sin2, pass_spans
+from ._fit_kernels import _sin2, pass_spans, vertical_row
 
 __all__ = ["contact_start", "contact_zones", "zone_costs", "zone_cost_function"]
 
@@ -256,22 +256,6 @@ def _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t):
 
 
 @jit
-def _vertical_row(vert, base, taps, r, rows_n, cols_n, lo, hi, half):
-    """The vertical blur pass of row ``r`` over its columns ``lo .. hi``: ``vert`` from the
-    model ``base`` (both ``rows_n x cols_n`` flattened by rows), a tap at a time over the span
-    (boundaries: nearest)."""
-    o = r * cols_n
-    for q in range(lo, hi + 1):
-        vert[o + q] = 0.0
-    for j in range(-half, half + 1):
-        rr = min(max(r + j, 0), rows_n - 1)
-        w = taps[j + half]
-        src = rr * cols_n
-        for q in range(lo, hi + 1):
-            vert[o + q] += w * base[src + q]
-
-
-@jit
 def _zone_buffers(cols, rows_n, cols_n, where, taps, n_candidates):
     """What :func:`_zone_costs` and :func:`_zone_bounded` work in: the six phase columns of
     ``cols`` contiguous (``c0 .. c5``: the model loops over a row's span are vector loops),
@@ -334,7 +318,7 @@ def _zone_costs(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offset
                     i = r * cols_n + q
                     base[i] = _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t)
             for r in range(rows_n):
-                _vertical_row(vert, base, taps, r, rows_n, cols_n, vlo[r], vhi[r], half)
+                vertical_row(vert, base, taps, r, rows_n, cols_n, 1, vlo[r], vhi[r], half)
         out[c] = _scored_sum(0.0, c0, c1, c2, c3, c4, c5, vert, taps, half, cols_n, where,
                              obs, 0, where.size, f, t, gain, offset, dark)
     return out
@@ -379,7 +363,7 @@ def _zone_bounded(cols, rows_n, cols_n, where, obs, fn_c, ft_c, taps, gain, offs
                         i = o + q
                         base[i] = _candidate_sin2(c0, c1, c2, c3, c4, c5, i, f, t)
                     done += 1
-                _vertical_row(vert, base, taps, r, rows_n, cols_n, vlo[r], vhi[r], half)
+                vertical_row(vert, base, taps, r, rows_n, cols_n, 1, vlo[r], vhi[r], half)
             total = _scored_sum(total, c0, c1, c2, c3, c4, c5, vert, taps, half, cols_n,
                                 where, obs, first[r], first[r + 1], f, t, gain, offset, dark)
             if prior[c] + weight * total > best:

@@ -35,7 +35,7 @@ from dataclasses import replace
 import numpy as np
 
 from ...errors import InputError
-from .disk_fit import (_disk_pixels, _exclusion, _model, _resolvable_load, _stride,
+from .disk_fit import (_disk_pixels, _exclusion, _model, _stride,
                        balanced_basis)
 from .fringe_signal import _as_float
 
@@ -271,7 +271,7 @@ def refine_colour(rgb: np.ndarray, centers: np.ndarray, radii: np.ndarray, solut
     from scipy import sparse
     from scipy.optimize import least_squares
 
-    from .packing_fit import _balance_rows, _solution
+    from .packing_fit import _balance_rows, _load_limits, _solution
 
     rgb = np.asarray(rgb, dtype=float)
     params = dict(solution.params)
@@ -308,11 +308,7 @@ def refine_colour(rgb: np.ndarray, centers: np.ndarray, radii: np.ndarray, solut
                      m_per_px=m_per_px, mask=mask, max_pixels=max_pixels, contact_width=width,
                      fit_background=fit_background, disks=loaded)
     unit = fsigma * float(np.mean(radii)) * m_per_px
-    limit = np.full(m, np.inf)
-    for k in range(n):
-        idx, _ = contacts.of_disk(k)
-        s_max = _resolvable_load(radii[k], _stride(radii[k], mask, max_pixels))
-        limit[idx] = np.minimum(limit[idx], 2.0 * s_max * fsigma * radii[k] * m_per_px)
+    limit = _load_limits(contacts, radii, fsigma, m_per_px, mask, max_pixels)
     # 2. per disk, from scaled starts
     side = {}  # contact -> list of (fn, ft) as disk i feels them
     for b in blocks:

@@ -347,11 +347,7 @@ def _scan_round(img, centers, radii, contacts, fits, *, stop, frontier=None, **o
     active = suspect[contacts.i] | ((contacts.j >= 0) & suspect[np.maximum(contacts.j, 0)])
     if not active.any():
         return 0
-    upper = np.full(contacts.m, np.inf)
-    for k in range(radii.size):
-        idx, _ = contacts.of_disk(k)
-        s_max = _resolvable_load(radii[k], _stride(radii[k], mask, max_pixels))
-        upper[idx] = np.minimum(upper[idx], 2.0 * s_max * fsigma * radii[k] * m_per_px)
+    upper = _load_limits(contacts, radii, fsigma, m_per_px, mask, max_pixels)
     fn, ft = scan_packing(img, centers, radii, contacts, fn0, ft0, fsigma=fsigma,
                           m_per_px=m_per_px, field=polariscope, blur=blur,
                           gains=[f.gain for f in fits], offsets=[f.offset for f in fits],
@@ -1009,11 +1005,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
         factor = float(balance_weight) * _contrast(disk_fits, fitted, options)
         balance, rhs = balance * factor, rhs * factor
         # |fn|, |ft| below twice the resolvable load of each contact's disks (as per disk)
-        limit = np.full(m, np.inf)
-        for k in range(n):
-            idx, _ = contacts.of_disk(k)
-            s_max = _resolvable_load(radii[k], _stride(radii[k], mask, max_pixels))
-            limit[idx] = np.minimum(limit[idx], 2.0 * s_max * fsigma * radii[k] * m_per_px)
+        limit = _load_limits(contacts, radii, fsigma, m_per_px, mask, max_pixels)
         x0 = np.concatenate([np.maximum(fn0, 0.0), ft0]) / unit
         fit_gain = bool(options.get("fit_gain", False))
         if fit_gain:  # each disk's gain and offset are unknowns of the joint fit too
@@ -1124,6 +1116,19 @@ def _unloaded_fit(img, center, radius, angles, *, fsigma, m_per_px, field, blur,
                    gain, offset, r2=1.0 - ssr / ss_tot if ss_tot else math.nan,
                    rms=math.sqrt(ssr / max(obs.size, 1)), pixels=int(obs.size),
                    converged=True, flag="", nfev=0, background=background)
+
+
+def _load_limits(contacts, radii, fsigma, m_per_px, mask, max_pixels) -> np.ndarray:
+    """``(M,)`` bound [N] on each contact's ``|fn|``, ``|ft|``: twice the resolvable load
+    (:func:`_resolvable_load`, at the disk's pixel stride for ``mask`` and ``max_pixels``)
+    of the smaller of its disks, in newtons (``fsigma`` [N/m], ``radii`` [pixels],
+    ``m_per_px`` [m/pixel]); ``inf`` for a contact of no disk."""
+    limit = np.full(contacts.m, np.inf)
+    for k in range(radii.size):
+        idx, _ = contacts.of_disk(k)
+        s_max = _resolvable_load(radii[k], _stride(radii[k], mask, max_pixels))
+        limit[idx] = np.minimum(limit[idx], 2.0 * s_max * fsigma * radii[k] * m_per_px)
+    return limit
 
 
 def _balance_rows(contacts, n, m, weight=None):

@@ -381,3 +381,33 @@ def test_jittered_near_misses_told_from_contacts_by_like_rims(seed, monkeypatch)
     spurious = {k: s.found - s.matched for k, s in scores.items()}
     assert scores[True].recall == scores[False].recall == 1.0, scores
     assert spurious[False] >= 20 and spurious[True] <= 0.5 * spurious[False], spurious
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_contacts_gap_from_the_gap_histogram_when_the_sure_pairs_are_near_misses(seed):
+    """Near pairs of a packing: 600 contacts (half gaps -0.4 +- 0.15 px, as overlapping soft
+    disks) and 250 near misses (+0.1 to +1.5 px). When a blur has flattened the contacts'
+    own fringes, the sure pairs (evidence >= 1) are mostly near misses; the reference gap
+    then comes from the commonest gap of all the pairs, whose lower side holds contacts
+    alone: within a spread of the contacts' true median gap, with their true spread. When
+    the sure pairs are contacts their own gap is kept."""
+    from forcetopo.photo.solve.photo_contacts import SURE_EVIDENCE, _sure_gap
+
+    rng = np.random.default_rng(seed)
+    contacts = rng.normal(-0.4, 0.15, 600)
+    misses = rng.uniform(0.1, 1.5, 250)
+    half_gap = np.concatenate([contacts, misses])
+    # sure: 30 contacts and 150 near misses
+    least = np.zeros(half_gap.size)
+    least[rng.choice(600, 30, replace=False)] = SURE_EVIDENCE
+    least[600 + rng.choice(250, 150, replace=False)] = 2 * SURE_EVIDENCE
+    sure_median = float(np.median(half_gap[least >= SURE_EVIDENCE]))
+    g0, spread = _sure_gap(least, half_gap, floor=0.05)
+    assert sure_median > 0.2  # the sure pairs alone point at the near misses
+    assert abs(g0 - (-0.4)) < 0.15 and 0.1 < spread < 0.25, (g0, spread)
+    # sure pairs that are contacts: their own median and spread
+    least[:] = 0.0
+    least[rng.choice(600, 200, replace=False)] = SURE_EVIDENCE
+    g0, spread = _sure_gap(least, half_gap, floor=0.05)
+    sure = least >= SURE_EVIDENCE
+    assert g0 == pytest.approx(float(np.median(half_gap[sure])))

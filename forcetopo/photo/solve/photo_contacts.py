@@ -484,12 +484,45 @@ def _sure_gap(least: np.ndarray, half_gap: np.ndarray, floor: float = 0.1
     """Median ``g0`` and robust spread ``s`` [pixels] (1.4826 x the median absolute
     deviation, at least ``floor`` [pixels]) of the half gaps of the sure pairs (lesser
     evidence ``least`` at least :data:`SURE_EVIDENCE`); ``None`` with fewer than
-    :data:`SURE_PAIRS` of them."""
+    :data:`SURE_PAIRS` of them. When their median lies more than a spread above the
+    commonest half gap of all the near pairs (:func:`_gap_mode`), the sure pairs are
+    mostly near misses and the mode and its spread are returned instead."""
     sure = least >= SURE_EVIDENCE
     if np.count_nonzero(sure) < SURE_PAIRS:
         return None
     g0 = float(np.median(half_gap[sure]))
-    return g0, max(float(floor), 1.4826 * float(np.median(np.abs(half_gap[sure] - g0))))
+    spread = max(float(floor), 1.4826 * float(np.median(np.abs(half_gap[sure] - g0))))
+    mode, mode_spread = _gap_mode(half_gap, floor)
+    if g0 > mode + max(spread, mode_spread):
+        # the sure pairs are mostly near misses (a blur has flattened the contacts' own
+        # fringes while their neighbours' flanks stay resolved): the commonest gap is the
+        # contacts'
+        return mode, mode_spread
+    return g0, spread
+
+
+def _half_sample_mode(values: np.ndarray) -> float:
+    """The half-sample mode of ``values`` (Bickel and Fruehwirth, Comput. Stat. Data Anal.
+    50, 3500 (2006)): the midpoint of the shortest interval holding half of them, halved
+    again and again; robust to a heavy tail on either side."""
+    x = np.sort(np.asarray(values, dtype=float).ravel())
+    while x.size > 3:
+        half = (x.size + 1) // 2
+        widths = x[half - 1:] - x[:x.size - half + 1]
+        start = int(np.argmin(widths))
+        x = x[start:start + half]
+    return float(np.median(x))
+
+
+def _gap_mode(half_gap: np.ndarray, floor: float) -> tuple[float, float]:
+    """The commonest half gap of all near pairs [pixels] (:func:`_half_sample_mode`) and
+    the robust spread below it (1.4826 x the median distance of the smaller gaps from it,
+    at least ``floor``). The near pairs of a packing are mostly contacts, and near misses
+    lie only above the contacts' gap, so the side below the mode is the contacts' alone."""
+    mode = _half_sample_mode(half_gap)
+    below = mode - half_gap[half_gap < mode]
+    spread = 1.4826 * float(np.median(below)) if below.size else 0.0
+    return mode, max(float(floor), spread)
 
 
 def _symmetric_rims(emap: EvidenceMap, pairs: np.ndarray, pair_angle: np.ndarray,

@@ -363,8 +363,11 @@ def test_jittered_near_misses_told_from_contacts_by_like_rims(seed, monkeypatch)
     a pixel, and near misses 0.3 px wide in a crystal patch cannot be told from the contacts
     by their gap. At a contact both rims show one point load's field (the same level); a
     near miss's two free rims differ. Without the rims' comparison 49-58 near misses were
-    taken beside the 42 contacts; with it fewer than half of them, and every contact kept."""
+    taken beside the 42 contacts; with it fewer than half of them, and every contact kept
+    (the line's dip between the rims, tested next, is left out here)."""
     import forcetopo.photo.solve.photo_contacts as module
+
+    monkeypatch.setattr(module, "DIP_FRACTION", 0.0)
 
     scene = _hex_scene(0.3, nx=8, ny=6, loads=(0.6, 1.0, 1.4, 0.8, 1.2, 0.7))
     image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4, blur=1.0, noise=0.05),
@@ -411,3 +414,34 @@ def test_contacts_gap_from_the_gap_histogram_when_the_sure_pairs_are_near_misses
     g0, spread = _sure_gap(least, half_gap, floor=0.05)
     sure = least >= SURE_EVIDENCE
     assert g0 == pytest.approx(float(np.median(half_gap[sure])))
+
+
+@pytest.mark.parametrize(("seed", "field"), [(0, "dark"), (2, "dark"), (0, "light")])
+def test_near_misses_dark_between_their_rims_contacts_bright_across(seed, field):
+    """The crystal patch with near misses 0.3 px wide, blur 1, noise 0.05, and centres and
+    radii 1 px off (sd): the gaps tell nothing and the rims' levels little. Along the line
+    between two centres a loaded contact is the brightest point of both disks, a near miss
+    two free rims with unstressed background between them: without the dip test 20-37 near
+    misses are taken, with it at most a third of them, and the same contacts found either
+    way (all, or all but one of the 42; in a light field as in a dark one)."""
+    import forcetopo.photo.solve.photo_contacts as module
+
+    scene = _hex_scene(0.3, nx=8, ny=6, loads=(0.6, 1.0, 1.4, 0.8, 1.2, 0.7))
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4, blur=1.0, noise=0.05,
+                                       field=field), seed=seed).image
+    rng = np.random.default_rng(seed)
+    centers = scene.centers + 1.0 * rng.standard_normal(scene.centers.shape)
+    radii = scene.radii + 1.0 * rng.standard_normal(scene.radii.shape)
+    scores = {}
+    for dip in (True, False):
+        if not dip:
+            module.DIP_FRACTION, saved = 0.0, module.DIP_FRACTION
+        try:
+            scores[dip], _ = match_contacts(photo_contacts(image, centers, radii),
+                                            *_truth(scene))
+        finally:
+            if not dip:
+                module.DIP_FRACTION = saved
+    spurious = {k: s.found - s.matched for k, s in scores.items()}
+    assert scores[True].recall == scores[False].recall >= 41 / 42, scores
+    assert spurious[False] >= 15 and spurious[True] <= spurious[False] / 3, spurious

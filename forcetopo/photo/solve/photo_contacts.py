@@ -118,6 +118,17 @@ SYMMETRY_EVIDENCE = 1.2
 #: The rims' levels of a pair may differ by this many times the 95th percentile of the sure
 #: pairs' difference (within one spread of their median gap).
 SYMMETRY_FACTOR = 1.5
+#: A pair whose line between centres, within :data:`DIP_SEARCH` px of its contact point,
+#: falls below this fraction of the lower of its two sides' brightness is a near miss
+#: (:meth:`EvidenceMap.gap_dip`): brightness ``|I - unloaded|``, the two sides' largest
+#: within :data:`DIP_REACH` px of the point.
+DIP_FRACTION = 0.5
+DIP_SEARCH = 2.0
+DIP_REACH = 4.0
+#: The photo is smoothed by a Gaussian of this sd [pixels] for the dip: a contact's own
+#: fringes, resolved without blur, cross the line as dark lines a pixel apart; smoothed
+#: they are a grey, as a camera's blur leaves them.
+DIP_SMOOTH = 1.0
 #: A pair closer than the sure pairs' median half gap less this many spreads touches: any
 #: evidence on both disks (above the noise, both disks loaded) confirms it. A heavily
 #: loaded contact under a blur shows less ``G^2`` than a light one (its dense fringes
@@ -204,6 +215,7 @@ class EvidenceMap:
         self.patch = min(patches)
         self.g2 = gradient_squared(image, smooth=smooth)
         self.image = image
+        self._dip_image: np.ndarray | None = None
         self.shape = image.shape
         self.margin = _RIM_MARGIN + 2.0 * float(smooth)
         self.floor, self.unloaded = self._background_floor(image)
@@ -315,6 +327,49 @@ class EvidenceMap:
         return float(centre + math.atan2(float((w * np.sin(off)).sum()),
                                          float((w * np.cos(off)).sum())))
 
+    def gap_dip(self, pairs: ArrayLike, half_gap: ArrayLike) -> np.ndarray:
+        """How deep the brightness ``|I - unloaded|`` dips between each pair's two disks:
+        ``1 - min / side`` along the line between their centres, ``min`` the least
+        brightness within :data:`DIP_SEARCH` px of the contact point (the middle of their
+        gap, ``half_gap`` [pixels] beyond each edge), ``side`` the lower of the two sides'
+        largest brightness within :data:`DIP_REACH` px of it (each a mean over 5 points
+        across the line, 1 px apart). A loaded contact is the most stressed point of both
+        disks: bright (or a blur's grey of dense fringes) across the point, a dip near 0. A
+        near miss is two free rims with unstressed background between them: the line falls
+        towards the unloaded intensity between the two rims, in either field. 0 where both
+        sides are unstressed."""
+        from scipy.ndimage import map_coordinates
+
+        pairs = np.asarray(pairs, dtype=np.int64).reshape(-1, 2)
+        half_gap = np.asarray(half_gap, dtype=float).ravel()
+        if not pairs.size:
+            return np.zeros(0)
+        step = 0.25
+        along = np.arange(-DIP_REACH, DIP_REACH + 0.5 * step, step)
+        across = np.arange(-2.0, 2.5, 1.0)
+        ci, cj = self.centers[pairs[:, 0]], self.centers[pairs[:, 1]]
+        d = cj - ci
+        u = d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)[:, None]
+        v = np.stack([-u[:, 1], u[:, 0]], axis=1)
+        point = ci + u * (self.radii[pairs[:, 0]] + half_gap)[:, None]
+        pts = (point[:, None, None, :] + along[None, :, None, None] * u[:, None, None, :]
+               + across[None, None, :, None] * v[:, None, None, :])
+        if self._dip_image is None:
+            from scipy.ndimage import gaussian_filter
+
+            self._dip_image = gaussian_filter(self.image, DIP_SMOOTH, mode="nearest")
+        values = map_coordinates(self._dip_image, pts.reshape(-1, 2).T, order=1,
+                                 mode="nearest")
+        line = np.abs(values.reshape(pts.shape[:3]) - self.unloaded).mean(axis=2)
+        centre = np.abs(along) <= DIP_SEARCH
+        low_at = np.flatnonzero(centre)[np.argmin(line[:, centre], axis=1)]
+        low = line[np.arange(line.shape[0]), low_at]
+        index = np.arange(along.size)[None, :]
+        left = np.where(index <= low_at[:, None], line, -np.inf).max(axis=1)
+        right = np.where(index >= low_at[:, None], line, -np.inf).max(axis=1)
+        side = np.minimum(left, right)
+        return np.where(side > 0, 1.0 - low / np.maximum(side, 1e-12), 0.0)
+
     def best_rim_angle(self, k: int, centre: float, half_width: float) -> tuple[float, float]:
         """The rim direction of largest evidence within ``centre +- half_width`` [rad], and
         that evidence."""
@@ -423,6 +478,8 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
             symmetric = _symmetric_rims(emap, pairs, pair_angle, least, half_gap, g0, spread)
     keep = _confirmed_pairs(least, half_gap, evidence, own_load, floor=floor,
                             symmetric=symmetric)
+    if n_pairs:
+        keep &= emap.gap_dip(pairs, half_gap) <= 1.0 - DIP_FRACTION
     if geometry_spreads is not None and sure_gap is not None:
         keep |= half_gap <= sure_gap[0] + float(geometry_spreads) * sure_gap[1]
     keep_i = [int(v) for v in np.asarray(pairs)[keep, 0]] if n_pairs else []

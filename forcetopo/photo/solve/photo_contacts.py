@@ -36,7 +36,12 @@ photo's range (1st to 99th percentile) across the radius.
   between loaded disks can show as much ``G^2``); when the sure contacts' gaps spread by
   more than a few floors (``PAIR_SPREAD_FLOOR`` mean radii; centres and radii known to a
   fraction of a pixel or worse) a pair of unsure evidence must also look alike on its two
-  rims, as the one Flamant field of a contact does (:func:`_symmetric_rims`);
+  rims, as the one Flamant field of a contact does (:func:`_symmetric_rims`); and a pair
+  whose brightness along the line between its centres dips between the two rims (free
+  rims with unstressed background between them) is a near miss
+  (:meth:`EvidenceMap.gap_dip`); when the sure pairs' gap lies well above the commonest
+  gap of all near pairs, they are mostly near misses and that mode is the contacts' gap
+  (:func:`_gap_mode`);
   ``geometry_spreads`` keeps, on request, the pairs within that many spreads of the sure
   contacts' gap without evidence (disks that touch without a load);
 - **walls**: a disk whose edge lies within ``wall_tolerance`` mean radii of a wall (and whose

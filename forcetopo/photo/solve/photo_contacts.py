@@ -483,7 +483,7 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
             symmetric = _symmetric_rims(emap, pairs, pair_angle, least, half_gap, g0, spread)
     keep = _confirmed_pairs(least, half_gap, evidence, own_load, floor=floor,
                             symmetric=symmetric)
-    if n_pairs:
+    if n_pairs and evidence > 0:  # evidence 0: the geometry's pairs, the photo not asked
         keep &= emap.gap_dip(pairs, half_gap) <= 1.0 - DIP_FRACTION
     if geometry_spreads is not None and sure_gap is not None:
         keep |= half_gap <= sure_gap[0] + float(geometry_spreads) * sure_gap[1]

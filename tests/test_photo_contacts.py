@@ -357,6 +357,19 @@ def test_touching_disks_without_a_load_kept_by_their_gap_on_request():
     assert "\n" not in str(err.value)
 
 
+def _jittered_patch(seed, *, jitter, field="dark"):
+    """The crystal patch with near misses 0.3 px wide, rendered with blur 1 px and noise
+    0.05, and its centres and radii given ``jitter`` px off (sd): (scene, image, centres,
+    radii)."""
+    scene = _hex_scene(0.3, nx=8, ny=6, loads=(0.6, 1.0, 1.4, 0.8, 1.2, 0.7))
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4, blur=1.0, noise=0.05,
+                                       field=field), seed=seed).image
+    rng = np.random.default_rng(seed)
+    centers = scene.centers + jitter * rng.standard_normal(scene.centers.shape)
+    radii = scene.radii + jitter * rng.standard_normal(scene.radii.shape)
+    return scene, image, centers, radii
+
+
 @pytest.mark.parametrize("seed", [0, 2])
 def test_jittered_near_misses_told_from_contacts_by_like_rims(seed, monkeypatch):
     """Centres and radii off by 0.5 px (sd), blur 1 px, noise 0.05: the gaps spread by half
@@ -369,12 +382,7 @@ def test_jittered_near_misses_told_from_contacts_by_like_rims(seed, monkeypatch)
 
     monkeypatch.setattr(module, "DIP_FRACTION", 0.0)
 
-    scene = _hex_scene(0.3, nx=8, ny=6, loads=(0.6, 1.0, 1.4, 0.8, 1.2, 0.7))
-    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4, blur=1.0, noise=0.05),
-                         seed=seed).image
-    rng = np.random.default_rng(seed)
-    centers = scene.centers + 0.5 * rng.standard_normal(scene.centers.shape)
-    radii = scene.radii + 0.5 * rng.standard_normal(scene.radii.shape)
+    scene, image, centers, radii = _jittered_patch(seed, jitter=0.5)
     scores = {}
     for compare in (True, False):
         if not compare:
@@ -417,7 +425,8 @@ def test_contacts_gap_from_the_gap_histogram_when_the_sure_pairs_are_near_misses
 
 
 @pytest.mark.parametrize(("seed", "field"), [(0, "dark"), (2, "dark"), (0, "light")])
-def test_near_misses_dark_between_their_rims_contacts_bright_across(seed, field):
+def test_near_misses_dark_between_their_rims_contacts_bright_across(seed, field,
+                                                                   monkeypatch):
     """The crystal patch with near misses 0.3 px wide, blur 1, noise 0.05, and centres and
     radii 1 px off (sd): the gaps tell nothing and the rims' levels little. Along the line
     between two centres a loaded contact is the brightest point of both disks, a near miss
@@ -426,22 +435,13 @@ def test_near_misses_dark_between_their_rims_contacts_bright_across(seed, field)
     way (all, or all but one of the 42; in a light field as in a dark one)."""
     import forcetopo.photo.solve.photo_contacts as module
 
-    scene = _hex_scene(0.3, nx=8, ny=6, loads=(0.6, 1.0, 1.4, 0.8, 1.2, 0.7))
-    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4, blur=1.0, noise=0.05,
-                                       field=field), seed=seed).image
-    rng = np.random.default_rng(seed)
-    centers = scene.centers + 1.0 * rng.standard_normal(scene.centers.shape)
-    radii = scene.radii + 1.0 * rng.standard_normal(scene.radii.shape)
+    scene, image, centers, radii = _jittered_patch(seed, jitter=1.0, field=field)
     scores = {}
     for dip in (True, False):
         if not dip:
-            module.DIP_FRACTION, saved = 0.0, module.DIP_FRACTION
-        try:
-            scores[dip], _ = match_contacts(photo_contacts(image, centers, radii),
-                                            *_truth(scene))
-        finally:
-            if not dip:
-                module.DIP_FRACTION = saved
+            monkeypatch.setattr(module, "DIP_FRACTION", 0.0)
+        scores[dip], _ = match_contacts(photo_contacts(image, centers, radii),
+                                        *_truth(scene))
     spurious = {k: s.found - s.matched for k, s in scores.items()}
     assert scores[True].recall == scores[False].recall >= 41 / 42, scores
     assert spurious[False] >= 15 and spurious[True] <= spurious[False] / 3, spurious

@@ -345,6 +345,11 @@ SOLVE_BALANCE_WEIGHT = 30.0
 #: measurements in ``docs/solve.md``).
 SOLVE_PACKING_BALANCE = 1.0
 
+#: Weight of the disks per unit face area [N/m^2] (density x thickness x g), acting down the
+#: photo, in each disk's and the packing's balance (``solve --areal-weight``); 0: not
+#: modelled (a photo gives neither the thickness nor the density; ``docs/solve.md``).
+SOLVE_AREAL_WEIGHT = 0.0
+
 #: Output directory of ``forcetopo solve``.
 SOLVE_OUT = "solved"
 

@@ -169,7 +169,8 @@ def _declare(p) -> None:
                    help="weight of the whole packing's force balance (its wall and boundary "
                         "forces and the disks' weight summing to zero) in the joint fit, "
                         "per sqrt(N) disks' balance, >= 0; 0: none (default: %(default)g)")
-    p.add_argument("--areal-weight", type=float, default=0.0, metavar="N_PER_M2",
+    p.add_argument("--areal-weight", type=float, default=defaults.SOLVE_AREAL_WEIGHT,
+                   metavar="N_PER_M2",
                    help="weight of the disks per unit face area [N/m^2] (density x "
                         "thickness x g), acting down the photo; 0: not modelled "
                         "(default: %(default)g)")

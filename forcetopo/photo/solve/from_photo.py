@@ -173,7 +173,7 @@ class SolveOptions:
     joint: bool = True
     balance_weight: float = defaults.SOLVE_BALANCE_WEIGHT
     packing_balance: float = defaults.SOLVE_PACKING_BALANCE
-    areal_weight: float = 0.0
+    areal_weight: float = defaults.SOLVE_AREAL_WEIGHT
     max_disk_pixels: int = defaults.FIT_MAX_DISK_PIXELS
     max_pixels: int = defaults.MAX_PIXELS
     contact_width: float | str = defaults.SOLVE_CONTACT_WIDTH

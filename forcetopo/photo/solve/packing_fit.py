@@ -868,7 +868,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                   disk_fits: list[DiskFit] | None = None,
                   unloaded: ArrayLike | None = None,
                   packing_balance: float = DEFAULT_PACKING_BALANCE,
-                  areal_weight: float = 0.0,
+                  areal_weight: float = defaults.SOLVE_AREAL_WEIGHT,
                   progress: Callable[[int, int], None] | None = None,
                   stop: Callable[[], bool] | None = None, **options) -> ForceSolution:
     """Solve all contact forces of a packing: per-disk fits, then one joint fit.

@@ -185,3 +185,18 @@ def sleeping_runner(task):
     """A pool runner that notes its process and sleeps (a long realization)."""
     Path(task.worker_path).write_text(f"host {os.getpid()} token\n")
     time.sleep(120)
+
+
+def dying_runner(task):
+    """A pool runner whose process dies at once, before it notes anything (as a script
+    without a ``__main__`` guard does)."""
+    os._exit(3)
+
+
+def stubborn_runner(task):
+    """A pool runner that ignores SIGTERM, notes its process and sleeps (a process busy in
+    compiled code when its pool is torn down)."""
+    import signal
+
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    sleeping_runner(task)

@@ -72,7 +72,8 @@ def test_worker_killed_mid_realization_is_resumed(tmp_path, slow_serial):
     assert killer.victim is not None, "no realization was caught mid-run"
     assert result.complete and result.done == [0, 1], (result.failed, result.results)
     # only the killed realization is charged; it continued from a checkpoint
-    assert result.attempts == {killer.victim: 1}
+    assert result.attempts == {killer.victim: 1}, [(r.index, r.status, r.error)
+                                                  for r in result.results]
     last = [r for r in result.results if r.index == killer.victim][-1]
     assert last.status == "done" and last.resumed_from_step > 0
     assert_measures_equal(out / f"r{killer.victim:04d}.measures.h5", slow_serial(killer.victim))
@@ -161,14 +162,18 @@ def test_a_broken_pool_with_a_stopped_process_is_torn_down(tmp_path, monkeypatch
         done = pool.wait(futures, timeout=60)
         assert done, "the pool did not notice the killed process"
         start = time.monotonic()
-        lost = []
+        lost, culprits = [], {}
+        pid_of = {f: int(n.read_text().split()[1]) for f, n in zip(futures, notes)}
         for future in futures:
             try:
                 pool.outcome(future)
             except local.WorkerLost as exc:
                 lost.append(str(exc))
+                culprits[str(pid_of[future])] = exc.culprit
         assert len(lost) == 2
         assert time.monotonic() - start < 30  # the teardown's 5 s, then SIGKILL
+        # the killed process broke the pool; the stopped one was ended by the teardown
+        assert culprits == {str(killed): True, str(stopped): False}, lost
         with pytest.raises(ProcessLookupError):
             os.kill(stopped, 0)  # ended, not left stopped
     finally:
@@ -176,4 +181,107 @@ def test_a_broken_pool_with_a_stopped_process_is_torn_down(tmp_path, monkeypatch
             os.kill(stopped, signal.SIGKILL)
         except OSError:
             pass
+        pool.close(cancel=True)
+
+
+def _lost_culprits(runner, workers, tasks, tmp_path, *, kill_first_noted=False):
+    """Run ``tasks`` sleeping/dying tasks on a LocalPool of ``workers``; the culprit flag of
+    each task's WorkerLost once the pool breaks (killing the first noted process if asked)."""
+    import os
+    import signal
+    import time
+
+    from forcetopo.ensemble import local
+    from forcetopo.ensemble.local import LocalPool
+    from forcetopo.ensemble.task import RealizationTask
+
+    pool = LocalPool(workers, runner=runner)
+    notes = [tmp_path / f".r{i:04d}.worker" for i in range(tasks)]
+    futures = [pool.submit(RealizationTask(index=i, config={}, run_path="", measures_path="",
+                                           worker_path=str(note), measure_params={}))
+               for i, note in enumerate(notes)]
+    try:
+        if kill_first_noted:
+            deadline = time.monotonic() + 120
+            while not all(n.exists() and n.read_text().strip() for n in notes[:workers]):
+                assert time.monotonic() < deadline, "the pool processes never started"
+                time.sleep(0.1)
+            os.kill(int(notes[0].read_text().split()[1]), signal.SIGKILL)
+        deadline = time.monotonic() + 120
+        pending = set(futures)
+        while pending:
+            assert time.monotonic() < deadline, "the pool did not break"
+            pending -= pool.wait(list(pending), timeout=1.0)
+        culprit = {}
+        for i, future in enumerate(futures):
+            with pytest.raises(local.WorkerLost) as lost:
+                pool.outcome(future)
+            culprit[i] = lost.value.culprit
+        return culprit
+    finally:
+        pool.close(cancel=True)
+
+
+def test_a_task_not_started_when_another_broke_the_pool_is_not_charged(tmp_path):
+    """One process, two tasks: the running one's process is killed while the other waits
+    unstarted (no note). Only the killed one broke the pool."""
+    from ensemble_cases import sleeping_runner
+
+    assert _lost_culprits(sleeping_runner, 1, 2, tmp_path, kill_first_noted=True) == {
+        0: True, 1: False}
+
+
+def test_processes_that_die_before_noting_anything_are_all_charged(tmp_path):
+    """Every process dies at once without a note (a script without a ``__main__`` guard):
+    nobody else is to blame, so each task is charged (and the ensemble does not retry for
+    ever)."""
+    from ensemble_cases import dying_runner
+
+    assert _lost_culprits(dying_runner, 2, 2, tmp_path) == {0: True, 1: True}
+
+
+def test_a_process_the_teardown_had_to_kill_is_not_charged(tmp_path, monkeypatch):
+    """Two running tasks; one process is killed, the other ignores the pool's SIGTERM (busy,
+    e.g. compiling) until the teardown kills it: only the first broke the pool."""
+    from forcetopo.ensemble import local
+
+    from ensemble_cases import stubborn_runner
+
+    monkeypatch.setattr(local, "TEARDOWN_SECONDS", 2.0)
+    assert _lost_culprits(stubborn_runner, 2, 2, tmp_path, kill_first_noted=True) == {
+        0: True, 1: False}
+
+
+@pytest.mark.parametrize("which", [0, 1])
+def test_the_death_of_any_pool_process_is_seen(tmp_path, which):
+    """Killing the process of either task breaks the pool at once (a process started after
+    the executor's manager thread began to wait was not watched)."""
+    import os
+    import signal
+    import time
+
+    from forcetopo.ensemble.local import LocalPool
+    from forcetopo.ensemble.task import RealizationTask
+
+    from ensemble_cases import sleeping_runner
+
+    pool = LocalPool(2, runner=sleeping_runner)
+    notes = [tmp_path / f".r{i:04d}.worker" for i in range(2)]
+    futures = [pool.submit(RealizationTask(index=i, config={}, run_path="", measures_path="",
+                                           worker_path=str(note), measure_params={}))
+               for i, note in enumerate(notes)]
+    try:
+        deadline = time.monotonic() + 120
+        while not all(n.exists() and n.read_text().strip() for n in notes):
+            assert time.monotonic() < deadline, "the pool processes never started"
+            time.sleep(0.1)
+        os.kill(int(notes[which].read_text().split()[1]), signal.SIGKILL)
+        done, pending = set(), set(futures)
+        deadline = time.monotonic() + 30  # the runners sleep for 120 s
+        while pending and time.monotonic() < deadline:
+            new = pool.wait(list(pending), timeout=1.0)
+            done |= new
+            pending -= new
+        assert not pending, "the pool did not see its process die"
+    finally:
         pool.close(cancel=True)

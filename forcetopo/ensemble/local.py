@@ -10,7 +10,8 @@ as a whole: the pool terminates the others (SIGTERM, after which each writes a c
 exits) and fails every running future with ``BrokenProcessPool``. :class:`LocalPool` then
 starts a new pool, and every realization that was running resumes from its checkpoint; only
 the realization whose process died (found from the pid it noted and that process's exit
-status) is charged an attempt.
+status) is charged an attempt: not one that had not started yet, nor one whose process the
+teardown had to kill because it did not exit in time.
 """
 
 from __future__ import annotations
@@ -122,6 +123,21 @@ def _signal_alive(proc, signum: int) -> bool:
     return True
 
 
+def _launch_all_at_once(executor: ProcessPoolExecutor) -> None:
+    """Make ``executor`` start all its processes before its manager thread first waits.
+
+    With the ``spawn`` method (Python 3.10–3.13) the executor starts a process per submit
+    *after* waking its manager thread, which may then wait on the sentinels of the processes
+    started so far only: the death of the last one started goes unseen until some other
+    event wakes it (measured: a SIGKILLed second process unseen for 20 s, its realization and
+    the other one's left waiting). Starting every process at once, as the executor does for
+    ``fork``, makes every death seen at once. The switch is a private attribute; an executor
+    without it is left as it is.
+    """
+    if hasattr(executor, "_safe_to_dynamically_spawn_children"):
+        executor._safe_to_dynamically_spawn_children = False
+
+
 class LocalPool:
     """Run realizations in ``workers`` local processes.
 
@@ -140,6 +156,10 @@ class LocalPool:
         self._executor: ProcessPoolExecutor | None = None
         self._processes: dict[int, object] = {}
         self._tasks: dict[Future, tuple["RealizationTask", ProcessPoolExecutor]] = {}
+        self._members: dict[ProcessPoolExecutor, set[int]] = {}  # the pids each started
+        self._notes: dict[ProcessPoolExecutor, list[str]] = {}  # the notes of its tasks
+        self._ended: set[int] = set()  # pids killed by a teardown that waited in vain
+        self._culprits: set[int] = set()  # pids found to have broken their pool
 
     @property
     def capacity(self) -> int:
@@ -157,6 +177,7 @@ class LocalPool:
                 max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
                 initializer=pool_initializer,
             )
+            _launch_all_at_once(self._executor)
         return self._executor
 
     def submit(self, task: "RealizationTask") -> Future:
@@ -173,7 +194,10 @@ class LocalPool:
             pool = self._pool()
             future = pool.submit(runner, task)
         self._tasks[future] = (task, pool)
-        self._processes.update(getattr(pool, "_processes", None) or {})
+        started = getattr(pool, "_processes", None) or {}
+        self._processes.update(started)
+        self._members.setdefault(pool, set()).update(started)
+        self._notes.setdefault(pool, []).append(task.worker_path)
         return future
 
     def wait(self, handles: Iterable[Future], timeout: float) -> set[Future]:
@@ -190,21 +214,57 @@ class LocalPool:
             return handle.result()
         except BrokenProcessPool:
             self._discard_pool(pool)
-            raise self._lost(task) from None
+            raise self._lost(task, pool) from None
 
-    def _lost(self, task: "RealizationTask") -> WorkerLost:
-        code = None
-        noted = Path(task.worker_path).exists()
+    def _exit_status(self, pid: int) -> int | None:
+        """Exit status of pool process ``pid`` (None if unknown or still running)."""
+        proc = self._processes.get(pid)
+        if proc is None:
+            return None
+        proc.join(timeout=5)
+        return proc.exitcode
+
+    def _torn_down(self, pid: int | None, code: int) -> bool:
+        """Whether pool process ``pid`` ended with status ``code`` because the pool was torn
+        down: the pool's SIGTERM, its checkpoint-and-exit, or this pool's own SIGKILL after
+        :data:`TEARDOWN_SECONDS` (a process still busy, e.g. compiling, when the pool broke)."""
+        return code in _TORN_DOWN or (code == -signal.SIGKILL and pid in self._ended)
+
+    def _broke(self, pid: int) -> bool:
+        """Whether pool process ``pid`` died of a cause of its own (it broke its pool)."""
+        if pid in self._culprits:
+            return True
+        code = self._exit_status(pid)
+        return code is not None and code != 0 and not self._torn_down(pid, code)
+
+    def _noted_pid(self, note: str) -> int | None:
+        """The pid a worker note names (None if there is no readable note)."""
         try:
-            host_pid = Path(task.worker_path).read_text().split()
-            pid = int(host_pid[1])
-            proc = self._processes.get(pid)
-            if proc is not None:
-                proc.join(timeout=5)
-                code = proc.exitcode
+            return int(Path(note).read_text().split()[1])
         except (OSError, ValueError, IndexError):
-            pass
-        culprit = code not in _TORN_DOWN
+            return None
+
+    def _lost(self, task: "RealizationTask", pool: ProcessPoolExecutor) -> WorkerLost:
+        """Why ``task`` was lost with its broken ``pool``, and whether it is the culprit.
+
+        Its own process is found from the pid its worker note names; that process is the
+        culprit unless it was torn down (:meth:`_torn_down`). A task without a note (not
+        started yet) is charged only if no other task of the pool is known to have broken
+        it: a process of the pool, named in another task's note, that died of a cause of
+        its own.
+        """
+        noted = Path(task.worker_path).exists()
+        pid = self._noted_pid(task.worker_path)
+        code = self._exit_status(pid) if pid is not None else None
+        members = self._members.get(pool, set())
+        if code is not None:
+            culprit = not self._torn_down(pid, code)
+            if culprit:
+                self._culprits.add(pid)
+        else:
+            others = {self._noted_pid(note) for note in self._notes.get(pool, ())
+                      if note != task.worker_path}
+            culprit = not any(self._broke(p) for p in others if p in members)
         if code is not None:
             why = f"its worker process died (exit status {code})"
         elif not noted:
@@ -232,6 +292,7 @@ class LocalPool:
         for proc in processes:
             proc.join(timeout=max(0.0, deadline - time.monotonic()))
             if _signal_alive(proc, signal.SIGKILL):
+                self._ended.add(proc.pid)
                 proc.join(timeout=5)
         if self._executor is pool:
             self._executor = None
@@ -266,3 +327,7 @@ class LocalPool:
             self._executor.shutdown(wait=True, cancel_futures=cancel)
             self._executor = None
         self._processes.clear()
+        self._members.clear()
+        self._ended.clear()
+        self._notes.clear()
+        self._culprits.clear()

@@ -174,6 +174,8 @@ def test_a_rerun_waits_for_an_attempt_of_an_earlier_command(tmp_path, tiny_refer
     thread = threading.Thread(target=earlier_attempt, daemon=True)
     try:
         thread.start()
+        while not seen_run_file:  # the earlier attempt runs before this command starts
+            time.sleep(0.01)
         t0 = time.monotonic()
         result = run_ensemble(TINY, out, realizations=1, workers=1, thresholds=THRESHOLDS,
                               progress=False)
@@ -183,7 +185,7 @@ def test_a_rerun_waits_for_an_attempt_of_an_earlier_command(tmp_path, tiny_refer
         sleeper.kill()
         sleeper.wait()
     assert result.complete, (result.failed, result.results)
-    assert elapsed >= 3.0
+    assert elapsed >= 2.5  # the earlier attempt's remaining progress, at least
     assert seen_run_file and not any(seen_run_file)  # not started while the other worked
     assert_measures_equal(out / "r0000.measures.h5", tiny_reference.out / "r0000.measures.h5")
 

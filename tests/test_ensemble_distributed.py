@@ -203,8 +203,10 @@ def test_a_dask_worker_stuck_in_a_loop_is_ended(client, tmp_path, tiny_reference
     monkeypatch.setattr(backends, "DaskBackend",
                         functools.partial(backends.DaskBackend, runner=stuck_once))
     out = tmp_path / "dask-loop"
+    # 4 s without a beat: the stuck attempt, not a healthy one starved of CPU on a loaded
+    # machine (its beats come every 0.8 s)
     result = run_ensemble(TINY, out, realizations=3, client=client, thresholds=THRESHOLDS,
-                          progress=False, hang_seconds=2.0)
+                          progress=False, hang_seconds=4.0)
     assert result.complete, (result.failed, result.results)
     assert result.attempts == {0: 1}
     assert any(r.index == 0 and "no progress" in r.error for r in result.results)

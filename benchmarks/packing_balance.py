@@ -15,13 +15,19 @@ total), and the packing's net boundary force ``|sum F_wall + W| / sum |F_wall|``
     OMP_NUM_THREADS=1 python benchmarks/packing_balance.py --weights 0 0.05 --levels 0.5 1
     OMP_NUM_THREADS=1 python benchmarks/packing_balance.py --weights 0 --hide 0.45
     OMP_NUM_THREADS=1 python benchmarks/packing_balance.py --weights 0 --blur 2 --solve-blur 0
+    OMP_NUM_THREADS=1 python benchmarks/packing_balance.py --weights 0 --hide 0.45 \
+        --hide-walls all --hidden-friction 10
 
 ``--blur``, ``--noise``: the render's; ``--solve-blur B``: the solver models a blur ``B``
 other than the render's (a model error, as on a real photo, where the per-disk fits then
 disagree and the disks' soft balance rows leave the packing out of balance).
 ``--hide F``: the outer ``F`` of the radius of each disk against a side wall is left out
 (NaN, as the pixels behind a box's frame): those disks' fits see less of their wall
-contacts' fringes.
+contacts' fringes; ``--hide-walls all``: against every wall (a frame on four sides, or a
+blanked band at the top and bottom as well). ``--hidden-friction W``: one more variant, the
+least-friction prior on the hidden wall contacts' tangential forces
+(``solve_packing(..., hidden_friction=W)``, with the packing balance), and each variant's
+error is also printed over the hidden wall contacts alone.
 """
 
 from __future__ import annotations
@@ -62,15 +68,16 @@ def net_boundary(contacts, fn, ft, total_weight):
     return net / max(float(np.sum(np.hypot(fn[wall], ft[wall]))), 1e-300)
 
 
-def hide_side_rims(image, centers, radii, contacts, frac):
+def hide_side_rims(image, centers, radii, contacts, frac, every_wall=False):
     """NaN (pixels the photo does not show, as behind a box's frame) over the outer ``frac``
     of the radius of every disk against a side wall (boundary contacts within 0.6 rad of
-    horizontal), beyond the chord normal to the contact."""
+    horizontal; with ``every_wall``, against any wall), beyond the chord normal to the
+    contact."""
     out = image.copy()
     rows, cols = np.mgrid[:image.shape[0], :image.shape[1]]
     for c in np.flatnonzero(contacts.j < 0):
         a = contacts.angle[c]
-        if min(abs(a), abs(abs(a) - np.pi)) > 0.6:
+        if not every_wall and min(abs(a), abs(abs(a) - np.pi)) > 0.6:
             continue
         k = contacts.i[c]
         dy, dx = rows - centers[k, 0], cols - centers[k, 1]
@@ -79,7 +86,8 @@ def hide_side_rims(image, centers, radii, contacts, frac):
     return out
 
 
-def case(seed, level, weight_frac, variants, blur=1.0, noise=0.05, hide=0.0, solve_blur=None):
+def case(seed, level, weight_frac, variants, blur=1.0, noise=0.05, hide=0.0, solve_blur=None,
+         every_wall=False):
     from solve import balanced_forces, geometry_random, prune_single_contacts
 
     from forcetopo.photo.render.image import Optics, render_photo
@@ -99,23 +107,28 @@ def case(seed, level, weight_frac, variants, blur=1.0, noise=0.05, hide=0.0, sol
     image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=blur,
                                        noise=noise), seed=seed).image
     if hide > 0:
-        image = hide_side_rims(image, centers, radii, contacts, hide)
+        image = hide_side_rims(image, centers, radii, contacts, hide, every_wall)
+    from forcetopo.photo.solve.packing_fit import DEFAULT_MASK
+    from forcetopo.photo.solve.wall_friction import hidden_fraction
+
+    hidden = hidden_fraction(image, centers, radii, contacts, mask=DEFAULT_MASK) > 0.25
     kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=blur if solve_blur is None else solve_blur)
     fits = fit_disks(image, centers, radii, contacts, **kw)
     scale = float(np.mean(np.hypot(fn, ft)))
     top, bottom = wall_totals(contacts, fn, ft)
     rows = {}
-    for name, (pb, with_weight) in variants.items():
+    for name, (pb, with_weight, hf) in variants.items():
         c0 = time.process_time()
         sol = solve_packing(image, centers, radii, contacts, disk_fits=fits,
                             packing_balance=pb, areal_weight=areal if with_weight else 0.0,
-                            **kw)
+                            hidden_friction=hf, **kw)
         err = np.hypot(sol.fn - fn, sol.ft - ft) / scale
+        hid_err = float(np.median(err[hidden])) if hidden.any() else float("nan")
         t, b = wall_totals(contacts, sol.fn, sol.ft)
         rows[name] = (float(np.median(err)), float(np.percentile(err, 90)),
                       abs(t - top) / top, abs(b - bottom) / bottom,
                       net_boundary(contacts, sol.fn, sol.ft, float(weight.sum())),
-                      time.process_time() - c0)
+                      time.process_time() - c0, hid_err, int(hidden.sum()))
     return rows, (top, bottom, float(weight.sum()), imb)
 
 
@@ -130,6 +143,11 @@ def main(argv=None):
     p.add_argument("--hide", type=float, default=0.0,
                    help="leave out this fraction of the radius on the rims of the disks "
                         "against the side walls (a frame over them)")
+    p.add_argument("--hide-walls", choices=("side", "all"), default="side",
+                   help="the rims hidden (--hide) against the side walls or every wall")
+    p.add_argument("--hidden-friction", type=float, default=0.0,
+                   help="> 0: one more variant with this least-friction prior on the hidden "
+                        "wall contacts' tangential forces (with the packing balance)")
     p.add_argument("--blur", type=float, default=1.0, help="of the render [px]")
     p.add_argument("--solve-blur", type=float, default=None,
                    help="the blur the solver models [px] (default: the render's); another "
@@ -139,23 +157,28 @@ def main(argv=None):
     pb = args.packing_balance
     print("| disk weight / mean force | level | variant | cases | error median | p90 | "
           "top wall total error | bottom wall total error | net boundary force | "
-          "joint CPU s |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "joint CPU s | error median, hidden wall contacts (count) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for wf in args.weights:
-        variants = {"disks' balance only (before)": (0.0, False),
-                    f"packing balance {pb:g}": (pb, False)}
+        variants = {"disks' balance only (before)": (0.0, False, 0.0),
+                    f"packing balance {pb:g}": (pb, False, 0.0)}
+        if args.hidden_friction > 0:
+            variants[f"packing balance {pb:g}, hidden friction {args.hidden_friction:g}"] = (
+                pb, False, args.hidden_friction)
         if wf > 0:
-            variants["disks' balance with the weight"] = (0.0, True)
-            variants[f"packing balance {pb:g} with the weight"] = (pb, True)
+            variants["disks' balance with the weight"] = (0.0, True, 0.0)
+            variants[f"packing balance {pb:g} with the weight"] = (pb, True, 0.0)
         for level in args.levels:
             table = {name: [] for name in variants}
             for seed in args.seeds:
                 rows, truth = case(seed, level, wf, variants, hide=args.hide, blur=args.blur,
-                                   noise=args.noise, solve_blur=args.solve_blur)
+                                   noise=args.noise, solve_blur=args.solve_blur,
+                                   every_wall=args.hide_walls == "all")
                 print(f"  seed {seed}: truth top {truth[0]:.4g} N, bottom {truth[1]:.4g} N, "
                       f"weight {truth[2]:.3g} N; " + "; ".join(
                           f"{n}: {r[0]:.3f}/{r[1]:.3f}, walls {r[2]:.3f}/{r[3]:.3f}, "
-                          f"net {r[4]:.2g}" for n, r in rows.items()), flush=True)
+                          f"net {r[4]:.2g}, hidden {r[6]:.3f} ({r[7]})"
+                          for n, r in rows.items()), flush=True)
                 for name, r in rows.items():
                     table[name].append(r)
             for name, vals in table.items():
@@ -163,7 +186,8 @@ def main(argv=None):
                 med = np.median(a, axis=0)
                 print(f"| {wf:g} | {level:g} | {name} | {len(vals)} | {100 * med[0]:.2f} % | "
                       f"{100 * med[1]:.2f} % | {100 * med[2]:.1f} % | {100 * med[3]:.1f} % | "
-                      f"{med[4]:.2g} | {med[5]:.1f} |", flush=True)
+                      f"{med[4]:.2g} | {med[5]:.1f} | {100 * med[6]:.2f} % ({med[7]:g}) |",
+                      flush=True)
 
 
 if __name__ == "__main__":

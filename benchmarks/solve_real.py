@@ -273,6 +273,9 @@ def main(argv=None):
     parser.add_argument("--areal-weight", type=float, default=None,
                         help="the disks' weight per face area [N/m^2], down the photo "
                              "(SolveOptions.areal_weight)")
+    parser.add_argument("--hidden-friction", type=float, default=None,
+                        help="least-friction prior on the wall contacts the photo hides "
+                             "(SolveOptions.hidden_friction)")
     parser.add_argument("--refine-centers", action="store_true",
                         help="refine_centers=True: centres refined on the fringes, solved again")
     parser.add_argument("--no-fringe-signal", action="store_true",
@@ -292,7 +295,7 @@ def main(argv=None):
         optics["fringe_signal"] = False
     if args.mu is not None:
         optics["mu"] = args.mu
-    for name in ("balance_weight", "packing_balance", "areal_weight"):
+    for name in ("balance_weight", "packing_balance", "areal_weight", "hidden_friction"):
         if getattr(args, name) is not None:
             optics[name] = getattr(args, name)
     if args.refine_centers:

@@ -350,6 +350,12 @@ SOLVE_PACKING_BALANCE = 1.0
 #: modelled (a photo gives neither the thickness nor the density; ``docs/solve.md``).
 SOLVE_AREAL_WEIGHT = 0.0
 
+#: Weight of the least-friction prior on the tangential force of each boundary contact the
+#: photo does not show (behind a frame, beyond the photo), times the hidden fraction of its
+#: neighbourhood, against one of a disk's balance rows (``solve --hidden-friction``; 0:
+#: none; :mod:`forcetopo.photo.solve.wall_friction`, measurements in ``docs/solve.md``).
+SOLVE_HIDDEN_FRICTION = 0.0
+
 #: Output directory of ``forcetopo solve``.
 SOLVE_OUT = "solved"
 

@@ -174,6 +174,11 @@ def _declare(p) -> None:
                    help="weight of the disks per unit face area [N/m^2] (density x "
                         "thickness x g), acting down the photo; 0: not modelled "
                         "(default: %(default)g)")
+    p.add_argument("--hidden-friction", type=float, default=defaults.SOLVE_HIDDEN_FRICTION,
+                   metavar="W",
+                   help="weight of a least-friction prior on the tangential forces of the "
+                        "wall contacts the photo does not show (behind the box's frame), "
+                        "per disk balance, >= 0; 0: none (default: %(default)g)")
     p.add_argument("--max-disk-pixels", type=int, default=defaults.FIT_MAX_DISK_PIXELS,
                    metavar="N",
                    help="sample larger disks on a coarser grid to about N pixels "

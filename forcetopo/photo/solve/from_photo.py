@@ -119,6 +119,10 @@ class SolveOptions:
         Weight of the disks per unit face area [N/m^2] (density times thickness times g),
         acting down the photo, ``>= 0``; 0: not modelled (a horizontal packing, or a
         weight below the photo's resolution).
+    hidden_friction : float
+        Weight of the least-friction prior on the tangential forces of the boundary
+        contacts the photo does not show, ``>= 0`` (0: none;
+        :mod:`forcetopo.photo.solve.wall_friction`).
     max_disk_pixels : int
         Sample larger disks on a coarser grid to about this many pixels.
     max_pixels : int
@@ -174,6 +178,7 @@ class SolveOptions:
     balance_weight: float = defaults.SOLVE_BALANCE_WEIGHT
     packing_balance: float = defaults.SOLVE_PACKING_BALANCE
     areal_weight: float = defaults.SOLVE_AREAL_WEIGHT
+    hidden_friction: float = defaults.SOLVE_HIDDEN_FRICTION
     max_disk_pixels: int = defaults.FIT_MAX_DISK_PIXELS
     max_pixels: int = defaults.MAX_PIXELS
     contact_width: float | str = defaults.SOLVE_CONTACT_WIDTH
@@ -214,7 +219,7 @@ def _check_options(o: SolveOptions) -> None:
     if not (math.isfinite(o.balance_weight) and o.balance_weight > 0):
         raise InputError(f"balance_weight= must be a finite number > 0, got "
                          f"{o.balance_weight}")
-    for name in ("packing_balance", "areal_weight"):
+    for name in ("packing_balance", "areal_weight", "hidden_friction"):
         value = getattr(o, name)
         if not (math.isfinite(value) and value >= 0):
             raise InputError(f"{name}= must be a finite number >= 0, got {value}")
@@ -333,6 +338,7 @@ class PhotoSolution:
                 "seconds": self.seconds,
                 "joint": o.joint, "balance_weight": o.balance_weight,
                 "packing_balance": o.packing_balance, "areal_weight": o.areal_weight,
+                "hidden_friction": o.hidden_friction,
                 "stopped_by": self.stopped_by}
 
     @property
@@ -586,6 +592,7 @@ def _solve_packing(shown: np.ndarray, centers: np.ndarray, radii: np.ndarray, co
                          balance_weight=o.balance_weight,
                          packing_balance=o.packing_balance,
                          areal_weight=o.areal_weight,
+                         hidden_friction=o.hidden_friction,
                          unloaded=signal.no_signal if signal is not None else None,
                          progress=progress,
                          stop=None if stop is None else (lambda: bool(stop())),

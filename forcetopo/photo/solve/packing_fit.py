@@ -869,6 +869,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                   unloaded: ArrayLike | None = None,
                   packing_balance: float = DEFAULT_PACKING_BALANCE,
                   areal_weight: float = defaults.SOLVE_AREAL_WEIGHT,
+                  hidden_friction: float = defaults.SOLVE_HIDDEN_FRICTION,
                   progress: Callable[[int, int], None] | None = None,
                   stop: Callable[[], bool] | None = None, **options) -> ForceSolution:
     """Solve all contact forces of a packing: per-disk fits, then one joint fit.
@@ -945,7 +946,8 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
     _check_params(fsigma, m_per_px, field, blur, mask)
     if not (math.isfinite(balance_weight) and balance_weight > 0):
         raise InputError(f"balance_weight= must be a finite number > 0, got {balance_weight}")
-    for name, value in (("packing_balance", packing_balance), ("areal_weight", areal_weight)):
+    for name, value in (("packing_balance", packing_balance), ("areal_weight", areal_weight),
+                        ("hidden_friction", hidden_friction)):
         if not (math.isfinite(value) and value >= 0):
             raise InputError(f"{name}= must be a finite number >= 0, got {value}")
     img, centers, radii = _check_disks(image, centers, radii, contacts)
@@ -964,7 +966,8 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                 field=field, blur=blur, mask=mask, joint=joint,
                 balance_weight=balance_weight, robust=robust, max_pixels=max_pixels,
                 max_nfev=max_nfev, packing_balance=packing_balance,
-                areal_weight=areal_weight, progress=progress, stop=stop, **options)
+                areal_weight=areal_weight, hidden_friction=hidden_friction,
+                progress=progress, stop=stop, **options)
     if disk_fits is None:
         disk_fits = fit_disks(img, centers, radii, contacts, fsigma=fsigma, m_per_px=m_per_px,
                               field=field, blur=blur, mask=mask, max_pixels=max_pixels,
@@ -1002,6 +1005,13 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
             scale = packing_balance * math.sqrt(n)
             balance = sparse.vstack([balance, rows * scale]).tocsr()
             rhs = np.concatenate([rhs, total * scale])
+        if hidden_friction > 0:  # least friction at the wall contacts the photo hides
+            from .wall_friction import friction_rows, hidden_fraction
+
+            hidden = hidden_fraction(img, centers, radii, contacts, mask=mask)
+            prior = friction_rows(hidden, m, hidden_friction)
+            balance = sparse.vstack([balance, prior]).tocsr()
+            rhs = np.concatenate([rhs, np.zeros(prior.shape[0])])
         factor = float(balance_weight) * _contrast(disk_fits, fitted, options)
         balance, rhs = balance * factor, rhs * factor
         # |fn|, |ft| below twice the resolvable load of each contact's disks (as per disk)
@@ -1044,7 +1054,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                      gains, offsets, converged, fsigma=fsigma, m_per_px=m_per_px, field=field,
                      blur=blur, mask=mask, max_pixels=max_pixels, joint=joint,
                      balance_weight=balance_weight, packing_balance=packing_balance,
-                     areal_weight=areal_weight,
+                     areal_weight=areal_weight, hidden_friction=hidden_friction,
                      packing_closed=bool(closed_by_boundary(contacts)), **options)
 
 
@@ -1064,7 +1074,7 @@ def _solve_with_unloaded(img, centers, radii, contacts, unloaded, **kwargs) -> F
     fits, gains, offsets = list(s.disk_fits), s.gain.copy(), s.offset.copy()
     options = {k: v for k, v in kwargs.items() if k not in (
         "joint", "balance_weight", "robust", "max_nfev", "progress", "stop",
-        "packing_balance", "areal_weight")}
+        "packing_balance", "areal_weight", "hidden_friction")}
     for k in range(radii.size):
         if unloaded[k] or (k < len(fits) and fits[k].flag == _FLAG_Z0
                            and contacts.of_disk(k)[0].size):

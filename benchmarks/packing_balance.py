@@ -24,7 +24,7 @@ disagree and the disks' soft balance rows leave the packing out of balance).
 ``--hide F``: the outer ``F`` of the radius of each disk against a side wall is left out
 (NaN, as the pixels behind a box's frame): those disks' fits see less of their wall
 contacts' fringes; ``--hide-walls all``: against every wall (a frame on four sides, or a
-blanked band at the top and bottom as well). ``--hidden-friction W``: one more variant, the
+blanked band at the top and bottom as well). ``--hidden-friction W...``: one more variant per weight, the
 least-friction prior on the hidden wall contacts' tangential forces
 (``solve_packing(..., hidden_friction=W)``, with the packing balance), and each variant's
 error is also printed over the hidden wall contacts alone.
@@ -145,9 +145,9 @@ def main(argv=None):
                         "against the side walls (a frame over them)")
     p.add_argument("--hide-walls", choices=("side", "all"), default="side",
                    help="the rims hidden (--hide) against the side walls or every wall")
-    p.add_argument("--hidden-friction", type=float, default=0.0,
-                   help="> 0: one more variant with this least-friction prior on the hidden "
-                        "wall contacts' tangential forces (with the packing balance)")
+    p.add_argument("--hidden-friction", type=float, nargs="+", default=[],
+                   help="one more variant per weight > 0: the least-friction prior on the "
+                        "hidden wall contacts' tangential forces (with the packing balance)")
     p.add_argument("--blur", type=float, default=1.0, help="of the render [px]")
     p.add_argument("--solve-blur", type=float, default=None,
                    help="the blur the solver models [px] (default: the render's); another "
@@ -162,9 +162,8 @@ def main(argv=None):
     for wf in args.weights:
         variants = {"disks' balance only (before)": (0.0, False, 0.0),
                     f"packing balance {pb:g}": (pb, False, 0.0)}
-        if args.hidden_friction > 0:
-            variants[f"packing balance {pb:g}, hidden friction {args.hidden_friction:g}"] = (
-                pb, False, args.hidden_friction)
+        for hf in args.hidden_friction:
+            variants[f"packing balance {pb:g}, hidden friction {hf:g}"] = (pb, False, hf)
         if wf > 0:
             variants["disks' balance with the weight"] = (0.0, True, 0.0)
             variants[f"packing balance {pb:g} with the weight"] = (pb, True, 0.0)

@@ -226,6 +226,7 @@ _LAZY = {
     "channel_fsigma_ratios": "forcetopo.photo.solve.colour_fit",
     "frame_edges": "forcetopo.photo.solve.hidden",
     "mark_hidden": "forcetopo.photo.solve.hidden",
+    "hidden_fraction": "forcetopo.photo.solve.wall_friction",
     # other simulators' output as run files
     **{fmt.function: "forcetopo.importers" for fmt in IMPORT_FORMATS},
     "ImportOptions": "forcetopo.importers",

@@ -76,6 +76,8 @@ def test_photo_library_defaults_are_the_modules():
     assert _keyword_defaults(solve_packing)["balance_weight"] == defaults.SOLVE_BALANCE_WEIGHT
     assert (_keyword_defaults(solve_packing)["packing_balance"]
             == defaults.SOLVE_PACKING_BALANCE)
+    assert (_keyword_defaults(solve_packing)["hidden_friction"]
+            == defaults.SOLVE_HIDDEN_FRICTION)
     for function in (solve_packing, model_image):
         kw = _keyword_defaults(function)
         assert (kw["field"], kw["blur"]) == (defaults.POLARISCOPE_FIELD, defaults.OPTICS_BLUR)
@@ -134,7 +136,8 @@ def test_import_library_defaults_are_the_modules():
         "out": defaults.SOLVE_OUT, "sensitivity": defaults.SENSITIVITY,
         "max_pixels": defaults.MAX_PIXELS, "centers_index_base": defaults.CENTERS_INDEX_BASE,
         "balance_weight": defaults.SOLVE_BALANCE_WEIGHT,
-        "packing_balance": defaults.SOLVE_PACKING_BALANCE}),
+        "packing_balance": defaults.SOLVE_PACKING_BALANCE,
+        "hidden_friction": defaults.SOLVE_HIDDEN_FRICTION}),
     (["import", "table", "--particles", "p.csv", "--contacts", "c.csv", "--out", "r.h5"], {
         "box": defaults.BOX_RULE, "length_scale": defaults.LENGTH_SCALE,
         "force_scale": defaults.FORCE_SCALE, "time_scale": defaults.TIME_SCALE,

@@ -24,10 +24,10 @@ disagree and the disks' soft balance rows leave the packing out of balance).
 ``--hide F``: the outer ``F`` of the radius of each disk against a side wall is left out
 (NaN, as the pixels behind a box's frame): those disks' fits see less of their wall
 contacts' fringes; ``--hide-walls all``: against every wall (a frame on four sides, or a
-blanked band at the top and bottom as well). ``--hidden-friction W...``: one more variant per weight, the
-least-friction prior on the hidden wall contacts' tangential forces
-(``solve_packing(..., hidden_friction=W)``, with the packing balance), and each variant's
-error is also printed over the hidden wall contacts alone.
+blanked band at the top and bottom as well). ``--hidden-friction W...``: one more variant
+per weight, the least-friction prior on the hidden wall contacts' tangential forces
+(``solve_packing(..., hidden_friction=W)``, with the packing balance); each variant's
+error is also printed over the hidden wall contacts alone (hidden fraction above 0.25).
 """
 
 from __future__ import annotations

@@ -921,6 +921,19 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
         them (:func:`_solve_with_unloaded`), and each of them gets its background alone
         (offset, and with ``fit_background`` its gradient and radial term, regressed on its
         pixels); flag ``nofringe``, :attr:`ForceSolution.no_signal`. Not with ``disk_fits``.
+    packing_balance : float
+        Weight of the whole packing's rows ``(sum Fx, sum Fy)`` (its boundary forces and the
+        disks' weight held at zero) per ``sqrt(N)`` disks' balance rows, ``>= 0``; applied
+        where :func:`closed_by_boundary` (0: none).
+    areal_weight : float
+        The disks' weight per unit face area [N/m^2], acting along ``+row`` (down the photo),
+        in each disk's and the packing's balance, ``>= 0`` (0: not modelled).
+    hidden_friction : float
+        Weight ``w >= 0`` of a row ``w * h * ft / (fsigma R)`` for each boundary contact of
+        hidden fraction ``h > 0`` (NaN or outside the photo near the contact,
+        :func:`forcetopo.photo.solve.wall_friction.hidden_fraction`), against one of a
+        disk's balance rows: the least friction where the photo does not show the contact
+        (0: none; it biases a box whose walls carry friction, ``docs/solve.md``).
     progress, stop
         As :func:`fit_disks` (the joint fit checks ``stop`` at each iteration and then
         ends with the current forces).

@@ -28,6 +28,7 @@ blanked band at the top and bottom as well). ``--hidden-friction W...``: one mor
 per weight, the least-friction prior on the hidden wall contacts' tangential forces
 (``solve_packing(..., hidden_friction=W)``, with the packing balance); each variant's
 error is also printed over the hidden wall contacts alone (hidden fraction above 0.25).
+``--smooth-walls``: the truth's wall contacts carry no friction (the prior's assumption).
 """
 
 from __future__ import annotations
@@ -86,8 +87,41 @@ def hide_side_rims(image, centers, radii, contacts, frac, every_wall=False):
     return out
 
 
+def smooth_wall_forces(radii, contacts, rng, mean, weight=None):
+    """As ``benchmarks/solve.py``'s ``balanced_forces``, with every boundary contact's
+    tangential force zero (smooth walls): random forces that balance every disk, ``fn >=
+    0``. Returns (fn, ft, largest |imbalance| / mean)."""
+    from scipy import sparse
+    from scipy.optimize import lsq_linear
+
+    m, n = contacts.m, radii.size
+    rows, cols, vals = [], [], []
+    for k in range(n):
+        idx, ang = contacts.of_disk(k)
+        c, s = np.cos(ang), np.sin(ang)
+        for r, (cf, ct) in enumerate(((-c, -s), (-s, c), (0 * c, 1 + 0 * c))):
+            rows += [np.full(idx.size, 3 * k + r)] * 2
+            cols += [idx, m + idx]
+            vals += [cf, ct]
+    A = sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(3 * n, 2 * m))
+    keep = np.concatenate([np.ones(m, bool), contacts.j >= 0])   # no wall ft
+    rhs = np.zeros(3 * n)
+    if weight is not None:
+        rhs[1::3] = -np.asarray(weight, dtype=float)
+    p0 = np.concatenate([rng.gamma(3.0, mean / 3.0, m), rng.normal(0, 0.2 * mean, m)])[keep]
+    Ak = A[:, keep]
+    M = sparse.vstack([1e4 * Ak, sparse.identity(int(keep.sum()))]).tocsr()
+    b = np.concatenate([1e4 * rhs, p0])
+    lo = np.concatenate([np.zeros(m), np.full(int(keep.sum()) - m, -np.inf)])
+    q = lsq_linear(M, b, bounds=(lo, np.inf), tol=1e-12, lsmr_tol="auto", max_iter=20000).x
+    p = np.zeros(2 * m)
+    p[keep] = q
+    return p[:m], p[m:], float(np.abs(A @ p - rhs).max() / mean)
+
+
 def case(seed, level, weight_frac, variants, blur=1.0, noise=0.05, hide=0.0, solve_blur=None,
-         every_wall=False):
+         every_wall=False, smooth_walls=False):
     from solve import balanced_forces, geometry_random, prune_single_contacts
 
     from forcetopo.photo.render.image import Optics, render_photo
@@ -101,7 +135,8 @@ def case(seed, level, weight_frac, variants, blur=1.0, noise=0.05, hide=0.0, sol
     # each disk's weight: a fraction of the mean force for the mean disk, by its area
     weight = weight_frac * mean * (radii / np.mean(radii)) ** 2
     areal = weight_frac * mean / (math.pi * (float(np.mean(radii)) * M_PER_PX) ** 2)
-    fn, ft, imb = balanced_forces(radii, contacts, rng, mean, weight)
+    fn, ft, imb = (smooth_wall_forces if smooth_walls else balanced_forces)(
+        radii, contacts, rng, mean, weight)
     scene = Scene.build(centers, radii, ContactForces.from_arrays(
         contacts.i, contacts.j, fn, ft, contacts.angle), margin=5)
     image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=blur,
@@ -148,6 +183,8 @@ def main(argv=None):
     p.add_argument("--hidden-friction", type=float, nargs="+", default=[],
                    help="one more variant per weight > 0: the least-friction prior on the "
                         "hidden wall contacts' tangential forces (with the packing balance)")
+    p.add_argument("--smooth-walls", action="store_true",
+                   help="the truth's walls without friction (every wall contact's ft = 0)")
     p.add_argument("--blur", type=float, default=1.0, help="of the render [px]")
     p.add_argument("--solve-blur", type=float, default=None,
                    help="the blur the solver models [px] (default: the render's); another "
@@ -172,7 +209,8 @@ def main(argv=None):
             for seed in args.seeds:
                 rows, truth = case(seed, level, wf, variants, hide=args.hide, blur=args.blur,
                                    noise=args.noise, solve_blur=args.solve_blur,
-                                   every_wall=args.hide_walls == "all")
+                                   every_wall=args.hide_walls == "all",
+                                   smooth_walls=args.smooth_walls)
                 print(f"  seed {seed}: truth top {truth[0]:.4g} N, bottom {truth[1]:.4g} N, "
                       f"weight {truth[2]:.3g} N; " + "; ".join(
                           f"{n}: {r[0]:.3f}/{r[1]:.3f}, walls {r[2]:.3f}/{r[3]:.3f}, "

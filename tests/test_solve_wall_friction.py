@@ -113,3 +113,25 @@ def test_bad_hidden_friction_is_one_line_input_error(value):
                       m_per_px=M_PER_PX, hidden_friction=value)
     with pytest.raises(InputError, match="hidden_friction"):
         SolveOptions(fsigma=FSIGMA, m_per_px=M_PER_PX, hidden_friction=value)
+
+
+@pytest.mark.slow
+def test_the_prior_recovers_a_smooth_walled_box_under_a_blur_model_error():
+    """A random packing of 40 disks in a box whose walls carry no friction (the prior's
+    assumption), the outer 0.45 r of every wall disk hidden, rendered at blur 1.5 px and
+    solved with 0.75 px (``benchmarks/packing_balance.py``, seed 3, where the solve without
+    the prior leaves a tail of wrong contacts)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "packing_balance.py"
+    spec = importlib.util.spec_from_file_location("packing_balance_bench", path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    rows, _ = bench.case(3, 1.0, 0.0, {"none": (1.0, False, 0.0), "prior": (1.0, False, 3.0)},
+                         blur=1.5, solve_blur=0.75, hide=0.45, every_wall=True,
+                         smooth_walls=True)
+    p90 = {name: r[1] for name, r in rows.items()}
+    walls = {name: max(r[2], r[3]) for name, r in rows.items()}
+    assert p90["prior"] < 0.05 and p90["prior"] < 0.5 * p90["none"]
+    assert walls["prior"] < 0.02

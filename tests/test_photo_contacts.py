@@ -263,6 +263,59 @@ def test_wall_contacts_need_a_load_of_their_own_when_the_gaps_do_not_tell(blur):
     assert on_wall == list(range(0, len(scene.radii), 2))
 
 
+def _pressed_row_scene(gap=0.3, n=9, chain=2.5, columns=(0.5, 1.0, 2.0, 3.0, 4.0)):
+    """A row of ``n`` touching disks along the bottom wall carrying a chain of ``chain``
+    between the side walls; the even ones rest on the wall under a column of one more disk
+    loaded from above (``columns``, one load each: a wall contact that carries it), the odd
+    ones ``gap`` px above the wall, pressed only along it by their neighbours."""
+    bottom = 4 * R + 30.0
+    dx = math.sqrt((2 * R) ** 2 - gap ** 2)
+    centers = [[bottom - R - (gap if k % 2 else 0.0), 10 + R + dx * k] for k in range(n)]
+    centers += [[bottom - 3 * R, 10 + R + dx * k] for k in range(0, n, 2)]
+    centers = np.array(centers)
+    i, j, f, ang = [], [], [], []
+    for k in range(n - 1):
+        d = centers[k + 1] - centers[k]
+        i.append(k), j.append(k + 1), f.append(chain), ang.append(math.atan2(d[0], d[1]))
+    i += [0, n - 1]
+    j += [-1, -1]
+    f += [chain, chain]
+    ang += [math.pi, 0.0]
+    for m, k in enumerate(range(0, n, 2)):
+        top = n + m
+        i += [k, top, top]
+        j += [-1, k, -1]
+        f += [columns[m]] * 3
+        ang += [math.pi / 2, math.pi / 2, -math.pi / 2]
+    contacts = ContactForces.from_arrays(i, j, np.array(f), np.zeros(len(i)), ang)
+    shape = (int(bottom + 10), int(10 + 2 * R + dx * (n - 1) + 10))
+    return Scene.build(centers, np.full(len(centers), R), contacts, shape), bottom
+
+
+def test_a_wall_contact_without_a_load_of_its_own_kept_only_where_it_closes_the_balance(
+        monkeypatch):
+    """Disks pressed along a wall by their neighbours, 0.3 px off it, between disks that
+    rest on it under loaded columns: their rims facing the wall are as bright as the loaded
+    wall contacts' (the flanks of the heavy chain beside them) and the gap cannot tell, so
+    without the balance test they get wall contacts too. Their evidence has no peak at
+    the wall and is below the threshold at its normal; their only contacts are along the
+    wall (at +-90 degrees from its normal), which balance without it. Only the disks that
+    rest on the wall keep a wall contact. (Without blur: at blur 1 the odd disks' evidence
+    at the normal is above the threshold and the test does not act.)"""
+    from forcetopo.photo.solve import photo_contacts as module
+
+    scene, bottom = _pressed_row_scene()
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4)).image
+    walls = walls_from_pixels(f"bottom={bottom}", shape=image.shape)
+    n_row = 9
+    found = photo_contacts(image, scene.centers, scene.radii, walls=walls)
+    assert sorted(int(k) for k in found.i[found.j < 0]) == list(range(0, n_row, 2))
+    monkeypatch.setattr(module, "_closes_balance", lambda disk, *a: np.ones(disk.shape, bool))
+    found = photo_contacts(image, scene.centers, scene.radii, walls=walls)
+    odd = {int(k) for k in found.i[found.j < 0]} - set(range(0, n_row, 2))
+    assert odd, "the odd disks were expected to pass without the balance test"
+
+
 @pytest.mark.parametrize("load", [0.2, 1.0])
 def test_rim_level_bright_at_a_contact_dark_on_a_free_rim_in_either_field(load):
     """A disk squeezed between two point loads: the rim level (``|I - I0|`` over the photo's

@@ -134,6 +134,12 @@ DIP_REACH = 4.0
 #: fringes, resolved without blur, cross the line as dark lines a pixel apart; smoothed
 #: they are a grey, as a camera's blur leaves them.
 DIP_SMOOTH = 1.0
+#: A pair within :data:`GAP_BRIGHT` spreads of the sure pairs' median half gap, with at
+#: least :data:`FAINT_EVIDENCE` on both disks and like rims, whose line between centres
+#: dips by at most this fraction (bright across its point: one stressed region, not two
+#: free rims) is a contact (:func:`photo_contacts`).
+DIP_BRIGHT = 0.2
+GAP_BRIGHT = 2.0
 #: A pair closer than the sure pairs' median half gap less this many spreads touches: any
 #: evidence on both disks (above the noise, both disks loaded) confirms it. A heavily
 #: loaded contact under a blur shows less ``G^2`` than a light one (its dense fringes
@@ -159,6 +165,12 @@ LOADED_LEVEL = 0.3
 #: :data:`LEVEL_SPREAD_FLOOR` (a fiftieth of the photo's range) (:func:`_wall_own_load`).
 WALL_LEVEL_SPREADS = 3.0
 LEVEL_SPREAD_FLOOR = 0.02
+#: A wall candidate whose rim shows no load of its own at the wall (no peak of its evidence
+#: inside the scan and less than ``evidence`` at the wall's normal) is a contact only where
+#: another contact of its disk lies more than 90 degrees plus this many from the wall's
+#: (:func:`_closes_balance`): a contact within this angle of the wall's line pushes the
+#: disk towards the wall by less than ``sin(BALANCE_DEG)`` of its force.
+BALANCE_DEG = 10.0
 
 
 class EvidenceMap:
@@ -484,7 +496,13 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
     keep = _confirmed_pairs(least, half_gap, evidence, own_load, floor=floor,
                             symmetric=symmetric)
     if n_pairs and evidence > 0:  # evidence 0: the geometry's pairs, the photo not asked
-        keep &= emap.gap_dip(pairs, half_gap) <= 1.0 - DIP_FRACTION
+        dip = emap.gap_dip(pairs, half_gap)
+        if sure_gap is not None:
+            # bright across the point: the line between the centres confirms a contact whose
+            # rims a blur or the noise has left faint, a little beyond the near zone
+            keep |= ((least >= FAINT_EVIDENCE) & symmetric & (dip <= DIP_BRIGHT)
+                     & (half_gap <= sure_gap[0] + GAP_BRIGHT * sure_gap[1]))
+        keep &= dip <= 1.0 - DIP_FRACTION
     if geometry_spreads is not None and sure_gap is not None:
         keep |= half_gap <= sure_gap[0] + float(geometry_spreads) * sure_gap[1]
     keep_i = [int(v) for v in np.asarray(pairs)[keep, 0]] if n_pairs else []
@@ -498,6 +516,8 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         own.setdefault(int(i), []).append(a)
         own.setdefault(int(j), []).append(a + math.pi)
     cand_k, cand_a, cand_gap, cand_e, cand_peak, cand_level = [], [], [], [], [], []
+    cand_normal: list[float] = []  # the evidence at the wall's normal itself
+    cand_wall_angle: list[float] = []  # the wall's contact direction (its outward normal)
     separation = 2.0 * emap.patch
     scan = math.radians(defaults.WALL_SCAN_DEG)
     offsets = np.linspace(-scan, scan, 2 * int(math.ceil(defaults.WALL_SCAN_DEG / 5.0)) + 1)
@@ -521,6 +541,8 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
                 # flank of a neighbour's contact beside it), or a blur's grey of many fringes
                 cand_peak.append(bool(profile[1:-1].max() > max(profile[0], profile[-1])))
                 cand_level.append(emap.rim_level(int(k), a0))
+                cand_normal.append(float(profile[profile.size // 2]))
+                cand_wall_angle.append(a0)
                 cand_a.append(a0 if wall_angle == "normal"
                               else emap.loaded_rim_angle(int(k), a0,
                                                          math.radians(defaults.WALL_SCAN_DEG)))
@@ -528,6 +550,15 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
     wall_keep = _confirmed_walls(cand_e_arr, cand_gap_arr, evidence,
                                  _wall_own_load(cand_e_arr, np.array(cand_peak, dtype=bool),
                                                 np.array(cand_level)))
+    if cand_k and evidence > 0:
+        # a candidate whose rim shows no load of its own at the wall (no peak inside the
+        # scan, less than ``evidence`` at the normal) is kept only where it closes its
+        # disk's balance
+        doubtful = ~np.array(cand_peak, dtype=bool) & (np.array(cand_normal) < evidence)
+        wall_keep &= ~doubtful | _closes_balance(
+            np.array(cand_k), np.array(cand_wall_angle), wall_keep & ~doubtful,
+            np.array(keep_i + keep_j, dtype=np.int64),
+            np.array(keep_a + [a + math.pi for a in keep_a], dtype=float))
     sure_wall = _sure_wall_gap(cand_e_arr, cand_gap_arr)
     if geometry_spreads is not None:
         wall_keep &= cand_e_arr >= evidence
@@ -664,6 +695,25 @@ def _confirmed_pairs(least: np.ndarray, half_gap: np.ndarray, evidence: float,
     return (((least > 0) & (half_gap <= g0 - PAIR_CLOSE_SPREADS * spread))
             | ((least >= FAINT_EVIDENCE) & sym & (half_gap <= g0 + GAP_NEAR * spread))
             | (plain & own & sym & (half_gap <= g0 + GAP_FAR * spread)))
+
+
+def _closes_balance(disk: np.ndarray, angle: np.ndarray, others_kept: np.ndarray,
+                    pair_disk: np.ndarray, pair_angle: np.ndarray) -> np.ndarray:
+    """Whether a wall contact at direction ``angle`` [rad] (from the centre of ``disk``)
+    is needed for its disk's balance: a contact pushes its disk away from its point, so a
+    wall can carry a load only when another contact pushes the disk towards it -- one of
+    the disk's confirmed pair contacts (``pair_disk``, ``pair_angle`` [rad] from that
+    disk's centre) or its other wall contacts (the candidates ``others_kept``) lies more
+    than 90 + :data:`BALANCE_DEG` degrees from ``angle``. A disk pressed along a wall by
+    two neighbours (contacts at +-90 degrees from the wall's normal) balances without it."""
+    limit = -math.sin(math.radians(BALANCE_DEG))
+    out = np.zeros(disk.shape, bool)
+    for m in range(disk.size):
+        others = list(pair_angle[pair_disk == disk[m]])
+        others += [float(angle[x]) for x in np.flatnonzero(others_kept & (disk == disk[m]))
+                   if x != m]
+        out[m] = any(math.cos(o - angle[m]) < limit for o in others)
+    return out
 
 
 def _sure_wall_gap(best: np.ndarray, gap: np.ndarray) -> tuple[float, float] | None:

@@ -19,8 +19,8 @@ Run by hand (not a test)::
    in metres, R the smaller radius); recall counts visible contacts only, and a found
    contact at an invisible true one is not spurious (``docs/contacts.md``). The geometric
    baseline (``contact_list`` at ``solve``'s tolerance, no walls) is printed alongside.
-2. photos: Step09-0001 (PeGS2's centres; green channel) against PeGS2's 52 particle and 12
-   wall contacts; test.jpg (PeGS2's centres; red channel) and the Gsq photos (PeGS's centres,
+2. photos: Step09-0001 and Step09-0004 (PeGS2's centres; green channel) against PeGS2's
+   contact lists (52 particle and 12 wall contacts on Step09-0001); test.jpg (PeGS2's centres; red channel) and the Gsq photos (PeGS's centres,
    green channel): the walls found and the contacts' counts against PeGS's lists.
    Reads ``../shared/data/photoelastic`` (or ``$FORCETOPO_PHOTO_DATA``).
 
@@ -185,6 +185,8 @@ def photos(args):
     cases = [
         ("Step09-0001", DATA / "PeGS2" / "images" / "Step09-0001.jpg", "green",
          DATA / "PeGS2" / "contacts" / "Step09-0001_contacts.mat", "particle"),
+        ("Step09-0004", DATA / "PeGS2" / "images" / "Step09-0004.jpg", "green",
+         DATA / "PeGS2" / "contacts" / "Step09-0004_contacts.mat", "particle"),
         ("Gsq fixed_condition", DATA / "Gsq_Method" / "fixed_condition" / "image.jpg", "green",
          DATA / "Gsq_Method" / "fixed_condition" / "image_solved.mat", "pres"),
         ("Gsq multi-points-compress", DATA / "Gsq_Method" / "multi-points-compress" /

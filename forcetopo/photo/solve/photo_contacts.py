@@ -140,6 +140,11 @@ DIP_SMOOTH = 1.0
 #: free rims) is a contact (:func:`photo_contacts`).
 DIP_BRIGHT = 0.2
 GAP_BRIGHT = 2.0
+#: ... only where unstressed material looks like the background, as in an ideal polariscope
+#: (:meth:`EvidenceMap.dark_level` at most this): where the disks' darkest parts stay far
+#: from the background's intensity (grey or textured disks), brightness along the line does
+#: not measure stress.
+BRIGHT_DARK_LEVEL = 0.25
 #: A pair closer than the sure pairs' median half gap less this many spreads touches: any
 #: evidence on both disks (above the noise, both disks loaded) confirms it. A heavily
 #: loaded contact under a blur shows less ``G^2`` than a light one (its dense fringes
@@ -233,6 +238,7 @@ class EvidenceMap:
         self.g2 = gradient_squared(image, smooth=smooth)
         self.image = image
         self._dip_image: np.ndarray | None = None
+        self._dark_level: float | None = None
         self.shape = image.shape
         self.margin = _RIM_MARGIN + 2.0 * float(smooth)
         self.floor, self.unloaded = self._background_floor(image)
@@ -387,6 +393,27 @@ class EvidenceMap:
         side = np.minimum(left, right)
         return np.where(side > 0, 1.0 - low / np.maximum(side, 1e-12), 0.0)
 
+    def dark_level(self) -> float:
+        """How far the disks' darkest parts stay from the unloaded intensity: the median
+        over the disks of the 5th percentile of ``|I - unloaded|`` within 0.8 of their
+        radius, as a fraction of :attr:`level_range`. Near 0 where unstressed material has
+        the background's intensity (an ideal polariscope: every disk crosses a zero-order
+        or integer fringe, or is unloaded); large for grey or textured disks."""
+        if self._dark_level is None:
+            values = []
+            for (r, c), rad in zip(self.centers, self.radii):
+                box = self._box(r, c, _CORE * rad)
+                if box is None:
+                    continue
+                rr, cc = box
+                inside = (rr - r) ** 2 + (cc - c) ** 2 <= (_CORE * rad) ** 2
+                if inside.any():
+                    values.append(float(np.percentile(
+                        np.abs(self.image[rr[inside], cc[inside]] - self.unloaded), 5)))
+            self._dark_level = (float(np.median(values)) / self.level_range
+                                if values and self.level_range > 0 else 0.0)
+        return self._dark_level
+
     def best_rim_angle(self, k: int, centre: float, half_width: float) -> tuple[float, float]:
         """The rim direction of largest evidence within ``centre +- half_width`` [rad], and
         that evidence."""
@@ -497,7 +524,7 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
                             symmetric=symmetric)
     if n_pairs and evidence > 0:  # evidence 0: the geometry's pairs, the photo not asked
         dip = emap.gap_dip(pairs, half_gap)
-        if sure_gap is not None:
+        if sure_gap is not None and emap.dark_level() <= BRIGHT_DARK_LEVEL:
             # bright across the point: the line between the centres confirms a contact whose
             # rims a blur or the noise has left faint, a little beyond the near zone
             keep |= ((least >= FAINT_EVIDENCE) & symmetric & (dip <= DIP_BRIGHT)

@@ -344,11 +344,12 @@ def test_rim_level_bright_at_a_contact_dark_on_a_free_rim_in_either_field(load):
         assert max(free) < LOADED_LEVEL, (blur, levels)
 
 
-def _hex_scene(gap, nx=6, ny=4, overlap=0.2, loads=(0.6, 1.0, 1.4, 0.8)):
-    """A near-crystalline patch of equal disks: rows of ``nx`` disks overlapping by
-    ``overlap`` px (as a simulation's soft disks do) carry chains of ``loads`` between the
-    left and right walls; the rows are stacked as in a triangular lattice, each disk
-    ``gap`` px from its neighbours in the rows above and below (near misses without force)."""
+def _hex_scene(gap, nx=6, ny=4, overlap=0.2, loads=(0.6, 1.0, 1.4, 0.8), R=R):
+    """A near-crystalline patch of equal disks (radius ``R`` px): rows of ``nx`` disks
+    overlapping by ``overlap`` px (as a simulation's soft disks do) carry chains of
+    ``loads`` between the left and right walls; the rows are stacked as in a triangular
+    lattice, each disk ``gap`` px from its neighbours in the rows above and below (near
+    misses without force)."""
     sx = 2 * R - overlap
     dy = math.sqrt((2 * R + gap) ** 2 - (sx / 2) ** 2)
     centers = np.array([[10 + R + dy * a, 10 + R + sx * b + (sx / 2) * (a % 2)]
@@ -498,3 +499,50 @@ def test_near_misses_dark_between_their_rims_contacts_bright_across(seed, field,
     spurious = {k: s.found - s.matched for k, s in scores.items()}
     assert scores[True].recall == scores[False].recall >= 41 / 42, scores
     assert spurious[False] >= 15 and spurious[True] <= spurious[False] / 3, spurious
+
+
+def test_faint_contacts_bright_across_their_point_kept_at_30_px_a_diameter(monkeypatch):
+    """The crystal patch at 30 px a diameter (R = 15 px, near misses 0.11 px wide), light
+    chains (0.3-0.7 of the load above), blur 1, noise 0.05, centres and radii 0.5 px off:
+    some contacts show faint evidence and lie 1-2 spreads past the sure pairs' gap, beyond
+    the near zone. Along the line between their centres they are bright across the point
+    (one stressed region), so they are kept; the near misses, dark between their rims, are
+    not taken by it. Over three draws more contacts are found with the rule than without,
+    and no more near misses."""
+    import forcetopo.photo.solve.photo_contacts as module
+
+    radius = 15.0
+    scene = _hex_scene(0.3 * radius / R, nx=8, ny=6, loads=(0.3, 0.5, 0.7, 0.4, 0.6, 0.35),
+                       R=radius)
+    matched, spurious = {True: 0, False: 0}, {True: 0, False: 0}
+    for seed in (0, 1, 2):
+        image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4 * R / radius,
+                                           blur=1.0, noise=0.05), seed=seed).image
+        rng = np.random.default_rng(seed)
+        centers = scene.centers + 0.5 * rng.standard_normal(scene.centers.shape)
+        radii = scene.radii + 0.5 * rng.standard_normal(scene.radii.shape)
+        for bright in (True, False):
+            monkeypatch.setattr(module, "DIP_BRIGHT", 0.2 if bright else -1.0)
+            score, _ = match_contacts(photo_contacts(image, centers, radii), *_truth(scene))
+            matched[bright] += score.matched
+            spurious[bright] += score.found - score.matched
+    assert matched[True] > matched[False] and matched[True] >= 124, matched
+    assert spurious[True] <= spurious[False], spurious
+
+
+def test_dark_level_near_zero_in_a_polariscope_large_for_grey_disks():
+    """Unstressed material has the background's intensity in an ideal polariscope: every
+    disk of a loaded render crosses a dark (zero or integer order) fringe, so the disks'
+    darkest parts are at the background's level; the same photo with grey disks (a
+    constant 0.4 added inside them, as unstressed textured disks) is far from it."""
+    from forcetopo.photo.solve.photo_contacts import BRIGHT_DARK_LEVEL
+
+    scene = _rows_scene()
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4)).image
+    assert EvidenceMap(image, scene.centers, scene.radii).dark_level() < 0.1
+    rr, cc = np.mgrid[:image.shape[0], :image.shape[1]]
+    inside = np.zeros(image.shape, bool)
+    for (r, c), rad in zip(scene.centers, scene.radii):
+        inside |= (rr - r) ** 2 + (cc - c) ** 2 <= rad ** 2
+    grey = np.clip(image + 0.4 * inside, 0.0, 1.0)
+    assert EvidenceMap(grey, scene.centers, scene.radii).dark_level() > BRIGHT_DARK_LEVEL

@@ -39,7 +39,10 @@ photo's range (1st to 99th percentile) across the radius.
   rims, as the one Flamant field of a contact does (:func:`_symmetric_rims`); and a pair
   whose brightness along the line between its centres dips between the two rims (free
   rims with unstressed background between them) is a near miss
-  (:meth:`EvidenceMap.gap_dip`); when the sure pairs' gap lies well above the commonest
+  (:meth:`EvidenceMap.gap_dip`), while one whose line is bright across its point (one
+  stressed region) is a contact with faint evidence a little beyond the near zone, where
+  unstressed material has the background's intensity (:meth:`EvidenceMap.dark_level`);
+  when the sure pairs' gap lies well above the commonest
   gap of all near pairs, they are mostly near misses and that mode is the contacts' gap
   (:func:`_gap_mode`);
   ``geometry_spreads`` keeps, on request, the pairs within that many spreads of the sure
@@ -52,7 +55,10 @@ photo's range (1st to 99th percentile) across the radius.
   own facing the wall: a peak of the evidence inside the scan or a rim as bright as a loaded
   contact's grey and not much brighter (:func:`_confirmed_walls`, :func:`_wall_own_load`,
   :meth:`EvidenceMap.rim_level`) -- and no near
-  neighbour's contact point lies within ``2 p`` radians of it (``p`` the smallest patch).
+  neighbour's contact point lies within ``2 p`` radians of it (``p`` the smallest patch);
+  a candidate with neither a peak nor ``evidence`` at the normal itself is kept only where
+  it closes its disk's balance, another contact pushing the disk towards the wall
+  (:func:`_closes_balance`).
   The evidence profile along a loaded rim is too broad to place a contact more finely than
   that; against a flat wall the normal is the contact's direction.
 

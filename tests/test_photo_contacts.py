@@ -263,6 +263,59 @@ def test_wall_contacts_need_a_load_of_their_own_when_the_gaps_do_not_tell(blur):
     assert on_wall == list(range(0, len(scene.radii), 2))
 
 
+def _pressed_row_scene(gap=0.3, n=9, chain=2.5, columns=(0.5, 1.0, 2.0, 3.0, 4.0)):
+    """A row of ``n`` touching disks along the bottom wall carrying a chain of ``chain``
+    between the side walls; the even ones rest on the wall under a column of one more disk
+    loaded from above (``columns``, one load each: a wall contact that carries it), the odd
+    ones ``gap`` px above the wall, pressed only along it by their neighbours."""
+    bottom = 4 * R + 30.0
+    dx = math.sqrt((2 * R) ** 2 - gap ** 2)
+    centers = [[bottom - R - (gap if k % 2 else 0.0), 10 + R + dx * k] for k in range(n)]
+    centers += [[bottom - 3 * R, 10 + R + dx * k] for k in range(0, n, 2)]
+    centers = np.array(centers)
+    i, j, f, ang = [], [], [], []
+    for k in range(n - 1):
+        d = centers[k + 1] - centers[k]
+        i.append(k), j.append(k + 1), f.append(chain), ang.append(math.atan2(d[0], d[1]))
+    i += [0, n - 1]
+    j += [-1, -1]
+    f += [chain, chain]
+    ang += [math.pi, 0.0]
+    for m, k in enumerate(range(0, n, 2)):
+        top = n + m
+        i += [k, top, top]
+        j += [-1, k, -1]
+        f += [columns[m]] * 3
+        ang += [math.pi / 2, math.pi / 2, -math.pi / 2]
+    contacts = ContactForces.from_arrays(i, j, np.array(f), np.zeros(len(i)), ang)
+    shape = (int(bottom + 10), int(10 + 2 * R + dx * (n - 1) + 10))
+    return Scene.build(centers, np.full(len(centers), R), contacts, shape), bottom
+
+
+def test_a_wall_contact_without_a_load_of_its_own_kept_only_where_it_closes_the_balance(
+        monkeypatch):
+    """Disks pressed along a wall by their neighbours, 0.3 px off it, between disks that
+    rest on it under loaded columns: their rims facing the wall are as bright as the loaded
+    wall contacts' (the flanks of the heavy chain beside them) and the gap cannot tell, so
+    without the balance test they get wall contacts too. Their evidence has no peak at
+    the wall and is below the threshold at its normal; their only contacts are along the
+    wall (at +-90 degrees from its normal), which balance without it. Only the disks that
+    rest on the wall keep a wall contact. (Without blur: at blur 1 the odd disks' evidence
+    at the normal is above the threshold and the test does not act.)"""
+    from forcetopo.photo.solve import photo_contacts as module
+
+    scene, bottom = _pressed_row_scene()
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4)).image
+    walls = walls_from_pixels(f"bottom={bottom}", shape=image.shape)
+    n_row = 9
+    found = photo_contacts(image, scene.centers, scene.radii, walls=walls)
+    assert sorted(int(k) for k in found.i[found.j < 0]) == list(range(0, n_row, 2))
+    monkeypatch.setattr(module, "_closes_balance", lambda disk, *a: np.ones(disk.shape, bool))
+    found = photo_contacts(image, scene.centers, scene.radii, walls=walls)
+    odd = {int(k) for k in found.i[found.j < 0]} - set(range(0, n_row, 2))
+    assert odd, "the odd disks were expected to pass without the balance test"
+
+
 @pytest.mark.parametrize("load", [0.2, 1.0])
 def test_rim_level_bright_at_a_contact_dark_on_a_free_rim_in_either_field(load):
     """A disk squeezed between two point loads: the rim level (``|I - I0|`` over the photo's
@@ -291,11 +344,12 @@ def test_rim_level_bright_at_a_contact_dark_on_a_free_rim_in_either_field(load):
         assert max(free) < LOADED_LEVEL, (blur, levels)
 
 
-def _hex_scene(gap, nx=6, ny=4, overlap=0.2, loads=(0.6, 1.0, 1.4, 0.8)):
-    """A near-crystalline patch of equal disks: rows of ``nx`` disks overlapping by
-    ``overlap`` px (as a simulation's soft disks do) carry chains of ``loads`` between the
-    left and right walls; the rows are stacked as in a triangular lattice, each disk
-    ``gap`` px from its neighbours in the rows above and below (near misses without force)."""
+def _hex_scene(gap, nx=6, ny=4, overlap=0.2, loads=(0.6, 1.0, 1.4, 0.8), R=R):
+    """A near-crystalline patch of equal disks (radius ``R`` px): rows of ``nx`` disks
+    overlapping by ``overlap`` px (as a simulation's soft disks do) carry chains of
+    ``loads`` between the left and right walls; the rows are stacked as in a triangular
+    lattice, each disk ``gap`` px from its neighbours in the rows above and below (near
+    misses without force)."""
     sx = 2 * R - overlap
     dy = math.sqrt((2 * R + gap) ** 2 - (sx / 2) ** 2)
     centers = np.array([[10 + R + dy * a, 10 + R + sx * b + (sx / 2) * (a % 2)]
@@ -445,3 +499,50 @@ def test_near_misses_dark_between_their_rims_contacts_bright_across(seed, field,
     spurious = {k: s.found - s.matched for k, s in scores.items()}
     assert scores[True].recall == scores[False].recall >= 41 / 42, scores
     assert spurious[False] >= 15 and spurious[True] <= spurious[False] / 3, spurious
+
+
+def test_faint_contacts_bright_across_their_point_kept_at_30_px_a_diameter(monkeypatch):
+    """The crystal patch at 30 px a diameter (R = 15 px, near misses 0.11 px wide), light
+    chains (0.3-0.7 of the load above), blur 1, noise 0.05, centres and radii 0.5 px off:
+    some contacts show faint evidence and lie 1-2 spreads past the sure pairs' gap, beyond
+    the near zone. Along the line between their centres they are bright across the point
+    (one stressed region), so they are kept; the near misses, dark between their rims, are
+    not taken by it. Over three draws more contacts are found with the rule than without,
+    and no more near misses."""
+    import forcetopo.photo.solve.photo_contacts as module
+
+    radius = 15.0
+    scene = _hex_scene(0.3 * radius / R, nx=8, ny=6, loads=(0.3, 0.5, 0.7, 0.4, 0.6, 0.35),
+                       R=radius)
+    matched, spurious = {True: 0, False: 0}, {True: 0, False: 0}
+    for seed in (0, 1, 2):
+        image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4 * R / radius,
+                                           blur=1.0, noise=0.05), seed=seed).image
+        rng = np.random.default_rng(seed)
+        centers = scene.centers + 0.5 * rng.standard_normal(scene.centers.shape)
+        radii = scene.radii + 0.5 * rng.standard_normal(scene.radii.shape)
+        for bright in (True, False):
+            monkeypatch.setattr(module, "DIP_BRIGHT", 0.2 if bright else -1.0)
+            score, _ = match_contacts(photo_contacts(image, centers, radii), *_truth(scene))
+            matched[bright] += score.matched
+            spurious[bright] += score.found - score.matched
+    assert matched[True] > matched[False] and matched[True] >= 124, matched
+    assert spurious[True] <= spurious[False], spurious
+
+
+def test_dark_level_near_zero_in_a_polariscope_large_for_grey_disks():
+    """Unstressed material has the background's intensity in an ideal polariscope: every
+    disk of a loaded render crosses a dark (zero or integer order) fringe, so the disks'
+    darkest parts are at the background's level; the same photo with grey disks (a
+    constant 0.4 added inside them, as unstressed textured disks) is far from it."""
+    from forcetopo.photo.solve.photo_contacts import BRIGHT_DARK_LEVEL
+
+    scene = _rows_scene()
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4)).image
+    assert EvidenceMap(image, scene.centers, scene.radii).dark_level() < 0.1
+    rr, cc = np.mgrid[:image.shape[0], :image.shape[1]]
+    inside = np.zeros(image.shape, bool)
+    for (r, c), rad in zip(scene.centers, scene.radii):
+        inside |= (rr - r) ** 2 + (cc - c) ** 2 <= rad ** 2
+    grey = np.clip(image + 0.4 * inside, 0.0, 1.0)
+    assert EvidenceMap(grey, scene.centers, scene.radii).dark_level() > BRIGHT_DARK_LEVEL

@@ -149,6 +149,13 @@ class SolveOptions:
         its solved loads best draw its fringes and solve again on the new centres
         (:func:`forcetopo.photo.solve.centre_fit.refine_centres`; ``docs/solve.md``,
         *Centres refined on the fringes*).
+    edge_centers : bool or "auto"
+        Before anything is fitted, move each given disk's centre and radius to the circle
+        fitted to its rim where the rim meets the background
+        (:func:`forcetopo.photo.solve.edge_centres.edge_centres`; the contacts' pairs kept,
+        their directions from the new centres; ``docs/solve.md``, *Centres from the disks'
+        edges*); ``"auto"``: on a camera photo (:func:`camera_photo`) in light field. Not
+        applied to disks found in the photo (their circles are already fitted to the edges).
     """
 
     fsigma: float
@@ -181,6 +188,7 @@ class SolveOptions:
     fit_background: bool | str = defaults.SOLVE_FIT_BACKGROUND
     fringe_signal: bool = defaults.SOLVE_FRINGE_SIGNAL
     refine_centers: bool = defaults.SOLVE_REFINE_CENTERS
+    edge_centers: bool | str = defaults.SOLVE_EDGE_CENTERS
 
     def __post_init__(self) -> None:
         _check_options(self)
@@ -197,6 +205,8 @@ def _check_options(o: SolveOptions) -> None:
         raise InputError(f"blur= must be >= 0 pixels or 'auto', got {o.blur!r}")
     if not (o.fit_gain == "auto" or isinstance(o.fit_gain, (bool, np.bool_))):
         raise InputError(f"fit_gain= must be True, False or 'auto', got {o.fit_gain!r}")
+    if not (o.edge_centers == "auto" or isinstance(o.edge_centers, (bool, np.bool_))):
+        raise InputError(f"edge_centers= must be True, False or 'auto', got {o.edge_centers!r}")
     if not (o.fit_background == "auto" or isinstance(o.fit_background, (bool, np.bool_))):
         raise InputError(f"fit_background= must be True, False or 'auto', got "
                          f"{o.fit_background!r}")
@@ -478,6 +488,11 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
         field, field_reason = evidence.field, evidence.describe()
     else:
         field, field_reason = o.field, "given"
+    edges = None
+    if _edge_centres_on(path, o, field, detection):
+        centers, radii, contacts, edges, raw = _edge_refined(path, o, intensity, centers,
+                                                             radii, contacts, walls, field,
+                                                             raw)
     blur, fit_gain, fit_background, optics_reason = resolve_optics(path, o, intensity,
                                                                    centers, radii, field=field)
     blur, width, fringe_reason = resolve_fringe_optics(
@@ -507,6 +522,8 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
                            optics_reason=optics_reason, contact_width=width,
                            fringe_signal=signal, frames=tuple(frames),
                            hidden_pixels=hidden)
+    if edges is not None:
+        solution.params["edge_centres"] = edges
     if o.refine_centers and not stopped_by:
         result = _solve_refined(result, optics=_fit_options(o, field, blur, fit_gain,
                                                             fit_background, width),
@@ -519,6 +536,43 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
         for message in result.report.warnings:
             warnings.warn(f"{path}: {message}", SolveWarning, stacklevel=2)
     return result
+
+
+def _edge_centres_on(path: str, o: SolveOptions, field: str, detection) -> bool:
+    """Whether the given disks are refined on their edges (``o.edge_centers``; never on
+    disks found in the photo)."""
+    if detection is not None or o.edge_centers is False:
+        return False
+    if o.edge_centers == "auto":
+        return field == "light" and camera_photo(path)
+    return bool(o.edge_centers)
+
+
+def _edge_refined(path: str, o: SolveOptions, intensity, centers, radii, contacts, walls,
+                  field: str, raw):
+    """The given disks moved to the circles fitted to their edges
+    (:func:`forcetopo.photo.solve.edge_centres.edge_centres`, on the photo's channel of most
+    disk-to-pore contrast, the walls' and the frame's lines left out), the contacts' pairs
+    and wall contacts kept (the pairs' directions from the new centres): ``(centers, radii,
+    contacts, summary, raw)``, ``raw`` the photo as read."""
+    from ..read import read_image
+    from .edge_centres import edge_centres, edge_channel
+    from .hidden import frame_edges
+    from .packing_fit import contact_list
+
+    if raw is None:
+        raw = read_image(path, max_pixels=int(o.max_pixels))
+    frames = frame_edges(intensity, centers, radii, walls)
+    found = edge_centres(edge_channel(np.asarray(raw, dtype=float), centers, radii),
+                         centers, radii, field=field, walls=list(walls) + list(frames))
+    summary = found.as_dict(centers, radii)
+    if not found.moved.any():
+        return centers, radii, contacts, summary, raw
+    c = contacts
+    pairs = [(int(i), int(j)) for i, j in zip(c.i, c.j) if j >= 0]
+    boundary = [(int(i), float(a)) for i, j, a in zip(c.i, c.j, c.angle) if j < 0]
+    contacts = contact_list(found.centers, found.radii, pairs=pairs, boundary=boundary)
+    return found.centers, found.radii, contacts, summary, raw
 
 
 #: Rounds of centre refinement and re-solve at most (``refine_centers``): the loads of the

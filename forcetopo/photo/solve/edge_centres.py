@@ -1,0 +1,288 @@
+"""Given disks' centres and radii refined on the photo's own disk edges, before any force fit.
+
+A circle detector (or a hand) puts a centre 1–3 px off and rounds a radius to the pixel;
+above one fringe order that moves every contact point, and the fringes next to it, by a
+fringe spacing, so that no load draws the photo's fringes (``docs/solve.md``, *Centres from
+the disks' edges*). Where a disk's rim meets the background (a pore between disks, not a
+neighbour, a wall's frame or a blanked part of the photo), the rim is a step in intensity
+whose position is measured to a fraction of a pixel: along rays from the given centre, the
+strongest step of the right sign within ``±reach`` of the given radius, placed on the
+sub-pixel peak of the smoothed profile's derivative. A circle fitted to those points
+(algebraic least squares, the points more than 2.5 robust sds off trimmed, twice) gives
+the disk's centre and radius; it is kept only where enough of the rim is seen, all round
+the disk, and the fit is tight (:data:`EDGE_MIN_POINTS`, :data:`EDGE_MAX_GAP`,
+:data:`EDGE_MAX_RMS`), and moves the centre by at most ``max_shift`` of the radius.
+
+The step's sign follows the field: in light field a disk is darker than the bright
+background, in dark field brighter. The image read is the photo's channel with the most
+contrast between the disks' middles and the pores (:func:`edge_channel`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["EdgeCentres", "edge_centres", "edge_channel", "EDGE_MIN_POINTS", "EDGE_MAX_GAP",
+           "EDGE_MAX_RMS", "WALL_MARGIN"]
+
+#: Fewest rim points (of :data:`EDGE_RAYS` rays) a circle is fitted to.
+EDGE_MIN_POINTS = 40
+#: Largest angular gap [rad] between the fitted rim points: the edge seen all round.
+EDGE_MAX_GAP = 0.5 * math.pi
+#: Largest rms distance [pixels] of the kept rim points from the fitted circle.
+EDGE_MAX_RMS = 0.8
+#: Rim points closer than this to a wall or frame line [pixels] are not used.
+WALL_MARGIN = 3.0
+#: Rays per disk.
+EDGE_RAYS = 180
+#: Sampling step along a ray [pixels].
+_STEP = 0.25
+
+
+@dataclass(frozen=True)
+class EdgeCentres:
+    """Centres and radii measured on the disks' edges.
+
+    Attributes
+    ----------
+    centers : (N, 2) ndarray
+        ``(row, col)`` [pixels]: the measured centre where kept, else the given one.
+    radii : (N,) ndarray
+        [pixels]: the measured radius where kept, else the given one.
+    moved : (N,) bool ndarray
+        The disks whose edge fit was kept.
+    points : (N,) int ndarray
+        Rim points the circle was fitted to (after trimming; 0 where none was).
+    rms : (N,) ndarray
+        Their rms distance from the circle [pixels] (NaN where no fit).
+    """
+
+    centers: np.ndarray
+    radii: np.ndarray
+    moved: np.ndarray
+    points: np.ndarray
+    rms: np.ndarray
+
+    def as_dict(self, given_centers: np.ndarray, given_radii: np.ndarray) -> dict:
+        """A JSON-ready summary: disks moved, the shifts' median and largest [pixels], the
+        radii's median change [pixels]."""
+        shift = np.hypot(*(self.centers - given_centers).T)
+        dr = self.radii - given_radii
+        m = self.moved
+        return {"moved": int(m.sum()), "disks": int(m.size),
+                "shift_px_median": float(np.median(shift[m])) if m.any() else 0.0,
+                "shift_px_max": float(shift[m].max()) if m.any() else 0.0,
+                "radius_change_px_median": float(np.median(dr[m])) if m.any() else 0.0}
+
+
+def edge_channel(rgb: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """The channel of ``rgb`` with the largest contrast between the disks' middles (within
+    0.7 of the radius) and the pores (pixels beyond 1.15 radii of every disk, inside the
+    disks' bounding box), relative to its sd; a grey image is returned as it is.
+
+    Parameters
+    ----------
+    rgb : (H, W) or (H, W, C) ndarray
+    centers : (N, 2) ndarray
+        ``(row, col)`` [pixels].
+    radii : (N,) ndarray
+        [pixels].
+
+    Returns
+    -------
+    (H, W) float ndarray
+    """
+    img = np.asarray(rgb, dtype=float)
+    if img.ndim == 2:
+        return img
+    inside, pore = _regions(img.shape[:2], centers, radii)
+    if not inside.any() or not pore.any():
+        return img.mean(axis=2)
+    best, pick = -1.0, 0
+    for ch in range(img.shape[2]):
+        v = img[..., ch]
+        sd = float(v[inside | pore].std()) or 1.0
+        score = abs(float(np.median(v[inside]) - np.median(v[pore]))) / sd
+        if score > best:
+            best, pick = score, ch
+    return img[..., pick]
+
+
+def _regions(shape, centers, radii, step=2):
+    """Boolean masks (on a grid of every ``step`` pixels, full size) of the disks' middles
+    and of the pores within the disks' bounding box."""
+    h, w = shape
+    rows = np.arange(0, h, step)
+    cols = np.arange(0, w, step)
+    R, C = np.meshgrid(rows, cols, indexing="ij")
+    inside = np.zeros(R.shape, bool)
+    near = np.zeros(R.shape, bool)
+    for (cr, cc), r in zip(centers, radii):
+        d2 = (R - cr) ** 2 + (C - cc) ** 2
+        inside |= d2 < (0.7 * r) ** 2
+        near |= d2 < (1.15 * r) ** 2
+    lo_r, hi_r = np.min(centers[:, 0] - radii), np.max(centers[:, 0] + radii)
+    lo_c, hi_c = np.min(centers[:, 1] - radii), np.max(centers[:, 1] + radii)
+    box = (R >= lo_r) & (R <= hi_r) & (C >= lo_c) & (C <= hi_c)
+    full_in = np.zeros(shape, bool)
+    full_pore = np.zeros(shape, bool)
+    full_in[np.ix_(rows, cols)] = inside
+    full_pore[np.ix_(rows, cols)] = ~near & box
+    return full_in, full_pore
+
+
+def _circle(rows, cols):
+    """Algebraic (Kåsa) least-squares circle ``(row, col, r)`` through the points."""
+    A = np.column_stack([rows, cols, np.ones_like(rows)])
+    b = rows * rows + cols * cols
+    sol, *_ = np.linalg.lstsq(A, b, rcond=None)
+    r0, c0 = 0.5 * sol[0], 0.5 * sol[1]
+    rad2 = sol[2] + r0 * r0 + c0 * c0
+    return r0, c0, math.sqrt(rad2) if rad2 > 0 else math.nan
+
+
+def _rim_points(img, center, r, sign, reach, threshold):
+    """Sub-pixel rim distances [pixels] along :data:`EDGE_RAYS` rays from ``center`` (NaN
+    where the ray does not step into the background within ``±reach`` of ``r``) and the
+    rays' angles."""
+    from scipy import ndimage as ndi
+
+    theta = np.linspace(0.0, 2 * math.pi, EDGE_RAYS, endpoint=False)
+    s = np.arange(r - reach - 3.0, r + reach + 3.0 + _STEP / 2, _STEP)
+    rows = center[0] + np.sin(theta)[:, None] * s[None, :]
+    cols = center[1] + np.cos(theta)[:, None] * s[None, :]
+    h, w = img.shape
+    ok_ray = ((rows.min(axis=1) >= 0) & (rows.max(axis=1) <= h - 1)
+              & (cols.min(axis=1) >= 0) & (cols.max(axis=1) <= w - 1))
+    prof = ndi.map_coordinates(img, [rows.ravel(), cols.ravel()], order=1,
+                               mode="nearest").reshape(rows.shape) * sign
+    prof = ndi.gaussian_filter1d(prof, 0.75 / _STEP, axis=1)
+    grad = np.gradient(prof, _STEP, axis=1)
+    band = (s >= r - reach) & (s <= r + reach)
+    idx = np.flatnonzero(band)
+    g = grad[:, idx]
+    k = np.argmax(g, axis=1)
+    peak = g[np.arange(theta.size), k]
+    j = idx[k]
+    # the outside must be background (beyond the threshold), the inside disk
+    out_at = np.minimum(j + int(round(2.5 / _STEP)), s.size - 1)
+    in_at = np.maximum(j - int(round(2.5 / _STEP)), 0)
+    ok = (ok_ray & (peak > 0) & (prof[np.arange(theta.size), out_at] > threshold)
+          & (prof[np.arange(theta.size), in_at] < threshold)
+          & (j > idx[0]) & (j < idx[-1]))
+    # parabola through the derivative's peak and its neighbours
+    jm, jp = np.clip(j - 1, 0, s.size - 1), np.clip(j + 1, 0, s.size - 1)
+    gm, g0, gp = (grad[np.arange(theta.size), jm], grad[np.arange(theta.size), j],
+                  grad[np.arange(theta.size), jp])
+    den = gm - 2 * g0 + gp
+    frac = np.where(np.abs(den) > 1e-12, 0.5 * (gm - gp) / np.where(den == 0, 1, den), 0.0)
+    dist = s[j] + np.clip(frac, -0.5, 0.5) * _STEP
+    return np.where(ok, dist, np.nan), theta
+
+
+def _clear_of(rows, cols, lines, r):
+    """Points farther than :data:`WALL_MARGIN` inside every wall line (those beyond a
+    segment's ends by more than ``r`` not counted)."""
+    ok = np.ones(rows.shape, bool)
+    for p0, p1, n in lines:
+        seg = p1 - p0
+        length = float(np.hypot(*seg))
+        if length == 0:
+            continue
+        u = seg / length
+        dr, dc = np.nan_to_num(rows) - p0[0], np.nan_to_num(cols) - p0[1]
+        along = dr * u[0] + dc * u[1]
+        depth = dr * n[0] + dc * n[1]
+        ok &= ~((depth < WALL_MARGIN) & (along >= -r) & (along <= length + r))
+    return ok
+
+
+def edge_centres(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, *,
+                 field: str = "light", max_shift: float = 0.15, reach: float = 0.15,
+                 fit_radius: bool = False, walls=()) -> EdgeCentres:
+    """Each disk's centre (and radius) fitted to its rim where the rim meets the background.
+
+    Parameters
+    ----------
+    image : (H, W) float ndarray
+        The photo's channel to read the edges on (:func:`edge_channel`); NaN not allowed.
+    centers : (N, 2) ndarray
+        Given ``(row, col)`` [pixels].
+    radii : (N,) ndarray
+        Given radii [pixels].
+    field : {"light", "dark"}
+        Light field: the disks darker than the background; dark: brighter.
+    max_shift : float
+        Largest centre move kept, as a fraction of the radius.
+    reach : float
+        The rim is looked for within this fraction of the given radius of it.
+    fit_radius : bool
+        Keep the measured radius (else the given one; the centre is measured either way).
+    walls : sequence of Wall
+        Walls and the box's frame edges (:func:`forcetopo.photo.solve.hidden.frame_edges`):
+        a rim point within :data:`WALL_MARGIN` of one, or beyond it, is not used (there the
+        step is the wall's or the frame's, not the disk's).
+
+    Returns
+    -------
+    EdgeCentres
+    """
+    from ...errors import InputError
+
+    if field not in ("light", "dark"):
+        raise InputError(f"field= must be 'light' or 'dark' for the disks' edges, got {field!r}")
+    img = np.asarray(image, dtype=float)
+    centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+    radii = np.asarray(radii, dtype=float).ravel()
+    lines = [(np.asarray(w.p0, float), np.asarray(w.p1, float), np.asarray(w.normal, float))
+             for w in walls]
+    n = radii.size
+    out_c, out_r = centers.copy(), radii.copy()
+    moved = np.zeros(n, bool)
+    points = np.zeros(n, int)
+    rms = np.full(n, np.nan)
+    if n == 0:
+        return EdgeCentres(out_c, out_r, moved, points, rms)
+    sign = 1.0 if field == "light" else -1.0
+    inside, pore = _regions(img.shape, centers, radii)
+    if not inside.any() or not pore.any():
+        return EdgeCentres(out_c, out_r, moved, points, rms)
+    threshold = sign * 0.5 * (float(np.median(img[inside])) + float(np.median(img[pore])))
+    for k in range(n):
+        r = float(radii[k])
+        dist, theta = _rim_points(img, centers[k], r, sign, max(2.0, reach * r), threshold)
+        pr = centers[k, 0] + np.sin(theta) * dist
+        pc = centers[k, 1] + np.cos(theta) * dist
+        ok = np.isfinite(dist) & _clear_of(pr, pc, lines, r)
+        if ok.sum() < EDGE_MIN_POINTS:
+            continue
+        pr, pc, ang = pr[ok], pc[ok], theta[ok]
+        keep = np.ones(pr.size, bool)
+        fit = None
+        for _ in range(3):
+            if keep.sum() < EDGE_MIN_POINTS:
+                fit = None
+                break
+            fit = _circle(pr[keep], pc[keep])
+            res = np.hypot(pr - fit[0], pc - fit[1]) - fit[2]
+            sd = max(1.4826 * float(np.median(np.abs(res[keep]))), 0.25)
+            keep = np.abs(res) <= 2.5 * sd
+        if fit is None or not np.isfinite(fit[2]) or keep.sum() < EDGE_MIN_POINTS:
+            continue
+        res = np.hypot(pr[keep] - fit[0], pc[keep] - fit[1]) - fit[2]
+        a = np.sort(ang[keep])
+        gap = float(np.max(np.diff(np.concatenate([a, a[:1] + 2 * math.pi]))))
+        err = float(np.sqrt(np.mean(res * res)))
+        points[k], rms[k] = int(keep.sum()), err
+        shift = math.hypot(fit[0] - centers[k, 0], fit[1] - centers[k, 1])
+        if (gap > EDGE_MAX_GAP or err > EDGE_MAX_RMS or shift > max_shift * r
+                or abs(fit[2] - r) > reach * r):
+            continue
+        out_c[k] = fit[0], fit[1]
+        if fit_radius:
+            out_r[k] = fit[2]
+        moved[k] = True
+    return EdgeCentres(out_c, out_r, moved, points, rms)

@@ -26,16 +26,21 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["EdgeCentres", "edge_centres", "edge_channel", "EDGE_MIN_POINTS", "EDGE_MAX_GAP",
-           "EDGE_MAX_RMS", "WALL_MARGIN"]
+           "EDGE_MAX_ARC_GAP", "EDGE_MAX_RMS", "WALL_MARGIN", "NEIGHBOUR_MARGIN"]
 
 #: Fewest rim points (of :data:`EDGE_RAYS` rays) a circle is fitted to.
-EDGE_MIN_POINTS = 40
+EDGE_MIN_POINTS = 30
 #: Largest angular gap [rad] between the fitted rim points: the edge seen all round.
 EDGE_MAX_GAP = 0.5 * math.pi
+#: Largest angular gap [rad] of a disk fitted on the given radius (an arc: stage 2).
+EDGE_MAX_ARC_GAP = 1.4 * math.pi
 #: Largest rms distance [pixels] of the kept rim points from the fitted circle.
 EDGE_MAX_RMS = 0.8
 #: Rim points closer than this to a wall or frame line [pixels] are not used.
 WALL_MARGIN = 3.0
+#: Rim points closer than this to another disk's given circle, or inside it [pixels], are
+#: not used (the neighbour's rim, or the contact between the two).
+NEIGHBOUR_MARGIN = 2.0
 #: Rays per disk.
 EDGE_RAYS = 180
 #: Sampling step along a ray [pixels].
@@ -183,6 +188,81 @@ def _rim_points(img, center, r, sign, reach, threshold):
     return np.where(ok, dist, np.nan), theta
 
 
+def _largest_gap(angles):
+    """Largest angular gap [rad] between the angles (``2π`` for fewer than two)."""
+    if angles.size < 2:
+        return 2 * math.pi
+    a = np.sort(angles)
+    return float(np.max(np.diff(np.concatenate([a, a[:1] + 2 * math.pi]))))
+
+
+def _fixed_circle(rows, cols, radius, start):
+    """Least-squares centre ``(row, col)`` of a circle of the given radius through the
+    points (Gauss–Newton from ``start``)."""
+    c = np.array(start, dtype=float)
+    for _ in range(20):
+        d = np.column_stack([rows - c[0], cols - c[1]])
+        dist = np.hypot(d[:, 0], d[:, 1])
+        dist = np.where(dist > 0, dist, 1e-9)
+        res = dist - radius
+        J = -d / dist[:, None]
+        step, *_ = np.linalg.lstsq(J, -res, rcond=None)
+        c += step
+        if float(step @ step) < 1e-8:
+            break
+    return float(c[0]), float(c[1])
+
+
+def _tukey_start(rows, cols, radius, start, scale=1.5):
+    """The rim points within ``scale`` pixels of a circle of ``radius`` whose centre is
+    fitted from ``start`` with Tukey's biweight (iteratively reweighted, scale ``2 scale``
+    then ``scale``): a start that the points of a fringe or a neighbour do not pull."""
+    c = np.array(start, dtype=float)
+    for width in (4 * scale, 2 * scale, scale, scale):
+        for _ in range(5):
+            d = np.column_stack([rows - c[0], cols - c[1]])
+            dist = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)
+            res = dist - radius
+            w = np.where(np.abs(res) < width, (1 - (res / width) ** 2) ** 2, 0.0)
+            if np.count_nonzero(w) < 3:
+                return np.abs(res) <= scale
+            J = -d / dist[:, None]
+            sw = np.sqrt(w)
+            step, *_ = np.linalg.lstsq(J * sw[:, None], -res * sw, rcond=None)
+            c += step
+    d = np.hypot(rows - c[0], cols - c[1]) - radius
+    return np.abs(d) <= scale
+
+
+def _robust_fit(rows, cols, radius, start, radius_hint=None):
+    """A circle through the rim points, started from those near the circle of ``radius``
+    (or ``radius_hint``) fitted robustly about ``start`` (:func:`_tukey_start`), those more
+    than 2.5 robust sds off trimmed (three passes): ``(row, col, r, kept, rms)`` or None
+    with fewer than :data:`EDGE_MIN_POINTS`. ``radius`` None: the radius free (algebraic
+    fit), else fixed."""
+    radius_hint = radius if radius is not None else radius_hint
+    if rows.size < EDGE_MIN_POINTS:
+        return None
+    keep = _tukey_start(rows, cols, radius_hint, start)
+    fit = None
+    for _ in range(3):
+        if keep.sum() < EDGE_MIN_POINTS:
+            return None
+        if radius is None:
+            fit = _circle(rows[keep], cols[keep])
+        else:
+            fit = (*_fixed_circle(rows[keep], cols[keep], radius, start), radius)
+        if not np.isfinite(fit[2]):
+            return None
+        res = np.hypot(rows - fit[0], cols - fit[1]) - fit[2]
+        sd = max(1.4826 * float(np.median(np.abs(res[keep]))), 0.25)
+        keep = np.abs(res) <= 2.5 * sd
+    if keep.sum() < EDGE_MIN_POINTS:
+        return None
+    res = np.hypot(rows[keep] - fit[0], cols[keep] - fit[1]) - fit[2]
+    return fit[0], fit[1], fit[2], keep, float(np.sqrt(np.mean(res * res)))
+
+
 def _clear_of(rows, cols, lines, r):
     """Points farther than :data:`WALL_MARGIN` inside every wall line (those beyond a
     segment's ends by more than ``r`` not counted)."""
@@ -220,7 +300,9 @@ def edge_centres(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, *,
     reach : float
         The rim is looked for within this fraction of the given radius of it.
     fit_radius : bool
-        Keep the measured radius (else the given one; the centre is measured either way).
+        Keep the measured radius (else the given one, the default: on the Gsq photos the
+        measured radii, 0.4 px larger in the median, lowered the fit; the centre is
+        measured either way).
     walls : sequence of Wall
         Walls and the box's frame edges (:func:`forcetopo.photo.solve.hidden.frame_edges`):
         a rim point within :data:`WALL_MARGIN` of one, or beyond it, is not used (there the
@@ -251,38 +333,49 @@ def edge_centres(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, *,
     if not inside.any() or not pore.any():
         return EdgeCentres(out_c, out_r, moved, points, rms)
     threshold = sign * 0.5 * (float(np.median(img[inside])) + float(np.median(img[pore])))
+    rims = []
     for k in range(n):
         r = float(radii[k])
         dist, theta = _rim_points(img, centers[k], r, sign, max(2.0, reach * r), threshold)
         pr = centers[k, 0] + np.sin(theta) * dist
         pc = centers[k, 1] + np.cos(theta) * dist
         ok = np.isfinite(dist) & _clear_of(pr, pc, lines, r)
-        if ok.sum() < EDGE_MIN_POINTS:
+        near = np.flatnonzero(np.hypot(*(centers - centers[k]).T) < radii + r + 2 * reach * r)
+        for j in near[near != k]:  # a neighbour's own rim, or the contact between them
+            ok &= (np.hypot(np.nan_to_num(pr) - centers[j, 0], np.nan_to_num(pc) - centers[j, 1])
+                   > radii[j] + NEIGHBOUR_MARGIN)
+        rims.append((pr[ok], pc[ok], theta[ok]))
+    # stage 1: disks whose rim is seen all round, centre and radius free
+    offset = []
+    for k in range(n):
+        fit = _robust_fit(*rims[k][:2], None, centers[k], float(radii[k]))
+        if fit is None:
             continue
-        pr, pc, ang = pr[ok], pc[ok], theta[ok]
-        keep = np.ones(pr.size, bool)
-        fit = None
-        for _ in range(3):
-            if keep.sum() < EDGE_MIN_POINTS:
-                fit = None
-                break
-            fit = _circle(pr[keep], pc[keep])
-            res = np.hypot(pr - fit[0], pc - fit[1]) - fit[2]
-            sd = max(1.4826 * float(np.median(np.abs(res[keep]))), 0.25)
-            keep = np.abs(res) <= 2.5 * sd
-        if fit is None or not np.isfinite(fit[2]) or keep.sum() < EDGE_MIN_POINTS:
-            continue
-        res = np.hypot(pr[keep] - fit[0], pc[keep] - fit[1]) - fit[2]
-        a = np.sort(ang[keep])
-        gap = float(np.max(np.diff(np.concatenate([a, a[:1] + 2 * math.pi]))))
-        err = float(np.sqrt(np.mean(res * res)))
+        row, col, rad, keep, err = fit
+        gap = _largest_gap(rims[k][2][keep])
         points[k], rms[k] = int(keep.sum()), err
-        shift = math.hypot(fit[0] - centers[k, 0], fit[1] - centers[k, 1])
-        if (gap > EDGE_MAX_GAP or err > EDGE_MAX_RMS or shift > max_shift * r
-                or abs(fit[2] - r) > reach * r):
+        if (gap <= EDGE_MAX_GAP and err <= EDGE_MAX_RMS
+                and math.hypot(row - centers[k, 0], col - centers[k, 1]) <= max_shift * radii[k]
+                and abs(rad - radii[k]) <= reach * radii[k]):
+            out_c[k] = row, col
+            if fit_radius:
+                out_r[k] = rad
+            moved[k] = True
+            offset.append(rad - radii[k])
+    # stage 2: the others from the arcs they show, on the given radius less the edge's
+    # offset from the given radii measured in stage 1 (the centre of an arc is not fixed
+    # without its radius)
+    bias = float(np.median(offset)) if len(offset) >= 3 else 0.0
+    for k in np.flatnonzero(~moved):
+        fit = _robust_fit(*rims[k][:2], float(radii[k]) + bias, centers[k])
+        if fit is None:
             continue
-        out_c[k] = fit[0], fit[1]
-        if fit_radius:
-            out_r[k] = fit[2]
-        moved[k] = True
+        row, col, rad, keep, err = fit
+        gap = _largest_gap(rims[k][2][keep])
+        points[k], rms[k] = int(keep.sum()), err
+        if (gap <= EDGE_MAX_ARC_GAP and err <= EDGE_MAX_RMS
+                and math.hypot(row - centers[k, 0], col - centers[k, 1])
+                <= max_shift * radii[k]):
+            out_c[k] = row, col
+            moved[k] = True
     return EdgeCentres(out_c, out_r, moved, points, rms)

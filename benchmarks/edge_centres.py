@@ -1,0 +1,110 @@
+"""Centres from the disks' edges (``forcetopo.photo.solve.edge_centres``) on renders with a
+known truth: fresh disordered polydisperse packings in a box (``benchmarks/solve.py``'s
+``geometry_random``), balanced random forces at ``--level`` (mean force in ``fσ R``), rendered
+in light field (disks darker than the bright background, as on a phone photo) with blur and
+noise, 8-bit; the solver is given the centres moved 1–3 px in random directions (as a circle
+detector leaves them; the radii as given, rounded to the pixel). For each packing: the
+centres' error given and after the edge fit, and the joint fit's force error (median and
+90th percentile of ``|F − F_true| / <|F|>``) on the true, the given and the edge-fitted
+centres::
+
+    OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/edge_centres.py --seeds 1 2 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(HERE))
+
+FSIGMA, M_PER_PX = 140.0, 1e-4
+
+
+def case(seed, *, n, level, blur, noise, jitter, px_per_d):
+    from solve import balanced_forces, geometry_random, prune_single_contacts
+
+    from forcetopo.photo.render.image import Optics, render_photo
+    from forcetopo.photo.render.scene import ContactForces, Scene
+
+    centers, radii, contacts = geometry_random(seed, n=n, px_per_d=px_per_d)
+    contacts = prune_single_contacts(contacts)
+    rng = np.random.default_rng(seed)
+    mean = level * FSIGMA * float(np.mean(radii)) * M_PER_PX
+    fn, ft, _ = balanced_forces(radii, contacts, rng, mean)
+    scene = Scene.build(centers, radii, ContactForces.from_arrays(contacts.i, contacts.j, fn,
+                                                                  ft, contacts.angle),
+                        margin=8)
+    image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, field="light",
+                                       gain=0.6, offset=0.15, background=0.9, blur=blur,
+                                       noise=noise), seed=seed).image
+    image = np.rint(np.clip(image, 0, 1) * 255) / 255          # 8 bits
+    angle = rng.uniform(0, 2 * math.pi, radii.size)
+    off = rng.uniform(jitter[0], jitter[1], radii.size)
+    given = centers + np.column_stack([off * np.sin(angle), off * np.cos(angle)])
+    return image, centers, radii, contacts, fn, ft, given, np.rint(radii)
+
+
+def force_error(image, centers, radii, contacts, fn, ft, blur):
+    from forcetopo.photo.solve.packing_fit import contact_list, solve_packing
+
+    pairs = [(int(i), int(j)) for i, j in zip(contacts.i, contacts.j) if j >= 0]
+    walls = [(int(i), float(a)) for i, j, a in zip(contacts.i, contacts.j, contacts.angle)
+             if j < 0]
+    c = contact_list(centers, radii, pairs=pairs, boundary=walls)
+    sol = solve_packing(image, centers, radii, c, fsigma=FSIGMA, m_per_px=M_PER_PX,
+                        field="light", blur=blur, fit_gain=True)
+    err = np.hypot(sol.fn - fn, sol.ft - ft) / float(np.mean(np.hypot(fn, ft)))
+    return float(np.median(err)), float(np.percentile(err, 90)), float(np.median(sol.r2))
+
+
+def main(argv=None):
+    from forcetopo.photo.solve.edge_centres import edge_centres
+
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
+    p.add_argument("--disks", type=int, default=30)
+    p.add_argument("--level", type=float, default=1.0, help="mean force [fσ R]")
+    p.add_argument("--blur", type=float, default=0.7)
+    p.add_argument("--noise", type=float, default=0.02)
+    p.add_argument("--jitter", type=float, nargs=2, default=[1.0, 3.0])
+    p.add_argument("--px-per-d", type=float, default=70.0,
+                   help="pixels per mean diameter (70: r about 35 px, as the Gsq photos)")
+    p.add_argument("--no-forces", action="store_true", help="the centres only")
+    args = p.parse_args(argv)
+    print("| seed | disks | contacts | centre error given → edge fit, median / max [px] | "
+          "moved | edge fit CPU s | force error median / p90 [%]: true centres | given | "
+          "edge fit | median R² given → edge fit |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for seed in args.seeds:
+        image, true, radii, contacts, fn, ft, given, given_r = case(
+            seed, n=args.disks, level=args.level, blur=args.blur, noise=args.noise,
+            jitter=args.jitter, px_per_d=args.px_per_d)
+        c0 = time.process_time()
+        found = edge_centres(image, given, given_r, field="light")
+        cpu = time.process_time() - c0
+        e0 = np.hypot(*(given - true).T)
+        e1 = np.hypot(*(found.centers - true).T)
+        row = (f"| {seed} | {radii.size} | {contacts.m} | {np.median(e0):.2f} / {e0.max():.2f}"
+               f" → {np.median(e1):.2f} / {e1.max():.2f} | {int(found.moved.sum())} | "
+               f"{cpu:.2f} |")
+        if args.no_forces:
+            print(row + " | | | |", flush=True)
+            continue
+        t = force_error(image, true, given_r, contacts, fn, ft, args.blur)
+        g = force_error(image, given, given_r, contacts, fn, ft, args.blur)
+        f = force_error(image, found.centers, given_r, contacts, fn, ft, args.blur)
+        print(row + f" {100 * t[0]:.1f} / {100 * t[1]:.1f} | {100 * g[0]:.1f} / "
+              f"{100 * g[1]:.1f} | {100 * f[0]:.1f} / {100 * f[1]:.1f} | "
+              f"{g[2]:.3f} → {f[2]:.3f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -157,6 +157,12 @@ def _declare(p) -> None:
                         "solved loads best draw its fringes and solve again with the same "
                         "contacts, up to two rounds (3-5 times the CPU on the Gsq photos) "
                         "(default: %(default)s)")
+    p.add_argument("--edge-centers", type=_auto_on_off, default=defaults.SOLVE_EDGE_CENTERS,
+                   metavar="auto|on|off",
+                   help="before the fit, move each given disk's centre to the circle fitted "
+                        "to its rim where the rim meets the background (the contacts' pairs "
+                        "kept); auto: on a camera photo in light field (default: "
+                        "%(default)s)")
     p.add_argument("--no-joint", action="store_true",
                    help="skip the joint fit: per-disk fits averaged per contact")
     p.add_argument("--balance-weight", type=float, default=defaults.SOLVE_BALANCE_WEIGHT,
@@ -181,6 +187,18 @@ def _declare(p) -> None:
     add_max_pixels_flag(p, "refuse photos larger than this many pixels (default: %(default).0f)")
     add_out_dir_flag(p, defaults.SOLVE_OUT)
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar or summary")
+
+
+def _auto_on_off(text: str):
+    """``"auto"``, or True / False for ``on`` / ``off`` (argparse type)."""
+    value = str(text).strip().lower()
+    if value == "auto":
+        return "auto"
+    if value in ("on", "true", "yes", "1"):
+        return True
+    if value in ("off", "false", "no", "0"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected auto, on or off, got {text!r}")
 
 
 add_parser = command("solve", _declare, help=HELP, description=DESCRIPTION,

@@ -1,0 +1,139 @@
+"""Centres from the disks' own edges (``forcetopo.photo.solve.edge_centres``). Known truth:
+renders of loaded disks (random packings with pores between the disks, and rows between
+walls) whose centres are given 1-3 px off in random directions and whose radii are given
+rounded to the pixel, as a circle detector leaves them. The edge fit must bring the centres
+back (a fraction of the error given), leave true centres where they are, and the forces
+fitted on its centres must come closer to the rendered ones than on the centres given."""
+
+import math
+
+import numpy as np
+import pytest
+
+from forcetopo import InputError
+from forcetopo.photo.render.image import Optics, render_photo
+from forcetopo.photo.render.scene import ContactForces, Scene
+from forcetopo.photo.solve.edge_centres import edge_centres
+from forcetopo.photo.solve.packing_fit import contact_list, model_image, solve_packing
+from forcetopo.photo.solve.walls import Wall
+from photo_cases import FSIGMA, M_PER_PX, disk_row, row_loads
+
+
+def _pores_packing(seed, n=14, r=30.0):
+    """A loose random packing of ``n`` polydisperse disks (radii ``r`` ± 20 %) relaxed in a
+    box so that pores separate most of them, each pair closer than 1 px a contact;
+    ``(centres, radii, contacts)`` in pixels."""
+    rng = np.random.default_rng(seed)
+    radii = r * rng.uniform(0.8, 1.2, n)
+    side = math.sqrt(np.sum(math.pi * radii ** 2) / 0.6)
+    pos = rng.uniform(0, side, (n, 2))
+    eye = np.eye(n)
+    for _ in range(400):
+        d = pos[:, None, :] - pos[None, :, :]
+        dist = np.hypot(d[..., 0], d[..., 1]) + eye
+        over = np.clip(radii[:, None] + radii[None, :] - dist, 0, None) * (1 - eye)
+        pos += 0.5 * ((over / dist)[..., None] * d).sum(axis=1)
+        pos = np.clip(pos, radii[:, None], side - radii[:, None])
+    centers = pos + 20.0
+    d = centers[:, None, :] - centers[None, :, :]
+    gap = np.hypot(d[..., 0], d[..., 1]) - radii[:, None] - radii[None, :]
+    pairs = np.argwhere(np.triu(gap < 1.0, 1))
+    return centers, radii, contact_list(centers, radii, pairs=pairs), side + 40.0
+
+
+def _render(centers, radii, contacts, fn, ft, field, seed):
+    scene = Scene.build(centers, radii, ContactForces.from_arrays(
+        contacts.i, contacts.j, fn, ft, contacts.angle), margin=8)
+    optics = Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, field=field, gain=0.6, offset=0.15,
+                    background=0.9 if field == "light" else 0.05, blur=0.7, noise=0.02)
+    image = render_photo(scene, optics, seed=seed).image
+    return np.rint(np.clip(image, 0, 1) * 255) / 255
+
+
+def _jittered(centers, rng, lo=1.0, hi=3.0):
+    angle = rng.uniform(0, 2 * math.pi, len(centers))
+    off = rng.uniform(lo, hi, len(centers))
+    return centers + np.column_stack([off * np.sin(angle), off * np.cos(angle)])
+
+
+def _loaded_pores_case(seed, field):
+    centers, radii, contacts, _ = _pores_packing(seed)
+    rng = np.random.default_rng(seed)
+    unit = FSIGMA * float(np.mean(radii)) * M_PER_PX
+    # diametral pairs along each contact (balanced on each disk only in sum: the edge fit
+    # does not need balance, only fringes that reach the rims)
+    fn = rng.uniform(0.5, 1.5, contacts.m) * unit
+    image = _render(centers, radii, contacts, fn, np.zeros(contacts.m), field, seed)
+    return image, centers, radii, rng
+
+
+@pytest.mark.parametrize("seed,field", [(1, "light"), (2, "light"), (3, "dark")])
+def test_jittered_centres_come_back_on_loaded_renders(seed, field):
+    image, true, radii, rng = _loaded_pores_case(seed, field)
+    given = _jittered(true, rng)
+    found = edge_centres(image, given, np.rint(radii), field=field)
+    before = np.hypot(*(given - true).T)
+    after = np.hypot(*(found.centers - true).T)
+    assert found.moved.mean() > 0.7, found.moved
+    assert np.median(after[found.moved]) < 0.3 * np.median(before[found.moved]), after
+    assert np.percentile(after[found.moved], 90) < 1.2, after
+    assert np.all(after[~found.moved] == before[~found.moved])
+
+
+def test_true_centres_stay_where_they_are():
+    image, true, radii, _ = _loaded_pores_case(4, "light")
+    found = edge_centres(image, true, radii, field="light")
+    shift = np.hypot(*(found.centers - true).T)
+    assert found.moved.mean() > 0.7
+    assert np.percentile(shift, 90) < 0.5, shift
+
+
+def test_wall_lines_are_left_out():
+    """A row between walls, the walls drawn as bright steps over the disks' ends (a frame):
+    with the wall lines given, the frame's straight edge is not taken for the rim."""
+    centers, radii, contacts = disk_row(squeezed=False)
+    fn, ft = row_loads(contacts, 1.2)
+    shape = (100, 260)
+    model = model_image(shape, centers, radii, contacts, fn, ft, fsigma=FSIGMA,
+                        m_per_px=M_PER_PX, field="light", gain=0.5, offset=0.2)
+    rng = np.random.default_rng(5)
+    photo = np.where(np.isfinite(model), model, 0.9)
+    photo[:, :18] = 0.95                      # frames over the outer disks' far rims
+    photo[:, 242:] = 0.95
+    photo = photo + rng.normal(0.0, 0.01, shape)
+    given = _jittered(centers, rng, 2.0, 2.5)
+    walls = [Wall((0.0, 18.0), (100.0, 18.0), (0.0, 1.0)),
+             Wall((0.0, 242.0), (100.0, 242.0), (0.0, -1.0))]
+    found = edge_centres(photo, given, radii, field="light", walls=walls)
+    after = np.hypot(*(found.centers - centers).T)
+    assert found.moved.all() and np.all(after < 0.8), after
+
+
+def test_forces_come_closer_to_the_rendered_ones():
+    """Rows of three disks at 1.4 fσ R: the joint fit on the edge-fitted centres recovers
+    the rendered forces better than on the centres given 2-2.5 px off."""
+    centers, radii, contacts = disk_row(squeezed=True)
+    fn, ft = row_loads(contacts, 1.4)
+    shape = (100, 260)
+    model = model_image(shape, centers, radii, contacts, fn, ft, fsigma=FSIGMA,
+                        m_per_px=M_PER_PX, field="light", gain=0.5, offset=0.2)
+    rng = np.random.default_rng(6)
+    photo = np.where(np.isfinite(model), model, 0.9) + rng.normal(0.0, 0.01, shape)
+    given = _jittered(centers, rng, 2.0, 2.5)
+    found = edge_centres(photo, given, radii, field="light")
+    pairs = [(0, 1), (1, 2)]
+    walls = [(int(i), float(a)) for i, j, a in zip(contacts.i, contacts.j, contacts.angle)
+             if j < 0]
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="light", blur=0.0, fit_gain=True)
+    errors = []
+    for c in (given, found.centers):
+        sol = solve_packing(photo, c, radii, contact_list(c, radii, pairs=pairs,
+                                                          boundary=walls), **kw)
+        errors.append(float(np.max(np.abs(sol.fn - fn)) / np.mean(fn)))
+    assert np.all(np.hypot(*(found.centers - centers).T) < 0.6)
+    assert errors[1] < 0.02 and errors[1] < errors[0], errors
+
+
+def test_bad_field_is_refused():
+    with pytest.raises(InputError, match="field="):
+        edge_centres(np.zeros((10, 10)), np.zeros((1, 2)), np.ones(1), field="grey")

@@ -79,7 +79,7 @@ def _disk_r2(img, center, radius, angles, fn, ft, *, fsigma, m_per_px, field, ma
 
 def refine_centres(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, solution, *,
                    max_shift: float = 0.1, step: float = 1.0, min_gain: float = 0.03,
-                   scales=CENTRE_SCALES, skip=None):
+                   scales=CENTRE_SCALES, skip=None, below: float | None = None):
     """Centres moved to where each disk's solved loads best draw its fringes.
 
     Parameters
@@ -103,6 +103,9 @@ def refine_centres(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, so
         Factors on the solved loads tried at each offset.
     skip : (N,) bool array_like, optional
         Disks left where they are (e.g. those without fringe signal).
+    below : float, optional
+        Only the disks whose solved ``R²`` is below this are tried (the others fit well
+        already); None: every disk.
 
     Returns
     -------
@@ -122,7 +125,10 @@ def refine_centres(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, so
     radii = np.asarray(radii, dtype=float).ravel()
     out = centers.copy()
     gain = np.full(radii.size, np.nan)
-    skip = np.zeros(radii.size, bool) if skip is None else np.asarray(skip, bool)
+    skip = np.zeros(radii.size, bool) if skip is None else np.asarray(skip, bool).copy()
+    if below is not None:
+        r2 = np.asarray(solution.r2, dtype=float)
+        skip |= ~(r2 < below)
     contacts = solution.contacts
     to_px = 1.0 / (fsigma * m_per_px)
     for k in range(radii.size):

@@ -522,12 +522,12 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
                            optics_reason=optics_reason, contact_width=width,
                            fringe_signal=signal, frames=tuple(frames),
                            hidden_pixels=hidden)
-    if edges is not None:
-        solution.params["edge_centres"] = edges
     if o.refine_centers and not stopped_by:
         result = _solve_refined(result, optics=_fit_options(o, field, blur, fit_gain,
                                                             fit_background, width),
                                 progress=progress, stop=stop)
+    if edges is not None:
+        result.solution.params["edge_centres"] = edges
     if not stopped_by:
         from .report import SolveWarning
 
@@ -581,8 +581,9 @@ def _edge_refined(path: str, o: SolveOptions, intensity, centers, radii, contact
 CENTRE_ROUNDS = 2
 
 
-def _solve_refined(first: PhotoSolution, *, optics: dict, progress=None,
-                   stop=None) -> PhotoSolution:
+def _solve_refined(first: PhotoSolution, *, optics: dict, progress=None, stop=None,
+                   rounds_max: int = CENTRE_ROUNDS, below: float | None = None
+                   ) -> PhotoSolution:
     """``first`` solved again with its loaded disks' centres refined on their fringes
     (:func:`forcetopo.photo.solve.centre_fit.refine_centres`), up to :data:`CENTRE_ROUNDS`
     times while a centre moves: the same contacts (their directions from the new centres),
@@ -603,11 +604,12 @@ def _solve_refined(first: PhotoSolution, *, optics: dict, progress=None,
                            frame_edges(first.intensity, centers, first.radii,
                                        first.walls))[0]
 
-    for _ in range(CENTRE_ROUNDS):
+    for _ in range(rounds_max):
         if stop is not None and stop():
             break
         new, gain = refine_centres(shown_of(result.centers), result.centers, result.radii,
-                                   result.solution, skip=result.solution.no_signal)
+                                   result.solution, skip=result.solution.no_signal,
+                                   below=below)
         moved = np.hypot(*(new - result.centers).T) > 0
         rounds.append({"moved": int(moved.sum()),
                        "r2_gain_median": float(np.median(gain[moved])) if moved.any()

@@ -306,10 +306,12 @@ SOLVE_FRINGE_SIGNAL = True
 #: centres (``solve --refine-centers``; ``forcetopo.photo.solve.centre_fit``).
 SOLVE_REFINE_CENTERS = False
 
-#: Given centres and radii refined on the disks' own edges before the fit (``solve
-#: --edge-centers``; ``forcetopo.photo.solve.edge_centres``): ``"auto"`` on camera photos in
-#: light field, where a disk's rim is a step against the bright background.
-SOLVE_EDGE_CENTERS = "auto"
+#: Given centres refined on the disks' own edges before the fit (``solve --edge-centers``;
+#: ``forcetopo.photo.solve.edge_centres``): off by default (on the Gsq phone photos the
+#: disks' outlines include their side walls seen in perspective, and the edges' centres did
+#: not raise the fit; ``docs/solve.md``, *Centres from the disks' edges*); ``"auto"``: on
+#: camera photos in light field.
+SOLVE_EDGE_CENTERS = False
 
 #: Contact half-width as a fraction of the radius (``solve --contact-width``; 0: point loads)
 #: and the white-light fading of the fringes with their order (``solve --fringe-decay``; 0:

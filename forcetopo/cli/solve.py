@@ -161,8 +161,7 @@ def _declare(p) -> None:
                    metavar="auto|on|off",
                    help="before the fit, move each given disk's centre to the circle fitted "
                         "to its rim where the rim meets the background (the contacts' pairs "
-                        "kept); auto: on a camera photo in light field (default: "
-                        "%(default)s)")
+                        "kept); auto: on a camera photo in light field (default: off)")
     p.add_argument("--no-joint", action="store_true",
                    help="skip the joint fit: per-disk fits averaged per contact")
     p.add_argument("--balance-weight", type=float, default=defaults.SOLVE_BALANCE_WEIGHT,

@@ -41,6 +41,10 @@ WALL_MARGIN = 3.0
 #: Rim points closer than this to another disk's given circle, or inside it [pixels], are
 #: not used (the neighbour's rim, or the contact between the two).
 NEIGHBOUR_MARGIN = 2.0
+#: Smallest step across a rim point (5 px), as a fraction of the difference between the
+#: pores' and the disks' median levels (a light-field disk's unloaded rim is nearly as
+#: bright as the background; its step is still there).
+STEP_FRACTION = 0.25
 #: Rays per disk.
 EDGE_RAYS = 180
 #: Sampling step along a ray [pixels].
@@ -149,10 +153,10 @@ def _circle(rows, cols):
     return r0, c0, math.sqrt(rad2) if rad2 > 0 else math.nan
 
 
-def _rim_points(img, center, r, sign, reach, threshold):
+def _rim_points(img, center, r, sign, reach, threshold, step_min=0.0):
     """Sub-pixel rim distances [pixels] along :data:`EDGE_RAYS` rays from ``center`` (NaN
-    where the ray does not step into the background within ``±reach`` of ``r``) and the
-    rays' angles."""
+    where the ray does not step into the background within ``±reach`` of ``r``: beyond the
+    ``threshold`` outside, by at least ``step_min`` across 5 px) and the rays' angles."""
     from scipy import ndimage as ndi
 
     theta = np.linspace(0.0, 2 * math.pi, EDGE_RAYS, endpoint=False)
@@ -175,8 +179,9 @@ def _rim_points(img, center, r, sign, reach, threshold):
     # the outside must be background (beyond the threshold), the inside disk
     out_at = np.minimum(j + int(round(2.5 / _STEP)), s.size - 1)
     in_at = np.maximum(j - int(round(2.5 / _STEP)), 0)
-    ok = (ok_ray & (peak > 0) & (prof[np.arange(theta.size), out_at] > threshold)
-          & (prof[np.arange(theta.size), in_at] < threshold)
+    rays = np.arange(theta.size)
+    ok = (ok_ray & (peak > 0) & (prof[rays, out_at] > threshold)
+          & (prof[rays, out_at] - prof[rays, in_at] >= step_min)
           & (j > idx[0]) & (j < idx[-1]))
     # parabola through the derivative's peak and its neighbours
     jm, jp = np.clip(j - 1, 0, s.size - 1), np.clip(j + 1, 0, s.size - 1)
@@ -282,7 +287,7 @@ def _clear_of(rows, cols, lines, r):
 
 def edge_centres(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, *,
                  field: str = "light", max_shift: float = 0.15, reach: float = 0.15,
-                 fit_radius: bool = False, walls=()) -> EdgeCentres:
+                 fit_radius: bool = False, walls=(), arcs: bool = True) -> EdgeCentres:
     """Each disk's centre (and radius) fitted to its rim where the rim meets the background.
 
     Parameters
@@ -303,6 +308,10 @@ def edge_centres(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, *,
         Keep the measured radius (else the given one, the default: on the Gsq photos the
         measured radii, 0.4 px larger in the median, lowered the fit; the centre is
         measured either way).
+    arcs : bool
+        Also fit the disks whose rim is seen on an arc only (gaps up to
+        :data:`EDGE_MAX_ARC_GAP`), on the given radius plus the edge's offset from the given
+        radii measured on the disks seen all round; else those are left where given.
     walls : sequence of Wall
         Walls and the box's frame edges (:func:`forcetopo.photo.solve.hidden.frame_edges`):
         a rim point within :data:`WALL_MARGIN` of one, or beyond it, is not used (there the
@@ -332,11 +341,14 @@ def edge_centres(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, *,
     inside, pore = _regions(img.shape, centers, radii)
     if not inside.any() or not pore.any():
         return EdgeCentres(out_c, out_r, moved, points, rms)
-    threshold = sign * 0.5 * (float(np.median(img[inside])) + float(np.median(img[pore])))
+    disk_level, pore_level = float(np.median(img[inside])), float(np.median(img[pore]))
+    threshold = sign * 0.5 * (disk_level + pore_level)
+    step_min = STEP_FRACTION * abs(pore_level - disk_level)
     rims = []
     for k in range(n):
         r = float(radii[k])
-        dist, theta = _rim_points(img, centers[k], r, sign, max(2.0, reach * r), threshold)
+        dist, theta = _rim_points(img, centers[k], r, sign, max(2.0, reach * r), threshold,
+                                  step_min)
         pr = centers[k, 0] + np.sin(theta) * dist
         pc = centers[k, 1] + np.cos(theta) * dist
         ok = np.isfinite(dist) & _clear_of(pr, pc, lines, r)
@@ -366,7 +378,7 @@ def edge_centres(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, *,
     # offset from the given radii measured in stage 1 (the centre of an arc is not fixed
     # without its radius)
     bias = float(np.median(offset)) if len(offset) >= 3 else 0.0
-    for k in np.flatnonzero(~moved):
+    for k in np.flatnonzero(~moved) if arcs else ():
         fit = _robust_fit(*rims[k][:2], float(radii[k]) + bias, centers[k])
         if fit is None:
             continue

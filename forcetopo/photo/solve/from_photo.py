@@ -154,8 +154,9 @@ class SolveOptions:
         fitted to its rim where the rim meets the background
         (:func:`forcetopo.photo.solve.edge_centres.edge_centres`; the contacts' pairs kept,
         their directions from the new centres; ``docs/solve.md``, *Centres from the disks'
-        edges*); ``"auto"``: on a camera photo (:func:`camera_photo`) in light field. Not
-        applied to disks found in the photo (their circles are already fitted to the edges).
+        edges*); ``"auto"``: on a camera photo (:func:`camera_photo`) in light field; off by
+        default. Not applied to disks found in the photo (their circles are already fitted
+        to the edges).
     """
 
     fsigma: float

@@ -88,9 +88,13 @@ def test_true_centres_stay_where_they_are():
     assert np.percentile(shift, 90) < 0.5, shift
 
 
-def test_wall_lines_are_left_out():
-    """A row between walls, the walls drawn as bright steps over the disks' ends (a frame):
-    with the wall lines given, the frame's straight edge is not taken for the rim."""
+EDGE = 13.0   # the frames' inner edges [px]: 3 px over the outer disks' rims
+
+
+def test_a_frame_over_the_rims_does_not_pull_the_centres():
+    """A row between walls, a frame drawn as a bright strip over the outer disks' far rims
+    (3 px of them): its straight edge, within the band where a rim is looked for, is not
+    taken for the rim (the wall lines given, and the circle fit's trimming)."""
     centers, radii, contacts = disk_row(squeezed=False)
     fn, ft = row_loads(contacts, 1.2)
     shape = (100, 260)
@@ -98,12 +102,12 @@ def test_wall_lines_are_left_out():
                         m_per_px=M_PER_PX, field="light", gain=0.5, offset=0.2)
     rng = np.random.default_rng(5)
     photo = np.where(np.isfinite(model), model, 0.9)
-    photo[:, :18] = 0.95                      # frames over the outer disks' far rims
-    photo[:, 242:] = 0.95
+    photo[:, :int(EDGE)] = 0.95               # frames over the outer disks' far rims
+    photo[:, 260 - int(EDGE):] = 0.95
     photo = photo + rng.normal(0.0, 0.01, shape)
     given = _jittered(centers, rng, 2.0, 2.5)
-    walls = [Wall((0.0, 18.0), (100.0, 18.0), (0.0, 1.0)),
-             Wall((0.0, 242.0), (100.0, 242.0), (0.0, -1.0))]
+    walls = [Wall((0.0, EDGE), (100.0, EDGE), (0.0, 1.0)),
+             Wall((0.0, 260.0 - EDGE), (100.0, 260.0 - EDGE), (0.0, -1.0))]
     found = edge_centres(photo, given, radii, field="light", walls=walls)
     after = np.hypot(*(found.centers - centers).T)
     assert found.moved.all() and np.all(after < 0.8), after

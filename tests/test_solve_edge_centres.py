@@ -141,3 +141,41 @@ def test_forces_come_closer_to_the_rendered_ones():
 def test_bad_field_is_refused():
     with pytest.raises(InputError, match="field="):
         edge_centres(np.zeros((10, 10)), np.zeros((1, 2)), np.ones(1), field="grey")
+
+
+def test_solve_photo_moves_the_given_centres_to_their_edges(tmp_path):
+    """The whole command: ``edge_centers=True`` on an 8-bit light-field photo of a row
+    solved from centres 2-2.5 px off moves them to their edges before the fit (the contacts'
+    pairs kept), records it, and its forces come closer to those rendered; off (the
+    default) keeps the centres given."""
+    import json
+
+    from forcetopo import SolveOptions, solve_photo, write_solution
+    from photo_cases import write_camera_photo
+
+    centers, radii, contacts = disk_row(squeezed=True)
+    fn, ft = row_loads(contacts, 1.4)
+    shape = (100, 260)
+    model = model_image(shape, centers, radii, contacts, fn, ft, fsigma=FSIGMA,
+                        m_per_px=M_PER_PX, field="light", gain=0.5, offset=0.2)
+    rng = np.random.default_rng(7)
+    photo = np.where(np.isfinite(model), model, 0.9) + rng.normal(0.0, 0.01, shape)
+    given = _jittered(centers, rng, 2.0, 2.5)
+    path, contacts_csv = write_camera_photo(tmp_path, "row.png", photo, contacts)
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="light", disks=(given, radii),
+              contacts=str(contacts_csv), walls="none", blur=0.0, fit_gain=True,
+              fit_background=False, contact_width=0.0)
+    plain = solve_photo(str(path), SolveOptions(**kw))
+    moved = solve_photo(str(path), SolveOptions(edge_centers=True, **kw))
+    assert np.allclose(plain.centers, given)
+    assert "edge_centres" not in plain.solution.params
+    assert np.all(np.hypot(*(moved.centers - centers).T) < 0.6)
+    assert moved.solution.params["edge_centres"]["moved"] == 3
+    assert moved.contacts.m == plain.contacts.m
+    err = [float(np.max(np.abs(ps.solution.fn - fn)) / np.mean(fn)) for ps in (plain, moved)]
+    assert err[1] < 0.02 and err[1] < err[0], err
+    write_solution(tmp_path / "out", moved)
+    written = json.loads((tmp_path / "out" / "solve.json").read_text())
+    assert written["params"]["edge_centres"]["moved"] == 3
+    with pytest.raises(InputError, match="edge_centers="):
+        SolveOptions(fsigma=FSIGMA, m_per_px=M_PER_PX, edge_centers="sometimes")

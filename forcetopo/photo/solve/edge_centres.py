@@ -7,11 +7,18 @@ the disks' edges*). Where a disk's rim meets the background (a pore between disk
 neighbour, a wall's frame or a blanked part of the photo), the rim is a step in intensity
 whose position is measured to a fraction of a pixel: along rays from the given centre, the
 strongest step of the right sign within ``±reach`` of the given radius, placed on the
-sub-pixel peak of the smoothed profile's derivative. A circle fitted to those points
-(algebraic least squares, the points more than 2.5 robust sds off trimmed, twice) gives
-the disk's centre and radius; it is kept only where enough of the rim is seen, all round
-the disk, and the fit is tight (:data:`EDGE_MIN_POINTS`, :data:`EDGE_MAX_GAP`,
-:data:`EDGE_MAX_RMS`), and moves the centre by at most ``max_shift`` of the radius.
+sub-pixel peak of the smoothed profile's derivative. A disk whose rim points surround it
+(:data:`EDGE_MAX_GAP`) gets the circle fitted to them (a Tukey-weighted start on the given
+radius, then an algebraic least-squares circle, the points more than 2.5 robust sds off
+trimmed, three passes); a disk seen on an arc only (:data:`EDGE_MAX_ARC_GAP`) gets the
+centre of the circle of its given radius plus the edges' median offset from the given radii
+measured on the first kind. A fit is kept only where enough of the rim is seen and the fit
+is tight (:data:`EDGE_MIN_POINTS`, :data:`EDGE_MAX_RMS`), and moves the centre by at most
+``max_shift`` of the radius.
+
+A disk's outline is the circle of its face only when the camera looks straight at it: seen
+off-axis, the outline is the union of the front and back faces' circles (the side wall
+shows as a crescent), and its centre lies between theirs (``docs/solve.md``).
 
 The step's sign follows the field: in light field a disk is darker than the bright
 background, in dark field brighter. The image read is the photo's channel with the most

@@ -23,7 +23,9 @@ fits each disk's background (gradient and radial term) or not, whatever the fiel
 ``--balance-weight``, ``--packing-balance``, ``--areal-weight``: the joint fit's balance
 (each disk's, the whole packing's, the disks' weight per face area [N/m²]).
 ``--refine-centers``: each loaded disk's centre refined on its fringes and the packing
-solved again (``SolveOptions.refine_centers``). ``--edge-centers auto|on|off``: the given
+solved again, up to two rounds (``SolveOptions.refine_centers=True``; the default ``auto``
+does one round on the worst-fitting disks of light-field camera photos,
+``--no-refine-centers`` none). ``--edge-centers auto|on|off``: the given
 centres refined on the disks' own edges before the fit (``SolveOptions.edge_centers``).
 ``--raw``: no centres, the disks found in the photo (``detect_channel`` red on the Step09
 frames). ``--widths``: contact half-widths (fraction of the radius,
@@ -276,6 +278,9 @@ def main(argv=None):
                              "(SolveOptions.areal_weight)")
     parser.add_argument("--refine-centers", action="store_true",
                         help="refine_centers=True: centres refined on the fringes, solved again")
+    parser.add_argument("--no-refine-centers", action="store_true",
+                        help="refine_centers=False (the default is 'auto': one round on the "
+                             "worst-fitting disks of light-field camera photos)")
     parser.add_argument("--edge-centers", choices=("auto", "on", "off"), default=None,
                         help="SolveOptions.edge_centers: the given centres refined on the "
                              "disks' edges before the fit (default: the solve's default)")
@@ -301,6 +306,8 @@ def main(argv=None):
             optics[name] = getattr(args, name)
     if args.refine_centers:
         optics["refine_centers"] = True
+    if args.no_refine_centers:
+        optics["refine_centers"] = False
     if args.edge_centers is not None:
         optics["edge_centers"] = {"on": True, "off": False}.get(args.edge_centers, "auto")
     with tempfile.TemporaryDirectory() as tmp:

@@ -303,8 +303,15 @@ SOLVE_FRINGE_SIGNAL = True
 
 #: After the solve, each loaded disk's centre is moved (up to a tenth of its radius) to
 #: where its solved loads best draw its fringes and the packing solved again on the new
-#: centres (``solve --refine-centers``; ``forcetopo.photo.solve.centre_fit``).
-SOLVE_REFINE_CENTERS = False
+#: centres (``solve --refine-centers``; ``forcetopo.photo.solve.centre_fit``): ``True`` up to
+#: two rounds on every loaded disk; ``"auto"`` (the default) one round on the disks fitting
+#: worst, on camera photos in light field only.
+SOLVE_REFINE_CENTERS = "auto"
+
+#: ``refine_centers="auto"``: on camera photos in light field, one round of the refinement
+#: on the disks whose solved ``R²`` is below this (the Gsq photos: fixed_condition's median
+#: ``R²`` 0.486 → 0.591 for 1.9 times the CPU; ``docs/solve.md``).
+SOLVE_REFINE_CENTERS_BELOW = 0.6
 
 #: Given centres refined on the disks' own edges before the fit (``solve --edge-centers``;
 #: ``forcetopo.photo.solve.edge_centres``): off by default (on the Gsq phone photos the

@@ -98,7 +98,7 @@ def test_solve_photo_refines_the_centres_it_is_given(tmp_path):
     kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="light", disks=(given, radii),
               contacts=str(contacts_csv), walls="none", blur=0.0, fit_gain=True,
               fit_background=False, contact_width=0.0)
-    plain = solve_photo(str(path), SolveOptions(**kw))
+    plain = solve_photo(str(path), SolveOptions(refine_centers=False, **kw))
     refined = solve_photo(str(path), SolveOptions(refine_centers=True, **kw))
     assert np.allclose(plain.centers, given)
     record = refined.solution.params["centre_refinement"]
@@ -113,3 +113,39 @@ def test_solve_photo_refines_the_centres_it_is_given(tmp_path):
     write_solution(tmp_path / "out", refined)
     written = json.loads((tmp_path / "out" / "solve.json").read_text())
     assert written["params"]["centre_refinement"]["rounds"][0]["moved"] == 3
+
+
+def test_the_default_refines_the_worst_disks_of_a_light_field_camera_photo(tmp_path):
+    """``refine_centers="auto"`` (the default): on an 8-bit light-field photo one round on
+    the disks fitting below ``R²`` 0.6, which brings their centres and the forces back; a
+    16-bit render (not a camera photo) is left alone."""
+    import cv2
+
+    from forcetopo import defaults
+    from forcetopo.photo.solve.from_photo import SolveOptions, solve_photo
+    from photo_cases import write_camera_photo
+
+    assert defaults.SOLVE_REFINE_CENTERS == "auto"
+    photo, true, given, radii, contacts, fn = _case(1.8, "light", True, 8)
+    path, contacts_csv = write_camera_photo(tmp_path, "row.png", photo,
+                                            _geometry(given, radii, contacts))
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="light", disks=(given, radii),
+              contacts=str(contacts_csv), walls="none", blur=0.0, fit_gain=True,
+              fit_background=False, contact_width=0.0)
+    plain = solve_photo(str(path), SolveOptions(refine_centers=False, **kw))
+    auto = solve_photo(str(path), SolveOptions(**kw))
+    worst = plain.solution.r2 < defaults.SOLVE_REFINE_CENTERS_BELOW
+    assert worst.any()
+    rounds = auto.solution.params["centre_refinement"]["rounds"]
+    assert len(rounds) == 1 and rounds[0]["moved"] >= 1
+    moved = np.hypot(*(auto.centers - given).T) > 0
+    assert not np.any(moved & ~worst)                       # only the worst disks tried
+    before = np.hypot(*(given - true).T)[moved]
+    after = np.hypot(*(auto.centers - true).T)[moved]
+    assert np.all(after < 0.6 * before), (before, after)
+    err = [float(np.max(np.abs(ps.solution.fn - fn)) / np.mean(fn)) for ps in (plain, auto)]
+    assert err[1] < err[0], err
+    render16 = tmp_path / "row16.png"
+    cv2.imwrite(str(render16), np.rint(np.clip(photo, 0, 1) * 65535).astype(np.uint16))
+    left = solve_photo(str(render16), SolveOptions(**kw))
+    assert "centre_refinement" not in left.solution.params

@@ -164,7 +164,7 @@ def test_solve_photo_moves_the_given_centres_to_their_edges(tmp_path):
     path, contacts_csv = write_camera_photo(tmp_path, "row.png", photo, contacts)
     kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="light", disks=(given, radii),
               contacts=str(contacts_csv), walls="none", blur=0.0, fit_gain=True,
-              fit_background=False, contact_width=0.0)
+              fit_background=False, contact_width=0.0, refine_centers=False)
     plain = solve_photo(str(path), SolveOptions(**kw))
     moved = solve_photo(str(path), SolveOptions(edge_centers=True, **kw))
     assert np.allclose(plain.centers, given)

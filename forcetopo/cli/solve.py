@@ -155,8 +155,10 @@ def _declare(p) -> None:
                    default=defaults.SOLVE_REFINE_CENTERS,
                    help="move each loaded disk's centre (up to 0.1 radius) to where its "
                         "solved loads best draw its fringes and solve again with the same "
-                        "contacts, up to two rounds (3-5 times the CPU on the Gsq photos) "
-                        "(default: %(default)s)")
+                        "contacts, up to two rounds (3-5 times the CPU on the Gsq photos); "
+                        "default: on a camera photo in light field, one round on the disks "
+                        f"fitting below R^2 {defaults.SOLVE_REFINE_CENTERS_BELOW:g} (about "
+                        "twice the CPU)")
     p.add_argument("--edge-centers", type=_auto_on_off, default=defaults.SOLVE_EDGE_CENTERS,
                    metavar="auto|on|off",
                    help="before the fit, move each given disk's centre to the circle fitted "

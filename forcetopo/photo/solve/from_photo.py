@@ -144,11 +144,14 @@ class SolveOptions:
         white-light colour photo, else the photoelastic channel, beyond each disk's smooth
         background, split at the largest gap between the disks), their ``R²`` reported
         apart (``docs/solve.md``, *Disks without fringe signal*).
-    refine_centers : bool
+    refine_centers : bool or "auto"
         After the solve, move each loaded disk's centre (up to 0.1 of its radius) to where
         its solved loads best draw its fringes and solve again on the new centres
         (:func:`forcetopo.photo.solve.centre_fit.refine_centres`; ``docs/solve.md``,
-        *Centres refined on the fringes*).
+        *Centres refined on the fringes*): True, up to :data:`CENTRE_ROUNDS` rounds on
+        every loaded disk; ``"auto"`` (the default), on a camera photo
+        (:func:`camera_photo`) in light field, one round on the disks whose ``R²`` is below
+        ``defaults.SOLVE_REFINE_CENTERS_BELOW``.
     edge_centers : bool or "auto"
         Before anything is fitted, move each given disk's centre and radius to the circle
         fitted to its rim where the rim meets the background
@@ -188,7 +191,7 @@ class SolveOptions:
     fringe_decay: float = defaults.FIT_FRINGE_DECAY
     fit_background: bool | str = defaults.SOLVE_FIT_BACKGROUND
     fringe_signal: bool = defaults.SOLVE_FRINGE_SIGNAL
-    refine_centers: bool = defaults.SOLVE_REFINE_CENTERS
+    refine_centers: bool | str = defaults.SOLVE_REFINE_CENTERS
     edge_centers: bool | str = defaults.SOLVE_EDGE_CENTERS
 
     def __post_init__(self) -> None:
@@ -206,6 +209,9 @@ def _check_options(o: SolveOptions) -> None:
         raise InputError(f"blur= must be >= 0 pixels or 'auto', got {o.blur!r}")
     if not (o.fit_gain == "auto" or isinstance(o.fit_gain, (bool, np.bool_))):
         raise InputError(f"fit_gain= must be True, False or 'auto', got {o.fit_gain!r}")
+    if not (o.refine_centers == "auto" or isinstance(o.refine_centers, (bool, np.bool_))):
+        raise InputError(f"refine_centers= must be True, False or 'auto', got "
+                         f"{o.refine_centers!r}")
     if not (o.edge_centers == "auto" or isinstance(o.edge_centers, (bool, np.bool_))):
         raise InputError(f"edge_centers= must be True, False or 'auto', got {o.edge_centers!r}")
     if not (o.fit_background == "auto" or isinstance(o.fit_background, (bool, np.bool_))):
@@ -523,10 +529,12 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
                            optics_reason=optics_reason, contact_width=width,
                            fringe_signal=signal, frames=tuple(frames),
                            hidden_pixels=hidden)
-    if o.refine_centers and not stopped_by:
+    refine = _refinement(path, o, field)
+    if refine is not None and not stopped_by:
         result = _solve_refined(result, optics=_fit_options(o, field, blur, fit_gain,
                                                             fit_background, width),
-                                progress=progress, stop=stop)
+                                progress=progress, stop=stop, rounds_max=refine[0],
+                                below=refine[1])
     if edges is not None:
         result.solution.params["edge_centres"] = edges
     if not stopped_by:
@@ -537,6 +545,18 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
         for message in result.report.warnings:
             warnings.warn(f"{path}: {message}", SolveWarning, stacklevel=2)
     return result
+
+
+def _refinement(path: str, o: SolveOptions, field: str):
+    """``(rounds, below)`` of the centres' refinement on the fringes that
+    ``o.refine_centers`` asks for, or None: True, :data:`CENTRE_ROUNDS` rounds on every
+    loaded disk; ``"auto"``, on a camera photo in light field, one round on the disks whose
+    ``R²`` is below ``defaults.SOLVE_REFINE_CENTERS_BELOW``."""
+    if o.refine_centers == "auto":
+        if field == "light" and camera_photo(path):
+            return 1, defaults.SOLVE_REFINE_CENTERS_BELOW
+        return None
+    return (CENTRE_ROUNDS, None) if o.refine_centers else None
 
 
 def _edge_centres_on(path: str, o: SolveOptions, field: str, detection) -> bool:

@@ -9,6 +9,10 @@ centres' error given and after the edge fit, and the joint fit's force error (me
 centres::
 
     OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/edge_centres.py --seeds 1 2 3
+    OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/edge_centres.py --seeds 1 2 --refine
+
+``--refine`` adds a row per packing: the fringe refinement from the given centres (one round
+on the disks below ``R²`` 0.6, as ``refine_centers="auto"``).
 """
 
 from __future__ import annotations
@@ -52,17 +56,29 @@ def case(seed, *, n, level, blur, noise, jitter, px_per_d):
     return image, centers, radii, contacts, fn, ft, given, np.rint(radii)
 
 
-def force_error(image, centers, radii, contacts, fn, ft, blur):
+def force_error(image, centers, radii, contacts, fn, ft, blur, refine_below=None):
+    """Median and p90 force error, median ``R²`` of the joint fit on ``centers``; with
+    ``refine_below``, after one round of the fringe refinement on the disks below it
+    (``refine_centers="auto"``), also the refined centres."""
+    from forcetopo.photo.solve.centre_fit import refine_centres
     from forcetopo.photo.solve.packing_fit import contact_list, solve_packing
 
     pairs = [(int(i), int(j)) for i, j in zip(contacts.i, contacts.j) if j >= 0]
     walls = [(int(i), float(a)) for i, j, a in zip(contacts.i, contacts.j, contacts.angle)
              if j < 0]
-    c = contact_list(centers, radii, pairs=pairs, boundary=walls)
-    sol = solve_packing(image, centers, radii, c, fsigma=FSIGMA, m_per_px=M_PER_PX,
-                        field="light", blur=blur, fit_gain=True)
+
+    def solved(at):
+        c = contact_list(at, radii, pairs=pairs, boundary=walls)
+        return solve_packing(image, at, radii, c, fsigma=FSIGMA, m_per_px=M_PER_PX,
+                             field="light", blur=blur, fit_gain=True)
+
+    sol = solved(centers)
+    if refine_below is not None:
+        centers, _ = refine_centres(image, centers, radii, sol, below=refine_below)
+        sol = solved(centers)
     err = np.hypot(sol.fn - fn, sol.ft - ft) / float(np.mean(np.hypot(fn, ft)))
-    return float(np.median(err)), float(np.percentile(err, 90)), float(np.median(sol.r2))
+    return (float(np.median(err)), float(np.percentile(err, 90)), float(np.median(sol.r2)),
+            centers)
 
 
 def main(argv=None):
@@ -78,6 +94,9 @@ def main(argv=None):
     p.add_argument("--px-per-d", type=float, default=70.0,
                    help="pixels per mean diameter (70: r about 35 px, as the Gsq photos)")
     p.add_argument("--no-forces", action="store_true", help="the centres only")
+    p.add_argument("--refine", action="store_true",
+                   help="also the fringe refinement from the given centres, one round on "
+                        "the disks below R² 0.6 (refine_centers='auto')")
     args = p.parse_args(argv)
     print("| seed | disks | contacts | centre error given → edge fit, median / max [px] | "
           "moved | edge fit CPU s | force error median / p90 [%]: true centres | given | "
@@ -104,6 +123,17 @@ def main(argv=None):
         print(row + f" {100 * t[0]:.1f} / {100 * t[1]:.1f} | {100 * g[0]:.1f} / "
               f"{100 * g[1]:.1f} | {100 * f[0]:.1f} / {100 * f[1]:.1f} | "
               f"{g[2]:.3f} → {f[2]:.3f} |", flush=True)
+        if args.refine:
+            from forcetopo import defaults
+
+            q = force_error(image, given, given_r, contacts, fn, ft, args.blur,
+                            refine_below=defaults.SOLVE_REFINE_CENTERS_BELOW)
+            e2 = np.hypot(*(q[3] - true).T)
+            print(f"|   fringe refinement from the given centres | | | "
+                  f"{np.median(e0):.2f} / {e0.max():.2f} → {np.median(e2):.2f} / "
+                  f"{e2.max():.2f} | {int(np.sum(np.any(q[3] != given, axis=1)))} | | | | "
+                  f"{100 * q[0]:.1f} / {100 * q[1]:.1f} | {g[2]:.3f} → {q[2]:.3f} |",
+                  flush=True)
 
 
 if __name__ == "__main__":

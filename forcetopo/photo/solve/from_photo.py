@@ -148,11 +148,22 @@ class SolveOptions:
         white-light colour photo, else the photoelastic channel, beyond each disk's smooth
         background, split at the largest gap between the disks), their ``R²`` reported
         apart (``docs/solve.md``, *Disks without fringe signal*).
-    refine_centers : bool
+    refine_centers : bool or "auto"
         After the solve, move each loaded disk's centre (up to 0.1 of its radius) to where
         its solved loads best draw its fringes and solve again on the new centres
         (:func:`forcetopo.photo.solve.centre_fit.refine_centres`; ``docs/solve.md``,
-        *Centres refined on the fringes*).
+        *Centres refined on the fringes*): True, up to :data:`CENTRE_ROUNDS` rounds on
+        every loaded disk; ``"auto"`` (the default), on a camera photo
+        (:func:`camera_photo`) in light field, one round on the disks whose ``R²`` is below
+        ``defaults.SOLVE_REFINE_CENTERS_BELOW``.
+    edge_centers : bool or "auto"
+        Before anything is fitted, move each given disk's centre and radius to the circle
+        fitted to its rim where the rim meets the background
+        (:func:`forcetopo.photo.solve.edge_centres.edge_centres`; the contacts' pairs kept,
+        their directions from the new centres; ``docs/solve.md``, *Centres from the disks'
+        edges*); ``"auto"``: on a camera photo (:func:`camera_photo`) in light field; off by
+        default. Not applied to disks found in the photo (their circles are already fitted
+        to the edges).
     """
 
     fsigma: float
@@ -185,7 +196,8 @@ class SolveOptions:
     fringe_decay: float = defaults.FIT_FRINGE_DECAY
     fit_background: bool | str = defaults.SOLVE_FIT_BACKGROUND
     fringe_signal: bool = defaults.SOLVE_FRINGE_SIGNAL
-    refine_centers: bool = defaults.SOLVE_REFINE_CENTERS
+    refine_centers: bool | str = defaults.SOLVE_REFINE_CENTERS
+    edge_centers: bool | str = defaults.SOLVE_EDGE_CENTERS
 
     def __post_init__(self) -> None:
         _check_options(self)
@@ -202,6 +214,11 @@ def _check_options(o: SolveOptions) -> None:
         raise InputError(f"blur= must be >= 0 pixels or 'auto', got {o.blur!r}")
     if not (o.fit_gain == "auto" or isinstance(o.fit_gain, (bool, np.bool_))):
         raise InputError(f"fit_gain= must be True, False or 'auto', got {o.fit_gain!r}")
+    if not (o.refine_centers == "auto" or isinstance(o.refine_centers, (bool, np.bool_))):
+        raise InputError(f"refine_centers= must be True, False or 'auto', got "
+                         f"{o.refine_centers!r}")
+    if not (o.edge_centers == "auto" or isinstance(o.edge_centers, (bool, np.bool_))):
+        raise InputError(f"edge_centers= must be True, False or 'auto', got {o.edge_centers!r}")
     if not (o.fit_background == "auto" or isinstance(o.fit_background, (bool, np.bool_))):
         raise InputError(f"fit_background= must be True, False or 'auto', got "
                          f"{o.fit_background!r}")
@@ -484,6 +501,11 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
         field, field_reason = evidence.field, evidence.describe()
     else:
         field, field_reason = o.field, "given"
+    edges = None
+    if _edge_centres_on(path, o, field, detection):
+        centers, radii, contacts, edges, raw = _edge_refined(path, o, intensity, centers,
+                                                             radii, contacts, walls, field,
+                                                             raw)
     blur, fit_gain, fit_background, optics_reason = resolve_optics(path, o, intensity,
                                                                    centers, radii, field=field)
     blur, width, fringe_reason = resolve_fringe_optics(
@@ -513,10 +535,14 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
                            optics_reason=optics_reason, contact_width=width,
                            fringe_signal=signal, frames=tuple(frames),
                            hidden_pixels=hidden)
-    if o.refine_centers and not stopped_by:
+    refine = _refinement(path, o, field)
+    if refine is not None and not stopped_by:
         result = _solve_refined(result, optics=_fit_options(o, field, blur, fit_gain,
                                                             fit_background, width),
-                                progress=progress, stop=stop)
+                                progress=progress, stop=stop, rounds_max=refine[0],
+                                below=refine[1])
+    if edges is not None:
+        result.solution.params["edge_centres"] = edges
     if not stopped_by:
         from .report import SolveWarning
 
@@ -527,14 +553,64 @@ def solve_photo(path: str | os.PathLike, options: SolveOptions, *,
     return result
 
 
+def _refinement(path: str, o: SolveOptions, field: str):
+    """``(rounds, below)`` of the centres' refinement on the fringes that
+    ``o.refine_centers`` asks for, or None: True, :data:`CENTRE_ROUNDS` rounds on every
+    loaded disk; ``"auto"``, on a camera photo in light field, one round on the disks whose
+    ``R²`` is below ``defaults.SOLVE_REFINE_CENTERS_BELOW``."""
+    if o.refine_centers == "auto":
+        if field == "light" and camera_photo(path):
+            return 1, defaults.SOLVE_REFINE_CENTERS_BELOW
+        return None
+    return (CENTRE_ROUNDS, None) if o.refine_centers else None
+
+
+def _edge_centres_on(path: str, o: SolveOptions, field: str, detection) -> bool:
+    """Whether the given disks are refined on their edges (``o.edge_centers``; never on
+    disks found in the photo)."""
+    if detection is not None or o.edge_centers is False:
+        return False
+    if o.edge_centers == "auto":
+        return field == "light" and camera_photo(path)
+    return bool(o.edge_centers)
+
+
+def _edge_refined(path: str, o: SolveOptions, intensity, centers, radii, contacts, walls,
+                  field: str, raw):
+    """The given disks moved to the circles fitted to their edges
+    (:func:`forcetopo.photo.solve.edge_centres.edge_centres`, on the photo's channel of most
+    disk-to-pore contrast, the walls' and the frame's lines left out), the contacts' pairs
+    and wall contacts kept (the pairs' directions from the new centres): ``(centers, radii,
+    contacts, summary, raw)``, ``raw`` the photo as read."""
+    from ..read import read_image
+    from .edge_centres import edge_centres, edge_channel
+    from .hidden import frame_edges
+    from .packing_fit import contact_list
+
+    if raw is None:
+        raw = read_image(path, max_pixels=int(o.max_pixels))
+    frames = frame_edges(intensity, centers, radii, walls)
+    found = edge_centres(edge_channel(np.asarray(raw, dtype=float), centers, radii),
+                         centers, radii, field=field, walls=list(walls) + list(frames))
+    summary = found.as_dict(centers, radii)
+    if not found.moved.any():
+        return centers, radii, contacts, summary, raw
+    c = contacts
+    pairs = [(int(i), int(j)) for i, j in zip(c.i, c.j) if j >= 0]
+    boundary = [(int(i), float(a)) for i, j, a in zip(c.i, c.j, c.angle) if j < 0]
+    contacts = contact_list(found.centers, found.radii, pairs=pairs, boundary=boundary)
+    return found.centers, found.radii, contacts, summary, raw
+
+
 #: Rounds of centre refinement and re-solve at most (``refine_centers``): the loads of the
 #: first solve are those of the given centres, and the second round starts from loads
 #: fitted near the true ones.
 CENTRE_ROUNDS = 2
 
 
-def _solve_refined(first: PhotoSolution, *, optics: dict, progress=None,
-                   stop=None) -> PhotoSolution:
+def _solve_refined(first: PhotoSolution, *, optics: dict, progress=None, stop=None,
+                   rounds_max: int = CENTRE_ROUNDS, below: float | None = None
+                   ) -> PhotoSolution:
     """``first`` solved again with its loaded disks' centres refined on their fringes
     (:func:`forcetopo.photo.solve.centre_fit.refine_centres`), up to :data:`CENTRE_ROUNDS`
     times while a centre moves: the same contacts (their directions from the new centres),
@@ -555,11 +631,12 @@ def _solve_refined(first: PhotoSolution, *, optics: dict, progress=None,
                            frame_edges(first.intensity, centers, first.radii,
                                        first.walls))[0]
 
-    for _ in range(CENTRE_ROUNDS):
+    for _ in range(rounds_max):
         if stop is not None and stop():
             break
         new, gain = refine_centres(shown_of(result.centers), result.centers, result.radii,
-                                   result.solution, skip=result.solution.no_signal)
+                                   result.solution, skip=result.solution.no_signal,
+                                   below=below)
         moved = np.hypot(*(new - result.centers).T) > 0
         rounds.append({"moved": int(moved.sum()),
                        "r2_gain_median": float(np.median(gain[moved])) if moved.any()

@@ -12,7 +12,8 @@ import numpy as np
 
 from .._numba import jit
 
-__all__ = ["SHOULDER", "ray_profiles", "ray_edges", "ransac_circle"]
+__all__ = ["SHOULDER", "ray_profiles", "ray_edges", "ransac_circle", "rim_step",
+           "best_rim_circle"]
 
 #: A ray's steepest descent is taken for an inner step (bright interior to a dim rim band)
 #: when its level above the background exceeds this many times the material's dimmest level.
@@ -313,3 +314,69 @@ def ransac_circle(y, x, tol, trials, seed):
             return np.nan, np.nan, np.nan, inl
         best[:] = inl
     return cy, cx, r, best
+
+
+@jit
+def _bilinear(image, y, x):
+    """Bilinear sample of ``image`` at ``(y, x)``, the nearest pixel's value outside it."""
+    height, width = image.shape
+    y = min(max(y, 0.0), height - 1.0)
+    x = min(max(x, 0.0), width - 1.0)
+    y0 = min(int(y), height - 2) if height > 1 else 0
+    x0 = min(int(x), width - 2) if width > 1 else 0
+    fy = y - y0 if height > 1 else 0.0
+    fx = x - x0 if width > 1 else 0.0
+    y1 = y0 + 1 if height > 1 else 0
+    x1 = x0 + 1 if width > 1 else 0
+    return ((1.0 - fy) * ((1.0 - fx) * image[y0, x0] + fx * image[y0, x1])
+            + fy * ((1.0 - fx) * image[y1, x0] + fx * image[y1, x1]))
+
+
+@jit
+def rim_step(image, row, col, r, h, dr, dc, clip):
+    """Mean step of ``image`` across the circle ``(row, col, r)`` [intensity]: over the rays
+    ``(dr, dc)``, the level at ``r - h`` minus the level at ``r + h``, each clipped to
+    ``[-clip, clip]``. Large where the circle runs along the outer edge of a bright disk;
+    near zero where it crosses a touching neighbour (material on both sides) and negative
+    where its inside is darker than its outside."""
+    total = 0.0
+    for k in range(dr.size):
+        a = _bilinear(image, row + dr[k] * (r - h), col + dc[k] * (r - h))
+        b = _bilinear(image, row + dr[k] * (r + h), col + dc[k] * (r + h))
+        total += min(max(a - b, -clip), clip)
+    return total / dr.size
+
+
+@jit
+def best_rim_circle(image, row, col, r0, offsets, dradii, h, dr, dc, clip, neighbours,
+                    room, max_shift):
+    """The circle of largest :func:`rim_step` among the centres ``(row + offsets[i],
+    col + offsets[j])`` within ``max_shift`` of ``(row, col)`` and the radii ``r0 +
+    dradii[m]`` [pixels] that leave room for the ``neighbours`` ((M, 3) ``row, col, r``):
+    centre distance at least ``room`` times the sum of the radii (``(row, col)`` itself is
+    always allowed). Returns ``(row, col, r, step)``."""
+    best_row, best_col, best_r, best = row, col, r0, -np.inf
+    for i in range(offsets.size):
+        for j in range(offsets.size):
+            y = row + offsets[i]
+            x = col + offsets[j]
+            shift = math.hypot(offsets[i], offsets[j])
+            if shift > max_shift:
+                continue
+            for m in range(dradii.size):
+                r = r0 + dradii[m]
+                if r <= h:
+                    continue
+                if shift > 0.0:
+                    free = True
+                    for q in range(neighbours.shape[0]):
+                        d = math.hypot(y - neighbours[q, 0], x - neighbours[q, 1])
+                        if d < room * (r + neighbours[q, 2]):
+                            free = False
+                            break
+                    if not free:
+                        continue
+                v = rim_step(image, y, x, r, h, dr, dc, clip)
+                if v > best:
+                    best_row, best_col, best_r, best = y, x, r, v
+    return best_row, best_col, best_r, best

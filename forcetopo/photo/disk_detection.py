@@ -42,7 +42,7 @@ from numpy.typing import ArrayLike
 
 from .. import defaults
 from ..errors import InputError
-from ._detect_kernels import ransac_circle, ray_edges, ray_profiles
+from ._detect_kernels import best_rim_circle, ransac_circle, ray_edges, ray_profiles
 from .._validation import check_choice, image_2d
 
 __all__ = [
@@ -98,6 +98,13 @@ COMPLETE_MATERIAL = 0.8
 #: A disk measured again with its neighbours' edges keeps its own circle when the new one
 #: lies within this fraction of its radius (centre and radius).
 COMPLETE_SAME = 0.1
+#: Each disk's centre is placed last where its circle shows the largest step of the image
+#: across its rim (:func:`_polished`), within this fraction of its radius of where the rays
+#: put it ...
+POLISH_SHIFT = 0.4
+#: ... and leaving room for its neighbours: centre distances at least this times the sums
+#: of the radii (touching disks, the found radii a little small, or a little overlap).
+POLISH_ROOM = 0.95
 _COARSE_RADIUS = 16.0  # disks are found on an image where the smallest radius is about this
 _ANGLES = np.linspace(0.0, 2.0 * math.pi, _N_RAYS, endpoint=False)
 _DR, _DC = np.sin(_ANGLES), np.cos(_ANGLES)
@@ -760,7 +767,8 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
     if cf > 1:
         found = _refined(found, full, contrast, background, blur, seed)
     found = _plausible(_retried(found, full, contrast, background, blur, seed), image.shape)
-    return _completed(found, full, contrast, background, blur, seed)
+    found = _completed(found, full, contrast, background, blur, seed)
+    return _polished(found, full, contrast, background, blur)
 
 
 def _neighbour_edges(center, disks, reach):
@@ -858,6 +866,77 @@ def _completed(found: FoundDisks, full: np.ndarray, contrast: float, background:
     return replace(found, centers=np.ascontiguousarray(disks[:, :2]),
                    radii=np.ascontiguousarray(disks[:, 2]), scores=scores,
                    missed_regions=missed)
+
+
+def _polished(found: FoundDisks, full: np.ndarray, contrast: float, background: float,
+              blur: float) -> FoundDisks:
+    """Each disk's centre placed where its circle runs along the disk's outer edge.
+
+    The rays' RANSAC circle of a disk in a dense, blurred packing rests on the few rays
+    that reach a pore; a fringe's or a neighbour's edge among them moves it by a fifth of
+    a radius. Here every disk, the best seen first, is moved to the centre (on a grid of
+    0.08 r, then 0.04 r, within :data:`POLISH_SHIFT` of a radius; radii within 0.08 r of its
+    own) where the mean step of the image across its circle (inside minus outside, 1.5 +
+    0.02 r px either side, each ray's step clipped to the disk-background ``contrast``;
+    :func:`._detect_kernels.rim_step`) is largest, among the places that leave room for
+    its neighbours as they stand (:data:`POLISH_ROOM`: the geometry of touching disks,
+    not a brightness threshold). Along a touching neighbour the step is zero wherever the
+    circle lies, so only the pores place it. The radius is then measured again from the
+    new centre, the median of the rays' edge points (:func:`_ray_edges`), when at least six
+    rays show one within 0.15 r of the circle's; the best step's own radius is smaller
+    than the edge (the step across a contact is cut short on the neighbour's side).
+
+    Parameters
+    ----------
+    found : FoundDisks
+    full : (H, W) ndarray of float64
+        The normalised, blurred detection image at full resolution [intensity].
+    contrast, background : float
+        Foreground minus background level and the background level [intensity].
+    blur : float
+        Blur of ``full`` [pixels].
+
+    Returns
+    -------
+    FoundDisks
+        The same disks, centres and radii moved, sorted by row then column.
+    """
+    from scipy.spatial import cKDTree
+
+    if found.n == 0:
+        return found
+    centers, radii = found.centers.copy(), found.radii.copy()
+    tree = cKDTree(found.centers)
+    rmax = float(radii.max())
+    noise = _noise(full)
+    clip = max(float(contrast), 1e-6)
+    for k in np.argsort(-found.scores, kind="stable"):
+        r = float(radii[k])
+        near = [j for j in tree.query_ball_point(found.centers[k], 2.0 * (r + rmax) + 2.0)
+                if j != k]
+        neighbours = np.ascontiguousarray(np.column_stack([centers[near], radii[near]]))
+        h = 1.5 + 0.02 * r
+        row, col = float(centers[k, 0]), float(centers[k, 1])
+        fit = (row, col, r)
+        for step, span in ((0.08 * r, POLISH_SHIFT * r), (0.04 * r, 0.08 * r)):
+            offsets = step * np.arange(-math.ceil(span / step), math.ceil(span / step) + 1)
+            dradii = 0.5 * step * np.arange(-2, 3)
+            y, x, rr, _ = best_rim_circle(full, fit[0], fit[1], fit[2], offsets, dradii, h,
+                                          _DR, _DC, clip, neighbours.reshape(-1, 3),
+                                          POLISH_ROOM, span)
+            if math.hypot(y - row, x - col) <= POLISH_SHIFT * r:
+                fit = (y, x, rr)
+        edges, _, _ = _ray_edges(full, fit[:2], fit[2], found.threshold, contrast,
+                                 found.radius_range[1], blur, noise, background, found.floor)
+        new_r = fit[2]
+        if edges is not None:
+            seen = edges[np.isfinite(edges)]
+            if seen.size >= 6 and abs(float(np.median(seen)) - fit[2]) <= 0.15 * fit[2]:
+                new_r = float(np.median(seen))
+        centers[k], radii[k] = fit[:2], new_r
+    order = np.lexsort((centers[:, 1], centers[:, 0]))
+    return replace(found, centers=np.ascontiguousarray(centers[order]),
+                   radii=np.ascontiguousarray(radii[order]), scores=found.scores[order])
 
 
 def _uncovered(full, found, centers, radii):

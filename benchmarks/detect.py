@@ -18,7 +18,9 @@ Cases:
   and 0.05, dark and light field, 30 and 40 px per diameter);
 - ``unseen``: the same for :data:`UNSEEN` (renders not looked at while the rules were made);
 - ``new``: the same for :data:`NEW` (render families made after the rules: other densities,
-  25-60 px per diameter, blur 0-2, noise 0.02-0.08, two fringes at a disk's centre).
+  25-60 px per diameter, blur 0-2, noise 0.02-0.08, two fringes at a disk's centre);
+- ``more``: the same for :data:`MORE` (made after the rim-step placement: 26-35 px per
+  diameter, blur 1.5-2).
 
 A found disk matches a reference one within 0.2 r (one to one). Radius error = found - reference
 [px]. Run with ``OMP_NUM_THREADS=1``; CPU seconds by ``time.process_time``.
@@ -216,9 +218,27 @@ def case_new():
                      order=order)
 
 
+#: Render families made after the rim-step placement (:func:`_polished`) was, none looked at
+#: while it was: small blurred disks (26-35 px per diameter, blur 1.5-2), other seeds,
+#: snapshots and fringe orders; the fields of :data:`NEW`.
+MORE = [
+    ("poly-static", 2, 1.7, 0.04, "dark", 28, 13, 1.2),
+    ("mono-kinetic", 3, 2.0, 0.05, "light", 26, 14, 1.0),
+    ("poly-kinetic", 1, 1.5, 0.06, "light", 35, 15, 2.0),
+]
+
+
+def case_more():
+    for system, snap, blur, noise, fld, px, seed, order in MORE:
+        short = system.replace("-static", "-st").replace("-kinetic", "-kin")
+        _render_case(f"{short} s{snap} b{blur} {fld[0]}{px} n{noise} o{order}",
+                     system, snap, blur=blur, noise=noise, field=fld, px=px, seed=seed,
+                     order=order)
+
+
 CASES = {"synthetic": case_synthetic, "step09": case_step09, "pegs": case_pegs,
          "hopper": case_hopper, "render": case_render, "family": case_family,
-         "unseen": case_unseen, "new": case_new}
+         "unseen": case_unseen, "new": case_new, "more": case_more}
 
 
 def main():

@@ -651,3 +651,47 @@ def test_dim_level_between_the_thresholds():
     floor, background = _dim_level(image, upper)
     assert abs(floor - 0.35) < 0.04 and abs(background - 0.05) < 0.03, (floor, background)
     assert np.isnan(_dim_level(image, lower)[0])
+
+
+def _polish_case(blur, seed=11):
+    """A dense polydisperse packing (r 13-16.5 px) blurred by ``blur`` px, given as found
+    disks with every third one moved by 3.5 px in a random direction and its radius 1 px
+    off, and :func:`_polished` run on it: ``(centers, radii, moved, polished)``."""
+    from forcetopo.photo.disk_detection import FoundDisks, _blurred, _normalised, _otsu, _polished
+
+    rng = np.random.default_rng(seed)
+    shape = (230, 300)
+    centers, radii = _packing(rng, shape, 34.0)
+    image = _draw(shape, centers, radii, rng, background=0.1, rim=0.7, interior=0.7,
+                  blur=blur, noise=0.03)
+    full = _blurred(_normalised(image, "bright"), 1.0).astype(np.float64)
+    threshold = _otsu(full)
+    moved = np.arange(0, len(radii), 3)
+    angle = rng.uniform(0, 2 * np.pi, moved.size)
+    given_c, given_r = centers.copy(), radii.copy()
+    given_c[moved] += 3.5 * np.column_stack([np.sin(angle), np.cos(angle)])
+    given_r[moved] += rng.choice([-1.0, 1.0], moved.size)
+    scores = np.where(np.isin(np.arange(len(radii)), moved), 0.4, 0.7)
+    found = FoundDisks(given_c, given_r, scores, (10.0, 22.0), "bright", threshold)
+    back = float(np.median(full[full <= threshold]))
+    done = _polished(found, full, float(np.median(full[full > threshold])) - back, back, 1.0)
+    return centers, radii, moved, done
+
+
+@pytest.mark.parametrize("blur", [1.0, 2.0])
+def test_polished_puts_misplaced_disks_back_on_their_edges(blur):
+    """Disks placed 3.5 px (a quarter of a radius) off their centres, radii 1 px off, are
+    moved back to within 1 px (median 0.5 px) of the truth and their radii to within 1 px;
+    the disks placed right stay within 1 px (the final grid's step is 0.04 r, 0.6 px)."""
+    centers, radii, moved, done = _polish_case(blur)
+    assert done.n == len(radii)
+    # the result is sorted by row then column: match it back to the truth
+    d = np.hypot(done.centers[:, None, 0] - centers[None, :, 0],
+                 done.centers[:, None, 1] - centers[None, :, 1])
+    j = np.argmin(d, axis=0)
+    dist = d[j, np.arange(len(radii))]
+    assert len(set(j)) == len(radii)
+    right = np.setdiff1d(np.arange(len(radii)), moved)
+    assert np.max(dist[moved]) < 1.0 and np.median(dist[moved]) < 0.5, dist[moved]
+    assert np.max(dist[right]) < 1.0, np.sort(dist[right])[-5:]
+    assert np.max(np.abs(done.radii[j] - radii)) < 1.0

@@ -42,7 +42,8 @@ from numpy.typing import ArrayLike
 
 from .. import defaults
 from ..errors import InputError
-from ._detect_kernels import best_rim_circle, ransac_circle, ray_edges, ray_profiles
+from ._detect_kernels import (best_rim_circle, ransac_circle, ray_edges, ray_profiles,
+                              rim_step)
 from .._validation import check_choice, image_2d
 
 __all__ = [
@@ -105,6 +106,13 @@ POLISH_SHIFT = 0.4
 #: ... and leaving room for its neighbours: centre distances at least this times the sums
 #: of the radii (touching disks, the found radii a little small, or a little overlap).
 POLISH_ROOM = 0.95
+#: ... and only when its step across the rim beats that of the rays' circle by this
+#: fraction of the disk-background contrast (a disk the rays placed right keeps its circle).
+POLISH_GAIN = 0.1
+#: ... and when, measured by the rays from its new centre, at most this fraction fewer of
+#: them show their edge on it than on the rays' circle (on a real photo's large disks the
+#: step can lock onto a fringe's edge; the rays then disagree).
+POLISH_SUPPORT_DROP = 0.1
 _COARSE_RADIUS = 16.0  # disks are found on an image where the smallest radius is about this
 _ANGLES = np.linspace(0.0, 2.0 * math.pi, _N_RAYS, endpoint=False)
 _DR, _DC = np.sin(_ANGLES), np.cos(_ANGLES)
@@ -918,25 +926,42 @@ def _polished(found: FoundDisks, full: np.ndarray, contrast: float, background: 
         h = 1.5 + 0.02 * r
         row, col = float(centers[k, 0]), float(centers[k, 1])
         fit = (row, col, r)
+        base = rim_step(full, row, col, r, h, _DR, _DC, clip)
+        best = base
         for step, span in ((0.08 * r, POLISH_SHIFT * r), (0.04 * r, 0.08 * r)):
             offsets = step * np.arange(-math.ceil(span / step), math.ceil(span / step) + 1)
             dradii = 0.5 * step * np.arange(-2, 3)
-            y, x, rr, _ = best_rim_circle(full, fit[0], fit[1], fit[2], offsets, dradii, h,
+            y, x, rr, v = best_rim_circle(full, fit[0], fit[1], fit[2], offsets, dradii, h,
                                           _DR, _DC, clip, neighbours.reshape(-1, 3),
                                           POLISH_ROOM, span)
             if math.hypot(y - row, x - col) <= POLISH_SHIFT * r:
-                fit = (y, x, rr)
-        edges, _, _ = _ray_edges(full, fit[:2], fit[2], found.threshold, contrast,
-                                 found.radius_range[1], blur, noise, background, found.floor)
-        new_r = fit[2]
-        if edges is not None:
-            seen = edges[np.isfinite(edges)]
-            if seen.size >= 6 and abs(float(np.median(seen)) - fit[2]) <= 0.15 * fit[2]:
-                new_r = float(np.median(seen))
+                fit, best = (y, x, rr), v
+        if best - base < POLISH_GAIN * clip:
+            continue  # the rays' circle is as good as any: kept as it is
+        new_r, support = _ray_support(full, fit[:2], fit[2], found, contrast, background,
+                                      blur, noise)
+        before = _ray_support(full, (row, col), r, found, contrast, background, blur, noise)[1]
+        if support < before - POLISH_SUPPORT_DROP:
+            continue  # far fewer of the rays' own edge points on it: the rays' circle stays
         centers[k], radii[k] = fit[:2], new_r
     order = np.lexsort((centers[:, 1], centers[:, 0]))
     return replace(found, centers=np.ascontiguousarray(centers[order]),
                    radii=np.ascontiguousarray(radii[order]), scores=found.scores[order])
+
+
+def _ray_support(full, center, r, found, contrast, background, blur, noise):
+    """``(radius, support)`` of the circle about ``center`` measured by the rays
+    (:func:`_ray_edges`, started at ``r``): the median of their edge points when at least
+    six rays show one within 0.15 r of ``r`` (else ``r``), and the fraction of the rays
+    whose edge lies within ``max(1, 0.03 r)`` px of that radius."""
+    edges, _, _ = _ray_edges(full, center, r, found.threshold, contrast,
+                             found.radius_range[1], blur, noise, background, found.floor)
+    if edges is None:
+        return r, 0.0
+    seen = edges[np.isfinite(edges)]
+    if seen.size >= 6 and abs(float(np.median(seen)) - r) <= 0.15 * r:
+        r = float(np.median(seen))
+    return r, float(np.count_nonzero(np.abs(seen - r) <= max(1.0, 0.03 * r))) / _N_RAYS
 
 
 def _uncovered(full, found, centers, radii):

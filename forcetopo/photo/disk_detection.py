@@ -893,6 +893,14 @@ def _polished(found: FoundDisks, full: np.ndarray, contrast: float, background: 
     new centre, the median of the rays' edge points (:func:`_ray_edges`), when at least six
     rays show one within 0.15 r of the circle's; the best step's own radius is smaller
     than the edge (the step across a contact is cut short on the neighbour's side).
+    A disk moves only when the step beats that of the rays' circle by
+    :data:`POLISH_GAIN` of the contrast and the rays from the new centre still see its edge
+    (:data:`POLISH_SUPPORT_DROP`). Only photos whose smallest radius is below
+    ``2 * _COARSE_RADIUS`` (32 px, measured at full resolution throughout) are treated:
+    there a blur of 1-2 px is a tenth of a radius and closes the pores; on test.jpg's
+    125 px disks the step moved 8 of 179 disks, 6 nearer PeGS2's centres and 2 farther,
+    and the solver's median R^2 fell (0.912 to 0.897), so larger disks keep the rays'
+    circles.
 
     Parameters
     ----------
@@ -911,7 +919,7 @@ def _polished(found: FoundDisks, full: np.ndarray, contrast: float, background: 
     """
     from scipy.spatial import cKDTree
 
-    if found.n == 0:
+    if found.n == 0 or found.radius_range[0] >= 2.0 * _COARSE_RADIUS:
         return found
     centers, radii = found.centers.copy(), found.radii.copy()
     tree = cKDTree(found.centers)

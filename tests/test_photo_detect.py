@@ -695,3 +695,13 @@ def test_polished_puts_misplaced_disks_back_on_their_edges(blur):
     assert np.max(dist[moved]) < 1.0 and np.median(dist[moved]) < 0.5, dist[moved]
     assert np.max(dist[right]) < 1.0, np.sort(dist[right])[-5:]
     assert np.max(np.abs(done.radii[j] - radii)) < 1.0
+
+
+def test_polished_leaves_large_disks_alone():
+    """Disks of a photo whose smallest radius is 32 px or more keep the rays' circles."""
+    from forcetopo.photo.disk_detection import FoundDisks, _polished
+
+    rng = np.random.default_rng(2)
+    found = FoundDisks(rng.uniform(50, 150, (4, 2)), np.full(4, 40.0), np.full(4, 0.4),
+                       (35.0, 60.0), "bright", 0.5)
+    assert _polished(found, rng.uniform(0, 1, (200, 200)), 0.5, 0.1, 1.0) is found

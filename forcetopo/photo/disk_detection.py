@@ -27,6 +27,9 @@
    a dense packing, a disk's rays run into its neighbours and show no edge; the found
    neighbours give it (a ray's edge is where it enters the neighbour it runs into), and the
    holes the found disks leave in the material are searched for such disks.
+6. **Placed on the rim** (:func:`_polished`; photos whose smallest radius is below 32 px):
+   each disk moved, within 0.4 r, to where the mean step of the image across its circle
+   is largest among the places that leave room for its neighbours.
 
 Pixel coordinates are ``(row, col)``, 0-based, pixel centres at integers; radii in pixels, at
 the disk's edge (where a pixel centre stops being inside the disk).
@@ -898,9 +901,9 @@ def _polished(found: FoundDisks, full: np.ndarray, contrast: float, background: 
     (:data:`POLISH_SUPPORT_DROP`). Only photos whose smallest radius is below
     ``2 * _COARSE_RADIUS`` (32 px, measured at full resolution throughout) are treated:
     there a blur of 1-2 px is a tenth of a radius and closes the pores; on test.jpg's
-    125 px disks the step moved 8 of 179 disks, 6 nearer PeGS2's centres and 2 farther,
-    and the solver's median R^2 fell (0.912 to 0.897), so larger disks keep the rays'
-    circles.
+    125 px disks the step moved 8 of 179 disks (5 nearer PeGS2's centres, 2 farther, one
+    spurious circle) and the solver's median R^2 fell (0.912 to 0.897), so larger disks
+    keep the rays' circles.
 
     Parameters
     ----------

@@ -215,10 +215,13 @@ def prune_single_contacts(contacts):
     return ContactList(contacts.i[keep], contacts.j[keep], contacts.angle[keep])
 
 
-def balanced_forces(radii, contacts, rng, mean, weight=None):
+def balanced_forces(radii, contacts, rng, mean, weight=None, *, shape=3.0, tangential=0.2,
+                    floor=0.0):
     """Random forces that balance every disk (docstring of the module, section 1), or with
-    ``weight`` (N,) [N] every disk and its weight acting along +row; ``fn >= 0``. Returns
-    (fn, ft, largest |imbalance| / mean)."""
+    ``weight`` (N,) [N] every disk and its weight acting along +row; ``fn >=`` ``floor``
+    times ``mean`` [N]: gamma normal forces of shape ``shape`` and normal tangential ones of
+    sd ``tangential`` times ``mean``, projected on the balanced set. Returns (fn, ft,
+    largest |imbalance| / mean)."""
     from scipy import sparse
     from scipy.optimize import lsq_linear
 
@@ -236,10 +239,11 @@ def balanced_forces(radii, contacts, rng, mean, weight=None):
     rhs = np.zeros(3 * n)
     if weight is not None:
         rhs[1::3] = -np.asarray(weight, dtype=float)
-    p0 = np.concatenate([rng.gamma(3.0, mean / 3.0, m), rng.normal(0, 0.2 * mean, m)])
+    p0 = np.concatenate([rng.gamma(shape, mean / shape, m),
+                         rng.normal(0, tangential * mean, m)])
     M = sparse.vstack([1e4 * A, sparse.identity(2 * m)]).tocsr()
     b = np.concatenate([1e4 * rhs, p0])
-    lo = np.concatenate([np.zeros(m), np.full(m, -np.inf)])
+    lo = np.concatenate([np.full(m, floor * mean), np.full(m, -np.inf)])
     p = lsq_linear(M, b, bounds=(lo, np.inf), tol=1e-12, lsmr_tol="auto", max_iter=20000).x
     return p[:m], p[m:], float(np.abs(A @ p - rhs).max() / mean)
 
@@ -259,8 +263,26 @@ def centre_fringe_order(centers, radii, contacts, fn, ft, fsigma=FSIGMA, m_per_p
     return float(np.mean(orders))
 
 
+def fully_loaded(seed, lightest, n=16):
+    """A fully loaded random packing: :func:`geometry_random` ``(seed, n)`` with the single
+    contacts pruned, balanced forces (:func:`balanced_forces`, gamma(4) normal forces of at
+    least 0.3 of their mean, tangential sd 0.2 of it, forces seed 0) scaled so that the
+    lightest disk's mean normal force is ``lightest`` times ``fsigma R`` (every disk
+    loaded at least that much). Returns (name, centres [px], radii [px], contacts, fn [N],
+    ft [N])."""
+    centers, radii, contacts = geometry_random(seed, n)
+    contacts = prune_single_contacts(contacts)
+    fn, ft, _ = balanced_forces(radii, contacts, np.random.default_rng(0), 1.0, shape=4.0,
+                                tangential=0.2, floor=0.3)
+    load = [np.mean(fn[contacts.of_disk(k)[0]]) / (FSIGMA * radii[k] * M_PER_PX)
+            for k in range(radii.size) if contacts.of_disk(k)[0].size]
+    s = lightest / min(load)
+    return (f"fully loaded random packing (seed {seed}, {n} disks, lightest disk "
+            f"{lightest:g} fsigma R)", centers, radii, contacts, fn * s, ft * s)
+
+
 def synthetic_case(name, centers, radii, contacts, *, level=0.5, seed=0, blur=1.0,
-                   noise=0.05, packing_scans=None, propagation=True):
+                   noise=0.05, packing_scans=None, propagation=True, forces=None):
     from forcetopo.photo.render.image import Optics, render_photo
     from forcetopo.photo.render.scene import ContactForces, Scene
     from forcetopo.photo.solve.packing_fit import fit_disks, solve_packing
@@ -268,7 +290,12 @@ def synthetic_case(name, centers, radii, contacts, *, level=0.5, seed=0, blur=1.
     rng = np.random.default_rng(seed)
     contacts = prune_single_contacts(contacts)
     mean = level * FSIGMA * float(np.mean(radii)) * M_PER_PX
-    fn, ft, imbalance = balanced_forces(radii, contacts, rng, mean)
+    if forces is None:
+        fn, ft, imbalance = balanced_forces(radii, contacts, rng, mean)
+    else:  # given (fully_loaded): the level is their mean in units of fsigma R
+        fn, ft = forces
+        imbalance = math.nan
+        level = float(np.mean(np.hypot(fn, ft))) / (FSIGMA * float(np.mean(radii)) * M_PER_PX)
     scene = Scene.build(centers, radii, ContactForces.from_arrays(contacts.i, contacts.j, fn,
                                                                   ft, contacts.angle),
                         margin=5)
@@ -299,6 +326,10 @@ def synthetic_case(name, centers, radii, contacts, *, level=0.5, seed=0, blur=1.
            "centre_fringe_order": centre_fringe_order(centers, radii, contacts, fn, ft),
            "truth_imbalance": imbalance,
            "radius_px": float(np.median(radii))}
+    # disks whose own fit has every contact within 5 % of the mean force
+    right = [bool(np.all(np.hypot(fits[k].fn - fn[idx], fits[k].ft - ft[idx]) <= 0.05 * scale))
+             for k in range(radii.size) for idx in [contacts.of_disk(k)[0]] if idx.size]
+    out["disks_right"] = int(np.sum(right))
     for key, sol in (("per_disk", merged), ("joint", joint)):
         err = np.hypot(sol.fn - fn, sol.ft - ft) / scale
         out[key] = {"median": float(np.median(err)), "p90": float(np.percentile(err, 90)),
@@ -330,6 +361,16 @@ def section_synthetic(args):
     if args.geometries:
         geoms = [g for g in geoms if any(word.lower() in g[0].lower()
                                          for word in args.geometries)]
+    for spec in args.fully_loaded:
+        seed_text, lightest = spec.split(":")
+        name, centers, radii, contacts, fn, ft = fully_loaded(int(seed_text), float(lightest),
+                                                              args.fully_loaded_disks)
+        for blur in args.blurs:
+            res = synthetic_case(name, centers, radii, contacts, seed=args.seed, blur=blur,
+                                 packing_scans=args.packing_scans,
+                                 propagation=not args.no_propagation, forces=(fn, ft))
+            cases.append(res)
+            print(json.dumps(res), flush=True)
     for name, centers, radii, contacts in geoms:
         for blur in args.blurs:
             for level in args.levels:
@@ -636,6 +677,12 @@ def main(argv=None):
                         metavar="SEED", help="synthetic: also fresh random packings")
     parser.add_argument("--geometries", nargs="*", default=[],
                         help="synthetic: only the geometries whose names contain a word")
+    parser.add_argument("--fully-loaded", nargs="*", default=[], metavar="SEED:LIGHTEST",
+                        help="synthetic: also fully loaded random packings (fully_loaded: "
+                             "packing seed, the lightest disk's load in fsigma R), at each "
+                             "of --blurs; only these with --geometries none")
+    parser.add_argument("--fully-loaded-disks", type=int, default=16,
+                        help="synthetic: disks of the fully loaded packings")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--packing-scans", type=int, default=None,
                         help="synthetic: rounds of the packing scan (fit_disks "

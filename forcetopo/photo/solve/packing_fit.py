@@ -225,14 +225,14 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
             progress(k + 1, radii.size)
     common = dict(fsigma=fsigma, m_per_px=m_per_px, field=field, blur=blur, **options)
     ceiling = None  # the sources' RMS at most the photo's noise once a seed was needed
-    noise, seeded = math.nan, {}
+    noise, seeded, staged = math.nan, {}, {}
 
     def propagate():
         for _ in range(radii.size):  # each pass that changes a disk may free another
             if not propagation or (stop is not None and stop()):
                 break
             if not _propagation_pass(img, centers, radii, contacts, fits, stop=stop,
-                                     ceiling=ceiling, **common):
+                                     ceiling=ceiling, staged_tried=staged, **common):
                 break
 
     if propagation and not (stop is not None and stop()):
@@ -398,7 +398,8 @@ def _usable_fits(fits) -> np.ndarray:
                      and np.isfinite(f.rms) for f in fits])
 
 
-def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None, **options):
+def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None,
+                      staged_tried=None, **options):
     """One pass of the propagation (:mod:`forcetopo.photo.solve.propagation`) over the disks
     not known, loaded above half a fringe per ``fsigma R`` (by their own fit or their known
     contacts), with at least one contact shared with a known disk and at most one load left
@@ -406,8 +407,10 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
     model (three: a grid of the three unknown normal forces, then a finer one around its
     best point), the best point refitted (:func:`fit_disk` from it) and kept where the
     disk's residual drops (:func:`_common_rms`); a disk whose refit fits at the known
-    disks' level is known from then on (Gauss-Seidel). Returns the number of disks
-    changed."""
+    disks' level is known from then on (Gauss-Seidel). Three free loads also get the staged
+    search (:func:`forcetopo.photo.solve.propagation.staged_grid`), its best point refitted
+    the same way; ``staged_tried`` (a dict kept across passes) skips it where the disk's fit
+    and its known forces are those of its last one. Returns the number of disks changed."""
     from .disk_fit import _disk_crop, _select_pixels
     from .propagation import (free_line, free_loads, grid_costs, grid_ratios, line_costs,
                               line_steps)
@@ -451,6 +454,7 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
         grid = free_loads(T, known, values) if line is None and blur > 0 else None
         if line is None and grid is None:
             continue
+        staged = None
         stride = _stride(radii[k], mask, max_pixels)
         upper = 2.0 * _resolvable_load(radii[k], stride) * unit
 
@@ -498,6 +502,7 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
             cost[~ok] = np.inf
             if np.isfinite(cost).any():
                 p = loads[:, int(np.argmin(cost))]
+            staged = (b, M, mean, pixels_scored, optics, upper)
         else:
             p0, v = line
             p = p0
@@ -511,11 +516,57 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
                 cost = line_costs(**scored(), p0=p0, v=v, steps=steps[ok],
                                   minimum_only=True, **optics)
                 p = loads[:, np.flatnonzero(ok)[int(np.argmin(cost))]]
-        if _refit_if_better(img, centers, radii, ang, fits, k, np.vstack([p[:z], p[z:]]),
-                            options):
+        kept = _refit_if_better(img, centers, radii, ang, fits, k, np.vstack([p[:z], p[z:]]),
+                                options)
+        if staged is not None and staged_tried is not None:
+            # the same disk's fit and the same known forces as at its last staged search:
+            # the same point, whose refit was rejected then (or is the fit now)
+            key = (values.tobytes(), known.tobytes())
+            if staged_tried.get(k, (None, None))[0] is fits[k] and \
+                    staged_tried[k][1] == key:
+                staged = None
+        if staged is not None:
+            # and the staged search, whose last step (3 %) is finer than the truth's minimum
+            # above two fringes: a wrong minimum next to it, from the grid's point, can fit
+            # within the known disks' level (docs/solve.md, *Every disk loaded at a centre
+            # order of 2.5*)
+            kept |= _staged_refit(img, centers, radii, ang, fits, k, staged, options)
+            if staged_tried is not None:
+                staged_tried[k] = (fits[k], (values.tobytes(), known.tobytes()))
+        if kept:
             changed += 1
             known_disk[k] = fits[k].rms <= limit
     return changed
+
+
+def _staged_refit(img, centers, radii, ang, fits, k, staged, options) -> bool:
+    """Refit disk ``k`` from the best point of the staged search of its three free normal
+    forces (:func:`forcetopo.photo.solve.propagation.staged_grid`; ``staged``: the
+    propagation's ``(b, M, mean, scored pixels, optics, upper)``), kept where better
+    (:func:`_refit_if_better`)."""
+    from .disk_fit import _disk_crop
+    from .propagation import staged_grid
+
+    b, M, mean, px, optics, upper = staged
+    fsigma, m_per_px, blur, mask, max_pixels, _ = _fit_settings(options)
+    z = ang.size
+    r = float(radii[k])
+    grid = np.asarray(px["sel"])
+    # the scored pixels' offsets from the centre [pixels] (the crop is the cached one the
+    # propagation scored) and their distance to the nearest contact point [radii]
+    crop = _disk_crop(centers[k], r, ang, img.shape, m_per_px=m_per_px, mask=mask, blur=blur,
+                      stride=_stride(r, mask, max_pixels),
+                      contact_width=options.get("contact_width", 0.0))
+    dx, dy = crop.dx[grid], crop.dy[grid]
+    near = np.min(np.hypot(dx[:, None] - r * np.cos(ang)[None, :],
+                           dy[:, None] - r * np.sin(ang)[None, :]), axis=1) / r
+    q = staged_grid(px["D"], px["S"], px["shape"], grid, px["obs"], b, M, mean, near,
+                    upper=upper, **optics)
+    if q is None:
+        return False
+    p = b + M @ q
+    return _refit_if_better(img, centers, radii, ang, fits, k, np.vstack([p[:z], p[z:]]),
+                            options)
 
 
 #: The seed (:func:`_seed_pass`): a disk is at the photo's noise when its RMS residual is at

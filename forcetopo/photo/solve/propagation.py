@@ -37,9 +37,9 @@ import numpy as np
 
 from .contact_start import _gaussian_taps, _zone_costs
 
-__all__ = ["LINE_POINTS", "GRID_POINTS", "SEED_STEPS", "free_line", "free_loads", "grid_costs",
-           "grid_ratios", "line_costs", "line_steps", "normal_directions", "photo_noise",
-           "seed_steps"]
+__all__ = ["LINE_POINTS", "GRID_POINTS", "SEED_STEPS", "STAGES", "free_line", "free_loads",
+           "grid_costs", "grid_ratios", "line_costs", "line_steps", "normal_directions",
+           "photo_noise", "seed_steps", "staged_grid"]
 
 #: Points of the scan along the free load, over ``+-_SPAN`` times the known contacts' mean
 #: normal force (a step of 8 / 240 = 3.3 % of it).
@@ -50,6 +50,17 @@ _SPAN = 4.0
 #: (geometric: a step of 21 %, so the nearest point is within 10 % of any load there).
 GRID_POINTS = 11
 _GRID_LOW, _GRID_HIGH = 0.35, 2.5
+#: The staged search of three free loads (:func:`staged_grid`): per stage, the grid's ratio
+#: step and the pixels scored (those at least this many radii from every contact point).
+#: The first stage spans ``_STAGED_LOW`` to ``_STAGED_HIGH`` times the known contacts' mean
+#: normal force (25 points a force, 12 % apart) on the pixels half a radius or more from
+#: the contacts, whose fringe orders are low and whose residual's minima are wide; each
+#: later stage halves the step around the ``STAGED_KEEP`` best points of the one before,
+#: on pixels nearer the contacts, down to 3 % on every pixel (the truth's minimum there is
+#: +-2-4 % wide at centre orders of 2.2-2.5 with blur 1.5 px).
+STAGES = ((1.12, 0.5), (1.06, 0.3), (1.03, 0.0))
+STAGED_KEEP = 24
+_STAGED_LOW, _STAGED_HIGH = 0.3, 4.5
 #: Points of the seed's scan of the load scale along each direction of balanced normal
 #: forces (:func:`seed_steps`), geometric over ``_SEED_LOW`` to ``_SEED_HIGH`` times ``fsigma
 #: R`` for the largest contact (a step of 1.5 %).
@@ -282,6 +293,139 @@ def grid_costs(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs:
             out[:, :, i3] = np.where(todo, costs, out[:, :, i3])
             best = min(best, float(costs.min()))
     return out
+
+
+def _top_costs(D, S, shape, sel, obs, b, M, values, valid, keep, optics, best):
+    """Costs of the grid ``b + M (v1, v2, v3)`` for ``v`` in ``values`` (G,) on each axis,
+    ``inf`` where not ``valid`` (G, G, G) and where a point cannot be among the ``keep``
+    smallest of these and of ``best`` (a list of costs found before, updated in place):
+    every other point first, then the rest, a point stopping once its partial sum passes
+    the ``keep``-th smallest cost so far (:func:`forcetopo.photo.solve.contact_start.
+    _zone_bounded` without ``final``); the costs not ``inf`` are exact. Returns (G**3,)."""
+    from .contact_start import _zone_bounded
+
+    k_opt = math.pi / optics["fsigma"]
+    g = np.asarray(values, dtype=float)
+    f1, f2 = np.repeat(g, g.size), np.tile(g, g.size)
+    taps = _gaussian_taps(float(optics["blur"]))
+    sel = np.ascontiguousarray(sel, dtype=np.int64)
+    obs = np.ascontiguousarray(obs, dtype=float)
+    d1, s1, d2, s2, d3, s3 = (D @ M[:, 0], S @ M[:, 0], D @ M[:, 1], S @ M[:, 1],
+                              D @ M[:, 2], S @ M[:, 2])
+    db, sb = D @ b, S @ b
+    out = np.full((g.size, g.size, g.size), np.inf)
+    sub = np.zeros(out.shape, dtype=bool)
+    sub[::2, ::2, ::2] = True
+    for first in (True, False):
+        for i3, f3 in enumerate(g):
+            todo = valid[:, :, i3] & (sub[:, :, i3] if first else ~sub[:, :, i3])
+            if not todo.any():
+                continue
+            cols = np.ascontiguousarray(np.column_stack([db + f3 * d3, sb + f3 * s3, d1, d2,
+                                                         s1, s2]) * k_opt)
+            bound = sorted(best)[keep - 1] if len(best) >= keep else math.inf
+            costs = _zone_bounded(cols, int(shape[0]), int(shape[1]), sel, obs, f1, f2, taps,
+                                  float(optics["gain"]), float(optics["offset"]),
+                                  optics["field"] == "dark",
+                                  np.where(todo.ravel(), 0.0, np.inf), 1.0, bound,
+                                  False).reshape(g.size, g.size)
+            out[:, :, i3] = np.where(todo, costs, out[:, :, i3])
+            found = costs[np.isfinite(costs)]
+            if found.size:
+                best[:] = sorted(best + found.tolist())[:keep]
+    return out.ravel()
+
+
+def staged_grid(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs: np.ndarray,
+                b: np.ndarray, M: np.ndarray, mean: float, near: np.ndarray, *, upper: float,
+                fsigma: float, field: str, gain: float, offset: float, blur: float,
+                stages: tuple = STAGES, keep: int = STAGED_KEEP) -> np.ndarray | None:
+    """The three free normal forces [N] of the loads ``b + M fn_u`` (:func:`free_loads`)
+    that fit the photo best, by a search in stages: a grid over ``_STAGED_LOW`` to
+    ``_STAGED_HIGH`` times ``mean`` scored on the pixels far from the contacts, then finer
+    grids around the ``keep`` best points of each stage on pixels nearer them
+    (``stages``, :data:`STAGES`).
+
+    Parameters
+    ----------
+    D, S, shape, sel, obs
+        As :func:`line_costs` (``sel`` in increasing order).
+    b, M : (2z,), (2z, 3) ndarray
+        :func:`free_loads` [N, N per N].
+    mean : float
+        The known contacts' mean normal force [N].
+    near : (P,) ndarray
+        Each scored pixel's distance to the nearest contact point [radii].
+    upper : float
+        Largest contact load [N] (points above it, or with a normal force below 0, are not
+        scored).
+    fsigma, field, gain, offset, blur
+        As :func:`line_costs` (``blur`` in grid steps).
+    stages : tuple of (ratio step, distance [radii])
+    keep : int
+
+    Returns
+    -------
+    (3,) ndarray or None
+        The best point of the last stage, None where no point is admissible.
+
+    Notes
+    -----
+    Above two fringes at a disk's centre the residual's minimum around the true loads is
+    +-2-4 % wide in each free force: a grid coarse enough to span the loads in three
+    forces does not see it (on a fully loaded packing at a centre order of 2.4 with blur
+    1.5 px, the grid point nearest the truth ranked 18th to 269th of 1331), and one fine
+    enough is too dear. Far from the contacts the fringe orders are lower and the minima
+    wider, so a coarse grid there keeps the truth's neighbourhood among its best points;
+    each later stage, on pixels of higher order, halves the step where the one before
+    left its best points. The comparisons are within a stage (its pixels), never across.
+    """
+    optics = dict(fsigma=fsigma, field=field, gain=gain, offset=offset, blur=blur)
+    z = b.size // 2
+    near = np.asarray(near, dtype=float)
+    sel = np.asarray(sel)
+    obs = np.asarray(obs, dtype=float)
+
+    def admissible(loads):
+        return (np.all(loads[:z] >= 0, axis=0)
+                & np.all(np.hypot(loads[:z], loads[z:]) <= upper, axis=0))
+
+    step, dmin = stages[0]
+    n = int(math.ceil(math.log(_STAGED_HIGH / _STAGED_LOW) / math.log(step))) + 1
+    values = np.geomspace(_STAGED_LOW, _STAGED_HIGH, n) * mean
+    pts = np.stack(np.meshgrid(values, values, values, indexing="ij")).reshape(3, -1)
+    ok = admissible(b[:, None] + M @ pts)
+    m = near >= dmin
+    if not ok.any() or m.sum() < 10:
+        return None
+    cost = _top_costs(D, S, shape, sel[m], obs[m], b, M, values, ok.reshape(n, n, n), keep,
+                      optics, [])
+    for step_k, dmin_k in stages[1:]:
+        order = np.argsort(cost, kind="stable")[:keep]
+        order = order[np.isfinite(cost[order])]
+        if not order.size:
+            return None
+        half = max(int(round(math.log(step) / math.log(step_k))), 1)
+        r = step_k ** np.arange(-half, half + 1.0)
+        local = np.stack(np.meshgrid(r, r, r, indexing="ij")).reshape(3, -1)
+        m = near >= dmin_k
+        best: list = []
+        new_pts, new_cost = [], []
+        for i in order:
+            Mi = M * pts[:, i][None, :]
+            ok = admissible(b[:, None] + Mi @ local)
+            new_pts.append(local * pts[:, i][:, None])
+            if not ok.any():
+                new_cost.append(np.full(local.shape[1], np.inf))
+                continue
+            new_cost.append(_top_costs(D, S, shape, sel[m], obs[m], b, Mi, r,
+                                       ok.reshape(r.size, r.size, r.size), keep, optics,
+                                       best))
+        pts, cost = np.concatenate(new_pts, axis=1), np.concatenate(new_cost)
+        step = step_k
+    if not np.isfinite(cost).any():
+        return None
+    return pts[:, int(np.argmin(cost))]
 
 
 def normal_directions(angles: np.ndarray, count: int) -> np.ndarray:

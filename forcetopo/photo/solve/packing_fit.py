@@ -268,6 +268,15 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
             break
         ceiling = _SEED_NOISE * noise
         propagate()
+    # disks at wrong minima within the known level, put right from a neighbour's contact
+    neighbours_tried = {}
+    for _ in range(3):
+        if not propagation or (stop is not None and stop()):
+            break
+        if not _staged_from_neighbours(img, centers, radii, contacts, fits, stop=stop,
+                                       tried=neighbours_tried, **common):
+            break
+        propagate()
     tried = {}
     for _ in range(int(consensus)):
         if not _consensus_pass(img, centers, radii, contacts, fits, fsigma=fsigma,
@@ -379,6 +388,8 @@ _KNOWN_PERCENTILE = 20.0
 #: The finer grid of the propagation's scan of three free loads, in units of the best point
 #: of the coarse grid (one coarse step of 21 % either side, 6.6 % apart).
 _FINE_GRID = np.geomspace(1.0 / 1.21, 1.21, 7)
+#: Most sets of known contacts per disk of :func:`_staged_from_neighbours`.
+_STAGED_SETS = 3
 
 
 def _partner_load(contacts, fits, other: int, c: int):
@@ -567,6 +578,87 @@ def _staged_refit(img, centers, radii, ang, fits, k, staged, options) -> bool:
     p = b + M @ q
     return _refit_if_better(img, centers, radii, ang, fits, k, np.vstack([p[:z], p[z:]]),
                             options)
+
+
+def _staged_from_neighbours(img, centers, radii, contacts, fits, *, stop, tried, **options):
+    """Each disk that disagrees with a neighbour on a shared contact (by more than
+    ``_DISAGREE`` of the mean force) and has four or more contacts gets the staged search
+    (:func:`forcetopo.photo.solve.propagation.staged_grid`) with that neighbour's estimate
+    of the contact known, and as many of its other disk neighbours' estimates as leave three
+    loads free; the best point refitted and kept where better (:func:`_refit_if_better`).
+    Above two fringes a disk at a wrong minimum next to its loads fits within the
+    propagation's known level and passes its error to the disks that take it as known; a
+    right neighbour's contact, held, lets the staged search find the disk. ``tried`` (a
+    dict kept across calls) skips a disk whose fit and neighbours' estimates are those of
+    its last try. Returns the number of disks changed."""
+    from itertools import combinations
+
+    from .disk_fit import _disk_crop, _select_pixels
+    from .propagation import free_loads
+
+    fsigma, m_per_px, blur, mask, max_pixels, polariscope = _fit_settings(options)
+    if blur <= 0:
+        return 0
+    usable = _usable_fits(fits)
+    fitted = np.array([f.flag not in ("failed", "stopped", _FLAG_Z0) for f in fits])
+    trust = _disk_trust([f.rms for f in fits], fitted)
+    fn0, ft0, _, _ = _merge_disk_fits(contacts, fits, trust)
+    scale = float(np.mean(np.hypot(fn0, ft0)[fn0 > 0])) if np.any(fn0 > 0) else 0.0
+    if scale == 0.0:
+        return 0
+    changed = 0
+    for k in range(radii.size):
+        if not usable[k] or (stop is not None and stop()):
+            continue
+        idx, ang = contacts.of_disk(k)
+        z = idx.size
+        if z < 4:
+            continue
+        unit = fsigma * radii[k] * m_per_px
+        if float(np.nan_to_num(np.mean(np.hypot(fits[k].fn, fits[k].ft)))) / unit \
+                < _CONTACT_SCAN_LOAD:
+            continue
+        theirs = {}
+        for pos, c in enumerate(idx):
+            other = int(contacts.j[c] if contacts.i[c] == k else contacts.i[c])
+            if other >= 0 and usable[other]:
+                load = _partner_load(contacts, fits, other, c)
+                if load is not None:
+                    theirs[pos] = np.array(load, dtype=float)
+        off = [pos for pos, v in theirs.items() if math.hypot(
+            v[0] - fits[k].fn[pos], v[1] - fits[k].ft[pos]) > _DISAGREE * scale]
+        key = b"".join(v.tobytes() for v in theirs.values())
+        if not off or (tried.get(k, (None, None))[0] is fits[k] and tried[k][1] == key):
+            continue
+        T, _, _ = balanced_basis(ang)
+        stride = _stride(radii[k], mask, max_pixels)
+        upper = 2.0 * _resolvable_load(radii[k], stride) * unit
+        kept = False
+        sets = [c for c in combinations(sorted(theirs), z - 3) if any(p in c for p in off)]
+        for chosen in sets[:_STAGED_SETS]:
+            known = np.zeros(z, dtype=bool)
+            known[list(chosen)] = True
+            values = np.zeros((2, z))
+            for pos in chosen:
+                values[:, pos] = theirs[pos]
+            mean = float(np.mean(values[0, known]))
+            grid = free_loads(T, known, values)
+            if grid is None or mean <= 0:
+                continue
+            crop = _disk_crop(centers[k], radii[k], ang, img.shape, m_per_px=m_per_px,
+                              mask=mask, blur=blur, stride=stride,
+                              contact_width=options.get("contact_width", 0.0))
+            ex = _exclusion(np.full(z, 2.0 * mean / (fsigma * m_per_px)), stride, blur,
+                            radii[k])
+            px = _select_pixels(crop, img, radii[k], ang, ex)
+            pixels = dict(D=crop.D, S=crop.S, sel=px.grid[1], shape=crop.shape, obs=px.obs)
+            optics = dict(fsigma=fsigma, field=polariscope, gain=float(fits[k].gain),
+                          offset=float(fits[k].offset), blur=blur / stride)
+            kept |= _staged_refit(img, centers, radii, ang, fits, k,
+                                  (grid[0], grid[1], mean, pixels, optics, upper), options)
+        tried[k] = (fits[k], key)
+        changed += bool(kept)
+    return changed
 
 
 #: The seed (:func:`_seed_pass`): a disk is at the photo's noise when its RMS residual is at

@@ -53,11 +53,9 @@ _GRID_LOW, _GRID_HIGH = 0.35, 2.5
 #: The staged search of three free loads (:func:`staged_grid`): per stage, the grid's ratio
 #: step and the pixels scored (those at least this many radii from every contact point).
 #: The first stage spans ``_STAGED_LOW`` to ``_STAGED_HIGH`` times the known contacts' mean
-#: normal force (25 points a force, 12 % apart) on the pixels half a radius or more from
-#: the contacts, whose fringe orders are low and whose residual's minima are wide; each
-#: later stage halves the step around the ``STAGED_KEEP`` best points of the one before,
-#: on pixels nearer the contacts, down to 3 % on every pixel (the truth's minimum there is
-#: +-2-4 % wide at centre orders of 2.2-2.5 with blur 1.5 px).
+#: normal force (25 points a force, 12 % apart); each later stage halves the step around
+#: the ``STAGED_KEEP`` best points of the one before, down to 3 % on every scored pixel (the
+#: truth's minimum is +-2-4 % wide at centre orders of 2.2-2.5 with blur 1.5 px).
 STAGES = ((1.12, 0.5), (1.06, 0.3), (1.03, 0.0))
 STAGED_KEEP = 24
 _STAGED_LOW, _STAGED_HIGH = 0.3, 4.5
@@ -374,11 +372,14 @@ def staged_grid(D: np.ndarray, S: np.ndarray, shape: tuple, sel: np.ndarray, obs
     Above two fringes at a disk's centre the residual's minimum around the true loads is
     +-2-4 % wide in each free force: a grid coarse enough to span the loads in three
     forces does not see it (on a fully loaded packing at a centre order of 2.4 with blur
-    1.5 px, the grid point nearest the truth ranked 18th to 269th of 1331), and one fine
-    enough is too dear. Far from the contacts the fringe orders are lower and the minima
-    wider, so a coarse grid there keeps the truth's neighbourhood among its best points;
-    each later stage, on pixels of higher order, halves the step where the one before
-    left its best points. The comparisons are within a stage (its pixels), never across.
+    1.5 px, the grid point nearest the truth ranked 33rd and 269th of 1331), and one fine
+    enough is too dear. A grid of 12 % steps keeps a point near the truth among its 24
+    best (measured: 23 of 24 disks), and each later stage halves the step around the best
+    points of the one before. The stages' pixels are those at least ``distance`` radii
+    from every contact point; at the loads where the search matters the contacts'
+    exclusions (fringes denser than the sampling) already leave only pixels about half a
+    radius or more away, so there every stage scores the same pixels. The comparisons are
+    within a stage (its pixels), never across.
     """
     optics = dict(fsigma=fsigma, field=field, gain=gain, offset=offset, blur=blur)
     z = b.size // 2

@@ -581,11 +581,14 @@ def _staged_refit(img, centers, radii, ang, fits, k, staged, options) -> bool:
 
 
 def _staged_from_neighbours(img, centers, radii, contacts, fits, *, stop, tried, **options):
-    """Each disk that disagrees with a neighbour on a shared contact (by more than
-    ``_DISAGREE`` of the mean force) and has four or more contacts gets the staged search
+    """Each disk with three or more contacts gets the line scan of the one load left free
+    by ``z - 2`` of its disk neighbours' estimates of their contacts (up to
+    ``_STAGED_SETS`` such sets; :func:`forcetopo.photo.solve.propagation.line_costs`), and
+    where it disagrees with a neighbour on a shared contact (by more than ``_DISAGREE`` of
+    the mean force) and has four or more contacts, the staged search
     (:func:`forcetopo.photo.solve.propagation.staged_grid`) with that neighbour's estimate
-    of the contact known, and as many of its other disk neighbours' estimates as leave three
-    loads free; the best point refitted and kept where better (:func:`_refit_if_better`).
+    of the contact known and as many of its other disk neighbours' estimates as leave three
+    loads free; each best point refitted and kept where better (:func:`_refit_if_better`).
     Above two fringes a disk at a wrong minimum next to its loads fits within the
     propagation's known level and passes its error to the disks that take it as known; a
     right neighbour's contact, held, lets the staged search find the disk. ``tried`` (a
@@ -594,7 +597,7 @@ def _staged_from_neighbours(img, centers, radii, contacts, fits, *, stop, tried,
     from itertools import combinations
 
     from .disk_fit import _disk_crop, _select_pixels
-    from .propagation import free_loads
+    from .propagation import free_line, free_loads, line_costs, line_steps
 
     fsigma, m_per_px, blur, mask, max_pixels, polariscope = _fit_settings(options)
     if blur <= 0:
@@ -612,7 +615,7 @@ def _staged_from_neighbours(img, centers, radii, contacts, fits, *, stop, tried,
             continue
         idx, ang = contacts.of_disk(k)
         z = idx.size
-        if z < 4:
+        if z < 3:
             continue
         unit = fsigma * radii[k] * m_per_px
         if float(np.nan_to_num(np.mean(np.hypot(fits[k].fn, fits[k].ft)))) / unit \
@@ -628,12 +631,45 @@ def _staged_from_neighbours(img, centers, radii, contacts, fits, *, stop, tried,
         off = [pos for pos, v in theirs.items() if math.hypot(
             v[0] - fits[k].fn[pos], v[1] - fits[k].ft[pos]) > _DISAGREE * scale]
         key = b"".join(v.tobytes() for v in theirs.values())
-        if not off or (tried.get(k, (None, None))[0] is fits[k] and tried[k][1] == key):
+        if tried.get(k, (None, None))[0] is fits[k] and tried[k][1] == key:
             continue
         T, _, _ = balanced_basis(ang)
         stride = _stride(radii[k], mask, max_pixels)
         upper = 2.0 * _resolvable_load(radii[k], stride) * unit
         kept = False
+        # one load left free by z - 2 of the neighbours' estimates: the line scan, also
+        # where they agree with the disk (a disk at a wrong minimum within the known level
+        # whose wall contacts are off agrees with its neighbours and is never scanned)
+        for chosen in list(combinations(sorted(theirs), z - 2))[:_STAGED_SETS]:
+            known = np.zeros(z, dtype=bool)
+            known[list(chosen)] = True
+            values = np.zeros((2, z))
+            for pos in chosen:
+                values[:, pos] = theirs[pos]
+            mean = float(np.mean(values[0, known]))
+            line = free_line(T, known, values)
+            if line is None or mean <= 0 or not np.any(line[1]):
+                continue
+            p0, v = line
+            steps = line_steps(mean)
+            loads = p0[:, None] + v[:, None] * steps[None, :]
+            ok = np.all(loads[:z] >= 0, axis=0) & np.all(
+                np.hypot(loads[:z], loads[z:]) <= upper, axis=0)
+            if not ok.any():
+                continue
+            crop = _disk_crop(centers[k], radii[k], ang, img.shape, m_per_px=m_per_px,
+                              mask=mask, blur=blur, stride=stride,
+                              contact_width=options.get("contact_width", 0.0))
+            ex = _exclusion(np.full(z, 2.0 * mean / (fsigma * m_per_px)), stride, blur,
+                            radii[k])
+            px = _select_pixels(crop, img, radii[k], ang, ex)
+            cost = line_costs(crop.D, crop.S, crop.shape, px.grid[1], px.obs, p0, v,
+                              steps[ok], fsigma=fsigma, field=polariscope,
+                              gain=float(fits[k].gain), offset=float(fits[k].offset),
+                              blur=blur / stride, minimum_only=True)
+            p = loads[:, np.flatnonzero(ok)[int(np.argmin(cost))]]
+            kept |= _refit_if_better(img, centers, radii, ang, fits, k,
+                                     np.vstack([p[:z], p[z:]]), options)
         sets = [c for c in combinations(sorted(theirs), z - 3) if any(p in c for p in off)]
         for chosen in sets[:_STAGED_SETS]:
             known = np.zeros(z, dtype=bool)

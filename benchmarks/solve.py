@@ -22,8 +22,10 @@ committed here) and the committed simulated packing
    Error per contact: ``|F_fit - F_true| / mean |F_true|`` (force vectors). ``--levels``
    (mean force in units of ``fsigma R``), ``--blurs`` [px], ``--random-packings SEED ...``
    (fresh disordered polydisperse packings with walls, :func:`geometry_random`),
-   ``--geometries WORD ...`` (a subset by name); the table gives the mean fringe order at a
-   disk centre of the true forces (:func:`centre_fringe_order`).
+   ``--geometries WORD ...`` (a subset by name; ``none`` for none), ``--fully-loaded
+   SEED:LIGHTEST ...`` (fully loaded random packings, every disk at least LIGHTEST ``fsigma
+   R``, :func:`fully_loaded`, at each of ``--blurs``); the table gives the mean fringe order
+   at a disk centre of the true forces (:func:`centre_fringe_order`).
 2. pegs: on each solved disk of ``Gsq_Method/*/*_solved.mat``, PeGS's own image of it
    (``forceImage``) is fitted by forcetopo with the same contacts, fsigma and scale; the
    residual ``sum (model - forceImage)^2`` over the pixels within 0.9 r of the centre is

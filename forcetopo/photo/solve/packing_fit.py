@@ -225,14 +225,14 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
             progress(k + 1, radii.size)
     common = dict(fsigma=fsigma, m_per_px=m_per_px, field=field, blur=blur, **options)
     ceiling = None  # the sources' RMS at most the photo's noise once a seed was needed
-    noise, seeded = math.nan, {}
+    noise, seeded, staged = math.nan, {}, {}
 
     def propagate():
         for _ in range(radii.size):  # each pass that changes a disk may free another
             if not propagation or (stop is not None and stop()):
                 break
             if not _propagation_pass(img, centers, radii, contacts, fits, stop=stop,
-                                     ceiling=ceiling, **common):
+                                     ceiling=ceiling, staged_tried=staged, **common):
                 break
 
     if propagation and not (stop is not None and stop()):
@@ -267,6 +267,15 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
                           tried=seeded, anywhere=True, **common):
             break
         ceiling = _SEED_NOISE * noise
+        propagate()
+    # disks at wrong minima within the known level, put right from a neighbour's contact
+    neighbours_tried = {}
+    for _ in range(3):
+        if not propagation or (stop is not None and stop()):
+            break
+        if not _staged_from_neighbours(img, centers, radii, contacts, fits, stop=stop,
+                                       tried=neighbours_tried, **common):
+            break
         propagate()
     tried = {}
     for _ in range(int(consensus)):
@@ -379,6 +388,8 @@ _KNOWN_PERCENTILE = 20.0
 #: The finer grid of the propagation's scan of three free loads, in units of the best point
 #: of the coarse grid (one coarse step of 21 % either side, 6.6 % apart).
 _FINE_GRID = np.geomspace(1.0 / 1.21, 1.21, 7)
+#: Most sets of known contacts per disk of :func:`_staged_from_neighbours`.
+_STAGED_SETS = 3
 
 
 def _partner_load(contacts, fits, other: int, c: int):
@@ -398,7 +409,8 @@ def _usable_fits(fits) -> np.ndarray:
                      and np.isfinite(f.rms) for f in fits])
 
 
-def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None, **options):
+def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None,
+                      staged_tried=None, **options):
     """One pass of the propagation (:mod:`forcetopo.photo.solve.propagation`) over the disks
     not known, loaded above half a fringe per ``fsigma R`` (by their own fit or their known
     contacts), with at least one contact shared with a known disk and at most one load left
@@ -406,8 +418,10 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
     model (three: a grid of the three unknown normal forces, then a finer one around its
     best point), the best point refitted (:func:`fit_disk` from it) and kept where the
     disk's residual drops (:func:`_common_rms`); a disk whose refit fits at the known
-    disks' level is known from then on (Gauss-Seidel). Returns the number of disks
-    changed."""
+    disks' level is known from then on (Gauss-Seidel). Three free loads also get the staged
+    search (:func:`forcetopo.photo.solve.propagation.staged_grid`), its best point refitted
+    the same way; ``staged_tried`` (a dict kept across passes) skips it where the disk's fit
+    and its known forces are those of its last one. Returns the number of disks changed."""
     from .disk_fit import _disk_crop, _select_pixels
     from .propagation import (free_line, free_loads, grid_costs, grid_ratios, line_costs,
                               line_steps)
@@ -451,6 +465,7 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
         grid = free_loads(T, known, values) if line is None and blur > 0 else None
         if line is None and grid is None:
             continue
+        staged = None
         stride = _stride(radii[k], mask, max_pixels)
         upper = 2.0 * _resolvable_load(radii[k], stride) * unit
 
@@ -498,6 +513,7 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
             cost[~ok] = np.inf
             if np.isfinite(cost).any():
                 p = loads[:, int(np.argmin(cost))]
+            staged = (b, M, mean, pixels_scored, optics, upper)
         else:
             p0, v = line
             p = p0
@@ -511,10 +527,173 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
                 cost = line_costs(**scored(), p0=p0, v=v, steps=steps[ok],
                                   minimum_only=True, **optics)
                 p = loads[:, np.flatnonzero(ok)[int(np.argmin(cost))]]
-        if _refit_if_better(img, centers, radii, ang, fits, k, np.vstack([p[:z], p[z:]]),
-                            options):
+        kept = _refit_if_better(img, centers, radii, ang, fits, k, np.vstack([p[:z], p[z:]]),
+                                options)
+        if staged is not None and staged_tried is not None:
+            # the same disk's fit and the same known forces as at its last staged search:
+            # the same point, whose refit was rejected then (or is the fit now)
+            key = (values.tobytes(), known.tobytes())
+            if staged_tried.get(k, (None, None))[0] is fits[k] and \
+                    staged_tried[k][1] == key:
+                staged = None
+        if staged is not None:
+            # and the staged search, whose last step (3 %) is finer than the truth's minimum
+            # above two fringes: a wrong minimum next to it, from the grid's point, can fit
+            # within the known disks' level (docs/solve.md, *Every disk loaded at a centre
+            # order of 2.5*)
+            kept |= _staged_refit(img, centers, radii, ang, fits, k, staged, options)
+            if staged_tried is not None:
+                staged_tried[k] = (fits[k], (values.tobytes(), known.tobytes()))
+        if kept:
             changed += 1
             known_disk[k] = fits[k].rms <= limit
+    return changed
+
+
+def _staged_refit(img, centers, radii, ang, fits, k, staged, options) -> bool:
+    """Refit disk ``k`` from the best point of the staged search of its three free normal
+    forces (:func:`forcetopo.photo.solve.propagation.staged_grid`; ``staged``: the
+    propagation's ``(b, M, mean, scored pixels, optics, upper)``), kept where better
+    (:func:`_refit_if_better`)."""
+    from .disk_fit import _disk_crop
+    from .propagation import staged_grid
+
+    b, M, mean, px, optics, upper = staged
+    fsigma, m_per_px, blur, mask, max_pixels, _ = _fit_settings(options)
+    z = ang.size
+    r = float(radii[k])
+    grid = np.asarray(px["sel"])
+    # the scored pixels' offsets from the centre [pixels] (the crop is the cached one the
+    # propagation scored) and their distance to the nearest contact point [radii]
+    crop = _disk_crop(centers[k], r, ang, img.shape, m_per_px=m_per_px, mask=mask, blur=blur,
+                      stride=_stride(r, mask, max_pixels),
+                      contact_width=options.get("contact_width", 0.0))
+    dx, dy = crop.dx[grid], crop.dy[grid]
+    near = np.min(np.hypot(dx[:, None] - r * np.cos(ang)[None, :],
+                           dy[:, None] - r * np.sin(ang)[None, :]), axis=1) / r
+    q = staged_grid(px["D"], px["S"], px["shape"], grid, px["obs"], b, M, mean, near,
+                    upper=upper, **optics)
+    if q is None:
+        return False
+    p = b + M @ q
+    return _refit_if_better(img, centers, radii, ang, fits, k, np.vstack([p[:z], p[z:]]),
+                            options)
+
+
+def _staged_from_neighbours(img, centers, radii, contacts, fits, *, stop, tried, **options):
+    """Each disk with three or more contacts gets the line scan of the one load left free
+    by ``z - 2`` of its disk neighbours' estimates of their contacts (up to
+    ``_STAGED_SETS`` such sets; :func:`forcetopo.photo.solve.propagation.line_costs`), and
+    where it disagrees with a neighbour on a shared contact (by more than ``_DISAGREE`` of
+    the mean force) and has four or more contacts, the staged search
+    (:func:`forcetopo.photo.solve.propagation.staged_grid`) with that neighbour's estimate
+    of the contact known and as many of its other disk neighbours' estimates as leave three
+    loads free; each best point refitted and kept where better (:func:`_refit_if_better`).
+    Above two fringes a disk at a wrong minimum next to its loads fits within the
+    propagation's known level and passes its error to the disks that take it as known; a
+    right neighbour's contact, held, lets the staged search find the disk. ``tried`` (a
+    dict kept across calls) skips a disk whose fit and neighbours' estimates are those of
+    its last try. Returns the number of disks changed."""
+    from itertools import combinations
+
+    from .disk_fit import _disk_crop, _select_pixels
+    from .propagation import free_line, free_loads, line_costs, line_steps
+
+    fsigma, m_per_px, blur, mask, max_pixels, polariscope = _fit_settings(options)
+    if blur <= 0:
+        return 0
+    usable = _usable_fits(fits)
+    fitted = np.array([f.flag not in ("failed", "stopped", _FLAG_Z0) for f in fits])
+    trust = _disk_trust([f.rms for f in fits], fitted)
+    fn0, ft0, _, _ = _merge_disk_fits(contacts, fits, trust)
+    scale = float(np.mean(np.hypot(fn0, ft0)[fn0 > 0])) if np.any(fn0 > 0) else 0.0
+    if scale == 0.0:
+        return 0
+    changed = 0
+    for k in range(radii.size):
+        if not usable[k] or (stop is not None and stop()):
+            continue
+        idx, ang = contacts.of_disk(k)
+        z = idx.size
+        if z < 3:
+            continue
+        unit = fsigma * radii[k] * m_per_px
+        if float(np.nan_to_num(np.mean(np.hypot(fits[k].fn, fits[k].ft)))) / unit \
+                < _CONTACT_SCAN_LOAD:
+            continue
+        theirs = {}
+        for pos, c in enumerate(idx):
+            other = int(contacts.j[c] if contacts.i[c] == k else contacts.i[c])
+            if other >= 0 and usable[other]:
+                load = _partner_load(contacts, fits, other, c)
+                if load is not None:
+                    theirs[pos] = np.array(load, dtype=float)
+        off = [pos for pos, v in theirs.items() if math.hypot(
+            v[0] - fits[k].fn[pos], v[1] - fits[k].ft[pos]) > _DISAGREE * scale]
+        key = b"".join(v.tobytes() for v in theirs.values())
+        if tried.get(k, (None, None))[0] is fits[k] and tried[k][1] == key:
+            continue
+        T, _, _ = balanced_basis(ang)
+        stride = _stride(radii[k], mask, max_pixels)
+        upper = 2.0 * _resolvable_load(radii[k], stride) * unit
+        kept = False
+        # one load left free by z - 2 of the neighbours' estimates: the line scan, also
+        # where they agree with the disk (a disk at a wrong minimum within the known level
+        # whose wall contacts are off agrees with its neighbours and is never scanned)
+        for chosen in list(combinations(sorted(theirs), z - 2))[:_STAGED_SETS]:
+            known = np.zeros(z, dtype=bool)
+            known[list(chosen)] = True
+            values = np.zeros((2, z))
+            for pos in chosen:
+                values[:, pos] = theirs[pos]
+            mean = float(np.mean(values[0, known]))
+            line = free_line(T, known, values)
+            if line is None or mean <= 0 or not np.any(line[1]):
+                continue
+            p0, v = line
+            steps = line_steps(mean)
+            loads = p0[:, None] + v[:, None] * steps[None, :]
+            ok = np.all(loads[:z] >= 0, axis=0) & np.all(
+                np.hypot(loads[:z], loads[z:]) <= upper, axis=0)
+            if not ok.any():
+                continue
+            crop = _disk_crop(centers[k], radii[k], ang, img.shape, m_per_px=m_per_px,
+                              mask=mask, blur=blur, stride=stride,
+                              contact_width=options.get("contact_width", 0.0))
+            ex = _exclusion(np.full(z, 2.0 * mean / (fsigma * m_per_px)), stride, blur,
+                            radii[k])
+            px = _select_pixels(crop, img, radii[k], ang, ex)
+            cost = line_costs(crop.D, crop.S, crop.shape, px.grid[1], px.obs, p0, v,
+                              steps[ok], fsigma=fsigma, field=polariscope,
+                              gain=float(fits[k].gain), offset=float(fits[k].offset),
+                              blur=blur / stride, minimum_only=True)
+            p = loads[:, np.flatnonzero(ok)[int(np.argmin(cost))]]
+            kept |= _refit_if_better(img, centers, radii, ang, fits, k,
+                                     np.vstack([p[:z], p[z:]]), options)
+        sets = [c for c in combinations(sorted(theirs), z - 3) if any(p in c for p in off)]
+        for chosen in sets[:_STAGED_SETS]:
+            known = np.zeros(z, dtype=bool)
+            known[list(chosen)] = True
+            values = np.zeros((2, z))
+            for pos in chosen:
+                values[:, pos] = theirs[pos]
+            mean = float(np.mean(values[0, known]))
+            grid = free_loads(T, known, values)
+            if grid is None or mean <= 0:
+                continue
+            crop = _disk_crop(centers[k], radii[k], ang, img.shape, m_per_px=m_per_px,
+                              mask=mask, blur=blur, stride=stride,
+                              contact_width=options.get("contact_width", 0.0))
+            ex = _exclusion(np.full(z, 2.0 * mean / (fsigma * m_per_px)), stride, blur,
+                            radii[k])
+            px = _select_pixels(crop, img, radii[k], ang, ex)
+            pixels = dict(D=crop.D, S=crop.S, sel=px.grid[1], shape=crop.shape, obs=px.obs)
+            optics = dict(fsigma=fsigma, field=polariscope, gain=float(fits[k].gain),
+                          offset=float(fits[k].offset), blur=blur / stride)
+            kept |= _staged_refit(img, centers, radii, ang, fits, k,
+                                  (grid[0], grid[1], mean, pixels, optics, upper), options)
+        tried[k] = (fits[k], key)
+        changed += bool(kept)
     return changed
 
 

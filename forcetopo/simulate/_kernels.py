@@ -219,6 +219,41 @@ def _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2):
 
 
 @jit
+def correct_predict(N, g, frc, inv_m, inv_i, half_dt2):
+    """:func:`correct` of this step and :func:`_predict_only` of the next in one pass over
+    the Gear values: each coordinate's five values read once and written once (the
+    corrected values of rows 0-3 stay in registers; row 4 is not changed by the predictor).
+    Every value is the same sequence of floating-point operations as in the two kernels, so
+    the same bits; one loop per coordinate (seven streams), not one over all fifteen values
+    (that loop ran at a third of the speed)."""
+    for d in range(2):
+        for i in range(U(N)):
+            corr = half_dt2 * (frc[d, i] * inv_m[i]) - g[d, 2, i]
+            r0 = g[d, 0, i] + C0 * corr
+            r1 = g[d, 1, i] + C1 * corr
+            r2 = g[d, 2, i] + corr
+            r3 = g[d, 3, i] + C3 * corr
+            r4 = g[d, 4, i] + C4 * corr
+            g[d, 0, i] = r0 + r1 + r2 + r3 + r4
+            g[d, 1, i] = r1 + 2.0 * r2 + 3.0 * r3 + 4.0 * r4
+            g[d, 2, i] = r2 + 3.0 * r3 + 6.0 * r4
+            g[d, 3, i] = r3 + 4.0 * r4
+            g[d, 4, i] = r4
+    for i in range(U(N)):
+        corr = half_dt2 * (frc[2, i] * inv_i[i]) - g[2, 2, i]
+        r0 = g[2, 0, i] + C0 * corr
+        r1 = g[2, 1, i] + C1 * corr
+        r2 = g[2, 2, i] + corr
+        r3 = g[2, 3, i] + C3 * corr
+        r4 = g[2, 4, i] + C4 * corr
+        g[2, 0, i] = r0 + r1 + r2 + r3 + r4
+        g[2, 1, i] = r1 + 2.0 * r2 + 3.0 * r3 + 4.0 * r4
+        g[2, 2, i] = r2 + 3.0 * r3 + 6.0 * r4
+        g[2, 3, i] = r3 + 4.0 * r4
+        g[2, 4, i] = r4
+
+
+@jit
 def predict(N, g, ref):
     """Gear predictor for the bulk disks; returns the largest squared displacement from ``ref``."""
     return _predict_range(0, N, g, ref)
@@ -1272,6 +1307,7 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
     # distance (sqrt is correctly rounded: the exact test below then decides as before)
     thr2 = half_skin * half_skin * (1.0 - 1e-9)
     nthr2 = (0.49 * delta) ** 2
+    ahead = False  # the bulk disks carry this step's predictor (correct_predict)
     for s in range(nsteps):
         t = (step0 + s + 1) * dt
         compact = not 5 * nc > 3 * nstart[N]  # (the variant, chosen below)
@@ -1281,7 +1317,8 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
         if s == 0 and predicted:
             dmax = max(math.sqrt(dmax2_in), wall_moved)
         else:
-            _predict_only(N, g)
+            if not ahead:
+                _predict_only(N, g)
             dmax = wall_moved
             if wall_moved <= half_skin:
                 cnt, cntn = _moved(N, g, ref, thr2, nref, nthr2)
@@ -1357,7 +1394,11 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
                 _compact_finish(nc, N, Nt, nj, xi, frc, fn_sum, par, sstart, T, idx, oc, cs,
                                 accumulate)
                 radii_ready = False  # the compacted rows overwrote them
-        correct(N, g, frc, inv_m, inv_i, half_dt2)
+        if last:
+            correct(N, g, frc, inv_m, inv_i, half_dt2)
+        else:  # (nothing reads the bulk disks' Gear values between the two)
+            correct_predict(N, g, frc, inv_m, inv_i, half_dt2)
+        ahead = not last
         if accumulate:
             for i in range(N):
                 accum[i] += fn_sum[i]

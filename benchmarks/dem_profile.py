@@ -17,9 +17,11 @@ and of near entries, each part's time and the whole step [µs], and the CPU time
 the block. Medians of per-step times are robust to the time slices a loaded machine takes
 away (they inflate a step's whole time, and the CPU time per step, not its median).
 
-The parts: ``walls+predict+test`` (wall disks placed, the Gear predictor, the displacement
-counts), ``near gather``, ``spring reset`` (static friction), ``pair`` (the contact law on the
-gathered contacts), ``zeroing+stripes``, ``scatter``, ``corrector``. The copy is patched by
+The parts: ``walls+test`` (wall disks placed, the displacement counts, and the Gear predictor
+at a run's first step only), ``near gather``, ``spring reset`` (static friction), ``pair``
+(the contact law on the gathered contacts), ``zeroing+stripes``, ``scatter``,
+``corrector+predictor`` (this step's corrector and the next step's predictor, one pass). The
+copy is patched by
 exact text: if the step loop of ``_kernels.py`` has changed, the script says which anchor is
 missing and stops. The instrumented copy is the only code that runs; this tree is untouched.
 """
@@ -38,8 +40,8 @@ HERE = Path(__file__).resolve().parent.parent
 FRICTION_KT = {"kinetic": 0.0, "static": 0.8 * 4.934802200544679}  # as dem.py (KN_DEFAULT)
 
 #: slots of the per-step record (``tref[16 + 16 s + slot]``, s the step of the run)
-PARTS = {1: "walls+predict+test", 3: "near gather", 4: "spring reset", 11: "pair",
-         12: "zeroing+stripes", 13: "scatter", 7: "corrector"}
+PARTS = {1: "walls+test", 3: "near gather", 4: "spring reset", 11: "pair",
+         12: "zeroing+stripes", 13: "scatter", 7: "corrector+predictor"}
 WHOLE, NEAR_STEP, CONTACTS, NEAR = 8, 9, 14, 15
 
 _COUNTER = '''
@@ -96,8 +98,10 @@ _STEP_PATCHES = [
      "                        _scatter_flat(cs[s2], cs[s2 + 1], N, nj, xi, T, idx, oc, frc, "
      "fn_sum,\n                                      accumulate, kt_on)\n"
      "                R[13] += _cycles() - c7\n"),
-    ("        correct(N, g, frc, inv_m, inv_i, half_dt2)\n",
-     "        c5 = _cycles()\n        correct(N, g, frc, inv_m, inv_i, half_dt2)\n"
+    ("        if last:\n            correct(",
+     "        c5 = _cycles()\n        if last:\n            correct("),
+    ("        ahead = not last\n",
+     "        ahead = not last\n"
      "        R[7] += _cycles() - c5\n        R[8] += _cycles() - c0\n"
      "        R[14] = nc\n        R[15] = mn\n"),
 ]

@@ -661,3 +661,25 @@ def test_dense_three_pass_variant_gives_the_same_bits(kt, mu):
     np.testing.assert_array_equal(a[1], b[1])
     np.testing.assert_array_equal(a[2][:n], b[2][:n])
     assert np.count_nonzero(a[0][:, :n]) > n
+
+
+def test_fused_corrector_and_predictor_give_the_bits_of_the_two_kernels():
+    """``correct_predict`` (this step's corrector and the next step's predictor in one pass,
+    all but the last step of a run) leaves every Gear value as ``correct`` followed by the
+    predictor does, bit for bit, wall disks untouched."""
+    from forcetopo.simulate import _kernels as K
+
+    rng = np.random.default_rng(11)
+    n, nw = 257, 9  # (not a multiple of the vector width)
+    g = rng.normal(size=(3, 5, n + nw)) * np.array([1.0, 1e-2, 1e-4, 1e-6, 1e-8])[:, None]
+    frc = rng.normal(size=(3, n + nw))
+    inv_m = rng.uniform(0.5, 2.0, n + nw)
+    inv_i = rng.uniform(1.0, 8.0, n)
+    half_dt2 = 0.5 * 0.02 ** 2
+    a = g.copy()
+    K.correct(n, a, frc, inv_m, inv_i, half_dt2)
+    K._predict_only(n, a)
+    b = g.copy()
+    K.correct_predict(n, b, frc, inv_m, inv_i, half_dt2)
+    assert not np.array_equal(a, g)
+    np.testing.assert_array_equal(a, b)

@@ -163,10 +163,15 @@ def test_a_rerun_waits_for_an_attempt_of_an_earlier_command(tmp_path, tiny_refer
     seen_run_file = []
 
     def earlier_attempt():
+        from forcetopo._atomic import write_text_atomically
+
         beating = Beating(note, "earlier", 0.0)
         for _ in range(12):  # 3 s of progress by a live process, then it ends
             beating.beat()
-            note.write_text(note.read_text().replace(f" {os.getpid()} ", f" {sleeper.pid} "))
+            # the note names the live process, written whole (as a worker writes it): a
+            # reader never sees it empty
+            write_text_atomically(note, note.read_text().replace(f" {os.getpid()} ",
+                                                                 f" {sleeper.pid} "))
             seen_run_file.append((out / "r0000.h5").exists())
             time.sleep(0.25)
         note.unlink()

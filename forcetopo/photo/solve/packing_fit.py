@@ -422,7 +422,6 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
     search (:func:`forcetopo.photo.solve.propagation.staged_grid`), its best point refitted
     the same way; ``staged_tried`` (a dict kept across passes) skips it where the disk's fit
     and its known forces are those of its last one. Returns the number of disks changed."""
-    from .disk_fit import _disk_crop, _select_pixels
     from .propagation import (free_line, free_loads, grid_costs, grid_ratios, line_costs,
                               line_steps)
 
@@ -470,12 +469,7 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
         upper = 2.0 * _resolvable_load(radii[k], stride) * unit
 
         def scored():
-            crop = _disk_crop(centers[k], radii[k], ang, img.shape, m_per_px=m_per_px,
-                              mask=mask, blur=blur, stride=stride,
-                              contact_width=options.get("contact_width", 0.0))
-            ex = _exclusion(np.full(z, 2.0 * mean / (fsigma * m_per_px)), stride, blur,
-                            radii[k])
-            px = _select_pixels(crop, img, radii[k], ang, ex)
+            crop, px = _scan_pixels(img, centers, radii, ang, k, mean, stride, options)
             if blur > 0:
                 return dict(D=crop.D, S=crop.S, sel=px.grid[1], shape=crop.shape,
                             obs=px.obs)
@@ -580,6 +574,33 @@ def _staged_refit(img, centers, radii, ang, fits, k, staged, options) -> bool:
                             options)
 
 
+def _scan_pixels(img, centers, radii, ang, k, mean, stride, options):
+    """``(crop, pixels)`` of disk ``k`` scored by the scans of its free loads: its crop on
+    the fit's grid (``stride``) and its fitted pixels outside the exclusions of contacts
+    loaded at twice ``mean`` [N] (:func:`~.disk_fit._disk_crop`,
+    :func:`~.disk_fit._select_pixels`)."""
+    from .disk_fit import _disk_crop, _select_pixels
+
+    fsigma, m_per_px, blur, mask, _, _ = _fit_settings(options)
+    crop = _disk_crop(centers[k], radii[k], ang, img.shape, m_per_px=m_per_px, mask=mask,
+                      blur=blur, stride=stride, contact_width=options.get("contact_width", 0.0))
+    ex = _exclusion(np.full(ang.size, 2.0 * mean / (fsigma * m_per_px)), stride, blur,
+                    radii[k])
+    return crop, _select_pixels(crop, img, radii[k], ang, ex)
+
+
+def _held(theirs: dict, chosen, z: int):
+    """``(known, values, mean)``: the contacts ``chosen`` of a disk with ``z`` held at its
+    neighbours' estimates ``theirs`` (position: ``(fn, ft)`` [N]), as a mask, a ``(2, z)``
+    array and their mean normal force [N]."""
+    known = np.zeros(z, dtype=bool)
+    known[list(chosen)] = True
+    values = np.zeros((2, z))
+    for pos in chosen:
+        values[:, pos] = theirs[pos]
+    return known, values, float(np.mean(values[0, known]))
+
+
 def _staged_from_neighbours(img, centers, radii, contacts, fits, *, stop, tried, **options):
     """Each disk with three or more contacts gets the line scan of the one load left free
     by ``z - 2`` of its disk neighbours' estimates of their contacts (up to
@@ -596,7 +617,6 @@ def _staged_from_neighbours(img, centers, radii, contacts, fits, *, stop, tried,
     its last try. Returns the number of disks changed."""
     from itertools import combinations
 
-    from .disk_fit import _disk_crop, _select_pixels
     from .propagation import free_line, free_loads, line_costs, line_steps
 
     fsigma, m_per_px, blur, mask, max_pixels, polariscope = _fit_settings(options)
@@ -641,12 +661,7 @@ def _staged_from_neighbours(img, centers, radii, contacts, fits, *, stop, tried,
         # where they agree with the disk (a disk at a wrong minimum within the known level
         # whose wall contacts are off agrees with its neighbours and is never scanned)
         for chosen in list(combinations(sorted(theirs), z - 2))[:_STAGED_SETS]:
-            known = np.zeros(z, dtype=bool)
-            known[list(chosen)] = True
-            values = np.zeros((2, z))
-            for pos in chosen:
-                values[:, pos] = theirs[pos]
-            mean = float(np.mean(values[0, known]))
+            known, values, mean = _held(theirs, chosen, z)
             line = free_line(T, known, values)
             if line is None or mean <= 0 or not np.any(line[1]):
                 continue
@@ -657,12 +672,7 @@ def _staged_from_neighbours(img, centers, radii, contacts, fits, *, stop, tried,
                 np.hypot(loads[:z], loads[z:]) <= upper, axis=0)
             if not ok.any():
                 continue
-            crop = _disk_crop(centers[k], radii[k], ang, img.shape, m_per_px=m_per_px,
-                              mask=mask, blur=blur, stride=stride,
-                              contact_width=options.get("contact_width", 0.0))
-            ex = _exclusion(np.full(z, 2.0 * mean / (fsigma * m_per_px)), stride, blur,
-                            radii[k])
-            px = _select_pixels(crop, img, radii[k], ang, ex)
+            crop, px = _scan_pixels(img, centers, radii, ang, k, mean, stride, options)
             cost = line_costs(crop.D, crop.S, crop.shape, px.grid[1], px.obs, p0, v,
                               steps[ok], fsigma=fsigma, field=polariscope,
                               gain=float(fits[k].gain), offset=float(fits[k].offset),
@@ -672,21 +682,11 @@ def _staged_from_neighbours(img, centers, radii, contacts, fits, *, stop, tried,
                                      np.vstack([p[:z], p[z:]]), options)
         sets = [c for c in combinations(sorted(theirs), z - 3) if any(p in c for p in off)]
         for chosen in sets[:_STAGED_SETS]:
-            known = np.zeros(z, dtype=bool)
-            known[list(chosen)] = True
-            values = np.zeros((2, z))
-            for pos in chosen:
-                values[:, pos] = theirs[pos]
-            mean = float(np.mean(values[0, known]))
+            known, values, mean = _held(theirs, chosen, z)
             grid = free_loads(T, known, values)
             if grid is None or mean <= 0:
                 continue
-            crop = _disk_crop(centers[k], radii[k], ang, img.shape, m_per_px=m_per_px,
-                              mask=mask, blur=blur, stride=stride,
-                              contact_width=options.get("contact_width", 0.0))
-            ex = _exclusion(np.full(z, 2.0 * mean / (fsigma * m_per_px)), stride, blur,
-                            radii[k])
-            px = _select_pixels(crop, img, radii[k], ang, ex)
+            crop, px = _scan_pixels(img, centers, radii, ang, k, mean, stride, options)
             pixels = dict(D=crop.D, S=crop.S, sel=px.grid[1], shape=crop.shape, obs=px.obs)
             optics = dict(fsigma=fsigma, field=polariscope, gain=float(fits[k].gain),
                           offset=float(fits[k].offset), blur=blur / stride)

@@ -87,39 +87,6 @@ def hide_side_rims(image, centers, radii, contacts, frac, every_wall=False):
     return out
 
 
-def smooth_wall_forces(radii, contacts, rng, mean, weight=None):
-    """As ``benchmarks/solve.py``'s ``balanced_forces``, with every boundary contact's
-    tangential force zero (smooth walls): random forces that balance every disk, ``fn >=
-    0``. Returns (fn, ft, largest |imbalance| / mean)."""
-    from scipy import sparse
-    from scipy.optimize import lsq_linear
-
-    m, n = contacts.m, radii.size
-    rows, cols, vals = [], [], []
-    for k in range(n):
-        idx, ang = contacts.of_disk(k)
-        c, s = np.cos(ang), np.sin(ang)
-        for r, (cf, ct) in enumerate(((-c, -s), (-s, c), (0 * c, 1 + 0 * c))):
-            rows += [np.full(idx.size, 3 * k + r)] * 2
-            cols += [idx, m + idx]
-            vals += [cf, ct]
-    A = sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                          shape=(3 * n, 2 * m))
-    keep = np.concatenate([np.ones(m, bool), contacts.j >= 0])   # no wall ft
-    rhs = np.zeros(3 * n)
-    if weight is not None:
-        rhs[1::3] = -np.asarray(weight, dtype=float)
-    p0 = np.concatenate([rng.gamma(3.0, mean / 3.0, m), rng.normal(0, 0.2 * mean, m)])[keep]
-    Ak = A[:, keep]
-    M = sparse.vstack([1e4 * Ak, sparse.identity(int(keep.sum()))]).tocsr()
-    b = np.concatenate([1e4 * rhs, p0])
-    lo = np.concatenate([np.zeros(m), np.full(int(keep.sum()) - m, -np.inf)])
-    q = lsq_linear(M, b, bounds=(lo, np.inf), tol=1e-12, lsmr_tol="auto", max_iter=20000).x
-    p = np.zeros(2 * m)
-    p[keep] = q
-    return p[:m], p[m:], float(np.abs(A @ p - rhs).max() / mean)
-
-
 def case(seed, level, weight_frac, variants, blur=1.0, noise=0.05, hide=0.0, solve_blur=None,
          every_wall=False, smooth_walls=False):
     from solve import balanced_forces, geometry_random, prune_single_contacts
@@ -135,8 +102,8 @@ def case(seed, level, weight_frac, variants, blur=1.0, noise=0.05, hide=0.0, sol
     # each disk's weight: a fraction of the mean force for the mean disk, by its area
     weight = weight_frac * mean * (radii / np.mean(radii)) ** 2
     areal = weight_frac * mean / (math.pi * (float(np.mean(radii)) * M_PER_PX) ** 2)
-    fn, ft, imb = (smooth_wall_forces if smooth_walls else balanced_forces)(
-        radii, contacts, rng, mean, weight)
+    fn, ft, imb = balanced_forces(radii, contacts, rng, mean, weight,
+                                  smooth_walls=smooth_walls)
     scene = Scene.build(centers, radii, ContactForces.from_arrays(
         contacts.i, contacts.j, fn, ft, contacts.angle), margin=5)
     image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=blur,

@@ -218,12 +218,13 @@ def prune_single_contacts(contacts):
 
 
 def balanced_forces(radii, contacts, rng, mean, weight=None, *, shape=3.0, tangential=0.2,
-                    floor=0.0):
+                    floor=0.0, smooth_walls=False):
     """Random forces that balance every disk (docstring of the module, section 1), or with
     ``weight`` (N,) [N] every disk and its weight acting along +row; ``fn >=`` ``floor``
     times ``mean`` [N]: gamma normal forces of shape ``shape`` and normal tangential ones of
-    sd ``tangential`` times ``mean``, projected on the balanced set. Returns (fn, ft,
-    largest |imbalance| / mean)."""
+    sd ``tangential`` times ``mean``, projected on the balanced set; with ``smooth_walls``
+    every boundary contact's tangential force is zero. Returns (fn, ft, largest |imbalance|
+    / mean)."""
     from scipy import sparse
     from scipy.optimize import lsq_linear
 
@@ -243,10 +244,20 @@ def balanced_forces(radii, contacts, rng, mean, weight=None, *, shape=3.0, tange
         rhs[1::3] = -np.asarray(weight, dtype=float)
     p0 = np.concatenate([rng.gamma(shape, mean / shape, m),
                          rng.normal(0, tangential * mean, m)])
-    M = sparse.vstack([1e4 * A, sparse.identity(2 * m)]).tocsr()
+    if smooth_walls:  # the free forces: every fn, the ft of disk pairs only
+        keep = np.concatenate([np.ones(m, bool), contacts.j >= 0])
+        free, p0 = A[:, keep], p0[keep]
+    else:
+        free = A
+    M = sparse.vstack([1e4 * free, sparse.identity(p0.size)]).tocsr()
     b = np.concatenate([1e4 * rhs, p0])
-    lo = np.concatenate([np.full(m, floor * mean), np.full(m, -np.inf)])
-    p = lsq_linear(M, b, bounds=(lo, np.inf), tol=1e-12, lsmr_tol="auto", max_iter=20000).x
+    lo = np.concatenate([np.full(m, floor * mean), np.full(p0.size - m, -np.inf)])
+    q = lsq_linear(M, b, bounds=(lo, np.inf), tol=1e-12, lsmr_tol="auto", max_iter=20000).x
+    if smooth_walls:
+        p = np.zeros(2 * m)
+        p[keep] = q
+    else:
+        p = q
     return p[:m], p[m:], float(np.abs(A @ p - rhs).max() / mean)
 
 

@@ -321,6 +321,18 @@ def _suspect_disks(contacts, fits, trust, scale):
     return suspect[:n]
 
 
+def _merged_fits(contacts, fits):
+    """``(fitted, trust, fn, ft, scale)``: which disks were fitted, their trust
+    (:func:`_disk_trust`), the contacts' forces merged from the disks' fits
+    (:func:`_merge_disk_fits`) [N], and their mean magnitude over the loaded contacts (0
+    if none) [N]."""
+    fitted = np.array([f.flag not in ("failed", "stopped", _FLAG_Z0) for f in fits])
+    trust = _disk_trust([f.rms for f in fits], fitted)
+    fn, ft, _, _ = _merge_disk_fits(contacts, fits, trust)
+    scale = float(np.mean(np.hypot(fn, ft)[fn > 0])) if np.any(fn > 0) else 0.0
+    return fitted, trust, fn, ft, scale
+
+
 def _scan_round(img, centers, radii, contacts, fits, *, stop, frontier=None, **options):
     """One packing scan (:func:`forcetopo.photo.solve.packing_scan.scan_packing`) of the contacts
     of the suspect disks (:func:`_suspect_disks`) loaded above half a fringe per ``fsigma
@@ -333,10 +345,7 @@ def _scan_round(img, centers, radii, contacts, fits, *, stop, frontier=None, **o
     from .packing_scan import scan_packing
 
     fsigma, m_per_px, blur, mask, max_pixels, polariscope = _fit_settings(options)
-    fitted = np.array([f.flag not in ("failed", "stopped", _FLAG_Z0) for f in fits])
-    trust = _disk_trust([f.rms for f in fits], fitted)
-    fn0, ft0, _, _ = _merge_disk_fits(contacts, fits, trust)
-    scale = float(np.mean(np.hypot(fn0, ft0)[fn0 > 0])) if np.any(fn0 > 0) else 0.0
+    fitted, trust, fn0, ft0, scale = _merged_fits(contacts, fits)
     if scale == 0.0:
         return 0
     # below half a fringe per fsigma R the candidates find the load (as the per-contact
@@ -623,10 +632,7 @@ def _staged_from_neighbours(img, centers, radii, contacts, fits, *, stop, tried,
     if blur <= 0:
         return 0
     usable = _usable_fits(fits)
-    fitted = np.array([f.flag not in ("failed", "stopped", _FLAG_Z0) for f in fits])
-    trust = _disk_trust([f.rms for f in fits], fitted)
-    fn0, ft0, _, _ = _merge_disk_fits(contacts, fits, trust)
-    scale = float(np.mean(np.hypot(fn0, ft0)[fn0 > 0])) if np.any(fn0 > 0) else 0.0
+    scale = _merged_fits(contacts, fits)[4]  # the merged contacts' mean force [N]
     if scale == 0.0:
         return 0
     changed = 0

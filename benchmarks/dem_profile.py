@@ -20,8 +20,12 @@ away (they inflate a step's whole time, and the CPU time per step, not its media
 The parts: ``walls+test`` (wall disks placed, the displacement counts, and the Gear predictor
 at a run's first step only), ``near gather``, ``spring reset`` (static friction), ``pair``
 (the contact law on the gathered contacts), ``zeroing+stripes``, ``scatter``,
-``corrector+predictor`` (this step's corrector and the next step's predictor, one pass). The
-copy is patched by
+``corrector+predictor`` (this step's corrector and the next step's predictor, one pass). A
+dense step (``forces_dense``, written out in the loop) is timed by its own parts: ``gather``
+(the pair data of every list entry), ``pair`` (the contact law on every entry, the capped
+ones redone), ``zeroing`` and ``scatter``; its line gives the median over the block's dense
+steps. The list rebuilds of a block are counted, with the median time of one and their
+share of a step. The copy is patched by
 exact text: if the step loop of ``_kernels.py`` has changed, the script says which anchor is
 missing and stops. The instrumented copy is the only code that runs; this tree is untouched.
 """
@@ -42,7 +46,11 @@ FRICTION_KT = {"kinetic": 0.0, "static": 0.8 * 4.934802200544679}  # as dem.py (
 #: slots of the per-step record (``tref[16 + 16 s + slot]``, s the step of the run)
 PARTS = {1: "walls+test", 3: "near gather", 4: "spring reset", 11: "pair",
          12: "zeroing+stripes", 13: "scatter", 7: "corrector+predictor"}
+#: the parts of a dense step (``forces_dense`` written out in the loop)
+DENSE_PARTS = {1: "walls+test", 6: "gather", 11: "pair", 12: "zeroing", 13: "scatter",
+               7: "corrector+predictor"}
 WHOLE, NEAR_STEP, CONTACTS, NEAR = 8, 9, 14, 15
+DENSE_STEP, ENTRIES, REBUILD = 10, 0, 2
 
 _COUNTER = '''
 from numba.extending import intrinsic as _intrinsic
@@ -98,6 +106,24 @@ _STEP_PATCHES = [
      "                        _scatter_flat(cs[s2], cs[s2 + 1], N, nj, xi, T, idx, oc, frc, "
      "fn_sum,\n                                      accumulate, kt_on)\n"
      "                R[13] += _cycles() - c7\n"),
+    ("                nc = forces_dense(N, Nt, g, frc, rad, nstart, nj, xi, mb, fn_sum, par, "
+     "sstart,\n                                  T, own, accumulate, radii_ready)\n",
+     "                c4 = _cycles()\n                if not radii_ready:\n"
+     "                    _gather_radii(0, N, rad, nstart, nj, T)\n"
+     "                _gather_all(0, nstart[N], g, own, nj, T)\n"
+     "                c6 = _cycles()\n                R[6] += c6 - c4\n"
+     "                nc = _pair_math_all(0, N, g, nstart, nj, T, xi, mb, par)\n"
+     "                c7 = _cycles()\n                R[11] += c7 - c6\n"
+     "                for d in range(3):\n                    for i in range(Nt):\n"
+     "                        frc[d, i] = 0.0\n                if accumulate:\n"
+     "                    for i in range(Nt):\n                        fn_sum[i] = 0.0\n"
+     "                c8 = _cycles()\n                R[12] += c8 - c7\n"
+     "                for phase in range(2):\n"
+     "                    for s2 in range(phase, sstart.shape[0] - 1, 2):\n"
+     "                        _scatter_all(nstart[sstart[s2]], nstart[sstart[s2 + 1]], own, nj, "
+     "T, frc,\n                                     fn_sum, accumulate)\n"
+     "                R[13] += _cycles() - c8\n                R[10] += 1\n"
+     "                R[0] = nstart[N]\n"),
     ("        if last:\n            correct(",
      "        c5 = _cycles()\n        if last:\n            correct("),
     ("        ahead = not last\n",
@@ -147,6 +173,7 @@ from forcetopo.simulate.engine import Engine
 from forcetopo.simulate.model import KN_DEFAULT
 from forcetopo.simulate._kernels import cycles_now
 PARTS = {parts!r}
+DENSE_PARTS = {dense_parts!r}
 path, kt, block, blocks = sys.argv[1], float(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
 cycles_now()
 c0, t0 = cycles_now(), time.perf_counter()
@@ -165,10 +192,26 @@ for b in range(blocks):
     e.run(block)
     cpu = (time.process_time() - c) / block * 1e6
     R = e.tref[16:16 + 16 * block].reshape(block, 16)[:-1]  # (the last step records)
+    reb = R[:, {rebuild}] / rate > 5.0  # (a step without a rebuild spends ~0 there)
+    if reb.any():
+        print(f"  steps {{10 + b * block}}-{{10 + (b + 1) * block}}: {{int(reb.sum())}} list "
+              f"rebuilds, median {{np.median(R[reb, {rebuild}]) / rate:.1f}} µs each, "
+              f"{{R[reb, {rebuild}].sum() / rate / len(R):.2f}} µs a step", flush=True)
+    dense = R[:, {dense_step}] > 0
+    if dense.any():
+        P = R[dense] / rate
+        med = {{k: float(np.median(P[:, k])) for k in DENSE_PARTS}}
+        print(f"  steps {{10 + b * block}}-{{10 + (b + 1) * block}}: {{int(dense.sum())}} dense "
+              f"steps, contacts {{np.median(R[dense, {contacts}]):.0f}} of "
+              f"{{np.median(R[dense, {entries}]):.0f}} entries, CPU {{cpu:.1f}} µs a step; "
+              f"median step {{np.median(P[:, {whole}]):.1f}} µs = "
+              + ", ".join(f"{{DENSE_PARTS[k]}} {{v:.2f}}" for k, v in med.items())
+              + f" (parts {{sum(med.values()):.1f}})", flush=True)
     sel = R[:, {near_step}] > 0
     if not sel.any():
-        print(f"  steps {{10 + b * block}}-{{10 + (b + 1) * block}}: no step on the near "
-              f"entries (dense variant); CPU {{cpu:.1f}} µs a step", flush=True)
+        if not dense.any():
+            print(f"  steps {{10 + b * block}}-{{10 + (b + 1) * block}}: no step on the near "
+                  f"entries; CPU {{cpu:.1f}} µs a step", flush=True)
         continue
     P = R[sel] / rate
     med = {{k: float(np.median(P[:, k])) for k in PARTS}}
@@ -195,8 +238,9 @@ def main(argv=None) -> int:
     if missing:
         sys.exit(f"no state file {', '.join(missing)}: give states written by dem.py "
                  "(e.g. `python benchmarks/dem.py --prep-vc 2.5e-5 ...` caches them)")
-    child = _CHILD.format(parts=PARTS, near_step=NEAR_STEP, contacts=CONTACTS, near=NEAR,
-                          whole=WHOLE)
+    child = _CHILD.format(parts=PARTS, dense_parts=DENSE_PARTS, near_step=NEAR_STEP,
+                          contacts=CONTACTS, near=NEAR, whole=WHOLE, dense_step=DENSE_STEP,
+                          entries=ENTRIES, rebuild=REBUILD)
     print(f"load average {os.getloadavg()[0]:.2f}; {args.friction} friction")
     with tempfile.TemporaryDirectory() as tmp:
         root = instrumented_copy(args.tree.resolve(), Path(tmp))

@@ -25,6 +25,13 @@ def test_instrumented_copy_applies_to_this_engine(tmp_path):
     # every part reported, the whole step and the per-step counts are written in the loop
     for slot in list(dp.PARTS) + [dp.WHOLE, dp.NEAR_STEP, dp.CONTACTS, dp.NEAR]:
         assert f"R[{slot}]" in loop, slot
+    # and those of a dense step and of the rebuild
+    for slot in list(dp.DENSE_PARTS) + [dp.DENSE_STEP, dp.ENTRIES, dp.REBUILD]:
+        assert f"R[{slot}]" in loop, slot
+    # the dense step written out in the loop calls the kernels forces_dense calls
+    dense = loop[loop.index("if not compact:"):loop.index("radii_ready = True")]
+    for kernel in ("_gather_all(", "_pair_math_all(", "_scatter_all("):
+        assert kernel in dense, kernel
     # the original tree is untouched
     assert "_cycles" not in (ROOT / "forcetopo" / "simulate" / "_kernels.py").read_text()
     assert "FORCETOPO_PROFILE_STEPS" in engine

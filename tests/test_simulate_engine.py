@@ -203,6 +203,55 @@ def test_springs_survive_rebuilds_and_resorting():
     np.testing.assert_allclose(ft, ft2, rtol=0, atol=1e-8)
 
 
+def test_rebuild_carries_every_spring_bit_for_bit():
+    """A rebuild that re-sorts the disks gives every entry of the new list the spring of its
+    pair in the old list, bit for bit, with the sign flipped where owner and partner swapped
+    (a spring is oriented as owner relative to partner), and (0.0, 0.0) to pairs that had no
+    entry or a spring of two zeros: checked against a dictionary of the old list's springs
+    keyed by the pair's original (or wall) ids, signed zeros included."""
+    from forcetopo.simulate import _kernels as K
+
+    eng = _compressed_packing(KT, 0.05)
+    eng.run(400)
+    n = eng.n
+    m = int(eng.nstart[n])
+    sid = lambda j: int(eng.order[j]) if j < n else int(j)  # noqa: E731  (stable id)
+    old_nz = np.flatnonzero((eng.xi[0, :m] != 0.0) | (eng.xi[1, :m] != 0.0))
+    assert len(old_nz) > 40
+    # signed zeros in stored springs: one component -0.0, and a spring of two zeros (-0.0, 0.0)
+    eng.xi[1, old_nz[0]] = -0.0
+    eng.xi[:, old_nz[1]] = (-0.0, 0.0)
+    old = {}
+    owner = np.repeat(np.arange(n), np.diff(eng.nstart[:n + 1]))
+    for k in range(m):
+        old[(sid(owner[k]), sid(int(eng.nj[k])))] = eng.xi[:, k].copy()
+    order_before = eng.order.copy()
+    eng.g[0:2, 0, :n] += np.random.default_rng(5).normal(scale=0.1, size=(2, n))  # re-sort
+    lines = K.wall_lines(eng.wall0, eng.wall_speed, eng.time)
+    nj, xi, mb, rec, sstart = K.rebuild(n, eng.g, eng.rad_all, eng.inv_m, eng.inv_i,
+                                        eng.order, eng.accum, eng.nstart, eng.nj, eng.xi,
+                                        eng.mb, eng.rec, eng.ref, eng.par, lines, eng.wlo,
+                                        eng.woff, eng._rmax, True)
+    assert not np.array_equal(eng.order, order_before)  # the disks were re-sorted
+    m2 = int(eng.nstart[n])
+    owner2 = np.repeat(np.arange(n), np.diff(eng.nstart[:n + 1]))
+    carried = flipped = 0
+    for k in range(m2):
+        a, b = sid(owner2[k]), sid(int(nj[k]))
+        want = np.zeros(2)
+        if (a, b) in old:
+            want = old[(a, b)]
+        elif (b, a) in old:
+            want = -old[(b, a)]
+            flipped += 1
+        if want[0] == 0.0 and want[1] == 0.0:
+            want = np.zeros(2)
+        else:
+            carried += 1
+        assert xi[:, k].view(np.int64).tolist() == want.view(np.int64).tolist(), k
+    assert carried > 30 and flipped > 0  # (40 and 3 here)
+
+
 def test_dropping_springs_would_be_detected():
     """The comparison above can fail: a run whose springs are zeroed at one moment leaves the
     never-rebuilt trajectory."""

@@ -974,76 +974,59 @@ def advance_range(lo, hi, g, frc, inv_m, inv_i, fn_sum, accum, ref, accumulate, 
 
 
 @jit
-def _collect_springs(N, order, nstart, nj, xi):
-    """Non-zero springs as a CSR table over the lower stable id of each pair.
-
-    Stable ids: original index for bulk disks, internal index (>= N) for wall disks.
-    Springs are stored oriented as (lower id) relative to (higher id).
-    """
-    start = np.zeros(N + 1, dtype=np.int64)
+def _old_list(N, order, nstart, nj, xi):
+    """What :func:`_carry_springs` needs of the list before a rebuild: each bulk disk's
+    internal index by original index, and copies of ``nstart``, of the entries' partners and
+    of their springs (the rebuild overwrites all three in place)."""
+    m = nstart[N]
+    inv = np.empty(N, dtype=np.int64)
     for i in range(N):
-        for k in range(nstart[i], nstart[i + 1]):
-            if xi[0, k] != 0.0 or xi[1, k] != 0.0:
-                j = nj[k]
-                ida = order[i]
-                idb = order[j] if j < N else j
-                a = ida if ida < idb else idb
-                start[a + 1] += 1
-    for a in range(N):
-        start[a + 1] += start[a]
-    m = start[N]
-    partner = np.empty(m, dtype=np.int64)
-    sxy = np.empty((2, m))
-    fill = start[:N].copy()
-    for i in range(N):
-        for k in range(nstart[i], nstart[i + 1]):
-            if xi[0, k] != 0.0 or xi[1, k] != 0.0:
-                j = nj[k]
-                ida = order[i]
-                idb = order[j] if j < N else j
-                if ida < idb:
-                    a = ida
-                    b = idb
-                    sgn = 1.0
-                else:
-                    a = idb
-                    b = ida
-                    sgn = -1.0
-                p = fill[a]
-                fill[a] += 1
-                partner[p] = b
-                sxy[0, p] = sgn * xi[0, k]
-                sxy[1, p] = sgn * xi[1, k]
-    return start, partner, sxy
+        inv[order[i]] = i
+    onstart = nstart[:N + 1].copy()
+    onj = nj[:m].copy()
+    oxi = np.empty((2, m))
+    for k in range(m):
+        oxi[0, k] = xi[0, k]
+        oxi[1, k] = xi[1, k]
+    return inv, onstart, onj, oxi
 
 
 @jit
-def _restore_springs(N, order, nstart, nj, xi, start, partner, sxy):
-    """Give every new list entry the spring its pair had before the rebuild (else zero)."""
+def _carry_springs(N, order, nstart, nj, xi, inv, onstart, onj, oxi):
+    """Give every entry of the new list the spring its pair had in the old one (else zero).
+
+    The old list (:func:`_old_list`) is searched directly: entry ``(i, j)`` of the new list
+    is the pair of the disks with old internal indices ``io = inv[order[i]]`` and ``jo``
+    (``inv[order[j]]``, or ``j`` itself for a wall disk, whose index never changes), listed
+    under the lower of the two; its spring is taken with the sign flipped where that owner
+    is now the partner (a spring is oriented as owner relative to partner). A spring of two
+    zeros is carried as ``(0.0, 0.0)``, as the lists of nonzero springs this replaces did
+    (``-0.0`` components included, every spring is the same bits as through them)."""
     for i in range(N):
-        for k in range(nstart[i], nstart[i + 1]):
-            xi[0, k] = 0.0
-            xi[1, k] = 0.0
-    if start[N] == 0:
-        return
-    for i in range(N):
+        io = inv[order[i]]
         for k in range(nstart[i], nstart[i + 1]):
             j = nj[k]
-            ida = order[i]
-            idb = order[j] if j < N else j
-            if ida < idb:
-                a = ida
-                b = idb
+            jo = inv[order[j]] if j < N else j
+            if io < jo:
+                a = io
+                b = jo
                 sgn = 1.0
             else:
-                a = idb
-                b = ida
+                a = jo
+                b = io
                 sgn = -1.0
-            for p in range(start[a], start[a + 1]):
-                if partner[p] == b:
-                    xi[0, k] = sgn * sxy[0, p]
-                    xi[1, k] = sgn * sxy[1, p]
+            x0 = 0.0
+            x1 = 0.0
+            for p in range(onstart[a], onstart[a + 1]):
+                if onj[p] == b:
+                    y0 = oxi[0, p]
+                    y1 = oxi[1, p]
+                    if y0 != 0.0 or y1 != 0.0:
+                        x0 = sgn * y0
+                        x1 = sgn * y1
                     break
+            xi[0, k] = x0
+            xi[1, k] = x1
 
 
 @jit
@@ -1226,11 +1209,12 @@ def rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj, xi, mb, rec, ref,
     """
     skin = par[P_SKIN]
     if kt_on:
-        start, partner, sxy = _collect_springs(N, order, nstart, nj, xi)
+        inv, onstart, onj, oxi = _old_list(N, order, nstart, nj, xi)
     else:
-        start = np.zeros(N + 1, dtype=np.int64)
-        partner = np.empty(0, dtype=np.int64)
-        sxy = np.empty((2, 0))
+        inv = np.empty(0, dtype=np.int64)
+        onstart = np.zeros(1, dtype=np.int64)
+        onj = np.empty(0, dtype=np.int64)
+        oxi = np.empty((2, 0))
     cs = max(2.0 * rmax, rmax + 0.5) + skin
     xmin, ymin, cs, ncx, ncy, cstart = _sort_by_cell(N, g, rad, inv_m, inv_i, order, accum, cs)
     nj = _build_list(N, g, rad, skin, xmin, ymin, cs, ncx, ncy, cstart, lines, wlo, woff,
@@ -1244,7 +1228,7 @@ def rebuild(N, g, rad, inv_m, inv_i, order, accum, nstart, nj, xi, mb, rec, ref,
         for k in range(nstart[i], nstart[i + 1]):
             mb[k] = 1.0 / (inv_m[i] + inv_m[nj[k]])
     if kt_on:
-        _restore_springs(N, order, nstart, nj, xi, start, partner, sxy)
+        _carry_springs(N, order, nstart, nj, xi, inv, onstart, onj, oxi)
     else:
         for k in range(nstart[N]):
             xi[0, k] = 0.0

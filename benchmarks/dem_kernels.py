@@ -20,6 +20,10 @@ process reports the CPU seconds of its chunks, and the script prints particle-st
 second (median over rounds) and the median of the per-round ratios. Both processes must end
 in the same positions (printed: ``same bits``).
 
+``--fresh`` starts every turn from a new engine on the state, as ``dem.py`` times it (a
+state restarted without its springs rebuilds its list often in its first thousand steps);
+``--no-parts`` skips the parts.
+
 ``--states FILE ...`` times any states written by ``dem.py`` instead of the cached ones (for
 example those of a compression at the paper's wall speed, ``dem.py --prep-vc 2.5e-5``), with
 each ``--friction``.
@@ -151,15 +155,20 @@ from forcetopo.simulate.model import KN_DEFAULT
 with np.load(sys.argv[1], allow_pickle=False) as z:
     st = {k: z[k] for k in z.files}
 kt = float(sys.argv[2])
-e = Engine(st["positions"], st["radii"], velocities=st["velocities"],
-           angular_velocities=st["angular_velocities"], kn=KN_DEFAULT, kt=kt, e_n=0.5, mu=0.5,
-           dt=0.02, walls=st["walls"], wall_speed=2.5e-5)
+fresh = sys.argv[3] == "fresh"
+def engine():
+    return Engine(st["positions"], st["radii"], velocities=st["velocities"],
+                  angular_velocities=st["angular_velocities"], kn=KN_DEFAULT, kt=kt, e_n=0.5,
+                  mu=0.5, dt=0.02, walls=st["walls"], wall_speed=2.5e-5)
+e = engine()
 e.run(10)
 print("ready", flush=True)
 for line in sys.stdin:
     k = int(line)
     if k == 0:
         break
+    if fresh:  # a new engine on the state for every turn, as dem.py times it (not timed)
+        e = engine()
     c0 = time.process_time()
     e.run(k)
     print(time.process_time() - c0, flush=True)
@@ -167,12 +176,15 @@ print(json.dumps(float(np.sum(e.positions * np.arange(1, 3)))), flush=True)
 """
 
 
-def whole_step(path: Path, kt: float, base: Path, chunk: int, rounds: int, n: int) -> dict:
-    """Particle-steps per CPU second of this tree and of ``base``, stepped in turn."""
+def whole_step(path: Path, kt: float, base: Path, chunk: int, rounds: int, n: int,
+               fresh: bool = False) -> dict:
+    """Particle-steps per CPU second of this tree and of ``base``, stepped in turn (with
+    ``fresh``, each turn from a new engine on the state)."""
     procs = {}
     for name, root in (("base", base), ("this", HERE)):
         env = dict(os.environ, PYTHONPATH=str(root), NUMBA_NUM_THREADS="1")
-        procs[name] = subprocess.Popen([sys.executable, "-c", _CHILD, str(path), repr(kt)],
+        procs[name] = subprocess.Popen([sys.executable, "-c", _CHILD, str(path), repr(kt),
+                                        "fresh" if fresh else "on"],
                                        stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                        text=True, env=env, cwd=root)
         procs[name].stdout.readline()
@@ -205,6 +217,11 @@ def main(argv=None) -> int:
                    help="an earlier tree (e.g. a git worktree) to time the whole step against")
     p.add_argument("--chunk", type=int, default=2000, help="steps per turn (--base)")
     p.add_argument("--rounds", type=int, default=5, help="turns of each tree (--base)")
+    p.add_argument("--fresh", action="store_true",
+                   help="--base: every turn from a new engine on the state (as dem.py times "
+                        "it: a state restarted without springs rebuilds its list often at "
+                        "first), not continuing the last turn")
+    p.add_argument("--no-parts", action="store_true", help="skip the parts (with --base)")
     p.add_argument("--states", type=Path, nargs="+", default=None,
                    help="state files (.npz, as dem.py's) to time instead of the cached ones, "
                         "e.g. the marks of `dem.py --full-compression`; with each --friction")
@@ -225,13 +242,17 @@ def main(argv=None) -> int:
         n = len(state["radii"])
         rho = float(state["rho"])
         kt = FRICTION_KT[friction]
-        r = parts(state, kt, args.repeats)
-        print(f"N={n} rho={rho:.2f} {friction}: contacts {r.pop('contacts'):.2f}; "
-              + ", ".join(f"{k} {v:.1f}" for k, v in r.items()) + " µs", flush=True)
+        if args.base is None or not args.no_parts:
+            r = parts(state, kt, args.repeats)
+            print(f"N={n} rho={rho:.2f} {friction}: contacts {r.pop('contacts'):.2f}; "
+                  + ", ".join(f"{k} {v:.1f}" for k, v in r.items()) + " µs", flush=True)
+        else:
+            print(f"N={n} rho={rho:.2f} {friction}", flush=True)
         if args.base is not None:
             chunk = max(10, args.chunk * 2000 // n)
-            w = whole_step(path, kt, args.base, chunk, args.rounds, n)
-            print(f"  whole step, {chunk} steps x {args.rounds}: base {w['base']:.3g}, "
+            w = whole_step(path, kt, args.base, chunk, args.rounds, n, args.fresh)
+            print(f"  whole step{' (fresh engines)' if args.fresh else ''}, {chunk} steps x "
+                  f"{args.rounds}: base {w['base']:.3g}, "
                   f"this {w['this']:.3g} particle-steps per CPU second, ratio "
                   f"{w['ratio']:.3f}, {'same bits' if w['same_bits'] else 'BITS DIFFER'}",
                   flush=True)

@@ -13,6 +13,20 @@ centres::
 
 ``--refine`` adds a row per packing: the fringe refinement from the given centres (one round
 on the disks below ``R²`` 0.6, as ``refine_centers="auto"``).
+
+``--parallax P [P ...]`` renders each packing as a camera looking off-axis would see it: each
+disk's front and back faces shifted against each other by a parallax ``p`` (``P`` pixels at
+the farthest disk), the side wall between them a dark crescent (level ``--wall-level``, blurred
+and noisy like the rest), the fringes those of the mid-plane; ``--direction`` the shift's
+direction [deg from +col toward +row], ``--perspective`` a field growing linearly from the
+photo's centre (``P`` at the farthest disk, pointing away from the centre) instead of a
+constant one. Each row then also gives the two-face fit (``edge_centres(..., parallax=True)``)
+and the fitted shift::
+
+    OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/edge_centres.py --seeds 1 2 \
+        --parallax 0 2 4 --direction 30
+    OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 python benchmarks/edge_centres.py --seeds 3 \
+        --parallax 3 --perspective
 """
 
 from __future__ import annotations
@@ -32,7 +46,36 @@ sys.path.insert(0, str(HERE))
 FSIGMA, M_PER_PX = 140.0, 1e-4
 
 
-def case(seed, *, n, level, blur, noise, jitter, px_per_d):
+def parallax_field(centers, size, direction_deg=0.0, perspective=False):
+    """The parallax ``p`` [pixels] at each disk ``(row, col)``: ``size`` along the direction,
+    or (``perspective``) pointing away from the disks' centroid, ``size`` at the farthest."""
+    if perspective:
+        away = centers - centers.mean(axis=0)
+        return size * away / max(float(np.max(np.hypot(*away.T))), 1e-9)
+    a = math.radians(direction_deg)
+    return np.tile([size * math.sin(a), size * math.cos(a)], (len(centers), 1))
+
+
+def side_walls(shape, centers, radii, shift, supersample=4):
+    """Fraction [0, 1] of each pixel covered by a disk's side wall: inside the union of the
+    faces' circles about ``centre ± shift/2`` but outside their intersection."""
+    h, w = shape
+    cover = np.zeros(shape)
+    f = (np.arange(supersample) + 0.5) / supersample - 0.5
+    for (cr, cc), r, (sr, sc) in zip(centers, radii, shift):
+        m = int(math.ceil(r + math.hypot(sr, sc))) + 2
+        r0, r1 = max(int(cr) - m, 0), min(int(cr) + m + 1, h)
+        c0, c1 = max(int(cc) - m, 0), min(int(cc) + m + 1, w)
+        yy = (np.arange(r0, r1)[:, None, None, None] + f[None, None, :, None])
+        xx = (np.arange(c0, c1)[None, :, None, None] + f[None, None, None, :])
+        a = (yy - cr - sr / 2) ** 2 + (xx - cc - sc / 2) ** 2 <= r * r
+        b = (yy - cr + sr / 2) ** 2 + (xx - cc + sc / 2) ** 2 <= r * r
+        cover[r0:r1, c0:c1] = np.maximum(cover[r0:r1, c0:c1], np.mean(a ^ b, axis=(2, 3)))
+    return cover
+
+
+def case(seed, *, n, level, blur, noise, jitter, px_per_d, parallax=0.0, direction=0.0,
+         perspective=False, wall_level=0.35):
     from solve import balanced_forces, geometry_random, prune_single_contacts
 
     from forcetopo.photo.render.image import Optics, render_photo
@@ -48,7 +91,18 @@ def case(seed, *, n, level, blur, noise, jitter, px_per_d):
                         margin=8)
     image = render_photo(scene, Optics(fsigma=FSIGMA, m_per_px=M_PER_PX, field="light",
                                        gain=0.6, offset=0.15, background=0.9, blur=blur,
-                                       noise=noise), seed=seed).image
+                                       noise=0.0 if parallax else noise), seed=seed).image
+    if parallax:
+        from scipy import ndimage as ndi
+
+        # scene coordinates: the disks shifted by the render's margin
+        at = np.asarray(scene.centers, float)
+        wall = side_walls(image.shape, at, scene.radii,
+                          parallax_field(at, parallax, direction, perspective))
+        if blur > 0:
+            wall = ndi.gaussian_filter(wall, blur)
+        image = image * (1 - wall) + wall_level * wall
+        image = image + np.random.default_rng(seed + 1000).normal(0, noise, image.shape)
     image = np.rint(np.clip(image, 0, 1) * 255) / 255          # 8 bits
     angle = rng.uniform(0, 2 * math.pi, radii.size)
     off = rng.uniform(jitter[0], jitter[1], radii.size)
@@ -97,43 +151,65 @@ def main(argv=None):
     p.add_argument("--refine", action="store_true",
                    help="also the fringe refinement from the given centres, one round on "
                         "the disks below R² 0.6 (refine_centers='auto')")
+    p.add_argument("--parallax", type=float, nargs="+", default=None,
+                   help="render with the faces shifted by this parallax [px] (several: one "
+                        "case each) and add the two-face fit")
+    p.add_argument("--direction", type=float, default=0.0,
+                   help="the parallax's direction [deg from +col toward +row]")
+    p.add_argument("--perspective", action="store_true",
+                   help="the parallax grows linearly from the photo's centre")
+    p.add_argument("--wall-level", type=float, default=0.35,
+                   help="intensity of the side wall's crescent")
     args = p.parse_args(argv)
-    print("| seed | disks | contacts | centre error given → edge fit, median / max [px] | "
-          "moved | edge fit CPU s | force error median / p90 [%]: true centres | given | "
-          "edge fit | median R² given → edge fit |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    two = args.parallax is not None
+    print("| seed | parallax [px] | disks | contacts | fit | centre error given → fit, median "
+          "/ max [px] | moved | fit CPU s | fitted shift median [px] (direction) | force "
+          "error median / p90 [%]: true centres | given | fit | median R² given → fit |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for seed in args.seeds:
-        image, true, radii, contacts, fn, ft, given, given_r = case(
-            seed, n=args.disks, level=args.level, blur=args.blur, noise=args.noise,
-            jitter=args.jitter, px_per_d=args.px_per_d)
-        c0 = time.process_time()
-        found = edge_centres(image, given, given_r, field="light")
-        cpu = time.process_time() - c0
-        e0 = np.hypot(*(given - true).T)
-        e1 = np.hypot(*(found.centers - true).T)
-        row = (f"| {seed} | {radii.size} | {contacts.m} | {np.median(e0):.2f} / {e0.max():.2f}"
-               f" → {np.median(e1):.2f} / {e1.max():.2f} | {int(found.moved.sum())} | "
-               f"{cpu:.2f} |")
-        if args.no_forces:
-            print(row + " | | | |", flush=True)
-            continue
-        t = force_error(image, true, given_r, contacts, fn, ft, args.blur)
-        g = force_error(image, given, given_r, contacts, fn, ft, args.blur)
-        f = force_error(image, found.centers, given_r, contacts, fn, ft, args.blur)
-        print(row + f" {100 * t[0]:.1f} / {100 * t[1]:.1f} | {100 * g[0]:.1f} / "
-              f"{100 * g[1]:.1f} | {100 * f[0]:.1f} / {100 * f[1]:.1f} | "
-              f"{g[2]:.3f} → {f[2]:.3f} |", flush=True)
-        if args.refine:
-            from forcetopo import defaults
+        for size in (args.parallax if two else [0.0]):
+            image, true, radii, contacts, fn, ft, given, given_r = case(
+                seed, n=args.disks, level=args.level, blur=args.blur, noise=args.noise,
+                jitter=args.jitter, px_per_d=args.px_per_d, parallax=size,
+                direction=args.direction, perspective=args.perspective,
+                wall_level=args.wall_level)
+            e0 = np.hypot(*(given - true).T)
+            t = g = None
+            if not args.no_forces:
+                t = force_error(image, true, given_r, contacts, fn, ft, args.blur)
+                g = force_error(image, given, given_r, contacts, fn, ft, args.blur)
+            for kind in (("edge", "two faces") if two else ("edge",)):
+                c0 = time.process_time()
+                found = edge_centres(image, given, given_r, field="light",
+                                     parallax=kind == "two faces")
+                cpu = time.process_time() - c0
+                e1 = np.hypot(*(found.centers - true).T)
+                shift = ""
+                if found.parallax is not None:
+                    d = found.parallax.as_dict()
+                    shift = f"{d['shift_px_median']:.2f} ({d['direction_deg']:.0f}°)"
+                row = (f"| {seed} | {size:g}{' persp.' if args.perspective else ''} | "
+                       f"{radii.size} | {contacts.m} | {kind} | {np.median(e0):.2f} / "
+                       f"{e0.max():.2f} → {np.median(e1):.2f} / {e1.max():.2f} | "
+                       f"{int(found.moved.sum())} | {cpu:.2f} | {shift} |")
+                if args.no_forces:
+                    print(row + " | | | |", flush=True)
+                    continue
+                f = force_error(image, found.centers, given_r, contacts, fn, ft, args.blur)
+                print(row + f" {100 * t[0]:.1f} / {100 * t[1]:.1f} | {100 * g[0]:.1f} / "
+                      f"{100 * g[1]:.1f} | {100 * f[0]:.1f} / {100 * f[1]:.1f} | "
+                      f"{g[2]:.3f} → {f[2]:.3f} |", flush=True)
+            if args.refine and not args.no_forces:
+                from forcetopo import defaults
 
-            q = force_error(image, given, given_r, contacts, fn, ft, args.blur,
-                            refine_below=defaults.SOLVE_REFINE_CENTERS_BELOW)
-            e2 = np.hypot(*(q[3] - true).T)
-            print(f"|   fringe refinement from the given centres | | | "
-                  f"{np.median(e0):.2f} / {e0.max():.2f} → {np.median(e2):.2f} / "
-                  f"{e2.max():.2f} | {int(np.sum(np.any(q[3] != given, axis=1)))} | | | | "
-                  f"{100 * q[0]:.1f} / {100 * q[1]:.1f} | {g[2]:.3f} → {q[2]:.3f} |",
-                  flush=True)
+                q = force_error(image, given, given_r, contacts, fn, ft, args.blur,
+                                refine_below=defaults.SOLVE_REFINE_CENTERS_BELOW)
+                e2 = np.hypot(*(q[3] - true).T)
+                print(f"| {seed} | {size:g} | | | fringe refinement from the given centres | "
+                      f"{np.median(e0):.2f} / {e0.max():.2f} → {np.median(e2):.2f} / "
+                      f"{e2.max():.2f} | {int(np.sum(np.any(q[3] != given, axis=1)))} | | | "
+                      f"| | {100 * q[0]:.1f} / {100 * q[1]:.1f} | {g[2]:.3f} → {q[2]:.3f} |",
+                      flush=True)
 
 
 if __name__ == "__main__":

@@ -287,6 +287,10 @@ def main(argv=None):
     parser.add_argument("--edge-centers", choices=("auto", "on", "off"), default=None,
                         help="SolveOptions.edge_centers: the given centres refined on the "
                              "disks' edges before the fit (default: the solve's default)")
+    parser.add_argument("--edge-faces", choices=("one", "mid", "front", "back"), default=None,
+                        help="with --edge-centers: the outline as one circle, or as two "
+                             "faces shifted by the photo's parallax (the centre at the "
+                             "mid-plane or a face; SolveOptions.edge_faces)")
     parser.add_argument("--no-fringe-signal", action="store_true",
                         help="fringe_signal=False: no disk fitted as unloaded")
     parser.add_argument("--pegs-diagnosis", action="store_true",
@@ -313,6 +317,8 @@ def main(argv=None):
         optics["refine_centers"] = False
     if args.edge_centers is not None:
         optics["edge_centers"] = {"on": True, "off": False}.get(args.edge_centers, "auto")
+    if args.edge_faces is not None:
+        optics["edge_faces"] = args.edge_faces
     with tempfile.TemporaryDirectory() as tmp:
         table = photos(tmp, raw=args.raw)
         names = args.photos or list(table)
@@ -350,6 +356,9 @@ def main(argv=None):
                       f"{f'{wins}/{count}' if count else '–'}"
                       f"{f' ({shown[0]}/{shown[1]} on the pixels shown)' if count else ''} |",
                       flush=True)
+                edges = sol.params.get("edge_centres")
+                if edges is not None and "parallax" in edges:
+                    print(f"|   edge centres: {edges} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -74,6 +74,9 @@ class EdgeCentres:
         Rim points the circle was fitted to (after trimming; 0 where none was).
     rms : (N,) ndarray
         Their rms distance from the circle [pixels] (NaN where no fit).
+    parallax : ParallaxFit or None
+        With ``parallax=True``: the joint fit of the mid-plane centres and the photo's
+        parallax field (:func:`forcetopo.photo.solve.parallax.fit_parallax`).
     """
 
     centers: np.ndarray
@@ -81,6 +84,7 @@ class EdgeCentres:
     moved: np.ndarray
     points: np.ndarray
     rms: np.ndarray
+    parallax: object = None
 
     def as_dict(self, given_centers: np.ndarray, given_radii: np.ndarray) -> dict:
         """A JSON-ready summary: disks moved, the shifts' median and largest [pixels], the
@@ -88,10 +92,13 @@ class EdgeCentres:
         shift = np.hypot(*(self.centers - given_centers).T)
         dr = self.radii - given_radii
         m = self.moved
-        return {"moved": int(m.sum()), "disks": int(m.size),
-                "shift_px_median": float(np.median(shift[m])) if m.any() else 0.0,
-                "shift_px_max": float(shift[m].max()) if m.any() else 0.0,
-                "radius_change_px_median": float(np.median(dr[m])) if m.any() else 0.0}
+        out = {"moved": int(m.sum()), "disks": int(m.size),
+               "shift_px_median": float(np.median(shift[m])) if m.any() else 0.0,
+               "shift_px_max": float(shift[m].max()) if m.any() else 0.0,
+               "radius_change_px_median": float(np.median(dr[m])) if m.any() else 0.0}
+        if self.parallax is not None:
+            out["parallax"] = self.parallax.as_dict()
+        return out
 
 
 def edge_channel(rgb: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> np.ndarray:
@@ -294,7 +301,8 @@ def _clear_of(rows, cols, lines, r):
 
 def edge_centres(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, *,
                  field: str = "light", max_shift: float = 0.15, reach: float = 0.15,
-                 fit_radius: bool = False, walls=(), arcs: bool = True) -> EdgeCentres:
+                 fit_radius: bool = False, walls=(), arcs: bool = True,
+                 parallax: bool = False, face: str = "mid") -> EdgeCentres:
     """Each disk's centre (and radius) fitted to its rim where the rim meets the background.
 
     Parameters
@@ -323,6 +331,15 @@ def edge_centres(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, *,
         Walls and the box's frame edges (:func:`forcetopo.photo.solve.hidden.frame_edges`):
         a rim point within :data:`WALL_MARGIN` of one, or beyond it, is not used (there the
         step is the wall's or the frame's, not the disk's).
+    parallax : bool
+        Fit each disk's outline as the union of its front and back faces' circles (the same
+        radius), shifted by one affine parallax field over the photo fitted jointly from
+        every disk's rim points (:mod:`forcetopo.photo.solve.parallax`: a camera looking
+        off-axis), instead of one circle per disk; a disk is moved where it has at least
+        20 rim points and the move is within ``max_shift``.
+    face : {"mid", "front", "back"}
+        With ``parallax``: the centre returned, the mid-plane's (the default: the fringes
+        are those of the stress seen through the whole thickness) or a face's.
 
     Returns
     -------
@@ -332,6 +349,8 @@ def edge_centres(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, *,
 
     if field not in ("light", "dark"):
         raise InputError(f"field= must be 'light' or 'dark' for the disks' edges, got {field!r}")
+    if face not in ("mid", "front", "back"):
+        raise InputError(f"face= must be 'mid', 'front' or 'back', got {face!r}")
     img = np.asarray(image, dtype=float)
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
     radii = np.asarray(radii, dtype=float).ravel()
@@ -364,6 +383,11 @@ def edge_centres(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, *,
             ok &= (np.hypot(np.nan_to_num(pr) - centers[j, 0], np.nan_to_num(pc) - centers[j, 1])
                    > radii[j] + NEIGHBOUR_MARGIN)
         rims.append((pr[ok], pc[ok], theta[ok]))
+    if parallax:
+        two = _parallax_centres(rims, centers, radii, max_shift, fit_radius, face)
+        if np.any(two.parallax.coef != 0):
+            return two
+        fit_two = two.parallax   # no parallax measured: the one-circle fit below
     # stage 1: disks whose rim is seen all round, centre and radius free
     offset = []
     for k in range(n):
@@ -397,4 +421,21 @@ def edge_centres(image: np.ndarray, centers: np.ndarray, radii: np.ndarray, *,
                 <= max_shift * radii[k]):
             out_c[k] = row, col
             moved[k] = True
-    return EdgeCentres(out_c, out_r, moved, points, rms)
+    return EdgeCentres(out_c, out_r, moved, points, rms,
+                       parallax=fit_two if parallax else None)
+
+
+def _parallax_centres(rims, centers, radii, max_shift, fit_radius, face) -> EdgeCentres:
+    """:func:`edge_centres` with the two faces and the photo's parallax field
+    (:func:`forcetopo.photo.solve.parallax.fit_parallax`)."""
+    from .parallax import fit_parallax
+
+    fit = fit_parallax([(r[0], r[1]) for r in rims], centers, radii)
+    new = fit.face_centres(face)
+    shift = np.hypot(*(new - centers).T)
+    moved = fit.used & (shift <= max_shift * radii)
+    out_c = np.where(moved[:, None], new, centers)
+    out_r = np.where(moved & fit_radius, fit.radii, radii)
+    points = np.array([r[0].size for r in rims], int)
+    rms = np.where(fit.used, fit.rms, np.nan)
+    return EdgeCentres(out_c, out_r, moved, points, rms, parallax=fit)

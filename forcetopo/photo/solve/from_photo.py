@@ -164,6 +164,11 @@ class SolveOptions:
         edges*); ``"auto"``: on a camera photo (:func:`camera_photo`) in light field; off by
         default. Not applied to disks found in the photo (their circles are already fitted
         to the edges).
+    edge_faces : {"one", "mid", "front", "back"}
+        The outline ``edge_centers`` fits: ``"one"`` (the default), a circle per disk;
+        otherwise the union of each disk's front and back faces, shifted by one parallax
+        field over the photo (:mod:`forcetopo.photo.solve.parallax`, a camera looking
+        off-axis), and the centre taken at the mid-plane or at a face.
     """
 
     fsigma: float
@@ -198,6 +203,7 @@ class SolveOptions:
     fringe_signal: bool = defaults.SOLVE_FRINGE_SIGNAL
     refine_centers: bool | str = defaults.SOLVE_REFINE_CENTERS
     edge_centers: bool | str = defaults.SOLVE_EDGE_CENTERS
+    edge_faces: str = "one"
 
     def __post_init__(self) -> None:
         _check_options(self)
@@ -219,6 +225,9 @@ def _check_options(o: SolveOptions) -> None:
                          f"{o.refine_centers!r}")
     if not (o.edge_centers == "auto" or isinstance(o.edge_centers, (bool, np.bool_))):
         raise InputError(f"edge_centers= must be True, False or 'auto', got {o.edge_centers!r}")
+    if o.edge_faces not in ("one", "mid", "front", "back"):
+        raise InputError(f"edge_faces= must be 'one', 'mid', 'front' or 'back', got "
+                         f"{o.edge_faces!r}")
     if not (o.fit_background == "auto" or isinstance(o.fit_background, (bool, np.bool_))):
         raise InputError(f"fit_background= must be True, False or 'auto', got "
                          f"{o.fit_background!r}")
@@ -591,7 +600,9 @@ def _edge_refined(path: str, o: SolveOptions, intensity, centers, radii, contact
         raw = read_image(path, max_pixels=int(o.max_pixels))
     frames = frame_edges(intensity, centers, radii, walls)
     found = edge_centres(edge_channel(np.asarray(raw, dtype=float), centers, radii),
-                         centers, radii, field=field, walls=list(walls) + list(frames))
+                         centers, radii, field=field, walls=list(walls) + list(frames),
+                         parallax=o.edge_faces != "one",
+                         face="mid" if o.edge_faces == "one" else o.edge_faces)
     summary = found.as_dict(centers, radii)
     if not found.moved.any():
         return centers, radii, contacts, summary, raw

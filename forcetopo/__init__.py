@@ -225,6 +225,8 @@ _LAZY = {
     "edge_centres": "forcetopo.photo.solve.edge_centres",
     "EdgeCentres": "forcetopo.photo.solve.edge_centres",
     "edge_channel": "forcetopo.photo.solve.edge_centres",
+    "fit_parallax": "forcetopo.photo.solve.parallax",
+    "ParallaxFit": "forcetopo.photo.solve.parallax",
     "refine_colour": "forcetopo.photo.solve.colour_fit",
     "channel_fsigma_ratios": "forcetopo.photo.solve.colour_fit",
     "frame_edges": "forcetopo.photo.solve.hidden",

@@ -164,6 +164,11 @@ def _declare(p) -> None:
                    help="before the fit, move each given disk's centre to the circle fitted "
                         "to its rim where the rim meets the background (the contacts' pairs "
                         "kept); auto: on a camera photo in light field (default: off)")
+    p.add_argument("--edge-faces", choices=("one", "mid", "front", "back"), default="one",
+                   help="with --edge-centers: each outline as one circle (default), or as "
+                        "the union of the disk's front and back faces shifted by one "
+                        "parallax field over the photo (a camera looking off-axis), the "
+                        "centre taken at the mid-plane or at a face")
     p.add_argument("--no-joint", action="store_true",
                    help="skip the joint fit: per-disk fits averaged per contact")
     p.add_argument("--balance-weight", type=float, default=defaults.SOLVE_BALANCE_WEIGHT,

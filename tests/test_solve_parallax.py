@@ -130,3 +130,32 @@ def test_bad_face_is_refused():
     with pytest.raises(InputError, match="face="):
         edge_centres(np.zeros((20, 20)), np.array([[10.0, 10.0]]), np.array([5.0]),
                      parallax=True, face="side")
+
+
+def test_solve_photo_records_the_two_face_fit(tmp_path):
+    """``SolveOptions(edge_centers=True, edge_faces="mid")`` on a light-field photo of a row
+    of three disks drawn without parallax: the two-face fit runs, records its field (none
+    kept) and leaves the one-circle centres; a bad ``edge_faces`` is refused."""
+    from forcetopo import SolveOptions, solve_photo
+    from forcetopo.photo.solve.packing_fit import model_image
+    from photo_cases import disk_row, row_loads, write_camera_photo
+
+    centers, radii, contacts = disk_row(squeezed=True)
+    fn, ft = row_loads(contacts, 1.4)
+    shape = (100, 260)
+    model = model_image(shape, centers, radii, contacts, fn, ft, fsigma=FSIGMA,
+                        m_per_px=M_PER_PX, field="light", gain=0.5, offset=0.2)
+    rng = np.random.default_rng(7)
+    photo = np.where(np.isfinite(model), model, 0.9) + rng.normal(0.0, 0.01, shape)
+    given = centers + rng.uniform(-2.0, 2.0, centers.shape)
+    path, contacts_csv = write_camera_photo(tmp_path, "row.png", photo, contacts)
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="light", disks=(given, radii),
+              contacts=str(contacts_csv), walls="none", blur=0.0, fit_gain=True,
+              fit_background=False, contact_width=0.0, refine_centers=False,
+              edge_centers=True)
+    two = solve_photo(str(path), SolveOptions(edge_faces="mid", **kw))
+    edges = two.solution.params["edge_centres"]
+    assert edges["parallax"]["shift_px_max"] == 0.0, edges
+    assert np.all(np.hypot(*(two.centers - centers).T) < 0.6)
+    with pytest.raises(InputError, match="edge_faces="):
+        SolveOptions(fsigma=FSIGMA, m_per_px=M_PER_PX, edge_faces="side")

@@ -19,8 +19,10 @@ the mid-plane, smeared along the parallax. ``face="mid"`` returns the mid-plane 
 ``"front"`` and ``"back"`` the centres ``m ± p/2`` (which face is which is not told by the
 outline: ``front`` is the one displaced along ``+p``, the sign of ``p`` being fixed so that
 it points away from the photo's centre on average, as the front face of a disk off the
-optical axis does under perspective). With no parallax the fit reduces to circles of the
-given radius (plus the radius changes) about free centres, as the plain edge fit.
+optical axis does under perspective). No parallax, a constant one and the affine field are
+fitted in turn and the richer kept only where it lowers the cost enough (:data:`PENALTY`);
+where none is kept, :func:`forcetopo.photo.solve.edge_centres.edge_centres` returns its
+one-circle fit unchanged.
 """
 
 from __future__ import annotations
@@ -228,9 +230,6 @@ def _solve(rims, centers, radii, phi, coef0, iters, fix_parallax=False, terms=3)
     return m.copy(), dr.copy(), float(bias), coef.copy(), cur[5], cur[4]
 
 
-_last_costs: list = []
-
-
 def fit_parallax(rims, centers: np.ndarray, radii: np.ndarray, *, iters: int = 30,
                  origin=None) -> ParallaxFit:
     """Every disk's mid-plane centre and the photo's parallax field, fitted jointly to the
@@ -307,11 +306,10 @@ def fit_parallax(rims, centers: np.ndarray, radii: np.ndarray, *, iters: int = 3
     for j in (1, 2):
         if fits[pick][5] - fits[j][5] > PENALTY * (terms[j] - terms[pick]) * var:
             pick = j
-    _last_costs[:] = [f[5] for f in fits] + [var]
     m, dr, bias, coef, rms, _ = fits[pick]
-    rs = trimmed
     shift = phi @ coef.T
-    if not np.all(np.isfinite(shift)) or np.any(np.hypot(*shift[sub].T) > PARALLAX_MAX * radii[sub]):
+    too_far = np.any(np.hypot(*shift[sub].T) > PARALLAX_MAX * radii[sub])
+    if not np.all(np.isfinite(shift)) or too_far:
         m, dr, bias, coef, rms, _ = fits[0]
         shift = phi @ coef.T
     # the sign: p points away from the photo's centre on average (the front face's side)

@@ -161,6 +161,56 @@ def _evaluate(qr, qc, kk, m, h, R, dr):
     return res, sgn, nr, nc, cost, rms
 
 
+def _normal_equations(w, res, nr, nc, sgn, kk, phi, n, free):
+    """``JᵀWJ`` and ``JᵀW res`` of the union-of-two-circles residuals, accumulated per point
+    without forming ``J`` (each point touches its disk's three columns, the common radius
+    bias and the field's six): ``(A, g)`` of size ``free``."""
+    glob = free - 3 * n                        # the bias and (unless held) the field's six
+    jd = np.stack([-nr, -nc, -np.ones_like(nr)])                   # (3, P) its disk's
+    jg = [-np.ones_like(nr)]
+    if glob > 1:
+        for na in (nr, nc):
+            for b in range(3):
+                jg.append(-sgn * na * 0.5 * phi[kk, b])
+    jg = np.stack(jg)                                              # (glob, P)
+    A = np.zeros((free, free))
+    g = np.zeros(free)
+    for a in range(3):
+        idx = 3 * np.arange(n) + a
+        g[idx] = np.bincount(kk, w * jd[a] * res, minlength=n)
+        for b in range(3):
+            A[idx, 3 * np.arange(n) + b] = np.bincount(kk, w * jd[a] * jd[b], minlength=n)
+        for b in range(glob):
+            v = np.bincount(kk, w * jd[a] * jg[b], minlength=n)
+            A[idx, 3 * n + b] = v
+            A[3 * n + b, idx] = v
+    wg = jg * w
+    A[3 * n:, 3 * n:] = wg @ jg.T
+    g[3 * n:] = wg @ res
+    return A, g
+
+
+def _block_solve(A, b, n):
+    """``A⁻¹ b`` for normal equations whose first ``3 n`` unknowns form 3×3 blocks per disk
+    (coupled only through the last few, common ones): the disks' blocks eliminated (a Schur
+    complement), so that the cost grows with the disks, not their cube."""
+    m = 3 * n
+    D = np.empty((n, 3, 3))
+    for a in range(3):
+        for c in range(3):
+            D[:, a, c] = A[3 * np.arange(n) + a, 3 * np.arange(n) + c]
+    Dinv = np.linalg.inv(D)
+    B = A[:m, m:].reshape(n, 3, -1)                         # (n, 3, k)
+    DB = Dinv @ B                                           # (n, 3, k)
+    bd = b[:m].reshape(n, 3, 1)
+    Db = (Dinv @ bd)[..., 0]                                # (n, 3)
+    S = A[m:, m:] - np.einsum("nak,nal->kl", B, DB)
+    rhs = b[m:] - np.einsum("nak,na->k", B, Db)
+    xg = np.linalg.solve(S, rhs)
+    xd = Db - np.einsum("nak,k->na", DB, xg)
+    return np.concatenate([xd.ravel(), xg])
+
+
 def _solve(rims, centers, radii, phi, coef0, iters, fix_parallax=False, terms=3):
     """Levenberg–Marquardt with Huber weights on the union-of-two-circles residuals: returns
     ``(centres, dr, bias, coef, rms, cost)``."""
@@ -186,24 +236,11 @@ def _solve(rims, centers, radii, phi, coef0, iters, fix_parallax=False, terms=3)
 
     cur = state(x)
     lam = 1e-3
-    rows = np.arange(qr.size)
     for _ in range(iters):
         res, sgn, nr, nc, cost, _ = cur
         a = np.abs(res)
         w = np.where(a <= _HUBER, 1.0, _HUBER / np.maximum(a, 1e-12))
-        J = np.zeros((res.size, free))
-        J[rows, 3 * kk] = -nr
-        J[rows, 3 * kk + 1] = -nc
-        J[rows, 3 * kk + 2] = -1.0
-        J[:, 3 * n] = -1.0
-        if not fix_parallax:
-            for a_, na in enumerate((nr, nc)):
-                for b in range(3):
-                    J[:, 3 * n + 1 + 3 * a_ + b] = -sgn * na * 0.5 * phi[kk, b]
-        sw = np.sqrt(w)
-        Jw = J * sw[:, None]
-        A = Jw.T @ Jw
-        g = Jw.T @ (res * sw)
+        A, g = _normal_equations(w, res, nr, nc, sgn, kk, phi, n, free)
         dr = x[2:3 * n:3]
         A[3 * np.arange(n) + 2, 3 * np.arange(n) + 2] += 1.0 / RADIUS_PRIOR_PX ** 2
         g[3 * np.arange(n) + 2] += dr / RADIUS_PRIOR_PX ** 2
@@ -212,7 +249,7 @@ def _solve(rims, centers, radii, phi, coef0, iters, fix_parallax=False, terms=3)
         diag = np.diag(A).copy() + 1e-9
         done = False
         for _try in range(8):
-            step = -np.linalg.solve(A + lam * np.diag(diag), g)
+            step = _block_solve(A + lam * np.diag(diag), -g, n)
             trial = x.copy()
             trial[sel] += step
             got = state(trial)

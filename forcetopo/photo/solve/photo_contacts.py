@@ -182,6 +182,18 @@ LEVEL_SPREAD_FLOOR = 0.02
 #: (:func:`_closes_balance`): a contact within this angle of the wall's line pushes the
 #: disk towards the wall by less than ``sin(BALANCE_DEG)`` of its force.
 BALANCE_DEG = 10.0
+#: A wall candidate that does not close its disk's balance (:func:`_closes_balance`) is a
+#: contact only where its rim facing the wall shows at least this many times the evidence
+#: of the mirrored rim, facing away from the wall (:func:`_facing_rim_loaded`): a disk
+#: pressed along the wall by contacts near +-90 degrees from its normal carries a field
+#: symmetric about the line of those contacts, a wall contact adds a load on one side only.
+MIRROR_FACTOR = 1.4
+#: The mirror test (:data:`MIRROR_FACTOR`) acts on a wall where fewer than this fraction of
+#: its candidates close their disks' balance: a wall that presses on its packing (a
+#: compressed packing's confining walls) balances nearly every disk against it, and a disk
+#: there pressed along it with a light contact of its own is the rule; along a wall that
+#: carries the loads of a few disks, a disk pressed along it is mostly a near miss.
+PRESSING_FRACTION = 0.8
 
 
 class EvidenceMap:
@@ -549,12 +561,14 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         own.setdefault(int(i), []).append(a)
         own.setdefault(int(j), []).append(a + math.pi)
     cand_k, cand_a, cand_gap, cand_e, cand_peak, cand_level = [], [], [], [], [], []
+    cand_mirror: list[float] = []  # the evidence of the rim facing away from the wall
     cand_normal: list[float] = []  # the evidence at the wall's normal itself
     cand_wall_angle: list[float] = []  # the wall's contact direction (its outward normal)
+    cand_wall: list[int] = []  # the wall's index
     separation = 2.0 * emap.patch
     scan = math.radians(defaults.WALL_SCAN_DEG)
     offsets = np.linspace(-scan, scan, 2 * int(math.ceil(defaults.WALL_SCAN_DEG / 5.0)) + 1)
-    for wall in walls or []:
+    for w_index, wall in enumerate(walls or []):
         dist = wall.distance(centers) - radii
         along = wall.along(centers)
         near = np.flatnonzero((dist <= float(wall_tolerance) * r_mean) & (dist > -radii)
@@ -575,7 +589,9 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
                 cand_peak.append(bool(profile[1:-1].max() > max(profile[0], profile[-1])))
                 cand_level.append(emap.rim_level(int(k), a0))
                 cand_normal.append(float(profile[profile.size // 2]))
+                cand_mirror.append(float(emap.rim_evidence(int(k), a0 + math.pi - offsets).max()))
                 cand_wall_angle.append(a0)
+                cand_wall.append(w_index)
                 cand_a.append(a0 if wall_angle == "normal"
                               else emap.loaded_rim_angle(int(k), a0,
                                                          math.radians(defaults.WALL_SCAN_DEG)))
@@ -588,10 +604,15 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         # scan, less than ``evidence`` at the normal) is kept only where it closes its
         # disk's balance
         doubtful = ~np.array(cand_peak, dtype=bool) & (np.array(cand_normal) < evidence)
-        wall_keep &= ~doubtful | _closes_balance(
+        closes = _closes_balance(
             np.array(cand_k), np.array(cand_wall_angle), wall_keep & ~doubtful,
             np.array(keep_i + keep_j, dtype=np.int64),
             np.array(keep_a + [a + math.pi for a in keep_a], dtype=float))
+        # nothing pushes the disk towards the wall: on a wall that does not press on its
+        # packing, its rim facing the wall must show a load the rim facing away does not
+        mirror_test = ~_pressing_wall(np.array(cand_wall), wall_keep, closes)
+        wall_keep &= closes | (~doubtful & (~mirror_test | _facing_rim_loaded(
+            cand_e_arr, np.array(cand_mirror))))
     sure_wall = _sure_wall_gap(cand_e_arr, cand_gap_arr)
     if geometry_spreads is not None:
         wall_keep &= cand_e_arr >= evidence
@@ -746,6 +767,32 @@ def _closes_balance(disk: np.ndarray, angle: np.ndarray, others_kept: np.ndarray
         others += [float(angle[x]) for x in np.flatnonzero(others_kept & (disk == disk[m]))
                    if x != m]
         out[m] = any(math.cos(o - angle[m]) < limit for o in others)
+    return out
+
+
+def _facing_rim_loaded(best: np.ndarray, mirror: np.ndarray) -> np.ndarray:
+    """Whether a wall candidate's rim facing the wall (largest evidence ``best`` of its scan)
+    shows a load its mirrored rim (``mirror``: the same scan reflected across the line
+    through the centre along the wall, facing away from it) does not: ``best`` at least
+    :data:`MIRROR_FACTOR` times ``mirror``.
+
+    For a disk whose contacts all lie within 90 + :data:`BALANCE_DEG` degrees of the wall's
+    direction (nothing pushes it towards the wall): a disk pressed along the wall by two
+    neighbours is a diametral compression, its stress field symmetric about the line of
+    the two contacts, so both rims show the same flanks; a wall contact is a third load,
+    on the wall's side alone."""
+    return np.asarray(best, float) >= MIRROR_FACTOR * np.asarray(mirror, float)
+
+
+def _pressing_wall(wall: np.ndarray, kept: np.ndarray, closes: np.ndarray) -> np.ndarray:
+    """Whether each wall candidate's wall (index ``wall``) presses on its packing: of the
+    candidates ``kept`` so far on it, at least :data:`PRESSING_FRACTION` close their disks'
+    balance (``closes``, :func:`_closes_balance`)."""
+    out = np.zeros(wall.shape, bool)
+    for w in np.unique(wall):
+        on = (wall == w) & kept
+        if on.any():
+            out[wall == w] = float(closes[on].mean()) >= PRESSING_FRACTION
     return out
 
 

@@ -194,6 +194,11 @@ MIRROR_FACTOR = 1.4
 #: there pressed along it with a light contact of its own is the rule; along a wall that
 #: carries the loads of a few disks, a disk pressed along it is mostly a near miss.
 PRESSING_FRACTION = 0.8
+#: A wall candidate kept by its balance alone (no load of its own at the wall) needs at
+#: least this fraction of the evidence of its mirrored rim: a contact behind the disk that
+#: the wall balances compresses the disk between the two, whose rims then look alike; a
+#: wall-side rim far fainter than the rim behind means the push is balanced elsewhere.
+BALANCED_MIRROR = 0.5
 
 
 class EvidenceMap:
@@ -610,9 +615,14 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
             np.array(keep_a + [a + math.pi for a in keep_a], dtype=float))
         # nothing pushes the disk towards the wall: on a wall that does not press on its
         # packing, its rim facing the wall must show a load the rim facing away does not
-        mirror_test = ~_pressing_wall(np.array(cand_wall), wall_keep, closes)
-        wall_keep &= closes | (~doubtful & (~mirror_test | _facing_rim_loaded(
-            cand_e_arr, np.array(cand_mirror))))
+        pair_disk = np.array(keep_i + keep_j, dtype=np.int64)
+        pair_dir = np.array(keep_a + [a + math.pi for a in keep_a], dtype=float)
+        mirror_test = (~_pressing_wall(np.array(cand_wall), wall_keep, closes)
+                       & _pressed_along(np.array(cand_k), np.array(cand_wall_angle),
+                                        pair_disk, pair_dir))
+        mirror = np.array(cand_mirror)
+        wall_keep &= ((closes & (~doubtful | (cand_e_arr >= BALANCED_MIRROR * mirror)))
+                      | (~doubtful & (~mirror_test | _facing_rim_loaded(cand_e_arr, mirror))))
     sure_wall = _sure_wall_gap(cand_e_arr, cand_gap_arr)
     if geometry_spreads is not None:
         wall_keep &= cand_e_arr >= evidence
@@ -782,6 +792,23 @@ def _facing_rim_loaded(best: np.ndarray, mirror: np.ndarray) -> np.ndarray:
     the two contacts, so both rims show the same flanks; a wall contact is a third load,
     on the wall's side alone."""
     return np.asarray(best, float) >= MIRROR_FACTOR * np.asarray(mirror, float)
+
+
+def _pressed_along(disk: np.ndarray, angle: np.ndarray, pair_disk: np.ndarray,
+                   pair_angle: np.ndarray) -> np.ndarray:
+    """Whether each wall candidate's disk is pressed along the wall: among its confirmed
+    pair contacts (``pair_disk``, ``pair_angle`` [rad] from that disk's centre) one lies
+    within :data:`BALANCE_DEG` of each of the two directions along the wall, +-90 degrees
+    from the wall's direction ``angle`` [rad] -- the diametral compression whose symmetric
+    field the mirror test (:func:`_facing_rim_loaded`) reads."""
+    out = np.zeros(disk.shape, bool)
+    tol = math.radians(BALANCE_DEG)
+    for m in range(disk.size):
+        rel = np.remainder(pair_angle[pair_disk == disk[m]] - angle[m] + math.pi,
+                           2 * math.pi) - math.pi
+        out[m] = bool(np.any(np.abs(rel - 0.5 * math.pi) <= tol)
+                      and np.any(np.abs(rel + 0.5 * math.pi) <= tol))
+    return out
 
 
 def _pressing_wall(wall: np.ndarray, kept: np.ndarray, closes: np.ndarray) -> np.ndarray:

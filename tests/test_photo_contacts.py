@@ -546,3 +546,75 @@ def test_dark_level_near_zero_in_a_polariscope_large_for_grey_disks():
         inside |= (rr - r) ** 2 + (cc - c) ** 2 <= rad ** 2
     grey = np.clip(image + 0.4 * inside, 0.0, 1.0)
     assert EvidenceMap(grey, scene.centers, scene.radii).dark_level() > BRIGHT_DARK_LEVEL
+
+
+def _chain_on_wall_scene(gap, load, chain=1.0, n=9, touching=(2, 6)):
+    """A row of ``n`` touching disks along the bottom wall carrying a chain of ``chain``
+    between the side walls (not given as walls); the disks ``touching`` rest on the bottom
+    wall with a wall contact of ``load``, the others ``gap`` px above it, pressed only along
+    it by their neighbours (contacts at +-90 degrees from its normal)."""
+    bottom = 2 * R + 30.0
+    centers = np.array([[bottom - R - (0.0 if k in touching else gap), 10 + R + 2 * R * k]
+                        for k in range(n)])
+    i, j, f, ang = [], [], [], []
+    for k in range(n - 1):
+        d = centers[k + 1] - centers[k]
+        i.append(k), j.append(k + 1), f.append(chain), ang.append(math.atan2(d[0], d[1]))
+    i += [0, n - 1]
+    j += [-1, -1]
+    f += [chain, chain]
+    ang += [math.pi, 0.0]
+    for k in touching:
+        i.append(k), j.append(-1), f.append(load), ang.append(math.pi / 2)
+    contacts = ContactForces.from_arrays(i, j, np.array(f), np.zeros(len(i)), ang)
+    shape = (int(bottom + 10), int(10 + 2 * R * n + 10))
+    return Scene.build(centers, np.full(n, R), contacts, shape), bottom
+
+
+@pytest.mark.parametrize("gap, load, seed", [(0.3, 0.5, 0), (1.0, 0.3, 1)])
+def test_disks_pressed_along_a_wall_get_a_wall_contact_only_where_one_side_is_loaded(
+        gap, load, seed, monkeypatch):
+    """A chain along a wall that does not press on it: with blur 1 and noise 0.05 every
+    disk's rim facing the wall shows the chain's flanks (evidence above the threshold at
+    the normal), and without the mirror test every disk gets a wall contact. A disk in
+    diametral compression along the wall has a field symmetric about the line of its two
+    contacts; a wall contact is a third load, on the wall's side only. With the test the
+    disks between the ends keep exactly their true wall contacts (the end disks, pressed by
+    side walls not given, have one pair contact and are not tested)."""
+    from forcetopo.photo.solve import photo_contacts as module
+
+    scene, bottom = _chain_on_wall_scene(gap, load)
+    image = render_photo(scene, Optics(fsigma=140.0, m_per_px=2e-4, blur=1.0, noise=0.05),
+                         seed=seed).image
+    walls = walls_from_pixels(f"bottom={bottom}", shape=image.shape)
+    inner = set(range(1, 8))
+
+    def on_wall(found):
+        return {int(k) for k in found.i[found.j < 0]} & inner
+
+    found = photo_contacts(image, scene.centers, scene.radii, walls=walls)
+    assert np.count_nonzero(found.j >= 0) == 8  # the chain's contacts, all found
+    assert on_wall(found) == {2, 6}
+    monkeypatch.setattr(module, "MIRROR_FACTOR", 0.0)
+    found = photo_contacts(image, scene.centers, scene.radii, walls=walls)
+    assert on_wall(found) - {2, 6}, "the pressed disks were expected to pass without the test"
+
+
+def test_facing_rim_loaded_and_pressed_along_the_wall():
+    """The mirror test's two parts: the facing rim needs MIRROR_FACTOR times the mirrored
+    rim's evidence; a disk is pressed along the wall when a confirmed contact lies within
+    BALANCE_DEG of each direction along it."""
+    from forcetopo.photo.solve.photo_contacts import (BALANCE_DEG, MIRROR_FACTOR,
+                                                      _facing_rim_loaded, _pressed_along)
+
+    best = np.array([1.0, 1.0, 2.0])
+    mirror = np.array([1.0 / MIRROR_FACTOR, 1.0, 0.0])
+    assert _facing_rim_loaded(best, mirror).tolist() == [True, False, True]
+    a0 = math.pi / 2  # a bottom wall
+    d = math.radians(BALANCE_DEG) * 0.9
+    pair_disk = np.array([0, 0, 1, 1, 2])
+    pair_angle = np.array([a0 + math.pi / 2 + d, a0 - math.pi / 2 - d,  # disk 0: pressed
+                           a0 + math.pi / 2, a0 + math.pi,             # disk 1: one side
+                           a0 + math.pi / 2])                          # disk 2: one contact
+    out = _pressed_along(np.array([0, 1, 2]), np.full(3, a0), pair_disk, pair_angle)
+    assert out.tolist() == [True, False, False]

@@ -194,11 +194,6 @@ MIRROR_FACTOR = 1.4
 #: there pressed along it with a light contact of its own is the rule; along a wall that
 #: carries the loads of a few disks, a disk pressed along it is mostly a near miss.
 PRESSING_FRACTION = 0.8
-#: A wall candidate kept by its balance alone (no load of its own at the wall) needs at
-#: least this fraction of the evidence of its mirrored rim: a contact behind the disk that
-#: the wall balances compresses the disk between the two, whose rims then look alike; a
-#: wall-side rim far fainter than the rim behind means the push is balanced elsewhere.
-BALANCED_MIRROR = 0.5
 
 
 class EvidenceMap:
@@ -620,9 +615,8 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         mirror_test = (~_pressing_wall(np.array(cand_wall), wall_keep, closes)
                        & _pressed_along(np.array(cand_k), np.array(cand_wall_angle),
                                         pair_disk, pair_dir))
-        mirror = np.array(cand_mirror)
-        wall_keep &= ((closes & (~doubtful | (cand_e_arr >= BALANCED_MIRROR * mirror)))
-                      | (~doubtful & (~mirror_test | _facing_rim_loaded(cand_e_arr, mirror))))
+        wall_keep &= closes | (~doubtful & (~mirror_test | _facing_rim_loaded(
+            cand_e_arr, np.array(cand_mirror))))
     sure_wall = _sure_wall_gap(cand_e_arr, cand_gap_arr)
     if geometry_spreads is not None:
         wall_keep &= cand_e_arr >= evidence

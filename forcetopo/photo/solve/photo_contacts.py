@@ -612,7 +612,17 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         # packing, its rim facing the wall must show a load the rim facing away does not
         pair_disk = np.array(keep_i + keep_j, dtype=np.int64)
         pair_dir = np.array(keep_a + [a + math.pi for a in keep_a], dtype=float)
-        mirror_test = (~_pressing_wall(np.array(cand_wall), wall_keep, closes)
+        # a near pair behind the disk with the evidence of a contact, though not confirmed
+        # (its line dips across dense resolved fringes), may load the rim facing away
+        loaded_near: dict[int, list[float]] = {}
+        for m in np.flatnonzero((least >= evidence) & ~keep):
+            i, j = int(pairs[m][0]), int(pairs[m][1])
+            loaded_near.setdefault(i, []).append(float(pair_angle[m]))
+            loaded_near.setdefault(j, []).append(float(pair_angle[m]) + math.pi)
+        behind = np.array([any(abs(math.remainder(b - a0 - math.pi, 2 * math.pi)) <= scan
+                               for b in loaded_near.get(k, []))
+                           for k, a0 in zip(cand_k, cand_wall_angle)], dtype=bool)
+        mirror_test = (~_pressing_wall(np.array(cand_wall), wall_keep, closes) & ~behind
                        & _pressed_along(np.array(cand_k), np.array(cand_wall_angle),
                                         pair_disk, pair_dir))
         wall_keep &= closes | (~doubtful & (~mirror_test | _facing_rim_loaded(

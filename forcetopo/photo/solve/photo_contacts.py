@@ -58,7 +58,10 @@ photo's range (1st to 99th percentile) across the radius.
   neighbour's contact point lies within ``2 p`` radians of it (``p`` the smallest patch);
   a candidate with neither a peak nor ``evidence`` at the normal itself is kept only where
   it closes its disk's balance, another contact pushing the disk towards the wall
-  (:func:`_closes_balance`).
+  (:func:`_closes_balance`); on a wall that does not press on its packing
+  (:func:`_pressing_wall`) a disk pressed along it (:func:`_pressed_along`) that does not
+  close its balance needs more evidence facing the wall than on its mirrored rim facing
+  away (:func:`_facing_rim_loaded`): a diametral compression along the wall is symmetric.
   The evidence profile along a loaded rim is too broad to place a contact more finely than
   that; against a flat wall the normal is the contact's direction.
 

@@ -607,14 +607,12 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         # scan, less than ``evidence`` at the normal) is kept only where it closes its
         # disk's balance
         doubtful = ~np.array(cand_peak, dtype=bool) & (np.array(cand_normal) < evidence)
-        closes = _closes_balance(
-            np.array(cand_k), np.array(cand_wall_angle), wall_keep & ~doubtful,
-            np.array(keep_i + keep_j, dtype=np.int64),
-            np.array(keep_a + [a + math.pi for a in keep_a], dtype=float))
-        # nothing pushes the disk towards the wall: on a wall that does not press on its
-        # packing, its rim facing the wall must show a load the rim facing away does not
         pair_disk = np.array(keep_i + keep_j, dtype=np.int64)
         pair_dir = np.array(keep_a + [a + math.pi for a in keep_a], dtype=float)
+        closes = _closes_balance(np.array(cand_k), np.array(cand_wall_angle),
+                                 wall_keep & ~doubtful, pair_disk, pair_dir)
+        # nothing pushes the disk towards the wall: on a wall that does not press on its
+        # packing, its rim facing the wall must show a load the rim facing away does not
         # a near pair behind the disk with the evidence of a contact, though not confirmed
         # (its line dips across dense resolved fringes), may load the rim facing away
         loaded_near: dict[int, list[float]] = {}

@@ -58,7 +58,10 @@ photo's range (1st to 99th percentile) across the radius.
   neighbour's contact point lies within ``2 p`` radians of it (``p`` the smallest patch);
   a candidate with neither a peak nor ``evidence`` at the normal itself is kept only where
   it closes its disk's balance, another contact pushing the disk towards the wall
-  (:func:`_closes_balance`).
+  (:func:`_closes_balance`); on a wall that does not press on its packing
+  (:func:`_pressing_wall`) a disk pressed along it (:func:`_pressed_along`) that does not
+  close its balance needs more evidence facing the wall than on its mirrored rim facing
+  away (:func:`_facing_rim_loaded`): a diametral compression along the wall is symmetric.
   The evidence profile along a loaded rim is too broad to place a contact more finely than
   that; against a flat wall the normal is the contact's direction.
 
@@ -182,6 +185,18 @@ LEVEL_SPREAD_FLOOR = 0.02
 #: (:func:`_closes_balance`): a contact within this angle of the wall's line pushes the
 #: disk towards the wall by less than ``sin(BALANCE_DEG)`` of its force.
 BALANCE_DEG = 10.0
+#: A wall candidate that does not close its disk's balance (:func:`_closes_balance`) is a
+#: contact only where its rim facing the wall shows at least this many times the evidence
+#: of the mirrored rim, facing away from the wall (:func:`_facing_rim_loaded`): a disk
+#: pressed along the wall by contacts near +-90 degrees from its normal carries a field
+#: symmetric about the line of those contacts, a wall contact adds a load on one side only.
+MIRROR_FACTOR = 1.4
+#: The mirror test (:data:`MIRROR_FACTOR`) acts on a wall where fewer than this fraction of
+#: its candidates close their disks' balance: a wall that presses on its packing (a
+#: compressed packing's confining walls) balances nearly every disk against it, and a disk
+#: there pressed along it with a light contact of its own is the rule; along a wall that
+#: carries the loads of a few disks, a disk pressed along it is mostly a near miss.
+PRESSING_FRACTION = 0.8
 
 
 class EvidenceMap:
@@ -549,12 +564,14 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         own.setdefault(int(i), []).append(a)
         own.setdefault(int(j), []).append(a + math.pi)
     cand_k, cand_a, cand_gap, cand_e, cand_peak, cand_level = [], [], [], [], [], []
+    cand_mirror: list[float] = []  # the evidence of the rim facing away from the wall
     cand_normal: list[float] = []  # the evidence at the wall's normal itself
     cand_wall_angle: list[float] = []  # the wall's contact direction (its outward normal)
+    cand_wall: list[int] = []  # the wall's index
     separation = 2.0 * emap.patch
     scan = math.radians(defaults.WALL_SCAN_DEG)
     offsets = np.linspace(-scan, scan, 2 * int(math.ceil(defaults.WALL_SCAN_DEG / 5.0)) + 1)
-    for wall in walls or []:
+    for w_index, wall in enumerate(walls or []):
         dist = wall.distance(centers) - radii
         along = wall.along(centers)
         near = np.flatnonzero((dist <= float(wall_tolerance) * r_mean) & (dist > -radii)
@@ -575,7 +592,9 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
                 cand_peak.append(bool(profile[1:-1].max() > max(profile[0], profile[-1])))
                 cand_level.append(emap.rim_level(int(k), a0))
                 cand_normal.append(float(profile[profile.size // 2]))
+                cand_mirror.append(float(emap.rim_evidence(int(k), a0 + math.pi - offsets).max()))
                 cand_wall_angle.append(a0)
+                cand_wall.append(w_index)
                 cand_a.append(a0 if wall_angle == "normal"
                               else emap.loaded_rim_angle(int(k), a0,
                                                          math.radians(defaults.WALL_SCAN_DEG)))
@@ -588,10 +607,27 @@ def photo_contacts(intensity: ArrayLike, centers: ArrayLike, radii: ArrayLike, *
         # scan, less than ``evidence`` at the normal) is kept only where it closes its
         # disk's balance
         doubtful = ~np.array(cand_peak, dtype=bool) & (np.array(cand_normal) < evidence)
-        wall_keep &= ~doubtful | _closes_balance(
-            np.array(cand_k), np.array(cand_wall_angle), wall_keep & ~doubtful,
-            np.array(keep_i + keep_j, dtype=np.int64),
-            np.array(keep_a + [a + math.pi for a in keep_a], dtype=float))
+        pair_disk = np.array(keep_i + keep_j, dtype=np.int64)
+        pair_dir = np.array(keep_a + [a + math.pi for a in keep_a], dtype=float)
+        closes = _closes_balance(np.array(cand_k), np.array(cand_wall_angle),
+                                 wall_keep & ~doubtful, pair_disk, pair_dir)
+        # nothing pushes the disk towards the wall: on a wall that does not press on its
+        # packing, its rim facing the wall must show a load the rim facing away does not
+        # a near pair behind the disk with the evidence of a contact, though not confirmed
+        # (its line dips across dense resolved fringes), may load the rim facing away
+        loaded_near: dict[int, list[float]] = {}
+        for m in np.flatnonzero((least >= evidence) & ~keep):
+            i, j = int(pairs[m][0]), int(pairs[m][1])
+            loaded_near.setdefault(i, []).append(float(pair_angle[m]))
+            loaded_near.setdefault(j, []).append(float(pair_angle[m]) + math.pi)
+        behind = np.array([any(abs(math.remainder(b - a0 - math.pi, 2 * math.pi)) <= scan
+                               for b in loaded_near.get(k, []))
+                           for k, a0 in zip(cand_k, cand_wall_angle)], dtype=bool)
+        mirror_test = (~_pressing_wall(np.array(cand_wall), wall_keep, closes) & ~behind
+                       & _pressed_along(np.array(cand_k), np.array(cand_wall_angle),
+                                        pair_disk, pair_dir))
+        wall_keep &= closes | (~doubtful & (~mirror_test | _facing_rim_loaded(
+            cand_e_arr, np.array(cand_mirror))))
     sure_wall = _sure_wall_gap(cand_e_arr, cand_gap_arr)
     if geometry_spreads is not None:
         wall_keep &= cand_e_arr >= evidence
@@ -746,6 +782,49 @@ def _closes_balance(disk: np.ndarray, angle: np.ndarray, others_kept: np.ndarray
         others += [float(angle[x]) for x in np.flatnonzero(others_kept & (disk == disk[m]))
                    if x != m]
         out[m] = any(math.cos(o - angle[m]) < limit for o in others)
+    return out
+
+
+def _facing_rim_loaded(best: np.ndarray, mirror: np.ndarray) -> np.ndarray:
+    """Whether a wall candidate's rim facing the wall (largest evidence ``best`` of its scan)
+    shows a load its mirrored rim (``mirror``: the same scan reflected across the line
+    through the centre along the wall, facing away from it) does not: ``best`` at least
+    :data:`MIRROR_FACTOR` times ``mirror``.
+
+    For a disk whose contacts all lie within 90 + :data:`BALANCE_DEG` degrees of the wall's
+    direction (nothing pushes it towards the wall): a disk pressed along the wall by two
+    neighbours is a diametral compression, its stress field symmetric about the line of
+    the two contacts, so both rims show the same flanks; a wall contact is a third load,
+    on the wall's side alone."""
+    return np.asarray(best, float) >= MIRROR_FACTOR * np.asarray(mirror, float)
+
+
+def _pressed_along(disk: np.ndarray, angle: np.ndarray, pair_disk: np.ndarray,
+                   pair_angle: np.ndarray) -> np.ndarray:
+    """Whether each wall candidate's disk is pressed along the wall: among its confirmed
+    pair contacts (``pair_disk``, ``pair_angle`` [rad] from that disk's centre) one lies
+    within :data:`BALANCE_DEG` of each of the two directions along the wall, +-90 degrees
+    from the wall's direction ``angle`` [rad] -- the diametral compression whose symmetric
+    field the mirror test (:func:`_facing_rim_loaded`) reads."""
+    out = np.zeros(disk.shape, bool)
+    tol = math.radians(BALANCE_DEG)
+    for m in range(disk.size):
+        rel = np.remainder(pair_angle[pair_disk == disk[m]] - angle[m] + math.pi,
+                           2 * math.pi) - math.pi
+        out[m] = bool(np.any(np.abs(rel - 0.5 * math.pi) <= tol)
+                      and np.any(np.abs(rel + 0.5 * math.pi) <= tol))
+    return out
+
+
+def _pressing_wall(wall: np.ndarray, kept: np.ndarray, closes: np.ndarray) -> np.ndarray:
+    """Whether each wall candidate's wall (index ``wall``) presses on its packing: of the
+    candidates ``kept`` so far on it, at least :data:`PRESSING_FRACTION` close their disks'
+    balance (``closes``, :func:`_closes_balance`)."""
+    out = np.zeros(wall.shape, bool)
+    for w in np.unique(wall):
+        on = (wall == w) & kept
+        if on.any():
+            out[wall == w] = float(closes[on].mean()) >= PRESSING_FRACTION
     return out
 
 

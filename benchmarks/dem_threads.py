@@ -41,7 +41,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import dem  # noqa: E402
 
 import forcetopo.simulate.engine as engine_module  # noqa: E402
-from forcetopo.simulate.engine import Engine  # noqa: E402
+import forcetopo.simulate._kernels as K  # noqa: E402
+from forcetopo.simulate.engine import Engine, _share_stripes  # noqa: E402
 
 
 def timed(state: dict, *, threads: int, nsteps: int, kt: float = 0.0) -> tuple[float, float, Engine]:
@@ -57,6 +58,65 @@ def timed(state: dict, *, threads: int, nsteps: int, kt: float = 0.0) -> tuple[f
     e.run(nsteps)
     wall = time.perf_counter() - t0
     return e.n * nsteps / wall, time.process_time() - c0, e
+
+
+def _engine(state: dict, kt: float) -> Engine:
+    return Engine(state["positions"], state["radii"], velocities=state["velocities"],
+                  angular_velocities=state["angular_velocities"], kn=dem.KN_DEFAULT, kt=kt,
+                  e_n=dem.E_N, mu=dem.MU, dt=dem.DT, walls=state["walls"],
+                  wall_speed=dem.VC_PAPER, threads=1)
+
+
+def _share_steps(e: Engine, nsteps: int, k: int, t: int | None) -> int:
+    """``nsteps`` steps of the threaded sweep's work on this thread alone: all stripes
+    (``t`` None: the sweep on one thread) or the stripes of thread ``t`` of ``k`` (the rest
+    of the packing frozen: only the timing is meant). Returns the steps taken."""
+    full = _share_stripes(e.nstart, e.sstart, k)
+    sub = (np.array([0, e.sstart.shape[0] - 1], dtype=np.int64) if t is None
+           else full[t:t + 2].copy())
+    T, W, tj, xk, own, rsum = e._sweep_scratch(e.nj.shape[0], k)
+    xstart = np.empty(e.sstart.shape[0], dtype=np.int64)
+    K.stripe_links(e.n, e.nstart, e.nj, e.sstart, full if t is not None else sub, tj, xk,
+                   xstart)
+    K.entry_owners(e.n, e.nstart, e.nj, e.rad_all, own, rsum)
+    sync = np.zeros(1, dtype=np.int64)
+    d2 = np.zeros(8 * k)
+    return int(K.thread_steps(
+        0, 1, nsteps, e.step, False, e.n, e.g, e.frc, e.rad_all, e.inv_m, e.inv_i, e.accum,
+        e.fn_sum, e.nstart, e.nj, e.xi, e.mb, e.ref, e.tref, e.sstart, e.par, e.wall0,
+        e.wlo, e.woff, T, W, own, tj, xk, xstart, sub, sync, d2))
+
+
+def work(state: dict, kt: float, nsteps: int, repeats: int, k: int) -> dict:
+    """CPU seconds per step on this one thread of: the serial engine (``serial``), the
+    threaded sweep's whole work (``sweep``) and the share of each of ``k`` threads
+    (``share t``), alternating, medians over ``repeats``; and the shares' list entries and
+    disks. Load-independent measures of the threaded algorithm: its work inflation
+    ``sweep / serial`` and the speed-up bound ``serial / max(share)``."""
+    base = _engine(state, kt)
+    base.run(20)  # compile, and a list for the state
+    st = base.get_state()
+    times = {"serial": [], "sweep": [], **{f"share {t}": [] for t in range(k)}}
+    for _ in range(repeats):
+        for name in times:
+            e = Engine.from_state(st, threads=1)
+            if name != "serial":  # compile the sweep outside the timing
+                _share_steps(e, 2, k, None)
+                e = Engine.from_state(st, threads=1)
+            c0 = time.process_time()
+            if name == "serial":
+                e._run_serial(nsteps, False, record=False)
+                took = nsteps
+            else:
+                t = None if name == "sweep" else int(name.split()[1])
+                took = _share_steps(e, nsteps, k, t)
+            times[name].append((time.process_time() - c0) / max(took, 1))
+    e = Engine.from_state(st, threads=1)
+    bounds = _share_stripes(e.nstart, e.sstart, k)
+    shares = [(int(e.nstart[e.sstart[bounds[t + 1]]] - e.nstart[e.sstart[bounds[t]]]),
+               int(e.sstart[bounds[t + 1]] - e.sstart[bounds[t]])) for t in range(k)]
+    return {"median": {n: statistics.median(v) for n, v in times.items()},
+            "all": times, "shares": shares, "stripes": int(e.sstart.shape[0] - 1)}
 
 
 def main(argv=None) -> int:
@@ -76,6 +136,10 @@ def main(argv=None) -> int:
     p.add_argument("--workdir", type=Path,
                    default=Path(tempfile.gettempdir()) / "forcetopo-bench-dem",
                    help="cache of the prepared states (shared with dem.py)")
+    p.add_argument("--work", action="store_true",
+                   help="instead of wall-clock speed-ups, the load-independent work measures "
+                        "of the threaded sweep on this one thread (work()): CPU time per step "
+                        "of the serial engine, the sweep's whole work and each thread's share")
     args = p.parse_args(argv)
     args.workdir.mkdir(parents=True, exist_ok=True)
     engine_module.MIN_THREADED_N = 0
@@ -87,6 +151,22 @@ def main(argv=None) -> int:
         kt = dem.FRICTION_KT[args.friction]
         state = dem.prepare_states(n, [args.rho], kt=kt, rp=0.2, seed=0, prep_vc=vc,
                                    workdir=args.workdir, reuse=True)[args.rho]
+        if args.work:
+            for k in args.threads:
+                w = work(state, kt, args.steps, args.repeats, k)
+                m = w["median"]
+                shares = [m[f"share {t}"] for t in range(k)]
+                print(f"N={n} rho={float(state['rho']):.3f} {args.friction}, {k} threads, "
+                      f"{args.steps} steps x {args.repeats}: CPU us/step serial "
+                      f"{1e6 * m['serial']:.1f}, sweep on one thread {1e6 * m['sweep']:.1f} "
+                      f"(work inflation {m['sweep'] / m['serial']:.3f}), shares "
+                      f"{' '.join(f'{1e6 * x:.1f}' for x in shares)} (sum "
+                      f"{1e6 * sum(shares):.1f}, max/mean {k * max(shares) / sum(shares):.3f})"
+                      f"; bound on the speed-up serial/max(share) "
+                      f"{m['serial'] / max(shares):.2f}; entries/disks per share "
+                      f"{' '.join(f'{a}/{b}' for a, b in w['shares'])} of {w['stripes']} "
+                      f"stripes; barriers per step 2", flush=True)
+            continue
         rates = {k: [] for k in [1, *args.threads]}
         cpu = {k: [] for k in [1, *args.threads]}
         same = True

@@ -38,6 +38,7 @@ import numpy as np
 
 from .._numba import jit, jit_inline
 from ._barrier import barrier
+from ._shift import shifted
 from ._contact import P_GN_DT, P_GT_DT, P_KN, P_KT, P_MU, law, pair_force  # noqa: F401
 
 #: Loop indices are cast to this unsigned type: Numba then drops its negative-index
@@ -961,16 +962,28 @@ def finish_stripe(a, frc, nstart, nj, own, T, W, tj, xk, xstart, fn_sum, sstart,
 
 @jit
 def advance_range(lo, hi, g, frc, inv_m, inv_i, fn_sum, accum, ref, accumulate, half_dt2,
-                  predict_next):
+                  predict_next, thr2):
     """Corrector, accumulator and (with ``predict_next``) the next predictor of the disks
-    ``lo .. hi-1``; returns their largest squared displacement (0 without prediction)."""
-    _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2)
+    ``lo .. hi-1``. The corrector and predictor are the serial one-pass kernel
+    :func:`correct_predict` and the displacement test the serial count :func:`_moved`, run
+    on the range through :func:`._shift.shifted` (the same bits, one definition). Returns
+    the range's largest squared displacement from ``ref`` if a disk moved more than
+    ``thr2`` (squared), else 0 (also without prediction)."""
+    if not predict_next:
+        _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2)
+    else:
+        correct_predict(hi - lo, shifted(g, lo), shifted(frc, lo), shifted(inv_m, lo),
+                        shifted(inv_i, lo), half_dt2)
     if accumulate:
         for i in range(U(lo), U(hi)):
             accum[i] += fn_sum[i]
-    if predict_next:
-        return _predict_range(lo, hi, g, ref)
-    return 0.0
+    if not predict_next:
+        return 0.0
+    sref = shifted(ref, lo)
+    cnt, _ = _moved(hi - lo, shifted(g, lo), sref, thr2, sref, np.inf)
+    if cnt == 0:
+        return 0.0
+    return _displacement(hi - lo, shifted(g, lo), sref)
 
 
 @jit
@@ -1419,7 +1432,8 @@ def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, 
     and writes only the own disks), and the next step's predictor. Every value is computed as
     by :func:`run_steps`, so the bits are the same for any number of threads. The neighbour
     list is not rebuilt here: when a rebuild is due, every thread returns with the disks
-    predicted for the next step and its largest squared displacement in ``d2[8 t]``.
+    predicted for the next step and in ``d2[8 t]`` its largest squared displacement where
+    that exceeds the test's bound (:func:`advance_range`; else 0: the walls moved too far).
     ``stripe_links`` must have been called with ``bounds``; ``sync`` is an int64 zero.
 
     Returns the number of steps completed (the same in every thread).
@@ -1428,6 +1442,7 @@ def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, 
     vc = par[P_VC]
     half_dt2 = 0.5 * dt * dt
     half_skin = 0.5 * par[P_SKIN]
+    thr2 = half_skin * half_skin * (1.0 - 1e-9)  # (as run_steps: a count, then the exact max)
     has_walls = woff[4] > 0
     vfac = par[P_WALL_VFAC]
     a0 = bounds[t]
@@ -1459,7 +1474,7 @@ def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, 
             finish_stripe(a, frc, nstart, nj, own, T, W, tj, xk, xstart, fn_sum, sstart,
                           accumulate)
         dd = advance_range(lo, hi, g, frc, inv_m, inv_i, fn_sum, accum, ref, accumulate,
-                           half_dt2, more)
+                           half_dt2, more, thr2)
         d2[8 * t] = dd
         if t == 0 and has_walls and more:
             set_walls(N, g, wall0, wlo, woff, vc, dt, (step0 + s + 2) * dt, par)

@@ -79,8 +79,8 @@ def _share_steps(e: Engine, nsteps: int, k: int, t: int | None) -> int:
     K.stripe_links(e.n, e.nstart, e.nj, e.sstart, full if t is not None else sub, tj, xk,
                    xstart)
     K.entry_owners(e.n, e.nstart, e.nj, e.rad_all, own, rsum)
-    sync = np.zeros(1, dtype=np.int64)
-    d2 = np.zeros(8 * k)
+    sync = np.zeros(8 * (k + 1), dtype=np.int64)
+    d2 = np.zeros(16 * k)
     return int(K.thread_steps(
         0, 1, nsteps, e.step, False, e.n, e.g, e.frc, e.rad_all, e.inv_m, e.inv_i, e.accum,
         e.fn_sum, e.nstart, e.nj, e.xi, e.mb, e.ref, e.tref, e.sstart, e.par, e.wall0,
@@ -111,11 +111,34 @@ def work(state: dict, kt: float, nsteps: int, repeats: int, k: int) -> dict:
                 t = None if name == "sweep" else int(name.split()[1])
                 took = _share_steps(e, nsteps, k, t)
             times[name].append((time.process_time() - c0) / max(took, 1))
+    rebuilds = []
+    for _ in range(repeats):  # the serial parts of a threaded run: a rebuild, the links
+        e = Engine.from_state(st, threads=1)
+        lines = e.wall_positions
+        c0 = time.process_time()
+        e.nj, e.xi, e.mb, e.rec, e.sstart = K.rebuild(
+            e.n, e.g, e.rad_all, e.inv_m, e.inv_i, e.order, e.accum, e.nstart, e.nj, e.xi,
+            e.mb, e.rec, e.ref, e.par, lines, e.wlo, e.woff, e._rmax, e.par[K.P_KT] > 0.0)
+        c1 = time.process_time()
+        bounds = _share_stripes(e.nstart, e.sstart, k)
+        T, W, tj, xk, own, rsum = e._sweep_scratch(e.nj.shape[0], k)
+        xstart = np.empty(e.sstart.shape[0], dtype=np.int64)
+        K.stripe_links(e.n, e.nstart, e.nj, e.sstart, bounds, tj, xk, xstart)
+        K.entry_owners(e.n, e.nstart, e.nj, e.rad_all, own, rsum)
+        rebuilds.append((c1 - c0, time.process_time() - c1))
     e = Engine.from_state(st, threads=1)
+    r0 = e.n_rebuilds
+    e.run(nsteps)
+    nreb = e.n_rebuilds - r0
+    m = int(e.nstart[e.n])
+    frac = float(np.count_nonzero(e.rec[0, :m] > 0.0)) / m  # contacts per list entry
     bounds = _share_stripes(e.nstart, e.sstart, k)
     shares = [(int(e.nstart[e.sstart[bounds[t + 1]]] - e.nstart[e.sstart[bounds[t]]]),
                int(e.sstart[bounds[t + 1]] - e.sstart[bounds[t]])) for t in range(k)]
     return {"median": {n: statistics.median(v) for n, v in times.items()},
+            "rebuild": statistics.median(a for a, _ in rebuilds),
+            "links": statistics.median(b for _, b in rebuilds),
+            "rebuilds": int(nreb), "contact_fraction": frac,
             "all": times, "shares": shares, "stripes": int(e.sstart.shape[0] - 1)}
 
 
@@ -156,8 +179,14 @@ def main(argv=None) -> int:
                 w = work(state, kt, args.steps, args.repeats, k)
                 m = w["median"]
                 shares = [m[f"share {t}"] for t in range(k)]
+                # serial parts per step: at each rebuild the rebuild, one serial step and the
+                # links of the new list, spread over the steps between rebuilds
+                per = w["rebuilds"] / args.steps
+                ser = per * (w["rebuild"] + w["links"] + m["serial"])
+                bound = m["serial"] / (max(shares) + ser)
                 print(f"N={n} rho={float(state['rho']):.3f} {args.friction}, {k} threads, "
-                      f"{args.steps} steps x {args.repeats}: CPU us/step serial "
+                      f"{args.steps} steps x {args.repeats}, contacts per entry "
+                      f"{w['contact_fraction']:.2f}: CPU us/step serial "
                       f"{1e6 * m['serial']:.1f}, sweep on one thread {1e6 * m['sweep']:.1f} "
                       f"(work inflation {m['sweep'] / m['serial']:.3f}), shares "
                       f"{' '.join(f'{1e6 * x:.1f}' for x in shares)} (sum "
@@ -165,7 +194,10 @@ def main(argv=None) -> int:
                       f"; bound on the speed-up serial/max(share) "
                       f"{m['serial'] / max(shares):.2f}; entries/disks per share "
                       f"{' '.join(f'{a}/{b}' for a, b in w['shares'])} of {w['stripes']} "
-                      f"stripes; barriers per step 2", flush=True)
+                      f"stripes; barriers per step 2; {w['rebuilds']} rebuilds in "
+                      f"{args.steps} steps, rebuild {1e3 * w['rebuild']:.2f} ms, links "
+                      f"{1e3 * w['links']:.2f} ms: serial part {1e6 * ser:.1f} us/step, "
+                      f"bound with it {bound:.2f}", flush=True)
             continue
         rates = {k: [] for k in [1, *args.threads]}
         cpu = {k: [] for k in [1, *args.threads]}

@@ -522,6 +522,45 @@ def test_barrier_holds_a_thread_until_a_late_partner_arrives():
     assert sync[0] == 4 * rounds
 
 
+def test_flag_wait_holds_a_thread_until_the_flag_is_published():
+    """A thread waiting for a flag (past its spins and yields: it naps) passes only once the
+    partner has published that value, and then sees what the partner wrote before."""
+    import threading
+    import time
+
+    import numba
+
+    from forcetopo.simulate._barrier import publish, wait_for
+
+    @numba.njit(nogil=True)
+    def late(sync, data, rounds):
+        for b in range(1, rounds + 1):
+            data[b - 1] = 10 * b
+            publish(sync, 8, b)
+
+    @numba.njit(nogil=True)
+    def early(sync, data, seen, rounds):
+        for b in range(1, rounds + 1):
+            wait_for(sync, 8, b)
+            seen[b - 1] = data[b - 1]
+
+    rounds = 200
+    sync = np.zeros(16, dtype=np.int64)
+    data = np.zeros(rounds, dtype=np.int64)
+    seen = np.full(rounds, -1, dtype=np.int64)
+    late(np.zeros(16, dtype=np.int64), np.zeros(rounds, dtype=np.int64), 0)  # compile
+    early(sync, data, seen, 0)
+    other = threading.Thread(target=early, args=(sync, data, seen, rounds))
+    other.start()
+    time.sleep(0.05)  # far beyond the spins and yields: the waiting thread is napping
+    assert other.is_alive() and seen[0] == -1
+    late(sync, data, rounds)
+    other.join(timeout=30)
+    assert not other.is_alive()
+    np.testing.assert_array_equal(seen, 10 * np.arange(1, rounds + 1))
+    assert sync[8] == rounds and sync[0] == 0
+
+
 def test_threads_are_not_used_where_they_do_not_help():
     """Below MIN_THREADED_N, threads > 1 run on one thread, with a warning; same bits."""
     serial = _run_dense(_compressed_packing(KT, 0.1), 300)

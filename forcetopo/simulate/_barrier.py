@@ -20,7 +20,7 @@ from numba.extending import intrinsic
 
 from .._numba import jit
 
-__all__ = ["barrier"]
+__all__ = ["barrier", "publish", "wait_for"]
 
 _sched_yield = types.ExternalFunction("sched_yield", types.int32())
 _nanosleep = types.ExternalFunction("nanosleep", types.int32(types.intp, types.intp))
@@ -62,6 +62,49 @@ def _load_acquire(typingctx, ary, idx):
     return sig, codegen
 
 
+@intrinsic
+def _store_release(typingctx, ary, idx, val):
+    """``ary[idx] = val`` (int64) as an atomic store with release ordering."""
+    sig = types.void(ary, types.intp, types.int64)
+
+    def codegen(context, builder, signature, args):
+        ptr = _item_pointer(context, builder, signature.args[0], args[0], args[1])
+        builder.store_atomic(args[2], ptr, "release", 8)
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@jit
+def _wait(sync, idx, target):
+    """Wait until ``sync[idx]`` has reached ``target``: spin, then yield, then nap."""
+    if _load_acquire(sync, idx) >= target:
+        return
+    nap = np.zeros(2, dtype=np.int64)  # struct timespec {tv_sec, tv_nsec}
+    nap[1] = NAP_NS
+    waits = 0
+    while _load_acquire(sync, idx) < target:
+        waits += 1
+        if waits > SPINS + YIELDS:
+            _nanosleep(nap.ctypes.data, 0)
+        elif waits > SPINS:
+            _sched_yield()
+
+
+@jit
+def publish(sync, idx, value):
+    """Set the flag ``sync[idx]`` to ``value`` (which only grows): what this thread wrote
+    before is visible to a thread that has seen the flag reach it (:func:`wait_for`)."""
+    _store_release(sync, idx, value)
+
+
+@jit
+def wait_for(sync, idx, value):
+    """Wait until the flag ``sync[idx]`` (:func:`publish`) has reached ``value``; waits as
+    :func:`barrier` does."""
+    _wait(sync, idx, value)
+
+
 @jit
 def barrier(sync, target):
     """Arrive at a barrier and wait until ``sync[0]`` has reached ``target``.
@@ -71,14 +114,4 @@ def barrier(sync, target):
     then yielding, then napping (module docstring).
     """
     _fetch_add(sync, 0, 1)
-    if _load_acquire(sync, 0) >= target:
-        return
-    nap = np.zeros(2, dtype=np.int64)  # struct timespec {tv_sec, tv_nsec}
-    nap[1] = NAP_NS
-    waits = 0
-    while _load_acquire(sync, 0) < target:
-        waits += 1
-        if waits > SPINS + YIELDS:
-            _nanosleep(nap.ctypes.data, 0)
-        elif waits > SPINS:
-            _sched_yield()
+    _wait(sync, 0, target)

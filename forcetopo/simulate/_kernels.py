@@ -37,7 +37,7 @@ import math
 import numpy as np
 
 from .._numba import jit, jit_inline
-from ._barrier import barrier
+from ._barrier import barrier, publish, wait_for
 from ._shift import shifted
 from ._contact import P_GN_DT, P_GT_DT, P_KN, P_KT, P_MU, law, pair_force  # noqa: F401
 
@@ -1426,15 +1426,24 @@ def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, 
     Python threads at once (each calls this with its own ``t``) on the same arrays.
 
     Thread ``t`` owns the stripes ``bounds[t] .. bounds[t+1]-1`` and their disks. A step is
-    two phases, each ended by a barrier: (1) the pair arithmetic of the own stripes' entries
-    (it reads the predicted positions of any disk); (2) :func:`finish_stripe` of the own
-    stripes (it reads the pair results of the stripe below, which may be another thread's,
-    and writes only the own disks), and the next step's predictor. Every value is computed as
-    by :func:`run_steps`, so the bits are the same for any number of threads. The neighbour
-    list is not rebuilt here: when a rebuild is due, every thread returns with the disks
-    predicted for the next step and in ``d2[8 t]`` its largest squared displacement where
-    that exceeds the test's bound (:func:`advance_range`; else 0: the walls moved too far).
-    ``stripe_links`` must have been called with ``bounds``; ``sync`` is an int64 zero.
+    (1) the pair arithmetic of the own stripes' entries (it reads the predicted positions of
+    the own disks, of the stripe above, another thread's, and of the wall disks), then the
+    flag ``sync[8 (t+1)]`` set to the steps done so far; (2) :func:`finish_stripe` of the own
+    stripes but the lowest, which pulls the pair results of the stripe below, another
+    thread's: that one after waiting for the thread below's flag, which also tells that it
+    has read the positions the next predictor overwrites; the corrector and next predictor
+    of the own disks (:func:`advance_range`); thread 0 also places the wall disks for the
+    next step once every thread's flag says that it has read them. (3) One barrier, after
+    which every thread has the next step's positions and every displacement. So one barrier
+    per step (and a flag that is usually set before it is waited for), not two. Every value
+    is computed as by :func:`run_steps`, so the bits are the same for any number of threads.
+    The neighbour list is not rebuilt here: when a rebuild is due, every thread returns with
+    the disks predicted for the next step and in ``d2[8 (2 t + s % 2)]`` (``s`` the steps
+    returned, two slots so that a thread ahead never overwrites a value another still
+    reads) its largest squared displacement where that exceeds the test's bound
+    (:func:`advance_range`; else 0: the walls moved too far). ``stripe_links`` must have
+    been called with ``bounds``; ``sync`` is an int64 zero of ``8 (nthreads + 1)`` entries,
+    ``d2`` of ``16 nthreads``.
 
     Returns the number of steps completed (the same in every thread).
     """
@@ -1451,15 +1460,16 @@ def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, 
     hi = sstart[a1]
     nb = 1
     _gather_radii(lo, hi, rad, nstart, nj, T)  # the list is fixed during the call
-    d2[8 * t] = _predict_range(lo, hi, g, ref)
+    d2[16 * t] = _predict_range(lo, hi, g, ref)
     if t == 0 and has_walls:
         set_walls(N, g, wall0, wlo, woff, vc, dt, (step0 + 1) * dt, par)
     barrier(sync, nthreads * nb)
     for s in range(nsteps):
         tnow = (step0 + s + 1) * dt
+        slot = 8 * (s % 2)
         dmax2 = 0.0
         for u in range(nthreads):
-            dmax2 = max(dmax2, d2[8 * u])
+            dmax2 = max(dmax2, d2[16 * u + slot])
         dmax = math.sqrt(dmax2)
         if has_walls:
             dmax = max(dmax, vfac * vc * (tnow - tref[0]))
@@ -1467,16 +1477,23 @@ def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, 
             return s
         _gather_all(nstart[lo], nstart[hi], g, own, nj, T)
         _pair_math_all(lo, hi, g, nstart, nj, T, xi, mb, par)
-        nb += 1
-        barrier(sync, nthreads * nb)
+        publish(sync, 8 * (t + 1), s + 1)
         more = s < nsteps - 1
-        for a in range(a0, a1):
+        for a in range(a0 + 1, a1):
             finish_stripe(a, frc, nstart, nj, own, T, W, tj, xk, xstart, fn_sum, sstart,
                           accumulate)
+        if t > 0:
+            wait_for(sync, 8 * t, s + 1)
+        finish_stripe(a0, frc, nstart, nj, own, T, W, tj, xk, xstart, fn_sum, sstart,
+                      accumulate)
         dd = advance_range(lo, hi, g, frc, inv_m, inv_i, fn_sum, accum, ref, accumulate,
                            half_dt2, more, thr2)
-        d2[8 * t] = dd
-        if t == 0 and has_walls and more:
+        d2[16 * t + 8 - slot] = dd
+        if not more:
+            break
+        if t == 0 and has_walls:
+            for u in range(1, nthreads):
+                wait_for(sync, 8 * (u + 1), s + 1)
             set_walls(N, g, wall0, wlo, woff, vc, dt, (step0 + s + 2) * dt, par)
         nb += 1
         barrier(sync, nthreads * nb)

@@ -440,8 +440,8 @@ class Engine:
             xstart = np.empty(self.sstart.shape[0], dtype=np.int64)
             K.stripe_links(n, self.nstart, self.nj, self.sstart, bounds, tj, xk, xstart)
             K.entry_owners(n, self.nstart, self.nj, self.rad_all, own, rsum)
-            sync = np.zeros(1, dtype=np.int64)
-            d2 = np.zeros(8 * k)
+            sync = np.zeros(8 * (k + 1), dtype=np.int64)
+            d2 = np.zeros(16 * k)
 
             def work(t, todo=nsteps - done):
                 return K.thread_steps(
@@ -459,7 +459,8 @@ class Engine:
             done += taken
             if done < nsteps:  # a list rebuild is due: that step on one thread (never the
                 # run's last step, which run() takes serially and records)
-                self._run_serial(1, accumulate, True, float(d2[::8].max()), record=False)
+                moved = float(d2[8 * (taken % 2)::16].max())  # (thread_steps' slots)
+                self._run_serial(1, accumulate, True, moved, record=False)
                 done += 1
         return done
 

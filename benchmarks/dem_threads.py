@@ -22,6 +22,16 @@ CPU-time ratio ``k * cpu(1 thread) / cpu(k threads)``, the speed-up the same run
 with every thread on a core of its own (waiting at a barrier counts as CPU time, so an
 imbalance between the threads lowers it); on a loaded machine that ratio is the better guide,
 but it is an estimate, not a measurement.
+
+``--work`` measures instead what does not depend on the load, on this one thread: the CPU
+time per step of the serial engine (with and without its rebuild steps), of the threaded
+sweep's whole work, and of each thread's share of it alone (:func:`work`), alternating and
+medians over the repeats; the serial parts of a threaded run (at every rebuild: the rebuild,
+the stripes' links and one serial step); and from them the bounds ``step / max(share)`` and,
+with the serial parts, ``serial / (max(share) + serial parts)`` on the speed-up that the
+same work allows with every thread on a core of its own (memory shared between the cores
+and the waits at the barrier lower it further). ``taskset -c 1`` with the default mode puts
+both threads on one core: the case of a partner thread that is descheduled at every step.
 """
 
 from __future__ import annotations
@@ -67,24 +77,39 @@ def _engine(state: dict, kt: float) -> Engine:
                   wall_speed=dem.VC_PAPER, threads=1)
 
 
-def _share_steps(e: Engine, nsteps: int, k: int, t: int | None) -> int:
-    """``nsteps`` steps of the threaded sweep's work on this thread alone: all stripes
-    (``t`` None: the sweep on one thread) or the stripes of thread ``t`` of ``k`` (the rest
-    of the packing frozen: only the timing is meant). Returns the steps taken."""
-    full = _share_stripes(e.nstart, e.sstart, k)
-    sub = (np.array([0, e.sstart.shape[0] - 1], dtype=np.int64) if t is None
-           else full[t:t + 2].copy())
-    T, W, tj, xk, own, rsum = e._sweep_scratch(e.nj.shape[0], k)
-    xstart = np.empty(e.sstart.shape[0], dtype=np.int64)
-    K.stripe_links(e.n, e.nstart, e.nj, e.sstart, full if t is not None else sub, tj, xk,
-                   xstart)
-    K.entry_owners(e.n, e.nstart, e.nj, e.rad_all, own, rsum)
-    sync = np.zeros(8 * (k + 1), dtype=np.int64)
-    d2 = np.zeros(16 * k)
-    return int(K.thread_steps(
-        0, 1, nsteps, e.step, False, e.n, e.g, e.frc, e.rad_all, e.inv_m, e.inv_i, e.accum,
-        e.fn_sum, e.nstart, e.nj, e.xi, e.mb, e.ref, e.tref, e.sstart, e.par, e.wall0,
-        e.wlo, e.woff, T, W, own, tj, xk, xstart, sub, sync, d2))
+def _share_steps(e: Engine, nsteps: int, k: int, t: int | None) -> float:
+    """CPU seconds per step of the threaded sweep's work on this thread alone, over
+    ``nsteps`` steps: all stripes (``t`` None: the sweep on one thread) or the stripes of
+    thread ``t`` of ``k`` (the rest of the packing frozen: only the timing is meant). Only
+    the sweep's steps are timed: the scratch, the links of each list and the steps with a
+    rebuild (on one thread, as the engine takes them) are not."""
+    done = 0
+    swept = 0
+    cpu = 0.0
+    while done < nsteps:
+        full = _share_stripes(e.nstart, e.sstart, k)
+        sub = (np.array([0, e.sstart.shape[0] - 1], dtype=np.int64) if t is None
+               else full[t:t + 2].copy())
+        T, W, tj, xk, own, rsum = e._sweep_scratch(e.nj.shape[0], k)
+        xstart = np.empty(e.sstart.shape[0], dtype=np.int64)
+        K.stripe_links(e.n, e.nstart, e.nj, e.sstart, full if t is not None else sub, tj,
+                       xk, xstart)
+        K.entry_owners(e.n, e.nstart, e.nj, e.rad_all, own, rsum)
+        sync = np.zeros(8 * (k + 1), dtype=np.int64)
+        d2 = np.zeros(16 * k)
+        c0 = time.process_time()
+        took = int(K.thread_steps(
+            0, 1, nsteps - done, e.step, False, e.n, e.g, e.frc, e.rad_all, e.inv_m, e.inv_i,
+            e.accum, e.fn_sum, e.nstart, e.nj, e.xi, e.mb, e.ref, e.tref, e.sstart, e.par,
+            e.wall0, e.wlo, e.woff, T, W, own, tj, xk, xstart, sub, sync, d2))
+        cpu += time.process_time() - c0
+        e.step += took
+        done += took
+        swept += took
+        if done < nsteps:  # the rebuild step, untimed
+            e._run_serial(1, False, True, float(d2.max()), record=False)
+            done += 1
+    return cpu / max(swept, 1)
 
 
 def work(state: dict, kt: float, nsteps: int, repeats: int, k: int) -> dict:
@@ -96,21 +121,18 @@ def work(state: dict, kt: float, nsteps: int, repeats: int, k: int) -> dict:
     base = _engine(state, kt)
     base.run(20)  # compile, and a list for the state
     st = base.get_state()
+    _share_steps(Engine.from_state(st, threads=1), 2, k, None)  # compile the sweep
     times = {"serial": [], "sweep": [], **{f"share {t}": [] for t in range(k)}}
     for _ in range(repeats):
         for name in times:
             e = Engine.from_state(st, threads=1)
-            if name != "serial":  # compile the sweep outside the timing
-                _share_steps(e, 2, k, None)
-                e = Engine.from_state(st, threads=1)
-            c0 = time.process_time()
-            if name == "serial":
+            if name == "serial":  # (its rebuild steps included: a few per cent)
+                c0 = time.process_time()
                 e._run_serial(nsteps, False, record=False)
-                took = nsteps
+                times[name].append((time.process_time() - c0) / nsteps)
             else:
                 t = None if name == "sweep" else int(name.split()[1])
-                took = _share_steps(e, nsteps, k, t)
-            times[name].append((time.process_time() - c0) / max(took, 1))
+                times[name].append(_share_steps(e, nsteps, k, t))
     rebuilds = []
     for _ in range(repeats):  # the serial parts of a threaded run: a rebuild, the links
         e = Engine.from_state(st, threads=1)
@@ -182,19 +204,21 @@ def main(argv=None) -> int:
                 # serial parts per step: at each rebuild the rebuild, one serial step and the
                 # links of the new list, spread over the steps between rebuilds
                 per = w["rebuilds"] / args.steps
-                ser = per * (w["rebuild"] + w["links"] + m["serial"])
+                step1 = m["serial"] - per * w["rebuild"]  # a serial step without rebuilds
+                ser = per * (w["rebuild"] + w["links"] + step1)
                 bound = m["serial"] / (max(shares) + ser)
                 print(f"N={n} rho={float(state['rho']):.3f} {args.friction}, {k} threads, "
                       f"{args.steps} steps x {args.repeats}, contacts per entry "
                       f"{w['contact_fraction']:.2f}: CPU us/step serial "
-                      f"{1e6 * m['serial']:.1f}, sweep on one thread {1e6 * m['sweep']:.1f} "
-                      f"(work inflation {m['sweep'] / m['serial']:.3f}), shares "
+                      f"{1e6 * m['serial']:.1f} ({1e6 * step1:.1f} without its rebuilds), "
+                      f"sweep on one thread {1e6 * m['sweep']:.1f} (work inflation "
+                      f"{m['sweep'] / step1:.3f}), shares "
                       f"{' '.join(f'{1e6 * x:.1f}' for x in shares)} (sum "
                       f"{1e6 * sum(shares):.1f}, max/mean {k * max(shares) / sum(shares):.3f})"
-                      f"; bound on the speed-up serial/max(share) "
-                      f"{m['serial'] / max(shares):.2f}; entries/disks per share "
+                      f"; bound on the speed-up step/max(share) "
+                      f"{step1 / max(shares):.2f}; entries/disks per share "
                       f"{' '.join(f'{a}/{b}' for a, b in w['shares'])} of {w['stripes']} "
-                      f"stripes; barriers per step 2; {w['rebuilds']} rebuilds in "
+                      f"stripes; {w['rebuilds']} rebuilds in "
                       f"{args.steps} steps, rebuild {1e3 * w['rebuild']:.2f} ms, links "
                       f"{1e3 * w['links']:.2f} ms: serial part {1e6 * ser:.1f} us/step, "
                       f"bound with it {bound:.2f}", flush=True)

@@ -164,6 +164,66 @@ def work(state: dict, kt: float, nsteps: int, repeats: int, k: int) -> dict:
             "all": times, "shares": shares, "stripes": int(e.sstart.shape[0] - 1)}
 
 
+def parts(state: dict, kt: float, repeats: int, calls: int = 40) -> dict:
+    """The least over ``repeats`` rounds of the CPU µs per call of the threaded sweep's parts
+    and of their serial counterparts, each called ``calls`` times on one state in turn (two
+    threads' stripe links): ``gather``, ``pair`` (shared by both), ``finish`` (every
+    stripe's :func:`finish_stripe`), ``advance`` (:func:`advance_range` of all disks),
+    ``serial gear`` (``correct_predict`` + ``_moved``) and ``serial forces``
+    (``forces_dense``: gather, pair, zeroing and scatter). With static friction the repeated
+    force calls grow the springs until contacts are capped: compare kinetic figures."""
+    import numba
+
+    e = _engine(state, kt)
+    e.run(20)
+    n = e.n
+    T, W, tj, xk, own, rsum = e._sweep_scratch(e.nj.shape[0], 2)
+    bounds = _share_stripes(e.nstart, e.sstart, 2)
+    xstart = np.empty(e.sstart.shape[0], dtype=np.int64)
+    K.stripe_links(n, e.nstart, e.nj, e.sstart, bounds, tj, xk, xstart)
+    K.entry_owners(n, e.nstart, e.nj, e.rad_all, own, rsum)
+    T2 = np.empty_like(T)
+    K._gather_radii(0, n, e.rad_all, e.nstart, e.nj, T)
+    K._gather_radii(0, n, e.rad_all, e.nstart, e.nj, T2)
+    half = 0.5 * dem.DT ** 2
+    thr2 = (0.5 * e.par[K.P_SKIN]) ** 2
+    ns = e.sstart.shape[0] - 1
+
+    @numba.njit
+    def finish_all(ns, frc, nstart, nj, own, T, W, tj, xk, xstart, fn_sum, sstart):
+        for a in range(ns):
+            K.finish_stripe(a, frc, nstart, nj, own, T, W, tj, xk, xstart, fn_sum, sstart,
+                            False)
+
+    fns = {
+        "gather": lambda: K._gather_all(0, e.nstart[n], e.g, own, e.nj, T),
+        "pair": lambda: K._pair_math_all(0, n, e.g, e.nstart, e.nj, T, e.xi, e.mb, e.par),
+        "finish": lambda: finish_all(ns, e.frc, e.nstart, e.nj, own, T, W, tj, xk, xstart,
+                                     e.fn_sum, e.sstart),
+        "advance": lambda: K.advance_range(0, n, e.g, e.frc, e.inv_m, e.inv_i, e.fn_sum,
+                                           e.accum, e.ref, False, half, True, thr2),
+        "serial gear": lambda: (K.correct_predict(n, e.g, e.frc, e.inv_m, e.inv_i, half),
+                                K._moved(n, e.g, e.ref, thr2, e.ref, np.inf)),
+        "serial forces": lambda: K.forces_dense(n, e.g.shape[2], e.g, e.frc, e.rad_all,
+                                                e.nstart, e.nj, e.xi, e.mb, e.fn_sum, e.par,
+                                                e.sstart, T2, own, False, True),
+    }
+    g0 = e.g.copy()
+    xi0 = e.xi.copy()
+    for f in fns.values():  # compile
+        f()
+    out = {name: [] for name in fns}
+    for _ in range(repeats):
+        for name, f in fns.items():
+            e.g[...] = g0
+            e.xi[...] = xi0
+            c0 = time.process_time()
+            for _ in range(calls):
+                f()
+            out[name].append(1e6 * (time.process_time() - c0) / calls)
+    return {name: min(v) for name, v in out.items()}
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--n", type=int, nargs="+", default=[8000, 40_000])
@@ -185,6 +245,9 @@ def main(argv=None) -> int:
                    help="instead of wall-clock speed-ups, the load-independent work measures "
                         "of the threaded sweep on this one thread (work()): CPU time per step "
                         "of the serial engine, the sweep's whole work and each thread's share")
+    p.add_argument("--parts", action="store_true",
+                   help="the CPU time of the threaded sweep's parts and of their serial "
+                        "counterparts on one thread (parts()), least of --repeats rounds")
     args = p.parse_args(argv)
     args.workdir.mkdir(parents=True, exist_ok=True)
     engine_module.MIN_THREADED_N = 0
@@ -196,6 +259,12 @@ def main(argv=None) -> int:
         kt = dem.FRICTION_KT[args.friction]
         state = dem.prepare_states(n, [args.rho], kt=kt, rp=0.2, seed=0, prep_vc=vc,
                                    workdir=args.workdir, reuse=True)[args.rho]
+        if args.parts:
+            r = parts(state, kt, args.repeats)
+            print(f"N={n} rho={float(state['rho']):.3f} {args.friction}, CPU us per call, "
+                  f"least of {args.repeats} rounds: "
+                  + ", ".join(f"{name} {v:.1f}" for name, v in r.items()), flush=True)
+            continue
         if args.work:
             for k in args.threads:
                 w = work(state, kt, args.steps, args.repeats, k)

@@ -107,7 +107,7 @@ def _share_steps(e: Engine, nsteps: int, k: int, t: int | None) -> float:
         done += took
         swept += took
         if done < nsteps:  # the rebuild step, untimed
-            e._run_serial(1, False, True, float(d2.max()), record=False)
+            e._run_serial(1, False, True, float(d2[8 * (took % 2)]), record=False)
             done += 1
     return cpu / max(swept, 1)
 

@@ -107,7 +107,9 @@ def _share_steps(e: Engine, nsteps: int, k: int, t: int | None) -> float:
         done += took
         swept += took
         if done < nsteps:  # the rebuild step, untimed
-            e._run_serial(1, False, True, float(d2[8 * (took % 2)]), record=False)
+            # (the largest slot decides as the current one does, the other holding a value
+            # within half the skin; it also suits a sweep with one slot a thread)
+            e._run_serial(1, False, True, float(d2.max()), record=False)
             done += 1
     return cpu / max(swept, 1)
 

@@ -5,9 +5,10 @@ The threaded sweep (:func:`._kernels.thread_steps`) gives each thread a contiguo
 disks. Its Gear pass calls the serial kernels themselves (one definition of each pass, the
 same bits) on :func:`shifted` arrays: for a C-contiguous array ``a`` of shape
 ``(..., m)``, ``shifted(a, lo)[..., i]`` is ``a[..., i + lo]``. The result keeps the type
-(C layout, so the kernels keep their vector loops; a sliced view ``a[..., lo:]`` is not
-contiguous and ran at about a third of the speed) and the shape of ``a``: only its elements
-with ``i < m - lo`` exist, and a kernel given ``n <= m - lo`` reads and writes no others.
+(C layout: the kernels run as compiled for the whole arrays, with their vector loops; a
+sliced view ``a[..., lo:]`` is not contiguous, and Numba compiles them again for it with
+strided indexing) and the shape of ``a``: only its elements with ``i < m - lo`` exist, and
+a kernel given ``n <= m - lo`` reads and writes no others.
 """
 
 from __future__ import annotations

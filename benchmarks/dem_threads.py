@@ -101,7 +101,8 @@ def _share_steps(e: Engine, nsteps: int, k: int, t: int | None) -> float:
         took = int(K.thread_steps(
             0, 1, nsteps - done, e.step, False, e.n, e.g, e.frc, e.rad_all, e.inv_m, e.inv_i,
             e.accum, e.fn_sum, e.nstart, e.nj, e.xi, e.mb, e.ref, e.tref, e.sstart, e.par,
-            e.wall0, e.wlo, e.woff, T, W, own, tj, xk, xstart, sub, sync, d2))
+            e.wall0, e.wlo, e.woff, T, W, own, tj, xk, xstart, sub, sync, d2,
+            np.zeros(8 * k, dtype=np.int64)))
         cpu += time.process_time() - c0
         e.step += took
         done += took

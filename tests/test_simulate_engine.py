@@ -561,6 +561,31 @@ def test_flag_wait_holds_a_thread_until_the_flag_is_published():
     assert sync[8] == rounds and sync[0] == 0
 
 
+@pytest.mark.parametrize("dearer, factor", [(1, 1.5), (0, 2.0)])
+def test_stripe_shares_follow_the_work_each_thread_measured(dearer, factor):
+    """The stripes are shared by list entries and disks, then by the cost per unit each
+    thread measured: with one half of the stripes ``factor`` times as costly per unit (the
+    truth of this synthetic case), a few stretches bring the threads' work within about one
+    stripe's work of equal, where equal units were ``factor`` apart."""
+    from forcetopo.simulate.engine import _share_stripes, _stripe_cost
+
+    ns = 40
+    sstart = np.arange(ns + 1) * 10  # 10 disks a stripe, 10 entries a disk
+    nstart = np.arange(sstart[-1] + 1) * 10
+    units = np.diff(nstart[sstart] + sstart).astype(float)
+    half = np.arange(ns) >= ns // 2
+    truth = np.where(half if dearer == 1 else ~half, factor, 1.0)
+    cost = None
+    for stretch in range(8):
+        bounds = _share_stripes(nstart, sstart, 2, cost)
+        busy = np.array([(units * truth)[bounds[t]:bounds[t + 1]].sum() for t in range(2)])
+        if stretch == 0:
+            assert max(busy) / min(busy) > factor * 0.9  # equal units, unequal work
+        cost = _stripe_cost(cost, nstart, sstart, bounds, busy)
+    assert abs(busy[0] - busy[1]) <= (units * truth).max() * 1.01
+    assert np.all(np.diff(bounds) >= 2)
+
+
 def test_threads_are_not_used_where_they_do_not_help():
     """Below MIN_THREADED_N, threads > 1 run on one thread, with a warning; same bits."""
     serial = _run_dense(_compressed_packing(KT, 0.1), 300)

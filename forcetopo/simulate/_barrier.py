@@ -14,13 +14,14 @@ the late thread needs; the naps hand the core back to the scheduler until it has
 from __future__ import annotations
 
 import numpy as np
+from llvmlite import ir
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
 from .._numba import jit
 
-__all__ = ["barrier", "publish", "wait_for"]
+__all__ = ["barrier", "cycles", "publish", "wait_for"]
 
 _sched_yield = types.ExternalFunction("sched_yield", types.int32())
 _nanosleep = types.ExternalFunction("nanosleep", types.int32(types.intp, types.intp))
@@ -58,6 +59,20 @@ def _load_acquire(typingctx, ary, idx):
     def codegen(context, builder, signature, args):
         ptr = _item_pointer(context, builder, signature.args[0], args[0], args[1])
         return builder.load_atomic(ptr, "acquire", 8)
+
+    return sig, codegen
+
+
+@intrinsic
+def cycles(typingctx):
+    """The processor's cycle counter (``llvm.readcyclecounter``: a constant-rate clock on
+    current x86 processors) as an int64; for the threads' shares of the work."""
+    sig = types.int64()
+
+    def codegen(context, builder, signature, args):
+        fnty = ir.FunctionType(ir.IntType(64), [])
+        fn = builder.module.declare_intrinsic("llvm.readcyclecounter", fnty=fnty)
+        return builder.call(fn, [])
 
     return sig, codegen
 

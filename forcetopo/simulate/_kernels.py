@@ -37,7 +37,7 @@ import math
 import numpy as np
 
 from .._numba import jit, jit_inline
-from ._barrier import barrier, publish, wait_for
+from ._barrier import barrier, cycles, publish, wait_for
 from ._shift import shifted
 from ._contact import P_GN_DT, P_GT_DT, P_KN, P_KT, P_MU, law, pair_force  # noqa: F401
 
@@ -1421,7 +1421,7 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
 @jit
 def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, accum,
                  fn_sum, nstart, nj, xi, mb, ref, tref, sstart, par, wall0, wlo, woff, T, W,
-                 own, tj, xk, xstart, bounds, sync, d2):
+                 own, tj, xk, xstart, bounds, sync, d2, busy):
     """Thread ``t``'s share of up to ``nsteps`` steps of the dense sweep, run by ``nthreads``
     Python threads at once (each calls this with its own ``t``) on the same arrays.
 
@@ -1443,10 +1443,14 @@ def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, 
     reads) its largest squared displacement where that exceeds the test's bound
     (:func:`advance_range`; else 0: the walls moved too far). ``stripe_links`` must have
     been called with ``bounds``; ``sync`` is an int64 zero of ``8 (nthreads + 1)`` entries,
-    ``d2`` of ``16 nthreads``.
+    ``d2`` of ``16 nthreads``. ``busy[8 t]`` receives the cycles (:func:`._barrier.cycles`)
+    the thread spent on its own work, its waits not counted: the engine shares the stripes
+    by them (:func:`.engine._share_stripes`); they do not change any result.
 
     Returns the number of steps completed (the same in every thread).
     """
+    c_start = cycles()
+    waited = 0
     dt = par[P_DT]
     vc = par[P_VC]
     half_dt2 = 0.5 * dt * dt
@@ -1463,7 +1467,9 @@ def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, 
     d2[16 * t] = _predict_range(lo, hi, g, ref)
     if t == 0 and has_walls:
         set_walls(N, g, wall0, wlo, woff, vc, dt, (step0 + 1) * dt, par)
+    c0 = cycles()
     barrier(sync, nthreads * nb)
+    waited += cycles() - c0
     for s in range(nsteps):
         tnow = (step0 + s + 1) * dt
         slot = 8 * (s % 2)
@@ -1474,6 +1480,7 @@ def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, 
         if has_walls:
             dmax = max(dmax, vfac * vc * (tnow - tref[0]))
         if dmax > half_skin:
+            busy[8 * t] = cycles() - c_start - waited
             return s
         _gather_all(nstart[lo], nstart[hi], g, own, nj, T)
         _pair_math_all(lo, hi, g, nstart, nj, T, xi, mb, par)
@@ -1483,7 +1490,9 @@ def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, 
             finish_stripe(a, frc, nstart, nj, own, T, W, tj, xk, xstart, fn_sum, sstart,
                           accumulate)
         if t > 0:
+            c0 = cycles()
             wait_for(sync, 8 * t, s + 1)
+            waited += cycles() - c0
         finish_stripe(a0, frc, nstart, nj, own, T, W, tj, xk, xstart, fn_sum, sstart,
                       accumulate)
         dd = advance_range(lo, hi, g, frc, inv_m, inv_i, fn_sum, accum, ref, accumulate,
@@ -1491,10 +1500,15 @@ def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, 
         d2[16 * t + 8 - slot] = dd
         if not more:
             break
+        c0 = cycles()
         if t == 0 and has_walls:
             for u in range(1, nthreads):
                 wait_for(sync, 8 * (u + 1), s + 1)
+            c1 = cycles()
             set_walls(N, g, wall0, wlo, woff, vc, dt, (step0 + s + 2) * dt, par)
+            c0 += cycles() - c1  # (placing the walls is work, not waiting)
         nb += 1
         barrier(sync, nthreads * nb)
+        waited += cycles() - c0
+    busy[8 * t] = cycles() - c_start - waited
     return nsteps

@@ -373,6 +373,7 @@ class Engine:
         self._pace = {"threads": None, "serial": None}
         self._since = 0  # stretches since the slower one was last timed
         self._retry = THREAD_RETRY
+        self._cost = None  # relative cost per work unit of the stripes (_stripe_cost)
         if self.threads > 1 and self._threads_used() == 1:
             warnings.warn(f"threads={self.threads} is not used for {self.n} disks (fewer "
                           f"than {MIN_THREADED_N}, where more threads do not pay off, "
@@ -432,7 +433,7 @@ class Engine:
         pool = _thread_pool(k - 1) if k > 1 else None
         done = 0
         while done < nsteps:
-            bounds = _share_stripes(self.nstart, self.sstart, k)
+            bounds = _share_stripes(self.nstart, self.sstart, k, self._cost)
             if bounds is None:
                 return done
             n = self.n
@@ -442,18 +443,22 @@ class Engine:
             K.entry_owners(n, self.nstart, self.nj, self.rad_all, own, rsum)
             sync = np.zeros(8 * (k + 1), dtype=np.int64)
             d2 = np.zeros(16 * k)
+            busy = np.zeros(8 * k, dtype=np.int64)
 
             def work(t, todo=nsteps - done):
                 return K.thread_steps(
                     t, k, todo, self.step, accumulate, n, self.g, self.frc, self.rad_all,
                     self.inv_m, self.inv_i, self.accum, self.fn_sum, self.nstart, self.nj,
                     self.xi, self.mb, self.ref, self.tref, self.sstart, self.par, self.wall0,
-                    self.wlo, self.woff, T, W, own, tj, xk, xstart, bounds, sync, d2)
+                    self.wlo, self.woff, T, W, own, tj, xk, xstart, bounds, sync, d2, busy)
 
             others = [pool.submit(work, t) for t in range(1, k)]
             taken = work(0)
             for f in others:
                 f.result()
+            if taken >= SHARE_MIN_STEPS:  # the next shares from the work each thread took
+                self._cost = _stripe_cost(self._cost, self.nstart, self.sstart, bounds,
+                                          busy[::8])
             self.step += taken
             self._threaded_steps += taken
             done += taken
@@ -757,6 +762,12 @@ TIMED_STRETCHES = True
 THREAD_RETRY = 8
 THREAD_RETRY_MAX = 64
 
+#: Fewest steps of a threaded call whose threads' work (cycles, waits not counted) moves the
+#: shares of the next calls (:func:`_stripe_cost`): the list entries alone balanced the two
+#: threads to 1.5 % in entries but not in time with static friction (one share 10-13 %
+#: slower at N = 8000, ``docs/benchmarks.md``, "DEM: threads with one barrier a step").
+SHARE_MIN_STEPS = 20
+
 _POOL: dict = {}
 
 
@@ -769,19 +780,57 @@ def _thread_pool(size: int):
     return _POOL[size]
 
 
-def _share_stripes(nstart, sstart, k):
-    """Stripe bounds of ``k`` threads with about equal numbers of list entries, or None if
-    there are fewer than two stripes a thread."""
+def _share_stripes(nstart, sstart, k, cost=None):
+    """Stripe bounds of ``k`` threads with about equal work, or None if there are fewer than
+    two stripes a thread. A stripe's work is its list entries plus its disks, times
+    ``cost[a]`` if given (the relative cost of a unit in stripe ``a``: :func:`_stripe_cost`).
+    """
     ns = sstart.shape[0] - 1
     if ns < 2 * k:
         return None
     work = nstart[sstart].astype(np.float64) + sstart  # entries + disks before each stripe
-    bounds = np.searchsorted(work, work[-1] * np.arange(k + 1) / k).astype(np.int64)
+    if cost is not None:
+        work = np.concatenate(([0.0], np.cumsum(np.diff(work) * _resampled(cost, ns))))
+    target = work[-1] * np.arange(k + 1) / k
+    bounds = np.searchsorted(work, target).astype(np.int64)
+    below = np.maximum(bounds - 1, 0)  # the nearer of the two stripe bounds around a target
+    closer = np.abs(work[below] - target) < np.abs(work[np.minimum(bounds, ns)] - target)
+    bounds = np.where(closer, below, bounds).astype(np.int64)
     bounds[0] = 0
     bounds[k] = ns
     if np.any(np.diff(bounds) < 2):
         return None
     return bounds
+
+
+def _stripe_cost(cost, nstart, sstart, bounds, busy):
+    """The relative cost per work unit of every stripe (:func:`_share_stripes`) after a
+    threaded stretch in which thread ``t`` had the stripes ``bounds[t] .. bounds[t+1]-1`` and
+    spent ``busy[t]`` cycles on them (its waits not counted): each thread's stripes move
+    halfway (geometrically) to the cost per unit it measured, relative to the mean, within
+    1/4 .. 4. Shares of the work never change a result, only which thread computes what."""
+    ns = sstart.shape[0] - 1
+    cost = _resampled(cost, ns)
+    units = np.diff(nstart[sstart].astype(np.float64) + sstart) * cost
+    k = bounds.shape[0] - 1
+    per = np.array([busy[t] / max(units[bounds[t]:bounds[t + 1]].sum(), 1.0)
+                    for t in range(k)])
+    if np.all(per > 0):
+        per /= per.mean()
+        for t in range(k):
+            cost[bounds[t]:bounds[t + 1]] *= np.sqrt(per[t])
+        cost = np.clip(cost / cost.mean(), 0.25, 4.0)
+    return cost
+
+
+def _resampled(cost, ns):
+    """``cost`` (per stripe, :func:`_stripe_cost`) for a list of ``ns`` stripes: ones if
+    None, else interpolated along the stripes (a new list may have another number)."""
+    if cost is None:
+        return np.ones(ns)
+    if cost.shape[0] == ns:
+        return cost.copy()
+    return np.interp(np.linspace(0.0, 1.0, ns), np.linspace(0.0, 1.0, cost.shape[0]), cost)
 
 
 def _affine_speed_factor(woff, par) -> float:

@@ -52,7 +52,7 @@ import dem  # noqa: E402
 
 import forcetopo.simulate.engine as engine_module  # noqa: E402
 import forcetopo.simulate._kernels as K  # noqa: E402
-from forcetopo.simulate.engine import Engine, _share_stripes  # noqa: E402
+from forcetopo.simulate.engine import Engine, _share_stripes, _stripe_cost  # noqa: E402
 
 
 def timed(state: dict, *, threads: int, nsteps: int, kt: float = 0.0) -> tuple[float, float, Engine]:
@@ -77,7 +77,7 @@ def _engine(state: dict, kt: float) -> Engine:
                   wall_speed=dem.VC_PAPER, threads=1)
 
 
-def _share_steps(e: Engine, nsteps: int, k: int, t: int | None) -> float:
+def _share_steps(e: Engine, nsteps: int, k: int, t: int | None, cost=None) -> float:
     """CPU seconds per step of the threaded sweep's work on this thread alone, over
     ``nsteps`` steps: all stripes (``t`` None: the sweep on one thread) or the stripes of
     thread ``t`` of ``k`` (the rest of the packing frozen: only the timing is meant). Only
@@ -87,7 +87,7 @@ def _share_steps(e: Engine, nsteps: int, k: int, t: int | None) -> float:
     swept = 0
     cpu = 0.0
     while done < nsteps:
-        full = _share_stripes(e.nstart, e.sstart, k)
+        full = _share_stripes(e.nstart, e.sstart, k, cost)
         sub = (np.array([0, e.sstart.shape[0] - 1], dtype=np.int64) if t is None
                else full[t:t + 2].copy())
         T, W, tj, xk, own, rsum = e._sweep_scratch(e.nj.shape[0], k)
@@ -136,6 +136,16 @@ def work(state: dict, kt: float, nsteps: int, repeats: int, k: int) -> dict:
             else:
                 t = None if name == "sweep" else int(name.split()[1])
                 times[name].append(_share_steps(e, nsteps, k, t))
+    # the shares again, the stripes shared as the engine does after a threaded call: by the
+    # cost per unit each share took (its median time here, on this thread)
+    e = Engine.from_state(st, threads=1)
+    bounds = _share_stripes(e.nstart, e.sstart, k)
+    cost = _stripe_cost(None, e.nstart, e.sstart, bounds,
+                        np.array([statistics.median(times[f"share {t}"]) for t in range(k)]))
+    again = {t: [] for t in range(k)}
+    for _ in range(repeats):
+        for t in range(k):
+            again[t].append(_share_steps(Engine.from_state(st, threads=1), nsteps, k, t, cost))
     rebuilds = []
     for _ in range(repeats):  # the serial parts of a threaded run: a rebuild, the links
         e = Engine.from_state(st, threads=1)
@@ -164,6 +174,7 @@ def work(state: dict, kt: float, nsteps: int, repeats: int, k: int) -> dict:
             "rebuild": statistics.median(a for a, _ in rebuilds),
             "links": statistics.median(b for _, b in rebuilds),
             "rebuilds": int(nreb), "contact_fraction": frac,
+            "reshared": [statistics.median(again[t]) for t in range(k)],
             "all": times, "shares": shares, "stripes": int(e.sstart.shape[0] - 1)}
 
 
@@ -287,6 +298,10 @@ def main(argv=None) -> int:
                       f"{m['sweep'] / step1:.3f}), shares "
                       f"{' '.join(f'{1e6 * x:.1f}' for x in shares)} (sum "
                       f"{1e6 * sum(shares):.1f}, max/mean {k * max(shares) / sum(shares):.3f})"
+                      f", re-shared by their times "
+                      f"{' '.join(f'{1e6 * x:.1f}' for x in w['reshared'])} (max/mean "
+                      f"{k * max(w['reshared']) / sum(w['reshared']):.3f}, bound "
+                      f"{step1 / max(w['reshared']):.2f})"
                       f"; bound on the speed-up step/max(share) "
                       f"{step1 / max(shares):.2f}; entries/disks per share "
                       f"{' '.join(f'{a}/{b}' for a, b in w['shares'])} of {w['stripes']} "

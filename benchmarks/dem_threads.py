@@ -308,7 +308,8 @@ def main(argv=None) -> int:
                       f"stripes; {w['rebuilds']} rebuilds in "
                       f"{args.steps} steps, rebuild {1e3 * w['rebuild']:.2f} ms, links "
                       f"{1e3 * w['links']:.2f} ms: serial part {1e6 * ser:.1f} us/step, "
-                      f"bound with it {bound:.2f}", flush=True)
+                      f"bound with it {bound:.2f} (re-shared "
+                      f"{m['serial'] / (max(w['reshared']) + ser):.2f})", flush=True)
             continue
         rates = {k: [] for k in [1, *args.threads]}
         cpu = {k: [] for k in [1, *args.threads]}

@@ -428,7 +428,8 @@ class Engine:
     def _run_threaded(self, nsteps, accumulate) -> int:
         """Advance ``nsteps`` steps with the dense sweep on ``self.threads`` threads (steps
         with a list rebuild on one); returns the steps taken (``nsteps``, or fewer if the
-        list has too few stripes to share)."""
+        list has too few stripes to share). The stripes are shared by the cost per unit of
+        work each thread measured in the calls before (:func:`_stripe_cost`)."""
         k = self.threads
         pool = _thread_pool(k - 1) if k > 1 else None
         done = 0

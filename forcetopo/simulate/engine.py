@@ -794,15 +794,17 @@ def _share_stripes(nstart, sstart, k, cost=None):
     if cost is not None:
         work = np.concatenate(([0.0], np.cumsum(np.diff(work) * _resampled(cost, ns))))
     target = work[-1] * np.arange(k + 1) / k
-    bounds = np.searchsorted(work, target).astype(np.int64)
-    below = np.maximum(bounds - 1, 0)  # the nearer of the two stripe bounds around a target
-    closer = np.abs(work[below] - target) < np.abs(work[np.minimum(bounds, ns)] - target)
-    bounds = np.where(closer, below, bounds).astype(np.int64)
-    bounds[0] = 0
-    bounds[k] = ns
-    if np.any(np.diff(bounds) < 2):
-        return None
-    return bounds
+    first = np.searchsorted(work, target).astype(np.int64)
+    below = np.maximum(first - 1, 0)  # the nearer of the two stripe bounds around a target
+    closer = np.abs(work[below] - target) < np.abs(work[np.minimum(first, ns)] - target)
+    for bounds in (np.where(closer, below, first).astype(np.int64), first):
+        bounds[0] = 0
+        bounds[k] = ns
+        if not np.any(np.diff(bounds) < 2):
+            return bounds
+    if cost is not None:  # (costs so uneven that a thread would get under two stripes)
+        return _share_stripes(nstart, sstart, k)
+    return None
 
 
 def _stripe_cost(cost, nstart, sstart, bounds, busy):

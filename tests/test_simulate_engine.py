@@ -584,6 +584,12 @@ def test_stripe_shares_follow_the_work_each_thread_measured(dearer, factor):
         cost = _stripe_cost(cost, nstart, sstart, bounds, busy)
     assert abs(busy[0] - busy[1]) <= (units * truth).max() * 1.01
     assert np.all(np.diff(bounds) >= 2)
+    # costs so uneven that one thread would get a single stripe: shared by entries instead
+    few = np.arange(7) * 10
+    steep = np.array([4.0, 0.25, 0.25, 0.25, 0.25, 0.25])
+    np.testing.assert_array_equal(_share_stripes(np.arange(61) * 10, few, 2, steep),
+                                  _share_stripes(np.arange(61) * 10, few, 2))
+    assert np.all(np.diff(_share_stripes(np.arange(61) * 10, few, 2, steep)) >= 2)
 
 
 def test_threads_are_not_used_where_they_do_not_help():

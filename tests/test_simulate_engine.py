@@ -571,6 +571,76 @@ def test_barrier_holds_a_thread_until_a_late_partner_arrives():
     assert sync[0] == 4 * rounds
 
 
+def test_flag_wait_holds_a_thread_until_the_flag_is_published():
+    """A thread waiting for a flag (past its spins and yields: it naps) passes only once the
+    partner has published that value, and then sees what the partner wrote before."""
+    import threading
+    import time
+
+    import numba
+
+    from forcetopo.simulate._barrier import publish, wait_for
+
+    @numba.njit(nogil=True)
+    def late(sync, data, rounds):
+        for b in range(1, rounds + 1):
+            data[b - 1] = 10 * b
+            publish(sync, 8, b)
+
+    @numba.njit(nogil=True)
+    def early(sync, data, seen, rounds):
+        for b in range(1, rounds + 1):
+            wait_for(sync, 8, b)
+            seen[b - 1] = data[b - 1]
+
+    rounds = 200
+    sync = np.zeros(16, dtype=np.int64)
+    data = np.zeros(rounds, dtype=np.int64)
+    seen = np.full(rounds, -1, dtype=np.int64)
+    late(np.zeros(16, dtype=np.int64), np.zeros(rounds, dtype=np.int64), 0)  # compile
+    early(sync, data, seen, 0)
+    other = threading.Thread(target=early, args=(sync, data, seen, rounds))
+    other.start()
+    time.sleep(0.05)  # far beyond the spins and yields: the waiting thread is napping
+    assert other.is_alive() and seen[0] == -1
+    late(sync, data, rounds)
+    other.join(timeout=30)
+    assert not other.is_alive()
+    np.testing.assert_array_equal(seen, 10 * np.arange(1, rounds + 1))
+    assert sync[8] == rounds and sync[0] == 0
+
+
+@pytest.mark.parametrize("dearer, factor", [(1, 1.5), (0, 2.0)])
+def test_stripe_shares_follow_the_work_each_thread_measured(dearer, factor):
+    """The stripes are shared by list entries and disks, then by the cost per unit each
+    thread measured: with one half of the stripes ``factor`` times as costly per unit (the
+    truth of this synthetic case), a few stretches bring the threads' work within about one
+    stripe's work of equal, where equal units were ``factor`` apart."""
+    from forcetopo.simulate.engine import _share_stripes, _stripe_cost
+
+    ns = 40
+    sstart = np.arange(ns + 1) * 10  # 10 disks a stripe, 10 entries a disk
+    nstart = np.arange(sstart[-1] + 1) * 10
+    units = np.diff(nstart[sstart] + sstart).astype(float)
+    half = np.arange(ns) >= ns // 2
+    truth = np.where(half if dearer == 1 else ~half, factor, 1.0)
+    cost = None
+    for stretch in range(8):
+        bounds = _share_stripes(nstart, sstart, 2, cost)
+        busy = np.array([(units * truth)[bounds[t]:bounds[t + 1]].sum() for t in range(2)])
+        if stretch == 0:
+            assert max(busy) / min(busy) > factor * 0.9  # equal units, unequal work
+        cost = _stripe_cost(cost, nstart, sstart, bounds, busy)
+    assert abs(busy[0] - busy[1]) <= (units * truth).max() * 1.01
+    assert np.all(np.diff(bounds) >= 2)
+    # costs so uneven that one thread would get a single stripe: shared by entries instead
+    few = np.arange(7) * 10
+    steep = np.array([4.0, 0.25, 0.25, 0.25, 0.25, 0.25])
+    np.testing.assert_array_equal(_share_stripes(np.arange(61) * 10, few, 2, steep),
+                                  _share_stripes(np.arange(61) * 10, few, 2))
+    assert np.all(np.diff(_share_stripes(np.arange(61) * 10, few, 2, steep)) >= 2)
+
+
 def test_threads_are_not_used_where_they_do_not_help():
     """Below MIN_THREADED_N, threads > 1 run on one thread, with a warning; same bits."""
     serial = _run_dense(_compressed_packing(KT, 0.1), 300)

@@ -37,7 +37,8 @@ import math
 import numpy as np
 
 from .._numba import jit, jit_inline
-from ._barrier import barrier
+from ._barrier import barrier, cycles, publish, wait_for
+from ._shift import shifted
 from ._contact import P_GN_DT, P_GT_DT, P_KN, P_KT, P_MU, law, pair_force  # noqa: F401
 
 #: Loop indices are cast to this unsigned type: Numba then drops its negative-index
@@ -961,16 +962,28 @@ def finish_stripe(a, frc, nstart, nj, own, T, W, tj, xk, xstart, fn_sum, sstart,
 
 @jit
 def advance_range(lo, hi, g, frc, inv_m, inv_i, fn_sum, accum, ref, accumulate, half_dt2,
-                  predict_next):
+                  predict_next, thr2):
     """Corrector, accumulator and (with ``predict_next``) the next predictor of the disks
-    ``lo .. hi-1``; returns their largest squared displacement (0 without prediction)."""
-    _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2)
+    ``lo .. hi-1``. The corrector and predictor are the serial one-pass kernel
+    :func:`correct_predict` and the displacement test the serial count :func:`_moved`, run
+    on the range through :func:`._shift.shifted` (the same bits, one definition). Returns
+    the range's largest squared displacement from ``ref`` if a disk moved more than
+    ``thr2`` (squared), else 0 (also without prediction)."""
+    if not predict_next:
+        _correct_range(lo, hi, g, frc, inv_m, inv_i, half_dt2)
+    else:
+        correct_predict(hi - lo, shifted(g, lo), shifted(frc, lo), shifted(inv_m, lo),
+                        shifted(inv_i, lo), half_dt2)
     if accumulate:
         for i in range(U(lo), U(hi)):
             accum[i] += fn_sum[i]
-    if predict_next:
-        return _predict_range(lo, hi, g, ref)
-    return 0.0
+    if not predict_next:
+        return 0.0
+    sref = shifted(ref, lo)
+    cnt, _ = _moved(hi - lo, shifted(g, lo), sref, thr2, sref, np.inf)
+    if cnt == 0:
+        return 0.0
+    return _displacement(hi - lo, shifted(g, lo), sref)
 
 
 @jit
@@ -1392,26 +1405,41 @@ def run_steps(nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, order, ac
 @jit
 def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, inv_i, accum,
                  fn_sum, nstart, nj, xi, mb, ref, tref, sstart, par, wall0, wlo, woff, T, W,
-                 own, tj, xk, xstart, bounds, sync, d2):
+                 own, tj, xk, xstart, bounds, sync, d2, busy):
     """Thread ``t``'s share of up to ``nsteps`` steps of the dense sweep, run by ``nthreads``
     Python threads at once (each calls this with its own ``t``) on the same arrays.
 
     Thread ``t`` owns the stripes ``bounds[t] .. bounds[t+1]-1`` and their disks. A step is
-    two phases, each ended by a barrier: (1) the pair arithmetic of the own stripes' entries
-    (it reads the predicted positions of any disk); (2) :func:`finish_stripe` of the own
-    stripes (it reads the pair results of the stripe below, which may be another thread's,
-    and writes only the own disks), and the next step's predictor. Every value is computed as
-    by :func:`run_steps`, so the bits are the same for any number of threads. The neighbour
-    list is not rebuilt here: when a rebuild is due, every thread returns with the disks
-    predicted for the next step and its largest squared displacement in ``d2[8 t]``.
-    ``stripe_links`` must have been called with ``bounds``; ``sync`` is an int64 zero.
+    (1) the pair arithmetic of the own stripes' entries (it reads the predicted positions of
+    the own disks, of the stripe above, another thread's, and of the wall disks), then the
+    flag ``sync[8 (t+1)]`` set to the steps done so far; (2) :func:`finish_stripe` of the own
+    stripes but the lowest, which pulls the pair results of the stripe below, another
+    thread's: that one after waiting for the thread below's flag, which also tells that it
+    has read the positions the next predictor overwrites; the corrector and next predictor
+    of the own disks (:func:`advance_range`); thread 0 also places the wall disks for the
+    next step once every thread's flag says that it has read them. (3) One barrier, after
+    which every thread has the next step's positions and every displacement. So one barrier
+    per step (and a flag that is usually set before it is waited for), not two. Every value
+    is computed as by :func:`run_steps`, so the bits are the same for any number of threads.
+    The neighbour list is not rebuilt here: when a rebuild is due, every thread returns with
+    the disks predicted for the next step and in ``d2[8 (2 t + s % 2)]`` (``s`` the steps
+    returned, two slots so that a thread ahead never overwrites a value another still
+    reads) its largest squared displacement where that exceeds the test's bound
+    (:func:`advance_range`; else 0: the walls moved too far). ``stripe_links`` must have
+    been called with ``bounds``; ``sync`` is an int64 zero of ``8 (nthreads + 1)`` entries,
+    ``d2`` of ``16 nthreads``. ``busy[8 t]`` receives the cycles (:func:`._barrier.cycles`)
+    the thread spent on its own work, its waits not counted: the engine shares the stripes
+    by them (:func:`.engine._share_stripes`); they do not change any result.
 
     Returns the number of steps completed (the same in every thread).
     """
+    c_start = cycles()
+    waited = 0
     dt = par[P_DT]
     vc = par[P_VC]
     half_dt2 = 0.5 * dt * dt
     half_skin = 0.5 * par[P_SKIN]
+    thr2 = half_skin * half_skin * (1.0 - 1e-9)  # (as run_steps: a count, then the exact max)
     has_walls = woff[4] > 0
     vfac = par[P_WALL_VFAC]
     a0 = bounds[t]
@@ -1420,33 +1448,51 @@ def thread_steps(t, nthreads, nsteps, step0, accumulate, N, g, frc, rad, inv_m, 
     hi = sstart[a1]
     nb = 1
     _gather_radii(lo, hi, rad, nstart, nj, T)  # the list is fixed during the call
-    d2[8 * t] = _predict_range(lo, hi, g, ref)
+    d2[16 * t] = _predict_range(lo, hi, g, ref)
     if t == 0 and has_walls:
         set_walls(N, g, wall0, wlo, woff, vc, dt, (step0 + 1) * dt, par)
+    c0 = cycles()
     barrier(sync, nthreads * nb)
+    waited += cycles() - c0
     for s in range(nsteps):
         tnow = (step0 + s + 1) * dt
+        slot = 8 * (s % 2)
         dmax2 = 0.0
         for u in range(nthreads):
-            dmax2 = max(dmax2, d2[8 * u])
+            dmax2 = max(dmax2, d2[16 * u + slot])
         dmax = math.sqrt(dmax2)
         if has_walls:
             dmax = max(dmax, vfac * vc * (tnow - tref[0]))
         if dmax > half_skin:
+            busy[8 * t] = cycles() - c_start - waited
             return s
         _gather_all(nstart[lo], nstart[hi], g, own, nj, T)
         _pair_math_all(lo, hi, g, nstart, nj, T, xi, mb, par)
-        nb += 1
-        barrier(sync, nthreads * nb)
+        publish(sync, 8 * (t + 1), s + 1)
         more = s < nsteps - 1
-        for a in range(a0, a1):
+        for a in range(a0 + 1, a1):
             finish_stripe(a, frc, nstart, nj, own, T, W, tj, xk, xstart, fn_sum, sstart,
                           accumulate)
+        if t > 0:
+            c0 = cycles()
+            wait_for(sync, 8 * t, s + 1)
+            waited += cycles() - c0
+        finish_stripe(a0, frc, nstart, nj, own, T, W, tj, xk, xstart, fn_sum, sstart,
+                      accumulate)
         dd = advance_range(lo, hi, g, frc, inv_m, inv_i, fn_sum, accum, ref, accumulate,
-                           half_dt2, more)
-        d2[8 * t] = dd
-        if t == 0 and has_walls and more:
+                           half_dt2, more, thr2)
+        d2[16 * t + 8 - slot] = dd
+        if not more:
+            break
+        c0 = cycles()
+        if t == 0 and has_walls:
+            for u in range(1, nthreads):
+                wait_for(sync, 8 * (u + 1), s + 1)
+            c1 = cycles()
             set_walls(N, g, wall0, wlo, woff, vc, dt, (step0 + s + 2) * dt, par)
+            c0 += cycles() - c1  # (placing the walls is work, not waiting)
         nb += 1
         barrier(sync, nthreads * nb)
+        waited += cycles() - c0
+    busy[8 * t] = cycles() - c_start - waited
     return nsteps

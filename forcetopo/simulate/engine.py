@@ -373,6 +373,7 @@ class Engine:
         self._pace = {"threads": None, "serial": None}
         self._since = 0  # stretches since the slower one was last timed
         self._retry = THREAD_RETRY
+        self._cost = None  # relative cost per work unit of the stripes (_stripe_cost)
         if self.threads > 1 and self._threads_used() == 1:
             warnings.warn(f"threads={self.threads} is not used for {self.n} disks (fewer "
                           f"than {MIN_THREADED_N}, where more threads do not pay off, "
@@ -427,12 +428,13 @@ class Engine:
     def _run_threaded(self, nsteps, accumulate) -> int:
         """Advance ``nsteps`` steps with the dense sweep on ``self.threads`` threads (steps
         with a list rebuild on one); returns the steps taken (``nsteps``, or fewer if the
-        list has too few stripes to share)."""
+        list has too few stripes to share). The stripes are shared by the cost per unit of
+        work each thread measured in the calls before (:func:`_stripe_cost`)."""
         k = self.threads
         pool = _thread_pool(k - 1) if k > 1 else None
         done = 0
         while done < nsteps:
-            bounds = _share_stripes(self.nstart, self.sstart, k)
+            bounds = _share_stripes(self.nstart, self.sstart, k, self._cost)
             if bounds is None:
                 return done
             n = self.n
@@ -440,26 +442,31 @@ class Engine:
             xstart = np.empty(self.sstart.shape[0], dtype=np.int64)
             K.stripe_links(n, self.nstart, self.nj, self.sstart, bounds, tj, xk, xstart)
             K.entry_owners(n, self.nstart, self.nj, self.rad_all, own, rsum)
-            sync = np.zeros(1, dtype=np.int64)
-            d2 = np.zeros(8 * k)
+            sync = np.zeros(8 * (k + 1), dtype=np.int64)
+            d2 = np.zeros(16 * k)
+            busy = np.zeros(8 * k, dtype=np.int64)
 
             def work(t, todo=nsteps - done):
                 return K.thread_steps(
                     t, k, todo, self.step, accumulate, n, self.g, self.frc, self.rad_all,
                     self.inv_m, self.inv_i, self.accum, self.fn_sum, self.nstart, self.nj,
                     self.xi, self.mb, self.ref, self.tref, self.sstart, self.par, self.wall0,
-                    self.wlo, self.woff, T, W, own, tj, xk, xstart, bounds, sync, d2)
+                    self.wlo, self.woff, T, W, own, tj, xk, xstart, bounds, sync, d2, busy)
 
             others = [pool.submit(work, t) for t in range(1, k)]
             taken = work(0)
             for f in others:
                 f.result()
+            if taken >= SHARE_MIN_STEPS:  # the next shares from the work each thread took
+                self._cost = _stripe_cost(self._cost, self.nstart, self.sstart, bounds,
+                                          busy[::8])
             self.step += taken
             self._threaded_steps += taken
             done += taken
             if done < nsteps:  # a list rebuild is due: that step on one thread (never the
                 # run's last step, which run() takes serially and records)
-                self._run_serial(1, accumulate, True, float(d2[::8].max()), record=False)
+                moved = float(d2[8 * (taken % 2)::16].max())  # (thread_steps' slots)
+                self._run_serial(1, accumulate, True, moved, record=False)
                 done += 1
         return done
 
@@ -725,8 +732,11 @@ class OverlapFractions(NamedTuple):
 #: (:func:`._kernels.thread_steps`) gives the serial bits for any thread count. On two free
 #: cores two threads ran 1.69x (N = 8000) and 1.80x (N = 40,000) faster than one (dense,
 #: kinetic; ``docs/benchmarks.md``, "DEM: capped contacts redone apart, flat loops over the
-#: list entries"); on busy cores they are slower than one.
-#: ``benchmarks/dem_threads.py`` ignores this bound.
+#: list entries"); on busy cores they are slower than one. With one barrier a step the work
+#: of two threads at N = 8000 allows about 1.65x (kinetic) and 1.5-1.6x (static, whose
+#: rebuilds run on one thread) and at N = 40,000 about 2x and 1.8x ("DEM: threads with one
+#: barrier a step, measured by their work"). ``benchmarks/dem_threads.py`` ignores this
+#: bound.
 MIN_THREADED_N = 8000
 
 #: Fewest contacts per list entry at the last step for which :meth:`Engine.run` uses more
@@ -754,6 +764,12 @@ TIMED_STRETCHES = True
 THREAD_RETRY = 8
 THREAD_RETRY_MAX = 64
 
+#: Fewest steps of a threaded call whose threads' work (cycles, waits not counted) moves the
+#: shares of the next calls (:func:`_stripe_cost`): the list entries alone balanced the two
+#: threads to 1.5 % in entries but not in time with static friction (one share 10-13 %
+#: slower at N = 8000, ``docs/benchmarks.md``, "DEM: threads with one barrier a step").
+SHARE_MIN_STEPS = 20
+
 _POOL: dict = {}
 
 
@@ -766,19 +782,59 @@ def _thread_pool(size: int):
     return _POOL[size]
 
 
-def _share_stripes(nstart, sstart, k):
-    """Stripe bounds of ``k`` threads with about equal numbers of list entries, or None if
-    there are fewer than two stripes a thread."""
+def _share_stripes(nstart, sstart, k, cost=None):
+    """Stripe bounds of ``k`` threads with about equal work, or None if there are fewer than
+    two stripes a thread. A stripe's work is its list entries plus its disks, times
+    ``cost[a]`` if given (the relative cost of a unit in stripe ``a``: :func:`_stripe_cost`).
+    """
     ns = sstart.shape[0] - 1
     if ns < 2 * k:
         return None
     work = nstart[sstart].astype(np.float64) + sstart  # entries + disks before each stripe
-    bounds = np.searchsorted(work, work[-1] * np.arange(k + 1) / k).astype(np.int64)
-    bounds[0] = 0
-    bounds[k] = ns
-    if np.any(np.diff(bounds) < 2):
-        return None
-    return bounds
+    if cost is not None:
+        work = np.concatenate(([0.0], np.cumsum(np.diff(work) * _resampled(cost, ns))))
+    target = work[-1] * np.arange(k + 1) / k
+    first = np.searchsorted(work, target).astype(np.int64)
+    below = np.maximum(first - 1, 0)  # the nearer of the two stripe bounds around a target
+    closer = np.abs(work[below] - target) < np.abs(work[np.minimum(first, ns)] - target)
+    for bounds in (np.where(closer, below, first).astype(np.int64), first):
+        bounds[0] = 0
+        bounds[k] = ns
+        if not np.any(np.diff(bounds) < 2):
+            return bounds
+    if cost is not None:  # (costs so uneven that a thread would get under two stripes)
+        return _share_stripes(nstart, sstart, k)
+    return None
+
+
+def _stripe_cost(cost, nstart, sstart, bounds, busy):
+    """The relative cost per work unit of every stripe (:func:`_share_stripes`) after a
+    threaded stretch in which thread ``t`` had the stripes ``bounds[t] .. bounds[t+1]-1`` and
+    spent ``busy[t]`` cycles on them (its waits not counted): each thread's stripes move
+    halfway (geometrically) to the cost per unit it measured, relative to the mean, within
+    1/4 .. 4. Shares of the work never change a result, only which thread computes what."""
+    ns = sstart.shape[0] - 1
+    cost = _resampled(cost, ns)
+    units = np.diff(nstart[sstart].astype(np.float64) + sstart) * cost
+    k = bounds.shape[0] - 1
+    per = np.array([busy[t] / max(units[bounds[t]:bounds[t + 1]].sum(), 1.0)
+                    for t in range(k)])
+    if np.all(per > 0):
+        per /= per.mean()
+        for t in range(k):
+            cost[bounds[t]:bounds[t + 1]] *= np.sqrt(per[t])
+        cost = np.clip(cost / cost.mean(), 0.25, 4.0)
+    return cost
+
+
+def _resampled(cost, ns):
+    """``cost`` (per stripe, :func:`_stripe_cost`) for a list of ``ns`` stripes: ones if
+    None, else interpolated along the stripes (a new list may have another number)."""
+    if cost is None:
+        return np.ones(ns)
+    if cost.shape[0] == ns:
+        return cost.copy()
+    return np.interp(np.linspace(0.0, 1.0, ns), np.linspace(0.0, 1.0, cost.shape[0]), cost)
 
 
 def _affine_speed_factor(woff, par) -> float:

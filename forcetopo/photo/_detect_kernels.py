@@ -13,7 +13,7 @@ import numpy as np
 from .._numba import jit
 
 __all__ = ["SHOULDER", "ray_profiles", "ray_edges", "ransac_circle", "rim_step",
-           "best_rim_circle"]
+           "best_rim_circle", "rim_steps_on_grid", "roomy_rim_circle", "rim_share"]
 
 #: A ray's steepest descent is taken for an inner step (bright interior to a dim rim band)
 #: when its level above the background exceeds this many times the material's dimmest level.
@@ -380,3 +380,69 @@ def best_rim_circle(image, row, col, r0, offsets, dradii, h, dr, dc, clip, neigh
                 if v > best:
                     best_row, best_col, best_r, best = y, x, r, v
     return best_row, best_col, best_r, best
+
+
+@jit
+def rim_steps_on_grid(image, rows, cols, radii, dr, dc, clip):
+    """For each point ``(rows[i], cols[i])`` [pixels], the largest :func:`rim_step` over the
+    circles of ``radii`` [pixels] about it (``h = 1.5 + 0.02 r``) and that radius. Returns
+    ``(step, radius)``, (N,) each."""
+    n = rows.size
+    best = np.full(n, -np.inf)
+    best_r = np.zeros(n)
+    for i in range(n):
+        for m in range(radii.size):
+            r = radii[m]
+            v = rim_step(image, rows[i], cols[i], r, 1.5 + 0.02 * r, dr, dc, clip)
+            if v > best[i]:
+                best[i] = v
+                best_r[i] = r
+    return best, best_r
+
+
+@jit
+def roomy_rim_circle(image, row, col, r0, offsets, dradii, dr, dc, clip, neighbours, room,
+                     max_shift, rmin, rmax):
+    """The circle of largest :func:`rim_step` (``h = 1.5 + 0.02 r``) among the centres
+    ``(row + offsets[i], col + offsets[j])`` within ``max_shift`` of ``(row, col)`` and the
+    radii ``r0 + dradii[m]`` in ``[rmin, rmax]`` [pixels] that leave room for every one of
+    the ``neighbours`` ((M, 3) ``row, col, r``): centre distance at least ``room`` times the
+    sum of the radii (unlike :func:`best_rim_circle`, the start is held to it too). Returns
+    ``(row, col, r, step)``, the step ``-inf`` when no place leaves room."""
+    best_row, best_col, best_r, best = row, col, r0, -np.inf
+    for i in range(offsets.size):
+        for j in range(offsets.size):
+            if math.hypot(offsets[i], offsets[j]) > max_shift:
+                continue
+            y = row + offsets[i]
+            x = col + offsets[j]
+            for m in range(dradii.size):
+                r = r0 + dradii[m]
+                if r < rmin or r > rmax:
+                    continue
+                free = True
+                for q in range(neighbours.shape[0]):
+                    if math.hypot(y - neighbours[q, 0], x - neighbours[q, 1]) < room * (
+                            r + neighbours[q, 2]):
+                        free = False
+                        break
+                if not free:
+                    continue
+                v = rim_step(image, y, x, r, 1.5 + 0.02 * r, dr, dc, clip)
+                if v > best:
+                    best_row, best_col, best_r, best = y, x, r, v
+    return best_row, best_col, best_r, best
+
+
+@jit
+def rim_share(image, row, col, r, h, dr, dc, level):
+    """Fraction of the rays ``(dr, dc)`` on which the level at ``r - h`` exceeds the level at
+    ``r + h`` by more than ``level`` [intensity]: the share of the circle ``(row, col, r)``
+    [pixels] along which the image steps down from inside to outside, as at a disk's edge."""
+    n = 0
+    for k in range(dr.size):
+        a = _bilinear(image, row + dr[k] * (r - h), col + dc[k] * (r - h))
+        b = _bilinear(image, row + dr[k] * (r + h), col + dc[k] * (r + h))
+        if a - b > level:
+            n += 1
+    return n / dr.size

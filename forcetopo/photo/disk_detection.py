@@ -779,7 +779,8 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
         found = _refined(found, full, contrast, background, blur, seed)
     found = _plausible(_retried(found, full, contrast, background, blur, seed), image.shape)
     found = _completed(found, full, contrast, background, blur, seed)
-    return _polished(found, full, contrast, background, blur)
+    found = _polished(found, full, contrast, background, blur)
+    return _rim_checked(found, full, contrast, background, blur)
 
 
 def _neighbour_edges(center, disks, reach):
@@ -958,6 +959,47 @@ def _polished(found: FoundDisks, full: np.ndarray, contrast: float, background: 
     order = np.lexsort((centers[:, 1], centers[:, 0]))
     return replace(found, centers=np.ascontiguousarray(centers[order]),
                    radii=np.ascontiguousarray(radii[order]), scores=found.scores[order])
+
+
+def _rim_checked(found: FoundDisks, full: np.ndarray, contrast: float, background: float,
+                 blur: float) -> FoundDisks:
+    """The found disks judged by the step of the image across their rims, and disks added
+    where the found ones leave room for a circle whose rim steps down as theirs do
+    (:func:`._rim_pass.rim_pass`). A circle added is scored as the found ones are (the
+    fraction of its rays whose edge point lies on it); the warning's count of uncovered
+    foreground is made again when disks were dropped or added.
+
+    Parameters
+    ----------
+    found : FoundDisks
+    full : (H, W) ndarray of float64
+        The normalised, blurred detection image at full resolution [intensity].
+    contrast, background : float
+        Foreground minus background level and the background level [intensity].
+    blur : float
+        Blur of ``full`` [pixels].
+
+    Returns
+    -------
+    FoundDisks
+        Sorted by row then column.
+    """
+    from ._rim_pass import rim_pass
+
+    keep, added, _ = rim_pass(full, found.centers, found.radii, contrast)
+    if keep.all() and added.shape[0] == 0:
+        return found
+    noise = _noise(full)
+    new_scores = np.array([_ray_support(full, (a[0], a[1]), a[2], found, contrast,
+                                        background, blur, noise)[1] for a in added])
+    centers = np.vstack([found.centers[keep], added[:, :2]])
+    radii = np.concatenate([found.radii[keep], added[:, 2]])
+    scores = np.concatenate([found.scores[keep], new_scores])
+    order = np.lexsort((centers[:, 1], centers[:, 0]))
+    centers, radii, scores = centers[order], radii[order], scores[order]
+    return replace(found, centers=np.ascontiguousarray(centers),
+                   radii=np.ascontiguousarray(radii), scores=scores,
+                   missed_regions=_uncovered(full, found, centers, radii))
 
 
 def _ray_support(full, center, r, found, contrast, background, blur, noise):

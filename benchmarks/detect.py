@@ -20,7 +20,10 @@ Cases:
 - ``new``: the same for :data:`NEW` (render families made after the rules: other densities,
   25-60 px per diameter, blur 0-2, noise 0.02-0.08, two fringes at a disk's centre);
 - ``more``: the same for :data:`MORE` (made after the rim-step placement: 26-35 px per
-  diameter, blur 1.5-2).
+  diameter, blur 1.5-2);
+- ``dim``, ``large``: the same for :data:`DIM` (dim unloaded disks among loaded ones) and
+  :data:`LARGE` (disks of 100-110 px radius, each shaded towards one side), made after
+  the rim-step second pass.
 
 A found disk matches a reference one within 0.2 r (one to one). Radius error = found - reference
 [px]. Run with ``OMP_NUM_THREADS=1``; CPU seconds by ``time.process_time``.
@@ -114,14 +117,23 @@ def case_hopper():
 
 
 def _render_case(name, system="poly-static", snapshot=-1, *, blur=1.0, noise=0.03,
-                 field="dark", px=40, seed=0, order=1.0):
-    """A window of a detection render of a simulated packing, found and scored."""
+                 field="dark", px=40, seed=0, order=1.0, offset=0.3, window=600, upscale=1,
+                 shade=0.0):
+    """A window of a detection render of a simulated packing, found and scored.
+
+    ``offset``: the unloaded material's level in a dark field (``--offset``, gain ``1 -
+    offset``). ``upscale``: the window enlarged so many times (``cv2.INTER_CUBIC``; the
+    render's blur grows with it), then, with ``shade`` > 0, each true disk darkened
+    towards one side (a direction drawn per disk; by the factor ``1 - shade`` at its far
+    rim, linearly from its centre) as uneven lighting shades a photo's disks, and noise
+    ``noise`` added again on the enlarged image."""
     from forcetopo.photo import find_disks, match_disks, read_centers, read_image, select_channel
 
     run = ROOT / "data" / "reproduction" / "machine" / "systems" / system / "snapshots.h5"
     # dark field: unloaded material 0.3 on a black background, fringes brighter; light
     # field: a bright background, unloaded material 0.7, fringes darker (to 0)
-    look = (["--offset", "0.3", "--gain", "0.7", "--background", "0"] if field == "dark" else
+    look = (["--offset", str(offset), "--gain", str(1.0 - offset), "--background", "0"]
+            if field == "dark" else
             ["--field", "light", "--offset", "0", "--gain", "0.7", "--background", "1"])
     with tempfile.TemporaryDirectory() as tmp:
         subprocess.run([sys.executable, "-m", "forcetopo", "render", f"{run}:{snapshot}",
@@ -133,9 +145,30 @@ def _render_case(name, system="poly-static", snapshot=-1, *, blur=1.0, noise=0.0
         png = next(Path(tmp).glob("*.png"))
         image = select_channel(read_image(png), "luminance")
         centers, radii = read_centers(next(Path(tmp).glob("*.disks.csv")))
-    r0, c0, size = 300, 300, 600
+    r0, c0, size = 300, 300, window
     window = image[r0:r0 + size, c0:c0 + size]
     centers = centers - [r0, c0]
+    if upscale > 1:
+        import cv2
+
+        window = cv2.resize(window.astype(np.float32), None, fx=upscale, fy=upscale,
+                            interpolation=cv2.INTER_CUBIC).astype(np.float64)
+        centers, radii, size = (centers + 0.5) * upscale - 0.5, radii * upscale, size * upscale
+        rng = np.random.default_rng(seed)
+        if shade > 0:
+            rows, cols = np.mgrid[0:size, 0:size]
+            for (y, x), r in zip(centers, radii):
+                a = rng.uniform(0.0, 2.0 * np.pi)
+                lo_r, hi_r = max(int(y - r), 0), min(int(y + r) + 1, size)
+                lo_c, hi_c = max(int(x - r), 0), min(int(x + r) + 1, size)
+                if lo_r >= hi_r or lo_c >= hi_c:
+                    continue
+                dy, dx = rows[lo_r:hi_r, lo_c:hi_c] - y, cols[lo_r:hi_r, lo_c:hi_c] - x
+                inside = dy * dy + dx * dx <= r * r
+                along = np.clip((dy * np.sin(a) + dx * np.cos(a)) / r, 0.0, 1.0)
+                part = window[lo_r:hi_r, lo_c:hi_c]
+                part[inside] *= 1.0 - shade * along[inside]
+        window = np.clip(window + rng.normal(0.0, noise, window.shape), 0.0, 1.0)
 
     def inside(c, r):
         return np.all((c - r[:, None] >= 0) & (c + r[:, None] <= size - 1), axis=1)
@@ -236,9 +269,49 @@ def case_more():
                      order=order)
 
 
+#: Render families made after the rim-step second pass (:mod:`forcetopo.photo._rim_pass`),
+#: none looked at while it was made: ``dim``, dark-field renders whose unloaded material
+#: lies only 0.08-0.12 above the black background (dim unloaded disks among loaded ones, as
+#: a dark-field photo without a camera offset shows them), 30-50 px per diameter;
+#: (system, snapshot, blur, noise, px per diameter, render seed, mean fringe order, offset).
+DIM = [
+    ("poly-static", -1, 1.0, 0.02, 40, 16, 1.5, 0.1),
+    ("mono-kinetic", 2, 1.5, 0.03, 30, 17, 1.0, 0.08),
+    ("poly-kinetic", 3, 0.7, 0.02, 50, 18, 2.0, 0.12),
+]
+
+
+def case_dim():
+    for system, snap, blur, noise, px, seed, order, offset in DIM:
+        short = system.replace("-static", "-st").replace("-kinetic", "-kin")
+        _render_case(f"dim {short} s{snap} b{blur} d{px} o{order} f{offset}",
+                     system, snap, blur=blur, noise=noise, field="dark", px=px, seed=seed,
+                     order=order, offset=offset)
+
+
+#: ... and ``large``: windows of 40-44 px-per-diameter renders enlarged 5 times (radii
+#: about 100-110 px, edges blurred over 5-8 px), each disk shaded towards one side by
+#: 35-60 % (dark and light field); (system, snapshot, blur, noise, field, px per diameter,
+#: render seed, mean fringe order, shade).
+LARGE = [
+    ("poly-static", 2, 1.0, 0.02, "dark", 40, 19, 1.0, 0.5),
+    ("mono-static", -1, 1.5, 0.02, "dark", 44, 20, 1.5, 0.6),
+    ("poly-kinetic", 1, 1.0, 0.03, "light", 40, 21, 1.0, 0.35),
+]
+
+
+def case_large():
+    for system, snap, blur, noise, fld, px, seed, order, shade in LARGE:
+        short = system.replace("-static", "-st").replace("-kinetic", "-kin")
+        _render_case(f"large {short} s{snap} b{blur} {fld[0]}{px}x5 sh{shade}",
+                     system, snap, blur=blur, noise=noise, field=fld, px=px, seed=seed,
+                     order=order, window=300, upscale=5, shade=shade)
+
+
 CASES = {"synthetic": case_synthetic, "step09": case_step09, "pegs": case_pegs,
          "hopper": case_hopper, "render": case_render, "family": case_family,
-         "unseen": case_unseen, "new": case_new, "more": case_more}
+         "unseen": case_unseen, "new": case_new, "more": case_more, "dim": case_dim,
+         "large": case_large}
 
 
 def main():

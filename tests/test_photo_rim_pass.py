@@ -74,14 +74,14 @@ def _case():
 
 def test_rim_pass_adds_the_disks_the_found_ones_leave_room_for():
     """Two dim and two shaded disks hidden from the found set are added back within 1 px
-    (centre and radius); a circle across two disks given as found is dropped; nothing is
-    added in the vacancy (dark inside) nor on the bright bar beside the packing."""
+    (centre and radius); a circle across two of them given as found goes; nothing is added
+    in the vacancy (dark inside) nor on the bright bar along the packing."""
     from forcetopo.photo._rim_pass import rim_pass
 
     centers, radii, image, hidden, vacancy = _case()
     given = np.setdiff1d(np.arange(len(radii)), np.concatenate([hidden, [vacancy]]))
-    # a circle across two touching disks (their midpoint, a typical radius)
-    across = 0.5 * (centers[0] + centers[1])
+    # a circle across two hidden disks that touch (their midpoint, a typical radius)
+    across = 0.5 * (centers[hidden[0]] + centers[hidden[1]])
     found_c = np.vstack([centers[given], across])
     found_r = np.concatenate([radii[given], [np.median(radii)]])
     keep, added, steps = rim_pass(image, found_c, found_r, 0.55)

@@ -6,10 +6,14 @@ rays show; a dim unloaded disk, one enclosed by brighter neighbours, or one whos
 is shaded shows too few of them, or shows them on the shading. Its rim still steps down
 from inside to outside wherever it does not touch a neighbour. Here
 
-1. the found disks are scored by that step, as a fraction of the disk-background contrast;
-   a circle far below the found population (:data:`RIM_DROP` times its median) is dropped:
-   a circle across two disks or along a bright edge of the container, whose inside is no
-   brighter than its outside;
+1. the found disks are scored by that step, as a fraction of the disk-background contrast
+   (nothing is done when their 5th percentile is not above zero: disks whose rims do not
+   step down, as a dark refraction rim against a brighter background); a circle far below
+   the found population (:data:`RIM_DROP` times its median) is doubtful: a circle across
+   two disks or along a bright edge of the container, whose inside is no brighter than its
+   outside, or a disk of a dense, blurred packing placed a little off. A doubtful circle
+   leaves its room to the search below and goes when a circle placed there overlaps it by
+   more than a contact would (``defaults.DETECT_OVERLAP``); otherwise it stays;
 2. circles of the found disks' own radii (their 5th to 95th percentile, widened by 5 %) are
    proposed wherever the found disks leave room for one (centre distances at least
    :data:`RIM_ROOM` times the sums of the radii: the geometry of touching disks), each
@@ -30,12 +34,14 @@ import math
 
 import numpy as np
 
+from .. import defaults
 from ._detect_kernels import rim_share, rim_step, rim_steps_on_grid, roomy_rim_circle
 
 __all__ = ["RIM_DROP", "RIM_ACCEPT", "RIM_SHARE", "RIM_RAY_STEP", "RIM_ROOM", "RIM_CONTACTS",
            "RIM_TOUCH", "rim_steps", "rim_shares", "rim_pass"]
 
-#: A found circle whose rim step is below this fraction of the found disks' median is dropped.
+#: A found circle whose rim step is below this fraction of the found disks' median is
+#: doubtful: replaced by a circle placed in its room, kept when none is.
 RIM_DROP = 0.25
 #: A proposed circle is kept when its rim step reaches this fraction of the 5th percentile of
 #: the found disks' rim steps.
@@ -120,8 +126,9 @@ def _allowance(tree, disks, points):
 
 def rim_pass(full: np.ndarray, centers: np.ndarray, radii: np.ndarray,
              contrast: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Drop the found circles whose rim steps are far below the found population and add
-    circles where the found disks leave room and the rim steps down as a disk's does.
+    """Add circles where the found disks leave room and the rim steps down as a disk's
+    does, in place of the found circles whose rim steps are far below the found population
+    too (see the module's notes).
 
     Parameters
     ----------
@@ -137,7 +144,7 @@ def rim_pass(full: np.ndarray, centers: np.ndarray, radii: np.ndarray,
     Returns
     -------
     keep : (N,) ndarray of bool
-        The found disks kept.
+        The found disks kept (all of them when nothing was added in a doubtful one's room).
     added : (K, 3) ndarray of float64
         The circles added, ``row, col, r`` [pixels], in the order they were placed.
     added_steps : (K,) ndarray of float64
@@ -151,17 +158,17 @@ def rim_pass(full: np.ndarray, centers: np.ndarray, radii: np.ndarray,
         return none
     clip = max(float(contrast), 1e-6)
     steps = rim_steps(full, centers, radii, contrast)
-    keep = steps >= RIM_DROP * float(np.median(steps))
-    if np.count_nonzero(keep) < 5:
+    if not np.percentile(steps, 5) > 0.0:
+        return none  # the found disks' rims do not step down (a dark refraction rim)
+    sure = steps >= RIM_DROP * float(np.median(steps))
+    if np.count_nonzero(sure) < 5:
         return none
-    accept = RIM_ACCEPT * float(np.percentile(steps[keep], 5))
-    shares = rim_shares(full, centers[keep], radii[keep], contrast)
+    accept = RIM_ACCEPT * float(np.percentile(steps[sure], 5))
+    shares = rim_shares(full, centers[sure], radii[sure], contrast)
     share = RIM_SHARE * float(np.percentile(shares, 5))
-    if not accept > 0.0:
-        return keep, none[1], none[2]
-    p5, p95 = np.percentile(radii[keep], [5, 95])
+    p5, p95 = np.percentile(radii[sure], [5, 95])
     lo, hi = 0.95 * float(p5), 1.05 * float(p95)
-    disks = np.column_stack([centers, radii])[keep]
+    disks = np.column_stack([centers, radii])[sure]
     height, width = full.shape
     # proposals: a grid of 0.2 times the smallest radius over the places that leave room
     # for a circle of at least 0.6 of it (the search below then finds room for a whole one)
@@ -171,7 +178,7 @@ def rim_pass(full: np.ndarray, centers: np.ndarray, radii: np.ndarray,
     points = np.column_stack([rows.ravel(), cols.ravel()])
     points = points[_allowance(cKDTree(disks[:, :2]), disks, points) >= 0.6 * lo]
     if points.shape[0] == 0:
-        return keep, none[1], none[2]
+        return none
     trial_radii = np.arange(lo, hi + 1e-9, max(0.03 * lo, 0.5))
     best, best_r = rim_steps_on_grid(full, np.ascontiguousarray(points[:, 0]),
                                      np.ascontiguousarray(points[:, 1]), trial_radii, _DR,
@@ -216,4 +223,11 @@ def rim_pass(full: np.ndarray, centers: np.ndarray, radii: np.ndarray,
         # the grid points this circle leaves no room about are done
         best[np.hypot(points[:, 0] - row, points[:, 1] - col)
              < RIM_ROOM * (r + 0.6 * lo)] = -np.inf
-    return keep, np.array(added, dtype=np.float64).reshape(-1, 3), np.array(added_steps)
+    added = np.array(added, dtype=np.float64).reshape(-1, 3)
+    # a doubtful circle goes when a circle added in its place overlaps it by more than a
+    # contact would (defaults.DETECT_OVERLAP); otherwise it stays
+    keep = np.ones(n, dtype=bool)
+    for k in np.flatnonzero(~sure):
+        d = np.hypot(added[:, 0] - centers[k, 0], added[:, 1] - centers[k, 1])
+        keep[k] = not np.any(d < defaults.DETECT_OVERLAP * (added[:, 2] + radii[k]))
+    return keep, added, np.array(added_steps)

@@ -30,6 +30,10 @@
 6. **Placed on the rim** (:func:`_polished`; photos whose smallest radius is below 32 px):
    each disk moved, within 0.4 r, to where the mean step of the image across its circle
    is largest among the places that leave room for its neighbours.
+7. **A second pass judged by the rim step** (:func:`_rim_checked`, :mod:`._rim_pass`): circles
+   of the found disks' radii added where the found disks leave room and the image steps
+   down across the circle's rim as across theirs (a dim unloaded disk, a shaded one), in
+   place of found circles whose rim steps are far below the found population.
 
 Pixel coordinates are ``(row, col)``, 0-based, pixel centres at integers; radii in pixels, at
 the disk's edge (where a pixel centre stops being inside the disk).
@@ -967,7 +971,7 @@ def _rim_checked(found: FoundDisks, full: np.ndarray, contrast: float, backgroun
     where the found ones leave room for a circle whose rim steps down as theirs do
     (:func:`._rim_pass.rim_pass`). A circle added is scored as the found ones are (the
     fraction of its rays whose edge point lies on it); the warning's count of uncovered
-    foreground is made again when disks were dropped or added.
+    foreground is lowered by the regions the added circles cover.
 
     Parameters
     ----------
@@ -997,9 +1001,17 @@ def _rim_checked(found: FoundDisks, full: np.ndarray, contrast: float, backgroun
     scores = np.concatenate([found.scores[keep], new_scores])
     order = np.lexsort((centers[:, 1], centers[:, 0]))
     centers, radii, scores = centers[order], radii[order], scores[order]
+    missed = found.missed_regions
+    if missed and added.shape[0]:
+        # the regions the added circles cover are no longer missed (counted with the found
+        # circles all kept, as the count before was: it also knew the circles centred
+        # outside the image that step 7 dropped)
+        before = _uncovered(full, found, found.centers, found.radii)
+        after = _uncovered(full, found, np.vstack([found.centers, added[:, :2]]),
+                           np.concatenate([found.radii, added[:, 2]]))
+        missed = max(0, missed - max(0, before - after))
     return replace(found, centers=np.ascontiguousarray(centers),
-                   radii=np.ascontiguousarray(radii), scores=scores,
-                   missed_regions=_uncovered(full, found, centers, radii))
+                   radii=np.ascontiguousarray(radii), scores=scores, missed_regions=missed)
 
 
 def _ray_support(full, center, r, found, contrast, background, blur, noise):

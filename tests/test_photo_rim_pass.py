@@ -2,6 +2,7 @@
 where the found disks leave room and the rim steps down as a disk's does, circles far below
 the found disks' rim steps dropped; checked on drawn packings with a known truth."""
 
+import functools
 from pathlib import Path
 
 import cv2
@@ -36,19 +37,24 @@ def _image(shape, centers, radii, levels, shades, rng, *, background=0.05, blur=
     if bar is not None:
         r0, c0, r1, c1, level = bar
         big[int(r0 * ss):int(r1 * ss), int(c0 * ss):int(c1 * ss)] = level
-    rows, cols = np.mgrid[0:shape[0] * ss, 0:shape[1] * ss]
-    y_px, x_px = (rows + 0.5) / ss - 0.5, (cols + 0.5) / ss - 0.5
     for (y, x), r, level, (angle, depth) in zip(centers, radii, levels, shades):
-        d2 = (y_px - y) ** 2 + (x_px - x) ** 2
+        # the sub-pixels of the disk's box, their centres in pixel coordinates
+        r0, r1 = max(int((y - r - 1) * ss), 0), min(int((y + r + 2) * ss), big.shape[0])
+        c0, c1 = max(int((x - r - 1) * ss), 0), min(int((x + r + 2) * ss), big.shape[1])
+        rows, cols = np.mgrid[r0:r1, c0:c1]
+        dy, dx = (rows + 0.5) / ss - 0.5 - y, (cols + 0.5) / ss - 0.5 - x
+        d2 = dy * dy + dx * dx
         inside = d2 <= r * r
-        along = np.clip(((y_px - y) * np.sin(angle) + (x_px - x) * np.cos(angle)) / r, 0, 1)
+        along = np.clip((dy * np.sin(angle) + dx * np.cos(angle)) / r, 0, 1)
         value = np.where(d2 >= (0.9 * r) ** 2, level + 0.1, level) * (1.0 - depth * along)
-        big[inside] = value[inside]
+        box = big[r0:r1, c0:c1]
+        box[inside] = value[inside]
     img = cv2.resize(big, (shape[1], shape[0]), interpolation=cv2.INTER_AREA).astype(float)
     img = cv2.GaussianBlur(img, (0, 0), blur)
     return np.clip(img + rng.normal(0, noise, img.shape), 0, 1)
 
 
+@functools.lru_cache(maxsize=1)
 def _case():
     """A 6 x 7 packing of 25-27 px disks beside a bright bar, loaded disks at 0.6, some dim
     (unloaded, 0.3), some shaded by half towards one side; a vacancy (one lattice site

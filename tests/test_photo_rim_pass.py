@@ -137,3 +137,17 @@ def test_find_disks_on_test_jpg_against_pegs2_centres():
     err = found.radii[m.pairs[:, 0]] - radii[m.pairs[:, 1]]
     assert m.recall >= 0.98 and m.precision >= 0.98, (m.recall, m.precision)
     assert abs(np.median(err)) <= 1.0
+
+
+def test_rim_pass_does_nothing_where_the_found_rims_do_not_step_down():
+    """Disks darker than their surroundings at the rim (the drawn packing inverted: a rim
+    step below zero on most found disks, as a dark refraction rim against a brighter
+    background gives) are left as found: nothing added, nothing dropped."""
+    from forcetopo.photo._rim_pass import rim_pass, rim_steps
+
+    centers, radii, image, hidden, vacancy = _case()
+    given = np.setdiff1d(np.arange(len(radii)), np.concatenate([hidden, [vacancy]]))
+    dark = 1.0 - image
+    assert np.percentile(rim_steps(dark, centers[given], radii[given], 0.55), 5) < 0
+    keep, added, _ = rim_pass(dark, centers[given], radii[given], 0.55)
+    assert keep.all() and added.shape[0] == 0

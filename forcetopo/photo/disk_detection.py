@@ -30,6 +30,10 @@
 6. **Placed on the rim** (:func:`_polished`; photos whose smallest radius is below 32 px):
    each disk moved, within 0.4 r, to where the mean step of the image across its circle
    is largest among the places that leave room for its neighbours.
+7. **A second pass judged by the rim step** (:func:`_rim_checked`, :mod:`._rim_pass`): circles
+   of the found disks' radii added where the found disks leave room and the image steps
+   down across the circle's rim as across theirs (a dim unloaded disk, a shaded one), in
+   place of found circles whose rim steps are far below the found population.
 
 Pixel coordinates are ``(row, col)``, 0-based, pixel centres at integers; radii in pixels, at
 the disk's edge (where a pixel centre stops being inside the disk).
@@ -779,7 +783,8 @@ def find_disks(image: ArrayLike, radius_range: tuple[float, float] | None = None
         found = _refined(found, full, contrast, background, blur, seed)
     found = _plausible(_retried(found, full, contrast, background, blur, seed), image.shape)
     found = _completed(found, full, contrast, background, blur, seed)
-    return _polished(found, full, contrast, background, blur)
+    found = _polished(found, full, contrast, background, blur)
+    return _rim_checked(found, full, contrast, background, blur)
 
 
 def _neighbour_edges(center, disks, reach):
@@ -958,6 +963,55 @@ def _polished(found: FoundDisks, full: np.ndarray, contrast: float, background: 
     order = np.lexsort((centers[:, 1], centers[:, 0]))
     return replace(found, centers=np.ascontiguousarray(centers[order]),
                    radii=np.ascontiguousarray(radii[order]), scores=found.scores[order])
+
+
+def _rim_checked(found: FoundDisks, full: np.ndarray, contrast: float, background: float,
+                 blur: float) -> FoundDisks:
+    """The found disks judged by the step of the image across their rims, and disks added
+    where the found ones leave room for a circle whose rim steps down as theirs do
+    (:func:`._rim_pass.rim_pass`). A circle added is scored as the found ones are (the
+    fraction of its rays whose edge point lies on it); the warning's count of uncovered
+    foreground is lowered by the regions the added circles cover.
+
+    Parameters
+    ----------
+    found : FoundDisks
+    full : (H, W) ndarray of float64
+        The normalised, blurred detection image at full resolution [intensity].
+    contrast, background : float
+        Foreground minus background level and the background level [intensity].
+    blur : float
+        Blur of ``full`` [pixels].
+
+    Returns
+    -------
+    FoundDisks
+        Sorted by row then column.
+    """
+    from ._rim_pass import rim_pass
+
+    keep, added, _ = rim_pass(full, found.centers, found.radii, contrast)
+    if keep.all() and added.shape[0] == 0:
+        return found
+    noise = _noise(full)
+    new_scores = np.array([_ray_support(full, (a[0], a[1]), a[2], found, contrast,
+                                        background, blur, noise)[1] for a in added])
+    centers = np.vstack([found.centers[keep], added[:, :2]])
+    radii = np.concatenate([found.radii[keep], added[:, 2]])
+    scores = np.concatenate([found.scores[keep], new_scores])
+    order = np.lexsort((centers[:, 1], centers[:, 0]))
+    centers, radii, scores = centers[order], radii[order], scores[order]
+    missed = found.missed_regions
+    if missed and added.shape[0]:
+        # the regions the added circles cover are no longer missed (counted with the found
+        # circles all kept, as the count before was: it also knew the circles centred
+        # outside the image that step 7 dropped)
+        before = _uncovered(full, found, found.centers, found.radii)
+        after = _uncovered(full, found, np.vstack([found.centers, added[:, :2]]),
+                           np.concatenate([found.radii, added[:, 2]]))
+        missed = max(0, missed - max(0, before - after))
+    return replace(found, centers=np.ascontiguousarray(centers),
+                   radii=np.ascontiguousarray(radii), scores=scores, missed_regions=missed)
 
 
 def _ray_support(full, center, r, found, contrast, background, blur, noise):

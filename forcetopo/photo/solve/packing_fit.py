@@ -145,6 +145,16 @@ _TRUST_FLOOR = 1e-3
 #: wider (model errors) and keep ``_TRUST_RMS``.
 _TIGHT_SPREAD = 1.15
 _TRUST_RMS_TIGHT = 1.25
+#: Two disks' estimates of a shared contact break Newton's third law when they differ by
+#: more than this many of their combined standard errors (:func:`_third_law_outliers`).
+_THIRD_LAW_SIGMAS = 5.0
+#: The joint fit's weight of a disk that breaks the third law with its neighbours, where the
+#: disks fit at the photo's noise (:func:`solve_packing`).
+_THIRD_LAW_TRUST = 0.01
+#: Where the disks fit at the photo's noise, the joint fit's bound on each contact's ``|fn|``
+#: and ``|ft|`` is this many times :func:`_load_limits` (twice the resolvable load): a small
+#: disk at a mean load of 5.8 ``fsigma R`` carried 1.17 times that bound on its wall contact.
+_JOINT_LIMIT_AT_NOISE = 2.0
 
 
 # ----------------------------------------------------------------------------- all disks
@@ -284,6 +294,61 @@ def fit_disks(image: ArrayLike, centers: ArrayLike, radii: ArrayLike, contacts: 
                                tried=tried, **options):
             break
     return fits
+
+
+def _third_law_gaps(contacts, fits):
+    """``{contact: (disk a, disk b, gap / error)}`` for each contact shared by two fitted
+    disks with finite errors: the two estimates' difference ``|F_a - F_b|`` [N] over their
+    combined standard error ``sqrt(sa_n^2 + sa_t^2 + sb_n^2 + sb_t^2)`` [N] (Newton's third
+    law: one force, seen from both its disks)."""
+    usable = _usable_fits(fits)
+    seen = {}
+    for k, fit in enumerate(fits):
+        if not usable[k]:
+            continue
+        idx, _ = contacts.of_disk(k)
+        for pos, c in enumerate(idx):
+            if contacts.j[c] >= 0:
+                seen.setdefault(int(c), []).append(
+                    (k, fit.fn[pos], fit.ft[pos], fit.fn_err[pos] ** 2 + fit.ft_err[pos] ** 2))
+    out = {}
+    for c, sides in seen.items():
+        if len(sides) != 2:
+            continue
+        (a, fa, ta, va), (b, fb, tb, vb) = sides
+        err = math.sqrt(va + vb)
+        if math.isfinite(err) and err > 0:
+            out[c] = (a, b, math.hypot(fa - fb, ta - tb) / err)
+    return out
+
+
+def _third_law_outliers(contacts, fits, sigmas=None):
+    """(N,) bool: the disks that break Newton's third law with their neighbours: each
+    shared contact whose two estimates differ by more than ``sigmas`` (default
+    ``_THIRD_LAW_SIGMAS``) of their combined standard error (:func:`_third_law_gaps`)
+    blames the disk that disagrees with the larger share of its disk neighbours (on a tie,
+    the one with the larger RMS residual). A disk at a wrong minimum disagrees with most of
+    its neighbours, each of them with it alone."""
+    sigmas = _THIRD_LAW_SIGMAS if sigmas is None else float(sigmas)
+    gaps = _third_law_gaps(contacts, fits)
+    n = len(fits)
+    shared, off = np.zeros(n), np.zeros(n)
+    for a, b, g in gaps.values():
+        shared[a] += 1
+        shared[b] += 1
+        if g > sigmas:
+            off[a] += 1
+            off[b] += 1
+    share = np.divide(off, shared, out=np.zeros(n), where=shared > 0)
+    rms = np.array([f.rms for f in fits], dtype=float)
+    blamed = np.zeros(n, dtype=bool)
+    for a, b, g in gaps.values():
+        if g > sigmas:
+            if share[a] != share[b]:
+                blamed[a if share[a] > share[b] else b] = True
+            else:
+                blamed[a if np.nan_to_num(rms[a]) >= np.nan_to_num(rms[b]) else b] = True
+    return blamed
 
 
 def _frontier(contacts, changed):
@@ -1026,6 +1091,40 @@ def _disk_trust(rms, fitted, tight=False):
     return trust
 
 
+def _walls_from_balance(contacts, k, fn, ft) -> None:
+    """Set disk ``k``'s boundary contacts in ``fn``, ``ft`` (M,) [N] (in place) to the
+    balanced loads nearest the current ones that keep its shared contacts: the weighted
+    projection of its loads on its force and torque balance, the shared contacts weighted
+    ``1e6`` times its boundary contacts (normal forces kept ``>= 0``). Nothing where it has
+    no boundary contact or fewer than two contacts."""
+    idx, ang = contacts.of_disk(k)
+    wall = contacts.j[idx] < 0
+    if idx.size < 2 or not wall.any() or wall.all():
+        return
+    c, s = np.cos(ang), np.sin(ang)
+    A = np.vstack([np.concatenate([-c, -s]), np.concatenate([-s, c]),
+                   np.concatenate([np.zeros_like(c), np.ones_like(c)])])
+    p = np.concatenate([fn[idx], ft[idx]])
+    w_inv = np.where(np.concatenate([wall, wall]), 1.0, 1e-6)
+    AW = A * w_inv[None, :]
+    p = p - AW.T @ np.linalg.lstsq(AW @ A.T, A @ p, rcond=None)[0]
+    z = idx.size
+    fn[idx[wall]] = np.maximum(p[:z][wall], 0.0)
+    ft[idx[wall]] = p[z:][wall]
+
+
+def _at_one_level(rms, fitted) -> bool:
+    """Whether the middle half of the ``fitted`` disks' RMS residuals lies within
+    ``_TIGHT_SPREAD`` of each other (the fits at the photo's noise, as on a synthetic or
+    clean photo; at least three disks)."""
+    rms = np.asarray(rms, dtype=float)
+    good = np.asarray(fitted, dtype=bool) & np.isfinite(rms) & (rms > 0)
+    if good.sum() < 3:
+        return False
+    q25, q75 = np.percentile(rms[good], [25.0, 75.0])
+    return bool(q75 <= _TIGHT_SPREAD * q25)
+
+
 def _contrast(disk_fits, fitted, options) -> float:
     """The photo's fringe contrast, the factor on the balance weight: the median gain of the
     fitted disks (``fit_gain``; clipped to ``(0, 1]``), else the given ``gain`` (1 on a
@@ -1172,7 +1271,19 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                               progress=progress, stop=stop, **options)
     fitted = np.array([f.flag not in ("failed", "stopped", _FLAG_Z0) for f in disk_fits])
     trust = _disk_trust([f.rms for f in disk_fits], fitted, tight=True) if robust else None
+    law = np.ones(n)
+    at_noise = _at_one_level([f.rms for f in disk_fits], fitted)
+    if trust is not None and at_noise:
+        # where the disks fit at the photo's noise, a disk whose estimates of its shared
+        # contacts its neighbours contradict (beyond the error bars) is at a wrong minimum
+        # that its residual does not show: its neighbours' forces set its contacts
+        law[_third_law_outliers(contacts, disk_fits)] = _THIRD_LAW_TRUST
+        trust = np.minimum(trust, law)
     fn0, ft0, fn_err, ft_err = _merge_disk_fits(contacts, disk_fits, trust)
+    for k in np.flatnonzero(law < 1.0):
+        # its wall contacts, which no neighbour sees, from its balance with the contacts
+        # its neighbours set
+        _walls_from_balance(contacts, k, fn0, ft0)
     gains = np.array([f.gain for f in disk_fits])
     offsets = np.array([f.offset for f in disk_fits])
     unit = fsigma * float(np.mean(radii)) * m_per_px
@@ -1214,6 +1325,10 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
         balance, rhs = balance * factor, rhs * factor
         # |fn|, |ft| below twice the resolvable load of each contact's disks (as per disk)
         limit = _load_limits(contacts, radii, fsigma, m_per_px, mask, max_pixels)
+        if at_noise:
+            # the disks fit at the photo's noise: no disk traded its forces for its gain, and
+            # a heavy small disk's contact can carry more than twice its resolvable load
+            limit = limit * _JOINT_LIMIT_AT_NOISE
         x0 = np.concatenate([np.maximum(fn0, 0.0), ft0]) / unit
         fit_gain = bool(options.get("fit_gain", False))
         if fit_gain:  # each disk's gain and offset are unknowns of the joint fit too
@@ -1235,7 +1350,7 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
                 g, o = (x[col], x[col + 1]) if col is not None else (gains[k], offsets[k])
                 r = _model(px, x[cols_k] * unit, fsigma, field, g, o)[0] - px.obs
                 rms[k] = math.sqrt(float(r @ r) / max(r.size, 1))
-            again = _disk_trust(rms, np.isfinite(rms), tight=True)
+            again = np.minimum(_disk_trust(rms, np.isfinite(rms), tight=True), law)
             new = np.array([again[k] for k, _, _ in blocks])
             if not np.array_equal(new, weights):
                 x, converged, JtJ, pix_cost, pix_rows = _joint_lm(

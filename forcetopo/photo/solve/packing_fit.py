@@ -151,9 +151,10 @@ _THIRD_LAW_SIGMAS = 5.0
 #: The joint fit's weight of a disk that breaks the third law with its neighbours, where the
 #: disks fit at the photo's noise (:func:`solve_packing`).
 _THIRD_LAW_TRUST = 0.01
-#: Where the disks fit at the photo's noise, the joint fit's bound on each contact's ``|fn|``
-#: and ``|ft|`` is this many times :func:`_load_limits` (twice the resolvable load): a small
-#: disk at a mean load of 5.8 ``fsigma R`` carried 1.17 times that bound on its wall contact.
+#: Where the disks fit at the photo's noise and the gains are given (not ``fit_gain``), the
+#: joint fit's bound on each contact's ``|fn|`` and ``|ft|`` is this many times
+#: :func:`_load_limits` (twice the resolvable load): a small disk at a mean load of 5.8
+#: ``fsigma R`` carried 1.17 times that bound on its wall contact (docs/solve.md).
 _JOINT_LIMIT_AT_NOISE = 2.0
 
 
@@ -476,6 +477,27 @@ def _partner_load(contacts, fits, other: int, c: int):
     return fits[other].fn[where[0]], fits[other].ft[where[0]]
 
 
+def _partner_variance(contacts, fits, other: int, c: int) -> float:
+    """``fn_err^2 + ft_err^2`` [N^2] of disk ``other``'s estimate of contact ``c`` (NaN
+    where ``c`` is not among its contacts or the errors are unknown)."""
+    o_idx, _ = contacts.of_disk(other)
+    where = np.flatnonzero(o_idx == c)
+    if not where.size:
+        return math.nan
+    f = fits[other]
+    return float(f.fn_err[where[0]] ** 2 + f.ft_err[where[0]] ** 2)
+
+
+def _third_law_holds(fit, known, values, var) -> bool:
+    """Whether ``fit``'s estimates of the contacts ``known`` (z,) of bool agree with the
+    neighbours' ``values`` ``(2, z)`` [N] within ``_THIRD_LAW_SIGMAS`` of their combined
+    standard error (the fit's variances plus the neighbours' ``var`` (z,) [N^2]); False
+    where an error is unknown."""
+    gap = np.hypot(fit.fn - values[0], fit.ft - values[1])[known]
+    err = np.sqrt(fit.fn_err ** 2 + fit.ft_err ** 2 + var)[known]
+    return bool(np.all(np.isfinite(err)) and np.all(gap <= _THIRD_LAW_SIGMAS * err))
+
+
 def _usable_fits(fits) -> np.ndarray:
     """(N,) bool: the disks whose fit can serve as a source or a seed (fitted, two or more
     contacts, a finite residual)."""
@@ -518,6 +540,7 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
             continue
         known = np.zeros(z, dtype=bool)
         values = np.zeros((2, z))
+        var = np.zeros(z)  # the known estimates' variances [N^2]
         for pos, c in enumerate(idx):
             other = int(contacts.j[c] if contacts.i[c] == k else contacts.i[c])
             if other < 0 or not known_disk[other]:
@@ -525,6 +548,7 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
             load = _partner_load(contacts, fits, other, c)
             if load is not None:
                 values[:, pos] = load
+                var[pos] = _partner_variance(contacts, fits, other, c)
                 known[pos] = True
         if not known.any():
             continue
@@ -597,6 +621,12 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
                 p = loads[:, np.flatnonzero(ok)[int(np.argmin(cost))]]
         kept = _refit_if_better(img, centers, radii, ang, fits, k, np.vstack([p[:z], p[z:]]),
                                 options)
+        if staged is not None and fits[k].rms <= limit and _third_law_holds(
+                fits[k], known, values, var):
+            # the refit fits at the known disks' level and agrees with every known contact
+            # within the error bars: nothing for the staged search to put right (a wrong
+            # minimum next to the truth moves the known contacts too, beyond them)
+            staged = None
         if staged is not None and staged_tried is not None:
             # the same disk's fit and the same known forces as at its last staged search:
             # the same point, whose refit was rejected then (or is the fit now)
@@ -1325,9 +1355,10 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
         balance, rhs = balance * factor, rhs * factor
         # |fn|, |ft| below twice the resolvable load of each contact's disks (as per disk)
         limit = _load_limits(contacts, radii, fsigma, m_per_px, mask, max_pixels)
-        if at_noise:
-            # the disks fit at the photo's noise: no disk traded its forces for its gain, and
-            # a heavy small disk's contact can carry more than twice its resolvable load
+        if at_noise and not options.get("fit_gain", False):
+            # the gains given and the disks fit at the photo's noise: no force can be traded
+            # for a gain, and a heavy small disk's contact can carry more than twice its
+            # resolvable load
             limit = limit * _JOINT_LIMIT_AT_NOISE
         x0 = np.concatenate([np.maximum(fn0, 0.0), ft0]) / unit
         fit_gain = bool(options.get("fit_gain", False))

@@ -99,3 +99,30 @@ def test_wall_contacts_follow_from_the_balance_with_the_shared_ones(seed):
             np.testing.assert_allclose(f[idx[wall]], fn[idx[wall]], rtol=1e-5)
             np.testing.assert_allclose(t[idx[wall]], ft[idx[wall]],
                                        atol=1e-5 * np.mean(fn[idx]))
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_joint_fit_holds_a_disk_its_neighbours_contradict_to_their_forces(seed):
+    # the 3 x 3 packing at a mean load of 2.5 fsigma R with blur 1.5 px, rendered by the
+    # independent forward model: every disk fitted from its true forces, then one disk's fit
+    # replaced by another balanced load at the same residual (a wrong minimum its residual
+    # does not show). The joint fit blames it and recovers the truth from its neighbours
+    from forcetopo.photo.solve.disk_fit import fit_disk
+    from forcetopo.photo.solve.packing_fit import solve_packing
+    from test_solve_multifringe import FSIGMA, M_PER_PX, photo
+
+    centers, radii, contacts, fn, ft, image = photo(2.5, 1.5, seed)
+    kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, blur=1.5)
+    fits = []
+    for k in range(radii.size):
+        idx, ang = contacts.of_disk(k)
+        fits.append(fit_disk(image, centers[k], radii[k], ang, starts=0, seed=k,
+                             start=np.vstack([fn[idx], ft[idx]]), **kw))
+    wrong = 4  # the middle disk: six disk neighbours
+    idx, ang = contacts.of_disk(wrong)
+    rng = np.random.default_rng(seed)
+    fits[wrong].fn, fits[wrong].ft = _balanced_wrong(ang, rng, float(np.mean(fn[idx])))
+    assert np.flatnonzero(_third_law_outliers(contacts, fits)).tolist() == [wrong]
+    sol = solve_packing(image, centers, radii, contacts, disk_fits=fits, **kw)
+    err = np.hypot(sol.fn - fn, sol.ft - ft) / np.mean(np.hypot(fn, ft))
+    assert np.median(err) < 0.01 and err.max() < 0.03, (np.median(err), err.max())

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from forcetopo.photo.solve.disk_fit import DiskFit, balanced_basis
-from forcetopo.photo.solve.packing_fit import (_third_law_gaps, _third_law_holds,
-                                               _third_law_outliers, _walls_from_balance)
+from forcetopo.photo.solve.packing_fit import (_third_law_gaps, _third_law_outliers,
+                                               _walls_from_balance)
 from test_solve_multifringe import packing
 from test_photo_solve import balanced_forces
 
@@ -58,18 +58,6 @@ def test_the_disk_at_a_wrong_minimum_alone_is_blamed(seed):
     honest = [g for a, b, g in _third_law_gaps(contacts, fits).values()
               if wrong not in (a, b)]
     assert np.median(honest) < 2.0
-
-
-def test_agreement_within_the_error_bars_holds_and_a_gap_beyond_them_does_not():
-    fit = DiskFit(np.array([0.0, 2.0, 4.0]), np.array([1.0, 1.0, 1.0]),
-                  np.array([0.1, 0.0, -0.1]), np.full(3, 0.01), np.full(3, 0.01))
-    known = np.array([True, True, False])
-    values = np.array([[1.02, 0.99, 5.0], [0.1, 0.0, 0.0]])
-    var = np.full(3, 0.01 ** 2)
-    assert _third_law_holds(fit, known, values, var)  # 1 and 0.5 of their error
-    values[0, 1] = 1.2  # 10 combined errors off
-    assert not _third_law_holds(fit, known, values, var)
-    assert not _third_law_holds(fit, known, values, np.full(3, np.nan))
 
 
 @pytest.mark.parametrize("seed", [0, 1])

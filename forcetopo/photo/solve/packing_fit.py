@@ -477,27 +477,6 @@ def _partner_load(contacts, fits, other: int, c: int):
     return fits[other].fn[where[0]], fits[other].ft[where[0]]
 
 
-def _partner_variance(contacts, fits, other: int, c: int) -> float:
-    """``fn_err^2 + ft_err^2`` [N^2] of disk ``other``'s estimate of contact ``c`` (NaN
-    where ``c`` is not among its contacts or the errors are unknown)."""
-    o_idx, _ = contacts.of_disk(other)
-    where = np.flatnonzero(o_idx == c)
-    if not where.size:
-        return math.nan
-    f = fits[other]
-    return float(f.fn_err[where[0]] ** 2 + f.ft_err[where[0]] ** 2)
-
-
-def _third_law_holds(fit, known, values, var) -> bool:
-    """Whether ``fit``'s estimates of the contacts ``known`` (z,) of bool agree with the
-    neighbours' ``values`` ``(2, z)`` [N] within ``_THIRD_LAW_SIGMAS`` of their combined
-    standard error (the fit's variances plus the neighbours' ``var`` (z,) [N^2]); False
-    where an error is unknown."""
-    gap = np.hypot(fit.fn - values[0], fit.ft - values[1])[known]
-    err = np.sqrt(fit.fn_err ** 2 + fit.ft_err ** 2 + var)[known]
-    return bool(np.all(np.isfinite(err)) and np.all(gap <= _THIRD_LAW_SIGMAS * err))
-
-
 def _usable_fits(fits) -> np.ndarray:
     """(N,) bool: the disks whose fit can serve as a source or a seed (fitted, two or more
     contacts, a finite residual)."""
@@ -540,7 +519,6 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
             continue
         known = np.zeros(z, dtype=bool)
         values = np.zeros((2, z))
-        var = np.zeros(z)  # the known estimates' variances [N^2]
         for pos, c in enumerate(idx):
             other = int(contacts.j[c] if contacts.i[c] == k else contacts.i[c])
             if other < 0 or not known_disk[other]:
@@ -548,7 +526,6 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
             load = _partner_load(contacts, fits, other, c)
             if load is not None:
                 values[:, pos] = load
-                var[pos] = _partner_variance(contacts, fits, other, c)
                 known[pos] = True
         if not known.any():
             continue
@@ -621,12 +598,6 @@ def _propagation_pass(img, centers, radii, contacts, fits, *, stop, ceiling=None
                 p = loads[:, np.flatnonzero(ok)[int(np.argmin(cost))]]
         kept = _refit_if_better(img, centers, radii, ang, fits, k, np.vstack([p[:z], p[z:]]),
                                 options)
-        if staged is not None and fits[k].rms <= limit and _third_law_holds(
-                fits[k], known, values, var):
-            # the refit fits at the known disks' level and agrees with every known contact
-            # within the error bars: nothing for the staged search to put right (a wrong
-            # minimum next to the truth moves the known contacts too, beyond them)
-            staged = None
         if staged is not None and staged_tried is not None:
             # the same disk's fit and the same known forces as at its last staged search:
             # the same point, whose refit was rejected then (or is the fit now)

@@ -89,7 +89,7 @@ def test_wall_contacts_follow_from_the_balance_with_the_shared_ones(seed):
                                        atol=1e-5 * np.mean(fn[idx]))
 
 
-@pytest.mark.parametrize("seed", [4, pytest.param(3, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("seed", [3, 4])
 def test_joint_fit_holds_a_disk_its_neighbours_contradict_to_their_forces(seed):
     # the 3 x 3 packing at a mean load of 2.5 fsigma R with blur 1.5 px, rendered by the
     # independent forward model: every disk fitted from its true forces, then one disk's fit

@@ -1193,6 +1193,10 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
         Weight each disk by its fit (:func:`_disk_trust`): the per-disk fits' RMS
         residuals weight their estimates in the start and their pixels in the joint fit,
         whose residuals then set the weights of a second joint fit (if they changed).
+        Where the disks fit at one level (:func:`_at_one_level`), a disk whose estimates
+        of its shared contacts its neighbours contradict beyond the error bars
+        (:func:`_third_law_outliers`) is weighted ``_THIRD_LAW_TRUST`` in both, its
+        boundary contacts started from its balance (:func:`_walls_from_balance`).
     max_pixels : int
         Sampled interior pixels per disk (as :func:`fit_disk`).
     max_nfev : int
@@ -1237,7 +1241,8 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
     its sparse normal equations (:func:`_joint_lm`): an iteration costs ``O(sum P_i z_i^2)``
     for the disks' blocks plus a sparse LU of the ``2M`` system. Bounds: ``fn >= 0``,
     ``|fn|, |ft|`` below twice the resolvable load of the contact's disks (as
-    :func:`fit_disk`) and, with ``fit_gain``, gains in ``[JOINT_GAIN_FLOOR * g, MAX_GAIN]``
+    :func:`fit_disk`; ``_JOINT_LIMIT_AT_NOISE`` times that where the gains are given and
+    the disks fit at one level) and, with ``fit_gain``, gains in ``[JOINT_GAIN_FLOOR * g, MAX_GAIN]``
     (``g`` the per-disk fit's gain). Measurements of ``balance_weight`` on synthetic and
     real photos: ``docs/solve.md``.
     """

@@ -159,3 +159,18 @@ def test_solve_photo_records_the_two_face_fit(tmp_path):
     assert np.all(np.hypot(*(two.centers - centers).T) < 0.6)
     with pytest.raises(InputError, match="edge_faces="):
         SolveOptions(fsigma=FSIGMA, m_per_px=M_PER_PX, edge_faces="side")
+
+
+def test_fit_parallax_with_no_disks_and_mismatched_inputs():
+    """No disks: no parallax and empty arrays (no traceback); rims, centres and radii of
+    different lengths: one InputError line."""
+    from forcetopo import fit_parallax
+
+    fit = fit_parallax([], np.zeros((0, 2)), np.zeros(0))
+    assert fit.centers.shape == (0, 2) and fit.shift.shape == (0, 2)
+    assert fit.used.shape == (0,) and np.all(fit.coef == 0)
+    rim = (np.zeros(30), np.zeros(30))
+    with pytest.raises(InputError, match="one rim"):
+        fit_parallax([rim], np.zeros((2, 2)), np.ones(2))
+    with pytest.raises(InputError, match="one rim"):
+        fit_parallax([rim, rim], np.zeros((2, 2)), np.ones(3))

@@ -28,6 +28,7 @@ one-circle fit unchanged.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -267,8 +268,9 @@ def _solve(rims, centers, radii, phi, coef0, iters, fix_parallax=False, terms=3)
     return m.copy(), dr.copy(), float(bias), coef.copy(), cur[5], cur[4]
 
 
-def fit_parallax(rims, centers: np.ndarray, radii: np.ndarray, *, iters: int = 30,
-                 origin=None) -> ParallaxFit:
+def fit_parallax(rims: Sequence[tuple[np.ndarray, np.ndarray]], centers: np.ndarray,
+                 radii: np.ndarray, *, iters: int = 30,
+                 origin: tuple[float, float, float] | None = None) -> ParallaxFit:
     """Every disk's mid-plane centre and the photo's parallax field, fitted jointly to the
     disks' rim points.
 
@@ -285,22 +287,32 @@ def fit_parallax(rims, centers: np.ndarray, radii: np.ndarray, *, iters: int = 3
     iters : int
         Gauss–Newton iterations at most.
     origin : (row0, col0, scale), optional
-        The field's normalised coordinates [pixels]; default the disks' centroid and half
-        their extent.
+        The field's normalised coordinates [pixels]; default the middle of the disks'
+        bounding box and half its larger side (at least 1).
 
     Returns
     -------
     ParallaxFit
         With fewer than three disks of rim points, the parallax is zero and the centres the
         given ones.
+
+    Raises
+    ------
+    InputError
+        If ``rims``, ``centers`` and ``radii`` are not of one length.
     """
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
     radii = np.asarray(radii, dtype=float).ravel()
     n = radii.size
+    if centers.shape[0] != n or len(rims) != n:
+        from ...errors import InputError
+
+        raise InputError(f"fit_parallax needs one rim and one centre per radius, got "
+                         f"{len(rims)} rims, {centers.shape[0]} centres and {n} radii")
     if origin is None:
-        lo, hi = centers.min(axis=0), centers.max(axis=0)
-        mid = 0.5 * (lo + hi) if n else np.zeros(2)
-        origin = (mid[0], mid[1], max(0.5 * float(np.max(hi - lo)) if n else 1.0, 1.0))
+        lo, hi = (centers.min(axis=0), centers.max(axis=0)) if n else (np.zeros(2),) * 2
+        mid = 0.5 * (lo + hi)
+        origin = (mid[0], mid[1], max(0.5 * float(np.max(hi - lo)), 1.0))
     origin = np.asarray(origin, dtype=float)
     phi = _design(centers, origin) if n else np.zeros((0, 3))
     used = np.array([np.asarray(r[0]).size >= 20 for r in rims], bool) if n else \

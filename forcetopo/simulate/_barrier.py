@@ -1,8 +1,9 @@
 """A spin barrier for Numba kernels running on several Python threads at once.
 
-Numba has no atomic operations for CPU code; the two used here are emitted as LLVM atomics
-(a sequentially consistent fetch-and-add and an acquire load), so the barrier is also a
-memory fence: what one thread wrote before it is visible to every thread after it.
+Numba has no atomic operations for CPU code; those used here are emitted as LLVM atomics
+(a sequentially consistent fetch-and-add, an acquire load and a release store), so the
+barrier is also a memory fence: what one thread wrote before it is visible to every thread
+after it; a flag (:func:`publish`, :func:`wait_for`) is one between two threads.
 
 A waiting thread spins (the fast case: the other threads arrive within microseconds), then
 yields its core (``sched_yield``) a bounded number of times, then sleeps in short naps

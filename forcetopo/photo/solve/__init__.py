@@ -13,6 +13,7 @@
 - :mod:`.packing_fit` — contact forces of a whole packing (per-disk fits, then one joint fit).
 - :mod:`.edge_blur` — the optics' blur measured on the disks' edges.
 - :mod:`.edge_centres` — given centres refined on the disks' own edges before the fit.
+- :mod:`.parallax` — the outlines seen off-axis: two faces and one parallax field.
 - :mod:`.fringe_optics` — the contact width and the fringes' blur measured on the fringes.
 - :mod:`.report` — how well a solved photo fits: numbers and warnings.
 - :mod:`.files` — a solution written as CSV files, a residual image and a run file.

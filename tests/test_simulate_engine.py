@@ -491,6 +491,40 @@ def test_threaded_sweep_gives_the_serial_bits(threads, monkeypatch):
     np.testing.assert_array_equal(serial.get_state()["xi"], par.get_state()["xi"])
 
 
+@pytest.mark.parametrize("threads", [2, 3])
+def test_threaded_sweep_gives_the_serial_bits_whatever_the_stripe_shares(threads,
+                                                                         monkeypatch):
+    """The bits do not depend on which thread computes which stripes: every call of the
+    threaded sweep gets stripe bounds drawn at random (each thread two stripes or more, the
+    shares as lopsided as the list allows), and the run equals the serial one."""
+    import forcetopo.simulate.engine as E
+
+    serial = _run_dense(_lattice_engine(1), 600)
+    monkeypatch.setattr(E, "MIN_THREADED_N", 0)
+    monkeypatch.setattr(E, "MIN_THREADED_CONTACT_FRACTION", 0.0)
+    monkeypatch.setattr(E, "TIMED_STRETCHES", False)
+    rng = np.random.default_rng(11)
+    drawn = []
+
+    def random_shares(nstart, sstart, k, cost=None):
+        ns = sstart.shape[0] - 1
+        if ns < 2 * k:
+            return None
+        cuts = np.sort(rng.choice(ns - 2 * k + 1, size=k - 1, replace=True))
+        bounds = np.concatenate(([0], cuts + 2 * np.arange(1, k), [ns])).astype(np.int64)
+        assert np.all(np.diff(bounds) >= 2)
+        drawn.append(tuple(bounds))
+        return bounds
+
+    monkeypatch.setattr(E, "_share_stripes", random_shares)
+    par = _run_dense(_lattice_engine(threads), 600)
+    assert par.step == serial.step and par.n_rebuilds > 2
+    assert par._threaded_steps > 300 and len(set(drawn)) > 2
+    for x, y in zip(_snapshot(serial), _snapshot(par)):
+        np.testing.assert_array_equal(x, y)
+    np.testing.assert_array_equal(serial.get_state()["xi"], par.get_state()["xi"])
+
+
 @pytest.mark.parametrize("threads_cost, most", [(4.0, "serial"), (0.5, "threads")])
 def test_threaded_runs_take_the_faster_of_threads_and_one_thread(threads_cost, most,
                                                                  monkeypatch):

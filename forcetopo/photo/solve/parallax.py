@@ -18,11 +18,11 @@ The loads' fringes are those of the stress seen through the whole thickness: the
 the mid-plane, smeared along the parallax. ``face="mid"`` returns the mid-plane centres;
 ``"front"`` and ``"back"`` the centres ``m ± p/2`` (which face is which is not told by the
 outline: ``front`` is the one displaced along ``+p``, the sign of ``p`` being fixed so that
-it points away from the photo's centre on average, as the front face of a disk off the
-optical axis does under perspective). No parallax, a constant one and the affine field are
-fitted in turn and the richer kept only where it lowers the cost enough (:data:`PENALTY`);
-where none is kept, :func:`forcetopo.photo.solve.edge_centres.edge_centres` returns its
-one-circle fit unchanged.
+it points away from the middle of the disks (the field's origin) on average, as the front
+face of a disk off the optical axis does under perspective). No parallax, a constant one
+and the affine field are fitted in turn and the richer kept only where it lowers the cost
+enough (:data:`PENALTY`); where none is kept,
+:func:`forcetopo.photo.solve.edge_centres.edge_centres` returns its one-circle fit unchanged.
 """
 
 from __future__ import annotations
@@ -285,7 +285,7 @@ def fit_parallax(rims: Sequence[tuple[np.ndarray, np.ndarray]], centers: np.ndar
     radii : (N,) ndarray
         Given radii [pixels].
     iters : int
-        Gauss–Newton iterations at most.
+        Levenberg–Marquardt iterations at most, of each of the fits tried.
     origin : (row0, col0, scale), optional
         The field's normalised coordinates [pixels]; default the middle of the disks'
         bounding box and half its larger side (at least 1).
@@ -361,7 +361,7 @@ def fit_parallax(rims: Sequence[tuple[np.ndarray, np.ndarray]], centers: np.ndar
     if not np.all(np.isfinite(shift)) or too_far:
         m, dr, bias, coef, rms, _ = fits[0]
         shift = phi @ coef.T
-    # the sign: p points away from the photo's centre on average (the front face's side)
+    # the sign: p points away from the field's origin on average (the front face's side)
     away = centers[sub] - origin[:2]
     if float(np.sum(shift[sub] * away)) < 0:
         coef, shift = -coef, -shift

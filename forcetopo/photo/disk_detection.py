@@ -1005,7 +1005,7 @@ def _rim_checked(found: FoundDisks, full: np.ndarray, contrast: float, backgroun
     if missed and added.shape[0]:
         # the regions the added circles cover are no longer missed (counted with the found
         # circles all kept, as the count before was: it also knew the circles centred
-        # outside the image that step 7 dropped)
+        # outside the image that `_plausible` dropped)
         before = _uncovered(full, found, found.centers, found.radii)
         after = _uncovered(full, found, np.vstack([found.centers, added[:, :2]]),
                            np.concatenate([found.radii, added[:, 2]]))

@@ -733,8 +733,9 @@ class OverlapFractions(NamedTuple):
 #: cores two threads ran 1.69x (N = 8000) and 1.80x (N = 40,000) faster than one (dense,
 #: kinetic; ``docs/benchmarks.md``, "DEM: capped contacts redone apart, flat loops over the
 #: list entries"); on busy cores they are slower than one. With one barrier a step the work
-#: of two threads at N = 8000 allows about 1.65x (kinetic) and 1.5-1.6x (static, whose
-#: rebuilds run on one thread) and at N = 40,000 about 2x and 1.8x ("DEM: threads with one
+#: of two threads at N = 8000 allows about 1.65x (kinetic) and 1.42x (static, whose
+#: rebuilds run on one thread; about 1.5-1.6x with the stripes shared by measured time) and
+#: at N = 40,000 about 2x and 1.8x ("DEM: threads with one
 #: barrier a step, measured by their work"). ``benchmarks/dem_threads.py`` ignores this
 #: bound.
 MIN_THREADED_N = 8000

@@ -59,6 +59,7 @@ def test_errors_are_one_line(exported, tmp_path, args, message):
     assert message in r.stderr
 
 
+@pytest.mark.slow  # a tiny budget run twice (~30 s of CPU)
 def test_end_to_end_tiny_budget_continues_a_reproduction(tiny_reproduction, tmp_path,
                                                          monkeypatch, capsys):
     from reproduction_cases import TINY_BUDGET

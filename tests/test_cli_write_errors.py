@@ -290,6 +290,7 @@ def _redraw(exported, figures, **kw):
     return _forcetopo("reproduce", "--from-data", exported, "--figures-out", figures, **kw)
 
 
+@pytest.mark.slow  # an export and a full redraw first (~50 s of CPU)
 def test_reproduce_redrawing_on_a_full_disk_is_one_line(exported, tmp_path):
     figures = tmp_path / "figures"
     before = _files(exported)
@@ -299,6 +300,7 @@ def test_reproduce_redrawing_on_a_full_disk_is_one_line(exported, tmp_path):
     assert _files(exported) == before  # the exported data is only read
 
 
+@pytest.mark.slow  # an export and a full redraw first (~50 s of CPU)
 def test_reproduce_redrawing_into_a_read_only_directory_is_one_line(exported, tmp_path):
     if not _can_mount_read_only(tmp_path):
         pytest.skip("cannot mount a directory read-only here (needs unshare -m)")
@@ -309,6 +311,7 @@ def test_reproduce_redrawing_into_a_read_only_directory_is_one_line(exported, tm
     assert os.listdir(figures) == []
 
 
+@pytest.mark.slow  # an export and a full redraw first (~50 s of CPU)
 def test_a_second_reproduce_redrawing_into_one_directory_is_refused(exported, tmp_path):
     figures = tmp_path / "figures"
     with DirectoryLock(figures, what="output directory"):

@@ -227,6 +227,7 @@ def tiny_study(tmp_path_factory):
     return root, argv, code
 
 
+@pytest.mark.slow  # a tiny convergence study (~30 s of CPU)
 def test_tiny_study_end_to_end(tiny_study, capsys):
     root, argv, code = tiny_study
     assert code == 0
@@ -268,6 +269,7 @@ def test_tiny_study_rerun_and_redraw(tiny_study, tmp_path, monkeypatch, capsys):
     assert (tmp_path / "f" / "convergence-n.png").exists()
 
 
+@pytest.mark.slow  # a tiny convergence study (~30 s of CPU)
 def test_tiny_study_fills_the_claims_column(tiny_study, tiny_reproduction, tmp_path, capsys):
     from forcetopo.cli import claims as claims_cli
 

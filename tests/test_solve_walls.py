@@ -104,6 +104,7 @@ def test_given_walls_give_every_wall_contact_and_the_forces(boxed):
 
 # without its walls the outer disks cannot balance: the fit is poor, and says so
 @pytest.mark.filterwarnings("ignore::forcetopo.photo.solve.report.SolveWarning")
+@pytest.mark.slow  # 30 disks that cannot balance fitted (~20 s of CPU)
 def test_no_walls_means_no_wall_contacts(boxed):
     ps = _solve(boxed, walls="none")
     assert ps.walls == () and not (ps.contacts.j < 0).any()

@@ -1243,8 +1243,8 @@ def solve_packing(image: ArrayLike, centers: ArrayLike, radii: ArrayLike,
     ``|fn|, |ft|`` below twice the resolvable load of the contact's disks (as
     :func:`fit_disk`; ``_JOINT_LIMIT_AT_NOISE`` times that where the gains are given and
     the disks fit at one level) and, with ``fit_gain``, gains in
-    ``[JOINT_GAIN_FLOOR * g, MAX_GAIN]`` (``g`` the per-disk fit's gain). Measurements of ``balance_weight`` on synthetic and
-    real photos: ``docs/solve.md``.
+    ``[JOINT_GAIN_FLOOR * g, MAX_GAIN]`` (``g`` the per-disk fit's gain). Measurements of
+    ``balance_weight`` on synthetic and real photos: ``docs/solve.md``.
     """
     _check_params(fsigma, m_per_px, field, blur, mask)
     if not (math.isfinite(balance_weight) and balance_weight > 0):

@@ -42,3 +42,26 @@ def write_camera_photo(tmp_path, name, image, contacts):
                             zip(contacts.i, contacts.j, contacts.angle)]
     (tmp_path / "contacts.csv").write_text("\n".join(rows) + "\n")
     return photo, tmp_path / "contacts.csv"
+
+
+def pores_packing(seed, n=14, r=30.0, margin=20.0):
+    """A loose random packing of ``n`` polydisperse disks (radii ``r`` +- 20 %) relaxed in a
+    box so that pores separate most of them, each pair closer than 1 px a contact, shifted
+    by ``margin``: ``(centres, radii, contacts, side)`` in pixels (``side`` the box's side
+    with a margin on each end)."""
+    rng = np.random.default_rng(seed)
+    radii = r * rng.uniform(0.8, 1.2, n)
+    side = math.sqrt(np.sum(math.pi * radii ** 2) / 0.6)
+    pos = rng.uniform(0, side, (n, 2))
+    eye = np.eye(n)
+    for _ in range(400):
+        d = pos[:, None, :] - pos[None, :, :]
+        dist = np.hypot(d[..., 0], d[..., 1]) + eye
+        over = np.clip(radii[:, None] + radii[None, :] - dist, 0, None) * (1 - eye)
+        pos += 0.5 * ((over / dist)[..., None] * d).sum(axis=1)
+        pos = np.clip(pos, radii[:, None], side - radii[:, None])
+    centers = pos + margin
+    d = centers[:, None, :] - centers[None, :, :]
+    gap = np.hypot(d[..., 0], d[..., 1]) - radii[:, None] - radii[None, :]
+    pairs = np.argwhere(np.triu(gap < 1.0, 1))
+    return centers, radii, contact_list(centers, radii, pairs=pairs), side + 2 * margin

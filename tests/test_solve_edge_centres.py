@@ -16,29 +16,12 @@ from forcetopo.photo.render.scene import ContactForces, Scene
 from forcetopo.photo.solve.edge_centres import edge_centres
 from forcetopo.photo.solve.packing_fit import contact_list, model_image, solve_packing
 from forcetopo.photo.solve.walls import Wall
-from photo_cases import FSIGMA, M_PER_PX, disk_row, row_loads
+from photo_cases import FSIGMA, M_PER_PX, disk_row, pores_packing, row_loads
 
 
 def _pores_packing(seed, n=14, r=30.0):
-    """A loose random packing of ``n`` polydisperse disks (radii ``r`` ± 20 %) relaxed in a
-    box so that pores separate most of them, each pair closer than 1 px a contact;
-    ``(centres, radii, contacts)`` in pixels."""
-    rng = np.random.default_rng(seed)
-    radii = r * rng.uniform(0.8, 1.2, n)
-    side = math.sqrt(np.sum(math.pi * radii ** 2) / 0.6)
-    pos = rng.uniform(0, side, (n, 2))
-    eye = np.eye(n)
-    for _ in range(400):
-        d = pos[:, None, :] - pos[None, :, :]
-        dist = np.hypot(d[..., 0], d[..., 1]) + eye
-        over = np.clip(radii[:, None] + radii[None, :] - dist, 0, None) * (1 - eye)
-        pos += 0.5 * ((over / dist)[..., None] * d).sum(axis=1)
-        pos = np.clip(pos, radii[:, None], side - radii[:, None])
-    centers = pos + 20.0
-    d = centers[:, None, :] - centers[None, :, :]
-    gap = np.hypot(d[..., 0], d[..., 1]) - radii[:, None] - radii[None, :]
-    pairs = np.argwhere(np.triu(gap < 1.0, 1))
-    return centers, radii, contact_list(centers, radii, pairs=pairs), side + 40.0
+    """:func:`photo_cases.pores_packing` with a 20 px margin."""
+    return pores_packing(seed, n, r, margin=20.0)
 
 
 def _render(centers, radii, contacts, fn, ft, field, seed):

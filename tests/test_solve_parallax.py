@@ -16,29 +16,13 @@ from forcetopo import InputError
 from forcetopo.photo.render.image import Optics, render_photo
 from forcetopo.photo.render.scene import ContactForces, Scene
 from forcetopo.photo.solve.edge_centres import edge_centres
-from forcetopo.photo.solve.packing_fit import contact_list
-from photo_cases import FSIGMA, M_PER_PX
+from photo_cases import FSIGMA, M_PER_PX, pores_packing
 
 
 def _packing(seed, n=16, r=30.0):
-    """A loose random packing of polydisperse disks relaxed in a box (pores between most),
-    pairs closer than 1 px in contact: ``(centres, radii, contacts)`` [pixels]."""
-    rng = np.random.default_rng(seed)
-    radii = r * rng.uniform(0.8, 1.2, n)
-    side = math.sqrt(np.sum(math.pi * radii ** 2) / 0.6)
-    pos = rng.uniform(0, side, (n, 2))
-    eye = np.eye(n)
-    for _ in range(400):
-        d = pos[:, None, :] - pos[None, :, :]
-        dist = np.hypot(d[..., 0], d[..., 1]) + eye
-        over = np.clip(radii[:, None] + radii[None, :] - dist, 0, None) * (1 - eye)
-        pos += 0.5 * ((over / dist)[..., None] * d).sum(axis=1)
-        pos = np.clip(pos, radii[:, None], side - radii[:, None])
-    centers = pos + 24.0
-    d = centers[:, None, :] - centers[None, :, :]
-    gap = np.hypot(d[..., 0], d[..., 1]) - radii[:, None] - radii[None, :]
-    pairs = np.argwhere(np.triu(gap < 1.0, 1))
-    return centers, radii, contact_list(centers, radii, pairs=pairs)
+    """:func:`photo_cases.pores_packing` with a 24 px margin: ``(centres, radii, contacts)``
+    [pixels]."""
+    return pores_packing(seed, n, r, margin=24.0)[:3]
 
 
 def _side_walls(shape, centers, radii, shift, ss=4):

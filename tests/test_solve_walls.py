@@ -127,22 +127,30 @@ def test_found_walls_lie_on_the_box(boxed):
 
 @pytest.mark.filterwarnings("ignore::forcetopo.photo.solve.report.SolveWarning")
 def test_geometry_contacts_keep_every_touching_pair(boxed):
-    ps = _solve(boxed, walls="none", contacts_from="geometry", joint=False)
+    # the box's walls given, so that every disk can balance (the fit stays cheap)
+    spec = ",".join(f"{side}={value:g}" for side, value in boxed["box"].items())
+    ps = _solve(boxed, walls=spec, contacts_from="geometry", joint=False)
     expected = contact_list(boxed["centers"], boxed["radii"], tolerance=0.1)
-    assert ({(min(i, j), max(i, j)) for i, j in zip(ps.contacts.i, ps.contacts.j)}
+    assert ({(min(i, j), max(i, j)) for i, j in zip(ps.contacts.i, ps.contacts.j) if j >= 0}
             == {(min(i, j), max(i, j)) for i, j in zip(expected.i, expected.j)})
+    # and a wall contact for every disk against a wall
+    assert _boundary(ps.contacts) == _boundary(boxed["contacts"])
 
 
 def test_solve_json_records_walls_and_where_the_contacts_came_from(boxed, tmp_path):
     box = boxed["box"]
-    ps = _solve(boxed, walls=f"top={box['top']:g},bottom={box['bottom']:g}", joint=False)
+    # all four walls given, so that every disk can balance (the fit stays cheap)
+    ps = _solve(boxed, walls=",".join(f"{side}={value:g}" for side, value in box.items()),
+                joint=False)
     write_solution(tmp_path, ps)
     record = json.loads((tmp_path / "solve.json").read_text())
     prov = record["provenance"]
     assert prov["contacts_from"] == "photo" and prov["contact_tolerance"] == 0.15
-    assert [w["source"] for w in prov["walls"]] == ["given", "given"]
-    rows = sorted(w["p0"][0] for w in prov["walls"])
+    assert [w["source"] for w in prov["walls"]] == ["given"] * 4
+    rows = sorted(w["p0"][0] for w in prov["walls"] if w["p0"][0] == w["p1"][0])
     assert rows == pytest.approx(sorted([box["top"], box["bottom"]]), abs=1e-3)
+    cols = sorted(w["p0"][1] for w in prov["walls"] if w["p0"][1] == w["p1"][1])
+    assert cols == pytest.approx(sorted([box["left"], box["right"]]), abs=1e-3)
 
 
 @pytest.mark.parametrize("spec, words", [

@@ -65,3 +65,20 @@ def pores_packing(seed, n=14, r=30.0, margin=20.0):
     gap = np.hypot(d[..., 0], d[..., 1]) - radii[:, None] - radii[None, :]
     pairs = np.argwhere(np.triu(gap < 1.0, 1))
     return centers, radii, contact_list(centers, radii, pairs=pairs), side + 2 * margin
+
+
+def light_row_photo(seed, load=1.4):
+    """A light-field photo (gain 0.5, offset 0.2, background 0.9, noise sd 0.01) of
+    :func:`disk_row` (squeezed) at ``load`` (:func:`row_loads`), 100 x 260 px:
+    ``(centres, radii, contacts, fn, photo, rng)``, ``rng`` the generator that drew the
+    noise (seeded ``seed``), to draw more from."""
+    from forcetopo.photo.solve.packing_fit import model_image
+
+    centers, radii, contacts = disk_row(squeezed=True)
+    fn, ft = row_loads(contacts, load)
+    shape = (100, 260)
+    model = model_image(shape, centers, radii, contacts, fn, ft, fsigma=FSIGMA,
+                        m_per_px=M_PER_PX, field="light", gain=0.5, offset=0.2)
+    rng = np.random.default_rng(seed)
+    photo = np.where(np.isfinite(model), model, 0.9) + rng.normal(0.0, 0.01, shape)
+    return centers, radii, contacts, fn, photo, rng

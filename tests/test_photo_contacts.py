@@ -263,6 +263,16 @@ def test_wall_contacts_need_a_load_of_their_own_when_the_gaps_do_not_tell(blur):
     assert on_wall == list(range(0, len(scene.radii), 2))
 
 
+def _chain_contacts(centers, n, chain):
+    """Lists ``i, j, f, ang`` of a chain of ``chain`` along the first ``n`` disks of
+    ``centers`` (a row), held at its ends by the side walls."""
+    i, j, f, ang = [], [], [], []
+    for k in range(n - 1):
+        d = centers[k + 1] - centers[k]
+        i.append(k), j.append(k + 1), f.append(chain), ang.append(math.atan2(d[0], d[1]))
+    return i + [0, n - 1], j + [-1, -1], f + [chain, chain], ang + [math.pi, 0.0]
+
+
 def _pressed_row_scene(gap=0.3, n=9, chain=2.5, columns=(0.5, 1.0, 2.0, 3.0, 4.0)):
     """A row of ``n`` touching disks along the bottom wall carrying a chain of ``chain``
     between the side walls; the even ones rest on the wall under a column of one more disk
@@ -273,14 +283,7 @@ def _pressed_row_scene(gap=0.3, n=9, chain=2.5, columns=(0.5, 1.0, 2.0, 3.0, 4.0
     centers = [[bottom - R - (gap if k % 2 else 0.0), 10 + R + dx * k] for k in range(n)]
     centers += [[bottom - 3 * R, 10 + R + dx * k] for k in range(0, n, 2)]
     centers = np.array(centers)
-    i, j, f, ang = [], [], [], []
-    for k in range(n - 1):
-        d = centers[k + 1] - centers[k]
-        i.append(k), j.append(k + 1), f.append(chain), ang.append(math.atan2(d[0], d[1]))
-    i += [0, n - 1]
-    j += [-1, -1]
-    f += [chain, chain]
-    ang += [math.pi, 0.0]
+    i, j, f, ang = _chain_contacts(centers, n, chain)
     for m, k in enumerate(range(0, n, 2)):
         top = n + m
         i += [k, top, top]
@@ -556,14 +559,7 @@ def _chain_on_wall_scene(gap, load, chain=1.0, n=9, touching=(2, 6)):
     bottom = 2 * R + 30.0
     centers = np.array([[bottom - R - (0.0 if k in touching else gap), 10 + R + 2 * R * k]
                         for k in range(n)])
-    i, j, f, ang = [], [], [], []
-    for k in range(n - 1):
-        d = centers[k + 1] - centers[k]
-        i.append(k), j.append(k + 1), f.append(chain), ang.append(math.atan2(d[0], d[1]))
-    i += [0, n - 1]
-    j += [-1, -1]
-    f += [chain, chain]
-    ang += [math.pi, 0.0]
+    i, j, f, ang = _chain_contacts(centers, n, chain)
     for k in touching:
         i.append(k), j.append(-1), f.append(load), ang.append(math.pi / 2)
     contacts = ContactForces.from_arrays(i, j, np.array(f), np.zeros(len(i)), ang)

@@ -16,7 +16,7 @@ from forcetopo.photo.render.scene import ContactForces, Scene
 from forcetopo.photo.solve.edge_centres import edge_centres
 from forcetopo.photo.solve.packing_fit import contact_list, model_image, solve_packing
 from forcetopo.photo.solve.walls import Wall
-from photo_cases import FSIGMA, M_PER_PX, disk_row, pores_packing, row_loads
+from photo_cases import FSIGMA, M_PER_PX, disk_row, light_row_photo, pores_packing, row_loads
 
 
 def _pores_packing(seed, n=14, r=30.0):
@@ -99,13 +99,7 @@ def test_a_frame_over_the_rims_does_not_pull_the_centres():
 def test_forces_come_closer_to_the_rendered_ones():
     """Rows of three disks at 1.4 fσ R: the joint fit on the edge-fitted centres recovers
     the rendered forces better than on the centres given 2-2.5 px off."""
-    centers, radii, contacts = disk_row(squeezed=True)
-    fn, ft = row_loads(contacts, 1.4)
-    shape = (100, 260)
-    model = model_image(shape, centers, radii, contacts, fn, ft, fsigma=FSIGMA,
-                        m_per_px=M_PER_PX, field="light", gain=0.5, offset=0.2)
-    rng = np.random.default_rng(6)
-    photo = np.where(np.isfinite(model), model, 0.9) + rng.normal(0.0, 0.01, shape)
+    centers, radii, contacts, fn, photo, rng = light_row_photo(6)
     given = _jittered(centers, rng, 2.0, 2.5)
     found = edge_centres(photo, given, radii, field="light")
     pairs = [(0, 1), (1, 2)]
@@ -136,13 +130,7 @@ def test_solve_photo_moves_the_given_centres_to_their_edges(tmp_path):
     from forcetopo import SolveOptions, solve_photo, write_solution
     from photo_cases import write_camera_photo
 
-    centers, radii, contacts = disk_row(squeezed=True)
-    fn, ft = row_loads(contacts, 1.4)
-    shape = (100, 260)
-    model = model_image(shape, centers, radii, contacts, fn, ft, fsigma=FSIGMA,
-                        m_per_px=M_PER_PX, field="light", gain=0.5, offset=0.2)
-    rng = np.random.default_rng(7)
-    photo = np.where(np.isfinite(model), model, 0.9) + rng.normal(0.0, 0.01, shape)
+    centers, radii, contacts, fn, photo, rng = light_row_photo(7)
     given = _jittered(centers, rng, 2.0, 2.5)
     path, contacts_csv = write_camera_photo(tmp_path, "row.png", photo, contacts)
     kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="light", disks=(given, radii),

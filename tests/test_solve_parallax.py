@@ -121,16 +121,9 @@ def test_solve_photo_records_the_two_face_fit(tmp_path):
     of three disks drawn without parallax: the two-face fit runs, records its field (none
     kept) and leaves the one-circle centres; a bad ``edge_faces`` is refused."""
     from forcetopo import SolveOptions, solve_photo
-    from forcetopo.photo.solve.packing_fit import model_image
-    from photo_cases import disk_row, row_loads, write_camera_photo
+    from photo_cases import light_row_photo, write_camera_photo
 
-    centers, radii, contacts = disk_row(squeezed=True)
-    fn, ft = row_loads(contacts, 1.4)
-    shape = (100, 260)
-    model = model_image(shape, centers, radii, contacts, fn, ft, fsigma=FSIGMA,
-                        m_per_px=M_PER_PX, field="light", gain=0.5, offset=0.2)
-    rng = np.random.default_rng(7)
-    photo = np.where(np.isfinite(model), model, 0.9) + rng.normal(0.0, 0.01, shape)
+    centers, radii, contacts, fn, photo, rng = light_row_photo(7)
     given = centers + rng.uniform(-2.0, 2.0, centers.shape)
     path, contacts_csv = write_camera_photo(tmp_path, "row.png", photo, contacts)
     kw = dict(fsigma=FSIGMA, m_per_px=M_PER_PX, field="light", disks=(given, radii),

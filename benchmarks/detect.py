@@ -205,10 +205,14 @@ FAMILY = [
 ]
 
 
+def _short(system):
+    """``poly-st`` for ``poly-static``, ``mono-kin`` for ``mono-kinetic``."""
+    return system.replace("-static", "-st").replace("-kinetic", "-kin")
+
+
 def case_family():
     for system, snap, blur, noise, fld, px in FAMILY:
-        short = system.replace("-static", "-st").replace("-kinetic", "-kin")
-        _render_case(f"{short} s{snap} b{blur} {fld[0]}{px}",
+        _render_case(f"{_short(system)} s{snap} b{blur} {fld[0]}{px}",
                      system, snap, blur=blur, noise=noise, field=fld, px=px)
 
 
@@ -222,8 +226,7 @@ UNSEEN = [
 
 def case_unseen():
     for system, snap, blur, noise, fld, px, seed in UNSEEN:
-        short = system.replace("-static", "-st").replace("-kinetic", "-kin")
-        _render_case(f"{short} s{snap} b{blur} {fld[0]}{px} r{seed}",
+        _render_case(f"{_short(system)} s{snap} b{blur} {fld[0]}{px} r{seed}",
                      system, snap, blur=blur, noise=noise, field=fld, px=px, seed=seed)
 
 
@@ -243,12 +246,16 @@ NEW = [
 ]
 
 
-def case_new():
-    for system, snap, blur, noise, fld, px, seed, order in NEW:
-        short = system.replace("-static", "-st").replace("-kinetic", "-kin")
-        _render_case(f"{short} s{snap} b{blur} {fld[0]}{px} n{noise} o{order}",
+def _render_table(table):
+    """Each render of ``table`` (rows as :data:`NEW`)."""
+    for system, snap, blur, noise, fld, px, seed, order in table:
+        _render_case(f"{_short(system)} s{snap} b{blur} {fld[0]}{px} n{noise} o{order}",
                      system, snap, blur=blur, noise=noise, field=fld, px=px, seed=seed,
                      order=order)
+
+
+def case_new():
+    _render_table(NEW)
 
 
 #: Render families made after the rim-step placement (:func:`_polished`) was, none looked at
@@ -262,11 +269,7 @@ MORE = [
 
 
 def case_more():
-    for system, snap, blur, noise, fld, px, seed, order in MORE:
-        short = system.replace("-static", "-st").replace("-kinetic", "-kin")
-        _render_case(f"{short} s{snap} b{blur} {fld[0]}{px} n{noise} o{order}",
-                     system, snap, blur=blur, noise=noise, field=fld, px=px, seed=seed,
-                     order=order)
+    _render_table(MORE)
 
 
 #: Render families made after the rim-step second pass (:mod:`forcetopo.photo._rim_pass`),
@@ -283,8 +286,7 @@ DIM = [
 
 def case_dim():
     for system, snap, blur, noise, px, seed, order, offset in DIM:
-        short = system.replace("-static", "-st").replace("-kinetic", "-kin")
-        _render_case(f"dim {short} s{snap} b{blur} d{px} o{order} f{offset}",
+        _render_case(f"dim {_short(system)} s{snap} b{blur} d{px} o{order} f{offset}",
                      system, snap, blur=blur, noise=noise, field="dark", px=px, seed=seed,
                      order=order, offset=offset)
 
@@ -302,8 +304,7 @@ LARGE = [
 
 def case_large():
     for system, snap, blur, noise, fld, px, seed, order, shade in LARGE:
-        short = system.replace("-static", "-st").replace("-kinetic", "-kin")
-        _render_case(f"large {short} s{snap} b{blur} {fld[0]}{px}x5 sh{shade}",
+        _render_case(f"large {_short(system)} s{snap} b{blur} {fld[0]}{px}x5 sh{shade}",
                      system, snap, blur=blur, noise=noise, field=fld, px=px, seed=seed,
                      order=order, window=300, upscale=5, shade=shade)
 

@@ -40,20 +40,10 @@ def ray_profiles(image, row, col, dr, dc, s):
     -------
     (K, M) float64
     """
-    height, width = image.shape
     out = np.empty((dr.size, s.size))
     for k in range(dr.size):
         for m in range(s.size):
-            y = min(max(row + dr[k] * s[m], 0.0), height - 1.0)
-            x = min(max(col + dc[k] * s[m], 0.0), width - 1.0)
-            y0 = min(int(y), height - 2) if height > 1 else 0
-            x0 = min(int(x), width - 2) if width > 1 else 0
-            fy = y - y0 if height > 1 else 0.0
-            fx = x - x0 if width > 1 else 0.0
-            y1 = y0 + 1 if height > 1 else 0
-            x1 = x0 + 1 if width > 1 else 0
-            out[k, m] = ((1.0 - fy) * ((1.0 - fx) * image[y0, x0] + fx * image[y0, x1])
-                         + fy * ((1.0 - fx) * image[y1, x0] + fx * image[y1, x1]))
+            out[k, m] = _bilinear(image, row + dr[k] * s[m], col + dc[k] * s[m])
     return out
 
 

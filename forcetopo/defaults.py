@@ -319,6 +319,12 @@ SOLVE_REFINE_CENTERS_BELOW = 0.6
 #: not raise the fit; ``docs/solve.md``, *Centres from the disks' edges*); ``"auto"``: on
 #: camera photos in light field.
 SOLVE_EDGE_CENTERS = False
+#: The outlines ``--edge-centers`` fits (``solve --edge-faces``): one circle per disk, or the
+#: union of its front and back faces shifted by one parallax field over the photo, the centre
+#: at the mid-plane or a face (``forcetopo.photo.solve.parallax``); one circle by default
+#: (``docs/solve.md``, *The disks' outlines seen off-axis*).
+EDGE_FACES = ("one", "mid", "front", "back")
+SOLVE_EDGE_FACES = "one"
 
 #: Contact half-width as a fraction of the radius (``solve --contact-width``; 0: point loads)
 #: and the white-light fading of the fringes with their order (``solve --fringe-decay``; 0:

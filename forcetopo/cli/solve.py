@@ -164,7 +164,8 @@ def _declare(p) -> None:
                    help="before the fit, move each given disk's centre to the circle fitted "
                         "to its rim where the rim meets the background (the contacts' pairs "
                         "kept); auto: on a camera photo in light field (default: off)")
-    p.add_argument("--edge-faces", choices=("one", "mid", "front", "back"), default="one",
+    p.add_argument("--edge-faces", choices=defaults.EDGE_FACES,
+                   default=defaults.SOLVE_EDGE_FACES,
                    help="with --edge-centers: each outline as one circle (default), or as "
                         "the union of the disk's front and back faces shifted by one "
                         "parallax field over the photo (a camera looking off-axis), the "

@@ -203,7 +203,7 @@ class SolveOptions:
     fringe_signal: bool = defaults.SOLVE_FRINGE_SIGNAL
     refine_centers: bool | str = defaults.SOLVE_REFINE_CENTERS
     edge_centers: bool | str = defaults.SOLVE_EDGE_CENTERS
-    edge_faces: str = "one"
+    edge_faces: str = defaults.SOLVE_EDGE_FACES
 
     def __post_init__(self) -> None:
         _check_options(self)
@@ -225,7 +225,7 @@ def _check_options(o: SolveOptions) -> None:
                          f"{o.refine_centers!r}")
     if not (o.edge_centers == "auto" or isinstance(o.edge_centers, (bool, np.bool_))):
         raise InputError(f"edge_centers= must be True, False or 'auto', got {o.edge_centers!r}")
-    if o.edge_faces not in ("one", "mid", "front", "back"):
+    if o.edge_faces not in defaults.EDGE_FACES:
         raise InputError(f"edge_faces= must be 'one', 'mid', 'front' or 'back', got "
                          f"{o.edge_faces!r}")
     if not (o.fit_background == "auto" or isinstance(o.fit_background, (bool, np.bool_))):

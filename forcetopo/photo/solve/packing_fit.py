@@ -1102,9 +1102,7 @@ def _walls_from_balance(contacts, k, fn, ft) -> None:
     wall = contacts.j[idx] < 0
     if idx.size < 2 or not wall.any() or wall.all():
         return
-    c, s = np.cos(ang), np.sin(ang)
-    A = np.vstack([np.concatenate([-c, -s]), np.concatenate([-s, c]),
-                   np.concatenate([np.zeros_like(c), np.ones_like(c)])])
+    A = _disk_balance(ang)
     p = np.concatenate([fn[idx], ft[idx]])
     w_inv = np.where(np.concatenate([wall, wall]), 1.0, 1e-6)
     AW = A * w_inv[None, :]
@@ -1461,6 +1459,15 @@ def _load_limits(contacts, radii, fsigma, m_per_px, mask, max_pixels) -> np.ndar
     return limit
 
 
+def _disk_balance(ang: np.ndarray) -> np.ndarray:
+    """``(3, 2z)`` rows ``(sum Fx, sum Fy, sum ft)`` of one disk's balance over its loads
+    ``(fn..., ft...)`` at its contacts' angles ``ang`` (z,) [rad]: the normal force pushes
+    along ``-(cos a, sin a)``, the tangential one along ``(-sin a, cos a)``."""
+    c, s = np.cos(ang), np.sin(ang)
+    return np.vstack([np.concatenate([-c, -s]), np.concatenate([-s, c]),
+                      np.concatenate([np.zeros_like(c), np.ones_like(c)])])
+
+
 def _balance_rows(contacts, n, m, weight=None):
     """Sparse ``(3N', 2M)`` rows ``(sum Fx, sum Fy, sum ft)`` of every disk with two or more
     contacts, over ``x = (fn..., ft...)``, and their right-hand sides ``(3N',)``: zero, or
@@ -1474,11 +1481,10 @@ def _balance_rows(contacts, n, m, weight=None):
         idx, ang = contacts.of_disk(k)
         if idx.size < 2:
             continue
-        c, s = np.cos(ang), np.sin(ang)
-        for coeff_fn, coeff_ft in ((-c, -s), (-s, c), (np.zeros_like(c), np.ones_like(c))):
+        for coeff in _disk_balance(ang):
             rows += [np.full(idx.size, row)] * 2
             cols += [idx, m + idx]
-            vals += [coeff_fn, coeff_ft]
+            vals += [coeff[:idx.size], coeff[idx.size:]]
             row += 1
         rhs += [0.0, 0.0 if weight is None else -float(weight[k]), 0.0]
     if not rows:
